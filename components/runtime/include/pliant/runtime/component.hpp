@@ -1,0 +1,235 @@
+#pragma once
+// pliant::runtime::Component — base class of every component.
+//
+// A component declares, in its constructor and without side effects:
+//   - typed input and output ports by logical name, with a default topic and QoS profile;
+//   - typed parameters with defaults, ranges, units and descriptions;
+//   - activities: periodic at a rate (fixed or from a parameter) or on each new sample.
+// The deployment wires ports to topics and sets parameters; the launcher drives the
+// lifecycle unconfigured -> inactive -> active -> finalized. Parameter values are valid from
+// on_configure() on. Activities run only while active, all on one executor thread.
+//
+//   class Talker : public pliant::runtime::Component {
+//    public:
+//     Talker() {
+//       out_ = &declare_output<pliant::common::VectorStamped>("out", "chatter", "counter");
+//       rate_ = declare_parameter("rate", 10.0, "publish rate").range(0.1, 1000).unit("Hz");
+//       add_periodic("publish", rate_, [this] { ... out_->write(sample); });
+//     }
+//   };
+//   PLIANT_REGISTER_COMPONENT(Talker, "test_talker", "Publishes a counter")
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pliant/idl/pliant_idl_traits.hpp"  // every project IDL type can be a port type
+#include "pliant/runtime/clock.hpp"
+#include "pliant/runtime/errors.hpp"
+#include "pliant/runtime/logger.hpp"
+#include "pliant/runtime/parameters.hpp"
+#include "pliant/runtime/ports.hpp"
+
+namespace pliant::runtime {
+
+class ComponentRunner;
+
+/// Read-only handle to a declared parameter's value (valid from on_configure on).
+template <class T>
+class Param {
+ public:
+  Param() = default;
+  const T& get() const { return std::get<T>(*value_); }
+  const T& operator*() const { return get(); }
+  const T* operator->() const { return &get(); }
+  const std::string& name() const { return *name_; }
+  bool declared() const { return value_ != nullptr; }
+
+ private:
+  template <class>
+  friend class ParamBuilder;
+  friend class Component;
+  const ParameterValue* value_ = nullptr;
+  const std::string* name_ = nullptr;
+};
+
+struct ParameterSlot {
+  ParameterSpec spec;
+  ParameterValue value;
+};
+
+/// Returned by declare_parameter: refine the declaration, then assign to a Param<T>.
+template <class T>
+class ParamBuilder {
+ public:
+  explicit ParamBuilder(ParameterSlot* slot) : slot_(slot) {}
+  ParamBuilder& range(double lo, double hi) {
+    slot_->spec.min = lo;
+    slot_->spec.max = hi;
+    return *this;
+  }
+  ParamBuilder& min(double lo) {
+    slot_->spec.min = lo;
+    return *this;
+  }
+  ParamBuilder& max(double hi) {
+    slot_->spec.max = hi;
+    return *this;
+  }
+  ParamBuilder& unit(std::string u) {
+    slot_->spec.unit = std::move(u);
+    return *this;
+  }
+  ParamBuilder& choices(std::vector<std::string> c) {
+    slot_->spec.choices = std::move(c);
+    return *this;
+  }
+  ParamBuilder& must_exist(bool yes = true) {
+    slot_->spec.must_exist = yes;
+    return *this;
+  }
+  operator Param<T>() const {
+    Param<T> p;
+    p.value_ = &slot_->value;
+    p.name_ = &slot_->spec.name;
+    return p;
+  }
+
+ private:
+  ParameterSlot* slot_;
+};
+
+/// One named figure of a task result, e.g. {"tip_error_mm", 0.8, "mm"}.
+struct Figure {
+  std::string name;
+  double value = 0.0;
+  std::string unit;
+};
+
+struct Activity {
+  enum class Kind { kPeriodic, kOnSample };
+  std::string name;
+  Kind kind = Kind::kPeriodic;
+  double rate_hz = 0.0;                        // fixed rate, or the default of rate_parameter
+  const ParameterValue* rate_value = nullptr;  // when the rate is a parameter
+  std::string rate_parameter;
+  std::string port;                            // on-sample activities
+  std::function<void()> fn;                    // periodic activities
+  // Executor state.
+  std::int64_t period_ns = 0;
+  std::int64_t next_due_ns = 0;
+  std::uint64_t overruns = 0;
+};
+
+class Component {
+ public:
+  virtual ~Component();
+  Component(const Component&) = delete;
+  Component& operator=(const Component&) = delete;
+
+  /// Instance name (with group namespace), e.g. "left/camera".
+  const std::string& name() const { return name_; }
+  /// Deployment clock.
+  std::int64_t now_ns() const { return clock_->now_ns(); }
+  double now_s() const { return clock_->now_s(); }
+  const Clock& clock() const { return *clock_; }
+  const Logger& log() const { return *logger_; }
+  /// True while a stop is engaged on pliant/stop (actuation must hold / zero its outputs).
+  bool stop_engaged() const { return stop_engaged_; }
+
+  // Introspection (used by --describe and by the runner).
+  const std::vector<std::unique_ptr<PortBase>>& ports() const { return ports_; }
+  const std::deque<ParameterSlot>& parameters() const { return parameters_; }
+  const std::deque<Activity>& activities() const { return activities_; }
+
+ protected:
+  Component();
+
+  template <class T>
+  OutputPort<T>& declare_output(const std::string& name, const std::string& default_topic,
+                                const std::string& description, const std::string& default_qos = "reliable") {
+    check_new_port(name);
+    auto port = std::make_unique<OutputPort<T>>(name, default_topic, default_qos, description);
+    auto& ref = *port;
+    ports_.push_back(std::move(port));
+    return ref;
+  }
+  template <class T>
+  InputPort<T>& declare_input(const std::string& name, const std::string& default_topic,
+                              const std::string& description, const std::string& default_qos = "reliable") {
+    check_new_port(name);
+    auto port = std::make_unique<InputPort<T>>(name, default_topic, default_qos, description);
+    auto& ref = *port;
+    ports_.push_back(std::move(port));
+    return ref;
+  }
+
+  ParamBuilder<bool> declare_parameter(const std::string& name, bool default_value, const std::string& description);
+  ParamBuilder<std::int64_t> declare_parameter(const std::string& name, int default_value,
+                                               const std::string& description);
+  ParamBuilder<std::int64_t> declare_parameter(const std::string& name, std::int64_t default_value,
+                                               const std::string& description);
+  ParamBuilder<double> declare_parameter(const std::string& name, double default_value,
+                                         const std::string& description);
+  ParamBuilder<std::string> declare_parameter(const std::string& name, const char* default_value,
+                                              const std::string& description);
+  ParamBuilder<std::string> declare_parameter(const std::string& name, const std::string& default_value,
+                                              const std::string& description);
+  /// Fixed-size real vector: the size is the default's size.
+  ParamBuilder<std::vector<double>> declare_parameter(const std::string& name, const std::vector<double>& default_value,
+                                                      const std::string& description);
+  ParamBuilder<std::string> declare_path_parameter(const std::string& name, const std::string& default_value,
+                                                   const std::string& description);
+
+  /// Runs `fn` periodically while active, at a fixed rate (Hz, deployment clock).
+  void add_periodic(const std::string& name, double rate_hz, std::function<void()> fn);
+  /// Same, at the rate held by a real parameter (read at each activation).
+  void add_periodic(const std::string& name, const Param<double>& rate_hz, std::function<void()> fn);
+  /// Runs `fn` for each new sample on `port` while active.
+  template <class T>
+  void add_on_sample(const std::string& name, InputPort<T>& port, typename InputPort<T>::Callback fn) {
+    Activity a;
+    a.name = name;
+    a.kind = Activity::Kind::kOnSample;
+    a.port = port.name();
+    check_new_activity(name);
+    activities_.push_back(std::move(a));
+    port.set_callback(std::move(fn));
+  }
+
+  // Lifecycle hooks. Throwing from any of them (ideally ConfigureError / ComponentError with
+  // a message a user can act on) puts the component in FAILED and the process exits 1.
+  virtual void on_configure() {}
+  virtual void on_activate() {}
+  virtual void on_deactivate() {}
+  virtual void on_finalize() {}
+  /// A stop was engaged or released on pliant/stop.
+  virtual void on_stop(bool engaged, const std::string& reason) {}
+
+  /// Publishes the task result on pliant/task_result; `pliant launch` then ends the run.
+  void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message);
+  /// Asks the runtime to finalize this component and exit 0 after the current activity.
+  void request_shutdown();
+  /// A header stamped now on the deployment clock (seq is filled by the output port).
+  pliant::common::Header make_header(const std::string& frame_id) const;
+
+ private:
+  friend class ComponentRunner;
+  ParameterSlot* add_parameter(ParameterSpec spec);
+  void check_new_port(const std::string& name) const;
+  void check_new_activity(const std::string& name) const;
+
+  std::string name_;
+  const Clock* clock_ = nullptr;
+  std::unique_ptr<Logger> logger_;
+  std::vector<std::unique_ptr<PortBase>> ports_;
+  std::deque<ParameterSlot> parameters_;
+  std::deque<Activity> activities_;
+  bool stop_engaged_ = false;
+  ComponentRunner* runner_ = nullptr;
+};
+
+}  // namespace pliant::runtime

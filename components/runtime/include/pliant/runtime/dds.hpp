@@ -1,0 +1,89 @@
+#pragma once
+// One DDS participant per process, configured from the shipped QoS profiles.
+// Shared by components, the launcher and the topic tools so that all of them agree on
+// transports, discovery timing and QoS profile names.
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <map>
+#include <mutex>
+#include <string>
+
+#include "pliant/idl/type_traits.hpp"
+
+namespace pliant::runtime {
+
+struct DdsOptions {
+  int domain = 0;                     ///< DDS domain id, 0..232
+  std::string profiles_file;          ///< Fast DDS XML profiles; empty: default_profiles_file()
+  std::string participant_name;       ///< shows up in discovery tools
+  /// Participant listener (discovery callbacks) with its mask; may be null.
+  eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
+  eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+/// The shipped profiles file: $PLIANT_QOS_FILE if set, else deployments/profiles/pliant_qos.xml
+/// found from $PLIANT_SOURCE_DIR or relative to the running executable (build/bin/..).
+std::string default_profiles_file();
+
+/// Thrown when DDS refuses an entity (bad profile name, type mismatch, bad domain).
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class DdsContext {
+ public:
+  explicit DdsContext(const DdsOptions& options);
+  ~DdsContext();
+  DdsContext(const DdsContext&) = delete;
+  DdsContext& operator=(const DdsContext&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* participant() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  int domain() const { return options_.domain; }
+
+  /// Registers T's type (and its type object, so tools can decode it) and returns the topic,
+  /// creating it on first use. Throws DdsError if the name is taken by another type.
+  template <class T>
+  eprosima::fastdds::dds::Topic* topic(const std::string& name) {
+    using Traits = pliant::idl::TypeTraits<T>;
+    Traits::register_type_objects();
+    return topic_for(name, Traits::name, [] {
+      return eprosima::fastdds::dds::TypeSupport(new typename Traits::PubSubType());
+    });
+  }
+  /// Same, by run-time type support (used by tools that see types by name).
+  eprosima::fastdds::dds::Topic* topic_for(const std::string& name, const std::string& type_name,
+                                           const std::function<eprosima::fastdds::dds::TypeSupport()>& make);
+
+  /// A writer/reader with QoS from the named profile (see deployments/profiles/pliant_qos.xml).
+  eprosima::fastdds::dds::DataWriter* create_writer(eprosima::fastdds::dds::Topic* topic, const std::string& profile,
+                                                    eprosima::fastdds::dds::DataWriterListener* listener = nullptr,
+                                                    eprosima::fastdds::dds::StatusMask mask =
+                                                        eprosima::fastdds::dds::StatusMask::all());
+  eprosima::fastdds::dds::DataReader* create_reader(eprosima::fastdds::dds::Topic* topic, const std::string& profile,
+                                                    eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
+                                                    eprosima::fastdds::dds::StatusMask mask =
+                                                        eprosima::fastdds::dds::StatusMask::all());
+  void delete_writer(eprosima::fastdds::dds::DataWriter* writer);
+  void delete_reader(eprosima::fastdds::dds::DataReader* reader);
+
+ private:
+  DdsOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::mutex mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+}  // namespace pliant::runtime

@@ -1,0 +1,35 @@
+#pragma once
+// Component executables: PLIANT_REGISTER_COMPONENT(Class, "type", "description") defines
+// main(), which parses the runtime's command line and runs the lifecycle:
+//
+//   <type> --describe                      print ports, parameters, activities as JSON
+//   <type> --name N [--deployment D] [--domain 0..232] [--clock wall|sim]
+//          [--clock-master --real-time-factor R --sim-step S]
+//          [--param name=value]... [--remap port=topic]... [--qos port=profile]...
+//          [--qos-file profiles.xml] [--host H] [--log-level debug|info|warn|error]
+//          [--autostart]                   configure and activate without a launcher
+//
+// The process stops cleanly on SIGINT/SIGTERM within a bounded time (a second signal, or
+// 5 s without completing, ends it at once).
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "pliant/runtime/component.hpp"
+
+namespace pliant::runtime {
+
+using ComponentFactory = std::function<std::unique_ptr<Component>()>;
+
+/// Runs a component process; returns the exit code (0 clean, 1 failed, 2 bad command line).
+int run_component(int argc, char** argv, const std::string& type, const std::string& description,
+                  const ComponentFactory& factory);
+
+}  // namespace pliant::runtime
+
+#define PLIANT_REGISTER_COMPONENT(ComponentClass, type_name, description)                          \
+  int main(int argc, char** argv) {                                                                \
+    return ::pliant::runtime::run_component(argc, argv, type_name, description,                    \
+                                            [] { return std::make_unique<ComponentClass>(); });    \
+  }

@@ -1,0 +1,228 @@
+#pragma once
+// Typed ports. A component declares them by logical name in its constructor; the deployment
+// maps each to a topic and a QoS profile; the runtime opens them at configure.
+//
+// Threading: DDS delivers on its own threads, but a port only flags new data and wakes the
+// component's executor; samples are taken and callbacks run on the executor thread, so
+// component code never sees concurrent calls.
+
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+#include <fmt/format.h>
+
+#include "pliant/idl/type_traits.hpp"
+#include "pliant/runtime/clock.hpp"
+#include "pliant/runtime/dds.hpp"
+
+namespace pliant::runtime {
+
+enum class PortDirection { kInput, kOutput };
+
+/// What the executor needs from any port, independent of its IDL type.
+class PortBase {
+ public:
+  PortBase(std::string name, PortDirection direction, std::string type_name, std::string default_topic,
+           std::string default_qos, std::string description)
+      : name_(std::move(name)),
+        direction_(direction),
+        type_name_(std::move(type_name)),
+        default_topic_(std::move(default_topic)),
+        default_qos_(std::move(default_qos)),
+        description_(std::move(description)),
+        topic_(default_topic_),
+        qos_(default_qos_) {}
+  virtual ~PortBase() = default;
+  PortBase(const PortBase&) = delete;
+  PortBase& operator=(const PortBase&) = delete;
+
+  const std::string& name() const { return name_; }
+  PortDirection direction() const { return direction_; }
+  const std::string& type_name() const { return type_name_; }
+  const std::string& default_topic() const { return default_topic_; }
+  const std::string& default_qos() const { return default_qos_; }
+  const std::string& description() const { return description_; }
+  /// Topic and QoS profile in use (the deployment's mapping, else the defaults).
+  const std::string& topic() const { return topic_; }
+  const std::string& qos() const { return qos_; }
+  bool is_open() const { return open_; }
+  /// Number of matched remote endpoints (writers for an input, readers for an output).
+  int matched() const { return matched_.load(); }
+
+  // Runtime side.
+  void remap(std::string topic, std::string qos) {
+    if (!topic.empty()) topic_ = std::move(topic);
+    if (!qos.empty()) qos_ = std::move(qos);
+  }
+  virtual void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) = 0;
+  virtual void close() = 0;
+  /// Inputs: takes every pending sample; runs the on-sample callback for each if `deliver`.
+  /// Returns the number of samples taken.
+  virtual std::size_t drain(bool deliver) { return 0; }
+  bool has_pending() const { return pending_.load(); }
+
+ protected:
+  std::string name_;
+  PortDirection direction_;
+  std::string type_name_;
+  std::string default_topic_;
+  std::string default_qos_;
+  std::string description_;
+  std::string topic_;
+  std::string qos_;
+  bool open_ = false;
+  std::atomic<int> matched_{0};
+  std::atomic<bool> pending_{false};
+  DdsContext* dds_ = nullptr;
+  const Clock* clock_ = nullptr;
+  WakeSignal* wake_ = nullptr;
+};
+
+namespace detail {
+// Samples that carry a pliant::common::Header get their sequence number (and, if unset,
+// their stamp) filled by the output port.
+template <class T, class = void>
+struct HasHeader : std::false_type {};
+template <class T>
+struct HasHeader<T, std::void_t<decltype(std::declval<T&>().header().seq())>> : std::true_type {};
+}  // namespace detail
+
+template <class T>
+class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWriterListener {
+ public:
+  OutputPort(std::string name, std::string default_topic, std::string default_qos, std::string description)
+      : PortBase(std::move(name), PortDirection::kOutput, pliant::idl::TypeTraits<T>::name, std::move(default_topic),
+                 std::move(default_qos), std::move(description)) {}
+  ~OutputPort() override { close(); }
+
+  /// Publishes `sample`. If T has a Header, its seq is set to this port's count and a zero
+  /// stamp is set to now. Throws std::logic_error when the port is not open (before
+  /// configure): that is a bug in the component, not a run-time condition.
+  void write(T& sample) {
+    if (!open_) throw std::logic_error(fmt::format("output port '{}' written before configure", name_));
+    if constexpr (detail::HasHeader<T>::value) {
+      sample.header().seq(count_);
+      if (sample.header().stamp_ns() == 0) sample.header().stamp_ns(clock_->now_ns());
+    }
+    writer_->write(&sample);
+    ++count_;
+  }
+  std::uint64_t published() const { return count_; }
+
+  void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
+    dds_ = &dds;
+    clock_ = &clock;
+    wake_ = &wake;
+    auto* topic = dds.topic<T>(topic_);
+    writer_ = dds.create_writer(topic, qos_, this, eprosima::fastdds::dds::StatusMask::publication_matched());
+    open_ = true;
+  }
+  void close() override {
+    if (!open_) return;
+    dds_->delete_writer(writer_);
+    writer_ = nullptr;
+    open_ = false;
+  }
+
+ private:
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
+    matched_ = status.current_count;
+    if (wake_) wake_->notify();
+  }
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  std::uint64_t count_ = 0;
+};
+
+template <class T>
+class InputPort final : public PortBase, private eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Callback = std::function<void(const T&)>;
+  InputPort(std::string name, std::string default_topic, std::string default_qos, std::string description)
+      : PortBase(std::move(name), PortDirection::kInput, pliant::idl::TypeTraits<T>::name, std::move(default_topic),
+                 std::move(default_qos), std::move(description)) {}
+  ~InputPort() override { close(); }
+
+  bool has_sample() const { return received_ > 0; }
+  /// The newest sample. Throws std::logic_error if none has arrived (check has_sample()).
+  const T& latest() const {
+    if (!received_) throw std::logic_error(fmt::format("input port '{}' has no sample yet", name_));
+    return latest_;
+  }
+  std::uint64_t received() const { return received_; }
+  /// Deployment-clock time (ns) at which the newest sample was taken.
+  std::int64_t latest_arrival_ns() const { return arrival_ns_; }
+  /// Seconds since the newest sample arrived, on the deployment clock; +inf before any.
+  double age_s() const {
+    if (!received_) return std::numeric_limits<double>::infinity();
+    return static_cast<double>(clock_->now_ns() - arrival_ns_) * 1e-9;
+  }
+  /// Stale: no sample yet, or the newest is older than max_age_s (deployment clock). This is
+  /// the runtime's deadline: it holds in sim time too, where DDS deadlines (wall) would not.
+  bool stale(double max_age_s) const { return age_s() > max_age_s; }
+
+  // Runtime side.
+  void set_callback(Callback cb) { callback_ = std::move(cb); }
+  bool has_callback() const { return static_cast<bool>(callback_); }
+
+  void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
+    dds_ = &dds;
+    clock_ = &clock;
+    wake_ = &wake;
+    auto* topic = dds.topic<T>(topic_);
+    using eprosima::fastdds::dds::StatusMask;
+    reader_ = dds.create_reader(topic, qos_, this, StatusMask::data_available() << StatusMask::subscription_matched());
+    open_ = true;
+  }
+  void close() override {
+    if (!open_) return;
+    dds_->delete_reader(reader_);
+    reader_ = nullptr;
+    open_ = false;
+  }
+  std::size_t drain(bool deliver) override {
+    if (!open_) return 0;
+    pending_ = false;
+    std::size_t n = 0;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader_->take_next_sample(&scratch_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::swap(latest_, scratch_);
+      ++received_;
+      ++n;
+      arrival_ns_ = clock_->now_ns();
+      if (deliver && callback_) callback_(latest_);
+    }
+    return n;
+  }
+
+ private:
+  void on_data_available(eprosima::fastdds::dds::DataReader*) override {
+    pending_ = true;
+    if (wake_) wake_->notify();
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+    matched_ = status.current_count;
+    if (wake_) wake_->notify();
+  }
+
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  T latest_{};
+  T scratch_{};
+  std::uint64_t received_ = 0;
+  std::int64_t arrival_ns_ = 0;
+  Callback callback_;
+};
+
+}  // namespace pliant::runtime

@@ -1,0 +1,11 @@
+#pragma once
+// Names of the framework's own topics (pliant::system types). Not remappable: every
+// component and tool of a deployment's domain meets on them.
+
+namespace pliant::runtime::topics {
+inline constexpr const char* kStatus = "pliant/status";          // system::ComponentStatus, latched, keyed
+inline constexpr const char* kLifecycle = "pliant/lifecycle";    // system::LifecycleCommand, reliable
+inline constexpr const char* kClock = "pliant/clock";            // system::Clock, reliable
+inline constexpr const char* kStop = "pliant/stop";              // system::Stop, latched
+inline constexpr const char* kTaskResult = "pliant/task_result"; // system::TaskResult, latched
+}  // namespace pliant::runtime::topics

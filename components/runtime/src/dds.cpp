@@ -1,0 +1,132 @@
+#include "pliant/runtime/dds.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fmt/format.h>
+
+namespace pliant::runtime {
+
+namespace dds = eprosima::fastdds::dds;
+namespace fs = std::filesystem;
+
+bool DdsOptions::IsValid(std::string* why) const {
+  if (domain < 0 || domain > 232) {
+    if (why) *why = fmt::format("domain {} is outside 0..232", domain);
+    return false;
+  }
+  if (!profiles_file.empty() && !fs::exists(profiles_file)) {
+    if (why) *why = fmt::format("QoS profiles file '{}' does not exist", profiles_file);
+    return false;
+  }
+  return true;
+}
+
+std::string default_profiles_file() {
+  if (const char* env = std::getenv("PLIANT_QOS_FILE"); env && *env) return env;
+  const fs::path rel = fs::path("deployments") / "profiles" / "pliant_qos.xml";
+  if (const char* src = std::getenv("PLIANT_SOURCE_DIR"); src && *src) {
+    if (fs::exists(fs::path(src) / rel)) return (fs::path(src) / rel).string();
+  }
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  for (fs::path dir = exe.parent_path(); !ec && !dir.empty() && dir != dir.root_path(); dir = dir.parent_path()) {
+    if (fs::exists(dir / rel)) return (dir / rel).string();
+  }
+  return {};
+}
+
+namespace {
+// Profiles are process-global in Fast DDS: load each file once.
+void load_profiles_once(const std::string& file) {
+  static std::mutex mutex;
+  static std::string loaded;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (file.empty() || loaded == file) return;
+  if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(fmt::format("cannot load QoS profiles from '{}'", file));
+  }
+  loaded = file;
+}
+}  // namespace
+
+DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw DdsError(why);
+  if (options_.profiles_file.empty()) options_.profiles_file = default_profiles_file();
+  load_profiles_once(options_.profiles_file);
+
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos qos;
+  if (!options_.profiles_file.empty()) {
+    factory->get_participant_qos_from_profile("pliant_participant", qos);
+  }
+  qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
+  participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);
+  if (!participant_) throw DdsError(fmt::format("cannot create a DDS participant on domain {}", options_.domain));
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw DdsError("cannot create a DDS publisher/subscriber");
+}
+
+DdsContext::~DdsContext() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+dds::Topic* DdsContext::topic_for(const std::string& name, const std::string& type_name,
+                                  const std::function<dds::TypeSupport()>& make) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = topics_.find(name); it != topics_.end()) {
+    if (it->second->get_type_name() != type_name) {
+      throw DdsError(fmt::format("topic '{}' is already used with type {} in this process, not {}", name,
+                                 it->second->get_type_name(), type_name));
+    }
+    return it->second;
+  }
+  if (!participant_->find_type(type_name).get()) {
+    dds::TypeSupport type = make();
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError(fmt::format("cannot register type {}", type_name));
+    }
+  }
+  dds::Topic* topic = participant_->create_topic(name, type_name, dds::TOPIC_QOS_DEFAULT);
+  if (!topic) throw DdsError(fmt::format("cannot create topic '{}' of type {}", name, type_name));
+  topics_[name] = topic;
+  return topic;
+}
+
+dds::DataWriter* DdsContext::create_writer(dds::Topic* topic, const std::string& profile,
+                                           dds::DataWriterListener* listener, dds::StatusMask mask) {
+  dds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(fmt::format("unknown writer QoS profile '{}' (topic '{}')", profile, topic->get_name()));
+  }
+  dds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener, mask);
+  if (!writer) throw DdsError(fmt::format("cannot create a writer on '{}' with profile '{}'", topic->get_name(), profile));
+  return writer;
+}
+
+dds::DataReader* DdsContext::create_reader(dds::Topic* topic, const std::string& profile,
+                                           dds::DataReaderListener* listener, dds::StatusMask mask) {
+  dds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(fmt::format("unknown reader QoS profile '{}' (topic '{}')", profile, topic->get_name()));
+  }
+  dds::DataReader* reader = subscriber_->create_datareader(topic, qos, listener, mask);
+  if (!reader) throw DdsError(fmt::format("cannot create a reader on '{}' with profile '{}'", topic->get_name(), profile));
+  return reader;
+}
+
+void DdsContext::delete_writer(dds::DataWriter* writer) {
+  if (writer) publisher_->delete_datawriter(writer);
+}
+void DdsContext::delete_reader(dds::DataReader* reader) {
+  if (reader) subscriber_->delete_datareader(reader);
+}
+
+}  // namespace pliant::runtime

@@ -1,0 +1,19 @@
+# Tests. Each folder joins the build once it has a CMakeLists.txt.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/CMakeLists.txt)
+  add_subdirectory(unit)
+endif()
+
+# Test components and their IDL (lead).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/components/CMakeLists.txt)
+  add_subdirectory(components)
+endif()
+
+# Multi-process integration tests.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()
+
+# Benchmarks (not part of the pass/fail suite).
+if(PLIANT_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

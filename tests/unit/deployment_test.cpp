@@ -1,0 +1,816 @@
+// Deployment format: parsing, resolution, diagnostics with file:line, and `pliant check`'s
+// validation against component descriptions and QoS profiles (tools/pliant).
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tools/pliant/check.hpp"
+#include "tools/pliant/deployment.hpp"
+#include "tools/pliant/describe.hpp"
+#include "tools/pliant/qos_profiles.hpp"
+
+namespace fs = std::filesystem;
+using namespace pliant::deployment;
+
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "pliant_deploy_XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+    path_ = tmpl;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  /// Writes `content` to `name` (subdirectories created) and returns the full path.
+  std::string write(const std::string& name, const std::string& content) const {
+    const fs::path p = path_ / name;
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << content;
+    return p.string();
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+/// 1-based line of the first occurrence of `needle` in `text`: tests state which element
+/// an error belongs to instead of hard-coding numbers that drift when fixtures change.
+int line_of(const std::string& text, const std::string& needle) {
+  const size_t pos = text.find(needle);
+  if (pos == std::string::npos) throw std::runtime_error("fixture has no '" + needle + "'");
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n'));
+}
+
+std::string all(const std::vector<Diagnostic>& errors) {
+  std::string out;
+  for (const auto& e : errors) out += "  " + e.str() + "\n";
+  return out;
+}
+
+/// The diagnostic in `file` (path suffix) at `line` whose message contains `text`, if any.
+const Diagnostic* find_error(const std::vector<Diagnostic>& errors, const std::string& file, int line,
+                             const std::string& text) {
+  for (const auto& e : errors) {
+    const std::string& f = e.where.file;
+    const bool file_ok = f.size() >= file.size() && f.compare(f.size() - file.size(), file.size(), file) == 0;
+    if (file_ok && e.where.line == line && e.message.find(text) != std::string::npos) return &e;
+  }
+  return nullptr;
+}
+
+#define EXPECT_ERROR(errors, file, line, text)                                                          \
+  EXPECT_NE(find_error(errors, file, line, text), nullptr)                                              \
+      << "expected " << (file) << ":" << (line) << ": ..." << (text) << "... among:\n" << all(errors)
+
+const char* kTalker = R"({"type":"test_talker","description":"publishes vectors",
+  "ports":[{"name":"out","direction":"output","type":"pliant::common::VectorStamped","topic":"chatter","qos":"reliable","description":""}],
+  "parameters":[{"name":"rate","type":"real","default":10.0,"min":0.1,"max":1000.0,"unit":"Hz","description":""},
+                {"name":"count","type":"integer","default":5,"min":0,"max":100},
+                {"name":"enabled","type":"bool","default":true},
+                {"name":"mode","type":"string","default":"a","choices":["a","b"]},
+                {"name":"target","type":"real_vector","size":3,"default":[0,0,0],"min":-1.0,"max":1.0}],
+  "activities":[{"name":"publish","kind":"periodic","rate_hz":10.0,"rate_parameter":"rate"}]})";
+
+const char* kListener = R"({"type":"test_listener","description":"",
+  "ports":[{"name":"in","direction":"input","type":"pliant::common::VectorStamped","topic":"chatter","qos":"reliable"}],
+  "parameters":[],
+  "activities":[{"name":"echo","kind":"on_sample","port":"in"}]})";
+
+const char* kHeaderListener = R"({"type":"header_listener","description":"",
+  "ports":[{"name":"in","direction":"input","type":"pliant::common::Header","topic":"chatter"}],
+  "parameters":[]})";
+
+const char* kQos = R"~(<?xml version="1.0"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="pliant_participant"/>
+    <data_writer profile_name="reliable"/>
+    <data_reader profile_name="reliable"/>
+    <data_writer profile_name="sensor"/>
+  </profiles>
+</dds>
+)~";
+
+MapDescribeProvider test_types() {
+  return MapDescribeProvider(
+      {{"test_talker", kTalker}, {"test_listener", kListener}, {"header_listener", kHeaderListener}});
+}
+
+// ---------------------------------------------------------------------------------------
+// Parsing and resolution
+
+TEST(Deployment, ResolvesArgsIncludesGroupsEnvAndRespawn) {
+  TempDir dir;
+  dir.write("common.xml", R"~(<deployment name="common">
+  <arg name="x" doc="required by the includer"/>
+  <arg name="rate" default="5"/>
+  <component name="bench" type="test_talker">
+    <param name="target" value="$(arg x)"/>
+    <param name="rate" value="$(arg rate)"/>
+  </component>
+</deployment>
+)~");
+  const std::string top = R"~(<deployment name="demo" domain="$(arg domain)" clock="sim" real_time_factor="20"
+            sim_step="0.002" clock_master="bench" qos_file="$(dirname)/profiles/q.xml">
+  <arg name="domain" default="42" doc="DDS domain"/>
+  <arg name="target" default="3.6 14.9 78.1"/>
+  <arg name="required_thing"/>
+  <include file="$(dirname)/common.xml"> <arg name="x" value="$(arg target)"/> </include>
+  <group ns="left">
+    <group ns="inner">
+      <component name="talker" type="test_talker" host="robot1" after="/bench"
+                 respawn="true" respawn_delay="0.5" max_retries="4">
+        <param name="rate" value="$(arg required_thing)"/>
+        <port name="out" topic="chatter" qos="reliable"/>
+        <env name="FOO" value="bar"/>
+      </component>
+    </group>
+    <component name="listener" type="test_listener" after="inner/talker">
+      <port name="in" topic="/global/chatter" external="true"/>
+    </component>
+  </group>
+</deployment>
+)~";
+  const std::string path = dir.write("demo.xml", top);
+  const ParseResult r = load_deployment(path, {{"required_thing", "7"}});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  const Deployment& d = r.deployment;
+  EXPECT_EQ(d.name, "demo");
+  EXPECT_EQ(d.domain, 42);
+  EXPECT_EQ(d.clock.kind, ClockKind::sim);
+  EXPECT_DOUBLE_EQ(d.clock.real_time_factor, 20.0);
+  EXPECT_DOUBLE_EQ(d.clock.sim_step, 0.002);
+  EXPECT_EQ(d.clock.master, "bench");
+  EXPECT_EQ(d.qos_file, (dir.path() / "profiles" / "q.xml").string());
+  EXPECT_EQ(d.args.at("target"), "3.6 14.9 78.1");
+  EXPECT_EQ(d.args.at("required_thing"), "7");
+  EXPECT_EQ(d.source_file, path);
+
+  ASSERT_EQ(d.components.size(), 3u);
+  const ComponentSpec& bench = d.components[0];
+  EXPECT_EQ(bench.name, "bench");
+  ASSERT_NE(bench.find_param("target"), nullptr);
+  EXPECT_EQ(bench.find_param("target")->value, "3.6 14.9 78.1");
+  EXPECT_EQ(bench.find_param("rate")->value, "5");
+  EXPECT_TRUE(bench.location.file.size() > 0 && bench.location.file.find("common.xml") != std::string::npos);
+  ASSERT_EQ(bench.location.included_from.size(), 1u);
+  EXPECT_EQ(bench.location.included_from[0].line, line_of(top, "<include"));
+  EXPECT_TRUE(bench.host.empty());
+
+  const ComponentSpec* talker = d.find_component("left/inner/talker");
+  ASSERT_NE(talker, nullptr);
+  EXPECT_EQ(talker->type, "test_talker");
+  EXPECT_EQ(talker->ns, "left/inner/");
+  EXPECT_EQ(talker->host, "robot1");
+  EXPECT_EQ(talker->after, std::vector<std::string>{"bench"});
+  EXPECT_TRUE(talker->respawn.enabled);
+  EXPECT_DOUBLE_EQ(talker->respawn.delay_s, 0.5);
+  EXPECT_EQ(talker->respawn.max_retries, 4);
+  EXPECT_EQ(talker->find_param("rate")->value, "7");
+  EXPECT_EQ(talker->find_param("rate")->location.line, line_of(top, "<param name=\"rate\""));
+  ASSERT_EQ(talker->ports.size(), 1u);
+  EXPECT_EQ(talker->ports[0].topic, "left/inner/chatter");
+  EXPECT_EQ(talker->ports[0].qos, "reliable");
+  ASSERT_EQ(talker->env.size(), 1u);
+  EXPECT_EQ(talker->env[0].name, "FOO");
+  EXPECT_EQ(talker->env[0].value, "bar");
+  EXPECT_EQ(talker->location.line, line_of(top, "<component name=\"talker\""));
+  EXPECT_TRUE(talker->location.included_from.empty());
+
+  const ComponentSpec* listener = d.find_component("left/listener");
+  ASSERT_NE(listener, nullptr);
+  EXPECT_EQ(listener->after, std::vector<std::string>{"left/inner/talker"});
+  EXPECT_EQ(listener->ports[0].topic, "global/chatter");
+  EXPECT_TRUE(listener->ports[0].external);
+  EXPECT_FALSE(listener->respawn.enabled);
+  EXPECT_EQ(listener->respawn.max_retries, 3);  // documented default
+  // Unmapped ports: default topic in the instance's group, absolute defaults stay absolute.
+  EXPECT_EQ(listener->topic_for("other", "status"), "left/status");
+  EXPECT_EQ(listener->topic_for("other", "/pliant/status"), "pliant/status");
+  EXPECT_EQ(listener->topic_for("in", "chatter"), "global/chatter");
+}
+
+TEST(Deployment, Substitutions) {
+  TempDir dir;
+  ::setenv("PLIANT_TEST_SET", "from-env", 1);
+  ::unsetenv("PLIANT_TEST_UNSET");
+  const std::string path = dir.write("s.xml", R"~(<deployment name="s">
+  <arg name="a" default="1"/>
+  <arg name="b" default="$(arg a)-$(arg a)"/>
+  <component name="c" type="t">
+    <param name="env" value="$(env PLIANT_TEST_SET)"/>
+    <param name="env_default" value="x$(env PLIANT_TEST_UNSET  two  words )y"/>
+    <param name="env_set_default" value="$(env PLIANT_TEST_SET unused)"/>
+    <param name="dir" value="$(dirname)/data"/>
+    <param name="chain" value="$(arg b)"/>
+    <param name="literal" value="costs $5 (or $ 6)"/>
+  </component>
+</deployment>
+)~");
+  const ParseResult r = load_deployment(path, {});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  const ComponentSpec& c = r.deployment.components.at(0);
+  EXPECT_EQ(c.find_param("env")->value, "from-env");
+  EXPECT_EQ(c.find_param("env_default")->value, "xtwo  wordsy");
+  EXPECT_EQ(c.find_param("env_set_default")->value, "from-env");
+  EXPECT_EQ(c.find_param("dir")->value, (dir.path() / "data").string());
+  EXPECT_EQ(c.find_param("chain")->value, "1-1");
+  EXPECT_EQ(c.find_param("literal")->value, "costs $5 (or $ 6)");
+}
+
+TEST(Deployment, SubstitutionErrors) {
+  TempDir dir;
+  ::unsetenv("PLIANT_TEST_UNSET");
+  const std::string text = R"~(<deployment name="s">
+  <arg name="rate" default="1"/>
+  <component name="a" type="t">
+    <param name="p1" value="$(arg rtae)"/>
+    <param name="p2" value="$(env PLIANT_TEST_UNSET)"/>
+    <param name="p3" value="$(eval 1+1)"/>
+    <param name="p4" value="$(arg rate"/>
+  </component>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("s.xml", text), {});
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "\"p1\""), "unknown arg 'rtae'");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "\"p1\""), "did you mean 'rate'");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "\"p2\""), "environment variable 'PLIANT_TEST_UNSET' is not set");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "\"p3\""), "bad substitution '$(eval 1+1)'");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "\"p4\""), "unterminated substitution");
+  EXPECT_EQ(r.errors.size(), 4u) << all(r.errors);
+}
+
+TEST(Deployment, ArgOverridesFromCommandLine) {
+  const char* argv[] = {"demo.xml", "a:=1", "target:=3.6 14.9 78.1", "q:=\"x y\"", "--verbose", "a:=2", "e:="};
+  const ArgOverrides o = parse_arg_overrides(7, argv);
+  EXPECT_TRUE(o.errors.empty());
+  EXPECT_EQ(o.args.at("a"), "2");
+  EXPECT_EQ(o.args.at("target"), "3.6 14.9 78.1");
+  EXPECT_EQ(o.args.at("q"), "x y");
+  EXPECT_EQ(o.args.at("e"), "");
+  EXPECT_EQ(o.rest, (std::vector<std::string>{"demo.xml", "--verbose"}));
+
+  const ArgOverrides bad = parse_arg_overrides(std::vector<std::string>{":=x", "1a:=b", "a-b:=c"});
+  EXPECT_EQ(bad.errors.size(), 3u);
+  EXPECT_TRUE(bad.args.empty());
+
+  TempDir dir;
+  const std::string text = R"~(<deployment name="o" domain="$(arg domain)">
+  <arg name="domain" default="1"/>
+  <arg name="needed"/>
+</deployment>
+)~";
+  const std::string path = dir.write("o.xml", text);
+  const ParseResult ok = load_deployment(path, {{"domain", "7"}, {"needed", "x"}});
+  ASSERT_TRUE(ok.ok()) << all(ok.errors);
+  EXPECT_EQ(ok.deployment.domain, 7);
+
+  const ParseResult missing = load_deployment(path, {});
+  EXPECT_ERROR(missing.errors, "o.xml", line_of(text, "\"needed\""), "no default and was not given");
+  EXPECT_ERROR(missing.errors, "o.xml", line_of(text, "\"needed\""), "needed:=VALUE");
+
+  const ParseResult unknown = load_deployment(path, {{"needed", "x"}, {"domian", "3"}});
+  EXPECT_ERROR(unknown.errors, "o.xml", 1, "arg domian:=3 given on the command line is not declared");
+  EXPECT_ERROR(unknown.errors, "o.xml", 1, "did you mean 'domain'");
+  EXPECT_EQ(unknown.errors.size(), 1u) << all(unknown.errors);
+}
+
+TEST(Deployment, GroupNamesTopicsAndAfter) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="g">
+  <component name="bench" type="t"/>
+  <group ns="a">
+    <component name="x" type="t" after="/bench"/>
+    <group ns="b/c">
+      <component name="y" type="t" after="/a/x z">
+        <port name="out" topic="data"/>
+        <port name="abs" topic="/truth/data"/>
+        <port name="qos_only" qos="sensor"/>
+      </component>
+      <component name="z" type="t"/>
+    </group>
+  </group>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("g.xml", text), {});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  const ComponentSpec* y = r.deployment.find_component("a/b/c/y");
+  ASSERT_NE(y, nullptr);
+  EXPECT_EQ(y->after, (std::vector<std::string>{"a/x", "a/b/c/z"}));
+  EXPECT_EQ(y->find_port("out")->topic, "a/b/c/data");
+  EXPECT_EQ(y->find_port("abs")->topic, "truth/data");
+  EXPECT_EQ(y->find_port("qos_only")->topic, "");
+  EXPECT_EQ(y->topic_for("qos_only", "raw"), "a/b/c/raw");
+  EXPECT_EQ(r.deployment.find_component("a/x")->after, std::vector<std::string>{"bench"});
+  EXPECT_EQ(resolve_name("n/", "/abs"), "abs");
+  EXPECT_EQ(resolve_name("n/", "rel"), "n/rel");
+}
+
+TEST(Deployment, StructuralErrorsNameFileLineAndElement) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="e" domain="x" clock="sim" real_time_factor="0" sim_step="-1">
+  <component name="a" type="t" rspawn="true">
+    <parm name="p" value="1"/>
+  </component>
+  <component name="b"/>
+  <component name="c" type="t" respawn_delay="-0.5" max_retries="-1" respawn="maybe"/>
+  <component name="a" type="t"/>
+  <component name="d" type="t" after="nobody a"/>
+  <component name="f" type="t">
+    <param name="p" value="1"/>
+    <param name="p" value="2"/>
+    <port name="out" topic="bad topic"/>
+  </component>
+  <widget/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("e.xml", text), {});
+  EXPECT_ERROR(r.errors, "e.xml", 1, "domain=\"x\": not an integer");
+  EXPECT_ERROR(r.errors, "e.xml", 1, "real_time_factor=\"0\": must be > 0");
+  EXPECT_ERROR(r.errors, "e.xml", 1, "sim_step=\"-1\": must be > 0");
+  EXPECT_ERROR(r.errors, "e.xml", 1, "clock=\"sim\" needs clock_master");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "rspawn"), "<component name=\"a\">: unknown attribute 'rspawn' (did you mean 'respawn'?)");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "<parm"), "unknown element <parm> in <component name=\"a\"> (did you mean 'param'?)");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "<component name=\"b\""), "<component name=\"b\">: missing required attribute 'type'");
+  const int c_line = line_of(text, "<component name=\"c\"");
+  EXPECT_ERROR(r.errors, "e.xml", c_line, "respawn_delay=\"-0.5\": must be >= 0");
+  EXPECT_ERROR(r.errors, "e.xml", c_line, "max_retries=\"-1\": must be >= 0");
+  EXPECT_ERROR(r.errors, "e.xml", c_line, "respawn=\"maybe\": not a boolean");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "<component name=\"a\" type=\"t\"/>"),
+               "duplicate instance name 'a' (first defined at ");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "after=\"nobody a\""), "after: unknown instance 'nobody'");
+  const int second_p = line_of(text, "<param name=\"p\" value=\"2\"");
+  EXPECT_ERROR(r.errors, "e.xml", second_p, "param 'p' given twice in <component name=\"f\">");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "bad topic"), "topic=\"bad topic\": not a topic name");
+  EXPECT_ERROR(r.errors, "e.xml", line_of(text, "<widget"), "unknown element <widget> in <deployment name=\"e\">");
+  // Every problem is reported in one run, nothing twice.
+  EXPECT_EQ(r.errors.size(), 15u) << all(r.errors);
+  // The textual form is "file:line: message".
+  const Diagnostic* d = find_error(r.errors, "e.xml", second_p, "given twice");
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->str().rfind(d->where.file + ":" + std::to_string(second_p) + ": <param name=\"p\">", 0), 0u) << d->str();
+}
+
+TEST(Deployment, ClockMasterMustExistAndAfterHint) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="m" clock="sim" clock_master="bnch">
+  <component name="bench" type="t"/>
+  <group ns="g">
+    <component name="x" type="t" after="bench"/>
+  </group>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("m.xml", text), {});
+  EXPECT_ERROR(r.errors, "m.xml", 1, "clock_master=\"bnch\": unknown instance (did you mean 'bench'?)");
+  EXPECT_ERROR(r.errors, "m.xml", line_of(text, "<component name=\"x\""),
+               "unknown instance 'g/bench' (written 'bench' in group 'g/')");
+  EXPECT_ERROR(r.errors, "m.xml", line_of(text, "<component name=\"x\""), "write '/bench'");
+  EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
+}
+
+TEST(Deployment, CycleInAfter) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="c">
+  <component name="a" type="t" after="c"/>
+  <component name="b" type="t" after="a"/>
+  <component name="c" type="t" after="b"/>
+  <component name="self" type="t" after="self"/>
+  <component name="ok" type="t" after="a"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("c.xml", text), {});
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "<component name=\"b\""), "start-order cycle a -> c -> b -> a");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "\"self\""), "start-order cycle self -> self");
+  EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
+}
+
+TEST(Deployment, IncludeErrorsSayWhereTheFileWasIncluded) {
+  TempDir dir;
+  const std::string inner = R"~(<deployment name="inner" domain="3">
+  <arg name="x"/>
+  <arg name="y" default="1"/>
+  <component name="c" type="t" respawn_delay="oops"/>
+</deployment>
+)~";
+  const std::string top = R"~(<deployment name="top">
+  <include file="inner.xml"/>
+  <include file="inner.xml">
+    <arg name="x" value="1"/>
+    <arg name="z" value="2"/>
+  </include>
+  <include file="missing.xml"/>
+  <include file="self.xml"/>
+</deployment>
+)~";
+  dir.write("inner.xml", inner);
+  dir.write("self.xml", "<deployment name=\"self\">\n  <include file=\"self.xml\"/>\n</deployment>\n");
+  const ParseResult r = load_deployment(dir.write("top.xml", top), {});
+  // The missing arg is reported at the include, where the fix goes.
+  const int first_include = line_of(top, "<include file=\"inner.xml\"/>");
+  EXPECT_ERROR(r.errors, "top.xml", first_include, "does not set arg 'x'");
+  EXPECT_ERROR(r.errors, "top.xml", line_of(top, "name=\"z\""), "declares no arg 'z'");
+  EXPECT_ERROR(r.errors, "top.xml", line_of(top, "missing.xml"), "cannot read file");
+  EXPECT_ERROR(r.errors, "self.xml", 2, "self.xml -> ");
+  // Errors inside the included file carry the include chain.
+  const Diagnostic* bad = find_error(r.errors, "inner.xml", line_of(inner, "oops"), "respawn_delay=\"oops\": not a number");
+  ASSERT_NE(bad, nullptr) << all(r.errors);
+  ASSERT_FALSE(bad->where.included_from.empty());
+  EXPECT_NE(bad->str().find("(included from "), std::string::npos) << bad->str();
+  EXPECT_ERROR(r.errors, "inner.xml", 1, "attribute 'domain' is only allowed in the top-level deployment file");
+  // Both includes define instance "c": the second is a duplicate.
+  EXPECT_ERROR(r.errors, "inner.xml", line_of(inner, "<component"), "duplicate instance name 'c'");
+}
+
+TEST(Deployment, MalformedXmlAndWrongRoot) {
+  TempDir dir;
+  const ParseResult bad = load_deployment(dir.write("bad.xml", "<deployment name=\"b\">\n  <component name=\"a\" type=\"t\">\n</deployment>\n"), {});
+  ASSERT_EQ(bad.errors.size(), 1u) << all(bad.errors);
+  EXPECT_GE(bad.errors[0].where.line, 2);
+  EXPECT_NE(bad.errors[0].message.find("malformed XML"), std::string::npos);
+
+  const ParseResult root = load_deployment(dir.write("root.xml", "<launch/>\n"), {});
+  EXPECT_ERROR(root.errors, "root.xml", 1, "root element must be <deployment>, not <launch>");
+
+  const ParseResult none = load_deployment((dir.path() / "nope.xml").string(), {});
+  EXPECT_ERROR(none.errors, "nope.xml", 0, "cannot read file");
+}
+
+// ---------------------------------------------------------------------------------------
+// pliant check
+
+CheckReport check_text(const TempDir& dir, const std::string& text, DescribeProvider& provider,
+                       const std::string& default_qos = {}) {
+  CheckOptions options;
+  options.default_qos_file = default_qos;
+  return check_deployment(load_deployment(dir.write("d.xml", text), {}), provider, options);
+}
+
+TEST(Check, ValidDeploymentUsesDefaultTopics) {
+  TempDir dir;
+  const std::string qos = dir.write("q.xml", kQos);
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="ok">
+  <component name="talker" type="test_talker">
+    <param name="rate" value="20"/>
+    <param name="target" value="0.1, -0.2 0.3"/>
+    <param name="mode" value="b"/>
+  </component>
+  <component name="listener" type="test_listener"/>
+  <group ns="left">
+    <component name="talker" type="test_talker"/>
+    <component name="listener" type="test_listener"/>
+  </group>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider, qos);
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  ASSERT_EQ(r.topics.size(), 2u);
+  EXPECT_EQ(r.topics[0].name, "chatter");
+  EXPECT_EQ(r.topics[1].name, "left/chatter");
+  ASSERT_EQ(r.topics[1].endpoints.size(), 2u);
+  EXPECT_EQ(r.topics[1].endpoints[0].instance, "left/talker");
+  EXPECT_TRUE(r.topics[1].endpoints[0].writer);
+  EXPECT_EQ(r.topics[1].endpoints[0].qos, "reliable");
+}
+
+TEST(Check, TopicTypeDisagreementNamesBothEndpoints) {
+  TempDir dir;
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="t">
+  <component name="talker" type="test_talker"/>
+  <component name="h" type="header_listener"/>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider, dir.write("q.xml", kQos));
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"h\""),
+               "topic 'chatter': h.in reads pliant::common::Header but talker.out writes "
+               "pliant::common::VectorStamped (");
+  EXPECT_EQ(r.errors.size(), 1u) << all(r.errors);
+}
+
+TEST(Check, InputWithoutWriterUnlessExternal) {
+  TempDir dir;
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="w">
+  <component name="talker" type="test_talker"/>
+  <component name="lonely" type="test_listener">
+    <port name="in" topic="chater"/>
+  </component>
+  <component name="remote" type="test_listener">
+    <port name="in" topic="from_other_host" external="true"/>
+  </component>
+  <component name="wrong" type="test_talker">
+    <port name="out" topic="x" external="true"/>
+  </component>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider, dir.write("q.xml", kQos));
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "topic=\"chater\""),
+               "topic 'chater': lonely.in reads pliant::common::VectorStamped but no component of this deployment writes it (did you mean 'chatter'?)");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "topic=\"x\""), "external=\"true\" only applies to input ports");
+  EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
+}
+
+TEST(Check, ParametersAndPortsAgainstDescription) {
+  TempDir dir;
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="p">
+  <component name="talker" type="test_talker">
+    <param name="rat" value="1"/>
+    <param name="rate" value="5000"/>
+    <param name="count" value="2.5"/>
+    <param name="enabled" value="perhaps"/>
+    <param name="mode" value="c"/>
+    <param name="target" value="0 0"/>
+    <port name="outt" topic="x"/>
+  </component>
+  <component name="ghost" type="test_talkr"/>
+  <component name="listener" type="test_listener"/>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider, dir.write("q.xml", kQos));
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"rat\""), "test_talker has no parameter 'rat' (did you mean 'rate'?)");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"5000\""), "<param name=\"rate\"> of talker (test_talker, real): parameter 'rate' = '5000'");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"2.5\""), "not an integer");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"perhaps\""), "not a bool");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "value=\"c\""), "not one of a, b");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"0 0\""), "expected 3 numbers, got 2");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"outt\""), "test_talker has no port 'outt' (did you mean 'out'?)");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "\"ghost\""),
+               "<component name=\"ghost\" type=\"test_talkr\">: unknown component type 'test_talkr' (did you mean 'test_talker'?)");
+  // With an undescribable type the graph is incomplete: no missing-writer guesses.
+  EXPECT_EQ(r.errors.size(), 8u) << all(r.errors);
+}
+
+TEST(Check, QosProfilesByEndpointKind) {
+  TempDir dir;
+  const std::string qos = dir.write("profiles/q.xml", kQos);
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="q" qos_file="$(dirname)/profiles/q.xml">
+  <component name="talker" type="test_talker">
+    <port name="out" qos="sensor"/>
+  </component>
+  <component name="l1" type="test_listener">
+    <port name="in" qos="sensor"/>
+  </component>
+  <component name="l2" type="test_listener">
+    <port name="in" qos="relable"/>
+  </component>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider);
+  // "sensor" exists as a data_writer profile only.
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "<port name=\"in\" qos=\"sensor\""),
+               "<port name=\"in\" qos=\"sensor\"> of l1: no data_reader profile 'sensor' in ");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "relable"), "no data_reader profile 'relable'");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "relable"), "(did you mean 'reliable'?)");
+  EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
+
+  // The description's default QoS is checked too, against the profiles file in use.
+  const std::string no_reliable = dir.write("q2.xml", "<profiles><data_writer profile_name=\"sensor\"/></profiles>");
+  const std::string text2 = "<deployment name=\"q2\">\n  <component name=\"talker\" type=\"test_talker\"/>\n</deployment>\n";
+  const CheckReport r2 = check_text(dir, text2, provider, no_reliable);
+  EXPECT_ERROR(r2.errors, "d.xml", 2, "port 'out' (default QoS of test_talker): no data_writer profile 'reliable'");
+
+  const CheckReport r3 = check_text(dir, "<deployment name=\"q3\" qos_file=\"nowhere.xml\"/>\n", provider);
+  EXPECT_ERROR(r3.errors, "d.xml", 1, "cannot read QoS profiles file");
+}
+
+TEST(Check, QosProfilesParser) {
+  TempDir dir;
+  std::string error;
+  const auto p = load_qos_profiles(dir.write("q.xml", kQos), &error);
+  ASSERT_TRUE(p) << error;
+  EXPECT_EQ(p->writers, (std::set<std::string>{"reliable", "sensor"}));
+  EXPECT_EQ(p->readers, (std::set<std::string>{"reliable"}));
+  EXPECT_FALSE(load_qos_profiles(dir.write("bad.xml", "<dds><profiles>"), &error));
+  EXPECT_NE(error.find("malformed XML"), std::string::npos) << error;
+  // The shipped profiles define every intent for both endpoint kinds.
+  const char* src = std::getenv("PLIANT_SOURCE_DIR");
+  const fs::path shipped = fs::path(src ? src : ".") / "deployments/profiles/pliant_qos.xml";
+  if (fs::exists(shipped)) {
+    const auto s = load_qos_profiles(shipped.string(), &error);
+    ASSERT_TRUE(s) << error;
+    for (const char* name : {"reliable", "sensor", "latched", "large"}) {
+      EXPECT_TRUE(s->writers.count(name) && s->readers.count(name)) << name;
+    }
+  }
+}
+
+/// Counts describe() calls to pin the per-run cache.
+class CountingProvider : public DescribeProvider {
+ public:
+  explicit CountingProvider(DescribeProvider& inner) : inner_(inner) {}
+  DescribeResult describe(const std::string& type) override {
+    ++calls[type];
+    return inner_.describe(type);
+  }
+  std::vector<std::string> known_types() const override { return inner_.known_types(); }
+  std::map<std::string, int> calls;
+
+ private:
+  DescribeProvider& inner_;
+};
+
+TEST(Check, DescribesEachTypeOnce) {
+  TempDir dir;
+  auto map = test_types();
+  CountingProvider provider(map);
+  const std::string text = R"~(<deployment name="n">
+  <component name="t1" type="test_talker"/>
+  <component name="t2" type="test_talker"><port name="out" topic="two"/></component>
+  <component name="l1" type="test_listener"/>
+  <component name="l2" type="test_listener"><port name="in" topic="two"/></component>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider, dir.write("q.xml", kQos));
+  EXPECT_TRUE(r.ok()) << all(r.errors);
+  EXPECT_EQ(provider.calls, (std::map<std::string, int>{{"test_talker", 1}, {"test_listener", 1}}));
+}
+
+TEST(Check, ExecutableDescribeProvider) {
+  TempDir dir;
+  const fs::path bin = dir.path() / "bin";
+  fs::create_directories(bin);
+  auto script = [&](const std::string& name, const std::string& body) {
+    const fs::path p = bin / name;
+    std::ofstream(p) << "#!/bin/sh\n" << body << "\n";
+    ::chmod(p.c_str(), 0755);
+  };
+  script("test_listener", std::string("[ \"$1\" = --describe ] || exit 3\ncat <<'EOF'\n") + kListener + "\nEOF");
+  script("broken", "echo 'cannot construct: bad default' >&2\nexit 2");
+  script("garbage", "echo 'not json'");
+  std::ofstream(bin / "not_executable") << "{}";
+
+  ExecutableDescribeProvider provider({(dir.path() / "empty").string(), bin.string()});
+  const DescribeResult ok = provider.describe("test_listener");
+  ASSERT_TRUE(ok.description) << ok.error;
+  EXPECT_EQ(ok.description->type, "test_listener");
+  ASSERT_EQ(ok.description->ports.size(), 1u);
+  EXPECT_TRUE(ok.description->ports[0].input);
+  EXPECT_EQ(ok.description->ports[0].topic, "chatter");
+
+  const DescribeResult broken = provider.describe("broken");
+  EXPECT_FALSE(broken.description);
+  EXPECT_FALSE(broken.unknown_type);
+  EXPECT_NE(broken.error.find("exited with 2: cannot construct: bad default"), std::string::npos) << broken.error;
+
+  const DescribeResult garbage = provider.describe("garbage");
+  EXPECT_NE(garbage.error.find("printed an invalid description: not JSON"), std::string::npos) << garbage.error;
+
+  const DescribeResult missing = provider.describe("not_executable");
+  EXPECT_TRUE(missing.unknown_type);
+  EXPECT_NE(missing.error.find("no executable 'not_executable'"), std::string::npos) << missing.error;
+
+  const auto types = provider.known_types();
+  EXPECT_NE(std::find(types.begin(), types.end(), "test_listener"), types.end());
+  EXPECT_EQ(std::find(types.begin(), types.end(), "not_executable"), types.end());
+
+  ExecutableDescribeProvider slow_provider({bin.string()}, 0.3);
+  script("slow", "exec sleep 5");
+  const DescribeResult slow = slow_provider.describe("slow");
+  EXPECT_NE(slow.error.find("did not finish"), std::string::npos) << slow.error;
+}
+
+TEST(Check, DescriptionContract) {
+  std::string error;
+  EXPECT_TRUE(parse_description(kTalker, &error)) << error;
+  EXPECT_FALSE(parse_description(R"({"type":"x","ports":[{"name":"p","direction":"sideways","type":"T"}]})", &error));
+  EXPECT_NE(error.find("direction 'sideways'"), std::string::npos) << error;
+  EXPECT_FALSE(parse_description(R"({"type":"x","parameters":[{"name":"p","type":"complex","default":1}]})", &error));
+  EXPECT_NE(error.find("parameters[0]"), std::string::npos) << error;
+}
+
+// ---------------------------------------------------------------------------------------
+// The `pliant check` command line, end to end with a fake component executable.
+
+struct CommandResult {
+  int status = -1;
+  std::string output;  ///< stdout and stderr
+};
+
+CommandResult run(const std::string& command) {
+  CommandResult r;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = ::pclose(p);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(CheckCommand, ExitStatusAndDiagnostics) {
+  const char* build = std::getenv("PLIANT_BUILD_DIR");
+  const fs::path pliant = fs::path(build ? build : "build") / "bin" / "pliant";
+  if (!fs::exists(pliant)) GTEST_SKIP() << pliant << " not built";
+  TempDir dir;
+  const fs::path bin = dir.path() / "components";
+  fs::create_directories(bin);
+  for (const auto& [type, json] : std::map<std::string, std::string>{{"test_talker", kTalker}, {"test_listener", kListener}}) {
+    const fs::path p = bin / type;
+    std::ofstream(p) << "#!/bin/sh\ncat <<'EOF'\n" << json << "\nEOF\n";
+    ::chmod(p.c_str(), 0755);
+  }
+  dir.write("q.xml", kQos);
+  const std::string good = dir.write("good.xml", R"~(<deployment name="good" qos_file="q.xml">
+  <arg name="rate" default="10"/>
+  <component name="talker" type="test_talker"><param name="rate" value="$(arg rate)"/></component>
+  <component name="listener" type="test_listener"/>
+</deployment>
+)~");
+  const std::string env = "PLIANT_COMPONENT_PATH='" + bin.string() + "' ";
+  const std::string cmd = env + "'" + pliant.string() + "' check ";
+
+  const CommandResult ok = run(cmd + "'" + good + "' rate:=20");
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  EXPECT_NE(ok.output.find("OK: deployment 'good'"), std::string::npos) << ok.output;
+
+  const CommandResult range = run(cmd + "'" + good + "' rate:=5000 nope:=1");
+  EXPECT_EQ(range.status, 1) << range.output;
+  EXPECT_NE(range.output.find("good.xml:3: <param name=\"rate\"> of talker"), std::string::npos) << range.output;
+  EXPECT_NE(range.output.find("good.xml:1: arg nope:=1 given on the command line"), std::string::npos) << range.output;
+  EXPECT_NE(range.output.find("2 errors"), std::string::npos) << range.output;
+
+  EXPECT_EQ(run(cmd).status, 2);
+  EXPECT_EQ(run(cmd + "--bogus '" + good + "'").status, 2);
+  EXPECT_EQ(run("'" + pliant.string() + "' frobnicate").status, 2);
+}
+
+// ---------------------------------------------------------------------------------------
+// deployment.xsd accepts what the parser accepts and rejects structural errors alike.
+
+int xmllint(const std::string& file) {
+  const char* src = std::getenv("PLIANT_SOURCE_DIR");
+  const std::string xsd = (fs::path(src ? src : ".") / "deployments/deployment.xsd").string();
+  const std::string cmd = "xmllint --noout --schema '" + xsd + "' '" + file + "' >/dev/null 2>&1";
+  return std::system(cmd.c_str());
+}
+
+TEST(Schema, AgreesWithParser) {
+  if (std::system("command -v xmllint >/dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint not installed";
+  TempDir dir;
+  const std::string valid = dir.write("valid.xml", R"~(<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+    xsi:noNamespaceSchemaLocation="deployment.xsd"
+    name="v" domain="$(arg domain)" clock="sim" real_time_factor="20" sim_step=".005" clock_master="bench"
+    qos_file="$(dirname)/q.xml">
+  <arg name="domain" default="42" doc="DDS domain"/>
+  <arg name="rate" default="5"/>
+  <component name="bench" type="t" respawn="yes" respawn_delay="0" max_retries="0">
+    <param name="rate" value="$(arg rate)"/>
+    <port name="out" topic="/abs/x" qos="reliable"/>
+    <port name="in" topic="" external="true"/>
+    <env name="FOO" value="bar"/>
+  </component>
+  <group ns="a/b">
+    <component name="c" type="t" host="robot-1.local" after="/bench d"/>
+    <component name="d" type="t"/>
+  </group>
+</deployment>
+)~");
+  const ParseResult parsed = load_deployment(valid, {});
+  ASSERT_TRUE(parsed.ok()) << all(parsed.errors);
+  EXPECT_EQ(xmllint(valid), 0);
+
+  const std::vector<std::pair<std::string, std::string>> invalid = {
+      {"unknown_attribute", R"(<deployment name="x"><component name="a" type="t" rspawn="1"/></deployment>)"},
+      {"unknown_element", R"(<deployment name="x"><component name="a" type="t"><parm name="p" value="1"/></component></deployment>)"},
+      {"missing_type", R"(<deployment name="x"><component name="a"/></deployment>)"},
+      {"bad_clock", R"(<deployment name="x" clock="steady"/>)"},
+      {"bad_domain", R"(<deployment name="x" domain="233"/>)"},
+      {"bad_rtf", R"(<deployment name="x" real_time_factor="0"/>)"},
+      {"negative_delay", R"(<deployment name="x"><component name="a" type="t" respawn_delay="-1"/></deployment>)"},
+      {"negative_retries", R"(<deployment name="x"><component name="a" type="t" max_retries="-1"/></deployment>)"},
+      {"arg_in_group", R"(<deployment name="x"><group ns="g"><arg name="a" default="1"/></group></deployment>)"},
+      {"bad_topic", R"(<deployment name="x"><component name="a" type="t"><port name="p" topic="a b"/></component></deployment>)"},
+      {"group_absolute", R"(<deployment name="x"><group ns="/g"/></deployment>)"},
+      {"no_name", R"(<deployment/>)"},
+      {"text", R"(<deployment name="x">hello</deployment>)"},
+      {"inf", R"(<deployment name="x" sim_step="INF"/>)"},
+  };
+  for (const auto& [name, text] : invalid) {
+    const std::string file = dir.write(name + ".xml", text + std::string("\n"));
+    EXPECT_NE(xmllint(file), 0) << name << ": the schema accepts what the parser rejects";
+    EXPECT_FALSE(load_deployment(file, {}).ok()) << name << ": the parser accepts what the schema rejects";
+  }
+}
+
+}  // namespace

@@ -1,0 +1,2 @@
+# The `pliant` command and its libraries.
+add_subdirectory(pliant)

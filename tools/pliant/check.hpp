@@ -1,0 +1,48 @@
+#pragma once
+// `pliant check` without the command line: validates a parsed deployment against the
+// components' own descriptions (--describe) and the QoS profiles, starting nothing.
+
+#include <string>
+#include <vector>
+
+#include "tools/pliant/deployment.hpp"
+#include "tools/pliant/describe.hpp"
+
+namespace pliant::deployment {
+
+struct CheckOptions {
+  /// Profiles file used when the deployment has no qos_file (the runtime's default); empty:
+  /// none, which is then an error only if some port names a QoS profile.
+  std::string default_qos_file;
+};
+
+/// One port of one instance, wired to a topic.
+struct Endpoint {
+  std::string instance;
+  std::string port;
+  std::string type;  ///< IDL type of the port
+  bool writer = false;
+  bool external = false;  ///< input marked external="true"
+  std::string qos;        ///< effective profile name; empty: the file's default profile
+  SourceLocation location;  ///< the <port> mapping, else the <component>
+  std::string element;      ///< how diagnostics name it: `<port name="in"> of left/listener`
+};
+
+struct TopicInfo {
+  std::string name;
+  std::vector<Endpoint> endpoints;  ///< deployment order
+};
+
+struct CheckReport {
+  std::vector<Diagnostic> errors;  ///< parse errors first, then check errors
+  std::vector<TopicInfo> topics;   ///< sorted by name; complete only when ok()
+  bool ok() const { return errors.empty(); }
+};
+
+/// Runs every check on `parsed` (including its parse errors in the report). Each type is
+/// described once per call. The topic-graph checks (missing writers) only run when the
+/// deployment parsed cleanly and every type could be described: with a hole in the graph
+/// they would only report consequences of errors already listed.
+CheckReport check_deployment(const ParseResult& parsed, DescribeProvider& provider, const CheckOptions& options);
+
+}  // namespace pliant::deployment

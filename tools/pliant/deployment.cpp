@@ -1,0 +1,840 @@
+#include "tools/pliant/deployment.hpp"
+
+#include <tinyxml2.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "tools/pliant/text_util.hpp"
+
+namespace pliant::deployment {
+
+namespace fs = std::filesystem;
+using tinyxml2::XMLElement;
+
+std::string SourceLocation::str() const {
+  return line > 0 ? file + ":" + std::to_string(line) : file;
+}
+
+std::string Diagnostic::str() const {
+  std::string out = where.str() + ": " + message;
+  for (size_t i = 0; i < where.included_from.size(); ++i) {
+    const auto& site = where.included_from[i];
+    out += (i == 0 ? " (included from " : ", from ") + site.file + ":" + std::to_string(site.line);
+  }
+  if (!where.included_from.empty()) out += ")";
+  return out;
+}
+
+const Param* ComponentSpec::find_param(const std::string& n) const {
+  for (const auto& p : params)
+    if (p.name == n) return &p;
+  return nullptr;
+}
+
+const PortMapping* ComponentSpec::find_port(const std::string& n) const {
+  for (const auto& p : ports)
+    if (p.name == n) return &p;
+  return nullptr;
+}
+
+std::string ComponentSpec::topic_for(const std::string& port, const std::string& default_topic) const {
+  if (const PortMapping* m = find_port(port); m && !m->topic.empty()) return m->topic;
+  if (default_topic.empty()) return {};
+  return resolve_name(ns, default_topic);
+}
+
+const ComponentSpec* Deployment::find_component(const std::string& n) const {
+  for (const auto& c : components)
+    if (c.name == n) return &c;
+  return nullptr;
+}
+
+std::string resolve_name(const std::string& ns, const std::string& name) {
+  if (!name.empty() && name[0] == '/') return name.substr(1);
+  return ns + name;
+}
+
+ArgOverrides parse_arg_overrides(const std::vector<std::string>& argv) {
+  ArgOverrides out;
+  for (const auto& a : argv) {
+    const size_t pos = a.find(":=");
+    if (pos == std::string::npos) {
+      out.rest.push_back(a);
+      continue;
+    }
+    const std::string name = a.substr(0, pos);
+    std::string value = a.substr(pos + 2);
+    if (!is_identifier(name)) {
+      out.errors.push_back("bad argument '" + a + "': expected name:=value with name made of letters, digits and '_'");
+      continue;
+    }
+    if (value.size() >= 2 && (value.front() == '"' || value.front() == '\'') && value.back() == value.front()) {
+      value = value.substr(1, value.size() - 2);
+    }
+    out.args[name] = value;
+  }
+  return out;
+}
+
+ArgOverrides parse_arg_overrides(int argc, const char* const* argv) {
+  return parse_arg_overrides(std::vector<std::string>(argv, argv + argc));
+}
+
+namespace {
+
+/// One file being parsed: its args and where it was included from.
+struct Scope {
+  std::string file;  ///< as displayed in diagnostics
+  std::string dir;   ///< absolute directory, the value of $(dirname)
+  std::vector<FileLine> included_from;
+  std::vector<std::string> file_stack;  ///< canonical paths, outermost first (include cycles)
+  std::map<std::string, std::string> args;
+  std::vector<std::string> arg_names;  ///< declaration order, for messages
+  std::set<std::string> broken_args;   ///< their default failed: uses report nothing more
+};
+
+/// An argument handed to a file: from the command line (line 0) or an <include> child.
+struct GivenArg {
+  std::string value;
+  int line = 0;
+};
+
+/// Result of reading one attribute. `failed` means an error has been reported already.
+struct Attr {
+  enum State { absent, failed, ok } state = absent;
+  std::string value;
+  bool present() const { return state != absent; }
+  explicit operator bool() const { return state == ok; }
+};
+
+std::string display_path(const fs::path& p) {
+  std::error_code ec;
+  const fs::path cwd = fs::current_path(ec);
+  if (!ec && p.is_absolute()) {
+    const fs::path rel = p.lexically_proximate(cwd);
+    if (!rel.empty() && *rel.begin() != "..") return rel.string();
+  }
+  return p.lexically_normal().string();
+}
+
+std::string absolute_dir_of(const fs::path& file) {
+  std::error_code ec;
+  fs::path abs = fs::absolute(file, ec);
+  if (ec) abs = file;
+  return abs.lexically_normal().parent_path().string();
+}
+
+std::string trim(std::string_view s) {
+  const size_t b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string_view::npos) return {};
+  const size_t e = s.find_last_not_of(" \t\r\n");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+/// xmlns, xmlns:* and xsi:* (e.g. xsi:noNamespaceSchemaLocation="deployment.xsd" for editors)
+/// belong to XML itself, not to the format.
+bool is_schema_attribute(const std::string& name) {
+  return name == "xmlns" || name.rfind("xmlns:", 0) == 0 || name.rfind("xsi:", 0) == 0;
+}
+
+/// `<component name="talker">`: how diagnostics name an element, with the attribute
+/// that identifies it as written in the file.
+std::string describe(const XMLElement* e) {
+  std::string out = "<" + std::string(e->Name());
+  for (const char* key : {"name", "ns", "file"}) {
+    if (const char* v = e->Attribute(key)) {
+      out += " " + std::string(key) + "=\"" + v + "\"";
+      break;
+    }
+  }
+  return out + ">";
+}
+
+class Parser {
+ public:
+  ParseResult run(const std::string& path, const std::map<std::string, std::string>& overrides);
+
+ private:
+  void error(const Scope& s, int line, std::string message) {
+    result_.errors.push_back({location(s, line), std::move(message)});
+  }
+  static SourceLocation location(const Scope& s, int line) { return {s.file, line, s.included_from}; }
+
+  /// `include` is the <include> element when `path` is an included file (errors reading it
+  /// belong to the include), else null.
+  bool load(const Scope& s, const fs::path& path, tinyxml2::XMLDocument& doc, const Scope* includer,
+            const XMLElement* include);
+  void check_attributes(const Scope& s, const XMLElement* e, const std::vector<std::string>& allowed);
+  void check_no_text(const Scope& s, const XMLElement* e);
+  std::optional<std::string> substitute(const Scope& s, const XMLElement* e, const char* attr, const std::string& raw);
+  Attr get(const Scope& s, const XMLElement* e, const char* attr, bool required = false);
+  // Numbers may carry surrounding whitespace, as XML Schema's numeric types allow.
+  std::optional<double> get_real(const Scope& s, const XMLElement* e, const char* attr, double min, bool min_inclusive);
+  std::optional<long long> get_integer(const Scope& s, const XMLElement* e, const char* attr, long long min, long long max);
+  std::optional<bool> get_bool(const Scope& s, const XMLElement* e, const char* attr);
+
+  void declare_args(Scope& s, const XMLElement* root, const std::map<std::string, GivenArg>& given,
+                    const Scope* includer, const XMLElement* include);
+  void top_level_attributes(Scope& s, const XMLElement* root);
+  void children(Scope& s, const XMLElement* parent, const std::string& ns, bool is_root);
+  void include(Scope& s, const XMLElement* e, const std::string& ns);
+  void group(Scope& s, const XMLElement* e, const std::string& ns);
+  void component(Scope& s, const XMLElement* e, const std::string& ns);
+  void resolve_references();
+
+  ParseResult result_;
+  std::map<std::string, SourceLocation> instances_;
+  /// `after` as written, parallel to result_.deployment.components, for messages.
+  std::vector<std::vector<std::string>> after_written_;
+  std::optional<std::pair<std::string, int>> clock_master_;  ///< resolved name, line
+};
+
+bool Parser::load(const Scope& s, const fs::path& path, tinyxml2::XMLDocument& doc, const Scope* includer,
+                  const XMLElement* include) {
+  std::error_code ec;
+  const bool regular = fs::is_regular_file(path, ec);
+  std::ifstream in;
+  if (regular) in.open(path, std::ios::binary);
+  std::ostringstream text;
+  if (in) text << in.rdbuf();
+  if (!regular || !in) {
+    const std::string reason = !fs::exists(path, ec) ? "no such file" : !regular ? "not a regular file" : "unreadable";
+    const std::string why = "cannot read file '" + path.string() + "' (" + reason + ")";
+    if (includer) {
+      error(*includer, include->GetLineNum(), describe(include) + ": " + why);
+    } else {
+      error(s, 0, why);
+    }
+    return false;
+  }
+  const std::string content = text.str();
+  if (doc.Parse(content.data(), content.size()) != tinyxml2::XML_SUCCESS) {
+    // ErrorStr() is "Error=NAME ErrorID=.. Line number=N: detail"; keep name and detail only.
+    std::string detail = doc.ErrorStr() ? doc.ErrorStr() : "";
+    const size_t colon = detail.find(": ");
+    detail = colon == std::string::npos ? std::string() : ": " + detail.substr(colon + 2);
+    error(s, doc.ErrorLineNum(), std::string("malformed XML (") + doc.ErrorName() + ")" + detail);
+    return false;
+  }
+  return true;
+}
+
+void Parser::check_attributes(const Scope& s, const XMLElement* e, const std::vector<std::string>& allowed) {
+  for (const tinyxml2::XMLAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
+    if (is_schema_attribute(a->Name())) continue;
+    if (std::find(allowed.begin(), allowed.end(), a->Name()) == allowed.end()) {
+      error(s, e->GetLineNum(),
+            describe(e) + ": unknown attribute '" + a->Name() + "'" + did_you_mean(a->Name(), allowed) +
+                "; allowed: " + join(allowed));
+    }
+  }
+}
+
+void Parser::check_no_text(const Scope& s, const XMLElement* e) {
+  for (const tinyxml2::XMLNode* n = e->FirstChild(); n; n = n->NextSibling()) {
+    if (const auto* t = n->ToText(); t && !trim(t->Value()).empty()) {
+      error(s, t->GetLineNum(), describe(e) + ": unexpected text '" + trim(t->Value()) + "'; values go into attributes");
+    }
+  }
+}
+
+std::optional<std::string> Parser::substitute(const Scope& s, const XMLElement* e, const char* attr,
+                                              const std::string& raw) {
+  const int line = e->GetLineNum();
+  const std::string where = describe(e) + " " + attr + "=\"" + raw + "\"";
+  std::string out;
+  size_t pos = 0;
+  while (true) {
+    const size_t start = raw.find("$(", pos);
+    if (start == std::string::npos) break;
+    out += raw.substr(pos, start - pos);
+    const size_t close = raw.find(')', start + 2);
+    if (close == std::string::npos) {
+      error(s, line, where + ": unterminated substitution '" + raw.substr(start) + "' (missing ')')");
+      return std::nullopt;
+    }
+    const std::string inner = raw.substr(start + 2, close - start - 2);
+    const std::vector<std::string> words = split_any(inner, " \t\r\n");
+    // The keyword must follow "$(" directly, as deployment.xsd recognises substitutions.
+    const std::string keyword = words.empty() || std::isspace(static_cast<unsigned char>(inner[0])) ? std::string() : words[0];
+    if (keyword == "arg" && words.size() == 2) {
+      const std::string& name = words[1];
+      if (s.broken_args.count(name)) return std::nullopt;
+      const auto it = s.args.find(name);
+      if (it == s.args.end()) {
+        error(s, line,
+              where + ": unknown arg '" + name + "' in $(arg " + name + ")" + did_you_mean(name, s.arg_names) +
+                  (s.arg_names.empty() ? "; this file declares no args" : "; declared: " + join(s.arg_names)));
+        return std::nullopt;
+      }
+      out += it->second;
+    } else if (keyword == "env" && words.size() >= 2) {
+      const std::string& name = words[1];
+      const char* value = std::getenv(name.c_str());
+      if (value) {
+        out += value;
+      } else if (words.size() >= 3) {
+        // The default is everything after the name, inner spacing kept: $(env X a  b) -> "a  b".
+        const size_t name_at = inner.find(name, inner.find("env") + 3);
+        out += trim(inner.substr(name_at + name.size()));
+      } else {
+        error(s, line,
+              where + ": environment variable '" + name + "' is not set (give a default: $(env " + name +
+                  " VALUE))");
+        return std::nullopt;
+      }
+    } else if (keyword == "dirname" && words.size() == 1) {
+      out += s.dir;
+    } else {
+      error(s, line,
+            where + ": bad substitution '$(" + inner +
+                ")'; expected $(arg NAME), $(env NAME), $(env NAME DEFAULT) or $(dirname)");
+      return std::nullopt;
+    }
+    pos = close + 1;
+  }
+  out += raw.substr(pos);
+  return out;
+}
+
+Attr Parser::get(const Scope& s, const XMLElement* e, const char* attr, bool required) {
+  const char* raw = e->Attribute(attr);
+  if (!raw) {
+    if (required) {
+      error(s, e->GetLineNum(), describe(e) + ": missing required attribute '" + attr + "'");
+      return {Attr::failed, {}};
+    }
+    return {Attr::absent, {}};
+  }
+  auto value = substitute(s, e, attr, raw);
+  if (!value) return {Attr::failed, {}};
+  return {Attr::ok, *value};
+}
+
+std::optional<double> Parser::get_real(const Scope& s, const XMLElement* e, const char* attr, double min,
+                                       bool min_inclusive) {
+  const Attr a = get(s, e, attr);
+  if (!a) return std::nullopt;
+  const auto v = parse_real(trim(a.value));
+  const std::string where = describe(e) + " " + attr + "=\"" + a.value + "\"";
+  if (!v) {
+    error(s, e->GetLineNum(), where + ": not a number (expected a real such as 0.5)");
+    return std::nullopt;
+  }
+  if (min_inclusive ? *v < min : *v <= min) {
+    std::ostringstream bound;
+    bound << min;
+    error(s, e->GetLineNum(), where + ": must be " + (min_inclusive ? ">= " : "> ") + bound.str());
+    return std::nullopt;
+  }
+  return v;
+}
+
+std::optional<long long> Parser::get_integer(const Scope& s, const XMLElement* e, const char* attr, long long min,
+                                             long long max) {
+  const Attr a = get(s, e, attr);
+  if (!a) return std::nullopt;
+  const auto v = parse_integer(trim(a.value));
+  const std::string where = describe(e) + " " + attr + "=\"" + a.value + "\"";
+  if (!v) {
+    error(s, e->GetLineNum(), where + ": not an integer");
+    return std::nullopt;
+  }
+  if (*v < min || *v > max) {
+    error(s, e->GetLineNum(),
+          where + (max >= std::numeric_limits<int>::max()
+                       ? ": must be >= " + std::to_string(min)
+                       : ": out of range [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
+    return std::nullopt;
+  }
+  return v;
+}
+
+std::optional<bool> Parser::get_bool(const Scope& s, const XMLElement* e, const char* attr) {
+  const Attr a = get(s, e, attr);
+  if (!a) return std::nullopt;
+  const auto v = parse_bool(a.value);
+  if (!v) {
+    error(s, e->GetLineNum(),
+          describe(e) + " " + attr + "=\"" + a.value + "\": not a boolean (true, false, 1, 0, yes, no)");
+  }
+  return v;
+}
+
+void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::string, GivenArg>& given,
+                          const Scope* includer, const XMLElement* include) {
+  std::map<std::string, int> declared_at;
+  for (const XMLElement* a = root->FirstChildElement("arg"); a; a = a->NextSiblingElement("arg")) {
+    check_attributes(s, a, {"name", "default", "doc"});
+    check_no_text(s, a);
+    // An arg's own name is never substituted: it is the identifier substitutions refer to.
+    const char* name_raw = a->Attribute("name");
+    if (!name_raw) {
+      error(s, a->GetLineNum(), describe(a) + ": missing required attribute 'name'");
+      continue;
+    }
+    const std::string name = name_raw;
+    if (!is_identifier(name)) {
+      error(s, a->GetLineNum(), describe(a) + ": bad arg name '" + name + "' (letters, digits, '_'; not starting with a digit)");
+      continue;
+    }
+    if (const auto it = declared_at.find(name); it != declared_at.end()) {
+      error(s, a->GetLineNum(),
+            describe(a) + ": arg '" + name + "' declared twice (first at line " + std::to_string(it->second) + ")");
+      continue;
+    }
+    declared_at[name] = a->GetLineNum();
+    s.arg_names.push_back(name);
+    if (const auto it = given.find(name); it != given.end()) {
+      s.args[name] = it->second.value;
+    } else if (a->Attribute("default")) {
+      // Defaults may use args declared above them, $(env) and $(dirname).
+      const Attr d = get(s, a, "default");
+      if (d) {
+        s.args[name] = d.value;
+      } else {
+        s.broken_args.insert(name);
+      }
+    } else {
+      s.broken_args.insert(name);
+      if (includer) {
+        error(*includer, include->GetLineNum(),
+              describe(include) + ": does not set arg '" + name + "', which " + s.file + ":" +
+                  std::to_string(a->GetLineNum()) + " declares without default (add <arg name=\"" + name +
+                  "\" value=\"...\"/>)");
+      } else {
+        error(s, a->GetLineNum(),
+              describe(a) + ": has no default and was not given on the command line (add " + name + ":=VALUE)");
+      }
+    }
+  }
+  for (const auto& [name, g] : given) {
+    if (declared_at.count(name)) continue;
+    const std::string hint =
+        did_you_mean(name, s.arg_names) + (s.arg_names.empty() ? "; it declares no args" : "; declared: " + join(s.arg_names));
+    if (includer) {
+      error(*includer, g.line, "<arg name=\"" + name + "\"> of " + describe(include) + ": " + s.file +
+                                   " declares no arg '" + name + "'" + hint);
+    } else {
+      error(s, root->GetLineNum(),
+            "arg " + name + ":=" + g.value + " given on the command line is not declared by " + describe(root) + hint);
+    }
+  }
+}
+
+void Parser::top_level_attributes(Scope& s, const XMLElement* root) {
+  Deployment& d = result_.deployment;
+  check_attributes(s, root,
+                   {"name", "domain", "clock", "real_time_factor", "sim_step", "clock_master", "qos_file"});
+  if (const Attr a = get(s, root, "name", true)) {
+    if (a.value.empty()) {
+      error(s, root->GetLineNum(), describe(root) + ": name must not be empty");
+    }
+    d.name = a.value;
+  }
+  if (const auto v = get_integer(s, root, "domain", 0, 232)) d.domain = static_cast<int>(*v);
+  if (const Attr a = get(s, root, "clock")) {
+    if (a.value == "wall") {
+      d.clock.kind = ClockKind::wall;
+    } else if (a.value == "sim") {
+      d.clock.kind = ClockKind::sim;
+    } else {
+      error(s, root->GetLineNum(), describe(root) + " clock=\"" + a.value + "\": expected 'wall' or 'sim'");
+    }
+  }
+  // With clock="wall" the sim settings are validated but unused, so one file can switch
+  // clocks through an arg (clock="$(arg clock)") without editing the other attributes.
+  if (const auto v = get_real(s, root, "real_time_factor", 0.0, false)) d.clock.real_time_factor = *v;
+  if (const auto v = get_real(s, root, "sim_step", 0.0, false)) d.clock.sim_step = *v;
+  const Attr master = get(s, root, "clock_master");
+  if (master) {
+    if (!is_resource_name(master.value)) {
+      error(s, root->GetLineNum(), describe(root) + " clock_master=\"" + master.value + "\": not an instance name");
+    } else {
+      d.clock.master = resolve_name("", master.value);
+      clock_master_ = std::make_pair(d.clock.master, root->GetLineNum());
+    }
+  } else if (!master.present() && d.clock.kind == ClockKind::sim) {
+    error(s, root->GetLineNum(),
+          describe(root) + ": clock=\"sim\" needs clock_master (the instance that publishes pliant/clock)");
+  }
+  if (const Attr a = get(s, root, "qos_file")) {
+    fs::path p(a.value);
+    if (!a.value.empty() && p.is_relative()) p = fs::path(s.dir) / p;
+    d.qos_file = a.value.empty() ? std::string() : p.lexically_normal().string();
+  }
+}
+
+void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns, bool is_root) {
+  for (const XMLElement* e = parent->FirstChildElement(); e; e = e->NextSiblingElement()) {
+    const std::string tag = e->Name();
+    if (tag == "arg" && is_root) continue;  // handled by declare_args
+    if (tag == "component") {
+      component(s, e, ns);
+    } else if (tag == "group") {
+      group(s, e, ns);
+    } else if (tag == "include") {
+      include(s, e, ns);
+    } else {
+      std::vector<std::string> expected = {"component", "group", "include"};
+      if (is_root) expected.push_back("arg");
+      std::string msg = "unknown element <" + tag + "> in " + describe(parent) + did_you_mean(tag, expected) +
+                        "; expected " + join(expected);
+      if (tag == "arg") msg += " (<arg> is only allowed directly inside <deployment>)";
+      error(s, e->GetLineNum(), msg);
+    }
+  }
+  check_no_text(s, parent);
+}
+
+void Parser::group(Scope& s, const XMLElement* e, const std::string& ns) {
+  check_attributes(s, e, {"ns"});
+  const Attr a = get(s, e, "ns", true);
+  if (!a) return;
+  if (!is_resource_name(a.value) || a.value[0] == '/') {
+    error(s, e->GetLineNum(),
+          describe(e) + " ns=\"" + a.value + "\": not a relative name (segments of letters, digits, '_', separated by '/')");
+    // Members would get wrong names and every reference to them would fail again: skip them.
+    return;
+  }
+  children(s, e, ns + a.value + "/", false);
+}
+
+void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
+  check_attributes(s, e, {"file"});
+  std::map<std::string, GivenArg> given;
+  bool args_ok = true;
+  for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
+    if (std::string(c->Name()) != "arg") {
+      error(s, c->GetLineNum(),
+            "unknown element <" + std::string(c->Name()) + "> in " + describe(e) + "; expected arg");
+      continue;
+    }
+    check_attributes(s, c, {"name", "value"});
+    check_no_text(s, c);
+    const char* name = c->Attribute("name");
+    if (!name) {
+      error(s, c->GetLineNum(), describe(c) + ": missing required attribute 'name'");
+      continue;
+    }
+    if (given.count(name)) {
+      error(s, c->GetLineNum(), describe(c) + ": arg '" + name + "' set twice in " + describe(e));
+      continue;
+    }
+    const Attr v = get(s, c, "value", true);
+    if (!v) {
+      args_ok = false;
+      continue;
+    }
+    given[name] = {v.value, c->GetLineNum()};
+  }
+  check_no_text(s, e);
+  const Attr file = get(s, e, "file", true);
+  if (!file) return;
+  // An include whose args could not be computed would only report "arg not set" again.
+  if (!args_ok) return;
+
+  fs::path path(file.value);
+  if (path.is_relative()) path = fs::path(s.dir) / path;
+  path = path.lexically_normal();
+  std::error_code ec;
+  const fs::path canonical = fs::weakly_canonical(path, ec);
+  const std::string key = ec ? path.string() : canonical.string();
+  if (std::find(s.file_stack.begin(), s.file_stack.end(), key) != s.file_stack.end()) {
+    std::vector<std::string> chain;
+    for (const auto& f : s.file_stack) chain.push_back(display_path(f));
+    chain.push_back(display_path(key));
+    error(s, e->GetLineNum(), describe(e) + ": include cycle: " + join(chain, " -> "));
+    return;
+  }
+
+  Scope inner;
+  inner.file = display_path(path);
+  inner.dir = path.parent_path().string();
+  inner.included_from.push_back({s.file, e->GetLineNum()});
+  inner.included_from.insert(inner.included_from.end(), s.included_from.begin(), s.included_from.end());
+  inner.file_stack = s.file_stack;
+  inner.file_stack.push_back(key);
+
+  tinyxml2::XMLDocument doc;
+  if (!load(inner, path, doc, &s, e)) return;
+  const XMLElement* root = doc.RootElement();
+  if (!root || std::string(root->Name()) != "deployment") {
+    error(inner, root ? root->GetLineNum() : 0,
+          "root element must be <deployment>, not <" + std::string(root ? root->Name() : "") + ">");
+    return;
+  }
+  // Domain, clock and QoS belong to the whole run; letting an included file change them would
+  // make the result depend on include order.
+  for (const tinyxml2::XMLAttribute* a = root->FirstAttribute(); a; a = a->Next()) {
+    const std::string n = a->Name();
+    if (n == "name" || is_schema_attribute(n)) continue;
+    const bool top_only = n == "domain" || n == "clock" || n == "real_time_factor" || n == "sim_step" ||
+                          n == "clock_master" || n == "qos_file";
+    error(inner, root->GetLineNum(),
+          describe(root) + ": " +
+              (top_only ? "attribute '" + n + "' is only allowed in the top-level deployment file"
+                        : "unknown attribute '" + n + "'" + did_you_mean(n, {"name"}) + "; allowed: name"));
+  }
+  get(inner, root, "name", true);
+  declare_args(inner, root, given, &s, e);
+  children(inner, root, ns, true);
+}
+
+void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
+  check_attributes(s, e, {"name", "type", "host", "after", "respawn", "respawn_delay", "max_retries"});
+  ComponentSpec c;
+  c.ns = ns;
+  c.location = location(s, e->GetLineNum());
+  bool identified = true;
+
+  if (const Attr a = get(s, e, "name", true)) {
+    if (!is_identifier(a.value)) {
+      error(s, e->GetLineNum(),
+            describe(e) + " name=\"" + a.value +
+                "\": not an instance name (letters, digits, '_'; use <group ns> for prefixes)");
+      identified = false;
+    }
+    c.name = ns + a.value;
+  } else {
+    identified = false;
+  }
+  if (const Attr a = get(s, e, "type", true)) {
+    if (!is_identifier(a.value)) {
+      error(s, e->GetLineNum(), describe(e) + " type=\"" + a.value + "\": not a component type (an executable name)");
+      identified = false;
+    }
+    c.type = a.value;
+  } else {
+    identified = false;
+  }
+  if (const Attr a = get(s, e, "host")) {
+    const bool ok = std::all_of(a.value.begin(), a.value.end(), [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '-' || ch == '_';
+    });
+    if (!ok) error(s, e->GetLineNum(), describe(e) + " host=\"" + a.value + "\": not a host name");
+    c.host = a.value == "localhost" ? std::string() : a.value;
+  }
+  std::vector<std::string> after_written;
+  if (const Attr a = get(s, e, "after")) {
+    for (const auto& ref : split_any(a.value, " \t\r\n")) {
+      if (!is_resource_name(ref)) {
+        error(s, e->GetLineNum(), describe(e) + " after=\"" + a.value + "\": '" + ref + "' is not an instance name");
+        continue;
+      }
+      const std::string resolved = resolve_name(ns, ref);
+      if (std::find(c.after.begin(), c.after.end(), resolved) != c.after.end()) continue;
+      c.after.push_back(resolved);
+      after_written.push_back(ref);
+    }
+  }
+  if (const auto v = get_bool(s, e, "respawn")) c.respawn.enabled = *v;
+  if (const auto v = get_real(s, e, "respawn_delay", 0.0, true)) c.respawn.delay_s = *v;
+  if (const auto v = get_integer(s, e, "max_retries", 0, std::numeric_limits<int>::max())) {
+    c.respawn.max_retries = static_cast<int>(*v);
+  }
+
+  auto duplicate = [&](const char* what, const std::string& name, int first_line, const XMLElement* child) {
+    error(s, child->GetLineNum(),
+          describe(child) + ": " + what + " '" + name + "' given twice in " + describe(e) + " (first at line " +
+              std::to_string(first_line) + ")");
+  };
+  auto name_of = [&](const XMLElement* child) -> std::optional<std::string> {
+    const Attr n = get(s, child, "name", true);
+    if (!n) return std::nullopt;
+    if (n.value.empty() || n.value.find_first_of(" \t\r\n") != std::string::npos) {
+      error(s, child->GetLineNum(), describe(child) + " name=\"" + n.value + "\": not a name");
+      return std::nullopt;
+    }
+    return n.value;
+  };
+  for (const XMLElement* child = e->FirstChildElement(); child; child = child->NextSiblingElement()) {
+    const std::string tag = child->Name();
+    check_no_text(s, child);
+    if (tag == "param") {
+      check_attributes(s, child, {"name", "value"});
+      const auto name = name_of(child);
+      const Attr value = get(s, child, "value", true);
+      if (!name || !value) continue;
+      if (const Param* p = c.find_param(*name)) {
+        duplicate("param", *name, p->location.line, child);
+        continue;
+      }
+      c.params.push_back({*name, value.value, location(s, child->GetLineNum())});
+    } else if (tag == "port") {
+      check_attributes(s, child, {"name", "topic", "qos", "external"});
+      const auto name = name_of(child);
+      PortMapping m;
+      bool ok = name.has_value();
+      if (const Attr t = get(s, child, "topic")) {
+        // An empty topic means "the port's default", which lets a file pass topics through args.
+        if (!t.value.empty() && !is_resource_name(t.value)) {
+          error(s, child->GetLineNum(),
+                describe(child) + " topic=\"" + t.value +
+                    "\": not a topic name (segments of letters, digits, '_', separated by '/')");
+          ok = false;
+        } else if (!t.value.empty()) {
+          m.topic = resolve_name(ns, t.value);
+        }
+      } else if (t.state == Attr::failed) {
+        ok = false;
+      }
+      if (const Attr q = get(s, child, "qos")) {
+        if (q.value.find_first_of(" \t\r\n") != std::string::npos) {
+          error(s, child->GetLineNum(), describe(child) + " qos=\"" + q.value + "\": not a profile name");
+          ok = false;
+        }
+        m.qos = q.value;
+      }
+      if (const auto x = get_bool(s, child, "external")) m.external = *x;
+      if (!ok) continue;
+      if (const PortMapping* p = c.find_port(*name)) {
+        duplicate("port", *name, p->location.line, child);
+        continue;
+      }
+      m.name = *name;
+      m.location = location(s, child->GetLineNum());
+      c.ports.push_back(std::move(m));
+    } else if (tag == "env") {
+      check_attributes(s, child, {"name", "value"});
+      const auto name = name_of(child);
+      const Attr value = get(s, child, "value", true);
+      if (!name || !value) continue;
+      if (!is_identifier(*name)) {
+        error(s, child->GetLineNum(), describe(child) + ": '" + *name + "' is not an environment variable name");
+        continue;
+      }
+      const auto it = std::find_if(c.env.begin(), c.env.end(), [&](const EnvVar& v) { return v.name == *name; });
+      if (it != c.env.end()) {
+        duplicate("env", *name, it->location.line, child);
+        continue;
+      }
+      c.env.push_back({*name, value.value, location(s, child->GetLineNum())});
+    } else {
+      const std::vector<std::string> expected = {"param", "port", "env"};
+      error(s, child->GetLineNum(),
+            "unknown element <" + tag + "> in " + describe(e) + did_you_mean(tag, expected) + "; expected " +
+                join(expected));
+    }
+  }
+
+  check_no_text(s, e);
+
+  if (!identified) return;
+  if (const auto it = instances_.find(c.name); it != instances_.end()) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": duplicate instance name '" + c.name + "' (first defined at " + it->second.str() + ")");
+    return;
+  }
+  instances_[c.name] = c.location;
+  after_written_.push_back(std::move(after_written));
+  result_.deployment.components.push_back(std::move(c));
+}
+
+void Parser::resolve_references() {
+  auto& comps = result_.deployment.components;
+  std::vector<std::string> names;
+  for (const auto& c : comps) names.push_back(c.name);
+
+  std::map<std::string, size_t> index;
+  for (size_t i = 0; i < comps.size(); ++i) index[comps[i].name] = i;
+
+  for (size_t i = 0; i < comps.size(); ++i) {
+    auto& c = comps[i];
+    std::vector<std::string> known;
+    for (size_t k = 0; k < c.after.size(); ++k) {
+      if (index.count(c.after[k])) {
+        known.push_back(c.after[k]);
+        continue;
+      }
+      const std::string& written = after_written_[i][k];
+      std::string msg = "<component name=\"" + c.name + "\"> after: unknown instance '" + c.after[k] + "'";
+      if (written != c.after[k]) msg += " (written '" + written + "' in group '" + c.ns + "')";
+      msg += did_you_mean(c.after[k], names);
+      if (written[0] != '/' && !c.ns.empty() && index.count(written)) {
+        msg += "; to refer to the top-level '" + written + "' write '/" + written + "'";
+      }
+      result_.errors.push_back({c.location, msg});
+    }
+    // Unknown names are reported once; keeping them would only make the launcher wait forever.
+    c.after = std::move(known);
+  }
+
+  // Cycles: depth-first search, reporting each back edge with the path that closes it.
+  enum Color { white, grey, black };
+  std::vector<Color> color(comps.size(), white);
+  std::vector<size_t> path;
+  std::function<void(size_t)> visit = [&](size_t i) {
+    color[i] = grey;
+    path.push_back(i);
+    for (const auto& dep : comps[i].after) {
+      const size_t j = index.at(dep);
+      if (color[j] == grey) {
+        std::vector<std::string> cycle;
+        auto from = std::find(path.begin(), path.end(), j);
+        for (auto it = from; it != path.end(); ++it) cycle.push_back(comps[*it].name);
+        cycle.push_back(comps[j].name);
+        result_.errors.push_back({comps[i].location, "<component name=\"" + comps[i].name +
+                                                         "\"> after: start-order cycle " + join(cycle, " -> ")});
+      } else if (color[j] == white) {
+        visit(j);
+      }
+    }
+    path.pop_back();
+    color[i] = black;
+  };
+  for (size_t i = 0; i < comps.size(); ++i)
+    if (color[i] == white) visit(i);
+
+  if (clock_master_ && !index.count(clock_master_->first)) {
+    SourceLocation loc = result_.deployment.location;
+    loc.line = clock_master_->second;
+    result_.errors.push_back({loc, "<deployment> clock_master=\"" + clock_master_->first + "\": unknown instance" +
+                                       did_you_mean(clock_master_->first, names)});
+  }
+}
+
+ParseResult Parser::run(const std::string& path, const std::map<std::string, std::string>& overrides) {
+  Scope s;
+  s.file = path;
+  s.dir = absolute_dir_of(path);
+  std::error_code ec;
+  const fs::path canonical = fs::weakly_canonical(fs::path(path), ec);
+  s.file_stack.push_back(ec ? path : canonical.string());
+  result_.deployment.source_file = path;
+  result_.deployment.location = location(s, 0);
+
+  tinyxml2::XMLDocument doc;
+  if (!load(s, path, doc, nullptr, nullptr)) return std::move(result_);
+  const XMLElement* root = doc.RootElement();
+  if (!root || std::string(root->Name()) != "deployment") {
+    error(s, root ? root->GetLineNum() : 0,
+          "root element must be <deployment>, not <" + std::string(root ? root->Name() : "") + ">");
+    return std::move(result_);
+  }
+  result_.deployment.location.line = root->GetLineNum();
+  std::map<std::string, GivenArg> given;
+  for (const auto& [k, v] : overrides) given[k] = {v, 0};
+  declare_args(s, root, given, nullptr, nullptr);
+  result_.deployment.args = s.args;
+  top_level_attributes(s, root);
+  children(s, root, "", true);
+  resolve_references();
+  return std::move(result_);
+}
+
+}  // namespace
+
+ParseResult load_deployment(const std::string& path, const std::map<std::string, std::string>& args) {
+  return Parser().run(path, args);
+}
+
+}  // namespace pliant::deployment

@@ -1,0 +1,143 @@
+#pragma once
+// The deployment model: what a deployment XML file (deployments/README.md, deployment.xsd)
+// resolves to once args, includes, groups and substitutions are applied.
+//
+// This library has no DDS dependency on purpose: `pliant check`, the launcher and tests all
+// parse deployments the same way, and parsing must work on machines without a DDS setup.
+//
+// Contract of load_deployment():
+//  - it never throws for bad input; every problem becomes a Diagnostic "file:line: message"
+//    and parsing goes on so that one run reports all problems;
+//  - ParseResult::deployment is always filled with what could be resolved, but it is only
+//    trustworthy when ok() is true;
+//  - instance names, port topics and `after` lists in the model are fully resolved
+//    (group prefixes applied, leading '/' of absolute names removed).
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pliant::deployment {
+
+struct FileLine {
+  std::string file;
+  int line = 0;
+};
+
+/// Where an element was written. `included_from` lists the <include> elements that led to
+/// `file`, innermost first, so an error inside common.xml also says which include pulled it in.
+struct SourceLocation {
+  std::string file;
+  int line = 0;  ///< 1-based; 0 when the problem concerns the file as a whole
+  std::vector<FileLine> included_from;
+
+  /// "file:line" (or "file" when line is 0).
+  std::string str() const;
+};
+
+struct Diagnostic {
+  SourceLocation where;
+  std::string message;
+
+  /// "file:line: message (included from a.xml:5, from b.xml:2)"
+  std::string str() const;
+};
+
+enum class ClockKind { wall, sim };
+
+struct ClockSpec {
+  ClockKind kind = ClockKind::wall;
+  double real_time_factor = 1.0;  ///< sim seconds per wall second, > 0 (sim only)
+  double sim_step = 0.005;        ///< s, clock tick of the master, > 0 (sim only)
+  std::string master;             ///< resolved instance name publishing pliant/clock (sim only)
+};
+
+struct Param {
+  std::string name;
+  std::string value;  ///< substituted text, validated against the type's --describe later
+  SourceLocation location;
+};
+
+struct PortMapping {
+  std::string name;
+  std::string topic;  ///< resolved DDS topic name; empty: the port's default topic (see topic_for)
+  std::string qos;    ///< profile name; empty: the port's default QoS from --describe
+  bool external = false;  ///< input whose writer lives outside this deployment
+  SourceLocation location;
+};
+
+struct EnvVar {
+  std::string name;
+  std::string value;
+  SourceLocation location;
+};
+
+struct RespawnPolicy {
+  bool enabled = false;
+  double delay_s = 1.0;  ///< s between exit and restart, >= 0
+  int max_retries = 3;   ///< restarts before the launcher gives up, >= 0
+};
+
+struct ComponentSpec {
+  std::string name;  ///< resolved instance name, e.g. "left/talker"
+  std::string type;  ///< component type = executable name
+  std::string ns;    ///< group prefix the instance was declared in, "" or "a/b/"
+  /// Host to run on; empty (and "localhost") means the host `pliant launch` runs on.
+  std::string host;
+  std::vector<Param> params;        ///< document order, unique names
+  std::vector<PortMapping> ports;   ///< document order, unique names; unmapped ports use defaults
+  std::vector<EnvVar> env;          ///< document order, unique names
+  RespawnPolicy respawn;
+  std::vector<std::string> after;   ///< resolved instance names to start before this one
+  SourceLocation location;
+
+  const Param* find_param(const std::string& name) const;
+  const PortMapping* find_port(const std::string& name) const;
+  /// The DDS topic of port `port`: its mapping if one gives a topic, else `default_topic`
+  /// (from --describe) resolved in this instance's group, exactly as the launcher wires it.
+  std::string topic_for(const std::string& port, const std::string& default_topic) const;
+};
+
+struct Deployment {
+  std::string name;
+  int domain = 0;  ///< DDS domain id, 0..232
+  ClockSpec clock;
+  /// Fast DDS XML profiles; empty: the runtime's default (pliant::runtime::default_profiles_file).
+  std::string qos_file;
+  std::vector<ComponentSpec> components;  ///< document order, depth first through includes
+  std::map<std::string, std::string> args;  ///< resolved values of the top-level file's args
+  std::string source_file;  ///< the top-level file as given
+  SourceLocation location;  ///< the <deployment> element
+
+  const ComponentSpec* find_component(const std::string& name) const;
+};
+
+struct ParseResult {
+  Deployment deployment;
+  std::vector<Diagnostic> errors;
+  bool ok() const { return errors.empty(); }
+};
+
+/// Parses and resolves `path` with command-line `args` (name -> value) overriding the
+/// top-level file's <arg> defaults. Reads included files from disk; nothing else.
+ParseResult load_deployment(const std::string& path, const std::map<std::string, std::string>& args);
+
+struct ArgOverrides {
+  std::map<std::string, std::string> args;  ///< name -> value; a later name:=value wins
+  std::vector<std::string> rest;            ///< arguments that are not name:=value, in order
+  std::vector<std::string> errors;          ///< e.g. ":=x" (no name) or a name that is no identifier
+};
+
+/// Splits command-line arguments into `name:=value` overrides and the rest. The value is
+/// everything after the first ":=", so `name:="a b c"` (one argv element "name:=a b c" after
+/// the shell removed the quotes) gives "a b c"; one pair of quotes that survived the shell
+/// (e.g. from a script that quoted twice) is removed as well.
+ArgOverrides parse_arg_overrides(const std::vector<std::string>& argv);
+ArgOverrides parse_arg_overrides(int argc, const char* const* argv);
+
+/// Resolves `name` in group prefix `ns` ("" or "a/b/"): "/x" -> "x" (absolute),
+/// "x" -> ns + "x". Used for instance names, topics and `after` references alike.
+std::string resolve_name(const std::string& ns, const std::string& name);
+
+}  // namespace pliant::deployment
