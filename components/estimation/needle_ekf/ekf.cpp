@@ -1,0 +1,347 @@
+#include "estimation/needle_ekf/ekf.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+
+#include "estimation/needle_ekf/chi_square.hpp"
+
+namespace pliant::estimation {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kAlpha = 3;
+constexpr int kBeta = 4;
+constexpr int kGamma = 5;
+
+using StateJacobian = needle::StateJacobian;
+
+// Only alpha and gamma are wrapped in the state: beta lives in (-pi/2, pi/2) and
+// crossing that is the Euler singularity, which wrapping cannot repair.
+void wrap_state_angles(State* q) {
+  (*q)[kAlpha] = needle::wrap_angle((*q)[kAlpha]);
+  (*q)[kGamma] = needle::wrap_angle((*q)[kGamma]);
+}
+
+void symmetrise(Covariance* P) { *P = 0.5 * (*P + P->transpose()).eval(); }
+
+// Right-hand side of the joint ODE for (q, P). P stays symmetric through the RK4 stages
+// (they are linear combinations of symmetric matrices), so P F^T = (F P)^T.
+void joint_derivative(const State& q, const Covariance& P, double u1, double u2, double kappa,
+                      const Vector6d& q_psd, State* dq, Covariance* dP) {
+  *dq = needle::g1(q, kappa) * u1 + needle::g2() * u2;
+  const StateJacobian F = u1 * needle::g1_jacobian(q, kappa);
+  const Covariance FP = F * P;
+  *dP = FP + FP.transpose();
+  dP->diagonal() += q_psd;
+}
+
+void rk4_step(State* q, Covariance* P, double u1, double u2, double kappa, const Vector6d& q_psd,
+              double h) {
+  State k1q, k2q, k3q, k4q;
+  Covariance k1P, k2P, k3P, k4P;
+  joint_derivative(*q, *P, u1, u2, kappa, q_psd, &k1q, &k1P);
+  joint_derivative(*q + 0.5 * h * k1q, *P + 0.5 * h * k1P, u1, u2, kappa, q_psd, &k2q, &k2P);
+  joint_derivative(*q + 0.5 * h * k2q, *P + 0.5 * h * k2P, u1, u2, kappa, q_psd, &k3q, &k3P);
+  joint_derivative(*q + h * k3q, *P + h * k3P, u1, u2, kappa, q_psd, &k4q, &k4P);
+  *q += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+  *P += (h / 6.0) * (k1P + 2.0 * k2P + 2.0 * k3P + k4P);
+}
+
+// Shared by both measurement types; M is the measurement dimension, all fixed-size.
+template <int M>
+UpdateResult kalman_update(const Eigen::Matrix<double, M, 1>& nu,
+                           const Eigen::Matrix<double, M, 6>& H,
+                           const Eigen::Matrix<double, M, 1>& r_diag, bool gate,
+                           double gate_threshold, State* q, Covariance* P) {
+  UpdateResult result;
+  result.dof = M;
+  const Eigen::Matrix<double, 6, M> PHt = (*P) * H.transpose();
+  Eigen::Matrix<double, M, M> S = H * PHt;
+  S.diagonal() += r_diag;
+  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
+  if (llt.info() != Eigen::Success) {
+    result.nis = std::numeric_limits<double>::quiet_NaN();
+    result.reason = UpdateReason::kNumerical;
+    return result;
+  }
+  result.nis = nu.dot(llt.solve(nu));
+  if (!std::isfinite(result.nis)) {
+    result.reason = UpdateReason::kNumerical;
+    return result;
+  }
+  if (gate && result.nis > gate_threshold) {
+    result.reason = UpdateReason::kGated;
+    return result;
+  }
+  // K = P H^T S^-1, solved rather than inverted; S is symmetric so K^T = S^-1 (H P).
+  const Eigen::Matrix<double, 6, M> K = llt.solve(PHt.transpose()).transpose();
+  *q += K * nu;
+  wrap_state_angles(q);
+  // Joseph form: stays symmetric PSD under round-off and for any gain, unlike (I - KH) P.
+  const Covariance IKH = Covariance::Identity() - K * H;
+  *P = IKH * (*P) * IKH.transpose() + K * r_diag.asDiagonal() * K.transpose();
+  symmetrise(P);
+  result.accepted = true;
+  result.reason = UpdateReason::kAccepted;
+  return result;
+}
+
+bool is_spd(const Covariance& P) {
+  if (!P.allFinite()) return false;
+  const double scale = P.cwiseAbs().maxCoeff();
+  if (!((P - P.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale)) return false;
+  return Eigen::LLT<Covariance>(P).info() == Eigen::Success;
+}
+
+}  // namespace
+
+Measurement Measurement::PositionAxis(const Eigen::Vector3d& position,
+                                      const Eigen::Vector3d& axis) {
+  Measurement m;
+  m.type = MeasurementType::kPositionAxis5Dof;
+  m.position = position;
+  m.axis = axis;
+  return m;
+}
+
+Measurement Measurement::PositionEuler(const Eigen::Vector3d& position,
+                                       const Eigen::Vector3d& angles) {
+  Measurement m;
+  m.type = MeasurementType::kPositionEuler6Dof;
+  m.position = position;
+  m.angles = angles;
+  return m;
+}
+
+bool NeedleEkfOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& msg) {
+    if (why) *why = msg;
+    return false;
+  };
+  static const char* const kStateNames[6] = {"x", "y", "z", "alpha", "beta", "gamma"};
+  for (int i = 0; i < 6; ++i) {
+    if (!(std::isfinite(q_diag[i]) && q_diag[i] >= 0.0))
+      return fail("q_diag[" + std::to_string(i) + "] (" + kStateNames[i] +
+                  ") must be finite and >= 0 (process-noise PSD, unit^2/s)");
+  }
+  for (int i = 0; i < 6; ++i) {
+    if (!(std::isfinite(p0_diag[i]) && p0_diag[i] > 0.0))
+      return fail("p0_diag[" + std::to_string(i) + "] (" + kStateNames[i] +
+                  ") must be finite and > 0 (initial variance)");
+  }
+  if (!(std::isfinite(position_sigma_m) && position_sigma_m > 0.0))
+    return fail("position_sigma_m must be finite and > 0 (m)");
+  if (!(std::isfinite(axis_sigma_rad) && axis_sigma_rad > 0.0 && axis_sigma_rad < 0.5 * kPi))
+    return fail("axis_sigma_rad must be in (0, pi/2) rad");
+  if (!(std::isfinite(angle_sigma_rad) && angle_sigma_rad > 0.0 && angle_sigma_rad < kPi))
+    return fail("angle_sigma_rad must be in (0, pi) rad");
+  if (gate_enabled && !(gate_probability > 0.0 && gate_probability < 1.0))
+    return fail("gate_probability must be in (0, 1) when gate_enabled");
+  if (!(std::isfinite(max_step_s) && max_step_s > 0.0))
+    return fail("max_step_s must be finite and > 0 (s)");
+  if (!(std::isfinite(max_prediction_s) && max_prediction_s >= max_step_s))
+    return fail("max_prediction_s must be finite and >= max_step_s (s)");
+  if (max_prediction_s / max_step_s > 1e7)
+    return fail("max_prediction_s / max_step_s must not exceed 1e7 sub-steps");
+  if (!(min_cos_beta > 0.0 && min_cos_beta < 1.0)) return fail("min_cos_beta must be in (0, 1)");
+  if (!(axis_norm_tolerance > 0.0 && axis_norm_tolerance < 1.0))
+    return fail("axis_norm_tolerance must be in (0, 1)");
+  return true;
+}
+
+const char* to_string(UpdateReason reason) {
+  switch (reason) {
+    case UpdateReason::kAccepted:
+      return "accepted";
+    case UpdateReason::kNonFinite:
+      return "non-finite measurement";
+    case UpdateReason::kBadAxis:
+      return "axis not a unit vector";
+    case UpdateReason::kGated:
+      return "innovation outside chi-square gate";
+    case UpdateReason::kNumerical:
+      return "innovation covariance not positive definite";
+  }
+  return "unknown";
+}
+
+const char* to_string(PredictStatus status) {
+  switch (status) {
+    case PredictStatus::kOk:
+      return "ok";
+    case PredictStatus::kInvalidInput:
+      return "invalid input";
+    case PredictStatus::kNearSingularity:
+      return "near Euler singularity (|cos beta| small)";
+  }
+  return "unknown";
+}
+
+NeedleEkf::NeedleEkf(const Options& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("NeedleEkf options: " + why);
+  if (options_.gate_enabled) {
+    gate5_ = chi_square_quantile(options_.gate_probability, 5);
+    gate6_ = chi_square_quantile(options_.gate_probability, 6);
+  } else {
+    gate5_ = gate6_ = std::numeric_limits<double>::infinity();
+  }
+  P_ = options_.p0_diag.asDiagonal();
+}
+
+bool NeedleEkf::reset(const State& q0, const Covariance& P0) {
+  if (!q0.allFinite() || !is_spd(P0)) return false;
+  q_ = q0;
+  wrap_state_angles(&q_);
+  P_ = P0;
+  symmetrise(&P_);
+  counters_.consecutive_rejections = 0;
+  return true;
+}
+
+bool NeedleEkf::reset(const State& q0) {
+  return reset(q0, Covariance(options_.p0_diag.asDiagonal()));
+}
+
+PredictStatus NeedleEkf::predict(double u1, double u2, double kappa, double dt) {
+  if (!(std::isfinite(u1) && std::isfinite(u2) && std::isfinite(kappa) && std::isfinite(dt)) ||
+      dt < 0.0 || dt > options_.max_prediction_s) {
+    ++counters_.predict_rejected;
+    return PredictStatus::kInvalidInput;
+  }
+  ++counters_.predictions;
+  if (dt == 0.0) return PredictStatus::kOk;
+  // The slack keeps dt == k * max_step_s from rounding up to k + 1 sub-steps.
+  const int n = std::max(1, static_cast<int>(std::ceil(dt / options_.max_step_s - 1e-9)));
+  const double h = dt / n;
+  PredictStatus status = PredictStatus::kOk;
+  for (int i = 0; i < n; ++i) {
+    if (std::abs(std::cos(q_[kBeta])) < options_.min_cos_beta) {
+      ++counters_.predict_singular;
+      status = PredictStatus::kNearSingularity;
+      break;
+    }
+    rk4_step(&q_, &P_, u1, u2, kappa, options_.q_diag, h);
+    symmetrise(&P_);
+  }
+  wrap_state_angles(&q_);
+  return status;
+}
+
+UpdateResult NeedleEkf::update(const Measurement& z) {
+  UpdateResult result;
+  const bool five = z.type == MeasurementType::kPositionAxis5Dof;
+  result.dof = five ? 5 : 6;
+  const bool finite = z.position.allFinite() && (five ? z.axis.allFinite() : z.angles.allFinite());
+  if (!finite) {
+    result.nis = std::numeric_limits<double>::quiet_NaN();
+    result.reason = UpdateReason::kNonFinite;
+    ++counters_.rejected_non_finite;
+    ++counters_.consecutive_rejections;
+    return result;
+  }
+  const double sp2 = options_.position_sigma_m * options_.position_sigma_m;
+  if (five) {
+    const double norm = z.axis.norm();
+    if (!(std::abs(norm - 1.0) <= options_.axis_norm_tolerance)) {
+      result.nis = std::numeric_limits<double>::quiet_NaN();
+      result.reason = UpdateReason::kBadAxis;
+      ++counters_.rejected_bad_axis;
+      ++counters_.consecutive_rejections;
+      return result;
+    }
+    const Eigen::Vector3d a_hat = needle::heading(q_);
+    const TangentBasis B = tangent_basis(a_hat);
+    Eigen::Matrix<double, 5, 1> nu;
+    nu.head<3>() = z.position - q_.head<3>();
+    nu.tail<2>() = axis_residual(a_hat, B, z.axis / norm);
+    const double sa2 = options_.axis_sigma_rad * options_.axis_sigma_rad;
+    const Eigen::Matrix<double, 5, 1> r =
+        (Eigen::Matrix<double, 5, 1>() << sp2, sp2, sp2, sa2, sa2).finished();
+    result = kalman_update<5>(nu, position_axis_jacobian(q_, B), r, options_.gate_enabled, gate5_,
+                              &q_, &P_);
+  } else {
+    Vector6d nu;
+    nu.head<3>() = z.position - q_.head<3>();
+    for (int i = 0; i < 3; ++i) nu[3 + i] = needle::wrap_angle(z.angles[i] - q_[3 + i]);
+    const double sg2 = options_.angle_sigma_rad * options_.angle_sigma_rad;
+    const Vector6d r = (Vector6d() << sp2, sp2, sp2, sg2, sg2, sg2).finished();
+    const Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Identity();
+    result = kalman_update<6>(nu, H, r, options_.gate_enabled, gate6_, &q_, &P_);
+  }
+  // kalman_update() only ever accepts, gates or fails numerically.
+  if (result.accepted) {
+    ++counters_.updates_accepted;
+    counters_.consecutive_rejections = 0;
+    return result;
+  }
+  ++(result.reason == UpdateReason::kGated ? counters_.rejected_gated
+                                           : counters_.rejected_numerical);
+  ++counters_.consecutive_rejections;
+  return result;
+}
+
+double NeedleEkf::nees(const State& truth) const {
+  const Eigen::LLT<Covariance> llt(P_);
+  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::quiet_NaN();
+  const State e = state_error(truth, q_);
+  return e.dot(llt.solve(e));
+}
+
+State state_error(const State& a, const State& b) {
+  State e = a - b;
+  for (int i = kAlpha; i <= kGamma; ++i) e[i] = needle::wrap_angle(e[i]);
+  return e;
+}
+
+Eigen::Matrix<double, 3, 6> heading_jacobian(const State& q) {
+  // dp/dl = heading(q), so the position rows of F = dg1/dq are exactly d heading/dq;
+  // reusing them keeps one copy of that derivative (the model's, tested there and here).
+  // kappa = 0 only touches the angle rows, which are discarded.
+  return needle::g1_jacobian(q, 0.0).topRows<3>();
+}
+
+TangentBasis tangent_basis(const Eigen::Vector3d& a) {
+  int k = 0;
+  a.cwiseAbs().minCoeff(&k);
+  // |e_k x a| >= sqrt(2/3) for the least-aligned world axis: no near-zero normalisation.
+  const Eigen::Vector3d t1 = Eigen::Vector3d::Unit(k).cross(a).normalized();
+  TangentBasis B;
+  B.col(0) = t1;
+  B.col(1) = a.cross(t1);
+  return B;
+}
+
+Eigen::Vector2d axis_residual(const Eigen::Vector3d& a_ref, const TangentBasis& B,
+                              const Eigen::Vector3d& a) {
+  const Eigen::Vector2d s = B.transpose() * a;  // sin(theta) * direction
+  const double sin_theta = s.norm();
+  const double cos_theta = a_ref.dot(a);
+  if (sin_theta < 1e-12) {
+    // Parallel: residual 0. Antiparallel: direction undefined, any choice of norm pi
+    // is as good; the gate rejects it unless P is enormous.
+    return cos_theta >= 0.0 ? s : Eigen::Vector2d(kPi, 0.0);
+  }
+  return (std::atan2(sin_theta, cos_theta) / sin_theta) * s;
+}
+
+Eigen::Vector3d axis_exp(const Eigen::Vector3d& a_ref, const TangentBasis& B,
+                         const Eigen::Vector2d& r) {
+  const double theta = r.norm();
+  if (theta < 1e-12) return (a_ref + B * r).normalized();
+  return std::cos(theta) * a_ref + (std::sin(theta) / theta) * (B * r);
+}
+
+Jacobian5 position_axis_jacobian(const State& q, const TangentBasis& B) {
+  Jacobian5 H = Jacobian5::Zero();
+  H.topLeftCorner<3, 3>().setIdentity();
+  // The log map's derivative at its base point is the projection B^T.
+  H.bottomRows<2>() = B.transpose() * heading_jacobian(q);
+  return H;
+}
+
+}  // namespace pliant::estimation
