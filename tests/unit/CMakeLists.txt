@@ -12,3 +12,11 @@ if(TARGET pliant_deployment)
     add_dependencies(deployment_test pliant)
   endif()
 endif()
+
+# --- component runtime (components/runtime) ------------------------------------------------
+pliant_add_gtest(runtime_test
+  SOURCES runtime_test.cpp
+  DEPS pliant_parameters
+  LABELS unit runtime
+  TIMEOUT 60)
+add_dependencies(runtime_test test_talker test_listener)

@@ -113,11 +113,13 @@ void ComponentRunner::open_system_endpoints() {
                                      system_listener_.get(), dds::StatusMask::data_available());
   if (options_.clock == ClockKind::kSim) {
     auto* topic = dds_->topic<pliant::system::Clock>(topics::kClock);
+    // Best effort: every tick supersedes the previous one, so a lost tick costs nothing,
+    // while a reliable stream could stall followers behind repairs at thousands of ticks/s.
     if (options_.clock_master) {
-      clock_writer_ = dds_->create_writer(topic, "reliable");
+      clock_writer_ = dds_->create_writer(topic, "sensor");
     } else {
       clock_listener_ = std::make_unique<ClockListener>(clock_, wake_);
-      clock_reader_ = dds_->create_reader(topic, "reliable", clock_listener_.get(), dds::StatusMask::data_available());
+      clock_reader_ = dds_->create_reader(topic, "sensor", clock_listener_.get(), dds::StatusMask::data_available());
     }
   }
 }
@@ -312,6 +314,22 @@ void ComponentRunner::on_signal(int signo) {
   request_shutdown(fmt::format("signal {}", signo));
 }
 
+void ComponentRunner::dispatch(PortBase& port) {
+  // Never block a DDS thread on the component: it may hold Fast DDS locks that the
+  // executor needs for its own writes (deadlock). If the executor is busy, it takes the
+  // sample itself on its next pass.
+  std::unique_lock<std::recursive_mutex> lock(component_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || state_ != LifecycleState::ACTIVE || shutdown_requested_) {
+    wake_.notify();  // the executor keeps the newest sample while inactive
+    return;
+  }
+  try {
+    port.drain(true);
+  } catch (const std::exception& e) {
+    fail(fmt::format("on-sample activity of port '{}' failed: {}", port.name(), e.what()));
+  }
+}
+
 void ComponentRunner::handle_lifecycle_commands() {
   pliant::system::LifecycleCommand cmd;
   dds::SampleInfo info;
@@ -411,22 +429,35 @@ int ComponentRunner::run() {
   publish_status();
   if (options_.autostart) activate();
 
+  for (auto& port : component_->ports_) {
+    if (port->direction() == PortDirection::kInput) port->set_dispatcher([this](PortBase& p) { dispatch(p); });
+  }
   while (!shutdown_requested_) {
     const std::uint64_t seen = wake_.generation();
-    handle_lifecycle_commands();
-    handle_stop_commands();
-    for (auto& port : component_->ports_) {
+    std::int64_t deadline = 0;
+    {
+      std::lock_guard<std::recursive_mutex> lock(component_mutex_);
+      handle_lifecycle_commands();
+      handle_stop_commands();
+      for (auto& port : component_->ports_) {
+        if (shutdown_requested_) break;
+        if (!port->has_pending()) continue;
+        try {
+          port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_);
+        } catch (const std::exception& e) {
+          fail(fmt::format("on-sample activity of port '{}' failed: {}", port->name(), e.what()));
+        }
+      }
+      advance_master_clock();
+      run_due_timers();
+      if (Clock::steady_ns() >= next_heartbeat_steady_ns_) publish_status();
       if (shutdown_requested_) break;
-      if (port->has_pending()) port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_);
+      deadline = next_wall_deadline_ns();
     }
-    advance_master_clock();
-    run_due_timers();
-    if (Clock::steady_ns() >= next_heartbeat_steady_ns_) publish_status();
-    if (shutdown_requested_) break;
-    const std::int64_t deadline = next_wall_deadline_ns();
     const auto tp = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(deadline));
     wake_.wait_until(seen, tp);
   }
+  std::lock_guard<std::recursive_mutex> lock(component_mutex_);
   if (!failed_) component_->log().info("shutting down ({})", shutdown_reason_);
   finalize();
   return failed_ ? 1 : 0;

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,6 +47,8 @@ class ComponentRunner {
   void request_shutdown(const std::string& why);
   /// Called from the signal thread.
   void on_signal(int signo);
+  /// New data on `port`, called on a DDS thread.
+  void dispatch(PortBase& port);
 
  private:
   class ClockListener;
@@ -70,6 +73,9 @@ class ComponentRunner {
   RunnerOptions options_;
   Clock clock_;
   WakeSignal wake_;
+  // Serialises every call into the component (executor thread and DDS threads). Recursive:
+  // a component writing a topic it also reads gets the sample delivered synchronously.
+  std::recursive_mutex component_mutex_;
   std::unique_ptr<Component> component_;
   std::unique_ptr<DdsContext> dds_;
   std::unique_ptr<ClockListener> clock_listener_;

@@ -2,9 +2,10 @@
 // Typed ports. A component declares them by logical name in its constructor; the deployment
 // maps each to a topic and a QoS profile; the runtime opens them at configure.
 //
-// Threading: DDS delivers on its own threads, but a port only flags new data and wakes the
-// component's executor; samples are taken and callbacks run on the executor thread, so
-// component code never sees concurrent calls.
+// Threading: DDS delivers on its own threads. On-sample callbacks run right there (no thread
+// hop: that is what keeps the runtime's latency within a few percent of raw Fast DDS), under
+// the component's lock, which the executor also holds while it runs timers and lifecycle
+// hooks — so component code never sees two of its callbacks at once.
 
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -70,6 +71,9 @@ class PortBase {
   /// Returns the number of samples taken.
   virtual std::size_t drain(bool deliver) { return 0; }
   bool has_pending() const { return pending_.load(); }
+  /// When set, new data is handed to this function on the DDS thread (which serialises it
+  /// with the executor); otherwise the executor is woken to take it.
+  void set_dispatcher(std::function<void(PortBase&)> dispatcher) { dispatcher_ = std::move(dispatcher); }
 
  protected:
   std::string name_;
@@ -83,6 +87,7 @@ class PortBase {
   bool open_ = false;
   std::atomic<int> matched_{0};
   std::atomic<bool> pending_{false};
+  std::function<void(PortBase&)> dispatcher_;
   DdsContext* dds_ = nullptr;
   const Clock* clock_ = nullptr;
   WakeSignal* wake_ = nullptr;
@@ -209,7 +214,8 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
  private:
   void on_data_available(eprosima::fastdds::dds::DataReader*) override {
     pending_ = true;
-    if (wake_) wake_->notify();
+    if (dispatcher_) dispatcher_(*this);
+    else if (wake_) wake_->notify();
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
