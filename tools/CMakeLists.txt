@@ -1,2 +1,3 @@
 # The `pliant` command and its libraries.
 add_subdirectory(pliant)
+add_subdirectory(needle_eval)

@@ -725,7 +725,16 @@ TEST(CheckCommand, ExitStatusAndDiagnostics) {
   TempDir dir;
   const fs::path bin = dir.path() / "components";
   fs::create_directories(bin);
-  for (const auto& [type, json] : std::map<std::string, std::string>{{"test_talker", kTalker}, {"test_listener", kListener}}) {
+  // Fake types under names that no build directory contains: the pliant binary's own
+  // directory (build/bin, with the real test components) is searched first.
+  auto rename = [](std::string json, const std::string& from, const std::string& to) {
+    for (auto pos = json.find(from); pos != std::string::npos; pos = json.find(from, pos + to.size()))
+      json.replace(pos, from.size(), to);
+    return json;
+  };
+  for (const auto& [type, json] : std::map<std::string, std::string>{
+           {"fake_talker", rename(kTalker, "test_talker", "fake_talker")},
+           {"fake_listener", rename(kListener, "test_listener", "fake_listener")}}) {
     const fs::path p = bin / type;
     std::ofstream(p) << "#!/bin/sh\ncat <<'EOF'\n" << json << "\nEOF\n";
     ::chmod(p.c_str(), 0755);
@@ -733,8 +742,8 @@ TEST(CheckCommand, ExitStatusAndDiagnostics) {
   dir.write("q.xml", kQos);
   const std::string good = dir.write("good.xml", R"~(<deployment name="good" qos_file="q.xml">
   <arg name="rate" default="10"/>
-  <component name="talker" type="test_talker"><param name="rate" value="$(arg rate)"/></component>
-  <component name="listener" type="test_listener"/>
+  <component name="talker" type="fake_talker"><param name="rate" value="$(arg rate)"/></component>
+  <component name="listener" type="fake_listener"/>
 </deployment>
 )~");
   const std::string env = "PLIANT_COMPONENT_PATH='" + bin.string() + "' ";

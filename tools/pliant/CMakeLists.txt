@@ -18,21 +18,11 @@ pliant_add_library(pliant_deployment
     check.cpp
   DEPS pliant_parameters tinyxml2::tinyxml2 nlohmann_json::nlohmann_json fmt::fmt)
 
-# The CLI. Each subcommand lives in its own <name>_command.cpp; a command joins the build
-# (and main.cpp's dispatch table, via PLIANT_HAVE_<NAME>) as soon as its file exists.
-# CONFIGURE_DEPENDS makes the build re-run configure when a command file appears.
-file(GLOB PLIANT_CLI_COMMAND_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cpp)
-set(PLIANT_CLI_SOURCES main.cpp check_command.cpp)
-set(PLIANT_CLI_DEFINITIONS "")
-foreach(cmd launch topic ps)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${cmd}_command.cpp)
-    list(APPEND PLIANT_CLI_SOURCES ${cmd}_command.cpp)
-    string(TOUPPER ${cmd} CMD)
-    list(APPEND PLIANT_CLI_DEFINITIONS PLIANT_HAVE_${CMD})
-  endif()
-endforeach()
+# The CLI: one executable, one <name>_command.cpp or library per subcommand.
+add_subdirectory(launch)   # pliant_launch: run_launch
+add_subdirectory(topic)    # pliant_topic: run_topic, run_ps
 
-add_executable(pliant ${PLIANT_CLI_SOURCES})
+add_executable(pliant main.cpp check_command.cpp)
 target_compile_options(pliant PRIVATE ${PLIANT_WARNINGS})
-target_compile_definitions(pliant PRIVATE ${PLIANT_CLI_DEFINITIONS})
-target_link_libraries(pliant PRIVATE pliant_deployment)
+target_compile_definitions(pliant PRIVATE PLIANT_HAVE_LAUNCH PLIANT_HAVE_TOPIC PLIANT_HAVE_PS)
+target_link_libraries(pliant PRIVATE pliant_deployment pliant_launch pliant_topic)

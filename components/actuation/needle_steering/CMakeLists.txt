@@ -16,3 +16,8 @@ pliant_add_gtest(needle_steering_test
 pliant_add_benchmark(needle_steering_bench
   SOURCES steering_law_bench.cpp
   DEPS pliant_needle_steering)
+
+# DDS component: binds the law to ports and parameters (docs/needle_insertion.md).
+pliant_add_component(needle_steering
+  SOURCES needle_steering_component.cpp
+  DEPS pliant_needle_steering)

@@ -9,9 +9,15 @@
 #include <stdexcept>
 #include <string>
 
+// Include order: the Eigen-using library headers come first. The generated *TypeObject.h
+// headers (pulled in by pliant_idl_traits.hpp / the runtime) put `using namespace
+// eprosima::fastrtps::types;` at global scope, whose greedy operator==(T, const ReturnCode_t&)
+// makes Eigen's internal enum comparisons ambiguous when Eigen is parsed after them.
 #include "estimation/curvature_fit/calibration.hpp"
 #include "estimation/curvature_fit/insertion_segmenter.hpp"
+
 #include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/registry.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::curvature_fit {
@@ -19,6 +25,12 @@ namespace pliant::curvature_fit {
 class CurvatureFitComponent : public runtime::Component {
  public:
   CurvatureFitComponent() {
+    // Workaround for a runtime bug (reported): type objects are registered lazily, after the
+    // DomainParticipant exists, which races with Fast DDS type discovery on its receive
+    // threads (TypeObjectFactory is not thread-safe) and crashes ~1 start in 3 when peers
+    // are up. The constructor runs before the participant is created: register them all now.
+    pliant::idl::link_pliant_idl();
+    pliant::idl::TypeRegistry::instance().register_all_type_objects();
     const CalibrationOptions d;
     const SegmenterOptions sd;
     measurement_ = &declare_input<sensing::TrackerMeasurement>("measurement", "tracker/measurement",

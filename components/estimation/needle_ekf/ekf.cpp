@@ -128,6 +128,8 @@ bool NeedleEkfOptions::IsValid(std::string* why) const {
       return fail("q_diag[" + std::to_string(i) + "] (" + kStateNames[i] +
                   ") must be finite and >= 0 (process-noise PSD, unit^2/s)");
   }
+  if (!(std::isfinite(reference_speed) && reference_speed >= 0.0))
+    return fail("reference_speed must be finite and >= 0 m/s (0 disables speed scaling of Q)");
   for (int i = 0; i < 6; ++i) {
     if (!(std::isfinite(p0_diag[i]) && p0_diag[i] > 0.0))
       return fail("p0_diag[" + std::to_string(i) + "] (" + kStateNames[i] +
@@ -218,6 +220,10 @@ PredictStatus NeedleEkf::predict(double u1, double u2, double kappa, double dt) 
   // The slack keeps dt == k * max_step_s from rounding up to k + 1 sub-steps.
   const int n = std::max(1, static_cast<int>(std::ceil(dt / options_.max_step_s - 1e-9)));
   const double h = dt / n;
+  Vector6d q_diag = options_.q_diag;
+  if (options_.reference_speed > 0.0) {
+    q_diag.tail<3>() *= std::max(1.0, std::abs(u1) / options_.reference_speed);
+  }
   PredictStatus status = PredictStatus::kOk;
   for (int i = 0; i < n; ++i) {
     if (std::abs(std::cos(q_[kBeta])) < options_.min_cos_beta) {
@@ -225,7 +231,7 @@ PredictStatus NeedleEkf::predict(double u1, double u2, double kappa, double dt) 
       status = PredictStatus::kNearSingularity;
       break;
     }
-    rk4_step(&q_, &P_, u1, u2, kappa, options_.q_diag, h);
+    rk4_step(&q_, &P_, u1, u2, kappa, q_diag, h);
     symmetrise(&P_);
   }
   wrap_state_angles(&q_);

@@ -79,6 +79,10 @@ struct NeedleEkfOptions {
   /// 0.081 deg/sqrt(s) in alpha/beta, 0.099 deg/sqrt(s) in roll, sized for ~1 mm/s
   /// insertion in soft tissue; scale the angle terms linearly with u1 for other speeds.
   Vector6d q_diag = (Vector6d() << 1e-8, 1e-8, 1e-8, 2e-6, 2e-6, 3e-6).finished();
+  /// Insertion speed (m/s) at which the angle terms of q_diag apply. Their noise comes from
+  /// curvature and tissue uncertainty per unit of inserted length, so predict() scales them
+  /// by max(1, |u1| / reference_speed). 0 disables the scaling.
+  double reference_speed = 0.001;
   /// Measurement standard deviations: the NDI Aurora 5-DOF spec (1 mm RMS, 0.5 deg RMS).
   double position_sigma_m = 1e-3;
   double axis_sigma_rad = 0.5 * kDegToRad;   ///< per tangent-plane component

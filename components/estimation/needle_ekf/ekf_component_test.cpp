@@ -93,7 +93,7 @@ TEST(EkfComponent, PredictionAcrossStampsFollowsTheInsertion) {
     EXPECT_LT(r.nis, 1e-3);
   }
   EXPECT_NEAR((f.state().head<3>() - truth.head<3>()).norm(), 0.0, 1e-6);
-  EXPECT_NEAR(truth.z(), 2e-3, 1e-5);  // 2 s at 1 mm/s
+  EXPECT_NEAR(truth.head<3>().norm(), 2e-3, 1e-7);  // 2 s at 1 mm/s (chord deficit 2.3e-8)
 }
 
 TEST(EkfComponent, StaleOrMissingUnitStateMeansZeroSpeed) {

@@ -12,9 +12,15 @@
 #include <stdexcept>
 #include <string>
 
+// Include order: the Eigen-using library headers come first. The generated *TypeObject.h
+// headers (pulled in by pliant_idl_traits.hpp / the runtime) put `using namespace
+// eprosima::fastrtps::types;` at global scope, whose greedy operator==(T, const ReturnCode_t&)
+// makes Eigen's internal enum comparisons ambiguous when Eigen is parsed after them.
 #include "estimation/needle_ekf/ekf.hpp"
 #include "estimation/needle_ekf/ekf_component_logic.hpp"
+
 #include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/registry.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::estimation {
@@ -24,6 +30,12 @@ namespace ec = ekf_component;
 class NeedleEkfComponent : public runtime::Component {
  public:
   NeedleEkfComponent() {
+    // Workaround for a runtime bug (reported): type objects are registered lazily, after the
+    // DomainParticipant exists, which races with Fast DDS type discovery on its receive
+    // threads (TypeObjectFactory is not thread-safe) and crashes ~1 start in 3 when peers
+    // are up. The constructor runs before the participant is created: register them all now.
+    pliant::idl::link_pliant_idl();
+    pliant::idl::TypeRegistry::instance().register_all_type_objects();
     const NeedleEkfOptions defaults;
     measurement_ = &declare_input<sensing::TrackerMeasurement>("measurement", "tracker/measurement",
                                                                "tracker samples in the task frame (tip position)");
@@ -42,13 +54,13 @@ class NeedleEkfComponent : public runtime::Component {
                                 std::vector<double>(defaults.q_diag.data(), defaults.q_diag.data() + 6),
                                 "process noise PSD diagonal Q: x y z (m^2/s), alpha beta gamma (rad^2/s); default "
                                 "sized for ~1 mm/s insertion (needle_ekf README), scale the angles with speed")
-                  .min(0.0)
+                  .min(1e-30)  // > 0: P must stay positive definite
                   .unit("m^2/s, rad^2/s");
     p0_diag_ = declare_parameter("initial_covariance",
                                  std::vector<double>(defaults.p0_diag.data(), defaults.p0_diag.data() + 6),
                                  "initial covariance diagonal P0: x y z (m^2), alpha beta gamma (rad^2); default "
                                  "(1 mm)^2, (1 deg)^2, (1 deg)^2, (10 deg)^2")
-                   .min(0.0)
+                   .min(1e-30)
                    .unit("m^2, rad^2");
     initial_state_ = declare_parameter("initial_state", std::vector<double>(6, 0.0),
                                        "initial state x y z (mm), alpha beta gamma (deg) in the task frame; zero is the "

@@ -1,0 +1,85 @@
+// insertion_sequencer: runs the calibration protocol (n straight insertions, each a fresh
+// trial) on the needle insertion unit. Wiring contract: docs/needle_insertion.md.
+#include <memory>
+
+#include "actuation/insertion_sequencer/sequencer.hpp"
+#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/main.hpp"
+
+namespace pliant::actuation {
+
+class InsertionSequencerComponent : public runtime::Component {
+ public:
+  InsertionSequencerComponent() {
+    unit_state_ = &declare_input<InsertionUnitState>("unit_state", "needle/unit_state", "insertion unit readback");
+    command_ = &declare_output<InsertionCommand>("command", "needle/command", "insertion unit command");
+    trials_ = declare_parameter("trials", 10, "straight insertions to run").range(1, 10000);
+    speed_ = declare_parameter("speed", 0.001, "insertion speed").range(1e-5, 0.1).unit("m/s");
+    depth_ = declare_parameter("depth", 0.150, "insertion depth of each trial").range(0.001, 1.0).unit("m");
+    settle_ = declare_parameter("settle", 2.0, "pause between trials").range(0.0, 3600.0).unit("s");
+    max_speed_ = declare_parameter("max_speed", 0.010, "saturation of the insertion command").range(1e-5, 0.1).unit("m/s");
+    trial_timeout_ = declare_parameter("trial_timeout", 0.0, "give up a trial after this long; 0: 2 depth/speed + 10 s")
+                         .range(0.0, 1e5)
+                         .unit("s");
+    first_trial_ = declare_parameter("first_trial", 1, "trial number of the first insertion").range(1, 1e9);
+    input_timeout_ = declare_parameter("input_timeout", 1.0, "unit_state older than this is stale: zero commands")
+                         .range(0.001, 60.0)
+                         .unit("s");
+    rate_ = declare_parameter("rate", 50.0, "command rate").range(1.0, 1000.0).unit("Hz");
+    add_periodic("command", rate_, [this] { tick(); });
+  }
+
+ private:
+  void on_configure() override {
+    SequencerOptions o;
+    o.trials = static_cast<int>(*trials_);
+    o.speed = *speed_;
+    o.depth = *depth_;
+    o.settle = *settle_;
+    o.max_speed = *max_speed_;
+    o.trial_timeout = *trial_timeout_;
+    o.first_trial = static_cast<std::uint32_t>(*first_trial_);
+    std::string why;
+    PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
+    if (o.speed > o.max_speed) log().warn("speed {} m/s exceeds max_speed {} m/s: saturated", o.speed, o.max_speed);
+    seq_ = std::make_unique<InsertionSequencer>(o);
+  }
+  void on_activate() override { log().info("trial {} starts", seq_->trial()); }
+
+  void tick() {
+    SequencerInput in;
+    in.t = now_s();
+    in.unit_fresh = !unit_state_->stale(*input_timeout_);
+    in.depth = in.unit_fresh ? unit_state_->latest().insertion_depth() : 0.0;
+    in.stop = stop_engaged();
+    const SequencerCommand c = seq_->update(in);
+    if (c.holding != holding_) {
+      holding_ = c.holding;
+      if (holding_) {
+        log().warn("holding: {}", in.stop ? "stop engaged" : "unit_state stale or invalid");
+      } else {
+        log().info("resuming");
+      }
+    }
+    const std::string event = seq_->take_event();
+    if (!event.empty()) log().info("{}", event);
+    InsertionCommand cmd;
+    cmd.header(make_header("needle_unit"));
+    cmd.insertion_speed(c.insertion_speed);
+    cmd.rotation_speed(c.rotation_speed);
+    cmd.trial(c.trial);
+    command_->write(cmd);
+  }
+
+  runtime::InputPort<InsertionUnitState>* unit_state_;
+  runtime::OutputPort<InsertionCommand>* command_;
+  runtime::Param<std::int64_t> trials_, first_trial_;
+  runtime::Param<double> speed_, depth_, settle_, max_speed_, trial_timeout_, input_timeout_, rate_;
+  std::unique_ptr<InsertionSequencer> seq_;
+  bool holding_ = false;
+};
+
+}  // namespace pliant::actuation
+
+PLIANT_REGISTER_COMPONENT(pliant::actuation::InsertionSequencerComponent, "insertion_sequencer",
+                          "Runs n straight needle insertions (calibration protocol), each a fresh trial")

@@ -1,0 +1,59 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Needle insertion (seed 000 ch. VI, Table 6.1): closed-loop 3D steering of a bevel-tip needle
+  to a target in a PVC-like phantom. Wiring contract: docs/needle_insertion.md.
+
+    needle_bench (physics truth, insertion unit, Aurora on a pty; clock master)
+      -> magnetic_tracker (Aurora driver, task frame) -> needle_ekf -> needle_steering
+      -> insertion unit;   needle_metrics scores the true tip against the target.
+
+  pliant launch deployments/needle_insertion.xml target:="-5.9 -40.3 121.0" rtf:=40
+  The result line carries tip_error_mm, estimated_error_mm, depth_mm, duration_s.
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
+            name="needle_insertion" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
+            sim_step="0.005" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+  <arg name="domain" default="10" doc="DDS domain (also names the tracker pty)"/>
+  <arg name="target" default="3.6 14.9 78.1" doc="target tip position, task frame, mm (Table 6.1 trial 1)"/>
+  <arg name="seed" default="1" doc="bench randomness: needle curvature draw (seed), tracker noise (seed + 1)"/>
+  <arg name="noise" default="spec" doc="tracker noise and EKF R: spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
+  <arg name="curvature" default="8.264462809917354" doc="controller's and filter's nominal curvature, 1/m (1/0.121 m)"/>
+  <arg name="radius_mean" default="0.121" doc="bench: mean true radius of curvature, m"/>
+  <arg name="radius_sd" default="0.0035" doc="bench: trial-to-trial SD of the true radius, m"/>
+  <arg name="curvature_profile" default="" doc="bench: depth-varying medium, pairs 'depth_m radius_m' (empty: uniform)"/>
+  <arg name="variant" default="nominal" doc="steering law: nominal or robust"/>
+  <arg name="poles" default="80 40 0.5" doc="steering poles c w0 zeta (1/m, 1/m, 1): -c and w0 at damping zeta"/>
+  <arg name="stop_window" default="3" doc="steering: consecutive steps a stop condition must hold (noisy estimate)"/>
+  <arg name="stop_hysteresis" default="0.002"
+       doc="steering: stop when the estimated error exceeds its minimum by this, m (above the estimate's noise)"/>
+  <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
+  <arg name="speed" default="0.001" doc="insertion speed, m/s (paper: 1 mm/s)"/>
+  <arg name="process_noise" default="1e-8 1e-8 1e-8 2e-6 2e-6 3e-6"
+       doc="EKF Q diagonal (m^2/s, rad^2/s), sized for 1 mm/s; the angle terms scale with the speed"/>
+  <arg name="entry_angles" default="3 5 5" doc="bench: needle orientation at the entry, alpha beta gamma, deg (paper ~3 5 5)"/>
+  <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
+       doc="entry (task) frame in the tracker frame: x y z mm, roll pitch yaw deg (bench placement = tracker registration)"/>
+  <arg name="trace_file" default="" doc="needle_metrics CSV trace (t, true/estimated tip, target, errors); empty: none"/>
+  <arg name="max_duration" default="600" doc="needle_metrics: give up after this long (sim s)"/>
+
+  <include file="$(dirname)/include/needle_insertion_chain.xml">
+    <arg name="domain" value="$(arg domain)"/>
+    <arg name="target" value="$(arg target)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="noise" value="$(arg noise)"/>
+    <arg name="curvature" value="$(arg curvature)"/>
+    <arg name="radius_mean" value="$(arg radius_mean)"/>
+    <arg name="radius_sd" value="$(arg radius_sd)"/>
+    <arg name="curvature_profile" value="$(arg curvature_profile)"/>
+    <arg name="variant" value="$(arg variant)"/>
+    <arg name="poles" value="$(arg poles)"/>
+    <arg name="stop_window" value="$(arg stop_window)"/>
+    <arg name="stop_hysteresis" value="$(arg stop_hysteresis)"/>
+    <arg name="speed" value="$(arg speed)"/>
+    <arg name="process_noise" value="$(arg process_noise)"/>
+    <arg name="entry_angles" value="$(arg entry_angles)"/>
+    <arg name="entry_in_tracker" value="$(arg entry_in_tracker)"/>
+    <arg name="trace_file" value="$(arg trace_file)"/>
+    <arg name="max_duration" value="$(arg max_duration)"/>
+  </include>
+</deployment>

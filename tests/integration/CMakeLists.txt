@@ -1,0 +1,87 @@
+# Multi-process integration tests: real launcher, real component processes, real DDS.
+
+# --- pliant launch (tools/pliant/launch) ---------------------------------------------------
+if(TARGET pliant_launch AND TARGET test_talker AND TARGET test_listener)
+  # The launcher under test: the dev stand-in while it exists, else `pliant launch`.
+  if(TARGET pliant_launch_dev)
+    set(launcher pliant_launch_dev)
+    set(subcommand "")
+  else()
+    set(launcher pliant)
+    set(subcommand "launch")
+  endif()
+  # Hangs its executor once, for the hang-detection test.
+  pliant_add_component(test_hanger SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_hanger.cpp)
+  pliant_add_gtest(launch_integration_test
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/launch_test.cpp
+    DEPS pliant_launch
+    TIMEOUT 300
+    LABELS integration)
+  if(TARGET launch_integration_test)
+    target_compile_definitions(launch_integration_test PRIVATE
+      "PLIANT_LAUNCHER_PATH=\"$<TARGET_FILE:${launcher}>\""
+      "PLIANT_LAUNCHER_SUBCOMMAND=\"${subcommand}\""
+      "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_talker>\"")
+    add_dependencies(launch_integration_test ${launcher} test_talker test_listener test_hanger)
+  endif()
+endif()
+
+# --- pliant topic / pliant ps (tools/pliant/topic) -----------------------------------------
+if(TARGET pliant_topic AND TARGET test_talker AND TARGET test_listener AND TARGET pliant_test_idl)
+  # The tool under test: the dev stand-in while it exists, else the real `pliant`.
+  if(TARGET pliant_topic_dev)
+    set(topic_tool pliant_topic_dev)
+  else()
+    set(topic_tool pliant)
+  endif()
+  # A bare writer for what components cannot do: image-sized samples, any QoS profile, and a
+  # type the tool does not link.
+  add_executable(topic_test_publisher ${CMAKE_CURRENT_LIST_DIR}/topic_test_publisher.cpp)
+  target_compile_options(topic_test_publisher PRIVATE ${PLIANT_WARNINGS})
+  target_link_libraries(topic_test_publisher PRIVATE pliant_runtime pliant_test_idl)
+  set_target_properties(topic_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  pliant_add_gtest(topic_integration_test
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/topic_test.cpp
+    DEPS nlohmann_json::nlohmann_json
+    TIMEOUT 120
+    LABELS integration)
+  if(TARGET topic_integration_test)
+    target_compile_definitions(topic_integration_test PRIVATE
+      "PLIANT_TOPIC_TOOL_PATH=\"$<TARGET_FILE:${topic_tool}>\""
+      "PLIANT_TOPIC_TEST_PUBLISHER=\"$<TARGET_FILE:topic_test_publisher>\""
+      "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_talker>\"")
+    add_dependencies(topic_integration_test ${topic_tool} topic_test_publisher test_talker test_listener)
+  endif()
+endif()
+
+# --- needle insertion bundle (deployments/needle_*.xml) ------------------------------------
+# Launches the real deployments; owner: needle steering. The launcher: the dev stand-in
+# while it exists, else `pliant launch`.
+set(needle_components needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering
+    curvature_fit insertion_sequencer)
+set(needle_have_all TRUE)
+foreach(c IN LISTS needle_components)
+  if(NOT TARGET ${c})
+    set(needle_have_all FALSE)
+  endif()
+endforeach()
+if(needle_have_all AND (TARGET pliant_launch_dev OR TARGET pliant_launch) AND NOT TARGET needle_integration_test)
+  if(TARGET pliant_launch_dev)
+    set(needle_launcher pliant_launch_dev)
+    set(needle_subcommand "")
+  else()
+    set(needle_launcher pliant)
+    set(needle_subcommand "launch")
+  endif()
+  pliant_add_gtest(needle_integration_test
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/needle_test.cpp
+    TIMEOUT 600
+    LABELS integration needle)
+  if(TARGET needle_integration_test)
+    target_compile_definitions(needle_integration_test PRIVATE
+      "PLIANT_NEEDLE_LAUNCHER=\"$<TARGET_FILE:${needle_launcher}>\""
+      "PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND=\"${needle_subcommand}\""
+      "PLIANT_NEEDLE_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
+    add_dependencies(needle_integration_test ${needle_launcher} pliant ${needle_components})
+  endif()
+endif()

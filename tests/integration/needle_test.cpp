@@ -1,0 +1,307 @@
+// Needle insertion bundle, end to end: `pliant launch deployments/needle_insertion.xml` (and
+// needle_calibration.xml) as a process, with the real bench, driver, EKF, steering and
+// scorer processes over DDS on the sim clock; assertions on the launcher's `result:` line.
+//
+// Each test uses its own DDS domain (and hence its own tracker pty /tmp/pliant-aurora-<d>),
+// in 140..149 (away from the launch/topic tests' domains). Fast insertions (4-5 mm/s instead
+// of 1 mm/s) at a high real-time factor keep the file within a few minutes on a loaded
+// 2-core machine. Environment (set by ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#ifndef PLIANT_NEEDLE_LAUNCHER
+#error "PLIANT_NEEDLE_LAUNCHER (launcher executable) must be defined by the build"
+#endif
+#ifndef PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND
+#define PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND "launch"
+#endif
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string source_dir() {
+  const char* s = std::getenv("PLIANT_SOURCE_DIR");
+  return s ? s : PLIANT_NEEDLE_SOURCE_DIR;
+}
+
+struct Launch {
+  pid_t pid = -1;
+  std::string log_path;
+};
+
+/// Starts `pliant launch <deployment> args... --duration D` with stdout+stderr in a file.
+Launch start(const std::string& deployment, const std::vector<std::string>& args, double duration_s,
+             const std::string& tag) {
+  Launch l;
+  l.log_path = "/tmp/pliant_needle_test_" + tag + "_" + std::to_string(::getpid()) + ".log";
+  // PLIANT_NEEDLE_LAUNCHER (env) overrides the build's launcher, e.g. "build/bin/pliant launch".
+  std::vector<std::string> argv;
+  if (const char* env = std::getenv("PLIANT_NEEDLE_LAUNCHER")) {
+    std::istringstream words(env);
+    for (std::string w; words >> w;) argv.push_back(w);
+  } else {
+    argv.emplace_back(PLIANT_NEEDLE_LAUNCHER);
+    if (std::string(PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND).size()) argv.emplace_back(PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND);
+  }
+  argv.push_back(source_dir() + "/deployments/" + deployment);
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.emplace_back("--duration");
+  argv.push_back(std::to_string(duration_s));
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(l.log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      ::close(fd);
+    }
+    std::vector<char*> cargv;
+    for (auto& a : argv) cargv.push_back(a.data());
+    cargv.push_back(nullptr);
+    ::execv(cargv[0], cargv.data());
+    std::perror("execv");
+    ::_exit(127);
+  }
+  l.pid = pid;
+  return l;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+struct Outcome {
+  int exit_code = -1;
+  std::string log;
+  bool have_result = false;
+  bool success = false;
+  std::map<std::string, double> figures;
+  double wall_s = 0.0;
+
+  double at(const std::string& name) const {
+    auto it = figures.find(name);
+    return it == figures.end() ? std::nan("") : it->second;
+  }
+  std::string tail() const { return log.size() > 4000 ? log.substr(log.size() - 4000) : log; }
+};
+
+/// Parses the last `result: success|failure name=value ...` line of the launcher's output.
+void parse_result(Outcome* o) {
+  std::istringstream in(o->log);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    const auto p = line.find("result: ");
+    if (p != std::string::npos) last = line.substr(p);
+  }
+  if (last.rfind("result: success", 0) == 0) o->success = true;
+  else if (last.rfind("result: failure", 0) != 0) return;
+  o->have_result = true;
+  static const std::regex kv(R"(([A-Za-z0-9_]+)=([-+0-9.eEinfa]+))");
+  for (std::sregex_iterator it(last.begin(), last.end(), kv), end; it != end; ++it)
+    o->figures[(*it)[1].str()] = std::strtod((*it)[2].str().c_str(), nullptr);
+}
+
+/// Waits for the launcher (killing it, by its pid, after `timeout_s` wall seconds).
+Outcome wait(const Launch& l, double timeout_s, Clock::time_point started) {
+  Outcome o;
+  int status = 0;
+  const auto deadline = started + std::chrono::duration<double>(timeout_s);
+  while (true) {
+    const pid_t r = ::waitpid(l.pid, &status, WNOHANG);
+    if (r == l.pid) break;
+    if (Clock::now() > deadline) {
+      ::kill(l.pid, SIGINT);
+      std::this_thread::sleep_for(std::chrono::seconds(10));
+      if (::waitpid(l.pid, &status, WNOHANG) != l.pid) {
+        ::kill(l.pid, SIGKILL);
+        ::waitpid(l.pid, &status, 0);
+      }
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  o.wall_s = std::chrono::duration<double>(Clock::now() - started).count();
+  o.log = read_file(l.log_path);
+  parse_result(&o);
+  return o;
+}
+
+Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
+            double duration_s = 100.0) {
+  const auto t0 = Clock::now();
+  const Launch l = start(deployment, args, duration_s, tag);
+  Outcome o = wait(l, duration_s + 30.0, t0);
+  std::printf("[%s] %.1f s wall, exit %d: %s\n", tag.c_str(), o.wall_s, o.exit_code,
+              o.have_result ? "" : "(no result line)");
+  for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
+  if (o.have_result) std::remove(l.log_path.c_str());
+  return o;
+}
+
+// Fast insertion: 4 mm/s (the EKF's angle process noise scales with the speed, README of
+// needle_ekf) at rtf 5. Higher factors starve the 40 Hz tracker poll on a loaded 2-core
+// machine (0.25 s of sim time is 25 ms of wall time at rtf 10) and the steering holds on a
+// stale estimate.
+std::vector<std::string> insertion_args(int domain, const std::string& target) {
+  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004",
+          "process_noise:=1e-8 1e-8 1e-8 8e-6 8e-6 1.2e-5"};
+}
+
+// ---------------------------------------------------------------------------------------
+// Table 6.1: trials 1 (shallow, +y), 5 (straight ahead, deep) and 8 (far -y, Fig. 6.20).
+// Paper: 2.15, 1.60 and 0.98 mm; success = true tip within 2.0 mm (needle_metrics).
+TEST(NeedleInsertion, Table61TargetsAreReachedWithin2mm) {
+  const std::vector<std::pair<int, std::string>> trials{{1, "3.6 14.9 78.1"}, {5, "0.1 0.9 127.5"},
+                                                        {8, "-5.9 -40.3 121.0"}};
+  int domain = 140;
+  for (const auto& [trial, target] : trials) {
+    SCOPED_TRACE("Table 6.1 trial " + std::to_string(trial) + ", target " + target);
+    const Outcome o = run("needle_insertion.xml", insertion_args(domain++, target), "t61_" + std::to_string(trial));
+    ASSERT_TRUE(o.have_result) << o.tail();
+    EXPECT_EQ(o.exit_code, 0) << o.tail();
+    EXPECT_TRUE(o.success) << o.tail();
+    EXPECT_LE(o.at("tip_error_mm"), 2.0);
+    // The controller stops on its estimate: that must be close to the target too.
+    EXPECT_LE(o.at("estimated_error_mm"), 2.0);
+    // It inserted (and did not run past the target).
+    const double target_z = std::strtod(target.substr(target.rfind(' ')).c_str(), nullptr);
+    EXPECT_GT(o.at("depth_mm"), 0.8 * target_z);
+    EXPECT_LT(o.at("depth_mm"), 1.2 * target_z);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Calibration: 3 straight insertions at 5 mm/s to 150 mm; curvature_fit's mean radius vs the
+// bench's true radii of the same trials. The fit's error of the mean is radius_se_mm; for
+// n runs it must agree with the run-to-run spread radius_sd/sqrt(n) (the SE of a mean).
+// The true radii are those of the same needles, so the trial-to-trial draw cancels and the
+// residual is the fit's own error: |error| <= 3 SE of the mean (z = 3, ~0.3 % false alarms).
+TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
+  const int n = 3;
+  const Outcome o = run("needle_calibration.xml",
+                        {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.005", "rtf:=8",
+                         "radius_tolerance_pct:=5"},
+                        "calibration", 150.0);
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_EQ(o.exit_code, 0) << o.tail();
+  const double r = o.at("radius_mm"), se = o.at("radius_se_mm"), sd = o.at("radius_sd_mm");
+  const double truth = o.at("true_radius_mm"), err_pct = o.at("radius_error_pct");
+  ASSERT_TRUE(std::isfinite(r) && std::isfinite(se) && std::isfinite(sd) && std::isfinite(truth)) << o.tail();
+  EXPECT_EQ(o.at("insertions"), n);
+  // The bench draws r ~ N(121, 3.5) mm: the identified radius is a plausible needle.
+  EXPECT_GT(r, 121.0 - 4 * 3.5);
+  EXPECT_LT(r, 121.0 + 4 * 3.5);
+  EXPECT_NEAR(err_pct, 100.0 * (r - truth) / truth, 1e-3);
+  // SE of the mean consistent with the reported spread.
+  EXPECT_NEAR(se, sd / std::sqrt(static_cast<double>(n)), 0.05 * sd / std::sqrt(static_cast<double>(n)) + 1e-3);
+  const double tol_pct = 100.0 * 3.0 * std::max(se, sd / std::sqrt(static_cast<double>(n))) / truth;
+  // The tolerance itself must be meaningful (else the check could not fail): SD 3.5 mm
+  // of 121 mm over 3 runs gives ~5 %; far larger means the fit is broken.
+  EXPECT_LT(tol_pct, 10.0);
+  EXPECT_LE(std::abs(err_pct), tol_pct) << "radius " << r << " mm vs true " << truth << " mm, SE " << se;
+}
+
+// ---------------------------------------------------------------------------------------
+// Robustness (Fig. 6.18 in spirit): the controller and the filter believe a curvature 15 %
+// below the needle's (true kappa = 1.15 kappa_hat, needle radius fixed at 121 mm). With the
+// moderate gains of the steering README (poles -20, -5 +- 8.7j /m) and the target
+// (-45, 30, 125) mm from the zero entry pose, the nominal law misses it and the robust one
+// reaches it.
+TEST(NeedleInsertion, RobustLawReachesATargetTheNominalLawMissesUnderCurvatureError) {
+  const std::string kappa_hat = std::to_string(1.0 / 0.121 / 1.15);
+  auto args = [&](int domain, const std::string& variant) {
+    auto a = insertion_args(domain, "-45 30 125");
+    a.insert(a.end(), {"curvature:=" + kappa_hat, "radius_sd:=0", "entry_angles:=0 0 0", "poles:=20 10 0.5",
+                       "variant:=" + variant});
+    return a;
+  };
+  const Outcome nominal = run("needle_insertion.xml", args(146, "nominal"), "nominal");
+  const Outcome robust = run("needle_insertion.xml", args(147, "robust"), "robust");
+  ASSERT_TRUE(nominal.have_result) << nominal.tail();
+  ASSERT_TRUE(robust.have_result) << robust.tail();
+  EXPECT_FALSE(nominal.success) << "nominal tip error " << nominal.at("tip_error_mm") << " mm";
+  EXPECT_GT(nominal.at("tip_error_mm"), 4.0);
+  EXPECT_TRUE(robust.success) << robust.tail();
+  EXPECT_LE(robust.at("tip_error_mm"), 2.0);
+  EXPECT_LT(robust.at("tip_error_mm"), nominal.at("tip_error_mm"));
+}
+
+// ---------------------------------------------------------------------------------------
+// The tracker driver is killed (SIGKILL) mid-insertion: the launcher respawns it (respawn
+// policy of the deployment), the EKF bridges the gap on the unit readback, and the insertion
+// still ends with a result and the needle not run past the target.
+std::optional<pid_t> started_pid(const std::string& log, const std::string& instance, int nth) {
+  const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
+  int k = 0;
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+    if (k++ == nth) return static_cast<pid_t>(std::stol((*it)[1].str()));
+  return std::nullopt;
+}
+
+TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
+  // Slower clock so that the kill lands mid-insertion: 2 mm/s, rtf 5 -> ~14 s wall of inserting.
+  const std::string target = "-0.2 -10.1 138.1";  // Table 6.1 trial 6
+  const auto t0 = Clock::now();
+  const Launch l = start("needle_insertion.xml",
+                         {"domain:=148", "target:=" + target, "rtf:=5", "speed:=0.002",
+                          "process_noise:=1e-8 1e-8 1e-8 4e-6 4e-6 6e-6"},
+                         120.0, "tracker_kill");
+  // Wait for the steering to be started (the whole chain is up), then a bit of insertion.
+  std::optional<pid_t> tracker;
+  while (Clock::now() - t0 < std::chrono::seconds(60)) {
+    const std::string log = read_file(l.log_path);
+    tracker = started_pid(log, "tracker", 0);
+    if (tracker && started_pid(log, "steering", 0)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(tracker.has_value()) << read_file(l.log_path);
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // ~30 s sim: ~60 mm inserted
+  ASSERT_EQ(::kill(*tracker, SIGKILL), 0) << "tracker pid " << *tracker;
+  const Outcome o = wait(l, 150.0, t0);
+  std::printf("[tracker_kill] %.1f s wall, exit %d\n", o.wall_s, o.exit_code);
+  for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
+  const auto respawned = started_pid(o.log, "tracker", 1);
+  ASSERT_TRUE(respawned.has_value()) << "no respawn of the tracker:\n" << o.tail();
+  EXPECT_NE(*respawned, *tracker);
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();
+  EXPECT_TRUE(std::isfinite(o.at("tip_error_mm")));
+  EXPECT_LT(o.at("depth_mm"), 138.1 + 10.0);  // stopped, not run through the target
+  // The respawned driver feeds the filter again, so the loop closes on the target.
+  EXPECT_LE(o.at("tip_error_mm"), 3.0) << o.tail();
+  if (o.have_result) std::remove(l.log_path.c_str());
+}
+
+// At the end of the run: remove the shared-memory segments the processes left behind.
+class ShmClean : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) std::fprintf(stderr, "fastdds shm clean failed\n");
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kShmClean = ::testing::AddGlobalTestEnvironment(new ShmClean);
+
+}  // namespace

@@ -1,0 +1,943 @@
+#include "tools/pliant/launch/launcher.hpp"
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fmt/format.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/eventfd.h>
+#include <sys/prctl.h>
+#include <sys/signalfd.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <set>
+
+#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/dds.hpp"
+#include "pliant/runtime/system_topics.hpp"
+#include "tools/pliant/check.hpp"
+#include "tools/pliant/deployment.hpp"
+#include "tools/pliant/describe.hpp"
+#include "tools/pliant/launch/process.hpp"
+#include "tools/pliant/text_util.hpp"
+
+namespace pliant::launch {
+
+namespace dds = eprosima::fastdds::dds;
+namespace dep = pliant::deployment;
+namespace fs = std::filesystem;
+using pliant::system::ComponentStatus;
+using pliant::system::LifecycleCommand;
+using pliant::system::LifecycleState;
+using pliant::system::LifecycleTransition;
+using pliant::system::TaskResult;
+using SteadyClock = std::chrono::steady_clock;
+using TimePoint = SteadyClock::time_point;
+
+bool LaunchOptions::IsValid(std::string* why) const {
+  auto bad = [&](const std::string& what) {
+    if (why) *why = what;
+    return false;
+  };
+  if (file.empty()) return bad("no deployment file given");
+  if (!(duration_s >= 0) || !std::isfinite(duration_s)) return bad(fmt::format("--duration {}: must be >= 0 s", duration_s));
+  if (!(ready_timeout_s > 0) || !std::isfinite(ready_timeout_s)) {
+    return bad(fmt::format("--ready-timeout {}: must be > 0 s", ready_timeout_s));
+  }
+  if (!(heartbeat_timeout_s > 0)) return bad(fmt::format("heartbeat timeout {}: must be > 0 s", heartbeat_timeout_s));
+  if (!(resend_period_s > 0)) return bad(fmt::format("resend period {}: must be > 0 s", resend_period_s));
+  if (!(sigint_grace_s >= 0) || !(sigterm_grace_s >= 0)) return bad("stop ladder grace periods must be >= 0 s");
+  return true;
+}
+
+void block_launcher_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGCHLD}) sigaddset(&set, s);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  // An ignored signal is discarded even while blocked, so it would never reach the signalfd.
+  // Shells start background jobs with SIGINT ignored, and an inherited SIG_IGN for SIGCHLD
+  // would make the kernel reap the children before the launcher learns how they exited.
+  // (SIGHUP keeps its disposition: `nohup pliant launch` means it.)
+  for (int s : {SIGINT, SIGTERM, SIGCHLD}) ::signal(s, SIG_DFL);
+  ::signal(SIGPIPE, SIG_IGN);
+}
+
+std::string format_result_line(bool success, const std::vector<FigureValue>& figures) {
+  std::string line = success ? "result: success" : "result: failure";
+  for (const auto& f : figures) {
+    std::string name = f.name.empty() ? std::string("unnamed") : f.name;
+    for (char& c : name) {
+      if (std::isspace(static_cast<unsigned char>(c)) || c == '=') c = '_';
+    }
+    line += fmt::format(" {}={:g}", name, f.value);
+  }
+  return line;
+}
+
+namespace {
+
+const char* state_text(LifecycleState s) {
+  switch (s) {
+    case LifecycleState::UNCONFIGURED: return "unconfigured";
+    case LifecycleState::INACTIVE: return "inactive";
+    case LifecycleState::ACTIVE: return "active";
+    case LifecycleState::FINALIZED: return "finalized";
+    case LifecycleState::FAILED: return "failed";
+  }
+  return "unknown";
+}
+
+const char* signal_name(int sig) {
+  switch (sig) {
+    case SIGINT: return "SIGINT";
+    case SIGTERM: return "SIGTERM";
+    case SIGKILL: return "SIGKILL";
+    case SIGHUP: return "SIGHUP";
+    default: return "a signal";
+  }
+}
+
+double seconds(SteadyClock::duration d) { return std::chrono::duration<double>(d).count(); }
+SteadyClock::duration from_seconds(double s) {
+  return std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(s));
+}
+
+/// DDS delivers samples on its own threads; the supervisor is single-threaded. The listener
+/// moves samples into a queue and wakes the supervisor's poll() through an eventfd (the
+/// poll-loop equivalent of a condition variable), so nothing in the launcher spins.
+template <class T>
+class Mailbox : public dds::DataReaderListener {
+ public:
+  struct Item {
+    T sample;
+    TimePoint received;
+  };
+  explicit Mailbox(int wake_fd) : wake_fd_(wake_fd) {}
+
+  void on_data_available(dds::DataReader* reader) override {
+    std::vector<Item> got;
+    T sample;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) got.push_back({sample, SteadyClock::now()});
+    }
+    if (got.empty()) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (auto& g : got) queue_.push_back(std::move(g));
+    }
+    const std::uint64_t one = 1;
+    (void)!::write(wake_fd_, &one, sizeof one);
+  }
+
+  std::vector<Item> take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<Item> out;
+    out.swap(queue_);
+    return out;
+  }
+
+ private:
+  int wake_fd_;
+  std::mutex mutex_;
+  std::vector<Item> queue_;
+};
+
+enum class Phase {
+  kWaiting,      ///< not started yet: its `after` gate is closed
+  kRunning,      ///< a process exists (pid > 0)
+  kRespawnWait,  ///< exited, restart scheduled
+  kDone,         ///< exited for good (status 0), or stopped
+};
+
+struct Instance {
+  const dep::ComponentSpec* spec = nullptr;
+  SpawnRequest request;
+  bool clock_master = false;
+
+  Phase phase = Phase::kWaiting;
+  pid_t pid = -1;
+  int out_fd = -1, err_fd = -1;
+  LineSplitter out_lines, err_lines;
+  int start_index = -1;  ///< position in the start order (first start; respawns keep it)
+  int respawns = 0;
+  TimePoint spawned_at, down_since, respawn_at;
+
+  /// Newest status of the current process (samples of earlier processes are ignored).
+  std::optional<ComponentStatus> status;
+  TimePoint last_heard;
+  std::string last_message;  ///< newest non-empty status message of the current process
+  bool configured_reported = false;
+  bool hung = false;
+
+  std::optional<LifecycleTransition> last_command;
+  TimePoint next_command;
+
+  int stop_signal = 0;  ///< strongest signal sent while stopping
+  TimePoint signalled_at;
+
+  const std::string& name() const { return spec->name; }
+  bool has_state(LifecycleState s) const { return phase == Phase::kRunning && status && status->state() == s; }
+};
+// Inputs still waiting for a writer, leaving out ports the deployment marks external="true"
+// (their writer lives outside the deployment, or does not exist in this variant).
+std::vector<std::string> waiting_inputs(const Instance& inst) {
+  std::vector<std::string> out;
+  if (!inst.status) return out;
+  for (const auto& entry : inst.status->unmatched_inputs()) {
+    const std::string port = entry.substr(0, entry.find(' '));  // "port (topic)"
+    const auto* mapping = inst.spec ? inst.spec->find_port(port) : nullptr;
+    if (mapping && mapping->external) continue;
+    out.push_back(entry);
+  }
+  return out;
+}
+
+
+// Stopping in reverse start order: a component gets SIGINT once the one started after it has
+// exited, or has had kOrderedStep to do so. The ordering lets consumers (controllers) stop
+// before the producers they depend on; the caps keep the whole ladder bounded however many
+// components misbehave: after kOrderedWindow everyone left gets SIGINT at once.
+constexpr double kOrderedStep = 0.5;
+constexpr double kOrderedWindow = 1.5;
+
+/// How long the members left in a component's process group (helpers it started) may take
+/// to die after SIGKILL before the launcher reports them and stops waiting.
+constexpr double kGroupReapBound = 2.0;
+constexpr auto kGroupRecheck = std::chrono::milliseconds(100);
+
+/// The process group of a component that exited while some of its members (helpers it
+/// started) may still be alive. As a child subreaper the launcher inherits those helpers
+/// when the component dies, so it can reap them and know when the group is empty.
+struct LingeringGroup {
+  pid_t pgid;
+  std::string name;
+  TimePoint since;
+};
+
+}  // namespace
+
+struct Launcher::Impl {
+  Impl(LaunchOptions o, std::FILE* out_, std::FILE* err_) : opt(std::move(o)), out(out_), err(err_) {}
+
+  LaunchOptions opt;
+  std::FILE* out;
+  std::FILE* err;
+  TimePoint start;
+  TimePoint next_wake;
+
+  dep::ParseResult parsed;
+  const dep::Deployment* d = nullptr;
+  std::set<std::string> all_names;
+  std::vector<Instance> local;  ///< deployment order; never resized after setup (pointers to it are kept)
+  std::map<std::string, ComponentStatus> remote;  ///< newest status of instances started elsewhere
+  std::vector<LingeringGroup> lingering;
+  std::size_t name_width = 0;
+
+  int signal_fd = -1;
+  int wake_fd = -1;
+  // Declared before the DDS context so that they outlive it (the context's entities call them).
+  std::unique_ptr<Mailbox<ComponentStatus>> status_mail;
+  std::unique_ptr<Mailbox<TaskResult>> result_mail;
+  std::unique_ptr<runtime::DdsContext> dds_ctx;
+  dds::DataWriter* lifecycle_writer = nullptr;
+  std::uint64_t command_seq = 0;
+
+  int next_start_index = 0;
+  bool activating = false;
+  bool all_active = false;
+
+  bool stopping = false;
+  TimePoint stop_started;
+  std::vector<Instance*> stop_order;
+  std::size_t stop_next = 0;
+  int signals_received = 0;
+  int exit_code = kExitSuccess;
+  std::string final_line;
+  bool final_to_err = false;
+
+  // ----------------------------------------------------------------------------------- output
+
+  void print(const std::string& line) {
+    std::fprintf(out, "%s\n", line.c_str());
+    std::fflush(out);
+  }
+  void print_err(const std::string& line) {
+    std::fflush(out);
+    std::fprintf(err, "%s\n", line.c_str());
+    std::fflush(err);
+  }
+  void print_component_line(const Instance& inst, std::string_view line) {
+    std::fprintf(out, "%-*s | %.*s\n", static_cast<int>(name_width), inst.name().c_str(), static_cast<int>(line.size()),
+                 line.data());
+    std::fflush(out);
+  }
+
+  void wake_at(TimePoint t) { next_wake = std::min(next_wake, t); }
+  double since_start(TimePoint now) const { return seconds(now - start); }
+
+  // ------------------------------------------------------------------------------------ setup
+
+  bool is_local(const dep::ComponentSpec& c) const {
+    if (opt.host.empty()) return true;
+    return c.host.empty() || c.host == "localhost" || c.host == opt.host;
+  }
+
+  std::optional<std::string> find_executable(const std::string& type, const std::vector<std::string>& dirs) const {
+    for (const auto& dir : dirs) {
+      const fs::path p = fs::path(dir) / type;
+      std::error_code ec;
+      if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0) return p.string();
+    }
+    return std::nullopt;
+  }
+
+  bool setup() {
+    parsed = dep::load_deployment(opt.file, opt.args);
+    const std::vector<std::string> dirs =
+        opt.component_dirs.empty() ? dep::ExecutableDescribeProvider::default_search_dirs() : opt.component_dirs;
+    dep::ExecutableDescribeProvider provider(dirs);
+    dep::CheckOptions check_options;
+    check_options.default_qos_file = runtime::default_profiles_file();
+    const dep::CheckReport report = dep::check_deployment(parsed, provider, check_options);
+    if (!report.ok()) {
+      for (const auto& e : report.errors) print_err(e.str());
+      print_err(fmt::format("error: {}: {} error{}; nothing was started", opt.file, report.errors.size(),
+                            report.errors.size() == 1 ? "" : "s"));
+      return false;
+    }
+    d = &parsed.deployment;
+    const std::string qos_file = d->qos_file.empty() ? runtime::default_profiles_file() : d->qos_file;
+
+    // Every port gets an explicit --remap: a default topic is relative to the instance's
+    // group, which only the deployment knows. The check resolved them all.
+    std::map<std::string, std::vector<std::pair<std::string, std::string>>> remaps;  // instance -> (port, topic)
+    for (const auto& t : report.topics) {
+      for (const auto& e : t.endpoints) remaps[e.instance].emplace_back(e.port, t.name);
+    }
+
+    local.reserve(d->components.size());
+    for (const auto& c : d->components) {
+      all_names.insert(c.name);
+      if (!is_local(c)) continue;
+      Instance inst;
+      inst.spec = &c;
+      inst.clock_master = d->clock.kind == dep::ClockKind::sim && c.name == d->clock.master;
+      const auto exe = find_executable(c.type, dirs);
+      if (!exe) {
+        print_err(fmt::format("error: {}: component '{}': no executable '{}' in {}", c.location.str(), c.name, c.type,
+                              dep::join(dirs)));
+        return false;
+      }
+      auto& a = inst.request.args;
+      inst.request.executable = *exe;
+      a = {"--name", c.name, "--deployment", d->name, "--domain", std::to_string(d->domain), "--clock",
+           d->clock.kind == dep::ClockKind::sim ? "sim" : "wall"};
+      if (inst.clock_master) {
+        a.insert(a.end(), {"--clock-master", "--real-time-factor", fmt::format("{}", d->clock.real_time_factor),
+                           "--sim-step", fmt::format("{}", d->clock.sim_step)});
+      }
+      if (!qos_file.empty()) a.insert(a.end(), {"--qos-file", qos_file});
+      if (!c.host.empty() && c.host != "localhost") a.insert(a.end(), {"--host", c.host});
+      for (const auto& p : c.params) a.insert(a.end(), {"--param", p.name + "=" + p.value});
+      for (const auto& [port, topic] : remaps[c.name]) a.insert(a.end(), {"--remap", port + "=" + topic});
+      for (const auto& m : c.ports) {
+        if (!m.qos.empty()) a.insert(a.end(), {"--qos", m.name + "=" + m.qos});
+      }
+      for (const auto& e : c.env) inst.request.env.emplace_back(e.name, e.value);
+      // The launcher prefixes every line with the instance name; the component leaves it out.
+      inst.request.env.emplace_back("PLIANT_LOG_PREFIXED", "1");
+      name_width = std::max(name_width, c.name.size());
+      local.push_back(std::move(inst));
+    }
+
+    status_mail = std::make_unique<Mailbox<ComponentStatus>>(wake_fd);
+    result_mail = std::make_unique<Mailbox<TaskResult>>(wake_fd);
+    try {
+      runtime::DdsOptions o;
+      o.domain = d->domain;
+      o.profiles_file = qos_file;
+      o.participant_name = "pliant launch " + d->name;
+      dds_ctx = std::make_unique<runtime::DdsContext>(o);
+      lifecycle_writer =
+          dds_ctx->create_writer(dds_ctx->topic<LifecycleCommand>(runtime::topics::kLifecycle), "reliable");
+      dds_ctx->create_reader(dds_ctx->topic<ComponentStatus>(runtime::topics::kStatus), "latched", status_mail.get(),
+                             dds::StatusMask::data_available());
+      dds_ctx->create_reader(dds_ctx->topic<TaskResult>(runtime::topics::kTaskResult), "latched", result_mail.get(),
+                             dds::StatusMask::data_available());
+    } catch (const std::exception& e) {
+      print_err(fmt::format("error: cannot join DDS domain {}: {}; nothing was started", d->domain, e.what()));
+      return false;
+    }
+
+    std::string elsewhere;
+    for (const auto& c : d->components) {
+      if (!is_local(c)) elsewhere += fmt::format("{}{} (host {})", elsewhere.empty() ? "" : ", ", c.name, c.host);
+    }
+    print(fmt::format("launch {}: deployment '{}', domain {}, {} clock, {} component{} on this host{}", opt.file,
+                      d->name, d->domain, d->clock.kind == dep::ClockKind::sim ? "sim" : "wall", local.size(),
+                      local.size() == 1 ? "" : "s", elsewhere.empty() ? "" : "; started elsewhere: " + elsewhere));
+    return true;
+  }
+
+  // -------------------------------------------------------------------------- status lookups
+
+  Instance* find_local(const std::string& name) {
+    for (auto& i : local)
+      if (i.name() == name) return &i;
+    return nullptr;
+  }
+
+  /// The newest lifecycle state of any instance of the deployment (local: of its current process).
+  std::optional<LifecycleState> state_of(const std::string& name) {
+    if (Instance* i = find_local(name)) {
+      if (i->phase == Phase::kRunning && i->status) return i->status->state();
+      return std::nullopt;
+    }
+    const auto it = remote.find(name);
+    if (it == remote.end()) return std::nullopt;
+    return it->second.state();
+  }
+
+  /// Names the `after` dependencies that are not configured yet; empty when the gate is open.
+  std::vector<std::string> closed_gates(const Instance& inst) {
+    std::vector<std::string> waiting;
+    for (const auto& a : inst.spec->after) {
+      const auto s = state_of(a);
+      if (s == LifecycleState::INACTIVE || s == LifecycleState::ACTIVE) continue;
+      std::string where;
+      if (!find_local(a)) {
+        const auto* c = d->find_component(a);
+        where = c && !c->host.empty() ? fmt::format("on host {}, ", c->host) : std::string("elsewhere, ");
+      }
+      waiting.push_back(fmt::format("'{}' ({}{})", a, where, s ? state_text(*s) : "no status yet"));
+    }
+    return waiting;
+  }
+
+  /// Why `inst` is not active, for the ready-timeout report.
+  std::string explain(Instance& inst) {
+    switch (inst.phase) {
+      case Phase::kWaiting: return "not started: waiting for " + dep::join(closed_gates(inst)) + " to be configured";
+      case Phase::kRespawnWait: return fmt::format("restarting (respawn {}/{})", inst.respawns, inst.spec->respawn.max_retries);
+      case Phase::kDone: return "exited";
+      case Phase::kRunning: break;
+    }
+    if (!inst.status) {
+      return fmt::format("started (pid {}) but published no status on {} yet", inst.pid, runtime::topics::kStatus);
+    }
+    const auto& s = *inst.status;
+    std::string why = state_text(s.state());
+    if (s.state() == LifecycleState::UNCONFIGURED) why = "not configured (unconfigured)";
+    if (s.state() == LifecycleState::INACTIVE) why = "configured (inactive), not active";
+    if (const auto waiting = waiting_inputs(inst); !waiting.empty()) {
+      why += fmt::format("; no writer matched for input{} {}", waiting.size() == 1 ? "" : "s", dep::join(waiting));
+    }
+    if (!s.message().empty()) why += ": " + s.message();
+    return why;
+  }
+
+  // ----------------------------------------------------------------------------- processes
+
+  void spawn(Instance& inst, TimePoint now) {
+    std::string error;
+    const auto p = spawn_process(inst.request, &error);
+    if (!p) {
+      fail(inst, error);
+      return;
+    }
+    const bool respawn = inst.start_index >= 0;
+    if (!respawn) inst.start_index = next_start_index++;
+    inst.phase = Phase::kRunning;
+    inst.pid = p->pid;
+    inst.out_fd = p->stdout_fd;
+    inst.err_fd = p->stderr_fd;
+    inst.spawned_at = now;
+    inst.status.reset();
+    inst.last_message.clear();
+    inst.configured_reported = false;
+    inst.hung = false;
+    inst.last_command.reset();
+    print(respawn ? fmt::format("started {} (pid {}, respawn {}/{})", inst.name(), inst.pid, inst.respawns,
+                                inst.spec->respawn.max_retries)
+                  : fmt::format("started {} (pid {})", inst.name(), inst.pid));
+  }
+
+  void close_output(Instance& inst) {
+    for (auto [fd, lines] : {std::pair{&inst.out_fd, &inst.out_lines}, std::pair{&inst.err_fd, &inst.err_lines}}) {
+      if (*fd < 0) continue;
+      drain_fd(*fd, *lines, [&](std::string_view l) { print_component_line(inst, l); });
+      lines->flush([&](std::string_view l) { print_component_line(inst, l); });
+      ::close(*fd);
+      *fd = -1;
+    }
+  }
+
+  void read_output(Instance& inst, int fd) {
+    const bool is_out = fd == inst.out_fd;
+    LineSplitter& lines = is_out ? inst.out_lines : inst.err_lines;
+    if (!drain_fd(fd, lines, [&](std::string_view l) { print_component_line(inst, l); })) {
+      lines.flush([&](std::string_view l) { print_component_line(inst, l); });
+      ::close(fd);
+      (is_out ? inst.out_fd : inst.err_fd) = -1;
+    }
+  }
+
+  void reap(TimePoint now) {
+    for (auto& inst : local) {
+      if (inst.pid <= 0) continue;
+      int status = 0;
+      const pid_t r = ::waitpid(inst.pid, &status, WNOHANG);
+      if (r != inst.pid) continue;
+      // The last status (e.g. FAILED with its reason) was acknowledged before the process
+      // exited, but may still sit in the mailbox: take it first, for the error message.
+      handle_mail();
+      on_exit(inst, status, now);
+    }
+    reap_lingering(now);
+  }
+
+  void reap_lingering(TimePoint now) {
+    for (auto it = lingering.begin(); it != lingering.end();) {
+      siginfo_t info;
+      for (;;) {
+        info.si_pid = 0;
+        if (::waitid(P_PGID, static_cast<id_t>(it->pgid), &info, WEXITED | WNOHANG) != 0 || info.si_pid == 0) break;
+      }
+      if (::kill(-it->pgid, 0) != 0 && errno == ESRCH) {
+        it = lingering.erase(it);
+      } else if (now - it->since >= from_seconds(kGroupReapBound)) {
+        print_err(fmt::format("warning: processes started by {} (process group {}) survived SIGKILL for {:g} s; "
+                              "no longer waiting for them",
+                              it->name, it->pgid, kGroupReapBound));
+        it = lingering.erase(it);
+      } else {
+        // Their exit normally wakes the loop (SIGCHLD, they are our children now); this
+        // re-check covers members that are not.
+        wake_at(now + kGroupRecheck);
+        ++it;
+      }
+    }
+  }
+
+  void on_exit(Instance& inst, int wait_status, TimePoint now) {
+    close_output(inst);
+    // Helpers the component started live in its process group; none may outlive it. The
+    // group id cannot have been reused: the kernel does not hand out an id still in use as
+    // a group, and a group with members left keeps it in use.
+    if (::kill(-inst.pid, SIGKILL) == 0) lingering.push_back({inst.pid, inst.name(), now});
+    const pid_t pid = inst.pid;
+    inst.pid = -1;
+    inst.phase = Phase::kDone;
+    inst.down_since = now;
+    if (stopping) return;
+
+    std::string what = describe_wait_status(wait_status);
+    if (inst.hung) what += fmt::format(" (killed: no status for {:g} s)", opt.heartbeat_timeout_s);
+    const std::string message = inst.last_message;
+    inst.status.reset();
+    const auto& policy = inst.spec->respawn;
+    if (policy.enabled && inst.respawns < policy.max_retries) {
+      ++inst.respawns;
+      inst.phase = Phase::kRespawnWait;
+      inst.respawn_at = now + from_seconds(policy.delay_s);
+      print(fmt::format("respawn {} ({}/{}): {}", inst.name(), inst.respawns, policy.max_retries, what));
+      return;
+    }
+    if (!message.empty() && !inst.hung) what += ": " + message;
+    if (policy.enabled) {
+      fail(inst, fmt::format("{} (pid {}; gave up after {} respawn{})", what, pid, policy.max_retries,
+                             policy.max_retries == 1 ? "" : "s"));
+    } else if (WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0) {
+      print(fmt::format("{} (pid {}) {}", inst.name(), pid, what));
+    } else {
+      fail(inst, fmt::format("{} (pid {})", what, pid));
+    }
+  }
+
+  void signal_group(Instance& inst, int sig, TimePoint now) {
+    if (inst.pid <= 0) return;
+    ::kill(-inst.pid, sig);
+    inst.stop_signal = sig;
+    inst.signalled_at = now;
+  }
+
+  // ------------------------------------------------------------------------------- DDS input
+
+  void send(Instance& inst, LifecycleTransition t, TimePoint now) {
+    if (inst.last_command == t && now < inst.next_command) {
+      wake_at(inst.next_command);
+      return;
+    }
+    LifecycleCommand cmd;
+    cmd.deployment(d->name);
+    cmd.target(inst.name());
+    cmd.transition(t);
+    cmd.seq(++command_seq);
+    lifecycle_writer->write(&cmd);
+    inst.last_command = t;
+    inst.next_command = now + from_seconds(opt.resend_period_s);
+    wake_at(inst.next_command);
+  }
+
+  void on_status(const ComponentStatus& s, TimePoint received) {
+    if (s.deployment() != d->name || !all_names.count(s.name())) return;
+    Instance* inst = find_local(s.name());
+    if (!inst) {
+      remote[s.name()] = s;
+      return;
+    }
+    // Status is latched and keyed by name: samples of an earlier process of this instance
+    // (or of the same deployment launched elsewhere) must not count for the current one.
+    if (inst->phase != Phase::kRunning || s.pid() != inst->pid) return;
+    const std::optional<LifecycleState> before = inst->status ? std::optional(inst->status->state()) : std::nullopt;
+    inst->status = s;
+    inst->last_heard = received;
+    if (!s.message().empty()) inst->last_message = s.message();
+    if (before == s.state()) return;
+    if (before == LifecycleState::ACTIVE) inst->down_since = received;
+    if (stopping) return;
+    switch (s.state()) {
+      case LifecycleState::INACTIVE:
+        if (!inst->configured_reported) print(fmt::format("configured {}", inst->name()));
+        inst->configured_reported = true;
+        break;
+      case LifecycleState::ACTIVE: print(fmt::format("active {}", inst->name())); break;
+      case LifecycleState::FAILED: print(fmt::format("failed {}: {}", inst->name(), s.message())); break;
+      default: break;
+    }
+  }
+
+  void on_result(const TaskResult& r) {
+    if (stopping || !all_names.count(r.source())) return;
+    std::vector<FigureValue> figures;
+    for (const auto& f : r.figures()) figures.push_back({f.name(), f.value()});
+    print(fmt::format("task result from {}: {}{}", r.source(), r.success() ? "success" : "failure",
+                      r.message().empty() ? "" : " (" + r.message() + ")"));
+    begin_stop(r.success() ? kExitSuccess : kExitTaskFailure, format_result_line(r.success(), figures), false,
+               "task result from " + r.source());
+  }
+
+  void handle_mail() {
+    for (const auto& m : status_mail->take()) on_status(m.sample, m.received);
+    for (const auto& m : result_mail->take()) on_result(m.sample);
+  }
+
+  void handle_signals(TimePoint now) {
+    signalfd_siginfo si;
+    while (::read(signal_fd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+      const int sig = static_cast<int>(si.ssi_signo);
+      if (sig == SIGCHLD) continue;  // reap() looks at every child
+      ++signals_received;
+      if (!stopping) {
+        print(fmt::format("received {}", signal_name(sig)));
+        begin_stop(128 + sig, fmt::format("stopped by {}", signal_name(sig)), false, signal_name(sig));
+      } else if (signals_received > 1) {
+        // Asked again while stopping: the user will not wait for the ladder.
+        print(fmt::format("received {} again: killing every component now", signal_name(sig)));
+        for (auto& inst : local) signal_group(inst, SIGKILL, now);
+        stop_next = stop_order.size();
+      }
+    }
+  }
+
+  // ------------------------------------------------------------------------------ supervision
+
+  void fail(Instance& inst, const std::string& why) {
+    begin_stop(kExitError, fmt::format("error: component '{}' failed: {}", inst.name(), why), true,
+               fmt::format("component '{}' failed", inst.name()));
+  }
+
+  void begin_stop(int code, std::string line, bool to_err, const std::string& reason) {
+    if (stopping) return;
+    stopping = true;
+    stop_started = SteadyClock::now();
+    exit_code = code;
+    final_line = std::move(line);
+    final_to_err = to_err;
+    for (auto& inst : local) {
+      if (inst.phase == Phase::kWaiting || inst.phase == Phase::kRespawnWait) inst.phase = Phase::kDone;
+      if (inst.phase == Phase::kRunning) stop_order.push_back(&inst);
+    }
+    std::sort(stop_order.begin(), stop_order.end(),
+              [](const Instance* a, const Instance* b) { return a->start_index > b->start_index; });
+    print(fmt::format("stopping ({}): {} running component{}", reason, stop_order.size(),
+                      stop_order.size() == 1 ? "" : "s"));
+  }
+
+  void supervise(TimePoint now) {
+    // Start what may start: first starts in deployment order, restarts after their delay.
+    for (auto& inst : local) {
+      if (stopping) return;
+      if (inst.phase == Phase::kRespawnWait && now < inst.respawn_at) {
+        wake_at(inst.respawn_at);
+        continue;
+      }
+      if ((inst.phase == Phase::kWaiting || inst.phase == Phase::kRespawnWait) && closed_gates(inst).empty()) {
+        spawn(inst, now);
+      }
+    }
+    if (stopping) return;
+
+    // A live process whose heartbeat stopped is hung: kill it; on_exit applies the policy.
+    for (auto& inst : local) {
+      if (inst.phase != Phase::kRunning || !inst.status || inst.hung) continue;
+      const TimePoint deadline = inst.last_heard + from_seconds(opt.heartbeat_timeout_s);
+      if (now < deadline) {
+        wake_at(deadline);
+        continue;
+      }
+      print(fmt::format("hung {} (pid {}): no status for {:.1f} s; killing it with SIGKILL", inst.name(), inst.pid,
+                        seconds(now - inst.last_heard)));
+      ::kill(-inst.pid, SIGKILL);
+      inst.hung = true;
+    }
+
+    // Level-triggered lifecycle: every pass compares each state with the goal and resends
+    // the command that moves it on (commands are volatile; a component may have matched the
+    // lifecycle writer only after the last one was sent).
+    auto ready_or_done = [](const Instance& i, bool need_active) {
+      if (i.phase == Phase::kDone) return true;  // exited with status 0 by itself
+      if (i.phase != Phase::kRunning || !i.status) return false;
+      const auto s = i.status->state();
+      if (need_active) return s == LifecycleState::ACTIVE;
+      return (s == LifecycleState::INACTIVE || s == LifecycleState::ACTIVE) && waiting_inputs(i).empty();
+    };
+    if (!activating) {
+      activating = std::all_of(local.begin(), local.end(), [&](const Instance& i) { return ready_or_done(i, false); });
+    }
+    const bool others_active = std::all_of(local.begin(), local.end(), [&](const Instance& i) {
+      return i.clock_master || ready_or_done(i, true);
+    });
+    std::vector<Instance*> by_start;
+    for (auto& inst : local) {
+      if (inst.phase == Phase::kRunning && inst.status) by_start.push_back(&inst);
+    }
+    std::sort(by_start.begin(), by_start.end(),
+              [](const Instance* a, const Instance* b) { return a->start_index < b->start_index; });
+    for (Instance* inst : by_start) {
+      const auto& s = *inst->status;
+      if (s.state() == LifecycleState::UNCONFIGURED) {
+        send(*inst, LifecycleTransition::CONFIGURE, now);
+      } else if (s.state() == LifecycleState::INACTIVE && activating && waiting_inputs(*inst).empty() &&
+                 (!inst->clock_master || others_active)) {
+        // Sim time starts when the master is active: everyone else must be running by then.
+        send(*inst, LifecycleTransition::ACTIVATE, now);
+      }
+    }
+
+    if (!all_active && std::all_of(local.begin(), local.end(), [&](const Instance& i) { return ready_or_done(i, true); })) {
+      all_active = true;
+      if (local.empty()) {
+        print(opt.host.empty() ? fmt::format("deployment '{}' has no components; waiting for a task result", d->name)
+                               : fmt::format("no component of '{}' runs on host {}; waiting for a task result",
+                                             d->name, opt.host));
+      } else {
+        print(fmt::format("all {} component{} active {:.2f} s after launch", local.size(), local.size() == 1 ? "" : "s",
+                          since_start(now)));
+      }
+    }
+
+    if (!all_active) {
+      const TimePoint deadline = start + from_seconds(opt.ready_timeout_s);
+      if (now >= deadline) return not_ready();
+      wake_at(deadline);
+    } else {
+      // A restarted component gets as long to come back as the deployment had to start.
+      for (auto& inst : local) {
+        if (inst.phase != Phase::kRunning && inst.phase != Phase::kRespawnWait) continue;
+        if (inst.has_state(LifecycleState::ACTIVE)) continue;
+        const TimePoint deadline = inst.down_since + from_seconds(opt.ready_timeout_s);
+        if (now >= deadline) {
+          return fail(inst, fmt::format("not active again {:g} s after it was restarted: {}", opt.ready_timeout_s,
+                                        explain(inst)));
+        }
+        wake_at(deadline);
+      }
+    }
+
+    if (opt.duration_s > 0) {
+      const TimePoint deadline = start + from_seconds(opt.duration_s);
+      if (now >= deadline) {
+        return begin_stop(kExitTimeout, fmt::format("result: timeout after {:g} s", opt.duration_s), false,
+                          fmt::format("--duration {:g} s expired without a task result", opt.duration_s));
+      }
+      wake_at(deadline);
+    }
+
+    if (!local.empty() &&
+        std::all_of(local.begin(), local.end(), [](const Instance& i) { return i.phase == Phase::kDone; })) {
+      begin_stop(kExitSuccess, "all components exited", false, "every component exited with status 0");
+    }
+  }
+
+  void not_ready() {
+    std::vector<std::string> names;
+    print_err(fmt::format("not ready: deployment '{}' is not active {:g} s after launch (--ready-timeout):", d->name,
+                          opt.ready_timeout_s));
+    for (auto& inst : local) {
+      if (inst.phase == Phase::kDone || inst.has_state(LifecycleState::ACTIVE)) continue;
+      names.push_back(inst.name());
+      print_err(fmt::format("  {}: {}", inst.name(), explain(inst)));
+    }
+    begin_stop(kExitError,
+               fmt::format("error: deployment '{}' not active within {:g} s; not ready: {}", d->name,
+                           opt.ready_timeout_s, dep::join(names)),
+               true, "not ready in time");
+  }
+
+  // ------------------------------------------------------------------------------- stopping
+
+  void step_stop(TimePoint now) {
+    const TimePoint window_end = stop_started + from_seconds(kOrderedWindow);
+    while (stop_next < stop_order.size()) {
+      const Instance* prev = stop_next > 0 ? stop_order[stop_next - 1] : nullptr;
+      const TimePoint prev_deadline = prev ? prev->signalled_at + from_seconds(kOrderedStep) : now;
+      if (prev && prev->pid > 0 && now < prev_deadline && now < window_end) {
+        wake_at(std::min(prev_deadline, window_end));
+        break;
+      }
+      signal_group(*stop_order[stop_next], SIGINT, now);
+      ++stop_next;
+    }
+    for (Instance* inst : stop_order) {
+      if (inst->pid <= 0 || inst->stop_signal == 0) continue;
+      if (inst->stop_signal == SIGINT) {
+        const TimePoint t = inst->signalled_at + from_seconds(opt.sigint_grace_s);
+        if (now >= t) signal_group(*inst, SIGTERM, now);
+        else wake_at(t);
+      }
+      if (inst->stop_signal == SIGTERM) {
+        const TimePoint t = inst->signalled_at + from_seconds(opt.sigterm_grace_s);
+        if (now >= t) signal_group(*inst, SIGKILL, now);
+        else wake_at(t);
+      }
+    }
+  }
+
+  bool everything_reaped() const {
+    return lingering.empty() && std::none_of(local.begin(), local.end(), [](const Instance& i) { return i.pid > 0; });
+  }
+
+  void finish(TimePoint now) {
+    for (const Instance* inst : stop_order) {
+      if (inst->stop_signal == SIGTERM || inst->stop_signal == SIGKILL) {
+        print(fmt::format("{} needed {} to stop", inst->name(), signal_name(inst->stop_signal)));
+      }
+    }
+    std::string respawned;
+    for (const auto& inst : local) {
+      if (inst.respawns > 0) respawned += fmt::format("{}{} {}", respawned.empty() ? "" : ", ", inst.name(), inst.respawns);
+    }
+    print(fmt::format("stopped {} component{} in {:.1f} s{}", stop_order.size(), stop_order.size() == 1 ? "" : "s",
+                      seconds(now - stop_started), respawned.empty() ? "" : "; respawns: " + respawned));
+    if (final_to_err) print_err(final_line);
+    else print(final_line);
+  }
+
+  // ------------------------------------------------------------------------------- main loop
+
+  int run() {
+    start = SteadyClock::now();
+    std::string why;
+    if (!opt.IsValid(&why)) {
+      print_err("error: " + why);
+      return kExitError;
+    }
+    // Before any thread exists (DDS creates its threads from here): they inherit the mask, so
+    // these signals reach only the signalfd.
+    block_launcher_signals();
+    // Helpers of a component that dies are re-parented to the launcher instead of init, so
+    // the launcher can reap them too (see LingeringGroup).
+    ::prctl(PR_SET_CHILD_SUBREAPER, 1);
+    sigset_t set;
+    sigemptyset(&set);
+    for (int s : {SIGINT, SIGTERM, SIGHUP, SIGCHLD}) sigaddset(&set, s);
+    signal_fd = ::signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
+    wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+    if (signal_fd < 0 || wake_fd < 0) {
+      print_err(fmt::format("error: cannot create a signalfd/eventfd: {}", std::strerror(errno)));
+      return kExitError;
+    }
+    if (!setup()) return kExitError;
+
+    std::vector<pollfd> fds;
+    std::vector<std::pair<Instance*, int>> owners;
+    for (;;) {
+      const TimePoint now = SteadyClock::now();
+      next_wake = now + std::chrono::seconds(1);
+      handle_signals(now);
+      reap(now);
+      handle_mail();
+      if (!stopping) supervise(now);
+      if (stopping) {
+        step_stop(now);
+        if (everything_reaped()) break;
+      }
+
+      fds.clear();
+      owners.clear();
+      fds.push_back({signal_fd, POLLIN, 0});
+      fds.push_back({wake_fd, POLLIN, 0});
+      for (auto& inst : local) {
+        for (int fd : {inst.out_fd, inst.err_fd}) {
+          if (fd < 0) continue;
+          fds.push_back({fd, POLLIN, 0});
+          owners.emplace_back(&inst, fd);
+        }
+      }
+      const auto wait = std::chrono::ceil<std::chrono::milliseconds>(next_wake - SteadyClock::now());
+      const int timeout_ms = static_cast<int>(std::clamp<std::int64_t>(wait.count(), 0, 1000));
+      if (::poll(fds.data(), fds.size(), timeout_ms) < 0 && errno != EINTR) {
+        print_err(fmt::format("poll failed: {}", std::strerror(errno)));
+      }
+      if (fds[1].revents & POLLIN) {
+        std::uint64_t n;
+        (void)!::read(wake_fd, &n, sizeof n);
+      }
+      for (std::size_t i = 2; i < fds.size(); ++i) {
+        if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) read_output(*owners[i - 2].first, owners[i - 2].second);
+      }
+    }
+    const TimePoint stopped = SteadyClock::now();
+    // Leave the domain before the last lines, so that nothing DDS might print on the way out
+    // can follow the final line.
+    dds_ctx.reset();
+    finish(stopped);
+    return exit_code;
+  }
+
+  ~Impl() {
+    // Normally everything is reaped by run(); this covers an exception escaping it.
+    for (auto& inst : local) {
+      if (inst.pid > 0) {
+        ::kill(-inst.pid, SIGKILL);
+        int st;
+        ::waitpid(inst.pid, &st, 0);
+      }
+      for (int fd : {inst.out_fd, inst.err_fd})
+        if (fd >= 0) ::close(fd);
+    }
+    for (const auto& g : lingering) ::kill(-g.pgid, SIGKILL);
+    dds_ctx.reset();
+    if (signal_fd >= 0) ::close(signal_fd);
+    if (wake_fd >= 0) ::close(wake_fd);
+  }
+};
+
+Launcher::Launcher(LaunchOptions options, std::FILE* out, std::FILE* err)
+    : impl_(std::make_unique<Impl>(std::move(options), out, err)) {}
+Launcher::~Launcher() = default;
+int Launcher::run() { return impl_->run(); }
+
+}  // namespace pliant::launch

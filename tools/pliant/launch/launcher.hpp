@@ -1,0 +1,100 @@
+#pragma once
+// The supervisor behind `pliant launch`: checks a deployment, starts its components as
+// processes, drives their lifecycle from pliant/status, supervises them (respawn, hang
+// detection), ends the run on a task result, a failure, --duration or a signal, and stops
+// everything with a SIGINT -> SIGTERM -> SIGKILL ladder.
+//
+// Output contract (what scripts and tests may rely on; see also launch_command.cpp):
+//  - every line a component prints (stdout or stderr) is printed to `out` as
+//    "<name padded> | <line>";
+//  - the launcher's own progress lines are unprefixed, among them
+//      "started <name> (pid <pid>)", "configured <name>", "active <name>",
+//      "all <n> components active <t> s after launch",
+//      "respawn <name> (<n>/<max>): <exited with status s | exited with signal s>",
+//      "<name> needed SIGTERM|SIGKILL to stop";
+//  - the run's last line is one of
+//      "result: success|failure name=value ..."   (a TaskResult arrived; out)
+//      "result: timeout after <S> s"              (--duration expired; out)
+//      "error: ..."                               (a failure, naming the component; err)
+//      "stopped by SIG..."                        (the launcher was signalled; out)
+//      "all components exited"                    (nothing left to supervise; out)
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pliant::launch {
+
+/// Exit status of a launch.
+enum ExitCode : int {
+  kExitSuccess = 0,      ///< task result success (or every component exited by itself with status 0)
+  kExitError = 1,        ///< invalid deployment, a component failed, or not ready in time
+  kExitTaskFailure = 2,  ///< task result failure
+  kExitTimeout = 3,      ///< --duration expired without a task result
+  // 128 + signal number when the launcher was stopped by SIGINT (130), SIGTERM (143), SIGHUP (129).
+};
+
+struct LaunchOptions {
+  std::string file;                           ///< deployment XML
+  std::map<std::string, std::string> args;    ///< name:=value overrides of the file's <arg>s
+  /// Host this launcher serves: components whose host is this, empty or "localhost" are
+  /// started here, the others are expected to be started elsewhere. Empty: start all.
+  std::string host;
+  double duration_s = 0;          ///< wall s bounding the whole run; 0: unbounded
+  double ready_timeout_s = 20;    ///< wall s from launch until every local component is active
+  double heartbeat_timeout_s = 5;  ///< a running component silent this long is hung (killed, respawn policy)
+  double resend_period_s = 0.2;    ///< lifecycle commands are volatile: resend while the state is unchanged
+  double sigint_grace_s = 3;       ///< stop ladder: SIGINT, then SIGTERM after this
+  double sigterm_grace_s = 2;      ///< then SIGKILL after this
+  /// Where component executables are looked up, in order. Empty: the directory of the running
+  /// executable, then $PLIANT_COMPONENT_PATH (the same places `pliant check` looks).
+  std::vector<std::string> component_dirs;
+
+  /// Checks ranges (timeouts > 0, duration >= 0, ...); names the first bad field in `why`.
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+class Launcher {
+ public:
+  /// `out` receives progress and component output, `err` diagnostics; both must outlive run().
+  explicit Launcher(LaunchOptions options, std::FILE* out = stdout, std::FILE* err = stderr);
+  ~Launcher();
+  Launcher(const Launcher&) = delete;
+  Launcher& operator=(const Launcher&) = delete;
+
+  /// Runs the deployment to its end and returns the exit status (ExitCode or 128 + signal).
+  /// Every child is reaped before it returns. Run it once per Launcher, from a thread that
+  /// lives until it returns (children get SIGKILL when the spawning thread ends).
+  ///
+  /// The process becomes a child subreaper (PR_SET_CHILD_SUBREAPER), so that helpers a
+  /// component started are re-parented to it, and reaped by it, when the component dies.
+  ///
+  /// Signals: SIGINT, SIGTERM, SIGHUP and SIGCHLD are received through a signalfd, so they
+  /// must be blocked in every thread of the process; call block_launcher_signals() first
+  /// thing in main(), before any thread exists (run() blocks them in its own thread too,
+  /// which covers the DDS threads it creates).
+  int run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Blocks SIGINT, SIGTERM, SIGHUP and SIGCHLD in the calling thread (threads created
+/// afterwards inherit the mask), resets SIGINT, SIGTERM and SIGCHLD to their default
+/// disposition (an inherited "ignore" would discard them before the signalfd sees them) and
+/// ignores SIGPIPE (a closed output pipe must not kill the supervisor before it has stopped
+/// its children).
+void block_launcher_signals();
+
+/// "result: success name=value ..." with values printed %g-style; whitespace and '=' in a
+/// figure name become '_' so that the line stays splittable.
+struct FigureValue {
+  std::string name;
+  double value = 0;
+};
+std::string format_result_line(bool success, const std::vector<FigureValue>& figures);
+
+}  // namespace pliant::launch

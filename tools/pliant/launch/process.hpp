@@ -1,0 +1,69 @@
+#pragma once
+// Child processes of `pliant launch`: spawning with piped output, and the small pieces of
+// process bookkeeping the supervisor needs (wait-status text, line splitting).
+
+#include <sys/types.h>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace pliant::launch {
+
+struct SpawnRequest {
+  std::string executable;         ///< path of the program; not searched in $PATH
+  std::vector<std::string> args;  ///< argv[1..]; argv[0] is `executable`
+  /// Set (or replace) on top of the launcher's own environment, in order.
+  std::vector<std::pair<std::string, std::string>> env;
+};
+
+struct SpawnedProcess {
+  pid_t pid = -1;      ///< also the id of the child's own process group
+  int stdout_fd = -1;  ///< read ends of the child's stdout/stderr: non-blocking, close-on-exec
+  int stderr_fd = -1;
+};
+
+/// Forks and execs `request`. The child
+///  - is killed with SIGKILL when the thread that spawned it ends (PR_SET_PDEATHSIG), and
+///    exits at once if the launcher was already gone before that took effect, so no child
+///    outlives the launcher even when the launcher itself is killed with SIGKILL;
+///  - leads its own process group: a terminal's Ctrl-C reaches only the launcher, which then
+///    stops the components in order, and the launcher can signal a component together with
+///    any helper processes it started;
+///  - starts with stdin from /dev/null, stdout and stderr into pipes, an empty signal mask,
+///    default signal dispositions and no file descriptors other than 0, 1 and 2.
+/// Returns nullopt and sets `error` (e.g. "cannot execute '/x/y': No such file or directory")
+/// when the pipes, the fork or the exec fail; no child is left behind in that case.
+///
+/// Because of PR_SET_PDEATHSIG, call this from a thread that lives as long as the child should.
+std::optional<SpawnedProcess> spawn_process(const SpawnRequest& request, std::string* error);
+
+/// A waitpid() status as text: "exited with status 1", "exited with signal 9".
+std::string describe_wait_status(int wait_status);
+
+/// Splits a byte stream into lines. A final line without '\n' is held until more data or
+/// flush(); a line longer than `max_line` bytes is emitted in pieces rather than buffered
+/// without bound (a component printing binary junk must not exhaust the launcher's memory).
+class LineSplitter {
+ public:
+  using Sink = std::function<void(std::string_view line)>;
+  explicit LineSplitter(std::size_t max_line = 64 * 1024) : max_line_(max_line) {}
+
+  /// Emits every complete line of `data` (without the '\n' and a trailing '\r').
+  void feed(std::string_view data, const Sink& sink);
+  /// Emits the held partial line, if any.
+  void flush(const Sink& sink);
+
+ private:
+  std::string pending_;
+  std::size_t max_line_;
+};
+
+/// Reads everything currently available from the non-blocking `fd` into `splitter`.
+/// Returns false once the write end is closed (EOF) or the read fails; true while it is open.
+bool drain_fd(int fd, LineSplitter& splitter, const LineSplitter::Sink& sink);
+
+}  // namespace pliant::launch

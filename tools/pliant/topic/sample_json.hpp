@@ -1,0 +1,82 @@
+#pragma once
+// Decoding samples of any project IDL type without compile-time knowledge of it.
+//
+// The XTypes TypeObject that `fastddsgen -typeobject` generated gives a Fast DDS 2.9
+// DynamicType; SampleDecoder compiles that type into a decoding plan once and then turns
+// each serialized payload (plain CDR / XCDR1, as every @final project type is sent) straight
+// into JSON. Samples are deliberately not materialised as Fast DDS DynamicData: 2.9 frees a
+// DynamicData element by element with a linear search in a global registry
+// (DynamicDataFactory::delete_data), which made one 1M-double sample take 77 s to free.
+
+#include <fastrtps/types/DynamicTypePtr.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace pliant::topic {
+
+/// A sample or type that cannot be decoded; what() names the member path and the reason.
+class DecodeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The DynamicType of `type_name` ("pliant::common::VectorStamped"), built from the complete
+/// TypeObject registered by the IDL libraries linked into this program
+/// (pliant::idl::TypeRegistry). Returns null and explains in *why (if given) when the type
+/// is not one of the linked IDL types or its TypeObject cannot be turned into a DynamicType.
+eprosima::fastrtps::types::DynamicType_ptr dynamic_type_for(const std::string& type_name, std::string* why = nullptr);
+
+/// Serialized sample -> JSON for one type. JSON mapping, members in declaration order:
+///  - struct -> object; enum -> enumerator name; typedef -> its base type;
+///  - sequence / array -> array (a multi-dimensional array nests one array per dimension);
+///  - boolean -> true/false; octet and every integer width -> number (64-bit exact);
+///  - float/double/long double -> number, except NaN and +-infinity, which JSON cannot hold:
+///    they become the strings "nan", "inf", "-inf" so that a bad value stays visible;
+///  - char -> one-character string; string -> string (bytes as sent; see to_json_line);
+///    wchar / wstring -> UTF-8 string;
+///  - map -> object if its keys are strings, else array of {"key": k, "value": v}.
+/// Unions, bitmasks and bitsets (used by no project IDL) are rejected when the decoder is
+/// built: fastddsgen 2.3 / Fast DDS 2.9 lose union cases on the way to the DynamicType.
+class SampleDecoder {
+ public:
+  /// Throws DecodeError if `type` is null or contains an unsupported kind.
+  explicit SampleDecoder(const eprosima::fastrtps::types::DynamicType_ptr& type);
+  ~SampleDecoder();
+  SampleDecoder(const SampleDecoder&) = delete;
+  SampleDecoder& operator=(const SampleDecoder&) = delete;
+
+  /// `payload` is a whole serialized payload: the 4-byte encapsulation header (CDR big or
+  /// little endian) and the sample. Throws DecodeError naming the member on truncated or
+  /// malformed data (counts beyond the payload, unknown enumerator, other encapsulations).
+  nlohmann::ordered_json decode(const std::uint8_t* payload, std::size_t size) const;
+
+  const std::string& type_name() const;
+
+  struct Node;  // the compiled plan (defined in the .cpp)
+
+ private:
+  const Node* compile(const eprosima::fastrtps::types::DynamicType_ptr& type, const std::string& path);
+  std::deque<Node> nodes_;
+  std::map<const void*, Node*> by_type_;
+  const Node* root_ = nullptr;
+  std::string type_name_;
+};
+
+/// One line of JSON (no newline). Invalid UTF-8 in strings (DDS strings are bytes) is replaced
+/// by U+FFFD rather than aborting the output.
+std::string to_json_line(const nlohmann::ordered_json& value);
+
+/// The same value as a YAML block (no document marker, ends with a newline). Scalars keep
+/// JSON spelling (strings double-quoted), arrays of scalars are written in flow style.
+std::string to_yaml(const nlohmann::ordered_json& value);
+
+}  // namespace pliant::topic
