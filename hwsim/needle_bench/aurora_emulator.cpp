@@ -1,4 +1,5 @@
 #include "hwsim/needle_bench/aurora_emulator.hpp"
+#include "sensing/magnetic_tracker/serial_port.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -28,20 +29,6 @@ namespace {
 constexpr int kPowerOnBaud = 9600;
 constexpr int kFirstHandle = 0x0A;  // the Aurora numbers handles from 0A
 
-bool speed_of(int baud, speed_t* s) {
-  switch (baud) {
-    case 9600: *s = B9600; return true;
-    case 19200: *s = B19200; return true;
-    case 38400: *s = B38400; return true;
-    case 57600: *s = B57600; return true;
-    case 115200: *s = B115200; return true;
-    case 230400: *s = B230400; return true;
-#ifdef B921600
-    case 921600: *s = B921600; return true;
-#endif
-    default: return false;
-  }
-}
 
 std::string errno_text(const std::string& what) { return what + ": " + std::strerror(errno); }
 
@@ -286,7 +273,7 @@ bool AuroraEmulator::Impl::host_baud_matches() const {
   struct termios t;
   if (held_slave < 0 || tcgetattr(held_slave, &t) != 0) return true;
   speed_t want;
-  if (!speed_of(baud.load(), &want)) return false;
+  if (!pliant::ndi::SerialPort::termios_speed(baud.load(), &want)) return false;
   return cfgetospeed(&t) == want;
 }
 

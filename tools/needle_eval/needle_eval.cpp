@@ -54,7 +54,7 @@ const std::vector<Trial> kTable62 = {{1, {11.60, -6.70, 95.00}, 0.86},
 
 struct Options {
   bool liver = false;
-  double rtf = 20.0;
+  double rtf = 5.0;  // what a loaded 2-core machine keeps up with (40 Hz tracker polls)
   double speed = 0.001;
   std::string noise = "spec";
   std::string out = "needle_eval_out";
@@ -85,7 +85,7 @@ void usage(std::FILE* f) {
                "Runs the needle insertion deployment for the targets of seed 000 Table 6.1 (--liver: Table 6.2,\n"
                "needle_insertion_liver.xml), prints the table with the paper's errors and writes\n"
                "DIR/needle_eval[_liver].png plus one trace CSV per trial.\n"
-               "  --rtf R        real-time factor of the sim clock (default 20)\n"
+               "  --rtf R        real-time factor of the sim clock (default 5)\n"
                "  --speed V      insertion speed in m/s (default 0.001, the paper's 1 mm/s)\n"
                "  --noise P      tracker noise and EKF R: spec (1 mm / 0.5 deg, default) or paper (3 mm / 1.5 deg)\n"
                "  --out DIR      output directory (default needle_eval_out)\n"

@@ -11,6 +11,7 @@
 
 #include "construction.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/lifecycle.hpp"
 #include "pliant/runtime/main.hpp"
 #include "pliant/runtime/system_topics.hpp"
 
@@ -29,16 +30,7 @@ ConstructionContext& construction_context() {
 
 namespace {
 
-const char* state_name(LifecycleState s) {
-  switch (s) {
-    case LifecycleState::UNCONFIGURED: return "unconfigured";
-    case LifecycleState::INACTIVE: return "inactive";
-    case LifecycleState::ACTIVE: return "active";
-    case LifecycleState::FINALIZED: return "finalized";
-    case LifecycleState::FAILED: return "failed";
-  }
-  return "?";
-}
+const char* state_name(LifecycleState s) { return to_string(s); }
 
 constexpr std::int64_t kHeartbeatPeriodNs = 500'000'000;  // wall
 constexpr int kShutdownBoundSeconds = 5;

@@ -66,6 +66,8 @@ SerialPort& SerialPort::operator=(SerialPort&& o) noexcept {
   return *this;
 }
 
+bool SerialPort::termios_speed(int baud, speed_t* speed) { return speed_of(baud, speed); }
+
 bool SerialPort::baud_supported(int baud) {
   speed_t s;
   return speed_of(baud, &s);

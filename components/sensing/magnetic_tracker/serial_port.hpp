@@ -1,4 +1,6 @@
 #pragma once
+
+#include <termios.h>
 // A POSIX serial line in raw 8N1 mode, with poll()-bounded reads and writes.
 //
 // Works the same on a USB-serial adapter (/dev/ttyUSB0), a built-in UART and the slave side
@@ -43,6 +45,8 @@ class SerialPort {
 
   /// True if `baud` has a termios speed on this platform (9600 ... 921600; 14400 has none).
   static bool baud_supported(int baud);
+  /// The termios speed constant of `baud`; false for a rate this port does not support.
+  static bool termios_speed(int baud, speed_t* speed);
 
   /// Opens `path` (a terminal device or a symlink to one) raw, 8N1, no flow control, at
   /// `baud`, takes an exclusive advisory lock (a second opener fails rather than

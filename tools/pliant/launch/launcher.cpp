@@ -1,3 +1,4 @@
+#include "pliant/runtime/lifecycle.hpp"
 #include "tools/pliant/launch/launcher.hpp"
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -86,16 +87,7 @@ std::string format_result_line(bool success, const std::vector<FigureValue>& fig
 
 namespace {
 
-const char* state_text(LifecycleState s) {
-  switch (s) {
-    case LifecycleState::UNCONFIGURED: return "unconfigured";
-    case LifecycleState::INACTIVE: return "inactive";
-    case LifecycleState::ACTIVE: return "active";
-    case LifecycleState::FINALIZED: return "finalized";
-    case LifecycleState::FAILED: return "failed";
-  }
-  return "unknown";
-}
+const char* state_text(LifecycleState s) { return pliant::runtime::to_string(s); }
 
 const char* signal_name(int sig) {
   switch (sig) {

@@ -1,6 +1,7 @@
 // `pliant ps`: the component instances of a domain, from their pliant/status samples
 // (latched and keyed by instance name, so a late reader gets every instance's last status).
 
+#include "pliant/runtime/lifecycle.hpp"
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <unistd.h>
@@ -49,16 +50,7 @@ options:
 exit codes: 0 ok; 1 no component status received within --wait; 2 usage
 )";
 
-const char* state_text(LifecycleState s) {
-  switch (s) {
-    case LifecycleState::UNCONFIGURED: return "unconfigured";
-    case LifecycleState::INACTIVE: return "inactive";
-    case LifecycleState::ACTIVE: return "active";
-    case LifecycleState::FINALIZED: return "finalized";
-    case LifecycleState::FAILED: return "failed";
-  }
-  return "unknown";
-}
+const char* state_text(LifecycleState s) { return pliant::runtime::to_string(s); }
 
 struct Instance {
   ComponentStatus status;
