@@ -140,6 +140,7 @@ void ComponentRunner::publish_status() {
   s.heartbeat(heartbeat_++);
   s.stamp_ns(clock_.now_ns());
   s.wall_ns(Clock::wall_ns());
+  published_unmatched_ = unmatched_inputs();
   std::vector<std::string> unmatched;
   for (const auto& p : component_->ports_) {
     if (p->direction() == PortDirection::kInput && p->is_open() && p->matched() == 0) {
@@ -150,6 +151,14 @@ void ComponentRunner::publish_status() {
   s.message(status_message_);
   status_writer_->write(&s);
   next_heartbeat_steady_ns_ = Clock::steady_ns() + kHeartbeatPeriodNs;
+}
+
+std::size_t ComponentRunner::unmatched_inputs() const {
+  std::size_t n = 0;
+  for (const auto& p : component_->ports_) {
+    if (p->direction() == PortDirection::kInput && p->is_open() && p->matched() == 0) ++n;
+  }
+  return n;
 }
 
 void ComponentRunner::set_state(LifecycleState state, const std::string& message) {
@@ -442,7 +451,11 @@ int ComponentRunner::run() {
       }
       advance_master_clock();
       run_due_timers();
-      if (Clock::steady_ns() >= next_heartbeat_steady_ns_) publish_status();
+      // The launcher activates a deployment once every input has a writer: tell it as soon
+      // as that changes rather than at the next heartbeat.
+      if (Clock::steady_ns() >= next_heartbeat_steady_ns_ || unmatched_inputs() != published_unmatched_) {
+        publish_status();
+      }
       if (shutdown_requested_) break;
       deadline = next_wall_deadline_ns();
     }

@@ -57,6 +57,7 @@ class ComponentRunner {
   void open_system_endpoints();
   void close_system_endpoints();
   void publish_status();
+  std::size_t unmatched_inputs() const;
   void set_state(pliant::system::LifecycleState state, const std::string& message = {});
   bool configure();
   bool activate();
@@ -91,6 +92,7 @@ class ComponentRunner {
   pliant::system::LifecycleState state_ = pliant::system::LifecycleState::UNCONFIGURED;
   std::string status_message_;
   std::uint64_t heartbeat_ = 0;
+  std::size_t published_unmatched_ = 0;
   std::uint64_t result_seq_ = 0;
   std::int64_t next_heartbeat_steady_ns_ = 0;
   std::int64_t next_master_tick_steady_ns_ = 0;
