@@ -356,7 +356,8 @@ TEST(Topic, InfoWarnsOnIncompatibleQosAndTypes) {
             std::string::npos)
       << r.out;
 
-  const Result j = tool({"topic", "info", "chatter", "--domain", domain_arg(2), "--wait", "1", "--json"});
+  // Same discovery window as above: on a loaded machine 1 s can miss the second writer.
+  const Result j = tool({"topic", "info", "chatter", "--domain", domain_arg(2), "--wait", "2", "--json"});
   ASSERT_EQ(j.exit_code, 0) << j.err;
   const json info = last_json_line(j);
   EXPECT_EQ(info["types"].size(), 2u);
