@@ -2,9 +2,9 @@
 // against the component executables' --describe output and the QoS profiles.
 // Exit codes: 0 valid, 1 invalid (all errors printed), 2 usage error.
 
+#include "pliant/runtime/dds.hpp"
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <string>
 
 #include "tools/pliant/check.hpp"
@@ -15,7 +15,6 @@ namespace pliant::cli {
 
 namespace {
 
-namespace fs = std::filesystem;
 using namespace pliant::deployment;
 
 constexpr const char* kUsage =
@@ -33,21 +32,6 @@ constexpr const char* kUsage =
     "the ':'-separated $PLIANT_COMPONENT_PATH.\n"
     "Exit status: 0 valid, 1 invalid, 2 usage error.\n";
 
-/// Same lookup as pliant::runtime::default_profiles_file(), which lives in the DDS-linked
-/// runtime: the checker must judge qos names against the file the components will load.
-std::string default_qos_file() {
-  if (const char* env = std::getenv("PLIANT_QOS_FILE"); env && *env) return env;
-  const fs::path rel = fs::path("deployments") / "profiles" / "pliant_qos.xml";
-  if (const char* src = std::getenv("PLIANT_SOURCE_DIR"); src && *src) {
-    if (fs::exists(fs::path(src) / rel)) return (fs::path(src) / rel).string();
-  }
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  for (fs::path dir = exe.parent_path(); !ec && !dir.empty() && dir != dir.root_path(); dir = dir.parent_path()) {
-    if (fs::exists(dir / rel)) return (dir / rel).string();
-  }
-  return {};
-}
 
 void print_resolved(const Deployment& d, const CheckReport& report) {
   std::printf("instances:\n");
@@ -100,7 +84,7 @@ int run_check(int argc, char** argv) {
   const ParseResult parsed = load_deployment(file, parsed_args.args);
   ExecutableDescribeProvider provider(ExecutableDescribeProvider::default_search_dirs());
   CheckOptions options;
-  options.default_qos_file = default_qos_file();
+  options.default_qos_file = pliant::runtime::default_profiles_file();
   const CheckReport report = check_deployment(parsed, provider, options);
 
   if (!report.ok()) {

@@ -25,12 +25,6 @@ namespace pliant::curvature_fit {
 class CurvatureFitComponent : public runtime::Component {
  public:
   CurvatureFitComponent() {
-    // Workaround for a runtime bug (reported): type objects are registered lazily, after the
-    // DomainParticipant exists, which races with Fast DDS type discovery on its receive
-    // threads (TypeObjectFactory is not thread-safe) and crashes ~1 start in 3 when peers
-    // are up. The constructor runs before the participant is created: register them all now.
-    pliant::idl::link_pliant_idl();
-    pliant::idl::TypeRegistry::instance().register_all_type_objects();
     const CalibrationOptions d;
     const SegmenterOptions sd;
     measurement_ = &declare_input<sensing::TrackerMeasurement>("measurement", "tracker/measurement",

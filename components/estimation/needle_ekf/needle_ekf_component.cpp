@@ -30,12 +30,6 @@ namespace ec = ekf_component;
 class NeedleEkfComponent : public runtime::Component {
  public:
   NeedleEkfComponent() {
-    // Workaround for a runtime bug (reported): type objects are registered lazily, after the
-    // DomainParticipant exists, which races with Fast DDS type discovery on its receive
-    // threads (TypeObjectFactory is not thread-safe) and crashes ~1 start in 3 when peers
-    // are up. The constructor runs before the participant is created: register them all now.
-    pliant::idl::link_pliant_idl();
-    pliant::idl::TypeRegistry::instance().register_all_type_objects();
     const NeedleEkfOptions defaults;
     measurement_ = &declare_input<sensing::TrackerMeasurement>("measurement", "tracker/measurement",
                                                                "tracker samples in the task frame (tip position)");

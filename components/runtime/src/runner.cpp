@@ -30,8 +30,6 @@ ConstructionContext& construction_context() {
 
 namespace {
 
-const char* state_name(LifecycleState s) { return to_string(s); }
-
 constexpr std::int64_t kHeartbeatPeriodNs = 500'000'000;  // wall
 constexpr int kShutdownBoundSeconds = 5;
 
@@ -140,13 +138,13 @@ void ComponentRunner::publish_status() {
   s.heartbeat(heartbeat_++);
   s.stamp_ns(clock_.now_ns());
   s.wall_ns(Clock::wall_ns());
-  published_unmatched_ = unmatched_inputs();
   std::vector<std::string> unmatched;
   for (const auto& p : component_->ports_) {
     if (p->direction() == PortDirection::kInput && p->is_open() && p->matched() == 0) {
       unmatched.push_back(fmt::format("{} ({})", p->name(), p->topic()));
     }
   }
+  published_unmatched_ = unmatched.size();
   s.unmatched_inputs(unmatched);
   s.message(status_message_);
   status_writer_->write(&s);
@@ -165,7 +163,7 @@ void ComponentRunner::set_state(LifecycleState state, const std::string& message
   const bool changed = state != state_;
   state_ = state;
   if (!message.empty()) status_message_ = message;
-  if (changed) component_->log().debug("state -> {}", state_name(state));
+  if (changed) component_->log().debug("state -> {}", to_string(state));
   publish_status();
 }
 

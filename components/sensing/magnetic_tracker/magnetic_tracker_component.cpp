@@ -26,12 +26,6 @@ namespace pliant::sensing {
 class MagneticTracker : public runtime::Component {
  public:
   MagneticTracker() {
-    // Workaround for a runtime bug (reported): type objects are registered lazily, after the
-    // DomainParticipant exists, which races with Fast DDS type discovery on its receive
-    // threads (TypeObjectFactory is not thread-safe) and crashes ~1 start in 3 when peers
-    // are up. The constructor runs before the participant is created: register them all now.
-    pliant::idl::link_pliant_idl();
-    pliant::idl::TypeRegistry::instance().register_all_type_objects();
     out_ = &declare_output<TrackerMeasurement>(
         "measurement", "tracker/measurement",
         "tool samples in the task frame: tip position (m), coil axis, status; NaN pose unless TOOL_OK");

@@ -87,7 +87,6 @@ std::string format_result_line(bool success, const std::vector<FigureValue>& fig
 
 namespace {
 
-const char* state_text(LifecycleState s) { return pliant::runtime::to_string(s); }
 
 const char* signal_name(int sig) {
   switch (sig) {
@@ -412,7 +411,7 @@ struct Launcher::Impl {
         const auto* c = d->find_component(a);
         where = c && !c->host.empty() ? fmt::format("on host {}, ", c->host) : std::string("elsewhere, ");
       }
-      waiting.push_back(fmt::format("'{}' ({}{})", a, where, s ? state_text(*s) : "no status yet"));
+      waiting.push_back(fmt::format("'{}' ({}{})", a, where, s ? pliant::runtime::to_string(*s) : "no status yet"));
     }
     return waiting;
   }
@@ -429,7 +428,7 @@ struct Launcher::Impl {
       return fmt::format("started (pid {}) but published no status on {} yet", inst.pid, runtime::topics::kStatus);
     }
     const auto& s = *inst.status;
-    std::string why = state_text(s.state());
+    std::string why = pliant::runtime::to_string(s.state());
     if (s.state() == LifecycleState::UNCONFIGURED) why = "not configured (unconfigured)";
     if (s.state() == LifecycleState::INACTIVE) why = "configured (inactive), not active";
     if (const auto waiting = waiting_inputs(inst); !waiting.empty()) {

@@ -50,7 +50,6 @@ options:
 exit codes: 0 ok; 1 no component status received within --wait; 2 usage
 )";
 
-const char* state_text(LifecycleState s) { return pliant::runtime::to_string(s); }
 
 struct Instance {
   ComponentStatus status;
@@ -133,7 +132,7 @@ int run(const ParsedArgs& args) {
                      {"deployment", s.deployment()},
                      {"host", s.host()},
                      {"pid", s.pid()},
-                     {"state", state_text(s.state())},
+                     {"state", pliant::runtime::to_string(s.state())},
                      {"alive", i->alive},
                      {"heartbeat", s.heartbeat()},
                      {"heartbeat_age_s", age_s(s)},
@@ -155,7 +154,7 @@ int run(const ParsedArgs& args) {
     std::string unmatched;
     for (const auto& u : s.unmatched_inputs()) unmatched += (unmatched.empty() ? "" : ",") + u;
     rows.push_back({{s.name(), cell(s.type()), cell(s.host()), std::to_string(s.pid()),
-                     std::string(state_text(s.state())) + (i->alive ? "" : " (gone)"),
+                     std::string(pliant::runtime::to_string(s.state())) + (i->alive ? "" : " (gone)"),
                      fmt::format("{:.1f}s ago", age_s(s)), cell(unmatched), cell(s.message())}});
   }
   std::vector<std::size_t> width(rows.front().cells.size(), 0);
