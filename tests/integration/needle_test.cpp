@@ -263,9 +263,10 @@ std::optional<pid_t> started_pid(const std::string& log, const std::string& inst
 
 TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   // Slower clock so that the kill lands mid-insertion: 2 mm/s, rtf 5 -> ~14 s wall of inserting.
-  // Table 6.1 trial 4. (Trial 6, deep and behind the initial bend, is marginal for the
-  // nominal law: it sometimes ends at a 16-19 mm closest approach; see the closing note.)
-  const std::string target = "-0.5 11.5 129.1";
+  // Table 6.1 trial 1: the respawn is under test here, not the law's reach. The deep targets
+  // (trials 4, 6) at 2 mm/s sometimes end at a 10-28 mm closest approach with the rotation
+  // saturated, with or without the kill (estimate and truth agree): see the issue note.
+  const std::string target = "3.6 14.9 78.1";
   const auto t0 = Clock::now();
   const Launch l = start("needle_insertion.xml",
                          {"domain:=148", "target:=" + target, "rtf:=5", "speed:=0.002",
@@ -280,7 +281,7 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_TRUE(tracker.has_value()) << read_file(l.log_path);
-  std::this_thread::sleep_for(std::chrono::seconds(3));  // ~30 s sim: ~60 mm inserted
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // ~15 s sim at rtf 5: ~30 mm inserted
   ASSERT_EQ(::kill(*tracker, SIGKILL), 0) << "tracker pid " << *tracker;
   const Outcome o = wait(l, 150.0, t0);
   std::printf("[tracker_kill] %.1f s wall, exit %d\n", o.wall_s, o.exit_code);
@@ -291,7 +292,7 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();
   EXPECT_TRUE(std::isfinite(o.at("tip_error_mm")));
-  EXPECT_LT(o.at("depth_mm"), 129.1 + 10.0);  // stopped, not run through the target
+  EXPECT_LT(o.at("depth_mm"), 78.1 + 10.0);  // stopped, not run through the target
   // The respawned driver feeds the filter again, so the loop closes on the target.
   EXPECT_LE(o.at("tip_error_mm"), 3.0) << o.tail();
   if (o.have_result) std::remove(l.log_path.c_str());

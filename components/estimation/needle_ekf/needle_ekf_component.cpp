@@ -115,6 +115,18 @@ class NeedleEkfComponent : public runtime::Component {
       ++trials_;
       log().info("insertion depth back to {:.2f} mm: new trial {}, filter restarts", u.insertion_depth() * 1e3,
                  trials_);
+      return;
+    }
+    // Without measurements (tracker gone, respawning) the filter would otherwise be predicted
+    // over the whole gap at the last speeds only: with the bevel rotating under control, the
+    // roll it comes back with is wrong and the first measurements are all gated out. Follow
+    // the unit's speed history instead, kept kFollowLag behind so that a measurement still
+    // in flight is not older than the filter time.
+    constexpr std::int64_t kFollowGap = 100'000'000;  // ns without a measurement
+    constexpr std::int64_t kFollowLag = 50'000'000;   // ns
+    const std::int64_t target = u.header().stamp_ns() - kFollowLag;
+    if (initialised_ && u.header().stamp_ns() - filter_ns_ > kFollowGap && target > filter_ns_) {
+      if (predict(*ekf_, filter_ns_, target)) filter_ns_ = target;
     }
   }
 
