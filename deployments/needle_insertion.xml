@@ -28,8 +28,9 @@
        doc="steering: stop when the estimated error exceeds its minimum by this, m (above the estimate's noise)"/>
   <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
   <arg name="speed" default="0.001" doc="insertion speed, m/s (paper: 1 mm/s)"/>
-  <arg name="process_noise" default="1e-8 1e-8 1e-8 2e-6 2e-6 3e-6"
+  <arg name="process_noise" default="1e-10 1e-10 1e-10 1e-6 1e-6 3e-6"
        doc="EKF Q diagonal (m^2/s, rad^2/s), sized for 1 mm/s; the angle terms scale with the speed"/>
+  <arg name="coil_offset" default="0.005" doc="5-DOF coil centre behind the tip, m: bench geometry, tracker tip offset and EKF sensor model"/>
   <arg name="entry_angles" default="3 5 5" doc="bench: needle orientation at the entry, alpha beta gamma, deg (paper ~3 5 5)"/>
   <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
        doc="entry (task) frame in the tracker frame: x y z mm, roll pitch yaw deg (bench placement = tracker registration)"/>
@@ -51,6 +52,7 @@
     <arg name="stop_hysteresis" value="$(arg stop_hysteresis)"/>
     <arg name="speed" value="$(arg speed)"/>
     <arg name="process_noise" value="$(arg process_noise)"/>
+    <arg name="coil_offset" value="$(arg coil_offset)"/>
     <arg name="entry_angles" value="$(arg entry_angles)"/>
     <arg name="entry_in_tracker" value="$(arg entry_in_tracker)"/>
     <arg name="trace_file" value="$(arg trace_file)"/>

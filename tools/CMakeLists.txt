@@ -1,3 +1,4 @@
 # The `pliant` command and its libraries.
 add_subdirectory(pliant)
 add_subdirectory(needle_eval)
+add_subdirectory(needle_mc)

@@ -20,6 +20,7 @@
   <arg name="stop_hysteresis"/>
   <arg name="speed"/>
   <arg name="process_noise"/>
+  <arg name="coil_offset"/>
   <arg name="entry_angles"/>
   <arg name="entry_in_tracker"/>
   <arg name="trace_file"/>
@@ -31,6 +32,7 @@
     <param name="radius_mean" value="$(arg radius_mean)"/>
     <param name="radius_sd" value="$(arg radius_sd)"/>
     <param name="curvature_profile" value="$(arg curvature_profile)"/>
+    <param name="coil_offset" value="$(arg coil_offset)"/>
     <param name="entry_angles" value="$(arg entry_angles)"/>
     <param name="entry_in_tracker" value="$(arg entry_in_tracker)"/>
     <param name="tracker_device" value="/tmp/pliant-aurora-$(arg domain)"/>
@@ -46,6 +48,7 @@
              respawn="true" respawn_delay="0.5" max_retries="3">
     <param name="device" value="/tmp/pliant-aurora-$(arg domain)"/>
     <param name="registration" value="$(arg entry_in_tracker)"/>
+    <param name="tip_offset" value="$(arg coil_offset)"/>
     <port name="measurement" topic="tracker/measurement" qos="sensor"/>
   </component>
 
@@ -53,6 +56,7 @@
     <param name="curvature" value="$(arg curvature)"/>
     <param name="noise_profile" value="$(arg noise)"/>
     <param name="process_noise" value="$(arg process_noise)"/>
+    <param name="coil_offset" value="$(arg coil_offset)"/>
     <port name="measurement" topic="tracker/measurement" qos="sensor"/>
     <port name="unit_state" topic="needle/unit_state" qos="reliable"/>
     <port name="state" topic="needle/state" qos="sensor"/>

@@ -34,4 +34,9 @@ pliant_add_component(needle_bench
 # needle_metrics: scores insertions / calibrations from truth and estimates.
 pliant_add_component(needle_metrics
   SOURCES needle_metrics_component.cpp
-  DEPS Eigen3::Eigen)
+  DEPS pliant_needle_model Eigen3::Eigen)
+
+pliant_add_gtest(test_nees_scorer
+  SOURCES tests/test_nees_scorer.cpp
+  DEPS pliant_needle_model Eigen3::Eigen
+  LABELS unit needle TIMEOUT 30)

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <limits>
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
@@ -433,26 +434,15 @@ void AuroraEmulator::Impl::reply_bytes(std::vector<std::uint8_t> bytes, bool tra
   }
 }
 
-void AuroraEmulator::Impl::measure(Tool& tool, int index, std::int64_t frame) {
-  const double t_frame = static_cast<double>(frame) / opt.frame_rate_hz;
-  CoilTruth truth;
-  bool ok = true;
-  try {
-    truth = poses(index, t_frame);
-  } catch (...) {
-    ok = false;  // a failing provider must not take the device thread down
-  }
+CoilReading read_coil(const CoilTruth& truth, const AuroraEmulatorOptions& opt, std::mt19937_64& rng) {
   std::normal_distribution<double> n01(0.0, 1.0);
-  // Draw the noise even when the coil is missing, so the sequence does not depend on it.
   const Eigen::Vector3d dp(n01(rng), n01(rng), n01(rng));
   const double tilt_a = n01(rng), tilt_b = n01(rng);
-
-  Eigen::Quaterniond q = truth.orientation;
-  ok = ok && truth.position_mm.allFinite() && q.coeffs().allFinite() && q.norm() > 1e-9;
-  tool.cached_frame = frame;
-  tool.pose_ok = ok;
-  tool.in_volume = ok && truth.in_field && opt.volume.contains(truth.position_mm);
-  if (!ok) return;
+  CoilReading r;
+  const Eigen::Quaterniond& q = truth.orientation;
+  r.pose_ok = truth.position_mm.allFinite() && q.coeffs().allFinite() && q.norm() > 1e-9;
+  r.in_volume = r.pose_ok && truth.in_field && opt.volume.contains(truth.position_mm);
+  if (!r.pose_ok) return r;
   const Eigen::Vector3d p = truth.position_mm + opt.position_noise_mm * dp;
   Eigen::Vector3d axis = q.normalized() * Eigen::Vector3d::UnitZ();
   if (opt.orientation_noise_deg > 0.0) {
@@ -464,10 +454,29 @@ void AuroraEmulator::Impl::measure(Tool& tool, int index, std::int64_t frame) {
     if (rv.norm() > 0.0) axis = Eigen::AngleAxisd(rv.norm(), rv.normalized()) * axis;
   }
   const ndi::Quaternion qa = ndi::quaternion_from_axis(axis.x(), axis.y(), axis.z());
-  // The device's resolution: 1e-4 per quaternion component, 0.01 mm per coordinate.
   auto q4 = [](double x) { return std::nearbyint(x * 1e4) / 1e4; };
-  tool.rotation = {q4(qa.w), q4(qa.x), q4(qa.y), q4(qa.z)};
-  for (int k = 0; k < 3; ++k) tool.position_mm[k] = std::nearbyint(p[k] * 100.0) / 100.0;
+  r.rotation = {q4(qa.w), q4(qa.x), q4(qa.y), q4(qa.z)};
+  for (int k = 0; k < 3; ++k) r.position_mm[k] = std::nearbyint(p[k] * 100.0) / 100.0;
+  return r;
+}
+
+void AuroraEmulator::Impl::measure(Tool& tool, int index, std::int64_t frame) {
+  const double t_frame = static_cast<double>(frame) / opt.frame_rate_hz;
+  CoilTruth truth;
+  bool provider_ok = true;
+  try {
+    truth = poses(index, t_frame);
+  } catch (...) {
+    provider_ok = false;  // a failing provider must not take the device thread down
+  }
+  if (!provider_ok) truth.position_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const CoilReading r = read_coil(truth, opt, rng);
+  tool.cached_frame = frame;
+  tool.pose_ok = r.pose_ok;
+  tool.in_volume = r.in_volume;
+  if (!r.pose_ok) return;
+  tool.rotation = r.rotation;
+  for (int k = 0; k < 3; ++k) tool.position_mm[k] = r.position_mm[k];
 }
 
 ndi::TrackingData AuroraEmulator::Impl::tracking_data(std::uint16_t option) {

@@ -33,6 +33,8 @@
 // Thread-safety: the public methods may be called from any thread. The pose provider and
 // the time source are called on the emulator's thread only.
 
+#include "sensing/magnetic_tracker/ndi_protocol.hpp"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -41,6 +43,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <random>
 #include <string>
 
 namespace pliant::hwsim {
@@ -93,6 +96,22 @@ struct AuroraEmulatorOptions {
 
   bool IsValid(std::string* why = nullptr) const;
 };
+
+/// What the device reports for one coil in one frame: the truth plus the options' noise,
+/// quantised to the TX resolution (0.01 mm, 1e-4 per quaternion component), 5-DOF (the
+/// quaternion is the minimal rotation of +z onto the noisy axis; no roll).
+struct CoilReading {
+  bool pose_ok = false;    ///< the truth was finite and usable
+  bool in_volume = false;  ///< inside opt.volume and truth.in_field
+  double position_mm[3] = {0, 0, 0};
+  ndi::Quaternion rotation;
+};
+
+/// The emulator's measurement model, public so that closed-loop simulators without a pty
+/// (tools/needle_mc) sample exactly what the device would send. Draws five N(0, 1) values
+/// from `rng` on every call, also for an unusable pose, so that the noise sequence does not
+/// depend on visibility.
+CoilReading read_coil(const CoilTruth& truth, const AuroraEmulatorOptions& opt, std::mt19937_64& rng);
 
 class AuroraEmulator {
  public:

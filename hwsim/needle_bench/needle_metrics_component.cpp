@@ -8,6 +8,7 @@
 #include <limits>
 #include <string>
 
+#include "hwsim/needle_bench/nees_scorer.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
@@ -50,6 +51,8 @@ class NeedleMetrics : public runtime::Component {
     trace_rate_ = declare_parameter("trace_rate", 10.0, "trace rows per second").range(0.1, 1000.0).unit("Hz");
 
     add_on_sample("status", *status_, [this](const actuation::SteeringStatus& s) { on_status(s); });
+    add_on_sample("truth_state", *truth_state_, [this](const estimation::NeedleState& s) { on_truth(s); });
+    add_on_sample("state", *state_, [this](const estimation::NeedleState& s) { on_estimate(s); });
     add_on_sample("curvature", *curvature_, [this](const estimation::Curvature& c) { on_curvature(c); });
     add_periodic("evaluate", 20.0, [this] { evaluate(); });
     add_periodic("trace", trace_rate_, [this] { write_trace(); });
@@ -80,6 +83,22 @@ class NeedleMetrics : public runtime::Component {
   void on_status(const actuation::SteeringStatus& s) {
     if (!calibration_ && s.phase() == actuation::STEERING_DONE)
       trigger(fmt::format("steering done ({})", s.reason().empty() ? "no reason given" : s.reason()));
+  }
+
+  static NeesScorer::State q_of(const estimation::NeedleState& s) {
+    NeesScorer::State q;
+    for (int i = 0; i < 6; ++i) q[i] = s.q()[static_cast<std::size_t>(i)];
+    return q;
+  }
+  static double stamp_s(const estimation::NeedleState& s) { return static_cast<double>(s.header().stamp_ns()) * 1e-9; }
+  void on_truth(const estimation::NeedleState& s) { nees_.add_truth(stamp_s(s), q_of(s)); }
+  // Estimates are scored while the needle is in the medium and the insertion has not ended.
+  void on_estimate(const estimation::NeedleState& s) {
+    if (calibration_ || triggered_ || !(s.insertion_depth() > 1e-3)) return;
+    NeesScorer::Covariance P;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j) P(i, j) = s.covariance()[static_cast<std::size_t>(6 * i + j)];
+    nees_.add_estimate(stamp_s(s), q_of(s), P);
   }
 
   void on_curvature(const estimation::Curvature& c) {
@@ -138,6 +157,13 @@ class NeedleMetrics : public runtime::Component {
     }
     figures.push_back({"depth_mm", depth_mm, "mm"});
     figures.push_back({"duration_s", trigger_time_ - start, "s"});
+    if (nees_.count() > 0) {
+      // EKF consistency along this insertion: mean NEES (6 if consistent) and the share
+      // of estimates inside the chi2(6) 95 % region (0.95 if consistent).
+      figures.push_back({"nees_mean", nees_.mean(), ""});
+      figures.push_back({"nees_share_in_95", nees_.share_inside(), ""});
+      figures.push_back({"nees_samples", static_cast<double>(nees_.count()), ""});
+    }
     const bool success = tip_error_mm <= *success_tolerance_mm_;
     const std::string msg =
         fmt::format("{}: tip error {:.2f} mm ({} {:.2f} mm){}", trigger_reason_, tip_error_mm,
@@ -230,6 +256,7 @@ class NeedleMetrics : public runtime::Component {
   std::string trigger_reason_;
   std::uint64_t curvature_results_ = 0;
   std::FILE* trace_ = nullptr;
+  NeesScorer nees_;
 };
 
 }  // namespace pliant::hwsim

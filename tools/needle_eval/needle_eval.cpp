@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -67,6 +68,7 @@ struct Options {
 
 struct RunResult {
   Trial trial;
+  double wall_s = 0.0;  // launch to exit
   bool have_result = false;
   bool success = false;
   std::map<std::string, double> figures;
@@ -392,10 +394,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto launcher = launcher_command(o);
-  // The EKF's angle process noise is sized for 1 mm/s and scales linearly with the speed
-  // (needle_ekf README); position terms stay.
-  const double s = o.speed / 0.001;
-  const std::string q = fmt::format("1e-8 1e-8 1e-8 {:g} {:g} {:g}", 2e-6 * s, 2e-6 * s, 3e-6 * s);
+  // The EKF's process noise is the deployment's default: the filter scales its angle terms
+  // with the insertion speed itself (needle_ekf README, "Speed scaling of Q").
   const std::string tag = o.liver ? "liver" : "phantom";
   std::vector<RunResult> runs;
   bool all_results = true;
@@ -409,10 +409,12 @@ int main(int argc, char** argv) {
     cmd.insert(cmd.end(), {deployment, fmt::format("domain:={}", o.domain + static_cast<int>(i)),
                            fmt::format("target:={:g} {:g} {:g}", t[0], t[1], t[2]), fmt::format("rtf:={:g}", o.rtf),
                            fmt::format("speed:={:g}", o.speed), "noise:=" + o.noise, fmt::format("seed:={}", o.seed),
-                           "process_noise:=" + q, "trace_file:=" + r.trace, "--duration",
+                           "trace_file:=" + r.trace, "--duration",
                            fmt::format("{:g}", 900.0 / std::min(o.rtf, 1000.0) + 120.0)});
     std::fprintf(stderr, "trial %d: target (%.1f, %.1f, %.1f) mm ...\n", r.trial.number, t[0], t[1], t[2]);
+    const auto wall_start = std::chrono::steady_clock::now();
     const int rc = run_process(cmd, r.log);
+    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     parse_result(read_text(r.log), &r);
     if (!r.have_result) {
       all_results = false;
@@ -422,22 +424,29 @@ int main(int argc, char** argv) {
   }
   std::printf("\nTable 6.%s (%s), %s noise, %.1f mm/s, rtf %g, seed %d\n", o.liver ? "2" : "1",
               o.liver ? "bovine liver" : "PVC phantom", o.noise.c_str(), o.speed * 1e3, o.rtf, o.seed);
-  std::printf("%5s  %-24s %14s %17s %14s %8s\n", "trial", "target (mm)", "tip error (mm)", "est. error (mm)",
-              "paper (mm)", "success");
-  double sum_tip = 0, sum_est = 0, sum_paper = 0;
-  int n_tip = 0, n_est = 0, n_ok = 0;
+  std::printf("%5s  %-24s %14s %17s %14s %8s %7s %9s %9s\n", "trial", "target (mm)", "tip error (mm)",
+              "est. error (mm)", "paper (mm)", "success", "NEES", "NEES 95%", "sim/wall");
+  double sum_tip = 0, sum_est = 0, sum_paper = 0, sum_nees = 0, sum_sim = 0, sum_wall = 0;
+  int n_tip = 0, n_est = 0, n_ok = 0, n_nees = 0;
   for (const auto& r : runs) {
     const auto& t = r.trial.target_mm;
     const double tip = r.figure("tip_error_mm"), est = r.figure("estimated_error_mm");
-    std::printf("%5d  (%6.1f, %6.1f, %6.1f)   %14.2f %17.2f %14.2f %8s\n", r.trial.number, t[0], t[1], t[2], tip, est,
-                r.trial.paper_error_mm, !r.have_result ? "-" : r.success ? "yes" : "no");
+    // sim/wall: the insertion's sim duration over the whole launch's wall time (start-up
+    // and shutdown included), i.e. the real-time factor a user gets end to end.
+    std::printf("%5d  (%6.1f, %6.1f, %6.1f)   %14.2f %17.2f %14.2f %8s %7.2f %8.0f%% %9.2f\n", r.trial.number, t[0],
+                t[1], t[2], tip, est, r.trial.paper_error_mm, !r.have_result ? "-" : r.success ? "yes" : "no",
+                r.figure("nees_mean"), 100.0 * r.figure("nees_share_in_95"), r.figure("duration_s") / r.wall_s);
+    if (std::isfinite(r.figure("nees_mean"))) sum_nees += r.figure("nees_mean"), ++n_nees;
+    if (std::isfinite(r.figure("duration_s"))) sum_sim += r.figure("duration_s"), sum_wall += r.wall_s;
     if (std::isfinite(tip)) sum_tip += tip, ++n_tip;
     if (std::isfinite(est)) sum_est += est, ++n_est;
     sum_paper += r.trial.paper_error_mm;
     n_ok += r.success;
   }
-  std::printf("%5s  %-24s %14.2f %17.2f %14.2f %5d/%zu\n", "mean", "", n_tip ? sum_tip / n_tip : std::nan(""),
-              n_est ? sum_est / n_est : std::nan(""), sum_paper / static_cast<double>(runs.size()), n_ok, runs.size());
+  std::printf("%5s  %-24s %14.2f %17.2f %14.2f %5d/%zu %7.2f %9s %9.2f\n", "mean", "",
+              n_tip ? sum_tip / n_tip : std::nan(""), n_est ? sum_est / n_est : std::nan(""),
+              sum_paper / static_cast<double>(runs.size()), n_ok, runs.size(), n_nees ? sum_nees / n_nees : std::nan(""),
+              "", sum_wall > 0 ? sum_sim / sum_wall : std::nan(""));
   const std::string png = fmt::format("{}/needle_eval{}.png", o.out, o.liver ? "_liver" : "");
   if (write_figure(runs, png,
                    fmt::format("needle steering, Table 6.{} targets, {} noise, {:.1f} mm/s", o.liver ? "2" : "1",

@@ -135,6 +135,8 @@ bool NeedleEkfOptions::IsValid(std::string* why) const {
       return fail("p0_diag[" + std::to_string(i) + "] (" + kStateNames[i] +
                   ") must be finite and > 0 (initial variance)");
   }
+  if (!(std::isfinite(coil_offset) && coil_offset >= 0.0 && coil_offset <= 0.05))
+    return fail("coil_offset must be in [0, 0.05] m (sensor coil behind the tip)");
   if (!(std::isfinite(position_sigma_m) && position_sigma_m > 0.0))
     return fail("position_sigma_m must be finite and > 0 (m)");
   if (!(std::isfinite(axis_sigma_rad) && axis_sigma_rad > 0.0 && axis_sigma_rad < 0.5 * kPi))
@@ -193,6 +195,7 @@ NeedleEkf::NeedleEkf(const Options& options) : options_(options) {
     gate5_ = gate6_ = std::numeric_limits<double>::infinity();
   }
   P_ = options_.p0_diag.asDiagonal();
+  shaft_.resize(kShaftCapacity);
 }
 
 bool NeedleEkf::reset(const State& q0, const Covariance& P0) {
@@ -202,6 +205,8 @@ bool NeedleEkf::reset(const State& q0, const Covariance& P0) {
   P_ = P0;
   symmetrise(&P_);
   counters_.consecutive_rejections = 0;
+  shaft_head_ = shaft_size_ = 0;  // a new insertion: nothing recorded behind the tip yet
+  shaft_length_ = 0.0;
   return true;
 }
 
@@ -232,6 +237,7 @@ PredictStatus NeedleEkf::predict(double u1, double u2, double kappa, double dt) 
       break;
     }
     rk4_step(&q_, &P_, u1, u2, kappa, q_diag, h);
+    if (options_.coil_offset > 0.0) record_shaft_step(u1 * h, u2 * h, kappa);
     symmetrise(&P_);
   }
   wrap_state_angles(&q_);
@@ -260,16 +266,17 @@ UpdateResult NeedleEkf::update(const Measurement& z) {
       ++counters_.consecutive_rejections;
       return result;
     }
-    const Eigen::Vector3d a_hat = needle::heading(q_);
-    const TangentBasis B = tangent_basis(a_hat);
+    const SensorOffset offset = sensor_offset();
+    const SensorModel predicted = sensor_model(q_, offset);
+    const TangentBasis B = tangent_basis(predicted.axis);
     Eigen::Matrix<double, 5, 1> nu;
-    nu.head<3>() = z.position - q_.head<3>();
-    nu.tail<2>() = axis_residual(a_hat, B, z.axis / norm);
+    nu.head<3>() = z.position - predicted.position;
+    nu.tail<2>() = axis_residual(predicted.axis, B, z.axis / norm);
     const double sa2 = options_.axis_sigma_rad * options_.axis_sigma_rad;
     const Eigen::Matrix<double, 5, 1> r =
         (Eigen::Matrix<double, 5, 1>() << sp2, sp2, sp2, sa2, sa2).finished();
-    result = kalman_update<5>(nu, position_axis_jacobian(q_, B), r, options_.gate_enabled, gate5_,
-                              &q_, &P_);
+    result = kalman_update<5>(nu, sensor_jacobian(q_, offset, B), r,
+                              options_.gate_enabled, gate5_, &q_, &P_);
   } else {
     Vector6d nu;
     nu.head<3>() = z.position - q_.head<3>();
@@ -348,6 +355,100 @@ Jacobian5 position_axis_jacobian(const State& q, const TangentBasis& B) {
   // The log map's derivative at its base point is the projection B^T.
   H.bottomRows<2>() = B.transpose() * heading_jacobian(q);
   return H;
+}
+
+Eigen::Matrix3d rotated_vector_jacobian(const State& q, const Eigen::Vector3d& v) {
+  // R = Rx(alpha) Ry(beta) Rz(gamma): dR/dalpha = [ex]x R, dR/dbeta = Rx [ey]x Ry Rz,
+  // dR/dgamma = R [ez]x.
+  const Eigen::Matrix3d rx = Eigen::AngleAxisd(q[kAlpha], Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d ry = Eigen::AngleAxisd(q[kBeta], Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d rz = Eigen::AngleAxisd(q[kGamma], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d rv = rx * ry * rz * v;
+  Eigen::Matrix3d J;
+  J.col(0) = Eigen::Vector3d::UnitX().cross(rv);
+  J.col(1) = rx * Eigen::Vector3d::UnitY().cross(ry * rz * v);
+  J.col(2) = rx * ry * rz * Eigen::Vector3d::UnitZ().cross(v);
+  return J;
+}
+
+SensorOffset arc_sensor_offset(double kappa, double coil_offset) {
+  // The arc behind the tip: R(s) = R Rx(kappa s), dp/ds = R(s) e3, s in [-d, 0]. The coil at
+  // s = -d sits at p + R (0, (cos kd - 1)/k, -sin kd / k) with axis R (0, sin kd, cos kd);
+  // the driver then adds d times that axis. (cos kd - 1)/k = -2 sin^2(kd/2)/k is
+  // cancellation-free; both ratios tend to 0 and d as k -> 0.
+  const double d = coil_offset;
+  const double kd = kappa * d;
+  const double s = std::sin(kd), c = std::cos(kd);
+  const double one_minus_cos_over_k = kappa != 0.0 ? 2.0 * std::pow(std::sin(0.5 * kd), 2) / kappa : 0.0;
+  const double sin_over_k = kappa != 0.0 ? s / kappa : d;
+  SensorOffset o;
+  o.a0 = Eigen::Vector3d(0.0, s, c);
+  o.m = Eigen::Vector3d(0.0, -one_minus_cos_over_k + d * s, -sin_over_k + d * c);
+  return o;
+}
+
+SensorOffset sensor_offset_from_coil(const Eigen::Isometry3d& T_tip_coil, double coil_offset) {
+  SensorOffset o;
+  o.a0 = T_tip_coil.linear().col(2).normalized();
+  o.m = T_tip_coil.translation() + coil_offset * o.a0;
+  return o;
+}
+
+SensorModel sensor_model(const State& q, const SensorOffset& offset) {
+  const Eigen::Matrix3d R = needle::rotation(q);
+  return {q.head<3>() + R * offset.m, R * offset.a0};
+}
+
+Jacobian5 sensor_jacobian(const State& q, const SensorOffset& offset, const TangentBasis& B) {
+  Jacobian5 H = Jacobian5::Zero();
+  H.topLeftCorner<3, 3>().setIdentity();
+  H.block<3, 3>(0, 3) = rotated_vector_jacobian(q, offset.m);
+  H.block<2, 3>(3, 3) = B.transpose() * rotated_vector_jacobian(q, offset.a0);
+  return H;
+}
+
+void NeedleEkf::record_shaft_step(double dl, double dtheta, double kappa) {
+  if (dl == 0.0 && dtheta == 0.0) return;
+  auto& ring = shaft_;
+  if (shaft_size_ > 0) {
+    ShaftStep& last = ring[static_cast<std::size_t>((shaft_head_ + shaft_size_ - 1) % kShaftCapacity)];
+    if (dl == 0.0 && last.dl == 0.0) {  // pure rotations commute with nothing but each other
+      last.dtheta += dtheta;
+      return;
+    }
+  }
+  if (shaft_size_ == kShaftCapacity) {
+    shaft_length_ -= ring[static_cast<std::size_t>(shaft_head_)].dl;
+    shaft_head_ = (shaft_head_ + 1) % kShaftCapacity;
+    --shaft_size_;
+  }
+  ring[static_cast<std::size_t>((shaft_head_ + shaft_size_) % kShaftCapacity)] = {dl, dtheta, kappa};
+  ++shaft_size_;
+  shaft_length_ += dl;
+  // Keep only what reaches back coil_offset: drop the oldest while the rest still covers it.
+  while (shaft_size_ > 1 && shaft_length_ - ring[static_cast<std::size_t>(shaft_head_)].dl >= options_.coil_offset) {
+    shaft_length_ -= ring[static_cast<std::size_t>(shaft_head_)].dl;
+    shaft_head_ = (shaft_head_ + 1) % kShaftCapacity;
+    --shaft_size_;
+  }
+}
+
+SensorOffset NeedleEkf::sensor_offset() const {
+  const double d = options_.coil_offset;
+  if (d == 0.0) return SensorOffset{};
+  // T_tip = T_coil E_1 ... E_n (E_n the newest step), so T_tip_coil = E_n^-1 ... E_1^-1, with
+  // the oldest step cut to what is left of d and a straight shaft beyond the history.
+  Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+  double remaining = d;
+  const auto& ring = shaft_;
+  for (int i = shaft_size_ - 1; i >= 0 && remaining > 0.0; --i) {
+    const ShaftStep& st = ring[static_cast<std::size_t>((shaft_head_ + i) % kShaftCapacity)];
+    const double f = st.dl > remaining ? remaining / st.dl : 1.0;
+    M = M * needle::se3_exp(needle::insertion_twist(st.kappa, f * st.dl, f * st.dtheta)).inverse();
+    remaining -= f * st.dl;
+  }
+  if (remaining > 0.0) M = M * needle::se3_exp(needle::insertion_twist(0.0, remaining, 0.0)).inverse();
+  return sensor_offset_from_coil(M, d);
 }
 
 }  // namespace pliant::estimation

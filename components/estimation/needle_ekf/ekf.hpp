@@ -43,6 +43,8 @@
 #include <cstdint>
 #include <string>
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "models/needle/needle_model.hpp"
@@ -75,14 +77,24 @@ struct Measurement {
 
 struct NeedleEkfOptions {
   /// Process-noise power spectral density diagonal: m^2/s (x, y, z), rad^2/s (alpha,
-  /// beta, gamma). Defaults (reasoning in README.md): 0.1 mm/sqrt(s) in position,
-  /// 0.081 deg/sqrt(s) in alpha/beta, 0.099 deg/sqrt(s) in roll, sized for ~1 mm/s
-  /// insertion in soft tissue; scale the angle terms linearly with u1 for other speeds.
-  Vector6d q_diag = (Vector6d() << 1e-8, 1e-8, 1e-8, 2e-6, 2e-6, 3e-6).finished();
+  /// beta, gamma). Defaults (reasoning in README.md): 0.01 mm/sqrt(s) in position,
+  /// 0.057 deg/sqrt(s) in alpha/beta, 0.099 deg/sqrt(s) in roll, sized for ~1 mm/s
+  /// insertion in soft tissue (tools/needle_mc: closed-loop ensemble NEES 5.96 for 6
+  /// states); scale the angle terms linearly with u1 for other speeds.
+  Vector6d q_diag = (Vector6d() << 1e-10, 1e-10, 1e-10, 1e-6, 1e-6, 3e-6).finished();
   /// Insertion speed (m/s) at which the angle terms of q_diag apply. Their noise comes from
   /// curvature and tissue uncertainty per unit of inserted length, so predict() scales them
   /// by max(1, |u1| / reference_speed). 0 disables the scaling.
   double reference_speed = 0.001;
+  /// Where the 5-DOF sensor sits: its coil centre is coil_offset metres of shaft behind
+  /// the tip, and the driver reports the tip by extrapolating the coil centre that far
+  /// along the coil axis (an NDI tool definition's tip offset; magnetic_tracker's
+  /// tip_offset). The coil's axis is the shaft tangent there, which lags the tip heading by
+  /// kappa * coil_offset (2.4 deg for 5 mm at r = 12.1 cm, five times the axis noise), so
+  /// update() predicts both from the arc behind the tip in the current bending plane
+  /// (exact for an insertion without rotation over the last coil_offset). 0: the sensor
+  /// is at the tip. Must match the tracker's tip_offset.
+  double coil_offset = 0.0;
   /// Measurement standard deviations: the NDI Aurora 5-DOF spec (1 mm RMS, 0.5 deg RMS).
   double position_sigma_m = 1e-3;
   double axis_sigma_rad = 0.5 * kDegToRad;   ///< per tangent-plane component
@@ -151,6 +163,14 @@ struct NeedleEkfCounters {
   }
 };
 
+/// Where the 5-DOF sensor's report sits relative to the tip, in the tip frame: the driver
+/// reports position p + R m and coil axis R a0 for a tip at (p, R). The shaft behind the
+/// tip is fixed by the inputs (insertion and rotation history), not by the state, so m and
+/// a0 are constants of an update.
+struct SensorOffset {
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();     ///< m, reported position in the tip frame
+  Eigen::Vector3d a0 = Eigen::Vector3d::UnitZ();   ///< unit coil axis in the tip frame
+};
 class NeedleEkf {
  public:
   using Options = NeedleEkfOptions;
@@ -169,12 +189,17 @@ class NeedleEkf {
   PredictStatus predict(double u1, double u2, double kappa, double dt);
 
   /// Discrete update at the current time (call predict() up to the sample time first).
+  /// With coil_offset > 0 a 5-DOF update predicts the coil from the shaft behind the tip:
+  /// the insertion and rotation increments (and curvature) of the predictions over the
+  /// last coil_offset of insertion, straight behind the entry before that.
   UpdateResult update(const Measurement& z);
 
   const State& state() const { return q_; }
   const Covariance& covariance() const { return P_; }
   const NeedleEkfCounters& counters() const { return counters_; }
   const Options& options() const { return options_; }
+  /// Where the sensor's report sits in the current tip frame (from the shaft history).
+  SensorOffset sensor_offset() const;
   /// Gate thresholds in use: chi2 quantile at gate_probability for 5 and 6 DOF
   /// (+inf with the gate disabled).
   double gate_threshold(int dof) const { return dof == 5 ? gate5_ : gate6_; }
@@ -189,6 +214,17 @@ class NeedleEkf {
   double gate6_ = 0.0;
   State q_ = State::Zero();
   Covariance P_ = Covariance::Identity();
+  // Shaft history for the coil-offset model: the (dl, dtheta, kappa) of each RK4 sub-step
+  // over the last coil_offset of insertion, oldest first, in a fixed ring (no allocation
+  // in predict/update). Pure rotations are merged; a full ring drops its oldest step.
+  struct ShaftStep {
+    double dl, dtheta, kappa;
+  };
+  static constexpr int kShaftCapacity = 4096;
+  void record_shaft_step(double dl, double dtheta, double kappa);
+  std::vector<ShaftStep> shaft_;  // kShaftCapacity entries from construction on
+  int shaft_head_ = 0, shaft_size_ = 0;
+  double shaft_length_ = 0.0;
   NeedleEkfCounters counters_;
 };
 
@@ -212,7 +248,26 @@ Eigen::Vector2d axis_residual(const Eigen::Vector3d& a_ref, const TangentBasis& 
 Eigen::Vector3d axis_exp(const Eigen::Vector3d& a_ref, const TangentBasis& B,
                          const Eigen::Vector2d& r);
 /// Jacobian of [position; axis_residual(heading(q^), B, heading(q))] at q = q^, with
-/// B = tangent_basis(heading(q^)): the H of a 5-DOF update.
+/// B = tangent_basis(heading(q^)): the H of a 5-DOF update with the sensor at the tip.
 Jacobian5 position_axis_jacobian(const State& q, const TangentBasis& B);
+
+/// d (R(q) v) / d(alpha, beta, gamma) for a vector v fixed in the tip frame (3x3).
+Eigen::Matrix3d rotated_vector_jacobian(const State& q, const Eigen::Vector3d& v);
+
+/// The coil `coil_offset` m behind the tip on an arc of curvature kappa inserted without
+/// rotation, reported by extrapolating coil_offset along the coil axis.
+SensorOffset arc_sensor_offset(double kappa, double coil_offset);
+/// The same from a coil pose given in the tip frame (T_tip_coil), reported coil_offset
+/// ahead along its axis.
+SensorOffset sensor_offset_from_coil(const Eigen::Isometry3d& T_tip_coil, double coil_offset);
+
+struct SensorModel {
+  Eigen::Vector3d position;  ///< reported tip position (m), world frame
+  Eigen::Vector3d axis;      ///< coil axis (unit), world frame
+};
+SensorModel sensor_model(const State& q, const SensorOffset& offset);
+/// Jacobian of [position; axis_residual(axis(q^), B, axis(q))] of sensor_model at q = q^,
+/// with B = tangent_basis(axis(q^)).
+Jacobian5 sensor_jacobian(const State& q, const SensorOffset& offset, const TangentBasis& B);
 
 }  // namespace pliant::estimation

@@ -5,6 +5,9 @@
 // packing of estimation::NeedleState. Unit-tested in ekf_component_test.cpp.
 
 #include <algorithm>
+#include <array>
+#include <limits>
+#include <utility>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -86,6 +89,73 @@ inline Speeds speeds_for_prediction(bool has_unit_state, double age_s, double ti
     return {};
   return {insertion_speed, rotation_speed, false};
 }
+
+/// Insertion odometry from the unit's encoder positions. Predicting with the readback
+/// *speeds* integrates a sampled, quantised derivative: every rotation-speed change the
+/// filter sees 10 ms late (100 Hz readback) costs roll, and under closed-loop steering
+/// the bevel's speed changes every control period, so the roll error random-walks far
+/// beyond its process noise. The encoder *positions* carry the integral exactly (up to
+/// one count), so predictions use (depth, angle) increments between the two times,
+/// interpolated linearly between readbacks.
+class EncoderOdometry {
+ public:
+  static constexpr int kCapacity = 64;  ///< readbacks kept (0.64 s at 100 Hz)
+
+  /// Adds a readback at t_s (s). Non-finite values and times before the newest are
+  /// dropped (returns false).
+  bool add(double t_s, double depth_m, double angle_rad) {
+    if (!std::isfinite(t_s) || !std::isfinite(depth_m) || !std::isfinite(angle_rad)) return false;
+    if (size_ > 0 && t_s < newest().t) return false;
+    if (size_ > 0 && t_s == newest().t) {
+      at_index(size_ - 1) = {t_s, depth_m, angle_rad};
+      return true;
+    }
+    if (size_ == kCapacity) {
+      head_ = (head_ + 1) % kCapacity;
+      --size_;
+    }
+    at_index(size_) = {t_s, depth_m, angle_rad};
+    ++size_;
+    return true;
+  }
+  void clear() { head_ = size_ = 0; }
+  bool empty() const { return size_ == 0; }
+  double newest_time() const { return size_ ? newest().t : -std::numeric_limits<double>::infinity(); }
+  double oldest_time() const { return size_ ? samples_[head_].t : std::numeric_limits<double>::infinity(); }
+
+  /// Mean speeds (m/s, rad/s) over [t0, t1] from the position increments, if the window
+  /// covers both ends: t0 >= oldest readback and t1 <= newest readback + max_extrapolation_s
+  /// (beyond the newest, positions continue at the last interval's speeds). nullopt
+  /// otherwise, or for t1 <= t0.
+  std::optional<std::pair<double, double>> mean_speeds(double t0, double t1, double max_extrapolation_s) const {
+    if (!(t1 > t0) || size_ < 2 || t0 < oldest_time() || t1 > newest_time() + max_extrapolation_s)
+      return std::nullopt;
+    double d0, a0, d1, a1;
+    position_at(t0, &d0, &a0);
+    position_at(t1, &d1, &a1);
+    const double dt = t1 - t0;
+    return std::make_pair((d1 - d0) / dt, (a1 - a0) / dt);
+  }
+
+ private:
+  struct Sample {
+    double t, depth, angle;
+  };
+  Sample& at_index(int i) { return samples_[(head_ + i) % kCapacity]; }
+  const Sample& at_index(int i) const { return samples_[(head_ + i) % kCapacity]; }
+  const Sample& newest() const { return at_index(size_ - 1); }
+  void position_at(double t, double* depth, double* angle) const {
+    int i = size_ - 2;  // interval [i, i+1] holding t; the last one extrapolates
+    while (i > 0 && at_index(i).t > t) --i;
+    const Sample& a = at_index(i);
+    const Sample& b = at_index(i + 1);
+    const double w = b.t > a.t ? (t - a.t) / (b.t - a.t) : 1.0;
+    *depth = a.depth + w * (b.depth - a.depth);
+    *angle = a.angle + w * (b.angle - a.angle);
+  }
+  std::array<Sample, kCapacity> samples_{};
+  int head_ = 0, size_ = 0;
+};
 
 /// A new trial: the insertion unit's depth went back to about zero (the bench / the unit
 /// returned to the entry point) after having been deeper than `armed_depth_m`.

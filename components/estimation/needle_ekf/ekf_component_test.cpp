@@ -148,3 +148,51 @@ TEST(EkfComponent, LogOccurrences) {
   EXPECT_TRUE(log_this_occurrence(1024));
   EXPECT_FALSE(log_this_occurrence(1025));
 }
+
+// ---------------------------------------------------------------- encoder odometry
+
+TEST(EncoderOdometry, MeanSpeedsAreTheExactPositionIncrements) {
+  // A shaft angle that changes speed between and within readbacks: the mean speed over
+  // any interval inside the window is the angle increment over it (linear interpolation
+  // between readbacks), not the latest sampled speed.
+  EncoderOdometry odo;
+  auto angle = [](double t) { return 2.0 * t + 0.5 * std::sin(7.0 * t); };
+  for (int k = 0; k <= 50; ++k) {
+    const double t = 0.01 * k;
+    ASSERT_TRUE(odo.add(t, 1e-3 * t, angle(t)));
+  }
+  // Interval ends on readbacks: exact.
+  auto s = odo.mean_speeds(0.10, 0.35, 0.02);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_NEAR(s->first, 1e-3, 1e-12);
+  EXPECT_NEAR(s->second, (angle(0.35) - angle(0.10)) / 0.25, 1e-9);
+  // Ends between readbacks: the interpolation error of a 10 ms chord.
+  s = odo.mean_speeds(0.105, 0.333, 0.02);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_NEAR(s->second, (angle(0.333) - angle(0.105)) / 0.228, 2e-3);
+  // Slightly past the newest readback: continues at the last interval's speed.
+  s = odo.mean_speeds(0.49, 0.51, 0.02);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_NEAR(s->second, (angle(0.50) - angle(0.49)) / 0.01, 1e-9);
+}
+
+TEST(EncoderOdometry, RefusesWhatItDoesNotCover) {
+  EncoderOdometry odo;
+  EXPECT_FALSE(odo.mean_speeds(0.0, 0.1, 0.02).has_value());  // empty
+  odo.add(1.0, 0.0, 0.0);
+  EXPECT_FALSE(odo.mean_speeds(1.0, 1.01, 0.02).has_value());  // one readback: no speed
+  odo.add(1.01, 1e-5, 0.01);
+  EXPECT_TRUE(odo.mean_speeds(1.0, 1.01, 0.02).has_value());
+  EXPECT_FALSE(odo.mean_speeds(0.99, 1.01, 0.02).has_value());  // before the oldest
+  EXPECT_FALSE(odo.mean_speeds(1.0, 1.05, 0.02).has_value());   // too far past the newest
+  EXPECT_FALSE(odo.mean_speeds(1.01, 1.0, 0.02).has_value());   // backwards
+  // Out-of-order and non-finite readbacks are dropped, the window unchanged.
+  EXPECT_FALSE(odo.add(1.005, 0.0, 0.0));
+  EXPECT_FALSE(odo.add(1.02, std::nan(""), 0.0));
+  EXPECT_DOUBLE_EQ(odo.newest_time(), 1.01);
+  // The ring keeps the newest kCapacity readbacks.
+  for (int k = 2; k < 200; ++k) odo.add(1.0 + 0.01 * k, 0.0, 0.0);
+  EXPECT_NEAR(odo.oldest_time(), 1.0 + 0.01 * (200 - EncoderOdometry::kCapacity), 1e-9);
+  odo.clear();
+  EXPECT_TRUE(odo.empty());
+}

@@ -44,6 +44,11 @@ class NeedleEkfComponent : public runtime::Component {
                                        "measurement noise R: spec = Aurora specification 1 mm / 0.5 deg, paper = "
                                        "the dissertation's simulations 3 mm / 1.5 deg")
                          .choices({"spec", "paper"});
+    coil_offset_ = declare_parameter("coil_offset", 0.0,
+                                     "sensor coil centre this far of shaft behind the tip; the tracker reports the "
+                                     "tip extrapolated along the coil axis (its tip_offset: keep them equal)")
+                       .range(0.0, 0.05)
+                       .unit("m");
     q_diag_ = declare_parameter("process_noise",
                                 std::vector<double>(defaults.q_diag.data(), defaults.q_diag.data() + 6),
                                 "process noise PSD diagonal Q: x y z (m^2/s), alpha beta gamma (rad^2/s); default "
@@ -90,6 +95,7 @@ class NeedleEkfComponent : public runtime::Component {
     PLIANT_THROW_UNLESS(profile.has_value(), runtime::ConfigureError, "noise_profile '{}' is not spec or paper",
                         *noise_profile_);
     o.position_sigma_m = profile->position_sigma_m;
+    o.coil_offset = *coil_offset_;
     o.axis_sigma_rad = profile->axis_sigma_rad;
     o.angle_sigma_rad = profile->axis_sigma_rad;
     const auto q = ec::positive_diagonal(*q_diag_);
@@ -110,7 +116,14 @@ class NeedleEkfComponent : public runtime::Component {
   }
 
   void on_unit_state(const actuation::InsertionUnitState& u) {
-    if (reset_detector_.update(u.insertion_depth()) && initialised_) {
+    const bool new_trial = reset_detector_.update(u.insertion_depth());
+    if (new_trial) odometry_.clear();
+    if (!odometry_.add(static_cast<double>(u.header().stamp_ns()) * 1e-9, u.insertion_depth(), u.rotation_angle())) {
+      ++odometry_drops_;
+      if (ec::log_this_occurrence(odometry_drops_))
+        log().warn("unit_state out of order or non-finite: not used for odometry ({} so far)", odometry_drops_);
+    }
+    if (new_trial && initialised_) {
       initialised_ = false;
       ++trials_;
       log().info("insertion depth back to {:.2f} mm: new trial {}, filter restarts", u.insertion_depth() * 1e3,
@@ -215,21 +228,32 @@ class NeedleEkfComponent : public runtime::Component {
     }
   }
 
-  /// Predicts `f` from from_ns to to_ns with the current unit speeds. False if refused.
+  /// Predicts `f` from from_ns to to_ns: with the mean speeds of the encoder-position
+  /// increments over that interval when the readbacks cover it, else with the latest
+  /// readback speeds (zero when stale). False if refused.
   bool predict(NeedleEkf& f, std::int64_t from_ns, std::int64_t to_ns) {
     const double dt = static_cast<double>(to_ns - from_ns) * 1e-9;
     if (dt <= 0.0) return true;
-    const bool has_unit = unit_->has_sample();
-    const auto sp = ec::speeds_for_prediction(has_unit, unit_->age_s(), *unit_timeout_,
-                                              has_unit ? unit_->latest().insertion_speed() : 0.0,
-                                              has_unit ? unit_->latest().rotation_speed() : 0.0);
-    if (sp.stale) {
-      ++stale_unit_;
-      if (ec::log_this_occurrence(stale_unit_))
-        log().warn("no fresh unit_state (age {:.2f} s): predicting with zero speeds ({} times)", unit_->age_s(),
-                   stale_unit_);
+    double u1 = 0.0, u2 = 0.0;
+    if (const auto odo = odometry_.mean_speeds(static_cast<double>(from_ns) * 1e-9, static_cast<double>(to_ns) * 1e-9,
+                                               kOdometryExtrapolation_s)) {
+      u1 = odo->first;
+      u2 = odo->second;
+    } else {
+      const bool has_unit = unit_->has_sample();
+      const auto sp = ec::speeds_for_prediction(has_unit, unit_->age_s(), *unit_timeout_,
+                                                has_unit ? unit_->latest().insertion_speed() : 0.0,
+                                                has_unit ? unit_->latest().rotation_speed() : 0.0);
+      if (sp.stale) {
+        ++stale_unit_;
+        if (ec::log_this_occurrence(stale_unit_))
+          log().warn("no fresh unit_state (age {:.2f} s): predicting with zero speeds ({} times)", unit_->age_s(),
+                     stale_unit_);
+      }
+      u1 = sp.u1;
+      u2 = sp.u2;
     }
-    const PredictStatus s = f.predict(sp.u1, sp.u2, *curvature_, dt);
+    const PredictStatus s = f.predict(u1, u2, *curvature_, dt);
     if (s != PredictStatus::kOk) {
       ++predict_failures_;
       if (ec::log_this_occurrence(predict_failures_))
@@ -282,6 +306,7 @@ class NeedleEkfComponent : public runtime::Component {
   runtime::Param<bool> init_from_first_;
   runtime::Param<double> publish_rate_;
   runtime::Param<double> unit_timeout_;
+  runtime::Param<double> coil_offset_;
   runtime::Param<double> gate_probability_;
   runtime::Param<std::int64_t> max_rejections_;
 
@@ -293,6 +318,11 @@ class NeedleEkfComponent : public runtime::Component {
   std::int64_t last_publish_ns_ = 0;
   ec::DepthResetDetector reset_detector_;
   std::uint64_t trials_ = 0;
+  // Positions beyond the newest readback continue at its speeds for at most this long
+  // (two readback periods at 100 Hz); longer gaps fall back to the speed rule.
+  static constexpr double kOdometryExtrapolation_s = 0.02;
+  ec::EncoderOdometry odometry_;
+  std::uint64_t odometry_drops_ = 0;
   std::uint64_t missing_ = 0, non_finite_ = 0, out_of_order_ = 0, stale_unit_ = 0, predict_failures_ = 0;
 };
 

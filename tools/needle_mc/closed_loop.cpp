@@ -1,0 +1,196 @@
+#include "closed_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+#include "actuation/needle_steering/steering_law.hpp"
+#include "estimation/needle_ekf/chi_square.hpp"
+#include "estimation/needle_ekf/ekf.hpp"
+#include "estimation/needle_ekf/ekf_component_logic.hpp"
+#include "hwsim/needle_bench/aurora_emulator.hpp"
+#include "hwsim/needle_bench/needle_tissue.hpp"
+#include "sensing/magnetic_tracker/tracker_conversion.hpp"
+
+namespace pliant::needle_mc {
+
+namespace ec = estimation::ekf_component;
+
+const std::vector<TableTarget>& table_6_1() {
+  static const std::vector<TableTarget> t = {
+      {1, {3.6, 14.9, 78.1}},   {2, {-5.7, 20.1, 101.0}}, {3, {-1.4, 19.7, 117.8}},
+      {4, {-0.5, 11.5, 129.1}}, {5, {0.1, 0.9, 127.5}},   {6, {-0.2, -10.1, 138.1}},
+      {7, {0.1, -22.0, 110.1}}, {8, {-5.9, -40.3, 121.0}}, {9, {-6.7, -40.6, 99.0}}};
+  return t;
+}
+
+const std::vector<TableTarget>& table_6_2() {
+  static const std::vector<TableTarget> t = {{1, {11.6, -6.7, 95.0}}, {2, {10.3, -6.1, 83.8}},
+                                             {3, {8.4, -6.5, 58.5}},  {4, {9.9, -4.3, 105.0}},
+                                             {5, {8.9, -8.1, 61.7}}};
+  return t;
+}
+
+bool ClosedLoopOptions::IsValid(std::string* why) const {
+  auto fail = [why](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (noise != "spec" && noise != "paper" && noise != "none") return fail("noise must be spec, paper or none");
+  if (variant != "nominal" && variant != "robust") return fail("variant must be nominal or robust");
+  if (poles.size() != 3) return fail("poles needs c, w0, zeta");
+  if (process_noise.size() != 6) return fail("process_noise needs 6 values");
+  if (!(speed > 0.0 && speed <= 0.01)) return fail("speed must be in (0, 0.01] m/s");
+  if (!(kappa_scale > 0.0)) return fail("kappa_scale must be > 0");
+  if (!(coil_offset >= 0.0 && coil_offset <= 0.05)) return fail("coil_offset must be in [0, 0.05] m");
+  if (!(max_time > 0.0)) return fail("max_time must be > 0");
+  return true;
+}
+
+InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d& target_m, std::uint64_t seed) {
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("ClosedLoopOptions: " + why);
+  // Deployment defaults (needle_insertion.xml / needle_insertion_liver.xml).
+  const double kappa_hat = o.liver ? 4.0 : 1.0 / 0.121;
+  hwsim::NeedleTissueOptions to;
+  to.radius_mean = (o.liver ? 0.25 : 0.121) / o.kappa_scale;
+  to.radius_sd = o.radius_sd >= 0.0 ? o.radius_sd : (o.liver ? 0.015 : 0.0035);
+  if (o.liver) to.curvature_profile = {0.0, 0.32, 0.04, 0.25, 0.08, 0.20};
+  to.entry_angles = o.entry_angles_deg * M_PI / 180.0;
+  to.seed = seed;
+  to.coil_offset = o.coil_offset;
+  hwsim::NeedleTissueSim plant(to);
+
+  const std::vector<double> entry_in_tracker = {0, 0, -150, 180, 0, 0};
+  const Eigen::Isometry3d T_tracker_task = hwsim::pose_from_xyz_rpy(entry_in_tracker);
+  const auto registration = sensing::tracker::registration_from_parameter(entry_in_tracker);
+  hwsim::AuroraEmulatorOptions ao;
+  const auto profile = ec::noise_profile(o.noise == "none" ? "spec" : o.noise);
+  if (o.noise != "none") {
+    ao.position_noise_mm = o.noise == "spec" ? 1.0 : 3.0;
+    ao.orientation_noise_deg = o.noise == "spec" ? 0.5 : 1.5;
+  }
+  std::mt19937_64 tracker_rng(seed + 1);
+
+  estimation::NeedleEkfOptions eo;
+  eo.position_sigma_m = profile->position_sigma_m;
+  eo.axis_sigma_rad = profile->axis_sigma_rad;
+  eo.coil_offset = o.filter_models_coil ? o.coil_offset : 0.0;
+  for (int i = 0; i < 6; ++i) eo.q_diag[i] = o.process_noise[static_cast<std::size_t>(i)];
+  estimation::NeedleEkf ekf(eo);
+  bool ekf_started = false;
+
+  needle::SteeringOptions so;
+  so.set_poles(o.poles[0], o.poles[1], o.poles[2]);
+  so.insertion_speed = o.speed;
+  so.max_insertion_speed = 0.01;
+  so.max_rotation_speed = o.max_rotation_speed;
+  so.robust = o.variant == "robust";
+  so.stop_window = o.stop_window;
+  so.stop_hysteresis = o.stop_hysteresis;
+  needle::SteeringLaw law(so);
+  law.reset(target_m);
+
+  constexpr int kPhysicsHz = 200, kEncoderEvery = 2, kTrackerEvery = 5, kControlEvery = 5;
+  const double dt = 1.0 / kPhysicsHz;
+  hwsim::UnitReadback encoders;
+  ec::EncoderOdometry odometry;  // as needle_ekf predicts: encoder-position increments
+  double u1 = 0.0, u2 = 0.0;
+  double filter_t = 0.0;
+  InsertionOutcome out;
+  out.estimated_error = std::numeric_limits<double>::quiet_NaN();
+  const std::uint32_t trial = 1;
+  plant.command(0.0, 0.0, trial);
+  for (long k = 0;; ++k) {
+    const double t = k * dt;
+    if (t > o.max_time) {
+      out.reason = "time limit";
+      break;
+    }
+    if (k % kEncoderEvery == 0) {
+      encoders = plant.read_encoders();
+      odometry.add(t, encoders.insertion_depth, encoders.rotation_angle);
+    }
+    if (k % kTrackerEvery == 0) {
+      const hwsim::CoilPose cp = plant.coil_pose();
+      hwsim::CoilTruth truth;
+      truth.position_mm = (T_tracker_task * cp.position) * 1e3;
+      truth.orientation = Eigen::Quaterniond(T_tracker_task.linear()) * cp.orientation;
+      const hwsim::CoilReading r = hwsim::read_coil(truth, ao, tracker_rng);
+      ndi::ToolFrame f;
+      f.handle = 0x0A;
+      f.status = r.pose_ok ? ndi::ToolStatus::kValid : ndi::ToolStatus::kMissing;
+      f.rotation = r.rotation;
+      for (int i = 0; i < 3; ++i) f.position_mm[i] = r.position_mm[i];
+      if (!r.in_volume) f.port_status |= ndi::port_status::kOutOfVolume;
+      const auto s = sensing::tracker::to_task_frame(f, *registration, to.coil_offset);
+      if (s.status == sensing::tracker::SampleStatus::kOk) {
+        if (!ekf_started) {
+          ekf.reset(ec::state_from_position_axis(s.tip_position, s.axis, 0.0));
+          ekf_started = true;
+        } else {
+          const auto odo = odometry.mean_speeds(filter_t, t, 0.02);
+          if (odo) ekf.predict(odo->first, odo->second, kappa_hat, t - filter_t);
+          else ekf.predict(encoders.insertion_speed, encoders.rotation_speed, kappa_hat, t - filter_t);
+          const auto ur = ekf.update(estimation::Measurement::PositionAxis(s.tip_position, s.axis));
+          if (ur.accepted) {
+            out.nees.push_back(ekf.nees(plant.tip_state()));
+            const needle::State e = estimation::state_error(plant.tip_state(), ekf.state());
+            out.component_nees += e.cwiseProduct(e).cwiseQuotient(ekf.covariance().diagonal());
+          }
+          else ++out.gated;
+        }
+        filter_t = t;
+      }
+    }
+    if (k % kControlEvery == 0 && ekf_started) {
+      const needle::Command c = law.step(ekf.state(), kappa_hat, encoders.insertion_depth);
+      u1 = c.u1;
+      u2 = c.u2;
+      plant.command(u1, u2, trial);
+      if (c.stop) {
+        out.stopped = true;
+        out.reason = needle::to_string(c.reason);
+        out.estimated_error = c.error;
+        break;
+      }
+    }
+    plant.step(dt);
+  }
+  if (!out.nees.empty()) out.component_nees /= static_cast<double>(out.nees.size());
+  out.tip_error = (plant.tip_position() - target_m).norm();
+  if (!std::isfinite(out.estimated_error)) out.estimated_error = (ekf.state().head<3>() - target_m).norm();
+  out.depth = plant.inserted_length();
+  out.duration = plant.time();
+  return out;
+}
+
+NeesSummary ensemble_nees(const std::vector<std::vector<double>>& runs) {
+  NeesSummary s;
+  if (runs.empty()) return s;
+  std::size_t K = runs.front().size();
+  for (const auto& v : runs) K = std::min(K, v.size());
+  const int R = static_cast<int>(runs.size());
+  s.runs = R;
+  s.updates = K;
+  if (K == 0) return s;
+  s.step_lo = estimation::chi_square_quantile(0.025, 6 * R) / R;
+  s.step_hi = estimation::chi_square_quantile(0.975, 6 * R) / R;
+  int inside = 0;
+  double total = 0.0;
+  std::vector<double> m(K, 0.0);
+  for (std::size_t k = 0; k < K; ++k) {
+    for (const auto& v : runs) m[k] += v[k];
+    m[k] /= R;
+    total += m[k];
+    if (m[k] >= s.step_lo && m[k] <= s.step_hi) ++inside;
+  }
+  s.mean = total / static_cast<double>(K);
+  s.share_inside = static_cast<double>(inside) / static_cast<double>(K);
+  for (int d = 0; d < 10; ++d) s.profile.push_back(m[static_cast<std::size_t>(d) * K / 10]);
+  return s;
+}
+
+}  // namespace pliant::needle_mc

@@ -1,0 +1,82 @@
+#pragma once
+// Closed-loop simulation of one needle insertion, in one process and without DDS, over the
+// libraries the needle_insertion deployment runs (so that many seeds can be evaluated in
+// seconds):
+//   plant       hwsim::NeedleTissueSim (exact SE(3) arcs, insertion-unit limits, encoders),
+//   tracker     hwsim::read_coil (the Aurora emulator's noise and TX quantisation, 5-DOF coil
+//               coil_offset behind the tip, field volume) and tracker::to_task_frame (the
+//               driver's registration and tip offset),
+//   estimator   estimation::NeedleEkf fed as the needle_ekf component feeds it (predict with
+//               the encoder odometry to the sample time, then a 5-DOF update),
+//   controller  needle::SteeringLaw at the control rate on the latest estimate.
+// Rates are the deployment's defaults: physics 200 Hz, encoders 100 Hz, tracker 40 Hz,
+// control 40 Hz. Left out: DDS latency and the pty's polling jitter. Deterministic per seed.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pliant::needle_mc {
+
+struct TableTarget {
+  int number;
+  Eigen::Vector3d position_mm;  ///< task frame
+};
+/// Seed 000 Table 6.1 (PVC phantom) and Table 6.2 (bovine liver) targets.
+const std::vector<TableTarget>& table_6_1();
+const std::vector<TableTarget>& table_6_2();
+
+/// The deployment's defaults (needle_insertion.xml; liver = needle_insertion_liver.xml).
+struct ClosedLoopOptions {
+  bool liver = false;             ///< liver bench: r = 25 cm nominal, depth-varying profile
+  std::string noise = "spec";     ///< spec (1 mm / 0.5 deg), paper (3 mm / 1.5 deg), none
+  double speed = 0.001;           ///< m/s insertion speed
+  std::string variant = "nominal";  ///< steering law: nominal | robust
+  std::vector<double> poles = {80, 40, 0.5};  ///< c w0 zeta
+  int stop_window = 3;
+  double stop_hysteresis = 0.002;    ///< m
+  double max_rotation_speed = 2.0;   ///< rad/s
+  double kappa_scale = 1.0;          ///< true mean curvature / the controller's
+  double radius_sd = -1.0;           ///< m, run-to-run SD of the true radius; < 0: the deployment's
+  Eigen::Vector3d entry_angles_deg{3.0, 5.0, 5.0};  ///< bench entry orientation (alpha beta gamma)
+  double max_time = 600.0;           ///< s of sim time before giving up
+  double coil_offset = 0.005;        ///< m, coil behind the tip (bench, driver and EKF)
+  bool filter_models_coil = true;    ///< false: the EKF takes the report as at the tip (coil_offset 0)
+  std::vector<double> process_noise = {1e-10, 1e-10, 1e-10, 1e-6, 1e-6, 3e-6};  ///< EKF Q diagonal
+  /// False (and *why) for an unknown noise/variant name or wrong list sizes.
+  bool IsValid(std::string* why) const;
+};
+
+struct InsertionOutcome {
+  double tip_error = 0.0;        ///< m, true tip to target at the end
+  double estimated_error = 0.0;  ///< m, estimated tip to target at the end
+  double depth = 0.0;            ///< m inserted
+  double duration = 0.0;         ///< s of sim time
+  bool stopped = false;          ///< the stop rule fired (else the time limit)
+  std::string reason;            ///< stop reason
+  std::vector<double> nees;      ///< EKF NEES after each accepted update, in order
+  Eigen::Matrix<double, 6, 1> component_nees = Eigen::Matrix<double, 6, 1>::Zero();  ///< mean e_i^2 / P_ii
+  int gated = 0;                 ///< updates refused by the innovation gate
+};
+
+/// One insertion towards target_m (task frame, m). The seed draws the needle's curvature
+/// (bench) and, with seed + 1, the tracker noise, as the deployment's `seed` arg does.
+/// Throws std::invalid_argument if !o.IsValid().
+InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d& target_m, std::uint64_t seed);
+
+/// Ensemble NEES of R runs (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4.2): at update k,
+/// R times the mean over the runs is chi2(6R) for a consistent filter, so the 95 % region
+/// of the run mean is [chi2_{6R}(0.025), chi2_{6R}(0.975)] / R. Runs are cut to the
+/// shortest.
+struct NeesSummary {
+  int runs = 0;
+  std::size_t updates = 0;        ///< per run, after cutting to the shortest
+  double mean = 0.0;              ///< over updates and runs (6 for a consistent filter)
+  double step_lo = 0.0, step_hi = 0.0;  ///< 95 % region of one update's ensemble mean
+  double share_inside = 0.0;      ///< of the updates whose ensemble mean is inside it
+  std::vector<double> profile;    ///< ensemble mean at 10 evenly spaced updates
+};
+NeesSummary ensemble_nees(const std::vector<std::vector<double>>& runs);
+
+}  // namespace pliant::needle_mc

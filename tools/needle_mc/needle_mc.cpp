@@ -1,0 +1,169 @@
+// needle_mc: closed-loop Monte Carlo of the needle insertion task over the deployment's
+// libraries, without DDS (closed_loop.hpp says what is simulated). Prints the tip error per
+// Table 6.1 / 6.2 target over N seeds and the EKF's ensemble NEES against its chi-square
+// bounds: the figures of issue 3 a deployment run is too slow to collect.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "closed_loop.hpp"
+
+namespace {
+
+using namespace pliant::needle_mc;
+
+struct Options : ClosedLoopOptions {
+  std::vector<int> trials;  // empty: all of the table
+  int runs = 5;             // curvature/noise seeds per target
+  int seed = 1;
+  bool verbose = false;
+};
+
+[[noreturn]] void usage(int code) {
+  std::fprintf(code ? stderr : stdout,
+               "usage: needle_mc [--liver] [--trials 1,8] [--runs N] [--seed S] [--noise spec|paper|none]\n"
+               "                 [--speed m/s] [--variant nominal|robust] [--poles c,w0,zeta] [--stop-window N]\n"
+               "                 [--stop-hysteresis m] [--max-rotation-speed rad/s] [--kappa-scale x]\n"
+               "                 [--coil-offset m] [--process-noise q1,..,q6] [-v]\n"
+               "Closed-loop Monte Carlo of the needle insertion (bench model, Aurora noise, EKF, steering law)\n"
+               "without DDS: tip error per target over N seeds, and the EKF's NEES against its chi-square bounds.\n");
+  std::exit(code);
+}
+
+std::vector<double> parse_list(const std::string& s, const char* what) {
+  std::vector<double> v;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    std::size_t j = s.find(',', i);
+    if (j == std::string::npos) j = s.size();
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(s.substr(i, j - i), &used));
+      if (used != j - i) throw std::invalid_argument(s);
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "needle_mc: %s: '%s' is not a comma-separated list of numbers\n", what, s.c_str());
+      std::exit(2);
+    }
+    i = j + 1;
+  }
+  return v;
+}
+
+double parse_number(const char* s, const char* what) {
+  char* end = nullptr;
+  const double x = std::strtod(s, &end);
+  if (end == s || *end != '\0' || !std::isfinite(x)) {
+    std::fprintf(stderr, "needle_mc: %s: '%s' is not a number\n", what, s);
+    std::exit(2);
+  }
+  return x;
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "needle_mc: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") usage(0);
+    else if (a == "--liver") o.liver = true;
+    else if (a == "--trials") for (double t : parse_list(value(), "--trials")) o.trials.push_back(static_cast<int>(t));
+    else if (a == "--runs") o.runs = static_cast<int>(parse_number(value(), "--runs"));
+    else if (a == "--seed") o.seed = static_cast<int>(parse_number(value(), "--seed"));
+    else if (a == "--noise") o.noise = value();
+    else if (a == "--speed") o.speed = parse_number(value(), "--speed");
+    else if (a == "--variant") o.variant = value();
+    else if (a == "--poles") o.poles = parse_list(value(), "--poles");
+    else if (a == "--stop-window") o.stop_window = static_cast<int>(parse_number(value(), "--stop-window"));
+    else if (a == "--stop-hysteresis") o.stop_hysteresis = parse_number(value(), "--stop-hysteresis");
+    else if (a == "--max-rotation-speed") o.max_rotation_speed = parse_number(value(), "--max-rotation-speed");
+    else if (a == "--kappa-scale") o.kappa_scale = parse_number(value(), "--kappa-scale");
+    else if (a == "--process-noise") o.process_noise = parse_list(value(), "--process-noise");
+    else if (a == "--coil-offset") o.coil_offset = parse_number(value(), "--coil-offset");
+    else if (a == "-v") o.verbose = true;
+    else {
+      std::fprintf(stderr, "needle_mc: unknown argument '%s'\n", a.c_str());
+      usage(2);
+    }
+  }
+  if (o.runs < 1) {
+    std::fprintf(stderr, "needle_mc: --runs must be >= 1\n");
+    std::exit(2);
+  }
+  std::string why;
+  if (!o.IsValid(&why)) {
+    std::fprintf(stderr, "needle_mc: %s\n", why.c_str());
+    std::exit(2);
+  }
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  const auto& table = o.liver ? table_6_2() : table_6_1();
+  std::printf("needle_mc: Table 6.%d targets, %d runs each, noise %s, %.1f mm/s, %s law, poles %g %g %g, "
+              "stop window %d, kappa scale %.3f\n",
+              o.liver ? 2 : 1, o.runs, o.noise.c_str(), o.speed * 1e3, o.variant.c_str(), o.poles[0], o.poles[1],
+              o.poles[2], o.stop_window, o.kappa_scale);
+  std::printf("trial  target (mm)              tip error mm: mean   max    >2mm  | est. error mean | depth mm\n");
+  std::vector<double> all_errors;
+  std::vector<std::vector<double>> nees_runs;
+  int over2 = 0;
+  for (const TableTarget& tg : table) {
+    if (!o.trials.empty() && std::find(o.trials.begin(), o.trials.end(), tg.number) == o.trials.end()) continue;
+    double sum = 0, mx = 0, est = 0, depth = 0;
+    int n_over = 0;
+    for (int r = 0; r < o.runs; ++r) {
+      const std::uint64_t seed = static_cast<std::uint64_t>(o.seed) + 1000u * static_cast<unsigned>(r);
+      const InsertionOutcome out = run_insertion(o, tg.position_mm * 1e-3, seed);
+      sum += out.tip_error;
+      mx = std::max(mx, out.tip_error);
+      est += out.estimated_error;
+      depth += out.depth;
+      if (out.tip_error > 2e-3) ++n_over;
+      all_errors.push_back(out.tip_error);
+      nees_runs.push_back(out.nees);
+      if (o.verbose)
+        std::printf("   run %d seed %llu: tip %.2f mm, est %.2f mm, depth %.1f mm, %.1f s, %s, %d gated, "
+                    "e_i^2/P_ii %.2f %.2f %.2f %.2f %.2f %.2f\n",
+                    r, static_cast<unsigned long long>(seed), out.tip_error * 1e3, out.estimated_error * 1e3,
+                    out.depth * 1e3, out.duration, out.reason.c_str(), out.gated, out.component_nees[0],
+                    out.component_nees[1], out.component_nees[2], out.component_nees[3], out.component_nees[4],
+                    out.component_nees[5]);
+    }
+    over2 += n_over;
+    std::printf("%5d  (%6.1f, %6.1f, %6.1f)            %6.2f %6.2f  %4d   |     %6.2f      | %6.1f\n", tg.number,
+                tg.position_mm[0], tg.position_mm[1], tg.position_mm[2], 1e3 * sum / o.runs, 1e3 * mx, n_over, 1e3 * est / o.runs,
+                1e3 * depth / o.runs);
+  }
+  if (all_errors.empty()) {
+    std::fprintf(stderr, "needle_mc: --trials selects no target\n");
+    return 2;
+  }
+  double mean = 0;
+  for (double e : all_errors) mean += e;
+  mean /= static_cast<double>(all_errors.size());
+  std::printf("all: %zu insertions, mean tip error %.2f mm, %d above 2 mm\n", all_errors.size(), mean * 1e3, over2);
+
+  const NeesSummary n = ensemble_nees(nees_runs);
+  if (n.updates > 0) {
+    std::printf("EKF NEES over %d insertions x %zu updates: mean %.2f (6 for a consistent filter); per-update "
+                "ensemble mean inside its 95 %% region [%.2f, %.2f] at %.1f %% of updates\n",
+                n.runs, n.updates, n.mean, n.step_lo, n.step_hi, 100.0 * n.share_inside);
+    std::printf("ensemble-mean NEES at 0, 10, ..., 90 %% of the updates:");
+    for (double v : n.profile) std::printf(" %.1f", v);
+    std::printf("\n");
+  }
+  return 0;
+}
