@@ -1,0 +1,224 @@
+// camera_contours: ordered cable centreline (Contour2D, px) from camera frames (Image samples)
+// or from any OpenCV VideoCapture source (file, device, URL). The pipeline is
+// contour_extractor.hpp; this file only binds it to ports and parameters. README.md.
+#include <opencv2/videoio.hpp>
+
+#include <cstdlib>
+#include <map>
+#include <memory>
+
+#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/main.hpp"
+#include "sensing/camera_contours/contour_extractor.hpp"
+
+namespace pliant::sensing {
+
+namespace {
+bool worth_logging(std::uint64_t count) {
+  while (count >= 10 && count % 10 == 0) count /= 10;
+  return count == 1;
+}
+ContourQuality to_idl(ContourStatus s) {
+  switch (s) {
+    case ContourStatus::kOk: return ContourQuality::CONTOUR_OK;
+    case ContourStatus::kNotFound: return ContourQuality::CONTOUR_NOT_FOUND;
+    case ContourStatus::kAmbiguous: return ContourQuality::CONTOUR_AMBIGUOUS;
+    case ContourStatus::kRejected: return ContourQuality::CONTOUR_REJECTED;
+  }
+  return ContourQuality::CONTOUR_REJECTED;
+}
+std::array<int, 3> ints3(const std::vector<double>& v) {
+  return {static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2])};
+}
+}  // namespace
+
+class CameraContours : public runtime::Component {
+ public:
+  CameraContours() {
+    image_ = &declare_input<Image>("image", "camera/image", "camera frames (mono8 / bgr8); unused with video_source",
+                                   "large");
+    reference_ = &declare_input<Contour2D>(
+        "reference", "dlo/target_contour",
+        "optional: a contour whose first point picks the first end of the first frame (e.g. the target)", "latched");
+    contour_ = &declare_output<Contour2D>("contour", "dlo/contour", "ordered centreline (px) with a quality flag");
+
+    video_source_ = declare_parameter("video_source", "",
+                                      "empty: the image input; else an OpenCV VideoCapture source: a file or URL, or "
+                                      "an integer device index");
+    video_rate_ = declare_parameter("video_rate", 30.0, "frame polling rate for video_source").range(0.1, 500.0).unit("Hz");
+    video_loop_ = declare_parameter("video_loop", false, "rewind a video file at its end");
+    mode_ = declare_parameter("mode", "gray", "segmentation: gray threshold or HSV range").choices({"gray", "hsv"});
+    threshold_ = declare_parameter("gray_threshold", 100, "cable = gray < this (0: Otsu)").range(0, 255).unit("DN");
+    hsv_low_ = declare_parameter("hsv_low", std::vector<double>{0, 100, 100}, "HSV lower bound (H 0..179)").range(0, 255);
+    hsv_high_ = declare_parameter("hsv_high", std::vector<double>{10, 255, 255}, "HSV upper bound").range(0, 255);
+    hsv_wrap_ = declare_parameter("hsv_wrap_red", true, "also accept hue in [179 - hsv_high[0], 179] (red)");
+    roi_ = declare_parameter("roi", std::vector<double>{0, 0, 0, 0}, "x y width height; zeros = whole image")
+               .min(0)
+               .unit("px");
+    open_ = declare_parameter("open_kernel", 3, "morphological opening kernel (0: off)").range(0, 51).unit("px");
+    close_ = declare_parameter("close_kernel", 5, "morphological closing kernel (0: off)").range(0, 51).unit("px");
+    min_area_ = declare_parameter("min_area", 400, "smallest candidate region").range(1, 100000000).unit("px");
+    max_area_fraction_ = declare_parameter("max_area_fraction", 0.3, "mask beyond this ROI fraction: not a cable")
+                             .range(0.001, 1.0);
+    second_ratio_ = declare_parameter("second_candidate_ratio", 0.25, "second region >= ratio x largest: ambiguous")
+                        .range(0.001, 1.0);
+    branch_tol_ = declare_parameter("branch_tolerance", 0.0, "side-branch tolerance (0: 1.2 x width, >= 6 px)")
+                      .range(0.0, 1000.0)
+                      .unit("px");
+    subpixel_ = declare_parameter("subpixel", true, "sub-pixel re-centring and end extension");
+    K_ = declare_parameter("points", 100, "K points of the contour").range(2, 10000);
+    min_length_ = declare_parameter("min_length", 50.0, "shortest accepted centreline").range(0.0, 1e6).unit("px");
+    first_end_ = declare_parameter("first_end", "left", "first end of the first frame without a reference")
+                     .choices({"left", "right", "top", "bottom"});
+    max_jump_ = declare_parameter("max_jump", 80.0, "mean point motion between accepted frames (0: off)")
+                    .range(0.0, 1e6)
+                    .unit("px");
+    max_length_change_ = declare_parameter("max_length_change", 0.25, "relative length change limit (0: off)")
+                             .range(0.0, 10.0);
+    reset_after_ = declare_parameter("reset_after_rejections", 5, "consecutive tracking rejections before a reset")
+                       .range(1, 1000000);
+
+    add_on_sample("image", *image_, [this](const Image& img) { on_image(img); });
+    add_on_sample("reference", *reference_, [this](const Contour2D& c) { on_reference(c); });
+    add_periodic("video", video_rate_, [this] { poll_video(); });
+  }
+
+ private:
+  void on_configure() override {
+    ContourOptions o;
+    o.mode = *mode_;
+    o.gray_threshold = static_cast<int>(*threshold_);
+    PLIANT_THROW_UNLESS(hsv_low_->size() == 3 && hsv_high_->size() == 3, runtime::ConfigureError,
+                        "hsv_low / hsv_high need 3 values");
+    o.hsv_low = ints3(*hsv_low_);
+    o.hsv_high = ints3(*hsv_high_);
+    o.hsv_wrap_red = *hsv_wrap_;
+    PLIANT_THROW_UNLESS(roi_->size() == 4, runtime::ConfigureError, "roi needs 4 values x y width height");
+    o.roi = cv::Rect(static_cast<int>((*roi_)[0]), static_cast<int>((*roi_)[1]), static_cast<int>((*roi_)[2]),
+                     static_cast<int>((*roi_)[3]));
+    o.open_kernel_px = static_cast<int>(*open_);
+    o.close_kernel_px = static_cast<int>(*close_);
+    o.min_area_px = static_cast<int>(*min_area_);
+    o.max_area_fraction = *max_area_fraction_;
+    o.second_candidate_ratio = *second_ratio_;
+    o.branch_tolerance_px = *branch_tol_;
+    o.subpixel = *subpixel_;
+    o.K = static_cast<int>(*K_);
+    o.min_length_px = *min_length_;
+    o.first_end = *first_end_;
+    o.max_jump_px = *max_jump_;
+    o.max_length_change = *max_length_change_;
+    o.reset_after_rejections = static_cast<int>(*reset_after_);
+    std::string why;
+    PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
+    extractor_ = std::make_unique<ContourExtractor>(o);
+    if (!video_source_->empty()) {
+      const std::string& src = *video_source_;
+      char* end = nullptr;
+      const long index = std::strtol(src.c_str(), &end, 10);
+      const bool is_index = end && *end == '\0';
+      const bool opened = is_index ? video_.open(static_cast<int>(index)) : video_.open(src);
+      PLIANT_THROW_UNLESS(opened && video_.isOpened(), runtime::ConfigureError,
+                          "video_source '{}': OpenCV cannot open it", src);
+      log().info("reading frames from video source '{}' at {} Hz (the image input is ignored)", src, *video_rate_);
+    }
+  }
+
+  void on_finalize() override {
+    log().info("finalized: {} frames, {} ok, {} not found, {} ambiguous, {} rejected", frames_, counts_[0], counts_[1],
+               counts_[2], counts_[3]);
+  }
+
+  void on_reference(const Contour2D& c) {
+    if (c.quality() != ContourQuality::CONTOUR_OK || c.points().empty()) return;
+    extractor_->set_reference_first_point(cv::Point2d(c.points()[0].x(), c.points()[0].y()));
+    log().info("reference contour received: first end near ({:.0f}, {:.0f}) px", c.points()[0].x(), c.points()[0].y());
+  }
+
+  void on_image(const Image& img) {
+    if (video_.isOpened()) return;
+    const std::string& enc = img.encoding();
+    const int type = enc == "mono8" ? CV_8UC1 : enc == "bgr8" ? CV_8UC3 : -1;
+    std::string bad;
+    if (type < 0)
+      bad = fmt::format("unsupported encoding '{}' (mono8 or bgr8)", enc);
+    else if (img.width() == 0 || img.height() == 0 || img.step() < img.width() * (type == CV_8UC3 ? 3u : 1u) ||
+             img.data().size() < static_cast<std::size_t>(img.step()) * img.height())
+      bad = fmt::format("malformed image {}x{} step {} with {} bytes", img.width(), img.height(), img.step(),
+                        img.data().size());
+    if (!bad.empty()) {
+      ContourResult r;
+      r.status = ContourStatus::kRejected;
+      r.reason = bad;
+      publish(r, img.header().stamp_ns(), img.header().seq());
+      return;
+    }
+    const cv::Mat view(static_cast<int>(img.height()), static_cast<int>(img.width()), type,
+                       const_cast<std::uint8_t*>(img.data().data()), img.step());
+    publish(extractor_->extract(view), img.header().stamp_ns(), img.header().seq());
+  }
+
+  void poll_video() {
+    if (!video_.isOpened()) return;
+    if (!video_.read(frame_) || frame_.empty()) {
+      if (*video_loop_ && video_.set(cv::CAP_PROP_POS_FRAMES, 0) && video_.read(frame_) && !frame_.empty()) {
+        log().info("video source rewound");
+      } else {
+        if (worth_logging(++video_failures_)) log().warn("video source gave no frame ({} times)", video_failures_);
+        return;
+      }
+    }
+    publish(extractor_->extract(frame_), now_ns(), video_seq_++);
+  }
+
+  void publish(const ContourResult& r, std::int64_t stamp_ns, std::uint64_t source_seq) {
+    ++frames_;
+    ++counts_[static_cast<int>(r.status)];
+    Contour2D c;
+    c.header(make_header("camera"));
+    if (stamp_ns != 0) c.header().stamp_ns(stamp_ns);
+    c.quality(to_idl(r.status));
+    c.reason(r.reason);
+    c.points().resize(r.ok() ? r.points.size() : 0);
+    for (size_t i = 0; i < c.points().size(); ++i) {
+      c.points()[i].x(r.points[i].x);
+      c.points()[i].y(r.points[i].y);
+    }
+    c.length_px(r.length_px);
+    c.source_seq(source_seq);
+    contour_->write(c);
+    // Log every change of quality, and repeated failures at 1st/10th/100th... occurrence.
+    if (!r.ok()) {
+      const std::uint64_t n = ++reason_counts_[r.reason.substr(0, r.reason.find_first_of("0123456789"))];
+      if (r.status != last_status_ || worth_logging(n))
+        log().warn("frame {}: contour {}: {}", source_seq, to_string(r.status), r.reason);
+    } else if (last_status_ != ContourStatus::kOk || frames_ == 1) {
+      log().info("frame {}: contour ok ({} points, {:.0f} px long, {:.1f} px wide)", source_seq, r.points.size(),
+                 r.length_px, r.width_px);
+    }
+    last_status_ = r.status;
+  }
+
+  runtime::InputPort<Image>* image_;
+  runtime::InputPort<Contour2D>* reference_;
+  runtime::OutputPort<Contour2D>* contour_;
+  runtime::Param<std::string> video_source_, mode_, first_end_;
+  runtime::Param<double> video_rate_, max_area_fraction_, second_ratio_, branch_tol_, min_length_, max_jump_,
+      max_length_change_;
+  runtime::Param<bool> video_loop_, hsv_wrap_, subpixel_;
+  runtime::Param<std::int64_t> threshold_, open_, close_, min_area_, K_, reset_after_;
+  runtime::Param<std::vector<double>> hsv_low_, hsv_high_, roi_;
+
+  std::unique_ptr<ContourExtractor> extractor_;
+  cv::VideoCapture video_;
+  cv::Mat frame_;
+  std::uint64_t video_seq_ = 0, video_failures_ = 0, frames_ = 0;
+  std::uint64_t counts_[4] = {0, 0, 0, 0};
+  std::map<std::string, std::uint64_t> reason_counts_;
+  ContourStatus last_status_ = ContourStatus::kOk;
+};
+
+}  // namespace pliant::sensing
+
+PLIANT_REGISTER_COMPONENT(pliant::sensing::CameraContours, "camera_contours",
+                          "Ordered cable centreline (px) from camera frames or an OpenCV video source")

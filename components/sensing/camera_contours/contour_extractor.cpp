@@ -1,0 +1,542 @@
+#include "sensing/camera_contours/contour_extractor.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace pliant::sensing {
+
+namespace {
+
+// Bilinear sample of a CV_32F image at (x, y) in its own coordinates; NaN outside.
+float sample(const cv::Mat& img, double x, double y) {
+  if (x < 0 || y < 0 || x > img.cols - 1 || y > img.rows - 1) return std::numeric_limits<float>::quiet_NaN();
+  const int x0 = std::min(static_cast<int>(x), img.cols - 2), y0 = std::min(static_cast<int>(y), img.rows - 2);
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = img.ptr<float>(y0);
+  const float* r1 = img.ptr<float>(y0 + 1);
+  return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
+}
+
+double median(std::vector<float>& v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Moving average of a polyline (window +-half), ends kept.
+std::vector<cv::Point2d> smooth(const std::vector<cv::Point2d>& p, int half) {
+  const int n = static_cast<int>(p.size());
+  std::vector<cv::Point2d> out(p.size());
+  for (int i = 0; i < n; ++i) {
+    const int h = std::min({half, i, n - 1 - i});
+    cv::Point2d s(0, 0);
+    for (int k = -h; k <= h; ++k) s += p[i + k];
+    out[i] = s * (1.0 / (2 * h + 1));
+  }
+  return out;
+}
+
+// Drops `amount` px of arc length from the front of p (keeps >= 2 points).
+void trim_front(std::vector<cv::Point2d>* p, double amount) {
+  double acc = 0.0;
+  size_t k = 0;
+  while (k + 2 < p->size()) {
+    const double d = cv::norm((*p)[k + 1] - (*p)[k]);
+    if (acc + d > amount) break;
+    acc += d;
+    ++k;
+  }
+  p->erase(p->begin(), p->begin() + static_cast<long>(k));
+}
+
+struct Graph {
+  std::vector<cv::Point> px;  // skeleton pixels (local coordinates)
+  cv::Mat index;              // CV_32S, -1 = not skeleton
+};
+
+// Dijkstra over the 8-connected skeleton from `sources`; returns distances (+parents).
+std::vector<double> geodesic(const Graph& g, const std::vector<int>& sources, std::vector<int>* parent) {
+  const int n = static_cast<int>(g.px.size());
+  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
+  if (parent) parent->assign(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> q;
+  for (int s : sources) {
+    dist[s] = 0.0;
+    q.push({0.0, s});
+  }
+  static const int dx[8] = {1, -1, 0, 0, 1, 1, -1, -1}, dy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  static const double w[8] = {1, 1, 1, 1, M_SQRT2, M_SQRT2, M_SQRT2, M_SQRT2};
+  while (!q.empty()) {
+    const auto [d, u] = q.top();
+    q.pop();
+    if (d > dist[u]) continue;
+    const cv::Point p = g.px[u];
+    for (int k = 0; k < 8; ++k) {
+      const int x = p.x + dx[k], y = p.y + dy[k];
+      if (x < 0 || y < 0 || x >= g.index.cols || y >= g.index.rows) continue;
+      const int v = g.index.at<int>(y, x);
+      if (v < 0) continue;
+      const double nd = d + w[k];
+      if (nd < dist[v]) {
+        dist[v] = nd;
+        if (parent) (*parent)[v] = u;
+        q.push({nd, v});
+      }
+    }
+  }
+  return dist;
+}
+
+}  // namespace
+
+const char* to_string(ContourStatus s) {
+  switch (s) {
+    case ContourStatus::kOk: return "ok";
+    case ContourStatus::kNotFound: return "not found";
+    case ContourStatus::kAmbiguous: return "ambiguous";
+    case ContourStatus::kRejected: return "rejected";
+  }
+  return "?";
+}
+
+bool ContourOptions::IsValid(std::string* why) const {
+  auto fail = [&](std::string m) {
+    if (why) *why = std::move(m);
+    return false;
+  };
+  if (mode != "gray" && mode != "hsv") return fail(fmt::format("mode '{}' must be gray or hsv", mode));
+  if (gray_threshold < 0 || gray_threshold > 255)
+    return fail(fmt::format("gray_threshold {} must be in [0, 255]", gray_threshold));
+  for (int i = 0; i < 3; ++i) {
+    const int hi = i == 0 ? 179 : 255;
+    if (hsv_low[i] < 0 || hsv_high[i] > hi || hsv_low[i] > hsv_high[i])
+      return fail(fmt::format("hsv range component {}: [{}, {}] must be within [0, {}] and ordered", i, hsv_low[i],
+                              hsv_high[i], hi));
+  }
+  if (open_kernel_px < 0 || open_kernel_px > 51 || close_kernel_px < 0 || close_kernel_px > 51)
+    return fail(fmt::format("morphology kernels ({}, {}) px must be in [0, 51]", open_kernel_px, close_kernel_px));
+  if (min_area_px < 1) return fail(fmt::format("min_area_px {} must be >= 1", min_area_px));
+  if (!(max_area_fraction > 0.0 && max_area_fraction <= 1.0))
+    return fail(fmt::format("max_area_fraction {} must be in (0, 1]", max_area_fraction));
+  if (!(second_candidate_ratio > 0.0 && second_candidate_ratio <= 1.0))
+    return fail(fmt::format("second_candidate_ratio {} must be in (0, 1]", second_candidate_ratio));
+  if (branch_tolerance_px < 0.0) return fail(fmt::format("branch_tolerance_px {} must be >= 0", branch_tolerance_px));
+  if (K < 2 || K > 100000) return fail(fmt::format("K {} must be in [2, 100000]", K));
+  if (!(min_length_px >= 0.0)) return fail(fmt::format("min_length_px {} must be >= 0", min_length_px));
+  if (first_end != "left" && first_end != "right" && first_end != "top" && first_end != "bottom")
+    return fail(fmt::format("first_end '{}' must be left, right, top or bottom", first_end));
+  if (max_jump_px < 0.0 || max_length_change < 0.0)
+    return fail(fmt::format("max_jump_px {} and max_length_change {} must be >= 0", max_jump_px, max_length_change));
+  if (reset_after_rejections < 1)
+    return fail(fmt::format("reset_after_rejections {} must be >= 1", reset_after_rejections));
+  return true;
+}
+
+double polyline_length(const std::vector<cv::Point2d>& p) {
+  double l = 0.0;
+  for (size_t i = 1; i < p.size(); ++i) l += cv::norm(p[i] - p[i - 1]);
+  return l;
+}
+
+std::vector<cv::Point2d> resample_by_arc_length(const std::vector<cv::Point2d>& p, int K) {
+  if (p.size() < 2 || K < 2) throw std::invalid_argument("resample_by_arc_length: needs >= 2 points and K >= 2");
+  std::vector<double> s(p.size(), 0.0);
+  for (size_t i = 1; i < p.size(); ++i) s[i] = s[i - 1] + cv::norm(p[i] - p[i - 1]);
+  std::vector<cv::Point2d> out(K);
+  size_t seg = 0;
+  for (int k = 0; k < K; ++k) {
+    const double t = s.back() * k / (K - 1);
+    while (seg + 2 < p.size() && s[seg + 1] < t) ++seg;
+    const double len = s[seg + 1] - s[seg];
+    const double u = len > 0 ? std::clamp((t - s[seg]) / len, 0.0, 1.0) : 0.0;
+    out[k] = p[seg] + u * (p[seg + 1] - p[seg]);
+  }
+  return out;
+}
+
+double distance_to_polyline(const cv::Point2d& q, const std::vector<cv::Point2d>& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i + 1 < p.size(); ++i) {
+    const cv::Point2d ab = p[i + 1] - p[i];
+    const double l2 = ab.dot(ab);
+    const double t = l2 > 0 ? std::clamp((q - p[i]).dot(ab) / l2, 0.0, 1.0) : 0.0;
+    best = std::min(best, cv::norm(q - (p[i] + t * ab)));
+  }
+  if (p.size() == 1) best = cv::norm(q - p[0]);
+  return best;
+}
+
+ContourExtractor::ContourExtractor(const ContourOptions& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
+}
+
+void ContourExtractor::reset_tracking() {
+  previous_.clear();
+  previous_length_ = 0.0;
+  consecutive_rejections_ = 0;
+}
+
+ContourResult ContourExtractor::fail(ContourStatus s, std::string reason) {
+  ContourResult r;
+  r.status = s;
+  r.reason = std::move(reason);
+  return r;
+}
+
+ContourResult ContourExtractor::extract(const cv::Mat& image) {
+  const ContourOptions& o = options_;
+  if (image.empty()) return fail(ContourStatus::kRejected, "empty image");
+  if (image.type() != CV_8UC1 && image.type() != CV_8UC3)
+    return fail(ContourStatus::kRejected, fmt::format("unsupported image type {} (need mono8 or bgr8)", image.type()));
+  if (o.mode == "hsv" && image.channels() != 3) return fail(ContourStatus::kRejected, "hsv mode needs a bgr8 image");
+  cv::Rect roi = o.roi.area() > 0 ? o.roi : cv::Rect(0, 0, image.cols, image.rows);
+  if ((roi & cv::Rect(0, 0, image.cols, image.rows)) != roi)
+    return fail(ContourStatus::kRejected,
+                fmt::format("ROI {}x{}+{}+{} is not inside the {}x{} image", roi.width, roi.height, roi.x, roi.y,
+                            image.cols, image.rows));
+  const cv::Mat view = image(roi);
+
+  // 1. Segmentation (mask: cable = 255) and the "darkness" source for the sub-pixel step.
+  cv::Mat source;  // CV_8U: high = cable-like
+  if (o.mode == "gray") {
+    if (view.channels() == 3)
+      cv::cvtColor(view, gray_, cv::COLOR_BGR2GRAY);
+    else
+      gray_ = view;
+    if (o.gray_threshold == 0)
+      cv::threshold(gray_, mask_, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+    else
+      cv::threshold(gray_, mask_, o.gray_threshold - 1, 255, cv::THRESH_BINARY_INV);
+  } else {
+    cv::cvtColor(view, tmp_, cv::COLOR_BGR2HSV);
+    cv::inRange(tmp_, cv::Scalar(o.hsv_low[0], o.hsv_low[1], o.hsv_low[2]),
+                cv::Scalar(o.hsv_high[0], o.hsv_high[1], o.hsv_high[2]), mask_);
+    if (o.hsv_wrap_red) {
+      cv::Mat wrap;
+      cv::inRange(tmp_, cv::Scalar(179 - o.hsv_high[0], o.hsv_low[1], o.hsv_low[2]),
+                  cv::Scalar(179, o.hsv_high[1], o.hsv_high[2]), wrap);
+      mask_ |= wrap;
+    }
+  }
+  const double roi_area = static_cast<double>(roi.area());
+  const double raw_fraction = cv::countNonZero(mask_) / roi_area;
+  if (raw_fraction > o.max_area_fraction)
+    return fail(ContourStatus::kNotFound,
+                fmt::format("{:.0f} % of the image is cable-coloured (limit {:.0f} %): dark or saturated frame",
+                            100.0 * raw_fraction, 100.0 * o.max_area_fraction));
+  if (o.mode == "hsv") mask_.copyTo(tmp_);  // keep the raw colour mask for the profile source
+  // 2. Morphology.
+  if (o.open_kernel_px > 0)
+    cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.open_kernel_px, o.open_kernel_px)));
+  if (o.close_kernel_px > 0)
+    cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.close_kernel_px, o.close_kernel_px)));
+
+  // 3. Candidates.
+  const int ncomp = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+  std::vector<std::pair<int, int>> cands;  // (area, label)
+  for (int i = 1; i < ncomp; ++i) {
+    const int a = stats_.at<int>(i, cv::CC_STAT_AREA);
+    if (a >= o.min_area_px) cands.push_back({a, i});
+  }
+  if (cands.empty())
+    return fail(ContourStatus::kNotFound, fmt::format("no cable-coloured region of >= {} px (blank frame?)", o.min_area_px));
+  std::sort(cands.rbegin(), cands.rend());
+  if (cands.size() >= 2 && cands[1].first >= o.second_candidate_ratio * cands[0].first)
+    return fail(ContourStatus::kAmbiguous,
+                fmt::format("{} cable-sized regions (areas {} and {} px): two cables or a cut cable?", cands.size(),
+                            cands[0].first, cands[1].first));
+  const int label = cands[0].second, area = cands[0].first;
+  const cv::Rect bb(stats_.at<int>(label, cv::CC_STAT_LEFT), stats_.at<int>(label, cv::CC_STAT_TOP),
+                    stats_.at<int>(label, cv::CC_STAT_WIDTH), stats_.at<int>(label, cv::CC_STAT_HEIGHT));
+  // Work rect: the candidate with a margin for profiles (in ROI coordinates).
+  const int margin = 40;
+  const cv::Rect work = cv::Rect(bb.x - margin, bb.y - margin, bb.width + 2 * margin, bb.height + 2 * margin) &
+                        cv::Rect(0, 0, roi.width, roi.height);
+  comp_ = (labels_(work) == label);  // 255 inside the candidate
+
+  // 4. Topology: skeleton and its geodesic diameter. Thinning is the costly step (one full
+  // pass per pixel of half-width): with the sub-pixel step on, it runs on the mask reduced by
+  // `scale` (apparent width ~5 px), since it only has to give the path, not its accuracy.
+  int scale = 1;
+  if (o.subpixel) {
+    std::vector<std::vector<cv::Point>> outline;
+    cv::findContours(comp_, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    double perimeter = 0.0;
+    for (const auto& c : outline) perimeter += cv::arcLength(c, true);
+    const double width_guess = perimeter > 0 ? 2.0 * area / perimeter : 1.0;
+    scale = std::clamp(static_cast<int>(width_guess / 5.0), 1, 4);
+  }
+  if (scale > 1) {
+    cv::resize(comp_, tmp_small_, cv::Size((comp_.cols + scale - 1) / scale, (comp_.rows + scale - 1) / scale), 0, 0,
+               cv::INTER_AREA);
+    cv::threshold(tmp_small_, tmp_small_, 127, 255, cv::THRESH_BINARY);
+    cv::ximgproc::thinning(tmp_small_, skel_, cv::ximgproc::THINNING_ZHANGSUEN);
+  } else {
+    cv::ximgproc::thinning(comp_, skel_, cv::ximgproc::THINNING_ZHANGSUEN);
+  }
+  Graph g;
+  g.index.create(skel_.size(), CV_32S);
+  g.index.setTo(-1);
+  for (int y = 0; y < skel_.rows; ++y) {
+    const std::uint8_t* r = skel_.ptr<std::uint8_t>(y);
+    for (int x = 0; x < skel_.cols; ++x)
+      if (r[x]) {
+        g.index.at<int>(y, x) = static_cast<int>(g.px.size());
+        g.px.emplace_back(x, y);
+      }
+  }
+  if (g.px.size() < 3) return fail(ContourStatus::kRejected, "candidate region has no skeleton");
+  std::vector<double> d0 = geodesic(g, {0}, nullptr);
+  int a_end = 0;
+  for (int i = 0; i < static_cast<int>(d0.size()); ++i)
+    if (std::isfinite(d0[i]) && d0[i] > d0[a_end]) a_end = i;
+  std::vector<int> parent;
+  std::vector<double> da = geodesic(g, {a_end}, &parent);
+  int b_end = a_end;
+  for (int i = 0; i < static_cast<int>(da.size()); ++i) {
+    if (!std::isfinite(da[i]))
+      return fail(ContourStatus::kRejected, "skeleton is disconnected");
+    if (da[i] > da[b_end]) b_end = i;
+  }
+  std::vector<int> path_idx;
+  for (int v = b_end; v >= 0; v = parent[v]) path_idx.push_back(v);
+  std::reverse(path_idx.begin(), path_idx.end());
+  const double path_len = da[b_end] * scale;
+  const double width = area / std::max(path_len, 1.0);
+  const double branch_tol = o.branch_tolerance_px > 0 ? o.branch_tolerance_px : std::max(1.2 * width, 6.0);
+  {
+    const std::vector<double> dp = geodesic(g, path_idx, nullptr);
+    const double worst = *std::max_element(dp.begin(), dp.end()) * scale;
+    if (worst > branch_tol)
+      return fail(ContourStatus::kRejected,
+                  fmt::format("branching: a side branch of {:.0f} px off the cable path (tolerance {:.0f} px): crossing, "
+                              "loop or attached object",
+                              worst, branch_tol));
+  }
+  if (path_len + width < o.min_length_px)
+    return fail(ContourStatus::kRejected,
+                fmt::format("centreline of {:.0f} px is shorter than min_length_px {:.0f}", path_len + width,
+                            o.min_length_px));
+
+  // 5. Geometry (work-rect coordinates until the end).
+  std::vector<cv::Point2d> pts;
+  pts.reserve(path_idx.size());
+  // Pixel centres of the reduced grid map back to (x + 0.5) * scale - 0.5.
+  for (int v : path_idx) pts.emplace_back((g.px[v].x + 0.5) * scale - 0.5, (g.px[v].y + 0.5) * scale - 0.5);
+  if (o.subpixel) {
+    trim_front(&pts, width);
+    std::reverse(pts.begin(), pts.end());
+    trim_front(&pts, width);
+    std::reverse(pts.begin(), pts.end());
+    if (pts.size() >= 2 && polyline_length(pts) > 4.0) {
+      pts = smooth(pts, 3);
+      const int n2 = std::max(2, static_cast<int>(std::round(polyline_length(pts) / 2.0)) + 1);
+      pts = resample_by_arc_length(pts, n2);
+      // Profile source: darkness (gray) or the blurred colour mask (hsv), with its levels.
+      if (o.mode == "gray") {
+        gray_(work).convertTo(dark_, CV_32F, -1.0, 255.0);
+      } else {
+        tmp_(work).convertTo(dark_, CV_32F);
+      }
+      cv::GaussianBlur(dark_, dark_, cv::Size(0, 0), 1.0);
+      // Levels: darkness on the path, and beside the cable (width/2 + 4 px off the path).
+      std::vector<float> inside, outside;
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const float v = sample(dark_, pts[i].x, pts[i].y);
+        if (std::isfinite(v)) inside.push_back(v);
+        if (i % 2 || i + 1 >= pts.size()) continue;
+        cv::Point2d t = pts[i + 1] - pts[i];
+        t *= 1.0 / std::max(cv::norm(t), 1e-12);
+        const cv::Point2d nrm(-t.y, t.x);
+        for (double sgn : {-1.0, 1.0}) {
+          const cv::Point2d q = pts[i] + sgn * (0.5 * width + 4.0) * nrm;
+          const int qx = static_cast<int>(std::lround(q.x)), qy = static_cast<int>(std::lround(q.y));
+          if (qx < 0 || qy < 0 || qx >= comp_.cols || qy >= comp_.rows || comp_.at<std::uint8_t>(qy, qx)) continue;
+          const float w = sample(dark_, q.x, q.y);
+          if (std::isfinite(w)) outside.push_back(w);
+        }
+      }
+      if (inside.empty() || outside.empty())
+        return fail(ContourStatus::kRejected, "no contrast profile around the candidate (touches the image border?)");
+      const float level = static_cast<float>(0.5 * (median(inside) + median(outside)));
+      const double reach = width + 4.0;
+      // Lateral re-centring of points [b, e) of p (ends keep their neighbour's correction).
+      auto recentre = [&](std::vector<cv::Point2d>& p, size_t b, size_t e) {
+        std::vector<cv::Point2d> refined = p;
+        for (size_t i = b; i < e; ++i) {
+          const size_t ia = i > 0 ? i - 1 : 0, ib = std::min(i + 1, p.size() - 1);
+          cv::Point2d t = p[ib] - p[ia];
+          t *= 1.0 / std::max(cv::norm(t), 1e-12);
+          const cv::Point2d nrm(-t.y, t.x);
+          const float c0 = sample(dark_, p[i].x, p[i].y);
+          if (!(c0 > level)) continue;
+          double edge[2] = {NAN, NAN};
+          for (int side = 0; side < 2; ++side) {
+            const double sgn = side ? 1.0 : -1.0;
+            float prev = c0;
+            for (double s = 0.25; s <= reach; s += 0.25) {
+              const cv::Point2d q = p[i] + sgn * s * nrm;
+              const float v = sample(dark_, q.x, q.y);
+              if (!std::isfinite(v)) break;
+              if (v <= level) {
+                edge[side] = sgn * (s - 0.25 * (level - v) / (prev - v));
+                break;
+              }
+              prev = v;
+            }
+          }
+          if (std::isfinite(edge[0]) && std::isfinite(edge[1])) {
+            const double off = 0.5 * (edge[0] + edge[1]);
+            if (std::abs(off) < 0.5 * width + 1.0) refined[i] = p[i] + off * nrm;
+          }
+        }
+        p.swap(refined);
+      };
+      recentre(pts, 0, pts.size());
+      pts = smooth(pts, 1);
+      // End extension along a quadratic fit of the last ~3 widths.
+      auto extend = [&](std::vector<cv::Point2d>* p) {  // extends the back of *p
+        const size_t n = p->size();
+        const double span = 3.0 * width, skip = 0.3 * width;
+        size_t first = n - 1, last = n - 1;  // fit window [skip, span] of arc length from the end
+        double acc = 0.0;
+        while (first > 0 && acc < span) {
+          acc += cv::norm((*p)[first] - (*p)[first - 1]);
+          --first;
+          if (acc < skip) last = first;
+        }
+        const cv::Point2d end = (*p)[n - 1];
+        cv::Point2d t = (*p)[last] - (*p)[first];
+        if (cv::norm(t) < 1e-9) return;
+        t *= 1.0 / cv::norm(t);
+        const cv::Point2d nrm(-t.y, t.x);
+        // Fit the lateral offset y(u) = c2 u^2 + c1 u + c0, u = along the tangent from `end`.
+        const int m = static_cast<int>(last - first + 1);
+        cv::Mat A(m, 3, CV_64F), bvec(m, 1, CV_64F);
+        for (size_t i = first; i <= last; ++i) {
+          const cv::Point2d d = (*p)[i] - end;
+          const double u = d.dot(t);
+          A.at<double>(static_cast<int>(i - first), 0) = u * u;
+          A.at<double>(static_cast<int>(i - first), 1) = u;
+          A.at<double>(static_cast<int>(i - first), 2) = 1.0;
+          bvec.at<double>(static_cast<int>(i - first), 0) = d.dot(nrm);
+        }
+        cv::Mat coef;
+        if (m < 4 || !cv::solve(A, bvec, coef, cv::DECOMP_SVD)) coef = cv::Mat::zeros(3, 1, CV_64F);
+        const double c2 = coef.at<double>(0), c1 = coef.at<double>(1), c0 = coef.at<double>(2);
+        auto curve = [&](double u) { return end + u * t + (c2 * u * u + c1 * u + c0) * nrm; };
+        // Drop the points in the skipped stretch; march from the fitted curve at the end.
+        p->resize(last + 1);
+        float prev = sample(dark_, end.x, end.y);
+        if (!(prev > level)) return;
+        double u_end = 0.0;
+        for (double u = 0.25; u <= 4.0 * width + 10.0; u += 0.25) {
+          const cv::Point2d q = curve(u);
+          const float v = sample(dark_, q.x, q.y);
+          if (!std::isfinite(v)) break;
+          if (v <= level) {
+            u_end = u - 0.25 * (level - v) / (prev - v);
+            break;
+          }
+          prev = v;
+          u_end = u;
+        }
+        const double u_last = ((*p)[last] - end).dot(t);
+        for (double u = u_last + 2.0; u < u_end; u += 2.0) p->push_back(curve(u));
+        if (u_end > 0.0) p->push_back(curve(u_end));
+      };
+      // The ends were trimmed and extrapolated over ~1.5 widths: re-centre those stretches
+      // again (the cap point takes its neighbour's correction), then smooth lightly.
+      const size_t before_back = pts.size();
+      extend(&pts);
+      const size_t added_back = pts.size() - std::min(before_back, pts.size());
+      std::reverse(pts.begin(), pts.end());
+      const size_t before_front = pts.size();
+      extend(&pts);
+      const size_t added_front = pts.size() - std::min(before_front, pts.size());
+      std::reverse(pts.begin(), pts.end());
+      const size_t span_pts = static_cast<size_t>(std::ceil(2.0 * width / 2.0)) + 2;
+      if (pts.size() > 4) {
+        const size_t f = std::min(pts.size() - 1, added_front + span_pts);
+        const size_t b = pts.size() - 1 - std::min(pts.size() - 1, added_back + span_pts);
+        const cv::Point2d first0 = pts.front(), second0 = pts[1], last0 = pts.back(), prev0 = pts[pts.size() - 2];
+        recentre(pts, 1, f);
+        recentre(pts, std::max<size_t>(b, 1), pts.size() - 1);
+        pts.front() = first0 + (pts[1] - second0);
+        pts.back() = last0 + (pts[pts.size() - 2] - prev0);
+      }
+    }
+  }
+  const cv::Point2d offset(work.x + roi.x, work.y + roi.y);
+  for (auto& p : pts) p += offset;
+  if (pts.size() < 2) return fail(ContourStatus::kRejected, "centreline degenerated to a point");
+
+  // 6. Ordering.
+  const cv::Point2d e0 = pts.front(), e1 = pts.back();
+  bool flip = false;
+  if (!previous_.empty()) {
+    flip = cv::norm(e1 - previous_.front()) < cv::norm(e0 - previous_.front());
+  } else if (reference_) {
+    flip = cv::norm(e1 - *reference_) < cv::norm(e0 - *reference_);
+  } else if (o.first_end == "left") {
+    flip = e1.x < e0.x;
+  } else if (o.first_end == "right") {
+    flip = e1.x > e0.x;
+  } else if (o.first_end == "top") {
+    flip = e1.y < e0.y;
+  } else {
+    flip = e1.y > e0.y;
+  }
+  if (flip) std::reverse(pts.begin(), pts.end());
+
+  // 7. Resampling.
+  ContourResult r;
+  r.length_px = polyline_length(pts);
+  r.width_px = width;
+  r.points = resample_by_arc_length(pts, o.K);
+
+  // 8. Checks against the previous accepted contour.
+  if (r.length_px < o.min_length_px)
+    return fail(ContourStatus::kRejected,
+                fmt::format("centreline of {:.0f} px is shorter than min_length_px {:.0f}", r.length_px, o.min_length_px));
+  if (!previous_.empty()) {
+    std::string why;
+    if (o.max_length_change > 0 && std::abs(r.length_px - previous_length_) > o.max_length_change * previous_length_)
+      why = fmt::format("length changed from {:.0f} to {:.0f} px (limit {:.0f} %)", previous_length_, r.length_px,
+                        100.0 * o.max_length_change);
+    if (why.empty() && o.max_jump_px > 0) {
+      double jump = 0.0;
+      for (int k = 0; k < o.K; ++k) jump += cv::norm(r.points[k] - previous_[k]);
+      jump /= o.K;
+      if (jump > o.max_jump_px)
+        why = fmt::format("contour jumped by {:.0f} px on average from the previous one (limit {:.0f} px)", jump,
+                          o.max_jump_px);
+    }
+    if (!why.empty()) {
+      if (++consecutive_rejections_ >= o.reset_after_rejections) {
+        why += fmt::format("; {} consecutive rejections: tracking reset", consecutive_rejections_);
+        reset_tracking();
+      }
+      return fail(ContourStatus::kRejected, why);
+    }
+  }
+  consecutive_rejections_ = 0;
+  previous_ = r.points;
+  previous_length_ = r.length_px;
+  r.status = ContourStatus::kOk;
+  return r;
+}
+
+}  // namespace pliant::sensing

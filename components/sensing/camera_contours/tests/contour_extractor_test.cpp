@@ -1,0 +1,250 @@
+// Contour extraction on frames rendered by the cable bench camera: accuracy against the true
+// projected centreline (issue 4: mean distance <= 1 px at default noise), ordering stability
+// under noise and motion, rejection of garbage frames with a reason.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "hwsim/cable_bench/cable_camera.hpp"
+#include "hwsim/cable_bench/dual_gripper_bench.hpp"
+#include "sensing/camera_contours/contour_extractor.hpp"
+
+namespace pliant::sensing {
+namespace {
+
+using hwsim::CableCamera;
+using hwsim::CameraOptions;
+using hwsim::RenderOptions;
+
+std::vector<cv::Point2d> to_cv(const std::vector<Eigen::Vector2d>& v) {
+  std::vector<cv::Point2d> o;
+  for (const auto& p : v) o.emplace_back(p.x(), p.y());
+  return o;
+}
+
+struct Errors {
+  double mean_to_curve = 0, max_to_curve = 0, mean_indexwise = 0, end_error = 0;
+};
+
+Errors compare(const ContourResult& r, const std::vector<cv::Point2d>& truth_px) {
+  Errors e;
+  const auto truth_k = resample_by_arc_length(truth_px, static_cast<int>(r.points.size()));
+  for (size_t k = 0; k < r.points.size(); ++k) {
+    const double d = distance_to_polyline(r.points[k], truth_px);
+    e.mean_to_curve += d;
+    e.max_to_curve = std::max(e.max_to_curve, d);
+    e.mean_indexwise += cv::norm(r.points[k] - truth_k[k]);
+  }
+  e.mean_to_curve /= r.points.size();
+  e.mean_indexwise /= r.points.size();
+  e.end_error = std::max(cv::norm(r.points.front() - truth_px.front()), cv::norm(r.points.back() - truth_px.back()));
+  return e;
+}
+
+// Random reachable cable shapes of the bench (the targets the servo is asked to reach).
+std::vector<std::vector<Eigen::Vector2d>> random_shapes(int n, std::uint64_t seed) {
+  hwsim::DualGripperOptions o;
+  std::mt19937_64 rng(seed);
+  std::vector<std::vector<Eigen::Vector2d>> out;
+  for (int i = 0; i < n; ++i)
+    out.push_back(hwsim::DualGripperBench::draw_target(o, rng, 0.15, 30.0 * M_PI / 180.0, 200, nullptr).centreline);
+  return out;
+}
+
+void accuracy_run(const RenderOptions& ropt, const ContourOptions& copt, const char* label) {
+  CableCamera cam(CameraOptions{}, ropt);
+  const auto shapes = random_shapes(30, 42);
+  double worst_mean = 0, sum_mean = 0, sum_idx = 0, worst_end = 0, worst_max = 0;
+  cv::Mat img;
+  for (const auto& s : shapes) {
+    ContourExtractor ex(copt);
+    cam.render(s, &img);
+    std::vector<Eigen::Vector2d> px;
+    cam.project_centreline(s, &px);
+    const auto truth = to_cv(px);
+    const ContourResult r = ex.extract(img);
+    ASSERT_TRUE(r.ok()) << r.reason;
+    ASSERT_EQ(r.points.size(), 100u);
+    const Errors e = compare(r, truth);
+    const double e0 = cv::norm(r.points.front() - truth.front()), e1 = cv::norm(r.points.back() - truth.back());
+    SCOPED_TRACE(::testing::Message() << "shape " << (&s - &shapes[0]) << ": to-curve " << e.mean_to_curve
+                                      << " index-wise " << e.mean_indexwise << " ends " << e0 << " " << e1
+                                      << " length " << r.length_px << " vs " << polyline_length(truth));
+    EXPECT_LE(e.mean_to_curve, 1.0);
+    EXPECT_LE(e.mean_indexwise, 1.0);
+    EXPECT_LE(e.end_error, 3.0);
+    worst_mean = std::max(worst_mean, e.mean_to_curve);
+    worst_max = std::max(worst_max, e.max_to_curve);
+    worst_end = std::max(worst_end, e.end_error);
+    sum_mean += e.mean_to_curve;
+    sum_idx += e.mean_indexwise;
+  }
+  std::printf(
+      "[accuracy %s] 30 shapes, 1936x1456: mean distance to the true projected centreline %.3f px (worst frame %.3f, "
+      "worst point %.3f); index-wise mean %.3f px; worst end-point error %.3f px\n",
+      label, sum_mean / 30, worst_mean, worst_max, sum_idx / 30, worst_end);
+}
+
+TEST(ContourExtractor, AccuracyGrayDefaultNoise) { accuracy_run(RenderOptions{}, ContourOptions{}, "mono8 gray"); }
+
+TEST(ContourExtractor, AccuracyHsvRedCable) {
+  RenderOptions r;
+  r.color = true;
+  r.cable_bgr = {40, 40, 170};
+  ContourOptions c;
+  c.mode = "hsv";
+  c.hsv_low = {0, 100, 60};
+  c.hsv_high = {10, 255, 255};
+  accuracy_run(r, c, "bgr8 hsv red");
+}
+
+TEST(ContourExtractor, PixelSkeletonBaselineIsWorse) {
+  // Without the sub-pixel step the ends are short by ~width/2 and points sit on the pixel grid.
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto s = random_shapes(1, 3)[0];
+  cv::Mat img;
+  cam.render(s, &img);
+  std::vector<Eigen::Vector2d> px;
+  cam.project_centreline(s, &px);
+  ContourOptions c;
+  c.subpixel = false;
+  ContourExtractor a(c), b(ContourOptions{});
+  const Errors ea = compare(a.extract(img), to_cv(px)), eb = compare(b.extract(img), to_cv(px));
+  std::printf("[baseline] pixel skeleton: to-curve %.3f px, end %.2f px; sub-pixel: to-curve %.3f px, end %.2f px\n",
+              ea.mean_to_curve, ea.end_error, eb.mean_to_curve, eb.end_error);
+  EXPECT_GT(ea.end_error, 2.0 * eb.end_error);
+}
+
+TEST(ContourExtractor, OrderingStableUnderNoise) {
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto s = random_shapes(1, 5)[0];
+  std::vector<Eigen::Vector2d> px;
+  cam.project_centreline(s, &px);
+  ContourExtractor ex(ContourOptions{});
+  cv::Mat img;
+  std::vector<cv::Point2d> first;
+  double worst = 0.0;
+  for (int f = 0; f < 15; ++f) {
+    cam.render(s, &img);  // fresh sensor noise each frame
+    ContourExtractor fresh(ContourOptions{});  // no tracking: the first_end rule alone
+    const ContourResult r = ex.extract(img), rf = fresh.extract(img);
+    ASSERT_TRUE(r.ok() && rf.ok()) << r.reason << rf.reason;
+    // The first point is the left gripper's end (the left end of the image at this pose).
+    EXPECT_LT(cv::norm(r.points.front() - cv::Point2d(px.front().x(), px.front().y())), 1.5);
+    EXPECT_LT(cv::norm(rf.points.front() - cv::Point2d(px.front().x(), px.front().y())), 1.5);
+    if (first.empty()) first = r.points;
+    for (size_t k = 0; k < first.size(); ++k) worst = std::max(worst, cv::norm(r.points[k] - first[k]));
+  }
+  std::printf("[ordering] 15 noisy frames of one shape: worst point-to-point change %.3f px\n", worst);
+  EXPECT_LT(worst, 1.5);
+}
+
+TEST(ContourExtractor, OrderingFollowsTheSameEndThroughARotation) {
+  // The cable turns half a turn in 6 deg steps: by the image-left rule its ends swap, but
+  // tracking keeps the same physical end first.
+  CameraOptions co;
+  co.width = 968;
+  co.height = 728;
+  co.focal_px = 1000;
+  CableCamera cam(co, RenderOptions{});
+  const auto s0 = random_shapes(1, 9)[0];
+  Eigen::Vector2d c(0, 0);
+  for (const auto& p : s0) c += p / s0.size();
+  ContourOptions opt;
+  ContourExtractor ex(opt);
+  cv::Mat img;
+  for (int step = 0; step <= 30; ++step) {
+    const double a = step * 6.0 * M_PI / 180.0;
+    const Eigen::Matrix2d R = Eigen::Rotation2Dd(a).toRotationMatrix();
+    std::vector<Eigen::Vector2d> s;
+    for (const auto& p : s0) s.push_back(c + 0.8 * R * (p - c));
+    cam.render(s, &img);
+    std::vector<Eigen::Vector2d> px;
+    cam.project_centreline(s, &px);
+    const ContourResult r = ex.extract(img);
+    ASSERT_TRUE(r.ok()) << "step " << step << ": " << r.reason;
+    EXPECT_LT(cv::norm(r.points.front() - cv::Point2d(px.front().x(), px.front().y())), 2.0) << "step " << step;
+  }
+}
+
+TEST(ContourExtractor, GarbageFramesRejectedWithReason) {
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto shapes = random_shapes(2, 11);
+  ContourExtractor ex(ContourOptions{});
+  cv::Mat img;
+  // Blank: the table only (cable outside the view).
+  cam.render({{5.0, 5.0}, {5.01, 5.0}}, &img);
+  ContourResult r = ex.extract(img);
+  EXPECT_EQ(r.status, ContourStatus::kNotFound);
+  EXPECT_NE(r.reason.find("blank"), std::string::npos) << r.reason;
+  // All black (lens cap).
+  cv::Mat black(img.size(), CV_8UC1, cv::Scalar(3));
+  r = ex.extract(black);
+  EXPECT_EQ(r.status, ContourStatus::kNotFound);
+  EXPECT_NE(r.reason.find("dark"), std::string::npos) << r.reason;
+  // Two cables: the darker of two renders, the second shape shifted away.
+  std::vector<Eigen::Vector2d> shifted = shapes[1];
+  for (auto& p : shifted) p.y() += 0.15;
+  cv::Mat a, b;
+  cam.render(shapes[0], &a);
+  cam.render(shifted, &b);
+  cv::Mat two = cv::min(a, b);
+  r = ex.extract(two);
+  EXPECT_EQ(r.status, ContourStatus::kAmbiguous);
+  EXPECT_NE(r.reason.find("two cables"), std::string::npos) << r.reason;
+  // A self-crossing cable (a loop): branching.
+  std::vector<Eigen::Vector2d> loop;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = -2.0 + 4.0 * i / 200.0;
+    loop.emplace_back(0.15 * std::sin(2.0 * t), 0.12 * std::cos(t) - 0.05);  // crosses itself at t = +-pi/2
+  }
+  cam.render(loop, &img);
+  r = ex.extract(img);
+  EXPECT_EQ(r.status, ContourStatus::kRejected) << to_string(r.status);
+  EXPECT_NE(r.reason.find("branch"), std::string::npos) << r.reason;
+  // Wrong pixel type.
+  r = ex.extract(cv::Mat(10, 10, CV_16UC1, cv::Scalar(0)));
+  EXPECT_EQ(r.status, ContourStatus::kRejected);
+  EXPECT_FALSE(ex.tracking());  // nothing accepted so far
+  std::printf("[garbage] reasons: blank/black/two/loop rejected as expected\n");
+}
+
+TEST(ContourExtractor, JumpRejectedThenTrackingReset) {
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto shapes = random_shapes(1, 13);
+  ContourOptions opt;
+  opt.reset_after_rejections = 3;
+  ContourExtractor ex(opt);
+  cv::Mat img;
+  cam.render(shapes[0], &img);
+  ASSERT_TRUE(ex.extract(img).ok());
+  std::vector<Eigen::Vector2d> moved = shapes[0];
+  for (auto& p : moved) p.y() += 0.08;  // ~190 px in one frame
+  cam.render(moved, &img);
+  ContourResult r = ex.extract(img);
+  EXPECT_EQ(r.status, ContourStatus::kRejected);
+  EXPECT_NE(r.reason.find("jumped"), std::string::npos) << r.reason;
+  r = ex.extract(img);
+  EXPECT_EQ(r.status, ContourStatus::kRejected);
+  r = ex.extract(img);
+  EXPECT_NE(r.reason.find("tracking reset"), std::string::npos) << r.reason;
+  EXPECT_TRUE(ex.extract(img).ok());
+}
+
+TEST(ContourExtractor, OptionsValidation) {
+  ContourOptions o;
+  o.mode = "rgb";
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("mode"), std::string::npos);
+  o = ContourOptions{};
+  o.K = 1;
+  EXPECT_THROW(ContourExtractor{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pliant::sensing

@@ -1,0 +1,27 @@
+# ---- cable bench (seed 001): planar cable between two grippers + overhead camera ----
+
+# pliant_cable_camera: synthetic uncalibrated camera rendering the cable (pure OpenCV).
+pliant_add_library(pliant_cable_camera
+  SOURCES cable_camera.cpp
+  DEPS Eigen3::Eigen opencv_core opencv_imgproc fmt::fmt)
+
+# pliant_dual_gripper_bench: grippers + cable physics + random targets (pure).
+pliant_add_library(pliant_dual_gripper_bench
+  SOURCES dual_gripper_bench.cpp
+  DEPS pliant_cable_model)
+
+pliant_add_gtest(test_cable_bench
+  SOURCES tests/test_cable_camera.cpp tests/test_dual_gripper_bench.cpp
+  DEPS pliant_cable_camera pliant_dual_gripper_bench
+  LABELS unit cable TIMEOUT 120)
+
+pliant_add_benchmark(cable_camera_bench
+  SOURCES tests/cable_camera_bench.cpp
+  DEPS pliant_cable_camera pliant_dual_gripper_bench)
+
+# cable_bench: the bench component (sim clock master, camera frames, grippers, truth).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cable_bench_component.cpp)
+  pliant_add_component(cable_bench
+    SOURCES cable_bench_component.cpp
+    DEPS pliant_cable_camera pliant_dual_gripper_bench)
+endif()

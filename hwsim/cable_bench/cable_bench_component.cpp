@@ -1,0 +1,354 @@
+// cable_bench: a planar cable held by two velocity-commanded grippers (quasi-static elastica,
+// models/cable) watched by a fixed, uncalibrated overhead camera (cable_camera.hpp). Clock
+// master of the dlo_shape_servo deployment. Model and wiring: hwsim/cable_bench/README.md,
+// docs/cable_bench.md.
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <random>
+
+#include "hwsim/cable_bench/cable_camera.hpp"
+#include "hwsim/cable_bench/dual_gripper_bench.hpp"
+#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/main.hpp"
+
+namespace pliant::hwsim {
+
+namespace {
+bool worth_logging(std::uint64_t count) {
+  while (count >= 10 && count % 10 == 0) count /= 10;
+  return count == 1;
+}
+actuation::Planar planar(const GripperPose& p) {
+  actuation::Planar q;
+  q.x(p.x);
+  q.y(p.y);
+  q.theta(p.theta);
+  return q;
+}
+GripperPose pose(const actuation::Planar& p) { return {p.x(), p.y(), p.theta()}; }
+}  // namespace
+
+class CableBench : public runtime::Component {
+ public:
+  CableBench() {
+    command_ = &declare_input<actuation::DualGripperCommand>("command", "dlo/command",
+                                                             "gripper velocities (m/s, m/s, rad/s per gripper)");
+    state_ = &declare_output<actuation::DualGripperState>("state", "dlo/gripper_state",
+                                                          "gripper poses and velocities (encoders)");
+    image_ = &declare_output<sensing::Image>("image", "camera/image", "camera frames (mono8 or bgr8)", "large");
+    target_contour_ = &declare_output<sensing::Contour2D>(
+        "target_contour", "dlo/target_contour",
+        "target shape: projected centreline of a random reachable target (px, K points, left end first)", "latched");
+    truth_centreline_ = &declare_output<sensing::Centreline2D>("truth_centreline", "truth/dlo/centreline",
+                                                               "TRUTH: cable centreline (m), one per frame");
+    truth_contour_ = &declare_output<sensing::Contour2D>(
+        "truth_contour", "truth/dlo/contour_px", "TRUTH: projected centreline of the cable axis (px), one per frame");
+    truth_target_ = &declare_output<actuation::DualGripperState>(
+        "truth_target_grippers", "truth/dlo/target_grippers", "TRUTH: gripper poses of the drawn target", "latched");
+    truth_target_centreline_ = &declare_output<sensing::Centreline2D>(
+        "truth_target_centreline", "truth/dlo/target_centreline", "TRUTH: target centreline (m)", "latched");
+
+    seed_ = declare_parameter("seed", 1, "target draw (seed), texture and sensor noise (seed + 1)").min(0);
+    length_ = declare_parameter("cable_length", 0.5, "cable length L").range(0.05, 5.0).unit("m");
+    diameter_ = declare_parameter("cable_diameter", 0.00766, "cable diameter (thesis: 7.66 thick, 5.88 thin)")
+                    .range(0.0005, 0.05)
+                    .unit("m");
+    segments_ = declare_parameter("segments", 100, "model segments N (inextensible, straight each)").range(4, 400);
+    stiffness_ = declare_parameter("bending_stiffness", 2e-3, "EI (scales energy only)").range(1e-9, 1e3).unit("N*m^2");
+    left_start_ = declare_parameter("left_start", std::vector<double>{-0.17, 0.0, 0.6},
+                                    "left gripper start pose x y theta (m m rad; theta = cable tangent)");
+    right_start_ = declare_parameter("right_start", std::vector<double>{0.17, 0.0, -0.6},
+                                     "right gripper start pose x y theta (m m rad)");
+    max_linear_speed_ = declare_parameter("max_linear_speed", 0.05, "per-axis speed limit").range(1e-4, 2.0).unit("m/s");
+    max_angular_speed_ = declare_parameter("max_angular_speed", 0.5, "rotation speed limit").range(1e-3, 20.0).unit("rad/s");
+    workspace_ = declare_parameter("workspace", std::vector<double>{0.35, 0.25, 3.14159},
+                                   "|x| |y| |theta| limits of both grippers (m m rad)")
+                     .min(1e-3);
+    command_timeout_ = declare_parameter("command_timeout", 0.2, "older command: zero velocity").range(0.001, 10.0).unit("s");
+    physics_rate_ = declare_parameter("physics_rate", 100.0, "fixed physics step rate").range(10.0, 2000.0).unit("Hz");
+    state_rate_ = declare_parameter("state_rate", 100.0, "gripper state rate").range(1.0, 2000.0).unit("Hz");
+    frame_rate_ = declare_parameter("frame_rate", 30.0, "camera frame rate (thesis 33.3)").range(0.1, 200.0).unit("Hz");
+    width_ = declare_parameter("width", 1936, "image width").range(16, 8192).unit("px");
+    height_ = declare_parameter("height", 1456, "image height").range(16, 8192).unit("px");
+    focal_ = declare_parameter("focal_px", 2000.0, "focal length (fx = fy)").range(10.0, 1e5).unit("px");
+    camera_pose_ = declare_parameter("camera_pose", std::vector<double>{0.015, -0.02, 0.85, 3.0, -6.0, 8.0},
+                                     "camera centre x y z (m) and tilt roll pitch yaw (deg) over a nadir view; "
+                                     "unknown to the pipeline");
+    encoding_ = declare_parameter("encoding", "mono8", "frame encoding").choices({"mono8", "bgr8"});
+    cable_color_ = declare_parameter("cable_color", std::vector<double>{32.0, 30.0, 28.0},
+                                     "cable albedo B G R (DN); e.g. 40 40 170 for a red cable")
+                       .range(0.0, 255.0);
+    blur_ = declare_parameter("blur_sigma", 1.0, "optical blur").range(0.0, 20.0).unit("px");
+    noise_sd_ = declare_parameter("noise_sd", 2.0, "read noise").range(0.0, 100.0).unit("DN");
+    shot_gain_ = declare_parameter("shot_noise_gain", 0.02, "shot noise variance per DN").range(0.0, 10.0);
+    contour_points_ = declare_parameter("contour_points", 100, "K points of the truth / target contours").range(2, 10000);
+    draw_target_ = declare_parameter("draw_target", true, "draw a random reachable target at configure");
+    target_translation_ = declare_parameter("target_translation", 0.15, "target: per-axis displacement bound / L")
+                              .range(0.0, 1.0);
+    target_rotation_ = declare_parameter("target_rotation", 0.5235987755982988, "target: rotation bound (30 deg)")
+                           .range(0.0, 3.14159)
+                           .unit("rad");
+    target_margin_ = declare_parameter("target_margin_px", 60.0, "target contour at least this far inside the image")
+                         .range(0.0, 1000.0)
+                         .unit("px");
+
+    add_on_sample("command", *command_, [this](const actuation::DualGripperCommand& c) {
+      if (sim_) sim_->command(pose(c.left()), pose(c.right()), now_s());
+    });
+    add_periodic("physics", physics_rate_, [this] { physics(); });
+    add_periodic("state", state_rate_, [this] { publish_state(); });
+    add_periodic("camera", frame_rate_, [this] { publish_frame(); });
+  }
+
+ private:
+  static GripperPose vec_pose(const std::vector<double>& v, const char* name) {
+    PLIANT_THROW_UNLESS(v.size() == 3, runtime::ConfigureError, "{} needs 3 values x y theta", name);
+    return {v[0], v[1], v[2]};
+  }
+
+  void on_configure() override {
+    DualGripperOptions o;
+    o.cable.length = *length_;
+    o.cable.segments = static_cast<int>(*segments_);
+    o.cable.bending_stiffness = *stiffness_;
+    o.left_start = vec_pose(*left_start_, "left_start");
+    o.right_start = vec_pose(*right_start_, "right_start");
+    o.max_linear_speed = *max_linear_speed_;
+    o.max_angular_speed = *max_angular_speed_;
+    PLIANT_THROW_UNLESS(workspace_->size() == 3, runtime::ConfigureError, "workspace needs 3 values");
+    o.workspace_half_x = (*workspace_)[0];
+    o.workspace_half_y = (*workspace_)[1];
+    o.max_abs_theta = (*workspace_)[2];
+    o.command_timeout = *command_timeout_;
+    std::string why;
+    PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
+    options_ = o;
+    try {
+      sim_ = std::make_unique<DualGripperBench>(o);
+    } catch (const std::exception& e) {
+      throw runtime::ConfigureError(e.what());
+    }
+    CameraOptions co;
+    co.width = static_cast<int>(*width_);
+    co.height = static_cast<int>(*height_);
+    co.focal_px = *focal_;
+    PLIANT_THROW_UNLESS(camera_pose_->size() == 6, runtime::ConfigureError, "camera_pose needs 6 values");
+    co.position = {(*camera_pose_)[0], (*camera_pose_)[1], (*camera_pose_)[2]};
+    co.rpy_deg = {(*camera_pose_)[3], (*camera_pose_)[4], (*camera_pose_)[5]};
+    RenderOptions ro;
+    ro.cable_diameter = *diameter_;
+    ro.color = *encoding_ == "bgr8";
+    PLIANT_THROW_UNLESS(cable_color_->size() == 3, runtime::ConfigureError, "cable_color needs 3 values B G R");
+    ro.cable_bgr = {(*cable_color_)[0], (*cable_color_)[1], (*cable_color_)[2]};
+    ro.blur_sigma_px = *blur_;
+    ro.noise_sd = *noise_sd_;
+    ro.shot_noise_gain = *shot_gain_;
+    ro.seed = static_cast<std::uint64_t>(*seed_) + 1;
+    try {
+      camera_ = std::make_unique<CableCamera>(co, ro);
+    } catch (const std::exception& e) {
+      throw runtime::ConfigureError(fmt::format("camera: {}", e.what()));
+    }
+    K_ = static_cast<int>(*contour_points_);
+    std::vector<Eigen::Vector2d> c, px;
+    sim_->cable().sample(K_, &c);
+    camera_->project_centreline(c, &px);
+    if (!camera_->inside_image(px, 0.0)) log().warn("the start shape is not entirely inside the image");
+    log().info("cable L = {:.3f} m, D = {:.2f} mm ({:.1f} px), start energy {:.3g} J; camera {}x{} {}",
+               *length_, *diameter_ * 1e3, camera_->diameter_px(c[K_ / 2]), sim_->cable().energy(), co.width, co.height,
+               *encoding_);
+    if (*draw_target_) {
+      std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_));
+      const double margin = *target_margin_;
+      try {
+        target_ = DualGripperBench::draw_target(o, rng, *target_translation_, *target_rotation_, K_,
+                                                [&](const std::vector<Eigen::Vector2d>& cl) {
+                                                  std::vector<Eigen::Vector2d> p;
+                                                  camera_->project_centreline(cl, &p);
+                                                  return camera_->inside_image(p, margin);
+                                                });
+      } catch (const std::exception& e) {
+        throw runtime::ConfigureError(fmt::format("target: {}", e.what()));
+      }
+      has_target_ = true;
+      log().info("target (seed {}, {} draws): left ({:.3f}, {:.3f}, {:.1f} deg) right ({:.3f}, {:.3f}, {:.1f} deg)",
+                 *seed_, target_.attempts, target_.left.x, target_.left.y, target_.left.theta * 180 / M_PI,
+                 target_.right.x, target_.right.y, target_.right.theta * 180 / M_PI);
+    }
+    dt_ = 1.0 / *physics_rate_;
+  }
+
+  void on_activate() override {
+    sim_time_ = now_s();
+    if (has_target_) publish_target();
+  }
+
+  void on_stop(bool engaged, const std::string&) override {
+    log().warn("stop {}: grippers {}", engaged ? "engaged" : "released", engaged ? "hold" : "follow commands again");
+  }
+
+  void on_finalize() override {
+    if (!sim_) return;
+    const auto& c = sim_->counters();
+    log().info("finalized: {} steps, {} stale, {} velocity-clipped, {} workspace-clipped, {} infeasible, {} solver "
+               "failures, {} non-finite commands, {} frames",
+               c.steps, c.stale_steps, c.clipped_velocity, c.clipped_workspace, c.infeasible, c.solve_failures,
+               c.non_finite, image_->published());
+  }
+
+  void physics() {
+    const double now = now_s();
+    int steps = 0;
+    while (sim_time_ + dt_ <= now + 1e-9 && steps < 1000) {
+      if (stop_engaged()) sim_->command({}, {}, sim_time_);
+      sim_->step(sim_time_, dt_);
+      sim_time_ += dt_;
+      ++steps;
+    }
+    if (sim_time_ + dt_ <= now) {
+      if (worth_logging(++skipped_)) log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", now - sim_time_, skipped_);
+      sim_time_ = now;
+    }
+    const auto& c = sim_->counters();
+    if (c.infeasible != reported_.infeasible && worth_logging(c.infeasible))
+      log().warn("commanded motion would stretch the cable: grippers held ({} steps so far): {}", c.infeasible,
+                 sim_->last_failure());
+    if (c.solve_failures != reported_.solve_failures && worth_logging(c.solve_failures))
+      log().warn("cable solve failed: grippers held ({} steps so far): {}", c.solve_failures, sim_->last_failure());
+    if (c.non_finite != reported_.non_finite && worth_logging(c.non_finite))
+      log().warn("non-finite command components treated as 0 ({} so far)", c.non_finite);
+    if (c.clipped_velocity != reported_.clipped_velocity && worth_logging(c.clipped_velocity))
+      log().warn("commands beyond the velocity limits clipped ({} steps so far)", c.clipped_velocity);
+    if (c.clipped_workspace != reported_.clipped_workspace && worth_logging(c.clipped_workspace))
+      log().warn("grippers stopped at the workspace limits ({} steps so far)", c.clipped_workspace);
+    const bool stale = sim_->command_stale(sim_time_);
+    if (stale != was_stale_ && command_->received() > 0)
+      log().warn(stale ? "command stale (> {} s): grippers stopped" : "commands fresh again (timeout {} s)",
+                 *command_timeout_);
+    was_stale_ = stale;
+    reported_ = c;
+  }
+
+  void publish_state() {
+    actuation::DualGripperState s;
+    s.header(make_header("bench"));
+    s.left_pose(planar(sim_->left()));
+    s.right_pose(planar(sim_->right()));
+    s.left_velocity(planar(sim_->left_velocity()));
+    s.right_velocity(planar(sim_->right_velocity()));
+    s.saturated(sim_->saturated());
+    state_->write(s);
+  }
+
+  void fill_contour(const std::vector<Eigen::Vector2d>& centreline_m, sensing::Contour2D* c) {
+    camera_->project_centreline(centreline_m, &px_);
+    c->quality(sensing::ContourQuality::CONTOUR_OK);
+    c->reason("");
+    c->points().resize(px_.size());
+    double len = 0.0;
+    for (size_t i = 0; i < px_.size(); ++i) {
+      c->points()[i].x(px_[i].x());
+      c->points()[i].y(px_[i].y());
+      if (i) len += (px_[i] - px_[i - 1]).norm();
+    }
+    c->length_px(len);
+  }
+
+  void fill_centreline(const std::vector<Eigen::Vector2d>& cl, double energy, sensing::Centreline2D* s) {
+    s->points().resize(cl.size());
+    for (size_t i = 0; i < cl.size(); ++i) {
+      s->points()[i].x(cl[i].x());
+      s->points()[i].y(cl[i].y());
+    }
+    s->length(*length_);
+    s->bending_energy(energy);
+  }
+
+  void publish_frame() {
+    const std::int64_t stamp = now_ns();
+    sim_->cable().nodes(&nodes_);
+    camera_->render(nodes_, &frame_);
+    image_msg_.header(make_header("camera"));
+    image_msg_.header().stamp_ns(stamp);
+    image_msg_.width(static_cast<std::uint32_t>(frame_.cols));
+    image_msg_.height(static_cast<std::uint32_t>(frame_.rows));
+    image_msg_.encoding(frame_.channels() == 3 ? "bgr8" : "mono8");
+    const std::size_t step = frame_.cols * frame_.elemSize();
+    image_msg_.step(static_cast<std::uint32_t>(step));
+    auto& data = image_msg_.data();
+    data.resize(step * frame_.rows);
+    for (int y = 0; y < frame_.rows; ++y) std::memcpy(data.data() + y * step, frame_.ptr(y), step);
+    const std::uint64_t seq = image_->published();
+    image_->write(image_msg_);
+
+    sim_->cable().sample(K_, &sample_);
+    sensing::Contour2D tc;
+    tc.header(make_header("camera"));
+    tc.header().stamp_ns(stamp);
+    fill_contour(sample_, &tc);
+    tc.source_seq(seq);
+    truth_contour_->write(tc);
+    sensing::Centreline2D cl;
+    cl.header(make_header("bench"));
+    cl.header().stamp_ns(stamp);
+    fill_centreline(sample_, sim_->cable().energy(), &cl);
+    truth_centreline_->write(cl);
+  }
+
+  void publish_target() {
+    sensing::Contour2D c;
+    c.header(make_header("camera"));
+    fill_contour(target_.centreline, &c);
+    c.source_seq(0);
+    target_contour_->write(c);
+    actuation::DualGripperState g;
+    g.header(make_header("bench"));
+    g.left_pose(planar(target_.left));
+    g.right_pose(planar(target_.right));
+    g.saturated(false);
+    truth_target_->write(g);
+    cable::PlanarCable tmp(options_.cable);
+    double energy = 0.0;
+    if (tmp.solve_from_scratch(target_.left, target_.right).ok()) energy = tmp.energy();
+    sensing::Centreline2D tcl;
+    tcl.header(make_header("bench"));
+    fill_centreline(target_.centreline, energy, &tcl);
+    truth_target_centreline_->write(tcl);
+  }
+
+  runtime::InputPort<actuation::DualGripperCommand>* command_;
+  runtime::OutputPort<actuation::DualGripperState>* state_;
+  runtime::OutputPort<sensing::Image>* image_;
+  runtime::OutputPort<sensing::Contour2D>* target_contour_;
+  runtime::OutputPort<sensing::Centreline2D>* truth_centreline_;
+  runtime::OutputPort<sensing::Contour2D>* truth_contour_;
+  runtime::OutputPort<actuation::DualGripperState>* truth_target_;
+  runtime::OutputPort<sensing::Centreline2D>* truth_target_centreline_;
+  runtime::Param<std::int64_t> seed_, segments_, width_, height_, contour_points_;
+  runtime::Param<double> length_, diameter_, stiffness_, max_linear_speed_, max_angular_speed_, command_timeout_,
+      physics_rate_, state_rate_, frame_rate_, focal_, blur_, noise_sd_, shot_gain_, target_translation_,
+      target_rotation_, target_margin_;
+  runtime::Param<std::vector<double>> left_start_, right_start_, workspace_, camera_pose_, cable_color_;
+  runtime::Param<std::string> encoding_;
+  runtime::Param<bool> draw_target_;
+
+  DualGripperOptions options_;
+  std::unique_ptr<DualGripperBench> sim_;
+  std::unique_ptr<CableCamera> camera_;
+  CableTarget target_;
+  bool has_target_ = false;
+  int K_ = 100;
+  double dt_ = 0.01, sim_time_ = 0.0;
+  std::uint64_t skipped_ = 0;
+  bool was_stale_ = true;
+  DualGripperBench::Counters reported_;
+  cv::Mat frame_;
+  sensing::Image image_msg_;
+  std::vector<Eigen::Vector2d> nodes_, sample_, px_;
+};
+
+}  // namespace pliant::hwsim
+
+PLIANT_REGISTER_COMPONENT(pliant::hwsim::CableBench, "cable_bench",
+                          "Planar cable held by two velocity-commanded grippers, seen by an uncalibrated camera")

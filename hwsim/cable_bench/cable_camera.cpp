@@ -1,0 +1,267 @@
+#include "hwsim/cable_bench/cable_camera.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace pliant::hwsim {
+
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+std::uint64_t splitmix64(std::uint64_t& x) {
+  std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// Smooth zero-mean unit-SD noise field at `cell` px correlation length.
+cv::Mat smooth_noise(cv::RNG& rng, int w, int h, int cell) {
+  cv::Mat small(h / cell + 3, w / cell + 3, CV_32F);
+  rng.fill(small, cv::RNG::NORMAL, 0.0, 1.0);
+  cv::Mat big;
+  cv::resize(small, big, cv::Size((small.cols - 1) * cell, (small.rows - 1) * cell), 0, 0, cv::INTER_CUBIC);
+  cv::Mat out = big(cv::Rect(cell, cell, w, h)).clone();
+  cv::Scalar mean, sd;
+  cv::meanStdDev(out, mean, sd);
+  out = (out - mean[0]) / std::max(sd[0], 1e-9);
+  return out;
+}
+}  // namespace
+
+bool CameraOptions::IsValid(std::string* why) const {
+  auto fail = [&](std::string m) {
+    if (why) *why = std::move(m);
+    return false;
+  };
+  if (width < 16 || height < 16 || width > 16384 || height > 16384)
+    return fail(fmt::format("camera resolution {}x{} must be within 16..16384 px", width, height));
+  if (!(focal_px > 1.0) || !std::isfinite(focal_px)) return fail(fmt::format("focal_px {} must be > 1", focal_px));
+  if (!(position[2] > 0.0)) return fail(fmt::format("camera height {} m must be > 0 (above the bench plane)", position[2]));
+  for (double a : rpy_deg)
+    if (!(std::abs(a) <= 45.0)) return fail(fmt::format("camera tilt angle {} deg must be within +-45 deg", a));
+  return true;
+}
+
+bool RenderOptions::IsValid(std::string* why) const {
+  auto fail = [&](std::string m) {
+    if (why) *why = std::move(m);
+    return false;
+  };
+  if (!(cable_diameter > 0.0 && cable_diameter < 0.1))
+    return fail(fmt::format("cable_diameter {} m must be in (0, 0.1)", cable_diameter));
+  for (double c : cable_bgr)
+    if (!(c >= 0.0 && c <= 255.0)) return fail(fmt::format("cable colour component {} must be in [0, 255]", c));
+  if (!(background_level >= 0.0 && background_level <= 255.0))
+    return fail(fmt::format("background_level {} must be in [0, 255]", background_level));
+  if (!(background_contrast >= 0.0 && background_contrast <= 100.0))
+    return fail(fmt::format("background_contrast {} must be in [0, 100]", background_contrast));
+  if (!(blur_sigma_px >= 0.0 && blur_sigma_px <= 20.0))
+    return fail(fmt::format("blur_sigma_px {} must be in [0, 20]", blur_sigma_px));
+  if (!(noise_sd >= 0.0 && noise_sd <= 100.0)) return fail(fmt::format("noise_sd {} must be in [0, 100]", noise_sd));
+  if (!(shot_noise_gain >= 0.0 && shot_noise_gain <= 10.0))
+    return fail(fmt::format("shot_noise_gain {} must be in [0, 10]", shot_noise_gain));
+  return true;
+}
+
+CableCamera::CableCamera(const CameraOptions& camera, const RenderOptions& render) : cam_(camera), opt_(render) {
+  std::string why;
+  if (!cam_.IsValid(&why) || !opt_.IsValid(&why)) throw std::invalid_argument(why);
+  cx_ = cam_.cx >= 0 ? cam_.cx : 0.5 * (cam_.width - 1);
+  cy_ = cam_.cy >= 0 ? cam_.cy : 0.5 * (cam_.height - 1);
+  Eigen::Matrix3d nominal;  // columns: camera x, y, z axes in the bench frame
+  nominal << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(cam_.rpy_deg[2] * kDeg, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(cam_.rpy_deg[1] * kDeg, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(cam_.rpy_deg[0] * kDeg, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
+  R_wc_ = tilt * nominal;
+  C_ = Eigen::Vector3d(cam_.position[0], cam_.position[1], cam_.position[2]);
+  channels_ = opt_.color ? 3 : 1;
+
+  // Static table-top texture.
+  const int w = cam_.width, h = cam_.height;
+  cv::RNG rng(opt_.seed * 2654435761ull + 17);
+  cv::Mat tex = smooth_noise(rng, w, h, 48) * opt_.background_contrast + smooth_noise(rng, w, h, 6) * 5.0;
+  cv::Mat grain(h, w, CV_32F);
+  rng.fill(grain, cv::RNG::NORMAL, 0.0, 3.0);
+  tex += grain;
+  for (int y = 0; y < h; ++y) {
+    float* row = tex.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const double rx = (x - cx_) / (0.5 * w), ry = (y - cy_) / (0.5 * h);
+      row[x] = static_cast<float>((opt_.background_level + row[x]) * (1.0 - 0.06 * (rx * rx + ry * ry)));
+    }
+  }
+  if (channels_ == 3) {
+    std::vector<cv::Mat> ch(3);
+    for (int c = 0; c < 3; ++c) ch[c] = tex * opt_.background_tint[c];
+    cv::merge(ch, bg_);
+  } else {
+    bg_ = tex;
+  }
+  cv::min(bg_, 255.0, bg_);
+  cv::max(bg_, 0.0, bg_);
+  if (opt_.blur_sigma_px > 0.0)
+    cv::GaussianBlur(bg_, bg_blur_, cv::Size(0, 0), opt_.blur_sigma_px);
+  else
+    bg_blur_ = bg_.clone();
+
+  gauss_table_.resize(65536);
+  cv::Mat g(1, 65536, CV_32F, gauss_table_.data());
+  rng.fill(g, cv::RNG::NORMAL, 0.0, 1.0);
+  rng_ = opt_.seed * 0x9E3779B97F4A7C15ull + 12345;
+}
+
+bool CableCamera::project(const Eigen::Vector3d& world, Eigen::Vector2d* px) const {
+  const Eigen::Vector3d pc = R_wc_.transpose() * (world - C_);
+  if (pc.z() <= 1e-6) return false;
+  *px = Eigen::Vector2d(cam_.focal_px * pc.x() / pc.z() + cx_, cam_.focal_px * pc.y() / pc.z() + cy_);
+  return true;
+}
+
+void CableCamera::project_centreline(const std::vector<Eigen::Vector2d>& c, std::vector<Eigen::Vector2d>* px) const {
+  px->resize(c.size());
+  const double zc = 0.5 * opt_.cable_diameter;
+  for (size_t i = 0; i < c.size(); ++i)
+    if (!project(Eigen::Vector3d(c[i].x(), c[i].y(), zc), &(*px)[i]))
+      throw std::invalid_argument(fmt::format("centreline point {} ({:.3f}, {:.3f}) m is behind the camera", i,
+                                              c[i].x(), c[i].y()));
+}
+
+bool CableCamera::inside_image(const std::vector<Eigen::Vector2d>& px, double margin) const {
+  for (const auto& p : px)
+    if (p.x() < margin || p.y() < margin || p.x() > cam_.width - 1 - margin || p.y() > cam_.height - 1 - margin)
+      return false;
+  return true;
+}
+
+double CableCamera::diameter_px(const Eigen::Vector2d& q) const {
+  const Eigen::Vector3d pc = R_wc_.transpose() * (Eigen::Vector3d(q.x(), q.y(), 0.5 * opt_.cable_diameter) - C_);
+  return cam_.focal_px * opt_.cable_diameter / pc.z();
+}
+
+void CableCamera::render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out) {
+  if (centreline_m.size() < 2) throw std::invalid_argument("CableCamera::render: the centreline needs >= 2 points");
+  project_centreline(centreline_m, &px_);
+  const size_t n = px_.size();
+  rad_px_.resize(n);
+  double rmax = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    rad_px_[i] = 0.5 * diameter_px(centreline_m[i]);
+    rmax = std::max(rmax, rad_px_[i]);
+  }
+  bg_blur_.copyTo(frame_);
+  // Cable bounding box with the blur margin, clipped to the image.
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const auto& p : px_) {
+    x0 = std::min(x0, p.x());
+    y0 = std::min(y0, p.y());
+    x1 = std::max(x1, p.x());
+    y1 = std::max(y1, p.y());
+  }
+  const int blur_margin = static_cast<int>(std::ceil(4.0 * opt_.blur_sigma_px)) + 2;
+  const int pad = static_cast<int>(std::ceil(rmax)) + 2;
+  const cv::Rect image(0, 0, cam_.width, cam_.height);
+  const cv::Rect inner = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - pad, static_cast<int>(std::floor(y0)) - pad),
+                                  cv::Point(static_cast<int>(std::ceil(x1)) + pad + 1,
+                                            static_cast<int>(std::ceil(y1)) + pad + 1)) &
+                         image;
+  if (inner.area() > 0) {
+    const cv::Rect outer = cv::Rect(inner.x - blur_margin, inner.y - blur_margin, inner.width + 2 * blur_margin,
+                                    inner.height + 2 * blur_margin) &
+                           image;
+    cov_.create(outer.size(), CV_32F);
+    shade_.create(outer.size(), CV_32F);
+    cov_.setTo(0.0f);
+    shade_.setTo(0.0f);
+    // End caps: points and inward tangents at both clamp points.
+    const Eigen::Vector2d cap0 = px_[0], cap1 = px_[n - 1];
+    const Eigen::Vector2d dir0 = (px_[1] - px_[0]).normalized(), dir1 = (px_[n - 2] - px_[n - 1]).normalized();
+    const double cap_r2 = 4.0 * (rmax + 2.0) * (rmax + 2.0);
+    for (size_t i = 0; i + 1 < n; ++i) {
+      const Eigen::Vector2d a = px_[i], b = px_[i + 1];
+      const Eigen::Vector2d ab = b - a;
+      const double len2 = ab.squaredNorm(), len = std::sqrt(len2);
+      if (len < 1e-9) continue;
+      const double ra = rad_px_[i], rb = rad_px_[i + 1], rr = std::max(ra, rb) + 1.5;
+      const int bx0 = std::max(outer.x, static_cast<int>(std::floor(std::min(a.x(), b.x()) - rr)));
+      const int bx1 = std::min(outer.x + outer.width - 1, static_cast<int>(std::ceil(std::max(a.x(), b.x()) + rr)));
+      const int by0 = std::max(outer.y, static_cast<int>(std::floor(std::min(a.y(), b.y()) - rr)));
+      const int by1 = std::min(outer.y + outer.height - 1, static_cast<int>(std::ceil(std::max(a.y(), b.y()) + rr)));
+      for (int y = by0; y <= by1; ++y) {
+        float* crow = cov_.ptr<float>(y - outer.y);
+        float* srow = shade_.ptr<float>(y - outer.y);
+        for (int x = bx0; x <= bx1; ++x) {
+          const Eigen::Vector2d ap(x - a.x(), y - a.y());
+          const double t_raw = ap.dot(ab) / len2;
+          const double t = std::clamp(t_raw, 0.0, 1.0);
+          const double r = ra + t * (rb - ra);
+          const double dist = (ap - t * ab).norm();  // round joins between segments
+          // Flat caps at the clamp points: every segment is cut by the half-planes through
+          // the end points normal to the end tangents (antialiased), near those ends.
+          double cap = 1.0;
+          const Eigen::Vector2d p(x, y);
+          if ((p - cap0).squaredNorm() < cap_r2) cap = std::min(cap, std::clamp(0.5 + (p - cap0).dot(dir0), 0.0, 1.0));
+          if ((p - cap1).squaredNorm() < cap_r2) cap = std::min(cap, std::clamp(0.5 + (p - cap1).dot(dir1), 0.0, 1.0));
+          const double c = std::clamp(r - dist + 0.5, 0.0, 1.0) * cap;
+          if (c > crow[x - outer.x]) {
+            crow[x - outer.x] = static_cast<float>(c);
+            const double q = std::min(dist / r, 1.0);
+            srow[x - outer.x] = static_cast<float>(0.7 + 0.5 * (1.0 - q * q));
+          }
+        }
+      }
+    }
+    bg_(outer).copyTo(roi_);
+    for (int y = 0; y < outer.height; ++y) {
+      const float* crow = cov_.ptr<float>(y);
+      const float* srow = shade_.ptr<float>(y);
+      float* row = roi_.ptr<float>(y);
+      for (int x = 0; x < outer.width; ++x) {
+        const float c = crow[x];
+        if (c <= 0.0f) continue;
+        for (int k = 0; k < channels_; ++k) {
+          const double albedo = channels_ == 3 ? opt_.cable_bgr[k]
+                                               : (opt_.cable_bgr[0] + opt_.cable_bgr[1] + opt_.cable_bgr[2]) / 3.0;
+          float& v = row[x * channels_ + k];
+          v = static_cast<float>(v * (1.0 - c) + c * std::min(255.0, albedo * srow[x]));
+        }
+      }
+    }
+    if (opt_.blur_sigma_px > 0.0) cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), opt_.blur_sigma_px);
+    const cv::Rect in_roi(inner.x - outer.x, inner.y - outer.y, inner.width, inner.height);
+    roi_(in_roi).copyTo(frame_(inner));
+  }
+  add_noise_and_quantise(frame_, out);
+}
+
+void CableCamera::add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out) {
+  out->create(cam_.height, cam_.width, channels_ == 3 ? CV_8UC3 : CV_8UC1);
+  float sd_lut[256];
+  for (int i = 0; i < 256; ++i)
+    sd_lut[i] = static_cast<float>(std::sqrt(opt_.noise_sd * opt_.noise_sd + opt_.shot_noise_gain * i));
+  const int row_len = cam_.width * channels_;
+  for (int y = 0; y < cam_.height; ++y) {
+    const float* s = signal.ptr<float>(y);
+    std::uint8_t* o = out->ptr<std::uint8_t>(y);
+    int x = 0;
+    while (x < row_len) {
+      std::uint64_t r = splitmix64(rng_);
+      for (int k = 0; k < 4 && x < row_len; ++k, ++x) {
+        const float v = s[x];
+        const int lvl = std::clamp(static_cast<int>(v), 0, 255);
+        const float nv = v + sd_lut[lvl] * gauss_table_[r & 0xFFFF] + 0.5f;
+        r >>= 16;
+        o[x] = static_cast<std::uint8_t>(std::clamp(nv, 0.0f, 255.0f));
+      }
+    }
+  }
+}
+
+}  // namespace pliant::hwsim

@@ -1,0 +1,106 @@
+#pragma once
+// Synthetic overhead camera of the cable bench (pure OpenCV/Eigen, no DDS).
+//
+// Pinhole camera (no lens distortion) at a fixed pose above the bench plane z = 0. The
+// pipeline downstream is uncalibrated: nothing but the bench and the truth metrics knows this
+// pose. The cable is a tube of diameter D lying on the plane, so its axis is at height D/2;
+// the "true projected centreline" is the projection of that axis.
+//
+// Image formation, per frame:
+//   1. background: a static procedural texture (seeded): smooth blotches, finer mottling,
+//      static grain and a mild vignette, mean `background_level` (a light table top);
+//   2. cable: the projected axis polyline swept by a disc of the local projected diameter
+//      f D / depth (flat caps at the clamp points, round joins), antialiased coverage, a
+//      symmetric diffuse shading across the tube (darker at the silhouette);
+//   3. optics: Gaussian blur of sigma `blur_sigma_px`;
+//   4. sensor: Gaussian read noise `noise_sd` DN plus shot noise of variance
+//      `shot_noise_gain` * signal (DN^2), fresh each frame; quantised to 8 bits.
+// mono8 or bgr8 (OpenCV channel order). The blur is applied to the cable's bounding box only
+// (the background is pre-blurred once): exact, because the blur is linear and the box has a
+// margin of 4 sigma.
+//
+// Frames: bench frame (x, y in the plane, z up, m). Camera frame: x right, y down, z along
+// the optical axis. Nominal camera: looking straight down, image x = bench x, image y = -bench
+// y; the actual rotation is R = Rz(yaw) Ry(pitch) Rx(roll) * nominal (world axes).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pliant::hwsim {
+
+struct CameraOptions {
+  int width = 1936;                  ///< px (the thesis's AVT camera)
+  int height = 1456;                 ///< px
+  double focal_px = 2000.0;          ///< px, fx = fy
+  double cx = -1.0, cy = -1.0;       ///< px principal point; < 0: image centre
+  std::array<double, 3> position{0.015, -0.02, 0.85};  ///< m, camera centre in the bench frame
+  std::array<double, 3> rpy_deg{3.0, -6.0, 8.0};       ///< deg, roll pitch yaw of the tilt
+  bool IsValid(std::string* why) const;
+};
+
+struct RenderOptions {
+  double cable_diameter = 0.00766;   ///< m (thesis's thick cable 7.66 mm; thin 5.88 mm)
+  bool color = false;                ///< false: mono8, true: bgr8
+  std::array<double, 3> cable_bgr{32.0, 30.0, 28.0};       ///< cable albedo (DN), bgr8; mono: mean
+  double background_level = 185.0;   ///< DN, mean of the table top
+  double background_contrast = 14.0; ///< DN, SD of the blotches (mottling and grain are 5 and 3 DN)
+  std::array<double, 3> background_tint{0.92, 1.0, 1.06};  ///< bgr8: per-channel factor
+  double blur_sigma_px = 1.0;        ///< px, optics; 0 = none
+  double noise_sd = 2.0;             ///< DN, read noise
+  double shot_noise_gain = 0.02;     ///< DN^2 per DN of signal
+  std::uint64_t seed = 1;            ///< texture and noise
+  bool IsValid(std::string* why) const;
+};
+
+class CableCamera {
+ public:
+  /// Throws std::invalid_argument with the option's message on bad options.
+  CableCamera(const CameraOptions& camera, const RenderOptions& render);
+
+  /// Projects a bench point (m) to pixels; false if it is behind the camera.
+  bool project(const Eigen::Vector3d& world, Eigen::Vector2d* px) const;
+  /// Projects a centreline in the plane (m) at the cable axis height D/2 to pixels.
+  void project_centreline(const std::vector<Eigen::Vector2d>& centreline_m, std::vector<Eigen::Vector2d>* px) const;
+  /// True if every point of the projected centreline is at least margin_px inside the image.
+  bool inside_image(const std::vector<Eigen::Vector2d>& centreline_px, double margin_px) const;
+  /// Projected cable diameter (px) at a plane point.
+  double diameter_px(const Eigen::Vector2d& plane_point_m) const;
+
+  /// Renders one frame of the cable whose centreline (>= 2 points, m, ordered, in the plane)
+  /// is given. `out` becomes CV_8UC1 (mono) or CV_8UC3 (bgr) of width x height; its buffer is
+  /// reused across calls. Points behind the camera throw std::invalid_argument.
+  void render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out);
+
+  const CameraOptions& camera() const { return cam_; }
+  const RenderOptions& options() const { return opt_; }
+  /// Camera -> bench rotation and camera centre (for tests and docs).
+  const Eigen::Matrix3d& rotation() const { return R_wc_; }
+
+ private:
+  void add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out);
+
+  CameraOptions cam_;
+  RenderOptions opt_;
+  Eigen::Matrix3d R_wc_;
+  Eigen::Vector3d C_;
+  double cx_, cy_;
+  int channels_;
+  cv::Mat bg_;       // CV_32FC(channels) unblurred background
+  cv::Mat bg_blur_;  // blurred background
+  cv::Mat frame_;    // CV_32FC(channels) working frame
+  cv::Mat roi_;      // working ROI
+  cv::Mat cov_;      // CV_32F coverage, CV_32F shading
+  cv::Mat shade_;
+  std::vector<float> gauss_table_;  // 65536 standard normal draws
+  std::uint64_t rng_;
+  std::vector<Eigen::Vector2d> px_;
+  std::vector<double> rad_px_;
+};
+
+}  // namespace pliant::hwsim
