@@ -1,4 +1,5 @@
 # Tests. Each folder joins the build once it has a CMakeLists.txt.
+add_subdirectory(support)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/CMakeLists.txt)
   add_subdirectory(unit)
 endif()

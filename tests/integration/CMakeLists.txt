@@ -55,33 +55,14 @@ if(TARGET pliant_topic AND TARGET test_talker AND TARGET test_listener AND TARGE
 endif()
 
 # --- needle insertion bundle (deployments/needle_*.xml) ------------------------------------
-# Launches the real deployments; owner: needle steering. The launcher: the dev stand-in
-# while it exists, else `pliant launch`.
+# Launches the real deployments with build/bin/pliant launch (tests/support).
 set(needle_components needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering
     curvature_fit insertion_sequencer)
-set(needle_have_all TRUE)
-foreach(c IN LISTS needle_components)
-  if(NOT TARGET ${c})
-    set(needle_have_all FALSE)
-  endif()
-endforeach()
-if(needle_have_all AND (TARGET pliant_launch_dev OR TARGET pliant_launch) AND NOT TARGET needle_integration_test)
-  if(TARGET pliant_launch_dev)
-    set(needle_launcher pliant_launch_dev)
-    set(needle_subcommand "")
-  else()
-    set(needle_launcher pliant)
-    set(needle_subcommand "launch")
-  endif()
-  pliant_add_gtest(needle_integration_test
-    SOURCES ${CMAKE_CURRENT_LIST_DIR}/needle_test.cpp
-    TIMEOUT 600
-    LABELS integration needle)
-  if(TARGET needle_integration_test)
-    target_compile_definitions(needle_integration_test PRIVATE
-      "PLIANT_NEEDLE_LAUNCHER=\"$<TARGET_FILE:${needle_launcher}>\""
-      "PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND=\"${needle_subcommand}\""
-      "PLIANT_NEEDLE_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
-    add_dependencies(needle_integration_test ${needle_launcher} pliant ${needle_components})
-  endif()
+pliant_add_gtest(needle_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/needle_test.cpp
+  DEPS pliant_test_deployment
+  TIMEOUT 600
+  LABELS integration needle)
+if(TARGET needle_integration_test)
+  add_dependencies(needle_integration_test pliant ${needle_components})
 endif()

@@ -27,63 +27,14 @@
 #include <thread>
 #include <vector>
 
-#ifndef PLIANT_NEEDLE_LAUNCHER
-#error "PLIANT_NEEDLE_LAUNCHER (launcher executable) must be defined by the build"
-#endif
-#ifndef PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND
-#define PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND "launch"
-#endif
+#include "tests/support/deployment_run.hpp"
 
 namespace {
 
+using pliant::testing::run_deployment;
+using pliant::testing::source_dir;
+using Outcome = pliant::testing::DeploymentOutcome;
 using Clock = std::chrono::steady_clock;
-
-std::string source_dir() {
-  const char* s = std::getenv("PLIANT_SOURCE_DIR");
-  return s ? s : PLIANT_NEEDLE_SOURCE_DIR;
-}
-
-struct Launch {
-  pid_t pid = -1;
-  std::string log_path;
-};
-
-/// Starts `pliant launch <deployment> args... --duration D` with stdout+stderr in a file.
-Launch start(const std::string& deployment, const std::vector<std::string>& args, double duration_s,
-             const std::string& tag) {
-  Launch l;
-  l.log_path = "/tmp/pliant_needle_test_" + tag + "_" + std::to_string(::getpid()) + ".log";
-  // PLIANT_NEEDLE_LAUNCHER (env) overrides the build's launcher, e.g. "build/bin/pliant launch".
-  std::vector<std::string> argv;
-  if (const char* env = std::getenv("PLIANT_NEEDLE_LAUNCHER")) {
-    std::istringstream words(env);
-    for (std::string w; words >> w;) argv.push_back(w);
-  } else {
-    argv.emplace_back(PLIANT_NEEDLE_LAUNCHER);
-    if (std::string(PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND).size()) argv.emplace_back(PLIANT_NEEDLE_LAUNCHER_SUBCOMMAND);
-  }
-  argv.push_back(source_dir() + "/deployments/" + deployment);
-  argv.insert(argv.end(), args.begin(), args.end());
-  argv.emplace_back("--duration");
-  argv.push_back(std::to_string(duration_s));
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(l.log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      ::close(fd);
-    }
-    std::vector<char*> cargv;
-    for (auto& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    ::execv(cargv[0], cargv.data());
-    std::perror("execv");
-    ::_exit(127);
-  }
-  l.pid = pid;
-  return l;
-}
 
 std::string read_file(const std::string& path) {
   std::ifstream f(path);
@@ -92,82 +43,17 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-struct Outcome {
-  int exit_code = -1;
-  std::string log;
-  bool have_result = false;
-  bool success = false;
-  std::map<std::string, double> figures;
-  double wall_s = 0.0;
-
-  double at(const std::string& name) const {
-    auto it = figures.find(name);
-    return it == figures.end() ? std::nan("") : it->second;
-  }
-  std::string tail() const { return log.size() > 4000 ? log.substr(log.size() - 4000) : log; }
-};
-
-/// Parses the last `result: success|failure name=value ...` line of the launcher's output.
-void parse_result(Outcome* o) {
-  std::istringstream in(o->log);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    const auto p = line.find("result: ");
-    if (p != std::string::npos) last = line.substr(p);
-  }
-  if (last.rfind("result: success", 0) == 0) o->success = true;
-  else if (last.rfind("result: failure", 0) != 0) return;
-  o->have_result = true;
-  static const std::regex kv(R"(([A-Za-z0-9_]+)=([-+0-9.eEinfa]+))");
-  for (std::sregex_iterator it(last.begin(), last.end(), kv), end; it != end; ++it)
-    o->figures[(*it)[1].str()] = std::strtod((*it)[2].str().c_str(), nullptr);
-}
-
-/// Waits for the launcher (killing it, by its pid, after `timeout_s` wall seconds).
-Outcome wait(const Launch& l, double timeout_s, Clock::time_point started) {
-  Outcome o;
-  int status = 0;
-  const auto deadline = started + std::chrono::duration<double>(timeout_s);
-  while (true) {
-    const pid_t r = ::waitpid(l.pid, &status, WNOHANG);
-    if (r == l.pid) break;
-    if (Clock::now() > deadline) {
-      ::kill(l.pid, SIGINT);
-      std::this_thread::sleep_for(std::chrono::seconds(10));
-      if (::waitpid(l.pid, &status, WNOHANG) != l.pid) {
-        ::kill(l.pid, SIGKILL);
-        ::waitpid(l.pid, &status, 0);
-      }
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  o.wall_s = std::chrono::duration<double>(Clock::now() - started).count();
-  o.log = read_file(l.log_path);
-  parse_result(&o);
-  return o;
-}
-
 Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
             double duration_s = 100.0) {
-  const auto t0 = Clock::now();
-  const Launch l = start(deployment, args, duration_s, tag);
-  Outcome o = wait(l, duration_s + 30.0, t0);
-  std::printf("[%s] %.1f s wall, exit %d: %s\n", tag.c_str(), o.wall_s, o.exit_code,
-              o.have_result ? "" : "(no result line)");
-  for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
-  if (o.have_result) std::remove(l.log_path.c_str());
-  return o;
+  return run_deployment(deployment, args, tag, duration_s);
 }
 
-// Fast insertion: 4 mm/s (the EKF's angle process noise scales with the speed, README of
-// needle_ekf) at rtf 5. Higher factors starve the 40 Hz tracker poll on a loaded 2-core
+// Fast insertion: 4 mm/s (the EKF scales its angle process noise with the speed itself,
+// README of needle_ekf) at rtf 5. Higher factors starve the 40 Hz tracker poll on a loaded 2-core
 // machine (0.25 s of sim time is 25 ms of wall time at rtf 10) and the steering holds on a
 // stale estimate.
 std::vector<std::string> insertion_args(int domain, const std::string& target) {
-  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004",
-          "process_noise:=1e-8 1e-8 1e-8 8e-6 8e-6 1.2e-5"};
+  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004"};
 }
 
 // ---------------------------------------------------------------------------------------
@@ -265,13 +151,11 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   // Slower clock so that the kill lands mid-insertion: 2 mm/s, rtf 5 -> ~14 s wall of inserting.
   // Table 6.1 trial 1: the respawn is under test here, not the law's reach. The deep targets
   // (trials 4, 6) at 2 mm/s sometimes end at a 10-28 mm closest approach with the rotation
-  // saturated, with or without the kill (estimate and truth agree): see the issue note.
+  // saturated, with or without the kill (before the EKF modelled the coil offset).
   const std::string target = "3.6 14.9 78.1";
   const auto t0 = Clock::now();
-  const Launch l = start("needle_insertion.xml",
-                         {"domain:=148", "target:=" + target, "rtf:=5", "speed:=0.002",
-                          "process_noise:=1e-8 1e-8 1e-8 4e-6 4e-6 6e-6"},
-                         120.0, "tracker_kill");
+  const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
+      "needle_insertion.xml", {"domain:=148", "target:=" + target, "rtf:=5", "speed:=0.002"}, 120.0, "tracker_kill");
   // Wait for the steering to be started (the whole chain is up), then a bit of insertion.
   std::optional<pid_t> tracker;
   while (Clock::now() - t0 < std::chrono::seconds(60)) {
@@ -283,7 +167,7 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   ASSERT_TRUE(tracker.has_value()) << read_file(l.log_path);
   std::this_thread::sleep_for(std::chrono::seconds(3));  // ~15 s sim at rtf 5: ~30 mm inserted
   ASSERT_EQ(::kill(*tracker, SIGKILL), 0) << "tracker pid " << *tracker;
-  const Outcome o = wait(l, 150.0, t0);
+  const Outcome o = pliant::testing::wait_deployment(l, 150.0);
   std::printf("[tracker_kill] %.1f s wall, exit %d\n", o.wall_s, o.exit_code);
   for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
   const auto respawned = started_pid(o.log, "tracker", 1);
@@ -293,8 +177,9 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();
   EXPECT_TRUE(std::isfinite(o.at("tip_error_mm")));
   EXPECT_LT(o.at("depth_mm"), 78.1 + 10.0);  // stopped, not run through the target
-  // The respawned driver feeds the filter again, so the loop closes on the target.
-  EXPECT_LE(o.at("tip_error_mm"), 3.0) << o.tail();
+  // The respawned driver feeds the filter again, so the loop closes on the target: as
+  // close as without the kill (the success bound), measured 0.22 mm.
+  EXPECT_LE(o.at("tip_error_mm"), 2.0) << o.tail();
   if (o.have_result) std::remove(l.log_path.c_str());
 }
 

@@ -1,0 +1,7 @@
+# pliant_test_deployment: launch a deployment as a process and read its task result
+# (every bundle's integration test links it).
+add_library(pliant_test_deployment STATIC ${CMAKE_CURRENT_LIST_DIR}/deployment_run.cpp)
+target_compile_options(pliant_test_deployment PRIVATE ${PLIANT_WARNINGS})
+target_include_directories(pliant_test_deployment PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_definitions(pliant_test_deployment PRIVATE
+  "PLIANT_TEST_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"" "PLIANT_TEST_BUILD_DIR=\"${CMAKE_BINARY_DIR}\"")
