@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "actuation/needle_steering/reference_trials.hpp"
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -36,22 +37,7 @@
 
 namespace {
 
-struct Trial {
-  int number;
-  std::array<double, 3> target_mm;
-  double paper_error_mm;
-};
-
-// Seed 000, Table 6.1 (PVC phantom) and Table 6.2 (bovine liver).
-const std::vector<Trial> kTable61 = {
-    {1, {3.6, 14.9, 78.1}, 2.15},    {2, {-5.7, 20.1, 101.0}, 1.86}, {3, {-1.4, 19.7, 117.8}, 1.27},
-    {4, {-0.5, 11.5, 129.1}, 1.50},  {5, {0.1, 0.9, 127.5}, 1.60},   {6, {-0.2, -10.1, 138.1}, 0.23},
-    {7, {0.1, -22.0, 110.1}, 1.96},  {8, {-5.9, -40.3, 121.0}, 0.98}, {9, {-6.7, -40.6, 99.0}, 0.52}};
-const std::vector<Trial> kTable62 = {{1, {11.60, -6.70, 95.00}, 0.86},
-                                     {2, {10.30, -6.10, 83.80}, 1.41},
-                                     {3, {8.40, -6.50, 58.50}, 1.90},
-                                     {4, {9.90, -4.30, 105.00}, 3.93},
-                                     {5, {8.90, -8.10, 61.70}, 4.55}};
+using Trial = pliant::needle::ReferenceTrial;
 
 struct Options {
   bool liver = false;
@@ -378,7 +364,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const auto& table = o.liver ? kTable62 : kTable61;
+  const auto& table = o.liver ? pliant::needle::table_6_2() : pliant::needle::table_6_1();
   std::vector<Trial> trials;
   for (const auto& t : table)
     if (o.trials.empty() || std::find(o.trials.begin(), o.trials.end(), t.number) != o.trials.end()) trials.push_back(t);

@@ -18,21 +18,6 @@ namespace pliant::needle_mc {
 
 namespace ec = estimation::ekf_component;
 
-const std::vector<TableTarget>& table_6_1() {
-  static const std::vector<TableTarget> t = {
-      {1, {3.6, 14.9, 78.1}},   {2, {-5.7, 20.1, 101.0}}, {3, {-1.4, 19.7, 117.8}},
-      {4, {-0.5, 11.5, 129.1}}, {5, {0.1, 0.9, 127.5}},   {6, {-0.2, -10.1, 138.1}},
-      {7, {0.1, -22.0, 110.1}}, {8, {-5.9, -40.3, 121.0}}, {9, {-6.7, -40.6, 99.0}}};
-  return t;
-}
-
-const std::vector<TableTarget>& table_6_2() {
-  static const std::vector<TableTarget> t = {{1, {11.6, -6.7, 95.0}}, {2, {10.3, -6.1, 83.8}},
-                                             {3, {8.4, -6.5, 58.5}},  {4, {9.9, -4.3, 105.0}},
-                                             {5, {8.9, -8.1, 61.7}}};
-  return t;
-}
-
 bool ClosedLoopOptions::IsValid(std::string* why) const {
   auto fail = [why](const char* m) {
     if (why) *why = m;

@@ -13,19 +13,18 @@
 // control 40 Hz. Left out: DDS latency and the pty's polling jitter. Deterministic per seed.
 #include <Eigen/Core>
 
+#include "actuation/needle_steering/reference_trials.hpp"
+
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace pliant::needle_mc {
 
-struct TableTarget {
-  int number;
-  Eigen::Vector3d position_mm;  ///< task frame
-};
-/// Seed 000 Table 6.1 (PVC phantom) and Table 6.2 (bovine liver) targets.
-const std::vector<TableTarget>& table_6_1();
-const std::vector<TableTarget>& table_6_2();
+using needle::ReferenceTrial;  // Table 6.1 / 6.2 targets: needle::table_6_1(), table_6_2()
+inline Eigen::Vector3d target_m(const ReferenceTrial& t) {
+  return Eigen::Vector3d(t.target_mm[0], t.target_mm[1], t.target_mm[2]) * 1e-3;
+}
 
 /// The deployment's defaults (needle_insertion.xml; liver = needle_insertion_liver.xml).
 struct ClosedLoopOptions {

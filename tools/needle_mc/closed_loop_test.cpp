@@ -16,9 +16,9 @@ TEST(ClosedLoop, Table61WithinTwoMillimetresAndMeanBelowOne) {
   double sum = 0.0, worst = 0.0;
   int n = 0;
   std::vector<std::vector<double>> nees;
-  for (const TableTarget& t : table_6_1()) {
+  for (const ReferenceTrial& t : needle::table_6_1()) {
     for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-      const InsertionOutcome r = run_insertion(o, t.position_mm * 1e-3, seed);
+      const InsertionOutcome r = run_insertion(o, target_m(t), seed);
       EXPECT_TRUE(r.stopped) << "trial " << t.number << " seed " << seed << ": " << r.reason;
       EXPECT_LE(r.tip_error, 2e-3) << "trial " << t.number << " seed " << seed;
       sum += r.tip_error;
@@ -52,7 +52,7 @@ TEST(ClosedLoop, CoilOffsetIgnoredByTheFilterMakesItInconsistent) {
   o.filter_models_coil = false;
   std::vector<std::vector<double>> runs;
   for (std::uint64_t seed : {1u, 1001u, 2001u})
-    runs.push_back(run_insertion(o, table_6_1()[4].position_mm * 1e-3, seed).nees);
+    runs.push_back(run_insertion(o, target_m(needle::table_6_1()[4]), seed).nees);
   EXPECT_GT(ensemble_nees(runs).mean, 5.0 * 6.0);
 }
 

@@ -111,7 +111,7 @@ Options parse(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
-  const auto& table = o.liver ? table_6_2() : table_6_1();
+  const auto& table = o.liver ? pliant::needle::table_6_2() : pliant::needle::table_6_1();
   std::printf("needle_mc: Table 6.%d targets, %d runs each, noise %s, %.1f mm/s, %s law, poles %g %g %g, "
               "stop window %d, kappa scale %.3f\n",
               o.liver ? 2 : 1, o.runs, o.noise.c_str(), o.speed * 1e3, o.variant.c_str(), o.poles[0], o.poles[1],
@@ -120,13 +120,13 @@ int main(int argc, char** argv) {
   std::vector<double> all_errors;
   std::vector<std::vector<double>> nees_runs;
   int over2 = 0;
-  for (const TableTarget& tg : table) {
+  for (const ReferenceTrial& tg : table) {
     if (!o.trials.empty() && std::find(o.trials.begin(), o.trials.end(), tg.number) == o.trials.end()) continue;
     double sum = 0, mx = 0, est = 0, depth = 0;
     int n_over = 0;
     for (int r = 0; r < o.runs; ++r) {
       const std::uint64_t seed = static_cast<std::uint64_t>(o.seed) + 1000u * static_cast<unsigned>(r);
-      const InsertionOutcome out = run_insertion(o, tg.position_mm * 1e-3, seed);
+      const InsertionOutcome out = run_insertion(o, target_m(tg), seed);
       sum += out.tip_error;
       mx = std::max(mx, out.tip_error);
       est += out.estimated_error;
@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
     }
     over2 += n_over;
     std::printf("%5d  (%6.1f, %6.1f, %6.1f)            %6.2f %6.2f  %4d   |     %6.2f      | %6.1f\n", tg.number,
-                tg.position_mm[0], tg.position_mm[1], tg.position_mm[2], 1e3 * sum / o.runs, 1e3 * mx, n_over, 1e3 * est / o.runs,
+                tg.target_mm[0], tg.target_mm[1], tg.target_mm[2], 1e3 * sum / o.runs, 1e3 * mx, n_over, 1e3 * est / o.runs,
                 1e3 * depth / o.runs);
   }
   if (all_errors.empty()) {
