@@ -13,3 +13,7 @@ pliant_add_gtest(needle_closed_loop_test
   DEPS pliant_needle_closed_loop
   LABELS unit needle
   TIMEOUT 120)
+
+pliant_add_benchmark(needle_closed_loop_bench
+  SOURCES closed_loop_bench.cpp
+  DEPS pliant_needle_closed_loop)
