@@ -87,8 +87,16 @@ function(pliant_add_idl_library target)
     string(APPEND type_object_decls "void register${base}Types();\n")
     string(APPEND ensure_fns "inline void ensure_${base}_type_objects() {\n  static std::once_flag once;\n  std::call_once(once, [] { ::register${base}Types(); });\n}\n")
     string(APPEND registry_calls "    ensure_${base}_type_objects();\n")
-    # Parse the IDL: one declaration per line (the project's IDL style).
-    file(STRINGS ${idl} lines)
+    # Parse the IDL: one declaration per line (the project's IDL style). Brackets and
+    # semicolons are CMake list syntax: an unbalanced "[" in a comment (e.g. "in [0, 2 pi)")
+    # would glue the following lines into one list element and silently drop structs, so
+    # neutralise them before splitting into lines.
+    file(READ ${idl} idl_text)
+    string(REPLACE "[" "(" idl_text "${idl_text}")
+    string(REPLACE "]" ")" idl_text "${idl_text}")
+    string(REPLACE ";" "," idl_text "${idl_text}")
+    string(REPLACE "\\" "/" idl_text "${idl_text}")
+    string(REPLACE "\n" ";" lines "${idl_text}")
     set(stack "")
     set(in_struct FALSE)
     foreach(line IN LISTS lines)
@@ -105,7 +113,7 @@ function(pliant_add_idl_library target)
       elseif(line MATCHES "^[ \t]*(enum|union|bitmask)[ \t]+([A-Za-z_0-9]+)")
         # Enum/union bodies also end with "};": track them so they do not pop a module.
         set(in_struct TRUE)
-      elseif(line MATCHES "^[ \t]*};")
+      elseif(line MATCHES "^[ \t]*}[,;]")
         if(in_struct)
           set(in_struct FALSE)
         else()

@@ -2,3 +2,4 @@
 add_subdirectory(pliant)
 add_subdirectory(needle_eval)
 add_subdirectory(needle_mc)
+add_subdirectory(internal_point_eval)

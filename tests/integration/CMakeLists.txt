@@ -66,3 +66,14 @@ pliant_add_gtest(needle_integration_test
 if(TARGET needle_integration_test)
   add_dependencies(needle_integration_test pliant ${needle_components})
 endif()
+
+# --- internal target point bundle (deployments/internal_point.xml) ---------------------------
+pliant_add_gtest(internal_point_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/internal_point_test.cpp
+  DEPS pliant_test_deployment
+  TIMEOUT 180
+  LABELS integration internal_point)
+if(TARGET internal_point_integration_test)
+  add_dependencies(internal_point_integration_test pliant soft_object_bench soft_object_metrics finger_contacts
+                   finger_control)
+endif()

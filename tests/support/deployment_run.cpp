@@ -76,7 +76,8 @@ void parse_result(const std::string& log, DeploymentOutcome* o) {
   std::string line, last;
   while (std::getline(in, line)) {
     const auto p = line.find("result: ");
-    if (p != std::string::npos) last = line.substr(p);
+    // Component log lines ("name | ...") may mention a result; only the launcher's own counts.
+    if (p != std::string::npos && line.find('|') == std::string::npos) last = line.substr(p);
   }
   if (last.rfind("result: success", 0) == 0) o->success = true;
   else if (last.rfind("result: failure", 0) != 0) return;

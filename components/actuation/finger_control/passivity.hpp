@@ -1,0 +1,71 @@
+#pragma once
+// Passivity observer (PO, seed 000 ch. V eqs. 5.17-5.24) and passivity controller (PC,
+// eqs. 5.25-5.29) of one finger, seen as a 2-port between the trajectory side (desired
+// velocity v_d = p_d' . n_i, eq. 5.16) and the plant side (contact velocity v along the
+// inner normal n_i). Pure, no DDS.
+//
+// At each control step k (period dt) with the controller force f >= 0:
+//   power in from the trajectory  p_t = f v_d,  power out to the plant  p_p = f v
+//   E^T1 += dt p_t if p_t > 0;  E^T2 -= dt p_t if p_t < 0   (5.19, 5.20)
+//   E^P1 -= dt p_p if p_p < 0;  E^P2 += dt p_p if p_p > 0   (5.21, 5.22)
+//   E = E^T1 - E^T2 + E^P1 - E^P2 + D^T + D^P                (5.17, 5.24)
+// D^T, D^P: the energy the PC dissipated so far (the alpha v^2 terms of 5.24, with dt).
+// E >= 0 is passivity (5.18, 5.23). With the PC on and E < 0 (series damping, impedance
+// causality, 5.25):
+//   case 2, E^P2 > E^T1 (energy leaves towards the plant): plant-side damping
+//     alpha_p = -E / (dt v^2), f^P = f - alpha_p v (5.26, 5.28, 5.29)
+//   case 3, E^T2 > E^P1 (energy leaves towards the trajectory): trajectory-side damping
+//     alpha_t = -E / (dt v_d^2), f^T = f + alpha_t v_d (5.27-5.29)
+// Signs: each correction removes alpha v^2 dt from the port it acts on (the digest's [R]
+// form writes f^p = alpha_2 v; with its alpha >= 0 that would add energy at the plant port,
+// so the sign is chosen dissipative here). The units follow "apply dT consistently": alpha in
+// N*s/m. Push-only fingers: the plant-side correction only ever lowers the push, f^P in
+// [f_min, f], so it acts while the contact moves inwards (v > 0, energy leaving to the
+// plant); with v <= 0 the plant port returns energy by itself this step. (Letting it also
+// raise the push when v < 0 is equally dissipative, but alpha = -E/(dt v^2) then spikes the
+// finger force as v crosses zero.) When the clamp keeps the plant side from dissipating all
+// of -E, the rest goes to the trajectory side if case 3 holds, otherwise E stays negative
+// (reported, never hidden). f^T is the force the
+// 2-port reflects to the reference generator; only f^P is commanded to the finger.
+//
+// Thread-safety: a plain value; one per finger.
+
+#include <string>
+
+namespace pliant::finger_control {
+
+struct PassivityStep {
+  double force_plant = 0.0;       // N, f^P (commanded), in [f_min, f_max]
+  double force_trajectory = 0.0;  // N, f^T
+  double alpha_plant = 0.0;       // N*s/m, alpha_p of this step (0: inactive)
+  double alpha_trajectory = 0.0;  // N*s/m
+  double pc_force_plant = 0.0;    // N, f^p = f^P - f
+  double pc_force_trajectory = 0.0;  // N, f^t = f^T - f
+};
+
+class PassivityObserver {
+ public:
+  /// One step. f: controller force (N, finite); v_d, v (m/s, finite); dt > 0 (s); pc: the
+  /// controller is switched on; [f_min, f_max]: the plant force limits (f_min <= f <= f_max
+  /// is expected; f is clamped first). Throws std::invalid_argument on non-finite input or
+  /// dt <= 0.
+  PassivityStep update(double f, double v_d, double v, double dt, bool pc, double f_min, double f_max);
+  void reset() { *this = PassivityObserver(); }
+
+  double energy() const { return et1_ - et2_ + ep1_ - ep2_ + dt_ + dp_; }  // J
+  double energy_t1() const { return et1_; }
+  double energy_t2() const { return et2_; }
+  double energy_p1() const { return ep1_; }
+  double energy_p2() const { return ep2_; }
+  double dissipated_trajectory() const { return dt_; }  // J
+  double dissipated_plant() const { return dp_; }       // J
+  /// Steps on which each side's PC acted.
+  long plant_activations() const { return plant_on_; }
+  long trajectory_activations() const { return traj_on_; }
+
+ private:
+  double et1_ = 0, et2_ = 0, ep1_ = 0, ep2_ = 0, dt_ = 0, dp_ = 0;
+  long plant_on_ = 0, traj_on_ = 0;
+};
+
+}  // namespace pliant::finger_control

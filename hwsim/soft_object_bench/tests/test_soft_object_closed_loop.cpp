@@ -1,0 +1,155 @@
+// The soft-object bench physics and, closed loop without DDS, the chapter's tasks 2-4
+// (target from (0, 0) to (5, 5) mm): planner (coarse model) -> PI + PO/PC -> bench (fine,
+// scattered model, noisy target), with one control period of command delay. The DDS
+// deployment (deployments/internal_point.xml) runs the same chain as processes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <cstdlib>
+
+#include "actuation/finger_control/finger_pi.hpp"
+#include "hwsim/soft_object_bench/soft_object_sim.hpp"
+#include "planning/finger_contacts/contact_optimizer.hpp"
+#include "planning/finger_contacts/target_model.hpp"
+
+namespace ms = pliant::mass_spring;
+namespace fc = pliant::finger_contacts;
+namespace fcl = pliant::finger_control;
+using pliant::hwsim::SoftObjectSim;
+using pliant::hwsim::SoftObjectSimOptions;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+struct Figures {
+  double final_error_mm = 0, max_tracking_error_mm = 0, min_energy = 1e9, peak_force = 0, rms_force = 0;
+  double max_traj_pc_force = 0;
+  long plant_pc = 0;
+  std::vector<double> angles;
+};
+
+SoftObjectSimOptions bench_options() {
+  SoftObjectSimOptions o;
+  o.object.rings = {8, 16, 24, 32};
+  o.object.parameter_scatter = 0.1;
+  o.object.seed = 7;
+  return o;
+}
+
+std::vector<double> plan_angles(const Eigen::Vector2d& goal) {
+  ms::ObjectOptions m;  // the planner's own, coarser, nominal model
+  m.rings = {6, 12, 18};
+
+  const ms::Network model = ms::make_object(m);
+  const Eigen::Vector2d w = fc::required_resultant(model, model.mesh().locate({0, 0}), goal);
+  const ms::Boundary b = ms::make_boundary(m);
+  const fc::ContactPlan p = fc::optimise_contacts([&](double t) { return b.inner_normal(t); }, w);
+  EXPECT_TRUE(p.feasible);
+  return p.angles;
+}
+
+// delay: control periods between the observation and the command taking effect.
+Figures run(bool optimal, bool pc, int delay = 1, double t_end = 12.0) {
+  SoftObjectSimOptions bo = bench_options();
+  const Eigen::Vector2d goal(0.005, 0.005);
+  if (optimal) bo.finger_angles = plan_angles(goal);
+  SoftObjectSim sim(bo);
+  fcl::FingerPiOptions po;
+  po.passivity_controller = pc;
+  fcl::FingerPiController ctl(sim.fingers(), po);
+  fcl::LineReference ref;
+  ref.goal = goal;
+  const double dtc = 0.005, h = 0.001;
+  std::deque<std::vector<double>> pending(delay, std::vector<double>(sim.fingers(), 0.0));
+  Figures fig;
+  fig.angles = sim.finger_angles();
+  double sum_f2 = 0;
+  long n_f = 0;
+  for (int k = 0; k * dtc < t_end; ++k) {
+    sim.command(pending.front());  // the command computed `delay` periods ago
+    pending.pop_front();
+    const double t = k * dtc;
+    Eigen::Vector2d pd, vd;
+    ref.evaluate(t, &pd, &vd);
+    const auto& out = ctl.step(sim.target_observation(), pd, vd, sim.finger_normals(), sim.finger_velocities(), dtc);
+    pending.push_back(out.forces);
+    for (int s = 0; s < 5; ++s) sim.step(h);
+    for (int i = 0; i < sim.fingers(); ++i) {
+      fig.min_energy = std::min(fig.min_energy, ctl.observers()[i].energy());
+      fig.peak_force = std::max(fig.peak_force, sim.applied_forces()[i]);
+      fig.max_traj_pc_force = std::max(fig.max_traj_pc_force, std::abs(out.passivity[i].pc_force_trajectory));
+      sum_f2 += sim.applied_forces()[i] * sim.applied_forces()[i];
+      ++n_f;
+    }
+    fig.max_tracking_error_mm = std::max(fig.max_tracking_error_mm, (sim.target_truth() - pd).norm() * 1e3);
+  }
+  for (const auto& o : ctl.observers()) fig.plant_pc += o.plant_activations();
+  fig.rms_force = std::sqrt(sum_f2 / n_f);
+  fig.final_error_mm = (sim.target_truth() - goal).norm() * 1e3;
+  std::printf("delay=%d optimal=%d pc=%d angles %.1f %.1f %.1f: final %.4f mm, max track %.3f mm, min E %.3g J, peak %.3f N, "
+              "rms %.3f N, plant PC steps %ld, max |f^t| %.3g N\n",
+              delay, optimal, pc, fig.angles[0] / kDeg, fig.angles[1] / kDeg, fig.angles[2] / kDeg, fig.final_error_mm,
+              fig.max_tracking_error_mm, fig.min_energy, fig.peak_force, fig.rms_force, fig.plant_pc,
+              fig.max_traj_pc_force);
+  return fig;
+}
+}  // namespace
+
+TEST(SoftObjectSim, PushOnlyFingersAndNoisyTarget) {
+  SoftObjectSimOptions o = bench_options();
+  o.noise_sd = 1e-4;
+  SoftObjectSim sim(o);
+  sim.command({-1.0, std::nan(""), 20.0});
+  EXPECT_EQ(sim.applied_forces(), (std::vector<double>{0.0, 0.0, 10.0}));
+  EXPECT_EQ(sim.counters().negative_commands, 1u);
+  EXPECT_EQ(sim.counters().non_finite_commands, 1u);
+  EXPECT_EQ(sim.counters().saturated_commands, 1u);
+  EXPECT_TRUE(sim.saturated());
+  EXPECT_THROW(sim.command({1.0}), std::invalid_argument);
+  // Noise statistics of the observation at rest.
+  double s = 0, s2 = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const double x = sim.target_observation().x() - sim.target_truth().x();
+    s += x;
+    s2 += x * x;
+  }
+  EXPECT_NEAR(std::sqrt(s2 / 4000 - (s / 4000) * (s / 4000)), 1e-4, 0.05e-4);
+  // Finger 3 (240 deg) pushing along its inner normal (60 deg) moves the target that way.
+  sim.command({0.0, 0.0, 1.0});
+  for (int k = 0; k < 3000; ++k) sim.step(1e-3);
+  const Eigen::Vector2d d = sim.target_truth();
+  EXPECT_NEAR(std::atan2(d.y(), d.x()) / kDeg, 60.0, 5.0);
+  EXPECT_GT(d.norm(), 1e-4);
+  EXPECT_GT(sim.finger_velocities()[2], -1e-9);
+  EXPECT_EQ(sim.counters().newton_failures, 0u);
+}
+
+// Task 2 (fixed 0/120/240 deg), task 3 (optimal, PC off), task 4 (optimal, PC on).
+TEST(ClosedLoop, ChapterVTasks) {
+  const Figures fixed = run(false, false);
+  const Figures opt = run(true, false);
+  const Figures pc = run(true, true);
+  // Task 2: observer energy negative. Task 3: stable tracking, some energies negative.
+  // (Not reproduced: the chapter's "visible error with fixed contacts" and "much lower forces
+  // with optimal contacts"; the figures are reported in docs/internal_point.md.)
+  EXPECT_LT(fixed.min_energy, -1e-3);
+  EXPECT_LT(opt.min_energy, -1e-3);
+  EXPECT_LT(opt.max_tracking_error_mm, 1.0);
+  // Task 4: all energies >= 0, only the plant side acts, final error <= 0.1 mm.
+  EXPECT_GE(pc.min_energy, -1e-6);  // see README: one step's residual when no side can act
+  EXPECT_GT(fixed.min_energy, -1.0);
+  EXPECT_GT(pc.plant_pc, 0);
+  EXPECT_EQ(pc.max_traj_pc_force, 0.0);
+  EXPECT_LE(pc.final_error_mm, 0.1);
+  // The deployment's loop delay: 5 ms bench actuation latency + up to one control period
+  // (lockstep). At 3 periods (15 ms) the final error grows to ~0.2 mm: not a margin to spend.
+  for (int d : {2}) {
+    const Figures pcd = run(true, true, d);
+    EXPECT_LE(pcd.final_error_mm, 0.1) << "delay " << d;
+    EXPECT_GE(pcd.min_energy, -1e-5) << "delay " << d;
+    EXPECT_EQ(pcd.max_traj_pc_force, 0.0) << "delay " << d;
+  }
+}

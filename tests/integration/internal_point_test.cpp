@@ -1,0 +1,55 @@
+// Internal-point bundle, end to end: `pliant launch deployments/internal_point.xml` as a
+// process, with the real bench, planner, controller and scorer processes over DDS on the sim
+// clock; assertions on the launcher's `result:` line (seed 000 ch. V, tasks 3 and 4).
+//
+// DDS domains 60..69 (this bundle's range). The bench runs in lockstep (it holds the sim
+// clock until the controller's command for the coming step is in), so process latency does
+// not become loop delay; rtf 2 is a ceiling the clock slows below when the machine is
+// loaded. Two runs of 12 s sim: about 15 s wall on an idle machine. Environment (set by
+// ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR (tests/support).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "tests/support/deployment_run.hpp"
+
+namespace {
+
+using Outcome = pliant::testing::DeploymentOutcome;
+
+Outcome run(std::vector<std::string> args, const std::string& tag, double duration_s = 60.0) {
+  args.insert(args.end(), {"--ready-timeout", "60"});
+  const Outcome o = pliant::testing::run_deployment("internal_point.xml", args, tag, duration_s);
+  (void)std::system("fastdds shm clean > /dev/null 2>&1");
+  return o;
+}
+
+}  // namespace
+
+// Task 4 (optimal contacts, passivity controller on): every observer energy >= 0 (to the
+// 1e-5 J residual a push-only finger cannot dissipate in one step, README.md), only the
+// plant-side PC acts, final true target error <= 0.1 mm.
+TEST(InternalPoint, Task4PassivityControllerKeepsEveryFingerPassive) {
+  const Outcome o = run({"domain:=62", "contacts:=optimal", "passivity:=on", "rtf:=2"}, "task4");
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_EQ(o.exit_code, 0) << o.tail();
+  EXPECT_TRUE(o.success) << o.tail();
+  EXPECT_LE(o.at("target_error_mm"), 0.1);
+  EXPECT_GE(o.at("min_observer_energy_J"), -1e-5);
+  EXPECT_GT(o.at("max_plant_pc_force_N"), 0.0);    // the plant-side PC did act
+  EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);  // the trajectory side never did
+  EXPECT_GT(o.at("peak_force_N"), 0.0);
+  EXPECT_LT(o.at("peak_force_N"), 2.0);
+}
+
+// Task 3 (optimal contacts, PC off): the observers see energy going negative.
+TEST(InternalPoint, Task3WithoutControllerObserverEnergyGoesNegative) {
+  const Outcome o = run({"domain:=63", "contacts:=optimal", "passivity:=off", "rtf:=2"}, "task3");
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_EQ(o.exit_code, 0) << o.tail();
+  EXPECT_LT(o.at("min_observer_energy_J"), -1e-3);
+  EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
+  EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);
+}

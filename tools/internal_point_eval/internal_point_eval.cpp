@@ -1,0 +1,298 @@
+// internal_point_eval: the internal target point tasks of seed 000 ch. V, end to end.
+//
+// Runs deployments/internal_point.xml three times through `pliant launch ... trace_file:=...`:
+//   task 2  contacts:=fixed   passivity:=off   (fingers at 0/120/240 deg)
+//   task 3  contacts:=optimal passivity:=off
+//   task 4  contacts:=optimal passivity:=on
+// prints the figures (final error, peak / RMS force, minimum observer energy, ...) as a
+// Markdown table and draws the metrics traces into a PNG: the target paths (true vs
+// reference) and, per task, the observer energy of each finger over time (cf. Figs.
+// 5.10-5.20) plus the finger forces.
+//
+//   internal_point_eval [--rtf R] [--out DIR] [--domain D] [--launcher PATH] [--deployments DIR]
+//
+// Exit 0 when every run produced a result, 1 otherwise, 2 on a usage error.
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace {
+
+struct Task {
+  std::string name, contacts, passivity, label;
+};
+const std::vector<Task> kTasks = {{"task2", "fixed", "off", "Task 2: fixed 0/120/240, PC off"},
+                                  {"task3", "optimal", "off", "Task 3: optimal, PC off"},
+                                  {"task4", "optimal", "on", "Task 4: optimal, PC on"}};
+
+struct Trace {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  int col(const std::string& c) const {
+    auto it = std::find(columns.begin(), columns.end(), c);
+    return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());
+  }
+};
+
+Trace read_trace(const std::string& path) {
+  Trace t;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return t;
+  std::stringstream h(line);
+  for (std::string c; std::getline(h, c, ',');) t.columns.push_back(c);
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::vector<double> r;
+    for (std::string v; std::getline(s, v, ',');) r.push_back(std::strtod(v.c_str(), nullptr));
+    if (r.size() == t.columns.size()) t.rows.push_back(r);
+  }
+  return t;
+}
+
+std::map<std::string, double> parse_result(const std::string& log, bool* have, bool* success) {
+  std::map<std::string, double> f;
+  std::istringstream in(log);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (line.rfind("result: ", 0) == 0) last = line;
+  *have = !last.empty();
+  *success = last.rfind("result: success", 0) == 0;
+  std::istringstream words(last);
+  for (std::string w; words >> w;) {
+    const auto eq = w.find('=');
+    if (eq != std::string::npos) f[w.substr(0, eq)] = std::strtod(w.c_str() + eq + 1, nullptr);
+  }
+  return f;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// A plot panel: data-to-pixel mapping with axes and labels.
+struct Panel {
+  cv::Mat img;
+  cv::Rect area;
+  double x0, x1, y0, y1;
+  cv::Point px(double x, double y) const {
+    return {area.x + static_cast<int>((x - x0) / (x1 - x0) * area.width),
+            area.y + area.height - static_cast<int>((y - y0) / (y1 - y0) * area.height)};
+  }
+  void frame(const std::string& title, const std::string& xl, const std::string& yl) {
+    cv::rectangle(img, area, cv::Scalar(0, 0, 0), 1);
+    cv::putText(img, title, {area.x, area.y - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, xl, {area.x + area.width / 2 - 20, area.y + area.height + 30}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, yl, {area.x - 5, area.y + area.height + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(80, 80, 80), 1,
+                cv::LINE_AA);
+    for (int k = 0; k <= 4; ++k) {
+      const double xv = x0 + (x1 - x0) * k / 4, yv = y0 + (y1 - y0) * k / 4;
+      cv::putText(img, fmt::format("{:.3g}", xv), px(xv, y0) + cv::Point(-10, 15), cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::putText(img, fmt::format("{:.3g}", yv), px(x0, yv) + cv::Point(-55, 4), cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::line(img, px(x0, yv), px(x1, yv), cv::Scalar(225, 225, 225), 1);
+    }
+    if (y0 < 0 && y1 > 0) cv::line(img, px(x0, 0), px(x1, 0), cv::Scalar(120, 120, 120), 1);
+  }
+  void polyline(const std::vector<double>& xs, const std::vector<double>& ys, const cv::Scalar& c, int w = 1) {
+    std::vector<cv::Point> pts;
+    for (std::size_t i = 0; i < xs.size(); ++i)
+      if (std::isfinite(xs[i]) && std::isfinite(ys[i])) pts.push_back(px(xs[i], ys[i]));
+    if (pts.size() > 1) cv::polylines(img, pts, false, c, w, cv::LINE_AA);
+  }
+};
+
+const std::array<cv::Scalar, 3> kFingerColours = {cv::Scalar(200, 60, 20), cv::Scalar(30, 150, 30), cv::Scalar(20, 20, 200)};
+
+void range_of(const std::vector<double>& v, double* lo, double* hi) {
+  for (double x : v)
+    if (std::isfinite(x)) {
+      *lo = std::min(*lo, x);
+      *hi = std::max(*hi, x);
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out = "internal_point_eval_out", launcher, deployments;
+  double rtf = 1.0;
+  int domain = 64;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--rtf") rtf = std::atof(value().c_str());
+    else if (a == "--out") out = value();
+    else if (a == "--domain") domain = std::atoi(value().c_str());
+    else if (a == "--launcher") launcher = value();
+    else if (a == "--deployments") deployments = value();
+    else {
+      std::fprintf(stderr, "usage: internal_point_eval [--rtf R] [--out DIR] [--domain D] [--launcher PATH] [--deployments DIR]\n");
+      return 2;
+    }
+  }
+  if (launcher.empty()) {
+    char self[4096];
+    const ssize_t n = ::readlink("/proc/self/exe", self, sizeof(self) - 1);
+    std::string dir = n > 0 ? std::string(self, n) : std::string(".");
+    dir = dir.substr(0, dir.rfind('/'));
+    launcher = dir + "/pliant launch";
+  }
+  if (deployments.empty()) deployments = std::string(PLIANT_SOURCE_DIR_FALLBACK) + "/deployments";
+  ::mkdir(out.c_str(), 0755);
+
+  struct Run {
+    Task task;
+    bool have = false, success = false;
+    std::map<std::string, double> f;
+    Trace trace;
+  };
+  std::vector<Run> runs;
+  bool all = true;
+  for (const auto& t : kTasks) {
+    Run r;
+    r.task = t;
+    const std::string trace = out + "/" + t.name + ".csv", log = out + "/" + t.name + ".log";
+    const std::string cmd = fmt::format(
+        "{} {}/internal_point.xml domain:={} contacts:={} passivity:={} rtf:={} trace_file:={} --duration 120 > {} 2>&1",
+        launcher, deployments, domain++, t.contacts, t.passivity, rtf, trace, log);
+    std::fprintf(stderr, "running %s ...\n", t.label.c_str());
+    const int rc = std::system(cmd.c_str());
+    (void)std::system("fastdds shm clean > /dev/null 2>&1");
+    r.f = parse_result(slurp(log), &r.have, &r.success);
+    r.trace = read_trace(trace);
+    if (!r.have) {
+      std::fprintf(stderr, "%s: no result (exit %d), see %s\n", t.name.c_str(), rc, log.c_str());
+      all = false;
+    }
+    runs.push_back(std::move(r));
+  }
+
+  // Table.
+  std::printf("| task | contacts (deg) | final error (mm) | max tracking error (mm) | peak force (N) | RMS force (N) | "
+              "min observer energy (J) | max plant PC force (N) | max trajectory PC force (N) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& r : runs) {
+    std::string angles;
+    if (!r.trace.rows.empty())
+      for (int i = 0; i < 3; ++i) {
+        const int c = r.trace.col(fmt::format("angle{}_rad", i));
+        if (c >= 0) angles += fmt::format("{}{:.1f}", i ? "/" : "", r.trace.rows.back()[c] * 180.0 / M_PI);
+      }
+    auto g = [&](const char* k) { return r.f.count(k) ? fmt::format("{:.4g}", r.f.at(k)) : std::string("n/a"); };
+    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", r.task.label.c_str(), angles.c_str(),
+                g("target_error_mm").c_str(), g("max_tracking_error_mm").c_str(), g("peak_force_N").c_str(),
+                g("rms_force_N").c_str(), g("min_observer_energy_J").c_str(), g("max_plant_pc_force_N").c_str(),
+                g("max_trajectory_pc_force_N").c_str());
+  }
+
+  // Figure: row 1 target paths (all tasks) and target error over time; rows 2-4 per task:
+  // observer energies and finger forces.
+  const int W = 1300, H = 1500;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  const std::array<cv::Scalar, 3> task_colours = {cv::Scalar(0, 0, 200), cv::Scalar(200, 100, 0), cv::Scalar(0, 150, 0)};
+  {
+    Panel p{img, cv::Rect(90, 50, 500, 260), -0.5, 5.5, -0.5, 5.5};
+    p.frame("target path: true (coloured) vs reference (black); tasks 2/3/4 = red/blue/green", "x (mm)", "y (mm)");
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const auto& t = runs[k].trace;
+      const int cx = t.col("true_x_m"), cy = t.col("true_y_m"), rx = t.col("ref_x_m"), ry = t.col("ref_y_m");
+      if (cx < 0) continue;
+      std::vector<double> xs, ys, ax, ay;
+      for (const auto& r : t.rows) {
+        xs.push_back(r[cx] * 1e3);
+        ys.push_back(r[cy] * 1e3);
+        ax.push_back(r[rx] * 1e3);
+        ay.push_back(r[ry] * 1e3);
+      }
+      if (k == 0) p.polyline(ax, ay, cv::Scalar(0, 0, 0), 1);
+      p.polyline(xs, ys, task_colours[k], 1);
+    }
+  }
+  {
+    double hi = 0.0;
+    for (const auto& r : runs) {
+      const auto& t = r.trace;
+      const int cx = t.col("true_x_m");
+      if (cx < 0) continue;
+      for (const auto& row : t.rows) hi = std::max(hi, std::hypot(row[cx] - row[t.col("ref_x_m")], row[cx + 1] - row[t.col("ref_y_m")]) * 1e3);
+    }
+    Panel p{img, cv::Rect(720, 50, 540, 260), 0.0, 12.0, 0.0, std::max(hi * 1.1, 1e-3)};
+    p.frame("|true target - reference| (mm); red/blue/green = task 2/3/4", "t (s)", "");
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const auto& t = runs[k].trace;
+      const int cx = t.col("true_x_m");
+      if (cx < 0) continue;
+      std::vector<double> ts, es;
+      for (const auto& r : t.rows) {
+        ts.push_back(r[0]);
+        es.push_back(std::hypot(r[cx] - r[t.col("ref_x_m")], r[cx + 1] - r[t.col("ref_y_m")]) * 1e3);
+      }
+      p.polyline(ts, es, task_colours[k], 1);
+    }
+  }
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const auto& t = runs[k].trace;
+    const int top = 400 + static_cast<int>(k) * 370;
+    double elo = 0, ehi = 0, flo = 0, fhi = 0;
+    for (int i = 0; i < 3; ++i) {
+      const int ce = t.col(fmt::format("energy{}_J", i)), cf = t.col(fmt::format("force{}_N", i));
+      if (ce < 0 || cf < 0) continue;
+      std::vector<double> e, f;
+      for (const auto& r : t.rows) {
+        e.push_back(r[ce]);
+        f.push_back(r[cf]);
+      }
+      range_of(e, &elo, &ehi);
+      range_of(f, &flo, &fhi);
+    }
+    const double epad = std::max(1e-6, 0.1 * (ehi - elo));
+    Panel pe{img, cv::Rect(90, top, 500, 250), 0.0, 12.0, elo - epad, ehi + epad};
+    pe.frame(runs[k].task.label + ": observer energy E_i (J), fingers 1/2/3 = blue/green/red", "t (s)", "");
+    Panel pf{img, cv::Rect(720, top, 540, 250), 0.0, 12.0, 0.0, std::max(fhi * 1.1, 1e-3)};
+    pf.frame(runs[k].task.label + ": finger force f_i (N)", "t (s)", "");
+    for (int i = 0; i < 3; ++i) {
+      const int ce = t.col(fmt::format("energy{}_J", i)), cf = t.col(fmt::format("force{}_N", i));
+      if (ce < 0 || cf < 0) continue;
+      std::vector<double> ts, e, f;
+      for (const auto& r : t.rows) {
+        ts.push_back(r[0]);
+        e.push_back(r[ce]);
+        f.push_back(r[cf]);
+      }
+      pe.polyline(ts, e, kFingerColours[i], 1);
+      pf.polyline(ts, f, kFingerColours[i], 1);
+    }
+  }
+  const std::string png = out + "/internal_point.png";
+  cv::imwrite(png, img);
+  std::fprintf(stderr, "wrote %s\n", png.c_str());
+  return all ? 0 : 1;
+}
