@@ -77,3 +77,15 @@ if(TARGET internal_point_integration_test)
   add_dependencies(internal_point_integration_test pliant soft_object_bench soft_object_metrics finger_contacts
                    finger_control)
 endif()
+
+# --- cable shape servoing bundle (deployments/dlo_shape_servo*.xml) -------------------------
+# Domains 75-80; the bench renders 1936x1456 frames, so it runs at rtf 1 (~130 s for 4 runs).
+pliant_add_gtest(dlo_shape_servo_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/dlo_shape_servo_test.cpp
+  DEPS pliant_test_deployment
+  TIMEOUT 1800
+  LABELS integration dlo)
+if(TARGET dlo_shape_servo_integration_test)
+  add_dependencies(dlo_shape_servo_integration_test pliant cable_bench camera_contours shape_features
+                   interaction_matrix shape_servo dlo_metrics)
+endif()

@@ -1,0 +1,70 @@
+// Cable shape servoing end to end: `pliant launch deployments/dlo_shape_servo.xml` (and the
+// learned variant) as a process, with the real bench (elastica + renderer), camera_contours,
+// shape_features, interaction_matrix, shape_servo and dlo_metrics processes over DDS on the
+// sim clock; assertions on the launcher's `result:` line (TaskResult of dlo_metrics, scored on
+// the TRUE projected centreline). DDS domains 75..89 (one per run). Environment (set by
+// ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher (tests/support).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "tests/support/deployment_run.hpp"
+
+namespace {
+
+using Outcome = pliant::testing::DeploymentOutcome;
+
+Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
+            double duration_s, double timeout_s) {
+  const auto l = pliant::testing::start_deployment(deployment, args, duration_s, tag);
+  const Outcome o = pliant::testing::wait_deployment(l, timeout_s);
+  std::printf("[%s] %.1f s wall, exit %d%s\n", tag.c_str(), o.wall_s, o.exit_code,
+              o.have_result ? "" : " (no result line)");
+  for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
+  std::fflush(stdout);
+  if (o.have_result && o.success) std::remove(l.log_path.c_str());
+  (void)std::system("fastdds shm clean > /dev/null 2>&1");
+  return o;
+}
+
+void expect_converged(const Outcome& o) {
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_EQ(o.exit_code, 0) << o.tail();
+  EXPECT_TRUE(o.success) << o.tail();
+  EXPECT_LE(o.at("shape_error_px"), 1.0);            // true centreline vs target
+  EXPECT_LE(o.at("measured_shape_error_px"), 1.0);   // what the servo saw when it stopped
+  EXPECT_EQ(o.at("initialisation_motions"), 10.0);
+  EXPECT_GE(o.at("iterations"), 1.0);
+  EXPECT_GT(o.at("duration_s"), 0.0);
+}
+
+// Fourier features (N = 4, orthonormal basis): three fixed targets of the bench's draw.
+TEST(DloShapeServo, FourierConvergesForFixedTargets) {
+  int domain = 75;
+  for (int seed : {1, 2, 3}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Outcome o = run("dlo_shape_servo.xml",
+                          {"domain:=" + std::to_string(domain++), "seed:=" + std::to_string(seed), "rtf:=1"},
+                          "fourier_" + std::to_string(seed), 300.0, 420.0);
+    expect_converged(o);
+    EXPECT_LE(o.at("iterations"), 80.0);
+  }
+}
+
+// Learned features (ch. 5 reconstruction): one fixed target. The learned model needs its own
+// min_pairs rest samples before the interaction matrix gets pairs, so initialisation takes a
+// few more motions than the nominal 10 (README); the deployment's result still counts them.
+TEST(DloShapeServo, LearnedConvergesForAFixedTarget) {
+  const Outcome o = run("dlo_shape_servo_learned.xml", {"domain:=80", "seed:=2", "rtf:=1"}, "learned_2", 300.0,
+                        420.0);
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_EQ(o.exit_code, 0) << o.tail();
+  EXPECT_TRUE(o.success) << o.tail();
+  EXPECT_LE(o.at("shape_error_px"), 1.0);
+  EXPECT_GE(o.at("initialisation_motions"), 10.0);
+}
+
+}  // namespace
