@@ -15,10 +15,7 @@
 namespace pliant::hwsim {
 
 namespace {
-bool worth_logging(std::uint64_t count) {
-  while (count >= 10 && count % 10 == 0) count /= 10;
-  return count == 1;
-}
+using runtime::worth_logging;
 actuation::Planar planar(const GripperPose& p) {
   actuation::Planar q;
   q.x(p.x);

@@ -14,11 +14,7 @@ namespace pliant::hwsim {
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
-// Log the 1st, 10th, 100th, ... occurrence of a counted event.
-bool worth_logging(std::uint64_t count) {
-  while (count >= 10 && count % 10 == 0) count /= 10;
-  return count == 1;
-}
+using runtime::worth_logging;
 }  // namespace
 
 class NeedleBench : public runtime::Component {

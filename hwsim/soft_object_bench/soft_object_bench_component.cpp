@@ -16,10 +16,7 @@
 namespace pliant::hwsim {
 
 namespace {
-bool worth_logging(std::uint64_t count) {
-  while (count >= 10 && count % 10 == 0) count /= 10;
-  return count == 1;
-}
+using runtime::worth_logging;
 std::vector<int> parse_rings(const std::string& text) {
   std::istringstream in(text);
   std::vector<int> r;

@@ -18,10 +18,7 @@ namespace pliant::finger_control {
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
-bool worth_logging(std::uint64_t count) {
-  while (count >= 10 && count % 10 == 0) count /= 10;
-  return count == 1;
-}
+using runtime::worth_logging;
 }  // namespace
 
 class FingerControl : public runtime::Component {

@@ -14,10 +14,7 @@
 namespace pliant::sensing {
 
 namespace {
-bool worth_logging(std::uint64_t count) {
-  while (count >= 10 && count % 10 == 0) count /= 10;
-  return count == 1;
-}
+using runtime::worth_logging;
 ContourQuality to_idl(ContourStatus s) {
   switch (s) {
     case ContourStatus::kOk: return ContourQuality::CONTOUR_OK;

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <string>
 
 #include "pliant/runtime/clock.hpp"
@@ -45,5 +46,13 @@ class Logger {
   LogLevel level_ = LogLevel::kInfo;
   bool prefixed_by_launcher_ = false;
 };
+
+/// Rate limiting for a counted, recurring event (dropped samples, garbled frames): true for
+/// the 1st, 10th, 100th, ... occurrence, so a log stays readable however often it happens.
+inline bool worth_logging(std::uint64_t count) {
+  if (count == 0) return false;
+  while (count >= 10 && count % 10 == 0) count /= 10;
+  return count == 1;
+}
 
 }  // namespace pliant::runtime
