@@ -43,7 +43,8 @@ using namespace std::chrono_literals;
 // rarely share domains) plus the test's index. Overridable for CI machines that reserve a range.
 int domain_base() {
   if (const char* env = std::getenv("PLIANT_TEST_DOMAIN_BASE")) return std::atoi(env);
-  return 100 + static_cast<int>(::getpid() % 8) * 14;
+  // 100 + 7 * 13 + 12 = 203 at most: below the topic suite's 210..231.
+  return 100 + static_cast<int>(::getpid() % 8) * 13;
 }
 int domain_for(int index) { return domain_base() + index; }
 

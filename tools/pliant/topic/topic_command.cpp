@@ -47,7 +47,7 @@ subcommands:
       --timeout S         give up after S seconds (exit 1 if --count samples did not arrive)
       --yaml              YAML documents ("---") instead of JSON lines
       --timestamp         each line {"source_timestamp_ns": t, "sample": {...}}
-  hz <topic>            arrival rate and period min/max/std, one report per second
+  hz <topic>            publication rate (writer stamps) and period min/max/std, one report per second
       --window N          samples in the sliding window (default 10000)
       --duration S        stop after S seconds (default: at Ctrl-C)
   bw <topic>            bandwidth of the serialized payloads (CDR, 4-byte header included)
@@ -394,9 +394,13 @@ class MeterListener : public dds::DataReaderListener {
     dds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      // The reception stamp is taken when the (reassembled) sample reaches the reader, so a
-      // burst taken in one callback still gets its real spacing.
-      std::int64_t ns = info.reception_timestamp.to_ns();
+      // The writer's source stamp: the rate the topic is published at. Reception stamps see
+      // delivery bursts instead (a reliable writer catching a new reader up, a loaded
+      // receiver draining its queue: periods of 12 us between 50 Hz samples, measured), which
+      // inflated the rate by 15 % on a loaded machine. Reception time only if the writer
+      // sent no stamp.
+      std::int64_t ns = info.source_timestamp.to_ns();
+      if (ns <= 0) ns = info.reception_timestamp.to_ns();
       if (ns <= 0) {
         ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
                  .count();
