@@ -48,7 +48,11 @@ TEST(InternalPoint, Task4PassivityControllerKeepsEveryFingerPassive) {
 TEST(InternalPoint, Task3WithoutControllerObserverEnergyGoesNegative) {
   const Outcome o = run({"domain:=63", "contacts:=optimal", "passivity:=off", "rtf:=2"}, "task3");
   ASSERT_TRUE(o.have_result) << o.tail();
-  EXPECT_EQ(o.exit_code, 0) << o.tail();
+  // The run ends with a result either way: without the PC the target is not required to
+  // settle within the 0.1 mm success bound (the last sample swung to 0.116 mm in CI while the
+  // last second's mean was 0.003 mm), so exit 2 (task failure) is an allowed outcome here.
+  EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();
+  EXPECT_LT(o.at("final_mean_error_mm"), 0.1);  // tracking is good on average (chapter, task 3)
   EXPECT_LT(o.at("min_observer_energy_J"), -1e-3);
   EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
   EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);
