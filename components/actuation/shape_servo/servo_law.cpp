@@ -1,4 +1,5 @@
 #include "actuation/shape_servo/servo_law.hpp"
+#include "estimation/interaction_matrix/rest_pairs.hpp"
 
 #include <Eigen/SVD>
 
@@ -22,16 +23,6 @@ Pose6 scale_up(Pose6 v, double l) {  // scaled -> SI
   v(3) *= l;
   v(4) *= l;
   return v;
-}
-double wrap(double a) {
-  a = std::remainder(a, 2.0 * M_PI);
-  return a <= -M_PI ? a + 2.0 * M_PI : a;
-}
-Pose6 difference(const Pose6& b, const Pose6& a) {
-  Pose6 d = b - a;
-  d(2) = wrap(d(2));
-  d(5) = wrap(d(5));
-  return d;
 }
 }  // namespace
 
@@ -162,7 +153,7 @@ ServoStep ShapeServo::step(const Pose6& pose, const Eigen::VectorXd& s, const Ei
         return out;
       }
       bool shortened = false;
-      out.increment = limit_distance(pose, difference(start_ + random_offset(1.0), pose), &shortened);
+      out.increment = limit_distance(pose, pose_difference(start_ + random_offset(1.0), pose), &shortened);
       out.saturated = shortened;
       ++init_done_;
       out.phase = phase_;
@@ -244,7 +235,7 @@ void MotionExecutor::start(const Pose6& pose, const Pose6& increment, double t) 
 Pose6 MotionExecutor::velocity(const Pose6& pose, double t) {
   saturated_ = false;
   if (!active_) return Pose6::Zero();
-  const Pose6 e = difference(goal_, pose);
+  const Pose6 e = pose_difference(goal_, pose);
   const bool within_tol = std::abs(e(0)) <= options_.translation_tolerance &&
                           std::abs(e(1)) <= options_.translation_tolerance &&
                           std::abs(e(3)) <= options_.translation_tolerance &&
