@@ -13,6 +13,7 @@
 #include <memory>
 #include <string>
 
+#include "estimation/shape_features/rest_parameters.hpp"
 #include "estimation/interaction_matrix/interaction_estimator.hpp"
 #include "estimation/interaction_matrix/rest_pairs.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
@@ -38,7 +39,6 @@ class InteractionMatrixComponent : public runtime::Component {
  public:
   InteractionMatrixComponent() {
     const dlo::InteractionOptions d;
-    const dlo::RestOptions rd;
     features_ = &declare_input<ShapeFeatures>("features", "dlo/features", "shape features of every contour");
     state_ = &declare_input<actuation::DualGripperState>("gripper_state", "dlo/gripper_state",
                                                          "gripper readback: poses at rest (delta_r)");
@@ -61,15 +61,7 @@ class InteractionMatrixComponent : public runtime::Component {
     min_motion_ = declare_parameter("min_motion", d.min_motion, "scaled motion below which no pair is formed")
                       .range(0.0, 1.0);
     beta_ = declare_parameter("broyden_beta", d.broyden_beta, "Broyden gain beta").range(1e-6, 1.999);
-    settle_ = declare_parameter("settle", rd.settle_s, "rest: stationary time before a frame counts as rest")
-                  .range(0.0, 10.0)
-                  .unit("s");
-    tol_lin_ = declare_parameter("rest_translation_tolerance", rd.translation_tolerance_m, "rest: no-motion band")
-                   .range(1e-9, 0.1)
-                   .unit("m");
-    tol_ang_ = declare_parameter("rest_rotation_tolerance", rd.rotation_tolerance_rad, "rest: no-motion band")
-                   .range(1e-9, 0.5)
-                   .unit("rad");
+    rest_parameters_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
     add_on_sample("gripper_state", *state_, [this](const actuation::DualGripperState& s) {
       if (!rest_->add_state(s.header().stamp_ns(), dlo::pose_from_msg(s))) ++bad_states_;
     });
@@ -95,10 +87,7 @@ class InteractionMatrixComponent : public runtime::Component {
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "interaction options: {}", why);
     est_ = std::make_unique<dlo::InteractionEstimator>(o);
-    dlo::RestOptions ro;
-    ro.settle_s = *settle_;
-    ro.translation_tolerance_m = *tol_lin_;
-    ro.rotation_tolerance_rad = *tol_ang_;
+    const dlo::RestOptions ro = rest_parameters_.options();
     PLIANT_THROW_UNLESS(ro.IsValid(&why), runtime::ConfigureError, "rest options: {}", why);
     rest_ = std::make_unique<dlo::RestDetector>(ro);
     log().info("{} estimator, window {} (max {}), length scale {} m{}", *method_, o.window, o.max_window,
@@ -210,7 +199,8 @@ class InteractionMatrixComponent : public runtime::Component {
   runtime::OutputPort<InteractionMatrix>* matrix_;
   runtime::Param<std::string> method_, deficiency_;
   runtime::Param<std::int64_t> window_, max_window_, min_pairs_;
-  runtime::Param<double> length_scale_, min_rcond_, tikhonov_, min_motion_, beta_, settle_, tol_lin_, tol_ang_;
+  runtime::Param<double> length_scale_, min_rcond_, tikhonov_, min_motion_, beta_;
+  dlo::RestParameters rest_parameters_;
 
   std::unique_ptr<dlo::InteractionEstimator> est_;
   std::unique_ptr<dlo::RestDetector> rest_;

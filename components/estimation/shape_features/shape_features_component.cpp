@@ -17,6 +17,7 @@
 #include <memory>
 #include <string>
 
+#include "estimation/shape_features/rest_parameters.hpp"
 #include "estimation/interaction_matrix/rest_pairs.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
 #include "estimation/shape_features/fourier_features.hpp"
@@ -30,7 +31,6 @@ class ShapeFeaturesComponent : public runtime::Component {
  public:
   ShapeFeaturesComponent() {
     const dlo::LearnedOptions ld;
-    const dlo::RestOptions rd;
     contour_ = &declare_input<sensing::Contour2D>("contour", "dlo/contour", "ordered cable contour (px)");
     target_in_ = &declare_input<sensing::Contour2D>("target_contour", "dlo/target_contour",
                                                  "target contour (px), e.g. rendered by the bench", "latched");
@@ -65,15 +65,7 @@ class ShapeFeaturesComponent : public runtime::Component {
                                     "learned: scaled motion below which a rest contour is not kept")
                       .range(0.0, 1.0);
     adapt_ = declare_parameter("adapt", ld.adapt, "learned: re-learn the subspace at every kept rest contour");
-    settle_ = declare_parameter("settle", rd.settle_s, "rest: stationary time before a frame counts as rest")
-                  .range(0.0, 10.0)
-                  .unit("s");
-    tol_lin_ = declare_parameter("rest_translation_tolerance", rd.translation_tolerance_m, "rest: no-motion band")
-                   .range(1e-9, 0.1)
-                   .unit("m");
-    tol_ang_ = declare_parameter("rest_rotation_tolerance", rd.rotation_tolerance_rad, "rest: no-motion band")
-                   .range(1e-9, 0.5)
-                   .unit("rad");
+    rest_parameters_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
     add_on_sample("contour", *contour_, [this](const sensing::Contour2D& c) { on_contour(c); });
     add_on_sample("target_contour", *target_in_, [this](const sensing::Contour2D& c) { on_target(c); });
     add_on_sample("gripper_state", *state_, [this](const actuation::DualGripperState& s) {
@@ -104,10 +96,7 @@ class ShapeFeaturesComponent : public runtime::Component {
     lo.adapt = *adapt_;
     PLIANT_THROW_UNLESS(lo.IsValid(&why), runtime::ConfigureError, "learned options: {}", why);
     learned_ = std::make_unique<dlo::LearnedFeatures>(lo);
-    dlo::RestOptions ro;
-    ro.settle_s = *settle_;
-    ro.translation_tolerance_m = *tol_lin_;
-    ro.rotation_tolerance_rad = *tol_ang_;
+    const dlo::RestOptions ro = rest_parameters_.options();
     PLIANT_THROW_UNLESS(ro.IsValid(&why), runtime::ConfigureError, "rest options: {}", why);
     rest_ = std::make_unique<dlo::RestDetector>(ro);
     log().info("{} features{}", *kind_,
@@ -246,7 +235,8 @@ class ShapeFeaturesComponent : public runtime::Component {
   runtime::OutputPort<ShapeFeatures>* target_features_;
   runtime::Param<std::string> kind_, basis_;
   runtime::Param<std::int64_t> order_, kmin_, kmax_, window_, max_window_, min_pairs_;
-  runtime::Param<double> min_rcond_, ev_, window_rcond_, length_scale_, min_motion_, settle_, tol_lin_, tol_ang_;
+  runtime::Param<double> min_rcond_, ev_, window_rcond_, length_scale_, min_motion_;
+  dlo::RestParameters rest_parameters_;
   runtime::Param<bool> adapt_;
 
   bool learned_mode_ = false;
