@@ -25,10 +25,16 @@
   <arg name="max_duration"/>
   <arg name="trace_file"/>
   <arg name="contour_file"/>
+  <arg name="faults"/>
+  <arg name="fault_start"/>
+  <arg name="fault_duration"/>
 
   <component name="bench" type="cable_bench">
     <param name="seed" value="$(arg seed)"/>
     <param name="cable_length" value="$(arg cable_length)"/>
+    <param name="faults" value="$(arg faults)"/>
+    <param name="fault_start" value="$(arg fault_start)"/>
+    <param name="fault_duration" value="$(arg fault_duration)"/>
     <port name="command" topic="dlo/command" qos="reliable"/>
     <port name="state" topic="dlo/gripper_state" qos="reliable"/>
     <port name="image" topic="camera/image" qos="large"/>

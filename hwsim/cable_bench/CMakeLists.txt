@@ -2,7 +2,7 @@
 
 # pliant_cable_camera: synthetic uncalibrated camera rendering the cable (pure OpenCV).
 pliant_add_library(pliant_cable_camera
-  SOURCES cable_camera.cpp
+  SOURCES cable_camera.cpp frame_faults.cpp
   DEPS Eigen3::Eigen opencv_core opencv_imgproc fmt::fmt)
 
 # pliant_dual_gripper_bench: grippers + cable physics + random targets (pure).
@@ -13,6 +13,12 @@ pliant_add_library(pliant_dual_gripper_bench
 pliant_add_gtest(test_cable_bench
   SOURCES tests/test_cable_camera.cpp tests/test_dual_gripper_bench.cpp
   DEPS pliant_cable_camera pliant_dual_gripper_bench
+  LABELS unit cable TIMEOUT 120)
+
+# The garbage frames against the pipeline's extractor (test-only dependency on sensing).
+pliant_add_gtest(test_cable_bench_faults
+  SOURCES tests/test_frame_faults.cpp
+  DEPS pliant_cable_camera pliant_dual_gripper_bench pliant_camera_contours
   LABELS unit cable TIMEOUT 120)
 
 pliant_add_benchmark(cable_camera_bench

@@ -9,6 +9,7 @@
 
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
+#include "hwsim/cable_bench/frame_faults.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
@@ -89,6 +90,19 @@ class CableBench : public runtime::Component {
     target_margin_ = declare_parameter("target_margin_px", 60.0, "target contour at least this far inside the image")
                          .range(0.0, 1000.0)
                          .unit("px");
+
+    faults_ = declare_parameter("faults", "",
+                                "garbage frames to inject, comma-separated, one per window: black, blank, no_cable, "
+                                "two_cables, crossing_cable (frame_faults.hpp); empty: none");
+    fault_start_ = declare_parameter("fault_start", 5.0, "first fault window starts this long after activation")
+                       .range(0.0, 1e6)
+                       .unit("s");
+    fault_duration_ = declare_parameter("fault_duration", 0.5, "length of each fault window").range(0.01, 1e4).unit("s");
+    fault_settle_ = declare_parameter("fault_settle", 0.1,
+                                      "gripper travel in a fault window is reported from this long after its start "
+                                      "(the pipeline's reaction time)")
+                        .range(0.0, 1e4)
+                        .unit("s");
 
     add_on_sample("command", *command_, [this](const actuation::DualGripperCommand& c) {
       if (sim_) sim_->command(pose(c.left()), pose(c.right()), now_s());
@@ -174,10 +188,19 @@ class CableBench : public runtime::Component {
                  target_.right.x, target_.right.y, target_.right.theta * 180 / M_PI);
     }
     dt_ = 1.0 / *physics_rate_;
+    try {
+      faults_schedule_ = FaultSchedule(*faults_, *fault_start_, *fault_duration_);
+    } catch (const std::exception& e) {
+      throw runtime::ConfigureError(fmt::format("faults: {}", e.what()));
+    }
+    if (!faults_schedule_.empty())
+      log().info("fault injection: {} window(s) of {:.2f} s from {:.2f} s after activation: {}",
+                 faults_schedule_.size(), *fault_duration_, *fault_start_, *faults_);
   }
 
   void on_activate() override {
     sim_time_ = now_s();
+    activated_s_ = sim_time_;
     if (has_target_) publish_target();
   }
 
@@ -187,6 +210,7 @@ class CableBench : public runtime::Component {
 
   void on_finalize() override {
     if (!sim_) return;
+    if (fault_window_ >= 0) report_fault_window();
     const auto& c = sim_->counters();
     log().info("finalized: {} steps, {} stale, {} velocity-clipped, {} workspace-clipped, {} infeasible, {} solver "
                "failures, {} non-finite commands, {} frames",
@@ -265,7 +289,19 @@ class CableBench : public runtime::Component {
   void publish_frame() {
     const std::int64_t stamp = now_ns();
     sim_->cable().nodes(&nodes_);
-    camera_->render(nodes_, &frame_);
+    const FrameFault fault = track_fault_window();
+    switch (fault) {
+      case FrameFault::kNone: camera_->render(nodes_, &frame_); break;
+      case FrameFault::kBlack: camera_->render_uniform(0, &frame_); break;
+      case FrameFault::kBlank: camera_->render_uniform(255, &frame_); break;
+      case FrameFault::kNoCable: camera_->render(std::vector<const std::vector<Eigen::Vector2d>*>{}, &frame_); break;
+      case FrameFault::kTwoCables:
+      case FrameFault::kCrossingCable: {
+        intruder_ = intruding_cable(nodes_, fault);
+        camera_->render(std::vector<const std::vector<Eigen::Vector2d>*>{&nodes_, &intruder_}, &frame_);
+        break;
+      }
+    }
     image_msg_.header(make_header("camera"));
     image_msg_.header().stamp_ns(stamp);
     image_msg_.width(static_cast<std::uint32_t>(frame_.cols));
@@ -291,6 +327,45 @@ class CableBench : public runtime::Component {
     cl.header().stamp_ns(stamp);
     fill_centreline(sample_, sim_->cable().energy(), &cl);
     truth_centreline_->write(cl);
+  }
+
+  // Which fault (if any) this frame carries; logs each window's start and, at its end, the
+  // gripper travel after the settle time (0 when the pipeline rejected the frames and the
+  // servo held).
+  FrameFault track_fault_window() {
+    const double t = now_s() - activated_s_;
+    const int w = faults_schedule_.window(t);
+    if (w != fault_window_) {
+      if (fault_window_ >= 0) report_fault_window();
+      fault_window_ = w;
+      fault_frames_ = 0;
+      fault_travel_m_ = fault_travel_rad_ = 0.0;
+      fault_tracking_ = false;
+      if (w >= 0)
+        log().warn("fault window {}/{} '{}' [{:.2f}, {:.2f}) s: injecting garbage frames", w + 1, faults_schedule_.size(),
+                   to_string(faults_schedule_.kind(w)), faults_schedule_.window_start(w), faults_schedule_.window_end(w));
+    }
+    if (w < 0) return FrameFault::kNone;
+    ++fault_frames_;
+    const GripperPose l = sim_->left(), r = sim_->right();
+    if (fault_tracking_) {
+      fault_travel_m_ += std::hypot(l.x - fault_left_.x, l.y - fault_left_.y) +
+                         std::hypot(r.x - fault_right_.x, r.y - fault_right_.y);
+      fault_travel_rad_ += std::abs(l.theta - fault_left_.theta) + std::abs(r.theta - fault_right_.theta);
+    }
+    if (t >= faults_schedule_.window_start(w) + *fault_settle_) {
+      fault_tracking_ = true;
+      fault_left_ = l;
+      fault_right_ = r;
+    }
+    return faults_schedule_.kind(w);
+  }
+
+  void report_fault_window() {
+    log().warn("fault window {}/{} '{}' ended: {} frames; grippers moved {:.4f} mm and {:.4f} deg after the first "
+               "{:.2f} s",
+               fault_window_ + 1, faults_schedule_.size(), to_string(faults_schedule_.kind(fault_window_)),
+               fault_frames_, fault_travel_m_ * 1e3, fault_travel_rad_ * 180.0 / M_PI, *fault_settle_);
   }
 
   void publish_target() {
@@ -327,7 +402,8 @@ class CableBench : public runtime::Component {
       physics_rate_, state_rate_, frame_rate_, focal_, blur_, noise_sd_, shot_gain_, target_translation_,
       target_rotation_, target_margin_;
   runtime::Param<std::vector<double>> left_start_, right_start_, workspace_, camera_pose_, cable_color_;
-  runtime::Param<std::string> encoding_;
+  runtime::Param<std::string> encoding_, faults_;
+  runtime::Param<double> fault_start_, fault_duration_, fault_settle_;
   runtime::Param<bool> draw_target_;
 
   DualGripperOptions options_;
@@ -342,7 +418,13 @@ class CableBench : public runtime::Component {
   DualGripperBench::Counters reported_;
   cv::Mat frame_;
   sensing::Image image_msg_;
-  std::vector<Eigen::Vector2d> nodes_, sample_, px_;
+  std::vector<Eigen::Vector2d> nodes_, sample_, px_, intruder_;
+  FaultSchedule faults_schedule_;
+  double activated_s_ = 0.0;
+  int fault_window_ = -1, fault_frames_ = 0;
+  bool fault_tracking_ = false;
+  GripperPose fault_left_, fault_right_;
+  double fault_travel_m_ = 0.0, fault_travel_rad_ = 0.0;
 };
 
 }  // namespace pliant::hwsim

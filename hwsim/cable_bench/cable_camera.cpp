@@ -147,31 +147,52 @@ double CableCamera::diameter_px(const Eigen::Vector2d& q) const {
 }
 
 void CableCamera::render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out) {
-  if (centreline_m.size() < 2) throw std::invalid_argument("CableCamera::render: the centreline needs >= 2 points");
-  project_centreline(centreline_m, &px_);
-  const size_t n = px_.size();
-  rad_px_.resize(n);
-  double rmax = 0.0;
-  for (size_t i = 0; i < n; ++i) {
-    rad_px_[i] = 0.5 * diameter_px(centreline_m[i]);
-    rmax = std::max(rmax, rad_px_[i]);
+  const std::vector<const std::vector<Eigen::Vector2d>*> one{&centreline_m};
+  render(one, out);
+}
+
+void CableCamera::render_uniform(int level, cv::Mat* out) const {
+  if (level < 0 || level > 255) throw std::invalid_argument(fmt::format("render_uniform: level {} not in 0..255", level));
+  out->create(cam_.height, cam_.width, channels_ == 3 ? CV_8UC3 : CV_8UC1);
+  out->setTo(cv::Scalar::all(level));
+}
+
+void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>& cables, cv::Mat* out) {
+  const size_t m = cables.size();
+  if (cables_px_.size() < m) {
+    cables_px_.resize(m);
+    cables_rad_.resize(m);
+  }
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, rmax = 0.0;
+  for (size_t c = 0; c < m; ++c) {
+    const auto& centreline_m = *cables[c];
+    if (centreline_m.size() < 2)
+      throw std::invalid_argument(fmt::format("CableCamera::render: centreline {} needs >= 2 points", c));
+    project_centreline(centreline_m, &cables_px_[c]);
+    auto& rad = cables_rad_[c];
+    rad.resize(centreline_m.size());
+    for (size_t i = 0; i < centreline_m.size(); ++i) {
+      rad[i] = 0.5 * diameter_px(centreline_m[i]);
+      rmax = std::max(rmax, rad[i]);
+    }
+    for (const auto& p : cables_px_[c]) {
+      x0 = std::min(x0, p.x());
+      y0 = std::min(y0, p.y());
+      x1 = std::max(x1, p.x());
+      y1 = std::max(y1, p.y());
+    }
   }
   bg_blur_.copyTo(frame_);
-  // Cable bounding box with the blur margin, clipped to the image.
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  for (const auto& p : px_) {
-    x0 = std::min(x0, p.x());
-    y0 = std::min(y0, p.y());
-    x1 = std::max(x1, p.x());
-    y1 = std::max(y1, p.y());
-  }
+  // Bounding box of all cables with the blur margin, clipped to the image.
   const int blur_margin = static_cast<int>(std::ceil(4.0 * opt_.blur_sigma_px)) + 2;
   const int pad = static_cast<int>(std::ceil(rmax)) + 2;
   const cv::Rect image(0, 0, cam_.width, cam_.height);
-  const cv::Rect inner = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - pad, static_cast<int>(std::floor(y0)) - pad),
-                                  cv::Point(static_cast<int>(std::ceil(x1)) + pad + 1,
-                                            static_cast<int>(std::ceil(y1)) + pad + 1)) &
-                         image;
+  const cv::Rect inner = m == 0 ? cv::Rect()
+                                : cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - pad,
+                                                     static_cast<int>(std::floor(y0)) - pad),
+                                           cv::Point(static_cast<int>(std::ceil(x1)) + pad + 1,
+                                                     static_cast<int>(std::ceil(y1)) + pad + 1)) &
+                                      image;
   if (inner.area() > 0) {
     const cv::Rect outer = cv::Rect(inner.x - blur_margin, inner.y - blur_margin, inner.width + 2 * blur_margin,
                                     inner.height + 2 * blur_margin) &
@@ -180,44 +201,7 @@ void CableCamera::render(const std::vector<Eigen::Vector2d>& centreline_m, cv::M
     shade_.create(outer.size(), CV_32F);
     cov_.setTo(0.0f);
     shade_.setTo(0.0f);
-    // End caps: points and inward tangents at both clamp points.
-    const Eigen::Vector2d cap0 = px_[0], cap1 = px_[n - 1];
-    const Eigen::Vector2d dir0 = (px_[1] - px_[0]).normalized(), dir1 = (px_[n - 2] - px_[n - 1]).normalized();
-    const double cap_r2 = 4.0 * (rmax + 2.0) * (rmax + 2.0);
-    for (size_t i = 0; i + 1 < n; ++i) {
-      const Eigen::Vector2d a = px_[i], b = px_[i + 1];
-      const Eigen::Vector2d ab = b - a;
-      const double len2 = ab.squaredNorm(), len = std::sqrt(len2);
-      if (len < 1e-9) continue;
-      const double ra = rad_px_[i], rb = rad_px_[i + 1], rr = std::max(ra, rb) + 1.5;
-      const int bx0 = std::max(outer.x, static_cast<int>(std::floor(std::min(a.x(), b.x()) - rr)));
-      const int bx1 = std::min(outer.x + outer.width - 1, static_cast<int>(std::ceil(std::max(a.x(), b.x()) + rr)));
-      const int by0 = std::max(outer.y, static_cast<int>(std::floor(std::min(a.y(), b.y()) - rr)));
-      const int by1 = std::min(outer.y + outer.height - 1, static_cast<int>(std::ceil(std::max(a.y(), b.y()) + rr)));
-      for (int y = by0; y <= by1; ++y) {
-        float* crow = cov_.ptr<float>(y - outer.y);
-        float* srow = shade_.ptr<float>(y - outer.y);
-        for (int x = bx0; x <= bx1; ++x) {
-          const Eigen::Vector2d ap(x - a.x(), y - a.y());
-          const double t_raw = ap.dot(ab) / len2;
-          const double t = std::clamp(t_raw, 0.0, 1.0);
-          const double r = ra + t * (rb - ra);
-          const double dist = (ap - t * ab).norm();  // round joins between segments
-          // Flat caps at the clamp points: every segment is cut by the half-planes through
-          // the end points normal to the end tangents (antialiased), near those ends.
-          double cap = 1.0;
-          const Eigen::Vector2d p(x, y);
-          if ((p - cap0).squaredNorm() < cap_r2) cap = std::min(cap, std::clamp(0.5 + (p - cap0).dot(dir0), 0.0, 1.0));
-          if ((p - cap1).squaredNorm() < cap_r2) cap = std::min(cap, std::clamp(0.5 + (p - cap1).dot(dir1), 0.0, 1.0));
-          const double c = std::clamp(r - dist + 0.5, 0.0, 1.0) * cap;
-          if (c > crow[x - outer.x]) {
-            crow[x - outer.x] = static_cast<float>(c);
-            const double q = std::min(dist / r, 1.0);
-            srow[x - outer.x] = static_cast<float>(0.7 + 0.5 * (1.0 - q * q));
-          }
-        }
-      }
-    }
+    for (size_t c = 0; c < m; ++c) draw_coverage(cables_px_[c], cables_rad_[c], outer);
     bg_(outer).copyTo(roi_);
     for (int y = 0; y < outer.height; ++y) {
       const float* crow = cov_.ptr<float>(y);
@@ -239,6 +223,50 @@ void CableCamera::render(const std::vector<Eigen::Vector2d>& centreline_m, cv::M
     roi_(in_roi).copyTo(frame_(inner));
   }
   add_noise_and_quantise(frame_, out);
+}
+
+void CableCamera::draw_coverage(const std::vector<Eigen::Vector2d>& px, const std::vector<double>& rad_px,
+                                const cv::Rect& outer) {
+  const size_t n = px.size();
+  const double rmax = *std::max_element(rad_px.begin(), rad_px.end());
+  // End caps: points and inward tangents at both clamp points.
+  const Eigen::Vector2d cap0 = px[0], cap1 = px[n - 1];
+  const Eigen::Vector2d dir0 = (px[1] - px[0]).normalized(), dir1 = (px[n - 2] - px[n - 1]).normalized();
+  const double cap_r2 = 4.0 * (rmax + 2.0) * (rmax + 2.0);
+  for (size_t i = 0; i + 1 < n; ++i) {
+    const Eigen::Vector2d a = px[i], b = px[i + 1];
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm(), len = std::sqrt(len2);
+    if (len < 1e-9) continue;
+    const double ra = rad_px[i], rb = rad_px[i + 1], rr = std::max(ra, rb) + 1.5;
+    const int bx0 = std::max(outer.x, static_cast<int>(std::floor(std::min(a.x(), b.x()) - rr)));
+    const int bx1 = std::min(outer.x + outer.width - 1, static_cast<int>(std::ceil(std::max(a.x(), b.x()) + rr)));
+    const int by0 = std::max(outer.y, static_cast<int>(std::floor(std::min(a.y(), b.y()) - rr)));
+    const int by1 = std::min(outer.y + outer.height - 1, static_cast<int>(std::ceil(std::max(a.y(), b.y()) + rr)));
+    for (int y = by0; y <= by1; ++y) {
+      float* crow = cov_.ptr<float>(y - outer.y);
+      float* srow = shade_.ptr<float>(y - outer.y);
+      for (int x = bx0; x <= bx1; ++x) {
+        const Eigen::Vector2d ap(x - a.x(), y - a.y());
+        const double t_raw = ap.dot(ab) / len2;
+        const double t = std::clamp(t_raw, 0.0, 1.0);
+        const double r = ra + t * (rb - ra);
+        const double dist = (ap - t * ab).norm();  // round joins between segments
+        // Flat caps at the clamp points: every segment is cut by the half-planes through
+        // the end points normal to the end tangents (antialiased), near those ends.
+        double cap = 1.0;
+        const Eigen::Vector2d p(x, y);
+        if ((p - cap0).squaredNorm() < cap_r2) cap = std::min(cap, std::clamp(0.5 + (p - cap0).dot(dir0), 0.0, 1.0));
+        if ((p - cap1).squaredNorm() < cap_r2) cap = std::min(cap, std::clamp(0.5 + (p - cap1).dot(dir1), 0.0, 1.0));
+        const double c = std::clamp(r - dist + 0.5, 0.0, 1.0) * cap;
+        if (c > crow[x - outer.x]) {
+          crow[x - outer.x] = static_cast<float>(c);
+          const double q = std::min(dist / r, 1.0);
+          srow[x - outer.x] = static_cast<float>(0.7 + 0.5 * (1.0 - q * q));
+        }
+      }
+    }
+  }
 }
 
 void CableCamera::add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out) {

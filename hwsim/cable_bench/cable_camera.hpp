@@ -76,6 +76,12 @@ class CableCamera {
   /// is given. `out` becomes CV_8UC1 (mono) or CV_8UC3 (bgr) of width x height; its buffer is
   /// reused across calls. Points behind the camera throw std::invalid_argument.
   void render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out);
+  /// The same with any number of cables (0: the table alone, with noise); each centreline
+  /// >= 2 points. Used for the bench's garbage frames (frame_faults.hpp).
+  void render(const std::vector<const std::vector<Eigen::Vector2d>*>& cables, cv::Mat* out);
+  /// Every pixel = level (0..255, else std::invalid_argument), no noise: a black or blank
+  /// frame as a grabber delivers it.
+  void render_uniform(int level, cv::Mat* out) const;
 
   const CameraOptions& camera() const { return cam_; }
   const RenderOptions& options() const { return opt_; }
@@ -84,6 +90,8 @@ class CableCamera {
 
  private:
   void add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out);
+  // Antialiased coverage and shading of one projected cable into cov_ / shade_ (max).
+  void draw_coverage(const std::vector<Eigen::Vector2d>& px, const std::vector<double>& rad_px, const cv::Rect& outer);
 
   CameraOptions cam_;
   RenderOptions opt_;
@@ -99,8 +107,8 @@ class CableCamera {
   cv::Mat shade_;
   std::vector<float> gauss_table_;  // 65536 standard normal draws
   std::uint64_t rng_;
-  std::vector<Eigen::Vector2d> px_;
-  std::vector<double> rad_px_;
+  std::vector<std::vector<Eigen::Vector2d>> cables_px_;
+  std::vector<std::vector<double>> cables_rad_;
 };
 
 }  // namespace pliant::hwsim

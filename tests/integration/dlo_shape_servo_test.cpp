@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -18,14 +19,14 @@ namespace {
 using Outcome = pliant::testing::DeploymentOutcome;
 
 Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
-            double duration_s, double timeout_s) {
+            double duration_s, double timeout_s, bool keep_log = false) {
   const auto l = pliant::testing::start_deployment(deployment, args, duration_s, tag);
   const Outcome o = pliant::testing::wait_deployment(l, timeout_s);
   std::printf("[%s] %.1f s wall, exit %d%s\n", tag.c_str(), o.wall_s, o.exit_code,
               o.have_result ? "" : " (no result line)");
   for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
   std::fflush(stdout);
-  if (o.have_result && o.success) std::remove(l.log_path.c_str());
+  if (o.have_result && o.success && !keep_log) std::remove(l.log_path.c_str());
   (void)std::system("fastdds shm clean > /dev/null 2>&1");
   return o;
 }
@@ -67,4 +68,43 @@ TEST(DloShapeServo, LearnedConvergesForAFixedTarget) {
   EXPECT_GE(o.at("initialisation_motions"), 10.0);
 }
 
+// Garbage frames while servoing (issue 4): the bench injects, one 0.4 s window each, an all-black
+// frame, a blank (saturated) frame, the table without the cable, two cables and a crossing
+// cable. camera_contours must refuse every one with its reason, the servo must hold (the bench
+// measures zero gripper travel in each window after 0.1 s of reaction time) and resume, and
+// the task must still converge.
+TEST(DloShapeServo, GarbageFramesAreRejectedAndTheServoHolds) {
+  const std::string kinds = "black,blank,no_cable,two_cables,crossing_cable";
+  const Outcome o = run("dlo_shape_servo.xml",
+                        {"domain:=81", "seed:=1", "rtf:=1", "faults:=" + kinds, "fault_start:=11", "fault_duration:=0.4"},
+                        "faults_1", 300.0, 420.0);
+  expect_converged(o);
+  // Each window: the bench's report of the gripper travel after the reaction time.
+  const std::regex window_re(R"(fault window (\d)/5 '(\w+)' ended: (\d+) frames; grippers moved ([0-9.]+) mm and ([0-9.]+) deg)");
+  int windows = 0;
+  for (std::sregex_iterator it(o.log.begin(), o.log.end(), window_re), end; it != end; ++it) {
+    const std::smatch& m = *it;
+    SCOPED_TRACE(m.str());
+    ++windows;
+    EXPECT_GE(std::stoi(m[3]), 10);            // ~12 frames at 30 Hz in 0.4 s
+    EXPECT_LT(std::stod(m[4]), 1e-3);          // mm: held
+    EXPECT_LT(std::stod(m[5]), 1e-3);          // deg
+  }
+  EXPECT_EQ(windows, 5) << o.tail();
+  // The extractor's reasons, one per kind.
+  for (const char* reason : {"dark or saturated frame", "blank frame", "two cables", "branching"})
+    EXPECT_NE(o.log.find(reason), std::string::npos) << "no rejection naming '" << reason << "'\n" << o.tail();
+  // The servo held because of the refused contours, while servoing, and went back to it.
+  EXPECT_NE(o.log.find("phase HOLDING: contour rejected"), std::string::npos) << o.tail();
+  EXPECT_NE(o.log.find("phase SERVOING: hold released"), std::string::npos) << o.tail();
+  // camera_contours' final counts: 4 windows refused as not found/ambiguous/rejected.
+  const std::regex counts_re(R"(finalized: (\d+) frames, (\d+) ok, (\d+) not found, (\d+) ambiguous, (\d+) rejected)");
+  std::smatch c;
+  ASSERT_TRUE(std::regex_search(o.log, c, counts_re)) << o.tail();
+  EXPECT_GE(std::stoi(c[3]), 30);  // black + blank + no_cable
+  EXPECT_GE(std::stoi(c[4]), 10);  // two cables
+  EXPECT_GE(std::stoi(c[5]), 10);  // crossing
+}
+
 }  // namespace
+
