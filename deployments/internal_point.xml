@@ -21,6 +21,7 @@
   <arg name="domain" default="60" doc="DDS domain"/>
   <arg name="contacts" default="optimal" doc="finger contacts: optimal (finger_contacts' plan) or fixed (0/120/240 deg)"/>
   <arg name="passivity" default="on" doc="passivity controller: on or off (the observer always runs)"/>
+  <arg name="energy_reserve" default="1e-5" doc="J, the plant-side PC keeps every observer energy above this (0: the chapter's form)"/>
   <arg name="goal" default="0.005 0.005" doc="where the target goes, object frame, m (chapter: (5, 5) mm)"/>
   <arg name="duration" default="8" doc="reference travel time, s (starts 1 s after the control engages)"/>
   <arg name="score_after" default="12" doc="soft_object_metrics scores this long after activation, s"/>
@@ -53,6 +54,7 @@
   <component name="control" type="finger_control" after="bench contacts">
     <param name="contacts" value="$(arg contacts)"/>
     <param name="passivity" value="$(arg passivity)"/>
+    <param name="energy_reserve" value="$(arg energy_reserve)"/>
     <param name="goal" value="$(arg goal)"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="kp" value="$(arg kp)"/>

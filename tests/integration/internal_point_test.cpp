@@ -28,16 +28,16 @@ Outcome run(std::vector<std::string> args, const std::string& tag, double durati
 
 }  // namespace
 
-// Task 4 (optimal contacts, passivity controller on): every observer energy >= 0 (to the
-// 1e-5 J residual a push-only finger cannot dissipate in one step, README.md), only the
-// plant-side PC acts, final true target error <= 0.1 mm.
+// Task 4 (optimal contacts, passivity controller on): every observer energy >= 0 throughout
+// (the PC's 1e-5 J reserve absorbs the steps the chapter's case logic cannot correct,
+// finger_control README), only the plant-side PC acts, final true target error <= 0.1 mm.
 TEST(InternalPoint, Task4PassivityControllerKeepsEveryFingerPassive) {
   const Outcome o = run({"domain:=62", "contacts:=optimal", "passivity:=on", "rtf:=2"}, "task4");
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
   EXPECT_TRUE(o.success) << o.tail();
   EXPECT_LE(o.at("target_error_mm"), 0.1);
-  EXPECT_GE(o.at("min_observer_energy_J"), -1e-5);
+  EXPECT_GE(o.at("min_observer_energy_J"), 0.0);
   EXPECT_GT(o.at("max_plant_pc_force_N"), 0.0);    // the plant-side PC did act
   EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);  // the trajectory side never did
   EXPECT_GT(o.at("peak_force_N"), 0.0);

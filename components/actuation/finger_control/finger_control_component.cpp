@@ -40,6 +40,10 @@ class FingerControl : public runtime::Component {
     ki_ = declare_parameter("ki", 1000.0, "integral gain K_I (ch. V)").range(0.0, 1e7).unit("N/(m*s)");
     max_force_ = declare_parameter("max_force", 10.0, "push limit per finger").range(1e-3, 1e3).unit("N");
     passivity_on_ = declare_parameter("passivity", "on", "passivity controller (the observer always runs)").choices({"on", "off"});
+    energy_reserve_ = declare_parameter("energy_reserve", FingerPiOptions{}.energy_reserve,
+                                        "the plant-side PC keeps every observer energy >= this (0: the chapter's form)")
+                          .range(0.0, 1.0)
+                          .unit("J");
     contacts_ = declare_parameter("contacts", "optimal", "contact angles: the planner's (optimal) or fixed_angles")
                     .choices({"optimal", "fixed"});
     fixed_angles_ = declare_parameter("fixed_angles", std::vector<double>{0.0, 120.0, 240.0}, "contacts = fixed: angles")
@@ -64,6 +68,7 @@ class FingerControl : public runtime::Component {
     o.ki = *ki_;
     o.max_force = *max_force_;
     o.passivity_controller = *passivity_on_ == "on";
+    o.energy_reserve = *energy_reserve_;
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
     options_ = o;
@@ -77,8 +82,8 @@ class FingerControl : public runtime::Component {
       for (double d : *fixed_angles_) a.push_back(d * kDeg);
       set_contacts(a);
     }
-    log().info("PI kp {} ki {}, passivity controller {}, contacts {}", o.kp, o.ki, o.passivity_controller ? "on" : "off",
-               *contacts_);
+    log().info("PI kp {} ki {}, passivity controller {} (energy reserve {:g} J), contacts {}", o.kp, o.ki,
+               o.passivity_controller ? "on" : "off", o.energy_reserve, *contacts_);
   }
 
   void on_finalize() override {
@@ -217,7 +222,7 @@ class FingerControl : public runtime::Component {
   runtime::OutputPort<actuation::FingerForceCommand>* command_;
   runtime::OutputPort<actuation::PassivityStatus>* passivity_;
   runtime::OutputPort<actuation::TargetReference>* reference_;
-  runtime::Param<double> rate_, kp_, ki_, max_force_, delay_, duration_, radius_, max_age_;
+  runtime::Param<double> rate_, kp_, ki_, max_force_, delay_, duration_, radius_, max_age_, energy_reserve_;
   runtime::Param<std::string> passivity_on_, contacts_, shape_;
   runtime::Param<std::vector<double>> fixed_angles_, start_, goal_, semi_axes_;
 

@@ -30,6 +30,7 @@ void LineReference::evaluate(double t, Eigen::Vector2d* p, Eigen::Vector2d* v) c
 bool FingerPiOptions::IsValid(std::string* why) const {
   if (!(kp >= 0) || !(ki >= 0) || !std::isfinite(kp) || !std::isfinite(ki)) return fail(why, "kp, ki must be >= 0");
   if (!(max_force > 0) || !std::isfinite(max_force)) return fail(why, "max_force must be > 0");
+  if (!(energy_reserve >= 0) || !std::isfinite(energy_reserve)) return fail(why, "energy_reserve must be >= 0 J");
   return true;
 }
 
@@ -39,6 +40,7 @@ FingerPiController::FingerPiController(int fingers, FingerPiOptions options) : o
   if (fingers < 1) throw std::invalid_argument("FingerPiController: needs >= 1 finger");
   integral_.assign(fingers, 0.0);
   observers_.resize(fingers);
+  for (auto& o : observers_) o.set_energy_reserve(options_.energy_reserve);
   out_.forces.resize(fingers);
   out_.pi_forces.resize(fingers);
   out_.projected_error.resize(fingers);

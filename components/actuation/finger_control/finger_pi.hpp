@@ -38,6 +38,9 @@ struct FingerPiOptions {
   double ki = 1000.0;        // N/(m*s), K_Ii
   double max_force = 10.0;   // N, push limit per finger (> 0)
   bool passivity_controller = true;
+  /// J, the plant-side PC keeps each observer's energy at or above this (passivity.hpp,
+  /// set_energy_reserve; README "Energy reserve"); 0 = the chapter's form.
+  double energy_reserve = 1e-5;
   bool IsValid(std::string* why = nullptr) const;
 };
 

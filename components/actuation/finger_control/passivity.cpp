@@ -6,6 +6,12 @@
 
 namespace pliant::finger_control {
 
+void PassivityObserver::set_energy_reserve(double joules) {
+  if (!(joules >= 0.0) || !std::isfinite(joules))
+    throw std::invalid_argument("PassivityObserver::set_energy_reserve: the reserve must be finite and >= 0 J");
+  reserve_ = joules;
+}
+
 PassivityStep PassivityObserver::update(double f, double v_d, double v, double dt, bool pc, double f_min, double f_max) {
   if (!std::isfinite(f) || !std::isfinite(v_d) || !std::isfinite(v))
     throw std::invalid_argument("PassivityObserver::update: non-finite force or velocity");
@@ -20,10 +26,10 @@ PassivityStep PassivityObserver::update(double f, double v_d, double v, double d
   PassivityStep s;
   s.force_plant = s.force_trajectory = f;
   double e = energy();
-  if (!pc || e >= 0) return s;
-  // Case 2: plant side.
+  if (!pc || e >= reserve_) return s;
+  // Case 2: plant side, up to the reserve.
   if (ep2_ > et1_ && v > 0.0) {
-    s.alpha_plant = -e / (dt * v * v);
+    s.alpha_plant = (reserve_ - e) / (dt * v * v);
     const double fp = std::clamp(f - s.alpha_plant * v, f_min, f);
     s.pc_force_plant = fp - f;
     s.force_plant = fp;

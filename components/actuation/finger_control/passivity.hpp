@@ -50,7 +50,18 @@ class PassivityObserver {
   /// is expected; f is clamped first). Throws std::invalid_argument on non-finite input or
   /// dt <= 0.
   PassivityStep update(double f, double v_d, double v, double dt, bool pc, double f_min, double f_max);
-  void reset() { *this = PassivityObserver(); }
+  /// Reset keeps the energy reserve.
+  void reset() {
+    const double r = reserve_;
+    *this = PassivityObserver();
+    reserve_ = r;
+  }
+  /// Energy reserve R (J, >= 0, default 0 = the chapter's PC): the plant side acts whenever
+  /// E < R (case 2 and v > 0), restoring E to R, so a step the plant side cannot correct
+  /// (see above) draws on the reserve instead of driving E below 0. The trajectory side
+  /// still acts only for E < 0. Throws std::invalid_argument if R is negative or not finite.
+  void set_energy_reserve(double joules);
+  double energy_reserve() const { return reserve_; }
 
   double energy() const { return et1_ - et2_ + ep1_ - ep2_ + dt_ + dp_; }  // J
   double energy_t1() const { return et1_; }
@@ -64,7 +75,7 @@ class PassivityObserver {
   long trajectory_activations() const { return traj_on_; }
 
  private:
-  double et1_ = 0, et2_ = 0, ep1_ = 0, ep2_ = 0, dt_ = 0, dp_ = 0;
+  double et1_ = 0, et2_ = 0, ep1_ = 0, ep2_ = 0, dt_ = 0, dp_ = 0, reserve_ = 0;
   long plant_on_ = 0, traj_on_ = 0;
 };
 

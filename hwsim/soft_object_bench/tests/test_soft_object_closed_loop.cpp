@@ -52,13 +52,14 @@ std::vector<double> plan_angles(const Eigen::Vector2d& goal) {
 }
 
 // delay: control periods between the observation and the command taking effect.
-Figures run(bool optimal, bool pc, int delay = 1, double t_end = 12.0) {
+Figures run(bool optimal, bool pc, int delay = 1, double t_end = 12.0, double reserve = fcl::FingerPiOptions{}.energy_reserve) {
   SoftObjectSimOptions bo = bench_options();
   const Eigen::Vector2d goal(0.005, 0.005);
   if (optimal) bo.finger_angles = plan_angles(goal);
   SoftObjectSim sim(bo);
   fcl::FingerPiOptions po;
   po.passivity_controller = pc;
+  po.energy_reserve = reserve;
   fcl::FingerPiController ctl(sim.fingers(), po);
   fcl::LineReference ref;
   ref.goal = goal;
@@ -139,7 +140,7 @@ TEST(ClosedLoop, ChapterVTasks) {
   EXPECT_LT(opt.min_energy, -1e-3);
   EXPECT_LT(opt.max_tracking_error_mm, 1.0);
   // Task 4: all energies >= 0, only the plant side acts, final error <= 0.1 mm.
-  EXPECT_GE(pc.min_energy, -1e-6);  // see README: one step's residual when no side can act
+  EXPECT_GE(pc.min_energy, 0.0);
   EXPECT_GT(fixed.min_energy, -1.0);
   EXPECT_GT(pc.plant_pc, 0);
   EXPECT_EQ(pc.max_traj_pc_force, 0.0);
@@ -149,7 +150,17 @@ TEST(ClosedLoop, ChapterVTasks) {
   for (int d : {2}) {
     const Figures pcd = run(true, true, d);
     EXPECT_LE(pcd.final_error_mm, 0.1) << "delay " << d;
-    EXPECT_GE(pcd.min_energy, -1e-5) << "delay " << d;
+    EXPECT_GE(pcd.min_energy, 0.0) << "delay " << d;
     EXPECT_EQ(pcd.max_traj_pc_force, 0.0) << "delay " << d;
   }
+}
+
+// Why the default PC keeps an energy reserve (finger_control README): the chapter's form
+// (reserve 0) leaves the steps uncorrected in which the trajectory side draws energy while the
+// plant side cannot act (contact moving outwards) and case 3's condition fails; E dips below 0.
+TEST(ClosedLoop, ChapterPcWithoutReserveDipsBelowZero) {
+  const Figures chapter = run(true, true, 1, 12.0, 0.0);
+  EXPECT_LT(chapter.min_energy, 0.0);
+  EXPECT_GT(chapter.min_energy, -1e-5);  // a residual, orders below the PC-less -1e-3 J
+  EXPECT_EQ(chapter.max_traj_pc_force, 0.0);
 }
