@@ -27,6 +27,8 @@
   <arg name="max_duration" default="600" doc="dlo_metrics: give up after this long (sim s)"/>
   <arg name="trace_file" default="" doc="dlo_metrics CSV trace (t, phase, iterations, true ASE); empty: none"/>
   <arg name="contour_file" default="" doc="dlo_metrics CSV of target/initial/per-iteration/final true contours"/>
+  <arg name="target_left" default="" doc="bench: target from given poses, left gripper 'x y theta' (m m rad), with target_right; empty: drawn from seed"/>
+  <arg name="target_right" default="" doc="bench: target from given poses, right gripper 'x y theta'"/>
   <arg name="faults" default="" doc="bench: garbage frames to inject, one window each (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
   <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
   <arg name="fault_duration" default="0.5" doc="bench: length of each fault window, s"/>
@@ -47,6 +49,9 @@
     <arg name="max_duration" value="$(arg max_duration)"/>
     <arg name="trace_file" value="$(arg trace_file)"/>
     <arg name="contour_file" value="$(arg contour_file)"/>
+    <arg name="draw_target" value="true"/>
+    <arg name="target_left" value="$(arg target_left)"/>
+    <arg name="target_right" value="$(arg target_right)"/>
     <arg name="faults" value="$(arg faults)"/>
     <arg name="fault_start" value="$(arg fault_start)"/>
     <arg name="fault_duration" value="$(arg fault_duration)"/>

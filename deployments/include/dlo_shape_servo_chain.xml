@@ -25,6 +25,9 @@
   <arg name="max_duration"/>
   <arg name="trace_file"/>
   <arg name="contour_file"/>
+  <arg name="draw_target"/>
+  <arg name="target_left"/>
+  <arg name="target_right"/>
   <arg name="faults"/>
   <arg name="fault_start"/>
   <arg name="fault_duration"/>
@@ -32,6 +35,9 @@
   <component name="bench" type="cable_bench">
     <param name="seed" value="$(arg seed)"/>
     <param name="cable_length" value="$(arg cable_length)"/>
+    <param name="draw_target" value="$(arg draw_target)"/>
+    <param name="target_left" value="$(arg target_left)"/>
+    <param name="target_right" value="$(arg target_right)"/>
     <param name="faults" value="$(arg faults)"/>
     <param name="fault_start" value="$(arg fault_start)"/>
     <param name="fault_duration" value="$(arg fault_duration)"/>

@@ -82,6 +82,11 @@ class CableBench : public runtime::Component {
     shot_gain_ = declare_parameter("shot_noise_gain", 0.02, "shot noise variance per DN").range(0.0, 10.0);
     contour_points_ = declare_parameter("contour_points", 100, "K points of the truth / target contours").range(2, 10000);
     draw_target_ = declare_parameter("draw_target", true, "draw a random reachable target at configure");
+    target_left_ = declare_parameter("target_left", std::vector<double>{},
+                                     "target from given poses instead of a draw: left gripper x y theta (m m rad); "
+                                     "with target_right");
+    target_right_ = declare_parameter("target_right", std::vector<double>{},
+                                      "target from given poses: right gripper x y theta (m m rad); with target_left");
     target_translation_ = declare_parameter("target_translation", 0.15, "target: per-axis displacement bound / L")
                               .range(0.0, 1.0);
     target_rotation_ = declare_parameter("target_rotation", 0.5235987755982988, "target: rotation bound (30 deg)")
@@ -169,16 +174,31 @@ class CableBench : public runtime::Component {
     log().info("cable L = {:.3f} m, D = {:.2f} mm ({:.1f} px), start energy {:.3g} J; camera {}x{} {}",
                *length_, *diameter_ * 1e3, camera_->diameter_px(c[K_ / 2]), sim_->cable().energy(), co.width, co.height,
                *encoding_);
-    if (*draw_target_) {
-      std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_));
-      const double margin = *target_margin_;
+    const double margin = *target_margin_;
+    auto in_view = [&](const std::vector<Eigen::Vector2d>& cl) {
+      std::vector<Eigen::Vector2d> p;
+      camera_->project_centreline(cl, &p);
+      return camera_->inside_image(p, margin);
+    };
+    PLIANT_THROW_UNLESS(target_left_->empty() == target_right_->empty(), runtime::ConfigureError,
+                        "target_left and target_right go together (one is empty)");
+    if (!target_left_->empty()) {
       try {
-        target_ = DualGripperBench::draw_target(o, rng, *target_translation_, *target_rotation_, K_,
-                                                [&](const std::vector<Eigen::Vector2d>& cl) {
-                                                  std::vector<Eigen::Vector2d> p;
-                                                  camera_->project_centreline(cl, &p);
-                                                  return camera_->inside_image(p, margin);
-                                                });
+        target_ = DualGripperBench::target_at(o, vec_pose(*target_left_, "target_left"),
+                                              vec_pose(*target_right_, "target_right"), K_);
+      } catch (const std::invalid_argument& e) {
+        throw runtime::ConfigureError(fmt::format("target: {}", e.what()));
+      }
+      PLIANT_THROW_UNLESS(in_view(target_.centreline), runtime::ConfigureError,
+                          "target: the shape at the given poses is not inside the image with {} px margin", margin);
+      has_target_ = true;
+      log().info("target at the given poses: left ({:.3f}, {:.3f}, {:.1f} deg) right ({:.3f}, {:.3f}, {:.1f} deg)",
+                 target_.left.x, target_.left.y, target_.left.theta * 180 / M_PI, target_.right.x, target_.right.y,
+                 target_.right.theta * 180 / M_PI);
+    } else if (*draw_target_) {
+      std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_));
+      try {
+        target_ = DualGripperBench::draw_target(o, rng, *target_translation_, *target_rotation_, K_, in_view);
       } catch (const std::exception& e) {
         throw runtime::ConfigureError(fmt::format("target: {}", e.what()));
       }
@@ -401,7 +421,8 @@ class CableBench : public runtime::Component {
   runtime::Param<double> length_, diameter_, stiffness_, max_linear_speed_, max_angular_speed_, command_timeout_,
       physics_rate_, state_rate_, frame_rate_, focal_, blur_, noise_sd_, shot_gain_, target_translation_,
       target_rotation_, target_margin_;
-  runtime::Param<std::vector<double>> left_start_, right_start_, workspace_, camera_pose_, cable_color_;
+  runtime::Param<std::vector<double>> left_start_, right_start_, workspace_, camera_pose_, cable_color_, target_left_,
+      target_right_;
   runtime::Param<std::string> encoding_, faults_;
   runtime::Param<double> fault_start_, fault_duration_, fault_settle_;
   runtime::Param<bool> draw_target_;

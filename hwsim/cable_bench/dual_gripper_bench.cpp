@@ -113,6 +113,42 @@ bool DualGripperBench::step(double t, double dt) {
   return saturated_;
 }
 
+namespace {
+// The checks shared by target_at and draw_target; empty string = reachable.
+std::string reach(const DualGripperOptions& options, const cable::PlanarCable& start, CableTarget* t, int K,
+                  int substeps) {
+  auto inside = [&](const GripperPose& p) {
+    return std::abs(p.x) <= options.workspace_half_x && std::abs(p.y) <= options.workspace_half_y &&
+           std::abs(p.theta) <= options.max_abs_theta;
+  };
+  if (!inside(t->left) || !inside(t->right)) return "outside the workspace";
+  cable::PlanarCable c = start;
+  const cable::SolveReport rep = c.move_to(t->left, t->right, substeps);
+  if (!rep.ok()) return rep.message;
+  if (!rep.stable) return "unstable shape";
+  c.sample(K, &t->centreline);
+  return "";
+}
+}  // namespace
+
+CableTarget DualGripperBench::target_at(const DualGripperOptions& options, const GripperPose& left,
+                                        const GripperPose& right, int K, int substeps) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+  cable::PlanarCable start(options.cable);
+  const cable::SolveReport r0 = start.solve_from_scratch(options.left_start, options.right_start);
+  if (!r0.ok()) throw std::invalid_argument("no cable shape at the start poses: " + r0.message);
+  CableTarget t;
+  t.left = left;
+  t.right = right;
+  t.attempts = 1;
+  why = reach(options, start, &t, K, substeps);
+  if (!why.empty())
+    throw std::invalid_argument(fmt::format("target poses left ({}, {}, {}) right ({}, {}, {}): {}", left.x, left.y,
+                                            left.theta, right.x, right.y, right.theta, why));
+  return t;
+}
+
 CableTarget DualGripperBench::draw_target(const DualGripperOptions& options, std::mt19937_64& rng,
                                           double translation_fraction, double rotation_rad, int K,
                                           const std::function<bool(const std::vector<Eigen::Vector2d>&)>& accept,
@@ -130,25 +166,8 @@ CableTarget DualGripperBench::draw_target(const DualGripperOptions& options, std
     t.left = {options.left_start.x + ut(rng), options.left_start.y + ut(rng), options.left_start.theta + ur(rng)};
     t.right = {options.right_start.x + ut(rng), options.right_start.y + ut(rng), options.right_start.theta + ur(rng)};
     t.attempts = attempt;
-    auto inside = [&](const GripperPose& p) {
-      return std::abs(p.x) <= options.workspace_half_x && std::abs(p.y) <= options.workspace_half_y &&
-             std::abs(p.theta) <= options.max_abs_theta;
-    };
-    if (!inside(t.left) || !inside(t.right)) {
-      last = "outside the workspace";
-      continue;
-    }
-    cable::PlanarCable c = start;
-    const cable::SolveReport rep = c.move_to(t.left, t.right, substeps);
-    if (!rep.ok()) {
-      last = rep.message;
-      continue;
-    }
-    if (!rep.stable) {
-      last = "unstable shape";
-      continue;
-    }
-    c.sample(K, &t.centreline);
+    last = reach(options, start, &t, K, substeps);
+    if (!last.empty()) continue;
     if (accept && !accept(t.centreline)) {
       last = "rejected by the acceptance test (e.g. not inside the image)";
       continue;

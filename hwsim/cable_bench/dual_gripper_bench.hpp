@@ -69,6 +69,13 @@ class DualGripperBench {
   const Counters& counters() const { return counters_; }
   const std::string& last_failure() const { return last_failure_; }
 
+  /// The target at given gripper poses: reached from the start shape by continuation along
+  /// the straight pose path in `substeps` steps (so bistable shapes are the branch a straight
+  /// motion reaches), which must be inside the workspace, feasible and stable. Throws
+  /// std::invalid_argument saying which of these fails.
+  static CableTarget target_at(const DualGripperOptions& options, const GripperPose& left, const GripperPose& right,
+                               int K, int substeps = 40);
+
   /// Draws a random reachable target: each gripper displaced uniformly within
   /// +-translation_fraction * L per axis and rotated within +-rotation_rad from the start poses;
   /// accepted if inside the workspace, feasible, reached by continuation from the start

@@ -87,5 +87,5 @@ pliant_add_gtest(dlo_shape_servo_integration_test
   LABELS integration dlo)
 if(TARGET dlo_shape_servo_integration_test)
   add_dependencies(dlo_shape_servo_integration_test pliant cable_bench camera_contours shape_features
-                   interaction_matrix shape_servo dlo_metrics)
+                   interaction_matrix shape_servo dlo_metrics contour_file)
 endif()

@@ -106,5 +106,26 @@ TEST(DloShapeServo, GarbageFramesAreRejectedAndTheServoHolds) {
   EXPECT_GE(std::stoi(c[5]), 10);  // crossing
 }
 
+// The target from given gripper poses (the bench renders the shape it reaches along the
+// straight pose path) and from a contour file (contour_file publishes it; the bench draws
+// nothing): issue 4's two other target sources. The file holds the bench's projection for
+// other poses than the first test's (tests/data/dlo_target_contour.txt says which).
+TEST(DloShapeServo, TargetFromGivenGripperPoses) {
+  const Outcome o = run("dlo_shape_servo.xml",
+                        {"domain:=82", "seed:=4", "rtf:=1", "target_left:=-0.14 0.03 0.9", "target_right:=0.19 -0.02 -0.3"},
+                        "given_poses", 300.0, 420.0);
+  expect_converged(o);
+  EXPECT_NE(o.log.find("target at the given poses: left (-0.140, 0.030, 51.6 deg)"), std::string::npos) << o.tail();
+}
+
+TEST(DloShapeServo, TargetFromAContourFile) {
+  const std::string file = pliant::testing::source_dir() + "/tests/data/dlo_target_contour.txt";
+  const Outcome o = run("dlo_shape_servo_target_file.xml", {"domain:=83", "seed:=1", "rtf:=1", "target_file:=" + file},
+                        "file_target", 300.0, 420.0);
+  expect_converged(o);
+  EXPECT_NE(o.log.find("100 points after resampling"), std::string::npos) << o.tail();
+  EXPECT_EQ(o.log.find("target (seed"), std::string::npos) << "the bench drew a target\n" << o.tail();
+}
+
 }  // namespace
 

@@ -2,8 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace pliant::dlo {
 
@@ -70,4 +75,59 @@ double rms_point_distance(const Contour& a, const Contour& b) {
   return std::sqrt((a - b).rowwise().squaredNorm().mean());
 }
 
+Contour read_contour_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("contour file '" + path + "': cannot open it");
+  std::vector<Eigen::Vector2d> points;
+  std::string line;
+  int line_no = 0;
+  bool seen_data_line = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    for (char& c : line)
+      if (c == ',' || c == '\t' || c == ';' || c == '\r') c = ' ';
+    std::istringstream fields(line);
+    std::vector<std::string> words;
+    for (std::string w; fields >> w;) words.push_back(w);
+    if (words.empty() || words[0][0] == '#') continue;
+    std::vector<double> values;
+    bool numeric = true;
+    for (const auto& w : words) {
+      char* end = nullptr;
+      const double v = std::strtod(w.c_str(), &end);
+      if (end == w.c_str() || *end != '\0') {
+        numeric = false;
+        break;
+      }
+      values.push_back(v);
+    }
+    const bool first = !seen_data_line;
+    seen_data_line = true;
+    if (!numeric && first) continue;  // a header such as "u_px,v_px"
+    const std::string where = "contour file '" + path + "', line " + std::to_string(line_no);
+    if (!numeric) throw std::runtime_error(where + ": not a number in '" + line + "'");
+    if (values.size() != 2)
+      throw std::runtime_error(where + ": expected 2 values (u v, px), got " + std::to_string(values.size()));
+    if (!std::isfinite(values[0]) || !std::isfinite(values[1]))
+      throw std::runtime_error(where + ": non-finite coordinate");
+    points.emplace_back(values[0], values[1]);
+  }
+  if (points.size() < 2)
+    throw std::runtime_error("contour file '" + path + "': " + std::to_string(points.size()) +
+                             " point(s), needs at least 2");
+  Contour c(static_cast<Eigen::Index>(points.size()), 2);
+  for (std::size_t i = 0; i < points.size(); ++i) c.row(static_cast<Eigen::Index>(i)) = points[i].transpose();
+  return c;
+}
+
+void write_contour_file(const std::string& path, const Contour& contour) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error("contour file '" + path + "': cannot write it");
+  std::fprintf(f, "# u_px v_px\n");
+  for (Eigen::Index i = 0; i < contour.rows(); ++i) std::fprintf(f, "%.6f %.6f\n", contour(i, 0), contour(i, 1));
+  const bool ok = std::fclose(f) == 0;
+  if (!ok) throw std::runtime_error("contour file '" + path + "': write failed");
+}
+
 }  // namespace pliant::dlo
+

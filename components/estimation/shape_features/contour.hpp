@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include <string>
+
 namespace pliant::dlo {
 
 using Contour = Eigen::Matrix<double, Eigen::Dynamic, 2>;
@@ -30,6 +32,17 @@ double average_shape_error(const Contour& contour, const Contour& target);
 /// curve is not zero (measured: 6 px mean, 9 px max, on identical curves). Throws
 /// std::invalid_argument on fewer than 2 points, K < 2 or non-finite points.
 Contour resample_arc_length(const Contour& contour, int K);
+
+/// Contour files (a target shape for the servo, a recorded shape): plain text, one point per
+/// line, "u v" or "u,v" in px (image x right, y down), in order from the first end; blank
+/// lines and lines starting with '#' are ignored; a first line whose fields are not numbers
+/// is taken as a header. At least 2 points. Throws std::runtime_error naming the path (and the
+/// line) when the file cannot be read, a line does not hold exactly two finite numbers, or it
+/// has fewer than 2 points.
+Contour read_contour_file(const std::string& path);
+/// Writes a contour in that format (with a "# u_px v_px" header line); throws
+/// std::runtime_error naming the path when it cannot be written.
+void write_contour_file(const std::string& path, const Contour& contour);
 
 /// RMS point distance (px) between two contours of equal size (reconstruction error).
 /// Throws like average_shape_error.

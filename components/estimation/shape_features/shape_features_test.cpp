@@ -1,4 +1,5 @@
 // Unit tests of the Fourier (eqs. 4.2-4.7) and learned (ch. 5, PCA) shape features.
+#include "estimation/shape_features/contour.hpp"
 #include "estimation/shape_features/fourier_features.hpp"
 #include "estimation/shape_features/learned_features.hpp"
 
@@ -9,6 +10,9 @@
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
 #include <random>
 
 namespace pliant::dlo {
@@ -356,3 +360,40 @@ TEST(LearnedFeaturesTest, DegenerateAndBadInputs) {
 
 }  // namespace
 }  // namespace pliant::dlo
+
+TEST(ContourFile, RoundTripAndFormats) {
+  const std::string path = ::testing::TempDir() + "contour_file_test.txt";
+  pliant::dlo::Contour c(3, 2);
+  c << 1.5, 2.25, 100.0, -3.0, 1935.125, 1455.5;
+  pliant::dlo::write_contour_file(path, c);
+  const pliant::dlo::Contour r = pliant::dlo::read_contour_file(path);
+  ASSERT_EQ(r.rows(), 3);
+  EXPECT_LT((r - c).cwiseAbs().maxCoeff(), 1e-6);
+  auto write = [&](const std::string& text) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+  };
+  write("u_px,v_px\n# a comment\n\n10,20\r\n 30 ; 40 \n");  // header, CSV, CRLF, semicolons
+  const pliant::dlo::Contour h = pliant::dlo::read_contour_file(path);
+  ASSERT_EQ(h.rows(), 2);
+  EXPECT_EQ(h(1, 0), 30.0);
+  EXPECT_EQ(h(1, 1), 40.0);
+  auto message = [&](const std::string& text) {
+    write(text);
+    try {
+      pliant::dlo::read_contour_file(path);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  EXPECT_NE(message("1 2\n3 x\n").find("line 2: not a number"), std::string::npos) << message("1 2\n3 x\n");
+  EXPECT_NE(message("1 2\n3 4 5\n").find("line 2: expected 2 values"), std::string::npos);
+  EXPECT_NE(message("1 2\nnan 4\n").find("line 2: non-finite"), std::string::npos);
+  EXPECT_NE(message("# only\n1 2\n").find("1 point(s), needs at least 2"), std::string::npos);
+  EXPECT_NE(message("").find("0 point(s)"), std::string::npos);
+  std::remove(path.c_str());
+  EXPECT_THROW(pliant::dlo::read_contour_file(path), std::runtime_error);  // missing
+  EXPECT_THROW(pliant::dlo::write_contour_file("/nonexistent-dir/x.txt", c), std::runtime_error);
+}

@@ -92,5 +92,25 @@ TEST(DualGripperBench, RandomTargetsWithinRanges) {
                std::runtime_error);
 }
 
+// Given poses reach the same shape as the draw that produced them; unreachable poses say why.
+TEST(DualGripperBench, TargetAtGivenPoses) {
+  DualGripperOptions o;
+  std::mt19937_64 rng(3);
+  const CableTarget drawn = DualGripperBench::draw_target(o, rng, 0.15, 0.5, 100, nullptr);
+  const CableTarget given = DualGripperBench::target_at(o, drawn.left, drawn.right, 100);
+  ASSERT_EQ(given.centreline.size(), 100u);
+  for (std::size_t i = 0; i < 100; ++i) EXPECT_NEAR((given.centreline[i] - drawn.centreline[i]).norm(), 0.0, 1e-12);
+  auto message = [&](GripperPose l, GripperPose r) {
+    try {
+      DualGripperBench::target_at(o, l, r, 100);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  EXPECT_NE(message({-0.3, 0, 0}, {0.3, 0, 0}).find("target poses"), std::string::npos);  // 0.6 m apart > L
+  EXPECT_NE(message({-0.1, 0.3, 0}, {0.1, 0, 0}).find("outside the workspace"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace pliant::hwsim
