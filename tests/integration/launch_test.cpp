@@ -8,6 +8,8 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/stat.h>
@@ -561,6 +563,28 @@ TEST(LaunchText, ResultLineKeepsFigureNamesAndFormatsValuesLikePercentG) {
             "result: success tip_error_mm=0.81 received=20");
   EXPECT_EQ(pliant::launch::format_result_line(false, {{"elapsed s", 1.0 / 3}}), "result: failure elapsed_s=0.333333");
   EXPECT_EQ(pliant::launch::format_result_line(true, {}), "result: success");
+}
+
+TEST(LaunchText, ResultLineParsesBackWhatTheLauncherWrites) {
+  using pliant::launch::parse_result_line;
+  const std::string line = pliant::launch::format_result_line(false, {{"tip error mm", 1.25}, {"n", 3}});
+  const auto r = parse_result_line("launching\nmetrics  | t=1s INFO result: success x=9\n" + line + "\n");
+  EXPECT_TRUE(r.found);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.line, line);
+  EXPECT_EQ(r.figures.size(), 2u);
+  EXPECT_EQ(r.figures.at("tip_error_mm"), 1.25);
+  EXPECT_EQ(r.figures.at("n"), 3.0);
+  // A component's log line quoting a result is not the launcher's; the last launcher line wins.
+  EXPECT_FALSE(parse_result_line("a | result: success x=1\n").found);
+  const auto last = parse_result_line("result: failure a=1\nresult: success a=2 b=nan c=-inf d=oops\n");
+  EXPECT_TRUE(last.success);
+  EXPECT_EQ(last.figures.at("a"), 2.0);
+  EXPECT_TRUE(std::isnan(last.figures.at("b")));
+  EXPECT_TRUE(std::isinf(last.figures.at("c")));
+  EXPECT_EQ(last.figures.count("d"), 0u);  // not a number: left out
+  EXPECT_FALSE(parse_result_line("result: timeout after 5 s\n").found);
+  EXPECT_FALSE(parse_result_line("").found);
 }
 
 TEST(LaunchText, WaitStatusText) {

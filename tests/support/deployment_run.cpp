@@ -1,5 +1,7 @@
 #include "tests/support/deployment_run.hpp"
 
+#include "tools/pliant/launch/result_line.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -72,19 +74,10 @@ LaunchedDeployment start_deployment(const std::string& deployment, const std::ve
 }
 
 void parse_result(const std::string& log, DeploymentOutcome* o) {
-  std::istringstream in(log);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    const auto p = line.find("result: ");
-    // Component log lines ("name | ...") may mention a result; only the launcher's own counts.
-    if (p != std::string::npos && line.find('|') == std::string::npos) last = line.substr(p);
-  }
-  if (last.rfind("result: success", 0) == 0) o->success = true;
-  else if (last.rfind("result: failure", 0) != 0) return;
-  o->have_result = true;
-  static const std::regex kv(R"(([A-Za-z0-9_]+)=([-+0-9.eEinfa]+))");
-  for (std::sregex_iterator it(last.begin(), last.end(), kv), end; it != end; ++it)
-    o->figures[(*it)[1].str()] = std::strtod((*it)[2].str().c_str(), nullptr);
+  const pliant::launch::ResultLine r = pliant::launch::parse_result_line(log);
+  o->have_result = r.found;
+  o->success = r.success;
+  o->figures = r.figures;
 }
 
 DeploymentOutcome wait_deployment(const LaunchedDeployment& l, double timeout_s) {

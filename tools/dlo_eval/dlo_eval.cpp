@@ -42,6 +42,7 @@
 #include "actuation/shape_servo/loop_sim.hpp"
 #include "estimation/interaction_matrix/synthetic_plant.hpp"
 #include "hwsim/cable_bench/cable_camera.hpp"
+#include "tools/pliant/launch/result_line.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
 
 namespace {
@@ -315,21 +316,11 @@ struct Result {
 };
 
 Result parse(const std::string& log) {
+  const pliant::launch::ResultLine line = pliant::launch::parse_result_line(log);
   Result r;
-  std::istringstream in(log);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    const auto p = line.find("result: ");
-    if (p != std::string::npos) last = line.substr(p);
-  }
-  if (last.rfind("result: success", 0) == 0) r.success = true;
-  else if (last.rfind("result: failure", 0) != 0) return r;
-  r.have = true;
-  std::istringstream ss(last);
-  for (std::string w; ss >> w;) {
-    const auto eq = w.find('=');
-    if (eq != std::string::npos) r.fig[w.substr(0, eq)] = std::atof(w.c_str() + eq + 1);
-  }
+  r.have = line.found;
+  r.success = line.success;
+  r.fig = line.figures;
   return r;
 }
 

@@ -32,6 +32,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tools/pliant/launch/result_line.hpp"
+
 namespace {
 
 struct Task {
@@ -67,19 +69,10 @@ Trace read_trace(const std::string& path) {
 }
 
 std::map<std::string, double> parse_result(const std::string& log, bool* have, bool* success) {
-  std::map<std::string, double> f;
-  std::istringstream in(log);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (line.rfind("result: ", 0) == 0) last = line;
-  *have = !last.empty();
-  *success = last.rfind("result: success", 0) == 0;
-  std::istringstream words(last);
-  for (std::string w; words >> w;) {
-    const auto eq = w.find('=');
-    if (eq != std::string::npos) f[w.substr(0, eq)] = std::strtod(w.c_str() + eq + 1, nullptr);
-  }
-  return f;
+  const pliant::launch::ResultLine line = pliant::launch::parse_result_line(log);
+  *have = line.found;
+  *success = line.success;
+  return line.figures;
 }
 
 std::string slurp(const std::string& path) {

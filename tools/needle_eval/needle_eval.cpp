@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "actuation/needle_steering/reference_trials.hpp"
+#include "tools/pliant/launch/result_line.hpp"
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -152,22 +153,10 @@ std::string read_text(const std::string& path) {
 }
 
 void parse_result(const std::string& log, RunResult* r) {
-  std::istringstream in(log);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    const auto p = line.find("result: ");
-    if (p != std::string::npos) last = line.substr(p);
-  }
-  if (last.rfind("result: success", 0) == 0) r->success = true;
-  else if (last.rfind("result: failure", 0) != 0) return;
-  r->have_result = true;
-  std::istringstream words(last);
-  std::string w;
-  while (words >> w) {
-    const auto eq = w.find('=');
-    if (eq == std::string::npos) continue;
-    r->figures[w.substr(0, eq)] = std::strtod(w.c_str() + eq + 1, nullptr);
-  }
+  const pliant::launch::ResultLine line = pliant::launch::parse_result_line(log);
+  r->have_result = line.found;
+  r->success = line.success;
+  r->figures = line.figures;
 }
 
 struct TraceRow {

@@ -1,10 +1,15 @@
 # pliant_launch: `pliant launch` (the supervisor, its process handling and the command line).
 # The `pliant` executable links it and gets run_launch() from launch_command.cpp.
+# pliant_result_line: the `result:` line's format and parser (for the launcher and its readers).
+pliant_add_library(pliant_result_line
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/result_line.cpp
+  DEPS fmt::fmt)
+
 pliant_add_library(pliant_launch
   SOURCES
     ${CMAKE_CURRENT_LIST_DIR}/process.cpp
     ${CMAKE_CURRENT_LIST_DIR}/launcher.cpp
     ${CMAKE_CURRENT_LIST_DIR}/launch_command.cpp
-  DEPS pliant_runtime pliant_deployment)
+  DEPS pliant_runtime pliant_deployment pliant_result_line)
 
 

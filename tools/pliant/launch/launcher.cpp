@@ -73,17 +73,6 @@ void block_launcher_signals() {
   ::signal(SIGPIPE, SIG_IGN);
 }
 
-std::string format_result_line(bool success, const std::vector<FigureValue>& figures) {
-  std::string line = success ? "result: success" : "result: failure";
-  for (const auto& f : figures) {
-    std::string name = f.name.empty() ? std::string("unnamed") : f.name;
-    for (char& c : name) {
-      if (std::isspace(static_cast<unsigned char>(c)) || c == '=') c = '_';
-    }
-    line += fmt::format(" {}={:g}", name, f.value);
-  }
-  return line;
-}
 
 namespace {
 

@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include "tools/pliant/launch/result_line.hpp"
+
 namespace pliant::launch {
 
 /// Exit status of a launch.
@@ -88,13 +90,5 @@ class Launcher {
 /// ignores SIGPIPE (a closed output pipe must not kill the supervisor before it has stopped
 /// its children).
 void block_launcher_signals();
-
-/// "result: success name=value ..." with values printed %g-style; whitespace and '=' in a
-/// figure name become '_' so that the line stays splittable.
-struct FigureValue {
-  std::string name;
-  double value = 0;
-};
-std::string format_result_line(bool success, const std::vector<FigureValue>& figures);
 
 }  // namespace pliant::launch
