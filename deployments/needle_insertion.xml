@@ -30,6 +30,7 @@
   <arg name="speed" default="0.001" doc="insertion speed, m/s (paper: 1 mm/s)"/>
   <arg name="process_noise" default="1e-10 1e-10 1e-10 1e-6 1e-6 3e-6"
        doc="EKF Q diagonal (m^2/s, rad^2/s), sized for 1 mm/s; the angle terms scale with the speed"/>
+  <arg name="ekf_curvature_state" default="false" doc="EKF: estimate the relative curvature error as a 7th state (consistent NEES in tools/needle_mc with process_noise:='1e-13 1e-13 1e-13 1e-10 1e-10 1e-9'; the 6-state default is the robust choice in the deployment, needle_ekf README)"/>
   <arg name="coil_offset" default="0.005" doc="5-DOF coil centre behind the tip, m: bench geometry, tracker tip offset and EKF sensor model"/>
   <arg name="entry_angles" default="3 5 5" doc="bench: needle orientation at the entry, alpha beta gamma, deg (paper ~3 5 5)"/>
   <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
@@ -53,6 +54,7 @@
     <arg name="speed" value="$(arg speed)"/>
     <arg name="process_noise" value="$(arg process_noise)"/>
     <arg name="coil_offset" value="$(arg coil_offset)"/>
+    <arg name="ekf_curvature_state" value="$(arg ekf_curvature_state)"/>
     <arg name="entry_angles" value="$(arg entry_angles)"/>
     <arg name="entry_in_tracker" value="$(arg entry_in_tracker)"/>
     <arg name="trace_file" value="$(arg trace_file)"/>

@@ -21,6 +21,7 @@
   <arg name="speed"/>
   <arg name="process_noise"/>
   <arg name="coil_offset"/>
+  <arg name="ekf_curvature_state"/>
   <arg name="entry_angles"/>
   <arg name="entry_in_tracker"/>
   <arg name="trace_file"/>
@@ -57,6 +58,7 @@
     <param name="noise_profile" value="$(arg noise)"/>
     <param name="process_noise" value="$(arg process_noise)"/>
     <param name="coil_offset" value="$(arg coil_offset)"/>
+    <param name="curvature_state" value="$(arg ekf_curvature_state)"/>
     <port name="measurement" topic="tracker/measurement" qos="sensor"/>
     <port name="unit_state" topic="needle/unit_state" qos="reliable"/>
     <port name="state" topic="needle/state" qos="sensor"/>

@@ -31,6 +31,8 @@ bool ClosedLoopOptions::IsValid(std::string* why) const {
   if (!(kappa_scale > 0.0)) return fail("kappa_scale must be > 0");
   if (!(coil_offset >= 0.0 && coil_offset <= 0.05)) return fail("coil_offset must be in [0, 0.05] m");
   if (!(max_time > 0.0)) return fail("max_time must be > 0");
+  if (!(curvature_sd > 0.0 && curvature_sd < 1.0)) return fail("curvature_sd must be in (0, 1)");
+  if (!(curvature_psd >= 0.0)) return fail("curvature_psd must be >= 0");
   return true;
 }
 
@@ -64,6 +66,9 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
   eo.axis_sigma_rad = profile->axis_sigma_rad;
   eo.coil_offset = o.filter_models_coil ? o.coil_offset : 0.0;
   for (int i = 0; i < 6; ++i) eo.q_diag[i] = o.process_noise[static_cast<std::size_t>(i)];
+  eo.estimate_curvature = o.curvature_state;
+  eo.curvature_sd = o.curvature_sd;
+  eo.curvature_psd = o.curvature_psd;
   estimation::NeedleEkf ekf(eo);
   bool ekf_started = false;
 
@@ -82,6 +87,7 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
   const double dt = 1.0 / kPhysicsHz;
   hwsim::UnitReadback encoders;
   ec::EncoderOdometry odometry;  // as needle_ekf predicts: encoder-position increments
+  ec::OdometryTrack odometry_track;  // ... from where the last prediction ended
   double u1 = 0.0, u2 = 0.0;
   double filter_t = 0.0;
   InsertionOutcome out;
@@ -116,14 +122,20 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
           ekf.reset(ec::state_from_position_axis(s.tip_position, s.axis, 0.0));
           ekf_started = true;
         } else {
-          const auto odo = odometry.mean_speeds(filter_t, t, 0.02);
-          if (odo) ekf.predict(odo->first, odo->second, kappa_hat, t - filter_t);
-          else ekf.predict(encoders.insertion_speed, encoders.rotation_speed, kappa_hat, t - filter_t);
+          const auto odo = o.telescoping_odometry ? odometry_track.speeds(odometry, filter_t, t, 0.02, true)
+                                                  : odometry.mean_speeds(filter_t, t, 0.02);
+          if (odo) {
+            ekf.predict(odo->first, odo->second, kappa_hat, t - filter_t);
+          } else {
+            odometry_track.clear();
+            ekf.predict(encoders.insertion_speed, encoders.rotation_speed, kappa_hat, t - filter_t);
+          }
           const auto ur = ekf.update(estimation::Measurement::PositionAxis(s.tip_position, s.axis));
           if (ur.accepted) {
             out.nees.push_back(ekf.nees(plant.tip_state()));
             const needle::State e = estimation::state_error(plant.tip_state(), ekf.state());
-            out.component_nees += e.cwiseProduct(e).cwiseQuotient(ekf.covariance().diagonal());
+            out.state_ratio.push_back(e.cwiseProduct(e).cwiseQuotient(ekf.covariance().diagonal()));
+            out.component_nees += out.state_ratio.back();
           }
           else ++out.gated;
         }
@@ -148,15 +160,23 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
   out.tip_error = (plant.tip_position() - target_m).norm();
   if (!std::isfinite(out.estimated_error)) out.estimated_error = (ekf.state().head<3>() - target_m).norm();
   out.depth = plant.inserted_length();
+  out.true_curvature_scale = plant.radius_stats().count > 0 ? 1.0 / (plant.radius_stats().mean * kappa_hat) : 1.0;
+  out.estimated_curvature_scale = ekf.curvature_scale();
+  out.curvature_scale_sd = std::sqrt(ekf.curvature_scale_variance());
   out.duration = plant.time();
   return out;
 }
 
-NeesSummary ensemble_nees(const std::vector<std::vector<double>>& runs) {
+NeesSummary ensemble_nees(const std::vector<std::vector<double>>& all_runs, std::size_t min_updates) {
   NeesSummary s;
+  std::vector<const std::vector<double>*> runs;
+  for (const auto& v : all_runs) {
+    if (v.size() >= min_updates) runs.push_back(&v);
+    else ++s.excluded;
+  }
   if (runs.empty()) return s;
-  std::size_t K = runs.front().size();
-  for (const auto& v : runs) K = std::min(K, v.size());
+  std::size_t K = runs.front()->size();
+  for (const auto* v : runs) K = std::min(K, v->size());
   const int R = static_cast<int>(runs.size());
   s.runs = R;
   s.updates = K;
@@ -167,7 +187,7 @@ NeesSummary ensemble_nees(const std::vector<std::vector<double>>& runs) {
   double total = 0.0;
   std::vector<double> m(K, 0.0);
   for (std::size_t k = 0; k < K; ++k) {
-    for (const auto& v : runs) m[k] += v[k];
+    for (const auto* v : runs) m[k] += (*v)[k];
     m[k] /= R;
     total += m[k];
     if (m[k] >= s.step_lo && m[k] <= s.step_hi) ++inside;

@@ -43,6 +43,12 @@ struct ClosedLoopOptions {
   double coil_offset = 0.005;        ///< m, coil behind the tip (bench, driver and EKF)
   bool filter_models_coil = true;    ///< false: the EKF takes the report as at the tip (coil_offset 0)
   std::vector<double> process_noise = {1e-10, 1e-10, 1e-10, 1e-6, 1e-6, 3e-6};  ///< EKF Q diagonal
+  /// Each prediction starts at the encoder position the last one ended at (the component's
+  /// rule); false: re-interpolated from the readbacks (the component before 2026-12-15).
+  bool telescoping_odometry = true;
+  bool curvature_state = false;      ///< EKF estimates the relative curvature error (7th state)
+  double curvature_sd = 0.0035 / 0.121;  ///< its prior SD (1)
+  double curvature_psd = 0.0;        ///< its random walk, 1/m (variance per metre inserted)
   /// False (and *why) for an unknown noise/variant name or wrong list sizes.
   bool IsValid(std::string* why) const;
 };
@@ -56,7 +62,11 @@ struct InsertionOutcome {
   std::string reason;            ///< stop reason
   std::vector<double> nees;      ///< EKF NEES after each accepted update, in order
   Eigen::Matrix<double, 6, 1> component_nees = Eigen::Matrix<double, 6, 1>::Zero();  ///< mean e_i^2 / P_ii
+  std::vector<Eigen::Matrix<double, 6, 1>> state_ratio;  ///< e_i^2 / P_ii after each accepted update
   int gated = 0;                 ///< updates refused by the innovation gate
+  double true_curvature_scale = 1.0;       ///< needle's mean curvature over the filter's nominal
+  double estimated_curvature_scale = 1.0;  ///< the EKF's curvature_scale() at the end (1: 6-state)
+  double curvature_scale_sd = 0.0;         ///< its SD at the end
 };
 
 /// One insertion towards target_m (task frame, m). The seed draws the needle's curvature
@@ -64,18 +74,32 @@ struct InsertionOutcome {
 /// Throws std::invalid_argument if !o.IsValid().
 InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d& target_m, std::uint64_t seed);
 
+/// Seed of run r (0-based) towards target number `target_index` (0-based) of a Monte Carlo
+/// from `base`: base + 1000 r + 10 target_index. Every insertion of an ensemble must have
+/// its own seed: the seed fixes the curvature draw and the whole tracker-noise sequence, so
+/// two targets run with the same seed see the same noise at every update, and their NEES
+/// are far from independent (with the 9 Table 6.1 targets x 10 seeds that made the
+/// ensemble of 90 worth ~10 runs, and the per-update 95 % region of 90 far too narrow).
+/// Seeds are spaced by 10, so that no run's tracker stream (seed + 1) is another's curvature
+/// stream. same_seeds: base + 1000 r for every target (needle_mc before 2026-12-15).
+inline std::uint64_t insertion_seed(std::uint64_t base, int r, int target_index, bool same_seeds = false) {
+  return base + 1000u * static_cast<std::uint64_t>(r) + (same_seeds ? 0u : 10u * static_cast<std::uint64_t>(target_index));
+}
+
 /// Ensemble NEES of R runs (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4.2): at update k,
 /// R times the mean over the runs is chi2(6R) for a consistent filter, so the 95 % region
 /// of the run mean is [chi2_{6R}(0.025), chi2_{6R}(0.975)] / R. Runs are cut to the
-/// shortest.
+/// shortest of the runs with at least min_updates updates; shorter ones (an insertion the
+/// steering stopped at the entry) are left out and counted in `excluded`.
 struct NeesSummary {
   int runs = 0;
+  int excluded = 0;               ///< runs with fewer than min_updates updates
   std::size_t updates = 0;        ///< per run, after cutting to the shortest
   double mean = 0.0;              ///< over updates and runs (6 for a consistent filter)
   double step_lo = 0.0, step_hi = 0.0;  ///< 95 % region of one update's ensemble mean
   double share_inside = 0.0;      ///< of the updates whose ensemble mean is inside it
   std::vector<double> profile;    ///< ensemble mean at 10 evenly spaced updates
 };
-NeesSummary ensemble_nees(const std::vector<std::vector<double>>& runs);
+NeesSummary ensemble_nees(const std::vector<std::vector<double>>& runs, std::size_t min_updates = 100);
 
 }  // namespace pliant::needle_mc

@@ -21,6 +21,7 @@ struct Options : ClosedLoopOptions {
   int runs = 5;             // curvature/noise seeds per target
   int seed = 1;
   bool verbose = false;
+  bool same_seeds = false;  // every target with seeds S + 1000 r (the runs then share noise)
 };
 
 [[noreturn]] void usage(int code) {
@@ -28,7 +29,9 @@ struct Options : ClosedLoopOptions {
                "usage: needle_mc [--liver] [--trials 1,8] [--runs N] [--seed S] [--noise spec|paper|none]\n"
                "                 [--speed m/s] [--variant nominal|robust] [--poles c,w0,zeta] [--stop-window N]\n"
                "                 [--stop-hysteresis m] [--max-rotation-speed rad/s] [--kappa-scale x]\n"
-               "                 [--coil-offset m] [--process-noise q1,..,q6] [-v]\n"
+               "                 [--coil-offset m] [--process-noise q1,..,q6] [--curvature-state]\n"
+               "                 [--curvature-sd x] [--curvature-psd per_m] [--radius-sd m]\n"
+               "                 [--reinterpolated-odometry] [--same-seeds] [-v]\n"
                "Closed-loop Monte Carlo of the needle insertion (bench model, Aurora noise, EKF, steering law)\n"
                "without DDS: tip error per target over N seeds, and the EKF's NEES against its chi-square bounds.\n");
   std::exit(code);
@@ -89,6 +92,12 @@ Options parse(int argc, char** argv) {
     else if (a == "--kappa-scale") o.kappa_scale = parse_number(value(), "--kappa-scale");
     else if (a == "--process-noise") o.process_noise = parse_list(value(), "--process-noise");
     else if (a == "--coil-offset") o.coil_offset = parse_number(value(), "--coil-offset");
+    else if (a == "--radius-sd") o.radius_sd = parse_number(value(), "--radius-sd");
+    else if (a == "--curvature-state") o.curvature_state = true;
+    else if (a == "--reinterpolated-odometry") o.telescoping_odometry = false;
+    else if (a == "--same-seeds") o.same_seeds = true;
+    else if (a == "--curvature-sd") o.curvature_sd = parse_number(value(), "--curvature-sd");
+    else if (a == "--curvature-psd") o.curvature_psd = parse_number(value(), "--curvature-psd");
     else if (a == "-v") o.verbose = true;
     else {
       std::fprintf(stderr, "needle_mc: unknown argument '%s'\n", a.c_str());
@@ -118,14 +127,19 @@ int main(int argc, char** argv) {
               o.poles[2], o.stop_window, o.kappa_scale);
   std::printf("trial  target (mm)              tip error mm: mean   max    >2mm  | est. error mean | depth mm\n");
   std::vector<double> all_errors;
+  double scale_sq = 0.0, scale_nees = 0.0;
+  Eigen::Matrix<double, 6, 1> component_nees = Eigen::Matrix<double, 6, 1>::Zero();  // run-mean e_i^2 / P_ii  // curvature scale: final squared error, e^2 / var
   std::vector<std::vector<double>> nees_runs;
+  std::vector<std::vector<Eigen::Matrix<double, 6, 1>>> ratio_runs;
   int over2 = 0;
+  int target_index = -1;
   for (const ReferenceTrial& tg : table) {
+    ++target_index;
     if (!o.trials.empty() && std::find(o.trials.begin(), o.trials.end(), tg.number) == o.trials.end()) continue;
     double sum = 0, mx = 0, est = 0, depth = 0;
     int n_over = 0;
     for (int r = 0; r < o.runs; ++r) {
-      const std::uint64_t seed = static_cast<std::uint64_t>(o.seed) + 1000u * static_cast<unsigned>(r);
+      const std::uint64_t seed = insertion_seed(static_cast<std::uint64_t>(o.seed), r, target_index, o.same_seeds);
       const InsertionOutcome out = run_insertion(o, target_m(tg), seed);
       sum += out.tip_error;
       mx = std::max(mx, out.tip_error);
@@ -134,13 +148,19 @@ int main(int argc, char** argv) {
       if (out.tip_error > 2e-3) ++n_over;
       all_errors.push_back(out.tip_error);
       nees_runs.push_back(out.nees);
+      ratio_runs.push_back(out.state_ratio);
+      component_nees += out.component_nees;
+      const double ds = out.estimated_curvature_scale - out.true_curvature_scale;
+      scale_sq += ds * ds;
+      if (out.curvature_scale_sd > 0.0) scale_nees += ds * ds / (out.curvature_scale_sd * out.curvature_scale_sd);
       if (o.verbose)
         std::printf("   run %d seed %llu: tip %.2f mm, est %.2f mm, depth %.1f mm, %.1f s, %s, %d gated, "
-                    "e_i^2/P_ii %.2f %.2f %.2f %.2f %.2f %.2f\n",
+                    "e_i^2/P_ii %.2f %.2f %.2f %.2f %.2f %.2f, curvature scale true %.4f est %.4f +- %.4f\n",
                     r, static_cast<unsigned long long>(seed), out.tip_error * 1e3, out.estimated_error * 1e3,
                     out.depth * 1e3, out.duration, out.reason.c_str(), out.gated, out.component_nees[0],
                     out.component_nees[1], out.component_nees[2], out.component_nees[3], out.component_nees[4],
-                    out.component_nees[5]);
+                    out.component_nees[5], out.true_curvature_scale, out.estimated_curvature_scale,
+                    out.curvature_scale_sd);
     }
     over2 += n_over;
     std::printf("%5d  (%6.1f, %6.1f, %6.1f)            %6.2f %6.2f  %4d   |     %6.2f      | %6.1f\n", tg.number,
@@ -158,6 +178,8 @@ int main(int argc, char** argv) {
 
   const NeesSummary n = ensemble_nees(nees_runs);
   if (n.updates > 0) {
+    if (n.excluded > 0)
+      std::printf("(%d insertions with fewer than 100 updates left out of the NEES ensemble)\n", n.excluded);
     std::printf("EKF NEES over %d insertions x %zu updates: mean %.2f (6 for a consistent filter); per-update "
                 "ensemble mean inside its 95 %% region [%.2f, %.2f] at %.1f %% of updates\n",
                 n.runs, n.updates, n.mean, n.step_lo, n.step_hi, 100.0 * n.share_inside);
@@ -165,5 +187,26 @@ int main(int argc, char** argv) {
     for (double v : n.profile) std::printf(" %.1f", v);
     std::printf("\n");
   }
+  const double nruns = static_cast<double>(all_errors.size());
+  if (o.verbose && n.updates > 0) {
+    std::printf("ensemble-mean e_i^2 / P_ii at 0, 10, ..., 90 %% of the updates (x y z alpha beta gamma):\n");
+    for (int d = 0; d < 10; ++d) {
+      const std::size_t k = static_cast<std::size_t>(d) * n.updates / 10;
+      Eigen::Matrix<double, 6, 1> m = Eigen::Matrix<double, 6, 1>::Zero();
+      int used = 0;
+      for (const auto& r : ratio_runs)
+        if (r.size() >= 100) m += r[k], ++used;
+      m /= std::max(1, used);
+      std::printf("  %2d %%: %.2f %.2f %.2f %.2f %.2f %.2f\n", 10 * d, m[0], m[1], m[2], m[3], m[4], m[5]);
+    }
+  }
+  component_nees /= nruns;
+  std::printf("per-state e_i^2 / P_ii (1 for a consistent filter), x y z alpha beta gamma: %.2f %.2f %.2f %.2f %.2f %.2f\n",
+              component_nees[0], component_nees[1], component_nees[2], component_nees[3], component_nees[4],
+              component_nees[5]);
+  std::printf("curvature scale (true / nominal) at the end: RMS error of the filter's %.2f %%%s\n",
+              100.0 * std::sqrt(scale_sq / nruns),
+              o.curvature_state ? (", mean e^2/var " + std::to_string(scale_nees / nruns)).c_str()
+                                : " (6-state filter: scale fixed at 1)");
   return 0;
 }

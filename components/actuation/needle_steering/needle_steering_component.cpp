@@ -92,6 +92,11 @@ class NeedleSteeringComponent : public runtime::Component {
                                          "stop when the estimated error exceeds its minimum by this")
                            .range(0.0, 1.0)
                            .unit("m");
+    stop_arming_depth_ = declare_parameter("stop_arming_depth", d.stop_arming_depth,
+                                           "the closest-approach and error-rising stops act only past this depth "
+                                           "(the estimate's entry transient)")
+                             .range(0.0, 1.0)
+                             .unit("m");
     stop_window_ = declare_parameter("stop_window", d.stop_window,
                                      "consecutive steps a stop condition must hold (3-5 with a noisy estimate)")
                        .range(1, 10000);
@@ -134,6 +139,7 @@ class NeedleSteeringComponent : public runtime::Component {
     o.lyapunov_q_diag = Eigen::Vector3d((*q_diag_)[0], (*q_diag_)[1], (*q_diag_)[2]);
     o.stop_lead = *stop_lead_;
     o.stop_hysteresis = *stop_hysteresis_;
+    o.stop_arming_depth = *stop_arming_depth_;
     o.stop_window = static_cast<int>(*stop_window_);
     o.depth_margin = *depth_margin_;
     o.max_arc_length = *max_arc_length_;
@@ -280,7 +286,7 @@ class NeedleSteeringComponent : public runtime::Component {
   runtime::OutputPort<SteeringStatus>* status_;
   runtime::Param<std::vector<double>> target_, poles_, gains_, q_diag_;
   runtime::Param<double> curvature_, insertion_speed_, max_insertion_speed_, max_rotation_speed_, rho_min_,
-      kappa_uncertainty_, robust_lambda_, stop_lead_, stop_hysteresis_, depth_margin_, max_arc_length_, max_age_,
+      kappa_uncertainty_, robust_lambda_, stop_lead_, stop_hysteresis_, stop_arming_depth_, depth_margin_, max_arc_length_, max_age_,
       rate_;
   runtime::Param<std::string> variant_;
   runtime::Param<bool> q_matched_;

@@ -67,6 +67,7 @@ bool SteeringOptions::IsValid(std::string* why) const {
   if (!finite_nonnegative(stop_hysteresis))
     return fail(why, "stop_hysteresis must be finite and >= 0");
   if (stop_window < 1) return fail(why, "stop_window must be >= 1");
+  if (!finite_nonnegative(stop_arming_depth)) return fail(why, "stop_arming_depth must be finite and >= 0");
   if (!finite_nonnegative(depth_margin))
     return fail(why, "depth_margin must be finite and >= 0");
   if (!finite_positive(max_arc_length)) return fail(why, "max_arc_length must be finite and > 0");
@@ -196,7 +197,8 @@ Command SteeringLaw::step(const State& q, double kappa, double inserted_length) 
     entry_heading_ = heading(q);
     target_depth_ = entry_heading_.dot(target_ - entry_position_);
   }
-  if (entry_heading_.dot(p - entry_position_) > target_depth_ + options_.depth_margin) {
+  const double depth = entry_heading_.dot(p - entry_position_);
+  if (depth > target_depth_ + options_.depth_margin) {
     return stopped(SteeringReason::kDepthPassed, err);
   }
   if (std::isfinite(inserted_length) && inserted_length > options_.max_arc_length) {
@@ -204,9 +206,10 @@ Command SteeringLaw::step(const State& q, double kappa, double inserted_length) 
   }
   // h has a minimum along the path where h' crosses zero upwards; -h'/h'' is the Newton
   // estimate of the arc left to it (h'' = 1 - kappa e.Re2 > 0 whenever |e| < 1/kappa).
-  const bool closest = d.h1 >= 0.0 || (d.h2 > 0.0 && -d.h1 <= options_.stop_lead * d.h2);
-  const bool rising = err > min_error_ + options_.stop_hysteresis;
-  min_error_ = std::min(min_error_, err);
+  const bool armed = options_.stop_arming_depth <= 0.0 || depth >= options_.stop_arming_depth;
+  const bool closest = armed && (d.h1 >= 0.0 || (d.h2 > 0.0 && -d.h1 <= options_.stop_lead * d.h2));
+  const bool rising = armed && err > min_error_ + options_.stop_hysteresis;
+  if (armed) min_error_ = std::min(min_error_, err);
   stop_count_ = (closest || rising) ? stop_count_ + 1 : 0;
   if (stop_count_ >= options_.stop_window) {
     return stopped(closest ? SteeringReason::kClosestApproach : SteeringReason::kErrorRising,

@@ -69,10 +69,15 @@ struct SteeringOptions {
   //     most stop_lead, or h' >= 0 (the estimated error is no longer decreasing);
   //   error rising: |e| > (smallest |e| since reset) + stop_hysteresis.
   // Insertion stops when either holds for stop_window consecutive steps (noise rejection:
-  // each extra step overshoots by one step of insertion).
+  // each extra step overshoots by one step of insertion). Both are armed only once the tip
+  // is stop_arming_depth deep along the entry heading: the first estimates after the entry
+  // are the filter's initial transient (mm-level jumps), and an "error rising" against the
+  // smallest of those would stop an insertion at the entry (tools/needle_mc: 2 of 180
+  // insertions stopped at 0.1-0.2 mm). The depth limit below is always armed.
   double stop_lead = 0.0;           // m, >= 0
   double stop_hysteresis = 0.5e-3;  // m, >= 0
   int stop_window = 1;              // >= 1
+  double stop_arming_depth = 5e-3;  // m, >= 0; 0 = armed from the entry
   // Hard limits: stop when the tip's depth along the heading at the first step after
   // reset() passes the target's depth by depth_margin, or when the inserted length
   // (if supplied to step()) exceeds max_arc_length.

@@ -312,8 +312,9 @@ TEST(StopRule, ErrorRisingTriggersWithHysteresis) {
   const Eigen::Vector3d target(0.0, 0.0, 0.10);
   law.reset(target);
   // Heading straight at the target (h' < 0 throughout) but the "estimate" jumps away:
-  // only the error-rising rule can stop this.
+  // only the error-rising rule can stop this (armed past stop_arming_depth).
   State q = State::Zero();
+  EXPECT_FALSE(law.step(q, kKappa).stop);  // the entry
   q[2] = 0.05;
   EXPECT_FALSE(law.step(q, kKappa).stop);
   q[0] = 0.0009;  // |e| grows by < hysteresis: keep going
@@ -322,6 +323,46 @@ TEST(StopRule, ErrorRisingTriggersWithHysteresis) {
   const Command c = law.step(q, kKappa);
   EXPECT_TRUE(c.stop);
   EXPECT_EQ(c.reason, SteeringReason::kErrorRising);
+}
+
+// The entry transient: estimates that jump by mm within the first stop_arming_depth do not
+// stop the insertion (they did with the rule armed from the entry), the rule arms after it.
+TEST(StopRule, ArmedOnlyPastTheArmingDepth) {
+  const Eigen::Vector3d target(0.0, 0.0, 0.10);
+  for (double arming : {0.0, 5e-3}) {
+    SCOPED_TRACE(arming);
+    SteeringOptions o;
+    o.stop_hysteresis = 2e-3;
+    o.stop_window = 3;
+    o.stop_arming_depth = arming;
+    SteeringLaw law(o);
+    law.reset(target);
+    bool stopped_early = false;
+    // The first estimate 4 mm too deep, then the true 0.5 mm steps: |e| is above its first
+    // value by more than the hysteresis for the next three steps.
+    for (int k = 0; k < 8; ++k) {
+      State q = State::Zero();
+      q[2] = k == 0 ? 0.004 : 0.5e-3 * k;
+      stopped_early = stopped_early || law.step(q, kKappa).stop;
+    }
+    EXPECT_EQ(stopped_early, arming == 0.0);
+  }
+  SteeringOptions o;
+  o.stop_hysteresis = 2e-3;
+  SteeringLaw law(o);
+  law.reset(target);
+  State q = State::Zero();
+  EXPECT_FALSE(law.step(q, kKappa).stop);
+  q[2] = 0.006;
+  EXPECT_FALSE(law.step(q, kKappa).stop);  // armed, the minimum is 94 mm
+  q[0] = 0.035;                             // |e| = 100 mm > 94 + 2
+  const Command c = law.step(q, kKappa);
+  EXPECT_TRUE(c.stop);
+  EXPECT_EQ(c.reason, SteeringReason::kErrorRising);
+  o.stop_arming_depth = -1.0;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("stop_arming_depth"), std::string::npos);
 }
 
 TEST(StopRule, DepthPassedAndArcLengthLimit) {

@@ -26,40 +26,58 @@ void wrap_state_angles(State* q) {
   (*q)[kGamma] = needle::wrap_angle((*q)[kGamma]);
 }
 
-void symmetrise(Covariance* P) { *P = 0.5 * (*P + P->transpose()).eval(); }
+template <int N>
+void symmetrise(Eigen::Matrix<double, N, N>* P) {
+  *P = 0.5 * (*P + P->transpose()).eval();
+}
 
-// Right-hand side of the joint ODE for (q, P). P stays symmetric through the RK4 stages
-// (they are linear combinations of symmetric matrices), so P F^T = (F P)^T.
-void joint_derivative(const State& q, const Covariance& P, double u1, double u2, double kappa,
-                      const Vector6d& q_psd, State* dq, Covariance* dP) {
-  *dq = needle::g1(q, kappa) * u1 + needle::g2() * u2;
-  const StateJacobian F = u1 * needle::g1_jacobian(q, kappa);
-  const Covariance FP = F * P;
+// Right-hand side of the joint ODE for (q, P), N = 6 (pose) or 7 (pose + curvature error
+// delta, constant in the mean: d delta/dt = w). `scale` = 1 + delta multiplies kappa. P
+// stays symmetric through the RK4 stages (they are linear combinations of symmetric
+// matrices), so P F^T = (F P)^T.
+template <int N>
+void joint_derivative(const State& q, const Eigen::Matrix<double, N, N>& P, double u1, double u2, double kappa,
+                      double scale, const Eigen::Matrix<double, N, 1>& q_psd, State* dq,
+                      Eigen::Matrix<double, N, N>* dP) {
+  using Mat = Eigen::Matrix<double, N, N>;
+  *dq = needle::g1(q, kappa * scale) * u1 + needle::g2() * u2;
+  Mat F;
+  if constexpr (N == 6) {
+    F = u1 * needle::g1_jacobian(q, kappa * scale);
+  } else {
+    F.setZero();
+    F.template topLeftCorner<6, 6>() = u1 * needle::g1_jacobian(q, kappa * scale);
+    F.template block<6, 1>(0, 6) = u1 * g1_curvature_derivative(q, kappa);
+  }
+  const Mat FP = F * P;
   *dP = FP + FP.transpose();
   dP->diagonal() += q_psd;
 }
 
-void rk4_step(State* q, Covariance* P, double u1, double u2, double kappa, const Vector6d& q_psd,
-              double h) {
+template <int N>
+void rk4_step(State* q, Eigen::Matrix<double, N, N>* P, double u1, double u2, double kappa, double scale,
+              const Eigen::Matrix<double, N, 1>& q_psd, double h) {
+  using Mat = Eigen::Matrix<double, N, N>;
   State k1q, k2q, k3q, k4q;
-  Covariance k1P, k2P, k3P, k4P;
-  joint_derivative(*q, *P, u1, u2, kappa, q_psd, &k1q, &k1P);
-  joint_derivative(*q + 0.5 * h * k1q, *P + 0.5 * h * k1P, u1, u2, kappa, q_psd, &k2q, &k2P);
-  joint_derivative(*q + 0.5 * h * k2q, *P + 0.5 * h * k2P, u1, u2, kappa, q_psd, &k3q, &k3P);
-  joint_derivative(*q + h * k3q, *P + h * k3P, u1, u2, kappa, q_psd, &k4q, &k4P);
+  Mat k1P, k2P, k3P, k4P;
+  joint_derivative<N>(*q, *P, u1, u2, kappa, scale, q_psd, &k1q, &k1P);
+  joint_derivative<N>(*q + 0.5 * h * k1q, *P + 0.5 * h * k1P, u1, u2, kappa, scale, q_psd, &k2q, &k2P);
+  joint_derivative<N>(*q + 0.5 * h * k2q, *P + 0.5 * h * k2P, u1, u2, kappa, scale, q_psd, &k3q, &k3P);
+  joint_derivative<N>(*q + h * k3q, *P + h * k3P, u1, u2, kappa, scale, q_psd, &k4q, &k4P);
   *q += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
   *P += (h / 6.0) * (k1P + 2.0 * k2P + 2.0 * k3P + k4P);
 }
 
-// Shared by both measurement types; M is the measurement dimension, all fixed-size.
-template <int M>
-UpdateResult kalman_update(const Eigen::Matrix<double, M, 1>& nu,
-                           const Eigen::Matrix<double, M, 6>& H,
-                           const Eigen::Matrix<double, M, 1>& r_diag, bool gate,
-                           double gate_threshold, State* q, Covariance* P) {
+// Shared by both measurement types and both state sizes; M is the measurement dimension,
+// N the state dimension (6, or 7 with delta last), all fixed-size.
+template <int M, int N>
+UpdateResult kalman_update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, N>& H,
+                           const Eigen::Matrix<double, M, 1>& r_diag, bool gate, double gate_threshold, State* q,
+                           double* delta, Eigen::Matrix<double, N, N>* P) {
+  using Mat = Eigen::Matrix<double, N, N>;
   UpdateResult result;
   result.dof = M;
-  const Eigen::Matrix<double, 6, M> PHt = (*P) * H.transpose();
+  const Eigen::Matrix<double, N, M> PHt = (*P) * H.transpose();
   Eigen::Matrix<double, M, M> S = H * PHt;
   S.diagonal() += r_diag;
   const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
@@ -78,13 +96,15 @@ UpdateResult kalman_update(const Eigen::Matrix<double, M, 1>& nu,
     return result;
   }
   // K = P H^T S^-1, solved rather than inverted; S is symmetric so K^T = S^-1 (H P).
-  const Eigen::Matrix<double, 6, M> K = llt.solve(PHt.transpose()).transpose();
-  *q += K * nu;
+  const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
+  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  *q += dx.template head<6>();
+  if constexpr (N == 7) *delta += dx[6];
   wrap_state_angles(q);
   // Joseph form: stays symmetric PSD under round-off and for any gain, unlike (I - KH) P.
-  const Covariance IKH = Covariance::Identity() - K * H;
+  const Mat IKH = Mat::Identity() - K * H;
   *P = IKH * (*P) * IKH.transpose() + K * r_diag.asDiagonal() * K.transpose();
-  symmetrise(P);
+  symmetrise<N>(P);
   result.accepted = true;
   result.reason = UpdateReason::kAccepted;
   return result;
@@ -135,6 +155,10 @@ bool NeedleEkfOptions::IsValid(std::string* why) const {
       return fail("p0_diag[" + std::to_string(i) + "] (" + kStateNames[i] +
                   ") must be finite and > 0 (initial variance)");
   }
+  if (!(std::isfinite(curvature_sd) && curvature_sd > 0.0 && curvature_sd < 1.0))
+    return fail("curvature_sd must be in (0, 1) (prior SD of the relative curvature error)");
+  if (!(std::isfinite(curvature_psd) && curvature_psd >= 0.0))
+    return fail("curvature_psd must be finite and >= 0 (1/m: relative curvature variance per metre inserted)");
   if (!(std::isfinite(coil_offset) && coil_offset >= 0.0 && coil_offset <= 0.05))
     return fail("coil_offset must be in [0, 0.05] m (sensor coil behind the tip)");
   if (!(std::isfinite(position_sigma_m) && position_sigma_m > 0.0))
@@ -194,16 +218,18 @@ NeedleEkf::NeedleEkf(const Options& options) : options_(options) {
   } else {
     gate5_ = gate6_ = std::numeric_limits<double>::infinity();
   }
-  P_ = options_.p0_diag.asDiagonal();
   shaft_.resize(kShaftCapacity);
+  reset(State::Zero());
 }
 
 bool NeedleEkf::reset(const State& q0, const Covariance& P0) {
   if (!q0.allFinite() || !is_spd(P0)) return false;
   q_ = q0;
   wrap_state_angles(&q_);
-  P_ = P0;
-  symmetrise(&P_);
+  delta_ = 0.0;
+  P_.setZero();
+  P_.topLeftCorner<6, 6>() = 0.5 * (P0 + P0.transpose());
+  if (options_.estimate_curvature) P_(6, 6) = options_.curvature_sd * options_.curvature_sd;
   counters_.consecutive_rejections = 0;
   shaft_head_ = shaft_size_ = 0;  // a new insertion: nothing recorded behind the tip yet
   shaft_length_ = 0.0;
@@ -230,16 +256,28 @@ PredictStatus NeedleEkf::predict(double u1, double u2, double kappa, double dt) 
     q_diag.tail<3>() *= std::max(1.0, std::abs(u1) / options_.reference_speed);
   }
   PredictStatus status = PredictStatus::kOk;
+  const bool augmented = options_.estimate_curvature;
+  const double scale = 1.0 + delta_;  // delta is constant in the mean between updates
+  Covariance P6 = P_.topLeftCorner<6, 6>();
+  Eigen::Matrix<double, 7, 1> q_diag7;
+  q_diag7 << q_diag, options_.curvature_psd * std::abs(u1);
   for (int i = 0; i < n; ++i) {
     if (std::abs(std::cos(q_[kBeta])) < options_.min_cos_beta) {
       ++counters_.predict_singular;
       status = PredictStatus::kNearSingularity;
       break;
     }
-    rk4_step(&q_, &P_, u1, u2, kappa, q_diag, h);
+    if (augmented) {
+      rk4_step<7>(&q_, &P_, u1, u2, kappa, scale, q_diag7, h);
+      symmetrise<7>(&P_);
+    } else {
+      rk4_step<6>(&q_, &P6, u1, u2, kappa, 1.0, q_diag, h);
+      symmetrise<6>(&P6);
+    }
+    // The nominal kappa is recorded: sensor_offset() scales it by the current estimate.
     if (options_.coil_offset > 0.0) record_shaft_step(u1 * h, u2 * h, kappa);
-    symmetrise(&P_);
   }
+  if (!augmented) P_.topLeftCorner<6, 6>() = P6;
   wrap_state_angles(&q_);
   return status;
 }
@@ -266,7 +304,9 @@ UpdateResult NeedleEkf::update(const Measurement& z) {
       ++counters_.consecutive_rejections;
       return result;
     }
-    const SensorOffset offset = sensor_offset();
+    const bool augmented = options_.estimate_curvature;
+    SensorOffset d_offset;  // d (m, a0) / d scale = d / d delta
+    const SensorOffset offset = sensor_offset(curvature_scale(), augmented ? &d_offset : nullptr);
     const SensorModel predicted = sensor_model(q_, offset);
     const TangentBasis B = tangent_basis(predicted.axis);
     Eigen::Matrix<double, 5, 1> nu;
@@ -275,16 +315,35 @@ UpdateResult NeedleEkf::update(const Measurement& z) {
     const double sa2 = options_.axis_sigma_rad * options_.axis_sigma_rad;
     const Eigen::Matrix<double, 5, 1> r =
         (Eigen::Matrix<double, 5, 1>() << sp2, sp2, sp2, sa2, sa2).finished();
-    result = kalman_update<5>(nu, sensor_jacobian(q_, offset, B), r,
-                              options_.gate_enabled, gate5_, &q_, &P_);
+    const Jacobian5 H6 = sensor_jacobian(q_, offset, B);
+    if (augmented) {
+      const Eigen::Matrix3d R = needle::rotation(q_);
+      Eigen::Matrix<double, 5, 7> H;
+      H.leftCols<6>() = H6;
+      H.block<3, 1>(0, 6) = R * d_offset.m;
+      H.block<2, 1>(3, 6) = B.transpose() * (R * d_offset.a0);
+      result = kalman_update<5, 7>(nu, H, r, options_.gate_enabled, gate5_, &q_, &delta_, &P_);
+    } else {
+      Covariance P6 = P_.topLeftCorner<6, 6>();
+      result = kalman_update<5, 6>(nu, H6, r, options_.gate_enabled, gate5_, &q_, &delta_, &P6);
+      P_.topLeftCorner<6, 6>() = P6;
+    }
   } else {
     Vector6d nu;
     nu.head<3>() = z.position - q_.head<3>();
     for (int i = 0; i < 3; ++i) nu[3 + i] = needle::wrap_angle(z.angles[i] - q_[3 + i]);
     const double sg2 = options_.angle_sigma_rad * options_.angle_sigma_rad;
     const Vector6d r = (Vector6d() << sp2, sp2, sp2, sg2, sg2, sg2).finished();
-    const Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Identity();
-    result = kalman_update<6>(nu, H, r, options_.gate_enabled, gate6_, &q_, &P_);
+    if (options_.estimate_curvature) {
+      Eigen::Matrix<double, 6, 7> H = Eigen::Matrix<double, 6, 7>::Zero();
+      H.leftCols<6>().setIdentity();
+      result = kalman_update<6, 7>(nu, H, r, options_.gate_enabled, gate6_, &q_, &delta_, &P_);
+    } else {
+      const Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Identity();
+      Covariance P6 = P_.topLeftCorner<6, 6>();
+      result = kalman_update<6, 6>(nu, H, r, options_.gate_enabled, gate6_, &q_, &delta_, &P6);
+      P_.topLeftCorner<6, 6>() = P6;
+    }
   }
   // kalman_update() only ever accepts, gates or fails numerically.
   if (result.accepted) {
@@ -299,7 +358,7 @@ UpdateResult NeedleEkf::update(const Measurement& z) {
 }
 
 double NeedleEkf::nees(const State& truth) const {
-  const Eigen::LLT<Covariance> llt(P_);
+  const Eigen::LLT<Covariance> llt(covariance());
   if (llt.info() != Eigen::Success) return std::numeric_limits<double>::quiet_NaN();
   const State e = state_error(truth, q_);
   return e.dot(llt.solve(e));
@@ -309,6 +368,13 @@ State state_error(const State& a, const State& b) {
   State e = a - b;
   for (int i = kAlpha; i <= kGamma; ++i) e[i] = needle::wrap_angle(e[i]);
   return e;
+}
+
+State g1_curvature_derivative(const State& q, double kappa) {
+  // g1 is affine in kappa with a kappa-free position part: the difference is exact.
+  State d = needle::g1(q, kappa) - needle::g1(q, 0.0);
+  d.head<3>().setZero();
+  return d;
 }
 
 Eigen::Matrix<double, 3, 6> heading_jacobian(const State& q) {
@@ -433,22 +499,64 @@ void NeedleEkf::record_shaft_step(double dl, double dtheta, double kappa) {
   }
 }
 
-SensorOffset NeedleEkf::sensor_offset() const {
+SensorOffset NeedleEkf::sensor_offset() const { return sensor_offset(curvature_scale(), nullptr); }
+
+SensorOffset NeedleEkf::sensor_offset(double curvature_scale, SensorOffset* d_dscale) const {
   const double d = options_.coil_offset;
+  if (d_dscale) *d_dscale = SensorOffset{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   if (d == 0.0) return SensorOffset{};
   // T_tip = T_coil E_1 ... E_n (E_n the newest step), so T_tip_coil = E_n^-1 ... E_1^-1, with
-  // the oldest step cut to what is left of d and a straight shaft beyond the history.
-  Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+  // the oldest step cut to what is left of d and a straight shaft beyond the history. Each
+  // E_i = exp(xi_i) with xi_i = (0, 0, dl, s kappa_i dl, 0, dtheta), s = curvature_scale.
+  // Derivative in s: d exp(-xi)/ds = exp(-xi) (J_r(-xi) (-eta))^ with eta = d xi/ds =
+  // (0, 0, 0, kappa_i dl, 0, 0), and J_r(-xi) = I + ad_xi / 2 + O(|xi|^2) (xi is one
+  // sub-step, |xi| <= ~0.05 rad: the error is ~|xi|^2 / 12 of a term that is itself
+  // kappa d ~ 0.04 rad per unit s), so dM_i = dM_{i-1} E^-1 + M_{i-1} E^-1 (J_r(-xi)(-eta))^.
+  Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
+  Eigen::Matrix4d dM = Eigen::Matrix4d::Zero();
   double remaining = d;
   const auto& ring = shaft_;
   for (int i = shaft_size_ - 1; i >= 0 && remaining > 0.0; --i) {
     const ShaftStep& st = ring[static_cast<std::size_t>((shaft_head_ + i) % kShaftCapacity)];
     const double f = st.dl > remaining ? remaining / st.dl : 1.0;
-    M = M * needle::se3_exp(needle::insertion_twist(st.kappa, f * st.dl, f * st.dtheta)).inverse();
-    remaining -= f * st.dl;
+    const double dl = f * st.dl;
+    const Eigen::Matrix4d Einv =
+        needle::se3_exp(needle::insertion_twist(curvature_scale * st.kappa, dl, f * st.dtheta)).inverse().matrix();
+    const Eigen::Matrix4d MEinv = M * Einv;
+    if (d_dscale) {
+      // (J_r(-xi) (-eta))^ with J_r(-xi) = I + ad_xi / 2: ad_xi eta = (v_xi x w_eta,
+      // w_xi x w_eta) = (kappa dl^2 e2, dtheta kappa dl e2) for v_xi = dl e3,
+      // w_xi = (s kappa dl, 0, dtheta), w_eta = kappa dl e1.
+      const double kl = st.kappa * dl;
+      const Eigen::Vector3d w(-kl, -0.5 * f * st.dtheta * kl, 0.0);
+      Eigen::Matrix4d eta = Eigen::Matrix4d::Zero();
+      eta(0, 1) = -w.z();
+      eta(0, 2) = w.y();
+      eta(1, 0) = w.z();
+      eta(1, 2) = -w.x();
+      eta(2, 0) = -w.y();
+      eta(2, 1) = w.x();
+      eta(1, 3) = -0.5 * kl * dl;
+      dM = dM * Einv + MEinv * eta;
+    }
+    M = MEinv;
+    remaining -= dl;
   }
-  if (remaining > 0.0) M = M * needle::se3_exp(needle::insertion_twist(0.0, remaining, 0.0)).inverse();
-  return sensor_offset_from_coil(M, d);
+  if (remaining > 0.0) {
+    const Eigen::Matrix4d S = needle::se3_exp(needle::insertion_twist(0.0, remaining, 0.0)).inverse().matrix();
+    M = M * S;
+    if (d_dscale) dM = dM * S;
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.matrix() = M;
+  const SensorOffset o = sensor_offset_from_coil(T, d);
+  if (d_dscale) {
+    // a0 = R_tip_coil e3 (a rotation column: the normalisation's derivative vanishes),
+    // m = t + d a0.
+    d_dscale->a0 = dM.block<3, 1>(0, 2);
+    d_dscale->m = dM.block<3, 1>(0, 3) + d * d_dscale->a0;
+  }
+  return o;
 }
 
 }  // namespace pliant::estimation

@@ -37,6 +37,17 @@
 // model is singular when the needle points along world +-x (beta = +-pi/2). predict()
 // stops and reports kNearSingularity once |cos beta| < Options::min_cos_beta.
 //
+// Optional curvature state (Options::estimate_curvature, off by default: the
+// dissertation's filter is the 6-state one). The state is then augmented with the relative
+// curvature error delta, the needle's curvature being kappa (1 + delta) for the kappa passed
+// to predict(): a random constant across an insertion (prior N(0, curvature_sd^2) at every
+// reset) with an optional random walk of curvature_psd per metre inserted. The process
+// model, F (its column for delta is d g1 / d delta = kappa dg1/dkappa), the shaft behind
+// the coil and the 5-DOF H (its column for delta: how the coil's pose behind the tip moves
+// with the shaft's curvature) all carry it. state() and covariance() stay the 6 pose
+// states (covariance() is the marginal 6 x 6 block), so nees() is chi2(6) in both modes;
+// curvature_scale() and full_covariance() give the rest.
+//
 // predict() and update() allocate nothing on the heap (fixed-size Eigen only); the
 // class is not thread-safe (one filter per thread).
 
@@ -58,6 +69,9 @@ using Covariance = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using TangentBasis = Eigen::Matrix<double, 3, 2>;
 using Jacobian5 = Eigen::Matrix<double, 5, 6>;
+/// Pose states plus the relative curvature error delta (index 6); in the 6-state mode
+/// delta's row and column are identically zero.
+using FullCovariance = Eigen::Matrix<double, 7, 7>;
 
 enum class MeasurementType {
   kPositionAxis5Dof,   ///< position (m) + unit coil axis R e3 (world frame)
@@ -95,6 +109,17 @@ struct NeedleEkfOptions {
   /// (exact for an insertion without rotation over the last coil_offset). 0: the sensor
   /// is at the tip. Must match the tracker's tip_offset.
   double coil_offset = 0.0;
+  /// Curvature state (see the header comment). false: the dissertation's 6-state filter,
+  /// curvature taken as exactly the kappa passed to predict() (its error absorbed by the
+  /// angle terms of q_diag). true: a 7th state delta, the needle's curvature being
+  /// kappa (1 + delta).
+  bool estimate_curvature = false;
+  /// Prior SD of delta at every reset (1, relative). Default: the bench's / the phantom's
+  /// trial-to-trial radius spread, 0.35 / 12.1 cm = 2.9 %.
+  double curvature_sd = 0.0035 / 0.121;
+  /// Random walk of delta, variance per metre inserted (1/m): Q_delta = curvature_psd |u1|.
+  /// 0: a random constant per insertion (a uniform medium).
+  double curvature_psd = 0.0;
   /// Measurement standard deviations: the NDI Aurora 5-DOF spec (1 mm RMS, 0.5 deg RMS).
   double position_sigma_m = 1e-3;
   double axis_sigma_rad = 0.5 * kDegToRad;   ///< per tangent-plane component
@@ -181,11 +206,13 @@ class NeedleEkf {
 
   /// Restart from q0 with covariance P0 (symmetric positive definite). Returns false and
   /// leaves the filter unchanged if q0 or P0 is non-finite or P0 is not SPD. Counters are
-  /// kept (they describe the filter's life, not one run).
+  /// kept (they describe the filter's life, not one run). With estimate_curvature the
+  /// curvature error restarts at delta = 0 with variance curvature_sd^2, uncorrelated.
   bool reset(const State& q0, const Covariance& P0);
   bool reset(const State& q0);  ///< P0 = diag(options().p0_diag)
 
-  /// Propagate by dt seconds with constant u1 (m/s), u2 (rad/s) and kappa (1/m).
+  /// Propagate by dt seconds with constant u1 (m/s), u2 (rad/s) and kappa (1/m): the
+  /// nominal curvature; with estimate_curvature the model uses kappa * curvature_scale().
   PredictStatus predict(double u1, double u2, double kappa, double dt);
 
   /// Discrete update at the current time (call predict() up to the sample time first).
@@ -195,17 +222,31 @@ class NeedleEkf {
   UpdateResult update(const Measurement& z);
 
   const State& state() const { return q_; }
-  const Covariance& covariance() const { return P_; }
+  /// Covariance of the 6 pose states (the marginal block in the curvature mode).
+  Covariance covariance() const { return P_.topLeftCorner<6, 6>(); }
+  /// 7 x 7 with delta last (its row and column zero in the 6-state mode).
+  const FullCovariance& full_covariance() const { return P_; }
+  /// 1 + delta: the needle's curvature over the kappa passed to predict() (1 without
+  /// estimate_curvature), and its variance (0 then).
+  double curvature_scale() const { return 1.0 + delta_; }
+  double curvature_scale_variance() const { return P_(6, 6); }
+  bool estimates_curvature() const { return options_.estimate_curvature; }
   const NeedleEkfCounters& counters() const { return counters_; }
   const Options& options() const { return options_; }
-  /// Where the sensor's report sits in the current tip frame (from the shaft history).
+  /// Where the sensor's report sits in the current tip frame (from the shaft history, at
+  /// the current curvature_scale()).
   SensorOffset sensor_offset() const;
+  /// The same with the recorded curvatures scaled by `curvature_scale`; if d_dscale is not
+  /// null it receives d m / d scale and d a0 / d scale (the exponential's derivative to
+  /// first order in each sub-step's twist: relative error ~|xi|^2 / 12, xi one sub-step).
+  SensorOffset sensor_offset(double curvature_scale, SensorOffset* d_dscale) const;
   /// Gate thresholds in use: chi2 quantile at gate_probability for 5 and 6 DOF
   /// (+inf with the gate disabled).
   double gate_threshold(int dof) const { return dof == 5 ? gate5_ : gate6_; }
 
   /// Normalised estimation error squared of the current estimate against a true state:
-  /// e^T P^-1 e with e = state_error(truth, state()). NaN if P is not SPD.
+  /// e^T P^-1 e with e = state_error(truth, state()) and P = covariance() (the 6 pose
+  /// states in both modes: chi2(6) for a consistent filter). NaN if P is not SPD.
   double nees(const State& truth) const;
 
  private:
@@ -213,7 +254,8 @@ class NeedleEkf {
   double gate5_ = 0.0;
   double gate6_ = 0.0;
   State q_ = State::Zero();
-  Covariance P_ = Covariance::Identity();
+  double delta_ = 0.0;  // relative curvature error (0 and unused in the 6-state mode)
+  FullCovariance P_ = FullCovariance::Zero();
   // Shaft history for the coil-offset model: the (dl, dtheta, kappa) of each RK4 sub-step
   // over the last coil_offset of insertion, oldest first, in a fixed ring (no allocation
   // in predict/update). Pure rotations are merged; a full ring drops its oldest step.
@@ -235,6 +277,9 @@ class NeedleEkf {
 
 /// a - b with the three angle differences wrapped to (-pi, pi].
 State state_error(const State& a, const State& b);
+/// d g1(q, kappa (1 + delta)) / d delta = kappa dg1/dkappa (g1 is linear in kappa; the
+/// position rows are zero): the F column of the curvature state, per unit u1.
+State g1_curvature_derivative(const State& q, double kappa);
 /// d heading(q) / dq (3x6; the gamma column is zero: roll does not move the axis).
 Eigen::Matrix<double, 3, 6> heading_jacobian(const State& q);
 /// Orthonormal basis [t1 t2] of the plane orthogonal to the unit vector a, built from the

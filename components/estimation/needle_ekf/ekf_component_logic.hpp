@@ -137,6 +137,14 @@ class EncoderOdometry {
     return std::make_pair((d1 - d0) / dt, (a1 - a0) / dt);
   }
 
+  /// Position (depth m, angle rad) at t_s, linear between readbacks and continued at the
+  /// last interval's speeds up to max_extrapolation_s past the newest; false outside.
+  bool position(double t_s, double max_extrapolation_s, double* depth_m, double* angle_rad) const {
+    if (size_ < 2 || !(t_s >= oldest_time()) || t_s > newest_time() + max_extrapolation_s) return false;
+    position_at(t_s, depth_m, angle_rad);
+    return true;
+  }
+
  private:
   struct Sample {
     double t, depth, angle;
@@ -155,6 +163,49 @@ class EncoderOdometry {
   }
   std::array<Sample, kCapacity> samples_{};
   int head_ = 0, size_ = 0;
+};
+
+/// The encoder position a filter has been predicted to, so that its predictions telescope.
+/// A tracker sample usually falls between two readbacks (40 Hz against 100 Hz), so the end
+/// of a prediction is often extrapolated past the newest readback. Taking the next
+/// prediction's start from the readbacks again (EncoderOdometry::mean_speeds) drops the
+/// extrapolation error instead of correcting it: under dithering rotation (the steering law
+/// reverses the bevel at 30 rad/s^2 every few periods) those errors random-walk the
+/// filter's roll away from the encoder angle, several degrees over an insertion, far
+/// beyond the roll process noise (tools/needle_mc: roll e^2/P up to 80 with a small Q).
+/// This starts each prediction where the last one ended.
+class OdometryTrack {
+ public:
+  /// Mean speeds (m/s, rad/s) from the filter's encoder position at t0 to the interpolated
+  /// one at t1: the start is the end of the last committed prediction if that ended at t0,
+  /// else the readbacks' position at t0. commit: remember t1's position as the new start
+  /// (predictions on a copy of the filter must not). nullopt if the readbacks do not cover
+  /// the interval (then clear(): the caller predicts by another rule).
+  std::optional<std::pair<double, double>> speeds(const EncoderOdometry& odometry, double t0, double t1,
+                                                  double max_extrapolation_s, bool commit) {
+    if (!(t1 > t0)) return std::nullopt;
+    double d0 = 0.0, a0 = 0.0, d1 = 0.0, a1 = 0.0;
+    if (have_ && t_ == t0) {
+      d0 = depth_;
+      a0 = angle_;
+    } else if (!odometry.position(t0, max_extrapolation_s, &d0, &a0)) {
+      return std::nullopt;
+    }
+    if (!odometry.position(t1, max_extrapolation_s, &d1, &a1)) return std::nullopt;
+    if (commit) {
+      have_ = true;
+      t_ = t1;
+      depth_ = d1;
+      angle_ = a1;
+    }
+    const double dt = t1 - t0;
+    return std::make_pair((d1 - d0) / dt, (a1 - a0) / dt);
+  }
+  void clear() { have_ = false; }
+
+ private:
+  bool have_ = false;
+  double t_ = 0.0, depth_ = 0.0, angle_ = 0.0;
 };
 
 /// A new trial: the insertion unit's depth went back to about zero (the bench / the unit

@@ -192,6 +192,108 @@ TEST(Jacobians, FiveDofMeasurementJacobianMatchesCentralDifferences) {
   }
 }
 
+TEST(Jacobians, CurvatureColumnOfFMatchesCentralDifferences) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> ang(-3.0, 3.0), beta(-1.2, 1.2), pos(-0.1, 0.1), delta(-0.2, 0.2);
+  const double h = 1e-6;
+  for (int trial = 0; trial < 50; ++trial) {
+    const State q = make_state(pos(rng), pos(rng), pos(rng), ang(rng), beta(rng), ang(rng));
+    const double d = delta(rng);  // the column does not depend on where delta is
+    const State fd = (nm::g1(q, kKappa * (1.0 + d + h)) - nm::g1(q, kKappa * (1.0 + d - h))) / (2 * h);
+    const State col = g1_curvature_derivative(q, kKappa);
+    EXPECT_LT((col - fd).cwiseAbs().maxCoeff(), 1e-7 * (1.0 + col.cwiseAbs().maxCoeff())) << col.transpose();
+    EXPECT_EQ(col.head<3>().cwiseAbs().maxCoeff(), 0.0);
+  }
+}
+
+TEST(Propagation, AugmentedCovarianceFollowsTheLinearisedTransition) {
+  // The 7-state filter with Q = 0: P(T) = Phi P0 Phi^T with Phi = d (propagate(q0, kappa
+  // (1 + delta)), delta) / d (q0, delta), central differences of the exact arc. Pins the
+  // curvature column of F and its coupling into every pose state.
+  const State q0 = make_state(2e-3, 1e-3, -1e-3, 0.3, -0.4, 0.7);
+  const double u1 = 4e-3, u2 = 0.8, T = 2.0;
+  std::mt19937_64 rng(16);
+  const Covariance P0 = random_spd(rng, 1e-4);
+  NeedleEkf::Options o;
+  o.q_diag.setZero();
+  o.estimate_curvature = true;
+  o.curvature_sd = 0.05;
+  NeedleEkf ekf(o);
+  ASSERT_TRUE(ekf.reset(q0, P0));
+  EXPECT_EQ(ekf.curvature_scale(), 1.0);
+  EXPECT_NEAR(ekf.curvature_scale_variance(), 0.05 * 0.05, 1e-18);
+  ASSERT_EQ(ekf.predict(u1, u2, kKappa, T), PredictStatus::kOk);
+  FullCovariance Phi = FullCovariance::Zero();
+  const double h = 1e-6;
+  for (int j = 0; j < 7; ++j) {
+    State dq = State::Zero();
+    double dd = 0.0;
+    (j < 6 ? dq[j] : dd) = h;
+    Phi.block<6, 1>(0, j) = state_error(nm::propagate(q0 + dq, kKappa * (1.0 + dd), u1 * T, u2 * T),
+                                        nm::propagate(q0 - dq, kKappa * (1.0 - dd), u1 * T, u2 * T)) /
+                            (2 * h);
+  }
+  Phi(6, 6) = 1.0;
+  FullCovariance P0full = FullCovariance::Zero();
+  P0full.topLeftCorner<6, 6>() = P0;
+  P0full(6, 6) = 0.05 * 0.05;
+  const FullCovariance expected = Phi * P0full * Phi.transpose();
+  EXPECT_LT((ekf.full_covariance() - expected).norm(), 1e-6 * expected.norm()) << "P =\n"
+                                                                               << ekf.full_covariance()
+                                                                               << "\nexpected =\n"
+                                                                               << expected;
+  // The marginal pose block is what covariance() and nees() use.
+  EXPECT_EQ(ekf.covariance(), Covariance(ekf.full_covariance().topLeftCorner<6, 6>()));
+}
+
+TEST(Options, CurvatureStateFieldsAreValidated) {
+  NeedleEkf::Options o;
+  o.curvature_sd = 0.0;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("curvature_sd"), std::string::npos) << why;
+  o.curvature_sd = 0.03;
+  o.curvature_psd = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("curvature_psd"), std::string::npos) << why;
+  o.curvature_psd = std::nan("");
+  EXPECT_FALSE(o.IsValid(nullptr));
+  o.curvature_psd = 0.01;
+  EXPECT_TRUE(o.IsValid(nullptr));
+}
+
+TEST(SensorModel, CurvatureDerivativeOfTheCoilOffsetMatchesCentralDifferences) {
+  // d (m, a0) / d scale from sensor_offset(scale, &d) against central differences of the
+  // composed shaft, first without rotation, then with the shaft spun while inserting
+  // (second order in each sub-step's twist).
+  for (const bool rotating : {false, true}) {
+    NeedleEkf::Options o;
+    o.coil_offset = 0.005;
+    o.q_diag.setZero();
+    NeedleEkf f(o);
+    ASSERT_TRUE(f.reset(make_state(0.0, 0.0, 0.0, 0.05, 0.08, 0.1)));
+    for (int k = 0; k < 400; ++k)
+      ASSERT_EQ(f.predict(1e-3, rotating ? 1.5 * std::sin(0.37 * k) : 0.0, kKappa, 0.025), PredictStatus::kOk);
+    SensorOffset d;
+    const double s0 = 1.03, h = 1e-5;
+    const SensorOffset at = f.sensor_offset(s0, &d);
+    const SensorOffset plus = f.sensor_offset(s0 + h, nullptr), minus = f.sensor_offset(s0 - h, nullptr);
+    const Eigen::Vector3d fd_m = (plus.m - minus.m) / (2 * h), fd_a = (plus.a0 - minus.a0) / (2 * h);
+    const double tol = rotating ? 1e-2 : 1e-4;
+    EXPECT_LT((d.m - fd_m).norm(), tol * fd_m.norm()) << "rotating " << rotating << ": " << d.m.transpose()
+                                                      << " vs " << fd_m.transpose();
+    EXPECT_LT((d.a0 - fd_a).norm(), tol * fd_a.norm()) << "rotating " << rotating << ": " << d.a0.transpose()
+                                                       << " vs " << fd_a.transpose();
+    // The derivative is the coil lag's: about kappa d per unit scale for a planar shaft.
+    if (!rotating) {
+      EXPECT_NEAR(fd_a.norm(), kKappa * o.coil_offset, 0.05 * kKappa * o.coil_offset);
+    }
+    // The default-argument overload is the current estimate (scale 1 here).
+    EXPECT_LT((f.sensor_offset().a0 - f.sensor_offset(1.0, nullptr).a0).norm(), 1e-15);
+    EXPECT_LT((at.a0 - at.a0.normalized()).norm(), 1e-12);
+  }
+}
+
 TEST(SensorModel, CoilBehindTipMatchesExactArcAndDriverExtrapolation) {
   // The coil d behind the tip is where the exact model was d of insertion earlier
   // (no rotation); the driver reports coil + d * coil axis.
@@ -495,9 +597,12 @@ struct MonteCarloResult {
   std::uint64_t rejected = 0;
 };
 
+// kappa_sd > 0: each run's needle has curvature kKappa (1 + delta), delta ~ N(0, kappa_sd^2)
+// (the bench's trial-to-trial draw); the filter is always told kKappa.
 MonteCarloResult run_monte_carlo(MeasurementType type, int runs, double duration,
                                  const NeedleEkf::Options& truth_noise,
-                                 const NeedleEkf::Options& filter_options, std::uint64_t seed) {
+                                 const NeedleEkf::Options& filter_options, std::uint64_t seed,
+                                 double kappa_sd = 0.0) {
   MonteCarloResult mc;
   mc.runs = runs;
   mc.steps = static_cast<int>(std::lround(duration / kDt));
@@ -513,11 +618,12 @@ MonteCarloResult run_monte_carlo(MeasurementType type, int runs, double duration
     // Initial estimate drawn around the truth from the filter's own P0.
     State z0;
     for (int i = 0; i < 6; ++i) z0[i] = truth.normal();
+    const double kappa_true = kKappa * (1.0 + kappa_sd * truth.normal());
     NeedleEkf ekf(filter_options);
     EXPECT_TRUE(ekf.reset(truth.state() + L0 * z0));
     for (int k = 0; k < mc.steps; ++k) {
       const double u2 = rotation_speed_at(k * kDt);
-      truth.step(kInsertionSpeed, u2, kKappa, kDt);
+      truth.step(kInsertionSpeed, u2, kappa_true, kDt);
       EXPECT_EQ(ekf.predict(kInsertionSpeed, u2, kKappa, kDt), PredictStatus::kOk);
       const UpdateResult r = ekf.update(truth.measure(type));
       if (r.accepted) {
@@ -615,6 +721,26 @@ TEST(MonteCarlo, ConsistencyTestCatchesAMistunedFilter) {
   EXPECT_GT(b.nees_grand, b.nees_hi);
 }
 
+TEST(MonteCarlo, CurvatureStateIsConsistentWhenEachNeedleIsCurvedDifferently) {
+  // The bench's process: every insertion has its own curvature, 2.9 % SD around the
+  // nominal one, constant along it; small white noise on top. The 6-state filter with the
+  // same Q cannot describe an error that is constant per run (its NEES grows with depth);
+  // the curvature state does, with the prior SD of the draw.
+  NeedleEkf::Options truth;
+  truth.q_diag << 1e-12, 1e-12, 1e-12, 1e-9, 1e-9, 1e-8;
+  const double kappa_sd = 0.0035 / 0.121;
+  NeedleEkf::Options augmented = truth;
+  augmented.estimate_curvature = true;
+  augmented.curvature_sd = kappa_sd;
+  const MonteCarloResult a = run_monte_carlo(MeasurementType::kPositionAxis5Dof, 50, 60.0, truth, augmented,
+                                             seed(1500), kappa_sd);
+  expect_consistent(a);
+  const MonteCarloResult b =
+      run_monte_carlo(MeasurementType::kPositionAxis5Dof, 50, 60.0, truth, truth, seed(1500), kappa_sd);
+  EXPECT_GT(b.nees_grand, 2.0 * b.nees_hi);
+  EXPECT_LT(b.nees_in_bounds, 0.5);
+}
+
 TEST(MonteCarlo, RollConvergesFromFiveDofMeasurements) {
   // Roll is never measured; it must come out of the bending direction. Start 20 deg off
   // (the filter is told sigma = 20 deg), insert 60 mm at 1 mm/s with a 180 deg bevel turn
@@ -669,6 +795,20 @@ TEST(MonteCarlo, RollConvergesFromFiveDofMeasurements) {
 }
 
 // ---------------------------------------------------------------- covariance health
+
+TEST(Propagation, SixStateModeKeepsTheCurvatureRowZero) {
+  NeedleEkf ekf;  // estimate_curvature = false: the dissertation's filter
+  ASSERT_TRUE(ekf.reset(start_pose()));
+  Truth truth(start_pose(), NeedleEkf::Options(), seed(17));
+  for (int k = 0; k < 100; ++k) {
+    truth.step(kInsertionSpeed, 0.5, kKappa, kDt);
+    ASSERT_EQ(ekf.predict(kInsertionSpeed, 0.5, kKappa, kDt), PredictStatus::kOk);
+    ekf.update(truth.measure(k % 2 ? MeasurementType::kPositionAxis5Dof : MeasurementType::kPositionEuler6Dof));
+  }
+  EXPECT_EQ(ekf.full_covariance().row(6).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(ekf.full_covariance().col(6).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(ekf.curvature_scale(), 1.0);
+}
 
 TEST(Covariance, StaysSymmetricPositiveDefinite) {
   for (double sigma_p : {1e-3, 1e-7}) {  // the second is a near-perfect sensor
@@ -816,10 +956,14 @@ TEST(Nees, WrapsAnglesAndWeighsByTheCovariance) {
 
 // ---------------------------------------------------------------- real-time contract
 
-TEST(RealTime, PredictAndUpdateDoNotAllocate) {
+class RealTime : public ::testing::TestWithParam<bool> {};
+
+TEST_P(RealTime, PredictAndUpdateDoNotAllocate) {
   if (!pliant::test::heap_counting_works()) GTEST_SKIP() << "allocator not replaceable here";
   NeedleEkf::Options o;
   o.max_step_s = 0.01;  // every predict below is split into three RK4 sub-steps
+  o.estimate_curvature = GetParam();
+  o.coil_offset = 0.005;  // and the 5-DOF update composes the shaft behind the tip
   NeedleEkf ekf(o);
   ASSERT_TRUE(ekf.reset(start_pose()));
   Truth truth(start_pose(), NeedleEkf::Options(), seed(123));
@@ -844,6 +988,7 @@ TEST(RealTime, PredictAndUpdateDoNotAllocate) {
   EXPECT_EQ(after - before, 0u);
   EXPECT_GT(accepted, 200);
 }
+INSTANTIATE_TEST_SUITE_P(SixAndSevenStates, RealTime, ::testing::Bool());
 
 }  // namespace
 }  // namespace pliant::estimation

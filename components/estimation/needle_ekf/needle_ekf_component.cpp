@@ -49,6 +49,18 @@ class NeedleEkfComponent : public runtime::Component {
                                      "tip extrapolated along the coil axis (its tip_offset: keep them equal)")
                        .range(0.0, 0.05)
                        .unit("m");
+    curvature_state_ = declare_parameter("curvature_state", defaults.estimate_curvature,
+                                         "estimate the relative curvature error as a 7th state (random constant per "
+                                         "insertion; needle_ekf README). false: the dissertation's 6-state filter");
+    curvature_sd_ = declare_parameter("curvature_sd", defaults.curvature_sd,
+                                      "curvature_state: prior SD of the relative curvature error at every (re)start; "
+                                      "default the trial-to-trial radius spread 0.35 / 12.1 cm")
+                        .range(1e-6, 0.99);
+    curvature_psd_ = declare_parameter("curvature_psd", defaults.curvature_psd,
+                                       "curvature_state: random walk of the relative curvature error, variance per "
+                                       "metre inserted (0: constant per insertion, a uniform medium)")
+                         .min(0.0)
+                         .unit("1/m");
     q_diag_ = declare_parameter("process_noise",
                                 std::vector<double>(defaults.q_diag.data(), defaults.q_diag.data() + 6),
                                 "process noise PSD diagonal Q: x y z (m^2/s), alpha beta gamma (rad^2/s); default "
@@ -103,6 +115,9 @@ class NeedleEkfComponent : public runtime::Component {
     const auto p0 = ec::positive_diagonal(*p0_diag_);
     PLIANT_THROW_UNLESS(p0.has_value(), runtime::ConfigureError, "initial_covariance needs 6 finite values > 0");
     o.q_diag = *q;
+    o.estimate_curvature = *curvature_state_;
+    o.curvature_sd = *curvature_sd_;
+    o.curvature_psd = *curvature_psd_;
     o.p0_diag = *p0;
     o.gate_enabled = *gate_probability_ < 1.0;
     if (o.gate_enabled) o.gate_probability = *gate_probability_;
@@ -110,14 +125,20 @@ class NeedleEkfComponent : public runtime::Component {
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "invalid filter options: {}", why);
     ekf_.emplace(o);
     initialised_ = false;
-    log().info("needle EKF: kappa {:.4g} 1/m (r = {:.1f} mm), R = {} ({} mm, {} deg), gate {}", *curvature_,
-               1e3 / *curvature_, *noise_profile_, o.position_sigma_m * 1e3, o.axis_sigma_rad / kDegToRad,
+    log().info("needle EKF: kappa {:.4g} 1/m (r = {:.1f} mm){}, R = {} ({} mm, {} deg), gate {}", *curvature_,
+               1e3 / *curvature_,
+               o.estimate_curvature ? fmt::format(", estimated (prior SD {:.1f} %)", 100.0 * o.curvature_sd)
+                                    : std::string(", fixed"),
+               *noise_profile_, o.position_sigma_m * 1e3, o.axis_sigma_rad / kDegToRad,
                o.gate_enabled ? fmt::format("p = {}", o.gate_probability) : std::string("off"));
   }
 
   void on_unit_state(const actuation::InsertionUnitState& u) {
     const bool new_trial = reset_detector_.update(u.insertion_depth());
-    if (new_trial) odometry_.clear();
+    if (new_trial) {
+      odometry_.clear();
+      odometry_track_.clear();
+    }
     if (!odometry_.add(static_cast<double>(u.header().stamp_ns()) * 1e-9, u.insertion_depth(), u.rotation_angle())) {
       ++odometry_drops_;
       if (ec::log_this_occurrence(odometry_drops_))
@@ -139,7 +160,7 @@ class NeedleEkfComponent : public runtime::Component {
     constexpr std::int64_t kFollowLag = 50'000'000;   // ns
     const std::int64_t target = u.header().stamp_ns() - kFollowLag;
     if (initialised_ && u.header().stamp_ns() - filter_ns_ > kFollowGap && target > filter_ns_) {
-      if (predict(*ekf_, filter_ns_, target)) filter_ns_ = target;
+      if (predict(*ekf_, filter_ns_, target, true)) filter_ns_ = target;
     }
   }
 
@@ -151,6 +172,7 @@ class NeedleEkfComponent : public runtime::Component {
     }
     initialised_ = true;
     filter_ns_ = t_ns;
+    odometry_track_.clear();
     log().info("filter {} at q = [{:.2f} {:.2f} {:.2f} mm, {:.2f} {:.2f} {:.2f} deg]", why, q0[0] * 1e3, q0[1] * 1e3,
                q0[2] * 1e3, q0[3] / kDegToRad, q0[4] / kDegToRad, q0[5] / kDegToRad);
   }
@@ -197,7 +219,7 @@ class NeedleEkfComponent : public runtime::Component {
       case ec::StepAction::kPredictUpdate:
         break;
     }
-    if (!predict(*ekf_, filter_ns_, stamp)) return;
+    if (!predict(*ekf_, filter_ns_, stamp, true)) return;
     filter_ns_ = stamp;
 
     Measurement z;
@@ -229,14 +251,15 @@ class NeedleEkfComponent : public runtime::Component {
   }
 
   /// Predicts `f` from from_ns to to_ns: with the mean speeds of the encoder-position
-  /// increments over that interval when the readbacks cover it, else with the latest
-  /// readback speeds (zero when stale). False if refused.
-  bool predict(NeedleEkf& f, std::int64_t from_ns, std::int64_t to_ns) {
+  /// increments over that interval when the readbacks cover it (starting where the last
+  /// committed prediction ended: ec::OdometryTrack), else with the latest readback speeds
+  /// (zero when stale). commit: `f` is the filter itself, not a copy. False if refused.
+  bool predict(NeedleEkf& f, std::int64_t from_ns, std::int64_t to_ns, bool commit) {
     const double dt = static_cast<double>(to_ns - from_ns) * 1e-9;
     if (dt <= 0.0) return true;
     double u1 = 0.0, u2 = 0.0;
-    if (const auto odo = odometry_.mean_speeds(static_cast<double>(from_ns) * 1e-9, static_cast<double>(to_ns) * 1e-9,
-                                               kOdometryExtrapolation_s)) {
+    if (const auto odo = odometry_track_.speeds(odometry_, static_cast<double>(from_ns) * 1e-9,
+                                                static_cast<double>(to_ns) * 1e-9, kOdometryExtrapolation_s, commit)) {
       u1 = odo->first;
       u2 = odo->second;
     } else {
@@ -252,6 +275,7 @@ class NeedleEkfComponent : public runtime::Component {
       }
       u1 = sp.u1;
       u2 = sp.u2;
+      if (commit) odometry_track_.clear();
     }
     const PredictStatus s = f.predict(u1, u2, *curvature_, dt);
     if (s != PredictStatus::kOk) {
@@ -273,7 +297,7 @@ class NeedleEkfComponent : public runtime::Component {
     // Prediction-only state, on a copy: later (slightly older) measurements must still fuse.
     NeedleEkf copy = *ekf_;
     std::int64_t stamp = filter_ns_;
-    if (now > filter_ns_ && predict(copy, filter_ns_, now)) stamp = now;
+    if (now > filter_ns_ && predict(copy, filter_ns_, now, false)) stamp = now;
     publish(copy, stamp, last_nis_);
   }
 
@@ -284,7 +308,7 @@ class NeedleEkfComponent : public runtime::Component {
     const State& q = f.state();
     for (int i = 0; i < 6; ++i) s.q()[i] = q[i];
     ec::pack_row_major(f.covariance(), s.covariance().data());
-    s.curvature(*curvature_);
+    s.curvature(*curvature_ * f.curvature_scale());  // the estimate with curvature_state
     s.insertion_depth(unit_->has_sample() ? unit_->latest().insertion_depth() : 0.0);
     s.nis(nis);
     const auto& c = f.counters();
@@ -301,6 +325,9 @@ class NeedleEkfComponent : public runtime::Component {
   runtime::Param<double> curvature_;
   runtime::Param<std::string> noise_profile_;
   runtime::Param<std::vector<double>> q_diag_;
+  runtime::Param<bool> curvature_state_;
+  runtime::Param<double> curvature_sd_;
+  runtime::Param<double> curvature_psd_;
   runtime::Param<std::vector<double>> p0_diag_;
   runtime::Param<std::vector<double>> initial_state_;
   runtime::Param<bool> init_from_first_;
@@ -322,6 +349,7 @@ class NeedleEkfComponent : public runtime::Component {
   // (two readback periods at 100 Hz); longer gaps fall back to the speed rule.
   static constexpr double kOdometryExtrapolation_s = 0.02;
   ec::EncoderOdometry odometry_;
+  ec::OdometryTrack odometry_track_;
   std::uint64_t odometry_drops_ = 0;
   std::uint64_t missing_ = 0, non_finite_ = 0, out_of_order_ = 0, stale_unit_ = 0, predict_failures_ = 0;
 };
