@@ -4,7 +4,9 @@
 // initialisation motions of the interaction matrix (phase INITIALISING). Wiring contract:
 // docs/dlo_shape_servo.md; choices: README.md.
 //
-// Every 1/rate s (deployment clock) a DualGripperCommand goes out:
+// Every 1/rate s (deployment clock), and right when a features sample arrives
+// (command_on_features: a frame's effect — a hold on a rejected frame, a decision at rest —
+// does not wait up to 1/rate for the next tick), a DualGripperCommand goes out:
 //   - CONVERGED / FAILED (latched)                     -> zero;
 //   - stop engaged on pliant/stop                      -> zero, HOLDING (motion cancelled);
 //   - gripper state or features stale (max_age), or the latest features come from a
@@ -124,7 +126,12 @@ class ShapeServoComponent : public runtime::Component {
                    .unit("s");
     rate_ = declare_parameter("rate", 100.0, "command rate").range(1.0, 1000.0).unit("Hz");
     status_rate_ = declare_parameter("status_rate", 5.0, "status heartbeat rate").range(0.1, 1000.0).unit("Hz");
+    command_on_features_ = declare_parameter("command_on_features", true,
+                                             "also run the control step (and command) on each features sample");
     add_periodic("control", rate_, [this] { tick(); });
+    add_on_sample("features", *features_, [this](const estimation::ShapeFeatures&) {
+      if (*command_on_features_) tick();
+    });
     add_periodic("status", status_rate_, [this] { publish_status(); });
   }
 
@@ -191,7 +198,7 @@ class ShapeServoComponent : public runtime::Component {
       hold_reason = fmt::format("gripper state missing or stale (> {} s)", *max_age_);
     else if (!features_fresh()) hold_reason = fmt::format("features missing or stale (> {} s)", *max_age_);
     else if (!features_->latest().contour_ok())
-      hold_reason = "contour rejected: " + features_->latest().reason();
+      hold_reason = features_->latest().reason();  // "contour rejected: <the extractor's reason>"
     if (!hold_reason.empty()) {
       hold(hold_reason);
       return;
@@ -392,6 +399,7 @@ class ShapeServoComponent : public runtime::Component {
       max_distance_, stall_motion_, excitation_, max_lin_, max_ang_, time_constant_, done_fraction_, motion_timeout_,
       settle_, rest_timeout_, max_age_, rate_, status_rate_;
   runtime::Param<std::int64_t> max_iterations_, init_motions_, max_init_motions_, seed_;
+  runtime::Param<bool> command_on_features_;
 
   std::unique_ptr<dlo::ShapeServo> servo_;
   std::unique_ptr<dlo::MotionExecutor> motion_;

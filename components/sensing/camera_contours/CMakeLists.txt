@@ -3,12 +3,12 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc ximgproc videoio)
 
 pliant_add_library(pliant_camera_contours
   SOURCES contour_extractor.cpp
-  DEPS opencv_core opencv_imgproc opencv_ximgproc fmt::fmt)
+  DEPS opencv_core opencv_imgproc fmt::fmt)
 
 # Tests render frames with the cable bench's camera (test-only dependency on hwsim).
 pliant_add_gtest(camera_contours_test
   SOURCES tests/contour_extractor_test.cpp
-  DEPS pliant_camera_contours pliant_cable_camera pliant_dual_gripper_bench
+  DEPS pliant_camera_contours pliant_cable_camera pliant_dual_gripper_bench opencv_ximgproc
   LABELS unit cable TIMEOUT 300)
 
 pliant_add_benchmark(camera_contours_bench

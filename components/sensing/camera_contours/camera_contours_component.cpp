@@ -1,8 +1,11 @@
 // camera_contours: ordered cable centreline (Contour2D, px) from camera frames (Image samples)
 // or from any OpenCV VideoCapture source (file, device, URL). The pipeline is
 // contour_extractor.hpp; this file only binds it to ports and parameters. README.md.
+#include <opencv2/core/utility.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -74,6 +77,18 @@ class CameraContours : public runtime::Component {
                              .range(0.0, 10.0);
     reset_after_ = declare_parameter("reset_after_rejections", 5, "consecutive tracking rejections before a reset")
                        .range(1, 1000000);
+    track_roi_ = declare_parameter("track_roi", true,
+                                   "while tracking, search only around the previous contour (falls back to the "
+                                   "whole image when that cannot be proven equal)");
+    threads_ = declare_parameter("opencv_threads", 1,
+                                 "OpenCV worker threads of this process (0: OpenCV's default, one per core); 1: "
+                                 "a frame is not held up waiting for a worker that the renderer or another "
+                                 "component has preempted (README)")
+                   .range(0, 64);
+    track_margin_ = declare_parameter("track_margin", 0.0,
+                                      "tracked ROI margin around the previous contour (0: max_jump + 2 widths + 48)")
+                        .range(0.0, 1e6)
+                        .unit("px");
 
     add_on_sample("image", *image_, [this](const Image& img) { on_image(img); });
     add_on_sample("reference", *reference_, [this](const Contour2D& c) { on_reference(c); });
@@ -106,9 +121,13 @@ class CameraContours : public runtime::Component {
     o.max_jump_px = *max_jump_;
     o.max_length_change = *max_length_change_;
     o.reset_after_rejections = static_cast<int>(*reset_after_);
+    o.track_roi = *track_roi_;
+    o.track_margin_px = *track_margin_;
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
     extractor_ = std::make_unique<ContourExtractor>(o);
+    if (*threads_ > 0) cv::setNumThreads(static_cast<int>(*threads_));
+    log().info("OpenCV threads: {}; tracked ROI {}", cv::getNumThreads(), o.track_roi ? "on" : "off");
     if (!video_source_->empty()) {
       const std::string& src = *video_source_;
       char* end = nullptr;
@@ -122,8 +141,11 @@ class CameraContours : public runtime::Component {
   }
 
   void on_finalize() override {
-    log().info("finalized: {} frames, {} ok, {} not found, {} ambiguous, {} rejected", frames_, counts_[0], counts_[1],
-               counts_[2], counts_[3]);
+    log().info("finalized: {} frames, {} ok, {} not found, {} ambiguous, {} rejected; searched: {} whole image, {} "
+               "tracked ROI, {} fallbacks",
+               frames_, counts_[0], counts_[1], counts_[2], counts_[3], search_counts_[0], search_counts_[1],
+               search_counts_[2]);
+    log().info("{}", extraction_summary());
   }
 
   void on_reference(const Contour2D& c) {
@@ -152,7 +174,10 @@ class CameraContours : public runtime::Component {
     }
     const cv::Mat view(static_cast<int>(img.height()), static_cast<int>(img.width()), type,
                        const_cast<std::uint8_t*>(img.data().data()), img.step());
-    publish(extractor_->extract(view), img.header().stamp_ns(), img.header().seq());
+    const auto t0 = std::chrono::steady_clock::now();
+    const ContourResult r = extractor_->extract(view);
+    record_extraction_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    publish(r, img.header().stamp_ns(), img.header().seq());
   }
 
   void poll_video() {
@@ -165,12 +190,33 @@ class CameraContours : public runtime::Component {
         return;
       }
     }
-    publish(extractor_->extract(frame_), now_ns(), video_seq_++);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ContourResult r = extractor_->extract(frame_);
+    record_extraction_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    publish(r, now_ns(), video_seq_++);
+  }
+
+  // Wall time of extract() per frame (the latency budget, docs/dlo_shape_servo.md): the last
+  // kTimes frames are kept and summarised at finalize.
+  void record_extraction_ms(double ms) {
+    if (times_ms_.size() < kTimes) times_ms_.push_back(ms);
+    else times_ms_[times_next_++ % kTimes] = ms;
+  }
+  std::string extraction_summary() const {
+    if (times_ms_.empty()) return "no frames";
+    std::vector<double> v = times_ms_;
+    std::sort(v.begin(), v.end());
+    auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))]; };
+    return fmt::format("extraction wall time over the last {} frames: p50 {:.2f} ms, p90 {:.2f} ms, max {:.2f} ms",
+                       v.size(), at(0.5), at(0.9), v.back());
   }
 
   void publish(const ContourResult& r, std::int64_t stamp_ns, std::uint64_t source_seq) {
     ++frames_;
     ++counts_[static_cast<int>(r.status)];
+    const std::uint64_t nsearch = ++search_counts_[static_cast<int>(r.search)];
+    if (r.search == ContourSearch::kFallback && worth_logging(nsearch))
+      log().info("frame {}: tracked ROI not used ({} times): {}", source_seq, nsearch, r.fallback_reason);
     Contour2D c;
     c.header(make_header("camera"));
     if (stamp_ns != 0) c.header().stamp_ns(stamp_ns);
@@ -201,9 +247,9 @@ class CameraContours : public runtime::Component {
   runtime::OutputPort<Contour2D>* contour_;
   runtime::Param<std::string> video_source_, mode_, first_end_;
   runtime::Param<double> video_rate_, max_area_fraction_, second_ratio_, branch_tol_, min_length_, max_jump_,
-      max_length_change_;
-  runtime::Param<bool> video_loop_, hsv_wrap_, subpixel_;
-  runtime::Param<std::int64_t> threshold_, open_, close_, min_area_, K_, reset_after_;
+      max_length_change_, track_margin_;
+  runtime::Param<bool> video_loop_, hsv_wrap_, subpixel_, track_roi_;
+  runtime::Param<std::int64_t> threshold_, open_, close_, min_area_, K_, reset_after_, threads_;
   runtime::Param<std::vector<double>> hsv_low_, hsv_high_, roi_;
 
   std::unique_ptr<ContourExtractor> extractor_;
@@ -211,7 +257,11 @@ class CameraContours : public runtime::Component {
   cv::Mat frame_;
   std::uint64_t video_seq_ = 0, video_failures_ = 0, frames_ = 0;
   std::uint64_t counts_[4] = {0, 0, 0, 0};
+  std::uint64_t search_counts_[3] = {0, 0, 0};  // ContourSearch: full, tracked ROI, fallback
   std::map<std::string, std::uint64_t> reason_counts_;
+  static constexpr std::size_t kTimes = 1000;
+  std::vector<double> times_ms_;
+  std::size_t times_next_ = 0;
   ContourStatus last_status_ = ContourStatus::kOk;
 };
 

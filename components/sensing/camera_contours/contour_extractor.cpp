@@ -1,10 +1,10 @@
 #include "sensing/camera_contours/contour_extractor.hpp"
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/ximgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <queue>
 #include <stdexcept>
@@ -96,7 +96,108 @@ std::vector<double> geodesic(const Graph& g, const std::vector<int>& sources, st
   return dist;
 }
 
+// What cv::connectedComponentsWithStats gives in `stats` (CC_STAT_LEFT/TOP/WIDTH/HEIGHT/AREA
+// per label; label 0's row is left zero), from the foreground pixels only. OpenCV's version
+// also accumulates the background label and every centroid per pixel: on these sparse masks
+// that costs 10x the labelling itself (18 ms vs 1.5 ms at 1936x1456, one thread; README).
+void foreground_stats(const cv::Mat& mask, const cv::Mat& labels, int n, cv::Mat* stats) {
+  stats->create(n, 5, CV_32S);
+  for (int i = 0; i < n; ++i) {
+    int* r = stats->ptr<int>(i);
+    r[cv::CC_STAT_LEFT] = r[cv::CC_STAT_TOP] = std::numeric_limits<int>::max();
+    r[cv::CC_STAT_WIDTH] = r[cv::CC_STAT_HEIGHT] = -1;  // right / bottom until the end
+    r[cv::CC_STAT_AREA] = 0;
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    const int* l = labels.ptr<int>(y);
+    int x = 0;
+    while (x < mask.cols) {
+      if (x + 8 <= mask.cols) {  // skip background 8 px at a time
+        std::uint64_t w;
+        std::memcpy(&w, m + x, 8);
+        if (w == 0) {
+          x += 8;
+          continue;
+        }
+      }
+      const int label = m[x] ? l[x] : 0;
+      if (label > 0) {
+        int* r = stats->ptr<int>(label);
+        r[cv::CC_STAT_LEFT] = std::min(r[cv::CC_STAT_LEFT], x);
+        r[cv::CC_STAT_TOP] = std::min(r[cv::CC_STAT_TOP], y);
+        r[cv::CC_STAT_WIDTH] = std::max(r[cv::CC_STAT_WIDTH], x);
+        r[cv::CC_STAT_HEIGHT] = std::max(r[cv::CC_STAT_HEIGHT], y);
+        ++r[cv::CC_STAT_AREA];
+      }
+      ++x;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    int* r = stats->ptr<int>(i);
+    if (i == 0 || r[cv::CC_STAT_AREA] == 0) {
+      std::fill(r, r + 5, 0);
+      continue;
+    }
+    r[cv::CC_STAT_WIDTH] = r[cv::CC_STAT_WIDTH] - r[cv::CC_STAT_LEFT] + 1;
+    r[cv::CC_STAT_HEIGHT] = r[cv::CC_STAT_HEIGHT] - r[cv::CC_STAT_TOP] + 1;
+  }
+}
+
 }  // namespace
+
+void thin_zhang_suen(const cv::Mat& binary, cv::Mat* skeleton) {
+  CV_Assert(binary.type() == CV_8UC1);
+  cv::Mat img;
+  cv::threshold(binary, img, 127, 1, cv::THRESH_BINARY);  // = ximgproc's `processed /= 255`
+  const int cols = img.cols;
+  std::uint8_t* p = img.ptr<std::uint8_t>(0);  // continuous (freshly allocated)
+  std::vector<int> fg, del;
+  for (int i = 1; i < img.rows - 1; ++i)
+    for (int j = 1; j < cols - 1; ++j)
+      if (p[i * cols + j]) fg.push_back(i * cols + j);  // border pixels are never removed
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (int iter = 0; iter < 2; ++iter) {
+      del.clear();
+      for (const int k : fg) {
+        const int p2 = p[k - cols], p3 = p[k - cols + 1], p4 = p[k + 1], p5 = p[k + cols + 1], p6 = p[k + cols],
+                  p7 = p[k + cols - 1], p8 = p[k - 1], p9 = p[k - cols - 1];
+        const int A = (p2 == 0 && p3 == 1) + (p3 == 0 && p4 == 1) + (p4 == 0 && p5 == 1) + (p5 == 0 && p6 == 1) +
+                      (p6 == 0 && p7 == 1) + (p7 == 0 && p8 == 1) + (p8 == 0 && p9 == 1) + (p9 == 0 && p2 == 1);
+        const int B = p2 + p3 + p4 + p5 + p6 + p7 + p8 + p9;
+        const int m1 = iter == 0 ? (p2 * p4 * p6) : (p2 * p4 * p8);
+        const int m2 = iter == 0 ? (p4 * p6 * p8) : (p2 * p6 * p8);
+        if (A == 1 && B >= 2 && B <= 6 && m1 == 0 && m2 == 0) del.push_back(k);
+      }
+      if (del.empty()) continue;
+      changed = true;
+      for (const int k : del) p[k] = 0;  // all decided on the sub-iteration's input, then applied
+      fg.erase(std::remove_if(fg.begin(), fg.end(), [&](int k) { return p[k] == 0; }), fg.end());
+    }
+  }
+  img *= 255;
+  *skeleton = img;
+}
+
+namespace {
+
+// Work rectangle margin around the candidate (profiles), px, and the distance a cable-sized
+// region must keep from a tracked rectangle's inner edges (work margin + opening/closing reach).
+constexpr int kWorkMargin = 40;
+constexpr int kGuardCushion = kWorkMargin + 8;
+
+}  // namespace
+
+const char* to_string(ContourSearch s) {
+  switch (s) {
+    case ContourSearch::kFull: return "full";
+    case ContourSearch::kTrackedRoi: return "tracked roi";
+    case ContourSearch::kFallback: return "fallback";
+  }
+  return "?";
+}
 
 const char* to_string(ContourStatus s) {
   switch (s) {
@@ -138,6 +239,8 @@ bool ContourOptions::IsValid(std::string* why) const {
     return fail(fmt::format("max_jump_px {} and max_length_change {} must be >= 0", max_jump_px, max_length_change));
   if (reset_after_rejections < 1)
     return fail(fmt::format("reset_after_rejections {} must be >= 1", reset_after_rejections));
+  if (!(track_margin_px >= 0.0 && track_margin_px <= 1e6))
+    return fail(fmt::format("track_margin_px {} must be in [0, 1e6] (0 = auto)", track_margin_px));
   return true;
 }
 
@@ -183,6 +286,7 @@ ContourExtractor::ContourExtractor(const ContourOptions& options) : options_(opt
 void ContourExtractor::reset_tracking() {
   previous_.clear();
   previous_length_ = 0.0;
+  previous_width_ = 0.0;
   consecutive_rejections_ = 0;
 }
 
@@ -193,78 +297,75 @@ ContourResult ContourExtractor::fail(ContourStatus s, std::string reason) {
   return r;
 }
 
-ContourResult ContourExtractor::extract(const cv::Mat& image) {
+ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& area, const cv::Size& region,
+                                                             int raw_count, bool guard, bool* inconclusive) {
   const ContourOptions& o = options_;
-  if (image.empty()) return fail(ContourStatus::kRejected, "empty image");
-  if (image.type() != CV_8UC1 && image.type() != CV_8UC3)
-    return fail(ContourStatus::kRejected, fmt::format("unsupported image type {} (need mono8 or bgr8)", image.type()));
-  if (o.mode == "hsv" && image.channels() != 3) return fail(ContourStatus::kRejected, "hsv mode needs a bgr8 image");
-  cv::Rect roi = o.roi.area() > 0 ? o.roi : cv::Rect(0, 0, image.cols, image.rows);
-  if ((roi & cv::Rect(0, 0, image.cols, image.rows)) != roi)
-    return fail(ContourStatus::kRejected,
-                fmt::format("ROI {}x{}+{}+{} is not inside the {}x{} image", roi.width, roi.height, roi.x, roi.y,
-                            image.cols, image.rows));
-  const cv::Mat view = image(roi);
-
-  // 1. Segmentation (mask: cable = 255) and the "darkness" source for the sub-pixel step.
-  cv::Mat source;  // CV_8U: high = cable-like
-  if (o.mode == "gray") {
-    if (view.channels() == 3)
-      cv::cvtColor(view, gray_, cv::COLOR_BGR2GRAY);
-    else
-      gray_ = view;
-    if (o.gray_threshold == 0)
-      cv::threshold(gray_, mask_, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
-    else
-      cv::threshold(gray_, mask_, o.gray_threshold - 1, 255, cv::THRESH_BINARY_INV);
-  } else {
-    cv::cvtColor(view, tmp_, cv::COLOR_BGR2HSV);
-    cv::inRange(tmp_, cv::Scalar(o.hsv_low[0], o.hsv_low[1], o.hsv_low[2]),
-                cv::Scalar(o.hsv_high[0], o.hsv_high[1], o.hsv_high[2]), mask_);
-    if (o.hsv_wrap_red) {
-      cv::Mat wrap;
-      cv::inRange(tmp_, cv::Scalar(179 - o.hsv_high[0], o.hsv_low[1], o.hsv_low[2]),
-                  cv::Scalar(179, o.hsv_high[1], o.hsv_high[2]), wrap);
-      mask_ |= wrap;
-    }
-  }
-  const double roi_area = static_cast<double>(roi.area());
-  const double raw_fraction = cv::countNonZero(mask_) / roi_area;
-  if (raw_fraction > o.max_area_fraction)
-    return fail(ContourStatus::kNotFound,
-                fmt::format("{:.0f} % of the image is cable-coloured (limit {:.0f} %): dark or saturated frame",
-                            100.0 * raw_fraction, 100.0 * o.max_area_fraction));
-  if (o.mode == "hsv") mask_.copyTo(tmp_);  // keep the raw colour mask for the profile source
-  // 2. Morphology.
+  auto bad = [](ContourStatus s, std::string reason) {
+    Candidate c;
+    c.status = s;
+    c.reason = std::move(reason);
+    return c;
+  };
+  // 2. Morphology (of the raw mask in `area`).
   if (o.open_kernel_px > 0)
-    cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN,
+    cv::morphologyEx(mask_(area), morph_, cv::MORPH_OPEN,
                      cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.open_kernel_px, o.open_kernel_px)));
+  else
+    mask_(area).copyTo(morph_);
   if (o.close_kernel_px > 0)
-    cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE,
+    cv::morphologyEx(morph_, morph_, cv::MORPH_CLOSE,
                      cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.close_kernel_px, o.close_kernel_px)));
 
   // 3. Candidates.
-  const int ncomp = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+  const int ncomp = cv::connectedComponents(morph_, labels_, 8, CV_32S);
+  foreground_stats(morph_, labels_, ncomp, &stats_);
+  if (guard) {
+    // The tracked result must be the full-frame one: nothing cable-sized may be outside `area`
+    // or cross one of its edges that is not the region's (kGuardCushion px: the 40 px work
+    // margin + the morphology's reach), see the header.
+    const int guard_area = std::max(1, o.min_area_px / 4);
+    const int outside = raw_count - cv::countNonZero(mask_(area));
+    if (outside >= guard_area) {
+      *inconclusive = true;
+      return bad(ContourStatus::kRejected,
+                 fmt::format("{} cable-coloured px outside the tracked ROI (limit {})", outside, guard_area));
+    }
+    const bool inner_l = area.x > 0, inner_t = area.y > 0, inner_r = area.x + area.width < region.width,
+               inner_b = area.y + area.height < region.height;
+    for (int i = 1; i < ncomp; ++i) {
+      if (stats_.at<int>(i, cv::CC_STAT_AREA) < guard_area) continue;
+      const int x = stats_.at<int>(i, cv::CC_STAT_LEFT), y = stats_.at<int>(i, cv::CC_STAT_TOP);
+      const int x1 = x + stats_.at<int>(i, cv::CC_STAT_WIDTH), y1 = y + stats_.at<int>(i, cv::CC_STAT_HEIGHT);
+      if ((inner_l && x < kGuardCushion) || (inner_t && y < kGuardCushion) ||
+          (inner_r && x1 > area.width - kGuardCushion) || (inner_b && y1 > area.height - kGuardCushion)) {
+        *inconclusive = true;
+        return bad(ContourStatus::kRejected,
+                   fmt::format("a region of {} px reaches the tracked ROI's edge (cable moved out of it?)",
+                               stats_.at<int>(i, cv::CC_STAT_AREA)));
+      }
+    }
+  }
   std::vector<std::pair<int, int>> cands;  // (area, label)
   for (int i = 1; i < ncomp; ++i) {
     const int a = stats_.at<int>(i, cv::CC_STAT_AREA);
     if (a >= o.min_area_px) cands.push_back({a, i});
   }
   if (cands.empty())
-    return fail(ContourStatus::kNotFound, fmt::format("no cable-coloured region of >= {} px (blank frame?)", o.min_area_px));
+    return bad(ContourStatus::kNotFound, fmt::format("no cable-coloured region of >= {} px (blank frame?)", o.min_area_px));
   std::sort(cands.rbegin(), cands.rend());
   if (cands.size() >= 2 && cands[1].first >= o.second_candidate_ratio * cands[0].first)
-    return fail(ContourStatus::kAmbiguous,
+    return bad(ContourStatus::kAmbiguous,
                 fmt::format("{} cable-sized regions (areas {} and {} px): two cables or a cut cable?", cands.size(),
                             cands[0].first, cands[1].first));
-  const int label = cands[0].second, area = cands[0].first;
-  const cv::Rect bb(stats_.at<int>(label, cv::CC_STAT_LEFT), stats_.at<int>(label, cv::CC_STAT_TOP),
+  const int label = cands[0].second, area_px = cands[0].first;
+  const cv::Rect bb(stats_.at<int>(label, cv::CC_STAT_LEFT) + area.x, stats_.at<int>(label, cv::CC_STAT_TOP) + area.y,
                     stats_.at<int>(label, cv::CC_STAT_WIDTH), stats_.at<int>(label, cv::CC_STAT_HEIGHT));
-  // Work rect: the candidate with a margin for profiles (in ROI coordinates).
-  const int margin = 40;
+  // Work rect: the candidate with a margin for profiles (region coordinates; inside `area`:
+  // with the guard by the edge check above, else area is the whole region).
+  const int margin = kWorkMargin;
   const cv::Rect work = cv::Rect(bb.x - margin, bb.y - margin, bb.width + 2 * margin, bb.height + 2 * margin) &
-                        cv::Rect(0, 0, roi.width, roi.height);
-  comp_ = (labels_(work) == label);  // 255 inside the candidate
+                        cv::Rect(0, 0, region.width, region.height) & area;
+  comp_ = (labels_(work - area.tl()) == label);  // 255 inside the candidate
 
   // 4. Topology: skeleton and its geodesic diameter. Thinning is the costly step (one full
   // pass per pixel of half-width): with the sub-pixel step on, it runs on the mask reduced by
@@ -275,16 +376,16 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
     cv::findContours(comp_, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
     double perimeter = 0.0;
     for (const auto& c : outline) perimeter += cv::arcLength(c, true);
-    const double width_guess = perimeter > 0 ? 2.0 * area / perimeter : 1.0;
+    const double width_guess = perimeter > 0 ? 2.0 * area_px / perimeter : 1.0;
     scale = std::clamp(static_cast<int>(width_guess / 5.0), 1, 4);
   }
   if (scale > 1) {
     cv::resize(comp_, tmp_small_, cv::Size((comp_.cols + scale - 1) / scale, (comp_.rows + scale - 1) / scale), 0, 0,
                cv::INTER_AREA);
     cv::threshold(tmp_small_, tmp_small_, 127, 255, cv::THRESH_BINARY);
-    cv::ximgproc::thinning(tmp_small_, skel_, cv::ximgproc::THINNING_ZHANGSUEN);
+    thin_zhang_suen(tmp_small_, &skel_);
   } else {
-    cv::ximgproc::thinning(comp_, skel_, cv::ximgproc::THINNING_ZHANGSUEN);
+    thin_zhang_suen(comp_, &skel_);
   }
   Graph g;
   g.index.create(skel_.size(), CV_32S);
@@ -297,7 +398,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
         g.px.emplace_back(x, y);
       }
   }
-  if (g.px.size() < 3) return fail(ContourStatus::kRejected, "candidate region has no skeleton");
+  if (g.px.size() < 3) return bad(ContourStatus::kRejected, "candidate region has no skeleton");
   std::vector<double> d0 = geodesic(g, {0}, nullptr);
   int a_end = 0;
   for (int i = 0; i < static_cast<int>(d0.size()); ++i)
@@ -307,26 +408,26 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
   int b_end = a_end;
   for (int i = 0; i < static_cast<int>(da.size()); ++i) {
     if (!std::isfinite(da[i]))
-      return fail(ContourStatus::kRejected, "skeleton is disconnected");
+      return bad(ContourStatus::kRejected, "skeleton is disconnected");
     if (da[i] > da[b_end]) b_end = i;
   }
   std::vector<int> path_idx;
   for (int v = b_end; v >= 0; v = parent[v]) path_idx.push_back(v);
   std::reverse(path_idx.begin(), path_idx.end());
   const double path_len = da[b_end] * scale;
-  const double width = area / std::max(path_len, 1.0);
+  const double width = area_px / std::max(path_len, 1.0);
   const double branch_tol = o.branch_tolerance_px > 0 ? o.branch_tolerance_px : std::max(1.2 * width, 6.0);
   {
     const std::vector<double> dp = geodesic(g, path_idx, nullptr);
     const double worst = *std::max_element(dp.begin(), dp.end()) * scale;
     if (worst > branch_tol)
-      return fail(ContourStatus::kRejected,
+      return bad(ContourStatus::kRejected,
                   fmt::format("branching: a side branch of {:.0f} px off the cable path (tolerance {:.0f} px): crossing, "
                               "loop or attached object",
                               worst, branch_tol));
   }
   if (path_len + width < o.min_length_px)
-    return fail(ContourStatus::kRejected,
+    return bad(ContourStatus::kRejected,
                 fmt::format("centreline of {:.0f} px is shorter than min_length_px {:.0f}", path_len + width,
                             o.min_length_px));
 
@@ -348,7 +449,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
       if (o.mode == "gray") {
         gray_(work).convertTo(dark_, CV_32F, -1.0, 255.0);
       } else {
-        tmp_(work).convertTo(dark_, CV_32F);
+        mask_(work).convertTo(dark_, CV_32F);
       }
       cv::GaussianBlur(dark_, dark_, cv::Size(0, 0), 1.0);
       // Levels: darkness on the path, and beside the cable (width/2 + 4 px off the path).
@@ -369,7 +470,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
         }
       }
       if (inside.empty() || outside.empty())
-        return fail(ContourStatus::kRejected, "no contrast profile around the candidate (touches the image border?)");
+        return bad(ContourStatus::kRejected, "no contrast profile around the candidate (touches the image border?)");
       const float level = static_cast<float>(0.5 * (median(inside) + median(outside)));
       const double reach = width + 4.0;
       // Lateral re-centring of points [b, e) of p (ends keep their neighbour's correction).
@@ -479,9 +580,107 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
       }
     }
   }
-  const cv::Point2d offset(work.x + roi.x, work.y + roi.y);
-  for (auto& p : pts) p += offset;
-  if (pts.size() < 2) return fail(ContourStatus::kRejected, "centreline degenerated to a point");
+  if (pts.size() < 2) return bad(ContourStatus::kRejected, "centreline degenerated to a point");
+  for (auto& p : pts) p += cv::Point2d(work.x, work.y);
+  Candidate c;
+  c.status = ContourStatus::kOk;
+  c.pts = std::move(pts);
+  c.width = width;
+  return c;
+}
+
+cv::Rect ContourExtractor::tracked_rect(const cv::Point& origin, const cv::Size& region) const {
+  const ContourOptions& o = options_;
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const auto& p : previous_) {
+    x0 = std::min(x0, p.x - origin.x);
+    y0 = std::min(y0, p.y - origin.y);
+    x1 = std::max(x1, p.x - origin.x);
+    y1 = std::max(y1, p.y - origin.y);
+  }
+  const double margin = o.track_margin_px > 0
+                            ? o.track_margin_px
+                            : (o.max_jump_px > 0 ? o.max_jump_px : 80.0) + 2.0 * previous_width_ + kGuardCushion;
+  auto clampi = [](double v, int hi) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(hi))); };
+  const int l = clampi(std::floor(x0 - margin), region.width), t = clampi(std::floor(y0 - margin), region.height);
+  const int r = clampi(std::ceil(x1 + margin) + 1, region.width), b = clampi(std::ceil(y1 + margin) + 1, region.height);
+  return cv::Rect(l, t, std::max(0, r - l), std::max(0, b - t));
+}
+
+ContourResult ContourExtractor::extract(const cv::Mat& image) {
+  const ContourOptions& o = options_;
+  if (image.empty()) return fail(ContourStatus::kRejected, "empty image");
+  if (image.type() != CV_8UC1 && image.type() != CV_8UC3)
+    return fail(ContourStatus::kRejected, fmt::format("unsupported image type {} (need mono8 or bgr8)", image.type()));
+  if (o.mode == "hsv" && image.channels() != 3) return fail(ContourStatus::kRejected, "hsv mode needs a bgr8 image");
+  cv::Rect roi = o.roi.area() > 0 ? o.roi : cv::Rect(0, 0, image.cols, image.rows);
+  if ((roi & cv::Rect(0, 0, image.cols, image.rows)) != roi)
+    return fail(ContourStatus::kRejected,
+                fmt::format("ROI {}x{}+{}+{} is not inside the {}x{} image", roi.width, roi.height, roi.x, roi.y,
+                            image.cols, image.rows));
+  const cv::Mat view = image(roi);
+
+  // 1. Segmentation of the whole region (mask_: cable = 255, kept raw: it is the hsv profile
+  // source) and the "darkness" source for the sub-pixel step.
+  cv::Mat source;  // CV_8U: high = cable-like
+  if (o.mode == "gray") {
+    if (view.channels() == 3)
+      cv::cvtColor(view, gray_, cv::COLOR_BGR2GRAY);
+    else
+      gray_ = view;
+    if (o.gray_threshold == 0)
+      cv::threshold(gray_, mask_, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+    else
+      cv::threshold(gray_, mask_, o.gray_threshold - 1, 255, cv::THRESH_BINARY_INV);
+  } else {
+    cv::cvtColor(view, tmp_, cv::COLOR_BGR2HSV);
+    cv::inRange(tmp_, cv::Scalar(o.hsv_low[0], o.hsv_low[1], o.hsv_low[2]),
+                cv::Scalar(o.hsv_high[0], o.hsv_high[1], o.hsv_high[2]), mask_);
+    if (o.hsv_wrap_red) {
+      cv::Mat wrap;
+      cv::inRange(tmp_, cv::Scalar(179 - o.hsv_high[0], o.hsv_low[1], o.hsv_low[2]),
+                  cv::Scalar(179, o.hsv_high[1], o.hsv_high[2]), wrap);
+      mask_ |= wrap;
+    }
+  }
+  const double roi_area = static_cast<double>(roi.area());
+  const int raw_count = cv::countNonZero(mask_);
+  const double raw_fraction = raw_count / roi_area;
+  if (raw_fraction > o.max_area_fraction)
+    return fail(ContourStatus::kNotFound,
+                fmt::format("{:.0f} % of the image is cable-coloured (limit {:.0f} %): dark or saturated frame",
+                            100.0 * raw_fraction, 100.0 * o.max_area_fraction));
+  const cv::Rect whole(0, 0, roi.width, roi.height);
+  ContourSearch search = ContourSearch::kFull;
+  cv::Rect searched = whole;
+  std::string fallback;
+  Candidate cand;
+  if (o.track_roi && !previous_.empty()) {
+    const cv::Rect track = tracked_rect(roi.tl(), roi.size());
+    if (track.area() > 0 && track != whole) {
+      bool inconclusive = false;
+      cand = find_candidate(track, roi.size(), raw_count, true, &inconclusive);
+      if (cand.status == ContourStatus::kOk && !inconclusive) {
+        search = ContourSearch::kTrackedRoi;
+        searched = track;
+      } else {
+        search = ContourSearch::kFallback;
+        fallback = inconclusive ? cand.reason : fmt::format("{}: {}", to_string(cand.status), cand.reason);
+      }
+    }
+  }
+  if (search != ContourSearch::kTrackedRoi) cand = find_candidate(whole, roi.size(), raw_count, false, nullptr);
+  auto failed = [&](ContourStatus s, std::string why) {
+    ContourResult r = fail(s, std::move(why));
+    r.search = search;
+    r.searched = searched + roi.tl();
+    r.fallback_reason = fallback;
+    return r;
+  };
+  if (cand.status != ContourStatus::kOk) return failed(cand.status, cand.reason);
+  std::vector<cv::Point2d> pts = std::move(cand.pts);
+  const double width = cand.width;
+  for (auto& p : pts) p += cv::Point2d(roi.x, roi.y);
 
   // 6. Ordering.
   const cv::Point2d e0 = pts.front(), e1 = pts.back();
@@ -509,7 +708,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
 
   // 8. Checks against the previous accepted contour.
   if (r.length_px < o.min_length_px)
-    return fail(ContourStatus::kRejected,
+    return failed(ContourStatus::kRejected,
                 fmt::format("centreline of {:.0f} px is shorter than min_length_px {:.0f}", r.length_px, o.min_length_px));
   if (!previous_.empty()) {
     std::string why;
@@ -529,13 +728,17 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
         why += fmt::format("; {} consecutive rejections: tracking reset", consecutive_rejections_);
         reset_tracking();
       }
-      return fail(ContourStatus::kRejected, why);
+      return failed(ContourStatus::kRejected, why);
     }
   }
   consecutive_rejections_ = 0;
   previous_ = r.points;
   previous_length_ = r.length_px;
+  previous_width_ = width;
   r.status = ContourStatus::kOk;
+  r.search = search;
+  r.searched = searched + roi.tl();
+  r.fallback_reason = fallback;
   return r;
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -235,6 +236,168 @@ TEST(ContourExtractor, JumpRejectedThenTrackingReset) {
   EXPECT_TRUE(ex.extract(img).ok());
 }
 
+// Tracked ROI (header: "Tracked ROI"): the same frames through an extractor with track_roi
+// on and one with it off must give identical results; the tracked one must actually search a
+// smaller rectangle, and fall back to the whole image whenever that is not provably equal.
+std::vector<Eigen::Vector2d> shifted(const std::vector<Eigen::Vector2d>& s, double dx, double dy) {
+  std::vector<Eigen::Vector2d> o = s;
+  for (auto& p : o) p += Eigen::Vector2d(dx, dy);
+  return o;
+}
+
+void expect_same(const ContourResult& a, const ContourResult& b, const std::string& what) {
+  ASSERT_EQ(a.status, b.status) << what << ": " << a.reason << " | " << b.reason;
+  EXPECT_EQ(a.reason, b.reason) << what;
+  ASSERT_EQ(a.points.size(), b.points.size()) << what;
+  for (size_t k = 0; k < a.points.size(); ++k) {
+    EXPECT_EQ(a.points[k].x, b.points[k].x) << what << " point " << k;
+    EXPECT_EQ(a.points[k].y, b.points[k].y) << what << " point " << k;
+  }
+  EXPECT_EQ(a.length_px, b.length_px) << what;
+  EXPECT_EQ(a.width_px, b.width_px) << what;
+}
+
+ContourOptions full_frame_options(ContourOptions o) {
+  o.track_roi = false;
+  return o;
+}
+
+TEST(ContourExtractor, TrackedRoiGivesTheFullFrameResult) {
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto shapes = random_shapes(3, 21);
+  double searched_fraction = 0.0;
+  int tracked = 0;
+  for (const auto& s0 : shapes) {
+    ContourExtractor roi(ContourOptions{}), full(full_frame_options(ContourOptions{}));
+    cv::Mat img;
+    for (int f = 0; f < 8; ++f) {  // the cable drifts ~5 px per frame, with fresh noise
+      cam.render(shifted(s0, 0.002 * f, -0.0015 * f), &img);
+      const ContourResult a = roi.extract(img), b = full.extract(img);
+      const std::string what = "shape " + std::to_string(&s0 - &shapes[0]) + " frame " + std::to_string(f);
+      expect_same(a, b, what);
+      EXPECT_EQ(b.search, ContourSearch::kFull);
+      if (f == 0) {
+        EXPECT_EQ(a.search, ContourSearch::kFull) << what;  // nothing to track yet
+        continue;
+      }
+      EXPECT_EQ(a.search, ContourSearch::kTrackedRoi) << what << ": " << a.fallback_reason;
+      if (a.search == ContourSearch::kTrackedRoi) {
+        ++tracked;
+        searched_fraction += static_cast<double>(a.searched.area()) / (img.cols * img.rows);
+        // The rectangle holds the contour with the auto margin (>= max_jump + 48 px).
+        for (const auto& p : a.points) EXPECT_TRUE(a.searched.contains(cv::Point(p))) << what;
+      }
+    }
+  }
+  ASSERT_GT(tracked, 0);
+  std::printf("[tracked roi] %d tracked frames: identical to the full frame, mean searched area %.0f %% of the image\n",
+              tracked, 100.0 * searched_fraction / tracked);
+  EXPECT_LT(searched_fraction / tracked, 0.7);
+}
+
+TEST(ContourExtractor, CableMovingOutOfTheTrackedRoiIsStillFound) {
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto s0 = random_shapes(1, 23)[0];
+  ContourOptions o;
+  o.max_jump_px = 0;         // accept the big move (only the ROI is under test)
+  o.track_margin_px = 60.0;  // a tight rectangle that the move leaves
+  ContourExtractor roi(o), full(full_frame_options(o));
+  cv::Mat img;
+  cam.render(s0, &img);
+  ASSERT_TRUE(roi.extract(img).ok());
+  ASSERT_TRUE(full.extract(img).ok());
+  const auto s1 = shifted(s0, 0.05, 0.03);  // ~140 px: well out of the 60 px margin
+  std::vector<Eigen::Vector2d> px;
+  cam.project_centreline(s1, &px);
+  ASSERT_TRUE(cam.inside_image(px, 20.0));
+  cam.render(s1, &img);
+  const ContourResult a = roi.extract(img), b = full.extract(img);
+  ASSERT_TRUE(a.ok()) << a.reason;
+  EXPECT_EQ(a.search, ContourSearch::kFallback);
+  // Part of the cable is outside the rectangle (and reaches its edge): either guard fires.
+  EXPECT_TRUE(a.fallback_reason.find("outside the tracked ROI") != std::string::npos ||
+              a.fallback_reason.find("edge") != std::string::npos)
+      << a.fallback_reason;
+  expect_same(a, b, "moved frame");
+  double mean = 0.0;
+  for (const auto& p : a.points) mean += distance_to_polyline(p, to_cv(px));
+  EXPECT_LT(mean / a.points.size(), 1.0);  // it is the moved cable, found accurately
+  // The next frame is tracked again around the new position.
+  cam.render(s1, &img);
+  const ContourResult c = roi.extract(img), d = full.extract(img);
+  EXPECT_EQ(c.search, ContourSearch::kTrackedRoi) << c.fallback_reason;
+  expect_same(c, d, "frame after the move");
+}
+
+TEST(ContourExtractor, TrackedRoiStillSeesGarbageOutsideIt) {
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  const auto shapes = random_shapes(2, 11);  // as in GarbageFramesRejectedWithReason
+  ContourExtractor roi(ContourOptions{}), full(full_frame_options(ContourOptions{}));
+  cv::Mat a, b;
+  cam.render(shapes[0], &a);
+  ASSERT_TRUE(roi.extract(a).ok());
+  ASSERT_TRUE(full.extract(a).ok());
+  // A second cable appears away from the tracked one: ambiguous, as on the full frame.
+  cam.render(shifted(shapes[1], 0.0, 0.15), &b);
+  const cv::Mat two = cv::min(a, b);
+  ContourResult r = roi.extract(two);
+  EXPECT_EQ(r.status, ContourStatus::kAmbiguous) << r.reason;
+  EXPECT_EQ(r.search, ContourSearch::kFallback);
+  expect_same(r, full.extract(two), "two cables");
+  // Lens cap and blank table while tracking: same verdicts as the full frame.
+  const cv::Mat black(a.size(), CV_8UC1, cv::Scalar(3));
+  r = roi.extract(black);
+  EXPECT_EQ(r.status, ContourStatus::kNotFound);
+  expect_same(r, full.extract(black), "black");
+  cv::Mat blank;
+  cam.render({{5.0, 5.0}, {5.01, 5.0}}, &blank);
+  r = roi.extract(blank);
+  EXPECT_EQ(r.status, ContourStatus::kNotFound);
+  EXPECT_EQ(r.search, ContourSearch::kFallback);
+  expect_same(r, full.extract(blank), "blank");
+  EXPECT_TRUE(roi.tracking());  // failures leave the tracking state unchanged
+  // And the tracked cable is back: tracked again, same result.
+  r = roi.extract(a);
+  EXPECT_EQ(r.search, ContourSearch::kTrackedRoi) << r.fallback_reason;
+  expect_same(r, full.extract(a), "back");
+}
+
+TEST(ContourExtractor, ThinningMatchesOpenCv) {
+  // thin_zhang_suen must give cv::ximgproc::thinning's skeleton pixel for pixel.
+  auto expect_same_skeleton = [](const cv::Mat& m, const std::string& what) {
+    cv::Mat ours, theirs;
+    thin_zhang_suen(m, &ours);
+    cv::ximgproc::thinning(m, theirs, cv::ximgproc::THINNING_ZHANGSUEN);
+    ASSERT_EQ(ours.size(), theirs.size()) << what;
+    EXPECT_EQ(cv::countNonZero(ours != theirs), 0) << what << ": " << cv::countNonZero(ours) << " vs "
+                                                   << cv::countNonZero(theirs) << " skeleton px";
+  };
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  cv::Mat img, mask, small;
+  for (const auto& s : random_shapes(4, 31)) {  // cable masks, full resolution and reduced by 3
+    cam.render(s, &img);
+    cv::threshold(img, mask, 99, 255, cv::THRESH_BINARY_INV);
+    expect_same_skeleton(mask, "cable mask");
+    cv::resize(mask, small, cv::Size(mask.cols / 3, mask.rows / 3), 0, 0, cv::INTER_AREA);
+    expect_same_skeleton(small, "reduced cable mask (grey levels)");
+  }
+  std::mt19937 rng(5);
+  for (int t = 0; t < 20; ++t) {  // blobs, lines, rings and speckle touching the borders
+    cv::Mat m(97 + t, 131 - t, CV_8UC1, cv::Scalar(0));
+    std::uniform_int_distribution<int> x(-10, m.cols + 10), y(-10, m.rows + 10), r(1, 25), th(1, 12);
+    for (int k = 0; k < 6; ++k) {
+      cv::line(m, {x(rng), y(rng)}, {x(rng), y(rng)}, cv::Scalar(255), th(rng));
+      cv::circle(m, {x(rng), y(rng)}, r(rng), cv::Scalar(255), k % 2 ? -1 : th(rng));
+    }
+    for (int k = 0; k < 200; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 255;
+    expect_same_skeleton(m, "random drawing " + std::to_string(t));
+  }
+  expect_same_skeleton(cv::Mat(3, 3, CV_8UC1, cv::Scalar(255)), "3x3 full");
+  expect_same_skeleton(cv::Mat(1, 5, CV_8UC1, cv::Scalar(255)), "1x5");
+  expect_same_skeleton(cv::Mat(40, 40, CV_8UC1, cv::Scalar(128)), "128 = foreground");
+  expect_same_skeleton(cv::Mat(40, 40, CV_8UC1, cv::Scalar(127)), "127 = background");
+}
+
 TEST(ContourExtractor, OptionsValidation) {
   ContourOptions o;
   o.mode = "rgb";
@@ -244,6 +407,10 @@ TEST(ContourExtractor, OptionsValidation) {
   o = ContourOptions{};
   o.K = 1;
   EXPECT_THROW(ContourExtractor{o}, std::invalid_argument);
+  o = ContourOptions{};
+  o.track_margin_px = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("track_margin_px"), std::string::npos);
 }
 
 }  // namespace
