@@ -63,9 +63,9 @@ void BM_Predict(benchmark::State& state) {
 }
 BENCHMARK(BM_Predict);
 
-void cycle(benchmark::State& state, MeasurementType type) {
+void cycle(benchmark::State& state, MeasurementType type, const NeedleEkfOptions& options = NeedleEkfOptions{}) {
   const std::vector<Measurement> zs = track(type);
-  NeedleEkf ekf;
+  NeedleEkf ekf(options);
   ekf.reset(start());
   int k = 0;
   std::int64_t accepted = 0;
@@ -87,6 +87,25 @@ void BM_Cycle5Dof(benchmark::State& state) { cycle(state, MeasurementType::kPosi
 void BM_Cycle6Dof(benchmark::State& state) { cycle(state, MeasurementType::kPositionEuler6Dof); }
 BENCHMARK(BM_Cycle5Dof);
 BENCHMARK(BM_Cycle6Dof);
+
+// The deployment's configurations: the coil 5 mm behind the tip (shaft-history model), and
+// the same with the curvature state (7 states). The samples are the tip's, so the filter
+// sees a small consistent offset; the gate still accepts them all.
+NeedleEkfOptions deployment_options(bool curvature_state) {
+  NeedleEkfOptions o;
+  o.coil_offset = 0.005;
+  o.estimate_curvature = curvature_state;
+  o.gate_enabled = false;
+  return o;
+}
+void BM_Cycle5DofCoilOffset(benchmark::State& state) {
+  cycle(state, MeasurementType::kPositionAxis5Dof, deployment_options(false));
+}
+void BM_Cycle5DofCoilOffsetCurvatureState(benchmark::State& state) {
+  cycle(state, MeasurementType::kPositionAxis5Dof, deployment_options(true));
+}
+BENCHMARK(BM_Cycle5DofCoilOffset);
+BENCHMARK(BM_Cycle5DofCoilOffsetCurvatureState);
 
 // Update alone: the prior is restored every iteration so each update sees the same P;
 // BM_CopyFilter is the cost of that restore, to subtract.
