@@ -309,20 +309,6 @@ bool plot(const std::string& contours_path, const std::string& trace_path, const
 }
 
 // ---- deployment runs ---------------------------------------------------------------------
-struct Result {
-  bool have = false, success = false;
-  std::map<std::string, double> fig;
-  double wall_s = 0;
-};
-
-Result parse(const std::string& log) {
-  const pliant::launch::ResultLine line = pliant::launch::parse_result_line(log);
-  Result r;
-  r.have = line.found;
-  r.success = line.success;
-  r.fig = line.figures;
-  return r;
-}
 
 std::string self_dir() {
   char buf[4096];
@@ -360,32 +346,29 @@ int run_deployment(const Args& a) {
                     a.get("extra", ""), a.get("duration", "400"), log);
     const auto t0 = std::chrono::steady_clock::now();
     (void)std::system(cmd.c_str());
-    std::ifstream f(log);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    Result r = parse(ss.str());
-    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!r.have) {
+    pliant::launch::ResultLine r = pliant::launch::parse_result_file(log);
+    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!r.found) {
       ++missing;
       fmt::print("{:>4} no result (see {})\n", seed, log);
-      summary << seed << ",,,,,,," << r.wall_s << "\n";
+      summary << seed << ",,,,,,," << wall_s << "\n";
       continue;
     }
     ok += r.success;
-    errs.push_back(r.fig["shape_error_px"]);
-    its.push_back(r.fig["iterations"]);
-    durs.push_back(r.fig["duration_s"]);
+    errs.push_back(r.figures["shape_error_px"]);
+    its.push_back(r.figures["iterations"]);
+    durs.push_back(r.figures["duration_s"]);
     fmt::print("{:>4} {:>8} {:>10.3f} {:>10.3f} {:>6.0f} {:>6.0f} {:>10.1f} {:>8.1f}\n", seed, r.success ? "yes" : "NO",
-               r.fig["shape_error_px"], r.fig["measured_shape_error_px"], r.fig["iterations"],
-               r.fig["initialisation_motions"], r.fig["duration_s"], r.wall_s);
-    summary << seed << "," << r.success << "," << r.fig["shape_error_px"] << "," << r.fig["measured_shape_error_px"]
-            << "," << r.fig["iterations"] << "," << r.fig["initialisation_motions"] << "," << r.fig["duration_s"]
-            << "," << r.wall_s << "\n";
+               r.figures["shape_error_px"], r.figures["measured_shape_error_px"], r.figures["iterations"],
+               r.figures["initialisation_motions"], r.figures["duration_s"], wall_s);
+    summary << seed << "," << r.success << "," << r.figures["shape_error_px"] << "," << r.figures["measured_shape_error_px"]
+            << "," << r.figures["iterations"] << "," << r.figures["initialisation_motions"] << "," << r.figures["duration_s"]
+            << "," << wall_s << "\n";
     std::fflush(stdout);
     if (seed == fig_seed)
       plot(contours, trace, fmt::format("{}/dlo_{}_seed{}.png", out, features, seed),
            fmt::format("dlo_shape_servo, {} features, seed {}: {} iterations, true ASE {:.2f} px", features, seed,
-                       r.fig["iterations"], r.fig["shape_error_px"]));
+                       r.figures["iterations"], r.figures["shape_error_px"]));
   }
   auto mx = [](const std::vector<double>& v) { return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end()); };
   fmt::print("{}: {}/{} succeeded (true ASE <= 1 px), {} without result; true ASE median {:.3f} max {:.3f} px; "

@@ -68,19 +68,7 @@ Trace read_trace(const std::string& path) {
   return t;
 }
 
-std::map<std::string, double> parse_result(const std::string& log, bool* have, bool* success) {
-  const pliant::launch::ResultLine line = pliant::launch::parse_result_line(log);
-  *have = line.found;
-  *success = line.success;
-  return line.figures;
-}
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 // A plot panel: data-to-pixel mapping with axes and labels.
 struct Panel {
@@ -163,8 +151,7 @@ int main(int argc, char** argv) {
 
   struct Run {
     Task task;
-    bool have = false, success = false;
-    std::map<std::string, double> f;
+    pliant::launch::ResultLine result;  // the launcher's last line
     Trace trace;
   };
   std::vector<Run> runs;
@@ -179,9 +166,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "running %s ...\n", t.label.c_str());
     const int rc = std::system(cmd.c_str());
     (void)std::system("fastdds shm clean > /dev/null 2>&1");
-    r.f = parse_result(slurp(log), &r.have, &r.success);
+    r.result = pliant::launch::parse_result_file(log);
     r.trace = read_trace(trace);
-    if (!r.have) {
+    if (!r.result.found) {
       std::fprintf(stderr, "%s: no result (exit %d), see %s\n", t.name.c_str(), rc, log.c_str());
       all = false;
     }
@@ -199,7 +186,7 @@ int main(int argc, char** argv) {
         const int c = r.trace.col(fmt::format("angle{}_rad", i));
         if (c >= 0) angles += fmt::format("{}{:.1f}", i ? "/" : "", r.trace.rows.back()[c] * 180.0 / M_PI);
       }
-    auto g = [&](const char* k) { return r.f.count(k) ? fmt::format("{:.4g}", r.f.at(k)) : std::string("n/a"); };
+    auto g = [&](const char* k) { return r.result.figures.count(k) ? fmt::format("{:.4g}", r.result.figures.at(k)) : std::string("n/a"); };
     std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", r.task.label.c_str(), angles.c_str(),
                 g("target_error_mm").c_str(), g("max_tracking_error_mm").c_str(), g("peak_force_N").c_str(),
                 g("rms_force_N").c_str(), g("min_observer_energy_J").c_str(), g("max_plant_pc_force_N").c_str(),

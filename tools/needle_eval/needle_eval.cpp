@@ -56,14 +56,12 @@ struct Options {
 struct RunResult {
   Trial trial;
   double wall_s = 0.0;  // launch to exit
-  bool have_result = false;
-  bool success = false;
-  std::map<std::string, double> figures;
+  pliant::launch::ResultLine result;  // the launcher's last line
   std::string trace;
   std::string log;
   double figure(const std::string& n) const {
-    auto it = figures.find(n);
-    return it == figures.end() ? std::nan("") : it->second;
+    auto it = result.figures.find(n);
+    return it == result.figures.end() ? std::nan("") : it->second;
   }
 };
 
@@ -145,19 +143,7 @@ std::string deployments_dir(const Options& o) {
   return "deployments";
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
-void parse_result(const std::string& log, RunResult* r) {
-  const pliant::launch::ResultLine line = pliant::launch::parse_result_line(log);
-  r->have_result = line.found;
-  r->success = line.success;
-  r->figures = line.figures;
-}
 
 struct TraceRow {
   double t;
@@ -390,8 +376,8 @@ int main(int argc, char** argv) {
     const auto wall_start = std::chrono::steady_clock::now();
     const int rc = run_process(cmd, r.log);
     r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    parse_result(read_text(r.log), &r);
-    if (!r.have_result) {
+    r.result = pliant::launch::parse_result_file(r.log);
+    if (!r.result.found) {
       all_results = false;
       std::fprintf(stderr, "trial %d: no result (launcher exit %d), see %s\n", r.trial.number, rc, r.log.c_str());
     }
@@ -409,14 +395,14 @@ int main(int argc, char** argv) {
     // sim/wall: the insertion's sim duration over the whole launch's wall time (start-up
     // and shutdown included), i.e. the real-time factor a user gets end to end.
     std::printf("%5d  (%6.1f, %6.1f, %6.1f)   %14.2f %17.2f %14.2f %8s %7.2f %8.0f%% %9.2f\n", r.trial.number, t[0],
-                t[1], t[2], tip, est, r.trial.paper_error_mm, !r.have_result ? "-" : r.success ? "yes" : "no",
+                t[1], t[2], tip, est, r.trial.paper_error_mm, !r.result.found ? "-" : r.result.success ? "yes" : "no",
                 r.figure("nees_mean"), 100.0 * r.figure("nees_share_in_95"), r.figure("duration_s") / r.wall_s);
     if (std::isfinite(r.figure("nees_mean"))) sum_nees += r.figure("nees_mean"), ++n_nees;
     if (std::isfinite(r.figure("duration_s"))) sum_sim += r.figure("duration_s"), sum_wall += r.wall_s;
     if (std::isfinite(tip)) sum_tip += tip, ++n_tip;
     if (std::isfinite(est)) sum_est += est, ++n_est;
     sum_paper += r.trial.paper_error_mm;
-    n_ok += r.success;
+    n_ok += r.result.success;
   }
   std::printf("%5s  %-24s %14.2f %17.2f %14.2f %5d/%zu %7.2f %9s %9.2f\n", "mean", "",
               n_tip ? sum_tip / n_tip : std::nan(""), n_est ? sum_est / n_est : std::nan(""),

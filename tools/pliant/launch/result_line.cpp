@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -41,6 +42,13 @@ ResultLine parse_result_line(const std::string& launcher_output) {
     if (end != w.c_str() + eq + 1) r.figures[w.substr(0, eq)] = v;
   }
   return r;
+}
+
+ResultLine parse_result_file(const std::string& log_path) {
+  std::ifstream f(log_path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_result_line(ss.str());
 }
 
 }  // namespace pliant::launch

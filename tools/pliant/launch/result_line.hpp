@@ -29,5 +29,7 @@ struct ResultLine {
 /// ("name | ...") may quote a result and are skipped; `result: timeout ...` and
 /// `error: ...` endings leave found = false.
 ResultLine parse_result_line(const std::string& launcher_output);
+/// The same for a log file holding the launcher's output; found = false if it cannot be read.
+ResultLine parse_result_file(const std::string& log_path);
 
 }  // namespace pliant::launch
