@@ -139,7 +139,6 @@ class CableBench : public runtime::Component {
     o.command_timeout = *command_timeout_;
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
-    options_ = o;
     try {
       sim_ = std::make_unique<DualGripperBench>(o);
     } catch (const std::exception& e) {
@@ -400,12 +399,9 @@ class CableBench : public runtime::Component {
     g.right_pose(planar(target_.right));
     g.saturated(false);
     truth_target_->write(g);
-    cable::PlanarCable tmp(options_.cable);
-    double energy = 0.0;
-    if (tmp.solve_from_scratch(target_.left, target_.right).ok()) energy = tmp.energy();
     sensing::Centreline2D tcl;
     tcl.header(make_header("bench"));
-    fill_centreline(target_.centreline, energy, &tcl);
+    fill_centreline(target_.centreline, target_.energy, &tcl);
     truth_target_centreline_->write(tcl);
   }
 
@@ -427,7 +423,6 @@ class CableBench : public runtime::Component {
   runtime::Param<double> fault_start_, fault_duration_, fault_settle_;
   runtime::Param<bool> draw_target_;
 
-  DualGripperOptions options_;
   std::unique_ptr<DualGripperBench> sim_;
   std::unique_ptr<CableCamera> camera_;
   CableTarget target_;

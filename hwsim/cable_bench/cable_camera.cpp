@@ -147,8 +147,8 @@ double CableCamera::diameter_px(const Eigen::Vector2d& q) const {
 }
 
 void CableCamera::render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out) {
-  const std::vector<const std::vector<Eigen::Vector2d>*> one{&centreline_m};
-  render(one, out);
+  one_cable_[0] = &centreline_m;  // a member: no allocation per frame
+  render(one_cable_, out);
 }
 
 void CableCamera::render_uniform(int level, cv::Mat* out) const {

@@ -107,6 +107,7 @@ class CableCamera {
   cv::Mat shade_;
   std::vector<float> gauss_table_;  // 65536 standard normal draws
   std::uint64_t rng_;
+  std::vector<const std::vector<Eigen::Vector2d>*> one_cable_{nullptr};
   std::vector<std::vector<Eigen::Vector2d>> cables_px_;
   std::vector<std::vector<double>> cables_rad_;
 };

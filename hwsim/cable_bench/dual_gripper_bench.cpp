@@ -114,6 +114,17 @@ bool DualGripperBench::step(double t, double dt) {
 }
 
 namespace {
+// The start shape targets are reached from; throws std::invalid_argument on bad options or
+// when the start poses give no shape.
+cable::PlanarCable start_shape(const DualGripperOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+  cable::PlanarCable start(options.cable);
+  const cable::SolveReport r0 = start.solve_from_scratch(options.left_start, options.right_start);
+  if (!r0.ok()) throw std::invalid_argument("no cable shape at the start poses: " + r0.message);
+  return start;
+}
+
 // The checks shared by target_at and draw_target; empty string = reachable.
 std::string reach(const DualGripperOptions& options, const cable::PlanarCable& start, CableTarget* t, int K,
                   int substeps) {
@@ -127,22 +138,19 @@ std::string reach(const DualGripperOptions& options, const cable::PlanarCable& s
   if (!rep.ok()) return rep.message;
   if (!rep.stable) return "unstable shape";
   c.sample(K, &t->centreline);
+  t->energy = c.energy();
   return "";
 }
 }  // namespace
 
 CableTarget DualGripperBench::target_at(const DualGripperOptions& options, const GripperPose& left,
                                         const GripperPose& right, int K, int substeps) {
-  std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument(why);
-  cable::PlanarCable start(options.cable);
-  const cable::SolveReport r0 = start.solve_from_scratch(options.left_start, options.right_start);
-  if (!r0.ok()) throw std::invalid_argument("no cable shape at the start poses: " + r0.message);
+  const cable::PlanarCable start = start_shape(options);
   CableTarget t;
   t.left = left;
   t.right = right;
   t.attempts = 1;
-  why = reach(options, start, &t, K, substeps);
+  const std::string why = reach(options, start, &t, K, substeps);
   if (!why.empty())
     throw std::invalid_argument(fmt::format("target poses left ({}, {}, {}) right ({}, {}, {}): {}", left.x, left.y,
                                             left.theta, right.x, right.y, right.theta, why));
@@ -153,13 +161,9 @@ CableTarget DualGripperBench::draw_target(const DualGripperOptions& options, std
                                           double translation_fraction, double rotation_rad, int K,
                                           const std::function<bool(const std::vector<Eigen::Vector2d>&)>& accept,
                                           int max_attempts, int substeps) {
-  std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+  const cable::PlanarCable start = start_shape(options);
   const double dmax = translation_fraction * options.cable.length;
   std::uniform_real_distribution<double> ut(-dmax, dmax), ur(-rotation_rad, rotation_rad);
-  cable::PlanarCable start(options.cable);
-  const cable::SolveReport r0 = start.solve_from_scratch(options.left_start, options.right_start);
-  if (!r0.ok()) throw std::invalid_argument("no cable shape at the start poses: " + r0.message);
   std::string last = "no attempt";
   for (int attempt = 1; attempt <= max_attempts; ++attempt) {
     CableTarget t;

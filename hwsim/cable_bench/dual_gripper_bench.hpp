@@ -40,6 +40,7 @@ struct DualGripperOptions {
 struct CableTarget {
   GripperPose left, right;
   std::vector<Eigen::Vector2d> centreline;  ///< m, K points, left end first
+  double energy = 0.0;                       ///< J, bending energy of that shape
   int attempts = 0;                          ///< draws needed
 };
 

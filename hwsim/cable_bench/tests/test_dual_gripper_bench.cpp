@@ -100,6 +100,8 @@ TEST(DualGripperBench, TargetAtGivenPoses) {
   const CableTarget given = DualGripperBench::target_at(o, drawn.left, drawn.right, 100);
   ASSERT_EQ(given.centreline.size(), 100u);
   for (std::size_t i = 0; i < 100; ++i) EXPECT_NEAR((given.centreline[i] - drawn.centreline[i]).norm(), 0.0, 1e-12);
+  EXPECT_GT(given.energy, 0.0);  // a bent shape, the one the centreline samples
+  EXPECT_NEAR(given.energy, drawn.energy, 1e-12 * drawn.energy);
   auto message = [&](GripperPose l, GripperPose r) {
     try {
       DualGripperBench::target_at(o, l, r, 100);
