@@ -206,6 +206,22 @@ TEST(Jacobians, CurvatureColumnOfFMatchesCentralDifferences) {
   }
 }
 
+// Phi = d propagate(q0, kKappa (1 + delta), u1 T, u2 T) / d (q0, delta) at delta = 0: central
+// differences of the exact arc (6 x 7; the last column is the curvature error's).
+Eigen::Matrix<double, 6, 7> arc_transition(const State& q0, double u1, double u2, double T) {
+  Eigen::Matrix<double, 6, 7> Phi;
+  const double h = 1e-6;
+  for (int j = 0; j < 7; ++j) {
+    State dq = State::Zero();
+    double dd = 0.0;
+    (j < 6 ? dq[j] : dd) = h;
+    Phi.col(j) = state_error(nm::propagate(q0 + dq, kKappa * (1.0 + dd), u1 * T, u2 * T),
+                             nm::propagate(q0 - dq, kKappa * (1.0 - dd), u1 * T, u2 * T)) /
+                 (2 * h);
+  }
+  return Phi;
+}
+
 TEST(Propagation, AugmentedCovarianceFollowsTheLinearisedTransition) {
   // The 7-state filter with Q = 0: P(T) = Phi P0 Phi^T with Phi = d (propagate(q0, kappa
   // (1 + delta)), delta) / d (q0, delta), central differences of the exact arc. Pins the
@@ -224,15 +240,7 @@ TEST(Propagation, AugmentedCovarianceFollowsTheLinearisedTransition) {
   EXPECT_NEAR(ekf.curvature_scale_variance(), 0.05 * 0.05, 1e-18);
   ASSERT_EQ(ekf.predict(u1, u2, kKappa, T), PredictStatus::kOk);
   FullCovariance Phi = FullCovariance::Zero();
-  const double h = 1e-6;
-  for (int j = 0; j < 7; ++j) {
-    State dq = State::Zero();
-    double dd = 0.0;
-    (j < 6 ? dq[j] : dd) = h;
-    Phi.block<6, 1>(0, j) = state_error(nm::propagate(q0 + dq, kKappa * (1.0 + dd), u1 * T, u2 * T),
-                                        nm::propagate(q0 - dq, kKappa * (1.0 - dd), u1 * T, u2 * T)) /
-                            (2 * h);
-  }
+  Phi.topRows<6>() = arc_transition(q0, u1, u2, T);
   Phi(6, 6) = 1.0;
   FullCovariance P0full = FullCovariance::Zero();
   P0full.topLeftCorner<6, 6>() = P0;
@@ -486,15 +494,7 @@ TEST(Propagation, CovarianceFollowsTheLinearisedTransition) {
   NeedleEkf ekf(o);
   ASSERT_TRUE(ekf.reset(q0, P0));
   ASSERT_EQ(ekf.predict(u1, u2, kKappa, T), PredictStatus::kOk);
-  Covariance Phi;
-  const double h = 1e-6;
-  for (int j = 0; j < 6; ++j) {
-    State dq = State::Zero();
-    dq[j] = h;
-    Phi.col(j) = state_error(nm::propagate(q0 + dq, kKappa, u1 * T, u2 * T),
-                             nm::propagate(q0 - dq, kKappa, u1 * T, u2 * T)) /
-                 (2 * h);
-  }
+  const Covariance Phi = arc_transition(q0, u1, u2, T).leftCols<6>();
   const Covariance expected = Phi * P0 * Phi.transpose();
   EXPECT_LT((ekf.covariance() - expected).norm(), 1e-6 * expected.norm())
       << "P =\n"
