@@ -54,38 +54,33 @@ if(TARGET pliant_topic AND TARGET test_talker AND TARGET test_listener AND TARGE
   endif()
 endif()
 
+# A bundle's deployment test: launches the real deployments with build/bin/pliant launch
+# (tests/support), so it depends on the launcher and on every component type it starts.
+function(pliant_add_deployment_test name)
+  cmake_parse_arguments(A "" "SOURCE;TIMEOUT;LABEL" "COMPONENTS" ${ARGN})
+  pliant_add_gtest(${name}
+    SOURCES ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/${A_SOURCE}
+    DEPS pliant_test_deployment
+    TIMEOUT ${A_TIMEOUT}
+    LABELS integration ${A_LABEL})
+  if(TARGET ${name})
+    add_dependencies(${name} pliant ${A_COMPONENTS})
+  endif()
+endfunction()
+
 # --- needle insertion bundle (deployments/needle_*.xml) ------------------------------------
-# Launches the real deployments with build/bin/pliant launch (tests/support).
-set(needle_components needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering
-    curvature_fit insertion_sequencer)
-pliant_add_gtest(needle_integration_test
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/needle_test.cpp
-  DEPS pliant_test_deployment
-  TIMEOUT 600
-  LABELS integration needle)
-if(TARGET needle_integration_test)
-  add_dependencies(needle_integration_test pliant ${needle_components})
-endif()
+pliant_add_deployment_test(needle_integration_test SOURCE needle_test.cpp TIMEOUT 600 LABEL needle
+  COMPONENTS needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering curvature_fit
+             insertion_sequencer)
 
 # --- internal target point bundle (deployments/internal_point.xml) ---------------------------
-pliant_add_gtest(internal_point_integration_test
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/internal_point_test.cpp
-  DEPS pliant_test_deployment
-  TIMEOUT 180
-  LABELS integration internal_point)
-if(TARGET internal_point_integration_test)
-  add_dependencies(internal_point_integration_test pliant soft_object_bench soft_object_metrics finger_contacts
-                   finger_control)
-endif()
+pliant_add_deployment_test(internal_point_integration_test SOURCE internal_point_test.cpp TIMEOUT 180
+  LABEL internal_point
+  COMPONENTS soft_object_bench soft_object_metrics finger_contacts finger_control)
 
 # --- cable shape servoing bundle (deployments/dlo_shape_servo*.xml) -------------------------
-# Domains 75-80; the bench renders 1936x1456 frames, so it runs at rtf 1 (~130 s for 4 runs).
-pliant_add_gtest(dlo_shape_servo_integration_test
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/dlo_shape_servo_test.cpp
-  DEPS pliant_test_deployment
-  TIMEOUT 1800
-  LABELS integration dlo)
-if(TARGET dlo_shape_servo_integration_test)
-  add_dependencies(dlo_shape_servo_integration_test pliant cable_bench camera_contours shape_features
-                   interaction_matrix shape_servo dlo_metrics contour_file)
-endif()
+# Domains 75-83; the bench renders 1936x1456 frames, so it runs at rtf 1 (~150 s for 7 runs).
+pliant_add_deployment_test(dlo_shape_servo_integration_test SOURCE dlo_shape_servo_test.cpp TIMEOUT 1800
+  LABEL dlo
+  COMPONENTS cable_bench camera_contours shape_features interaction_matrix shape_servo dlo_metrics
+             contour_file)
