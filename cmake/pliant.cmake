@@ -75,11 +75,13 @@ function(pliant_add_idl_library target)
   set(registry_includes "")
   set(type_object_decls "")
   set(all_outs "")
+  set(struct_sources "")
   foreach(idl ${A_FILES})
     get_filename_component(base ${idl} NAME_WE)
     list(APPEND all_outs ${out}/${base}.cxx ${out}/${base}PubSubTypes.cxx ${out}/${base}TypeObject.cxx
                          ${out}/${base}.h ${out}/${base}PubSubTypes.h ${out}/${base}TypeObject.h)
     list(APPEND gen_sources ${out}/${base}.cxx ${out}/${base}PubSubTypes.cxx ${out}/${base}TypeObject.cxx)
+    list(APPEND struct_sources ${out}/${base}.cxx)
     string(APPEND includes "#include \"${base}PubSubTypes.h\"\n")
     string(APPEND registry_includes "#include \"${base}TypeObject.h\"\n")
     # Declared here rather than by including <base>TypeObject.h: that header puts
@@ -136,7 +138,8 @@ function(pliant_add_idl_library target)
   add_custom_command(OUTPUT ${all_outs}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${out}/tmp
     COMMAND ${FASTDDSGEN} -typeobject -replace -cs -t ${out}/tmp/ ${idl_includes} -d ${out} ${A_FILES} > ${out}/fastddsgen.log
-    DEPENDS ${A_FILES}
+    COMMAND ${CMAKE_COMMAND} "-DFILES=${struct_sources}" -P ${CMAKE_SOURCE_DIR}/cmake/strip_constructor_type_registration.cmake
+    DEPENDS ${A_FILES} ${CMAKE_SOURCE_DIR}/cmake/strip_constructor_type_registration.cmake
     COMMENT "fastddsgen ${target}"
     VERBATIM)
   set(traits ${out}/pliant/idl/${target}_traits.hpp)
