@@ -58,6 +58,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="sensor">
@@ -71,6 +72,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
 
@@ -87,6 +89,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="reliable" is_default_profile="true">
@@ -100,6 +103,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
 
@@ -116,6 +120,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="latched">
@@ -129,36 +134,58 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
 
-    <!-- Images and meshes: newest only, large samples through the 32 MiB SHM segment. -->
+    <!-- Images and meshes: newest only. Between processes on one host they go by data sharing:
+         the reader reads the sample from the writer's pool in shared memory (one serialisation,
+         one deserialisation, no transport), which needs a bounded type (sensing::Image is) and a
+         preallocated memory policy (PREALLOCATED_WITH_REALLOC is taken as PREALLOCATED for bounded
+         types and still lets unbounded ones grow). Without it Fast DDS 2.9 cuts every sample to the smallest
+         transport limit of the participant (UDP's 64 KB) even over shared memory: a 2.8 MB frame
+         took 3.6 ms instead of 0.5 ms to reach a reader (docs/dlo_shape_servo.md section 7).
+         Readers on other hosts, and readers of unbounded types (the `pliant topic` tools),
+         still receive over the transports (32 MiB SHM segment, UDPv4).
+         Pool: max_samples + extra_samples slots of the type's maximum size. A slot is reused only
+         once every data-sharing reader has taken it; when none is free, write() waits at most
+         max_blocking_time and the frame is dropped (counted by the writer), so a stopped reader
+         costs the camera frames, never a hang. -->
     <data_writer profile_name="large">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples><max_instances>2</max_instances>
+          <max_samples>2</max_samples><max_instances>1</max_instances>
           <max_samples_per_instance>2</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples><extra_samples>2</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <reliability>
+          <kind>BEST_EFFORT</kind>
+          <max_blocking_time><sec>0</sec><nanosec>2000000</nanosec></max_blocking_time>
+        </reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="large">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples><max_instances>2</max_instances>
+          <max_samples>2</max_samples><max_instances>1</max_instances>
           <max_samples_per_instance>2</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
   </profiles>
 </dds>

@@ -147,6 +147,11 @@ class CableBench : public runtime::Component {
     CameraOptions co;
     co.width = static_cast<int>(*width_);
     co.height = static_cast<int>(*height_);
+    const std::int64_t frame_bytes = *width_ * *height_ * (*encoding_ == "bgr8" ? 3 : 1);
+    PLIANT_THROW_UNLESS(frame_bytes <= static_cast<std::int64_t>(sensing::IMAGE_MAX_BYTES), runtime::ConfigureError,
+                        "a {} x {} {} frame is {} bytes, over the {} bytes sensing::Image carries (IMAGE_MAX_BYTES "
+                        "in idl/dlo.idl); lower width/height or use mono8",
+                        *width_, *height_, *encoding_, frame_bytes, sensing::IMAGE_MAX_BYTES);
     co.focal_px = *focal_;
     PLIANT_THROW_UNLESS(camera_pose_->size() == 6, runtime::ConfigureError, "camera_pose needs 6 values");
     co.position = {(*camera_pose_)[0], (*camera_pose_)[1], (*camera_pose_)[2]};

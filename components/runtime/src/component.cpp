@@ -108,6 +108,10 @@ void Component::request_shutdown() {
 }
 
 pliant::common::Header Component::make_header(const std::string& frame_id) const {
+  // The IDL bounds frame_id (fixed_string<64>), which would silently cut a longer one.
+  PLIANT_THROW_UNLESS(frame_id.size() <= pliant::common::FRAME_ID_MAX_LENGTH, ParameterError,
+                      "frame_id '{}' is {} characters, over the {} of common::Header (idl/common.idl)", frame_id,
+                      frame_id.size(), pliant::common::FRAME_ID_MAX_LENGTH);
   pliant::common::Header h;
   h.stamp_ns(now_ns());
   h.frame_id(frame_id);

@@ -156,7 +156,7 @@ class CameraContours : public runtime::Component {
 
   void on_image(const Image& img) {
     if (video_.isOpened()) return;
-    const std::string& enc = img.encoding();
+    const std::string enc = img.encoding().to_string();
     const int type = enc == "mono8" ? CV_8UC1 : enc == "bgr8" ? CV_8UC3 : -1;
     std::string bad;
     if (type < 0)

@@ -27,6 +27,9 @@ class ContourFile : public runtime::Component {
  private:
   void on_configure() override {
     PLIANT_THROW_UNLESS(!file_->empty(), runtime::ConfigureError, "parameter 'file' is empty: name a contour file");
+    PLIANT_THROW_UNLESS(frame_id_->size() <= pliant::common::FRAME_ID_MAX_LENGTH, runtime::ConfigureError,
+                        "parameter 'frame_id' is {} characters, over the {} of common::Header", frame_id_->size(),
+                        pliant::common::FRAME_ID_MAX_LENGTH);
     try {
       contour_px_ = dlo::resample_arc_length(dlo::read_contour_file(*file_), static_cast<int>(*points_));
     } catch (const std::exception& e) {
