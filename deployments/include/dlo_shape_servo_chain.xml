@@ -31,6 +31,7 @@
   <arg name="faults"/>
   <arg name="fault_start"/>
   <arg name="fault_duration"/>
+  <arg name="pipeline_scheduling"/>
 
   <component name="bench" type="cable_bench">
     <param name="seed" value="$(arg seed)"/>
@@ -48,13 +49,13 @@
     <port name="truth_contour" topic="truth/dlo/contour_px" qos="reliable"/>
   </component>
 
-  <component name="contours" type="camera_contours" after="bench">
+  <component name="contours" type="camera_contours" after="bench" scheduling="$(arg pipeline_scheduling)">
     <port name="image" topic="camera/image" qos="large"/>
     <port name="reference" topic="dlo/target_contour" qos="latched"/>
     <port name="contour" topic="dlo/contour" qos="reliable"/>
   </component>
 
-  <component name="features" type="shape_features" after="bench">
+  <component name="features" type="shape_features" after="bench" scheduling="$(arg pipeline_scheduling)">
     <param name="kind" value="$(arg features)"/>
     <param name="order" value="$(arg order)"/>
     <param name="fourier_basis" value="$(arg fourier_basis)"/>
@@ -77,7 +78,8 @@
   </component>
 
   <!-- Starts last: the whole chain is active before the first command goes out. -->
-  <component name="servo" type="shape_servo" after="contours features jacobian metrics">
+  <component name="servo" type="shape_servo" after="contours features jacobian metrics"
+             scheduling="$(arg pipeline_scheduling)">
     <param name="gain" value="$(arg gain)"/>
     <param name="r_max" value="$(arg r_max)"/>
     <param name="termination" value="$(arg termination)"/>

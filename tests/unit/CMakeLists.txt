@@ -13,6 +13,15 @@ if(TARGET pliant_deployment)
   endif()
 endif()
 
+# --- process spawning of `pliant launch` (tools/pliant/launch) -----------------------------
+if(TARGET pliant_launch)
+  pliant_add_gtest(process_test
+    SOURCES process_test.cpp
+    DEPS pliant_launch
+    LABELS unit tools
+    TIMEOUT 30)
+endif()
+
 # --- component runtime (components/runtime) ------------------------------------------------
 pliant_add_gtest(runtime_test
   SOURCES runtime_test.cpp

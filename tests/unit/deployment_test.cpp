@@ -368,6 +368,46 @@ TEST(Deployment, StructuralErrorsNameFileLineAndElement) {
   EXPECT_EQ(d->str().rfind(d->where.file + ":" + std::to_string(second_p) + ": <param name=\"p\">", 0), 0u) << d->str();
 }
 
+TEST(Deployment, SchedulingAttribute) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="s" domain="1">
+  <arg name="pipeline" default="fifo:10"/>
+  <component name="a" type="t" scheduling="$(arg pipeline)"/>
+  <component name="b" type="t" scheduling="rr:99"/>
+  <component name="c" type="t" scheduling="nice:-20"/>
+  <component name="d" type="t" scheduling="inherit"/>
+  <component name="e" type="t"/>
+  <component name="f" type="t" scheduling="fifo:0"/>
+  <component name="g" type="t" scheduling="nice:20"/>
+  <component name="h" type="t" scheduling="idle"/>
+  <component name="i" type="t" scheduling="deadline:3"/>
+  <component name="j" type="t" scheduling="fifo:ten"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("s.xml", text), {{"pipeline", "nice:5"}});
+  using Kind = SchedulingPolicy::Kind;
+  auto policy = [&](const char* name) { return r.deployment.find_component(name)->scheduling; };
+  EXPECT_EQ(policy("a").kind, Kind::kNice);  // the command line overrides the arg's default
+  EXPECT_EQ(policy("a").value, 5);
+  EXPECT_EQ(policy("b").kind, Kind::kRoundRobin);
+  EXPECT_EQ(policy("b").value, 99);
+  EXPECT_EQ(policy("c").to_string(), "nice:-20");
+  EXPECT_EQ(policy("d").kind, Kind::kInherit);
+  EXPECT_EQ(policy("e").kind, Kind::kInherit);  // documented default
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "fifo:0"), "scheduling=\"fifo:0\": '0' is not a priority in [1, 99]");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "nice:20"), "scheduling=\"nice:20\": '20' is not a nice value in [-20, 19]");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "idle"), "scheduling=\"idle\": unknown scheduling; expected inherit");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "deadline"), "unknown policy 'deadline'");
+  EXPECT_ERROR(r.errors, "s.xml", line_of(text, "fifo:ten"), "'ten' is not a priority");
+  EXPECT_EQ(r.errors.size(), 5u) << all(r.errors);
+  // Round trip of the attribute's syntax.
+  for (const char* t : {"inherit", "fifo:1", "rr:42", "nice:-3", "nice:19"}) {
+    const auto p = SchedulingPolicy::parse(t, nullptr);
+    ASSERT_TRUE(p) << t;
+    EXPECT_EQ(p->to_string(), t);
+  }
+}
+
 TEST(Deployment, ClockMasterMustExistAndAfterHint) {
   TempDir dir;
   const std::string text = R"~(<deployment name="m" clock="sim" clock_master="bnch">

@@ -33,6 +33,50 @@ std::string Diagnostic::str() const {
   return out;
 }
 
+std::string SchedulingPolicy::to_string() const {
+  switch (kind) {
+    case Kind::kInherit: return "inherit";
+    case Kind::kFifo: return "fifo:" + std::to_string(value);
+    case Kind::kRoundRobin: return "rr:" + std::to_string(value);
+    case Kind::kNice: return "nice:" + std::to_string(value);
+  }
+  return "inherit";
+}
+
+std::optional<SchedulingPolicy> SchedulingPolicy::parse(const std::string& text, std::string* why) {
+  const std::string expected = "expected inherit, fifo:P or rr:P (priority 1..99) or nice:N (-20..19)";
+  if (text == "inherit") return SchedulingPolicy{};
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) {
+    if (why) *why = "unknown scheduling; " + expected;
+    return std::nullopt;
+  }
+  const std::string kind = text.substr(0, colon);
+  SchedulingPolicy p;
+  long long lo = 1, hi = 99;
+  if (kind == "fifo") {
+    p.kind = Kind::kFifo;
+  } else if (kind == "rr") {
+    p.kind = Kind::kRoundRobin;
+  } else if (kind == "nice") {
+    p.kind = Kind::kNice;
+    lo = -20;
+    hi = 19;
+  } else {
+    if (why) *why = "unknown policy '" + kind + "'; " + expected;
+    return std::nullopt;
+  }
+  const auto v = parse_integer(text.substr(colon + 1));
+  if (!v || *v < lo || *v > hi) {
+    if (why)
+      *why = "'" + text.substr(colon + 1) + "' is not " + (p.kind == Kind::kNice ? "a nice value" : "a priority") +
+             " in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    return std::nullopt;
+  }
+  p.value = static_cast<int>(*v);
+  return p;
+}
+
 const Param* ComponentSpec::find_param(const std::string& n) const {
   for (const auto& p : params)
     if (p.name == n) return &p;
@@ -590,7 +634,7 @@ void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
 }
 
 void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
-  check_attributes(s, e, {"name", "type", "host", "after", "respawn", "respawn_delay", "max_retries"});
+  check_attributes(s, e, {"name", "type", "host", "after", "respawn", "respawn_delay", "max_retries", "scheduling"});
   ComponentSpec c;
   c.ns = ns;
   c.location = location(s, e->GetLineNum());
@@ -640,6 +684,13 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
   if (const auto v = get_real(s, e, "respawn_delay", 0.0, true)) c.respawn.delay_s = *v;
   if (const auto v = get_integer(s, e, "max_retries", 0, std::numeric_limits<int>::max())) {
     c.respawn.max_retries = static_cast<int>(*v);
+  }
+  if (const Attr a = get(s, e, "scheduling")) {
+    std::string why;
+    if (const auto policy = SchedulingPolicy::parse(trim(a.value), &why))
+      c.scheduling = *policy;
+    else
+      error(s, e->GetLineNum(), describe(e) + " scheduling=\"" + a.value + "\": " + why);
   }
 
   auto duplicate = [&](const char* what, const std::string& name, int first_line, const XMLElement* child) {

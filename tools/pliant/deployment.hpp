@@ -79,6 +79,21 @@ struct RespawnPolicy {
   int max_retries = 3;   ///< restarts before the launcher gives up, >= 0
 };
 
+/// How the component's process is scheduled (attribute scheduling="..."), applied by the
+/// launcher to the process before it executes the component, so every thread it starts
+/// inherits it. Real-time policies need CAP_SYS_NICE or an RLIMIT_RTPRIO allowance: without
+/// them the component starts with the default policy and a warning in its log.
+struct SchedulingPolicy {
+  enum class Kind { kInherit, kFifo, kRoundRobin, kNice };
+  Kind kind = Kind::kInherit;
+  int value = 0;  ///< priority 1..99 for kFifo/kRoundRobin; nice -20..19 for kNice
+
+  /// "inherit", "fifo:P", "rr:P" or "nice:N" (the attribute's syntax).
+  std::string to_string() const;
+  /// Parses the attribute's syntax; nullopt and `why` set when it is not one of those forms.
+  static std::optional<SchedulingPolicy> parse(const std::string& text, std::string* why);
+};
+
 struct ComponentSpec {
   std::string name;  ///< resolved instance name, e.g. "left/talker"
   std::string type;  ///< component type = executable name
@@ -89,6 +104,7 @@ struct ComponentSpec {
   std::vector<PortMapping> ports;   ///< document order, unique names; unmapped ports use defaults
   std::vector<EnvVar> env;          ///< document order, unique names
   RespawnPolicy respawn;
+  SchedulingPolicy scheduling;
   std::vector<std::string> after;   ///< resolved instance names to start before this one
   SourceLocation location;
 

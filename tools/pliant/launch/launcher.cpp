@@ -335,6 +335,7 @@ struct Launcher::Impl {
         if (!m.qos.empty()) a.insert(a.end(), {"--qos", m.name + "=" + m.qos});
       }
       for (const auto& e : c.env) inst.request.env.emplace_back(e.name, e.value);
+      inst.request.scheduling = c.scheduling;
       // The launcher prefixes every line with the instance name; the component leaves it out.
       inst.request.env.emplace_back("PLIANT_LOG_PREFIXED", "1");
       name_width = std::max(name_width, c.name.size());

@@ -1,6 +1,7 @@
 #include "tools/pliant/launch/process.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -42,6 +43,42 @@ void close_fds(unsigned first, unsigned last, unsigned limit) {
   for (unsigned fd = first; fd <= last && fd < limit; ++fd) ::close(static_cast<int>(fd));
 }
 
+/// Writes "<prefix><errno text>)\n" to `fd`. Async-signal-safe: no allocation, no strerror.
+void write_errno_line(int fd, const std::string& prefix, int err) {
+  (void)!::write(fd, prefix.data(), prefix.size());
+  const char* known = err == EPERM ? "not permitted: needs CAP_SYS_NICE or an RLIMIT_RTPRIO/RLIMIT_NICE allowance"
+                      : err == EINVAL ? "invalid for this system"
+                                      : nullptr;
+  if (known) {
+    (void)!::write(fd, known, std::strlen(known));
+  } else {
+    char digits[16];
+    int n = 0;
+    for (unsigned v = static_cast<unsigned>(err); n == 0 || v > 0; v /= 10) digits[n++] = static_cast<char>('0' + v % 10);
+    (void)!::write(fd, "errno ", 6);
+    while (n > 0) (void)!::write(fd, &digits[--n], 1);
+  }
+  (void)!::write(fd, ")\n", 2);
+}
+
+/// Applies `policy` to the calling process; on refusal writes why to `fd`. Async-signal-safe.
+void apply_scheduling(const deployment::SchedulingPolicy& policy, const std::string& refusal_prefix, int fd) {
+  using Kind = deployment::SchedulingPolicy::Kind;
+  int rc = 0;
+  switch (policy.kind) {
+    case Kind::kInherit: return;
+    case Kind::kFifo:
+    case Kind::kRoundRobin: {
+      sched_param param{};
+      param.sched_priority = policy.value;
+      rc = ::sched_setscheduler(0, policy.kind == Kind::kFifo ? SCHED_FIFO : SCHED_RR, &param);
+      break;
+    }
+    case Kind::kNice: rc = ::setpriority(PRIO_PROCESS, 0, policy.value); break;
+  }
+  if (rc != 0) write_errno_line(fd, refusal_prefix, errno);
+}
+
 std::vector<std::string> child_environment(const SpawnRequest& request) {
   std::set<std::string> replaced;
   for (const auto& [name, value] : request.env) replaced.insert(name);
@@ -76,6 +113,8 @@ std::optional<SpawnedProcess> spawn_process(const SpawnRequest& request, std::st
   for (auto& s : env_strings) envp.push_back(s.data());
   envp.push_back(nullptr);
   std::string exe = request.executable;
+  const std::string scheduling_refusal =
+      "pliant launch: scheduling=\"" + request.scheduling.to_string() + "\" refused, running with the default policy (";
   std::vector<std::string> arg_strings;
   arg_strings.push_back(exe);
   arg_strings.insert(arg_strings.end(), request.args.begin(), request.args.end());
@@ -135,6 +174,7 @@ std::optional<SpawnedProcess> spawn_process(const SpawnRequest& request, std::st
     ::dup2(devnull, STDIN_FILENO);
     ::dup2(out_pipe[1], STDOUT_FILENO);
     ::dup2(err_pipe[1], STDERR_FILENO);
+    apply_scheduling(request.scheduling, scheduling_refusal, STDERR_FILENO);
     const unsigned keep = static_cast<unsigned>(exec_pipe[1]);  // closed by exec (O_CLOEXEC)
     close_fds(3, keep - 1, fd_limit);
     close_fds(keep + 1, ~0u, fd_limit);

@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "tools/pliant/deployment.hpp"
+
 namespace pliant::launch {
 
 struct SpawnRequest {
@@ -18,6 +20,11 @@ struct SpawnRequest {
   std::vector<std::string> args;  ///< argv[1..]; argv[0] is `executable`
   /// Set (or replace) on top of the launcher's own environment, in order.
   std::vector<std::pair<std::string, std::string>> env;
+  /// Applied in the child before exec, so every thread of the program inherits it (no
+  /// SCHED_RESET_ON_FORK: that flag also resets the threads, which clone). When the system
+  /// refuses it (no CAP_SYS_NICE / RLIMIT_RTPRIO), the program still runs, with the
+  /// launcher's policy, and the refusal is the first line of its stderr.
+  deployment::SchedulingPolicy scheduling;
 };
 
 struct SpawnedProcess {
@@ -33,6 +40,7 @@ struct SpawnedProcess {
 ///  - leads its own process group: a terminal's Ctrl-C reaches only the launcher, which then
 ///    stops the components in order, and the launcher can signal a component together with
 ///    any helper processes it started;
+///  - runs with `request.scheduling`, or says on its stderr why it could not;
 ///  - starts with stdin from /dev/null, stdout and stderr into pipes, an empty signal mask,
 ///    default signal dispositions and no file descriptors other than 0, 1 and 2.
 /// Returns nullopt and sets `error` (e.g. "cannot execute '/x/y': No such file or directory")
