@@ -141,16 +141,17 @@
     <!-- Images and meshes: newest only. Between processes on one host they go by data sharing:
          the reader reads the sample from the writer's pool in shared memory (one serialisation,
          one deserialisation, no transport), which needs a bounded type (sensing::Image is) and a
-         preallocated memory policy (PREALLOCATED_WITH_REALLOC is taken as PREALLOCATED for bounded
-         types and still lets unbounded ones grow). Without it Fast DDS 2.9 cuts every sample to the smallest
-         transport limit of the participant (UDP's 64 KB) even over shared memory: a 2.8 MB frame
-         took 3.6 ms instead of 0.5 ms to reach a reader (docs/dlo_shape_servo.md section 7).
+         preallocated memory policy (PREALLOCATED_WITH_REALLOC is taken as PREALLOCATED for
+         bounded types and still lets unbounded ones grow). Without it Fast DDS 2.9 cuts every
+         sample to the smallest transport limit of the participant (UDP's 64 KB) even over shared
+         memory: a 2.8 MB frame took 3.5 ms instead of 0.2 ms (p50) to reach a reader
+         (docs/dlo_shape_servo.md section 7).
          Readers on other hosts, and readers of unbounded types (the `pliant topic` tools),
          still receive over the transports (32 MiB SHM segment, UDPv4).
-         Pool: max_samples + extra_samples slots of the type's maximum size. A slot is reused only
-         once every data-sharing reader has taken it; when none is free, write() waits at most
-         max_blocking_time and the frame is dropped (counted by the writer), so a stopped reader
-         costs the camera frames, never a hang. -->
+         Pool: max_samples + extra_samples slots of the type's maximum size (4 x 9.4 MB in
+         /dev/shm per writer). Should a slot ever be held by a reader that does not take it, the
+         write waits at most max_blocking_time (2 ms), never longer. Measured: with the contour
+         extractor SIGSTOPped for 5 s, the camera went on at 30.0 Hz for the other readers. -->
     <data_writer profile_name="large">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
