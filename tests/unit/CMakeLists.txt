@@ -22,6 +22,13 @@ if(TARGET pliant_launch)
     TIMEOUT 30)
 endif()
 
+# --- the shipped QoS profiles as Fast DDS reads them (deployments/profiles) ----------------
+pliant_add_gtest(qos_profile_test
+  SOURCES qos_profile_test.cpp
+  DEPS pliant_runtime
+  LABELS unit runtime
+  TIMEOUT 30)
+
 # --- component runtime (components/runtime) ------------------------------------------------
 pliant_add_gtest(runtime_test
   SOURCES runtime_test.cpp

@@ -1,0 +1,75 @@
+// The shipped QoS profiles (deployments/profiles/pliant_qos.xml) as Fast DDS reads them: camera
+// frames must be eligible for data-sharing delivery (docs/dlo_shape_servo.md section 7), and
+// only they, so the small bounded types keep their transport behaviour.
+#include <gtest/gtest.h>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/dds.hpp"
+
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+
+class ShippedProfiles : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ASSERT_EQ(fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(
+                  pliant::runtime::default_profiles_file()),
+              ReturnCode_t::RETCODE_OK);
+  }
+  static fdds::DataWriterQos writer(const std::string& profile) {
+    fdds::DataWriterQos q;
+    eprosima::fastrtps::PublisherAttributes attr;
+    EXPECT_EQ(eprosima::fastrtps::xmlparser::XMLProfileManager::fillPublisherAttributes(profile, attr),
+              eprosima::fastrtps::xmlparser::XMLP_ret::XML_OK)
+        << profile;
+    q.data_sharing() = attr.qos.data_sharing;
+    q.endpoint().history_memory_policy = attr.historyMemoryPolicy;
+    q.resource_limits() = attr.topic.resourceLimitsQos;
+    q.reliability() = attr.qos.m_reliability;
+    return q;
+  }
+  static fdds::DataReaderQos reader(const std::string& profile) {
+    fdds::DataReaderQos q;
+    eprosima::fastrtps::SubscriberAttributes attr;
+    EXPECT_EQ(eprosima::fastrtps::xmlparser::XMLProfileManager::fillSubscriberAttributes(profile, attr),
+              eprosima::fastrtps::xmlparser::XMLP_ret::XML_OK)
+        << profile;
+    q.data_sharing() = attr.qos.data_sharing;
+    q.endpoint().history_memory_policy = attr.historyMemoryPolicy;
+    return q;
+  }
+};
+
+TEST_F(ShippedProfiles, CameraFramesAreEligibleForDataSharing) {
+  // Fast DDS uses data sharing only for bounded, unkeyed types ...
+  pliant::sensing::ImagePubSubType image;
+  EXPECT_TRUE(image.is_bounded());
+  EXPECT_FALSE(image.m_isGetKeyDefined);
+  EXPECT_GE(image.m_typeSize, pliant::sensing::IMAGE_MAX_BYTES);
+  EXPECT_GE(pliant::sensing::IMAGE_MAX_BYTES, 1936u * 1456u * 3u);  // the thesis's camera in colour
+  // ... and endpoints that allow it with a preallocated history.
+  const auto w = writer("large");
+  EXPECT_EQ(w.data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(w.endpoint().history_memory_policy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  // A reader that stops taking must not block the camera for long.
+  EXPECT_LE(w.reliability().max_blocking_time.to_ns(), 5'000'000);
+  const auto r = reader("large");
+  EXPECT_EQ(r.data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(r.endpoint().history_memory_policy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+}
+
+TEST_F(ShippedProfiles, OtherProfilesKeepDataSharingOff) {
+  for (const char* p : {"sensor", "reliable", "latched"}) {
+    EXPECT_EQ(writer(p).data_sharing().kind(), fdds::OFF) << p;
+    EXPECT_EQ(reader(p).data_sharing().kind(), fdds::OFF) << p;
+  }
+}
+
+}  // namespace
