@@ -249,6 +249,18 @@ bool ComponentRunner::activate() {
   schedule_timers();
   set_state(LifecycleState::ACTIVE, "");
   component_->log().info("active");
+  // Samples that arrived before activation were taken without their callbacks (the executor
+  // keeps the newest); hand each port's newest to its callback now, or a latched input
+  // published before this activation (a target shape, a contact plan) would never arrive.
+  for (auto& port : component_->ports_) {
+    if (port->direction() != PortDirection::kInput) continue;
+    try {
+      if (port->deliver_held()) component_->log().debug("port '{}': delivered the sample held while inactive", port->name());
+    } catch (const std::exception& e) {
+      fail(fmt::format("on-sample activity of port '{}' failed: {}", port->name(), e.what()));
+      return false;
+    }
+  }
   return true;
 }
 
@@ -319,7 +331,7 @@ void ComponentRunner::dispatch(PortBase& port) {
   // sample itself on its next pass.
   std::unique_lock<std::recursive_mutex> lock(component_mutex_, std::try_to_lock);
   if (!lock.owns_lock() || state_ != LifecycleState::ACTIVE || shutdown_requested_) {
-    wake_.notify();  // the executor keeps the newest sample while inactive
+    wake_.notify();  // the executor keeps the newest sample while inactive (deliver_held)
     return;
   }
   try {

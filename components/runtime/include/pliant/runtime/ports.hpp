@@ -70,6 +70,11 @@ class PortBase {
   /// Inputs: takes every pending sample; runs the on-sample callback for each if `deliver`.
   /// Returns the number of samples taken.
   virtual std::size_t drain(bool deliver) { return 0; }
+  /// Inputs: when the newest sample was taken without delivery (it arrived while the component
+  /// was not active, e.g. a latched sample published before this component's activation), runs
+  /// the on-sample callback on it once. Returns whether it did. Called on activation, so a
+  /// latched input is never lost to the lifecycle's timing.
+  virtual bool deliver_held() { return false; }
   bool has_pending() const { return pending_.load(); }
   /// When set, new data is handed to this function on the DDS thread (which serialises it
   /// with the executor); otherwise the executor is woken to take it.
@@ -206,9 +211,17 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
       ++received_;
       ++n;
       arrival_ns_ = clock_->now_ns();
+      held_ = !deliver;
       if (deliver && callback_) callback_(latest_);
     }
     return n;
+  }
+  bool deliver_held() override {
+    if (!held_) return false;
+    held_ = false;
+    if (!callback_) return false;
+    callback_(latest_);
+    return true;
   }
 
  private:
@@ -228,6 +241,7 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
   T scratch_{};
   std::uint64_t received_ = 0;
   std::int64_t arrival_ns_ = 0;
+  bool held_ = false;  // latest_ was taken without running the callback
   Callback callback_;
 };
 
