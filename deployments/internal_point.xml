@@ -22,6 +22,7 @@
   <arg name="contacts" default="optimal" doc="finger contacts: optimal (finger_contacts' plan) or fixed (0/120/240 deg)"/>
   <arg name="passivity" default="on" doc="passivity controller: on or off (the observer always runs)"/>
   <arg name="energy_reserve" default="1e-5" doc="J, the plant-side PC keeps every observer energy above this (0: the chapter's form)"/>
+  <arg name="anti_windup" default="none" doc="finger PI integral while a push is clamped: none (the chapter's law) or conditional"/>
   <arg name="goal" default="0.005 0.005" doc="where the target goes, object frame, m (chapter: (5, 5) mm)"/>
   <arg name="duration" default="8" doc="reference travel time, s (starts 1 s after the control engages)"/>
   <arg name="score_after" default="12" doc="soft_object_metrics scores this long after activation, s"/>
@@ -55,6 +56,7 @@
     <param name="contacts" value="$(arg contacts)"/>
     <param name="passivity" value="$(arg passivity)"/>
     <param name="energy_reserve" value="$(arg energy_reserve)"/>
+    <param name="anti_windup" value="$(arg anti_windup)"/>
     <param name="goal" value="$(arg goal)"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="kp" value="$(arg kp)"/>

@@ -44,6 +44,10 @@ class FingerControl : public runtime::Component {
                                         "the plant-side PC keeps every observer energy >= this (0: the chapter's form)")
                           .range(0.0, 1.0)
                           .unit("J");
+    anti_windup_ = declare_parameter("anti_windup", "none",
+                                     "integral while a push is clamped: none (the chapter's (5.12), bounded by "
+                                     "max_force/ki) or conditional (no integration into the clamp)")
+                       .choices({"none", "conditional"});
     contacts_ = declare_parameter("contacts", "optimal", "contact angles: the planner's (optimal) or fixed_angles")
                     .choices({"optimal", "fixed"});
     fixed_angles_ = declare_parameter("fixed_angles", std::vector<double>{0.0, 120.0, 240.0}, "contacts = fixed: angles")
@@ -69,6 +73,7 @@ class FingerControl : public runtime::Component {
     o.max_force = *max_force_;
     o.passivity_controller = *passivity_on_ == "on";
     o.energy_reserve = *energy_reserve_;
+    o.anti_windup = *anti_windup_ == "conditional" ? AntiWindup::kConditional : AntiWindup::kNone;
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
     options_ = o;
@@ -223,7 +228,7 @@ class FingerControl : public runtime::Component {
   runtime::OutputPort<actuation::PassivityStatus>* passivity_;
   runtime::OutputPort<actuation::TargetReference>* reference_;
   runtime::Param<double> rate_, kp_, ki_, max_force_, delay_, duration_, radius_, max_age_, energy_reserve_;
-  runtime::Param<std::string> passivity_on_, contacts_, shape_;
+  runtime::Param<std::string> passivity_on_, anti_windup_, contacts_, shape_;
   runtime::Param<std::vector<double>> fixed_angles_, start_, goal_, semi_axes_;
 
   FingerPiOptions options_;

@@ -114,9 +114,10 @@ TEST(LineReference, MinimumJerkProfile) {
 
 // e = (1, 1) mm, normals along x and -x: e* = +1 mm and -1 mm. dt = 0.01: finger 0 gets
 // 1000 * 1e-3 + 1000 * 1e-5 = 1.01 N; finger 1 is clamped at 0 and its integral frozen.
-TEST(FingerPi, ProjectedPiWithClampAndAntiWindup) {
+TEST(FingerPi, ProjectedPiWithClampAndConditionalAntiWindup) {
   fcl::FingerPiOptions o;
   o.passivity_controller = false;
+  o.anti_windup = fcl::AntiWindup::kConditional;
   fcl::FingerPiController c(2, o);
   const std::vector<Eigen::Vector2d> n = {{1, 0}, {-1, 0}};
   const auto& out = c.step({0, 0}, {1e-3, 1e-3}, {0, 0}, n, {0.0, 0.0}, 0.01);
@@ -132,4 +133,29 @@ TEST(FingerPi, ProjectedPiWithClampAndAntiWindup) {
   EXPECT_EQ(big.forces[0], 10.0);
   EXPECT_THROW(c.step({0, 0}, {0, 0}, {0, 0}, {{1, 0}}, {0.0}, 0.01), std::invalid_argument);
   EXPECT_THROW(fcl::FingerPiController(0, o), std::invalid_argument);
+}
+
+// The chapter's law (5.12) as written, the default: the finger the error points away from
+// integrates on (winds down) while its push is clamped at 0, bounded by max_force / K_I.
+TEST(FingerPi, ChapterLawIntegratesThroughTheClampWithinABound) {
+  fcl::FingerPiOptions o;
+  o.passivity_controller = false;
+  EXPECT_EQ(o.anti_windup, fcl::AntiWindup::kNone);  // documented default
+  o.max_force = 1.0;
+  fcl::FingerPiController c(2, o);
+  const std::vector<Eigen::Vector2d> n = {{1, 0}, {-1, 0}};
+  for (int k = 0; k < 200; ++k) c.step({0, 0}, {1e-4, 0}, {0, 0}, n, {0.0, 0.0}, 0.01);
+  EXPECT_NEAR(c.integrals()[0], 200 * 1e-6, 1e-15);
+  EXPECT_NEAR(c.integrals()[1], -200 * 1e-6, 1e-15);  // wound down, pushing 0
+  // The error turns: finger 1 stays off until its integral has come back (with conditional
+  // integration it would push 0.101 N at once), finger 0 pushes on its integral.
+  // Hand-computed: f1 = 1000 * 1e-4 + 1000 * (-2e-4 + 1e-6) < 0, f0 = -0.1 + 0.199.
+  const auto& turned = c.step({0, 0}, {-1e-4, 0}, {0, 0}, n, {0.0, 0.0}, 0.01);
+  EXPECT_EQ(turned.forces[1], 0.0);
+  EXPECT_NEAR(turned.forces[0], 1000 * -1e-4 + 1000 * (2e-4 - 1e-6), 1e-12);
+  // Bounded: a long one-sided error stops winding at -max_force / K_I.
+  for (int k = 0; k < 10000; ++k) c.step({0, 0}, {0.02, 0}, {0, 0}, n, {0.0, 0.0}, 0.01);
+  EXPECT_DOUBLE_EQ(c.integrals()[1], -o.max_force / o.ki);
+  EXPECT_DOUBLE_EQ(c.integrals()[0], o.max_force / o.ki);
+  EXPECT_EQ(c.step({0, 0}, {0.02, 0}, {0, 0}, n, {0.0, 0.0}, 0.01).forces[0], o.max_force);
 }

@@ -68,10 +68,17 @@ const FingerPiOutput& FingerPiController::step(const Eigen::Vector2d& p, const E
     if (!normals[i].allFinite() || !std::isfinite(v[i]))
       throw std::invalid_argument("FingerPiController::step: non-finite normal or velocity of finger " + std::to_string(i));
     const double ei = e.dot(normals[i]);
-    const double trial = options_.kp * ei + options_.ki * (integral_[i] + ei * dt);
-    // Conditional integration: no integration into a holding clamp.
-    const bool into_low = trial < 0.0 && ei < 0.0, into_high = trial > options_.max_force && ei > 0.0;
-    if (!into_low && !into_high) integral_[i] += ei * dt;
+    if (options_.anti_windup == AntiWindup::kConditional) {
+      const double trial = options_.kp * ei + options_.ki * (integral_[i] + ei * dt);
+      const bool into_low = trial < 0.0 && ei < 0.0, into_high = trial > options_.max_force && ei > 0.0;
+      if (!into_low && !into_high) integral_[i] += ei * dt;
+    } else {
+      integral_[i] += ei * dt;
+      if (options_.ki > 0.0) {
+        const double bound = options_.max_force / options_.ki;
+        integral_[i] = std::clamp(integral_[i], -bound, bound);
+      }
+    }
     const double f = std::clamp(options_.kp * ei + options_.ki * integral_[i], 0.0, options_.max_force);
     const double vd = p_d_dot.dot(normals[i]);
     const PassivityStep ps =

@@ -33,10 +33,22 @@ struct LineReference {
   bool IsValid(std::string* why = nullptr) const;
 };
 
+/// What the integral of a finger does while its push is clamped (at 0: the error asks it to
+/// pull; at max_force).
+enum class AntiWindup {
+  /// No integration into a holding clamp: the finger answers as soon as the error turns.
+  kConditional,
+  /// The chapter's law (5.12) as written: the integral always integrates (bounded only by
+  /// +-max_force / K_I), so a finger the path turns away from winds down and stays off
+  /// instead of pushing against the others (README, "Anti-windup").
+  kNone,
+};
+
 struct FingerPiOptions {
   double kp = 1000.0;        // N/m, K_Pi (chapter default)
   double ki = 1000.0;        // N/(m*s), K_Ii
   double max_force = 10.0;   // N, push limit per finger (> 0)
+  AntiWindup anti_windup = AntiWindup::kNone;  // the chapter's law; README "Anti-windup"
   bool passivity_controller = true;
   /// J, the plant-side PC keeps each observer's energy at or above this (passivity.hpp,
   /// set_energy_reserve; README "Energy reserve"); 0 = the chapter's form.

@@ -133,12 +133,14 @@ TEST(ClosedLoop, ChapterVTasks) {
   const Figures fixed = run(false, false);
   const Figures opt = run(true, false);
   const Figures pc = run(true, true);
-  // Task 2: observer energy negative. Task 3: stable tracking, some energies negative.
-  // (Not reproduced: the chapter's "visible error with fixed contacts" and "much lower forces
-  // with optimal contacts"; the figures are reported in docs/internal_point.md.)
-  EXPECT_LT(fixed.min_energy, -1e-3);
-  EXPECT_LT(opt.min_energy, -1e-3);
-  EXPECT_LT(opt.max_tracking_error_mm, 1.0);
+  // Task 2: observer energy negative. Task 3: good tracking, much lower forces than task 2,
+  // some energies negative (with the chapter's integral law, FingerPiOptions default; not
+  // reproduced: the chapter's "visible error with fixed contacts", docs/internal_point.md).
+  EXPECT_LT(fixed.min_energy, -1e-4);
+  EXPECT_LT(opt.min_energy, -1e-4);
+  EXPECT_LT(opt.max_tracking_error_mm, 0.1);
+  EXPECT_LT(opt.rms_force, 0.8 * fixed.rms_force);
+  EXPECT_LT(opt.peak_force, fixed.peak_force);
   // Task 4: all energies >= 0, only the plant side acts, final error <= 0.1 mm.
   EXPECT_GE(pc.min_energy, 0.0);
   EXPECT_GT(fixed.min_energy, -1.0);
