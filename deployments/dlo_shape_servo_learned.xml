@@ -32,7 +32,7 @@
   <arg name="faults" default="" doc="bench: garbage frames to inject, one window each (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
   <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
   <arg name="fault_duration" default="0.5" doc="bench: length of each fault window, s"/>
-  <arg name="pipeline_scheduling" default="inherit" doc="CPU scheduling of the frame-to-command pipeline (contours, features, servo): inherit, fifo:P, rr:P or nice:N; real-time needs CAP_SYS_NICE (else refused, logged, default policy)"/>
+  <arg name="pipeline_scheduling" default="fifo:10" doc="CPU scheduling of the frame-to-command pipeline (contours, features, servo): fifo:P, rr:P, nice:N or inherit; real-time needs CAP_SYS_NICE (else refused, logged, default policy)"/>
 
   <include file="$(dirname)/include/dlo_shape_servo_chain.xml">
     <arg name="seed" value="$(arg seed)"/>
