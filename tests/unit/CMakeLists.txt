@@ -29,6 +29,13 @@ pliant_add_gtest(qos_profile_test
   LABELS unit runtime
   TIMEOUT 30)
 
+# --- input ports against a real participant (components/runtime) --------------------------
+pliant_add_gtest(input_port_test
+  SOURCES input_port_test.cpp
+  DEPS pliant_runtime
+  LABELS unit runtime
+  TIMEOUT 30)
+
 # --- component runtime (components/runtime) ------------------------------------------------
 pliant_add_gtest(runtime_test
   SOURCES runtime_test.cpp
