@@ -230,6 +230,17 @@ void ComponentRunner::schedule_timers() {
   }
 }
 
+template <class Activity>
+bool ComponentRunner::run_port_activity(PortBase& port, Activity&& activity) {
+  try {
+    activity();
+    return true;
+  } catch (const std::exception& e) {
+    fail(fmt::format("on-sample activity of port '{}' failed: {}", port.name(), e.what()));
+    return false;
+  }
+}
+
 bool ComponentRunner::activate() {
   if (state_ == LifecycleState::UNCONFIGURED && !configure()) return false;
   if (state_ != LifecycleState::INACTIVE) {
@@ -254,12 +265,10 @@ bool ComponentRunner::activate() {
   // published before this activation (a target shape, a contact plan) would never arrive.
   for (auto& port : component_->ports_) {
     if (port->direction() != PortDirection::kInput) continue;
-    try {
+    const bool ok = run_port_activity(*port, [&] {
       if (port->deliver_held()) component_->log().debug("port '{}': delivered the sample held while inactive", port->name());
-    } catch (const std::exception& e) {
-      fail(fmt::format("on-sample activity of port '{}' failed: {}", port->name(), e.what()));
-      return false;
-    }
+    });
+    if (!ok) return false;
   }
   return true;
 }
@@ -334,11 +343,7 @@ void ComponentRunner::dispatch(PortBase& port) {
     wake_.notify();  // the executor keeps the newest sample while inactive (deliver_held)
     return;
   }
-  try {
-    port.drain(true);
-  } catch (const std::exception& e) {
-    fail(fmt::format("on-sample activity of port '{}' failed: {}", port.name(), e.what()));
-  }
+  run_port_activity(port, [&] { port.drain(true); });
 }
 
 void ComponentRunner::handle_lifecycle_commands() {
@@ -453,11 +458,7 @@ int ComponentRunner::run() {
       for (auto& port : component_->ports_) {
         if (shutdown_requested_) break;
         if (!port->has_pending()) continue;
-        try {
-          port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_);
-        } catch (const std::exception& e) {
-          fail(fmt::format("on-sample activity of port '{}' failed: {}", port->name(), e.what()));
-        }
+        run_port_activity(*port, [&] { port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_); });
       }
       advance_master_clock();
       run_due_timers();

@@ -64,6 +64,10 @@ class ComponentRunner {
   void deactivate();
   void finalize();
   void fail(const std::string& what);
+  /// Runs `activity` (a port's drain or held delivery, i.e. its on-sample callbacks); an
+  /// exception fails the component, naming the port. Returns false when it did.
+  template <class Activity>
+  bool run_port_activity(PortBase& port, Activity&& activity);
   void handle_lifecycle_commands();
   void handle_stop_commands();
   void run_due_timers();
