@@ -4,8 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
-#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include "pliant/idl/pliant_idl_traits.hpp"
@@ -23,27 +21,20 @@ class ShippedProfiles : public ::testing::Test {
                   pliant::runtime::default_profiles_file()),
               ReturnCode_t::RETCODE_OK);
   }
-  static fdds::DataWriterQos writer(const std::string& profile) {
-    fdds::DataWriterQos q;
+  // The profiles as the XML parser stores them (what get_datawriter_qos_from_profile copies).
+  static eprosima::fastrtps::PublisherAttributes writer(const std::string& profile) {
     eprosima::fastrtps::PublisherAttributes attr;
     EXPECT_EQ(eprosima::fastrtps::xmlparser::XMLProfileManager::fillPublisherAttributes(profile, attr),
               eprosima::fastrtps::xmlparser::XMLP_ret::XML_OK)
         << profile;
-    q.data_sharing() = attr.qos.data_sharing;
-    q.endpoint().history_memory_policy = attr.historyMemoryPolicy;
-    q.resource_limits() = attr.topic.resourceLimitsQos;
-    q.reliability() = attr.qos.m_reliability;
-    return q;
+    return attr;
   }
-  static fdds::DataReaderQos reader(const std::string& profile) {
-    fdds::DataReaderQos q;
+  static eprosima::fastrtps::SubscriberAttributes reader(const std::string& profile) {
     eprosima::fastrtps::SubscriberAttributes attr;
     EXPECT_EQ(eprosima::fastrtps::xmlparser::XMLProfileManager::fillSubscriberAttributes(profile, attr),
               eprosima::fastrtps::xmlparser::XMLP_ret::XML_OK)
         << profile;
-    q.data_sharing() = attr.qos.data_sharing;
-    q.endpoint().history_memory_policy = attr.historyMemoryPolicy;
-    return q;
+    return attr;
   }
 };
 
@@ -56,19 +47,19 @@ TEST_F(ShippedProfiles, CameraFramesAreEligibleForDataSharing) {
   EXPECT_GE(pliant::sensing::IMAGE_MAX_BYTES, 1936u * 1456u * 3u);  // the thesis's camera in colour
   // ... and endpoints that allow it with a preallocated history.
   const auto w = writer("large");
-  EXPECT_EQ(w.data_sharing().kind(), fdds::AUTO);
-  EXPECT_EQ(w.endpoint().history_memory_policy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_EQ(w.qos.data_sharing.kind(), fdds::AUTO);
+  EXPECT_EQ(w.historyMemoryPolicy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
   // A reader that stops taking must not block the camera for long.
-  EXPECT_LE(w.reliability().max_blocking_time.to_ns(), 5'000'000);
+  EXPECT_LE(w.qos.m_reliability.max_blocking_time.to_ns(), 5'000'000);
   const auto r = reader("large");
-  EXPECT_EQ(r.data_sharing().kind(), fdds::AUTO);
-  EXPECT_EQ(r.endpoint().history_memory_policy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_EQ(r.qos.data_sharing.kind(), fdds::AUTO);
+  EXPECT_EQ(r.historyMemoryPolicy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
 }
 
 TEST_F(ShippedProfiles, OtherProfilesKeepDataSharingOff) {
   for (const char* p : {"sensor", "reliable", "latched"}) {
-    EXPECT_EQ(writer(p).data_sharing().kind(), fdds::OFF) << p;
-    EXPECT_EQ(reader(p).data_sharing().kind(), fdds::OFF) << p;
+    EXPECT_EQ(writer(p).qos.data_sharing.kind(), fdds::OFF) << p;
+    EXPECT_EQ(reader(p).qos.data_sharing.kind(), fdds::OFF) << p;
   }
 }
 
