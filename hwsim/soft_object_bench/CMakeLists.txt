@@ -18,7 +18,7 @@ pliant_add_component(soft_object_bench
 # soft_object_metrics: scores the internal-point task from truth and the controller status.
 pliant_add_component(soft_object_metrics
   SOURCES soft_object_metrics_component.cpp
-  DEPS Eigen3::Eigen)
+  DEPS pliant_soft_object_sim Eigen3::Eigen)
 
 # The internal-point integration test (launches deployments/internal_point.xml) is defined
 # in tests/integration/CMakeLists.txt with the other bundles'.

@@ -2,7 +2,10 @@
 // After `duration` it publishes the internal-point task result: target_error_mm (true target
 // to goal, last sample), final_mean_error_mm (mean true target over the last second to
 // goal), min_observer_energy_J (over fingers and time), peak_force_N, rms_force_N (applied
-// finger forces over fingers and time) and diagnostics. Optionally writes a CSV trace for
+// finger forces over fingers and time), max_cross_track_error_mm (distance of the true
+// target from the straight line through the reference's first point and the goal: the
+// sideways error a path plot shows, without the lag and overshoot along the path) and
+// diagnostics. Optionally writes a CSV trace for
 // tools/internal_point_eval. Wiring contract: docs/internal_point.md.
 #include <Eigen/Core>
 
@@ -11,8 +14,10 @@
 #include <cstdio>
 #include <deque>
 #include <limits>
+#include <optional>
 #include <string>
 
+#include "hwsim/soft_object_bench/soft_object_sim.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
@@ -84,6 +89,9 @@ class SoftObjectMetrics : public runtime::Component {
     const auto& r = reference_->latest().position();
     const double e = std::hypot(t.position().x() - r.x(), t.position().y() - r.y());
     if (std::isfinite(e)) max_tracking_ = std::max(max_tracking_, e);
+    if (!path_start_) path_start_ = Eigen::Vector2d(r.x(), r.y());
+    const double d = cross_track_distance(recent_.back().second, *path_start_, goal_m_);
+    if (std::isfinite(d)) max_cross_track_ = std::max(max_cross_track_, d);
   }
 
   void evaluate() {
@@ -109,6 +117,7 @@ class SoftObjectMetrics : public runtime::Component {
                                                {"peak_force_N", force_samples_ ? peak_force_ : nan, "N"},
                                                {"rms_force_N", rms, "N"},
                                                {"max_tracking_error_mm", max_tracking_ * 1e3, "mm"},
+                                               {"max_cross_track_error_mm", path_start_ ? max_cross_track_ * 1e3 : nan, "mm"},
                                                {"max_plant_pc_force_N", max_plant_pc_, "N"},
                                                {"max_trajectory_pc_force_N", max_traj_pc_, "N"}};
     const bool success = err_mm <= *tolerance_mm_;
@@ -170,7 +179,8 @@ class SoftObjectMetrics : public runtime::Component {
   bool done_ = false, header_written_ = false;
   std::size_t trace_fingers_ = 0;
   double peak_force_ = 0.0, sum_f2_ = 0.0, min_energy_ = std::numeric_limits<double>::infinity();
-  double max_plant_pc_ = 0.0, max_traj_pc_ = 0.0, max_tracking_ = 0.0;
+  double max_plant_pc_ = 0.0, max_traj_pc_ = 0.0, max_tracking_ = 0.0, max_cross_track_ = 0.0;
+  std::optional<Eigen::Vector2d> path_start_;  // the reference's first point
   std::uint64_t force_samples_ = 0, passivity_samples_ = 0;
   std::deque<std::pair<double, Eigen::Vector2d>> recent_;  // truth over the last second
   std::FILE* trace_ = nullptr;

@@ -98,4 +98,10 @@ Eigen::Vector2d SoftObjectSim::target_observation() {
   return target_truth() + options_.noise_sd * Eigen::Vector2d(noise_(rng_), noise_(rng_));
 }
 
+double cross_track_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a, ap = p - a;
+  const double len = ab.norm();
+  return len > 0.0 ? std::abs(ab.x() * ap.y() - ab.y() * ap.x()) / len : ap.norm();
+}
+
 }  // namespace pliant::hwsim

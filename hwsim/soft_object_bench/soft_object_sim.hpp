@@ -88,4 +88,10 @@ class SoftObjectSim {
   std::normal_distribution<double> noise_{0.0, 1.0};
 };
 
+/// Cross-track error of the task scoring: the distance (m) from p to the straight line through
+/// the path's start a and end b (to a when they coincide). Along-path lag and overshoot do not
+/// count; it is the sideways error a path plot shows (soft_object_metrics, internal_point_eval,
+/// the closed-loop tests).
+double cross_track_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b);
+
 }  // namespace pliant::hwsim

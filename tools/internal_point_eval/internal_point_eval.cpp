@@ -6,10 +6,12 @@
 //   task 4  contacts:=optimal passivity:=on
 // prints the figures (final error, peak / RMS force, minimum observer energy, ...) as a
 // Markdown table and draws the metrics traces into a PNG: the target paths (true vs
-// reference) and, per task, the observer energy of each finger over time (cf. Figs.
+// reference), their cross-track error over time and, per task, the observer energy of each finger over time (cf. Figs.
 // 5.10-5.20) plus the finger forces.
 //
-//   internal_point_eval [--rtf R] [--out DIR] [--domain D] [--launcher PATH] [--deployments DIR]
+//   internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle] [--launcher PATH]
+//                       [--deployments DIR]
+// (--shape: the deployment's `shape` arg; without it, the deployment's default.)
 //
 // Exit 0 when every run produced a result, 1 otherwise, 2 on a usage error.
 #include <sys/stat.h>
@@ -22,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -32,6 +35,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "hwsim/soft_object_bench/soft_object_sim.hpp"
 #include "tools/pliant/launch/result_line.hpp"
 
 namespace {
@@ -106,6 +110,17 @@ struct Panel {
 
 const std::array<cv::Scalar, 3> kFingerColours = {cv::Scalar(200, 60, 20), cv::Scalar(30, 150, 30), cv::Scalar(20, 20, 200)};
 
+/// Per trace row: the cross-track error (mm), the true target's distance from the straight
+/// reference path (the line through the trace's first and last reference points).
+std::vector<double> cross_track_error_mm(const Trace& t) {
+  std::vector<double> d;
+  const int cx = t.col("true_x_m"), cy = t.col("true_y_m"), rx = t.col("ref_x_m"), ry = t.col("ref_y_m");
+  if (cx < 0 || cy < 0 || rx < 0 || ry < 0 || t.rows.empty()) return d;
+  const auto &a = t.rows.front(), &b = t.rows.back();
+  for (const auto& r : t.rows) d.push_back(pliant::hwsim::cross_track_distance({r[cx], r[cy]}, {a[rx], a[ry]}, {b[rx], b[ry]}) * 1e3);
+  return d;
+}
+
 void range_of(const std::vector<double>& v, double* lo, double* hi) {
   for (double x : v)
     if (std::isfinite(x)) {
@@ -117,7 +132,7 @@ void range_of(const std::vector<double>& v, double* lo, double* hi) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out = "internal_point_eval_out", launcher, deployments;
+  std::string out = "internal_point_eval_out", launcher, deployments, shape;
   double rtf = 1.0;
   int domain = 64;
   for (int i = 1; i < argc; ++i) {
@@ -132,10 +147,12 @@ int main(int argc, char** argv) {
     if (a == "--rtf") rtf = std::atof(value().c_str());
     else if (a == "--out") out = value();
     else if (a == "--domain") domain = std::atoi(value().c_str());
+    else if (a == "--shape") shape = value();
     else if (a == "--launcher") launcher = value();
     else if (a == "--deployments") deployments = value();
     else {
-      std::fprintf(stderr, "usage: internal_point_eval [--rtf R] [--out DIR] [--domain D] [--launcher PATH] [--deployments DIR]\n");
+      std::fprintf(stderr, "usage: internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle] "
+                   "[--launcher PATH] [--deployments DIR]\n");
       return 2;
     }
   }
@@ -161,8 +178,8 @@ int main(int argc, char** argv) {
     r.task = t;
     const std::string trace = out + "/" + t.name + ".csv", log = out + "/" + t.name + ".log";
     const std::string cmd = fmt::format(
-        "{} {}/internal_point.xml domain:={} contacts:={} passivity:={} rtf:={} trace_file:={} --duration 120 > {} 2>&1",
-        launcher, deployments, domain++, t.contacts, t.passivity, rtf, trace, log);
+        "{} {}/internal_point.xml domain:={} contacts:={} passivity:={} rtf:={} trace_file:={}{} --duration 120 > {} 2>&1",
+        launcher, deployments, domain++, t.contacts, t.passivity, rtf, trace, shape.empty() ? "" : " shape:=" + shape, log);
     std::fprintf(stderr, "running %s ...\n", t.label.c_str());
     const int rc = std::system(cmd.c_str());
     (void)std::system("fastdds shm clean > /dev/null 2>&1");
@@ -176,9 +193,10 @@ int main(int argc, char** argv) {
   }
 
   // Table.
-  std::printf("| task | contacts (deg) | final error (mm) | max tracking error (mm) | peak force (N) | RMS force (N) | "
-              "min observer energy (J) | max plant PC force (N) | max trajectory PC force (N) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| task | contacts (deg) | final error (mm) | max tracking error (mm) | max cross-track error (mm) | "
+              "peak force (N) | RMS force (N) | min observer energy (J) | min E per finger 1/2/3 (J) | "
+              "max plant PC force (N) | max trajectory PC force (N) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : runs) {
     std::string angles;
     if (!r.trace.rows.empty())
@@ -186,11 +204,20 @@ int main(int argc, char** argv) {
         const int c = r.trace.col(fmt::format("angle{}_rad", i));
         if (c >= 0) angles += fmt::format("{}{:.1f}", i ? "/" : "", r.trace.rows.back()[c] * 180.0 / M_PI);
       }
+    std::string finger_min;
+    for (int i = 0; i < 3; ++i) {
+      const int c = r.trace.col(fmt::format("energy{}_J", i));
+      double lo = std::numeric_limits<double>::infinity();
+      if (c >= 0)
+        for (const auto& row : r.trace.rows)
+          if (std::isfinite(row[c])) lo = std::min(lo, row[c]);
+      finger_min += fmt::format("{}{}", i ? " / " : "", std::isfinite(lo) ? fmt::format("{:.2g}", lo) : std::string("n/a"));
+    }
     auto g = [&](const char* k) { return r.result.figures.count(k) ? fmt::format("{:.4g}", r.result.figures.at(k)) : std::string("n/a"); };
-    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", r.task.label.c_str(), angles.c_str(),
-                g("target_error_mm").c_str(), g("max_tracking_error_mm").c_str(), g("peak_force_N").c_str(),
-                g("rms_force_N").c_str(), g("min_observer_energy_J").c_str(), g("max_plant_pc_force_N").c_str(),
-                g("max_trajectory_pc_force_N").c_str());
+    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", r.task.label.c_str(), angles.c_str(),
+                g("target_error_mm").c_str(), g("max_tracking_error_mm").c_str(), g("max_cross_track_error_mm").c_str(),
+                g("peak_force_N").c_str(), g("rms_force_N").c_str(), g("min_observer_energy_J").c_str(),
+                finger_min.c_str(), g("max_plant_pc_force_N").c_str(), g("max_trajectory_pc_force_N").c_str());
   }
 
   // Figure: row 1 target paths (all tasks) and target error over time; rows 2-4 per task:
@@ -217,25 +244,19 @@ int main(int argc, char** argv) {
     }
   }
   {
+    // The path plot cannot show a deviation of a few hundredths of a mm: this panel does.
+    std::vector<std::vector<double>> deviation;
     double hi = 0.0;
     for (const auto& r : runs) {
-      const auto& t = r.trace;
-      const int cx = t.col("true_x_m");
-      if (cx < 0) continue;
-      for (const auto& row : t.rows) hi = std::max(hi, std::hypot(row[cx] - row[t.col("ref_x_m")], row[cx + 1] - row[t.col("ref_y_m")]) * 1e3);
+      deviation.push_back(cross_track_error_mm(r.trace));
+      for (double d : deviation.back()) hi = std::max(hi, d);
     }
     Panel p{img, cv::Rect(720, 50, 540, 260), 0.0, 12.0, 0.0, std::max(hi * 1.1, 1e-3)};
-    p.frame("|true target - reference| (mm); red/blue/green = task 2/3/4", "t (s)", "");
+    p.frame("cross-track error (mm): true target to the straight path", "t (s)", "");
     for (std::size_t k = 0; k < runs.size(); ++k) {
-      const auto& t = runs[k].trace;
-      const int cx = t.col("true_x_m");
-      if (cx < 0) continue;
-      std::vector<double> ts, es;
-      for (const auto& r : t.rows) {
-        ts.push_back(r[0]);
-        es.push_back(std::hypot(r[cx] - r[t.col("ref_x_m")], r[cx + 1] - r[t.col("ref_y_m")]) * 1e3);
-      }
-      p.polyline(ts, es, task_colours[k], 1);
+      std::vector<double> ts;
+      for (const auto& r : runs[k].trace.rows) ts.push_back(r[0]);
+      if (ts.size() == deviation[k].size()) p.polyline(ts, deviation[k], task_colours[k], 1);
     }
   }
   for (std::size_t k = 0; k < runs.size(); ++k) {
@@ -255,9 +276,9 @@ int main(int argc, char** argv) {
     }
     const double epad = std::max(1e-6, 0.1 * (ehi - elo));
     Panel pe{img, cv::Rect(90, top, 500, 250), 0.0, 12.0, elo - epad, ehi + epad};
-    pe.frame(runs[k].task.label + ": observer energy E_i (J), fingers 1/2/3 = blue/green/red", "t (s)", "");
+    pe.frame(runs[k].task.label + ": E_i (J), finger 1/2/3 blue/green/red", "t (s)", "");
     Panel pf{img, cv::Rect(720, top, 540, 250), 0.0, 12.0, 0.0, std::max(fhi * 1.1, 1e-3)};
-    pf.frame(runs[k].task.label + ": finger force f_i (N)", "t (s)", "");
+    pf.frame(runs[k].task.label + ": f_i (N)", "t (s)", "");
     for (int i = 0; i < 3; ++i) {
       const int ce = t.col(fmt::format("energy{}_J", i)), cf = t.col(fmt::format("force{}_N", i));
       if (ce < 0 || cf < 0) continue;
