@@ -13,7 +13,9 @@
   Task 3: pliant launch deployments/internal_point.xml contacts:=optimal passivity:=off
   Task 4: pliant launch deployments/internal_point.xml contacts:=optimal passivity:=on
   The result line carries target_error_mm, min_observer_energy_J, peak_force_N, rms_force_N,
-  max_tracking_error_mm, max_plant_pc_force_N, max_trajectory_pc_force_N.
+  max_tracking_error_mm, max_cross_track_error_mm, max_plant_pc_force_N,
+  max_trajectory_pc_force_N. The object is the dissertation's ellipse (shape:=circle: a 4 cm
+  disc; why: docs/internal_point.md, "Modelling decisions").
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="internal_point" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
@@ -23,6 +25,7 @@
   <arg name="passivity" default="on" doc="passivity controller: on or off (the observer always runs)"/>
   <arg name="energy_reserve" default="1e-5" doc="J, the plant-side PC keeps every observer energy above this (0: the chapter's form)"/>
   <arg name="anti_windup" default="none" doc="finger PI integral while a push is clamped: none (the chapter's law) or conditional"/>
+  <arg name="shape" default="ellipse" doc="object boundary: ellipse (the dissertation's, ch. III: 5 x 3.2 cm semi-axes) or circle (4 cm radius)"/>
   <arg name="goal" default="0.005 0.005" doc="where the target goes, object frame, m (chapter: (5, 5) mm)"/>
   <arg name="duration" default="8" doc="reference travel time, s (starts 1 s after the control engages)"/>
   <arg name="score_after" default="12" doc="soft_object_metrics scores this long after activation, s"/>
@@ -35,6 +38,7 @@
   <arg name="trace_file" default="" doc="soft_object_metrics CSV trace (target, reference, forces, energies); empty: none"/>
 
   <component name="bench" type="soft_object_bench">
+    <param name="shape" value="$(arg shape)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="noise_sd" value="$(arg noise_sd)"/>
     <param name="parameter_scatter" value="$(arg scatter)"/>
@@ -47,12 +51,14 @@
   <!-- The planner's own model: coarser mesh (6/12/18 rings vs the bench's 8/16/24/32),
        nominal parameters (the bench scatters them). It plans once, at configure. -->
   <component name="contacts" type="finger_contacts">
+    <param name="shape" value="$(arg shape)"/>
     <param name="goal" value="$(arg goal)"/>
     <param name="rings" value="6 12 18"/>
     <port name="plan" topic="soft_object/contact_plan" qos="latched"/>
   </component>
 
   <component name="control" type="finger_control" after="bench contacts">
+    <param name="shape" value="$(arg shape)"/>
     <param name="contacts" value="$(arg contacts)"/>
     <param name="passivity" value="$(arg passivity)"/>
     <param name="energy_reserve" value="$(arg energy_reserve)"/>

@@ -1,11 +1,12 @@
 // Internal-point bundle, end to end: `pliant launch deployments/internal_point.xml` as a
 // process, with the real bench, planner, controller and scorer processes over DDS on the sim
-// clock; assertions on the launcher's `result:` line (seed 000 ch. V, tasks 3 and 4).
+// clock; assertions on the launcher's `result:` line (seed 000 ch. V, tasks 2-4, on the
+// deployment's default object, the dissertation's ellipse).
 //
 // DDS domains 60..69 (this bundle's range). The bench runs in lockstep (it holds the sim
 // clock until the controller's command for the coming step is in), so process latency does
 // not become loop delay; rtf 2 is a ceiling the clock slows below when the machine is
-// loaded. Two runs of 12 s sim: about 15 s wall on an idle machine. Environment (set by
+// loaded. Three runs of 12 s sim: about 25 s wall on an idle machine. Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR (tests/support).
 #include <gtest/gtest.h>
 
@@ -56,6 +57,19 @@ TEST(InternalPoint, Task3WithoutControllerObserverEnergyGoesNegative) {
   // Some finger energies negative (chapter: fingers 2 and 3); -6e-4 J measured with the
   // chapter's integral law, orders below the reserve the PC keeps (1e-5 J).
   EXPECT_LT(o.at("min_observer_energy_J"), -1e-4);
+  EXPECT_LT(o.at("max_cross_track_error_mm"), 0.05);  // the path stays on the line (cf. task 2)
   EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
   EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);
+}
+
+// Task 2 (fixed 0/120/240 deg, PC off): the path leaves the straight line (Fig. 5.10's
+// "some error": 0.08 mm measured, four times task 3's) and observer energy goes negative.
+TEST(InternalPoint, Task2FixedContactsLeaveThePathAndLoseEnergy) {
+  const Outcome o = run({"domain:=61", "contacts:=fixed", "passivity:=off", "rtf:=2"}, "task2");
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();  // as task 3: no settling bound
+  EXPECT_GT(o.at("max_cross_track_error_mm"), 0.05);
+  EXPECT_LE(o.at("max_cross_track_error_mm"), o.at("max_tracking_error_mm") + 1e-9);
+  EXPECT_LT(o.at("min_observer_energy_J"), -1e-4);
+  EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
 }

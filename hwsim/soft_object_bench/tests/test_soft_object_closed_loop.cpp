@@ -7,8 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <cstdlib>
+#include <deque>
+#include <string>
 
 #include "actuation/finger_control/finger_pi.hpp"
 #include "hwsim/soft_object_bench/soft_object_sim.hpp"
@@ -18,6 +19,7 @@
 namespace ms = pliant::mass_spring;
 namespace fc = pliant::finger_contacts;
 namespace fcl = pliant::finger_control;
+using pliant::hwsim::cross_track_distance;
 using pliant::hwsim::SoftObjectSim;
 using pliant::hwsim::SoftObjectSimOptions;
 
@@ -25,22 +27,26 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 struct Figures {
-  double final_error_mm = 0, max_tracking_error_mm = 0, min_energy = 1e9, peak_force = 0, rms_force = 0;
+  double final_error_mm = 0, max_tracking_error_mm = 0, max_cross_track_mm = 0, min_energy = 1e9, peak_force = 0,
+         rms_force = 0;
   double max_traj_pc_force = 0;
   long plant_pc = 0;
   std::vector<double> angles;
 };
 
-SoftObjectSimOptions bench_options() {
+// The deployment's object: the dissertation's ellipse (docs/internal_point.md).
+SoftObjectSimOptions bench_options(const std::string& shape = "ellipse") {
   SoftObjectSimOptions o;
+  o.object.shape = shape;
   o.object.rings = {8, 16, 24, 32};
   o.object.parameter_scatter = 0.1;
   o.object.seed = 7;
   return o;
 }
 
-std::vector<double> plan_angles(const Eigen::Vector2d& goal) {
+std::vector<double> plan_angles(const std::string& shape, const Eigen::Vector2d& goal) {
   ms::ObjectOptions m;  // the planner's own, coarser, nominal model
+  m.shape = shape;
   m.rings = {6, 12, 18};
 
   const ms::Network model = ms::make_object(m);
@@ -52,10 +58,11 @@ std::vector<double> plan_angles(const Eigen::Vector2d& goal) {
 }
 
 // delay: control periods between the observation and the command taking effect.
-Figures run(bool optimal, bool pc, int delay = 1, double t_end = 12.0, double reserve = fcl::FingerPiOptions{}.energy_reserve) {
-  SoftObjectSimOptions bo = bench_options();
+Figures run(bool optimal, bool pc, int delay = 1, const std::string& shape = "ellipse",
+            double reserve = fcl::FingerPiOptions{}.energy_reserve) {
+  SoftObjectSimOptions bo = bench_options(shape);
   const Eigen::Vector2d goal(0.005, 0.005);
-  if (optimal) bo.finger_angles = plan_angles(goal);
+  if (optimal) bo.finger_angles = plan_angles(shape, goal);
   SoftObjectSim sim(bo);
   fcl::FingerPiOptions po;
   po.passivity_controller = pc;
@@ -69,7 +76,7 @@ Figures run(bool optimal, bool pc, int delay = 1, double t_end = 12.0, double re
   fig.angles = sim.finger_angles();
   double sum_f2 = 0;
   long n_f = 0;
-  for (int k = 0; k * dtc < t_end; ++k) {
+  for (int k = 0; k * dtc < 12.0; ++k) {
     sim.command(pending.front());  // the command computed `delay` periods ago
     pending.pop_front();
     const double t = k * dtc;
@@ -86,21 +93,22 @@ Figures run(bool optimal, bool pc, int delay = 1, double t_end = 12.0, double re
       ++n_f;
     }
     fig.max_tracking_error_mm = std::max(fig.max_tracking_error_mm, (sim.target_truth() - pd).norm() * 1e3);
+    fig.max_cross_track_mm = std::max(fig.max_cross_track_mm, cross_track_distance(sim.target_truth(), ref.start, goal) * 1e3);
   }
   for (const auto& o : ctl.observers()) fig.plant_pc += o.plant_activations();
   fig.rms_force = std::sqrt(sum_f2 / n_f);
   fig.final_error_mm = (sim.target_truth() - goal).norm() * 1e3;
-  std::printf("delay=%d optimal=%d pc=%d angles %.1f %.1f %.1f: final %.4f mm, max track %.3f mm, min E %.3g J, peak %.3f N, "
-              "rms %.3f N, plant PC steps %ld, max |f^t| %.3g N\n",
-              delay, optimal, pc, fig.angles[0] / kDeg, fig.angles[1] / kDeg, fig.angles[2] / kDeg, fig.final_error_mm,
-              fig.max_tracking_error_mm, fig.min_energy, fig.peak_force, fig.rms_force, fig.plant_pc,
+  std::printf("%s delay=%d optimal=%d pc=%d angles %.1f %.1f %.1f: final %.4f mm, max track %.3f mm, cross-track %.3f mm, "
+              "min E %.3g J, peak %.3f N, rms %.3f N, plant PC steps %ld, max |f^t| %.3g N\n",
+              shape.c_str(), delay, optimal, pc, fig.angles[0] / kDeg, fig.angles[1] / kDeg, fig.angles[2] / kDeg,
+              fig.final_error_mm, fig.max_tracking_error_mm, fig.max_cross_track_mm, fig.min_energy, fig.peak_force, fig.rms_force, fig.plant_pc,
               fig.max_traj_pc_force);
   return fig;
 }
 }  // namespace
 
 TEST(SoftObjectSim, PushOnlyFingersAndNoisyTarget) {
-  SoftObjectSimOptions o = bench_options();
+  SoftObjectSimOptions o = bench_options("circle");
   o.noise_sd = 1e-4;
   SoftObjectSim sim(o);
   sim.command({-1.0, std::nan(""), 20.0});
@@ -128,14 +136,40 @@ TEST(SoftObjectSim, PushOnlyFingersAndNoisyTarget) {
   EXPECT_EQ(sim.counters().newton_failures, 0u);
 }
 
-// Task 2 (fixed 0/120/240 deg), task 3 (optimal, PC off), task 4 (optimal, PC on).
+TEST(SoftObjectSim, CrossTrackDistanceIgnoresLagAndOvershoot) {
+  const Eigen::Vector2d a(0, 0), b(0.005, 0.005);
+  EXPECT_NEAR(cross_track_distance({0.003, 0.003}, a, b), 0.0, 1e-15);    // lag along the path
+  EXPECT_NEAR(cross_track_distance({0.006, 0.006}, a, b), 0.0, 1e-15);    // overshoot
+  EXPECT_NEAR(cross_track_distance({0.001, 0.002}, a, b), 0.001 / std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(cross_track_distance({0.003, 0.004}, a, a), 0.005, 1e-15);  // no path: distance to a
+}
+
+// On the ellipse the inner normal at 240 deg is tilted ~17 deg from radial (76.7 deg instead
+// of 60): the finger pushes the target along its normal, i.e. 32 deg off the (5, 5) mm path
+// where the disc's is 15 deg off (why the fixed set tracks worse there, docs/internal_point.md).
+TEST(SoftObjectSim, EllipseFingerPushesAlongItsTiltedNormal) {
+  SoftObjectSim sim(bench_options("ellipse"));
+  const Eigen::Vector2d n = sim.finger_normals()[2];
+  EXPECT_NEAR(std::atan2(n.y(), n.x()) / kDeg, 76.7, 0.5);
+  sim.command({0.0, 0.0, 0.05});
+  for (int k = 0; k < 3000; ++k) sim.step(1e-3);
+  const Eigen::Vector2d d = sim.target_truth();
+  EXPECT_GT(d.norm(), 1e-4);
+  EXPECT_NEAR(std::atan2(d.y(), d.x()) / kDeg, 76.7, 5.0);
+}
+
+// Task 2 (fixed 0/120/240 deg), task 3 (optimal, PC off), task 4 (optimal, PC on), on the
+// deployment's ellipse.
 TEST(ClosedLoop, ChapterVTasks) {
   const Figures fixed = run(false, false);
   const Figures opt = run(true, false);
   const Figures pc = run(true, true);
-  // Task 2: observer energy negative. Task 3: good tracking, much lower forces than task 2,
-  // some energies negative (with the chapter's integral law, FingerPiOptions default; not
-  // reproduced: the chapter's "visible error with fixed contacts", docs/internal_point.md).
+  // Task 2: the path leaves the straight line (Fig. 5.10's visible error) and observer energy
+  // goes negative. Task 3: good tracking, much lower forces than task 2, some energies negative
+  // (with the chapter's integral law, FingerPiOptions default).
+  EXPECT_GT(fixed.max_cross_track_mm, 0.05);
+  EXPECT_GT(fixed.max_cross_track_mm, 3.0 * opt.max_cross_track_mm);
+  EXPECT_GT(fixed.max_tracking_error_mm, 1.5 * opt.max_tracking_error_mm);
   EXPECT_LT(fixed.min_energy, -1e-4);
   EXPECT_LT(opt.min_energy, -1e-4);
   EXPECT_LT(opt.max_tracking_error_mm, 0.1);
@@ -157,11 +191,28 @@ TEST(ClosedLoop, ChapterVTasks) {
   }
 }
 
+// On the 4 cm disc every contact's push line passes through the target and the optimal pair
+// straddles w symmetrically: tasks 3-4 hold, but the fixed set tracks no worse than the optimal
+// one (docs/internal_point.md, "Against the chapter").
+TEST(ClosedLoop, ChapterVTasksOnTheDisc) {
+  const Figures fixed = run(false, false, 1, "circle");
+  const Figures opt = run(true, false, 1, "circle");
+  const Figures pc = run(true, true, 1, "circle");
+  EXPECT_LT(fixed.min_energy, -1e-4);
+  EXPECT_LT(opt.min_energy, -1e-4);
+  EXPECT_LT(opt.max_tracking_error_mm, 0.1);
+  EXPECT_LT(fixed.max_cross_track_mm, 0.1);
+  EXPECT_LT(opt.rms_force, 0.8 * fixed.rms_force);
+  EXPECT_GE(pc.min_energy, 0.0);
+  EXPECT_EQ(pc.max_traj_pc_force, 0.0);
+  EXPECT_LE(pc.final_error_mm, 0.1);
+}
+
 // Why the default PC keeps an energy reserve (finger_control README): the chapter's form
 // (reserve 0) leaves the steps uncorrected in which the trajectory side draws energy while the
 // plant side cannot act (contact moving outwards) and case 3's condition fails; E dips below 0.
 TEST(ClosedLoop, ChapterPcWithoutReserveDipsBelowZero) {
-  const Figures chapter = run(true, true, 1, 12.0, 0.0);
+  const Figures chapter = run(true, true, 1, "ellipse", 0.0);
   EXPECT_LT(chapter.min_energy, 0.0);
   EXPECT_GT(chapter.min_energy, -1e-5);  // a residual, orders below the PC-less -1e-3 J
   EXPECT_EQ(chapter.max_traj_pc_force, 0.0);
