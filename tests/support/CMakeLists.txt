@@ -3,6 +3,6 @@
 add_library(pliant_test_deployment STATIC ${CMAKE_CURRENT_LIST_DIR}/deployment_run.cpp)
 target_compile_options(pliant_test_deployment PRIVATE ${PLIANT_WARNINGS})
 target_include_directories(pliant_test_deployment PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(pliant_test_deployment PRIVATE pliant_result_line)
+target_link_libraries(pliant_test_deployment PUBLIC pliant_deployment_process)
 target_compile_definitions(pliant_test_deployment PRIVATE
   "PLIANT_TEST_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"" "PLIANT_TEST_BUILD_DIR=\"${CMAKE_BINARY_DIR}\"")

@@ -2,22 +2,15 @@
 
 #include "tools/pliant/launch/result_line.hpp"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <regex>
 #include <sstream>
-#include <thread>
 
 namespace pliant::testing {
-
-using Clock = std::chrono::steady_clock;
 
 std::string source_dir() {
   const char* s = std::getenv("PLIANT_SOURCE_DIR");
@@ -53,23 +46,7 @@ LaunchedDeployment start_deployment(const std::string& deployment, const std::ve
   argv.insert(argv.end(), args.begin(), args.end());
   argv.emplace_back("--duration");
   argv.push_back(std::to_string(duration_s));
-  l.started = Clock::now();
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(l.log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      ::close(fd);
-    }
-    std::vector<char*> cargv;
-    for (auto& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    ::execv(cargv[0], cargv.data());
-    std::perror("execv");
-    ::_exit(127);
-  }
-  l.pid = pid;
+  l.process = std::make_shared<launch::DeploymentProcess>(argv, l.log_path);
   return l;
 }
 
@@ -82,28 +59,9 @@ void parse_result(const std::string& log, DeploymentOutcome* o) {
 
 DeploymentOutcome wait_deployment(const LaunchedDeployment& l, double timeout_s) {
   DeploymentOutcome o;
-  int status = 0;
-  const auto deadline = l.started + std::chrono::duration<double>(timeout_s);
-  while (true) {
-    const pid_t r = ::waitpid(l.pid, &status, WNOHANG);
-    if (r == l.pid) break;
-    if (Clock::now() > deadline) {
-      ::kill(l.pid, SIGINT);
-      std::this_thread::sleep_for(std::chrono::seconds(10));
-      if (::waitpid(l.pid, &status, WNOHANG) != l.pid) {
-        ::kill(l.pid, SIGKILL);
-        ::waitpid(l.pid, &status, 0);
-      }
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  o.wall_s = std::chrono::duration<double>(Clock::now() - l.started).count();
-  std::ifstream f(l.log_path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  o.log = ss.str();
+  o.exit_code = l.process->wait(std::max(0.0, timeout_s - l.process->elapsed_s()));
+  o.wall_s = l.process->elapsed_s();
+  o.log = l.process->log();
   parse_result(o.log, &o);
   return o;
 }

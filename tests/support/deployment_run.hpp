@@ -6,12 +6,12 @@
 // Paths come from the environment ctest sets (pliant_add_gtest): PLIANT_SOURCE_DIR (the
 // deployments) and PLIANT_BUILD_DIR (bin/pliant). PLIANT_LAUNCHER, if set, replaces the
 // launcher command (words split on spaces, e.g. "build/bin/pliant launch").
-#include <sys/types.h>
-
-#include <chrono>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "tools/pliant/launch/deployment_process.hpp"
 
 namespace pliant::testing {
 
@@ -21,9 +21,8 @@ std::string source_dir();
 std::vector<std::string> launcher_command();
 
 struct LaunchedDeployment {
-  pid_t pid = -1;
+  std::shared_ptr<launch::DeploymentProcess> process;  // shared: a LaunchedDeployment is a value
   std::string log_path;
-  std::chrono::steady_clock::time_point started;
 };
 
 struct DeploymentOutcome {
@@ -46,7 +45,7 @@ LaunchedDeployment start_deployment(const std::string& deployment, const std::ve
                                     double duration_s, const std::string& tag);
 
 /// Waits for it; after timeout_s wall seconds from its start it gets SIGINT, then SIGKILL
-/// 10 s later. Reads the log and the result line.
+/// 10 s later (launch::DeploymentProcess::wait). Reads the log and the result line.
 DeploymentOutcome wait_deployment(const LaunchedDeployment& l, double timeout_s);
 
 /// start + wait (timeout duration_s + 30 s), prints the figures, removes the log when a

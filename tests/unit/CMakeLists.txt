@@ -43,3 +43,9 @@ pliant_add_gtest(runtime_test
   LABELS unit runtime
   TIMEOUT 60)
 add_dependencies(runtime_test test_talker test_listener)
+
+pliant_add_gtest(deployment_process_test
+  SOURCES deployment_process_test.cpp
+  DEPS pliant_deployment_process
+  LABELS unit tools
+  TIMEOUT 30)

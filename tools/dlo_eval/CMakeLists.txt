@@ -4,8 +4,9 @@
 if(TARGET pliant_dual_gripper_bench AND TARGET pliant_cable_camera)
   add_executable(dlo_eval dlo_eval.cpp)
   target_compile_options(dlo_eval PRIVATE ${PLIANT_WARNINGS})
-  target_link_libraries(dlo_eval PRIVATE pliant_result_line pliant_dlo_shape_servo pliant_dual_gripper_bench pliant_cable_camera
+  target_link_libraries(dlo_eval PRIVATE pliant_deployment_process pliant_dlo_shape_servo pliant_dual_gripper_bench pliant_cable_camera
                         fmt::fmt opencv_core opencv_imgproc opencv_imgcodecs)
   target_include_directories(dlo_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(dlo_eval PRIVATE "PLIANT_SOURCE_DIR_FALLBACK=\"${CMAKE_SOURCE_DIR}\"")
   set_target_properties(dlo_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endif()

@@ -42,8 +42,9 @@
 #include "actuation/shape_servo/loop_sim.hpp"
 #include "estimation/interaction_matrix/synthetic_plant.hpp"
 #include "hwsim/cable_bench/cable_camera.hpp"
-#include "tools/pliant/launch/result_line.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
+#include "tools/pliant/launch/deployment_process.hpp"
+#include "tools/pliant/launch/result_line.hpp"
 
 namespace {
 
@@ -55,6 +56,7 @@ struct Args {
     auto it = kv.find(k);
     return it == kv.end() ? d : it->second;
   }
+  bool has(const std::string& k) const { return kv.count(k) != 0; }
   double num(const std::string& k, double d) const { return std::stod(get(k, std::to_string(d))); }
 };
 
@@ -310,21 +312,14 @@ bool plot(const std::string& contours_path, const std::string& trace_path, const
 
 // ---- deployment runs ---------------------------------------------------------------------
 
-std::string self_dir() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  std::string p(buf, static_cast<std::size_t>(n));
-  return p.substr(0, p.rfind('/'));
-}
-
 int run_deployment(const Args& a) {
   const std::string features = a.get("features", "fourier");
   const std::string out = a.get("out", "/tmp/dlo_eval");
   ::mkdir(out.c_str(), 0755);
-  const std::string launcher = a.get("launcher", self_dir() + "/pliant");
+  std::vector<std::string> launcher = pliant::launch::launcher_beside_executable();
+  if (a.has("launcher")) launcher = {a.get("launcher", ""), "launch"};
   const char* src = std::getenv("PLIANT_SOURCE_DIR");
-  const std::string deployments = a.get("deployments", std::string(src ? src : "/work/main") + "/deployments");
+  const std::string deployments = a.get("deployments", std::string(src ? src : PLIANT_SOURCE_DIR_FALLBACK) + "/deployments");
   int s0 = 1, s1 = 20;
   std::sscanf(a.get("seeds", "1-20").c_str(), "%d-%d", &s0, &s1);
   const int domain = static_cast<int>(a.num("domain", 85));
@@ -339,15 +334,24 @@ int run_deployment(const Args& a) {
     const std::string trace = fmt::format("{}/trace_{}_{}.csv", out, features, seed);
     const std::string contours = fmt::format("{}/contours_{}_{}.csv", out, features, seed);
     const std::string log = fmt::format("{}/log_{}_{}.txt", out, features, seed);
-    const std::string cmd =
-        fmt::format("'{}' launch '{}/dlo_shape_servo.xml' domain:={} seed:={} features:={} rtf:={} trace_file:={} "
-                    "contour_file:={} {} --duration {} > '{}' 2>&1; fastdds shm clean > /dev/null 2>&1",
-                    launcher, deployments, domain, seed, features, a.get("rtf", "1"), trace, contours,
-                    a.get("extra", ""), a.get("duration", "400"), log);
-    const auto t0 = std::chrono::steady_clock::now();
-    (void)std::system(cmd.c_str());
+    std::vector<std::string> cmd = launcher;
+    cmd.insert(cmd.end(), {deployments + "/dlo_shape_servo.xml", fmt::format("domain:={}", domain),
+                           fmt::format("seed:={}", seed), "features:=" + features, "rtf:=" + a.get("rtf", "1"),
+                           "trace_file:=" + trace, "contour_file:=" + contours});
+    std::istringstream extra(a.get("extra", ""));  // more deployment args, split on spaces
+    for (std::string w; extra >> w;) cmd.push_back(w);
+    const std::string duration = a.get("duration", "400");
+    cmd.insert(cmd.end(), {"--duration", duration});
+    double wall_s = 0.0;
+    try {
+      pliant::launch::DeploymentProcess run(cmd, log);
+      run.wait(std::atof(duration.c_str()) + 60.0);  // past the launcher's own --duration
+      wall_s = run.elapsed_s();
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "seed {}: {}\n", seed, e.what());
+    }
+    pliant::launch::clean_shared_memory();
     pliant::launch::ResultLine r = pliant::launch::parse_result_file(log);
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!r.found) {
       ++missing;
       fmt::print("{:>4} no result (see {})\n", seed, log);

@@ -22,9 +22,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -34,7 +32,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -44,6 +44,7 @@
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "tools/dlo_latency/latency_match.hpp"
+#include "tools/pliant/launch/deployment_process.hpp"
 
 #ifndef PLIANT_DLO_LATENCY_SOURCE_DIR
 #define PLIANT_DLO_LATENCY_SOURCE_DIR "."
@@ -188,56 +189,11 @@ bool parse(int argc, char** argv, Options* o, std::string* why) {
   return true;
 }
 
-std::string exe_dir() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n <= 0) return ".";
-  std::string p(buf, static_cast<std::size_t>(n));
-  return p.substr(0, p.find_last_of('/'));
-}
-
 std::string loadavg() {
   std::ifstream f("/proc/loadavg");
   std::string a, b, c;
   f >> a >> b >> c;
   return a + " " + b + " " + c;
-}
-
-pid_t spawn(const std::vector<std::string>& cmd, const std::string& log) {
-  const pid_t pid = fork();
-  if (pid < 0) return -1;
-  if (pid == 0) {
-    setpgid(0, 0);  // a terminal Ctrl-C reaches the probe only; it stops the launcher itself
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-      close(fd);
-    }
-    std::vector<char*> argv;
-    for (const auto& s : cmd) argv.push_back(const_cast<char*>(s.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    std::fprintf(stderr, "dlo_latency: cannot execute %s\n", argv[0]);
-    _exit(127);
-  }
-  return pid;
-}
-
-// SIGINT (the launcher's own ladder stops the components), SIGKILL after grace_s.
-int stop_child(pid_t pid, double grace_s) {
-  int status = 0;
-  if (waitpid(pid, &status, WNOHANG) == pid) return status;
-  kill(pid, SIGINT);
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
-  while (std::chrono::steady_clock::now() < until) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  std::fprintf(stderr, "dlo_latency: launcher (pid %d) still running %.0f s after SIGINT: SIGKILL\n", pid, grace_s);
-  kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
-  return status;
 }
 
 }  // namespace
@@ -254,7 +210,7 @@ int main(int argc, char** argv) {
     const char* src = std::getenv("PLIANT_SOURCE_DIR");
     o.deployment = std::string(src ? src : PLIANT_DLO_LATENCY_SOURCE_DIR) + "/deployments/dlo_shape_servo.xml";
   }
-  if (o.launcher.empty()) o.launcher = exe_dir() + "/pliant";
+  if (o.launcher.empty()) o.launcher = pliant::launch::launcher_beside_executable().front();
   if (o.log.empty()) o.log = fmt::format("/tmp/dlo_latency_{}_d{}.log", getpid(), o.domain);
   ::signal(SIGINT, on_signal);
   ::signal(SIGTERM, on_signal);
@@ -302,7 +258,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  pid_t child = -1;
+  std::unique_ptr<pliant::launch::DeploymentProcess> child;
   if (!o.attach) {
     std::vector<std::string> cmd = {o.launcher,
                                     "launch",
@@ -311,14 +267,16 @@ int main(int argc, char** argv) {
                                     "--duration",
                                     fmt::format("{}", o.timeout_s + 30.0)};
     cmd.insert(cmd.begin() + 4, o.args.begin(), o.args.end());
-    std::string line;
-    for (const auto& w : cmd) line += w + " ";
-    std::printf("launching: %s(log: %s)\n", line.c_str(), o.log.c_str());
-    child = spawn(cmd, o.log);
-    if (child < 0) {
-      std::fprintf(stderr, "dlo_latency: fork failed\n");
+    try {
+      // Its own process group: a terminal's Ctrl-C reaches the probe only; it stops the
+      // launcher itself.
+      child = std::make_unique<pliant::launch::DeploymentProcess>(cmd, o.log,
+                                                                  pliant::launch::DeploymentProcessOptions{true});
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "dlo_latency: %s\n", e.what());
       return 1;
     }
+    std::printf("launching: %s (log: %s)\n", child->command_line().c_str(), o.log.c_str());
   } else {
     std::printf("attached to domain %d\n", o.domain);
   }
@@ -328,7 +286,7 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   auto last_progress = t0;
   std::string end_reason = "timeout";
-  int child_status = -1;
+  std::optional<int> launcher_exit;
   auto snapshot = [&] {
     std::lock_guard<std::mutex> lock(mutex);
     Samples s = samples;
@@ -342,8 +300,7 @@ int main(int argc, char** argv) {
       end_reason = "interrupted";
       break;
     }
-    if (child > 0 && waitpid(child, &child_status, WNOHANG) == child) {
-      child = -1;
+    if (child && (launcher_exit = child->poll())) {
       end_reason = "the deployment ended";
       break;
     }
@@ -366,15 +323,13 @@ int main(int argc, char** argv) {
   const std::string load_after = loadavg();
   for (auto* rd : readers) ctx->delete_reader(rd);
   readers.clear();
-  if (child > 0) child_status = stop_child(child, 20.0);
+  if (child) launcher_exit = child->stop(20.0);
 
   MatchReport r = match(snapshot());
   const std::size_t warm = std::min<std::size_t>(static_cast<std::size_t>(o.warmup), r.frames.size());
   r.frames.erase(r.frames.begin(), r.frames.begin() + static_cast<long>(warm));
   std::printf("\nstopped: %s; load average at end: %s\n", end_reason.c_str(), load_after.c_str());
-  if (child_status >= 0 && !o.attach)
-    std::printf("launcher exit: %s %d\n", WIFSIGNALED(child_status) ? "signal" : "status",
-                WIFSIGNALED(child_status) ? WTERMSIG(child_status) : WEXITSTATUS(child_status));
+  if (launcher_exit) std::printf("launcher exit code: %d\n", *launcher_exit);
   std::printf("first %zu matched frames skipped as warm-up\n\n%s", warm, format_table(r).c_str());
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);

@@ -9,14 +9,13 @@
 // reference), their cross-track error over time and, per task, the observer energy of each finger over time (cf. Figs.
 // 5.10-5.20) plus the finger forces.
 //
-//   internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle] [--launcher PATH]
-//                       [--deployments DIR]
-// (--shape: the deployment's `shape` arg; without it, the deployment's default.)
+//   internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle]
+//                       [--launcher "WORDS"] [--deployments DIR]
+// (--shape: the deployment's `shape` arg; without it, the deployment's default. --launcher:
+// the launcher command, default `pliant launch` beside this executable.)
 //
 // Exit 0 when every run produced a result, 1 otherwise, 2 on a usage error.
 #include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -36,6 +35,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hwsim/soft_object_bench/soft_object_sim.hpp"
+#include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
 
 namespace {
@@ -152,17 +152,15 @@ int main(int argc, char** argv) {
     else if (a == "--deployments") deployments = value();
     else {
       std::fprintf(stderr, "usage: internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle] "
-                   "[--launcher PATH] [--deployments DIR]\n");
+                   "[--launcher \"WORDS\"] [--deployments DIR]\n");
       return 2;
     }
   }
-  if (launcher.empty()) {
-    char self[4096];
-    const ssize_t n = ::readlink("/proc/self/exe", self, sizeof(self) - 1);
-    std::string dir = n > 0 ? std::string(self, n) : std::string(".");
-    dir = dir.substr(0, dir.rfind('/'));
-    launcher = dir + "/pliant launch";
-  }
+  // --launcher: the command's words, split on spaces (e.g. "build/bin/pliant launch").
+  std::vector<std::string> launcher_words;
+  std::istringstream words(launcher);
+  for (std::string w; words >> w;) launcher_words.push_back(w);
+  if (launcher_words.empty()) launcher_words = pliant::launch::launcher_beside_executable();
   if (deployments.empty()) deployments = std::string(PLIANT_SOURCE_DIR_FALLBACK) + "/deployments";
   ::mkdir(out.c_str(), 0755);
 
@@ -177,12 +175,20 @@ int main(int argc, char** argv) {
     Run r;
     r.task = t;
     const std::string trace = out + "/" + t.name + ".csv", log = out + "/" + t.name + ".log";
-    const std::string cmd = fmt::format(
-        "{} {}/internal_point.xml domain:={} contacts:={} passivity:={} rtf:={} trace_file:={}{} --duration 120 > {} 2>&1",
-        launcher, deployments, domain++, t.contacts, t.passivity, rtf, trace, shape.empty() ? "" : " shape:=" + shape, log);
+    std::vector<std::string> cmd = launcher_words;
+    cmd.insert(cmd.end(), {deployments + "/internal_point.xml", fmt::format("domain:={}", domain++),
+                           "contacts:=" + t.contacts, "passivity:=" + t.passivity, fmt::format("rtf:={}", rtf),
+                           "trace_file:=" + trace, "--duration", "120"});
+    if (!shape.empty()) cmd.push_back("shape:=" + shape);
     std::fprintf(stderr, "running %s ...\n", t.label.c_str());
-    const int rc = std::system(cmd.c_str());
-    (void)std::system("fastdds shm clean > /dev/null 2>&1");
+    int rc = -1;
+    try {
+      pliant::launch::DeploymentProcess run(cmd, log);
+      rc = run.wait(180.0);  // past the launcher's own --duration
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", t.name.c_str(), e.what());
+    }
+    pliant::launch::clean_shared_memory();
     r.result = pliant::launch::parse_result_file(log);
     r.trace = read_trace(trace);
     if (!r.result.found) {

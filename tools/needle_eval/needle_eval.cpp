@@ -13,7 +13,6 @@
 // one, 2 on a usage error.
 #include <limits.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -30,6 +29,7 @@
 #include <vector>
 
 #include "actuation/needle_steering/reference_trials.hpp"
+#include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -97,39 +97,12 @@ bool exists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
-/// Runs argv, output to log_path; returns the exit code.
-int run_process(const std::vector<std::string>& argv, const std::string& log_path) {
-  const pid_t pid = ::fork();
-  if (pid < 0) return -1;
-  if (pid == 0) {
-    std::FILE* f = std::fopen(log_path.c_str(), "w");
-    if (f) {
-      ::dup2(fileno(f), 1);
-      ::dup2(fileno(f), 2);
-    }
-    std::vector<char*> a;
-    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-    a.push_back(nullptr);
-    ::execv(a[0], a.data());
-    std::perror("execv");
-    ::_exit(127);
-  }
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-/// The launcher command: `pliant launch` if this pliant has it, else the dev stand-in.
+/// The launcher command: --launcher (a `pliant` binary gets `launch`), else `pliant launch`
+/// beside this executable.
 std::vector<std::string> launcher_command(const Options& o) {
-  if (!o.launcher.empty()) {
-    if (o.launcher.size() > 7 && o.launcher.compare(o.launcher.size() - 7, 7, "/pliant") == 0) return {o.launcher, "launch"};
-    return {o.launcher};
-  }
-  const std::string dir = self_dir();
-  const std::string pliant = dir + "/pliant";
-  if (exists(pliant) && run_process({pliant, "launch", "--help"}, "/dev/null") == 0) return {pliant, "launch"};
-  if (exists(dir + "/pliant_launch_dev")) return {dir + "/pliant_launch_dev"};
-  return {pliant, "launch"};
+  if (o.launcher.empty()) return pliant::launch::launcher_beside_executable();
+  if (o.launcher.size() > 7 && o.launcher.compare(o.launcher.size() - 7, 7, "/pliant") == 0) return {o.launcher, "launch"};
+  return {o.launcher};
 }
 
 std::string deployments_dir(const Options& o) {
@@ -373,10 +346,11 @@ int main(int argc, char** argv) {
                            "trace_file:=" + r.trace, "--duration",
                            fmt::format("{:g}", 900.0 / std::min(o.rtf, 1000.0) + 120.0)});
     std::fprintf(stderr, "trial %d: target (%.1f, %.1f, %.1f) mm ...\n", r.trial.number, t[0], t[1], t[2]);
-    const auto wall_start = std::chrono::steady_clock::now();
-    const int rc = run_process(cmd, r.log);
-    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    r.result = pliant::launch::parse_result_file(r.log);
+    pliant::launch::DeploymentProcess run(cmd, r.log);
+    const int rc = run.wait(900.0 / std::min(o.rtf, 1000.0) + 180.0);  // past the launcher's own --duration
+    pliant::launch::clean_shared_memory();
+    r.wall_s = run.elapsed_s();
+    r.result = run.result();
     if (!r.result.found) {
       all_results = false;
       std::fprintf(stderr, "trial %d: no result (launcher exit %d), see %s\n", r.trial.number, rc, r.log.c_str());

@@ -5,6 +5,12 @@ pliant_add_library(pliant_result_line
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/result_line.cpp
   DEPS fmt::fmt)
 
+# pliant_deployment_process: a deployment run as a child process by the programs that drive
+# one (evaluators, latency probe, integration tests).
+pliant_add_library(pliant_deployment_process
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/deployment_process.cpp
+  DEPS pliant_result_line)
+
 pliant_add_library(pliant_launch
   SOURCES
     ${CMAKE_CURRENT_LIST_DIR}/process.cpp
