@@ -2,14 +2,9 @@
 
 # --- pliant launch (tools/pliant/launch) ---------------------------------------------------
 if(TARGET pliant_launch AND TARGET test_talker AND TARGET test_listener)
-  # The launcher under test: the dev stand-in while it exists, else `pliant launch`.
-  if(TARGET pliant_launch_dev)
-    set(launcher pliant_launch_dev)
-    set(subcommand "")
-  else()
-    set(launcher pliant)
-    set(subcommand "launch")
-  endif()
+  # The launcher under test: `pliant launch`.
+  set(launcher pliant)
+  set(subcommand "launch")
   # Hangs its executor once, for the hang-detection test.
   pliant_add_component(test_hanger SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_hanger.cpp)
   pliant_add_gtest(launch_integration_test
