@@ -45,6 +45,50 @@
       </rtps>
     </participant>
 
+    <!-- PLIANT_TRANSPORT=shm / udp (runtime::DdsOptions::transport): the same participant with
+         one transport. With both, Fast DDS 2.9 sends every same-host sample over shared memory
+         AND UDP (the reader drops the second copy): one transport takes about a quarter less
+         CPU in a one-host deployment (README, "Transports"). "shm" is discovered only by
+         participants that use shared memory alone too; "udp" by everyone, and it also avoids
+         the shared-memory port problem after a kill -9 (README, Known issues). -->
+    <participant profile_name="pliant_participant_shm">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>pliant_shm</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>10</count>
+              <period><sec>0</sec><nanosec>50000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="pliant_participant_udp">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>pliant_udp</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>10</count>
+              <period><sec>0</sec><nanosec>50000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
     <!-- Streams where only the newest sample matters (tracker, camera, estimates). -->
     <data_writer profile_name="sensor">
       <topic>

@@ -45,7 +45,7 @@ using namespace std::chrono_literals;
 // rarely share domains) plus the test's index. Overridable for CI machines that reserve a range.
 int domain_base() {
   if (const char* env = std::getenv("PLIANT_TEST_DOMAIN_BASE")) return std::atoi(env);
-  // 100 + 7 * 13 + 12 = 203 at most: below the topic suite's 210..231.
+  // 100 + 7 * 13 + 15 = 206 at most: below the topic suite's 210..231.
   return 100 + static_cast<int>(::getpid() % 8) * 13;
 }
 int domain_for(int index) { return domain_base() + index; }
@@ -295,6 +295,30 @@ TEST_F(LaunchTest, DataFlowsEndToEndAndTheResultIsTheLastLine) {
   ASSERT_TRUE(t.has_value());
   std::fprintf(stderr, "time from launch to all active: %.2f s\n", *t);
   EXPECT_EQ(launch.count_starting("result: "), 1);
+}
+
+// PLIANT_TRANSPORT (runtime::DdsOptions::transport) reaches the launcher and every component
+// it starts: the same deployment runs with shared memory only and with UDP only.
+TEST_F(LaunchTest, DataFlowsOverEachSingleTransport) {
+  int index = 13;
+  for (const char* transport : {"shm", "udp"}) {
+    const auto file = write_deployment(std::string("flow_") + transport + ".xml", domain_for(index++), R"(
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="20"/></component>
+)");
+    ::setenv("PLIANT_TRANSPORT", transport, 1);
+    LaunchProcess launch({file, "--duration", "40"});
+    ::unsetenv("PLIANT_TRANSPORT");
+    ASSERT_EQ(launch.wait_exit(), 0) << transport;
+    EXPECT_NE(launch.last_line().find("received=20"), std::string::npos) << transport << ": " << launch.last_line();
+  }
+  ::setenv("PLIANT_TRANSPORT", "tcp", 1);
+  LaunchProcess bad({write_deployment("flow_bad.xml", domain_for(index), R"(
+  <component name="talker" type="test_talker"/>
+)"), "--duration", "20"});
+  ::unsetenv("PLIANT_TRANSPORT");
+  EXPECT_NE(bad.wait_exit(), 0);
+  EXPECT_GE(bad.index_of("PLIANT_TRANSPORT='tcp'"), 0) << bad.last_line();
 }
 
 TEST_F(LaunchTest, AfterGateStartsTheDependentOnlyOnceItsDependencyIsConfigured) {

@@ -1,10 +1,18 @@
 // The shipped QoS profiles (deployments/profiles/pliant_qos.xml) as Fast DDS reads them: camera
 // frames must be eligible for data-sharing delivery (docs/dlo_shape_servo.md section 7), and
-// only they, so the small bounded types keep their transport behaviour.
+// only they, so the small bounded types keep their transport behaviour; the participant
+// profiles of the three transport choices (runtime::DdsOptions::transport, PLIANT_TRANSPORT).
 #include <gtest/gtest.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/runtime/dds.hpp"
@@ -61,6 +69,47 @@ TEST_F(ShippedProfiles, OtherProfilesKeepDataSharingOff) {
     EXPECT_EQ(writer(p).qos.data_sharing.kind(), fdds::OFF) << p;
     EXPECT_EQ(reader(p).qos.data_sharing.kind(), fdds::OFF) << p;
   }
+}
+
+// The transport kinds a participant profile configures, in order ("shm", "udp").
+std::vector<std::string> transports_of(const std::string& profile) {
+  fdds::DomainParticipantQos qos;
+  EXPECT_EQ(fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(profile, qos),
+            ReturnCode_t::RETCODE_OK)
+      << profile;
+  EXPECT_FALSE(qos.transport().use_builtin_transports) << profile;
+  std::vector<std::string> kinds;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) kinds.push_back("shm");
+    else if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t)) kinds.push_back("udp");
+    else kinds.push_back("other");
+  }
+  return kinds;
+}
+
+TEST_F(ShippedProfiles, TransportChoicesSelectTheirParticipantProfiles) {
+  using pliant::runtime::participant_profile_for_transport;
+  EXPECT_EQ(transports_of(participant_profile_for_transport("shm+udp")), (std::vector<std::string>{"shm", "udp"}));
+  EXPECT_EQ(transports_of(participant_profile_for_transport("shm")), (std::vector<std::string>{"shm"}));
+  EXPECT_EQ(transports_of(participant_profile_for_transport("udp")), (std::vector<std::string>{"udp"}));
+  EXPECT_EQ(participant_profile_for_transport("tcp"), "");
+  pliant::runtime::DdsOptions o;
+  o.transport = "tcp";
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("tcp"), std::string::npos) << why;
+}
+
+TEST_F(ShippedProfiles, UnknownPliantTransportIsAnErrorNamingIt) {
+  ::setenv("PLIANT_TRANSPORT", "carrier-pigeon", 1);
+  pliant::runtime::DdsOptions o;
+  try {
+    pliant::runtime::DdsContext c(o);
+    ADD_FAILURE() << "no error";
+  } catch (const pliant::runtime::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("PLIANT_TRANSPORT='carrier-pigeon'"), std::string::npos) << e.what();
+  }
+  ::unsetenv("PLIANT_TRANSPORT");
 }
 
 }  // namespace

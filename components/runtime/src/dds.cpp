@@ -18,11 +18,22 @@ bool DdsOptions::IsValid(std::string* why) const {
     if (why) *why = fmt::format("domain {} is outside 0..232", domain);
     return false;
   }
+  if (!transport.empty() && participant_profile_for_transport(transport).empty()) {
+    if (why) *why = fmt::format("transport '{}': expected shm+udp, shm or udp", transport);
+    return false;
+  }
   if (!profiles_file.empty() && !fs::exists(profiles_file)) {
     if (why) *why = fmt::format("QoS profiles file '{}' does not exist", profiles_file);
     return false;
   }
   return true;
+}
+
+std::string participant_profile_for_transport(const std::string& transport) {
+  if (transport == "shm+udp") return "pliant_participant";
+  if (transport == "shm") return "pliant_participant_shm";
+  if (transport == "udp") return "pliant_participant_udp";
+  return {};
 }
 
 std::string default_profiles_file() {
@@ -59,10 +70,22 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
   if (options_.profiles_file.empty()) options_.profiles_file = default_profiles_file();
   load_profiles_once(options_.profiles_file);
 
+  if (options_.transport.empty()) {
+    const char* env = std::getenv("PLIANT_TRANSPORT");
+    options_.transport = env && *env ? env : "shm+udp";
+    if (participant_profile_for_transport(options_.transport).empty())
+      throw DdsError(fmt::format("PLIANT_TRANSPORT='{}': expected shm+udp, shm or udp", options_.transport));
+  }
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos;
   if (!options_.profiles_file.empty()) {
-    factory->get_participant_qos_from_profile("pliant_participant", qos);
+    const std::string profile = participant_profile_for_transport(options_.transport);
+    if (factory->get_participant_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+      throw DdsError(fmt::format("no participant profile '{}' (transport {}) in '{}'", profile, options_.transport,
+                                 options_.profiles_file));
+  } else if (options_.transport != "shm+udp") {
+    throw DdsError(fmt::format("transport {} needs the pliant profiles file (none found; set PLIANT_QOS_FILE)",
+                               options_.transport));
   }
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
   participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);

@@ -23,6 +23,12 @@ struct DdsOptions {
   int domain = 0;                     ///< DDS domain id, 0..232
   std::string profiles_file;          ///< Fast DDS XML profiles; empty: default_profiles_file()
   std::string participant_name;       ///< shows up in discovery tools
+  /// Transports of the participant: "shm+udp" (shared memory on this host, UDPv4 to others;
+  /// visible to every DDS tool), "shm" (this host only: same-host samples are not sent a
+  /// second time over UDP, about half the receive cost; invisible to tools without shared
+  /// memory, e.g. Cyclone DDS's) or "udp". Empty: $PLIANT_TRANSPORT, else "shm+udp". Selects
+  /// the participant profile (participant_profile_for_transport).
+  std::string transport;
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
   eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
@@ -32,6 +38,10 @@ struct DdsOptions {
 /// The shipped profiles file: $PLIANT_QOS_FILE if set, else deployments/profiles/pliant_qos.xml
 /// found from $PLIANT_SOURCE_DIR or relative to the running executable (build/bin/..).
 std::string default_profiles_file();
+
+/// The participant profile of a transport choice: "shm+udp" -> "pliant_participant",
+/// "shm" -> "pliant_participant_shm", "udp" -> "pliant_participant_udp"; empty for any other.
+std::string participant_profile_for_transport(const std::string& transport);
 
 /// Thrown when DDS refuses an entity (bad profile name, type mismatch, bad domain).
 class DdsError : public std::runtime_error {
