@@ -122,14 +122,16 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
           ekf.reset(ec::state_from_position_axis(s.tip_position, s.axis, 0.0));
           ekf_started = true;
         } else {
-          const auto odo = o.telescoping_odometry ? odometry_track.speeds(odometry, filter_t, t, 0.02, true)
-                                                  : odometry.mean_speeds(filter_t, t, 0.02);
-          if (odo) {
-            ekf.predict(odo->first, odo->second, kappa_hat, t - filter_t);
+          const ec::Speeds readback{encoders.insertion_speed, encoders.rotation_speed, false};
+          ec::PredictionSpeeds u;
+          if (o.telescoping_odometry) {
+            u = ec::prediction_speeds(odometry_track, odometry, filter_t, t, true, readback);
+          } else if (const auto odo = odometry.mean_speeds(filter_t, t, ec::kOdometryMaxExtrapolation_s)) {
+            u = {odo->first, odo->second, true};  // the ablation: restart from the readbacks each time
           } else {
-            odometry_track.clear();
-            ekf.predict(encoders.insertion_speed, encoders.rotation_speed, kappa_hat, t - filter_t);
+            u = {readback.u1, readback.u2, false};
           }
+          ekf.predict(u.u1, u.u2, kappa_hat, t - filter_t);
           const auto ur = ekf.update(estimation::Measurement::PositionAxis(s.tip_position, s.axis));
           if (ur.accepted) {
             out.nees.push_back(ekf.nees(plant.tip_state()));

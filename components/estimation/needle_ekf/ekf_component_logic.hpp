@@ -208,6 +208,27 @@ class OdometryTrack {
   double t_ = 0.0, depth_ = 0.0, angle_ = 0.0;
 };
 
+/// Encoder positions beyond the newest readback continue at its speeds for at most this
+/// long (two readback periods at 100 Hz); longer gaps fall back to the readback speeds.
+constexpr double kOdometryMaxExtrapolation_s = 0.02;
+
+/// The speeds of one prediction from t0 to t1 (s): the encoder odometry's (track.speeds)
+/// when the readbacks cover the interval, else `fallback` (speeds_for_prediction's result),
+/// after which, when committing, the track starts afresh. The needle_ekf component and the
+/// Monte-Carlo closed loop (tools/needle_mc) predict by this one rule.
+struct PredictionSpeeds {
+  double u1 = 0.0;  ///< m/s
+  double u2 = 0.0;  ///< rad/s
+  bool from_odometry = false;
+};
+inline PredictionSpeeds prediction_speeds(OdometryTrack& track, const EncoderOdometry& odometry, double t0, double t1,
+                                          bool commit, const Speeds& fallback) {
+  if (const auto odo = track.speeds(odometry, t0, t1, kOdometryMaxExtrapolation_s, commit))
+    return {odo->first, odo->second, true};
+  if (commit) track.clear();
+  return {fallback.u1, fallback.u2, false};
+}
+
 /// A new trial: the insertion unit's depth went back to about zero (the bench / the unit
 /// returned to the entry point) after having been deeper than `armed_depth_m`.
 class DepthResetDetector {

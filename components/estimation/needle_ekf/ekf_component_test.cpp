@@ -196,3 +196,32 @@ TEST(EncoderOdometry, RefusesWhatItDoesNotCover) {
   odo.clear();
   EXPECT_TRUE(odo.empty());
 }
+
+TEST(PredictionSpeeds, OdometryWhenCoveredElseTheReadbackAndAFreshTrack) {
+  EncoderOdometry odo;
+  for (int k = 0; k <= 10; ++k) odo.add(0.01 * k, 1e-3 * 0.01 * k, 0.5 * 0.01 * k);  // 1 mm/s, 0.5 rad/s
+  OdometryTrack track;
+  const Speeds readback{2e-3, -1.0, false};
+  // Covered: the encoder increments, and the track remembers where the prediction ended.
+  PredictionSpeeds u = prediction_speeds(track, odo, 0.02, 0.105, true, readback);
+  EXPECT_TRUE(u.from_odometry);
+  EXPECT_NEAR(u.u1, 1e-3, 1e-12);
+  EXPECT_NEAR(u.u2, 0.5, 1e-9);
+  // Past the extrapolation bound: the readback speeds, and the track forgets its end ...
+  u = prediction_speeds(track, odo, 0.105, 0.10 + kOdometryMaxExtrapolation_s + 0.01, true, readback);
+  EXPECT_FALSE(u.from_odometry);
+  EXPECT_EQ(u.u1, 2e-3);
+  EXPECT_EQ(u.u2, -1.0);
+  // ... so that the next covered prediction starts from the readbacks, not from 0.105's end.
+  odo.add(0.11, 1e-3 * 0.11, 0.9);  // the angle jumped: 0.9 rad instead of 0.055
+  u = prediction_speeds(track, odo, 0.105, 0.11, true, readback);
+  ASSERT_TRUE(u.from_odometry);
+  double d0 = 0, a0 = 0;
+  ASSERT_TRUE(odo.position(0.105, kOdometryMaxExtrapolation_s, &d0, &a0));
+  EXPECT_NEAR(u.u2, (0.9 - a0) / 0.005, 1e-6);
+  // A prediction on a copy (commit = false) leaves the track as it was.
+  OdometryTrack copy = track;
+  prediction_speeds(track, odo, 0.11, 0.115, false, readback);
+  EXPECT_NEAR(prediction_speeds(track, odo, 0.11, 0.12, true, readback).u2,
+              prediction_speeds(copy, odo, 0.11, 0.12, true, readback).u2, 1e-12);
+}

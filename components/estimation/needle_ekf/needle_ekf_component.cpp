@@ -257,27 +257,19 @@ class NeedleEkfComponent : public runtime::Component {
   bool predict(NeedleEkf& f, std::int64_t from_ns, std::int64_t to_ns, bool commit) {
     const double dt = static_cast<double>(to_ns - from_ns) * 1e-9;
     if (dt <= 0.0) return true;
-    double u1 = 0.0, u2 = 0.0;
-    if (const auto odo = odometry_track_.speeds(odometry_, static_cast<double>(from_ns) * 1e-9,
-                                                static_cast<double>(to_ns) * 1e-9, kOdometryExtrapolation_s, commit)) {
-      u1 = odo->first;
-      u2 = odo->second;
-    } else {
-      const bool has_unit = unit_->has_sample();
-      const auto sp = ec::speeds_for_prediction(has_unit, unit_->age_s(), *unit_timeout_,
-                                                has_unit ? unit_->latest().insertion_speed() : 0.0,
-                                                has_unit ? unit_->latest().rotation_speed() : 0.0);
-      if (sp.stale) {
-        ++stale_unit_;
-        if (ec::log_this_occurrence(stale_unit_))
-          log().warn("no fresh unit_state (age {:.2f} s): predicting with zero speeds ({} times)", unit_->age_s(),
-                     stale_unit_);
-      }
-      u1 = sp.u1;
-      u2 = sp.u2;
-      if (commit) odometry_track_.clear();
+    const bool has_unit = unit_->has_sample();
+    const ec::Speeds readback = ec::speeds_for_prediction(has_unit, unit_->age_s(), *unit_timeout_,
+                                                          has_unit ? unit_->latest().insertion_speed() : 0.0,
+                                                          has_unit ? unit_->latest().rotation_speed() : 0.0);
+    const ec::PredictionSpeeds u = ec::prediction_speeds(odometry_track_, odometry_, static_cast<double>(from_ns) * 1e-9,
+                                                         static_cast<double>(to_ns) * 1e-9, commit, readback);
+    if (!u.from_odometry && readback.stale) {
+      ++stale_unit_;
+      if (ec::log_this_occurrence(stale_unit_))
+        log().warn("no fresh unit_state (age {:.2f} s): predicting with zero speeds ({} times)", unit_->age_s(),
+                   stale_unit_);
     }
-    const PredictStatus s = f.predict(u1, u2, *curvature_, dt);
+    const PredictStatus s = f.predict(u.u1, u.u2, *curvature_, dt);
     if (s != PredictStatus::kOk) {
       ++predict_failures_;
       if (ec::log_this_occurrence(predict_failures_))
@@ -345,9 +337,6 @@ class NeedleEkfComponent : public runtime::Component {
   std::int64_t last_publish_ns_ = 0;
   ec::DepthResetDetector reset_detector_;
   std::uint64_t trials_ = 0;
-  // Positions beyond the newest readback continue at its speeds for at most this long
-  // (two readback periods at 100 Hz); longer gaps fall back to the speed rule.
-  static constexpr double kOdometryExtrapolation_s = 0.02;
   ec::EncoderOdometry odometry_;
   ec::OdometryTrack odometry_track_;
   std::uint64_t odometry_drops_ = 0;
