@@ -84,23 +84,23 @@ std::optional<int> DeploymentProcess::poll() {
   return exit_code_;
 }
 
-int DeploymentProcess::wait(double timeout_s, double grace_s) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+bool DeploymentProcess::ended_within(double seconds) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
   while (!poll()) {
-    if (Clock::now() >= deadline) return stop(grace_s);
+    if (Clock::now() >= deadline) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  return *exit_code_;
+  return true;
+}
+
+int DeploymentProcess::wait(double timeout_s, double grace_s) {
+  return ended_within(timeout_s) ? *exit_code_ : stop(grace_s);
 }
 
 int DeploymentProcess::stop(double grace_s) {
   if (poll()) return *exit_code_;
   ::kill(pid_, SIGINT);
-  const auto until = Clock::now() + std::chrono::duration<double>(grace_s);
-  while (Clock::now() < until) {
-    if (poll()) return *exit_code_;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  if (ended_within(grace_s)) return *exit_code_;
   std::fprintf(stderr, "'%s' (pid %d) still running %.1f s after SIGINT: SIGKILL\n", command_line().c_str(),
                static_cast<int>(pid_), grace_s);
   ::kill(pid_, SIGKILL);

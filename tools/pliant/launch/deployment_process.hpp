@@ -68,6 +68,9 @@ class DeploymentProcess {
   ResultLine result() const;
 
  private:
+  /// Polls until the child has ended (true) or `seconds` have passed (false).
+  bool ended_within(double seconds);
+
   std::vector<std::string> argv_;
   std::string log_path_;
   pid_t pid_ = -1;

@@ -25,8 +25,8 @@ struct DdsOptions {
   std::string participant_name;       ///< shows up in discovery tools
   /// Transports of the participant: "shm+udp" (shared memory on this host, UDPv4 to others;
   /// visible to every DDS tool), "shm" (this host only: same-host samples are not sent a
-  /// second time over UDP, about half the receive cost; invisible to tools without shared
-  /// memory, e.g. Cyclone DDS's) or "udp". Empty: $PLIANT_TRANSPORT, else "shm+udp". Selects
+  /// second time over UDP, about a quarter less CPU in a one-host deployment; discovered only
+  /// by participants that use shared memory alone too) or "udp". Empty: $PLIANT_TRANSPORT, else "shm+udp". Selects
   /// the participant profile (participant_profile_for_transport).
   std::string transport;
   /// Participant listener (discovery callbacks) with its mask; may be null.
