@@ -4,56 +4,39 @@
 // initialisation motions of the interaction matrix (phase INITIALISING). Wiring contract:
 // docs/dlo_shape_servo.md; choices: README.md.
 //
-// Every 1/rate s (deployment clock), and right when a features sample arrives
-// (command_on_features: a frame's effect — a hold on a rejected frame, a decision at rest —
-// does not wait up to 1/rate for the next tick), a DualGripperCommand goes out:
-//   - CONVERGED / FAILED (latched)                     -> zero;
-//   - stop engaged on pliant/stop                      -> zero, HOLDING (motion cancelled);
-//   - gripper state or features stale (max_age), or the latest features come from a
-//     rejected frame (contour_ok false)                -> zero, HOLDING (motion cancelled);
-//   - moving                                           -> MotionExecutor velocity (saturated);
-//   - at rest: once settle has passed since the stop, the latest features are at least that
-//     recent and (when the features are valid) the interaction matrix has processed a rest
-//     sample that recent with the same model version (or rest_timeout expired), one
-//     ShapeServo::step decides the next motion, CONVERGED or FAILED.
-// A ShapeServoStatus goes out with every decision, every phase change and at status_rate.
+// The orchestration (holds on stale or rejected inputs and on pliant/stop, waiting for a
+// target, motions, rests, decisions) is the DDS-free dlo::ServoOrchestrator
+// (servo_orchestrator.hpp); this file binds it to ports and parameters. A control step runs
+// every 1/rate s (deployment clock) and, with command_on_features, right when a features
+// sample arrives (a frame's effect — a hold on a rejected frame, a decision at rest — does not
+// wait up to 1/rate for the next tick); each step writes one DualGripperCommand. A
+// ShapeServoStatus goes out with every decision, every phase change and at status_rate.
 #include <cmath>
-#include <limits>
 #include <memory>
 #include <string>
 
-#include "actuation/shape_servo/servo_law.hpp"
+#include "actuation/shape_servo/servo_orchestrator.hpp"
+#include "actuation/shape_servo/shape_servo_component.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
-#include "pliant/runtime/main.hpp"
 
 namespace pliant::actuation {
 
 namespace {
-ShapeServoPhase to_idl(dlo::ServoPhase p) {
+ShapeServoPhase to_idl(dlo::OrchestratorPhase p) {
   switch (p) {
-    case dlo::ServoPhase::kWaiting: return SHAPE_SERVO_WAITING;
-    case dlo::ServoPhase::kInitialising: return SHAPE_SERVO_INITIALISING;
-    case dlo::ServoPhase::kServoing: return SHAPE_SERVO_SERVOING;
-    case dlo::ServoPhase::kConverged: return SHAPE_SERVO_CONVERGED;
-    case dlo::ServoPhase::kFailed: return SHAPE_SERVO_FAILED;
+    case dlo::OrchestratorPhase::kWaiting: return SHAPE_SERVO_WAITING;
+    case dlo::OrchestratorPhase::kInitialising: return SHAPE_SERVO_INITIALISING;
+    case dlo::OrchestratorPhase::kServoing: return SHAPE_SERVO_SERVOING;
+    case dlo::OrchestratorPhase::kHolding: return SHAPE_SERVO_HOLDING;
+    case dlo::OrchestratorPhase::kConverged: return SHAPE_SERVO_CONVERGED;
+    case dlo::OrchestratorPhase::kFailed: return SHAPE_SERVO_FAILED;
   }
   return SHAPE_SERVO_WAITING;
 }
-const char* phase_name(ShapeServoPhase p) {
-  switch (p) {
-    case SHAPE_SERVO_WAITING: return "WAITING";
-    case SHAPE_SERVO_INITIALISING: return "INITIALISING";
-    case SHAPE_SERVO_SERVOING: return "SERVOING";
-    case SHAPE_SERVO_HOLDING: return "HOLDING";
-    case SHAPE_SERVO_CONVERGED: return "CONVERGED";
-    case SHAPE_SERVO_FAILED: return "FAILED";
-  }
-  return "?";
-}
 }  // namespace
 
-class ShapeServoComponent : public runtime::Component {
+class ShapeServoComponent : public runtime::Component, private dlo::OrchestratorSink {
  public:
   ShapeServoComponent() {
     const dlo::ShapeServoOptions d;
@@ -132,240 +115,109 @@ class ShapeServoComponent : public runtime::Component {
     add_on_sample("features", *features_, [this](const estimation::ShapeFeatures&) {
       if (*command_on_features_) tick();
     });
-    add_periodic("status", status_rate_, [this] { publish_status(); });
+    add_periodic("status", status_rate_, [this] { publish_status(orchestrator_->status()); });
   }
 
  private:
-  enum class Mode { kIdle, kMoving, kRest };
-
   void on_configure() override {
-    dlo::ShapeServoOptions o;
-    o.gain = *gain_;
-    o.r_max = *r_max_;
-    o.length_scale = *length_scale_;
-    o.pinv_rcond = *pinv_rcond_;
-    o.termination_px = *termination_;
-    o.max_iterations = static_cast<int>(*max_iterations_);
-    o.init_motions = static_cast<int>(*init_motions_);
-    o.max_init_motions = static_cast<int>(*max_init_motions_);
-    o.init_translation_fraction = *init_translation_;
-    o.init_rotation = *init_rotation_;
-    o.max_gripper_distance = *max_distance_;
-    o.stall_motion = *stall_motion_;
-    o.excitation_fraction = *excitation_;
-    o.seed = static_cast<std::uint32_t>(*seed_);
+    dlo::OrchestratorOptions o;
+    o.servo.gain = *gain_;
+    o.servo.r_max = *r_max_;
+    o.servo.length_scale = *length_scale_;
+    o.servo.pinv_rcond = *pinv_rcond_;
+    o.servo.termination_px = *termination_;
+    o.servo.max_iterations = static_cast<int>(*max_iterations_);
+    o.servo.init_motions = static_cast<int>(*init_motions_);
+    o.servo.max_init_motions = static_cast<int>(*max_init_motions_);
+    o.servo.init_translation_fraction = *init_translation_;
+    o.servo.init_rotation = *init_rotation_;
+    o.servo.max_gripper_distance = *max_distance_;
+    o.servo.stall_motion = *stall_motion_;
+    o.servo.excitation_fraction = *excitation_;
+    o.servo.seed = static_cast<std::uint32_t>(*seed_);
+    o.motion.max_linear_speed = *max_lin_;
+    o.motion.max_angular_speed = *max_ang_;
+    o.motion.time_constant = *time_constant_;
+    o.motion.done_fraction = *done_fraction_;
+    o.motion.timeout = *motion_timeout_;
+    o.motion.length_scale = *length_scale_;
+    o.settle = *settle_;
+    o.rest_timeout = *rest_timeout_;
+    o.max_age = *max_age_;
     std::string why;
-    PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "servo options: {}", why);
-    dlo::MotionOptions mo;
-    mo.max_linear_speed = *max_lin_;
-    mo.max_angular_speed = *max_ang_;
-    mo.time_constant = *time_constant_;
-    mo.done_fraction = *done_fraction_;
-    mo.timeout = *motion_timeout_;
-    mo.length_scale = *length_scale_;
-    PLIANT_THROW_UNLESS(mo.IsValid(&why), runtime::ConfigureError, "motion options: {}", why);
-    servo_ = std::make_unique<dlo::ShapeServo>(o);
-    motion_ = std::make_unique<dlo::MotionExecutor>(mo);
+    PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
+    orchestrator_ = std::make_unique<dlo::ServoOrchestrator>(o);
+    seen_features_ = seen_target_ = seen_matrix_ = seen_state_ = 0;
     log().info("gain {}, r_max {}, termination {} px, {} initialisation motions (+-{} L, +-{:.1f} deg), limits {} m/s "
                "{} rad/s",
-               o.gain, o.r_max, o.termination_px, o.init_motions, o.init_translation_fraction,
-               o.init_rotation * 180.0 / M_PI, mo.max_linear_speed, mo.max_angular_speed);
+               o.servo.gain, o.servo.r_max, o.servo.termination_px, o.servo.init_motions,
+               o.servo.init_translation_fraction, o.servo.init_rotation * 180.0 / M_PI, o.motion.max_linear_speed,
+               o.motion.max_angular_speed);
   }
 
   void on_deactivate() override { send(dlo::Pose6::Zero()); }
 
   void on_finalize() override {
+    if (!orchestrator_) return;  // never configured
+    const auto& servo = orchestrator_->servo();
     log().info("finalized: phase {}, {} iterations, {} initialisation motions, {} excitations, {} holds, {} rest "
                "timeouts, {} motion timeouts",
-               phase_name(phase_), servo_->iterations(), servo_->initialisation_motions(), servo_->excitations(), holds_,
-               rest_timeouts_, motion_timeouts_);
-  }
-
-  bool features_fresh() const {
-    if (!features_->has_sample() || features_->stale(*max_age_)) return false;
-    const auto stamp = features_->latest().header().stamp_ns();
-    return stamp <= 0 || static_cast<double>(now_ns() - stamp) * 1e-9 <= *max_age_;
+               dlo::to_string(orchestrator_->phase()), servo.iterations(), servo.initialisation_motions(),
+               servo.excitations(), orchestrator_->holds(), orchestrator_->rest_timeouts(),
+               orchestrator_->motion_timeouts());
   }
 
   void tick() {
-    if (phase_ == SHAPE_SERVO_CONVERGED || phase_ == SHAPE_SERVO_FAILED) {
-      send(dlo::Pose6::Zero());
-      return;
-    }
-    std::string hold_reason;
-    if (stop_engaged()) hold_reason = "stop engaged";
-    else if (!state_->has_sample() || state_->stale(*max_age_))
-      hold_reason = fmt::format("gripper state missing or stale (> {} s)", *max_age_);
-    else if (!features_fresh()) hold_reason = fmt::format("features missing or stale (> {} s)", *max_age_);
-    else if (!features_->latest().contour_ok())
-      hold_reason = features_->latest().reason();  // "contour rejected: <the extractor's reason>"
-    if (!hold_reason.empty()) {
-      hold(hold_reason);
-      return;
-    }
-    const dlo::Pose6 pose = dlo::pose_from_msg(state_->latest());
-    if (!pose.allFinite()) {
-      hold("non-finite gripper pose");
-      return;
-    }
-    if (holding_) {
-      holding_ = false;
-      log().info("hold released");
-      if (mode_ != Mode::kIdle) {
-        enter_rest();  // re-decide from the pose reached
-        set_phase(servo_phase(), "hold released");
-      } else {
-        set_phase(SHAPE_SERVO_WAITING, "hold released");
-      }
-    }
-    if (mode_ == Mode::kIdle) {
-      if (!target_->has_sample() || !target_->latest().valid()) {
-        if (!target_->has_sample() || !learned_pending()) {
-          set_phase(SHAPE_SERVO_WAITING, "waiting for target features");
-          send(dlo::Pose6::Zero());
-          return;
-        }
-      }
-      servo_->reset(pose);
-      start_ns_ = now_ns();
-      enter_rest();
-      set_phase(servo_phase(), "started");
-    }
-    if (mode_ == Mode::kMoving) {
-      const dlo::Pose6 v = motion_->velocity(pose, now_s());
-      if (motion_->saturated()) saturated_ = true;
-      if (!motion_->active()) {
-        if (motion_->timed_out()) {
-          ++motion_timeouts_;
-          log().warn("motion timed out after {} s (limits or the bench refused it): deciding from here",
-                     *motion_timeout_);
-        }
-        send(dlo::Pose6::Zero());
-        enter_rest();
-        return;
-      }
-      send(v);
-      return;
-    }
-    send(dlo::Pose6::Zero());
-    decide_if_ready(pose);
+    forward_new_samples();
+    orchestrator_->tick(now_ns(), stop_engaged(), *this);
   }
 
-  /// Learned features not valid yet because the model is still being learned (not a bad frame).
-  bool learned_pending() const {
-    return features_->has_sample() && features_->latest().contour_ok() &&
-           features_->latest().kind() == estimation::SHAPE_FEATURES_LEARNED && !features_->latest().valid();
+  /// Hands the orchestration each port's newest sample once (received() counts takes).
+  void forward_new_samples() {
+    if (features_->received() != seen_features_) {
+      seen_features_ = features_->received();
+      orchestrator_->observe_features(observation(features_->latest()), features_->latest_arrival_ns());
+    }
+    if (target_->received() != seen_target_) {
+      seen_target_ = target_->received();
+      orchestrator_->observe_target(observation(target_->latest()));
+    }
+    if (matrix_->received() != seen_matrix_) {
+      seen_matrix_ = matrix_->received();
+      const auto& m = matrix_->latest();
+      dlo::MatrixObservation obs;
+      obs.stamp_ns = m.header().stamp_ns();
+      obs.model_version = m.model_version();
+      obs.L = dlo::matrix_from_msg(m);
+      orchestrator_->observe_matrix(obs);
+    }
+    if (state_->received() != seen_state_) {
+      seen_state_ = state_->received();
+      orchestrator_->observe_gripper_pose(dlo::pose_from_msg(state_->latest()), state_->latest_arrival_ns());
+    }
   }
 
-  ShapeServoPhase servo_phase() const { return to_idl(servo_->phase()); }
-
-  void enter_rest() {
-    mode_ = Mode::kRest;
-    rest_since_ns_ = now_ns();
+  static dlo::FeatureObservation observation(const estimation::ShapeFeatures& f) {
+    dlo::FeatureObservation o;
+    o.stamp_ns = f.header().stamp_ns();
+    o.contour_ok = f.contour_ok();
+    o.valid = f.valid();
+    o.learned = f.kind() == estimation::SHAPE_FEATURES_LEARNED;
+    o.model_version = f.model_version();
+    o.values = dlo::vector_from(f.values());
+    o.shape_error_px = f.shape_error_px();
+    o.reason = f.reason();
+    return o;
   }
 
-  void decide_if_ready(const dlo::Pose6& pose) {
-    const std::int64_t ready_ns = rest_since_ns_ + static_cast<std::int64_t>(*settle_ * 1e9);
-    if (now_ns() < ready_ns) return;
-    const auto& f = features_->latest();
-    if (f.header().stamp_ns() < ready_ns) return;  // wait for a frame of the settled shape
-    const bool timed_out = now_ns() > ready_ns + static_cast<std::int64_t>(*rest_timeout_ * 1e9);
-    Eigen::VectorXd s, s_star;
-    Eigen::MatrixXd L;
-    if (f.valid()) {
-      s = dlo::vector_from(f.values());
-      const bool target_ok = target_->has_sample() && target_->latest().valid() &&
-                             target_->latest().model_version() == f.model_version() &&
-                             target_->latest().values().size() == f.values().size();
-      const bool matrix_fresh = matrix_->has_sample() && matrix_->latest().header().stamp_ns() >= ready_ns &&
-                                matrix_->latest().model_version() == f.model_version();
-      if (!(target_ok && matrix_fresh) && !timed_out) return;
-      if (!target_ok) {
-        hold_decision("no target features for the current feature model");
-        return;
-      }
-      s_star = dlo::vector_from(target_->latest().values());
-      if (!matrix_fresh) {
-        ++rest_timeouts_;
-        log().warn("no interaction matrix for this rest after {} s: deciding with the last one", *rest_timeout_);
-      }
-      if (matrix_->has_sample() && matrix_->latest().model_version() == f.model_version()) {
-        L = dlo::matrix_from_msg(matrix_->latest());
-        if (L.rows() != s.size()) L.resize(0, 0);
-      }
-    } else if (servo_->phase() != dlo::ServoPhase::kInitialising || !learned_pending()) {
-      if (!timed_out) return;
-      hold_decision("features not valid: " + f.reason());
-      return;
-    }
-    const double ase = f.shape_error_px();
-    dlo::ServoStep st;
-    try {
-      st = servo_->step(pose, s, s_star, ase, L);
-    } catch (const std::exception& e) {
-      hold_decision(std::string("servo step refused: ") + e.what());
-      return;
-    }
-    last_ase_ = ase;
-    last_feature_error_ = st.feature_error;
-    last_increment_ = st.increment;
-    saturated_ = st.saturated;
-    if (st.phase == dlo::ServoPhase::kConverged || st.phase == dlo::ServoPhase::kFailed) {
-      set_phase(to_idl(st.phase), st.reason);
-      if (st.phase == dlo::ServoPhase::kConverged)
-        log().info("CONVERGED after {} iterations ({} initialisation motions) in {:.2f} s: {}", servo_->iterations(),
-                   servo_->initialisation_motions(), static_cast<double>(now_ns() - start_ns_) * 1e-9, st.reason);
-      else
-        log().warn("FAILED: {}", st.reason);
-      publish_status();
-      return;
-    }
-    set_phase(to_idl(st.phase), st.reason.empty() ? reason_ : st.reason);
-    if (!st.reason.empty() && st.phase == dlo::ServoPhase::kServoing) log().info("{}", st.reason);
-    if (st.increment.isZero(0.0)) {
-      // No motion possible now (e.g. L_hat not valid yet): try again at the next matrix/frame.
-      rest_since_ns_ = now_ns() - static_cast<std::int64_t>(*settle_ * 1e9);
-      publish_status();
-      return;
-    }
-    motion_->start(pose, st.increment, now_s());
-    mode_ = Mode::kMoving;
-    publish_status();
+  // dlo::OrchestratorSink
+  void command(const dlo::Pose6& velocity) override { send(velocity); }
+  void status(const dlo::OrchestratorStatus& status) override { publish_status(status); }
+  void log(dlo::OrchestratorLog level, const std::string& message) override {
+    if (level == dlo::OrchestratorLog::kWarn) log().warn("{}", message);
+    else log().info("{}", message);
   }
-
-  void hold_decision(const std::string& why) {
-    ++holds_;
-    if (holds_ == 1 || holds_ % 20 == 0) log().warn("no decision at this rest ({}): {}", holds_, why);
-    reason_ = why;
-    rest_since_ns_ = now_ns();  // wait a settle period and try again
-  }
-
-  void hold(const std::string& why) {
-    send(dlo::Pose6::Zero());
-    if (mode_ == Mode::kMoving) motion_->cancel();
-    if (mode_ != Mode::kIdle) mode_ = Mode::kRest;
-    if (!holding_) {
-      ++holds_;
-      holding_ = true;
-    }
-    // The phase change is logged by set_phase; a new reason within a hold at most every 2 s.
-    if (phase_ == SHAPE_SERVO_HOLDING && why != reason_ && now_s() - last_hold_log_s_ >= 2.0) {
-      log().warn("holding: {}", why);
-      last_hold_log_s_ = now_s();
-    }
-    set_phase(SHAPE_SERVO_HOLDING, why);
-  }
-
-  void set_phase(ShapeServoPhase p, const std::string& why) {
-    if (p == phase_ && why == reason_) return;
-    const bool changed = p != phase_;
-    phase_ = p;
-    reason_ = why;
-    if (!changed) return;
-    if (p == SHAPE_SERVO_HOLDING) log().warn("phase HOLDING: {}", why);
-    else log().info("phase {}: {}", phase_name(p), why);
-    publish_status();
-  }
+  using runtime::Component::log;
 
   void send(const dlo::Pose6& v) {
     DualGripperCommand cmd;
@@ -374,18 +226,18 @@ class ShapeServoComponent : public runtime::Component {
     command_->write(cmd);
   }
 
-  void publish_status() {
+  void publish_status(const dlo::OrchestratorStatus& s) {
     if (!status_->is_open()) return;
     ShapeServoStatus st;
     st.header(make_header("bench"));
-    st.phase(phase_);
-    st.shape_error_px(last_ase_);
-    st.feature_error(last_feature_error_);
-    st.iterations(static_cast<std::uint32_t>(servo_ ? servo_->iterations() : 0));
-    st.initialisation_motions(static_cast<std::uint32_t>(servo_ ? servo_->initialisation_motions() : 0));
-    st.saturated(saturated_);
-    st.increment(dlo::to_std(last_increment_));
-    st.reason(reason_);
+    st.phase(to_idl(s.phase));
+    st.shape_error_px(s.shape_error_px);
+    st.feature_error(s.feature_error);
+    st.iterations(static_cast<std::uint32_t>(s.iterations));
+    st.initialisation_motions(static_cast<std::uint32_t>(s.initialisation_motions));
+    st.saturated(s.saturated);
+    st.increment(dlo::to_std(s.increment));
+    st.reason(s.reason);
     status_->write(st);
   }
 
@@ -401,19 +253,10 @@ class ShapeServoComponent : public runtime::Component {
   runtime::Param<std::int64_t> max_iterations_, init_motions_, max_init_motions_, seed_;
   runtime::Param<bool> command_on_features_;
 
-  std::unique_ptr<dlo::ShapeServo> servo_;
-  std::unique_ptr<dlo::MotionExecutor> motion_;
-  Mode mode_ = Mode::kIdle;
-  ShapeServoPhase phase_ = SHAPE_SERVO_WAITING;
-  std::string reason_;
-  bool holding_ = false, saturated_ = false;
-  std::int64_t rest_since_ns_ = 0, start_ns_ = 0;
-  double last_ase_ = std::numeric_limits<double>::quiet_NaN(), last_feature_error_ = 0.0, last_hold_log_s_ = -1e9;
-  dlo::Pose6 last_increment_ = dlo::Pose6::Zero();
-  std::uint64_t holds_ = 0, rest_timeouts_ = 0, motion_timeouts_ = 0;
+  std::unique_ptr<dlo::ServoOrchestrator> orchestrator_;
+  std::uint64_t seen_features_ = 0, seen_target_ = 0, seen_matrix_ = 0, seen_state_ = 0;
 };
 
-}  // namespace pliant::actuation
+std::unique_ptr<runtime::Component> make_shape_servo() { return std::make_unique<ShapeServoComponent>(); }
 
-PLIANT_REGISTER_COMPONENT(pliant::actuation::ShapeServoComponent, "shape_servo",
-                          "Dual-arm cable shape servo: delta_r = lambda L^+ (s* - s), saturated (eqs. 4.12-4.13)")
+}  // namespace pliant::actuation
