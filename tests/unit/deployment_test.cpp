@@ -493,6 +493,232 @@ TEST(Deployment, MalformedXmlAndWrongRoot) {
 }
 
 // ---------------------------------------------------------------------------------------
+// Issue 12: pass_all_args, if/unless, respawn backoff and heartbeat attributes, env defaults
+
+TEST(Deployment, PassAllArgsForwardsEveryArgAndCommandLineReachesTheIncludedFile) {
+  TempDir dir;
+  dir.write("chain.xml", R"~(<deployment name="chain">
+  <arg name="rate"/>
+  <arg name="mode" default="a" doc="chain mode"/>
+  <arg name="count" default="5" doc="how many"/>
+  <component name="talker" type="test_talker">
+    <param name="rate" value="$(arg rate)"/>
+    <param name="mode" value="$(arg mode)"/>
+    <param name="count" value="$(arg count)"/>
+  </component>
+</deployment>
+)~");
+  const std::string top_text = R"~(<deployment name="top">
+  <arg name="rate" default="20" doc="Hz"/>
+  <arg name="unused_here" default="x"/>
+  <include file="chain.xml" pass_all_args="true">
+    <arg name="count" value="7"/>
+  </include>
+</deployment>
+)~";
+  const std::string top = dir.write("top.xml", top_text);
+  const ParseResult r = load_deployment(top, {{"mode", "b"}});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  const ComponentSpec* t = r.deployment.find_component("talker");
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->find_param("rate")->value, "20");  // the includer's arg
+  EXPECT_EQ(t->find_param("mode")->value, "b");   // command line, declared only by the chain
+  EXPECT_EQ(t->find_param("count")->value, "7");  // an <arg> child wins over pass_all_args
+
+  // What the command line can set: the top level's args, then the chain's that no includer
+  // declares and no <arg> child sets.
+  std::vector<std::string> names;
+  for (const auto& a : r.deployment.arg_specs) names.push_back(a.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"rate", "unused_here", "mode"}));
+  const ArgSpec& mode = r.deployment.arg_specs[2];
+  EXPECT_EQ(mode.default_value, std::optional<std::string>("a"));
+  EXPECT_EQ(mode.doc, "chain mode");
+  EXPECT_EQ(mode.value, "b");
+  EXPECT_EQ(mode.location.line, 3);
+  EXPECT_NE(mode.location.file.find("chain.xml"), std::string::npos);
+  const std::string text = args_text(r.deployment);
+  EXPECT_NE(text.find("mode (default: \"a\") = \"b\"\n    chain mode\n    declared at "), std::string::npos) << text;
+  EXPECT_NE(text.find("rate (default: \"20\")\n    Hz\n"), std::string::npos) << text;
+  const std::string json = args_json(top, r.deployment);
+  EXPECT_NE(json.find("\"name\": \"mode\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"value\": \"b\""), std::string::npos) << json;
+
+  // A command-line arg nobody declares is still an error at the <deployment>.
+  const ParseResult typo = load_deployment(top, {{"mdoe", "b"}});
+  EXPECT_ERROR(typo.errors, "top.xml", 1, "arg mdoe:=b given on the command line is not declared by <deployment name=\"top\"> (did you mean 'mode'?)");
+  // Without pass_all_args the chain's required arg is not set, and the command line does not
+  // reach the chain.
+  const std::string plain = dir.write("plain.xml", R"~(<deployment name="plain">
+  <arg name="rate" default="20"/>
+  <include file="chain.xml"/>
+</deployment>
+)~");
+  const ParseResult p = load_deployment(plain, {{"mode", "b"}});
+  EXPECT_ERROR(p.errors, "plain.xml", 3, "does not set arg 'rate'");
+  EXPECT_ERROR(p.errors, "plain.xml", 1, "arg mode:=b given on the command line is not declared");
+  // pass_all_args must be a boolean.
+  const std::string bad = dir.write("bad.xml", R"~(<deployment name="bad">
+  <include file="chain.xml" pass_all_args="all"/>
+</deployment>
+)~");
+  EXPECT_ERROR(load_deployment(bad, {}).errors, "bad.xml", 2, "pass_all_args=\"all\": not a boolean");
+}
+
+TEST(Deployment, IfAndUnlessOnComponentGroupIncludeAndParam) {
+  TempDir dir;
+  dir.write("extra.xml", R"~(<deployment name="extra">
+  <component name="extra" type="test_talker"/>
+</deployment>
+)~");
+  const std::string text = R"~(<deployment name="cond">
+  <arg name="on" default="true"/>
+  <arg name="off" default="0"/>
+  <component name="kept" type="test_talker" if="$(arg on)">
+    <param name="rate" value="1" if="$(arg off)"/>
+    <param name="rate" value="2" unless="$(arg off)"/>
+    <param name="count" value="3" if="$(arg on)" unless="$(arg on)"/>
+  </component>
+  <component name="dropped" type="test_talker" unless="$(arg on)"/>
+  <group ns="g" if="$(arg off)">
+    <component name="in_group" type="test_talker"/>
+  </group>
+  <group ns="h" if="1">
+    <component name="in_h" type="test_talker"/>
+  </group>
+  <include file="extra.xml" if="$(arg off)"/>
+  <include file="missing_but_skipped.xml" if="false"/>
+</deployment>
+)~";
+  const std::string path = dir.write("cond.xml", text);
+  ParseResult r = load_deployment(path, {});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  std::vector<std::string> names;
+  for (const auto& c : r.deployment.components) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"kept", "h/in_h"}));
+  const ComponentSpec* kept = r.deployment.find_component("kept");
+  ASSERT_EQ(kept->params.size(), 1u);  // rate=2 only; count has if and unless both true
+  EXPECT_EQ(kept->params[0].value, "2");
+  EXPECT_EQ(kept->params[0].location.line, line_of(text, "value=\"2\""));
+
+  // Flipping the args flips every element, include included.
+  r = load_deployment(path, {{"on", "false"}, {"off", "1"}});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  names.clear();
+  for (const auto& c : r.deployment.components) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"dropped", "g/in_group", "h/in_h", "extra"}));
+}
+
+TEST(Deployment, ConditionsAcceptOnlyTrueFalseOneZero) {
+  TempDir dir;
+  dir.write("extra.xml", "<deployment name=\"extra\"/>\n");
+  const std::string text = R"~(<deployment name="bad">
+  <arg name="x" default="yes"/>
+  <component name="a" type="test_talker" if="$(arg x)"/>
+  <component name="b" type="test_talker">
+    <param name="rate" value="1" unless="maybe"/>
+  </component>
+  <group ns="g" if="TRUE"/>
+  <include file="extra.xml" unless=""/>
+  <component name="c" type="test_talker" if="$(arg nope)"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("bad.xml", text), {});
+  EXPECT_ERROR(r.errors, "bad.xml", line_of(text, "name=\"a\""),
+               "<component name=\"a\"> if=\"yes\": not a condition (expected true, false, 1 or 0");
+  EXPECT_ERROR(r.errors, "bad.xml", line_of(text, "unless=\"maybe\""), "<param name=\"rate\"> unless=\"maybe\": not a condition");
+  EXPECT_ERROR(r.errors, "bad.xml", line_of(text, "<group"), "<group ns=\"g\"> if=\"TRUE\": not a condition");
+  EXPECT_ERROR(r.errors, "bad.xml", line_of(text, "<include"), "unless=\"\": not a condition");
+  EXPECT_ERROR(r.errors, "bad.xml", line_of(text, "name=\"c\""), "unknown arg 'nope'");
+  EXPECT_EQ(r.errors.size(), 5u) << all(r.errors);
+  // An element with a bad condition is left out, not guessed.
+  EXPECT_EQ(r.deployment.find_component("a"), nullptr);
+  ASSERT_NE(r.deployment.find_component("b"), nullptr);
+  EXPECT_TRUE(r.deployment.find_component("b")->params.empty());
+}
+
+TEST(Deployment, RespawnBackoffUnlimitedRetriesAndHeartbeatTimeout) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="r" heartbeat_timeout="8">
+  <component name="a" type="t" respawn="true" respawn_delay="0.5" max_retries="unlimited"/>
+  <component name="b" type="t" respawn="true" respawn_delay="0.2" respawn_max_delay="1" heartbeat_timeout="2.5"/>
+  <component name="c" type="t"/>
+  <component name="tight" type="t" respawn="true" respawn_delay="0" max_retries="unlimited"/>
+  <component name="finite" type="t" respawn="true" respawn_delay="0" max_retries="4"/>
+  <component name="inverted" type="t" respawn="true" respawn_delay="2" respawn_max_delay="1"/>
+  <component name="bad_hb" type="t" heartbeat_timeout="0"/>
+  <component name="bad_retries" type="t" max_retries="many"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("r.xml", text), {});
+  EXPECT_ERROR(r.errors, "r.xml", line_of(text, "name=\"tight\""),
+               "<component name=\"tight\">: respawn_delay=\"0\" with max_retries=\"unlimited\" restarts a failing "
+               "component in a tight loop for ever");
+  EXPECT_ERROR(r.errors, "r.xml", line_of(text, "name=\"inverted\""), "respawn_max_delay=\"1\": must be >= respawn_delay (2 s)");
+  EXPECT_ERROR(r.errors, "r.xml", line_of(text, "name=\"bad_hb\""), "heartbeat_timeout=\"0\": must be > 0");
+  EXPECT_ERROR(r.errors, "r.xml", line_of(text, "name=\"bad_retries\""), "max_retries=\"many\": not an integer");
+  EXPECT_EQ(r.errors.size(), 4u) << all(r.errors);
+
+  const ComponentSpec* a = r.deployment.find_component("a");
+  const ComponentSpec* b = r.deployment.find_component("b");
+  const ComponentSpec* c = r.deployment.find_component("c");
+  ASSERT_TRUE(a && b && c);
+  EXPECT_TRUE(a->respawn.unlimited());
+  EXPECT_EQ(a->respawn.retries_text(), "unlimited");
+  EXPECT_EQ(a->heartbeat_timeout_s, 8.0);  // the deployment's
+  EXPECT_EQ(b->heartbeat_timeout_s, 2.5);  // its own
+  EXPECT_EQ(c->respawn.max_retries, 3);
+  // delay, 2 delay, 4 delay, ... capped.
+  EXPECT_DOUBLE_EQ(a->respawn.delay_for(1), 0.5);
+  EXPECT_DOUBLE_EQ(a->respawn.delay_for(2), 1.0);
+  EXPECT_DOUBLE_EQ(a->respawn.delay_for(4), 4.0);
+  EXPECT_DOUBLE_EQ(a->respawn.delay_for(100), 30.0);
+  EXPECT_DOUBLE_EQ(b->respawn.delay_for(1), 0.2);
+  EXPECT_DOUBLE_EQ(b->respawn.delay_for(3), 0.8);
+  EXPECT_DOUBLE_EQ(b->respawn.delay_for(4), 1.0);
+  // Without any heartbeat attribute the default stays 5 s.
+  const ParseResult d = load_deployment(dir.write("d.xml", "<deployment name=\"d\"><component name=\"x\" type=\"t\"/></deployment>\n"), {});
+  ASSERT_TRUE(d.ok()) << all(d.errors);
+  EXPECT_EQ(d.deployment.components[0].heartbeat_timeout_s, 5.0);
+}
+
+TEST(Deployment, DomainFromTheEnvironmentWithADefault) {
+  TempDir dir;
+  const std::string path = dir.write("env.xml", R"~(<deployment name="e" domain="$(arg domain)">
+  <arg name="domain" default="$(env PLIANT_DOMAIN 0)"/>
+</deployment>
+)~");
+  ::unsetenv("PLIANT_DOMAIN");
+  ParseResult r = load_deployment(path, {});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  EXPECT_EQ(r.deployment.domain, 0);
+  ::setenv("PLIANT_DOMAIN", "17", 1);
+  r = load_deployment(path, {});
+  EXPECT_EQ(r.deployment.domain, 17);
+  r = load_deployment(path, {{"domain", "171"}});  // tests pass their own
+  EXPECT_EQ(r.deployment.domain, 171);
+  ::unsetenv("PLIANT_DOMAIN");
+}
+
+TEST(Deployment, ShippedDeploymentsFollowTheDomainRule) {
+  const char* src = std::getenv("PLIANT_SOURCE_DIR");
+  const fs::path dir = fs::path(src ? src : ".") / "deployments";
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " not found";
+  ::unsetenv("PLIANT_DOMAIN");
+  int n = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".xml") continue;
+    ++n;
+    const ParseResult r = load_deployment(entry.path().string(), {{"target_file", "x.txt"}});
+    EXPECT_EQ(r.deployment.domain, 0) << entry.path();
+    bool declared = false;
+    for (const auto& a : r.deployment.arg_specs)
+      declared |= a.name == "domain" && a.default_value == std::optional<std::string>("$(env PLIANT_DOMAIN 0)");
+    EXPECT_TRUE(declared) << entry.path() << ": <arg name=\"domain\" default=\"$(env PLIANT_DOMAIN 0)\"/> expected";
+  }
+  EXPECT_GE(n, 7);
+}
+
+// ---------------------------------------------------------------------------------------
 // pliant check
 
 CheckReport check_text(const TempDir& dir, const std::string& text, DescribeProvider& provider,
@@ -631,6 +857,100 @@ TEST(Check, QosProfilesByEndpointKind) {
 
   const CheckReport r3 = check_text(dir, "<deployment name=\"q3\" qos_file=\"nowhere.xml\"/>\n", provider);
   EXPECT_ERROR(r3.errors, "d.xml", 1, "cannot read QoS profiles file");
+}
+
+const char* kQosPolicies = R"~(<?xml version="1.0"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <data_writer profile_name="sensor">
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+    </data_writer>
+    <data_reader profile_name="sensor">
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability></qos>
+    </data_reader>
+    <data_writer profile_name="reliable">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+    </data_writer>
+    <data_reader profile_name="reliable">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+    </data_reader>
+    <data_reader profile_name="latched">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline></qos>
+    </data_reader>
+  </profiles>
+</dds>
+)~";
+
+TEST(Check, IncompatibleQosPairsAreRejectedWithBothElements) {
+  TempDir dir;
+  const std::string qos = dir.write("q.xml", kQosPolicies);
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="q" qos_file="q.xml">
+  <component name="talker" type="test_talker">
+    <port name="out" qos="sensor"/>
+  </component>
+  <component name="ok" type="test_listener">
+    <port name="in" qos="sensor"/>
+  </component>
+  <component name="strict" type="test_listener">
+    <port name="in" qos="reliable"/>
+  </component>
+  <component name="late" type="test_listener">
+    <port name="in" qos="latched"/>
+  </component>
+  <group ns="g">
+    <component name="talker" type="test_talker"/>
+    <component name="listener" type="test_listener"/>
+  </group>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider);
+  const int writer_line = line_of(text, "qos=\"sensor\"/>");
+  const std::string writer = "with <port name=\"out\"> of talker (" + (dir.path() / "d.xml").string() + ":" +
+                             std::to_string(writer_line) + ", writer profile 'sensor', ";
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "qos=\"reliable\""),
+               "<port name=\"in\"> of strict: topic 'chatter': QoS of reader profile 'reliable' (" + qos + ":13) is incompatible " + writer);
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "qos=\"reliable\""), "reliability: BEST_EFFORT writer cannot serve a RELIABLE reader");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "qos=\"latched\""), "durability: VOLATILE writer cannot serve a TRANSIENT_LOCAL reader");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "qos=\"latched\""), "deadline: writer offers inf but reader requests 0.1 s");
+  // Matching pairs (sensor/sensor; the group's default reliable/reliable) pass.
+  EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
+
+  // The JSON report carries each error's file, line and element, and the wiring.
+  const ParseResult parsed = load_deployment((dir.path() / "d.xml").string(), {});
+  const std::string json = report_json("d.xml", parsed, r);
+  EXPECT_NE(json.find("\"valid\": false"), std::string::npos);
+  EXPECT_NE(json.find("\"line\": " + std::to_string(line_of(text, "qos=\"latched\""))), std::string::npos) << json;
+  EXPECT_NE(json.find("\"element\": \"<port name=\\\"in\\\"> of late\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"name\": \"g/listener\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"topic\": \"g/chatter\""), std::string::npos) << json;
+
+  // A bad policy value in the profiles file is reported with its line there.
+  const std::string broken = dir.write("broken.xml", R"~(<dds><profiles>
+  <data_writer profile_name="w"><qos>
+    <reliability><kind>RELIABEL</kind></reliability>
+  </qos></data_writer>
+</profiles></dds>
+)~");
+  std::string why;
+  EXPECT_FALSE(load_qos_profiles(broken, &why));
+  EXPECT_EQ(why, broken + ":3: reliability kind 'RELIABEL' (expected RELIABLE or BEST_EFFORT)");
+}
+
+TEST(Check, ShippedProfilesResolveToTheirPolicies) {
+  const char* src = std::getenv("PLIANT_SOURCE_DIR");
+  const fs::path shipped = fs::path(src ? src : ".") / "deployments/profiles/pliant_qos.xml";
+  if (!fs::exists(shipped)) GTEST_SKIP() << shipped << " not found";
+  std::string error;
+  const auto p = load_qos_profiles(shipped.string(), &error);
+  ASSERT_TRUE(p) << error;
+  using pliant::topic::Durability;
+  using pliant::topic::Reliability;
+  EXPECT_EQ(p->writer_qos.at("sensor").qos.reliability, Reliability::kBestEffort);
+  EXPECT_EQ(p->reader_qos.at("reliable").qos.reliability, Reliability::kReliable);
+  EXPECT_EQ(p->writer_qos.at("latched").qos.durability, Durability::kTransientLocal);
+  EXPECT_EQ(p->reader_qos.at("latched").qos.durability, Durability::kTransientLocal);
 }
 
 TEST(Check, QosProfilesParser) {
@@ -799,9 +1119,40 @@ TEST(CheckCommand, ExitStatusAndDiagnostics) {
   EXPECT_NE(range.output.find("good.xml:1: arg nope:=1 given on the command line"), std::string::npos) << range.output;
   EXPECT_NE(range.output.find("2 errors"), std::string::npos) << range.output;
 
-  EXPECT_EQ(run(cmd).status, 2);
-  EXPECT_EQ(run(cmd + "--bogus '" + good + "'").status, 2);
-  EXPECT_EQ(run("'" + pliant.string() + "' frobnicate").status, 2);
+  // Usage errors: 64, as in every subcommand.
+  EXPECT_EQ(run(cmd).status, 64);
+  EXPECT_EQ(run(cmd + "--bogus '" + good + "'").status, 64);
+  EXPECT_NE(run("'" + pliant.string() + "' frobnicate").status, 0);
+
+  // --json: one object with the verdict, the errors (file, line, element) and the components.
+  const CommandResult json_ok = run(cmd + "--json '" + good + "' rate:=20");
+  EXPECT_EQ(json_ok.status, 0) << json_ok.output;
+  EXPECT_EQ(json_ok.output.rfind("{", 0), 0u) << json_ok.output;
+  EXPECT_NE(json_ok.output.find("\"valid\": true"), std::string::npos) << json_ok.output;
+  EXPECT_NE(json_ok.output.find("\"rate\": \"20\""), std::string::npos) << json_ok.output;
+  const CommandResult json_bad = run(cmd + "--json '" + good + "' rate:=5000");
+  EXPECT_EQ(json_bad.status, 1) << json_bad.output;
+  EXPECT_NE(json_bad.output.find("\"valid\": false"), std::string::npos) << json_bad.output;
+  EXPECT_NE(json_bad.output.find("\"line\": 3"), std::string::npos) << json_bad.output;
+  EXPECT_NE(json_bad.output.find("\"element\": \"<param name=\\\"rate\\\"> of talker"), std::string::npos)
+      << json_bad.output;
+
+  // --args: the settable args with defaults, docs and where they are declared; as JSON too.
+  const std::string documented = dir.write("documented.xml", R"~(<deployment name="doc">
+  <arg name="rate" default="10" doc="talker rate, Hz"/>
+  <arg name="needed" doc="no default"/>
+</deployment>
+)~");
+  const CommandResult args = run(cmd + "--args '" + documented + "'");
+  EXPECT_EQ(args.status, 0) << args.output;
+  EXPECT_NE(args.output.find("rate (default: \"10\")\n    talker rate, Hz\n    declared at "), std::string::npos)
+      << args.output;
+  EXPECT_NE(args.output.find("needed (required)\n    no default\n"), std::string::npos) << args.output;
+  const CommandResult args_j = run(cmd + "--args --json '" + documented + "'");
+  EXPECT_EQ(args_j.status, 0) << args_j.output;
+  EXPECT_NE(args_j.output.find("\"default\": null"), std::string::npos) << args_j.output;
+  EXPECT_NE(args_j.output.find("\"doc\": \"talker rate, Hz\""), std::string::npos) << args_j.output;
+  EXPECT_EQ(run(cmd + "--args '" + (dir.path() / "absent.xml").string() + "'").status, 1);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -823,18 +1174,23 @@ TEST(Schema, AgreesWithParser) {
     qos_file="$(dirname)/q.xml">
   <arg name="domain" default="42" doc="DDS domain"/>
   <arg name="rate" default="5"/>
+  <arg name="on" default="true"/>
   <component name="bench" type="t" respawn="yes" respawn_delay="0" max_retries="0">
     <param name="rate" value="$(arg rate)"/>
     <port name="out" topic="/abs/x" qos="reliable"/>
     <port name="in" topic="" external="true"/>
     <env name="FOO" value="bar"/>
   </component>
-  <group ns="a/b">
-    <component name="c" type="t" host="robot-1.local" after="/bench d"/>
-    <component name="d" type="t"/>
+  <group ns="a/b" if="$(arg on)">
+    <component name="c" type="t" host="robot-1.local" after="/bench d" heartbeat_timeout="2"/>
+    <component name="d" type="t" respawn="true" respawn_delay="0.1" respawn_max_delay="2" max_retries="unlimited">
+      <param name="rate" value="1" unless="0"/>
+    </component>
   </group>
+  <include file="$(dirname)/inc.xml" pass_all_args="true" if="true"/>
 </deployment>
 )~");
+  dir.write("inc.xml", "<deployment name=\"inc\"><arg name=\"rate\"/></deployment>\n");
   const ParseResult parsed = load_deployment(valid, {});
   ASSERT_TRUE(parsed.ok()) << all(parsed.errors);
   EXPECT_EQ(xmllint(valid), 0);
@@ -854,6 +1210,12 @@ TEST(Schema, AgreesWithParser) {
       {"no_name", R"(<deployment/>)"},
       {"text", R"(<deployment name="x">hello</deployment>)"},
       {"inf", R"(<deployment name="x" sim_step="INF"/>)"},
+      {"bad_if", R"(<deployment name="x"><component name="a" type="t" if="maybe"/></deployment>)"},
+      {"bad_unless", R"(<deployment name="x"><group ns="g" unless="yes"/></deployment>)"},
+      {"bad_pass_all", R"(<deployment name="x"><include file="y.xml" pass_all_args="all"/></deployment>)"},
+      {"zero_heartbeat", R"(<deployment name="x" heartbeat_timeout="0"/>)"},
+      {"bad_retries_word", R"(<deployment name="x"><component name="a" type="t" max_retries="forever"/></deployment>)"},
+      {"if_on_port", R"(<deployment name="x"><component name="a" type="t"><port name="p" if="1"/></component></deployment>)"},
   };
   for (const auto& [name, text] : invalid) {
     const std::string file = dir.write(name + ".xml", text + std::string("\n"));

@@ -1,5 +1,7 @@
 #include "tools/pliant/check.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <map>
 #include <optional>
@@ -25,6 +27,7 @@ class Checker {
     for (const auto& c : d_.components) check_component(c);
     check_types();
     if (parsed_.ok() && all_described_) check_writers();
+    if (all_described_ && profiles_) check_qos_pairs();
     for (auto& [name, t] : topics_) report_.topics.push_back(std::move(t));
     return std::move(report_);
   }
@@ -181,6 +184,37 @@ class Checker {
     }
   }
 
+  /// Every writer/reader pair of a topic through the DDS request/offered rules, with the
+  /// profiles' policies: a pair that would never match (or never deliver) is an error at the
+  /// reader, naming the writer's element and line too.
+  void check_qos_pairs() {
+    for (const auto& [name, t] : topics_) {
+      for (const auto& w : t.endpoints) {
+        if (!w.writer) continue;
+        const auto wq = profiles_->writer_qos.find(w.qos);
+        if (wq == profiles_->writer_qos.end()) continue;  // unknown profile: reported already
+        for (const auto& r : t.endpoints) {
+          if (r.writer || r.type != w.type) continue;     // a type mismatch is reported already
+          const auto rq = profiles_->reader_qos.find(r.qos);
+          if (rq == profiles_->reader_qos.end()) continue;
+          pliant::topic::Endpoint we, re;
+          we.kind = pliant::topic::EndpointKind::kWriter;
+          re.kind = pliant::topic::EndpointKind::kReader;
+          we.topic = re.topic = name;
+          we.type = re.type = w.type;
+          we.qos = wq->second.qos;
+          re.qos = rq->second.qos;
+          const auto why = pliant::topic::incompatibilities(we, re);
+          if (why.empty()) continue;
+          error(r.location, r.element + ": topic '" + name + "': QoS of reader profile '" + r.qos + "' (" + qos_file_ +
+                                ":" + std::to_string(rq->second.line) + ") is incompatible with " + w.element +
+                                " (" + w.location.str() + ", writer profile '" + w.qos + "', " + qos_file_ + ":" +
+                                std::to_string(wq->second.line) + "): " + join(why, "; "));
+        }
+      }
+    }
+  }
+
   const ParseResult& parsed_;
   const Deployment& d_;
   DescribeProvider& provider_;
@@ -198,6 +232,124 @@ class Checker {
 
 CheckReport check_deployment(const ParseResult& parsed, DescribeProvider& provider, const CheckOptions& options) {
   return Checker(parsed, provider, options).run();
+}
+
+std::string diagnostic_element(const Diagnostic& d) {
+  const std::string& m = d.message;
+  if (!m.empty() && m[0] == '<') {
+    const auto colon = m.find(": ");
+    return colon == std::string::npos ? std::string() : m.substr(0, colon);
+  }
+  const auto open = m.find('<');
+  const auto close = open == std::string::npos ? open : m.find('>', open);
+  return close == std::string::npos ? std::string() : m.substr(open, close - open + 1);
+}
+
+namespace {
+
+nlohmann::json location_json(const SourceLocation& where) {
+  nlohmann::json from = nlohmann::json::array();
+  for (const auto& f : where.included_from) from.push_back(f.file + ":" + std::to_string(f.line));
+  return from;
+}
+
+nlohmann::json respawn_json(const RespawnPolicy& r) {
+  nlohmann::json j{{"enabled", r.enabled}, {"delay_s", r.delay_s}, {"max_delay_s", r.max_delay_s}};
+  if (r.unlimited())
+    j["max_retries"] = "unlimited";
+  else
+    j["max_retries"] = r.max_retries;
+  return j;
+}
+
+}  // namespace
+
+std::string report_json(const std::string& file, const ParseResult& parsed, const CheckReport& report) {
+  using nlohmann::json;
+  const Deployment& d = parsed.deployment;
+  json errors = json::array();
+  for (const auto& e : report.errors) {
+    errors.push_back({{"file", e.where.file},
+                      {"line", e.where.line},
+                      {"element", diagnostic_element(e)},
+                      {"message", e.message},
+                      {"included_from", location_json(e.where)},
+                      {"text", e.str()}});
+  }
+  // Ports as wired: the checker resolved every declared port to its topic and profile.
+  std::map<std::string, std::vector<json>> ports;
+  json topics = json::array();
+  for (const auto& t : report.topics) {
+    json endpoints = json::array();
+    for (const auto& e : t.endpoints) {
+      ports[e.instance].push_back({{"name", e.port},
+                                   {"direction", e.writer ? "output" : "input"},
+                                   {"type", e.type},
+                                   {"topic", t.name},
+                                   {"qos", e.qos},
+                                   {"external", e.external}});
+      endpoints.push_back({{"instance", e.instance}, {"port", e.port}, {"writer", e.writer}, {"qos", e.qos}});
+    }
+    topics.push_back({{"name", t.name}, {"type", t.endpoints.empty() ? "" : t.endpoints.front().type},
+                      {"endpoints", endpoints}});
+  }
+  json components = json::array();
+  for (const auto& c : d.components) {
+    json params = json::object(), env = json::object();
+    for (const auto& p : c.params) params[p.name] = p.value;
+    for (const auto& e : c.env) env[e.name] = e.value;
+    auto& mine = ports[c.name];
+    std::sort(mine.begin(), mine.end(), [](const json& a, const json& b) { return a["name"] < b["name"]; });
+    components.push_back({{"name", c.name},
+                          {"type", c.type},
+                          {"host", c.host},
+                          {"params", params},
+                          {"ports", mine},
+                          {"env", env},
+                          {"respawn", respawn_json(c.respawn)},
+                          {"heartbeat_timeout_s", c.heartbeat_timeout_s},
+                          {"scheduling", c.scheduling.to_string()},
+                          {"after", c.after},
+                          {"location", c.location.str()}});
+  }
+  json deployment{{"name", d.name},
+                  {"domain", d.domain},
+                  {"clock", d.clock.kind == ClockKind::sim ? "sim" : "wall"},
+                  {"qos_file", d.qos_file},
+                  {"heartbeat_timeout_s", d.heartbeat_timeout_s}};
+  if (d.clock.kind == ClockKind::sim) {
+    deployment["real_time_factor"] = d.clock.real_time_factor;
+    deployment["sim_step"] = d.clock.sim_step;
+    deployment["clock_master"] = d.clock.master;
+  }
+  json out{{"file", file},     {"valid", report.ok()},       {"errors", errors},
+           {"deployment", deployment}, {"components", components}, {"topics", topics}};
+  return out.dump(2);
+}
+
+std::string args_text(const Deployment& d) {
+  std::string out;
+  for (const auto& a : d.arg_specs) {
+    out += a.name + (a.default_value ? " (default: \"" + *a.default_value + "\")" : std::string(" (required)"));
+    if (a.default_value && a.value != *a.default_value) out += " = \"" + a.value + "\"";
+    out += "\n";
+    if (!a.doc.empty()) out += "    " + a.doc + "\n";
+    out += "    declared at " + a.location.str() + "\n";
+  }
+  return out;
+}
+
+std::string args_json(const std::string& file, const Deployment& d) {
+  using nlohmann::json;
+  json args = json::array();
+  for (const auto& a : d.arg_specs) {
+    args.push_back({{"name", a.name},
+                    {"default", a.default_value ? json(*a.default_value) : json(nullptr)},
+                    {"doc", a.doc},
+                    {"value", a.value},
+                    {"declared_at", a.location.str()}});
+  }
+  return json{{"file", file}, {"args", args}}.dump(2);
 }
 
 }  // namespace pliant::deployment

@@ -45,4 +45,24 @@ struct CheckReport {
 /// they would only report consequences of errors already listed.
 CheckReport check_deployment(const ParseResult& parsed, DescribeProvider& provider, const CheckOptions& options);
 
+/// The element a diagnostic is about, as its message names it (`<port name="in"> of l`),
+/// or "" when the message names none.
+std::string diagnostic_element(const Diagnostic& d);
+
+/// `pliant check --json`: one JSON object
+///   {"file", "valid", "errors": [{"file", "line", "element", "message", "included_from":
+///    ["a.xml:3", ...], "text"}], "deployment": {"name", "domain", "clock", ...},
+///    "components": [{"name", "type", "host", "params": {..}, "ports": [{"name",
+///    "direction", "type", "topic", "qos", "external"}], "env": {..}, "respawn": {..},
+///    "heartbeat_timeout_s", "scheduling", "after": [..], "location"}], "topics": [..]}
+/// "components" and "topics" are what could be resolved; trust them only when "valid".
+std::string report_json(const std::string& file, const ParseResult& parsed, const CheckReport& report);
+
+/// `pliant check --args`: every arg the command line can set (Deployment::arg_specs), one
+/// block each: "name (default: x | required)", the doc indented below, and where it is declared.
+std::string args_text(const Deployment& d);
+/// The same as JSON: {"file", "args": [{"name", "default" (null if required), "doc",
+/// "value" (this run's, after overrides), "declared_at"}]}.
+std::string args_json(const std::string& file, const Deployment& d);
+
 }  // namespace pliant::deployment

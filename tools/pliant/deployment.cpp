@@ -77,6 +77,16 @@ std::optional<SchedulingPolicy> SchedulingPolicy::parse(const std::string& text,
   return p;
 }
 
+double RespawnPolicy::delay_for(int consecutive) const {
+  double d = delay_s;
+  for (int i = 1; i < consecutive && d < max_delay_s; ++i) d *= 2;
+  return std::min(d, std::max(max_delay_s, delay_s));
+}
+
+std::string RespawnPolicy::retries_text() const {
+  return unlimited() ? std::string("unlimited") : std::to_string(max_retries);
+}
+
 const Param* ComponentSpec::find_param(const std::string& n) const {
   for (const auto& p : params)
     if (p.name == n) return &p;
@@ -134,6 +144,12 @@ ArgOverrides parse_arg_overrides(int argc, const char* const* argv) {
 
 namespace {
 
+/// An argument handed to a file: from the command line (line 0) or an <include> child.
+struct GivenArg {
+  std::string value;
+  int line = 0;
+};
+
 /// One file being parsed: its args and where it was included from.
 struct Scope {
   std::string file;  ///< as displayed in diagnostics
@@ -143,12 +159,12 @@ struct Scope {
   std::map<std::string, std::string> args;
   std::vector<std::string> arg_names;  ///< declaration order, for messages
   std::set<std::string> broken_args;   ///< their default failed: uses report nothing more
-};
-
-/// An argument handed to a file: from the command line (line 0) or an <include> child.
-struct GivenArg {
-  std::string value;
-  int line = 0;
+  /// Args handed to this file that it does not declare (from the command line, or forwarded
+  /// by pass_all_args="true"): a pass_all_args include forwards them further.
+  std::map<std::string, GivenArg> passthrough;
+  /// The command line can set this file's undeclared-above args (top level, or reached only
+  /// through pass_all_args includes): they are listed by `pliant check --args`.
+  bool command_line_reachable = false;
 };
 
 /// Result of reading one attribute. `failed` means an error has been reported already.
@@ -174,6 +190,12 @@ std::string absolute_dir_of(const fs::path& file) {
   fs::path abs = fs::absolute(file, ec);
   if (ec) abs = file;
   return abs.lexically_normal().parent_path().string();
+}
+
+std::string real_text(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
 }
 
 std::string trim(std::string_view s) {
@@ -224,9 +246,16 @@ class Parser {
   std::optional<double> get_real(const Scope& s, const XMLElement* e, const char* attr, double min, bool min_inclusive);
   std::optional<long long> get_integer(const Scope& s, const XMLElement* e, const char* attr, long long min, long long max);
   std::optional<bool> get_bool(const Scope& s, const XMLElement* e, const char* attr);
+  /// if="..." / unless="...": whether `e` takes part. Only true/false/1/0 are conditions;
+  /// anything else is an error at e's line and leaves the element out.
+  bool enabled(const Scope& s, const XMLElement* e);
 
-  void declare_args(Scope& s, const XMLElement* root, const std::map<std::string, GivenArg>& given,
-                    const Scope* includer, const XMLElement* include);
+  /// `explicit_given`: set by the command line or by <arg> children of the include (an arg
+  /// the file does not declare is an error there); `forwarded`: handed on by
+  /// pass_all_args="true" (args the file does not declare pass through to its includes).
+  void declare_args(Scope& s, const XMLElement* root, const std::map<std::string, GivenArg>& explicit_given,
+                    const std::map<std::string, GivenArg>& forwarded, const Scope* includer,
+                    const XMLElement* include);
   void top_level_attributes(Scope& s, const XMLElement* root);
   void children(Scope& s, const XMLElement* parent, const std::string& ns, bool is_root);
   void include(Scope& s, const XMLElement* e, const std::string& ns);
@@ -239,6 +268,9 @@ class Parser {
   /// `after` as written, parallel to result_.deployment.components, for messages.
   std::vector<std::vector<std::string>> after_written_;
   std::optional<std::pair<std::string, int>> clock_master_;  ///< resolved name, line
+  /// Command-line args the top-level file does not declare, and whether some file reached
+  /// through pass_all_args declared them (else they are reported at the end).
+  std::map<std::string, bool> undeclared_overrides_;
 };
 
 bool Parser::load(const Scope& s, const fs::path& path, tinyxml2::XMLDocument& doc, const Scope* includer,
@@ -413,8 +445,34 @@ std::optional<bool> Parser::get_bool(const Scope& s, const XMLElement* e, const 
   return v;
 }
 
-void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::string, GivenArg>& given,
-                          const Scope* includer, const XMLElement* include) {
+bool Parser::enabled(const Scope& s, const XMLElement* e) {
+  bool on = true;
+  for (const char* attr : {"if", "unless"}) {
+    const Attr a = get(s, e, attr);
+    if (!a.present()) continue;
+    if (!a) return false;
+    const std::string v = trim(a.value);
+    bool truth;
+    if (v == "true" || v == "1") {
+      truth = true;
+    } else if (v == "false" || v == "0") {
+      truth = false;
+    } else {
+      error(s, e->GetLineNum(),
+            describe(e) + " " + attr + "=\"" + a.value + "\": not a condition (expected true, false, 1 or 0" +
+                ", typically $(arg NAME))");
+      return false;
+    }
+    if (truth == (std::string(attr) == "unless")) on = false;
+  }
+  return on;
+}
+
+void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::string, GivenArg>& explicit_given,
+                          const std::map<std::string, GivenArg>& forwarded, const Scope* includer,
+                          const XMLElement* include) {
+  std::map<std::string, GivenArg> given = forwarded;
+  for (const auto& [k, v] : explicit_given) given[k] = v;
   std::map<std::string, int> declared_at;
   for (const XMLElement* a = root->FirstChildElement("arg"); a; a = a->NextSiblingElement("arg")) {
     check_attributes(s, a, {"name", "default", "doc"});
@@ -437,6 +495,24 @@ void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::
     }
     declared_at[name] = a->GetLineNum();
     s.arg_names.push_back(name);
+    if (auto it = undeclared_overrides_.find(name); it != undeclared_overrides_.end() && s.command_line_reachable &&
+                                                    !explicit_given.count(name)) {
+      it->second = true;
+    }
+    const bool listed = s.command_line_reachable && !explicit_given.count(name) &&
+                        (!includer || !includer->args.count(name)) &&
+                        std::none_of(result_.deployment.arg_specs.begin(), result_.deployment.arg_specs.end(),
+                                     [&](const ArgSpec& spec) { return spec.name == name; });
+    if (listed) {
+      ArgSpec spec;
+      spec.name = name;
+      if (const char* d = a->Attribute("default")) spec.default_value = d;
+      if (const char* doc = a->Attribute("doc")) spec.doc = doc;
+      spec.location = location(s, a->GetLineNum());
+      result_.deployment.arg_specs.push_back(std::move(spec));
+    }
+    // Filled in once the value is known (below), while `listed` still names this spec.
+    ArgSpec* spec = listed ? &result_.deployment.arg_specs.back() : nullptr;
     if (const auto it = given.find(name); it != given.end()) {
       s.args[name] = it->second.value;
     } else if (a->Attribute("default")) {
@@ -459,17 +535,22 @@ void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::
               describe(a) + ": has no default and was not given on the command line (add " + name + ":=VALUE)");
       }
     }
+    if (spec && s.args.count(name)) spec->value = s.args[name];
   }
   for (const auto& [name, g] : given) {
     if (declared_at.count(name)) continue;
+    if (!explicit_given.count(name) || !includer) {
+      // Forwarded by pass_all_args (or an override for a file reached that way): not an
+      // error here, handed on to this file's pass_all_args includes.
+      s.passthrough[name] = g;
+      if (!includer) undeclared_overrides_.emplace(name, false);
+      continue;
+    }
     const std::string hint =
         did_you_mean(name, s.arg_names) + (s.arg_names.empty() ? "; it declares no args" : "; declared: " + join(s.arg_names));
     if (includer) {
       error(*includer, g.line, "<arg name=\"" + name + "\"> of " + describe(include) + ": " + s.file +
                                    " declares no arg '" + name + "'" + hint);
-    } else {
-      error(s, root->GetLineNum(),
-            "arg " + name + ":=" + g.value + " given on the command line is not declared by " + describe(root) + hint);
     }
   }
 }
@@ -477,7 +558,8 @@ void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::
 void Parser::top_level_attributes(Scope& s, const XMLElement* root) {
   Deployment& d = result_.deployment;
   check_attributes(s, root,
-                   {"name", "domain", "clock", "real_time_factor", "sim_step", "clock_master", "qos_file"});
+                   {"name", "domain", "clock", "real_time_factor", "sim_step", "clock_master", "qos_file",
+                    "heartbeat_timeout"});
   if (const Attr a = get(s, root, "name", true)) {
     if (a.value.empty()) {
       error(s, root->GetLineNum(), describe(root) + ": name must not be empty");
@@ -510,6 +592,7 @@ void Parser::top_level_attributes(Scope& s, const XMLElement* root) {
     error(s, root->GetLineNum(),
           describe(root) + ": clock=\"sim\" needs clock_master (the instance that publishes pliant/clock)");
   }
+  if (const auto v = get_real(s, root, "heartbeat_timeout", 0.0, false)) d.heartbeat_timeout_s = *v;
   if (const Attr a = get(s, root, "qos_file")) {
     fs::path p(a.value);
     if (!a.value.empty() && p.is_relative()) p = fs::path(s.dir) / p;
@@ -521,6 +604,8 @@ void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns,
   for (const XMLElement* e = parent->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string tag = e->Name();
     if (tag == "arg" && is_root) continue;  // handled by declare_args
+    const bool conditional = tag == "component" || tag == "group" || tag == "include";
+    if (conditional && !enabled(s, e)) continue;
     if (tag == "component") {
       component(s, e, ns);
     } else if (tag == "group") {
@@ -540,7 +625,7 @@ void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns,
 }
 
 void Parser::group(Scope& s, const XMLElement* e, const std::string& ns) {
-  check_attributes(s, e, {"ns"});
+  check_attributes(s, e, {"ns", "if", "unless"});
   const Attr a = get(s, e, "ns", true);
   if (!a) return;
   if (!is_resource_name(a.value) || a.value[0] == '/') {
@@ -553,7 +638,13 @@ void Parser::group(Scope& s, const XMLElement* e, const std::string& ns) {
 }
 
 void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
-  check_attributes(s, e, {"file"});
+  check_attributes(s, e, {"file", "pass_all_args", "if", "unless"});
+  bool pass_all = false;
+  if (const Attr a = get(s, e, "pass_all_args"); a.present()) {
+    const auto v = get_bool(s, e, "pass_all_args");
+    if (!v) return;
+    pass_all = *v;
+  }
   std::map<std::string, GivenArg> given;
   bool args_ok = true;
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
@@ -607,6 +698,14 @@ void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
   inner.included_from.insert(inner.included_from.end(), s.included_from.begin(), s.included_from.end());
   inner.file_stack = s.file_stack;
   inner.file_stack.push_back(key);
+  inner.command_line_reachable = pass_all && s.command_line_reachable;
+  // pass_all_args: every arg of the includer (declared, and handed to it undeclared), with
+  // this include's own <arg> children taking precedence.
+  std::map<std::string, GivenArg> forwarded;
+  if (pass_all) {
+    for (const auto& [k, g] : s.passthrough) forwarded[k] = {g.value, e->GetLineNum()};
+    for (const auto& [k, v] : s.args) forwarded[k] = {v, e->GetLineNum()};
+  }
 
   tinyxml2::XMLDocument doc;
   if (!load(inner, path, doc, &s, e)) return;
@@ -629,12 +728,14 @@ void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
                         : "unknown attribute '" + n + "'" + did_you_mean(n, {"name"}) + "; allowed: name"));
   }
   get(inner, root, "name", true);
-  declare_args(inner, root, given, &s, e);
+  declare_args(inner, root, given, forwarded, &s, e);
   children(inner, root, ns, true);
 }
 
 void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
-  check_attributes(s, e, {"name", "type", "host", "after", "respawn", "respawn_delay", "max_retries", "scheduling"});
+  check_attributes(s, e,
+                   {"name", "type", "host", "after", "respawn", "respawn_delay", "respawn_max_delay", "max_retries",
+                    "heartbeat_timeout", "scheduling", "if", "unless"});
   ComponentSpec c;
   c.ns = ns;
   c.location = location(s, e->GetLineNum());
@@ -681,10 +782,33 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
     }
   }
   if (const auto v = get_bool(s, e, "respawn")) c.respawn.enabled = *v;
-  if (const auto v = get_real(s, e, "respawn_delay", 0.0, true)) c.respawn.delay_s = *v;
-  if (const auto v = get_integer(s, e, "max_retries", 0, std::numeric_limits<int>::max())) {
+  const auto delay = get_real(s, e, "respawn_delay", 0.0, true);
+  if (delay) c.respawn.delay_s = *delay;
+  if (const auto v = get_real(s, e, "respawn_max_delay", 0.0, true)) {
+    if (*v < c.respawn.delay_s) {
+      error(s, e->GetLineNum(),
+            describe(e) + " respawn_max_delay=\"" + e->Attribute("respawn_max_delay") +
+                "\": must be >= respawn_delay (" + real_text(c.respawn.delay_s) + " s)");
+    }
+    c.respawn.max_delay_s = *v;
+  } else {
+    c.respawn.max_delay_s = std::max(c.respawn.max_delay_s, c.respawn.delay_s);
+  }
+  if (const Attr a = get(s, e, "max_retries"); a && trim(a.value) == "unlimited") {
+    c.respawn.max_retries = RespawnPolicy::kUnlimited;
+  } else if (const auto v = get_integer(s, e, "max_retries", 0, std::numeric_limits<int>::max())) {
     c.respawn.max_retries = static_cast<int>(*v);
   }
+  // A component that cannot start would be restarted in a tight loop for ever.
+  if (c.respawn.enabled && c.respawn.unlimited() && c.respawn.delay_s == 0) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": respawn_delay=\"0\" with max_retries=\"unlimited\" restarts a failing component in a "
+                        "tight loop for ever; give a respawn_delay > 0 or a finite max_retries");
+  }
+  if (const auto v = get_real(s, e, "heartbeat_timeout", 0.0, false))
+    c.heartbeat_timeout_s = *v;
+  else
+    c.heartbeat_timeout_s = result_.deployment.heartbeat_timeout_s;
   if (const Attr a = get(s, e, "scheduling")) {
     std::string why;
     if (const auto policy = SchedulingPolicy::parse(trim(a.value), &why))
@@ -711,7 +835,8 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
     const std::string tag = child->Name();
     check_no_text(s, child);
     if (tag == "param") {
-      check_attributes(s, child, {"name", "value"});
+      check_attributes(s, child, {"name", "value", "if", "unless"});
+      if (!enabled(s, child)) continue;
       const auto name = name_of(child);
       const Attr value = get(s, child, "value", true);
       if (!name || !value) continue;
@@ -857,6 +982,7 @@ ParseResult Parser::run(const std::string& path, const std::map<std::string, std
   Scope s;
   s.file = path;
   s.dir = absolute_dir_of(path);
+  s.command_line_reachable = true;
   std::error_code ec;
   const fs::path canonical = fs::weakly_canonical(fs::path(path), ec);
   s.file_stack.push_back(ec ? path : canonical.string());
@@ -874,11 +1000,23 @@ ParseResult Parser::run(const std::string& path, const std::map<std::string, std
   result_.deployment.location.line = root->GetLineNum();
   std::map<std::string, GivenArg> given;
   for (const auto& [k, v] : overrides) given[k] = {v, 0};
-  declare_args(s, root, given, nullptr, nullptr);
+  declare_args(s, root, given, {}, nullptr, nullptr);
   result_.deployment.args = s.args;
   top_level_attributes(s, root);
   children(s, root, "", true);
   resolve_references();
+  // Overrides the top level does not declare are fine when a file it includes with
+  // pass_all_args="true" declares them; the others are typos.
+  std::vector<std::string> settable;
+  for (const auto& spec : result_.deployment.arg_specs) settable.push_back(spec.name);
+  for (const auto& [name, used] : undeclared_overrides_) {
+    if (used) continue;
+    const std::string hint =
+        did_you_mean(name, settable) + (settable.empty() ? "; it declares no args" : "; declared: " + join(settable));
+    error(s, root->GetLineNum(),
+          "arg " + name + ":=" + overrides.at(name) + " given on the command line is not declared by " + describe(root) +
+              hint);
+  }
   return std::move(result_);
 }
 

@@ -12,6 +12,10 @@
 //    trustworthy when ok() is true;
 //  - instance names, port topics and `after` lists in the model are fully resolved
 //    (group prefixes applied, leading '/' of absolute names removed).
+//  - elements whose if="..." is false or whose unless="..." is true (component, group,
+//    include, param) are left out as if they were not written;
+//  - command-line args may name args of files included with pass_all_args="true"; one
+//    that no reached file declares is an error at the <deployment> element.
 
 #include <map>
 #include <optional>
@@ -73,10 +77,24 @@ struct EnvVar {
   SourceLocation location;
 };
 
+/// Restart policy of a component (attributes respawn, respawn_delay, respawn_max_delay,
+/// max_retries). Restarts back off exponentially: the n-th restart in a row waits
+/// delay_s * 2^(n-1), capped at max_delay_s; a process that stayed up kBackoffReset before it
+/// exited starts the sequence again at delay_s (the count toward max_retries is not reset).
 struct RespawnPolicy {
+  static constexpr int kUnlimited = -1;      ///< max_retries="unlimited"
+  static constexpr double kBackoffReset = 10.0;  ///< s of uptime after which the delay is delay_s again
+
   bool enabled = false;
-  double delay_s = 1.0;  ///< s between exit and restart, >= 0
-  int max_retries = 3;   ///< restarts before the launcher gives up, >= 0
+  double delay_s = 1.0;       ///< s between the first exit and its restart, >= 0
+  double max_delay_s = 30.0;  ///< s, cap of the backed-off delay, >= delay_s
+  int max_retries = 3;        ///< restarts before the launcher gives up, >= 0, or kUnlimited
+
+  bool unlimited() const { return max_retries == kUnlimited; }
+  /// Delay before restart number `consecutive` (1-based) of an uninterrupted series.
+  double delay_for(int consecutive) const;
+  /// "3" or "unlimited", for messages.
+  std::string retries_text() const;
 };
 
 /// How the component's process is scheduled (attribute scheduling="..."), applied by the
@@ -104,6 +122,9 @@ struct ComponentSpec {
   std::vector<PortMapping> ports;   ///< document order, unique names; unmapped ports use defaults
   std::vector<EnvVar> env;          ///< document order, unique names
   RespawnPolicy respawn;
+  /// s without a status sample after which the launcher declares the running process hung
+  /// (attribute heartbeat_timeout on the component, else on <deployment>, else 5 s).
+  double heartbeat_timeout_s = 5.0;
   SchedulingPolicy scheduling;
   std::vector<std::string> after;   ///< resolved instance names to start before this one
   SourceLocation location;
@@ -115,6 +136,17 @@ struct ComponentSpec {
   std::string topic_for(const std::string& port, const std::string& default_topic) const;
 };
 
+/// A deployment argument as declared (for `pliant check --args`).
+struct ArgSpec {
+  std::string name;
+  std::optional<std::string> default_value;  ///< the default as written (unsubstituted); nullopt: required
+  std::string doc;
+  std::string value;  ///< the resolved value of this run ("" when it could not be resolved)
+  /// Where it is declared: the top-level file, or a file included with pass_all_args="true"
+  /// (whose args the command line may set too when the including files do not declare them).
+  SourceLocation location;
+};
+
 struct Deployment {
   std::string name;
   int domain = 0;  ///< DDS domain id, 0..232
@@ -123,6 +155,11 @@ struct Deployment {
   std::string qos_file;
   std::vector<ComponentSpec> components;  ///< document order, depth first through includes
   std::map<std::string, std::string> args;  ///< resolved values of the top-level file's args
+  /// Every arg the command line can set, in declaration order: the top-level file's, then
+  /// those of files included with pass_all_args="true" that no including file declares.
+  std::vector<ArgSpec> arg_specs;
+  /// Default heartbeat timeout of its components (attribute heartbeat_timeout), s.
+  double heartbeat_timeout_s = 5.0;
   std::string source_file;  ///< the top-level file as given
   SourceLocation location;  ///< the <deployment> element
 
