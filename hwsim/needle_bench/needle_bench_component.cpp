@@ -26,7 +26,7 @@ class NeedleBench : public runtime::Component {
                                                                  "encoder readback of the insertion unit");
     truth_state_ = &declare_output<estimation::NeedleState>(
         "truth_state", "truth/needle/state", "TRUTH: tip state q in the task frame, true curvature at the tip");
-    truth_curvature_ = &declare_output<estimation::Curvature>(
+    truth_curvature_ = &declare_output<estimation::NeedleCurvature>(
         "truth_curvature", "truth/needle/curvature", "TRUTH: mean/SD of the true radii of the trials inserted so far");
 
     physics_rate_ = declare_parameter("physics_rate", 200.0, "fixed physics step rate (deployment clock)")
@@ -265,7 +265,7 @@ class NeedleBench : public runtime::Component {
   void publish_truth_curvature() {
     if (!truth_curvature_->is_open()) return;
     const RadiusStats st = sim_->radius_stats();
-    estimation::Curvature c;
+    estimation::NeedleCurvature c;
     c.header(make_header("task"));
     c.insertions(st.count);
     if (st.count > 0) {
@@ -301,7 +301,7 @@ class NeedleBench : public runtime::Component {
   runtime::InputPort<actuation::InsertionCommand>* command_;
   runtime::OutputPort<actuation::InsertionUnitState>* unit_state_;
   runtime::OutputPort<estimation::NeedleState>* truth_state_;
-  runtime::OutputPort<estimation::Curvature>* truth_curvature_;
+  runtime::OutputPort<estimation::NeedleCurvature>* truth_curvature_;
   runtime::Param<double> physics_rate_, unit_state_rate_, truth_rate_, radius_mean_, radius_sd_, coil_offset_,
       command_timeout_, max_insertion_speed_, max_rotation_speed_, max_insertion_accel_, max_rotation_accel_, travel_,
       depth_resolution_, angle_resolution_, tracker_rate_;

@@ -21,9 +21,9 @@ class NeedleMetrics : public runtime::Component {
     state_ = &declare_input<estimation::NeedleState>("state", "needle/state", "estimated needle state (EKF)");
     status_ = &declare_input<actuation::SteeringStatus>("status", "needle/steering_status", "steering controller status");
     unit_state_ = &declare_input<actuation::InsertionUnitState>("unit_state", "needle/unit_state", "insertion unit readback");
-    curvature_ = &declare_input<estimation::Curvature>("curvature", "needle/curvature", "identified curvature");
-    truth_curvature_ = &declare_input<estimation::Curvature>("truth_curvature", "truth/needle/curvature",
-                                                             "TRUTH: statistics of the true radii");
+    curvature_ = &declare_input<estimation::NeedleCurvature>("curvature", "needle/curvature", "identified curvature");
+    truth_curvature_ = &declare_input<estimation::NeedleCurvature>("truth_curvature", "truth/needle/curvature",
+                                                                   "TRUTH: statistics of the true radii");
 
     mode_ = declare_parameter("mode", "insertion", "what to score: insertion (steered) or calibration")
                 .choices({"insertion", "calibration"});
@@ -53,7 +53,7 @@ class NeedleMetrics : public runtime::Component {
     add_on_sample("status", *status_, [this](const actuation::SteeringStatus& s) { on_status(s); });
     add_on_sample("truth_state", *truth_state_, [this](const estimation::NeedleState& s) { on_truth(s); });
     add_on_sample("state", *state_, [this](const estimation::NeedleState& s) { on_estimate(s); });
-    add_on_sample("curvature", *curvature_, [this](const estimation::Curvature& c) { on_curvature(c); });
+    add_on_sample("curvature", *curvature_, [this](const estimation::NeedleCurvature& c) { on_curvature(c); });
     add_periodic("evaluate", 20.0, [this] { evaluate(); });
     add_periodic("trace", trace_rate_, [this] { write_trace(); });
   }
@@ -101,7 +101,7 @@ class NeedleMetrics : public runtime::Component {
     nees_.add_estimate(stamp_s(s), q_of(s), P);
   }
 
-  void on_curvature(const estimation::Curvature& c) {
+  void on_curvature(const estimation::NeedleCurvature& c) {
     ++curvature_results_;
     log().info("curvature result {}: radius {:.2f} mm (SE {:.2f}, SD {:.2f}) over {} insertions", curvature_results_,
                c.radius() * 1e3, c.radius_se() * 1e3, c.radius_sd() * 1e3, c.insertions());
@@ -240,8 +240,8 @@ class NeedleMetrics : public runtime::Component {
   runtime::InputPort<estimation::NeedleState>* state_;
   runtime::InputPort<actuation::SteeringStatus>* status_;
   runtime::InputPort<actuation::InsertionUnitState>* unit_state_;
-  runtime::InputPort<estimation::Curvature>* curvature_;
-  runtime::InputPort<estimation::Curvature>* truth_curvature_;
+  runtime::InputPort<estimation::NeedleCurvature>* curvature_;
+  runtime::InputPort<estimation::NeedleCurvature>* truth_curvature_;
   runtime::Param<std::string> mode_, trace_file_;
   runtime::Param<std::vector<double>> target_;
   runtime::Param<double> success_tolerance_mm_, max_duration_, stopped_timeout_, settle_time_, radius_tolerance_pct_,

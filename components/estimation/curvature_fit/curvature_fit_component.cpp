@@ -31,8 +31,8 @@ class CurvatureFitComponent : public runtime::Component {
                                                                "tracker samples in the task frame (tip position)");
     unit_ = &declare_input<actuation::InsertionUnitState>("unit_state", "needle/unit_state",
                                                           "insertion unit readback: depth, speed, shaft angle");
-    out_ = &declare_output<estimation::Curvature>("curvature", "needle/curvature",
-                                                  "cumulative curvature estimate, after each completed insertion");
+    out_ = &declare_output<estimation::NeedleCurvature>("curvature", "needle/curvature",
+                                                        "cumulative curvature estimate, after each completed insertion");
 
     min_points_ = declare_parameter("min_points", d.fit.min_points, "finite points an insertion's fit needs").min(4);
     min_depth_ = declare_parameter("min_depth", d.min_depth,
@@ -150,7 +150,7 @@ class CurvatureFitComponent : public runtime::Component {
     log().info("{}", r.BriefReport());
     if (r.num_accepted < 1) return;
     const CurvatureSummary s = summarize(r);
-    estimation::Curvature c;
+    estimation::NeedleCurvature c;
     c.header(make_header("task"));
     c.curvature(s.curvature);
     c.curvature_se(s.curvature_se);
@@ -166,7 +166,7 @@ class CurvatureFitComponent : public runtime::Component {
 
   runtime::InputPort<sensing::TrackerMeasurement>* measurement_;
   runtime::InputPort<actuation::InsertionUnitState>* unit_;
-  runtime::OutputPort<estimation::Curvature>* out_;
+  runtime::OutputPort<estimation::NeedleCurvature>* out_;
   runtime::Param<std::int64_t> min_points_;
   runtime::Param<double> min_depth_, min_depth_span_, max_rms_residual_, loss_scale_;
   runtime::Param<std::string> loss_, method_;

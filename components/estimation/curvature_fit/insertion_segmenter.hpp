@@ -140,7 +140,7 @@ inline double depth_at(double t_s, double unit_t_s, double unit_depth, double un
   return unit_depth + unit_speed * dt;
 }
 
-/// What the component publishes (estimation::Curvature fields), from the cumulative result.
+/// What the component publishes (estimation::NeedleCurvature fields), from the cumulative result.
 struct CurvatureSummary {
   double curvature = NAN, curvature_se = NAN;  ///< 1/m
   double radius = NAN, radius_se = NAN, radius_sd = NAN;  ///< m
