@@ -6,6 +6,13 @@
   32 MiB so that full-resolution camera frames, 1936x1456x3 = 8.5 MB, fit without the
   3x slow-down the default 512 KiB segment causes), then UDPv4 for other hosts.
 
+  pliant.type_information (a property of each participant profile, read by the runtime,
+  components/runtime/src/dds.cpp): "off" (the default, also when absent) announces no XTypes
+  TypeInformation in discovery, because Cyclone DDS 0.10 cannot parse Fast DDS 2.9's and drops
+  every endpoint that carries one; the complete TypeObjects are still announced, and
+  `pliant topic echo` decodes from its own registry. "announce" is Fast DDS's default: only for
+  Fast DDS-only systems whose tools look types up by TypeInformation (README, "Interoperability").
+
   Writer/reader profiles are named by intent; a deployment picks one per port with
   qos="...". All profiles set explicit ResourceLimits: Fast DDS 2.9 defaults to
   max_instances = 10, too few for keyed topics such as pliant/status.
@@ -42,6 +49,11 @@
             </initialAnnouncements>
           </discovery_config>
         </builtin>
+        <propertiesPolicy>
+          <properties>
+            <property><name>pliant.type_information</name><value>off</value></property>
+          </properties>
+        </propertiesPolicy>
       </rtps>
     </participant>
 
@@ -67,6 +79,11 @@
             </initialAnnouncements>
           </discovery_config>
         </builtin>
+        <propertiesPolicy>
+          <properties>
+            <property><name>pliant.type_information</name><value>off</value></property>
+          </properties>
+        </propertiesPolicy>
       </rtps>
     </participant>
 
@@ -86,6 +103,11 @@
             </initialAnnouncements>
           </discovery_config>
         </builtin>
+        <propertiesPolicy>
+          <properties>
+            <property><name>pliant.type_information</name><value>off</value></property>
+          </properties>
+        </propertiesPolicy>
       </rtps>
     </participant>
 

@@ -1,6 +1,7 @@
 #include "pliant/runtime/dds.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastrtps/rtps/attributes/PropertyPolicy.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <unistd.h>
 
@@ -62,6 +63,23 @@ void load_profiles_once(const std::string& file) {
   }
   loaded = file;
 }
+
+// Participant profile property "pliant.type_information" (deployments/profiles/pliant_qos.xml):
+// "off" (also when absent): endpoints announce no XTypes TypeInformation (PID 0x75) in
+// discovery, because Cyclone DDS 0.10 cannot parse Fast DDS 2.9's and then drops every endpoint
+// that carries one. The complete TypeObject stays registered locally (`pliant topic echo`
+// decodes with it) and is still announced (PID_TYPE_OBJECTV1: Fast DDS's on_type_discovery).
+// "announce": Fast DDS's default, for Fast DDS-only systems whose tools ask for types by
+// TypeInformation (TypeLookup service); Cyclone DDS then drops every endpoint of the participant.
+constexpr const char* kTypeInformationProperty = "pliant.type_information";
+
+bool announces_type_information(const dds::DomainParticipantQos& qos, const std::string& where) {
+  const std::string* v =
+      eprosima::fastrtps::rtps::PropertyPolicyHelper::find_property(qos.properties(), kTypeInformationProperty);
+  if (!v || *v == "off") return false;
+  if (*v == "announce") return true;
+  throw DdsError(fmt::format("{}: property {} is '{}', expected off or announce", where, kTypeInformationProperty, *v));
+}
 }  // namespace
 
 DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
@@ -87,6 +105,10 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
     throw DdsError(fmt::format("transport {} needs the pliant profiles file (none found; set PLIANT_QOS_FILE)",
                                options_.transport));
   }
+  // Checked here so that a bad value fails at start, naming the profile, not at the first topic.
+  announces_type_information(qos, fmt::format("participant profile '{}' in '{}'",
+                                              participant_profile_for_transport(options_.transport),
+                                              options_.profiles_file));
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
   participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);
   if (!participant_) throw DdsError(fmt::format("cannot create a DDS participant on domain {}", options_.domain));
@@ -113,6 +135,7 @@ dds::Topic* DdsContext::topic_for(const std::string& name, const std::string& ty
   }
   if (!participant_->find_type(type_name).get()) {
     dds::TypeSupport type = make();
+    type->auto_fill_type_information(announces_type_information(participant_->get_qos(), "participant"));
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw DdsError(fmt::format("cannot register type {}", type_name));
     }
