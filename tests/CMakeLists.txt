@@ -14,6 +14,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
 
+# Another DDS vendor (Cyclone DDS) on pliant's IDL and a running deployment.
+add_subdirectory(interop)
+
 # Benchmarks (not part of the pass/fail suite).
 if(PLIANT_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

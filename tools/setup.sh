@@ -12,7 +12,7 @@ PLIANT_PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libopencv-dev libopencv-contrib-dev libompl-dev libceres-dev
   libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev libtinyxml2-dev nlohmann-json3-dev
-  cyclonedds-tools libxml2-utils
+  cyclonedds-tools cyclonedds-dev libxml2-utils
 )
 
 say() { printf '\033[1m==> %s\033[0m\n' "$*"; }
