@@ -44,6 +44,14 @@ pliant_add_gtest(runtime_test
   TIMEOUT 60)
 add_dependencies(runtime_test test_talker test_listener)
 
+# --- the component runner in-process: faults, heartbeat, run id, stop, lifecycle, parameters -
+pliant_add_gtest(runner_test
+  SOURCES runner_test.cpp
+  DEPS pliant_runtime
+  LABELS unit runtime
+  TIMEOUT 120)
+target_include_directories(runner_test PRIVATE ${CMAKE_SOURCE_DIR}/components/runtime/src)
+
 pliant_add_gtest(deployment_process_test
   SOURCES deployment_process_test.cpp
   DEPS pliant_deployment_process

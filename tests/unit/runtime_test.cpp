@@ -140,7 +140,23 @@ TEST(Parameters, JsonRoundTrip) {
   EXPECT_EQ(*back.min, -1.0);
   EXPECT_EQ(*back.max, 1.0);
   EXPECT_EQ(back.unit, "1/m");
+  EXPECT_FALSE(back.dynamic);
+  EXPECT_EQ(s.to_json()["dynamic"], false) << "--describe states dynamic for every parameter";
+  s.dynamic = true;
+  EXPECT_TRUE(ParameterSpec::from_json(s.to_json()).dynamic);
   EXPECT_THROW(ParameterSpec::from_json(nlohmann::json{{"name", "x"}}), pliant::runtime::ParameterError);
+}
+
+TEST(Parameters, RangeTextAsListed) {
+  EXPECT_EQ(real_spec(0.0, 10.0).range_text(), "[0, 10]");
+  ParameterSpec s = real_spec(0.0, 1.0);
+  s.max.reset();
+  EXPECT_EQ(s.range_text(), "[0, inf]");
+  s.min.reset();
+  EXPECT_EQ(s.range_text(), "");
+  s.type = ParameterType::kString;
+  s.choices = {"a", "b"};
+  EXPECT_EQ(s.range_text(), "one of: a, b");
 }
 
 TEST(Clock, SimTimeIsMonotonic) {
@@ -162,7 +178,10 @@ TEST(ComponentProcess, DescribeListsPortsParametersActivities) {
   EXPECT_EQ(j["ports"][0]["type"], "pliant::common::VectorStamped");
   EXPECT_EQ(j["ports"][0]["topic"], "chatter");
   bool has_expect = false;
-  for (const auto& p : j["parameters"]) has_expect |= p["name"] == "expect" && p["type"] == "integer";
+  for (const auto& p : j["parameters"]) {
+    has_expect |= p["name"] == "expect" && p["type"] == "integer";
+    EXPECT_TRUE(p.contains("dynamic") && p["dynamic"].is_boolean()) << p.dump();
+  }
   EXPECT_TRUE(has_expect);
   ASSERT_EQ(j["activities"].size(), 2u);
   EXPECT_EQ(j["activities"][0]["kind"], "on_sample");

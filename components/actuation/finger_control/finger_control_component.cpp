@@ -60,7 +60,11 @@ class FingerControl : public runtime::Component {
     shape_ = declare_parameter("shape", "circle", "object boundary (for the contact normals)").choices({"circle", "ellipse"});
     radius_ = declare_parameter("radius", 0.04, "circle radius").range(0.005, 1.0).unit("m");
     semi_axes_ = declare_parameter("semi_axes", std::vector<double>{0.05, 0.032}, "ellipse semi-axes").range(0.005, 1.0).unit("m");
-    max_age_ = declare_parameter("max_age", 0.1, "inputs older than this are stale: release the fingers").range(1e-3, 10.0).unit("s");
+    // Dynamic: read at every control step (`pliant param set <name> max_age 0.2`).
+    max_age_ = declare_parameter("max_age", 0.1, "inputs older than this are stale: release the fingers")
+                   .range(1e-3, 10.0)
+                   .unit("s")
+                   .dynamic();
 
     add_periodic("control", rate_, [this] { control(); });
   }

@@ -31,7 +31,7 @@ ParameterSlot* Component::add_parameter(ParameterSpec spec) {
     if (p.spec.name == spec.name) throw std::logic_error(fmt::format("parameter '{}' declared twice", spec.name));
   }
   ParameterValue value = spec.default_value;
-  parameters_.push_back(ParameterSlot{std::move(spec), std::move(value)});
+  parameters_.push_back(ParameterSlot{std::move(spec), std::move(value), {}});
   return &parameters_.back();
 }
 

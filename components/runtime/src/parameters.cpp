@@ -71,7 +71,7 @@ std::optional<std::int64_t> parse_integer(const std::string& text) {
   return static_cast<std::int64_t>(v);
 }
 
-std::string range_text(const ParameterSpec& s) {
+std::string interval_text(const ParameterSpec& s) {
   return fmt::format("[{}, {}]", s.min ? fmt::format("{}", *s.min) : "-inf", s.max ? fmt::format("{}", *s.max) : "inf");
 }
 
@@ -155,14 +155,14 @@ bool ParameterSpec::validate(const ParameterValue& value, std::string* error) co
     case ParameterType::kInteger: {
       if (!std::holds_alternative<std::int64_t>(value)) return fail("expected an integer");
       if (!in_range(*this, static_cast<double>(std::get<std::int64_t>(value))))
-        return fail(fmt::format("outside the range {}", range_text(*this)));
+        return fail(fmt::format("outside the range {}", interval_text(*this)));
       return true;
     }
     case ParameterType::kReal: {
       if (!std::holds_alternative<double>(value)) return fail("expected a real number");
       const double v = std::get<double>(value);
       if (!std::isfinite(v)) return fail("not a finite number");
-      if (!in_range(*this, v)) return fail(fmt::format("outside the range {}", range_text(*this)));
+      if (!in_range(*this, v)) return fail(fmt::format("outside the range {}", interval_text(*this)));
       return true;
     }
     case ParameterType::kString: {
@@ -184,12 +184,18 @@ bool ParameterSpec::validate(const ParameterValue& value, std::string* error) co
       if (size != 0 && v.size() != size) return fail(fmt::format("expected {} numbers, got {}", size, v.size()));
       for (std::size_t i = 0; i < v.size(); ++i) {
         if (!std::isfinite(v[i])) return fail(fmt::format("element {} is not finite", i));
-        if (!in_range(*this, v[i])) return fail(fmt::format("element {} outside the range {}", i, range_text(*this)));
+        if (!in_range(*this, v[i])) return fail(fmt::format("element {} outside the range {}", i, interval_text(*this)));
       }
       return true;
     }
   }
   return fail("unknown type");
+}
+
+std::string ParameterSpec::range_text() const {
+  if (!choices.empty()) return fmt::format("one of: {}", fmt::join(choices, ", "));
+  if (min || max) return interval_text(*this);
+  return {};
 }
 
 nlohmann::json ParameterSpec::to_json() const {
@@ -204,6 +210,7 @@ nlohmann::json ParameterSpec::to_json() const {
   if (type == ParameterType::kPath) j["must_exist"] = must_exist;
   if (!unit.empty()) j["unit"] = unit;
   j["description"] = description;
+  j["dynamic"] = dynamic;
   return j;
 }
 
@@ -230,6 +237,7 @@ ParameterSpec ParameterSpec::from_json(const nlohmann::json& j) {
     if (j.contains("must_exist")) s.must_exist = j["must_exist"].get<bool>();
     if (j.contains("unit")) s.unit = j["unit"].get<std::string>();
     if (j.contains("description")) s.description = j["description"].get<std::string>();
+    if (j.contains("dynamic")) s.dynamic = j["dynamic"].get<bool>();
     return s;
   } catch (const nlohmann::json::exception& e) {
     throw ParameterError(fmt::format("malformed parameter description {}: {}", j.dump(), e.what()));

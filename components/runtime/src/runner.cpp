@@ -31,6 +31,8 @@ ConstructionContext& construction_context() {
 namespace {
 
 constexpr std::int64_t kHeartbeatPeriodNs = 500'000'000;  // wall
+constexpr std::int64_t kIdleWakeNs = 1'000'000'000;        // executor, when nothing is due
+constexpr std::int64_t kOverrunLogIntervalNs = 10'000'000'000;  // one overrun line per activity
 constexpr int kShutdownBoundSeconds = 5;
 
 }  // namespace
@@ -69,6 +71,7 @@ class ComponentRunner::SystemListener : public dds::DataReaderListener {
 ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std::unique_ptr<Component>()>& factory)
     : options_(std::move(options)), clock_(options_.clock) {
   if (options_.name.empty()) options_.name = options_.type;
+  start_wall_ns_ = Clock::wall_ns();
   auto& ctx = detail::construction_context();
   ctx.name = options_.name;
   ctx.clock = &clock_;
@@ -77,15 +80,27 @@ ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std:
   if (!options_.log_level.empty() && !component_->logger_->set_level(options_.log_level)) {
     throw std::invalid_argument(fmt::format("--log-level '{}': expected debug, info, warn or error", options_.log_level));
   }
+  for (auto& port : component_->ports_) {
+    port->set_fault_handler([this](const PortBase& p, PortFault kind, const std::string& detail, bool first) {
+      on_port_fault(p, kind, detail, first);
+    });
+    if (port->direction() == PortDirection::kOutput) port->set_publish_gate(&outputs_open_);
+  }
 }
 
 ComponentRunner::~ComponentRunner() {
+  stop_heartbeat();
   if (component_) {
     for (auto& p : component_->ports_) p->close();
   }
   close_system_endpoints();
   component_.reset();
   dds_.reset();
+}
+
+pliant::system::LifecycleState ComponentRunner::state() const {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  return state_;
 }
 
 void ComponentRunner::open_system_endpoints() {
@@ -101,6 +116,10 @@ void ComponentRunner::open_system_endpoints() {
                                           "reliable", system_listener_.get(), dds::StatusMask::data_available());
   stop_reader_ = dds_->create_reader(dds_->topic<pliant::system::Stop>(topics::kStop), "latched",
                                      system_listener_.get(), dds::StatusMask::data_available());
+  parameter_reader_ = dds_->create_reader(dds_->topic<pliant::system::ParameterRequest>(topics::kParameterRequest),
+                                          "reliable", system_listener_.get(), dds::StatusMask::data_available());
+  parameter_writer_ =
+      dds_->create_writer(dds_->topic<pliant::system::ParameterReply>(topics::kParameterReply), "reliable");
   if (options_.clock == ClockKind::kSim) {
     auto* topic = dds_->topic<pliant::system::Clock>(topics::kClock);
     // Best effort: every tick supersedes the previous one, so a lost tick costs nothing,
@@ -119,14 +138,21 @@ void ComponentRunner::close_system_endpoints() {
   dds_->delete_writer(status_writer_);
   dds_->delete_writer(result_writer_);
   dds_->delete_writer(clock_writer_);
+  dds_->delete_writer(parameter_writer_);
   dds_->delete_reader(lifecycle_reader_);
   dds_->delete_reader(stop_reader_);
   dds_->delete_reader(clock_reader_);
-  status_writer_ = result_writer_ = clock_writer_ = nullptr;
-  lifecycle_reader_ = stop_reader_ = clock_reader_ = nullptr;
+  dds_->delete_reader(parameter_reader_);
+  status_writer_ = result_writer_ = clock_writer_ = parameter_writer_ = nullptr;
+  lifecycle_reader_ = stop_reader_ = clock_reader_ = parameter_reader_ = nullptr;
 }
 
 void ComponentRunner::publish_status() {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  publish_status_locked();
+}
+
+void ComponentRunner::publish_status_locked() {
   if (!status_writer_) return;
   pliant::system::ComponentStatus s;
   s.name(options_.name);
@@ -138,17 +164,72 @@ void ComponentRunner::publish_status() {
   s.heartbeat(heartbeat_++);
   s.stamp_ns(clock_.now_ns());
   s.wall_ns(Clock::wall_ns());
+  s.run_id(options_.run_id);
+  s.timer_overruns(timer_overruns_.load());
   std::vector<std::string> unmatched;
+  std::vector<pliant::system::PortFaults> faults;
   for (const auto& p : component_->ports_) {
     if (p->direction() == PortDirection::kInput && p->is_open() && p->matched() == 0) {
       unmatched.push_back(fmt::format("{} ({})", p->name(), p->topic()));
     }
+    const PortFaultCounts f = p->faults();
+    if (!f.any()) continue;
+    pliant::system::PortFaults x;
+    x.port(p->name());
+    x.topic(p->topic());
+    x.incompatible_qos(f.incompatible_qos);
+    x.samples_lost(f.samples_lost);
+    x.samples_rejected(f.samples_rejected);
+    x.deadlines_missed(f.deadlines_missed);
+    x.write_failures(f.write_failures);
+    x.last_fault(f.last_fault);
+    faults.push_back(std::move(x));
   }
   published_unmatched_ = unmatched.size();
   s.unmatched_inputs(unmatched);
+  s.port_faults(faults);
   s.message(status_message_);
-  status_writer_->write(&s);
+  if (!status_writer_->write(&s) && worth_logging(++status_write_failures_)) {
+    component_->log().warn("status write failed on {} ({} so far): the launcher may judge this process hung",
+                           topics::kStatus, status_write_failures_);
+  }
   next_heartbeat_steady_ns_ = Clock::steady_ns() + kHeartbeatPeriodNs;
+}
+
+void ComponentRunner::request_status() {
+  {
+    std::lock_guard<std::mutex> lock(heartbeat_wake_mutex_);
+    status_requested_ = true;
+  }
+  status_cv_.notify_one();
+}
+
+void ComponentRunner::heartbeat_loop() {
+  std::int64_t due = Clock::steady_ns() + kHeartbeatPeriodNs;
+  for (;;) {
+    bool requested = false;
+    {
+      std::unique_lock<std::mutex> lock(heartbeat_wake_mutex_);
+      status_cv_.wait_until(lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(due)),
+                            [&] { return heartbeat_stop_ || status_requested_; });
+      if (heartbeat_stop_) return;
+      requested = status_requested_;
+      status_requested_ = false;
+    }
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    // Any status sample (a state change on the executor too) restarts the period.
+    if (requested || Clock::steady_ns() >= next_heartbeat_steady_ns_) publish_status_locked();
+    due = next_heartbeat_steady_ns_;
+  }
+}
+
+void ComponentRunner::stop_heartbeat() {
+  {
+    std::lock_guard<std::mutex> lock(heartbeat_wake_mutex_);
+    heartbeat_stop_ = true;
+  }
+  status_cv_.notify_one();
+  if (heartbeat_thread_.joinable()) heartbeat_thread_.join();
 }
 
 std::size_t ComponentRunner::unmatched_inputs() const {
@@ -160,11 +241,45 @@ std::size_t ComponentRunner::unmatched_inputs() const {
 }
 
 void ComponentRunner::set_state(LifecycleState state, const std::string& message) {
+  std::lock_guard<std::mutex> lock(status_mutex_);
   const bool changed = state != state_;
   state_ = state;
   if (!message.empty()) status_message_ = message;
   if (changed) component_->log().debug("state -> {}", to_string(state));
-  publish_status();
+  update_output_gate();
+  publish_status_locked();
+}
+
+void ComponentRunner::update_output_gate() {
+  outputs_open_.store(state_ == LifecycleState::ACTIVE || hook_depth_ > 0, std::memory_order_release);
+}
+
+template <class Hook>
+void ComponentRunner::run_hook(Hook&& hook) {
+  struct Scope {
+    ComponentRunner& r;
+    explicit Scope(ComponentRunner& runner) : r(runner) {
+      ++r.hook_depth_;
+      r.update_output_gate();
+    }
+    ~Scope() {
+      --r.hook_depth_;
+      r.update_output_gate();
+    }
+  } scope(*this);
+  hook();
+}
+
+void ComponentRunner::on_port_fault(const PortBase& port, PortFault kind, const std::string& detail, bool first) {
+  if (!first) return;  // counted by the port; shown in every status from now on
+  if (kind == PortFault::kNotPublished) {
+    component_->log().info("output '{}': {}; further ones are counted only", port.name(), detail);
+    return;
+  }
+  component_->log().warn("{} '{}': {}; further {} are counted in the status (pliant ps)",
+                         port.direction() == PortDirection::kInput ? "input" : "output", port.name(), detail,
+                         to_string(kind));
+  request_status();
 }
 
 void ComponentRunner::fail(const std::string& what) {
@@ -179,6 +294,17 @@ bool ComponentRunner::configure() {
     publish_status();
     return state_ == LifecycleState::INACTIVE || state_ == LifecycleState::ACTIVE;
   }
+  {
+    // The heartbeat keeps flowing while on_configure() runs (it may take long: a calibration,
+    // a model load); the message says why the state has not moved yet.
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_message_ = "configuring";
+    publish_status_locked();
+  }
+  auto close_ports = [&] {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    for (auto& port : component_->ports_) port->close();
+  };
   try {
     // Parameters: every given value must name a declared parameter and validate.
     for (const auto& [name, text] : options_.params) {
@@ -205,17 +331,29 @@ bool ComponentRunner::configure() {
         }
       }
     }
-    for (auto& port : component_->ports_) {
-      auto topic = options_.remaps.count(port->name()) ? options_.remaps.at(port->name()) : std::string();
-      auto qos = options_.qos.count(port->name()) ? options_.qos.at(port->name()) : std::string();
-      port->remap(topic, qos);
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      for (auto& port : component_->ports_) {
+        auto topic = options_.remaps.count(port->name()) ? options_.remaps.at(port->name()) : std::string();
+        auto qos = options_.qos.count(port->name()) ? options_.qos.at(port->name()) : std::string();
+        port->remap(topic, qos);
+      }
     }
     component_->on_configure();
+    std::lock_guard<std::mutex> lock(status_mutex_);
     for (auto& port : component_->ports_) port->open(*dds_, clock_, wake_);
   } catch (const std::exception& e) {
-    for (auto& port : component_->ports_) port->close();
+    close_ports();
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      status_message_.clear();
+    }
     fail(fmt::format("configure failed: {}", e.what()));
     return false;
+  }
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    if (status_message_ == "configuring") status_message_.clear();
   }
   set_state(LifecycleState::INACTIVE, "");
   return true;
@@ -248,7 +386,7 @@ bool ComponentRunner::activate() {
     return state_ == LifecycleState::ACTIVE;
   }
   try {
-    component_->on_activate();
+    run_hook([&] { component_->on_activate(); });
   } catch (const std::exception& e) {
     fail(fmt::format("activate failed: {}", e.what()));
     return false;
@@ -257,6 +395,7 @@ bool ComponentRunner::activate() {
     master_sim_ns_ = clock_.now_ns();
     next_master_tick_steady_ns_ = Clock::steady_ns();
   }
+  // From now: a re-activation after a pause does not run the periods it missed.
   schedule_timers();
   set_state(LifecycleState::ACTIVE, "");
   component_->log().info("active");
@@ -274,29 +413,38 @@ bool ComponentRunner::activate() {
 }
 
 void ComponentRunner::deactivate() {
-  if (state_ != LifecycleState::ACTIVE) return;
+  if (state_ != LifecycleState::ACTIVE) {
+    publish_status();
+    return;
+  }
   try {
-    component_->on_deactivate();
+    run_hook([&] { component_->on_deactivate(); });
   } catch (const std::exception& e) {
     fail(fmt::format("deactivate failed: {}", e.what()));
     return;
   }
   set_state(LifecycleState::INACTIVE);
+  component_->log().info("inactive: activities, on-sample callbacks and outputs paused");
 }
 
 void ComponentRunner::finalize() {
   if (state_ == LifecycleState::ACTIVE) deactivate();
   if (state_ != LifecycleState::FINALIZED && state_ != LifecycleState::FAILED) {
     try {
-      component_->on_finalize();
+      run_hook([&] { component_->on_finalize(); });
     } catch (const std::exception& e) {
       failed_ = true;
+      std::lock_guard<std::mutex> lock(status_mutex_);
       status_message_ = fmt::format("finalize failed: {}", e.what());
       component_->log().error("{}", status_message_);
     }
   }
-  for (auto& port : component_->ports_) port->close();
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    for (auto& port : component_->ports_) port->close();
+  }
   if (state_ != LifecycleState::FAILED) set_state(LifecycleState::FINALIZED);
+  else publish_status();
   // Let the final status (and any task result) reach the launcher before the participant goes.
   if (status_writer_) status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
   if (result_writer_) result_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
@@ -308,6 +456,7 @@ void ComponentRunner::publish_result(bool success, const std::vector<Figure>& fi
   r.header().seq(result_seq_++);
   r.source(options_.name);
   r.success(success);
+  r.run_id(options_.run_id);
   std::vector<pliant::system::Figure> out;
   std::string summary;
   for (const auto& f : figures) {
@@ -320,7 +469,30 @@ void ComponentRunner::publish_result(bool success, const std::vector<Figure>& fi
   }
   r.figures(out);
   r.message(message);
-  result_writer_->write(&r);
+  // The result is latched: once a write succeeds, a launcher that joins later still gets it.
+  // A refused write is retried a bounded number of times; after that the loss is reported
+  // in the status, so the launcher can say "result lost" instead of timing out.
+  constexpr int kTries = 5;
+  constexpr auto kRetryDelay = std::chrono::milliseconds(250);
+  bool written = false;
+  for (int attempt = 1; attempt <= kTries && !written; ++attempt) {
+    written = result_writer_->write(&r);
+    if (!written && attempt < kTries) {
+      component_->log().warn("task result write failed on {} (try {}/{}); retrying", topics::kTaskResult, attempt,
+                             kTries);
+      std::this_thread::sleep_for(kRetryDelay);
+    }
+  }
+  if (!written) {
+    const std::string why = fmt::format("result lost: DDS refused the task result on {} {} times over {} ms ({}{} {})",
+                                        topics::kTaskResult, kTries, (kTries - 1) * kRetryDelay.count(),
+                                        success ? "success" : "failure", summary, message);
+    component_->log().error("{}", why);
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_message_ = why;
+    publish_status_locked();
+    return;
+  }
   component_->log().info("task result: {}{} {}", success ? "success" : "failure", summary, message);
 }
 
@@ -346,18 +518,38 @@ void ComponentRunner::dispatch(PortBase& port) {
   run_port_activity(port, [&] { port.drain(true); });
 }
 
+namespace {
+const char* transition_name(LifecycleTransition t) {
+  switch (t) {
+    case LifecycleTransition::CONFIGURE: return "configure";
+    case LifecycleTransition::ACTIVATE: return "activate";
+    case LifecycleTransition::DEACTIVATE: return "deactivate";
+    case LifecycleTransition::SHUTDOWN: return "shutdown";
+  }
+  return "?";
+}
+}  // namespace
+
 void ComponentRunner::handle_lifecycle_commands() {
   pliant::system::LifecycleCommand cmd;
   dds::SampleInfo info;
   while (lifecycle_reader_->take_next_sample(&cmd, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || cmd.target() != options_.name) continue;
     if (!cmd.deployment().empty() && cmd.deployment() != options_.deployment) continue;
+    const std::string source = cmd.source().empty() ? "an unnamed sender" : cmd.source();
+    if (!cmd.run_id().empty() && cmd.run_id() != options_.run_id) {
+      component_->log().info("ignoring lifecycle {} from {} for run '{}': this is run '{}'",
+                             transition_name(cmd.transition()), source, cmd.run_id(), options_.run_id);
+      continue;
+    }
+    if (source != "launcher") component_->log().info("lifecycle {} requested by {}", transition_name(cmd.transition()), source);
     switch (cmd.transition()) {
       case LifecycleTransition::CONFIGURE: configure(); break;
       case LifecycleTransition::ACTIVATE: activate(); break;
       case LifecycleTransition::DEACTIVATE: deactivate(); break;
-      case LifecycleTransition::SHUTDOWN: request_shutdown("shutdown requested by the launcher"); break;
+      case LifecycleTransition::SHUTDOWN: request_shutdown(fmt::format("shutdown requested by {}", source)); break;
     }
+    if (shutdown_requested_) return;
   }
 }
 
@@ -366,13 +558,147 @@ void ComponentRunner::handle_stop_commands() {
   dds::SampleInfo info;
   while (stop_reader_->take_next_sample(&stop, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data) continue;
-    if (stop.engaged() == component_->stop_engaged_) continue;
-    component_->stop_engaged_ = stop.engaged();
-    component_->log().warn("stop {} by {}: {}", stop.engaged() ? "engaged" : "released", stop.source(), stop.reason());
+    // Addressing: "" is every deployment / every run. A stop for another deployment or another
+    // run of this one (pliant/stop is latched: it may be an earlier run's) is not ours.
+    if (!stop.deployment().empty() && stop.deployment() != options_.deployment) continue;
+    if (!stop.run_id().empty() && stop.run_id() != options_.run_id) {
+      component_->log().info("ignoring a stop from {} for run '{}': this is run '{}'", stop.source(), stop.run_id(),
+                             options_.run_id);
+      continue;
+    }
+    if (stop.engaged() != component_->stop_engaged_) {
+      component_->stop_engaged_ = stop.engaged();
+      component_->log().warn("stop {} by {}: {}", stop.engaged() ? "engaged" : "released", stop.source(), stop.reason());
+      try {
+        run_hook([&] { component_->on_stop(stop.engaged(), stop.reason()); });
+      } catch (const std::exception& e) {
+        fail(fmt::format("on_stop failed: {}", e.what()));
+        return;
+      }
+    }
+    if (!stop.shutdown()) continue;
+    // A latched shutdown published before this process started was meant for the processes
+    // running then (e.g. the previous run, when the stop did not name a run id).
+    if (info.source_timestamp.to_ns() < start_wall_ns_) {
+      component_->log().info("ignoring a shutdown stop from {} published before this process started", stop.source());
+      continue;
+    }
+    component_->log().warn("shutdown requested on {} by {}: {}", topics::kStop, stop.source(), stop.reason());
+    request_shutdown(fmt::format("stop by {}: {}", stop.source(), stop.reason()));
+    return;
+  }
+}
+
+pliant::system::ParameterDescription ComponentRunner::describe_parameter(const ParameterSlot& slot) const {
+  pliant::system::ParameterDescription d;
+  d.parameter(slot.spec.name);
+  d.kind(to_string(slot.spec.type));
+  d.value(format_value(slot.value));
+  d.default_value(format_value(slot.spec.default_value));
+  d.unit(slot.spec.unit);
+  d.range(slot.spec.range_text());
+  d.dynamic(slot.spec.dynamic);
+  d.description(slot.spec.description);
+  return d;
+}
+
+std::string ComponentRunner::set_parameter(ParameterSlot& slot, const std::string& text) {
+  const std::string& name = slot.spec.name;
+  if (!slot.spec.dynamic) {
+    return fmt::format("parameter '{}' is not dynamic: it is read at configure; restart the component to change it",
+                       name);
+  }
+  if (state_ == LifecycleState::UNCONFIGURED) {
+    return fmt::format("component '{}' is not configured yet: parameter '{}' takes its deployment value at configure",
+                       options_.name, name);
+  }
+  if (state_ == LifecycleState::FINALIZED || state_ == LifecycleState::FAILED) {
+    return fmt::format("component '{}' is {}: parameter '{}' can no longer be set", options_.name, to_string(state_),
+                       name);
+  }
+  std::string error;
+  auto value = slot.spec.parse(text, &error);  // the checks of configure, exactly
+  if (!value) return error;
+  std::vector<Activity*> paced;
+  for (auto& a : component_->activities_) {
+    if (a.rate_value == &slot.value) paced.push_back(&a);
+  }
+  if (!paced.empty() && !(std::get<double>(*value) > 0)) {
+    return fmt::format("parameter '{}' = '{}': the rate of activity '{}' must be > 0 Hz", name, text, paced[0]->name);
+  }
+  ParameterValue old = slot.value;
+  slot.value = *value;
+  if (slot.on_change) {
     try {
-      component_->on_stop(stop.engaged(), stop.reason());
+      slot.on_change(slot.value);
     } catch (const std::exception& e) {
-      fail(fmt::format("on_stop failed: {}", e.what()));
+      slot.value = std::move(old);
+      return fmt::format("parameter '{}' = '{}' refused by the component: {} (the value stays '{}')", name, text,
+                         e.what(), format_value(slot.value));
+    }
+  }
+  for (Activity* a : paced) {
+    a->rate_hz = std::get<double>(slot.value);
+    a->period_ns = static_cast<std::int64_t>(1e9 / a->rate_hz);
+    a->next_due_ns = clock_.now_ns() + a->period_ns;  // the new rate counts from now
+  }
+  component_->log().info("parameter '{}' set to '{}' (was '{}')", name, format_value(slot.value), format_value(old));
+  return {};
+}
+
+pliant::system::ParameterReply ComponentRunner::answer(const pliant::system::ParameterRequest& request) {
+  using pliant::system::ParameterOperation;
+  pliant::system::ParameterReply reply;
+  reply.request_id(request.request_id());
+  reply.source(options_.name);
+  auto& slots = component_->parameters_;
+  if (request.operation() == ParameterOperation::PARAMETER_LIST) {
+    std::vector<pliant::system::ParameterDescription> all;
+    for (const auto& slot : slots) all.push_back(describe_parameter(slot));
+    reply.parameters(all);
+    reply.ok(true);
+    return reply;
+  }
+  auto it = std::find_if(slots.begin(), slots.end(),
+                         [&](const ParameterSlot& s) { return s.spec.name == request.parameter(); });
+  if (it == slots.end()) {
+    reply.ok(false);
+    reply.error(fmt::format("component '{}' (type {}) has no parameter '{}'", options_.name, options_.type,
+                            request.parameter()));
+    return reply;
+  }
+  if (request.operation() == ParameterOperation::PARAMETER_SET) {
+    const std::string error = set_parameter(*it, request.value());
+    if (!error.empty()) {
+      component_->log().info("parameter set refused: {}", error);
+      reply.ok(false);
+      reply.error(error);
+    }
+  }
+  if (reply.error().empty()) reply.ok(true);
+  reply.parameters({describe_parameter(*it)});
+  return reply;
+}
+
+void ComponentRunner::handle_parameter_requests() {
+  pliant::system::ParameterRequest request;
+  dds::SampleInfo info;
+  while (parameter_reader_->take_next_sample(&request, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data || request.target() != options_.name) continue;
+    if (!request.deployment().empty() && request.deployment() != options_.deployment) continue;
+    pliant::system::ParameterReply reply = answer(request);
+    // The requester's reply reader is announced with its request writer, but its match may
+    // trail the request by a moment (volatile topic: a reply before the match is lost).
+    dds::PublicationMatchedStatus matched;
+    for (int i = 0; i < 100; ++i) {
+      if (parameter_writer_->get_publication_matched_status(matched) == ReturnCode_t::RETCODE_OK &&
+          matched.current_count > 0)
+        break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!parameter_writer_->write(&reply)) {
+      component_->log().warn("parameter reply to request '{}' could not be written on {}", request.request_id(),
+                             topics::kParameterReply);
     }
   }
 }
@@ -389,7 +715,10 @@ void ComponentRunner::advance_master_clock() {
   pliant::system::Clock c;
   c.ns(master_sim_ns_);
   c.real_time_factor(options_.real_time_factor);
-  clock_writer_->write(&c);
+  if (!clock_writer_->write(&c) && worth_logging(++clock_write_failures_)) {
+    component_->log().warn("clock write failed on {} ({} so far): followers miss a tick", topics::kClock,
+                           clock_write_failures_);
+  }
   next_master_tick_steady_ns_ += wall_step_ns;
   // Fell far behind (e.g. the machine is loaded): do not burst to catch up.
   if (now - next_master_tick_steady_ns_ > 20 * wall_step_ns) next_master_tick_steady_ns_ = now + wall_step_ns;
@@ -413,7 +742,16 @@ void ComponentRunner::run_due_timers() {
       if (++fired >= 16 || options_.clock == ClockKind::kWall) {
         if (clock_.now_ns() >= a.next_due_ns) {
           ++a.overruns;
+          ++timer_overruns_;
           a.next_due_ns = clock_.now_ns() + a.period_ns;
+          const std::int64_t steady = Clock::steady_ns();
+          if (steady >= a.next_overrun_log_steady_ns) {
+            component_->log().warn("activity '{}' at {:g} Hz overran {} time(s) in the last interval ({} in total): "
+                                   "a run took longer than its period or the process was starved",
+                                   a.name, a.rate_hz, a.overruns - a.overruns_logged, a.overruns);
+            a.overruns_logged = a.overruns;
+            a.next_overrun_log_steady_ns = steady + kOverrunLogIntervalNs;
+          }
         }
         break;
       }
@@ -422,7 +760,8 @@ void ComponentRunner::run_due_timers() {
 }
 
 std::int64_t ComponentRunner::next_wall_deadline_ns() const {
-  std::int64_t deadline = next_heartbeat_steady_ns_;
+  // Everything else wakes the executor (samples, commands, the clock, a shutdown).
+  std::int64_t deadline = Clock::steady_ns() + kIdleWakeNs;
   if (state_ == LifecycleState::ACTIVE) {
     if (options_.clock_master) deadline = std::min(deadline, next_master_tick_steady_ns_);
     if (options_.clock == ClockKind::kWall) {
@@ -440,10 +779,14 @@ std::int64_t ComponentRunner::next_wall_deadline_ns() const {
 
 int ComponentRunner::run() {
   open_system_endpoints();
-  component_->log().debug("started (pid {}, domain {}, clock {})", ::getpid(), options_.domain,
-                          options_.clock == ClockKind::kSim ? "sim" : "wall");
+  component_->log().debug("started (pid {}, domain {}, clock {}, run '{}')", ::getpid(), options_.domain,
+                          options_.clock == ClockKind::kSim ? "sim" : "wall", options_.run_id);
   publish_status();
-  if (options_.autostart) activate();
+  heartbeat_thread_ = std::thread([this] { heartbeat_loop(); });
+  if (options_.autostart) {
+    std::lock_guard<std::recursive_mutex> lock(component_mutex_);
+    activate();
+  }
 
   for (auto& port : component_->ports_) {
     if (port->direction() == PortDirection::kInput) port->set_dispatcher([this](PortBase& p) { dispatch(p); });
@@ -455,6 +798,7 @@ int ComponentRunner::run() {
       std::lock_guard<std::recursive_mutex> lock(component_mutex_);
       handle_lifecycle_commands();
       handle_stop_commands();
+      handle_parameter_requests();
       for (auto& port : component_->ports_) {
         if (shutdown_requested_) break;
         if (!port->has_pending()) continue;
@@ -464,9 +808,7 @@ int ComponentRunner::run() {
       run_due_timers();
       // The launcher activates a deployment once every input has a writer: tell it as soon
       // as that changes rather than at the next heartbeat.
-      if (Clock::steady_ns() >= next_heartbeat_steady_ns_ || unmatched_inputs() != published_unmatched_) {
-        publish_status();
-      }
+      if (unmatched_inputs() != published_unmatched_.load()) request_status();
       if (shutdown_requested_) break;
       deadline = next_wall_deadline_ns();
     }
@@ -476,6 +818,7 @@ int ComponentRunner::run() {
   std::lock_guard<std::recursive_mutex> lock(component_mutex_);
   if (!failed_) component_->log().info("shutting down ({})", shutdown_reason_);
   finalize();
+  stop_heartbeat();
   return failed_ ? 1 : 0;
 }
 
@@ -491,7 +834,7 @@ void usage(const std::string& type, const std::string& description) {
                "       %s --name N [--deployment D] [--domain 0..232] [--clock wall|sim]\n"
                "          [--clock-master] [--real-time-factor R] [--sim-step S] [--qos-file F]\n"
                "          [--param name=value]... [--remap port=topic]... [--qos port=profile]...\n"
-               "          [--host H] [--log-level debug|info|warn|error] [--autostart]\n",
+               "          [--host H] [--run-id R] [--log-level debug|info|warn|error] [--autostart]\n",
                type.c_str(), description.c_str(), type.c_str(), type.c_str());
 }
 
@@ -531,6 +874,7 @@ RunnerOptions parse_command_line(int argc, char** argv, const std::string& type,
     else if (arg == "--name") o.name = value();
     else if (arg == "--deployment") o.deployment = value();
     else if (arg == "--host") o.host = value();
+    else if (arg == "--run-id") o.run_id = value();
     else if (arg == "--domain") {
       const double d = parse_double_flag(arg, value());
       if (d != static_cast<int>(d) || d < 0 || d > 232) throw std::invalid_argument("--domain: expected 0..232");

@@ -1,12 +1,20 @@
 #pragma once
 // ComponentRunner: owns the DDS context, the clock, the system endpoints and the executor
 // loop of one component process.
+//
+// Threads: the executor (run()) runs lifecycle hooks, timers, system commands and parameter
+// requests under the component lock; DDS threads run on-sample callbacks under the same lock;
+// the heartbeat thread publishes the status every 0.5 s (wall) and at once on a new port
+// fault, independently of the executor, so a long on_configure() does not look like a hang.
+// The status fields are guarded by status_mutex_ (lock order: component, then status).
 
 #include <atomic>
+#include <condition_variable>
 #include <map>
 #include <mutex>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "pliant/runtime/component.hpp"
@@ -31,6 +39,9 @@ struct RunnerOptions {
   std::map<std::string, std::string> remaps;                // port -> topic
   std::map<std::string, std::string> qos;                   // port -> profile
   std::string log_level;
+  /// The launch this process belongs to (--run-id): carried by status and task results;
+  /// lifecycle commands and stops addressed to another run are ignored. "" when run by hand.
+  std::string run_id;
   bool autostart = false;
   bool describe = false;
 };
@@ -45,6 +56,8 @@ class ComponentRunner {
 
   void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message);
   void request_shutdown(const std::string& why);
+  /// Current lifecycle state (thread-safe).
+  pliant::system::LifecycleState state() const;
   /// Called from the signal thread.
   void on_signal(int signo);
   /// New data on `port`, called on a DDS thread.
@@ -57,8 +70,18 @@ class ComponentRunner {
   void open_system_endpoints();
   void close_system_endpoints();
   void publish_status();
+  void publish_status_locked();  // status_mutex_ held
+  /// Asks the heartbeat thread to publish a status now (any thread; does not block).
+  void request_status();
+  void heartbeat_loop();
+  void stop_heartbeat();
   std::size_t unmatched_inputs() const;
   void set_state(pliant::system::LifecycleState state, const std::string& message = {});
+  void on_port_fault(const PortBase& port, PortFault kind, const std::string& detail, bool first);
+  /// Runs a lifecycle hook with the outputs open (writes from inside it are published).
+  template <class Hook>
+  void run_hook(Hook&& hook);
+  void update_output_gate();
   bool configure();
   bool activate();
   void deactivate();
@@ -70,6 +93,10 @@ class ComponentRunner {
   bool run_port_activity(PortBase& port, Activity&& activity);
   void handle_lifecycle_commands();
   void handle_stop_commands();
+  void handle_parameter_requests();
+  pliant::system::ParameterReply answer(const pliant::system::ParameterRequest& request);
+  std::string set_parameter(ParameterSlot& slot, const std::string& text);
+  pliant::system::ParameterDescription describe_parameter(const ParameterSlot& slot) const;
   void run_due_timers();
   void advance_master_clock();
   void schedule_timers();
@@ -92,13 +119,34 @@ class ComponentRunner {
   eprosima::fastdds::dds::DataReader* lifecycle_reader_ = nullptr;
   eprosima::fastdds::dds::DataReader* stop_reader_ = nullptr;
   eprosima::fastdds::dds::DataReader* clock_reader_ = nullptr;
+  eprosima::fastdds::dds::DataReader* parameter_reader_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* parameter_writer_ = nullptr;
 
+  // Status: written by the executor, read by the heartbeat thread, under status_mutex_.
+  // The executor writes state_ with the component lock held too, so DDS threads holding the
+  // component lock may read it.
+  mutable std::mutex status_mutex_;
   pliant::system::LifecycleState state_ = pliant::system::LifecycleState::UNCONFIGURED;
   std::string status_message_;
   std::uint64_t heartbeat_ = 0;
-  std::size_t published_unmatched_ = 0;
-  std::uint64_t result_seq_ = 0;
+  std::uint64_t status_write_failures_ = 0;
   std::int64_t next_heartbeat_steady_ns_ = 0;
+  // Heartbeat thread wake-up; a leaf lock, so DDS threads may request a status (port faults)
+  // whatever else they hold.
+  std::mutex heartbeat_wake_mutex_;
+  std::condition_variable status_cv_;
+  bool status_requested_ = false;
+  bool heartbeat_stop_ = false;
+  std::thread heartbeat_thread_;
+  std::atomic<std::size_t> published_unmatched_{0};
+  std::atomic<std::uint64_t> timer_overruns_{0};
+
+  /// Outputs publish while this is true: active, or inside a lifecycle hook.
+  std::atomic<bool> outputs_open_{false};
+  int hook_depth_ = 0;  // executor only
+  std::int64_t start_wall_ns_ = 0;
+  std::uint64_t result_seq_ = 0;
+  std::uint64_t clock_write_failures_ = 0;
   std::int64_t next_master_tick_steady_ns_ = 0;
   std::int64_t master_sim_ns_ = 0;
   std::atomic<bool> shutdown_requested_{false};

@@ -5,9 +5,20 @@
 //   - typed input and output ports by logical name, with a default topic and QoS profile;
 //   - typed parameters with defaults, ranges, units and descriptions;
 //   - activities: periodic at a rate (fixed or from a parameter) or on each new sample.
-// The deployment wires ports to topics and sets parameters; the launcher drives the
-// lifecycle unconfigured -> inactive -> active -> finalized. Parameter values are valid from
-// on_configure() on. Activities run only while active, all on one executor thread.
+// The deployment wires ports to topics and sets parameters; the launcher (or `pliant
+// lifecycle`) drives the lifecycle unconfigured -> inactive -> active -> finalized. Parameter
+// values are valid from on_configure() on. Activities run only while active, all on one
+// executor thread; while not active, output writes are not published (see OutputPort::write)
+// except from inside the lifecycle hooks, so an actuator can command a hold on deactivation.
+//
+// Dynamic parameters: a parameter declared `.dynamic()` (or with `.on_change(fn)`) may be set
+// while the component runs (`pliant param set`, any state from inactive on). The new value is
+// parsed and range-checked exactly as at start, then stored under the component's lock, so
+// component code sees it change only between two of its callbacks; then the on_change
+// callback runs (same lock) with the new value. A throwing callback rejects the change: the
+// old value is restored and the requester gets the exception's message. The rate parameter
+// of a periodic activity may be dynamic: the activity is rescheduled at the new rate from
+// now. Static parameters are read at configure and refused at run time.
 //
 //   class Talker : public pliant::runtime::Component {
 //    public:
@@ -59,6 +70,8 @@ class Param {
 struct ParameterSlot {
   ParameterSpec spec;
   ParameterValue value;
+  /// Dynamic parameters: called with the new value after a run-time change (may throw to refuse).
+  std::function<void(const ParameterValue&)> on_change;
 };
 
 /// Returned by declare_parameter: refine the declaration, then assign to a Param<T>.
@@ -91,6 +104,20 @@ class ParamBuilder {
     slot_->spec.must_exist = yes;
     return *this;
   }
+  /// Settable while the component runs (see "Dynamic parameters" above). Only declare a
+  /// parameter dynamic if the component reads it where it is used (Param::get at each step),
+  /// not once at configure.
+  ParamBuilder& dynamic(bool yes = true) {
+    slot_->spec.dynamic = yes;
+    return *this;
+  }
+  /// Marks the parameter dynamic and calls `fn(new_value)` after each run-time change, under
+  /// the component's lock. Throwing from `fn` refuses the change and restores the old value.
+  ParamBuilder& on_change(std::function<void(const T&)> fn) {
+    slot_->spec.dynamic = true;
+    slot_->on_change = [fn = std::move(fn)](const ParameterValue& v) { fn(std::get<T>(v)); };
+    return *this;
+  }
   operator Param<T>() const {
     Param<T> p;
     p.value_ = &slot_->value;
@@ -121,7 +148,9 @@ struct Activity {
   // Executor state.
   std::int64_t period_ns = 0;
   std::int64_t next_due_ns = 0;
-  std::uint64_t overruns = 0;
+  std::uint64_t overruns = 0;                  // periods skipped because a run came late
+  std::uint64_t overruns_logged = 0;           // overruns at the last (rate-limited) log line
+  std::int64_t next_overrun_log_steady_ns = 0;
 };
 
 class Component {
@@ -186,7 +215,8 @@ class Component {
 
   /// Runs `fn` periodically while active, at a fixed rate (Hz, deployment clock).
   void add_periodic(const std::string& name, double rate_hz, std::function<void()> fn);
-  /// Same, at the rate held by a real parameter (read at each activation).
+  /// Same, at the rate held by a real parameter (read at configure; if the parameter is
+  /// dynamic, a run-time change reschedules the activity at the new rate).
   void add_periodic(const std::string& name, const Param<double>& rate_hz, std::function<void()> fn);
   /// Runs `fn` for each new sample on `port` while active.
   template <class T>
@@ -206,10 +236,13 @@ class Component {
   virtual void on_activate() {}
   virtual void on_deactivate() {}
   virtual void on_finalize() {}
-  /// A stop was engaged or released on pliant/stop.
+  /// A stop was engaged or released on pliant/stop (addressed to every deployment, or to this
+  /// one and this run). A stop with shutdown=true then finalizes the component.
   virtual void on_stop(bool engaged, const std::string& reason) {}
 
-  /// Publishes the task result on pliant/task_result; `pliant launch` then ends the run.
+  /// Publishes the task result on pliant/task_result (with this run's id); `pliant launch`
+  /// then ends the run. A write DDS refuses is retried (5 tries over about 1 s); if the result
+  /// is still lost, the error is logged and the status message says "result lost: ...".
   void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message);
   /// Asks the runtime to finalize this component and exit 0 after the current activity.
   void request_shutdown();

@@ -6,11 +6,16 @@
 //   <type> --name N [--deployment D] [--domain 0..232] [--clock wall|sim]
 //          [--clock-master --real-time-factor R --sim-step S]
 //          [--param name=value]... [--remap port=topic]... [--qos port=profile]...
-//          [--qos-file profiles.xml] [--host H] [--log-level debug|info|warn|error]
+//          [--qos-file profiles.xml] [--host H] [--run-id R] [--log-level debug|info|warn|error]
 //          [--autostart]                   configure and activate without a launcher
 //
 // The process stops cleanly on SIGINT/SIGTERM within a bounded time (a second signal, or
 // 5 s without completing, ends it at once).
+//
+// --run-id R names the launch the process belongs to (`pliant launch` passes its own): the
+// status and task results carry it, and lifecycle commands and stops naming another run are
+// ignored. A stop with shutdown=true addressed to this deployment ("" = any) and run ("" =
+// any), published after this process started, finalizes the component and exits 0.
 
 #include <functional>
 #include <memory>

@@ -36,12 +36,18 @@ struct ParameterSpec {
   bool must_exist = false;              ///< path only: checked when the value is applied
   std::string unit;                     ///< SI unit of the value (documentation)
   std::string description;
+  /// May be set while the component runs (`pliant param set`); static parameters are read at
+  /// configure and need a restart. --describe writes it as "dynamic": true|false.
+  bool dynamic = false;
 
   /// Parses deployment text into a value of this type and validates it. On failure returns
   /// nullopt and sets *error to a message naming the parameter and the offending text.
   std::optional<ParameterValue> parse(const std::string& text, std::string* error) const;
   /// Checks type, range, choices, size and (paths) existence. Message names parameter and value.
   bool validate(const ParameterValue& value, std::string* error) const;
+  /// The accepted values as a user reads them: "[0, 10]", "[0, inf]", "one of: a, b"; "" when
+  /// any value of the type is accepted.
+  std::string range_text() const;
 
   nlohmann::json to_json() const;
   /// Inverse of to_json; throws ParameterError on malformed JSON.
