@@ -443,9 +443,11 @@ TEST(Topic, ExitCodesForMissingTopicsAndBadUsage) {
                                                                {"topic", "echo", "x", "--count", "0"},
                                                                {"topic", "list", "--domain", "999"},
                                                                {"topic", "list", "--frobnicate"},
+                                                               {"topic", "pub", "x"},
+                                                               {"topic", "echo", "x", "--rate", "3"},
                                                                {"ps", "extra"}}) {
     r = tool(bad);
-    EXPECT_EQ(r.exit_code, 2) << bad[1];
+    EXPECT_EQ(r.exit_code, 64) << bad[1];  // EX_USAGE, as every pliant command
     EXPECT_NE(r.err.find("usage:"), std::string::npos) << r.err;
   }
   r = tool({"topic", "--help"});

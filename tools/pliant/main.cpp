@@ -25,12 +25,18 @@ const Command kCommands[] = {
 #ifdef PLIANT_HAVE_PS
     {"ps", pliant::cli::run_ps, "list running component instances"},
 #endif
+#ifdef PLIANT_HAVE_CONTROL
+    {"stop", pliant::cli::run_stop, "shut a running deployment down, or hold/release its actuators"},
+    {"lifecycle", pliant::cli::run_lifecycle, "get or drive a component's lifecycle state"},
+    {"param", pliant::cli::run_param, "list, get or set a running component's parameters"},
+#endif
 };
 
 void usage(std::FILE* out) {
   std::fprintf(out, "usage: pliant <command> [args...]\n\ncommands:\n");
-  for (const auto& c : kCommands) std::fprintf(out, "  %-8s %s\n", c.name, c.summary);
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
   std::fprintf(out, "\n'pliant <command> --help' describes a command.\n");
+  std::fprintf(out, "exit codes: 0 ok, 64 usage; each command documents the others (README, Exit codes)\n");
 }
 
 }  // namespace
@@ -38,7 +44,7 @@ void usage(std::FILE* out) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     usage(stderr);
-    return 2;
+    return pliant::cli::kExitUsage;
   }
   const std::string name = argv[1];
   if (name == "-h" || name == "--help" || name == "help") {
@@ -50,5 +56,5 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "pliant: unknown command '%s'\n\n", name.c_str());
   usage(stderr);
-  return 2;
+  return pliant::cli::kExitUsage;
 }

@@ -1,4 +1,4 @@
-# pliant_topic: `pliant topic list|info|echo|hz|bw` and `pliant ps` over the live DDS graph.
+# pliant_topic: `pliant topic list|info|echo|hz|bw|pub` and `pliant ps` over the live DDS graph.
 # Linked into the `pliant` executable (tools/pliant/CMakeLists.txt); provides
 # pliant::cli::run_topic and pliant::cli::run_ps (tools/pliant/commands.hpp).
 pliant_add_library(pliant_topic
@@ -9,6 +9,7 @@ pliant_add_library(pliant_topic
     sample_json.cpp
     rate_meter.cpp
     raw_type.cpp
+    status_watch.cpp
     topic_command.cpp
     ps_command.cpp
   DEPS pliant_deployment pliant_runtime pliant_idl fastrtps fastcdr fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,5 +1,7 @@
 #include "tools/pliant/topic/graph.hpp"
 
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/rtps/builtin/data/ReaderProxyData.h>
@@ -294,6 +296,86 @@ ToolReader::~ToolReader() {
 int ToolReader::matched_writers() const {
   dds::SubscriptionMatchedStatus status;
   if (reader_->get_subscription_matched_status(status) != ReturnCode_t::RETCODE_OK) return 0;
+  return status.current_count;
+}
+
+EndpointQos matching_writer_qos(const std::vector<Endpoint>& readers) {
+  EndpointQos q;
+  q.reliability = Reliability::kReliable;
+  q.durability = Durability::kTransientLocal;
+  q.ownership = readers.empty() ? Ownership::kShared : Ownership::kExclusive;
+  std::set<std::string> partitions;
+  bool some_default = false;
+  for (const auto& r : readers) {
+    if (r.qos.deadline_ns && (!q.deadline_ns || *r.qos.deadline_ns < *q.deadline_ns)) q.deadline_ns = r.qos.deadline_ns;
+    if (r.qos.liveliness_lease_ns &&
+        (!q.liveliness_lease_ns || *r.qos.liveliness_lease_ns < *q.liveliness_lease_ns)) {
+      q.liveliness_lease_ns = r.qos.liveliness_lease_ns;
+    }
+    q.liveliness = std::max(q.liveliness, r.qos.liveliness);
+    if (r.qos.ownership == Ownership::kShared) q.ownership = Ownership::kShared;
+    partitions.insert(r.qos.partitions.begin(), r.qos.partitions.end());
+    some_default = some_default || r.qos.partitions.empty();
+  }
+  q.partitions.assign(partitions.begin(), partitions.end());
+  if (some_default && !q.partitions.empty()) q.partitions.push_back("");
+  return q;
+}
+
+ToolWriter::ToolWriter(runtime::DdsContext& dds, const std::string& topic_name, const std::string& type_name,
+                       const std::function<dds::TypeSupport()>& make_type, const std::vector<Endpoint>& readers,
+                       const std::string& profile)
+    : dds_(dds) {
+  dds::Topic* topic = dds.topic_for(topic_name, type_name, make_type);
+  if (!profile.empty()) {
+    writer_ = dds.create_writer(topic, profile, nullptr, dds::StatusMask::none());
+    return;
+  }
+  const EndpointQos qos = matching_writer_qos(readers);
+  dds::Publisher* publisher = dds.publisher();
+  if (!qos.partitions.empty()) {
+    dds::PublisherQos pq = dds::PUBLISHER_QOS_DEFAULT;
+    for (const auto& p : qos.partitions) pq.partition().push_back(p.c_str());
+    publisher_ = dds.participant()->create_publisher(pq);
+    if (!publisher_) throw runtime::DdsError(fmt::format("cannot create a publisher for the partitions of '{}'", topic_name));
+    publisher = publisher_;
+  }
+  dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
+  q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  q.deadline().period = to_duration(qos.deadline_ns);
+  q.ownership().kind = qos.ownership == Ownership::kExclusive ? dds::EXCLUSIVE_OWNERSHIP_QOS : dds::SHARED_OWNERSHIP_QOS;
+  q.liveliness().kind = qos.liveliness == Liveliness::kAutomatic            ? dds::AUTOMATIC_LIVELINESS_QOS
+                        : qos.liveliness == Liveliness::kManualByParticipant ? dds::MANUAL_BY_PARTICIPANT_LIVELINESS_QOS
+                                                                             : dds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+  q.liveliness().lease_duration = to_duration(qos.liveliness_lease_ns);
+  if (qos.liveliness_lease_ns) {
+    // Fast DDS asserts automatic liveliness at this period; it must be below the lease.
+    q.liveliness().announcement_period = to_duration(*qos.liveliness_lease_ns / 2);
+  }
+  // A latched reader gets the newest sample; a stream at --rate keeps a few for repairs.
+  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 8;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  writer_ = publisher->create_datawriter(topic, q, nullptr, dds::StatusMask::none());
+  if (!writer_) {
+    if (publisher_) dds.participant()->delete_publisher(publisher_);
+    throw runtime::DdsError(fmt::format("cannot create a writer on '{}' (type {})", topic_name, type_name));
+  }
+}
+
+ToolWriter::~ToolWriter() {
+  if (publisher_) {
+    publisher_->delete_datawriter(writer_);
+    dds_.participant()->delete_publisher(publisher_);
+  } else {
+    dds_.delete_writer(writer_);
+  }
+}
+
+int ToolWriter::matched_readers() const {
+  dds::PublicationMatchedStatus status;
+  if (writer_->get_publication_matched_status(status) != ReturnCode_t::RETCODE_OK) return 0;
   return status.current_count;
 }
 

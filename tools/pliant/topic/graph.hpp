@@ -95,4 +95,34 @@ class ToolReader {
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };
 
+/// QoS for a tool's writer that every reader in `readers` accepts: reliable and
+/// transient-local (a writer offering more serves readers asking for less, and a latched
+/// reader gets the sample), the shortest deadline and liveliness lease any reader requests
+/// with the strongest liveliness kind, exclusive ownership only if every reader is exclusive
+/// (mixed readers cannot all match one writer: the shared ones win), the readers' partitions.
+EndpointQos matching_writer_qos(const std::vector<Endpoint>& readers);
+
+/// A writer on `topic` for a tool (`pliant topic pub`): `make_type` gives the type support
+/// registered under `type_name`; the QoS is `profile` from the profiles file, or, if
+/// `profile` is empty, matching_writer_qos(readers) with a publisher in their partitions.
+/// Deleted with the object.
+class ToolWriter {
+ public:
+  ToolWriter(runtime::DdsContext& dds, const std::string& topic, const std::string& type_name,
+             const std::function<eprosima::fastdds::dds::TypeSupport()>& make_type,
+             const std::vector<Endpoint>& readers, const std::string& profile);
+  ~ToolWriter();
+  ToolWriter(const ToolWriter&) = delete;
+  ToolWriter& operator=(const ToolWriter&) = delete;
+
+  eprosima::fastdds::dds::DataWriter* writer() const { return writer_; }
+  /// Readers currently matched with this writer.
+  int matched_readers() const;
+
+ private:
+  runtime::DdsContext& dds_;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;  // own one only for partitions
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
 }  // namespace pliant::topic

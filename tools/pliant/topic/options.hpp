@@ -7,18 +7,22 @@
 #include <string>
 #include <vector>
 
+#include "tools/pliant/commands.hpp"
+
 namespace pliant::topic {
 
-/// A bad command line. The commands print it with their usage and exit with code 2.
+/// A bad command line. The commands print it with their usage and exit with kExitUsage (64).
 class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
-/// Exit codes of every topic/ps command (script contract).
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitNotFound = 1;  ///< topic not found, nothing discovered / received within --wait
-inline constexpr int kExitUsage = 2;
+/// Exit codes of every topic/ps/control command (script contract): tools/pliant/commands.hpp.
+using cli::kExitDataError;
+using cli::kExitIncomplete;
+using cli::kExitNotFound;
+using cli::kExitOk;
+using cli::kExitUsage;
 
 struct OptionSpec {
   std::string name;  ///< "--count"

@@ -24,6 +24,7 @@
 #include "tools/pliant/topic/graph.hpp"
 #include "tools/pliant/topic/options.hpp"
 #include "tools/pliant/topic/signals.hpp"
+#include "tools/pliant/topic/status_watch.hpp"
 
 namespace pliant::topic {
 namespace {
@@ -47,14 +48,11 @@ options:
   --json         one JSON array instead of the table
   --all          also list instances whose process is gone (their writer disappeared)
 
-exit codes: 0 ok; 1 no component status received within --wait; 2 usage
+exit codes: 0 ok; 1 no component status received within --wait; 64 usage
 )";
 
 
-struct Instance {
-  ComponentStatus status;
-  bool alive = true;  ///< its writer is still there
-};
+using Instance = StatusInstance;
 
 std::int64_t wall_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
@@ -71,45 +69,9 @@ int run(const ParsedArgs& args) {
   // GraphMonitor rather than a bare DdsContext: it prepares the type factory before joining
   // the domain (see GraphMonitor), without which Fast DDS 2.9 can crash during discovery.
   GraphMonitor graph(common.domain, fmt::format("pliant ps ({})", ::getpid()), common.qos_file);
-  runtime::DdsContext& dds = graph.dds();
-  // The components' own reader profile for this topic: transient-local, reliable, and
-  // instance limits sized for a deployment's worth of components.
-  dds::DataReader* reader = dds.create_reader(dds.topic<ComponentStatus>(runtime::topics::kStatus), "latched",
-                                              nullptr, dds::StatusMask::none());
-
-  std::map<std::string, Instance> instances;
-  std::map<eprosima::fastrtps::rtps::InstanceHandle_t, std::string> names;
-  std::set<eprosima::fastrtps::rtps::InstanceHandle_t> writers_heard;
-  auto drain = [&] {
-    ComponentStatus s;
-    dds::SampleInfo info;
-    while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) {
-        writers_heard.insert(info.publication_handle);
-        names[info.instance_handle] = s.name();
-        instances[s.name()] = Instance{s, info.instance_state == dds::ALIVE_INSTANCE_STATE};
-      } else if (auto it = names.find(info.instance_handle); it != names.end()) {
-        instances[it->second].alive = false;  // disposed, or its last writer went away
-      }
-    }
-  };
-  // Collect for the whole --wait (there is no way to know how many components exist), then,
-  // for at most another --wait, until every status writer discovered so far has been heard:
-  // a component found late in the window must not be missing from the list.
-  const auto wait = std::chrono::nanoseconds(static_cast<std::int64_t>(common.wait_s * 1e9));
-  const auto end = std::chrono::steady_clock::now() + wait;
-  auto status_writers = [&] {
-    std::size_t n = 0;
-    for (const auto& e : graph.endpoints(runtime::topics::kStatus)) n += e.kind == EndpointKind::kWriter ? 1 : 0;
-    return n;
-  };
-  while (!stop_requested()) {
-    drain();
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= end + wait || (now >= end && writers_heard.size() >= status_writers())) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  dds.delete_reader(reader);
+  StatusWatch watch(graph);
+  watch.collect(std::chrono::nanoseconds(static_cast<std::int64_t>(common.wait_s * 1e9)));
+  const auto& instances = watch.instances();
 
   std::vector<const Instance*> shown;
   for (const auto& [name, inst] : instances) {

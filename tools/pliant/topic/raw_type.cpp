@@ -16,7 +16,15 @@ RawPayloadType::RawPayloadType(const std::string& type_name, bool keyed, std::ui
   auto_fill_type_information(false);
 }
 
-bool RawPayloadType::serialize(void*, eprosima::fastrtps::rtps::SerializedPayload_t*) { return false; }
+bool RawPayloadType::serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) {
+  const auto& bytes = static_cast<RawSample*>(data)->bytes;
+  // The bytes are a whole payload, encapsulation header included (SampleCodec::encode).
+  if (bytes.size() < 4 || bytes.size() > payload->max_size) return false;
+  std::copy(bytes.begin(), bytes.end(), payload->data);
+  payload->length = static_cast<std::uint32_t>(bytes.size());
+  payload->encapsulation = bytes[1] == 1 ? CDR_LE : CDR_BE;
+  return true;
+}
 
 bool RawPayloadType::deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) {
   auto* sample = static_cast<RawSample*>(data);
@@ -26,8 +34,9 @@ bool RawPayloadType::deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* 
   return true;
 }
 
-std::function<uint32_t()> RawPayloadType::getSerializedSizeProvider(void*) {
-  return [] { return 0u; };
+std::function<uint32_t()> RawPayloadType::getSerializedSizeProvider(void* data) {
+  const auto size = data ? static_cast<std::uint32_t>(static_cast<RawSample*>(data)->bytes.size()) : m_typeSize;
+  return [size] { return size; };
 }
 
 void* RawPayloadType::createData() { return new RawSample(); }

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 
 #include <fmt/format.h>
 
@@ -174,7 +176,7 @@ std::string where(const Path* p) { return p ? p->text() : std::string("<sample>"
 
 }  // namespace
 
-struct SampleDecoder::Node {
+struct SampleCodec::Node {
   TypeKind kind = types::TK_NONE;
   std::string type_name;
   struct Member {
@@ -186,12 +188,13 @@ struct SampleDecoder::Node {
   const Node* key = nullptr;            // map
   std::vector<std::uint32_t> dims;      // array
   std::map<std::uint32_t, std::string> enumerators;
+  std::uint32_t bound = 0;              // string, wstring, sequence: most elements; 0 = unbounded
   std::size_t min_size = 0;             // fewest CDR bytes one value takes (bounds counts)
 };
 
 namespace {
 
-using Node = SampleDecoder::Node;
+using Node = SampleCodec::Node;
 
 std::vector<types::DynamicTypeMember*> members_in_order(const DynamicType_ptr& type) {
   std::map<MemberId, types::DynamicTypeMember*> by_id;
@@ -203,6 +206,13 @@ std::vector<types::DynamicTypeMember*> members_in_order(const DynamicType_ptr& t
     return a->get_descriptor()->get_index() < b->get_descriptor()->get_index();
   });
   return members;
+}
+
+bool host_little_endian() {
+  const std::uint16_t one = 1;
+  std::uint8_t first;
+  std::memcpy(&first, &one, 1);
+  return first == 1;
 }
 
 class Cursor {
@@ -241,7 +251,7 @@ class Cursor {
     align(std::min<std::size_t>(sizeof(T), 8), path);
     std::uint8_t bytes[sizeof(T)];
     std::memcpy(bytes, take(sizeof(T), path), sizeof(T));
-    if (little_ != host_little()) std::reverse(bytes, bytes + sizeof(T));
+    if (little_ != host_little_endian()) std::reverse(bytes, bytes + sizeof(T));
     T v;
     std::memcpy(&v, bytes, sizeof(T));
     return v;
@@ -256,12 +266,6 @@ class Cursor {
   }
 
  private:
-  static bool host_little() {
-    const std::uint16_t one = 1;
-    std::uint8_t first;
-    std::memcpy(&first, &one, 1);
-    return first == 1;
-  }
   const std::uint8_t* data_;
   std::size_t size_;
   std::size_t pos_ = 0;
@@ -446,19 +450,327 @@ void emit_yaml(const json& v, int indent, std::string& out) {
 }
 
 
+// The bound a string or sequence type was declared with, 0 when unbounded. Fast DDS 2.9
+// builds an unbounded string/sequence from its TypeObject with the builder's default bound
+// (255 characters, 100 elements), so a declared bound of exactly that size cannot be told
+// apart from none and is not enforced.
+std::uint32_t declared_bound(const DynamicType_ptr& type, std::uint32_t builder_default) {
+  if (type->get_bounds_size() == 0) return 0;
+  const std::uint32_t b = type->get_bounds(0);
+  return b == types::BOUND_UNLIMITED || b == builder_default ? 0 : b;
+}
+
+// ---------------------------------------------------------------------------------- encoding
+
+// Plain CDR in host byte order, the mirror of Cursor.
+class Writer {
+ public:
+  Writer() : out_{0x00, static_cast<std::uint8_t>(host_little_endian() ? 0x01 : 0x00), 0x00, 0x00} {}
+  void align(std::size_t n) {
+    const std::size_t off = (out_.size() - 4) % n;
+    if (off) out_.insert(out_.end(), n - off, 0);
+  }
+  template <class T>
+  void put(T v) {
+    align(std::min<std::size_t>(sizeof(T), 8));
+    std::uint8_t bytes[sizeof(T)] = {};
+    // An x87 long double has 10 value bytes in its 16: the rest is left zero, not stack noise.
+    constexpr std::size_t value_bytes =
+        std::is_same_v<T, long double> && std::numeric_limits<long double>::digits == 64 ? 10 : sizeof(T);
+    std::memcpy(bytes, &v, value_bytes);
+    out_.insert(out_.end(), bytes, bytes + sizeof(T));
+  }
+  void raw(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    out_.insert(out_.end(), b, b + n);
+  }
+  std::vector<std::uint8_t> take() { return std::move(out_); }
+
+ private:
+  std::vector<std::uint8_t> out_;
+};
+
+// The value as the user wrote it, shortened for a message.
+std::string shown(const json& v) {
+  std::string text = v.dump(-1, ' ', false, json::error_handler_t::replace);
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return text;
+}
+
+[[noreturn]] void wrong(const Path* path, const std::string& expected, const json& got) {
+  throw EncodeError(fmt::format("{}: expected {}, got {} {}", where(path), expected, got.type_name(), shown(got)));
+}
+
+template <class T>
+T integer(const json& v, const Path* path, TypeKind kind) {
+  using Limits = std::numeric_limits<T>;
+  const auto out_of_range = [&] {
+    throw EncodeError(fmt::format("{}: {} is outside the range of {} ({}..{})", where(path), shown(v), kind_name(kind),
+                                  +Limits::min(), +Limits::max()));
+  };
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<std::uint64_t>();
+    if (u > static_cast<std::uint64_t>(Limits::max())) out_of_range();
+    return static_cast<T>(u);
+  }
+  if (v.is_number_integer()) {
+    const auto i = v.get<std::int64_t>();
+    if ((Limits::is_signed && i < static_cast<std::int64_t>(Limits::min())) || (!Limits::is_signed && i < 0) ||
+        (i > 0 && static_cast<std::uint64_t>(i) > static_cast<std::uint64_t>(Limits::max()))) {
+      out_of_range();
+    }
+    return static_cast<T>(i);
+  }
+  if (v.is_number_float()) {
+    // Long double holds every 64-bit integer exactly (x86: 64-bit mantissa).
+    const long double d = v.get<double>();
+    if (!std::isfinite(d) || std::trunc(d) != d) {
+      throw EncodeError(fmt::format("{}: {} is not a whole number ({})", where(path), shown(v), kind_name(kind)));
+    }
+    if (d < static_cast<long double>(Limits::min()) || d > static_cast<long double>(Limits::max())) out_of_range();
+    return static_cast<T>(d);
+  }
+  wrong(path, fmt::format("a whole number ({})", kind_name(kind)), v);
+}
+
+long double floating_value(const json& v, const Path* path, TypeKind kind) {
+  if (v.is_number()) return v.get<double>();
+  if (v.is_string()) {
+    const auto& s = v.get_ref<const std::string&>();
+    if (s == "nan") return std::numeric_limits<long double>::quiet_NaN();
+    if (s == "inf") return std::numeric_limits<long double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<long double>::infinity();
+  }
+  wrong(path, fmt::format("a number or \"nan\", \"inf\", \"-inf\" ({})", kind_name(kind)), v);
+}
+
+// UTF-8 -> code points; throws naming the member on malformed input.
+std::vector<std::uint32_t> code_points(const std::string& s, const Path* path) {
+  std::vector<std::uint32_t> out;
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (len == 0 || i + len > s.size()) {
+      throw EncodeError(fmt::format("{}: invalid UTF-8 at byte {}", where(path), i));
+    }
+    std::uint32_t cp = len == 1 ? c : c & (0x7F >> len);
+    for (std::size_t k = 1; k < len; ++k) {
+      const auto cc = static_cast<unsigned char>(s[i + k]);
+      if ((cc >> 6) != 0x2) throw EncodeError(fmt::format("{}: invalid UTF-8 at byte {}", where(path), i + k));
+      cp = (cp << 6) | (cc & 0x3F);
+    }
+    out.push_back(cp);
+    i += len;
+  }
+  return out;
+}
+
+const std::string& string_value(const json& v, const Path* path, TypeKind kind) {
+  if (!v.is_string()) wrong(path, fmt::format("a string ({})", kind_name(kind)), v);
+  return v.get_ref<const std::string&>();
+}
+
+void encode_primitive(Writer& w, TypeKind kind, const json& v, const Path* path) {
+  switch (kind) {
+    case types::TK_BOOLEAN:
+      if (!v.is_boolean()) wrong(path, "true or false (boolean)", v);
+      w.put<std::uint8_t>(v.get<bool>() ? 1 : 0);
+      return;
+    case types::TK_BYTE: w.put(integer<std::uint8_t>(v, path, kind)); return;
+    case types::TK_INT16: w.put(integer<std::int16_t>(v, path, kind)); return;
+    case types::TK_UINT16: w.put(integer<std::uint16_t>(v, path, kind)); return;
+    case types::TK_INT32: w.put(integer<std::int32_t>(v, path, kind)); return;
+    case types::TK_UINT32: w.put(integer<std::uint32_t>(v, path, kind)); return;
+    case types::TK_INT64: w.put(integer<std::int64_t>(v, path, kind)); return;
+    case types::TK_UINT64: w.put(integer<std::uint64_t>(v, path, kind)); return;
+    case types::TK_FLOAT32: {
+      const long double d = floating_value(v, path, kind);
+      if (std::isfinite(d) && std::fabs(d) > std::numeric_limits<float>::max()) {
+        throw EncodeError(fmt::format("{}: {} is outside the range of float", where(path), shown(v)));
+      }
+      w.put(static_cast<float>(d));
+      return;
+    }
+    case types::TK_FLOAT64: w.put(static_cast<double>(floating_value(v, path, kind))); return;
+    case types::TK_FLOAT128: w.put(floating_value(v, path, kind)); return;
+    case types::TK_CHAR8: {
+      const std::string& s = string_value(v, path, kind);
+      if (s.size() != 1) {
+        throw EncodeError(fmt::format("{}: a char is one byte, got the {}-byte string {}", where(path), s.size(), shown(v)));
+      }
+      w.put(static_cast<std::uint8_t>(s[0]));
+      return;
+    }
+    case types::TK_CHAR16: {
+      const auto cps = code_points(string_value(v, path, kind), path);
+      if (cps.size() != 1) {
+        throw EncodeError(fmt::format("{}: a wchar is one character, got {} in {}", where(path), cps.size(), shown(v)));
+      }
+      w.put(cps[0]);
+      return;
+    }
+    default:
+      throw EncodeError(fmt::format("{}: {} is not a primitive", where(path), kind_name(kind)));
+  }
+}
+
+void check_bound(const Node& n, std::size_t count, const char* what, const Path* path) {
+  if (n.bound != 0 && count > n.bound) {
+    throw EncodeError(fmt::format("{}: {} {} exceed the bound {} of {}", where(path), count, what, n.bound, n.type_name));
+  }
+}
+
+// The value a default-constructed sample holds: what a missing member becomes.
+json zero_value(const Node& n) {
+  switch (n.kind) {
+    case types::TK_BOOLEAN: return false;
+    case types::TK_CHAR8:
+    case types::TK_CHAR16: return std::string(1, '\0');
+    case types::TK_STRING8:
+    case types::TK_STRING16: return "";
+    case types::TK_ENUM: return n.enumerators.empty() ? json(0) : json(n.enumerators.begin()->second);
+    case types::TK_STRUCTURE: return json::object();  // every member missing: zero too
+    case types::TK_SEQUENCE: return json::array();
+    case types::TK_MAP: return n.key->kind == types::TK_STRING8 ? json::object() : json::array();
+    case types::TK_ARRAY: {
+      json v = zero_value(*n.element);
+      for (auto d = n.dims.rbegin(); d != n.dims.rend(); ++d) v = json(json::array_t(*d, v));
+      return v;
+    }
+    default: return 0;
+  }
+}
+
+void encode_node(Writer& w, const Node& n, const json& v, const Path* path);
+
+void encode_array_dims(Writer& w, const Node& n, std::size_t dim, const json& v, std::size_t& flat, const Path* path) {
+  if (!v.is_array() || v.size() != n.dims[dim]) {
+    const std::string expected = fmt::format("an array of {} element(s) (dimension {} of {})", n.dims[dim], dim + 1,
+                                             n.type_name);
+    if (!v.is_array()) wrong(path, expected, v);
+    throw EncodeError(fmt::format("{}: expected {}, got {} element(s)", where(path), expected, v.size()));
+  }
+  for (const json& e : v) {
+    if (dim + 1 < n.dims.size()) {
+      encode_array_dims(w, n, dim + 1, e, flat, path);
+    } else {
+      const Path item{path, nullptr, flat++};
+      encode_node(w, *n.element, e, &item);
+    }
+  }
+}
+
+void encode_node(Writer& w, const Node& n, const json& v, const Path* path) {
+  if (is_primitive(n.kind)) return encode_primitive(w, n.kind, v, path);
+  switch (n.kind) {
+    case types::TK_STRING8: {
+      const std::string& s = string_value(v, path, n.kind);
+      if (s.find('\0') != std::string::npos) {
+        throw EncodeError(fmt::format("{}: a string cannot hold a NUL character", where(path)));
+      }
+      check_bound(n, s.size(), "characters", path);
+      // The length counts the terminating NUL.
+      w.put(static_cast<std::uint32_t>(s.size() + 1));
+      w.raw(s.c_str(), s.size() + 1);
+      return;
+    }
+    case types::TK_STRING16: {
+      const auto cps = code_points(string_value(v, path, n.kind), path);
+      check_bound(n, cps.size(), "characters", path);
+      w.put(static_cast<std::uint32_t>(cps.size()));
+      for (std::uint32_t cp : cps) w.put(cp);
+      return;
+    }
+    case types::TK_ENUM: {
+      if (v.is_string()) {
+        for (const auto& [value, name] : n.enumerators) {
+          if (name == v.get_ref<const std::string&>()) return w.put(value);
+        }
+      } else if (v.is_number_integer() && v.get<std::int64_t>() >= 0 &&
+                 n.enumerators.count(static_cast<std::uint32_t>(v.get<std::int64_t>()))) {
+        return w.put(static_cast<std::uint32_t>(v.get<std::int64_t>()));
+      }
+      std::string names;
+      for (const auto& kv : n.enumerators) names += (names.empty() ? "" : ", ") + kv.second;
+      throw EncodeError(fmt::format("{}: {} is not an enumerator of {} (one of: {})", where(path), shown(v), n.type_name,
+                                    names));
+    }
+    case types::TK_STRUCTURE: {
+      if (!v.is_object()) wrong(path, fmt::format("an object ({})", n.type_name), v);
+      for (auto it = v.begin(); it != v.end(); ++it) {
+        const bool known = std::any_of(n.members.begin(), n.members.end(),
+                                       [&](const Node::Member& m) { return m.name == it.key(); });
+        if (!known) {
+          std::string names;
+          for (const auto& m : n.members) names += (names.empty() ? "" : ", ") + m.name;
+          const Path item{path, it.key().c_str(), 0};
+          throw EncodeError(fmt::format("{}: {} has no member '{}' (members: {})", where(&item), n.type_name, it.key(),
+                                        names));
+        }
+      }
+      for (const auto& m : n.members) {
+        const Path item{path, m.name.c_str(), 0};
+        auto it = v.find(m.name);
+        encode_node(w, *m.type, it != v.end() ? *it : zero_value(*m.type), &item);
+      }
+      return;
+    }
+    case types::TK_SEQUENCE: {
+      if (!v.is_array()) wrong(path, fmt::format("an array ({})", n.type_name), v);
+      check_bound(n, v.size(), "elements", path);
+      w.put(static_cast<std::uint32_t>(v.size()));
+      std::size_t i = 0;
+      for (const json& e : v) {
+        const Path item{path, nullptr, i++};
+        encode_node(w, *n.element, e, &item);
+      }
+      return;
+    }
+    case types::TK_ARRAY: {
+      std::size_t flat = 0;
+      return encode_array_dims(w, n, 0, v, flat, path);
+    }
+    case types::TK_MAP: {
+      const bool by_name = n.key->kind == types::TK_STRING8;
+      if (by_name ? !v.is_object() : !v.is_array()) {
+        wrong(path, by_name ? "an object (map with string keys)" : "an array of {\"key\": k, \"value\": v}", v);
+      }
+      w.put(static_cast<std::uint32_t>(v.size()));
+      std::size_t i = 0;
+      for (auto it = v.begin(); it != v.end(); ++it, ++i) {
+        const Path item{path, nullptr, i};
+        if (by_name) {
+          encode_node(w, *n.key, json(it.key()), &item);
+          encode_node(w, *n.element, it.value(), &item);
+        } else {
+          const json& entry = it.value();
+          if (!entry.is_object() || entry.size() != 2 || !entry.contains("key") || !entry.contains("value")) {
+            wrong(&item, "an object {\"key\": k, \"value\": v}", entry);
+          }
+          encode_node(w, *n.key, entry["key"], &item);
+          encode_node(w, *n.element, entry["value"], &item);
+        }
+      }
+      return;
+    }
+    default:
+      throw EncodeError(fmt::format("{}: cannot encode kind {}", where(path), kind_name(n.kind)));
+  }
+}
+
 }  // namespace
 
-SampleDecoder::SampleDecoder(const DynamicType_ptr& type) {
+SampleCodec::SampleCodec(const DynamicType_ptr& type) {
   if (!type) throw DecodeError("no type given");
   type_name_ = type->get_name();
   root_ = compile(type, type_name_);
 }
 
-SampleDecoder::~SampleDecoder() = default;
+SampleCodec::~SampleCodec() = default;
 
-const std::string& SampleDecoder::type_name() const { return type_name_; }
+const std::string& SampleCodec::type_name() const { return type_name_; }
 
-const SampleDecoder::Node* SampleDecoder::compile(const DynamicType_ptr& declared, const std::string& path) {
+const SampleCodec::Node* SampleCodec::compile(const DynamicType_ptr& declared, const std::string& path) {
   // Fast DDS hands out fresh DynamicType objects for member types, so a recursive IDL type
   // would not hit the memo below: bound the nesting instead.
   if (path.size() > 4096) throw DecodeError(fmt::format("{}...: type nesting too deep", path.substr(0, 200)));
@@ -481,6 +793,7 @@ const SampleDecoder::Node* SampleDecoder::compile(const DynamicType_ptr& declare
     case types::TK_STRING8:
     case types::TK_STRING16:
       n.min_size = 4;
+      n.bound = declared_bound(type, types::MAX_STRING_LENGTH);
       break;
     case types::TK_ENUM:
       for (types::DynamicTypeMember* m : members_in_order(type)) n.enumerators[m->get_id()] = m->get_name();
@@ -499,6 +812,7 @@ const SampleDecoder::Node* SampleDecoder::compile(const DynamicType_ptr& declare
     case types::TK_SEQUENCE:
       n.element = compile(desc->get_element_type(), path + "[]");
       n.min_size = 4;
+      n.bound = declared_bound(type, static_cast<std::uint32_t>(types::MAX_ELEMENTS_COUNT));
       break;
     case types::TK_ARRAY: {
       n.element = compile(desc->get_element_type(), path + "[]");
@@ -536,9 +850,15 @@ const SampleDecoder::Node* SampleDecoder::compile(const DynamicType_ptr& declare
   return &n;
 }
 
-json SampleDecoder::decode(const std::uint8_t* payload, std::size_t size) const {
+json SampleCodec::decode(const std::uint8_t* payload, std::size_t size) const {
   Cursor in(payload, size);
   return decode_node(in, *root_, nullptr);
+}
+
+std::vector<std::uint8_t> SampleCodec::encode(const json& value) const {
+  Writer out;
+  encode_node(out, *root_, value, nullptr);
+  return out.take();
 }
 
 std::string to_json_line(const json& value) { return scalar_text(value); }

@@ -1,7 +1,8 @@
-// `pliant topic list | info | echo | hz | bw` over the live DDS graph.
+// `pliant topic list | info | echo | hz | bw | pub` over the live DDS graph.
 //
-// Output contract (scripts rely on it): data on stdout, diagnostics on stderr;
-// exit 0 ok, 1 topic not found / nothing discovered or received in time, 2 usage.
+// Output contract (scripts rely on it): data on stdout, diagnostics on stderr; exit codes in
+// tools/pliant/commands.hpp: 0 ok, 1 topic not found / nothing discovered, received or
+// matched in time, 64 usage, 65 (pub) a JSON sample that does not fit the type.
 
 #include <fastdds/dds/core/condition/StatusCondition.hpp>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
@@ -53,6 +54,14 @@ subcommands:
   bw <topic>            bandwidth of the serialized payloads (CDR, 4-byte header included)
       --window N          samples in the sliding window (default 100)
       --duration S        stop after S seconds (default: at Ctrl-C)
+  pub <topic> '<json>'  publish a sample written as `echo` prints it; members left out are
+                        zero (0, false, "", [], first enumerator)
+      --type T            IDL type (default: the type of the topic's endpoints on the graph)
+      --count N           samples to publish (default 1; with --rate: until Ctrl-C)
+      --rate HZ           publish every 1/HZ s (default 1 Hz when --count > 1)
+      --qos P             writer QoS profile from the profiles file (default: a QoS that
+                          every discovered reader of the topic accepts)
+                        waits up to --wait for a reader to match; prints each sample sent
 
 options:
   --domain N     DDS domain (default: $PLIANT_DOMAIN, else 0)
@@ -61,7 +70,8 @@ options:
   --json         list/info/hz/bw: JSON (one document per line) instead of text
 
 Data goes to stdout, diagnostics to stderr.
-exit codes: 0 ok; 1 topic not found, nothing discovered or received in time; 2 usage
+exit codes: 0 ok; 1 topic not found, nothing discovered, received or matched in time;
+64 usage; 65 pub: the JSON is malformed or does not fit the type (the message names the member)
 )";
 
 std::chrono::nanoseconds seconds(double s) {
@@ -326,9 +336,9 @@ int run_echo(const ParsedArgs& args) {
   if (!type) {
     return cmd.error(kExitNotFound, fmt::format("cannot decode topic '{}': unknown type {} ({})", topic, type_name, why));
   }
-  std::unique_ptr<SampleDecoder> decoder;
+  std::unique_ptr<SampleCodec> decoder;
   try {
-    decoder = std::make_unique<SampleDecoder>(type);
+    decoder = std::make_unique<SampleCodec>(type);
   } catch (const DecodeError& e) {
     return cmd.error(kExitNotFound, fmt::format("cannot decode topic '{}' ({}): {}", topic, type_name, e.what()));
   }
@@ -520,10 +530,130 @@ int run_meter(const ParsedArgs& args, bool bandwidth) {
   return kExitOk;
 }
 
+// ---------------------------------------------------------------------------------------- pub
+int run_pub(const ParsedArgs& args) {
+  if (args.positionals().size() != 3) throw UsageError("'pub' takes a topic name and one JSON sample");
+  const std::string topic = args.positionals()[1];
+  const std::string text = args.positionals()[2];
+  const bool has_rate = args.has("--rate");
+  const double rate_hz = args.get_double("--rate", 1.0, 1e-3, 1e5);
+  const long long count = args.get_int("--count", has_rate ? 0 : 1, 1, 1'000'000'000);
+  Subcommand cmd("pub", args);
+
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error& e) {
+    return cmd.error(kExitDataError, fmt::format("the sample is not valid JSON: {}", e.what()));
+  }
+
+  // The type: given, or the one every endpoint of the topic carries.
+  std::vector<Endpoint> readers;
+  auto on_topic = [&](const std::vector<Endpoint>& eps) {
+    return std::any_of(eps.begin(), eps.end(), [&](const Endpoint& e) { return e.topic == topic; });
+  };
+  if (cmd.graph().wait_until(on_topic, seconds(cmd.common().wait_s))) sleep_for(std::chrono::milliseconds(200));
+  const auto endpoints = cmd.graph().endpoints(topic);
+  std::string type_name = args.get("--type").value_or("");
+  const auto found_types = summarize(endpoints);
+  if (type_name.empty()) {
+    if (found_types.empty()) {
+      return cmd.error(kExitNotFound, fmt::format("topic '{}' not found on domain {} within {} s (topics seen: {}); "
+                                                  "give its type with --type",
+                                                  topic, cmd.common().domain, cmd.common().wait_s,
+                                                  topic_names(cmd.graph().endpoints())));
+    }
+    if (found_types.front().types.size() != 1) {
+      std::string list;
+      for (const auto& t : found_types.front().types) list += (list.empty() ? "" : ", ") + t;
+      return cmd.error(kExitNotFound,
+                       fmt::format("topic '{}' carries several types ({}); choose one with --type", topic, list));
+    }
+    type_name = found_types.front().types.front();
+  }
+  for (const auto& e : endpoints) {
+    if (e.type != type_name) {
+      cmd.warn(fmt::format("{} {} has type {}, not {}; it will not match", to_string(e.kind), e.guid, e.type, type_name));
+    } else if (e.kind == EndpointKind::kReader) {
+      readers.push_back(e);
+    }
+  }
+
+  std::string why;
+  types::DynamicType_ptr type = dynamic_type_for(type_name, &why);
+  if (!type) return cmd.error(kExitNotFound, fmt::format("cannot publish on '{}': {}", topic, why));
+  std::vector<std::uint8_t> payload;
+  try {
+    const SampleCodec codec(type);
+    payload = codec.encode(value);
+    value = codec.decode(payload.data(), payload.size());  // what is sent, zeros filled in
+  } catch (const EncodeError& e) {
+    return cmd.error(kExitDataError, fmt::format("the sample does not fit {}: {}", type_name, e.what()));
+  } catch (const DecodeError& e) {
+    return cmd.error(kExitNotFound, fmt::format("cannot encode {}: {}", type_name, e.what()));
+  }
+
+  // The generated type support computes the instance key of a keyed type from the bytes.
+  dds::TypeSupport key_type = pliant::idl::TypeRegistry::instance().create(type_name);
+  const bool keyed = key_type->m_isGetKeyDefined;
+  ToolWriter writer(
+      cmd.graph().dds(), topic, type_name,
+      [&] {
+        return dds::TypeSupport(new RawPayloadType(type_name, keyed, static_cast<std::uint32_t>(payload.size()),
+                                                   /*keep_bytes=*/true, key_type));
+      },
+      readers, args.get("--qos").value_or(""));
+
+  // A sample written before a volatile reader has matched never reaches it.
+  const auto all_matched = [&] {
+    return writer.matched_readers() >= static_cast<int>(std::max<std::size_t>(readers.size(), 1));
+  };
+  const auto wait_end = Clock::now() + seconds(cmd.common().wait_s);
+  while (!all_matched() && Clock::now() < wait_end && sleep_for(std::chrono::milliseconds(20))) {
+  }
+  if (stop_requested()) return kExitOk;
+  if (writer.matched_readers() == 0) {
+    if (count != 0) {
+      return cmd.error(kExitNotFound, fmt::format("no reader of '{}' matched within {} s; nothing published", topic,
+                                                  cmd.common().wait_s));
+    }
+    cmd.warn(fmt::format("no reader of '{}' matched yet; publishing anyway", topic));
+  } else if (writer.matched_readers() < static_cast<int>(readers.size())) {
+    cmd.warn(fmt::format("{} of the {} discovered reader(s) matched (see 'pliant topic info {}')",
+                         writer.matched_readers(), readers.size(), topic));
+  }
+
+  RawSample sample;
+  sample.bytes = payload;
+  sample.payload_bytes = payload.size();
+  const std::string shown = to_json_line(value);
+  const auto period = seconds(1.0 / rate_hz);
+  auto next = Clock::now();
+  long long sent = 0;
+  while (!stop_requested() && (count == 0 || sent < count)) {
+    if (sent > 0) {
+      next += period;
+      if (!sleep_for(next - Clock::now())) break;
+    }
+    if (!writer.writer()->write(&sample)) {
+      return cmd.error(kExitNotFound, fmt::format("DDS refused to write sample #{} on '{}'", sent + 1, topic));
+    }
+    ++sent;
+    print_line(fmt::format("publishing #{}: {}", sent, shown));
+  }
+  // Reliable delivery takes acknowledgments; deleting the writer first could drop the tail.
+  if (writer.writer()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0)) != ReturnCode_t::RETCODE_OK) {
+    cmd.warn("not every matched reader acknowledged the samples within 2 s");
+  }
+  return kExitOk;
+}
+
 std::vector<OptionSpec> topic_option_specs() {
   auto spec = common_option_specs();
   for (const char* flag : {"--json", "--once", "--yaml", "--timestamp", "--help", "-h"}) spec.push_back({flag, false});
-  for (const char* opt : {"--count", "--timeout", "--window", "--duration"}) spec.push_back({opt, true});
+  for (const char* opt : {"--count", "--timeout", "--window", "--duration", "--type", "--rate", "--qos"}) {
+    spec.push_back({opt, true});
+  }
   return spec;
 }
 
@@ -531,8 +661,9 @@ std::vector<OptionSpec> topic_option_specs() {
 void check_applicable(const ParsedArgs& args, const std::string& sub) {
   const std::map<std::string, std::vector<std::string>> only_for = {
       {"--json", {"list", "info", "hz", "bw"}}, {"--once", {"echo"}},   {"--yaml", {"echo"}},
-      {"--timestamp", {"echo"}},               {"--count", {"echo"}},  {"--timeout", {"echo"}},
-      {"--window", {"hz", "bw"}},              {"--duration", {"hz", "bw"}}};
+      {"--timestamp", {"echo"}},               {"--count", {"echo", "pub"}},  {"--timeout", {"echo"}},
+      {"--window", {"hz", "bw"}},              {"--duration", {"hz", "bw"}},  {"--type", {"pub"}},
+      {"--rate", {"pub"}},                     {"--qos", {"pub"}}};
   for (const auto& [opt, subs] : only_for) {
     if (args.has(opt) && std::find(subs.begin(), subs.end(), sub) == subs.end()) {
       throw UsageError(fmt::format("option '{}' does not apply to '{}'", opt, sub));
@@ -562,6 +693,7 @@ int run_topic(int argc, char** argv) {
     if (sub == "echo") return run_echo(args);
     if (sub == "hz") return run_meter(args, false);
     if (sub == "bw") return run_meter(args, true);
+    if (sub == "pub") return run_pub(args);
     throw UsageError(fmt::format("unknown subcommand '{}'", sub));
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pliant topic: %s\n\n%s", e.what(), kUsage);

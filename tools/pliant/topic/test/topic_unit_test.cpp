@@ -1,6 +1,7 @@
-// Unit tests of pliant_topic's pure parts: the TypeObject-driven CDR -> JSON/YAML decoder on
-// every IDL member kind (fed by the generated serializers, as remote writers would), the QoS
-// matching rules, the rate meter and option parsing.
+// Unit tests of pliant_topic's pure parts: the TypeObject-driven CDR <-> JSON codec on every
+// IDL member kind (fed by and checked against the generated serializers, as remote writers
+// and readers would), the YAML layout, the QoS matching rules, the rate meter and option
+// parsing.
 
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
@@ -13,6 +14,7 @@
 
 #include "pliant/idl/pliant_echo_test_idl_traits.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
+#include "tools/pliant/topic/graph.hpp"
 #include "tools/pliant/topic/sample_json.hpp"
 #include "tools/pliant/topic/options.hpp"
 #include "tools/pliant/topic/qos_check.hpp"
@@ -48,15 +50,15 @@ std::vector<std::uint8_t> serialize_big_endian(T& sample) {
   return std::vector<std::uint8_t>(buffer.begin(), buffer.begin() + static_cast<long>(ser.getSerializedDataLength()));
 }
 
-const SampleDecoder& decoder_for(const std::string& type_name) {
+const SampleCodec& decoder_for(const std::string& type_name) {
   pliant::idl::link_pliant_echo_test_idl();
-  static std::map<std::string, std::unique_ptr<SampleDecoder>> decoders;
+  static std::map<std::string, std::unique_ptr<SampleCodec>> decoders;
   auto& d = decoders[type_name];
   if (!d) {
     std::string why;
     auto type = dynamic_type_for(type_name, &why);
     if (!type) throw std::runtime_error(why);
-    d = std::make_unique<SampleDecoder>(type);
+    d = std::make_unique<SampleCodec>(type);
   }
   return *d;
 }
@@ -188,7 +190,7 @@ TEST(SampleJson, UnionsAreRefusedWithAReason) {
   auto type = dynamic_type_for("pliant::echo_test::WithUnion");
   ASSERT_TRUE(type);
   try {
-    SampleDecoder d(type);
+    SampleCodec d(type);
     ADD_FAILURE() << "a union type was accepted";
   } catch (const DecodeError& e) {
     EXPECT_NE(std::string(e.what()).find("choice: unions"), std::string::npos) << e.what();
@@ -288,7 +290,7 @@ TEST(SampleJson, DecodesKeyedStatusWithEnumAndStringSequence) {
 }
 
 TEST(SampleJson, UnknownTypeIsExplained) {
-  EXPECT_THROW(SampleDecoder(eprosima::fastrtps::types::DynamicType_ptr()), DecodeError);
+  EXPECT_THROW(SampleCodec(eprosima::fastrtps::types::DynamicType_ptr()), DecodeError);
   std::string why;
   EXPECT_FALSE(dynamic_type_for("pliant::nope::Missing", &why));
   EXPECT_NE(why.find("pliant::nope::Missing"), std::string::npos) << why;
@@ -414,6 +416,138 @@ TEST(QosCheck, ToolReaderMatchesEveryWriter) {
   in_partition.qos.partitions = {"p"};
   q = matching_reader_qos({in_partition, latched});
   EXPECT_EQ(q.partitions, (std::vector<std::string>{"p", ""}));
+}
+
+// ------------------------------------------------------------------ JSON -> CDR (topic pub)
+// What `echo` prints, `pub` accepts: encoding the decoded JSON gives back the very bytes the
+// generated serializer wrote, and the generated deserializer reads them into the same sample.
+// `exact`: the payloads must be equal byte for byte. Not for types with a long double: the
+// generated serializer copies its 6 unused bytes (x87: 10 value bytes in 16) from memory.
+template <class T>
+void expect_round_trip(T& sample, bool exact = true) {
+  const auto bytes = serialize(sample);
+  const auto& codec = decoder_for(pliant::idl::TypeTraits<T>::name);
+  const json j = codec.decode(bytes.data(), bytes.size());
+  const auto encoded = codec.encode(j);
+  ASSERT_EQ(encoded.size(), bytes.size()) << to_json_line(j);
+  if (exact) EXPECT_EQ(encoded, bytes) << to_json_line(j);
+  EXPECT_EQ(to_json_line(codec.decode(encoded.data(), encoded.size())), to_json_line(j));
+  typename pliant::idl::TypeTraits<T>::PubSubType generated;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(encoded.size()));
+  std::copy(encoded.begin(), encoded.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(encoded.size());
+  T back;
+  ASSERT_TRUE(generated.deserialize(&payload, &back));
+  const auto again = serialize(back);
+  EXPECT_EQ(to_json_line(codec.decode(again.data(), again.size())), to_json_line(j));
+}
+
+std::string encode_error(const std::string& type_name, const std::string& text) {
+  try {
+    decoder_for(type_name).encode(json::parse(text));
+  } catch (const EncodeError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(SampleJsonEncode, EveryMemberKindRoundTrips) {
+  auto sample = make_all_kinds();
+  expect_round_trip(sample, /*exact=*/false);
+  sample.f64(std::numeric_limits<double>::quiet_NaN());
+  sample.f32(-std::numeric_limits<float>::infinity());
+  sample.f128(std::numeric_limits<long double>::infinity());
+  sample.doubles({std::numeric_limits<double>::infinity(), 1.0});
+  const auto bytes = serialize(sample);
+  const auto& codec = decoder_for("pliant::echo_test::AllKinds");
+  const json j = codec.decode(bytes.data(), bytes.size());
+  const auto encoded = codec.encode(j);
+  // NaN != NaN: compare what both payloads decode to.
+  EXPECT_EQ(to_json_line(codec.decode(encoded.data(), encoded.size())), to_json_line(j));
+  echo_test::Maps m;
+  m.gains({{"kp", 2.0}, {"ki", 0.5}});
+  m.names({{7, "seven"}, {-1, "minus one"}});
+  expect_round_trip(m);
+  system::ComponentStatus s;
+  s.name("talker");
+  s.state(system::LifecycleState::ACTIVE);
+  s.unmatched_inputs({"in (chatter)"});
+  s.port_faults({system::PortFaults()});
+  expect_round_trip(s);
+}
+
+TEST(SampleJsonEncode, MissingMembersAreZeroAndLooserSpellingsAreAccepted) {
+  const auto& codec = decoder_for("pliant::echo_test::AllKinds");
+  echo_test::AllKinds zero;
+  const auto zero_bytes = serialize(zero);
+  const auto from_empty = codec.encode(json::object());
+  EXPECT_EQ(codec.decode(from_empty.data(), from_empty.size()), codec.decode(zero_bytes.data(), zero_bytes.size()));
+  EXPECT_EQ(from_empty.size(), zero_bytes.size());
+  const auto bytes = codec.encode(json::parse(R"({"mode": 2, "f64": 3, "i32": 4.0, "inner": {"id": 5}})"));
+  const json j = codec.decode(bytes.data(), bytes.size());
+  EXPECT_EQ(j["mode"], "MODE_FAULT");
+  EXPECT_EQ(j["f64"], 3.0);
+  EXPECT_EQ(j["i32"], 4);
+  EXPECT_EQ(j["inner"], json::parse(R"({"id":5,"label":"","values":[0.0,0.0]})"));
+  EXPECT_EQ(j["mode_array"], json::parse(R"(["MODE_IDLE","MODE_IDLE"])"));
+  EXPECT_EQ(j["matrix"], json::parse("[[0,0,0],[0,0,0]]"));
+}
+
+TEST(SampleJsonEncode, BadValuesNameTheMemberPath) {
+  const std::string t = "pliant::echo_test::AllKinds";
+  auto expect_error = [&](const std::string& text, const std::string& expected) {
+    const std::string message = encode_error(t, text);
+    EXPECT_NE(message.find(expected), std::string::npos) << text << " -> " << message;
+  };
+  expect_error(R"({"bogus": 1})", "bogus: pliant::echo_test::AllKinds has no member 'bogus' (members: name, flag,");
+  expect_error(R"({"inner": {"extra": 1}})", "inner.extra: ");
+  expect_error(R"({"inner": {"extra": 1}})", "has no member 'extra' (members: id, label, values)");
+  expect_error(R"({"inner": {"values": [1, "x"]}})", "inner.values[1]: expected a number");
+  expect_error(R"({"flag": 1})", "flag: expected true or false (boolean), got number 1");
+  expect_error(R"({"u16": 70000})", "u16: 70000 is outside the range of uint16 (0..65535)");
+  expect_error(R"({"u32": -1})", "u32: -1 is outside the range of uint32");
+  expect_error(R"({"i64": 9223372036854775808})", "i64: 9223372036854775808 is outside the range of int64");
+  expect_error(R"({"byte_value": 256})", "byte_value: 256 is outside the range of octet (0..255)");
+  expect_error(R"({"i32": 1.5})", "i32: 1.5 is not a whole number (int32)");
+  expect_error(R"({"f32": 1e300})", "f32: 1e+300 is outside the range of float");
+  expect_error(R"({"f64": "fast"})", R"(f64: expected a number or "nan", "inf", "-inf" (double), got string "fast")");
+  expect_error(R"({"mode": "MODE_X"})", R"(mode: "MODE_X" is not an enumerator of)");
+  expect_error(R"({"mode": 7})", "one of: MODE_IDLE, MODE_RUNNING, MODE_FAULT");
+  expect_error(R"({"letter": "ab"})", "letter: a char is one byte, got the 2-byte string");
+  expect_error(R"({"wide_letter": "\u00e9\u00e9"})", "wide_letter: a wchar is one character, got 2");
+  expect_error(R"({"text": 5})", "text: expected a string (string), got number 5");
+  expect_error(R"({"text": "a\u0000b"})", "text: a string cannot hold a NUL character");
+  expect_error(R"({"bounded_text": "123456789"})", "bounded_text: 9 characters exceed the bound 8");
+  expect_error(R"({"bounded_doubles": [1, 2, 3, 4, 5]})", "bounded_doubles: 5 elements exceed the bound 4");
+  expect_error(R"({"triple": [1, 2]})", "triple: expected an array of 3 element(s) (dimension 1 of");
+  expect_error(R"({"matrix": [[1, 2, 3], [4, 5]]})", "matrix: expected an array of 3 element(s) (dimension 2");
+  expect_error(R"({"inner_array": [{}, {"id": "x"}]})", "inner_array[1].id: expected a whole number (int32)");
+  expect_error(R"({"nested_seq": [[1], [2, true]]})", "nested_seq[1][1]: expected a whole number");
+  expect_error(R"({"inners": {}})", "inners: expected an array");
+  expect_error(R"([1])", "<sample>: expected an object (pliant::echo_test::AllKinds), got array");
+  EXPECT_NE(encode_error("pliant::echo_test::Maps", R"({"names": [{"key": 1}]})").find("names[0]: expected an object"),
+            std::string::npos);
+  // Unbounded strings and sequences take more than the builder's default bounds.
+  EXPECT_EQ(encode_error(t, json{{"text", std::string(1000, 'a')}, {"doubles", std::vector<double>(500, 1.0)}}.dump()),
+            "no error");
+}
+
+TEST(QosCheck, ToolWriterQosIsAcceptedByEveryReader) {
+  auto latched = reader(Reliability::kReliable, Durability::kTransientLocal);
+  latched.qos.partitions = {"arm"};
+  auto sensor = reader(Reliability::kBestEffort, Durability::kVolatile);
+  sensor.qos.deadline_ns = 100'000'000;
+  sensor.qos.liveliness = Liveliness::kManualByParticipant;
+  sensor.qos.liveliness_lease_ns = 2'000'000'000;
+  const std::vector<Endpoint> readers{latched, sensor};
+  auto w = writer(Reliability::kReliable, Durability::kTransientLocal);
+  w.qos = matching_writer_qos(readers);
+  for (const auto& r : readers) EXPECT_TRUE(incompatibilities(w, r).empty()) << incompatibilities(w, r).front();
+  EXPECT_EQ(w.qos.partitions, (std::vector<std::string>{"arm", ""}));
+  auto exclusive = latched;
+  exclusive.qos.ownership = Ownership::kExclusive;
+  EXPECT_EQ(matching_writer_qos({exclusive}).ownership, Ownership::kExclusive);
+  EXPECT_EQ(matching_writer_qos({exclusive, sensor}).ownership, Ownership::kShared);
 }
 
 // ---------------------------------------------------------------------------------------
