@@ -22,8 +22,9 @@ pliant_add_library(pliant_deployment
 # The CLI: one executable, one <name>_command.cpp or library per subcommand.
 add_subdirectory(launch)   # pliant_launch: run_launch
 add_subdirectory(topic)    # pliant_topic: run_topic, run_ps
+add_subdirectory(control)  # pliant_control: run_stop, run_lifecycle, run_param
 
 add_executable(pliant main.cpp check_command.cpp)
 target_compile_options(pliant PRIVATE ${PLIANT_WARNINGS})
-target_compile_definitions(pliant PRIVATE PLIANT_HAVE_LAUNCH PLIANT_HAVE_TOPIC PLIANT_HAVE_PS)
-target_link_libraries(pliant PRIVATE pliant_deployment pliant_launch pliant_topic)
+target_compile_definitions(pliant PRIVATE PLIANT_HAVE_LAUNCH PLIANT_HAVE_TOPIC PLIANT_HAVE_PS PLIANT_HAVE_CONTROL)
+target_link_libraries(pliant PRIVATE pliant_deployment pliant_launch pliant_topic pliant_control)
