@@ -8,3 +8,8 @@ pliant_add_library(pliant_runtime
   SOURCES src/dds.cpp src/logger.cpp src/component.cpp src/runner.cpp src/ports.cpp
   DEPS pliant_parameters pliant_idl fastrtps fastcdr fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 target_include_directories(pliant_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# In-process component test harness (include/pliant/runtime/testing.hpp): for unit tests only.
+pliant_add_library(pliant_runtime_testing
+  SOURCES src/testing.cpp
+  DEPS pliant_runtime)

@@ -36,6 +36,13 @@ pliant_add_gtest(input_port_test
   LABELS unit runtime
   TIMEOUT 30)
 
+# --- the in-process component harness (components/runtime/include/pliant/runtime/testing.hpp)
+pliant_add_gtest(component_harness_test
+  SOURCES component_harness_test.cpp
+  DEPS pliant_runtime_testing
+  LABELS unit runtime
+  TIMEOUT 30)
+
 # --- component runtime (components/runtime) ------------------------------------------------
 pliant_add_gtest(runtime_test
   SOURCES runtime_test.cpp

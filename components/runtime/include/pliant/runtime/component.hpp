@@ -47,6 +47,7 @@
 namespace pliant::runtime {
 
 class ComponentRunner;
+namespace testing { class ComponentHarness; }  // testing.hpp: a component in a unit test
 
 /// Read-only handle to a declared parameter's value (valid from on_configure on).
 template <class T>
@@ -251,6 +252,7 @@ class Component {
 
  private:
   friend class ComponentRunner;
+  friend class testing::ComponentHarness;
   ParameterSlot* add_parameter(ParameterSpec spec);
   void check_new_port(const std::string& name) const;
   void check_new_activity(const std::string& name) const;
