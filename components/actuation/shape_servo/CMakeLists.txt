@@ -29,6 +29,12 @@ pliant_add_component(shape_servo
   SOURCES shape_servo_main.cpp
   DEPS pliant_shape_servo_component)
 
+pliant_add_gtest(shape_servo_component_test
+  SOURCES shape_servo_component_test.cpp
+  DEPS pliant_shape_servo_component pliant_runtime_testing
+  LABELS unit dlo
+  TIMEOUT 60)
+
 pliant_add_component(dlo_metrics
   SOURCES dlo_metrics_component.cpp
   DEPS pliant_dlo_conversions)
