@@ -21,6 +21,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -71,7 +72,9 @@ class Probe : public rt::Component {
     mode_ = declare_parameter("mode", "a", "read at configure").choices({"a", "b"});
     block_configure_ = declare_parameter("block_configure", false, "on_configure waits for release_configure()");
     result_on_activate_ = declare_parameter("result_on_activate", false, "publish a task result on activation");
+    busy_ms_ = declare_parameter("busy_ms", 0.0, "each publish run takes this long (overrun tests)").range(0, 1000).unit("ms");
     add_periodic("publish", rate_, [this] {
+      if (*busy_ms_ > 0) std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(*busy_ms_));
       VectorStamped s;
       s.data({static_cast<double>(++ticks)});
       out_->write(s);
@@ -123,6 +126,7 @@ class Probe : public rt::Component {
   rt::Param<std::string> mode_;
   rt::Param<bool> block_configure_;
   rt::Param<bool> result_on_activate_;
+  rt::Param<double> busy_ms_;
   std::mutex mutex_;
   std::condition_variable cv_;
   bool released_ = false;
@@ -351,6 +355,7 @@ TEST(RunnerFaults, IncompatibleQosOnBothSidesIsInTheStatusWithinOneSecond) {
   const double after_s = std::chrono::duration<double>(Steady::now() - created).count();
   ASSERT_TRUE(s) << "no status with the incompatible-QoS faults of both ports";
   EXPECT_LT(after_s, 1.0) << "reported after " << after_s << " s";
+  std::printf("incompatible QoS in the status %.0f ms after the peer's endpoints were created\n", after_s * 1e3);
   const auto* in = faults_of(*s, "in");
   EXPECT_EQ(in->topic(), "probe/in");
   EXPECT_NE(in->last_fault().find("RELIABILITY_QOS_POLICY"), std::string::npos) << in->last_fault();
@@ -381,6 +386,20 @@ TEST(RunnerFaults, RefusedWriteIsCountedAndReported) {
       5);
   ASSERT_TRUE(s) << "no status with 2 write failures on port 'image'";
   EXPECT_NE(faults_of(*s, "image")->last_fault().find("write failed"), std::string::npos);
+}
+
+TEST(RunnerFaults, TimerOverrunsAreSummedInTheStatus) {
+  constexpr int kDomain = 159;
+  auto o = options(kDomain);
+  o.autostart = true;
+  o.params.emplace_back("rate", "100");
+  o.params.emplace_back("busy_ms", "25");  // every run takes 2.5 periods
+  Running<Probe> probe(o);
+  Peer peer(kDomain);
+  auto s = peer.status([](const ComponentStatus& st) { return st.timer_overruns() >= 5; }, 10);
+  ASSERT_TRUE(s) << "overruns of a 25 ms run at 100 Hz are not in the status";
+  EXPECT_EQ(s->state(), LifecycleState::ACTIVE);
+  EXPECT_GE(probe.component().activities()[0].overruns, 5u);
 }
 
 TEST(RunnerHeartbeat, FlowsWhileOnConfigureBlocks) {
@@ -536,7 +555,7 @@ TEST(RunnerParameters, ListGetSetWithTheChecksOfConfigure) {
   ASSERT_TRUE(list);
   EXPECT_TRUE(list->ok());
   EXPECT_EQ(list->source(), "probe");
-  ASSERT_EQ(list->parameters().size(), 5u);
+  ASSERT_EQ(list->parameters().size(), 6u);
   const auto* gain = find(*list, "gain");
   ASSERT_TRUE(gain);
   EXPECT_TRUE(gain->dynamic());
