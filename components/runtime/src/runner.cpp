@@ -746,9 +746,11 @@ void ComponentRunner::run_due_timers() {
           a.next_due_ns = clock_.now_ns() + a.period_ns;
           const std::int64_t steady = Clock::steady_ns();
           if (steady >= a.next_overrun_log_steady_ns) {
-            component_->log().warn("activity '{}' at {:g} Hz overran {} time(s) in the last interval ({} in total): "
-                                   "a run took longer than its period or the process was starved",
-                                   a.name, a.rate_hz, a.overruns - a.overruns_logged, a.overruns);
+            component_->log().warn("activity '{}' at {:g} Hz overran {} time(s) since the last report ({} in total; "
+                                   "at most one report per {} s): a run took longer than its period or the "
+                                   "process was starved",
+                                   a.name, a.rate_hz, a.overruns - a.overruns_logged, a.overruns,
+                                   kOverrunLogIntervalNs / 1'000'000'000);
             a.overruns_logged = a.overruns;
             a.next_overrun_log_steady_ns = steady + kOverrunLogIntervalNs;
           }

@@ -11,4 +11,15 @@ inline constexpr const char* kTaskResult = "pliant/task_result"; // system::Task
 inline constexpr const char* kLaunch = "pliant/launch";           // system::LaunchAnnouncement, latched, keyed
 inline constexpr const char* kParameterRequest = "pliant/parameter_request";  // system::ParameterRequest, reliable
 inline constexpr const char* kParameterReply = "pliant/parameter_reply";      // system::ParameterReply, reliable
+
+// Parameter service (`pliant param`), served by every component's runner:
+//  - a request is for the component whose instance name is `target` (and whose deployment is
+//    `deployment`, unless that is ""); others ignore it;
+//  - the reply carries the request's `request_id`, `source` = the instance name, `ok`, `error`
+//    (why not, naming parameter and value) and `parameters`: every parameter for LIST, the one
+//    named for GET and SET (for SET its value after the request, i.e. the old one if refused);
+//  - both topics are reliable and volatile: a requester creates its reply reader before it
+//    writes, and writes once its request writer has matched the component's reader. The runner
+//    waits up to 1 s for a matched reply reader before it answers. Requests are idempotent
+//    (GET, LIST, SET to a value), so a requester that gets no reply may resend the same one.
 }  // namespace pliant::runtime::topics
