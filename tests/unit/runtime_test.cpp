@@ -192,6 +192,9 @@ TEST(ComponentProcess, BadCommandLineExits2) {
   auto r = run(bin("test_talker") + " --clock moon");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("'moon'"), std::string::npos) << r.output;
+  r = run(bin("test_talker") + " --run-id");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--run-id needs a value"), std::string::npos) << r.output;
   r = run(bin("test_talker") + " --remap nosuchport=x --domain 229");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("nosuchport"), std::string::npos) << r.output;

@@ -424,7 +424,7 @@ void ComponentRunner::deactivate() {
     return;
   }
   set_state(LifecycleState::INACTIVE);
-  component_->log().info("inactive: activities, on-sample callbacks and outputs paused");
+  if (!shutdown_requested_) component_->log().info("inactive: activities, on-sample callbacks and outputs paused");
 }
 
 void ComponentRunner::finalize() {
