@@ -5,7 +5,8 @@
 // pauses activities, callbacks and outputs; dynamic parameters are listed, read and set with
 // the checks of configure. Every test waits on samples or replies with a deadline.
 //
-// Domains 150-159 are this file's own (one per test). The component and the test's peer share
+// Domains 150-159 are this file's own (one per test; 159 is shared by two tests whose
+// components have different names). The component and the test's peer share
 // the process, but talk over the transports as separate processes do: with Fast DDS's
 // intra-process delivery an acknowledgment does not mean the reader can take the sample yet,
 // and the tests order their commands by acknowledgments.
@@ -394,12 +395,44 @@ TEST(RunnerFaults, TimerOverrunsAreSummedInTheStatus) {
   o.autostart = true;
   o.params.emplace_back("rate", "100");
   o.params.emplace_back("busy_ms", "25");  // every run takes 2.5 periods
+  o.name = "busy";                         // the domain is shared with RunnerResult
   Running<Probe> probe(o);
   Peer peer(kDomain);
-  auto s = peer.status([](const ComponentStatus& st) { return st.timer_overruns() >= 5; }, 10);
+  auto s = peer.status([](const ComponentStatus& st) { return st.name() == "busy" && st.timer_overruns() >= 5; }, 10);
   ASSERT_TRUE(s) << "overruns of a 25 ms run at 100 Hz are not in the status";
   EXPECT_EQ(s->state(), LifecycleState::ACTIVE);
   EXPECT_GE(probe.component().activities()[0].overruns, 5u);
+}
+
+TEST(RunnerResult, RefusedWritesAreRetriedThenReportedLost) {
+  constexpr int kDomain = 159;
+  Peer peer(kDomain);
+  {
+    // Two refusals: the third try goes out.
+    auto o = options(kDomain);
+    o.autostart = true;
+    o.params.emplace_back("result_on_activate", "true");
+    o.inject_result_write_failures = 2;
+    Running<Probe> probe(o);
+    auto r = peer.result();
+    ASSERT_TRUE(r) << "the retried task result never arrived";
+    EXPECT_EQ(r->run_id(), "run-A");
+    auto s = peer.status([](const ComponentStatus& st) { return st.name() == "probe" && st.state() == LifecycleState::ACTIVE; });
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->message(), "");
+  }
+  // Refused every time: the status says so, for the launcher to report.
+  auto o = options(kDomain);
+  o.name = "probe2";
+  o.autostart = true;
+  o.params.emplace_back("result_on_activate", "true");
+  o.inject_result_write_failures = 5;
+  Running<Probe> probe(o);
+  auto s = peer.status(
+      [](const ComponentStatus& st) { return st.name() == "probe2" && st.message().rfind("result lost:", 0) == 0; }, 10);
+  ASSERT_TRUE(s) << "no status saying the result was lost";
+  EXPECT_NE(s->message().find("answer=42"), std::string::npos) << s->message();
+  EXPECT_FALSE(peer.result(0.3)) << "a lost result was published after all";
 }
 
 TEST(RunnerHeartbeat, FlowsWhileOnConfigureBlocks) {

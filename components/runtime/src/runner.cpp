@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
@@ -475,18 +476,25 @@ void ComponentRunner::publish_result(bool success, const std::vector<Figure>& fi
   constexpr int kTries = 5;
   constexpr auto kRetryDelay = std::chrono::milliseconds(250);
   bool written = false;
+  const char* injected = "";
   for (int attempt = 1; attempt <= kTries && !written; ++attempt) {
-    written = result_writer_->write(&r);
+    if (options_.inject_result_write_failures > 0) {
+      --options_.inject_result_write_failures;
+      injected = " [injected: PLIANT_INJECT_RESULT_WRITE_FAILURES]";
+    } else {
+      written = result_writer_->write(&r);
+    }
     if (!written && attempt < kTries) {
-      component_->log().warn("task result write failed on {} (try {}/{}); retrying", topics::kTaskResult, attempt,
-                             kTries);
+      component_->log().warn("task result write failed on {} (try {}/{}){}; retrying", topics::kTaskResult, attempt,
+                             kTries, injected);
       std::this_thread::sleep_for(kRetryDelay);
     }
   }
   if (!written) {
-    const std::string why = fmt::format("result lost: DDS refused the task result on {} {} times over {} ms ({}{} {})",
-                                        topics::kTaskResult, kTries, (kTries - 1) * kRetryDelay.count(),
-                                        success ? "success" : "failure", summary, message);
+    const std::string why =
+        fmt::format("result lost: DDS refused the task result on {} {} times over {} ms ({}{} {}){}", topics::kTaskResult,
+                    kTries, (kTries - 1) * kRetryDelay.count(), success ? "success" : "failure", summary, message,
+                    injected);
     component_->log().error("{}", why);
     std::lock_guard<std::mutex> lock(status_mutex_);
     status_message_ = why;
@@ -907,6 +915,12 @@ RunnerOptions parse_command_line(int argc, char** argv, const std::string& type,
     }
   }
   if (o.clock_master && o.clock != ClockKind::kSim) throw std::invalid_argument("--clock-master needs --clock sim");
+  if (const char* inject = std::getenv("PLIANT_INJECT_RESULT_WRITE_FAILURES"); inject && *inject) {
+    const double n = parse_double_flag("PLIANT_INJECT_RESULT_WRITE_FAILURES", inject);
+    if (n != static_cast<int>(n) || n < 0)
+      throw std::invalid_argument("PLIANT_INJECT_RESULT_WRITE_FAILURES: expected a count >= 0");
+    o.inject_result_write_failures = static_cast<int>(n);
+  }
   return o;
 }
 

@@ -42,6 +42,9 @@ struct RunnerOptions {
   /// The launch this process belongs to (--run-id): carried by status and task results;
   /// lifecycle commands and stops addressed to another run are ignored. "" when run by hand.
   std::string run_id;
+  /// Fault injection for tests of the result-lost path (env PLIANT_INJECT_RESULT_WRITE_FAILURES):
+  /// the first N task-result writes are treated as refused by DDS.
+  int inject_result_write_failures = 0;
   bool autostart = false;
   bool describe = false;
 };

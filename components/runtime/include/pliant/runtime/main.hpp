@@ -16,6 +16,10 @@
 // status and task results carry it, and lifecycle commands and stops naming another run are
 // ignored. A stop with shutdown=true addressed to this deployment ("" = any) and run ("" =
 // any), published after this process started, finalizes the component and exits 0.
+//
+// Fault injection (tests of the launcher's "result lost" report): with
+// PLIANT_INJECT_RESULT_WRITE_FAILURES=N the first N task-result writes count as refused by DDS;
+// N >= 5 loses the result (the status message then starts with "result lost:").
 
 #include <functional>
 #include <memory>
