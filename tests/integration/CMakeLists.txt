@@ -49,6 +49,24 @@ if(TARGET pliant_topic AND TARGET test_talker AND TARGET test_listener AND TARGE
   endif()
 endif()
 
+# --- pliant stop / lifecycle / param / topic pub (tools/pliant/control) --------------------
+# Publishes at a rate `pliant param set` changes while it runs. Domains 160-169.
+pliant_add_component(control_test_pacer SOURCES ${CMAKE_CURRENT_LIST_DIR}/control_test_pacer.cpp)
+pliant_add_gtest(control_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/control_test.cpp
+  DEPS pliant_deployment_process pliant_runtime pliant_idl nlohmann_json::nlohmann_json
+  TIMEOUT 300
+  LABELS integration)
+target_compile_definitions(control_integration_test PRIVATE
+  "PLIANT_TOOL_PATH=\"$<TARGET_FILE:pliant>\""
+  "PLIANT_COMPLETION_SCRIPT=\"${CMAKE_SOURCE_DIR}/tools/completion/pliant.bash\"")
+add_dependencies(control_integration_test pliant test_talker test_listener control_test_pacer)
+# Bash completion (tools/completion/pliant.bash): static cases and graceful degradation on an
+# empty domain (169); live names are checked by control_integration_test.
+add_test(NAME pliant_completion_test
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tools/completion/pliant_completion_test.sh $<TARGET_FILE:pliant> 169)
+set_tests_properties(pliant_completion_test PROPERTIES LABELS "unit;tools" TIMEOUT 60)
+
 # A bundle's deployment test: launches the real deployments with build/bin/pliant launch
 # (tests/support), so it depends on the launcher and on every component type it starts.
 function(pliant_add_deployment_test name)
