@@ -14,7 +14,7 @@
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="needle_calibration" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
             sim_step="0.005" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
-  <arg name="domain" default="12" doc="DDS domain (also names the tracker pty)"/>
+  <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0 (also names the tracker pty)"/>
   <arg name="trials" default="10" doc="straight insertions (paper: 10)"/>
   <arg name="speed" default="0.001" doc="insertion speed, m/s (paper: 1 mm/s)"/>
   <arg name="depth" default="0.150" doc="insertion depth of each trial, m (paper: 150 mm)"/>

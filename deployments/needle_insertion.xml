@@ -13,7 +13,7 @@
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="needle_insertion" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
             sim_step="0.005" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
-  <arg name="domain" default="10" doc="DDS domain (also names the tracker pty)"/>
+  <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0 (also names the tracker pty)"/>
   <arg name="target" default="3.6 14.9 78.1" doc="target tip position, task frame, mm (Table 6.1 trial 1)"/>
   <arg name="seed" default="1" doc="bench randomness: needle curvature draw (seed), tracker noise (seed + 1)"/>
   <arg name="noise" default="spec" doc="tracker noise and EKF R: spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
@@ -38,26 +38,6 @@
   <arg name="trace_file" default="" doc="needle_metrics CSV trace (t, true/estimated tip, target, errors); empty: none"/>
   <arg name="max_duration" default="600" doc="needle_metrics: give up after this long (sim s)"/>
 
-  <include file="$(dirname)/include/needle_insertion_chain.xml">
-    <arg name="domain" value="$(arg domain)"/>
-    <arg name="target" value="$(arg target)"/>
-    <arg name="seed" value="$(arg seed)"/>
-    <arg name="noise" value="$(arg noise)"/>
-    <arg name="curvature" value="$(arg curvature)"/>
-    <arg name="radius_mean" value="$(arg radius_mean)"/>
-    <arg name="radius_sd" value="$(arg radius_sd)"/>
-    <arg name="curvature_profile" value="$(arg curvature_profile)"/>
-    <arg name="variant" value="$(arg variant)"/>
-    <arg name="poles" value="$(arg poles)"/>
-    <arg name="stop_window" value="$(arg stop_window)"/>
-    <arg name="stop_hysteresis" value="$(arg stop_hysteresis)"/>
-    <arg name="speed" value="$(arg speed)"/>
-    <arg name="process_noise" value="$(arg process_noise)"/>
-    <arg name="coil_offset" value="$(arg coil_offset)"/>
-    <arg name="ekf_curvature_state" value="$(arg ekf_curvature_state)"/>
-    <arg name="entry_angles" value="$(arg entry_angles)"/>
-    <arg name="entry_in_tracker" value="$(arg entry_in_tracker)"/>
-    <arg name="trace_file" value="$(arg trace_file)"/>
-    <arg name="max_duration" value="$(arg max_duration)"/>
-  </include>
+  <!-- Every arg above goes to the chain (it declares the ones it uses). -->
+  <include file="$(dirname)/include/needle_insertion_chain.xml" pass_all_args="true"/>
 </deployment>

@@ -1,8 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   The cable shape-servoing chain (seed 001 ch. 4-5), shared by dlo_shape_servo.xml (Fourier
-  features by default) and dlo_shape_servo_learned.xml (learned features). Every arg comes
-  from the including file; see those for their meaning. Wiring contract: docs/dlo_shape_servo.md.
+  features by default), dlo_shape_servo_learned.xml (learned features) and
+  dlo_shape_servo_target_file.xml. The args are declared here, with their defaults; the
+  including files pass theirs on with pass_all_args="true" and change a default by declaring
+  the arg themselves. Wiring contract: docs/dlo_shape_servo.md.
 
     cable_bench (elastica + camera + grippers; clock master)
       -> camera_contours -> shape_features -> interaction_matrix -> shape_servo -> grippers;
@@ -10,28 +12,28 @@
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
             name="dlo_shape_servo_chain">
-  <arg name="seed"/>
-  <arg name="features"/>
-  <arg name="order"/>
-  <arg name="fourier_basis"/>
-  <arg name="cable_length"/>
-  <arg name="estimator"/>
-  <arg name="window"/>
-  <arg name="broyden_beta"/>
-  <arg name="gain"/>
-  <arg name="r_max"/>
-  <arg name="termination"/>
-  <arg name="max_iterations"/>
-  <arg name="max_duration"/>
-  <arg name="trace_file"/>
-  <arg name="contour_file"/>
-  <arg name="draw_target"/>
-  <arg name="target_left"/>
-  <arg name="target_right"/>
-  <arg name="faults"/>
-  <arg name="fault_start"/>
-  <arg name="fault_duration"/>
-  <arg name="pipeline_scheduling"/>
+  <arg name="seed" default="1" doc="bench: target draw (and the servo's initialisation motions)"/>
+  <arg name="features" default="fourier" doc="fourier (eqs. 4.2-4.7) or learned (ch. 5 PCA subspace)"/>
+  <arg name="order" default="4" doc="Fourier order N (4N+2 features)"/>
+  <arg name="fourier_basis" default="orthonormal" doc="orthonormal (default) or coefficients (eq. 4.3 as printed)"/>
+  <arg name="cable_length" default="0.5" doc="cable length, m (bench) = the servo's length scale"/>
+  <arg name="estimator" default="receding_window" doc="interaction matrix: receding_window or broyden"/>
+  <arg name="window" default="10" doc="receding window M, pairs"/>
+  <arg name="broyden_beta" default="0.5" doc="Broyden gain (estimator:=broyden)"/>
+  <arg name="gain" default="1.0" doc="servo gain lambda"/>
+  <arg name="r_max" default="0.05" doc="max scaled increment per iteration (translations / length, rad)"/>
+  <arg name="termination" default="0.8" doc="servo stops at measured average shape error &lt;= this, px (0.8: margin for the ~0.1-0.2 px extraction error against the 1 px true-error target)"/>
+  <arg name="max_iterations" default="150" doc="servo iterations before FAILED"/>
+  <arg name="max_duration" default="600" doc="dlo_metrics: give up after this long (sim s)"/>
+  <arg name="trace_file" default="" doc="dlo_metrics CSV trace (t, phase, iterations, true ASE); empty: none"/>
+  <arg name="contour_file" default="" doc="dlo_metrics CSV of target/initial/per-iteration/final true contours"/>
+  <arg name="draw_target" default="true" doc="bench: draw the target from seed (or target_left/right); false: the target comes from elsewhere (dlo/target_contour)"/>
+  <arg name="target_left" default="" doc="bench: target from given poses, left gripper 'x y theta' (m m rad), with target_right; empty: drawn from seed"/>
+  <arg name="target_right" default="" doc="bench: target from given poses, right gripper 'x y theta'"/>
+  <arg name="faults" default="" doc="bench: garbage frames to inject, one window each (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
+  <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
+  <arg name="fault_duration" default="0.5" doc="bench: length of each fault window, s"/>
+  <arg name="pipeline_scheduling" default="fifo:10" doc="CPU scheduling of the frame-to-command pipeline (contours, features, servo): fifo:P, rr:P, nice:N or inherit; real-time needs CAP_SYS_NICE (else refused, logged, default policy)"/>
 
   <component name="bench" type="cable_bench">
     <param name="seed" value="$(arg seed)"/>

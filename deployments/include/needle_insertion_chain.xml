@@ -2,7 +2,7 @@
 <!--
   The needle insertion chain, shared by needle_insertion.xml (PVC phantom, Table 6.1) and
   needle_insertion_liver.xml (bovine liver, Table 6.2). Every arg comes from the including
-  file; see those for their meaning. Wiring contract: docs/needle_insertion.md.
+  file (pass_all_args="true"); see those for their meaning. Wiring contract: docs/needle_insertion.md.
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
             name="needle_insertion_chain">
