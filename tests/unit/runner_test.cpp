@@ -288,10 +288,11 @@ class Peer {
   }
   /// One parameter request/reply round trip.
   std::optional<ParameterReply> param(ParameterOperation op, const std::string& name = {},
-                                      const std::string& value = {}, const std::string& target = "probe") {
+                                      const std::string& value = {}, const std::string& target = "probe",
+                                      std::string request_id = {}) {
     if (!eventually([&] { return matched(request_); }, 10)) return std::nullopt;
     ParameterRequest r;
-    r.request_id("req-" + std::to_string(++seq_));
+    r.request_id(request_id.empty() ? "req-" + std::to_string(++seq_) : request_id);
     r.deployment("dep");
     r.target(target);
     r.operation(op);
@@ -610,6 +611,14 @@ TEST(RunnerParameters, ListGetSetWithTheChecksOfConfigure) {
   ASSERT_TRUE(get && get->ok());
   ASSERT_EQ(get->parameters().size(), 1u);
   EXPECT_EQ(get->parameters()[0].value(), "2.5");
+  // A resent request (same id, e.g. the first reply was lost) is answered, not applied again.
+  auto first = peer.param(ParameterOperation::PARAMETER_SET, "gain", "3", "probe", "resent-1");
+  auto again = peer.param(ParameterOperation::PARAMETER_SET, "gain", "3", "probe", "resent-1");
+  ASSERT_TRUE(first && again);
+  EXPECT_TRUE(first->ok() && again->ok());
+  EXPECT_EQ(probe.component().gain_changes.load(), 2);
+  ASSERT_TRUE(peer.param(ParameterOperation::PARAMETER_SET, "gain", "2.5"));
+  ASSERT_EQ(probe.component().gain_changes.load(), 3);
 
   auto out_of_range = peer.param(ParameterOperation::PARAMETER_SET, "gain", "11");
   ASSERT_TRUE(out_of_range);
@@ -625,7 +634,7 @@ TEST(RunnerParameters, ListGetSetWithTheChecksOfConfigure) {
   ASSERT_TRUE(refused);
   EXPECT_FALSE(refused->ok());
   EXPECT_NE(refused->error().find("7 is unlucky"), std::string::npos) << refused->error();
-  EXPECT_EQ(probe.component().gain_changes.load(), 1);
+  EXPECT_EQ(probe.component().gain_changes.load(), 3);
   get = peer.param(ParameterOperation::PARAMETER_GET, "gain");
   ASSERT_TRUE(get && get->ok());
   EXPECT_EQ(get->parameters()[0].value(), "2.5") << "a refused change must restore the old value";

@@ -694,7 +694,11 @@ void ComponentRunner::handle_parameter_requests() {
   while (parameter_reader_->take_next_sample(&request, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || request.target() != options_.name) continue;
     if (!request.deployment().empty() && request.deployment() != options_.deployment) continue;
-    pliant::system::ParameterReply reply = answer(request);
+    // A requester that saw no reply resends the same request: answer it again, do not apply
+    // a SET (and its on_change callback) twice.
+    const bool repeat = !request.request_id().empty() && request.request_id() == last_parameter_reply_.request_id();
+    if (!repeat) last_parameter_reply_ = answer(request);
+    pliant::system::ParameterReply& reply = last_parameter_reply_;
     // The requester's reply reader is announced with its request writer, but its match may
     // trail the request by a moment (volatile topic: a reply before the match is lost).
     dds::PublicationMatchedStatus matched;

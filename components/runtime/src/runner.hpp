@@ -124,6 +124,7 @@ class ComponentRunner {
   eprosima::fastdds::dds::DataReader* clock_reader_ = nullptr;
   eprosima::fastdds::dds::DataReader* parameter_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* parameter_writer_ = nullptr;
+  pliant::system::ParameterReply last_parameter_reply_;  // answered again to a resent request
 
   // Status: written by the executor, read by the heartbeat thread, under status_mutex_.
   // The executor writes state_ with the component lock held too, so DDS threads holding the

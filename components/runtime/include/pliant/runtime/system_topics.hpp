@@ -20,6 +20,7 @@ inline constexpr const char* kParameterReply = "pliant/parameter_reply";      //
 //    named for GET and SET (for SET its value after the request, i.e. the old one if refused);
 //  - both topics are reliable and volatile: a requester creates its reply reader before it
 //    writes, and writes once its request writer has matched the component's reader. The runner
-//    waits up to 1 s for a matched reply reader before it answers. Requests are idempotent
-//    (GET, LIST, SET to a value), so a requester that gets no reply may resend the same one.
+//    waits up to 1 s for a matched reply reader before it answers. A requester that gets no
+//    reply may resend the same request (same request_id): the component answers it again
+//    without applying a SET twice.
 }  // namespace pliant::runtime::topics
