@@ -29,6 +29,7 @@
 #include "tools/pliant/deployment.hpp"
 #include "tools/pliant/describe.hpp"
 #include "tools/pliant/launch/process.hpp"
+#include "tools/pliant/launch/shm_cleanup.hpp"
 #include "tools/pliant/text_util.hpp"
 
 namespace pliant::launch {
@@ -222,6 +223,7 @@ struct Launcher::Impl {
   std::vector<Instance> local;  ///< deployment order; never resized after setup (pointers to it are kept)
   std::map<std::string, ComponentStatus> remote;  ///< newest status of instances started elsewhere
   std::vector<LingeringGroup> lingering;
+  ShmJanitor shm_janitor;  ///< a dead child's shared memory (shm_cleanup.hpp: why respawns need it)
   std::size_t name_width = 0;
 
   int signal_fd = -1;
@@ -518,6 +520,7 @@ struct Launcher::Impl {
     // a group, and a group with members left keeps it in use.
     if (::kill(-inst.pid, SIGKILL) == 0) lingering.push_back({inst.pid, inst.name(), now});
     const pid_t pid = inst.pid;
+    if (auto shm = shm_janitor.after_death(pid).summary(fmt::format("{} (pid {})", inst.name(), pid)); !shm.empty()) print(shm);
     inst.pid = -1;
     inst.phase = Phase::kDone;
     inst.down_since = now;
