@@ -1,53 +1,36 @@
 # Multi-process integration tests: real launcher, real component processes, real DDS.
 
 # --- pliant launch (tools/pliant/launch) ---------------------------------------------------
-if(TARGET pliant_launch AND TARGET test_talker AND TARGET test_listener)
-  # The launcher under test: `pliant launch`.
-  set(launcher pliant)
-  set(subcommand "launch")
-  # Hangs its executor once, for the hang-detection test.
-  pliant_add_component(test_hanger SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_hanger.cpp)
-  pliant_add_gtest(launch_integration_test
-    SOURCES ${CMAKE_CURRENT_LIST_DIR}/launch_test.cpp
-    DEPS pliant_launch
-    TIMEOUT 300
-    LABELS integration)
-  if(TARGET launch_integration_test)
-    target_compile_definitions(launch_integration_test PRIVATE
-      "PLIANT_LAUNCHER_PATH=\"$<TARGET_FILE:${launcher}>\""
-      "PLIANT_LAUNCHER_SUBCOMMAND=\"${subcommand}\""
-      "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_talker>\"")
-    add_dependencies(launch_integration_test ${launcher} test_talker test_listener test_hanger)
-  endif()
-endif()
+# Hangs its executor once, for the hang-detection test.
+pliant_add_component(test_hanger SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_hanger.cpp)
+pliant_add_gtest(launch_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/launch_test.cpp
+  DEPS pliant_launch
+  TIMEOUT 300
+  LABELS integration)
+target_compile_definitions(launch_integration_test PRIVATE
+  "PLIANT_LAUNCHER_PATH=\"$<TARGET_FILE:pliant>\""
+  "PLIANT_LAUNCHER_SUBCOMMAND=\"launch\""
+  "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_talker>\"")
+add_dependencies(launch_integration_test pliant test_talker test_listener test_hanger)
 
 # --- pliant topic / pliant ps (tools/pliant/topic) -----------------------------------------
-if(TARGET pliant_topic AND TARGET test_talker AND TARGET test_listener AND TARGET pliant_test_idl)
-  # The tool under test: the dev stand-in while it exists, else the real `pliant`.
-  if(TARGET pliant_topic_dev)
-    set(topic_tool pliant_topic_dev)
-  else()
-    set(topic_tool pliant)
-  endif()
-  # A bare writer for what components cannot do: image-sized samples, any QoS profile, and a
-  # type the tool does not link.
-  add_executable(topic_test_publisher ${CMAKE_CURRENT_LIST_DIR}/topic_test_publisher.cpp)
-  target_compile_options(topic_test_publisher PRIVATE ${PLIANT_WARNINGS})
-  target_link_libraries(topic_test_publisher PRIVATE pliant_runtime pliant_test_idl)
-  set_target_properties(topic_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  pliant_add_gtest(topic_integration_test
-    SOURCES ${CMAKE_CURRENT_LIST_DIR}/topic_test.cpp
-    DEPS nlohmann_json::nlohmann_json
-    TIMEOUT 120
-    LABELS integration)
-  if(TARGET topic_integration_test)
-    target_compile_definitions(topic_integration_test PRIVATE
-      "PLIANT_TOPIC_TOOL_PATH=\"$<TARGET_FILE:${topic_tool}>\""
-      "PLIANT_TOPIC_TEST_PUBLISHER=\"$<TARGET_FILE:topic_test_publisher>\""
-      "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_talker>\"")
-    add_dependencies(topic_integration_test ${topic_tool} topic_test_publisher test_talker test_listener)
-  endif()
-endif()
+# A bare writer for what components cannot do: image-sized samples, any QoS profile, and a
+# type the tool does not link.
+add_executable(topic_test_publisher ${CMAKE_CURRENT_LIST_DIR}/topic_test_publisher.cpp)
+target_compile_options(topic_test_publisher PRIVATE ${PLIANT_WARNINGS})
+target_link_libraries(topic_test_publisher PRIVATE pliant_runtime pliant_test_idl)
+set_target_properties(topic_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+pliant_add_gtest(topic_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/topic_test.cpp
+  DEPS nlohmann_json::nlohmann_json
+  TIMEOUT 120
+  LABELS integration)
+target_compile_definitions(topic_integration_test PRIVATE
+  "PLIANT_TOPIC_TOOL_PATH=\"$<TARGET_FILE:pliant>\""
+  "PLIANT_TOPIC_TEST_PUBLISHER=\"$<TARGET_FILE:topic_test_publisher>\""
+  "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_talker>\"")
+add_dependencies(topic_integration_test pliant topic_test_publisher test_talker test_listener)
 
 # --- pliant stop / lifecycle / param / topic pub (tools/pliant/control) --------------------
 # Publishes at a rate `pliant param set` changes while it runs. Domains 160-169.
@@ -69,20 +52,20 @@ set_tests_properties(pliant_completion_test PROPERTIES LABELS "unit;tools" TIMEO
 
 # A bundle's deployment test: launches the real deployments with build/bin/pliant launch
 # (tests/support), so it depends on the launcher and on every component type it starts.
+# DEPS: more libraries (pliant_test_probe for a test that reads the deployment's topics).
 function(pliant_add_deployment_test name)
-  cmake_parse_arguments(A "" "SOURCE;TIMEOUT;LABEL" "COMPONENTS" ${ARGN})
+  cmake_parse_arguments(A "" "SOURCE;TIMEOUT;LABEL" "COMPONENTS;DEPS" ${ARGN})
   pliant_add_gtest(${name}
     SOURCES ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/${A_SOURCE}
-    DEPS pliant_test_deployment
+    DEPS pliant_test_deployment ${A_DEPS}
     TIMEOUT ${A_TIMEOUT}
     LABELS integration ${A_LABEL})
-  if(TARGET ${name})
-    add_dependencies(${name} pliant ${A_COMPONENTS})
-  endif()
+  add_dependencies(${name} pliant ${A_COMPONENTS})
 endfunction()
 
 # --- needle insertion bundle (deployments/needle_*.xml) ------------------------------------
 pliant_add_deployment_test(needle_integration_test SOURCE needle_test.cpp TIMEOUT 600 LABEL needle
+  DEPS pliant_test_probe
   COMPONENTS needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering curvature_fit
              insertion_sequencer)
 

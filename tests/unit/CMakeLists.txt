@@ -1,26 +1,28 @@
 # Unit tests (gtest), one section per area; keep each section self-contained.
 
 # --- deployment format, parser/resolver and `pliant check` (tools/pliant) -----------------
-if(TARGET pliant_deployment)
-  pliant_add_gtest(deployment_test
-    SOURCES deployment_test.cpp
-    DEPS pliant_deployment
-    LABELS unit tools
-    TIMEOUT 30)
-  if(TARGET deployment_test)
-    # CheckCommand.* runs the real `pliant check`.
-    add_dependencies(deployment_test pliant)
-  endif()
-endif()
+pliant_add_gtest(deployment_test
+  SOURCES deployment_test.cpp
+  DEPS pliant_deployment
+  LABELS unit tools
+  TIMEOUT 30)
+# CheckCommand.* runs the real `pliant check`.
+add_dependencies(deployment_test pliant)
 
 # --- process spawning of `pliant launch` (tools/pliant/launch) -----------------------------
-if(TARGET pliant_launch)
-  pliant_add_gtest(process_test
-    SOURCES process_test.cpp
-    DEPS pliant_launch
-    LABELS unit tools
-    TIMEOUT 30)
-endif()
+pliant_add_gtest(process_test
+  SOURCES process_test.cpp
+  DEPS pliant_launch
+  LABELS unit tools
+  TIMEOUT 30)
+
+# --- the launcher's clean-up of a dead component's shared memory (tools/pliant/launch) -----
+# On files the test creates in its own directory (never /dev/shm's real ones).
+pliant_add_gtest(shm_cleanup_test
+  SOURCES shm_cleanup_test.cpp
+  DEPS pliant_launch
+  LABELS unit tools
+  TIMEOUT 30)
 
 # --- the shipped QoS profiles as Fast DDS reads them (deployments/profiles) ----------------
 pliant_add_gtest(qos_profile_test
@@ -34,7 +36,8 @@ pliant_add_gtest(input_port_test
   SOURCES input_port_test.cpp
   DEPS pliant_runtime
   LABELS unit runtime
-  TIMEOUT 30)
+  TIMEOUT 30
+  SERIAL)  # every case on domain 232
 
 # --- the in-process component harness (components/runtime/include/pliant/runtime/testing.hpp)
 pliant_add_gtest(component_harness_test
@@ -48,7 +51,8 @@ pliant_add_gtest(runtime_test
   SOURCES runtime_test.cpp
   DEPS pliant_parameters
   LABELS unit runtime
-  TIMEOUT 60)
+  TIMEOUT 60
+  SERIAL)  # its component processes share domain 229
 add_dependencies(runtime_test test_talker test_listener)
 
 # --- the component runner in-process: faults, heartbeat, run id, stop, lifecycle, parameters -
