@@ -8,6 +8,7 @@
 
     cable_bench (elastica + camera + grippers; clock master)
       -> camera_contours -> shape_features -> interaction_matrix -> shape_servo -> grippers;
+    the bench's photograph of the target -> a second camera_contours -> dlo/target_contour;
     dlo_metrics scores the true projected centreline against the target.
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
@@ -16,7 +17,8 @@
   <arg name="features" default="fourier" doc="fourier (eqs. 4.2-4.7) or learned (ch. 5 PCA subspace)"/>
   <arg name="order" default="4" doc="Fourier order N (4N+2 features)"/>
   <arg name="fourier_basis" default="orthonormal" doc="orthonormal (default) or coefficients (eq. 4.3 as printed)"/>
-  <arg name="cable_length" default="0.5" doc="cable length, m (bench) = the servo's length scale"/>
+  <arg name="cable_length" default="0.5" doc="bench: the TRUE cable length, m (the chain never sees it)"/>
+  <arg name="cable_length_estimate" default="0.55" doc="the user's rough estimate of the cable length, m (default deliberately 10 % long; tested 20 % off either way): the chain's length scale and the servo's gripper-distance limit"/>
   <arg name="estimator" default="receding_window" doc="interaction matrix: receding_window or broyden"/>
   <arg name="window" default="10" doc="receding window M, pairs"/>
   <arg name="broyden_beta" default="0.5" doc="Broyden gain (estimator:=broyden)"/>
@@ -47,8 +49,20 @@
     <port name="command" topic="dlo/command" qos="reliable"/>
     <port name="state" topic="dlo/gripper_state" qos="reliable"/>
     <port name="image" topic="camera/image" qos="large"/>
-    <port name="target_contour" topic="dlo/target_contour" qos="latched"/>
+    <port name="target_image" topic="camera/target_image" qos="latched"/>
+    <port name="truth_target_contour" topic="truth/dlo/target_contour_px" qos="latched"/>
     <port name="truth_contour" topic="truth/dlo/contour_px" qos="reliable"/>
+  </component>
+
+  <!-- The target contour comes from the bench's photograph of the target shape, through the
+       same extractor as the live frames (the thesis photographed the goal shape). Its first
+       end is the image-left one (first_end left; the live contours then take the end nearest
+       to the target's first point); its reference is its own output, so a re-sent
+       photograph keeps the same first end. -->
+  <component name="target_contours" type="camera_contours" after="bench" if="$(arg draw_target)">
+    <port name="image" topic="camera/target_image" qos="latched"/>
+    <port name="reference" topic="dlo/target_contour" qos="latched"/>
+    <port name="contour" topic="dlo/target_contour" qos="latched"/>
   </component>
 
   <component name="contours" type="camera_contours" after="bench" scheduling="$(arg pipeline_scheduling)">
@@ -61,7 +75,7 @@
     <param name="kind" value="$(arg features)"/>
     <param name="order" value="$(arg order)"/>
     <param name="fourier_basis" value="$(arg fourier_basis)"/>
-    <param name="length_scale" value="$(arg cable_length)"/>
+    <param name="length_scale" value="$(arg cable_length_estimate)"/>
     <port name="contour" topic="dlo/contour" qos="reliable"/>
     <port name="target_contour" topic="dlo/target_contour" qos="latched"/>
     <port name="gripper_state" topic="dlo/gripper_state" qos="reliable"/>
@@ -73,7 +87,7 @@
     <param name="method" value="$(arg estimator)"/>
     <param name="window" value="$(arg window)"/>
     <param name="broyden_beta" value="$(arg broyden_beta)"/>
-    <param name="length_scale" value="$(arg cable_length)"/>
+    <param name="length_scale" value="$(arg cable_length_estimate)"/>
     <port name="features" topic="dlo/features" qos="reliable"/>
     <port name="gripper_state" topic="dlo/gripper_state" qos="reliable"/>
     <port name="matrix" topic="dlo/interaction_matrix" qos="reliable"/>
@@ -86,8 +100,8 @@
     <param name="r_max" value="$(arg r_max)"/>
     <param name="termination" value="$(arg termination)"/>
     <param name="max_iterations" value="$(arg max_iterations)"/>
-    <param name="length_scale" value="$(arg cable_length)"/>
-    <param name="max_gripper_distance" value="$(arg cable_length)"/>
+    <param name="length_scale" value="$(arg cable_length_estimate)"/>
+    <param name="max_gripper_distance" value="$(arg cable_length_estimate)"/>
     <param name="seed" value="$(arg seed)"/>
     <port name="features" topic="dlo/features" qos="reliable"/>
     <port name="target_features" topic="dlo/target_features" qos="latched"/>
@@ -102,6 +116,7 @@
     <param name="trace_file" value="$(arg trace_file)"/>
     <param name="contour_file" value="$(arg contour_file)"/>
     <port name="truth_contour" topic="truth/dlo/contour_px" qos="reliable"/>
+    <port name="truth_target_contour" topic="truth/dlo/target_contour_px" qos="latched"/>
     <port name="target_contour" topic="dlo/target_contour" qos="latched"/>
     <port name="status" topic="dlo/servo_status" qos="reliable"/>
   </component>

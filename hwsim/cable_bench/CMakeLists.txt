@@ -25,9 +25,17 @@ pliant_add_benchmark(cable_camera_bench
   SOURCES tests/cable_camera_bench.cpp
   DEPS pliant_cable_camera pliant_dual_gripper_bench)
 
-# cable_bench: the bench component (sim clock master, camera frames, grippers, truth).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cable_bench_component.cpp)
-  pliant_add_component(cable_bench
-    SOURCES cable_bench_component.cpp
-    DEPS pliant_cable_camera pliant_dual_gripper_bench)
-endif()
+# cable_bench: the bench component (sim clock master, camera frames, grippers, truth). The
+# class is a library so that the in-process test constructs the component the executable runs.
+pliant_add_library(pliant_cable_bench_component
+  SOURCES cable_bench_component.cpp
+  DEPS pliant_runtime pliant_cable_camera pliant_dual_gripper_bench)
+pliant_add_component(cable_bench
+  SOURCES cable_bench_main.cpp
+  DEPS pliant_cable_bench_component)
+
+# The component in one process: frame period, the target photograph, lighting drift, truth.
+pliant_add_gtest(cable_bench_component_test
+  SOURCES tests/cable_bench_component_test.cpp
+  DEPS pliant_cable_bench_component pliant_runtime_testing
+  LABELS unit cable TIMEOUT 120)

@@ -7,6 +7,8 @@
 #include <memory>
 #include <random>
 
+#include "hwsim/cable_bench/cable_bench_component.hpp"
+
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
 #include "hwsim/cable_bench/frame_faults.hpp"
@@ -35,9 +37,14 @@ class CableBench : public runtime::Component {
     state_ = &declare_output<actuation::DualGripperState>("state", "dlo/gripper_state",
                                                           "gripper poses and velocities (encoders)");
     image_ = &declare_output<sensing::Image>("image", "camera/image", "camera frames (mono8 or bgr8)", "large");
-    target_contour_ = &declare_output<sensing::Contour2D>(
-        "target_contour", "dlo/target_contour",
-        "target shape: projected centreline of a random reachable target (px, K points, left end first)", "latched");
+    target_image_ = &declare_output<sensing::Image>(
+        "target_image", "camera/target_image",
+        "photograph of the target shape (the cable held at the target poses, same camera; published once at "
+        "activation): the chain extracts the target contour from it",
+        "latched");
+    truth_target_contour_ = &declare_output<sensing::Contour2D>(
+        "truth_target_contour", "truth/dlo/target_contour_px",
+        "TRUTH: projected centreline of the target (px, K points, left end first); scorers only", "latched");
     truth_centreline_ = &declare_output<sensing::Centreline2D>("truth_centreline", "truth/dlo/centreline",
                                                                "TRUTH: cable centreline (m), one per frame");
     truth_contour_ = &declare_output<sensing::Contour2D>(
@@ -66,7 +73,27 @@ class CableBench : public runtime::Component {
     command_timeout_ = declare_parameter("command_timeout", 0.2, "older command: zero velocity").range(0.001, 10.0).unit("s");
     physics_rate_ = declare_parameter("physics_rate", 100.0, "fixed physics step rate").range(10.0, 2000.0).unit("Hz");
     state_rate_ = declare_parameter("state_rate", 100.0, "gripper state rate").range(1.0, 2000.0).unit("Hz");
-    frame_rate_ = declare_parameter("frame_rate", 30.0, "camera frame rate (thesis 33.3)").range(0.1, 200.0).unit("Hz");
+    frame_rate_ = declare_parameter("frame_rate", 1000.0 / 30.0, "camera frame rate (thesis: 33.3 Hz, 30 ms)")
+                      .range(0.1, 200.0)
+                      .unit("Hz");
+    draw_grippers_ = declare_parameter("draw_grippers", true, "draw the grippers' jaws (they occlude the cable ends)");
+    gripper_box_ = declare_parameter("gripper_box", std::vector<double>{0.06, 0.04, 0.03, 0.015},
+                                     "jaw length along the cable, width, height, cable length held inside (m)")
+                       .min(0.0);
+    gripper_level_ = declare_parameter("gripper_level", 205.0, "grey level of the jaws").range(0.0, 255.0).unit("DN");
+    lighting_amplitude_ = declare_parameter("lighting_amplitude", 0.15,
+                                            "slow global lighting variation: gain 1 +- this (sinusoid)")
+                              .range(0.0, 0.9);
+    lighting_gradient_ = declare_parameter("lighting_gradient", 0.05,
+                                           "slow left-right lighting gradient: +- this at the image edges")
+                             .range(0.0, 0.9);
+    lighting_period_ = declare_parameter("lighting_period", 60.0, "period of the lighting variation")
+                           .range(1.0, 1e6)
+                           .unit("s");
+    target_photo_lead_ = declare_parameter("target_photo_lead", 20.0,
+                                           "the target was photographed this long before activation (its lighting)")
+                             .range(0.0, 1e6)
+                             .unit("s");
     width_ = declare_parameter("width", 1936, "image width").range(16, 8192).unit("px");
     height_ = declare_parameter("height", 1456, "image height").range(16, 8192).unit("px");
     focal_ = declare_parameter("focal_px", 2000.0, "focal length (fx = fy)").range(10.0, 1e5).unit("px");
@@ -165,6 +192,14 @@ class CableBench : public runtime::Component {
     ro.noise_sd = *noise_sd_;
     ro.shot_noise_gain = *shot_gain_;
     ro.seed = static_cast<std::uint64_t>(*seed_) + 1;
+    ro.draw_grippers = *draw_grippers_;
+    PLIANT_THROW_UNLESS(gripper_box_->size() == 4, runtime::ConfigureError,
+                        "gripper_box needs 4 values: length width height overlap (m)");
+    ro.gripper_length = (*gripper_box_)[0];
+    ro.gripper_width = (*gripper_box_)[1];
+    ro.gripper_height = (*gripper_box_)[2];
+    ro.gripper_overlap = (*gripper_box_)[3];
+    ro.gripper_level = *gripper_level_;
     try {
       camera_ = std::make_unique<CableCamera>(co, ro);
     } catch (const std::exception& e) {
@@ -226,6 +261,12 @@ class CableBench : public runtime::Component {
     sim_time_ = now_s();
     activated_s_ = sim_time_;
     if (has_target_) publish_target();
+  }
+
+  // Slow lighting drift at t s after activation (cable_camera.hpp, lighting_at).
+  void light_at(double t) {
+    camera_->set_lighting(lighting_at(t, *lighting_amplitude_, *lighting_gradient_, *lighting_period_,
+                                      static_cast<std::uint64_t>(*seed_)));
   }
 
   void on_stop(bool engaged, const std::string&) override {
@@ -300,6 +341,18 @@ class CableBench : public runtime::Component {
     c->length_px(len);
   }
 
+  void fill_image(const cv::Mat& frame, sensing::Image* msg) {
+    msg->header(make_header("camera"));
+    msg->width(static_cast<std::uint32_t>(frame.cols));
+    msg->height(static_cast<std::uint32_t>(frame.rows));
+    msg->encoding(frame.channels() == 3 ? "bgr8" : "mono8");
+    const std::size_t step = frame.cols * frame.elemSize();
+    msg->step(static_cast<std::uint32_t>(step));
+    auto& data = msg->data();
+    data.resize(step * frame.rows);
+    for (int y = 0; y < frame.rows; ++y) std::memcpy(data.data() + y * step, frame.ptr(y), step);
+  }
+
   void fill_centreline(const std::vector<Eigen::Vector2d>& cl, double energy, sensing::Centreline2D* s) {
     s->points().resize(cl.size());
     for (size_t i = 0; i < cl.size(); ++i) {
@@ -314,6 +367,7 @@ class CableBench : public runtime::Component {
     const std::int64_t stamp = now_ns();
     sim_->cable().nodes(&nodes_);
     const FrameFault fault = track_fault_window();
+    light_at(now_s() - activated_s_);
     switch (fault) {
       case FrameFault::kNone: camera_->render(nodes_, &frame_); break;
       case FrameFault::kBlack: camera_->render_uniform(0, &frame_); break;
@@ -326,16 +380,8 @@ class CableBench : public runtime::Component {
         break;
       }
     }
-    image_msg_.header(make_header("camera"));
+    fill_image(frame_, &image_msg_);
     image_msg_.header().stamp_ns(stamp);
-    image_msg_.width(static_cast<std::uint32_t>(frame_.cols));
-    image_msg_.height(static_cast<std::uint32_t>(frame_.rows));
-    image_msg_.encoding(frame_.channels() == 3 ? "bgr8" : "mono8");
-    const std::size_t step = frame_.cols * frame_.elemSize();
-    image_msg_.step(static_cast<std::uint32_t>(step));
-    auto& data = image_msg_.data();
-    data.resize(step * frame_.rows);
-    for (int y = 0; y < frame_.rows; ++y) std::memcpy(data.data() + y * step, frame_.ptr(y), step);
     const std::uint64_t seq = image_->published();
     image_->write(image_msg_);
 
@@ -392,12 +438,21 @@ class CableBench : public runtime::Component {
                fault_frames_, fault_travel_m_ * 1e3, fault_travel_rad_ * 180.0 / M_PI, *fault_settle_);
   }
 
+  // The target as the thesis had it: a photograph of the cable held at the target poses (same
+  // camera, grippers drawn, the lighting of target_photo_lead s earlier). Only the truth topic
+  // carries its projection.
   void publish_target() {
+    light_at(-*target_photo_lead_);
+    camera_->render(target_.centreline, &frame_);
+    sensing::Image img;
+    fill_image(frame_, &img);
+    img.header().seq(0);
+    target_image_->write(img);
     sensing::Contour2D c;
     c.header(make_header("camera"));
     fill_contour(target_.centreline, &c);
     c.source_seq(0);
-    target_contour_->write(c);
+    truth_target_contour_->write(c);
     actuation::DualGripperState g;
     g.header(make_header("bench"));
     g.left_pose(planar(target_.left));
@@ -413,7 +468,8 @@ class CableBench : public runtime::Component {
   runtime::InputPort<actuation::DualGripperCommand>* command_;
   runtime::OutputPort<actuation::DualGripperState>* state_;
   runtime::OutputPort<sensing::Image>* image_;
-  runtime::OutputPort<sensing::Contour2D>* target_contour_;
+  runtime::OutputPort<sensing::Image>* target_image_;
+  runtime::OutputPort<sensing::Contour2D>* truth_target_contour_;
   runtime::OutputPort<sensing::Centreline2D>* truth_centreline_;
   runtime::OutputPort<sensing::Contour2D>* truth_contour_;
   runtime::OutputPort<actuation::DualGripperState>* truth_target_;
@@ -421,12 +477,13 @@ class CableBench : public runtime::Component {
   runtime::Param<std::int64_t> seed_, segments_, width_, height_, contour_points_;
   runtime::Param<double> length_, diameter_, stiffness_, max_linear_speed_, max_angular_speed_, command_timeout_,
       physics_rate_, state_rate_, frame_rate_, focal_, blur_, noise_sd_, shot_gain_, target_translation_,
-      target_rotation_, target_margin_;
+      target_rotation_, target_margin_, gripper_level_, lighting_amplitude_, lighting_gradient_, lighting_period_,
+      target_photo_lead_;
   runtime::Param<std::vector<double>> left_start_, right_start_, workspace_, camera_pose_, cable_color_, target_left_,
-      target_right_;
+      target_right_, gripper_box_;
   runtime::Param<std::string> encoding_, faults_;
   runtime::Param<double> fault_start_, fault_duration_, fault_settle_;
-  runtime::Param<bool> draw_target_;
+  runtime::Param<bool> draw_target_, draw_grippers_;
 
   std::unique_ptr<DualGripperBench> sim_;
   std::unique_ptr<CableCamera> camera_;
@@ -448,7 +505,6 @@ class CableBench : public runtime::Component {
   double fault_travel_m_ = 0.0, fault_travel_rad_ = 0.0;
 };
 
-}  // namespace pliant::hwsim
+std::unique_ptr<runtime::Component> make_cable_bench() { return std::make_unique<CableBench>(); }
 
-PLIANT_REGISTER_COMPONENT(pliant::hwsim::CableBench, "cable_bench",
-                          "Planar cable held by two velocity-commanded grippers, seen by an uncalibrated camera")
+}  // namespace pliant::hwsim

@@ -11,7 +11,8 @@
 namespace pliant::hwsim {
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
 
 std::uint64_t splitmix64(std::uint64_t& x) {
   std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
@@ -66,7 +67,29 @@ bool RenderOptions::IsValid(std::string* why) const {
   if (!(noise_sd >= 0.0 && noise_sd <= 100.0)) return fail(fmt::format("noise_sd {} must be in [0, 100]", noise_sd));
   if (!(shot_noise_gain >= 0.0 && shot_noise_gain <= 10.0))
     return fail(fmt::format("shot_noise_gain {} must be in [0, 10]", shot_noise_gain));
+  if (draw_grippers) {
+    if (!(gripper_length > 0.0 && gripper_length < 1.0) || !(gripper_width > 0.0 && gripper_width < 1.0) ||
+        !(gripper_height >= 0.0 && gripper_height < 0.5))
+      return fail(fmt::format("gripper box {} x {} x {} m must be within (0, 1) x (0, 1) x [0, 0.5)", gripper_length,
+                              gripper_width, gripper_height));
+    if (!(gripper_overlap >= 0.0 && gripper_overlap < gripper_length))
+      return fail(fmt::format("gripper_overlap {} m must be in [0, gripper_length {})", gripper_overlap, gripper_length));
+    if (!(gripper_level >= 0.0 && gripper_level <= 255.0))
+      return fail(fmt::format("gripper_level {} must be in [0, 255]", gripper_level));
+  }
   return true;
+}
+
+Lighting lighting_at(double t, double amplitude, double gradient_amplitude, double period, std::uint64_t seed) {
+  if (!(period > 0.0) || !std::isfinite(period))
+    throw std::invalid_argument(fmt::format("lighting period {} s must be > 0", period));
+  std::uint64_t s = seed * 0x2545F4914F6CDD1Dull + 99;
+  const double p1 = 2.0 * kPi * static_cast<double>(splitmix64(s) >> 11) * 0x1.0p-53;
+  const double p2 = 2.0 * kPi * static_cast<double>(splitmix64(s) >> 11) * 0x1.0p-53;
+  Lighting l;
+  l.gain = 1.0 + amplitude * std::sin(2.0 * kPi * t / period + p1);
+  l.gradient = gradient_amplitude * std::sin(2.0 * kPi * t / (1.618 * period) + p2);
+  return l;
 }
 
 CableCamera::CableCamera(const CameraOptions& camera, const RenderOptions& render) : cam_(camera), opt_(render) {
@@ -146,6 +169,75 @@ double CableCamera::diameter_px(const Eigen::Vector2d& q) const {
   return cam_.focal_px * opt_.cable_diameter / pc.z();
 }
 
+void CableCamera::set_lighting(const Lighting& l) {
+  if (!(l.gain > 0.0 && l.gain <= 4.0) || !(std::abs(l.gradient) < 1.0))
+    throw std::invalid_argument(fmt::format("lighting gain {} must be in (0, 4] and gradient {} within (-1, 1)", l.gain,
+                                            l.gradient));
+  light_ = l;
+}
+
+std::vector<Eigen::Vector2d> CableCamera::gripper_silhouette(const std::vector<Eigen::Vector2d>& c, int end) const {
+  std::vector<Eigen::Vector2d> hull;
+  if (!opt_.draw_grippers || c.size() < 2) return hull;
+  const size_t n = c.size();
+  const Eigen::Vector2d clamp = end == 0 ? c[0] : c[n - 1];
+  const Eigen::Vector2d inward = (end == 0 ? c[1] - c[0] : c[n - 2] - c[n - 1]).normalized();
+  const Eigen::Vector2d across(-inward.y(), inward.x());
+  std::vector<cv::Point2f> corners;
+  for (double a : {opt_.gripper_overlap, opt_.gripper_overlap - opt_.gripper_length})
+    for (double b : {-0.5 * opt_.gripper_width, 0.5 * opt_.gripper_width})
+      for (double z : {0.0, opt_.gripper_height}) {
+        const Eigen::Vector2d q = clamp + a * inward + b * across;
+        Eigen::Vector2d px;
+        if (!project(Eigen::Vector3d(q.x(), q.y(), z), &px))
+          throw std::invalid_argument(fmt::format("gripper corner ({:.3f}, {:.3f}, {:.3f}) m is behind the camera", q.x(),
+                                                  q.y(), z));
+        corners.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
+      }
+  std::vector<cv::Point2f> h;
+  cv::convexHull(corners, h, /*clockwise=*/false);
+  for (const auto& p : h) hull.emplace_back(p.x, p.y);
+  return hull;
+}
+
+void CableCamera::paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer) {
+  const size_t n = poly.size();
+  if (n < 3) return;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, area2 = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    x0 = std::min(x0, poly[i].x());
+    y0 = std::min(y0, poly[i].y());
+    x1 = std::max(x1, poly[i].x());
+    y1 = std::max(y1, poly[i].y());
+    const auto& a = poly[i];
+    const auto& b = poly[(i + 1) % n];
+    area2 += a.x() * b.y() - b.x() * a.y();
+  }
+  const double orient = area2 >= 0.0 ? 1.0 : -1.0;  // inside = left of every edge for positive orientation
+  const int bx0 = std::max(outer.x, static_cast<int>(std::floor(x0)) - 1);
+  const int bx1 = std::min(outer.x + outer.width - 1, static_cast<int>(std::ceil(x1)) + 1);
+  const int by0 = std::max(outer.y, static_cast<int>(std::floor(y0)) - 1);
+  const int by1 = std::min(outer.y + outer.height - 1, static_cast<int>(std::ceil(y1)) + 1);
+  for (int y = by0; y <= by1; ++y) {
+    float* row = roi_.ptr<float>(y - outer.y);
+    for (int x = bx0; x <= bx1; ++x) {
+      double d = 1e300;  // signed distance to the nearest edge, > 0 inside
+      for (size_t i = 0; i < n; ++i) {
+        const Eigen::Vector2d e = poly[(i + 1) % n] - poly[i];
+        const double len = e.norm();
+        if (len < 1e-12) continue;
+        d = std::min(d, orient * (e.x() * (y - poly[i].y()) - e.y() * (x - poly[i].x())) / len);
+      }
+      const double c = std::clamp(0.5 + d, 0.0, 1.0);
+      if (c <= 0.0) continue;
+      for (int k = 0; k < channels_; ++k) {
+        float& v = row[(x - outer.x) * channels_ + k];
+        v = static_cast<float>(v * (1.0 - c) + c * level);
+      }
+    }
+  }
+}
+
 void CableCamera::render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out) {
   one_cable_[0] = &centreline_m;  // a member: no allocation per frame
   render(one_cable_, out);
@@ -182,6 +274,17 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
       y1 = std::max(y1, p.y());
     }
   }
+  grippers_px_.clear();
+  if (opt_.draw_grippers && m > 0)  // the held cable's two clamps (garbage frames' intruders are loose)
+    for (int end : {0, 1}) {
+      grippers_px_.push_back(gripper_silhouette(*cables[0], end));
+      for (const auto& p : grippers_px_.back()) {
+        x0 = std::min(x0, p.x());
+        y0 = std::min(y0, p.y());
+        x1 = std::max(x1, p.x());
+        y1 = std::max(y1, p.y());
+      }
+    }
   bg_blur_.copyTo(frame_);
   // Bounding box of all cables with the blur margin, clipped to the image.
   const int blur_margin = static_cast<int>(std::ceil(4.0 * opt_.blur_sigma_px)) + 2;
@@ -218,6 +321,7 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
         }
       }
     }
+    for (const auto& g : grippers_px_) paint_polygon(g, opt_.gripper_level, outer);  // jaws over the cable
     if (opt_.blur_sigma_px > 0.0) cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), opt_.blur_sigma_px);
     const cv::Rect in_roi(inner.x - outer.x, inner.y - outer.y, inner.width, inner.height);
     roi_(in_roi).copyTo(frame_(inner));
@@ -275,6 +379,15 @@ void CableCamera::add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out) {
   for (int i = 0; i < 256; ++i)
     sd_lut[i] = static_cast<float>(std::sqrt(opt_.noise_sd * opt_.noise_sd + opt_.shot_noise_gain * i));
   const int row_len = cam_.width * channels_;
+  // Lighting: gain per image column, the same for every row (one multiply per sample).
+  const bool lit = light_.gain != 1.0 || light_.gradient != 0.0;
+  if (lit) {
+    column_gain_.resize(static_cast<std::size_t>(row_len));
+    for (int x = 0; x < row_len; ++x) {
+      const double xn = (x / channels_ - cx_) / (0.5 * cam_.width);
+      column_gain_[static_cast<std::size_t>(x)] = static_cast<float>(light_.gain * (1.0 + light_.gradient * xn));
+    }
+  }
   for (int y = 0; y < cam_.height; ++y) {
     const float* s = signal.ptr<float>(y);
     std::uint8_t* o = out->ptr<std::uint8_t>(y);
@@ -282,7 +395,7 @@ void CableCamera::add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out) {
     while (x < row_len) {
       std::uint64_t r = splitmix64(rng_);
       for (int k = 0; k < 4 && x < row_len; ++k, ++x) {
-        const float v = s[x];
+        const float v = lit ? s[x] * column_gain_[static_cast<std::size_t>(x)] : s[x];
         const int lvl = std::clamp(static_cast<int>(v), 0, 255);
         const float nv = v + sd_lut[lvl] * gauss_table_[r & 0xFFFF] + 0.5f;
         r >>= 16;

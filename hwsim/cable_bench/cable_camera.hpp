@@ -13,7 +13,16 @@
 //      f D / depth (flat caps at the clamp points, round joins), antialiased coverage, a
 //      symmetric diffuse shading across the tube (darker at the silhouette);
 //   3. optics: Gaussian blur of sigma `blur_sigma_px`;
-//   4. sensor: Gaussian read noise `noise_sd` DN plus shot noise of variance
+//   3a. grippers (draw_grippers): each clamp is a box of gripper_length x gripper_width x
+//      gripper_height (m) along the cable's end tangent, holding the last gripper_overlap (m)
+//      of the cable; drawn as the antialiased silhouette of the box (its 8 corners
+//      projected, convex hull) in gripper_level DN over the cable: it occludes the cable's
+//      ends exactly as jaws do, so the visible cable ends at the jaw's edge, not at the
+//      clamp point (the truth contour still runs to the clamp points);
+//   4. lighting: the signal is multiplied by g(x) = gain * (1 + gradient * x_n), x_n in
+//      [-1, 1] from the left to the right image edge (set_lighting; lighting_at gives the
+//      bench's slow drift);
+//   5. sensor: Gaussian read noise `noise_sd` DN plus shot noise of variance
 //      `shot_noise_gain` * signal (DN^2), fresh each frame; quantised to 8 bits.
 // mono8 or bgr8 (OpenCV channel order). The blur is applied to the cable's bounding box only
 // (the background is pre-blurred once): exact, because the blur is linear and the box has a
@@ -55,8 +64,26 @@ struct RenderOptions {
   double noise_sd = 2.0;             ///< DN, read noise
   double shot_noise_gain = 0.02;     ///< DN^2 per DN of signal
   std::uint64_t seed = 1;            ///< texture and noise
+  // Grippers (3a). Off by default in the library (the extractor's accuracy tests compare with
+  // the whole axis); the bench component draws them by default.
+  bool draw_grippers = false;
+  double gripper_length = 0.06;      ///< m, along the end tangent (jaw body)
+  double gripper_width = 0.04;       ///< m, across the cable
+  double gripper_height = 0.03;      ///< m, top face above the bench plane
+  double gripper_overlap = 0.015;    ///< m of cable inside the jaws (from the clamp point inwards)
+  double gripper_level = 205.0;      ///< DN, grey level of the jaws (anodised aluminium)
   bool IsValid(std::string* why) const;
 };
+
+/// Slow lighting variation (4) at time t (s): gain = 1 + amplitude sin(2 pi t / period + p1),
+/// gradient = gradient_amplitude sin(2 pi t / (1.618 period) + p2), phases p1, p2 from seed.
+/// |gain - 1| <= amplitude, |gradient| <= gradient_amplitude at every t; both 0 amplitudes:
+/// constant light. period > 0 (std::invalid_argument otherwise).
+struct Lighting {
+  double gain = 1.0;
+  double gradient = 0.0;
+};
+Lighting lighting_at(double t, double amplitude, double gradient_amplitude, double period, std::uint64_t seed);
 
 class CableCamera {
  public:
@@ -82,6 +109,12 @@ class CableCamera {
   /// Every pixel = level (0..255, else std::invalid_argument), no noise: a black or blank
   /// frame as a grabber delivers it.
   void render_uniform(int level, cv::Mat* out) const;
+  /// Lighting of the next frames (4); gain in (0, 4], |gradient| < 1, else std::invalid_argument.
+  void set_lighting(const Lighting& l);
+  const Lighting& lighting() const { return light_; }
+  /// Projected silhouette (px, convex, counter-clockwise in image coordinates) of the gripper
+  /// holding end `end` (0: first point, 1: last) of the centreline; empty if draw_grippers is off.
+  std::vector<Eigen::Vector2d> gripper_silhouette(const std::vector<Eigen::Vector2d>& centreline_m, int end) const;
 
   const CameraOptions& camera() const { return cam_; }
   const RenderOptions& options() const { return opt_; }
@@ -92,6 +125,8 @@ class CableCamera {
   void add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out);
   // Antialiased coverage and shading of one projected cable into cov_ / shade_ (max).
   void draw_coverage(const std::vector<Eigen::Vector2d>& px, const std::vector<double>& rad_px, const cv::Rect& outer);
+  // Paints a convex polygon (px) in `level` DN, antialiased, over roi_ (whose origin is outer).
+  void paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer);
 
   CameraOptions cam_;
   RenderOptions opt_;
@@ -110,6 +145,9 @@ class CableCamera {
   std::vector<const std::vector<Eigen::Vector2d>*> one_cable_{nullptr};
   std::vector<std::vector<Eigen::Vector2d>> cables_px_;
   std::vector<std::vector<double>> cables_rad_;
+  std::vector<std::vector<Eigen::Vector2d>> grippers_px_;
+  Lighting light_;
+  std::vector<float> column_gain_;
 };
 
 }  // namespace pliant::hwsim

@@ -1,7 +1,9 @@
 // dlo_metrics: scorer of the cable shape-servoing task (reads truth; never a controller).
 // Publishes the TaskResult when the servo ends (CONVERGED or FAILED) or max_duration elapses:
 //   shape_error_px          average shape error of the TRUE projected centreline against the
-//                           target contour (px), settle_time after the end;
+//                           TRUE projected target (truth_target_contour, px), settle_time after
+//                           the end; when no truth target exists (a target given as a contour
+//                           file: the file is the goal) against the target contour;
 //   measured_shape_error_px the servo's own (camera contour) average shape error;
 //   iterations, initialisation_motions, duration_s (sim time from the servo's start to its end).
 // success = the servo converged and shape_error_px <= success_px. Optional traces for the
@@ -24,8 +26,12 @@ class DloMetrics : public runtime::Component {
   DloMetrics() {
     truth_ = &declare_input<sensing::Contour2D>("truth_contour", "truth/dlo/contour_px",
                                                 "TRUTH: projected true centreline (px)");
-    target_ = &declare_input<sensing::Contour2D>("target_contour", "dlo/target_contour", "target contour (px)",
-                                                 "latched");
+    truth_target_ = &declare_input<sensing::Contour2D>(
+        "truth_target_contour", "truth/dlo/target_contour_px",
+        "TRUTH: projected centreline of the target shape (px); absent when the target is a contour file", "latched");
+    target_ = &declare_input<sensing::Contour2D>(
+        "target_contour", "dlo/target_contour",
+        "the chain's target contour (px): the reference only when no truth target is published", "latched");
     status_ = &declare_input<ShapeServoStatus>("status", "dlo/servo_status", "shape servo status");
     success_px_ = declare_parameter("success_px", 1.0, "success if the true average shape error <= this")
                       .range(0.0, 1e6)
@@ -68,7 +74,8 @@ class DloMetrics : public runtime::Component {
 
   bool target(dlo::Contour* t) const {
     std::string why;
-    if (!target_->has_sample() || !dlo::contour_from_msg(target_->latest(), t, &why)) return false;
+    const runtime::InputPort<sensing::Contour2D>* src = truth_target_->has_sample() ? truth_target_ : target_;
+    if (!src->has_sample() || !dlo::contour_from_msg(src->latest(), t, &why)) return false;
     *t = dlo::resample_arc_length(*t, static_cast<int>(t->rows()));  // image arc length, as the servo sees it
     return true;
   }
@@ -150,6 +157,7 @@ class DloMetrics : public runtime::Component {
   }
 
   runtime::InputPort<sensing::Contour2D>* truth_;
+  runtime::InputPort<sensing::Contour2D>* truth_target_;
   runtime::InputPort<sensing::Contour2D>* target_;
   runtime::InputPort<ShapeServoStatus>* status_;
   runtime::Param<double> success_px_, max_duration_, settle_time_;

@@ -114,5 +114,88 @@ TEST(CableCamera, ColourFrames) {
   EXPECT_GT(v[2], v[0] + 60);  // red dominates on the cable
 }
 
+TEST(CableCamera, GrippersOccludeTheCableEnds) {
+  CameraOptions cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.focal_px = 700;
+  RenderOptions r;
+  r.draw_grippers = true;
+  CableCamera c(cam, r);
+  const auto line = straight_line(-0.15, 0.15, 0.0, 61);  // 5 mm per point
+  cv::Mat img;
+  c.render(line, &img);
+  std::vector<Eigen::Vector2d> px;
+  c.project_centreline(line, &px);
+  auto at = [&](const Eigen::Vector2d& p) {
+    return img.at<std::uint8_t>(static_cast<int>(std::round(p.y())), static_cast<int>(std::round(p.x())));
+  };
+  // Under the jaws (clamp point, 1 cm inside the cable): the gripper's grey; 2.5 cm inside
+  // (past the 1.5 cm overlap plus the jaw's perspective rim): the cable.
+  for (int i : {0, 2, 60, 58}) EXPECT_GT(at(px[i]), 185) << "point " << i;
+  for (int i : {5, 55}) EXPECT_LT(at(px[i]), 70) << "point " << i;
+  // The silhouette is a convex polygon around the clamp point, mostly gripper-grey inside.
+  for (int end : {0, 1}) {
+    const auto g = c.gripper_silhouette(line, end);
+    ASSERT_GE(g.size(), 4u);
+    std::vector<cv::Point> poly;
+    for (const auto& p : g) poly.emplace_back(static_cast<int>(std::round(p.x())), static_cast<int>(std::round(p.y())));
+    cv::Mat mask = cv::Mat::zeros(img.size(), CV_8U);
+    cv::fillConvexPoly(mask, poly, 255);
+    cv::erode(mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
+    const double inside = cv::countNonZero(mask);
+    cv::Mat grey = (img > 190) & mask;
+    EXPECT_GT(cv::countNonZero(grey), 0.95 * inside) << "end " << end;
+    EXPECT_GT(inside, 0.03 * 0.05 * 700 * 700 / 0.85 / 0.85);  // at least the 3 x 5 cm jaw footprint, roughly
+  }
+  RenderOptions bad = r;
+  bad.gripper_overlap = 0.07;  // longer than the jaw
+  EXPECT_THROW(CableCamera(cam, bad), std::invalid_argument);
+  RenderOptions off;
+  EXPECT_TRUE(CableCamera(cam, off).gripper_silhouette(line, 0).empty());
+}
+
+TEST(CableCamera, LightingVariesSlowlyWithinItsAmplitude) {
+  double lo = 9, hi = -9, glo = 9, ghi = -9, max_rate = 0;
+  Lighting prev = lighting_at(0.0, 0.15, 0.05, 60.0, 7);
+  for (double t = 0.1; t <= 180.0; t += 0.1) {
+    const Lighting l = lighting_at(t, 0.15, 0.05, 60.0, 7);
+    lo = std::min(lo, l.gain);
+    hi = std::max(hi, l.gain);
+    glo = std::min(glo, l.gradient);
+    ghi = std::max(ghi, l.gradient);
+    max_rate = std::max(max_rate, std::abs(l.gain - prev.gain) / 0.1);
+    prev = l;
+  }
+  EXPECT_GE(lo, 0.85 - 1e-12);
+  EXPECT_LE(hi, 1.15 + 1e-12);
+  EXPECT_GT(hi - lo, 0.29);  // it does drift over three periods
+  EXPECT_GE(glo, -0.05 - 1e-12);
+  EXPECT_LE(ghi, 0.05 + 1e-12);
+  EXPECT_LE(max_rate, 2 * M_PI * 0.15 / 60.0 + 1e-6);  // slow: <= 1.6 %/s
+  EXPECT_THROW(lighting_at(0.0, 0.1, 0.0, 0.0, 1), std::invalid_argument);
+
+  // Rendered: the table's brightness follows the gain, the gradient tilts it left to right.
+  CameraOptions cam;
+  cam.width = 320;
+  cam.height = 240;
+  RenderOptions r;
+  r.noise_sd = 0;
+  r.shot_noise_gain = 0;
+  CableCamera c(cam, r);
+  const auto away = straight_line(-0.01, 0.01, 0.3, 5);  // outside the view
+  cv::Mat flat, bright, tilted;
+  c.render(away, &flat);
+  c.set_lighting({1.15, 0.0});
+  c.render(away, &bright);
+  EXPECT_NEAR(cv::mean(bright)[0] / cv::mean(flat)[0], 1.15, 0.005);
+  c.set_lighting({1.0, 0.05});
+  c.render(away, &tilted);
+  const cv::Rect left(0, 0, 40, 240), right(280, 0, 40, 240);
+  EXPECT_NEAR(cv::mean(tilted(left))[0] / cv::mean(flat(left))[0], 1.0 - 0.05 * 140.0 / 160.0, 0.01);
+  EXPECT_NEAR(cv::mean(tilted(right))[0] / cv::mean(flat(right))[0], 1.0 + 0.05 * 140.0 / 160.0, 0.01);
+  EXPECT_THROW(c.set_lighting({0.0, 0.0}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace pliant::hwsim
