@@ -17,6 +17,9 @@ endif()
 # Another DDS vendor (Cyclone DDS) on pliant's IDL and a running deployment.
 add_subdirectory(interop)
 
+# Stress tests: built, not in the ctest suite (run by hand, tests/README.md).
+add_subdirectory(stress)
+
 # Benchmarks (not part of the pass/fail suite).
 if(PLIANT_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
