@@ -24,17 +24,16 @@
 #include <regex>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "tests/support/deployment_run.hpp"
+#include "tests/support/topic_probe.hpp"
 
 namespace {
 
 using pliant::testing::run_deployment;
 using pliant::testing::source_dir;
 using Outcome = pliant::testing::DeploymentOutcome;
-using Clock = std::chrono::steady_clock;
 
 std::string read_file(const std::string& path) {
   std::ifstream f(path);
@@ -138,7 +137,9 @@ TEST(NeedleInsertion, RobustLawReachesATargetTheNominalLawMissesUnderCurvatureEr
 // ---------------------------------------------------------------------------------------
 // The tracker driver is killed (SIGKILL) mid-insertion: the launcher respawns it (respawn
 // policy of the deployment), the EKF bridges the gap on the unit readback, and the insertion
-// still ends with a result and the needle not run past the target.
+// still ends with a result and the needle not run past the target. "Mid-insertion" is read
+// off the insertion unit's own readback (needle/unit_state), and "respawned" off the tracker's
+// samples (a new writer on tracker/measurement), not off timings or the launcher's wording.
 std::optional<pid_t> started_pid(const std::string& log, const std::string& instance, int nth) {
   const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
   int k = 0;
@@ -148,35 +149,47 @@ std::optional<pid_t> started_pid(const std::string& log, const std::string& inst
 }
 
 TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
-  // Slower clock so that the kill lands mid-insertion: 2 mm/s, rtf 5 -> ~14 s wall of inserting.
-  // Table 6.1 trial 1: the respawn is under test here, not the law's reach. The deep targets
-  // (trials 4, 6) at 2 mm/s sometimes end at a 10-28 mm closest approach with the rotation
-  // saturated, with or without the kill (before the EKF modelled the coil offset).
+  // 2 mm/s at rtf 5: ~8 s of wall time of inserting towards Table 6.1 trial 1 (78 mm deep).
+  // The respawn is under test here, not the law's reach. The deep targets (trials 4, 6) at
+  // 2 mm/s sometimes end at a 10-28 mm closest approach with the rotation saturated, with or
+  // without the kill (before the EKF modelled the coil offset).
+  const int domain = 148;
   const std::string target = "3.6 14.9 78.1";
-  const auto t0 = Clock::now();
+  constexpr double kKillDepth = 0.025;  // m: a third of the way in
+  using pliant::actuation::InsertionUnitState;
+  using pliant::sensing::TrackerMeasurement;
+  using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+  pliant::testing::TopicProbe<InsertionUnitState> unit(domain, "needle/unit_state", "reliable");
+  pliant::testing::TopicProbe<TrackerMeasurement> tracker(domain, "tracker/measurement", "sensor");
   const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
-      "needle_insertion.xml", {"domain:=148", "target:=" + target, "rtf:=5", "speed:=0.002"}, 120.0, "tracker_kill");
-  // Wait for the steering to be started (the whole chain is up), then a bit of insertion.
-  std::optional<pid_t> tracker;
-  while (Clock::now() - t0 < std::chrono::seconds(60)) {
-    const std::string log = read_file(l.log_path);
-    tracker = started_pid(log, "tracker", 0);
-    if (tracker && started_pid(log, "steering", 0)) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_TRUE(tracker.has_value()) << read_file(l.log_path);
-  std::this_thread::sleep_for(std::chrono::seconds(3));  // ~15 s sim at rtf 5: ~30 mm inserted
-  ASSERT_EQ(::kill(*tracker, SIGKILL), 0) << "tracker pid " << *tracker;
+      "needle_insertion.xml", {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.002"},
+      120.0, "tracker_kill");
+  const auto at_kill_depth =
+      unit.wait_for([&](const InsertionUnitState& u, const SampleInfo&) { return u.insertion_depth() >= kKillDepth; },
+                    90.0);
+  ASSERT_TRUE(at_kill_depth.has_value()) << "the unit never reached " << kKillDepth * 1e3 << " mm:\n"
+                                         << read_file(l.log_path);
+  ASSERT_TRUE(tracker.next(10.0).has_value()) << "no tracker measurement while inserting:\n" << read_file(l.log_path);
+  const auto first_writer = tracker.last_info().publication_handle;
+  // The pid to kill is only in the launcher's log.
+  const std::optional<pid_t> pid = started_pid(read_file(l.log_path), "tracker", 0);
+  ASSERT_TRUE(pid.has_value()) << read_file(l.log_path);
+  ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "tracker pid " << *pid;
+  // The respawned driver publishes again, from a new writer, while the needle is still in.
+  const auto respawned = tracker.wait_for(
+      [&](const TrackerMeasurement&, const SampleInfo& info) { return info.publication_handle != first_writer; },
+      60.0);
+  EXPECT_TRUE(respawned.has_value()) << "no measurement from a respawned tracker after the kill:\n"
+                                     << read_file(l.log_path);
   const Outcome o = pliant::testing::wait_deployment(l, 150.0);
-  std::printf("[tracker_kill] %.1f s wall, exit %d\n", o.wall_s, o.exit_code);
+  std::printf("[tracker_kill] killed at %.1f mm, %.1f s wall, exit %d\n", at_kill_depth->insertion_depth() * 1e3,
+              o.wall_s, o.exit_code);
   for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
-  const auto respawned = started_pid(o.log, "tracker", 1);
-  ASSERT_TRUE(respawned.has_value()) << "no respawn of the tracker:\n" << o.tail();
-  EXPECT_NE(*respawned, *tracker);
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();
   EXPECT_TRUE(std::isfinite(o.at("tip_error_mm")));
-  EXPECT_LT(o.at("depth_mm"), 78.1 + 10.0);  // stopped, not run through the target
+  EXPECT_GT(o.at("depth_mm"), kKillDepth * 1e3);  // it went on inserting after the kill
+  EXPECT_LT(o.at("depth_mm"), 78.1 + 10.0);        // stopped, not run through the target
   // The respawned driver feeds the filter again, so the loop closes on the target: as
   // close as without the kill (the success bound), measured 0.22 mm.
   EXPECT_LE(o.at("tip_error_mm"), 2.0) << o.tail();
