@@ -45,8 +45,9 @@ using namespace std::chrono_literals;
 // rarely share domains) plus the test's index. Overridable for CI machines that reserve a range.
 int domain_base() {
   if (const char* env = std::getenv("PLIANT_TEST_DOMAIN_BASE")) return std::atoi(env);
-  // 100 + 7 * 13 + 15 = 206 at most: below the topic suite's 210..231.
-  return 100 + static_cast<int>(::getpid() % 8) * 13;
+  // 100 + 16 + 15 = 131 at most (indices 0..15): below the needle bundle's 140..149 and the fixed
+  // domains of other tests (tests/README.md, "DDS domains").
+  return 100 + static_cast<int>(::getpid() % 2) * 16;
 }
 int domain_for(int index) { return domain_base() + index; }
 
