@@ -39,3 +39,9 @@ pliant_add_gtest(cable_bench_component_test
   SOURCES tests/cable_bench_component_test.cpp
   DEPS pliant_cable_bench_component pliant_runtime_testing
   LABELS unit cable TIMEOUT 120)
+
+# dlo_metrics: the scorer of the cable shape-servoing task (reads truth/*), beside the other
+# scorers in hwsim/ (issue 14: only scorers read truth).
+pliant_add_component(dlo_metrics
+  SOURCES dlo_metrics_component.cpp
+  DEPS pliant_dlo_conversions)

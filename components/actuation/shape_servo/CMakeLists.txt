@@ -35,8 +35,4 @@ pliant_add_gtest(shape_servo_component_test
   LABELS unit dlo
   TIMEOUT 60)
 
-pliant_add_component(dlo_metrics
-  SOURCES dlo_metrics_component.cpp
-  DEPS pliant_dlo_conversions)
-
 # The integration test (deployments/dlo_shape_servo*.xml) is in tests/integration/.

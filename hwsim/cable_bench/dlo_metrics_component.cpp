@@ -19,7 +19,14 @@
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
-namespace pliant::actuation {
+namespace pliant::hwsim {
+
+using actuation::ShapeServoStatus;
+using actuation::ShapeServoPhase;
+using actuation::SHAPE_SERVO_WAITING;
+using actuation::SHAPE_SERVO_SERVOING;
+using actuation::SHAPE_SERVO_CONVERGED;
+using actuation::SHAPE_SERVO_FAILED;
 
 class DloMetrics : public runtime::Component {
  public:
@@ -175,7 +182,7 @@ class DloMetrics : public runtime::Component {
   std::string end_reason_;
 };
 
-}  // namespace pliant::actuation
+}  // namespace pliant::hwsim
 
-PLIANT_REGISTER_COMPONENT(pliant::actuation::DloMetrics, "dlo_metrics",
+PLIANT_REGISTER_COMPONENT(pliant::hwsim::DloMetrics, "dlo_metrics",
                           "Scores cable shape servoing against the target with the true projected centreline")
