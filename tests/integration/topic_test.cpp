@@ -317,12 +317,46 @@ TEST_F(TopicWithTalker, PsListsTheTalkerActiveWithAFreshHeartbeat) {
   EXPECT_GE(t["heartbeat_age_s"].get<double>(), -0.5);
   EXPECT_LT(t["heartbeat_age_s"].get<double>(), 1.5);  // heartbeats every 0.5 s
   EXPECT_EQ(t["unmatched_inputs"], json::array());
+  EXPECT_EQ(t["run_id"], "");  // started by hand, not by a launcher
+  EXPECT_TRUE(t["timer_overruns"].is_number_unsigned()) << t;  // a loaded machine may make some
+  EXPECT_EQ(t["port_faults"], json::array());
 
   const Result table = tool({"ps", "--domain", domain_arg(0)});
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("NAME"), std::string::npos);
+  EXPECT_NE(table.out.find("FAULTS"), std::string::npos);
   EXPECT_NE(table.out.find("talker"), std::string::npos);
   EXPECT_NE(table.out.find("active"), std::string::npos);
+}
+
+// A reader asking for more than the talker offers (transient-local from a volatile writer):
+// both components count the refused match and ps shows it on both ports.
+TEST_F(TopicWithTalker, PsShowsTheIncompatibleQosBothPortsCounted) {
+  auto l = listener(0, "strict", {"--qos", "in=latched"});
+  json list;
+  auto faults_of = [&](const std::string& name) {
+    for (const auto& c : list) {
+      if (c["name"] == name) return c["port_faults"];
+    }
+    return json::array();
+  };
+  const auto deadline = Clock::now() + 15s;
+  while (Clock::now() < deadline) {
+    const Result r = tool({"ps", "--domain", domain_arg(0), "--json", "--wait", "0.5"});
+    if (r.exit_code == 0) list = last_json_line(r);
+    if (!faults_of("strict").empty() && !faults_of("talker").empty()) break;
+  }
+  const json strict = faults_of("strict"), talker = faults_of("talker");
+  ASSERT_EQ(strict.size(), 1u) << list.dump();
+  EXPECT_EQ(strict[0]["port"], "in");
+  EXPECT_EQ(strict[0]["topic"], "chatter");
+  EXPECT_GE(strict[0]["incompatible_qos"].get<int>(), 1) << strict.dump();
+  ASSERT_EQ(talker.size(), 1u) << list.dump();
+  EXPECT_EQ(talker[0]["port"], "out");
+  EXPECT_GE(talker[0]["incompatible_qos"].get<int>(), 1) << talker.dump();
+  const Result table = tool({"ps", "--domain", domain_arg(0)});
+  EXPECT_NE(table.out.find("in(chatter):qos="), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("out(chatter):qos="), std::string::npos) << table.out;
 }
 
 TEST_F(TopicWithTalker, InfoOnACompatibleTopicHasNoWarning) {

@@ -37,8 +37,9 @@ using pliant::system::LifecycleState;
 constexpr const char* kUsage = R"(usage: pliant ps [--domain N] [--wait S] [--json] [--all]
 
 Lists the component instances publishing on pliant/status: name, type, host, pid,
-lifecycle state, heartbeat age (wall clock now - the sample's wall_ns), unmatched inputs
-and the last message.
+lifecycle state, heartbeat age (wall clock now - the sample's wall_ns), unmatched inputs,
+faults (timer overruns; per port: incompatible QoS, samples lost/rejected, deadlines missed,
+failed writes) and the last message. --json adds the run id and each port fault's last text.
 
 options:
   --domain N     DDS domain (default: $PLIANT_DOMAIN, else 0)
@@ -60,6 +61,40 @@ std::int64_t wall_now_ns() {
 }
 
 std::string cell(const std::string& s) { return s.empty() ? "-" : s; }
+
+// "overruns=3 in(chatter):qos=1,lost=2": what the component counted, "-" when nothing.
+std::string faults_text(const ComponentStatus& s) {
+  std::string out;
+  if (s.timer_overruns() > 0) out = fmt::format("overruns={}", s.timer_overruns());
+  for (const auto& f : s.port_faults()) {
+    std::string kinds;
+    auto add = [&](const char* what, std::uint32_t n) {
+      if (n > 0) kinds += fmt::format("{}{}={}", kinds.empty() ? "" : ",", what, n);
+    };
+    add("qos", f.incompatible_qos());
+    add("lost", f.samples_lost());
+    add("rejected", f.samples_rejected());
+    add("deadline", f.deadlines_missed());
+    add("write", f.write_failures());
+    out += fmt::format("{}{}({}):{}", out.empty() ? "" : " ", f.port(), f.topic(), kinds);
+  }
+  return cell(out);
+}
+
+json port_faults_json(const ComponentStatus& s) {
+  json out = json::array();
+  for (const auto& f : s.port_faults()) {
+    out.push_back({{"port", f.port()},
+                   {"topic", f.topic()},
+                   {"incompatible_qos", f.incompatible_qos()},
+                   {"samples_lost", f.samples_lost()},
+                   {"samples_rejected", f.samples_rejected()},
+                   {"deadlines_missed", f.deadlines_missed()},
+                   {"write_failures", f.write_failures()},
+                   {"last_fault", f.last_fault()}});
+  }
+  return out;
+}
 
 int run(const ParsedArgs& args) {
   if (!args.positionals().empty()) throw UsageError("'ps' takes no arguments");
@@ -101,6 +136,9 @@ int run(const ParsedArgs& args) {
                      {"stamp_ns", s.stamp_ns()},
                      {"wall_ns", s.wall_ns()},
                      {"unmatched_inputs", s.unmatched_inputs()},
+                     {"run_id", s.run_id()},
+                     {"timer_overruns", s.timer_overruns()},
+                     {"port_faults", port_faults_json(s)},
                      {"message", s.message()}});
     }
     std::printf("%s\n", to_json_line(out).c_str());
@@ -110,14 +148,14 @@ int run(const ParsedArgs& args) {
   struct Row {
     std::vector<std::string> cells;
   };
-  std::vector<Row> rows{{{"NAME", "TYPE", "HOST", "PID", "STATE", "HEARTBEAT", "UNMATCHED", "MESSAGE"}}};
+  std::vector<Row> rows{{{"NAME", "TYPE", "HOST", "PID", "STATE", "HEARTBEAT", "UNMATCHED", "FAULTS", "MESSAGE"}}};
   for (const Instance* i : shown) {
     const ComponentStatus& s = i->status;
     std::string unmatched;
     for (const auto& u : s.unmatched_inputs()) unmatched += (unmatched.empty() ? "" : ",") + u;
     rows.push_back({{s.name(), cell(s.type()), cell(s.host()), std::to_string(s.pid()),
                      std::string(pliant::runtime::to_string(s.state())) + (i->alive ? "" : " (gone)"),
-                     fmt::format("{:.1f}s ago", age_s(s)), cell(unmatched), cell(s.message())}});
+                     fmt::format("{:.1f}s ago", age_s(s)), cell(unmatched), faults_text(s), cell(s.message())}});
   }
   std::vector<std::size_t> width(rows.front().cells.size(), 0);
   for (const auto& r : rows) {
