@@ -78,5 +78,6 @@ pliant_add_deployment_test(internal_point_integration_test SOURCE internal_point
 # Domains 75-83; the bench renders 1936x1456 frames, so it runs at rtf 1 (~150 s for 7 runs).
 pliant_add_deployment_test(dlo_shape_servo_integration_test SOURCE dlo_shape_servo_test.cpp TIMEOUT 1800
   LABEL dlo
+  DEPS pliant_test_probe
   COMPONENTS cable_bench camera_contours shape_features interaction_matrix shape_servo dlo_metrics
              contour_file)

@@ -6,6 +6,8 @@
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher (tests/support).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <regex>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "tests/support/deployment_run.hpp"
+#include "tests/support/topic_probe.hpp"
 
 namespace {
 
@@ -68,42 +71,113 @@ TEST(DloShapeServo, LearnedConvergesForAFixedTarget) {
   EXPECT_GE(o.at("initialisation_motions"), 10.0);
 }
 
-// Garbage frames while servoing (issue 4): the bench injects, one 0.4 s window each, an all-black
-// frame, a blank (saturated) frame, the table without the cable, two cables and a crossing
-// cable. camera_contours must refuse every one with its reason, the servo must hold (the bench
-// measures zero gripper travel in each window after 0.1 s of reaction time) and resume, and
-// the task must still converge.
+// Garbage frames while servoing (issue 4): the bench injects, in five back-to-back 0.4 s windows,
+// an all-black frame, a blank (saturated) frame, the table without the cable, two cables and a
+// crossing cable. camera_contours must refuse every one (dlo/contour: quality and reason), the
+// servo must hold (dlo/gripper_state: zero gripper travel in each window after 0.1 s of reaction
+// time; dlo/servo_status: HOLDING) and resume (SERVOING after the windows), and the task must
+// still converge. Everything is read off the deployment's samples, on their sim-time stamps.
 TEST(DloShapeServo, GarbageFramesAreRejectedAndTheServoHolds) {
-  const std::string kinds = "black,blank,no_cable,two_cables,crossing_cable";
-  const Outcome o = run("dlo_shape_servo.xml",
-                        {"domain:=81", "seed:=1", "rtf:=1", "faults:=" + kinds, "fault_start:=11", "fault_duration:=0.4"},
-                        "faults_1", 300.0, 420.0);
-  expect_converged(o);
-  // Each window: the bench's report of the gripper travel after the reaction time.
-  const std::regex window_re(R"(fault window (\d)/5 '(\w+)' ended: (\d+) frames; grippers moved ([0-9.]+) mm and ([0-9.]+) deg)");
-  int windows = 0;
-  for (std::sregex_iterator it(o.log.begin(), o.log.end(), window_re), end; it != end; ++it) {
-    const std::smatch& m = *it;
-    SCOPED_TRACE(m.str());
-    ++windows;
-    EXPECT_GE(std::stoi(m[3]), 10);            // ~12 frames at 30 Hz in 0.4 s
-    EXPECT_LT(std::stod(m[4]), 1e-3);          // mm: held
-    EXPECT_LT(std::stod(m[5]), 1e-3);          // deg
+  using pliant::actuation::DualGripperState;
+  using pliant::actuation::ShapeServoPhase;
+  using pliant::actuation::ShapeServoStatus;
+  using pliant::sensing::Contour2D;
+  using pliant::sensing::ContourQuality;
+  using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+  const int domain = 81;
+  constexpr double kWindow = 0.4, kReaction = 0.1, kFrame = 1.0 / 30.0;  // s
+  pliant::testing::TopicProbe<Contour2D> contours(domain, "dlo/contour");
+  pliant::testing::TopicProbe<DualGripperState> grippers(domain, "dlo/gripper_state");
+  pliant::testing::TopicProbe<ShapeServoStatus> servo(domain, "dlo/servo_status");
+  std::vector<Contour2D> contour_log;
+  std::vector<DualGripperState> gripper_log;
+  std::vector<ShapeServoStatus> servo_log;
+  const auto l = pliant::testing::start_deployment(
+      "dlo_shape_servo.xml",
+      {"domain:=" + std::to_string(domain), "seed:=1", "rtf:=1", "faults:=black,blank,no_cable,two_cables,crossing_cable",
+       "fault_start:=11", "fault_duration:=" + std::to_string(kWindow)},
+      300.0, "faults_1");
+  // Drain the three streams while the deployment runs (each wait ends at the next contour).
+  while (!l.process->poll()) {
+    contours.take_available([&](const Contour2D& c, const SampleInfo&) { contour_log.push_back(c); });
+    grippers.take_available([&](const DualGripperState& g, const SampleInfo&) { gripper_log.push_back(g); });
+    servo.take_available([&](const ShapeServoStatus& st, const SampleInfo&) { servo_log.push_back(st); });
+    contours.wait_for([&](const Contour2D& c, const SampleInfo&) { contour_log.push_back(c); return true; }, 0.2);
+    if (l.process->elapsed_s() > 420.0) break;
   }
-  EXPECT_EQ(windows, 5) << o.tail();
-  // The extractor's reasons, one per kind.
-  for (const char* reason : {"dark or saturated frame", "blank frame", "two cables", "branching"})
-    EXPECT_NE(o.log.find(reason), std::string::npos) << "no rejection naming '" << reason << "'\n" << o.tail();
-  // The servo held because of the refused contours, while servoing, and went back to it.
-  EXPECT_NE(o.log.find("phase HOLDING: contour rejected"), std::string::npos) << o.tail();
-  EXPECT_NE(o.log.find("phase SERVOING: hold released"), std::string::npos) << o.tail();
-  // camera_contours' final counts: 4 windows refused as not found/ambiguous/rejected.
-  const std::regex counts_re(R"(finalized: (\d+) frames, (\d+) ok, (\d+) not found, (\d+) ambiguous, (\d+) rejected)");
-  std::smatch c;
-  ASSERT_TRUE(std::regex_search(o.log, c, counts_re)) << o.tail();
-  EXPECT_GE(std::stoi(c[3]), 30);  // black + blank + no_cable
-  EXPECT_GE(std::stoi(c[4]), 10);  // two cables
-  EXPECT_GE(std::stoi(c[5]), 10);  // crossing
+  const Outcome o = pliant::testing::wait_deployment(l, 420.0);
+  contours.take_available([&](const Contour2D& c, const SampleInfo&) { contour_log.push_back(c); });
+  grippers.take_available([&](const DualGripperState& g, const SampleInfo&) { gripper_log.push_back(g); });
+  servo.take_available([&](const ShapeServoStatus& st, const SampleInfo&) { servo_log.push_back(st); });
+  std::printf("[faults_1] %.1f s wall, exit %d; %zu contours, %zu gripper states, %zu servo statuses\n", o.wall_s,
+              o.exit_code, contour_log.size(), gripper_log.size(), servo_log.size());
+  expect_converged(o);
+  if (!(o.have_result && o.success)) return;
+  (void)std::system("fastdds shm clean > /dev/null 2>&1");
+
+  auto seconds = [](const pliant::common::Header& h) { return static_cast<double>(h.stamp_ns()) * 1e-9; };
+  // The windows follow each other from the first refused frame on (the bench's schedule).
+  const auto first_bad = std::find_if(contour_log.begin(), contour_log.end(),
+                                      [](const Contour2D& c) { return c.quality() != ContourQuality::CONTOUR_OK; });
+  ASSERT_NE(first_bad, contour_log.end()) << "no contour was refused";
+  const double t0 = seconds(first_bad->header());
+  struct Expect {
+    const char* kind;
+    ContourQuality quality;
+    const char* reason;  // in the sample's reason field; "" for any
+  };
+  const std::vector<Expect> windows{{"black", ContourQuality::CONTOUR_NOT_FOUND, "dark or saturated frame"},
+                                    {"blank", ContourQuality::CONTOUR_NOT_FOUND, "blank frame"},
+                                    {"no_cable", ContourQuality::CONTOUR_NOT_FOUND, ""},
+                                    {"two_cables", ContourQuality::CONTOUR_AMBIGUOUS, "two cables"},
+                                    {"crossing_cable", ContourQuality::CONTOUR_REJECTED, "branching"}};
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    SCOPED_TRACE(std::string("window ") + std::to_string(w + 1) + " '" + windows[w].kind + "'");
+    // Frames well inside the window (a frame period of slack at both ends).
+    const double a = t0 + w * kWindow + kFrame, b = t0 + (w + 1) * kWindow - kFrame;
+    int refused = 0, expected = 0, named = 0, ok = 0;
+    for (const auto& c : contour_log) {
+      const double t = seconds(c.header());
+      if (t < a || t >= b) continue;
+      if (c.quality() == ContourQuality::CONTOUR_OK) {
+        ++ok;
+        continue;
+      }
+      ++refused;
+      expected += c.quality() == windows[w].quality;
+      named += std::string(c.reason()).find(windows[w].reason) != std::string::npos;
+      EXPECT_TRUE(c.points().empty());
+    }
+    EXPECT_GE(refused, 8);  // ~12 frames at 30 Hz in 0.4 s, less the slack
+    EXPECT_EQ(ok, 0);
+    EXPECT_EQ(expected, refused);
+    EXPECT_EQ(named, refused);
+    // Held: the grippers do not move from the reaction time to the end of the window.
+    const DualGripperState* ref = nullptr;
+    double moved_m = 0.0, turned_rad = 0.0;
+    for (const auto& g : gripper_log) {
+      const double t = seconds(g.header());
+      if (t < t0 + w * kWindow + kReaction + kFrame || t >= t0 + (w + 1) * kWindow) continue;
+      if (!ref) ref = &g;
+      for (auto [p, q] : {std::pair{g.left_pose(), ref->left_pose()}, std::pair{g.right_pose(), ref->right_pose()}}) {
+        moved_m = std::max(moved_m, std::hypot(p.x() - q.x(), p.y() - q.y()));
+        turned_rad = std::max(turned_rad, std::abs(p.theta() - q.theta()));
+      }
+    }
+    ASSERT_NE(ref, nullptr) << "no gripper state in the window";
+    EXPECT_LT(moved_m * 1e3, 1e-3);                 // mm
+    EXPECT_LT(turned_rad * 180.0 / M_PI, 1e-3);     // deg
+  }
+  // The servo held during the windows and servoed again after them.
+  const double end = t0 + windows.size() * kWindow;
+  bool held = false, resumed = false;
+  for (const auto& st : servo_log) {
+    const double t = seconds(st.header());
+    held |= t >= t0 && t < end && st.phase() == ShapeServoPhase::SHAPE_SERVO_HOLDING;
+    resumed |= t >= end && held && st.phase() == ShapeServoPhase::SHAPE_SERVO_SERVOING;
+  }
+  EXPECT_TRUE(held) << "no HOLDING status during the fault windows";
+  EXPECT_TRUE(resumed) << "no SERVOING status after the fault windows";
 }
 
 // The target from given gripper poses (the bench renders the shape it reaches along the

@@ -11,7 +11,9 @@
 // to see its first samples. Every pliant IDL registry is linked in and registered at static
 // initialisation (see respawn_stress.cpp for why a participant must know the types it meets).
 // Link pliant_test_probe. Thread-safety: one probe is used from one thread.
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -63,6 +65,20 @@ class TopicProbe {
       const double wait_s = std::min(left, 1.0);
       reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(wait_s));
     }
+  }
+  /// Takes every sample that has arrived, without waiting; calls f on each. Returns how many.
+  std::size_t take_available(const std::function<void(const T&, const eprosima::fastdds::dds::SampleInfo&)>& f) {
+    T sample;
+    eprosima::fastdds::dds::SampleInfo info;
+    std::size_t n = 0;
+    while (reader_->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      ++taken_;
+      ++n;
+      last_info_ = info;
+      f(sample, info);
+    }
+    return n;
   }
   /// Any next sample.
   std::optional<T> next(double timeout_s) {
