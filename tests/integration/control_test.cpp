@@ -41,7 +41,7 @@ using pliant::system::LifecycleState;
 using Clock = std::chrono::steady_clock;
 
 // Domains 160..169: this suite's own range (no other suite draws from it). One per test, so
-// that ctest may run the cases in parallel.
+// that ctest may run the cases in parallel; 169 stays empty (pliant_completion_test uses it too).
 int domain(int index) {
   int base = 160;
   if (const char* env = std::getenv("PLIANT_CONTROL_TEST_DOMAIN_BASE")) base = std::atoi(env);
@@ -454,6 +454,9 @@ TEST_F(ControlTest, UsageErrorsExit64InEveryCommand) {
                                                                {"param", "set", "pacer", "rate"},
                                                                {"param", "fetch", "pacer"},
                                                                {"topic", "pub", "chatter"},
+                                                               {"topic", "pub", "x", "{}", "--type",
+                                                                "pliant::common::VectorStamped", "--qos", "nosuch",
+                                                                "--wait", "0.2", "--domain", std::to_string(domain(9))},
                                                                {"ps", "--frobnicate"},
                                                                {"launch"},
                                                                {"check"}}) {

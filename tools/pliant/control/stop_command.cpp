@@ -161,7 +161,20 @@ int run(const ParsedArgs& args) {
     }
     return all;
   };
-  if (session.status().wait_until(report, seconds(timeout_s))) return cli::kExitOk;
+  // The launchers read the stop too (to end their runs as stopped): the sample must reach
+  // every stop reader before this writer goes, not only the components, which may finalise
+  // and exit before a launcher has even matched the writer.
+  auto delivered = [&] {
+    wait_writer_matched(session.graph(), writer, seconds(session.common().wait_s));
+    if (writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0)) != ReturnCode_t::RETCODE_OK) {
+      std::fprintf(stderr, "pliant stop: WARN: not every reader of %s acknowledged the stop within 2 s\n",
+                   runtime::topics::kStop);
+    }
+  };
+  if (session.status().wait_until(report, seconds(timeout_s))) {
+    delivered();
+    return cli::kExitOk;
+  }
   std::string left;
   for (const auto& [name, inst] : session.status().instances()) {
     if (targets.count(name) && !reported[name]) {

@@ -596,13 +596,21 @@ int run_pub(const ParsedArgs& args) {
   // The generated type support computes the instance key of a keyed type from the bytes.
   dds::TypeSupport key_type = pliant::idl::TypeRegistry::instance().create(type_name);
   const bool keyed = key_type->m_isGetKeyDefined;
-  ToolWriter writer(
-      cmd.graph().dds(), topic, type_name,
-      [&] {
-        return dds::TypeSupport(new RawPayloadType(type_name, keyed, static_cast<std::uint32_t>(payload.size()),
-                                                   /*keep_bytes=*/true, key_type));
-      },
-      readers, args.get("--qos").value_or(""));
+  const std::string profile = args.get("--qos").value_or("");
+  std::unique_ptr<ToolWriter> tool_writer;
+  try {
+    tool_writer = std::make_unique<ToolWriter>(
+        cmd.graph().dds(), topic, type_name,
+        [&] {
+          return dds::TypeSupport(new RawPayloadType(type_name, keyed, static_cast<std::uint32_t>(payload.size()),
+                                                     /*keep_bytes=*/true, key_type));
+        },
+        readers, profile);
+  } catch (const runtime::DdsError& e) {
+    if (!profile.empty()) throw UsageError(fmt::format("--qos {}: {}", profile, e.what()));
+    throw;
+  }
+  ToolWriter& writer = *tool_writer;
 
   // A sample written before a volatile reader has matched never reaches it.
   const auto all_matched = [&] {
@@ -614,8 +622,10 @@ int run_pub(const ParsedArgs& args) {
   if (stop_requested()) return kExitOk;
   if (writer.matched_readers() == 0) {
     if (count != 0) {
-      return cmd.error(kExitNotFound, fmt::format("no reader of '{}' matched within {} s; nothing published", topic,
-                                                  cmd.common().wait_s));
+      return cmd.error(kExitNotFound,
+                       fmt::format("no reader of '{}' matched within {} s ({} discovered{}); nothing published", topic,
+                                   cmd.common().wait_s, readers.size(),
+                                   readers.empty() ? "" : fmt::format(": see 'pliant topic info {}'", topic)));
     }
     cmd.warn(fmt::format("no reader of '{}' matched yet; publishing anyway", topic));
   } else if (writer.matched_readers() < static_cast<int>(readers.size())) {
@@ -642,8 +652,11 @@ int run_pub(const ParsedArgs& args) {
     print_line(fmt::format("publishing #{}: {}", sent, shown));
   }
   // Reliable delivery takes acknowledgments; deleting the writer first could drop the tail.
-  if (writer.writer()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0)) != ReturnCode_t::RETCODE_OK) {
-    cmd.warn("not every matched reader acknowledged the samples within 2 s");
+  // A reader that left meanwhile (an `echo --count` that got its samples) never acknowledges:
+  // only the readers still matched count.
+  if (writer.writer()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0)) != ReturnCode_t::RETCODE_OK &&
+      writer.matched_readers() > 0) {
+    cmd.warn(fmt::format("{} matched reader(s) did not acknowledge every sample within 2 s", writer.matched_readers()));
   }
   return kExitOk;
 }
