@@ -30,6 +30,17 @@
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/runtime/dds.hpp"
+#include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/launch/launcher.hpp"
 #include "tools/pliant/launch/process.hpp"
 
@@ -156,6 +167,18 @@ class LaunchProcess {
     for (auto it = lines_.rbegin(); it != lines_.rend(); ++it)
       if (!it->empty()) return *it;
     return {};
+  }
+  /// Seconds from the launcher's start to the arrival of line `index`.
+  double time_of(int index) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return times_.at(static_cast<std::size_t>(index));
+  }
+  /// Index of the first line containing `text` at or after `from`, or -1.
+  int index_from(const std::string& text, int from) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (std::size_t i = static_cast<std::size_t>(from); i < lines_.size(); ++i)
+      if (lines_[i].find(text) != std::string::npos) return static_cast<int>(i);
+    return -1;
   }
   /// Index of the first line containing `text`, or -1.
   int index_of(const std::string& text) const {
@@ -383,7 +406,10 @@ TEST_F(LaunchTest, HungComponentIsKilledAndRespawned) {
     <param name="marker" value=")" + marker + R"("/>
   </component>
 )");
-  LaunchProcess launch({file, "--duration", "45"});
+  // Over UDP: a process frozen and then killed leaves its shared-memory ports in a state the
+  // respawned process may not be reached through (README, Known issues; the respawn stress
+  // test covers that). Hang detection is what this test is about.
+  LaunchProcess launch({file, "--duration", "45"}, {"PLIANT_TRANSPORT=udp"});
   ASSERT_TRUE(launch.wait_for("all 2 components active"));
   const auto first = launch.started_pids("hanger");
   ASSERT_EQ(first.size(), 1u);
@@ -579,6 +605,300 @@ TEST_F(LaunchTest, ExternalInputsAreNotWaitedFor) {
   EXPECT_EQ(launch.wait_exit(), 2);  // activated, then its own timeout: a failure result
   EXPECT_GE(launch.index_of("active listener"), 0);
   EXPECT_EQ(launch.last_line().rfind("result: failure", 0), 0u) << launch.last_line();
+}
+
+// ---- issue 12: run isolation, shutdown stop, backoff, lost results ---------------------
+// Fixed domains 170..179 (this group's range), one per test.
+
+/// A raw participant of the test on `domain`, for the samples a tool or another run would send.
+class TestPeer {
+ public:
+  explicit TestPeer(int domain) {
+    pliant::runtime::DdsOptions o;
+    o.domain = domain;
+    o.participant_name = "launch_test peer";
+    ctx_ = std::make_unique<pliant::runtime::DdsContext>(o);
+  }
+  template <class T>
+  void publish(const char* topic, const char* profile, const T& sample) {
+    auto* w = ctx_->create_writer(ctx_->template topic<T>(topic), profile);
+    ASSERT_NE(w, nullptr);
+    // Latched writers keep the sample for readers that match later; the writer stays alive
+    // with the peer.
+    ASSERT_TRUE(w->write(const_cast<T*>(&sample)));  // Fast DDS 2.9: bool
+  }
+  /// A volatile command reaches only readers matched when it is written: wait for `readers`.
+  template <class T>
+  eprosima::fastdds::dds::DataWriter* matched_writer(const char* topic, const char* profile, int readers) {
+    auto* w = ctx_->create_writer(ctx_->template topic<T>(topic), profile);
+    const auto deadline = Clock::now() + 20s;
+    eprosima::fastdds::dds::PublicationMatchedStatus st;
+    while (w->get_publication_matched_status(st) == ReturnCode_t::RETCODE_OK && st.current_count < readers &&
+           Clock::now() < deadline) {
+      std::this_thread::sleep_for(10ms);  // discovery has no wait-for-match call in Fast DDS 2.9's API
+    }
+    return st.current_count >= readers ? w : nullptr;
+  }
+
+  /// Collects every pliant/status sample of instance `name`.
+  class StatusWatch : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    explicit StatusWatch(std::string name) : name_(std::move(name)) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+      pliant::system::ComponentStatus s;
+      eprosima::fastdds::dds::SampleInfo info;
+      while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || s.name() != name_) continue;
+        std::lock_guard<std::mutex> lock(mutex_);
+        samples_.push_back(s);
+        cv_.notify_all();
+      }
+    }
+    /// Waits until `pred` holds for the samples so far; false at the deadline.
+    bool wait(const std::function<bool(const std::vector<pliant::system::ComponentStatus>&)>& pred,
+              std::chrono::duration<double> timeout) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      return cv_.wait_for(lock, timeout, [&] { return pred(samples_); });
+    }
+
+   private:
+    std::string name_;
+    std::mutex mutex_;
+    std::condition_variable cv_;
+    std::vector<pliant::system::ComponentStatus> samples_;
+  };
+  void watch(StatusWatch& w) {
+    ctx_->create_reader(ctx_->topic<pliant::system::ComponentStatus>(pliant::runtime::topics::kStatus), "latched", &w,
+                        eprosima::fastdds::dds::StatusMask::data_available());
+  }
+
+ private:
+  std::unique_ptr<pliant::runtime::DdsContext> ctx_;
+};
+
+/// "run <id>" from the launcher's "launch ..." line.
+std::string run_id_of(LaunchProcess& launch) {
+  const auto line = launch.wait_for("launch ");
+  if (!line) return {};
+  const auto at = line->rfind("; run ");
+  return at == std::string::npos ? std::string() : line->substr(at + 6);
+}
+
+std::string host_name() {
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  return host;
+}
+
+TEST_F(LaunchTest, ATaskResultOfAnotherRunIsIgnoredAndJsonResultCarriesUnits) {
+  const auto file = write_deployment("runid.xml", 170, R"(
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="200"/></component>
+)");
+  LaunchProcess launch({file, "--duration", "60", "--json-result"});
+  const std::string run_id = run_id_of(launch);
+  ASSERT_FALSE(run_id.empty());
+  EXPECT_NE(run_id.find(host_name() + "-" + std::to_string(launch.pid()) + "-"), std::string::npos) << run_id;
+  ASSERT_TRUE(launch.wait_for("all 2 components active"));
+  // A failure from "another run" of the same instance name: must not end this run.
+  TestPeer peer(170);
+  pliant::system::TaskResult foreign;
+  foreign.source("listener");
+  foreign.success(false);
+  foreign.message("not yours");
+  foreign.run_id("another-run");
+  peer.publish(pliant::runtime::topics::kTaskResult, "latched", foreign);
+  ASSERT_TRUE(launch.wait_for("ignored task result from listener of run another-run"));
+  ASSERT_EQ(launch.wait_exit(), 0);
+  // The text result line, then the JSON object as the last line.
+  const auto lines = launch.lines();
+  ASSERT_GE(lines.size(), 2u);
+  EXPECT_EQ(lines[lines.size() - 2].rfind("result: success received=200", 0), 0u) << lines[lines.size() - 2];
+  const auto j = nlohmann::json::parse(launch.last_line());
+  EXPECT_EQ(j["outcome"], "success");
+  EXPECT_EQ(j["success"], true);
+  EXPECT_EQ(j["exit_code"], 0);
+  EXPECT_EQ(j["run_id"], run_id);
+  EXPECT_EQ(j["source"], "listener");
+  ASSERT_TRUE(j["figures"].contains("received")) << j.dump();
+  EXPECT_EQ(j["figures"]["received"]["value"], 200);
+  EXPECT_TRUE(j["figures"]["received"].contains("unit")) << j.dump();
+}
+
+TEST_F(LaunchTest, ASecondLaunchOfTheSameDeploymentOnTheDomainIsRefused) {
+  const auto file = write_deployment("twice.xml", 171, R"(
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="1000000"/></component>
+)");
+  LaunchProcess first({file, "--duration", "60"});
+  ASSERT_TRUE(first.wait_for("all 2 components active"));
+  LaunchProcess second({file, "--duration", "60"});
+  ASSERT_EQ(second.wait_exit(30s), pliant::launch::kExitConcurrent);
+  EXPECT_TRUE(second.started_pids("talker").empty());
+  const std::string last = second.last_line();
+  EXPECT_NE(last.find("is already running on domain 171: launched by pid " + std::to_string(first.pid()) +
+                      " on host " + host_name()),
+            std::string::npos)
+      << last;
+  EXPECT_NE(last.find("--allow-concurrent"), std::string::npos) << last;
+  // The first run is untouched.
+  ASSERT_EQ(::kill(first.pid(), SIGINT), 0);
+  EXPECT_EQ(first.wait_exit(), 130);
+}
+
+TEST_F(LaunchTest, ConcurrentLaunchesOnOneDomainEachGetTheirOwnResult) {
+  const auto file = write_deployment("concurrent.xml", 172, R"~(
+  <arg name="expect" default="20"/>
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="$(arg expect)"/></component>
+)~");
+  LaunchProcess a({file, "expect:=40", "--duration", "60", "--allow-concurrent"});
+  ASSERT_TRUE(a.wait_for("launch "));
+  LaunchProcess b({file, "expect:=400", "--duration", "60", "--allow-concurrent"});
+  ASSERT_EQ(a.wait_exit(), 0);
+  ASSERT_EQ(b.wait_exit(), 0);
+  EXPECT_EQ(a.last_line().rfind("result: success received=40", 0), 0u) << a.last_line();
+  EXPECT_EQ(b.last_line().rfind("result: success received=400", 0), 0u) << b.last_line();
+  // b saw a's result (same instance name, same topic) and left it alone.
+  EXPECT_GE(b.index_of("ignored task result from listener of run " + run_id_of(a)), 0);
+}
+
+TEST_F(LaunchTest, AShutdownStopEndsTheRunWithTheStopCode) {
+  const auto file = write_deployment("shutdown.xml", 173, R"(
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="1000000"/></component>
+)");
+  LaunchProcess launch({file, "--duration", "60", "--json-result"});
+  ASSERT_TRUE(launch.wait_for("all 2 components active"));
+  TestPeer peer(173);
+  pliant::system::Stop stop;
+  stop.shutdown(true);
+  stop.engaged(true);
+  stop.source("launch_test");
+  stop.reason("end of test");
+  stop.deployment("shutdown_" + std::to_string(::getpid()));
+  const auto sent = Clock::now();
+  peer.publish(pliant::runtime::topics::kStop, "latched", stop);
+  ASSERT_EQ(launch.wait_exit(), pliant::launch::kExitStopped);
+  // Bounded: the components' own finalisation, at worst the grace and the ladder.
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - sent).count(),
+            pliant::launch::kShutdownGrace + 3 + 2 + 2);
+  EXPECT_GE(launch.index_of("received shutdown stop from launch_test: end of test"), 0);
+  const auto lines = launch.lines();
+  ASSERT_GE(lines.size(), 2u);
+  EXPECT_EQ(lines[lines.size() - 2], "stopped by pliant stop from launch_test: end of test");
+  EXPECT_EQ(nlohmann::json::parse(launch.last_line())["outcome"], "stopped");
+  EXPECT_EQ(launch.index_of("needed SIGKILL"), -1);
+  for (const char* name : {"talker", "listener"})
+    for (pid_t pid : launch.started_pids(name)) EXPECT_FALSE(alive(pid)) << name;
+}
+
+TEST_F(LaunchTest, RespawnBacksOffExponentially) {
+  // Fails in configure every time: restarts at 0.2, 0.4, 0.8 s, then the launcher gives up.
+  const auto file = write_deployment("backoff.xml", 174, R"(
+  <component name="talker" type="test_talker" respawn="true" respawn_delay="0.2" max_retries="3">
+    <param name="fail_on_configure" value="true"/>
+  </component>
+)");
+  LaunchProcess launch({file, "--duration", "60"});
+  ASSERT_EQ(launch.wait_exit(), 1);
+  EXPECT_NE(launch.last_line().find("gave up after 3 respawns"), std::string::npos) << launch.last_line();
+  int at = 0;
+  for (int n = 1; n <= 3; ++n) {
+    const double delay = 0.2 * (1 << (n - 1));
+    const std::string respawn = fmt::format("respawn talker ({}/3): exited with status 1; next start in {:g} s", n, delay);
+    const int r = launch.index_from(respawn, at);
+    ASSERT_GE(r, 0) << respawn;
+    const int started = launch.index_from(fmt::format("started talker (pid "), r);
+    ASSERT_GE(started, 0);
+    EXPECT_NE(launch.lines()[static_cast<std::size_t>(started)].find(fmt::format("respawn {}/3)", n)), std::string::npos);
+    const double gap = launch.time_of(started) - launch.time_of(r);
+    EXPECT_GE(gap, delay - 0.02) << respawn;
+    EXPECT_LT(gap, delay + 1.0) << respawn;
+    at = started;
+  }
+}
+
+TEST_F(LaunchTest, AComponentDeactivatedByTheUserStaysInactive) {
+  // After a component has been active once its state is the user's: the launcher must not
+  // activate it again, nor fail it as "not active again" (the ready timeout is 4 s here).
+  const auto file = write_deployment("deactivate.xml", 176, R"(
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="1000000"/></component>
+)");
+  LaunchProcess launch({file, "--duration", "60", "--ready-timeout", "4"});
+  ASSERT_TRUE(launch.wait_for("all 2 components active"));
+  const auto talker = launch.started_pids("talker");
+  ASSERT_EQ(talker.size(), 1u);
+  TestPeer peer(176);
+  TestPeer::StatusWatch status("talker");
+  peer.watch(status);
+  auto* w = peer.matched_writer<pliant::system::LifecycleCommand>(pliant::runtime::topics::kLifecycle, "reliable", 2);
+  ASSERT_NE(w, nullptr) << "the components' lifecycle readers did not match";
+  pliant::system::LifecycleCommand cmd;
+  cmd.deployment("deactivate_" + std::to_string(::getpid()));
+  cmd.target("talker");
+  cmd.transition(pliant::system::LifecycleTransition::DEACTIVATE);
+  cmd.seq(1);
+  cmd.source("pliant lifecycle");
+  ASSERT_TRUE(w->write(&cmd));
+  using pliant::system::LifecycleState;
+  using Samples = std::vector<pliant::system::ComponentStatus>;
+  std::size_t inactive_at = 0;
+  ASSERT_TRUE(status.wait(
+      [&](const Samples& v) {
+        for (std::size_t i = 0; i < v.size(); ++i) {
+          if (v[i].pid() == talker[0] && v[i].state() == LifecycleState::INACTIVE) {
+            inactive_at = i;
+            return true;
+          }
+        }
+        return false;
+      },
+      20s));
+  // Ten heartbeats later (0.5 s each, past the 4 s ready timeout) it is still inactive.
+  ASSERT_TRUE(status.wait([&](const Samples& v) { return v.size() >= inactive_at + 11; }, 20s));
+  ASSERT_TRUE(status.wait(
+      [&](const Samples& v) {
+        for (std::size_t i = inactive_at; i < v.size(); ++i)
+          EXPECT_EQ(v[i].state(), LifecycleState::INACTIVE) << "heartbeat " << i - inactive_at;
+        return true;
+      },
+      1s));
+  EXPECT_EQ(launch.count_of("active talker"), 1);
+  EXPECT_EQ(launch.index_of("not active again"), -1);
+  ASSERT_EQ(::kill(launch.pid(), SIGINT), 0);
+  EXPECT_EQ(launch.wait_exit(), 130);
+}
+
+TEST_F(LaunchTest, AResultLostStatusIsReportedInsteadOfATimeout) {
+  const std::string name = "lost_" + std::to_string(::getpid());
+  const auto file = write_deployment("lost.xml", 175, R"(
+  <component name="talker" type="test_talker"><param name="rate" value="50"/></component>
+  <component name="listener" type="test_listener"><param name="expect" value="1000000"/></component>
+)");
+  LaunchProcess launch({file, "--duration", "60"});
+  const std::string run_id = run_id_of(launch);
+  ASSERT_TRUE(launch.wait_for("all 2 components active"));
+  const auto pids = launch.started_pids("listener");
+  ASSERT_EQ(pids.size(), 1u);
+  // What the runtime publishes when a result write failed for good (issue 12, section 3),
+  // sent here for the listener's own process and run.
+  TestPeer peer(175);
+  pliant::system::ComponentStatus s;
+  s.name("listener");
+  s.type("test_listener");
+  s.deployment(name);
+  s.pid(pids[0]);
+  s.run_id(run_id);
+  s.state(pliant::system::LifecycleState::ACTIVE);
+  s.message("result lost: write returned RETCODE_TIMEOUT 3 times");
+  peer.publish(pliant::runtime::topics::kStatus, "latched", s);
+  ASSERT_EQ(launch.wait_exit(), 1);
+  EXPECT_EQ(launch.last_line(),
+            "error: result lost: component 'listener' could not publish its task result: result lost: write returned "
+            "RETCODE_TIMEOUT 3 times");
+  EXPECT_EQ(launch.index_of("result: timeout"), -1);
 }
 
 // ---- small pure pieces of the launcher ---------------------------------------------------

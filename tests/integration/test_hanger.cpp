@@ -2,9 +2,12 @@
 // hang detection, not shipped in deployments).
 //
 // The first process started with a given `marker` file creates the file and, once active,
-// blocks its executor for good: DDS keeps running, but the status heartbeat stops, which is
-// what a component stuck in its own code looks like. A later process finds the marker, runs
-// normally and reports a successful task after `succeed_after` seconds of activity.
+// freezes for good (SIGSTOP to itself: every thread stops, the status heartbeat with them, the
+// process stays alive), which is what a deadlocked or wedged process looks like from outside.
+// (Blocking only the executor is not enough: the runtime's heartbeat has its own thread so
+// that a long configure step does not look like a hang.) A later process finds the marker,
+// runs normally and reports a successful task after `succeed_after` seconds of activity.
+#include <signal.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -34,7 +37,7 @@ class TestHanger : public runtime::Component {
   void tick() {
     if (hang_) {
       log().warn("hanging on purpose (marker {} created)", *marker_);
-      for (;;) ::pause();  // every signal is blocked in this thread: only SIGKILL ends it
+      for (;;) ::raise(SIGSTOP);  // only SIGKILL ends it; a stray SIGCONT stops it again
     }
     if (done_ || now_s() - activated_at_ < *succeed_after_) return;
     done_ = true;

@@ -1,4 +1,5 @@
-// `pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H] [--ready-timeout S]`
+// `pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H] [--ready-timeout S]
+//                [--allow-concurrent] [--run-id R] [--json-result]`
 
 #include <cstdio>
 #include <optional>
@@ -15,7 +16,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H]\n"
-    "                     [--ready-timeout S]\n"
+    "                     [--ready-timeout S] [--allow-concurrent] [--run-id R] [--json-result]\n"
     "\n"
     "Checks the deployment (as 'pliant check' does), starts one process per component,\n"
     "configures and activates them (respecting after= gates; the sim clock master last),\n"
@@ -27,14 +28,22 @@ constexpr const char* kUsage =
     "  --host H           start only the components of host H (and those without a host);\n"
     "                     default: all components\n"
     "  --ready-timeout S  wall seconds until every component must be active (default 20)\n"
+    "  --allow-concurrent start even if this deployment already runs on the domain; the\n"
+    "                     runs are isolated by run id (each gets its own components' result)\n"
+    "  --run-id R         use run id R (default: <host>-<pid>-<wall ns>); give every host's\n"
+    "                     launcher of one multi-host run the same R\n"
+    "  --json-result      after the last line, print the outcome as one JSON object:\n"
+    "                     {\"outcome\", \"success\", \"exit_code\", \"figures\": {\"name\":\n"
+    "                     {\"value\", \"unit\"}}, \"message\", \"source\", \"run_id\", \"line\"}\n"
     "\n"
     "The last line is 'result: success|failure name=value ...' when a component publishes a\n"
-    "task result, 'result: timeout after S s' when --duration expires, or an 'error: ...'.\n"
-    "Exit status: 0 task succeeded, 1 invalid deployment or a component failed, 2 task failed,\n"
-    "3 --duration expired, 130/143/129 stopped by SIGINT/SIGTERM/SIGHUP, 64 usage error.\n";
+    "task result, 'result: timeout after S s' when --duration expires, 'stopped by pliant\n"
+    "stop' after a shutdown Stop for this run, or an 'error: ...'.\n"
+    "Exit status: 0 task succeeded, 1 invalid deployment or a component failed (or lost its\n"
+    "result), 2 task failed, 3 --duration expired, 4 stopped by 'pliant stop', 5 refused:\n"
+    "the deployment already runs on the domain, 130/143/129 stopped by SIGINT/SIGTERM/SIGHUP,\n"
+    "64 usage error.\n";
 
-// 2 already means "task failed" for launch, so a usage error gets its own code.
-constexpr int kExitUsage = 64;
 
 std::optional<double> seconds_value(const std::string& flag, const std::string& text) {
   const auto v = pliant::deployment::parse_real(text);
@@ -79,10 +88,18 @@ int run_launch(int argc, char** argv) {
       const auto v = seconds_value(arg, *text);
       if (!v) return kExitUsage;
       (arg == "--duration" ? options.duration_s : options.ready_timeout_s) = *v;
-    } else if (arg == "--host") {
+    } else if (arg == "--host" || arg == "--run-id") {
       const auto text = value();
       if (!text) return kExitUsage;
-      options.host = *text;
+      if (text->empty()) {
+        std::fprintf(stderr, "pliant launch: %s needs a non-empty value\n", arg.c_str());
+        return kExitUsage;
+      }
+      (arg == "--host" ? options.host : options.run_id) = *text;
+    } else if (arg == "--allow-concurrent" && !inline_value) {
+      options.allow_concurrent = true;
+    } else if (arg == "--json-result" && !inline_value) {
+      options.json_result = true;
     } else if (!arg.empty() && arg[0] == '-') {
       std::fprintf(stderr, "pliant launch: unknown option '%s'\n\n%s", arg.c_str(), kUsage);
       return kExitUsage;

@@ -3,6 +3,7 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <poll.h>
 #include <signal.h>
 #include <sys/eventfd.h>
@@ -38,6 +39,8 @@ namespace dds = eprosima::fastdds::dds;
 namespace dep = pliant::deployment;
 namespace fs = std::filesystem;
 using pliant::system::ComponentStatus;
+using pliant::system::LaunchAnnouncement;
+using pliant::system::Stop;
 using pliant::system::LifecycleCommand;
 using pliant::system::LifecycleState;
 using pliant::system::LifecycleTransition;
@@ -55,7 +58,6 @@ bool LaunchOptions::IsValid(std::string* why) const {
   if (!(ready_timeout_s > 0) || !std::isfinite(ready_timeout_s)) {
     return bad(fmt::format("--ready-timeout {}: must be > 0 s", ready_timeout_s));
   }
-  if (!(heartbeat_timeout_s > 0)) return bad(fmt::format("heartbeat timeout {}: must be > 0 s", heartbeat_timeout_s));
   if (!(resend_period_s > 0)) return bad(fmt::format("resend period {}: must be > 0 s", resend_period_s));
   if (!(sigint_grace_s >= 0) || !(sigterm_grace_s >= 0)) return bad("stop ladder grace periods must be >= 0 s");
   return true;
@@ -102,6 +104,7 @@ class Mailbox : public dds::DataReaderListener {
   struct Item {
     T sample;
     TimePoint received;
+    std::int64_t source_ns;  ///< the writer's timestamp, ns since the Unix epoch
   };
   explicit Mailbox(int wake_fd) : wake_fd_(wake_fd) {}
 
@@ -110,7 +113,7 @@ class Mailbox : public dds::DataReaderListener {
     T sample;
     dds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) got.push_back({sample, SteadyClock::now()});
+      if (info.valid_data) got.push_back({sample, SteadyClock::now(), info.source_timestamp.to_ns()});
     }
     if (got.empty()) return;
     {
@@ -152,6 +155,11 @@ struct Instance {
   LineSplitter out_lines, err_lines;
   int start_index = -1;  ///< position in the start order (first start; respawns keep it)
   int respawns = 0;
+  int consecutive_respawns = 0;  ///< restarts since the last process that stayed up (backoff)
+  /// The current process has been active: from then on its lifecycle is the user's
+  /// (`pliant lifecycle`), the launcher no longer drives it.
+  bool was_active = false;
+  std::optional<TimePoint> finalized_exit;  ///< when it exited with status 0 after FINALIZED
   TimePoint spawned_at, down_since, respawn_at;
 
   /// Newest status of the current process (samples of earlier processes are ignored).
@@ -190,6 +198,10 @@ std::vector<std::string> waiting_inputs(const Instance& inst) {
 // before the producers they depend on; the caps keep the whole ladder bounded however many
 // components misbehave: after kOrderedWindow everyone left gets SIGINT at once.
 constexpr double kOrderedStep = 0.5;
+/// How long after the last component finalised and exited by itself the launcher still
+/// waits for the Stop{shutdown} that probably made it do so (delivery order across processes
+/// is not guaranteed), before it concludes "all components exited".
+constexpr double kStopLinger = 1.0;
 constexpr double kOrderedWindow = 1.5;
 
 /// How long the members left in a component's process group (helpers it started) may take
@@ -215,6 +227,9 @@ struct Launcher::Impl {
   std::FILE* out;
   std::FILE* err;
   TimePoint start;
+  /// The ready timeout counts from here: the end of setup (check, joining DDS, waiting for
+  /// other launches' announcements), when the first component is started.
+  TimePoint ready_from;
   TimePoint next_wake;
 
   dep::ParseResult parsed;
@@ -231,9 +246,18 @@ struct Launcher::Impl {
   // Declared before the DDS context so that they outlive it (the context's entities call them).
   std::unique_ptr<Mailbox<ComponentStatus>> status_mail;
   std::unique_ptr<Mailbox<TaskResult>> result_mail;
+  std::unique_ptr<Mailbox<LaunchAnnouncement>> launch_mail;
+  std::unique_ptr<Mailbox<Stop>> stop_mail;
   std::unique_ptr<runtime::DdsContext> dds_ctx;
   dds::DataWriter* lifecycle_writer = nullptr;
+  dds::DataWriter* launch_writer = nullptr;
+
+  std::string run_id;
+  std::string host_name;
+  std::int64_t start_wall_ns = 0;
+  std::set<std::string> ignored_runs;  ///< runs whose results were ignored (reported once each)
   std::uint64_t command_seq = 0;
+  bool lifecycle_write_failed = false;  ///< reported once
 
   int next_start_index = 0;
   bool activating = false;
@@ -247,6 +271,12 @@ struct Launcher::Impl {
   int exit_code = kExitSuccess;
   std::string final_line;
   bool final_to_err = false;
+  TimePoint ladder_at;  ///< the stop ladder starts then (later than stop_started after a Stop{shutdown})
+  // For --json-result.
+  std::string outcome;
+  bool result_success = false;
+  std::vector<ResultFigure> result_figures;
+  std::string result_message, result_source;
 
   // ----------------------------------------------------------------------------------- output
 
@@ -323,8 +353,8 @@ struct Launcher::Impl {
       }
       auto& a = inst.request.args;
       inst.request.executable = *exe;
-      a = {"--name", c.name, "--deployment", d->name, "--domain", std::to_string(d->domain), "--clock",
-           d->clock.kind == dep::ClockKind::sim ? "sim" : "wall"};
+      a = {"--name", c.name, "--deployment", d->name, "--run-id", run_id, "--domain", std::to_string(d->domain),
+           "--clock", d->clock.kind == dep::ClockKind::sim ? "sim" : "wall"};
       if (inst.clock_master) {
         a.insert(a.end(), {"--clock-master", "--real-time-factor", fmt::format("{}", d->clock.real_time_factor),
                            "--sim-step", fmt::format("{}", d->clock.sim_step)});
@@ -346,6 +376,8 @@ struct Launcher::Impl {
 
     status_mail = std::make_unique<Mailbox<ComponentStatus>>(wake_fd);
     result_mail = std::make_unique<Mailbox<TaskResult>>(wake_fd);
+    launch_mail = std::make_unique<Mailbox<LaunchAnnouncement>>(wake_fd);
+    stop_mail = std::make_unique<Mailbox<Stop>>(wake_fd);
     try {
       runtime::DdsOptions o;
       o.domain = d->domain;
@@ -358,6 +390,23 @@ struct Launcher::Impl {
                              dds::StatusMask::data_available());
       dds_ctx->create_reader(dds_ctx->topic<TaskResult>(runtime::topics::kTaskResult), "latched", result_mail.get(),
                              dds::StatusMask::data_available());
+      dds_ctx->create_reader(dds_ctx->topic<Stop>(runtime::topics::kStop), "latched", stop_mail.get(),
+                             dds::StatusMask::data_available());
+      dds_ctx->create_reader(dds_ctx->topic<LaunchAnnouncement>(runtime::topics::kLaunch), "latched",
+                             launch_mail.get(), dds::StatusMask::data_available());
+      launch_writer = dds_ctx->create_writer(dds_ctx->topic<LaunchAnnouncement>(runtime::topics::kLaunch), "latched");
+      LaunchAnnouncement me;
+      me.run_id(run_id);
+      me.deployment(d->name);
+      me.file(opt.file);
+      me.host(host_name);
+      me.pid(static_cast<std::int32_t>(::getpid()));
+      me.started_wall_ns(start_wall_ns);
+      me.concurrent(opt.allow_concurrent);
+      if (!launch_writer->write(&me)) {  // Fast DDS 2.9: write() returns bool
+        print_err(fmt::format("warning: could not announce this launch on {}: another launch of '{}' will not see it",
+                              runtime::topics::kLaunch, d->name));
+      }
     } catch (const std::exception& e) {
       print_err(fmt::format("error: cannot join DDS domain {}: {}; nothing was started", d->domain, e.what()));
       return false;
@@ -367,10 +416,49 @@ struct Launcher::Impl {
     for (const auto& c : d->components) {
       if (!is_local(c)) elsewhere += fmt::format("{}{} (host {})", elsewhere.empty() ? "" : ", ", c.name, c.host);
     }
-    print(fmt::format("launch {}: deployment '{}', domain {}, {} clock, {} component{} on this host{}", opt.file,
+    if (!opt.allow_concurrent && !alone()) return false;
+    print(fmt::format("launch {}: deployment '{}', domain {}, {} clock, {} component{} on this host{}; run {}", opt.file,
                       d->name, d->domain, d->clock.kind == dep::ClockKind::sim ? "sim" : "wall", local.size(),
-                      local.size() == 1 ? "" : "s", elsewhere.empty() ? "" : "; started elsewhere: " + elsewhere));
+                      local.size() == 1 ? "" : "s", elsewhere.empty() ? "" : "; started elsewhere: " + elsewhere,
+                      run_id));
     return true;
+  }
+
+  /// Waits up to kAnnouncementWait for other launches of this deployment on the domain.
+  /// Of two launches that see each other the older one (start time, then run id) runs on:
+  /// both announce before they wait, so two launches started together cannot both start.
+  bool alone() {
+    const TimePoint deadline = SteadyClock::now() + from_seconds(kAnnouncementWait);
+    for (;;) {
+      for (const auto& m : launch_mail->take()) {
+        const LaunchAnnouncement& a = m.sample;
+        if (a.deployment() != d->name || a.run_id() == run_id) continue;
+        // A launcher killed with SIGKILL leaves its latched announcement until its lease ends.
+        if (a.host() == host_name && ::kill(a.pid(), 0) != 0 && errno == ESRCH) continue;
+        const bool older = a.started_wall_ns() != start_wall_ns ? a.started_wall_ns() < start_wall_ns
+                                                                : a.run_id() < run_id;
+        if (!older) continue;
+        exit_code = kExitConcurrent;
+        final_line = fmt::format(
+            "error: deployment '{}' is already running on domain {}: launched by pid {} on host {} ({}, run {}, "
+            "started {:.1f} s ago); stop it with 'pliant stop {}', use another domain (domain:=N), or start this "
+            "one with --allow-concurrent",
+            d->name, d->domain, a.pid(), a.host(), a.file(), a.run_id(),
+            static_cast<double>(start_wall_ns - a.started_wall_ns()) * 1e-9, d->name);
+        print_err(final_line);
+        outcome = "refused";
+        return false;
+      }
+      const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - SteadyClock::now()).count();
+      if (left <= 0) return true;
+      // Signals wait in the signalfd for the main loop (at most kAnnouncementWait later); it
+      // holds SIGCHLDs of the describe runs anyway, so it cannot end this wait early.
+      pollfd fd{wake_fd, POLLIN, 0};
+      if (::poll(&fd, 1, static_cast<int>(left)) > 0) {
+        std::uint64_t n;
+        (void)!::read(wake_fd, &n, sizeof n);
+      }
+    }
   }
 
   // -------------------------------------------------------------------------- status lookups
@@ -412,7 +500,8 @@ struct Launcher::Impl {
   std::string explain(Instance& inst) {
     switch (inst.phase) {
       case Phase::kWaiting: return "not started: waiting for " + dep::join(closed_gates(inst)) + " to be configured";
-      case Phase::kRespawnWait: return fmt::format("restarting (respawn {}/{})", inst.respawns, inst.spec->respawn.max_retries);
+      case Phase::kRespawnWait:
+        return fmt::format("restarting (respawn {}/{})", inst.respawns, inst.spec->respawn.retries_text());
       case Phase::kDone: return "exited";
       case Phase::kRunning: break;
     }
@@ -450,9 +539,10 @@ struct Launcher::Impl {
     inst.last_message.clear();
     inst.configured_reported = false;
     inst.hung = false;
+    inst.was_active = false;
     inst.last_command.reset();
     print(respawn ? fmt::format("started {} (pid {}, respawn {}/{})", inst.name(), inst.pid, inst.respawns,
-                                inst.spec->respawn.max_retries)
+                                inst.spec->respawn.retries_text())
                   : fmt::format("started {} (pid {})", inst.name(), inst.pid));
   }
 
@@ -527,15 +617,28 @@ struct Launcher::Impl {
     if (stopping) return;
 
     std::string what = describe_wait_status(wait_status);
-    if (inst.hung) what += fmt::format(" (killed: no status for {:g} s)", opt.heartbeat_timeout_s);
+    if (inst.hung) what += fmt::format(" (killed: no status for {:g} s)", inst.spec->heartbeat_timeout_s);
     const std::string message = inst.last_message;
+    const bool finalized = inst.status && inst.status->state() == LifecycleState::FINALIZED;
     inst.status.reset();
+    const bool clean_exit = WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0;
+    if (finalized && clean_exit) {
+      // Shut down on purpose (`pliant lifecycle <name> shutdown`): not a crash to repair.
+      print(fmt::format("{} (pid {}) finalized and {}; not restarting it", inst.name(), pid, what));
+      inst.finalized_exit = now;
+      return;
+    }
     const auto& policy = inst.spec->respawn;
-    if (policy.enabled && inst.respawns < policy.max_retries) {
+    if (policy.enabled && (policy.unlimited() || inst.respawns < policy.max_retries)) {
       ++inst.respawns;
+      // A process that stayed up long enough starts the backoff again.
+      if (now - inst.spawned_at >= from_seconds(dep::RespawnPolicy::kBackoffReset)) inst.consecutive_respawns = 0;
+      ++inst.consecutive_respawns;
+      const double delay = policy.delay_for(inst.consecutive_respawns);
       inst.phase = Phase::kRespawnWait;
-      inst.respawn_at = now + from_seconds(policy.delay_s);
-      print(fmt::format("respawn {} ({}/{}): {}", inst.name(), inst.respawns, policy.max_retries, what));
+      inst.respawn_at = now + from_seconds(delay);
+      print(fmt::format("respawn {} ({}/{}): {}; next start in {:g} s", inst.name(), inst.respawns,
+                        policy.retries_text(), what, delay));
       return;
     }
     if (!message.empty() && !inst.hung) what += ": " + message;
@@ -568,7 +671,13 @@ struct Launcher::Impl {
     cmd.target(inst.name());
     cmd.transition(t);
     cmd.seq(++command_seq);
-    lifecycle_writer->write(&cmd);
+    cmd.run_id(run_id);  // a concurrent run's components of the same names must not obey
+    cmd.source("launcher");
+    if (!lifecycle_writer->write(&cmd) && !lifecycle_write_failed) {
+      // Volatile and resent while the state does not move: one failure is not fatal, but say it.
+      lifecycle_write_failed = true;
+      print_err(fmt::format("warning: a lifecycle command to {} could not be written; resending", inst.name()));
+    }
     inst.last_command = t;
     inst.next_command = now + from_seconds(opt.resend_period_s);
     wake_at(inst.next_command);
@@ -576,6 +685,9 @@ struct Launcher::Impl {
 
   void on_status(const ComponentStatus& s, TimePoint received) {
     if (s.deployment() != d->name || !all_names.count(s.name())) return;
+    // Another run of the same deployment (--allow-concurrent, or an earlier launch's
+    // latched sample); "" is a component started by hand.
+    if (!s.run_id().empty() && s.run_id() != run_id) return;
     Instance* inst = find_local(s.name());
     if (!inst) {
       remote[s.name()] = s;
@@ -587,7 +699,19 @@ struct Launcher::Impl {
     const std::optional<LifecycleState> before = inst->status ? std::optional(inst->status->state()) : std::nullopt;
     inst->status = s;
     inst->last_heard = received;
-    if (!s.message().empty()) inst->last_message = s.message();
+    if (!s.message().empty() && s.message() != inst->last_message) {
+      inst->last_message = s.message();
+      // The component could not deliver its task result: nobody would ever receive one.
+      if (!stopping && s.message().rfind("result lost", 0) == 0) {
+        outcome = "error";
+        begin_stop(kExitError,
+                   fmt::format("error: result lost: component '{}' could not publish its task result: {}",
+                               inst->name(), s.message()),
+                   true, fmt::format("component '{}' lost its task result", inst->name()));
+        return;
+      }
+    }
+    if (s.state() == LifecycleState::ACTIVE) inst->was_active = true;
     if (before == s.state()) return;
     if (before == LifecycleState::ACTIVE) inst->down_since = received;
     if (stopping) return;
@@ -603,18 +727,52 @@ struct Launcher::Impl {
   }
 
   void on_result(const TaskResult& r) {
-    if (stopping || !all_names.count(r.source())) return;
+    if (!all_names.count(r.source())) return;
+    if (r.run_id() != run_id) {
+      if (ignored_runs.insert(r.run_id()).second) {
+        print(fmt::format("ignored task result from {} of run {}", r.source(),
+                          r.run_id().empty() ? "\"\" (no run id)" : r.run_id()));
+      }
+      return;
+    }
+    if (stopping) return;
     std::vector<FigureValue> figures;
-    for (const auto& f : r.figures()) figures.push_back({f.name(), f.value()});
+    for (const auto& f : r.figures()) {
+      figures.push_back({f.name(), f.value()});
+      result_figures.push_back({f.name(), f.value(), f.unit()});
+    }
+    outcome = r.success() ? "success" : "failure";
+    result_success = r.success();
+    result_message = r.message();
+    result_source = r.source();
     print(fmt::format("task result from {}: {}{}", r.source(), r.success() ? "success" : "failure",
                       r.message().empty() ? "" : " (" + r.message() + ")"));
     begin_stop(r.success() ? kExitSuccess : kExitTaskFailure, format_result_line(r.success(), figures), false,
                "task result from " + r.source());
   }
 
+  /// Stop{shutdown=true} for this deployment and run ends the run; components finalise by
+  /// themselves (they read the same sample). A latched Stop written before this launch
+  /// started is history, not a request to this run.
+  void on_stop(const Stop& st, std::int64_t source_ns) {
+    if (!st.shutdown() || stopping) return;
+    if (!st.deployment().empty() && st.deployment() != d->name) return;
+    if (!st.run_id().empty() && st.run_id() != run_id) return;
+    if (source_ns < start_wall_ns) return;
+    const std::string who = st.source().empty() ? std::string() : " from " + st.source();
+    const std::string why = st.reason().empty() ? std::string() : ": " + st.reason();
+    print(fmt::format("received shutdown stop{}{}", who, why));
+    outcome = "stopped";
+    begin_stop(kExitStopped, fmt::format("stopped by pliant stop{}{}", who, why), false, "shutdown stop" + who);
+    // Components got the same Stop and finalise: give them the grace before the ladder.
+    ladder_at = stop_started + from_seconds(kShutdownGrace);
+  }
+
   void handle_mail() {
     for (const auto& m : status_mail->take()) on_status(m.sample, m.received);
     for (const auto& m : result_mail->take()) on_result(m.sample);
+    for (const auto& m : stop_mail->take()) on_stop(m.sample, m.source_ns);
+    launch_mail->take();  // announcements matter only before the start (alone())
   }
 
   void handle_signals(TimePoint now) {
@@ -625,6 +783,7 @@ struct Launcher::Impl {
       ++signals_received;
       if (!stopping) {
         print(fmt::format("received {}", signal_name(sig)));
+        outcome = "signal";
         begin_stop(128 + sig, fmt::format("stopped by {}", signal_name(sig)), false, signal_name(sig));
       } else if (signals_received > 1) {
         // Asked again while stopping: the user will not wait for the ladder.
@@ -638,6 +797,7 @@ struct Launcher::Impl {
   // ------------------------------------------------------------------------------ supervision
 
   void fail(Instance& inst, const std::string& why) {
+    if (!stopping) outcome = "error";
     begin_stop(kExitError, fmt::format("error: component '{}' failed: {}", inst.name(), why), true,
                fmt::format("component '{}' failed", inst.name()));
   }
@@ -646,6 +806,7 @@ struct Launcher::Impl {
     if (stopping) return;
     stopping = true;
     stop_started = SteadyClock::now();
+    ladder_at = stop_started;
     exit_code = code;
     final_line = std::move(line);
     final_to_err = to_err;
@@ -676,7 +837,8 @@ struct Launcher::Impl {
     // A live process whose heartbeat stopped is hung: kill it; on_exit applies the policy.
     for (auto& inst : local) {
       if (inst.phase != Phase::kRunning || !inst.status || inst.hung) continue;
-      const TimePoint deadline = inst.last_heard + from_seconds(opt.heartbeat_timeout_s);
+      if (inst.status->state() == LifecycleState::FINALIZED) continue;  // on its way out
+      const TimePoint deadline = inst.last_heard + from_seconds(inst.spec->heartbeat_timeout_s);
       if (now < deadline) {
         wake_at(deadline);
         continue;
@@ -689,7 +851,9 @@ struct Launcher::Impl {
 
     // Level-triggered lifecycle: every pass compares each state with the goal and resends
     // the command that moves it on (commands are volatile; a component may have matched the
-    // lifecycle writer only after the last one was sent).
+    // lifecycle writer only after the last one was sent). Only up to the first activation of
+    // each process: after that its state is the user's (`pliant lifecycle` deactivate or
+    // shutdown), and driving it back would fight them.
     auto ready_or_done = [](const Instance& i, bool need_active) {
       if (i.phase == Phase::kDone) return true;  // exited with status 0 by itself
       if (i.phase != Phase::kRunning || !i.status) return false;
@@ -710,6 +874,7 @@ struct Launcher::Impl {
     std::sort(by_start.begin(), by_start.end(),
               [](const Instance* a, const Instance* b) { return a->start_index < b->start_index; });
     for (Instance* inst : by_start) {
+      if (inst->was_active) continue;
       const auto& s = *inst->status;
       if (s.state() == LifecycleState::UNCONFIGURED) {
         send(*inst, LifecycleTransition::CONFIGURE, now);
@@ -733,14 +898,14 @@ struct Launcher::Impl {
     }
 
     if (!all_active) {
-      const TimePoint deadline = start + from_seconds(opt.ready_timeout_s);
+      const TimePoint deadline = ready_from + from_seconds(opt.ready_timeout_s);
       if (now >= deadline) return not_ready();
       wake_at(deadline);
     } else {
       // A restarted component gets as long to come back as the deployment had to start.
       for (auto& inst : local) {
         if (inst.phase != Phase::kRunning && inst.phase != Phase::kRespawnWait) continue;
-        if (inst.has_state(LifecycleState::ACTIVE)) continue;
+        if (inst.has_state(LifecycleState::ACTIVE) || (inst.phase == Phase::kRunning && inst.was_active)) continue;
         const TimePoint deadline = inst.down_since + from_seconds(opt.ready_timeout_s);
         if (now >= deadline) {
           return fail(inst, fmt::format("not active again {:g} s after it was restarted: {}", opt.ready_timeout_s,
@@ -761,6 +926,15 @@ struct Launcher::Impl {
 
     if (!local.empty() &&
         std::all_of(local.begin(), local.end(), [](const Instance& i) { return i.phase == Phase::kDone; })) {
+      // Components that finalised by themselves most likely obeyed a Stop{shutdown} that
+      // reached them before it reached this launcher: give it kStopLinger to arrive, so the
+      // run ends as stopped (kExitStopped) and not as "all components exited".
+      for (const auto& i : local) {
+        if (!i.finalized_exit) continue;
+        const TimePoint until = *i.finalized_exit + from_seconds(kStopLinger);
+        if (now < until) return wake_at(until);
+      }
+      outcome = "exited";
       begin_stop(kExitSuccess, "all components exited", false, "every component exited with status 0");
     }
   }
@@ -783,7 +957,11 @@ struct Launcher::Impl {
   // ------------------------------------------------------------------------------- stopping
 
   void step_stop(TimePoint now) {
-    const TimePoint window_end = stop_started + from_seconds(kOrderedWindow);
+    if (now < ladder_at) {
+      wake_at(ladder_at);
+      return;
+    }
+    const TimePoint window_end = ladder_at + from_seconds(kOrderedWindow);
     while (stop_next < stop_order.size()) {
       const Instance* prev = stop_next > 0 ? stop_order[stop_next - 1] : nullptr;
       const TimePoint prev_deadline = prev ? prev->signalled_at + from_seconds(kOrderedStep) : now;
@@ -827,12 +1005,26 @@ struct Launcher::Impl {
                       seconds(now - stop_started), respawned.empty() ? "" : "; respawns: " + respawned));
     if (final_to_err) print_err(final_line);
     else print(final_line);
+    print_json_result();
+  }
+
+  void print_json_result() {
+    if (!opt.json_result) return;
+    if (outcome.empty()) outcome = exit_code == kExitTimeout ? "timeout" : exit_code == kExitSuccess ? "success" : "error";
+    print(result_json(outcome, exit_code, result_success, result_figures,
+                      result_message.empty() ? final_line : result_message, result_source, run_id, final_line));
   }
 
   // ------------------------------------------------------------------------------- main loop
 
   int run() {
     start = SteadyClock::now();
+    start_wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                        std::chrono::system_clock::now().time_since_epoch())
+                        .count();
+    char host[256] = {};
+    host_name = ::gethostname(host, sizeof host - 1) == 0 ? host : "unknown";
+    run_id = !opt.run_id.empty() ? opt.run_id : fmt::format("{}-{}-{}", host_name, ::getpid(), start_wall_ns);
     std::string why;
     if (!opt.IsValid(&why)) {
       print_err("error: " + why);
@@ -853,7 +1045,14 @@ struct Launcher::Impl {
       print_err(fmt::format("error: cannot create a signalfd/eventfd: {}", std::strerror(errno)));
       return kExitError;
     }
-    if (!setup()) return kExitError;
+    if (!setup()) {
+      if (exit_code != kExitConcurrent) exit_code = kExitError;
+      if (final_line.empty()) final_line = "error: nothing was started";
+      dds_ctx.reset();
+      print_json_result();
+      return exit_code;
+    }
+    ready_from = SteadyClock::now();
 
     std::vector<pollfd> fds;
     std::vector<std::pair<Instance*, int>> owners;
@@ -918,6 +1117,21 @@ struct Launcher::Impl {
     if (wake_fd >= 0) ::close(wake_fd);
   }
 };
+
+std::string result_json(const std::string& outcome, int exit_code, bool success, const std::vector<ResultFigure>& figures,
+                        const std::string& message, const std::string& source, const std::string& run_id,
+                        const std::string& line) {
+  nlohmann::json f = nlohmann::json::object();
+  for (const auto& fig : figures) {
+    f[fig.name] = {{"value", std::isfinite(fig.value) ? nlohmann::json(fig.value) : nlohmann::json(nullptr)},
+                   {"unit", fig.unit}};
+  }
+  const nlohmann::json j{{"outcome", outcome}, {"success", success}, {"exit_code", exit_code}, {"figures", f},
+                         {"message", message},  {"source", source},   {"run_id", run_id},       {"line", line}};
+  // One line: a reader takes the last line of stdout and parses it. Invalid UTF-8 from a
+  // component's message is replaced rather than thrown on.
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 Launcher::Launcher(LaunchOptions options, std::FILE* out, std::FILE* err)
     : impl_(std::make_unique<Impl>(std::move(options), out, err)) {}

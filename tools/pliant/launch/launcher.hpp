@@ -8,16 +8,28 @@
 //  - every line a component prints (stdout or stderr) is printed to `out` as
 //    "<name padded> | <line>";
 //  - the launcher's own progress lines are unprefixed, among them
+//      "launch <file>: deployment '<d>', domain <n>, ... run <run id>",
 //      "started <name> (pid <pid>)", "configured <name>", "active <name>",
 //      "all <n> components active <t> s after launch",
-//      "respawn <name> (<n>/<max>): <exited with status s | exited with signal s>",
+//      "respawn <name> (<n>/<max>): <exited with status s | exited with signal s>; next start in <d> s",
+//      "ignored task result from <name> of run <id>" (a result of another run),
 //      "<name> needed SIGTERM|SIGKILL to stop";
 //  - the run's last line is one of
-//      "result: success|failure name=value ..."   (a TaskResult arrived; out)
+//      "result: success|failure name=value ..."   (a TaskResult of this run arrived; out)
 //      "result: timeout after <S> s"              (--duration expired; out)
-//      "error: ..."                               (a failure, naming the component; err)
+//      "error: ..."                               (a failure, naming the component; err), e.g.
+//      "error: result lost: component '<name>' ..." (it could not publish its task result)
+//      "error: deployment '<d>' is already running on domain <n>: ..." (refused; err)
+//      "stopped by pliant stop ..."               (a Stop{shutdown} for this run; out)
 //      "stopped by SIG..."                        (the launcher was signalled; out)
 //      "all components exited"                    (nothing left to supervise; out)
+//    and with json_result one more line on `out` follows it: the outcome as one JSON object
+//    (result_json() below).
+//
+// Run isolation: every launch has a run id, passes it to its components (--run-id) and
+// accepts only their status and task results; it announces itself latched on pliant/launch
+// while it runs and, unless allow_concurrent, refuses to start when another launch of the
+// same deployment name runs on the domain (waiting up to kAnnouncementWait for announcements).
 
 #include <cstdio>
 #include <map>
@@ -35,6 +47,9 @@ enum ExitCode : int {
   kExitError = 1,        ///< invalid deployment, a component failed, or not ready in time
   kExitTaskFailure = 2,  ///< task result failure
   kExitTimeout = 3,      ///< --duration expired without a task result
+  kExitStopped = 4,      ///< ended by a Stop{shutdown=true} for this run (`pliant stop`)
+  kExitConcurrent = 5,   ///< refused: another launch of this deployment runs on the domain
+  // 64: bad command line (pliant::cli::kExitUsage, as in every subcommand).
   // 128 + signal number when the launcher was stopped by SIGINT (130), SIGTERM (143), SIGHUP (129).
 };
 
@@ -45,9 +60,17 @@ struct LaunchOptions {
   /// started here, the others are expected to be started elsewhere. Empty: start all.
   std::string host;
   double duration_s = 0;          ///< wall s bounding the whole run; 0: unbounded
-  double ready_timeout_s = 20;    ///< wall s from launch until every local component is active
-  double heartbeat_timeout_s = 5;  ///< a running component silent this long is hung (killed, respawn policy)
+  double ready_timeout_s = 20;    ///< wall s from the first start until every local component is active
+  // The heartbeat timeout is the deployment's (ComponentSpec::heartbeat_timeout_s).
   double resend_period_s = 0.2;    ///< lifecycle commands are volatile: resend while the state is unchanged
+  /// Start even if another launch of the same deployment runs on the domain (the runs are
+  /// isolated by run id: each accepts only its own components' results).
+  bool allow_concurrent = false;
+  /// Run id to use instead of a fresh "<host>-<pid>-<wall ns>": the launchers of one
+  /// multi-host run (--host) share it, so each accepts the others' results and announcements.
+  std::string run_id;
+  /// After the last line, print the outcome as one JSON object on its own line (--json-result).
+  bool json_result = false;
   double sigint_grace_s = 3;       ///< stop ladder: SIGINT, then SIGTERM after this
   double sigterm_grace_s = 2;      ///< then SIGKILL after this
   /// Where component executables are looked up, in order. Empty: the directory of the running
@@ -83,6 +106,28 @@ class Launcher {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// How long a launch waits for the announcements of other launches on its domain before it
+/// decides it is alone (discovery on one host takes well under this).
+inline constexpr double kAnnouncementWait = 1.0;
+/// After a Stop{shutdown}, how long the components get to finalise and exit by themselves
+/// before the SIGINT -> SIGTERM -> SIGKILL ladder starts on those left.
+inline constexpr double kShutdownGrace = 3.0;
+
+/// One figure of a task result.
+struct ResultFigure {
+  std::string name;
+  double value = 0;
+  std::string unit;
+};
+
+/// The --json-result line: {"outcome": "success|failure|timeout|error|stopped|signal|exited",
+/// "success": bool, "exit_code": n, "figures": {"<name>": {"value": v, "unit": "u"}},
+/// "message": "...", "source": "<instance>", "run_id": "...", "line": "<the last text line>"}.
+/// Non-finite values become null (JSON has no NaN).
+std::string result_json(const std::string& outcome, int exit_code, bool success, const std::vector<ResultFigure>& figures,
+                        const std::string& message, const std::string& source, const std::string& run_id,
+                        const std::string& line);
 
 /// Blocks SIGINT, SIGTERM, SIGHUP and SIGCHLD in the calling thread (threads created
 /// afterwards inherit the mask), resets SIGINT, SIGTERM and SIGCHLD to their default
