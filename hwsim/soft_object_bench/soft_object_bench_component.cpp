@@ -59,6 +59,14 @@ class SoftObjectBench : public runtime::Component {
     ground_damping_ = declare_parameter("ground_damping", 0.4, "per-node table drag").range(0.0, 1e4).unit("N*s/m");
     scatter_ = declare_parameter("parameter_scatter", 0.1, "relative SD of the per-element k and c (log-normal)")
                    .range(0.0, 0.9);
+    ground_scatter_ = declare_parameter("ground_scatter", 0.3,
+                                        "relative SD of each node's table tie and drag (log-normal): an uneven table "
+                                        "contact the planner's nominal support does not know")
+                          .range(0.0, 0.9);
+    size_scatter_ = declare_parameter("size_scatter", 0.01,
+                                      "relative SD of the specimen's semi-axes / radius (log-normal): the object is "
+                                      "not its drawing, the chain knows the drawing")
+                        .range(0.0, 0.2);
     target_ = declare_parameter("target", std::vector<double>{0.0, 0.0}, "reference position of the target point")
                   .range(-1.0, 1.0)
                   .unit("m");
@@ -103,6 +111,8 @@ class SoftObjectBench : public runtime::Component {
     o.object.ground_stiffness = *ground_stiffness_;
     o.object.ground_damping = *ground_damping_;
     o.object.parameter_scatter = *scatter_;
+    o.object.ground_scatter = *ground_scatter_;
+    o.object.size_scatter = *size_scatter_;
     o.object.seed = static_cast<std::uint64_t>(*seed_);
     o.noise_seed = o.object.seed + 1;
     o.target = Eigen::Vector2d((*target_)[0], (*target_)[1]);
@@ -271,7 +281,7 @@ class SoftObjectBench : public runtime::Component {
   runtime::OutputPort<sensing::PointObservation>* observation_;
   runtime::OutputPort<sensing::PointObservation>* truth_;
   runtime::Param<double> physics_rate_, state_rate_, camera_rate_, truth_rate_, radius_, node_mass_, stiffness_,
-      damping_, ground_stiffness_, ground_damping_, scatter_, max_force_, noise_sd_, command_timeout_, latency_,
+      damping_, ground_stiffness_, ground_damping_, scatter_, ground_scatter_, size_scatter_, max_force_, noise_sd_, command_timeout_, latency_,
       lockstep_timeout_;
   runtime::Param<bool> lockstep_;
   runtime::Param<std::vector<double>> semi_axes_, target_, angles_;

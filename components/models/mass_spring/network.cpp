@@ -2,6 +2,7 @@
 
 #include <Eigen/SparseLU>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -29,6 +30,11 @@ bool ElementParams::IsValid(std::string* why) const {
 bool NetworkOptions::IsValid(std::string* why) const {
   if (!(ground_stiffness >= 0) || !std::isfinite(ground_stiffness)) return fail(why, "ground_stiffness must be >= 0");
   if (!(ground_damping >= 0) || !std::isfinite(ground_damping)) return fail(why, "ground_damping must be >= 0");
+  for (const auto* v : {&ground_stiffness_scale, &ground_damping_scale})
+    for (std::size_t i = 0; i < v->size(); ++i)
+      if (!((*v)[i] >= 0) || !std::isfinite((*v)[i]))
+        return fail(why, std::string(v == &ground_stiffness_scale ? "ground_stiffness_scale" : "ground_damping_scale") + "[" +
+                             std::to_string(i) + "] must be finite and >= 0");
   if (!(velocity_tolerance > 0)) return fail(why, "velocity_tolerance must be > 0");
   if (max_newton_iterations < 1) return fail(why, "max_newton_iterations must be >= 1");
   return true;
@@ -65,6 +71,16 @@ Network::Network(Mesh mesh, const std::vector<double>& masses, const std::vector
     rest_[e] = (mesh_.nodes[i] - mesh_.nodes[j]).norm();
     if (!(rest_[e] > kMinLength)) throw std::invalid_argument("Network: element " + std::to_string(e) + " has zero length");
     r1_[e] = params_[e].alpha * rest_[e];
+  }
+  for (const auto* v : {&options_.ground_stiffness_scale, &options_.ground_damping_scale})
+    if (!v->empty() && static_cast<int>(v->size()) != n)
+      throw std::invalid_argument("Network: ground scale vectors must be empty or have " + std::to_string(n) +
+                                  " entries, got " + std::to_string(v->size()));
+  ground_k_.resize(n);
+  ground_c_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    ground_k_[i] = options_.ground_stiffness * (options_.ground_stiffness_scale.empty() ? 1.0 : options_.ground_stiffness_scale[i]);
+    ground_c_[i] = options_.ground_damping * (options_.ground_damping_scale.empty() ? 1.0 : options_.ground_damping_scale[i]);
   }
   pinned_.assign(n, 0);
   x0_.resize(2 * n);
@@ -170,9 +186,8 @@ void Network::assemble(const Eigen::VectorXd& x, const Eigen::VectorXd& v, doubl
   const int n = mesh_.node_count();
   double* val = jac_.valuePtr();
   std::fill(val, val + jac_.nonZeros(), 0.0);
-  const double kg = options_.ground_stiffness, cg = options_.ground_damping;
   for (int i = 0; i < n; ++i) {
-    const double mi = masses_[i];
+    const double mi = masses_[i], kg = ground_k_[i], cg = ground_c_[i];
     res_.segment<2>(2 * i) = mi * (v.segment<2>(2 * i) - v_.segment<2>(2 * i)) -
                              h * (f_ext_.segment<2>(2 * i) - kg * (x.segment<2>(2 * i) - x0_.segment<2>(2 * i)) -
                                   cg * v.segment<2>(2 * i));
@@ -288,7 +303,8 @@ double Network::kinetic_energy() const {
 }
 
 double Network::potential_energy() const {
-  double u = 0.5 * options_.ground_stiffness * (x_ - x0_).squaredNorm();
+  double u = 0.0;
+  for (int i = 0; i < mesh_.node_count(); ++i) u += 0.5 * ground_k_[i] * (x_ - x0_).segment<2>(2 * i).squaredNorm();
   for (int e = 0; e < mesh_.element_count(); ++e) {
     const auto [i, j] = mesh_.elements[e];
     const ElementParams& p = params_[e];
@@ -312,7 +328,7 @@ Eigen::Vector2d Network::momentum() const {
 Eigen::SparseMatrix<double> Network::static_stiffness() const {
   const int n = mesh_.node_count();
   std::vector<Eigen::Triplet<double>> trip;
-  for (int i = 0; i < 2 * n; ++i) trip.emplace_back(i, i, options_.ground_stiffness);
+  for (int i = 0; i < 2 * n; ++i) trip.emplace_back(i, i, ground_k_[i / 2]);
   for (int e = 0; e < mesh_.element_count(); ++e) {
     const ElementParams& p = params_[e];
     if (p.law != ElementLaw::kVoigt) continue;
@@ -347,7 +363,7 @@ Eigen::Matrix2d Network::point_stiffness(const MaterialPoint& p) const {
   // Rigid-body modes are only suppressed by the table springs or by two distinct pins.
   int pins = 0;
   for (char c : pinned_) pins += c != 0;
-  if (!(options_.ground_stiffness > 0) && pins < 2)
+  if (!(*std::min_element(ground_k_.begin(), ground_k_.end()) > 0) && pins < 2)
     throw std::runtime_error(
         "Network::point_stiffness: the network is not supported (no ground springs and fewer than 2 pinned nodes)");
   const Eigen::SparseMatrix<double> K = static_stiffness();

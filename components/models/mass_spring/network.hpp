@@ -56,6 +56,9 @@ struct ElementParams {
 struct NetworkOptions {
   double ground_stiffness = 0.0;  // N/m per node, tie to the reference position (0: none)
   double ground_damping = 0.0;    // N*s/m per node, drag against the table (0: none)
+  /// Per-node multipliers of ground_stiffness and ground_damping (an uneven table contact);
+  /// empty: 1 for every node, else one finite factor >= 0 per node (checked by Network).
+  std::vector<double> ground_stiffness_scale, ground_damping_scale;
   Integrator integrator = Integrator::kBackwardEuler;
   double velocity_tolerance = 1e-10;  // m/s, Newton stops when |dv|_inf <= this
   int max_newton_iterations = 30;
@@ -76,6 +79,9 @@ class Network {
           NetworkOptions options = {});
 
   const Mesh& mesh() const { return mesh_; }
+  /// Per node: the table tie (N/m) and drag (N*s/m), options' values times their scales.
+  const std::vector<double>& ground_stiffnesses() const { return ground_k_; }
+  const std::vector<double>& ground_dampings() const { return ground_c_; }
   const NetworkOptions& options() const { return options_; }
   const std::vector<ElementParams>& element_params() const { return params_; }
   int dof() const { return 2 * mesh_.node_count(); }
@@ -129,6 +135,7 @@ class Network {
 
   Mesh mesh_;
   std::vector<double> masses_;
+  std::vector<double> ground_k_, ground_c_;  // per node: table tie (N/m) and drag (N*s/m)
   std::vector<ElementParams> params_;
   NetworkOptions options_;
   std::vector<double> rest_;      // element rest lengths L

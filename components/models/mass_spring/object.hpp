@@ -24,11 +24,18 @@ struct ObjectOptions {
   double ground_stiffness = 0.1;  // N/m per node, elastic tie to the table (README.md)
   double ground_damping = 0.4;    // N*s/m per node, table drag (README.md)
   double parameter_scatter = 0.0; // relative SD of the per-element k, c (log-normal), >= 0
-  std::uint64_t seed = 1;
+  /// Relative SD of each node's table tie and drag (independent log-normal factors, mean 1),
+  /// in [0, 1): an uneven table contact. The planner's model leaves it 0 (nominal support).
+  double ground_scatter = 0.0;
+  /// Relative SD of the specimen's size (one log-normal factor, mean 1, per semi-axis; the
+  /// circle's radius uses the first), in [0, 0.2]: the object is not its drawing.
+  double size_scatter = 0.0;
+  std::uint64_t seed = 1;  // all scatter draws (element draws come first, as before)
   Integrator integrator = Integrator::kBackwardEuler;
   bool IsValid(std::string* why = nullptr) const;
 };
 
+/// The specimen's boundary: the nominal shape scaled by the size_scatter draws of `seed`.
 Boundary make_boundary(const ObjectOptions& o);
 /// Throws std::invalid_argument for invalid options.
 Network make_object(const ObjectOptions& o);
