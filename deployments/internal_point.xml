@@ -23,7 +23,7 @@
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
   <arg name="contacts" default="optimal" doc="finger contacts: optimal (finger_contacts' plan) or fixed (0/120/240 deg)"/>
   <arg name="passivity" default="on" doc="passivity controller: on or off (the observer always runs)"/>
-  <arg name="energy_reserve" default="1e-5" doc="J, the plant-side PC keeps every observer energy above this (0: the chapter's form)"/>
+  <arg name="energy_reserve" default="0" doc="J, the plant-side PC keeps every observer energy above this (0: the chapter's form, which keeps it >= 0 by itself)"/>
   <arg name="anti_windup" default="none" doc="finger PI integral while a push is clamped: none (the chapter's law) or conditional"/>
   <arg name="shape" default="ellipse" doc="object boundary: ellipse (the dissertation's, ch. III: 5 x 3.2 cm semi-axes) or circle (4 cm radius)"/>
   <arg name="goal" default="0.005 0.005" doc="where the target goes, object frame, m (chapter: (5, 5) mm)"/>
@@ -48,8 +48,10 @@
     <port name="truth_target" topic="truth/soft_object/target" qos="sensor"/>
   </component>
 
-  <!-- The planner's own model: coarser mesh (6/12/18 rings vs the bench's 8/16/24/32),
-       nominal parameters (the bench scatters them). It plans once, at configure. -->
+  <!-- The planner's own model: coarser mesh (6/12/18 rings vs the bench's 8/16/24/32), the
+       drawing's size and the nominal material and table values (finger_contacts' defaults);
+       the bench scatters its truth around them (docs/internal_point.md, "Benches and truth").
+       It plans once, at configure. -->
   <component name="contacts" type="finger_contacts">
     <param name="shape" value="$(arg shape)"/>
     <param name="goal" value="$(arg goal)"/>

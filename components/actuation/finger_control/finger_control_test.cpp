@@ -2,7 +2,9 @@
 // reference, and (closed loop, no DDS) the chapter's three tasks on the mass-spring object.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "actuation/finger_control/finger_pi.hpp"
 #include "actuation/finger_control/passivity.hpp"
@@ -92,6 +94,74 @@ TEST(PassivityObserver, ClampedPlantSideHandsTheRestToTheTrajectorySide) {
   EXPECT_NEAR(r.energy(), -0.004, 1e-15);
   EXPECT_THROW(q.update(std::nan(""), 0, 0, 0.01, true, 0, 1), std::invalid_argument);
   EXPECT_THROW(q.update(1, 0, 0, 0.0, true, 0, 1), std::invalid_argument);
+}
+
+// The chapter's form (no reserve) keeps E >= 0 when its cumulative case test points at the
+// port that did not lose the energy of this step. dt = 0.01 s, E = 0 before each last step.
+// (a) v < 0: k=1 f=1 vd=0 v=-0.5: P1 = 0.005, E = 0.005; k=2 f=1 vd=0 v=0.5: P2 = 0.005, E = 0;
+//     k=3 f=1 vd=-0.2 v=-0.1: T2 = 0.002, P1 = 0.006, E = -0.001. Case 2 holds (P2 > T1) but
+//     the contact moves outwards (a push-only plant side cannot dissipate), case 3 fails
+//     (T2 = 0.002 < P1): the loss left through the trajectory port, which takes it back:
+//     alpha_t = 0.001 / (0.01 * 0.04) = 2.5 N s/m, f^t = -0.5 N, f^T = 0.5 N, E = 0.
+// (b) the push-only clamp: after the same k=1, k=2, k=3 f=1 vd=-0.1 v=1: T2 = 0.001,
+//     P2 = 0.015, E = -0.011; case 2: the plant side lowers the push to 0 and dissipates
+//     f v dt = 0.01 J, E = -0.001; case 3 fails (T2 = 0.001 < P1 = 0.005): the trajectory
+//     port's loss of this step (0.001 J) goes back there: alpha_t = 10, f^t = -1, f^T = 0.
+TEST(PassivityObserver, ChapterFormStaysPassiveWhenTheCaseTestPointsAtTheOtherPort) {
+  for (const bool clamp : {false, true}) {
+    SCOPED_TRACE(clamp ? "push-only clamp" : "contact moving outwards");
+    fcl::PassivityObserver po;  // reserve 0: the chapter's form
+    po.update(1.0, 0.0, -0.5, 0.01, true, 0.0, 10.0);
+    po.update(1.0, 0.0, 0.5, 0.01, true, 0.0, 10.0);
+    EXPECT_EQ(po.energy(), 0.0);
+    const auto s = clamp ? po.update(1.0, -0.1, 1.0, 0.01, true, 0.0, 10.0) : po.update(1.0, -0.2, -0.1, 0.01, true, 0.0, 10.0);
+    EXPECT_GE(po.energy(), 0.0);
+    EXPECT_NEAR(po.energy(), 0.0, 1e-15);
+    EXPECT_EQ(s.force_plant, clamp ? 0.0 : 1.0);
+    EXPECT_NEAR(po.dissipated_plant(), clamp ? 0.01 : 0.0, 1e-15);
+    EXPECT_NEAR(s.alpha_trajectory, clamp ? 10.0 : 2.5, 1e-9);
+    EXPECT_NEAR(s.force_trajectory, clamp ? 0.0 : 0.5, 1e-12);
+    EXPECT_NEAR(po.dissipated_trajectory(), 0.001, 1e-15);
+    EXPECT_EQ(po.trajectory_activations(), 1);
+  }
+}
+
+// E >= 0 at every sample over a long random sequence of forces and velocities (zeros, both
+// signs, draining and filling stretches, the push-only clamp, the PC on from the start), with the chapter's form: the plant
+// side only ever lowers the push, the books match the forces.
+TEST(PassivityObserver, ChapterFormNeverNegativeOverARandomSequence) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto sometimes_zero = [&](double x, double p) { return u(rng) < p ? 0.0 : x; };
+  for (const double reserve : {0.0, 1e-6}) {
+    fcl::PassivityObserver po;
+    po.set_energy_reserve(reserve);
+    long negative = 0, raised = 0;
+    double min_e = 0.0;
+    for (int k = 0; k < 200000; ++k) {
+      const double f = sometimes_zero(0.2 * u(rng), 0.2);
+      // Stretches in which the port flows drain E (the plant moves in, the reference away)
+      // alternate with stretches in which they fill it.
+      const double drift = (k / 1000) % 2 ? 0.5 : -0.2;
+      const double vd = sometimes_zero(1e-3 * (n(rng) - drift), 0.2), v = sometimes_zero(1e-3 * (n(rng) + drift), 0.1);
+      const double e0 = po.energy(), d0 = po.dissipated_plant() + po.dissipated_trajectory();
+      const auto s = po.update(f, vd, v, 0.005, true, 0.0, 0.15);
+      const double fc = std::min(f, 0.15);
+      if (po.energy() < 0.0) ++negative;
+      min_e = std::min(min_e, po.energy());
+      if (s.force_plant > fc || s.force_plant < 0.0) ++raised;
+      // E moves by this step's port flows and the PC's dissipation, nothing else.
+      const double flows = 0.005 * fc * (vd - v), d = po.dissipated_plant() + po.dissipated_trajectory() - d0;
+      ASSERT_NEAR(po.energy() - e0, flows + d, 1e-15) << "step " << k;
+      // The plant-side books match the commanded force: (f - f^P) v dt dissipated.
+      ASSERT_NEAR(s.pc_force_plant, s.force_plant - fc, 1e-15);
+    }
+    EXPECT_EQ(negative, 0) << "reserve " << reserve << ": min E " << min_e << " J";
+    EXPECT_EQ(raised, 0);
+    EXPECT_GT(po.plant_activations(), 1000);
+    EXPECT_GT(po.trajectory_activations(), 1000);
+  }
 }
 
 TEST(LineReference, MinimumJerkProfile) {

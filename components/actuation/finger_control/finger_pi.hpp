@@ -51,8 +51,9 @@ struct FingerPiOptions {
   AntiWindup anti_windup = AntiWindup::kNone;  // the chapter's law; README "Anti-windup"
   bool passivity_controller = true;
   /// J, the plant-side PC keeps each observer's energy at or above this (passivity.hpp,
-  /// set_energy_reserve; README "Energy reserve"); 0 = the chapter's form.
-  double energy_reserve = 1e-5;
+  /// set_energy_reserve; README "Energy reserve"); 0 = the chapter's form, which keeps
+  /// E >= 0 by itself.
+  double energy_reserve = 0.0;
   bool IsValid(std::string* why = nullptr) const;
 };
 

@@ -24,9 +24,19 @@
 // plant); with v <= 0 the plant port returns energy by itself this step. (Letting it also
 // raise the push when v < 0 is equally dissipative, but alpha = -E/(dt v^2) then spikes the
 // finger force as v crosses zero.) When the clamp keeps the plant side from dissipating all
-// of -E, the rest goes to the trajectory side if case 3 holds, otherwise E stays negative
-// (reported, never hidden). f^T is the force the
-// 2-port reflects to the reference generator; only f^P is commanded to the finger.
+// of -E, the rest goes to the trajectory side if case 3 holds.
+// Discrete order within a step: (1) the observer books this step's port flows, (2) case 2,
+// (3) case 3, (4) what is still missing goes back through the port this step's loss left by
+// (plant if v > 0, then trajectory if v_d < 0), whatever the case test said. The case test
+// compares sums over the whole run, so it can name the port that did not lose this step's
+// energy (case 2 holds while the contact moves outwards and case 3 fails because P1 is
+// large): without (4) E dips below 0 (README, "Why E dipped"). With E >= 0 before the step
+// and f_min = 0, what is missing is at most this step's outflow (f v dt with v > 0, -f v_d dt
+// with v_d < 0), so (4) always restores E >= 0, with f^P in [0, f] and f^T in [0, f]. E < 0
+// remains only when it was negative before the step (PC switched on late) and is reported,
+// never hidden. f^T is the force the 2-port reflects to the reference generator; only f^P
+// is commanded to the finger. All corrections of a step are booked in the same step (the
+// chapter's (5.24) adds alpha(k-1) v(k-1)^2 at k: the same sum, one sample later).
 //
 // Thread-safety: a plain value; one per finger.
 
@@ -57,13 +67,14 @@ class PassivityObserver {
     reserve_ = r;
   }
   /// Energy reserve R (J, >= 0, default 0 = the chapter's PC): the plant side acts whenever
-  /// E < R (case 2 and v > 0), restoring E to R, so a step the plant side cannot correct
-  /// (see above) draws on the reserve instead of driving E below 0. The trajectory side
-  /// still acts only for E < 0. Throws std::invalid_argument if R is negative or not finite.
+  /// E < R (case 2 and v > 0), restoring E to R. The trajectory side and step (4) act only
+  /// for E < 0. Not needed for E >= 0 (step (4) ensures it); kept to compare. Throws
+  /// std::invalid_argument if R is negative or not finite.
   void set_energy_reserve(double joules);
   double energy_reserve() const { return reserve_; }
 
-  double energy() const { return et1_ - et2_ + ep1_ - ep2_ + dt_ + dp_; }  // J
+  /// E = T1 - T2 + P1 - P2 + D^T + D^P (J), kept as a running sum (equal up to rounding).
+  double energy() const { return e_; }
   double energy_t1() const { return et1_; }
   double energy_t2() const { return et2_; }
   double energy_p1() const { return ep1_; }
@@ -73,10 +84,12 @@ class PassivityObserver {
   /// Steps on which each side's PC acted.
   long plant_activations() const { return plant_on_; }
   long trajectory_activations() const { return traj_on_; }
+  /// Steps on which step (4) acted: the chapter's case test alone would have left E < 0.
+  long outflow_port_activations() const { return outflow_port_on_; }
 
  private:
-  double et1_ = 0, et2_ = 0, ep1_ = 0, ep2_ = 0, dt_ = 0, dp_ = 0, reserve_ = 0;
-  long plant_on_ = 0, traj_on_ = 0;
+  double et1_ = 0, et2_ = 0, ep1_ = 0, ep2_ = 0, dt_ = 0, dp_ = 0, e_ = 0, reserve_ = 0;
+  long plant_on_ = 0, traj_on_ = 0, outflow_port_on_ = 0;
 };
 
 }  // namespace pliant::finger_control
