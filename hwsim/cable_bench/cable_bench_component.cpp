@@ -32,6 +32,7 @@ GripperPose pose(const actuation::Planar& p) { return {p.x(), p.y(), p.theta()};
 class CableBench : public runtime::Component {
  public:
   CableBench() {
+    declare_role(pliant::runtime::Role::kBench);
     command_ = &declare_input<actuation::DualGripperCommand>("command", "dlo/command",
                                                              "gripper velocities (m/s, m/s, rad/s per gripper)");
     state_ = &declare_output<actuation::DualGripperState>("state", "dlo/gripper_state",
@@ -81,7 +82,7 @@ class CableBench : public runtime::Component {
                                      "jaw length along the cable, width, height, cable length held inside (m)")
                        .min(0.0);
     gripper_level_ = declare_parameter("gripper_level", 205.0, "grey level of the jaws").range(0.0, 255.0).unit("DN");
-    lighting_amplitude_ = declare_parameter("lighting_amplitude", 0.15,
+    lighting_amplitude_ = declare_parameter("lighting_amplitude", 0.10,
                                             "slow global lighting variation: gain 1 +- this (sinusoid)")
                               .range(0.0, 0.9);
     lighting_gradient_ = declare_parameter("lighting_gradient", 0.05,

@@ -569,7 +569,23 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
       const size_t added_front = pts.size() - std::min(before_front, pts.size());
       std::reverse(pts.begin(), pts.end());
       const size_t span_pts = static_cast<size_t>(std::ceil(2.0 * width / 2.0)) + 2;
-      if (pts.size() > 4) {
+      // Within one width of an end the cross profile can meet whatever ends the cable (a
+      // gripper's jaw cut obliquely in the image, a flat cap) on one side before the cable's
+      // edge: its mid-point is pulled sideways (measured: up to 3.7 px at jaw-occluded ends,
+      // varying with the noise). Those points keep the fitted extension, shifted by the
+      // correction of the first point a width in, which sees only the cable's two edges.
+      const size_t guard = static_cast<size_t>(std::ceil(width / 2.0)) + 1;
+      if (pts.size() > 2 * guard + 4) {
+        const size_t f = std::min(pts.size() - 1 - guard, std::max(guard + 1, added_front + span_pts));
+        const size_t bl = pts.size() - 1 - guard;  // last back point re-centred
+        const size_t b = pts.size() - 1 - std::min(pts.size() - 1 - guard, std::max(guard + 1, added_back + span_pts));
+        const cv::Point2d front_anchor = pts[guard], back_anchor = pts[bl];
+        recentre(pts, guard, f);
+        recentre(pts, std::max(b, guard), bl + 1);
+        const cv::Point2d df = pts[guard] - front_anchor, db = pts[bl] - back_anchor;
+        for (size_t i = 0; i < guard; ++i) pts[i] += df;
+        for (size_t i = bl + 1; i < pts.size(); ++i) pts[i] += db;
+      } else if (pts.size() > 4) {
         const size_t f = std::min(pts.size() - 1, added_front + span_pts);
         const size_t b = pts.size() - 1 - std::min(pts.size() - 1, added_back + span_pts);
         const cv::Point2d first0 = pts.front(), second0 = pts[1], last0 = pts.back(), prev0 = pts[pts.size() - 2];

@@ -92,6 +92,65 @@ void accuracy_run(const RenderOptions& ropt, const ContourOptions& copt, const c
 
 TEST(ContourExtractor, AccuracyGrayDefaultNoise) { accuracy_run(RenderOptions{}, ContourOptions{}, "mono8 gray"); }
 
+// The honest bench's camera (issue 14): jaws drawn over the cable ends, lighting at both
+// extremes of the bench's default drift (gain 0.9 and 1.1 with a +-5 % gradient). The pipeline
+// copes: every frame OK, the points on the true axis, each end at the jaw's edge (where the
+// visible cable ends, not at the hidden clamp point), and the same contour under both lights.
+// (Measured limit: at gain >= 1.15 one of these 15 shapes, whose end lies near the image
+// centre, gets that end 4.4-4.9 px short; docs/cable_bench.md.)
+TEST(ContourExtractor, CopesWithGrippersAndLightingDrift) {
+  RenderOptions ropt;
+  ropt.draw_grippers = true;
+  CableCamera cam(CameraOptions{}, ropt);
+  const auto shapes = random_shapes(15, 7);
+  cv::Mat img;
+  double worst_curve = 0, worst_end = 0, worst_light = 0;
+  for (const auto& s : shapes) {
+    std::vector<Eigen::Vector2d> px;
+    cam.project_centreline(s, &px);
+    const auto truth = to_cv(px);
+    // Expected visible ends: the first / last truth point outside the jaws' silhouettes.
+    cv::Point2d visible[2];
+    for (int end : {0, 1}) {
+      std::vector<cv::Point2f> poly;
+      for (const auto& p : cam.gripper_silhouette(s, end)) poly.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      ASSERT_GE(poly.size(), 4u);
+      const auto dense = resample_by_arc_length(truth, 4000);
+      for (std::size_t k = 0; k < dense.size(); ++k) {
+        const cv::Point2d q = dense[end == 0 ? k : dense.size() - 1 - k];
+        if (cv::pointPolygonTest(poly, cv::Point2f(static_cast<float>(q.x), static_cast<float>(q.y)), false) < 0) {
+          visible[end] = q;
+          break;
+        }
+      }
+    }
+    ContourResult lit[2];
+    const hwsim::Lighting lights[2] = {{0.9, -0.05}, {1.1, 0.05}};
+    for (int l = 0; l < 2; ++l) {
+      cam.set_lighting(lights[l]);
+      cam.render(s, &img);
+      ContourExtractor ex{ContourOptions{}};
+      lit[l] = ex.extract(img);
+      ASSERT_TRUE(lit[l].ok()) << lit[l].reason;
+      const Errors e = compare(lit[l], truth);
+      worst_curve = std::max(worst_curve, e.mean_to_curve);
+      EXPECT_LE(e.mean_to_curve, 1.0);
+      const double e0 = cv::norm(lit[l].points.front() - visible[0]), e1 = cv::norm(lit[l].points.back() - visible[1]);
+      worst_end = std::max({worst_end, e0, e1});
+      EXPECT_LE(std::max(e0, e1), 1.5) << "shape " << (&s - &shapes[0]) << " light " << l;
+    }
+    double d = 0;
+    for (std::size_t k = 0; k < lit[0].points.size(); ++k) d += cv::norm(lit[0].points[k] - lit[1].points[k]);
+    d /= static_cast<double>(lit[0].points.size());
+    worst_light = std::max(worst_light, d);
+    EXPECT_LE(d, 0.25);
+  }
+  cam.set_lighting({1.0, 0.0});
+  std::printf("[grippers + lighting] 15 shapes: worst mean distance to the true axis %.3f px; worst end vs the jaw's "
+              "edge %.2f px; worst mean point change between gain 0.9 and 1.1 %.3f px\n",
+              worst_curve, worst_end, worst_light);
+}
+
 TEST(ContourExtractor, AccuracyHsvRedCable) {
   RenderOptions r;
   r.color = true;
