@@ -5,7 +5,7 @@ pliant_add_library(pliant_parameters
 target_include_directories(pliant_parameters PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 pliant_add_library(pliant_runtime
-  SOURCES src/dds.cpp src/logger.cpp src/component.cpp src/runner.cpp src/ports.cpp
+  SOURCES src/dds.cpp src/logger.cpp src/component.cpp src/execution.cpp src/runner.cpp src/ports.cpp
   DEPS pliant_parameters pliant_idl fastrtps fastcdr fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 target_include_directories(pliant_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

@@ -2,7 +2,8 @@
 // a small probe component: parameters parsed and range-checked as at start, periodic
 // activities at the right sim times, injected samples reaching the callback (or held while
 // inactive), outputs captured in order and gated by the lifecycle, the stop, and failures
-// reported with the runner's messages.
+// reported with the runner's messages; run-time parameter changes with the checks of
+// `pliant param set`; task results and shutdown requests recorded.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -292,6 +293,113 @@ TEST(ComponentHarness, ThrowingCallbacksFailTheComponentWithTheRunnersMessage) {
       EXPECT_EQ(std::string(e.what()), "activity 'tick' failed: tick refused");
     }
   }
+}
+
+// Dynamic parameters as `pliant param set` changes them, and a scorer's result.
+// "tick" counts at `rate` (dynamic); `gain` refuses 7 in its on_change; `mode` is static;
+// after `finish_after` ticks it publishes a task result and asks for shutdown.
+class Tunable : public rt::Component {
+ public:
+  Tunable() {
+    declare_role(rt::Role::kScorer);
+    out_ = &declare_output<VectorStamped>("out", "tunable/out", "[gain] on each change");
+    rate_ = declare_parameter("rate", 10.0, "tick rate").range(0.5, 1000.0).unit("Hz").dynamic();
+    gain_ = declare_parameter("gain", 1.0, "a gain; 7 is refused").range(0.0, 10.0).on_change([this](const double& g) {
+      if (g == 7.0) throw std::runtime_error("7 is unlucky");
+      changes.push_back(g);
+      auto v = vec({g});
+      out_->write(v);
+    });
+    mode_ = declare_parameter("mode", "a", "read at configure").choices({"a", "b"});
+    finish_after_ = declare_parameter("finish_after", 0, "ticks before the result (0: never)").min(0);
+    add_periodic("tick", rate_, [this] {
+      tick_times.push_back(now_s());
+      if (*finish_after_ > 0 && static_cast<std::int64_t>(tick_times.size()) == *finish_after_) {
+        publish_result(true, {{"ticks", static_cast<double>(tick_times.size()), "1"}}, "done");
+        request_shutdown();
+      }
+    });
+  }
+  std::vector<double> changes, tick_times;
+
+ private:
+  rt::OutputPort<VectorStamped>* out_;
+  rt::Param<double> rate_, gain_;
+  rt::Param<std::string> mode_;
+  rt::Param<std::int64_t> finish_after_;
+};
+
+ComponentHarness::Factory tunable() {
+  return [] { return std::make_unique<Tunable>(); };
+}
+
+std::string refusal(ComponentHarness& h, const std::string& name, const std::string& text) {
+  try {
+    h.set_parameter(name, text);
+  } catch (const rt::ParameterError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(ComponentHarness, SetParameterHasTheChecksAndCallbackOfPliantParamSet) {
+  ComponentHarness h(options(), tunable());
+  auto& t = h.component_as<Tunable>();
+  EXPECT_NE(refusal(h, "gain", "2").find("not configured yet"), std::string::npos) << refusal(h, "gain", "2");
+  h.activate();
+  h.set_parameter("gain", "2.5");
+  EXPECT_EQ(t.changes, (std::vector<double>{2.5}));
+  EXPECT_EQ(std::get<double>(t.parameters()[1].value), 2.5);
+  EXPECT_EQ(firsts(h.outputs<VectorStamped>("out")), (std::vector<double>{2.5})) << "a write from on_change is published";
+
+  const std::string out_of_range = refusal(h, "gain", "11");
+  EXPECT_NE(out_of_range.find("parameter 'gain' = '11'"), std::string::npos) << out_of_range;
+  EXPECT_NE(out_of_range.find("range [0, 10]"), std::string::npos) << out_of_range;
+  EXPECT_NE(refusal(h, "gain", "fast").find("not a real number"), std::string::npos);
+  const std::string refused = refusal(h, "gain", "7");
+  EXPECT_EQ(refused, "parameter 'gain' = '7' refused by the component: 7 is unlucky (the value stays '2.5')");
+  EXPECT_EQ(std::get<double>(t.parameters()[1].value), 2.5) << "a refused change restores the old value";
+  EXPECT_EQ(refusal(h, "mode", "b"),
+            "parameter 'mode' is not dynamic: it is read at configure; restart the component to change it");
+  EXPECT_EQ(std::get<std::string>(t.parameters()[2].value), "a");
+  EXPECT_THROW(h.set_parameter("gian", "1"), std::invalid_argument);
+  EXPECT_EQ(t.changes.size(), 1u);
+
+  // A dynamic rate reschedules its activity from now: 100 Hz over the next 0.1 s is 10 ticks.
+  h.step(0.1);
+  ASSERT_EQ(t.tick_times.size(), 1u);  // 10 Hz: the first tick at 0.1 s
+  h.set_parameter("rate", "100");
+  h.run_for(0.1, 0.001);
+  EXPECT_EQ(t.tick_times.size(), 11u);
+  EXPECT_NEAR(t.tick_times[1], 0.11, 1e-9);
+  EXPECT_NE(refusal(h, "rate", "0").find("rate"), std::string::npos);
+  h.finalize();
+  EXPECT_NE(refusal(h, "gain", "3").find("is finalized"), std::string::npos) << refusal(h, "gain", "3");
+}
+
+TEST(ComponentHarness, TaskResultAndShutdownRequestAreRecorded) {
+  ComponentHarness h(options({{"finish_after", "3"}}), tunable());
+  EXPECT_EQ(h.component().role(), rt::Role::kScorer);
+  EXPECT_STREQ(rt::to_string(h.component().role()), "scorer");
+  h.activate();
+  h.step(0.25);
+  EXPECT_TRUE(h.results().empty());
+  EXPECT_FALSE(h.shutdown_requested());
+  h.step(0.05);  // the third tick, at 0.3 s
+  ASSERT_EQ(h.results().size(), 1u);
+  const auto& r = h.results()[0];
+  EXPECT_TRUE(r.success);
+  EXPECT_EQ(r.message, "done");
+  ASSERT_EQ(r.figures.size(), 1u);
+  EXPECT_EQ(r.figures[0].name, "ticks");
+  EXPECT_EQ(r.figures[0].value, 3.0);
+  EXPECT_EQ(r.stamp_ns, 300'000'000);
+  EXPECT_TRUE(h.shutdown_requested());
+  // As under the runner, nothing periodic runs after the request; the test finalizes.
+  h.step(1.0);
+  EXPECT_EQ(h.component_as<Tunable>().tick_times.size(), 3u);
+  h.finalize();
+  EXPECT_EQ(h.state(), LifecycleState::FINALIZED);
 }
 
 }  // namespace

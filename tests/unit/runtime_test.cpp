@@ -172,6 +172,7 @@ TEST(ComponentProcess, DescribeListsPortsParametersActivities) {
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["type"], "test_listener");
+  EXPECT_EQ(j["role"], "none") << "no role declared: neither a scorer nor a bench";
   ASSERT_EQ(j["ports"].size(), 1u);
   EXPECT_EQ(j["ports"][0]["name"], "in");
   EXPECT_EQ(j["ports"][0]["direction"], "input");

@@ -1,9 +1,18 @@
 #include "pliant/runtime/component.hpp"
 
 #include "construction.hpp"
-#include "runner.hpp"
+#include "execution.hpp"
 
 namespace pliant::runtime {
+
+const char* to_string(Role role) {
+  switch (role) {
+    case Role::kNone: return "none";
+    case Role::kScorer: return "scorer";
+    case Role::kBench: return "bench";
+  }
+  return "none";
+}
 
 Component::Component() {
   const auto& ctx = detail::construction_context();
@@ -99,12 +108,12 @@ void Component::add_periodic(const std::string& name, const Param<double>& rate_
 }
 
 void Component::publish_result(bool success, const std::vector<Figure>& figures, const std::string& message) {
-  if (!runner_) throw std::logic_error("publish_result called outside a running component");
-  runner_->publish_result(success, figures, message);
+  if (!host_) throw std::logic_error("publish_result called outside a running component");
+  host_->publish_result(success, figures, message);
 }
 
 void Component::request_shutdown() {
-  if (runner_) runner_->request_shutdown("requested by the component");
+  if (host_) host_->request_shutdown("requested by the component");
 }
 
 pliant::common::Header Component::make_header(const std::string& frame_id) const {

@@ -33,7 +33,6 @@ namespace {
 
 constexpr std::int64_t kHeartbeatPeriodNs = 500'000'000;  // wall
 constexpr std::int64_t kIdleWakeNs = 1'000'000'000;        // executor, when nothing is due
-constexpr std::int64_t kOverrunLogIntervalNs = 10'000'000'000;  // one overrun line per activity
 constexpr int kShutdownBoundSeconds = 5;
 
 }  // namespace
@@ -77,7 +76,7 @@ ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std:
   ctx.name = options_.name;
   ctx.clock = &clock_;
   component_ = factory();
-  component_->runner_ = this;
+  component_->host_ = this;
   if (!options_.log_level.empty() && !component_->logger_->set_level(options_.log_level)) {
     throw std::invalid_argument(fmt::format("--log-level '{}': expected debug, info, warn or error", options_.log_level));
   }
@@ -308,30 +307,7 @@ bool ComponentRunner::configure() {
   };
   try {
     // Parameters: every given value must name a declared parameter and validate.
-    for (const auto& [name, text] : options_.params) {
-      auto it = std::find_if(component_->parameters_.begin(), component_->parameters_.end(),
-                             [&](const ParameterSlot& s) { return s.spec.name == name; });
-      if (it == component_->parameters_.end()) {
-        throw ConfigureError(fmt::format("unknown parameter '{}' for component type {}", name, options_.type));
-      }
-      std::string error;
-      auto value = it->spec.parse(text, &error);
-      if (!value) throw ConfigureError(error);
-      it->value = std::move(*value);
-    }
-    for (const auto& slot : component_->parameters_) {
-      std::string error;
-      if (!slot.spec.validate(slot.value, &error)) throw ConfigureError(error);
-    }
-    for (auto& activity : component_->activities_) {
-      if (activity.rate_value) {
-        activity.rate_hz = std::get<double>(*activity.rate_value);
-        if (!(activity.rate_hz > 0)) {
-          throw ConfigureError(fmt::format("activity '{}': rate parameter '{}' = {} must be > 0 Hz", activity.name,
-                                           activity.rate_parameter, activity.rate_hz));
-        }
-      }
-    }
+    detail::apply_parameters(component_->parameters_, component_->activities_, options_.params, options_.type);
     {
       std::lock_guard<std::mutex> lock(status_mutex_);
       for (auto& port : component_->ports_) {
@@ -358,15 +334,6 @@ bool ComponentRunner::configure() {
   }
   set_state(LifecycleState::INACTIVE, "");
   return true;
-}
-
-void ComponentRunner::schedule_timers() {
-  const std::int64_t now = clock_.now_ns();
-  for (auto& a : component_->activities_) {
-    if (a.kind != Activity::Kind::kPeriodic) continue;
-    a.period_ns = static_cast<std::int64_t>(1e9 / a.rate_hz);
-    a.next_due_ns = now + a.period_ns;
-  }
 }
 
 template <class Activity>
@@ -396,8 +363,7 @@ bool ComponentRunner::activate() {
     master_sim_ns_ = clock_.now_ns();
     next_master_tick_steady_ns_ = Clock::steady_ns();
   }
-  // From now: a re-activation after a pause does not run the periods it missed.
-  schedule_timers();
+  detail::schedule_timers(component_->activities_, clock_.now_ns());
   set_state(LifecycleState::ACTIVE, "");
   component_->log().info("active");
   // Samples that arrived before activation were taken without their callbacks (the executor
@@ -610,50 +576,6 @@ pliant::system::ParameterDescription ComponentRunner::describe_parameter(const P
   return d;
 }
 
-std::string ComponentRunner::set_parameter(ParameterSlot& slot, const std::string& text) {
-  const std::string& name = slot.spec.name;
-  if (!slot.spec.dynamic) {
-    return fmt::format("parameter '{}' is not dynamic: it is read at configure; restart the component to change it",
-                       name);
-  }
-  if (state_ == LifecycleState::UNCONFIGURED) {
-    return fmt::format("component '{}' is not configured yet: parameter '{}' takes its deployment value at configure",
-                       options_.name, name);
-  }
-  if (state_ == LifecycleState::FINALIZED || state_ == LifecycleState::FAILED) {
-    return fmt::format("component '{}' is {}: parameter '{}' can no longer be set", options_.name, to_string(state_),
-                       name);
-  }
-  std::string error;
-  auto value = slot.spec.parse(text, &error);  // the checks of configure, exactly
-  if (!value) return error;
-  std::vector<Activity*> paced;
-  for (auto& a : component_->activities_) {
-    if (a.rate_value == &slot.value) paced.push_back(&a);
-  }
-  if (!paced.empty() && !(std::get<double>(*value) > 0)) {
-    return fmt::format("parameter '{}' = '{}': the rate of activity '{}' must be > 0 Hz", name, text, paced[0]->name);
-  }
-  ParameterValue old = slot.value;
-  slot.value = *value;
-  if (slot.on_change) {
-    try {
-      slot.on_change(slot.value);
-    } catch (const std::exception& e) {
-      slot.value = std::move(old);
-      return fmt::format("parameter '{}' = '{}' refused by the component: {} (the value stays '{}')", name, text,
-                         e.what(), format_value(slot.value));
-    }
-  }
-  for (Activity* a : paced) {
-    a->rate_hz = std::get<double>(slot.value);
-    a->period_ns = static_cast<std::int64_t>(1e9 / a->rate_hz);
-    a->next_due_ns = clock_.now_ns() + a->period_ns;  // the new rate counts from now
-  }
-  component_->log().info("parameter '{}' set to '{}' (was '{}')", name, format_value(slot.value), format_value(old));
-  return {};
-}
-
 pliant::system::ParameterReply ComponentRunner::answer(const pliant::system::ParameterRequest& request) {
   using pliant::system::ParameterOperation;
   pliant::system::ParameterReply reply;
@@ -676,7 +598,8 @@ pliant::system::ParameterReply ComponentRunner::answer(const pliant::system::Par
     return reply;
   }
   if (request.operation() == ParameterOperation::PARAMETER_SET) {
-    const std::string error = set_parameter(*it, request.value());
+    const std::string error = detail::set_dynamic_parameter(*it, component_->activities_, request.value(), options_.name,
+                                                            state_, clock_.now_ns(), component_->log());
     if (!error.empty()) {
       component_->log().info("parameter set refused: {}", error);
       reply.ok(false);
@@ -738,39 +661,11 @@ void ComponentRunner::advance_master_clock() {
 
 void ComponentRunner::run_due_timers() {
   if (state_ != LifecycleState::ACTIVE) return;
-  for (auto& a : component_->activities_) {
-    if (a.kind != Activity::Kind::kPeriodic) continue;
-    int fired = 0;
-    while (clock_.now_ns() >= a.next_due_ns && state_ == LifecycleState::ACTIVE && !shutdown_requested_) {
-      try {
-        a.fn();
-      } catch (const std::exception& e) {
-        fail(fmt::format("activity '{}' failed: {}", a.name, e.what()));
-        return;
-      }
-      a.next_due_ns += a.period_ns;
-      // Sim time jumps by whole steps: run every period that fell inside the step (keeps
-      // rates exact), but never spiral when the process cannot keep up.
-      if (++fired >= 16 || options_.clock == ClockKind::kWall) {
-        if (clock_.now_ns() >= a.next_due_ns) {
-          ++a.overruns;
-          ++timer_overruns_;
-          a.next_due_ns = clock_.now_ns() + a.period_ns;
-          const std::int64_t steady = Clock::steady_ns();
-          if (steady >= a.next_overrun_log_steady_ns) {
-            component_->log().warn("activity '{}' at {:g} Hz overran {} time(s) since the last report ({} in total; "
-                                   "at most one report per {} s): a run took longer than its period or the "
-                                   "process was starved",
-                                   a.name, a.rate_hz, a.overruns - a.overruns_logged, a.overruns,
-                                   kOverrunLogIntervalNs / 1'000'000'000);
-            a.overruns_logged = a.overruns;
-            a.next_overrun_log_steady_ns = steady + kOverrunLogIntervalNs;
-          }
-        }
-        break;
-      }
-    }
-  }
+  const detail::TimerPass pass = detail::run_due_timers(
+      component_->activities_, clock_, component_->log(),
+      [&] { return state_ == LifecycleState::ACTIVE && !shutdown_requested_; });
+  timer_overruns_ += pass.overruns;
+  if (!pass.failure.empty()) fail(pass.failure);
 }
 
 std::int64_t ComponentRunner::next_wall_deadline_ns() const {
@@ -932,6 +827,7 @@ nlohmann::json describe(const Component& c, const std::string& type, const std::
   nlohmann::json j;
   j["type"] = type;
   j["description"] = description;
+  j["role"] = to_string(c.role());
   j["ports"] = nlohmann::json::array();
   for (const auto& p : c.ports()) {
     j["ports"].push_back({{"name", p->name()},

@@ -19,6 +19,7 @@
 
 #include "pliant/runtime/component.hpp"
 #include "pliant/runtime/dds.hpp"
+#include "execution.hpp"
 #include "system.h"
 
 namespace pliant::runtime {
@@ -49,16 +50,16 @@ struct RunnerOptions {
   bool describe = false;
 };
 
-class ComponentRunner {
+class ComponentRunner : public detail::ComponentHost {
  public:
   ComponentRunner(RunnerOptions options, const std::function<std::unique_ptr<Component>()>& factory);
-  ~ComponentRunner();
+  ~ComponentRunner() override;
   /// Runs until shutdown; returns the process exit code.
   int run();
   const Component& component() const { return *component_; }
 
-  void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message);
-  void request_shutdown(const std::string& why);
+  void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message) override;
+  void request_shutdown(const std::string& why) override;
   /// Current lifecycle state (thread-safe).
   pliant::system::LifecycleState state() const;
   /// Called from the signal thread.
@@ -98,11 +99,9 @@ class ComponentRunner {
   void handle_stop_commands();
   void handle_parameter_requests();
   pliant::system::ParameterReply answer(const pliant::system::ParameterRequest& request);
-  std::string set_parameter(ParameterSlot& slot, const std::string& text);
   pliant::system::ParameterDescription describe_parameter(const ParameterSlot& slot) const;
   void run_due_timers();
   void advance_master_clock();
-  void schedule_timers();
   std::int64_t next_wall_deadline_ns() const;
 
   RunnerOptions options_;

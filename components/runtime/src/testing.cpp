@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "construction.hpp"
+#include "execution.hpp"
 
 namespace pliant::runtime::testing {
 
@@ -62,9 +63,24 @@ void check_duration(const char* what, double s) {
 // Writers/readers created by the harness may outlive a reader's KEEP_LAST depth within one
 // operation (a 100 Hz output over a 1 s step): the capture keeps every sample.
 constexpr std::int32_t kCaptureMaxSamples = 100000;
-constexpr int kMaxPeriodsPerStep = 16;  // as the runner: never spiral on a long step
 
 }  // namespace
+
+// Where the component's publish_result / request_shutdown go under the harness.
+class ComponentHarness::Host : public detail::ComponentHost {
+ public:
+  explicit Host(ComponentHarness& harness) : h_(harness) {}
+  void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message) override {
+    h_.results_.push_back(HarnessResult{success, figures, message, h_.clock_.now_ns()});
+    h_.component_->log().info("task result recorded by the harness: {} {}", success ? "success" : "failure", message);
+  }
+  void request_shutdown(const std::string& why) override {
+    if (h_.shutdown_reason_.empty()) h_.shutdown_reason_ = why;
+  }
+
+ private:
+  ComponentHarness& h_;
+};
 
 struct ComponentHarness::Endpoints {
   struct Capture {
@@ -106,6 +122,8 @@ ComponentHarness::ComponentHarness(HarnessOptions options, const Factory& factor
     component_ = factory();
   }
   if (!component_) throw std::invalid_argument("ComponentHarness: the factory returned no component");
+  host_ = std::make_unique<Host>(*this);
+  component_->host_ = host_.get();
   if (!options_.log_level.empty()) component_->logger_->set_level(options_.log_level);
   for (const auto& [port, profile] : options_.qos)
     if (!find_port(port)) throw std::invalid_argument(fmt::format("HarnessOptions::qos: {}", no_port(port)));
@@ -213,27 +231,7 @@ void ComponentHarness::configure() {
   auto& c = *component_;
   try {
     // As the runner's configure: every given value names a declared parameter and validates.
-    for (const auto& [name, text] : options_.params) {
-      auto it = std::find_if(c.parameters_.begin(), c.parameters_.end(),
-                             [&](const ParameterSlot& s) { return s.spec.name == name; });
-      if (it == c.parameters_.end())
-        throw ConfigureError(fmt::format("unknown parameter '{}' for component type {}", name, options_.type));
-      std::string error;
-      auto value = it->spec.parse(text, &error);
-      if (!value) throw ConfigureError(error);
-      it->value = std::move(*value);
-    }
-    for (const auto& slot : c.parameters_) {
-      std::string error;
-      if (!slot.spec.validate(slot.value, &error)) throw ConfigureError(error);
-    }
-    for (auto& activity : c.activities_) {
-      if (!activity.rate_value) continue;
-      activity.rate_hz = std::get<double>(*activity.rate_value);
-      if (!(activity.rate_hz > 0))
-        throw ConfigureError(fmt::format("activity '{}': rate parameter '{}' = {} must be > 0 Hz", activity.name,
-                                         activity.rate_parameter, activity.rate_hz));
-    }
+    detail::apply_parameters(c.parameters_, c.activities_, options_.params, options_.type);
     c.on_configure();
     for (auto& port : c.ports_) {
       port->set_publish_gate(&outputs_open_);
@@ -294,12 +292,7 @@ void ComponentHarness::activate() {
   require(state_ == LifecycleState::INACTIVE, "activate");
   auto& c = *component_;
   run_hook("activate", [&] { c.on_activate(); });
-  const std::int64_t now = clock_.now_ns();
-  for (auto& a : c.activities_) {
-    if (a.kind != Activity::Kind::kPeriodic) continue;
-    a.period_ns = static_cast<std::int64_t>(1e9 / a.rate_hz);
-    a.next_due_ns = now + a.period_ns;
-  }
+  detail::schedule_timers(c.activities_, clock_.now_ns());
   state_ = LifecycleState::ACTIVE;
   outputs_open_ = true;
   // A sample that arrived while inactive (a latched target) reaches its callback now.
@@ -374,27 +367,26 @@ void ComponentHarness::drain_inputs() {
 }
 
 void ComponentHarness::run_due_timers() {
-  // The runner's run_due_timers on a sim clock (components/runtime/src/runner.cpp).
+  // The runner's executor pass on a sim clock; a requested shutdown stops it, as there.
   if (state_ != LifecycleState::ACTIVE) return;
-  for (auto& a : component_->activities_) {
-    if (a.kind != Activity::Kind::kPeriodic) continue;
-    int fired = 0;
-    while (clock_.now_ns() >= a.next_due_ns && state_ == LifecycleState::ACTIVE) {
-      try {
-        a.fn();
-      } catch (const std::exception& e) {
-        fail(fmt::format("activity '{}' failed: {}", a.name, e.what()), false);
-      }
-      a.next_due_ns += a.period_ns;
-      if (++fired >= kMaxPeriodsPerStep) {
-        if (clock_.now_ns() >= a.next_due_ns) {
-          ++a.overruns;
-          a.next_due_ns = clock_.now_ns() + a.period_ns;
-        }
-        break;
-      }
-    }
+  const detail::TimerPass pass = detail::run_due_timers(
+      component_->activities_, clock_, component_->log(),
+      [&] { return state_ == LifecycleState::ACTIVE && shutdown_reason_.empty(); });
+  if (!pass.failure.empty()) fail(pass.failure, false);
+}
+
+void ComponentHarness::set_parameter(const std::string& name, const std::string& text) {
+  auto& slots = component_->parameters_;
+  auto it = std::find_if(slots.begin(), slots.end(), [&](const ParameterSlot& s) { return s.spec.name == name; });
+  if (it == slots.end()) {
+    std::string names;
+    for (const auto& s : slots) names += (names.empty() ? "" : ", ") + s.spec.name;
+    throw std::invalid_argument(fmt::format("{} has no parameter '{}' (parameters: {})", options_.type, name, names));
   }
+  const std::string error = detail::set_dynamic_parameter(*it, component_->activities_, text, options_.name, state_,
+                                                          clock_.now_ns(), component_->log());
+  collect_outputs();  // an on_change callback may have written
+  if (!error.empty()) throw ParameterError(error);
 }
 
 void ComponentHarness::set_stop(bool engaged, const std::string& reason) {

@@ -20,6 +20,12 @@
 // of a periodic activity may be dynamic: the activity is rescheduled at the new rate from
 // now. Static parameters are read at configure and refused at run time.
 //
+// Role: a component that scores a run against the truth (reads `truth/*` topics) declares
+// itself a scorer, a hardware emulator (it publishes the truth and the sensors) a bench:
+// `declare_role(Role::kScorer)` in the constructor. `--describe` prints it as "role":
+// "scorer" | "bench" | "none" (the default), and `pliant check` rejects a `truth/*` input on a
+// component that is not a scorer: the truth reaches only what grades the chain, never the chain.
+//
 //   class Talker : public pliant::runtime::Component {
 //    public:
 //     Talker() {
@@ -48,6 +54,12 @@ namespace pliant::runtime {
 
 class ComponentRunner;
 namespace testing { class ComponentHarness; }  // testing.hpp: a component in a unit test
+namespace detail { class ComponentHost; }      // the runner or the harness (src/execution.hpp)
+
+/// What a component is to the truth of a run (see "Role" above).
+enum class Role { kNone, kScorer, kBench };
+/// "none", "scorer", "bench" (the --describe spelling).
+const char* to_string(Role role);
 
 /// Read-only handle to a declared parameter's value (valid from on_configure on).
 template <class T>
@@ -169,6 +181,8 @@ class Component {
   const Logger& log() const { return *logger_; }
   /// True while a stop is engaged on pliant/stop (actuation must hold / zero its outputs).
   bool stop_engaged() const { return stop_engaged_; }
+  /// Declared role (Role::kNone unless the constructor declared one).
+  Role role() const { return role_; }
 
   // Introspection (used by --describe and by the runner).
   const std::vector<std::unique_ptr<PortBase>>& ports() const { return ports_; }
@@ -244,9 +258,12 @@ class Component {
   /// Publishes the task result on pliant/task_result (with this run's id); `pliant launch`
   /// then ends the run. A write DDS refuses is retried (5 tries over about 1 s); if the result
   /// is still lost, the error is logged and the status message says "result lost: ...".
+  /// Under testing::ComponentHarness the result is recorded instead (results()).
   void publish_result(bool success, const std::vector<Figure>& figures, const std::string& message);
   /// Asks the runtime to finalize this component and exit 0 after the current activity.
   void request_shutdown();
+  /// Declares the component's role (see "Role" above); call in the constructor.
+  void declare_role(Role role) { role_ = role; }
   /// A header stamped now on the deployment clock (seq is filled by the output port).
   pliant::common::Header make_header(const std::string& frame_id) const;
 
@@ -264,7 +281,8 @@ class Component {
   std::deque<ParameterSlot> parameters_;
   std::deque<Activity> activities_;
   bool stop_engaged_ = false;
-  ComponentRunner* runner_ = nullptr;
+  Role role_ = Role::kNone;
+  detail::ComponentHost* host_ = nullptr;  // set by the runner or the harness
 };
 
 }  // namespace pliant::runtime

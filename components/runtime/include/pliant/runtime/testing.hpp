@@ -39,8 +39,13 @@
 // "activity 'control' failed: ...". A sample that does not arrive within
 // HarnessOptions::delivery_timeout_s throws std::runtime_error rather than hanging.
 //
-// Not provided: Component::publish_result (throws std::logic_error: it needs the runner's
-// result writer) and request_shutdown (ignored); run-time parameter changes.
+// Run-time parameter changes: set_parameter(name, text) is `pliant param set` — the same
+// function as the runner's (parse and range check as at configure, on_change callback, the old
+// value restored if it throws, a dynamic rate rescheduled from now).
+//
+// Results and shutdown: Component::publish_result is recorded (results()), not published;
+// Component::request_shutdown is recorded (shutdown_requested()) and, as under the runner,
+// stops the periodic activities; the test then calls finalize() (the runner would).
 //
 // Threading: call the harness from one thread. Component code runs on that thread only.
 //
@@ -69,6 +74,14 @@
 #include "pliant/runtime/ports.hpp"
 
 namespace pliant::runtime::testing {
+
+/// A task result the component published (Component::publish_result), with the sim time.
+struct HarnessResult {
+  bool success = false;
+  std::vector<Figure> figures;
+  std::string message;
+  std::int64_t stamp_ns = 0;
+};
 
 struct HarnessOptions {
   std::string name = "under_test";                          ///< instance name (logs)
@@ -166,11 +179,23 @@ class ComponentHarness {
   /// Forgets the samples captured so far on every output (counting restarts from now).
   void clear_outputs();
 
+  /// Sets parameter `name` from deployment text while the component runs, as `pliant param
+  /// set` does (see above). Throws std::invalid_argument for an unknown name and ParameterError
+  /// with the requester's message when the change is refused (not dynamic, unconfigured,
+  /// finalized or failed, unparsable or out of range, a rate <= 0, on_change threw).
+  void set_parameter(const std::string& name, const std::string& text);
+
+  /// Every task result the component published, in order.
+  const std::vector<HarnessResult>& results() const { return results_; }
+  /// Whether the component called request_shutdown().
+  bool shutdown_requested() const { return !shutdown_reason_.empty(); }
+
   /// Periods of `activity` skipped because a step spanned more than 16 of them.
   std::uint64_t overruns(const std::string& activity) const;
 
  private:
   struct Endpoints;  // the harness's DDS entities (testing.cpp)
+  class Host;        // the component's runtime services: results and shutdown (testing.cpp)
 
   PortBase* find_port(const std::string& name) const;
   std::string no_port(const std::string& name) const;
@@ -196,6 +221,9 @@ class ComponentHarness {
   std::unique_ptr<DdsContext> dds_;
   std::unique_ptr<Component> component_;
   std::unique_ptr<Endpoints> endpoints_;
+  std::unique_ptr<Host> host_;
+  std::vector<HarnessResult> results_;
+  std::string shutdown_reason_;
   pliant::system::LifecycleState state_ = pliant::system::LifecycleState::UNCONFIGURED;
   std::string failure_;
 };
