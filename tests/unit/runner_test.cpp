@@ -5,8 +5,8 @@
 // pauses activities, callbacks and outputs; dynamic parameters are listed, read and set with
 // the checks of configure. Every test waits on samples or replies with a deadline.
 //
-// Domains 150-159 are this file's own (one per test; 159 is shared by two tests whose
-// components have different names). The component and the test's peer share
+// Domains 150-159 are this file's own (one per test; 159 is shared by the tests whose
+// components have different names and topics). The component and the test's peer share
 // the process, but talk over the transports as separate processes do: with Fast DDS's
 // intra-process delivery an acknowledgment does not mean the reader can take the sample yet,
 // and the tests order their commands by acknowledgments.
@@ -17,12 +17,15 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -211,9 +214,10 @@ bool eventually(const std::function<bool()>& condition, double timeout_s) {
 // The test's own participant: the launcher's / the CLI's side of the system topics.
 class Peer {
  public:
-  explicit Peer(int domain) {
+  explicit Peer(int domain, const std::string& profiles_file = {}) {
     rt::DdsOptions o;
     o.domain = domain;
+    o.profiles_file = profiles_file;
     o.participant_name = "test-peer";
     dds_ = std::make_unique<rt::DdsContext>(o);
     status_ = dds_->create_reader(dds_->topic<ComponentStatus>(rt::topics::kStatus), "latched");
@@ -403,6 +407,198 @@ TEST(RunnerFaults, TimerOverrunsAreSummedInTheStatus) {
   ASSERT_TRUE(s) << "overruns of a 25 ms run at 100 Hz are not in the status";
   EXPECT_EQ(s->state(), LifecycleState::ACTIVE);
   EXPECT_GE(probe.component().activities()[0].overruns, 5u);
+}
+
+// Test-only QoS profiles that provoke the faults DDS reports on a reader: a 50 ms deadline,
+// and a reader that holds one sample (KEEP_ALL, max_samples 1) fed by a writer that keeps one.
+// Only these profiles are in the file; the shipped file (participant and system profiles) is
+// loaded first, so the shipped profiles stay as they are and a process may load both.
+constexpr const char* kFaultProfilesXml = R"(<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <data_writer profile_name="test_deadline_50ms">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <deadline><period><sec>0</sec><nanosec>50000000</nanosec></period></deadline>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="test_deadline_50ms">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <deadline><period><sec>0</sec><nanosec>50000000</nanosec></period></deadline>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <data_writer profile_name="test_keep_one">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="test_hold_one">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1</max_samples><max_instances>1</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance><allocated_samples>1</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>
+)";
+
+/// Path of the test-only profiles file (written once per process), with the shipped file loaded.
+std::string fault_profiles_file() {
+  static const std::string path = [] {
+    const std::string shipped = rt::default_profiles_file();
+    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(shipped) != ReturnCode_t::RETCODE_OK)
+      throw std::runtime_error("cannot load the shipped QoS profiles from '" + shipped + "'");
+    const std::string file = ::testing::TempDir() + "runner_test_fault_qos_" + std::to_string(::getpid()) + ".xml";
+    std::ofstream(file) << kFaultProfilesXml;
+    return file;
+  }();
+  return path;
+}
+
+TEST(RunnerFaults, DeadlineMissedOnAnInputIsCountedInTheStatus) {
+  constexpr int kDomain = 159;  // shared: component "deadline", topic probe/deadline_in
+  const std::string qos_file = fault_profiles_file();
+  auto o = options(kDomain);
+  o.name = "deadline";
+  o.autostart = true;
+  o.qos_file = qos_file;
+  o.remaps["in"] = "probe/deadline_in";
+  o.qos["in"] = "test_deadline_50ms";
+  Running<Probe> probe(o);
+  Peer peer(kDomain, qos_file);
+  auto* writer = peer.dds().create_writer(peer.dds().topic<VectorStamped>("probe/deadline_in"), "test_deadline_50ms");
+  dds::PublicationMatchedStatus matched;
+  ASSERT_TRUE(eventually(
+      [&] {
+        return probe.component().ports()[1]->matched() > 0 &&
+               writer->get_publication_matched_status(matched) == ReturnCode_t::RETCODE_OK && matched.current_count > 0;
+      },
+      10))
+      << "the input and the test's writer never matched";
+  VectorStamped v;
+  v.data({1.0});
+  ASSERT_TRUE(writer->write(&v));
+  // One sample, then silence: every 50 ms without a sample is a missed deadline.
+  ASSERT_TRUE(eventually([&] { return probe.component().received.load() == 1; }, 5)) << "the sample never arrived";
+  auto s = peer.status(
+      [](const ComponentStatus& st) {
+        const auto* f = faults_of(st, "in");
+        return st.name() == "deadline" && f && f->deadlines_missed() >= 3;
+      },
+      5);
+  ASSERT_TRUE(s) << "no status with 3 missed deadlines on port 'in'";
+  const auto* f = faults_of(*s, "in");
+  EXPECT_EQ(f->topic(), "probe/deadline_in");
+  EXPECT_NE(f->last_fault().find("deadline"), std::string::npos) << f->last_fault();
+  EXPECT_EQ(f->incompatible_qos(), 0u);
+  EXPECT_EQ(f->samples_rejected(), 0u);
+  EXPECT_GE(probe.component().ports()[1]->faults().deadlines_missed, 3u);
+  peer.dds().delete_writer(writer);
+}
+
+// Holds the executor inside its periodic activity while the test wants it busy (the runner's
+// DDS threads then leave new samples in the reader), counting what its input receives.
+class Blocker : public rt::Component {
+ public:
+  Blocker() {
+    in_ = &declare_input<VectorStamped>("in", "probe/rejecter_in", "counted", "test_hold_one");
+    add_periodic("work", 100.0, [this] {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (!block_) return;
+      blocked_ = true;
+      cv_.notify_all();
+      cv_.wait_for(lock, std::chrono::seconds(20), [&] { return !block_; });  // bounded: a broken test ends
+      blocked_ = false;
+    });
+    add_on_sample("count", *in_, [this](const VectorStamped&) { ++received; });
+  }
+  /// Returns once the executor is inside the activity and will stay there until release().
+  bool hold_executor() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    block_ = true;
+    return cv_.wait_for(lock, std::chrono::seconds(5), [&] { return blocked_; });
+  }
+  void release() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    block_ = false;
+    cv_.notify_all();
+  }
+  std::atomic<int> received{0};
+
+ private:
+  rt::InputPort<VectorStamped>* in_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool block_ = false;
+  bool blocked_ = false;
+};
+
+TEST(RunnerFaults, SamplesRejectedAndLostWhileTheReaderIsFullAreCountedInTheStatus) {
+  constexpr int kDomain = 159;  // shared: component "rejecter", topic probe/rejecter_in
+  const std::string qos_file = fault_profiles_file();
+  auto o = options(kDomain);
+  o.name = "rejecter";
+  o.autostart = true;
+  o.qos_file = qos_file;
+  Running<Blocker> blocker(o);
+  Peer peer(kDomain, qos_file);
+  auto* writer = peer.dds().create_writer(peer.dds().topic<VectorStamped>("probe/rejecter_in"), "test_keep_one");
+  ASSERT_TRUE(eventually([&] { return blocker.component().ports()[0]->matched() > 0; }, 10)) << "input never matched";
+  dds::PublicationMatchedStatus matched;
+  ASSERT_TRUE(eventually(
+      [&] {
+        return writer->get_publication_matched_status(matched) == ReturnCode_t::RETCODE_OK && matched.current_count > 0;
+      },
+      10));
+  ASSERT_TRUE(blocker.component().hold_executor()) << "the executor never ran the activity";
+  // The reader holds one sample; the others find it full (rejected) while the writer, keeping
+  // only its newest, drops what the reader has not acknowledged (lost, once it learns so).
+  for (int i = 1; i <= 5; ++i) {
+    VectorStamped v;
+    v.data({static_cast<double>(i)});
+    ASSERT_TRUE(writer->write(&v));
+  }
+  auto s = peer.status(
+      [](const ComponentStatus& st) {
+        const auto* f = faults_of(st, "in");
+        return st.name() == "rejecter" && f && f->samples_rejected() >= 1;
+      },
+      5);
+  blocker.component().release();
+  ASSERT_TRUE(s) << "no status with a rejected sample on port 'in' while the reader was full";
+  const auto* f = faults_of(*s, "in");
+  EXPECT_EQ(f->topic(), "probe/rejecter_in");
+  EXPECT_NE(f->last_fault().find("probe/rejecter_in"), std::string::npos) << f->last_fault();  // rejected or lost
+  EXPECT_EQ(f->deadlines_missed(), 0u);
+  auto lost = peer.status(
+      [](const ComponentStatus& st) {
+        const auto* f = faults_of(st, "in");
+        return st.name() == "rejecter" && f && f->samples_lost() >= 1;
+      },
+      5);
+  ASSERT_TRUE(lost) << "no status with a lost sample: the writer kept only its newest of 5";
+  // The held sample and the newest one reach the callback; the ones between are gone.
+  ASSERT_TRUE(eventually([&] { return blocker.component().received.load() >= 2; }, 5));
+  const auto counts = blocker.component().ports()[0]->faults();
+  std::printf("rejected %u, lost %u, received %d of 5\n", counts.samples_rejected, counts.samples_lost,
+              blocker.component().received.load());
+  EXPECT_LE(blocker.component().received.load() + static_cast<int>(counts.samples_lost), 5);
+  peer.dds().delete_writer(writer);
 }
 
 TEST(RunnerResult, RefusedWritesAreRetriedThenReportedLost) {
