@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <regex>
 #include <string>
 #include <vector>
@@ -193,12 +194,34 @@ TEST(DloShapeServo, TargetFromGivenGripperPoses) {
 }
 
 TEST(DloShapeServo, TargetFromAContourFile) {
+  using pliant::sensing::Contour2D;
   const std::string file = pliant::testing::source_dir() + "/tests/data/dlo_target_contour.txt";
+  // The file's 100 points (after its 4 header lines): every target on dlo/target_contour must
+  // be these, resampled to 100 with the same ends; a target the bench drew would not be.
+  std::vector<std::pair<double, double>> points;
+  {
+    std::ifstream in(file);
+    std::string line;
+    while (std::getline(in, line)) {
+      double u = 0, v = 0;
+      if (std::sscanf(line.c_str(), "%lf %lf", &u, &v) == 2) points.emplace_back(u, v);
+    }
+  }
+  ASSERT_EQ(points.size(), 100u) << file;
+  pliant::testing::TopicProbe<Contour2D> target(83, "dlo/target_contour", "latched");
   const Outcome o = run("dlo_shape_servo_target_file.xml", {"domain:=83", "seed:=1", "rtf:=1", "target_file:=" + file},
                         "file_target", 300.0, 420.0);
   expect_converged(o);
-  EXPECT_NE(o.log.find("100 points after resampling"), std::string::npos) << o.tail();
-  EXPECT_EQ(o.log.find("target (seed"), std::string::npos) << "the bench drew a target\n" << o.tail();
+  int targets = 0;
+  target.take_available([&](const Contour2D& c, const eprosima::fastdds::dds::SampleInfo&) {
+    ++targets;
+    ASSERT_EQ(c.points().size(), 100u);
+    for (std::size_t i : {std::size_t{0}, std::size_t{99}}) {  // resampling by arc length keeps the ends
+      EXPECT_NEAR(c.points()[i].x(), points[i].first, 0.5) << "point " << i;
+      EXPECT_NEAR(c.points()[i].y(), points[i].second, 0.5) << "point " << i;
+    }
+  });
+  EXPECT_GE(targets, 1) << "no target contour was published";
 }
 
 }  // namespace
