@@ -31,6 +31,7 @@ using actuation::SHAPE_SERVO_FAILED;
 class DloMetrics : public runtime::Component {
  public:
   DloMetrics() {
+    declare_role(pliant::runtime::Role::kScorer);
     truth_ = &declare_input<sensing::Contour2D>("truth_contour", "truth/dlo/contour_px",
                                                 "TRUTH: projected true centreline (px)");
     truth_target_ = &declare_input<sensing::Contour2D>(

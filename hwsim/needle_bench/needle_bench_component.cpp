@@ -20,6 +20,7 @@ using runtime::worth_logging;
 class NeedleBench : public runtime::Component {
  public:
   NeedleBench() {
+    declare_role(pliant::runtime::Role::kBench);
     command_ = &declare_input<actuation::InsertionCommand>(
         "command", "needle/command", "insertion unit command (u1 >= 0 m/s, u2 rad/s, trial)");
     unit_state_ = &declare_output<actuation::InsertionUnitState>("unit_state", "needle/unit_state",

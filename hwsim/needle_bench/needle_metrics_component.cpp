@@ -17,6 +17,7 @@ namespace pliant::hwsim {
 class NeedleMetrics : public runtime::Component {
  public:
   NeedleMetrics() {
+    declare_role(pliant::runtime::Role::kScorer);
     truth_state_ = &declare_input<estimation::NeedleState>("truth_state", "truth/needle/state", "TRUTH: needle tip state");
     state_ = &declare_input<estimation::NeedleState>("state", "needle/state", "estimated needle state (EKF)");
     status_ = &declare_input<actuation::SteeringStatus>("status", "needle/steering_status", "steering controller status");

@@ -29,6 +29,7 @@ std::vector<int> parse_rings(const std::string& text) {
 class SoftObjectBench : public runtime::Component {
  public:
   SoftObjectBench() {
+    declare_role(pliant::runtime::Role::kBench);
     command_ = &declare_input<actuation::FingerForceCommand>("command", "soft_object/finger_command",
                                                              "finger contact angles and push forces (>= 0)");
     finger_state_ = &declare_output<actuation::FingerState>("finger_state", "soft_object/finger_state",

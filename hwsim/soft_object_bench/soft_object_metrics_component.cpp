@@ -26,6 +26,7 @@ namespace pliant::hwsim {
 class SoftObjectMetrics : public runtime::Component {
  public:
   SoftObjectMetrics() {
+    declare_role(pliant::runtime::Role::kScorer);
     truth_ = &declare_input<sensing::PointObservation>("truth_target", "truth/soft_object/target",
                                                        "TRUTH: exact target point", "sensor");
     reference_ = &declare_input<actuation::TargetReference>("reference", "soft_object/reference",
