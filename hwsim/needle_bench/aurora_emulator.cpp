@@ -7,6 +7,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -63,6 +64,13 @@ bool AuroraEmulatorOptions::IsValid(std::string* why) const {
     return bad("position_noise_mm must be finite and >= 0");
   if (!std::isfinite(orientation_noise_deg) || orientation_noise_deg < 0.0 || orientation_noise_deg > 90.0)
     return bad("orientation_noise_deg must be in [0, 90]");
+  if (!std::isfinite(noise_correlation_s) || noise_correlation_s < 0.0 || noise_correlation_s > 60.0)
+    return bad("noise_correlation_s must be in [0, 60] s");
+  if (!std::isfinite(distortion_mm) || distortion_mm < 0.0 || distortion_mm > 50.0)
+    return bad("distortion_mm must be in [0, 50]");
+  if (!std::isfinite(distortion_wavelength_mm) || distortion_wavelength_mm < 10.0)
+    return bad("distortion_wavelength_mm must be >= 10");
+  if (!std::isfinite(latency_s) || latency_s < 0.0 || latency_s > 1.0) return bad("latency_s must be in [0, 1] s");
   if (!std::isfinite(rms_error) || rms_error < 0.0 || rms_error > 9.9999)
     return bad("rms_error must be in [0, 9.9999] (the TX field range)");
   if (!volume.min_mm.allFinite() || !volume.max_mm.allFinite() ||
@@ -111,7 +119,7 @@ struct AuroraEmulator::Impl {
   std::string line;
   bool line_overflow = false;
   int break_state = 0;  // bytes of FF 00 00 seen so far
-  std::mt19937_64 rng;
+  std::vector<CoilMeasurementModel> models;  // one per tool
 
   // Shared with the public methods.
   mutable std::mutex mu;
@@ -415,9 +423,21 @@ void AuroraEmulator::Impl::reply_bytes(std::vector<std::uint8_t> bytes, bool tra
     if (tracking_reply) ++stats.tracking_replies;
   }
   std::size_t done = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+  // A UART sends 10 bits per byte (8N1): byte i leaves at start + (i + 1) * byte_time. The
+  // pty gets chunks of up to 16 bytes, each when its last byte would have left the wire.
+  const auto start = std::chrono::steady_clock::now();
+  const double byte_s = opt.pace_bytes ? 10.0 / static_cast<double>(baud.load()) : 0.0;
+  const auto wire = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(byte_s * static_cast<double>(bytes.size())));
+  const auto deadline = start + wire + std::chrono::milliseconds(200);
   while (done < bytes.size() && master >= 0) {
-    const ssize_t w = ::write(master, bytes.data() + done, bytes.size() - done);
+    std::size_t chunk = bytes.size() - done;
+    if (byte_s > 0.0) {
+      chunk = std::min<std::size_t>(chunk, 16);
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(byte_s * static_cast<double>(done + chunk))));
+    }
+    const ssize_t w = ::write(master, bytes.data() + done, chunk);
     if (w > 0) {
       done += static_cast<std::size_t>(w);
       continue;
@@ -434,25 +454,76 @@ void AuroraEmulator::Impl::reply_bytes(std::vector<std::uint8_t> bytes, bool tra
   }
 }
 
-CoilReading read_coil(const CoilTruth& truth, const AuroraEmulatorOptions& opt, std::mt19937_64& rng) {
+AuroraEmulatorOptions bench_tracker_options(const std::string& profile) {
+  AuroraEmulatorOptions o;
+  if (profile == "spec") {
+    o.position_noise_mm = 1.0;
+    o.orientation_noise_deg = 0.5;
+  } else if (profile == "paper") {
+    o.position_noise_mm = 3.0;
+    o.orientation_noise_deg = 1.5;
+  } else if (profile != "none") {
+    throw std::invalid_argument("tracker noise profile '" + profile + "': expected spec, paper or none");
+  }
+  o.noise_correlation_s = 0.1;
+  o.distortion_mm = 1.0;
+  o.distortion_wavelength_mm = 500.0;
+  o.latency_s = 0.03;
+  o.pace_bytes = true;
+  return o;
+}
+
+CoilMeasurementModel::CoilMeasurementModel(const AuroraEmulatorOptions& opt, std::uint64_t seed)
+    : opt_(opt), rng_(seed) {
+  if (opt_.noise_correlation_s > 0.0) a_ = std::exp(-1.0 / (opt_.frame_rate_hz * opt_.noise_correlation_s));
+  // The room's distortion: its own generator, independent of the noise seed.
+  std::mt19937_64 room(opt_.distortion_seed);
   std::normal_distribution<double> n01(0.0, 1.0);
-  const Eigen::Vector3d dp(n01(rng), n01(rng), n01(rng));
-  const double tilt_a = n01(rng), tilt_b = n01(rng);
+  std::uniform_real_distribution<double> phase(0.0, 2.0 * M_PI);
+  for (int i = 0; i < 3; ++i) {
+    Eigen::Vector3d u(n01(room), n01(room), n01(room));
+    u_[i] = u.norm() > 1e-9 ? Eigen::Vector3d(u.normalized()) : Eigen::Vector3d::Unit(i);
+    phase_[i] = phase(room);
+  }
+}
+
+Eigen::Vector3d CoilMeasurementModel::distortion_mm(const Eigen::Vector3d& p_mm) const {
+  if (opt_.distortion_mm <= 0.0) return Eigen::Vector3d::Zero();
+  const double k = 2.0 * M_PI / opt_.distortion_wavelength_mm;
+  Eigen::Vector3d b;
+  for (int i = 0; i < 3; ++i) b[i] = std::sin(k * u_[i].dot(p_mm) + phase_[i]);
+  return opt_.distortion_mm / std::sqrt(3.0) * b;
+}
+
+CoilReading CoilMeasurementModel::read(const CoilTruth& truth, std::int64_t frame) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const Eigen::Vector3d np(n01(rng_), n01(rng_), n01(rng_));
+  const Eigen::Vector3d nr(n01(rng_), n01(rng_), n01(rng_));
+  const double sigma_rot = opt_.orientation_noise_deg * M_PI / 180.0 / std::sqrt(2.0);
+  if (!started_) {
+    pos_err_ = opt_.position_noise_mm * np;  // stationary start
+    rot_err_ = sigma_rot * nr;
+    started_ = true;
+  } else {
+    const std::int64_t n = std::max<std::int64_t>(1, frame - last_frame_);
+    const double an = std::pow(a_, static_cast<double>(n));
+    const double bn = std::sqrt(std::max(0.0, 1.0 - an * an));
+    pos_err_ = an * pos_err_ + bn * opt_.position_noise_mm * np;
+    rot_err_ = an * rot_err_ + bn * sigma_rot * nr;
+  }
+  last_frame_ = std::max(last_frame_, frame);
   CoilReading r;
   const Eigen::Quaterniond& q = truth.orientation;
   r.pose_ok = truth.position_mm.allFinite() && q.coeffs().allFinite() && q.norm() > 1e-9;
-  r.in_volume = r.pose_ok && truth.in_field && opt.volume.contains(truth.position_mm);
+  r.in_volume = r.pose_ok && truth.in_field && opt_.volume.contains(truth.position_mm);
   if (!r.pose_ok) return r;
-  const Eigen::Vector3d p = truth.position_mm + opt.position_noise_mm * dp;
+  const Eigen::Vector3d p = truth.position_mm + distortion_mm(truth.position_mm) + pos_err_;
   Eigen::Vector3d axis = q.normalized() * Eigen::Vector3d::UnitZ();
-  if (opt.orientation_noise_deg > 0.0) {
-    // Tilt the axis about two directions perpendicular to it; no roll (5-DOF).
-    const Eigen::Vector3d u = axis.unitOrthogonal();
-    const Eigen::Vector3d v = axis.cross(u);
-    const double sigma = opt.orientation_noise_deg * M_PI / 180.0;
-    const Eigen::Vector3d rv = sigma * (tilt_a * u + tilt_b * v);
-    if (rv.norm() > 0.0) axis = Eigen::AngleAxisd(rv.norm(), rv.normalized()) * axis;
-  }
+  // Tilt the axis by the rotation noise's component perpendicular to it; no roll (5-DOF).
+  // Each perpendicular component has SD sigma_rot, so the total angle's RMS is
+  // sqrt(2) sigma_rot = orientation_noise_deg.
+  const Eigen::Vector3d rv = rot_err_ - rot_err_.dot(axis) * axis;
+  if (rv.norm() > 0.0) axis = Eigen::AngleAxisd(rv.norm(), rv.normalized()) * axis;
   const ndi::Quaternion qa = ndi::quaternion_from_axis(axis.x(), axis.y(), axis.z());
   auto q4 = [](double x) { return std::nearbyint(x * 1e4) / 1e4; };
   r.rotation = {q4(qa.w), q4(qa.x), q4(qa.y), q4(qa.z)};
@@ -460,17 +531,49 @@ CoilReading read_coil(const CoilTruth& truth, const AuroraEmulatorOptions& opt, 
   return r;
 }
 
+void CoilTruthHistory::push(double t_s, const CoilTruth& truth) {
+  if (!samples_.empty() && t_s < samples_.back().first) samples_.clear();
+  if (!samples_.empty() && t_s == samples_.back().first) {
+    samples_.back().second = truth;
+  } else {
+    samples_.emplace_back(t_s, truth);
+  }
+  std::size_t drop = 0;
+  while (drop + 2 < samples_.size() && samples_[drop + 1].first < t_s - span_s_) ++drop;
+  if (drop > 0) samples_.erase(samples_.begin(), samples_.begin() + static_cast<std::ptrdiff_t>(drop));
+}
+
+CoilTruth CoilTruthHistory::at(double t_s) const {
+  if (samples_.empty()) {
+    CoilTruth t;
+    t.position_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    return t;
+  }
+  if (t_s <= samples_.front().first) return samples_.front().second;
+  if (t_s >= samples_.back().first) return samples_.back().second;
+  auto it = std::upper_bound(samples_.begin(), samples_.end(), t_s,
+                             [](double t, const std::pair<double, CoilTruth>& s) { return t < s.first; });
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  const double f = (t_s - a.first) / (b.first - a.first);
+  CoilTruth out;
+  out.position_mm = a.second.position_mm + f * (b.second.position_mm - a.second.position_mm);
+  out.orientation = a.second.orientation.slerp(f, b.second.orientation);
+  out.in_field = a.second.in_field && b.second.in_field;
+  return out;
+}
+
 void AuroraEmulator::Impl::measure(Tool& tool, int index, std::int64_t frame) {
   const double t_frame = static_cast<double>(frame) / opt.frame_rate_hz;
   CoilTruth truth;
   bool provider_ok = true;
   try {
-    truth = poses(index, t_frame);
+    truth = poses(index, std::max(0.0, t_frame - opt.latency_s));
   } catch (...) {
     provider_ok = false;  // a failing provider must not take the device thread down
   }
   if (!provider_ok) truth.position_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  const CoilReading r = read_coil(truth, opt, rng);
+  const CoilReading r = models[static_cast<std::size_t>(index)].read(truth, frame);
   tool.cached_frame = frame;
   tool.pose_ok = r.pose_ok;
   tool.in_volume = r.in_volume;
@@ -681,7 +784,8 @@ AuroraEmulator::AuroraEmulator(AuroraEmulatorOptions options, PoseProvider poses
     const auto t0 = std::chrono::steady_clock::now();
     m.clock = [t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   }
-  m.rng.seed(m.opt.seed);
+  for (int i = 0; i < m.opt.num_tools; ++i)
+    m.models.emplace_back(m.opt, m.opt.seed + 7919u * static_cast<std::uint64_t>(i));
   m.tools.resize(static_cast<std::size_t>(m.opt.num_tools));
   for (int i = 0; i < m.opt.num_tools; ++i) m.tools[static_cast<std::size_t>(i)].port = i + 1;
   m.create_pty();

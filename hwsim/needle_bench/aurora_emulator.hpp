@@ -7,9 +7,12 @@
 // The emulator owns a pty pair. Clients open slave_path() (or the optional stable symlink)
 // as they would /dev/ttyUSB0. A thread of its own answers commands; tracking data is
 // sampled from the pose provider at a fixed frame rate on the emulator's clock (which a
-// bench can drive with simulation time), then degraded like the device does it: Gaussian
-// noise, quantisation to the TX resolution (0.01 mm, 1e-4), a 5-DOF coil (no roll), and
-// MISSING with the out-of-volume bit outside the field volume.
+// bench can drive with simulation time), then degraded like the device does it
+// (CoilMeasurementModel): a smooth position-dependent field-distortion bias, temporally
+// correlated (AR(1)) Gaussian noise, a measurement latency (the provider is asked for the
+// pose `latency_s` before the frame time), quantisation to the TX resolution (0.01 mm,
+// 1e-4), a 5-DOF coil (no roll), and MISSING with the out-of-volume bit outside the field
+// volume. Replies leave at the line's byte rate (10 bits per byte at the current baud).
 //
 // Device behaviours emulated because drivers depend on them:
 //  - power-up and reset state: 9600 baud, not initialised, no port handles;
@@ -81,8 +84,26 @@ struct AuroraEmulatorOptions {
   std::string symlink_path;
   int num_tools = 1;              ///< coils, on ports 1..num_tools
   double frame_rate_hz = 40.0;    ///< tracking frames per second of emulator time
-  double position_noise_mm = 0.0;      ///< sigma per axis
-  double orientation_noise_deg = 0.0;  ///< sigma of the axis tilt, per perpendicular axis
+  double position_noise_mm = 0.0;      ///< stationary sigma per axis
+  /// RMS of the TOTAL tilt angle of the reported axis (a specification's orientation
+  /// figure); each of the two perpendicular components gets this / sqrt(2).
+  double orientation_noise_deg = 0.0;
+  /// Time constant of the noise's AR(1) correlation (emulator time, s): per frame
+  /// e_k = a e_{k-1} + sqrt(1 - a^2) sigma n_k, a = exp(-1 / (frame_rate_hz * tau)).
+  /// 0 = white noise.
+  double noise_correlation_s = 0.0;
+  /// Field distortion: a fixed, smooth bias b(p) of the reported position, |b| <= this
+  /// everywhere (mm). b_i(p) = distortion_mm / sqrt(3) * sin(2 pi u_i . p / wavelength + phi_i),
+  /// with unit directions u_i and phases phi_i drawn from distortion_seed (the room, not the
+  /// run: the same for every seed). Its gradient also tilts nothing (position only).
+  double distortion_mm = 0.0;
+  double distortion_wavelength_mm = 500.0;
+  std::uint64_t distortion_seed = 1;
+  /// The reply of frame k reports the pose at (k / frame_rate_hz - latency_s).
+  double latency_s = 0.0;
+  /// Replies are written at the device's byte rate (10 bits per byte at its current baud),
+  /// as a UART delivers them; false = as fast as the pty takes them.
+  bool pace_bytes = true;
   double rms_error = 0.05;             ///< reported error indicator (mm)
   FieldVolume volume;
   std::uint64_t seed = 1;              ///< noise RNG seed
@@ -97,6 +118,14 @@ struct AuroraEmulatorOptions {
   bool IsValid(std::string* why = nullptr) const;
 };
 
+/// The needle bench's tracker (needle_bench defaults, also tools/needle_mc): `profile` sets
+/// the white-noise level — "spec" 1 mm per axis / 0.5 deg total tilt (the Aurora 5-DOF
+/// figures the dissertation quotes), "paper" 3 mm / 1.5 deg (its simulations), "none" — and
+/// the device effects are the bench's documented defaults: AR(1) time constant 0.1 s,
+/// distortion bound 1 mm (wavelength 500 mm), latency 30 ms, paced bytes. Throws
+/// std::invalid_argument for another profile name.
+AuroraEmulatorOptions bench_tracker_options(const std::string& profile);
+
 /// What the device reports for one coil in one frame: the truth plus the options' noise,
 /// quantised to the TX resolution (0.01 mm, 1e-4 per quaternion component), 5-DOF (the
 /// quaternion is the minimal rotation of +z onto the noisy axis; no roll).
@@ -107,11 +136,51 @@ struct CoilReading {
   ndi::Quaternion rotation;
 };
 
-/// The emulator's measurement model, public so that closed-loop simulators without a pty
-/// (tools/needle_mc) sample exactly what the device would send. Draws five N(0, 1) values
-/// from `rng` on every call, also for an unusable pose, so that the noise sequence does not
-/// depend on visibility.
-CoilReading read_coil(const CoilTruth& truth, const AuroraEmulatorOptions& opt, std::mt19937_64& rng);
+/// The emulator's measurement model of one coil, public so that closed-loop simulators
+/// without a pty (tools/needle_mc) sample exactly what the device would send: reported =
+/// quantise(truth + distortion(truth) + e_k), axis tilted by the orientation noise, with the
+/// AR(1) states advanced by the frames elapsed since the previous call (a skipped frame
+/// still decorrelates). Draws six N(0, 1) values per call, also for an unusable pose, so the
+/// noise sequence does not depend on visibility. Not thread-safe (one owner).
+class CoilMeasurementModel {
+ public:
+  CoilMeasurementModel(const AuroraEmulatorOptions& opt, std::uint64_t seed);
+  /// Reading of frame `frame` (non-decreasing; a repeated frame gets fresh noise with the
+  /// AR state advanced by one frame).
+  CoilReading read(const CoilTruth& truth, std::int64_t frame);
+  /// The distortion bias at a field-generator position (mm).
+  Eigen::Vector3d distortion_mm(const Eigen::Vector3d& p_mm) const;
+  /// The AR(1) coefficient per frame (0 for white noise).
+  double ar_coefficient() const { return a_; }
+
+ private:
+  AuroraEmulatorOptions opt_;
+  std::mt19937_64 rng_;
+  double a_ = 0.0;
+  bool started_ = false;
+  std::int64_t last_frame_ = 0;
+  Eigen::Vector3d pos_err_ = Eigen::Vector3d::Zero();  // mm
+  Eigen::Vector3d rot_err_ = Eigen::Vector3d::Zero();  // rad, per component
+  Eigen::Vector3d u_[3];
+  double phase_[3] = {0, 0, 0};
+};
+
+/// Recent truth of one coil for a bench whose pose provider must answer for a past time
+/// (the tracker's latency): linear in position, slerp in orientation, clamped to the
+/// oldest / newest sample; keeps `span_s` of history. Not thread-safe.
+class CoilTruthHistory {
+ public:
+  explicit CoilTruthHistory(double span_s = 1.0) : span_s_(span_s) {}
+  /// Appends (t must not decrease; an older t clears the history first, e.g. a clock reset).
+  void push(double t_s, const CoilTruth& truth);
+  /// Truth at t_s; a default CoilTruth with NaN position when empty.
+  CoilTruth at(double t_s) const;
+  void clear() { samples_.clear(); }
+
+ private:
+  double span_s_;
+  std::vector<std::pair<double, CoilTruth>> samples_;
+};
 
 class AuroraEmulator {
  public:

@@ -90,6 +90,58 @@ class NeedleBench : public runtime::Component {
                                        "tracker noise: spec = 1 mm / 0.5 deg, paper = 3 mm / 1.5 deg, none")
                          .choices({"spec", "paper", "none"});
     tracker_rate_ = declare_parameter("tracker_rate", 40.0, "Aurora frame rate (deployment clock)").range(1.0, 100.0).unit("Hz");
+    // Bench effects the chain does not model (README "Bench effects"); 0 switches one off.
+    const TissueEffects fx;
+    torsion_deadband_ = declare_parameter("torsion_deadband", fx.torsion_deadband,
+                                          "torsional wind-up: tip-roll dead band around the base angle at zero depth")
+                            .range(0.0, M_PI)
+                            .unit("rad");
+    torsion_windup_ = declare_parameter("torsion_windup_per_m", fx.torsion_windup_per_m,
+                                        "torsional wind-up: growth of the dead band per m inserted")
+                          .range(0.0, 100.0)
+                          .unit("rad/m");
+    curvature_depth_gradient_ = declare_parameter("curvature_depth_gradient", fx.curvature_depth_gradient,
+                                                  "relative change of the curvature per m inserted")
+                                    .range(-3.0, 3.0)
+                                    .unit("1/m");
+    curvature_speed_exponent_ = declare_parameter("curvature_speed_exponent", fx.curvature_speed_exponent,
+                                                  "curvature ~ (speed / curvature_reference_speed)^-exponent")
+                                    .range(-1.0, 1.0);
+    curvature_reference_speed_ = declare_parameter("curvature_reference_speed", fx.curvature_reference_speed,
+                                                   "insertion speed where the speed factor is 1")
+                                     .range(1e-6, 0.1)
+                                     .unit("m/s");
+    curvature_engage_length_ = declare_parameter("curvature_engage_length", fx.curvature_engage_length,
+                                                 "entry transient: curvature * (1 - exp(-l / this))")
+                                   .range(0.0, 0.05)
+                                   .unit("m");
+    drift_slope_sd_ = declare_parameter("drift_slope_sd", fx.drift_slope_sd,
+                                        "lateral tissue drift: stationary SD of the sideways slope per axis")
+                          .range(0.0, 0.1)
+                          .unit("rad");
+    drift_correlation_length_ = declare_parameter("drift_correlation_length", fx.drift_correlation_length,
+                                                  "lateral tissue drift: correlation length of the slope")
+                                    .range(1e-4, 10.0)
+                                    .unit("m");
+    slip_ = declare_parameter("slip", fx.slip, "tip advance = (1 - slip) * carriage advance").range(0.0, 0.49);
+    const AuroraEmulatorOptions tx = bench_tracker_options("spec");
+    tracker_latency_ = declare_parameter("tracker_latency", tx.latency_s,
+                                         "Aurora: a frame reports the coil pose this long before the frame time")
+                           .range(0.0, 1.0)
+                           .unit("s");
+    tracker_noise_correlation_ = declare_parameter("tracker_noise_correlation", tx.noise_correlation_s,
+                                                   "Aurora: AR(1) time constant of the position and axis noise")
+                                     .range(0.0, 60.0)
+                                     .unit("s");
+    tracker_distortion_ = declare_parameter("tracker_distortion", tx.distortion_mm,
+                                            "Aurora: bound of the smooth field-distortion bias across the volume")
+                              .range(0.0, 50.0)
+                              .unit("mm");
+    tracker_distortion_seed_ = declare_parameter("tracker_distortion_seed", 1,
+                                                 "Aurora: the room's distortion field (independent of seed)")
+                                   .min(0);
+    tracker_pace_bytes_ = declare_parameter("tracker_pace_bytes", tx.pace_bytes,
+                                            "Aurora: replies leave at the line's byte rate (10 bits per byte)");
 
     add_on_sample("command", *command_, [this](const actuation::InsertionCommand& c) { on_command(c); });
     add_periodic("physics", physics_rate_, [this] { physics(); });
@@ -117,6 +169,15 @@ class NeedleBench : public runtime::Component {
     o.medium_max = Eigen::Vector3d(0.5 * (*medium_size_)[0], 0.5 * (*medium_size_)[1], (*medium_size_)[2]);
     o.unit.depth_resolution = *depth_resolution_;
     o.unit.angle_resolution = *angle_resolution_;
+    o.effects.torsion_deadband = *torsion_deadband_;
+    o.effects.torsion_windup_per_m = *torsion_windup_;
+    o.effects.curvature_depth_gradient = *curvature_depth_gradient_;
+    o.effects.curvature_speed_exponent = *curvature_speed_exponent_;
+    o.effects.curvature_reference_speed = *curvature_reference_speed_;
+    o.effects.curvature_engage_length = *curvature_engage_length_;
+    o.effects.drift_slope_sd = *drift_slope_sd_;
+    o.effects.drift_correlation_length = *drift_correlation_length_;
+    o.effects.slip = *slip_;
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
     sim_ = std::make_unique<NeedleTissueSim>(o);
@@ -130,26 +191,26 @@ class NeedleBench : public runtime::Component {
     update_coil_truth();
 
     if (!tracker_device_->empty()) {
-      AuroraEmulatorOptions ao;
+      AuroraEmulatorOptions ao = bench_tracker_options(*noise_profile_);
       ao.symlink_path = *tracker_device_;
       ao.frame_rate_hz = *tracker_rate_;
-      if (*noise_profile_ == "spec") {
-        ao.position_noise_mm = 1.0;
-        ao.orientation_noise_deg = 0.5;
-      } else if (*noise_profile_ == "paper") {
-        ao.position_noise_mm = 3.0;
-        ao.orientation_noise_deg = 1.5;
-      }
       ao.seed = static_cast<std::uint64_t>(*seed_) + 1;
+      ao.noise_correlation_s = *tracker_noise_correlation_;
+      ao.distortion_mm = *tracker_distortion_;
+      ao.distortion_seed = static_cast<std::uint64_t>(*tracker_distortion_seed_);
+      ao.latency_s = *tracker_latency_;
+      ao.pace_bytes = *tracker_pace_bytes_;
       PLIANT_THROW_UNLESS(ao.IsValid(&why), runtime::ConfigureError, "tracker options: {}", why);
       try {
         aurora_ = std::make_unique<AuroraEmulator>(
-            ao, [this](int, double) { return coil_truth(); }, [this] { return now_s(); });
+            ao, [this](int, double t) { return coil_truth(t); }, [this] { return now_s(); });
       } catch (const std::exception& e) {
         throw runtime::ConfigureError(fmt::format("cannot start the Aurora emulator at '{}': {}", *tracker_device_, e.what()));
       }
-      log().info("Aurora emulator on {} ({}), noise profile {}", aurora_->device_path(), aurora_->slave_path(),
-                 *noise_profile_);
+      log().info("Aurora emulator on {} ({}), noise profile {} (AR(1) {} s), distortion <= {} mm, latency {} ms, "
+                 "paced bytes {}",
+                 aurora_->device_path(), aurora_->slave_path(), *noise_profile_, ao.noise_correlation_s,
+                 ao.distortion_mm, ao.latency_s * 1e3, ao.pace_bytes);
     } else {
       log().info("no tracker_device: the Aurora emulator is off");
     }
@@ -292,11 +353,12 @@ class NeedleBench : public runtime::Component {
     t.orientation = Eigen::Quaterniond(entry_in_tracker_T_.linear()) * cp.orientation;
     t.in_field = true;
     std::lock_guard<std::mutex> lock(coil_mutex_);
-    coil_ = t;
+    coil_history_.push(sim_->time(), t);
   }
-  CoilTruth coil_truth() {
+  // The emulator asks for past poses (its latency): interpolated in the recent history.
+  CoilTruth coil_truth(double t_s) {
     std::lock_guard<std::mutex> lock(coil_mutex_);
-    return coil_;
+    return coil_history_.at(t_s);
   }
 
   runtime::InputPort<actuation::InsertionCommand>* command_;
@@ -305,9 +367,13 @@ class NeedleBench : public runtime::Component {
   runtime::OutputPort<estimation::NeedleCurvature>* truth_curvature_;
   runtime::Param<double> physics_rate_, unit_state_rate_, truth_rate_, radius_mean_, radius_sd_, coil_offset_,
       command_timeout_, max_insertion_speed_, max_rotation_speed_, max_insertion_accel_, max_rotation_accel_, travel_,
-      depth_resolution_, angle_resolution_, tracker_rate_;
+      depth_resolution_, angle_resolution_, tracker_rate_, torsion_deadband_, torsion_windup_,
+      curvature_depth_gradient_, curvature_speed_exponent_, curvature_reference_speed_, curvature_engage_length_,
+      drift_slope_sd_, drift_correlation_length_, slip_, tracker_latency_, tracker_noise_correlation_,
+      tracker_distortion_;
   runtime::Param<std::vector<double>> curvature_profile_, entry_angles_, entry_in_tracker_, medium_size_;
-  runtime::Param<std::int64_t> seed_;
+  runtime::Param<std::int64_t> seed_, tracker_distortion_seed_;
+  runtime::Param<bool> tracker_pace_bytes_;
   runtime::Param<std::string> tracker_device_, noise_profile_;
 
   std::unique_ptr<NeedleTissueSim> sim_;
@@ -318,7 +384,7 @@ class NeedleBench : public runtime::Component {
   bool logged_exit_ = false, logged_travel_ = false;
   NeedleTissueCounters reported_;
   std::mutex coil_mutex_;
-  CoilTruth coil_;
+  CoilTruthHistory coil_history_{1.0};
 };
 
 }  // namespace pliant::hwsim

@@ -28,6 +28,33 @@ bool InsertionUnitLimits::IsValid(std::string* why) const {
   return true;
 }
 
+TissueEffects TissueEffects::none() {
+  TissueEffects e;
+  e.torsion_deadband = e.torsion_windup_per_m = 0.0;
+  e.curvature_depth_gradient = e.curvature_speed_exponent = e.curvature_engage_length = 0.0;
+  e.drift_slope_sd = 0.0;
+  e.slip = 0.0;
+  return e;
+}
+
+bool TissueEffects::IsValid(std::string* why) const {
+  auto nonneg = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!nonneg(torsion_deadband) || torsion_deadband > M_PI) return fail(why, "torsion_deadband must be in [0, pi] rad");
+  if (!nonneg(torsion_windup_per_m) || torsion_windup_per_m > 100.0)
+    return fail(why, "torsion_windup_per_m must be in [0, 100] rad/m");
+  if (!(std::isfinite(curvature_depth_gradient) && std::abs(curvature_depth_gradient) <= 3.0))
+    return fail(why, "curvature_depth_gradient must be in [-3, 3] 1/m (kappa stays positive over 0.2 m)");
+  if (!(std::isfinite(curvature_speed_exponent) && std::abs(curvature_speed_exponent) <= 1.0))
+    return fail(why, "curvature_speed_exponent must be in [-1, 1]");
+  if (!finite_positive(curvature_reference_speed)) return fail(why, "curvature_reference_speed must be > 0 m/s");
+  if (!nonneg(curvature_engage_length) || curvature_engage_length > 0.05)
+    return fail(why, "curvature_engage_length must be in [0, 0.05] m");
+  if (!nonneg(drift_slope_sd) || drift_slope_sd > 0.1) return fail(why, "drift_slope_sd must be in [0, 0.1] rad");
+  if (!finite_positive(drift_correlation_length)) return fail(why, "drift_correlation_length must be > 0 m");
+  if (!nonneg(slip) || slip >= 0.5) return fail(why, "slip must be in [0, 0.5)");
+  return true;
+}
+
 bool NeedleTissueOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(radius_mean) && radius_mean >= 0.01))
     return fail(why, "radius_mean must be >= 0.01 m");
@@ -52,6 +79,7 @@ bool NeedleTissueOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(coil_offset) && coil_offset >= 0.0 && coil_offset <= 0.05))
     return fail(why, "coil_offset must be in [0, 0.05] m");
   if (!finite_positive(command_timeout)) return fail(why, "command_timeout must be > 0");
+  if (!effects.IsValid(why)) return false;
   return unit.IsValid(why);
 }
 
@@ -59,6 +87,7 @@ NeedleTissueSim::NeedleTissueSim(NeedleTissueOptions options) : options_(std::mo
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("needle tissue options: " + why);
   rng_.seed(options_.seed);
+  effects_rng_.seed(options_.seed ^ 0x9e3779b97f4a7c15ULL);
   reset_trial(0);
   counters_.trials = 0;
 }
@@ -81,13 +110,33 @@ needle::CurvatureProfile NeedleTissueSim::make_profile(double radius) const {
   return needle::CurvatureProfile(std::move(breaks), std::move(kappas));
 }
 
+double NeedleTissueSim::effect_factor(double l, double speed, bool engage) const {
+  const auto& e = options_.effects;
+  double f = 1.0 + e.curvature_depth_gradient * l;
+  if (e.curvature_speed_exponent != 0.0 && speed > 1e-6)
+    f *= std::clamp(std::pow(speed / e.curvature_reference_speed, -e.curvature_speed_exponent), 0.5, 2.0);
+  if (engage && e.curvature_engage_length > 0.0) f *= 1.0 - std::exp(-l / e.curvature_engage_length);
+  return std::max(0.0, f);
+}
+
+double NeedleTissueSim::torsion_band() const {
+  return options_.effects.torsion_deadband + options_.effects.torsion_windup_per_m * l_;
+}
+
 void NeedleTissueSim::reset_trial(std::uint32_t trial) {
-  if (s_ > 0.0 && kappa_integral_ > 0.0) finished_radii_.push_back(s_ / kappa_integral_);
+  if (l_ > 0.0 && kappa_integral_ > 0.0) finished_radii_.push_back(l_ / kappa_integral_);
   std::normal_distribution<double> normal(0.0, 1.0);
   trial_radius_ = std::max(0.25 * options_.radius_mean, options_.radius_mean + options_.radius_sd * normal(rng_));
   profile_ = make_profile(trial_radius_);
   q_ = entry_state();
   s_ = theta_ = v_ = w_ = 0.0;
+  l_ = theta_tip_ = 0.0;
+  drift_.setZero();
+  {
+    std::normal_distribution<double> n01(0.0, 1.0);
+    const double sd = options_.effects.drift_slope_sd;
+    drift_slope_ = Eigen::Vector2d(sd * n01(effects_rng_), sd * n01(effects_rng_));
+  }
   v_cmd_ = w_cmd_ = 0.0;
   kappa_integral_ = 0.0;
   out_of_medium_ = false;
@@ -130,7 +179,7 @@ void NeedleTissueSim::command(double insertion_speed, double rotation_speed, std
   last_command_t_ = t_;
 }
 
-double NeedleTissueSim::kappa_at_tip() const { return profile_.kappa_at(q_(2)); }
+double NeedleTissueSim::kappa_at_tip() const { return profile_.kappa_at(q_(2)) * effect_factor(l_, v_, true); }
 
 bool NeedleTissueSim::inside_medium(const Eigen::Vector3d& p) const {
   constexpr double eps = 1e-9;
@@ -155,16 +204,48 @@ void NeedleTissueSim::step(double dt) {
   saturated_ = command_clamped_ || std::abs(v_target - v_) > dv_max || std::abs(w_target - w_) > dw_max;
   v_new = std::max(0.0, v_new);
 
-  double dl = 0.5 * (v_ + v_new) * dt;
+  double ds = 0.5 * (v_ + v_new) * dt;  // carriage advance
   const double dth = 0.5 * (w_ + w_new) * dt;
-  if (s_ + dl >= lim.travel) {
-    dl = std::max(0.0, lim.travel - s_);
+  if (s_ + ds >= lim.travel) {
+    ds = std::max(0.0, lim.travel - s_);
     v_new = 0.0;
   }
-  const needle::State q_new =
-      needle::propagate(q_, profile_, needle::ProfileAxis::kDepth, 0.0, dl, dth, Eigen::Vector3d::UnitZ());
+  const auto& fx = options_.effects;
+  const double dl = ds * (1.0 - fx.slip);  // tip advance
+  // Torsion: the tip roll follows the base only at the edge of the wind-up dead band.
+  const double band = fx.torsion_deadband + fx.torsion_windup_per_m * (l_ + dl);
+  const double theta_new = theta_ + dth;
+  const double theta_tip_new = std::clamp(theta_tip_, theta_new - band, theta_new + band);
+  const double dth_tip = theta_tip_new - theta_tip_;
+  // Curvature effects: one factor per step (at the step's mid arc length and mean speed);
+  // a 200 Hz step advances <= 50 um, where the factor changes by < 1e-5.
+  const double factor = effect_factor(l_ + 0.5 * dl, 0.5 * (v_ + v_new), true);
+  needle::State q_new;
+  if (factor == 1.0) {
+    q_new = needle::propagate(q_, profile_, needle::ProfileAxis::kDepth, 0.0, dl, dth_tip, Eigen::Vector3d::UnitZ());
+  } else {
+    std::vector<double> kappas = profile_.kappas();
+    for (double& k : kappas) k *= factor;
+    const needle::CurvatureProfile scaled(profile_.breaks(), std::move(kappas));
+    q_new = needle::propagate(q_, scaled, needle::ProfileAxis::kDepth, 0.0, dl, dth_tip, Eigen::Vector3d::UnitZ());
+  }
+  if (dl > 0.0 && fx.drift_slope_sd > 0.0) {
+    // Ornstein-Uhlenbeck slope in arc length (exact discretisation), integrated sideways.
+    std::normal_distribution<double> n01(0.0, 1.0);
+    const double a = std::exp(-dl / fx.drift_correlation_length);
+    const double b = fx.drift_slope_sd * std::sqrt(1.0 - a * a);
+    const Eigen::Vector2d slope_new = a * drift_slope_ + b * Eigen::Vector2d(n01(effects_rng_), n01(effects_rng_));
+    const Eigen::Vector2d dp = 0.5 * (drift_slope_ + slope_new) * dl;
+    q_new(0) += dp.x();
+    q_new(1) += dp.y();
+    drift_ += dp;
+    drift_slope_ = slope_new;
+  }
   if (dl > 0.0) {
-    kappa_integral_ += 0.5 * (profile_.kappa_at(q_(2)) + profile_.kappa_at(q_new(2))) * dl;
+    // The truth radius leaves the entry transient out, as the calibration protocol does
+    // (its fits start at 10 mm depth): it is the curvature the needle steers with.
+    kappa_integral_ += 0.5 * (profile_.kappa_at(q_(2)) + profile_.kappa_at(q_new(2))) *
+                       effect_factor(l_ + 0.5 * dl, 0.5 * (v_ + v_new), false) * dl;
     if (!inside_medium(q_new.head<3>()) && !out_of_medium_) {
       out_of_medium_ = true;
       ++counters_.medium_exits;
@@ -172,20 +253,22 @@ void NeedleTissueSim::step(double dt) {
     }
   }
   q_ = q_new;
-  s_ += dl;
-  theta_ += dth;
+  s_ += ds;
+  l_ += dl;
+  theta_ = theta_new;
+  theta_tip_ = theta_tip_new;
   v_ = v_new;
   w_ = w_new;
   t_ += dt;
   if (dl > 0.0) {
-    history_.push_back({s_, q_.head<3>(), Eigen::Quaterniond(needle::rotation(q_)), theta_});
-    const double sc = s_ - options_.coil_offset;
+    history_.push_back({l_, q_.head<3>(), Eigen::Quaterniond(needle::rotation(q_)), theta_tip_});
+    const double sc = l_ - options_.coil_offset;
     while (history_.size() >= 3 && history_[1].s <= sc) history_.pop_front();
   }
 }
 
 CoilPose NeedleTissueSim::coil_pose() const {
-  const double sc = s_ - options_.coil_offset;
+  const double sc = l_ - options_.coil_offset;
   CoilPose c;
   double theta_at = 0.0;
   if (sc <= 0.0) {
@@ -206,15 +289,16 @@ CoilPose NeedleTissueSim::coil_pose() const {
     c.orientation = a.r.slerp(f, b.r);
     theta_at = a.theta + f * (b.theta - a.theta);
   }
-  // Torsionally rigid shaft: the shaft rotated by (theta - theta_at) since this point of the
-  // shaft was the tip, about its own tangent.
-  c.orientation = (c.orientation * Eigen::AngleAxisd(theta_ - theta_at, Eigen::Vector3d::UnitZ())).normalized();
+  // The shaft near the tip rotated by (tip angle now - tip angle then) since this point of
+  // the shaft was the tip, about its own tangent (the wind-up sits along the whole shaft;
+  // its share over the last coil_offset is neglected).
+  c.orientation = (c.orientation * Eigen::AngleAxisd(theta_tip_ - theta_at, Eigen::Vector3d::UnitZ())).normalized();
   return c;
 }
 
 RadiusStats NeedleTissueSim::radius_stats() const {
   std::vector<double> r = finished_radii_;
-  if (s_ > 0.0 && kappa_integral_ > 0.0) r.push_back(s_ / kappa_integral_);
+  if (l_ > 0.0 && kappa_integral_ > 0.0) r.push_back(l_ / kappa_integral_);
   RadiusStats st;
   st.count = static_cast<std::uint32_t>(r.size());
   if (r.empty()) return st;

@@ -24,9 +24,15 @@
 // is scaled by r / radius_mean, so one draw moves the whole needle.
 //
 // Truth curvature statistics: per trial that inserted, the effective radius is
-// 1 / (arc-length-weighted mean curvature along its path) — exactly the drawn r for a
-// uniform medium. radius_stats() gives mean/SD/count over those trials (the current one
+// 1 / (arc-length-weighted mean curvature along its path, entry transient excluded) —
+// exactly the drawn r for a uniform medium without effects. radius_stats() gives mean/SD/count over those trials (the current one
 // included once it has inserted).
+//
+// Effects the estimators and the controller do not model (TissueEffects, all on by default,
+// each off with its parameter at 0; README "What differs from the estimators' model"):
+// torsional wind-up of the shaft (the tip roll lags the base rotation inside a depth-growing
+// dead band), a curvature that changes with depth, insertion speed and over the entry
+// transient, a lateral drift of the path, and slip between carriage and tip advance.
 //
 // Thread-safety: none (one owner thread).
 
@@ -54,6 +60,37 @@ struct InsertionUnitLimits {
   bool IsValid(std::string* why = nullptr) const;
 };
 
+/// The bench's departures from the unicycle model the chain uses. Each is a documented
+/// default (hwsim/needle_bench/README.md, "Bench effects") and 0 switches it off.
+struct TissueEffects {
+  /// Torsional compliance (Coulomb friction along the inserted shaft winds the shaft up):
+  /// the tip roll stays inside a dead band of half-width
+  ///   w(l) = torsion_deadband + torsion_windup_per_m * l   (l = inserted tip arc length)
+  /// around the base (encoder) angle; it moves only when the base drags it at the band's
+  /// edge. Continuous rotation in one direction: the tip lags by w(l); a reversal: the tip
+  /// stands still until the base has turned 2 w(l).
+  double torsion_deadband = 0.0;          ///< rad at zero depth
+  double torsion_windup_per_m = 2.0;      ///< rad of dead band per m inserted (11.5 deg per 100 mm)
+  /// Curvature multiplier (1 + depth_gradient * l) * (v / v_ref)^(-speed_exponent) *
+  /// (1 - exp(-l / engage_length)), l = inserted arc length, v = carriage speed.
+  double curvature_depth_gradient = -0.2; ///< 1/m: -3 % over 150 mm (the shaft in tissue resists)
+  double curvature_speed_exponent = 0.03; ///< faster insertion -> straighter (2x speed: -2 %)
+  double curvature_reference_speed = 0.001;  ///< m/s where the speed factor is 1
+  double curvature_engage_length = 0.002; ///< m: the bevel engages over the first mm
+  /// Lateral tissue drift: the tip is displaced sideways (task x, y) by eps * dl, eps an
+  /// Ornstein-Uhlenbeck process in arc length (stationary SD drift_slope_sd per axis,
+  /// correlation length drift_correlation_length), drawn from its stationary law per trial.
+  double drift_slope_sd = 0.004;          ///< rad (0.004 over 120 mm: ~0.4 mm of drift)
+  double drift_correlation_length = 0.03; ///< m
+  /// The tip advances (1 - slip) of the carriage advance (shaft compression, tissue
+  /// dimpling): the encoder depth over-states the inserted arc length.
+  double slip = 0.02;
+  /// Every effect off: the bench is then the chain's kinematic model with the per-trial
+  /// curvature draw (the tests of the base mechanics use this).
+  static TissueEffects none();
+  bool IsValid(std::string* why = nullptr) const;
+};
+
 struct NeedleTissueOptions {
   double radius_mean = 0.121;   ///< m, nominal radius of curvature (seed 000: 12.1 cm)
   double radius_sd = 0.0035;    ///< m, trial-to-trial SD of the radius (0.35 cm)
@@ -69,6 +106,7 @@ struct NeedleTissueOptions {
   double command_timeout = 0.5;   ///< s without a command -> the unit decelerates to zero
   std::uint64_t seed = 1;
   InsertionUnitLimits unit;
+  TissueEffects effects;
   bool IsValid(std::string* why = nullptr) const;
 };
 
@@ -126,9 +164,20 @@ class NeedleTissueSim {
   // Truth.
   const needle::State& tip_state() const { return q_; }
   Eigen::Vector3d tip_position() const { return q_.head<3>(); }
+  /// True curvature at the tip now (profile and every curvature effect).
   double kappa_at_tip() const;
-  double inserted_length() const { return s_; }
+  /// Inserted arc length of the tip (m) = carriage depth * (1 - slip).
+  double inserted_length() const { return l_; }
+  /// Carriage depth (m): what the insertion encoder measures.
+  double carriage_depth() const { return s_; }
+  /// Base (encoder side) shaft angle, rad, unwrapped.
   double shaft_angle() const { return theta_; }
+  /// Tip roll angle of the shaft (rad, unwrapped; = shaft_angle() without torsion).
+  double tip_shaft_angle() const { return theta_tip_; }
+  /// Current dead-band half-width of the torsional wind-up (rad).
+  double torsion_band() const;
+  /// Accumulated lateral drift of the path (task x, y; m) in this trial.
+  Eigen::Vector2d lateral_drift() const { return drift_; }
   double insertion_speed() const { return v_; }
   double rotation_speed() const { return w_; }
   bool command_stale() const { return t_ - last_command_t_ > options_.command_timeout; }
@@ -158,6 +207,7 @@ class NeedleTissueSim {
     double theta;  // shaft angle when the tip was here
   };
   needle::CurvatureProfile make_profile(double radius) const;
+  double effect_factor(double l, double speed, bool engage) const;
   needle::State entry_state() const;
 
   NeedleTissueOptions options_;
@@ -165,7 +215,10 @@ class NeedleTissueSim {
   needle::CurvatureProfile profile_{1.0};
   needle::State q_;
   double t_ = 0.0;
-  double s_ = 0.0, theta_ = 0.0;   // carriage depth (= arc length), shaft angle
+  double s_ = 0.0, theta_ = 0.0;   // carriage depth, base shaft angle
+  double l_ = 0.0, theta_tip_ = 0.0;  // tip arc length, tip roll of the shaft
+  Eigen::Vector2d drift_slope_ = Eigen::Vector2d::Zero(), drift_ = Eigen::Vector2d::Zero();
+  std::mt19937_64 effects_rng_;    // drift: its own stream, so the curvature draws keep theirs
   double v_ = 0.0, w_ = 0.0;       // actual speeds
   double v_cmd_ = 0.0, w_cmd_ = 0.0;
   double last_command_t_ = -1e300;

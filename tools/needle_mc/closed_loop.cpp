@@ -24,6 +24,7 @@ bool ClosedLoopOptions::IsValid(std::string* why) const {
     return false;
   };
   if (noise != "spec" && noise != "paper" && noise != "none") return fail("noise must be spec, paper or none");
+  if (filter_noise != "spec" && filter_noise != "paper") return fail("filter_noise must be spec or paper");
   if (variant != "nominal" && variant != "robust") return fail("variant must be nominal or robust");
   if (poles.size() != 3) return fail("poles needs c, w0, zeta");
   if (process_noise.size() != 6) return fail("process_noise needs 6 values");
@@ -48,18 +49,23 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
   to.entry_angles = o.entry_angles_deg * M_PI / 180.0;
   to.seed = seed;
   to.coil_offset = o.coil_offset;
+  if (!o.honest_bench) to.effects = hwsim::TissueEffects::none();
   hwsim::NeedleTissueSim plant(to);
 
   const std::vector<double> entry_in_tracker = {0, 0, -150, 180, 0, 0};
   const Eigen::Isometry3d T_tracker_task = hwsim::pose_from_xyz_rpy(entry_in_tracker);
   const auto registration = sensing::tracker::registration_from_parameter(entry_in_tracker);
-  hwsim::AuroraEmulatorOptions ao;
-  const auto profile = ec::noise_profile(o.noise == "none" ? "spec" : o.noise);
-  if (o.noise != "none") {
-    ao.position_noise_mm = o.noise == "spec" ? 1.0 : 3.0;
-    ao.orientation_noise_deg = o.noise == "spec" ? 0.5 : 1.5;
+  hwsim::AuroraEmulatorOptions ao = hwsim::bench_tracker_options(o.noise);
+  if (!o.honest_bench) {
+    ao.noise_correlation_s = 0.0;
+    ao.distortion_mm = 0.0;
+    ao.latency_s = 0.0;
   }
-  std::mt19937_64 tracker_rng(seed + 1);
+  const auto profile = ec::noise_profile(o.filter_noise);
+  hwsim::CoilMeasurementModel tracker(ao, seed + 1);
+  hwsim::CoilTruthHistory coil_history(1.0);
+  int control_steps = 0, at_limit = 0;
+  double sensor_error = std::numeric_limits<double>::quiet_NaN();
 
   estimation::NeedleEkfOptions eo;
   eo.position_sigma_m = profile->position_sigma_m;
@@ -104,12 +110,15 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
       encoders = plant.read_encoders();
       odometry.add(t, encoders.insertion_depth, encoders.rotation_angle);
     }
-    if (k % kTrackerEvery == 0) {
+    {
       const hwsim::CoilPose cp = plant.coil_pose();
       hwsim::CoilTruth truth;
       truth.position_mm = (T_tracker_task * cp.position) * 1e3;
       truth.orientation = Eigen::Quaterniond(T_tracker_task.linear()) * cp.orientation;
-      const hwsim::CoilReading r = hwsim::read_coil(truth, ao, tracker_rng);
+      coil_history.push(t, truth);
+    }
+    if (k % kTrackerEvery == 0) {
+      const hwsim::CoilReading r = tracker.read(coil_history.at(t - ao.latency_s), k / kTrackerEvery);
       ndi::ToolFrame f;
       f.handle = 0x0A;
       f.status = r.pose_ok ? ndi::ToolStatus::kValid : ndi::ToolStatus::kMissing;
@@ -117,6 +126,7 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
       for (int i = 0; i < 3; ++i) f.position_mm[i] = r.position_mm[i];
       if (!r.in_volume) f.port_status |= ndi::port_status::kOutOfVolume;
       const auto s = sensing::tracker::to_task_frame(f, *registration, to.coil_offset);
+      if (s.status == sensing::tracker::SampleStatus::kOk) sensor_error = (s.tip_position - target_m).norm();
       if (s.status == sensing::tracker::SampleStatus::kOk) {
         if (!ekf_started) {
           ekf.reset(ec::state_from_position_axis(s.tip_position, s.axis, 0.0));
@@ -148,6 +158,8 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
       const needle::Command c = law.step(ekf.state(), kappa_hat, encoders.insertion_depth);
       u1 = c.u1;
       u2 = c.u2;
+      ++control_steps;
+      if (c.saturated) ++at_limit;  // the law asked for more rotation than the limit
       plant.command(u1, u2, trial);
       if (c.stop) {
         out.stopped = true;
@@ -160,6 +172,8 @@ InsertionOutcome run_insertion(const ClosedLoopOptions& o, const Eigen::Vector3d
   }
   if (!out.nees.empty()) out.component_nees /= static_cast<double>(out.nees.size());
   out.tip_error = (plant.tip_position() - target_m).norm();
+  out.sensor_tip_error = sensor_error;
+  out.rotation_limit_share = control_steps > 0 ? static_cast<double>(at_limit) / control_steps : 0.0;
   if (!std::isfinite(out.estimated_error)) out.estimated_error = (ekf.state().head<3>() - target_m).norm();
   out.depth = plant.inserted_length();
   out.true_curvature_scale = plant.radius_stats().count > 0 ? 1.0 / (plant.radius_stats().mean * kappa_hat) : 1.0;

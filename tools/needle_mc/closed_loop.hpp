@@ -3,9 +3,9 @@
 // libraries the needle_insertion deployment runs (so that many seeds can be evaluated in
 // seconds):
 //   plant       hwsim::NeedleTissueSim (exact SE(3) arcs, insertion-unit limits, encoders),
-//   tracker     hwsim::read_coil (the Aurora emulator's noise and TX quantisation, 5-DOF coil
-//               coil_offset behind the tip, field volume) and tracker::to_task_frame (the
-//               driver's registration and tip offset),
+//   tracker     hwsim::CoilMeasurementModel (the Aurora emulator's distortion, AR(1) noise,
+//               latency and TX quantisation, 5-DOF coil coil_offset behind the tip, field
+//               volume) and tracker::to_task_frame (the driver's registration and tip offset),
 //   estimator   estimation::NeedleEkf fed as the needle_ekf component feeds it (predict with
 //               the encoder odometry to the sample time, then a 5-DOF update),
 //   controller  needle::SteeringLaw at the control rate on the latest estimate.
@@ -29,7 +29,14 @@ inline Eigen::Vector3d target_m(const ReferenceTrial& t) {
 /// The deployment's defaults (needle_insertion.xml; liver = needle_insertion_liver.xml).
 struct ClosedLoopOptions {
   bool liver = false;             ///< liver bench: r = 25 cm nominal, depth-varying profile
-  std::string noise = "spec";     ///< spec (1 mm / 0.5 deg), paper (3 mm / 1.5 deg), none
+  std::string noise = "spec";     ///< bench's tracker noise: spec (1 mm / 0.5 deg), paper (3 mm / 1.5 deg), none
+  /// The EKF's R: from a device specification (spec = Aurora 5-DOF), never from what the
+  /// bench injects; "paper" reproduces the dissertation's simulations (filter told 3 mm).
+  std::string filter_noise = "spec";
+  /// The bench's documented effects (hwsim TissueEffects defaults; the Aurora's distortion,
+  /// AR(1) noise and latency, hwsim::bench_tracker_options). false: the kinematic bench of
+  /// issue 3 (white tracker noise, no effects) — for the filter-consistency regressions.
+  bool honest_bench = true;
   double speed = 0.001;           ///< m/s insertion speed
   std::string variant = "nominal";  ///< steering law: nominal | robust
   std::vector<double> poles = {80, 40, 0.5};  ///< c w0 zeta
@@ -55,6 +62,10 @@ struct ClosedLoopOptions {
 
 struct InsertionOutcome {
   double tip_error = 0.0;        ///< m, true tip to target at the end
+  /// m, the dissertation's metric: the last raw tracker sample's tip (registration and tip
+  /// offset applied, no filter) to the target.
+  double sensor_tip_error = 0.0;
+  double rotation_limit_share = 0.0;  ///< share of the control steps whose u2 the law clamped to the limit
   double estimated_error = 0.0;  ///< m, estimated tip to target at the end
   double depth = 0.0;            ///< m inserted
   double duration = 0.0;         ///< s of sim time

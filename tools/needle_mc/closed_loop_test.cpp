@@ -15,8 +15,17 @@ namespace {
 // curvature state (prior SD = the bench's 2.9 % radius spread) and a Q for what is left,
 // which on the bench is only the tracker noise and the encoder quantisation (needle_ekf
 // README, "Closed-loop consistency").
-ClosedLoopOptions consistent_filter() {
+// These regressions check the filter against the kinematic bench of issue 3 (the bench
+// effects are unmodelled on purpose and make the 6-state filter inconsistent; the honest
+// bench's figures are in docs/needle_insertion.md): honest_bench = false.
+ClosedLoopOptions kinematic_bench() {
   ClosedLoopOptions o;
+  o.honest_bench = false;
+  return o;
+}
+
+ClosedLoopOptions consistent_filter() {
+  ClosedLoopOptions o = kinematic_bench();
   o.curvature_state = true;
   o.process_noise = {1e-13, 1e-13, 1e-13, 1e-10, 1e-10, 1e-9};
   return o;
@@ -77,7 +86,7 @@ TEST(ClosedLoop, SixStateFilterIsNotConsistentAgainstTheBench) {
   // known, its error absorbed by white heading noise; the deployment's Q), same loop, on
   // 3 targets x 10 seeds. The curvature error is constant per insertion, which no white
   // noise describes: the per-update ensemble mean leaves its 95 % region most of the time.
-  const Ensemble e = run_table(ClosedLoopOptions(), 10, {1, 5, 8});
+  const Ensemble e = run_table(kinematic_bench(), 10, {1, 5, 8});
   const NeesSummary s = ensemble_nees(e.nees);
   std::printf("6-state: NEES mean %.2f, %.1f %% of updates inside [%.2f, %.2f]\n", s.mean, 100.0 * s.share_inside,
               s.step_lo, s.step_hi);
@@ -87,7 +96,7 @@ TEST(ClosedLoop, SixStateFilterIsNotConsistentAgainstTheBench) {
 TEST(ClosedLoop, CoilOffsetIgnoredByTheFilterMakesItInconsistent) {
   // Sensitivity of the check above: the same loop with the filter's sensor model switched
   // off (bench coil 5 mm behind the tip; the filter takes the report as the tip's).
-  ClosedLoopOptions o;
+  ClosedLoopOptions o = kinematic_bench();
   o.filter_models_coil = false;
   std::vector<std::vector<double>> runs;
   for (std::uint64_t seed : {1u, 1001u, 2001u})
@@ -98,7 +107,7 @@ TEST(ClosedLoop, CoilOffsetIgnoredByTheFilterMakesItInconsistent) {
 TEST(ClosedLoop, RobustLawReachesWhatTheNominalMissesWithCurvatureFifteenPercentHigh) {
   // The deployment test's case (tests/integration/needle_test.cpp): moderate gains, the
   // needle at exactly 1.15 times the believed curvature, zero entry pose.
-  ClosedLoopOptions nominal;
+  ClosedLoopOptions nominal = kinematic_bench();
   nominal.kappa_scale = 1.15;
   nominal.radius_sd = 0.0;
   nominal.entry_angles_deg.setZero();
@@ -114,7 +123,7 @@ TEST(ClosedLoop, RobustLawReachesWhatTheNominalMissesWithCurvatureFifteenPercent
 }
 
 TEST(ClosedLoop, InvalidOptionsAreRefusedWithTheFieldNamed) {
-  ClosedLoopOptions o;
+  ClosedLoopOptions o = kinematic_bench();
   o.noise = "loud";
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));

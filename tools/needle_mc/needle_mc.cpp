@@ -22,6 +22,7 @@ struct Options : ClosedLoopOptions {
   int seed = 1;
   bool verbose = false;
   bool same_seeds = false;  // every target with seeds S + 1000 r (the runs then share noise)
+  int random_targets = 0;   // > 0: this many random targets in the Table 6.1 box, one run each
 };
 
 [[noreturn]] void usage(int code) {
@@ -31,7 +32,12 @@ struct Options : ClosedLoopOptions {
                "                 [--stop-hysteresis m] [--max-rotation-speed rad/s] [--kappa-scale x]\n"
                "                 [--coil-offset m] [--process-noise q1,..,q6] [--curvature-state]\n"
                "                 [--curvature-sd x] [--curvature-psd per_m] [--radius-sd m]\n"
-               "                 [--reinterpolated-odometry] [--same-seeds] [-v]\n"
+               "                 [--reinterpolated-odometry] [--same-seeds] [--filter-noise spec|paper]\n"
+               "                 [--kinematic-bench] [--random-targets N] [-v]\n"
+               "  --filter-noise P     the EKF's R (default spec: the Aurora specification, whatever --noise injects)\n"
+               "  --kinematic-bench    the bench without its effects (issue 3's bench; default: honest bench)\n"
+               "  --random-targets N   N random targets (uniform in the box of the Table 6.1 targets), one seed each;\n"
+               "                       prints the success rate (true tip <= 2 mm)\n"
                "Closed-loop Monte Carlo of the needle insertion (bench model, Aurora noise, EKF, steering law)\n"
                "without DDS: tip error per target over N seeds, and the EKF's NEES against its chi-square bounds.\n");
   std::exit(code);
@@ -98,6 +104,9 @@ Options parse(int argc, char** argv) {
     else if (a == "--same-seeds") o.same_seeds = true;
     else if (a == "--curvature-sd") o.curvature_sd = parse_number(value(), "--curvature-sd");
     else if (a == "--curvature-psd") o.curvature_psd = parse_number(value(), "--curvature-psd");
+    else if (a == "--filter-noise") o.filter_noise = value();
+    else if (a == "--kinematic-bench") o.honest_bench = false;
+    else if (a == "--random-targets") o.random_targets = static_cast<int>(parse_number(value(), "--random-targets"));
     else if (a == "-v") o.verbose = true;
     else {
       std::fprintf(stderr, "needle_mc: unknown argument '%s'\n", a.c_str());
@@ -118,14 +127,46 @@ Options parse(int argc, char** argv) {
 
 }  // namespace
 
+// Robustness statistic (issue 14): random targets, one insertion each, success = true tip
+// within 2 mm. The box spans the Table 6.1 targets (x -6.7..3.6, y -40.6..20.1,
+// z 78.1..138.1 mm), i.e. targets of the kind the experiments used.
+int random_target_run(const Options& o) {
+  std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) * 7777u + 13u);
+  std::uniform_real_distribution<double> ux(-6.7, 3.6), uy(-40.6, 20.1), uz(78.1, 138.1);
+  int ok = 0, n = 0;
+  double sum = 0, sum_sensor = 0, sum_limit = 0;
+  for (int i = 0; i < o.random_targets; ++i) {
+    const Eigen::Vector3d t(ux(rng) * 1e-3, uy(rng) * 1e-3, uz(rng) * 1e-3);
+    const InsertionOutcome out = run_insertion(o, t, static_cast<std::uint64_t>(o.seed) + 10u * static_cast<std::uint64_t>(i));
+    ++n;
+    ok += out.tip_error <= 2e-3;
+    sum += out.tip_error;
+    sum_sensor += out.sensor_tip_error;
+    sum_limit += out.rotation_limit_share;
+    if (o.verbose)
+      std::printf("  target (%.1f, %.1f, %.1f) mm: tip %.2f mm, sensor %.2f mm, at rotation limit %.1f %%, %s\n",
+                  t.x() * 1e3, t.y() * 1e3, t.z() * 1e3, out.tip_error * 1e3, out.sensor_tip_error * 1e3,
+                  100 * out.rotation_limit_share, out.reason.c_str());
+  }
+  std::printf("random targets: %d, %s law, kappa scale %.3f, noise %s, filter R %s, %s bench: success (<= 2 mm) "
+              "%d/%d = %.1f %%, mean tip error %.2f mm, mean sensor tip error %.2f mm, steps at the rotation limit %.1f %%\n",
+              n, o.variant.c_str(), o.kappa_scale, o.noise.c_str(), o.filter_noise.c_str(),
+              o.honest_bench ? "honest" : "kinematic", ok, n, 100.0 * ok / n, 1e3 * sum / n, 1e3 * sum_sensor / n,
+              100.0 * sum_limit / n);
+  return 0;
+}
+
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
+  if (o.random_targets > 0) return random_target_run(o);
   const auto& table = o.liver ? pliant::needle::table_6_2() : pliant::needle::table_6_1();
   std::printf("needle_mc: Table 6.%d targets, %d runs each, noise %s, %.1f mm/s, %s law, poles %g %g %g, "
               "stop window %d, kappa scale %.3f\n",
               o.liver ? 2 : 1, o.runs, o.noise.c_str(), o.speed * 1e3, o.variant.c_str(), o.poles[0], o.poles[1],
               o.poles[2], o.stop_window, o.kappa_scale);
-  std::printf("trial  target (mm)              tip error mm: mean   max    >2mm  | est. error mean | depth mm\n");
+  std::printf("bench: %s, EKF R: %s\n", o.honest_bench ? "honest (effects on)" : "kinematic", o.filter_noise.c_str());
+  std::printf("trial  target (mm)              tip error mm: mean   max    >2mm  | est. error mean | sensor error mean | "
+              "rot. limit | depth mm\n");
   std::vector<double> all_errors;
   double scale_sq = 0.0, scale_nees = 0.0;
   Eigen::Matrix<double, 6, 1> component_nees = Eigen::Matrix<double, 6, 1>::Zero();  // run-mean e_i^2 / P_ii  // curvature scale: final squared error, e^2 / var
@@ -136,7 +177,7 @@ int main(int argc, char** argv) {
   for (const ReferenceTrial& tg : table) {
     ++target_index;
     if (!o.trials.empty() && std::find(o.trials.begin(), o.trials.end(), tg.number) == o.trials.end()) continue;
-    double sum = 0, mx = 0, est = 0, depth = 0;
+    double sum = 0, mx = 0, est = 0, depth = 0, sensor = 0, limit = 0;
     int n_over = 0;
     for (int r = 0; r < o.runs; ++r) {
       const std::uint64_t seed = insertion_seed(static_cast<std::uint64_t>(o.seed), r, target_index, o.same_seeds);
@@ -144,6 +185,8 @@ int main(int argc, char** argv) {
       sum += out.tip_error;
       mx = std::max(mx, out.tip_error);
       est += out.estimated_error;
+      sensor += out.sensor_tip_error;
+      limit += out.rotation_limit_share;
       depth += out.depth;
       if (out.tip_error > 2e-3) ++n_over;
       all_errors.push_back(out.tip_error);
@@ -163,9 +206,10 @@ int main(int argc, char** argv) {
                     out.curvature_scale_sd);
     }
     over2 += n_over;
-    std::printf("%5d  (%6.1f, %6.1f, %6.1f)            %6.2f %6.2f  %4d   |     %6.2f      | %6.1f\n", tg.number,
-                tg.target_mm[0], tg.target_mm[1], tg.target_mm[2], 1e3 * sum / o.runs, 1e3 * mx, n_over, 1e3 * est / o.runs,
-                1e3 * depth / o.runs);
+    std::printf("%5d  (%6.1f, %6.1f, %6.1f)            %6.2f %6.2f  %4d   |     %6.2f      |      %6.2f       |  %5.1f %% "
+                "| %6.1f\n",
+                tg.number, tg.target_mm[0], tg.target_mm[1], tg.target_mm[2], 1e3 * sum / o.runs, 1e3 * mx, n_over,
+                1e3 * est / o.runs, 1e3 * sensor / o.runs, 100.0 * limit / o.runs, 1e3 * depth / o.runs);
   }
   if (all_errors.empty()) {
     std::fprintf(stderr, "needle_mc: --trials selects no target\n");

@@ -347,6 +347,7 @@ TEST(AuroraEmulator, NoiseHasTheConfiguredSpreadAndNoRoll) {
   o.position_noise_mm = 1.0;
   o.orientation_noise_deg = 2.0;
   o.seed = 42;
+  o.pace_bytes = false;  // 400 replies: the line's byte timing has its own test
   hwsim::AuroraEmulator emu(o, fixed_truth, clock.source());
   Client c(emu.device_path(), 9600);
   c.start_tracking();
@@ -371,8 +372,8 @@ TEST(AuroraEmulator, NoiseHasTheConfiguredSpreadAndNoRoll) {
   mean /= n;
   EXPECT_LT((mean - truth.position_mm).norm(), 0.3);
   EXPECT_NEAR(std::sqrt(sum2 / (3 * n)), 1.0, 0.15);
-  // Two perpendicular components of sigma each: E[angle^2] = 2 sigma^2.
-  EXPECT_NEAR(std::sqrt(tilt2 / (2 * n)) * 180 / M_PI, 2.0, 0.3);
+  // orientation_noise_deg is the RMS of the total tilt angle (the specification's figure).
+  EXPECT_NEAR(std::sqrt(tilt2 / n) * 180 / M_PI, 2.0, 0.3);
 }
 
 TEST(AuroraEmulator, SymlinkIsStableAndOwned) {
@@ -447,6 +448,156 @@ TEST(AuroraEmulator, FaultInjection) {
   rmdir(link.substr(0, link.rfind('/')).c_str());
 }
 
+// ---- measurement model: the device's errors beyond white noise --------------------------
+
+static hwsim::CoilTruth truth_at(const Eigen::Vector3d& p_mm) {
+  hwsim::CoilTruth t;
+  t.position_mm = p_mm;
+  t.orientation = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0).normalized());
+  return t;
+}
+
+TEST(CoilMeasurementModel, OrientationNoiseTotalAngleIsTheSpecification) {
+  hwsim::AuroraEmulatorOptions o;
+  o.orientation_noise_deg = 0.5;  // Aurora 5-DOF specification
+  hwsim::CoilMeasurementModel m(o, 3);
+  const hwsim::CoilTruth t = truth_at({0, 0, -200});
+  const Eigen::Vector3d axis0 = t.orientation * Eigen::Vector3d::UnitZ();
+  double s2 = 0;
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const hwsim::CoilReading r = m.read(t, k);
+    double a[3];
+    ndi::axis_from_quaternion(r.rotation, a);
+    const double ang = std::acos(std::clamp(Eigen::Vector3d(a[0], a[1], a[2]).dot(axis0), -1.0, 1.0));
+    s2 += ang * ang;
+  }
+  // Before: 0.5 deg per perpendicular axis gave a 0.71 deg total.
+  EXPECT_NEAR(std::sqrt(s2 / n) * 180 / M_PI, 0.5, 0.02);
+}
+
+TEST(CoilMeasurementModel, NoiseIsAr1CorrelatedWithTheConfiguredTimeConstant) {
+  hwsim::AuroraEmulatorOptions o;
+  o.position_noise_mm = 1.0;
+  o.noise_correlation_s = 0.1;
+  o.frame_rate_hz = 40.0;
+  hwsim::CoilMeasurementModel m(o, 5);
+  const double a = std::exp(-1.0 / 4.0);
+  EXPECT_NEAR(m.ar_coefficient(), a, 1e-12);
+  const hwsim::CoilTruth t = truth_at({0, 0, -200});
+  auto err = [&](std::int64_t k) { return m.read(t, k).position_mm[0] - 0.0; };
+  const int n = 40000;
+  std::vector<double> e(n);
+  for (int k = 0; k < n; ++k) e[static_cast<std::size_t>(k)] = err(k);
+  double s0 = 0, s1 = 0, s4 = 0;
+  for (int k = 4; k < n; ++k) {
+    s0 += e[k] * e[k];
+    s1 += e[k] * e[k - 1];
+    s4 += e[k] * e[k - 4];
+  }
+  EXPECT_NEAR(std::sqrt(s0 / (n - 4)), 1.0, 0.05);  // stationary SD = sigma
+  EXPECT_NEAR(s1 / s0, a, 0.02);
+  EXPECT_NEAR(s4 / s0, std::pow(a, 4), 0.03);
+  // Skipped frames decorrelate as the elapsed frames say: lag-8 pairs via one call each.
+  hwsim::CoilMeasurementModel g(o, 6);
+  double p0 = 0, p8 = 0, prev = g.read(t, 0).position_mm[0];
+  for (int k = 1; k < 6000; ++k) {
+    const double x = g.read(t, 8 * k).position_mm[0];
+    p0 += x * x;
+    p8 += x * prev;
+    prev = x;
+  }
+  EXPECT_NEAR(p8 / p0, std::pow(a, 8), 0.04);
+  // White noise without a time constant.
+  o.noise_correlation_s = 0.0;
+  EXPECT_EQ(hwsim::CoilMeasurementModel(o, 1).ar_coefficient(), 0.0);
+}
+
+TEST(CoilMeasurementModel, DistortionIsSmoothBoundedAndTheRoomsNotTheRuns) {
+  hwsim::AuroraEmulatorOptions o;
+  o.distortion_mm = 1.0;
+  o.distortion_wavelength_mm = 500.0;
+  hwsim::CoilMeasurementModel m(o, 1), other_seed(o, 99);
+  double max_b = 0, s2 = 0, max_slope = 0;
+  int n = 0;
+  for (double x = -250; x <= 250; x += 25)
+    for (double y = -250; y <= 250; y += 25)
+      for (double z = -550; z <= -50; z += 25) {
+        const Eigen::Vector3d p(x, y, z);
+        const Eigen::Vector3d b = m.distortion_mm(p);
+        max_b = std::max(max_b, b.norm());
+        s2 += b.squaredNorm();
+        ++n;
+        max_slope = std::max(max_slope, (m.distortion_mm(p + Eigen::Vector3d(1, 1, 1) / std::sqrt(3.0)) - b).norm());
+        EXPECT_EQ(b, other_seed.distortion_mm(p));
+      }
+  EXPECT_LE(max_b, 1.0 + 1e-12);
+  EXPECT_GT(max_b, 0.8);                     // up to ~1 mm somewhere in the volume
+  EXPECT_GT(std::sqrt(s2 / n), 0.4);         // sub-millimetre typically
+  EXPECT_LT(std::sqrt(s2 / n), 0.9);
+  EXPECT_LT(max_slope, 2 * M_PI / 500.0 * 1.0 + 1e-9);  // at most 12.6 um per mm
+  // Noise-free readings carry exactly the bias (to the TX resolution).
+  const Eigen::Vector3d p(30, -40, -250);
+  const hwsim::CoilReading r = m.read(truth_at(p), 0);
+  const Eigen::Vector3d b = m.distortion_mm(p);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(r.position_mm[k], p[k] + b[k], 0.005 + 1e-9);
+  o.distortion_seed = 2;
+  EXPECT_NE(hwsim::CoilMeasurementModel(o, 1).distortion_mm(p), b);
+}
+
+TEST(CoilTruthHistory, InterpolatesAndForgets) {
+  hwsim::CoilTruthHistory h(0.5);
+  EXPECT_FALSE(h.at(0.0).position_mm.allFinite());
+  for (int i = 0; i <= 100; ++i) h.push(i * 0.01, truth_at({i * 1.0, 0, -100}));
+  EXPECT_NEAR(h.at(0.555).position_mm.x(), 55.5, 1e-9);
+  EXPECT_NEAR(h.at(2.0).position_mm.x(), 100.0, 1e-12);   // newest
+  EXPECT_NEAR(h.at(0.0).position_mm.x(), 49.0, 1.0 + 1e-9);  // older than the span: the oldest kept
+  h.push(0.0, truth_at({-1, 0, 0}));  // time went back (a new session): history restarts
+  EXPECT_NEAR(h.at(1.0).position_mm.x(), -1.0, 1e-12);
+}
+
+TEST(AuroraEmulator, FramesReportThePoseLatencyEarlier) {
+  SimClock clock;
+  hwsim::AuroraEmulatorOptions o;
+  o.latency_s = 0.03;
+  o.pace_bytes = false;
+  auto moving = [](int, double t) { return truth_at({100.0 * t, 0, -200}); };  // 0.1 mm per ms
+  hwsim::AuroraEmulator emu(o, moving, clock.source());
+  Client c(emu.device_path(), 9600);
+  c.start_tracking();
+  for (int k : {10, 11, 40}) {
+    clock.set(k / 40.0 + 1e-4);
+    const ndi::ToolFrame f = c.tx().tools.at(0);
+    ASSERT_EQ(f.frame_number, static_cast<std::uint32_t>(k));
+    EXPECT_NEAR(f.position_mm[0], 100.0 * (k / 40.0 - 0.03), 0.006) << "frame " << k;
+  }
+}
+
+TEST(AuroraEmulator, RepliesLeaveAtTheLinesByteRate) {
+  auto reply_time = [](bool pace) {
+    SimClock clock;
+    hwsim::AuroraEmulatorOptions o;
+    o.pace_bytes = pace;
+    hwsim::AuroraEmulator emu(o, fixed_truth, clock.source());
+    Client c(emu.device_path(), 9600);
+    c.start_tracking();
+    c.framer.clear();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_TRUE(r);
+    // Reply length on the wire: text + 4 CRC digits + CR.
+    return std::make_pair(dt, r ? r->text.size() + 5 : 0);
+  };
+  const auto [paced, bytes] = reply_time(true);
+  ASSERT_GT(bytes, 60u);
+  // 10 bits per byte at 9600 baud (the command's own bytes are not paced by the host side).
+  EXPECT_GE(paced, 0.95 * bytes * 10.0 / 9600.0);
+  EXPECT_LT(paced, bytes * 10.0 / 9600.0 + 0.15);
+  const auto [fast, bytes2] = reply_time(false);
+  EXPECT_LT(fast, 0.5 * bytes2 * 10.0 / 9600.0);
+}
+
 TEST(AuroraEmulator, OptionsAreValidated) {
   hwsim::AuroraEmulatorOptions o;
   std::string why;
@@ -459,6 +610,15 @@ TEST(AuroraEmulator, OptionsAreValidated) {
   EXPECT_FALSE(o.IsValid());
   o = {};
   o.position_noise_mm = -1;
+  EXPECT_FALSE(o.IsValid());
+  o = hwsim::AuroraEmulatorOptions();
+  o.latency_s = -0.01;
+  EXPECT_FALSE(o.IsValid());
+  o = hwsim::AuroraEmulatorOptions();
+  o.noise_correlation_s = std::nan("");
+  EXPECT_FALSE(o.IsValid());
+  o = hwsim::AuroraEmulatorOptions();
+  o.distortion_mm = -1;
   EXPECT_FALSE(o.IsValid());
   o = {};
   o.volume.max_mm.x() = -300;

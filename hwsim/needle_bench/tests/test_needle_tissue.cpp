@@ -12,8 +12,15 @@ namespace {
 
 constexpr double kDt = 0.005;  // 200 Hz physics
 
-NeedleTissueOptions exact_options() {
+// The base mechanics without the bench effects (they have their own tests below).
+NeedleTissueOptions base_options() {
   NeedleTissueOptions o;
+  o.effects = TissueEffects::none();
+  return o;
+}
+
+NeedleTissueOptions exact_options() {
+  NeedleTissueOptions o = base_options();
   o.radius_sd = 0.0;  // radius = radius_mean exactly
   return o;
 }
@@ -165,7 +172,7 @@ TEST(NeedleTissue, EStopHoldsTheUnit) {
 }
 
 TEST(NeedleTissue, NewTrialResetsToEntryAndDrawsNewCurvature) {
-  NeedleTissueOptions o;
+  NeedleTissueOptions o = base_options();
   o.seed = 7;
   NeedleTissueSim sim(o);
   const double r0 = sim.trial_radius();
@@ -189,7 +196,7 @@ TEST(NeedleTissue, NewTrialResetsToEntryAndDrawsNewCurvature) {
 }
 
 TEST(NeedleTissue, CurvatureDrawsHaveTheRequestedMeanAndSd) {
-  NeedleTissueOptions o;
+  NeedleTissueOptions o = base_options();
   o.seed = 42;
   NeedleTissueSim sim(o);
   const int n = 4000;
@@ -207,7 +214,7 @@ TEST(NeedleTissue, CurvatureDrawsHaveTheRequestedMeanAndSd) {
 }
 
 TEST(NeedleTissue, TruthStatisticsMatchTheInsertedDraws) {
-  NeedleTissueOptions o;
+  NeedleTissueOptions o = base_options();
   o.seed = 3;
   NeedleTissueSim sim(o);
   std::vector<double> drawn;
@@ -249,7 +256,7 @@ TEST(NeedleTissue, DepthVaryingProfileBendsPerLayer) {
 }
 
 TEST(NeedleTissue, ProfileRadiiScaleWithTheTrialDraw) {
-  NeedleTissueOptions o;
+  NeedleTissueOptions o = base_options();
   o.radius_mean = 0.2;
   o.radius_sd = 0.02;
   o.curvature_profile = {0.0, 0.3, 0.05, 0.15};
@@ -262,15 +269,15 @@ TEST(NeedleTissue, ProfileRadiiScaleWithTheTrialDraw) {
 }
 
 TEST(NeedleTissue, InvalidOptionsAreRejected) {
-  NeedleTissueOptions o;
+  NeedleTissueOptions o = base_options();
   o.curvature_profile = {0.0, 0.1, 0.0, 0.2};  // depths not increasing
   EXPECT_THROW(NeedleTissueSim{o}, std::invalid_argument);
   o.curvature_profile = {0.0};
   EXPECT_THROW(NeedleTissueSim{o}, std::invalid_argument);
-  o = NeedleTissueOptions();
+  o = base_options();
   o.radius_mean = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(NeedleTissueSim{o}, std::invalid_argument);
-  o = NeedleTissueOptions();
+  o = base_options();
   o.unit.max_insertion_speed = -1;
   EXPECT_THROW(NeedleTissueSim{o}, std::invalid_argument);
 }
@@ -352,6 +359,139 @@ TEST(NeedleTissue, EntryInTrackerConvention) {
   const Eigen::Isometry3d P = pose_from_xyz_rpy({0, 0, 0, 90, 0, 90});
   EXPECT_NEAR((P.linear() * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitZ()).norm(), 0, 1e-12);
   EXPECT_THROW(pose_from_xyz_rpy({1, 2, 3}), std::invalid_argument);
+}
+
+// ---- bench effects (TissueEffects), one at a time on top of the base mechanics ----------
+
+NeedleTissueOptions one_effect(void (*set)(TissueEffects&)) {
+  NeedleTissueOptions o = exact_options();
+  set(o.effects);
+  return o;
+}
+
+TEST(TissueEffects, DefaultsAreOnAndValid) {
+  const TissueEffects e;
+  EXPECT_TRUE(e.IsValid());
+  EXPECT_GT(e.torsion_windup_per_m, 0.0);
+  EXPECT_NE(e.curvature_depth_gradient, 0.0);
+  EXPECT_NE(e.curvature_speed_exponent, 0.0);
+  EXPECT_GT(e.drift_slope_sd, 0.0);
+  EXPECT_GT(e.slip, 0.0);
+  std::string why;
+  TissueEffects bad;
+  bad.slip = 0.7;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("slip"), std::string::npos);
+  NeedleTissueOptions o;
+  o.effects.torsion_windup_per_m = -1.0;
+  EXPECT_THROW(NeedleTissueSim{o}, std::invalid_argument);
+}
+
+TEST(TissueEffects, TipRollLagsTheBaseByADepthDependentWindUp) {
+  NeedleTissueSim sim(one_effect([](TissueEffects& e) { e.torsion_windup_per_m = 2.0; }));
+  // At the entry the band is 0: the tip turns with the base.
+  drive(sim, 0.0, 1.0, [](const NeedleTissueSim& s) { return s.time() > 1.0; });
+  EXPECT_NEAR(sim.tip_shaft_angle(), sim.shaft_angle(), 1e-12);
+  stop_unit(sim);
+  drive(sim, 0.005, 0.0, [](const NeedleTissueSim& s) { return s.inserted_length() >= 0.10; });
+  stop_unit(sim);
+  const double band = sim.torsion_band();
+  EXPECT_NEAR(band, 2.0 * sim.inserted_length(), 1e-12);
+  // Turning on: the tip lags by exactly the band.
+  const double base0 = sim.shaft_angle(), tip0 = sim.tip_shaft_angle();
+  drive(sim, 0.0, 1.0, [&](const NeedleTissueSim& s) { return s.shaft_angle() > base0 + 1.0; });
+  stop_unit(sim);
+  EXPECT_NEAR(sim.shaft_angle() - sim.tip_shaft_angle(), band, 1e-9);
+  EXPECT_LT(sim.tip_shaft_angle() - tip0, sim.shaft_angle() - base0);
+  // Reversal: the tip stands still until the base has crossed the whole band (2 w).
+  const double tip1 = sim.tip_shaft_angle(), base1 = sim.shaft_angle(), gamma1 = sim.tip_state()(5);
+  drive(sim, 0.0, -1.0, [&](const NeedleTissueSim& s) { return s.shaft_angle() < base1 - 1.5 * band; });
+  EXPECT_NEAR(sim.tip_shaft_angle(), tip1, 1e-12);
+  drive(sim, 0.0, -1.0, [&](const NeedleTissueSim& s) { return s.shaft_angle() < base1 - 2.0 * band - 0.3; });
+  EXPECT_LT(sim.tip_shaft_angle(), tip1 - 0.1);
+  // The bevel (the tip's roll) turns with the tip angle, not with the base.
+  EXPECT_NEAR(needle::wrap_angle(sim.tip_state()(5) - gamma1 - (sim.tip_shaft_angle() - tip1)), 0.0, 1e-9);
+}
+
+TEST(TissueEffects, CurvatureFallsWithDepthAndWithSpeed) {
+  NeedleTissueSim depth(one_effect([](TissueEffects& e) { e.curvature_depth_gradient = -0.2; }));
+  drive(depth, 0.005, 0.0, [](const NeedleTissueSim& s) { return s.inserted_length() >= 0.15; });
+  EXPECT_NEAR(depth.kappa_at_tip(), (1.0 - 0.2 * depth.inserted_length()) / 0.121, 1e-9);
+  // The truth radius is the arc-length mean: 1 / (kappa0 (1 + g l / 2)).
+  EXPECT_NEAR(depth.radius_stats().mean, 0.121 / (1.0 - 0.1 * depth.inserted_length()), 2e-6);
+
+  auto at_speed = [](double v) {
+    NeedleTissueSim sim(one_effect([](TissueEffects& e) { e.curvature_speed_exponent = 0.03; }));
+    drive(sim, v, 0.0, [](const NeedleTissueSim& s) { return s.inserted_length() >= 0.05; });
+    return sim.kappa_at_tip();
+  };
+  EXPECT_NEAR(at_speed(0.001), 1.0 / 0.121, 1e-9);               // reference speed: factor 1
+  EXPECT_NEAR(at_speed(0.004) * 0.121, std::pow(4.0, -0.03), 1e-6);  // 4x faster: 4 % straighter
+}
+
+TEST(TissueEffects, EntryTransientBuildsTheCurvatureUp) {
+  NeedleTissueSim sim(one_effect([](TissueEffects& e) { e.curvature_engage_length = 0.002; }));
+  sim.command(0.001, 0.0, 0);
+  sim.step(kDt);
+  EXPECT_LT(sim.kappa_at_tip(), 0.1 / 0.121);
+  drive(sim, 0.001, 0.0, [](const NeedleTissueSim& s) { return s.inserted_length() >= 0.002; });
+  EXPECT_NEAR(sim.kappa_at_tip() * 0.121, 1.0 - std::exp(-sim.inserted_length() / 0.002), 1e-6);
+  drive(sim, 0.005, 0.0, [](const NeedleTissueSim& s) { return s.inserted_length() >= 0.03; });
+  EXPECT_NEAR(sim.kappa_at_tip() * 0.121, 1.0, 1e-6);
+  // Left out of the truth radius (it is the steering curvature, as the calibration's).
+  EXPECT_NEAR(sim.radius_stats().mean, 0.121, 1e-6);
+}
+
+TEST(TissueEffects, LateralDriftIsSmallSmoothAndSeeded) {
+  auto run = [](std::uint64_t seed) {
+    NeedleTissueOptions o = one_effect([](TissueEffects& e) {
+      e.drift_slope_sd = 0.004;
+      e.drift_correlation_length = 0.03;
+    });
+    o.seed = seed;
+    NeedleTissueSim sim(o);
+    NeedleTissueSim ref(exact_options());
+    double max_step = 0;
+    Eigen::Vector2d prev = Eigen::Vector2d::Zero();
+    // 100 mm: a 121 mm radius reaches the side wall (y = -50 mm) at 114 mm.
+    for (int k = 0; k < 100000 && sim.inserted_length() < 0.10; ++k) {
+      sim.command(0.005, 0.0, 0);
+      ref.command(0.005, 0.0, 0);
+      sim.step(kDt);
+      ref.step(kDt);
+      max_step = std::max(max_step, (sim.lateral_drift() - prev).norm());
+      prev = sim.lateral_drift();
+    }
+    // The path is the kinematic one shifted by the drift.
+    EXPECT_NEAR((sim.tip_position().head<2>() - ref.tip_position().head<2>() - sim.lateral_drift()).norm(), 0, 1e-12);
+    EXPECT_LT(max_step, 0.03 * 0.005 * kDt);  // smooth: |slope| < 30 mrad (7.5 SD) at every step
+    return sim.lateral_drift();
+  };
+  double ss = 0;
+  int n = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    const Eigen::Vector2d d = run(seed);
+    ss += d.squaredNorm();
+    n += 2;
+  }
+  const double rms = std::sqrt(ss / n);
+  // OU slope integrated over 100 mm (L = 30 mm): SD = sd * sqrt(2 L (l - L (1 - e^(-l/L)))).
+  const double l = 0.10, L = 0.03;
+  const double expect = 0.004 * std::sqrt(2 * L * (l - L * (1 - std::exp(-l / L))));
+  EXPECT_GT(rms, 0.6 * expect);
+  EXPECT_LT(rms, 1.5 * expect);
+  EXPECT_LT(rms, 1e-3);  // "small": well under a millimetre
+  EXPECT_EQ(run(7), run(7));
+}
+
+TEST(TissueEffects, TipSlipsBehindTheCarriage) {
+  NeedleTissueSim sim(one_effect([](TissueEffects& e) { e.slip = 0.02; }));
+  drive(sim, 0.005, 0.0, [](const NeedleTissueSim& s) { return s.carriage_depth() >= 0.10; });
+  EXPECT_NEAR(sim.inserted_length(), 0.98 * sim.carriage_depth(), 1e-12);
+  const UnitReadback rb = sim.read_encoders();
+  EXPECT_NEAR(rb.insertion_depth, sim.carriage_depth(), 1e-6);  // the encoder sees the carriage
+  const double r = 0.121, s = sim.inserted_length();
+  EXPECT_NEAR(sim.tip_position().z(), r * std::sin(s / r), 1e-9);
 }
 
 }  // namespace
