@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,10 +29,11 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-// Domains 210..231: above the launch suite's range, so that both suites can run at once.
-// Overridable for machines that reserve a range.
+// Domains 210..222, one per test case (ctest runs each case as its own process, possibly in
+// parallel): 210 + index, TopicWithTalker's cases 6..12, the others 1..5. Overridable for
+// machines that reserve a range.
 int domain(int index) {
-  int base = 210 + static_cast<int>(::getpid() % 2) * 11;
+  int base = 210;
   if (const char* env = std::getenv("PLIANT_TOPIC_TEST_DOMAIN_BASE")) base = std::atoi(env);
   return base + index;
 }
@@ -218,20 +220,29 @@ json last_json_line(const Result& r) {
 
 constexpr double kTalkerRate = 50.0;
 
-// One 50 Hz talker shared by the read-only tests: starting components is the slow part.
+// A 50 Hz talker on the test's own domain.
 class TopicWithTalker : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { talker_ = talker(0, "talker", kTalkerRate).release(); }
-  static void TearDownTestSuite() {
-    delete talker_;
-    talker_ = nullptr;
+  void SetUp() override {
+    static const std::map<std::string, int> kDomainIndex = {
+        {"ListShowsChatterWithTypeAndOneWriter", 6},  {"EchoPrintsIncreasingSamplesAsJsonLines", 7},
+        {"EchoDecodesTheKeyedLatchedStatusTopic", 8}, {"HzMatchesTheTalkerRate", 9},
+        {"PsListsTheTalkerActiveWithAFreshHeartbeat", 10}, {"PsShowsTheIncompatibleQosBothPortsCounted", 11},
+        {"InfoOnACompatibleTopicHasNoWarning", 12}};
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    const auto it = kDomainIndex.find(name);
+    ASSERT_NE(it, kDomainIndex.end()) << "give " << name << " its own domain index";
+    d_ = it->second;
+    talker_ = talker(d_, "talker", kTalkerRate);
   }
-  static Child* talker_;
+  std::string dom() const { return domain_arg(d_); }
+
+  int d_ = 0;
+  std::unique_ptr<Child> talker_;
 };
-Child* TopicWithTalker::talker_ = nullptr;
 
 TEST_F(TopicWithTalker, ListShowsChatterWithTypeAndOneWriter) {
-  const Result r = tool({"topic", "list", "--domain", domain_arg(0), "--wait", "1", "--json"});
+  const Result r = tool({"topic", "list", "--domain", dom(), "--wait", "1", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json topics = last_json_line(r);
   bool chatter = false, status = false;
@@ -247,14 +258,14 @@ TEST_F(TopicWithTalker, ListShowsChatterWithTypeAndOneWriter) {
   EXPECT_TRUE(chatter) << r.out;
   EXPECT_TRUE(status) << r.out;
 
-  const Result text = tool({"topic", "list", "--domain", domain_arg(0), "--wait", "1"});
+  const Result text = tool({"topic", "list", "--domain", dom(), "--wait", "1"});
   ASSERT_EQ(text.exit_code, 0) << text.err;
   EXPECT_NE(text.out.find("TOPIC"), std::string::npos);
   EXPECT_NE(text.out.find("pliant::common::VectorStamped"), std::string::npos);
 }
 
 TEST_F(TopicWithTalker, EchoPrintsIncreasingSamplesAsJsonLines) {
-  const Result r = tool({"topic", "echo", "chatter", "--count", "3", "--domain", domain_arg(0), "--timeout", "10"});
+  const Result r = tool({"topic", "echo", "chatter", "--count", "3", "--domain", dom(), "--timeout", "10"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = r.lines();
   ASSERT_EQ(lines.size(), 3u) << r.out;
@@ -270,20 +281,20 @@ TEST_F(TopicWithTalker, EchoPrintsIncreasingSamplesAsJsonLines) {
     last_seq = s["header"]["seq"];
   }
 
-  const Result stamped = tool({"topic", "echo", "chatter", "--once", "--timestamp", "--domain", domain_arg(0)});
+  const Result stamped = tool({"topic", "echo", "chatter", "--once", "--timestamp", "--domain", dom()});
   ASSERT_EQ(stamped.exit_code, 0) << stamped.err;
   const json s = last_json_line(stamped);
   EXPECT_GT(s["source_timestamp_ns"].get<std::int64_t>(), 1'600'000'000'000'000'000);
   EXPECT_TRUE(s["sample"]["header"].is_object());
 
-  const Result yaml = tool({"topic", "echo", "chatter", "--once", "--yaml", "--domain", domain_arg(0)});
+  const Result yaml = tool({"topic", "echo", "chatter", "--once", "--yaml", "--domain", dom()});
   ASSERT_EQ(yaml.exit_code, 0) << yaml.err;
   EXPECT_EQ(yaml.out.rfind("---\nheader:\n  stamp_ns: ", 0), 0u) << yaml.out;
   EXPECT_NE(yaml.out.find("\ndata: ["), std::string::npos) << yaml.out;
 }
 
 TEST_F(TopicWithTalker, EchoDecodesTheKeyedLatchedStatusTopic) {
-  const Result r = tool({"topic", "echo", "pliant/status", "--once", "--domain", domain_arg(0), "--timeout", "10"});
+  const Result r = tool({"topic", "echo", "pliant/status", "--once", "--domain", dom(), "--timeout", "10"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json s = last_json_line(r);
   EXPECT_EQ(s["name"], "talker");
@@ -293,7 +304,9 @@ TEST_F(TopicWithTalker, EchoDecodesTheKeyedLatchedStatusTopic) {
 }
 
 TEST_F(TopicWithTalker, HzMatchesTheTalkerRate) {
-  const Result r = tool({"topic", "hz", "chatter", "--domain", domain_arg(0), "--duration", "2.5", "--json"});
+  // Measure a talker that is up: its first period after the start is not its rate.
+  ASSERT_EQ(tool({"topic", "echo", "chatter", "--once", "--domain", dom(), "--timeout", "10"}).exit_code, 0);
+  const Result r = tool({"topic", "hz", "chatter", "--domain", dom(), "--duration", "2.5", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json s = last_json_line(r);
   ASSERT_TRUE(s.contains("rate_hz")) << r.out;
@@ -304,7 +317,7 @@ TEST_F(TopicWithTalker, HzMatchesTheTalkerRate) {
 }
 
 TEST_F(TopicWithTalker, PsListsTheTalkerActiveWithAFreshHeartbeat) {
-  const Result r = tool({"ps", "--domain", domain_arg(0), "--json"});
+  const Result r = tool({"ps", "--domain", dom(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json list = last_json_line(r);
   ASSERT_EQ(list.size(), 1u) << r.out;
@@ -321,7 +334,7 @@ TEST_F(TopicWithTalker, PsListsTheTalkerActiveWithAFreshHeartbeat) {
   EXPECT_TRUE(t["timer_overruns"].is_number_unsigned()) << t;  // a loaded machine may make some
   EXPECT_EQ(t["port_faults"], json::array());
 
-  const Result table = tool({"ps", "--domain", domain_arg(0)});
+  const Result table = tool({"ps", "--domain", dom()});
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("NAME"), std::string::npos);
   EXPECT_NE(table.out.find("FAULTS"), std::string::npos);
@@ -332,7 +345,7 @@ TEST_F(TopicWithTalker, PsListsTheTalkerActiveWithAFreshHeartbeat) {
 // A reader asking for more than the talker offers (transient-local from a volatile writer):
 // both components count the refused match and ps shows it on both ports.
 TEST_F(TopicWithTalker, PsShowsTheIncompatibleQosBothPortsCounted) {
-  auto l = listener(0, "strict", {"--qos", "in=latched"});
+  auto l = listener(d_, "strict", {"--qos", "in=latched"});
   json list;
   auto faults_of = [&](const std::string& name) {
     for (const auto& c : list) {
@@ -342,7 +355,7 @@ TEST_F(TopicWithTalker, PsShowsTheIncompatibleQosBothPortsCounted) {
   };
   const auto deadline = Clock::now() + 15s;
   while (Clock::now() < deadline) {
-    const Result r = tool({"ps", "--domain", domain_arg(0), "--json", "--wait", "0.5"});
+    const Result r = tool({"ps", "--domain", dom(), "--json", "--wait", "0.5"});
     if (r.exit_code == 0) list = last_json_line(r);
     if (!faults_of("strict").empty() && !faults_of("talker").empty()) break;
   }
@@ -354,14 +367,14 @@ TEST_F(TopicWithTalker, PsShowsTheIncompatibleQosBothPortsCounted) {
   ASSERT_EQ(talker.size(), 1u) << list.dump();
   EXPECT_EQ(talker[0]["port"], "out");
   EXPECT_GE(talker[0]["incompatible_qos"].get<int>(), 1) << talker.dump();
-  const Result table = tool({"ps", "--domain", domain_arg(0)});
+  const Result table = tool({"ps", "--domain", dom()});
   EXPECT_NE(table.out.find("in(chatter):qos="), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("out(chatter):qos="), std::string::npos) << table.out;
 }
 
 TEST_F(TopicWithTalker, InfoOnACompatibleTopicHasNoWarning) {
-  auto l = listener(0, "listener");
-  const Result r = tool({"topic", "info", "chatter", "--domain", domain_arg(0), "--wait", "1.5"});
+  auto l = listener(d_, "listener");
+  const Result r = tool({"topic", "info", "chatter", "--domain", dom(), "--wait", "1.5"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("writers: 1"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("readers: 1"), std::string::npos) << r.out;
