@@ -21,6 +21,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -230,6 +231,16 @@ class ControlTest : public ::testing::Test {
   int tool_runs_ = 0;
 };
 
+/// Polls the launcher's log (every 50 ms, up to 10 s) for a line a component printed.
+bool wait_log(const pliant::launch::DeploymentProcess& p, const std::string& text) {
+  const auto end = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < end) {
+    if (p.log().find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
 std::string failed_log(const pliant::launch::DeploymentProcess& p) {
   const std::string log = p.log();
   return "\n---- " + p.log_path() + " ----\n" + (log.size() > 4000 ? log.substr(log.size() - 4000) : log);
@@ -255,6 +266,20 @@ TEST_F(ControlTest, StopShutsTheNamedDeploymentDownAndLeavesTheOtherRunning) {
   ASSERT_TRUE(probe.wait_state("talker", LifecycleState::ACTIVE)) << failed_log(la);
   ASSERT_TRUE(probe.wait_state("listener", LifecycleState::ACTIVE)) << failed_log(la);
   ASSERT_TRUE(probe.wait_state("other", LifecycleState::ACTIVE)) << failed_log(lb);
+
+  // --hold / --release: every component of `a` gets the stop without shutting down (the
+  // runtime logs the change; no status field carries the hold), and stays active.
+  ToolRun h = tool({"stop", "--hold", a, "--domain", std::to_string(dom)});
+  EXPECT_EQ(h.code, 0) << h.out;
+  EXPECT_TRUE(h.has("held talker (" + a + ")")) << h.out;
+  EXPECT_TRUE(h.has("held listener (" + a + ")")) << h.out;
+  EXPECT_TRUE(wait_log(la, "WARN  stop engaged by pliant stop")) << failed_log(la);
+  h = tool({"stop", "--release", a, "--domain", std::to_string(dom)});
+  EXPECT_EQ(h.code, 0) << h.out;
+  EXPECT_TRUE(wait_log(la, "WARN  stop released by pliant stop")) << failed_log(la);
+  EXPECT_EQ(lb.log().find("stop engaged"), std::string::npos) << "the hold of " << a << " reached " << b;
+  EXPECT_TRUE(probe.wait_heartbeats("talker", 1, 10));
+  EXPECT_EQ(probe.status("talker")->state(), LifecycleState::ACTIVE);
 
   const ToolRun r = tool({"stop", a, "--domain", std::to_string(dom), "--reason", "control test"});
   EXPECT_EQ(r.code, 0) << r.out;
