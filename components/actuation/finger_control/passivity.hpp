@@ -30,9 +30,10 @@
 // (plant if v > 0, then trajectory if v_d < 0), whatever the case test said. The case test
 // compares sums over the whole run, so it can name the port that did not lose this step's
 // energy (case 2 holds while the contact moves outwards and case 3 fails because P1 is
-// large): without (4) E dips below 0 (README, "Why E dipped"). With E >= 0 before the step
-// and f_min = 0, what is missing is at most this step's outflow (f v dt with v > 0, -f v_d dt
-// with v_d < 0), so (4) always restores E >= 0, with f^P in [0, f] and f^T in [0, f]. E < 0
+// large): without (4) E dips below 0 (README, "Order within a step, and why E dipped"). With
+// E >= 0 before the step and f_min = 0, what is missing is at most this step's outflow
+// (f v dt with v > 0, -f v_d dt with v_d < 0), so (4) always restores E >= 0, with f^P in
+// [0, f] and (4)'s f^T in [0, f] (case 3 with v_d > 0 raises f^T above f, as 5.27 does). E < 0
 // remains only when it was negative before the step (PC switched on late) and is reported,
 // never hidden. f^T is the force the 2-port reflects to the reference generator; only f^P
 // is commanded to the finger. All corrections of a step are booked in the same step (the
