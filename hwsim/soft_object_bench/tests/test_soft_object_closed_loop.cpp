@@ -259,11 +259,14 @@ TEST(ClosedLoop, ChapterVTasks) {
   EXPECT_EQ(pc.trajectory_pc, pc.outflow_port_pc);  // never by the case test itself
   EXPECT_LE(pc.max_traj_pc_force, pc.peak_pi_force);
   EXPECT_LE(pc.final_error_mm, 0.1);
+  // Measured 0.0011 mm (one period), 0.0066 mm (two): this deterministic loop gets a 3x margin
+  // on the worse one, the chapter's 0.1 mm is the deployment's success bound.
+  EXPECT_LE(pc.final_error_mm, 0.02);
   // The deployment's loop delay: 5 ms bench actuation latency + up to one control period
   // (lockstep). At 3 periods (15 ms) the final error grows to ~0.2 mm: not a margin to spend.
   for (int d : {2}) {
     const Figures pcd = run(true, true, d);
-    EXPECT_LE(pcd.final_error_mm, 0.1) << "delay " << d;
+    EXPECT_LE(pcd.final_error_mm, 0.02) << "delay " << d;
     EXPECT_GE(pcd.min_energy, 0.0) << "delay " << d;
     EXPECT_LT(pcd.trajectory_pc, pcd.finger_steps / 100) << "delay " << d;
     EXPECT_LE(pcd.max_traj_pc_force, pcd.peak_pi_force) << "delay " << d;
