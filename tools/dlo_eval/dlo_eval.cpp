@@ -11,9 +11,12 @@
 //       Library-level closed-loop convergence over the bench's targets (no DDS).
 //   dlo_eval deployment [--features fourier|learned] [--seeds 1-20] [--rtf R] [--domain D]
 //                       [--out DIR] [--launcher PATH] [--deployments DIR] [--figure-seed S]
+//                       [--extra "arg:=value ..."] [--duration S]
 //       Runs deployments/dlo_shape_servo.xml once per seed through `pliant launch`, prints the
-//       table (true shape error, iterations, duration) and its summary, writes DIR/summary.csv
-//       and DIR/dlo_<features>_seed<S>.png (contours over the target + error curve).
+//       table (true shape error — true axis vs true target —, the measured one — the thesis's
+//       metric —, iterations, duration) and its summary, writes DIR/summary_<features>.csv
+//       and DIR/dlo_<features>_seed<S>.png (contours over the target + error curve). --extra
+//       passes more deployment args (e.g. "cable_length_estimate:=0.4").
 //   dlo_eval plot --contours FILE --trace FILE --out PNG [--title T]
 //       The figure from dlo_metrics' contour_file and trace_file.
 // Exit 0 on success, 1 when a run produced no result, 2 on a usage error.
@@ -383,9 +386,22 @@ int run_deployment(const Args& a) {
 
 }  // namespace
 
+constexpr const char* kUsage =
+    "usage: dlo_eval jacobian|loop|deployment|plot [--key value ...]\n"
+    "  jacobian   [--plant synthetic|cable] [--features fourier|learned] [--trials N] [--noise PX] [--window M] [--seed S]\n"
+    "  loop       (same options): library-level closed loop, no DDS, no camera effects\n"
+    "  deployment [--features fourier|learned] [--seeds A-B] [--rtf R] [--domain D] [--out DIR] [--launcher PATH]\n"
+    "             [--deployments DIR] [--figure-seed S] [--extra \"arg:=value ...\"] [--duration S]\n"
+    "  plot       --contours FILE --trace FILE --out PNG [--title T]\n"
+    "exit 0 success, 1 a run produced no result, 2 usage error (details: the source header, docs/dlo_shape_servo.md)\n";
+
 int main(int argc, char** argv) {
+  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" || std::string(argv[1]) == "help")) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
   if (argc < 2) {
-    std::fprintf(stderr, "usage: dlo_eval jacobian|loop|deployment|plot [--key value ...] (see the source header)\n");
+    std::fputs(kUsage, stderr);
     return 2;
   }
   const std::string cmd = argv[1];
@@ -412,6 +428,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "dlo_eval: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "unknown command %s\n", cmd.c_str());
+  std::fprintf(stderr, "unknown command %s\n%s", cmd.c_str(), kUsage);
   return 2;
 }
