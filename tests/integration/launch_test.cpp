@@ -168,11 +168,6 @@ class LaunchProcess {
       if (!it->empty()) return *it;
     return {};
   }
-  /// Seconds from the launcher's start to the arrival of line `index`.
-  double time_of(int index) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return times_.at(static_cast<std::size_t>(index));
-  }
   /// Index of the first line containing `text` at or after `from`, or -1.
   int index_from(const std::string& text, int from) const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -400,9 +395,11 @@ TEST_F(LaunchTest, HungComponentIsKilledAndRespawned) {
   // The first hanger blocks its executor once active (its heartbeat stops, its process and
   // DDS live on); the respawned one finds the marker, runs and ends the task.
   const std::string marker = (dir_ / "hung.marker").string();
-  const auto file = write_deployment("hung.xml", domain_for(3), R"(
+  // The hanger's own heartbeat_timeout wins over the deployment's (and the 5 s default).
+  const auto file = write_deployment_with("hung.xml", domain_for(3), R"( heartbeat_timeout="4")", R"(
   <component name="talker" type="test_talker"/>
-  <component name="hanger" type="test_hanger" respawn="true" respawn_delay="0.2" max_retries="1">
+  <component name="hanger" type="test_hanger" respawn="true" respawn_delay="0.2" max_retries="1"
+             heartbeat_timeout="2">
     <param name="marker" value=")" + marker + R"("/>
   </component>
 )");
@@ -414,11 +411,17 @@ TEST_F(LaunchTest, HungComponentIsKilledAndRespawned) {
   const auto first = launch.started_pids("hanger");
   ASSERT_EQ(first.size(), 1u);
   const auto hung_at = Clock::now();
-  ASSERT_TRUE(launch.wait_for("hung hanger (pid " + std::to_string(first[0]) + "): no status for "));
-  // Judged on the heartbeat: not before ~5 s of silence (the last status may predate the
-  // "all active" line by up to one 0.5 s heartbeat period).
-  EXPECT_GE(std::chrono::duration<double>(Clock::now() - hung_at).count(), 4.0);
-  ASSERT_TRUE(launch.wait_for("respawn hanger (1/1): exited with signal 9"));
+  const auto hung = launch.wait_for("hung hanger (pid " + std::to_string(first[0]) + "): no status for ");
+  ASSERT_TRUE(hung);
+  const double reported = std::stod(hung->substr(hung->find("no status for ") + 14));
+  EXPECT_GE(reported, 2.0) << *hung;
+  EXPECT_LT(reported, 4.0) << *hung;  // not the deployment's 4 s
+  // Judged on the heartbeat: not before ~2 s of silence (the last status may predate the
+  // "all active" line by up to one 0.5 s heartbeat period), well before the deployment's 4 s.
+  const double silent = std::chrono::duration<double>(Clock::now() - hung_at).count();
+  EXPECT_GE(silent, 1.4);
+  EXPECT_LT(silent, 3.9);
+  ASSERT_TRUE(launch.wait_for("respawn hanger (1/1): exited with signal 9 (killed: no status for 2 s)"));
   ASSERT_EQ(launch.wait_exit(), 0);
   EXPECT_EQ(launch.last_line().rfind("result: success active_s=", 0), 0u) << launch.last_line();
   EXPECT_FALSE(alive(first[0]));
@@ -811,10 +814,15 @@ TEST_F(LaunchTest, RespawnBacksOffExponentially) {
     ASSERT_GE(r, 0) << respawn;
     const int started = launch.index_from(fmt::format("started talker (pid "), r);
     ASSERT_GE(started, 0);
-    EXPECT_NE(launch.lines()[static_cast<std::size_t>(started)].find(fmt::format("respawn {}/3)", n)), std::string::npos);
-    const double gap = launch.time_of(started) - launch.time_of(r);
-    EXPECT_GE(gap, delay - 0.02) << respawn;
-    EXPECT_LT(gap, delay + 1.0) << respawn;
+    // The launcher's own measure of the downtime (the test's line arrival times carry the
+    // pipe's jitter): "started talker (pid N, respawn n/3) 0.20 s after it exited".
+    const std::string line = launch.lines()[static_cast<std::size_t>(started)];
+    const std::string tag = fmt::format("respawn {}/3) ", n);
+    const auto at_respawn = line.find(tag);
+    ASSERT_NE(at_respawn, std::string::npos) << line;
+    const double down = std::stod(line.substr(at_respawn + tag.size()));
+    EXPECT_GE(down, delay) << line;
+    EXPECT_LT(down, delay + 0.5) << line;
     at = started;
   }
 }

@@ -541,8 +541,8 @@ struct Launcher::Impl {
     inst.hung = false;
     inst.was_active = false;
     inst.last_command.reset();
-    print(respawn ? fmt::format("started {} (pid {}, respawn {}/{})", inst.name(), inst.pid, inst.respawns,
-                                inst.spec->respawn.retries_text())
+    print(respawn ? fmt::format("started {} (pid {}, respawn {}/{}) {:.2f} s after it exited", inst.name(), inst.pid,
+                                inst.respawns, inst.spec->respawn.retries_text(), seconds(now - inst.down_since))
                   : fmt::format("started {} (pid {})", inst.name(), inst.pid));
   }
 

@@ -9,7 +9,8 @@
 //    "<name padded> | <line>";
 //  - the launcher's own progress lines are unprefixed, among them
 //      "launch <file>: deployment '<d>', domain <n>, ... run <run id>",
-//      "started <name> (pid <pid>)", "configured <name>", "active <name>",
+//      "started <name> (pid <pid>)", "started <name> (pid <pid>, respawn <n>/<max>) <s> s after it exited",
+//      "configured <name>", "active <name>",
 //      "all <n> components active <t> s after launch",
 //      "respawn <name> (<n>/<max>): <exited with status s | exited with signal s>; next start in <d> s",
 //      "ignored task result from <name> of run <id>" (a result of another run),
@@ -121,7 +122,7 @@ struct ResultFigure {
   std::string unit;
 };
 
-/// The --json-result line: {"outcome": "success|failure|timeout|error|stopped|signal|exited",
+/// The --json-result line: {"outcome": "success|failure|timeout|error|stopped|signal|exited|refused",
 /// "success": bool, "exit_code": n, "figures": {"<name>": {"value": v, "unit": "u"}},
 /// "message": "...", "source": "<instance>", "run_id": "...", "line": "<the last text line>"}.
 /// Non-finite values become null (JSON has no NaN).
