@@ -2,13 +2,15 @@
 <!--
   Dual-arm cable shape servoing (seed 001 ch. 4; learned features of ch. 5 with
   features:=learned or dlo_shape_servo_learned.xml). The bench draws a random reachable target
-  from `seed` (each gripper within +-15 % of the length and +-30 deg of its start), renders it
-  as the target contour; the servo initialises the interaction matrix by 10 small random
-  motions and servoes until the average shape error is <= termination px.
+  from `seed` (each gripper within +-15 % of the length and +-30 deg of its start) and
+  publishes a photograph of it, from which a second camera_contours extracts the target
+  contour; the servo initialises the interaction matrix by 10 small random motions and
+  servoes until the average shape error is <= termination px.
   Wiring contract and measured figures: docs/dlo_shape_servo.md.
 
   pliant launch deployments/dlo_shape_servo.xml seed:=3 features:=fourier rtf:=1
-  The result line carries shape_error_px (true centreline vs target), measured_shape_error_px,
+  The result line carries shape_error_px (true centreline vs true target), measured_shape_error_px
+  (the thesis's metric: extracted contour vs the contour extracted from the photograph),
   iterations, initialisation_motions, duration_s (sim time).
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
