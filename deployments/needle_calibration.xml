@@ -26,6 +26,8 @@
   <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
   <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
        doc="entry (task) frame in the tracker frame: x y z mm, roll pitch yaw deg (bench placement = tracker registration)"/>
+  <arg name="calibration_file" default="$(env PLIANT_NEEDLE_CALIBRATION /tmp/pliant-needle-calibration.txt)"
+       doc="curvature_fit writes the identified curvature here after every result; needle_insertion.xml reads it (its curvature_file)"/>
   <arg name="trace_file" default="" doc="needle_metrics CSV trace; empty: none"/>
   <arg name="max_duration" default="3600" doc="needle_metrics: give up after this long (sim s)"/>
 
@@ -55,6 +57,7 @@
 
   <component name="fit" type="curvature_fit" after="bench">
     <param name="min_insertions" value="$(arg trials)"/>
+    <param name="calibration_file" value="$(arg calibration_file)"/>
     <port name="measurement" topic="tracker/measurement" qos="reliable"/>
     <port name="unit_state" topic="needle/unit_state" qos="reliable"/>
     <port name="curvature" topic="needle/curvature" qos="latched"/>
@@ -82,5 +85,6 @@
     <port name="unit_state" topic="needle/unit_state" qos="reliable"/>
     <port name="curvature" topic="needle/curvature" qos="latched"/>
     <port name="truth_curvature" topic="truth/needle/curvature" qos="latched"/>
+    <port name="measurement" topic="tracker/measurement" qos="reliable"/>
   </component>
 </deployment>

@@ -16,8 +16,11 @@
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0 (also names the tracker pty)"/>
   <arg name="target" default="3.6 14.9 78.1" doc="target tip position, task frame, mm (Table 6.1 trial 1)"/>
   <arg name="seed" default="1" doc="bench randomness: needle curvature draw (seed), tracker noise (seed + 1)"/>
-  <arg name="noise" default="spec" doc="tracker noise and EKF R: spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
-  <arg name="curvature" default="8.264462809917354" doc="controller's and filter's nominal curvature, 1/m (1/0.121 m)"/>
+  <arg name="noise" default="spec" doc="bench: tracker noise it injects, spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
+  <arg name="ekf_noise" default="spec" doc="EKF R from a device specification: spec (Aurora 5-DOF 1 mm / 0.5 deg) or paper (3 mm / 1.5 deg), never from what the bench injects"/>
+  <arg name="curvature_file" default="$(env PLIANT_NEEDLE_CALIBRATION /tmp/pliant-needle-calibration.txt)"
+       doc="controller's and filter's curvature: the record needle_calibration.xml wrote ($PLIANT_NEEDLE_CALIBRATION, else /tmp/pliant-needle-calibration.txt); empty: use curvature"/>
+  <arg name="curvature" default="8.264462809917354" doc="nominal curvature, 1/m, used only with curvature_file:='' (1/0.121 m, the dissertation's calibration)"/>
   <arg name="radius_mean" default="0.121" doc="bench: mean true radius of curvature, m"/>
   <arg name="radius_sd" default="0.0035" doc="bench: trial-to-trial SD of the true radius, m"/>
   <arg name="curvature_profile" default="" doc="bench: depth-varying medium, pairs 'depth_m radius_m' (empty: uniform)"/>

@@ -19,8 +19,10 @@
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0 (also names the tracker pty)"/>
   <arg name="target" default="11.6 -6.7 95.0" doc="target tip position, task frame, mm (Table 6.2 trial 1)"/>
   <arg name="seed" default="1" doc="bench randomness: needle curvature draw (seed), tracker noise (seed + 1)"/>
-  <arg name="noise" default="spec" doc="tracker noise and EKF R: spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
-  <arg name="curvature" default="4.0" doc="controller's and filter's nominal curvature, 1/m (1/0.25 m)"/>
+  <arg name="noise" default="spec" doc="bench: tracker noise it injects, spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
+  <arg name="ekf_noise" default="spec" doc="EKF R from a device specification: spec (Aurora 5-DOF) or paper, never from what the bench injects"/>
+  <arg name="curvature_file" default="" doc="calibration record for the curvature (none for liver yet: empty uses curvature)"/>
+  <arg name="curvature" default="4.0" doc="controller's and filter's nominal curvature, 1/m (1/0.25 m; open: a liver calibration run)"/>
   <arg name="radius_mean" default="0.25" doc="bench: mean true radius of curvature, m"/>
   <arg name="radius_sd" default="0.015" doc="bench: trial-to-trial SD of the true radius, m"/>
   <arg name="curvature_profile" default="0 0.32 0.04 0.25 0.08 0.20" doc="bench: depth-varying medium, pairs 'depth_m radius_m' (empty: uniform)"/>

@@ -10,6 +10,8 @@
   <arg name="target"/>
   <arg name="seed"/>
   <arg name="noise"/>
+  <arg name="ekf_noise"/>
+  <arg name="curvature_file"/>
   <arg name="curvature"/>
   <arg name="radius_mean"/>
   <arg name="radius_sd"/>
@@ -55,7 +57,8 @@
 
   <component name="ekf" type="needle_ekf" after="bench">
     <param name="curvature" value="$(arg curvature)"/>
-    <param name="noise_profile" value="$(arg noise)"/>
+    <param name="curvature_file" value="$(arg curvature_file)"/>
+    <param name="noise_profile" value="$(arg ekf_noise)"/>
     <param name="process_noise" value="$(arg process_noise)"/>
     <param name="coil_offset" value="$(arg coil_offset)"/>
     <param name="curvature_state" value="$(arg ekf_curvature_state)"/>
@@ -67,6 +70,7 @@
   <component name="steering" type="needle_steering" after="ekf tracker">
     <param name="target" value="$(arg target)"/>
     <param name="curvature" value="$(arg curvature)"/>
+    <param name="curvature_file" value="$(arg curvature_file)"/>
     <param name="variant" value="$(arg variant)"/>
     <param name="poles" value="$(arg poles)"/>
     <param name="stop_window" value="$(arg stop_window)"/>
@@ -91,5 +95,6 @@
     <!-- no curvature_fit in this task: the identified curvature comes from a calibration run -->
     <port name="curvature" topic="needle/curvature" qos="latched" external="true"/>
     <port name="truth_curvature" topic="truth/needle/curvature" qos="latched"/>
+    <port name="measurement" topic="tracker/measurement" qos="sensor"/>
   </component>
 </deployment>

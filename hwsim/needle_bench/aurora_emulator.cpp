@@ -423,19 +423,26 @@ void AuroraEmulator::Impl::reply_bytes(std::vector<std::uint8_t> bytes, bool tra
     if (tracking_reply) ++stats.tracking_replies;
   }
   std::size_t done = 0;
-  // A UART sends 10 bits per byte (8N1): byte i leaves at start + (i + 1) * byte_time. The
-  // pty gets chunks of up to 16 bytes, each when its last byte would have left the wire.
-  const auto start = std::chrono::steady_clock::now();
+  // A UART sends 10 bits per byte (8N1): byte i leaves at start + (i + 1) * byte_time, on the
+  // emulator's clock (deployment time: a sim clock faster than real time speeds the line up
+  // with everything else; its step is the pacing's granularity). The pty gets chunks of up
+  // to 16 bytes, each when its last byte would have left the wire.
   const double byte_s = opt.pace_bytes ? 10.0 / static_cast<double>(baud.load()) : 0.0;
-  const auto wire = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(byte_s * static_cast<double>(bytes.size())));
-  const auto deadline = start + wire + std::chrono::milliseconds(200);
+  const double start_t = byte_s > 0.0 ? clock() : 0.0;
+  const auto wall_limit = std::chrono::steady_clock::now() + std::chrono::milliseconds(20) +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(4.0 * byte_s * static_cast<double>(bytes.size())));
+  const auto deadline = wall_limit + std::chrono::milliseconds(200);  // for a reader that does not read
   while (done < bytes.size() && master >= 0) {
     std::size_t chunk = bytes.size() - done;
     if (byte_s > 0.0) {
       chunk = std::min<std::size_t>(chunk, 16);
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(byte_s * static_cast<double>(done + chunk))));
+      const double due = start_t + byte_s * static_cast<double>(done + chunk);
+      // A clock that stops (a paused sim, a test's frozen clock) must not hang the device:
+      // past wall_limit (4x the wire time in wall time, i.e. exact down to a real-time
+      // factor of 1/4) the rest goes out unpaced.
+      while (clock() < due && std::chrono::steady_clock::now() < wall_limit)
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     const ssize_t w = ::write(master, bytes.data() + done, chunk);
     if (w > 0) {

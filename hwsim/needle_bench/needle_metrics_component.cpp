@@ -25,6 +25,8 @@ class NeedleMetrics : public runtime::Component {
     curvature_ = &declare_input<estimation::NeedleCurvature>("curvature", "needle/curvature", "identified curvature");
     truth_curvature_ = &declare_input<estimation::NeedleCurvature>("truth_curvature", "truth/needle/curvature",
                                                                    "TRUTH: statistics of the true radii");
+    measurement_ = &declare_input<sensing::TrackerMeasurement>(
+        "measurement", "tracker/measurement", "raw tracker tip samples (the dissertation's error metric)");
 
     mode_ = declare_parameter("mode", "insertion", "what to score: insertion (steered) or calibration")
                 .choices({"insertion", "calibration"});
@@ -55,6 +57,7 @@ class NeedleMetrics : public runtime::Component {
     add_on_sample("truth_state", *truth_state_, [this](const estimation::NeedleState& s) { on_truth(s); });
     add_on_sample("state", *state_, [this](const estimation::NeedleState& s) { on_estimate(s); });
     add_on_sample("curvature", *curvature_, [this](const estimation::NeedleCurvature& c) { on_curvature(c); });
+    add_on_sample("measurement", *measurement_, [this](const sensing::TrackerMeasurement& m) { on_measurement(m); });
     add_periodic("evaluate", 20.0, [this] { evaluate(); });
     add_periodic("trace", trace_rate_, [this] { write_trace(); });
   }
@@ -100,6 +103,21 @@ class NeedleMetrics : public runtime::Component {
     for (int i = 0; i < 6; ++i)
       for (int j = 0; j < 6; ++j) P(i, j) = s.covariance()[static_cast<std::size_t>(6 * i + j)];
     nees_.add_estimate(stamp_s(s), q_of(s), P);
+  }
+
+  // The dissertation scored its experiments "from raw sensor values": the tracker's tip
+  // (registration and tip offset applied, no filter). Kept: the latest sample, and the mean
+  // of the samples after the end of the insertion (the needle stands still while settling).
+  void on_measurement(const sensing::TrackerMeasurement& m) {
+    if (calibration_ || done_ || m.status() != sensing::TOOL_OK) return;
+    const Eigen::Vector3d p(m.position().x(), m.position().y(), m.position().z());
+    if (!p.allFinite()) return;
+    last_sensor_tip_ = p;
+    have_sensor_tip_ = true;
+    if (triggered_) {
+      settled_sensor_sum_ += p;
+      ++settled_sensor_n_;
+    }
   }
 
   void on_curvature(const estimation::NeedleCurvature& c) {
@@ -155,6 +173,13 @@ class NeedleMetrics : public runtime::Component {
     if (have_estimate) {
       figures.push_back({"estimated_error_mm", (est - target_m_).norm() * 1e3, "mm"});
       figures.push_back({"estimate_vs_truth_mm", (est - tip).norm() * 1e3, "mm"});
+    }
+    if (have_sensor_tip_) {
+      figures.push_back({"sensor_tip_error_mm", (last_sensor_tip_ - target_m_).norm() * 1e3, "mm"});
+      if (settled_sensor_n_ > 0)
+        figures.push_back({"sensor_tip_error_settled_mm",
+                           (settled_sensor_sum_ / static_cast<double>(settled_sensor_n_) - target_m_).norm() * 1e3,
+                           "mm"});
     }
     figures.push_back({"depth_mm", depth_mm, "mm"});
     figures.push_back({"duration_s", trigger_time_ - start, "s"});
@@ -243,6 +268,7 @@ class NeedleMetrics : public runtime::Component {
   runtime::InputPort<actuation::InsertionUnitState>* unit_state_;
   runtime::InputPort<estimation::NeedleCurvature>* curvature_;
   runtime::InputPort<estimation::NeedleCurvature>* truth_curvature_;
+  runtime::InputPort<sensing::TrackerMeasurement>* measurement_;
   runtime::Param<std::string> mode_, trace_file_;
   runtime::Param<std::vector<double>> target_;
   runtime::Param<double> success_tolerance_mm_, max_duration_, stopped_timeout_, settle_time_, radius_tolerance_pct_,
@@ -258,6 +284,9 @@ class NeedleMetrics : public runtime::Component {
   std::uint64_t curvature_results_ = 0;
   std::FILE* trace_ = nullptr;
   NeesScorer nees_;
+  Eigen::Vector3d last_sensor_tip_ = Eigen::Vector3d::Zero(), settled_sensor_sum_ = Eigen::Vector3d::Zero();
+  bool have_sensor_tip_ = false;
+  int settled_sensor_n_ = 0;
 };
 
 }  // namespace pliant::hwsim

@@ -2,7 +2,8 @@
 //
 // Runs deployments/needle_insertion.xml (or, with --liver, needle_insertion_liver.xml) once
 // per target of Table 6.1 (Table 6.2) through `pliant launch ... trace_file:=...`, prints the
-// table in the paper's form (trial, target, tip error, estimated error, the paper's error)
+// table in the paper's form (trial, target, true tip error, the paper's metric from the raw
+// sensor values, estimated error, the paper's error)
 // with the means, and draws the metrics traces into a PNG: the planned straight line, the
 // true and the estimated tip paths in the x-z and y-z projections, and the error over time.
 //
@@ -74,7 +75,10 @@ void usage(std::FILE* f) {
                "DIR/needle_eval[_liver].png plus one trace CSV per trial.\n"
                "  --rtf R        real-time factor of the sim clock (default 5)\n"
                "  --speed V      insertion speed in m/s (default 0.001, the paper's 1 mm/s)\n"
-               "  --noise P      tracker noise and EKF R: spec (1 mm / 0.5 deg, default) or paper (3 mm / 1.5 deg)\n"
+               "  --noise P      bench's tracker noise: spec (1 mm / 0.5 deg, default) or paper (3 mm / 1.5 deg);\n"
+               "                 the EKF's R stays the device specification (deployment arg ekf_noise)\n"
+               "  The chain's curvature is the calibration record (deployment arg curvature_file, default\n"
+               "  $PLIANT_NEEDLE_CALIBRATION or /tmp/pliant-needle-calibration.txt): run needle_calibration.xml first.\n"
                "  --out DIR      output directory (default needle_eval_out)\n"
                "  --domain D     DDS domain of the first run; run i uses D + i (default 150)\n"
                "  --seed S       bench seed (default 1)\n"
@@ -359,29 +363,38 @@ int main(int argc, char** argv) {
   }
   std::printf("\nTable 6.%s (%s), %s noise, %.1f mm/s, rtf %g, seed %d\n", o.liver ? "2" : "1",
               o.liver ? "bovine liver" : "PVC phantom", o.noise.c_str(), o.speed * 1e3, o.rtf, o.seed);
-  std::printf("%5s  %-24s %14s %17s %14s %8s %7s %9s %9s\n", "trial", "target (mm)", "tip error (mm)",
-              "est. error (mm)", "paper (mm)", "success", "NEES", "NEES 95%", "sim/wall");
-  double sum_tip = 0, sum_est = 0, sum_paper = 0, sum_nees = 0, sum_sim = 0, sum_wall = 0;
-  int n_tip = 0, n_est = 0, n_ok = 0, n_nees = 0;
+  // Like for like: the paper's errors are "from raw sensor values" (sensor column: the last
+  // raw tracker tip; settled: its mean after the insertion ended); the true tip is stricter.
+  std::printf("%5s  %-24s %9s %9s %9s %9s %9s %8s %7s %9s %9s\n", "trial", "target (mm)", "true tip", "sensor",
+              "settled", "estimate", "paper", "success", "NEES", "NEES 95%", "sim/wall");
+  double sum_tip = 0, sum_est = 0, sum_paper = 0, sum_nees = 0, sum_sim = 0, sum_wall = 0, sum_sensor = 0,
+         sum_settled = 0, max_tip = 0;
+  int n_tip = 0, n_est = 0, n_ok = 0, n_nees = 0, n_sensor = 0, n_settled = 0;
   for (const auto& r : runs) {
     const auto& t = r.trial.target_mm;
     const double tip = r.figure("tip_error_mm"), est = r.figure("estimated_error_mm");
+    const double sensor = r.figure("sensor_tip_error_mm"), settled = r.figure("sensor_tip_error_settled_mm");
     // sim/wall: the insertion's sim duration over the whole launch's wall time (start-up
     // and shutdown included), i.e. the real-time factor a user gets end to end.
-    std::printf("%5d  (%6.1f, %6.1f, %6.1f)   %14.2f %17.2f %14.2f %8s %7.2f %8.0f%% %9.2f\n", r.trial.number, t[0],
-                t[1], t[2], tip, est, r.trial.paper_error_mm, !r.result.found ? "-" : r.result.success ? "yes" : "no",
+    std::printf("%5d  (%6.1f, %6.1f, %6.1f)   %9.2f %9.2f %9.2f %9.2f %9.2f %8s %7.2f %8.0f%% %9.2f\n",
+                r.trial.number, t[0], t[1], t[2], tip, sensor, settled, est, r.trial.paper_error_mm,
+                !r.result.found ? "-" : r.result.success ? "yes" : "no",
                 r.figure("nees_mean"), 100.0 * r.figure("nees_share_in_95"), r.figure("duration_s") / r.wall_s);
     if (std::isfinite(r.figure("nees_mean"))) sum_nees += r.figure("nees_mean"), ++n_nees;
     if (std::isfinite(r.figure("duration_s"))) sum_sim += r.figure("duration_s"), sum_wall += r.wall_s;
-    if (std::isfinite(tip)) sum_tip += tip, ++n_tip;
+    if (std::isfinite(tip)) sum_tip += tip, ++n_tip, max_tip = std::max(max_tip, tip);
+    if (std::isfinite(sensor)) sum_sensor += sensor, ++n_sensor;
+    if (std::isfinite(settled)) sum_settled += settled, ++n_settled;
     if (std::isfinite(est)) sum_est += est, ++n_est;
     sum_paper += r.trial.paper_error_mm;
     n_ok += r.result.success;
   }
-  std::printf("%5s  %-24s %14.2f %17.2f %14.2f %5d/%zu %7.2f %9s %9.2f\n", "mean", "",
-              n_tip ? sum_tip / n_tip : std::nan(""), n_est ? sum_est / n_est : std::nan(""),
+  std::printf("%5s  %-24s %9.2f %9.2f %9.2f %9.2f %9.2f %5d/%zu %7.2f %9s %9.2f\n", "mean", "",
+              n_tip ? sum_tip / n_tip : std::nan(""), n_sensor ? sum_sensor / n_sensor : std::nan(""),
+              n_settled ? sum_settled / n_settled : std::nan(""), n_est ? sum_est / n_est : std::nan(""),
               sum_paper / static_cast<double>(runs.size()), n_ok, runs.size(), n_nees ? sum_nees / n_nees : std::nan(""),
               "", sum_wall > 0 ? sum_sim / sum_wall : std::nan(""));
+  std::printf("worst true tip error %.2f mm; goal: mean <= 1.0 mm and every trial <= 2.0 mm (issue 14)\n", max_tip);
   const std::string png = fmt::format("{}/needle_eval{}.png", o.out, o.liver ? "_liver" : "");
   if (write_figure(runs, png,
                    fmt::format("needle steering, Table 6.{} targets, {} noise, {:.1f} mm/s", o.liver ? "2" : "1",

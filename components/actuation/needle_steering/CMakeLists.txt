@@ -20,4 +20,4 @@ pliant_add_benchmark(needle_steering_bench
 # DDS component: binds the law to ports and parameters (docs/needle_insertion.md).
 pliant_add_component(needle_steering
   SOURCES needle_steering_component.cpp
-  DEPS pliant_needle_steering)
+  DEPS pliant_needle_steering pliant_needle_calibration_record)

@@ -11,6 +11,7 @@
 // A status sample goes out with every command. Phase changes are logged once each.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -19,6 +20,7 @@
 
 #include "actuation/needle_steering/steering_law.hpp"
 #include "pliant/idl/pliant_idl_traits.hpp"
+#include "estimation/curvature_fit/calibration_record.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::actuation {
@@ -55,6 +57,9 @@ class NeedleSteeringComponent : public runtime::Component {
     curvature_ = declare_parameter("curvature", 1.0 / 0.121, "controller's nominal needle curvature kappa_hat")
                      .range(1e-3, 1000.0)
                      .unit("1/m");
+    curvature_file_ = declare_parameter("curvature_file", "",
+                                        "read the nominal curvature from this calibration record (curvature_fit's "
+                                        "calibration_file; it then overrides `curvature`); empty: use `curvature`");
     variant_ = declare_parameter("variant", "nominal", "steering law: nominal (eqs. 6.29-6.30) or robust (6.33-6.46)")
                    .choices({"nominal", "robust"});
     poles_ = declare_parameter("poles", std::vector<double>{80.0, 40.0, 0.5},
@@ -115,6 +120,17 @@ class NeedleSteeringComponent : public runtime::Component {
 
  private:
   void on_configure() override {
+    file_kappa_.reset();
+    if (!curvature_file_->empty()) {
+      std::string file_why;
+      const auto rec = curvature_fit::read_curvature_record(*curvature_file_, &file_why);
+      PLIANT_THROW_UNLESS(rec.has_value(), runtime::ConfigureError, "curvature_file: {}", file_why);
+      file_kappa_ = rec->curvature;
+      log().info("nominal curvature from {}: {:.4f} +- {:.4f} 1/m (r = {:.2f} mm, {} insertions)", *curvature_file_,
+                 rec->curvature, rec->curvature_se, 1e3 / rec->curvature, rec->insertions);
+      if (rec->insertions < 3)
+        log().warn("{}: only {} calibration insertions (the protocol uses 10)", *curvature_file_, rec->insertions);
+    }
     needle::SteeringOptions o;
     if (!gains_->empty()) {
       PLIANT_THROW_UNLESS(gains_->size() == 3, runtime::ConfigureError,
@@ -156,7 +172,7 @@ class NeedleSteeringComponent : public runtime::Component {
     law_->reset(target_m_);
     log().info("{} law, k = ({:.4g}, {:.4g}, {:.4g}), kappa_hat = {:.4g} 1/m, target ({:.1f}, {:.1f}, {:.1f}) mm, "
                "u1 = {:.2f} mm/s",
-               o.robust ? "robust" : "nominal", o.k1, o.k2, o.k3, *curvature_, (*target_)[0], (*target_)[1],
+               o.robust ? "robust" : "nominal", o.k1, o.k2, o.k3, nominal_curvature(), (*target_)[0], (*target_)[1],
                (*target_)[2], o.insertion_speed * 1e3);
   }
 
@@ -213,7 +229,7 @@ class NeedleSteeringComponent : public runtime::Component {
     } else if (std::isfinite(s.insertion_depth())) {
       depth = s.insertion_depth();
     }
-    const needle::Command c = law_->step(q, *curvature_, depth);
+    const needle::Command c = law_->step(q, nominal_curvature(), depth);
     last_error_ = c.error;
     last_rho_ = c.rho;
     if (c.stop) {
@@ -288,6 +304,9 @@ class NeedleSteeringComponent : public runtime::Component {
   runtime::Param<double> curvature_, insertion_speed_, max_insertion_speed_, max_rotation_speed_, rho_min_,
       kappa_uncertainty_, robust_lambda_, stop_lead_, stop_hysteresis_, stop_arming_depth_, depth_margin_, max_arc_length_, max_age_,
       rate_;
+  runtime::Param<std::string> curvature_file_;
+  std::optional<double> file_kappa_;  // set from curvature_file at configure
+  double nominal_curvature() const { return file_kappa_ ? *file_kappa_ : *curvature_; }
   runtime::Param<std::string> variant_;
   runtime::Param<bool> q_matched_;
   runtime::Param<std::int64_t> stop_window_;

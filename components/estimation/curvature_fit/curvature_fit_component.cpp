@@ -14,6 +14,7 @@
 // eprosima::fastrtps::types;` at global scope, whose greedy operator==(T, const ReturnCode_t&)
 // makes Eigen's internal enum comparisons ambiguous when Eigen is parsed after them.
 #include "estimation/curvature_fit/calibration.hpp"
+#include "estimation/curvature_fit/calibration_record.hpp"
 #include "estimation/curvature_fit/insertion_segmenter.hpp"
 
 #include "pliant/idl/pliant_idl_traits.hpp"
@@ -56,6 +57,10 @@ class CurvatureFitComponent : public runtime::Component {
     method_ = declare_parameter("method", "plane_then_circle",
                                 "plane_then_circle (the published protocol) or joint_3d (robust plane)")
                   .choices({"plane_then_circle", "joint_3d"});
+    calibration_file_ = declare_parameter(
+        "calibration_file", "",
+        "after every result, write the identified curvature (value, SE, radius, insertions) to this file "
+        "(calibration_record.hpp), the needle_insertion chain's curvature_file; empty: no file");
     min_insertions_ = declare_parameter("min_insertions", d.min_insertions,
                                         "accepted insertions before the result counts as calibrated (logged)")
                           .min(1);
@@ -160,6 +165,15 @@ class CurvatureFitComponent : public runtime::Component {
     c.residual_rms(s.residual_rms);
     c.insertions(static_cast<std::uint32_t>(s.insertions));
     out_->write(c);
+    if (!calibration_file_->empty()) {
+      std::string why;
+      const CurvatureRecord rec{s.curvature, s.curvature_se, s.radius, s.radius_se, s.radius_sd, s.insertions};
+      if (write_curvature_record(*calibration_file_, rec, &why))
+        log().info("calibration written to {}: kappa {:.4f} +- {:.4f} 1/m from {} insertions", *calibration_file_,
+                   s.curvature, s.curvature_se, s.insertions);
+      else
+        log().error("calibration not written: {}", why);
+    }
   }
 
   static bool log_this(std::uint64_t n) { return n != 0 && (n & (n - 1)) == 0; }  // 1st, 2nd, 4th, ...
@@ -169,7 +183,7 @@ class CurvatureFitComponent : public runtime::Component {
   runtime::OutputPort<estimation::NeedleCurvature>* out_;
   runtime::Param<std::int64_t> min_points_;
   runtime::Param<double> min_depth_, min_depth_span_, max_rms_residual_, loss_scale_;
-  runtime::Param<std::string> loss_, method_;
+  runtime::Param<std::string> loss_, method_, calibration_file_;
   runtime::Param<std::int64_t> min_insertions_;
   runtime::Param<double> zero_depth_, stop_speed_, stop_time_, max_rotation_;
 

@@ -16,7 +16,7 @@ pliant_add_benchmark(needle_ekf_bench
 # ---- needle_ekf component (DDS wiring) ----
 pliant_add_component(needle_ekf
   SOURCES needle_ekf_component.cpp
-  DEPS pliant_needle_ekf)
+  DEPS pliant_needle_ekf pliant_needle_calibration_record)
 
 pliant_add_gtest(needle_ekf_component_test
   SOURCES ekf_component_test.cpp

@@ -28,9 +28,12 @@ struct NoiseProfile {
 
 /// "spec": the NDI Aurora 5-DOF specification, 1 mm / 0.5 deg RMS. "paper": the
 /// dissertation's simulations, 3 mm / 1.5 deg. Anything else: nullopt.
+// A specification's orientation figure is the RMS of the TOTAL tilt angle; the filter's
+// axis measurement has two perpendicular components, each with that / sqrt(2) (the Aurora
+// emulator's convention, hwsim/needle_bench/aurora_emulator.hpp).
 inline std::optional<NoiseProfile> noise_profile(const std::string& name) {
-  if (name == "spec") return NoiseProfile{1e-3, 0.5 * kDegToRad};
-  if (name == "paper") return NoiseProfile{3e-3, 1.5 * kDegToRad};
+  if (name == "spec") return NoiseProfile{1e-3, 0.5 * kDegToRad / std::sqrt(2.0)};
+  if (name == "paper") return NoiseProfile{3e-3, 1.5 * kDegToRad / std::sqrt(2.0)};
   return std::nullopt;
 }
 

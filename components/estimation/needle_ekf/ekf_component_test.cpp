@@ -14,11 +14,11 @@ TEST(EkfComponent, NoiseProfiles) {
   const auto spec = noise_profile("spec");
   ASSERT_TRUE(spec.has_value());
   EXPECT_DOUBLE_EQ(spec->position_sigma_m, 1e-3);
-  EXPECT_DOUBLE_EQ(spec->axis_sigma_rad, 0.5 * kDegToRad);
+  EXPECT_DOUBLE_EQ(spec->axis_sigma_rad, 0.5 * kDegToRad / std::sqrt(2.0));  // 0.5 deg total tilt
   const auto paper = noise_profile("paper");
   ASSERT_TRUE(paper.has_value());
   EXPECT_DOUBLE_EQ(paper->position_sigma_m, 3e-3);
-  EXPECT_DOUBLE_EQ(paper->axis_sigma_rad, 1.5 * kDegToRad);
+  EXPECT_DOUBLE_EQ(paper->axis_sigma_rad, 1.5 * kDegToRad / std::sqrt(2.0));
   EXPECT_FALSE(noise_profile("Spec").has_value());
 }
 

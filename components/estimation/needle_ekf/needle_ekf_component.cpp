@@ -21,6 +21,7 @@
 
 #include "pliant/idl/pliant_idl_traits.hpp"
 #include "pliant/idl/registry.hpp"
+#include "estimation/curvature_fit/calibration_record.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::estimation {
@@ -40,6 +41,9 @@ class NeedleEkfComponent : public runtime::Component {
     curvature_ = declare_parameter("curvature", 1.0 / 0.121, "nominal needle curvature kappa used by the process model")
                      .range(0.0, 1000.0)
                      .unit("1/m");
+    curvature_file_ = declare_parameter("curvature_file", "",
+                                        "read the nominal curvature from this calibration record (curvature_fit's "
+                                        "calibration_file; it then overrides `curvature`); empty: use `curvature`");
     noise_profile_ = declare_parameter("noise_profile", "spec",
                                        "measurement noise R: spec = Aurora specification 1 mm / 0.5 deg, paper = "
                                        "the dissertation's simulations 3 mm / 1.5 deg")
@@ -102,6 +106,17 @@ class NeedleEkfComponent : public runtime::Component {
 
  private:
   void on_configure() override {
+    file_kappa_.reset();
+    if (!curvature_file_->empty()) {
+      std::string file_why;
+      const auto rec = curvature_fit::read_curvature_record(*curvature_file_, &file_why);
+      PLIANT_THROW_UNLESS(rec.has_value(), runtime::ConfigureError, "curvature_file: {}", file_why);
+      file_kappa_ = rec->curvature;
+      log().info("nominal curvature from {}: {:.4f} +- {:.4f} 1/m (r = {:.2f} mm, {} insertions)", *curvature_file_,
+                 rec->curvature, rec->curvature_se, 1e3 / rec->curvature, rec->insertions);
+      if (rec->insertions < 3)
+        log().warn("{}: only {} calibration insertions (the protocol uses 10)", *curvature_file_, rec->insertions);
+    }
     NeedleEkfOptions o;
     const auto profile = ec::noise_profile(*noise_profile_);
     PLIANT_THROW_UNLESS(profile.has_value(), runtime::ConfigureError, "noise_profile '{}' is not spec or paper",
@@ -125,8 +140,8 @@ class NeedleEkfComponent : public runtime::Component {
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "invalid filter options: {}", why);
     ekf_.emplace(o);
     initialised_ = false;
-    log().info("needle EKF: kappa {:.4g} 1/m (r = {:.1f} mm){}, R = {} ({} mm, {} deg), gate {}", *curvature_,
-               1e3 / *curvature_,
+    log().info("needle EKF: kappa {:.4g} 1/m (r = {:.1f} mm){}, R = {} ({} mm, {} deg), gate {}", nominal_curvature(),
+               1e3 / nominal_curvature(),
                o.estimate_curvature ? fmt::format(", estimated (prior SD {:.1f} %)", 100.0 * o.curvature_sd)
                                     : std::string(", fixed"),
                *noise_profile_, o.position_sigma_m * 1e3, o.axis_sigma_rad / kDegToRad,
@@ -269,7 +284,7 @@ class NeedleEkfComponent : public runtime::Component {
         log().warn("no fresh unit_state (age {:.2f} s): predicting with zero speeds ({} times)", unit_->age_s(),
                    stale_unit_);
     }
-    const PredictStatus s = f.predict(u.u1, u.u2, *curvature_, dt);
+    const PredictStatus s = f.predict(u.u1, u.u2, nominal_curvature(), dt);
     if (s != PredictStatus::kOk) {
       ++predict_failures_;
       if (ec::log_this_occurrence(predict_failures_))
@@ -300,7 +315,7 @@ class NeedleEkfComponent : public runtime::Component {
     const State& q = f.state();
     for (int i = 0; i < 6; ++i) s.q()[i] = q[i];
     ec::pack_row_major(f.covariance(), s.covariance().data());
-    s.curvature(*curvature_ * f.curvature_scale());  // the estimate with curvature_state
+    s.curvature(nominal_curvature() * f.curvature_scale());  // the estimate with curvature_state
     s.insertion_depth(unit_->has_sample() ? unit_->latest().insertion_depth() : 0.0);
     s.nis(nis);
     const auto& c = f.counters();
@@ -315,6 +330,9 @@ class NeedleEkfComponent : public runtime::Component {
   runtime::InputPort<actuation::InsertionUnitState>* unit_;
   runtime::OutputPort<NeedleState>* state_;
   runtime::Param<double> curvature_;
+  runtime::Param<std::string> curvature_file_;
+  std::optional<double> file_kappa_;  // set from curvature_file at configure
+  double nominal_curvature() const { return file_kappa_ ? *file_kappa_ : *curvature_; }
   runtime::Param<std::string> noise_profile_;
   runtime::Param<std::vector<double>> q_diag_;
   runtime::Param<bool> curvature_state_;

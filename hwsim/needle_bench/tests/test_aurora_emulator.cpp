@@ -575,10 +575,9 @@ TEST(AuroraEmulator, FramesReportThePoseLatencyEarlier) {
 
 TEST(AuroraEmulator, RepliesLeaveAtTheLinesByteRate) {
   auto reply_time = [](bool pace) {
-    SimClock clock;
     hwsim::AuroraEmulatorOptions o;
     o.pace_bytes = pace;
-    hwsim::AuroraEmulator emu(o, fixed_truth, clock.source());
+    hwsim::AuroraEmulator emu(o, fixed_truth);  // steady clock: the line's own time
     Client c(emu.device_path(), 9600);
     c.start_tracking();
     c.framer.clear();
@@ -591,11 +590,29 @@ TEST(AuroraEmulator, RepliesLeaveAtTheLinesByteRate) {
   };
   const auto [paced, bytes] = reply_time(true);
   ASSERT_GT(bytes, 60u);
-  // 10 bits per byte at 9600 baud (the command's own bytes are not paced by the host side).
+  // 10 bits per byte at 9600 baud on the emulator's clock (the command's own bytes are not
+  // paced by the host side).
   EXPECT_GE(paced, 0.95 * bytes * 10.0 / 9600.0);
   EXPECT_LT(paced, bytes * 10.0 / 9600.0 + 0.15);
   const auto [fast, bytes2] = reply_time(false);
   EXPECT_LT(fast, 0.5 * bytes2 * 10.0 / 9600.0);
+}
+
+TEST(AuroraEmulator, BytePacingFollowsTheEmulatorClock) {
+  // A clock at 4x real time: the reply's wire time shrinks 4x in wall time.
+  hwsim::AuroraEmulatorOptions o;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto fast_clock = [t0] { return 4.0 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  hwsim::AuroraEmulator emu(o, fixed_truth, fast_clock);
+  Client c(emu.device_path(), 9600);
+  c.start_tracking();
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  ASSERT_TRUE(r);
+  const double wire = (r->text.size() + 5) * 10.0 / 9600.0;
+  EXPECT_GE(wall, 0.9 * wire / 4.0);
+  EXPECT_LT(wall, 0.75 * wire);
 }
 
 TEST(AuroraEmulator, OptionsAreValidated) {

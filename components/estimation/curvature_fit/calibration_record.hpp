@@ -1,0 +1,40 @@
+#pragma once
+// The needle's identified curvature as a file: what needle_calibration.xml measures
+// (curvature_fit writes it after every accepted insertion) and what needle_insertion.xml's
+// filter and controller use by default (their `curvature_file` parameter). The chain then
+// knows only what it measured, never the bench's mean (docs/needle_insertion.md).
+//
+// Format: UTF-8 text, one `key value` per line, `#` starts a comment line:
+//   curvature     <1/m>   identified kappa = 1 / mean radius
+//   curvature_se  <1/m>   its standard error
+//   radius        <m>     mean radius of the accepted insertions
+//   radius_se     <m>     standard error of that mean
+//   radius_sd     <m>     run-to-run SD (nan below 2 insertions)
+//   insertions    <n>     accepted insertions
+// Unknown keys are ignored (later additions stay readable); a repeated key is an error.
+#include <optional>
+#include <string>
+
+namespace pliant::curvature_fit {
+
+struct CurvatureRecord {
+  double curvature = 0.0;
+  double curvature_se = 0.0;
+  double radius = 0.0;
+  double radius_se = 0.0;
+  double radius_sd = 0.0;
+  int insertions = 0;
+};
+
+/// Writes `r` to `path` atomically (a temporary file in the same directory, then rename), so
+/// a reader never sees half a record. False and *why (naming the path and the failing
+/// step) on any I/O error or a record that is not finite and positive where required.
+bool write_curvature_record(const std::string& path, const CurvatureRecord& r, std::string* why);
+
+/// Reads a record. std::nullopt and *why = "<path>:<line>: <what>" (or "<path>: <what>" for
+/// a missing file or a missing key) when it cannot be used: unreadable, a malformed line,
+/// a duplicate key, a missing required key (curvature, curvature_se, insertions), or a
+/// curvature that is not finite and > 0.
+std::optional<CurvatureRecord> read_curvature_record(const std::string& path, std::string* why);
+
+}  // namespace pliant::curvature_fit
