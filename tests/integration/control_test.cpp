@@ -213,7 +213,8 @@ class ControlTest : public ::testing::Test {
     std::string array;
     for (const auto& w : words) array += " '" + w + "'";
     const fs::path script = dir_ / ("complete" + std::to_string(++tool_runs_) + ".sh");
-    std::ofstream(script) << "source '" << PLIANT_COMPLETION_SCRIPT << "'\n"
+    // Discovery on a loaded machine (ctest -j) can take longer than the interactive 1 s.
+    std::ofstream(script) << "export PLIANT_COMPLETION_WAIT=3\nsource '" << PLIANT_COMPLETION_SCRIPT << "'\n"
                           << "COMP_WORDS=(" << array << ")\nCOMP_CWORD=" << words.size() - 1 << "\n"
                           << "_pliant\nprintf '%s\\n' \"${COMPREPLY[@]}\" | sed '/^$/d'\n";
     return tool_raw({"/bin/bash", script.string()});

@@ -416,7 +416,8 @@ TEST(Topic, InfoWarnsOnADeadlineOfferedLongerThanRequested) {
   // Deadlines travel in discovery: a writer offering 0.5 s and a reader asking for 0.1 s.
   auto p = publisher(5, {"--topic", "cmd", "--deadline", "0.5", "--reader-deadline", "0.1"});
   publisher_payload_bytes(*p);
-  const Result r = tool({"topic", "info", "cmd", "--domain", domain_arg(5), "--wait", "1", "--json"});
+  // info collects for the whole --wait: long enough for discovery on a loaded machine.
+  const Result r = tool({"topic", "info", "cmd", "--domain", domain_arg(5), "--wait", "2.5", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json info = last_json_line(r);
   ASSERT_EQ(info["writers"].size(), 1u) << r.out;
