@@ -10,7 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "actuation/needle_steering/batch_eval.hpp"
+#include "actuation/needle_steering/steering_law.hpp"
 #include "closed_loop.hpp"
+#include "models/needle/needle_model.hpp"
 
 namespace {
 
@@ -23,6 +26,7 @@ struct Options : ClosedLoopOptions {
   bool verbose = false;
   bool same_seeds = false;  // every target with seeds S + 1000 r (the runs then share noise)
   int random_targets = 0;   // > 0: this many random targets in the Table 6.1 box, one run each
+  bool slab = false;        // random targets in the far 8 cm slab of the medium (Fig. 6.15) instead
 };
 
 [[noreturn]] void usage(int code) {
@@ -38,6 +42,8 @@ struct Options : ClosedLoopOptions {
                "  --kinematic-bench    the bench without its effects (issue 3's bench; default: honest bench)\n"
                "  --random-targets N   N random targets (uniform in the box of the Table 6.1 targets), one seed each;\n"
                "                       prints the success rate (true tip <= 2 mm)\n"
+               "  --slab               with --random-targets: targets in the far slab of the medium (x, y +-50 mm,\n"
+               "                       z 120..200 mm; the dissertation's 1500-target test), scored on the reachable ones\n"
                "Closed-loop Monte Carlo of the needle insertion (bench model, Aurora noise, EKF, steering law)\n"
                "without DDS: tip error per target over N seeds, and the EKF's NEES against its chi-square bounds.\n");
   std::exit(code);
@@ -106,6 +112,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--curvature-psd") o.curvature_psd = parse_number(value(), "--curvature-psd");
     else if (a == "--filter-noise") o.filter_noise = value();
     else if (a == "--kinematic-bench") o.honest_bench = false;
+    else if (a == "--slab") o.slab = true;
     else if (a == "--random-targets") o.random_targets = static_cast<int>(parse_number(value(), "--random-targets"));
     else if (a == "-v") o.verbose = true;
     else {
@@ -133,13 +140,30 @@ Options parse(int argc, char** argv) {
 int random_target_run(const Options& o) {
   std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) * 7777u + 13u);
   std::uniform_real_distribution<double> ux(-6.7, 3.6), uy(-40.6, 20.1), uz(78.1, 138.1);
-  int ok = 0, n = 0;
+  std::uniform_real_distribution<double> sxy(-50.0, 50.0), sz(120.0, 200.0);
+  const pliant::needle::SteeringOptions law_defaults;
+  int ok = 0, n = 0, ok1 = 0, drawn = 0;
   double sum = 0, sum_sensor = 0, sum_limit = 0;
   for (int i = 0; i < o.random_targets; ++i) {
-    const Eigen::Vector3d t(ux(rng) * 1e-3, uy(rng) * 1e-3, uz(rng) * 1e-3);
+    Eigen::Vector3d t;
+    if (o.slab) {
+      // Reachable targets only, as the dissertation scored them (its Fig. 6.14 workspace):
+      // the arc from the entry pose through the target within the law's arc-length limit.
+      for (;;) {
+        t = Eigen::Vector3d(sxy(rng), sxy(rng), sz(rng)) * 1e-3;
+        ++drawn;
+        pliant::needle::State q0 = pliant::needle::State::Zero();
+        q0.tail<3>() = o.entry_angles_deg * M_PI / 180.0;
+        const Eigen::Vector3d in_entry = pliant::needle::pose(q0).inverse() * t;
+        if (pliant::needle::in_workspace(in_entry, 1.0 / 0.121, law_defaults.max_arc_length)) break;
+      }
+    } else {
+      t = Eigen::Vector3d(ux(rng) * 1e-3, uy(rng) * 1e-3, uz(rng) * 1e-3);
+    }
     const InsertionOutcome out = run_insertion(o, t, static_cast<std::uint64_t>(o.seed) + 10u * static_cast<std::uint64_t>(i));
     ++n;
     ok += out.tip_error <= 2e-3;
+    ok1 += out.tip_error < 1e-3;
     sum += out.tip_error;
     sum_sensor += out.sensor_tip_error;
     sum_limit += out.rotation_limit_share;
@@ -148,11 +172,13 @@ int random_target_run(const Options& o) {
                   t.x() * 1e3, t.y() * 1e3, t.z() * 1e3, out.tip_error * 1e3, out.sensor_tip_error * 1e3,
                   100 * out.rotation_limit_share, out.reason.c_str());
   }
-  std::printf("random targets: %d, %s law, kappa scale %.3f, noise %s, filter R %s, %s bench: success (<= 2 mm) "
-              "%d/%d = %.1f %%, mean tip error %.2f mm, mean sensor tip error %.2f mm, steps at the rotation limit %.1f %%\n",
-              n, o.variant.c_str(), o.kappa_scale, o.noise.c_str(), o.filter_noise.c_str(),
-              o.honest_bench ? "honest" : "kinematic", ok, n, 100.0 * ok / n, 1e3 * sum / n, 1e3 * sum_sensor / n,
-              100.0 * sum_limit / n);
+  if (o.slab) std::printf("slab: %d of %d drawn targets reachable\n", n, drawn);
+  std::printf("random targets (%s): %d, %s law, kappa scale %.3f, noise %s, filter R %s, %s bench: success (<= 2 mm) "
+              "%d/%d = %.1f %%, < 1 mm %.1f %%, mean tip error %.2f mm, mean sensor tip error %.2f mm, steps at the "
+              "rotation limit %.1f %%\n",
+              o.slab ? "far slab" : "Table 6.1 box", n, o.variant.c_str(), o.kappa_scale, o.noise.c_str(),
+              o.filter_noise.c_str(), o.honest_bench ? "honest" : "kinematic", ok, n, 100.0 * ok / n, 100.0 * ok1 / n,
+              1e3 * sum / n, 1e3 * sum_sensor / n, 100.0 * sum_limit / n);
   return 0;
 }
 
