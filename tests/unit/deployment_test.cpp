@@ -794,6 +794,52 @@ TEST(Check, InputWithoutWriterUnlessExternal) {
   EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
 }
 
+TEST(Check, OnlyScorersReadTruthTopics) {
+  TempDir dir;
+  const char* scorer = R"({"type":"test_scorer","description":"","role":"scorer",
+    "ports":[{"name":"in","direction":"input","type":"pliant::common::VectorStamped","topic":"chatter"}],
+    "parameters":[]})";
+  const char* bench = R"({"type":"test_bench","description":"","role":"bench",
+    "ports":[{"name":"in","direction":"input","type":"pliant::common::VectorStamped","topic":"chatter"}],
+    "parameters":[]})";
+  MapDescribeProvider provider({{"test_talker", kTalker}, {"test_listener", kListener},
+                                {"test_scorer", scorer}, {"test_bench", bench}});
+  const std::string text = R"~(<deployment name="truth">
+  <component name="bench" type="test_talker">
+    <port name="out" topic="truth/state"/>
+  </component>
+  <component name="scorer" type="test_scorer">
+    <port name="in" topic="truth/state"/>
+  </component>
+  <component name="estimator" type="test_listener">
+    <port name="in" topic="truth/state"/>
+  </component>
+  <component name="other_bench" type="test_bench">
+    <port name="in" topic="truth/state"/>
+  </component>
+  <component name="fine" type="test_listener">
+    <port name="in" topic="measured/truth/state" external="true"/>
+  </component>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, text, provider, dir.write("q.xml", kQos));
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "<component name=\"estimator\"") + 1,
+               "<port name=\"in\"> of estimator: reads 'truth/state', but only components whose role is scorer may "
+               "read truth/* topics (test_listener declares role none)");
+  EXPECT_ERROR(r.errors, "d.xml", line_of(text, "<component name=\"other_bench\"") + 1,
+               "(test_bench declares role bench)");
+  EXPECT_EQ(r.errors.size(), 2u) << all(r.errors);
+}
+
+TEST(Check, DescriptionRoleMustBeKnown) {
+  std::string why;
+  EXPECT_FALSE(parse_description(R"({"type":"x","role":"judge"})", &why));
+  EXPECT_NE(why.find("'role' is 'judge': expected none, scorer or bench"), std::string::npos) << why;
+  const auto d = parse_description(R"({"type":"x"})", &why);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->role, "none");
+}
+
 TEST(Check, ParametersAndPortsAgainstDescription) {
   TempDir dir;
   auto provider = test_types();

@@ -130,6 +130,12 @@ class Checker {
         error(where, what + ": default topic '" + port.topic + "' declared by " + c.type + " is not a valid topic name");
         continue;
       }
+      // Only scorers may read the bench's truth (README "Benches and truth"): a chain that sees
+      // truth/* no longer has to earn its result.
+      if (port.input && topic.rfind("truth/", 0) == 0 && desc.role != "scorer") {
+        error(where, what + ": reads '" + topic + "', but only components whose role is scorer may read truth/* topics (" +
+                         c.type + " declares role " + desc.role + ")");
+      }
       const bool explicit_qos = m && !m->qos.empty();
       const std::string qos = explicit_qos ? m->qos : port.qos;
       check_qos(qos, !port.input, where,

@@ -52,6 +52,13 @@ std::optional<ComponentDescription> parse_description(const std::string& json_te
   if (!j.contains("type") || !j["type"].is_string()) return fail("no string 'type'");
   d.type = j["type"].get<std::string>();
   d.description = optional_string(j, "description");
+  if (j.contains("role")) {
+    if (!j["role"].is_string()) return fail("'role' is not a string");
+    d.role = j["role"].get<std::string>();
+    if (d.role != "none" && d.role != "scorer" && d.role != "bench") {
+      return fail("'role' is '" + d.role + "': expected none, scorer or bench");
+    }
+  }
   if (j.contains("ports")) {
     if (!j["ports"].is_array()) return fail("'ports' is not an array");
     for (size_t i = 0; i < j["ports"].size(); ++i) {

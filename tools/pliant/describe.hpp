@@ -28,6 +28,9 @@ struct PortDescription {
 struct ComponentDescription {
   std::string type;
   std::string description;
+  /// "role": "scorer" (may read truth/* topics), "bench" (owns the physics truth and
+  /// publishes it) or "none" (every other component; also when the key is absent).
+  std::string role = "none";
   std::vector<PortDescription> ports;
   std::vector<pliant::runtime::ParameterSpec> parameters;
 
