@@ -827,6 +827,30 @@ TEST_F(LaunchTest, RespawnBacksOffExponentially) {
   }
 }
 
+TEST_F(LaunchTest, ABackoffLongerThanTheReadyTimeoutDoesNotCountAgainstTheRestart) {
+  // Killed once; the respawn waits 3 s, longer than the 2 s --ready-timeout: the restarted
+  // talker has the ready timeout from its new start, not from its death.
+  const auto file = write_deployment("late_respawn.xml", 177, R"(
+  <component name="talker" type="test_talker" respawn="true" respawn_delay="3" max_retries="1">
+    <param name="rate" value="50"/>
+    <port name="out" qos="sensor"/>
+  </component>
+  <component name="listener" type="test_listener">
+    <param name="expect" value="300"/>
+    <port name="in" qos="sensor"/>
+  </component>
+)");
+  LaunchProcess launch({file, "--duration", "45", "--ready-timeout", "2"});
+  ASSERT_TRUE(launch.wait_for("all 2 components active"));
+  const auto first = launch.started_pids("talker");
+  ASSERT_EQ(first.size(), 1u);
+  ASSERT_EQ(::kill(first[0], SIGKILL), 0);
+  ASSERT_TRUE(launch.wait_for("respawn talker (1/1): exited with signal 9; next start in 3 s"));
+  ASSERT_EQ(launch.wait_exit(), 0) << launch.last_line();
+  EXPECT_EQ(launch.last_line().rfind("result: success ", 0), 0u) << launch.last_line();
+  EXPECT_EQ(launch.count_of("active talker"), 2);
+}
+
 TEST_F(LaunchTest, AComponentDeactivatedByTheUserStaysInactive) {
   // After a component has been active once its state is the user's: the launcher must not
   // activate it again, nor fail it as "not active again" (the ready timeout is 4 s here).

@@ -902,11 +902,12 @@ struct Launcher::Impl {
       if (now >= deadline) return not_ready();
       wake_at(deadline);
     } else {
-      // A restarted component gets as long to come back as the deployment had to start.
+      // A restarted component gets as long to come back as the deployment had to start,
+      // counted from its new start: the backoff wait before it is the launcher's, not its own.
       for (auto& inst : local) {
-        if (inst.phase != Phase::kRunning && inst.phase != Phase::kRespawnWait) continue;
-        if (inst.has_state(LifecycleState::ACTIVE) || (inst.phase == Phase::kRunning && inst.was_active)) continue;
-        const TimePoint deadline = inst.down_since + from_seconds(opt.ready_timeout_s);
+        if (inst.phase != Phase::kRunning) continue;
+        if (inst.has_state(LifecycleState::ACTIVE) || inst.was_active) continue;
+        const TimePoint deadline = std::max(inst.down_since, inst.spawned_at) + from_seconds(opt.ready_timeout_s);
         if (now >= deadline) {
           return fail(inst, fmt::format("not active again {:g} s after it was restarted: {}", opt.ready_timeout_s,
                                         explain(inst)));
