@@ -30,6 +30,13 @@
         <transport_id>pliant_udp</transport_id>
         <type>UDPv4</type>
       </transport_descriptor>
+      <!-- Discovery of the "shm" participant: UDPv4 on the loopback interface only, so nothing
+           of it leaves the host. -->
+      <transport_descriptor>
+        <transport_id>pliant_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="pliant_participant" is_default_profile="true">
@@ -60,16 +67,27 @@
     <!-- PLIANT_TRANSPORT=shm / udp (runtime::DdsOptions::transport): the same participant with
          one transport. With both, Fast DDS 2.9 sends every same-host sample over shared memory
          AND UDP (the reader drops the second copy): one transport takes about a quarter less
-         CPU in a one-host deployment (README, "Transports"). "shm" is discovered only by
-         participants that use shared memory alone too; "udp" by everyone, and it also avoids
-         the shared-memory port problem after a kill -9 (README, Known issues). -->
+         CPU in a one-host deployment (README, "Transports"). "udp" is discovered by everyone.
+         "shm" keeps user data on shared memory only, but runs discovery (the builtin SPDP/SEDP
+         traffic) over UDPv4 on loopback: over Fast DDS 2.9's one shared-memory multicast port,
+         respawns after a kill -9 stopped being discovered (README, Known issues). Fast DDS 2.9's
+         XML has no shared-memory locator, so the runtime sets the user-data locator from the
+         property pliant.user_data_transport (components/runtime/src/dds.cpp). -->
     <participant profile_name="pliant_participant_shm">
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
           <transport_id>pliant_shm</transport_id>
+          <transport_id>pliant_udp_loopback</transport_id>
         </userTransports>
         <builtin>
+          <!-- Port 0: Fast DDS's well-known ports of the domain (and participant id). -->
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address><port>0</port></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <metatrafficMulticastLocatorList>
+            <locator><udpv4><address>239.255.0.1</address><port>0</port></udpv4></locator>
+          </metatrafficMulticastLocatorList>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
@@ -82,6 +100,7 @@
         <propertiesPolicy>
           <properties>
             <property><name>pliant.type_information</name><value>off</value></property>
+            <property><name>pliant.user_data_transport</name><value>shm</value></property>
           </properties>
         </propertiesPolicy>
       </rtps>

@@ -1,16 +1,23 @@
 // The shipped QoS profiles (deployments/profiles/pliant_qos.xml) as Fast DDS reads them: camera
 // frames must be eligible for data-sharing delivery (docs/dlo_shape_servo.md section 7), and
 // only they, so the small bounded types keep their transport behaviour; the participant
-// profiles of the three transport choices (runtime::DdsOptions::transport, PLIANT_TRANSPORT).
+// profiles of the three transport choices (runtime::DdsOptions::transport, PLIANT_TRANSPORT),
+// and what a peer discovers of a PLIANT_TRANSPORT=shm participant (domain 199).
 #include <gtest/gtest.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/builtin/data/ParticipantProxyData.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include <chrono>
+#include <condition_variable>
 #include <cstdlib>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -90,7 +97,8 @@ std::vector<std::string> transports_of(const std::string& profile) {
 TEST_F(ShippedProfiles, TransportChoicesSelectTheirParticipantProfiles) {
   using pliant::runtime::participant_profile_for_transport;
   EXPECT_EQ(transports_of(participant_profile_for_transport("shm+udp")), (std::vector<std::string>{"shm", "udp"}));
-  EXPECT_EQ(transports_of(participant_profile_for_transport("shm")), (std::vector<std::string>{"shm"}));
+  // shm: user data over shared memory, discovery over UDPv4 on loopback (see ShmChoice below).
+  EXPECT_EQ(transports_of(participant_profile_for_transport("shm")), (std::vector<std::string>{"shm", "udp"}));
   EXPECT_EQ(transports_of(participant_profile_for_transport("udp")), (std::vector<std::string>{"udp"}));
   EXPECT_EQ(participant_profile_for_transport("tcp"), "");
   pliant::runtime::DdsOptions o;
@@ -110,6 +118,79 @@ TEST_F(ShippedProfiles, UnknownPliantTransportIsAnErrorNamingIt) {
     EXPECT_NE(std::string(e.what()).find("PLIANT_TRANSPORT='carrier-pigeon'"), std::string::npos) << e.what();
   }
   ::unsetenv("PLIANT_TRANSPORT");
+}
+
+// PLIANT_TRANSPORT=shm: discovery must not use Fast DDS 2.9's one shared-memory multicast port
+// (after a kill -9 or two, respawns stopped being discovered: README, Known issues), nothing of
+// it may leave the host, and user data must stay on shared memory (no second copy over UDP).
+TEST_F(ShippedProfiles, ShmChoiceDiscoversOverLoopbackUdpOnly) {
+  fdds::DomainParticipantQos qos;
+  ASSERT_EQ(fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
+                pliant::runtime::participant_profile_for_transport("shm"), qos),
+            ReturnCode_t::RETCODE_OK);
+  for (const auto& t : qos.transport().user_transports) {
+    if (auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t)) {
+      EXPECT_EQ(udp->interfaceWhiteList, (std::vector<std::string>{"127.0.0.1"}));
+    }
+  }
+  const auto& builtin = qos.wire_protocol().builtin;
+  ASSERT_EQ(builtin.metatrafficUnicastLocatorList.size(), 1u);
+  ASSERT_EQ(builtin.metatrafficMulticastLocatorList.size(), 1u);
+  for (const auto& l : builtin.metatrafficUnicastLocatorList) {
+    EXPECT_EQ(l.kind, LOCATOR_KIND_UDPv4);
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(l), "127.0.0.1");
+  }
+  for (const auto& l : builtin.metatrafficMulticastLocatorList) EXPECT_EQ(l.kind, LOCATOR_KIND_UDPv4);
+}
+
+// What a peer learns from discovery: the participant of a running PLIANT_TRANSPORT=shm process.
+class DiscoveredLocators : public fdds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (info.info.m_participantName.to_string() != "qos_profile_test_shm_peer") return;
+    metatraffic_ = info.info.metatraffic_locators;
+    user_data_ = info.info.default_locators;
+    found_ = true;
+    cv_.notify_all();
+  }
+  bool wait(std::chrono::seconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_for(lock, timeout, [this] { return found_; });
+  }
+  eprosima::fastrtps::rtps::RemoteLocatorList metatraffic_, user_data_;
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool found_ = false;
+};
+
+TEST_F(ShippedProfiles, ShmChoiceAnnouncesSharedMemoryForDataAndLoopbackUdpForDiscovery) {
+  DiscoveredLocators seen;
+  pliant::runtime::DdsOptions observer_options;
+  observer_options.domain = 199;
+  observer_options.transport = "shm";
+  observer_options.participant_name = "qos_profile_test_observer";
+  observer_options.listener = &seen;
+  pliant::runtime::DdsContext observer(observer_options);
+  pliant::runtime::DdsOptions peer_options;
+  peer_options.domain = 199;
+  peer_options.transport = "shm";
+  peer_options.participant_name = "qos_profile_test_shm_peer";
+  pliant::runtime::DdsContext peer(peer_options);
+  // Found at all: discovery works over loopback UDP alone.
+  ASSERT_TRUE(seen.wait(std::chrono::seconds(10))) << "the shm participant was not discovered";
+  ASSERT_FALSE(seen.user_data_.unicast.empty());
+  for (const auto& l : seen.user_data_.unicast) EXPECT_EQ(l.kind, LOCATOR_KIND_SHM) << l;
+  EXPECT_TRUE(seen.user_data_.multicast.empty());
+  ASSERT_FALSE(seen.metatraffic_.unicast.empty());
+  for (const auto& l : seen.metatraffic_.unicast) {
+    EXPECT_EQ(l.kind, LOCATOR_KIND_UDPv4) << l;
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(l), "127.0.0.1") << l;
+  }
+  for (const auto& l : seen.metatraffic_.multicast) EXPECT_EQ(l.kind, LOCATOR_KIND_UDPv4) << l;
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "pliant/runtime/dds.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/transport/TransportInterface.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/rtps/attributes/PropertyPolicy.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <unistd.h>
@@ -8,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
+#include <memory>
 
 namespace pliant::runtime {
 
@@ -80,6 +83,38 @@ bool announces_type_information(const dds::DomainParticipantQos& qos, const std:
   if (*v == "announce") return true;
   throw DdsError(fmt::format("{}: property {} is '{}', expected off or announce", where, kTypeInformationProperty, *v));
 }
+
+// Participant profile property "pliant.user_data_transport" (deployments/profiles/pliant_qos.xml):
+// absent: Fast DDS's default user-data locators, one per transport of the profile. "shm": user
+// data (every endpoint pliant creates) is received over the profile's shared-memory transport
+// only, while discovery uses the profile's metatraffic locators (UDPv4 on loopback for
+// PLIANT_TRANSPORT=shm). Set here because Fast DDS 2.9's XML has no shared-memory locator; the
+// port stays 0, so Fast DDS assigns the domain's well-known port and moves on from a port that
+// is held (the launcher holds a killed process's ports, tools/pliant/launch/shm_cleanup.hpp).
+constexpr const char* kUserDataTransportProperty = "pliant.user_data_transport";
+
+void apply_user_data_transport(dds::DomainParticipantQos& qos, const std::string& where) {
+  const std::string* v =
+      eprosima::fastrtps::rtps::PropertyPolicyHelper::find_property(qos.properties(), kUserDataTransportProperty);
+  if (!v) return;
+  if (*v != "shm")
+    throw DdsError(fmt::format("{}: property {} is '{}', expected shm (or no such property)", where,
+                               kUserDataTransportProperty, *v));
+  namespace rtps = eprosima::fastdds::rtps;
+  for (const auto& descriptor : qos.transport().user_transports) {
+    if (!std::dynamic_pointer_cast<rtps::SharedMemTransportDescriptor>(descriptor)) continue;
+    // Only to ask the transport for its locator (kind, this host's id); never initialised.
+    std::unique_ptr<rtps::TransportInterface> transport(descriptor->create_transport());
+    rtps::LocatorList locators;
+    if (!transport || !transport->getDefaultUnicastLocators(locators, 0) || locators.empty())
+      throw DdsError(fmt::format("{}: the shared-memory transport gives no unicast locator", where));
+    qos.wire_protocol().default_unicast_locator_list.clear();
+    for (const auto& locator : locators) qos.wire_protocol().default_unicast_locator_list.push_back(locator);
+    return;
+  }
+  throw DdsError(fmt::format("{}: property {} is shm, but the profile has no SHM transport in userTransports", where,
+                             kUserDataTransportProperty));
+}
 }  // namespace
 
 DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
@@ -106,9 +141,10 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
                                options_.transport));
   }
   // Checked here so that a bad value fails at start, naming the profile, not at the first topic.
-  announces_type_information(qos, fmt::format("participant profile '{}' in '{}'",
-                                              participant_profile_for_transport(options_.transport),
-                                              options_.profiles_file));
+  const std::string where = fmt::format("participant profile '{}' in '{}'",
+                                        participant_profile_for_transport(options_.transport), options_.profiles_file);
+  announces_type_information(qos, where);
+  apply_user_data_transport(qos, where);
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
   participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);
   if (!participant_) throw DdsError(fmt::format("cannot create a DDS participant on domain {}", options_.domain));
