@@ -51,8 +51,11 @@ Outcome run(const std::string& deployment, const std::vector<std::string>& args,
 // README of needle_ekf) at rtf 5. Higher factors starve the 40 Hz tracker poll on a loaded 2-core
 // machine (0.25 s of sim time is 25 ms of wall time at rtf 10) and the steering holds on a
 // stale estimate.
+// No calibration record here (the deployment reads $PLIANT_NEEDLE_CALIBRATION by default):
+// these tests pin the wiring with the dissertation's calibrated curvature (the `curvature`
+// arg); the calibration -> record path has its own test below.
 std::vector<std::string> insertion_args(int domain, const std::string& target) {
-  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004"};
+  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004", "curvature_file:="};
 }
 
 // ---------------------------------------------------------------------------------------
@@ -86,9 +89,11 @@ TEST(NeedleInsertion, Table61TargetsAreReachedWithin2mm) {
 // residual is the fit's own error: |error| <= 3 SE of the mean (z = 3, ~0.3 % false alarms).
 TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
   const int n = 3;
+  const std::string record = "/tmp/pliant_needle_test_calibration_" + std::to_string(::getpid()) + ".txt";
+  ::unlink(record.c_str());
   const Outcome o = run("needle_calibration.xml",
                         {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.005", "rtf:=8",
-                         "radius_tolerance_pct:=5"},
+                         "radius_tolerance_pct:=5", "calibration_file:=" + record},
                         "calibration", 150.0);
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
@@ -107,6 +112,13 @@ TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
   // of 121 mm over 3 runs gives ~5 %; far larger means the fit is broken.
   EXPECT_LT(tol_pct, 10.0);
   EXPECT_LE(std::abs(err_pct), tol_pct) << "radius " << r << " mm vs true " << truth << " mm, SE " << se;
+  // The record the insertion deployment reads (its curvature_file) holds the same result.
+  const std::string text = read_file(record);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex("\\ncurvature ([0-9.eE+-]+)\\n"))) << record << ":\n" << text;
+  EXPECT_NEAR(std::strtod(m[1].str().c_str(), nullptr), 1e3 / r, 1e-3 * 1e3 / r);
+  EXPECT_NE(text.find("\ninsertions " + std::to_string(n) + "\n"), std::string::npos) << text;
+  ::unlink(record.c_str());
 }
 
 // ---------------------------------------------------------------------------------------
@@ -162,7 +174,8 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   pliant::testing::TopicProbe<InsertionUnitState> unit(domain, "needle/unit_state", "reliable");
   pliant::testing::TopicProbe<TrackerMeasurement> tracker(domain, "tracker/measurement", "sensor");
   const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
-      "needle_insertion.xml", {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.002"},
+      "needle_insertion.xml",
+      {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.002", "curvature_file:="},
       120.0, "tracker_kill");
   const auto at_kill_depth =
       unit.wait_for([&](const InsertionUnitState& u, const SampleInfo&) { return u.insertion_depth() >= kKillDepth; },
