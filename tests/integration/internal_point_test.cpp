@@ -29,20 +29,22 @@ Outcome run(std::vector<std::string> args, const std::string& tag, double durati
 
 }  // namespace
 
-// Task 4 (optimal contacts, passivity controller on): every observer energy >= 0 throughout
-// (the PC's 1e-5 J reserve absorbs the steps the chapter's case logic cannot correct,
-// finger_control README), only the plant-side PC acts, final true target error <= 0.1 mm.
+// Task 4 (optimal contacts, passivity controller on, the chapter's form without reserve):
+// every observer energy >= 0 throughout (finger_control README, "Order within a step"), the
+// plant-side PC acts, the trajectory side only in the few steps the case test leaves. Bounds:
+// docs/internal_point.md's runs of 2026-12-18 (8 runs: final error 0.0035-0.0134 mm, peak
+// force 0.120-0.123 N, trajectory-side PC force 0.037-0.061 N), with a 3-4x margin.
 TEST(InternalPoint, Task4PassivityControllerKeepsEveryFingerPassive) {
   const Outcome o = run({"domain:=62", "contacts:=optimal", "passivity:=on", "rtf:=2"}, "task4");
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
   EXPECT_TRUE(o.success) << o.tail();
-  EXPECT_LE(o.at("target_error_mm"), 0.1);
+  EXPECT_LE(o.at("target_error_mm"), 0.05);  // success (chapter-level bound): 0.1 mm
   EXPECT_GE(o.at("min_observer_energy_J"), 0.0);
-  EXPECT_GT(o.at("max_plant_pc_force_N"), 0.0);    // the plant-side PC did act
-  EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);  // the trajectory side never did
+  EXPECT_GT(o.at("max_plant_pc_force_N"), 0.0);  // the plant-side PC did act
+  EXPECT_LE(o.at("max_trajectory_pc_force_N"), 0.2);  // reflected only, f^T in [0, f]
   EXPECT_GT(o.at("peak_force_N"), 0.0);
-  EXPECT_LT(o.at("peak_force_N"), 2.0);
+  EXPECT_LT(o.at("peak_force_N"), 0.4);
 }
 
 // Task 3 (optimal contacts, PC off): the observers see energy going negative.
@@ -54,8 +56,8 @@ TEST(InternalPoint, Task3WithoutControllerObserverEnergyGoesNegative) {
   // last second's mean was 0.003 mm), so exit 2 (task failure) is an allowed outcome here.
   EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();
   EXPECT_LT(o.at("final_mean_error_mm"), 0.1);  // tracking is good on average (chapter, task 3)
-  // Some finger energies negative (chapter: fingers 2 and 3); -6e-4 J measured with the
-  // chapter's integral law, orders below the reserve the PC keeps (1e-5 J).
+  // Some finger energies negative (chapter: fingers 2 and 3): -3.0e-4 to -3.5e-4 J measured
+  // (8 runs, 2026-12-18).
   EXPECT_LT(o.at("min_observer_energy_J"), -1e-4);
   EXPECT_LT(o.at("max_cross_track_error_mm"), 0.05);  // the path stays on the line (cf. task 2)
   EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
@@ -68,8 +70,8 @@ TEST(InternalPoint, Task2FixedContactsLeaveThePathAndLoseEnergy) {
   const Outcome o = run({"domain:=61", "contacts:=fixed", "passivity:=off", "rtf:=2"}, "task2");
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_TRUE(o.exit_code == 0 || o.exit_code == 2) << o.tail();  // as task 3: no settling bound
-  EXPECT_GT(o.at("max_cross_track_error_mm"), 0.05);
+  EXPECT_GT(o.at("max_cross_track_error_mm"), 0.05);  // measured 0.075-0.081 mm (8 runs)
   EXPECT_LE(o.at("max_cross_track_error_mm"), o.at("max_tracking_error_mm") + 1e-9);
-  EXPECT_LT(o.at("min_observer_energy_J"), -1e-4);
+  EXPECT_LT(o.at("min_observer_energy_J"), -1e-3);  // measured -0.0021 to -0.0024 J
   EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
 }
