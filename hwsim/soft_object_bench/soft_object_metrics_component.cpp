@@ -87,10 +87,16 @@ class SoftObjectMetrics : public runtime::Component {
     recent_.push_back({now_s(), Eigen::Vector2d(t.position().x(), t.position().y())});
     while (!recent_.empty() && recent_.front().first < now_s() - 1.0) recent_.pop_front();
     if (!reference_->has_sample()) return;
-    const auto& r = reference_->latest().position();
+    const auto& ref = reference_->latest();
+    // Pair the truth with the reference at the truth's stamp: when reference samples come late
+    // (a loaded machine delays the trajectory's publisher), the newest one is carried forward
+    // along its own velocity instead of being compared, stale, with a target that moved on.
+    const double lag_s = std::clamp(1e-9 * static_cast<double>(t.header().stamp_ns() - ref.header().stamp_ns()), 0.0, 1.0);
+    const Eigen::Vector2d r(ref.position().x() + ref.velocity().x() * lag_s,
+                            ref.position().y() + ref.velocity().y() * lag_s);
     const double e = std::hypot(t.position().x() - r.x(), t.position().y() - r.y());
     if (std::isfinite(e)) max_tracking_ = std::max(max_tracking_, e);
-    if (!path_start_) path_start_ = Eigen::Vector2d(r.x(), r.y());
+    if (!path_start_) path_start_ = Eigen::Vector2d(ref.position().x(), ref.position().y());
     const double d = cross_track_distance(recent_.back().second, *path_start_, goal_m_);
     if (std::isfinite(d)) max_cross_track_ = std::max(max_cross_track_, d);
   }
