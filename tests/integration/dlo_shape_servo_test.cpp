@@ -2,7 +2,8 @@
 // learned variant) as a process, with the real bench (elastica + renderer), camera_contours,
 // shape_features, interaction_matrix, shape_servo and dlo_metrics processes over DDS on the
 // sim clock; assertions on the launcher's `result:` line (TaskResult of dlo_metrics, scored on
-// the TRUE projected centreline). DDS domains 75..89 (one per run). Environment (set by
+// the TRUE projected centreline). DDS domains 75..89 (one per run) and 219..221 (issue 14's
+// honest-bench tests). Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher (tests/support).
 #include <gtest/gtest.h>
 
@@ -222,6 +223,59 @@ TEST(DloShapeServo, TargetFromAContourFile) {
     }
   });
   EXPECT_GE(targets, 1) << "no target contour was published";
+}
+
+// Issue 14: the target contour comes from the bench's photograph of the target through the
+// same pipeline, never from the bench's projection. On dlo/target_contour: 100 points lying on
+// the true target axis (truth/dlo/target_contour_px, within 1.5 px), but shorter by the two
+// stretches the jaws hide (2 x 1.5 cm, ~70 px: a projection of the whole axis would not be),
+// first point at the true first end. Domain 219 (issue 14's cable range 216-222).
+TEST(DloShapeServo, TargetContourIsExtractedFromThePhotograph) {
+  using pliant::sensing::Contour2D;
+  pliant::testing::TopicProbe<Contour2D> target(219, "dlo/target_contour", "latched");
+  pliant::testing::TopicProbe<Contour2D> truth(219, "truth/dlo/target_contour_px", "latched");
+  const Outcome o = run("dlo_shape_servo.xml", {"domain:=219", "seed:=2", "rtf:=1"}, "photographed_target", 300.0, 420.0);
+  expect_converged(o);
+  std::vector<Contour2D> targets, truths;
+  target.take_available([&](const Contour2D& c, const eprosima::fastdds::dds::SampleInfo&) { targets.push_back(c); });
+  truth.take_available([&](const Contour2D& c, const eprosima::fastdds::dds::SampleInfo&) { truths.push_back(c); });
+  ASSERT_EQ(targets.size(), 1u) << "one photograph, one target contour";
+  ASSERT_EQ(truths.size(), 1u);
+  const auto& t = targets[0].points();
+  const auto& g = truths[0].points();
+  ASSERT_EQ(t.size(), 100u);
+  ASSERT_EQ(g.size(), 100u);
+  auto to_truth = [&](double x, double y) {  // distance to the true target polyline
+    double best = 1e300;
+    for (std::size_t i = 0; i + 1 < g.size(); ++i) {
+      const double ax = g[i].x(), ay = g[i].y(), bx = g[i + 1].x() - ax, by = g[i + 1].y() - ay;
+      const double u = std::clamp(((x - ax) * bx + (y - ay) * by) / std::max(bx * bx + by * by, 1e-12), 0.0, 1.0);
+      best = std::min(best, std::hypot(x - ax - u * bx, y - ay - u * by));
+    }
+    return best;
+  };
+  for (std::size_t i = 0; i < t.size(); ++i) EXPECT_LE(to_truth(t[i].x(), t[i].y()), 1.5) << "point " << i;
+  EXPECT_LT(targets[0].length_px(), truths[0].length_px() - 40.0) << "the jaws hide both ends of the photographed cable";
+  EXPECT_GT(targets[0].length_px(), truths[0].length_px() - 110.0);
+  const double d_first = std::hypot(t[0].x() - g[0].x(), t[0].y() - g[0].y());
+  const double d_last = std::hypot(t[0].x() - g[99].x(), t[0].y() - g[99].y());
+  EXPECT_LT(d_first, d_last) << "first point at the left gripper's end";
+}
+
+// Issue 14: the chain's length scale and gripper-distance limit are a user's estimate of the
+// cable length (cable_length_estimate), not the bench's 0.5 m; the task still converges with
+// the estimate 20 % long and 20 % short. Domains 220, 221.
+TEST(DloShapeServo, ConvergesWithTheCableLengthEstimate20PercentOff) {
+  int domain = 220;
+  for (const char* estimate : {"0.6", "0.4"}) {
+    SCOPED_TRACE(std::string("cable_length_estimate ") + estimate);
+    const Outcome o = run("dlo_shape_servo.xml",
+                          {"domain:=" + std::to_string(domain++), "seed:=1", "rtf:=1",
+                           std::string("cable_length_estimate:=") + estimate},
+                          std::string("length_estimate_") + estimate, 300.0, 420.0);
+    expect_converged(o);
+    EXPECT_LE(o.at("iterations"), 80.0);
+  }
 }
 
 }  // namespace
