@@ -3,16 +3,19 @@
 //   shape_error_px          average shape error of the TRUE projected centreline against the
 //                           TRUE projected target (truth_target_contour, px), settle_time after
 //                           the end; when no truth target exists (a target given as a contour
-//                           file: the file is the goal) against the target contour;
+//                           file: the file is the goal) the true axis over the stretch the
+//                           target covers (its ends are under the jaws) against the target;
 //   measured_shape_error_px the servo's own (camera contour) average shape error;
 //   iterations, initialisation_motions, duration_s (sim time from the servo's start to its end).
 // success = the servo converged and shape_error_px <= success_px. Optional traces for the
 // figures: trace_file (one row per truth frame: t, phase, iterations, true ASE) and
 // contour_file (the target, then the true contour at the start and after every iteration).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "estimation/shape_features/contour.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
@@ -88,6 +91,43 @@ class DloMetrics : public runtime::Component {
     return true;
   }
 
+  // Arc length (px) along polyline c of the point of c nearest to q.
+  static double nearest_arc(const dlo::Contour& c, const Eigen::RowVector2d& q) {
+    double best = 1e300, best_s = 0.0, s = 0.0;
+    for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
+      const Eigen::RowVector2d a = c.row(i), d = c.row(i + 1) - c.row(i);
+      const double len2 = d.squaredNorm(), len = std::sqrt(len2);
+      const double u = len2 > 0 ? std::clamp((q - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+      const double dist = (q - a - u * d).norm();
+      if (dist < best) {
+        best = dist;
+        best_s = s + u * len;
+      }
+      s += len;
+    }
+    return best_s;
+  }
+  // The part of c between the points nearest to t's ends, as a polyline (>= 2 points).
+  static dlo::Contour visible_stretch(const dlo::Contour& c, const dlo::Contour& t) {
+    double s0 = nearest_arc(c, t.row(0)), s1 = nearest_arc(c, t.row(t.rows() - 1));
+    if (!(s1 > s0)) return c;
+    std::vector<Eigen::RowVector2d> pts;
+    double s = 0.0;
+    for (Eigen::Index i = 0; i + 1 < c.rows(); ++i) {
+      const Eigen::RowVector2d a = c.row(i), d = c.row(i + 1) - c.row(i);
+      const double len = d.norm(), e = s + len;
+      if (len > 0 && e > s0 && s < s1) {
+        if (pts.empty()) pts.push_back(a + d * std::clamp((s0 - s) / len, 0.0, 1.0));
+        pts.push_back(a + d * std::clamp((std::min(e, s1) - s) / len, 0.0, 1.0));
+      }
+      s = e;
+    }
+    if (pts.size() < 2) return c;
+    dlo::Contour out(static_cast<Eigen::Index>(pts.size()), 2);
+    for (std::size_t i = 0; i < pts.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = pts[i];
+    return out;
+  }
+
   void dump_contour(const char* label, int iteration, const dlo::Contour& c) {
     if (!contours_) return;
     std::fprintf(contours_, "%s,%d", label, iteration);
@@ -100,7 +140,11 @@ class DloMetrics : public runtime::Component {
     std::string why;
     dlo::Contour c, t;
     if (!dlo::contour_from_msg(msg, &c, &why) || !target(&t) || t.rows() != c.rows()) return;
-    c = dlo::resample_arc_length(c, static_cast<int>(c.rows()));
+    // Without a truth target (a contour file: the goal as a camera saw it, ends hidden under
+    // the jaws) the true axis is compared over the stretch the target covers: from the axis
+    // point nearest the target's first point to the one nearest its last.
+    if (!truth_target_->has_sample()) c = visible_stretch(c, t);
+    c = dlo::resample_arc_length(c, static_cast<int>(t.rows()));
     last_truth_ase_ = dlo::average_shape_error(c, t);
     if (!target_dumped_) {
       dump_contour("target", 0, t);
