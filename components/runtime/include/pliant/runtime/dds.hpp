@@ -24,10 +24,11 @@ struct DdsOptions {
   std::string profiles_file;          ///< Fast DDS XML profiles; empty: default_profiles_file()
   std::string participant_name;       ///< shows up in discovery tools
   /// Transports of the participant: "shm+udp" (shared memory on this host, UDPv4 to others;
-  /// visible to every DDS tool), "shm" (this host only: same-host samples are not sent a
-  /// second time over UDP, about a quarter less CPU in a one-host deployment; discovered only
-  /// by participants that use shared memory alone too) or "udp". Empty: $PLIANT_TRANSPORT, else "shm+udp". Selects
-  /// the participant profile (participant_profile_for_transport).
+  /// visible to every DDS tool), "shm" (this host only: user data over shared memory alone, so
+  /// same-host samples are not sent a second time over UDP; discovery over UDPv4 on 127.0.0.1,
+  /// so pliant tools on this host see it, other hosts and Cyclone DDS do not) or "udp". Empty:
+  /// $PLIANT_TRANSPORT, else "shm+udp". Selects the participant profile
+  /// (participant_profile_for_transport).
   std::string transport;
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
