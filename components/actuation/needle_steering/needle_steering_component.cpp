@@ -122,14 +122,10 @@ class NeedleSteeringComponent : public runtime::Component {
   void on_configure() override {
     file_kappa_.reset();
     if (!curvature_file_->empty()) {
-      std::string file_why;
-      const auto rec = curvature_fit::read_curvature_record(*curvature_file_, &file_why);
-      PLIANT_THROW_UNLESS(rec.has_value(), runtime::ConfigureError, "curvature_file: {}", file_why);
-      file_kappa_ = rec->curvature;
-      log().info("nominal curvature from {}: {:.4f} +- {:.4f} 1/m (r = {:.2f} mm, {} insertions)", *curvature_file_,
-                 rec->curvature, rec->curvature_se, 1e3 / rec->curvature, rec->insertions);
-      if (rec->insertions < 3)
-        log().warn("{}: only {} calibration insertions (the protocol uses 10)", *curvature_file_, rec->insertions);
+      const auto loaded = curvature_fit::load_curvature_record(*curvature_file_);
+      file_kappa_ = loaded.record.curvature;
+      log().info("{}", loaded.summary);
+      if (!loaded.warning.empty()) log().warn("{}", loaded.warning);
     }
     needle::SteeringOptions o;
     if (!gains_->empty()) {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 
 namespace pliant::curvature_fit {
 namespace {
@@ -99,6 +100,24 @@ std::optional<CurvatureRecord> read_curvature_record(const std::string& path, st
     return std::nullopt;
   }
   return r;
+}
+
+LoadedCurvatureRecord load_curvature_record(const std::string& path) {
+  std::string why;
+  auto rec = read_curvature_record(path, &why);
+  if (!rec) throw std::invalid_argument("curvature_file: " + why);
+  LoadedCurvatureRecord out;
+  out.record = *rec;
+  char text[256];
+  std::snprintf(text, sizeof text, "nominal curvature from %s: %.4f +- %.4f 1/m (r = %.2f mm, %d insertions)",
+                path.c_str(), rec->curvature, rec->curvature_se, 1e3 / rec->curvature, rec->insertions);
+  out.summary = text;
+  if (rec->insertions < 3) {
+    std::snprintf(text, sizeof text, "%s: only %d calibration insertions (the protocol uses 10)", path.c_str(),
+                  rec->insertions);
+    out.warning = text;
+  }
+  return out;
 }
 
 }  // namespace pliant::curvature_fit

@@ -37,4 +37,15 @@ bool write_curvature_record(const std::string& path, const CurvatureRecord& r, s
 /// curvature that is not finite and > 0.
 std::optional<CurvatureRecord> read_curvature_record(const std::string& path, std::string* why);
 
+/// What a chain component (needle_ekf, needle_steering) does with its `curvature_file`
+/// parameter at configure: the record, a line to log saying what was read, and a warning
+/// ("" when none) for a record of fewer than 3 insertions (the protocol uses 10).
+struct LoadedCurvatureRecord {
+  CurvatureRecord record;
+  std::string summary;
+  std::string warning;
+};
+/// Throws std::invalid_argument("curvature_file: <why>") when the record cannot be used.
+LoadedCurvatureRecord load_curvature_record(const std::string& path);
+
 }  // namespace pliant::curvature_fit

@@ -32,6 +32,25 @@ TEST(CalibrationRecord, RoundTrip) {
   ::unlink(p.c_str());
 }
 
+TEST(CalibrationRecord, LoadForTheChainSaysWhatItReadAndWarnsOnFewInsertions) {
+  const std::string p = temp_path("load");
+  std::string why;
+  ASSERT_TRUE(write_curvature_record(p, {8.25, 0.05, 0.1212, 0.001, 0.002, 2}, &why)) << why;
+  const auto loaded = load_curvature_record(p);
+  EXPECT_DOUBLE_EQ(loaded.record.curvature, 8.25);
+  EXPECT_EQ(loaded.summary, "nominal curvature from " + p + ": 8.2500 +- 0.0500 1/m (r = 121.21 mm, 2 insertions)");
+  EXPECT_EQ(loaded.warning, p + ": only 2 calibration insertions (the protocol uses 10)");
+  ASSERT_TRUE(write_curvature_record(p, {8.25, 0.05, 0.1212, 0.001, 0.002, 10}, &why)) << why;
+  EXPECT_EQ(load_curvature_record(p).warning, "");
+  ::unlink(p.c_str());
+  try {
+    load_curvature_record(p);
+    FAIL() << "a missing record must throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("curvature_file: " + p, 0), 0u) << e.what();
+  }
+}
+
 TEST(CalibrationRecord, UnusableRecordsAreNamedWithFileAndLine) {
   std::string why;
   EXPECT_FALSE(read_curvature_record(temp_path("absent"), &why));
