@@ -48,7 +48,8 @@ std::string source_text(const char* command) {
 }
 
 Session::Session(const char* command, const CommonOptions& common)
-    : common_(common),
+    : command_(command),
+      common_(common),
       graph_(common.domain, fmt::format("pliant {} ({})", command, ::getpid()), common.qos_file),
       status_(graph_) {}
 
@@ -58,6 +59,26 @@ std::string Session::live_names() const {
     if (inst.alive) out += (out.empty() ? "" : ", ") + name;
   }
   return out.empty() ? "none" : out;
+}
+
+std::optional<pliant::system::ComponentStatus> Session::find_component(const std::string& name,
+                                                                        const std::optional<std::string>& deployment) {
+  // Latched and keyed: the component's last status arrives on its own; no need to hear all.
+  auto seen = [&](const std::map<std::string, topic::StatusInstance>&) {
+    const auto* i = status_.find(name);
+    return i && (!deployment || i->status.deployment() == *deployment);
+  };
+  if (!status_.wait_until(seen, seconds(common_.wait_s))) {
+    collect();
+    if (!seen(status_.instances())) {
+      fail(command_, cli::kExitNotFound,
+           fmt::format("no component '{}'{} on domain {} within {} s (components: {})", name,
+                       deployment ? fmt::format(" in deployment '{}'", *deployment) : "", common_.domain,
+                       common_.wait_s, live_names()));
+      return std::nullopt;
+    }
+  }
+  return status_.find(name)->status;
 }
 
 namespace {

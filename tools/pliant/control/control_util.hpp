@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,8 +50,13 @@ class Session {
   void collect() { status_.collect(seconds(common_.wait_s)); }
   /// Names of the live instances, ", "-separated ("none" if there are none).
   std::string live_names() const;
+  /// Waits (--wait) for the status of component `name` (of `deployment` when given). Returns
+  /// it, or nullopt after printing "no component ..." naming the live ones (exit kExitNotFound).
+  std::optional<pliant::system::ComponentStatus> find_component(const std::string& name,
+                                                                 const std::optional<std::string>& deployment);
 
  private:
+  const char* command_;
   CommonOptions common_;
   topic::GraphMonitor graph_;
   topic::StatusWatch status_;

@@ -85,21 +85,9 @@ int run(const ParsedArgs& args) {
   const char* cmd = "lifecycle";
 
   Session session(cmd, topic::common_options(args));
-  // Latched and keyed: the component's last status arrives on its own; no need to hear all.
-  auto seen = [&](const std::map<std::string, topic::StatusInstance>&) {
-    const auto* i = session.status().find(name);
-    return i && (!deployment_opt || i->status.deployment() == *deployment_opt);
-  };
-  if (!session.status().wait_until(seen, seconds(session.common().wait_s))) {
-    session.collect();
-    if (!seen(session.status().instances())) {
-      return fail(cmd, cli::kExitNotFound,
-                  fmt::format("no component '{}'{} on domain {} within {} s (components: {})", name,
-                              deployment_opt ? fmt::format(" in deployment '{}'", *deployment_opt) : "",
-                              session.common().domain, session.common().wait_s, session.live_names()));
-    }
-  }
-  const pliant::system::ComponentStatus before = session.status().find(name)->status;
+  const auto found = session.find_component(name, deployment_opt);
+  if (!found) return cli::kExitNotFound;
+  const pliant::system::ComponentStatus before = *found;
   const LifecycleState from = before.state();
   if (!verb) {
     std::printf("%s\n", runtime::to_string(from));

@@ -121,20 +121,9 @@ int run(const ParsedArgs& args) {
     }
   } guard{d, reader, writer};
 
-  auto seen = [&](const std::map<std::string, topic::StatusInstance>&) {
-    const auto* i = session.status().find(name);
-    return i && (!deployment_opt || i->status.deployment() == *deployment_opt);
-  };
-  if (!session.status().wait_until(seen, seconds(session.common().wait_s))) {
-    session.collect();
-    if (!seen(session.status().instances())) {
-      return fail(cmd, cli::kExitNotFound,
-                  fmt::format("no component '{}'{} on domain {} within {} s (components: {})", name,
-                              deployment_opt ? fmt::format(" in deployment '{}'", *deployment_opt) : "",
-                              session.common().domain, session.common().wait_s, session.live_names()));
-    }
-  }
-  const pliant::system::ComponentStatus status = session.status().find(name)->status;
+  const auto found = session.find_component(name, deployment_opt);
+  if (!found) return cli::kExitNotFound;
+  const pliant::system::ComponentStatus status = *found;
   request.request_id(fmt::format("{}-{}", source_text(cmd), std::chrono::steady_clock::now().time_since_epoch().count()));
   request.deployment(deployment_opt.value_or(status.deployment()));
   request.target(name);
