@@ -60,7 +60,8 @@ pliant_add_gtest(runner_test
   SOURCES runner_test.cpp
   DEPS pliant_runtime
   LABELS unit runtime
-  TIMEOUT 120)
+  TIMEOUT 120
+  SERIAL)  # four cases share domain 159; two cases crashed at start while another case ran (README Known issues)
 target_include_directories(runner_test PRIVATE ${CMAKE_SOURCE_DIR}/components/runtime/src)
 
 pliant_add_gtest(deployment_process_test
