@@ -82,7 +82,9 @@ TEST(NeedleInsertion, Table61TargetsAreReachedWithin2mm) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Calibration: 3 straight insertions at 5 mm/s to 150 mm; curvature_fit's mean radius vs the
+// Calibration: 3 straight insertions at the protocol's 1 mm/s to 150 mm (at 5 mm/s the honest
+// bench's speed-dependent curvature and tracker latency make the halves of an insertion
+// disagree, and the fit rightly rejects it); curvature_fit's mean radius vs the
 // bench's true radii of the same trials. The fit's error of the mean is radius_se_mm; for
 // n runs it must agree with the run-to-run spread radius_sd/sqrt(n) (the SE of a mean).
 // The true radii are those of the same needles, so the trial-to-trial draw cancels and the
@@ -92,9 +94,9 @@ TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
   const std::string record = "/tmp/pliant_needle_test_calibration_" + std::to_string(::getpid()) + ".txt";
   ::unlink(record.c_str());
   const Outcome o = run("needle_calibration.xml",
-                        {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.005", "rtf:=8",
+                        {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.001", "rtf:=8",
                          "radius_tolerance_pct:=5", "calibration_file:=" + record},
-                        "calibration", 150.0);
+                        "calibration", 240.0);
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
   const double r = o.at("radius_mm"), se = o.at("radius_se_mm"), sd = o.at("radius_sd_mm");
