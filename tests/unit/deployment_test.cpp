@@ -2,6 +2,7 @@
 // validation against component descriptions and QoS profiles (tools/pliant).
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -1262,6 +1263,396 @@ TEST(Schema, AgreesWithParser) {
       {"zero_heartbeat", R"(<deployment name="x" heartbeat_timeout="0"/>)"},
       {"bad_retries_word", R"(<deployment name="x"><component name="a" type="t" max_retries="forever"/></deployment>)"},
       {"if_on_port", R"(<deployment name="x"><component name="a" type="t"><port name="p" if="1"/></component></deployment>)"},
+  };
+  for (const auto& [name, text] : invalid) {
+    const std::string file = dir.write(name + ".xml", text + std::string("\n"));
+    EXPECT_NE(xmllint(file), 0) << name << ": the schema accepts what the parser rejects";
+    EXPECT_FALSE(load_deployment(file, {}).ok()) << name << ": the parser accepts what the schema rejects";
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// <repeat>: replicated components (deployments/README.md, "<repeat>").
+
+std::vector<std::string> names_of(const Deployment& d) {
+  std::vector<std::string> out;
+  for (const auto& c : d.components) out.push_back(c.name);
+  return out;
+}
+
+TEST(Repeat, ExpandsNamesTopicsParamsEnvAfterAndIncludeArgs) {
+  TempDir dir;
+  dir.write("arm.xml", R"~(<deployment name="arm">
+  <arg name="k"/>
+  <component name="driver_$(arg k)" type="test_listener">
+    <port name="in" topic="/arm$(arg k)/cmd"/>
+  </component>
+</deployment>
+)~");
+  const std::string text = R"~(<deployment name="r">
+  <arg name="n" default="2"/>
+  <component name="clock" type="test_talker"/>
+  <repeat count="$(arg n)" index="i">
+    <group ns="arm$(index i)">
+      <component name="controller" type="test_talker" after="/clock">
+        <param name="count" value="$(index i)"/>
+        <port name="out" topic="/arm$(index i)/cmd"/>
+        <env name="ARM" value="arm $(index i)"/>
+      </component>
+    </group>
+    <include file="$(dirname)/arm.xml"><arg name="k" value="$(index i)"/></include>
+    <component name="monitor_$(index i)" type="test_listener" after="arm$(index i)/controller">
+      <port name="in" topic="arm$(index i)/cmd"/>
+    </component>
+  </repeat>
+</deployment>
+)~";
+  const std::string path = dir.write("r.xml", text);
+  const ParseResult r = load_deployment(path, {{"n", "3"}});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  // The whole body once per iteration, in document order.
+  EXPECT_EQ(names_of(r.deployment),
+            (std::vector<std::string>{"clock", "arm0/controller", "driver_0", "monitor_0", "arm1/controller", "driver_1",
+                                      "monitor_1", "arm2/controller", "driver_2", "monitor_2"}));
+  for (int i = 0; i < 3; ++i) {
+    const std::string n = std::to_string(i);
+    const ComponentSpec* c = r.deployment.find_component("arm" + n + "/controller");
+    ASSERT_NE(c, nullptr);
+    EXPECT_EQ(c->ns, "arm" + n + "/");
+    EXPECT_EQ(c->find_param("count")->value, n);
+    EXPECT_EQ(c->find_port("out")->topic, "arm" + n + "/cmd");
+    EXPECT_EQ(c->env.at(0).value, "arm " + n);
+    EXPECT_EQ(c->after, std::vector<std::string>{"clock"});
+    ASSERT_EQ(c->repeat.size(), 1u);
+    EXPECT_EQ(c->repeat[0].name, "i");
+    EXPECT_EQ(c->repeat[0].value, i);
+    EXPECT_EQ(c->repeat[0].line, line_of(text, "<repeat"));
+    EXPECT_EQ(c->location.line, line_of(text, "<component name=\"controller\""));
+
+    const ComponentSpec* m = r.deployment.find_component("monitor_" + n);
+    ASSERT_NE(m, nullptr);
+    EXPECT_EQ(m->after, std::vector<std::string>{"arm" + n + "/controller"});
+    EXPECT_EQ(m->find_port("in")->topic, "arm" + n + "/cmd");
+
+    // The included file got the index as an arg; its instances record the includer's iteration.
+    const ComponentSpec* drv = r.deployment.find_component("driver_" + n);
+    ASSERT_NE(drv, nullptr);
+    EXPECT_EQ(drv->find_port("in")->topic, "arm" + n + "/cmd");
+    ASSERT_EQ(drv->repeat.size(), 1u);
+    EXPECT_EQ(drv->repeat[0].value, i);
+    EXPECT_EQ(repeat_text(drv->repeat), "i=" + n);
+  }
+  EXPECT_TRUE(r.deployment.find_component("clock")->repeat.empty());
+  // The default count.
+  EXPECT_EQ(load_deployment(path, {}).deployment.components.size(), 7u);
+}
+
+TEST(Repeat, NestingSeesOuterIndicesAndCountZeroInstantiatesNothing) {
+  TempDir dir;
+  const std::string grid = dir.write("grid.xml", R"~(<deployment name="g">
+  <repeat count="2" index="row">
+    <repeat count="3" index="col">
+      <component name="cell_$(index row)_$(index col)" type="t"/>
+    </repeat>
+  </repeat>
+</deployment>
+)~");
+  const ParseResult g = load_deployment(grid, {});
+  ASSERT_TRUE(g.ok()) << all(g.errors);
+  EXPECT_EQ(names_of(g.deployment), (std::vector<std::string>{"cell_0_0", "cell_0_1", "cell_0_2", "cell_1_0",
+                                                              "cell_1_1", "cell_1_2"}));
+  const ComponentSpec& last = g.deployment.components.back();
+  ASSERT_EQ(last.repeat.size(), 2u);
+  EXPECT_EQ(repeat_text(last.repeat), "row=1, col=2");
+
+  // An inner count may use the outer index: 0 + 1 + 2 + 3 instances.
+  const std::string triangle = dir.write("triangle.xml", R"~(<deployment name="t">
+  <repeat count="4" index="i">
+    <repeat count="$(index i)" index="j">
+      <component name="p_$(index i)_$(index j)" type="t"/>
+    </repeat>
+  </repeat>
+</deployment>
+)~");
+  const ParseResult t = load_deployment(triangle, {});
+  ASSERT_TRUE(t.ok()) << all(t.errors);
+  EXPECT_EQ(names_of(t.deployment),
+            (std::vector<std::string>{"p_1_0", "p_2_0", "p_2_1", "p_3_0", "p_3_1", "p_3_2"}));
+
+  // count 0 (here from an arg): nothing below is instantiated nor parsed, as with if="false".
+  const std::string zero = dir.write("zero.xml", R"~(<deployment name="z">
+  <arg name="n" default="0"/>
+  <component name="only" type="t"/>
+  <repeat count="$(arg n)" index="i">
+    <component name="x_$(index i)" type="t" bogus="1"/>
+    <include file="$(dirname)/missing.xml"/>
+  </repeat>
+</deployment>
+)~");
+  const ParseResult z = load_deployment(zero, {});
+  ASSERT_TRUE(z.ok()) << all(z.errors);
+  EXPECT_EQ(names_of(z.deployment), std::vector<std::string>{"only"});
+  // The same file with n:=2 does parse the body (and reports what is wrong in it).
+  const ParseResult z2 = load_deployment(zero, {{"n", "2"}});
+  EXPECT_FALSE(z2.ok());
+
+  // if/unless on the repeat decide once, before the expansion.
+  const std::string cond = dir.write("cond.xml", R"~(<deployment name="c">
+  <arg name="on" default="false"/>
+  <repeat count="2" index="i" if="$(arg on)"><component name="a_$(index i)" type="t"/></repeat>
+  <repeat count="2" index="i" unless="$(arg on)"><component name="b_$(index i)" type="t"/></repeat>
+</deployment>
+)~");
+  EXPECT_EQ(names_of(load_deployment(cond, {}).deployment), (std::vector<std::string>{"b_0", "b_1"}));
+  EXPECT_EQ(names_of(load_deployment(cond, {{"on", "true"}}).deployment), (std::vector<std::string>{"a_0", "a_1"}));
+}
+
+TEST(Repeat, BadCountIsAnErrorAtTheRepeat) {
+  TempDir dir;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"count=\"-1\"", "count=\"-1\": negative; a repeat count is 0..1000"},
+      {"count=\"2.5\"", "count=\"2.5\": not an integer (expected a count 0..1000)"},
+      {"count=\"two\"", "count=\"two\": not an integer"},
+      {"count=\"\"", "count=\"\": not an integer"},
+      {"count=\"1001\"", "count=\"1001\": too large; a repeat count is 0..1000"},
+      {"", "<repeat index=\"i\">: missing required attribute 'count'"},
+      {"count=\"$(arg n)\"", "count=\"-3\": negative"},  // from an arg: the value is named
+  };
+  for (const auto& [attr, message] : cases) {
+    const std::string text = "<deployment name=\"b\">\n  <arg name=\"n\" default=\"-3\"/>\n  <repeat " + attr +
+                             " index=\"i\">\n    <component name=\"a_$(index i)\" type=\"t\"/>\n  </repeat>\n</deployment>\n";
+    const ParseResult r = load_deployment(dir.write("b.xml", text), {});
+    EXPECT_ERROR(r.errors, "b.xml", 3, message);
+    EXPECT_EQ(r.errors.size(), 1u) << attr << ":\n" << all(r.errors);
+    EXPECT_TRUE(r.deployment.components.empty()) << attr;
+  }
+  // Surrounding whitespace is fine, as for every number.
+  const ParseResult ws = load_deployment(
+      dir.write("ws.xml", "<deployment name=\"w\"><repeat count=\" 2 \" index=\"i\"><component name=\"a_$(index i)\" "
+                          "type=\"t\"/></repeat></deployment>\n"),
+      {});
+  EXPECT_TRUE(ws.ok()) << all(ws.errors);
+  EXPECT_EQ(ws.deployment.components.size(), 2u);
+}
+
+TEST(Repeat, IndexNameMustBeGivenValidAndNotReused) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="x">
+  <repeat count="2">
+    <component name="a" type="t"/>
+  </repeat>
+  <repeat count="2" index="2i"><component name="b" type="t"/></repeat>
+  <repeat count="2" index="i">
+    <repeat count="2" index="i"><component name="c_$(index i)" type="t"/></repeat>
+  </repeat>
+  <repeat count="1" index="k" limit="3"><component name="d" type="t"/></repeat>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("x.xml", text), {});
+  EXPECT_ERROR(r.errors, "x.xml", 2, "<repeat>: missing required attribute 'index'");
+  EXPECT_ERROR(r.errors, "x.xml", 5, "bad index name '2i'");
+  EXPECT_ERROR(r.errors, "x.xml", line_of(text, "<repeat count=\"2\" index=\"i\"><comp"),
+               "index 'i' is already the index of the enclosing <repeat> at line " +
+                   std::to_string(line_of(text, "<repeat count=\"2\" index=\"i\">\n")) + "; give the inner repeat");
+  EXPECT_ERROR(r.errors, "x.xml", line_of(text, "limit="), "<repeat index=\"k\">: unknown attribute 'limit'");
+}
+
+TEST(Repeat, IndexOutsideItsRepeatIsAnErrorWithFileAndLine) {
+  TempDir dir;
+  dir.write("inc.xml", R"~(<deployment name="inc">
+  <component name="x_$(index i)" type="t"/>
+</deployment>
+)~");
+  const std::string text = R"~(<deployment name="o">
+  <component name="top_$(index i)" type="t"/>
+  <repeat count="$(index i)" index="i"><component name="a_$(index i)" type="t"/></repeat>
+  <repeat count="2" index="i">
+    <component name="b_$(index j)" type="t"/>
+    <component name="c_$(index ii)" type="t"/>
+    <include file="$(dirname)/inc.xml"/>
+  </repeat>
+  <component name="after_$(index i)" type="t"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("o.xml", text), {});
+  EXPECT_ERROR(r.errors, "o.xml", 2, "<component name=\"top_$(index i)\"> name=\"top_$(index i)\": $(index i) outside a <repeat index=\"i\">");
+  // A repeat's own count is read outside its iterations.
+  EXPECT_ERROR(r.errors, "o.xml", 3, "count=\"$(index i)\": $(index i) outside a <repeat index=\"i\">");
+  EXPECT_ERROR(r.errors, "o.xml", 5, "$(index j) outside a <repeat index=\"j\"> (did you mean 'i'?); indices of the enclosing repeats: i");
+  EXPECT_ERROR(r.errors, "o.xml", 6, "$(index ii) outside a <repeat index=\"ii\"> (did you mean 'i'?)");
+  // An included file sees only its own names: the message says how to pass the index.
+  const Diagnostic* inc = find_error(r.errors, "inc.xml", 2, "$(index i) outside a <repeat index=\"i\">; an included file");
+  ASSERT_NE(inc, nullptr) << all(r.errors);
+  EXPECT_NE(inc->message.find("<arg name=\"i\" value=\"$(index i)\"/>"), std::string::npos) << inc->message;
+  EXPECT_NE(inc->str().find("(included from "), std::string::npos) << inc->str();
+  EXPECT_ERROR(r.errors, "o.xml", 9, "$(index i) outside a <repeat index=\"i\">");
+  // Each is reported once, not once per iteration.
+  EXPECT_EQ(r.errors.size(), 6u) << all(r.errors);
+}
+
+TEST(Repeat, NameCollisionsAfterExpansionAreErrors) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="c">
+  <component name="arm_1" type="t"/>
+  <repeat count="3" index="i">
+    <component name="controller" type="t"/>
+    <component name="arm_$(index i)" type="t"/>
+  </repeat>
+  <repeat count="2" index="i">
+    <group ns="g"><component name="x" type="t"/></group>
+  </repeat>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("c.xml", text), {});
+  const std::string at = (dir.path() / "c.xml").string() + ":";
+  // The second iteration collides with the first; the third is the same error, reported once.
+  EXPECT_ERROR(r.errors, "c.xml", 4,
+               "<component name=\"controller\">: duplicate instance name 'controller' (first defined at " + at + "4, "
+               "repeat iteration i=0); inside a <repeat> an instance needs the index in its name or in an enclosing "
+               "group's ns, e.g. name=\"controller_$(index i)\" (in <repeat> iteration i=1)");
+  EXPECT_ERROR(r.errors, "c.xml", 5, "duplicate instance name 'arm_1' (first defined at " + at + "2)");
+  EXPECT_ERROR(r.errors, "c.xml", 8, "duplicate instance name 'g/x'");
+  EXPECT_EQ(r.errors.size(), 3u) << all(r.errors);
+}
+
+TEST(Repeat, AnErrorInTheBodyIsReportedOnceWithItsIteration) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="e">
+  <arg name="n" default="40"/>
+  <repeat count="$(arg n)" index="i">
+    <component name="a_$(index i)" type="t" respwn="true"/>
+    <component name="b_$(index i)" type="t" respawn_delay="$(index i)"/>
+  </repeat>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("e.xml", text), {});
+  EXPECT_ERROR(r.errors, "e.xml", 4, "unknown attribute 'respwn' (did you mean 'respawn'?)");
+  EXPECT_ERROR(r.errors, "e.xml", 4, "(in <repeat> iteration i=0)");
+  EXPECT_EQ(r.errors.size(), 1u) << all(r.errors);
+  EXPECT_EQ(r.deployment.components.size(), 80u);
+}
+
+TEST(Repeat, ExpansionIsBounded) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="big">
+  <repeat count="1000" index="i">
+    <repeat count="1000" index="j"><component name="c_$(index i)_$(index j)" type="t"/></repeat>
+  </repeat>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("big.xml", text), {});
+  EXPECT_ERROR(r.errors, "big.xml", 2, "the deployment expands to more than 10000 instances; expansion stopped here");
+  EXPECT_EQ(r.errors.size(), 1u) << all(r.errors).substr(0, 2000);
+  EXPECT_EQ(r.deployment.components.size(), kMaxInstances);
+}
+
+TEST(Repeat, CheckValidatesEveryInstanceAndJsonListsThem) {
+  TempDir dir;
+  auto provider = test_types();
+  const std::string text = R"~(<deployment name="pairs">
+  <repeat count="3" index="i">
+    <component name="talker_$(index i)" type="test_talker">
+      <param name="count" value="$(index i)"/>
+      <port name="out" topic="c$(index i)"/>
+    </component>
+    <component name="listener_$(index i)" type="test_listener"><port name="in" topic="c$(index i)"/></component>
+  </repeat>
+</deployment>
+)~";
+  const std::string qos = dir.write("q.xml", kQos);
+  const CheckReport ok = check_text(dir, text, provider, qos);
+  ASSERT_TRUE(ok.ok()) << all(ok.errors);
+  ASSERT_EQ(ok.topics.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    const TopicInfo& t = ok.topics[static_cast<std::size_t>(i)];
+    EXPECT_EQ(t.name, "c" + std::to_string(i));
+    ASSERT_EQ(t.endpoints.size(), 2u);
+    EXPECT_EQ(t.endpoints[0].instance, "talker_" + std::to_string(i));
+    EXPECT_EQ(t.endpoints[1].instance, "listener_" + std::to_string(i));
+  }
+  const ParseResult parsed = load_deployment((dir.path() / "d.xml").string(), {});
+  const auto json = nlohmann::json::parse(report_json("d.xml", parsed, ok));
+  ASSERT_EQ(json["components"].size(), 6u);
+  EXPECT_EQ(json["components"][4]["name"], "talker_2");
+  EXPECT_EQ(json["components"][4]["repeat"], nlohmann::json({{"i", 2}}));
+  EXPECT_EQ(json["components"][4]["params"]["count"], "2");
+  EXPECT_EQ(json["components"][4]["ports"][0]["topic"], "c2");
+
+  // A value that is fine for one iteration and not another fails for that instance only.
+  const std::string bad = R"~(<deployment name="pairs">
+  <repeat count="3" index="i">
+    <component name="talker_$(index i)" type="test_talker"><param name="rate" value="$(index i)"/></component>
+  </repeat>
+</deployment>
+)~";
+  const CheckReport r = check_text(dir, bad, provider, qos);
+  EXPECT_ERROR(r.errors, "d.xml", 3, "talker_0");
+  EXPECT_EQ(r.errors.size(), 1u) << all(r.errors);
+}
+
+TEST(Repeat, CheckCommandExpandsFromTheCommandLine) {
+  const char* build = std::getenv("PLIANT_BUILD_DIR");
+  const fs::path pliant = fs::path(build ? build : "build") / "bin" / "pliant";
+  if (!fs::exists(pliant)) GTEST_SKIP() << pliant << " not built";
+  TempDir dir;
+  const fs::path bin = dir.path() / "components";
+  fs::create_directories(bin);
+  std::string talker = kTalker;
+  talker.replace(talker.find("test_talker"), 11, "fake_talker");
+  std::ofstream(bin / "fake_talker") << "#!/bin/sh\ncat <<'EOF'\n" << talker << "\nEOF\n";
+  ::chmod((bin / "fake_talker").c_str(), 0755);
+  dir.write("q.xml", kQos);
+  const std::string file = dir.write("n.xml", R"~(<deployment name="n" qos_file="q.xml">
+  <arg name="n" default="2"/>
+  <repeat count="$(arg n)" index="i">
+    <component name="t_$(index i)" type="fake_talker"><port name="out" topic="c$(index i)"/></component>
+  </repeat>
+</deployment>
+)~");
+  const std::string cmd = "PLIANT_COMPONENT_PATH='" + bin.string() + "' '" + pliant.string() + "' check '" + file + "' ";
+  const CommandResult j = run(cmd + "n:=4 --json");
+  ASSERT_EQ(j.status, 0) << j.output;
+  const auto json = nlohmann::json::parse(j.output.substr(j.output.find('{')));
+  ASSERT_EQ(json["components"].size(), 4u);
+  EXPECT_EQ(json["components"][3]["name"], "t_3");
+  EXPECT_EQ(json["components"][3]["repeat"]["i"], 3);
+  EXPECT_EQ(json["topics"].size(), 4u);
+  const CommandResult v = run(cmd + "n:=3 -v");
+  EXPECT_EQ(v.status, 0) << v.output;
+  EXPECT_NE(v.output.find("3 instances"), std::string::npos) << v.output;
+  EXPECT_NE(v.output.find("repeat: i=2"), std::string::npos) << v.output;
+  const CommandResult neg = run(cmd + "n:=-2");
+  EXPECT_EQ(neg.status, 1) << neg.output;
+  EXPECT_NE(neg.output.find(file + ":3: <repeat index=\"i\"> count=\"-2\": negative"), std::string::npos) << neg.output;
+}
+
+TEST(Schema, AcceptsRepeatAsTheParserDoes) {
+  if (std::system("command -v xmllint >/dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint not installed";
+  TempDir dir;
+  const std::string valid = dir.write("valid.xml", R"~(<deployment name="v">
+  <arg name="n" default="2"/>
+  <repeat count="$(arg n)" index="i" if="true">
+    <group ns="g$(index i)">
+      <repeat count="2" index="j">
+        <component name="c_$(index j)" type="t"><param name="k" value="$(index i)"/></component>
+      </repeat>
+    </group>
+    <component name="d_$(index i)" type="t" after="g$(index i)/c_0"/>
+  </repeat>
+  <repeat count="0" index="z"/>
+</deployment>
+)~");
+  ASSERT_TRUE(load_deployment(valid, {}).ok()) << all(load_deployment(valid, {}).errors);
+  EXPECT_EQ(xmllint(valid), 0);
+  const std::vector<std::pair<std::string, std::string>> invalid = {
+      {"negative", R"(<deployment name="x"><repeat count="-1" index="i"/></deployment>)"},
+      {"real", R"(<deployment name="x"><repeat count="1.5" index="i"/></deployment>)"},
+      {"too_many", R"(<deployment name="x"><repeat count="1001" index="i"/></deployment>)"},
+      {"no_count", R"(<deployment name="x"><repeat index="i"/></deployment>)"},
+      {"no_index", R"(<deployment name="x"><repeat count="1"/></deployment>)"},
+      {"bad_index", R"~(<deployment name="x"><repeat count="1" index="$(arg i)"/></deployment>)~"},
+      {"arg_inside", R"(<deployment name="x"><repeat count="1" index="i"><arg name="a"/></repeat></deployment>)"},
+      {"param_inside", R"(<deployment name="x"><repeat count="1" index="i"><param name="a" value="1"/></repeat></deployment>)"},
   };
   for (const auto& [name, text] : invalid) {
     const std::string file = dir.write(name + ".xml", text + std::string("\n"));

@@ -306,6 +306,9 @@ std::string report_json(const std::string& file, const ParseResult& parsed, cons
     for (const auto& e : c.env) env[e.name] = e.value;
     auto& mine = ports[c.name];
     std::sort(mine.begin(), mine.end(), [](const json& a, const json& b) { return a["name"] < b["name"]; });
+    // The iterations of the <repeat>s the instance was expanded from: {"i": 2, "j": 0}.
+    json repeat = json::object();
+    for (const auto& r : c.repeat) repeat[r.name] = r.value;
     components.push_back({{"name", c.name},
                           {"type", c.type},
                           {"host", c.host},
@@ -316,6 +319,7 @@ std::string report_json(const std::string& file, const ParseResult& parsed, cons
                           {"heartbeat_timeout_s", c.heartbeat_timeout_s},
                           {"scheduling", c.scheduling.to_string()},
                           {"after", c.after},
+                          {"repeat", repeat},
                           {"location", c.location.str()}});
   }
   json deployment{{"name", d.name},

@@ -54,7 +54,10 @@ std::string diagnostic_element(const Diagnostic& d);
 ///    ["a.xml:3", ...], "text"}], "deployment": {"name", "domain", "clock", ...},
 ///    "components": [{"name", "type", "host", "params": {..}, "ports": [{"name",
 ///    "direction", "type", "topic", "qos", "external"}], "env": {..}, "respawn": {..},
-///    "heartbeat_timeout_s", "scheduling", "after": [..], "location"}], "topics": [..]}
+///    "heartbeat_timeout_s", "scheduling", "after": [..], "repeat": {"i": 2, ..}, "location"}],
+///    "topics": [..]}
+/// "components" lists every instance after <repeat> expansion; "repeat" holds the iterations
+/// of the repeats an instance came from (empty for an instance written once).
 /// "components" and "topics" are what could be resolved; trust them only when "valid".
 std::string report_json(const std::string& file, const ParseResult& parsed, const CheckReport& report);
 

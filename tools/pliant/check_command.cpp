@@ -42,9 +42,10 @@ constexpr const char* kUsage =
 void print_resolved(const Deployment& d, const CheckReport& report) {
   std::printf("instances:\n");
   for (const auto& c : d.components) {
-    std::printf("  %-28s %-24s host=%s%s\n", c.name.c_str(), c.type.c_str(),
+    std::printf("  %-28s %-24s host=%s%s%s\n", c.name.c_str(), c.type.c_str(),
                 c.host.empty() ? "(local)" : c.host.c_str(),
-                c.after.empty() ? "" : ("  after: " + join(c.after, " ")).c_str());
+                c.after.empty() ? "" : ("  after: " + join(c.after, " ")).c_str(),
+                c.repeat.empty() ? "" : ("  repeat: " + repeat_text(c.repeat)).c_str());
   }
   std::printf("topics:\n");
   for (const auto& t : report.topics) {

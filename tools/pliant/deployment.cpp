@@ -83,6 +83,12 @@ double RespawnPolicy::delay_for(int consecutive) const {
   return std::min(d, std::max(max_delay_s, delay_s));
 }
 
+std::string repeat_text(const std::vector<RepeatIndex>& indices) {
+  std::string out;
+  for (const auto& r : indices) out += (out.empty() ? "" : ", ") + r.name + "=" + std::to_string(r.value);
+  return out;
+}
+
 std::string RespawnPolicy::retries_text() const {
   return unlimited() ? std::string("unlimited") : std::to_string(max_retries);
 }
@@ -165,6 +171,18 @@ struct Scope {
   /// The command line can set this file's undeclared-above args (top level, or reached only
   /// through pass_all_args includes): they are listed by `pliant check --args`.
   bool command_line_reachable = false;
+  /// The <repeat>s of this file being expanded around the element parsed now, outermost
+  /// first: what $(index NAME) sees.
+  std::vector<RepeatIndex> indices;
+  /// The includers' repeats around the <include> that led here: recorded on instances and
+  /// named in errors, but invisible to $(index) (a file sees only its own names, as with args).
+  std::vector<RepeatIndex> outer_indices;
+
+  std::vector<RepeatIndex> all_indices() const {
+    std::vector<RepeatIndex> all = outer_indices;
+    all.insert(all.end(), indices.begin(), indices.end());
+    return all;
+  }
 };
 
 /// Result of reading one attribute. `failed` means an error has been reported already.
@@ -215,7 +233,7 @@ bool is_schema_attribute(const std::string& name) {
 /// that identifies it as written in the file.
 std::string describe(const XMLElement* e) {
   std::string out = "<" + std::string(e->Name());
-  for (const char* key : {"name", "ns", "file"}) {
+  for (const char* key : {"name", "ns", "file", "index"}) {
     if (const char* v = e->Attribute(key)) {
       out += " " + std::string(key) + "=\"" + v + "\"";
       break;
@@ -230,7 +248,14 @@ class Parser {
 
  private:
   void error(const Scope& s, int line, std::string message) {
-    result_.errors.push_back({location(s, line), std::move(message)});
+    Diagnostic d{location(s, line), std::move(message)};
+    if (!s.indices.empty() || !s.outer_indices.empty()) {
+      // A repeat's children are parsed once per iteration: an error every iteration makes
+      // is reported once, for the first one.
+      if (!reported_in_repeat_.insert(d.str()).second) return;
+      d.message += " (in <repeat> iteration " + repeat_text(s.all_indices()) + ")";
+    }
+    result_.errors.push_back(std::move(d));
   }
   static SourceLocation location(const Scope& s, int line) { return {s.file, line, s.included_from}; }
 
@@ -260,6 +285,7 @@ class Parser {
   void children(Scope& s, const XMLElement* parent, const std::string& ns, bool is_root);
   void include(Scope& s, const XMLElement* e, const std::string& ns);
   void group(Scope& s, const XMLElement* e, const std::string& ns);
+  void repeat(Scope& s, const XMLElement* e, const std::string& ns);
   void component(Scope& s, const XMLElement* e, const std::string& ns);
   void resolve_references();
 
@@ -271,6 +297,9 @@ class Parser {
   /// Command-line args the top-level file does not declare, and whether some file reached
   /// through pass_all_args declared them (else they are reported at the end).
   std::map<std::string, bool> undeclared_overrides_;
+  /// Errors met inside a repeat so far (Diagnostic::str() before the iteration tag).
+  std::set<std::string> reported_in_repeat_;
+  bool instance_cap_reported_ = false;
 };
 
 bool Parser::load(const Scope& s, const fs::path& path, tinyxml2::XMLDocument& doc, const Scope* includer,
@@ -369,10 +398,28 @@ std::optional<std::string> Parser::substitute(const Scope& s, const XMLElement* 
       }
     } else if (keyword == "dirname" && words.size() == 1) {
       out += s.dir;
+    } else if (keyword == "index" && words.size() == 2) {
+      const std::string& name = words[1];
+      const auto it = std::find_if(s.indices.rbegin(), s.indices.rend(),
+                                   [&](const RepeatIndex& r) { return r.name == name; });
+      if (it == s.indices.rend()) {
+        std::string msg = where + ": $(index " + name + ") outside a <repeat index=\"" + name + "\">";
+        if (!s.indices.empty()) {
+          std::vector<std::string> names;
+          for (const auto& r : s.indices) names.push_back(r.name);
+          msg += did_you_mean(name, names) + "; indices of the enclosing repeats: " + join(names);
+        } else if (!s.outer_indices.empty()) {
+          msg += "; an included file does not see its includer's indices: pass one as an arg (<arg name=\"" + name +
+                 "\" value=\"$(index " + name + ")\"/> in the <include>) and use $(arg " + name + ")";
+        }
+        error(s, line, msg);
+        return std::nullopt;
+      }
+      out += std::to_string(it->value);
     } else {
       error(s, line,
             where + ": bad substitution '$(" + inner +
-                ")'; expected $(arg NAME), $(env NAME), $(env NAME DEFAULT) or $(dirname)");
+                ")'; expected $(arg NAME), $(env NAME), $(env NAME DEFAULT), $(dirname) or $(index NAME)");
       return std::nullopt;
     }
     pos = close + 1;
@@ -604,7 +651,7 @@ void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns,
   for (const XMLElement* e = parent->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string tag = e->Name();
     if (tag == "arg" && is_root) continue;  // handled by declare_args
-    const bool conditional = tag == "component" || tag == "group" || tag == "include";
+    const bool conditional = tag == "component" || tag == "group" || tag == "include" || tag == "repeat";
     if (conditional && !enabled(s, e)) continue;
     if (tag == "component") {
       component(s, e, ns);
@@ -612,8 +659,10 @@ void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns,
       group(s, e, ns);
     } else if (tag == "include") {
       include(s, e, ns);
+    } else if (tag == "repeat") {
+      repeat(s, e, ns);
     } else {
-      std::vector<std::string> expected = {"component", "group", "include"};
+      std::vector<std::string> expected = {"component", "group", "include", "repeat"};
       if (is_root) expected.push_back("arg");
       std::string msg = "unknown element <" + tag + "> in " + describe(parent) + did_you_mean(tag, expected) +
                         "; expected " + join(expected);
@@ -635,6 +684,67 @@ void Parser::group(Scope& s, const XMLElement* e, const std::string& ns) {
     return;
   }
   children(s, e, ns + a.value + "/", false);
+}
+
+void Parser::repeat(Scope& s, const XMLElement* e, const std::string& ns) {
+  check_attributes(s, e, {"count", "index", "if", "unless"});
+  bool ok = true;
+  // Like an arg's name, the index's name is what substitutions refer to: never substituted.
+  const char* index_raw = e->Attribute("index");
+  if (!index_raw) {
+    error(s, e->GetLineNum(), describe(e) + ": missing required attribute 'index' (the name $(index NAME) refers to)");
+    ok = false;
+  } else if (!is_identifier(index_raw)) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": bad index name '" + index_raw + "' (letters, digits, '_'; not starting with a digit)");
+    ok = false;
+  } else if (const auto it = std::find_if(s.indices.begin(), s.indices.end(),
+                                          [&](const RepeatIndex& r) { return r.name == index_raw; });
+             it != s.indices.end()) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": index '" + index_raw + "' is already the index of the enclosing <repeat> at line " +
+              std::to_string(it->line) + "; give the inner repeat another index name");
+    ok = false;
+  }
+  // The count is read outside the repeat's own iterations: $(index) of this repeat is not
+  // defined in it, an enclosing one's is.
+  std::optional<long long> count;
+  if (const Attr a = get(s, e, "count", true)) {
+    const std::string where = describe(e) + " count=\"" + a.value + "\"";
+    const auto v = parse_integer(trim(a.value));
+    if (!v) {
+      error(s, e->GetLineNum(), where + ": not an integer (expected a count 0.." + std::to_string(kMaxRepeatCount) + ")");
+    } else if (*v < 0 || *v > kMaxRepeatCount) {
+      error(s, e->GetLineNum(),
+            where + ": " + (*v < 0 ? "negative" : "too large") + "; a repeat count is 0.." +
+                std::to_string(kMaxRepeatCount));
+    } else {
+      count = v;
+    }
+  }
+  if (!ok || !count) {
+    check_no_text(s, e);
+    return;
+  }
+  if (*count == 0) {
+    // Like a left-out element: nothing below is instantiated, nor parsed.
+    check_no_text(s, e);
+    return;
+  }
+  for (long long k = 0; k < *count; ++k) {
+    if (result_.deployment.components.size() >= kMaxInstances) {
+      if (!instance_cap_reported_) {
+        instance_cap_reported_ = true;
+        error(s, e->GetLineNum(),
+              describe(e) + ": the deployment expands to more than " + std::to_string(kMaxInstances) +
+                  " instances; expansion stopped here");
+      }
+      break;
+    }
+    s.indices.push_back({index_raw, k, e->GetLineNum()});
+    children(s, e, ns, false);
+    s.indices.pop_back();
+  }
 }
 
 void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
@@ -698,6 +808,7 @@ void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
   inner.included_from.insert(inner.included_from.end(), s.included_from.begin(), s.included_from.end());
   inner.file_stack = s.file_stack;
   inner.file_stack.push_back(key);
+  inner.outer_indices = s.all_indices();
   inner.command_line_reachable = pass_all && s.command_line_reachable;
   // pass_all_args: every arg of the includer (declared, and handed to it undeclared), with
   // this include's own <arg> children taking precedence.
@@ -739,6 +850,7 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
   ComponentSpec c;
   c.ns = ns;
   c.location = location(s, e->GetLineNum());
+  c.repeat = s.all_indices();
   bool identified = true;
 
   if (const Attr a = get(s, e, "name", true)) {
@@ -906,8 +1018,18 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
 
   if (!identified) return;
   if (const auto it = instances_.find(c.name); it != instances_.end()) {
-    error(s, e->GetLineNum(),
-          describe(e) + ": duplicate instance name '" + c.name + "' (first defined at " + it->second.str() + ")");
+    std::string msg = describe(e) + ": duplicate instance name '" + c.name + "' (first defined at " + it->second.str();
+    const ComponentSpec* first = result_.deployment.find_component(c.name);
+    if (first && !first->repeat.empty()) msg += ", repeat iteration " + repeat_text(first->repeat);
+    msg += ")";
+    const std::string written = e->Attribute("name");
+    if (!s.indices.empty() && written.find("$(index") == std::string::npos) {
+      msg += "; inside a <repeat> an instance needs the index in its name or in an enclosing group's ns, e.g. name=\"" +
+             written + "_$(index " + s.indices.back().name + ")\"";
+    } else if (!s.outer_indices.empty()) {
+      msg += "; this file is included inside a <repeat>: pass the index to it as an arg and use it in the name";
+    }
+    error(s, e->GetLineNum(), msg);
     return;
   }
   instances_[c.name] = c.location;

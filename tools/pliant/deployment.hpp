@@ -16,7 +16,13 @@
 //    include, param) are left out as if they were not written;
 //  - command-line args may name args of files included with pass_all_args="true"; one
 //    that no reached file declares is an error at the <deployment> element.
+//  - <repeat count="N" index="i"> is expanded: its children are parsed N times, with
+//    $(index i) standing for 0, 1, ..., N-1 in every attribute below it in the same file
+//    (deployments/README.md, "<repeat>"); each resulting instance records the iterations it
+//    came from (ComponentSpec::repeat). An error inside a repeat is reported once, for the
+//    first iteration that produced it, tagged with that iteration.
 
+#include <cstddef>
 #include <map>
 #include <optional>
 #include <string>
@@ -112,6 +118,21 @@ struct SchedulingPolicy {
   static std::optional<SchedulingPolicy> parse(const std::string& text, std::string* why);
 };
 
+/// One enclosing <repeat> of an instance: the index name and this instance's value of it.
+struct RepeatIndex {
+  std::string name;
+  long long value = 0;
+  int line = 0;  ///< the <repeat> element's line (in the file that declares it)
+};
+
+/// A <repeat>'s count is at most this, and a deployment expands to at most kMaxInstances
+/// instances: a typo (count="1000000") must be an error, not a parse that never ends.
+inline constexpr long long kMaxRepeatCount = 1000;
+inline constexpr std::size_t kMaxInstances = 10000;
+
+/// "i=2, j=0": how messages and `pliant check` name an iteration.
+std::string repeat_text(const std::vector<RepeatIndex>& indices);
+
 struct ComponentSpec {
   std::string name;  ///< resolved instance name, e.g. "left/talker"
   std::string type;  ///< component type = executable name
@@ -127,6 +148,9 @@ struct ComponentSpec {
   double heartbeat_timeout_s = 5.0;
   SchedulingPolicy scheduling;
   std::vector<std::string> after;   ///< resolved instance names to start before this one
+  /// The <repeat>s this instance was expanded from, outermost first (through includes too);
+  /// empty for an instance written once.
+  std::vector<RepeatIndex> repeat;
   SourceLocation location;
 
   const Param* find_param(const std::string& name) const;
