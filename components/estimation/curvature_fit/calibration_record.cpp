@@ -27,16 +27,21 @@ bool write_curvature_record(const std::string& path, const CurvatureRecord& r, s
     return fail(why, path + ": curvature must be finite and > 0");
   if (!(std::isfinite(r.curvature_se) && r.curvature_se >= 0.0))
     return fail(why, path + ": curvature_se must be finite and >= 0");
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "# pliant needle curvature calibration (curvature_fit; needle_calibration.xml)\n"
+                "curvature %.9g\ncurvature_se %.9g\nradius %.9g\nradius_se %.9g\nradius_sd %.9g\ninsertions %d\n",
+                r.curvature, r.curvature_se, r.radius, r.radius_se, r.radius_sd, r.insertions);
+  return write_record_file(path, buf, why);
+}
+
+bool write_record_file(const std::string& path, const std::string& text, std::string* why) {
+  if (path.empty()) return fail(why, "record: empty path");
   const std::string tmp = path + ".tmp" + std::to_string(::getpid());
   {
     std::ofstream f(tmp, std::ios::trunc);
     if (!f) return fail(why, tmp + ": cannot create: " + std::strerror(errno));
-    char buf[512];
-    std::snprintf(buf, sizeof buf,
-                  "# pliant needle curvature calibration (curvature_fit; needle_calibration.xml)\n"
-                  "curvature %.9g\ncurvature_se %.9g\nradius %.9g\nradius_se %.9g\nradius_sd %.9g\ninsertions %d\n",
-                  r.curvature, r.curvature_se, r.radius, r.radius_se, r.radius_sd, r.insertions);
-    f << buf;
+    f << text;
     f.flush();
     if (!f) {
       ::unlink(tmp.c_str());
@@ -51,10 +56,12 @@ bool write_curvature_record(const std::string& path, const CurvatureRecord& r, s
   return true;
 }
 
-std::optional<CurvatureRecord> read_curvature_record(const std::string& path, std::string* why) {
+std::optional<std::map<std::string, double>> read_record_values(const std::string& path,
+                                                                const std::string& missing_hint,
+                                                                std::string* why) {
   std::ifstream f(path);
   if (!f) {
-    fail(why, path + ": cannot open (" + std::strerror(errno) + "): run deployments/needle_calibration.xml first");
+    fail(why, path + ": cannot open (" + std::strerror(errno) + "): " + missing_hint);
     return std::nullopt;
   }
   std::map<std::string, double> values;
@@ -82,6 +89,13 @@ std::optional<CurvatureRecord> read_curvature_record(const std::string& path, st
       return std::nullopt;
     }
   }
+  return values;
+}
+
+std::optional<CurvatureRecord> read_curvature_record(const std::string& path, std::string* why) {
+  auto read = read_record_values(path, "run deployments/needle_calibration.xml first", why);
+  if (!read) return std::nullopt;
+  std::map<std::string, double>& values = *read;
   for (const char* k : {"curvature", "curvature_se", "insertions"})
     if (!values.count(k)) {
       fail(why, path + ": no '" + std::string(k) + "' line");

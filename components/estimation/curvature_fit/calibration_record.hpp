@@ -12,10 +12,25 @@
 //   radius_sd     <m>     run-to-run SD (nan below 2 insertions)
 //   insertions    <n>     accepted insertions
 // Unknown keys are ignored (later additions stay readable); a repeated key is an error.
+#include <map>
 #include <optional>
 #include <string>
 
 namespace pliant::curvature_fit {
+
+// The file mechanics every needle record shares (this curvature record and the tracker
+// registration record, components/estimation/needle_registration/registration_record.hpp).
+
+/// Writes `text` to `path` atomically (temporary file in the same directory, then rename).
+/// False and *why naming the path and the failing step on an I/O error.
+bool write_record_file(const std::string& path, const std::string& text, std::string* why);
+
+/// Reads a `key value` file (one per line, `#` comment lines, values numbers). std::nullopt
+/// and *why = "<path>:<line>: <what>" for a malformed line, a non-number or a repeated key;
+/// "<path>: cannot open (...): <missing_hint>" for an unreadable file.
+std::optional<std::map<std::string, double>> read_record_values(const std::string& path,
+                                                                const std::string& missing_hint,
+                                                                std::string* why);
 
 struct CurvatureRecord {
   double curvature = 0.0;
