@@ -155,3 +155,80 @@ TEST(InsertionSequencer, RejectsInvalidOptions) {
 
 }  // namespace
 }  // namespace pliant::actuation
+
+// ---- registration tour ----
+namespace pliant::actuation {
+namespace {
+
+// A unit that follows the commanded speeds exactly (integrated at the command rate).
+struct IdealUnit {
+  double depth = 0.0, angle = 0.0;
+  void apply(const SequencerCommand& c, double dt) {
+    depth += c.insertion_speed * dt;
+    angle += c.rotation_speed * dt;
+  }
+};
+
+TEST(RegistrationTour, VisitsEveryStationAndRestsThereForTheDwell) {
+  RegistrationTourOptions o;
+  o.depths = {0.0, 0.01};
+  o.angles = {0.0, 1.0, 2.0};
+  o.dwell = 0.5;
+  o.start_delay = 1.0;
+  RegistrationTour tour(o);
+  ASSERT_EQ(tour.stations(), 6);
+  IdealUnit u;
+  std::vector<std::pair<double, double>> rests;  // where the unit stood still at the start of a dwell
+  const double dt = 0.02;
+  RegistrationTour::Phase last = tour.phase();
+  double max_depth = 0.0;
+  for (int k = 0; k < 5000 && tour.phase() != RegistrationTour::Phase::kDone; ++k) {
+    SequencerInput in;
+    in.t = k * dt;
+    in.unit_fresh = true;
+    in.depth = u.depth;
+    const SequencerCommand c = tour.update(in, u.angle);
+    EXPECT_GE(c.insertion_speed, 0.0);  // never retracts
+    if (in.t < o.start_delay) {
+      EXPECT_EQ(tour.phase(), RegistrationTour::Phase::kStarting);
+    }
+    if (tour.phase() == RegistrationTour::Phase::kDwelling) {
+      EXPECT_EQ(c.insertion_speed, 0.0);
+      EXPECT_EQ(c.rotation_speed, 0.0);
+      if (last != RegistrationTour::Phase::kDwelling) rests.emplace_back(u.depth, u.angle);
+    }
+    last = tour.phase();
+    u.apply(c, dt);
+    max_depth = std::max(max_depth, u.depth);
+  }
+  ASSERT_EQ(tour.phase(), RegistrationTour::Phase::kDone);
+  EXPECT_EQ(tour.skipped(), 0);
+  // Depth-major; the angles run back at the second depth (no full unwinding turn).
+  const std::vector<std::pair<double, double>> want{{0.0, 0.0}, {0.0, 1.0}, {0.0, 2.0},
+                                                    {0.01, 2.0}, {0.01, 1.0}, {0.01, 0.0}};
+  ASSERT_EQ(rests.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_NEAR(rests[i].first, want[i].first, 2.1e-5) << "station " << i;
+    EXPECT_NEAR(rests[i].second, want[i].second, 3.1e-3) << "station " << i;
+  }
+  EXPECT_LT(max_depth, 0.01 + 2e-5);
+}
+
+TEST(RegistrationTour, HoldsOnAStaleReadbackAndRejectsDecreasingDepths) {
+  RegistrationTour tour(RegistrationTourOptions{});
+  SequencerInput in;
+  in.t = 0.0;
+  in.unit_fresh = false;
+  const SequencerCommand c = tour.update(in, 0.0);
+  EXPECT_TRUE(c.holding);
+  EXPECT_EQ(c.insertion_speed, 0.0);
+  RegistrationTourOptions bad;
+  bad.depths = {0.02, 0.01};
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("does not retract"), std::string::npos) << why;
+  EXPECT_THROW(RegistrationTour{bad}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pliant::actuation
