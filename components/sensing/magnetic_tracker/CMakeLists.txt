@@ -17,7 +17,7 @@ pliant_add_gtest(test_ndi_serial
 # ---- magnetic_tracker component (DDS wiring) goes below this line ----
 pliant_add_component(magnetic_tracker
   SOURCES magnetic_tracker_component.cpp
-  DEPS pliant_ndi Eigen3::Eigen)
+  DEPS pliant_ndi pliant_needle_registration_record Eigen3::Eigen)
 
 pliant_add_gtest(test_tracker_conversion
   SOURCES tests/test_tracker_conversion.cpp

@@ -14,6 +14,7 @@
 // headers (pulled in by pliant_idl_traits.hpp / the runtime) put `using namespace
 // eprosima::fastrtps::types;` at global scope, whose greedy operator==(T, const ReturnCode_t&)
 // makes Eigen's internal enum comparisons ambiguous when Eigen is parsed after them.
+#include "estimation/needle_registration/registration_record.hpp"
 #include "sensing/magnetic_tracker/ndi_driver.hpp"
 #include "sensing/magnetic_tracker/tracker_conversion.hpp"
 
@@ -50,6 +51,10 @@ class MagneticTracker : public runtime::Component {
                                       "pose of the task frame in the tracker frame: x y z (mm), roll pitch yaw "
                                       "(deg), R = Rz(yaw) Ry(pitch) Rx(roll); measurements are published in the "
                                       "task frame");
+    registration_file_ = declare_path_parameter(
+        "registration_file", "",
+        "registration record measured by the registration procedure (needle_registration.xml); when set it "
+        "replaces `registration`; a missing or malformed record stops the configure naming file:line");
     binary_ = declare_parameter("binary", false, "poll with BX (binary replies) instead of TX (text)");
     five_dof_ = declare_parameter("five_dof", true,
                                   "the tools are 5-DOF coils (roll about the axis not measured; only the axis is "
@@ -60,7 +65,17 @@ class MagneticTracker : public runtime::Component {
  private:
   void on_configure() override {
     std::string why;
-    auto reg = tracker::registration_from_parameter(*registration_, &why);
+    std::vector<double> six = *registration_;
+    if (!registration_file_->empty()) {
+      try {
+        const auto loaded = needle_registration::load_registration_record(*registration_file_);
+        six.assign(loaded.record.pose.begin(), loaded.record.pose.end());
+        log().info("{}", loaded.summary);
+      } catch (const std::invalid_argument& e) {
+        throw runtime::ConfigureError(e.what());
+      }
+    }
+    auto reg = tracker::registration_from_parameter(six, &why);
     PLIANT_THROW_UNLESS(reg.has_value(), runtime::ConfigureError, "{}", why);
     registration_value_ = *reg;
     auto handles = tracker::parse_tool_handle(*tool_handle_, &why);
@@ -208,6 +223,7 @@ class MagneticTracker : public runtime::Component {
   runtime::Param<std::string> tool_handle_;
   runtime::Param<double> tip_offset_;
   runtime::Param<std::vector<double>> registration_;
+  runtime::Param<std::string> registration_file_;
   runtime::Param<bool> binary_;
   runtime::Param<bool> five_dof_;
 
