@@ -1,69 +1,279 @@
-// Time from `pliant launch` to all components active, for the 8-component deployment
-// launch8.xml (target <= 1.5 s): wall time from spawning the launcher to its
-// "all 8 components active" line (which it prints once every status shows ACTIVE).
+// Launch speed of `pliant launch`: wall time from spawning the launcher to its
+// "all <N> components active" line, for N = 8 and 40 component processes (talker/listener
+// pairs from one <repeat>, tests/bench/launch_pairs.xml), against the baseline of spawning the
+// same count of bare `sleep` processes (fork + exec, until every exec has happened) in the
+// same run. Targets (issue 13): 8 components <= 1.5 s, 40 components <= 3 s.
 //
-//   build/bench/launch_bench [--runs N] [--domain D]
+// Each count is one series of --runs launches, one after the other (each launch is stopped
+// with SIGINT and reaped before the next starts). Per series it prints the first run apart
+// (the first launch of a series was the slow one: 11-16 s), the median and p90, and the
+// median of each phase as the launcher's own lines show it:
+//   setup      launcher start -> its "launch ..." line: parse, `--describe` of every type,
+//              joining DDS, waiting for other launches' announcements;
+//   spawned    -> the last "started <name>" line;
+//   configured -> the last "configured <name>" (every process up, discovered, configured);
+//   active     -> "all N components active".
+//
+//   build/bench/launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport shm+udp|shm|udp]
+//                            [--log DIR]   (keeps each launcher's output, lines stamped with s since spawn)
+//                            [--pliant PATH] (another launcher binary, e.g. an older build, for before/after)
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <optional>
+#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
-int main(int argc, char** argv) {
-  int runs = 5, domain = 185;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--runs") runs = std::stoi(argv[i + 1]);
-    else if (a == "--domain") domain = std::stoi(argv[i + 1]);
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct Stats {
+  double first = NAN, median = NAN, p90 = NAN, min = NAN, max = NAN;
+};
+
+Stats stats(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  s.first = v.front();
+  std::sort(v.begin(), v.end());
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  // Nearest rank: the smallest value with at least 90 % of the runs at or below it.
+  s.p90 = v[static_cast<std::size_t>(std::ceil(0.9 * static_cast<double>(v.size()))) - 1];
+  s.min = v.front();
+  s.max = v.back();
+  return s;
+}
+
+/// Spawns `n` bare `sleep` processes and returns the s until every one of them has exec'd:
+/// each child holds the write end of a close-on-exec pipe, so EOF on it means its exec is done.
+double spawn_sleeps(int n) {
+  std::vector<pid_t> pids;
+  std::vector<int> fds;
+  const auto t0 = Clock::now();
+  for (int i = 0; i < n; ++i) {
+    int p[2];
+    if (::pipe2(p, O_CLOEXEC) != 0) std::abort();
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      ::close(p[0]);
+      ::execlp("sleep", "sleep", "60", static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::close(p[1]);
+    pids.push_back(pid);
+    fds.push_back(p[0]);
   }
-  namespace fs = std::filesystem;
+  for (int fd : fds) {
+    char c;
+    while (::read(fd, &c, 1) > 0) {
+    }
+    ::close(fd);
+  }
+  const double t = since(t0);
+  for (pid_t pid : pids) ::kill(pid, SIGKILL);
+  for (pid_t pid : pids) ::waitpid(pid, nullptr, 0);
+  return t;
+}
+
+/// CPU seconds (user + system) a live process has used so far; NaN when it is gone.
+double cpu_s(pid_t pid) {
+  FILE* f = std::fopen(("/proc/" + std::to_string(pid) + "/stat").c_str(), "r");
+  if (!f) return NAN;
+  char buf[2048];
+  const size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  buf[n] = 0;
+  // Fields after the command name (which may contain spaces) start after the last ')'.
+  const char* p = std::strrchr(buf, ')');
+  if (!p) return NAN;
+  unsigned long utime = 0, stime = 0;
+  if (std::sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &utime, &stime) != 2) return NAN;
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+struct LaunchRun {
+  std::optional<double> all_active;  ///< s from spawning the launcher to "all N components active"
+  double setup = NAN, spawned = NAN, configured = NAN;
+  /// CPU s used by then: the sum over the component processes, and the launcher's own.
+  double components_cpu = NAN, launcher_cpu = NAN;
+  double stop = NAN;  ///< s from SIGINT to the launcher's exit
+  std::string failure;
+};
+
+bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
+
+LaunchRun launch_once(const std::string& pliant, const std::string& file, int components, int domain,
+                      const std::string& transport, const std::string& log_path) {
+  LaunchRun r;
+  int out[2];
+  if (::pipe(out) != 0) std::abort();
+  const std::string pairs = "pairs:=" + std::to_string(components / 2);
+  const std::string dom = "domain:=" + std::to_string(domain);
+  const auto t0 = Clock::now();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(out[1], 1);
+    ::dup2(out[1], 2);
+    ::close(out[0]);
+    ::close(out[1]);
+    if (!transport.empty()) ::setenv("PLIANT_TRANSPORT", transport.c_str(), 1);
+    ::execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), pairs.c_str(), dom.c_str(), "--duration", "120",
+            "--ready-timeout", "60", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  FILE* in = ::fdopen(out[0], "r");
+  FILE* log = log_path.empty() ? nullptr : std::fopen(log_path.c_str(), "w");
+  const std::string all = "all " + std::to_string(components) + " components active";
+  char buf[8192];
+  std::string last_line;
+  int configured = 0;
+  std::vector<pid_t> children;
+  while (std::fgets(buf, sizeof buf, in)) {
+    const double t = since(t0);
+    std::string line(buf);
+    if (log) std::fprintf(log, "%8.3f %s", t, line.c_str());
+    if (starts_with(line, "launch ")) r.setup = t;
+    if (starts_with(line, "started ")) {
+      r.spawned = t;
+      if (const auto at = line.find("(pid "); at != std::string::npos) children.push_back(std::atoi(line.c_str() + at + 5));
+    }
+    if (starts_with(line, "configured ") && ++configured == components) r.configured = t;
+    if (line.find(all) != std::string::npos) {
+      r.all_active = t;
+      r.components_cpu = 0;
+      for (pid_t c : children) r.components_cpu += cpu_s(c);
+      r.launcher_cpu = cpu_s(pid);
+      break;
+    }
+    last_line = line;
+  }
+  if (!r.all_active) r.failure = last_line.empty() ? "no output" : last_line;
+  const auto stop0 = Clock::now();
+  ::kill(pid, SIGINT);
+  while (std::fgets(buf, sizeof buf, in)) {
+    if (log) std::fprintf(log, "%8.3f %s", since(t0), buf);
+  }
+  std::fclose(in);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  r.stop = since(stop0);
+  if (log) std::fclose(log);
+  return r;
+}
+
+std::string fmt_s(double v) {
+  if (std::isnan(v)) return "  n/a";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", v);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 7, domain = 20;
+  std::vector<int> counts = {8, 40};
+  std::string transport, log_dir, pliant_override;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--runs" && has_value) {
+      runs = std::atoi(argv[++i]);
+    } else if (a == "--domain" && has_value) {
+      domain = std::atoi(argv[++i]);
+    } else if (a == "--transport" && has_value) {
+      transport = argv[++i];
+    } else if (a == "--log" && has_value) {
+      log_dir = argv[++i];
+    } else if (a == "--pliant" && has_value) {
+      pliant_override = argv[++i];
+    } else if (a == "--counts" && has_value) {
+      counts.clear();
+      std::stringstream ss(argv[++i]);
+      for (std::string c; std::getline(ss, c, ',');) counts.push_back(std::atoi(c.c_str()));
+    } else {
+      std::fprintf(stderr,
+                   "usage: launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport T] [--log DIR] "
+                   "[--pliant PATH]\n");
+      return 64;
+    }
+  }
+  for (int c : counts) {
+    if (c < 2 || c % 2) {
+      std::fprintf(stderr, "launch_bench: --counts: %d is not an even count >= 2 (talker/listener pairs)\n", c);
+      return 64;
+    }
+  }
+  if (runs < 1) return 64;
   const fs::path build = fs::read_symlink("/proc/self/exe").parent_path().parent_path();
   const fs::path source = fs::path(__FILE__).parent_path().parent_path().parent_path();
-  const std::string pliant = (build / "bin" / "pliant").string();
-  const std::string file = (source / "tests" / "bench" / "launch8.xml").string();
+  const std::string pliant = pliant_override.empty() ? (build / "bin" / "pliant").string() : pliant_override;
+  // Component executables and the QoS profiles of this build, wherever the launcher lives.
+  ::setenv("PLIANT_COMPONENT_PATH", (build / "bin").c_str(), 0);
+  ::setenv("PLIANT_SOURCE_DIR", source.c_str(), 0);
+  const std::string file = (source / "tests" / "bench" / "launch_pairs.xml").string();
+  if (!log_dir.empty()) fs::create_directories(log_dir);
 
-  std::vector<double> times;
-  for (int run = 0; run < runs; ++run) {
-    int out[2];
-    if (pipe(out) != 0) return 1;
-    const auto t0 = std::chrono::steady_clock::now();
-    const pid_t pid = fork();
-    if (pid == 0) {
-      dup2(out[1], 1);
-      close(out[0]);
-      freopen("/dev/null", "w", stderr);
-      const std::string d = "domain:=" + std::to_string(domain);
-      execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), d.c_str(), "--duration", "30", nullptr);
-      _exit(127);
-    }
-    close(out[1]);
-    FILE* in = fdopen(out[0], "r");
-    char line[4096];
-    double elapsed = -1;
-    while (fgets(line, sizeof line, in)) {
-      if (std::string(line).find("all 8 components active") != std::string::npos) {
-        elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        break;
+  bool all_ok = true;
+  for (int n : counts) {
+    const double target = n <= 8 ? 1.5 : 3.0;
+    std::vector<double> sleeps, totals, setups, spawns, configs, stops, cpus;
+    std::printf("--- %d components (%d pairs), %d runs, domain %d%s\n", n, n / 2, runs, domain,
+                transport.empty() ? "" : (", PLIANT_TRANSPORT=" + transport).c_str());
+    for (int run = 0; run < runs; ++run) {
+      sleeps.push_back(spawn_sleeps(n));
+      const std::string log =
+          log_dir.empty() ? std::string() : (fs::path(log_dir) / ("launch" + std::to_string(n) + "_" + std::to_string(run + 1) + ".log")).string();
+      const LaunchRun r = launch_once(pliant, file, n, domain, transport, log);
+      if (!r.all_active) {
+        std::printf("run %d: FAILED: %s\n", run + 1, r.failure.c_str());
+        all_ok = false;
+        continue;
       }
+      std::printf("run %2d: all active %s s (setup %s, spawned %s, configured %s; stop %s s; CPU s: components %s, "
+                  "launcher %s); %d sleeps %s s\n",
+                  run + 1, fmt_s(*r.all_active).c_str(), fmt_s(r.setup).c_str(), fmt_s(r.spawned).c_str(),
+                  fmt_s(r.configured).c_str(), fmt_s(r.stop).c_str(), fmt_s(r.components_cpu).c_str(),
+                  fmt_s(r.launcher_cpu).c_str(), n, fmt_s(sleeps.back()).c_str());
+      std::fflush(stdout);
+      totals.push_back(*r.all_active);
+      setups.push_back(r.setup);
+      spawns.push_back(r.spawned);
+      configs.push_back(r.configured);
+      stops.push_back(r.stop);
+      cpus.push_back(r.components_cpu);
     }
-    kill(pid, SIGINT);
-    while (fgets(line, sizeof line, in)) {
-    }
-    fclose(in);
-    int status = 0;
-    waitpid(pid, &status, 0);
-    std::printf("run %d: %s\n", run + 1, elapsed < 0 ? "no 'all active' line" : (std::to_string(elapsed) + " s").c_str());
-    if (elapsed > 0) times.push_back(elapsed);
+    if (totals.empty()) continue;
+    const Stats t = stats(totals), b = stats(sleeps);
+    const bool pass = t.median <= target;
+    all_ok &= pass;
+    std::printf("%d components: launch to all active: median %s s, p90 %s s, first %s s, min %s s, max %s s "
+                "(target <= %.1f s): %s\n",
+                n, fmt_s(t.median).c_str(), fmt_s(t.p90).c_str(), fmt_s(t.first).c_str(), fmt_s(t.min).c_str(),
+                fmt_s(t.max).c_str(), target, pass ? "PASS" : "FAIL");
+    std::printf("%d sleeps (baseline, fork+exec): median %s s, p90 %s s, first %s s; launch / baseline = %.0fx\n", n,
+                fmt_s(b.median).c_str(), fmt_s(b.p90).c_str(), fmt_s(b.first).c_str(), t.median / b.median);
+    std::printf("%d components: phases (median, s from launcher spawn): setup %s, last spawned %s, last configured "
+                "%s, all active %s; stop %s s after SIGINT; CPU of the components by all active %s s (%s s each)\n",
+                n, fmt_s(stats(setups).median).c_str(), fmt_s(stats(spawns).median).c_str(),
+                fmt_s(stats(configs).median).c_str(), fmt_s(t.median).c_str(), fmt_s(stats(stops).median).c_str(),
+                fmt_s(stats(cpus).median).c_str(), fmt_s(stats(cpus).median / n).c_str());
+    std::fflush(stdout);
   }
-  if (times.empty()) return 1;
-  std::sort(times.begin(), times.end());
-  std::printf("launch to all 8 active: median %.3f s, min %.3f s, max %.3f s (target <= 1.5 s)\n",
-              times[times.size() / 2], times.front(), times.back());
-  return 0;
+  return all_ok ? 0 : 1;
 }

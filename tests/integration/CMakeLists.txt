@@ -81,3 +81,8 @@ pliant_add_deployment_test(dlo_shape_servo_integration_test SOURCE dlo_shape_ser
   DEPS pliant_test_probe
   COMPONENTS cable_bench camera_contours shape_features interaction_matrix shape_servo dlo_metrics
              contour_file)
+
+# --- <repeat> in a launched deployment (tools/pliant/deployment.cpp): domain 22 --------------
+pliant_add_deployment_test(repeat_integration_test SOURCE repeat_test.cpp TIMEOUT 120 LABEL tools
+  DEPS pliant_test_probe
+  COMPONENTS test_talker test_listener)
