@@ -1,7 +1,11 @@
 #include "pliant/runtime/lifecycle.hpp"
 #include "tools/pliant/launch/launcher.hpp"
 
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/common/InstanceHandle.h>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <poll.h>
@@ -105,6 +109,7 @@ class Mailbox : public dds::DataReaderListener {
     T sample;
     TimePoint received;
     std::int64_t source_ns;  ///< the writer's timestamp, ns since the Unix epoch
+    eprosima::fastrtps::rtps::GuidPrefix_t writer;  ///< participant of the writer
   };
   explicit Mailbox(int wake_fd) : wake_fd_(wake_fd) {}
 
@@ -113,7 +118,10 @@ class Mailbox : public dds::DataReaderListener {
     T sample;
     dds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) got.push_back({sample, SteadyClock::now(), info.source_timestamp.to_ns()});
+      if (info.valid_data) {
+        got.push_back({sample, SteadyClock::now(), info.source_timestamp.to_ns(),
+                       info.sample_identity.writer_guid().guidPrefix});
+      }
     }
     if (got.empty()) return;
     {
@@ -136,6 +144,71 @@ class Mailbox : public dds::DataReaderListener {
   std::mutex mutex_;
   std::vector<Item> queue_;
 };
+
+/// Lifecycle commands are volatile: a command written before the component's lifecycle reader
+/// matched the launcher's writer is lost, and the resend period (0.2 s) was spent waiting on
+/// almost every start (a component's status reaches the launcher about when its reader
+/// matches, either order). The participants whose reader matched since the last take() let
+/// the loop resend to exactly those components at once.
+class LifecycleMatches : public dds::DataWriterListener {
+ public:
+  explicit LifecycleMatches(int wake_fd) : wake_fd_(wake_fd) {}
+
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
+    if (status.current_count_change <= 0) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      matched_.push_back(eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle).guidPrefix);
+    }
+    const std::uint64_t one = 1;
+    (void)!::write(wake_fd_, &one, sizeof one);
+  }
+
+  std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> out;
+    out.swap(matched_);
+    return out;
+  }
+
+ private:
+  int wake_fd_;
+  std::mutex mutex_;
+  std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> matched_;
+};
+
+/// The participants of other launches of this deployment that discovery has shown: every
+/// launcher names its participant "pliant launch <deployment>" (participant_name_for), so
+/// alone() can stop waiting once each of them has announced itself instead of always waiting
+/// kAnnouncementWait.
+class LaunchPeers : public dds::DomainParticipantListener {
+ public:
+  LaunchPeers(std::string participant_name, int wake_fd) : name_(std::move(participant_name)), wake_fd_(wake_fd) {}
+
+  void on_participant_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
+    if (info.info.m_participantName.to_string() != name_) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      peers_.insert(info.info.m_guid.guidPrefix);
+    }
+    const std::uint64_t one = 1;
+    (void)!::write(wake_fd_, &one, sizeof one);
+  }
+
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> peers() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return peers_;
+  }
+
+ private:
+  std::string name_;
+  int wake_fd_;
+  std::mutex mutex_;
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> peers_;
+};
+
+std::string participant_name_for(const std::string& deployment) { return "pliant launch " + deployment; }
 
 enum class Phase {
   kWaiting,      ///< not started yet: its `after` gate is closed
@@ -164,6 +237,9 @@ struct Instance {
 
   /// Newest status of the current process (samples of earlier processes are ignored).
   std::optional<ComponentStatus> status;
+  /// The current process's participant (from its status samples): whose lifecycle reader a
+  /// new match of the launcher's writer is.
+  std::optional<eprosima::fastrtps::rtps::GuidPrefix_t> participant;
   TimePoint last_heard;
   std::string last_message;  ///< newest non-empty status message of the current process
   bool configured_reported = false;
@@ -230,6 +306,7 @@ struct Launcher::Impl {
   /// The ready timeout counts from here: the end of setup (check, joining DDS, waiting for
   /// other launches' announcements), when the first component is started.
   TimePoint ready_from;
+  TimePoint joined;  ///< the launcher's participant exists (alone() counts from here)
   TimePoint next_wake;
 
   dep::ParseResult parsed;
@@ -248,6 +325,8 @@ struct Launcher::Impl {
   std::unique_ptr<Mailbox<TaskResult>> result_mail;
   std::unique_ptr<Mailbox<LaunchAnnouncement>> launch_mail;
   std::unique_ptr<Mailbox<Stop>> stop_mail;
+  std::unique_ptr<LifecycleMatches> lifecycle_matches;
+  std::unique_ptr<LaunchPeers> launch_peers;
   std::unique_ptr<runtime::DdsContext> dds_ctx;
   dds::DataWriter* lifecycle_writer = nullptr;
   dds::DataWriter* launch_writer = nullptr;
@@ -378,14 +457,19 @@ struct Launcher::Impl {
     result_mail = std::make_unique<Mailbox<TaskResult>>(wake_fd);
     launch_mail = std::make_unique<Mailbox<LaunchAnnouncement>>(wake_fd);
     stop_mail = std::make_unique<Mailbox<Stop>>(wake_fd);
+    lifecycle_matches = std::make_unique<LifecycleMatches>(wake_fd);
+    launch_peers = std::make_unique<LaunchPeers>(participant_name_for(d->name), wake_fd);
     try {
       runtime::DdsOptions o;
       o.domain = d->domain;
       o.profiles_file = qos_file;
-      o.participant_name = "pliant launch " + d->name;
+      o.participant_name = participant_name_for(d->name);
+      o.listener = launch_peers.get();
       dds_ctx = std::make_unique<runtime::DdsContext>(o);
+      joined = SteadyClock::now();
       lifecycle_writer =
-          dds_ctx->create_writer(dds_ctx->topic<LifecycleCommand>(runtime::topics::kLifecycle), "reliable");
+          dds_ctx->create_writer(dds_ctx->topic<LifecycleCommand>(runtime::topics::kLifecycle), "reliable",
+                                 lifecycle_matches.get(), dds::StatusMask::publication_matched());
       dds_ctx->create_reader(dds_ctx->topic<ComponentStatus>(runtime::topics::kStatus), "latched", status_mail.get(),
                              dds::StatusMask::data_available());
       dds_ctx->create_reader(dds_ctx->topic<TaskResult>(runtime::topics::kTaskResult), "latched", result_mail.get(),
@@ -424,14 +508,19 @@ struct Launcher::Impl {
     return true;
   }
 
-  /// Waits up to kAnnouncementWait for other launches of this deployment on the domain.
+  /// Waits for the announcements of other launches of this deployment on the domain: at least
+  /// kDiscoveryWindow from joining, then until every launcher of this deployment that
+  /// discovery found (LaunchPeers) has announced, at most kAnnouncementWait from joining.
   /// Of two launches that see each other the older one (start time, then run id) runs on:
   /// both announce before they wait, so two launches started together cannot both start.
   bool alone() {
-    const TimePoint deadline = SteadyClock::now() + from_seconds(kAnnouncementWait);
+    const TimePoint deadline = joined + from_seconds(kAnnouncementWait);
+    const TimePoint window_end = joined + from_seconds(kDiscoveryWindow);
+    std::set<eprosima::fastrtps::rtps::GuidPrefix_t> announced;
     for (;;) {
       for (const auto& m : launch_mail->take()) {
         const LaunchAnnouncement& a = m.sample;
+        announced.insert(m.writer);
         if (a.deployment() != d->name || a.run_id() == run_id) continue;
         // A launcher killed with SIGKILL leaves its latched announcement until its lease ends.
         if (a.host() == host_name && ::kill(a.pid(), 0) != 0 && errno == ESRCH) continue;
@@ -449,8 +538,14 @@ struct Launcher::Impl {
         outcome = "refused";
         return false;
       }
-      const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - SteadyClock::now()).count();
-      if (left <= 0) return true;
+      const TimePoint now = SteadyClock::now();
+      if (now >= window_end) {
+        const auto peers = launch_peers->peers();
+        if (std::includes(announced.begin(), announced.end(), peers.begin(), peers.end())) return true;
+      }
+      const TimePoint until = now < window_end ? window_end : deadline;
+      const auto left = std::chrono::ceil<std::chrono::milliseconds>(until - now).count();
+      if (now >= deadline) return true;
       // Signals wait in the signalfd for the main loop (at most kAnnouncementWait later); it
       // holds SIGCHLDs of the describe runs anyway, so it cannot end this wait early.
       pollfd fd{wake_fd, POLLIN, 0};
@@ -536,6 +631,7 @@ struct Launcher::Impl {
     inst.err_fd = p->stderr_fd;
     inst.spawned_at = now;
     inst.status.reset();
+    inst.participant.reset();
     inst.last_message.clear();
     inst.configured_reported = false;
     inst.hung = false;
@@ -683,7 +779,7 @@ struct Launcher::Impl {
     wake_at(inst.next_command);
   }
 
-  void on_status(const ComponentStatus& s, TimePoint received) {
+  void on_status(const ComponentStatus& s, TimePoint received, const eprosima::fastrtps::rtps::GuidPrefix_t& writer) {
     if (s.deployment() != d->name || !all_names.count(s.name())) return;
     // Another run of the same deployment (--allow-concurrent, or an earlier launch's
     // latched sample); "" is a component started by hand.
@@ -698,6 +794,7 @@ struct Launcher::Impl {
     if (inst->phase != Phase::kRunning || s.pid() != inst->pid) return;
     const std::optional<LifecycleState> before = inst->status ? std::optional(inst->status->state()) : std::nullopt;
     inst->status = s;
+    inst->participant = writer;
     inst->last_heard = received;
     if (!s.message().empty() && s.message() != inst->last_message) {
       inst->last_message = s.message();
@@ -769,7 +866,13 @@ struct Launcher::Impl {
   }
 
   void handle_mail() {
-    for (const auto& m : status_mail->take()) on_status(m.sample, m.received);
+    for (const auto& m : status_mail->take()) on_status(m.sample, m.received, m.writer);
+    // A component whose lifecycle reader has just matched gets its pending command now.
+    for (const auto& prefix : lifecycle_matches->take()) {
+      for (auto& inst : local) {
+        if (inst.phase == Phase::kRunning && inst.participant == prefix) inst.next_command = TimePoint::min();
+      }
+    }
     for (const auto& m : result_mail->take()) on_result(m.sample);
     for (const auto& m : stop_mail->take()) on_stop(m.sample, m.source_ns);
     launch_mail->take();  // announcements matter only before the start (alone())

@@ -109,7 +109,10 @@ class Launcher {
 };
 
 /// How long a launch waits for the announcements of other launches on its domain before it
-/// decides it is alone (discovery on one host takes well under this).
+/// decides it is alone: at least kDiscoveryWindow after joining the domain (the time discovery
+/// takes to show it the other launchers' participants), then until each launcher of the same
+/// deployment it discovered has announced itself, at most kAnnouncementWait after joining.
+inline constexpr double kDiscoveryWindow = 0.25;
 inline constexpr double kAnnouncementWait = 1.0;
 /// After a Stop{shutdown}, how long the components get to finalise and exit by themselves
 /// before the SIGINT -> SIGTERM -> SIGKILL ladder starts on those left.
