@@ -64,6 +64,14 @@ pliant_add_gtest(runner_test
   SERIAL)  # four cases share domain 159; two cases crashed at start while another case ran (README Known issues)
 target_include_directories(runner_test PRIVATE ${CMAKE_SOURCE_DIR}/components/runtime/src)
 
+# --- sim clock building blocks (clock.hpp, src/execution.hpp), no DDS -----------------------
+pliant_add_gtest(sim_clock_test
+  SOURCES sim_clock_test.cpp
+  DEPS pliant_runtime
+  LABELS unit runtime
+  TIMEOUT 30)
+target_include_directories(sim_clock_test PRIVATE ${CMAKE_SOURCE_DIR}/components/runtime/src)
+
 pliant_add_gtest(deployment_process_test
   SOURCES deployment_process_test.cpp
   DEPS pliant_deployment_process

@@ -1,6 +1,7 @@
 #include "execution.hpp"
 
 #include <algorithm>
+#include <limits>
 
 #include "pliant/runtime/lifecycle.hpp"
 
@@ -84,6 +85,32 @@ TimerPass run_due_timers(std::deque<Activity>& activities, const Clock& clock, c
     }
   }
   return pass;
+}
+
+std::int64_t next_due_ns(const std::deque<Activity>& activities) {
+  std::int64_t due = std::numeric_limits<std::int64_t>::max();
+  for (const auto& a : activities) {
+    if (a.kind == Activity::Kind::kPeriodic) due = std::min(due, a.next_due_ns);
+  }
+  return due;
+}
+
+TimerPass run_timers_through(std::deque<Activity>& activities, Clock& clock, std::int64_t until_ns,
+                             const Logger& log, const std::function<bool()>& keep_running) {
+  TimerPass total;
+  for (;;) {
+    const std::int64_t due = next_due_ns(activities);
+    if (due > until_ns || !keep_running()) break;
+    clock.advance_to(due);
+    TimerPass pass = run_due_timers(activities, clock, log, keep_running);
+    total.overruns += pass.overruns;
+    if (!pass.failure.empty()) {
+      total.failure = std::move(pass.failure);
+      return total;
+    }
+  }
+  clock.advance_to(until_ns);
+  return total;
 }
 
 std::string set_dynamic_parameter(ParameterSlot& slot, std::deque<Activity>& activities, const std::string& text,

@@ -60,6 +60,16 @@ struct TimerPass {
 TimerPass run_due_timers(std::deque<Activity>& activities, const Clock& clock, const Logger& log,
                          const std::function<bool()>& keep_running);
 
+/// Lockstep grants: runs every periodic activity due up to `until_ns`, in due order, with the
+/// sim clock set to each one's own due instant before it runs (stamps and staleness are those
+/// of a clock that passed through every instant), then sets the clock to `until_ns`. Same
+/// overrun and failure handling as run_due_timers (which runs at each instant).
+TimerPass run_timers_through(std::deque<Activity>& activities, Clock& clock, std::int64_t until_ns,
+                             const Logger& log, const std::function<bool()>& keep_running);
+
+/// The earliest due instant of any periodic activity; int64 max when there is none.
+std::int64_t next_due_ns(const std::deque<Activity>& activities);
+
 /// A run-time change of parameter `slot` of component `component_name` in `state` to `text`:
 /// refused (returned message, nothing changed) if the parameter is not dynamic, the component
 /// is unconfigured, finalized or failed, the text does not parse or validate as at configure,

@@ -5,9 +5,11 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <thread>
 
 #include "construction.hpp"
@@ -34,29 +36,63 @@ namespace {
 constexpr std::int64_t kHeartbeatPeriodNs = 500'000'000;  // wall
 constexpr std::int64_t kIdleWakeNs = 1'000'000'000;        // executor, when nothing is due
 constexpr int kShutdownBoundSeconds = 5;
+// Sim clock (clock.hpp). Free mode: a follower's clock drifts from the master's by at most
+// its wall clock's drift over this period (none on one host).
+constexpr std::int64_t kFreeReferencePeriodNs = 200'000'000;        // wall
+// Lockstep: the grant when no participant has anything due (data-driven deployments).
+constexpr std::int64_t kLockstepMaxHorizonNs = 1'000'000'000;       // sim
+// A round is resent to those who have not answered (a lost best-effort sample, a late match).
+constexpr std::int64_t kLockstepResendNs = 100'000'000;             // wall
+// A participant that answers no round for this long is not waited for until it answers again
+// (a killed or hung process must not freeze the deployment).
+constexpr std::int64_t kLockstepTimeoutNs = 2'000'000'000;          // wall
+// Pacing: a lockstep run later than this behind its rtf schedule starts a new schedule
+// instead of bursting through the backlog.
+constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
+// Lockstep: a respawned master waits at most this long for its outputs to be matched.
+constexpr std::int64_t kResumeMatchWaitNs = 1'000'000'000;          // wall
+// Free mode: a respawned master listens this long for followers ahead of it.
+constexpr std::int64_t kFreeResumeWindowNs = 3'000'000'000;         // wall
 
 }  // namespace
 
-// Sim time arrives on a DDS thread; the clock is advanced right there so that stamps
-// taken by any thread agree, and the executor is woken to run due timers.
+// Sim time arrives on a DDS thread. Ticks advance the clock right there and a free-mode
+// reference is installed there, so that stamps taken by any thread agree; a lockstep grant is
+// handed to the executor, which runs it. Samples of another run (a concurrent launch on the
+// domain) are not ours.
 class ComponentRunner::ClockListener : public dds::DataReaderListener {
  public:
-  ClockListener(Clock& clock, WakeSignal& wake) : clock_(clock), wake_(wake) {}
+  explicit ClockListener(ComponentRunner& runner) : r_(runner) {}
   void on_data_available(dds::DataReader* reader) override {
     pliant::system::Clock sample;
     dds::SampleInfo info;
     bool any = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      clock_.advance_to(sample.ns());
+      if (!sample.run_id().empty() && !r_.options_.run_id.empty() && sample.run_id() != r_.options_.run_id) continue;
+      r_.clock_samples_received_.fetch_add(1, std::memory_order_relaxed);
+      const ClockMode mode = sample.mode() == pliant::system::ClockMode::CLOCK_TICKS  ? ClockMode::kTicks
+                             : sample.mode() == pliant::system::ClockMode::CLOCK_FREE ? ClockMode::kFree
+                                                                                      : ClockMode::kLockstep;
+      r_.clock_mode_.store(static_cast<int>(mode), std::memory_order_release);
+      switch (sample.mode()) {
+        case pliant::system::ClockMode::CLOCK_TICKS: r_.clock_.advance_to(sample.ns()); break;
+        case pliant::system::ClockMode::CLOCK_FREE:
+          if (sample.real_time_factor() > 0) r_.clock_.set_reference(sample.ns(), sample.wall_ns(), sample.real_time_factor());
+          break;
+        case pliant::system::ClockMode::CLOCK_LOCKSTEP: {
+          std::lock_guard<std::mutex> lock(r_.grant_mutex_);
+          r_.pending_grant_ = std::make_pair(GrantKey{sample.epoch(), sample.grant(), sample.round()}, sample.ns());
+          break;
+        }
+      }
       any = true;
     }
-    if (any) wake_.notify();
+    if (any) r_.wake_.notify();
   }
 
  private:
-  Clock& clock_;
-  WakeSignal& wake_;
+  ComponentRunner& r_;
 };
 
 class ComponentRunner::SystemListener : public dds::DataReaderListener {
@@ -70,6 +106,7 @@ class ComponentRunner::SystemListener : public dds::DataReaderListener {
 
 ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std::unique_ptr<Component>()>& factory)
     : options_(std::move(options)), clock_(options_.clock) {
+  clock_mode_ = static_cast<int>(options_.clock_mode);
   if (options_.name.empty()) options_.name = options_.type;
   start_wall_ns_ = Clock::wall_ns();
   auto& ctx = detail::construction_context();
@@ -122,13 +159,21 @@ void ComponentRunner::open_system_endpoints() {
       dds_->create_writer(dds_->topic<pliant::system::ParameterReply>(topics::kParameterReply), "reliable");
   if (options_.clock == ClockKind::kSim) {
     auto* topic = dds_->topic<pliant::system::Clock>(topics::kClock);
-    // Best effort: every tick supersedes the previous one, so a lost tick costs nothing,
-    // while a reliable stream could stall followers behind repairs at thousands of ticks/s.
+    auto* done_topic = dds_->topic<pliant::system::ClockDone>(topics::kClockDone);
+    // Best effort: a tick or a free-mode reference supersedes the previous one, and a
+    // lockstep master resends the current grant round until everyone answered, so a lost
+    // sample costs a resend, while a reliable stream could stall followers behind repairs.
     if (options_.clock_master) {
       clock_writer_ = dds_->create_writer(topic, "sensor");
+      // Latched: a (respawned) master gets each follower's newest reply, hence its time.
+      clock_done_reader_ = dds_->create_reader(done_topic, "latched", system_listener_.get(),
+                                               dds::StatusMask::data_available());
+      peer_status_reader_ = dds_->create_reader(dds_->topic<pliant::system::ComponentStatus>(topics::kStatus),
+                                                "latched", nullptr, dds::StatusMask::none());
     } else {
-      clock_listener_ = std::make_unique<ClockListener>(clock_, wake_);
+      clock_listener_ = std::make_unique<ClockListener>(*this);
       clock_reader_ = dds_->create_reader(topic, "sensor", clock_listener_.get(), dds::StatusMask::data_available());
+      clock_done_writer_ = dds_->create_writer(done_topic, "latched");
     }
   }
 }
@@ -138,6 +183,11 @@ void ComponentRunner::close_system_endpoints() {
   dds_->delete_writer(status_writer_);
   dds_->delete_writer(result_writer_);
   dds_->delete_writer(clock_writer_);
+  dds_->delete_writer(clock_done_writer_);
+  dds_->delete_reader(clock_done_reader_);
+  dds_->delete_reader(peer_status_reader_);
+  clock_done_writer_ = nullptr;
+  clock_done_reader_ = peer_status_reader_ = nullptr;
   dds_->delete_writer(parameter_writer_);
   dds_->delete_reader(lifecycle_reader_);
   dds_->delete_reader(stop_reader_);
@@ -359,13 +409,39 @@ bool ComponentRunner::activate() {
     fail(fmt::format("activate failed: {}", e.what()));
     return false;
   }
+  active_since_steady_ns_ = Clock::steady_ns();
   if (options_.clock_master) {
+    // A respawned master: the followers hold the deployment's time; continue from it.
+    const std::int64_t held = followers_time_ns();
+    if (held > clock_.now_ns()) {
+      clock_.advance_to(held);
+      component_->log().info("sim time resumes at {:.3f} s, the followers' clock (a master restarted mid-run)",
+                             static_cast<double>(held) * 1e-9);
+    }
     master_sim_ns_ = clock_.now_ns();
     next_master_tick_steady_ns_ = Clock::steady_ns();
+    pace_steady_ns_ = Clock::steady_ns();
+    pace_sim_ns_ = clock_.now_ns();
+    if (options_.clock_mode == ClockMode::kFree) {
+      ref_sim_ns_ = clock_.now_ns();
+      ref_wall_ns_ = Clock::wall_ns();
+      clock_.set_reference(ref_sim_ns_, ref_wall_ns_, options_.real_time_factor);
+    }
+    if (options_.clock_mode == ClockMode::kLockstep) {
+      // Replies of an earlier incarnation of this master carry its epoch: a new one is never equal.
+      epoch_ = (static_cast<std::uint64_t>(Clock::wall_ns()) << 16) ^ static_cast<std::uint64_t>(::getpid());
+      current_ = GrantKey{epoch_, 0, 0};
+      round_open_ = false;
+      grant_ns_ = clock_.now_ns();
+    }
   }
   detail::schedule_timers(component_->activities_, clock_.now_ns());
   set_state(LifecycleState::ACTIVE, "");
   component_->log().info("active");
+  if (options_.clock == ClockKind::kSim && !options_.clock_master) {
+    answered_ = GrantKey{};
+    send_clock_done(GrantKey{}, 0, true);  // joins the lockstep set; tells a new master our time
+  }
   // Samples that arrived before activation were taken without their callbacks (the executor
   // keeps the newest); hand each port's newest to its callback now, or a latched input
   // published before this activation (a target shape, a contact plan) would never arrive.
@@ -391,10 +467,27 @@ void ComponentRunner::deactivate() {
     return;
   }
   set_state(LifecycleState::INACTIVE);
+  if (options_.clock == ClockKind::kSim && !options_.clock_master) send_clock_done(answered_, 0, false);
   if (!shutdown_requested_) component_->log().info("inactive: activities, on-sample callbacks and outputs paused");
 }
 
 void ComponentRunner::finalize() {
+  if (options_.clock == ClockKind::kSim && active_since_steady_ns_ > 0) {
+    // Read by tests/bench/clock_bench: the clock's traffic per process.
+    const double wall_s = static_cast<double>(Clock::steady_ns() - active_since_steady_ns_) * 1e-9;
+    if (options_.clock_master) {
+      component_->log().info("clock master ({}): sent {} clock samples over {:.2f} s wall, sim time {:.3f} s "
+                             "(achieved rtf {:.2f}); {} grants in {} rounds, {} participants not waited for",
+                             to_string(options_.clock_mode), clock_samples_sent_, wall_s, clock_.now_s(),
+                             wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_, lockstep_exclusions_);
+    } else {
+      const std::uint64_t n = clock_samples_received_.load();
+      component_->log().info("clock follower ({}): received {} clock samples over {:.2f} s wall ({:.1f}/s), "
+                             "sent {} replies",
+                             to_string(clock_mode()), n, wall_s, wall_s > 0 ? static_cast<double>(n) / wall_s : 0.0,
+                             clock_dones_sent_);
+    }
+  }
   if (state_ == LifecycleState::ACTIVE) deactivate();
   if (state_ != LifecycleState::FINALIZED && state_ != LifecycleState::FAILED) {
     try {
@@ -484,6 +577,9 @@ void ComponentRunner::dispatch(PortBase& port) {
   // Never block a DDS thread on the component: it may hold Fast DDS locks that the
   // executor needs for its own writes (deadlock). If the executor is busy, it takes the
   // sample itself on its next pass.
+  // Lockstep: samples reach callbacks only inside a grant round (the executor drains them
+  // there), never at whatever sim time they happen to arrive.
+  if (lockstep() && state_ == LifecycleState::ACTIVE) return;
   std::unique_lock<std::recursive_mutex> lock(component_mutex_, std::try_to_lock);
   if (!lock.owns_lock() || state_ != LifecycleState::ACTIVE || shutdown_requested_) {
     wake_.notify();  // the executor keeps the newest sample while inactive (deliver_held)
@@ -640,6 +736,9 @@ void ComponentRunner::handle_parameter_requests() {
 
 void ComponentRunner::advance_master_clock() {
   if (!options_.clock_master || state_ != LifecycleState::ACTIVE) return;
+  if (options_.clock_mode == ClockMode::kLockstep) return drive_lockstep();
+  if (options_.clock_mode == ClockMode::kFree) return publish_free_reference();
+  // Legacy ticks: one sample per sim_step.
   const std::int64_t step_ns = static_cast<std::int64_t>(options_.sim_step_s * 1e9);
   const std::int64_t wall_step_ns = static_cast<std::int64_t>(options_.sim_step_s * 1e9 / options_.real_time_factor);
   const std::int64_t now = Clock::steady_ns();
@@ -650,13 +749,267 @@ void ComponentRunner::advance_master_clock() {
   pliant::system::Clock c;
   c.ns(master_sim_ns_);
   c.real_time_factor(options_.real_time_factor);
+  c.mode(pliant::system::ClockMode::CLOCK_TICKS);
+  c.run_id(options_.run_id);
   if (!clock_writer_->write(&c) && worth_logging(++clock_write_failures_)) {
     component_->log().warn("clock write failed on {} ({} so far): followers miss a tick", topics::kClock,
                            clock_write_failures_);
   }
+  ++clock_samples_sent_;
   next_master_tick_steady_ns_ += wall_step_ns;
   // Fell far behind (e.g. the machine is loaded): do not burst to catch up.
   if (now - next_master_tick_steady_ns_ > 20 * wall_step_ns) next_master_tick_steady_ns_ = now + wall_step_ns;
+}
+
+void ComponentRunner::publish_free_reference() {
+  const std::int64_t now = Clock::steady_ns();
+  if (now - active_since_steady_ns_ < kFreeResumeWindowNs) {
+    // Followers that ran on while this master was down are ahead of a fresh one.
+    const std::int64_t held = followers_time_ns();
+    if (held > clock_.now_ns() + static_cast<std::int64_t>(0.05e9 * options_.real_time_factor)) {
+      resume_at(held, "the followers' clock");
+      next_master_tick_steady_ns_ = now;
+    }
+  }
+  if (now < next_master_tick_steady_ns_) return;
+  pliant::system::Clock c;
+  c.ns(ref_sim_ns_);
+  c.wall_ns(ref_wall_ns_);
+  c.real_time_factor(options_.real_time_factor);
+  c.mode(pliant::system::ClockMode::CLOCK_FREE);
+  c.epoch(epoch_);
+  c.run_id(options_.run_id);
+  if (!clock_writer_->write(&c) && worth_logging(++clock_write_failures_)) {
+    component_->log().warn("clock write failed on {} ({} so far): followers keep the previous reference", topics::kClock,
+                           clock_write_failures_);
+  }
+  ++clock_samples_sent_;
+  next_master_tick_steady_ns_ = now + kFreeReferencePeriodNs;
+}
+
+void ComponentRunner::resume_at(std::int64_t ns, const char* how) {
+  component_->log().info("sim time resumes at {:.3f} s ({}; was {:.3f} s): a restarted master continues the "
+                         "deployment's time", static_cast<double>(ns) * 1e-9, how, clock_.now_s());
+  clock_.advance_to(ns);
+  if (options_.clock_mode == ClockMode::kFree) {
+    ref_sim_ns_ = ns;
+    ref_wall_ns_ = Clock::wall_ns();
+    clock_.set_reference(ref_sim_ns_, ref_wall_ns_, options_.real_time_factor);
+  }
+  detail::schedule_timers(component_->activities_, ns);
+  grant_ns_ = std::max(grant_ns_, ns);
+  master_sim_ns_ = std::max(master_sim_ns_, ns);
+  pace_steady_ns_ = Clock::steady_ns();
+  pace_sim_ns_ = ns;
+}
+
+void ComponentRunner::read_clock_dones() {
+  if (!clock_done_reader_) return;
+  pliant::system::ClockDone d;
+  dds::SampleInfo info;
+  while (clock_done_reader_->take_next_sample(&d, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data || d.run_id() != options_.run_id || d.name() == options_.name) continue;
+    Member& m = members_[d.name()];
+    m.active = d.active();
+    m.ns = d.ns();
+    m.next_due_ns = d.next_due_ns();
+    if (epoch_ != 0 && d.epoch() == epoch_) {
+      m.answered = GrantKey{d.epoch(), d.grant(), d.round()};
+      m.delivered = d.delivered();
+      if (m.excluded) component_->log().info("lockstep: '{}' answers again; waiting for it from now on", d.name());
+      m.excluded = false;
+    }
+  }
+}
+
+std::int64_t ComponentRunner::followers_time_ns() {
+  read_clock_dones();
+  std::int64_t held = 0;
+  for (const auto& [name, m] : members_) held = std::max(held, m.ns);
+  if (peer_status_reader_) {
+    pliant::system::ComponentStatus st;
+    dds::SampleInfo info;
+    while (peer_status_reader_->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || st.run_id() != options_.run_id || st.name() == options_.name) continue;
+      if (st.state() != LifecycleState::ACTIVE) continue;
+      held = std::max(held, st.stamp_ns());
+    }
+  }
+  return held;
+}
+
+void ComponentRunner::publish_grant() {
+  pliant::system::Clock c;
+  c.ns(grant_ns_);
+  c.real_time_factor(options_.real_time_factor);
+  c.mode(pliant::system::ClockMode::CLOCK_LOCKSTEP);
+  c.epoch(current_.epoch);
+  c.grant(current_.grant);
+  c.round(current_.round);
+  c.run_id(options_.run_id);
+  if (!clock_writer_->write(&c) && worth_logging(++clock_write_failures_)) {
+    component_->log().warn("clock write failed on {} ({} so far): the round is resent", topics::kClock,
+                           clock_write_failures_);
+  }
+  ++clock_samples_sent_;
+  round_sent_steady_ns_ = Clock::steady_ns();
+}
+
+std::uint64_t ComponentRunner::run_grant_round(std::int64_t until_ns, bool run_timers) {
+  if (run_timers && until_ns > clock_.now_ns()) {
+    const detail::TimerPass pass =
+        detail::run_timers_through(component_->activities_, clock_, until_ns, component_->log(),
+                                   [&] { return state_ == LifecycleState::ACTIVE && !shutdown_requested_; });
+    timer_overruns_ += pass.overruns;
+    if (!pass.failure.empty()) {
+      fail(pass.failure);
+      return 0;
+    }
+  }
+  std::uint64_t delivered = 0;
+  for (auto& port : component_->ports_) {
+    if (shutdown_requested_ || state_ != LifecycleState::ACTIVE) break;
+    if (port->direction() != PortDirection::kInput) continue;
+    run_port_activity(*port, [&] { delivered += port->drain(true); });
+  }
+  // No wait for acknowledgments here (Fast DDS acknowledges at the writer's next heartbeat,
+  // up to seconds later): on one host a sample written before this reply is already queued
+  // at its reader's port, ahead of any later round the master sends there (clock.hpp).
+  return delivered;
+}
+
+void ComponentRunner::send_clock_done(const GrantKey& key, std::uint64_t delivered, bool active) {
+  if (!clock_done_writer_) return;
+  pliant::system::ClockDone d;
+  d.name(options_.name);
+  d.run_id(options_.run_id);
+  d.epoch(key.epoch);
+  d.grant(key.grant);
+  d.round(key.round);
+  d.ns(clock_.now_ns());
+  d.next_due_ns(active ? detail::next_due_ns(component_->activities_) : std::numeric_limits<std::int64_t>::max());
+  d.delivered(delivered);
+  d.active(active);
+  if (!clock_done_writer_->write(&d) && worth_logging(++clock_write_failures_)) {
+    component_->log().warn("clock reply write failed on {} ({} so far): the master resends the round",
+                           topics::kClockDone, clock_write_failures_);
+  }
+  ++clock_dones_sent_;
+  last_done_ = d;
+}
+
+void ComponentRunner::follow_lockstep() {
+  if (state_ != LifecycleState::ACTIVE) return;
+  std::optional<std::pair<GrantKey, std::int64_t>> request;
+  {
+    std::lock_guard<std::mutex> lock(grant_mutex_);
+    request.swap(pending_grant_);
+  }
+  if (!request) return;
+  const auto& [key, ns] = *request;
+  if (key == answered_) {  // a resend: our reply was lost or the master (re)matched late
+    if (clock_done_writer_) clock_done_writer_->write(&last_done_);
+    return;
+  }
+  if (answered_.epoch == 0 && ns > clock_.now_ns()) {
+    // Joining a run under way (this follower restarted): start at the granted time instead
+    // of running every period since our activation.
+    clock_.advance_to(ns);
+    detail::schedule_timers(component_->activities_, ns);
+  }
+  const std::uint64_t delivered = run_grant_round(ns, true);
+  if (state_ != LifecycleState::ACTIVE) return;
+  answered_ = key;
+  send_clock_done(key, delivered_since_done_ + delivered, true);
+  delivered_since_done_ = 0;
+}
+
+void ComponentRunner::drive_lockstep() {
+  read_clock_dones();
+  for (;;) {
+    const std::int64_t now = Clock::steady_ns();
+    if (!round_open_) {
+      std::int64_t held = 0;
+      for (const auto& [name, m] : members_) {
+        if (m.active) held = std::max(held, m.ns);
+      }
+      if (held > clock_.now_ns()) resume_at(held, "the followers' clock");
+      std::int64_t t = clock_.now_ns();
+      if (current_.grant == 0 && t > 0 && now - active_since_steady_ns_ < kResumeMatchWaitNs) {
+        // A restarted master: its new writers are not matched by the followers yet, and what
+        // it wrote now would be lost (the launcher gated only its inputs). Give discovery a moment.
+        const bool matched = std::all_of(component_->ports_.begin(), component_->ports_.end(), [](const auto& p) {
+          return p->direction() != PortDirection::kOutput || !p->is_open() || p->matched() > 0;
+        });
+        if (!matched) {
+          next_master_tick_steady_ns_ = now + 10'000'000;
+          return;
+        }
+      }
+      if (current_.grant > 0) {
+        // The next instant anyone has something due, idle time skipped, at most the horizon.
+        t = detail::next_due_ns(component_->activities_);
+        for (const auto& [name, m] : members_) {
+          if (m.active && !m.excluded) t = std::min(t, m.next_due_ns);
+        }
+        t = std::min(t, grant_ns_ + kLockstepMaxHorizonNs);
+        t = std::max(t, grant_ns_ + 1);
+      }
+      const std::int64_t release =
+          pace_steady_ns_ + static_cast<std::int64_t>(static_cast<double>(t - pace_sim_ns_) / options_.real_time_factor);
+      if (now < release) {
+        next_master_tick_steady_ns_ = release;
+        return;
+      }
+      if (now - release > kLockstepMaxLagNs) {
+        pace_steady_ns_ = now;
+        pace_sim_ns_ = t;
+      }
+      ++current_.grant;
+      current_.round = 0;
+      grant_ns_ = t;
+      round_open_ = true;
+      ++grants_;
+    } else {
+      bool all = true;
+      std::uint64_t total = own_delivered_;
+      for (auto& [name, m] : members_) {
+        if (!m.active || m.excluded) continue;
+        if (m.answered == current_) {
+          total += m.delivered;
+          continue;
+        }
+        all = false;
+        if (now - round_started_steady_ns_ > kLockstepTimeoutNs) {
+          m.excluded = true;
+          ++lockstep_exclusions_;
+          component_->log().warn("lockstep: '{}' did not answer grant {} (t = {:.3f} s) round {} within {} s: the "
+                                 "deployment goes on without waiting for it until it answers",
+                                 name, current_.grant, static_cast<double>(grant_ns_) * 1e-9, current_.round,
+                                 kLockstepTimeoutNs / 1'000'000'000);
+          continue;
+        }
+      }
+      if (!all) {
+        if (now - round_sent_steady_ns_ >= kLockstepResendNs) publish_grant();
+        next_master_tick_steady_ns_ = std::min(round_sent_steady_ns_ + kLockstepResendNs,
+                                               round_started_steady_ns_ + kLockstepTimeoutNs + 1);
+        return;
+      }
+      if (current_.round > 0 && total == 0) {
+        round_open_ = false;  // quiet: every sample up to grant_ns_ has reached its callback
+        continue;
+      }
+      ++current_.round;
+    }
+    // Open the round: everyone (this process too) runs it.
+    ++rounds_;
+    publish_grant();
+    round_started_steady_ns_ = round_sent_steady_ns_;
+    own_delivered_ = run_grant_round(grant_ns_, current_.round == 0);
+    if (state_ != LifecycleState::ACTIVE) return;
+    read_clock_dones();
+  }
 }
 
 void ComponentRunner::run_due_timers() {
@@ -673,6 +1026,15 @@ std::int64_t ComponentRunner::next_wall_deadline_ns() const {
   std::int64_t deadline = Clock::steady_ns() + kIdleWakeNs;
   if (state_ == LifecycleState::ACTIVE) {
     if (options_.clock_master) deadline = std::min(deadline, next_master_tick_steady_ns_);
+    if (options_.clock == ClockKind::kSim && clock_.has_reference()) {
+      // Free mode: the wall instant at which the extrapolated clock reaches each due time.
+      const std::int64_t steady_now = Clock::steady_ns();
+      for (const auto& a : component_->activities_) {
+        if (a.kind != Activity::Kind::kPeriodic) continue;
+        const std::int64_t w = clock_.wall_ns_until(a.next_due_ns);
+        if (w >= 0) deadline = std::min(deadline, steady_now + w);
+      }
+    }
     if (options_.clock == ClockKind::kWall) {
       const std::int64_t wall_now = clock_.now_ns();
       const std::int64_t steady_now = Clock::steady_ns();
@@ -708,13 +1070,21 @@ int ComponentRunner::run() {
       handle_lifecycle_commands();
       handle_stop_commands();
       handle_parameter_requests();
+      const bool in_rounds = lockstep() && state_ == LifecycleState::ACTIVE;  // inputs drained by the rounds
       for (auto& port : component_->ports_) {
-        if (shutdown_requested_) break;
+        if (shutdown_requested_ || in_rounds) break;
         if (!port->has_pending()) continue;
         run_port_activity(*port, [&] { port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_); });
       }
+      if (options_.clock == ClockKind::kSim && !free_reference_seen_ && clock_.has_reference()) {
+        // The first reference: timers scheduled while the clock stood still restart from its time.
+        free_reference_seen_ = true;
+        if (state_ == LifecycleState::ACTIVE && !options_.clock_master)
+          detail::schedule_timers(component_->activities_, clock_.now_ns());
+      }
       advance_master_clock();
-      run_due_timers();
+      if (!lockstep()) run_due_timers();
+      else if (!options_.clock_master) follow_lockstep();
       // The launcher activates a deployment once every input has a writer: tell it as soon
       // as that changes rather than at the next heartbeat.
       if (unmatched_inputs() != published_unmatched_.load()) request_status();
@@ -741,7 +1111,8 @@ void usage(const std::string& type, const std::string& description) {
                "%s — %s\n"
                "usage: %s --describe\n"
                "       %s --name N [--deployment D] [--domain 0..232] [--clock wall|sim]\n"
-               "          [--clock-master] [--real-time-factor R] [--sim-step S] [--qos-file F]\n"
+               "          [--clock-master] [--clock-mode lockstep|free|ticks] [--real-time-factor R]\n"
+               "          [--sim-step S] [--qos-file F]\n"
                "          [--param name=value]... [--remap port=topic]... [--qos port=profile]...\n"
                "          [--host H] [--run-id R] [--log-level debug|info|warn|error] [--autostart]\n",
                type.c_str(), description.c_str(), type.c_str(), type.c_str());
@@ -794,6 +1165,13 @@ RunnerOptions parse_command_line(int argc, char** argv, const std::string& type,
       else if (c == "sim") o.clock = ClockKind::kSim;
       else throw std::invalid_argument(fmt::format("--clock '{}': expected wall or sim", c));
     } else if (arg == "--clock-master") o.clock_master = true;
+    else if (arg == "--clock-mode") {
+      const std::string m = value();
+      if (m == "lockstep") o.clock_mode = ClockMode::kLockstep;
+      else if (m == "free") o.clock_mode = ClockMode::kFree;
+      else if (m == "ticks") o.clock_mode = ClockMode::kTicks;
+      else throw std::invalid_argument(fmt::format("--clock-mode '{}': expected lockstep, free or ticks", m));
+    }
     else if (arg == "--real-time-factor") {
       o.real_time_factor = parse_double_flag(arg, value());
       if (!(o.real_time_factor > 0)) throw std::invalid_argument("--real-time-factor must be > 0");

@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -33,6 +34,7 @@ struct RunnerOptions {
   int domain = 0;
   ClockKind clock = ClockKind::kWall;
   bool clock_master = false;
+  ClockMode clock_mode = ClockMode::kFree;  // sim clocks: how the master drives it (clock.hpp)
   double real_time_factor = 1.0;
   double sim_step_s = 0.005;
   std::string qos_file;
@@ -104,6 +106,32 @@ class ComponentRunner : public detail::ComponentHost {
   void advance_master_clock();
   std::int64_t next_wall_deadline_ns() const;
 
+  // Sim clock, lockstep and free modes (clock.hpp). Followers answer grants; the master runs
+  // the grant rounds, publishes free-mode references and resumes from the followers' time.
+  struct GrantKey {
+    std::uint64_t epoch = 0, grant = 0;
+    std::uint32_t round = 0;
+    bool operator==(const GrantKey& o) const { return epoch == o.epoch && grant == o.grant && round == o.round; }
+  };
+  /// The mode this process runs: the master's option; a follower's --clock-mode until the
+  /// first clock sample, then the mode the master uses (a follower started by hand follows).
+  ClockMode clock_mode() const { return static_cast<ClockMode>(clock_mode_.load(std::memory_order_acquire)); }
+  bool lockstep() const { return options_.clock == ClockKind::kSim && clock_mode() == ClockMode::kLockstep; }
+  void follow_lockstep();
+  /// Runs this process's share of a grant round: the timers up to `until_ns` (round 0), then
+  /// every sample that arrived to its callbacks. Returns the samples delivered.
+  std::uint64_t run_grant_round(std::int64_t until_ns, bool run_timers);
+  void send_clock_done(const GrantKey& key, std::uint64_t delivered, bool active);
+  void drive_lockstep();
+  void publish_grant();
+  void publish_free_reference();
+  /// Master: the largest sim time a follower of this run reports (done samples, statuses).
+  std::int64_t followers_time_ns();
+  /// Master: jumps its own clock forward to `ns` (a respawned master meeting the followers'
+  /// time): timers restart from there instead of running every period in between.
+  void resume_at(std::int64_t ns, const char* how);
+  void read_clock_dones();
+
   RunnerOptions options_;
   Clock clock_;
   WakeSignal wake_;
@@ -121,6 +149,9 @@ class ComponentRunner : public detail::ComponentHost {
   eprosima::fastdds::dds::DataReader* lifecycle_reader_ = nullptr;
   eprosima::fastdds::dds::DataReader* stop_reader_ = nullptr;
   eprosima::fastdds::dds::DataReader* clock_reader_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* clock_done_writer_ = nullptr;
+  eprosima::fastdds::dds::DataReader* clock_done_reader_ = nullptr;   // master
+  eprosima::fastdds::dds::DataReader* peer_status_reader_ = nullptr;  // master: followers' clocks
   eprosima::fastdds::dds::DataReader* parameter_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* parameter_writer_ = nullptr;
   pliant::system::ParameterReply last_parameter_reply_;  // answered again to a resent request
@@ -152,6 +183,37 @@ class ComponentRunner : public detail::ComponentHost {
   std::uint64_t clock_write_failures_ = 0;
   std::int64_t next_master_tick_steady_ns_ = 0;
   std::int64_t master_sim_ns_ = 0;
+  std::atomic<std::uint64_t> clock_samples_received_{0};
+  std::atomic<int> clock_mode_{0};
+  std::uint64_t clock_samples_sent_ = 0, clock_dones_sent_ = 0;
+  std::int64_t active_since_steady_ns_ = 0;
+  // Lockstep follower: the newest grant round seen (DDS thread -> executor).
+  std::mutex grant_mutex_;
+  std::optional<std::pair<GrantKey, std::int64_t>> pending_grant_;
+  GrantKey answered_;
+  std::uint64_t delivered_since_done_ = 0;
+  pliant::system::ClockDone last_done_;
+  // Lockstep master.
+  struct Member {
+    bool active = false;
+    bool excluded = false;  // did not answer within the lockstep timeout; waited for again once it answers
+    GrantKey answered;
+    std::int64_t ns = 0;
+    std::int64_t next_due_ns = 0;
+    std::uint64_t delivered = 0;
+  };
+  std::map<std::string, Member> members_;
+  std::uint64_t epoch_ = 0;
+  GrantKey current_;
+  std::int64_t grant_ns_ = 0;
+  bool round_open_ = false;
+  std::uint64_t own_delivered_ = 0;
+  std::int64_t round_started_steady_ns_ = 0, round_sent_steady_ns_ = 0;
+  std::int64_t pace_steady_ns_ = 0, pace_sim_ns_ = 0;
+  std::uint64_t grants_ = 0, rounds_ = 0, lockstep_exclusions_ = 0;
+  // Free master: the reference it publishes.
+  std::int64_t ref_sim_ns_ = 0, ref_wall_ns_ = 0;
+  bool free_reference_seen_ = false;  // executor: timers rescheduled at the first reference
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<int> signal_received_{0};
   std::string shutdown_reason_;

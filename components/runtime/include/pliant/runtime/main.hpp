@@ -4,7 +4,7 @@
 //
 //   <type> --describe                      print ports, parameters, activities as JSON
 //   <type> --name N [--deployment D] [--domain 0..232] [--clock wall|sim]
-//          [--clock-master --real-time-factor R --sim-step S]
+//          [--clock-mode lockstep|free|ticks] [--clock-master --real-time-factor R --sim-step S]
 //          [--param name=value]... [--remap port=topic]... [--qos port=profile]...
 //          [--qos-file profiles.xml] [--host H] [--run-id R] [--log-level debug|info|warn|error]
 //          [--autostart]                   configure and activate without a launcher

@@ -5,7 +5,8 @@
 namespace pliant::runtime::topics {
 inline constexpr const char* kStatus = "pliant/status";          // system::ComponentStatus, latched, keyed
 inline constexpr const char* kLifecycle = "pliant/lifecycle";    // system::LifecycleCommand, reliable
-inline constexpr const char* kClock = "pliant/clock";            // system::Clock, reliable
+inline constexpr const char* kClock = "pliant/clock";            // system::Clock, best effort (sensor)
+inline constexpr const char* kClockDone = "pliant/clock_done";   // system::ClockDone, latched
 inline constexpr const char* kStop = "pliant/stop";              // system::Stop, latched
 inline constexpr const char* kTaskResult = "pliant/task_result"; // system::TaskResult, latched
 inline constexpr const char* kLaunch = "pliant/launch";           // system::LaunchAnnouncement, latched, keyed

@@ -1,0 +1,104 @@
+// The sim clock's building blocks, without DDS: the free-mode reference (clock.hpp), the
+// FixedStepIntegrator (clock.hpp) and the lockstep executor pass that runs every activity at
+// its own due instant (src/execution.hpp). The protocols end to end: integration/clock_test.cpp.
+#include <gtest/gtest.h>
+
+#include <thread>
+#include <vector>
+
+#include "execution.hpp"
+#include "pliant/runtime/clock.hpp"
+#include "pliant/runtime/logger.hpp"
+
+namespace {
+
+using pliant::runtime::Clock;
+using pliant::runtime::ClockKind;
+using pliant::runtime::FixedStepIntegrator;
+
+TEST(FreeClock, ExtrapolatesTheReferenceAtItsRate) {
+  Clock c(ClockKind::kSim);
+  EXPECT_FALSE(c.has_reference());
+  EXPECT_EQ(c.wall_ns_until(1'000'000), -1);  // does not run by itself yet
+  const std::int64_t w0 = Clock::wall_ns();
+  c.set_reference(5'000'000'000, w0, 10.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const std::int64_t elapsed_wall = Clock::wall_ns() - w0;
+  const std::int64_t t = c.now_ns();
+  // 10 sim ns per wall ns: within the few ms a loaded machine takes between the two reads.
+  EXPECT_GE(t, 5'000'000'000 + 10 * 50'000'000);
+  EXPECT_LE(t, 5'000'000'000 + 10 * (elapsed_wall + 20'000'000));
+  // 1 s of sim time ahead is 0.1 s of wall time at rtf 10.
+  EXPECT_NEAR(static_cast<double>(c.wall_ns_until(t + 1'000'000'000)), 1e8, 2e7);
+  EXPECT_EQ(c.wall_ns_until(t - 1), 0);
+}
+
+TEST(FreeClock, NeverGoesBack) {
+  Clock c(ClockKind::kSim);
+  c.set_reference(10'000'000'000, Clock::wall_ns(), 1.0);
+  const std::int64_t before = c.now_ns();
+  // A reference behind what the clock showed (a restarted master) holds the clock ...
+  c.set_reference(2'000'000'000, Clock::wall_ns(), 1.0);
+  EXPECT_GE(c.now_ns(), before);
+  // ... and one ahead moves it on.
+  c.set_reference(20'000'000'000, Clock::wall_ns(), 1.0);
+  EXPECT_GE(c.now_ns(), 20'000'000'000);
+  EXPECT_THROW(c.set_reference(0, 0, 0.0), std::invalid_argument);
+}
+
+TEST(FixedStepIntegrator, StepsEveryWholeStepUpToNow) {
+  FixedStepIntegrator f(0.005, 1000);
+  f.reset(1.0);
+  std::vector<double> starts;
+  auto r = f.advance(1.0124, [&](double t, double dt) {
+    EXPECT_DOUBLE_EQ(dt, 0.005);
+    starts.push_back(t);
+  });
+  ASSERT_EQ(r.steps, 2);  // [1.000, 1.005), [1.005, 1.010); 1.010 + 0.005 > 1.0124
+  EXPECT_DOUBLE_EQ(starts[0], 1.0);
+  EXPECT_NEAR(starts[1], 1.005, 1e-12);
+  EXPECT_NEAR(f.time(), 1.010, 1e-12);
+  // A step ending exactly at now (ns rounding of the sim clock) is taken.
+  r = f.advance(1.015, [](double, double) {});
+  EXPECT_EQ(r.steps, 1);
+  EXPECT_EQ(r.skipped_s, 0.0);
+}
+
+TEST(FixedStepIntegrator, SkipsAheadWhenTooFarBehind) {
+  FixedStepIntegrator f(0.001, 10);
+  f.reset(0.0);
+  int n = 0;
+  const auto r = f.advance(1.0, [&](double, double) { ++n; });
+  EXPECT_EQ(n, 10);
+  EXPECT_NEAR(r.skipped_s, 0.99, 1e-9);
+  EXPECT_DOUBLE_EQ(f.time(), 1.0);
+  EXPECT_EQ(f.skips(), 1u);
+  EXPECT_THROW(f.configure(0.0), std::invalid_argument);
+  EXPECT_THROW(f.configure(0.01, 0), std::invalid_argument);
+}
+
+TEST(LockstepPass, RunsEachActivityAtItsOwnInstantInOrder) {
+  // 100 Hz and 40 Hz through a grant to t = 50 ms: each run sees the clock at its due time.
+  Clock clock(ClockKind::kSim);
+  pliant::runtime::Logger log("test", &clock);
+  std::deque<pliant::runtime::Activity> activities(2);
+  std::vector<std::pair<char, std::int64_t>> runs;
+  activities[0].name = "fast";
+  activities[0].rate_hz = 100;
+  activities[0].fn = [&] { runs.emplace_back('f', clock.now_ns()); };
+  activities[1].name = "slow";
+  activities[1].rate_hz = 40;
+  activities[1].fn = [&] { runs.emplace_back('s', clock.now_ns()); };
+  pliant::runtime::detail::schedule_timers(activities, 0);
+  const auto pass = pliant::runtime::detail::run_timers_through(activities, clock, 50'000'000, log, [] { return true; });
+  EXPECT_TRUE(pass.failure.empty());
+  EXPECT_EQ(pass.overruns, 0u);
+  const std::vector<std::pair<char, std::int64_t>> expected{
+      {'f', 10'000'000}, {'f', 20'000'000}, {'s', 25'000'000}, {'f', 30'000'000},
+      {'f', 40'000'000}, {'f', 50'000'000}, {'s', 50'000'000}};
+  EXPECT_EQ(runs, expected);
+  EXPECT_EQ(clock.now_ns(), 50'000'000);
+  EXPECT_EQ(pliant::runtime::detail::next_due_ns(activities), 60'000'000);
+}
+
+}  // namespace
