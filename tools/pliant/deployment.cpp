@@ -148,6 +148,15 @@ ArgOverrides parse_arg_overrides(int argc, const char* const* argv) {
   return parse_arg_overrides(std::vector<std::string>(argv, argv + argc));
 }
 
+const char* to_string(ClockMode mode) {
+  switch (mode) {
+    case ClockMode::lockstep: return "lockstep";
+    case ClockMode::free: return "free";
+    case ClockMode::ticks: return "ticks";
+  }
+  return "lockstep";
+}
+
 namespace {
 
 /// An argument handed to a file: from the command line (line 0) or an <include> child.
@@ -605,7 +614,7 @@ void Parser::declare_args(Scope& s, const XMLElement* root, const std::map<std::
 void Parser::top_level_attributes(Scope& s, const XMLElement* root) {
   Deployment& d = result_.deployment;
   check_attributes(s, root,
-                   {"name", "domain", "clock", "real_time_factor", "sim_step", "clock_master", "qos_file",
+                   {"name", "domain", "clock", "real_time_factor", "sim_step", "clock_mode", "clock_master", "qos_file",
                     "heartbeat_timeout"});
   if (const Attr a = get(s, root, "name", true)) {
     if (a.value.empty()) {
@@ -627,6 +636,12 @@ void Parser::top_level_attributes(Scope& s, const XMLElement* root) {
   // clocks through an arg (clock="$(arg clock)") without editing the other attributes.
   if (const auto v = get_real(s, root, "real_time_factor", 0.0, false)) d.clock.real_time_factor = *v;
   if (const auto v = get_real(s, root, "sim_step", 0.0, false)) d.clock.sim_step = *v;
+  if (const Attr a = get(s, root, "clock_mode")) {
+    if (a.value == "lockstep") d.clock.mode = ClockMode::lockstep;
+    else if (a.value == "free") d.clock.mode = ClockMode::free;
+    else if (a.value == "ticks") d.clock.mode = ClockMode::ticks;
+    else error(s, root->GetLineNum(), describe(root) + " clock_mode=\"" + a.value + "\": expected 'lockstep', 'free' or 'ticks'");
+  }
   const Attr master = get(s, root, "clock_master");
   if (master) {
     if (!is_resource_name(master.value)) {
@@ -832,7 +847,7 @@ void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
     const std::string n = a->Name();
     if (n == "name" || is_schema_attribute(n)) continue;
     const bool top_only = n == "domain" || n == "clock" || n == "real_time_factor" || n == "sim_step" ||
-                          n == "clock_master" || n == "qos_file";
+                          n == "clock_mode" || n == "clock_master" || n == "qos_file";
     error(inner, root->GetLineNum(),
           describe(root) + ": " +
               (top_only ? "attribute '" + n + "' is only allowed in the top-level deployment file"

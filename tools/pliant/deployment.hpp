@@ -55,11 +55,16 @@ struct Diagnostic {
 };
 
 enum class ClockKind { wall, sim };
+/// How the clock master drives sim time (components/runtime/include/pliant/runtime/clock.hpp).
+enum class ClockMode { lockstep, free, ticks };
+/// "lockstep", "free", "ticks".
+const char* to_string(ClockMode mode);
 
 struct ClockSpec {
   ClockKind kind = ClockKind::wall;
   double real_time_factor = 1.0;  ///< sim seconds per wall second, > 0 (sim only)
-  double sim_step = 0.005;        ///< s, clock tick of the master, > 0 (sim only)
+  double sim_step = 0.005;        ///< s, clock tick of the master, > 0 (sim only; ticks mode)
+  ClockMode mode = ClockMode::free;  ///< clock_mode="free|lockstep|ticks" (sim only)
   std::string master;             ///< resolved instance name publishing pliant/clock (sim only)
 };
 

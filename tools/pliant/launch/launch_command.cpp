@@ -17,6 +17,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H]\n"
     "                     [--ready-timeout S] [--allow-concurrent] [--run-id R] [--json-result]\n"
+    "                     [--clock-mode lockstep|free|ticks]\n"
     "\n"
     "Checks the deployment (as 'pliant check' does), starts one process per component,\n"
     "configures and activates them (respecting after= gates; the sim clock master last),\n"
@@ -32,6 +33,8 @@ constexpr const char* kUsage =
     "                     runs are isolated by run id (each gets its own components' result)\n"
     "  --run-id R         use run id R (default: <host>-<pid>-<wall ns>); give every host's\n"
     "                     launcher of one multi-host run the same R\n"
+    "  --clock-mode M     sim clock: lockstep, free or ticks instead of the deployment's\n"
+    "                     clock_mode (default free; ticks: legacy, for benchmarks)\n"
     "  --json-result      after the last line, print the outcome as one JSON object:\n"
     "                     {\"outcome\", \"success\", \"exit_code\", \"figures\": {\"name\":\n"
     "                     {\"value\", \"unit\"}}, \"message\", \"source\", \"run_id\", \"line\"}\n"
@@ -88,6 +91,14 @@ int run_launch(int argc, char** argv) {
       const auto v = seconds_value(arg, *text);
       if (!v) return kExitUsage;
       (arg == "--duration" ? options.duration_s : options.ready_timeout_s) = *v;
+    } else if (arg == "--clock-mode") {
+      const auto text = value();
+      if (!text) return kExitUsage;
+      if (*text != "lockstep" && *text != "free" && *text != "ticks") {
+        std::fprintf(stderr, "pliant launch: --clock-mode '%s': expected lockstep, free or ticks\n", text->c_str());
+        return kExitUsage;
+      }
+      options.clock_mode = *text;
     } else if (arg == "--host" || arg == "--run-id") {
       const auto text = value();
       if (!text) return kExitUsage;

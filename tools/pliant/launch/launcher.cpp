@@ -409,6 +409,7 @@ struct Launcher::Impl {
     }
     d = &parsed.deployment;
     const std::string qos_file = d->qos_file.empty() ? runtime::default_profiles_file() : d->qos_file;
+    const std::string clock_mode = opt.clock_mode.empty() ? dep::to_string(d->clock.mode) : opt.clock_mode;
 
     // Every port gets an explicit --remap: a default topic is relative to the instance's
     // group, which only the deployment knows. The check resolved them all.
@@ -434,6 +435,8 @@ struct Launcher::Impl {
       inst.request.executable = *exe;
       a = {"--name", c.name, "--deployment", d->name, "--run-id", run_id, "--domain", std::to_string(d->domain),
            "--clock", d->clock.kind == dep::ClockKind::sim ? "sim" : "wall"};
+      // Every follower runs the mode's protocol (lockstep: it answers grants), not only the master.
+      if (d->clock.kind == dep::ClockKind::sim) a.insert(a.end(), {"--clock-mode", clock_mode});
       if (inst.clock_master) {
         a.insert(a.end(), {"--clock-master", "--real-time-factor", fmt::format("{}", d->clock.real_time_factor),
                            "--sim-step", fmt::format("{}", d->clock.sim_step)});
@@ -502,7 +505,13 @@ struct Launcher::Impl {
     }
     if (!opt.allow_concurrent && !alone()) return false;
     print(fmt::format("launch {}: deployment '{}', domain {}, {} clock, {} component{} on this host{}; run {}", opt.file,
-                      d->name, d->domain, d->clock.kind == dep::ClockKind::sim ? "sim" : "wall", local.size(),
+                      d->name, d->domain,
+                      d->clock.kind == dep::ClockKind::sim
+                          ? fmt::format("sim ({}, rtf {:g})", opt.clock_mode.empty() ? dep::to_string(d->clock.mode)
+                                                                                      : opt.clock_mode,
+                                        d->clock.real_time_factor)
+                          : std::string("wall"),
+                      local.size(),
                       local.size() == 1 ? "" : "s", elsewhere.empty() ? "" : "; started elsewhere: " + elsewhere,
                       run_id));
     return true;

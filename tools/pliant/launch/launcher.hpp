@@ -72,6 +72,9 @@ struct LaunchOptions {
   std::string run_id;
   /// After the last line, print the outcome as one JSON object on its own line (--json-result).
   bool json_result = false;
+  /// Sim clock mode instead of the deployment's clock_mode (--clock-mode): "lockstep", "free",
+  /// "ticks"; empty: the deployment's.
+  std::string clock_mode;
   double sigint_grace_s = 3;       ///< stop ladder: SIGINT, then SIGTERM after this
   double sigterm_grace_s = 2;      ///< then SIGKILL after this
   /// Where component executables are looked up, in order. Empty: the directory of the running
