@@ -19,7 +19,7 @@
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="internal_point" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
-            sim_step="0.005" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+            sim_step="0.005" clock_mode="lockstep" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
   <arg name="contacts" default="optimal" doc="finger contacts: optimal (finger_contacts' plan) or fixed (0/120/240 deg)"/>
   <arg name="passivity" default="on" doc="passivity controller: on or off (the observer always runs)"/>

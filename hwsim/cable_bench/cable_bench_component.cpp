@@ -247,7 +247,7 @@ class CableBench : public runtime::Component {
                  *seed_, target_.attempts, target_.left.x, target_.left.y, target_.left.theta * 180 / M_PI,
                  target_.right.x, target_.right.y, target_.right.theta * 180 / M_PI);
     }
-    dt_ = 1.0 / *physics_rate_;
+    physics_.configure(1.0 / *physics_rate_, 1000);
     try {
       faults_schedule_ = FaultSchedule(*faults_, *fault_start_, *fault_duration_);
     } catch (const std::exception& e) {
@@ -259,8 +259,8 @@ class CableBench : public runtime::Component {
   }
 
   void on_activate() override {
-    sim_time_ = now_s();
-    activated_s_ = sim_time_;
+    physics_.reset(now_s());
+    activated_s_ = physics_.time();
     if (has_target_) publish_target();
   }
 
@@ -286,17 +286,12 @@ class CableBench : public runtime::Component {
 
   void physics() {
     const double now = now_s();
-    int steps = 0;
-    while (sim_time_ + dt_ <= now + 1e-9 && steps < 1000) {
-      if (stop_engaged()) sim_->command({}, {}, sim_time_);
-      sim_->step(sim_time_, dt_);
-      sim_time_ += dt_;
-      ++steps;
-    }
-    if (sim_time_ + dt_ <= now) {
-      if (worth_logging(++skipped_)) log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", now - sim_time_, skipped_);
-      sim_time_ = now;
-    }
+    const auto r = physics_.advance(now, [&](double t, double dt) {
+      if (stop_engaged()) sim_->command({}, {}, t);
+      sim_->step(t, dt);
+    });
+    if (r.skipped_s > 0 && worth_logging(++skipped_))
+      log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", r.skipped_s, skipped_);
     const auto& c = sim_->counters();
     if (c.infeasible != reported_.infeasible && worth_logging(c.infeasible))
       log().warn("commanded motion would stretch the cable: grippers held ({} steps so far): {}", c.infeasible,
@@ -309,7 +304,7 @@ class CableBench : public runtime::Component {
       log().warn("commands beyond the velocity limits clipped ({} steps so far)", c.clipped_velocity);
     if (c.clipped_workspace != reported_.clipped_workspace && worth_logging(c.clipped_workspace))
       log().warn("grippers stopped at the workspace limits ({} steps so far)", c.clipped_workspace);
-    const bool stale = sim_->command_stale(sim_time_);
+    const bool stale = sim_->command_stale(physics_.time());
     if (stale != was_stale_ && command_->received() > 0)
       log().warn(stale ? "command stale (> {} s): grippers stopped" : "commands fresh again (timeout {} s)",
                  *command_timeout_);
@@ -491,7 +486,7 @@ class CableBench : public runtime::Component {
   CableTarget target_;
   bool has_target_ = false;
   int K_ = 100;
-  double dt_ = 0.01, sim_time_ = 0.0;
+  runtime::FixedStepIntegrator physics_{0.01, 1000};
   std::uint64_t skipped_ = 0;
   bool was_stale_ = true;
   DualGripperBench::Counters reported_;

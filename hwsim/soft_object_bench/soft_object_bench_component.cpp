@@ -2,10 +2,8 @@
 // physics step on the deployment clock), n push-only fingers on its boundary, and an imaging
 // sensor that sees an internal target point with noise. Clock master of the internal-point
 // deployment. Wiring contract: docs/internal_point.md. Model: hwsim/soft_object_bench/README.md.
-#include <chrono>
 #include <cmath>
 #include <deque>
-#include <thread>
 #include <memory>
 #include <sstream>
 
@@ -39,7 +37,9 @@ class SoftObjectBench : public runtime::Component {
     truth_ = &declare_output<sensing::PointObservation>("truth_target", "truth/soft_object/target",
                                                         "TRUTH: exact target point position", "sensor");
 
-    physics_rate_ = declare_parameter("physics_rate", 1000.0, "fixed physics step rate (deployment clock)")
+    physics_rate_ = declare_parameter("physics_rate", 1000.0,
+                                      "fixed physics step rate (deployment clock); the steps are taken up to now "
+                                      "before each publication, so they cost the sim clock nothing")
                         .range(50.0, 20000.0)
                         .unit("Hz");
     state_rate_ = declare_parameter("state_rate", 200.0, "finger_state rate").range(1.0, 2000.0).unit("Hz");
@@ -81,18 +81,11 @@ class SoftObjectBench : public runtime::Component {
                                  "finger dead time: a command stamped t acts from t + this (late ones at once, counted)")
                    .range(0.0, 1.0)
                    .unit("s");
-    lockstep_ = declare_parameter("lockstep", true,
-                                  "hold the sim clock (this bench is its master) until the command due in the "
-                                  "coming step has arrived, so process latency never becomes sim-time delay");
-    lockstep_timeout_ = declare_parameter("lockstep_timeout", 0.5, "lockstep: wait at most this long per step (wall)")
-                            .range(0.0, 10.0)
-                            .unit("s");
     command_timeout_ = declare_parameter("command_timeout", 0.25, "no command for this long: the fingers stop pushing")
                            .range(0.001, 60.0)
                            .unit("s");
 
     add_on_sample("command", *command_, [this](const actuation::FingerForceCommand& c) { on_command(c); });
-    add_periodic("physics", physics_rate_, [this] { physics(); });
     add_periodic("finger_state", state_rate_, [this] { publish_state(); });
     add_periodic("camera", camera_rate_, [this] { publish_observation(); });
     add_periodic("truth", truth_rate_, [this] { publish_truth(); });
@@ -128,19 +121,19 @@ class SoftObjectBench : public runtime::Component {
     } catch (const std::invalid_argument& e) {
       throw runtime::ConfigureError(e.what());
     }
-    dt_ = 1.0 / *physics_rate_;
+    physics_.configure(1.0 / *physics_rate_, 2000);
     log().info("object: {} nodes, {} elements, target at ({:.1f}, {:.1f}) mm, {} fingers", sim_->network().mesh().node_count(),
                sim_->network().mesh().element_count(), o.target.x() * 1e3, o.target.y() * 1e3, sim_->fingers());
   }
 
-  void on_activate() override { sim_time_ = now_s(); }
+  void on_activate() override { physics_.reset(now_s()); }
 
   void on_finalize() override {
     if (!sim_) return;
     const auto& c = sim_->counters();
-    log().info("finalized: {} commands ({} late, {} lockstep timeouts), {} dropped, {} negative and {} non-finite forces zeroed, {} saturated, "
+    log().info("finalized: {} commands ({} late), {} dropped, {} negative and {} non-finite forces zeroed, {} saturated, "
                "{} repositions, {} Newton failures, {} watchdog stops",
-               commands_, late_, lockstep_timeouts_, dropped_, c.negative_commands, c.non_finite_commands, c.saturated_commands, c.repositions,
+               commands_, late_, dropped_, c.negative_commands, c.non_finite_commands, c.saturated_commands, c.repositions,
                c.newton_failures, watchdog_stops_);
   }
 
@@ -168,15 +161,14 @@ class SoftObjectBench : public runtime::Component {
     }
     // Acts at stamp + latency, in sim-time order (physics() applies it).
     const double at = static_cast<double>(c.header().stamp_ns()) * 1e-9 + *latency_;
-    if (at < sim_time_) {
+    const double sim_time = physics_.time();
+    if (at < sim_time) {
       ++late_;
       if (worth_logging(late_))
-        log().warn("finger command arrived {:.1f} ms after it was due: applied at once ({} so far)", (sim_time_ - at) * 1e3,
+        log().warn("finger command arrived {:.1f} ms after it was due: applied at once ({} so far)", (sim_time - at) * 1e3,
                    late_);
     }
-    last_stamp_s_ = std::max(last_stamp_s_, static_cast<double>(c.header().stamp_ns()) * 1e-9);
-    lockstep_lost_ = false;
-    queue_.push_back({std::max(at, sim_time_), std::vector<double>(a.begin(), a.end()), std::vector<double>(f.begin(), f.end())});
+    queue_.push_back({std::max(at, sim_time), std::vector<double>(a.begin(), a.end()), std::vector<double>(f.begin(), f.end())});
     watchdog_ = false;
   }
 
@@ -198,29 +190,8 @@ class SoftObjectBench : public runtime::Component {
       log().warn("forces above max_force clamped ({} so far)", now.saturated_commands);
   }
 
-  // Lockstep: the commands acting in [sim_time_, now) are stamped up to now - latency. Until
-  // the controller's newest such command is here, keep this executor (and with it the sim
-  // clock this bench publishes) waiting, polling the command port. Only once commands flow.
-  void wait_for_commands(double now) {
-    if (!*lockstep_ || !command_->has_sample() || watchdog_ || lockstep_lost_) return;
-    const double due = now - *latency_ - 1e-6;
-    if (last_stamp_s_ >= due) return;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(*lockstep_timeout_);
-    while (last_stamp_s_ < due && std::chrono::steady_clock::now() < deadline) {
-      if (command_->drain(true) == 0) std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
-    if (last_stamp_s_ < due) {
-      lockstep_lost_ = true;  // free-running until the next command arrives
-      ++lockstep_timeouts_;
-      if (worth_logging(lockstep_timeouts_))
-        log().warn("lockstep: no command stamped {:.3f} s within {} s wall: stepping on ({} times)", due, *lockstep_timeout_,
-                   lockstep_timeouts_);
-    }
-  }
-
   void physics() {
     const double now = now_s();
-    wait_for_commands(now);
     if (!watchdog_ && command_->has_sample() && command_->stale(*command_timeout_)) {
       watchdog_ = true;
       ++watchdog_stops_;
@@ -228,20 +199,19 @@ class SoftObjectBench : public runtime::Component {
       sim_->command(std::vector<double>(sim_->fingers(), 0.0));
       log().warn("no finger command for {} s: fingers stop pushing (watchdog stop {})", *command_timeout_, watchdog_stops_);
     }
-    int steps = 0;
-    while (sim_time_ + dt_ <= now + 1e-9 * dt_ && steps < 2000) {
-      while (!queue_.empty() && queue_.front().at <= sim_time_ + 1e-9 * dt_) {
+    // A command acts from the first step that starts at or after its time (stamp + latency).
+    // In a lockstep deployment (internal_point.xml) the controller's command of instant t reaches this
+    // bench within the grant of t, so process latency never becomes sim-time delay.
+    const auto r = physics_.advance(now, [&](double t, double dt) {
+      while (!queue_.empty() && queue_.front().at <= t + 1e-9 * dt) {
         if (!watchdog_) apply(queue_.front().angles, queue_.front().forces);
         queue_.pop_front();
       }
-      sim_->step(dt_);
-      sim_time_ += dt_;
-      ++steps;
-    }
-    if (sim_time_ + dt_ <= now) {
+      sim_->step(dt);
+    });
+    if (r.skipped_s > 0) {
       ++skipped_;
-      if (worth_logging(skipped_)) log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", now - sim_time_, skipped_);
-      sim_time_ = now;
+      if (worth_logging(skipped_)) log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", r.skipped_s, skipped_);
     }
     const auto& c = sim_->counters();
     if (c.newton_failures != reported_newton_ && worth_logging(c.newton_failures))
@@ -250,6 +220,7 @@ class SoftObjectBench : public runtime::Component {
   }
 
   void publish_state() {
+    physics();
     actuation::FingerState s;
     s.header(make_header("object"));
     s.angles() = sim_->finger_angles();
@@ -274,31 +245,33 @@ class SoftObjectBench : public runtime::Component {
     o.valid(p.allFinite());
     port->write(o);
   }
-  void publish_observation() { publish_point(observation_, sim_->target_observation(), *noise_sd_); }
-  void publish_truth() { publish_point(truth_, sim_->target_truth(), 0.0); }
+  void publish_observation() {
+    physics();
+    publish_point(observation_, sim_->target_observation(), *noise_sd_);
+  }
+  void publish_truth() {
+    physics();
+    publish_point(truth_, sim_->target_truth(), 0.0);
+  }
 
   runtime::InputPort<actuation::FingerForceCommand>* command_;
   runtime::OutputPort<actuation::FingerState>* finger_state_;
   runtime::OutputPort<sensing::PointObservation>* observation_;
   runtime::OutputPort<sensing::PointObservation>* truth_;
   runtime::Param<double> physics_rate_, state_rate_, camera_rate_, truth_rate_, radius_, node_mass_, stiffness_,
-      damping_, ground_stiffness_, ground_damping_, scatter_, ground_scatter_, size_scatter_, max_force_, noise_sd_, command_timeout_, latency_,
-      lockstep_timeout_;
-  runtime::Param<bool> lockstep_;
+      damping_, ground_stiffness_, ground_damping_, scatter_, ground_scatter_, size_scatter_, max_force_, noise_sd_, command_timeout_, latency_;
   runtime::Param<std::vector<double>> semi_axes_, target_, angles_;
   runtime::Param<std::string> shape_, rings_;
   runtime::Param<std::int64_t> seed_;
 
   std::unique_ptr<SoftObjectSim> sim_;
-  double dt_ = 1e-3, sim_time_ = 0.0;
+  runtime::FixedStepIntegrator physics_{1e-3, 2000};
   struct Pending {
     double at;
     std::vector<double> angles, forces;
   };
   std::deque<Pending> queue_;
-  std::uint64_t late_ = 0, lockstep_timeouts_ = 0;
-  double last_stamp_s_ = -1.0;
-  bool lockstep_lost_ = false;
+  std::uint64_t late_ = 0;
   std::uint64_t commands_ = 0, dropped_ = 0, skipped_ = 0, watchdog_stops_ = 0, reported_newton_ = 0;
   bool watchdog_ = false;
 };
