@@ -1,0 +1,285 @@
+// The sim clock's cost and what it buys, in one run, against the legacy per-step protocol
+// (components/runtime/include/pliant/runtime/clock.hpp). Not part of the pass/fail suite.
+//
+// (a) Traffic: tests/integration/clock_test.xml (a -> b -> c -> a, a the master; a at 50 Hz,
+//     c at 20 Hz) at the same rtf in each mode for a fixed wall window: clock samples each
+//     follower received per wall second (its runner's count, logged at shutdown) and the CPU
+//     of each follower process (/proc utime + stime over the window).
+// (b) The needle insertion (deployments/needle_insertion.xml, unedited: args only) at rtf 20
+//     with the tracker at its 40 Hz, `--runs` insertions per mode: achieved rtf (the master's
+//     sim time over its wall time, logged at shutdown), tip error and sensor tip error (the
+//     launcher's `result:` line), CPU per follower process and clock samples per follower.
+//
+//   build/bench/clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R]
+//                           [--traffic-rtf R] [--window S] [--domain D] [--skip-needle]
+//                           [--skip-traffic] [--log DIR] [--registration FILE]
+//   The chain's tracker registration comes from FILE (default
+//   /tmp/clock_bench_registration.txt); without one the bench first runs
+//   deployments/needle_registration.xml to write it.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tools/pliant/launch/deployment_process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pliant::launch::DeploymentProcess;
+using pliant::launch::clean_shared_memory;
+
+std::string fmt_double(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+using Steady = std::chrono::steady_clock;
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+/// utime + stime of a process, s; NaN when it is gone.
+double cpu_seconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');
+  if (close == std::string::npos) return NAN;
+  std::istringstream fields(text.substr(close + 2));
+  std::string f;
+  std::vector<std::string> v;
+  while (fields >> f) v.push_back(f);
+  if (v.size() < 13) return NAN;
+  // Fields after the command: state(3) ... utime(14) stime(15), i.e. indexes 11 and 12 here.
+  return (std::stod(v[11]) + std::stod(v[12])) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+/// "started <name> (pid N)" lines of a launcher log: name -> newest pid.
+std::map<std::string, pid_t> started_pids(const std::string& log) {
+  std::map<std::string, pid_t> out;
+  const std::regex re(R"(started (\S+) \(pid ([0-9]+))");
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+    out[(*it)[1].str()] = static_cast<pid_t>(std::stol((*it)[2].str()));
+  return out;
+}
+
+struct FollowerClock {
+  double samples = NAN, wall_s = NAN, per_s = NAN;
+};
+/// The runners' shutdown lines: "<name> | ... clock follower (<mode>): received N clock samples over W s wall (X/s)".
+std::map<std::string, FollowerClock> follower_clock(const std::string& log) {
+  std::map<std::string, FollowerClock> out;
+  const std::regex re(R"(([^\s|]+) \| .*clock follower \(\w+\): received ([0-9]+) clock samples over ([0-9.]+) s wall \(([0-9.]+)/s\))");
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+    out[(*it)[1].str()] = {std::stod((*it)[2].str()), std::stod((*it)[3].str()), std::stod((*it)[4].str())};
+  return out;
+}
+double master_achieved_rtf(const std::string& log) {
+  const std::regex re(R"(clock master \(\w+\): .*achieved rtf ([0-9.]+))");
+  double v = NAN;
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it) v = std::stod((*it)[1].str());
+  return v;
+}
+
+bool wait_for_line(const DeploymentProcess& p, const std::string& text, double timeout_s) {
+  const auto deadline = Steady::now() + std::chrono::duration<double>(timeout_s);
+  while (Steady::now() < deadline) {
+    if (p.log().find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+struct Sample {
+  std::map<std::string, double> cpu_pct;  // follower -> % of one core
+  std::map<std::string, FollowerClock> clock;
+  double achieved_rtf = NAN;
+  std::map<std::string, double> figures;
+  bool ok = false;
+  std::string why;
+};
+
+double mean_of(const std::map<std::string, double>& m) {
+  double s = 0;
+  int n = 0;
+  for (const auto& [k, v] : m)
+    if (std::isfinite(v)) s += v, ++n;
+  return n ? s / n : NAN;
+}
+double mean_rate(const std::map<std::string, FollowerClock>& m) {
+  double s = 0;
+  int n = 0;
+  for (const auto& [k, v] : m)
+    if (std::isfinite(v.per_s)) s += v.per_s, ++n;
+  return n ? s / n : NAN;
+}
+
+std::vector<std::string> g_launcher;
+std::string g_log_dir = "/tmp";
+
+// One launch: CPU of every process but the master from `all ... active` (+ settle) until
+// `until` (a result line, or the window), then the launcher's own shutdown.
+Sample run_once(const std::string& file, std::vector<std::string> args, const std::string& mode, const std::string& master,
+                double window_s, double duration_s, const std::string& tag) {
+  Sample s;
+  std::vector<std::string> argv = g_launcher;
+  argv.push_back(file);
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.insert(argv.end(), {"--clock-mode", mode, "--duration", fmt_double(duration_s)});
+  pliant::launch::clean_shared_memory();
+  const std::string log = g_log_dir + "/clock_bench_" + tag + ".log";
+  DeploymentProcess p(argv, log);
+  if (!wait_for_line(p, "components active", 60.0)) {
+    s.why = "never active";
+    p.stop();
+    return s;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  auto pids = started_pids(p.log());
+  pids.erase(master);
+  std::map<std::string, double> cpu0;
+  for (const auto& [n, pid] : pids) cpu0[n] = cpu_seconds(pid);
+  const auto t0 = Steady::now();
+  // Until the window is over or the task reports (the processes are still up at its line).
+  while (std::chrono::duration<double>(Steady::now() - t0).count() < window_s && !p.result().found && !p.poll())
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const double dt = std::chrono::duration<double>(Steady::now() - t0).count();
+  for (const auto& [n, pid] : pids) s.cpu_pct[n] = 100.0 * (cpu_seconds(pid) - cpu0[n]) / dt;
+  p.wait(duration_s + 30.0);
+  const std::string text = p.log();
+  s.clock = follower_clock(text);
+  s.achieved_rtf = master_achieved_rtf(text);
+  const auto r = p.result();
+  s.figures = r.figures;
+  s.ok = true;
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 3, domain = 10;
+  double needle_rtf = 20, traffic_rtf = 5, window_s = 6;
+  bool needle = true, traffic = true;
+  std::string registration = "/tmp/clock_bench_registration.txt";
+  std::vector<std::string> modes{"ticks", "free", "lockstep"};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(64);
+      }
+      return argv[++i];
+    };
+    if (a == "--runs") runs = std::stoi(next());
+    else if (a == "--modes") modes = split(next(), ',');
+    else if (a == "--needle-rtf") needle_rtf = std::stod(next());
+    else if (a == "--traffic-rtf") traffic_rtf = std::stod(next());
+    else if (a == "--window") window_s = std::stod(next());
+    else if (a == "--domain") domain = std::stoi(next());
+    else if (a == "--skip-needle") needle = false;
+    else if (a == "--skip-traffic") traffic = false;
+    else if (a == "--log") g_log_dir = next();
+    else if (a == "--registration") registration = next();
+    else {
+      std::fprintf(stderr, "usage: clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R] "
+                           "[--traffic-rtf R] [--window S] [--domain D] [--skip-needle] [--skip-traffic] [--log DIR]\n");
+      return 64;
+    }
+  }
+  const fs::path exe = fs::canonical("/proc/self/exe");
+  // build/bench/clock_bench -> the launcher is build/bin/pliant; the sources are the repo.
+  g_launcher = {(exe.parent_path().parent_path() / "bin" / "pliant").string(), "launch"};
+  const fs::path src = fs::path(PLIANT_SOURCE_DIR);
+
+  if (traffic) {
+    std::printf("(a) clock traffic: tests/integration/clock_test.xml at rtf %g, %g s window, domain %d\n", traffic_rtf,
+                window_s, domain);
+    std::printf("%-9s %14s %14s %s\n", "mode", "samples/s", "CPU % / proc", "(per follower)");
+    std::map<std::string, std::pair<double, double>> by_mode;
+    for (const auto& m : modes) {
+      const Sample s = run_once((src / "tests/integration/clock_test.xml").string(),
+                                {"domain:=" + std::to_string(domain), "mode:=" + m, "rtf:=" + fmt_double(traffic_rtf),
+                                 "expect:=100000000"},
+                                m, "a", window_s, window_s + 3.0, "traffic_" + m);
+      if (!s.ok) {
+        std::printf("%-9s failed: %s\n", m.c_str(), s.why.c_str());
+        continue;
+      }
+      by_mode[m] = {mean_rate(s.clock), mean_of(s.cpu_pct)};
+      std::string detail;
+      for (const auto& [n, c] : s.clock) detail += fmt_double(c.per_s) + "/s " + n + ", ";
+      for (const auto& [n, c] : s.cpu_pct) detail += n + " " + fmt_double(std::round(c * 10) / 10) + " %, ";
+      std::printf("%-9s %14.1f %14.1f (%s)\n", m.c_str(), by_mode[m].first, by_mode[m].second, detail.c_str());
+    }
+    if (by_mode.count("ticks")) {
+      for (const auto& [m, v] : by_mode) {
+        if (m == "ticks") continue;
+        std::printf("  %s vs ticks: %.1fx fewer clock samples, %.2fx the CPU per follower\n", m.c_str(),
+                    by_mode["ticks"].first / v.first, v.second / by_mode["ticks"].second);
+      }
+    }
+  }
+
+  if (needle) {
+    if (!fs::exists(registration)) {
+      std::printf("\nregistering the tracker first (deployments/needle_registration.xml -> %s)\n", registration.c_str());
+      std::vector<std::string> a = g_launcher;
+      a.insert(a.end(), {(src / "deployments/needle_registration.xml").string(), "domain:=" + std::to_string(domain + 1),
+                         "rtf:=10", "registration_file:=" + registration, "--clock-mode", "free", "--duration", "200"});
+      clean_shared_memory();
+      DeploymentProcess reg(a, g_log_dir + "/clock_bench_registration.log");
+      reg.wait(230.0);
+      if (!reg.result().success || !fs::exists(registration)) {
+        std::printf("registration failed (%s): see %s\n", reg.result().line.c_str(), reg.log_path().c_str());
+        return 1;
+      }
+    }
+    std::printf("\n(b) needle insertion at rtf %g, tracker 40 Hz, %d run(s) per mode, seed 1, nominal curvature\n",
+                needle_rtf, runs);
+    std::printf("%-9s %4s %9s %13s %13s %11s %13s\n", "mode", "run", "achieved", "tip_err_mm", "sensor_mm",
+                "samples/s", "CPU %/proc");
+    for (const auto& m : modes) {
+      std::vector<double> tips, rtfs;
+      for (int r = 0; r < runs; ++r) {
+        const Sample s = run_once((src / "deployments/needle_insertion.xml").string(),
+                                  {"domain:=" + std::to_string(domain + 1), "rtf:=" + fmt_double(needle_rtf),
+                                   "curvature_file:=", "seed:=1", "registration_file:=" + registration},
+                                  m, "bench", 600.0, 200.0, "needle_" + m + std::to_string(r));
+        const auto fig = [&](const char* k) { return s.figures.count(k) ? s.figures.at(k) : NAN; };
+        std::printf("%-9s %4d %9.2f %13.3f %13.3f %11.1f %13.1f%s\n", m.c_str(), r + 1, s.achieved_rtf, fig("tip_error_mm"),
+                    fig("sensor_tip_error_mm"), mean_rate(s.clock), mean_of(s.cpu_pct),
+                    s.ok ? "" : (" failed: " + s.why).c_str());
+        std::fflush(stdout);
+        if (std::isfinite(fig("tip_error_mm"))) tips.push_back(fig("tip_error_mm"));
+        if (std::isfinite(s.achieved_rtf)) rtfs.push_back(s.achieved_rtf);
+      }
+      if (!tips.empty()) {
+        const auto [lo, hi] = std::minmax_element(tips.begin(), tips.end());
+        const double mean = std::accumulate(tips.begin(), tips.end(), 0.0) / tips.size();
+        std::printf("%-9s  tip error mean %.3f mm, spread %.3f..%.3f mm; achieved rtf mean %.2f\n", m.c_str(), mean, *lo,
+                    *hi, rtfs.empty() ? NAN : std::accumulate(rtfs.begin(), rtfs.end(), 0.0) / rtfs.size());
+      }
+    }
+  }
+  return 0;
+}

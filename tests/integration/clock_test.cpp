@@ -1,0 +1,213 @@
+// The sim clock's protocols (components/runtime/include/pliant/runtime/clock.hpp), end to end:
+// real launcher, real processes (tests/integration/clock_test.xml: a feedback loop a -> b -> c
+// -> a of clock_test_node, a the clock master). DDS domains 2-8 (tests/README.md).
+//  - lockstep: two runs give bit-identical traces (every input's stamp, value and arrival
+//    instant) and identical digests;
+//  - lockstep grants land only on instants at which an activity is due (idle time skipped);
+//  - free: the achieved rate matches the rtf, and the clock costs ~5 samples per wall second;
+//  - a clock master killed mid-run (SIGKILL, respawned by the launcher) resumes from the
+//    followers' time, in lockstep and in free mode: the run completes and no stamp goes back.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tests/support/deployment_run.hpp"
+#include "tests/support/topic_probe.hpp"
+#include "pliant/runtime/clock.hpp"
+
+namespace {
+
+using Outcome = pliant::testing::DeploymentOutcome;
+using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+const std::string kDeployment = "../tests/integration/clock_test.xml";
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string temp_path(const std::string& what) {
+  return "/tmp/pliant_clock_test_" + what + "_" + std::to_string(::getpid()) + ".txt";
+}
+
+std::optional<pid_t> started_pid(const std::string& log, const std::string& instance, int nth) {
+  const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
+  int k = 0;
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+    if (k++ == nth) return static_cast<pid_t>(std::stol((*it)[1].str()));
+  return std::nullopt;
+}
+
+std::size_t count_lines(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
+
+TEST(ClockLockstep, TwoRunsAreBitIdentical) {
+  // 200 inputs at c (a at 50 Hz, relayed by b): 4 s sim, with a's value depending on c's
+  // feedback and c's on a's. At rtf 20 a process that saw a sample one step late would write
+  // a different value from then on.
+  // One transport: with shm+udp every same-host sample is sent over both and taken by
+  // whichever receive thread gets there first, so a sample can still be in the other thread
+  // while the grant round behind it is delivered (clock.hpp, "Not covered").
+  ::setenv("PLIANT_TRANSPORT", "shm", 1);
+  struct Run {
+    std::string a, c;
+    Outcome o;
+  };
+  std::vector<Run> runs;
+  for (int i = 0; i < 2; ++i) {
+    Run r;
+    const std::string ta = temp_path("lockstep_a" + std::to_string(i)), tc = temp_path("lockstep_c" + std::to_string(i));
+    r.o = pliant::testing::run_deployment(
+        kDeployment, {"domain:=" + std::to_string(2 + i), "mode:=lockstep", "rtf:=20", "expect:=200",
+                      "trace_a:=" + ta, "trace_c:=" + tc},
+        "lockstep" + std::to_string(i), 60.0);
+    r.a = read_file(ta);
+    r.c = read_file(tc);
+    std::remove(ta.c_str());
+    std::remove(tc.c_str());
+    ASSERT_TRUE(r.o.have_result && r.o.success) << r.o.tail();
+    runs.push_back(std::move(r));
+  }
+  // c's trace: 200 inputs and its own ~80 timer writes; a's: its 200 writes and c's feedback.
+  EXPECT_GE(count_lines(runs[0].c), 200u);
+  EXPECT_GE(count_lines(runs[0].a), 200u + 60u);
+  EXPECT_EQ(runs[0].o.at("digest"), runs[1].o.at("digest"));
+  EXPECT_TRUE(runs[0].c == runs[1].c) << "c's traces differ:\n--- run 1\n"
+                                      << runs[0].c.substr(0, 2000) << "\n--- run 2\n"
+                                      << runs[1].c.substr(0, 2000);
+  // a's trace stops when the run ends, which is not an instant of the protocol: compare the
+  // lines both runs have.
+  const std::size_t n = std::min(runs[0].a.size(), runs[1].a.size());
+  EXPECT_TRUE(runs[0].a.substr(0, n) == runs[1].a.substr(0, n)) << "a's traces differ";
+  EXPECT_EQ(runs[0].o.at("backwards"), 0.0);
+  ::unsetenv("PLIANT_TRANSPORT");
+}
+
+TEST(ClockLockstep, GrantsSkipIdleTime) {
+  // a at 1 Hz, b and c at 2 Hz: the only instants with anything due are multiples of 0.5 s,
+  // so every grant is one of them, and in 8 s of sim time there are 16 of them (plus t = 0).
+  const int domain = 4;
+  pliant::testing::TopicProbe<pliant::system::Clock> clock(domain, "pliant/clock", "sensor");
+  const auto l = pliant::testing::start_deployment(
+      kDeployment,
+      {"domain:=" + std::to_string(domain), "mode:=lockstep", "rtf:=20", "a_rate:=1", "b_rate:=2", "c_rate:=2",
+       "expect:=12"},
+      60.0, "grants_skip");
+  std::map<std::uint64_t, std::int64_t> grants;        // grant -> ns
+  std::map<std::uint64_t, std::uint32_t> max_round;    // grant -> rounds it took
+  std::uint64_t samples = 0;
+  const auto last = clock.wait_for(
+      [&](const pliant::system::Clock& c, const SampleInfo&) {
+        if (c.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) return false;
+        ++samples;
+        grants[c.grant()] = c.ns();
+        max_round[c.grant()] = std::max(max_round[c.grant()], c.round());
+        return c.ns() >= 8'000'000'000;
+      },
+      40.0);
+  const Outcome o = pliant::testing::wait_deployment(l, 60.0);
+  ASSERT_TRUE(last.has_value()) << o.tail();
+  ASSERT_TRUE(o.have_result && o.success) << o.tail();
+  std::set<std::int64_t> instants;
+  for (const auto& [g, ns] : grants) {
+    EXPECT_EQ(ns % 500'000'000, 0) << "grant " << g << " at " << ns << " ns: no activity is due then";
+    instants.insert(ns);
+  }
+  // Every instant up to 8 s once (the probe may join after the first grants).
+  EXPECT_GE(instants.size(), 14u);
+  EXPECT_LE(instants.size(), 17u);
+  EXPECT_EQ(*instants.rbegin(), 8'000'000'000);
+  // The chain a -> b -> c needs a round per hop plus a quiet one.
+  for (const auto& [g, r] : max_round) EXPECT_LE(r, 4u) << "grant " << g;
+  std::printf("[grants_skip] %zu grants over %.1f s sim in %llu clock samples (ticks: 1600 at sim_step 5 ms)\n",
+              instants.size(), 8.0, static_cast<unsigned long long>(samples));
+}
+
+TEST(ClockFree, PacesAtTheRealTimeFactorWithAFewSamplesPerSecond) {
+  // rtf 4, 400 inputs at 50 Hz: 8 s sim, 2 s wall. Followers extrapolate the master's
+  // reference: no per-step traffic, and the rate is the requested one.
+  const int domain = 5;
+  pliant::testing::TopicProbe<pliant::system::Clock> clock(domain, "pliant/clock", "sensor");
+  const auto l = pliant::testing::start_deployment(
+      kDeployment, {"domain:=" + std::to_string(domain), "mode:=free", "rtf:=4", "expect:=400"}, 60.0, "free_pacing");
+  std::vector<std::int64_t> arrivals;
+  clock.wait_for(
+      [&](const pliant::system::Clock& c, const SampleInfo&) {
+        if (c.mode() == pliant::system::ClockMode::CLOCK_FREE) arrivals.push_back(pliant::runtime::Clock::steady_ns());
+        return arrivals.size() >= 11;
+      },
+      30.0);
+  const Outcome o = pliant::testing::wait_deployment(l, 60.0);
+  ASSERT_TRUE(o.have_result && o.success) << o.tail();
+  ASSERT_GE(arrivals.size(), 11u) << o.tail();
+  const double per_s = static_cast<double>(arrivals.size() - 1) / (static_cast<double>(arrivals.back() - arrivals.front()) * 1e-9);
+  std::printf("[free_pacing] achieved rtf %.3f (requested 4), %.1f clock samples per wall second\n", o.at("rtf"), per_s);
+  // Both ends of the measure are c's callbacks on a loaded 2-core machine: 10 %.
+  EXPECT_NEAR(o.at("rtf"), 4.0, 0.4) << o.tail();
+  EXPECT_GT(per_s, 3.0);
+  EXPECT_LT(per_s, 7.0);  // 5 per second, whatever the step or the rtf
+  EXPECT_EQ(o.at("backwards"), 0.0);
+}
+
+// The master is killed (SIGKILL) once c has seen 4 s of sim time; the launcher respawns it.
+// The followers hold the deployment's time; the new master resumes there (a master that
+// restarted at t = 0 would make every stamp after it go back, and in lockstep freeze b and c
+// at their time). The run completes: c's 2000 inputs (40 s sim) arrive.
+void kill_master_mid_run(const std::string& mode, int domain, double max_gap_s) {
+  pliant::testing::TopicProbe<pliant::common::VectorStamped> c_in(domain, "clock_test/b_to_c", "reliable");
+  const auto l = pliant::testing::start_deployment(
+      kDeployment, {"domain:=" + std::to_string(domain), "mode:=" + mode, "rtf:=10", "expect:=2000"}, 90.0,
+      "master_kill_" + mode);
+  const auto mid = c_in.wait_for(
+      [](const pliant::common::VectorStamped& s, const SampleInfo&) { return s.header().stamp_ns() >= 4'000'000'000; },
+      40.0);
+  ASSERT_TRUE(mid.has_value()) << read_file(l.log_path);
+  const std::optional<pid_t> pid = started_pid(read_file(l.log_path), "a", 0);
+  ASSERT_TRUE(pid.has_value()) << read_file(l.log_path);
+  ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "a's pid " << *pid;
+  const Outcome o = pliant::testing::wait_deployment(l, 90.0);
+  std::printf("[master_kill %s] exit %d, %.1f s wall; max gap %.3f s sim, %g stamps back\n", mode.c_str(), o.exit_code,
+              o.wall_s, o.at("max_gap_s"), o.at("backwards"));
+  ASSERT_TRUE(o.have_result && o.success) << o.tail();
+  EXPECT_TRUE(started_pid(o.log, "a", 1).has_value()) << "a was not respawned:\n" << o.tail();
+  EXPECT_EQ(o.at("backwards"), 0.0) << o.tail();
+  EXPECT_LE(o.at("max_gap_s"), max_gap_s) << o.tail();
+  EXPECT_NE(o.log.find("sim time resumes at"), std::string::npos) << o.tail();
+}
+
+TEST(ClockLockstep, KilledMasterResumesFromTheFollowersTime) {
+  // Lockstep: nobody moves while the master is down, so a's next sample follows its last one
+  // by one period (20 ms); 0.1 s leaves room for the grant that was under way.
+  kill_master_mid_run("lockstep", 6, 0.1);
+}
+
+TEST(ClockFree, KilledMasterResumesFromTheFollowersTime) {
+  // Free: the followers' clocks run on the old reference while a is down (0.2 s respawn delay
+  // plus start-up, ~1-3 s wall at rtf 10): the gap in a's stamps is that downtime in sim
+  // time, bounded here by 6 s wall of downtime.
+  kill_master_mid_run("free", 7, 60.0);
+}
+
+TEST(ClockTicks, LegacyProtocolStillRuns) {
+  // Kept for benchmarks only; it must still carry a run.
+  const Outcome o = pliant::testing::run_deployment(
+      kDeployment, {"domain:=8", "mode:=ticks", "rtf:=10", "expect:=100"}, "ticks", 60.0);
+  ASSERT_TRUE(o.have_result && o.success) << o.tail();
+  EXPECT_EQ(o.at("backwards"), 0.0);
+}
+
+}  // namespace

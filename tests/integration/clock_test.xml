@@ -1,0 +1,43 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Sim-clock tests (integration/clock_test.cpp, tests/bench/clock_bench.cpp): a feedback loop
+  a -> b -> c -> a of clock_test_node processes. a (the clock master) writes on its timer with
+  c's last value fed back, b relays at once, c writes its own timer samples back to a and
+  reports after `expect` inputs. Every value depends on when each sample reached its callback.
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../../deployments/deployment.xsd"
+            name="clock_test" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)" sim_step="0.005"
+            clock_mode="$(arg mode)" clock_master="a" qos_file="$(dirname)/../../deployments/profiles/pliant_qos.xml">
+  <arg name="domain" default="1" doc="DDS domain"/>
+  <arg name="mode" default="lockstep" doc="clock_mode: lockstep, free or ticks"/>
+  <arg name="rtf" default="20" doc="real-time factor"/>
+  <arg name="expect" default="200" doc="inputs c takes before it reports"/>
+  <arg name="a_rate" default="50" doc="a's timer, Hz"/>
+  <arg name="b_rate" default="1" doc="b's (idle) timer, Hz"/>
+  <arg name="c_rate" default="20" doc="c's timer, Hz"/>
+  <arg name="trace_a" default="" doc="a's trace file"/>
+  <arg name="trace_c" default="" doc="c's trace file"/>
+  <component name="a" type="clock_test_node" respawn="true" respawn_delay="0.2" max_retries="3">
+    <param name="rate" value="$(arg a_rate)"/>
+    <param name="gain" value="0.5"/>
+    <param name="trace_file" value="$(arg trace_a)"/>
+    <port name="in" topic="clock_test/c_to_a"/>
+    <port name="out" topic="clock_test/a_to_b"/>
+  </component>
+  <component name="b" type="clock_test_node">
+    <param name="rate" value="$(arg b_rate)"/>
+    <param name="timer" value="false"/>
+    <param name="relay" value="true"/>
+    <param name="gain" value="1.5"/>
+    <port name="in" topic="clock_test/a_to_b"/>
+    <port name="out" topic="clock_test/b_to_c"/>
+  </component>
+  <component name="c" type="clock_test_node">
+    <param name="rate" value="$(arg c_rate)"/>
+    <param name="gain" value="0.5"/>
+    <param name="expect" value="$(arg expect)"/>
+    <param name="trace_file" value="$(arg trace_c)"/>
+    <port name="in" topic="clock_test/b_to_c"/>
+    <port name="out" topic="clock_test/c_to_a"/>
+  </component>
+</deployment>
