@@ -9,6 +9,7 @@
 //
 //   needle_eval [--liver] [--rtf R] [--speed M_PER_S] [--noise spec|paper] [--out DIR]
 //               [--domain D] [--seed S] [--trials 1,3,8] [--launcher PATH] [--deployments DIR]
+//               [--registration FILE] [--clock-mode M]
 //
 // Exit 0 when every run produced a result (success or not), 1 when a run failed to produce
 // one, 2 on a usage error.
@@ -52,6 +53,8 @@ struct Options {
   std::vector<int> trials;  // empty: all
   std::string launcher;     // empty: beside this executable
   std::string deployments;  // empty: $PLIANT_SOURCE_DIR/deployments or found above the executable
+  std::string registration;  // empty: the deployment's default record
+  std::string clock_mode;    // empty: the deployment's
 };
 
 struct RunResult {
@@ -70,6 +73,7 @@ void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: needle_eval [--liver] [--rtf R] [--speed M_PER_S] [--noise spec|paper] [--out DIR]\n"
                "                   [--domain D] [--seed S] [--trials N,N,...] [--launcher PATH] [--deployments DIR]\n"
+               "                   [--registration FILE] [--clock-mode M]\n"
                "Runs the needle insertion deployment for the targets of seed 000 Table 6.1 (--liver: Table 6.2,\n"
                "needle_insertion_liver.xml), prints the table with the paper's errors and writes\n"
                "DIR/needle_eval[_liver].png plus one trace CSV per trial.\n"
@@ -79,6 +83,10 @@ void usage(std::FILE* f) {
                "                 the EKF's R stays the device specification (deployment arg ekf_noise)\n"
                "  The chain's curvature is the calibration record (deployment arg curvature_file, default\n"
                "  $PLIANT_NEEDLE_CALIBRATION or /tmp/pliant-needle-calibration.txt): run needle_calibration.xml first.\n"
+               "  --registration FILE  the tracker's registration record (default: the deployment's, i.e.\n"
+               "                 $PLIANT_NEEDLE_REGISTRATION or /tmp/pliant-needle-registration.txt, written by\n"
+               "                 needle_registration.xml)\n"
+               "  --clock-mode M pliant launch --clock-mode (default: the deployment's)\n"
                "  --out DIR      output directory (default needle_eval_out)\n"
                "  --domain D     DDS domain of the first run; run i uses D + i (default 150)\n"
                "  --seed S       bench seed (default 1)\n"
@@ -303,6 +311,8 @@ int main(int argc, char** argv) {
     else if (a == "--seed") o.seed = static_cast<int>(real(0, 1e9));
     else if (a == "--launcher") o.launcher = value();
     else if (a == "--deployments") o.deployments = value();
+    else if (a == "--registration") o.registration = value();
+    else if (a == "--clock-mode") o.clock_mode = value();
     else if (a == "--trials") {
       std::stringstream ss(value());
       std::string t;
@@ -349,6 +359,8 @@ int main(int argc, char** argv) {
                            fmt::format("speed:={:g}", o.speed), "noise:=" + o.noise, fmt::format("seed:={}", o.seed),
                            "trace_file:=" + r.trace, "--duration",
                            fmt::format("{:g}", 900.0 / std::min(o.rtf, 1000.0) + 120.0)});
+    if (!o.registration.empty()) cmd.push_back("registration_file:=" + o.registration);
+    if (!o.clock_mode.empty()) cmd.insert(cmd.end(), {"--clock-mode", o.clock_mode});
     std::fprintf(stderr, "trial %d: target (%.1f, %.1f, %.1f) mm ...\n", r.trial.number, t[0], t[1], t[2]);
     pliant::launch::DeploymentProcess run(cmd, r.log);
     const int rc = run.wait(900.0 / std::min(o.rtf, 1000.0) + 180.0);  // past the launcher's own --duration
