@@ -45,7 +45,8 @@ constexpr std::int64_t kLockstepMaxHorizonNs = 1'000'000'000;       // sim
 constexpr std::int64_t kLockstepResendNs = 100'000'000;             // wall
 // A participant that answers no round for this long is not waited for until it answers again
 // (a killed or hung process must not freeze the deployment).
-constexpr std::int64_t kLockstepTimeoutNs = 2'000'000'000;          // wall
+// The launcher's default heartbeat timeout: a process that slow is judged hung anyway.
+constexpr std::int64_t kLockstepTimeoutNs = 5'000'000'000;          // wall
 // Pacing: a lockstep run later than this behind its rtf schedule starts a new schedule
 // instead of bursting through the backlog.
 constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
@@ -949,8 +950,10 @@ void ComponentRunner::drive_lockstep() {
       if (current_.grant > 0) {
         // The next instant anyone has something due, idle time skipped, at most the horizon.
         t = detail::next_due_ns(component_->activities_);
+        // A member behind the grant (it just joined, or answers again after a timeout) runs
+        // what it missed in the next grant; its overdue instant is not granted on its own.
         for (const auto& [name, m] : members_) {
-          if (m.active && !m.excluded) t = std::min(t, m.next_due_ns);
+          if (m.active && !m.excluded && m.next_due_ns > grant_ns_) t = std::min(t, m.next_due_ns);
         }
         t = std::min(t, grant_ns_ + kLockstepMaxHorizonNs);
         t = std::max(t, grant_ns_ + 1);

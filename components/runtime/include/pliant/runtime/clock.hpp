@@ -34,7 +34,7 @@
 //           order a sample before a later round (it may fall into the next grant); data-sharing
 //           topics (the `large` profile) are notified outside the port queue. The ports'
 //           acknowledgments are not waited for: Fast DDS acknowledges at the writer's next
-//           heartbeat, seconds later. A participant that answers no round for 2 s wall
+//           heartbeat, seconds later. A participant that answers no round for 5 s wall
 //           (killed, hung) is not waited for until it answers again.
 //           Cost per follower: two or more clock samples per instant at which something is
 //           due (one round per hop of an on-sample chain, plus a quiet one), none per step.
