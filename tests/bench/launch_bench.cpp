@@ -14,6 +14,28 @@
 //   configured -> the last "configured <name>" (every process up, discovered, configured);
 //   active     -> "all N components active".
 //
+// It also prints the CPU seconds the component processes have used by the all-active line
+// (from /proc): what tells a CPU-bound start (discovery) from one that waits on something.
+//
+// Measured 2026-12-20 on the 2-core machine while other engineers built and ran suites (load
+// average 2-30, so absolute figures swing; before/after series were interleaved):
+//   8 components, HEAD launcher (1 s announcement wait): median 2.39 s and 2.41 s (setup
+//     1.26-1.29 s of it); with the early end of the wait and resend-on-match (launcher.cpp):
+//     2.11 s and 1.47 s (setup 0.47-0.48 s); 1.29 s (p90 1.48 s) and 1.81 s at load ~2.
+//     Baseline: 8 sleeps 0.006-0.015 s. Target 1.5 s: met on a quiet machine only.
+//   40 components: 18.9 s before, 16.0 s after (15.9-23.1 s); 40 sleeps 0.05-0.12 s. Not the
+//     launcher: the components have used 18-22 CPU s by then, 0.46 s each, against 0.075 s
+//     each with 2 components and 0.105 s with 8, i.e. ~10 ms CPU per component per peer
+//     participant (discovery is O(N^2)); `perf` shows it flat in Fast DDS endpoint matching
+//     (>= 12 % in TypeObject/TypeIdentifier code), UDP/SHM sends and receives (24 % kernel) and
+//     locks. initialAnnouncements 10 -> 2 and PLIANT_TRANSPORT=udp|shm change nothing
+//     measurable. 40 processes in 3 s needs fewer participants (containers, issue 13 §2) or
+//     cheaper discovery per pair in the runtime (fewer builtin endpoints per component).
+//   The 11-16 s first run of a series was not reproduced: first runs here were 0.3-1.2 s
+//     slower than the median at 8 components, not at 40; stale shared-memory files of a
+//     SIGKILLed launch on the same domain were tried as a cause and gave no clear effect
+//     under this load.
+//
 //   build/bench/launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport shm+udp|shm|udp]
 //                            [--log DIR]   (keeps each launcher's output, lines stamped with s since spawn)
 //                            [--pliant PATH] (another launcher binary, e.g. an older build, for before/after)
