@@ -158,8 +158,10 @@ Sample run_once(const std::string& file, std::vector<std::string> args, const st
   std::map<std::string, double> cpu0;
   for (const auto& [n, pid] : pids) cpu0[n] = cpu_seconds(pid);
   const auto t0 = Steady::now();
-  // Until the window is over or the task reports (the processes are still up at its line).
-  while (std::chrono::duration<double>(Steady::now() - t0).count() < window_s && !p.result().found && !p.poll())
+  // Until the window is over or the task reports ("task result from ...": the processes are
+  // still up then; the launcher's `result:` line comes after it has stopped them).
+  while (std::chrono::duration<double>(Steady::now() - t0).count() < window_s &&
+         p.log().find("task result from") == std::string::npos && !p.poll())
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   const double dt = std::chrono::duration<double>(Steady::now() - t0).count();
   for (const auto& [n, pid] : pids) s.cpu_pct[n] = 100.0 * (cpu_seconds(pid) - cpu0[n]) / dt;
