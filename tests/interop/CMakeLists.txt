@@ -35,3 +35,18 @@ pliant_add_gtest(cyclone_interop_test
   TIMEOUT 150)
 target_compile_definitions(cyclone_interop_test PRIVATE "PLIANT_CYCLONE_PEER=\"$<TARGET_FILE:cyclone_peer>\"")
 add_dependencies(cyclone_interop_test pliant test_talker test_listener cyclone_peer)
+
+# Same-host samples of a default participant go over shared memory only, a UDP-only
+# participant still gets them over UDP (runtime::DdsOptions::same_host_user_data); domains 45, 47, 50.
+add_executable(same_host_writer same_host_writer.cpp)
+target_compile_options(same_host_writer PRIVATE ${PLIANT_WARNINGS})
+target_link_libraries(same_host_writer PRIVATE pliant_runtime pliant_test_idl)
+set_target_properties(same_host_writer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+pliant_add_gtest(same_host_transport_test
+  SOURCES same_host_transport_test.cpp
+  DEPS pliant_runtime pliant_test_idl
+  LABELS integration interop
+  SERIAL
+  TIMEOUT 60)
+target_compile_definitions(same_host_transport_test PRIVATE "PLIANT_SAME_HOST_WRITER=\"$<TARGET_FILE:same_host_writer>\"")
+add_dependencies(same_host_transport_test same_host_writer)

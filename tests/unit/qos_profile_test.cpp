@@ -2,7 +2,8 @@
 // frames must be eligible for data-sharing delivery (docs/dlo_shape_servo.md section 7), and
 // only they, so the small bounded types keep their transport behaviour; the participant
 // profiles of the three transport choices (runtime::DdsOptions::transport, PLIANT_TRANSPORT),
-// and what a peer discovers of a PLIANT_TRANSPORT=shm participant (domain 199).
+// and what a peer discovers of a PLIANT_TRANSPORT=shm participant (domain 199) and of a default
+// one (domain 51).
 #include <gtest/gtest.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -146,10 +147,11 @@ TEST_F(ShippedProfiles, ShmChoiceDiscoversOverLoopbackUdpOnly) {
 // What a peer learns from discovery: the participant of a running PLIANT_TRANSPORT=shm process.
 class DiscoveredLocators : public fdds::DomainParticipantListener {
  public:
+  explicit DiscoveredLocators(std::string peer = "qos_profile_test_shm_peer") : peer_(std::move(peer)) {}
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    if (info.info.m_participantName.to_string() != "qos_profile_test_shm_peer") return;
+    if (info.info.m_participantName.to_string() != peer_) return;
     metatraffic_ = info.info.metatraffic_locators;
     user_data_ = info.info.default_locators;
     found_ = true;
@@ -162,6 +164,7 @@ class DiscoveredLocators : public fdds::DomainParticipantListener {
   eprosima::fastrtps::rtps::RemoteLocatorList metatraffic_, user_data_;
 
  private:
+  std::string peer_;
   std::mutex mutex_;
   std::condition_variable cv_;
   bool found_ = false;
@@ -191,6 +194,41 @@ TEST_F(ShippedProfiles, ShmChoiceAnnouncesSharedMemoryForDataAndLoopbackUdpForDi
     EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(l), "127.0.0.1") << l;
   }
   for (const auto& l : seen.metatraffic_.multicast) EXPECT_EQ(l.kind, LOCATOR_KIND_UDPv4) << l;
+}
+
+// The default choice still announces UDPv4 user-data locators: other hosts and UDP-only tools
+// (Cyclone DDS, PLIANT_TRANSPORT=udp; the observer here) reach its readers over UDP.
+// That same-host writers leave UDP out for it is pinned by interop/same_host_transport_test.
+TEST_F(ShippedProfiles, DefaultChoiceAnnouncesSharedMemoryAndUdpForData) {
+  DiscoveredLocators seen("qos_profile_test_default_peer");
+  pliant::runtime::DdsOptions observer_options;
+  observer_options.domain = 51;
+  observer_options.transport = "udp";
+  observer_options.participant_name = "qos_profile_test_observer";
+  observer_options.listener = &seen;
+  pliant::runtime::DdsContext observer(observer_options);
+  pliant::runtime::DdsOptions peer_options;
+  peer_options.domain = 51;
+  peer_options.transport = "shm+udp";
+  peer_options.participant_name = "qos_profile_test_default_peer";
+  pliant::runtime::DdsContext peer(peer_options);
+  ASSERT_TRUE(seen.wait(std::chrono::seconds(10))) << "the default participant was not discovered";
+  int udp = 0;
+  for (const auto& l : seen.user_data_.unicast) udp += l.kind == LOCATOR_KIND_UDPv4;
+  EXPECT_GT(udp, 0) << "no UDPv4 user-data locator announced";
+}
+
+TEST_F(ShippedProfiles, UnknownSameHostUserDataIsAnErrorNamingIt) {
+  ::setenv("PLIANT_SAME_HOST_USER_DATA", "both", 1);
+  pliant::runtime::DdsOptions o;
+  o.domain = 51;
+  try {
+    pliant::runtime::DdsContext c(o);
+    ADD_FAILURE() << "no error";
+  } catch (const pliant::runtime::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("PLIANT_SAME_HOST_USER_DATA='both'"), std::string::npos) << e.what();
+  }
+  ::unsetenv("PLIANT_SAME_HOST_USER_DATA");
 }
 
 }  // namespace

@@ -1,16 +1,21 @@
 #include "pliant/runtime/dds.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/common/LocatorSelector.hpp>
 #include <fastdds/rtps/transport/TransportInterface.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/UDPv6TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/rtps/attributes/PropertyPolicy.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 #include <memory>
+#include <vector>
 
 namespace pliant::runtime {
 
@@ -24,6 +29,10 @@ bool DdsOptions::IsValid(std::string* why) const {
   }
   if (!transport.empty() && participant_profile_for_transport(transport).empty()) {
     if (why) *why = fmt::format("transport '{}': expected shm+udp, shm or udp", transport);
+    return false;
+  }
+  if (!same_host_user_data.empty() && same_host_user_data != "shm" && same_host_user_data != "shm+udp") {
+    if (why) *why = fmt::format("same_host_user_data '{}': expected shm or shm+udp", same_host_user_data);
     return false;
   }
   if (!profiles_file.empty() && !fs::exists(profiles_file)) {
@@ -115,6 +124,123 @@ void apply_user_data_transport(dds::DomainParticipantQos& qos, const std::string
   throw DdsError(fmt::format("{}: property {} is shm, but the profile has no SHM transport in userTransports", where,
                              kUserDataTransportProperty));
 }
+
+namespace rtps = eprosima::fastdds::rtps;
+namespace frtps = eprosima::fastrtps::rtps;
+
+// A UDP transport that leaves out of its locator selection every user-data endpoint that also
+// announced a shared-memory locator of this host (ProxyDataFilters drops the SHM locators of
+// other hosts, and those this participant cannot use, when the announcement is read). The SHM
+// transport reaches those endpoints; UDP still reaches the rest: other hosts, UDP-only
+// participants on this host (PLIANT_TRANSPORT=udp, Cyclone DDS, Fast DDS tools). Without it,
+// Fast DDS 2.9's best-effort (stateless) writers send every same-host sample over both SHM and
+// UDP and the reader drops the second copy (interop/same_host_transport_test counts them; its
+// reliable writers already did not). Builtin (discovery) endpoints are left alone: discovery
+// keeps both transports, as Fast DDS sets it up. Everything else is the wrapped transport's: it
+// owns the sockets, the wrapper only forwards.
+class SameHostShmOnlyTransport final : public rtps::TransportInterface {
+ public:
+  explicit SameHostShmOnlyTransport(std::unique_ptr<rtps::TransportInterface> udp)
+      : TransportInterface(udp->kind()), udp_(std::move(udp)) {}
+
+  void select_locators(frtps::LocatorSelector& selector) const override {
+    // Hidden from the wrapped selection by disabling the entry for its duration: the UDP
+    // transport starts with LocatorSelector::transport_starts(), which processes enabled entries.
+    std::vector<frtps::LocatorSelectorEntry*> hidden;
+    for (frtps::LocatorSelectorEntry* entry : selector.transport_starts()) {
+      if (!entry->enabled || entry->remote_guid.is_builtin()) continue;
+      for (const auto& locator : entry->unicast) {
+        if (locator.kind != LOCATOR_KIND_SHM) continue;
+        entry->enabled = false;
+        hidden.push_back(entry);
+        break;
+      }
+    }
+    udp_->select_locators(selector);
+    for (frtps::LocatorSelectorEntry* entry : hidden) entry->enabled = true;
+  }
+
+  bool init(const frtps::PropertyPolicy* properties) override { return udp_->init(properties); }
+  bool IsInputChannelOpen(const rtps::Locator& l) const override { return udp_->IsInputChannelOpen(l); }
+  bool IsLocatorSupported(const rtps::Locator& l) const override { return udp_->IsLocatorSupported(l); }
+  bool is_locator_allowed(const rtps::Locator& l) const override { return udp_->is_locator_allowed(l); }
+  rtps::Locator RemoteToMainLocal(const rtps::Locator& l) const override { return udp_->RemoteToMainLocal(l); }
+  bool transform_remote_locator(const rtps::Locator& remote, rtps::Locator& result) const override {
+    return udp_->transform_remote_locator(remote, result);
+  }
+  bool OpenOutputChannel(rtps::SendResourceList& list, const rtps::Locator& l) override {
+    return udp_->OpenOutputChannel(list, l);
+  }
+  bool OpenInputChannel(const rtps::Locator& l, rtps::TransportReceiverInterface* r, uint32_t size) override {
+    return udp_->OpenInputChannel(l, r, size);
+  }
+  bool CloseInputChannel(const rtps::Locator& l) override { return udp_->CloseInputChannel(l); }
+  bool DoInputLocatorsMatch(const rtps::Locator& a, const rtps::Locator& b) const override {
+    return udp_->DoInputLocatorsMatch(a, b);
+  }
+  rtps::LocatorList NormalizeLocator(const rtps::Locator& l) override { return udp_->NormalizeLocator(l); }
+  bool is_local_locator(const rtps::Locator& l) const override { return udp_->is_local_locator(l); }
+  rtps::TransportDescriptorInterface* get_configuration() override { return udp_->get_configuration(); }
+  void AddDefaultOutputLocator(rtps::LocatorList& list) override { udp_->AddDefaultOutputLocator(list); }
+  bool getDefaultMetatrafficMulticastLocators(rtps::LocatorList& list, uint32_t port) const override {
+    return udp_->getDefaultMetatrafficMulticastLocators(list, port);
+  }
+  bool getDefaultMetatrafficUnicastLocators(rtps::LocatorList& list, uint32_t port) const override {
+    return udp_->getDefaultMetatrafficUnicastLocators(list, port);
+  }
+  bool getDefaultUnicastLocators(rtps::LocatorList& list, uint32_t port) const override {
+    return udp_->getDefaultUnicastLocators(list, port);
+  }
+  bool fillMetatrafficMulticastLocator(rtps::Locator& l, uint32_t port) const override {
+    return udp_->fillMetatrafficMulticastLocator(l, port);
+  }
+  bool fillMetatrafficUnicastLocator(rtps::Locator& l, uint32_t port) const override {
+    return udp_->fillMetatrafficUnicastLocator(l, port);
+  }
+  bool configureInitialPeerLocator(rtps::Locator& l, const frtps::PortParameters& params, uint32_t domain,
+                                   rtps::LocatorList& list) const override {
+    return udp_->configureInitialPeerLocator(l, params, domain, list);
+  }
+  bool fillUnicastLocator(rtps::Locator& l, uint32_t port) const override { return udp_->fillUnicastLocator(l, port); }
+  uint32_t max_recv_buffer_size() const override { return udp_->max_recv_buffer_size(); }
+  void shutdown() override { udp_->shutdown(); }
+  void update_network_interfaces() override { udp_->update_network_interfaces(); }
+
+ private:
+  std::unique_ptr<rtps::TransportInterface> udp_;
+};
+
+struct SameHostShmOnlyDescriptor final : rtps::TransportDescriptorInterface {
+  explicit SameHostShmOnlyDescriptor(std::shared_ptr<rtps::TransportDescriptorInterface> udp)
+      : TransportDescriptorInterface(udp->maxMessageSize, udp->maxInitialPeersRange), udp_(std::move(udp)) {}
+  rtps::TransportInterface* create_transport() const override {
+    std::unique_ptr<rtps::TransportInterface> udp(udp_->create_transport());
+    return udp ? new SameHostShmOnlyTransport(std::move(udp)) : nullptr;
+  }
+  uint32_t min_send_buffer_size() const override { return udp_->min_send_buffer_size(); }
+  uint32_t max_message_size() const override { return udp_->max_message_size(); }
+  uint32_t max_initial_peers_range() const override { return udp_->max_initial_peers_range(); }
+
+ private:
+  std::shared_ptr<rtps::TransportDescriptorInterface> udp_;
+};
+
+// DdsOptions::same_host_user_data "shm": wraps the profile's UDP transports in
+// SameHostShmOnlyTransport when the profile also has a shared-memory one.
+void apply_same_host_user_data(dds::DomainParticipantQos& qos, const std::string& mode) {
+  if (mode != "shm") return;
+  auto& transports = qos.transport().user_transports;
+  const bool has_shm = std::any_of(transports.begin(), transports.end(), [](const auto& d) {
+    return std::dynamic_pointer_cast<rtps::SharedMemTransportDescriptor>(d) != nullptr;
+  });
+  if (!has_shm) return;
+  for (auto& descriptor : transports) {
+    if (std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(descriptor) ||
+        std::dynamic_pointer_cast<rtps::UDPv6TransportDescriptor>(descriptor)) {
+      descriptor = std::make_shared<SameHostShmOnlyDescriptor>(descriptor);
+    }
+  }
+}
 }  // namespace
 
 DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
@@ -128,6 +254,12 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
     options_.transport = env && *env ? env : "shm+udp";
     if (participant_profile_for_transport(options_.transport).empty())
       throw DdsError(fmt::format("PLIANT_TRANSPORT='{}': expected shm+udp, shm or udp", options_.transport));
+  }
+  if (options_.same_host_user_data.empty()) {
+    const char* env = std::getenv("PLIANT_SAME_HOST_USER_DATA");
+    options_.same_host_user_data = env && *env ? env : "shm";
+    if (options_.same_host_user_data != "shm" && options_.same_host_user_data != "shm+udp")
+      throw DdsError(fmt::format("PLIANT_SAME_HOST_USER_DATA='{}': expected shm or shm+udp", options_.same_host_user_data));
   }
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos;
@@ -145,6 +277,7 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
                                         participant_profile_for_transport(options_.transport), options_.profiles_file);
   announces_type_information(qos, where);
   apply_user_data_transport(qos, where);
+  apply_same_host_user_data(qos, options_.same_host_user_data);
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
   participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);
   if (!participant_) throw DdsError(fmt::format("cannot create a DDS participant on domain {}", options_.domain));

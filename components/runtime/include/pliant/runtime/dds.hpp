@@ -24,12 +24,22 @@ struct DdsOptions {
   std::string profiles_file;          ///< Fast DDS XML profiles; empty: default_profiles_file()
   std::string participant_name;       ///< shows up in discovery tools
   /// Transports of the participant: "shm+udp" (shared memory on this host, UDPv4 to others;
-  /// visible to every DDS tool), "shm" (this host only: user data over shared memory alone, so
-  /// same-host samples are not sent a second time over UDP; discovery over UDPv4 on 127.0.0.1,
+  /// visible to every DDS tool; see same_host_user_data), "shm" (this host only: user data over
+  /// shared memory alone; discovery over UDPv4 on 127.0.0.1,
   /// so pliant tools on this host see it, other hosts and Cyclone DDS do not) or "udp". Empty:
   /// $PLIANT_TRANSPORT, else "shm+udp". Selects the participant profile
   /// (participant_profile_for_transport).
   std::string transport;
+  /// User data to an endpoint on this host, for a participant with shared memory and UDP
+  /// (transport "shm+udp"): "shm" sends it over shared memory only, UDP carries it only to
+  /// endpoints that announce no shared-memory locator of this host (other hosts, UDP-only
+  /// participants here: PLIANT_TRANSPORT=udp, Cyclone DDS, Fast DDS tools); discovery keeps
+  /// both transports. "shm+udp" is Fast DDS 2.9's own behaviour: its best-effort writers send
+  /// every same-host sample over both and the reader drops the second copy (for comparison,
+  /// tests/bench/transport_cpu_bench). Empty:
+  /// $PLIANT_SAME_HOST_USER_DATA, else "shm". Applies to the transports of a profile
+  /// (userTransports), not to Fast DDS's builtin ones when no profiles file is found.
+  std::string same_host_user_data;
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
   eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
