@@ -1,6 +1,15 @@
-# Build conventions shared by every pliant folder.
+# Build conventions shared by every pliant folder, and by projects built against an installed
+# pliant (find_package(pliant) includes this file; pliantConfig.cmake sets PLIANT_IDL_DIR).
+
+set(PLIANT_CMAKE_DIR ${CMAKE_CURRENT_LIST_DIR})
+if(NOT DEFINED PLIANT_IDL_DIR)
+  set(PLIANT_IDL_DIR ${CMAKE_CURRENT_LIST_DIR}/../idl)
+endif()
+get_filename_component(PLIANT_IDL_DIR ${PLIANT_IDL_DIR} ABSOLUTE)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 set(PLIANT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+include(GNUInstallDirs)
 include(GoogleTest)
 
 # pliant_add_library(<name> SOURCES ... [DEPS ...])
@@ -10,19 +19,26 @@ function(pliant_add_library name)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
   add_library(${name} STATIC ${A_SOURCES})
   target_compile_options(${name} PRIVATE ${PLIANT_WARNINGS})
-  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/components ${CMAKE_SOURCE_DIR})
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/components>
+                                            $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>)
   target_link_libraries(${name} PUBLIC ${A_DEPS})
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
 # pliant_add_component(<type> SOURCES ... [DEPS ...])
-#   One executable per component type, named after the type, in build/bin.
+#   One executable per component type, named after the type, in the runtime output directory
+#   (pliant's build/bin), installed to <prefix>/bin where `pliant launch` finds it beside
+#   itself (or through $PLIANT_COMPONENT_PATH). pliant's own test components (tests/) are
+#   fixtures of its suite and are not installed.
 function(pliant_add_component type)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${type} ${A_SOURCES})
   target_compile_options(${type} PRIVATE ${PLIANT_WARNINGS})
-  target_link_libraries(${type} PRIVATE pliant_runtime ${A_DEPS})
+  target_link_libraries(${type} PRIVATE pliant::runtime ${A_DEPS})
   set_property(GLOBAL APPEND PROPERTY PLIANT_COMPONENT_TYPES ${type})
+  if(NOT (PROJECT_NAME STREQUAL "pliant" AND CMAKE_CURRENT_SOURCE_DIR MATCHES "^${pliant_SOURCE_DIR}/tests(/|$)"))
+    install(TARGETS ${type} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
 endfunction()
 
 # pliant_add_gtest(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s] [SERIAL])
@@ -102,97 +118,61 @@ function(pliant_add_benchmark name)
 endfunction()
 
 # pliant_add_idl_library(<target> IDL_DIR <dir> FILES <idl...>)
-#   Runs fastddsgen -typeobject at build time into build/idl/<target>/ and compiles
-#   the result into one library. Also writes pliant/idl/<target>_traits.hpp, which maps
-#   each IDL struct to its PubSubType and type name (pliant::idl::TypeTraits<T>), and
-#   <target>_registry.cpp, which registers every type object and lists all types.
+#   One library of generated IDL code: each file runs through fastddsgen -typeobject at build
+#   time (cmake/pliant_idl_generate.cmake) into build/idl/<target>/, which also writes, per
+#   IDL file <base>.idl, pliant/idl/<base>_traits.hpp: TypeTraits<T> (PubSubType, name, type
+#   object registration) of each of its structs. Code includes the traits of the files whose
+#   types it uses; pliant/idl/<target>_traits.hpp includes them all (for tools that handle
+#   every type). <target>_registry.cpp registers every type object at static initialisation
+#   and lists all types by name (pliant/idl/registry.hpp).
+#   The struct list is read when the build runs, so adding a struct to an IDL file rebuilds
+#   without a cmake re-run, and an edit to one file recompiles only the users of its headers
+#   (and of files including it). IDL files may #include pliant's (common.idl, ...): they are
+#   searched in IDL_DIR and ${PLIANT_IDL_DIR}. A library other than pliant's own links it.
+#   File names must be unique across the libraries of a program ("common.idl" is pliant's).
 function(pliant_add_idl_library target)
   cmake_parse_arguments(A "" "IDL_DIR" "FILES" ${ARGN})
   set(out ${CMAKE_BINARY_DIR}/idl/${target})
+  set(scratch ${CMAKE_BINARY_DIR}/idl/${target}.scratch)
   file(MAKE_DIRECTORY ${out}/pliant/idl)
-  set(gen_sources "")
-  set(traits_body "")
-  set(registry_calls "")
-  set(registry_entries "")
-  set(includes "")
-  set(ensure_fns "")
-  set(registry_includes "")
-  set(type_object_decls "")
-  set(all_outs "")
-  set(struct_sources "")
-  foreach(idl ${A_FILES})
-    get_filename_component(base ${idl} NAME_WE)
-    list(APPEND all_outs ${out}/${base}.cxx ${out}/${base}PubSubTypes.cxx ${out}/${base}TypeObject.cxx
-                         ${out}/${base}.h ${out}/${base}PubSubTypes.h ${out}/${base}TypeObject.h)
-    list(APPEND gen_sources ${out}/${base}.cxx ${out}/${base}PubSubTypes.cxx ${out}/${base}TypeObject.cxx)
-    list(APPEND struct_sources ${out}/${base}.cxx)
-    string(APPEND includes "#include \"${base}PubSubTypes.h\"\n")
-    string(APPEND registry_includes "#include \"${base}TypeObject.h\"\n")
-    # Declared here rather than by including <base>TypeObject.h: that header puts
-    # 'using namespace eprosima::fastrtps::types' at global scope, which breaks Eigen.
-    string(APPEND type_object_decls "void register${base}Types();\n")
-    string(APPEND ensure_fns "inline void ensure_${base}_type_objects() {\n  static std::once_flag once;\n  std::call_once(once, [] { ::register${base}Types(); });\n}\n")
-    string(APPEND registry_calls "    ensure_${base}_type_objects();\n")
-    # Parse the IDL: one declaration per line (the project's IDL style). Brackets and
-    # semicolons are CMake list syntax: an unbalanced "[" in a comment (e.g. "in [0, 2 pi)")
-    # would glue the following lines into one list element and silently drop structs, so
-    # neutralise them before splitting into lines.
-    file(READ ${idl} idl_text)
-    string(REPLACE "[" "(" idl_text "${idl_text}")
-    string(REPLACE "]" ")" idl_text "${idl_text}")
-    string(REPLACE ";" "," idl_text "${idl_text}")
-    string(REPLACE "\\" "/" idl_text "${idl_text}")
-    string(REPLACE "\n" ";" lines "${idl_text}")
-    set(stack "")
-    set(in_struct FALSE)
-    foreach(line IN LISTS lines)
-      if(line MATCHES "^[ \t]*module[ \t]+([A-Za-z_0-9]+)")
-        list(APPEND stack ${CMAKE_MATCH_1})
-      elseif(line MATCHES "^[ \t]*struct[ \t]+([A-Za-z_0-9]+)")
-        string(REPLACE ";" "::" ns "${stack}")
-        set(cpp "${ns}::${CMAKE_MATCH_1}")
-        string(APPEND traits_body
-          "template <> struct TypeTraits<${cpp}> {\n  using PubSubType = ${cpp}PubSubType;\n  static constexpr const char* name = \"${cpp}\";\n  static void register_type_objects() { ensure_${base}_type_objects(); }\n};\n")
-        string(APPEND registry_entries
-          "    {\"${cpp}\", [] { return eprosima::fastdds::dds::TypeSupport(new ${cpp}PubSubType()); }},\n")
-        set(in_struct TRUE)
-      elseif(line MATCHES "^[ \t]*(enum|union|bitmask)[ \t]+([A-Za-z_0-9]+)")
-        # Enum/union bodies also end with "};": track them so they do not pop a module.
-        set(in_struct TRUE)
-      elseif(line MATCHES "^[ \t]*}[,;]")
-        if(in_struct)
-          set(in_struct FALSE)
-        else()
-          list(LENGTH stack n)
-          if(n GREATER 0)
-            list(POP_BACK stack)
-          endif()
-        endif()
-      endif()
-    endforeach()
-  endforeach()
-  # One fastddsgen run per library, with its own temp dir (concurrent builds must not share
-  # the default one). fastddsgen 2.3 spins forever (a) when -t lacks its trailing slash and
-  # (b) when one include directory is given twice with several input files: keep both so.
-  set(idl_includes -I ${CMAKE_SOURCE_DIR}/idl)
   get_filename_component(own_dir ${A_IDL_DIR} ABSOLUTE)
-  if(NOT own_dir STREQUAL "${CMAKE_SOURCE_DIR}/idl")
-    list(APPEND idl_includes -I ${own_dir})
-  endif()
-  add_custom_command(OUTPUT ${all_outs}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${out}/tmp
-    COMMAND ${FASTDDSGEN} -typeobject -replace -cs -t ${out}/tmp/ ${idl_includes} -d ${out} ${A_FILES} > ${out}/fastddsgen.log
-    COMMAND ${CMAKE_COMMAND} "-DFILES=${struct_sources}" -P ${CMAKE_SOURCE_DIR}/cmake/strip_constructor_type_registration.cmake
-    DEPENDS ${A_FILES} ${CMAKE_SOURCE_DIR}/cmake/strip_constructor_type_registration.cmake
-    COMMENT "fastddsgen ${target}"
-    VERBATIM)
-  set(traits ${out}/pliant/idl/${target}_traits.hpp)
-  file(CONFIGURE OUTPUT ${traits}.in CONTENT
-"// Generated by cmake/pliant.cmake from the IDL files. Do not edit.
+  set(idl_includes ${own_dir} ${PLIANT_IDL_DIR})
+  list(REMOVE_DUPLICATES idl_includes)
+  set(sources "")
+  set(file_traits "")
+  set(registry_inc "")
+  set(registry_calls "")
+  foreach(idl ${A_FILES})
+    get_filename_component(idl ${idl} ABSOLUTE)
+    get_filename_component(base ${idl} NAME_WE)
+    if(base STREQUAL target OR base MATCHES "_link$")
+      message(FATAL_ERROR "${idl}: an IDL file of library ${target} may not be named '${base}' "
+                          "(its traits header would clash with the library's own)")
+    endif()
+    set(outs ${out}/${base}.cxx ${out}/${base}.h ${out}/${base}PubSubTypes.cxx ${out}/${base}PubSubTypes.h
+             ${out}/${base}TypeObject.cxx ${out}/${base}TypeObject.h
+             ${out}/pliant/idl/${base}_traits.hpp ${out}/${base}_types.inc)
+    add_custom_command(OUTPUT ${outs}
+      COMMAND ${CMAKE_COMMAND} -DIDL=${idl} -DOUT=${out} -DSCRATCH=${scratch} -DLIB=${target}
+              -DFASTDDSGEN=${FASTDDSGEN} "-DINCLUDE_DIRS=${idl_includes}" -DDEPFILE=${out}/${base}.d
+              -P ${PLIANT_CMAKE_DIR}/pliant_idl_generate.cmake
+      DEPENDS ${idl} ${PLIANT_CMAKE_DIR}/pliant_idl_generate.cmake
+              ${PLIANT_CMAKE_DIR}/strip_constructor_type_registration.cmake
+      DEPFILE ${out}/${base}.d
+      COMMENT "fastddsgen ${target}: ${base}.idl"
+      VERBATIM)
+    list(APPEND sources ${outs})
+    string(APPEND file_traits "#include \"pliant/idl/${base}_traits.hpp\"\n")
+    string(APPEND registry_inc "#include \"${base}_types.inc\"\n")
+    string(APPEND registry_calls "    ensure_${base}_type_objects();\n")
+  endforeach()
+  # These depend on the file list only (a new IDL file re-runs cmake through the callers'
+  # file(GLOB CONFIGURE_DEPENDS)); configure_file keeps their time stamps when unchanged.
+  set(link_header ${out}/pliant/idl/${target}_link.hpp)
+  file(CONFIGURE OUTPUT ${link_header}.in CONTENT
+"// Generated by cmake/pliant.cmake. Do not edit.
 #pragma once
-${includes}#include <mutex>
-#include \"pliant/idl/type_traits.hpp\"
-${type_object_decls}namespace pliant::idl {
+namespace pliant::idl {
 // Referencing link_${target}() from every user of these types keeps the library's registry
 // (which registers all its type objects during static initialisation, before any DDS
 // participant exists) in the link. Registering type objects later races Fast DDS's type
@@ -201,13 +181,19 @@ void link_${target}();
 namespace {
 [[maybe_unused]] const bool linked_${target} = (link_${target}(), true);
 }  // namespace
-${ensure_fns}${traits_body}}  // namespace pliant::idl
+}  // namespace pliant::idl
 " @ONLY)
+  set(traits ${out}/pliant/idl/${target}_traits.hpp)
+  file(CONFIGURE OUTPUT ${traits}.in CONTENT
+"// Generated by cmake/pliant.cmake. Do not edit.
+// Every type of ${target}. A component includes only the pliant/idl/<file>_traits.hpp it uses.
+#pragma once
+${file_traits}" @ONLY)
   file(CONFIGURE OUTPUT ${out}/${target}_registry.cpp.in CONTENT
-"// Generated by cmake/pliant.cmake from the IDL files. Do not edit.
+"// Generated by cmake/pliant.cmake. Do not edit.
 #include \"pliant/idl/${target}_traits.hpp\"
 #include \"pliant/idl/registry.hpp\"
-${registry_includes}
+
 namespace pliant::idl {
 namespace {
 const bool registered_${target} = [] {
@@ -215,19 +201,23 @@ const bool registered_${target} = [] {
   r.add_type_objects([] {
 ${registry_calls}  });
   r.add_types({
-${registry_entries}  });
+${registry_inc}  });
 ${registry_calls}  return true;
 }();
 }  // namespace
 void link_${target}() { (void)registered_${target}; }
 }  // namespace pliant::idl
 " @ONLY)
-  # Only touch the real files when their content changes (keeps incremental builds incremental).
+  configure_file(${link_header}.in ${link_header} COPYONLY)
   configure_file(${traits}.in ${traits} COPYONLY)
   configure_file(${out}/${target}_registry.cpp.in ${out}/${target}_registry.cpp COPYONLY)
-  add_library(${target} STATIC ${gen_sources} ${out}/${target}_registry.cpp)
-  target_include_directories(${target} PUBLIC ${out} ${CMAKE_SOURCE_DIR}/components/runtime/include)
+  add_library(${target} STATIC ${sources} ${out}/${target}_registry.cpp)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${out}>)
   target_link_libraries(${target} PUBLIC fastrtps fastcdr)
+  if(NOT target STREQUAL "pliant_idl")
+    # Its IDL may include pliant's; pliant::idl also carries pliant/idl/type_traits.hpp.
+    target_link_libraries(${target} PUBLIC pliant::idl)
+  endif()
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # Generated code is not ours to fix: no warnings for it.
   target_compile_options(${target} PRIVATE -w)

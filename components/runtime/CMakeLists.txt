@@ -2,14 +2,26 @@
 pliant_add_library(pliant_parameters
   SOURCES src/parameters.cpp
   DEPS fmt::fmt nlohmann_json::nlohmann_json)
-target_include_directories(pliant_parameters PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(pliant_parameters PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(pliant_parameters PROPERTIES EXPORT_NAME parameters)
+add_library(pliant::parameters ALIAS pliant_parameters)
 
 pliant_add_library(pliant_runtime
   SOURCES src/dds.cpp src/logger.cpp src/component.cpp src/execution.cpp src/runner.cpp src/ports.cpp
   DEPS pliant_parameters pliant_idl fastrtps fastcdr fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
-target_include_directories(pliant_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(pliant_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(pliant_runtime PROPERTIES EXPORT_NAME runtime)
+add_library(pliant::runtime ALIAS pliant_runtime)
 
 # In-process component test harness (include/pliant/runtime/testing.hpp): for unit tests only.
 pliant_add_library(pliant_runtime_testing
   SOURCES src/testing.cpp
   DEPS pliant_runtime)
+set_target_properties(pliant_runtime_testing PROPERTIES EXPORT_NAME runtime_testing)
+add_library(pliant::runtime_testing ALIAS pliant_runtime_testing)
+
+# The public headers (pliant/runtime/*.hpp, pliant/idl/type_traits.hpp, registry.hpp); the
+# libraries and the package are installed by the top CMakeLists.txt.
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
