@@ -19,7 +19,9 @@
 
 #include "estimation/shape_features/contour.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::hwsim {

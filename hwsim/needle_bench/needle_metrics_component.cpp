@@ -9,7 +9,10 @@
 #include <string>
 
 #include "hwsim/needle_bench/nees_scorer.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/actuation_traits.hpp"
+#include "pliant/idl/estimation_traits.hpp"
+#include "pliant/idl/sensing_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::hwsim {

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/idl/pliant_test_idl_traits.hpp"
 #include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/dds.hpp"

@@ -28,7 +28,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <nlohmann/json.hpp>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"

@@ -38,7 +38,7 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/launch/launcher.hpp"

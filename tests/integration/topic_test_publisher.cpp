@@ -23,7 +23,7 @@
 #include <string>
 #include <thread>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/common_traits.hpp"
 #include "pliant/idl/pliant_test_idl_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <string>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/common_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 
 namespace {

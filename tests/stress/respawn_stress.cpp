@@ -32,7 +32,7 @@
 // Both registries, linked in and run at static initialisation: a participant that discovers
 // endpoints whose types it has not registered builds them from the wire's type objects, and
 // Fast DDS 2.9's TypeObjectFactory crashes doing so concurrently on its receive threads.
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/idl/pliant_test_idl_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/testing.hpp"
 
 namespace {

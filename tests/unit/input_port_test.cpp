@@ -6,7 +6,8 @@
 #include <chrono>
 #include <thread>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "pliant/runtime/ports.hpp"

@@ -33,6 +33,8 @@
 #include <string>
 #include <thread>
 
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "runner.hpp"
 

@@ -41,7 +41,8 @@
 
 #include <fmt/format.h>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "tools/dlo_latency/latency_match.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"

@@ -11,7 +11,7 @@
 
 #include "actuation/finger_control/finger_pi.hpp"
 #include "models/mass_spring/boundary.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/soft_object_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::finger_control {

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "actuation/insertion_sequencer/sequencer.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/actuation_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::actuation {

@@ -19,7 +19,8 @@
 #include <vector>
 
 #include "actuation/needle_steering/steering_law.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/actuation_traits.hpp"
+#include "pliant/idl/estimation_traits.hpp"
 #include "estimation/curvature_fit/calibration_record.hpp"
 #include "pliant/runtime/main.hpp"
 

@@ -18,7 +18,9 @@
 #include "actuation/shape_servo/servo_orchestrator.hpp"
 #include "actuation/shape_servo/shape_servo_component.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 
 namespace pliant::actuation {
 

@@ -11,7 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
 #include "pliant/runtime/testing.hpp"
 
 namespace pliant::actuation {

@@ -17,7 +17,9 @@
 #include "estimation/curvature_fit/calibration_record.hpp"
 #include "estimation/curvature_fit/insertion_segmenter.hpp"
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/actuation_traits.hpp"
+#include "pliant/idl/estimation_traits.hpp"
+#include "pliant/idl/sensing_traits.hpp"
 #include "pliant/idl/registry.hpp"
 #include "pliant/runtime/main.hpp"
 

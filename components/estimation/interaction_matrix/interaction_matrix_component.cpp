@@ -17,7 +17,8 @@
 #include "estimation/interaction_matrix/interaction_estimator.hpp"
 #include "estimation/interaction_matrix/rest_pairs.hpp"
 #include "estimation/shape_features/dlo_conversions.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::estimation {

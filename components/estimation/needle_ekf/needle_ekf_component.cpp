@@ -19,7 +19,9 @@
 #include "estimation/needle_ekf/ekf.hpp"
 #include "estimation/needle_ekf/ekf_component_logic.hpp"
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/actuation_traits.hpp"
+#include "pliant/idl/estimation_traits.hpp"
+#include "pliant/idl/sensing_traits.hpp"
 #include "pliant/idl/registry.hpp"
 #include "estimation/curvature_fit/calibration_record.hpp"
 #include "pliant/runtime/main.hpp"

@@ -16,7 +16,9 @@
 #include "estimation/needle_registration/registration_record.hpp"
 #include "estimation/needle_registration/station_collector.hpp"
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/actuation_traits.hpp"
+#include "pliant/idl/sensing_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/idl/registry.hpp"
 #include "pliant/runtime/main.hpp"
 

@@ -4,7 +4,8 @@
 // interaction_matrix, shape_servo and dlo_metrics components (one copy, here).
 
 #include "estimation/shape_features/contour.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
 
 #include <Eigen/Core>
 

@@ -22,7 +22,8 @@
 #include "estimation/shape_features/dlo_conversions.hpp"
 #include "estimation/shape_features/fourier_features.hpp"
 #include "estimation/shape_features/learned_features.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/shape_servo_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::estimation {

@@ -9,7 +9,7 @@
 #include "models/mass_spring/object.hpp"
 #include "planning/finger_contacts/contact_optimizer.hpp"
 #include "planning/finger_contacts/target_model.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/soft_object_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::finger_contacts {

@@ -10,7 +10,7 @@
 #include <map>
 #include <memory>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
 #include "pliant/runtime/main.hpp"
 #include "sensing/camera_contours/contour_extractor.hpp"
 

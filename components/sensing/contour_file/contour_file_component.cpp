@@ -7,7 +7,7 @@
 // path and line; points outside the image are the user's business (the servo's features
 // and the scorer work in pixels, unbounded).
 #include "estimation/shape_features/contour.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::sensing {

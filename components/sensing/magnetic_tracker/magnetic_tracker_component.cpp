@@ -18,7 +18,7 @@
 #include "sensing/magnetic_tracker/ndi_driver.hpp"
 #include "sensing/magnetic_tracker/tracker_conversion.hpp"
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/sensing_traits.hpp"
 #include "pliant/idl/registry.hpp"
 #include "pliant/runtime/main.hpp"
 

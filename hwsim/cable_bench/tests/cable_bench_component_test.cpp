@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "hwsim/cable_bench/cable_camera.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
 #include "pliant/runtime/testing.hpp"
 
 namespace pliant::hwsim {

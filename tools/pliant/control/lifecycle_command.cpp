@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/lifecycle.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/commands.hpp"

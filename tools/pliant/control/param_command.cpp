@@ -14,7 +14,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/commands.hpp"
 #include "tools/pliant/control/control_util.hpp"

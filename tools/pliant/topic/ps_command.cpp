@@ -16,7 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/commands.hpp"

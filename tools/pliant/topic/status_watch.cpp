@@ -4,7 +4,7 @@
 
 #include <thread>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/topic/signals.hpp"
 

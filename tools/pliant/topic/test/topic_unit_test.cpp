@@ -13,7 +13,7 @@
 #include <limits>
 
 #include "pliant/idl/pliant_echo_test_idl_traits.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "tools/pliant/topic/graph.hpp"
 #include "tools/pliant/topic/sample_json.hpp"
 #include "tools/pliant/topic/options.hpp"

@@ -43,7 +43,7 @@
 #include <string>
 #include <vector>
 
-#include "pliant/idl/pliant_idl_traits.hpp"  // every project IDL type can be a port type
+#include "pliant/idl/common_traits.hpp"  // Header; a component includes its own modules' traits
 #include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/errors.hpp"
 #include "pliant/runtime/logger.hpp"
