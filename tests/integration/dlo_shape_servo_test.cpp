@@ -186,12 +186,46 @@ TEST(DloShapeServo, GarbageFramesAreRejectedAndTheServoHolds) {
 // straight pose path) and from a contour file (contour_file publishes it; the bench draws
 // nothing): issue 4's two other target sources. The file holds the bench's projection for
 // other poses than the first test's (tests/data/dlo_target_contour.txt says which).
+// Final encoder poses against the given target. Measured 2026-12-20 (seed 4, stop at 0.75 px):
+// 0.6/0.6 mm and 1.0 deg off on the left, 0.2/0.7 mm and 0.6 deg on the right. The servo stops
+// anywhere below 1 px, which scales those by up to 1/0.75; the margin covers that and the
+// run-to-run spread of a free-running clock. A target drawn elsewhere is centimetres off.
+constexpr double kFinalPoseTolM = 0.0015;
+constexpr double kFinalPoseTolRad = 0.035;
+
+// The bench draws the target with the grippers at the given poses (its truth topic says so,
+// exactly), and the servo, which only sees contours, ends with the encoders near those poses.
 TEST(DloShapeServo, TargetFromGivenGripperPoses) {
+  using pliant::actuation::DualGripperState;
+  using pliant::actuation::Planar;
+  pliant::testing::TopicProbe<DualGripperState> drawn(82, "truth/dlo/target_grippers", "latched");
+  pliant::testing::TopicProbe<DualGripperState> encoders(82, "dlo/gripper_state");
   const Outcome o = run("dlo_shape_servo.xml",
                         {"domain:=82", "seed:=4", "rtf:=1", "target_left:=-0.14 0.03 0.9", "target_right:=0.19 -0.02 -0.3"},
                         "given_poses", 300.0, 420.0);
   expect_converged(o);
-  EXPECT_NE(o.log.find("target at the given poses: left (-0.140, 0.030, 51.6 deg)"), std::string::npos) << o.tail();
+  auto expect_pose = [](const Planar& p, double x, double y, double theta, double tol_m, double tol_rad,
+                        const char* what) {
+    EXPECT_NEAR(p.x(), x, tol_m) << what;
+    EXPECT_NEAR(p.y(), y, tol_m) << what;
+    EXPECT_NEAR(p.theta(), theta, tol_rad) << what;
+  };
+  int targets = 0;
+  drawn.take_available([&](const DualGripperState& s, const eprosima::fastdds::dds::SampleInfo&) {
+    ++targets;
+    expect_pose(s.left_pose(), -0.14, 0.03, 0.9, 1e-12, 1e-12, "drawn target, left");
+    expect_pose(s.right_pose(), 0.19, -0.02, -0.3, 1e-12, 1e-12, "drawn target, right");
+  });
+  EXPECT_EQ(targets, 1) << "one latched target";
+  DualGripperState last;
+  int states = 0;
+  encoders.take_available([&](const DualGripperState& s, const eprosima::fastdds::dds::SampleInfo&) {
+    last = s;
+    ++states;
+  });
+  ASSERT_GT(states, 0) << "no gripper state seen";
+  expect_pose(last.left_pose(), -0.14, 0.03, 0.9, kFinalPoseTolM, kFinalPoseTolRad, "final encoders, left");
+  expect_pose(last.right_pose(), 0.19, -0.02, -0.3, kFinalPoseTolM, kFinalPoseTolRad, "final encoders, right");
 }
 
 TEST(DloShapeServo, TargetFromAContourFile) {
