@@ -12,7 +12,7 @@
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
 #include "hwsim/cable_bench/frame_faults.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::hwsim {

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "hwsim/soft_object_bench/soft_object_sim.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/soft_object_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::hwsim {

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/dlo_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 
 namespace {

@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "construction.hpp"
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/lifecycle.hpp"
 #include "pliant/runtime/main.hpp"
 #include "pliant/runtime/system_topics.hpp"

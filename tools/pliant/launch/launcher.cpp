@@ -27,7 +27,7 @@
 #include <optional>
 #include <set>
 
-#include "pliant/idl/pliant_idl_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/check.hpp"
