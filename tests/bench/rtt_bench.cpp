@@ -1,9 +1,9 @@
 // Runtime overhead benchmark: ping-pong round-trip time between two processes, for
-// (a) two raw Fast DDS participants (listener-thread echo, same QoS profiles) and
+// (a) two raw Fast DDS participants (both answer from the listener thread, same QoS profiles) and
 // (b) two pliant component processes (test_pinger <-> test_relay, executor-thread callbacks),
 // measured in the same run; prints p50/p99 and the component/raw ratio per payload size.
 //
-//   build/bench/runtime_rtt_bench [--count N] [--sizes 16,65536] [--domain D]
+//   build/bench/runtime_rtt_bench [--count N] [--sizes 16,4096,65536] [--domain D]   (domains D, D+1)
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <signal.h>
 #include <sys/wait.h>
@@ -67,17 +67,31 @@ int raw_echo(int domain) {
   return 0;
 }
 
+// The raw pinger answers each pong from the listener thread, as the component pinger does from
+// its on-sample callback (the DDS thread): the baseline must not pay a thread hop the
+// component path does not (a condition-variable hand-off to the main thread made raw Fast DDS
+// look 20-25 % slower than the runtime at 16 B).
 class PongListener : public fdds::DataReaderListener {
  public:
+  PongListener(fdds::DataWriter* out, std::size_t size, int total, int warmup)
+      : out_(out), total_(total), warmup_(warmup) {
+    ping_.data().assign(size, 0x5a);
+    rtts.reserve(static_cast<std::size_t>(total));
+  }
   void on_data_available(fdds::DataReader* reader) override {
     fdds::SampleInfo info;
-    Payload p;
-    while (reader->take_next_sample(&p, &info) == ReturnCode_t::RETCODE_OK) {
+    while (reader->take_next_sample(&pong_, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
+      const std::int64_t now = Clock::steady_ns();
       std::lock_guard<std::mutex> lock(mutex);
-      last_id = p.id();
-      rtt_ns = Clock::steady_ns() - p.sent_ns();
-      cv.notify_one();
+      if (static_cast<std::int64_t>(pong_.id()) != next_id_ - 1) continue;  // a late echo of a re-sent ping
+      if (next_id_ > warmup_) rtts.push_back(static_cast<double>(now - pong_.sent_ns()) * 1e-3);
+      if (next_id_ >= total_) {
+        done = true;
+        cv.notify_one();
+        continue;
+      }
+      send_locked();
     }
   }
   void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override {
@@ -85,10 +99,27 @@ class PongListener : public fdds::DataReaderListener {
     matched = s.current_count;
     cv.notify_one();
   }
+  /// (Re)sends the ping in flight, or the first one.
+  void send_locked() {
+    ping_.id(static_cast<std::uint64_t>(next_id_++));
+    ping_.sent_ns(Clock::steady_ns());
+    out_->write(&ping_);
+  }
+  void resend_locked() {
+    --next_id_;
+    send_locked();
+  }
   std::mutex mutex;
   std::condition_variable cv;
-  std::int64_t last_id = -1, rtt_ns = 0;
+  std::vector<double> rtts;
   int matched = 0;
+  bool done = false;
+  std::int64_t next_id_ = 0;
+
+ private:
+  fdds::DataWriter* out_;
+  std::int64_t total_, warmup_;
+  Payload ping_, pong_;
 };
 
 std::vector<double> raw_ping(int domain, std::size_t size, int count, int warmup) {
@@ -97,9 +128,9 @@ std::vector<double> raw_ping(int domain, std::size_t size, int count, int warmup
   o.participant_name = "raw_ping";
   DdsContext ctx(o);
   auto* out = ctx.create_writer(ctx.topic<Payload>("ping"), "reliable");
-  PongListener listener;
-  ctx.create_reader(ctx.topic<Payload>("pong"), "reliable", &listener,
-                    fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
+  PongListener listener(out, size, count + warmup, warmup);
+  auto* in = ctx.create_reader(ctx.topic<Payload>("pong"), "reliable", &listener,
+                               fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
   {
     std::unique_lock<std::mutex> lock(listener.mutex);
     if (!listener.cv.wait_for(lock, std::chrono::seconds(20), [&] { return listener.matched > 0; })) {
@@ -113,22 +144,20 @@ std::vector<double> raw_ping(int domain, std::size_t size, int count, int warmup
     if (st.current_count > 0) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  Payload ping;
-  ping.data().assign(size, 0x5a);
-  std::vector<double> rtts;
-  for (int i = 0; i < count + warmup; ++i) {
-    ping.id(static_cast<std::uint64_t>(i));
-    ping.sent_ns(Clock::steady_ns());
-    out->write(&ping);
-    std::unique_lock<std::mutex> lock(listener.mutex);
-    if (!listener.cv.wait_for(lock, std::chrono::seconds(1), [&] { return listener.last_id == i; })) {
-      --i;  // lost (should not happen on reliable): resend
-      continue;
-    }
-    if (i >= warmup) rtts.push_back(static_cast<double>(listener.rtt_ns) * 1e-3);
+  std::unique_lock<std::mutex> lock(listener.mutex);
+  listener.send_locked();
+  std::int64_t seen = listener.next_id_;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!listener.done) {
+    if (std::chrono::steady_clock::now() > deadline) throw std::runtime_error("raw ping did not finish within 120 s");
+    listener.cv.wait_for(lock, std::chrono::seconds(1), [&] { return listener.done; });
+    if (!listener.done && listener.next_id_ == seen) listener.resend_locked();  // lost (reliable: should not happen)
+    seen = listener.next_id_;
   }
-  std::sort(rtts.begin(), rtts.end());
-  return rtts;
+  lock.unlock();
+  ctx.delete_reader(in);  // no listener call after this function returns
+  std::sort(listener.rtts.begin(), listener.rtts.end());
+  return listener.rtts;
 }
 
 double pct(const std::vector<double>& v, double q) { return v.empty() ? 0 : v[static_cast<std::size_t>(q * (v.size() - 1))]; }
@@ -192,8 +221,8 @@ std::pair<double, double> component_ping(const std::string& bin, int domain, std
 }  // namespace
 
 int main(int argc, char** argv) {
-  int count = 2000, warmup = 200, domain = 180;
-  std::vector<std::size_t> sizes{16, 65536};
+  int count = 2000, warmup = 200, domain = 53;
+  std::vector<std::size_t> sizes{16, 4096, 65536};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--raw-echo" && i + 1 < argc) return raw_echo(std::stoi(argv[++i]));
@@ -205,7 +234,7 @@ int main(int argc, char** argv) {
       std::string tok;
       while (std::getline(ss, tok, ',')) sizes.push_back(std::stoul(tok));
     } else {
-      std::fprintf(stderr, "usage: %s [--count N] [--sizes 16,65536] [--domain D]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--count N] [--sizes 16,4096,65536] [--domain D]\n", argv[0]);
       return 2;
     }
   }
