@@ -25,7 +25,9 @@
   <arg name="radius_tolerance_pct" default="1.0" doc="needle_metrics: success iff |radius error| is within this"/>
   <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
   <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
-       doc="entry (task) frame in the tracker frame: x y z mm, roll pitch yaw deg (bench placement = tracker registration)"/>
+       doc="bench only: where the entry (task) frame really is in the tracker frame, x y z mm, roll pitch yaw deg (the chain measures it: registration_file)"/>
+  <arg name="registration_file" default="$(env PLIANT_NEEDLE_REGISTRATION /tmp/pliant-needle-registration.txt)"
+       doc="tracker registration: the record needle_registration.xml wrote ($PLIANT_NEEDLE_REGISTRATION, else /tmp/pliant-needle-registration.txt)"/>
   <arg name="calibration_file" default="$(env PLIANT_NEEDLE_CALIBRATION /tmp/pliant-needle-calibration.txt)"
        doc="curvature_fit writes the identified curvature here after every result; needle_insertion.xml reads it (its curvature_file)"/>
   <arg name="trace_file" default="" doc="needle_metrics CSV trace; empty: none"/>
@@ -50,7 +52,8 @@
   <component name="tracker" type="magnetic_tracker" after="bench"
              respawn="true" respawn_delay="0.5" max_retries="3">
     <param name="device" value="/tmp/pliant-aurora-$(arg domain)"/>
-    <param name="registration" value="$(arg entry_in_tracker)"/>
+    <param name="tool_handle" value="0A"/>
+    <param name="registration_file" value="$(arg registration_file)"/>
     <!-- every point of every insertion goes into the fit -->
     <port name="measurement" topic="tracker/measurement" qos="reliable"/>
   </component>

@@ -37,7 +37,9 @@
   <arg name="coil_offset" default="0.005" doc="5-DOF coil centre behind the tip, m: bench geometry, tracker tip offset and EKF sensor model"/>
   <arg name="entry_angles" default="3 5 5" doc="bench: needle orientation at the entry, alpha beta gamma, deg (paper ~3 5 5)"/>
   <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
-       doc="entry (task) frame in the tracker frame: x y z mm, roll pitch yaw deg (bench placement = tracker registration)"/>
+       doc="bench only: where the entry (task) frame really is in the tracker frame, x y z mm, roll pitch yaw deg (the chain measures it: registration_file)"/>
+  <arg name="registration_file" default="$(env PLIANT_NEEDLE_REGISTRATION /tmp/pliant-needle-registration.txt)"
+       doc="tracker registration: the record needle_registration.xml wrote ($PLIANT_NEEDLE_REGISTRATION, else /tmp/pliant-needle-registration.txt)"/>
   <arg name="trace_file" default="" doc="needle_metrics CSV trace (t, true/estimated tip, target, errors); empty: none"/>
   <arg name="max_duration" default="600" doc="needle_metrics: give up after this long (sim s)"/>
 

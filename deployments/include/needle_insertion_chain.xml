@@ -26,6 +26,7 @@
   <arg name="ekf_curvature_state"/>
   <arg name="entry_angles"/>
   <arg name="entry_in_tracker"/>
+  <arg name="registration_file"/>
   <arg name="trace_file"/>
   <arg name="max_duration"/>
 
@@ -50,7 +51,8 @@
   <component name="tracker" type="magnetic_tracker" after="bench"
              respawn="true" respawn_delay="0.5" max_retries="3">
     <param name="device" value="/tmp/pliant-aurora-$(arg domain)"/>
-    <param name="registration" value="$(arg entry_in_tracker)"/>
+    <param name="tool_handle" value="0A"/>
+    <param name="registration_file" value="$(arg registration_file)"/>
     <param name="tip_offset" value="$(arg coil_offset)"/>
     <port name="measurement" topic="tracker/measurement" qos="sensor"/>
   </component>

@@ -84,6 +84,11 @@ class NeedleBench : public runtime::Component {
     entry_in_tracker_ = declare_parameter("entry_in_tracker", std::vector<double>{0.0, 0.0, -150.0, 180.0, 0.0, 0.0},
                                           "task (entry) frame in the tracker frame: x y z (mm) roll pitch yaw (deg), "
                                           "T = Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll)");
+    fixture_mount_ = declare_parameter(
+        "fixture_mount", std::vector<double>{},
+        "registration fixture coil (Aurora port 2, handle 0B) on the unit's rotation stage: its pose in the task frame "
+        "at depth 0, angle 0, x y z (mm) roll pitch yaw (deg); it rides the carriage and turns with the base; empty: "
+        "no fixture coil");
     tracker_device_ = declare_parameter("tracker_device", "/tmp/pliant-aurora-0",
                                         "symlink to the emulated Aurora's pty; empty: no tracker");
     noise_profile_ = declare_parameter("noise_profile", "spec",
@@ -186,6 +191,14 @@ class NeedleBench : public runtime::Component {
     } catch (const std::invalid_argument& e) {
       throw runtime::ConfigureError(fmt::format("entry_in_tracker: {}", e.what()));
     }
+    has_fixture_ = !fixture_mount_->empty();
+    if (has_fixture_) {
+      try {
+        fixture_mount_T_ = pose_from_xyz_rpy(*fixture_mount_);
+      } catch (const std::invalid_argument& e) {
+        throw runtime::ConfigureError(fmt::format("fixture_mount: {}", e.what()));
+      }
+    }
     dt_ = 1.0 / *physics_rate_;
     log().info("needle drawn for trial {}: radius {:.2f} mm", sim_->trial(), sim_->trial_radius() * 1e3);
     update_coil_truth();
@@ -200,10 +213,11 @@ class NeedleBench : public runtime::Component {
       ao.distortion_seed = static_cast<std::uint64_t>(*tracker_distortion_seed_);
       ao.latency_s = *tracker_latency_;
       ao.pace_bytes = *tracker_pace_bytes_;
+      ao.num_tools = has_fixture_ ? 2 : 1;
       PLIANT_THROW_UNLESS(ao.IsValid(&why), runtime::ConfigureError, "tracker options: {}", why);
       try {
         aurora_ = std::make_unique<AuroraEmulator>(
-            ao, [this](int, double t) { return coil_truth(t); }, [this] { return now_s(); });
+            ao, [this](int tool, double t) { return coil_truth(tool, t); }, [this] { return now_s(); });
       } catch (const std::exception& e) {
         throw runtime::ConfigureError(fmt::format("cannot start the Aurora emulator at '{}': {}", *tracker_device_, e.what()));
       }
@@ -352,13 +366,26 @@ class NeedleBench : public runtime::Component {
     t.position_mm = (entry_in_tracker_T_ * cp.position) * 1e3;
     t.orientation = Eigen::Quaterniond(entry_in_tracker_T_.linear()) * cp.orientation;
     t.in_field = true;
+    CoilTruth f;
+    if (has_fixture_) {
+      // The fixture rides the carriage (true depth) and turns with the base (true angle, no
+      // torsion: it sits on the stage, not on the shaft); the encoders quantise both.
+      Eigen::Isometry3d stage = Eigen::Isometry3d::Identity();
+      stage.translation() = Eigen::Vector3d(0.0, 0.0, sim_->carriage_depth());
+      stage.linear() = Eigen::AngleAxisd(sim_->shaft_angle(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Isometry3d F = entry_in_tracker_T_ * stage * fixture_mount_T_;
+      f.position_mm = F.translation() * 1e3;
+      f.orientation = Eigen::Quaterniond(F.linear());
+      f.in_field = true;
+    }
     std::lock_guard<std::mutex> lock(coil_mutex_);
     coil_history_.push(sim_->time(), t);
+    if (has_fixture_) fixture_history_.push(sim_->time(), f);
   }
   // The emulator asks for past poses (its latency): interpolated in the recent history.
-  CoilTruth coil_truth(double t_s) {
+  CoilTruth coil_truth(int tool, double t_s) {
     std::lock_guard<std::mutex> lock(coil_mutex_);
-    return coil_history_.at(t_s);
+    return tool == 1 ? fixture_history_.at(t_s) : coil_history_.at(t_s);
   }
 
   runtime::InputPort<actuation::InsertionCommand>* command_;
@@ -371,7 +398,8 @@ class NeedleBench : public runtime::Component {
       curvature_depth_gradient_, curvature_speed_exponent_, curvature_reference_speed_, curvature_engage_length_,
       drift_slope_sd_, drift_correlation_length_, slip_, tracker_latency_, tracker_noise_correlation_,
       tracker_distortion_;
-  runtime::Param<std::vector<double>> curvature_profile_, entry_angles_, entry_in_tracker_, medium_size_;
+  runtime::Param<std::vector<double>> curvature_profile_, entry_angles_, entry_in_tracker_, medium_size_,
+      fixture_mount_;
   runtime::Param<std::int64_t> seed_, tracker_distortion_seed_;
   runtime::Param<bool> tracker_pace_bytes_;
   runtime::Param<std::string> tracker_device_, noise_profile_;
@@ -385,6 +413,9 @@ class NeedleBench : public runtime::Component {
   NeedleTissueCounters reported_;
   std::mutex coil_mutex_;
   CoilTruthHistory coil_history_{1.0};
+  bool has_fixture_ = false;
+  Eigen::Isometry3d fixture_mount_T_ = Eigen::Isometry3d::Identity();
+  CoilTruthHistory fixture_history_{1.0};
 };
 
 }  // namespace pliant::hwsim

@@ -67,7 +67,7 @@ endfunction()
 pliant_add_deployment_test(needle_integration_test SOURCE needle_test.cpp TIMEOUT 600 LABEL needle
   DEPS pliant_test_probe
   COMPONENTS needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering curvature_fit
-             insertion_sequencer)
+             insertion_sequencer needle_registration)
 
 # --- internal target point bundle (deployments/internal_point.xml) ---------------------------
 pliant_add_deployment_test(internal_point_integration_test SOURCE internal_point_test.cpp TIMEOUT 180

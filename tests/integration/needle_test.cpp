@@ -3,7 +3,9 @@
 // scorer processes over DDS on the sim clock; assertions on the launcher's `result:` line.
 //
 // Each test uses its own DDS domain (and hence its own tracker pty /tmp/pliant-aurora-<d>),
-// in 140..149 (away from the launch/topic tests' domains). Fast insertions (4-5 mm/s instead
+// in 140..149 and 55..56 (away from the launch/topic tests' domains). The chain's tracker
+// registration is measured: each test process first runs needle_registration.xml once
+// (about 50 s of sim time) and hands its record to the deployments under test. Fast insertions (4-5 mm/s instead
 // of 1 mm/s) at a high real-time factor keep the file within a few minutes on a loaded
 // 2-core machine. Environment (set by ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR.
 #include <gtest/gtest.h>
@@ -14,6 +16,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -47,6 +51,30 @@ Outcome run(const std::string& deployment, const std::vector<std::string>& args,
   return run_deployment(deployment, args, tag, duration_s);
 }
 
+// The registration procedure through its deployment, once per test process, on `domain`
+// (the test's own, before its deployments use it). Returns the outcome of that run; the
+// record is at registration_path().
+std::string registration_path() {
+  return "/tmp/pliant_needle_test_registration_" + std::to_string(::getpid()) + ".txt";
+}
+const Outcome& registration_run(int domain) {
+  static std::optional<Outcome> outcome;
+  if (!outcome) {
+    ::unlink(registration_path().c_str());
+    outcome = run("needle_registration.xml",
+                  {"domain:=" + std::to_string(domain), "rtf:=5", "registration_file:=" + registration_path()},
+                  "registration", 150.0);
+  }
+  return *outcome;
+}
+// The argument every chain deployment of these tests gets (fails the test when the
+// registration did not produce a record).
+std::string registration_arg(int domain) {
+  const Outcome& o = registration_run(domain);
+  EXPECT_TRUE(o.have_result && o.success) << o.tail();
+  return "registration_file:=" + registration_path();
+}
+
 // Fast insertion: 4 mm/s (the EKF scales its angle process noise with the speed itself,
 // README of needle_ekf) at rtf 5. Higher factors starve the 40 Hz tracker poll on a loaded 2-core
 // machine (0.25 s of sim time is 25 ms of wall time at rtf 10) and the steering holds on a
@@ -55,7 +83,8 @@ Outcome run(const std::string& deployment, const std::vector<std::string>& args,
 // these tests pin the wiring with the dissertation's calibrated curvature (the `curvature`
 // arg); the calibration -> record path has its own test below.
 std::vector<std::string> insertion_args(int domain, const std::string& target) {
-  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004", "curvature_file:="};
+  return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004", "curvature_file:=",
+          registration_arg(domain)};
 }
 
 // ---------------------------------------------------------------------------------------
@@ -95,7 +124,7 @@ TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
   ::unlink(record.c_str());
   const Outcome o = run("needle_calibration.xml",
                         {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.001", "rtf:=8",
-                         "radius_tolerance_pct:=5", "calibration_file:=" + record},
+                         "radius_tolerance_pct:=5", "calibration_file:=" + record, registration_arg(145)},
                         "calibration", 240.0);
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
@@ -173,11 +202,13 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   using pliant::actuation::InsertionUnitState;
   using pliant::sensing::TrackerMeasurement;
   using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+  const std::string registration = registration_arg(domain);  // before the probes join the domain
   pliant::testing::TopicProbe<InsertionUnitState> unit(domain, "needle/unit_state", "reliable");
   pliant::testing::TopicProbe<TrackerMeasurement> tracker(domain, "tracker/measurement", "sensor");
   const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
       "needle_insertion.xml",
-      {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.002", "curvature_file:="},
+      {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.002", "curvature_file:=",
+       registration},
       120.0, "tracker_kill");
   const auto at_kill_depth =
       unit.wait_for([&](const InsertionUnitState& u, const SampleInfo&) { return u.insertion_depth() >= kKillDepth; },
@@ -209,6 +240,110 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   // close as without the kill (the success bound), measured 0.22 mm.
   EXPECT_LE(o.at("tip_error_mm"), 2.0) << o.tail();
   if (o.have_result) std::remove(l.log_path.c_str());
+}
+
+// ---------------------------------------------------------------------------------------
+// Registration (issue 14): the procedure through its deployment (fixture coil over the real
+// pty, the unit's registration tour, the Ceres fit), scored here against the bench's
+// placement, which only this test reads (from the deployment file: the chain never sees
+// it); then an insertion whose tracker uses the fitted record.
+std::vector<double> deployment_default(const std::string& file, const std::string& arg) {
+  const std::string text = read_file(source_dir() + "/deployments/" + file);
+  std::smatch m;
+  EXPECT_TRUE(std::regex_search(text, m, std::regex("<arg name=\"" + arg + "\" default=\"([^\"]*)\"")))
+      << file << " has no default for " << arg;
+  std::vector<double> v;
+  std::istringstream ss(m[1].str());
+  for (double x; ss >> x;) v.push_back(x);
+  return v;
+}
+
+std::map<std::string, double> record_values(const std::string& path) {
+  std::map<std::string, double> out;
+  std::istringstream ss(read_file(path));
+  for (std::string line; std::getline(ss, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string k;
+    double v;
+    if (ls >> k >> v) out[k] = v;
+  }
+  return out;
+}
+
+// R = Rz(yaw) Ry(pitch) Rx(roll) of x y z mm, roll pitch yaw deg, as 3x3 row-major.
+std::array<double, 9> rotation_rpy(double r, double p, double y) {
+  const double d = M_PI / 180.0;
+  r *= d, p *= d, y *= d;
+  const double cr = std::cos(r), sr = std::sin(r), cp = std::cos(p), sp = std::sin(p), cy = std::cos(y),
+               sy = std::sin(y);
+  return {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr, sy * cp, sy * sp * sr + cy * cr,
+          sy * sp * cr - cy * sr, -sp, cp * sr, cp * cr};
+}
+
+TEST(NeedleRegistration, TheProcedureMeasuresThePlacementAndAnInsertionUsesIt) {
+  const Outcome& reg = registration_run(55);
+  ASSERT_TRUE(reg.have_result) << reg.tail();
+  ASSERT_TRUE(reg.success) << reg.tail();
+  EXPECT_EQ(reg.at("stations"), 18);  // 3 depths x 6 angles, none lost
+  const auto rec = record_values(registration_path());
+  ASSERT_EQ(rec.count("yaw"), 1u) << read_file(registration_path());
+  const std::vector<double> truth = deployment_default("needle_registration.xml", "entry_in_tracker");
+  ASSERT_EQ(truth.size(), 6u);
+  EXPECT_EQ(truth, deployment_default("needle_insertion.xml", "entry_in_tracker"));  // the same phantom
+  const double dx = rec.at("x") - truth[0], dy = rec.at("y") - truth[1], dz = rec.at("z") - truth[2];
+  const double t_err = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const auto Ra = rotation_rpy(rec.at("roll"), rec.at("pitch"), rec.at("yaw"));
+  const auto Rb = rotation_rpy(truth[3], truth[4], truth[5]);
+  double trace = 0.0;  // trace(Ra^T Rb)
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) trace += Ra[3 * k + i] * Rb[3 * k + i];
+  const double r_err = std::acos(std::clamp((trace - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI;
+  std::printf("[registration] translation error %.3f mm (%.3f %.3f %.3f), rotation error %.4f deg; residual %.3f mm "
+              "/ %.3f deg RMS; SE %.3f %.3f %.3f mm, %.4f %.4f %.4f deg\n",
+              t_err, dx, dy, dz, r_err, reg.at("position_rms_mm"), reg.at("axis_rms_deg"), rec.at("se_x"),
+              rec.at("se_y"), rec.at("se_z"), rec.at("se_rx"), rec.at("se_ry"), rec.at("se_rz"));
+  // Measured (2026-12-20, seed 1, domain 57): 0.69 mm and 0.13 deg off the placement, residual
+  // 0.71 mm / 0.18 deg RMS, SE 0.11 mm / 0.03-0.06 deg. The error is the room's distortion
+  // (<= 1 mm, smooth, a common offset over the fixture's 8 cm) that no fit of a rigid
+  // transform can remove, so its bound is the distortion bound plus 3 SE of the noise. The
+  // rotation error comes from the distortion's gradient over the fixture's stations (at most
+  // 12.6 um/mm, i.e. 0.72 deg in the worst case): bound 0.36 deg, 2.8x the measured 0.13.
+  EXPECT_LT(t_err, 1.0 + 3 * 0.11);
+  EXPECT_LT(r_err, 0.36);
+  EXPECT_LT(reg.at("position_rms_mm"), 1.5);
+  EXPECT_GT(reg.at("position_rms_mm"), 0.05);  // the bench's noise is in the residual: not a copy
+  // An insertion whose tracker uses the record (Table 6.1 trial 1).
+  const Outcome o = run("needle_insertion.xml", insertion_args(56, "3.6 14.9 78.1"), "registered_insertion");
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_TRUE(o.success) << o.tail();
+  EXPECT_LE(o.at("tip_error_mm"), 2.0);
+}
+
+// No chain component is given the bench's placement: `pliant check --json` resolves every
+// needle deployment with a distinctive entry_in_tracker, which must appear once (the
+// bench's parameter) and never as a tracker `registration`.
+TEST(NeedleRegistration, NoChainComponentIsGivenTheBenchPlacement) {
+  const char* build = std::getenv("PLIANT_BUILD_DIR");
+  ASSERT_NE(build, nullptr);
+  const std::string placement = "1.5 -2.5 -151.5 178 1 2";
+  for (const char* file : {"needle_registration.xml", "needle_calibration.xml", "needle_insertion.xml",
+                           "needle_insertion_liver.xml"}) {
+    SCOPED_TRACE(file);
+    const std::string cmd = std::string(build) + "/bin/pliant check --json " + source_dir() + "/deployments/" + file +
+                            " 'entry_in_tracker:=" + placement + "' 2>&1";
+    std::string out;
+    if (FILE* p = ::popen(cmd.c_str(), "r")) {
+      char buf[4096];
+      for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+      ASSERT_EQ(::pclose(p), 0) << out;
+    }
+    std::size_t count = 0;
+    for (std::size_t at = out.find(placement); at != std::string::npos; at = out.find(placement, at + 1)) ++count;
+    EXPECT_EQ(count, 1u) << out;
+    EXPECT_NE(out.find("\"entry_in_tracker\": \"" + placement + "\""), std::string::npos) << out;
+    EXPECT_EQ(out.find("\"registration\":"), std::string::npos) << out;
+  }
 }
 
 // At the end of the run: remove the shared-memory segments the processes left behind.
