@@ -269,15 +269,15 @@ class NeedleBench : public runtime::Component {
 
   void physics() {
     const double now = now_s();
-    int steps = 0;
-    while (sim_->time() + dt_ <= now + 1e-9 * dt_ && steps < 1000) {
-      sim_->step(dt_);
-      ++steps;
-    }
-    if (sim_->time() + dt_ <= now) {
+    // The tissue model keeps its own time; the integrator steps it from there.
+    runtime::FixedStepIntegrator integrator(dt_, 1000);
+    integrator.reset(sim_->time());
+    const auto r = integrator.advance(now, [&](double, double dt) { sim_->step(dt); });
+    const int steps = r.steps;
+    if (r.skipped_s > 0) {
       ++skipped_;
       if (worth_logging(skipped_))
-        log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", now - sim_->time(), skipped_);
+        log().warn("physics fell behind by {:.3f} s: skipped ahead ({} times)", r.skipped_s, skipped_);
       sim_->set_time(now);
     }
     if (steps == 0) return;

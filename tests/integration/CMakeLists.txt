@@ -82,6 +82,12 @@ pliant_add_deployment_test(dlo_shape_servo_integration_test SOURCE dlo_shape_ser
   COMPONENTS cable_bench camera_contours shape_features interaction_matrix shape_servo dlo_metrics
              contour_file)
 
+# --- sim clock protocols (components/runtime clock.hpp; domains 2-8) -------------------------
+pliant_add_component(clock_test_node SOURCES ${CMAKE_CURRENT_LIST_DIR}/clock_test_node.cpp)
+pliant_add_deployment_test(clock_integration_test SOURCE clock_test.cpp TIMEOUT 300 LABEL clock
+  DEPS pliant_test_probe
+  COMPONENTS clock_test_node)
+
 # --- <repeat> in a launched deployment (tools/pliant/deployment.cpp): domain 22 --------------
 pliant_add_deployment_test(repeat_integration_test SOURCE repeat_test.cpp TIMEOUT 120 LABEL tools
   DEPS pliant_test_probe
