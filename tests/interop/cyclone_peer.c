@@ -7,7 +7,8 @@
  * interop/from_cyclone (reliable, an external input) and reports a TaskResult. It
  *   1. reads interop/chatter (a struct with a nested struct and a sequence): --samples
  *      consecutive counts, frame "test", data[1] (send time, s) equal to header.stamp_ns;
- *   2. reads pliant/clock (a small struct): increasing ns, the deployment's real-time factor;
+ *   2. reads pliant/clock (a small struct): increasing sim time (a free-mode reference implies it
+ *      from ns, wall_ns and the rate), the deployment's real-time factor;
  *   3. reads pliant/status (keyed, latched, sequence of strings): talker and listener ACTIVE,
  *      with their types, the deployment's name and a pid; the talker without unmatched inputs;
  *   4. once 1-3 passed, the listener reports no unmatched input (it has matched this program's
@@ -231,12 +232,26 @@ int main(int argc, char **argv) {
       const pliant_system_Clock *c = samples[i];
       if (c->real_time_factor != o.rtf)
         fail("pliant/clock: real_time_factor %g, expected %g", c->real_time_factor, o.rtf);
-      if (c->ns <= last_clock_ns) fail("pliant/clock: ns %lld after %lld", (long long)c->ns, (long long)last_clock_ns);
-      last_clock_ns = c->ns;
+      /* The sim time each sample implies now: a free-mode reference (ns at wall_ns, advancing at
+       * the real-time factor) is republished unchanged, so it is the implied time that grows;
+       * ticks and lockstep grants carry the time itself. */
+      int64_t implied_ns = c->ns;
+      if (c->mode == pliant_system_CLOCK_FREE) {
+        const int64_t wall_now = (int64_t)dds_time();
+        if (c->wall_ns <= 0 || llabs(wall_now - c->wall_ns) > (int64_t)3600 * 1000000000)
+          fail("pliant/clock: free-mode reference taken at wall %lld ns, now %lld", (long long)c->wall_ns,
+               (long long)wall_now);
+        implied_ns = c->ns + (int64_t)((double)(wall_now - c->wall_ns) * c->real_time_factor);
+      }
+      if (implied_ns <= last_clock_ns)
+        fail("pliant/clock: sim time %lld ns after %lld (mode %d)", (long long)implied_ns, (long long)last_clock_ns,
+             (int)c->mode);
+      last_clock_ns = implied_ns;
       if (++clock_samples >= 5) {
         clock_done = true;
-        ok("pliant/clock (pliant::system::Clock): %d increasing ticks, last %lld ns, real-time factor %g",
-           clock_samples, (long long)c->ns, c->real_time_factor);
+        ok("pliant/clock (pliant::system::Clock): %d samples, sim time increasing (mode %d), last %lld ns, "
+           "real-time factor %g",
+           clock_samples, (int)c->mode, (long long)implied_ns, c->real_time_factor);
       }
     }
     if (n > 0) dds_return_loan(clock, samples, n);
