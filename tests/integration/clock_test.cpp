@@ -15,12 +15,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <optional>
-#include <regex>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -30,27 +27,15 @@
 
 namespace {
 
+using pliant::testing::read_text_file;
+using pliant::testing::started_pid;
+
 using Outcome = pliant::testing::DeploymentOutcome;
 using SampleInfo = eprosima::fastdds::dds::SampleInfo;
 const std::string kDeployment = "../tests/integration/clock_test.xml";
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::string temp_path(const std::string& what) {
   return "/tmp/pliant_clock_test_" + what + "_" + std::to_string(::getpid()) + ".txt";
-}
-
-std::optional<pid_t> started_pid(const std::string& log, const std::string& instance, int nth) {
-  const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
-  int k = 0;
-  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
-    if (k++ == nth) return static_cast<pid_t>(std::stol((*it)[1].str()));
-  return std::nullopt;
 }
 
 std::size_t count_lines(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
@@ -75,8 +60,8 @@ TEST(ClockLockstep, TwoRunsAreBitIdentical) {
         kDeployment, {"domain:=" + std::to_string(2 + i), "mode:=lockstep", "rtf:=20", "expect:=200",
                       "trace_a:=" + ta, "trace_c:=" + tc},
         "lockstep" + std::to_string(i), 60.0);
-    r.a = read_file(ta);
-    r.c = read_file(tc);
+    r.a = read_text_file(ta);
+    r.c = read_text_file(tc);
     std::remove(ta.c_str());
     std::remove(tc.c_str());
     ASSERT_TRUE(r.o.have_result && r.o.success) << r.o.tail();
@@ -175,9 +160,9 @@ void kill_master_mid_run(const std::string& mode, int domain, double max_gap_s) 
   const auto mid = c_in.wait_for(
       [](const pliant::common::VectorStamped& s, const SampleInfo&) { return s.header().stamp_ns() >= 4'000'000'000; },
       40.0);
-  ASSERT_TRUE(mid.has_value()) << read_file(l.log_path);
-  const std::optional<pid_t> pid = started_pid(read_file(l.log_path), "a", 0);
-  ASSERT_TRUE(pid.has_value()) << read_file(l.log_path);
+  ASSERT_TRUE(mid.has_value()) << read_text_file(l.log_path);
+  const std::optional<pid_t> pid = started_pid(read_text_file(l.log_path), "a", 0);
+  ASSERT_TRUE(pid.has_value()) << read_text_file(l.log_path);
   ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "a's pid " << *pid;
   const Outcome o = pliant::testing::wait_deployment(l, 90.0);
   std::printf("[master_kill %s] exit %d, %.1f s wall; max gap %.3f s sim, %g stamps back\n", mode.c_str(), o.exit_code,

@@ -35,16 +35,12 @@
 
 namespace {
 
+using pliant::testing::read_text_file;
+using pliant::testing::started_pid;
+
 using pliant::testing::run_deployment;
 using pliant::testing::source_dir;
 using Outcome = pliant::testing::DeploymentOutcome;
-
-std::string read_file(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
             double duration_s = 100.0) {
@@ -144,7 +140,7 @@ TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
   EXPECT_LT(tol_pct, 10.0);
   EXPECT_LE(std::abs(err_pct), tol_pct) << "radius " << r << " mm vs true " << truth << " mm, SE " << se;
   // The record the insertion deployment reads (its curvature_file) holds the same result.
-  const std::string text = read_file(record);
+  const std::string text = read_text_file(record);
   std::smatch m;
   ASSERT_TRUE(std::regex_search(text, m, std::regex("\\ncurvature ([0-9.eE+-]+)\\n"))) << record << ":\n" << text;
   EXPECT_NEAR(std::strtod(m[1].str().c_str(), nullptr), 1e3 / r, 1e-3 * 1e3 / r);
@@ -183,14 +179,6 @@ TEST(NeedleInsertion, RobustLawReachesATargetTheNominalLawMissesUnderCurvatureEr
 // still ends with a result and the needle not run past the target. "Mid-insertion" is read
 // off the insertion unit's own readback (needle/unit_state), and "respawned" off the tracker's
 // samples (a new writer on tracker/measurement), not off timings or the launcher's wording.
-std::optional<pid_t> started_pid(const std::string& log, const std::string& instance, int nth) {
-  const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
-  int k = 0;
-  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
-    if (k++ == nth) return static_cast<pid_t>(std::stol((*it)[1].str()));
-  return std::nullopt;
-}
-
 TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
   // 2 mm/s at rtf 5: ~8 s of wall time of inserting towards Table 6.1 trial 1 (78 mm deep).
   // The respawn is under test here, not the law's reach. The deep targets (trials 4, 6) at
@@ -214,19 +202,19 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
       unit.wait_for([&](const InsertionUnitState& u, const SampleInfo&) { return u.insertion_depth() >= kKillDepth; },
                     90.0);
   ASSERT_TRUE(at_kill_depth.has_value()) << "the unit never reached " << kKillDepth * 1e3 << " mm:\n"
-                                         << read_file(l.log_path);
-  ASSERT_TRUE(tracker.next(10.0).has_value()) << "no tracker measurement while inserting:\n" << read_file(l.log_path);
+                                         << read_text_file(l.log_path);
+  ASSERT_TRUE(tracker.next(10.0).has_value()) << "no tracker measurement while inserting:\n" << read_text_file(l.log_path);
   const auto first_writer = tracker.last_info().publication_handle;
   // The pid to kill is only in the launcher's log.
-  const std::optional<pid_t> pid = started_pid(read_file(l.log_path), "tracker", 0);
-  ASSERT_TRUE(pid.has_value()) << read_file(l.log_path);
+  const std::optional<pid_t> pid = started_pid(read_text_file(l.log_path), "tracker", 0);
+  ASSERT_TRUE(pid.has_value()) << read_text_file(l.log_path);
   ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "tracker pid " << *pid;
   // The respawned driver publishes again, from a new writer, while the needle is still in.
   const auto respawned = tracker.wait_for(
       [&](const TrackerMeasurement&, const SampleInfo& info) { return info.publication_handle != first_writer; },
       60.0);
   EXPECT_TRUE(respawned.has_value()) << "no measurement from a respawned tracker after the kill:\n"
-                                     << read_file(l.log_path);
+                                     << read_text_file(l.log_path);
   const Outcome o = pliant::testing::wait_deployment(l, 150.0);
   std::printf("[tracker_kill] killed at %.1f mm, %.1f s wall, exit %d\n", at_kill_depth->insertion_depth() * 1e3,
               o.wall_s, o.exit_code);
@@ -248,7 +236,7 @@ TEST(NeedleInsertion, TrackerKilledMidInsertionIsRespawnedAndTheInsertionEnds) {
 // placement, which only this test reads (from the deployment file: the chain never sees
 // it); then an insertion whose tracker uses the fitted record.
 std::vector<double> deployment_default(const std::string& file, const std::string& arg) {
-  const std::string text = read_file(source_dir() + "/deployments/" + file);
+  const std::string text = read_text_file(source_dir() + "/deployments/" + file);
   std::smatch m;
   EXPECT_TRUE(std::regex_search(text, m, std::regex("<arg name=\"" + arg + "\" default=\"([^\"]*)\"")))
       << file << " has no default for " << arg;
@@ -260,7 +248,7 @@ std::vector<double> deployment_default(const std::string& file, const std::strin
 
 std::map<std::string, double> record_values(const std::string& path) {
   std::map<std::string, double> out;
-  std::istringstream ss(read_file(path));
+  std::istringstream ss(read_text_file(path));
   for (std::string line; std::getline(ss, line);) {
     if (line.empty() || line[0] == '#') continue;
     std::istringstream ls(line);
@@ -287,7 +275,7 @@ TEST(NeedleRegistration, TheProcedureMeasuresThePlacementAndAnInsertionUsesIt) {
   ASSERT_TRUE(reg.success) << reg.tail();
   EXPECT_EQ(reg.at("stations"), 18);  // 3 depths x 6 angles, none lost
   const auto rec = record_values(registration_path());
-  ASSERT_EQ(rec.count("yaw"), 1u) << read_file(registration_path());
+  ASSERT_EQ(rec.count("yaw"), 1u) << read_text_file(registration_path());
   const std::vector<double> truth = deployment_default("needle_registration.xml", "entry_in_tracker");
   ASSERT_EQ(truth.size(), 6u);
   EXPECT_EQ(truth, deployment_default("needle_insertion.xml", "entry_in_tracker"));  // the same phantom

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <regex>
 #include <sstream>
 
 namespace pliant::testing {
@@ -75,6 +77,21 @@ DeploymentOutcome run_deployment(const std::string& deployment, const std::vecto
   for (const auto& [k, v] : o.figures) std::printf("    %s = %g\n", k.c_str(), v);
   if (o.have_result) std::remove(l.log_path.c_str());
   return o;
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::optional<pid_t> started_pid(const std::string& launcher_log, const std::string& instance, int nth) {
+  const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
+  int k = 0;
+  for (std::sregex_iterator it(launcher_log.begin(), launcher_log.end(), re), end; it != end; ++it)
+    if (k++ == nth) return static_cast<pid_t>(std::stol((*it)[1].str()));
+  return std::nullopt;
 }
 
 }  // namespace pliant::testing

@@ -6,8 +6,11 @@
 // Paths come from the environment ctest sets (pliant_add_gtest): PLIANT_SOURCE_DIR (the
 // deployments) and PLIANT_BUILD_DIR (bin/pliant). PLIANT_LAUNCHER, if set, replaces the
 // launcher command (words split on spaces, e.g. "build/bin/pliant launch").
+#include <sys/types.h>
+
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -55,5 +58,13 @@ DeploymentOutcome run_deployment(const std::string& deployment, const std::vecto
 
 /// Parses the last `result: ...` line of a launcher log into *o.
 void parse_result(const std::string& log, DeploymentOutcome* o);
+
+/// The whole file (a launcher log, a record); "" if it cannot be read.
+std::string read_text_file(const std::string& path);
+
+/// The pid of the nth (0-based) process the launcher started for instance, from its
+/// `started <instance> (pid N` lines (the launcher's interface, not a log wording); nullopt
+/// if it has not started that many yet.
+std::optional<pid_t> started_pid(const std::string& launcher_log, const std::string& instance, int nth);
 
 }  // namespace pliant::testing
