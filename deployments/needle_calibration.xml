@@ -9,6 +9,14 @@
     needle_bench -> magnetic_tracker -> curvature_fit;  insertion_sequencer -> insertion unit
 
   pliant launch deployments/needle_calibration.xml trials:=3 speed:=0.005 rtf:=40
+
+  In the liver medium of needle_insertion_liver.xml (its record is that deployment's
+  curvature_file; 100 mm covers the depths of Table 6.2's targets):
+  pliant launch deployments/needle_calibration.xml radius_mean:=0.25 radius_sd:=0.015 \
+    curvature_profile:="0 0.32 0.04 0.25 0.08 0.20" depth:=0.1 \
+    calibration_file:=/tmp/pliant-needle-liver-calibration.txt
+  (needle_metrics scores the fitted radius against the mean of the trials' drawn radii, which
+  a layered medium does not have: in the liver its radius error is not a pass/fail figure.)
   The result line carries radius_mm, radius_se_mm, radius_sd_mm, true_radius_mm, radius_error_pct.
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
@@ -22,6 +30,7 @@
   <arg name="noise" default="spec" doc="tracker noise: spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
   <arg name="radius_mean" default="0.121" doc="bench: mean true radius of curvature, m"/>
   <arg name="radius_sd" default="0.0035" doc="bench: trial-to-trial SD of the true radius, m"/>
+  <arg name="curvature_profile" default="" doc="bench: depth-varying medium, pairs 'depth_m radius_m' (empty: uniform; the liver's: see needle_insertion_liver.xml)"/>
   <arg name="radius_tolerance_pct" default="1.0" doc="needle_metrics: success iff |radius error| is within this"/>
   <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
   <arg name="entry_in_tracker" default="0 0 -150 180 0 0"
@@ -38,6 +47,7 @@
     <param name="noise_profile" value="$(arg noise)"/>
     <param name="radius_mean" value="$(arg radius_mean)"/>
     <param name="radius_sd" value="$(arg radius_sd)"/>
+    <param name="curvature_profile" value="$(arg curvature_profile)"/>
     <param name="entry_in_tracker" value="$(arg entry_in_tracker)"/>
     <!-- A 150 mm straight insertion of a 121 mm radius needle drifts ~80 mm sideways: the
          calibration phantom is wider than the 10 x 10 cm medium of the insertion task. -->

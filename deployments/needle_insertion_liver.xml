@@ -3,8 +3,9 @@
   Needle insertion in bovine liver (seed 000 ch. VI, Table 6.2): the phantom chain of
   needle_insertion.xml in a softer, layered medium. The bench's curvature is weaker and
   depth-varying (radius 320 mm in the first 40 mm, 250 mm to 80 mm, 200 mm deeper; each layer
-  scaled by the per-trial draw), while the controller and the filter keep one nominal
-  curvature (1/0.25 m): the model mismatch the liver trials suffered.
+  scaled by the per-trial draw), while the controller and the filter keep one curvature,
+  identified by a calibration run in the same medium (needle_calibration.xml, its header
+  says how; the record is curvature_file): the model mismatch the liver trials suffered.
 
     needle_bench (physics truth, insertion unit, Aurora on a pty; clock master)
       -> magnetic_tracker (Aurora driver, task frame) -> needle_ekf -> needle_steering
@@ -21,8 +22,9 @@
   <arg name="seed" default="1" doc="bench randomness: needle curvature draw (seed), tracker noise (seed + 1)"/>
   <arg name="noise" default="spec" doc="bench: tracker noise it injects, spec (1 mm / 0.5 deg) or paper (3 mm / 1.5 deg)"/>
   <arg name="ekf_noise" default="spec" doc="EKF R from a device specification: spec (Aurora 5-DOF) or paper, never from what the bench injects"/>
-  <arg name="curvature_file" default="" doc="calibration record for the curvature (none for liver yet: empty uses curvature)"/>
-  <arg name="curvature" default="4.0" doc="controller's and filter's nominal curvature, 1/m (1/0.25 m; open: a liver calibration run)"/>
+  <arg name="curvature_file" default="$(env PLIANT_NEEDLE_LIVER_CALIBRATION /tmp/pliant-needle-liver-calibration.txt)"
+       doc="controller's and filter's curvature: the record of a calibration in the liver medium ($PLIANT_NEEDLE_LIVER_CALIBRATION, else /tmp/pliant-needle-liver-calibration.txt; needle_calibration.xml's header gives the command); empty: use curvature"/>
+  <arg name="curvature" default="8.264462809917354" doc="nominal curvature, 1/m, used only with curvature_file:='' (1/0.121 m: the dissertation publishes no liver calibration, only the phantom's)"/>
   <arg name="radius_mean" default="0.25" doc="bench: mean true radius of curvature, m"/>
   <arg name="radius_sd" default="0.015" doc="bench: trial-to-trial SD of the true radius, m"/>
   <arg name="curvature_profile" default="0 0.32 0.04 0.25 0.08 0.20" doc="bench: depth-varying medium, pairs 'depth_m radius_m' (empty: uniform)"/>
