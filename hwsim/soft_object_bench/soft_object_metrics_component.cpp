@@ -1,7 +1,8 @@
 // soft_object_metrics: the soft-object bench's scorer (reads truth; never a controller).
 // After `duration` it publishes the internal-point task result: target_error_mm (true target
 // to goal, last sample), final_mean_error_mm (mean true target over the last second to
-// goal), min_observer_energy_J (over fingers and time), peak_force_N, rms_force_N (applied
+// goal), min_observer_energy_J (over fingers and time; per finger min_observer_energy_finger<i>_J
+// and fingers_with_negative_energy, the chapter's per-finger statement), peak_force_N, rms_force_N (applied
 // finger forces over fingers and time), max_cross_track_error_mm (distance of the true
 // target from the straight line through the reference's first point and the goal: the
 // sideways error a path plot shows, without the lag and overshoot along the path) and
@@ -76,8 +77,14 @@ class SoftObjectMetrics : public runtime::Component {
 
   void on_passivity(const actuation::PassivityStatus& s) {
     if (done_) return;
-    for (double e : s.energy())
-      if (std::isfinite(e)) min_energy_ = std::min(min_energy_, e);
+    if (finger_min_energy_.size() < s.energy().size())
+      finger_min_energy_.resize(s.energy().size(), std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < s.energy().size(); ++i) {
+      const double e = s.energy()[i];
+      if (!std::isfinite(e)) continue;
+      min_energy_ = std::min(min_energy_, e);
+      finger_min_energy_[i] = std::min(finger_min_energy_[i], e);
+    }
     for (double f : s.force_plant()) max_plant_pc_ = std::max(max_plant_pc_, std::abs(f));
     for (double f : s.force_trajectory()) max_traj_pc_ = std::max(max_traj_pc_, std::abs(f));
     ++passivity_samples_;
@@ -119,7 +126,7 @@ class SoftObjectMetrics : public runtime::Component {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const double rms = force_samples_ ? std::sqrt(sum_f2_ / force_samples_) : nan;
     const double min_e = passivity_samples_ ? min_energy_ : nan;
-    const std::vector<runtime::Figure> figures{{"target_error_mm", err_mm, "mm"},
+    std::vector<runtime::Figure> figures{{"target_error_mm", err_mm, "mm"},
                                                {"final_mean_error_mm", mean_err_mm, "mm"},
                                                {"min_observer_energy_J", min_e, "J"},
                                                {"peak_force_N", force_samples_ ? peak_force_ : nan, "N"},
@@ -128,6 +135,15 @@ class SoftObjectMetrics : public runtime::Component {
                                                {"max_cross_track_error_mm", path_start_ ? max_cross_track_ * 1e3 : nan, "mm"},
                                                {"max_plant_pc_force_N", max_plant_pc_, "N"},
                                                {"max_trajectory_pc_force_N", max_traj_pc_, "N"}};
+    // The chapter states its tasks' passivity per finger ("the POs of fingers 2 and 3 go
+    // negative"): each finger's minimum and how many went below zero.
+    int negative_fingers = 0;
+    for (std::size_t i = 0; i < finger_min_energy_.size(); ++i) {
+      const double e = std::isfinite(finger_min_energy_[i]) ? finger_min_energy_[i] : nan;
+      figures.push_back({fmt::format("min_observer_energy_finger{}_J", i + 1), e, "J"});
+      if (e < 0.0) ++negative_fingers;
+    }
+    if (passivity_samples_) figures.push_back({"fingers_with_negative_energy", double(negative_fingers), "1"});
     const bool success = err_mm <= *tolerance_mm_;
     const std::string msg = fmt::format(
         "final target error {:.4f} mm ({} {:.3f} mm), min observer energy {:.3g} J, peak force {:.3f} N, rms {:.3f} N",
@@ -187,6 +203,7 @@ class SoftObjectMetrics : public runtime::Component {
   bool done_ = false, header_written_ = false;
   std::size_t trace_fingers_ = 0;
   double peak_force_ = 0.0, sum_f2_ = 0.0, min_energy_ = std::numeric_limits<double>::infinity();
+  std::vector<double> finger_min_energy_;  // J, per finger over time
   double max_plant_pc_ = 0.0, max_traj_pc_ = 0.0, max_tracking_ = 0.0, max_cross_track_ = 0.0;
   std::optional<Eigen::Vector2d> path_start_;  // the reference's first point
   std::uint64_t force_samples_ = 0, passivity_samples_ = 0;

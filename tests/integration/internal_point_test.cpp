@@ -41,6 +41,9 @@ TEST(InternalPoint, Task4PassivityControllerKeepsEveryFingerPassive) {
   EXPECT_TRUE(o.success) << o.tail();
   EXPECT_LE(o.at("target_error_mm"), 0.05);  // success (chapter-level bound): 0.1 mm
   EXPECT_GE(o.at("min_observer_energy_J"), 0.0);
+  EXPECT_EQ(o.at("fingers_with_negative_energy"), 0.0);  // chapter: all POs >= 0
+  for (const char* f : {"min_observer_energy_finger1_J", "min_observer_energy_finger2_J", "min_observer_energy_finger3_J"})
+    EXPECT_GE(o.at(f), 0.0) << f;
   EXPECT_GT(o.at("max_plant_pc_force_N"), 0.0);  // the plant-side PC did act
   EXPECT_LE(o.at("max_trajectory_pc_force_N"), 0.2);  // reflected only, f^T in [0, f]
   EXPECT_GT(o.at("peak_force_N"), 0.0);
@@ -59,6 +62,11 @@ TEST(InternalPoint, Task3WithoutControllerObserverEnergyGoesNegative) {
   // Some finger energies negative (chapter: fingers 2 and 3): -3.0e-4 to -3.5e-4 J measured
   // (8 runs, 2026-12-18).
   EXPECT_LT(o.at("min_observer_energy_J"), -1e-4);
+  // Per finger (2026-12-14, ellipse): -4e-5 / -2.7e-4 / -3.1e-4 J: the chapter's fingers 2
+  // and 3 clearly, finger 1 barely.
+  EXPECT_LT(o.at("min_observer_energy_finger2_J"), -1e-4);
+  EXPECT_LT(o.at("min_observer_energy_finger3_J"), -1e-4);
+  EXPECT_GT(o.at("min_observer_energy_finger1_J"), -1e-4);
   EXPECT_LT(o.at("max_cross_track_error_mm"), 0.05);  // the path stays on the line (cf. task 2)
   EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
   EXPECT_EQ(o.at("max_trajectory_pc_force_N"), 0.0);
@@ -73,5 +81,8 @@ TEST(InternalPoint, Task2FixedContactsLeaveThePathAndLoseEnergy) {
   EXPECT_GT(o.at("max_cross_track_error_mm"), 0.05);  // measured 0.075-0.081 mm (8 runs)
   EXPECT_LE(o.at("max_cross_track_error_mm"), o.at("max_tracking_error_mm") + 1e-9);
   EXPECT_LT(o.at("min_observer_energy_J"), -1e-3);  // measured -0.0021 to -0.0024 J
+  // Per finger (2026-12-14, ellipse): -5e-6 / -0.0020 / -0.0019 J.
+  EXPECT_LT(o.at("min_observer_energy_finger2_J"), -1e-3);
+  EXPECT_LT(o.at("min_observer_energy_finger3_J"), -1e-3);
   EXPECT_EQ(o.at("max_plant_pc_force_N"), 0.0);
 }
