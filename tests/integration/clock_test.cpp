@@ -18,6 +18,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,30 @@ const std::string kDeployment = "../tests/integration/clock_test.xml";
 
 std::string temp_path(const std::string& what) {
   return "/tmp/pliant_clock_test_" + what + "_" + std::to_string(::getpid()) + ".txt";
+}
+
+// Trace lines are "<kind> <ns> ...": those stamped at or before ns.
+std::string lines_up_to(const std::string& trace, std::int64_t ns) {
+  std::istringstream in(trace);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    char kind = 0;
+    long long t = 0;
+    if (std::sscanf(line.c_str(), "%c %lld", &kind, &t) == 2 && t <= ns) kept += line + "\n";
+  }
+  return kept;
+}
+
+// The stamp of the nth input ("R" line) of c's trace; 0 if there are fewer.
+std::int64_t nth_input_ns(const std::string& trace, int n) {
+  std::istringstream in(trace);
+  std::string line;
+  int k = 0;
+  while (std::getline(in, line)) {
+    long long t = 0;
+    if (std::sscanf(line.c_str(), "R %lld", &t) == 1 && ++k == n) return t;
+  }
+  return 0;
 }
 
 std::size_t count_lines(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
@@ -67,17 +92,21 @@ TEST(ClockLockstep, TwoRunsAreBitIdentical) {
     ASSERT_TRUE(r.o.have_result && r.o.success) << r.o.tail();
     runs.push_back(std::move(r));
   }
-  // c's trace: 200 inputs and its own ~80 timer writes; a's: its 200 writes and c's feedback.
-  EXPECT_GE(count_lines(runs[0].c), 200u);
-  EXPECT_GE(count_lines(runs[0].a), 200u + 60u);
+  // The traces go on until the launcher stops the processes, which is not an instant of the
+  // protocol (measured: 280 and 283 lines of c): compare what both runs wrote before the
+  // instant c reported (its 200th input; rounds of that instant may still be running when
+  // the launcher stops the processes).
+  const std::int64_t report_ns = nth_input_ns(runs[0].c, 200);
+  ASSERT_GT(report_ns, 0) << "c's trace has fewer than 200 inputs";
+  EXPECT_EQ(nth_input_ns(runs[1].c, 200), report_ns);
+  const std::string c0 = lines_up_to(runs[0].c, report_ns - 1), c1 = lines_up_to(runs[1].c, report_ns - 1);
+  const std::string a0 = lines_up_to(runs[0].a, report_ns - 1), a1 = lines_up_to(runs[1].a, report_ns - 1);
+  // c: 199 inputs and its own ~80 timer writes; a: its ~200 writes and c's feedback.
+  EXPECT_GE(count_lines(c0), 199u + 60u);
+  EXPECT_GE(count_lines(a0), 199u + 60u);
   EXPECT_EQ(runs[0].o.at("digest"), runs[1].o.at("digest"));
-  EXPECT_TRUE(runs[0].c == runs[1].c) << "c's traces differ:\n--- run 1\n"
-                                      << runs[0].c.substr(0, 2000) << "\n--- run 2\n"
-                                      << runs[1].c.substr(0, 2000);
-  // a's trace stops when the run ends, which is not an instant of the protocol: compare the
-  // lines both runs have.
-  const std::size_t n = std::min(runs[0].a.size(), runs[1].a.size());
-  EXPECT_TRUE(runs[0].a.substr(0, n) == runs[1].a.substr(0, n)) << "a's traces differ";
+  EXPECT_TRUE(c0 == c1) << "c's traces differ:\n--- run 1\n" << c0.substr(0, 2000) << "\n--- run 2\n" << c1.substr(0, 2000);
+  EXPECT_TRUE(a0 == a1) << "a's traces differ";
   EXPECT_EQ(runs[0].o.at("backwards"), 0.0);
   ::unsetenv("PLIANT_TRANSPORT");
 }
