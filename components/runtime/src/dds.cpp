@@ -64,11 +64,27 @@ std::string default_profiles_file() {
 }
 
 namespace {
-// Profiles are process-global in Fast DDS: load each file once.
-void load_profiles_once(const std::string& file) {
+// Fast DDS 2.9's DomainParticipantFactory is not safe for participants created at the same
+// time: the first create_participant of a process loads the default XML profiles and resets
+// the factory's default participant QoS without a lock, so a second thread creating its
+// participant meanwhile corrupts the heap (seen as "malloc(): unaligned tcache chunk" and
+// segfaults in set_qos_from_attributes / SharedMemTransport::init when a test's peer and a
+// runner thread start together). Every factory call of the runtime goes through this lock.
+std::mutex& participant_factory_mutex() {
   static std::mutex mutex;
+  return mutex;
+}
+
+// Profiles are process-global in Fast DDS: load each file once. Caller holds the factory lock.
+void load_profiles_once(const std::string& file) {
+  static bool defaults_loaded = false;
   static std::string loaded;
-  std::lock_guard<std::mutex> lock(mutex);
+  if (!defaults_loaded) {
+    // The factory's own one-time load, done here under the lock rather than inside the first
+    // create_participant.
+    dds::DomainParticipantFactory::get_instance()->load_profiles();
+    defaults_loaded = true;
+  }
   if (file.empty() || loaded == file) return;
   if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
     throw DdsError(fmt::format("cannot load QoS profiles from '{}'", file));
@@ -247,6 +263,7 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw DdsError(why);
   if (options_.profiles_file.empty()) options_.profiles_file = default_profiles_file();
+  std::lock_guard<std::mutex> factory_lock(participant_factory_mutex());
   load_profiles_once(options_.profiles_file);
 
   if (options_.transport.empty()) {
@@ -289,6 +306,7 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
 DdsContext::~DdsContext() {
   if (!participant_) return;
   participant_->delete_contained_entities();
+  std::lock_guard<std::mutex> factory_lock(participant_factory_mutex());
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
