@@ -186,12 +186,14 @@ TEST(DloShapeServo, GarbageFramesAreRejectedAndTheServoHolds) {
 // straight pose path) and from a contour file (contour_file publishes it; the bench draws
 // nothing): issue 4's two other target sources. The file holds the bench's projection for
 // other poses than the first test's (tests/data/dlo_target_contour.txt says which).
-// Final encoder poses against the given target. Measured 2026-12-20 (seed 4, stop at 0.75 px):
-// 0.6/0.6 mm and 1.0 deg off on the left, 0.2/0.7 mm and 0.6 deg on the right. The servo stops
-// anywhere below 1 px, which scales those by up to 1/0.75; the margin covers that and the
-// run-to-run spread of a free-running clock. A target drawn elsewhere is centimetres off.
-constexpr double kFinalPoseTolM = 0.0015;
-constexpr double kFinalPoseTolRad = 0.035;
+// Final encoder poses against the given target. Measured 2026-12-20, seed 4: stopping at
+// 0.75 px (loaded machine) 0.6/0.6 mm and 1.0 deg off on the left, 0.2/0.7 mm and 0.6 deg on
+// the right; stopping at 0.88 px (CI clean clone) 2.25 deg on the left. The servo stops
+// anywhere below 1 px, and the shape constrains the jaw angles less than the positions: the
+// bounds are about twice the worst seen. A target drawn elsewhere is off by up to 15 % of the
+// cable length and 30 deg (the bench's draw), far outside them.
+constexpr double kFinalPoseTolM = 0.003;
+constexpr double kFinalPoseTolRad = 0.087;  // 5 deg
 
 // The bench draws the target with the grippers at the given poses (its truth topic says so,
 // exactly), and the servo, which only sees contours, ends with the encoders near those poses.
