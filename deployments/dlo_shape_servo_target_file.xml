@@ -13,7 +13,7 @@
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="dlo_shape_servo_target_file" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
-            sim_step="0.005" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+            sim_step="0.005" clock_mode="ticks" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
   <arg name="rtf" default="1" doc="real-time factor of the sim clock (the camera pipeline bounds it)"/>
   <arg name="target_file" doc="the target contour: one point per line, u v (px), first end first (components/sensing/contour_file)"/>
