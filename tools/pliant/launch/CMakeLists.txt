@@ -16,6 +16,7 @@ pliant_add_library(pliant_launch
     ${CMAKE_CURRENT_LIST_DIR}/process.cpp
     ${CMAKE_CURRENT_LIST_DIR}/launcher.cpp
     ${CMAKE_CURRENT_LIST_DIR}/shm_cleanup.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/host_launch_lock.cpp
     ${CMAKE_CURRENT_LIST_DIR}/launch_command.cpp
   DEPS pliant_runtime pliant_deployment pliant_result_line)
 

@@ -13,6 +13,7 @@
 #include <sys/eventfd.h>
 #include <sys/prctl.h>
 #include <sys/signalfd.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,6 +34,7 @@
 #include "tools/pliant/check.hpp"
 #include "tools/pliant/deployment.hpp"
 #include "tools/pliant/describe.hpp"
+#include "tools/pliant/launch/host_launch_lock.hpp"
 #include "tools/pliant/launch/process.hpp"
 #include "tools/pliant/launch/shm_cleanup.hpp"
 #include "tools/pliant/text_util.hpp"
@@ -210,6 +212,12 @@ class LaunchPeers : public dds::DomainParticipantListener {
 
 std::string participant_name_for(const std::string& deployment) { return "pliant launch " + deployment; }
 
+/// The process `pid` runs as this launcher's user (its lock directory is this user's).
+bool same_user(std::int32_t pid) {
+  struct stat st {};
+  return ::stat(fmt::format("/proc/{}", pid).c_str(), &st) == 0 && st.st_uid == ::getuid();
+}
+
 enum class Phase {
   kWaiting,      ///< not started yet: its `after` gate is closed
   kRunning,      ///< a process exists (pid > 0)
@@ -328,6 +336,7 @@ struct Launcher::Impl {
   std::unique_ptr<LifecycleMatches> lifecycle_matches;
   std::unique_ptr<LaunchPeers> launch_peers;
   std::unique_ptr<runtime::DdsContext> dds_ctx;
+  HostLaunchLock host_lock;  ///< held for the launcher's lifetime unless allow_concurrent
   dds::DataWriter* lifecycle_writer = nullptr;
   dds::DataWriter* launch_writer = nullptr;
 
@@ -456,6 +465,7 @@ struct Launcher::Impl {
       local.push_back(std::move(inst));
     }
 
+    if (!opt.allow_concurrent && !lock_this_host()) return false;
     status_mail = std::make_unique<Mailbox<ComponentStatus>>(wake_fd);
     result_mail = std::make_unique<Mailbox<TaskResult>>(wake_fd);
     launch_mail = std::make_unique<Mailbox<LaunchAnnouncement>>(wake_fd);
@@ -517,6 +527,41 @@ struct Launcher::Impl {
     return true;
   }
 
+  /// Same-host exclusion, exact (host_launch_lock.hpp): false, with the refusal printed, when
+  /// another launcher of this deployment on this domain runs on this host.
+  bool lock_this_host() {
+    try {
+      LaunchLockHolder me;
+      me.pid = static_cast<std::int32_t>(::getpid());
+      me.run_id = run_id;
+      me.file = opt.file;
+      me.started_wall_ns = start_wall_ns;
+      auto attempt = HostLaunchLock::try_acquire(d->domain, d->name, me);
+      if (attempt.lock) {
+        host_lock = std::move(*attempt.lock);
+        return true;
+      }
+      refuse_concurrent(attempt.holder->pid, host_name, attempt.holder->file, attempt.holder->run_id,
+                        attempt.holder->started_wall_ns);
+    } catch (const std::exception& e) {
+      print_err(fmt::format("error: {}; nothing was started", e.what()));
+    }
+    return false;
+  }
+
+  void refuse_concurrent(std::int32_t pid, const std::string& host, const std::string& file,
+                         const std::string& other_run, std::int64_t other_started_wall_ns) {
+    exit_code = kExitConcurrent;
+    final_line = fmt::format(
+        "error: deployment '{}' is already running on domain {}: launched by pid {} on host {} ({}, run {}, "
+        "started {:.1f} s ago); stop it with 'pliant stop {}', use another domain (domain:=N), or start this "
+        "one with --allow-concurrent",
+        d->name, d->domain, pid, host, file, other_run,
+        static_cast<double>(start_wall_ns - other_started_wall_ns) * 1e-9, d->name);
+    print_err(final_line);
+    outcome = "refused";
+  }
+
   /// Waits for the announcements of other launches of this deployment on the domain: at least
   /// kDiscoveryWindow from joining, then until every launcher of this deployment that
   /// discovery found (LaunchPeers) has announced, at most kAnnouncementWait from joining.
@@ -531,20 +576,16 @@ struct Launcher::Impl {
         const LaunchAnnouncement& a = m.sample;
         announced.insert(m.writer);
         if (a.deployment() != d->name || a.run_id() == run_id) continue;
-        // A launcher killed with SIGKILL leaves its latched announcement until its lease ends.
-        if (a.host() == host_name && ::kill(a.pid(), 0) != 0 && errno == ESRCH) continue;
+        if (a.host() == host_name) {
+          // A launcher killed with SIGKILL leaves its latched announcement until its lease ends.
+          if (::kill(a.pid(), 0) != 0 && errno == ESRCH) continue;
+          // This host's exclusive launches are settled by the lock this launcher holds.
+          if (!a.concurrent() && host_lock.held() && same_user(a.pid())) continue;
+        }
         const bool older = a.started_wall_ns() != start_wall_ns ? a.started_wall_ns() < start_wall_ns
                                                                 : a.run_id() < run_id;
         if (!older) continue;
-        exit_code = kExitConcurrent;
-        final_line = fmt::format(
-            "error: deployment '{}' is already running on domain {}: launched by pid {} on host {} ({}, run {}, "
-            "started {:.1f} s ago); stop it with 'pliant stop {}', use another domain (domain:=N), or start this "
-            "one with --allow-concurrent",
-            d->name, d->domain, a.pid(), a.host(), a.file(), a.run_id(),
-            static_cast<double>(start_wall_ns - a.started_wall_ns()) * 1e-9, d->name);
-        print_err(final_line);
-        outcome = "refused";
+        refuse_concurrent(a.pid(), a.host(), a.file(), a.run_id(), a.started_wall_ns());
         return false;
       }
       const TimePoint now = SteadyClock::now();
