@@ -23,6 +23,7 @@ pliant_add_library(pliant_deployment
 add_subdirectory(launch)   # pliant_launch: run_launch
 add_subdirectory(topic)    # pliant_topic: run_topic, run_ps
 add_subdirectory(control)  # pliant_control: run_stop, run_lifecycle, run_param
+add_subdirectory(bag)      # pliant_mcap (MCAP files), pliant_bag: run_record, run_play, run_bag
 
 add_executable(pliant main.cpp check_command.cpp)
 target_compile_options(pliant PRIVATE ${PLIANT_WARNINGS})
