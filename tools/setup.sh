@@ -13,6 +13,7 @@ PLIANT_PACKAGES=(
   libeigen3-dev libopencv-dev libopencv-contrib-dev libompl-dev libceres-dev
   libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev libtinyxml2-dev nlohmann-json3-dev
   cyclonedds-tools cyclonedds-dev libxml2-utils
+  libplplot-dev plplot-driver-cairo
   libzstd-dev liblz4-dev zlib1g-dev
 )
 
