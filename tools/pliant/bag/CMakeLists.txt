@@ -21,3 +21,26 @@ if(PLIANT_BUILD_TESTS)
     LABELS unit tools
     TIMEOUT 60)
 endif()
+
+# The omgidl schema of every idl/ struct, compiled in (tools/pliant/bag/idl_schema.hpp):
+# idl_schema_gen runs at build time over the same files as pliant_idl.
+pliant_add_library(pliant_idl_catalog SOURCES idl_schema.cpp DEPS fmt::fmt)
+add_executable(idl_schema_gen idl_schema_gen.cpp)
+target_compile_options(idl_schema_gen PRIVATE ${PLIANT_WARNINGS})
+target_link_libraries(idl_schema_gen PRIVATE pliant_idl_catalog)
+set(PLIANT_IDL_SCHEMAS_CPP ${CMAKE_CURRENT_BINARY_DIR}/idl_schemas.cpp)
+add_custom_command(
+  OUTPUT ${PLIANT_IDL_SCHEMAS_CPP}
+  COMMAND idl_schema_gen ${PLIANT_IDL_SCHEMAS_CPP} ${PLIANT_IDL_FILES}
+  DEPENDS idl_schema_gen ${PLIANT_IDL_FILES}
+  COMMENT "omgidl schemas of idl/*.idl"
+  VERBATIM)
+pliant_add_library(pliant_idl_schemas SOURCES ${PLIANT_IDL_SCHEMAS_CPP} DEPS pliant_idl_catalog)
+
+if(PLIANT_BUILD_TESTS)
+  pliant_add_gtest(idl_schema_unit_test
+    SOURCES test/idl_schema_unit_test.cpp
+    DEPS pliant_idl_schemas pliant_idl
+    LABELS unit tools
+    TIMEOUT 60)
+endif()
