@@ -1,0 +1,109 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "hwsim/foam_bench/foam_truth.hpp"
+
+using namespace pliant::hwsim;
+
+namespace {
+FoamTruthOptions bar_options(double E, double g, int refine = 2) {
+  FoamTruthOptions o;
+  o.object = "bar";
+  o.refine = refine;
+  o.material.youngs_modulus = E;
+  o.material.prony_g = g;
+  return o;
+}
+Eigen::Isometry3d lift(double dz) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0, 0, dz);
+  return T;
+}
+}  // namespace
+
+TEST(FoamTruth, FineMeshAndSelections) {
+  FoamTruth t(bar_options(9000, 0.0));
+  const auto coarse = pliant::fem::make_bar(1);
+  EXPECT_GE(t.object().mesh.tet_count(), 4 * coarse.mesh.tet_count());
+  EXPECT_GE(t.patch_nodes().size(), 3u);
+  EXPECT_NEAR(t.total_mass(), 26.0 * 0.5 * 0.06 * 0.06, 1e-9);
+  // Settled under gravity with the rig holding the patch: the rig carries part of the weight.
+  EXPECT_GT(t.patch_wrench()(2), 0.05 * t.total_mass() * 9.81);
+  EXPECT_LT(t.patch_wrench()(2), 0.9 * t.total_mass() * 9.81);
+  EXPECT_EQ(t.hand_wrench().norm(), 0.0);
+}
+
+TEST(FoamTruth, SmallLiftStiffnessNearBeamTheoryAndScalesWithE) {
+  // Quasi-static lift of the grasp patch by 5 mm: the rigid grasp also holds the rotation, so
+  // the force is about the guided-cantilever stiffness 12EI/a^3 of a 0.409 m bar (shear and
+  // the patch's size make it differ by tens of %), and linear in E for small strain.
+  double k[2];
+  const double E[2] = {9000.0, 18000.0};
+  for (int i = 0; i < 2; ++i) {
+    FoamTruthOptions o = bar_options(E[i], 0.0, 1);
+    o.gravity.setZero();
+    o.newton_iterations = 4;
+    FoamTruth t(o);
+    t.close_hand();
+    for (int s = 1; s <= 10; ++s) {
+      t.set_grasp_motion(lift(0.0005 * s));
+      t.step(0.5);
+    }
+    k[i] = t.hand_wrench()(2) / 0.005;
+  }
+  const double EI = 9000.0 * std::pow(0.06, 4) / 12.0;
+  const double beam = 12.0 * EI / std::pow(0.409, 3);
+  // Measured: refine 1 (the estimator's resolution) 1.09 x beam, refine 2 (the truth's) 0.77 x:
+  // linear tets with two layers across the section lock in bending.
+  EXPECT_GT(k[0], 0.9 * beam) << "beam " << beam;
+  EXPECT_LT(k[0], 1.3 * beam) << "beam " << beam;
+  EXPECT_NEAR(k[1] / k[0], 2.0, 0.02);
+}
+
+TEST(FoamTruth, ViscousBranchGivesHysteresisAndRelaxation) {
+  FoamTruthOptions o = bar_options(9000, 0.25, 1);
+  o.gravity.setZero();
+  FoamTruth t(o);
+  t.close_hand();
+  // Triangle lift 0 -> 20 mm -> 0 over 2 s; loop work integral F dz > 0 (dissipation).
+  double work = 0.0, z = 0.0;
+  const double dt = 0.01;
+  for (int s = 0; s < 200; ++s) {
+    const double zn = s < 100 ? 0.0002 * (s + 1) : 0.02 - 0.0002 * (s - 99);
+    t.set_grasp_motion(lift(zn));
+    t.step(dt);
+    work += t.hand_wrench()(2) * (zn - z);
+    z = zn;
+  }
+  std::printf("loop work %.3g J\n", work);
+  EXPECT_GT(work, 2e-5);
+  // Ramp a 10 mm lift over 0.2 s, hold: the force relaxes towards the long-term (E) value.
+  FoamTruth h(o);
+  h.close_hand();
+  for (int s = 1; s <= 20; ++s) {
+    h.set_grasp_motion(lift(0.0005 * s));
+    h.step(0.01);
+  }
+  const double f0 = h.hand_wrench()(2);
+  for (int s = 0; s < 300; ++s) h.step(0.01);
+  const double f1 = h.hand_wrench()(2);
+  std::printf("relaxation %.4f -> %.4f N\n", f0, f1);
+  EXPECT_GT(f0, 1.05 * f1);
+  EXPECT_LT(f0, 1.4 * f1);  // 1 + g plus the bar's own inertia and air damping during the ramp
+}
+
+TEST(FoamTruth, StepCostOnTheFineBar) {
+  FoamTruth t(bar_options(9000, 0.25));
+  t.close_hand();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int s = 0; s < 10; ++s) {
+    t.set_grasp_motion(lift(0.0005 * s));
+    t.step(0.01);
+  }
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 10;
+  std::printf("fine bar: %d nodes, %d tets, %.2f ms per step\n", t.object().mesh.node_count(),
+              t.object().mesh.tet_count(), ms);
+  EXPECT_EQ(t.counters().solver_failures, 0u);
+  EXPECT_LT(ms, 60.0);
+}
