@@ -130,6 +130,16 @@ void Network::add_force(const MaterialPoint& p, const Eigen::Vector2d& f) {
     if (p.weights[k] != 0.0) f_ext_.segment<2>(2 * p.nodes[k]) += p.weights[k] * f;
 }
 
+void Network::set_added_mass(int node, const Eigen::Matrix2d& m) {
+  if (node < 0 || node >= mesh_.node_count())
+    throw std::out_of_range("Network::set_added_mass: no node " + std::to_string(node));
+  if (!m.allFinite() || std::abs(m(0, 1) - m(1, 0)) > 1e-12 * (1.0 + m.cwiseAbs().maxCoeff()) || m(0, 0) < 0 || m(1, 1) < 0)
+    throw std::invalid_argument("Network::set_added_mass: node " + std::to_string(node) +
+                                ": needs a finite symmetric positive semi-definite 2x2 matrix");
+  if (added_mass_.empty()) added_mass_.assign(mesh_.node_count(), Eigen::Matrix2d::Zero());
+  added_mass_[node] = m;
+}
+
 void Network::set_state(const Eigen::VectorXd& x, const Eigen::VectorXd& v) {
   if (x.size() != dof() || v.size() != dof() || !x.allFinite() || !v.allFinite())
     throw std::invalid_argument("Network::set_state: needs finite vectors of size " + std::to_string(dof()));
@@ -194,6 +204,11 @@ void Network::assemble(const Eigen::VectorXd& x, const Eigen::VectorXd& v, doubl
     const double diag = mi + h * cg + h * h * kg;
     val[node_slots_[i][0]] += diag;
     val[node_slots_[i][3]] += diag;
+    if (!added_mass_.empty()) {
+      const Eigen::Matrix2d& a = added_mass_[i];
+      res_.segment<2>(2 * i) += a * (v.segment<2>(2 * i) - v_.segment<2>(2 * i));
+      for (int k = 0; k < 4; ++k) val[node_slots_[i][k]] += a(k / 2, k % 2);
+    }
   }
   for (int e = 0; e < mesh_.element_count(); ++e) {
     double s, eta, D;
@@ -253,8 +268,10 @@ StepReport Network::step(double h) {
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     xn_ = x_ + hs * vn_;
     assemble(xn_, vn_, hs);
-    ldlt_.factorize(jac_);
-    if (ldlt_.info() != Eigen::Success) break;
+    if (it == 0 || !options_.chord_newton) {
+      ldlt_.factorize(jac_);
+      if (ldlt_.info() != Eigen::Success) break;
+    }
     dv_ = ldlt_.solve(res_);
     vn_ -= dv_;
     rep.iterations = it + 1;
@@ -294,6 +311,24 @@ StepReport Network::step(double h) {
     if (pinned_[i]) v_.segment<2>(2 * i).setZero();
   time_ += h;
   return rep;
+}
+
+double Network::element_tension(int e) const {
+  if (e < 0 || e >= mesh_.element_count()) throw std::out_of_range("Network::element_tension: no element " + std::to_string(e));
+  const auto [i, j] = mesh_.elements[e];
+  const Eigen::Vector2d d = x_.segment<2>(2 * i) - x_.segment<2>(2 * j);
+  const double D = std::max(d.norm(), kMinLength);
+  const double Ddot = (d / D).dot(v_.segment<2>(2 * i) - v_.segment<2>(2 * j));
+  const ElementParams& p = params_[e];
+  if (p.law == ElementLaw::kVoigt) return p.k * (D - rest_[e]) + p.c * Ddot;
+  return p.c2 * (p.c * Ddot + p.k * (r1_[e] - p.alpha * rest_[e])) / (p.c + p.c2);
+}
+
+double Network::element_r1(int e) const {
+  if (e < 0 || e >= mesh_.element_count()) throw std::out_of_range("Network::element_r1: no element " + std::to_string(e));
+  if (params_[e].law == ElementLaw::kThreeElement) return r1_[e];
+  const auto [i, j] = mesh_.elements[e];
+  return (x_.segment<2>(2 * i) - x_.segment<2>(2 * j)).norm();
 }
 
 double Network::kinetic_energy() const {

@@ -62,6 +62,10 @@ struct NetworkOptions {
   Integrator integrator = Integrator::kBackwardEuler;
   double velocity_tolerance = 1e-10;  // m/s, Newton stops when |dv|_inf <= this
   int max_newton_iterations = 30;
+  /// Factorize the Newton matrix once per step and reuse it for the later iterations (chord
+  /// Newton: cheaper iterations, linear instead of quadratic convergence; the residual is
+  /// still solved to velocity_tolerance). The dough bench's speed setting.
+  bool chord_newton = false;
   bool IsValid(std::string* why = nullptr) const;
 };
 
@@ -95,6 +99,12 @@ class Network {
   void clear_external_forces() { f_ext_.setZero(); }
   /// Adds force f (N) at a material point, split over its nodes by the weights.
   void add_force(const MaterialPoint& p, const Eigen::Vector2d& f);
+  /// Extra 2x2 inertia (kg) moving with a node: a rigidly attached body's Cartesian mass
+  /// (a manipulator's J^-T M(q) J^-1, hwsim/dough_bench). Symmetric positive semi-definite;
+  /// it enters the Newton residual and matrix beside the node's own mass, held until changed
+  /// (the caller refreshes it per step). Not part of kinetic_energy() or momentum(). Throws
+  /// std::out_of_range / std::invalid_argument (non-finite or not symmetric).
+  void set_added_mass(int node, const Eigen::Matrix2d& m);
 
   /// Advances by h > 0 s. Throws std::invalid_argument for a bad h. A non-converged Newton
   /// solve keeps the last iterate and reports converged = false (the caller counts it).
@@ -125,6 +135,13 @@ class Network {
   /// fewer than 2 pinned nodes).
   Eigen::Matrix2d point_stiffness(const MaterialPoint& p) const;
 
+  /// Element e's tension s (N, > 0 pulls its nodes together) at the current state, and its
+  /// three-element internal state R1 (m, the Voigt part's length; Voigt elements: the length).
+  /// The residual (plastic) part of a three-element element is length - R1 - (1 - alpha) L.
+  double element_tension(int e) const;
+  double element_r1(int e) const;
+  double element_rest_length(int e) const { return rest_.at(e); }
+
   /// Number of interior element-length collapses (D < 1e-12 m) met so far (direction frozen).
   std::uint64_t degenerate_elements() const { return degenerate_; }
 
@@ -141,6 +158,7 @@ class Network {
   std::vector<double> rest_;      // element rest lengths L
   std::vector<double> r1_;        // three-element internal state R1
   std::vector<char> pinned_;
+  std::vector<Eigen::Matrix2d> added_mass_;  // per node (empty: none set)
   Eigen::VectorXd x0_, x_, v_, f_ext_;
   double time_ = 0.0;
 
