@@ -30,14 +30,40 @@ endfunction()
 #   (pliant's build/bin), installed to <prefix>/bin where `pliant launch` finds it beside
 #   itself (or through $PLIANT_COMPONENT_PATH). pliant's own test components (tests/) are
 #   fixtures of its suite and are not installed.
+#   The sources are compiled once, into the object library <type>_objects (set compile
+#   properties of the component's sources, e.g. target_include_directories, on it), and linked
+#   twice: into the executable <type> and into the container module <type>.component.so
+#   (target <type>_container_module; pliant/runtime/container.hpp) that pliant_container loads
+#   to run the type with others in one process. The module goes to the library output
+#   directory's pliant/components (pliant's build/lib/pliant/components; else beside the
+#   executable) and installs to <prefix>/lib/pliant/components. The module keeps its copy of
+#   the runtime's static libraries to itself (-Wl,--exclude-libs,ALL). Building the target
+#   <type> builds both.
 function(pliant_add_component type)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
-  add_executable(${type} ${A_SOURCES})
-  target_compile_options(${type} PRIVATE ${PLIANT_WARNINGS})
-  target_link_libraries(${type} PRIVATE pliant::runtime ${A_DEPS})
+  add_library(${type}_objects OBJECT ${A_SOURCES})
+  target_compile_options(${type}_objects PRIVATE ${PLIANT_WARNINGS})
+  target_link_libraries(${type}_objects PUBLIC pliant::runtime ${A_DEPS})
+  set_target_properties(${type}_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_executable(${type})
+  target_link_libraries(${type} PRIVATE ${type}_objects)
+  add_library(${type}_container_module MODULE)
+  target_link_libraries(${type}_container_module PRIVATE ${type}_objects)
+  target_link_options(${type}_container_module PRIVATE -Wl,--exclude-libs,ALL)
+  if(CMAKE_LIBRARY_OUTPUT_DIRECTORY)
+    set(module_dir ${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/pliant/components)
+  elseif(CMAKE_RUNTIME_OUTPUT_DIRECTORY)
+    set(module_dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+  else()
+    set(module_dir ${CMAKE_CURRENT_BINARY_DIR})
+  endif()
+  set_target_properties(${type}_container_module PROPERTIES
+    PREFIX "" OUTPUT_NAME ${type} SUFFIX ".component.so" LIBRARY_OUTPUT_DIRECTORY ${module_dir})
+  add_dependencies(${type} ${type}_container_module)
   set_property(GLOBAL APPEND PROPERTY PLIANT_COMPONENT_TYPES ${type})
   if(NOT (PROJECT_NAME STREQUAL "pliant" AND CMAKE_CURRENT_SOURCE_DIR MATCHES "^${pliant_SOURCE_DIR}/tests(/|$)"))
     install(TARGETS ${type} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+    install(TARGETS ${type}_container_module LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/pliant/components)
   endif()
 endfunction()
 

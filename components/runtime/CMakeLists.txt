@@ -15,6 +15,13 @@ target_include_directories(pliant_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 set_target_properties(pliant_runtime PROPERTIES EXPORT_NAME runtime)
 add_library(pliant::runtime ALIAS pliant_runtime)
 
+# pliant_container: several components in one process and one participant
+# (include/pliant/runtime/container.hpp); loads the components' <type>.component.so modules.
+add_executable(pliant_container src/container_main.cpp)
+target_compile_options(pliant_container PRIVATE ${PLIANT_WARNINGS})
+target_link_libraries(pliant_container PRIVATE pliant_runtime ${CMAKE_DL_LIBS})
+install(TARGETS pliant_container RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
 # In-process component test harness (include/pliant/runtime/testing.hpp): for unit tests only.
 pliant_add_library(pliant_runtime_testing
   SOURCES src/testing.cpp

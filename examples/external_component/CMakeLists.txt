@@ -15,7 +15,7 @@ pliant_add_idl_library(example_idl IDL_DIR ${CMAKE_CURRENT_SOURCE_DIR}/idl
   FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/contour_smoothing.idl)
 
 pliant_add_component(contour_smoother SOURCES contour_smoother_component.cpp DEPS example_idl)
-target_include_directories(contour_smoother PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(contour_smoother_objects PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 pliant_add_component(smoothing_report SOURCES smoothing_report_component.cpp DEPS example_idl)
 
 # The deployment, with the installed QoS profiles and this project's contour file filled in.

@@ -36,6 +36,8 @@ namespace {
 constexpr std::int64_t kHeartbeatPeriodNs = 500'000'000;  // wall
 constexpr std::int64_t kIdleWakeNs = 1'000'000'000;        // executor, when nothing is due
 constexpr int kShutdownBoundSeconds = 5;
+// dispatch(): inputs taken on the delivering thread after the first, at most (containers).
+constexpr int kMaxSameThreadRounds = 64;
 // Sim clock (clock.hpp). Free mode: a follower's clock drifts from the master's by at most
 // its wall clock's drift over this period (none on one host).
 constexpr std::int64_t kFreeReferencePeriodNs = 200'000'000;        // wall
@@ -54,6 +56,44 @@ constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
 constexpr std::int64_t kResumeMatchWaitNs = 1'000'000'000;          // wall
 // Free mode: a respawned master listens this long for followers ahead of it.
 constexpr std::int64_t kFreeResumeWindowNs = 3'000'000'000;         // wall
+
+// Which components' code the calling thread is inside, innermost first: a frame per held
+// component lock (executor pass, on-sample delivery). In a container the writer's thread
+// delivers to the other components of the process synchronously (Fast DDS's intra-process
+// path), so A's timer may write to B whose callback writes back to A: A's own (recursive)
+// lock would let A's callback run nested inside A's timer, which a component in its own
+// process never sees. dispatch() leaves such a sample to A's executor instead. The chain is
+// process-wide: a container hands every module its own slot (ContainedRun::thread_slot), so
+// that modules with separate runtime copies see one chain.
+struct ReentryFrame {
+  const void* runner;
+  ReentryFrame* prev;
+};
+void** local_reentry_slot() {
+  static thread_local void* slot = nullptr;
+  return &slot;
+}
+class ReentryScope {
+ public:
+  ReentryScope(void** slot, const void* runner) : slot_(slot), frame_{runner, static_cast<ReentryFrame*>(*slot)} {
+    *slot_ = &frame_;
+  }
+  ~ReentryScope() { *slot_ = frame_.prev; }
+  ReentryScope(const ReentryScope&) = delete;
+  ReentryScope& operator=(const ReentryScope&) = delete;
+  /// `runner` is inside some outer frame, but is not the innermost one.
+  static bool nested_in_other(void** slot, const void* runner) {
+    const auto* f = static_cast<const ReentryFrame*>(*slot);
+    if (!f || f->runner == runner) return false;
+    for (f = f->prev; f; f = f->prev)
+      if (f->runner == runner) return true;
+    return false;
+  }
+
+ private:
+  void** slot_;
+  ReentryFrame frame_;
+};
 
 }  // namespace
 
@@ -133,7 +173,8 @@ ComponentRunner::~ComponentRunner() {
   }
   close_system_endpoints();
   component_.reset();
-  dds_.reset();
+  own_dds_.reset();
+  dds_ = nullptr;
 }
 
 pliant::system::LifecycleState ComponentRunner::state() const {
@@ -142,11 +183,16 @@ pliant::system::LifecycleState ComponentRunner::state() const {
 }
 
 void ComponentRunner::open_system_endpoints() {
-  DdsOptions o;
-  o.domain = options_.domain;
-  o.profiles_file = options_.qos_file;
-  o.participant_name = options_.name;
-  dds_ = std::make_unique<DdsContext>(o);
+  if (options_.shared_dds) {
+    dds_ = options_.shared_dds;
+  } else {
+    DdsOptions o;
+    o.domain = options_.domain;
+    o.profiles_file = options_.qos_file;
+    o.participant_name = options_.name;
+    own_dds_ = std::make_unique<DdsContext>(o);
+    dds_ = own_dds_.get();
+  }
   system_listener_ = std::make_unique<SystemListener>(wake_);
   status_writer_ = dds_->create_writer(dds_->topic<pliant::system::ComponentStatus>(topics::kStatus), "latched");
   result_writer_ = dds_->create_writer(dds_->topic<pliant::system::TaskResult>(topics::kTaskResult), "latched");
@@ -581,12 +627,32 @@ void ComponentRunner::dispatch(PortBase& port) {
   // Lockstep: samples reach callbacks only inside a grant round (the executor drains them
   // there), never at whatever sim time they happen to arrive.
   if (lockstep() && state_ == LifecycleState::ACTIVE) return;
+  void** slot = reentry_slot();
+  if (ReentryScope::nested_in_other(slot, this)) {
+    wake_.notify();  // a sample from a component this one is calling into: its executor takes it
+    return;
+  }
   std::unique_lock<std::recursive_mutex> lock(component_mutex_, std::try_to_lock);
   if (!lock.owns_lock() || state_ != LifecycleState::ACTIVE || shutdown_requested_) {
     wake_.notify();  // the executor keeps the newest sample while inactive (deliver_held)
     return;
   }
-  run_port_activity(port, [&] { port.drain(true); });
+  ReentryScope inside(slot, this);
+  if (!run_port_activity(port, [&] { port.drain(true); })) return;
+  // Samples that reached this component while it was calling into others (a reply from the
+  // component it wrote to, left pending above) are taken here, on this thread, rather than
+  // after a hop to the executor; bounded, so a ping-pong does not hold the lock for ever.
+  for (int round = 0; round < kMaxSameThreadRounds; ++round) {
+    if (shutdown_requested_ || state_ != LifecycleState::ACTIVE) break;
+    PortBase* next = nullptr;
+    for (auto& p : component_->ports_) {
+      if (p->direction() == PortDirection::kInput && p->has_pending()) {
+        next = p.get();
+        break;
+      }
+    }
+    if (!next || !run_port_activity(*next, [&] { next->drain(true); })) break;
+  }
 }
 
 namespace {
@@ -1015,6 +1081,10 @@ void ComponentRunner::drive_lockstep() {
   }
 }
 
+void** ComponentRunner::reentry_slot() const {
+  return options_.reentry_slot ? options_.reentry_slot() : local_reentry_slot();
+}
+
 void ComponentRunner::run_due_timers() {
   if (state_ != LifecycleState::ACTIVE) return;
   const detail::TimerPass pass = detail::run_due_timers(
@@ -1070,6 +1140,7 @@ int ComponentRunner::run() {
     std::int64_t deadline = 0;
     {
       std::lock_guard<std::recursive_mutex> lock(component_mutex_);
+      ReentryScope inside(reentry_slot(), this);
       handle_lifecycle_commands();
       handle_stop_commands();
       handle_parameter_requests();
@@ -1098,6 +1169,7 @@ int ComponentRunner::run() {
     wake_.wait_until(seen, tp);
   }
   std::lock_guard<std::recursive_mutex> lock(component_mutex_);
+  ReentryScope inside(reentry_slot(), this);
   if (!failed_) component_->log().info("shutting down ({})", shutdown_reason_);
   finalize();
   stop_heartbeat();
@@ -1309,6 +1381,66 @@ int run_component(int argc, char** argv, const std::string& type, const std::str
     code = 1;
   }
   g_runner = nullptr;
+  runner.reset();
+  return code;
+}
+
+int run_contained_component(int argc, char** argv, const std::string& type, const std::string& description,
+                            const ComponentFactory& factory, ContainedRun& run) {
+  RunnerOptions options;
+  try {
+    options = parse_command_line(argc, argv, type, description);
+    if (options.describe) throw std::invalid_argument("--describe is for the component executable, not a container");
+    if (!run.dds || !run.thread_slot) throw std::invalid_argument("the container passed no participant");
+    if (run.dds->domain() != options.domain) {
+      throw std::invalid_argument(fmt::format("--domain {} differs from the container's domain {}", options.domain,
+                                              run.dds->domain()));
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", type.c_str(), e.what());
+    return 2;
+  }
+  options.shared_dds = run.dds;
+  options.reentry_slot = run.thread_slot;
+  std::unique_ptr<ComponentRunner> runner;
+  try {
+    runner = std::make_unique<ComponentRunner>(options, factory);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: cannot construct the component: %s\n", type.c_str(), e.what());
+    return 2;
+  }
+  for (const auto* mapping : {&options.remaps, &options.qos}) {
+    for (const auto& [port, value] : *mapping) {
+      const auto& ports = runner->component().ports();
+      if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return p->name() == port; })) {
+        std::fprintf(stderr, "%s: unknown port '%s' in --%s %s=%s\n", type.c_str(), port.c_str(),
+                     mapping == &options.remaps ? "remap" : "qos", port.c_str(), value.c_str());
+        return 2;
+      }
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(run.mutex);
+    run.runner = runner.get();
+    run.stop = [](void* r, int signo) {
+      auto* runner = static_cast<ComponentRunner*>(r);
+      if (signo != 0) runner->on_signal(signo);
+      else runner->request_shutdown("the container stops (another of its components exited)");
+    };
+    if (run.stop_signal >= 0) run.stop(runner.get(), run.stop_signal);
+  }
+  int code = 0;
+  try {
+    code = runner->run();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "[%s] fatal: %s\n", options.name.c_str(), e.what());
+    code = 1;
+  }
+  {
+    std::lock_guard<std::mutex> lock(run.mutex);
+    run.runner = nullptr;
+    run.stop = nullptr;
+  }
   runner.reset();
   return code;
 }

@@ -50,6 +50,12 @@ struct RunnerOptions {
   int inject_result_write_failures = 0;
   bool autostart = false;
   bool describe = false;
+  /// In a container (container.hpp): the container's participant, shared with the other
+  /// components of the process; null: the runner creates its own.
+  DdsContext* shared_dds = nullptr;
+  /// In a container: the process-wide slot of the calling thread's chain of component calls
+  /// (runner.cpp, ReentryScope); null: this runtime's own.
+  void** (*reentry_slot)() = nullptr;
 };
 
 class ComponentRunner : public detail::ComponentHost {
@@ -103,6 +109,7 @@ class ComponentRunner : public detail::ComponentHost {
   pliant::system::ParameterReply answer(const pliant::system::ParameterRequest& request);
   pliant::system::ParameterDescription describe_parameter(const ParameterSlot& slot) const;
   void run_due_timers();
+  void** reentry_slot() const;
   void advance_master_clock();
   std::int64_t next_wall_deadline_ns() const;
 
@@ -139,7 +146,8 @@ class ComponentRunner : public detail::ComponentHost {
   // a component writing a topic it also reads gets the sample delivered synchronously.
   std::recursive_mutex component_mutex_;
   std::unique_ptr<Component> component_;
-  std::unique_ptr<DdsContext> dds_;
+  std::unique_ptr<DdsContext> own_dds_;  // null in a container
+  DdsContext* dds_ = nullptr;            // own_dds_, or the container's (RunnerOptions::shared_dds)
   std::unique_ptr<ClockListener> clock_listener_;
   std::unique_ptr<SystemListener> system_listener_;
 

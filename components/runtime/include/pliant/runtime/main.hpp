@@ -17,6 +17,9 @@
 // ignored. A stop with shutdown=true addressed to this deployment ("" = any) and run ("" =
 // any), published after this process started, finalizes the component and exits 0.
 //
+// In a container (container.hpp) the same objects run as a module: one process, one
+// participant for all the container's components, status and lifecycle per component as here.
+//
 // Fault injection (tests of the launcher's "result lost" report): with
 // PLIANT_INJECT_RESULT_WRITE_FAILURES=N the first N task-result writes count as refused by DDS;
 // N >= 5 loses the result (the status message then starts with "result lost:").
@@ -26,6 +29,7 @@
 #include <string>
 
 #include "pliant/runtime/component.hpp"
+#include "pliant/runtime/container.hpp"
 
 namespace pliant::runtime {
 
@@ -35,10 +39,27 @@ using ComponentFactory = std::function<std::unique_ptr<Component>()>;
 int run_component(int argc, char** argv, const std::string& type, const std::string& description,
                   const ComponentFactory& factory);
 
+/// Runs one component inside pliant_container (container.hpp) on the container's participant:
+/// the same command line, lifecycle and status as run_component, without the process-wide
+/// signal handling (the container forwards its signals through `run`).
+int run_contained_component(int argc, char** argv, const std::string& type, const std::string& description,
+                            const ComponentFactory& factory, ContainedRun& run);
+
 }  // namespace pliant::runtime
 
+// main() of the executable, and the entry of the same objects linked as a container module.
 #define PLIANT_REGISTER_COMPONENT(ComponentClass, type_name, description)                          \
   int main(int argc, char** argv) {                                                                \
     return ::pliant::runtime::run_component(argc, argv, type_name, description,                    \
                                             [] { return std::make_unique<ComponentClass>(); });    \
+  }                                                                                                \
+  extern "C" const ::pliant::runtime::ComponentModule* pliant_component_module() {                 \
+    static const ::pliant::runtime::ComponentModule module{                                        \
+        ::pliant::runtime::kComponentModuleAbi, type_name, description,                            \
+        [](int argc, char** argv, ::pliant::runtime::ContainedRun* run) {                          \
+          return ::pliant::runtime::run_contained_component(                                       \
+              argc, argv, type_name, description, [] { return std::make_unique<ComponentClass>(); }, \
+              *run);                                                                               \
+        }};                                                                                        \
+    return &module;                                                                                \
   }
