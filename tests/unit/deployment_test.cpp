@@ -1661,4 +1661,142 @@ TEST(Schema, AcceptsRepeatAsTheParserDoes) {
   }
 }
 
+// ---------------------------------------------------------------------------------------
+// <container>: components sharing one process (deployments/README.md, "<container>").
+
+TEST(Container, MembersByNestingProcessAttributeAndRepeat) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="c">
+  <container name="pair" respawn="true" respawn_delay="0.5" max_retries="4" host="robot">
+    <component name="talker" type="test_talker"/>
+    <group ns="g">
+      <component name="listener" type="test_listener"/>
+    </group>
+  </container>
+  <repeat count="2" index="i">
+    <container name="arm_$(index i)">
+      <repeat count="3" index="j">
+        <component name="ctl_$(index i)_$(index j)" type="test_listener"/>
+      </repeat>
+    </container>
+  </repeat>
+  <component name="solo" type="test_talker"/>
+  <component name="late" type="test_listener" process="pair"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("c.xml", text), {});
+  ASSERT_TRUE(r.ok()) << all(r.errors);
+  const Deployment& d = r.deployment;
+  ASSERT_EQ(d.containers.size(), 3u);
+  const ContainerSpec* pair = d.find_container("pair");
+  ASSERT_NE(pair, nullptr);
+  EXPECT_EQ(pair->members, (std::vector<std::string>{"talker", "g/listener", "late"}));
+  EXPECT_TRUE(pair->respawn.enabled);
+  EXPECT_EQ(pair->respawn.max_retries, 4);
+  EXPECT_EQ(pair->host, "robot");
+  EXPECT_EQ(d.find_component("late")->host, "robot") << "a member runs on its container's host";
+  EXPECT_EQ(d.find_component("g/listener")->container, "pair");
+  EXPECT_EQ(d.find_container("arm_1")->members,
+            (std::vector<std::string>{"ctl_1_0", "ctl_1_1", "ctl_1_2"}));
+  EXPECT_EQ(d.find_container("arm_0")->location.line, line_of(text, "<container name=\"arm_"));
+  EXPECT_TRUE(d.find_component("solo")->container.empty());
+}
+
+TEST(Container, ErrorsNameFileLineAndElement) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="c">
+  <container name="a">
+    <component name="x" type="test_talker" process="b"/>
+    <component name="y" type="test_talker" respawn="true"/>
+    <component name="z" type="test_talker" host="elsewhere"/>
+    <container name="inner"/>
+    <component name="w" type="test_listener" scheduling="nice:5"/>
+  </container>
+  <container name="b">
+    <component name="e1" type="test_talker"><env name="V" value="1"/></component>
+    <component name="e2" type="test_listener"><env name="V" value="2"/></component>
+  </container>
+  <container name="empty"/>
+  <container name="a"/>
+  <component name="p" type="test_talker" process="nowhere"/>
+  <repeat count="2" index="i">
+    <container name="same"><component name="r_$(index i)" type="test_talker"/></container>
+  </repeat>
+</deployment>
+)~";
+  const std::string file = dir.write("c.xml", text);
+  const ParseResult r = load_deployment(file, {});
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"x\""), "a component runs in one container");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"y\""), "<component name=\"y\"> respawn=\"true\": the component runs in container 'a'");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"z\""), "a container's components run on its host");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"inner\""), "<container name=\"inner\">: inside <container name=\"a\"> (line 2); containers do not nest");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"w\""), "scheduling is not supported in a container");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"V\" value=\"2\""), "share one environment");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"empty\""), "<container name=\"empty\">: no components");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "<container name=\"a\"/>"), "duplicate container name 'a' (first defined at");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"p\""), "<component name=\"p\"> process=\"nowhere\": unknown container 'nowhere'");
+  EXPECT_ERROR(r.errors, "c.xml", line_of(text, "name=\"same\""), "a container needs the index in its name");
+  for (const auto& e : r.errors) {
+    EXPECT_FALSE(diagnostic_element(e).empty()) << "every error names its element: " << e.str();
+  }
+}
+
+TEST(Container, CheckWantsAModuleForEveryMemberTypeAndJsonListsContainers) {
+  TempDir dir;
+  const std::string text = R"~(<deployment name="c">
+  <container name="pair">
+    <component name="talker" type="test_talker"/>
+  </container>
+  <component name="listener" type="test_listener"/>
+</deployment>
+)~";
+  const std::string file = dir.write("c.xml", text);
+  dir.write("q.xml", kQos);
+  const ParseResult parsed = load_deployment(file, {});
+  ASSERT_TRUE(parsed.ok()) << all(parsed.errors);
+  MapDescribeProvider provider = test_types();
+  CheckOptions options;
+  options.default_qos_file = (dir.path() / "q.xml").string();
+  options.module_dirs = container_module_dirs({(dir.path() / "bin").string()});
+  CheckReport report = check_deployment(parsed, provider, options);
+  EXPECT_ERROR(report.errors, "c.xml", line_of(text, "name=\"talker\""),
+               "component type 'test_talker' has no container module 'test_talker.component.so'");
+  EXPECT_EQ(report.errors.size(), 1u) << all(report.errors) << "(the listener runs as a process: no module needed)";
+  dir.write("lib/pliant/components/test_talker.component.so", "");
+  report = check_deployment(parsed, provider, options);
+  EXPECT_TRUE(report.ok()) << all(report.errors);
+  const auto j = nlohmann::json::parse(report_json(file, parsed, report));
+  ASSERT_EQ(j["containers"].size(), 1u);
+  EXPECT_EQ(j["containers"][0]["components"], nlohmann::json::array({"talker"}));
+  EXPECT_EQ(j["components"][0]["container"], "pair");
+  EXPECT_EQ(j["components"][1]["container"], "");
+}
+
+TEST(Schema, AcceptsContainersAsTheParserDoes) {
+  if (std::system("command -v xmllint >/dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint not installed";
+  TempDir dir;
+  const std::string valid = dir.write("valid.xml", R"~(<deployment name="v">
+  <container name="c" respawn="true" respawn_delay="1" max_retries="unlimited" host="h1">
+    <component name="a" type="t"/>
+    <repeat count="2" index="i"><component name="r_$(index i)" type="t"/></repeat>
+  </container>
+  <group ns="g"><container name="d"><component name="b" type="t"/></container></group>
+  <component name="e" type="t" process="c"/>
+</deployment>
+)~");
+  ASSERT_TRUE(load_deployment(valid, {}).ok()) << all(load_deployment(valid, {}).errors);
+  EXPECT_EQ(xmllint(valid), 0);
+  const std::vector<std::pair<std::string, std::string>> invalid = {
+      {"no_name", R"(<deployment name="x"><container><component name="a" type="t"/></container></deployment>)"},
+      {"bad_attr", R"(<deployment name="x"><container name="c" type="t"><component name="a" type="t"/></container></deployment>)"},
+      {"nested", R"(<deployment name="x"><container name="c"><container name="d"><component name="a" type="t"/></container></container></deployment>)"},
+      {"param_inside", R"(<deployment name="x"><container name="c"><param name="a" value="1"/></container></deployment>)"},
+  };
+  for (const auto& [name, text] : invalid) {
+    const std::string file = dir.write(name + ".xml", text + std::string("\n"));
+    EXPECT_NE(xmllint(file), 0) << name << ": the schema accepts what the parser rejects";
+    EXPECT_FALSE(load_deployment(file, {}).ok()) << name << ": the parser accepts what the schema rejects";
+  }
+}
+
 }  // namespace

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <set>
@@ -25,6 +26,7 @@ class Checker {
     report_.errors = parsed_.errors;
     load_qos();
     for (const auto& c : d_.components) check_component(c);
+    check_container_modules();
     check_types();
     if (parsed_.ok() && all_described_) check_writers();
     if (all_described_ && profiles_) check_qos_pairs();
@@ -35,6 +37,24 @@ class Checker {
  private:
   void error(const SourceLocation& where, std::string message) {
     report_.errors.push_back({where, std::move(message)});
+  }
+
+  /// pliant_container runs a type from its module: a member type without one cannot start.
+  void check_container_modules() {
+    if (options_.module_dirs.empty()) return;
+    std::map<std::string, bool> found;
+    for (const auto& c : d_.components) {
+      if (c.container.empty()) continue;
+      const DescribeResult& r = describe(c.type);
+      if (!r.description) continue;  // unknown or broken type: reported already
+      auto it = found.find(c.type);
+      if (it == found.end()) it = found.emplace(c.type, !find_container_module(c.type, options_.module_dirs).empty()).first;
+      if (it->second) continue;
+      error(c.location, "<component name=\"" + c.name + "\">: it runs in container '" + c.container +
+                            "', but component type '" + c.type + "' has no container module '" + c.type +
+                            ".component.so' in " + join(options_.module_dirs) +
+                            " (built by pliant_add_component; rebuild the type, or run it as a process of its own)");
+    }
   }
 
   const DescribeResult& describe(const std::string& type) {
@@ -240,6 +260,24 @@ CheckReport check_deployment(const ParseResult& parsed, DescribeProvider& provid
   return Checker(parsed, provider, options).run();
 }
 
+std::vector<std::string> container_module_dirs(const std::vector<std::string>& component_dirs) {
+  std::vector<std::string> out;
+  for (const auto& d : component_dirs) {
+    out.push_back(d);
+    out.push_back((std::filesystem::path(d) / ".." / "lib" / "pliant" / "components").lexically_normal().string());
+  }
+  return out;
+}
+
+std::string find_container_module(const std::string& type, const std::vector<std::string>& module_dirs) {
+  for (const auto& d : module_dirs) {
+    const std::string p = d + "/" + type + ".component.so";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(p, ec)) return p;
+  }
+  return {};
+}
+
 std::string diagnostic_element(const Diagnostic& d) {
   const std::string& m = d.message;
   if (!m.empty() && m[0] == '<') {
@@ -320,7 +358,16 @@ std::string report_json(const std::string& file, const ParseResult& parsed, cons
                           {"scheduling", c.scheduling.to_string()},
                           {"after", c.after},
                           {"repeat", repeat},
+                          {"container", c.container},
                           {"location", c.location.str()}});
+  }
+  json containers = json::array();
+  for (const auto& k : d.containers) {
+    containers.push_back({{"name", k.name},
+                          {"host", k.host},
+                          {"respawn", respawn_json(k.respawn)},
+                          {"components", k.members},
+                          {"location", k.location.str()}});
   }
   json deployment{{"name", d.name},
                   {"domain", d.domain},
@@ -333,7 +380,8 @@ std::string report_json(const std::string& file, const ParseResult& parsed, cons
     deployment["clock_master"] = d.clock.master;
   }
   json out{{"file", file},     {"valid", report.ok()},       {"errors", errors},
-           {"deployment", deployment}, {"components", components}, {"topics", topics}};
+           {"deployment", deployment}, {"components", components}, {"containers", containers},
+           {"topics", topics}};
   return out.dump(2);
 }
 

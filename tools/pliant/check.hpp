@@ -14,7 +14,17 @@ struct CheckOptions {
   /// Profiles file used when the deployment has no qos_file (the runtime's default); empty:
   /// none, which is then an error only if some port names a QoS profile.
   std::string default_qos_file;
+  /// Where container modules (<type>.component.so) are looked up (container_module_dirs);
+  /// empty: the check that every component in a <container> has one is skipped.
+  std::vector<std::string> module_dirs;
 };
+
+/// The directories pliant_container searches for component modules, for component
+/// executable directories `component_dirs`: each directory itself, then its
+/// ../lib/pliant/components (the build tree's and an installed tree's module directory).
+std::vector<std::string> container_module_dirs(const std::vector<std::string>& component_dirs);
+/// `<dir>/<type>.component.so` of the first directory holding it; empty when none does.
+std::string find_container_module(const std::string& type, const std::vector<std::string>& module_dirs);
 
 /// One port of one instance, wired to a topic.
 struct Endpoint {
@@ -54,8 +64,9 @@ std::string diagnostic_element(const Diagnostic& d);
 ///    ["a.xml:3", ...], "text"}], "deployment": {"name", "domain", "clock", ...},
 ///    "components": [{"name", "type", "host", "params": {..}, "ports": [{"name",
 ///    "direction", "type", "topic", "qos", "external"}], "env": {..}, "respawn": {..},
-///    "heartbeat_timeout_s", "scheduling", "after": [..], "repeat": {"i": 2, ..}, "location"}],
-///    "topics": [..]}
+///    "heartbeat_timeout_s", "scheduling", "after": [..], "repeat": {"i": 2, ..}, "container",
+///    "location"}], "containers": [{"name", "host", "respawn": {..}, "components": [..],
+///    "location"}], "topics": [..]}
 /// "components" lists every instance after <repeat> expansion; "repeat" holds the iterations
 /// of the repeats an instance came from (empty for an instance written once).
 /// "components" and "topics" are what could be resolved; trust them only when "valid".

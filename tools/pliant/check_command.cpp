@@ -106,6 +106,7 @@ int run_check(int argc, char** argv) {
   }
   ExecutableDescribeProvider provider(ExecutableDescribeProvider::default_search_dirs());
   CheckOptions options;
+  options.module_dirs = container_module_dirs(provider.search_dirs());
   options.default_qos_file = pliant::runtime::default_profiles_file();
   const CheckReport report = check_deployment(parsed, provider, options);
   if (json) {

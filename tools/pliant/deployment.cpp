@@ -111,6 +111,12 @@ std::string ComponentSpec::topic_for(const std::string& port, const std::string&
   return resolve_name(ns, default_topic);
 }
 
+const ContainerSpec* Deployment::find_container(const std::string& n) const {
+  for (const auto& c : containers)
+    if (c.name == n) return &c;
+  return nullptr;
+}
+
 const ComponentSpec* Deployment::find_component(const std::string& n) const {
   for (const auto& c : components)
     if (c.name == n) return &c;
@@ -296,7 +302,13 @@ class Parser {
   void group(Scope& s, const XMLElement* e, const std::string& ns);
   void repeat(Scope& s, const XMLElement* e, const std::string& ns);
   void component(Scope& s, const XMLElement* e, const std::string& ns);
+  void container(Scope& s, const XMLElement* e, const std::string& ns);
+  /// host="..." of a component or container; nullopt when absent or bad (reported).
+  std::optional<std::string> host_attribute(const Scope& s, const XMLElement* e);
+  /// respawn, respawn_delay, respawn_max_delay, max_retries of a component or container.
+  void respawn_attributes(const Scope& s, const XMLElement* e, RespawnPolicy& policy);
   void resolve_references();
+  void resolve_containers();
 
   ParseResult result_;
   std::map<std::string, SourceLocation> instances_;
@@ -309,6 +321,10 @@ class Parser {
   /// Errors met inside a repeat so far (Diagnostic::str() before the iteration tag).
   std::set<std::string> reported_in_repeat_;
   bool instance_cap_reported_ = false;
+  /// The <container> being parsed (resolved name, line), across includes; empty outside one.
+  std::optional<std::pair<std::string, int>> current_container_;
+  /// process="..." as written, parallel to result_.deployment.components, with its line (0: none).
+  std::vector<std::pair<std::string, int>> process_written_;
 };
 
 bool Parser::load(const Scope& s, const fs::path& path, tinyxml2::XMLDocument& doc, const Scope* includer,
@@ -666,10 +682,13 @@ void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns,
   for (const XMLElement* e = parent->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string tag = e->Name();
     if (tag == "arg" && is_root) continue;  // handled by declare_args
-    const bool conditional = tag == "component" || tag == "group" || tag == "include" || tag == "repeat";
+    const bool conditional =
+        tag == "component" || tag == "group" || tag == "include" || tag == "repeat" || tag == "container";
     if (conditional && !enabled(s, e)) continue;
     if (tag == "component") {
       component(s, e, ns);
+    } else if (tag == "container") {
+      container(s, e, ns);
     } else if (tag == "group") {
       group(s, e, ns);
     } else if (tag == "include") {
@@ -677,7 +696,7 @@ void Parser::children(Scope& s, const XMLElement* parent, const std::string& ns,
     } else if (tag == "repeat") {
       repeat(s, e, ns);
     } else {
-      std::vector<std::string> expected = {"component", "group", "include", "repeat"};
+      std::vector<std::string> expected = {"component", "container", "group", "include", "repeat"};
       if (is_root) expected.push_back("arg");
       std::string msg = "unknown element <" + tag + "> in " + describe(parent) + did_you_mean(tag, expected) +
                         "; expected " + join(expected);
@@ -861,7 +880,7 @@ void Parser::include(Scope& s, const XMLElement* e, const std::string& ns) {
 void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
   check_attributes(s, e,
                    {"name", "type", "host", "after", "respawn", "respawn_delay", "respawn_max_delay", "max_retries",
-                    "heartbeat_timeout", "scheduling", "if", "unless"});
+                    "heartbeat_timeout", "scheduling", "process", "if", "unless"});
   ComponentSpec c;
   c.ns = ns;
   c.location = location(s, e->GetLineNum());
@@ -888,12 +907,36 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
   } else {
     identified = false;
   }
-  if (const Attr a = get(s, e, "host")) {
-    const bool ok = std::all_of(a.value.begin(), a.value.end(), [](char ch) {
-      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '-' || ch == '_';
-    });
-    if (!ok) error(s, e->GetLineNum(), describe(e) + " host=\"" + a.value + "\": not a host name");
-    c.host = a.value == "localhost" ? std::string() : a.value;
+  if (const auto host = host_attribute(s, e)) c.host = *host;
+  // The process it runs in: the enclosing <container>, or process="name" (resolved like after).
+  std::pair<std::string, int> process_written{"", 0};
+  if (const Attr a = get(s, e, "process")) {
+    if (!is_resource_name(a.value)) {
+      error(s, e->GetLineNum(), describe(e) + " process=\"" + a.value + "\": not a container name");
+    } else {
+      const std::string resolved = resolve_name(ns, a.value);
+      if (current_container_ && current_container_->first != resolved) {
+        error(s, e->GetLineNum(),
+              describe(e) + " process=\"" + a.value + "\": it is written inside <container name=\"" +
+                  current_container_->first + "\"> (line " + std::to_string(current_container_->second) +
+                  "); a component runs in one container");
+      } else {
+        c.container = resolved;
+        process_written = {a.value, e->GetLineNum()};
+      }
+    }
+  }
+  if (current_container_ && c.container.empty()) c.container = current_container_->first;
+  if (!c.container.empty()) {
+    for (const char* attr : {"respawn", "respawn_delay", "respawn_max_delay", "max_retries", "scheduling"}) {
+      if (!e->Attribute(attr)) continue;
+      error(s, e->GetLineNum(),
+            describe(e) + " " + attr + "=\"" + e->Attribute(attr) + "\": the component runs in container '" +
+                c.container + "', whose process is shared" +
+                (std::string(attr) == "scheduling" ? std::string(": scheduling is not supported in a container")
+                                                   : std::string(": the respawn policy is the container's; set it on "
+                                                                 "the <container>")));
+    }
   }
   std::vector<std::string> after_written;
   if (const Attr a = get(s, e, "after")) {
@@ -908,30 +951,7 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
       after_written.push_back(ref);
     }
   }
-  if (const auto v = get_bool(s, e, "respawn")) c.respawn.enabled = *v;
-  const auto delay = get_real(s, e, "respawn_delay", 0.0, true);
-  if (delay) c.respawn.delay_s = *delay;
-  if (const auto v = get_real(s, e, "respawn_max_delay", 0.0, true)) {
-    if (*v < c.respawn.delay_s) {
-      error(s, e->GetLineNum(),
-            describe(e) + " respawn_max_delay=\"" + e->Attribute("respawn_max_delay") +
-                "\": must be >= respawn_delay (" + real_text(c.respawn.delay_s) + " s)");
-    }
-    c.respawn.max_delay_s = *v;
-  } else {
-    c.respawn.max_delay_s = std::max(c.respawn.max_delay_s, c.respawn.delay_s);
-  }
-  if (const Attr a = get(s, e, "max_retries"); a && trim(a.value) == "unlimited") {
-    c.respawn.max_retries = RespawnPolicy::kUnlimited;
-  } else if (const auto v = get_integer(s, e, "max_retries", 0, std::numeric_limits<int>::max())) {
-    c.respawn.max_retries = static_cast<int>(*v);
-  }
-  // A component that cannot start would be restarted in a tight loop for ever.
-  if (c.respawn.enabled && c.respawn.unlimited() && c.respawn.delay_s == 0) {
-    error(s, e->GetLineNum(),
-          describe(e) + ": respawn_delay=\"0\" with max_retries=\"unlimited\" restarts a failing component in a "
-                        "tight loop for ever; give a respawn_delay > 0 or a finite max_retries");
-  }
+  respawn_attributes(s, e, c.respawn);
   if (const auto v = get_real(s, e, "heartbeat_timeout", 0.0, false))
     c.heartbeat_timeout_s = *v;
   else
@@ -1049,7 +1069,146 @@ void Parser::component(Scope& s, const XMLElement* e, const std::string& ns) {
   }
   instances_[c.name] = c.location;
   after_written_.push_back(std::move(after_written));
+  process_written_.push_back(process_written);
   result_.deployment.components.push_back(std::move(c));
+}
+
+std::optional<std::string> Parser::host_attribute(const Scope& s, const XMLElement* e) {
+  const Attr a = get(s, e, "host");
+  if (!a) return std::nullopt;
+  const bool ok = std::all_of(a.value.begin(), a.value.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '-' || ch == '_';
+  });
+  if (!ok) {
+    error(s, e->GetLineNum(), describe(e) + " host=\"" + a.value + "\": not a host name");
+    return std::nullopt;
+  }
+  return a.value == "localhost" ? std::string() : a.value;
+}
+
+void Parser::respawn_attributes(const Scope& s, const XMLElement* e, RespawnPolicy& policy) {
+  if (const auto v = get_bool(s, e, "respawn")) policy.enabled = *v;
+  const auto delay = get_real(s, e, "respawn_delay", 0.0, true);
+  if (delay) policy.delay_s = *delay;
+  if (const auto v = get_real(s, e, "respawn_max_delay", 0.0, true)) {
+    if (*v < policy.delay_s) {
+      error(s, e->GetLineNum(),
+            describe(e) + " respawn_max_delay=\"" + e->Attribute("respawn_max_delay") +
+                "\": must be >= respawn_delay (" + real_text(policy.delay_s) + " s)");
+    }
+    policy.max_delay_s = *v;
+  } else {
+    policy.max_delay_s = std::max(policy.max_delay_s, policy.delay_s);
+  }
+  if (const Attr a = get(s, e, "max_retries"); a && trim(a.value) == "unlimited") {
+    policy.max_retries = RespawnPolicy::kUnlimited;
+  } else if (const auto v = get_integer(s, e, "max_retries", 0, std::numeric_limits<int>::max())) {
+    policy.max_retries = static_cast<int>(*v);
+  }
+  // A process that cannot start would be restarted in a tight loop for ever.
+  if (policy.enabled && policy.unlimited() && policy.delay_s == 0) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": respawn_delay=\"0\" with max_retries=\"unlimited\" restarts a failing " + e->Name() +
+              " in a tight loop for ever; give a respawn_delay > 0 or a finite max_retries");
+  }
+}
+
+void Parser::container(Scope& s, const XMLElement* e, const std::string& ns) {
+  check_attributes(s, e,
+                   {"name", "host", "respawn", "respawn_delay", "respawn_max_delay", "max_retries", "if", "unless"});
+  if (current_container_) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": inside <container name=\"" + current_container_->first + "\"> (line " +
+              std::to_string(current_container_->second) + "); containers do not nest");
+    return;
+  }
+  ContainerSpec c;
+  c.location = location(s, e->GetLineNum());
+  c.repeat = s.all_indices();
+  const Attr a = get(s, e, "name", true);
+  if (!a) return;
+  if (!is_identifier(a.value)) {
+    error(s, e->GetLineNum(),
+          describe(e) + " name=\"" + a.value + "\": not a container name (letters, digits, '_')");
+    return;
+  }
+  c.name = ns + a.value;
+  if (const ContainerSpec* first = result_.deployment.find_container(c.name)) {
+    std::string msg = describe(e) + ": duplicate container name '" + c.name + "' (first defined at " +
+                      first->location.str() + ")";
+    if (!s.indices.empty() && std::string(e->Attribute("name")).find("$(index") == std::string::npos) {
+      msg += "; inside a <repeat> a container needs the index in its name, e.g. name=\"" +
+             std::string(e->Attribute("name")) + "_$(index " + s.indices.back().name + ")\"";
+    }
+    error(s, e->GetLineNum(), msg);
+    return;
+  }
+  if (instances_.count(c.name)) {
+    error(s, e->GetLineNum(),
+          describe(e) + ": '" + c.name + "' is already an instance name (at " + instances_.at(c.name).str() +
+              "); a container needs a name of its own");
+    return;
+  }
+  if (const auto host = host_attribute(s, e)) c.host = *host;
+  respawn_attributes(s, e, c.respawn);
+  result_.deployment.containers.push_back(c);
+  current_container_ = std::make_pair(c.name, e->GetLineNum());
+  children(s, e, ns, false);
+  current_container_.reset();
+}
+
+void Parser::resolve_containers() {
+  auto& d = result_.deployment;
+  std::vector<std::string> names;
+  for (const auto& c : d.containers) names.push_back(c.name);
+  for (size_t i = 0; i < d.components.size(); ++i) {
+    auto& c = d.components[i];
+    if (c.container.empty()) continue;
+    auto it = std::find_if(d.containers.begin(), d.containers.end(),
+                           [&](const ContainerSpec& k) { return k.name == c.container; });
+    if (it == d.containers.end()) {
+      const auto& [written, line] = process_written_[i];
+      SourceLocation loc = c.location;
+      if (line > 0) loc.line = line;
+      result_.errors.push_back({loc, "<component name=\"" + c.name + "\"> process=\"" + written +
+                                         "\": unknown container '" + c.container + "'" +
+                                         did_you_mean(c.container, names) +
+                                         (names.empty() ? "; the deployment declares no <container>" : "")});
+      c.container.clear();
+      continue;
+    }
+    if (c.host.empty()) {
+      c.host = it->host;
+    } else if (c.host != it->host) {
+      result_.errors.push_back(
+          {c.location, "<component name=\"" + c.name + "\"> host=\"" + c.host + "\": it runs in container '" +
+                           it->name + "' (" + it->location.str() + "), whose host is " +
+                           (it->host.empty() ? std::string("the launching host") : "'" + it->host + "'") +
+                           "; a container's components run on its host"});
+    }
+    it->members.push_back(c.name);
+  }
+  for (const auto& k : d.containers) {
+    if (!k.members.empty()) {
+      // One process, one environment: members may not set one variable to different values.
+      std::map<std::string, std::pair<std::string, const ComponentSpec*>> env;
+      for (const auto& m : k.members) {
+        const ComponentSpec* c = d.find_component(m);
+        for (const auto& v : c->env) {
+          auto [pos, fresh] = env.emplace(v.name, std::make_pair(v.value, c));
+          if (fresh || pos->second.first == v.value) continue;
+          result_.errors.push_back({v.location, "<env name=\"" + v.name + "\"> of " + c->name + ": '" + v.value +
+                                                    "', but " + pos->second.second->name + " in the same container '" +
+                                                    k.name + "' sets '" + pos->second.first +
+                                                    "'; the components of a container share one environment"});
+        }
+      }
+      continue;
+    }
+    result_.errors.push_back({k.location, "<container name=\"" + k.name +
+                                              "\">: no components (write them inside it, or give them process=\"" +
+                                              k.name + "\")"});
+  }
 }
 
 void Parser::resolve_references() {
@@ -1142,6 +1301,7 @@ ParseResult Parser::run(const std::string& path, const std::map<std::string, std
   top_level_attributes(s, root);
   children(s, root, "", true);
   resolve_references();
+  resolve_containers();
   // Overrides the top level does not declare are fine when a file it includes with
   // pass_all_args="true" declares them; the others are typos.
   std::vector<std::string> settable;

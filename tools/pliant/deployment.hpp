@@ -16,6 +16,12 @@
 //    include, param) are left out as if they were not written;
 //  - command-line args may name args of files included with pass_all_args="true"; one
 //    that no reached file declares is an error at the <deployment> element.
+//  - <container name="c"> groups components into one process (ContainerSpec); a component
+//    joins by being inside it or by process="c". Errors: nested containers, a component
+//    inside one container naming another with process=, process= naming no container, a
+//    container without components, a duplicate container name, respawn or scheduling
+//    attributes on a member (the container's policy applies), a member host other than the
+//    container's, and members whose <env> give one variable different values.
 //  - <repeat count="N" index="i"> is expanded: its children are parsed N times, with
 //    $(index i) standing for 0, 1, ..., N-1 in every attribute below it in the same file
 //    (deployments/README.md, "<repeat>"); each resulting instance records the iterations it
@@ -153,6 +159,9 @@ struct ComponentSpec {
   double heartbeat_timeout_s = 5.0;
   SchedulingPolicy scheduling;
   std::vector<std::string> after;   ///< resolved instance names to start before this one
+  /// Resolved name of the <container> it runs in (written inside it, or process="name");
+  /// empty: a process of its own. A container's components share its host and respawn policy.
+  std::string container;
   /// The <repeat>s this instance was expanded from, outermost first (through includes too);
   /// empty for an instance written once.
   std::vector<RepeatIndex> repeat;
@@ -163,6 +172,18 @@ struct ComponentSpec {
   /// The DDS topic of port `port`: its mapping if one gives a topic, else `default_topic`
   /// (from --describe) resolved in this instance's group, exactly as the launcher wires it.
   std::string topic_for(const std::string& port, const std::string& default_topic) const;
+};
+
+/// <container name="c"> (deployments/README.md, "<container>"): its components run in one
+/// process, pliant_container, on one DDS participant. Components join it by being written
+/// inside it or by process="c"; the launcher starts, supervises and restarts it as one.
+struct ContainerSpec {
+  std::string name;  ///< resolved (group prefix applied)
+  std::string host;  ///< host of its components; empty: the host `pliant launch` runs on
+  RespawnPolicy respawn;  ///< of the whole container (a member's own respawn attributes are errors)
+  std::vector<std::string> members;  ///< resolved instance names, deployment order
+  std::vector<RepeatIndex> repeat;   ///< the <repeat>s it was expanded from
+  SourceLocation location;
 };
 
 /// A deployment argument as declared (for `pliant check --args`).
@@ -183,6 +204,7 @@ struct Deployment {
   /// Fast DDS XML profiles; empty: the runtime's default (pliant::runtime::default_profiles_file).
   std::string qos_file;
   std::vector<ComponentSpec> components;  ///< document order, depth first through includes
+  std::vector<ContainerSpec> containers;  ///< document order
   std::map<std::string, std::string> args;  ///< resolved values of the top-level file's args
   /// Every arg the command line can set, in declaration order: the top-level file's, then
   /// those of files included with pass_all_args="true" that no including file declares.
@@ -193,6 +215,7 @@ struct Deployment {
   SourceLocation location;  ///< the <deployment> element
 
   const ComponentSpec* find_component(const std::string& name) const;
+  const ContainerSpec* find_container(const std::string& name) const;
 };
 
 struct ParseResult {

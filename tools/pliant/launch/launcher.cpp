@@ -259,8 +259,26 @@ struct Instance {
   int stop_signal = 0;  ///< strongest signal sent while stopping
   TimePoint signalled_at;
 
+  /// Index of its container in Impl::containers; -1: a process of its own. In a container,
+  /// the first member (the leader) holds the process fields (pid, output, respawn counts,
+  /// stop signals); every member holds the container's pid and its own lifecycle fields.
+  int container = -1;
+  bool leader = false;
+  /// The prefix of the process's output lines and of its process messages: the instance
+  /// name, or the container's name for a container's leader.
+  std::string label;
+
   const std::string& name() const { return spec->name; }
   bool has_state(LifecycleState s) const { return phase == Phase::kRunning && status && status->state() == s; }
+  /// Owns a process of its own or a container's (not a container's other members).
+  bool owns_process() const { return container < 0 || leader; }
+};
+
+/// A <container>: one pliant_container process running its members.
+struct Container {
+  const dep::ContainerSpec* spec = nullptr;
+  std::vector<Instance*> members;  ///< deployment order; members.front() is the leader
+  SpawnRequest request;
 };
 // Inputs still waiting for a writer, leaving out ports the deployment marks external="true"
 // (their writer lives outside the deployment, or does not exist in this variant).
@@ -321,6 +339,7 @@ struct Launcher::Impl {
   const dep::Deployment* d = nullptr;
   std::set<std::string> all_names;
   std::vector<Instance> local;  ///< deployment order; never resized after setup (pointers to it are kept)
+  std::vector<Container> containers;  ///< those with members on this host
   std::map<std::string, ComponentStatus> remote;  ///< newest status of instances started elsewhere
   std::vector<LingeringGroup> lingering;
   ShmJanitor shm_janitor;  ///< a dead child's shared memory (shm_cleanup.hpp: why respawns need it)
@@ -378,7 +397,7 @@ struct Launcher::Impl {
     std::fflush(err);
   }
   void print_component_line(const Instance& inst, std::string_view line) {
-    std::fprintf(out, "%-*s | %.*s\n", static_cast<int>(name_width), inst.name().c_str(), static_cast<int>(line.size()),
+    std::fprintf(out, "%-*s | %.*s\n", static_cast<int>(name_width), inst.label.c_str(), static_cast<int>(line.size()),
                  line.data());
     std::fflush(out);
   }
@@ -409,6 +428,7 @@ struct Launcher::Impl {
     dep::ExecutableDescribeProvider provider(dirs);
     dep::CheckOptions check_options;
     check_options.default_qos_file = runtime::default_profiles_file();
+    check_options.module_dirs = dep::container_module_dirs(dirs);
     const dep::CheckReport report = dep::check_deployment(parsed, provider, check_options);
     if (!report.ok()) {
       for (const auto& e : report.errors) print_err(e.str());
@@ -459,11 +479,14 @@ struct Launcher::Impl {
       }
       for (const auto& e : c.env) inst.request.env.emplace_back(e.name, e.value);
       inst.request.scheduling = c.scheduling;
+      inst.label = c.name;
       // The launcher prefixes every line with the instance name; the component leaves it out.
-      inst.request.env.emplace_back("PLIANT_LOG_PREFIXED", "1");
+      // In a container the lines of several components share one output: each keeps its name.
+      if (c.container.empty()) inst.request.env.emplace_back("PLIANT_LOG_PREFIXED", "1");
       name_width = std::max(name_width, c.name.size());
       local.push_back(std::move(inst));
     }
+    if (!setup_containers(dirs, qos_file)) return false;
 
     if (!opt.allow_concurrent && !lock_this_host()) return false;
     status_mail = std::make_unique<Mailbox<ComponentStatus>>(wake_fd);
@@ -524,6 +547,52 @@ struct Launcher::Impl {
                       local.size(),
                       local.size() == 1 ? "" : "s", elsewhere.empty() ? "" : "; started elsewhere: " + elsewhere,
                       run_id));
+    return true;
+  }
+
+  /// One pliant_container per <container> with members on this host: its command line carries
+  /// each member's own (the one its executable would get) after `--component TYPE COUNT`.
+  bool setup_containers(const std::vector<std::string>& dirs, const std::string& qos_file) {
+    for (auto& inst : local) {
+      if (inst.spec->container.empty()) continue;
+      auto it = std::find_if(containers.begin(), containers.end(),
+                             [&](const Container& k) { return k.spec->name == inst.spec->container; });
+      if (it == containers.end()) {
+        Container k;
+        k.spec = d->find_container(inst.spec->container);
+        containers.push_back(std::move(k));
+        it = std::prev(containers.end());
+      }
+      inst.container = static_cast<int>(it - containers.begin());
+      it->members.push_back(&inst);
+    }
+    if (containers.empty()) return true;
+    const auto exe = find_executable("pliant_container", dirs);
+    if (!exe) {
+      print_err(fmt::format("error: {}: container '{}': no executable 'pliant_container' in {}",
+                            containers.front().spec->location.str(), containers.front().spec->name, dep::join(dirs)));
+      return false;
+    }
+    for (auto& k : containers) {
+      Instance& leader = *k.members.front();
+      leader.leader = true;
+      leader.label = k.spec->name;
+      name_width = std::max(name_width, k.spec->name.size());
+      auto& a = k.request.args;
+      k.request.executable = *exe;
+      a = {"--container", k.spec->name, "--domain", std::to_string(d->domain)};
+      if (!qos_file.empty()) a.insert(a.end(), {"--qos-file", qos_file});
+      for (const auto& m : dep::container_module_dirs(dirs)) a.insert(a.end(), {"--module-dir", m});
+      for (Instance* m : k.members) {
+        a.insert(a.end(), {"--component", m->spec->type, std::to_string(m->request.args.size())});
+        a.insert(a.end(), m->request.args.begin(), m->request.args.end());
+        // One environment (pliant check refused conflicting values).
+        for (const auto& e : m->request.env) {
+          if (std::none_of(k.request.env.begin(), k.request.env.end(), [&](const auto& x) { return x.first == e.first; }))
+            k.request.env.push_back(e);
+        }
+      }
+    }
     return true;
   }
 
@@ -667,6 +736,7 @@ struct Launcher::Impl {
   // ----------------------------------------------------------------------------- processes
 
   void spawn(Instance& inst, TimePoint now) {
+    if (inst.container >= 0) return spawn_container(containers[static_cast<std::size_t>(inst.container)], now);
     std::string error;
     const auto p = spawn_process(inst.request, &error);
     if (!p) {
@@ -692,6 +762,48 @@ struct Launcher::Impl {
                   : fmt::format("started {} (pid {})", inst.name(), inst.pid));
   }
 
+  /// Starts a container once every member may start (its `after` gates are open); the
+  /// members share its pid and their lifecycles start over together.
+  void spawn_container(Container& k, TimePoint now) {
+    Instance& leader = *k.members.front();
+    for (Instance* m : k.members) {
+      if (m->phase != Phase::kWaiting && m->phase != Phase::kRespawnWait) return;
+      if (!closed_gates(*m).empty()) return;
+    }
+    std::string error;
+    const auto p = spawn_process(k.request, &error);
+    if (!p) {
+      begin_stop(kExitError, fmt::format("error: container '{}' failed: {}", k.spec->name, error), true,
+                 fmt::format("container '{}' failed", k.spec->name));
+      outcome = "error";
+      return;
+    }
+    const bool respawn = leader.start_index >= 0;
+    leader.out_fd = p->stdout_fd;
+    leader.err_fd = p->stderr_fd;
+    std::string names;
+    for (Instance* m : k.members) names += (names.empty() ? "" : ", ") + m->name();
+    print(respawn ? fmt::format("started container {} (pid {}, respawn {}/{}) {:.2f} s after it exited: {}",
+                                k.spec->name, p->pid, leader.respawns, k.spec->respawn.retries_text(),
+                                seconds(now - leader.down_since), names)
+                  : fmt::format("started container {} (pid {}): {}", k.spec->name, p->pid, names));
+    for (Instance* m : k.members) {
+      if (m->start_index < 0) m->start_index = next_start_index++;
+      m->phase = Phase::kRunning;
+      m->pid = p->pid;
+      m->spawned_at = now;
+      m->status.reset();
+      m->participant.reset();
+      m->last_message.clear();
+      m->configured_reported = false;
+      m->hung = false;
+      m->was_active = false;
+      m->last_command.reset();
+      m->respawns = leader.respawns;
+      print(fmt::format("started {} (pid {}, in container {})", m->name(), p->pid, k.spec->name));
+    }
+  }
+
   void close_output(Instance& inst) {
     for (auto [fd, lines] : {std::pair{&inst.out_fd, &inst.out_lines}, std::pair{&inst.err_fd, &inst.err_lines}}) {
       if (*fd < 0) continue;
@@ -714,7 +826,7 @@ struct Launcher::Impl {
 
   void reap(TimePoint now) {
     for (auto& inst : local) {
-      if (inst.pid <= 0) continue;
+      if (inst.pid <= 0 || !inst.owns_process()) continue;
       int status = 0;
       const pid_t r = ::waitpid(inst.pid, &status, WNOHANG);
       if (r != inst.pid) continue;
@@ -750,6 +862,7 @@ struct Launcher::Impl {
   }
 
   void on_exit(Instance& inst, int wait_status, TimePoint now) {
+    if (inst.container >= 0) return on_container_exit(containers[static_cast<std::size_t>(inst.container)], wait_status, now);
     close_output(inst);
     // Helpers the component started live in its process group; none may outlive it. The
     // group id cannot have been reused: the kernel does not hand out an id still in use as
@@ -796,6 +909,66 @@ struct Launcher::Impl {
     } else {
       fail(inst, fmt::format("{} (pid {})", what, pid));
     }
+  }
+
+  /// The container's process ended: every member is down with it; the container's respawn
+  /// policy restarts them all, or the run fails naming the container and why.
+  void on_container_exit(Container& k, int wait_status, TimePoint now) {
+    Instance& leader = *k.members.front();
+    close_output(leader);
+    const pid_t pid = leader.pid;
+    if (::kill(-pid, SIGKILL) == 0) lingering.push_back({pid, k.spec->name, now});
+    if (auto shm = shm_janitor.after_death(pid).summary(fmt::format("container {} (pid {})", k.spec->name, pid)); !shm.empty())
+      print(shm);
+    bool hung = false, finalized = true;
+    std::string message;  // of a failed member first, else any member's newest
+    for (Instance* m : k.members) {
+      hung = hung || m->hung;
+      finalized = finalized && m->status && m->status->state() == LifecycleState::FINALIZED;
+      const bool failed = m->status && m->status->state() == LifecycleState::FAILED;
+      if (!m->last_message.empty() && (message.empty() || failed))
+        message = fmt::format("{}: {}", m->name(), m->last_message);
+      m->pid = -1;
+      m->phase = Phase::kDone;
+      m->down_since = now;
+    }
+    if (stopping) return;
+    std::string what = describe_wait_status(wait_status);
+    if (hung) what += " (killed: a component published no status within its heartbeat timeout)";
+    for (Instance* m : k.members) m->status.reset();
+    const bool clean_exit = WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0;
+    if (finalized && clean_exit) {
+      print(fmt::format("container {} (pid {}) finalized and {}; not restarting it", k.spec->name, pid, what));
+      for (Instance* m : k.members) m->finalized_exit = now;
+      return;
+    }
+    const auto& policy = k.spec->respawn;
+    if (policy.enabled && (policy.unlimited() || leader.respawns < policy.max_retries)) {
+      ++leader.respawns;
+      if (now - leader.spawned_at >= from_seconds(dep::RespawnPolicy::kBackoffReset)) leader.consecutive_respawns = 0;
+      ++leader.consecutive_respawns;
+      const double delay = policy.delay_for(leader.consecutive_respawns);
+      for (Instance* m : k.members) {
+        m->phase = Phase::kRespawnWait;
+        m->respawn_at = now + from_seconds(delay);
+        m->respawns = leader.respawns;
+      }
+      print(fmt::format("respawn container {} ({}/{}): {}; next start in {:g} s", k.spec->name, leader.respawns,
+                        policy.retries_text(), what, delay));
+      return;
+    }
+    if (!message.empty() && !hung) what += ": " + message;
+    if (clean_exit && !policy.enabled) {
+      print(fmt::format("container {} (pid {}) {}", k.spec->name, pid, what));
+      return;
+    }
+    outcome = "error";
+    begin_stop(kExitError,
+               policy.enabled ? fmt::format("error: container '{}' failed: {} (pid {}; gave up after {} respawn{})",
+                                            k.spec->name, what, pid, policy.max_retries,
+                                            policy.max_retries == 1 ? "" : "s")
+                              : fmt::format("error: container '{}' failed: {} (pid {})", k.spec->name, what, pid),
+               true, fmt::format("container '{}' failed", k.spec->name));
   }
 
   void signal_group(Instance& inst, int sig, TimePoint now) {
@@ -965,7 +1138,7 @@ struct Launcher::Impl {
     final_to_err = to_err;
     for (auto& inst : local) {
       if (inst.phase == Phase::kWaiting || inst.phase == Phase::kRespawnWait) inst.phase = Phase::kDone;
-      if (inst.phase == Phase::kRunning) stop_order.push_back(&inst);
+      if (inst.phase == Phase::kRunning && inst.owns_process()) stop_order.push_back(&inst);
     }
     std::sort(stop_order.begin(), stop_order.end(),
               [](const Instance* a, const Instance* b) { return a->start_index > b->start_index; });
@@ -1148,7 +1321,7 @@ struct Launcher::Impl {
   void finish(TimePoint now) {
     for (const Instance* inst : stop_order) {
       if (inst->stop_signal == SIGTERM || inst->stop_signal == SIGKILL) {
-        print(fmt::format("{} needed {} to stop", inst->name(), signal_name(inst->stop_signal)));
+        print(fmt::format("{} needed {} to stop", inst->label, signal_name(inst->stop_signal)));
       }
     }
     std::string respawned;

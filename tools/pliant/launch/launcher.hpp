@@ -15,6 +15,14 @@
 //      "respawn <name> (<n>/<max>): <exited with status s | exited with signal s>; next start in <d> s",
 //      "ignored task result from <name> of run <id>" (a result of another run),
 //      "<name> needed SIGTERM|SIGKILL to stop";
+//  - a <container> is one process, `pliant_container`, whose output lines are prefixed with
+//    the container's name (each line names its component: "[talker] ..."); it adds
+//      "started container <c> (pid <pid>): <name>, <name>, ..." followed by
+//      "started <name> (pid <pid>, in container <c>)" for each member (respawn: "started
+//      container <c> (pid <pid>, respawn <n>/<max>) <s> s after it exited: ..."),
+//      "respawn container <c> (<n>/<max>): <exited with ...>; next start in <d> s",
+//      "error: container '<c>' failed: ..."; the members' lifecycles are driven one by one
+//    as for processes, the container's respawn policy restarts all of them;
 //  - the run's last line is one of
 //      "result: success|failure name=value ..."   (a TaskResult of this run arrived; out)
 //      "result: timeout after <S> s"              (--duration expired; out)
