@@ -92,3 +92,8 @@ pliant_add_deployment_test(clock_integration_test SOURCE clock_test.cpp TIMEOUT 
 pliant_add_deployment_test(repeat_integration_test SOURCE repeat_test.cpp TIMEOUT 120 LABEL tools
   DEPS pliant_test_probe
   COMPONENTS test_talker test_listener)
+
+# --- component containers (pliant_container, tools/pliant/launch): domains 36-37 -----------
+pliant_add_deployment_test(container_integration_test SOURCE container_test.cpp TIMEOUT 120 LABEL tools
+  DEPS pliant_test_probe
+  COMPONENTS pliant_container test_talker test_listener test_relay test_pinger)
