@@ -8,3 +8,23 @@ pliant_add_gtest(test_foam_truth
   SOURCES tests/test_foam_truth.cpp
   DEPS pliant_foam_truth
   LABELS unit blind_fem TIMEOUT 60)
+
+# The arm: KUKA LWR 4+ kinematics under an EE twist interface (pure model).
+pliant_add_library(pliant_lwr_arm
+  SOURCES lwr_arm.cpp
+  DEPS Eigen3::Eigen)
+
+pliant_add_gtest(test_lwr_arm
+  SOURCES tests/test_lwr_arm.cpp
+  DEPS pliant_lwr_arm
+  LABELS unit blind_fem TIMEOUT 30)
+
+# The ATI Net F/T emulator (RDT on UDP, calibration on TCP), tested against the real client.
+pliant_add_library(pliant_netft_emulator
+  SOURCES netft_emulator.cpp
+  DEPS pliant_netft Eigen3::Eigen Threads::Threads)
+
+pliant_add_gtest(test_netft_emulator
+  SOURCES tests/test_netft_emulator.cpp
+  DEPS pliant_netft_emulator pliant_netft_client
+  LABELS unit blind_fem TIMEOUT 30)
