@@ -1,0 +1,15 @@
+# FEM deformation estimator (seed 002 §2-3): co-rotational linear tetrahedral FEM, implicit
+# backward Euler, force spreading, pose extraction (eqs. 6-9). Pure library: Eigen, no DDS.
+pliant_add_library(pliant_fem_deformation
+  SOURCES corotational_fem.cpp pose_extraction.cpp
+  DEPS pliant_fem_mesh Eigen3::Eigen)
+
+pliant_add_gtest(fem_deformation_test
+  SOURCES test/corotational_fem_test.cpp test/pose_extraction_test.cpp
+  DEPS pliant_fem_deformation
+  LABELS unit blind_fem
+  TIMEOUT 60)
+
+pliant_add_benchmark(fem_deformation_bench
+  SOURCES fem_deformation_bench.cpp
+  DEPS pliant_fem_deformation)
