@@ -101,4 +101,48 @@ TEST(LockstepPass, RunsEachActivityAtItsOwnInstantInOrder) {
   EXPECT_EQ(pliant::runtime::detail::next_due_ns(activities), 60'000'000);
 }
 
+// A free-mode master whose activity takes longer than its period: the deployment's time slows,
+// no period is skipped (the old run_due_timers path dropped them: the cable bench's 100 Hz state
+// came out at 31-47 samples/s).
+TEST(FreeMasterPace, ASlowMasterSlowsTimeAndRunsEveryPeriod) {
+  namespace d = pliant::runtime::detail;
+  Clock clock(ClockKind::kSim);
+  pliant::runtime::Logger log("test", &clock);
+  std::deque<pliant::runtime::Activity> activities(1);
+  std::vector<std::int64_t> runs;
+  activities[0].name = "state";
+  activities[0].rate_hz = 100;
+  activities[0].fn = [&] { runs.push_back(clock.now_ns()); };
+  d::schedule_timers(activities, 0);
+  d::FreeMasterPace pace;
+  pace.rate = 1.0;
+  pace.ref_sim_ns = 0;
+  pace.ref_wall_ns = 1'000'000'000'000;
+  // 1 s of wall time passed before the master's first pass (it was busy): the reference moves
+  // to 50 ms ahead of the master instead of the master skipping 95 periods.
+  const auto first = d::run_free_master_timers(activities, clock, pace, pace.ref_wall_ns + 1'000'000'000, log,
+                                               [] { return true; });
+  EXPECT_TRUE(first.rebased);
+  EXPECT_EQ(first.timers.overruns, 0u);
+  EXPECT_EQ(pace.ref_sim_ns, 50'000'000);
+  EXPECT_EQ(pace.ref_wall_ns, 1'001'000'000'000);
+  EXPECT_EQ(runs, (std::vector<std::int64_t>{10'000'000, 20'000'000, 30'000'000, 40'000'000, 50'000'000}));
+  EXPECT_EQ(clock.now_ns(), 50'000'000);
+  // Keeping up now: 25 ms of wall later the time is the reference's, two more periods, no move.
+  const auto second = d::run_free_master_timers(activities, clock, pace, pace.ref_wall_ns + 25'000'000, log,
+                                                [] { return true; });
+  EXPECT_FALSE(second.rebased);
+  EXPECT_EQ(clock.now_ns(), 75'000'000);
+  EXPECT_EQ(runs.size(), 7u);
+  EXPECT_EQ(runs.back(), 70'000'000);
+  EXPECT_EQ(pace.rebases, 1u);
+  // The next period (80 ms) is 5 ms of wall away at rate 1; at rate 5 it is 1 ms.
+  EXPECT_EQ(d::free_master_wait_ns(activities, pace, pace.ref_wall_ns + 25'000'000), 5'000'000);
+  pace.rate = 5.0;
+  pace.ref_sim_ns = 75'000'000;
+  pace.ref_wall_ns = 2'000'000'000'000;
+  EXPECT_EQ(d::free_master_wait_ns(activities, pace, pace.ref_wall_ns), 1'000'000);
+  EXPECT_EQ(d::free_master_wait_ns(activities, pace, pace.ref_wall_ns + 2'000'000), 0);
+}
+
 }  // namespace

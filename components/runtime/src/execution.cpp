@@ -1,6 +1,7 @@
 #include "execution.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "pliant/runtime/lifecycle.hpp"
@@ -111,6 +112,55 @@ TimerPass run_timers_through(std::deque<Activity>& activities, Clock& clock, std
   }
   clock.advance_to(until_ns);
   return total;
+}
+
+namespace {
+std::int64_t reference_time(const FreeMasterPace& pace, std::int64_t wall_now_ns) {
+  return pace.ref_sim_ns + static_cast<std::int64_t>(static_cast<double>(wall_now_ns - pace.ref_wall_ns) * pace.rate);
+}
+}  // namespace
+
+FreeMasterPass run_free_master_timers(std::deque<Activity>& activities, Clock& clock, FreeMasterPace& pace,
+                                      std::int64_t wall_now_ns, const Logger& log,
+                                      const std::function<bool()>& keep_running) {
+  FreeMasterPass out;
+  const std::int64_t max_lag_sim = static_cast<std::int64_t>(static_cast<double>(pace.max_lag_wall_ns) * pace.rate);
+  const std::int64_t now = clock.now_ns();
+  std::int64_t target = reference_time(pace, wall_now_ns);
+  const std::int64_t steady = Clock::steady_ns();
+  if (target - now > max_lag_sim) {
+    pace.ref_sim_ns = now + max_lag_sim;
+    pace.ref_wall_ns = wall_now_ns;
+    target = pace.ref_sim_ns;
+    ++pace.rebases;
+    out.rebased = true;
+    if (pace.window_sim_ns < 0) {
+      pace.window_sim_ns = now;
+      pace.window_steady_ns = steady;
+      pace.next_log_steady_ns = std::max(pace.next_log_steady_ns, steady + 1'000'000'000);
+    } else if (steady >= pace.next_log_steady_ns) {
+      const double achieved = static_cast<double>(now - pace.window_sim_ns) /
+                              static_cast<double>(std::max<std::int64_t>(1, steady - pace.window_steady_ns));
+      log.warn("sim time runs at {:.2f}x real time, below the real_time_factor {:g}: this clock master's "
+               "activities take longer than their periods, so the deployment's time slows down (every "
+               "period still runs; at most one report per {} s)",
+               achieved, pace.rate, kOverrunLogIntervalNs / 1'000'000'000);
+      pace.window_sim_ns = now;
+      pace.window_steady_ns = steady;
+      pace.next_log_steady_ns = steady + kOverrunLogIntervalNs;
+    }
+  }
+  out.timers = run_timers_through(activities, clock, target, log, keep_running);
+  return out;
+}
+
+std::int64_t free_master_wait_ns(const std::deque<Activity>& activities, const FreeMasterPace& pace,
+                                 std::int64_t wall_now_ns) {
+  const std::int64_t due = next_due_ns(activities);
+  if (due == std::numeric_limits<std::int64_t>::max()) return due;
+  const std::int64_t ahead = due - reference_time(pace, wall_now_ns);
+  if (ahead <= 0) return 0;
+  return static_cast<std::int64_t>(std::ceil(static_cast<double>(ahead) / pace.rate));
 }
 
 std::string set_dynamic_parameter(ParameterSlot& slot, std::deque<Activity>& activities, const std::string& text,

@@ -67,6 +67,43 @@ TimerPass run_due_timers(std::deque<Activity>& activities, const Clock& clock, c
 TimerPass run_timers_through(std::deque<Activity>& activities, Clock& clock, std::int64_t until_ns,
                              const Logger& log, const std::function<bool()>& keep_running);
 
+/// Free mode on the clock master (clock.hpp): the deployment's time is the published reference
+/// (sim_ns at wall_ns, advancing at rate sim s per wall s), but it never runs ahead of the
+/// master's own activities. A master that cannot keep up with the rate (a bench whose physics
+/// step takes longer than its period) slows the deployment's time instead of skipping its own
+/// periods: Gazebo's meaning of a real-time factor, a target that the slowest part of the
+/// simulation lowers. Followers are not waited for (they run late, see run_due_timers).
+struct FreeMasterPace {
+  std::int64_t ref_sim_ns = 0;   ///< the reference: sim ns ...
+  std::int64_t ref_wall_ns = 0;  ///< ... at this system-clock instant
+  double rate = 1.0;             ///< the target real_time_factor
+  /// How far (wall) the master's work may trail the reference before the reference moves.
+  std::int64_t max_lag_wall_ns = 50'000'000;
+  std::uint64_t rebases = 0;  ///< times the reference moved because the master was late
+  // Reporting: one line per kOverrunLogIntervalNs while the master is slow.
+  std::int64_t next_log_steady_ns = 0;
+  std::int64_t window_sim_ns = -1, window_steady_ns = 0;
+};
+
+struct FreeMasterPass {
+  TimerPass timers;
+  bool rebased = false;  ///< the reference moved: publish it now, the followers are ahead
+};
+
+/// One executor pass of a free-mode master at `wall_now_ns` (system clock): if the reference's
+/// time is more than max_lag ahead of `clock`, moves the reference to (clock + max_lag at
+/// now); then runs every periodic activity due up to the reference's time with the clock set
+/// to each one's due instant (run_timers_through: no period is skipped) and sets the clock to
+/// that time. Logs the achieved rate while the master is slow, at most once per 10 s.
+FreeMasterPass run_free_master_timers(std::deque<Activity>& activities, Clock& clock, FreeMasterPace& pace,
+                                      std::int64_t wall_now_ns, const Logger& log,
+                                      const std::function<bool()>& keep_running);
+
+/// Wall ns from `wall_now_ns` until the reference of `pace` reaches the earliest due activity
+/// (0 if it has; int64 max when there is no periodic activity).
+std::int64_t free_master_wait_ns(const std::deque<Activity>& activities, const FreeMasterPace& pace,
+                                 std::int64_t wall_now_ns);
+
 /// The earliest due instant of any periodic activity; int64 max when there is none.
 std::int64_t next_due_ns(const std::deque<Activity>& activities);
 

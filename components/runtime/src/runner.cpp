@@ -470,9 +470,11 @@ bool ComponentRunner::activate() {
     pace_steady_ns_ = Clock::steady_ns();
     pace_sim_ns_ = clock_.now_ns();
     if (options_.clock_mode == ClockMode::kFree) {
-      ref_sim_ns_ = clock_.now_ns();
-      ref_wall_ns_ = Clock::wall_ns();
-      clock_.set_reference(ref_sim_ns_, ref_wall_ns_, options_.real_time_factor);
+      // The master's own clock does not extrapolate the reference: it follows it only as far
+      // as the master's activities have run (run_free_master_timers).
+      free_pace_.ref_sim_ns = clock_.now_ns();
+      free_pace_.ref_wall_ns = Clock::wall_ns();
+      free_pace_.rate = options_.real_time_factor;
     }
     if (options_.clock_mode == ClockMode::kLockstep) {
       // Replies of an earlier incarnation of this master carry its epoch: a new one is never equal.
@@ -840,8 +842,8 @@ void ComponentRunner::publish_free_reference() {
   }
   if (now < next_master_tick_steady_ns_) return;
   pliant::system::Clock c;
-  c.ns(ref_sim_ns_);
-  c.wall_ns(ref_wall_ns_);
+  c.ns(free_pace_.ref_sim_ns);
+  c.wall_ns(free_pace_.ref_wall_ns);
   c.real_time_factor(options_.real_time_factor);
   c.mode(pliant::system::ClockMode::CLOCK_FREE);
   c.epoch(epoch_);
@@ -859,9 +861,8 @@ void ComponentRunner::resume_at(std::int64_t ns, const char* how) {
                          "deployment's time", static_cast<double>(ns) * 1e-9, how, clock_.now_s());
   clock_.advance_to(ns);
   if (options_.clock_mode == ClockMode::kFree) {
-    ref_sim_ns_ = ns;
-    ref_wall_ns_ = Clock::wall_ns();
-    clock_.set_reference(ref_sim_ns_, ref_wall_ns_, options_.real_time_factor);
+    free_pace_.ref_sim_ns = ns;
+    free_pace_.ref_wall_ns = Clock::wall_ns();
   }
   detail::schedule_timers(component_->activities_, ns);
   grant_ns_ = std::max(grant_ns_, ns);
@@ -1087,9 +1088,16 @@ void** ComponentRunner::reentry_slot() const {
 
 void ComponentRunner::run_due_timers() {
   if (state_ != LifecycleState::ACTIVE) return;
-  const detail::TimerPass pass = detail::run_due_timers(
-      component_->activities_, clock_, component_->log(),
-      [&] { return state_ == LifecycleState::ACTIVE && !shutdown_requested_; });
+  const auto keep_running = [&] { return state_ == LifecycleState::ACTIVE && !shutdown_requested_; };
+  if (free_master()) {
+    const detail::FreeMasterPass pass = detail::run_free_master_timers(
+        component_->activities_, clock_, free_pace_, Clock::wall_ns(), component_->log(), keep_running);
+    if (pass.rebased) next_master_tick_steady_ns_ = Clock::steady_ns();  // the followers are ahead: tell them
+    timer_overruns_ += pass.timers.overruns;
+    if (!pass.timers.failure.empty()) fail(pass.timers.failure);
+    return;
+  }
+  const detail::TimerPass pass = detail::run_due_timers(component_->activities_, clock_, component_->log(), keep_running);
   timer_overruns_ += pass.overruns;
   if (!pass.failure.empty()) fail(pass.failure);
 }
@@ -1099,6 +1107,10 @@ std::int64_t ComponentRunner::next_wall_deadline_ns() const {
   std::int64_t deadline = Clock::steady_ns() + kIdleWakeNs;
   if (state_ == LifecycleState::ACTIVE) {
     if (options_.clock_master) deadline = std::min(deadline, next_master_tick_steady_ns_);
+    if (free_master()) {
+      const std::int64_t w = detail::free_master_wait_ns(component_->activities_, free_pace_, Clock::wall_ns());
+      if (w < deadline - Clock::steady_ns()) deadline = Clock::steady_ns() + w;
+    }
     if (options_.clock == ClockKind::kSim && clock_.has_reference()) {
       // Free mode: the wall instant at which the extrapolated clock reaches each due time.
       const std::int64_t steady_now = Clock::steady_ns();

@@ -124,6 +124,10 @@ class ComponentRunner : public detail::ComponentHost {
   /// first clock sample, then the mode the master uses (a follower started by hand follows).
   ClockMode clock_mode() const { return static_cast<ClockMode>(clock_mode_.load(std::memory_order_acquire)); }
   bool lockstep() const { return options_.clock == ClockKind::kSim && clock_mode() == ClockMode::kLockstep; }
+  /// The clock master of a free-mode sim clock: paces its own clock (run_free_master_timers).
+  bool free_master() const {
+    return options_.clock == ClockKind::kSim && options_.clock_master && options_.clock_mode == ClockMode::kFree;
+  }
   void follow_lockstep();
   /// Runs this process's share of a grant round: the timers up to `until_ns` (round 0), then
   /// every sample that arrived to its callbacks. Returns the samples delivered.
@@ -219,8 +223,8 @@ class ComponentRunner : public detail::ComponentHost {
   std::int64_t round_started_steady_ns_ = 0, round_sent_steady_ns_ = 0;
   std::int64_t pace_steady_ns_ = 0, pace_sim_ns_ = 0;
   std::uint64_t grants_ = 0, rounds_ = 0, lockstep_exclusions_ = 0;
-  // Free master: the reference it publishes.
-  std::int64_t ref_sim_ns_ = 0, ref_wall_ns_ = 0;
+  // Free master: the reference it publishes, and its own pace (execution.hpp).
+  detail::FreeMasterPace free_pace_;
   bool free_reference_seen_ = false;  // executor: timers rescheduled at the first reference
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<int> signal_received_{0};
