@@ -15,7 +15,7 @@
 //       Runs deployments/dlo_shape_servo.xml once per seed through `pliant launch`, prints the
 //       table (true shape error — true axis vs true target —, the measured one — the thesis's
 //       metric —, iterations, duration) and its summary, writes DIR/summary_<features>.csv
-//       and DIR/dlo_<features>_seed<S>.png (contours over the target + error curve). --extra
+//       and DIR/dlo_<features>_seed<S>.png (contours over the target + error curve, pliant_plot). --extra
 //       passes more deployment args (e.g. "cable_length_estimate:=0.4").
 //   dlo_eval plot --contours FILE --trace FILE --out PNG [--title T]
 //       The figure from dlo_metrics' contour_file and trace_file.
@@ -38,9 +38,6 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "actuation/shape_servo/loop_sim.hpp"
 #include "estimation/interaction_matrix/synthetic_plant.hpp"
@@ -48,6 +45,8 @@
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
+#include "tools/plotlib/csv_trace.hpp"
+#include "tools/plotlib/figure.hpp"
 
 namespace {
 
@@ -193,120 +192,95 @@ int run_library(const Args& a, bool jacobian) {
   return 0;
 }
 
-// ---- figure ------------------------------------------------------------------------------
-struct ContourRow {
-  std::string label;
-  int iteration = 0;
-  std::vector<cv::Point2d> pts;
-};
+// ---- figure (pliant_plot) ------------------------------------------------------------------
 
-std::vector<ContourRow> read_contours(const std::string& path) {
-  std::vector<ContourRow> rows;
-  std::ifstream f(path);
-  for (std::string line; std::getline(f, line);) {
-    std::stringstream ss(line);
-    ContourRow r;
-    std::string cell;
-    std::getline(ss, r.label, ',');
-    std::getline(ss, cell, ',');
-    r.iteration = std::atoi(cell.c_str());
-    std::vector<double> v;
-    while (std::getline(ss, cell, ',')) v.push_back(std::atof(cell.c_str()));
-    for (std::size_t i = 0; i + 1 < v.size(); i += 2) r.pts.emplace_back(v[i], v[i + 1]);
-    if (!r.pts.empty()) rows.push_back(std::move(r));
-  }
-  return rows;
-}
-
-struct TraceRow {
-  double t, ase;
-  int phase, iterations;
-};
-std::vector<TraceRow> read_trace(const std::string& path) {
-  std::vector<TraceRow> rows;
-  std::ifstream f(path);
-  std::string line;
-  std::getline(f, line);  // header
-  while (std::getline(f, line)) {
-    TraceRow r{};
-    if (std::sscanf(line.c_str(), "%lf,%d,%d,%lf", &r.t, &r.phase, &r.iterations, &r.ase) == 4) rows.push_back(r);
-  }
-  return rows;
-}
-
-bool plot(const std::string& contours_path, const std::string& trace_path, const std::string& out,
+/// The figure from dlo_metrics' contour_file (target, initial, every iteration's and the
+/// final true contour, px) and trace_file (true average shape error over sim time): the
+/// contours in image coordinates beside the error on a log axis.
+bool draw_figure(const std::string& contours_path, const std::string& trace_path, const std::string& out,
           const std::string& title) {
-  const auto contours = read_contours(contours_path);
-  const auto trace = read_trace(trace_path);
-  if (contours.empty() || trace.empty()) {
-    fmt::print(stderr, "plot: no data in {} / {}\n", contours_path, trace_path);
-    return false;
-  }
-  const int W = 1600, H = 720, panel = 800;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  // Left panel: contours in image coordinates (y down), fitted to the panel.
-  double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
-  for (const auto& r : contours)
-    for (const auto& p : r.pts) {
-      xmin = std::min(xmin, p.x);
-      xmax = std::max(xmax, p.x);
-      ymin = std::min(ymin, p.y);
-      ymax = std::max(ymax, p.y);
+  namespace plt = pliant::plot;
+  try {
+    const auto contours = plt::read_labelled_rows(contours_path);
+    const auto trace = plt::read_csv_table(trace_path);
+    for (const auto* d : {&contours.first_drop, &trace.first_drop})
+      if (!d->empty()) fmt::print(stderr, "plot: dropped rows, the first: {}\n", *d);
+    if (contours.rows.empty() || trace.rows.empty()) {
+      fmt::print(stderr, "plot: no data in {} / {}\n", contours_path, trace_path);
+      return false;
     }
-  const double sc = std::min((panel - 80) / (xmax - xmin + 1e-9), (H - 120) / (ymax - ymin + 1e-9));
-  auto map = [&](const cv::Point2d& p) {
-    return cv::Point(static_cast<int>(40 + (p.x - xmin) * sc), static_cast<int>(80 + (p.y - ymin) * sc));
-  };
-  auto draw = [&](const ContourRow& r, cv::Scalar col, int thick, bool dashed) {
-    for (std::size_t i = 1; i < r.pts.size(); ++i)
-      if (!dashed || (i / 3) % 2 == 0) cv::line(img, map(r.pts[i - 1]), map(r.pts[i]), col, thick, cv::LINE_AA);
-  };
-  int n_iter = 0;
-  for (const auto& r : contours) n_iter += r.label == "iteration";
-  int k = 0;
-  const int every = std::max(1, n_iter / 6);
-  for (const auto& r : contours)
-    if (r.label == "iteration" && (k++ % every) == 0) draw(r, cv::Scalar(120, 120, 120), 1, false);
-  for (const auto& r : contours) {
-    if (r.label == "target") draw(r, cv::Scalar(200, 80, 0), 4, false);     // solid blue
-    if (r.label == "initial") draw(r, cv::Scalar(200, 80, 0), 2, true);     // dashed blue
-    if (r.label == "final") draw(r, cv::Scalar(0, 0, 220), 1, false);       // thin red
-  }
-  cv::putText(img, title, cv::Point(20, 30), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 0, 0), 2);
-  cv::putText(img, "target (thick blue), initial (dashed blue), intermediate (grey), final (red); image px",
-              cv::Point(20, 58), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
-  // Right panel: true average shape error (log scale) over sim time, 1 px line.
-  const int x0 = panel + 60, x1 = W - 30, y0 = 80, y1 = H - 60;
-  cv::rectangle(img, cv::Point(x0, y0), cv::Point(x1, y1), cv::Scalar(0, 0, 0), 1);
-  const double tmin = trace.front().t, tmax = trace.back().t;
-  double emax = 1.0;
-  for (const auto& r : trace) emax = std::max(emax, r.ase);
-  const double lmin = std::log10(0.1), lmax = std::log10(emax * 1.5);
-  auto tx = [&](double t) { return static_cast<int>(x0 + (t - tmin) / (tmax - tmin + 1e-9) * (x1 - x0)); };
-  auto ey = [&](double e) {
-    const double l = std::log10(std::max(e, 0.1));
-    return static_cast<int>(y1 - (l - lmin) / (lmax - lmin) * (y1 - y0));
-  };
-  for (double e : {0.1, 1.0, 10.0, 100.0})
-    if (std::log10(e) <= lmax) {
-      cv::line(img, cv::Point(x0, ey(e)), cv::Point(x1, ey(e)), cv::Scalar(220, 220, 220), 1);
-      cv::putText(img, fmt::format("{:g}", e), cv::Point(x0 - 45, ey(e) + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                  cv::Scalar(0, 0, 0), 1);
+    plt::Figure fig(1600, 720, 1, 2);
+    fig.title(title);
+    auto& left = fig.axes(0, 0)
+                     .title("contours (true, projected)")
+                     .x_label("u", "px")
+                     .y_label("v", "px")
+                     .y_down()
+                     .equal_aspect()
+                     .legend(plt::LegendAt::kBottomRight);
+    // values: iteration, then u0, v0, u1, v1, ...
+    auto contour = [](const plt::LabelledRow& r, std::vector<double>* u, std::vector<double>* v) {
+      for (std::size_t i = 1; i + 1 < r.values.size(); i += 2) {
+        u->push_back(r.values[i]);
+        v->push_back(r.values[i + 1]);
+      }
+      return !u->empty();
+    };
+    int n_iter = 0;
+    for (const auto& r : contours.rows) n_iter += r.label == "iteration";
+    const int every = std::max(1, n_iter / 6);
+    int k = 0;
+    bool intermediate_named = false;
+    for (const auto& r : contours.rows) {
+      std::vector<double> u, v;
+      if (r.label != "iteration" || (k++ % every) != 0 || !contour(r, &u, &v)) continue;
+      left.line(intermediate_named ? "" : "intermediate", u, v, plt::kLightGrey, plt::LineStyle::kSolid, 1.0);
+      intermediate_named = true;
     }
-  cv::line(img, cv::Point(x0, ey(1.0)), cv::Point(x1, ey(1.0)), cv::Scalar(0, 0, 220), 1);
-  for (std::size_t i = 1; i < trace.size(); ++i) {
-    const cv::Scalar col = trace[i].phase == 1 ? cv::Scalar(0, 160, 0) : cv::Scalar(0, 0, 0);  // init green
-    cv::line(img, cv::Point(tx(trace[i - 1].t), ey(trace[i - 1].ase)), cv::Point(tx(trace[i].t), ey(trace[i].ase)),
-             col, 2, cv::LINE_AA);
-  }
-  cv::putText(img, "true average shape error (px, log) vs sim time (s); green: initialisation, red: 1 px",
-              cv::Point(x0, y0 - 12), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
-  cv::putText(img, fmt::format("{:.1f} s", tmin), cv::Point(x0, y1 + 20), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              cv::Scalar(0, 0, 0), 1);
-  cv::putText(img, fmt::format("{:.1f} s", tmax), cv::Point(x1 - 60, y1 + 20), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              cv::Scalar(0, 0, 0), 1);
-  if (!cv::imwrite(out, img)) {
-    fmt::print(stderr, "plot: cannot write {}\n", out);
+    struct Style {
+      const char* label;
+      const char* legend;
+      plt::Rgb colour;
+      plt::LineStyle line;
+      double width;
+    };
+    const Style styles[] = {{"target", "target", plt::palette(0), plt::LineStyle::kSolid, 4.0},
+                            {"initial", "initial", plt::palette(0), plt::LineStyle::kDashed, 2.0},
+                            {"final", "final", plt::palette(3), plt::LineStyle::kSolid, 1.2}};
+    for (const auto& st : styles)
+      for (const auto& r : contours.rows) {
+        std::vector<double> u, v;
+        if (r.label == st.label && contour(r, &u, &v)) left.line(st.legend, u, v, st.colour, st.line, st.width);
+      }
+
+    // Right: the true average shape error (log), initialisation in green, servoing in black.
+    const auto t = trace.values("t_s"), phase = trace.values("phase"), ase = trace.values("true_ase_px");
+    double emax = 1.0;
+    for (double e : ase)
+      if (std::isfinite(e)) emax = std::max(emax, e);
+    plt::Series init{"initialisation", t, {}, plt::palette(2), 2.0}, servo{"servoing", t, {}, plt::kBlack, 2.0};
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      // A segment takes the phase of its end point (a line joins the phases).
+      const bool is_init = phase[i] == 1, next_init = i + 1 < t.size() && phase[i + 1] == 1;
+      const double e = std::max(ase[i], 0.1);  // the axis' floor, as drawn before
+      init.y.push_back(is_init || next_init ? e : NAN);
+      servo.y.push_back(!is_init ? e : NAN);
+    }
+    init.missing = servo.missing = plt::Missing::kGap;
+    auto& right = fig.axes(0, 1)
+                      .title("true average shape error vs sim time")
+                      .x_label("sim time", "s")
+                      .y_label("true ASE", "px")
+                      .y_scale(plt::Scale::kLog)
+                      .x_range(t.front(), std::max(t.back(), t.front() + 1e-3))
+                      .y_range(0.1, emax * 1.5)
+                      .legend(plt::LegendAt::kTopRight)
+                      .hline(1.0, plt::palette(3), plt::LineStyle::kDashed, "1 px (success)");
+    if (std::any_of(init.y.begin(), init.y.end(), [](double y) { return std::isfinite(y); })) right.add(std::move(init));
+    if (std::any_of(servo.y.begin(), servo.y.end(), [](double y) { return std::isfinite(y); })) right.add(std::move(servo));
+    fig.save(out);
+  } catch (const std::runtime_error& e) {  // CsvError, PlotError
+    fmt::print(stderr, "plot: {}\n", e.what());
     return false;
   }
   fmt::print("wrote {}\n", out);
@@ -327,8 +301,11 @@ int run_deployment(const Args& a) {
   std::sscanf(a.get("seeds", "1-20").c_str(), "%d-%d", &s0, &s1);
   const int domain = static_cast<int>(a.num("domain", 85));
   const int fig_seed = static_cast<int>(a.num("figure-seed", s0));
-  std::ofstream summary(out + "/summary_" + features + ".csv");
-  summary << "seed,success,shape_error_px,measured_shape_error_px,iterations,initialisation_motions,duration_s,wall_s\n";
+  // Missing values (a run without result) are nan; 6 significant digits.
+  pliant::plot::CsvWriter summary(out + "/summary_" + features + ".csv",
+                                  {"seed", "success", "shape_error_px", "measured_shape_error_px", "iterations",
+                                   "initialisation_motions", "duration_s", "wall_s"},
+                                  6, /*flush_rows=*/true);
   std::vector<double> errs, its, durs;
   int ok = 0, missing = 0;
   fmt::print("{:>4} {:>8} {:>10} {:>10} {:>6} {:>6} {:>10} {:>8}\n", "seed", "success", "true px", "meas px", "iter",
@@ -358,7 +335,7 @@ int run_deployment(const Args& a) {
     if (!r.found) {
       ++missing;
       fmt::print("{:>4} no result (see {})\n", seed, log);
-      summary << seed << ",,,,,,," << wall_s << "\n";
+      summary.row({static_cast<double>(seed), NAN, NAN, NAN, NAN, NAN, NAN, wall_s});
       continue;
     }
     ok += r.success;
@@ -368,12 +345,12 @@ int run_deployment(const Args& a) {
     fmt::print("{:>4} {:>8} {:>10.3f} {:>10.3f} {:>6.0f} {:>6.0f} {:>10.1f} {:>8.1f}\n", seed, r.success ? "yes" : "NO",
                r.figures["shape_error_px"], r.figures["measured_shape_error_px"], r.figures["iterations"],
                r.figures["initialisation_motions"], r.figures["duration_s"], wall_s);
-    summary << seed << "," << r.success << "," << r.figures["shape_error_px"] << "," << r.figures["measured_shape_error_px"]
-            << "," << r.figures["iterations"] << "," << r.figures["initialisation_motions"] << "," << r.figures["duration_s"]
-            << "," << wall_s << "\n";
+    summary.row({static_cast<double>(seed), r.success ? 1.0 : 0.0, r.figures["shape_error_px"],
+                 r.figures["measured_shape_error_px"], r.figures["iterations"], r.figures["initialisation_motions"],
+                 r.figures["duration_s"], wall_s});
     std::fflush(stdout);
     if (seed == fig_seed)
-      plot(contours, trace, fmt::format("{}/dlo_{}_seed{}.png", out, features, seed),
+      draw_figure(contours, trace, fmt::format("{}/dlo_{}_seed{}.png", out, features, seed),
            fmt::format("dlo_shape_servo, {} features, seed {}: {} iterations, true ASE {:.2f} px", features, seed,
                        r.figures["iterations"], r.figures["shape_error_px"]));
   }
@@ -421,7 +398,7 @@ int main(int argc, char** argv) {
     if (cmd == "loop") return run_library(a, false);
     if (cmd == "deployment") return run_deployment(a);
     if (cmd == "plot")
-      return plot(a.get("contours", ""), a.get("trace", ""), a.get("out", "dlo.png"), a.get("title", "dlo_shape_servo"))
+      return draw_figure(a.get("contours", ""), a.get("trace", ""), a.get("out", "dlo.png"), a.get("title", "dlo_shape_servo"))
                  ? 0
                  : 1;
   } catch (const std::exception& e) {

@@ -5,7 +5,7 @@
 //   task 3  contacts:=optimal passivity:=off
 //   task 4  contacts:=optimal passivity:=on
 // prints the figures (final error, peak / RMS force, minimum observer energy, ...) as a
-// Markdown table and draws the metrics traces into a PNG: the target paths (true vs
+// Markdown table and draws the metrics traces into a PNG (pliant_plot): the target paths (true vs
 // reference), their cross-track error over time and, per task, the observer energy of each finger over time (cf. Figs.
 // 5.10-5.20) plus the finger forces.
 //
@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -30,13 +29,12 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "hwsim/soft_object_bench/soft_object_sim.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
+#include "tools/plotlib/csv_trace.hpp"
+#include "tools/plotlib/figure.hpp"
 
 namespace {
 
@@ -47,74 +45,27 @@ const std::vector<Task> kTasks = {{"task2", "fixed", "off", "Task 2: fixed 0/120
                                   {"task3", "optimal", "off", "Task 3: optimal, PC off"},
                                   {"task4", "optimal", "on", "Task 4: optimal, PC on"}};
 
-struct Trace {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-  int col(const std::string& c) const {
-    auto it = std::find(columns.begin(), columns.end(), c);
-    return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());
-  }
-};
+using Trace = pliant::plot::CsvTable;
 
+/// soft_object_metrics' trace; empty (the reason printed) when the run left none.
 Trace read_trace(const std::string& path) {
-  Trace t;
-  std::ifstream in(path);
-  std::string line;
-  if (!std::getline(in, line)) return t;
-  std::stringstream h(line);
-  for (std::string c; std::getline(h, c, ',');) t.columns.push_back(c);
-  while (std::getline(in, line)) {
-    std::stringstream s(line);
-    std::vector<double> r;
-    for (std::string v; std::getline(s, v, ',');) r.push_back(std::strtod(v.c_str(), nullptr));
-    if (r.size() == t.columns.size()) t.rows.push_back(r);
+  try {
+    Trace t = pliant::plot::read_csv_table(path);
+    if (t.dropped_rows > 0)
+      std::fprintf(stderr, "internal_point_eval: %zu row(s) of %s dropped (first: %s)\n", t.dropped_rows, path.c_str(),
+                   t.first_drop.c_str());
+    return t;
+  } catch (const pliant::plot::CsvError& e) {
+    std::fprintf(stderr, "internal_point_eval: %s\n", e.what());
+    return {};
   }
-  return t;
 }
-
-
-
-// A plot panel: data-to-pixel mapping with axes and labels.
-struct Panel {
-  cv::Mat img;
-  cv::Rect area;
-  double x0, x1, y0, y1;
-  cv::Point px(double x, double y) const {
-    return {area.x + static_cast<int>((x - x0) / (x1 - x0) * area.width),
-            area.y + area.height - static_cast<int>((y - y0) / (y1 - y0) * area.height)};
-  }
-  void frame(const std::string& title, const std::string& xl, const std::string& yl) {
-    cv::rectangle(img, area, cv::Scalar(0, 0, 0), 1);
-    cv::putText(img, title, {area.x, area.y - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    cv::putText(img, xl, {area.x + area.width / 2 - 20, area.y + area.height + 30}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    cv::putText(img, yl, {area.x - 5, area.y + area.height + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(80, 80, 80), 1,
-                cv::LINE_AA);
-    for (int k = 0; k <= 4; ++k) {
-      const double xv = x0 + (x1 - x0) * k / 4, yv = y0 + (y1 - y0) * k / 4;
-      cv::putText(img, fmt::format("{:.3g}", xv), px(xv, y0) + cv::Point(-10, 15), cv::FONT_HERSHEY_SIMPLEX, 0.35,
-                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-      cv::putText(img, fmt::format("{:.3g}", yv), px(x0, yv) + cv::Point(-55, 4), cv::FONT_HERSHEY_SIMPLEX, 0.35,
-                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-      cv::line(img, px(x0, yv), px(x1, yv), cv::Scalar(225, 225, 225), 1);
-    }
-    if (y0 < 0 && y1 > 0) cv::line(img, px(x0, 0), px(x1, 0), cv::Scalar(120, 120, 120), 1);
-  }
-  void polyline(const std::vector<double>& xs, const std::vector<double>& ys, const cv::Scalar& c, int w = 1) {
-    std::vector<cv::Point> pts;
-    for (std::size_t i = 0; i < xs.size(); ++i)
-      if (std::isfinite(xs[i]) && std::isfinite(ys[i])) pts.push_back(px(xs[i], ys[i]));
-    if (pts.size() > 1) cv::polylines(img, pts, false, c, w, cv::LINE_AA);
-  }
-};
-
-const std::array<cv::Scalar, 3> kFingerColours = {cv::Scalar(200, 60, 20), cv::Scalar(30, 150, 30), cv::Scalar(20, 20, 200)};
 
 /// Per trace row: the cross-track error (mm), the true target's distance from the straight
 /// reference path (the line through the trace's first and last reference points).
 std::vector<double> cross_track_error_mm(const Trace& t) {
   std::vector<double> d;
-  const int cx = t.col("true_x_m"), cy = t.col("true_y_m"), rx = t.col("ref_x_m"), ry = t.col("ref_y_m");
+  const int cx = t.column("true_x_m"), cy = t.column("true_y_m"), rx = t.column("ref_x_m"), ry = t.column("ref_y_m");
   if (cx < 0 || cy < 0 || rx < 0 || ry < 0 || t.rows.empty()) return d;
   const auto &a = t.rows.front(), &b = t.rows.back();
   for (const auto& r : t.rows) d.push_back(pliant::hwsim::cross_track_distance({r[cx], r[cy]}, {a[rx], a[ry]}, {b[rx], b[ry]}) * 1e3);
@@ -207,12 +158,12 @@ int main(int argc, char** argv) {
     std::string angles;
     if (!r.trace.rows.empty())
       for (int i = 0; i < 3; ++i) {
-        const int c = r.trace.col(fmt::format("angle{}_rad", i));
+        const int c = r.trace.column(fmt::format("angle{}_rad", i));
         if (c >= 0) angles += fmt::format("{}{:.1f}", i ? "/" : "", r.trace.rows.back()[c] * 180.0 / M_PI);
       }
     std::string finger_min;
     for (int i = 0; i < 3; ++i) {
-      const int c = r.trace.col(fmt::format("energy{}_J", i));
+      const int c = r.trace.column(fmt::format("energy{}_J", i));
       double lo = std::numeric_limits<double>::infinity();
       if (c >= 0)
         for (const auto& row : r.trace.rows)
@@ -226,80 +177,98 @@ int main(int argc, char** argv) {
                 finger_min.c_str(), g("max_plant_pc_force_N").c_str(), g("max_trajectory_pc_force_N").c_str());
   }
 
-  // Figure: row 1 target paths (all tasks) and target error over time; rows 2-4 per task:
-  // observer energies and finger forces.
-  const int W = 1300, H = 1500;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  const std::array<cv::Scalar, 3> task_colours = {cv::Scalar(0, 0, 200), cv::Scalar(200, 100, 0), cv::Scalar(0, 150, 0)};
-  {
-    Panel p{img, cv::Rect(90, 50, 500, 260), -0.5, 5.5, -0.5, 5.5};
-    p.frame("target path: true (coloured) vs reference (black); tasks 2/3/4 = red/blue/green", "x (mm)", "y (mm)");
-    for (std::size_t k = 0; k < runs.size(); ++k) {
-      const auto& t = runs[k].trace;
-      const int cx = t.col("true_x_m"), cy = t.col("true_y_m"), rx = t.col("ref_x_m"), ry = t.col("ref_y_m");
-      if (cx < 0) continue;
-      std::vector<double> xs, ys, ax, ay;
-      for (const auto& r : t.rows) {
-        xs.push_back(r[cx] * 1e3);
-        ys.push_back(r[cy] * 1e3);
-        ax.push_back(r[rx] * 1e3);
-        ay.push_back(r[ry] * 1e3);
-      }
-      if (k == 0) p.polyline(ax, ay, cv::Scalar(0, 0, 0), 1);
-      p.polyline(xs, ys, task_colours[k], 1);
-    }
+  // Figure: row 1 target paths (all tasks) and the cross-track error over time; rows 2-4
+  // per task: observer energies and finger forces.
+  namespace plt = pliant::plot;
+  plt::Figure fig(1300, 1500, 4, 2);
+  fig.title("internal target point, seed 000 ch. V: tasks 2-4");
+  const std::array<plt::Rgb, 3> task_colours = {plt::palette(3), plt::palette(0), plt::palette(2)};
+  const std::array<plt::Rgb, 3> finger_colours = {plt::palette(0), plt::palette(2), plt::palette(3)};
+  const char* task_names[3] = {"task 2", "task 3", "task 4"};
+  auto column_mm = [](const Trace& t, int c) {
+    std::vector<double> v;
+    for (const auto& r : t.rows) v.push_back(r[static_cast<std::size_t>(c)] * 1e3);
+    return v;
+  };
+  auto times = [](const Trace& t) {
+    std::vector<double> v;
+    for (const auto& r : t.rows) v.push_back(r[0]);
+    return v;
+  };
+  auto& path_axes = fig.axes(0, 0)
+                        .title("target path: true vs reference")
+                        .x_label("x", "mm")
+                        .y_label("y", "mm")
+                        .x_range(-0.5, 5.5)
+                        .y_range(-0.5, 5.5)
+                        .legend(plt::LegendAt::kBottomRight);
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const auto& t = runs[k].trace;
+    const int cx = t.column("true_x_m"), cy = t.column("true_y_m"), rx = t.column("ref_x_m"), ry = t.column("ref_y_m");
+    if (cx < 0 || cy < 0 || rx < 0 || ry < 0 || t.rows.empty()) continue;
+    if (k == 0) path_axes.line("reference", column_mm(t, rx), column_mm(t, ry), plt::kBlack, plt::LineStyle::kDashed, 1.0);
+    path_axes.line(task_names[k], column_mm(t, cx), column_mm(t, cy), task_colours[k], plt::LineStyle::kSolid, 1.2);
   }
   {
     // The path plot cannot show a deviation of a few hundredths of a mm: this panel does.
-    std::vector<std::vector<double>> deviation;
+    auto& ax = fig.axes(0, 1)
+                   .title("cross-track error: true target to the straight path")
+                   .x_label("t", "s")
+                   .y_label("cross-track error", "mm")
+                   .x_range(0.0, 12.0);
     double hi = 0.0;
-    for (const auto& r : runs) {
-      deviation.push_back(cross_track_error_mm(r.trace));
-      for (double d : deviation.back()) hi = std::max(hi, d);
-    }
-    Panel p{img, cv::Rect(720, 50, 540, 260), 0.0, 12.0, 0.0, std::max(hi * 1.1, 1e-3)};
-    p.frame("cross-track error (mm): true target to the straight path", "t (s)", "");
     for (std::size_t k = 0; k < runs.size(); ++k) {
-      std::vector<double> ts;
-      for (const auto& r : runs[k].trace.rows) ts.push_back(r[0]);
-      if (ts.size() == deviation[k].size()) p.polyline(ts, deviation[k], task_colours[k], 1);
+      const auto d = cross_track_error_mm(runs[k].trace);
+      for (double v : d) hi = std::max(hi, v);
+      const auto ts = times(runs[k].trace);
+      if (!d.empty() && ts.size() == d.size()) ax.line(task_names[k], ts, d, task_colours[k], plt::LineStyle::kSolid, 1.0);
     }
+    ax.y_range(0.0, std::max(hi * 1.1, 1e-3));
   }
   for (std::size_t k = 0; k < runs.size(); ++k) {
     const auto& t = runs[k].trace;
-    const int top = 400 + static_cast<int>(k) * 370;
-    double elo = 0, ehi = 0, flo = 0, fhi = 0;
+    auto& pe = fig.axes(static_cast<int>(k) + 1, 0)
+                   .title(runs[k].task.label + ": observer energy per finger")
+                   .x_label("t", "s")
+                   .y_label("E_i", "J")
+                   .x_range(0.0, 12.0)
+                   .legend(plt::LegendAt::kBottomLeft);
+    auto& pf = fig.axes(static_cast<int>(k) + 1, 1)
+                   .title(runs[k].task.label + ": finger force")
+                   .x_label("t", "s")
+                   .y_label("f_i", "N")
+                   .x_range(0.0, 12.0)
+                   .legend(plt::LegendAt::kTopLeft);
+    double elo = 0, ehi = 0, fhi = 0, flo = 0;
     for (int i = 0; i < 3; ++i) {
-      const int ce = t.col(fmt::format("energy{}_J", i)), cf = t.col(fmt::format("force{}_N", i));
-      if (ce < 0 || cf < 0) continue;
+      const int ce = t.column(fmt::format("energy{}_J", i)), cf = t.column(fmt::format("force{}_N", i));
+      if (ce < 0 || cf < 0 || t.rows.empty()) continue;
       std::vector<double> e, f;
       for (const auto& r : t.rows) {
-        e.push_back(r[ce]);
-        f.push_back(r[cf]);
+        e.push_back(r[static_cast<std::size_t>(ce)]);
+        f.push_back(r[static_cast<std::size_t>(cf)]);
       }
       range_of(e, &elo, &ehi);
       range_of(f, &flo, &fhi);
+      const std::string finger = fmt::format("finger {}", i + 1);
+      plt::Series es{finger, times(t), e, finger_colours[static_cast<std::size_t>(i)], 1.0};
+      es.missing = plt::Missing::kGap;  // the observer's columns are nan before it reports
+      plt::Series fs{finger, times(t), f, finger_colours[static_cast<std::size_t>(i)], 1.0};
+      fs.missing = plt::Missing::kGap;
+      pe.add(std::move(es));
+      pf.add(std::move(fs));
     }
     const double epad = std::max(1e-6, 0.1 * (ehi - elo));
-    Panel pe{img, cv::Rect(90, top, 500, 250), 0.0, 12.0, elo - epad, ehi + epad};
-    pe.frame(runs[k].task.label + ": E_i (J), finger 1/2/3 blue/green/red", "t (s)", "");
-    Panel pf{img, cv::Rect(720, top, 540, 250), 0.0, 12.0, 0.0, std::max(fhi * 1.1, 1e-3)};
-    pf.frame(runs[k].task.label + ": f_i (N)", "t (s)", "");
-    for (int i = 0; i < 3; ++i) {
-      const int ce = t.col(fmt::format("energy{}_J", i)), cf = t.col(fmt::format("force{}_N", i));
-      if (ce < 0 || cf < 0) continue;
-      std::vector<double> ts, e, f;
-      for (const auto& r : t.rows) {
-        ts.push_back(r[0]);
-        e.push_back(r[ce]);
-        f.push_back(r[cf]);
-      }
-      pe.polyline(ts, e, kFingerColours[i], 1);
-      pf.polyline(ts, f, kFingerColours[i], 1);
-    }
+    pe.y_range(elo - epad, ehi + epad).hline(0.0, plt::kGrey, plt::LineStyle::kDotted);
+    pf.y_range(0.0, std::max(fhi * 1.1, 1e-3));
   }
   const std::string png = out + "/internal_point.png";
-  cv::imwrite(png, img);
+  try {
+    fig.save(png);
+  } catch (const plt::PlotError& e) {
+    std::fprintf(stderr, "internal_point_eval: %s\n", e.what());
+    return 1;
+  }
   std::fprintf(stderr, "wrote %s\n", png.c_str());
   return all ? 0 : 1;
 }

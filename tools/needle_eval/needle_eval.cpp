@@ -23,7 +23,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -33,10 +32,9 @@
 #include "actuation/needle_steering/reference_trials.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
+#include "tools/plotlib/csv_trace.hpp"
+#include "tools/plotlib/figure.hpp"
 #include <fmt/format.h>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 namespace {
 
@@ -132,142 +130,99 @@ std::string deployments_dir(const Options& o) {
 
 
 
-struct TraceRow {
-  double t;
-  cv::Point3d truth, est, target;
-  double true_err, est_err;
+/// One trial's trace (needle_metrics' trace_file), in mm and s from its first row; empty when
+/// the run left none (the reason is printed).
+struct TrialTrace {
+  std::vector<double> t, true_x, true_y, true_z, est_x, est_y, est_z, true_err;
 };
 
-std::vector<TraceRow> read_trace(const std::string& path) {
-  std::vector<TraceRow> rows;
-  std::ifstream f(path);
-  std::string line;
-  std::getline(f, line);  // header
-  while (std::getline(f, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
-    if (v.size() < 12) continue;
-    rows.push_back({v[0], {v[1], v[2], v[3]}, {v[4], v[5], v[6]}, {v[7], v[8], v[9]}, v[10], v[11]});
+TrialTrace read_trace(const std::string& path) {
+  TrialTrace tr;
+  try {
+    const auto table = pliant::plot::read_csv_table(path);
+    if (table.dropped_rows > 0)
+      std::fprintf(stderr, "needle_eval: %zu row(s) of %s dropped (first: %s)\n", table.dropped_rows, path.c_str(),
+                   table.first_drop.c_str());
+    if (table.rows.empty()) return tr;
+    tr.t = table.values("t_s");
+    const double t0 = tr.t.front();
+    for (double& t : tr.t) t -= t0;
+    tr.true_x = table.values("true_x_m", 1e3);
+    tr.true_y = table.values("true_y_m", 1e3);
+    tr.true_z = table.values("true_z_m", 1e3);
+    tr.est_x = table.values("est_x_m", 1e3);
+    tr.est_y = table.values("est_y_m", 1e3);
+    tr.est_z = table.values("est_z_m", 1e3);
+    tr.true_err = table.values("true_error_m", 1e3);
+  } catch (const pliant::plot::CsvError& e) {
+    std::fprintf(stderr, "needle_eval: no trace drawn: %s\n", e.what());
   }
-  return rows;
+  return tr;
 }
 
-// ---- plotting (OpenCV) ----------------------------------------------------------------
+// ---- figure (pliant_plot) ----------------------------------------------------------------
 
-struct Axes {
-  cv::Rect box;
-  double x0, x1, y0, y1;
-  cv::Point map(double x, double y) const {
-    const double u = (x - x0) / (x1 - x0), v = (y - y0) / (y1 - y0);
-    return {box.x + static_cast<int>(std::lround(u * box.width)),
-            box.y + box.height - static_cast<int>(std::lround(v * box.height))};
-  }
-};
-
-void draw_axes(cv::Mat& img, const Axes& a, const std::string& title, const std::string& xl, const std::string& yl,
-               double xstep, double ystep) {
-  const cv::Scalar grid(225, 225, 225), ink(40, 40, 40);
-  for (double x = std::ceil(a.x0 / xstep) * xstep; x <= a.x1 + 1e-9; x += xstep) {
-    cv::line(img, a.map(x, a.y0), a.map(x, a.y1), grid, 1);
-    cv::putText(img, fmt::format("{:g}", x), a.map(x, a.y0) + cv::Point(-12, 18), cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1,
-                cv::LINE_AA);
-  }
-  for (double y = std::ceil(a.y0 / ystep) * ystep; y <= a.y1 + 1e-9; y += ystep) {
-    cv::line(img, a.map(a.x0, y), a.map(a.x1, y), grid, 1);
-    cv::putText(img, fmt::format("{:g}", y), a.map(a.x0, y) + cv::Point(-40, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1,
-                cv::LINE_AA);
-  }
-  cv::rectangle(img, a.box, ink, 1);
-  cv::putText(img, title, cv::Point(a.box.x, a.box.y - 10), cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
-  cv::putText(img, xl, cv::Point(a.box.x + a.box.width / 2 - 30, a.box.y + a.box.height + 38),
-              cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);
-  cv::putText(img, yl, cv::Point(a.box.x - 55, a.box.y - 10 + 0 * a.box.height), cv::FONT_HERSHEY_SIMPLEX, 0.45, ink,
-              1, cv::LINE_AA);
-}
-
-void polyline(cv::Mat& img, const Axes& a, const std::vector<cv::Point2d>& pts, const cv::Scalar& c, int thick,
-              bool dashed = false) {
-  std::vector<cv::Point> seg;
-  auto flush = [&] {
-    if (seg.size() >= 2) cv::polylines(img, seg, false, c, thick, cv::LINE_AA);
-    seg.clear();
-  };
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!std::isfinite(pts[i].x) || !std::isfinite(pts[i].y)) {
-      flush();
-      continue;
-    }
-    seg.push_back(a.map(pts[i].x, pts[i].y));
-    if (dashed && seg.size() == 2) flush();
-  }
-  flush();
-}
-
-std::vector<cv::Point2d> dashes(cv::Point2d p, cv::Point2d q, int n) {
-  std::vector<cv::Point2d> out;
-  for (int i = 0; i <= n; ++i) out.push_back(p + (q - p) * (static_cast<double>(i) / n));
-  return out;
-}
-
-cv::Scalar colour(int i) {
-  static const cv::Scalar k[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44},  {40, 39, 214},  {189, 103, 148},
-                                 {75, 86, 140},  {194, 119, 227}, {127, 127, 127}, {34, 189, 188}, {207, 190, 23}};
-  return k[i % 10];
-}
-
+/// The planned straight line, the true and the estimated tip paths in the x-z and y-z
+/// projections (task frame), the target, and the true tip error over time, one colour per
+/// trial. Returns false (with the reason on stderr) when the figure cannot be written.
 bool write_figure(const std::vector<RunResult>& runs, const std::string& path, const std::string& title) {
-  const int W = 1500, H = 560;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  namespace plt = pliant::plot;
   double zmax = 0, lat = 10, tmax = 1, emax = 2;
-  std::vector<std::vector<TraceRow>> traces;
+  std::vector<TrialTrace> traces;
   for (const auto& r : runs) {
     traces.push_back(read_trace(r.trace));
+    const auto& tr = traces.back();
     zmax = std::max(zmax, r.trial.target_mm[2] + 10);
     lat = std::max({lat, std::abs(r.trial.target_mm[0]) + 5, std::abs(r.trial.target_mm[1]) + 5});
-    for (const auto& row : traces.back()) {
-      if (std::isfinite(row.truth.x)) lat = std::max({lat, std::abs(row.truth.x) * 1e3 + 2, std::abs(row.truth.y) * 1e3 + 2});
-      tmax = std::max(tmax, row.t - traces.back().front().t);
-      if (std::isfinite(row.true_err)) emax = std::max(emax, row.true_err * 1e3);
+    for (std::size_t k = 0; k < tr.t.size(); ++k) {
+      if (std::isfinite(tr.true_x[k])) lat = std::max({lat, std::abs(tr.true_x[k]) + 2, std::abs(tr.true_y[k]) + 2});
+      tmax = std::max(tmax, tr.t[k]);
+      if (std::isfinite(tr.true_err[k])) emax = std::max(emax, tr.true_err[k]);
     }
   }
   lat = std::ceil(lat / 10) * 10;
   emax = std::min(std::ceil(emax / 10) * 10, 200.0);
-  const Axes xz{cv::Rect(80, 50, 420, 420), 0, zmax, -lat, lat};
-  const Axes yz{cv::Rect(580, 50, 420, 420), 0, zmax, -lat, lat};
-  const Axes et{cv::Rect(1080, 50, 380, 420), 0, tmax, 0, emax};
-  cv::putText(img, title, cv::Point(80, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  draw_axes(img, xz, "x-z projection (task frame)", "z (mm)", "x (mm)", 20, 10);
-  draw_axes(img, yz, "y-z projection (task frame)", "z (mm)", "y (mm)", 20, 10);
-  draw_axes(img, et, "true tip error |p - p_d| over time", "t (s)", "mm", tmax > 100 ? 50 : 10, emax > 50 ? 20 : 5);
+  plt::Figure fig(1500, 560, 1, 3);
+  fig.title(title).caption(
+      "solid: true tip   dashed: estimated (EKF)   dotted grey: planned straight line   ×: target   (colour: trial)");
+  plt::Axes* proj[2] = {&fig.axes(0, 0), &fig.axes(0, 1)};
+  proj[0]->title("x-z projection (task frame)").x_label("z", "mm").y_label("x", "mm");
+  proj[1]->title("y-z projection (task frame)").x_label("z", "mm").y_label("y", "mm");
+  for (auto* a : proj) a->x_range(0, zmax).y_range(-lat, lat).legend(plt::LegendAt::kTopLeft);
+  auto& et = fig.axes(0, 2)
+                 .title("true tip error |p - p_d| over time")
+                 .x_label("t", "s")
+                 .y_label("error", "mm")
+                 .x_range(0, tmax)
+                 .y_range(0, emax)
+                 .legend(plt::LegendAt::kTopRight);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& tr = traces[i];
-    const auto c = colour(static_cast<int>(i));
+    const auto c = plt::palette(i);
     const auto& tg = runs[i].trial.target_mm;
-    // planned straight line entry -> target (dashed), target marker
-    for (int proj = 0; proj < 2; ++proj) {
-      const Axes& a = proj == 0 ? xz : yz;
-      const double lateral = proj == 0 ? tg[0] : tg[1];
-      polyline(img, a, dashes({0, 0}, {tg[2], lateral}, 40), cv::Scalar(150, 150, 150), 1, true);
-      cv::drawMarker(img, a.map(tg[2], lateral), c, cv::MARKER_CROSS, 12, 2);
-      std::vector<cv::Point2d> truth, est;
-      for (const auto& row : tr) {
-        truth.emplace_back(row.truth.z * 1e3, (proj == 0 ? row.truth.x : row.truth.y) * 1e3);
-        est.emplace_back(row.est.z * 1e3, (proj == 0 ? row.est.x : row.est.y) * 1e3);
-      }
-      polyline(img, a, truth, c, 2);
-      polyline(img, a, est, c, 1, true);
+    const bool first = i == 0;  // the first trial's series name the styles in the legend
+    for (int p = 0; p < 2; ++p) {
+      const double lateral = p == 0 ? tg[0] : tg[1];
+      proj[p]->line(first ? "planned line" : "", {0.0, tg[2]}, {0.0, lateral}, plt::kGrey, plt::LineStyle::kDotted, 1.0);
+      proj[p]->scatter(first ? "target" : "", {tg[2]}, {lateral}, c, plt::Marker::kCross);
+      if (tr.t.empty()) continue;
+      plt::Series truth{first ? "true tip" : "", tr.true_z, p == 0 ? tr.true_x : tr.true_y, c, 2.0};
+      plt::Series est{first ? "EKF estimate" : "", tr.est_z, p == 0 ? tr.est_x : tr.est_y, c, 1.0, plt::LineStyle::kDashed};
+      truth.missing = est.missing = plt::Missing::kGap;  // the estimate is NaN until the first tracker sample
+      proj[p]->add(std::move(truth)).add(std::move(est));
     }
-    std::vector<cv::Point2d> err;
-    for (const auto& row : tr) err.emplace_back(row.t - tr.front().t, std::min(row.true_err * 1e3, emax));
-    if (!tr.empty()) polyline(img, et, err, c, 2);
-    cv::putText(img, fmt::format("trial {}", runs[i].trial.number), cv::Point(1090, 70 + 16 * static_cast<int>(i)),
-                cv::FONT_HERSHEY_SIMPLEX, 0.42, c, 1, cv::LINE_AA);
+    if (tr.t.empty()) continue;
+    plt::Series err{fmt::format("trial {}", runs[i].trial.number), tr.t, tr.true_err, c, 2.0};
+    err.missing = plt::Missing::kGap;
+    et.add(std::move(err));
   }
-  cv::putText(img, "solid: true tip   dashed colour: estimated (EKF)   dashed grey: planned straight line   +: target",
-              cv::Point(80, 535), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
-  return cv::imwrite(path, img);
+  try {
+    fig.save(path);
+  } catch (const plt::PlotError& e) {
+    std::fprintf(stderr, "needle_eval: %s\n", e.what());
+    return false;
+  }
+  return true;
 }
 
 std::optional<double> number(const char* s) {

@@ -157,7 +157,10 @@ Axes& Figure::axes(int row, int col) {
 namespace {
 
 constexpr double kDpi = 100.0;
-constexpr double kTextScale = 0.85;  // PLplot character height scale for ticks and labels
+// PLplot scales its default character height with the page size (4 mm at a 200 mm page);
+// a figure's text keeps one size in px instead: kCharMm * kTextScale = 3.7 mm = 14 px.
+constexpr double kCharMm = 4.3;
+constexpr double kTextScale = 0.85;  // ticks and labels
 constexpr PLINT kBackground = 0, kInk = 1, kGrid = 2, kFirstColour = 16;
 
 /// PLplot reads '#' as its escape character; labels print as written.
@@ -343,8 +346,8 @@ struct Renderer {
     const double cell_h = (fig.height_ - title_band - caption_band) / static_cast<double>(fig.rows_);
     const int r = static_cast<int>(i) / fig.cols_, c = static_cast<int>(i) % fig.cols_;
     // Room for the y tick labels and, left of them, the y label (see draw_axes: ~15 px per
-    // character height at 100 dpi, a digit ~0.62 of one).
-    const double left = (a.y_label_.empty() ? 22.0 : 45.0) + 9.3 * static_cast<double>(tick_label_chars(p.y, a.y_scale_));
+    // character height at 100 dpi, a label character up to 0.7 of one).
+    const double left = (a.y_label_.empty() ? 22.0 : 45.0) + 10.5 * static_cast<double>(tick_label_chars(p.y, a.y_scale_));
     double right = 18.0;
     if (a.legend_ == LegendAt::kOutsideRight) right += 40.0 + 7.5 * static_cast<double>(longest_legend_text(a));
     const double top = a.title_.empty() ? 12.0 : 30.0, bottom = a.x_label_.empty() ? 30.0 : 50.0;
@@ -457,7 +460,7 @@ struct Renderer {
         plstring(1, &ox, &oy, glyph(Marker::kCircle));
       }
       plcol0(kInk);
-      plschr(0, kTextScale);
+      plschr(kCharMm, kTextScale);
       plmtex("b", 1.6, (static_cast<double>(j) + 0.5) / static_cast<double>(a.boxes_.size()), 0.5,
              escape(g.label).c_str());
     }
@@ -505,7 +508,7 @@ struct Renderer {
     }
     PLFLT w = 0, h = 0;
     pllsty(1);
-    plschr(0, kTextScale);
+    plschr(kCharMm, kTextScale);
     pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, xoff, yoff, 0.06, kBackground, kInk, 1,
              0, 0, static_cast<PLINT>(opts.size()), opts.data(), 1.0, 0.9, 2.0, 0.0, text_colours.data(),
              text_ptrs.data(), nullptr, nullptr, nullptr, nullptr, line_colours.data(), line_styles.data(),
@@ -519,13 +522,15 @@ struct Renderer {
     if (a.y_down_) plwind(p.x.lo, p.x.hi, p.y.hi, p.y.lo);
     else plwind(p.x.lo, p.x.hi, p.y.lo, p.y.hi);
     const bool log = a.y_scale_ == Scale::kLog, boxes = !a.boxes_.empty();
-    plschr(0, kTextScale);
+    plschr(kCharMm, kTextScale);
     pllsty(1);
     plwidth(1.0);
     plcol0(kGrid);
     plbox(boxes ? "" : "g", 0, 0, log ? "gl" : "g", 0, 0);
     plcol0(kInk);
-    plbox(boxes ? "bc" : "bcnst", 0, 0, log ? "bcnstvl" : "bcnstv", 0, 0);
+    // "f": fixed-point tick labels; PLplot's default moves a common factor into a "(x10^-3)"
+    // note above the frame, where it collides with titles.
+    plbox(boxes ? "bc" : "bcfnst", 0, 0, log ? "bcnstvl" : "bcfnstv", 0, 0);
     // Reference lines first, data over them.
     for (const auto& h : a.hlines_) {
       plcol0(colour(h.colour));
@@ -537,23 +542,23 @@ struct Renderer {
       plcol0(colour(s.colour));
       pllsty(line_style(s.line));
       plwidth(s.width);
-      plschr(0, kTextScale * s.marker_size);
+      plschr(kCharMm, kTextScale * s.marker_size);
       draw_polyline(a, s);
     }
     if (boxes) draw_boxes(a);
     pllsty(1);
     plwidth(1.0);
     plcol0(kInk);
-    plschr(0, kTextScale);
+    plschr(kCharMm, kTextScale);
     if (!a.x_label_.empty()) plmtex("b", boxes ? 3.4 : 3.0, 0.5, 0.5, escape(a.x_label_).c_str());
     if (!a.y_label_.empty()) {
-      // Left of the widest tick label (PLplot's disp is in character heights; a digit is
-      // about 0.6 of one).
-      const double disp = 1.6 + 0.62 * static_cast<double>(tick_label_chars(p.y, a.y_scale_));
+      // Left of the widest tick label (PLplot's disp is in character heights; a label character is
+      // up to 0.7 of one).
+      const double disp = 1.6 + 0.7 * static_cast<double>(tick_label_chars(p.y, a.y_scale_));
       plmtex("l", disp, 0.5, 0.5, escape(a.y_label_).c_str());
     }
     if (!a.title_.empty()) {
-      plschr(0, kTextScale * 1.1);
+      plschr(kCharMm, kTextScale * 1.1);
       plmtex("t", 1.0, 0.5, 0.5, escape(a.title_).c_str());
     }
     draw_legend(a);
@@ -563,6 +568,8 @@ struct Renderer {
     collect_colours();
     plinit();
     pladv(0);
+    plsmaj(2.2, 1.0);  // tick lengths in mm, independent of the page size too
+    plsmin(1.1, 1.0);
     for (std::size_t i = 0; i < fig.axes_.size(); ++i) {
       const Axes& a = fig.axes_[i];
       if (a.series_.empty() && a.boxes_.empty() && a.hlines_.empty() && !(a.x_range_ && a.y_range_)) continue;
@@ -572,11 +579,11 @@ struct Renderer {
     plwind(0, 1, 0, 1);
     plcol0(kInk);
     if (!fig.title_.empty()) {
-      plschr(0, 1.05);
+      plschr(kCharMm, 1.05);
       plptex(0.5, 1.0 - 26.0 / fig.height_, 1, 0, 0.5, escape(fig.title_).c_str());
     }
     if (!fig.caption_.empty()) {
-      plschr(0, kTextScale * 0.95);
+      plschr(kCharMm, kTextScale * 0.95);
       plptex(0.5, 10.0 / fig.height_, 1, 0, 0.5, escape(fig.caption_).c_str());
     }
   }
