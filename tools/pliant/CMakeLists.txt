@@ -24,9 +24,12 @@ add_subdirectory(launch)   # pliant_launch: run_launch
 add_subdirectory(topic)    # pliant_topic: run_topic, run_ps
 add_subdirectory(control)  # pliant_control: run_stop, run_lifecycle, run_param
 add_subdirectory(bag)      # pliant_mcap (MCAP files), pliant_bag: run_record, run_play, run_bag
+add_subdirectory(plot)     # pliant_plot_command: run_plot (figures of recorded or live fields)
 
 add_executable(pliant main.cpp check_command.cpp)
 target_compile_options(pliant PRIVATE ${PLIANT_WARNINGS})
 target_compile_definitions(pliant PRIVATE PLIANT_HAVE_LAUNCH PLIANT_HAVE_TOPIC PLIANT_HAVE_PS PLIANT_HAVE_CONTROL)
 target_link_libraries(pliant PRIVATE pliant_deployment pliant_launch pliant_topic pliant_control)
+target_compile_definitions(pliant PRIVATE PLIANT_HAVE_PLOT)
+target_link_libraries(pliant PRIVATE pliant_plot_command)
 install(TARGETS pliant RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -16,6 +16,7 @@ int run_ps(int argc, char** argv);         ///< topic/ps_command.cpp
 int run_stop(int argc, char** argv);       ///< control/stop_command.cpp
 int run_lifecycle(int argc, char** argv);  ///< control/lifecycle_command.cpp
 int run_param(int argc, char** argv);      ///< control/param_command.cpp
+int run_plot(int argc, char** argv);       ///< plot/plot_command.cpp (file and --live)
 
 /// Exit codes shared by the commands (README "Exit codes"; scripts rely on them). A command
 /// may add its own above 2 and below 64 (pliant launch, pliant check document theirs).

@@ -30,6 +30,9 @@ const Command kCommands[] = {
     {"lifecycle", pliant::cli::run_lifecycle, "get or drive a component's lifecycle state"},
     {"param", pliant::cli::run_param, "list, get or set a running component's parameters"},
 #endif
+#ifdef PLIANT_HAVE_PLOT
+    {"plot", pliant::cli::run_plot, "figures (PNG/SVG) of recorded or live sample fields"},
+#endif
 };
 
 void usage(std::FILE* out) {
