@@ -28,8 +28,8 @@ add_subdirectory(plot)     # pliant_plot_command: run_plot (figures of recorded 
 
 add_executable(pliant main.cpp check_command.cpp)
 target_compile_options(pliant PRIVATE ${PLIANT_WARNINGS})
-target_compile_definitions(pliant PRIVATE PLIANT_HAVE_LAUNCH PLIANT_HAVE_TOPIC PLIANT_HAVE_PS PLIANT_HAVE_CONTROL)
-target_link_libraries(pliant PRIVATE pliant_deployment pliant_launch pliant_topic pliant_control)
+target_compile_definitions(pliant PRIVATE PLIANT_HAVE_LAUNCH PLIANT_HAVE_TOPIC PLIANT_HAVE_PS PLIANT_HAVE_CONTROL PLIANT_HAVE_BAG)
+target_link_libraries(pliant PRIVATE pliant_deployment pliant_launch pliant_topic pliant_control pliant_bag)
 target_compile_definitions(pliant PRIVATE PLIANT_HAVE_PLOT)
 target_link_libraries(pliant PRIVATE pliant_plot_command)
 install(TARGETS pliant RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -17,6 +17,9 @@ int run_stop(int argc, char** argv);       ///< control/stop_command.cpp
 int run_lifecycle(int argc, char** argv);  ///< control/lifecycle_command.cpp
 int run_param(int argc, char** argv);      ///< control/param_command.cpp
 int run_plot(int argc, char** argv);       ///< plot/plot_command.cpp (file and --live)
+int run_record(int argc, char** argv);     ///< bag/record_command.cpp
+int run_play(int argc, char** argv);       ///< bag/play_command.cpp
+int run_bag(int argc, char** argv);        ///< bag/bag_command.cpp (info, check)
 
 /// Exit codes shared by the commands (README "Exit codes"; scripts rely on them). A command
 /// may add its own above 2 and below 64 (pliant launch, pliant check document theirs).

@@ -30,6 +30,11 @@ const Command kCommands[] = {
     {"lifecycle", pliant::cli::run_lifecycle, "get or drive a component's lifecycle state"},
     {"param", pliant::cli::run_param, "list, get or set a running component's parameters"},
 #endif
+#ifdef PLIANT_HAVE_BAG
+    {"record", pliant::cli::run_record, "record topics into an MCAP file"},
+    {"play", pliant::cli::run_play, "replay an MCAP recording (optionally as the sim-clock master)"},
+    {"bag", pliant::cli::run_bag, "inspect (info) and verify or repair (check) an MCAP file"},
+#endif
 #ifdef PLIANT_HAVE_PLOT
     {"plot", pliant::cli::run_plot, "figures (PNG/SVG) of recorded or live sample fields"},
 #endif

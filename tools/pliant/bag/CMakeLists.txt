@@ -44,3 +44,14 @@ if(PLIANT_BUILD_TESTS)
     LABELS unit tools
     TIMEOUT 60)
 endif()
+
+# pliant_bag: `pliant record`, `pliant play`, `pliant bag info|check` (the DDS side reuses
+# pliant_topic's graph monitor, raw payload type and tool readers/writers).
+pliant_add_library(pliant_bag
+  SOURCES
+    split_writer.cpp
+    recorder.cpp
+    record_command.cpp
+    play_command.cpp
+    bag_command.cpp
+  DEPS pliant_mcap pliant_idl_schemas pliant_topic)
