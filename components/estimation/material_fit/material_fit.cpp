@@ -1,0 +1,199 @@
+#include "estimation/material_fit/material_fit.hpp"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+#include "estimation/fem_deformation/corotational_fem.hpp"
+
+namespace pliant::material_fit {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kScale = 1e4;  // Pa: the fit's parameter is E / kScale (well conditioned)
+}  // namespace
+
+void FitOptions::validate() const {
+  if (!(youngs_modulus_initial > 0.0) || !std::isfinite(youngs_modulus_initial))
+    throw std::invalid_argument("FitOptions: youngs_modulus_initial must be > 0 Pa");
+  if (!(poisson_min >= -0.99 && poisson_min < poisson_max && poisson_max < 0.5))
+    throw std::invalid_argument("FitOptions: need -0.99 <= poisson_min < poisson_max < 0.5");
+  if (!(poisson_ratio >= poisson_min && poisson_ratio <= poisson_max))
+    throw std::invalid_argument("FitOptions: poisson_ratio outside [poisson_min, poisson_max]");
+  if (!(nu_step > 0.0 && nu_step < 0.05)) throw std::invalid_argument("FitOptions: nu_step must be in (0, 0.05)");
+  if (max_iterations < 1) throw std::invalid_argument("FitOptions: max_iterations must be >= 1");
+}
+
+std::vector<int> ProbeModel::grasp_patch(const fem::BoxObject& object) {
+  const auto& g = object.grasp_nodes;
+  const Eigen::Vector3d a = object.mesh.nodes[g[0]], b = object.mesh.nodes[g[1]], c = object.mesh.nodes[g[2]];
+  const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+  std::vector<int> patch;
+  for (int i = 0; i < object.mesh.node_count(); ++i) {
+    const Eigen::Vector3d& p = object.mesh.nodes[i];
+    if (std::abs(n.dot(p - a)) > 1e-9) continue;
+    if (fem::barycentric_weights(a, b, c, p).minCoeff() >= -1e-9) patch.push_back(i);
+  }
+  return patch;
+}
+
+ProbeModel::ProbeModel(fem::BoxObject object) : object_(std::move(object)) {
+  patch_ = grasp_patch(object_);
+  constrained_ = object_.fixed_nodes;
+  constrained_.insert(constrained_.end(), patch_.begin(), patch_.end());
+}
+
+Eigen::Vector3d ProbeModel::force(const Eigen::Vector3d& d, double E, double nu) {
+  fem::Material m;
+  m.youngs_modulus = E;
+  m.poisson_ratio = nu;
+  fem::CorotationalFem model(object_.mesh, m, constrained_);
+  for (int g : patch_) model.set_constrained_position(g, object_.mesh.nodes[g] + d);
+  const fem::StaticStats s = model.solve_static(Eigen::VectorXd::Zero(model.dof_count()), 40, 1e-9);
+  ++solves_;
+  if (!s.converged)
+    throw std::runtime_error("ProbeModel: static solve did not converge for d = (" + std::to_string(d.x()) + ", " +
+                             std::to_string(d.y()) + ", " + std::to_string(d.z()) + ") m");
+  const Eigen::VectorXd f = model.internal_forces(model.positions());
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int g : patch_) sum += f.segment<3>(3 * g);
+  return sum;
+}
+
+const Eigen::VectorXd& ProbeModel::unit_response(const std::vector<Eigen::Vector3d>& d, double nu) {
+  bool same_d = d.size() == cache_d_.size();
+  for (size_t k = 0; same_d && k < d.size(); ++k) same_d = d[k] == cache_d_[k];
+  if (!same_d) {
+    cache_.clear();
+    cache_d_ = d;
+  }
+  for (const auto& [n, u] : cache_)
+    if (n == nu) return u;
+  Eigen::VectorXd u(3 * d.size());
+  for (size_t k = 0; k < d.size(); ++k) u.segment<3>(3 * k) = force(d[k], kScale, nu) / kScale;
+  if (cache_.size() >= 8) cache_.erase(cache_.begin());
+  cache_.emplace_back(nu, std::move(u));
+  return cache_.back().second;
+}
+
+namespace {
+
+// Residuals r = (E/kScale) * kScale * U(nu) - F, parameters [e = E/kScale] and optionally [nu].
+class ProbeCost : public ceres::CostFunction {
+ public:
+  ProbeCost(ProbeModel& model, std::vector<Eigen::Vector3d> d, Eigen::VectorXd f, bool fit_nu, double nu_fixed,
+            double nu_step)
+      : model_(model), d_(std::move(d)), f_(std::move(f)), fit_nu_(fit_nu), nu_fixed_(nu_fixed), h_(nu_step) {
+    set_num_residuals(static_cast<int>(f_.size()));
+    mutable_parameter_block_sizes()->push_back(1);
+    if (fit_nu_) mutable_parameter_block_sizes()->push_back(1);
+  }
+  bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
+    const double e = p[0][0];
+    const double nu = fit_nu_ ? p[1][0] : nu_fixed_;
+    try {
+      const Eigen::VectorXd u = model_.unit_response(d_, nu);  // copy: the cache may move
+      Eigen::Map<Eigen::VectorXd>(residuals, f_.size()) = e * kScale * u - f_;
+      if (jacobians && jacobians[0]) Eigen::Map<Eigen::VectorXd>(jacobians[0], f_.size()) = kScale * u;
+      if (fit_nu_ && jacobians && jacobians[1]) {
+        const Eigen::VectorXd up = model_.unit_response(d_, nu + h_);
+        const Eigen::VectorXd um = model_.unit_response(d_, nu - h_);
+        Eigen::Map<Eigen::VectorXd>(jacobians[1], f_.size()) = e * kScale * (up - um) / (2 * h_);
+      }
+    } catch (const std::exception&) {
+      return false;  // Ceres shortens the step
+    }
+    return true;
+  }
+
+ private:
+  ProbeModel& model_;
+  std::vector<Eigen::Vector3d> d_;
+  Eigen::VectorXd f_;
+  bool fit_nu_;
+  double nu_fixed_, h_;
+};
+
+}  // namespace
+
+FitResult fit_material(ProbeModel& model, const std::vector<ProbeSample>& samples, const FitOptions& o) {
+  o.validate();
+  FitResult res;
+  std::vector<Eigen::Vector3d> d;
+  std::vector<Eigen::Vector3d> f;
+  double dmax = 0.0;
+  for (const auto& s : samples) {
+    if (!s.displacement.allFinite() || !s.force.allFinite()) {
+      ++res.dropped;
+      continue;
+    }
+    d.push_back(s.displacement);
+    f.push_back(s.force);
+    dmax = std::max(dmax, s.displacement.norm());
+  }
+  if (d.size() < 2 || !(dmax > 0.0))
+    throw std::invalid_argument("fit_material: need >= 2 finite probes with a non-zero displacement, got " +
+                                std::to_string(d.size()));
+  res.samples = static_cast<int>(d.size());
+  Eigen::VectorXd fobs(3 * d.size());
+  for (size_t k = 0; k < d.size(); ++k) fobs.segment<3>(3 * k) = f[k];
+
+  double e = o.youngs_modulus_initial / kScale;
+  double nu = o.poisson_ratio;
+  // For a fixed nu the problem is linear in E: start from its closed form (one evaluation).
+  {
+    const Eigen::VectorXd u = kScale * model.unit_response(d, nu);
+    if (u.squaredNorm() > 0.0) e = std::max(u.dot(fobs) / u.squaredNorm(), 1e-6);
+  }
+  ceres::Problem problem;
+  auto* cost = new ProbeCost(model, d, fobs, o.fit_poisson, o.poisson_ratio, o.nu_step);
+  if (o.fit_poisson) {
+    problem.AddResidualBlock(cost, nullptr, &e, &nu);
+    problem.SetParameterLowerBound(&nu, 0, o.poisson_min + o.nu_step);
+    problem.SetParameterUpperBound(&nu, 0, o.poisson_max - o.nu_step);
+  } else {
+    problem.AddResidualBlock(cost, nullptr, &e);
+  }
+  problem.SetParameterLowerBound(&e, 0, 1e-6);
+  ceres::Solver::Options so;
+  so.max_num_iterations = o.max_iterations;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  res.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+  res.youngs_modulus = e * kScale;
+  res.poisson_ratio = nu;
+  const int m = static_cast<int>(fobs.size()), p = o.fit_poisson ? 2 : 1;
+  const double ssr = 2.0 * summary.final_cost;
+  res.residual_rms = std::sqrt(ssr / m);
+  const double s2 = m > p ? ssr / (m - p) : kNaN;
+
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.num_threads = 1;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{&e, &e}};
+  if (o.fit_poisson) blocks.emplace_back(&nu, &nu);
+  res.youngs_modulus_se = kNaN;
+  res.poisson_ratio_se = o.fit_poisson ? kNaN : 0.0;
+  if (cov.Compute(blocks, &problem)) {
+    double ce = 0.0;
+    if (cov.GetCovarianceBlock(&e, &e, &ce)) res.youngs_modulus_se = std::sqrt(ce * s2) * kScale;
+    double cn = 0.0;
+    if (o.fit_poisson && cov.GetCovarianceBlock(&nu, &nu, &cn)) res.poisson_ratio_se = std::sqrt(cn * s2);
+  }
+  char line[256];
+  std::snprintf(line, sizeof line, "E %.1f +- %.1f Pa, nu %.3f +- %.3f%s, residual %.4f N RMS, %d probes, %d dropped, %s",
+                res.youngs_modulus, res.youngs_modulus_se, res.poisson_ratio, res.poisson_ratio_se,
+                o.fit_poisson ? "" : " (fixed)", res.residual_rms, res.samples, res.dropped,
+                res.converged ? "converged" : "NOT converged");
+  res.report = line;
+  return res;
+}
+
+}  // namespace pliant::material_fit

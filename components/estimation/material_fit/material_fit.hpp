@@ -1,0 +1,83 @@
+#pragma once
+// Foam material identification from probing (issue 15; the seed hand-tuned E, §4): the grasp
+// is moved by small known displacements d_k (from the arm's kinematics, object frame) and held
+// until the object is at rest; the contact force F_k the hand applies to the object is
+// observed (force_observer, tared at d = 0). The estimator's own model, the co-rotational FEM
+// on the estimator's mesh, predicts F(d; E, nu) quasi-statically with the clamp fixed and the
+// three grasp nodes moved rigidly by d. Ceres fits E (and optionally nu) to
+//   r_k = F(d_k; E, nu) - F_k   (N, 3 components per probe).
+//
+// Without gravity in the model the prediction is exactly proportional to E for a fixed nu
+// (prescribed displacements), so the unit response U(d; nu) = F(d; 1 Pa, nu) is computed once
+// per nu (cached) and F = E U. The nu derivative is a central difference of U.
+// Standard errors: ceres::Covariance of the unweighted problem, times the residual variance
+// s^2 = SSR / (3K - p) (so the SE reflects the observed scatter and model error).
+//
+// Units: m, N, Pa. Thread-safety: one fit per thread.
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+#include "models/fem/tet_mesh.hpp"
+
+namespace pliant::material_fit {
+
+struct ProbeSample {
+  Eigen::Vector3d displacement;  // m, grasp translation from rest, object frame
+  Eigen::Vector3d force;         // N, contact force applied to the object, object frame (tared)
+};
+
+struct FitOptions {
+  double youngs_modulus_initial = 10000.0;  // Pa, start of the fit
+  double poisson_ratio = 0.15;              // 1, fixed value or start when fit_poisson
+  bool fit_poisson = false;
+  double poisson_min = 0.0, poisson_max = 0.45;
+  double nu_step = 1e-3;                    // central-difference step for dU/dnu
+  int max_iterations = 50;
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+struct FitResult {
+  bool converged = false;
+  double youngs_modulus = 0.0;     // Pa
+  double youngs_modulus_se = 0.0;  // Pa (NaN if not identifiable)
+  double poisson_ratio = 0.0;      // 1
+  double poisson_ratio_se = 0.0;   // 1 (0 when fixed, NaN if not identifiable)
+  double residual_rms = 0.0;       // N, RMS over the 3K force components
+  int samples = 0;
+  int dropped = 0;                 // samples with non-finite values, ignored
+  std::string report;              // one line, for logs
+};
+
+/// Quasi-static response of the estimator's model to a rigid grasp displacement.
+class ProbeModel {
+ public:
+  /// `object`: the model's mesh with its clamped and grasp nodes. The grasp is rigid: every
+  /// node on the grasp triangle (corners, and on finer meshes its edge and inner nodes) moves
+  /// by d, so meshes of different resolution see the same grasp patch.
+  explicit ProbeModel(fem::BoxObject object);
+  /// Nodes of `object` on its grasp triangle (within 1e-9 m of its plane, barycentric >= 0).
+  static std::vector<int> grasp_patch(const fem::BoxObject& object);
+  /// Contact force (N) the hand applies for grasp displacement d with modulus E, ratio nu.
+  /// Throws std::runtime_error if the static solve does not converge.
+  Eigen::Vector3d force(const Eigen::Vector3d& d, double youngs_modulus, double poisson_ratio);
+  /// Stacked unit responses U(d_k; nu) (3K) for E = 1 Pa; cached for the last few nu.
+  const Eigen::VectorXd& unit_response(const std::vector<Eigen::Vector3d>& d, double poisson_ratio);
+  int solves() const { return solves_; }
+
+ private:
+  fem::BoxObject object_;
+  std::vector<int> constrained_, patch_;
+  std::vector<std::pair<double, Eigen::VectorXd>> cache_;
+  std::vector<Eigen::Vector3d> cache_d_;
+  int solves_ = 0;
+};
+
+/// Fits E (and nu) to the probes. Non-finite samples are dropped and counted; fewer than 2
+/// finite samples (or all displacements zero) throws std::invalid_argument.
+FitResult fit_material(ProbeModel& model, const std::vector<ProbeSample>& samples, const FitOptions& options = {});
+
+}  // namespace pliant::material_fit
