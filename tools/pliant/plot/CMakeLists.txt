@@ -16,3 +16,13 @@ if(PLIANT_BUILD_TESTS)
     TIMEOUT 30)
   target_include_directories(plot_command_unit_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
+
+# --live against an in-process writer (domain 136, tests/README.md); a participant and
+# discovery: ~2 s, so labelled integration.
+if(PLIANT_BUILD_TESTS)
+  pliant_add_gtest(plot_live_integration_test
+    SOURCES test/plot_live_integration_test.cpp
+    DEPS pliant_plot_command pliant_runtime pliant_idl
+    LABELS integration tools
+    TIMEOUT 60)
+endif()
