@@ -9,3 +9,14 @@ pliant_add_gtest(dough_sim_test
   DEPS pliant_dough_sim
   LABELS unit dough
   TIMEOUT 60)
+
+# dough_bench: the physics at a fixed step on the deployment clock (clock master), encoders
+# out, joint torques in, truth for the scorer.
+pliant_add_component(dough_bench
+  SOURCES dough_bench_component.cpp
+  DEPS pliant_dough_sim)
+
+# dough_metrics: the scorer (reads truth/dough/shape).
+pliant_add_component(dough_metrics
+  SOURCES dough_metrics_component.cpp
+  DEPS pliant_contact_planner)

@@ -82,6 +82,16 @@ void DoughSim::set_torque(int i, const Eigen::Vector2d& tau) {
   a.tau = t;
 }
 
+void DoughSim::scale_link_masses(const std::vector<double>& f) {
+  if (f.size() != 2 * arms_.size()) throw std::invalid_argument("scale_link_masses: needs 2 factors per arm");
+  for (double x : f)
+    if (!(x > 0) || !std::isfinite(x)) throw std::invalid_argument("scale_link_masses: factors must be finite and > 0");
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    arms_[i].link.m1 *= f[2 * i];
+    arms_[i].link.m2 *= f[2 * i + 1];
+  }
+}
+
 void DoughSim::zero_torques() {
   for (auto& a : arms_) a.tau.setZero();
 }

@@ -73,6 +73,9 @@ class DoughSim {
   /// entries become 0 (both counted).
   void set_torque(int i, const Eigen::Vector2d& tau);
   void zero_torques();
+  /// The arms as built: factors on each arm's link masses (m1, m2 of arm i at 2i, 2i + 1),
+  /// finite and > 0. Throws std::invalid_argument.
+  void scale_link_masses(const std::vector<double>& factors);
 
   /// Advances by h > 0 s (one implicit step).
   mass_spring::StepReport step(double h);

@@ -1,0 +1,129 @@
+// Shape controller: Lyapunov P_s, the robust term (bounded, continuous), J_S against finite
+// differences, computed torque on the arm model, and the closed loop on the dough bench.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "actuation/shape_controller/shape_control.hpp"
+#include "hwsim/dough_bench/dough_sim.hpp"
+
+namespace sc = pliant::shape_controller;
+namespace pa = pliant::planar_arm;
+namespace cp = pliant::contact_planner;
+
+TEST(ShapeController, LyapunovSolutionSatisfiesEq324) {
+  const Eigen::Matrix4d p = sc::lyapunov_ps(500, 50, {1.0, 1e-4});
+  Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
+  a.topRightCorner<2, 2>().setIdentity();
+  a.bottomLeftCorner<2, 2>() = -500 * Eigen::Matrix2d::Identity();
+  a.bottomRightCorner<2, 2>() = -50 * Eigen::Matrix2d::Identity();
+  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
+  q.diagonal() << 1, 1, 1e-4, 1e-4;
+  EXPECT_LT((a.transpose() * p + p * a + q).norm(), 1e-12);
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(p).eigenvalues().minCoeff(), 0.0);
+  // Scalar closed form for Q = diag(1, q_v): p12 = 1 / (2 kp).
+  EXPECT_NEAR(p(0, 2), 1.0 / 1000.0, 1e-15);
+}
+
+TEST(ShapeController, RobustTermIsBoundedByRhoAndContinuous) {
+  sc::RobustOptions o;
+  std::mt19937 rng(1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int k = 0; k < 2000; ++k) {
+    const double scale = std::pow(10.0, -9 + 9.0 * k / 2000);
+    const Eigen::Vector2d w(scale * g(rng), scale * g(rng));
+    const double rho = sc::rho_bound(o, std::abs(g(rng)) * 0.01);
+    const Eigen::Vector2d dv = sc::robust_term(w, rho, o.lambda);
+    EXPECT_LT(dv.norm(), rho);
+    EXPECT_LE(dv.dot(w), 0.0);  // against w = B^T P_s e~
+  }
+  // Continuity through w = 0 (a discontinuous sign term would jump by 2 rho): Lipschitz with
+  // constant rho^2 / lambda.
+  const double rho = sc::rho_bound(o, 0.0);
+  const Eigen::Vector2d tiny(1e-15, -2e-15);
+  EXPECT_LT((sc::robust_term(tiny, rho, o.lambda) - sc::robust_term(-tiny, rho, o.lambda)).norm(),
+            2.0 * rho * rho / o.lambda * tiny.norm() + 1e-18);
+  EXPECT_EQ(sc::robust_term(Eigen::Vector2d::Zero(), rho, o.lambda), Eigen::Vector2d::Zero());
+  // Far from zero it saturates at rho.
+  EXPECT_NEAR(sc::robust_term({1.0, 0.0}, rho, o.lambda).norm(), rho, 1e-6 * rho);
+  o.delta2 = 1.0;
+  EXPECT_THROW(sc::rho_bound(o, 0.0), std::invalid_argument);
+}
+
+TEST(ShapeController, ShapeJacobianMatchesFiniteDifferences) {
+  pa::TwoLinkParams arm;
+  arm = pa::ring_mounted(arm, 0.7, 0.04, 0.14, +1);
+  for (const auto& curve : {cp::TargetCurve::Ellipse(0.05, 0.032), cp::TargetCurve::Diamond(0.05)}) {
+    const Eigen::Vector2d q(-0.6, 1.4), qd(0.3, -0.5);
+    const double sigma = 0.11, sd = 0.07, h = 1e-7;
+    auto err = [&](double t) { return Eigen::Vector2d(pa::forward(arm, q + t * qd) - curve.point(sigma + t * sd)); };
+    const Eigen::Vector2d fd = (err(h) - err(-h)) / (2 * h);
+    const Eigen::Vector3d rd(qd[0], qd[1], sd);
+    EXPECT_LT((sc::shape_jacobian(arm, curve, q, sigma) * rd - fd).norm(), 1e-7) << curve.description();
+  }
+}
+
+TEST(ShapeController, ComputedTorqueGivesTheDesiredTipAccelerationOnTheModel) {
+  pa::TwoLinkParams arm;
+  arm = pa::ring_mounted(arm, 0.3, 0.04, 0.14, +1);
+  sc::ControllerOptions o;
+  o.node_mass = 0.0;
+  sc::ContactController c(arm, o);
+  const Eigen::Vector2d q(-0.7, 1.5), qd(0.2, -0.1);
+  const Eigen::Vector2d pd = pa::forward(arm, q) + Eigen::Vector2d(0.001, -0.002);
+  const auto out = c.compute(q, qd, pd);
+  ASSERT_FALSE(out.saturated);
+  // On the exact model with no environment force, p'' = -Kd e' - Kp e (eq. 3.12).
+  const Eigen::Vector2d qdd = pa::forward_dynamics(arm, q, qd, out.tau);
+  const Eigen::Vector2d pdd = pa::jacobian(arm, q) * qdd + pa::jacobian_dot_qdot(arm, q, qd);
+  EXPECT_LT((pdd - (-50.0 * out.edot - 500.0 * out.e)).norm(), 1e-9);
+}
+
+namespace {
+struct LoopResult {
+  double rms_mm = 0, peak_force = 0;
+};
+// n controllers on the dough bench at 100 Hz for T s (sample-and-hold torques).
+LoopResult closed_loop(int n, double T, bool robust, pliant::hwsim::DoughMaterial material) {
+  pliant::hwsim::DoughSimOptions o;
+  o.arms = n;
+  o.material = material;
+  pliant::hwsim::DoughSim sim(o);
+  const auto ellipse = cp::TargetCurve::Ellipse(0.05, 0.032);
+  std::vector<sc::ContactController> ctl;
+  std::vector<Eigen::Vector2d> pd;
+  sc::ControllerOptions co;
+  co.robust.enabled = robust;
+  for (int i = 0; i < n; ++i) {
+    pa::TwoLinkParams spec;
+    ctl.emplace_back(pa::ring_mounted(spec, 2 * M_PI * i / n, 0.04, 0.14, +1), co);
+    pd.push_back(cp::foot_point(ellipse, sim.contact_position(i)).point);
+  }
+  LoopResult r;
+  for (int k = 0; k < std::lround(T / 0.01); ++k) {
+    for (int i = 0; i < n; ++i) sim.set_torque(i, ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]).tau);
+    sim.step(0.01);
+    for (int i = 0; i < n; ++i) r.peak_force = std::max(r.peak_force, sim.contact_force(i).norm());
+  }
+  double s = 0;
+  for (int i = 0; i < n; ++i) s += (sim.contact_position(i) - pd[i]).squaredNorm();
+  r.rms_mm = std::sqrt(s / n) * 1e3;
+  return r;
+}
+}  // namespace
+
+TEST(ShapeController, TwelveContactsConvergeOnTheDoughBench) {
+  const auto r = closed_loop(12, 20.0, false, pliant::hwsim::DoughMaterial::Nominal());
+  const auto rr = closed_loop(12, 20.0, true, pliant::hwsim::DoughMaterial::Nominal());
+  std::printf("12 contacts, 20 s: rms %.4f mm (robust %.4f mm), peak force %.2f N (robust %.2f N)\n", r.rms_mm, rr.rms_mm,
+              r.peak_force, rr.peak_force);
+  // From 9.3 mm at the start; measured 1.95 mm (PD) and 0.29 mm (with Delta v) at 20 s.
+  EXPECT_LT(r.rms_mm, 2.5);
+  EXPECT_GT(r.rms_mm, 1.0);  // the viscous dough makes the PD loop slow (docs/dough.md)
+  EXPECT_LT(rr.rms_mm, 0.5);
+  EXPECT_LT(rr.peak_force, 6.0);
+}

@@ -1,0 +1,80 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Shape control of a dough disc by n planar two-link arms (seed 000 ch. II-IV, simulation set 1
+  and task 2). Modelling choices and measured figures: docs/dough.md.
+
+    dough_bench (145-mass three-element disc + n arms; clock master)
+      -> dough/encoders (one frame, every arm's joints)
+      -> contact_planner (sigma_i: foot points of the initial contacts on the target; latched)
+      -> arm<i>/controller x n (each its own arm's joints and sigma_i; no talk between them)
+      -> dough/torque (one sample per arm) -> dough_bench;
+    dough_metrics scores the true shape (truth/dough/shape) against c(sigma_i).
+
+  pliant launch deployments/dough_shape_control.xml contacts:=36 target:=diamond
+  pliant launch deployments/dough_shape_control.xml plant:=perturbed robust:=on contacts:=36
+  The result line carries rms_contact_error_mm, area_error_m2, dissimilarity_mm, peak_force_N,
+  duration_s, time_to_tolerance_s, held_commands.
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
+            name="dough_shape_control" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
+            clock_master="bench" clock_mode="$(arg clock_mode)" qos_file="$(dirname)/profiles/pliant_qos.xml">
+  <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
+  <arg name="target" default="ellipse" doc="target curve: ellipse (a 0.05, b 0.032 m), diamond (B-spline, vertices at 0.05 m) or file"/>
+  <arg name="target_file" default="" doc="target = file: closed contour, 'x y' (m) per line, last point = first"/>
+  <arg name="contacts" default="12" doc="number of arms: 12, 18, 24 or 36 (cases I-IV); any divisor of 72"/>
+  <arg name="planner" default="optimisation" doc="optimisation (ch. III, fixed sigma_i) or estimation (ch. IV, sigma estimator)"/>
+  <arg name="robust" default="off" doc="robust term Delta v (eq. 3.25): on or off"/>
+  <arg name="plant" default="nominal" doc="dough: nominal (set 1) or perturbed (task 2: m, k1, c1 +25 %, c2 = 9000 N s/m)"/>
+  <arg name="seed" default="1" doc="bench randomness: the arms' true link masses around their specification"/>
+  <arg name="duration" default="200" doc="sim time scored, s (ch. III: 200 s)"/>
+  <arg name="tolerance_mm" default="0.1" doc="success: final RMS contact error <= this, mm"/>
+  <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
+  <arg name="clock_mode" default="lockstep" doc="sim clock mode: lockstep (no controller lags its frame: the loop needs it, docs/dough.md) or free"/>
+  <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame"/>
+  <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
+
+  <component name="bench" type="dough_bench">
+    <param name="arms" value="$(arg contacts)"/>
+    <param name="plant" value="$(arg plant)"/>
+    <param name="encoder_rate" value="$(arg control_rate)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <port name="torque" topic="dough/torque" qos="reliable"/>
+    <port name="encoders" topic="dough/encoders" qos="sensor"/>
+    <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
+  </component>
+
+  <component name="planner" type="contact_planner" after="bench">
+    <param name="arms" value="$(arg contacts)"/>
+    <param name="target" value="$(arg target)"/>
+    <param name="target_file" value="$(arg target_file)"/>
+    <port name="encoders" topic="dough/encoders" qos="sensor"/>
+    <port name="targets" topic="dough/contact_targets" qos="latched"/>
+  </component>
+
+  <repeat count="$(arg contacts)" index="i">
+    <group ns="arm$(index i)">
+      <component name="controller" type="shape_controller" after="/bench">
+        <param name="index" value="$(index i)"/>
+        <param name="arms" value="$(arg contacts)"/>
+        <param name="robust" value="$(arg robust)"/>
+        <param name="planner" value="$(arg planner)"/>
+        <param name="max_age" value="$(arg max_age)"/>
+        <param name="target" value="$(arg target)"/>
+        <param name="target_file" value="$(arg target_file)"/>
+        <port name="encoders" topic="/dough/encoders" qos="sensor"/>
+        <port name="targets" topic="/dough/contact_targets" qos="latched"/>
+        <port name="torque" topic="/dough/torque" qos="reliable"/>
+      </component>
+    </group>
+  </repeat>
+
+  <component name="metrics" type="dough_metrics" after="bench">
+    <param name="target" value="$(arg target)"/>
+    <param name="target_file" value="$(arg target_file)"/>
+    <param name="duration" value="$(arg duration)"/>
+    <param name="success_tolerance_mm" value="$(arg tolerance_mm)"/>
+    <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
+    <port name="targets" topic="dough/contact_targets" qos="latched"/>
+    <port name="torque" topic="dough/torque" qos="reliable"/>
+  </component>
+</deployment>

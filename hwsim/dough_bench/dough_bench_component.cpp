@@ -1,0 +1,177 @@
+// dough_bench: the dough disc and its n two-link arms (hwsim/dough_bench/dough_sim.hpp) at a
+// fixed physics step on the deployment clock (clock master of the dough deployments). The
+// arms' interface is the real one: joint encoders out (one bus frame for all arms,
+// quantised), joint-torque commands in (one sample per arm, any writer). A command older than
+// command_timeout leaves its arm unpowered (zero torque, counted). The true dough shape goes
+// to truth/dough/shape for the scorer only. docs/dough.md.
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "hwsim/dough_bench/dough_sim.hpp"
+#include "models/planar_arm/rig_parameters.hpp"
+#include "pliant/idl/dough_traits.hpp"
+#include "pliant/runtime/main.hpp"
+
+namespace pliant::hwsim {
+
+namespace {
+using runtime::worth_logging;
+}
+
+class DoughBench : public runtime::Component {
+ public:
+  DoughBench() {
+    declare_role(runtime::Role::kBench);
+    torque_ = &declare_input<actuation::ArmTorqueCommand>("torque", "dough/torque", "joint torques, one sample per arm");
+    encoders_ = &declare_output<actuation::ArmEncoders>("encoders", "dough/encoders", "joint encoders of every arm", "sensor");
+    truth_ = &declare_output<sensing::DoughShape>("truth_shape", "truth/dough/shape",
+                                                  "TRUTH: boundary, contacts, contact forces, area", "sensor");
+    rig_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
+    plant_ = declare_parameter("plant", "nominal", "dough material: nominal (set 1) or perturbed (task 2: m, k1, c1 +25 %, c2 9000)")
+                 .choices({"nominal", "perturbed"});
+    physics_rate_ = declare_parameter("physics_rate", 100.0, "implicit physics step rate (steps are taken up to now before each publication)")
+                        .range(20.0, 20000.0)
+                        .unit("Hz");
+    encoder_rate_ = declare_parameter("encoder_rate", 100.0, "encoder frame rate").range(1.0, 5000.0).unit("Hz");
+    truth_rate_ = declare_parameter("truth_rate", 10.0, "truth_shape rate").range(0.1, 1000.0).unit("Hz");
+    counts_ = declare_parameter("encoder_counts", 1048576.0, "encoder resolution, counts per revolution").range(16.0, 1e12);
+    max_torque_ = declare_parameter("max_torque", 5.0, "joint torque limit of the drives").range(1e-3, 1e3).unit("N*m");
+    mass_scatter_ = declare_parameter("mass_scatter", 0.05,
+                                      "relative SD of each arm's true link masses around the specification (log-normal)")
+                        .range(0.0, 0.5);
+    seed_ = declare_parameter("seed", 1, "randomness of the arms' true link masses").min(0);
+    command_timeout_ = declare_parameter("command_timeout", 0.1, "an arm whose newest command is older than this gets zero torque")
+                           .range(1e-3, 60.0)
+                           .unit("s");
+    add_on_sample("torque", *torque_, [this](const actuation::ArmTorqueCommand& c) { on_torque(c); });
+    add_periodic("encoders", encoder_rate_, [this] { publish_encoders(); });
+    add_periodic("truth", truth_rate_, [this] { publish_truth(); });
+  }
+
+ private:
+  void on_configure() override {
+    DoughSimOptions o;
+    o.arms = static_cast<int>(*rig_.arms);
+    o.material = *plant_ == "perturbed" ? DoughMaterial::Perturbed() : DoughMaterial::Nominal();
+    o.radius = *rig_.radius;
+    o.link = rig_.link();
+    o.reach = *rig_.reach;
+    o.max_torque = *max_torque_;
+    std::string why;
+    PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
+    sim_ = std::make_unique<DoughSim>(o);
+    // The arms as built: link masses scattered around the specification (the controllers use
+    // the specification), applied by rebuilding each arm's parameters.
+    std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_));
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::vector<double> f;
+    for (int i = 0; i < 2 * o.arms; ++i) f.push_back(std::exp(*mass_scatter_ * g(rng) - 0.5 * *mass_scatter_ * *mass_scatter_));
+    sim_->scale_link_masses(f);
+    last_command_.assign(o.arms, -1e300);
+    physics_.configure(1.0 / *physics_rate_, 100000);
+    log().info("dough: {} nodes, {} elements, {} plant; {} arms (link masses x{:.3f}..x{:.3f} of spec)",
+               sim_->network().mesh().node_count(), sim_->network().mesh().element_count(), *plant_, o.arms,
+               *std::min_element(f.begin(), f.end()), *std::max_element(f.begin(), f.end()));
+  }
+
+  void on_activate() override { physics_.reset(now_s()); }
+
+  void on_finalize() override {
+    if (!sim_) return;
+    const auto& c = sim_->counters();
+    log().info("finalized: {} steps, {} commands ({} dropped), {} timeouts, {} saturated, {} non-finite, {} Newton failures, "
+               "{} IK failures",
+               c.steps, commands_, dropped_, timeouts_, c.saturated_commands, c.non_finite_commands, c.newton_failures,
+               c.ik_failures);
+  }
+
+  void on_stop(bool engaged, const std::string&) override {
+    if (engaged && sim_) sim_->zero_torques();
+    log().warn("stop {}", engaged ? "engaged: every arm unpowered" : "released");
+  }
+
+  void on_torque(const actuation::ArmTorqueCommand& c) {
+    if (!sim_) return;
+    ++commands_;
+    if (c.arm() < 0 || c.arm() >= sim_->arms()) {
+      ++dropped_;
+      if (worth_logging(dropped_)) log().warn("torque command for arm {} dropped: the rig has {} arms ({} so far)", c.arm(), sim_->arms(), dropped_);
+      return;
+    }
+    if (stop_engaged()) return;
+    physics();  // the command acts from now on
+    sim_->set_torque(c.arm(), Eigen::Vector2d(c.shoulder(), c.elbow()));
+    last_command_[c.arm()] = now_s();
+  }
+
+  void physics() {
+    const double now = now_s();
+    for (int i = 0; i < sim_->arms(); ++i)
+      if (now - last_command_[i] > *command_timeout_ && last_command_[i] > -1e299) {
+        sim_->set_torque(i, Eigen::Vector2d::Zero());
+        last_command_[i] = -1e300;
+        ++timeouts_;
+        if (worth_logging(timeouts_)) log().warn("arm {}: no torque command for {} s, unpowered ({} timeouts so far)", i, *command_timeout_, timeouts_);
+      }
+    const auto before = sim_->counters();
+    const auto r = physics_.advance(now, [&](double, double dt) { sim_->step(dt); });
+    if (r.skipped_s > 0 && worth_logging(++skipped_)) log().warn("physics fell behind by {:.3f} s: skipped ({} times)", r.skipped_s, skipped_);
+    const auto& c = sim_->counters();
+    if (c.newton_failures != before.newton_failures && worth_logging(c.newton_failures))
+      log().warn("implicit step did not converge ({} steps so far)", c.newton_failures);
+    if (c.ik_failures != before.ik_failures && worth_logging(c.ik_failures))
+      log().warn("a contact left its arm's workspace ({} so far)", c.ik_failures);
+  }
+
+  void publish_encoders() {
+    physics();
+    actuation::ArmEncoders e;
+    e.header(make_header("object"));
+    const double quantum = 2.0 * M_PI / *counts_;
+    for (int i = 0; i < sim_->arms(); ++i) {
+      const auto q = sim_->joint_positions(i), qd = sim_->joint_velocities(i);
+      for (int k = 0; k < 2; ++k) {
+        e.positions().push_back(std::round(q[k] / quantum) * quantum);
+        e.velocities().push_back(qd[k]);
+      }
+    }
+    encoders_->write(e);
+  }
+
+  void publish_truth() {
+    physics();
+    sensing::DoughShape s;
+    s.header(make_header("object"));
+    auto v2 = [](const Eigen::Vector2d& p) {
+      common::Vector2 v;
+      v.x(p.x());
+      v.y(p.y());
+      return v;
+    };
+    for (const auto& p : sim_->boundary()) s.boundary().push_back(v2(p));
+    for (int i = 0; i < sim_->arms(); ++i) {
+      s.contacts().push_back(v2(sim_->contact_position(i)));
+      s.forces().push_back(v2(sim_->contact_force(i)));
+    }
+    s.area(sim_->area());
+    truth_->write(s);
+  }
+
+  runtime::InputPort<actuation::ArmTorqueCommand>* torque_;
+  runtime::OutputPort<actuation::ArmEncoders>* encoders_;
+  runtime::OutputPort<sensing::DoughShape>* truth_;
+  dough::RigParameters rig_;
+  runtime::Param<std::string> plant_;
+  runtime::Param<double> physics_rate_, encoder_rate_, truth_rate_, counts_, max_torque_, mass_scatter_, command_timeout_;
+  runtime::Param<std::int64_t> seed_;
+  std::unique_ptr<DoughSim> sim_;
+  runtime::FixedStepIntegrator physics_{0.01, 100000};
+  std::vector<double> last_command_;
+  std::uint64_t commands_ = 0, dropped_ = 0, timeouts_ = 0, skipped_ = 0;
+};
+
+}  // namespace pliant::hwsim
+
+PLIANT_REGISTER_COMPONENT(pliant::hwsim::DoughBench, "dough_bench",
+                          "Dough disc (three-element network) held by n two-link arms: encoders out, joint torques in (truth)")
