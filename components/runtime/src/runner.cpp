@@ -979,9 +979,13 @@ void ComponentRunner::follow_lockstep() {
     if (clock_done_writer_) clock_done_writer_->write(&last_done_);
     return;
   }
-  if (answered_.epoch == 0 && ns > clock_.now_ns()) {
+  if (answered_.epoch == 0 && ns > clock_.now_ns() + kLockstepMaxHorizonNs) {
     // Joining a run under way (this follower restarted): start at the granted time instead
-    // of running every period since our activation.
+    // of running every period since our activation. A fresh follower whose first grant is
+    // not the run's first (its reader matched after grant 0 went out) is not joining: one
+    // grant never jumps more than kLockstepMaxHorizonNs, and moving its timers to the grant
+    // would shift their phase (ClockLockstep.TwoRunsAreBitIdentical saw c's 20 Hz timer at
+    // 70, 120, ... ms instead of 50, 100, ...).
     clock_.advance_to(ns);
     detail::schedule_timers(component_->activities_, ns);
   }
