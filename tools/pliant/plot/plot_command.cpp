@@ -238,12 +238,20 @@ int plot_file(const std::string& file, const ParsedArgs& args, const std::vector
                    ch.topic.c_str(), sc->second.name.c_str());
     for (auto* s : it->second.series) s->unit = pliant::plotcmd::unit_from_schema(recorded, sc->second.name, s->field.steps);
   }
+  Decoders decoders;
+  for (const auto& [topic, sink] : c.topics) {
+    if (sink.type.empty()) continue;  // no channel carries it: "no samples" below
+    try {
+      decoders.get(sink.type);
+    } catch (const std::exception& e) {
+      return fail(kExitDataError, fmt::format("{}: topic '{}': {}", file, topic, e.what()));
+    }
+  }
   pliant::bag::ReadOptions ro;
   const std::uint64_t first = summary.statistics ? summary.statistics->message_start_time : 0;
   if (args.has("--start")) ro.start_time = first + static_cast<std::uint64_t>(args.get_double("--start", 0, 0, 1e9) * 1e9);
   if (args.has("--end")) ro.end_time = first + static_cast<std::uint64_t>(args.get_double("--end", 0, 0, 1e9) * 1e9);
   ro.channel_filter = [&](const pliant::bag::Channel& ch) { return by_channel.count(ch.id) != 0; };
-  Decoders decoders;
   try {
     reader->read_messages(
         [&](const pliant::bag::Channel& ch, const pliant::bag::MessageView& m) {

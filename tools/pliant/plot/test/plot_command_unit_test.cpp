@@ -183,6 +183,16 @@ TEST_F(PlotFile, BadInputIsRefusedWithItsReason) {
     std::ofstream(dir_ + "/cut.mcap", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
   }
   EXPECT_EQ(run({dir_ + "/cut.mcap", "arm/pose.pose.position.x", "-o", dir_ + "/x.png"}), pliant::cli::kExitDataError);
+  // A recording of a type this build does not know (another framework's, a renamed struct).
+  {
+    pliant::bag::McapWriter w(dir_ + "/cut.mcap");
+    const std::string idl = "module other { struct Thing { double v; }; };";
+    const auto ch = w.add_channel(w.add_schema("other::Thing", "omgidl", {idl.begin(), idl.end()}), "other/thing", "cdr");
+    const std::uint8_t payload[12] = {0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f};
+    w.write(ch, 0, 1, 1, payload, sizeof payload);
+    w.close();
+  }
+  EXPECT_EQ(run({dir_ + "/cut.mcap", "other/thing.v", "-o", dir_ + "/x.png"}), pliant::cli::kExitDataError);
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_NE(err.find("'nope/topic.x' names no field of a known topic (expected TOPIC.FIELD; topics: arm/pose)"),
             std::string::npos)
@@ -191,6 +201,8 @@ TEST_F(PlotFile, BadInputIsRefusedWithItsReason) {
   EXPECT_NE(err.find("cannot write /nonexistent-pliant-dir/x.png"), std::string::npos) << err;
   EXPECT_NE(err.find("--duration applies to --live only"), std::string::npos) << err;
   EXPECT_NE(err.find("offset"), std::string::npos) << err;  // the truncated file
+  EXPECT_NE(err.find("topic 'other/thing': cannot decode type other::Thing"), std::string::npos) << err;
+  EXPECT_NE(err.find("WARN: other/thing was recorded with an IDL of other::Thing that differs"), std::string::npos) << err;
   struct stat st {};
   EXPECT_NE(::stat((dir_ + "/x.png").c_str(), &st), 0);  // no figure from any of these
 }
