@@ -2,7 +2,7 @@
 pliant_add_benchmark(runtime_rtt_bench SOURCES rtt_bench.cpp DEPS pliant_runtime pliant_test_idl)
 add_dependencies(runtime_rtt_bench test_pinger test_relay)
 pliant_add_benchmark(launch_bench SOURCES launch_bench.cpp)
-add_dependencies(launch_bench test_talker test_listener pliant)
+add_dependencies(launch_bench test_talker test_listener pliant pliant_container)
 # Sim clock: traffic per follower and the needle insertion at rtf 20, lockstep/free vs legacy ticks.
 pliant_add_benchmark(clock_bench SOURCES clock_bench.cpp DEPS pliant_deployment_process)
 target_include_directories(clock_bench PRIVATE ${CMAKE_SOURCE_DIR})
@@ -11,3 +11,7 @@ add_dependencies(clock_bench pliant clock_test_node)
 # CPU of the needle deployment per transport mode (shm, Fast DDS's shm+udp, the default).
 pliant_add_benchmark(transport_cpu_bench SOURCES transport_cpu_bench.cpp)
 add_dependencies(transport_cpu_bench pliant needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering)
+# Containers (issue 13 §2): hop latency in-container / between processes / raw Fast DDS, and
+# the pixel-buffer copies of a camera frame on the in-container path. Domains 38-40.
+pliant_add_benchmark(container_bench SOURCES container_bench.cpp DEPS pliant_runtime pliant_test_idl)
+add_dependencies(container_bench pliant_container test_pinger test_relay)

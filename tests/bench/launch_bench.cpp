@@ -36,7 +36,13 @@
 //     SIGKILLed launch on the same domain were tried as a cause and gave no clear effect
 //     under this load.
 //
+// Containers mode (issue 13 §2, --mode containers|both): the same counts in --containers K
+// pliant_container processes (tests/bench/launch_containers.xml: K containers from a <repeat>,
+// n/(2K) pairs in each, every component of a container on its one participant), on domain
+// D + 21, in the same run; the target for 40 components is the same 3 s.
+//
 //   build/bench/launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport shm+udp|shm|udp]
+//                            [--mode processes|containers|both] [--containers K]
 //                            [--log DIR]   (keeps each launcher's output, lines stamped with s since spawn)
 //                            [--pliant PATH] (another launcher binary, e.g. an older build, for before/after)
 #include <fcntl.h>
@@ -52,6 +58,7 @@
 #include <cstring>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -139,11 +146,12 @@ struct LaunchRun {
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 
 LaunchRun launch_once(const std::string& pliant, const std::string& file, int components, int domain,
-                      const std::string& transport, const std::string& log_path) {
+                      const std::string& transport, const std::string& log_path, int containers) {
   LaunchRun r;
   int out[2];
   if (::pipe(out) != 0) std::abort();
-  const std::string pairs = "pairs:=" + std::to_string(components / 2);
+  const std::string pairs = "pairs:=" + std::to_string(containers > 0 ? components / 2 / containers : components / 2);
+  const std::string boxes = "containers:=" + std::to_string(containers);
   const std::string dom = "domain:=" + std::to_string(domain);
   const auto t0 = Clock::now();
   const pid_t pid = ::fork();
@@ -153,8 +161,13 @@ LaunchRun launch_once(const std::string& pliant, const std::string& file, int co
     ::close(out[0]);
     ::close(out[1]);
     if (!transport.empty()) ::setenv("PLIANT_TRANSPORT", transport.c_str(), 1);
-    ::execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), pairs.c_str(), dom.c_str(), "--duration", "120",
-            "--ready-timeout", "60", static_cast<char*>(nullptr));
+    if (containers > 0) {
+      ::execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), pairs.c_str(), boxes.c_str(), dom.c_str(),
+              "--duration", "120", "--ready-timeout", "60", static_cast<char*>(nullptr));
+    } else {
+      ::execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), pairs.c_str(), dom.c_str(), "--duration", "120",
+              "--ready-timeout", "60", static_cast<char*>(nullptr));
+    }
     ::_exit(127);
   }
   ::close(out[1]);
@@ -164,7 +177,7 @@ LaunchRun launch_once(const std::string& pliant, const std::string& file, int co
   char buf[8192];
   std::string last_line;
   int configured = 0;
-  std::vector<pid_t> children;
+  std::set<pid_t> children;  // a container's members share its pid
   while (std::fgets(buf, sizeof buf, in)) {
     const double t = since(t0);
     std::string line(buf);
@@ -172,7 +185,7 @@ LaunchRun launch_once(const std::string& pliant, const std::string& file, int co
     if (starts_with(line, "launch ")) r.setup = t;
     if (starts_with(line, "started ")) {
       r.spawned = t;
-      if (const auto at = line.find("(pid "); at != std::string::npos) children.push_back(std::atoi(line.c_str() + at + 5));
+      if (const auto at = line.find("(pid "); at != std::string::npos) children.insert(std::atoi(line.c_str() + at + 5));
     }
     if (starts_with(line, "configured ") && ++configured == components) r.configured = t;
     if (line.find(all) != std::string::npos) {
@@ -208,7 +221,8 @@ std::string fmt_s(double v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int runs = 7, domain = 20;
+  int runs = 7, domain = 20, containers = 4;
+  std::string mode = "both";
   std::vector<int> counts = {8, 40};
   std::string transport, log_dir, pliant_override;
   for (int i = 1; i < argc; ++i) {
@@ -224,6 +238,10 @@ int main(int argc, char** argv) {
       log_dir = argv[++i];
     } else if (a == "--pliant" && has_value) {
       pliant_override = argv[++i];
+    } else if (a == "--mode" && has_value) {
+      mode = argv[++i];
+    } else if (a == "--containers" && has_value) {
+      containers = std::atoi(argv[++i]);
     } else if (a == "--counts" && has_value) {
       counts.clear();
       std::stringstream ss(argv[++i]);
@@ -231,7 +249,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport T] [--log DIR] "
-                   "[--pliant PATH]\n");
+                   "[--pliant PATH] [--mode processes|containers|both] [--containers K]\n");
       return 64;
     }
   }
@@ -241,27 +259,45 @@ int main(int argc, char** argv) {
       return 64;
     }
   }
-  if (runs < 1) return 64;
+  if (runs < 1 || containers < 1 || (mode != "processes" && mode != "containers" && mode != "both")) return 64;
+  const bool with_containers = mode != "processes";
+  for (int c : counts) {
+    if (with_containers && c % (2 * containers)) {
+      std::fprintf(stderr, "launch_bench: --counts: %d components do not fill %d containers with pairs\n", c,
+                   containers);
+      return 64;
+    }
+  }
   const fs::path build = fs::read_symlink("/proc/self/exe").parent_path().parent_path();
   const fs::path source = fs::path(__FILE__).parent_path().parent_path().parent_path();
   const std::string pliant = pliant_override.empty() ? (build / "bin" / "pliant").string() : pliant_override;
   // Component executables and the QoS profiles of this build, wherever the launcher lives.
   ::setenv("PLIANT_COMPONENT_PATH", (build / "bin").c_str(), 0);
   ::setenv("PLIANT_SOURCE_DIR", source.c_str(), 0);
-  const std::string file = (source / "tests" / "bench" / "launch_pairs.xml").string();
+  const std::string pairs_file = (source / "tests" / "bench" / "launch_pairs.xml").string();
+  const std::string containers_file = (source / "tests" / "bench" / "launch_containers.xml").string();
   if (!log_dir.empty()) fs::create_directories(log_dir);
 
   bool all_ok = true;
-  for (int n : counts) {
+  std::vector<int> series;  // 0: processes, K: K containers
+  if (mode != "containers") series.push_back(0);
+  if (with_containers) series.push_back(containers);
+  for (int n : counts) for (int boxes : series) {
     const double target = n <= 8 ? 1.5 : 3.0;
+    const std::string file = boxes ? containers_file : pairs_file;
+    const int dom = boxes ? domain + 21 : domain;
+    const std::string what = boxes ? " in " + std::to_string(boxes) + " containers" : std::string(" as processes");
     std::vector<double> sleeps, totals, setups, spawns, configs, stops, cpus;
-    std::printf("--- %d components (%d pairs), %d runs, domain %d%s\n", n, n / 2, runs, domain,
+    std::printf("--- %d components%s (%d pairs), %d runs, domain %d%s\n", n, what.c_str(), n / 2, runs, dom,
                 transport.empty() ? "" : (", PLIANT_TRANSPORT=" + transport).c_str());
     for (int run = 0; run < runs; ++run) {
       sleeps.push_back(spawn_sleeps(n));
       const std::string log =
-          log_dir.empty() ? std::string() : (fs::path(log_dir) / ("launch" + std::to_string(n) + "_" + std::to_string(run + 1) + ".log")).string();
-      const LaunchRun r = launch_once(pliant, file, n, domain, transport, log);
+          log_dir.empty() ? std::string()
+                          : (fs::path(log_dir) / ("launch" + std::to_string(n) + (boxes ? "c" : "") + "_" +
+                                                  std::to_string(run + 1) + ".log"))
+                                .string();
+      const LaunchRun r = launch_once(pliant, file, n, dom, transport, log, boxes);
       if (!r.all_active) {
         std::printf("run %d: FAILED: %s\n", run + 1, r.failure.c_str());
         all_ok = false;
@@ -284,9 +320,9 @@ int main(int argc, char** argv) {
     const Stats t = stats(totals), b = stats(sleeps);
     const bool pass = t.median <= target;
     all_ok &= pass;
-    std::printf("%d components: launch to all active: median %s s, p90 %s s, first %s s, min %s s, max %s s "
+    std::printf("%d components%s: launch to all active: median %s s, p90 %s s, first %s s, min %s s, max %s s "
                 "(target <= %.1f s): %s\n",
-                n, fmt_s(t.median).c_str(), fmt_s(t.p90).c_str(), fmt_s(t.first).c_str(), fmt_s(t.min).c_str(),
+                n, what.c_str(), fmt_s(t.median).c_str(), fmt_s(t.p90).c_str(), fmt_s(t.first).c_str(), fmt_s(t.min).c_str(),
                 fmt_s(t.max).c_str(), target, pass ? "PASS" : "FAIL");
     std::printf("%d sleeps (baseline, fork+exec): median %s s, p90 %s s, first %s s; launch / baseline = %.0fx\n", n,
                 fmt_s(b.median).c_str(), fmt_s(b.p90).c_str(), fmt_s(b.first).c_str(), t.median / b.median);

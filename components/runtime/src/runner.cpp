@@ -631,7 +631,9 @@ void ComponentRunner::dispatch(PortBase& port) {
   if (lockstep() && state_ == LifecycleState::ACTIVE) return;
   void** slot = reentry_slot();
   if (ReentryScope::nested_in_other(slot, this)) {
-    wake_.notify();  // a sample from a component this one is calling into: its executor takes it
+    // A sample from a component this one is calling into, on this thread: this component's
+    // own frame further out (a dispatch below, or an executor pass) takes it when the call
+    // returns (the port is pending), without waking the executor thread.
     return;
   }
   std::unique_lock<std::recursive_mutex> lock(component_mutex_, std::try_to_lock);
@@ -653,7 +655,10 @@ void ComponentRunner::dispatch(PortBase& port) {
         break;
       }
     }
-    if (!next || !run_port_activity(*next, [&] { next->drain(true); })) break;
+    if (!next || !run_port_activity(*next, [&] { next->drain(true); })) return;
+  }
+  for (auto& p : component_->ports_) {
+    if (p->direction() == PortDirection::kInput && p->has_pending()) return wake_.notify();  // the rest: executor
   }
 }
 
@@ -1181,6 +1186,12 @@ int ComponentRunner::run() {
       if (shutdown_requested_) break;
       deadline = next_wall_deadline_ns();
     }
+    // A reply left pending during this pass (dispatch(): a component this one called into
+    // answered on this thread) is taken on the next pass at once.
+    const bool pending = std::any_of(component_->ports_.begin(), component_->ports_.end(), [](const auto& p) {
+      return p->direction() == PortDirection::kInput && p->has_pending();
+    });
+    if (pending && !(lockstep() && state_ == LifecycleState::ACTIVE)) continue;
     const auto tp = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(deadline));
     wake_.wait_until(seen, tp);
   }
