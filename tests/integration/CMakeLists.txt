@@ -97,3 +97,8 @@ pliant_add_deployment_test(repeat_integration_test SOURCE repeat_test.cpp TIMEOU
 pliant_add_deployment_test(container_integration_test SOURCE container_test.cpp TIMEOUT 120 LABEL tools
   DEPS pliant_test_probe
   COMPONENTS pliant_container test_talker test_listener test_relay test_pinger)
+
+# --- dough shape-control bundle (deployments/dough_shape_control.xml), domains 201-205 -------
+pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 120
+  LABEL dough
+  COMPONENTS dough_bench dough_metrics contact_planner shape_controller)
