@@ -13,3 +13,17 @@ pliant_add_gtest(fem_deformation_test
 pliant_add_benchmark(fem_deformation_bench
   SOURCES fem_deformation_bench.cpp
   DEPS pliant_fem_deformation)
+
+# ---- fem_deformation component (DDS wiring); the class is a library for the in-process test ----
+pliant_add_library(pliant_fem_deformation_component
+  SOURCES fem_deformation_component.cpp
+  DEPS pliant_runtime pliant_fem_deformation)
+pliant_add_component(fem_deformation
+  SOURCES fem_deformation_main.cpp
+  DEPS pliant_fem_deformation_component)
+
+pliant_add_gtest(fem_deformation_component_test
+  SOURCES test/fem_deformation_component_test.cpp
+  DEPS pliant_fem_deformation_component pliant_runtime_testing
+  LABELS unit blind_fem
+  TIMEOUT 60)

@@ -1,0 +1,167 @@
+// fem_deformation: the blind-FEM estimator (seed 002 §2-3). Each contact wrench from
+// force_observer (object frame, force applied to the object) is spread over the three grasp
+// nodes (barycentric weights of the triangle's centroid: 1/3 each; the torque is not applied,
+// as in the seed's code) and advances the co-rotational FEM by `substeps` implicit steps of
+// dt / substeps. The estimated mesh (with the pose of eqs. 6-9 on the grasp nodes) is published
+// every `publish_every` samples, the pose alone after every sample.
+//
+// Bad input: an invalid (valid = false), non-finite or implausible (|F| > max_force) wrench is
+// counted in `held` and logged (first occurrence, then every 1000th); the state is held (no
+// step). A header sequence jump counts the missing samples (logged once per jump). The
+// material comes from the calibration (input `material`, latched) or the parameters; never
+// from the bench. Wiring contract: docs/blind_fem.md.
+#include <cmath>
+#include <memory>
+#include <string>
+
+// The Eigen-using library headers first (see curvature_fit_component.cpp).
+#include "estimation/fem_deformation/corotational_fem.hpp"
+#include "estimation/fem_deformation/pose_extraction.hpp"
+#include "models/fem/tet_mesh.hpp"
+
+#include "estimation/fem_deformation/fem_deformation_component.hpp"
+#include "pliant/idl/blind_fem_traits.hpp"
+#include "pliant/idl/common_traits.hpp"
+#include "pliant/runtime/errors.hpp"
+
+namespace pliant::fem {
+
+class FemDeformationComponent : public runtime::Component {
+ public:
+  FemDeformationComponent() {
+    const FemOptions d;
+    const Material m;
+    wrench_ = &declare_input<sensing::ContactWrench>("contact_wrench", "foam/contact_wrench",
+                                                     "contact wrench on the object, object frame (force_observer)");
+    material_in_ = &declare_input<estimation::FemMaterial>("material", "foam/material",
+                                                           "identified material (material_fit), replaces the parameters");
+    mesh_out_ = &declare_output<estimation::FemMeshState>("mesh", "foam/mesh", "estimated mesh and pose");
+    pose_out_ = &declare_output<common::PoseStamped>("pose", "foam/pose", "pose of eqs. 6-9 on the grasp nodes, object frame");
+    object_ = declare_parameter("object", "bar", "seed object (Table 1): bar or block").choices({"bar", "block"});
+    mesh_prefix_ = declare_path_parameter("mesh_prefix", "",
+                                          "TetGen <prefix>.node/.ele; empty: the shipped mesh of `object`");
+    E_ = declare_parameter("youngs_modulus", m.youngs_modulus, "E until a material sample arrives")
+             .range(1.0, 1e9)
+             .unit("Pa");
+    nu_ = declare_parameter("poisson_ratio", m.poisson_ratio, "nu until a material sample arrives").range(0.0, 0.49);
+    density_ = declare_parameter("density", m.density, "foam density (seed Table 2)").range(1.0, 1e4).unit("kg/m^3");
+    dt_ = declare_parameter("dt", d.dt, "model time advanced per wrench sample (seed: 0.02)").range(1e-5, 1.0).unit("s");
+    substeps_ = declare_parameter("substeps", 1, "implicit steps per sample (each dt / substeps)").range(1, 100);
+    alpha_ = declare_parameter("mass_damping", d.mass_damping, "Rayleigh alpha").range(0.0, 1e3).unit("1/s");
+    beta_ = declare_parameter("stiffness_damping", d.stiffness_damping, "Rayleigh beta").range(0.0, 10.0).unit("s");
+    refactor_angle_ = declare_parameter("refactor_angle", d.refactor_angle,
+                                        "element rotation drift that refactorises the system")
+                          .range(0.0, 1.0)
+                          .unit("rad");
+    max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
+    publish_every_ = declare_parameter("publish_every", 10, "publish the mesh every n samples").range(1, 100000);
+    add_on_sample("step", *wrench_, [this](const sensing::ContactWrench& w) { on_wrench(w); });
+    add_on_sample("material", *material_in_, [this](const estimation::FemMaterial& m) { on_material(m); });
+  }
+
+ private:
+  void on_configure() override {
+    const std::string prefix =
+        mesh_prefix_->empty() ? shipped_mesh_dir() + "/" + *object_ : std::string(*mesh_prefix_);
+    try {
+      object_data_ = load_object(*object_, prefix);
+    } catch (const std::exception& e) {
+      PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "mesh '{}': {}", prefix, e.what());
+    }
+    FemOptions o;
+    o.dt = *dt_ / static_cast<double>(*substeps_);
+    o.mass_damping = *alpha_;
+    o.stiffness_damping = *beta_;
+    o.refactor_angle = *refactor_angle_;
+    model_ = std::make_unique<CorotationalFem>(object_data_.mesh, Material{*E_, *nu_, *density_},
+                                               object_data_.fixed_nodes, o);
+    log().info("{}: {} nodes, {} tets, {} clamped, grasp nodes {} {} {} (1-based), E {} Pa nu {}", prefix,
+               object_data_.mesh.node_count(), object_data_.mesh.tet_count(), object_data_.fixed_nodes.size(),
+               object_data_.grasp_nodes[0] + 1, object_data_.grasp_nodes[1] + 1, object_data_.grasp_nodes[2] + 1, *E_,
+               *nu_);
+  }
+
+  void on_material(const estimation::FemMaterial& m) {
+    try {
+      Material mat{m.youngs_modulus(), m.poisson_ratio(), m.density() > 0.0 ? m.density() : *density_};
+      model_->set_material(mat);
+      log().info("material from calibration: E {:.1f} +- {:.1f} Pa, nu {:.3f}, density {:.1f} kg/m^3", mat.youngs_modulus,
+                 m.youngs_modulus_se(), mat.poisson_ratio, mat.density);
+    } catch (const std::exception& e) {
+      log().warn("material sample refused: {}", e.what());
+    }
+  }
+
+  void refuse(const std::string& why) {
+    ++held_;
+    if (held_ == 1 || held_ % 1000 == 0) log().warn("contact wrench refused ({} so far): {}; state held", held_, why);
+  }
+
+  void on_wrench(const sensing::ContactWrench& w) {
+    if (have_seq_ && w.header().seq() > last_seq_ + 1) {
+      const auto gap = w.header().seq() - last_seq_ - 1;
+      lost_ += gap;
+      log().warn("contact wrench sequence jump {} -> {}: {} samples missing ({} so far)", last_seq_, w.header().seq(),
+                 gap, lost_);
+    }
+    have_seq_ = true;
+    last_seq_ = w.header().seq();
+    const Eigen::Vector3d F(w.wrench().force().x(), w.wrench().force().y(), w.wrench().force().z());
+    if (!w.valid()) return refuse("marked invalid by the observer");
+    if (!F.allFinite()) return refuse("non-finite force");
+    if (F.norm() > *max_force_) return refuse("force " + std::to_string(F.norm()) + " N above max_force");
+    const Eigen::VectorXd f = spread_force(model_->node_count(), object_data_.grasp_nodes,
+                                           Eigen::Vector3d::Constant(1.0 / 3.0), F);
+    try {
+      for (std::int64_t k = 0; k < *substeps_; ++k) model_->step(f);
+    } catch (const std::exception& e) {
+      model_->reset();
+      log().error("FEM step failed ({}): estimate reset to rest", e.what());
+    }
+    ++steps_;
+    const auto& g = object_data_.grasp_nodes;
+    const TrianglePose pose = extract_pose(model_->position(g[0]), model_->position(g[1]), model_->position(g[2]));
+    common::Header header = w.header();  // the sample time of the force that produced this estimate
+    common::PoseStamped ps;
+    ps.header(header);
+    fill_pose(pose, ps.pose());
+    pose_out_->write(ps);
+    if (steps_ % static_cast<std::uint64_t>(*publish_every_) != 0) return;
+    estimation::FemMeshState ms;
+    ms.header(header);
+    ms.node_count(static_cast<std::uint32_t>(model_->node_count()));
+    const Eigen::VectorXd& q = model_->positions();
+    ms.positions().assign(q.data(), q.data() + q.size());
+    fill_pose(pose, ms.pose());
+    ms.kinetic_energy(model_->kinetic_energy());
+    ms.steps(static_cast<std::uint32_t>(steps_));
+    ms.held(static_cast<std::uint32_t>(held_));
+    mesh_out_->write(ms);
+  }
+
+  static void fill_pose(const TrianglePose& p, common::Pose& out) {
+    out.position().x(p.position.x());
+    out.position().y(p.position.y());
+    out.position().z(p.position.z());
+    out.orientation().w(p.orientation.w());
+    out.orientation().x(p.orientation.x());
+    out.orientation().y(p.orientation.y());
+    out.orientation().z(p.orientation.z());
+  }
+
+  runtime::InputPort<sensing::ContactWrench>* wrench_;
+  runtime::InputPort<estimation::FemMaterial>* material_in_;
+  runtime::OutputPort<estimation::FemMeshState>* mesh_out_;
+  runtime::OutputPort<common::PoseStamped>* pose_out_;
+  runtime::Param<std::string> object_, mesh_prefix_;
+  runtime::Param<double> E_, nu_, density_, dt_, alpha_, beta_, refactor_angle_, max_force_;
+  runtime::Param<std::int64_t> substeps_, publish_every_;
+  BoxObject object_data_;
+  std::unique_ptr<CorotationalFem> model_;
+  std::uint64_t steps_ = 0, held_ = 0, lost_ = 0, last_seq_ = 0;
+  bool have_seq_ = false;
+};
+
+std::unique_ptr<runtime::Component> make_fem_deformation() { return std::make_unique<FemDeformationComponent>(); }
+
+}  // namespace pliant::fem

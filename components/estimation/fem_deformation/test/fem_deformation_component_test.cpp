@@ -1,0 +1,92 @@
+// fem_deformation in-process (runtime::testing::ComponentHarness, DDS domain 91): wrenches in,
+// the pose follows the force; invalid / NaN / implausible wrenches are held and counted; a
+// calibrated material sample replaces the parameters.
+#include "estimation/fem_deformation/fem_deformation_component.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pliant/idl/blind_fem_traits.hpp"
+#include "pliant/idl/common_traits.hpp"
+#include "pliant/runtime/testing.hpp"
+
+namespace pliant::fem {
+namespace {
+
+namespace rt = pliant::runtime;
+constexpr int kDomain = 91;  // issue 15: 91-93
+
+rt::testing::HarnessOptions options(std::vector<std::pair<std::string, std::string>> params) {
+  rt::testing::HarnessOptions o;
+  o.name = "fem";
+  o.type = "fem_deformation";
+  o.domain = kDomain;
+  o.params = std::move(params);
+  return o;
+}
+
+sensing::ContactWrench wrench(double fx, double fz, bool valid = true) {
+  sensing::ContactWrench w;
+  w.header().frame_id("object");
+  w.wrench().force().x(fx);
+  w.wrench().force().z(fz);
+  w.valid(valid);
+  return w;
+}
+
+TEST(FemDeformationComponent, PoseFollowsTheForceAndBadSamplesAreHeld) {
+  rt::testing::ComponentHarness h(options({{"object", "bar"}, {"publish_every", "5"}, {"youngs_modulus", "9000"}}),
+                                  make_fem_deformation);
+  h.activate();
+  for (int k = 0; k < 10; ++k) h.inject("contact_wrench", wrench(0.0, 0.0));
+  auto poses = h.outputs<common::PoseStamped>("pose");
+  ASSERT_EQ(poses.size(), 10u);
+  const double z0 = poses.back().pose().position().z(), x0 = poses.back().pose().position().x();
+  EXPECT_NEAR(z0, 0.06, 1e-9);  // at rest: the grasp triangle's centroid on the top face
+  for (int k = 0; k < 20; ++k) h.inject("contact_wrench", wrench(0.0, 0.01));
+  poses = h.outputs<common::PoseStamped>("pose");
+  const double z1 = poses.back().pose().position().z();
+  EXPECT_GT(z1 - z0, 1e-3);  // 10 mN up on the soft bar lifts the grasp by millimetres
+  const auto before = poses.back().pose().position();
+  for (auto w : {wrench(std::nan(""), 0.0), wrench(0.0, 1e3), wrench(0.0, 0.01, false)}) h.inject("contact_wrench", w);
+  poses = h.outputs<common::PoseStamped>("pose");
+  EXPECT_EQ(poses.size(), 30u);  // nothing stepped
+  EXPECT_EQ(poses.back().pose().position().z(), before.z());
+  for (int k = 0; k < 5; ++k) h.inject("contact_wrench", wrench(0.0, 0.01));  // the mesh goes out every 5th
+  const auto meshes = h.outputs<estimation::FemMeshState>("mesh");
+  ASSERT_FALSE(meshes.empty());
+  EXPECT_EQ(meshes.back().node_count(), 207u);
+  EXPECT_EQ(meshes.back().positions().size(), 3u * 207u);
+  EXPECT_EQ(meshes.back().held(), 3u);
+  EXPECT_EQ(meshes.back().steps(), 35u);
+  EXPECT_NEAR(poses.back().pose().position().x(), x0, 0.01);
+}
+
+TEST(FemDeformationComponent, CalibratedMaterialMakesItStiffer) {
+  rt::testing::ComponentHarness soft(options({{"youngs_modulus", "9000"}}), make_fem_deformation);
+  rt::testing::ComponentHarness hard(options({{"youngs_modulus", "9000"}}), make_fem_deformation);
+  soft.activate();
+  hard.activate();
+  estimation::FemMaterial m;
+  m.youngs_modulus(18000.0);
+  m.poisson_ratio(0.15);
+  m.density(45.0);
+  hard.inject("material", m);
+  for (int k = 0; k < 20; ++k) {
+    soft.inject("contact_wrench", wrench(0.0, -0.01));
+    hard.inject("contact_wrench", wrench(0.0, -0.01));
+  }
+  const double zs = soft.outputs<common::PoseStamped>("pose").back().pose().position().z();
+  const double zh = hard.outputs<common::PoseStamped>("pose").back().pose().position().z();
+  EXPECT_LT(zs, zh);
+  EXPECT_LT(zh, 0.06);
+}
+
+TEST(FemDeformationComponent, MissingMeshFailsConfigure) {
+  rt::testing::ComponentHarness h(options({{"mesh_prefix", "/nonexistent/bar"}}), make_fem_deformation);
+  EXPECT_THROW(h.configure(), rt::ConfigureError);
+}
+
+}  // namespace
+}  // namespace pliant::fem
