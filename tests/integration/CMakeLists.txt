@@ -98,6 +98,24 @@ pliant_add_deployment_test(container_integration_test SOURCE container_test.cpp 
   DEPS pliant_test_probe
   COMPONENTS pliant_container test_talker test_listener test_relay test_pinger)
 
+# --- pliant record / play / bag (tools/pliant/bag) -----------------------------------------
+# Writers with known content for the recorder (also used by tests/bench/record_bench).
+# Domains 180-186.
+add_executable(record_test_publisher ${CMAKE_CURRENT_LIST_DIR}/record_test_publisher.cpp)
+target_compile_options(record_test_publisher PRIVATE ${PLIANT_WARNINGS})
+target_link_libraries(record_test_publisher PRIVATE pliant_runtime pliant_idl)
+set_target_properties(record_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+pliant_add_gtest(record_integration_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/record_test.cpp
+  DEPS pliant_mcap pliant_idl nlohmann_json::nlohmann_json
+  TIMEOUT 60
+  LABELS integration)
+target_compile_definitions(record_integration_test PRIVATE
+  "PLIANT_TOOL_PATH=\"$<TARGET_FILE:pliant>\""
+  "PLIANT_RECORD_TEST_PUBLISHER=\"$<TARGET_FILE:record_test_publisher>\""
+  "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_listener>\"")
+add_dependencies(record_integration_test pliant record_test_publisher test_listener)
+
 # --- dough shape-control bundle (deployments/dough_shape_control.xml), domains 201-205 -------
 pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 120
   LABEL dough
