@@ -1,0 +1,121 @@
+// pose_servo: closes the loop on the pose the FEM estimator extracts from the mesh (seed 002
+// eqs. 10-11). Every period: e = x_d - x_c (object frame), twist = Lambda e saturated, zero
+// within 5 mm / 1 deg per axis, rotated into the arm's base frame, written on ee_cmd_vel (the
+// arm resolves it with J^+). The target is `target` (latched PoseStamped, object frame) if one
+// arrived, else the first pose received (the rest pose) displaced by `target_offset`.
+// Safety: a stale (older than input_timeout) or non-finite pose, or an engaged stop, writes a
+// zero twist (hold), logged on each change. Wiring contract: docs/blind_fem.md.
+#include <cmath>
+#include <optional>
+
+// The Eigen-using library header first (see curvature_fit_component.cpp).
+#include "actuation/pose_servo/pose_servo.hpp"
+
+#include "pliant/idl/common_traits.hpp"
+#include "pliant/runtime/main.hpp"
+
+namespace pliant::pose_servo {
+
+class PoseServoComponent : public runtime::Component {
+ public:
+  PoseServoComponent() {
+    const ServoOptions d;
+    pose_ = &declare_input<common::PoseStamped>("pose", "foam/pose", "controlled pose on the estimated mesh, object frame");
+    target_ = &declare_input<common::PoseStamped>("target", "foam/target", "desired pose, object frame (optional)");
+    out_ = &declare_output<common::TwistStamped>("ee_cmd_vel", "arm/ee_cmd_vel", "end-effector twist, base frame");
+    gain_ = declare_parameter("gain", std::vector<double>(d.gain.data(), d.gain.data() + 6),
+                              "diagonal gain on [x y z rx ry rz] (seed: 0.25 on position, 0 on orientation)")
+                .unit("1/s");
+    max_linear_ = declare_parameter("max_linear", 1.0, "linear speed limit per axis (seed 1.0)").range(1e-6, 10.0).unit("m/s");
+    max_angular_ = declare_parameter("max_angular", 0.5, "angular speed limit per axis (seed 0.5)").range(1e-6, 10.0).unit("rad/s");
+    stop_position_ = declare_parameter("stop_position", d.stop_position, "stop when every axis is within").range(0.0, 1.0).unit("m");
+    stop_angle_ = declare_parameter("stop_angle", 1.0, "stop when every rotation axis is within").range(0.0, 180.0).unit("deg");
+    target_offset_ = declare_parameter("target_offset", std::vector<double>{0.0, 0.0, 0.0},
+                                       "target = first pose + this (object frame) unless a target sample arrives")
+                         .unit("m");
+    base_R_object_ = declare_parameter("base_R_object", std::vector<double>{1.0, 0.0, 0.0, 0.0},
+                                       "object frame orientation in the base frame, quaternion w x y z");
+    input_timeout_ = declare_parameter("input_timeout", 0.2, "a pose older than this is stale: hold").range(1e-3, 60.0).unit("s");
+    rate_ = declare_parameter("rate", 100.0, "control rate (seed 100)").range(1.0, 1000.0).unit("Hz");
+    add_periodic("control", rate_, [this] { tick(); });
+  }
+
+ private:
+  void on_configure() override {
+    options_.gain = Eigen::Map<const Vector6>(gain_->data());
+    options_.max_linear.setConstant(*max_linear_);
+    options_.max_angular.setConstant(*max_angular_);
+    options_.stop_position = *stop_position_;
+    options_.stop_angle = *stop_angle_ * M_PI / 180.0;
+    try {
+      options_.validate();
+    } catch (const std::exception& e) {
+      PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "{}", e.what());
+    }
+    const auto& q = *base_R_object_;
+    base_ = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    PLIANT_THROW_UNLESS(std::abs(base_.norm() - 1.0) < 1e-6, runtime::ConfigureError,
+                        "base_R_object must be a unit quaternion (norm {})", base_.norm());
+  }
+
+  static Eigen::Vector3d position(const common::Pose& p) {
+    return {p.position().x(), p.position().y(), p.position().z()};
+  }
+  static Eigen::Quaterniond orientation(const common::Pose& p) {
+    return {p.orientation().w(), p.orientation().x(), p.orientation().y(), p.orientation().z()};
+  }
+
+  void tick() {
+    const bool fresh = pose_->has_sample() && !pose_->stale(*input_timeout_);
+    Eigen::Vector3d cp = Eigen::Vector3d::Constant(NAN), tp = cp;
+    Eigen::Quaterniond cq = Eigen::Quaterniond::Identity(), tq = cq;
+    if (fresh) {
+      cp = position(pose_->latest().pose());
+      cq = orientation(pose_->latest().pose());
+      if (!rest_ && cp.allFinite()) {
+        rest_ = cp;
+        rest_q_ = cq;
+        log().info("rest pose ({:.4f}, {:.4f}, {:.4f}) m; target offset ({}, {}, {}) m", cp.x(), cp.y(), cp.z(),
+                   (*target_offset_)[0], (*target_offset_)[1], (*target_offset_)[2]);
+      }
+    }
+    if (target_->has_sample()) {
+      tp = position(target_->latest().pose());
+      tq = orientation(target_->latest().pose());
+    } else if (rest_) {
+      tp = *rest_ + Eigen::Vector3d((*target_offset_)[0], (*target_offset_)[1], (*target_offset_)[2]);
+      tq = rest_q_;
+    }
+    const bool stop = stop_engaged();
+    const ServoCommand c = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_);
+    const char* state = stop ? "stop engaged" : c.holding ? "pose stale or invalid" : c.within_tolerance ? "within tolerance" : "servoing";
+    if (state != state_) {
+      (c.holding ? log().warn("{}: zero twist", state) : log().info("{} (error {:.4f} {:.4f} {:.4f} m)", state, c.error(0), c.error(1), c.error(2)));
+      state_ = state;
+    }
+    common::TwistStamped t;
+    t.header(make_header("base"));
+    t.twist().linear().x(c.twist_base(0));
+    t.twist().linear().y(c.twist_base(1));
+    t.twist().linear().z(c.twist_base(2));
+    t.twist().angular().x(c.twist_base(3));
+    t.twist().angular().y(c.twist_base(4));
+    t.twist().angular().z(c.twist_base(5));
+    out_->write(t);
+  }
+
+  runtime::InputPort<common::PoseStamped>* pose_;
+  runtime::InputPort<common::PoseStamped>* target_;
+  runtime::OutputPort<common::TwistStamped>* out_;
+  runtime::Param<std::vector<double>> gain_, target_offset_, base_R_object_;
+  runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_;
+  ServoOptions options_;
+  Eigen::Quaterniond base_ = Eigen::Quaterniond::Identity(), rest_q_ = Eigen::Quaterniond::Identity();
+  std::optional<Eigen::Vector3d> rest_;
+  const char* state_ = "";
+};
+
+}  // namespace pliant::pose_servo
+
+PLIANT_REGISTER_COMPONENT(pliant::pose_servo::PoseServoComponent, "pose_servo",
+                          "Servo of one mesh pose (seed 002 eqs. 10-11): diagonal gain, limits, stop at 5 mm / 1 deg")

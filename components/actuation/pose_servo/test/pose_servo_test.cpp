@@ -1,0 +1,79 @@
+#include "actuation/pose_servo/pose_servo.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace pliant::pose_servo {
+namespace {
+
+const Eigen::Quaterniond I = Eigen::Quaterniond::Identity();
+
+TEST(PoseServo, ProportionalOnPositionOnlyBySeedGains) {
+  const ServoOptions o;
+  const Eigen::Quaterniond tilted(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()));
+  const ServoCommand c = servo_update({0, 0, 0}, I, {0.04, 0.0, -0.02}, tilted, I, true, o);
+  EXPECT_FALSE(c.holding);
+  EXPECT_FALSE(c.within_tolerance);
+  EXPECT_LT((c.twist_object.head<3>() - Eigen::Vector3d(0.01, 0.0, -0.005)).norm(), 1e-15);
+  EXPECT_EQ(c.twist_object.tail<3>(), Eigen::Vector3d::Zero());  // orientation gain 0 (seed)
+  EXPECT_NEAR(c.error(3), 0.3, 1e-12);
+}
+
+TEST(PoseServo, SaturatesPerAxisAndRotatesIntoTheBase) {
+  ServoOptions o;
+  o.gain << 1, 1, 1, 1, 1, 1;
+  o.max_linear = Eigen::Vector3d::Constant(0.05);
+  const Eigen::Quaterniond base(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  const ServoCommand c = servo_update({0, 0, 0}, I, {0.2, 0.01, 0.0}, I, base, true, o);
+  EXPECT_TRUE(c.saturated);
+  EXPECT_DOUBLE_EQ(c.twist_object(0), 0.05);
+  EXPECT_DOUBLE_EQ(c.twist_object(1), 0.01);
+  EXPECT_LT((c.twist_base.head<3>() - Eigen::Vector3d(-0.01, 0.05, 0.0)).norm(), 1e-15);  // x_o -> y_b
+}
+
+TEST(PoseServo, StopsWithinFiveMillimetresAndOneDegreePerAxis) {
+  const ServoOptions o;
+  const Eigen::Quaterniond small(Eigen::AngleAxisd(0.9 * M_PI / 180, Eigen::Vector3d::UnitY()));
+  const Eigen::Quaterniond big(Eigen::AngleAxisd(1.1 * M_PI / 180, Eigen::Vector3d::UnitY()));
+  ServoCommand c = servo_update({0, 0, 0}, I, {0.0049, -0.0049, 0.0049}, small, I, true, o);
+  EXPECT_TRUE(c.within_tolerance);
+  EXPECT_EQ(c.twist_base, Vector6::Zero());
+  c = servo_update({0, 0, 0}, I, {0.0051, 0, 0}, I, I, true, o);
+  EXPECT_FALSE(c.within_tolerance);
+  c = servo_update({0, 0, 0}, I, {0.0, 0, 0}, big, I, true, o);
+  EXPECT_FALSE(c.within_tolerance);  // not within 1 deg: the error is reported, the twist is 0 (gain 0)
+  EXPECT_EQ(c.twist_base, Vector6::Zero());
+}
+
+TEST(PoseServo, HoldsOnInvalidOrNaNInput) {
+  const ServoOptions o;
+  ServoCommand c = servo_update({0, 0, 0}, I, {0.1, 0, 0}, I, I, false, o);
+  EXPECT_TRUE(c.holding);
+  EXPECT_EQ(c.twist_base, Vector6::Zero());
+  c = servo_update({std::nan(""), 0, 0}, I, {0.1, 0, 0}, I, I, true, o);
+  EXPECT_TRUE(c.holding);
+  EXPECT_EQ(c.twist_base, Vector6::Zero());
+  ServoOptions bad;
+  bad.gain(0) = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+TEST(PoseServo, ClosedLoopOnAnIntegratorSettlesWithoutOvershoot) {
+  // Plant x' = twist (the grasp follows the arm): first-order convergence at 0.25 1/s, stop at 5 mm.
+  const ServoOptions o;
+  Eigen::Vector3d x(0, 0, 0);
+  const Eigen::Vector3d target(0.05, 0.0, 0.08);
+  double t = 0.0;
+  for (; t < 60.0; t += 0.01) {
+    const ServoCommand c = servo_update(x, I, target, I, I, true, o);
+    if (c.within_tolerance) break;
+    x += 0.01 * c.twist_object.head<3>();
+  }
+  EXPECT_LE(((target - x).array().abs() <= 0.005).all(), true);
+  EXPECT_NEAR(t, std::log(0.08 / 0.005) / 0.25, 0.1);  // slowest axis: ln(80/5)/0.25 = 11.1 s
+  EXPECT_TRUE(((target - x).array() >= 0.0).all());  // no overshoot
+}
+
+}  // namespace
+}  // namespace pliant::pose_servo
