@@ -1,14 +1,23 @@
 // `pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H] [--ready-timeout S]
 //                [--allow-concurrent] [--run-id R] [--json-result]`
 
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "tools/pliant/commands.hpp"
 #include "tools/pliant/deployment.hpp"
 #include "tools/pliant/launch/launcher.hpp"
 #include "tools/pliant/text_util.hpp"
+
+extern char** environ;
 
 namespace pliant::cli {
 
@@ -17,7 +26,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H]\n"
     "                     [--ready-timeout S] [--allow-concurrent] [--run-id R] [--json-result]\n"
-    "                     [--clock-mode lockstep|free|ticks]\n"
+    "                     [--clock-mode lockstep|free|ticks] [--record FILE.mcap]\n"
     "\n"
     "Checks the deployment (as 'pliant check' does), starts one process per component,\n"
     "configures and activates them (respecting after= gates; the sim clock master last),\n"
@@ -35,6 +44,8 @@ constexpr const char* kUsage =
     "                     launcher of one multi-host run the same R\n"
     "  --clock-mode M     sim clock: lockstep, free or ticks instead of the deployment's\n"
     "                     clock_mode (default free; ticks: legacy, for benchmarks)\n"
+    "  --record FILE      record the run into FILE.mcap (pliant record --all on the domain,\n"
+    "                     from before the first component to after the task result)\n"
     "  --json-result      after the last line, print the outcome as one JSON object:\n"
     "                     {\"outcome\", \"success\", \"exit_code\", \"figures\": {\"name\":\n"
     "                     {\"value\", \"unit\"}}, \"message\", \"source\", \"run_id\", \"line\"}\n"
@@ -66,6 +77,7 @@ int run_launch(int argc, char** argv) {
 
   pliant::launch::LaunchOptions options;
   options.args = split.args;
+  std::string record_file;
   const auto& rest = split.rest;
   for (std::size_t i = 0; i < rest.size(); ++i) {
     std::string arg = rest[i];
@@ -107,6 +119,10 @@ int run_launch(int argc, char** argv) {
         return kExitUsage;
       }
       (arg == "--host" ? options.host : options.run_id) = *text;
+    } else if (arg == "--record") {  // issue 18: the run into an MCAP file (pliant record --all)
+      const auto text = value();
+      if (!text || text->empty()) return kExitUsage;
+      record_file = *text;
     } else if (arg == "--allow-concurrent" && !inline_value) {
       options.allow_concurrent = true;
     } else if (arg == "--json-result" && !inline_value) {
@@ -131,7 +147,39 @@ int run_launch(int argc, char** argv) {
     std::fprintf(stderr, "pliant launch: %s\n", why.c_str());
     return kExitUsage;
   }
-  return pliant::launch::Launcher(options).run();
+  if (record_file.empty()) return pliant::launch::Launcher(options).run();
+  // --record: `pliant record --all` on the deployment's domain, started before the launcher
+  // so it discovers every writer as it appears, stopped (SIGINT: a complete file) after the
+  // run ended, task result included.
+  const auto dep = pliant::deployment::load_deployment(options.file, options.args);
+  if (!dep.ok()) return pliant::launch::Launcher(options).run();  // the launcher reports the errors
+  std::vector<std::string> rec{"/proc/self/exe", "record", "--all", "--quiet", "-o", record_file, "--domain",
+                               std::to_string(dep.deployment.domain)};
+  if (!dep.deployment.qos_file.empty()) rec.insert(rec.end(), {"--qos-file", dep.deployment.qos_file});
+  std::vector<char*> rec_argv;
+  for (auto& a : rec) rec_argv.push_back(a.data());
+  rec_argv.push_back(nullptr);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);  // this process blocks the stop signals
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+  pid_t recorder = -1;
+  if (posix_spawn(&recorder, rec_argv[0], nullptr, &attr, rec_argv.data(), environ) != 0) {
+    std::fprintf(stderr, "pliant launch: --record: cannot start the recorder\n");
+    return kExitUsage;
+  }
+  posix_spawnattr_destroy(&attr);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its participant joins the domain
+  const int rc = pliant::launch::Launcher(options).run();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last samples reach it
+  ::kill(recorder, SIGINT);
+  int status = 0;
+  ::waitpid(recorder, &status, 0);
+  std::fprintf(stderr, "pliant launch: recorded the run into %s (recorder exit %d)\n", record_file.c_str(),
+               WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status));
+  return rc;
 }
 
 }  // namespace pliant::cli
