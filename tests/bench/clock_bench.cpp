@@ -75,9 +75,7 @@ double cpu_seconds(pid_t pid) {
 /// "started <name> (pid N)" lines of a launcher log: name -> newest pid.
 std::map<std::string, pid_t> started_pids(const std::string& log) {
   std::map<std::string, pid_t> out;
-  const std::regex re(R"(started (\S+) \(pid ([0-9]+))");
-  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
-    out[(*it)[1].str()] = static_cast<pid_t>(std::stol((*it)[2].str()));
+  for (const auto& s : pliant::launch::parse_started_lines(log)) out[s.instance] = static_cast<pid_t>(s.pid);
   return out;
 }
 

@@ -43,6 +43,7 @@
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/launch/launcher.hpp"
 #include "tools/pliant/launch/process.hpp"
+#include "tools/pliant/launch/result_line.hpp"
 
 extern char** environ;
 
@@ -196,12 +197,10 @@ class LaunchProcess {
   }
   /// pid of every "started <name> (pid N...)" line, in order.
   std::vector<pid_t> started_pids(const std::string& name) const {
+    std::string text;
+    for (const auto& l : lines()) text += l + '\n';
     std::vector<pid_t> pids;
-    const std::regex re("^started " + name + " \\(pid ([0-9]+)");
-    for (const auto& l : lines()) {
-      std::smatch m;
-      if (std::regex_search(l, m, re)) pids.push_back(static_cast<pid_t>(std::stol(m[1])));
-    }
+    for (long pid : pliant::launch::started_pids(text, name)) pids.push_back(static_cast<pid_t>(pid));
     return pids;
   }
 

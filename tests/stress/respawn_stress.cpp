@@ -20,7 +20,6 @@
 #include <fstream>
 #include <memory>
 #include <optional>
-#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -100,13 +99,7 @@ std::string read_file(const std::string& path) {
 }
 
 /// Pids of `started relay (pid N...` lines, in order.
-std::vector<pid_t> started_pids(const std::string& log) {
-  static const std::regex re(R"(started relay \(pid ([0-9]+))");
-  std::vector<pid_t> pids;
-  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
-    pids.push_back(static_cast<pid_t>(std::stol((*it)[1].str())));
-  return pids;
-}
+std::vector<long> started_pids(const std::string& log) { return pliant::launch::started_pids(log, "relay"); }
 
 int count_of(const std::string& log, const std::string& text) {
   int n = 0;
@@ -225,7 +218,7 @@ int main(int argc, char** argv) {
       }
       const std::string log = read_file(log_path);
       const auto pids = started_pids(log);
-      if (inc.pid < 0 && static_cast<int>(pids.size()) > seen_started) inc.pid = pids.back();
+      if (inc.pid < 0 && static_cast<int>(pids.size()) > seen_started) inc.pid = static_cast<pid_t>(pids.back());
       if (inc.pid > 0 && count_of(log, "active relay") > seen_active) inc.active = true;
       if (peer.drain() > id_at_kill) inc.echoed = true;
       if (inc.active && inc.echoed) break;

@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 namespace pliant::testing {
@@ -87,11 +86,9 @@ std::string read_text_file(const std::string& path) {
 }
 
 std::optional<pid_t> started_pid(const std::string& launcher_log, const std::string& instance, int nth) {
-  const std::regex re("started " + instance + R"( \(pid ([0-9]+))");
-  int k = 0;
-  for (std::sregex_iterator it(launcher_log.begin(), launcher_log.end(), re), end; it != end; ++it)
-    if (k++ == nth) return static_cast<pid_t>(std::stol((*it)[1].str()));
-  return std::nullopt;
+  const auto pids = pliant::launch::started_pids(launcher_log, instance);
+  if (nth < 0 || static_cast<std::size_t>(nth) >= pids.size()) return std::nullopt;
+  return static_cast<pid_t>(pids[static_cast<std::size_t>(nth)]);
 }
 
 }  // namespace pliant::testing

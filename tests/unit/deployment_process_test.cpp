@@ -101,3 +101,23 @@ TEST(DeploymentProcess, OwnProcessGroup) {
   std::remove(p.log_path().c_str());
   std::remove(q.log_path().c_str());
 }
+
+// The launcher's start lines, as the tests and benches that kill a process by name read them.
+TEST(LauncherOutput, StartedLinesInOrderWithRespawnsAndContainers) {
+  const std::string log =
+      "launch x.xml: deployment 'x', domain 3, wall clock, 3 components on this host; run r\n"
+      "started talker (pid 101)\n"
+      "talker   | 12:00:00.000 INFO  started talker (pid 999)\n"  // a component's line is not the launcher's
+      "started container box (pid 102)\n"
+      "started listener (pid 102, in container box)\n"
+      "started talker (pid 103, respawn 1/3) 0.20 s after it exited\n"
+      "started broken (pid x)\n";
+  const auto all = pliant::launch::parse_started_lines(log);
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(all[1].instance, "container box");
+  EXPECT_EQ(all[2].instance, "listener");
+  EXPECT_EQ(all[2].pid, 102);
+  EXPECT_EQ(pliant::launch::started_pids(log, "talker"), (std::vector<long>{101, 103}));
+  EXPECT_TRUE(pliant::launch::started_pids(log, "talk").empty());
+  EXPECT_TRUE(pliant::launch::started_pids("", "talker").empty());
+}

@@ -51,4 +51,29 @@ ResultLine parse_result_file(const std::string& log_path) {
   return parse_result_line(ss.str());
 }
 
+std::vector<StartedProcess> parse_started_lines(const std::string& launcher_output) {
+  static const std::string kStarted = "started ", kPid = " (pid ";
+  std::vector<StartedProcess> out;
+  std::istringstream in(launcher_output);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(kStarted, 0) != 0) continue;  // component lines ("name | ...") never start so
+    const std::size_t name_end = line.find(kPid, kStarted.size());
+    if (name_end == std::string::npos) continue;
+    const char* digits = line.c_str() + name_end + kPid.size();
+    char* end = nullptr;
+    const long pid = std::strtol(digits, &end, 10);
+    if (end == digits || pid <= 0) continue;
+    out.push_back({line.substr(kStarted.size(), name_end - kStarted.size()), pid});
+  }
+  return out;
+}
+
+std::vector<long> started_pids(const std::string& launcher_output, const std::string& instance) {
+  std::vector<long> out;
+  for (const auto& s : parse_started_lines(launcher_output))
+    if (s.instance == instance) out.push_back(s.pid);
+  return out;
+}
+
 }  // namespace pliant::launch

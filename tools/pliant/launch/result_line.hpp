@@ -32,4 +32,14 @@ ResultLine parse_result_line(const std::string& launcher_output);
 /// The same for a log file holding the launcher's output; found = false if it cannot be read.
 ResultLine parse_result_file(const std::string& log_path);
 
+/// The launcher's `started <instance> (pid N...)` lines, one per process start (respawns
+/// included; a container's members each get one with the container's pid), in order.
+struct StartedProcess {
+  std::string instance;
+  long pid = 0;
+};
+std::vector<StartedProcess> parse_started_lines(const std::string& launcher_output);
+/// The pids `instance` was started with, in order (the last one is the current process).
+std::vector<long> started_pids(const std::string& launcher_output, const std::string& instance);
+
 }  // namespace pliant::launch
