@@ -15,6 +15,22 @@
 //    generated ImagePubSubType under the type's name before the ports open), and the
 //    delivery time is set against one memcpy of the buffer.
 //
+// Measured 2026-12-20 on the 2-core machine under other engineers' builds (load 4-9), 2000
+// round trips:
+//   16 B:   hop p50 / p99 (us): raw 1 participant 5.7-9.1 / 22-69, in-container 14.5-15.2 /
+//           38-79, raw 2 processes 53-113 / 195-1527, 2 processes (runtime) 43-76 / 138-891:
+//           in-container is 0.19-0.35x the processes' hop, but 1.4-2.7x raw Fast DDS in one
+//           participant; target 10 us not met. `perf` of the container: 45 % of its CPU in
+//           syscall(gettid) under Fast DDS's WriterProxy::get_thread_id/get_mutex_owner on the
+//           reliable intra-process path, 33 % in libfastrtps, 2 % in the components' code.
+//   4 KiB:  in-container 15.6-18.0 / 61-399, 2 processes 76-100 / 153-196, raw 1 participant
+//           11.7-12.4 / 32-37.
+//   Frame:  2.00 copies of the pixel buffer per frame (1 serialize + 1 deserialize: Fast DDS's
+//           intra-process path serializes and the reader's take deserializes, data sharing or
+//           not); delivery p50 8.0-8.4 ms against 1.1-1.4 ms for one memcpy of it. Target 0 not
+//           met: it needs a runtime shortcut that hands in-process readers the writer's sample
+//           (README, Known issues).
+//
 //   build/bench/container_bench [--count N] [--sizes 16,4096] [--frames N] [--domain D]
 //   (domains D .. D+2; default 38)
 #include <fastdds/dds/subscriber/SampleInfo.hpp>

@@ -39,7 +39,11 @@
 // Containers mode (issue 13 §2, --mode containers|both): the same counts in --containers K
 // pliant_container processes (tests/bench/launch_containers.xml: K containers from a <repeat>,
 // n/(2K) pairs in each, every component of a container on its one participant), on domain
-// D + 21, in the same run; the target for 40 components is the same 3 s.
+// D + 21, in the same run; the target for 40 components is the same 3 s. Measured 2026-12-20
+// (3 runs each, load 4-9): 40 components in 4 containers 2.70 s median (2.11-3.29 s; setup
+// 0.64 s, configured 2.67 s; 1.6 CPU s in the containers, 0.04 s per component) against 25.8 s
+// as 40 processes (17.2-35.0 s, 20 CPU s) in the same run; 8 components in 4 containers 2.24 s
+// against 1.97 s as processes (4 participants either way, plus the container's module loads).
 //
 //   build/bench/launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport shm+udp|shm|udp]
 //                            [--mode processes|containers|both] [--containers K]

@@ -87,8 +87,8 @@ constexpr const char* kFlow = R"~(<deployment name="container_flow" domain="$(ar
     <port name="in" topic="c/in2out"/>
   </component>
   <component name="pinger" type="test_pinger" after="relay_a relay_b">
-    <param name="count" value="300"/>
-    <param name="warmup" value="20"/>
+    <param name="count" value="5000"/>
+    <param name="warmup" value="50"/>
     <port name="out" topic="c/ping"/>
     <port name="in" topic="c/pong"/>
   </component>
@@ -106,17 +106,15 @@ TEST(ContainerLaunch, OneProcessOneParticipantSamplesFlowInsideAndAcross) {
 
   const std::set<std::string> boxed = {"relay_a", "relay_b", "talker_in", "listener_in", "listener_joined"};
   const std::set<std::string> own = {"talker_out", "listener_far", "pinger"};
+  // Each component's ACTIVE status (the pinger's 5000 round trips, ~0.5-1 s, end the run soon).
   std::map<std::string, ComponentStatus> latest;
   std::map<std::string, GuidPrefix_t> participant;
   const auto got = status.wait_for(
       [&](const ComponentStatus& s, const eprosima::fastdds::dds::SampleInfo& info) {
-        if (s.deployment() != "container_flow") return false;
+        if (s.deployment() != "container_flow" || s.state() != LifecycleState::ACTIVE) return false;
         latest[s.name()] = s;
         participant[s.name()] = info.sample_identity.writer_guid().guidPrefix;
-        if (latest.size() != boxed.size() + own.size()) return false;
-        for (const auto& [n, st] : latest)
-          if (st.state() != LifecycleState::ACTIVE) return false;
-        return true;
+        return latest.size() == boxed.size() + own.size();
       },
       20.0);
   ASSERT_TRUE(got) << "not every component became active; launcher log:\n" << launch.log();

@@ -1166,10 +1166,17 @@ int ComponentRunner::run() {
       handle_stop_commands();
       handle_parameter_requests();
       const bool in_rounds = lockstep() && state_ == LifecycleState::ACTIVE;  // inputs drained by the rounds
-      for (auto& port : component_->ports_) {
-        if (shutdown_requested_ || in_rounds) break;
-        if (!port->has_pending()) continue;
-        run_port_activity(*port, [&] { port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_); });
+      // Again while a drain left an input pending (a reply that came back on this thread from
+      // a component this one wrote to), bounded as in dispatch().
+      for (int round = 0; round < kMaxSameThreadRounds && !in_rounds; ++round) {
+        bool any = false;
+        for (auto& port : component_->ports_) {
+          if (shutdown_requested_) break;
+          if (!port->has_pending()) continue;
+          any = true;
+          run_port_activity(*port, [&] { port->drain(state_ == LifecycleState::ACTIVE && !shutdown_requested_); });
+        }
+        if (!any || shutdown_requested_) break;
       }
       if (options_.clock == ClockKind::kSim && !free_reference_seen_ && clock_.has_reference()) {
         // The first reference: timers scheduled while the clock stood still restart from its time.
