@@ -125,7 +125,13 @@ ControlOutput ContactController::compute_estimated(const Eigen::Vector2d& q, con
   const Eigen::Vector2d jsdot_rdot = planar_arm::jacobian_dot_qdot(arm_, q, qd) - curve_->d2(sigma_) * sigma_dot_ * sigma_dot_;
   const Eigen::Matrix<double, 3, 2> pinv = js.transpose() * (js * js.transpose()).inverse();
   out.dv = dv(out.e, out.edot);
-  const Eigen::Vector3d rdd = pinv * (-jsdot_rdot - options_.kd * out.edot - options_.kp * out.e + out.dv);
+  // The minimum-norm solution leaves the null space of J_S (the contact sliding along the
+  // curve with sigma^) undamped; a K_d damping of r' projected onto it keeps the drift the
+  // dough's unmodelled drag excites from running the arm out of its workspace (docs/dough.md).
+  Eigen::Vector3d rd(qd[0], qd[1], sigma_dot_);
+  const Eigen::Matrix3d null = Eigen::Matrix3d::Identity() - pinv * js;
+  const Eigen::Vector3d rdd = pinv * (-jsdot_rdot - options_.kd * out.edot - options_.kp * out.e + out.dv) -
+                              options_.kd * (null * rd);
   // sigma^ dynamics (4.14, M_sigma = 1), semi-implicit Euler.
   sigma_dot_ += dt * rdd[2];
   sigma_ += dt * sigma_dot_;

@@ -34,7 +34,7 @@ namespace pliant::shape_controller {
 
 struct RobustOptions {
   bool enabled = false;
-  double lambda = 2e-7;                                 // saturation width of 3.25 (units of rho |w|)
+  double lambda = 5e-6;                                 // saturation width of 3.25 (units of rho |w|)
   Eigen::Vector2d q_s{1.0, 1e-4};                       // Q_s = diag(q_e I, q_v I) of 3.24
   double delta1 = 25.0;                                 // 1/s^2: |(I - M^-1 M^) K|, 5 % of |K|
   double delta2 = 0.05;                                 // |M^-1 M^ - I| < 1: 5 % inertia error
