@@ -21,7 +21,8 @@ class PoseServoComponent : public runtime::Component {
   PoseServoComponent() {
     const ServoOptions d;
     pose_ = &declare_input<common::PoseStamped>("pose", "foam/pose", "controlled pose on the estimated mesh, object frame");
-    target_ = &declare_input<common::PoseStamped>("target", "foam/target", "desired pose, object frame (optional)");
+    target_ = &declare_input<common::PoseStamped>("target", "foam/target", "desired pose, object frame (optional)",
+                                                 "latched");
     out_ = &declare_output<common::TwistStamped>("ee_cmd_vel", "arm/ee_cmd_vel", "end-effector twist, base frame");
     gain_ = declare_parameter("gain", std::vector<double>(d.gain.data(), d.gain.data() + 6),
                               "diagonal gain on [x y z rx ry rz] (seed: 0.25 on position, 0 on orientation)")

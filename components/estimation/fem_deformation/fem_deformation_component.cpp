@@ -34,7 +34,8 @@ class FemDeformationComponent : public runtime::Component {
     wrench_ = &declare_input<sensing::ContactWrench>("contact_wrench", "foam/contact_wrench",
                                                      "contact wrench on the object, object frame (force_observer)");
     material_in_ = &declare_input<estimation::FemMaterial>("material", "foam/material",
-                                                           "identified material (material_fit), replaces the parameters");
+                                                           "identified material (material_fit), replaces the parameters",
+                                                           "latched");
     mesh_out_ = &declare_output<estimation::FemMeshState>("mesh", "foam/mesh", "estimated mesh and pose");
     pose_out_ = &declare_output<common::PoseStamped>("pose", "foam/pose", "pose of eqs. 6-9 on the grasp nodes, object frame");
     object_ = declare_parameter("object", "bar", "seed object (Table 1): bar or block").choices({"bar", "block"});

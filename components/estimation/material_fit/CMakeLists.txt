@@ -6,7 +6,12 @@ pliant_add_library(pliant_material_fit
   DEPS pliant_fem_deformation Ceres::ceres Eigen3::Eigen)
 
 pliant_add_gtest(material_fit_test
-  SOURCES test/material_fit_test.cpp
+  SOURCES test/material_fit_test.cpp test/probe_collector_test.cpp
   DEPS pliant_material_fit
   LABELS unit blind_fem
   TIMEOUT 60)
+
+# ---- material_fit component (DDS wiring) ----
+pliant_add_component(material_fit
+  SOURCES material_fit_component.cpp
+  DEPS pliant_material_fit)
