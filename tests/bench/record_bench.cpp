@@ -105,16 +105,16 @@ struct Run {
 
 /// Starts the recorder, then the publisher (which waits for it), then stops the recorder.
 Run run(int domain, const std::vector<std::string>& pub_args, const std::string& file, const std::string& compression,
-        const std::string& dir) {
+        const std::string& dir, const std::string& tag) {
   const std::string tool = PLIANT_TOOL_PATH;
   fs::remove(file);
   Proc rec = spawn({tool, "record", "--all", "--exclude", "^pliant/", "--quiet", "--domain", std::to_string(domain), "-o",
                     file, "--compression", compression, "--queue-mb", "1024"},
-                   dir + "/record_bench_recorder.log");
+                   dir + "/record_bench_recorder_" + tag + ".log");
   std::vector<std::string> pa{PLIANT_RECORD_TEST_PUBLISHER, "--domain", std::to_string(domain), "--wait-readers", "20",
                               "--linger", "1"};
   pa.insert(pa.end(), pub_args.begin(), pub_args.end());
-  Proc pub = spawn(pa, dir + "/record_bench_publisher.log");
+  Proc pub = spawn(pa, dir + "/record_bench_publisher_" + tag + ".log");
   const auto t0 = Steady::now();
   const Exit pe = wait_proc(pub);
   ::kill(rec.pid, SIGINT);
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
     const long long count = static_cast<long long>(seconds * 1000);
     const Run r = run(domain, {"--topics", "10", "--prefix", "bench/t", "--rate", "1000", "--size", "256", "--count",
                                std::to_string(count)},
-                      dir + "/record_bench_small.mcap", "zstd", dir);
+                      dir + "/record_bench_small.mcap", "zstd", dir, "small");
     std::printf("small: 10 topics x 1 kHz x 256 B, %.0f s: published %llu recorded %llu lost %llu; recorder CPU %.1f s "
                 "over %.1f s wall = %.1f %% of one core; file %.1f MB (zstd)\n",
                 seconds, r.published, r.recorded, r.lost, r.cpu_s, r.wall_s, 100 * r.cpu_s / r.wall_s, r.bytes / 1e6);
@@ -191,11 +191,14 @@ int main(int argc, char** argv) {
     for (const char* c : {"none", "lz4"}) {
       const Run r = run(domain + 1, {"--topic", "bench/camera", "--image", "1936x1456", "--rate", "30", "--count",
                                      std::to_string(count), "--profile", "large"},
-                        dir + "/record_bench_camera.mcap", c, dir);
-      const double mb_s = r.bytes / 1e6 / camera_seconds;
-      const double dd = dd_mb_per_s(dir, r.bytes);
+                        dir + "/record_bench_camera.mcap", c, dir, std::string("camera_") + c);
+      // The same bytes: the frames the recorder took (uncompressed), per second of recording.
+      const double frame = 1936.0 * 1456 * 3 + 64;
+      const double raw = static_cast<double>(r.recorded) * frame;
+      const double mb_s = raw / 1e6 / camera_seconds;
+      const double dd = dd_mb_per_s(dir, raw);
       std::printf("camera %s: 1936x1456x3 at 30 Hz, %.0f s: published %llu recorded %llu lost %llu; file %.0f MB, "
-                  "%.0f MB/s of recording vs dd %.0f MB/s to %s (ratio %.2f); recorder CPU %.1f s over %.1f s wall\n",
+                  "frames %.0f MB/s vs dd of the same bytes %.0f MB/s to %s (ratio %.2f); recorder CPU %.1f s over %.1f s wall\n",
                   c, camera_seconds, r.published, r.recorded, r.lost, r.bytes / 1e6, mb_s, dd, dir.c_str(), mb_s / dd,
                   r.cpu_s, r.wall_s);
       failures += std::string(c) == "none" && (r.recorded != r.published || r.lost != 0);
