@@ -1,4 +1,5 @@
 # The `pliant` command and its libraries.
+add_subdirectory(cli)  # pliant_cli: --flag value parsing of the eval tools and benchmarks
 add_subdirectory(plotlib)  # pliant_plot: figures (PLplot) and CSV traces, for `pliant plot` and the eval tools
 add_subdirectory(pliant)
 add_subdirectory(needle_eval)

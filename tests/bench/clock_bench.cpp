@@ -33,6 +33,7 @@
 #include <thread>
 #include <vector>
 
+#include "tools/cli/arg_reader.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 
 namespace {
@@ -181,30 +182,22 @@ int main(int argc, char** argv) {
   bool needle = true, traffic = true;
   std::string registration = "/tmp/clock_bench_registration.txt";
   std::vector<std::string> modes{"ticks", "free", "lockstep"};
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(64);
-      }
-      return argv[++i];
-    };
-    if (a == "--runs") runs = std::stoi(next());
-    else if (a == "--modes") modes = split(next(), ',');
-    else if (a == "--needle-rtf") needle_rtf = std::stod(next());
-    else if (a == "--traffic-rtf") traffic_rtf = std::stod(next());
-    else if (a == "--window") window_s = std::stod(next());
-    else if (a == "--domain") domain = std::stoi(next());
-    else if (a == "--skip-needle") needle = false;
-    else if (a == "--skip-traffic") traffic = false;
-    else if (a == "--log") g_log_dir = next();
-    else if (a == "--registration") registration = next();
-    else {
-      std::fprintf(stderr, "usage: clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R] "
-                           "[--traffic-rtf R] [--window S] [--domain D] [--skip-needle] [--skip-traffic] [--log DIR]\n");
-      return 64;
-    }
+  pliant::cli::ArgReader args(argc, argv, "clock_bench",
+                              "usage: clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R] "
+                              "[--traffic-rtf R] [--window S] [--domain D] [--skip-needle] [--skip-traffic] [--log DIR] "
+                              "[--registration FILE]");
+  while (args.next()) {
+    if (args.is("--runs")) runs = static_cast<int>(args.integer(1, 1000));
+    else if (args.is("--modes")) modes = split(args.value(), ',');
+    else if (args.is("--needle-rtf")) needle_rtf = args.number(0.01, 1000);
+    else if (args.is("--traffic-rtf")) traffic_rtf = args.number(0.01, 1000);
+    else if (args.is("--window")) window_s = args.number(0.1, 3600);
+    else if (args.is("--domain")) domain = static_cast<int>(args.integer(0, 230));
+    else if (args.is("--skip-needle")) needle = false;
+    else if (args.is("--skip-traffic")) traffic = false;
+    else if (args.is("--log")) g_log_dir = args.value();
+    else if (args.is("--registration")) registration = args.value();
+    else args.unknown();
   }
   const fs::path exe = fs::canonical("/proc/self/exe");
   // build/bench/clock_bench -> the launcher is build/bin/pliant; the sources are the repo.

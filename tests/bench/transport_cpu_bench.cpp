@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include "tools/cli/arg_reader.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -93,25 +95,16 @@ int main(int argc, char** argv) {
   int runs = 3, domain = 52;
   double duration = 20, rtf = 5;
   std::string modes_arg = "shm,old,default";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--runs") runs = std::stoi(value());
-    else if (a == "--duration") duration = std::stod(value());
-    else if (a == "--domain") domain = std::stoi(value());
-    else if (a == "--rtf") rtf = std::stod(value());
-    else if (a == "--modes") modes_arg = value();
-    else {
-      std::fprintf(stderr, "usage: %s [--runs N] [--duration S] [--domain D] [--rtf R] [--modes shm,old,default]\n",
-                   argv[0]);
-      return 2;
-    }
+  pliant::cli::ArgReader args(argc, argv, "transport_cpu_bench",
+                              "usage: transport_cpu_bench [--runs N] [--duration S] [--domain D] [--rtf R] "
+                              "[--modes shm,old,default]");
+  while (args.next()) {
+    if (args.is("--runs")) runs = static_cast<int>(args.integer(1, 1000));
+    else if (args.is("--duration")) duration = args.number(1, 3600);
+    else if (args.is("--domain")) domain = static_cast<int>(args.integer(0, 230));
+    else if (args.is("--rtf")) rtf = args.number(0.01, 1000);
+    else if (args.is("--modes")) modes_arg = args.value();
+    else args.unknown();
   }
   const std::map<std::string, Mode> known{{"shm", {"shm", "shm", ""}},
                                           {"old", {"old", "shm+udp", "shm+udp"}},

@@ -18,6 +18,12 @@ pliant_add_gtest(process_test
 
 # --- the launcher's clean-up of a dead component's shared memory (tools/pliant/launch) -----
 # On files the test creates in its own directory (never /dev/shm's real ones).
+pliant_add_gtest(arg_reader_test
+  SOURCES arg_reader_test.cpp
+  DEPS pliant_cli
+  LABELS unit tools
+  TIMEOUT 30)
+
 pliant_add_gtest(host_launch_lock_test
   SOURCES host_launch_lock_test.cpp
   DEPS pliant_launch

@@ -30,6 +30,7 @@
 
 #include <fmt/format.h>
 
+#include "tools/cli/arg_reader.hpp"
 #include "hwsim/soft_object_bench/soft_object_sim.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
@@ -86,26 +87,17 @@ int main(int argc, char** argv) {
   std::string out = "internal_point_eval_out", launcher, deployments, shape;
   double rtf = 1.0;
   int domain = 64;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--rtf") rtf = std::atof(value().c_str());
-    else if (a == "--out") out = value();
-    else if (a == "--domain") domain = std::atoi(value().c_str());
-    else if (a == "--shape") shape = value();
-    else if (a == "--launcher") launcher = value();
-    else if (a == "--deployments") deployments = value();
-    else {
-      std::fprintf(stderr, "usage: internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle] "
-                   "[--launcher \"WORDS\"] [--deployments DIR]\n");
-      return 2;
-    }
+  pliant::cli::ArgReader args(argc, argv, "internal_point_eval",
+                              "usage: internal_point_eval [--rtf R] [--out DIR] [--domain D] [--shape ellipse|circle] "
+                              "[--launcher \"WORDS\"] [--deployments DIR]");
+  while (args.next()) {
+    if (args.is("--rtf")) rtf = args.number(0.01, 1000);
+    else if (args.is("--out")) out = args.value();
+    else if (args.is("--domain")) domain = static_cast<int>(args.integer(0, 230));
+    else if (args.is("--shape")) shape = args.value();
+    else if (args.is("--launcher")) launcher = args.value();
+    else if (args.is("--deployments")) deployments = args.value();
+    else args.unknown();
   }
   // --launcher: the command's words, split on spaces (e.g. "build/bin/pliant launch").
   std::vector<std::string> launcher_words;

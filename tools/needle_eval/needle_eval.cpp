@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "tools/cli/arg_reader.hpp"
 #include "actuation/needle_steering/reference_trials.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
@@ -225,62 +226,34 @@ bool write_figure(const std::vector<RunResult>& runs, const std::string& path, c
   return true;
 }
 
-std::optional<double> number(const char* s) {
-  char* end = nullptr;
-  const double v = std::strtod(s, &end);
-  if (end == s || *end) return std::nullopt;
-  return v;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "needle_eval: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    auto real = [&](double lo, double hi) {
-      const char* v = value();
-      const auto x = number(v);
-      if (!x || !(*x >= lo && *x <= hi)) {
-        std::fprintf(stderr, "needle_eval: %s %s: expected a number in [%g, %g]\n", a.c_str(), v, lo, hi);
-        std::exit(2);
-      }
-      return *x;
-    };
-    if (a == "--liver") o.liver = true;
-    else if (a == "--rtf") o.rtf = real(0.01, 1000);
-    else if (a == "--speed") o.speed = real(1e-5, 0.01);
-    else if (a == "--noise") {
-      o.noise = value();
-      if (o.noise != "spec" && o.noise != "paper") {
-        std::fprintf(stderr, "needle_eval: --noise %s: expected spec or paper\n", o.noise.c_str());
-        return 2;
-      }
-    } else if (a == "--out") o.out = value();
-    else if (a == "--domain") o.domain = static_cast<int>(real(0, 220));
-    else if (a == "--seed") o.seed = static_cast<int>(real(0, 1e9));
-    else if (a == "--launcher") o.launcher = value();
-    else if (a == "--deployments") o.deployments = value();
-    else if (a == "--registration") o.registration = value();
-    else if (a == "--clock-mode") o.clock_mode = value();
-    else if (a == "--trials") {
-      std::stringstream ss(value());
+  pliant::cli::ArgReader args(argc, argv, "needle_eval", "run needle_eval --help for the options");
+  while (args.next()) {
+    if (args.is("--liver")) o.liver = true;
+    else if (args.is("--rtf")) o.rtf = args.number(0.01, 1000);
+    else if (args.is("--speed")) o.speed = args.number(1e-5, 0.01);
+    else if (args.is("--noise")) {
+      o.noise = args.value();
+      if (o.noise != "spec" && o.noise != "paper") args.fail("--noise " + o.noise + ": expected spec or paper");
+    } else if (args.is("--out")) o.out = args.value();
+    else if (args.is("--domain")) o.domain = static_cast<int>(args.integer(0, 220));
+    else if (args.is("--seed")) o.seed = static_cast<int>(args.integer(0, 1'000'000'000));
+    else if (args.is("--launcher")) o.launcher = args.value();
+    else if (args.is("--deployments")) o.deployments = args.value();
+    else if (args.is("--registration")) o.registration = args.value();
+    else if (args.is("--clock-mode")) o.clock_mode = args.value();
+    else if (args.is("--trials")) {
+      std::stringstream ss(args.value());
       std::string t;
       while (std::getline(ss, t, ',')) o.trials.push_back(std::atoi(t.c_str()));
-    } else if (a == "-h" || a == "--help") {
+    } else if (args.is("-h") || args.is("--help")) {
       usage(stdout);
       return 0;
     } else {
-      std::fprintf(stderr, "needle_eval: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
+      args.unknown();
     }
   }
   const auto& table = o.liver ? pliant::needle::table_6_2() : pliant::needle::table_6_1();
