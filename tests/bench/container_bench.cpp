@@ -22,7 +22,8 @@
 //           in-container is 0.19-0.35x the processes' hop, but 1.4-2.7x raw Fast DDS in one
 //           participant; target 10 us not met. `perf` of the container: 45 % of its CPU in
 //           syscall(gettid) under Fast DDS's WriterProxy::get_thread_id/get_mutex_owner on the
-//           reliable intra-process path, 33 % in libfastrtps, 2 % in the components' code.
+//           reliable intra-process path, 33 % in libfastrtps, 2 % in the components' code;
+//           the raw one-participant run has the same profile (36 % in gettid).
 //   4 KiB:  in-container 15.6-18.0 / 61-399, 2 processes 76-100 / 153-196, raw 1 participant
 //           11.7-12.4 / 32-37.
 //   Frame:  2.00 copies of the pixel buffer per frame (1 serialize + 1 deserialize: Fast DDS's
