@@ -12,6 +12,7 @@
 #include "actuation/shape_controller/shape_control.hpp"
 #include "models/planar_arm/rig_parameters.hpp"
 #include "pliant/idl/dough_traits.hpp"
+#include "actuation/shape_controller/shape_controller_component.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::shape_controller {
@@ -152,7 +153,6 @@ class ShapeControllerComponent : public runtime::Component {
   std::uint64_t commands_ = 0, held_ = 0, stale_ = 0, invalid_ = 0, waiting_ = 0, stopped_ = 0, saturated_ = 0;
 };
 
-}  // namespace pliant::shape_controller
+std::unique_ptr<runtime::Component> make_shape_controller() { return std::make_unique<ShapeControllerComponent>(); }
 
-PLIANT_REGISTER_COMPONENT(pliant::shape_controller::ShapeControllerComponent, "shape_controller",
-                          "One arm's decentralised shape controller: computed-torque PD (+ robust Delta v, or the ch. IV sigma estimator)")
+}  // namespace pliant::shape_controller
