@@ -28,3 +28,18 @@ pliant_add_gtest(test_netft_emulator
   SOURCES tests/test_netft_emulator.cpp
   DEPS pliant_netft_emulator pliant_netft_client
   LABELS unit blind_fem TIMEOUT 30)
+
+# foam_bench: the rig in one process (truth FEM, arm, hand payload, Net F/T emulator, IMU).
+pliant_add_component(foam_bench
+  SOURCES foam_bench_component.cpp
+  DEPS pliant_foam_truth pliant_lwr_arm pliant_netft_emulator pliant::idl)
+
+# foam_motion: the scripted calibration swing / grasp / excitation of the force-observer test.
+pliant_add_component(foam_motion
+  SOURCES foam_motion_component.cpp
+  DEPS pliant::idl Eigen3::Eigen)
+
+# foam_force_metrics: scorer, contact-force error of the observer against truth/foam/*.
+pliant_add_component(foam_force_metrics
+  SOURCES foam_force_metrics_component.cpp
+  DEPS pliant::idl Eigen3::Eigen)

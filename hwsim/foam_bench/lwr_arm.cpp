@@ -77,7 +77,7 @@ Matrix67d LwrArm::jacobian(const Vector7d& q, const Eigen::Vector3d& p_flange) {
 Vector7d LwrArm::inverse_kinematics(const Eigen::Isometry3d& tool_pose, const Vector7d& q_start) const {
   Vector7d q = q_start;
   const Eigen::Vector3d p_tool = o_.tool_in_flange.translation();
-  for (int it = 0; it < 200; ++it) {
+  for (int it = 0; it < 1000; ++it) {
     const Eigen::Isometry3d T = flange_pose(q) * o_.tool_in_flange;
     Vector6d e;
     e.head<3>() = tool_pose.translation() - T.translation();
@@ -89,7 +89,14 @@ Vector7d LwrArm::inverse_kinematics(const Eigen::Isometry3d& tool_pose, const Ve
     }
     const Matrix67d J = jacobian(q, p_tool);
     const Eigen::Matrix<double, 6, 6> A = J * J.transpose() + 1e-4 * Eigen::Matrix<double, 6, 6>::Identity();
-    q += J.transpose() * A.ldlt().solve(e);
+    const Eigen::Matrix<double, 7, 6> Jp = J.transpose() * A.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
+    // Task step (at most 0.2 rad per joint) plus a null-space pull back to the start posture.
+    Vector7d dq = Jp * e;
+    const double m = dq.cwiseAbs().maxCoeff();
+    if (m > 0.2) dq *= 0.2 / m;
+    if (e.norm() > 1e-4) dq += (Eigen::Matrix<double, 7, 7>::Identity() - Jp * J) * (0.1 * (q_start - q));
+    q += dq;
+    for (int i = 0; i < 7; ++i) q(i) = std::remainder(q(i), 2.0 * M_PI);
   }
   throw std::runtime_error("LwrArm IK: no convergence for the requested tool pose (out of reach?)");
 }
@@ -126,13 +133,17 @@ void LwrArm::step(double dt, double t_s) {
     const Vector7d centre = 0.5 * (o_.q_min + o_.q_max);
     qd += (Eigen::Matrix<double, 7, 7>::Identity() - Jp * J) * (o_.null_space_gain * (centre - q_));
   }
-  // Joint position limits: no velocity further into a limit.
+  // Joint position limits: the speed towards a limit is what can still brake before it at
+  // brake_accel (no velocity into a limit, no step stop at it).
   limited_ = false;
-  for (int i = 0; i < 7; ++i)
-    if ((q_(i) >= o_.q_max(i) && qd(i) > 0) || (q_(i) <= o_.q_min(i) && qd(i) < 0)) {
-      qd(i) = 0.0;
+  for (int i = 0; i < 7; ++i) {
+    const double up = std::sqrt(2.0 * o_.brake_accel * std::max(0.0, o_.q_max(i) - q_(i)));
+    const double down = std::sqrt(2.0 * o_.brake_accel * std::max(0.0, q_(i) - o_.q_min(i)));
+    if (qd(i) > up || qd(i) < -down) {
+      qd(i) = std::max(-down, std::min(up, qd(i)));
       limited_ = true;
     }
+  }
   // Velocity limits: scale the whole vector (keeps the twist's direction).
   double s = 1.0;
   for (int i = 0; i < 7; ++i) s = std::max(s, std::abs(qd(i)) / o_.qdot_max(i));

@@ -4,7 +4,7 @@
 // (grasp frame) in the base frame is resolved to joint velocities by a damped pseudo-inverse
 // J^+ (with a null-space pull towards the joint centres), scaled down as a whole to the joint
 // velocity limits, followed by the joint servo's first-order lag, integrated and held inside
-// the joint position limits. No DDS, not thread-safe.
+// the joint position limits (braking towards them). No DDS, not thread-safe.
 //
 // Standard DH (a = 0 for every joint), the published LWR 4+ parameters:
 //   alpha = [pi/2, -pi/2, -pi/2, pi/2, pi/2, -pi/2, 0], d = [0.3105, 0, 0.4, 0, 0.39, 0, 0.078] m
@@ -26,6 +26,7 @@ struct LwrArmOptions {
   Eigen::Isometry3d tool_in_flange = Eigen::Isometry3d::Identity();  // grasp frame on the flange
   Vector7d q_min, q_max, qdot_max;   // rad, rad/s (defaults: the data sheet's)
   double servo_time_constant = 0.02; // s, joint velocity servo lag
+  double brake_accel = 5.0;          // rad/s^2, the speed towards a joint limit allows braking at this
   double damping = 1e-3;             // DLS damping (m, rad scale) near singularities
   double null_space_gain = 0.5;      // 1/s, pull towards the joint range centres
   double command_timeout = 0.2;      // s without a command: the twist command is zeroed
@@ -44,7 +45,7 @@ class LwrArm {
   static Matrix67d jacobian(const Vector7d& q, const Eigen::Vector3d& p_flange);
 
   /// Damped least-squares IK for the tool pose from q_start (position and orientation);
-  /// throws std::runtime_error if it does not reach 1e-6 m / 1e-6 rad in 200 iterations or
+  /// throws std::runtime_error if it does not reach 1e-6 m / 1e-6 rad in 1000 iterations or
   /// the solution leaves the joint limits.
   Vector7d inverse_kinematics(const Eigen::Isometry3d& tool_pose, const Vector7d& q_start) const;
 

@@ -32,8 +32,8 @@ struct NetFtEmulatorOptions {
   double force_drift = 0.003;           // N/sqrt(s), random-walk drift of the offset
   double torque_drift = 1e-4;           // N*m/sqrt(s)
   int latency_samples = 1;              // records report the load this many ticks old
-  double force_range = 65.0;            // N, saturation (Gamma SI-32-2.5 Fx/Fy 32 N, Fz 100 N: 65 here)
-  double torque_range = 2.5;            // N*m
+  double force_range = 130.0;           // N, saturation (ATI Gamma SI-130-10: Fx/Fy 130 N)
+  double torque_range = 10.0;           // N*m (SI-130-10: 10 N*m; a 4.3 kg hand 0.13 m off-axis loads ~5.5)
   std::uint64_t seed = 1;
   bool IsValid(std::string* why = nullptr) const;
 };

@@ -21,3 +21,8 @@ pliant_add_gtest(test_payload_identification
   SOURCES tests/test_payload_identification.cpp
   DEPS pliant_force_observer
   LABELS unit TIMEOUT 30)
+
+# ---- force_observer component (DDS wiring) ----
+pliant_add_component(force_observer
+  SOURCES force_observer_component.cpp
+  DEPS pliant_force_observer pliant_netft_client pliant_fem_mesh pliant::idl)
