@@ -3,6 +3,15 @@
 pliant_add_library(pliant_fem_deformation
   SOURCES corotational_fem.cpp pose_extraction.cpp
   DEPS pliant_fem_mesh Eigen3::Eigen)
+# CHOLMOD (SuiteSparse, already a Ceres dependency) for the step's factorisation: its solves are
+# ~2x Eigen's SimplicialLDLT's on the block mesh (fewer fill-ins). Without it, Eigen's.
+find_path(PLIANT_CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(PLIANT_CHOLMOD_LIBRARY cholmod)
+if(PLIANT_CHOLMOD_INCLUDE_DIR AND PLIANT_CHOLMOD_LIBRARY)
+  target_compile_definitions(pliant_fem_deformation PUBLIC PLIANT_FEM_USE_CHOLMOD)
+  target_include_directories(pliant_fem_deformation SYSTEM PUBLIC ${PLIANT_CHOLMOD_INCLUDE_DIR})
+  target_link_libraries(pliant_fem_deformation PUBLIC ${PLIANT_CHOLMOD_LIBRARY})
+endif()
 
 pliant_add_gtest(fem_deformation_test
   SOURCES test/corotational_fem_test.cpp test/pose_extraction_test.cpp

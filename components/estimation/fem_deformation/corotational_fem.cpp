@@ -201,7 +201,7 @@ void CorotationalFem::precompute() {
   diag_slot_constrained_.clear();
   for (int i : constrained_list_)
     for (int d = 0; d < 3; ++d) diag_slot_constrained_.push_back(slot_of(3 * i + d, 3 * i + d));
-  solver_ = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>();
+  solver_ = std::make_unique<Solver>();
   solver_->analyzePattern(A_);
 }
 
@@ -252,6 +252,24 @@ void CorotationalFem::accumulate_internal(const Eigen::VectorXd& x, Eigen::Vecto
     } else {
       for (int a = 0; a < 4; ++a) u.segment<3>(3 * a) = R.transpose() * x.segment<3>(3 * t[a]) - mesh_.nodes[t[a]];
     }
+    fe.noalias() = Ke_[e].lazyProduct(u);
+    for (int a = 0; a < 4; ++a) f.segment<3>(3 * t[a]) += R * fe.segment<3>(3 * a);
+  }
+}
+
+void CorotationalFem::rotate_and_accumulate(const Eigen::VectorXd& x, Eigen::VectorXd& f, const Eigen::VectorXd& v,
+                                            double c) {
+  Eigen::Matrix<double, 12, 1> u, fe;
+  Eigen::Matrix<double, 3, 4> xe;
+  for (int e = 0; e < mesh_.tet_count(); ++e) {
+    const Tet& t = mesh_.tets[e];
+    for (int a = 0; a < 4; ++a) xe.col(a) = x.segment<3>(3 * t[a]);
+    Eigen::Matrix3d Ds;
+    Ds << xe.col(1) - xe.col(0), xe.col(2) - xe.col(0), xe.col(3) - xe.col(0);
+    const Eigen::Matrix3d R = extract_rotation(Ds * Bm_[e], q_rot_[e], 50);
+    R_[e] = R;
+    for (int a = 0; a < 4; ++a)
+      u.segment<3>(3 * a) = R.transpose() * (xe.col(a) + c * v.segment<3>(3 * t[a])) - mesh_.nodes[t[a]];
     fe.noalias() = Ke_[e].lazyProduct(u);
     for (int a = 0; a < 4; ++a) f.segment<3>(3 * t[a]) += R * fe.segment<3>(3 * a);
   }
@@ -382,11 +400,11 @@ StepStats CorotationalFem::step(const Eigen::VectorXd& f_ext) {
   StepStats stats;
   const double dt = options_.dt, alpha = options_.mass_damping, beta = options_.stiffness_damping;
   const double cm = 1.0 + alpha * dt, ck = beta * dt + dt * dt;
-  update_rotations(q_);
-  // rhs = dt (f_ext + g - f_int - alpha M v - (beta + dt) K v), f_int and K v in one pass.
+  // rhs = dt (f_ext + g - f_int - alpha M v - (beta + dt) K v); rotations, f_int and K v in
+  // one element pass.
   Eigen::VectorXd rhs = f_ext + f_gravity_ - alpha * (M_ * v_);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(dof_count());
-  accumulate_internal(q_, g, &v_, beta + dt);
+  rotate_and_accumulate(q_, g, v_, beta + dt);
   rhs -= g;
   rhs *= dt;
   mask(rhs);

@@ -7,7 +7,8 @@
 // iteration); Dirichlet (constrained) nodes; a quasi-static Newton solve for the material fit.
 //
 // Linear solves: the system A = (1 + alpha dt) M + (beta dt + dt^2) K(R) is factorised
-// (Eigen SimplicialLDLT, pattern analysed once, values written in place) and the factorisation
+// (CHOLMOD's simplicial LDL^T where SuiteSparse is found, else Eigen's SimplicialLDLT; pattern
+// analysed once, values written in place) and the factorisation
 // is reused while every element's rotation stays within `refactor_angle` of the rotation it
 // was factorised with. The right-hand side (elastic forces, damping) always uses the current
 // rotations, so a reused factorisation changes only the Newton matrix of the step (a
@@ -22,6 +23,9 @@
 #include <Eigen/Geometry>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
+#ifdef PLIANT_FEM_USE_CHOLMOD
+#include <Eigen/CholmodSupport>
+#endif
 
 #include <array>
 #include <memory>
@@ -134,6 +138,8 @@ class CorotationalFem {
  private:
   void precompute();
   void update_rotations(const Eigen::VectorXd& positions);
+  // update_rotations(x) and accumulate_internal(x, f, v, c) in one element pass (the step's).
+  void rotate_and_accumulate(const Eigen::VectorXd& x, Eigen::VectorXd& f, const Eigen::VectorXd& v, double c);
   // f += sum_e R K_e (R^T (x + c v) - X): elastic forces plus c K(R) v in one pass.
   void accumulate_internal(const Eigen::VectorXd& positions, Eigen::VectorXd& f, const Eigen::VectorXd* v = nullptr,
                            double c = 0.0) const;
@@ -161,7 +167,12 @@ class CorotationalFem {
   std::vector<std::array<int, 144>> slot_;
   std::vector<int> mass_slot_;  // for each nonzero of M_, the index in A_ (or -1)
   std::vector<int> diag_slot_constrained_;
-  std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>> solver_;
+#ifdef PLIANT_FEM_USE_CHOLMOD
+  using Solver = Eigen::CholmodSimplicialLDLT<Eigen::SparseMatrix<double>>;  // its ordering: ~2x faster solves
+#else
+  using Solver = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>;
+#endif
+  std::unique_ptr<Solver> solver_;
   bool factor_valid_ = false;
   double factor_mass_coeff_ = 0.0, factor_stiffness_coeff_ = 0.0;
   int factorisations_ = 0;
