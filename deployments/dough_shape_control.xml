@@ -22,7 +22,7 @@
   <arg name="target" default="ellipse" doc="target curve: ellipse (a 0.05, b 0.032 m), diamond (B-spline, vertices at 0.05 m) or file"/>
   <arg name="target_file" default="" doc="target = file: closed contour, 'x y' (m) per line, last point = first"/>
   <arg name="contacts" default="12" doc="number of arms: 12, 18, 24 or 36 (cases I-IV); any divisor of 72"/>
-  <arg name="planner" default="optimisation" doc="optimisation (ch. III, fixed sigma_i) or estimation (ch. IV, sigma estimator)"/>
+  <arg name="planner" default="optimisation" doc="optimisation (ch. III, fixed sigma_i) or estimation (ch. IV, sigma estimator; experimental: 36 contacts diverge, docs/dough.md)"/>
   <arg name="robust" default="off" doc="robust term Delta v (eq. 3.25): on or off"/>
   <arg name="plant" default="nominal" doc="dough: nominal (set 1) or perturbed (task 2: m, k1, c1 +25 %, c2 = 9000 N s/m)"/>
   <arg name="seed" default="1" doc="bench randomness: the arms' true link masses around their specification"/>
@@ -30,7 +30,7 @@
   <arg name="tolerance_mm" default="0.1" doc="success: final RMS contact error <= this, mm"/>
   <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
   <arg name="clock_mode" default="lockstep" doc="sim clock mode: lockstep (no controller lags its frame: the loop needs it, docs/dough.md) or free"/>
-  <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame"/>
+  <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame (Delta v is tuned for 100)"/>
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
 
   <component name="bench" type="dough_bench">

@@ -73,9 +73,11 @@ int loop(int n, const std::string& target, bool robust, const std::string& plant
     return std::sqrt(s / n);
   };
   const double t0 = wall();
+  // Control every `every` physics steps (DOUGH_EVAL_CONTROL_EVERY, default 1: 100 Hz).
+  const int every = std::getenv("DOUGH_EVAL_CONTROL_EVERY") ? std::atoi(std::getenv("DOUGH_EVAL_CONTROL_EVERY")) : 1;
   for (int k = 0; k < std::lround(T / h); ++k) {
-    for (int i = 0; i < n; ++i) {
-      const auto out = est ? ctl[i].compute_estimated(sim.joint_positions(i), sim.joint_velocities(i), h)
+    for (int i = 0; i < n && k % every == 0; ++i) {
+      const auto out = est ? ctl[i].compute_estimated(sim.joint_positions(i), sim.joint_velocities(i), h * every)
                            : ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]);
       sim.set_torque(i, out.tau);
     }
