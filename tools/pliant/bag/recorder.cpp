@@ -5,7 +5,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <unistd.h>
 
-#include <condition_variable>
 #include <cstdio>
 #include <deque>
 #include <mutex>
@@ -50,31 +49,27 @@ struct Item {
 };
 
 /// Bounded by bytes: a slow disk makes the recorder drop (and count) rather than grow
-/// without limit.
+/// without limit. The writer thread polls it (pop_all every few ms) instead of being woken
+/// per sample: at 10 kHz a wake-up per sample cost more CPU than the recording itself.
 class Queue {
  public:
   explicit Queue(std::uint64_t cap) : cap_(cap) {}
   bool push(Item&& item) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (bytes_ + item.data.size() > cap_ && !items_.empty()) return false;
-      bytes_ += item.data.size();
-      items_.push_back(std::move(item));
-    }
-    ready_.notify_one();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (bytes_ + item.data.size() > cap_ && !items_.empty()) return false;
+    bytes_ += item.data.size();
+    items_.push_back(std::move(item));
     return true;
   }
-  /// Takes everything queued, waiting up to `wait` for the first item.
-  void pop_all(std::deque<Item>& out, std::chrono::milliseconds wait) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    ready_.wait_for(lock, wait, [&] { return !items_.empty(); });
+  /// Takes everything queued.
+  void pop_all(std::deque<Item>& out) {
+    std::lock_guard<std::mutex> lock(mutex_);
     out.swap(items_);
     bytes_ = 0;
   }
 
  private:
   std::mutex mutex_;
-  std::condition_variable ready_;
   std::deque<Item> items_;
   std::uint64_t bytes_ = 0;
   std::uint64_t cap_;
@@ -158,7 +153,8 @@ RecordResult record(const RecordOptions& options, bool (*stop)()) {
     try {
       for (;;) {
         const bool last = draining.load();
-        queue.pop_all(batch, std::chrono::milliseconds(100));
+        queue.pop_all(batch);
+        const bool idle = batch.empty();
         {
           std::lock_guard<std::mutex> lock(out_mutex);
           for (auto& item : batch) {
@@ -173,6 +169,7 @@ RecordResult record(const RecordOptions& options, bool (*stop)()) {
         }
         batch.clear();
         if (last) break;
+        if (idle) std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
     } catch (...) {
       writer_error = std::current_exception();
