@@ -81,7 +81,6 @@ TEST(Corotational, PatchTestLinearFieldIsExact) {
   EXPECT_LE(s.iterations, 6);  // measured 5 (the warped tangent is not the exact one)
   for (int i = 0; i < mesh.node_count(); ++i)
     EXPECT_LT((fem.position(i) - (mesh.nodes[i] + G * mesh.nodes[i])).norm(), 1e-10) << "node " << i;  // ~1e-11 measured
-  // Constant stress: the boundary reactions integrate to sigma * area on each face.
 }
 
 // Tip load on a cantilever against Euler-Bernoulli + Timoshenko shear: delta = F L^3/(3EI) +
