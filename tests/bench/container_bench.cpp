@@ -7,6 +7,8 @@
 //      as two processes (shared memory),
 //    against raw Fast DDS (no runtime) with the echo in the same participant and in another
 //    process. Hop = round trip / 2. Target: in-container hop p50 <= 10 us at 16 B.
+//    "raw, +12 w/r other topics": the raw one-participant case with 12 more writers and
+//    readers in the participant, as the components of a container bring system endpoints.
 // 2. A camera frame (pliant::sensing::Image, 1936 x 1456 bgr8, 8.46 MB, the "large" QoS
 //    profile with data sharing, as cable_bench -> camera_contours) written by an output port
 //    and delivered to an input port on one participant, the in-container path: the pixel
@@ -23,7 +25,9 @@
 //           participant; target 10 us not met. `perf` of the container: 45 % of its CPU in
 //           syscall(gettid) under Fast DDS's WriterProxy::get_thread_id/get_mutex_owner on the
 //           reliable intra-process path, 33 % in libfastrtps, 2 % in the components' code;
-//           the raw one-participant run has the same profile (36 % in gettid).
+//           the raw one-participant run has the same profile (36 % in gettid), and 12 more
+//           writer/reader pairs in it ("raw, +12 w/r") change it by 1.05-1.72x. A quieter run
+//           gave 9.6 us in-container (PASS) against 9.3 us raw.
 //   4 KiB:  in-container 15.6-18.0 / 61-399, 2 processes 76-100 / 153-196, raw 1 participant
 //           11.7-12.4 / 32-37.
 //   Frame:  2.00 copies of the pixel buffer per frame (1 serialize + 1 deserialize: Fast DDS's
@@ -242,7 +246,7 @@ class Pong : public fdds::DataReaderListener {
 };
 
 /// Raw round trips; the echo in this participant (`local`) or in a child process.
-Rtt raw(const std::string& self, int domain, std::size_t size, int count, int warmup, bool local) {
+Rtt raw(const std::string& self, int domain, std::size_t size, int count, int warmup, bool local, int extra = 0) {
   pid_t child = -1;
   if (!local) child = spawn({self, "--raw-echo", std::to_string(domain)});
   Rtt r;
@@ -260,6 +264,12 @@ Rtt raw(const std::string& self, int domain, std::size_t size, int count, int wa
       echo_reader = ctx.create_reader(ctx.topic<Payload>("ping"), "reliable", echo.get(), fdds::StatusMask::data_available());
     }
     auto* in = ctx.create_reader(ctx.topic<Payload>("pong"), "reliable", &pong, fdds::StatusMask::data_available());
+    // Endpoints of other topics in the same participant, as the components of a container
+    // bring (status, lifecycle, stop, parameter request/reply per component).
+    for (int k = 0; k < extra; ++k) {
+      ctx.create_writer(ctx.topic<Payload>("extra_w" + std::to_string(k)), "reliable");
+      ctx.create_reader(ctx.topic<Payload>("extra_r" + std::to_string(k)), "reliable");
+    }
     for (int i = 0; i < 20000; ++i) {
       fdds::PublicationMatchedStatus st;
       fdds::SubscriptionMatchedStatus sr;
@@ -422,6 +432,7 @@ int main(int argc, char** argv) {
   bool pass = true;
   for (std::size_t size : sizes) {
     const Rtt raw_local = raw(self, domain + 2, size, count, warmup, true);
+    const Rtt raw_local_endpoints = raw(self, domain + 2, size, count, warmup, true, 12);
     const Rtt raw_remote = raw(self, domain + 2, size, count, warmup, false);
     const Rtt boxed = in_container(bin, domain, size, count, warmup);
     const Rtt procs = between_processes(bin, domain + 1, size, count, warmup);
@@ -430,6 +441,7 @@ int main(int argc, char** argv) {
                   r.p50 / base.p50);
     };
     row("raw Fast DDS, 1 particip.", raw_local, raw_local);
+    row("raw, +12 w/r other topics", raw_local_endpoints, raw_local);
     row("in-container (runtime)", boxed, raw_local);
     row("raw Fast DDS, 2 processes", raw_remote, raw_remote);
     row("2 processes (runtime)", procs, raw_remote);
