@@ -120,3 +120,8 @@ add_dependencies(record_integration_test pliant record_test_publisher test_liste
 pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 120
   LABEL dough
   COMPONENTS dough_bench dough_metrics contact_planner shape_controller)
+
+# --- blind FEM bundle, bench and sensor side (deployments/foam_force_observer.xml): domain 94 --
+pliant_add_deployment_test(foam_force_observer_integration_test SOURCE foam_force_observer_test.cpp TIMEOUT 180
+  LABEL blind_fem
+  COMPONENTS foam_bench force_observer foam_motion foam_force_metrics)
