@@ -101,6 +101,24 @@ TEST(MaterialFit, ExactModelDataGivesExactEAndDropsNaN) {
   EXPECT_THROW(fit_material(model, {probes[0]}), std::invalid_argument);
 }
 
+TEST(MaterialFit, FitsPoissonRatioToo) {
+  // Exact data from the model at nu = 0.30: the joint fit finds both (probes in 3 directions
+  // so the lateral contraction is seen).
+  ProbeModel model(stub(1));
+  std::vector<ProbeSample> probes;
+  for (const Eigen::Vector3d dk : {Eigen::Vector3d(0.003, 0, 0), Eigen::Vector3d(0, 0.002, 0), Eigen::Vector3d(0, 0, -0.003),
+                                   Eigen::Vector3d(-0.002, 0, 0.002)})
+    probes.push_back({dk, model.force(dk, 11000.0, 0.30)});
+  FitOptions o;
+  o.fit_poisson = true;
+  o.poisson_ratio = 0.15;
+  const FitResult r = fit_material(model, probes, o);
+  std::printf("%s\n", r.report.c_str());
+  EXPECT_TRUE(r.converged);
+  EXPECT_NEAR(r.poisson_ratio, 0.30, 2e-3);
+  EXPECT_NEAR(r.youngs_modulus, 11000.0, 30.0);
+}
+
 TEST(MaterialFit, OptionsValidate) {
   FitOptions o;
   o.poisson_ratio = 0.6;
