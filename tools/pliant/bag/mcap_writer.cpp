@@ -80,7 +80,12 @@ void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::ui
                        std::uint64_t publish_time, const std::uint8_t* data, std::size_t size) {
   if (closed_) throw std::logic_error("write after close");
   if (channel_id >= channels_.size()) throw std::invalid_argument(fmt::format("unknown channel id {}", channel_id));
-  auto rec = codec::encode_message(channel_id, sequence, log_time, publish_time, data, size);
+  // The record's head (opcode, length, channel, sequence, times), then the payload: copied
+  // once into the open chunk, or not at all when unchunked (camera frames are 8 MB).
+  codec::Out head;
+  head.u8(static_cast<std::uint8_t>(Opcode::kMessage));
+  head.u64(2 + 4 + 8 + 8 + size);
+  head.u16(channel_id), head.u32(sequence), head.u64(log_time), head.u64(publish_time);
   if (options_.chunked) {
     if (!chunk_has_messages_) {
       chunk_start_ = chunk_end_ = log_time;
@@ -89,8 +94,12 @@ void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::ui
     chunk_start_ = std::min(chunk_start_, log_time);
     chunk_end_ = std::max(chunk_end_, log_time);
     chunk_index_[channel_id].emplace_back(log_time, chunk_.size());
+    chunk_.insert(chunk_.end(), head.bytes().begin(), head.bytes().end());
+    chunk_.insert(chunk_.end(), data, data + size);
+  } else {
+    put(head.bytes().data(), head.size());
+    put(data, size);
   }
-  emit(std::move(rec));
   if (stats_.message_count == 0) stats_.message_start_time = stats_.message_end_time = log_time;
   stats_.message_start_time = std::min(stats_.message_start_time, log_time);
   stats_.message_end_time = std::max(stats_.message_end_time, log_time);
@@ -103,16 +112,27 @@ void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::ui
 void McapWriter::close_chunk() {
   if (chunk_.empty()) return;
   const std::uint32_t crc = crc32(chunk_.data(), chunk_.size());
-  const auto compressed = compress(options_.compression, chunk_.data(), chunk_.size(), options_.compression_level);
+  std::vector<std::uint8_t> compressed;
+  if (options_.compression != Compression::kNone) {
+    compressed = compress(options_.compression, chunk_.data(), chunk_.size(), options_.compression_level);
+  }
+  const std::vector<std::uint8_t>& records = options_.compression == Compression::kNone ? chunk_ : compressed;
   ChunkIndex index;
   index.message_start_time = chunk_has_messages_ ? chunk_start_ : 0;
   index.message_end_time = chunk_has_messages_ ? chunk_end_ : 0;
   index.chunk_start_offset = offset_;
   index.compression = compression_name(options_.compression);
-  index.compressed_size = compressed.size();
+  index.compressed_size = records.size();
   index.uncompressed_size = chunk_.size();
-  put_record(codec::encode_chunk(index.message_start_time, index.message_end_time, chunk_.size(), crc,
-                                 index.compression, compressed));
+  // The Chunk record's head, then its records straight from the buffer (no copy).
+  codec::Out head;
+  head.u8(static_cast<std::uint8_t>(Opcode::kChunk));
+  head.u64(8 + 8 + 8 + 4 + 4 + index.compression.size() + 8 + records.size());
+  head.u64(index.message_start_time), head.u64(index.message_end_time), head.u64(chunk_.size()), head.u32(crc);
+  head.str(index.compression);
+  head.u64(records.size());
+  put(head.bytes().data(), head.size());
+  put(records.data(), records.size());
   index.chunk_length = offset_ - index.chunk_start_offset;
   const std::uint64_t indexes_start = offset_;
   for (const auto& [channel, entries] : chunk_index_) {
