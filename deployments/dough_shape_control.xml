@@ -6,7 +6,8 @@
     dough_bench (145-mass three-element disc + n arms; clock master)
       -> dough/encoders (one frame, every arm's joints)
       -> contact_planner (sigma_i: foot points of the initial contacts on the target; latched)
-      -> arm<i>/controller x n (each its own arm's joints and sigma_i; no talk between them)
+      -> arm<i>/controller x n (each its own arm's joints and sigma_i; no talk between them;
+         one container process by default, container:=false: a process each)
       -> dough/torque (one sample per arm) -> dough_bench;
     dough_metrics scores the true shape (truth/dough/shape) against c(sigma_i).
 
@@ -31,6 +32,7 @@
   <arg name="rtf" default="5" doc="real-time factor of the sim clock"/>
   <arg name="clock_mode" default="lockstep" doc="sim clock mode: lockstep (no controller lags its frame: the loop needs it, docs/dough.md) or free"/>
   <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame (Delta v is tuned for 100)"/>
+  <arg name="container" default="true" doc="true: the n controllers share one process (a container); false: one process each"/>
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
 
   <component name="bench" type="dough_bench">
@@ -51,22 +53,26 @@
     <port name="targets" topic="dough/contact_targets" qos="latched"/>
   </component>
 
-  <repeat count="$(arg contacts)" index="i">
-    <group ns="arm$(index i)">
-      <component name="controller" type="shape_controller" after="/bench">
-        <param name="index" value="$(index i)"/>
-        <param name="arms" value="$(arg contacts)"/>
-        <param name="robust" value="$(arg robust)"/>
-        <param name="planner" value="$(arg planner)"/>
-        <param name="max_age" value="$(arg max_age)"/>
-        <param name="target" value="$(arg target)"/>
-        <param name="target_file" value="$(arg target_file)"/>
-        <port name="encoders" topic="/dough/encoders" qos="sensor"/>
-        <port name="targets" topic="/dough/contact_targets" qos="latched"/>
-        <port name="torque" topic="/dough/torque" qos="reliable"/>
-      </component>
-    </group>
-  </repeat>
+  <!-- The n controllers, declared once (include/dough_controllers.xml): in one container
+       process (container:=true) or one process each. -->
+  <container name="controllers" if="$(arg container)">
+    <include file="$(dirname)/include/dough_controllers.xml">
+    <arg name="contacts" value="$(arg contacts)"/>
+    <arg name="robust" value="$(arg robust)"/>
+    <arg name="planner" value="$(arg planner)"/>
+    <arg name="target" value="$(arg target)"/>
+    <arg name="target_file" value="$(arg target_file)"/>
+    <arg name="max_age" value="$(arg max_age)"/>
+    </include>
+  </container>
+  <include file="$(dirname)/include/dough_controllers.xml" unless="$(arg container)">
+    <arg name="contacts" value="$(arg contacts)"/>
+    <arg name="robust" value="$(arg robust)"/>
+    <arg name="planner" value="$(arg planner)"/>
+    <arg name="target" value="$(arg target)"/>
+    <arg name="target_file" value="$(arg target_file)"/>
+    <arg name="max_age" value="$(arg max_age)"/>
+  </include>
 
   <component name="metrics" type="dough_metrics" after="bench">
     <param name="target" value="$(arg target)"/>
