@@ -9,7 +9,16 @@ pliant_add_gtest(pose_servo_test
   LABELS unit blind_fem
   TIMEOUT 30)
 
-# ---- pose_servo component (DDS wiring) ----
-pliant_add_component(pose_servo
+# ---- pose_servo component (DDS wiring); the class is a library for the in-process test ----
+pliant_add_library(pliant_pose_servo_component
   SOURCES pose_servo_component.cpp
-  DEPS pliant_pose_servo)
+  DEPS pliant_runtime pliant_pose_servo)
+pliant_add_component(pose_servo
+  SOURCES pose_servo_main.cpp
+  DEPS pliant_pose_servo_component)
+
+pliant_add_gtest(pose_servo_component_test
+  SOURCES test/pose_servo_component_test.cpp
+  DEPS pliant_pose_servo_component pliant_runtime_testing
+  LABELS unit blind_fem
+  TIMEOUT 60)

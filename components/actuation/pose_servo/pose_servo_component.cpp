@@ -11,8 +11,9 @@
 // The Eigen-using library header first (see curvature_fit_component.cpp).
 #include "actuation/pose_servo/pose_servo.hpp"
 
+#include "actuation/pose_servo/pose_servo_component.hpp"
 #include "pliant/idl/common_traits.hpp"
-#include "pliant/runtime/main.hpp"
+#include "pliant/runtime/errors.hpp"
 
 namespace pliant::pose_servo {
 
@@ -116,7 +117,6 @@ class PoseServoComponent : public runtime::Component {
   const char* state_ = "";
 };
 
-}  // namespace pliant::pose_servo
+std::unique_ptr<runtime::Component> make_pose_servo() { return std::make_unique<PoseServoComponent>(); }
 
-PLIANT_REGISTER_COMPONENT(pliant::pose_servo::PoseServoComponent, "pose_servo",
-                          "Servo of one mesh pose (seed 002 eqs. 10-11): diagonal gain, limits, stop at 5 mm / 1 deg")
+}  // namespace pliant::pose_servo

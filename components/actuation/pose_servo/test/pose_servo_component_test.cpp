@@ -1,0 +1,84 @@
+// pose_servo in-process (runtime::testing::ComponentHarness, DDS domain 92): servoes towards
+// rest + target_offset in the base frame, holds (zero twist) on a stale or NaN pose and on a stop.
+#include "actuation/pose_servo/pose_servo_component.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pliant/idl/common_traits.hpp"
+#include "pliant/runtime/testing.hpp"
+
+namespace pliant::pose_servo {
+namespace {
+
+namespace rt = pliant::runtime;
+constexpr int kDomain = 92;  // issue 15: 91-93
+
+common::PoseStamped pose(double x, double y, double z) {
+  common::PoseStamped p;
+  p.header().frame_id("object");
+  p.pose().position().x(x);
+  p.pose().position().y(y);
+  p.pose().position().z(z);
+  p.pose().orientation().w(1.0);
+  return p;
+}
+
+TEST(PoseServoComponent, ServoesHoldsWhenStaleOrNaNAndObeysStop) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = {{"target_offset", "0.04 0 -0.02"}, {"base_R_object", "0.70710678118654752 0 0 0.70710678118654752"}};
+  rt::testing::ComponentHarness h(o, make_pose_servo);
+  h.activate();
+  h.inject("pose", pose(0.41, 0.03, 0.06));  // the rest pose
+  h.step(0.01);
+  auto tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  ASSERT_FALSE(tw.empty());
+  EXPECT_NEAR(tw.back().twist().linear().x(), 0.0, 1e-12);  // at rest: offset target not yet reached
+  // The object's x is the base's y (90 deg about z): 0.25 * 0.04 = 0.01 m/s along +y_base.
+  EXPECT_NEAR(tw.back().twist().linear().y(), 0.01, 1e-9);
+  EXPECT_NEAR(tw.back().twist().linear().z(), -0.005, 1e-9);
+  // Stale: no pose for longer than input_timeout (0.2 s).
+  h.advance(0.3);
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().y(), 0.0);
+  // NaN pose: hold.
+  h.inject("pose", pose(std::nan(""), 0.03, 0.06));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().y(), 0.0);
+  EXPECT_EQ(tw.back().twist().linear().z(), 0.0);
+  // Fresh again, then a stop.
+  h.inject("pose", pose(0.43, 0.03, 0.06));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_NEAR(tw.back().twist().linear().y(), 0.25 * 0.02, 1e-9);
+  h.set_stop(true);
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().y(), 0.0);
+  h.set_stop(false);
+  // Within 5 mm on every axis: zero.
+  h.inject("pose", pose(0.448, 0.03, 0.042));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().y(), 0.0);
+  EXPECT_EQ(tw.back().twist().linear().z(), 0.0);
+}
+
+TEST(PoseServoComponent, RefusesANonUnitBaseQuaternion) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = {{"base_R_object", "1 1 0 0"}};
+  rt::testing::ComponentHarness h(o, make_pose_servo);
+  EXPECT_THROW(h.configure(), rt::ConfigureError);
+}
+
+}  // namespace
+}  // namespace pliant::pose_servo
