@@ -34,6 +34,9 @@
   <arg name="window" default="50" doc="force_observer: moving-average samples (seed: 50)"/>
   <arg name="force_goal" default="0.05" doc="metrics: success iff the force RMS error is within, N"/>
   <arg name="trace_file" default="" doc="metrics CSV trace; empty: none"/>
+  <arg name="fault_short_every" default="0" doc="bench fault: every n-th RDT record as a 20-byte datagram (0: off)"/>
+  <arg name="fault_gap_every" default="0" doc="bench fault: every n-th RDT record lost (0: off)"/>
+  <arg name="fault_stall" default="0 0" doc="bench fault: no RDT records from t0 for d s, 't0 d'"/>
 
   <component name="bench" type="foam_bench">
     <param name="object" value="$(arg object)"/>
@@ -42,6 +45,9 @@
     <param name="fem_rate" value="$(arg fem_rate)"/>
     <param name="netft_port" value="$(arg netft_port)"/>
     <param name="netft_tcp_port" value="$(arg netft_tcp_port)"/>
+    <param name="netft_fault_short_every" value="$(arg fault_short_every)"/>
+    <param name="netft_fault_gap_every" value="$(arg fault_gap_every)"/>
+    <param name="netft_fault_stall" value="$(arg fault_stall)"/>
     <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
     <port name="hand_command" topic="hand/command" qos="reliable"/>
     <port name="arm_state" topic="arm/state" qos="sensor"/>

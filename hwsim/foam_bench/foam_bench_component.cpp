@@ -99,6 +99,14 @@ class FoamBench : public runtime::Component {
     imu_accel_bias_ = declare_parameter("imu_accel_bias", 0.05, "accelerometer bias bound per axis").range(0.0, 5.0).unit("m/s^2");
     imu_gyro_noise_ = declare_parameter("imu_gyro_noise", 0.003, "gyro noise SD").range(0.0, 1.0).unit("rad/s");
     imu_latency_ = declare_parameter("imu_latency", 0.004, "IMU sample age at publication").range(0.0, 0.1).unit("s");
+    fault_short_every_ = declare_parameter("netft_fault_short_every", 0,
+                                           "fault: every n-th RDT record is sent as a 20-byte datagram (0: off)")
+                             .range(0, 1e9);
+    fault_gap_every_ = declare_parameter("netft_fault_gap_every", 0, "fault: every n-th RDT record is lost (0: off)")
+                           .range(0, 1e9);
+    fault_stall_ = declare_parameter("netft_fault_stall", std::vector<double>{0.0, 0.0},
+                                     "fault: the Net F/T sends nothing from t0 for d seconds: 't0 d' (d 0: off)")
+                       .unit("s");
     command_timeout_ = declare_parameter("command_timeout", 0.2, "no ee_cmd_vel this long: the arm stops")
                            .range(0.01, 10.0)
                            .unit("s");
@@ -196,6 +204,11 @@ class FoamBench : public runtime::Component {
     no.force_drift = *force_drift_;
     no.force_offset = *force_offset_;
     no.seed = static_cast<std::uint64_t>(*seed_) + 2;
+    no.fault_short_every = static_cast<std::uint32_t>(*fault_short_every_);
+    no.fault_gap_every = static_cast<std::uint32_t>(*fault_gap_every_);
+    PLIANT_THROW_UNLESS(fault_stall_->size() == 2, runtime::ConfigureError, "netft_fault_stall needs 't0 d'");
+    no.fault_stall_at = (*fault_stall_)[0];
+    no.fault_stall_duration = (*fault_stall_)[1];
     std::string why;
     PLIANT_THROW_UNLESS(no.IsValid(&why), runtime::ConfigureError, "Net F/T emulator: {}", why);
     try {
@@ -217,13 +230,15 @@ class FoamBench : public runtime::Component {
       const auto& c = truth_->counters();
       log().info("finalized: {} FEM steps ({:.2f} ms mean, {:.3f} x real time at {} Hz), {} factorisations, {} "
                  "clamped element evaluations, {} solver failures; arm: {} refused commands, {} timeouts; "
-                 "Net F/T: {} records, {} requests ({} bad), {} bias commands, {} calibration queries",
+                 "Net F/T: {} records, {} requests ({} bad), {} bias commands, {} calibration queries; faults: {} short, {} lost, {} stalled ticks",
                  c.steps, fem_ms_ / std::max<double>(1.0, static_cast<double>(c.steps)),
                  fem_ms_ * 1e-3 / std::max(1e-9, static_cast<double>(c.steps) / *fem_rate_), *fem_rate_,
                  c.factorizations, c.inverted_elements, c.solver_failures, arm_ ? arm_->refused_commands() : 0,
                  arm_ ? arm_->timeouts() : 0, netft_ ? netft_->counters().records_sent : 0,
                  netft_ ? netft_->counters().requests : 0, netft_ ? netft_->counters().bad_requests : 0,
-                 netft_ ? netft_->counters().bias_commands : 0, netft_ ? netft_->calibration_queries() : 0);
+                 netft_ ? netft_->counters().bias_commands : 0, netft_ ? netft_->calibration_queries() : 0,
+                 netft_ ? netft_->counters().faults_short : 0, netft_ ? netft_->counters().faults_gap : 0,
+                 netft_ ? netft_->counters().faults_stalled : 0);
     }
     netft_.reset();
   }
@@ -438,12 +453,12 @@ class FoamBench : public runtime::Component {
   runtime::OutputPort<estimation::FemMeshState>* truth_mesh_;
   runtime::OutputPort<estimation::FemMaterial>* truth_material_;
   runtime::Param<std::string> object_, material_, netft_host_;
-  runtime::Param<std::int64_t> seed_, refine_, netft_port_, netft_tcp_port_;
+  runtime::Param<std::int64_t> seed_, refine_, netft_port_, netft_tcp_port_, fault_short_every_, fault_gap_every_;
   runtime::Param<double> e_scatter_, prony_g_, prony_tau_, sensor_rate_, fem_rate_, mesh_rate_, object_yaw_, hand_mass_,
       force_noise_, torque_noise_, force_drift_, force_offset_, imu_accel_noise_, imu_accel_bias_, imu_gyro_noise_,
       imu_latency_, command_timeout_;
   runtime::Param<std::vector<double>> grasp_point_, q_nominal_, grasp_in_flange_, sensor_in_flange_, imu_in_sensor_,
-      hand_com_, hand_inertia_;
+      hand_com_, hand_inertia_, fault_stall_;
 
   std::unique_ptr<FoamTruth> truth_;
   std::unique_ptr<LwrArm> arm_;

@@ -28,6 +28,7 @@ bool NetFtEmulatorOptions::IsValid(std::string* why) const {
     return fail("noise, offset and drift levels must be >= 0");
   if (latency_samples < 0 || latency_samples > 100) return fail("latency_samples must be in [0, 100]");
   if (!(force_range > 0) || !(torque_range > 0)) return fail("ranges must be > 0");
+  if (fault_stall_at < 0 || fault_stall_duration < 0) return fail("fault_stall_at and fault_stall_duration must be >= 0");
   return true;
 }
 
@@ -159,15 +160,28 @@ void NetFtEmulator::tick(double t_s, const Eigen::Matrix<double, 6, 1>& load) {
   }
   last_reading_ = reading;
   if (!streaming_) return;
+  if (o_.fault_stall_duration > 0 && t_s >= o_.fault_stall_at && t_s < o_.fault_stall_at + o_.fault_stall_duration) {
+    ++counters_.faults_stalled;
+    return;
+  }
   netft::Record rec;
   rec.rdt_sequence = ++rdt_seq_;
+  if (o_.fault_gap_every > 0 && rec.rdt_sequence % o_.fault_gap_every == 0) {
+    ++counters_.faults_gap;  // this record is lost on the way
+    return;
+  }
   rec.ft_sequence = static_cast<std::uint32_t>(std::llround(t_s * o_.internal_rate_hz));
   rec.status = 0;
   std::array<double, 6> si{};
   for (int i = 0; i < 6; ++i) si[i] = reading(i) - soft_bias_(i);
   rec.counts = netft::to_counts(si, o_.calibration);
   const auto b = netft::encode_record(rec);
-  if (::sendto(udp_fd_, b.data(), b.size(), 0, reinterpret_cast<const sockaddr*>(peer_), sizeof(sockaddr_in)) !=
+  std::size_t size = b.size();
+  if (o_.fault_short_every > 0 && rec.rdt_sequence % o_.fault_short_every == 0) {
+    size = 20;
+    ++counters_.faults_short;
+  }
+  if (::sendto(udp_fd_, b.data(), size, 0, reinterpret_cast<const sockaddr*>(peer_), sizeof(sockaddr_in)) !=
       static_cast<ssize_t>(b.size()))
     ++counters_.send_failures;
   else

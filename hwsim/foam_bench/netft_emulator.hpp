@@ -35,12 +35,18 @@ struct NetFtEmulatorOptions {
   double force_range = 130.0;           // N, saturation (ATI Gamma SI-130-10: Fx/Fy 130 N)
   double torque_range = 10.0;           // N*m (SI-130-10: 10 N*m; a 4.3 kg hand 0.13 m off-axis loads ~5.5)
   std::uint64_t seed = 1;
+  // Faults (0: off), for the client's bad-input paths: every n-th record goes out as a short
+  // 20-byte datagram; every n-th record is skipped (an rdt_sequence jump of 2); from stall_at
+  // (s) the device sends nothing for stall_duration (s).
+  std::uint32_t fault_short_every = 0;
+  std::uint32_t fault_gap_every = 0;
+  double fault_stall_at = 0.0, fault_stall_duration = 0.0;
   bool IsValid(std::string* why = nullptr) const;
 };
 
 struct NetFtEmulatorCounters {
   std::uint64_t records_sent = 0, requests = 0, bad_requests = 0, bias_commands = 0, calibration_queries = 0,
-                send_failures = 0;
+                send_failures = 0, faults_short = 0, faults_gap = 0, faults_stalled = 0;
 };
 
 class NetFtEmulator {

@@ -221,7 +221,11 @@ class ForceObserver : public runtime::Component {
     if (c.out_of_order != before.out_of_order && worth_logging(c.out_of_order))
       log().warn("out-of-order RDT record dropped ({} so far)", c.out_of_order);
     if (c.records != before.records) {
-      if (stale_) log().info("RDT stream resumed after {:.3f} s", now - last_rx_);
+      if (stale_) {
+        // The window would average across the gap: refill it (invalid until full).
+        ma_.clear();
+        log().info("RDT stream resumed after {:.3f} s", now - last_rx_);
+      }
       stale_ = false;
       last_rx_ = now;
     } else if (streaming_ && now - last_rx_ > *stale_timeout_) {
