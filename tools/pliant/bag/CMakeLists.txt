@@ -12,6 +12,7 @@ pliant_add_library(pliant_mcap
     mcap_codec.cpp
     mcap_writer.cpp
     mcap_reader.cpp
+    split_writer.cpp
   DEPS PkgConfig::PLIANT_ZSTD PkgConfig::PLIANT_LZ4 ZLIB::ZLIB fmt::fmt)
 
 if(PLIANT_BUILD_TESTS)
@@ -49,7 +50,6 @@ endif()
 # pliant_topic's graph monitor, raw payload type and tool readers/writers).
 pliant_add_library(pliant_bag
   SOURCES
-    split_writer.cpp
     recorder.cpp
     record_command.cpp
     play_command.cpp

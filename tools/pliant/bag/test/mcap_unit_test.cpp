@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
@@ -14,6 +15,7 @@
 #include "tools/pliant/bag/mcap_codec.hpp"
 #include "tools/pliant/bag/mcap_reader.hpp"
 #include "tools/pliant/bag/mcap_writer.hpp"
+#include "tools/pliant/bag/split_writer.hpp"
 
 namespace pliant::bag {
 namespace {
@@ -444,6 +446,56 @@ TEST(McapTruncated, EveryCutAndFlipIsAnErrorOrAResultNeverACrash) {
   EXPECT_GT(read_ok, 10);
   std::remove(path.c_str());
   std::remove(cutp.c_str());
+}
+
+TEST(SplitWriter, EachFileIsCompleteAndTheyAddUp) {
+  const std::string base = temp_path("split");
+  const std::string stem = base.substr(0, base.size() - 5);
+  int closes = 0;
+  {
+    SplitWriter w(base, {}, /*split_bytes=*/0, /*split_ns=*/100);
+    w.set_metadata_provider([&] {
+      ++closes;
+      return std::vector<Metadata>{{"pliant.record", {{"closes", std::to_string(closes)}}}};
+    });
+    const auto a = w.add_channel("/a", "cdr", Schema{0, "T", "omgidl", {'x'}}, {{"k", "v"}});
+    const std::uint8_t b[4] = {0, 1, 0, 0};
+    for (std::uint64_t t = 0; t < 250; t += 10) w.write(a, static_cast<std::uint32_t>(t), t, t, b, sizeof b);
+    const auto c = w.add_channel("/late", "cdr", Schema{}, {});  // a late joiner, in later files
+    for (std::uint64_t t = 250; t < 300; t += 10) w.write(c, 0, t, t, b, sizeof b);
+    EXPECT_EQ(w.files().size(), 3u);
+  }
+  std::uint64_t total = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::string f = stem + "_" + std::to_string(k) + ".mcap";
+    McapReader r(f);
+    EXPECT_TRUE(r.check().ok()) << f;
+    total += r.summary().statistics->message_count;
+    EXPECT_EQ(r.summary().channels.at(0).metadata.at("k"), "v");
+    EXPECT_EQ(r.summary().schemas.at(1).name, "T");
+    ASSERT_EQ(r.metadata().size(), 1u);
+    EXPECT_EQ(r.metadata()[0].metadata.at("closes"), std::to_string(k + 1));
+    const auto m = read_all(r);
+    EXPECT_LT(m.back().log - m.front().log, 100u);
+    std::remove(f.c_str());
+  }
+  EXPECT_EQ(total, 30u);
+  // By size: a new file before the message that would pass the limit.
+  {
+    SplitWriter w(base, WriterOptions{"", "t", false, Compression::kNone, 1, 0}, /*split_bytes=*/2000, 0);
+    const auto a = w.add_channel("/a", "cdr", Schema{}, {});
+    const Bytes p(300, 7);
+    for (int i = 0; i < 20; ++i) w.write(a, i, i, i, p.data(), p.size());
+    EXPECT_GE(w.files().size(), 3u);
+    w.close();
+    for (const auto& f : w.files()) {
+      McapReader r(f);
+      EXPECT_TRUE(r.check().ok()) << f;
+      EXPECT_LE(r.summary().statistics->message_count * 300, 2000u);
+      EXPECT_GT(r.summary().statistics->message_count, 0u);
+      std::remove(f.c_str());
+    }
+  }
 }
 
 TEST(Mcap, Crc32MatchesTheStandardCheckValue) {
