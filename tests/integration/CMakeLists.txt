@@ -114,7 +114,7 @@ target_compile_definitions(record_integration_test PRIVATE
   "PLIANT_TOOL_PATH=\"$<TARGET_FILE:pliant>\""
   "PLIANT_RECORD_TEST_PUBLISHER=\"$<TARGET_FILE:record_test_publisher>\""
   "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_listener>\"")
-add_dependencies(record_integration_test pliant record_test_publisher test_listener)
+add_dependencies(record_integration_test pliant record_test_publisher test_listener test_talker)
 
 # --- dough shape-control bundle (deployments/dough_shape_control.xml), domains 201-205 -------
 pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 120

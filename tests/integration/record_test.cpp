@@ -365,6 +365,11 @@ TEST(Play, ClockServesTheRecordedSimTime) {
   }
   Child echo("clock_echo", {tool(), "topic", "echo", "pliant/clock", "--domain", std::to_string(d), "--count", "6",
                             "--timeout", "15", "--wait", "10"});
+  // A sim-time component follows the file's clock: its stamps are the recorded sim time.
+  Child talker("clock_talker", {bin("test_talker"), "--name", "follower", "--domain", std::to_string(d), "--clock", "sim",
+                                "--autostart", "--param", "rate=50"});
+  Child stamps("clock_stamps", {tool(), "topic", "echo", "chatter", "--domain", std::to_string(d), "--count", "20",
+                                "--timeout", "15", "--wait", "10"});
   Child play("clock_play", {tool(), "play", file, "--clock", "--domain", std::to_string(d), "--wait", "1", "--quiet"});
   ASSERT_EQ(echo.wait(20s), 0) << echo.err();
   EXPECT_EQ(play.wait(20s), 0) << play.err();
@@ -385,6 +390,19 @@ TEST(Play, ClockServesTheRecordedSimTime) {
   }
   EXPECT_EQ(n, 6);
   EXPECT_GT(last, 10'400'000'000);  // 6 references at 5 Hz: over 1 s of the recording played
+  ASSERT_EQ(stamps.wait(20s), 0) << stamps.err();
+  std::istringstream samples(stamps.out());
+  int m = 0;
+  std::int64_t prev = 0;
+  for (std::string line; std::getline(samples, line);) {
+    const std::int64_t stamp = nlohmann::json::parse(line)["header"]["stamp_ns"];
+    EXPECT_GE(stamp, 10'000'000'000) << line;
+    EXPECT_LE(stamp, 26'000'000'000) << line;
+    EXPECT_GT(stamp, prev);
+    prev = stamp;
+    ++m;
+  }
+  EXPECT_EQ(m, 20);
 }
 
 TEST(Play, ForeignAndTruncatedFilesAreRefusedNamingOffsetAndRecord) {
