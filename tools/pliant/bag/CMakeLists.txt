@@ -29,6 +29,8 @@ pliant_add_library(pliant_idl_catalog SOURCES idl_schema.cpp DEPS fmt::fmt)
 add_executable(idl_schema_gen idl_schema_gen.cpp)
 target_compile_options(idl_schema_gen PRIVATE ${PLIANT_WARNINGS})
 target_link_libraries(idl_schema_gen PRIVATE pliant_idl_catalog)
+# A build tool, not a component: kept out of bin/, where the launcher looks up component types.
+set_target_properties(idl_schema_gen PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set(PLIANT_IDL_SCHEMAS_CPP ${CMAKE_CURRENT_BINARY_DIR}/idl_schemas.cpp)
 add_custom_command(
   OUTPUT ${PLIANT_IDL_SCHEMAS_CPP}
