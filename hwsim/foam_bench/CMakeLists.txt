@@ -43,3 +43,8 @@ pliant_add_component(foam_motion
 pliant_add_component(foam_force_metrics
   SOURCES foam_force_metrics_component.cpp
   DEPS pliant::idl Eigen3::Eigen)
+
+# foam_sensing_metrics: scorer, the estimator's pose against the truth mesh's grasp centroid.
+pliant_add_component(foam_sensing_metrics
+  SOURCES foam_sensing_metrics_component.cpp
+  DEPS pliant::idl Eigen3::Eigen)

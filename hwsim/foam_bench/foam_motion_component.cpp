@@ -33,6 +33,12 @@ class FoamMotion : public runtime::Component {
                                    "excitation amplitude per base axis").unit("m");
     frequency_ = declare_parameter("frequency", std::vector<double>{0.1, 0.1, 0.0833},
                                    "excitation frequency per base axis").unit("Hz");
+    mode_ = declare_parameter("mode", "excite",
+                              "grasped phase: excite = sinusoids (amplitude, frequency); step = move the grasp by "
+                              "offset over excite_time / 2, then hold")
+                .choices({"excite", "step"});
+    offset_ = declare_parameter("offset", std::vector<double>{0.0, 0.0, 0.03}, "step mode: grasp displacement, base frame")
+                  .unit("m");
     grasp_in_flange_ = declare_parameter("grasp_in_flange", std::vector<double>{0.055, 0.02, 0.39, 0, 0, 0},
                                          "hand grasp frame on the flange (hand design)");
     add_periodic("command", rate_, [this] { tick(); });
@@ -45,8 +51,8 @@ class FoamMotion : public runtime::Component {
     } catch (const std::invalid_argument& e) {
       throw runtime::ConfigureError(fmt::format("grasp_in_flange: {}", e.what()));
     }
-    PLIANT_THROW_UNLESS(amplitude_->size() == 3 && frequency_->size() == 3, runtime::ConfigureError,
-                        "amplitude and frequency need 3 values");
+    PLIANT_THROW_UNLESS(amplitude_->size() == 3 && frequency_->size() == 3 && offset_->size() == 3,
+                        runtime::ConfigureError, "amplitude, frequency and offset need 3 values");
   }
   void on_activate() override { t0_ = now_s(); }
 
@@ -119,6 +125,16 @@ class FoamMotion : public runtime::Component {
       hold_ = T;
     } else if (t < t_exc) {
       tw = hold(hold_);
+    } else if (t < t_end && *mode_ == "step") {
+      // Smooth ramp (1 - cos) to the offset over half the span, then hold it.
+      const double T = 0.5 * *excite_time_, s = std::min(t - t_exc, T);
+      const double u = 0.5 * (1.0 - std::cos(M_PI * s / T)), du = t - t_exc < T ? 0.5 * M_PI / T * std::sin(M_PI * s / T) : 0.0;
+      Eigen::Isometry3d target = hold_;
+      for (int k = 0; k < 3; ++k) {
+        target.translation()(k) += u * (*offset_)[k];
+        tw(k) = du * (*offset_)[k];
+      }
+      tw += hold(target);
     } else if (t < t_end) {
       const double s = t - t_exc;
       Eigen::Isometry3d target = hold_;
@@ -129,7 +145,11 @@ class FoamMotion : public runtime::Component {
       }
       tw += hold(target);
     } else {
-      if (!done_) log().info("excitation done at t = {:.2f} s: holding", t);
+      if (!done_) {
+        log().info("grasped motion done at t = {:.2f} s: holding", t);
+        if (*mode_ == "step")
+          for (int k = 0; k < 3; ++k) hold_.translation()(k) += (*offset_)[k];
+      }
       done_ = true;
       tw = hold(hold_);
     }
@@ -140,7 +160,8 @@ class FoamMotion : public runtime::Component {
   runtime::OutputPort<common::TwistStamped>* twist_out_;
   runtime::OutputPort<actuation::HandCommand>* hand_out_;
   runtime::Param<double> rate_, start_delay_, calibration_time_, swing_, return_time_, settle_, excite_time_;
-  runtime::Param<std::vector<double>> amplitude_, frequency_, grasp_in_flange_;
+  runtime::Param<std::vector<double>> amplitude_, frequency_, grasp_in_flange_, offset_;
+  runtime::Param<std::string> mode_;
   Eigen::Isometry3d T_fg_, start_, hold_;
   double t0_ = 0;
   bool have_start_ = false, closed_ = false, done_ = false;

@@ -1,0 +1,90 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Blind FEM sensing (seed 002 §4.1), first wiring: the bench's grasped foam is moved by a known
+  displacement and held; the force observer's contact wrench drives the estimator's FEM; the
+  scorer compares the estimator's extracted pose with the truth mesh's grasp centroid.
+
+    foam_bench -> force_observer -> fem_deformation -> foam_sensing_metrics (truth/foam/mesh)
+    foam_motion: no-contact calibration swing, grasp, step to `offset` (base frame), hold.
+
+  pliant launch deployments/foam_sensing.xml object:=bar material:=soft offset:="0 0.03 0.03"
+  The object frame is yawed 90 deg on the rig: base +y is the object's +x (along the bar),
+  base +z its +z, so a base y/z offset is a pose in the seed's XZ plane. The estimator uses
+  Table 2's E for `material` until a material_fit record is wired (no calibration here).
+  Result: error_x_mm, error_y_mm, error_z_mm (mean absolute per axis over the last `window`
+  s), displacement_mm, samples.
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
+            name="foam_sensing" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
+            clock_mode="lockstep" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+  <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
+  <arg name="object" default="bar" doc="seed Table 1 object: bar | block"/>
+  <arg name="material" default="soft" doc="seed Table 2 foam: soft | hard"/>
+  <arg name="youngs_modulus" default="9000" doc="estimator E, Pa (Table 2: soft 9000, hard 18500)"/>
+  <arg name="density" default="26" doc="estimator density, kg/m^3 (Table 2: soft 26, hard 45)"/>
+  <arg name="seed" default="1" doc="bench randomness"/>
+  <arg name="rtf" default="10" doc="real-time factor target"/>
+  <arg name="offset" default="0 0.03 0.03" doc="grasp displacement, base frame, m"/>
+  <arg name="move_time" default="8" doc="step ramp (half) + hold, s"/>
+  <arg name="duration" default="24" doc="result at this sim time, s"/>
+  <arg name="netft_port" default="49152" doc="Net F/T RDT UDP port"/>
+  <arg name="netft_tcp_port" default="49151" doc="Net F/T calibration TCP port"/>
+
+  <component name="bench" type="foam_bench">
+    <param name="object" value="$(arg object)"/>
+    <param name="material" value="$(arg material)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="fem_rate" value="50"/>
+    <param name="netft_port" value="$(arg netft_port)"/>
+    <param name="netft_tcp_port" value="$(arg netft_tcp_port)"/>
+    <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
+    <port name="hand_command" topic="hand/command" qos="reliable"/>
+    <port name="arm_state" topic="arm/state" qos="sensor"/>
+    <port name="imu" topic="arm/imu" qos="sensor"/>
+    <port name="truth_wrench" topic="truth/foam/contact_wrench" qos="sensor"/>
+    <port name="truth_mesh" topic="truth/foam/mesh" qos="sensor"/>
+    <port name="truth_material" topic="truth/foam/material" qos="latched"/>
+  </component>
+
+  <component name="observer" type="force_observer" after="bench">
+    <param name="object" value="$(arg object)"/>
+    <param name="netft_port" value="$(arg netft_port)"/>
+    <param name="netft_tcp_port" value="$(arg netft_tcp_port)"/>
+    <param name="poll_rate" value="500"/>
+    <param name="stale_timeout" value="0.25"/>
+    <port name="arm_state" topic="arm/state" qos="sensor"/>
+    <port name="imu" topic="arm/imu" qos="sensor"/>
+    <port name="command" topic="force_observer/command" qos="reliable" external="true"/>
+    <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
+    <port name="payload" topic="force_observer/payload" qos="latched"/>
+  </component>
+
+  <component name="fem" type="fem_deformation" after="bench">
+    <param name="object" value="$(arg object)"/>
+    <param name="youngs_modulus" value="$(arg youngs_modulus)"/>
+    <param name="density" value="$(arg density)"/>
+    <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
+    <port name="material" topic="foam/material" qos="latched" external="true"/>
+    <port name="mesh" topic="foam/mesh" qos="sensor"/>
+    <port name="pose" topic="foam/pose" qos="sensor"/>
+  </component>
+
+  <component name="motion" type="foam_motion" after="observer">
+    <param name="mode" value="step"/>
+    <param name="offset" value="$(arg offset)"/>
+    <param name="calibration_time" value="6"/>
+    <param name="excite_time" value="$(arg move_time)"/>
+    <param name="start_delay" value="0.5"/>
+    <param name="return_time" value="2"/>
+    <param name="settle" value="0.5"/>
+    <port name="arm_state" topic="arm/state" qos="sensor"/>
+    <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
+    <port name="hand_command" topic="hand/command" qos="reliable"/>
+  </component>
+
+  <component name="metrics" type="foam_sensing_metrics" after="bench">
+    <param name="duration" value="$(arg duration)"/>
+    <port name="pose" topic="foam/pose" qos="sensor"/>
+    <port name="truth_mesh" topic="truth/foam/mesh" qos="sensor"/>
+  </component>
+</deployment>

@@ -1,0 +1,79 @@
+// foam_sensing_metrics: scores the FEM estimator's extracted pose against the truth (seed 002
+// §4.1). The reference is the truth mesh's grasp triangle centroid (object frame), which the
+// rigid grasp keeps at the kinematic grasp point; the estimate is fem_deformation's pose
+// position (eq. 6, centroid of its grasp nodes). Over the last `window` seconds before
+// `duration`: the mean absolute error per axis error_x_mm, error_y_mm, error_z_mm, and
+// displacement_mm (how far the true grasp moved from its rest: the size of the test).
+#include <Eigen/Core>
+
+#include <cmath>
+
+#include "pliant/idl/blind_fem_traits.hpp"
+#include "pliant/runtime/main.hpp"
+
+namespace pliant::hwsim {
+
+class FoamSensingMetrics : public runtime::Component {
+ public:
+  FoamSensingMetrics() {
+    declare_role(runtime::Role::kScorer);
+    pose_ = &declare_input<common::PoseStamped>("pose", "foam/pose", "the estimator's pose", "sensor");
+    truth_ = &declare_input<estimation::FemMeshState>("truth_mesh", "truth/foam/mesh", "TRUTH mesh", "sensor");
+    duration_ = declare_parameter("duration", 20.0, "result at this time").range(1.0, 1e5).unit("s");
+    window_ = declare_parameter("window", 2.0, "scored span before duration").range(0.1, 1e4).unit("s");
+    tolerance_ = declare_parameter("tolerance_mm", 20.0, "success iff every axis error is within").range(0.0, 1e4).unit("mm");
+    add_on_sample("truth_mesh", *truth_, [this](const estimation::FemMeshState& m) { on_truth(m); });
+    add_on_sample("pose", *pose_, [this](const common::PoseStamped& p) { on_pose(p); });
+    add_periodic("check", 10.0, [this] { check(); });
+  }
+
+ private:
+  void on_truth(const estimation::FemMeshState& m) {
+    truth_pos_ = Eigen::Vector3d(m.pose().position().x(), m.pose().position().y(), m.pose().position().z());
+    if (!have_rest_) {
+      rest_ = truth_pos_;
+      have_rest_ = true;
+    }
+    have_truth_ = true;
+  }
+  void on_pose(const common::PoseStamped& p) {
+    if (!have_truth_ || done_) return;
+    const double t = 1e-9 * static_cast<double>(p.header().stamp_ns());
+    if (t < *duration_ - *window_) return;
+    const Eigen::Vector3d e(p.pose().position().x(), p.pose().position().y(), p.pose().position().z());
+    abs_err_ += (e - truth_pos_).cwiseAbs();
+    disp_ += (truth_pos_ - rest_).norm();
+    ++n_;
+  }
+  void check() {
+    if (done_ || now_s() < *duration_) return;
+    done_ = true;
+    if (n_ == 0) {
+      publish_result(false, {}, "no estimated pose in the scored window");
+      return;
+    }
+    const Eigen::Vector3d e = 1e3 * abs_err_ / static_cast<double>(n_);
+    const bool ok = (e.array() <= *tolerance_).all();
+    publish_result(ok,
+                   {{"error_x_mm", e.x(), "mm"},
+                    {"error_y_mm", e.y(), "mm"},
+                    {"error_z_mm", e.z(), "mm"},
+                    {"displacement_mm", 1e3 * disp_ / static_cast<double>(n_), "mm"},
+                    {"samples", static_cast<double>(n_), ""}},
+                   fmt::format("pose error x {:.1f} y {:.1f} z {:.1f} mm", e.x(), e.y(), e.z()));
+  }
+
+  runtime::InputPort<common::PoseStamped>* pose_;
+  runtime::InputPort<estimation::FemMeshState>* truth_;
+  runtime::Param<double> duration_, window_, tolerance_;
+  Eigen::Vector3d truth_pos_ = Eigen::Vector3d::Zero(), rest_ = Eigen::Vector3d::Zero(),
+                  abs_err_ = Eigen::Vector3d::Zero();
+  double disp_ = 0.0;
+  bool have_truth_ = false, have_rest_ = false, done_ = false;
+  std::uint64_t n_ = 0;
+};
+
+}  // namespace pliant::hwsim
+
+PLIANT_REGISTER_COMPONENT(pliant::hwsim::FoamSensingMetrics, "foam_sensing_metrics",
+                          "Scores the FEM estimator's pose against the truth mesh (seed 002 section 4.1)")
