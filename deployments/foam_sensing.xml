@@ -57,6 +57,7 @@
     <port name="command" topic="force_observer/command" qos="reliable" external="true"/>
     <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
     <port name="payload" topic="force_observer/payload" qos="latched"/>
+    <port name="grasp_pose" topic="foam/grasp_pose" qos="sensor"/>
   </component>
 
   <component name="fem" type="fem_deformation" after="bench">

@@ -41,6 +41,11 @@ class ForceObserver : public runtime::Component {
                                                                 "tare / identify requests");
     wrench_out_ = &declare_output<sensing::ContactWrench>(
         "contact_wrench", "foam/contact_wrench", "wrench the hand applies to the object, object frame", "sensor");
+    grasp_out_ = &declare_output<common::PoseStamped>(
+        "grasp_pose", "foam/grasp_pose",
+        "kinematic grasp frame in the object frame (rest: the object's grasp point, hand z into the top face), "
+        "once the hand has closed; one per published wrench, same stamp",
+        "sensor");
     payload_out_ = &declare_output<common::VectorStamped>(
         "payload", "force_observer/payload",
         "identified payload: mass kg, com x y z m (sensor frame), mass SE kg, force residual RMS N, samples");
@@ -381,6 +386,17 @@ class ForceObserver : public runtime::Component {
     out.dropped(static_cast<std::uint32_t>(dropped()));
     wrench_out_->write(out);
     ++published_;
+    // The grasp pose from the arm kinematics, in the object frame, at the same time.
+    const Eigen::Isometry3d T_og = T_bo_.inverse() * T_bs * T_fs_.inverse() * T_fg_;
+    common::PoseStamped g;
+    g.header(h);
+    g.pose().position(v3(T_og.translation()));
+    const Eigen::Quaterniond q(T_og.linear());
+    g.pose().orientation().w(q.w());
+    g.pose().orientation().x(q.x());
+    g.pose().orientation().y(q.y());
+    g.pose().orientation().z(q.z());
+    grasp_out_->write(g);
   }
 
   std::uint64_t dropped() const {
@@ -410,6 +426,7 @@ class ForceObserver : public runtime::Component {
   runtime::InputPort<sensing::ForceObserverCommand>* command_in_;
   runtime::OutputPort<sensing::ContactWrench>* wrench_out_;
   runtime::OutputPort<common::VectorStamped>* payload_out_;
+  runtime::OutputPort<common::PoseStamped>* grasp_out_;
   runtime::Param<std::string> host_, acceleration_source_, object_;
   runtime::Param<std::int64_t> port_, tcp_port_, window_, min_samples_;
   runtime::Param<double> internal_rate_, ft_delay_, imu_delay_, poll_rate_, stale_timeout_, alignment_wait_;
