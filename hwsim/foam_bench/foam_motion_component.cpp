@@ -70,9 +70,9 @@ class FoamMotion : public runtime::Component {
   Eigen::Matrix<double, 6, 1> hold(const Eigen::Isometry3d& target) const {
     const Eigen::Isometry3d T = tool();
     Eigen::Matrix<double, 6, 1> tw;
-    tw.head<3>() = 2.0 * (target.translation() - T.translation());
+    tw.head<3>() = 4.0 * (target.translation() - T.translation());
     const Eigen::AngleAxisd aa(target.linear() * T.linear().transpose());
-    tw.tail<3>() = 2.0 * aa.angle() * aa.axis();
+    tw.tail<3>() = 4.0 * aa.angle() * aa.axis();
     return tw;
   }
 

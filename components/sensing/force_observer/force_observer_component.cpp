@@ -175,6 +175,7 @@ class ForceObserver : public runtime::Component {
       }
       tare_ += ma_.mean();
       ma_.clear();
+      window_t_.clear();
       log().info("tare: contact wrench zeroed (offset now F = ({:.3f}, {:.3f}, {:.3f}) N)", tare_(0), tare_(1), tare_(2));
     } else if (c.action() == "identify") {
       identifier_.clear();
@@ -229,6 +230,7 @@ class ForceObserver : public runtime::Component {
       if (stale_) {
         // The window would average across the gap: refill it (invalid until full).
         ma_.clear();
+        window_t_.clear();
         log().info("RDT stream resumed after {:.3f} s", now - last_rx_);
       }
       stale_ = false;
@@ -370,13 +372,20 @@ class ForceObserver : public runtime::Component {
     const Matrix6d X = wrench_adjoint_transpose(T_bo_.inverse() * T_bs);
     const Vector6d w_o = -(X * contact_s);
     ma_.push(w_o);
+    window_t_.push_back(p.t);
+    while (window_t_.size() > ma_.size()) window_t_.pop_front();
     const Vector6d mean = ma_.mean() - tare_;
+    // The average describes the mean time of its samples (the window centre: for a linear
+    // trend it equals the wrench then); the stamp says so, 49 ms behind the newest sample.
+    double t_mean = 0.0;
+    for (double ti : window_t_) t_mean += ti;
+    t_mean /= static_cast<double>(window_t_.size());
     const auto A = payload_->regressor(m);
     Matrix6d cov = ma_.sample_covariance() / static_cast<double>(std::max<std::size_t>(1, ma_.size())) +
                    X * A * payload_->covariance * A.transpose() * X.transpose();
     sensing::ContactWrench out;
     auto h = make_header("object");
-    h.stamp_ns(static_cast<std::int64_t>(std::llround(p.t * 1e9)));
+    h.stamp_ns(static_cast<std::int64_t>(std::llround(t_mean * 1e9)));
     out.header(h);
     out.wrench().force(v3(mean.head<3>()));
     out.wrench().torque(v3(mean.tail<3>()));
@@ -389,7 +398,9 @@ class ForceObserver : public runtime::Component {
     // The grasp pose from the arm kinematics, in the object frame, at the same time.
     const Eigen::Isometry3d T_og = T_bo_.inverse() * T_bs * T_fs_.inverse() * T_fg_;
     common::PoseStamped g;
-    g.header(h);
+    auto hg = h;
+    hg.stamp_ns(static_cast<std::int64_t>(std::llround(p.t * 1e9)));  // the pose is the newest sample's
+    g.header(hg);
     g.pose().position(v3(T_og.translation()));
     const Eigen::Quaterniond q(T_og.linear());
     g.pose().orientation().w(q.w());
@@ -440,6 +451,7 @@ class ForceObserver : public runtime::Component {
   std::uint32_t anchor_seq_ = 0;
   std::uint64_t connect_failures_ = 0, unaligned_ = 0, nonfinite_ = 0, published_ = 0, stale_count_ = 0;
   std::deque<Pending> pending_;
+  std::deque<double> window_t_;  // times of the samples in ma_
   TimedBuffer arm_{2.0}, imu_{2.0};
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();
   Eigen::Isometry3d T_fs_, T_si_, T_fg_, T_og_, T_bo_ = Eigen::Isometry3d::Identity();
