@@ -269,6 +269,9 @@ void ComponentRunner::publish_status_locked() {
     if (p->direction() == PortDirection::kInput && p->is_open() && p->matched() == 0) {
       unmatched.push_back(fmt::format("{} ({})", p->name(), p->topic()));
     }
+    if (const int want = expected_readers(*p); want > 0 && p->matched() < want) {
+      unmatched.push_back(fmt::format("{} ({}, {} of {} readers)", p->name(), p->topic(), p->matched(), want));
+    }
     const PortFaultCounts f = p->faults();
     if (!f.any()) continue;
     pliant::system::PortFaults x;
@@ -333,8 +336,15 @@ std::size_t ComponentRunner::unmatched_inputs() const {
   std::size_t n = 0;
   for (const auto& p : component_->ports_) {
     if (p->direction() == PortDirection::kInput && p->is_open() && p->matched() == 0) ++n;
+    if (const int want = expected_readers(*p); want > 0 && p->matched() < want) ++n;
   }
   return n;
+}
+
+int ComponentRunner::expected_readers(const PortBase& p) const {
+  if (p.direction() != PortDirection::kOutput || !p.is_open()) return 0;
+  const auto it = options_.expected_readers.find(p.name());
+  return it == options_.expected_readers.end() ? 0 : std::atoi(it->second.c_str());
 }
 
 void ComponentRunner::set_state(LifecycleState state, const std::string& message) {
@@ -1223,6 +1233,7 @@ void usage(const std::string& type, const std::string& description) {
                "          [--clock-master] [--clock-mode lockstep|free|ticks] [--real-time-factor R]\n"
                "          [--sim-step S] [--qos-file F]\n"
                "          [--param name=value]... [--remap port=topic]... [--qos port=profile]...\n"
+               "          [--expect-readers port=N]...\n"
                "          [--host H] [--run-id R] [--log-level debug|info|warn|error] [--autostart]\n",
                type.c_str(), description.c_str(), type.c_str(), type.c_str());
 }
@@ -1291,6 +1302,12 @@ RunnerOptions parse_command_line(int argc, char** argv, const std::string& type,
     else if (arg == "--param") o.params.push_back(split_assignment(arg, value()));
     else if (arg == "--remap") o.remaps.insert(split_assignment(arg, value()));
     else if (arg == "--qos") o.qos.insert(split_assignment(arg, value()));
+    else if (arg == "--expect-readers") {
+      auto kv = split_assignment(arg, value());
+      if (parse_double_flag(arg, kv.second) < 1 || kv.second.find_first_not_of("0123456789") != std::string::npos)
+        throw std::invalid_argument(fmt::format("--expect-readers {}={}: expected a whole number >= 1", kv.first, kv.second));
+      o.expected_readers.insert(std::move(kv));
+    }
     else if (arg == "--log-level") o.log_level = value();
     else if (arg == "--autostart") o.autostart = true;
     else if (arg == "--help" || arg == "-h") {
@@ -1377,12 +1394,13 @@ int run_component(int argc, char** argv, const std::string& type, const std::str
     std::cout << describe(runner->component(), type, description).dump(2) << std::endl;
     return 0;
   }
-  for (const auto* mapping : {&options.remaps, &options.qos}) {
+  for (const auto* mapping : {&options.remaps, &options.qos, &options.expected_readers}) {
     for (const auto& [port, value] : *mapping) {
       const auto& ports = runner->component().ports();
       if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return p->name() == port; })) {
         std::fprintf(stderr, "%s: unknown port '%s' in --%s %s=%s\n", type.c_str(), port.c_str(),
-                     mapping == &options.remaps ? "remap" : "qos", port.c_str(), value.c_str());
+                     mapping == &options.remaps ? "remap" : mapping == &options.qos ? "qos" : "expect-readers",
+                     port.c_str(), value.c_str());
         return 2;
       }
     }
@@ -1443,12 +1461,13 @@ int run_contained_component(int argc, char** argv, const std::string& type, cons
     std::fprintf(stderr, "%s: cannot construct the component: %s\n", type.c_str(), e.what());
     return 2;
   }
-  for (const auto* mapping : {&options.remaps, &options.qos}) {
+  for (const auto* mapping : {&options.remaps, &options.qos, &options.expected_readers}) {
     for (const auto& [port, value] : *mapping) {
       const auto& ports = runner->component().ports();
       if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return p->name() == port; })) {
         std::fprintf(stderr, "%s: unknown port '%s' in --%s %s=%s\n", type.c_str(), port.c_str(),
-                     mapping == &options.remaps ? "remap" : "qos", port.c_str(), value.c_str());
+                     mapping == &options.remaps ? "remap" : mapping == &options.qos ? "qos" : "expect-readers",
+                     port.c_str(), value.c_str());
         return 2;
       }
     }

@@ -41,6 +41,10 @@ struct RunnerOptions {
   std::vector<std::pair<std::string, std::string>> params;  // in command-line order
   std::map<std::string, std::string> remaps;                // port -> topic
   std::map<std::string, std::string> qos;                   // port -> profile
+  /// Output port -> how many readers the deployment wires to it (--expect-readers, from the
+  /// launcher): the status lists an output short of them beside the unmatched inputs, so that
+  /// the launcher can hold sim time until the first samples have somewhere to go.
+  std::map<std::string, std::string> expected_readers;
   std::string log_level;
   /// The launch this process belongs to (--run-id): carried by status and task results;
   /// lifecycle commands and stops addressed to another run are ignored. "" when run by hand.
@@ -87,7 +91,10 @@ class ComponentRunner : public detail::ComponentHost {
   void request_status();
   void heartbeat_loop();
   void stop_heartbeat();
+  /// Inputs without a writer plus outputs short of their expected readers (status entries).
   std::size_t unmatched_inputs() const;
+  /// --expect-readers of output `p`; 0 for an input or an output without one.
+  int expected_readers(const PortBase& p) const;
   void set_state(pliant::system::LifecycleState state, const std::string& message = {});
   void on_port_fault(const PortBase& port, PortFault kind, const std::string& detail, bool first);
   /// Runs a lifecycle hook with the outputs open (writes from inside it are published).

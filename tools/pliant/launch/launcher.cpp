@@ -282,10 +282,25 @@ struct Container {
 };
 // Inputs still waiting for a writer, leaving out ports the deployment marks external="true"
 // (their writer lives outside the deployment, or does not exist in this variant).
+// A status entry of an output short of its readers ("port (topic, k of N readers)", the
+// runner's --expect-readers) rather than of an input without a writer ("port (topic)").
+bool is_output_entry(const std::string& entry) {
+  static const std::string kTail = " readers)";
+  return entry.size() > kTail.size() && entry.compare(entry.size() - kTail.size(), kTail.size(), kTail) == 0;
+}
+// Outputs whose readers in the deployment have not all matched yet.
+std::vector<std::string> waiting_outputs(const Instance& inst) {
+  std::vector<std::string> out;
+  if (!inst.status) return out;
+  for (const auto& entry : inst.status->unmatched_inputs())
+    if (is_output_entry(entry)) out.push_back(inst.name() + "." + entry);
+  return out;
+}
 std::vector<std::string> waiting_inputs(const Instance& inst) {
   std::vector<std::string> out;
   if (!inst.status) return out;
   for (const auto& entry : inst.status->unmatched_inputs()) {
+    if (is_output_entry(entry)) continue;
     const std::string port = entry.substr(0, entry.find(' '));  // "port (topic)"
     const auto* mapping = inst.spec ? inst.spec->find_port(port) : nullptr;
     if (mapping && mapping->external) continue;
@@ -369,6 +384,8 @@ struct Launcher::Impl {
   int next_start_index = 0;
   bool activating = false;
   bool all_active = false;
+  std::optional<TimePoint> outputs_wait_since;  ///< when the master's start began to wait for outputs
+  bool outputs_wait_reported = false;
 
   bool stopping = false;
   TimePoint stop_started;
@@ -446,6 +463,16 @@ struct Launcher::Impl {
     for (const auto& t : report.topics) {
       for (const auto& e : t.endpoints) remaps[e.instance].emplace_back(e.port, t.name);
     }
+    // The readers the deployment wires to each output: sim time starts (the clock master is
+    // activated) once they have matched, so that the first samples are not written to nobody.
+    std::map<std::string, std::vector<std::pair<std::string, int>>> readers_of;  // instance -> (port, n)
+    for (const auto& t : report.topics) {
+      const int readers = static_cast<int>(
+          std::count_if(t.endpoints.begin(), t.endpoints.end(), [](const dep::Endpoint& e) { return !e.writer; }));
+      if (readers == 0) continue;
+      for (const auto& e : t.endpoints)
+        if (e.writer) readers_of[e.instance].emplace_back(e.port, readers);
+    }
 
     local.reserve(d->components.size());
     for (const auto& c : d->components) {
@@ -474,6 +501,10 @@ struct Launcher::Impl {
       if (!c.host.empty() && c.host != "localhost") a.insert(a.end(), {"--host", c.host});
       for (const auto& p : c.params) a.insert(a.end(), {"--param", p.name + "=" + p.value});
       for (const auto& [port, topic] : remaps[c.name]) a.insert(a.end(), {"--remap", port + "=" + topic});
+      if (d->clock.kind == dep::ClockKind::sim) {  // the gate before sim time starts
+        for (const auto& [port, readers] : readers_of[c.name])
+          a.insert(a.end(), {"--expect-readers", port + "=" + std::to_string(readers)});
+      }
       for (const auto& m : c.ports) {
         if (!m.qos.empty()) a.insert(a.end(), {"--qos", m.name + "=" + m.qos});
       }
@@ -676,6 +707,33 @@ struct Launcher::Impl {
   }
 
   // -------------------------------------------------------------------------- status lookups
+
+  /// Before sim time starts: every local output has matched the readers the deployment wires
+  /// to it (a reliable writer drops what it wrote before its reader matched: under load the
+  /// writer's side of a match can come 100s of ms after the reader's), or kOutputMatchWait
+  /// has passed since everything else was ready (a reader with incompatible QoS never
+  /// matches; it is reported, not waited for forever).
+  bool outputs_matched_or_waited(TimePoint now) {
+    std::vector<std::string> waiting;
+    for (const auto& i : local) {
+      if (i.phase != Phase::kRunning) continue;
+      const auto w = waiting_outputs(i);
+      waiting.insert(waiting.end(), w.begin(), w.end());
+    }
+    if (waiting.empty()) return true;
+    if (!outputs_wait_since) outputs_wait_since = now;
+    if (now - *outputs_wait_since < from_seconds(kOutputMatchWait)) {
+      wake_at(*outputs_wait_since + from_seconds(kOutputMatchWait));
+      return false;
+    }
+    if (!outputs_wait_reported) {
+      outputs_wait_reported = true;
+      print_err(fmt::format("warning: starting sim time although {} output{} still miss{} readers after {:g} s: {}",
+                            waiting.size(), waiting.size() == 1 ? "" : "s", waiting.size() == 1 ? "es" : "",
+                            kOutputMatchWait, dep::join(waiting)));
+    }
+    return true;
+  }
 
   Instance* find_local(const std::string& name) {
     for (auto& i : local)
@@ -1205,7 +1263,7 @@ struct Launcher::Impl {
       if (s.state() == LifecycleState::UNCONFIGURED) {
         send(*inst, LifecycleTransition::CONFIGURE, now);
       } else if (s.state() == LifecycleState::INACTIVE && activating && waiting_inputs(*inst).empty() &&
-                 (!inst->clock_master || others_active)) {
+                 (!inst->clock_master || (others_active && outputs_matched_or_waited(now)))) {
         // Sim time starts when the master is active: everyone else must be running by then.
         send(*inst, LifecycleTransition::ACTIVATE, now);
       }

@@ -125,6 +125,9 @@ class Launcher {
 /// deployment it discovered has announced itself, at most kAnnouncementWait after joining.
 inline constexpr double kDiscoveryWindow = 0.25;
 inline constexpr double kAnnouncementWait = 1.0;
+/// How long the clock master's activation waits for the deployment's outputs to match their
+/// readers once everything else is active (sim deployments; see outputs_matched_or_waited).
+inline constexpr double kOutputMatchWait = 2.0;
 /// After a Stop{shutdown}, how long the components get to finalise and exit by themselves
 /// before the SIGINT -> SIGTERM -> SIGKILL ladder starts on those left.
 inline constexpr double kShutdownGrace = 3.0;
