@@ -62,6 +62,12 @@ _pliant_deployment_args() {
   "$exe" check --args "$1" 2>/dev/null | awk '/^[A-Za-z_][A-Za-z0-9_.\/-]*/ { print $1 ":=" }'
 }
 
+# Files ending in .$1 and directories.
+_pliant_files_ext() {
+  local IFS=$'\n'
+  COMPREPLY+=($(compgen -f -X "!*.$1" -- "$2") $(compgen -d -S / -- "$2"))
+}
+
 _pliant_files_xml() {
   local IFS=$'\n'
   COMPREPLY+=($(compgen -f -X '!*.xml' -- "$1") $(compgen -d -S / -- "$1"))
@@ -72,7 +78,7 @@ _pliant() {
   local prev=""
   ((COMP_CWORD > 0)) && prev="${COMP_WORDS[COMP_CWORD - 1]}"
   COMPREPLY=()
-  local commands="check launch topic ps stop lifecycle param help"
+  local commands="check launch topic ps stop lifecycle param record play bag plot help"
   if ((COMP_CWORD == 1)); then
     COMPREPLY=($(compgen -W "$commands --help" -- "$cur"))
     return 0
@@ -81,8 +87,13 @@ _pliant() {
   # Option values that are files or free text.
   case "$prev" in
     --qos-file) COMPREPLY=($(compgen -f -X '!*.xml' -- "$cur") $(compgen -d -S / -- "$cur")); return 0 ;;
+    -o | --record) COMPREPLY=($(compgen -f -- "$cur")); return 0 ;;
+    --compression) COMPREPLY=($(compgen -W "zstd lz4 none" -- "$cur")); return 0 ;;
+    --clock-mode) COMPREPLY=($(compgen -W "free lockstep ticks" -- "$cur")); return 0 ;;
+    --time) COMPREPLY=($(compgen -W "stamp log" -- "$cur")); return 0 ;;
     --domain | --wait | --timeout | --count | --rate | --duration | --window | --reason | --run-id | --type | --qos | --host | \
-      --ready-timeout)
+      --ready-timeout | --exclude | --split-size | --split-duration | --queue-mb | --topics | --start | --x | --title | \
+      --size | --refresh)
       return 0 ;;
     --deployment) COMPREPLY=($(compgen -W "$(_pliant_deployments)" -- "$cur")); return 0 ;;
   esac
@@ -93,7 +104,9 @@ _pliant() {
     w="${COMP_WORDS[i]}"
     case "$w" in
       --domain | --wait | --timeout | --count | --rate | --duration | --window | --reason | --run-id | --type | \
-        --qos | --qos-file | --deployment | --host | --ready-timeout) ((i++)) ;;
+        --qos | --qos-file | --deployment | --host | --ready-timeout | -o | --record | --compression | --clock-mode | \
+        --time | --exclude | --split-size | --split-duration | --queue-mb | --topics | --start | --x | --title | --size | \
+        --refresh) ((i++)) ;;
       -*) ;;
       *) pos+=("$w") ;;
     esac
@@ -105,7 +118,7 @@ _pliant() {
         if [[ "$command" == check ]]; then
           COMPREPLY=($(compgen -W "--args --json --verbose --help" -- "$cur"))
         else
-          COMPREPLY=($(compgen -W "--duration --ready-timeout --host --run-id --allow-concurrent --json-result --help" -- "$cur"))
+          COMPREPLY=($(compgen -W "--duration --ready-timeout --host --run-id --allow-concurrent --json-result --clock-mode --record --help" -- "$cur"))
         fi
         return 0
       fi
@@ -164,6 +177,36 @@ _pliant() {
         COMPREPLY=($(compgen -W "$(_pliant_components)" -- "$cur"))
       elif ((${#pos[@]} == 2)) && [[ "${pos[0]}" == get || "${pos[0]}" == set ]]; then
         COMPREPLY=($(compgen -W "$(_pliant_parameters "${pos[1]}")" -- "$cur"))
+      fi
+      ;;
+    record)
+      if [[ "$cur" == -* ]]; then
+        COMPREPLY=($(compgen -W "$common -o --all --exclude --duration --split-size --split-duration --compression --queue-mb --quiet" -- "$cur"))
+      else
+        COMPREPLY=($(compgen -W "$(_pliant_topics)" -- "$cur"))
+      fi
+      ;;
+    play)
+      if [[ "$cur" == -* ]]; then
+        COMPREPLY=($(compgen -W "$common --rate --loop --topics --start --clock --quiet" -- "$cur"))
+      elif ((${#pos[@]} == 0)); then
+        _pliant_files_ext mcap "$cur"
+      fi
+      ;;
+    bag)
+      if ((${#pos[@]} == 0)); then
+        COMPREPLY=($(compgen -W "info check" -- "$cur"))
+      elif [[ "$cur" == -* ]]; then
+        [[ "${pos[0]}" == check ]] && COMPREPLY=($(compgen -W "--recover -o --compression --help" -- "$cur"))
+      elif ((${#pos[@]} == 1)); then
+        _pliant_files_ext mcap "$cur"
+      fi
+      ;;
+    plot)
+      if [[ "$cur" == -* ]]; then
+        COMPREPLY=($(compgen -W "-o --x --time --title --size --start --live --duration --refresh --count --domain --help" -- "$cur"))
+      elif ((${#pos[@]} == 0)); then
+        _pliant_files_ext mcap "$cur"
       fi
       ;;
     help) ;;

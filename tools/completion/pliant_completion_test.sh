@@ -52,7 +52,7 @@ expect_empty() {
 }
 
 # Sub-commands and their verbs.
-for c in check launch topic ps stop lifecycle param; do expect_has "sub-command" "$c" "$pliant" ""; done
+for c in check launch topic ps stop lifecycle param record play bag plot; do expect_has "sub-command" "$c" "$pliant" ""; done
 expect_has "prefix" "param" "$pliant" "pa"
 expect_not "prefix" "ps" "$pliant" "pa"
 for v in list info echo hz bw pub; do expect_has "topic verb" "$v" "$pliant" topic ""; done
@@ -85,6 +85,18 @@ expect_has "deployment arg" "rate:=" "$pliant" launch "$tmp/demo.xml" ""
 expect_has "deployment arg" "expect:=" "$pliant" launch "$tmp/demo.xml" "--duration" "5" "e"
 expect_not "deployment arg prefix" "rate:=" "$pliant" launch "$tmp/demo.xml" "e"
 expect_empty "arg value" "$pliant" launch "$tmp/demo.xml" "rate:="
+# Recordings: *.mcap files for play, bag and plot; bag's verbs; record's and launch's options.
+touch "$tmp/run.mcap"
+expect_has "recording" "$tmp/run.mcap" "$pliant" play "$tmp/"
+expect_not "not a recording" "$tmp/demo.xml" "$pliant" play "$tmp/"
+for v in info check; do expect_has "bag verb" "$v" "$pliant" bag ""; done
+expect_has "recording" "$tmp/run.mcap" "$pliant" bag check "$tmp/"
+expect_has "options" "--recover" "$pliant" bag check "$tmp/run.mcap" "--r"
+expect_has "recording" "$tmp/run.mcap" "$pliant" plot "$tmp/"
+expect_has "options" "--split-size" "$pliant" record "--sp"
+expect_has "compression" "lz4" "$pliant" record --compression ""
+expect_has "options" "--record" "$pliant" launch "--rec"
+expect_has "clock mode" "lockstep" "$pliant" launch "$tmp/demo.xml" --clock-mode ""
 
 # Live names degrade to nothing (and quickly) when nothing runs on the domain, or when the
 # executable is not there; the static completions still work then.
