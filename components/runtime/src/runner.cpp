@@ -1361,6 +1361,22 @@ nlohmann::json describe(const Component& c, const std::string& type, const std::
 
 std::atomic<ComponentRunner*> g_runner{nullptr};
 
+/// "unknown port 'x' in --remap x=topic" for the first per-port option (--remap, --qos,
+/// --expect-readers) naming no port of the component; "" when every one names a port.
+std::string unknown_port_option(const RunnerOptions& options, const Component& component) {
+  for (const auto* mapping : {&options.remaps, &options.qos, &options.expected_readers}) {
+    for (const auto& [port, value] : *mapping) {
+      const auto& ports = component.ports();
+      if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return p->name() == port; })) {
+        return fmt::format("unknown port '{}' in --{} {}={}", port,
+                           mapping == &options.remaps ? "remap" : mapping == &options.qos ? "qos" : "expect-readers",
+                           port, value);
+      }
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 int run_component(int argc, char** argv, const std::string& type, const std::string& description,
@@ -1394,16 +1410,9 @@ int run_component(int argc, char** argv, const std::string& type, const std::str
     std::cout << describe(runner->component(), type, description).dump(2) << std::endl;
     return 0;
   }
-  for (const auto* mapping : {&options.remaps, &options.qos, &options.expected_readers}) {
-    for (const auto& [port, value] : *mapping) {
-      const auto& ports = runner->component().ports();
-      if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return p->name() == port; })) {
-        std::fprintf(stderr, "%s: unknown port '%s' in --%s %s=%s\n", type.c_str(), port.c_str(),
-                     mapping == &options.remaps ? "remap" : mapping == &options.qos ? "qos" : "expect-readers",
-                     port.c_str(), value.c_str());
-        return 2;
-      }
-    }
+  if (const std::string why = unknown_port_option(options, runner->component()); !why.empty()) {
+    std::fprintf(stderr, "%s: %s\n", type.c_str(), why.c_str());
+    return 2;
   }
 
   g_runner = runner.get();
@@ -1461,16 +1470,9 @@ int run_contained_component(int argc, char** argv, const std::string& type, cons
     std::fprintf(stderr, "%s: cannot construct the component: %s\n", type.c_str(), e.what());
     return 2;
   }
-  for (const auto* mapping : {&options.remaps, &options.qos, &options.expected_readers}) {
-    for (const auto& [port, value] : *mapping) {
-      const auto& ports = runner->component().ports();
-      if (std::none_of(ports.begin(), ports.end(), [&](const auto& p) { return p->name() == port; })) {
-        std::fprintf(stderr, "%s: unknown port '%s' in --%s %s=%s\n", type.c_str(), port.c_str(),
-                     mapping == &options.remaps ? "remap" : mapping == &options.qos ? "qos" : "expect-readers",
-                     port.c_str(), value.c_str());
-        return 2;
-      }
-    }
+  if (const std::string why = unknown_port_option(options, runner->component()); !why.empty()) {
+    std::fprintf(stderr, "%s: %s\n", type.c_str(), why.c_str());
+    return 2;
   }
   {
     std::lock_guard<std::mutex> lock(run.mutex);
