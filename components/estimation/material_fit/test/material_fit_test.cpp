@@ -11,11 +11,11 @@
 namespace pliant::material_fit {
 namespace {
 
-// A short clamped stub (0.12 x 0.06 x 0.06 m, clamped at x = 0, grasp triangle on the top face
+// A short clamped bar (0.12 x 0.06 x 0.06 m, clamped at x = 0, grasp triangle on the top face
 // near the free end) at grid refinement r: small enough that a 4x finer truth solves quickly.
-fem::BoxObject stub(int r) {
+fem::BoxObject short_bar(int r) {
   fem::BoxObject o;
-  o.name = "stub";
+  o.name = "short_bar";
   o.size = {0.12, 0.06, 0.06};
   o.grid = {4 * r + 1, 2 * r + 1, 2 * r + 1};
   o.mesh = fem::make_box_mesh(o.size, o.grid);
@@ -25,10 +25,10 @@ fem::BoxObject stub(int r) {
   return o;
 }
 
-// Synthetic "truth": the stub on a 2x finer grid (8x the tets), rigid grasp patch, force noise.
+// Synthetic "truth": the short bar on a 2x finer grid (8x the tets), rigid grasp patch, force noise.
 std::vector<ProbeSample> truth_probes(double E, double nu, const std::vector<Eigen::Vector3d>& d, double noise,
                                       unsigned seed) {
-  ProbeModel truth(stub(2));
+  ProbeModel truth(short_bar(2));
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::vector<ProbeSample> out;
@@ -46,7 +46,7 @@ TEST(MaterialFit, FitsTheEffectiveEOfTheCoarseModelFromAFinerMesh) {
   const double E_true = 9000.0;
   const std::vector<Eigen::Vector3d> d = {{0.003, 0, 0}, {-0.003, 0, 0}, {0.0, 0.0, -0.003}, {0.0, 0.002, 0.0}};
   const auto probes = truth_probes(E_true, 0.15, d, 0.002, 3);
-  ProbeModel model(stub(1));
+  ProbeModel model(short_bar(1));
   const FitResult fit = fit_material(model, probes);
   const double err = fit.youngs_modulus / E_true - 1.0;
   std::printf("%s (truth E %.0f Pa: %+.1f %%)\n", fit.report.c_str(), E_true, 100 * err);
@@ -65,7 +65,7 @@ TEST(MaterialFit, FitsTheEffectiveEOfTheCoarseModelFromAFinerMesh) {
 TEST(MaterialFit, NoiseOnlyScatterMatchesTheStandardError) {
   // Same mesh for data and model (noise is then the only error): over 12 seeds the fit errors
   // scatter like the reported SE (ratio of RMS error to mean SE within [0.5, 2]).
-  ProbeModel model(stub(1));
+  ProbeModel model(short_bar(1));
   const std::vector<Eigen::Vector3d> d = {{0.003, 0, 0}, {-0.003, 0, 0}, {0.0, 0.0, -0.003}};
   std::vector<Eigen::Vector3d> clean;
   for (const auto& dk : d) clean.push_back(model.force(dk, 9000.0, 0.15));
@@ -104,7 +104,7 @@ TEST(MaterialFit, ExactModelDataGivesExactEAndDropsNaN) {
 TEST(MaterialFit, FitsPoissonRatioToo) {
   // Exact data from the model at nu = 0.30: the joint fit finds both (probes in 3 directions
   // so the lateral contraction is seen).
-  ProbeModel model(stub(1));
+  ProbeModel model(short_bar(1));
   std::vector<ProbeSample> probes;
   for (const Eigen::Vector3d dk : {Eigen::Vector3d(0.003, 0, 0), Eigen::Vector3d(0, 0.002, 0), Eigen::Vector3d(0, 0, -0.003),
                                    Eigen::Vector3d(-0.002, 0, 0.002)})
