@@ -50,7 +50,9 @@ options:
                   references on pliant/clock (5 per second), the recorded sim time at the
                   current playback position (from the recorded pliant/clock samples), at
                   --rate times the recorded sim rate; the recorded pliant/clock is not replayed
-  --wait S        discovery time before the first message, for readers to match (default 1.5)
+  --wait S        discovery time for readers before the writers are made (default 1.5); then
+                  every writer waits (at most max(S, 2) s) to match the readers found, and 0.3 s
+                  for those readers to match it, before the first message
   --quiet         no progress line
   --domain N      DDS domain (default: $PLIANT_DOMAIN, else 0)
   --qos-file F    Fast DDS XML profiles
@@ -58,6 +60,43 @@ options:
 exit codes: 0 ok, 1 nothing to play, 64 usage, 65 the file is not a valid MCAP (the message
 names the byte offset and the record)
 )";
+
+// Samples a play writer keeps for repairs: a reader matched while the first messages were
+// already out gets them resent (Fast DDS repairs from the writer's history, 2.5 s at 100 Hz).
+constexpr int kPlayHistoryDepth = 256;
+// After its writer matched, a reader still has to receive the writer's announcement; until
+// then it drops what it is sent. Same-host discovery takes milliseconds; this covers a busy host.
+constexpr auto kReaderSideSettle = std::chrono::milliseconds(300);
+
+// Before the first message: every writer has matched the readers discovered for its topic
+// (bounded by `timeout_s`; the topics still short are named in a warning), then the readers'
+// side of the match settles.
+void wait_for_matches(const std::map<std::uint16_t, std::unique_ptr<topic::ToolWriter>>& writers,
+                      const std::map<std::uint16_t, int>& expected, const std::map<std::uint16_t, bag::Channel>& channels,
+                      double timeout_s) {
+  const auto until = Steady::now() + std::chrono::duration<double>(timeout_s);
+  auto short_of = [&] {
+    std::vector<std::string> topics;
+    for (const auto& [id, w] : writers) {
+      const int want = expected.at(id);
+      const int have = w->matched_readers();
+      if (have < want) topics.push_back(fmt::format("'{}' ({} of {} readers)", channels.at(id).topic, have, want));
+    }
+    return topics;
+  };
+  bool any = false;
+  for (const auto& [id, n] : expected) any = any || n > 0;
+  if (!any) return;
+  std::vector<std::string> missing;
+  while (!(missing = short_of()).empty() && Steady::now() < until && !topic::stop_requested()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!missing.empty()) {
+    std::fprintf(stderr, "pliant play: WARN: after %.1f s not every discovered reader matched: %s\n", timeout_s,
+                 fmt::format("{}", fmt::join(missing, ", ")).c_str());
+  }
+  std::this_thread::sleep_for(kReaderSideSettle);
+}
 
 std::vector<std::string> split_commas(const std::string& s) {
   std::vector<std::string> out;
@@ -190,6 +229,7 @@ int run_play(int argc, char** argv) {
     // still matches them, but the first samples may go before they did.
     std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(common.wait_s * 1000)));
     std::map<std::uint16_t, std::unique_ptr<ToolWriter>> writers;
+    std::map<std::uint16_t, int> expected_readers;
     for (const auto& [id, c] : channels) {
       auto meta = [&](const char* k, const std::string& fallback) {
         auto it = c.metadata.find(k);
@@ -218,8 +258,10 @@ int run_play(int argc, char** argv) {
             }
             return dds::TypeSupport(new RawPayloadType(type, keyed, 4096, /*keep_bytes=*/true, key));
           },
-          readers, "");
+          readers, "", kPlayHistoryDepth);
+      expected_readers[id] = static_cast<int>(readers.size());
     }
+    wait_for_matches(writers, expected_readers, channels, std::max(2.0, common.wait_s));
     dds::DataWriter* clock_writer = nullptr;
     if (clock) {
       clock_writer = graph.dds().create_writer(graph.dds().topic<pliant::system::Clock>(runtime::topics::kClock), "sensor");

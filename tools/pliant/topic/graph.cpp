@@ -324,7 +324,7 @@ EndpointQos matching_writer_qos(const std::vector<Endpoint>& readers) {
 
 ToolWriter::ToolWriter(runtime::DdsContext& dds, const std::string& topic_name, const std::string& type_name,
                        const std::function<dds::TypeSupport()>& make_type, const std::vector<Endpoint>& readers,
-                       const std::string& profile)
+                       const std::string& profile, int history_depth)
     : dds_(dds) {
   dds::Topic* topic = dds.topic_for(topic_name, type_name, make_type);
   if (!profile.empty()) {
@@ -353,9 +353,9 @@ ToolWriter::ToolWriter(runtime::DdsContext& dds, const std::string& topic_name, 
     // Fast DDS asserts automatic liveliness at this period; it must be below the lease.
     q.liveliness().announcement_period = to_duration(*qos.liveliness_lease_ns / 2);
   }
-  // A latched reader gets the newest sample; a stream at --rate keeps a few for repairs.
+  // A latched reader gets the newest sample; a stream keeps the last few for repairs.
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 8;
+  q.history().depth = std::max(1, history_depth);
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
   writer_ = publisher->create_datawriter(topic, q, nullptr, dds::StatusMask::none());
   if (!writer_) {

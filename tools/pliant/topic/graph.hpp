@@ -104,13 +104,14 @@ EndpointQos matching_writer_qos(const std::vector<Endpoint>& readers);
 
 /// A writer on `topic` for a tool (`pliant topic pub`): `make_type` gives the type support
 /// registered under `type_name`; the QoS is `profile` from the profiles file, or, if
-/// `profile` is empty, matching_writer_qos(readers) with a publisher in their partitions.
+/// `profile` is empty, matching_writer_qos(readers) with a publisher in their partitions,
+/// keeping the last `history_depth` samples for repairs to readers that match late.
 /// Deleted with the object.
 class ToolWriter {
  public:
   ToolWriter(runtime::DdsContext& dds, const std::string& topic, const std::string& type_name,
              const std::function<eprosima::fastdds::dds::TypeSupport()>& make_type,
-             const std::vector<Endpoint>& readers, const std::string& profile);
+             const std::vector<Endpoint>& readers, const std::string& profile, int history_depth = 8);
   ~ToolWriter();
   ToolWriter(const ToolWriter&) = delete;
   ToolWriter& operator=(const ToolWriter&) = delete;
