@@ -3,7 +3,7 @@
 # pliant_cable_camera: synthetic uncalibrated camera rendering the cable (pure OpenCV).
 pliant_add_library(pliant_cable_camera
   SOURCES cable_camera.cpp frame_faults.cpp
-  DEPS Eigen3::Eigen opencv_core opencv_imgproc fmt::fmt)
+  DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_aruco fmt::fmt)
 
 # pliant_dual_gripper_bench: grippers + cable physics + random targets (pure).
 pliant_add_library(pliant_dual_gripper_bench
@@ -11,7 +11,7 @@ pliant_add_library(pliant_dual_gripper_bench
   DEPS pliant_cable_model)
 
 pliant_add_gtest(test_cable_bench
-  SOURCES tests/test_cable_camera.cpp tests/test_dual_gripper_bench.cpp
+  SOURCES tests/test_cable_camera.cpp tests/test_dual_gripper_bench.cpp tests/test_routing_camera.cpp
   DEPS pliant_cable_camera pliant_dual_gripper_bench
   LABELS unit cable TIMEOUT 120)
 

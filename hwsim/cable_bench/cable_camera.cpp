@@ -1,5 +1,6 @@
 #include "hwsim/cable_bench/cable_camera.hpp"
 
+#include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -80,6 +81,40 @@ bool RenderOptions::IsValid(std::string* why) const {
   return true;
 }
 
+CameraOptions routing_camera_options() {
+  CameraOptions c;
+  c.position = {-0.10, -0.06, 0.95};
+  return c;
+}
+
+std::vector<CalibrationMarker> default_calibration_markers() {
+  return {{0, -0.30, -0.21, 0.04}, {1, 0.30, -0.21, 0.04}, {2, 0.30, 0.21, 0.04}, {3, -0.30, 0.21, 0.04}};
+}
+
+bool TableFixtures::IsValid(std::string* why) const {
+  auto fail = [&](std::string m) {
+    if (why) *why = std::move(m);
+    return false;
+  };
+  if (!(pin_height > 0.0 && pin_height < 0.3)) return fail(fmt::format("pin_height {} m must be in (0, 0.3)", pin_height));
+  for (double l : {pin_level, pin_rim_level, marker_ink, marker_paper})
+    if (!(l >= 0.0 && l <= 255.0)) return fail(fmt::format("fixture grey level {} must be in [0, 255]", l));
+  for (std::size_t i = 0; i < pins.size(); ++i) {
+    const Pin& p = pins[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !(p.radius > 0.0 && p.radius < 0.2))
+      return fail(fmt::format("pin {} ({}, {}, r {}) m: non-finite or radius not in (0, 0.2)", i, p.x, p.y, p.radius));
+    if (!(pin_rim_width >= 0.0 && pin_rim_width < p.radius))
+      return fail(fmt::format("pin_rim_width {} m must be in [0, radius {} of pin {})", pin_rim_width, p.radius, i));
+  }
+  for (std::size_t i = 0; i < markers.size(); ++i) {
+    const CalibrationMarker& m = markers[i];
+    if (m.id < 0 || m.id > 49 || !std::isfinite(m.x) || !std::isfinite(m.y) || !(m.side > 0.0 && m.side < 1.0))
+      return fail(fmt::format("marker {} (id {}, ({}, {}), side {}): id must be 0..49 (DICT_4X4_50), side in (0, 1) m",
+                              i, m.id, m.x, m.y, m.side));
+  }
+  return true;
+}
+
 Lighting lighting_at(double t, double amplitude, double gradient_amplitude, double period, std::uint64_t seed) {
   if (!(period > 0.0) || !std::isfinite(period))
     throw std::invalid_argument(fmt::format("lighting period {} s must be > 0", period));
@@ -92,9 +127,13 @@ Lighting lighting_at(double t, double amplitude, double gradient_amplitude, doub
   return l;
 }
 
-CableCamera::CableCamera(const CameraOptions& camera, const RenderOptions& render) : cam_(camera), opt_(render) {
+CableCamera::CableCamera(const CameraOptions& camera, const RenderOptions& render)
+    : CableCamera(camera, render, TableFixtures{}) {}
+
+CableCamera::CableCamera(const CameraOptions& camera, const RenderOptions& render, const TableFixtures& fixtures)
+    : cam_(camera), opt_(render), fix_(fixtures) {
   std::string why;
-  if (!cam_.IsValid(&why) || !opt_.IsValid(&why)) throw std::invalid_argument(why);
+  if (!cam_.IsValid(&why) || !opt_.IsValid(&why) || !fix_.IsValid(&why)) throw std::invalid_argument(why);
   cx_ = cam_.cx >= 0 ? cam_.cx : 0.5 * (cam_.width - 1);
   cy_ = cam_.cy >= 0 ? cam_.cy : 0.5 * (cam_.height - 1);
   Eigen::Matrix3d nominal;  // columns: camera x, y, z axes in the bench frame
@@ -130,6 +169,8 @@ CableCamera::CableCamera(const CameraOptions& camera, const RenderOptions& rende
   }
   cv::min(bg_, 255.0, bg_);
   cv::max(bg_, 0.0, bg_);
+  bg_base_ = bg_;  // shares the data: without fixtures the frames are unchanged
+  if (!fix_.empty()) draw_fixtures();
   if (opt_.blur_sigma_px > 0.0)
     cv::GaussianBlur(bg_, bg_blur_, cv::Size(0, 0), opt_.blur_sigma_px);
   else
@@ -176,6 +217,144 @@ void CableCamera::set_lighting(const Lighting& l) {
   light_ = l;
 }
 
+Eigen::Matrix3d CableCamera::plane_homography(double z) const {
+  Eigen::Matrix3d K;
+  K << cam_.focal_px, 0.0, cx_, 0.0, cam_.focal_px, cy_, 0.0, 0.0, 1.0;
+  const Eigen::Matrix3d Rt = R_wc_.transpose();
+  Eigen::Matrix3d M;
+  M.col(0) = Rt.col(0);
+  M.col(1) = Rt.col(1);
+  M.col(2) = Rt * (Eigen::Vector3d(0.0, 0.0, z) - C_);
+  return K * M;
+}
+
+Eigen::Vector2d CableCamera::pin_center_px(const Pin& pin) const {
+  Eigen::Vector2d px;
+  if (!project(Eigen::Vector3d(pin.x, pin.y, fix_.pin_height), &px))
+    throw std::invalid_argument(fmt::format("pin ({:.3f}, {:.3f}) m is behind the camera", pin.x, pin.y));
+  return px;
+}
+
+std::array<Eigen::Vector2d, 4> CableCamera::marker_corners_px(const CalibrationMarker& m) const {
+  const double a = 0.5 * m.side;
+  const Eigen::Vector2d c[4] = {{m.x - a, m.y + a}, {m.x + a, m.y + a}, {m.x + a, m.y - a}, {m.x - a, m.y - a}};
+  std::array<Eigen::Vector2d, 4> out;
+  for (int k = 0; k < 4; ++k)
+    if (!project(Eigen::Vector3d(c[k].x(), c[k].y(), 0.0), &out[k]))
+      throw std::invalid_argument(fmt::format("marker {} corner {} is behind the camera", m.id, k));
+  return out;
+}
+
+void CableCamera::paint_marker(const CalibrationMarker& m, cv::Mat& target) {
+  cv::Mat cells;  // 6 x 6, one pixel per cell (border 1 + 4 x 4 bits)
+  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), m.id, 6, cells, 1);
+  // Paper square: the marker plus one white cell on every side (8 x 8 cells).
+  const double cell = m.side / 6.0, half = 4.0 * cell;
+  const Eigen::Matrix3d H = plane_homography(0.0), Hi = H.inverse();
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (double sx : {-1.0, 1.0})
+    for (double sy : {-1.0, 1.0}) {
+      const Eigen::Vector3d q = H * Eigen::Vector3d(m.x + sx * half, m.y + sy * half, 1.0);
+      if (!(q.z() > 0.0)) throw std::invalid_argument(fmt::format("marker {} is behind the camera", m.id));
+      x0 = std::min(x0, q.x() / q.z());
+      x1 = std::max(x1, q.x() / q.z());
+      y0 = std::min(y0, q.y() / q.z());
+      y1 = std::max(y1, q.y() / q.z());
+    }
+  const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 1, static_cast<int>(std::floor(y0)) - 1),
+                                cv::Point(static_cast<int>(std::ceil(x1)) + 2, static_cast<int>(std::ceil(y1)) + 2)) &
+                       cv::Rect(0, 0, cam_.width, cam_.height);
+  constexpr int kSub = 4;
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    float* row = target.ptr<float>(y);
+    for (int x = box.x; x < box.x + box.width; ++x) {
+      double cover = 0.0, sum = 0.0;
+      for (int sy = 0; sy < kSub; ++sy)
+        for (int sx = 0; sx < kSub; ++sx) {
+          const Eigen::Vector3d q = Hi * Eigen::Vector3d(x - 0.5 + (sx + 0.5) / kSub, y - 0.5 + (sy + 0.5) / kSub, 1.0);
+          // Cell coordinates on the paper: column from -x, row from +y (the bitmap's top).
+          const double u = (q.x() / q.z() - (m.x - half)) / cell, v = ((m.y + half) - q.y() / q.z()) / cell;
+          if (u < 0.0 || v < 0.0 || u >= 8.0 || v >= 8.0) continue;
+          cover += 1.0;
+          const int cu = static_cast<int>(u) - 1, cv_ = static_cast<int>(v) - 1;
+          const bool ink = cu >= 0 && cu < 6 && cv_ >= 0 && cv_ < 6 && cells.at<std::uint8_t>(cv_, cu) < 128;
+          sum += ink ? fix_.marker_ink : fix_.marker_paper;
+        }
+      if (cover <= 0.0) continue;
+      const double a = cover / (kSub * kSub), level = sum / cover;
+      for (int k = 0; k < channels_; ++k) {
+        float& v = row[x * channels_ + k];
+        v = static_cast<float>(v * (1.0 - a) + a * level);
+      }
+    }
+  }
+}
+
+void CableCamera::paint_pin_tops(const cv::Rect& outer, cv::Mat& target) const {
+  const Eigen::Matrix3d Hi = plane_homography(fix_.pin_height).inverse();
+  for (std::size_t i = 0; i < fix_.pins.size(); ++i) {
+    const cv::Rect box = pin_top_box_[i] & outer;
+    if (box.area() <= 0) continue;
+    const Pin& p = fix_.pins[i];
+    // px per m on the top face (local scale at its centre): the coverage ramp is 1 px wide.
+    const Eigen::Vector3d pc = R_wc_.transpose() * (Eigen::Vector3d(p.x, p.y, fix_.pin_height) - C_);
+    const double scale = cam_.focal_px / pc.z();
+    const double r_in = p.radius - fix_.pin_rim_width;
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      float* row = target.ptr<float>(y - outer.y);
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        const Eigen::Vector3d q = Hi * Eigen::Vector3d(x, y, 1.0);
+        const double d = std::hypot(q.x() / q.z() - p.x, q.y() / q.z() - p.y);
+        const double c_out = std::clamp(0.5 + (p.radius - d) * scale, 0.0, 1.0);
+        if (c_out <= 0.0) continue;
+        const double c_in = std::clamp(0.5 + (r_in - d) * scale, 0.0, 1.0);
+        for (int k = 0; k < channels_; ++k) {
+          float& v = row[(x - outer.x) * channels_ + k];
+          double w = v * (1.0 - c_out) + c_out * fix_.pin_rim_level;
+          w = w * (1.0 - c_in) + c_in * fix_.pin_level;
+          v = static_cast<float>(w);
+        }
+      }
+    }
+  }
+}
+
+void CableCamera::draw_fixtures() {
+  bg_base_ = bg_.clone();
+  for (const auto& m : fix_.markers) paint_marker(m, bg_base_);
+  const cv::Rect image(0, 0, cam_.width, cam_.height);
+  pin_top_box_.clear();
+  constexpr int kRim = 96;
+  for (const Pin& p : fix_.pins) {
+    std::vector<cv::Point2f> pts;
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (double z : {0.0, fix_.pin_height})
+      for (int k = 0; k < kRim; ++k) {
+        const double a = 2.0 * kPi * k / kRim;
+        Eigen::Vector2d px;
+        if (!project(Eigen::Vector3d(p.x + p.radius * std::cos(a), p.y + p.radius * std::sin(a), z), &px))
+          throw std::invalid_argument(fmt::format("pin ({:.3f}, {:.3f}) m is behind the camera", p.x, p.y));
+        pts.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
+        if (z > 0.0) {
+          x0 = std::min(x0, px.x());
+          x1 = std::max(x1, px.x());
+          y0 = std::min(y0, px.y());
+          y1 = std::max(y1, px.y());
+        }
+      }
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(pts, hull, false);
+    std::vector<Eigen::Vector2d> wall;
+    for (const auto& q : hull) wall.emplace_back(q.x, q.y);
+    paint_polygon(wall, fix_.pin_rim_level, image, bg_base_);  // the side wall under the top face
+    pin_top_box_.push_back(cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 2, static_cast<int>(std::floor(y0)) - 2),
+                                    cv::Point(static_cast<int>(std::ceil(x1)) + 3, static_cast<int>(std::ceil(y1)) + 3)) &
+                           image);
+  }
+  bg_ = bg_base_.clone();
+  paint_pin_tops(image, bg_);
+}
+
 std::vector<Eigen::Vector2d> CableCamera::gripper_silhouette(const std::vector<Eigen::Vector2d>& c, int end) const {
   std::vector<Eigen::Vector2d> hull;
   if (!opt_.draw_grippers || c.size() < 2) return hull;
@@ -200,7 +379,8 @@ std::vector<Eigen::Vector2d> CableCamera::gripper_silhouette(const std::vector<E
   return hull;
 }
 
-void CableCamera::paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer) {
+void CableCamera::paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer,
+                                cv::Mat& target) {
   const size_t n = poly.size();
   if (n < 3) return;
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, area2 = 0.0;
@@ -219,7 +399,7 @@ void CableCamera::paint_polygon(const std::vector<Eigen::Vector2d>& poly, double
   const int by0 = std::max(outer.y, static_cast<int>(std::floor(y0)) - 1);
   const int by1 = std::min(outer.y + outer.height - 1, static_cast<int>(std::ceil(y1)) + 1);
   for (int y = by0; y <= by1; ++y) {
-    float* row = roi_.ptr<float>(y - outer.y);
+    float* row = target.ptr<float>(y - outer.y);
     for (int x = bx0; x <= bx1; ++x) {
       double d = 1e300;  // signed distance to the nearest edge, > 0 inside
       for (size_t i = 0; i < n; ++i) {
@@ -305,7 +485,7 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
     cov_.setTo(0.0f);
     shade_.setTo(0.0f);
     for (size_t c = 0; c < m; ++c) draw_coverage(cables_px_[c], cables_rad_[c], outer);
-    bg_(outer).copyTo(roi_);
+    bg_base_(outer).copyTo(roi_);
     for (int y = 0; y < outer.height; ++y) {
       const float* crow = cov_.ptr<float>(y);
       const float* srow = shade_.ptr<float>(y);
@@ -321,6 +501,7 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
         }
       }
     }
+    if (!fix_.pins.empty()) paint_pin_tops(outer, roi_);  // pin tops over the cable (bg_ = bg_base_ + tops)
     for (const auto& g : grippers_px_) paint_polygon(g, opt_.gripper_level, outer);  // jaws over the cable
     if (opt_.blur_sigma_px > 0.0) cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), opt_.blur_sigma_px);
     const cv::Rect in_roi(inner.x - outer.x, inner.y - outer.y, inner.width, inner.height);
@@ -403,6 +584,18 @@ void CableCamera::add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out) {
       }
     }
   }
+}
+
+cv::Mat render_routing_frame(const CameraOptions& camera, const RenderOptions& render, const TableFixtures& fixtures,
+                             const std::vector<Eigen::Vector2d>& centreline_m, const Lighting& light) {
+  CableCamera cam(camera, render, fixtures);
+  cam.set_lighting(light);
+  cv::Mat out;
+  if (centreline_m.empty())
+    cam.render(std::vector<const std::vector<Eigen::Vector2d>*>{}, &out);
+  else
+    cam.render(centreline_m, &out);
+  return out;
 }
 
 }  // namespace pliant::hwsim

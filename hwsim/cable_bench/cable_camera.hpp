@@ -75,6 +75,62 @@ struct RenderOptions {
   bool IsValid(std::string* why) const;
 };
 
+/// A pin (fixture) of the routing bench: a vertical cylinder standing on the table.
+struct Pin {
+  double x = 0.0;       ///< m, centre in the bench plane
+  double y = 0.0;       ///< m
+  double radius = 0.01; ///< m
+};
+
+/// A printed ArUco calibration marker lying flat on the table (cv::aruco DICT_4X4_50).
+/// Orientation: the bitmap's top row towards bench +y, its left column towards bench -x, so
+/// corner 0..3 (ArUco's order: top-left, top-right, bottom-right, bottom-left) are
+/// (x - s/2, y + s/2), (x + s/2, y + s/2), (x + s/2, y - s/2), (x - s/2, y - s/2), s = side.
+/// It is printed on a white paper square one cell (s / 6) wider on every side (the quiet zone).
+struct CalibrationMarker {
+  int id = 0;          ///< 0..49
+  double x = 0.0;      ///< m, marker centre in the bench plane
+  double y = 0.0;      ///< m
+  double side = 0.04;  ///< m, side of the black outer border
+};
+
+/// The routing bench's camera: the cable bench's camera (same resolution, focal length and
+/// tilt) mounted higher and further to -x/-y, (-0.10, -0.06, 0.95) m, so that the whole
+/// calibration plate below (paper squares included) is in view with >= 140 px margin (the
+/// shape-servo pose sees only x >= -0.25 m at y = -0.3 m: marker 0 would be cut off). The
+/// bench uses it when it has pins and `camera_pose` is not given. Truth: the chain never
+/// gets it.
+CameraOptions routing_camera_options();
+
+/// The routing bench's default calibration plate: ids 0..3 anticlockwise from bench (-x, -y):
+/// 0 (-0.30, -0.21), 1 (0.30, -0.21), 2 (0.30, 0.21), 3 (-0.30, 0.21), side 0.04 m.
+std::vector<CalibrationMarker> default_calibration_markers();
+
+/// Static things on the table (the routing bench): pins and calibration markers. Empty (the
+/// default): the frames are exactly those of the plain cable bench.
+///  - Pin: a vertical cylinder of `pin_height` (top face at that height). Drawn as its side
+///    wall (convex hull of the projected top and bottom circles, `pin_rim_level`) under its
+///    top face: a disc at `pin_level` with a darker rim ring `pin_rim_width` wide at
+///    `pin_rim_level`, antialiased (analytic coverage through the plane homography at
+///    z = pin_height). The cable lies at table level: it is drawn over the side wall, and the
+///    top face is drawn over the cable (it occludes the cable only where it overhangs it).
+///  - Marker: its 6 x 6 cell bitmap (cv::aruco::drawMarker, border 1) on its paper square,
+///    warped through the table plane's homography (each pixel supersampled 4 x 4 through the
+///    inverse homography: area coverage), ink `marker_ink` DN, paper `marker_paper` DN.
+/// Pins and markers get the same blur, lighting and noise as the rest of the frame.
+struct TableFixtures {
+  std::vector<Pin> pins;
+  double pin_height = 0.03;      ///< m, top face above the table, in (0, 0.3)
+  double pin_level = 150.0;      ///< DN, grey of the top face
+  double pin_rim_level = 95.0;   ///< DN, grey of the rim ring and the side wall
+  double pin_rim_width = 0.0015; ///< m, width of the top face's rim ring (< radius)
+  std::vector<CalibrationMarker> markers;
+  double marker_ink = 30.0;      ///< DN
+  double marker_paper = 235.0;   ///< DN
+  bool empty() const { return pins.empty() && markers.empty(); }
+  bool IsValid(std::string* why) const;
+};
+
 /// Slow lighting variation (4) at time t (s): gain = 1 + amplitude sin(2 pi t / period + p1),
 /// gradient = gradient_amplitude sin(2 pi t / (1.618 period) + p2), phases p1, p2 from seed.
 /// |gain - 1| <= amplitude, |gradient| <= gradient_amplitude at every t; both 0 amplitudes:
@@ -89,6 +145,9 @@ class CableCamera {
  public:
   /// Throws std::invalid_argument with the option's message on bad options.
   CableCamera(const CameraOptions& camera, const RenderOptions& render);
+  /// With pins and calibration markers on the table (TableFixtures; drawn into the static
+  /// background once, the pins' top faces again over the cable in every frame).
+  CableCamera(const CameraOptions& camera, const RenderOptions& render, const TableFixtures& fixtures);
 
   /// Projects a bench point (m) to pixels; false if it is behind the camera.
   bool project(const Eigen::Vector3d& world, Eigen::Vector2d* px) const;
@@ -100,7 +159,9 @@ class CableCamera {
   double diameter_px(const Eigen::Vector2d& plane_point_m) const;
 
   /// Renders one frame of the cable whose centreline (>= 2 points, m, ordered, in the plane)
-  /// is given. `out` becomes CV_8UC1 (mono) or CV_8UC3 (bgr) of width x height; its buffer is
+  /// is given. The grippers (draw_grippers) are drawn at its two ends along its end
+  /// tangents, i.e. at the gripper poses (gripper theta = cable tangent at the clamp); pins
+  /// and markers (TableFixtures) as described there. `out` becomes CV_8UC1 (mono) or CV_8UC3 (bgr) of width x height; its buffer is
   /// reused across calls. Points behind the camera throw std::invalid_argument.
   void render(const std::vector<Eigen::Vector2d>& centreline_m, cv::Mat* out);
   /// The same with any number of cables (0: the table alone, with noise); each centreline
@@ -116,6 +177,15 @@ class CableCamera {
   /// holding end `end` (0: first point, 1: last) of the centreline; empty if draw_grippers is off.
   std::vector<Eigen::Vector2d> gripper_silhouette(const std::vector<Eigen::Vector2d>& centreline_m, int end) const;
 
+  /// Truth for tests (the chain never gets these): the homography bench plane point (x, y) at
+  /// height z (m) -> pixel (homogeneous), the image of a pin's top-face centre (its disc's
+  /// centre in the frame, px), and a marker's 4 corners (px, ArUco order, see
+  /// CalibrationMarker).
+  Eigen::Matrix3d plane_homography(double z) const;
+  Eigen::Vector2d pin_center_px(const Pin& pin) const;
+  std::array<Eigen::Vector2d, 4> marker_corners_px(const CalibrationMarker& marker) const;
+  const TableFixtures& fixtures() const { return fix_; }
+
   const CameraOptions& camera() const { return cam_; }
   const RenderOptions& options() const { return opt_; }
   /// Camera -> bench rotation and camera centre (for tests and docs).
@@ -125,8 +195,17 @@ class CableCamera {
   void add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out);
   // Antialiased coverage and shading of one projected cable into cov_ / shade_ (max).
   void draw_coverage(const std::vector<Eigen::Vector2d>& px, const std::vector<double>& rad_px, const cv::Rect& outer);
-  // Paints a convex polygon (px) in `level` DN, antialiased, over roi_ (whose origin is outer).
-  void paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer);
+  // Paints a convex polygon (px) in `level` DN, antialiased, over `target` (whose origin in
+  // the image is outer.tl(), clipped to outer).
+  void paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer, cv::Mat& target);
+  void paint_polygon(const std::vector<Eigen::Vector2d>& poly, double level, const cv::Rect& outer) {
+    paint_polygon(poly, level, outer, roi_);
+  }
+  // Fixtures into the background (constructor): markers, pin walls (bg_base_), pin tops (bg_).
+  void draw_fixtures();
+  // Antialiased top faces of the pins over `target` (origin outer.tl()).
+  void paint_pin_tops(const cv::Rect& outer, cv::Mat& target) const;
+  void paint_marker(const CalibrationMarker& m, cv::Mat& target);
 
   CameraOptions cam_;
   RenderOptions opt_;
@@ -134,7 +213,10 @@ class CableCamera {
   Eigen::Vector3d C_;
   double cx_, cy_;
   int channels_;
+  TableFixtures fix_;
   cv::Mat bg_;       // CV_32FC(channels) unblurred background
+  cv::Mat bg_base_;  // the same without the pins' top faces (= bg_ without fixtures)
+  std::vector<cv::Rect> pin_top_box_;  // px, bounding box of each pin's top face
   cv::Mat bg_blur_;  // blurred background
   cv::Mat frame_;    // CV_32FC(channels) working frame
   cv::Mat roi_;      // working ROI
@@ -149,5 +231,13 @@ class CableCamera {
   Lighting light_;
   std::vector<float> column_gain_;
 };
+
+/// One frame of the routing bench, for tests of the pipeline (e.g. fixture_localizer): the
+/// cable `centreline_m` (m, F end first, >= 2 points; empty: no cable) held by the grippers
+/// at its ends, the pins and markers of `fixtures`, lighting `light`, noise seeded by
+/// render.seed. The same as constructing a CableCamera(camera, render, fixtures) and calling
+/// set_lighting + render (which is cheaper for several frames: the background is built once).
+cv::Mat render_routing_frame(const CameraOptions& camera, const RenderOptions& render, const TableFixtures& fixtures,
+                             const std::vector<Eigen::Vector2d>& centreline_m, const Lighting& light = {});
 
 }  // namespace pliant::hwsim
