@@ -1,0 +1,100 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  The cable-routing chain (seed 001 ch. 6), included by the scenario files
+  (routing_scenario_<N>.xml, routing_scenario_random.xml), which set the pins and the task and
+  pass every arg on. Wiring contract and figures: docs/cable_routing.md.
+
+    cable_bench (elastica with pins + F's sliding jaw, camera with pins and ArUco plate; clock master)
+      -> fixture_localizer (routing/view) -> cable_routing (routing/plan) -> routing_executor
+      -> dlo/command + routing/jaw -> bench;  routing_executor -> routing/replan -> cable_routing;
+    routing_metrics scores truth/routing/state against the task (contacts, task_seed).
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
+            name="cable_routing_chain">
+  <arg name="seed" default="1" doc="bench texture and sensor noise; scenario:=random also the pins and the task"/>
+  <arg name="pins" default="" doc="bench: flat list 'x y r' per pin (m), set by the scenario; the chain never sees it"/>
+  <arg name="random_pins" default="false" doc="bench: draw 1-3 pins at reachable positions from seed instead of pins"/>
+  <arg name="expected_pins" default="0" doc="localizer: how many pins the user placed (fewer seen: PIN_OCCLUDED); 0: any"/>
+  <arg name="contacts" default="" doc="the task: 'pin:side:wrap_deg ...' in order (pins numbered by increasing x from 1; side ccw|cw), or random"/>
+  <arg name="task_seed" default="$(arg seed)" doc="contacts:=random: the task's seed"/>
+  <arg name="cable_length" default="0.45" doc="bench: the TRUE active cable length between F and M at the start, m (the chain never sees it)"/>
+  <arg name="cable_total_length" default="0.75" doc="bench: the TRUE whole cable, m (what F can let out)"/>
+  <arg name="cable_length_estimate" default="0.8" doc="planner: the user's estimate of the whole cable, m"/>
+  <arg name="left_start" default="-0.25 0.0 0.0" doc="bench: F's pose 'x y theta' (m m rad)"/>
+  <arg name="right_start" default="0.15 0.0 0.0" doc="bench: M's start pose 'x y theta'"/>
+  <arg name="pin_friction" default="0.0" doc="bench: Coulomb coefficient at the pins (0: frictionless)"/>
+  <arg name="frame_rate" default="10" doc="bench: camera frame rate, Hz (the executor verifies on frames; 10 Hz keeps rtf 2 on 2 cores)"/>
+  <arg name="max_replans" default="2" doc="executor: re-plans per contact before FAILED"/>
+  <arg name="wrap_tolerance_deg" default="15" doc="executor (verification) and scorer (success): |wrap - nominal| <= this"/>
+  <arg name="time_budget" default="1.0" doc="planner: OMPL time budget per contact, s wall"/>
+  <arg name="max_duration" default="240" doc="routing_metrics: give up after this long (sim s)"/>
+  <arg name="scene_file" default="" doc="routing_metrics: CSV of pins, true cable before/after and planned paths (routing_eval figures); empty: none"/>
+  <arg name="faults" default="" doc="bench: garbage frames (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
+  <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
+  <arg name="fault_duration" default="0.5" doc="bench: length of each fault window, s"/>
+
+  <component name="bench" type="cable_bench">
+    <param name="seed" value="$(arg seed)"/>
+    <param name="draw_target" value="false"/>
+    <param name="cable_length" value="$(arg cable_length)"/>
+    <param name="cable_total_length" value="$(arg cable_total_length)"/>
+    <param name="left_start" value="$(arg left_start)"/>
+    <param name="right_start" value="$(arg right_start)"/>
+    <param name="pins" value="$(arg pins)"/>
+    <param name="random_pins" value="$(arg random_pins)"/>
+    <param name="pin_friction" value="$(arg pin_friction)"/>
+    <param name="frame_rate" value="$(arg frame_rate)"/>
+    <param name="faults" value="$(arg faults)"/>
+    <param name="fault_start" value="$(arg fault_start)"/>
+    <param name="fault_duration" value="$(arg fault_duration)"/>
+    <port name="command" topic="dlo/command" qos="reliable"/>
+    <port name="jaw" topic="routing/jaw" qos="reliable"/>
+    <port name="state" topic="dlo/gripper_state" qos="reliable"/>
+    <port name="image" topic="camera/image" qos="large"/>
+    <port name="truth_routing" topic="truth/routing/state" qos="reliable"/>
+  </component>
+
+  <component name="localizer" type="fixture_localizer" after="bench">
+    <param name="expected_pins" value="$(arg expected_pins)"/>
+    <port name="image" topic="camera/image" qos="large"/>
+    <port name="gripper_state" topic="dlo/gripper_state" qos="reliable"/>
+    <port name="view" topic="routing/view" qos="reliable"/>
+  </component>
+
+  <component name="planner" type="cable_routing" after="bench">
+    <param name="contacts" value="$(arg contacts)"/>
+    <param name="task_seed" value="$(arg task_seed)"/>
+    <param name="cable_length_estimate" value="$(arg cable_length_estimate)"/>
+    <param name="planning_time_budget" value="$(arg time_budget)"/>
+    <port name="view" topic="routing/view" qos="reliable"/>
+    <port name="gripper_state" topic="dlo/gripper_state" qos="reliable"/>
+    <port name="replan" topic="routing/replan" qos="reliable"/>
+    <port name="plan" topic="routing/plan" qos="latched"/>
+  </component>
+
+  <component name="metrics" type="routing_metrics" after="bench">
+    <param name="contacts" value="$(arg contacts)"/>
+    <param name="task_seed" value="$(arg task_seed)"/>
+    <param name="wrap_tolerance_deg" value="$(arg wrap_tolerance_deg)"/>
+    <param name="max_duration" value="$(arg max_duration)"/>
+    <param name="scene_file" value="$(arg scene_file)"/>
+    <port name="truth" topic="truth/routing/state" qos="reliable"/>
+    <port name="status" topic="routing/status" qos="reliable"/>
+    <port name="plan" topic="routing/plan" qos="latched"/>
+  </component>
+
+  <!-- Starts last: the chain (and the scorer) is active before the first command goes out. -->
+  <component name="executor" type="routing_executor" after="localizer planner metrics">
+    <param name="contacts" value="$(arg contacts)"/>
+    <param name="task_seed" value="$(arg task_seed)"/>
+    <param name="max_replans" value="$(arg max_replans)"/>
+    <param name="wrap_tolerance_deg" value="$(arg wrap_tolerance_deg)"/>
+    <port name="plan" topic="routing/plan" qos="latched"/>
+    <port name="view" topic="routing/view" qos="reliable"/>
+    <port name="gripper_state" topic="dlo/gripper_state" qos="reliable"/>
+    <port name="command" topic="dlo/command" qos="reliable"/>
+    <port name="jaw" topic="routing/jaw" qos="reliable"/>
+    <port name="status" topic="routing/status" qos="reliable"/>
+    <port name="replan" topic="routing/replan" qos="reliable"/>
+  </component>
+</deployment>
