@@ -948,6 +948,11 @@ std::uint64_t ComponentRunner::run_grant_round(std::int64_t until_ns, bool run_t
       fail(pass.failure);
       return 0;
     }
+    // The round that moves the clock to the grant runs the timers only. What they and the
+    // other participants' timers write at this instant is queued at every reader before the
+    // next round goes out, so that round delivers it in port order; a drain here would take
+    // whichever writer happened to be quicker first (fan-in order, pliant play --clock lockstep).
+    return 0;
   }
   std::uint64_t delivered = 0;
   for (auto& port : component_->ports_) {
