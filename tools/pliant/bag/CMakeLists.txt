@@ -55,5 +55,6 @@ pliant_add_library(pliant_bag
     recorder.cpp
     record_command.cpp
     play_command.cpp
+    lockstep_master.cpp
     bag_command.cpp
   DEPS pliant_mcap pliant_idl_schemas pliant_topic)
