@@ -172,6 +172,9 @@ int run_launch(int argc, char** argv) {
   }
   posix_spawnattr_destroy(&attr);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its participant joins the domain
+  // Sim time starts once every output has matched the recorder too: the file then holds each
+  // writer's first sample (a wall-clock deployment's components start writing when active).
+  options.extra_readers = 1;
   const int rc = pliant::launch::Launcher(options).run();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last samples reach it
   ::kill(recorder, SIGINT);

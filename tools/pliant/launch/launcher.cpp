@@ -66,6 +66,7 @@ bool LaunchOptions::IsValid(std::string* why) const {
   }
   if (!(resend_period_s > 0)) return bad(fmt::format("resend period {}: must be > 0 s", resend_period_s));
   if (!(sigint_grace_s >= 0) || !(sigterm_grace_s >= 0)) return bad("stop ladder grace periods must be >= 0 s");
+  if (extra_readers < 0) return bad(fmt::format("extra readers {}: must be >= 0", extra_readers));
   return true;
 }
 
@@ -467,7 +468,7 @@ struct Launcher::Impl {
     // activated) once they have matched, so that the first samples are not written to nobody.
     std::map<std::string, std::vector<std::pair<std::string, int>>> readers_of;  // instance -> (port, n)
     for (const auto& t : report.topics) {
-      const int readers = static_cast<int>(
+      const int readers = opt.extra_readers + static_cast<int>(
           std::count_if(t.endpoints.begin(), t.endpoints.end(), [](const dep::Endpoint& e) { return !e.writer; }));
       if (readers == 0) continue;
       for (const auto& e : t.endpoints)

@@ -83,6 +83,10 @@ struct LaunchOptions {
   /// Sim clock mode instead of the deployment's clock_mode (--clock-mode): "lockstep", "free",
   /// "ticks"; empty: the deployment's.
   std::string clock_mode;
+  /// Readers outside the deployment that every output of a sim-time deployment waits for
+  /// (with the deployment's own) before sim time starts: 1 with --record (the recorder reads
+  /// every topic), so that the recording starts at each writer's first sample.
+  int extra_readers = 0;
   double sigint_grace_s = 3;       ///< stop ladder: SIGINT, then SIGTERM after this
   double sigterm_grace_s = 2;      ///< then SIGKILL after this
   /// Where component executables are looked up, in order. Empty: the directory of the running
