@@ -116,6 +116,13 @@ target_compile_definitions(record_integration_test PRIVATE
   "PLIANT_BIN_DIR=\"$<TARGET_FILE_DIR:test_listener>\"")
 add_dependencies(record_integration_test pliant record_test_publisher test_listener test_talker)
 
+# --- replay regression (issue 18): a lockstep needle insertion recorded, its tracker and
+# encoder replayed by `pliant play --clock lockstep` into a fresh needle_ekf. Domains 58-59.
+pliant_add_deployment_test(replay_regression_integration_test SOURCE replay_regression_test.cpp TIMEOUT 180
+  LABEL needle
+  DEPS pliant_mcap pliant_idl
+  COMPONENTS needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering)
+
 # --- dough shape-control bundle (deployments/dough_shape_control.xml), domains 201-205 -------
 pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 120
   LABEL dough
