@@ -17,12 +17,15 @@
   <arg name="expected_pins" default="0" doc="localizer: how many pins the user placed (fewer seen: PIN_OCCLUDED); 0: any"/>
   <arg name="contacts" default="" doc="the task: 'pin:side:wrap_deg ...' in order (pins numbered by increasing x from 1; side ccw|cw), or random"/>
   <arg name="task_seed" default="$(arg seed)" doc="contacts:=random: the task's seed"/>
-  <arg name="cable_length" default="0.45" doc="bench: the TRUE active cable length between F and M at the start, m (the chain never sees it)"/>
+  <arg name="cable_length" default="0.43" doc="bench: the TRUE active cable length between F and M at the start, m (the chain never sees it)"/>
   <arg name="cable_total_length" default="0.75" doc="bench: the TRUE whole cable, m (what F can let out)"/>
   <arg name="cable_length_estimate" default="0.8" doc="planner: the user's estimate of the whole cable, m"/>
   <arg name="left_start" default="-0.25 0.0 0.0" doc="bench: F's pose 'x y theta' (m m rad)"/>
-  <arg name="right_start" default="0.15 0.0 0.0" doc="bench: M's start pose 'x y theta'"/>
+  <arg name="right_start" default="0.175 0.0 0.0" doc="bench: M's start pose 'x y theta'"/>
+  <arg name="bending_stiffness" default="2e-3" doc="bench: the cable's EI, N m^2 (its bending length sqrt(EI/T) must be below the pins' radii for the cable to wrap them at the pull's tension)"/>
+  <arg name="jaw_friction" default="0.2" doc="bench: friction force of F's open jaw, N: the tension a release+pull leaves in the cable"/>
   <arg name="pin_friction" default="0.0" doc="bench: Coulomb coefficient at the pins (0: frictionless)"/>
+  <arg name="physics_rate" default="25" doc="bench: physics steps per second (quasi-static elastica with pins, one warm-started solve per step; 25 Hz: M moves at most 2 mm per step, and the contact solve keeps up with rtf ~1 on the loaded 2-core machine where 100 Hz ran at rtf 0.04 with solver failures)"/>
   <arg name="frame_rate" default="10" doc="bench: camera frame rate, Hz (the executor verifies on frames; 10 Hz keeps rtf 2 on 2 cores)"/>
   <arg name="max_replans" default="2" doc="executor: re-plans per contact before FAILED"/>
   <arg name="wrap_tolerance_deg" default="15" doc="executor (verification) and scorer (success): |wrap - nominal| <= this"/>
@@ -42,7 +45,10 @@
     <param name="right_start" value="$(arg right_start)"/>
     <param name="pins" value="$(arg pins)"/>
     <param name="random_pins" value="$(arg random_pins)"/>
+    <param name="bending_stiffness" value="$(arg bending_stiffness)"/>
+    <param name="jaw_friction" value="$(arg jaw_friction)"/>
     <param name="pin_friction" value="$(arg pin_friction)"/>
+    <param name="physics_rate" value="$(arg physics_rate)"/>
     <param name="frame_rate" value="$(arg frame_rate)"/>
     <param name="faults" value="$(arg faults)"/>
     <param name="fault_start" value="$(arg fault_start)"/>
