@@ -10,7 +10,8 @@
   pliant launch deployments/foam_sensing.xml object:=bar material:=soft offset:="0 0.03 0.03"
   The object frame is yawed 90 deg on the rig: base +y is the object's +x (along the bar),
   base +z its +z, so a base y/z offset is a pose in the seed's XZ plane. The estimator uses
-  Table 2's E for `material` until a material_fit record is wired (no calibration here).
+  the calibration's record (run deployments/foam_calibration.xml with the same object and
+  material first), or Table 2's E with material_file:=''.
   Result: error_x_mm, error_y_mm, error_z_mm (mean absolute per axis over the last `window`
   s), displacement_mm, samples.
 -->
@@ -20,8 +21,11 @@
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
   <arg name="object" default="bar" doc="seed Table 1 object: bar | block"/>
   <arg name="material" default="soft" doc="seed Table 2 foam: soft | hard"/>
-  <arg name="youngs_modulus" default="9000" doc="estimator E, Pa (Table 2: soft 9000, hard 18500)"/>
-  <arg name="density" default="26" doc="estimator density, kg/m^3 (Table 2: soft 26, hard 45)"/>
+  <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
+  <arg name="material_file" default="$(arg material_dir)/pliant-foam-material-$(arg object)-$(arg material).txt"
+       doc="the estimator's material: foam_calibration.xml's record; empty: youngs_modulus / density"/>
+  <arg name="youngs_modulus" default="9000" doc="estimator E with material_file:='' only, Pa (Table 2: soft 9000, hard 18500)"/>
+  <arg name="density" default="26" doc="estimator density with material_file:='' only, kg/m^3 (Table 2: soft 26, hard 45)"/>
   <arg name="seed" default="1" doc="bench randomness"/>
   <arg name="rtf" default="10" doc="real-time factor target"/>
   <arg name="offset" default="0 0.03 0.03" doc="grasp displacement, base frame, m"/>
@@ -30,45 +34,8 @@
   <arg name="netft_port" default="49152" doc="Net F/T RDT UDP port"/>
   <arg name="netft_tcp_port" default="49151" doc="Net F/T calibration TCP port"/>
 
-  <component name="bench" type="foam_bench">
-    <param name="object" value="$(arg object)"/>
-    <param name="material" value="$(arg material)"/>
-    <param name="seed" value="$(arg seed)"/>
-    <param name="fem_rate" value="50"/>
-    <param name="netft_port" value="$(arg netft_port)"/>
-    <param name="netft_tcp_port" value="$(arg netft_tcp_port)"/>
-    <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
-    <port name="hand_command" topic="hand/command" qos="reliable"/>
-    <port name="arm_state" topic="arm/state" qos="sensor"/>
-    <port name="imu" topic="arm/imu" qos="sensor"/>
-    <port name="truth_wrench" topic="truth/foam/contact_wrench" qos="sensor"/>
-    <port name="truth_mesh" topic="truth/foam/mesh" qos="sensor"/>
-    <port name="truth_material" topic="truth/foam/material" qos="latched"/>
-  </component>
-
-  <component name="observer" type="force_observer" after="bench">
-    <param name="object" value="$(arg object)"/>
-    <param name="netft_port" value="$(arg netft_port)"/>
-    <param name="netft_tcp_port" value="$(arg netft_tcp_port)"/>
-    <param name="poll_rate" value="500"/>
-    <param name="stale_timeout" value="0.25"/>
-    <port name="arm_state" topic="arm/state" qos="sensor"/>
-    <port name="imu" topic="arm/imu" qos="sensor"/>
-    <port name="command" topic="force_observer/command" qos="reliable" external="true"/>
-    <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
-    <port name="payload" topic="force_observer/payload" qos="latched"/>
-    <port name="grasp_pose" topic="foam/grasp_pose" qos="sensor"/>
-  </component>
-
-  <component name="fem" type="fem_deformation" after="bench">
-    <param name="object" value="$(arg object)"/>
-    <param name="youngs_modulus" value="$(arg youngs_modulus)"/>
-    <param name="density" value="$(arg density)"/>
-    <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
-    <port name="material" topic="foam/material" qos="latched" external="true"/>
-    <port name="mesh" topic="foam/mesh" qos="sensor"/>
-    <port name="pose" topic="foam/pose" qos="sensor"/>
-  </component>
+  <include file="$(dirname)/include/foam_rig.xml" pass_all_args="true"/>
+  <include file="$(dirname)/include/foam_estimator.xml" pass_all_args="true"/>
 
   <component name="motion" type="foam_motion" after="observer">
     <param name="mode" value="step"/>

@@ -48,3 +48,13 @@ pliant_add_component(foam_force_metrics
 pliant_add_component(foam_sensing_metrics
   SOURCES foam_sensing_metrics_component.cpp
   DEPS pliant::idl Eigen3::Eigen)
+
+# foam_calibration_metrics: scorer, the fitted E against the bench's drawn modulus.
+pliant_add_component(foam_calibration_metrics
+  SOURCES foam_calibration_metrics_component.cpp
+  DEPS pliant::idl)
+
+# foam_pose_metrics: scorer, the pose control's true grasp pose against its target.
+pliant_add_component(foam_pose_metrics
+  SOURCES foam_pose_metrics_component.cpp
+  DEPS pliant::idl Eigen3::Eigen)

@@ -55,6 +55,10 @@ class FoamBench : public runtime::Component {
     material_ = declare_parameter("material", "soft", "seed Table 2 foam: soft = Bultex 26, hard = HR 45")
                     .choices({"soft", "hard"});
     seed_ = declare_parameter("seed", 1, "run randomness: E draw (seed), sensor noise and offsets (seed + 1)").min(0);
+    noise_seed_ = declare_parameter("noise_seed", -1,
+                                    "sensor noise and offsets only (-1: seed + 1): repeated trials on one foam sample "
+                                    "(the same E draw) with fresh noise")
+                      .min(-1);
     e_scatter_ = declare_parameter("youngs_scatter", 0.08, "run-to-run relative SD of E (lognormal)").range(0.0, 0.5);
     refine_ = declare_parameter("refine", 2, "truth mesh refinement (elements x refine^3)").range(2, 4);
     prony_g_ = declare_parameter("viscous_ratio", 0.25, "viscous branch modulus ratio g (E_inst = E (1 + g))")
@@ -191,7 +195,9 @@ class FoamBench : public runtime::Component {
     // Payload (hand) and IMU truth.
     hand_com_s_ = Eigen::Vector3d((*hand_com_)[0], (*hand_com_)[1], (*hand_com_)[2]);
     hand_I_s_ = Eigen::Vector3d((*hand_inertia_)[0], (*hand_inertia_)[1], (*hand_inertia_)[2]).asDiagonal();
-    noise_rng_.seed(static_cast<std::uint64_t>(*seed_) + 1);
+    const std::uint64_t noise_seed =
+        *noise_seed_ >= 0 ? 1000003ULL * static_cast<std::uint64_t>(*noise_seed_) + 7 : static_cast<std::uint64_t>(*seed_) + 1;
+    noise_rng_.seed(noise_seed);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     for (int k = 0; k < 3; ++k) imu_bias_(k) = *imu_accel_bias_ * u(noise_rng_);
 
@@ -203,7 +209,7 @@ class FoamBench : public runtime::Component {
     no.torque_noise = *torque_noise_;
     no.force_drift = *force_drift_;
     no.force_offset = *force_offset_;
-    no.seed = static_cast<std::uint64_t>(*seed_) + 2;
+    no.seed = noise_seed + 1;
     no.fault_short_every = static_cast<std::uint32_t>(*fault_short_every_);
     no.fault_gap_every = static_cast<std::uint32_t>(*fault_gap_every_);
     PLIANT_THROW_UNLESS(fault_stall_->size() == 2, runtime::ConfigureError, "netft_fault_stall needs 't0 d'");
@@ -453,7 +459,7 @@ class FoamBench : public runtime::Component {
   runtime::OutputPort<estimation::FemMeshState>* truth_mesh_;
   runtime::OutputPort<estimation::FemMaterial>* truth_material_;
   runtime::Param<std::string> object_, material_, netft_host_;
-  runtime::Param<std::int64_t> seed_, refine_, netft_port_, netft_tcp_port_, fault_short_every_, fault_gap_every_;
+  runtime::Param<std::int64_t> seed_, noise_seed_, refine_, netft_port_, netft_tcp_port_, fault_short_every_, fault_gap_every_;
   runtime::Param<double> e_scatter_, prony_g_, prony_tau_, sensor_rate_, fem_rate_, mesh_rate_, object_yaw_, hand_mass_,
       force_noise_, torque_noise_, force_drift_, force_offset_, imu_accel_noise_, imu_accel_bias_, imu_gyro_noise_,
       imu_latency_, command_timeout_;

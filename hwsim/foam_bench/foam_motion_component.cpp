@@ -3,11 +3,17 @@
 //      flange (no contact: the payload identification's motion), then returns to its start pose
 //      under a P loop on the measured flange pose;
 //   2. closes the hand, waits `settle`;
-//   3. excitation: translational sinusoids of the grasp frame (base x and z) while grasped;
+//   3. grasped phase by `mode`: excite = translational sinusoids of the grasp frame; step = a
+//      smooth ramp to `offset`, then hold; probe = the calibration's probing (hold at rest, then
+//      each of `probe_offsets` in turn, a (1 - cos) ramp of `probe_move` s and a still hold of
+//      `probe_hold` s, then back to rest); handover = nothing (another component, pose_servo,
+//      commands the arm from then on: foam_motion stops writing);
 //   4. holds. Commands the bench's ee_cmd_vel at `rate`.
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "pliant/idl/foam_bench_traits.hpp"
 #include "pliant/runtime/main.hpp"
@@ -36,9 +42,17 @@ class FoamMotion : public runtime::Component {
     mode_ = declare_parameter("mode", "excite",
                               "grasped phase: excite = sinusoids (amplitude, frequency); step = move the grasp by "
                               "offset over excite_time / 2, then hold")
-                .choices({"excite", "step"});
+                .choices({"excite", "step", "probe", "handover"});
     offset_ = declare_parameter("offset", std::vector<double>{0.0, 0.0, 0.03}, "step mode: grasp displacement, base frame")
                   .unit("m");
+    probe_offsets_ = declare_parameter("probe_offsets", std::vector<double>{},
+                                       "probe mode: grasp displacements from rest, base frame, 3 values per probe "
+                                       "(empty: 8 mm along base y, then 15 mm up)")
+                         .unit("m");
+    probe_move_ = declare_parameter("probe_move", 1.5, "probe mode: ramp between probes").range(0.05, 60.0).unit("s");
+    probe_hold_ = declare_parameter("probe_hold", 3.5, "probe mode: still hold at rest and at each probe")
+                      .range(0.05, 600.0)
+                      .unit("s");
     grasp_in_flange_ = declare_parameter("grasp_in_flange", std::vector<double>{0.055, 0.02, 0.39, 0, 0, 0},
                                          "hand grasp frame on the flange (hand design)");
     add_periodic("command", rate_, [this] { tick(); });
@@ -53,6 +67,13 @@ class FoamMotion : public runtime::Component {
     }
     PLIANT_THROW_UNLESS(amplitude_->size() == 3 && frequency_->size() == 3 && offset_->size() == 3,
                         runtime::ConfigureError, "amplitude, frequency and offset need 3 values");
+    const std::vector<double> probes =
+        probe_offsets_->empty() ? std::vector<double>{0.0, 0.008, 0.0, 0.0, 0.0, 0.015} : std::vector<double>(*probe_offsets_);
+    PLIANT_THROW_UNLESS(probes.size() % 3 == 0, runtime::ConfigureError, "probe_offsets needs 3 values per probe, got {}",
+                        probes.size());
+    waypoints_.assign(1, Eigen::Vector3d::Zero());
+    for (std::size_t k = 0; k < probes.size(); k += 3) waypoints_.emplace_back(probes[k], probes[k + 1], probes[k + 2]);
+    waypoints_.emplace_back(Eigen::Vector3d::Zero());
   }
   void on_activate() override { t0_ = now_s(); }
 
@@ -86,6 +107,20 @@ class FoamMotion : public runtime::Component {
     c.twist().angular().y(tw(4));
     c.twist().angular().z(tw(5));
     twist_out_->write(c);
+  }
+
+  // Probe mode: the grasp offset (base frame) and its rate s seconds into the grasped phase.
+  std::pair<Eigen::Vector3d, Eigen::Vector3d> probe_offset(double s) const {
+    const double H = *probe_hold_, M = *probe_move_;
+    if (s < H) return {waypoints_.front(), Eigen::Vector3d::Zero()};
+    const double r = s - H;
+    const auto k = static_cast<std::size_t>(r / (M + H));
+    if (k + 1 >= waypoints_.size()) return {waypoints_.back(), Eigen::Vector3d::Zero()};
+    const double q = r - static_cast<double>(k) * (M + H);
+    const Eigen::Vector3d a = waypoints_[k], b = waypoints_[k + 1];
+    if (q >= M) return {b, Eigen::Vector3d::Zero()};
+    const double u = 0.5 * (1.0 - std::cos(M_PI * q / M)), du = 0.5 * M_PI / M * std::sin(M_PI * q / M);
+    return {a + u * (b - a), du * (b - a)};
   }
 
   void tick() {
@@ -123,8 +158,18 @@ class FoamMotion : public runtime::Component {
       log().info("hand closed {:.2f} mm / {:.3f} deg from the start pose", 1e3 * (T.translation() - start_.translation()).norm(),
                  Eigen::AngleAxisd(T.linear() * start_.linear().transpose()).angle() * 180.0 / M_PI);
       hold_ = T;
+    } else if (*mode_ == "handover") {
+      if (!done_) log().info("hand closed: the arm is handed over (no more commands from here)");
+      done_ = true;
+      return;
     } else if (t < t_exc) {
       tw = hold(hold_);
+    } else if (*mode_ == "probe") {
+      const auto [off, rate] = probe_offset(t - t_exc);
+      Eigen::Isometry3d target = hold_;
+      target.translation() += off;
+      tw.head<3>() = rate;
+      tw += hold(target);
     } else if (t < t_end && *mode_ == "step") {
       // Smooth ramp (1 - cos) to the offset over half the span, then hold it.
       const double T = 0.5 * *excite_time_, s = std::min(t - t_exc, T);
@@ -160,7 +205,9 @@ class FoamMotion : public runtime::Component {
   runtime::OutputPort<common::TwistStamped>* twist_out_;
   runtime::OutputPort<actuation::HandCommand>* hand_out_;
   runtime::Param<double> rate_, start_delay_, calibration_time_, swing_, return_time_, settle_, excite_time_;
-  runtime::Param<std::vector<double>> amplitude_, frequency_, grasp_in_flange_, offset_;
+  runtime::Param<std::vector<double>> amplitude_, frequency_, grasp_in_flange_, offset_, probe_offsets_;
+  runtime::Param<double> probe_move_, probe_hold_;
+  std::vector<Eigen::Vector3d> waypoints_;
   runtime::Param<std::string> mode_;
   Eigen::Isometry3d T_fg_, start_, hold_;
   double t0_ = 0;

@@ -4,7 +4,9 @@
 // arm resolves it with J^+). The target is `target` (latched PoseStamped, object frame) if one
 // arrived, else the first pose received (the rest pose) displaced by `target_offset`.
 // Safety: a stale (older than input_timeout) or non-finite pose, or an engaged stop, writes a
-// zero twist (hold), logged on each change. Wiring contract: docs/blind_fem.md.
+// zero twist (hold), logged on each change. With `wait_for_pose` nothing is written until the
+// first pose arrives (the arm is someone else's until then: foam_pose_control.xml's scripted
+// payload swing and grasp); from then on the rules above. Wiring contract: docs/blind_fem.md.
 #include <cmath>
 #include <optional>
 
@@ -35,9 +37,16 @@ class PoseServoComponent : public runtime::Component {
     target_offset_ = declare_parameter("target_offset", std::vector<double>{0.0, 0.0, 0.0},
                                        "target = first pose + this (object frame) unless a target sample arrives")
                          .unit("m");
+    target_offset_mm_ = declare_parameter("target_offset_mm", std::vector<double>{},
+                                          "the same in mm (3 values; replaces target_offset when given: the "
+                                          "deployments' target:=\"dx dy dz\")")
+                            .unit("mm");
     base_R_object_ = declare_parameter("base_R_object", std::vector<double>{1.0, 0.0, 0.0, 0.0},
                                        "object frame orientation in the base frame, quaternion w x y z");
     input_timeout_ = declare_parameter("input_timeout", 0.2, "a pose older than this is stale: hold").range(1e-3, 60.0).unit("s");
+    wait_for_pose_ = declare_parameter("wait_for_pose", false,
+                                       "write nothing before the first pose (another component commands the arm "
+                                       "until the estimator runs)");
     rate_ = declare_parameter("rate", 100.0, "control rate (seed 100)").range(1.0, 1000.0).unit("Hz");
     add_periodic("control", rate_, [this] { tick(); });
   }
@@ -53,6 +62,14 @@ class PoseServoComponent : public runtime::Component {
       options_.validate();
     } catch (const std::exception& e) {
       PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "{}", e.what());
+    }
+    PLIANT_THROW_UNLESS(target_offset_->size() == 3, runtime::ConfigureError, "target_offset needs 3 values, got {}",
+                        target_offset_->size());
+    offset_ = Eigen::Vector3d((*target_offset_)[0], (*target_offset_)[1], (*target_offset_)[2]);
+    if (!target_offset_mm_->empty()) {
+      PLIANT_THROW_UNLESS(target_offset_mm_->size() == 3, runtime::ConfigureError,
+                          "target_offset_mm needs 3 values, got {}", target_offset_mm_->size());
+      offset_ = 1e-3 * Eigen::Vector3d((*target_offset_mm_)[0], (*target_offset_mm_)[1], (*target_offset_mm_)[2]);
     }
     const auto& q = *base_R_object_;
     base_ = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
@@ -78,14 +95,15 @@ class PoseServoComponent : public runtime::Component {
         rest_ = cp;
         rest_q_ = cq;
         log().info("rest pose ({:.4f}, {:.4f}, {:.4f}) m; target offset ({}, {}, {}) m", cp.x(), cp.y(), cp.z(),
-                   (*target_offset_)[0], (*target_offset_)[1], (*target_offset_)[2]);
+                   offset_.x(), offset_.y(), offset_.z());
       }
     }
+    if (*wait_for_pose_ && !rest_) return;
     if (target_->has_sample()) {
       tp = position(target_->latest().pose());
       tq = orientation(target_->latest().pose());
     } else if (rest_) {
-      tp = *rest_ + Eigen::Vector3d((*target_offset_)[0], (*target_offset_)[1], (*target_offset_)[2]);
+      tp = *rest_ + offset_;
       tq = rest_q_;
     }
     const bool stop = stop_engaged();
@@ -109,7 +127,9 @@ class PoseServoComponent : public runtime::Component {
   runtime::InputPort<common::PoseStamped>* pose_;
   runtime::InputPort<common::PoseStamped>* target_;
   runtime::OutputPort<common::TwistStamped>* out_;
-  runtime::Param<std::vector<double>> gain_, target_offset_, base_R_object_;
+  runtime::Param<std::vector<double>> gain_, target_offset_, target_offset_mm_, base_R_object_;
+  Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();
+  runtime::Param<bool> wait_for_pose_;
   runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_;
   ServoOptions options_;
   Eigen::Quaterniond base_ = Eigen::Quaterniond::Identity(), rest_q_ = Eigen::Quaterniond::Identity();

@@ -1,5 +1,7 @@
 #include "estimation/fem_deformation/corotational_fem.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -531,6 +533,31 @@ Eigen::VectorXd spread_force(int node_count, const std::array<int, 3>& nodes, co
     if (nodes[k] < 0 || nodes[k] >= node_count) throw std::invalid_argument("spread_force: node index out of range");
     f.segment<3>(3 * nodes[k]) += weights(k) * force;
   }
+  return f;
+}
+
+Eigen::VectorXd spread_wrench(int node_count, const std::vector<int>& nodes, const Eigen::VectorXd& positions,
+                              const Eigen::Vector3d& force, const Eigen::Vector3d& torque) {
+  if (nodes.size() < 3) throw std::invalid_argument("spread_wrench: needs >= 3 nodes");
+  if (positions.size() != 3 * node_count) throw std::invalid_argument("spread_wrench: positions must have 3n entries");
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i : nodes) {
+    if (i < 0 || i >= node_count) throw std::invalid_argument("spread_wrench: node index out of range");
+    c += positions.segment<3>(3 * i);
+  }
+  c /= static_cast<double>(nodes.size());
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  for (int i : nodes) {
+    const Eigen::Vector3d r = positions.segment<3>(3 * i) - c;
+    J += r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose();
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(J);
+  const double scale = J.trace();
+  if (!(scale > 0.0) || ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * scale))
+    throw std::invalid_argument("spread_wrench: the nodes are collinear (no moment can be carried)");
+  const Eigen::Vector3d w = ldlt.solve(torque - c.cross(force));
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(3 * node_count);
+  for (int i : nodes) f.segment<3>(3 * i) += force / static_cast<double>(nodes.size()) + w.cross(positions.segment<3>(3 * i) - c);
   return f;
 }
 

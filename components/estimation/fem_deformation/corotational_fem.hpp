@@ -186,5 +186,14 @@ Eigen::Vector3d barycentric_weights(const Eigen::Vector3d& a, const Eigen::Vecto
 /// torque part of a wrench is not applied (seed repo behaviour; documented).
 Eigen::VectorXd spread_force(int node_count, const std::array<int, 3>& nodes, const Eigen::Vector3d& weights,
                              const Eigen::Vector3d& force);
+/// Nodal force vector (3n) carrying the whole wrench (force N, torque N*m about the frame's
+/// origin) on `nodes` at their current `positions` (3n): the least-norm nodal forces with
+/// sum f_i = force and sum p_i x f_i = torque, in closed form f_i = force / m + w x r_i with
+/// r_i = p_i - c (c the nodes' centroid), J = sum (|r_i|^2 I - r_i r_i^T), w = J^-1 (torque -
+/// c x force). A rigid hand's pad carries a moment as well as a force (the seed drops it).
+/// Throws std::invalid_argument for fewer than 3 nodes, an index out of range or collinear
+/// nodes (J singular).
+Eigen::VectorXd spread_wrench(int node_count, const std::vector<int>& nodes, const Eigen::VectorXd& positions,
+                              const Eigen::Vector3d& force, const Eigen::Vector3d& torque);
 
 }  // namespace pliant::fem

@@ -8,15 +8,19 @@
 // Bad input: an invalid (valid = false), non-finite or implausible (|F| > max_force) wrench is
 // counted in `held` and logged (first occurrence, then every 1000th); the state is held (no
 // step). A header sequence jump counts the missing samples (logged once per jump). The
-// material comes from the calibration (input `material`, latched) or the parameters; never
-// from the bench. Wiring contract: docs/blind_fem.md.
+// material comes from the calibration: the record `material_file` (written by
+// foam_calibration.xml; a missing or malformed file fails the configure step, naming it), a
+// latched `material` sample (replaces it), or, with material_file empty, the parameters;
+// never from the bench. Wiring contract: docs/blind_fem.md.
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 // The Eigen-using library headers first (see curvature_fit_component.cpp).
 #include "estimation/fem_deformation/corotational_fem.hpp"
 #include "estimation/fem_deformation/pose_extraction.hpp"
+#include "models/fem/material_record.hpp"
 #include "models/fem/tet_mesh.hpp"
 
 #include "estimation/fem_deformation/fem_deformation_component.hpp"
@@ -46,6 +50,10 @@ class FemDeformationComponent : public runtime::Component {
              .unit("Pa");
     nu_ = declare_parameter("poisson_ratio", m.poisson_ratio, "nu until a material sample arrives").range(0.0, 0.49);
     density_ = declare_parameter("density", m.density, "foam density (seed Table 2)").range(1.0, 1e4).unit("kg/m^3");
+    material_file_ = declare_path_parameter(
+        "material_file", "",
+        "calibration record (foam_calibration.xml's result_file): E, nu, density replace the parameters; empty: "
+        "the parameters");
     dt_ = declare_parameter("dt", d.dt, "model time advanced per wrench sample (seed: 0.02)").range(1e-5, 1.0).unit("s");
     substeps_ = declare_parameter("substeps", 1, "implicit steps per sample (each dt / substeps)").range(1, 100);
     alpha_ = declare_parameter("mass_damping", d.mass_damping, "Rayleigh alpha").range(0.0, 1e3).unit("1/s");
@@ -54,6 +62,16 @@ class FemDeformationComponent : public runtime::Component {
                                         "element rotation drift that refactorises the system")
                           .range(0.0, 1.0)
                           .unit("rad");
+    load_ = declare_parameter("load", "seed",
+                              "how the wrench loads the mesh: seed = its force on the three grasp nodes, 1/3 each "
+                              "(the seed's code; the torque dropped); wrench = force and torque on the hand's pad "
+                              "nodes (least-norm nodal forces, spread_wrench)")
+                .choices({"seed", "wrench"});
+    tare_ = declare_parameter("tare", "none",
+                              "first = the first valid wrench is the rest load (the seed's e_zero event at the "
+                              "start: what the hand carries when it takes the object over is not deformation of "
+                              "the gravity-free model); none = every wrench as it comes")
+                .choices({"none", "first"});
     max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
     publish_every_ = declare_parameter("publish_every", 10, "publish the mesh every n samples").range(1, 100000);
     add_on_sample("step", *wrench_, [this](const sensing::ContactWrench& w) { on_wrench(w); });
@@ -69,17 +87,34 @@ class FemDeformationComponent : public runtime::Component {
     } catch (const std::exception& e) {
       PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "mesh '{}': {}", prefix, e.what());
     }
+    Material mat{*E_, *nu_, *density_};
+    if (!material_file_->empty()) {
+      MaterialRecord r;
+      try {
+        r = read_material_record(*material_file_);
+      } catch (const std::runtime_error& e) {
+        PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "material_file: {}", e.what());
+      }
+      PLIANT_THROW_UNLESS(r.object.empty() || r.object == *object_, runtime::ConfigureError,
+                          "material_file '{}' was identified on the {}; this estimator models the {}",
+                          std::string(*material_file_), r.object, std::string(*object_));
+      mat = Material{r.youngs_modulus, r.poisson_ratio, r.density};
+      log().info("material from {}: E {:.1f} +- {:.1f} Pa, nu {:.3f}, density {:.1f} kg/m^3", std::string(*material_file_),
+                 r.youngs_modulus, r.youngs_modulus_se, r.poisson_ratio, r.density);
+    }
+    pad_load_ = *load_ == "wrench";
+    pad_ = grasp_pad(object_data_);
     FemOptions o;
     o.dt = *dt_ / static_cast<double>(*substeps_);
     o.mass_damping = *alpha_;
     o.stiffness_damping = *beta_;
     o.refactor_angle = *refactor_angle_;
-    model_ = std::make_unique<CorotationalFem>(object_data_.mesh, Material{*E_, *nu_, *density_},
+    model_ = std::make_unique<CorotationalFem>(object_data_.mesh, mat,
                                                object_data_.fixed_nodes, o);
     log().info("{}: {} nodes, {} tets, {} clamped, grasp nodes {} {} {} (1-based), E {} Pa nu {}", prefix,
                object_data_.mesh.node_count(), object_data_.mesh.tet_count(), object_data_.fixed_nodes.size(),
-               object_data_.grasp_nodes[0] + 1, object_data_.grasp_nodes[1] + 1, object_data_.grasp_nodes[2] + 1, *E_,
-               *nu_);
+               object_data_.grasp_nodes[0] + 1, object_data_.grasp_nodes[1] + 1, object_data_.grasp_nodes[2] + 1,
+               mat.youngs_modulus, mat.poisson_ratio);
   }
 
   void on_material(const estimation::FemMaterial& m) {
@@ -107,12 +142,26 @@ class FemDeformationComponent : public runtime::Component {
     }
     have_seq_ = true;
     last_seq_ = w.header().seq();
-    const Eigen::Vector3d F(w.wrench().force().x(), w.wrench().force().y(), w.wrench().force().z());
+    Eigen::Vector3d F(w.wrench().force().x(), w.wrench().force().y(), w.wrench().force().z());
     if (!w.valid()) return refuse("marked invalid by the observer");
     if (!F.allFinite()) return refuse("non-finite force");
     if (F.norm() > *max_force_) return refuse("force " + std::to_string(F.norm()) + " N above max_force");
-    const Eigen::VectorXd f = spread_force(model_->node_count(), object_data_.grasp_nodes,
-                                           Eigen::Vector3d::Constant(1.0 / 3.0), F);
+    Eigen::Vector3d T(w.wrench().torque().x(), w.wrench().torque().y(), w.wrench().torque().z());
+    if (pad_load_ && !T.allFinite()) return refuse("non-finite torque");
+    if (*tare_ == "first") {
+      if (!tared_) {
+        tare_force_ = F;
+        tare_torque_ = T.allFinite() ? T : Eigen::Vector3d::Zero();
+        tared_ = true;
+        log().info("tare: rest load F ({:.4f}, {:.4f}, {:.4f}) N, torque ({:.5f}, {:.5f}, {:.5f}) N*m", F.x(), F.y(), F.z(),
+                   tare_torque_.x(), tare_torque_.y(), tare_torque_.z());
+      }
+      F -= tare_force_;
+      T -= tare_torque_;
+    }
+    const Eigen::VectorXd f =
+        pad_load_ ? spread_wrench(model_->node_count(), pad_, model_->positions(), F, T)
+                  : spread_force(model_->node_count(), object_data_.grasp_nodes, Eigen::Vector3d::Constant(1.0 / 3.0), F);
     try {
       for (std::int64_t k = 0; k < *substeps_; ++k) model_->step(f);
     } catch (const std::exception& e) {
@@ -154,7 +203,11 @@ class FemDeformationComponent : public runtime::Component {
   runtime::InputPort<estimation::FemMaterial>* material_in_;
   runtime::OutputPort<estimation::FemMeshState>* mesh_out_;
   runtime::OutputPort<common::PoseStamped>* pose_out_;
-  runtime::Param<std::string> object_, mesh_prefix_;
+  runtime::Param<std::string> object_, mesh_prefix_, material_file_, load_, tare_;
+  Eigen::Vector3d tare_force_ = Eigen::Vector3d::Zero(), tare_torque_ = Eigen::Vector3d::Zero();
+  bool tared_ = false;
+  std::vector<int> pad_;
+  bool pad_load_ = false;
   runtime::Param<double> E_, nu_, density_, dt_, alpha_, beta_, refactor_angle_, max_force_;
   runtime::Param<std::int64_t> substeps_, publish_every_;
   BoxObject object_data_;

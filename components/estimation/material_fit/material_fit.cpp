@@ -28,19 +28,12 @@ void FitOptions::validate() const {
 }
 
 std::vector<int> ProbeModel::grasp_patch(const fem::BoxObject& object) {
-  const auto& g = object.grasp_nodes;
-  const Eigen::Vector3d a = object.mesh.nodes[g[0]], b = object.mesh.nodes[g[1]], c = object.mesh.nodes[g[2]];
-  const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
-  std::vector<int> patch;
-  for (int i = 0; i < object.mesh.node_count(); ++i) {
-    const Eigen::Vector3d& p = object.mesh.nodes[i];
-    if (std::abs(n.dot(p - a)) > 1e-9) continue;
-    if (fem::barycentric_weights(a, b, c, p).minCoeff() >= -1e-9) patch.push_back(i);
-  }
-  return patch;
+  // The hand's pad (the rectangle the contact triangle spans). The triangle alone (half of it)
+  // left the model's grasp free to tilt about the hypotenuse: softer than a rigid hand.
+  return fem::grasp_pad(object);
 }
 
-ProbeModel::ProbeModel(fem::BoxObject object) : object_(std::move(object)) {
+ProbeModel::ProbeModel(fem::BoxObject object, ProbeGravity gravity) : object_(std::move(object)), gravity_(gravity) {
   patch_ = grasp_patch(object_);
   constrained_ = object_.fixed_nodes;
   constrained_.insert(constrained_.end(), patch_.begin(), patch_.end());
@@ -61,6 +54,40 @@ Eigen::Vector3d ProbeModel::force(const Eigen::Vector3d& d, double E, double nu)
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (int g : patch_) sum += f.segment<3>(3 * g);
   return sum;
+}
+
+Eigen::VectorXd ProbeModel::response(const std::vector<Eigen::Vector3d>& d, double E, double nu) {
+  Eigen::VectorXd out(3 * d.size());
+  if (!has_gravity()) {
+    for (size_t k = 0; k < d.size(); ++k) out.segment<3>(3 * k) = force(d[k], E, nu);
+    return out;
+  }
+  fem::Material m;
+  m.youngs_modulus = E;
+  m.poisson_ratio = nu;
+  m.density = gravity_.density;
+  fem::FemOptions fo;
+  fo.gravity = gravity_.gravity;
+  fem::CorotationalFem model(object_.mesh, m, constrained_, fo);
+  const auto pad_force = [&](const Eigen::Vector3d& dk) {
+    const fem::StaticStats s = model.solve_static(Eigen::VectorXd::Zero(model.dof_count()), 60, 1e-9);
+    ++solves_;
+    if (!s.converged)
+      throw std::runtime_error("ProbeModel: static solve with gravity did not converge for d = (" + std::to_string(dk.x()) +
+                               ", " + std::to_string(dk.y()) + ", " + std::to_string(dk.z()) + ") m");
+    const Eigen::VectorXd f = model.internal_forces(model.positions());
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int g : patch_) sum += f.segment<3>(3 * g) - model.gravity_forces().segment<3>(3 * g);
+    return sum;
+  };
+  const Eigen::Vector3d f0 = pad_force(Eigen::Vector3d::Zero());
+  const Eigen::VectorXd q_rest = model.positions();
+  for (size_t k = 0; k < d.size(); ++k) {
+    model.set_state(q_rest, Eigen::VectorXd::Zero(model.dof_count()));
+    for (int g : patch_) model.set_constrained_position(g, object_.mesh.nodes[g] + d[k]);
+    out.segment<3>(3 * k) = pad_force(d[k]) - f0;
+  }
+  return out;
 }
 
 const Eigen::VectorXd& ProbeModel::unit_response(const std::vector<Eigen::Vector3d>& d, double nu) {
@@ -95,6 +122,12 @@ class ProbeCost : public ceres::CostFunction {
     const double e = p[0][0];
     const double nu = fit_nu_ ? p[1][0] : nu_fixed_;
     try {
+      if (model_.has_gravity()) {
+        const Eigen::VectorXd r = model_.response(d_, e * kScale, nu);
+        Eigen::Map<Eigen::VectorXd>(residuals, f_.size()) = r - f_;
+        if (jacobians && jacobians[0]) Eigen::Map<Eigen::VectorXd>(jacobians[0], f_.size()) = r / e;
+        return true;
+      }
       const Eigen::VectorXd u = model_.unit_response(d_, nu);  // copy: the cache may move
       Eigen::Map<Eigen::VectorXd>(residuals, f_.size()) = e * kScale * u - f_;
       if (jacobians && jacobians[0]) Eigen::Map<Eigen::VectorXd>(jacobians[0], f_.size()) = kScale * u;
@@ -141,10 +174,16 @@ FitResult fit_material(ProbeModel& model, const std::vector<ProbeSample>& sample
   Eigen::VectorXd fobs(3 * d.size());
   for (size_t k = 0; k < d.size(); ++k) fobs.segment<3>(3 * k) = f[k];
 
+  if (o.fit_poisson && model.has_gravity())
+    throw std::invalid_argument("fit_material: fit_poisson with a gravity model is not supported");
   double e = o.youngs_modulus_initial / kScale;
   double nu = o.poisson_ratio;
-  // For a fixed nu the problem is linear in E: start from its closed form (one evaluation).
-  {
+  // For a fixed nu (no gravity) the problem is linear in E: start from its closed form (one
+  // evaluation); with gravity from the same projection at the initial E.
+  if (model.has_gravity()) {
+    const Eigen::VectorXd r = model.response(d, e * kScale, nu);
+    if (r.squaredNorm() > 0.0) e = std::max(e * r.dot(fobs) / r.squaredNorm(), 1e-6);
+  } else {
     const Eigen::VectorXd u = kScale * model.unit_response(d, nu);
     if (u.squaredNorm() > 0.0) e = std::max(u.dot(fobs) / u.squaredNorm(), 1e-6);
   }

@@ -4,7 +4,7 @@
 // until the object is at rest; the contact force F_k the hand applies to the object is
 // observed (force_observer, tared at d = 0). The estimator's own model, the co-rotational FEM
 // on the estimator's mesh, predicts F(d; E, nu) quasi-statically with the clamp fixed and the
-// three grasp nodes moved rigidly by d. Ceres fits E (and optionally nu) to
+// hand's pad (the rectangle the grasp triangle spans) moved rigidly by d. Ceres fits E (and optionally nu) to
 //   r_k = F(d_k; E, nu) - F_k   (N, 3 components per probe).
 //
 // Without gravity in the model the prediction is exactly proportional to E for a fixed nu
@@ -52,14 +52,30 @@ struct FitResult {
   std::string report;              // one line, for logs
 };
 
+/// Gravity in the probe model (optional). Without it the response is proportional to E. With
+/// it the rest state is the object settled under its weight with the pad held at its design
+/// place, and a probe's force is the change from that rest (the observer tares at rest): the
+/// sag pre-stresses the object and softens the response (bar, soft: -4 % to -7 % along its
+/// axis), which a gravity-free model folds into E.
+struct ProbeGravity {
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // m/s^2, object frame
+  double density = 0.0;                               // kg/m^3 (catalogue)
+  bool enabled() const { return gravity.squaredNorm() > 0.0 && density > 0.0; }
+};
+
 /// Quasi-static response of the estimator's model to a rigid grasp displacement.
 class ProbeModel {
  public:
   /// `object`: the model's mesh with its clamped and grasp nodes. The grasp is rigid: every
-  /// node on the grasp triangle (corners, and on finer meshes its edge and inner nodes) moves
-  /// by d, so meshes of different resolution see the same grasp patch.
-  explicit ProbeModel(fem::BoxObject object);
-  /// Nodes of `object` on its grasp triangle (within 1e-9 m of its plane, barycentric >= 0).
+  /// node of the hand's pad (the grasp triangle's bounding rectangle on its face) moves by d,
+  /// so meshes of different resolution see the same grasp patch.
+  explicit ProbeModel(fem::BoxObject object, ProbeGravity gravity = {});
+  bool has_gravity() const { return gravity_.enabled(); }
+  /// Stacked force changes F(d_k) - F(0) (3K) at E, nu, with gravity if enabled (one rest
+  /// solve, then each probe from it). Throws std::runtime_error if a solve does not converge.
+  Eigen::VectorXd response(const std::vector<Eigen::Vector3d>& d, double youngs_modulus, double poisson_ratio);
+  /// Nodes of `object` on the hand's pad: within 1e-9 m of the grasp triangle's plane and
+  /// inside the triangle's axis-aligned bounding box (the rectangle it spans on the face).
   static std::vector<int> grasp_patch(const fem::BoxObject& object);
   /// Contact force (N) the hand applies for grasp displacement d with modulus E, ratio nu.
   /// Throws std::runtime_error if the static solve does not converge.
@@ -70,6 +86,7 @@ class ProbeModel {
 
  private:
   fem::BoxObject object_;
+  ProbeGravity gravity_;
   std::vector<int> constrained_, patch_;
   std::vector<std::pair<double, Eigen::VectorXd>> cache_;
   std::vector<Eigen::Vector3d> cache_d_;
@@ -77,7 +94,11 @@ class ProbeModel {
 };
 
 /// Fits E (and nu) to the probes. Non-finite samples are dropped and counted; fewer than 2
-/// finite samples (or all displacements zero) throws std::invalid_argument.
+/// finite samples (or all displacements zero) throws std::invalid_argument. With a gravity
+/// model the Jacobian is R(E)/E (exact for the elastic part, the sag's own E-dependence left
+/// out): Gauss-Newton then iterates E <- E (R.F)/(R.R), whose fixed point is the fit; the
+/// standard error uses the same Jacobian. fit_poisson with gravity throws
+/// std::invalid_argument (not supported).
 FitResult fit_material(ProbeModel& model, const std::vector<ProbeSample>& samples, const FitOptions& options = {});
 
 }  // namespace pliant::material_fit

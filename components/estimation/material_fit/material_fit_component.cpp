@@ -4,15 +4,17 @@
 // is the rest and tares the force). After `probes` probes, Ceres fits E (and nu if
 // fit_poisson) of the estimator's co-rotational model (material_fit.hpp) on the estimator's
 // mesh refined `model_refine` times, publishes the material (latched, fem_deformation's
-// `material` input), writes `result_file` if set, and reports the task result
-// E_fit_Pa, E_se_Pa, nu_fit, residual_N. Invalid / NaN inputs are counted and skipped.
+// `material` input), writes `result_file` if set (models/fem/material_record.hpp: the record
+// fem_deformation's `material_file` loads), and, if `report_result`, reports the task result
+// E_fit_Pa, E_se_Pa, nu_fit, residual_N (in foam_calibration.xml the scorer reports them with
+// the truth beside them instead). Invalid / NaN inputs are counted and skipped.
 // Wiring contract: docs/blind_fem.md.
-#include <fstream>
 #include <memory>
 
 // The Eigen-using library headers first (see curvature_fit_component.cpp).
 #include "estimation/material_fit/material_fit.hpp"
 #include "estimation/material_fit/probe_collector.hpp"
+#include "models/fem/material_record.hpp"
 #include "models/fem/tet_mesh.hpp"
 
 #include "pliant/idl/blind_fem_traits.hpp"
@@ -30,16 +32,28 @@ class MaterialFitComponent : public runtime::Component {
                                                      "contact wrench on the object, object frame (force_observer)");
     grasp_ = &declare_input<common::PoseStamped>("grasp_pose", "foam/grasp_pose",
                                                  "kinematic grasp pose in the object frame (arm forward kinematics)");
-    out_ = &declare_output<estimation::FemMaterial>("material", "foam/material", "identified material", "latched");
+    out_ = &declare_output<estimation::FemMaterial>(
+        "material", "foam/material", "the estimator's material: E effective on its own mesh and assumptions", "latched");
+    identified_out_ = &declare_output<estimation::FemMaterial>(
+        "identified", "foam/material_identified",
+        "the material's modulus: the fit through the physical model (model_refine, gravity)", "latched");
     object_ = declare_parameter("object", "bar", "seed object (Table 1): bar or block").choices({"bar", "block"});
     mesh_prefix_ = declare_path_parameter("mesh_prefix", "", "TetGen <prefix>.node/.ele; empty: shipped mesh of object");
     model_refine_ = declare_parameter("model_refine", 1,
                                       "fit on the estimator's mesh refined this many times (1: the estimator's own "
                                       "model, its effective E; 2+: closer to the continuum modulus)")
                         .range(1, 4);
+    gravity_ = declare_parameter("gravity", std::vector<double>{0.0, 0.0, 0.0},
+                                 "gravity in the object frame for the material fit (rig: object z up, '0 0 -9.81'; 0: "
+                                 "none); with the catalogue density")
+                   .unit("m/s^2");
     probes_ = declare_parameter("probes", 4, "probes (after the rest) before fitting").range(2, 1000);
     fit_poisson_ = declare_parameter("fit_poisson", false, "fit nu as well");
     nu_ = declare_parameter("poisson_ratio", f.poisson_ratio, "nu (fixed, or the start)").range(0.0, 0.45);
+    foam_ = declare_parameter("foam", "custom",
+                              "catalogue foam (seed Table 2): soft = Bultex 26 (26 kg/m^3, E0 9000 Pa), hard = HR 45 "
+                              "(45 kg/m^3, E0 18500 Pa); custom: density and youngs_modulus_initial")
+                .choices({"custom", "soft", "hard"});
     density_ = declare_parameter("density", 26.0, "density reported with the material (catalogue)").range(1.0, 1e4).unit("kg/m^3");
     E0_ = declare_parameter("youngs_modulus_initial", f.youngs_modulus_initial, "start of the fit").range(1.0, 1e9).unit("Pa");
     still_ = declare_parameter("still_radius", c.still_radius, "grasp still within").range(1e-6, 0.01).unit("m");
@@ -47,11 +61,21 @@ class MaterialFitComponent : public runtime::Component {
     window_ = declare_parameter("window", c.window, "averaging window of a probe").range(0.01, 60.0).unit("s");
     min_move_ = declare_parameter("min_move", c.min_move, "displacement between probes").range(1e-5, 0.1).unit("m");
     result_file_ = declare_path_parameter("result_file", "", "write the fitted material here (key value lines); empty: none");
+    report_result_ = declare_parameter("report_result", true,
+                                       "publish the task result (false: a scorer reports the fit, foam_calibration.xml)");
     add_on_sample("collect", *wrench_, [this](const sensing::ContactWrench& w) { on_wrench(w); });
   }
 
  private:
   void on_configure() override {
+    density_value_ = *density_;
+    E0_value_ = *E0_;
+    if (*foam_ != "custom") {  // the catalogue, never the bench's draw
+      density_value_ = *foam_ == "soft" ? 26.0 : 45.0;
+      E0_value_ = *foam_ == "soft" ? 9000.0 : 18500.0;
+    }
+    PLIANT_THROW_UNLESS(gravity_->size() == 3, runtime::ConfigureError, "gravity needs 3 values, got {}",
+                        gravity_->size());
     CollectorOptions c;
     c.still_radius = *still_;
     c.settle = *settle_;
@@ -70,9 +94,23 @@ class MaterialFitComponent : public runtime::Component {
     } catch (const std::exception& e) {
       PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "model mesh: {}", e.what());
     }
-    log().info("fit model: {} refine {}: {} nodes, {} tets", *object_, *model_refine_, obj.mesh.node_count(),
-               obj.mesh.tet_count());
-    model_ = std::make_unique<ProbeModel>(std::move(obj));
+    ProbeGravity g;
+    g.gravity = Eigen::Vector3d((*gravity_)[0], (*gravity_)[1], (*gravity_)[2]);
+    g.density = density_value_;
+    log().info("material model: {} refine {}: {} nodes, {} tets, gravity ({}, {}, {}) m/s^2", *object_, *model_refine_,
+               obj.mesh.node_count(), obj.mesh.tet_count(), g.gravity.x(), g.gravity.y(), g.gravity.z());
+    model_ = std::make_unique<ProbeModel>(std::move(obj), g);
+    // The estimator's model (its shipped mesh, no gravity: fem_deformation's own assumptions)
+    // gives the E fem_deformation should use; the same model when nothing differs.
+    if (*model_refine_ > 1 || g.enabled()) {
+      const std::string prefix =
+          mesh_prefix_->empty() ? fem::shipped_mesh_dir() + "/" + *object_ : std::string(*mesh_prefix_);
+      try {
+        estimator_model_ = std::make_unique<ProbeModel>(fem::load_object(*object_, prefix));
+      } catch (const std::exception& e) {
+        PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "estimator mesh: {}", e.what());
+      }
+    }
   }
 
   void on_wrench(const sensing::ContactWrench& w) {
@@ -96,21 +134,7 @@ class MaterialFitComponent : public runtime::Component {
     if (static_cast<std::int64_t>(probes.size()) >= *probes_) fit();
   }
 
-  void fit() {
-    done_ = true;
-    FitOptions o;
-    o.fit_poisson = *fit_poisson_;
-    o.poisson_ratio = *nu_;
-    o.youngs_modulus_initial = *E0_;
-    FitResult r;
-    try {
-      r = fit_material(*model_, collector_->probes(), o);
-    } catch (const std::exception& e) {
-      log().error("fit failed: {}", e.what());
-      publish_result(false, {}, std::string("fit failed: ") + e.what());
-      return;
-    }
-    log().info("fit: {} ({} samples skipped, {} dropped)", r.report, skipped_, collector_->dropped());
+  estimation::FemMaterial to_msg(const FitResult& r) {
     estimation::FemMaterial m;
     m.header(make_header("object"));
     m.youngs_modulus(r.youngs_modulus);
@@ -118,31 +142,73 @@ class MaterialFitComponent : public runtime::Component {
     m.poisson_ratio(r.poisson_ratio);
     m.poisson_ratio_se(r.poisson_ratio_se);
     m.nu_fitted(*fit_poisson_);
-    m.density(*density_);
+    m.density(density_value_);
     m.residual_rms(r.residual_rms);
     m.samples(static_cast<std::uint32_t>(r.samples));
-    out_->write(m);
-    if (!result_file_->empty()) {
-      std::ofstream file(*result_file_);
-      file << "youngs_modulus_pa " << r.youngs_modulus << "\nyoungs_modulus_se_pa " << r.youngs_modulus_se
-           << "\npoisson_ratio " << r.poisson_ratio << "\ndensity " << *density_ << "\nresidual_n " << r.residual_rms
-           << "\nprobes " << r.samples << "\n";
-      if (!file) log().error("cannot write {}", *result_file_);
+    return m;
+  }
+
+  void fit() {
+    done_ = true;
+    FitOptions o;
+    o.fit_poisson = *fit_poisson_;
+    o.poisson_ratio = *nu_;
+    o.youngs_modulus_initial = E0_value_;
+    FitResult r, re;
+    try {
+      r = fit_material(*model_, collector_->probes(), o);
+      log().info("material fit: {} ({} samples skipped, {} dropped)", r.report, skipped_, collector_->dropped());
+      re = r;
+      if (estimator_model_) {
+        re = fit_material(*estimator_model_, collector_->probes(), o);
+        log().info("estimator's effective E (its mesh, no gravity): {}", re.report);
+      }
+    } catch (const std::exception& e) {
+      log().error("fit failed: {}", e.what());
+      publish_result(false, {}, std::string("fit failed: ") + e.what());
+      return;
     }
-    publish_result(r.converged,
+    // The record first: the scorer ends the run on the material samples.
+    if (!result_file_->empty()) {
+      fem::MaterialRecord rec;
+      rec.youngs_modulus = re.youngs_modulus;
+      rec.youngs_modulus_se = re.youngs_modulus_se;
+      rec.poisson_ratio = re.poisson_ratio;
+      rec.density = density_value_;
+      rec.residual = re.residual_rms;
+      rec.probes = re.samples;
+      rec.object = *object_;
+      rec.material_youngs_modulus = r.youngs_modulus;
+      try {
+        fem::write_material_record(*result_file_, rec);
+        log().info("material record written to {}", *result_file_);
+      } catch (const std::exception& e) {
+        log().error("{}", e.what());
+      }
+    }
+    estimation::FemMaterial identified = to_msg(r), effective = to_msg(re);
+    identified_out_->write(identified);
+    out_->write(effective);
+    if (!*report_result_) return;
+    publish_result(r.converged && re.converged,
                    {{"E_fit_Pa", r.youngs_modulus, "Pa"},
                     {"E_se_Pa", r.youngs_modulus_se, "Pa"},
                     {"nu_fit", r.poisson_ratio, ""},
-                    {"residual_N", r.residual_rms, "N"}},
+                    {"residual_N", r.residual_rms, "N"},
+                    {"E_model_Pa", re.youngs_modulus, "Pa"}},
                    r.report);
   }
 
   runtime::InputPort<sensing::ContactWrench>* wrench_;
   runtime::InputPort<common::PoseStamped>* grasp_;
   runtime::OutputPort<estimation::FemMaterial>* out_;
-  runtime::Param<std::string> object_, mesh_prefix_, result_file_;
+  runtime::OutputPort<estimation::FemMaterial>* identified_out_;
+  runtime::Param<std::vector<double>> gravity_;
+  std::unique_ptr<ProbeModel> estimator_model_;
+  runtime::Param<std::string> object_, mesh_prefix_, result_file_, foam_;
+  double density_value_ = 26.0, E0_value_ = 1e4;
   runtime::Param<std::int64_t> model_refine_, probes_;
-  runtime::Param<bool> fit_poisson_;
+  runtime::Param<bool> fit_poisson_, report_result_;
   runtime::Param<double> nu_, density_, E0_, still_, settle_, window_, min_move_;
   std::unique_ptr<ProbeCollector> collector_;
   std::unique_ptr<ProbeModel> model_;

@@ -335,4 +335,18 @@ std::string shipped_mesh_dir() {
   return PLIANT_FEM_MESH_DIR;
 }
 
+std::vector<int> grasp_pad(const BoxObject& object) {
+  const auto& g = object.grasp_nodes;
+  const Eigen::Vector3d a = object.mesh.nodes[g[0]], b = object.mesh.nodes[g[1]], c = object.mesh.nodes[g[2]];
+  const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+  const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+  std::vector<int> pad;
+  for (int i = 0; i < object.mesh.node_count(); ++i) {
+    const Eigen::Vector3d& p = object.mesh.nodes[i];
+    if (std::abs(n.dot(p - a)) > 1e-9) continue;
+    if ((p.array() >= lo.array() - 1e-9).all() && (p.array() <= hi.array() + 1e-9).all()) pad.push_back(i);
+  }
+  return pad;
+}
+
 }  // namespace pliant::fem

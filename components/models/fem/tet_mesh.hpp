@@ -93,6 +93,11 @@ BoxObject make_bar(int refine = 1);
 BoxObject make_block(int refine = 1);
 BoxObject make_object(const std::string& name, int refine = 1);
 
+/// The hand's pad on `object`: the nodes within 1e-9 m of the grasp triangle's plane and inside
+/// the triangle's axis-aligned bounding box (the rectangle the contact triangle spans on its
+/// face; a rigid hand holds all of it). Refine 1: 4 nodes; refine 2: 9. Ascending.
+std::vector<int> grasp_pad(const BoxObject& object);
+
 /// Reads a shipped or generated object back: <prefix>.node/.ele plus the selections
 /// recomputed from geometry (fixed face and grasp points of `name` at the mesh's own nodes;
 /// the nodes must lie within 1e-6 m of the selection planes / points). Throws

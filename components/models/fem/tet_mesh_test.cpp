@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -136,6 +138,17 @@ TEST(TetGen, ShippedMeshesAreTheGeneratorsOutput) {
     for (int i = 0; i < made.mesh.node_count(); ++i)
       ASSERT_LT((shipped.mesh.nodes[i] - made.mesh.nodes[i]).norm(), 1e-8) << name;
   }
+}
+
+TEST(GraspPad, TheRectangleTheContactTriangleSpans) {
+  for (int r : {1, 2}) {
+    const BoxObject bar = make_bar(r);
+    const std::vector<int> pad = grasp_pad(bar);
+    EXPECT_EQ(pad.size(), static_cast<size_t>((r + 1) * (r + 1))) << "refine " << r;
+    for (int g : bar.grasp_nodes) EXPECT_NE(std::find(pad.begin(), pad.end(), g), pad.end());
+    for (int i : pad) EXPECT_NEAR(bar.mesh.nodes[i].z(), 0.06, 1e-12);
+  }
+  EXPECT_EQ(grasp_pad(make_block(1)).size(), 4u);
 }
 
 }  // namespace

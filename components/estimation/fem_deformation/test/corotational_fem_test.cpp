@@ -228,5 +228,32 @@ TEST(ForceSpreading, BarycentricWeights) {
   EXPECT_THROW(barycentric_weights(a, b, 2 * b, a), std::invalid_argument);
 }
 
+TEST(SpreadWrench, NodalForcesCarryTheForceAndTheTorque) {
+  const int n = 5;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(3 * n);
+  x.segment<3>(3) = Eigen::Vector3d(0.4, 0.03, 0.06);
+  x.segment<3>(6) = Eigen::Vector3d(0.43, 0.03, 0.06);
+  x.segment<3>(9) = Eigen::Vector3d(0.4, 0.06, 0.06);
+  x.segment<3>(12) = Eigen::Vector3d(0.43, 0.06, 0.06);
+  const std::vector<int> nodes = {1, 2, 3, 4};
+  const Eigen::Vector3d F(0.1, -0.2, 0.3), T(0.01, -0.02, 0.005);
+  const Eigen::VectorXd f = spread_wrench(n, nodes, x, F, T);
+  Eigen::Vector3d sf = Eigen::Vector3d::Zero(), st = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    sf += f.segment<3>(3 * i);
+    st += x.segment<3>(3 * i).cross(f.segment<3>(3 * i));
+  }
+  EXPECT_LT((sf - F).norm(), 1e-12);
+  EXPECT_LT((st - T).norm(), 1e-12);
+  EXPECT_EQ(f.segment<3>(0).norm(), 0.0);  // nothing on other nodes
+  // Only a force through the centroid: equal shares (the seed's spreading).
+  const Eigen::Vector3d c(0.415, 0.045, 0.06);
+  const Eigen::VectorXd g = spread_wrench(n, nodes, x, F, c.cross(F));
+  for (int i : nodes) EXPECT_LT((g.segment<3>(3 * i) - F / 4).norm(), 1e-12);
+  x.segment<3>(9) = Eigen::Vector3d(0.46, 0.03, 0.06);
+  EXPECT_THROW(spread_wrench(n, {1, 2, 3}, x, F, T), std::invalid_argument);  // collinear
+  EXPECT_THROW(spread_wrench(n, {1, 2}, x, F, T), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace pliant::fem

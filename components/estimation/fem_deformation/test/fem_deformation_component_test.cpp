@@ -6,6 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "models/fem/material_record.hpp"
 
 #include "pliant/idl/blind_fem_traits.hpp"
 #include "pliant/idl/common_traits.hpp"
@@ -81,6 +85,54 @@ TEST(FemDeformationComponent, CalibratedMaterialMakesItStiffer) {
   const double zh = hard.outputs<common::PoseStamped>("pose").back().pose().position().z();
   EXPECT_LT(zs, zh);
   EXPECT_LT(zh, 0.06);
+}
+
+TEST(FemDeformationComponent, MaterialFileReplacesTheParametersAndABadOneFailsConfigure) {
+  // The calibration's record (foam_calibration.xml): E 18000 from the file beats the 9000 param.
+  const std::string path = std::string(::testing::TempDir()) + "pliant_fem_component_material.txt";
+  MaterialRecord r;
+  r.youngs_modulus = 18000.0;
+  r.poisson_ratio = 0.15;
+  r.density = 45.0;
+  r.object = "bar";
+  write_material_record(path, r);
+  rt::testing::ComponentHarness filed(options({{"youngs_modulus", "9000"}, {"material_file", path}}), make_fem_deformation);
+  rt::testing::ComponentHarness param(options({{"youngs_modulus", "9000"}}), make_fem_deformation);
+  filed.activate();
+  param.activate();
+  for (int k = 0; k < 20; ++k) {
+    filed.inject("contact_wrench", wrench(0.0, -0.01));
+    param.inject("contact_wrench", wrench(0.0, -0.01));
+  }
+  const double zf = filed.outputs<common::PoseStamped>("pose").back().pose().position().z();
+  const double zp = param.outputs<common::PoseStamped>("pose").back().pose().position().z();
+  EXPECT_LT(zp, zf);  // the stiffer record deflects less
+  r.object = "block";
+  write_material_record(path, r);
+  rt::testing::ComponentHarness wrong(options({{"material_file", path}}), make_fem_deformation);
+  EXPECT_THROW(wrong.configure(), rt::ConfigureError);
+  rt::testing::ComponentHarness missing(options({{"material_file", path + ".none"}}), make_fem_deformation);
+  EXPECT_THROW(missing.configure(), rt::ConfigureError);
+  std::remove(path.c_str());
+}
+
+TEST(FemDeformationComponent, WrenchLoadCarriesTheTorque) {
+  // A pure moment about the object's y axis at the grasp (force 0): the seed's load ignores it,
+  // the pad load tilts the grasp triangle.
+  rt::testing::ComponentHarness seed(options({{"load", "seed"}}), make_fem_deformation);
+  rt::testing::ComponentHarness pad(options({{"load", "wrench"}}), make_fem_deformation);
+  seed.activate();
+  pad.activate();
+  sensing::ContactWrench w = wrench(0.0, 0.0);
+  w.wrench().torque().y(0.002);
+  for (int k = 0; k < 20; ++k) {
+    seed.inject("contact_wrench", w);
+    pad.inject("contact_wrench", w);
+  }
+  const auto qs = seed.outputs<common::PoseStamped>("pose").back().pose().orientation();
+  const auto qp = pad.outputs<common::PoseStamped>("pose").back().pose().orientation();
+  EXPECT_NEAR(std::abs(qs.w()), 1.0, 1e-9);
+  EXPECT_LT(std::abs(qp.w()), 1.0 - 1e-6);
 }
 
 TEST(FemDeformationComponent, MissingMeshFailsConfigure) {

@@ -39,7 +39,7 @@ std::vector<ProbeSample> truth_probes(double E, double nu, const std::vector<Eig
 TEST(MaterialFit, FitsTheEffectiveEOfTheCoarseModelFromAFinerMesh) {
   // The truth is 8x finer, so the estimator's coarse linear tets are stiffer than it (locking,
   // and the rigid grasp patch): the fitted E is the modulus that makes the coarse model
-  // reproduce the forces, below the truth's by the discretisation bias (measured -21.5 %, the
+  // reproduce the forces, below the truth's by the discretisation bias (measured -19.7 % with the hand pad, -21.5 % with the triangle patch; the
   // same sign as the cantilever test's 0.60 / 0.85 ratio; docs/blind_fem.md). The bias is not
   // the same in every direction (bending locks more than stretching), so one E leaves a model
   // error: a held-out probe is predicted within 15 % (measured 10.4 %; 0.002 N noise is 1 %).
@@ -117,6 +117,26 @@ TEST(MaterialFit, FitsPoissonRatioToo) {
   EXPECT_TRUE(r.converged);
   EXPECT_NEAR(r.poisson_ratio, 0.30, 2e-3);
   EXPECT_NEAR(r.youngs_modulus, 11000.0, 30.0);
+}
+
+TEST(MaterialFit, GravityModelFitsItsOwnDataAndSoftensTheResponse) {
+  // The sag under the object's weight softens the probe response; a fit through the gravity
+  // model of data from the same model recovers E (the Gauss-Newton fixed point is the fit).
+  ProbeGravity g;
+  g.gravity = Eigen::Vector3d(0, 0, -9.81);
+  g.density = 26.0;
+  ProbeModel grav(short_bar(1), g), plain(short_bar(1));
+  const std::vector<Eigen::Vector3d> d = {{0.003, 0, 0}, {0, 0, 0.003}};
+  const Eigen::VectorXd rg = grav.response(d, 9000.0, 0.15), rp = plain.response(d, 9000.0, 0.15);
+  EXPECT_GT((rg - rp).norm(), 1e-4 * rp.norm());  // gravity changes the response
+  std::vector<ProbeSample> probes;
+  for (size_t k = 0; k < d.size(); ++k) probes.push_back({d[k], rg.segment<3>(3 * k)});
+  const FitResult r = fit_material(grav, probes);
+  std::printf("%s\n", r.report.c_str());
+  EXPECT_NEAR(r.youngs_modulus, 9000.0, 20.0);
+  FitOptions o;
+  o.fit_poisson = true;
+  EXPECT_THROW(fit_material(grav, probes, o), std::invalid_argument);
 }
 
 TEST(MaterialFit, OptionsValidate) {

@@ -1,0 +1,57 @@
+#include "models/fem/material_record.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+namespace pliant::fem {
+namespace {
+
+std::string temp_path(const char* name) { return std::string(::testing::TempDir()) + name; }
+
+TEST(MaterialRecord, RoundTrip) {
+  MaterialRecord r;
+  r.youngs_modulus = 7012.25;
+  r.youngs_modulus_se = 41.5;
+  r.poisson_ratio = 0.15;
+  r.density = 26;
+  r.residual = 0.0123;
+  r.probes = 4;
+  r.object = "bar";
+  const std::string p = temp_path("pliant_material_record_rt.txt");
+  write_material_record(p, r);
+  const MaterialRecord q = read_material_record(p);
+  EXPECT_DOUBLE_EQ(q.youngs_modulus, 7012.25);
+  EXPECT_DOUBLE_EQ(q.youngs_modulus_se, 41.5);
+  EXPECT_DOUBLE_EQ(q.poisson_ratio, 0.15);
+  EXPECT_DOUBLE_EQ(q.density, 26);
+  EXPECT_EQ(q.probes, 4);
+  EXPECT_EQ(q.object, "bar");
+  std::remove(p.c_str());
+}
+
+TEST(MaterialRecord, BadFilesNameWhatAndWhere) {
+  EXPECT_THROW(read_material_record(temp_path("pliant_no_such_record.txt")), std::runtime_error);
+  const std::string p = temp_path("pliant_material_record_bad.txt");
+  auto expect_error = [&](const std::string& text, const std::string& fragment) {
+    std::ofstream(p) << text;
+    try {
+      read_material_record(p);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_error("youngs_modulus_pa abc\n", ":1: youngs_modulus_pa");
+  expect_error("poisson_ratio 0.15\ndensity 26\nyoungs_modulus_pa -3\n", ":3: youngs_modulus_pa must be > 0");
+  expect_error("youngs_modulus_pa 9000\npoisson_ratio 0.7\n", ":2: poisson_ratio");
+  expect_error("youngs_modulus_pa 9000\npoisson_ratio 0.15\n", "needs youngs_modulus_pa, poisson_ratio and density");
+  expect_error("youngs_modulus_pa 9000 12\n", "trailing");
+  std::remove(p.c_str());
+}
+
+}  // namespace
+}  // namespace pliant::fem

@@ -1,0 +1,76 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Blind pose control (seed 002 §5.2-5.3, issue 15): the pose on the grasp triangle of the
+  estimated mesh is servoed to its rest + `target` with no camera; the only feedback is the
+  FEM estimate driven by the force observer's contact wrench.
+
+    foam_bench -> force_observer -> fem_deformation (the calibration's material record)
+               -> pose_servo (seed gains 0.25 1/s, limits, stop tolerance) -> arm/ee_cmd_vel
+    foam_motion: no-contact payload swing, grasp, then hands the arm over (mode handover);
+                 pose_servo writes nothing until the estimator's first pose (wait_for_pose).
+    foam_pose_metrics (scorer): the true grasp pose (truth mesh) against the target.
+
+  pliant launch deployments/foam_calibration.xml object:=bar material:=soft   (once: the record)
+  pliant launch deployments/foam_pose_control.xml object:=bar material:=soft target:="30 0 30"
+
+  `target` is in mm in the object frame (x along the bar / across the block, z up); the rig yaws
+  the object 90 deg about the base z axis (base_R_object). The seed's stop is 5 mm per axis;
+  the default here is 2 mm so that the issue's 5 mm goal on the true error is not spent on the
+  stop band alone. Result: final_error_mm, settling_s, overshoot_mm, est_error_mm, target_mm.
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
+            name="foam_pose_control" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
+            clock_mode="lockstep" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+  <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
+  <arg name="object" default="bar" doc="seed Table 1 object: bar | block"/>
+  <arg name="material" default="soft" doc="seed Table 2 foam: soft (Bultex 26) | hard (HR 45)"/>
+  <arg name="seed" default="1" doc="bench randomness: E draw, sensor offsets and noise"/>
+  <arg name="rtf" default="10" doc="real-time factor target (lockstep)"/>
+  <arg name="netft_port" default="49152" doc="Net F/T RDT UDP port"/>
+  <arg name="netft_tcp_port" default="49151" doc="Net F/T calibration TCP port"/>
+  <arg name="calibration_time" default="6" doc="no-contact payload swing, s"/>
+  <arg name="target" default="30 0 30" doc="controlled pose's displacement from rest, object frame, mm"/>
+  <arg name="stop_position" default="0.002" doc="pose_servo: stop when every axis is within, m (seed 0.005)"/>
+  <arg name="gain" default="0.25 0.25 0.25 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed)"/>
+  <arg name="duration" default="40" doc="scorer: result at this sim time, s"/>
+  <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
+  <arg name="material_file" default="$(arg material_dir)/pliant-foam-material-$(arg object)-$(arg material).txt"
+       doc="the estimator's material: foam_calibration.xml's record; empty: youngs_modulus / poisson_ratio / density"/>
+  <arg name="youngs_modulus" default="9000" doc="estimator E with material_file:='' only, Pa (Table 2: soft 9000, hard 18500)"/>
+  <arg name="density" default="26" doc="estimator density with material_file:='' only, kg/m^3 (Table 2: soft 26, hard 45)"/>
+  <arg name="trace_file" default="" doc="scorer CSV trace (t, true, estimated, target); empty: none"/>
+
+  <include file="$(dirname)/include/foam_rig.xml" pass_all_args="true"/>
+
+  <component name="motion" type="foam_motion" after="observer">
+    <param name="mode" value="handover"/>
+    <param name="calibration_time" value="$(arg calibration_time)"/>
+    <param name="start_delay" value="0.5"/>
+    <param name="return_time" value="2"/>
+    <port name="arm_state" topic="arm/state" qos="sensor"/>
+    <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
+    <port name="hand_command" topic="hand/command" qos="reliable"/>
+  </component>
+
+  <include file="$(dirname)/include/foam_estimator.xml" pass_all_args="true"/>
+
+  <component name="servo" type="pose_servo" after="fem">
+    <param name="wait_for_pose" value="true"/>
+    <param name="target_offset_mm" value="$(arg target)"/>
+    <param name="gain" value="$(arg gain)"/>
+    <param name="stop_position" value="$(arg stop_position)"/>
+    <param name="base_R_object" value="0.7071067811865476 0 0 0.7071067811865476"/>
+    <port name="pose" topic="foam/pose" qos="sensor"/>
+    <port name="target" topic="foam/target" qos="latched" external="true"/>
+    <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
+  </component>
+
+  <component name="metrics" type="foam_pose_metrics" after="bench">
+    <param name="target_mm" value="$(arg target)"/>
+    <param name="duration" value="$(arg duration)"/>
+    <param name="trace_file" value="$(arg trace_file)"/>
+    <port name="truth_mesh" topic="truth/foam/mesh" qos="sensor"/>
+    <port name="arm_state" topic="arm/state" qos="sensor"/>
+    <port name="pose" topic="foam/pose" qos="sensor"/>
+  </component>
+</deployment>

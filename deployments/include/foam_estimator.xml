@@ -1,0 +1,29 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  The blind-FEM estimator of foam_sensing.xml and foam_pose_control.xml: fem_deformation on the
+  shipped mesh of `object`, its material from the calibration record `material_file`
+  (foam_calibration.xml) or, with material_file:='', from youngs_modulus / density (Table 2).
+  Args come from the including file (pass_all_args="true"). Contracts: docs/blind_fem.md.
+-->
+<deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
+            name="foam_estimator">
+  <arg name="object"/>
+  <arg name="material_file"/>
+  <arg name="youngs_modulus"/>
+  <arg name="density"/>
+  <arg name="load" default="seed" doc="fem_deformation: seed (force on the 3 grasp nodes) | wrench (force and torque on the hand's pad)"/>
+  <arg name="tare" default="first" doc="fem_deformation: first (the load the hand takes over from the rig at the grasp is the rest; the seed's e_zero) | none"/>
+
+  <component name="fem" type="fem_deformation" after="bench">
+    <param name="object" value="$(arg object)"/>
+    <param name="material_file" value="$(arg material_file)"/>
+    <param name="youngs_modulus" value="$(arg youngs_modulus)"/>
+    <param name="density" value="$(arg density)"/>
+    <param name="load" value="$(arg load)"/>
+    <param name="tare" value="$(arg tare)"/>
+    <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
+    <port name="material" topic="foam/material" qos="latched" external="true"/>
+    <port name="mesh" topic="foam/mesh" qos="sensor"/>
+    <port name="pose" topic="foam/pose" qos="sensor"/>
+  </component>
+</deployment>

@@ -1,0 +1,415 @@
+// foam_eval: the blind-FEM experiments of seed 002 (Sanchez et al.), end to end.
+//
+// For each selected object / material (bar | block, soft | hard):
+//   1. calibration: deployments/foam_calibration.xml (bench seed S) writes the material record
+//      into --out; the sensing and control runs load it (never the bench's E);
+//   2. sensing (§4.1): deployments/foam_sensing.xml at each pose of the seed's protocol (bars:
+//      6 poses in the XZ plane, blocks: 3 along Z), --trials trials per pose on the same foam
+//      sample (bench seed S: the same E draw) with fresh sensor noise (noise_seed = trial);
+//      per trial the mean absolute error per axis over the last 2 s;
+//   3. with --control: deployments/foam_pose_control.xml for the seed's §5.2-5.3 targets (soft
+//      bar along X, Z and XZ; hard block along Z) with traces.
+// Prints the table in the seed's form (accuracy = mean over trials, precision = SD over
+// trials, per axis) beside the seed's numbers, the calibration and control results, and writes
+// DIR/foam_eval_sensing.png (box plots per axis, like Fig. 9) and DIR/foam_eval_control.png
+// (true and estimated pose against the target over time, like Figs. 10-13).
+//
+//   foam_eval [--object bar|block|all] [--material soft|hard|all] [--trials N] [--control]
+//             [--no-calibration] [--rtf R] [--seed S] [--domain D] [--out DIR]
+//             [--launcher PATH] [--deployments DIR]
+//
+// Exit 0 when every run produced a result (success or not), 1 when one did not, 2 on a usage
+// error.
+#include <limits.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tools/cli/arg_reader.hpp"
+#include "tools/pliant/launch/deployment_process.hpp"
+#include "tools/pliant/launch/result_line.hpp"
+#include "tools/plotlib/csv_trace.hpp"
+#include "tools/plotlib/figure.hpp"
+#include <fmt/format.h>
+
+namespace {
+
+struct Options {
+  std::vector<std::string> objects = {"bar", "block"};
+  std::vector<std::string> materials = {"soft", "hard"};
+  int trials = 7;  // the seed's
+  bool control = false, calibrate = true;
+  double rtf = 10.0;
+  int seed = 1;
+  int domain = 93;
+  std::string out = "foam_eval_out";
+  std::string launcher, deployments;
+};
+
+/// The seed's Fig. 9 figures (digest §5): accuracy (mean error) and precision (spread) per
+/// axis, cm; NaN where the paper gives none.
+struct SeedRow {
+  double acc_x, acc_z, prec_x, prec_z;
+};
+SeedRow seed_row(const std::string& object, const std::string& material) {
+  const double n = std::nan("");
+  if (object == "bar") return material == "hard" ? SeedRow{1.6, 2.0, 0.8, 0.3} : SeedRow{0.8, 2.0, 0.4, 0.6};
+  return material == "hard" ? SeedRow{n, 3.8, n, 0.1} : SeedRow{n, 2.25, n, 0.1};
+}
+
+/// Sensing poses, object frame (x along the bar / across the block, z up), mm.
+std::vector<std::array<double, 2>> poses(const std::string& object) {
+  if (object == "bar") return {{0, 30}, {0, -30}, {15, 30}, {-15, 30}, {15, -30}, {-15, -30}};
+  return {{0, -10}, {0, -20}, {0, 10}};
+}
+
+/// Pose-control targets (object frame, mm) of §5.2-5.3: the soft bar along X, Z, XZ; the hard
+/// block along Z ("about twice as far").
+std::vector<std::array<double, 3>> control_targets(const std::string& object, const std::string& material) {
+  if (object == "bar" && material == "soft") return {{30, 0, 0}, {0, 0, 30}, {30, 0, 30}};
+  if (object == "block" && material == "hard") return {{0, 0, 20}};
+  return {};
+}
+
+struct Run {
+  std::string what, log, trace;
+  double wall_s = 0;
+  pliant::launch::ResultLine result;
+  double figure(const std::string& n) const {
+    const auto it = result.figures.find(n);
+    return it == result.figures.end() ? std::nan("") : it->second;
+  }
+};
+
+std::string self_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  buf[n] = 0;
+  const std::string p(buf);
+  return p.substr(0, p.rfind('/'));
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+std::vector<std::string> launcher_command(const Options& o) {
+  if (o.launcher.empty()) return pliant::launch::launcher_beside_executable();
+  if (o.launcher.size() > 7 && o.launcher.compare(o.launcher.size() - 7, 7, "/pliant") == 0) return {o.launcher, "launch"};
+  return {o.launcher};
+}
+
+std::string deployments_dir(const Options& o) {
+  if (!o.deployments.empty()) return o.deployments;
+  if (const char* s = std::getenv("PLIANT_SOURCE_DIR")) return std::string(s) + "/deployments";
+  std::string d = self_dir();
+  for (int i = 0; i < 6 && !d.empty(); ++i) {
+    if (exists(d + "/deployments/foam_sensing.xml")) return d + "/deployments";
+    d = d.substr(0, d.rfind('/'));
+  }
+  return "deployments";
+}
+
+class Runner {
+ public:
+  Runner(const Options& o) : o_(o), launcher_(launcher_command(o)), dir_(deployments_dir(o)) {}
+  bool all_results() const { return all_; }
+
+  Run run(const std::string& deployment, std::vector<std::string> args, const std::string& tag, double sim_s,
+          const std::string& what) {
+    Run r;
+    r.what = what;
+    r.log = fmt::format("{}/launch_{}.log", o_.out, tag);
+    std::vector<std::string> cmd = launcher_;
+    cmd.push_back(dir_ + "/" + deployment);
+    cmd.push_back(fmt::format("domain:={}", o_.domain));
+    cmd.push_back(fmt::format("rtf:={:g}", o_.rtf));
+    cmd.push_back("material_dir:=" + o_.out);
+    cmd.insert(cmd.end(), args.begin(), args.end());
+    // Lockstep runs go as fast as the bench's truth FEM: the block is ~2x slower than real time.
+    const double wall = 3.0 * sim_s + 60.0;
+    cmd.insert(cmd.end(), {"--duration", fmt::format("{:g}", wall), "--ready-timeout", "60"});
+    std::fprintf(stderr, "%s ...\n", what.c_str());
+    pliant::launch::DeploymentProcess p(cmd, r.log);
+    const int rc = p.wait(wall + 60.0);
+    pliant::launch::clean_shared_memory();
+    r.wall_s = p.elapsed_s();
+    r.result = p.result();
+    if (!r.result.found) {
+      all_ = false;
+      std::fprintf(stderr, "  no result (launcher exit %d), see %s\n", rc, r.log.c_str());
+    } else {
+      std::fprintf(stderr, "  %s (%.0f s wall)\n", r.result.line.c_str(), r.wall_s);
+    }
+    return r;
+  }
+
+ private:
+  const Options& o_;
+  std::vector<std::string> launcher_;
+  std::string dir_;
+  bool all_ = true;
+};
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += x, ++n;
+  return n ? s / n : std::nan("");
+}
+double sd(const std::vector<double>& v) {
+  const double m = mean(v);
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += (x - m) * (x - m), ++n;
+  return n > 1 ? std::sqrt(s / (n - 1)) : std::nan("");
+}
+std::vector<double> finite(const std::vector<double>& v) {
+  std::vector<double> o;
+  for (double x : v)
+    if (std::isfinite(x)) o.push_back(x);
+  return o;
+}
+
+struct Case {
+  std::string object, material;
+  Run calibration;
+  std::vector<double> ex, ey, ez;  // per trial (all poses), mm
+  std::vector<Run> control;
+};
+
+bool write_sensing_figure(const std::vector<Case>& cases, const std::string& path) {
+  namespace plt = pliant::plot;
+  const int n = static_cast<int>(cases.size());
+  plt::Figure fig(std::max(500, 420 * n), 460, 1, std::max(1, n));
+  fig.title("blind FEM sensing: per-trial mean |error| per axis (seed 002 Fig. 9)")
+      .caption("boxes: quartiles, whiskers 1.5 IQR; dashed: the seed's accuracy (Z; X for the bars)");
+  bool any = false;
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cases[i];
+    auto& ax = fig.axes(0, i).title(c.object + " " + c.material).y_label("error", "mm");
+    std::vector<plt::BoxGroup> g;
+    if (!finite(c.ex).empty()) g.push_back({"X", finite(c.ex), plt::palette(0)});
+    if (!finite(c.ey).empty()) g.push_back({"Y", finite(c.ey), plt::palette(1)});
+    if (!finite(c.ez).empty()) g.push_back({"Z", finite(c.ez), plt::palette(2)});
+    if (g.empty()) {
+      ax.x_range(0, 1).y_range(0, 1);
+      continue;
+    }
+    any = true;
+    ax.boxes(std::move(g));
+    const SeedRow s = seed_row(c.object, c.material);
+    ax.hline(10.0 * s.acc_z, plt::kGrey, plt::LineStyle::kDashed, "seed Z");
+    if (std::isfinite(s.acc_x)) ax.hline(10.0 * s.acc_x, plt::kLightGrey, plt::LineStyle::kDotted, "seed X");
+  }
+  if (!any) return false;
+  try {
+    fig.save(path);
+  } catch (const plt::PlotError& e) {
+    std::fprintf(stderr, "foam_eval: %s\n", e.what());
+    return false;
+  }
+  return true;
+}
+
+bool write_control_figure(const std::vector<const Run*>& runs, const std::string& path) {
+  namespace plt = pliant::plot;
+  if (runs.empty()) return false;
+  const int n = static_cast<int>(runs.size());
+  plt::Figure fig(1400, std::max(360, 320 * n), n, 3);
+  fig.title("blind FEM pose control: displacement of the controlled pose from rest (seed 002 Figs. 10-13)")
+      .caption("solid: true (truth mesh)   dashed: estimated (FEM)   dotted: target");
+  const char* axis[3] = {"x", "y", "z"};
+  bool any = false;
+  for (int i = 0; i < n; ++i) {
+    pliant::plot::CsvTable t;
+    try {
+      t = pliant::plot::read_csv_table(runs[i]->trace);
+    } catch (const pliant::plot::CsvError& e) {
+      std::fprintf(stderr, "foam_eval: no trace for %s: %s\n", runs[i]->what.c_str(), e.what());
+      for (int a = 0; a < 3; ++a) fig.axes(i, a).x_range(0, 1).y_range(0, 1);
+      continue;
+    }
+    if (t.rows.empty()) {
+      for (int a = 0; a < 3; ++a) fig.axes(i, a).x_range(0, 1).y_range(0, 1);
+      continue;
+    }
+    std::vector<double> time = t.values("t");
+    const double t0 = time.front();
+    for (double& x : time) x -= t0;
+    for (int a = 0; a < 3; ++a) {
+      const std::string k = axis[a];
+      std::vector<double> tr = t.values("true_" + k, 1e3), es = t.values("est_" + k, 1e3), tg = t.values("target_" + k, 1e3);
+      const double r0 = tr.front();  // displacements from the true rest (the grasp instant)
+      for (auto* v : {&tr, &es, &tg})
+        for (double& x : *v) x -= r0;
+      auto& ax = fig.axes(i, a).title(fmt::format("{}: {}", runs[i]->what, k)).x_label("t", "s").y_label(k, "mm");
+      plt::Series st{"true", time, tr, plt::palette(0), 2.0};
+      plt::Series se{"estimated", time, es, plt::palette(1), 1.2, plt::LineStyle::kDashed};
+      plt::Series sg{"target", time, tg, plt::kGrey, 1.0, plt::LineStyle::kDotted};
+      st.missing = se.missing = sg.missing = plt::Missing::kGap;
+      ax.add(std::move(st)).add(std::move(se)).add(std::move(sg)).legend(a == 0 ? plt::LegendAt::kBottomRight
+                                                                                : plt::LegendAt::kNone);
+      any = true;
+    }
+  }
+  if (!any) return false;
+  try {
+    fig.save(path);
+  } catch (const plt::PlotError& e) {
+    std::fprintf(stderr, "foam_eval: %s\n", e.what());
+    return false;
+  }
+  return true;
+}
+
+std::vector<std::string> choice(pliant::cli::ArgReader& args, const std::vector<std::string>& all) {
+  const std::string v = args.value();
+  if (v == "all") return all;
+  if (std::find(all.begin(), all.end(), v) == all.end()) args.fail(args.flag() + " " + v + ": expected one of the values or all");
+  return {v};
+}
+
+const char* kUsage =
+    "usage: foam_eval [--object bar|block|all] [--material soft|hard|all] [--trials N] [--control]\n"
+    "                 [--no-calibration] [--rtf R] [--seed S] [--domain D] [--out DIR]\n"
+    "                 [--launcher PATH] [--deployments DIR]\n"
+    "Runs the seed-002 experiments through pliant launch: the calibration (foam_calibration.xml, its record\n"
+    "in DIR), the sensing poses (foam_sensing.xml: bars 6 poses, blocks 3, N trials each, default 7, on the\n"
+    "bench seed S with noise seeds 1..N), and with --control the pose-control targets (foam_pose_control.xml:\n"
+    "soft bar X, Z, XZ; hard block Z). Prints the tables beside the seed's and writes\n"
+    "DIR/foam_eval_sensing.png and DIR/foam_eval_control.png.\n"
+    "  --no-calibration  use the records already in DIR (pliant-foam-material-<object>-<material>.txt)\n"
+    "  --rtf R           real-time factor target (lockstep: the bench's FEM is the limit; default 10)\n"
+    "  --domain D        DDS domain of every run (one run at a time; default 93)\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  pliant::cli::ArgReader args(argc, argv, "foam_eval", kUsage);
+  while (args.next()) {
+    if (args.is("--object")) o.objects = choice(args, {"bar", "block"});
+    else if (args.is("--material")) o.materials = choice(args, {"soft", "hard"});
+    else if (args.is("--trials")) o.trials = static_cast<int>(args.integer(1, 100));
+    else if (args.is("--control")) o.control = true;
+    else if (args.is("--no-calibration")) o.calibrate = false;
+    else if (args.is("--rtf")) o.rtf = args.number(0.01, 1000);
+    else if (args.is("--seed")) o.seed = static_cast<int>(args.integer(0, 1'000'000'000));
+    else if (args.is("--domain")) o.domain = static_cast<int>(args.integer(0, 232));
+    else if (args.is("--out")) o.out = args.value();
+    else if (args.is("--launcher")) o.launcher = args.value();
+    else if (args.is("--deployments")) o.deployments = args.value();
+    else if (args.is("-h") || args.is("--help")) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else {
+      args.unknown();
+    }
+  }
+  ::mkdir(o.out.c_str(), 0755);
+  {
+    char buf[PATH_MAX];
+    if (::realpath(o.out.c_str(), buf)) o.out = buf;  // the deployments get absolute paths
+  }
+  if (!exists(deployments_dir(o) + "/foam_sensing.xml")) {
+    std::fprintf(stderr, "foam_eval: no foam_sensing.xml in %s (use --deployments DIR)\n", deployments_dir(o).c_str());
+    return 2;
+  }
+  Runner runner(o);
+  std::vector<Case> cases;
+  for (const auto& object : o.objects)
+    for (const auto& material : o.materials) {
+      Case c;
+      c.object = object;
+      c.material = material;
+      const std::vector<std::string> common = {"object:=" + object, "material:=" + material,
+                                               fmt::format("seed:={}", o.seed)};
+      if (o.calibrate) {
+        c.calibration = runner.run("foam_calibration.xml", common, fmt::format("cal_{}_{}", object, material), 40.0,
+                                   fmt::format("calibration {} {}", object, material));
+      }
+      for (std::size_t p = 0; p < poses(object).size(); ++p) {
+        const auto pose = poses(object)[p];
+        for (int t = 1; t <= o.trials; ++t) {
+          auto a = common;
+          // Base-frame offset: the rig yaws the object 90 deg (object x = base y, z = z).
+          a.push_back(fmt::format("offset:=0 {:g} {:g}", 1e-3 * pose[0], 1e-3 * pose[1]));
+          a.push_back(fmt::format("noise_seed:={}", t));
+          const Run r = runner.run("foam_sensing.xml", a, fmt::format("sense_{}_{}_{}_{}", object, material, p, t), 24.0,
+                                   fmt::format("sensing {} {} pose {} ({:g}, {:g}) mm trial {}", object, material, p + 1,
+                                               pose[0], pose[1], t));
+          c.ex.push_back(r.figure("error_x_mm"));
+          c.ey.push_back(r.figure("error_y_mm"));
+          c.ez.push_back(r.figure("error_z_mm"));
+        }
+      }
+      if (o.control)
+        for (const auto& tg : control_targets(object, material)) {
+          auto a = common;
+          const std::string tag = fmt::format("control_{}_{}_{:g}_{:g}_{:g}", object, material, tg[0], tg[1], tg[2]);
+          const std::string trace = fmt::format("{}/trace_{}.csv", o.out, tag);
+          a.push_back(fmt::format("target:={:g} {:g} {:g}", tg[0], tg[1], tg[2]));
+          a.push_back("trace_file:=" + trace);
+          Run r = runner.run("foam_pose_control.xml", a, tag, 40.0,
+                         fmt::format("control {} {} ({:g}, {:g}, {:g}) mm", object, material, tg[0], tg[1], tg[2]));
+          r.trace = trace;
+          c.control.push_back(std::move(r));
+        }
+      cases.push_back(std::move(c));
+    }
+
+  std::printf("\nCalibration (foam_calibration.xml, bench seed %d)\n", o.seed);
+  std::printf("%-6s %-5s %10s %8s %10s %8s %9s\n", "object", "foam", "E fit Pa", "SE Pa", "E true Pa", "error %",
+              "resid N");
+  for (const auto& c : cases)
+    std::printf("%-6s %-5s %10.0f %8.0f %10.0f %+8.1f %9.4f\n", c.object.c_str(), c.material.c_str(),
+                c.calibration.figure("E_fit_Pa"), c.calibration.figure("E_se_Pa"),
+                c.calibration.figure("E_true_small_strain_Pa"), c.calibration.figure("E_error_pct"),
+                c.calibration.figure("residual_N"));
+  std::printf("\nSensing (seed 002 §4.1, %d trial(s) per pose; per trial the mean |error| over the last 2 s)\n",
+              o.trials);
+  std::printf("%-6s %-5s %5s | %-23s | %-23s | %-8s | %-23s\n", "object", "foam", "runs", "accuracy mm (X Y Z)",
+              "precision SD mm (X Y Z)", "max mm", "seed: accuracy / prec. cm");
+  for (const auto& c : cases) {
+    const SeedRow s = seed_row(c.object, c.material);
+    double mx = 0;
+    for (const auto* v : {&c.ex, &c.ey, &c.ez})
+      for (double x : *v)
+        if (std::isfinite(x)) mx = std::max(mx, x);
+    std::printf("%-6s %-5s %5zu | %7.1f %7.1f %7.1f | %7.1f %7.1f %7.1f | %8.1f | X %4.2g / %4.2g  Z %4.3g / %4.2g\n",
+                c.object.c_str(), c.material.c_str(), finite(c.ez).size(), mean(c.ex), mean(c.ey), mean(c.ez), sd(c.ex),
+                sd(c.ey), sd(c.ez), mx, s.acc_x, s.prec_x, s.acc_z, s.prec_z);
+  }
+  std::printf("goal (issue 15): soft bar <= 5 mm mean per axis\n");
+  std::vector<const Run*> control_runs;
+  for (const auto& c : cases)
+    for (const auto& r : c.control) control_runs.push_back(&r);
+  if (!control_runs.empty()) {
+    std::printf("\nPose control (seed 002 §5.2-5.3; goal: final true error <= 5 mm, settling <= 20 s)\n");
+    std::printf("%-36s %9s %9s %10s %9s %8s\n", "run", "final mm", "settle s", "overshoot", "est mm", "success");
+    for (const auto* r : control_runs)
+      std::printf("%-36s %9.1f %9.1f %10.1f %9.1f %8s\n", r->what.c_str(), r->figure("final_error_mm"),
+                  r->figure("settling_s"), r->figure("overshoot_mm"), r->figure("est_error_mm"),
+                  !r->result.found ? "-" : r->result.success ? "yes" : "no");
+  }
+  const std::string png = o.out + "/foam_eval_sensing.png";
+  if (write_sensing_figure(cases, png)) std::printf("figure: %s\n", png.c_str());
+  if (!control_runs.empty()) {
+    const std::string cpng = o.out + "/foam_eval_control.png";
+    if (write_control_figure(control_runs, cpng)) std::printf("figure: %s\n", cpng.c_str());
+  }
+  return runner.all_results() ? 0 : 1;
+}
