@@ -55,7 +55,7 @@
 
   <!-- The n controllers, declared once (include/dough_controllers.xml): in one container
        process (container:=true) or one process each. -->
-  <container name="controllers" if="$(arg container)">
+  <container name="controllers" if="$(arg container)" respawn="true" respawn_delay="0.5" max_retries="3">
     <include file="$(dirname)/include/dough_controllers.xml">
     <arg name="contacts" value="$(arg contacts)"/>
     <arg name="robust" value="$(arg robust)"/>
@@ -72,6 +72,7 @@
     <arg name="target" value="$(arg target)"/>
     <arg name="target_file" value="$(arg target_file)"/>
     <arg name="max_age" value="$(arg max_age)"/>
+    <arg name="own_process" value="true"/>
   </include>
 
   <component name="metrics" type="dough_metrics" after="bench">
