@@ -30,7 +30,7 @@
   <arg name="max_replans" default="2" doc="executor: re-plans per contact before FAILED"/>
   <arg name="wrap_tolerance_deg" default="15" doc="executor (verification) and scorer (success): |wrap - nominal| <= this"/>
   <arg name="time_budget" default="1.0" doc="planner: OMPL time budget per contact, s wall"/>
-  <arg name="max_duration" default="240" doc="routing_metrics: give up after this long (sim s)"/>
+  <arg name="max_duration" default="120" doc="routing_metrics: score as failed after this long (sim s; one contact's four primitives ran in ~10 s)"/>
   <arg name="scene_file" default="" doc="routing_metrics: CSV of pins, true cable before/after and planned paths (routing_eval figures); empty: none"/>
   <arg name="faults" default="" doc="bench: garbage frames (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
   <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
