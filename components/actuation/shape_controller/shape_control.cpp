@@ -27,6 +27,7 @@ bool ControllerOptions::IsValid(std::string* why) const {
   if (!(kp > 0 && kd > 0) || !std::isfinite(kp) || !std::isfinite(kd)) return fail(why, "kp and kd must be finite and > 0");
   if (!(node_mass >= 0) || !std::isfinite(node_mass)) return fail(why, "node_mass must be finite and >= 0");
   if (!(max_torque > 0) || !std::isfinite(max_torque)) return fail(why, "max_torque must be finite and > 0");
+  if (!(anchor >= 0) || !std::isfinite(anchor)) return fail(why, "anchor must be finite and >= 0");
   return robust.IsValid(why);
 }
 
@@ -111,6 +112,7 @@ void ContactController::start_estimation(const contact_planner::TargetCurve* cur
   if (!curve) throw std::invalid_argument("start_estimation: no curve");
   curve_ = curve;
   sigma_ = sigma0;
+  sigma0_ = sigma0;
   sigma_dot_ = 0.0;
 }
 
@@ -130,8 +132,11 @@ ControlOutput ContactController::compute_estimated(const Eigen::Vector2d& q, con
   // dough's unmodelled drag excites from running the arm out of its workspace (docs/dough.md).
   Eigen::Vector3d rd(qd[0], qd[1], sigma_dot_);
   const Eigen::Matrix3d null = Eigen::Matrix3d::Identity() - pinv * js;
+  // The anchor pulls sigma^ back to sigma0 along the null space (sigma^ and the contact together).
+  double ds = sigma_ - sigma0_;
+  ds -= std::round(ds);
   const Eigen::Vector3d rdd = pinv * (-jsdot_rdot - options_.kd * out.edot - options_.kp * out.e + out.dv) -
-                              options_.kd * (null * rd);
+                              null * (options_.kd * rd + Eigen::Vector3d(0.0, 0.0, options_.anchor * ds));
   // sigma^ dynamics (4.14, M_sigma = 1), semi-implicit Euler.
   sigma_dot_ += dt * rdd[2];
   sigma_ += dt * sigma_dot_;

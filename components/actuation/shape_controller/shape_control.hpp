@@ -47,6 +47,12 @@ struct ControllerOptions {
   double kd = 50.0;           // 1/s, K_d
   double node_mass = 0.006;   // kg, m^ of the held dough node (nominal dough)
   double max_torque = 5.0;    // N*m per joint, outputs are saturated to it
+  // Ch. IV only: a spring (1/s^2) on sigma^ - sigma0 acting in the null space of J_S, so that
+  // the contact and sigma^ sliding together along the curve (which leaves e^ unchanged) do not
+  // drift without bound (1/s^2 on sigma^ - sigma0, sigma a fraction of the curve); 0 = none (the
+  // seed's law plus the null-space damping: the disc turns rigidly until the arms leave their
+  // workspace, docs/dough.md).
+  double anchor = 2000.0;
   RobustOptions robust;
   bool IsValid(std::string* why = nullptr) const;
 };
@@ -96,7 +102,7 @@ class ContactController {
   ControllerOptions options_;
   Eigen::Matrix4d ps_;
   const contact_planner::TargetCurve* curve_ = nullptr;
-  double sigma_ = 0.0, sigma_dot_ = 0.0;
+  double sigma_ = 0.0, sigma_dot_ = 0.0, sigma0_ = 0.0;
 };
 
 /// J_S(q, sigma) = [J_M(q), -c'(sigma)] (2x3): e' = J_S [q'; sigma'] for e = p(q) - c(sigma).

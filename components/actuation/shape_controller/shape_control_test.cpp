@@ -83,6 +83,50 @@ TEST(ShapeController, ComputedTorqueGivesTheDesiredTipAccelerationOnTheModel) {
   EXPECT_LT((pdd - (-50.0 * out.edot - 500.0 * out.e)).norm(), 1e-9);
 }
 
+// Ch. IV null space: a steady force along the curve at the tip (what the dough's unmodelled
+// drag is to a contact) leaves e^ to the range-space loop but slides the contact and sigma^
+// together: without the anchor the slide goes on at a steady rate (only the null-space damping
+// resists), with it the slide settles at a bounded offset. The arm alone (its specification,
+// no dough: node_mass 0), controlled at 1 kHz.
+TEST(ShapeController, AnchorBoundsTheNullSpaceSlideUnderASteadyTangentialForce) {
+  const pa::TwoLinkParams arm = pa::ring_mounted(pa::TwoLinkParams{}, 0.5, 0.04, 0.14, +1);
+  const auto curve = cp::TargetCurve::Ellipse(0.05, 0.032);
+  auto slide = [&](double anchor, double T) {
+    sc::ControllerOptions o;
+    o.node_mass = 0.0;
+    o.anchor = anchor;
+    sc::ContactController c(arm, o);
+    Eigen::Vector2d q;
+    const double sigma0 = cp::foot_point(curve, pa::forward(arm, Eigen::Vector2d(-0.6, 1.4))).sigma;
+    EXPECT_TRUE(pa::inverse(arm, curve.point(sigma0), +1, &q));
+    Eigen::Vector2d qd = Eigen::Vector2d::Zero();
+    c.start_estimation(&curve, sigma0);
+    const Eigen::Vector2d f = 0.3 * curve.d1(sigma0).normalized();  // N, along the curve
+    const double h = 1e-3;
+    double worst_e = 0.0;
+    for (int k = 0; k < std::lround(T / h); ++k) {
+      const auto out = c.compute_estimated(q, qd, h);
+      worst_e = std::max(worst_e, out.e.norm());
+      const Eigen::Vector2d qdd = pa::forward_dynamics(arm, q, qd, out.tau + pa::jacobian(arm, q).transpose() * f);
+      qd += h * qdd;
+      q += h * qd;
+    }
+    double d = c.sigma_hat() - sigma0;
+    d -= std::round(d);
+    return std::make_pair(std::abs(d), worst_e);
+  };
+  const auto free1 = slide(0.0, 1.0), free2 = slide(0.0, 2.0);
+  const auto held1 = slide(2000.0, 1.0), held2 = slide(2000.0, 2.0);
+  std::printf("slide of sigma^: no anchor %.5f (1 s) %.5f (2 s); anchor 2000: %.5f %.5f; worst |e^| %.3f / %.3f mm\n",
+              free1.first, free2.first, held1.first, held2.first, free2.second * 1e3, held2.second * 1e3);
+  // Measured: no anchor 0.033 (1 s), 0.074 (2 s); anchor 2000: 0.0070, 0.0070; |e^| < 1.03 mm.
+  EXPECT_GT(free2.first, 1.8 * free1.first);  // still sliding at a steady rate
+  EXPECT_LT(held2.first, 1.05 * held1.first); // settled
+  EXPECT_LT(held2.first, 0.2 * free2.first);
+  EXPECT_LT(held2.second, 1.5e-3);            // the range-space loop holds e^ either way
+  EXPECT_LT(free2.second, 1.5e-3);
+}
+
 namespace {
 struct LoopResult {
   double rms_mm = 0, peak_force = 0;

@@ -40,6 +40,10 @@ class ShapeControllerComponent : public runtime::Component {
     delta3_ = declare_parameter("delta3", RobustOptions{}.delta3, "delta3 of eq. 3.27").range(0.0, 1e6).unit("m/s^2");
     planner_ = declare_parameter("planner", "optimisation", "optimisation (ch. III, fixed sigma_i) or estimation (ch. IV, sigma^)")
                    .choices({"optimisation", "estimation"});
+    anchor_ = declare_parameter("anchor", ControllerOptions{}.anchor,
+                                "planner = estimation: null-space spring on sigma^ - sigma_i (0: none; docs/dough.md)")
+                  .range(0.0, 1e6)
+                  .unit("1/s^2");
     target_ = declare_parameter("target", "ellipse", "planner = estimation: the target curve").choices({"ellipse", "diamond", "file"});
     semi_axes_ = declare_parameter("semi_axes", std::vector<double>{0.05, 0.032}, "ellipse semi-axes").range(1e-3, 1.0).unit("m");
     diamond_ = declare_parameter("diamond_a", 0.05, "diamond vertex distance").range(1e-3, 1.0).unit("m");
@@ -57,6 +61,7 @@ class ShapeControllerComponent : public runtime::Component {
     o.kd = *kd_;
     o.node_mass = *node_mass_;
     o.max_torque = *max_torque_;
+    o.anchor = *anchor_;
     o.robust.enabled = *robust_ == "on";
     o.robust.lambda = *lambda_;
     o.robust.q_s = Eigen::Vector2d((*q_s_)[0], (*q_s_)[1]);
@@ -146,7 +151,7 @@ class ShapeControllerComponent : public runtime::Component {
   runtime::OutputPort<actuation::ArmTorqueCommand>* torque_;
   dough::RigParameters rig_;
   runtime::Param<std::int64_t> index_;
-  runtime::Param<double> kp_, kd_, node_mass_, max_torque_, lambda_, delta1_, delta2_, delta3_, diamond_, max_age_;
+  runtime::Param<double> kp_, kd_, node_mass_, max_torque_, lambda_, delta1_, delta2_, delta3_, diamond_, max_age_, anchor_;
   runtime::Param<std::vector<double>> q_s_, semi_axes_;
   runtime::Param<std::string> robust_, planner_, target_, file_;
   std::unique_ptr<ContactController> ctl_;
