@@ -161,7 +161,19 @@
       </qos>
     </data_reader>
 
-    <!-- Every sample must arrive, in order (commands, calibration points, test streams). -->
+    <!-- Every sample must arrive, in order (commands, calibration points, test streams).
+         Latency (docs/performance.md): SYNCHRONOUS publication (the sample leaves on the
+         writer's thread, no flow-controller thread hop) and a nack-suppression window of 5 ms.
+         Fast DDS 2.9's default window is 0: every write then arms the reader proxy's
+         suppression timer, which fires at once on the participant's event thread, and that
+         thread's wake-up and its contention for the writer's lock sat on the critical path of
+         every sample: half of the 16 B round trip (104 -> 54 us p50 in one run, as fast as
+         best effort). With 5 ms the timer is armed at most once per 5 ms per reader. What the
+         window delays: a NACK for a sample sent less than 5 ms before it is ignored, and that
+         sample is repaired at the next heartbeat instead (heartbeatPeriod 3 s, as before; a
+         lost sample on one host waited for a heartbeat already, since the reader NACKs on
+         heartbeats). Data sharing stays off: for small bounded types it was not faster than
+         the shared-memory transport (docs/performance.md). -->
     <data_writer profile_name="reliable" is_default_profile="true">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
@@ -176,6 +188,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <nackSupressionDuration><sec>0</sec><nanosec>5000000</nanosec></nackSupressionDuration>
+      </times>
     </data_writer>
     <data_reader profile_name="reliable" is_default_profile="true">
       <topic>

@@ -4,7 +4,11 @@
 // profiles of the three transport choices (runtime::DdsOptions::transport, PLIANT_TRANSPORT),
 // and what a peer discovers of a PLIANT_TRANSPORT=shm participant (domain 199) and of a default
 // one (domain 51).
+#include <dlfcn.h>
 #include <gtest/gtest.h>
+#include <sys/syscall.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -20,6 +24,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "pliant/idl/dlo_traits.hpp"
@@ -70,6 +75,26 @@ TEST_F(ShippedProfiles, CameraFramesAreEligibleForDataSharing) {
   const auto r = reader("large");
   EXPECT_EQ(r.qos.data_sharing.kind(), fdds::AUTO);
   EXPECT_EQ(r.historyMemoryPolicy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+}
+
+// Latency (issue 19, docs/performance.md): every writer publishes on its own thread
+// (SYNCHRONOUS: no flow-controller thread between write() and the transport), and reliable
+// writers suppress NACKs for 5 ms, so the reader proxy's suppression timer is armed at most once
+// per 5 ms instead of firing on the event thread at every write (Fast DDS's default 0 ms: half
+// of a 16 B round trip went there).
+TEST_F(ShippedProfiles, WritersPublishSynchronouslyAndReliableOnesSuppressNacksFor5ms) {
+  for (const char* p : {"sensor", "reliable", "latched", "large"}) {
+    EXPECT_EQ(writer(p).qos.m_publishMode.kind, eprosima::fastrtps::SYNCHRONOUS_PUBLISH_MODE) << p;
+  }
+  const auto reliable = writer("reliable");
+  EXPECT_EQ(reliable.qos.m_reliability.kind, eprosima::fastrtps::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(reliable.times.nackSupressionDuration, eprosima::fastrtps::Duration_t(0, 5'000'000));
+  // The heartbeat period (repairs of a NACK the window ignored) stays Fast DDS's 3 s.
+  EXPECT_EQ(reliable.times.heartbeatPeriod, eprosima::fastrtps::Duration_t(3, 0));
+  // The default writer profile is this one: ports without a qos= get it.
+  eprosima::fastrtps::PublisherAttributes defaults;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::getDefaultPublisherAttributes(defaults);
+  EXPECT_EQ(defaults.times.nackSupressionDuration, eprosima::fastrtps::Duration_t(0, 5'000'000));
 }
 
 TEST_F(ShippedProfiles, OtherProfilesKeepDataSharingOff) {
@@ -229,6 +254,42 @@ TEST_F(ShippedProfiles, UnknownSameHostUserDataIsAnErrorNamingIt) {
     EXPECT_NE(std::string(e.what()).find("PLIANT_SAME_HOST_USER_DATA='both'"), std::string::npos) << e.what();
   }
   ::unsetenv("PLIANT_SAME_HOST_USER_DATA");
+}
+
+// The runtime's thread id for Fast DDS's reliable readers (components/runtime/src/dds.cpp):
+// where the Fast DDS library has WriterProxy::get_thread_id (a build with assertions, as
+// Debian's), the process resolves it to the runtime's definition, not the library's system
+// call, and it still answers the calling thread's id -- on other threads and in a fork's child.
+TEST(FastDdsWorkarounds, WriterProxyThreadIdIsTheRuntimes) {
+  constexpr const char* kSymbol = "_ZNK8eprosima8fastrtps4rtps11WriterProxy13get_thread_idEv";
+  void* fastdds = ::dlopen("libfastrtps.so.2.9", RTLD_NOW | RTLD_NOLOAD);
+  ASSERT_NE(fastdds, nullptr) << "libfastrtps.so.2.9 is not loaded";
+  void* library_own = ::dlsym(fastdds, kSymbol);
+  ::dlclose(fastdds);
+  if (!library_own) GTEST_SKIP() << "this Fast DDS has no assertions: nothing to replace";
+  using ThreadId = int (*)(const void*);
+  auto resolved = reinterpret_cast<ThreadId>(::dlsym(RTLD_DEFAULT, kSymbol));
+  ASSERT_NE(resolved, nullptr);
+  EXPECT_NE(reinterpret_cast<void*>(resolved), library_own) << "Fast DDS would ask the kernel on every call";
+  Dl_info where{};
+  ASSERT_NE(::dladdr(reinterpret_cast<void*>(resolved), &where), 0);
+  EXPECT_EQ(std::string(where.dli_fname).find("libfastrtps"), std::string::npos) << where.dli_fname;
+
+  EXPECT_EQ(resolved(nullptr), static_cast<int>(::syscall(SYS_gettid)));
+  EXPECT_EQ(resolved(nullptr), static_cast<int>(::syscall(SYS_gettid)));  // cached: the same
+  int other = 0, other_real = 0;
+  std::thread t([&] {
+    other = resolved(nullptr);
+    other_real = static_cast<int>(::syscall(SYS_gettid));
+  });
+  t.join();
+  EXPECT_EQ(other, other_real);
+  EXPECT_NE(other, resolved(nullptr));
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(resolved(nullptr) == static_cast<int>(::syscall(SYS_gettid)) ? 0 : 1);
+  int status = -1;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "a fork's child got its parent's thread id";
 }
 
 }  // namespace

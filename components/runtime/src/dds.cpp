@@ -8,6 +8,8 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/rtps/attributes/PropertyPolicy.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <pthread.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,7 +17,35 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <memory>
+#include <string>
 #include <vector>
+
+// Fast DDS 2.9 as Debian ships it (libfastrtps2.9) is built with its assertions on (no NDEBUG):
+// every WriterProxy method of a reliable reader asserts that the calling thread owns the reader's
+// mutex, comparing the mutex's owner with WriterProxy::get_thread_id(), which is
+// syscall(SYS_gettid) -- a dozen system calls per sample received, each costly on a host with
+// speculative-execution mitigations at every kernel entry (docs/performance.md, "Where the time
+// goes"). The library calls get_thread_id through its exported symbol, so the definition below,
+// in every executable that links the runtime, takes its place: the same thread id, read once
+// per thread. Semantics are unchanged (the id of the calling thread); a Fast DDS built without
+// assertions never calls it, and then this is dead code. PLIANT_FASTDDS_TID_CACHE=off asks the
+// kernel every time, as Fast DDS does (the benchmark's probe). Pinned by
+// tests/unit/qos_profile_test.cpp (FastDdsWorkarounds.WriterProxyThreadIdIsTheRuntimes).
+extern "C" int pliant_fastdds_writer_proxy_thread_id(const void* writer_proxy) __asm__(
+    "_ZNK8eprosima8fastrtps4rtps11WriterProxy13get_thread_idEv");
+namespace {
+thread_local int cached_thread_id = 0;  // 0: not read yet (a fork's child reads its own again)
+}  // namespace
+extern "C" __attribute__((visibility("default"), used)) int pliant_fastdds_writer_proxy_thread_id(const void*) {
+  static const bool cache = [] {
+    ::pthread_atfork(nullptr, nullptr, [] { cached_thread_id = 0; });
+    const char* v = std::getenv("PLIANT_FASTDDS_TID_CACHE");
+    return !(v && std::string(v) == "off");
+  }();
+  if (!cache) return static_cast<int>(::syscall(SYS_gettid));
+  if (cached_thread_id == 0) cached_thread_id = static_cast<int>(::syscall(SYS_gettid));
+  return cached_thread_id;
+}
 
 namespace pliant::runtime {
 
