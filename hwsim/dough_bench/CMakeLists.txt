@@ -21,8 +21,8 @@ pliant_add_component(dough_metrics
   SOURCES dough_metrics_component.cpp
   DEPS pliant_contact_planner)
 
-# dough_eval: bench speed against real time and the closed loop of the seed's cases, in one
-# process without DDS (by hand: build/bin/dough_eval; docs/dough.md).
+# dough_eval: bench speed against real time, the closed loop of the seed's cases and their
+# figures (PNG), in one process without DDS (by hand: build/bin/dough_eval; docs/dough.md).
 add_executable(dough_eval tests/dough_eval.cpp)
 target_compile_options(dough_eval PRIVATE ${PLIANT_WARNINGS})
-target_link_libraries(dough_eval PRIVATE pliant_dough_sim pliant_shape_controller)
+target_link_libraries(dough_eval PRIVATE pliant_dough_sim pliant_shape_controller pliant_plot)

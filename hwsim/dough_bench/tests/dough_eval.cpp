@@ -1,16 +1,20 @@
 // dough_eval: the dough bundle's algorithms in one process, without DDS (the deployment adds
 // the wiring): the bench alone against real time, and the closed loop (bench + planner + n
 // controllers, sample-and-hold at the control rate) for the seed's cases. Prints one line per
-// run. Usage: dough_eval [speed | loop N target robust plant seconds [planner]] (docs/dough.md).
+// run; `figures` runs set 1 (12/18/24/36 contacts, both targets) and task 2 and writes PNGs
+// like the seed's Figs. 3.5-3.13. Usage (docs/dough.md):
+//   dough_eval speed | loop N target robust plant seconds [planner] | figures DIR [seconds]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <random>
 #include <string>
 
 #include "actuation/shape_controller/shape_control.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
+#include "tools/plotlib/figure.hpp"
 
 namespace sc = pliant::shape_controller;
 namespace pa = pliant::planar_arm;
@@ -42,7 +46,24 @@ int speed() {
   return 0;
 }
 
-int loop(int n, const std::string& target, bool robust, const std::string& plant, double T, const std::string& planner) {
+// One closed-loop run and what the figures need of it (series every 0.1 s).
+struct Case {
+  int n = 0;
+  std::string target, planner, plant;
+  bool robust = false;
+  std::vector<double> t, rms_mm, area_err, peak_force_now;  // per sample
+  std::vector<Eigen::Vector2d> boundary0, boundary, contacts, targets;
+  double rms_end_mm = 0, reached = -1, area_end = 0, dissim_mm = 0, peak = 0, wall_s = 0;
+  std::uint64_t ik_failures = 0, newton_failures = 0;
+};
+
+Case run_case(int n, const std::string& target, bool robust, const std::string& plant, double T, const std::string& planner) {
+  Case r;
+  r.n = n;
+  r.target = target;
+  r.robust = robust;
+  r.plant = plant;
+  r.planner = planner;
   DoughSimOptions o;
   o.arms = n;
   o.material = plant == "perturbed" ? DoughMaterial::Perturbed() : DoughMaterial::Nominal();
@@ -58,6 +79,7 @@ int loop(int n, const std::string& target, bool robust, const std::string& plant
   sc::ControllerOptions co;
   co.robust.enabled = robust;
   if (const char* l = std::getenv("DOUGH_EVAL_LAMBDA")) co.robust.lambda = std::atof(l);
+  if (const char* a = std::getenv("DOUGH_EVAL_ANCHOR")) co.anchor = std::atof(a);
   const bool est = planner == "estimation";
   for (int i = 0; i < n; ++i) {
     ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / n, 0.04, 0.14, +1), co);
@@ -75,15 +97,58 @@ int loop(int n, const std::string& target, bool robust, const std::string& plant
   const double t0 = wall();
   // Control every `every` physics steps (DOUGH_EVAL_CONTROL_EVERY, default 1: 100 Hz).
   const int every = std::getenv("DOUGH_EVAL_CONTROL_EVERY") ? std::atoi(std::getenv("DOUGH_EVAL_CONTROL_EVERY")) : 1;
+  // DOUGH_EVAL_TRACE=P: every P s of sim time one line of where the contacts and sigma^ went
+  // (the ch. IV diagnosis, docs/dough.md): RMS to c(sigma^) and to the planner's c(sigma_i),
+  // the mean drift of sigma^ from sigma_i, the mean rotation of the contacts about the
+  // centroid of the contacts, and the centroid's displacement.
+  const double trace = std::getenv("DOUGH_EVAL_TRACE") ? std::atof(std::getenv("DOUGH_EVAL_TRACE")) : 0.0;
+  std::vector<double> sigma0(n), angle0(n);
+  auto centroid = [&] {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (int i = 0; i < n; ++i) c += sim.contact_position(i) / n;
+    return c;
+  };
+  const Eigen::Vector2d c0 = centroid();
+  r.boundary0 = sim.boundary();
+  for (int i = 0; i < n; ++i) {
+    sigma0[i] = est ? ctl[i].sigma_hat() : 0.0;
+    const Eigen::Vector2d rel = sim.contact_position(i) - c0;
+    angle0[i] = std::atan2(rel.y(), rel.x());
+  }
+  auto print_trace = [&] {
+    double s_fixed = 0, dsig = 0, rot = 0;
+    const Eigen::Vector2d c = centroid();
+    for (int i = 0; i < n; ++i) {
+      s_fixed += (sim.contact_position(i) - pd[i]).squaredNorm();
+      double d = est ? ctl[i].sigma_hat() - sigma0[i] : 0.0;
+      d -= std::round(d);
+      dsig += d / n;
+      const Eigen::Vector2d rel = sim.contact_position(i) - c;
+      rot += std::remainder(std::atan2(rel.y(), rel.x()) - angle0[i], 2 * M_PI) / n;
+    }
+    std::printf("  t %6.1f s: rms %.4f mm (to c(sigma_i) %.4f mm), mean sigma^ - sigma_i %+.5f, contacts rotated %+.3f deg, "
+                "centroid moved %.3f mm, %lu IK failures\n",
+                sim.time(), rms() * 1e3, std::sqrt(s_fixed / n) * 1e3, dsig, rot * 180 / M_PI, (c - c0).norm() * 1e3,
+                sim.counters().ik_failures);
+  };
   for (int k = 0; k < std::lround(T / h); ++k) {
+    if (trace > 0 && k % std::max(1L, std::lround(trace / h)) == 0) print_trace();
     for (int i = 0; i < n && k % every == 0; ++i) {
       const auto out = est ? ctl[i].compute_estimated(sim.joint_positions(i), sim.joint_velocities(i), h * every)
                            : ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]);
       sim.set_torque(i, out.tau);
     }
     sim.step(h);
-    for (int i = 0; i < n; ++i) peak = std::max(peak, sim.contact_force(i).norm());
+    double peak_now = 0.0;
+    for (int i = 0; i < n; ++i) peak_now = std::max(peak_now, sim.contact_force(i).norm());
+    peak = std::max(peak, peak_now);
     if (reached < 0 && rms() <= 1e-4) reached = sim.time();
+    if ((k + 1) % 10 == 0) {
+      r.t.push_back(sim.time());
+      r.rms_mm.push_back(rms() * 1e3);
+      r.area_err.push_back(std::abs(sim.area() - curve.area()));
+      r.peak_force_now.push_back(peak_now);
+    }
   }
   double d2 = 0;
   int m = 0;
@@ -92,11 +157,139 @@ int loop(int n, const std::string& target, bool robust, const std::string& plant
     d2 += std::pow(cp::foot_point(curve, sim.boundary()[b], 512).distance, 2);
     ++m;
   }
+  r.rms_end_mm = rms() * 1e3;
+  r.reached = reached;
+  r.area_end = std::abs(sim.area() - curve.area());
+  r.dissim_mm = std::sqrt(d2 / m) * 1e3;
+  r.peak = peak;
+  r.wall_s = wall() - t0;
+  r.boundary = sim.boundary();
+  for (int i = 0; i < n; ++i) {
+    r.contacts.push_back(sim.contact_position(i));
+    r.targets.push_back(est ? curve.point(ctl[i].sigma_hat()) : pd[i]);
+  }
+  r.ik_failures = sim.counters().ik_failures;
+  r.newton_failures = sim.counters().newton_failures;
+  return r;
+}
+
+void print_case(const Case& r, double T) {
   std::printf("n %2d %-7s %-12s robust %-3s plant %-9s T %5.0f s: rms %.4f mm, below 0.1 mm at %s s, area error %.3g m^2, "
-              "dissimilarity %.3f mm, peak force %.2f N (%.1f s wall)\n",
-              n, target.c_str(), planner.c_str(), robust ? "on" : "off", plant.c_str(), T, rms() * 1e3,
-              reached < 0 ? "never" : std::to_string(reached).c_str(), std::abs(sim.area() - curve.area()), std::sqrt(d2 / m) * 1e3,
-              peak, wall() - t0);
+              "dissimilarity %.3f mm, peak force %.2f N (%.1f s wall, %lu IK failures)\n",
+              r.n, r.target.c_str(), r.planner.c_str(), r.robust ? "on" : "off", r.plant.c_str(), T, r.rms_end_mm,
+              r.reached < 0 ? "never" : std::to_string(r.reached).c_str(), r.area_end, r.dissim_mm, r.peak, r.wall_s,
+              r.ik_failures);
+  std::fflush(stdout);
+}
+
+int loop(int n, const std::string& target, bool robust, const std::string& plant, double T, const std::string& planner) {
+  print_case(run_case(n, target, robust, plant, T, planner), T);
+  return 0;
+}
+
+namespace pp = pliant::plot;
+
+std::pair<std::vector<double>, std::vector<double>> xy(const std::vector<Eigen::Vector2d>& pts, bool close, double scale = 1e3) {
+  std::vector<double> x, y;
+  for (const auto& p : pts) {
+    x.push_back(p.x() * scale);
+    y.push_back(p.y() * scale);
+  }
+  if (close && !pts.empty()) {
+    x.push_back(x.front());
+    y.push_back(y.front());
+  }
+  return {x, y};
+}
+
+std::vector<double> floor_at(std::vector<double> v, double lo) {
+  for (auto& x : v) x = std::max(x, lo);
+  return v;
+}
+
+// Set 1 (ch. III): PD to the planner's targets, both targets, n = 12..36; task 2: the
+// perturbed plant with and without Delta v (36 contacts, ellipse). PNGs into dir.
+int figures(const std::string& dir, double T) {
+  const std::vector<int> ns{12, 18, 24, 36};
+  std::map<std::string, std::vector<Case>> set1;
+  for (const std::string target : {"ellipse", "diamond"})
+    for (int n : ns) {
+      set1[target].push_back(run_case(n, target, false, "nominal", T, "optimisation"));
+      print_case(set1[target].back(), T);
+    }
+  std::vector<Case> task2;
+  for (bool robust : {false, true}) {
+    task2.push_back(run_case(36, "ellipse", robust, "perturbed", T, "optimisation"));
+    print_case(task2.back(), T);
+  }
+  std::vector<std::string> written;
+  auto save = [&](const pp::Figure& f, const std::string& name) {
+    f.save(dir + "/" + name);
+    written.push_back(dir + "/" + name);
+  };
+  for (const auto& [target, cases] : set1) {
+    const auto curve = cp::TargetCurve::Named(target, 0.05, 0.032, 0.05, "");
+    std::vector<Eigen::Vector2d> c;
+    for (int k = 0; k < 400; ++k) c.push_back(curve.point(k / 400.0));
+    // Figs. 3.5 / 3.6: the shapes reached.
+    pp::Figure shapes(1000, 1000, 2, 2);
+    shapes.title(std::string("Dough shapes after " + std::to_string(int(T)) + " s, PD to the " + target + " (set 1)"));
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      const Case& r = cases[k];
+      auto& ax = shapes.axes(int(k) / 2, int(k) % 2);
+      ax.title("case " + std::string(k == 0 ? "I" : k == 1 ? "II" : k == 2 ? "III" : "IV") + ": " + std::to_string(r.n) +
+               " contacts").x_label("x", "mm").y_label("y", "mm").equal_aspect().legend(pp::LegendAt::kBottomRight);
+      auto [tx, ty] = xy(c, true);
+      ax.line("target", tx, ty, pp::kGrey, pp::LineStyle::kDashed);
+      auto [ix, iy] = xy(r.boundary0, true);
+      ax.line("initial", ix, iy, pp::kLightGrey, pp::LineStyle::kDotted);
+      auto [bx, by] = xy(r.boundary, true);
+      ax.line("dough", bx, by, pp::palette(0));
+      auto [px, py] = xy(r.contacts, false);
+      ax.scatter("contacts", px, py, pp::palette(3), pp::Marker::kCircle);
+    }
+    save(shapes, "dough_shapes_" + target + ".png");
+    // Figs. 3.7 / 3.8: RMS contact error against time.
+    pp::Figure rms(1000, 600);
+    auto& ax = rms.axes().title("RMS contact error, PD to the " + target + " (set 1)").x_label("t", "s").y_label("RMS error", "mm");
+    ax.y_scale(pp::Scale::kLog).legend(pp::LegendAt::kTopRight).hline(0.1, pp::kGrey, pp::LineStyle::kDashed, "0.1 mm");
+    for (std::size_t k = 0; k < cases.size(); ++k)
+      ax.line(std::to_string(cases[k].n) + " contacts", cases[k].t, floor_at(cases[k].rms_mm, 1e-4), pp::palette(k));
+    save(rms, "dough_rms_" + target + ".png");
+    // Figs. 3.10 / 3.11: the largest contact force against time.
+    pp::Figure forces(1000, 600);
+    auto& fx = forces.axes().title("Largest contact force, PD to the " + target + " (set 1)").x_label("t", "s").y_label("force", "N");
+    for (std::size_t k = 0; k < cases.size(); ++k)
+      fx.line(std::to_string(cases[k].n) + " contacts", cases[k].t, cases[k].peak_force_now, pp::palette(k));
+    save(forces, "dough_forces_" + target + ".png");
+  }
+  // Fig. 3.9: area error against n.
+  pp::Figure area(800, 600);
+  auto& aa = area.axes().title("Area error after " + std::to_string(int(T)) + " s against the number of contacts (set 1)")
+                 .x_label("contacts").y_label("area error", "m^2").legend(pp::LegendAt::kTopRight);
+  std::size_t colour = 0;
+  for (const auto& [target, cases] : set1) {
+    std::vector<double> x, y;
+    for (const auto& r : cases) {
+      x.push_back(r.n);
+      y.push_back(r.area_end);
+    }
+    aa.add(pp::Series{target, x, y, pp::palette(colour++), 1.5, pp::LineStyle::kSolid, pp::Marker::kCircle});
+  }
+  save(area, "dough_area_vs_n.png");
+  // Figs. 3.12 / 3.13 (task 2): perturbed plant, PD against PD + Delta v; forces.
+  pp::Figure t2(1000, 900, 2, 1);
+  t2.title("Task 2: perturbed dough (m, k1, c1 +25 %, c2 = 9000), 36 contacts, ellipse");
+  auto& e2 = t2.axes(0, 0).title("RMS contact error").x_label("t", "s").y_label("RMS error", "mm").y_scale(pp::Scale::kLog);
+  e2.hline(0.1, pp::kGrey, pp::LineStyle::kDashed, "0.1 mm");
+  auto& f2 = t2.axes(1, 0).title("Largest contact force").x_label("t", "s").y_label("force", "N");
+  for (std::size_t k = 0; k < task2.size(); ++k) {
+    const std::string label = task2[k].robust ? "PD + Delta v" : "PD";
+    e2.line(label, task2[k].t, floor_at(task2[k].rms_mm, 1e-4), pp::palette(k));
+    f2.line(label, task2[k].t, task2[k].peak_force_now, pp::palette(k));
+  }
+  save(t2, "dough_task2.png");
+  for (const auto& w : written) std::printf("wrote %s\n", w.c_str());
   return 0;
 }
 }  // namespace
@@ -104,9 +297,11 @@ int loop(int n, const std::string& target, bool robust, const std::string& plant
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "speed";
   if (mode == "speed") return speed();
+  if (mode == "figures" && argc >= 3) return figures(argv[2], argc > 3 ? std::atof(argv[3]) : 200.0);
   if (mode == "loop" && argc >= 7)
     return loop(std::atoi(argv[2]), argv[3], std::string(argv[4]) == "on", argv[5], std::atof(argv[6]),
                 argc > 7 ? argv[7] : "optimisation");
-  std::fprintf(stderr, "usage: dough_eval speed | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation]\n");
+  std::fprintf(stderr, "usage: dough_eval speed | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation] | "
+                       "figures DIR [seconds]\n");
   return 2;
 }
