@@ -23,7 +23,7 @@
   <arg name="target" default="ellipse" doc="target curve: ellipse (a 0.05, b 0.032 m), diamond (B-spline, vertices at 0.05 m) or file"/>
   <arg name="target_file" default="" doc="target = file: closed contour, 'x y' (m) per line, last point = first"/>
   <arg name="contacts" default="12" doc="number of arms: 12, 18, 24 or 36 (cases I-IV); any divisor of 72"/>
-  <arg name="planner" default="optimisation" doc="optimisation (ch. III, fixed sigma_i) or estimation (ch. IV, sigma estimator; experimental: 36 contacts diverge, docs/dough.md)"/>
+  <arg name="planner" default="optimisation" doc="optimisation (ch. III, fixed sigma_i) or estimation (ch. IV, sigma estimator with a null-space anchor, docs/dough.md)"/>
   <arg name="robust" default="off" doc="robust term Delta v (eq. 3.25): on or off"/>
   <arg name="plant" default="nominal" doc="dough: nominal (set 1) or perturbed (task 2: m, k1, c1 +25 %, c2 = 9000 N s/m)"/>
   <arg name="seed" default="1" doc="bench randomness: the arms' true link masses around their specification"/>
