@@ -1,6 +1,19 @@
 # Runtime benchmarks (not part of the pass/fail suite): build/bench/runtime_rtt_bench.
-pliant_add_benchmark(runtime_rtt_bench SOURCES rtt_bench.cpp DEPS pliant_runtime pliant_test_idl)
+# Hop latency (issue 19): component hop, raw Fast DDS (project profiles, defaults) and Cyclone
+# DDS (C API, idlc types of tests/idl/test_types.idl; linked into this benchmark only), in one
+# run. Domains 53-54 (Fast DDS) and 57 (Cyclone). docs/performance.md.
+find_package(CycloneDDS REQUIRED)
+enable_language(C)
+# Under its own name: fastddsgen's output of the same file is test_types.h too.
+configure_file(${CMAKE_SOURCE_DIR}/tests/idl/test_types.idl ${CMAKE_CURRENT_BINARY_DIR}/cyclone_idl/test_types_cyclone.idl COPYONLY)
+idlc_generate(TARGET rtt_bench_idl_cyclone FILES ${CMAKE_CURRENT_BINARY_DIR}/cyclone_idl/test_types_cyclone.idl)
+pliant_add_benchmark(runtime_rtt_bench SOURCES rtt_bench.cpp
+  DEPS pliant_runtime pliant_idl pliant_test_idl rtt_bench_idl_cyclone CycloneDDS::ddsc)
 add_dependencies(runtime_rtt_bench test_pinger test_relay)
+# Smoke: every mode runs a few hundred 16 B round trips, so the benchmark cannot rot (< 5 s).
+add_test(NAME runtime_rtt_bench_smoke
+  COMMAND runtime_rtt_bench --smoke --count 300 --warmup 50 --repeats 1 --sizes 16)
+set_tests_properties(runtime_rtt_bench_smoke PROPERTIES LABELS "unit;bench" TIMEOUT 30)
 pliant_add_benchmark(launch_bench SOURCES launch_bench.cpp)
 add_dependencies(launch_bench test_talker test_listener pliant pliant_container)
 # Sim clock: traffic per follower and the needle insertion at rtf 20, lockstep/free vs legacy ticks.
