@@ -61,6 +61,17 @@ fs::path scratch() {
   return dir;
 }
 
+// After the suite: the shared-memory files of the processes it started itself (the launcher
+// cleans up after its own runs); the scratch files stay when something failed.
+class SuiteEnvironment : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) std::fprintf(stderr, "note: 'fastdds shm clean' failed\n");
+    if (::testing::UnitTest::GetInstance()->Passed()) fs::remove_all(scratch());
+  }
+};
+const auto* const g_env = ::testing::AddGlobalTestEnvironment(new SuiteEnvironment);
+
 std::string build_dir() {
   const char* b = std::getenv("PLIANT_BUILD_DIR");
   return b ? b : "build";
