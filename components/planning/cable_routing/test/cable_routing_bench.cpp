@@ -1,0 +1,67 @@
+// cable_routing_bench: OMPL planning time per contact (wall, RRT-Connect solve + simplify)
+// over many random layouts and random feasible tasks (draw_random_pins + draw_random_task),
+// p50 / p95 / max, and the whole plan's wall time (geometry search included).
+//   build/bench/cable_routing_bench [layouts=60] [budget_s=1.0]
+// Scene: F at (-0.25, 0), M at (0.15, 0), 1-3 pins (seed % 3 + 1) of radius 15 mm
+// (RandomPinsOptions defaults), active length 0.45 m of a 0.5 m cable.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "planning/cable_routing/routing_planner.hpp"
+
+using namespace pliant::planning::routing;
+
+namespace {
+double pct(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5))];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int layouts = argc > 1 ? std::atoi(argv[1]) : 60;
+  PlannerOptions o;
+  if (argc > 2) o.time_budget = std::atof(argv[2]);
+  std::vector<double> per_contact, wall_plan;
+  std::map<std::string, int> outcomes;
+  int ok = 0, planned = 0;
+  for (int seed = 1; seed <= layouts; ++seed) {
+    const int n = 1 + (seed - 1) % 3;
+    const RoutingTask task = draw_random_task(seed, n);
+    Scene s;
+    s.f = {-0.25, 0.0, 0.0};
+    s.m = {0.15, 0.0, 0.0};
+    s.active_length = 0.45;
+    s.pins = draw_random_pins(seed, n, s, o);
+    if (s.pins.empty()) {
+      ++outcomes["no layout passes the nominal check"];
+      continue;
+    }
+    ++planned;
+    const auto t0 = std::chrono::steady_clock::now();
+    const RoutingPlanResult r = plan_routing(s, task, 0, o);
+    wall_plan.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    for (double ms : r.planning_ms_contact) per_contact.push_back(ms);
+    if (r.status == PlanStatus::kOk) {
+      ++ok;
+      ++outcomes["ok"];
+    } else {
+      ++outcomes[std::string(to_string(r.status)) + ": " + r.reason.substr(0, 110)];
+      if (argc > 3) std::printf("seed %d task %s: %s\n", seed, format_task(task).c_str(), r.reason.c_str());
+    }
+  }
+  std::printf("cable_routing_bench: %d layouts (%d planned), budget %.2f s per contact\n", layouts, planned, o.time_budget);
+  std::printf("plans ok: %d of %d\n", ok, planned);
+  std::printf("OMPL per contact (%zu): p50 %.1f ms  p95 %.1f ms  max %.1f ms\n", per_contact.size(), pct(per_contact, 0.5),
+              pct(per_contact, 0.95), pct(per_contact, 1.0));
+  std::printf("whole plan wall (%zu): p50 %.1f ms  p95 %.1f ms  max %.1f ms\n", wall_plan.size(), pct(wall_plan, 0.5),
+              pct(wall_plan, 0.95), pct(wall_plan, 1.0));
+  for (const auto& [k, v] : outcomes) std::printf("  %3d  %s\n", v, k.c_str());
+  return 0;
+}
