@@ -133,3 +133,16 @@ pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 
 pliant_add_deployment_test(foam_force_observer_integration_test SOURCE foam_force_observer_test.cpp TIMEOUT 180
   LABEL blind_fem
   COMPONENTS foam_bench force_observer foam_motion foam_force_metrics)
+
+# --- blind FEM bundle: calibration, sensing, pose control (deployments/foam_*.xml): domains 95-97
+pliant_add_deployment_test(foam_calibration_integration_test SOURCE foam_calibration_test.cpp TIMEOUT 240
+  LABEL blind_fem
+  DEPS pliant_fem_mesh
+  COMPONENTS foam_bench force_observer foam_motion material_fit foam_calibration_metrics)
+pliant_add_deployment_test(foam_sensing_integration_test SOURCE foam_sensing_test.cpp TIMEOUT 240
+  LABEL blind_fem
+  COMPONENTS foam_bench force_observer foam_motion fem_deformation foam_sensing_metrics)
+pliant_add_deployment_test(foam_pose_control_integration_test SOURCE foam_pose_control_test.cpp TIMEOUT 300
+  LABEL blind_fem
+  DEPS pliant_plot
+  COMPONENTS foam_bench force_observer foam_motion fem_deformation pose_servo foam_pose_metrics)

@@ -1,0 +1,32 @@
+// Blind-FEM sensing (seed 002 §4.1, issue 15): `pliant launch deployments/foam_sensing.xml` as a
+// process on the soft bar, seed 1: the grasp is moved 20 mm along the bar and 20 mm up and held;
+// the FEM estimate driven by the force observer is scored against the truth mesh. The
+// estimator's material is Table 2's (material_file:=''): the test does not depend on a
+// calibration run (foam_calibration_test pins that record). DDS domain 96, Net F/T 49452 / 49451.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "tests/support/deployment_run.hpp"
+
+namespace {
+using Outcome = pliant::testing::DeploymentOutcome;
+}  // namespace
+
+// Measured (tare at the grasp, Table 2 E): error x 1.7, y 3.1, z 13.6 mm for a 28.3 mm true
+// displacement (57 s wall on a loaded host). Z is the open part of the goal (docs/blind_fem.md).
+TEST(FoamSensing, EstimatedGraspPoseTracksTheTruthOnTheSoftBar) {
+  const Outcome o = pliant::testing::run_deployment(
+      "foam_sensing.xml",
+      {"domain:=96", "rtf:=10", "netft_port:=49452", "netft_tcp_port:=49451", "material_file:=", "youngs_modulus:=9000",
+       "density:=26", "offset:=0 0.02 0.02", "move_time:=6", "duration:=17", "--ready-timeout", "60"},
+      "foam_sense", 120.0);
+  (void)std::system("fastdds shm clean > /dev/null 2>&1");
+  ASSERT_TRUE(o.have_result) << o.tail();
+  EXPECT_GT(o.at("displacement_mm"), 20.0) << o.tail();  // the grasp really moved (28 mm commanded)
+  EXPECT_GT(o.at("samples"), 500.0);
+  EXPECT_LT(o.at("error_x_mm"), 6.0) << o.tail();
+  EXPECT_LT(o.at("error_y_mm"), 6.0) << o.tail();
+  EXPECT_LT(o.at("error_z_mm"), 18.0) << o.tail();
+}
