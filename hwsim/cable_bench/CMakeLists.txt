@@ -36,8 +36,8 @@ pliant_add_component(cable_bench
 
 # The component in one process: frame period, the target photograph, lighting drift, truth.
 pliant_add_gtest(cable_bench_component_test
-  SOURCES tests/cable_bench_component_test.cpp
-  DEPS pliant_cable_bench_component pliant_runtime_testing
+  SOURCES tests/cable_bench_component_test.cpp tests/cable_bench_routing_test.cpp
+  DEPS pliant_cable_bench_component pliant_runtime_testing opencv_aruco
   LABELS unit cable TIMEOUT 120)
 
 # dlo_metrics: the scorer of the cable shape-servoing task (reads truth/*), beside the other

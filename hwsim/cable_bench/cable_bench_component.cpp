@@ -2,6 +2,7 @@
 // models/cable) watched by a fixed, uncalibrated overhead camera (cable_camera.hpp). Clock
 // master of the dlo_shape_servo deployment. Model and wiring: hwsim/cable_bench/README.md,
 // docs/cable_bench.md.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
 #include "hwsim/cable_bench/frame_faults.hpp"
 #include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/routing_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
 namespace pliant::hwsim {
@@ -54,6 +56,13 @@ class CableBench : public runtime::Component {
         "truth_target_grippers", "truth/dlo/target_grippers", "TRUTH: gripper poses of the drawn target", "latched");
     truth_target_centreline_ = &declare_output<sensing::Centreline2D>(
         "truth_target_centreline", "truth/dlo/target_centreline", "TRUTH: target centreline (m)", "latched");
+
+    jaw_ = &declare_input<actuation::JawCommand>("jaw", "routing/jaw",
+                                                 "jaw of the left gripper F: closed clamps, open lets the cable slide");
+    truth_routing_ = &declare_output<sensing::RoutingTruth>(
+        "truth_routing", "truth/routing/state",
+        "TRUTH: pins, active cable, active length, contact per pin, tensions at the state rate (only with pins); "
+        "scorers only");
 
     seed_ = declare_parameter("seed", 1, "target draw (seed), texture and sensor noise (seed + 1)").min(0);
     length_ = declare_parameter("cable_length", 0.5, "cable length L").range(0.05, 5.0).unit("m");
@@ -98,9 +107,10 @@ class CableBench : public runtime::Component {
     width_ = declare_parameter("width", 1936, "image width").range(16, 8192).unit("px");
     height_ = declare_parameter("height", 1456, "image height").range(16, 8192).unit("px");
     focal_ = declare_parameter("focal_px", 2000.0, "focal length (fx = fy)").range(10.0, 1e5).unit("px");
-    camera_pose_ = declare_parameter("camera_pose", std::vector<double>{0.015, -0.02, 0.85, 3.0, -6.0, 8.0},
+    camera_pose_ = declare_parameter("camera_pose", std::vector<double>{},
                                      "camera centre x y z (m) and tilt roll pitch yaw (deg) over a nadir view; "
-                                     "unknown to the pipeline");
+                                     "unknown to the pipeline; empty: 0.015 -0.02 0.85 3 -6 8, with pins (the "
+                                     "routing bench, whole calibration plate in view) -0.10 -0.06 0.95 3 -6 8");
     encoding_ = declare_parameter("encoding", "mono8", "frame encoding").choices({"mono8", "bgr8"});
     cable_color_ = declare_parameter("cable_color", std::vector<double>{32.0, 30.0, 28.0},
                                      "cable albedo B G R (DN); e.g. 40 40 170 for a red cable")
@@ -124,6 +134,32 @@ class CableBench : public runtime::Component {
                          .range(0.0, 1000.0)
                          .unit("px");
 
+    pins_ = declare_parameter("pins", std::vector<double>{},
+                              "routing fixtures: flat list x y r per pin (m, bench plane); renumbered by increasing x "
+                              "(ties: y); empty: none");
+    pin_height_ = declare_parameter("pin_height", 0.03, "pins' top face above the table").range(0.001, 0.25).unit("m");
+    pin_level_ = declare_parameter("pin_level", 150.0, "grey level of the pins' top face (rim darker)")
+                     .range(0.0, 255.0)
+                     .unit("DN");
+    markers_ = declare_parameter("markers", "auto",
+                                 "ArUco DICT_4X4_50 calibration markers printed on the table: 'id x y side ...' per "
+                                 "marker (m); 'auto': the routing plate (ids 0..3 at (+-0.30, +-0.21), side 0.04) when "
+                                 "the bench has pins, none otherwise; 'none' or empty: none");
+    random_pins_ = declare_parameter("random_pins", false,
+                                     "draw 1-3 pins from seed (in front of the start cable, clear of it and of each "
+                                     "other) instead of `pins`");
+    jaw_friction_ = declare_parameter("jaw_friction", 0.2,
+                                      "friction force of F's open jaw: the cable slides through it only beyond this")
+                        .range(0.0, 100.0)
+                        .unit("N");
+    pin_friction_ = declare_parameter("pin_friction", 0.0, "Coulomb coefficient between cable and pins (capstan)")
+                        .range(0.0, 2.0);
+    total_length_ = declare_parameter("cable_total_length", 0.0,
+                                      "whole cable: the active length (cable_length at start) can grow to this while F's "
+                                      "jaw is open; 0: = cable_length")
+                        .range(0.0, 10.0)
+                        .unit("m");
+
     faults_ = declare_parameter("faults", "",
                                 "garbage frames to inject, comma-separated, one per window: black, blank, no_cable, "
                                 "two_cables, crossing_cable (frame_faults.hpp); empty: none");
@@ -140,6 +176,14 @@ class CableBench : public runtime::Component {
     add_on_sample("command", *command_, [this](const actuation::DualGripperCommand& c) {
       if (sim_) sim_->command(pose(c.left()), pose(c.right()), now_s());
     });
+    add_on_sample("jaw", *jaw_, [this](const actuation::JawCommand& j) {
+      if (!sim_) return;
+      if (j.f_closed() != jaw_closed_)
+        log().info("F's jaw {} (active length {:.4f} m)", j.f_closed() ? "closes" : "opens",
+                   sim_->cable().active_length());
+      jaw_closed_ = j.f_closed();
+      sim_->set_left_jaw(jaw_closed_, *jaw_friction_);
+    });
     add_periodic("physics", physics_rate_, [this] { physics(); });
     add_periodic("state", state_rate_, [this] { publish_state(); });
     add_periodic("camera", frame_rate_, [this] { publish_frame(); });
@@ -151,9 +195,85 @@ class CableBench : public runtime::Component {
     return {v[0], v[1], v[2]};
   }
 
+  // `pins` as x y r triples, sorted by x then y (the task's pin numbers); bad entries name themselves.
+  std::vector<Pin> parse_pins() const {
+    const auto& v = *pins_;
+    PLIANT_THROW_UNLESS(v.size() % 3 == 0, runtime::ConfigureError,
+                        "pins: {} values is not a list of x y r triples (pin {} is incomplete)", v.size(), v.size() / 3);
+    std::vector<Pin> out;
+    for (std::size_t i = 0; i < v.size(); i += 3) {
+      PLIANT_THROW_UNLESS(std::isfinite(v[i]) && std::isfinite(v[i + 1]) && v[i + 2] > 0.0 && v[i + 2] < 0.2,
+                          runtime::ConfigureError, "pins: entry {} ({} {} {}): needs a finite centre and 0 < r < 0.2 m",
+                          i / 3, v[i], v[i + 1], v[i + 2]);
+      out.push_back({v[i], v[i + 1], v[i + 2]});
+    }
+    std::stable_sort(out.begin(), out.end(), [](const Pin& a, const Pin& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+    return out;
+  }
+
+  // 1-3 pins drawn from `seed`: r 12-20 mm, centres within the grippers' x span (8 cm in from
+  // F, up to 5 cm past M) and 4-13 cm off the line between them on either side, >= 7 cm apart
+  // centre to centre; the caller checks them against the start shape (redraws up to 200 times).
+  static std::vector<Pin> draw_pins(std::mt19937_64& rng, const GripperPose& f, const GripperPose& m) {
+    std::uniform_int_distribution<int> count(1, 3);
+    std::uniform_real_distribution<double> ux(f.x + 0.08, m.x + 0.05), uy(0.04, 0.13), ur(0.012, 0.020), coin(0.0, 1.0);
+    const int k = count(rng);
+    std::vector<Pin> pins;
+    for (int tries = 0; static_cast<int>(pins.size()) < k && tries < 1000; ++tries) {
+      const double x = ux(rng);
+      const double y0 = f.y + (m.y - f.y) * (x - f.x) / std::max(1e-9, m.x - f.x);
+      const Pin p{x, y0 + (coin(rng) < 0.5 ? -1.0 : 1.0) * uy(rng), ur(rng)};
+      bool ok = true;
+      for (const Pin& q : pins) ok = ok && std::hypot(p.x - q.x, p.y - q.y) >= 0.07;
+      if (ok) pins.push_back(p);
+    }
+    std::sort(pins.begin(), pins.end(), [](const Pin& a, const Pin& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+    return pins;
+  }
+
+  std::vector<CalibrationMarker> parse_markers(bool routing) const {
+    if (*markers_ == "auto") return routing ? default_calibration_markers() : std::vector<CalibrationMarker>{};
+    if (*markers_ == "none" || markers_->find_first_not_of(" \t") == std::string::npos) return {};
+    std::vector<double> v;
+    {
+      std::size_t pos = 0;
+      const std::string& text = *markers_;
+      while (pos < text.size()) {
+        const std::size_t b = text.find_first_not_of(" \t,", pos);
+        if (b == std::string::npos) break;
+        const std::size_t e = text.find_first_of(" \t,", b);
+        const std::string tok = text.substr(b, e == std::string::npos ? std::string::npos : e - b);
+        char* end = nullptr;
+        const double x = std::strtod(tok.c_str(), &end);
+        PLIANT_THROW_UNLESS(end && *end == '\0' && std::isfinite(x), runtime::ConfigureError,
+                            "markers: '{}' (value {}) is not a number", tok, v.size());
+        v.push_back(x);
+        pos = e == std::string::npos ? text.size() : e;
+      }
+    }
+    PLIANT_THROW_UNLESS(v.size() % 4 == 0, runtime::ConfigureError,
+                        "markers: {} values is not a list of id x y side quadruples (marker {} is incomplete)", v.size(),
+                        v.size() / 4);
+    std::vector<CalibrationMarker> out;
+    for (std::size_t i = 0; i < v.size(); i += 4) {
+      PLIANT_THROW_UNLESS(v[i] >= 0 && v[i] <= 49 && v[i] == std::floor(v[i]), runtime::ConfigureError,
+                          "markers: entry {}: id {} must be an integer 0..49 (DICT_4X4_50)", i / 4, v[i]);
+      for (const auto& m : out)
+        PLIANT_THROW_UNLESS(m.id != static_cast<int>(v[i]), runtime::ConfigureError, "markers: entry {}: id {} twice",
+                            i / 4, v[i]);
+      out.push_back({static_cast<int>(v[i]), v[i + 1], v[i + 2], v[i + 3]});
+    }
+    return out;
+  }
+
   void on_configure() override {
     DualGripperOptions o;
     o.cable.length = *length_;
+    o.cable.cable_radius = 0.5 * *diameter_;
+    o.cable.pin_friction = *pin_friction_;
+    PLIANT_THROW_UNLESS(*total_length_ == 0.0 || *total_length_ >= *length_, runtime::ConfigureError,
+                        "cable_total_length {} m must be 0 or >= cable_length {} m", *total_length_, *length_);
+    o.cable.max_length = *total_length_;
     o.cable.segments = static_cast<int>(*segments_);
     o.cable.bending_stiffness = *stiffness_;
     o.left_start = vec_pose(*left_start_, "left_start");
@@ -165,13 +285,37 @@ class CableBench : public runtime::Component {
     o.workspace_half_y = (*workspace_)[1];
     o.max_abs_theta = (*workspace_)[2];
     o.command_timeout = *command_timeout_;
+    std::vector<Pin> pins = parse_pins();
+    if (*random_pins_) {
+      PLIANT_THROW_UNLESS(pins.empty(), runtime::ConfigureError, "random_pins and pins go not together (pins is set)");
+      const GripperPose f = o.left_start, m = o.right_start;
+      DualGripperOptions plain = o;  // no pins yet
+      std::vector<Eigen::Vector2d> start;
+      try {
+        DualGripperBench(plain).cable().nodes(&start);
+      } catch (const std::exception& e) {
+        throw runtime::ConfigureError(fmt::format("random_pins: no start shape: {}", e.what()));
+      }
+      std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_) * 7919 + 13);
+      for (int attempt = 0; attempt < 200 && pins.empty(); ++attempt) {
+        pins = draw_pins(rng, f, m);
+        for (const Pin& p : pins)
+          for (const auto& q : start)
+            if (std::hypot(q.x() - p.x, q.y() - p.y) < p.radius + 0.5 * *diameter_ + 0.01) pins.clear();
+      }
+      PLIANT_THROW_UNLESS(!pins.empty(), runtime::ConfigureError, "random_pins: no pin layout clear of the start cable");
+    }
+    for (const Pin& p : pins) o.cable.pins.push_back({p.x, p.y, p.radius});
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
     try {
       sim_ = std::make_unique<DualGripperBench>(o);
     } catch (const std::exception& e) {
-      throw runtime::ConfigureError(e.what());
+      throw runtime::ConfigureError(pins.empty() ? std::string(e.what()) : fmt::format("pins: {}", e.what()));
     }
+    jaw_closed_ = true;
+    sim_->set_left_jaw(true, *jaw_friction_);
+    routing_ = !pins.empty();
     CameraOptions co;
     co.width = static_cast<int>(*width_);
     co.height = static_cast<int>(*height_);
@@ -181,9 +325,15 @@ class CableBench : public runtime::Component {
                         "in idl/dlo.idl); lower width/height or use mono8",
                         *width_, *height_, *encoding_, frame_bytes, sensing::IMAGE_MAX_BYTES);
     co.focal_px = *focal_;
-    PLIANT_THROW_UNLESS(camera_pose_->size() == 6, runtime::ConfigureError, "camera_pose needs 6 values");
-    co.position = {(*camera_pose_)[0], (*camera_pose_)[1], (*camera_pose_)[2]};
-    co.rpy_deg = {(*camera_pose_)[3], (*camera_pose_)[4], (*camera_pose_)[5]};
+    if (camera_pose_->empty()) {
+      const CameraOptions pose = routing_ ? routing_camera_options() : CameraOptions{};
+      co.position = pose.position;
+      co.rpy_deg = pose.rpy_deg;
+    } else {
+      PLIANT_THROW_UNLESS(camera_pose_->size() == 6, runtime::ConfigureError, "camera_pose needs 6 values");
+      co.position = {(*camera_pose_)[0], (*camera_pose_)[1], (*camera_pose_)[2]};
+      co.rpy_deg = {(*camera_pose_)[3], (*camera_pose_)[4], (*camera_pose_)[5]};
+    }
     RenderOptions ro;
     ro.cable_diameter = *diameter_;
     ro.color = *encoding_ == "bgr8";
@@ -201,10 +351,31 @@ class CableBench : public runtime::Component {
     ro.gripper_height = (*gripper_box_)[2];
     ro.gripper_overlap = (*gripper_box_)[3];
     ro.gripper_level = *gripper_level_;
+    TableFixtures fx;
+    fx.pins = pins;
+    fx.pin_height = *pin_height_;
+    fx.pin_level = *pin_level_;
+    fx.pin_rim_level = 0.63 * *pin_level_;
+    fx.markers = parse_markers(!pins.empty());
     try {
-      camera_ = std::make_unique<CableCamera>(co, ro);
+      camera_ = std::make_unique<CableCamera>(co, ro, fx);
     } catch (const std::exception& e) {
       throw runtime::ConfigureError(fmt::format("camera: {}", e.what()));
+    }
+    for (std::size_t k = 0; k < pins.size(); ++k) {
+      const std::vector<Eigen::Vector2d> px{camera_->pin_center_px(pins[k])};
+      if (!camera_->inside_image(px, 0.0)) log().warn("pin {} at ({:.3f}, {:.3f}) m is outside the image", k, pins[k].x, pins[k].y);
+    }
+    for (const auto& m : fx.markers)
+      for (const auto& c : camera_->marker_corners_px(m))
+        PLIANT_THROW_UNLESS(camera_->inside_image(std::vector<Eigen::Vector2d>{c}, 2.0), runtime::ConfigureError,
+                            "markers: marker id {} at ({}, {}) m is not entirely inside the image", m.id, m.x, m.y);
+    if (routing_) {
+      std::string list;
+      for (std::size_t k = 0; k < pins.size(); ++k)
+        list += fmt::format("{}{}: ({:.3f}, {:.3f}) r {:.3f}", k ? ", " : "", k, pins[k].x, pins[k].y, pins[k].radius);
+      log().info("{} pin(s), numbered by x: {}; jaw friction {:.3f} N, pin friction {:.2f}, cable up to {:.3f} m",
+                 pins.size(), list, *jaw_friction_, *pin_friction_, sim_->cable().options().max_length);
     }
     K_ = static_cast<int>(*contour_points_);
     std::vector<Eigen::Vector2d> c, px;
@@ -312,7 +483,42 @@ class CableBench : public runtime::Component {
     reported_ = c;
   }
 
+  void publish_routing_truth() {
+    const auto& cab = sim_->cable();
+    sensing::RoutingTruth t;
+    t.header(make_header("bench"));
+    const auto& pins = cab.options().pins;
+    t.pin_centers().resize(pins.size());
+    t.pin_radii().resize(pins.size());
+    for (std::size_t k = 0; k < pins.size(); ++k) {
+      t.pin_centers()[k].x(pins[k].x);
+      t.pin_centers()[k].y(pins[k].y);
+      t.pin_radii()[k] = pins[k].radius;
+    }
+    cab.sample(K_, &routing_sample_);
+    t.cable().resize(routing_sample_.size());
+    for (std::size_t i = 0; i < routing_sample_.size(); ++i) {
+      t.cable()[i].x(routing_sample_[i].x());
+      t.cable()[i].y(routing_sample_[i].y());
+    }
+    t.active_length(cab.active_length());
+    const auto states = cab.pin_states();
+    t.contacts().resize(states.size());
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      auto& c = t.contacts()[k];
+      c.pin(static_cast<std::uint32_t>(k));
+      c.touching(states[k].touching);
+      c.side(static_cast<std::int8_t>(states[k].side));
+      c.wrap_angle(states[k].wrap_angle);
+      c.arc_start(states[k].arc_start);
+    }
+    t.tension_f(cab.tension_left());
+    t.tension_m(cab.tension_right());
+    truth_routing_->write(t);
+  }
+
   void publish_state() {
+    if (routing_) publish_routing_truth();
     actuation::DualGripperState s;
     s.header(make_header("bench"));
     s.left_pose(planar(sim_->left()));
@@ -462,6 +668,14 @@ class CableBench : public runtime::Component {
   }
 
   runtime::InputPort<actuation::DualGripperCommand>* command_;
+  runtime::InputPort<actuation::JawCommand>* jaw_;
+  runtime::OutputPort<sensing::RoutingTruth>* truth_routing_;
+  runtime::Param<std::vector<double>> pins_;
+  runtime::Param<std::string> markers_;
+  runtime::Param<bool> random_pins_;
+  runtime::Param<double> pin_height_, pin_level_, jaw_friction_, pin_friction_, total_length_;
+  bool routing_ = false, jaw_closed_ = true;
+  std::vector<Eigen::Vector2d> routing_sample_;
   runtime::OutputPort<actuation::DualGripperState>* state_;
   runtime::OutputPort<sensing::Image>* image_;
   runtime::OutputPort<sensing::Image>* target_image_;

@@ -56,6 +56,9 @@ class DualGripperBench {
   bool step(double t, double dt);
 
   const cable::PlanarCable& cable() const { return cable_; }
+  /// The left gripper's (F's) jaw: closed clamps, open lets the cable slide through it beyond
+  /// `jaw_friction` N (cable::PlanarCable::set_left_jaw). Takes effect from the next step.
+  void set_left_jaw(bool closed, double jaw_friction) { cable_.set_left_jaw(closed, jaw_friction); }
   const GripperPose& left() const { return cable_.left(); }
   const GripperPose& right() const { return cable_.right(); }
   const GripperPose& left_velocity() const { return lv_; }

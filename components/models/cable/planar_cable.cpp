@@ -56,6 +56,27 @@ bool CableOptions::IsValid(std::string* why) const {
     return fail(fmt::format("tolerances ({}, {}) must be > 0", position_tolerance, step_tolerance));
   if (!(feasibility_margin > 0.0 && feasibility_margin < 0.5))
     return fail(fmt::format("feasibility_margin {} must be in (0, 0.5)", feasibility_margin));
+  if (!(cable_radius >= 0.0 && cable_radius < 0.1))
+    return fail(fmt::format("cable_radius {} m must be in [0, 0.1)", cable_radius));
+  if (!(pin_friction >= 0.0 && pin_friction <= 5.0))
+    return fail(fmt::format("pin_friction {} must be in [0, 5]", pin_friction));
+  if (!(friction_slip > 0.0 && friction_slip < 0.01))
+    return fail(fmt::format("friction_slip {} m must be in (0, 0.01)", friction_slip));
+  if (!(max_length == 0.0 || (max_length >= length && std::isfinite(max_length))))
+    return fail(fmt::format("max_length {} m must be 0 or >= length {} m", max_length, length));
+  for (std::size_t i = 0; i < pins.size(); ++i) {
+    const CablePin& p = pins[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !(p.radius > 0.0 && p.radius < 1.0))
+      return fail(fmt::format("pin {} ({}, {}, r {}): non-finite or radius not in (0, 1) m", i, p.x, p.y, p.radius));
+    for (std::size_t j = 0; j < i; ++j) {
+      const CablePin& q = pins[j];
+      const double gap = std::hypot(p.x - q.x, p.y - q.y) - p.radius - q.radius - 2.0 * cable_radius;
+      if (!(gap > 0.0))
+        return fail(fmt::format("pins {} ({}, {}, r {}) and {} ({}, {}, r {}) overlap (the cable of radius {} m cannot "
+                                "pass between them: gap {:.4f} m)",
+                                j, q.x, q.y, q.radius, i, p.x, p.y, p.radius, cable_radius, gap));
+    }
+  }
   return true;
 }
 
@@ -79,6 +100,7 @@ PlanarCable::PlanarCable(const CableOptions& options) : options_(options) {
   if (!options_.IsValid(&why)) throw std::invalid_argument(why);
   h_ = options_.length / options_.segments;
   phi_ = Eigen::VectorXd::Zero(options_.segments);
+  if (options_.max_length == 0.0) options_.max_length = options_.length;
 }
 
 double PlanarCable::reduced_energy(const Eigen::VectorXd& phi, double t1, double t2) const {
@@ -233,15 +255,9 @@ SolveReport PlanarCable::solve(const GripperPose& left, const GripperPose& right
     r.message = "no current shape to warm-start from (call solve_from_scratch first)";
     return r;
   }
-  Eigen::VectorXd phi = phi_;
-  Eigen::Vector2d lambda = lambda_;
-  SolveReport r = newton(left, right, &phi, &lambda);
-  if (r.ok()) {
-    phi_ = phi;
-    lambda_ = lambda;
-    left_ = left;
-    right_ = right;
-  }
+  State st = state();
+  SolveReport r = equilibrium(left, right, &st);
+  if (r.ok()) set_state(st);
   return r;
 }
 
@@ -249,27 +265,26 @@ SolveReport PlanarCable::move_to(const GripperPose& left, const GripperPose& rig
   if (substeps < 1) throw std::invalid_argument(fmt::format("move_to: substeps {} must be >= 1", substeps));
   if (!has_shape_) return solve(left, right);
   std::string why;
-  if (!ends_feasible(options_, left, right, &why)) {
+  CableOptions reach = options_;  // an open jaw can feed the cable up to max_length
+  if (!jaw_closed_ && options_.max_length > reach.length) reach.length = options_.max_length;
+  if (!ends_feasible(reach, left, right, &why)) {
     SolveReport r;
     r.status = SolveStatus::kInfeasible;
     r.message = why;
     return r;
   }
   const GripperPose l0 = left_, r0 = right_;
-  Eigen::VectorXd phi = phi_;
-  Eigen::Vector2d lambda = lambda_;
+  State st = state();
   SolveReport total;
   double t = 0.0, dt = 1.0 / substeps;
   int bisections = 0;
   while (t < 1.0 - 1e-12) {
     const double tn = std::min(1.0, t + dt);
-    Eigen::VectorXd p = phi;
-    Eigen::Vector2d la = lambda;
-    SolveReport r = newton(lerp(l0, left, tn), lerp(r0, right, tn), &p, &la);
+    State p = st;
+    SolveReport r = equilibrium(lerp(l0, left, tn), lerp(r0, right, tn), &p);
     total.iterations += r.iterations;
     if (r.ok()) {
-      phi = p;
-      lambda = la;
+      st = std::move(p);
       t = tn;
       total.stable = r.stable;
       total.energy = r.energy;
@@ -283,15 +298,54 @@ SolveReport PlanarCable::move_to(const GripperPose& left, const GripperPose& rig
       dt *= 0.5;
     }
   }
-  phi_ = phi;
-  lambda_ = lambda;
-  left_ = left;
-  right_ = right;
+  set_state(st);
   total.status = SolveStatus::kConverged;
   return total;
 }
 
 SolveReport PlanarCable::solve_from_scratch(const GripperPose& left, const GripperPose& right) {
+  if (plain()) return cold_start(left, right);
+  // With pins (or an open jaw): the plain cold start, then the shape must keep clear of every
+  // pin (which side of a pin the cable passes is state, not something a solver may choose).
+  const State before = state();
+  const bool had = has_shape_;
+  const std::vector<CablePin> pins = options_.pins;
+  const bool closed = jaw_closed_;
+  options_.pins.clear();
+  jaw_closed_ = true;
+  SolveReport r = cold_start(left, right);
+  options_.pins = pins;
+  jaw_closed_ = closed;
+  if (!r.ok()) return r;
+  std::vector<Eigen::Vector2d> p;
+  nodes(&p);
+  for (std::size_t k = 0; k < pins.size(); ++k) {
+    double worst = 1e300;
+    for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+      const Eigen::Vector2d c(pins[k].x, pins[k].y), a = p[i], ab = p[i + 1] - p[i];
+      const double t = std::clamp((c - a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+      worst = std::min(worst, (a + t * ab - c).norm() - pins[k].radius - options_.cable_radius);
+    }
+    if (worst < 0.0) {
+      if (had) set_state(before);
+      has_shape_ = had;
+      SolveReport f;
+      f.status = SolveStatus::kInfeasible;
+      f.message = fmt::format("the cable's start shape passes {:.2f} mm inside pin {} at ({:.4f}, {:.4f}) m, r {:.4f} m "
+                              "(+ cable radius {:.4f} m)",
+                              -worst * 1e3, k, pins[k].x, pins[k].y, pins[k].radius, options_.cable_radius);
+      return f;
+    }
+  }
+  active_.clear();
+  friction_.clear();
+  const SolveReport settle = solve(left, right);  // activates contacts the start shape touches
+  if (!settle.ok()) return settle;
+  r.iterations += settle.iterations;
+  return r;
+}
+
+SolveReport PlanarCable::cold_start(const GripperPose& left, const GripperPose& right) {
   std::string why;
   SolveReport fail;
   if (!ends_feasible(options_, left, right, &why)) {
@@ -344,6 +398,8 @@ SolveReport PlanarCable::solve_from_scratch(const GripperPose& left, const Gripp
   left_ = l;
   right_ = r;
   has_shape_ = true;
+  active_.clear();
+  friction_.clear();
   SolveReport rep = move_to(left, right, steps);
   rep.iterations += first.iterations;
   if (!rep.ok()) {
@@ -355,6 +411,41 @@ SolveReport PlanarCable::solve_from_scratch(const GripperPose& left, const Gripp
     rep.message = "cold start continuation failed: " + rep.message;
   }
   return rep;
+}
+
+PlanarCable::State PlanarCable::state() const {
+  State s;
+  s.phi = phi_;
+  s.lambda = lambda_;
+  s.active = active_;
+  s.friction = friction_;
+  s.length = options_.length;
+  s.left = left_;
+  s.right = right_;
+  return s;
+}
+
+void PlanarCable::set_state(const State& s) {
+  phi_ = s.phi;
+  lambda_ = s.lambda;
+  active_ = s.active;
+  friction_ = s.friction;
+  options_.length = s.length;
+  h_ = s.length / options_.segments;
+  left_ = s.left;
+  right_ = s.right;
+}
+
+SolveReport PlanarCable::equilibrium(const GripperPose& left, const GripperPose& right, State* s) const {
+  if (plain()) {
+    SolveReport r = newton(left, right, &s->phi, &s->lambda);
+    if (r.ok()) {
+      s->left = left;
+      s->right = right;
+    }
+    return r;
+  }
+  return contact_equilibrium(left, right, s);
 }
 
 void PlanarCable::nodes(std::vector<Eigen::Vector2d>* out) const {

@@ -48,15 +48,30 @@ struct GripperPose {
   double theta = 0.0;
 };
 
+/// A pin (fixture): a vertical cylinder the cable cannot enter (unilateral contact).
+struct CablePin {
+  double x = 0.0;        ///< m, axis in the bench plane
+  double y = 0.0;        ///< m
+  double radius = 0.01;  ///< m, > 0
+};
+
 struct CableOptions {
-  double length = 0.5;               ///< m, L > 0
+  double length = 0.5;               ///< m, L > 0: the active length between the grippers (see set_left_jaw:
+                                     ///< it changes while the cable slides through an open left jaw)
   int segments = 100;                ///< N >= 4 (thesis sim: K = 100 points)
   double bending_stiffness = 1e-3;   ///< N m^2, EI > 0 (only scales energy and forces, not the shape)
   int max_iterations = 50;           ///< Newton iterations per solve, >= 1
   double position_tolerance = 1e-10; ///< converged when |c|_inf <= this * L ...
   double step_tolerance = 1e-9;      ///< ... and the last Newton step |dphi|_inf <= this (rad)
   double feasibility_margin = 2e-3;  ///< ends must be closer than (1 - margin) L; in (0, 0.5)
-  /// Returns false and sets *why (naming the member and value) if a member is out of range.
+  // Pins (planar_cable_contact.cpp; README "Pins and the sliding jaw"). Empty: the plain elastica,
+  // solved exactly as without this feature.
+  std::vector<CablePin> pins;        ///< pairwise disjoint (distance of axes > sum of radii + 2 cable_radius)
+  double cable_radius = 0.0;         ///< m, >= 0: the centreline keeps pin radius + this from a pin's axis
+  double pin_friction = 0.0;         ///< Coulomb coefficient at the pins, >= 0 (0: frictionless)
+  double friction_slip = 1e-5;       ///< m, > 0: regularisation of Coulomb's law (slip below this is elastic)
+  double max_length = 0.0;           ///< m: longest active length the open jaw can feed in (the cable's total
+                                     ///< length); 0: = length (no reserve behind the left gripper)  /// Returns false and sets *why (naming the member and value) if a member is out of range.
   bool IsValid(std::string* why) const;
 };
 
@@ -80,6 +95,18 @@ struct SolveReport {
 /// True if the chord |p2 - p1| < (1 - margin) L and every value is finite; else sets *why.
 bool ends_feasible(const CableOptions& options, const GripperPose& left, const GripperPose& right, std::string* why);
 
+/// The cable's contact with one pin (PlanarCable::pin_states), from the active constraints.
+struct PinState {
+  bool touching = false;     ///< at least one node on the pin
+  int side = 0;              ///< +1: the cable turns anticlockwise around the pin walking from the left end
+                             ///< (pin on its left), -1 clockwise, 0 not touching
+  double wrap_angle = 0.0;   ///< rad >= 0: turning of the tangent across the contact (segment entering
+                             ///< the first contact node to the one leaving the last); ~0 for a point contact
+  double arc_start = 0.0;    ///< m, arc length from the left end of the first contact node
+  double arc_end = 0.0;      ///< m, ... of the last contact node
+  int nodes = 0;             ///< nodes in contact
+  double normal_force = 0.0; ///< N, sum of the pin's normal reactions on the cable
+};
 class PlanarCable {
  public:
   /// Throws std::invalid_argument (with CableOptions::IsValid's message) on bad options.
@@ -102,7 +129,33 @@ class PlanarCable {
   /// 6 times. All-or-nothing: on failure the state is unchanged. substeps >= 1.
   SolveReport move_to(const GripperPose& left, const GripperPose& right, int substeps);
 
+  /// The left gripper's jaw (F). Closed (default): the cable is clamped. Open: F keeps its
+  /// pose (position and tangent) but the cable slides through it, quasi-statically and rate
+  /// independently: after each solve the configurational force at F, T_F = -dU*/dL (N: the
+  /// axial tension there plus the bending term EI kappa^2 / 2 of a sliding sleeve), is
+  /// compared with the jaw's friction: |T_F| <= jaw_friction: no slip; beyond it the active
+  /// length L changes (T_F > 0: cable drawn in, L grows up to max_length; < 0: pushed out)
+  /// until |T_F| = jaw_friction. Throws std::invalid_argument if jaw_friction < 0 or not finite.
+  void set_left_jaw(bool closed, double jaw_friction = 0.0);
+  bool left_jaw_closed() const { return jaw_closed_; }
+  double jaw_friction() const { return jaw_friction_; }
+  /// Current active length between the grippers (m) = options().length.
+  double active_length() const { return options_.length; }
+
+  /// Contact state of every pin (options().pins order); all untouched without pins.
+  std::vector<PinState> pin_states() const;
+  /// Axial force (N, > 0 in tension) in the cable's first segment (at the left gripper) and
+  /// last segment (at the right gripper).
+  double tension_left() const;
+  double tension_right() const;
+  /// Configurational force at the left gripper, -dU*/dL (N; see set_left_jaw).
+  double sliding_force_left() const;
+  /// Smallest distance (m) from a pin's axis to the cable's polyline minus pin radius +
+  /// cable_radius (< 0: penetration), over all pins; +inf without pins.
+  double min_clearance() const;
+
   bool has_shape() const { return has_shape_; }
+  /// The options; `length` is the current active length (changes while the left jaw slides).
   const CableOptions& options() const { return options_; }
   const GripperPose& left() const { return left_; }
   const GripperPose& right() const { return right_; }
@@ -121,6 +174,39 @@ class PlanarCable {
   void sample(int K, std::vector<Eigen::Vector2d>* out) const;
 
  private:
+  /// A node held off a pin: node index (1..N-1), pin index, multiplier (normal force / EI).
+  struct ActiveContact {
+    int node = 0;
+    int pin = 0;
+    double mu = 0.0;
+  };
+  /// Lagged Coulomb friction at one contact node over one step (planar_cable_contact.cpp).
+  struct FrictionItem {
+    int node = 0;
+    Eigen::Vector2d q0, tau0;  ///< m: where the material point was at the step's start; pin tangent there
+    double coef = 0.0;         ///< mu * normal force of the step's start / EI
+  };
+  /// Everything a solve changes (all-or-nothing updates).
+  struct State {
+    Eigen::VectorXd phi;
+    Eigen::Vector2d lambda = Eigen::Vector2d::Zero();
+    std::vector<ActiveContact> active;
+    std::vector<FrictionItem> friction;  ///< of the last solve (forces in the report)
+    double length = 0.0;
+    GripperPose left, right;
+  };
+  bool plain() const { return options_.pins.empty() && jaw_closed_; }
+  State state() const;
+  void set_state(const State& s);
+  /// One warm-started equilibrium at (left, right): the plain Newton without pins and with F
+  /// closed, else the contact Newton and the jaw's slip. *s is updated only on success.
+  SolveReport equilibrium(const GripperPose& left, const GripperPose& right, State* s) const;
+  SolveReport cold_start(const GripperPose& left, const GripperPose& right);
+  SolveReport contact_equilibrium(const GripperPose& left, const GripperPose& right, State* s) const;
+  SolveReport contact_newton(const GripperPose& left, const GripperPose& right, double length, State* s) const;
+  /// -dU*/dL at a solved state (N).
+  double sliding_force(const State& s) const;
+  std::vector<FrictionItem> friction_items(const State& from, double new_length) const;
   SolveReport newton(const GripperPose& left, const GripperPose& right, Eigen::VectorXd* phi,
                      Eigen::Vector2d* lambda) const;
   void constraint(const Eigen::VectorXd& phi, double dx, double dy, Eigen::Vector2d* c) const;
@@ -132,6 +218,11 @@ class PlanarCable {
   GripperPose left_, right_;
   Eigen::VectorXd phi_;
   Eigen::Vector2d lambda_ = Eigen::Vector2d::Zero();
+  std::vector<ActiveContact> active_;
+  std::vector<FrictionItem> friction_;
+  bool jaw_closed_ = true;
+  double jaw_friction_ = 0.0;
+  mutable double slide_slope_ = 0.0;  // N/m, last dT_F/dL seen while sliding (0: none yet); a guess only
 };
 
 }  // namespace pliant::cable

@@ -37,4 +37,48 @@ static void BM_ColdStart(benchmark::State& state) {
 }
 BENCHMARK(BM_ColdStart)->Arg(100)->Unit(benchmark::kMillisecond);
 
+// One bench step (1 mm-scale motion) with 3 pins the cable presses against (wrapped under
+// them), jaw closed (arg 0) or open with 0.2 N of friction (arg 1: the cable slides in and out).
+static void BM_WarmStepThreePins(benchmark::State& state) {
+  CableOptions o;
+  o.bending_stiffness = 2e-3;
+  o.cable_radius = 0.00383;
+  o.max_length = 0.8;
+  GripperPose l{-0.17, 0.0, 0.6}, r{0.17, 0.0, -0.6};
+  {  // pins 3 mm above the free shape at x = -0.08, 0, 0.08
+    PlanarCable free(o);
+    free.solve_from_scratch(l, r);
+    std::vector<Eigen::Vector2d> p;
+    free.nodes(&p);
+    for (double x : {-0.08, 0.0, 0.08}) {
+      double y = -1e9;
+      for (const auto& q : p)
+        if (std::abs(q.x() - x) < 0.01) y = std::max(y, q.y());
+      o.pins.push_back({x, y + 0.012 + o.cable_radius + 0.003, 0.012});
+    }
+  }
+  PlanarCable cable(o);
+  if (!cable.solve_from_scratch(l, r).ok()) state.SkipWithError("no start shape");
+  for (int k = 1; k <= 40; ++k) {  // push the cable up into the pins
+    const SolveReport rep = cable.solve({l.x, l.y + 0.001 * k, l.theta}, {r.x, r.y + 0.001 * k, r.theta});
+    if (!rep.ok()) state.SkipWithError(rep.message.c_str());
+  }
+  l.y += 0.04;
+  r.y += 0.04;
+  if (state.range(0) == 1) cable.set_left_jaw(false, 0.2);
+  int k = 0, iters = 0, touching = 0;
+  for (auto _ : state) {
+    const GripperPose rk{r.x + 0.03 * std::sin(0.05 * k), r.y, r.theta + 0.2 * std::cos(0.05 * k) - 0.2};
+    ++k;
+    const SolveReport rep = cable.solve(l, rk);
+    iters += rep.iterations;
+    if (!rep.ok()) state.SkipWithError(rep.message.c_str());
+    for (const auto& ps : cable.pin_states()) touching += ps.touching;
+  }
+  state.counters["newton_iters"] = benchmark::Counter(iters, benchmark::Counter::kAvgIterations);
+  state.counters["pins_touching"] = benchmark::Counter(touching, benchmark::Counter::kAvgIterations);
+  state.counters["active_length"] = cable.active_length();
+}
+BENCHMARK(BM_WarmStepThreePins)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 BENCHMARK_MAIN();
