@@ -104,18 +104,22 @@ class Child {
     }
   }
   /// Waits until stdout contains `text`.
-  bool wait_for(const std::string& text, std::chrono::milliseconds timeout) {
-    const auto until = Steady::now() + timeout;
-    while (Steady::now() < until) {
-      if (out().find(text) != std::string::npos) return true;
-      std::this_thread::sleep_for(20ms);
-    }
-    return false;
-  }
+  bool wait_for(const std::string& text, std::chrono::milliseconds timeout) { return wait_in(out_, text, timeout); }
+  /// Waits until stderr (a component's log) contains `text`.
+  bool wait_for_log(const std::string& text, std::chrono::milliseconds timeout) { return wait_in(err_, text, timeout); }
   std::string out() const { return read_text(out_); }
   std::string err() const { return read_text(err_); }
 
  private:
+  bool wait_in(const fs::path& file, const std::string& text, std::chrono::milliseconds timeout) const {
+    const auto until = Steady::now() + timeout;
+    while (Steady::now() < until) {
+      if (read_text(file).find(text) != std::string::npos) return true;
+      std::this_thread::sleep_for(20ms);
+    }
+    return false;
+  }
+
   fs::path out_, err_;
   pid_t pid_ = -1;
 };
@@ -370,6 +374,9 @@ TEST(Play, ClockServesTheRecordedSimTime) {
                                 "--autostart", "--param", "rate=50"});
   Child stamps("clock_stamps", {tool(), "topic", "echo", "chatter", "--domain", std::to_string(d), "--count", "20",
                                 "--timeout", "15", "--wait", "10"});
+  // The recording lasts 4 s: the follower must be up before it starts, or its first samples
+  // come after the recording's end (a busy host takes seconds to start a process).
+  ASSERT_TRUE(talker.wait_for_log("active", 20s)) << talker.err();
   Child play("clock_play", {tool(), "play", file, "--clock", "--domain", std::to_string(d), "--wait", "1", "--quiet"});
   ASSERT_EQ(echo.wait(20s), 0) << echo.err();
   EXPECT_EQ(play.wait(20s), 0) << play.err();
