@@ -501,13 +501,14 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
       r.reason = fmt::format("{}: {}", name, ch.why);
       return r;
     }
-    // Working lengths to try: the current active length less the slack, then longer (an
-    // extended previous pull) and shorter (a looser reach, e.g. to stay in the workspace).
+    // Working lengths to try: the current active length less the slack, then shorter (a looser
+    // reach, e.g. to stay in the workspace or to swing the cable short of a pin), then longer
+    // (cable let out through F during the move).
     std::vector<double> lws;
     const double l0 = la - o.slack;
     lws.push_back(l0);
-    for (double l = l0 + 0.01; l <= lmax - o.slack + 1e-9; l += 0.01) lws.push_back(l);
     for (double l = l0 - 0.01; l > 0.0; l -= 0.01) lws.push_back(l);
+    for (double l = l0 + 0.01; l <= lmax - o.slack + 1e-9; l += 0.01) lws.push_back(l);
     Rotations rot;
     bool found = false;
     std::string last_why;  // why the preferred working length (the first tried) fails
@@ -572,13 +573,13 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
         // holds, unless the working length needs more cable than is between the grippers:
         // then F is open during the move and the cable slides through it (f_closed false).
         // A move OMPL cannot find sends the search on to a working length >= 4 cm away, within
-        // what is left of the contact's budget (the first try gets half of it).
+        // what is left of the contact's budget (each try gets 35 % of what is left, >= 0.1 s).
         if (std::any_of(failed.begin(), failed.end(), [lw](double f) { return std::abs(f - lw) < 0.04; })) continue;
         feed = lw + o.slack > la + 1e-9;
         StateChecker move_checker(scene, o, made, feed ? lmax : la, !feed);
         if (with_ompl) {
           PlannerOptions oo = o;
-          oo.time_budget = failed.empty() ? 0.5 * budget_left : budget_left;
+          oo.time_budget = std::min(budget_left, std::max(0.1, 0.35 * budget_left));
           mv = plan_move(move_checker, cur, rot.reach.front(), oo);
           budget_left -= mv.planning_ms / 1e3;
           ompl_ms += mv.planning_ms;

@@ -6,9 +6,11 @@
 // executor follows them; docs/cable_routing.md: the bundle.
 //
 // Per contact k the plan holds, in this order (RoutingPlan primitives, `contact` = k):
-//   1. ROUTING_MOVE         F closed: M's OMPL path from where it is to the pre-contact pose
-//                           (the free cable, anchored at F or at the previous contact, points
+//   1. ROUTING_MOVE         M's OMPL path from where it is to the pre-contact pose (the free
+//                           cable, anchored at F or at the previous contact, points up to
 //                           `approach_angle` beside pin k on the side away from the contact).
+//                           F closed, or open (f_closed false) when the contact needs more cable
+//                           than is between the grippers: it slides out through F.
 //   2. ROUTING_HOLD_ROTATE  F closed: "reach": the free cable sweeps about its anchor (M on a
 //                           constant-length arc about F, or winding/unwinding the previous pin)
 //                           until it lies on pin k on the right side (point contact, psi = 0).
@@ -17,8 +19,8 @@
 //                           kept constant, `slack` below the active length, or shorter where the
 //                           workspace needs it) to the nominal wrap. Verify side and wrap.
 //   4. ROUTING_RELEASE_PULL F open: M moves straight along the cable's exit tangent (theta
-//                           fixed), tensioning it; the cable slides through F and over the pins.
-//                           The pull is long enough for the next contact's working length.
+//                           fixed) by pull_distance (shorter if blocked, >= 5 mm), tensioning
+//                           it; the cable slides through F and over the pins.
 // Every path is densified (consecutive poses <= path_step apart and <= path_angle_step in
 // theta) so that a velocity follower can track it pose to pose; the first pose is the start.
 //

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   const int layouts = argc > 1 ? std::atoi(argv[1]) : 60;
   PlannerOptions o;
   if (argc > 2) o.time_budget = std::atof(argv[2]);
-  std::vector<double> per_contact, wall_plan;
+  std::vector<double> per_contact, per_contact_ok, wall_plan;
   std::map<std::string, int> outcomes;
   int ok = 0, planned = 0;
   for (int seed = 1; seed <= layouts; ++seed) {
@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
     wall_plan.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     for (double ms : r.planning_ms_contact) per_contact.push_back(ms);
     if (r.status == PlanStatus::kOk) {
+      for (double ms : r.planning_ms_contact) per_contact_ok.push_back(ms);
       ++ok;
       ++outcomes["ok"];
     } else {
@@ -60,6 +61,8 @@ int main(int argc, char** argv) {
   std::printf("plans ok: %d of %d\n", ok, planned);
   std::printf("OMPL per contact (%zu): p50 %.1f ms  p95 %.1f ms  max %.1f ms\n", per_contact.size(), pct(per_contact, 0.5),
               pct(per_contact, 0.95), pct(per_contact, 1.0));
+  std::printf("OMPL per contact of the plans that succeeded (%zu): p50 %.1f ms  p95 %.1f ms  max %.1f ms\n",
+              per_contact_ok.size(), pct(per_contact_ok, 0.5), pct(per_contact_ok, 0.95), pct(per_contact_ok, 1.0));
   std::printf("whole plan wall (%zu): p50 %.1f ms  p95 %.1f ms  max %.1f ms\n", wall_plan.size(), pct(wall_plan, 0.5),
               pct(wall_plan, 0.95), pct(wall_plan, 1.0));
   for (const auto& [k, v] : outcomes) std::printf("  %3d  %s\n", v, k.c_str());
