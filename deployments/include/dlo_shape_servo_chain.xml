@@ -52,6 +52,8 @@
     <port name="target_image" topic="camera/target_image" qos="latched"/>
     <port name="truth_target_contour" topic="truth/dlo/target_contour_px" qos="latched"/>
     <port name="truth_contour" topic="truth/dlo/contour_px" qos="reliable"/>
+    <!-- F's jaw (the routing bundle's input, issue 16): nobody writes it here, the jaw stays closed. -->
+    <port name="jaw" topic="routing/jaw" qos="reliable" external="true"/>
   </component>
 
   <!-- The target contour comes from the bench's photograph of the target shape, through the
