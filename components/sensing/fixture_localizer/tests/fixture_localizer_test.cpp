@@ -411,8 +411,8 @@ TEST(FixtureLocalizer, PerFrameCost) {
     const LocalizerView v = loc.process(img, 0.03 * i, ends(cable));
     ASSERT_TRUE(v.ok()) << v.reason;
     if (i == 5)
-      std::printf("[ figures ] tracked frame: calibration %.1f ms, pins %.1f ms, cable %.1f ms\n", v.ms_calibration,
-                  v.ms_pins, v.ms_cable);
+      std::printf("[ figures ] tracked frame: calibration %.1f ms, pins %.1f ms, cable %.1f ms (contour search: %s %s)\n",
+                  v.ms_calibration, v.ms_pins, v.ms_cable, to_string(v.contour.search), v.contour.fallback_reason.c_str());
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
   std::sort(ms.begin(), ms.end());
