@@ -43,6 +43,13 @@ pliant_add_gtest(qos_profile_test
   LABELS unit runtime
   TIMEOUT 30)
 
+# --- one participant's endpoints created from many threads (components/runtime/src/dds.cpp) -
+pliant_add_gtest(dds_context_test
+  SOURCES dds_context_test.cpp
+  DEPS pliant_runtime
+  LABELS unit runtime
+  TIMEOUT 60)
+
 # --- input ports against a real participant (components/runtime) --------------------------
 pliant_add_gtest(input_port_test
   SOURCES input_port_test.cpp

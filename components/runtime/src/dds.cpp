@@ -105,6 +105,18 @@ std::mutex& participant_factory_mutex() {
   return mutex;
 }
 
+// Fast DDS 2.9 deadlocks when several threads create or delete endpoints of one participant at
+// the same time: each new endpoint pairs with the local ones under the PDP mutex while holding
+// the participant's endpoint lock, and the creators wait on each other (seen in a container of
+// 36 components configuring at once: 2 of 3 starts hung in EDP::pairing_*_with_any_local_* and
+// RTPSParticipantImpl::create_writer). The runtime's endpoint creation and deletion go through
+// this lock, one at a time per process, as in a single-threaded program. Creation is rare; no
+// Fast DDS callback creates endpoints.
+std::mutex& endpoint_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 // Profiles are process-global in Fast DDS: load each file once. Caller holds the factory lock.
 void load_profiles_once(const std::string& file) {
   static bool defaults_loaded = false;
@@ -335,7 +347,10 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
 
 DdsContext::~DdsContext() {
   if (!participant_) return;
-  participant_->delete_contained_entities();
+  {
+    std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
+    participant_->delete_contained_entities();
+  }
   std::lock_guard<std::mutex> factory_lock(participant_factory_mutex());
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
@@ -350,6 +365,7 @@ dds::Topic* DdsContext::topic_for(const std::string& name, const std::string& ty
     }
     return it->second;
   }
+  std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
   if (!participant_->find_type(type_name).get()) {
     dds::TypeSupport type = make();
     type->auto_fill_type_information(announces_type_information(participant_->get_qos(), "participant"));
@@ -369,7 +385,11 @@ dds::DataWriter* DdsContext::create_writer(dds::Topic* topic, const std::string&
   if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw DdsError(fmt::format("unknown writer QoS profile '{}' (topic '{}')", profile, topic->get_name()));
   }
-  dds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener, mask);
+  dds::DataWriter* writer = nullptr;
+  {
+    std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
+    writer = publisher_->create_datawriter(topic, qos, listener, mask);
+  }
   if (!writer) throw DdsError(fmt::format("cannot create a writer on '{}' with profile '{}'", topic->get_name(), profile));
   return writer;
 }
@@ -380,16 +400,24 @@ dds::DataReader* DdsContext::create_reader(dds::Topic* topic, const std::string&
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw DdsError(fmt::format("unknown reader QoS profile '{}' (topic '{}')", profile, topic->get_name()));
   }
-  dds::DataReader* reader = subscriber_->create_datareader(topic, qos, listener, mask);
+  dds::DataReader* reader = nullptr;
+  {
+    std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
+    reader = subscriber_->create_datareader(topic, qos, listener, mask);
+  }
   if (!reader) throw DdsError(fmt::format("cannot create a reader on '{}' with profile '{}'", topic->get_name(), profile));
   return reader;
 }
 
 void DdsContext::delete_writer(dds::DataWriter* writer) {
-  if (writer) publisher_->delete_datawriter(writer);
+  if (!writer) return;
+  std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
+  publisher_->delete_datawriter(writer);
 }
 void DdsContext::delete_reader(dds::DataReader* reader) {
-  if (reader) subscriber_->delete_datareader(reader);
+  if (!reader) return;
+  std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
+  subscriber_->delete_datareader(reader);
 }
 
 }  // namespace pliant::runtime

@@ -1,0 +1,64 @@
+// DdsContext (components/runtime/src/dds.cpp) shared by many threads, as a component container
+// shares one participant among its members: endpoints created and deleted from many threads at
+// once all complete. Fast DDS 2.9 deadlocks on concurrent endpoint creation in one participant
+// (EDP pairing under the PDP mutex against RTPSParticipantImpl::create_writer); a container of
+// 36 members hung at start in 2 of 3 launches until the runtime serialised it.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <future>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pliant/idl/common_traits.hpp"
+#include "pliant/runtime/dds.hpp"
+
+namespace {
+
+namespace rt = pliant::runtime;
+using pliant::common::VectorStamped;
+
+constexpr int kDomain = 228;  // unit tests' own (tests/README.md)
+
+TEST(DdsContext, EndpointsCreatedAndDeletedFromManyThreadsAtOnceAllComplete) {
+  rt::DdsOptions o;
+  o.domain = kDomain;
+  o.participant_name = "dds_context_test";
+  rt::DdsContext dds(o);
+  constexpr int kThreads = 24, kRounds = 3;
+  std::atomic<int> created{0};
+  // On a deadlock the threads can never be joined: the test reports it and ends the process.
+  auto all = std::async(std::launch::async, [&] {
+    for (int round = 0; round < kRounds; ++round) {
+      std::vector<std::thread> threads;
+      std::atomic<bool> go{false};
+      for (int t = 0; t < kThreads; ++t) {
+        threads.emplace_back([&, t] {
+          while (!go) std::this_thread::yield();
+          // Pairs on shared topics, so that every new endpoint pairs with local ones.
+          auto* topic = dds.topic<VectorStamped>("concurrent/t" + std::to_string(t % 4));
+          auto* reader = dds.create_reader(topic, "reliable");
+          auto* writer = dds.create_writer(topic, "reliable");
+          created += 2;
+          dds.delete_writer(writer);
+          dds.delete_reader(reader);
+        });
+      }
+      go = true;
+      for (auto& th : threads) th.join();
+    }
+  });
+  if (all.wait_for(std::chrono::seconds(40)) != std::future_status::ready) {
+    std::fprintf(stderr, "endpoint creation deadlocked: %d of %d endpoints created\n", created.load(),
+                 2 * kThreads * kRounds);
+    std::fflush(stderr);
+    std::_Exit(1);
+  }
+  EXPECT_EQ(created.load(), 2 * kThreads * kRounds);
+}
+
+}  // namespace
