@@ -430,7 +430,9 @@ void expect_round_trip(T& sample, bool exact = true) {
   const json j = codec.decode(bytes.data(), bytes.size());
   const auto encoded = codec.encode(j);
   ASSERT_EQ(encoded.size(), bytes.size()) << to_json_line(j);
-  if (exact) EXPECT_EQ(encoded, bytes) << to_json_line(j);
+  if (exact) {
+    EXPECT_EQ(encoded, bytes) << to_json_line(j);
+  }
   EXPECT_EQ(to_json_line(codec.decode(encoded.data(), encoded.size())), to_json_line(j));
   typename pliant::idl::TypeTraits<T>::PubSubType generated;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(encoded.size()));
