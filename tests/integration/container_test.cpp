@@ -87,7 +87,7 @@ constexpr const char* kFlow = R"~(<deployment name="container_flow" domain="$(ar
     <port name="in" topic="c/in2out"/>
   </component>
   <component name="pinger" type="test_pinger" after="relay_a relay_b">
-    <param name="count" value="5000"/>
+    <param name="count" value="30000"/>
     <param name="warmup" value="50"/>
     <port name="out" topic="c/ping"/>
     <port name="in" topic="c/pong"/>
@@ -106,7 +106,10 @@ TEST(ContainerLaunch, OneProcessOneParticipantSamplesFlowInsideAndAcross) {
 
   const std::set<std::string> boxed = {"relay_a", "relay_b", "talker_in", "listener_in", "listener_joined"};
   const std::set<std::string> own = {"talker_out", "listener_far", "pinger"};
-  // Each component's ACTIVE status (the pinger's 5000 round trips, ~0.5-1 s, end the run soon).
+  // Each component's ACTIVE status. Status is latched with depth 1: a component's ACTIVE is
+  // replaced by its shutdown status once the pinger's result ends the run, so the run must last
+  // longer than the probe takes to discover every status writer. 5000 round trips lasted 0.4 s
+  // at a 64 us hop and the probe missed some in 1 of 8 runs; 30000 last 2-4 s.
   std::map<std::string, ComponentStatus> latest;
   std::map<std::string, GuidPrefix_t> participant;
   const auto got = status.wait_for(
