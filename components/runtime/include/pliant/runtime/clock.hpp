@@ -8,10 +8,13 @@
 //
 // lockstep  Time grants. The master publishes "advance to t" (grant g, round 0): each follower
 //           runs every periodic activity due up to t, each with the clock set to its own due
-//           instant, then delivers the samples that arrived to its on-sample callbacks (clock
-//           at t) and replies on pliant/clock_done with its next due instant and how many
-//           samples it delivered. Once every participant replied, the master sends round 1, 2,
-//           ... of the same grant (deliver what arrived, reply) until a round in which nobody
+//           instant, and replies on pliant/clock_done with its next due instant (round 0 runs
+//           activities only: what they and the other participants' activities write at this
+//           instant is queued at every reader before round 1 goes out, so round 1 delivers it in
+//           port order, not in whichever writer happened to be quicker). Once every participant
+//           replied, the master sends round 1, 2, ... of the same grant (deliver the samples that
+//           arrived to the on-sample callbacks, clock at t, port by port; reply with how many were
+//           delivered) until a round in which nobody
 //           delivered anything. Only then does it grant the next instant at which any
 //           participant has an activity due (idle time is skipped), at most 1 s ahead, and
 //           never faster than real_time_factor (a ceiling here: nobody falls behind, a slow
@@ -25,9 +28,11 @@
 //           port only after that reply; so the reader takes it in that round at the latest, and
 //           a round in which nobody delivered anything leaves nothing in flight. Hence a
 //           deployment whose inputs do not depend on wall time gives the same outputs run after
-//           run (integration/clock_test.cpp). Not covered: samples of one instant from
-//           *different* writers reach a component in arrival order (a component that fans in
-//           and depends on that order is not reproducible); with two transports at once
+//           run (integration/clock_test.cpp), and a recorded run replays bit for bit into a
+//           component (`pliant play --clock lockstep`, integration/replay_regression_test.cpp).
+//           Not covered: samples of one instant from *different* writers on the *same* port
+//           reach it in arrival order (a component that depends on that order is not
+//           reproducible); with two transports at once
 //           (PLIANT_TRANSPORT=shm+udp, the default, sends each same-host sample over both) the
 //           copy a reader takes may still be in the other receive thread when the round behind
 //           it arrives, so reproducible runs want one transport (shm or udp); across hosts the transports do not
