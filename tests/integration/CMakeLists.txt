@@ -107,7 +107,7 @@ target_link_libraries(record_test_publisher PRIVATE pliant_runtime pliant_idl)
 set_target_properties(record_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 pliant_add_gtest(record_integration_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/record_test.cpp
-  DEPS pliant_mcap pliant_idl nlohmann_json::nlohmann_json
+  DEPS pliant_mcap pliant_idl nlohmann_json::nlohmann_json pliant_test_child
   TIMEOUT 60
   LABELS integration)
 target_compile_definitions(record_integration_test PRIVATE
@@ -120,7 +120,7 @@ add_dependencies(record_integration_test pliant record_test_publisher test_liste
 # encoder replayed by `pliant play --clock lockstep` into a fresh needle_ekf. Domains 58-59.
 pliant_add_deployment_test(replay_regression_integration_test SOURCE replay_regression_test.cpp TIMEOUT 180
   LABEL needle
-  DEPS pliant_mcap pliant_idl
+  DEPS pliant_mcap pliant_idl pliant_test_child
   COMPONENTS needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering)
 
 # --- dough shape-control bundle (deployments/dough_shape_control.xml), domains 201-209 -------

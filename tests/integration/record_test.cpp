@@ -4,6 +4,8 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
+#include "tests/support/child_process.hpp"
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -56,72 +58,10 @@ fs::path scratch() {
   return dir;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-/// A child process, stdout and stderr to files; SIGKILLed if still running when destroyed.
-class Child {
+/// A child process with stdout and stderr in the scratch directory (tests/support/child_process.hpp).
+class Child : public pliant::testing::ChildProcess {
  public:
-  Child(const std::string& name, std::vector<std::string> args) : out_(scratch() / (name + ".out")), err_(scratch() / (name + ".err")) {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) throw std::runtime_error("spawn " + args[0]);
-    posix_spawn_file_actions_destroy(&fa);
-  }
-  ~Child() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  void signal(int s) { ::kill(pid_, s); }
-  /// Exit code, or -1 (killed on timeout), or 128 + signal.
-  int wait(std::chrono::milliseconds timeout) {
-    const auto until = Steady::now() + timeout;
-    for (;;) {
-      int status = 0;
-      const pid_t r = ::waitpid(pid_, &status, WNOHANG);
-      if (r == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      if (Steady::now() >= until) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-        return -1;
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-  }
-  /// Waits until stdout contains `text`.
-  bool wait_for(const std::string& text, std::chrono::milliseconds timeout) { return wait_in(out_, text, timeout); }
-  /// Waits until stderr (a component's log) contains `text`.
-  bool wait_for_log(const std::string& text, std::chrono::milliseconds timeout) { return wait_in(err_, text, timeout); }
-  std::string out() const { return read_text(out_); }
-  std::string err() const { return read_text(err_); }
-
- private:
-  bool wait_in(const fs::path& file, const std::string& text, std::chrono::milliseconds timeout) const {
-    const auto until = Steady::now() + timeout;
-    while (Steady::now() < until) {
-      if (read_text(file).find(text) != std::string::npos) return true;
-      std::this_thread::sleep_for(20ms);
-    }
-    return false;
-  }
-
-  fs::path out_, err_;
-  pid_t pid_ = -1;
+  Child(const std::string& name, std::vector<std::string> args) : ChildProcess(scratch(), name, std::move(args)) {}
 };
 
 std::string tool() { return PLIANT_TOOL_PATH; }

@@ -16,6 +16,8 @@
 // Environment (set by ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR.
 #include <gtest/gtest.h>
 
+#include "tests/support/child_process.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -78,52 +80,10 @@ std::string build_dir() {
 }
 std::string bin(const std::string& name) { return build_dir() + "/bin/" + name; }
 
-/// A child process with stdout/stderr in files; SIGKILLed if still running when destroyed.
-class Child {
+/// A child process with stdout and stderr in the scratch directory (tests/support/child_process.hpp).
+class Child : public pliant::testing::ChildProcess {
  public:
-  Child(const std::string& name, std::vector<std::string> args)
-      : out_(scratch() / (name + ".out")), err_(scratch() / (name + ".err")) {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) throw std::runtime_error("spawn " + args[0]);
-    posix_spawn_file_actions_destroy(&fa);
-  }
-  ~Child() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  void signal(int s) { ::kill(pid_, s); }
-  /// Exit code, -1 if it had to be killed after `timeout`, 128 + signal.
-  int wait(std::chrono::milliseconds timeout) {
-    const auto until = Steady::now() + timeout;
-    for (;;) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      if (Steady::now() >= until) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-        return -1;
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-  }
-  std::string out() const { return pliant::testing::read_text_file(out_.string()); }
-  std::string err() const { return pliant::testing::read_text_file(err_.string()); }
-
- private:
-  fs::path out_, err_;
-  pid_t pid_ = -1;
+  Child(const std::string& name, std::vector<std::string> args) : ChildProcess(scratch(), name, std::move(args)) {}
 };
 
 struct Sample {

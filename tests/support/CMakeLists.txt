@@ -12,3 +12,8 @@ target_compile_definitions(pliant_test_deployment PRIVATE
 add_library(pliant_test_probe INTERFACE)
 target_include_directories(pliant_test_probe INTERFACE ${CMAKE_SOURCE_DIR})
 target_link_libraries(pliant_test_probe INTERFACE pliant_runtime pliant_idl)
+
+# pliant_test_child: ChildProcess (child_process.hpp), a program a test starts with its output in
+# scratch files (record and replay tests).
+add_library(pliant_test_child INTERFACE)
+target_include_directories(pliant_test_child INTERFACE ${CMAKE_SOURCE_DIR})
