@@ -25,6 +25,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -89,40 +90,10 @@ struct Run {
   }
 };
 
-std::string self_dir() {
-  char buf[PATH_MAX];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  buf[n] = 0;
-  const std::string p(buf);
-  return p.substr(0, p.rfind('/'));
-}
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
-
-std::vector<std::string> launcher_command(const Options& o) {
-  if (o.launcher.empty()) return pliant::launch::launcher_beside_executable();
-  if (o.launcher.size() > 7 && o.launcher.compare(o.launcher.size() - 7, 7, "/pliant") == 0) return {o.launcher, "launch"};
-  return {o.launcher};
-}
-
-std::string deployments_dir(const Options& o) {
-  if (!o.deployments.empty()) return o.deployments;
-  if (const char* s = std::getenv("PLIANT_SOURCE_DIR")) return std::string(s) + "/deployments";
-  std::string d = self_dir();
-  for (int i = 0; i < 6 && !d.empty(); ++i) {
-    if (exists(d + "/deployments/foam_sensing.xml")) return d + "/deployments";
-    d = d.substr(0, d.rfind('/'));
-  }
-  return "deployments";
-}
 
 class Runner {
  public:
-  Runner(const Options& o) : o_(o), launcher_(launcher_command(o)), dir_(deployments_dir(o)) {}
+  Runner(const Options& o) : o_(o), launcher_(pliant::launch::launcher_command(o.launcher)), dir_(pliant::launch::find_deployments_dir(o.deployments, "foam_sensing.xml")) {}
   bool all_results() const { return all_; }
 
   Run run(const std::string& deployment, std::vector<std::string> args, const std::string& tag, double sim_s,
@@ -324,8 +295,8 @@ int main(int argc, char** argv) {
     char buf[PATH_MAX];
     if (::realpath(o.out.c_str(), buf)) o.out = buf;  // the deployments get absolute paths
   }
-  if (!exists(deployments_dir(o) + "/foam_sensing.xml")) {
-    std::fprintf(stderr, "foam_eval: no foam_sensing.xml in %s (use --deployments DIR)\n", deployments_dir(o).c_str());
+  if (!std::filesystem::exists(pliant::launch::find_deployments_dir(o.deployments, "foam_sensing.xml") + "/foam_sensing.xml")) {
+    std::fprintf(stderr, "foam_eval: no foam_sensing.xml in %s (use --deployments DIR)\n", pliant::launch::find_deployments_dir(o.deployments, "foam_sensing.xml").c_str());
     return 2;
   }
   Runner runner(o);

@@ -13,11 +13,11 @@
 //
 // Exit 0 when every run produced a result (success or not), 1 when a run failed to produce
 // one, 2 on a usage error.
-#include <limits.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -96,38 +96,6 @@ void usage(std::FILE* f) {
                "  --deployments DIR  directory holding the deployment files\n");
 }
 
-std::string self_dir() {
-  char buf[PATH_MAX];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  buf[n] = 0;
-  std::string p(buf);
-  return p.substr(0, p.rfind('/'));
-}
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
-
-/// The launcher command: --launcher (a `pliant` binary gets `launch`), else `pliant launch`
-/// beside this executable.
-std::vector<std::string> launcher_command(const Options& o) {
-  if (o.launcher.empty()) return pliant::launch::launcher_beside_executable();
-  if (o.launcher.size() > 7 && o.launcher.compare(o.launcher.size() - 7, 7, "/pliant") == 0) return {o.launcher, "launch"};
-  return {o.launcher};
-}
-
-std::string deployments_dir(const Options& o) {
-  if (!o.deployments.empty()) return o.deployments;
-  if (const char* s = std::getenv("PLIANT_SOURCE_DIR")) return std::string(s) + "/deployments";
-  std::string d = self_dir();
-  for (int i = 0; i < 6 && !d.empty(); ++i) {
-    if (exists(d + "/deployments/needle_insertion.xml")) return d + "/deployments";
-    d = d.substr(0, d.rfind('/'));
-  }
-  return "deployments";
-}
 
 
 
@@ -266,12 +234,12 @@ int main(int argc, char** argv) {
   }
   ::mkdir(o.out.c_str(), 0755);
   const std::string deployment =
-      deployments_dir(o) + (o.liver ? "/needle_insertion_liver.xml" : "/needle_insertion.xml");
-  if (!exists(deployment)) {
+      pliant::launch::find_deployments_dir(o.deployments, "needle_insertion.xml") + (o.liver ? "/needle_insertion_liver.xml" : "/needle_insertion.xml");
+  if (!std::filesystem::exists(deployment)) {
     std::fprintf(stderr, "needle_eval: no deployment %s (use --deployments DIR)\n", deployment.c_str());
     return 2;
   }
-  const auto launcher = launcher_command(o);
+  const auto launcher = pliant::launch::launcher_command(o.launcher);
   // The EKF's process noise is the deployment's default: the filter scales its angle terms
   // with the insertion speed itself (needle_ekf README, "Speed scaling of Q").
   const std::string tag = o.liver ? "liver" : "phantom";

@@ -5,6 +5,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <filesystem>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -24,12 +26,33 @@ int exit_code_of(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 
 
 }  // namespace
 
-std::vector<std::string> launcher_beside_executable() {
+namespace {
+// The running executable's directory ("." if /proc/self/exe cannot be read).
+std::string executable_dir() {
   char self[4096];
   const ssize_t n = ::readlink("/proc/self/exe", self, sizeof(self) - 1);
-  std::string dir = n > 0 ? std::string(self, static_cast<std::size_t>(n)) : std::string("./x");
-  dir = dir.substr(0, dir.rfind('/'));
-  return {dir + "/pliant", "launch"};
+  const std::string path = n > 0 ? std::string(self, static_cast<std::size_t>(n)) : std::string("./x");
+  return path.substr(0, path.rfind('/'));
+}
+}  // namespace
+
+std::vector<std::string> launcher_beside_executable() { return {executable_dir() + "/pliant", "launch"}; }
+
+std::vector<std::string> launcher_command(const std::string& launcher) {
+  if (launcher.empty()) return launcher_beside_executable();
+  if (launcher.size() > 7 && launcher.compare(launcher.size() - 7, 7, "/pliant") == 0) return {launcher, "launch"};
+  return {launcher};
+}
+
+std::string find_deployments_dir(const std::string& given, const std::string& marker) {
+  if (!given.empty()) return given;
+  if (const char* s = std::getenv("PLIANT_SOURCE_DIR")) return std::string(s) + "/deployments";
+  std::string d = executable_dir();
+  for (int i = 0; i < 6 && !d.empty(); ++i) {
+    if (std::filesystem::exists(d + "/deployments/" + marker)) return d + "/deployments";
+    d = d.substr(0, d.rfind('/'));
+  }
+  return "deployments";
 }
 
 void clean_shared_memory() { (void)std::system("fastdds shm clean > /dev/null 2>&1"); }

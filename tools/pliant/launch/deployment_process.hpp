@@ -23,6 +23,15 @@ namespace pliant::launch {
 /// `<directory of the running executable>/pliant launch`: the launcher of the same build.
 std::vector<std::string> launcher_beside_executable();
 
+/// An evaluator's launcher: `launcher` as given (a path ending in `/pliant` gets `launch`
+/// appended), or launcher_beside_executable() when it is empty.
+std::vector<std::string> launcher_command(const std::string& launcher);
+
+/// An evaluator's deployments directory: `given` if not empty, else $PLIANT_SOURCE_DIR/deployments,
+/// else the first `deployments/` holding `marker` (a file name) in the running executable's
+/// directory or up to five of its ancestors, else "deployments".
+std::string find_deployments_dir(const std::string& given, const std::string& marker);
+
 /// Removes the Fast DDS shared-memory segments no live process holds (`fastdds shm clean`,
 /// quietly). Runs between deployments so that a killed run leaves nothing to the next.
 void clean_shared_memory();
