@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "hwsim/cable_bench/cable_camera.hpp"
+#include "hwsim/cable_bench/tests/pin_top_centre.hpp"
 #include "pliant/idl/dlo_traits.hpp"
 #include "pliant/idl/routing_traits.hpp"
 #include "pliant/runtime/testing.hpp"
@@ -51,26 +52,6 @@ cv::Mat view(const sensing::Image& img) {
                  const_cast<std::uint8_t*>(img.data().data()), img.step());
 }
 
-// Centre of a pin's top face: the component brighter than the rim/top midpoint around the
-// guess, grown 1 px, weighted by (v - rim) / (top - rim).
-Eigen::Vector2d top_centre(const cv::Mat& img, const Eigen::Vector2d& guess, double top, double rim) {
-  cv::Mat bright = img > 0.5 * (top + rim);
-  cv::Mat comp = cv::Mat::zeros(img.rows + 2, img.cols + 2, CV_8U);
-  cv::floodFill(bright, comp, cv::Point(static_cast<int>(std::lround(guess.x())), static_cast<int>(std::lround(guess.y()))),
-                cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4 | cv::FLOODFILL_MASK_ONLY | (255 << 8));
-  cv::Mat mask = comp(cv::Rect(1, 1, img.cols, img.rows)).clone();
-  cv::dilate(mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
-  double sw = 0, sx = 0, sy = 0;
-  for (int y = 0; y < img.rows; ++y)
-    for (int x = 0; x < img.cols; ++x) {
-      if (!mask.at<std::uint8_t>(y, x)) continue;
-      const double w = std::clamp((img.at<std::uint8_t>(y, x) - rim) / (top - rim), 0.0, 1.0);
-      sw += w;
-      sx += w * x;
-      sy += w * y;
-    }
-  return {sx / sw, sy / sw};
-}
 
 TEST(CableBenchRouting, PinsAndMarkersInTheFramesAndTheTruth) {
   ComponentHarness h(options({}), make_cable_bench);
@@ -98,7 +79,7 @@ TEST(CableBenchRouting, PinsAndMarkersInTheFramesAndTheTruth) {
   for (std::size_t k = 0; k < 3; ++k) {
     const Pin p{t.pin_centers()[k].x(), t.pin_centers()[k].y(), t.pin_radii()[k]};
     const Eigen::Vector2d truth_px = cam.pin_center_px(p);
-    const Eigen::Vector2d got = top_centre(img, truth_px, 150.0, 0.63 * 150.0);
+    const Eigen::Vector2d got = testing::measured_top_centre(img, truth_px, 150.0, 0.63 * 150.0);
     EXPECT_LT((got - truth_px).norm(), 0.5) << "pin " << k << ": " << got.transpose() << " vs " << truth_px.transpose();
   }
   // The calibration plate decodes.

@@ -13,6 +13,7 @@
 #include <map>
 
 #include "hwsim/cable_bench/cable_camera.hpp"
+#include "hwsim/cable_bench/tests/pin_top_centre.hpp"
 
 namespace pliant::hwsim {
 namespace {
@@ -24,28 +25,6 @@ TableFixtures routing_table() {
   return f;
 }
 
-// Sub-pixel centre of a pin's top face in a frame: the component of pixels brighter than the
-// rim/top midpoint that contains the expected centre, grown by 2 px into the rim, weighted by
-// (v - rim) / (top - rim).
-Eigen::Vector2d measured_top_centre(const cv::Mat& img, const Eigen::Vector2d& guess, const TableFixtures& f) {
-  const double mid = 0.5 * (f.pin_level + f.pin_rim_level);
-  cv::Mat bright = img > mid;
-  cv::Mat comp = cv::Mat::zeros(img.rows + 2, img.cols + 2, CV_8U);
-  cv::floodFill(bright, comp, cv::Point(static_cast<int>(std::lround(guess.x())), static_cast<int>(std::lround(guess.y()))),
-                cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4 | cv::FLOODFILL_MASK_ONLY | (255 << 8));
-  cv::Mat mask = comp(cv::Rect(1, 1, img.cols, img.rows)).clone();
-  cv::dilate(mask, mask, cv::Mat(), cv::Point(-1, -1), 2);
-  double sw = 0, sx = 0, sy = 0;
-  for (int y = 0; y < img.rows; ++y)
-    for (int x = 0; x < img.cols; ++x) {
-      if (!mask.at<std::uint8_t>(y, x)) continue;
-      const double w = std::clamp((img.at<std::uint8_t>(y, x) - f.pin_rim_level) / (f.pin_level - f.pin_rim_level), 0.0, 1.0);
-      sw += w;
-      sx += w * x;
-      sy += w * y;
-    }
-  return {sx / sw, sy / sw};
-}
 
 TEST(RoutingCamera, PinsDrawnAtTheirTrueProjection) {
   const TableFixtures f = routing_table();
@@ -55,7 +34,7 @@ TEST(RoutingCamera, PinsDrawnAtTheirTrueProjection) {
   cam.render(cable, &img);
   for (const Pin& p : f.pins) {
     const Eigen::Vector2d truth = cam.pin_center_px(p);
-    const Eigen::Vector2d got = measured_top_centre(img, truth, f);
+    const Eigen::Vector2d got = testing::measured_top_centre(img, truth, f.pin_level, f.pin_rim_level);
     EXPECT_LT((got - truth).norm(), 0.5) << "pin at (" << p.x << ", " << p.y << "): " << got.transpose() << " vs "
                                          << truth.transpose();
     // Top face light grey, its rim darker, the table brighter around it.
