@@ -10,9 +10,11 @@ idlc_generate(TARGET rtt_bench_idl_cyclone FILES ${CMAKE_CURRENT_BINARY_DIR}/cyc
 pliant_add_benchmark(runtime_rtt_bench SOURCES rtt_bench.cpp
   DEPS pliant_runtime pliant_idl pliant_test_idl rtt_bench_idl_cyclone CycloneDDS::ddsc)
 add_dependencies(runtime_rtt_bench test_pinger test_relay)
-# Smoke: every mode runs a few hundred 16 B round trips, so the benchmark cannot rot (< 5 s).
+# Smoke: the default modes but ddsperf (a 2 s batch), and cyclone_kl1, run a few hundred 16 B round
+# trips each, so the benchmark cannot rot (< 5 s).
 add_test(NAME runtime_rtt_bench_smoke
-  COMMAND runtime_rtt_bench --smoke --count 300 --warmup 50 --repeats 1 --sizes 16)
+  COMMAND runtime_rtt_bench --smoke --count 300 --warmup 50 --repeats 1 --sizes 16
+          --modes comp,raw,raw_default,cyclone,cyclone_kl1)
 set_tests_properties(runtime_rtt_bench_smoke PROPERTIES LABELS "unit;bench" TIMEOUT 30)
 pliant_add_benchmark(launch_bench SOURCES launch_bench.cpp)
 add_dependencies(launch_bench test_talker test_listener pliant pliant_container)

@@ -10,13 +10,18 @@
 //   raw          raw Fast DDS 2.9, the project's participant and "reliable" profiles (domain D)
 //   raw_default  raw Fast DDS 2.9 with its built-in defaults (builtin UDPv4 + SHM transports,
 //                default QoS; the reader made RELIABLE like the writer) (domain D)
-//   cyclone      Eclipse Cyclone DDS 0.10 C API, reliable, keep-last 100 (domain --cyclone-domain)
+//   cyclone      Eclipse Cyclone DDS 0.10 C API, reliable, keep-last 100 (domain --cyclone-domain),
+//                listener on Cyclone's receive thread (its default synchronous delivery)
+//   ddsperf      Debian's `ddsperf pong` + `ddsperf -D 2 ping size S` per batch (domain
+//                --cyclone-domain), Cyclone's own tool as shipped; its half round trips doubled.
+//                Left out when ddsperf is not in PATH (default modes only); no frames
 // Every Fast DDS process here links the runtime, so it has the runtime's thread-id cache for
 // Fast DDS (components/runtime/src/dds.cpp); PLIANT_FASTDDS_TID_CACHE=off for a whole run turns
 // it off. All modes carry test::Payload (unbounded: no data sharing) with the "reliable"
 // semantics, frames too (the camera's own path, sensing::Image over data sharing, is
 // container_bench's and dlo_latency's).
 // Probes (--probes), one stage of the raw path changed each (docs/performance.md):
+//   cyclone_kl1  cyclone with keep-last 1 (ddsperf's ping/pong history)
 //   udp_floor    two processes on a UDP loopback socket, blocking recv: the OS's wake-up floor
 //   raw_nsd0     raw with Fast DDS's default nackSupressionDuration 0 (the profile has 5 ms): the
 //                reliable writer's timer fired on the event thread at every write
@@ -36,7 +41,7 @@
 // are printed: work per hop, wake-ups per hop.
 //
 //   build/bench/runtime_rtt_bench [--count N] [--frame-count N] [--repeats R]
-//       [--sizes 16,4096,65536,frame] [--modes comp,raw,raw_default,cyclone] [--probes]
+//       [--sizes 16,4096,65536,frame] [--modes comp,raw,raw_default,cyclone,ddsperf] [--probes]
 //       [--baseline DIR] [--domain D] [--cyclone-domain C] [--smoke]
 //   domains D (raw), D+1 (components), C (Cyclone); defaults 53, 54, 57. "frame" is a camera
 //   frame, 1936 x 1456 x 3 B. --smoke: exit 1 unless every mode timed every round trip with
@@ -411,23 +416,32 @@ std::unique_ptr<FastEndpointBase> fast_ping(const FastVariant& v, int domain, co
 // ---------------------------------------------------------------------------------------
 // Cyclone DDS: the same pattern with the C API (types from idlc).
 
-dds_qos_t* cyclone_qos() {
+dds_qos_t* cyclone_qos(int depth) {
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
   return q;
 }
 
+/// History depth of a Cyclone mode: "cyclone" keeps 100 like the "reliable" profile,
+/// "cyclone_kl1" keeps 1 like ddsperf's ping/pong endpoints.
+int cyclone_depth(const std::string& mode) { return mode == "cyclone_kl1" ? 1 : 100; }
+
+// Cyclone delivers data of a (non-builtin) proxy writer on its receive thread by default
+// (Internal/SynchronousDeliveryPriorityThreshold 0, latency budget 0), so the listener and the
+// answer's dds_write run there: the same pattern as the Fast DDS modes, no delivery-queue hop.
 struct CycloneEndpoint {
   using OnSample = std::function<void(const pliant_test_Payload&)>;
-  CycloneEndpoint(int domain, const char* out_topic, const char* in_topic, OnSample on_sample)
+  CycloneEndpoint(int domain, const std::string& out_topic, const std::string& in_topic, int depth,
+                  OnSample on_sample)
       : on_sample(std::move(on_sample)) {
     participant = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     if (participant < 0) throw std::runtime_error(std::string("cyclone participant: ") + dds_strretcode(participant));
-    dds_qos_t* q = cyclone_qos();
-    const dds_entity_t out = dds_create_topic(participant, &pliant_test_Payload_desc, out_topic, nullptr, nullptr);
-    const dds_entity_t in = dds_create_topic(participant, &pliant_test_Payload_desc, in_topic, nullptr, nullptr);
+    dds_qos_t* q = cyclone_qos(depth);
+    const dds_entity_t out =
+        dds_create_topic(participant, &pliant_test_Payload_desc, out_topic.c_str(), nullptr, nullptr);
+    const dds_entity_t in = dds_create_topic(participant, &pliant_test_Payload_desc, in_topic.c_str(), nullptr, nullptr);
     writer = dds_create_writer(participant, out, q, nullptr);
     dds_listener_t* l = dds_create_listener(this);
     dds_lset_data_available(l, &CycloneEndpoint::data_available);
@@ -458,12 +472,61 @@ struct CycloneEndpoint {
   dds_entity_t participant = 0, writer = 0, reader = 0;
 };
 
-int cyclone_echo(int domain) {
+int cyclone_echo(int domain, const std::string& mode) {
   dds_entity_t writer = 0;
-  CycloneEndpoint ep(domain, "pong", "ping", [&writer](const pliant_test_Payload& p) { dds_write(writer, &p); });
+  CycloneEndpoint ep(domain, "pong_" + mode, "ping_" + mode, cyclone_depth(mode),
+                     [&writer](const pliant_test_Payload& p) { dds_write(writer, &p); });
   writer = ep.writer;
   wait_sigterm();
   return 0;
+}
+
+// ---------------------------------------------------------------------------------------
+// ddsperf (Debian's cyclonedds-tools): Cyclone's own latency tool, run as it is. `ddsperf pong`
+// stays up as the echo; each batch is `ddsperf -D 2 ping size S` (its first ping leaves 1 s
+// after start, so the batch is ~1 s of back-to-back round trips, 20-35 thousand at 16 B). Its
+// KS topic is keyed, keep-last 1, reliable, answered from a listener on the receive thread, S
+// bytes including its 12-byte fixed part. ddsperf prints HALF the round trip
+// ((t_receive - t_send) / 2, ddsperf.c process_pong): doubled here, so that its figures are
+// round trips like every other mode's.
+
+std::string find_in_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path ? path : "/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(ss, dir, ':')) {
+    const std::string f = dir + "/" + name;
+    if (!dir.empty() && ::access(f.c_str(), X_OK) == 0) return f;
+  }
+  return {};
+}
+
+struct DdsperfBatch {
+  double p50 = 0, p99 = 0, count = 0;  // round trips (us), and how many ddsperf counted
+};
+
+/// One `ddsperf ping` run; the last statistics line it printed ("... size S mean Xus min Xus
+/// 50% Xus 90% Xus 99% Xus max Xus cnt N"), halves doubled.
+DdsperfBatch ddsperf_ping(const std::string& ddsperf, int domain, std::size_t size) {
+  const std::string cmd = ddsperf + " -i " + std::to_string(domain) + " -D 2 ping size " + std::to_string(size) +
+                          " 2>/dev/null";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  if (!f) throw std::runtime_error("cannot run " + cmd);
+  DdsperfBatch b;
+  char line[1024];
+  while (std::fgets(line, sizeof line, f)) {
+    const char* s = std::strstr(line, " 50% ");
+    const char* n = std::strstr(line, " cnt ");
+    const char* q = std::strstr(line, " 99% ");
+    if (!s || !n || !q) continue;
+    b.p50 = 2 * std::atof(s + 5);
+    b.p99 = 2 * std::atof(q + 5);
+    b.count = std::atof(n + 5);
+  }
+  const int rc = ::pclose(f);
+  if (rc != 0 || b.count <= 0)
+    throw std::runtime_error("'" + cmd + "' exited with status " + std::to_string(rc) + " without a latency line");
+  return b;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -510,7 +573,7 @@ std::vector<double> udp_ping(int port, std::size_t size, int count, int warmup) 
 // Processes.
 
 pid_t spawn(const std::vector<std::string>& args, const std::string& qos_file = {},
-            const std::vector<std::pair<std::string, std::string>>& env = {}) {
+            const std::vector<std::pair<std::string, std::string>>& env = {}, bool quiet_stdout = false) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     std::vector<char*> argv;
@@ -521,6 +584,10 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& qos_file = 
     if (!std::getenv("BENCH_VERBOSE")) {
       const int devnull = ::open("/dev/null", O_WRONLY);
       if (devnull >= 0) ::dup2(devnull, 2);
+    }
+    if (quiet_stdout) {
+      const int devnull = ::open("/dev/null", O_WRONLY);
+      if (devnull >= 0) ::dup2(devnull, 1);
     }
     ::execv(argv[0], argv.data());
     ::_exit(127);
@@ -629,7 +696,7 @@ int main(int argc, char** argv) {
   bool smoke = false, probes = false;
   std::string baseline;
   std::vector<std::size_t> sizes{16, 4096, 65536, kFrameBytes};
-  std::vector<std::string> modes{"comp", "raw", "raw_default", "cyclone"};
+  std::vector<std::string> modes{"comp", "raw", "raw_default", "cyclone", "ddsperf"};
   bool modes_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -642,7 +709,10 @@ int main(int argc, char** argv) {
       const int d = std::stoi(next());
       return v ? fast_echo(*v, d, next()) : 2;
     }
-    if (a == "--cyclone-echo") return cyclone_echo(std::stoi(next()));
+    if (a == "--cyclone-echo") {
+      const int d = std::stoi(next());
+      return cyclone_echo(d, next());
+    }
     if (a == "--udp-echo") return udp_echo(std::stoi(next()));
     if (a == "--count") count = std::stoi(next());
     else if (a == "--frame-count") frame_count = std::stoi(next());
@@ -660,25 +730,35 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--count N] [--frame-count N] [--warmup N] [--repeats R] [--sizes 16,4096,65536,frame]\n"
-                   "          [--modes comp,comp_base,raw,raw_default,cyclone,...] [--probes] [--baseline DIR]\n"
+                   "          [--modes comp,comp_base,raw,raw_default,cyclone,ddsperf,...] [--probes] [--baseline DIR]\n"
                    "          [--domain D] [--cyclone-domain C] [--smoke]\n",
                    argv[0]);
       return 2;
     }
   }
   if (!baseline.empty() && !modes_given) modes.insert(modes.begin() + 1, "comp_base");
+  const std::string ddsperf = find_in_path("ddsperf");
+  if (ddsperf.empty() && !modes_given) {
+    modes.erase(std::remove(modes.begin(), modes.end(), "ddsperf"), modes.end());
+    std::fprintf(stderr, "runtime_rtt_bench: no ddsperf in PATH (Debian cyclonedds-tools): mode ddsperf left out\n");
+  }
   if (probes)
     for (const char* p :
-         {"udp_floor", "raw_nsd0", "raw_tidsys", "raw_be", "raw_nopack", "raw_udp", "raw_async", "raw_hop", "raw_pose",
+         {"cyclone_kl1", "udp_floor", "raw_nsd0", "raw_tidsys", "raw_be", "raw_nopack", "raw_udp", "raw_async", "raw_hop", "raw_pose",
           "raw_ds", "raw_spin"})
       modes.push_back(p);
   for (const auto& m : modes) {
-    if (m != "comp" && m != "comp_base" && m != "cyclone" && m != "udp_floor" && m != "raw_tidsys" && !fast_variant(m)) {
+    if (m != "comp" && m != "comp_base" && m != "cyclone" && m != "cyclone_kl1" && m != "ddsperf" &&
+        m != "udp_floor" && m != "raw_tidsys" && !fast_variant(m)) {
       std::fprintf(stderr, "unknown mode '%s'\n", m.c_str());
       return 2;
     }
     if (m == "comp_base" && baseline.empty()) {
       std::fprintf(stderr, "mode comp_base needs --baseline DIR\n");
+      return 2;
+    }
+    if (m == "ddsperf" && ddsperf.empty()) {
+      std::fprintf(stderr, "mode ddsperf needs Debian's ddsperf (cyclonedds-tools) in PATH\n");
       return 2;
     }
   }
@@ -691,7 +771,7 @@ int main(int argc, char** argv) {
   std::map<std::string, pid_t> echo_pid;
   std::map<std::string, std::unique_ptr<PingState>> state;
   std::map<std::string, std::unique_ptr<FastEndpointBase>> fast;
-  std::unique_ptr<CycloneEndpoint> cyclone;
+  std::map<std::string, std::unique_ptr<CycloneEndpoint>> cyclone;
   std::map<std::string, ComponentPair> comps;
   DdsOptions driver_options;
   driver_options.domain = domain + 1;
@@ -713,11 +793,14 @@ int main(int argc, char** argv) {
         c.start(domain + 1);
         echo_pid[m] = c.relay;
         comps[m] = c;
-      } else if (m == "cyclone") {
-        echo_pid[m] = spawn({self, "--cyclone-echo", std::to_string(cyclone_domain)});
+      } else if (m == "cyclone" || m == "cyclone_kl1") {
+        echo_pid[m] = spawn({self, "--cyclone-echo", std::to_string(cyclone_domain), m});
         PingState* st = state[m].get();
-        cyclone = std::make_unique<CycloneEndpoint>(
-            cyclone_domain, "ping", "pong", [st](const pliant_test_Payload& p) { st->on_pong(p.id, p.sent_ns); });
+        cyclone[m] = std::make_unique<CycloneEndpoint>(
+            cyclone_domain, "ping_" + m, "pong_" + m, cyclone_depth(m),
+            [st](const pliant_test_Payload& p) { st->on_pong(p.id, p.sent_ns); });
+      } else if (m == "ddsperf") {
+        echo_pid[m] = spawn({ddsperf, "-i", std::to_string(cyclone_domain), "pong"}, {}, {}, true);
       } else if (m == "udp_floor") {
         echo_pid[m] = spawn({self, "--udp-echo", std::to_string(udp_port)});
       } else {
@@ -737,9 +820,11 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
       }
     }
-    while (cyclone && !cyclone->matched()) {
-      if (Clock::steady_ns() > match_deadline) throw std::runtime_error("cyclone: the echo did not match within 30 s");
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    for (auto& [m, ep] : cyclone) {
+      while (!ep->matched()) {
+        if (Clock::steady_ns() > match_deadline) throw std::runtime_error(m + ": the echo did not match within 30 s");
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
     }
 
     // results[size][mode] = one Result per repeat
@@ -777,8 +862,23 @@ int main(int argc, char** argv) {
             if (m == "udp_floor") {
               if (size > 65000) continue;  // one datagram at most
               rtts = udp_ping(udp_port, size, n, w);
-            } else if (m == "cyclone") {
-              CycloneEndpoint* ep = cyclone.get();
+            } else if (m == "ddsperf") {
+              if (frame || size < 12) continue;  // KS needs >= 12 B; frames: not ddsperf's case here
+              const DdsperfBatch b = ddsperf_ping(ddsperf, cyclone_domain, size);
+              const CpuSample c1 = cpu_of(echo_pid[m]);
+              res.p50 = b.p50;
+              res.p99 = b.p99;
+              res.timed = static_cast<std::size_t>(b.count);
+              res.cpu_us_per_rt = (c1.cpu_ns - c0.cpu_ns) * 1e-3 / b.count;
+              res.runs_per_rt = (c1.runs - c0.runs) / b.count;
+              if (smoke && !(res.p50 > 0 && res.p50 <= res.p99)) {
+                std::fprintf(stderr, "ddsperf %s: p50 %.1f p99 %.1f us\n", size_name(size).c_str(), res.p50, res.p99);
+                status = 1;
+              }
+              all[size][m].push_back(res);
+              continue;
+            } else if (m == "cyclone" || m == "cyclone_kl1") {
+              CycloneEndpoint* ep = cyclone[m].get();
               state[m]->start(n + w, w, [ep, &cping](std::uint64_t id, std::int64_t t) {
                 cping.id = id;
                 cping.sent_ns = t;
@@ -813,37 +913,49 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "repeat %d/%d done (load %.2f)\n", r + 1, repeats, load_average());
     }
 
-    // Report: median over repeats; ratios per repeat against the reference (cyclone if run, else raw).
-    const std::string ref = std::count(modes.begin(), modes.end(), "cyclone") ? "cyclone" : "raw";
-    std::printf("# load %.2f -> %.2f; ratios: per repeat against %s of the same repeat, median [min..max]\n",
-                load_before, load_average(), ref.c_str());
-    std::printf("%-6s %-12s %9s %9s %24s %24s %10s %9s\n", "size", "mode", "p50_us", "p99_us",
-                ("p50/" + ref).c_str(), ("p99/" + ref).c_str(), "echo_cpu", "echo_runs");
+    // Report: median over repeats; ratios per repeat against each reference of the same repeat
+    // (cyclone and ddsperf if run, else raw).
+    std::vector<std::string> refs;
+    for (const char* r : {"cyclone", "ddsperf"})
+      if (std::count(modes.begin(), modes.end(), r)) refs.push_back(r);
+    if (refs.empty()) refs.push_back("raw");
+    std::printf("# load %.2f -> %.2f; ratios: per repeat against the reference's figure of the same repeat, median "
+                "[min..max]\n",
+                load_before, load_average());
+    std::printf("%-6s %-12s %9s %9s", "size", "mode", "p50_us", "p99_us");
+    for (const auto& ref : refs) std::printf(" %24s %24s", ("p50/" + ref).c_str(), ("p99/" + ref).c_str());
+    std::printf(" %10s %9s\n", "echo_cpu", "echo_runs");
+    auto ratio = [](const std::vector<double>& x) {
+      if (x.empty()) return std::string("-");
+      char b[64];
+      std::snprintf(b, sizeof b, "%.2f [%.2f..%.2f]", pct(x, 0.5), *std::min_element(x.begin(), x.end()),
+                    *std::max_element(x.begin(), x.end()));
+      return std::string(b);
+    };
     for (std::size_t size : sizes) {
       auto& by_mode = all[size];
       for (const auto& m : modes) {
         const auto& v = by_mode[m];
-        std::vector<double> p50, p99, cpu, runs, r50, r99;
-        for (std::size_t i = 0; i < v.size(); ++i) {
-          p50.push_back(v[i].p50);
-          p99.push_back(v[i].p99);
-          cpu.push_back(v[i].cpu_us_per_rt);
-          runs.push_back(v[i].runs_per_rt);
-          if (by_mode.count(ref) && by_mode[ref][i].p50 > 0) {
-            r50.push_back(v[i].p50 / by_mode[ref][i].p50);
-            r99.push_back(v[i].p99 / by_mode[ref][i].p99);
-          }
+        if (v.empty()) continue;  // a mode that does not run this size
+        std::vector<double> p50, p99, cpu, runs;
+        for (const auto& x : v) {
+          p50.push_back(x.p50);
+          p99.push_back(x.p99);
+          cpu.push_back(x.cpu_us_per_rt);
+          runs.push_back(x.runs_per_rt);
         }
-        auto ratio = [](const std::vector<double>& x) {
-          if (x.empty()) return std::string("-");
-          char b[64];
-          std::snprintf(b, sizeof b, "%.2f [%.2f..%.2f]", pct(x, 0.5), *std::min_element(x.begin(), x.end()),
-                        *std::max_element(x.begin(), x.end()));
-          return std::string(b);
-        };
-        std::printf("%-6s %-12s %9.1f %9.1f %24s %24s %10.1f %9.2f\n", size_name(size).c_str(), m.c_str(),
-                    pct(p50, 0.5), pct(p99, 0.5), ratio(r50).c_str(), ratio(r99).c_str(), pct(cpu, 0.5),
-                    pct(runs, 0.5));
+        std::printf("%-6s %-12s %9.1f %9.1f", size_name(size).c_str(), m.c_str(), pct(p50, 0.5), pct(p99, 0.5));
+        for (const auto& ref : refs) {
+          std::vector<double> r50, r99;
+          const auto& rv = by_mode[ref];
+          for (std::size_t i = 0; i < v.size() && i < rv.size(); ++i) {
+            if (rv[i].p50 <= 0 || rv[i].p99 <= 0) continue;
+            r50.push_back(v[i].p50 / rv[i].p50);
+            r99.push_back(v[i].p99 / rv[i].p99);
+          }
+          std::printf(" %24s %24s", ratio(r50).c_str(), ratio(r99).c_str());
+        }
+        std::printf(" %10.1f %9.2f\n", pct(cpu, 0.5), pct(runs, 0.5));
       }
     }
     std::printf("# echo_cpu: CPU us of the echo process (all threads) per round trip; echo_runs: its scheduler "
@@ -853,7 +965,7 @@ int main(int argc, char** argv) {
     status = 1;
   }
   fast.clear();
-  cyclone.reset();
+  cyclone.clear();
   for (auto& [m, pid] : echo_pid) stop(pid);
   return status;
 }
