@@ -6,20 +6,28 @@
 //  - lockstep grants land only on instants at which an activity is due (idle time skipped);
 //  - free: the achieved rate matches the rtf, and the clock costs ~5 samples per wall second;
 //  - a clock master killed mid-run (SIGKILL, respawned by the launcher) resumes from the
-//    followers' time, in lockstep and in free mode: the run completes and no stamp goes back.
+//    followers' time, in lockstep and in free mode: the run completes and no stamp goes back;
+//  - lockstep with b and c in one container (domains 42-43): the master sees one participant
+//    (the container's clock hub), and the traces equal those of b and c as processes;
+//  - a lockstep master alone at an rtf it cannot reach stops on SIGINT at once (domain 44).
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/support/deployment_run.hpp"
@@ -109,6 +117,111 @@ TEST(ClockLockstep, TwoRunsAreBitIdentical) {
   EXPECT_TRUE(a0 == a1) << "a's traces differ";
   EXPECT_EQ(runs[0].o.at("backwards"), 0.0);
   ::unsetenv("PLIANT_TRANSPORT");
+}
+
+TEST(ClockLockstep, ContainerAnswersOnceForItsMembersWithTheSameResults) {
+  // b and c in one container (clock_test.xml container:=true): its clock hub follows the clock
+  // for both, so the master waits for one reply per round from it (not one from b and one
+  // from c), and the run is the process run's bit for bit: the hub answers a round only once
+  // both members have, so every sample of a round is queued before the next one (clock.hpp).
+  ::setenv("PLIANT_TRANSPORT", "shm", 1);
+  struct Run {
+    std::string a, c;
+    Outcome o;
+    std::set<std::string> repliers;  // names on pliant/clock_done
+  };
+  std::vector<Run> runs;
+  for (const bool container : {true, false}) {
+    const int domain = container ? 42 : 43;
+    Run r;
+    pliant::testing::TopicProbe<pliant::system::ClockDone> dones(domain, "pliant/clock_done", "latched");
+    const std::string tag = container ? "container" : "processes";
+    const std::string ta = temp_path("hub_a_" + tag), tc = temp_path("hub_c_" + tag);
+    r.o = pliant::testing::run_deployment(
+        kDeployment, {"domain:=" + std::to_string(domain), "mode:=lockstep", "rtf:=20", "expect:=200",
+                      "container:=" + std::string(container ? "true" : "false"), "trace_a:=" + ta, "trace_c:=" + tc},
+        "hub_" + tag, 60.0);
+    dones.take_available([&](const pliant::system::ClockDone& d, const SampleInfo&) { r.repliers.insert(d.name()); });
+    r.a = read_text_file(ta);
+    r.c = read_text_file(tc);
+    std::remove(ta.c_str());
+    std::remove(tc.c_str());
+    ASSERT_TRUE(r.o.have_result && r.o.success) << r.o.tail();
+    runs.push_back(std::move(r));
+  }
+  EXPECT_EQ(runs[0].repliers, (std::set<std::string>{"bc"})) << runs[0].o.tail();
+  EXPECT_EQ(runs[1].repliers, (std::set<std::string>{"b", "c"})) << runs[1].o.tail();
+  // The master's own count (its shutdown line).
+  EXPECT_NE(runs[0].o.log.find("lockstep participants: 1"), std::string::npos) << runs[0].o.tail();
+  EXPECT_NE(runs[1].o.log.find("lockstep participants: 2"), std::string::npos) << runs[1].o.tail();
+  EXPECT_NE(runs[0].o.log.find("clock hub: received"), std::string::npos) << runs[0].o.tail();
+  // The same comparison as TwoRunsAreBitIdentical, the container run against the process run.
+  const std::int64_t report_ns = nth_input_ns(runs[1].c, 200);
+  ASSERT_GT(report_ns, 0) << "c's trace has fewer than 200 inputs";
+  EXPECT_EQ(nth_input_ns(runs[0].c, 200), report_ns);
+  const std::string c0 = lines_up_to(runs[0].c, report_ns - 1), c1 = lines_up_to(runs[1].c, report_ns - 1);
+  const std::string a0 = lines_up_to(runs[0].a, report_ns - 1), a1 = lines_up_to(runs[1].a, report_ns - 1);
+  EXPECT_GE(count_lines(c0), 199u + 60u);
+  EXPECT_EQ(runs[0].o.at("digest"), runs[1].o.at("digest"));
+  EXPECT_TRUE(c0 == c1) << "c's traces differ:\n--- container\n" << c0.substr(0, 2000) << "\n--- processes\n"
+                        << c1.substr(0, 2000);
+  EXPECT_TRUE(a0 == a1) << "a's traces differ";
+  EXPECT_EQ(runs[0].o.at("backwards"), 0.0);
+  ::unsetenv("PLIANT_TRANSPORT");
+}
+
+TEST(ClockLockstep, MasterAtAnUnreachableRtfStopsOnSigint) {
+  // A lockstep master with nobody to wait for releases each grant as soon as the previous one
+  // is done when its rtf is out of reach; it used to stay in that loop and miss SIGINT (the
+  // runtime's 5 s bound then ended it with 124, a launcher had to send SIGTERM). It must
+  // finalize (its shutdown line) and exit 0 well within the bound.
+  const char* build = std::getenv("PLIANT_BUILD_DIR");
+  ASSERT_NE(build, nullptr) << "PLIANT_BUILD_DIR (set by ctest)";
+  const std::string exe = std::string(build) + "/bin/clock_test_node";
+  const std::string qos = pliant::testing::source_dir() + "/deployments/profiles/pliant_qos.xml";
+  const std::string log_path = temp_path("solo_master");
+  std::vector<std::string> args = {exe, "--name", "solo", "--domain", "44", "--clock", "sim", "--clock-master",
+                                   "--clock-mode", "lockstep", "--real-time-factor", "1000", "--param", "rate=200",
+                                   "--qos-file", qos, "--autostart"};
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  // Active and granting: 1.5 s is ample for start-up on a loaded machine.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "the master exited early:\n" << read_text_file(log_path);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  pid_t done = 0;
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(8))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (done == 0) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+  }
+  const std::string log = read_text_file(log_path);
+  std::remove(log_path.c_str());
+  std::printf("[solo_master] exit after SIGINT in %.3f s\n", took_s);
+  ASSERT_EQ(done, pid) << "still running 8 s after SIGINT:\n" << log;
+  ASSERT_TRUE(WIFEXITED(status)) << log;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "124: the runtime's 5 s bound ended it, the stop was not taken\n" << log;
+  // Measured 0.0x s; the executor takes the stop within one 20 ms pass, finalize waits up to
+  // 0.6 s for acknowledgments of its latched status and result.
+  EXPECT_LT(took_s, 2.0) << log;
+  // The master did run behind its rtf (else this test does not exercise the unreachable case).
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(achieved rtf ([0-9.]+))"))) << log;
+  EXPECT_LT(std::stod(m[1].str()), 1000.0) << log;
 }
 
 TEST(ClockLockstep, GrantsSkipIdleTime) {

@@ -4,6 +4,7 @@
   a -> b -> c -> a of clock_test_node processes. a (the clock master) writes on its timer with
   c's last value fed back, b relays at once, c writes its own timer samples back to a and
   reports after `expect` inputs. Every value depends on when each sample reached its callback.
+  container:=true runs b and c in one container process (its clock hub answers for both).
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../../deployments/deployment.xsd"
             name="clock_test" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)" sim_step="0.005"
@@ -17,6 +18,7 @@
   <arg name="c_rate" default="20" doc="c's timer, Hz"/>
   <arg name="trace_a" default="" doc="a's trace file"/>
   <arg name="trace_c" default="" doc="c's trace file"/>
+  <arg name="container" default="false" doc="true: b and c in one container process (bc)"/>
   <component name="a" type="clock_test_node" respawn="true" respawn_delay="0.2" max_retries="3">
     <param name="rate" value="$(arg a_rate)"/>
     <param name="gain" value="0.5"/>
@@ -24,20 +26,19 @@
     <port name="in" topic="clock_test/c_to_a"/>
     <port name="out" topic="clock_test/a_to_b"/>
   </component>
-  <component name="b" type="clock_test_node">
-    <param name="rate" value="$(arg b_rate)"/>
-    <param name="timer" value="false"/>
-    <param name="relay" value="true"/>
-    <param name="gain" value="1.5"/>
-    <port name="in" topic="clock_test/a_to_b"/>
-    <port name="out" topic="clock_test/b_to_c"/>
-  </component>
-  <component name="c" type="clock_test_node">
-    <param name="rate" value="$(arg c_rate)"/>
-    <param name="gain" value="0.5"/>
-    <param name="expect" value="$(arg expect)"/>
-    <param name="trace_file" value="$(arg trace_c)"/>
-    <port name="in" topic="clock_test/b_to_c"/>
-    <port name="out" topic="clock_test/c_to_a"/>
-  </component>
+  <!-- b and c (clock_test_bc.xml): one container process (container:=true) or a process each. -->
+  <container name="bc" if="$(arg container)">
+    <include file="$(dirname)/clock_test_bc.xml">
+      <arg name="b_rate" value="$(arg b_rate)"/>
+      <arg name="c_rate" value="$(arg c_rate)"/>
+      <arg name="expect" value="$(arg expect)"/>
+      <arg name="trace_c" value="$(arg trace_c)"/>
+    </include>
+  </container>
+  <include file="$(dirname)/clock_test_bc.xml" unless="$(arg container)">
+    <arg name="b_rate" value="$(arg b_rate)"/>
+    <arg name="c_rate" value="$(arg c_rate)"/>
+    <arg name="expect" value="$(arg expect)"/>
+    <arg name="trace_c" value="$(arg trace_c)"/>
+  </include>
 </deployment>

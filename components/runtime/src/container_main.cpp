@@ -13,6 +13,10 @@
 // whole container); 2 for a bad command line or a module that cannot be loaded.
 // SIGINT/SIGTERM stop every component (5 s bound, as a component process; a second signal
 // ends the process at once).
+//
+// Sim clock: the container follows the clock once for all its members (clock_hub.hpp): one
+// pliant/clock reader, one pliant/clock_done reply per lockstep round, named after the
+// container. PLIANT_CONTAINER_CLOCK=members: each member follows on its own (as before).
 
 #include <dlfcn.h>
 #include <fmt/format.h>
@@ -20,6 +24,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -32,6 +37,7 @@
 #include <thread>
 #include <vector>
 
+#include "clock_hub.hpp"
 #include "pliant/runtime/container.hpp"
 #include "pliant/runtime/dds.hpp"
 
@@ -159,7 +165,27 @@ void** thread_slot() {
   return &slot;
 }
 
+std::atomic<pliant::runtime::hub::ClockHub*> g_clock_hub{nullptr};
+
+/// The value after `flag` in a member's command line; "" if absent.
+std::string arg_value(const Member& m, const std::string& flag) {
+  for (std::size_t k = 0; k + 1 < m.args.size(); ++k)
+    if (m.args[k] == flag) return m.args[k + 1];
+  return "";
+}
+
+/// A member that follows a sim clock (not its master): the hub serves it.
+bool sim_follower(const Member& m) {
+  return arg_value(m, "--clock") == "sim" &&
+         std::find(m.args.begin(), m.args.end(), "--clock-master") == m.args.end();
+}
+
 }  // namespace
+
+// Looked up by the members' runners (dlsym, clock_hub.hpp); exported from this executable only.
+extern "C" __attribute__((visibility("default"))) pliant::runtime::hub::ClockHub* pliant_container_clock_hub_v1() {
+  return g_clock_hub.load();
+}
 
 int main(int argc, char** argv) {
   sigset_t signals;
@@ -203,6 +229,28 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s pliant_container: cannot join DDS domain %d: %s\n", tag.c_str(), o.domain, e.what());
     return 2;
+  }
+
+  // One follower of the sim clock for the whole container (created before any member runs).
+  std::unique_ptr<pliant::runtime::hub::ClockHub> clock_hub;
+  {
+    const char* mode = std::getenv("PLIANT_CONTAINER_CLOCK");
+    const std::string m = mode ? mode : "";
+    if (!m.empty() && m != "hub" && m != "members") {
+      std::fprintf(stderr, "%s pliant_container: PLIANT_CONTAINER_CLOCK='%s': expected hub or members\n", tag.c_str(),
+                   m.c_str());
+      return 2;
+    }
+    const auto follower = std::find_if(o.members.begin(), o.members.end(), [](const auto& x) { return sim_follower(*x); });
+    if (m != "members" && follower != o.members.end()) {
+      try {
+        clock_hub = pliant::runtime::hub::make_container_clock_hub(*dds, o.container, arg_value(**follower, "--run-id"));
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s pliant_container: cannot create the clock hub: %s\n", tag.c_str(), e.what());
+        return 2;
+      }
+      g_clock_hub = clock_hub.get();
+    }
   }
 
   std::atomic<bool> stopping{false};
@@ -259,6 +307,8 @@ int main(int argc, char** argv) {
     });
   }
   for (auto& m : o.members) m->thread.join();
+  g_clock_hub = nullptr;
+  clock_hub.reset();  // every member has left it
   dds.reset();
   return first_error;
 }

@@ -1,5 +1,6 @@
 #include "runner.hpp"
 
+#include <dlfcn.h>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <pthread.h>
 #include <signal.h>
@@ -52,6 +53,8 @@ constexpr std::int64_t kLockstepTimeoutNs = 5'000'000'000;          // wall
 // Pacing: a lockstep run later than this behind its rtf schedule starts a new schedule
 // instead of bursting through the backlog.
 constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
+// Lockstep: the longest the master runs grants in one executor pass (then commands, signals).
+constexpr std::int64_t kLockstepMaxPassNs = 20'000'000;             // wall
 // Lockstep: a respawned master waits at most this long for its outputs to be matched.
 constexpr std::int64_t kResumeMatchWaitNs = 1'000'000'000;          // wall
 // Free mode: a respawned master listens this long for followers ahead of it.
@@ -111,22 +114,15 @@ class ComponentRunner::ClockListener : public dds::DataReaderListener {
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       if (!sample.run_id().empty() && !r_.options_.run_id.empty() && sample.run_id() != r_.options_.run_id) continue;
-      r_.clock_samples_received_.fetch_add(1, std::memory_order_relaxed);
-      const ClockMode mode = sample.mode() == pliant::system::ClockMode::CLOCK_TICKS  ? ClockMode::kTicks
-                             : sample.mode() == pliant::system::ClockMode::CLOCK_FREE ? ClockMode::kFree
-                                                                                      : ClockMode::kLockstep;
-      r_.clock_mode_.store(static_cast<int>(mode), std::memory_order_release);
-      switch (sample.mode()) {
-        case pliant::system::ClockMode::CLOCK_TICKS: r_.clock_.advance_to(sample.ns()); break;
-        case pliant::system::ClockMode::CLOCK_FREE:
-          if (sample.real_time_factor() > 0) r_.clock_.set_reference(sample.ns(), sample.wall_ns(), sample.real_time_factor());
-          break;
-        case pliant::system::ClockMode::CLOCK_LOCKSTEP: {
-          std::lock_guard<std::mutex> lock(r_.grant_mutex_);
-          r_.pending_grant_ = std::make_pair(GrantKey{sample.epoch(), sample.grant(), sample.round()}, sample.ns());
-          break;
-        }
-      }
+      hub::ClockSample s;
+      s.mode = static_cast<int>(sample.mode());
+      s.ns = sample.ns();
+      s.wall_ns = sample.wall_ns();
+      s.real_time_factor = sample.real_time_factor();
+      s.epoch = sample.epoch();
+      s.grant = sample.grant();
+      s.round = sample.round();
+      r_.take_clock_sample(s);
       any = true;
     }
     if (any) r_.wake_.notify();
@@ -135,6 +131,48 @@ class ComponentRunner::ClockListener : public dds::DataReaderListener {
  private:
   ComponentRunner& r_;
 };
+
+// The container's hub hands us its clock samples (on its DDS thread, its lock held).
+class ComponentRunner::HubMember final : public hub::ClockMember {
+ public:
+  explicit HubMember(ComponentRunner& runner) : r_(runner) {}
+  void on_clock(const hub::ClockSample& sample) override {
+    r_.take_clock_sample(sample);
+    r_.wake_.notify();
+  }
+
+ private:
+  ComponentRunner& r_;
+};
+
+void ComponentRunner::take_clock_sample(const hub::ClockSample& s) {
+  using pliant::system::ClockMode;
+  clock_samples_received_.fetch_add(1, std::memory_order_relaxed);
+  const auto kind = static_cast<ClockMode>(s.mode);
+  const runtime::ClockMode mode = kind == ClockMode::CLOCK_TICKS  ? runtime::ClockMode::kTicks
+                                  : kind == ClockMode::CLOCK_FREE ? runtime::ClockMode::kFree
+                                                                  : runtime::ClockMode::kLockstep;
+  clock_mode_.store(static_cast<int>(mode), std::memory_order_release);
+  switch (kind) {
+    case ClockMode::CLOCK_TICKS: clock_.advance_to(s.ns); break;
+    case ClockMode::CLOCK_FREE:
+      if (s.real_time_factor > 0) clock_.set_reference(s.ns, s.wall_ns, s.real_time_factor);
+      break;
+    case ClockMode::CLOCK_LOCKSTEP: {
+      std::lock_guard<std::mutex> lock(grant_mutex_);
+      pending_grant_ = std::make_pair(GrantKey{s.epoch, s.grant, s.round}, s.ns);
+      break;
+    }
+  }
+}
+
+namespace {
+/// The container's clock hub, when this runtime runs inside pliant_container with the hub on.
+hub::ClockHub* find_container_clock_hub() {
+  auto fn = reinterpret_cast<pliant_container_clock_hub_fn>(::dlsym(RTLD_DEFAULT, hub::kClockHubSymbol));
+  return fn ? fn() : nullptr;
+}
+}  // namespace
 
 class ComponentRunner::SystemListener : public dds::DataReaderListener {
  public:
@@ -218,15 +256,27 @@ void ComponentRunner::open_system_endpoints() {
       peer_status_reader_ = dds_->create_reader(dds_->topic<pliant::system::ComponentStatus>(topics::kStatus),
                                                 "latched", nullptr, dds::StatusMask::none());
     } else {
-      clock_listener_ = std::make_unique<ClockListener>(*this);
-      clock_reader_ = dds_->create_reader(topic, "sensor", clock_listener_.get(), dds::StatusMask::data_available());
-      clock_done_writer_ = dds_->create_writer(done_topic, "latched");
+      // In a container the container follows the clock once for all its members (clock_hub.hpp).
+      if (options_.shared_dds) clock_hub_ = find_container_clock_hub();
+      if (clock_hub_) {
+        hub_member_ = std::make_unique<HubMember>(*this);
+        if (!clock_hub_->join(hub_member_.get(), options_.name.c_str(), options_.run_id.c_str())) clock_hub_ = nullptr;
+      }
+      if (!clock_hub_) {
+        clock_listener_ = std::make_unique<ClockListener>(*this);
+        clock_reader_ = dds_->create_reader(topic, "sensor", clock_listener_.get(), dds::StatusMask::data_available());
+        clock_done_writer_ = dds_->create_writer(done_topic, "latched");
+      }
     }
   }
 }
 
 void ComponentRunner::close_system_endpoints() {
   if (!dds_) return;
+  if (clock_hub_) {
+    clock_hub_->leave(hub_member_.get());  // it never calls us again
+    clock_hub_ = nullptr;
+  }
   dds_->delete_writer(status_writer_);
   dds_->delete_writer(result_writer_);
   dds_->delete_writer(clock_writer_);
@@ -536,15 +586,17 @@ void ComponentRunner::finalize() {
     const double wall_s = static_cast<double>(Clock::steady_ns() - active_since_steady_ns_) * 1e-9;
     if (options_.clock_master) {
       component_->log().info("clock master ({}): sent {} clock samples over {:.2f} s wall, sim time {:.3f} s "
-                             "(achieved rtf {:.2f}); {} grants in {} rounds, {} participants not waited for",
+                             "(achieved rtf {:.2f}); {} grants in {} rounds, {} participants not waited for; "
+                             "lockstep participants: {}",
                              to_string(options_.clock_mode), clock_samples_sent_, wall_s, clock_.now_s(),
-                             wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_, lockstep_exclusions_);
+                             wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_, lockstep_exclusions_,
+                             members_.size());
     } else {
       const std::uint64_t n = clock_samples_received_.load();
       component_->log().info("clock follower ({}): received {} clock samples over {:.2f} s wall ({:.1f}/s), "
-                             "sent {} replies",
+                             "sent {} replies{}",
                              to_string(clock_mode()), n, wall_s, wall_s > 0 ? static_cast<double>(n) / wall_s : 0.0,
-                             clock_dones_sent_);
+                             clock_dones_sent_, clock_hub_ ? " (through the container's clock hub)" : "");
     }
   }
   if (state_ == LifecycleState::ACTIVE) deactivate();
@@ -966,8 +1018,28 @@ std::uint64_t ComponentRunner::run_grant_round(std::int64_t until_ns, bool run_t
   return delivered;
 }
 
+void ComponentRunner::write_clock_done(const pliant::system::ClockDone& d) {
+  if (clock_hub_) {
+    hub::DoneReport r;
+    r.epoch = d.epoch();
+    r.grant = d.grant();
+    r.round = d.round();
+    r.ns = d.ns();
+    r.next_due_ns = d.next_due_ns();
+    r.delivered = d.delivered();
+    r.active = d.active();
+    clock_hub_->done(hub_member_.get(), r);
+    return;
+  }
+  if (clock_done_writer_ && !clock_done_writer_->write(const_cast<pliant::system::ClockDone*>(&d)) &&
+      worth_logging(++clock_write_failures_)) {
+    component_->log().warn("clock reply write failed on {} ({} so far): the master resends the round",
+                           topics::kClockDone, clock_write_failures_);
+  }
+}
+
 void ComponentRunner::send_clock_done(const GrantKey& key, std::uint64_t delivered, bool active) {
-  if (!clock_done_writer_) return;
+  if (!clock_done_writer_ && !clock_hub_) return;
   pliant::system::ClockDone d;
   d.name(options_.name);
   d.run_id(options_.run_id);
@@ -978,10 +1050,7 @@ void ComponentRunner::send_clock_done(const GrantKey& key, std::uint64_t deliver
   d.next_due_ns(active ? detail::next_due_ns(component_->activities_) : std::numeric_limits<std::int64_t>::max());
   d.delivered(delivered);
   d.active(active);
-  if (!clock_done_writer_->write(&d) && worth_logging(++clock_write_failures_)) {
-    component_->log().warn("clock reply write failed on {} ({} so far): the master resends the round",
-                           topics::kClockDone, clock_write_failures_);
-  }
+  write_clock_done(d);
   ++clock_dones_sent_;
   last_done_ = d;
 }
@@ -996,7 +1065,7 @@ void ComponentRunner::follow_lockstep() {
   if (!request) return;
   const auto& [key, ns] = *request;
   if (key == answered_) {  // a resend: our reply was lost or the master (re)matched late
-    if (clock_done_writer_) clock_done_writer_->write(&last_done_);
+    write_clock_done(last_done_);
     return;
   }
   if (answered_.epoch == 0 && ns > clock_.now_ns() + kLockstepMaxHorizonNs) {
@@ -1018,8 +1087,17 @@ void ComponentRunner::follow_lockstep() {
 
 void ComponentRunner::drive_lockstep() {
   read_clock_dones();
+  const std::int64_t pass_start = Clock::steady_ns();
   for (;;) {
+    // A master that cannot reach its rtf (nobody to wait for, every grant released at once)
+    // never returns from here otherwise: a stop (signal, pliant/stop, lifecycle) is taken
+    // between grants, and the executor gets a pass at least every kLockstepMaxPassNs.
+    if (shutdown_requested_) return;
     const std::int64_t now = Clock::steady_ns();
+    if (now - pass_start >= kLockstepMaxPassNs && !round_open_) {
+      next_master_tick_steady_ns_ = now;
+      return;
+    }
     if (!round_open_) {
       std::int64_t held = 0;
       for (const auto& [name, m] : members_) {

@@ -20,6 +20,7 @@
 
 #include "pliant/runtime/component.hpp"
 #include "pliant/runtime/dds.hpp"
+#include "clock_hub.hpp"
 #include "execution.hpp"
 #include "system.h"
 
@@ -82,6 +83,7 @@ class ComponentRunner : public detail::ComponentHost {
  private:
   class ClockListener;
   class SystemListener;
+  class HubMember;
 
   void open_system_endpoints();
   void close_system_endpoints();
@@ -149,6 +151,10 @@ class ComponentRunner : public detail::ComponentHost {
   /// time): timers restart from there instead of running every period in between.
   void resume_at(std::int64_t ns, const char* how);
   void read_clock_dones();
+  /// A pliant/clock sample of this run, from our own reader or the container's hub (any thread).
+  void take_clock_sample(const hub::ClockSample& sample);
+  /// A lockstep reply: to the container's hub, else on pliant/clock_done.
+  void write_clock_done(const pliant::system::ClockDone& done);
 
   RunnerOptions options_;
   Clock clock_;
@@ -160,6 +166,10 @@ class ComponentRunner : public detail::ComponentHost {
   std::unique_ptr<DdsContext> own_dds_;  // null in a container
   DdsContext* dds_ = nullptr;            // own_dds_, or the container's (RunnerOptions::shared_dds)
   std::unique_ptr<ClockListener> clock_listener_;
+  // In a container: the container's clock hub (clock_hub.hpp) follows the clock for us; null
+  // when we follow on our own (a process, the master, or the hub is off).
+  hub::ClockHub* clock_hub_ = nullptr;
+  std::unique_ptr<HubMember> hub_member_;
   std::unique_ptr<SystemListener> system_listener_;
 
   eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;

@@ -1,0 +1,91 @@
+#pragma once
+// The container's clock hub: in a container (container.hpp) the sim clock's follower side is
+// the process's, not each member's. One reader of pliant/clock and one pliant/clock_done reply
+// per lockstep round for the whole container, so that the master waits for one participant
+// per container instead of one per component (36 controllers in one container: 39 -> 4
+// participants in the dough deployment's protocol). Internal to the runtime (not installed).
+//
+// The hub lives in pliant_container (clock_hub.cpp); a member's runner (runner.cpp, in the
+// module's own copy of the runtime) finds it with dlsym(RTLD_DEFAULT, kClockHubSymbol), which
+// the container exports (components/runtime/CMakeLists.txt). Only this header's abstract
+// classes and plain structs cross between the copies; both sides are built from it.
+//
+// What a member sees is what a follower process sees (clock.hpp): every clock sample, as if
+// its own reader had taken it; it runs each lockstep round on its own executor and reports the
+// round through done(). The hub answers a round to the master once every active member has
+// reported it: next due instant = the members' earliest, delivered = their sum, time = their
+// latest. A sample one member writes to another in a round is queued at the reader before the
+// writer reports (intra-process delivery is synchronous), so the guarantee of clock.hpp holds
+// unchanged, and the same deployment gives the same outputs in a container or in processes
+// (integration/clock_test.cpp, ClockLockstep.ContainerAnswersOnce...).
+//
+// PLIANT_CONTAINER_CLOCK=members turns the hub off: each member follows on its own, as before
+// (benchmarks compare both in one run).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace pliant::runtime {
+class DdsContext;
+}
+
+namespace pliant::runtime::hub {
+
+inline constexpr const char* kClockHubSymbol = "pliant_container_clock_hub_v1";
+
+/// A pliant/clock sample as the hub took it (system::Clock's fields; mode: system::ClockMode).
+struct ClockSample {
+  int mode = 0;
+  std::int64_t ns = 0;
+  std::int64_t wall_ns = 0;
+  double real_time_factor = 0.0;
+  std::uint64_t epoch = 0, grant = 0;
+  std::uint32_t round = 0;
+};
+
+/// A member's reply (system::ClockDone's fields, without name and run id: the hub's).
+struct DoneReport {
+  std::uint64_t epoch = 0, grant = 0;
+  std::uint32_t round = 0;
+  std::int64_t ns = 0;
+  std::int64_t next_due_ns = 0;
+  std::uint64_t delivered = 0;
+  bool active = false;
+};
+
+/// Implemented by a member's runner. on_clock is called on the hub's DDS thread with the hub's
+/// lock held: it must only hand the sample over (no DDS call, no component lock).
+class ClockMember {
+ public:
+  virtual void on_clock(const ClockSample& sample) = 0;
+
+ protected:
+  ~ClockMember() = default;
+};
+
+/// Implemented by the container.
+class ClockHub {
+ public:
+  /// From join() until leave() the hub hands every clock sample of `run_id` to `member`.
+  /// Returns false when the hub cannot take it (another run id): follow on your own then.
+  virtual bool join(ClockMember* member, const char* name, const char* run_id) = 0;
+  /// After leave() returns the hub never calls `member` again.
+  virtual void leave(ClockMember* member) = 0;
+  /// The member's reply to a round (or its joining / leaving the lockstep set: active).
+  virtual void done(ClockMember* member, const DoneReport& report) = 0;
+  /// Owned by the container, which destroys it after every member left.
+  virtual ~ClockHub() = default;
+};
+
+/// pliant_container (container_clock_hub.cpp): the hub of run `run_id` on the container's
+/// participant, replying on pliant/clock_done as `name` (the container's name).
+std::unique_ptr<ClockHub> make_container_clock_hub(DdsContext& dds, const std::string& name,
+                                                   const std::string& run_id);
+
+}  // namespace pliant::runtime::hub
+
+extern "C" {
+/// Exported by pliant_container; null when the hub is off (PLIANT_CONTAINER_CLOCK=members).
+using pliant_container_clock_hub_fn = pliant::runtime::hub::ClockHub* (*)();
+}

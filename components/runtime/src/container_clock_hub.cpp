@@ -1,0 +1,222 @@
+// pliant_container's clock hub (clock_hub.hpp): one follower of the sim clock for all the
+// container's members.
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "clock_hub.hpp"
+#include "pliant/idl/system_traits.hpp"
+#include "pliant/runtime/clock.hpp"
+#include "pliant/runtime/dds.hpp"
+#include "pliant/runtime/system_topics.hpp"
+
+namespace pliant::runtime::hub {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+
+struct Key {
+  std::uint64_t epoch = 0, grant = 0;
+  std::uint32_t round = 0;
+  bool operator==(const Key& o) const { return epoch == o.epoch && grant == o.grant && round == o.round; }
+  bool operator!=(const Key& o) const { return !(*this == o); }
+};
+
+class ContainerClockHub final : public ClockHub, private dds::DataReaderListener {
+ public:
+  ContainerClockHub(DdsContext& dds, std::string name, std::string run_id)
+      : dds_(dds), name_(std::move(name)), run_id_(std::move(run_id)) {
+    started_steady_ns_ = Clock::steady_ns();
+    // The same QoS as a follower process's own endpoints (runner.cpp, open_system_endpoints).
+    writer_ = dds_.create_writer(dds_.topic<pliant::system::ClockDone>(topics::kClockDone), "latched");
+    reader_ = dds_.create_reader(dds_.topic<pliant::system::Clock>(topics::kClock), "sensor", this,
+                                 dds::StatusMask::data_available());
+  }
+  ~ContainerClockHub() override {
+    dds_.delete_reader(reader_);  // no callback runs after this
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (received_ > 0) {
+      const double wall_s = static_cast<double>(Clock::steady_ns() - started_steady_ns_) * 1e-9;
+      // Read by tests/bench (the clock's traffic per process): the container's own line.
+      std::fprintf(stderr,
+                   "[%s] clock hub: received %llu clock samples over %.2f s wall (%.1f/s), sent %llu replies for "
+                   "%zu members (%llu member replies)\n",
+                   name_.c_str(), static_cast<unsigned long long>(received_), wall_s,
+                   wall_s > 0 ? static_cast<double>(received_) / wall_s : 0.0, static_cast<unsigned long long>(sent_),
+                   joined_, static_cast<unsigned long long>(member_reports_));
+    }
+    dds_.delete_writer(writer_);
+  }
+
+  bool join(ClockMember* member, const char* name, const char* run_id) override {
+    if (run_id_ != (run_id ? run_id : "")) return false;
+    std::lock_guard<std::mutex> lock(mutex_);
+    Entry e;
+    e.member = member;
+    e.name = name ? name : "";
+    entries_.push_back(e);
+    ++joined_;
+    return true;
+  }
+
+  void leave(ClockMember* member) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.member == member; });
+    if (it == entries_.end()) return;
+    const bool was_active = it->active;
+    entries_.erase(it);
+    if (was_active) settle_locked(true);
+  }
+
+  void done(ClockMember* member, const DoneReport& report) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++member_reports_;
+    const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.member == member; });
+    if (it == entries_.end()) return;
+    const bool joined = report.active && !it->active;
+    const bool changed = report.active != it->active;
+    it->active = report.active;
+    it->last = report;
+    it->answered = Key{report.epoch, report.grant, report.round};
+    if (joined && have_current_ && !answered_current_) {
+      // A member that joins while a round is under way runs it too: the container's reply
+      // to that round then covers it (a follower process joining is waited for the same way).
+      it->member->on_clock(current_sample_);
+    }
+    settle_locked(changed);
+  }
+
+ private:
+  struct Entry {
+    ClockMember* member = nullptr;
+    std::string name;
+    bool active = false;
+    Key answered;
+    DoneReport last;
+  };
+
+  bool any_active_locked() const {
+    return std::any_of(entries_.begin(), entries_.end(), [](const Entry& e) { return e.active; });
+  }
+
+  /// Answers the current round once every active member has; otherwise, when the set of
+  /// active members changed (`membership`), tells the master (its next due instant, whether
+  /// the container follows at all). Holds mutex_.
+  void settle_locked(bool membership) {
+    const bool active = any_active_locked();
+    if (have_current_ && !answered_current_ && active) {
+      const bool all = std::all_of(entries_.begin(), entries_.end(),
+                                   [&](const Entry& e) { return !e.active || e.answered == current_; });
+      if (!all) return;
+      answered_current_ = true;
+      publish_locked(current_);
+      return;
+    }
+    if (!membership) return;
+    // Between rounds (or none yet): a joining member is waited for from the next round on; its
+    // reply key is the container's last answered round, or none.
+    publish_locked(have_current_ && answered_current_ ? current_ : Key{});
+  }
+
+  void publish_locked(const Key& key) {
+    pliant::system::ClockDone d;
+    d.name(name_);
+    d.run_id(run_id_);
+    d.epoch(key.epoch);
+    d.grant(key.grant);
+    d.round(key.round);
+    std::int64_t ns = 0, next_due = std::numeric_limits<std::int64_t>::max();
+    std::uint64_t delivered = 0;
+    bool active = false;
+    for (const Entry& e : entries_) {
+      ns = std::max(ns, e.last.ns);
+      if (!e.active) continue;
+      active = true;
+      next_due = std::min(next_due, e.last.next_due_ns);
+      if (e.answered == key) delivered += e.last.delivered;
+    }
+    d.ns(ns);
+    d.next_due_ns(next_due);
+    d.delivered(delivered);
+    d.active(active);
+    // Under the hub's lock: replies leave in the order the rounds completed. A write refused by
+    // DDS is recovered by the master's resend of the round (answered again from last_).
+    if (!writer_->write(&d) && (++write_failures_ == 1 || write_failures_ % 1000 == 0)) {
+      std::fprintf(stderr, "[%s] clock hub: reply write failed on %s (%llu so far): the master resends the round\n",
+                   name_.c_str(), topics::kClockDone, static_cast<unsigned long long>(write_failures_));
+    }
+    last_ = d;
+    have_last_ = true;
+    ++sent_;
+  }
+
+  void on_data_available(dds::DataReader* reader) override {
+    pliant::system::Clock sample;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      if (!sample.run_id().empty() && !run_id_.empty() && sample.run_id() != run_id_) continue;
+      ClockSample s;
+      s.mode = static_cast<int>(sample.mode());
+      s.ns = sample.ns();
+      s.wall_ns = sample.wall_ns();
+      s.real_time_factor = sample.real_time_factor();
+      s.epoch = sample.epoch();
+      s.grant = sample.grant();
+      s.round = sample.round();
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++received_;
+      if (sample.mode() == pliant::system::ClockMode::CLOCK_LOCKSTEP) {
+        const Key key{s.epoch, s.grant, s.round};
+        if (have_current_ && key == current_) {
+          // A resend: the master did not get our reply (or matched us late), or members are
+          // still at it (they answer a resend of a round they finished again: ignored here).
+          if (answered_current_ && have_last_) {
+            writer_->write(&last_);
+            continue;
+          }
+        } else {
+          current_ = key;
+          current_sample_ = s;
+          have_current_ = true;
+          answered_current_ = false;
+        }
+      }
+      for (const Entry& e : entries_) e.member->on_clock(s);
+    }
+  }
+
+  DdsContext& dds_;
+  const std::string name_, run_id_;
+  dds::DataWriter* writer_ = nullptr;
+  dds::DataReader* reader_ = nullptr;
+  std::int64_t started_steady_ns_ = 0;
+
+  std::mutex mutex_;
+  std::vector<Entry> entries_;
+  Key current_;
+  ClockSample current_sample_;
+  bool have_current_ = false, answered_current_ = false;
+  pliant::system::ClockDone last_;
+  bool have_last_ = false;
+  std::uint64_t received_ = 0, sent_ = 0, member_reports_ = 0, write_failures_ = 0;
+  std::size_t joined_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<ClockHub> make_container_clock_hub(DdsContext& dds, const std::string& name,
+                                                   const std::string& run_id) {
+  return std::make_unique<ContainerClockHub>(dds, name, run_id);
+}
+
+}  // namespace pliant::runtime::hub
