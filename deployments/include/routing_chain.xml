@@ -14,7 +14,7 @@
   <arg name="seed" default="1" doc="bench texture and sensor noise; scenario:=random also the pins and the task"/>
   <arg name="pins" default="" doc="bench: flat list 'x y r' per pin (m), set by the scenario; the chain never sees it"/>
   <arg name="random_pins" default="false" doc="bench: draw 1-3 pins at reachable positions from seed instead of pins"/>
-  <arg name="expected_pins" default="0" doc="localizer: how many pins the user placed (fewer seen: PIN_OCCLUDED); 0: any"/>
+  <arg name="expected_pins" default="0" doc="localizer: how many pins the user placed (fewer seen: PIN_OCCLUDED); -1: any number >= 1"/>
   <arg name="contacts" default="" doc="the task: 'pin:side:wrap_deg ...' in order (pins numbered by increasing x from 1; side ccw|cw), or random"/>
   <arg name="task_seed" default="$(arg seed)" doc="contacts:=random: the task's seed"/>
   <arg name="cable_length" default="0.43" doc="bench: the TRUE active cable length between F and M at the start, m (the chain never sees it)"/>

@@ -102,7 +102,7 @@ bool LocalizerOptions::IsValid(std::string* why) const {
     return false;
   };
   if (markers.size() < 3) return bad(fmt::format("markers: {} markers, need >= 3", markers.size()));
-  if (expected_pins < 0 || expected_pins > 64) return bad(fmt::format("expected_pins {} not in 0..64", expected_pins));
+  if (expected_pins < -1 || expected_pins > 64) return bad(fmt::format("expected_pins {} not in -1..64", expected_pins));
   if (!(pin_radius_min > 0.0) || !(pin_radius_max > pin_radius_min) || !(pin_radius_max < 1.0))
     return bad(fmt::format("pin radius range [{}, {}] m: need 0 < min < max < 1", pin_radius_min, pin_radius_max));
   if (!(pin_height >= 0.0 && pin_height < 1.0)) return bad(fmt::format("pin_height {} m not in [0, 1)", pin_height));
@@ -705,14 +705,17 @@ struct FixtureLocalizer::Impl {
 
   // Step 2. Returns the failure (empty: every expected pin found) and sets v->pins.
   std::pair<ViewQuality, std::string> find_pins(const cv::Mat& g, LocalizerView* v) {
-    const int expected = opt.expected_pins;
-    if (expected == 0) return {ViewQuality::kOk, ""};
+    // expected_pins -1: any number >= 1; the count of the first good search is kept (tracking,
+    // naming a pin that goes missing) until reset(). 0: no pin on the table (no search).
+    if (opt.expected_pins == 0) return {ViewQuality::kOk, ""};
+    const bool any = opt.expected_pins < 0;
+    const int expected = any ? static_cast<int>(last_good_pins.size()) : opt.expected_pins;
     const cv::Point2d mid = to_bench(cv::Point2d(g.cols * 0.5, g.rows * 0.5), opt.pin_height);
     const double sc = scale_at(mid, opt.pin_height);
     const double rmin_px = opt.pin_radius_min * sc * 0.8, rmax_px = opt.pin_radius_max * sc * 1.25;
     std::vector<std::string> failures;
     // Tracking: refine the last good pins in place.
-    if (static_cast<int>(last_good_pins.size()) == expected) {
+    if (expected > 0 && static_cast<int>(last_good_pins.size()) == expected) {
       std::vector<PinEstimate> pins;
       for (const auto& lp : last_good_pins) {
         const Refined r = refine(g, lp.center_px, lp.edge_radius_px, std::max(3.0, 0.15 * lp.radius_px), rmin_px, rmax_px);
@@ -776,6 +779,13 @@ struct FixtureLocalizer::Impl {
       if (!dup) found.push_back(to_pin(r));
     }
     number(&found);
+    if (any && expected == 0) {
+      v->pins = found;
+      if (found.empty())
+        return {ViewQuality::kPinOccluded, "pins: none found (expected_pins -1: any number, at least 1)"};
+      last_good_pins = found;
+      return {ViewQuality::kOk, ""};
+    }
     if (static_cast<int>(found.size()) == expected) {
       v->pins = found;
       last_good_pins = found;
@@ -895,7 +905,63 @@ struct FixtureLocalizer::Impl {
       }
       cv::circle(masked, cv::Point(static_cast<int>(std::lround(p.center_px.x)), static_cast<int>(std::lround(p.center_px.y))),
                  static_cast<int>(std::ceil(p.radius_px + 2.0)), fill, cv::FILLED);
+      if (have_pose && opt.pin_height > 0) clear_residue(g, p, level);
     }
+  }
+
+  // What the wall fill leaves of a pin: the dark outline of its base and wall (a thin arc a few
+  // px wide just inside or outside the hull, darker than the wall level) that is cable-coloured
+  // but not the cable. Every cable-dark piece that lies wholly within the pin's outline grown by
+  // kResidueGrow px becomes table; a piece that reaches beyond it (the cable passing or lying on
+  // the pin: it is long and runs on across the table) stays. Without this the camera_contours
+  // tracker saw ~300 px of it outside its tracked ROI and searched the whole frame every frame
+  // (the localizer then cost 3x the pipeline alone).
+  void clear_residue(const cv::Mat& g, const PinEstimate& p, double level) {
+    constexpr double kResidueGrow = 8.0;  // px beyond the top face and the base circle
+    const cv::Point2d base = to_image(p.center_m, 0.0);
+    const double rb = p.radius_m * scale_at(p.center_m, 0.0);
+    std::vector<cv::Point2f> pts;
+    for (int k = 0; k < 48; ++k) {
+      const double th = 2 * kPi * k / 48;
+      const cv::Point2d u(std::cos(th), std::sin(th));
+      const cv::Point2d a = p.center_px + u * (p.radius_px + kResidueGrow), b = base + u * (rb + kResidueGrow);
+      pts.emplace_back(static_cast<float>(a.x), static_cast<float>(a.y));
+      pts.emplace_back(static_cast<float>(b.x), static_cast<float>(b.y));
+    }
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(pts, hull);
+    const cv::Rect box = (cv::boundingRect(hull) + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(0, 0, g.cols, g.rows);
+    if (box.area() <= 0) return;
+    cv::Mat region(box.size(), CV_8UC1, cv::Scalar(0));
+    std::vector<cv::Point> poly;
+    for (const auto& h : hull) poly.emplace_back(static_cast<int>(std::lround(h.x - box.x)), static_cast<int>(std::lround(h.y - box.y)));
+    cv::fillConvexPoly(region, poly, cv::Scalar(255));
+    const int thr = opt.contour.gray_threshold > 0 ? opt.contour.gray_threshold : 100;
+    cv::Mat mg;
+    if (masked.channels() == 1)
+      mg = masked(box);
+    else
+      cv::cvtColor(masked(box), mg, cv::COLOR_BGR2GRAY);
+    cv::Mat dark = mg < thr;
+    cv::Mat labels;
+    const int n = cv::connectedComponents(dark, labels, 8, CV_32S);
+    if (n <= 1) return;
+    std::vector<char> reaches_out(static_cast<std::size_t>(n), 0);
+    for (int y = 0; y < box.height; ++y)
+      for (int x = 0; x < box.width; ++x) {
+        const int l = labels.at<int>(y, x);
+        if (l > 0 && !region.at<std::uint8_t>(y, x)) reaches_out[static_cast<std::size_t>(l)] = 1;
+      }
+    const auto lv = cv::saturate_cast<std::uint8_t>(level);
+    for (int y = 0; y < box.height; ++y)
+      for (int x = 0; x < box.width; ++x) {
+        const int l = labels.at<int>(y, x);
+        if (l <= 0 || reaches_out[static_cast<std::size_t>(l)]) continue;
+        if (masked.channels() == 1)
+          masked.at<std::uint8_t>(y + box.y, x + box.x) = lv;
+        else
+          masked.at<cv::Vec3b>(y + box.y, x + box.x) = cv::Vec3b::all(lv);
+      }
   }
 
   LocalizerView process(const cv::Mat& image, double t_s, const std::optional<GripperPoses>& grippers) {

@@ -38,10 +38,13 @@
 //      rim's width, where its outer edge shows, is added back for the radius). Checks: edges on >= 60 % of the
 //      rays, RMS residual <= max_pin_residual_px, radius within the range, flat interior
 //      (SD <= 12 DN, mean above the cable's threshold). Fewer than expected_pins -> kPinOccluded
-//      naming which pin (by its number in the last good view); more -> kRejected. Pins are
+//      naming which pin (by its number in the last good view); more -> kRejected. expected_pins
+//      -1: any number >= 1 (none found -> kPinOccluded); the first good search's count is then
+//      expected until reset() (a pin lost later is named as above). Pins are
 //      numbered by increasing bench x (ties, within 2 mm: increasing y).
 //   3. cable: a copy of the frame with the detected markers and the pins' discs filled with the
-//      local table level goes through the camera_contours pipeline (ContourExtractor); the
+//      local table level (and every cable-dark piece lying wholly within a pin's outline: the
+//      base's dark edge, which would push the pipeline out of its tracked ROI) goes through the camera_contours pipeline (ContourExtractor); the
 //      centreline is mapped to the bench plane at the axis height and ordered F (left gripper)
 //      to M by the gripper readback (the assignment with the smaller sum of end-to-gripper
 //      distances; a margin < 1 cm -> kCableNotFound "ends ambiguous"); an end farther than
@@ -93,7 +96,7 @@ cv::Point2d marker_corner(const MarkerDesign& m, int k, int rot);
 
 struct LocalizerOptions {
   std::vector<MarkerDesign> markers = parse_marker_design(default_marker_design());
-  int expected_pins = 0;                 ///< >= 0
+  int expected_pins = 0;                 ///< -1..64; 0: no pins (no search); -1: any number >= 1 (the first search's count is kept until reset)
   double pin_radius_min = 0.004;         ///< m, > 0
   double pin_radius_max = 0.04;          ///< m, > pin_radius_min
   double pin_height = 0.03;              ///< m, top face above the table (fixture design); 0: no correction

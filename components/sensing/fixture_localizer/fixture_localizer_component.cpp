@@ -44,7 +44,7 @@ class FixtureLocalizerComponent : public runtime::Component {
                                  "calibration plate design: 'id x y side ...' per ArUco marker (DICT_4X4_50; m, "
                                  "centre in the bench plane); 'auto': the routing plate (ids 0..3 at (+-0.30, "
                                  "+-0.21), side 0.04), as the cable bench's 'auto'");
-    expected_pins_ = declare_parameter("expected_pins", 0, "pins on the bench (fewer found: PIN_OCCLUDED)").range(0, 64);
+    expected_pins_ = declare_parameter("expected_pins", 0, "pins on the bench (fewer found: PIN_OCCLUDED); -1: any number >= 1, the first search's count then expected").range(-1, 64);
     pin_radius_range_ = declare_parameter("pin_radius_range", std::vector<double>{d.pin_radius_min, d.pin_radius_max},
                                           "min max radius of a pin (fixture design)")
                             .range(1e-4, 1.0)

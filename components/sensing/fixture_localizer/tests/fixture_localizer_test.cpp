@@ -389,6 +389,22 @@ TEST(FixtureLocalizer, BadFramesGetAQualityAndAReason) {
   v = two_expected.process(img, 0.0, ends(cable));
   EXPECT_EQ(v.quality, ViewQuality::kRejected);
   EXPECT_NE(v.reason.find("3 circles"), std::string::npos) << v.reason;
+  // expected_pins -1: any number; the first search's count is then expected (a pin lost later
+  // is PIN_OCCLUDED by its number); no pin at all is PIN_OCCLUDED.
+  FixtureLocalizer any(options(-1));
+  v = any.process(img, 0.0, ends(cable));
+  ASSERT_TRUE(v.ok()) << v.reason;
+  EXPECT_EQ(v.pins.size(), 3u);
+  two.render(cable, &img);
+  v = any.process(img, 0.03, ends(cable));
+  EXPECT_EQ(v.quality, ViewQuality::kPinOccluded);
+  EXPECT_NE(v.reason.find("pin 2 at ("), std::string::npos) << v.reason;
+  FixtureLocalizer none(options(-1));
+  CableCamera no_pins(hwsim::routing_camera_options(), render_options(), fixtures({}));
+  no_pins.render(cable, &img);
+  v = none.process(img, 0.0, ends(cable));
+  EXPECT_EQ(v.quality, ViewQuality::kPinOccluded);
+  EXPECT_NE(v.reason.find("none found"), std::string::npos) << v.reason;
 }
 
 // Per-frame cost at 1936 x 1456 mono8 (tracked steady state; the first frame searches).
@@ -410,6 +426,9 @@ TEST(FixtureLocalizer, PerFrameCost) {
     t0 = std::chrono::steady_clock::now();
     const LocalizerView v = loc.process(img, 0.03 * i, ends(cable));
     ASSERT_TRUE(v.ok()) << v.reason;
+    // Tracked frames stay in the pipeline's tracked ROI (the pins' outlines are masked: before,
+    // their dark base edges sent every frame to a whole-frame search, 3x the cost).
+    EXPECT_EQ(v.contour.search, ContourSearch::kTrackedRoi) << v.contour.fallback_reason;
     if (i == 5)
       std::printf("[ figures ] tracked frame: calibration %.1f ms, pins %.1f ms, cable %.1f ms (contour search: %s %s)\n",
                   v.ms_calibration, v.ms_pins, v.ms_cable, to_string(v.contour.search), v.contour.fallback_reason.c_str());
