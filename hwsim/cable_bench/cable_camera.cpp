@@ -510,6 +510,86 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
   add_noise_and_quantise(frame_, out);
 }
 
+void CableCamera::render_regions(const std::vector<std::vector<Eigen::Vector2d>>& regions_m, double level, cv::Mat* out) {
+  if (!(level >= 0.0 && level <= 255.0))
+    throw std::invalid_argument(fmt::format("render_regions: level {} not in 0..255", level));
+  constexpr int kShift = 8;  // fillPoly's fractional bits
+  std::vector<std::vector<Eigen::Vector2d>> px(regions_m.size());
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (size_t r = 0; r < regions_m.size(); ++r) {
+    if (regions_m[r].size() < 3)
+      throw std::invalid_argument(fmt::format("render_regions: region {} has {} points (>= 3)", r, regions_m[r].size()));
+    px[r].resize(regions_m[r].size());
+    for (size_t i = 0; i < regions_m[r].size(); ++i) {
+      if (!project(Eigen::Vector3d(regions_m[r][i].x(), regions_m[r][i].y(), 0.0), &px[r][i]))
+        throw std::invalid_argument(fmt::format("render_regions: region {} point {} is behind the camera", r, i));
+      x0 = std::min(x0, px[r][i].x());
+      y0 = std::min(y0, px[r][i].y());
+      x1 = std::max(x1, px[r][i].x());
+      y1 = std::max(y1, px[r][i].y());
+    }
+  }
+  bg_blur_.copyTo(frame_);
+  const cv::Rect image(0, 0, cam_.width, cam_.height);
+  const int blur_margin = static_cast<int>(std::ceil(4.0 * opt_.blur_sigma_px)) + 2;
+  const cv::Rect inner = regions_m.empty() ? cv::Rect()
+                                           : cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 2, static_cast<int>(std::floor(y0)) - 2),
+                                                      cv::Point(static_cast<int>(std::ceil(x1)) + 3, static_cast<int>(std::ceil(y1)) + 3)) &
+                                                 image;
+  if (inner.area() > 0) {
+    const cv::Rect outer = cv::Rect(inner.x - blur_margin, inner.y - blur_margin, inner.width + 2 * blur_margin,
+                                    inner.height + 2 * blur_margin) &
+                           image;
+    // Coverage: 1 inside, 0 outside, and within 3 px of an edge 0.5 + the signed distance of
+    // the pixel centre to the polygon (px; exact area coverage for a straight edge).
+    cov_.create(outer.size(), CV_32F);
+    cov_.setTo(0.0f);
+    for (const auto& poly : px) {
+      std::vector<cv::Point> ipoly;
+      std::vector<cv::Point2f> fpoly;
+      for (const auto& p : poly) {
+        ipoly.emplace_back(static_cast<int>(std::lround((p.x() - outer.x) * (1 << kShift))),
+                           static_cast<int>(std::lround((p.y() - outer.y) * (1 << kShift))));
+        fpoly.emplace_back(static_cast<float>(p.x() - outer.x), static_cast<float>(p.y() - outer.y));
+      }
+      cv::Mat mask(outer.size(), CV_8U, cv::Scalar(0)), band_in, band_out;
+      cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{ipoly}, cv::Scalar(1), cv::LINE_8, kShift);
+      cv::dilate(mask, band_out, cv::Mat(), cv::Point(-1, -1), 3);
+      cv::erode(mask, band_in, cv::Mat(), cv::Point(-1, -1), 3);
+      for (int y = 0; y < outer.height; ++y) {
+        const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+        const std::uint8_t* bo = band_out.ptr<std::uint8_t>(y);
+        const std::uint8_t* bi = band_in.ptr<std::uint8_t>(y);
+        float* c = cov_.ptr<float>(y);
+        for (int x = 0; x < outer.width; ++x) {
+          float v = static_cast<float>(m[x]);
+          if (bo[x] != bi[x])
+            v = static_cast<float>(std::clamp(0.5 + cv::pointPolygonTest(fpoly, cv::Point2f(float(x), float(y)), true), 0.0, 1.0));
+          c[x] = std::max(c[x], v);
+        }
+      }
+    }
+    bg_base_(outer).copyTo(roi_);
+    for (int y = 0; y < outer.height; ++y) {
+      const float* crow = cov_.ptr<float>(y);
+      float* row = roi_.ptr<float>(y);
+      for (int x = 0; x < outer.width; ++x) {
+        const float c = crow[x];
+        if (c <= 0.0f) continue;
+        for (int k = 0; k < channels_; ++k) {
+          float& v = row[x * channels_ + k];
+          v = static_cast<float>(v * (1.0 - c) + c * level);
+        }
+      }
+    }
+    if (!fix_.pins.empty()) paint_pin_tops(outer, roi_);
+    if (opt_.blur_sigma_px > 0.0) cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), opt_.blur_sigma_px);
+    const cv::Rect in_roi(inner.x - outer.x, inner.y - outer.y, inner.width, inner.height);
+    roi_(in_roi).copyTo(frame_(inner));
+  }
+  add_noise_and_quantise(frame_, out);
+}
+
 void CableCamera::draw_coverage(const std::vector<Eigen::Vector2d>& px, const std::vector<double>& rad_px,
                                 const cv::Rect& outer) {
   const size_t n = px.size();

@@ -170,6 +170,14 @@ class CableCamera {
   /// Every pixel = level (0..255, else std::invalid_argument), no noise: a black or blank
   /// frame as a grabber delivers it.
   void render_uniform(int level, cv::Mat* out) const;
+  /// Flat filled regions lying on the table (z = 0) instead of a cable (the dough bench's
+  /// overhead camera): each region a closed simple polygon (m, >= 3 points, either
+  /// orientation, the last point not repeated) in `level` DN (every channel), painted over the
+  /// table texture with antialiased coverage (within 3 px of an edge: 0.5 + the pixel centre's
+  /// signed distance to the projected polygon, exact for straight edges), then the same blur, lighting and noise as a cable frame; fixtures stay in the
+  /// background. Throws std::invalid_argument for a polygon of < 3 points, a point behind the
+  /// camera or a level outside 0..255.
+  void render_regions(const std::vector<std::vector<Eigen::Vector2d>>& regions_m, double level, cv::Mat* out);
   /// Lighting of the next frames (4); gain in (0, 4], |gradient| < 1, else std::invalid_argument.
   void set_lighting(const Lighting& l);
   const Lighting& lighting() const { return light_; }
