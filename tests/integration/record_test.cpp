@@ -1,6 +1,6 @@
 // `pliant record`, `pliant play`, `pliant bag` end to end: the tool and its publishers as
-// processes on their own DDS domains (180-186), the files checked with the MCAP reader and
-// the samples decoded with the generated types.
+// processes on their own DDS domains (180-186; 98 the launch --record case), the files checked
+// with the MCAP reader and the samples decoded with the generated types.
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -244,6 +244,55 @@ TEST(Record, SplitFilesAreEachCompleteAndAddUp) {
   }
   EXPECT_EQ(total, 600u);
   EXPECT_GE(files, 3u);  // 2 s of samples, 0.5 s per file
+}
+
+TEST(Record, LaunchRecordsAWallClockDeploymentFromItsFirstSample) {
+  // A wall-clock deployment starts writing as soon as its components are active: with
+  // --record the launcher activates them only once the recorder matched every output, so the
+  // file starts at each writer's first sample: the talker read by the listener, and "lonely",
+  // whose only reader is the recorder (without the gate it is active right after configure).
+  const int d = 98;
+  const fs::path dir = scratch() / "launch_wall";
+  fs::create_directories(dir);
+  const std::string xml = (dir / "wall.xml").string();
+  std::ofstream(xml) << "<deployment name=\"rec_wall_" << ::getpid() << "\" domain=\"" << d << "\">\n"
+                     << R"(  <component name="talker" type="test_talker"><param name="rate" value="200"/></component>
+  <component name="lonely" type="test_talker">
+    <param name="rate" value="200"/>
+    <port name="out" topic="rec/lonely"/>
+  </component>
+  <component name="listener" type="test_listener"><param name="expect" value="100"/></component>
+</deployment>
+)";
+  const std::string file = (dir / "wall.mcap").string();
+  const auto t0 = Steady::now();
+  std::string out, err;
+  ASSERT_EQ(run_tool("launch_wall", {"launch", xml, "--record", file, "--duration", "20"}, &out, &err), 0) << out << err;
+  std::printf("launch --record of the wall-clock deployment: %.2f s\n",
+              std::chrono::duration<double>(Steady::now() - t0).count());
+  EXPECT_EQ(err.find("still miss"), std::string::npos) << err;  // every output matched the recorder in time
+  EXPECT_EQ(check_errors(file), "");
+  const auto r = read_vectors(file);
+  for (const std::string topic : {"chatter", "rec/lonely"}) {
+    ASSERT_EQ(r.samples.count(topic), 1u) << topic << "\n" << out << err;
+    const auto& s = r.samples.at(topic);
+    ASSERT_GE(s.size(), 50u) << topic;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      ASSERT_EQ(s[i].header().seq(), i) << topic << ": the recording must start at the writer's first sample";
+      ASSERT_EQ(s[i].data()[0], static_cast<double>(i)) << topic;
+    }
+  }
+  EXPECT_GE(r.samples.at("chatter").size(), 100u);  // up to the listener's 100th sample at least
+  // The task result is in the file too (latched, written before the launcher stops the recorder).
+  ASSERT_EQ(r.payloads.count("pliant/task_result"), 1u) << out;
+  const auto& res = r.payloads.at("pliant/task_result").back();
+  pliant::idl::TypeTraits<pliant::system::TaskResult>::PubSubType codec;
+  eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(res.size()));
+  std::copy(res.begin(), res.end(), p.data);
+  p.length = static_cast<std::uint32_t>(res.size());
+  pliant::system::TaskResult result;
+  ASSERT_TRUE(codec.deserialize(&p, &result));
+  EXPECT_TRUE(result.success());
 }
 
 TEST(Play, ReplaysIntoAComponentWithTheRecordedTimingAndBytes) {

@@ -45,7 +45,9 @@ constexpr const char* kUsage =
     "  --clock-mode M     sim clock: lockstep, free or ticks instead of the deployment's\n"
     "                     clock_mode (default free; ticks: legacy, for benchmarks)\n"
     "  --record FILE      record the run into FILE.mcap (pliant record --all on the domain,\n"
-    "                     from before the first component to after the task result)\n"
+    "                     from before the first component to after the task result; nothing\n"
+    "                     is activated, nor sim time started, before every output matched\n"
+    "                     the recorder, at most 2 s after all are configured)\n"
     "  --json-result      after the last line, print the outcome as one JSON object:\n"
     "                     {\"outcome\", \"success\", \"exit_code\", \"figures\": {\"name\":\n"
     "                     {\"value\", \"unit\"}}, \"message\", \"source\", \"run_id\", \"line\"}\n"
@@ -172,8 +174,9 @@ int run_launch(int argc, char** argv) {
   }
   posix_spawnattr_destroy(&attr);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its participant joins the domain
-  // Sim time starts once every output has matched the recorder too: the file then holds each
-  // writer's first sample (a wall-clock deployment's components start writing when active).
+  // Sim time starts, and a wall-clock deployment's components are activated (they write as
+  // soon as they are active), once every output has matched the recorder too: the file then
+  // holds each writer's first sample.
   options.extra_readers = 1;
   const int rc = pliant::launch::Launcher(options).run();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last samples reach it

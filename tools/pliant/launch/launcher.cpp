@@ -502,7 +502,9 @@ struct Launcher::Impl {
       if (!c.host.empty() && c.host != "localhost") a.insert(a.end(), {"--host", c.host});
       for (const auto& p : c.params) a.insert(a.end(), {"--param", p.name + "=" + p.value});
       for (const auto& [port, topic] : remaps[c.name]) a.insert(a.end(), {"--remap", port + "=" + topic});
-      if (d->clock.kind == dep::ClockKind::sim) {  // the gate before sim time starts
+      // The gate before sim time starts, and before a wall-clock deployment is activated when
+      // readers outside it count (--record: the recorder).
+      if (d->clock.kind == dep::ClockKind::sim || opt.extra_readers > 0) {
         for (const auto& [port, readers] : readers_of[c.name])
           a.insert(a.end(), {"--expect-readers", port + "=" + std::to_string(readers)});
       }
@@ -709,9 +711,14 @@ struct Launcher::Impl {
 
   // -------------------------------------------------------------------------- status lookups
 
-  /// Before sim time starts: every local output has matched the readers the deployment wires
-  /// to it (a reliable writer drops what it wrote before its reader matched: under load the
-  /// writer's side of a match can come 100s of ms after the reader's), or kOutputMatchWait
+  /// A wall-clock deployment waits for its outputs' readers before activation only when
+  /// readers outside it count (LaunchOptions::extra_readers: the recorder of --record).
+  bool wall_output_gate() const { return d->clock.kind != dep::ClockKind::sim && opt.extra_readers > 0; }
+
+  /// Before sim time starts (with wall_output_gate(): before anyone is activated): every local
+  /// output has matched the readers the deployment wires to it and the extra readers (a
+  /// reliable writer drops what it wrote before its reader matched: under load the writer's
+  /// side of a match can come 100s of ms after the reader's), or kOutputMatchWait
   /// has passed since everything else was ready (a reader with incompatible QoS never
   /// matches; it is reported, not waited for forever).
   bool outputs_matched_or_waited(TimePoint now) {
@@ -729,9 +736,10 @@ struct Launcher::Impl {
     }
     if (!outputs_wait_reported) {
       outputs_wait_reported = true;
-      print_err(fmt::format("warning: starting sim time although {} output{} still miss{} readers after {:g} s: {}",
-                            waiting.size(), waiting.size() == 1 ? "" : "s", waiting.size() == 1 ? "es" : "",
-                            kOutputMatchWait, dep::join(waiting)));
+      print_err(fmt::format("warning: {} although {} output{} still miss{} readers after {:g} s: {}",
+                            wall_output_gate() ? "activating the components" : "starting sim time", waiting.size(),
+                            waiting.size() == 1 ? "" : "s", waiting.size() == 1 ? "es" : "", kOutputMatchWait,
+                            dep::join(waiting)));
     }
     return true;
   }
@@ -1264,8 +1272,11 @@ struct Launcher::Impl {
       if (s.state() == LifecycleState::UNCONFIGURED) {
         send(*inst, LifecycleTransition::CONFIGURE, now);
       } else if (s.state() == LifecycleState::INACTIVE && activating && waiting_inputs(*inst).empty() &&
-                 (!inst->clock_master || (others_active && outputs_matched_or_waited(now)))) {
+                 (!inst->clock_master || (others_active && outputs_matched_or_waited(now))) &&
+                 (!wall_output_gate() || outputs_matched_or_waited(now))) {
         // Sim time starts when the master is active: everyone else must be running by then.
+        // On a wall clock with outside readers (--record) nobody is activated before every
+        // output matched them: a wall-clock component writes as soon as it is active.
         send(*inst, LifecycleTransition::ACTIVATE, now);
       }
     }

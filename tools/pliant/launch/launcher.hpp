@@ -83,9 +83,11 @@ struct LaunchOptions {
   /// Sim clock mode instead of the deployment's clock_mode (--clock-mode): "lockstep", "free",
   /// "ticks"; empty: the deployment's.
   std::string clock_mode;
-  /// Readers outside the deployment that every output of a sim-time deployment waits for
-  /// (with the deployment's own) before sim time starts: 1 with --record (the recorder reads
-  /// every topic), so that the recording starts at each writer's first sample.
+  /// Readers outside the deployment that every output waits for (with the deployment's own)
+  /// before sim time starts, and on a wall clock before any component is activated (at most
+  /// kOutputMatchWait, then a warning names the outputs still short of readers): 1 with
+  /// --record (the recorder reads every topic), so that the recording starts at each writer's
+  /// first sample.
   int extra_readers = 0;
   double sigint_grace_s = 3;       ///< stop ladder: SIGINT, then SIGTERM after this
   double sigterm_grace_s = 2;      ///< then SIGKILL after this
@@ -130,7 +132,9 @@ class Launcher {
 inline constexpr double kDiscoveryWindow = 0.25;
 inline constexpr double kAnnouncementWait = 1.0;
 /// How long the clock master's activation waits for the deployment's outputs to match their
-/// readers once everything else is active (sim deployments; see outputs_matched_or_waited).
+/// readers once everything else is active (sim deployments), and a wall-clock deployment's
+/// activation for the extra readers (--record) once everything is configured (see
+/// outputs_matched_or_waited).
 inline constexpr double kOutputMatchWait = 2.0;
 /// After a Stop{shutdown}, how long the components get to finalise and exit by themselves
 /// before the SIGINT -> SIGTERM -> SIGKILL ladder starts on those left.
