@@ -111,6 +111,16 @@ void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::ui
 
 void McapWriter::close_chunk() {
   if (chunk_.empty()) return;
+  if (!chunk_has_messages_) {
+    // Only Schema/Channel records (a flush before a new topic's first message): straight into
+    // the data section, not a Chunk without messages, whose message times (0) would make the
+    // file start in 1970 for viewers that take the span from the chunk index (Foxglove's
+    // McapIndexedIterableSource does).
+    put(chunk_.data(), chunk_.size());
+    chunk_.clear();
+    chunk_index_.clear();
+    return;
+  }
   const std::uint32_t crc = crc32(chunk_.data(), chunk_.size());
   std::vector<std::uint8_t> compressed;
   if (options_.compression != Compression::kNone) {
@@ -118,8 +128,8 @@ void McapWriter::close_chunk() {
   }
   const std::vector<std::uint8_t>& records = options_.compression == Compression::kNone ? chunk_ : compressed;
   ChunkIndex index;
-  index.message_start_time = chunk_has_messages_ ? chunk_start_ : 0;
-  index.message_end_time = chunk_has_messages_ ? chunk_end_ : 0;
+  index.message_start_time = chunk_start_;
+  index.message_end_time = chunk_end_;
   index.chunk_start_offset = offset_;
   index.compression = compression_name(options_.compression);
   index.compressed_size = records.size();

@@ -3,7 +3,8 @@
 //
 // Layout it writes: magic, Header, then the data section (chunks of Schema/Channel/Message
 // records, each chunk followed by one Message Index per channel in it, or plain records when
-// unchunked; Attachments and Metadata between chunks), Data End with the data-section CRC,
+// unchunked; Attachments and Metadata between chunks; Schema/Channel records flushed before
+// any message of their chunk go between chunks too: every chunk holds messages), Data End with the data-section CRC,
 // the summary (Schemas, Channels, Statistics, Chunk Indexes, Attachment Indexes, Metadata
 // Indexes, grouped by opcode), one Summary Offset per group, the Footer with the summary
 // CRC and the closing magic. The data-section CRC covers every byte from the file's first

@@ -366,6 +366,53 @@ TEST(McapCorrupt, HugeLengthFieldNamesTheRecord) {
   std::remove(path.c_str());
 }
 
+// The recorder flushes every second, also right after a new topic's Schema and Channel and
+// before its first message: those records go between chunks, and every chunk holds messages
+// (a chunk index entry with message times 0 would start the file in 1970 for Foxglove, which
+// takes the file's span from the chunk index).
+TEST(Mcap, FlushBeforeTheFirstMessageWritesNoChunkWithoutMessages) {
+  const auto path = temp_path("flush_first");
+  const auto cut_path = temp_path("flush_first_cut");
+  const auto fixed = temp_path("flush_first_fixed");
+  std::uint64_t bytes_after_flush = 0;
+  {
+    McapWriter w(path);
+    const auto s = w.add_schema("pliant::x::T", "omgidl", {'s'});
+    const auto a = w.add_channel(s, "/a", "cdr");
+    w.flush();
+    bytes_after_flush = w.file_bytes();
+    const std::uint8_t b[4] = {0, 1, 0, 0};
+    for (std::uint32_t i = 0; i < 5; ++i) w.write(a, i, 1'000 + i, 1'000 + i, b, sizeof b);
+    w.flush();
+    const auto c = w.add_channel(s, "/b", "cdr");  // a late topic, flushed before its message
+    w.flush();
+    w.write(c, 0, 2'000, 2'000, b, sizeof b);
+  }
+  McapReader r(path);
+  const auto& sum = r.summary();
+  ASSERT_EQ(sum.chunk_indexes.size(), 2u);
+  for (const auto& ci : sum.chunk_indexes) {
+    EXPECT_GE(ci.message_start_time, 1'000u);
+    EXPECT_FALSE(ci.message_index_offsets.empty());
+  }
+  EXPECT_EQ(sum.chunk_indexes.front().message_start_time, 1'000u);
+  EXPECT_EQ(sum.chunk_indexes.back().message_start_time, 2'000u);
+  EXPECT_EQ(read_all(r).size(), 6u);
+  EXPECT_TRUE(r.check().ok()) << first_error(r);
+  // Killed right after the first flush: the channel is in the file and the file recovers.
+  const auto full = read_file(path);
+  write_file(cut_path, Bytes(full.begin(), full.begin() + static_cast<long>(bytes_after_flush)));
+  const auto rep = recover(cut_path, fixed, Compression::kZstd);
+  EXPECT_EQ(rep.messages, 0u);
+  McapReader rf(fixed);
+  EXPECT_TRUE(rf.check().ok()) << first_error(rf);
+  ASSERT_EQ(rf.summary().channels.size(), 1u);
+  EXPECT_EQ(rf.summary().channels.at(0).topic, "/a");
+  std::remove(path.c_str());
+  std::remove(cut_path.c_str());
+  std::remove(fixed.c_str());
+}
+
 TEST(McapTruncated, RefusedUnlessAskedThenRecoveredToAValidFile) {
   const auto path = temp_path("trunc");
   const auto fixed = temp_path("trunc_fixed");
