@@ -16,6 +16,8 @@ endif()
 
 # Another DDS vendor (Cyclone DDS) on pliant's IDL and a running deployment.
 add_subdirectory(interop)
+# MCAP recordings read by Foxglove's npm libraries (tests/interop/foxglove/README.md).
+add_subdirectory(interop/foxglove)
 
 # Stress tests: built, not in the ctest suite (run by hand, tests/README.md).
 add_subdirectory(stress)

@@ -30,6 +30,24 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
+# The Foxglove interop test (tests/interop/foxglove): node, npm and the npm packages it pins
+# (package-lock.json), installed once; no network once they match the lock file.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  say "installing nodejs and npm (tests/interop/foxglove)"
+  if [[ $(id -u) -ne 0 ]]; then SUDO=sudo; else SUDO=; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+fi
+PLIANT_FOXGLOVE="$PLIANT_ROOT/tests/interop/foxglove"
+if ! cmp -s "$PLIANT_FOXGLOVE/package-lock.json" "$PLIANT_FOXGLOVE/node_modules/.pliant-lock.json"; then
+  say "npm ci in tests/interop/foxglove (the MCAP libraries Foxglove uses)"
+  if (cd "$PLIANT_FOXGLOVE" && npm ci --ignore-scripts --no-audit --no-fund --loglevel=error >/dev/null); then
+    cp "$PLIANT_FOXGLOVE/package-lock.json" "$PLIANT_FOXGLOVE/node_modules/.pliant-lock.json"
+  else
+    say "warning: npm ci failed (offline?): foxglove_interop_test fails until it has run"
+  fi
+fi
+
 if [[ ! -f "$PLIANT_BUILD/build.ninja" ]]; then
   say "configuring $PLIANT_BUILD"
   cmake -S "$PLIANT_ROOT" -B "$PLIANT_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
