@@ -59,6 +59,15 @@ struct DoneReport {
 class ClockMember {
  public:
   virtual void on_clock(const ClockSample& sample) = 0;
+  /// Lockstep round `sample`, which the member would run as a no-op: round 0 with nothing due
+  /// up to the grant (`next_due_ns`, from its last report, is later), or a later round of a
+  /// grant its clock already stands at with no input pending. Then it moves its clock to the
+  /// grant and returns true, and the hub answers the round for it without waking it (same hub
+  /// thread and lock as on_clock). Why this is exact: what a round delivers is what is queued
+  /// at the member's readers when the round arrives, and a sample queued there has already
+  /// marked its port pending (intra-process delivery is synchronous; from another process the
+  /// sample is taken by the receive thread ahead of the round behind it, clock.hpp).
+  virtual bool skip_round(const ClockSample& sample, std::int64_t next_due_ns) = 0;
 
  protected:
   ~ClockMember() = default;

@@ -49,10 +49,10 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       // Read by tests/bench (the clock's traffic per process): the container's own line.
       std::fprintf(stderr,
                    "[%s] clock hub: received %llu clock samples over %.2f s wall (%.1f/s), sent %llu replies for "
-                   "%zu members (%llu member replies)\n",
+                   "%zu members (%llu member replies, %llu member rounds answered without waking the member)\n",
                    name_.c_str(), static_cast<unsigned long long>(received_), wall_s,
                    wall_s > 0 ? static_cast<double>(received_) / wall_s : 0.0, static_cast<unsigned long long>(sent_),
-                   joined_, static_cast<unsigned long long>(member_reports_));
+                   joined_, static_cast<unsigned long long>(member_reports_), static_cast<unsigned long long>(skipped_));
     }
     dds_.delete_writer(writer_);
   }
@@ -87,6 +87,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     it->active = report.active;
     it->last = report;
     it->answered = Key{report.epoch, report.grant, report.round};
+    if (report.epoch != 0) it->ran_epoch = report.epoch;
     if (joined && have_current_ && !answered_current_) {
       // A member that joins while a round is under way runs it too: the container's reply
       // to that round then covers it (a follower process joining is waited for the same way).
@@ -102,6 +103,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     bool active = false;
     Key answered;
     DoneReport last;
+    std::uint64_t ran_epoch = 0;  // the master's epoch of the last round the member ran itself
   };
 
   bool any_active_locked() const {
@@ -175,23 +177,42 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       s.round = sample.round();
       std::lock_guard<std::mutex> lock(mutex_);
       ++received_;
-      if (sample.mode() == pliant::system::ClockMode::CLOCK_LOCKSTEP) {
-        const Key key{s.epoch, s.grant, s.round};
-        if (have_current_ && key == current_) {
-          // A resend: the master did not get our reply (or matched us late), or members are
-          // still at it (they answer a resend of a round they finished again: ignored here).
-          if (answered_current_ && have_last_) {
-            writer_->write(&last_);
-            continue;
-          }
-        } else {
-          current_ = key;
-          current_sample_ = s;
-          have_current_ = true;
-          answered_current_ = false;
-        }
+      if (sample.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) {
+        for (const Entry& e : entries_) e.member->on_clock(s);
+        continue;
       }
-      for (const Entry& e : entries_) e.member->on_clock(s);
+      const Key key{s.epoch, s.grant, s.round};
+      if (have_current_ && key == current_) {
+        // A resend: the master did not get our reply (or matched us late): answer it again;
+        // or members are still at it: hand it again to those who have not answered.
+        if (answered_current_ && have_last_) {
+          writer_->write(&last_);
+        } else {
+          for (const Entry& e : entries_)
+            if (e.answered != key) e.member->on_clock(s);
+        }
+        continue;
+      }
+      current_ = key;
+      current_sample_ = s;
+      have_current_ = true;
+      answered_current_ = false;
+      for (Entry& e : entries_) {
+        // A member that ran a round of this master itself (not just joined) and for which
+        // this round is a no-op is answered here, without a wake-up (ClockMember::skip_round).
+        if (e.active && e.ran_epoch == key.epoch && e.member->skip_round(s, e.last.next_due_ns)) {
+          e.answered = key;
+          e.last.epoch = key.epoch;
+          e.last.grant = key.grant;
+          e.last.round = key.round;
+          e.last.delivered = 0;
+          e.last.ns = std::max(e.last.ns, s.ns);
+          ++skipped_;
+          continue;
+        }
+        e.member->on_clock(s);
+      }
+      settle_locked(false);  // every member skipped: the round is answered now
     }
   }
 
@@ -208,7 +229,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   bool have_current_ = false, answered_current_ = false;
   pliant::system::ClockDone last_;
   bool have_last_ = false;
-  std::uint64_t received_ = 0, sent_ = 0, member_reports_ = 0, write_failures_ = 0;
+  std::uint64_t received_ = 0, sent_ = 0, member_reports_ = 0, write_failures_ = 0, skipped_ = 0;
   std::size_t joined_ = 0;
 };
 

@@ -140,6 +140,18 @@ class ComponentRunner::HubMember final : public hub::ClockMember {
     r_.take_clock_sample(sample);
     r_.wake_.notify();
   }
+  bool skip_round(const hub::ClockSample& s, std::int64_t next_due_ns) override {
+    if (s.round == 0) {
+      if (next_due_ns <= s.ns) return false;  // a timer is due: the member runs the round
+    } else {
+      if (r_.clock_.now_ns() < s.ns) return false;  // it has not run this grant's round 0
+      for (const auto& p : r_.component_->ports_)
+        if (p->direction() == PortDirection::kInput && p->has_pending()) return false;
+    }
+    r_.clock_samples_received_.fetch_add(1, std::memory_order_relaxed);
+    r_.clock_.advance_to(s.ns);
+    return true;
+  }
 
  private:
   ComponentRunner& r_;
@@ -176,11 +188,15 @@ hub::ClockHub* find_container_clock_hub() {
 
 class ComponentRunner::SystemListener : public dds::DataReaderListener {
  public:
-  explicit SystemListener(WakeSignal& wake) : wake_(wake) {}
-  void on_data_available(dds::DataReader*) override { wake_.notify(); }
+  SystemListener(WakeSignal& wake, std::atomic<bool>& pending) : wake_(wake), pending_(pending) {}
+  void on_data_available(dds::DataReader*) override {
+    pending_.store(true, std::memory_order_release);
+    wake_.notify();
+  }
 
  private:
   WakeSignal& wake_;
+  std::atomic<bool>& pending_;
 };
 
 ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std::unique_ptr<Component>()>& factory)
@@ -231,7 +247,7 @@ void ComponentRunner::open_system_endpoints() {
     own_dds_ = std::make_unique<DdsContext>(o);
     dds_ = own_dds_.get();
   }
-  system_listener_ = std::make_unique<SystemListener>(wake_);
+  system_listener_ = std::make_unique<SystemListener>(wake_, system_pending_);
   status_writer_ = dds_->create_writer(dds_->topic<pliant::system::ComponentStatus>(topics::kStatus), "latched");
   result_writer_ = dds_->create_writer(dds_->topic<pliant::system::TaskResult>(topics::kTaskResult), "latched");
   lifecycle_reader_ = dds_->create_reader(dds_->topic<pliant::system::LifecycleCommand>(topics::kLifecycle),
@@ -1255,9 +1271,13 @@ int ComponentRunner::run() {
     {
       std::lock_guard<std::recursive_mutex> lock(component_mutex_);
       ReentryScope inside(reentry_slot(), this);
-      handle_lifecycle_commands();
-      handle_stop_commands();
-      handle_parameter_requests();
+      // The command readers are read when their listener saw data (a take on each of them in
+      // every pass cost a container of 36 lockstep members ~40k Fast DDS calls per second).
+      if (system_pending_.exchange(false, std::memory_order_acq_rel)) {
+        handle_lifecycle_commands();
+        handle_stop_commands();
+        handle_parameter_requests();
+      }
       const bool in_rounds = lockstep() && state_ == LifecycleState::ACTIVE;  // inputs drained by the rounds
       // Again while a drain left an input pending (a reply that came back on this thread from
       // a component this one wrote to), bounded as in dispatch().

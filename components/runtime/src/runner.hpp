@@ -171,6 +171,8 @@ class ComponentRunner : public detail::ComponentHost {
   hub::ClockHub* clock_hub_ = nullptr;
   std::unique_ptr<HubMember> hub_member_;
   std::unique_ptr<SystemListener> system_listener_;
+  /// A system command reader (lifecycle, stop, parameters) has data: the executor reads them.
+  std::atomic<bool> system_pending_{true};
 
   eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;
   eprosima::fastdds::dds::DataWriter* result_writer_ = nullptr;
