@@ -12,6 +12,8 @@
   <arg name="youngs_modulus"/>
   <arg name="density"/>
   <arg name="load" default="seed" doc="fem_deformation: seed (force on the 3 grasp nodes) | wrench (force and torque on the hand's pad)"/>
+  <arg name="grasp" default="force" doc="fem_deformation: rigid (the hand's pad translates without rotating, the force decides by how much; rigid_grasp.hpp) | force (the seed's: free grasp nodes loaded by the force, `load`)"/>
+  <arg name="gravity" default="0 0 0" doc="fem_deformation: gravity in the object frame, m/s^2 (the rig holds the object z up: 0 0 -9.81); grasp rigid only"/>
   <arg name="tare" default="first" doc="fem_deformation: first (the load the hand takes over from the rig at the grasp is the rest; the seed's e_zero) | none"/>
 
   <component name="fem" type="fem_deformation" after="bench">
@@ -21,6 +23,8 @@
     <param name="density" value="$(arg density)"/>
     <param name="load" value="$(arg load)"/>
     <param name="tare" value="$(arg tare)"/>
+    <param name="grasp" value="$(arg grasp)"/>
+    <param name="gravity" value="$(arg gravity)"/>
     <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
     <port name="material" topic="foam/material" qos="latched" external="true"/>
     <port name="mesh" topic="foam/mesh" qos="sensor"/>

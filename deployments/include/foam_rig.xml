@@ -13,6 +13,8 @@
   <arg name="seed"/>
   <arg name="netft_port"/>
   <arg name="netft_tcp_port"/>
+  <arg name="ft_window" default="50" doc="force_observer: moving-average window, samples (seed: 50)"/>
+  <arg name="still_hold" default="0" doc="force_observer: hold the wrench (offset drift re-tared) once the arm is still this long, s; 0: off"/>
   <arg name="fem_rate" default="50" doc="bench: truth FEM step rate, Hz"/>
   <arg name="noise_seed" default="-1" doc="bench: sensor noise seed alone (-1: seed + 1); trials on one foam sample"/>
 
@@ -40,6 +42,8 @@
     <!-- one poll per bench step: in lockstep every instant is on the bench's 500 Hz grid -->
     <param name="poll_rate" value="500"/>
     <param name="stale_timeout" value="0.25"/>
+    <param name="window" value="$(arg ft_window)"/>
+    <param name="still_hold" value="$(arg still_hold)"/>
     <port name="arm_state" topic="arm/state" qos="sensor"/>
     <port name="imu" topic="arm/imu" qos="sensor"/>
     <port name="command" topic="force_observer/command" qos="reliable" external="true"/>

@@ -1,7 +1,7 @@
 # FEM deformation estimator (seed 002 §2-3): co-rotational linear tetrahedral FEM, implicit
 # backward Euler, force spreading, pose extraction (eqs. 6-9). Pure library: Eigen, no DDS.
 pliant_add_library(pliant_fem_deformation
-  SOURCES corotational_fem.cpp pose_extraction.cpp
+  SOURCES corotational_fem.cpp pose_extraction.cpp rigid_grasp.cpp
   DEPS pliant_fem_mesh Eigen3::Eigen)
 # CHOLMOD (SuiteSparse, already a Ceres dependency) for the step's factorisation: its solves are
 # ~2x Eigen's SimplicialLDLT's on the block mesh (fewer fill-ins). Without it, Eigen's.
@@ -14,7 +14,7 @@ if(PLIANT_CHOLMOD_INCLUDE_DIR AND PLIANT_CHOLMOD_LIBRARY)
 endif()
 
 pliant_add_gtest(fem_deformation_test
-  SOURCES test/corotational_fem_test.cpp test/pose_extraction_test.cpp
+  SOURCES test/corotational_fem_test.cpp test/pose_extraction_test.cpp test/rigid_grasp_test.cpp
   DEPS pliant_fem_deformation
   LABELS unit blind_fem
   TIMEOUT 60)

@@ -435,6 +435,30 @@ StepStats CorotationalFem::step(const Eigen::VectorXd& f_ext) {
   return stats;
 }
 
+StaticStats CorotationalFem::relax_static(const Eigen::VectorXd& f_ext, int iterations) {
+  if (f_ext.size() != dof_count()) throw std::invalid_argument("CorotationalFem::relax_static: f_ext has the wrong size");
+  if (!f_ext.allFinite()) throw std::invalid_argument("CorotationalFem::relax_static: non-finite external force");
+  StaticStats stats;
+  v_.setZero();
+  const Eigen::VectorXd load = f_ext + f_gravity_;
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(dof_count());
+    update_rotations(q_);
+    accumulate_internal(q_, f);
+    Eigen::VectorXd r = load - f;
+    mask(r);
+    if (!factor_valid_ || factor_mass_coeff_ != 0.0 || factor_stiffness_coeff_ != 1.0 || rotations_drifted())
+      factorise(0.0, 1.0);
+    const Eigen::VectorXd dq = solver_->solve(r);
+    if (!dq.allFinite()) throw std::runtime_error("CorotationalFem::relax_static: the linear solve returned non-finite values");
+    q_ += dq;
+    stats.iterations = it + 1;
+    stats.residual_norm = r.norm();
+  }
+  stats.converged = true;
+  return stats;
+}
+
 StaticStats CorotationalFem::solve_static(const Eigen::VectorXd& f_ext, int max_iterations, double tolerance) {
   if (f_ext.size() != dof_count()) throw std::invalid_argument("CorotationalFem::solve_static: f_ext has the wrong size");
   if (!f_ext.allFinite()) throw std::invalid_argument("CorotationalFem::solve_static: non-finite external force");

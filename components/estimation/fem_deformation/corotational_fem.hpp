@@ -127,6 +127,13 @@ class CorotationalFem {
   /// positions, Newton with the warped tangent from the current state (velocities zeroed).
   StaticStats solve_static(const Eigen::VectorXd& f_ext, int max_iterations = 60, double tolerance = 1e-9);
 
+  /// `iterations` quasi-static Newton iterations from the current state (velocities zeroed),
+  /// the factorisation of K(R) reused while every rotation stays within refactor_angle of the
+  /// one it was factorised with (modified Newton: the residual is always the current one). For
+  /// tracking a slowly moved constraint one iteration per sample. residual_norm: the free-DOF
+  /// residual (N) before the last iteration; `converged` is always true (no test).
+  StaticStats relax_static(const Eigen::VectorXd& f_ext, int iterations = 1);
+
   /// Assembled warped stiffness K(R) at the current rotations, full 3n x 3n (for tests and
   /// the dense baseline; no Dirichlet treatment).
   Eigen::SparseMatrix<double> stiffness_matrix() const;

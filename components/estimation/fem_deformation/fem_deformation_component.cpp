@@ -20,6 +20,7 @@
 // The Eigen-using library headers first (see curvature_fit_component.cpp).
 #include "estimation/fem_deformation/corotational_fem.hpp"
 #include "estimation/fem_deformation/pose_extraction.hpp"
+#include "estimation/fem_deformation/rigid_grasp.hpp"
 #include "models/fem/material_record.hpp"
 #include "models/fem/tet_mesh.hpp"
 
@@ -72,6 +73,15 @@ class FemDeformationComponent : public runtime::Component {
                               "start: what the hand carries when it takes the object over is not deformation of "
                               "the gravity-free model); none = every wrench as it comes")
                 .choices({"none", "first"});
+    grasp_ = declare_parameter("grasp", "force",
+                               "force = the seed's model: the grasp nodes are free and carry the force (`load`); "
+                               "rigid = the hand's pad translates rigidly without rotating and the force decides "
+                               "its translation (rigid_grasp.hpp: the rig's rigid hand, translation-only commands)")
+                 .choices({"force", "rigid"});
+    gravity_ = declare_parameter("gravity", std::vector<double>{0.0, 0.0, 0.0},
+                                 "body acceleration in the object frame (grasp rigid only: the rest is the object "
+                                 "settled under its weight with the pad held, the tare's state), m/s^2");
+    rigid_gain_ = declare_parameter("rigid_gain", 1.0, "grasp rigid: quasi-Newton step fraction per sample").range(1e-3, 1.0);
     max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
     publish_every_ = declare_parameter("publish_every", 10, "publish the mesh every n samples").range(1, 100000);
     add_on_sample("step", *wrench_, [this](const sensing::ContactWrench& w) { on_wrench(w); });
@@ -109,8 +119,30 @@ class FemDeformationComponent : public runtime::Component {
     o.mass_damping = *alpha_;
     o.stiffness_damping = *beta_;
     o.refactor_angle = *refactor_angle_;
-    model_ = std::make_unique<CorotationalFem>(object_data_.mesh, mat,
-                                               object_data_.fixed_nodes, o);
+    PLIANT_THROW_UNLESS(gravity_->size() == 3, runtime::ConfigureError, "gravity: expected 3 values, got {}",
+                        gravity_->size());
+    const Eigen::Vector3d g((*gravity_)[0], (*gravity_)[1], (*gravity_)[2]);
+    PLIANT_THROW_UNLESS(g.allFinite(), runtime::ConfigureError, "gravity: non-finite value");
+    if (*grasp_ == "rigid") {
+      RigidGraspOptions ro;
+      ro.fem = o;
+      ro.fem.gravity = g;
+      ro.gain = *rigid_gain_;
+      try {
+        rigid_ = std::make_unique<RigidGraspModel>(object_data_, mat, ro);
+      } catch (const std::exception& e) {
+        PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "grasp rigid: {}", e.what());
+      }
+      const Eigen::Matrix3d& K = rigid_->pad_stiffness();
+      const Eigen::Vector3d& r = rigid_->rest_force();
+      log().info("rigid grasp ({} pad nodes): rest force ({:.4f}, {:.4f}, {:.4f}) N under gravity ({}, {}, {}) m/s^2, "
+                 "pad stiffness diag ({:.2f}, {:.2f}, {:.2f}) N/m",
+                 rigid_->pad().size(), r.x(), r.y(), r.z(), g.x(), g.y(), g.z(), K(0, 0), K(1, 1), K(2, 2));
+    } else {
+      PLIANT_THROW_UNLESS(g.squaredNorm() == 0.0, runtime::ConfigureError,
+                          "gravity needs grasp:=rigid (its rest state is the sagged object held at the pad)");
+      model_ = std::make_unique<CorotationalFem>(object_data_.mesh, mat, object_data_.fixed_nodes, o);
+    }
     log().info("{}: {} nodes, {} tets, {} clamped, grasp nodes {} {} {} (1-based), E {} Pa nu {}", prefix,
                object_data_.mesh.node_count(), object_data_.mesh.tet_count(), object_data_.fixed_nodes.size(),
                object_data_.grasp_nodes[0] + 1, object_data_.grasp_nodes[1] + 1, object_data_.grasp_nodes[2] + 1,
@@ -120,7 +152,10 @@ class FemDeformationComponent : public runtime::Component {
   void on_material(const estimation::FemMaterial& m) {
     try {
       Material mat{m.youngs_modulus(), m.poisson_ratio(), m.density() > 0.0 ? m.density() : *density_};
-      model_->set_material(mat);
+      if (rigid_)
+        rigid_->set_material(mat);
+      else
+        model_->set_material(mat);
       log().info("material from calibration: E {:.1f} +- {:.1f} Pa, nu {:.3f}, density {:.1f} kg/m^3", mat.youngs_modulus,
                  m.youngs_modulus_se(), mat.poisson_ratio, mat.density);
     } catch (const std::exception& e) {
@@ -159,18 +194,30 @@ class FemDeformationComponent : public runtime::Component {
       F -= tare_force_;
       T -= tare_torque_;
     }
-    const Eigen::VectorXd f =
-        pad_load_ ? spread_wrench(model_->node_count(), pad_, model_->positions(), F, T)
-                  : spread_force(model_->node_count(), object_data_.grasp_nodes, Eigen::Vector3d::Constant(1.0 / 3.0), F);
-    try {
-      for (std::int64_t k = 0; k < *substeps_; ++k) model_->step(f);
-    } catch (const std::exception& e) {
-      model_->reset();
-      log().error("FEM step failed ({}): estimate reset to rest", e.what());
+    if (rigid_) {
+      // Tared: F is the change since the rest; untared: the change from the model's rest force.
+      const Eigen::Vector3d dF = *tare_ == "first" ? F : Eigen::Vector3d(F - rigid_->rest_force());
+      try {
+        for (std::int64_t k = 0; k < *substeps_; ++k) rigid_->step(dF);
+      } catch (const std::exception& e) {
+        rigid_->reset();
+        log().error("FEM step failed ({}): estimate reset to rest", e.what());
+      }
+    } else {
+      const Eigen::VectorXd f =
+          pad_load_ ? spread_wrench(model_->node_count(), pad_, model_->positions(), F, T)
+                    : spread_force(model_->node_count(), object_data_.grasp_nodes, Eigen::Vector3d::Constant(1.0 / 3.0), F);
+      try {
+        for (std::int64_t k = 0; k < *substeps_; ++k) model_->step(f);
+      } catch (const std::exception& e) {
+        model_->reset();
+        log().error("FEM step failed ({}): estimate reset to rest", e.what());
+      }
     }
     ++steps_;
+    const CorotationalFem& model = rigid_ ? rigid_->fem() : *model_;
     const auto& g = object_data_.grasp_nodes;
-    const TrianglePose pose = extract_pose(model_->position(g[0]), model_->position(g[1]), model_->position(g[2]));
+    const TrianglePose pose = extract_pose(model.position(g[0]), model.position(g[1]), model.position(g[2]));
     common::Header header = w.header();  // the sample time of the force that produced this estimate
     common::PoseStamped ps;
     ps.header(header);
@@ -179,11 +226,11 @@ class FemDeformationComponent : public runtime::Component {
     if (steps_ % static_cast<std::uint64_t>(*publish_every_) != 0) return;
     estimation::FemMeshState ms;
     ms.header(header);
-    ms.node_count(static_cast<std::uint32_t>(model_->node_count()));
-    const Eigen::VectorXd& q = model_->positions();
+    ms.node_count(static_cast<std::uint32_t>(model.node_count()));
+    const Eigen::VectorXd& q = model.positions();
     ms.positions().assign(q.data(), q.data() + q.size());
     fill_pose(pose, ms.pose());
-    ms.kinetic_energy(model_->kinetic_energy());
+    ms.kinetic_energy(model.kinetic_energy());
     ms.steps(static_cast<std::uint32_t>(steps_));
     ms.held(static_cast<std::uint32_t>(held_));
     mesh_out_->write(ms);
@@ -203,7 +250,10 @@ class FemDeformationComponent : public runtime::Component {
   runtime::InputPort<estimation::FemMaterial>* material_in_;
   runtime::OutputPort<estimation::FemMeshState>* mesh_out_;
   runtime::OutputPort<common::PoseStamped>* pose_out_;
-  runtime::Param<std::string> object_, mesh_prefix_, material_file_, load_, tare_;
+  runtime::Param<std::string> object_, mesh_prefix_, material_file_, load_, tare_, grasp_;
+  runtime::Param<std::vector<double>> gravity_;
+  runtime::Param<double> rigid_gain_;
+  std::unique_ptr<RigidGraspModel> rigid_;
   Eigen::Vector3d tare_force_ = Eigen::Vector3d::Zero(), tare_torque_ = Eigen::Vector3d::Zero();
   bool tared_ = false;
   std::vector<int> pad_;

@@ -67,6 +67,19 @@ class ForceObserver : public runtime::Component {
                                              "(gravity from the flange orientation + differentiated velocity)")
                                .choices({"imu", "kinematics"});
     window_ = declare_parameter("window", 50, "moving-average window (seed: 50 samples, 0.1 s at 500 Hz)").range(1, 5000);
+    still_hold_ = declare_parameter("still_hold", 0.0,
+                                    "drift compensation: once the arm (flange twist) has been still for this long, "
+                                    "the wrench is held at its value then and any change while still goes into "
+                                    "the offset (a rigid grasp that does not move cannot change the contact); "
+                                    "0: off")
+                      .range(0.0, 100.0)
+                      .unit("s");
+    still_speed_ = declare_parameter("still_speed", 2e-4, "still_hold: flange speed below which the arm is still")
+                       .range(0.0, 1.0)
+                       .unit("m/s");
+    still_rate_ = declare_parameter("still_rate", 2e-3, "still_hold: flange angular rate below which the arm is still")
+                      .range(0.0, 10.0)
+                      .unit("rad/s");
     poll_rate_ = declare_parameter("poll_rate", 1000.0, "socket poll rate").range(10.0, 10000.0).unit("Hz");
     stale_timeout_ = declare_parameter("stale_timeout", 0.1, "no record for this long: the stream is stale")
                          .range(0.005, 10.0)
@@ -173,7 +186,8 @@ class ForceObserver : public runtime::Component {
         log().warn("tare requested before any contact wrench: ignored");
         return;
       }
-      tare_ += ma_.mean();
+      tare_ = ma_.mean();  // the raw mean: the output is zero from here (a second tare was added to the first)
+      drift_.setZero();
       ma_.clear();
       window_t_.clear();
       log().info("tare: contact wrench zeroed (offset now F = ({:.3f}, {:.3f}, {:.3f}) N)", tare_(0), tare_(1), tare_(2));
@@ -374,7 +388,31 @@ class ForceObserver : public runtime::Component {
     ma_.push(w_o);
     window_t_.push_back(p.t);
     while (window_t_.size() > ma_.size()) window_t_.pop_front();
-    const Vector6d mean = ma_.mean() - tare_;
+    Vector6d mean = ma_.mean() - tare_;
+    if (*still_hold_ > 0.0) {
+      Eigen::VectorXd a;
+      const bool still = arm_.at(p.t, &a) && a.segment<3>(7).norm() < *still_speed_ &&
+                         a.segment<3>(10).norm() < *still_rate_;
+      if (!still) {
+        still_since_ = -1.0;
+        if (holding_) log().info("arm moving: hold released (offset drift taken so far F = ({:.4f}, {:.4f}, {:.4f}) N)",
+                                 drift_(0), drift_(1), drift_(2));
+        holding_ = false;
+      } else if (still_since_ < 0.0) {
+        still_since_ = p.t;
+      }
+      mean -= drift_;
+      if (still && ma_.full() && p.t - still_since_ >= *still_hold_) {
+        if (!holding_) {
+          held_ = mean;
+          holding_ = true;
+          ++holds_;
+          if (worth_logging(holds_)) log().info("arm still for {:.1f} s: wrench held ({} holds)", *still_hold_, holds_);
+        }
+        drift_ += mean - held_;  // what changes while nothing moves is the sensor's offset
+        mean = held_;
+      }
+    }
     // The average describes the mean time of its samples (the window centre: for a linear
     // trend it equals the wrench then); the stamp says so, 49 ms behind the newest sample.
     double t_mean = 0.0;
@@ -459,6 +497,12 @@ class ForceObserver : public runtime::Component {
   PayloadIdentifier identifier_;
   std::optional<Payload> payload_;
   Vector6d tare_ = Vector6d::Zero();
+  // still_hold: offset drift taken while the arm is still, the held wrench.
+  runtime::Param<double> still_hold_, still_speed_, still_rate_;
+  Vector6d drift_ = Vector6d::Zero(), held_ = Vector6d::Zero();
+  double still_since_ = -1.0;
+  bool holding_ = false;
+  std::uint64_t holds_ = 0;
 };
 
 }  // namespace pliant::force_observer

@@ -1,0 +1,92 @@
+#include "estimation/fem_deformation/rigid_grasp.hpp"
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace pliant::fem {
+
+void RigidGraspOptions::validate() const {
+  fem.validate();
+  if (!(gain > 0.0 && gain <= 1.0)) throw std::invalid_argument("RigidGraspOptions: gain must be in (0, 1]");
+  if (!(max_step > 0.0 && std::isfinite(max_step))) throw std::invalid_argument("RigidGraspOptions: max_step must be > 0 m");
+  if (!(probe > 0.0 && std::isfinite(probe))) throw std::invalid_argument("RigidGraspOptions: probe must be > 0 m");
+  if (relax_iterations < 1) throw std::invalid_argument("RigidGraspOptions: relax_iterations must be >= 1");
+}
+
+RigidGraspModel::RigidGraspModel(const BoxObject& object, const Material& material, const RigidGraspOptions& options)
+    : object_(object), options_(options) {
+  options_.validate();
+  pad_ = grasp_pad(object_);
+  if (pad_.size() < 3) throw std::invalid_argument("RigidGraspModel: the grasp pad has fewer than 3 nodes");
+  std::vector<int> constrained = object_.fixed_nodes;
+  constrained.insert(constrained.end(), pad_.begin(), pad_.end());
+  fem_ = std::make_unique<CorotationalFem>(object_.mesh, material, constrained, options_.fem);
+  solve_rest();
+}
+
+RigidGraspModel::~RigidGraspModel() = default;
+
+void RigidGraspModel::place_pad(const Eigen::Vector3d& u) {
+  for (int i : pad_) fem_->set_constrained_position(i, object_.mesh.nodes[i] + u);
+}
+
+Eigen::Vector3d RigidGraspModel::reaction() {
+  const Eigen::VectorXd f = fem_->internal_forces(fem_->positions());
+  const Eigen::VectorXd& g = fem_->gravity_forces();
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  for (int i : pad_) r += f.segment<3>(3 * i) - g.segment<3>(3 * i);
+  return r;
+}
+
+void RigidGraspModel::solve_rest() {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(fem_->dof_count());
+  const auto static_at = [&](const Eigen::Vector3d& u) {
+    fem_->reset();
+    place_pad(u);
+    const StaticStats s = fem_->solve_static(zero, 100, 1e-10);
+    if (!s.converged)
+      throw std::runtime_error("RigidGraspModel: static solve at pad offset (" + std::to_string(u.x()) + ", " +
+                               std::to_string(u.y()) + ", " + std::to_string(u.z()) + ") m did not converge");
+    return reaction();
+  };
+  const double h = options_.probe;
+  for (int a = 0; a < 3; ++a) {
+    const Eigen::Vector3d e = Eigen::Vector3d::Unit(a) * h;
+    K0_.col(a) = (static_at(e) - static_at(-e)) / (2.0 * h);
+  }
+  K0_ = 0.5 * (K0_ + K0_.transpose()).eval();
+  Eigen::LDLT<Eigen::Matrix3d> ldlt(K0_);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(K0_.determinant() > 0.0))
+    throw std::runtime_error("RigidGraspModel: pad stiffness at rest is not positive definite");
+  K0_inv_ = K0_.inverse();
+  rest_force_ = static_at(Eigen::Vector3d::Zero());
+  q_rest_ = fem_->positions();
+  reset();
+}
+
+void RigidGraspModel::set_material(const Material& material) {
+  fem_->set_material(material);
+  solve_rest();
+}
+
+void RigidGraspModel::reset() {
+  fem_->set_state(q_rest_, Eigen::VectorXd::Zero(fem_->dof_count()));
+  u_.setZero();
+  model_force_.setZero();
+}
+
+void RigidGraspModel::step(const Eigen::Vector3d& force_change) {
+  if (!force_change.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite force");
+  model_force_ = reaction() - rest_force_;
+  Eigen::Vector3d du = options_.gain * (K0_inv_ * (force_change - model_force_));
+  const double n = du.norm();
+  if (n > options_.max_step) du *= options_.max_step / n;
+  u_ += du;
+  place_pad(u_);
+  fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+}
+
+}  // namespace pliant::fem

@@ -1,0 +1,88 @@
+#pragma once
+// Rigid-grasp estimator (issue 15): the hand of the seed's rig holds its pad rigidly (no slip)
+// and the chain commands translations only (pose_servo's orientation gains are 0, foam_motion
+// translates), so the pad of the estimator's mesh translates by u without rotating, as the
+// bench's hand does, instead of being three free nodes loaded by the force (the seed's
+// code). The force then decides u: u is updated once per force sample by the quasi-Newton step
+//   u <- u + clamp(gain K0^-1 (dF - (R(q) - R_rest)), max_step)
+// where R(q) = sum over the pad nodes of (f_int - f_gravity) is the force the hand applies to
+// the model in its current state, R_rest that force at rest, K0 = dR/du at rest (N/m, central
+// differences of static solves) and dF the measured force change since the tare. The mesh
+// follows the prescribed pad quasi-statically: one modified-Newton iteration of the
+// co-rotational model per sample (relax_static, gravity included), so R(q) is the static
+// reaction and the update is a Newton step on u with the rest tangent. Not the seed's implicit
+// dynamics: with a prescribed pad a dynamic mesh answers a pad move with the stiffness of the
+// elements next to the pad (far above K0), and the force-matching update oscillates; the
+// seed's dt of 0.02 s per 2 ms sample made its model quasi-static anyway (docs/blind_fem.md).
+//
+// Gravity (object frame, the catalogue / calibration density, never the bench's): the rest is
+// the object settled under its weight with the pad held at its design place, which is what the
+// bench's rig hands over at the grasp; the tare (first wrench) is that rest, so dF = 0 <-> u = 0
+// and the sag pre-stress shapes the response (a sagged bar pulled along its axis lifts).
+//
+// Why: a force-loaded free grasp is a cantilever (Z compliance 1 / (3EI/L^3)), four times as
+// soft in bending as the held pad (guided end, 12EI/L^3), so it turns force noise and drift
+// into four times the bending, tilts where the hand cannot, and buckles under the axial push of
+// the sensing poses (the dead-load cantilever's critical force pi^2 EI / (4 L^2) ~ 0.1 N on the
+// soft bar). Units m, N, s. Thread-safety: one instance per thread.
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <vector>
+
+#include "estimation/fem_deformation/corotational_fem.hpp"
+#include "models/fem/tet_mesh.hpp"
+
+namespace pliant::fem {
+
+struct RigidGraspOptions {
+  FemOptions fem;               // dt, damping, gravity (object frame) of the mesh's dynamics
+  double gain = 1.0;            // quasi-Newton step fraction per sample, (0, 1]
+  double max_step = 0.002;      // m, largest pad move per sample (a large force jump is spread)
+  double probe = 1e-3;          // m, central-difference step of K0
+  int relax_iterations = 3;     // modified-Newton iterations of the mesh per sample
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+class RigidGraspModel {
+ public:
+  /// `object`: the estimator's mesh with its clamped nodes; the pad is grasp_pad(object).
+  /// Solves the rest and K0. Throws std::invalid_argument (bad options / material) or
+  /// std::runtime_error (a static solve that does not converge, K0 singular).
+  RigidGraspModel(const BoxObject& object, const Material& material, const RigidGraspOptions& options);
+  ~RigidGraspModel();
+
+  /// New material: rest and K0 recomputed, state back to rest.
+  void set_material(const Material& material);
+  /// One sample: `force_change` (N, object frame) is the measured force minus the tare.
+  /// Throws std::invalid_argument for a non-finite force (state unchanged).
+  void step(const Eigen::Vector3d& force_change);
+  /// Back to the rest state.
+  void reset();
+
+  const Eigen::Vector3d& pad_displacement() const { return u_; }  // m
+  const Eigen::Vector3d& rest_force() const { return rest_force_; }  // N, the hand's force at rest
+  const Eigen::Matrix3d& pad_stiffness() const { return K0_; }       // N/m, at rest
+  /// Force change the model carries now (R(q) - R_rest, N), as of the last step.
+  const Eigen::Vector3d& model_force_change() const { return model_force_; }
+  const CorotationalFem& fem() const { return *fem_; }
+  const std::vector<int>& pad() const { return pad_; }
+
+ private:
+  void solve_rest();
+  Eigen::Vector3d reaction();
+  void place_pad(const Eigen::Vector3d& u);
+
+  BoxObject object_;
+  RigidGraspOptions options_;
+  std::vector<int> pad_;
+  std::unique_ptr<CorotationalFem> fem_;
+  Eigen::VectorXd q_rest_;
+  Eigen::Vector3d u_ = Eigen::Vector3d::Zero(), rest_force_ = Eigen::Vector3d::Zero(),
+                  model_force_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d K0_ = Eigen::Matrix3d::Zero(), K0_inv_ = Eigen::Matrix3d::Zero();
+};
+
+}  // namespace pliant::fem
