@@ -728,7 +728,12 @@ struct Launcher::Impl {
       const auto w = waiting_outputs(i);
       waiting.insert(waiting.end(), w.begin(), w.end());
     }
-    if (waiting.empty()) return true;
+    if (waiting.empty()) {
+      // On a wall clock the gate is asked again for a respawned component: its new writers
+      // get their own bounded wait (and warning) for the recorder.
+      if (wall_output_gate()) outputs_wait_since.reset(), outputs_wait_reported = false;
+      return true;
+    }
     if (!outputs_wait_since) outputs_wait_since = now;
     if (now - *outputs_wait_since < from_seconds(kOutputMatchWait)) {
       wake_at(*outputs_wait_since + from_seconds(kOutputMatchWait));
