@@ -13,7 +13,10 @@ using pliant::system::LifecycleState;
 namespace {
 constexpr std::int64_t kOverrunLogIntervalNs = 10'000'000'000;  // one overrun line per activity
 
-std::int64_t period_of(double rate_hz) { return static_cast<std::int64_t>(1e9 / rate_hz); }
+// Rounded, not truncated: 1e9 / (1000 / 30.0) is 29999999.99..., and a truncated 29999999 ns
+// period drifts off the 10 ms grid of the other activities (on lockstep every such frame is an
+// instant of its own, 1 ns before the state of the same nominal instant).
+std::int64_t period_of(double rate_hz) { return std::llround(1e9 / rate_hz); }
 }  // namespace
 
 void apply_parameters(std::deque<ParameterSlot>& slots, std::deque<Activity>& activities,
