@@ -9,12 +9,16 @@
       -> arm<i>/controller x n (each its own arm's joints and sigma_i; no talk between them;
          one container process by default, container:=false: a process each)
       -> dough/torque (one sample per arm) -> dough_bench;
-    dough_metrics scores the true shape (truth/dough/shape) against c(sigma_i).
+    dough_metrics scores the true shape (truth/dough/shape) against c(sigma_i);
+    dough_bench's overhead camera -> dough/image -> shape_observer (contour, area, eq. 4.41
+    through the camera's specification) -> dough/observed_dissimilarity -> dough_metrics
+    (dissimilarity_mm true and measured). The controllers do not use the camera.
 
   pliant launch deployments/dough_shape_control.xml contacts:=36 target:=diamond
   pliant launch deployments/dough_shape_control.xml plant:=perturbed robust:=on contacts:=36
   The result line carries rms_contact_error_mm, area_error_m2, dissimilarity_mm, peak_force_N,
-  duration_s, time_to_tolerance_s, held_commands.
+  duration_s, time_to_tolerance_s, held_commands, dissimilarity_measured_mm,
+  image_dissimilarity_error_mm, image_area_error_m2, observed_frames.
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="dough_shape_control" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
@@ -34,6 +38,7 @@
   <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame (Delta v is tuned for 100)"/>
   <arg name="container" default="true" doc="true: the n controllers share one process (a container); false: one process each"/>
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
+  <arg name="camera_rate" default="5" doc="overhead camera frame rate, Hz (sim)"/>
 
   <component name="bench" type="dough_bench">
     <param name="arms" value="$(arg contacts)"/>
@@ -42,7 +47,20 @@
     <param name="seed" value="$(arg seed)"/>
     <port name="torque" topic="dough/torque" qos="reliable"/>
     <port name="encoders" topic="dough/encoders" qos="sensor"/>
+    <param name="camera_rate" value="$(arg camera_rate)"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
+    <port name="image" topic="dough/image" qos="large"/>
+  </component>
+
+  <!-- The overhead camera's frames -> the measured boundary (the camera's specification:
+       1024 x 768, f 1400 px, 0.5 m above the table, straight down; the rig's own mounting is
+       the bench's business). -->
+  <component name="observer" type="shape_observer" after="bench">
+    <param name="target" value="$(arg target)"/>
+    <param name="target_file" value="$(arg target_file)"/>
+    <port name="image" topic="dough/image" qos="large"/>
+    <port name="shape" topic="dough/observed_shape" qos="sensor"/>
+    <port name="dissimilarity" topic="dough/observed_dissimilarity" qos="sensor"/>
   </component>
 
   <component name="planner" type="contact_planner" after="bench">
@@ -83,5 +101,6 @@
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
     <port name="targets" topic="dough/contact_targets" qos="latched"/>
     <port name="torque" topic="dough/torque" qos="reliable"/>
+    <port name="observed" topic="dough/observed_dissimilarity" qos="sensor"/>
   </component>
 </deployment>

@@ -14,12 +14,12 @@ pliant_add_gtest(dough_sim_test
 # out, joint torques in, truth for the scorer.
 pliant_add_component(dough_bench
   SOURCES dough_bench_component.cpp
-  DEPS pliant_dough_sim)
+  DEPS pliant_dough_sim pliant_cable_camera)
 
 # dough_metrics: the scorer (reads truth/dough/shape).
 pliant_add_component(dough_metrics
   SOURCES dough_metrics_component.cpp
-  DEPS pliant_contact_planner)
+  DEPS pliant_contact_planner pliant_shape_observer)
 
 # dough_eval: bench speed against real time, the closed loop of the seed's cases and their
 # figures (PNG), in one process without DDS (by hand: build/bin/dough_eval; docs/dough.md).

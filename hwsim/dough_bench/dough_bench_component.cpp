@@ -3,12 +3,22 @@
 // arms' interface is the real one: joint encoders out (one bus frame for all arms,
 // quantised), joint-torque commands in (one sample per arm, any writer). A command older than
 // command_timeout leaves its arm unpowered (zero torque, counted). The true dough shape goes
-// to truth/dough/shape for the scorer only. docs/dough.md.
+// to truth/dough/shape for the scorer only. An overhead camera (the project's renderer,
+// hwsim/cable_bench CableCamera::render_regions) photographs the disc from its actual mounting
+// (`camera_position`: 0.3 mm higher than the drawing the chain uses) on `dough/image`.
+// Pick-and-place (seed set 2, `grip_force` > 0): each arm's drive adds the gripper's closing
+// force, grip_force N at its tip towards the contacts' centroid, on top of the joint-torque
+// command. docs/dough.md.
 #include <cmath>
 #include <memory>
 #include <random>
 
+#include <cstring>
+
+#include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
+#include "models/planar_arm/two_link_arm.hpp"
+#include "pliant/idl/dlo_traits.hpp"
 #include "models/planar_arm/rig_parameters.hpp"
 #include "pliant/idl/dough_traits.hpp"
 #include "pliant/runtime/main.hpp"
@@ -27,6 +37,7 @@ class DoughBench : public runtime::Component {
     encoders_ = &declare_output<actuation::ArmEncoders>("encoders", "dough/encoders", "joint encoders of every arm", "sensor");
     truth_ = &declare_output<sensing::DoughShape>("truth_shape", "truth/dough/shape",
                                                   "TRUTH: boundary, contacts, contact forces, area", "sensor");
+    image_ = &declare_output<sensing::Image>("image", "dough/image", "overhead camera frames (mono8)", "large");
     rig_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
     plant_ = declare_parameter("plant", "nominal", "dough material: nominal (set 1) or perturbed (task 2: m, k1, c1 +25 %, c2 9000)")
                  .choices({"nominal", "perturbed"});
@@ -44,6 +55,23 @@ class DoughBench : public runtime::Component {
     command_timeout_ = declare_parameter("command_timeout", 0.1, "an arm whose newest command is older than this gets zero torque")
                            .range(1e-3, 60.0)
                            .unit("s");
+    camera_rate_ = declare_parameter("camera_rate", 5.0, "overhead camera frame rate").range(0.1, 100.0).unit("Hz");
+    camera_width_ = declare_parameter("camera_width", 1024, "overhead camera image width").range(16, 4096).unit("px");
+    camera_height_ = declare_parameter("camera_height", 768, "overhead camera image height").range(16, 4096).unit("px");
+    camera_focal_ = declare_parameter("camera_focal_px", 1400.0, "overhead camera focal length").range(1.0, 1e5).unit("px");
+    camera_position_ = declare_parameter("camera_position", std::vector<double>{0.0, 0.0, 0.5003},
+                                         "the camera's actual mounting over the table (its drawing: 0, 0, 0.5)")
+                           .range(-10.0, 10.0)
+                           .unit("m");
+    camera_rpy_ = declare_parameter("camera_rpy_deg", std::vector<double>{0.0, 0.0, 0.0}, "the camera's actual tilt from straight down")
+                      .range(-45.0, 45.0)
+                      .unit("deg");
+    camera_seed_ = declare_parameter("camera_seed", 7, "table texture and sensor noise").min(0);
+    grip_force_ = declare_parameter("grip_force", 0.0,
+                                    "pick-and-place: the gripper's closing force per finger (set 2: M g / (3 mu) = 1.78 N); 0: none")
+                      .range(0.0, 20.0)
+                      .unit("N");
+    add_periodic("camera", camera_rate_, [this] { publish_image(); });
     add_on_sample("torque", *torque_, [this](const actuation::ArmTorqueCommand& c) { on_torque(c); });
     add_periodic("encoders", encoder_rate_, [this] { publish_encoders(); });
     add_periodic("truth", truth_rate_, [this] { publish_truth(); });
@@ -69,6 +97,23 @@ class DoughBench : public runtime::Component {
     for (int i = 0; i < 2 * o.arms; ++i) f.push_back(std::exp(*mass_scatter_ * g(rng) - 0.5 * *mass_scatter_ * *mass_scatter_));
     sim_->scale_link_masses(f);
     last_command_.assign(o.arms, -1e300);
+    command_.assign(o.arms, Eigen::Vector2d::Zero());
+    PLIANT_THROW_UNLESS(camera_position_->size() == 3 && camera_rpy_->size() == 3, runtime::ConfigureError,
+                        "camera_position and camera_rpy_deg need 3 values each");
+    CameraOptions cam;
+    cam.width = static_cast<int>(*camera_width_);
+    cam.height = static_cast<int>(*camera_height_);
+    cam.focal_px = *camera_focal_;
+    for (int k = 0; k < 3; ++k) cam.position[k] = (*camera_position_)[k], cam.rpy_deg[k] = (*camera_rpy_)[k];
+    RenderOptions ro;
+    ro.background_level = 70.0;  // dark table, light dough (kDoughLevel)
+    ro.background_contrast = 10.0;
+    ro.seed = static_cast<std::uint64_t>(*camera_seed_);
+    try {
+      camera_ = std::make_unique<CableCamera>(cam, ro);
+    } catch (const std::exception& e) {
+      throw runtime::ConfigureError(fmt::format("camera: {}", e.what()));
+    }
     physics_.configure(1.0 / *physics_rate_, 100000);
     log().info("dough: {} nodes, {} elements, {} plant; {} arms (link masses x{:.3f}..x{:.3f} of spec)",
                sim_->network().mesh().node_count(), sim_->network().mesh().element_count(), *plant_, o.arms,
@@ -87,8 +132,11 @@ class DoughBench : public runtime::Component {
   }
 
   void on_stop(bool engaged, const std::string&) override {
-    if (engaged && sim_) sim_->zero_torques();
-    log().warn("stop {}", engaged ? "engaged: every arm unpowered" : "released");
+    if (engaged && sim_) {
+      for (auto& c : command_) c.setZero();
+      sim_->zero_torques();
+    }
+    log().warn("stop {}", engaged ? "engaged: every arm unpowered (a gripper keeps its closing force)" : "released");
   }
 
   void on_torque(const actuation::ArmTorqueCommand& c) {
@@ -101,7 +149,7 @@ class DoughBench : public runtime::Component {
     }
     if (stop_engaged()) return;
     physics();  // the command acts from now on
-    sim_->set_torque(c.arm(), Eigen::Vector2d(c.shoulder(), c.elbow()));
+    command_[c.arm()] = Eigen::Vector2d(c.shoulder(), c.elbow());
     last_command_[c.arm()] = now_s();
   }
 
@@ -109,19 +157,55 @@ class DoughBench : public runtime::Component {
     const double now = now_s();
     for (int i = 0; i < sim_->arms(); ++i)
       if (now - last_command_[i] > *command_timeout_ && last_command_[i] > -1e299) {
-        sim_->set_torque(i, Eigen::Vector2d::Zero());
+        command_[i].setZero();
         last_command_[i] = -1e300;
         ++timeouts_;
         if (worth_logging(timeouts_)) log().warn("arm {}: no torque command for {} s, unpowered ({} timeouts so far)", i, *command_timeout_, timeouts_);
       }
     const auto before = sim_->counters();
-    const auto r = physics_.advance(now, [&](double, double dt) { sim_->step(dt); });
+    const auto r = physics_.advance(now, [&](double, double dt) {
+      apply_torques();
+      sim_->step(dt);
+    });
     if (r.skipped_s > 0 && worth_logging(++skipped_)) log().warn("physics fell behind by {:.3f} s: skipped ({} times)", r.skipped_s, skipped_);
     const auto& c = sim_->counters();
     if (c.newton_failures != before.newton_failures && worth_logging(c.newton_failures))
       log().warn("implicit step did not converge ({} steps so far)", c.newton_failures);
     if (c.ik_failures != before.ik_failures && worth_logging(c.ik_failures))
       log().warn("a contact left its arm's workspace ({} so far)", c.ik_failures);
+  }
+
+  // Joint torques of every arm: its command, plus (grip_force > 0) the gripper's closing force
+  // J^T f at the tip, f = grip_force towards the contacts' centroid (the drive's own loop).
+  void apply_torques() {
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    if (*grip_force_ > 0) {
+      for (int i = 0; i < sim_->arms(); ++i) centre += sim_->contact_position(i);
+      centre /= sim_->arms();
+    }
+    for (int i = 0; i < sim_->arms(); ++i) {
+      Eigen::Vector2d tau = stop_engaged() ? Eigen::Vector2d::Zero() : command_[i];
+      if (*grip_force_ > 0) {
+        const Eigen::Vector2d d = centre - sim_->contact_position(i);
+        if (d.norm() > 1e-9)
+          tau += planar_arm::jacobian(sim_->arm(i), sim_->joint_positions(i)).transpose() * (*grip_force_ * d.normalized());
+      }
+      sim_->set_torque(i, tau);
+    }
+  }
+
+  void publish_image() {
+    physics();
+    camera_->render_regions({sim_->boundary()}, kDoughLevel, &frame_);
+    sensing::Image& m = image_msg_;
+    m.header(make_header("camera"));
+    m.width(static_cast<std::uint32_t>(frame_.cols));
+    m.height(static_cast<std::uint32_t>(frame_.rows));
+    m.encoding("mono8");
+    m.step(static_cast<std::uint32_t>(frame_.cols));
+    m.data().resize(static_cast<std::size_t>(frame_.cols) * frame_.rows);
+    for (int y = 0; y < frame_.rows; ++y) std::memcpy(m.data().data() + static_cast<std::size_t>(y) * frame_.cols, frame_.ptr(y), frame_.cols);
+    image_->write(m);
   }
 
   void publish_encoders() {
@@ -161,6 +245,15 @@ class DoughBench : public runtime::Component {
   runtime::InputPort<actuation::ArmTorqueCommand>* torque_;
   runtime::OutputPort<actuation::ArmEncoders>* encoders_;
   runtime::OutputPort<sensing::DoughShape>* truth_;
+  runtime::OutputPort<sensing::Image>* image_;
+  static constexpr double kDoughLevel = 215.0;  // DN, the dough's grey in the frame (wheat dough, lit)
+  runtime::Param<double> camera_rate_, camera_focal_, grip_force_;
+  runtime::Param<std::int64_t> camera_width_, camera_height_, camera_seed_;
+  runtime::Param<std::vector<double>> camera_position_, camera_rpy_;
+  std::unique_ptr<CableCamera> camera_;
+  cv::Mat frame_;
+  sensing::Image image_msg_;
+  std::vector<Eigen::Vector2d> command_;
   dough::RigParameters rig_;
   runtime::Param<std::string> plant_;
   runtime::Param<double> physics_rate_, encoder_rate_, truth_rate_, counts_, max_torque_, mass_scatter_, command_timeout_;

@@ -7,13 +7,28 @@
 //   peak_force_N          largest contact force over arms and time (Figs. 3.10/3.11)
 //   duration_s            sim time scored
 //   held_commands         torque commands sent as zero-torque holds (stale / invalid inputs)
+//   dissimilarity_measured_mm   the shape observer's eq. 4.41 from its newest frame
+//                         (dough/observed_dissimilarity; every contour sample, docs/dough.md),
+//   image_dissimilarity_error_mm  measured - true at that frame's instant, the true one by the
+//                         observer's definition (the true boundary polygon resampled like the
+//                         contour: the vision error alone), image_area_error_m2
+//                         measured - true area at that instant, observed_frames (NaN / 0
+//                         without an observer)
+//   shape_reference = initial (pick-and-place, set 2): shape_error_mm = RMS over the boundary
+//                         nodes of their distance to the initial boundary after the best rigid
+//                         alignment (the shape's distortion, transport and rotation removed), at
+//                         the end, max_shape_error_mm its maximum over the run, grip_force_N the
+//                         smallest of the fingers' mean inward normal forces at the end
 // and the first time the RMS error went below success_tolerance_mm (time_to_tolerance_s).
 // docs/dough.md.
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <memory>
 
 #include "planning/contact_planner/target_curve.hpp"
+#include "sensing/shape_observer/shape_observer.hpp"
+#include "pliant/idl/common_traits.hpp"
 #include "pliant/idl/dough_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
@@ -26,6 +41,10 @@ class DoughMetrics : public runtime::Component {
     truth_ = &declare_input<sensing::DoughShape>("truth_shape", "truth/dough/shape", "TRUTH: the dough's shape", "sensor");
     targets_ = &declare_input<planning::ContactTargets>("targets", "dough/contact_targets", "planner's c(sigma_i)", "latched");
     torque_ = &declare_input<actuation::ArmTorqueCommand>("torque", "dough/torque", "the controllers' commands (holds counted)");
+    observed_ = &declare_input<common::VectorStamped>("observed", "dough/observed_dissimilarity",
+                                                      "shape observer: [dissimilarity (m), area (m^2), ok]", "sensor");
+    shape_reference_ = declare_parameter("shape_reference", "none", "initial: score the distortion from the initial shape (set 2)")
+                           .choices({"none", "initial"});
     target_ = declare_parameter("target", "ellipse", "target curve (dissimilarity)").choices({"ellipse", "diamond", "file"});
     semi_axes_ = declare_parameter("semi_axes", std::vector<double>{0.05, 0.032}, "ellipse semi-axes").range(1e-3, 1.0).unit("m");
     diamond_ = declare_parameter("diamond_a", 0.05, "diamond vertex distance").range(1e-3, 1.0).unit("m");
@@ -33,6 +52,12 @@ class DoughMetrics : public runtime::Component {
     duration_ = declare_parameter("duration", 200.0, "score after this long (sim time from activation)").range(0.1, 1e5).unit("s");
     tolerance_ = declare_parameter("success_tolerance_mm", 0.1, "success: final RMS contact error <= this").range(0.0, 1e3).unit("mm");
     add_on_sample("truth_shape", *truth_, [this](const sensing::DoughShape& s) { on_truth(s); });
+    add_on_sample("observed", *observed_, [this](const common::VectorStamped& v) {
+      if (v.data().size() >= 3 && v.data()[2] > 0.5 && std::isfinite(v.data()[0])) {
+        ++observed_frames_;
+        last_observed_ = v;
+      }
+    });
     add_on_sample("torque", *torque_, [this](const actuation::ArmTorqueCommand& c) { held_ += c.held(); });
     add_periodic("evaluate", 10.0, [this] { evaluate(); });
   }
@@ -57,8 +82,54 @@ class DoughMetrics : public runtime::Component {
     return std::sqrt(sum / s.contacts().size());
   }
 
+  // Eq. 4.41 on the true shape: RMS foot-point distance of the non-actuated boundary nodes.
+  double true_dissimilarity(const sensing::DoughShape& s) const {
+    double d2 = 0.0;
+    int m = 0;
+    for (const auto& b : s.boundary()) {
+      bool contact = false;
+      for (const auto& c : s.contacts()) contact |= std::hypot(b.x() - c.x(), b.y() - c.y()) < 1e-12;
+      if (contact) continue;
+      const auto fp = contact_planner::foot_point(*curve_, Eigen::Vector2d(b.x(), b.y()), 512);
+      d2 += fp.distance * fp.distance;
+      ++m;
+    }
+    return m ? std::sqrt(d2 / m) : std::numeric_limits<double>::quiet_NaN();
+  }
+
+  // RMS distance of the boundary nodes to the initial ones after the best rigid alignment.
+  double shape_error(const sensing::DoughShape& s) const {
+    const auto& b0 = initial_.boundary();
+    const auto& b = s.boundary();
+    if (b.size() != b0.size() || b.empty()) return std::numeric_limits<double>::quiet_NaN();
+    Eigen::Vector2d c0 = Eigen::Vector2d::Zero(), c = Eigen::Vector2d::Zero();
+    for (std::size_t k = 0; k < b.size(); ++k) c0 += Eigen::Vector2d(b0[k].x(), b0[k].y()), c += Eigen::Vector2d(b[k].x(), b[k].y());
+    c0 /= b.size();
+    c /= b.size();
+    double sd = 0.0, sc = 0.0;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      const Eigen::Vector2d p = Eigen::Vector2d(b[k].x(), b[k].y()) - c, q = Eigen::Vector2d(b0[k].x(), b0[k].y()) - c0;
+      sd += p.dot(q);
+      sc += p.x() * q.y() - p.y() * q.x();
+    }
+    const double th = std::atan2(sc, sd), ct = std::cos(th), st = std::sin(th);
+    double e2 = 0.0;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      const Eigen::Vector2d p = Eigen::Vector2d(b[k].x(), b[k].y()) - c, q = Eigen::Vector2d(b0[k].x(), b0[k].y()) - c0;
+      e2 += (Eigen::Vector2d(ct * p.x() - st * p.y(), st * p.x() + ct * p.y()) - q).squaredNorm();
+    }
+    return std::sqrt(e2 / b.size());
+  }
+
   void on_truth(const sensing::DoughShape& s) {
     if (done_) return;
+    history_.push_back(s);
+    if (history_.size() > 32) history_.pop_front();
+    if (*shape_reference_ == "initial") {
+      if (initial_.boundary().empty()) initial_ = s;
+      const double e = shape_error(s);
+      if (std::isfinite(e)) max_shape_error_ = std::max(max_shape_error_, e);
+    }
     for (const auto& f : s.forces()) {
       const double n = std::hypot(f.x(), f.y());
       if (std::isfinite(n)) peak_force_ = std::max(peak_force_, n);
@@ -79,17 +150,21 @@ class DoughMetrics : public runtime::Component {
     const auto& s = truth_->latest();
     const double rms_mm = rms_error(s) * 1e3;
     const double area_err = std::abs(s.area() - curve_->area());
-    double d2 = 0.0;
-    int m = 0;
-    for (const auto& b : s.boundary()) {
-      bool contact = false;
-      for (const auto& c : s.contacts()) contact |= std::hypot(b.x() - c.x(), b.y() - c.y()) < 1e-12;
-      if (contact) continue;
-      const auto fp = contact_planner::foot_point(*curve_, Eigen::Vector2d(b.x(), b.y()), 512);
-      d2 += fp.distance * fp.distance;
-      ++m;
+    const double dissim_mm = true_dissimilarity(s) * 1e3;
+    // The observer's newest frame against the truth at its instant (same stamps: camera and
+    // truth timers share the clock; else the nearest truth sample).
+    double dissim_meas_mm = nan, dissim_err_mm = nan, img_area_err = nan;
+    if (observed_frames_ > 0) {
+      const std::int64_t t = last_observed_.header().stamp_ns();
+      const sensing::DoughShape* at = &history_.back();
+      for (const auto& h : history_)
+        if (std::llabs(h.header().stamp_ns() - t) < std::llabs(at->header().stamp_ns() - t)) at = &h;
+      dissim_meas_mm = last_observed_.data()[0] * 1e3;
+      std::vector<Eigen::Vector2d> poly;
+      for (const auto& b : at->boundary()) poly.emplace_back(b.x(), b.y());
+      dissim_err_mm = dissim_meas_mm - shape_observer::dissimilarity(*curve_, shape_observer::resample_closed(poly, 360)) * 1e3;
+      img_area_err = last_observed_.data()[1] - at->area();
     }
-    const double dissim_mm = m ? std::sqrt(d2 / m) * 1e3 : nan;
     const double duration = now_s() - activated_;
     const bool success = rms_mm <= *tolerance_;
     std::vector<runtime::Figure> figures{{"rms_contact_error_mm", rms_mm, "mm"},
@@ -98,11 +173,32 @@ class DoughMetrics : public runtime::Component {
                                          {"peak_force_N", peak_force_, "N"},
                                          {"duration_s", duration, "s"},
                                          {"time_to_tolerance_s", reached_ >= 0 ? reached_ : nan, "s"},
-                                         {"held_commands", double(held_), "1"}};
+                                         {"held_commands", double(held_), "1"},
+                                         {"dissimilarity_measured_mm", dissim_meas_mm, "mm"},
+                                         {"image_dissimilarity_error_mm", dissim_err_mm, "mm"},
+                                         {"image_area_error_m2", img_area_err, "m^2"},
+                                         {"observed_frames", double(observed_frames_), "1"}};
+    std::string shape_msg;
+    if (*shape_reference_ == "initial") {
+      const double e = shape_error(s) * 1e3;
+      // Grip: each finger's inward normal force (towards the contacts' centroid), the smallest.
+      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+      for (const auto& c : s.contacts()) centre += Eigen::Vector2d(c.x(), c.y());
+      centre /= std::max<std::size_t>(1, s.contacts().size());
+      double grip = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < s.contacts().size(); ++i) {
+        const Eigen::Vector2d d = (centre - Eigen::Vector2d(s.contacts()[i].x(), s.contacts()[i].y())).normalized();
+        grip = std::min(grip, d.dot(Eigen::Vector2d(s.forces()[i].x(), s.forces()[i].y())));
+      }
+      figures.push_back({"shape_error_mm", e, "mm"});
+      figures.push_back({"max_shape_error_mm", max_shape_error_ * 1e3, "mm"});
+      figures.push_back({"grip_force_N", grip, "N"});
+      shape_msg = fmt::format(", shape error {:.4f} mm (max {:.4f} mm), smallest grip {:.3f} N", e, max_shape_error_ * 1e3, grip);
+    }
     const std::string msg = fmt::format("{} contacts: RMS contact error {:.4f} mm ({} {:.3f} mm) after {:.1f} s, area error {:.3g} m^2, "
-                                        "dissimilarity {:.3f} mm, peak force {:.2f} N, {} held commands",
+                                        "dissimilarity {:.3f} mm (image {:.3f} mm), peak force {:.2f} N, {} held commands{}",
                                         s.contacts().size(), rms_mm, success ? "<=" : ">", *tolerance_, duration, area_err,
-                                        dissim_mm, peak_force_, held_);
+                                        dissim_mm, dissim_meas_mm, peak_force_, held_, shape_msg);
     log().info("{}", msg);
     publish_result(success, figures, msg);
   }
@@ -110,7 +206,13 @@ class DoughMetrics : public runtime::Component {
   runtime::InputPort<sensing::DoughShape>* truth_;
   runtime::InputPort<planning::ContactTargets>* targets_;
   runtime::InputPort<actuation::ArmTorqueCommand>* torque_;
-  runtime::Param<std::string> target_, file_;
+  runtime::InputPort<common::VectorStamped>* observed_;
+  runtime::Param<std::string> target_, file_, shape_reference_;
+  std::deque<sensing::DoughShape> history_;
+  sensing::DoughShape initial_;
+  common::VectorStamped last_observed_;
+  std::uint64_t observed_frames_ = 0;
+  double max_shape_error_ = 0.0;
   runtime::Param<std::vector<double>> semi_axes_;
   runtime::Param<double> diamond_, duration_, tolerance_;
   std::unique_ptr<contact_planner::TargetCurve> curve_;

@@ -127,7 +127,7 @@ pliant_add_deployment_test(replay_regression_integration_test SOURCE replay_regr
 pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 180
   LABEL dough
   DEPS pliant_test_probe
-  COMPONENTS dough_bench dough_metrics contact_planner shape_controller pliant_container)
+  COMPONENTS dough_bench dough_metrics contact_planner shape_controller shape_observer pliant_container)
 
 # --- blind FEM bundle, bench and sensor side (deployments/foam_force_observer.xml): domain 94 --
 pliant_add_deployment_test(foam_force_observer_integration_test SOURCE foam_force_observer_test.cpp TIMEOUT 180

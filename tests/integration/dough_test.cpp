@@ -1,6 +1,7 @@
 // Dough shape-control bundle, end to end: `pliant launch deployments/dough_shape_control.xml`
-// as a process (bench, planner, 12 replicated controllers, scorer over DDS, lockstep sim
-// clock); assertions on the launcher's `result:` line (seed 000 ch. III, set 1, case I).
+// as a process (bench with its overhead camera, shape observer, planner, 12 replicated
+// controllers, scorer over DDS, lockstep sim clock); assertions on the launcher's `result:`
+// line (seed 000 ch. III, set 1, case I).
 // DDS domains 201-202 (this bundle's range 201-209, tests/README.md). 8 s of sim time; 14-25 s
 // wall on a loaded 2-core machine. Environment (set by ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR.
 #include <gtest/gtest.h>
@@ -45,6 +46,17 @@ TEST(DoughShapeControl, TwelveContactsConvergeTowardTheEllipse) {
   EXPECT_LT(o.at("peak_force_N"), 6.0);
   EXPECT_LT(o.at("area_error_m2"), 3e-4);
   EXPECT_LE(o.at("held_commands"), 36.0);
+  // The overhead camera -> shape_observer (issue 17): 5 frames/s of sim time, every one
+  // measured (39 of 40 by the end, the first comes at activation). Against the truth at the
+  // frame's instant, by the observer's own definition (every contour sample): measured
+  // +0.009 mm (the unit tests: <= 0.003 mm on static shapes; the camera sits 0.3 mm higher
+  // than its specification, 0.06 % scale). Against the seed's figure (non-actuated nodes only)
+  // the measured one is lower by the contacts it includes: -0.11 mm of 2.77 mm at 8 s. Area:
+  // -8.8e-6 m^2 (the scale's -1.2e-3 relative and the edge's -6e-4).
+  EXPECT_GE(o.at("observed_frames"), 35.0);
+  EXPECT_LT(std::abs(o.at("image_dissimilarity_error_mm")), 0.03);
+  EXPECT_LT(std::abs(o.at("dissimilarity_measured_mm") - o.at("dissimilarity_mm")), 0.25);
+  EXPECT_LT(std::abs(o.at("image_area_error_m2")), 1.5e-5);
 }
 
 // One controller process (container:=false: a process per controller) is killed with SIGKILL
