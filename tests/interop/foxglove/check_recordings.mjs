@@ -4,6 +4,7 @@
 //   node check_recordings.mjs --pliant PATH
 //        --file F.mcap --compression none|zstd|lz4 [--count TOPIC=N]... [--image TOPIC=WxH]
 //        [--file ...]
+//   node check_recordings.mjs --cut-in-last-chunk IN.mcap OUT.mcap
 //
 // Per file: McapStreamReader (every record, chunk CRCs, a complete file up to the footer) and
 // McapIndexedReader (summary CRC, statistics, chunk index with the expected compression,
@@ -17,7 +18,7 @@
 // every failure listed otherwise.
 
 import { execFileSync } from "node:child_process";
-import { readFileSync } from "node:fs";
+import { readFileSync, writeFileSync } from "node:fs";
 
 import { crc32 } from "@foxglove/crc";
 import { parseIDL } from "@foxglove/omgidl-parser";
@@ -209,7 +210,7 @@ async function checkFile(pliant, spec, handlers) {
     const s = stream.counts.get(id) ?? 0;
     // An empty map: the statistic is not available (spec); a channel without messages may be left out.
     const per = indexed.statistics?.channelMessageCounts;
-    const st = per && per.size > 0 ? Number(per.get(id) ?? 0) : -1;
+    const st = per && (per.size > 0 || indexed.statistics.messageCount === 0n) ? Number(per.get(id) ?? 0) : -1;
     const bi = info.get(ch.topic);
     if (n !== s || n !== st || n !== bi)
       fail(file, `${ch.topic}: ${n} messages (indexed), ${s} (stream), ${st} (statistics), ${bi} (pliant bag info)`);
@@ -237,6 +238,25 @@ async function checkFile(pliant, spec, handlers) {
   if (decoded === 0) fail(file, "no message decoded");
 }
 
+/// --cut-in-last-chunk IN OUT: IN cut in the middle of its last chunk (a recorder killed while
+/// writing it); IN must have at least two chunks.
+async function cutInLastChunk(input, output) {
+  const bytes = new Uint8Array(readFileSync(input));
+  const readable = {
+    size: async () => BigInt(bytes.length),
+    read: async (offset, length) => bytes.subarray(Number(offset), Number(offset + length)),
+  };
+  const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers: await loadDecompressHandlers() });
+  const chunks = [...reader.chunkIndexes].sort((a, b) => (a.chunkStartOffset < b.chunkStartOffset ? -1 : 1));
+  if (chunks.length < 2) throw new Error(`${input}: ${chunks.length} chunk(s), need 2 to cut in the last`);
+  const last = chunks.at(-1);
+  writeFileSync(output, bytes.subarray(0, Number(last.chunkStartOffset + last.chunkLength / 2n)));
+}
+
+if (process.argv[2] === "--cut-in-last-chunk") {
+  await cutInLastChunk(process.argv[3], process.argv[4]);
+  process.exit(0);
+}
 const { pliant, files } = parseArgs(process.argv.slice(2));
 const handlers = await loadDecompressHandlers();
 for (const spec of files) {

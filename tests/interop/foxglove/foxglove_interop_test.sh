@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# foxglove_interop_test: recordings of `pliant record` (compression none, lz4) and of
-# `pliant launch --record` (zstd) read by the libraries Foxglove uses (check_recordings.mjs).
+# foxglove_interop_test: recordings of `pliant record` (compression none, lz4), of
+# `pliant launch --record` (zstd) and one repaired by `pliant bag check --recover` (zstd), read
+# by the libraries Foxglove uses (check_recordings.mjs).
 #
 #   foxglove_interop_test.sh PLIANT RECORD_TEST_PUBLISHER WORK_DIR      (domain 99)
 #
@@ -74,7 +75,14 @@ timeout 60 "$pliant" launch "$work/fox.xml" --record "$work/launch_zstd.mcap" --
   fail "pliant launch --record exited $?: $(tail -20 "$work/launch.out")"
 t_rec=$(date +%s.%N)
 
-for f in pub_none pub_lz4 launch_zstd; do
+# The launch's file cut in its last chunk (a recorder killed while writing it; the recording
+# lasts seconds, a chunk reaches the file every second), repaired by bag check --recover.
+node "$here/check_recordings.mjs" --cut-in-last-chunk "$work/launch_zstd.mcap" "$work/cut.mcap" ||
+  fail "could not cut launch_zstd.mcap"
+"$pliant" bag check --recover "$work/cut.mcap" -o "$work/recovered_zstd.mcap" >"$work/recover.out" 2>&1 ||
+  fail "pliant bag check --recover: $(cat "$work/recover.out")"
+
+for f in pub_none pub_lz4 launch_zstd recovered_zstd; do
   "$pliant" bag check "$work/$f.mcap" >"$work/check_$f.out" 2>&1 || fail "pliant bag check $f.mcap: $(cat "$work/check_$f.out")"
 done
 
@@ -84,7 +92,8 @@ expect() { echo --count "fox/$1/v0=200" --count "fox/$1/v1=200" --count "fox/$1/
 node "$here/check_recordings.mjs" --pliant "$pliant" \
   --file "$work/pub_none.mcap" --compression none $(expect none) \
   --file "$work/pub_lz4.mcap" --compression lz4 $(expect lz4) \
-  --file "$work/launch_zstd.mcap" --compression zstd --count pliant/task_result=1 ||
+  --file "$work/launch_zstd.mcap" --compression zstd --count pliant/task_result=1 \
+  --file "$work/recovered_zstd.mcap" --compression zstd ||
   fail "check_recordings.mjs found problems (above); the files are in $work"
 t_end=$(date +%s.%N)
 printf 'recording %.1f s, reading %.1f s\n' "$(echo "$t_rec - $t0" | bc)" "$(echo "$t_end - $t_rec" | bc)"
