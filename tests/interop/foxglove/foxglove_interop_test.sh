@@ -35,7 +35,7 @@ done
 
 rm -rf "$work"
 mkdir -p "$work"
-t0=$(date +%s.%N)
+t0=$(date +%s%N)
 
 # 1. pliant record --compression none|lz4 (at the same time, each its own topics) of two
 #    publishers: VectorStamped on fox/C/v0, fox/C/v1 and a 32x24 bgr8 Image on fox/C/image,
@@ -73,7 +73,7 @@ cat >"$work/fox.xml" <<EOF
 EOF
 timeout 60 "$pliant" launch "$work/fox.xml" --record "$work/launch_zstd.mcap" --duration 20 >"$work/launch.out" 2>&1 ||
   fail "pliant launch --record exited $?: $(tail -20 "$work/launch.out")"
-t_rec=$(date +%s.%N)
+t_rec=$(date +%s%N)
 
 # The launch's file cut in its last chunk (a recorder killed while writing it; the recording
 # lasts seconds, a chunk reaches the file every second), repaired by bag check --recover.
@@ -95,6 +95,6 @@ node "$here/check_recordings.mjs" --pliant "$pliant" \
   --file "$work/launch_zstd.mcap" --compression zstd --count pliant/task_result=1 \
   --file "$work/recovered_zstd.mcap" --compression zstd ||
   fail "check_recordings.mjs found problems (above); the files are in $work"
-t_end=$(date +%s.%N)
-printf 'recording %.1f s, reading %.1f s\n' "$(echo "$t_rec - $t0" | bc)" "$(echo "$t_end - $t_rec" | bc)"
+t_end=$(date +%s%N)
+echo "recording $(((t_rec - t0) / 1000000)) ms, reading $(((t_end - t_rec) / 1000000)) ms"
 rm -rf "$work"
