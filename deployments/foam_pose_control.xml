@@ -31,6 +31,7 @@
   <arg name="calibration_time" default="6" doc="no-contact payload swing, s"/>
   <arg name="target" default="30 0 30" doc="controlled pose's displacement from rest, object frame, mm"/>
   <arg name="stop_position" default="0.002" doc="pose_servo: stop when every axis is within, m (seed 0.005)"/>
+  <arg name="resume_position" default="0" doc="pose_servo: once stopped, servo again beyond this per axis, m (0: stop_position)"/>
   <arg name="gain" default="0.25 0.25 0.25 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed)"/>
   <arg name="duration" default="40" doc="scorer: result at this sim time, s"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
@@ -59,6 +60,7 @@
     <param name="target_offset_mm" value="$(arg target)"/>
     <param name="gain" value="$(arg gain)"/>
     <param name="stop_position" value="$(arg stop_position)"/>
+    <param name="resume_position" value="$(arg resume_position)"/>
     <param name="base_R_object" value="0.7071067811865476 0 0 0.7071067811865476"/>
     <port name="pose" topic="foam/pose" qos="sensor"/>
     <port name="target" topic="foam/target" qos="latched" external="true"/>

@@ -13,11 +13,13 @@ void ServoOptions::validate() const {
     throw std::invalid_argument("ServoOptions: max_angular must be > 0 per axis");
   if (!(stop_position >= 0.0) || !std::isfinite(stop_position)) throw std::invalid_argument("ServoOptions: stop_position must be >= 0");
   if (!(stop_angle >= 0.0) || !std::isfinite(stop_angle)) throw std::invalid_argument("ServoOptions: stop_angle must be >= 0");
+  if (!std::isfinite(resume_position) || (resume_position != 0.0 && resume_position < stop_position))
+    throw std::invalid_argument("ServoOptions: resume_position must be 0 or >= stop_position");
 }
 
 ServoCommand servo_update(const Eigen::Vector3d& cp, const Eigen::Quaterniond& cq, const Eigen::Vector3d& tp,
                           const Eigen::Quaterniond& tq, const Eigen::Quaterniond& base_R_object, bool valid,
-                          const ServoOptions& o) {
+                          const ServoOptions& o, bool was_within) {
   ServoCommand c;
   const bool finite = cp.allFinite() && tp.allFinite() && cq.coeffs().allFinite() && tq.coeffs().allFinite() &&
                       base_R_object.coeffs().allFinite() && cq.norm() > 0.5 && tq.norm() > 0.5;
@@ -30,7 +32,8 @@ ServoCommand servo_update(const Eigen::Vector3d& cp, const Eigen::Quaterniond& c
   if (d.w() < 0.0) d.coeffs() = -d.coeffs();
   const Eigen::AngleAxisd aa(d);
   c.error.tail<3>() = aa.angle() * aa.axis();
-  c.within_tolerance = (c.error.head<3>().array().abs() <= o.stop_position).all() &&
+  const double band = was_within && o.resume_position > 0.0 ? o.resume_position : o.stop_position;
+  c.within_tolerance = (c.error.head<3>().array().abs() <= band).all() &&
                        (c.error.tail<3>().array().abs() <= o.stop_angle).all();
   if (c.within_tolerance) return c;
   c.twist_object = o.gain.cwiseProduct(c.error);

@@ -24,6 +24,10 @@ struct ServoOptions {
   Eigen::Vector3d max_angular = Eigen::Vector3d::Constant(0.5);              // rad/s per axis
   double stop_position = 0.005;                                              // m per axis
   double stop_angle = 1.0 * 3.14159265358979323846 / 180.0;                  // rad per axis
+  /// Hysteresis: once stopped, servo again only when an axis leaves this band (m per axis,
+  /// >= stop_position; 0: stop_position, no hysteresis). A noisy estimate at the band's edge
+  /// otherwise starts and stops the arm at the noise's rate.
+  double resume_position = 0.0;
   /// Throws std::invalid_argument naming the bad field (negative gain or limit, ...).
   void validate() const;
 };
@@ -42,6 +46,7 @@ struct ServoCommand {
 /// gives a zero twist with holding = true.
 ServoCommand servo_update(const Eigen::Vector3d& current_position, const Eigen::Quaterniond& current_orientation,
                           const Eigen::Vector3d& target_position, const Eigen::Quaterniond& target_orientation,
-                          const Eigen::Quaterniond& base_R_object, bool valid, const ServoOptions& options);
+                          const Eigen::Quaterniond& base_R_object, bool valid, const ServoOptions& options,
+                          bool was_within_tolerance = false);
 
 }  // namespace pliant::pose_servo

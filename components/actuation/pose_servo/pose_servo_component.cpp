@@ -33,6 +33,11 @@ class PoseServoComponent : public runtime::Component {
     max_linear_ = declare_parameter("max_linear", 1.0, "linear speed limit per axis (seed 1.0)").range(1e-6, 10.0).unit("m/s");
     max_angular_ = declare_parameter("max_angular", 0.5, "angular speed limit per axis (seed 0.5)").range(1e-6, 10.0).unit("rad/s");
     stop_position_ = declare_parameter("stop_position", d.stop_position, "stop when every axis is within").range(0.0, 1.0).unit("m");
+    resume_position_ = declare_parameter("resume_position", 0.0,
+                                         "once stopped, servo again only when an axis error exceeds this (0: "
+                                         "stop_position, no hysteresis)")
+                           .range(0.0, 1.0)
+                           .unit("m");
     stop_angle_ = declare_parameter("stop_angle", 1.0, "stop when every rotation axis is within").range(0.0, 180.0).unit("deg");
     target_offset_ = declare_parameter("target_offset", std::vector<double>{0.0, 0.0, 0.0},
                                        "target = first pose + this (object frame) unless a target sample arrives")
@@ -58,6 +63,7 @@ class PoseServoComponent : public runtime::Component {
     options_.max_angular.setConstant(*max_angular_);
     options_.stop_position = *stop_position_;
     options_.stop_angle = *stop_angle_ * M_PI / 180.0;
+    options_.resume_position = *resume_position_;
     try {
       options_.validate();
     } catch (const std::exception& e) {
@@ -107,7 +113,8 @@ class PoseServoComponent : public runtime::Component {
       tq = rest_q_;
     }
     const bool stop = stop_engaged();
-    const ServoCommand c = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_);
+    const ServoCommand c = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_, was_within_);
+    was_within_ = c.within_tolerance;
     const char* state = stop ? "stop engaged" : c.holding ? "pose stale or invalid" : c.within_tolerance ? "within tolerance" : "servoing";
     if (state != state_) {
       (c.holding ? log().warn("{}: zero twist", state) : log().info("{} (error {:.4f} {:.4f} {:.4f} m)", state, c.error(0), c.error(1), c.error(2)));
@@ -130,7 +137,8 @@ class PoseServoComponent : public runtime::Component {
   runtime::Param<std::vector<double>> gain_, target_offset_, target_offset_mm_, base_R_object_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();
   runtime::Param<bool> wait_for_pose_;
-  runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_;
+  runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_, resume_position_;
+  bool was_within_ = false;
   ServoOptions options_;
   Eigen::Quaterniond base_ = Eigen::Quaterniond::Identity(), rest_q_ = Eigen::Quaterniond::Identity();
   std::optional<Eigen::Vector3d> rest_;

@@ -77,3 +77,23 @@ TEST(PoseServo, ClosedLoopOnAnIntegratorSettlesWithoutOvershoot) {
 
 }  // namespace
 }  // namespace pliant::pose_servo
+
+namespace pliant::pose_servo {
+namespace {
+TEST(PoseServo, ResumeBandHoldsTheStopUntilTheErrorLeavesIt) {
+  ServoOptions o;
+  o.stop_position = 0.002;
+  o.resume_position = 0.004;
+  const Eigen::Quaterniond Id = Eigen::Quaterniond::Identity();
+  // Moving: 3 mm is outside the stop band.
+  EXPECT_FALSE(servo_update({0, 0, 0}, Id, {0, 0, 0.003}, Id, Id, true, o, false).within_tolerance);
+  // Stopped: 3 mm stays stopped (inside the resume band), 4.5 mm servos again.
+  ServoCommand c = servo_update({0, 0, 0}, Id, {0, 0, 0.003}, Id, Id, true, o, true);
+  EXPECT_TRUE(c.within_tolerance);
+  EXPECT_EQ(c.twist_base, Vector6::Zero());
+  EXPECT_FALSE(servo_update({0, 0, 0}, Id, {0, 0, 0.0045}, Id, Id, true, o, true).within_tolerance);
+  o.resume_position = 0.001;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+}  // namespace
+}  // namespace pliant::pose_servo
