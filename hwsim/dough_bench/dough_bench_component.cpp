@@ -8,7 +8,9 @@
 // (`camera_position`: 0.3 mm higher than the drawing the chain uses) on `dough/image`.
 // Pick-and-place (seed set 2, `grip_force` > 0): each arm's drive adds the gripper's closing
 // force, grip_force N at its tip towards the contacts' centroid, on top of the joint-torque
-// command. docs/dough.md.
+// command, and each finger runs on the hand's radial rail through its initial contact: across
+// the rail it is held by the rail (rail_stiffness, rail_damping), along it only the closing
+// force and the command act. docs/dough.md.
 #include <cmath>
 #include <memory>
 #include <random>
@@ -71,6 +73,8 @@ class DoughBench : public runtime::Component {
                                     "pick-and-place: the gripper's closing force per finger (set 2: M g / (3 mu) = 1.78 N); 0: none")
                       .range(0.0, 20.0)
                       .unit("N");
+    rail_k_ = declare_parameter("rail_stiffness", 1000.0, "pick-and-place: the finger rails' stiffness across the rail").range(0.0, 1e5).unit("N/m");
+    rail_c_ = declare_parameter("rail_damping", 20.0, "pick-and-place: the finger rails' damping across the rail").range(0.0, 1e4).unit("N*s/m");
     add_periodic("camera", camera_rate_, [this] { publish_image(); });
     add_on_sample("torque", *torque_, [this](const actuation::ArmTorqueCommand& c) { on_torque(c); });
     add_periodic("encoders", encoder_rate_, [this] { publish_encoders(); });
@@ -98,6 +102,8 @@ class DoughBench : public runtime::Component {
     sim_->scale_link_masses(f);
     last_command_.assign(o.arms, -1e300);
     command_.assign(o.arms, Eigen::Vector2d::Zero());
+    rail_origin_.clear();
+    for (int i = 0; i < o.arms; ++i) rail_origin_.push_back(sim_->contact_position(i));
     PLIANT_THROW_UNLESS(camera_position_->size() == 3 && camera_rpy_->size() == 3, runtime::ConfigureError,
                         "camera_position and camera_rpy_deg need 3 values each");
     CameraOptions cam;
@@ -186,9 +192,14 @@ class DoughBench : public runtime::Component {
     for (int i = 0; i < sim_->arms(); ++i) {
       Eigen::Vector2d tau = stop_engaged() ? Eigen::Vector2d::Zero() : command_[i];
       if (*grip_force_ > 0) {
-        const Eigen::Vector2d d = centre - sim_->contact_position(i);
-        if (d.norm() > 1e-9)
-          tau += planar_arm::jacobian(sim_->arm(i), sim_->joint_positions(i)).transpose() * (*grip_force_ * d.normalized());
+        const Eigen::Vector2d p = sim_->contact_position(i), d = centre - p;
+        const Eigen::Matrix2d J = planar_arm::jacobian(sim_->arm(i), sim_->joint_positions(i));
+        Eigen::Vector2d f = d.norm() > 1e-9 ? Eigen::Vector2d(*grip_force_ * d.normalized()) : Eigen::Vector2d::Zero();
+        // The rail through the initial contact, along its radial direction: holds across.
+        const Eigen::Vector2d t = Eigen::Vector2d(-rail_origin_[i].y(), rail_origin_[i].x()).normalized();
+        const Eigen::Vector2d v = J * sim_->joint_velocities(i);
+        f -= (*rail_k_ * t.dot(p - rail_origin_[i]) + *rail_c_ * t.dot(v)) * t;
+        tau += J.transpose() * f;
       }
       sim_->set_torque(i, tau);
     }
@@ -253,7 +264,8 @@ class DoughBench : public runtime::Component {
   std::unique_ptr<CableCamera> camera_;
   cv::Mat frame_;
   sensing::Image image_msg_;
-  std::vector<Eigen::Vector2d> command_;
+  std::vector<Eigen::Vector2d> command_, rail_origin_;
+  runtime::Param<double> rail_k_, rail_c_;
   dough::RigParameters rig_;
   runtime::Param<std::string> plant_;
   runtime::Param<double> physics_rate_, encoder_rate_, truth_rate_, counts_, max_torque_, mass_scatter_, command_timeout_;
