@@ -51,7 +51,9 @@
   </component>
 
   <component name="metrics" type="foam_sensing_metrics" after="bench">
+    <param name="object" value="$(arg object)"/>
     <param name="duration" value="$(arg duration)"/>
+    <port name="mesh" topic="foam/mesh" qos="sensor"/>
     <port name="pose" topic="foam/pose" qos="sensor"/>
     <port name="truth_mesh" topic="truth/foam/mesh" qos="sensor"/>
   </component>

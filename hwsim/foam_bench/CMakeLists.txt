@@ -47,7 +47,7 @@ pliant_add_component(foam_force_metrics
 # foam_sensing_metrics: scorer, the estimator's pose against the truth mesh's grasp centroid.
 pliant_add_component(foam_sensing_metrics
   SOURCES foam_sensing_metrics_component.cpp
-  DEPS pliant::idl Eigen3::Eigen)
+  DEPS pliant::idl pliant_fem_mesh Eigen3::Eigen)
 
 # foam_calibration_metrics: scorer, the fitted E against the bench's drawn modulus.
 pliant_add_component(foam_calibration_metrics
