@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 namespace pliant::dlo {
 namespace {
@@ -208,6 +210,53 @@ TEST(RestPairsTest, RestNeedsStationaryStateSettleAndCoverage) {
   a(2) = 3.1;
   b(2) = -3.1;
   EXPECT_NEAR(pose_difference(b, a)(2), 2 * M_PI - 6.2, 1e-12);
+}
+
+// A frame that arrives before the gripper state covering it waits and is judged when that
+// state comes, in arrival order; the verdict is the same as with the state first. (The
+// bench's camera fires 1 ns ahead of the state of the same instant: on the lockstep clock the
+// frame's features always came first and no rest sample was ever seen.)
+TEST(RestPairsTest, FramesWaitForTheCoveringStateWhicheverArrivesFirst) {
+  const std::int64_t ms = 1000000;
+  Vector6 p = Vector6::Zero();
+  RestDetector rd;  // settle 0.1 s, stamp tolerance 1 ms
+  for (int k = 0; k <= 20; ++k) rd.add_state(k * 10 * ms, p);  // still from 0 to 200 ms
+  AwaitCoverage<int> waiting(3);
+  std::vector<std::pair<int, bool>> judged;  // (frame, rest?)
+  const auto judge = [&](std::int64_t stamp) {
+    return [&, stamp](const int& frame) { judged.emplace_back(frame, rd.rest_pose_at(stamp).has_value()); };
+  };
+  EXPECT_TRUE(rd.covers(200 * ms + ms));
+  EXPECT_FALSE(rd.covers(200 * ms + ms + 1));
+  waiting.offer(190 * ms, 1, rd, judge(190 * ms));          // covered: judged at once
+  ASSERT_EQ(judged.size(), 1u);
+  EXPECT_TRUE(judged[0].second);
+  const std::int64_t t2 = 230 * ms - 1, t3 = 260 * ms - 2;   // the camera's 29 999 999 ns period
+  waiting.offer(t2, 2, rd, judge(t2));                      // its state (230 ms) is not there yet
+  waiting.offer(t3, 3, rd, judge(t3));
+  EXPECT_EQ(waiting.waiting(), 2u);
+  EXPECT_FALSE(rd.rest_pose_at(t2));                        // judged now it would not be rest
+  rd.add_state(210 * ms, p);
+  waiting.release(rd, [&](const int& f) { judged.emplace_back(f, rd.rest_pose_at(f == 2 ? t2 : t3).has_value()); });
+  EXPECT_EQ(judged.size(), 1u);                             // 210 ms covers neither
+  rd.add_state(220 * ms, p);
+  rd.add_state(230 * ms, p);
+  waiting.release(rd, [&](const int& f) { judged.emplace_back(f, rd.rest_pose_at(f == 2 ? t2 : t3).has_value()); });
+  ASSERT_EQ(judged.size(), 2u);
+  EXPECT_EQ(judged[1], std::make_pair(2, true));
+  EXPECT_EQ(waiting.waiting(), 1u);                         // 3 waits for 260 ms
+  // A later frame queues behind it even if covered (arrival order is kept), and without any
+  // state the queue drops its oldest beyond capacity, counted.
+  EXPECT_EQ(waiting.offer(225 * ms, 4, rd, judge(225 * ms)), 0u);
+  EXPECT_EQ(waiting.offer(300 * ms, 5, rd, judge(300 * ms)), 0u);
+  EXPECT_EQ(waiting.offer(310 * ms, 6, rd, judge(310 * ms)), 1u);
+  EXPECT_EQ(waiting.dropped(), 1u);
+  EXPECT_EQ(waiting.waiting(), 3u);
+  std::vector<int> order;
+  rd.add_state(400 * ms, p);
+  waiting.release(rd, [&](const int& f) { order.push_back(f); });
+  EXPECT_EQ(order, (std::vector<int>{4, 5, 6}));            // 3 was the oldest: dropped
+  EXPECT_EQ(waiting.waiting(), 0u);
 }
 
 TEST(RestPairsTest, PairsBetweenRestsAndModelChanges) {

@@ -2,7 +2,10 @@
 // the gripper readback by the receding-window least squares of ch. 4.3 (or Broyden, for
 // comparison). Wiring contract: docs/dlo_shape_servo.md; choices: README.md.
 //
-// Gripper-state samples feed the rest detector. Each valid features sample first goes through
+// Gripper-state samples feed the rest detector. A valid features sample waits until a gripper
+// state at least as new has arrived (dlo::AwaitCoverage, rest_pairs.hpp: the frame's features
+// usually overtake that state; judged on arrival they were never a rest sample on the lockstep
+// clock and only sometimes on free), then, in stamp order, first goes through
 // the model check (learned features: a new model_version remaps the window with the sample's
 // transition, or resets it). A features sample at a rest then either sets the reference (first
 // rest, same rest again, or after a model change) or closes a pair (delta_s, delta_r) with it;
@@ -65,8 +68,18 @@ class InteractionMatrixComponent : public runtime::Component {
     rest_parameters_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
     add_on_sample("gripper_state", *state_, [this](const actuation::DualGripperState& s) {
       if (!rest_->add_state(s.header().stamp_ns(), dlo::pose_from_msg(s))) ++bad_states_;
+      waiting_.release(*rest_, [this](const ShapeFeatures& f) { on_features(f); });
     });
-    add_on_sample("features", *features_, [this](const ShapeFeatures& f) { on_features(f); });
+    add_on_sample("features", *features_, [this](const ShapeFeatures& f) {
+      if (!f.valid()) {
+        ++invalid_features_;
+        return;
+      }
+      if (waiting_.offer(f.header().stamp_ns(), f, *rest_, [this](const ShapeFeatures& w) { on_features(w); }) &&
+          (waiting_.dropped() == 1 || waiting_.dropped() % 100 == 0))
+        log().warn("features dropped unjudged ({} so far): no gripper state as new as {} waiting frames",
+                   waiting_.dropped(), waiting_.waiting());
+    });
   }
 
  private:
@@ -91,6 +104,7 @@ class InteractionMatrixComponent : public runtime::Component {
     const dlo::RestOptions ro = rest_parameters_.options();
     PLIANT_THROW_UNLESS(ro.IsValid(&why), runtime::ConfigureError, "rest options: {}", why);
     rest_ = std::make_unique<dlo::RestDetector>(ro);
+    waiting_.clear();
     log().info("{} estimator, window {} (max {}), length scale {} m{}", *method_, o.window, o.max_window,
                o.length_scale, o.method == dlo::InteractionOptions::Method::kBroyden
                                    ? fmt::format(", beta {}", o.broyden_beta)
@@ -99,16 +113,13 @@ class InteractionMatrixComponent : public runtime::Component {
 
   void on_finalize() override {
     log().info("finalized: {} pairs, mean relative one-step prediction error {:.4f} over {} predictions, {} resets, "
-               "{} invalid feature samples, {} bad states",
+               "{} invalid feature samples, {} bad states, {} features dropped waiting for a gripper state",
                est_->pairs(), predictions_ ? prediction_sum_ / static_cast<double>(predictions_) : 0.0, predictions_,
-               resets_, invalid_features_, bad_states_);
+               resets_, invalid_features_, bad_states_, waiting_.dropped());
   }
 
+  /// A valid features sample, covered by the gripper states seen (AwaitCoverage).
   void on_features(const ShapeFeatures& f) {
-    if (!f.valid()) {
-      ++invalid_features_;
-      return;
-    }
     std::string why;
     Eigen::MatrixXd T;
     if (!f.transition().empty()) {
@@ -205,6 +216,7 @@ class InteractionMatrixComponent : public runtime::Component {
 
   std::unique_ptr<dlo::InteractionEstimator> est_;
   std::unique_ptr<dlo::RestDetector> rest_;
+  dlo::AwaitCoverage<ShapeFeatures> waiting_;
   dlo::PairTracker tracker_;
   std::string reason_;
   double last_error_ = 0.0, last_error_rel_ = 0.0, prediction_sum_ = 0.0;

@@ -10,15 +10,25 @@
 // shape) and (c) a gripper-state sample at least as new as the frame has been seen (the pose
 // is known to cover the frame's exposure). Poses are [x1 y1 theta1 x2 y2 theta2] (m, rad).
 //
+// (c) must not depend on which stream a component happens to take first: a frame usually
+// reaches a component before the gripper state that covers it (the frame's features come
+// through camera_contours and shape_features; on the lockstep clock the bench's 33.3 Hz camera,
+// period 29 999 999 ns, even fires 1 ns ahead of the 100 Hz state of the same instant, so its
+// features arrive a grant before that state exists). A frame-derived sample therefore waits in
+// an AwaitCoverage queue until a state at least as new has been seen, and is judged then.
+//
 // Thread-safety: plain values; one per thread.
 
 #include "estimation/interaction_matrix/interaction_estimator.hpp"
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
+#include <utility>
 
 namespace pliant::dlo {
 
@@ -44,6 +54,11 @@ class RestDetector {
   bool add_state(std::int64_t stamp_ns, const Vector6& pose);
   /// The rest pose if a frame stamped stamp_ns is a rest sample, else nullopt.
   std::optional<Vector6> rest_pose_at(std::int64_t stamp_ns) const;
+  /// True once a state at least as new as stamp_ns (less the stamp tolerance) has been seen:
+  /// rest_pose_at(stamp_ns) is then final (until more states come).
+  bool covers(std::int64_t stamp_ns) const {
+    return last_ >= 0 && stamp_ns <= last_ + static_cast<std::int64_t>(options_.stamp_tolerance_s * 1e9);
+  }
   /// Start (ns) of the current stationary period; -1 before any state.
   std::int64_t stationary_since_ns() const { return t0_; }
   void reset();
@@ -52,6 +67,54 @@ class RestDetector {
   RestOptions options_;
   std::int64_t t0_ = -1, last_ = -1;
   Vector6 anchor_ = Vector6::Zero(), latest_ = Vector6::Zero();
+};
+
+/// Frame-derived samples waiting for the gripper state that covers them (test (c) above), so
+/// that a component judges them in stamp order, each as soon as it is covered, whichever of
+/// the two streams it was delivered first:
+///
+///   on a frame sample:  waiting_.offer(stamp, sample, *rest_, [&](Sample& s) { judge(s); });
+///   on a state sample:  rest_->add_state(...); waiting_.release(*rest_, [&](Sample& s) { judge(s); });
+///
+/// A sample goes through at once when it is covered and nothing older waits. Beyond `capacity`
+/// waiting samples (no state arrives) the oldest is dropped, counted in dropped().
+template <class Sample>
+class AwaitCoverage {
+ public:
+  explicit AwaitCoverage(std::size_t capacity = 32) : capacity_(capacity < 1 ? 1 : capacity) {}
+
+  /// Runs process(sample) now if `detector` covers stamp_ns and nothing waits; else queues it.
+  /// Returns the number of samples dropped by this call (0 or 1).
+  template <class Process>
+  std::size_t offer(std::int64_t stamp_ns, Sample sample, const RestDetector& detector, Process&& process) {
+    if (waiting_.empty() && detector.covers(stamp_ns)) {
+      process(sample);
+      return 0;
+    }
+    waiting_.emplace_back(stamp_ns, std::move(sample));
+    if (waiting_.size() <= capacity_) return 0;
+    waiting_.pop_front();
+    ++dropped_;
+    return 1;
+  }
+  /// Runs process() on every waiting sample `detector` now covers, oldest first (it stops at
+  /// the first one still uncovered: the queue keeps arrival order).
+  template <class Process>
+  void release(const RestDetector& detector, Process&& process) {
+    while (!waiting_.empty() && detector.covers(waiting_.front().first)) {
+      Sample s = std::move(waiting_.front().second);
+      waiting_.pop_front();
+      process(s);
+    }
+  }
+  std::size_t waiting() const { return waiting_.size(); }
+  std::uint64_t dropped() const { return dropped_; }
+  void clear() { waiting_.clear(); }
+
+ private:
+  std::size_t capacity_;
+  std::deque<std::pair<std::int64_t, Sample>> waiting_;
+  std::uint64_t dropped_ = 0;
 };
 
 /// Forms (delta_s, delta_r) pairs between consecutive rests and follows feature-model changes.

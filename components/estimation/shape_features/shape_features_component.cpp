@@ -6,11 +6,13 @@
 //   - not OK (NOT_FOUND / AMBIGUOUS / REJECTED / malformed): publishes features with valid =
 //     false and the reason (the servo holds on invalid features); counted, logged 1st/10th/100th;
 //   - fourier: least-squares fit, reconstruction error, average shape error to the target;
-//   - learned: while no model exists, valid = false ("learning"); at a rest sample (gripper
-//     state stationary, README section 4) the features of the current model are published
-//     first (they close the interaction matrix's pair), then the rest contour is added to the
-//     learned model; if that re-learns, the target features and the features of the same
-//     contour are published again in the new model (model_version, transition T).
+//   - learned: while no model exists, valid = false ("learning"); the features of the current
+//     model go out at once (at a rest they close the interaction matrix's pair); the contour
+//     then waits for a gripper state at least as new (dlo::AwaitCoverage, rest_pairs.hpp: the
+//     frame's contour usually overtakes that state) and, if it is a rest sample (gripper state
+//     stationary, README section 4), is added to the learned model; if that re-learns, the
+//     target features and the features of the same contour are published again in the new
+//     model (model_version, transition T; stamped with the contour's frame).
 // On the target contour: its features (again after each re-learn), on the latched topic.
 #include <cmath>
 #include <limits>
@@ -71,10 +73,17 @@ class ShapeFeaturesComponent : public runtime::Component {
     add_on_sample("target_contour", *target_in_, [this](const sensing::Contour2D& c) { on_target(c); });
     add_on_sample("gripper_state", *state_, [this](const actuation::DualGripperState& s) {
       rest_->add_state(s.header().stamp_ns(), dlo::pose_from_msg(s));
+      waiting_.release(*rest_, [this](const RestCandidate& r) { learn_at_rest(r); });
     });
   }
 
  private:
+  /// A current contour waiting for the rest test (learned features).
+  struct RestCandidate {
+    sensing::Contour2D msg;
+    dlo::Contour c;  // resampled
+  };
+
   void on_configure() override {
     learned_mode_ = *kind_ == "learned";
     dlo::FourierOptions fo;
@@ -100,14 +109,16 @@ class ShapeFeaturesComponent : public runtime::Component {
     const dlo::RestOptions ro = rest_parameters_.options();
     PLIANT_THROW_UNLESS(ro.IsValid(&why), runtime::ConfigureError, "rest options: {}", why);
     rest_ = std::make_unique<dlo::RestDetector>(ro);
+    waiting_.clear();
     log().info("{} features{}", *kind_,
                learned_mode_ ? fmt::format(" (explained variance {}, k in [{}, {}])", *ev_, *kmin_, *kmax_)
                              : fmt::format(" of order {} ({} values, {} basis)", *order_, 4 * *order_ + 2, *basis_));
   }
 
   void on_finalize() override {
-    log().info("finalized: {} contours, {} invalid, {} fit failures, learned model version {} (k = {})", contours_,
-               invalid_, fit_failures_, learned_->version(), learned_->dimension());
+    log().info("finalized: {} contours, {} invalid, {} fit failures, learned model version {} (k = {}), {} contours "
+               "dropped waiting for a gripper state",
+               contours_, invalid_, fit_failures_, learned_->version(), learned_->dimension(), waiting_.dropped());
   }
 
   ShapeFeatures base(const common::Header& src_header, std::uint64_t source_seq) const {
@@ -187,6 +198,17 @@ class ShapeFeaturesComponent : public runtime::Component {
     c = dlo::resample_arc_length(c, static_cast<int>(c.rows()));  // image arc length (contour.hpp)
     publish_contour_features(msg, c);
     if (!learned_mode_) return;
+    if (waiting_.offer(msg.header().stamp_ns(), RestCandidate{msg, c}, *rest_,
+                       [this](const RestCandidate& r) { learn_at_rest(r); }) &&
+        (waiting_.dropped() == 1 || waiting_.dropped() % 100 == 0))
+      log().warn("contours dropped before the rest test ({} so far): no gripper state as new as {} waiting frames",
+                 waiting_.dropped(), waiting_.waiting());
+  }
+
+  /// A contour covered by the gripper states seen: a rest sample feeds the learned model.
+  void learn_at_rest(const RestCandidate& r) {
+    const sensing::Contour2D& msg = r.msg;
+    const dlo::Contour& c = r.c;
     const auto pose = rest_->rest_pose_at(msg.header().stamp_ns());
     if (!pose) return;
     bool relearned = false;
@@ -244,6 +266,7 @@ class ShapeFeaturesComponent : public runtime::Component {
   std::unique_ptr<dlo::FourierFeatures> fourier_;
   std::unique_ptr<dlo::LearnedFeatures> learned_;
   std::unique_ptr<dlo::RestDetector> rest_;
+  dlo::AwaitCoverage<RestCandidate> waiting_;
   dlo::Contour target_;
   common::Header target_header_;
   bool have_target_ = false;
