@@ -38,6 +38,7 @@
   <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame (Delta v is tuned for 100)"/>
   <arg name="container" default="true" doc="true: the n controllers share one process (a container); false: one process each"/>
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
+  <arg name="camera" default="true" doc="true: the overhead camera and the shape observer (dissimilarity_measured_mm); false: neither (the bench renders no frame without a reader)"/>
   <arg name="camera_rate" default="5" doc="overhead camera frame rate, Hz (sim)"/>
 
   <component name="bench" type="dough_bench">
@@ -55,7 +56,7 @@
   <!-- The overhead camera's frames -> the measured boundary (the camera's specification:
        1024 x 768, f 1400 px, 0.5 m above the table, straight down; the rig's own mounting is
        the bench's business). -->
-  <component name="observer" type="shape_observer" after="bench">
+  <component name="observer" type="shape_observer" after="bench" if="$(arg camera)">
     <param name="target" value="$(arg target)"/>
     <param name="target_file" value="$(arg target_file)"/>
     <port name="image" topic="dough/image" qos="large"/>
@@ -101,6 +102,7 @@
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
     <port name="targets" topic="dough/contact_targets" qos="latched"/>
     <port name="torque" topic="dough/torque" qos="reliable"/>
-    <port name="observed" topic="dough/observed_dissimilarity" qos="sensor"/>
+    <!-- external: camera:=false has no observer -->
+    <port name="observed" topic="dough/observed_dissimilarity" qos="sensor" external="true"/>
   </component>
 </deployment>

@@ -206,6 +206,7 @@ class DoughBench : public runtime::Component {
   }
 
   void publish_image() {
+    if (image_->matched() == 0) return;  // nobody looks: no frame rendered (a deployment without observer)
     physics();
     camera_->render_regions({sim_->boundary()}, kDoughLevel, &frame_);
     sensing::Image& m = image_msg_;
