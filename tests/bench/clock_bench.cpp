@@ -10,9 +10,15 @@
 //     sim time over its wall time, logged at shutdown), tip error and sensor tip error (the
 //     launcher's `result:` line), CPU per follower process and clock samples per follower.
 //
+// (c) Containers in lockstep: the same deployment with b and c as two processes, in one
+//     container whose members each follow the clock (PLIANT_CONTAINER_CLOCK=members, before
+//     the clock hub) and in one container whose clock hub follows it for both (the default):
+//     clock samples taken from DDS and replies sent per follower process per wall second, the
+//     master's rounds per grant and the participants it waits for, CPU per follower process.
+//
 //   build/bench/clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R]
 //                           [--traffic-rtf R] [--window S] [--domain D] [--skip-needle]
-//                           [--skip-traffic] [--log DIR] [--registration FILE]
+//                           [--skip-traffic] [--skip-container] [--log DIR] [--registration FILE]
 //   The chain's tracker registration comes from FILE (default
 //   /tmp/clock_bench_registration.txt); without one the bench first runs
 //   deployments/needle_registration.xml to write it.
@@ -31,6 +37,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "tools/cli/arg_reader.hpp"
@@ -91,6 +98,42 @@ std::map<std::string, FollowerClock> follower_clock(const std::string& log) {
     out[(*it)[1].str()] = {std::stod((*it)[2].str()), std::stod((*it)[3].str()), std::stod((*it)[4].str())};
   return out;
 }
+/// The container hub's shutdown line (runtime/src/container_clock_hub.cpp), per container.
+struct HubClock {
+  double received = NAN, wall_s = NAN, sent = NAN;
+};
+std::map<std::string, HubClock> hub_clock(const std::string& log) {
+  std::map<std::string, HubClock> out;
+  const std::regex re(R"(\[([^\]]+)\] clock hub: received ([0-9]+) clock samples over ([0-9.]+) s wall \([0-9.]+/s\), sent ([0-9]+) replies)");
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+    out[(*it)[1].str()] = {std::stod((*it)[2].str()), std::stod((*it)[3].str()), std::stod((*it)[4].str())};
+  return out;
+}
+/// Every follower's shutdown line, by instance ("<process> | [<member>] ..." in a container):
+/// clock samples it counted, over how long, and the replies it sent.
+struct FollowerLine {
+  double samples = NAN, wall_s = NAN, replies = NAN;
+};
+std::map<std::string, FollowerLine> follower_lines(const std::string& log) {
+  std::map<std::string, FollowerLine> out;
+  const std::regex re(R"(^(\S+) +\| (?:\[([^\]]+)\] )?.*clock follower \(\w+\): received ([0-9]+) clock samples over ([0-9.]+) s wall \([0-9.]+/s\), sent ([0-9]+) replies)");
+  std::istringstream in(log);
+  std::string line;
+  std::smatch m;
+  while (std::getline(in, line)) {
+    if (!std::regex_search(line, m, re)) continue;
+    out[m[2].matched ? m[2].str() : m[1].str()] = {std::stod(m[3].str()), std::stod(m[4].str()), std::stod(m[5].str())};
+  }
+  return out;
+}
+/// The master's "G grants in R rounds, ...; lockstep participants: P".
+std::tuple<double, double, double> master_rounds(const std::string& log) {
+  const std::regex re(R"(clock master \(\w+\): .* ([0-9]+) grants in ([0-9]+) rounds.*lockstep participants: ([0-9]+))");
+  std::tuple<double, double, double> v{NAN, NAN, NAN};
+  for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+    v = {std::stod((*it)[1].str()), std::stod((*it)[2].str()), std::stod((*it)[3].str())};
+  return v;
+}
 double master_achieved_rtf(const std::string& log) {
   const std::regex re(R"(clock master \(\w+\): .*achieved rtf ([0-9.]+))");
   double v = NAN;
@@ -110,6 +153,7 @@ bool wait_for_line(const DeploymentProcess& p, const std::string& text, double t
 struct Sample {
   std::map<std::string, double> cpu_pct;  // follower -> % of one core
   std::map<std::string, FollowerClock> clock;
+  std::string log;
   double achieved_rtf = NAN;
   std::map<std::string, double> figures;
   bool ok = false;
@@ -167,6 +211,7 @@ Sample run_once(const std::string& file, std::vector<std::string> args, const st
   p.wait(duration_s + 30.0);
   const std::string text = p.log();
   s.clock = follower_clock(text);
+  s.log = text;
   s.achieved_rtf = master_achieved_rtf(text);
   const auto r = p.result();
   s.figures = r.figures;
@@ -179,12 +224,12 @@ Sample run_once(const std::string& file, std::vector<std::string> args, const st
 int main(int argc, char** argv) {
   int runs = 3, domain = 10;
   double needle_rtf = 20, traffic_rtf = 5, window_s = 6;
-  bool needle = true, traffic = true;
+  bool needle = true, traffic = true, container = true;
   std::string registration = "/tmp/clock_bench_registration.txt";
   std::vector<std::string> modes{"ticks", "free", "lockstep"};
   pliant::cli::ArgReader args(argc, argv, "clock_bench",
                               "usage: clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R] "
-                              "[--traffic-rtf R] [--window S] [--domain D] [--skip-needle] [--skip-traffic] [--log DIR] "
+                              "[--traffic-rtf R] [--window S] [--domain D] [--skip-needle] [--skip-traffic] [--skip-container] [--log DIR] "
                               "[--registration FILE]");
   while (args.next()) {
     if (args.is("--runs")) runs = static_cast<int>(args.integer(1, 1000));
@@ -195,6 +240,7 @@ int main(int argc, char** argv) {
     else if (args.is("--domain")) domain = static_cast<int>(args.integer(0, 230));
     else if (args.is("--skip-needle")) needle = false;
     else if (args.is("--skip-traffic")) traffic = false;
+    else if (args.is("--skip-container")) container = false;
     else if (args.is("--log")) g_log_dir = args.value();
     else if (args.is("--registration")) registration = args.value();
     else args.unknown();
@@ -230,6 +276,49 @@ int main(int argc, char** argv) {
         std::printf("  %s vs ticks: %.1fx fewer clock samples, %.2fx the CPU per follower\n", m.c_str(),
                     by_mode["ticks"].first / v.first, v.second / by_mode["ticks"].second);
       }
+    }
+  }
+
+  if (container) {
+    std::printf("\n(c) lockstep, b and c as processes or in one container (clock_test.xml container:=...), rtf %g, "
+                "%g s window, domain %d\n", traffic_rtf, window_s, domain);
+    std::printf("%-22s %16s %14s %16s %13s %12s %9s %14s\n", "followers", "samples/s/proc", "replies/s/proc",
+                "samples/sim s", "rounds/grant", "waited for", "achieved", "CPU %/proc");
+    struct Variant {
+      const char* name;
+      const char* env;  // PLIANT_CONTAINER_CLOCK
+      bool container;
+    };
+    for (const Variant& v : {Variant{"processes", "", false}, Variant{"container, members", "members", true},
+                             Variant{"container, clock hub", "hub", true}}) {
+      if (*v.env) ::setenv("PLIANT_CONTAINER_CLOCK", v.env, 1);
+      else ::unsetenv("PLIANT_CONTAINER_CLOCK");
+      const Sample s = run_once((src / "tests/integration/clock_test.xml").string(),
+                                {"domain:=" + std::to_string(domain), "mode:=lockstep", "rtf:=" + fmt_double(traffic_rtf),
+                                 "expect:=100000000", std::string("container:=") + (v.container ? "true" : "false")},
+                                "lockstep", "a", window_s, window_s + 3.0,
+                                std::string("container_") + (v.container ? (*v.env == 'h' ? "hub" : "members") : "processes"));
+      ::unsetenv("PLIANT_CONTAINER_CLOCK");
+      if (!s.ok) {
+        std::printf("%-22s failed: %s\n", v.name, s.why.c_str());
+        continue;
+      }
+      // Per follower process: its own reader's samples and replies; in a container, the hub's,
+      // or (members) the sum over the members, which each read and reply on their own.
+      double samples = 0, replies = 0, wall = NAN;
+      const auto hubs = hub_clock(s.log);
+      const int processes = v.container ? 1 : 2;
+      if (!hubs.empty()) {
+        for (const auto& [n, h] : hubs) samples += h.received, replies += h.sent, wall = h.wall_s;
+      } else {
+        for (const auto& [n, f] : follower_lines(s.log)) samples += f.samples, replies += f.replies, wall = f.wall_s;
+      }
+      const auto [grants, rounds, waited] = master_rounds(s.log);
+      // Per sim second the figures do not depend on how fast the run went.
+      std::printf("%-22s %16.1f %14.1f %16.1f %13.2f %12.0f %9.2f %14.1f\n", v.name, samples / wall / processes,
+                  replies / wall / processes, samples / wall / processes / s.achieved_rtf, rounds / grants, waited,
+                  s.achieved_rtf, mean_of(s.cpu_pct));
+      std::fflush(stdout);
     }
   }
 
