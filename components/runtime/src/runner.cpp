@@ -632,9 +632,13 @@ void ComponentRunner::finalize() {
   }
   if (state_ != LifecycleState::FAILED) set_state(LifecycleState::FINALIZED);
   else publish_status();
-  // Let the final status (and any task result) reach the launcher before the participant goes.
+  // Let the final status and any task result reach their readers (the launcher, a recorder)
+  // before the participant goes: a sample still unacknowledged when its writer is deleted is
+  // lost for a reader that has not taken it yet. The result gets up to 2 s (seen: a recorder
+  // under load 20 had not acknowledged it after 300 ms and the recording lacked the result);
+  // the launcher's SIGINT grace is 3 s. Both return at once when every reader has acknowledged.
   if (status_writer_) status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
-  if (result_writer_) result_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
+  if (result_writer_) result_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
 }
 
 void ComponentRunner::publish_result(bool success, const std::vector<Figure>& figures, const std::string& message) {
