@@ -9,9 +9,10 @@
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="dlo_shape_servo_learned" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
-            sim_step="0.005" clock_mode="ticks" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+            sim_step="0.005" clock_mode="$(arg clock_mode)" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
-  <arg name="rtf" default="1" doc="real-time factor of the sim clock (the camera pipeline bounds it)"/>
+  <arg name="rtf" default="1" doc="real-time factor of the sim clock; on lockstep a ceiling (the run goes as fast as the chain computes, up to it: the camera pipeline bounds it, about 1 on a loaded 2-core machine; the tests ask for 4)"/>
+  <arg name="clock_mode" default="lockstep" doc="sim clock (clock.hpp): lockstep (default: every frame reaches the servo before the next instant, rtf a ceiling), free or ticks (legacy, e.g. for tools/dlo_latency comparisons)"/>
   <arg name="features" default="learned" doc="learned (ch. 5 PCA subspace; this file's default) or fourier"/>
 
   <!-- Every other arg is the chain's, with the defaults of dlo_shape_servo.xml. -->

@@ -13,9 +13,11 @@
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="dlo_shape_servo_target_file" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
-            sim_step="0.005" clock_mode="ticks" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+            sim_step="0.005" clock_mode="$(arg clock_mode)" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
-  <arg name="rtf" default="1" doc="real-time factor of the sim clock (the camera pipeline bounds it)"/>
+  <arg name="rtf" default="1" doc="real-time factor of the sim clock; on lockstep a ceiling (the run goes as fast as the chain computes, up to it: the camera pipeline bounds it, about 1 on a loaded 2-core machine; the tests ask for 4)"/>
+  <arg name="clock_mode" default="lockstep" doc="sim clock (clock.hpp): lockstep (default: every frame reaches the servo before the next instant, rtf a ceiling), free or ticks (legacy, e.g. for tools/dlo_latency comparisons)"/>
+  <arg name="pipeline_scheduling" default="fifo:10" doc="as in the chain (every component; on lockstep a round waits for the slowest, so the contour_file instance too)"/>
   <arg name="target_file" doc="the target contour: one point per line, u v (px), first end first (components/sensing/contour_file)"/>
 
   <!-- The chain's args (seed, features, ...) as in dlo_shape_servo.xml, but the bench draws
@@ -26,7 +28,7 @@
     <arg name="target_right" value=""/>
   </include>
 
-  <component name="target" type="contour_file">
+  <component name="target" type="contour_file" scheduling="$(arg pipeline_scheduling)">
     <param name="file" value="$(arg target_file)"/>
     <port name="contour" topic="dlo/target_contour" qos="latched"/>
   </component>

@@ -6,7 +6,8 @@
   including files pass theirs on with pass_all_args="true" and change a default by declaring
   the arg themselves. Wiring contract: docs/dlo_shape_servo.md.
 
-    cable_bench (elastica + camera + grippers; clock master)
+    cable_bench (elastica + camera + grippers; clock master; the including files run it on
+    clock_mode lockstep by default: README "The sim clock")
       -> camera_contours -> shape_features -> interaction_matrix -> shape_servo -> grippers;
     the bench's photograph of the target -> a second camera_contours -> dlo/target_contour;
     dlo_metrics scores the true projected centreline against the target.
@@ -35,9 +36,9 @@
   <arg name="faults" default="" doc="bench: garbage frames to inject, one window each (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
   <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
   <arg name="fault_duration" default="0.5" doc="bench: length of each fault window, s"/>
-  <arg name="pipeline_scheduling" default="fifo:10" doc="CPU scheduling of the frame-to-command pipeline (contours, features, servo): fifo:P, rr:P, nice:N or inherit; real-time needs CAP_SYS_NICE (else refused, logged, default policy)"/>
+  <arg name="pipeline_scheduling" default="fifo:10" doc="CPU scheduling of every component (on the lockstep clock each one is on the frame-to-command path: a round waits for the slowest; seed 1 under a load of 12: 26 s wall with fifo:10 for all, 55 s with it for contours, features and servo only): fifo:P, rr:P, nice:N or inherit; real-time needs CAP_SYS_NICE (else refused, logged, default policy)"/>
 
-  <component name="bench" type="cable_bench">
+  <component name="bench" type="cable_bench" scheduling="$(arg pipeline_scheduling)">
     <param name="seed" value="$(arg seed)"/>
     <param name="cable_length" value="$(arg cable_length)"/>
     <param name="draw_target" value="$(arg draw_target)"/>
@@ -46,6 +47,11 @@
     <param name="faults" value="$(arg faults)"/>
     <param name="fault_start" value="$(arg fault_start)"/>
     <param name="fault_duration" value="$(arg fault_duration)"/>
+    <!-- The thesis's 30 ms frame period exactly: the runtime truncates 1e9 / rate to whole ns,
+         and the bench's default 1000/30 Hz gives 29 999 999 ns, a frame 1 ns ahead of the
+         100 Hz state and control instants (on the lockstep clock an instant of its own, 33
+         more grants per sim second). 33.33333333333333 Hz is the double just below 100/3. -->
+    <param name="frame_rate" value="33.33333333333333"/>
     <port name="command" topic="dlo/command" qos="reliable"/>
     <port name="state" topic="dlo/gripper_state" qos="reliable"/>
     <port name="image" topic="camera/image" qos="large"/>
@@ -61,7 +67,8 @@
        end is the image-left one (first_end left; the live contours then take the end nearest
        to the target's first point); its reference is its own output, so a re-sent
        photograph keeps the same first end. -->
-  <component name="target_contours" type="camera_contours" after="bench" if="$(arg draw_target)">
+  <component name="target_contours" type="camera_contours" after="bench" if="$(arg draw_target)"
+             scheduling="$(arg pipeline_scheduling)">
     <port name="image" topic="camera/target_image" qos="latched"/>
     <port name="reference" topic="dlo/target_contour" qos="latched"/>
     <port name="contour" topic="dlo/target_contour" qos="latched"/>
@@ -85,7 +92,7 @@
     <port name="target_features" topic="dlo/target_features" qos="latched"/>
   </component>
 
-  <component name="jacobian" type="interaction_matrix" after="bench">
+  <component name="jacobian" type="interaction_matrix" after="bench" scheduling="$(arg pipeline_scheduling)">
     <param name="method" value="$(arg estimator)"/>
     <param name="window" value="$(arg window)"/>
     <param name="broyden_beta" value="$(arg broyden_beta)"/>
@@ -113,7 +120,7 @@
     <port name="status" topic="dlo/servo_status" qos="reliable"/>
   </component>
 
-  <component name="metrics" type="dlo_metrics" after="bench">
+  <component name="metrics" type="dlo_metrics" after="bench" scheduling="$(arg pipeline_scheduling)">
     <param name="max_duration" value="$(arg max_duration)"/>
     <param name="trace_file" value="$(arg trace_file)"/>
     <param name="contour_file" value="$(arg contour_file)"/>

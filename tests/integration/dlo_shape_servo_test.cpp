@@ -1,7 +1,7 @@
 // Cable shape servoing end to end: `pliant launch deployments/dlo_shape_servo.xml` (and the
 // learned variant) as a process, with the real bench (elastica + renderer), camera_contours,
 // shape_features, interaction_matrix, shape_servo and dlo_metrics processes over DDS on the
-// sim clock; assertions on the launcher's `result:` line (TaskResult of dlo_metrics, scored on
+// lockstep sim clock; assertions on the launcher's `result:` line (TaskResult of dlo_metrics, scored on
 // the TRUE projected centreline). DDS domains 75..89 (one per run) and 219..221 (issue 14's
 // honest-bench tests). Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher (tests/support).
@@ -22,6 +22,12 @@
 namespace {
 
 using Outcome = pliant::testing::DeploymentOutcome;
+
+// The deployments run on the lockstep clock (their default): every frame's features, matrix
+// and command are through before the next instant, whatever the load, so rtf is only a
+// ceiling and the runs go as fast as the chain computes (about real time on a loaded 2-core
+// machine; README "The sim clock").
+const std::string kRtf = "rtf:=4";
 
 Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
             double duration_s, double timeout_s, bool keep_log = false) {
@@ -53,7 +59,7 @@ TEST(DloShapeServo, FourierConvergesForFixedTargets) {
   for (int seed : {1, 2, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const Outcome o = run("dlo_shape_servo.xml",
-                          {"domain:=" + std::to_string(domain++), "seed:=" + std::to_string(seed), "rtf:=1"},
+                          {"domain:=" + std::to_string(domain++), "seed:=" + std::to_string(seed), kRtf},
                           "fourier_" + std::to_string(seed), 300.0, 420.0);
     expect_converged(o);
     EXPECT_LE(o.at("iterations"), 80.0);
@@ -64,7 +70,7 @@ TEST(DloShapeServo, FourierConvergesForFixedTargets) {
 // min_pairs rest samples before the interaction matrix gets pairs, so initialisation takes a
 // few more motions than the nominal 10 (README); the deployment's result still counts them.
 TEST(DloShapeServo, LearnedConvergesForAFixedTarget) {
-  const Outcome o = run("dlo_shape_servo_learned.xml", {"domain:=80", "seed:=2", "rtf:=1"}, "learned_2", 300.0,
+  const Outcome o = run("dlo_shape_servo_learned.xml", {"domain:=80", "seed:=2", kRtf}, "learned_2", 300.0,
                         420.0);
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
@@ -96,7 +102,7 @@ TEST(DloShapeServo, GarbageFramesAreRejectedAndTheServoHolds) {
   std::vector<ShapeServoStatus> servo_log;
   const auto l = pliant::testing::start_deployment(
       "dlo_shape_servo.xml",
-      {"domain:=" + std::to_string(domain), "seed:=1", "rtf:=1", "faults:=black,blank,no_cable,two_cables,crossing_cable",
+      {"domain:=" + std::to_string(domain), "seed:=1", kRtf, "faults:=black,blank,no_cable,two_cables,crossing_cable",
        "fault_start:=11", "fault_duration:=" + std::to_string(kWindow)},
       300.0, "faults_1");
   // Drain the three streams while the deployment runs (each wait ends at the next contour).
@@ -203,7 +209,7 @@ TEST(DloShapeServo, TargetFromGivenGripperPoses) {
   pliant::testing::TopicProbe<DualGripperState> drawn(82, "truth/dlo/target_grippers", "latched");
   pliant::testing::TopicProbe<DualGripperState> encoders(82, "dlo/gripper_state");
   const Outcome o = run("dlo_shape_servo.xml",
-                        {"domain:=82", "seed:=4", "rtf:=1", "target_left:=-0.14 0.03 0.9", "target_right:=0.19 -0.02 -0.3"},
+                        {"domain:=82", "seed:=4", kRtf, "target_left:=-0.14 0.03 0.9", "target_right:=0.19 -0.02 -0.3"},
                         "given_poses", 300.0, 420.0);
   expect_converged(o);
   auto expect_pose = [](const Planar& p, double x, double y, double theta, double tol_m, double tol_rad,
@@ -246,7 +252,7 @@ TEST(DloShapeServo, TargetFromAContourFile) {
   }
   ASSERT_EQ(points.size(), 100u) << file;
   pliant::testing::TopicProbe<Contour2D> target(83, "dlo/target_contour", "latched");
-  const Outcome o = run("dlo_shape_servo_target_file.xml", {"domain:=83", "seed:=1", "rtf:=1", "target_file:=" + file},
+  const Outcome o = run("dlo_shape_servo_target_file.xml", {"domain:=83", "seed:=1", kRtf, "target_file:=" + file},
                         "file_target", 300.0, 420.0);
   expect_converged(o);
   int targets = 0;
@@ -270,7 +276,7 @@ TEST(DloShapeServo, TargetContourIsExtractedFromThePhotograph) {
   using pliant::sensing::Contour2D;
   pliant::testing::TopicProbe<Contour2D> target(219, "dlo/target_contour", "latched");
   pliant::testing::TopicProbe<Contour2D> truth(219, "truth/dlo/target_contour_px", "latched");
-  const Outcome o = run("dlo_shape_servo.xml", {"domain:=219", "seed:=2", "rtf:=1"}, "photographed_target", 300.0, 420.0);
+  const Outcome o = run("dlo_shape_servo.xml", {"domain:=219", "seed:=2", kRtf}, "photographed_target", 300.0, 420.0);
   expect_converged(o);
   std::vector<Contour2D> targets, truths;
   target.take_available([&](const Contour2D& c, const eprosima::fastdds::dds::SampleInfo&) { targets.push_back(c); });
@@ -306,7 +312,7 @@ TEST(DloShapeServo, ConvergesWithTheCableLengthEstimate20PercentOff) {
   for (const char* estimate : {"0.6", "0.4"}) {
     SCOPED_TRACE(std::string("cable_length_estimate ") + estimate);
     const Outcome o = run("dlo_shape_servo.xml",
-                          {"domain:=" + std::to_string(domain++), "seed:=1", "rtf:=1",
+                          {"domain:=" + std::to_string(domain++), "seed:=1", kRtf,
                            std::string("cable_length_estimate:=") + estimate},
                           std::string("length_estimate_") + estimate, 300.0, 420.0);
     expect_converged(o);

@@ -12,7 +12,9 @@
 //   dlo_eval deployment [--features fourier|learned] [--seeds 1-20] [--rtf R] [--domain D]
 //                       [--out DIR] [--launcher PATH] [--deployments DIR] [--figure-seed S]
 //                       [--extra "arg:=value ..."] [--duration S]
-//       Runs deployments/dlo_shape_servo.xml once per seed through `pliant launch`, prints the
+//       Runs deployments/dlo_shape_servo.xml once per seed through `pliant launch` (its lockstep
+//       clock; --rtf, default 4, is a ceiling: the run goes as fast as the chain computes; another
+//       clock with --extra "clock_mode:=free"), prints the
 //       table (true shape error — true axis vs true target —, the measured one — the thesis's
 //       metric —, iterations, duration) and its summary, writes DIR/summary_<features>.csv
 //       and DIR/dlo_<features>_seed<S>.png (contours over the target + error curve, pliant_plot). --extra
@@ -316,7 +318,7 @@ int run_deployment(const Args& a) {
     const std::string log = fmt::format("{}/log_{}_{}.txt", out, features, seed);
     std::vector<std::string> cmd = launcher;
     cmd.insert(cmd.end(), {deployments + "/dlo_shape_servo.xml", fmt::format("domain:={}", domain),
-                           fmt::format("seed:={}", seed), "features:=" + features, "rtf:=" + a.get("rtf", "1"),
+                           fmt::format("seed:={}", seed), "features:=" + features, "rtf:=" + a.get("rtf", "4"),
                            "trace_file:=" + trace, "contour_file:=" + contours});
     std::istringstream extra(a.get("extra", ""));  // more deployment args, split on spaces
     for (std::string w; extra >> w;) cmd.push_back(w);
