@@ -31,7 +31,11 @@
   <arg name="calibration_time" default="6" doc="no-contact payload swing, s"/>
   <arg name="target" default="30 0 30" doc="controlled pose's displacement from rest, object frame, mm"/>
   <arg name="stop_position" default="0.002" doc="pose_servo: stop when every axis is within, m (seed 0.005)"/>
-  <arg name="resume_position" default="0" doc="pose_servo: once stopped, servo again beyond this per axis, m (0: stop_position)"/>
+  <arg name="resume_position" default="0.006" doc="pose_servo: once stopped, servo again beyond this per axis, m (0: stop_position; the estimate's noise otherwise restarts the arm at the band's edge)"/>
+  <arg name="grasp" default="rigid" doc="fem_deformation: rigid (the hand's pad translates, docs/blind_fem.md) | force (the seed's free grasp nodes)"/>
+  <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
+  <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50; 500 = 1 s against the servo's 4 s)"/>
+  <arg name="still_hold" default="1.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off"/>
   <arg name="gain" default="0.25 0.25 0.25 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed)"/>
   <arg name="duration" default="40" doc="scorer: result at this sim time, s"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
