@@ -13,8 +13,9 @@
 // (c) Containers in lockstep: the same deployment with b and c as two processes, in one
 //     container whose members each follow the clock (PLIANT_CONTAINER_CLOCK=members, before
 //     the clock hub) and in one container whose clock hub follows it for both (the default):
-//     clock samples taken from DDS and replies sent per follower process per wall second, the
-//     master's rounds per grant and the participants it waits for, CPU per follower process.
+//     clock samples taken from DDS and replies sent per follower process per wall second, both
+//     summed over the follower processes per grant, the master's rounds per grant and the
+//     participants it waits for, CPU per follower process.
 //
 //   build/bench/clock_bench [--runs N] [--modes ticks,free,lockstep] [--needle-rtf R]
 //                           [--traffic-rtf R] [--window S] [--domain D] [--skip-needle]
@@ -283,7 +284,7 @@ int main(int argc, char** argv) {
     std::printf("\n(c) lockstep, b and c as processes or in one container (clock_test.xml container:=...), rtf %g, "
                 "%g s window, domain %d\n", traffic_rtf, window_s, domain);
     std::printf("%-22s %16s %14s %16s %13s %12s %9s %14s\n", "followers", "samples/s/proc", "replies/s/proc",
-                "samples/sim s", "rounds/grant", "waited for", "achieved", "CPU %/proc");
+                "all procs/grant", "rounds/grant", "waited for", "achieved", "CPU %/proc");
     struct Variant {
       const char* name;
       const char* env;  // PLIANT_CONTAINER_CLOCK
@@ -314,10 +315,12 @@ int main(int argc, char** argv) {
         for (const auto& [n, f] : follower_lines(s.log)) samples += f.samples, replies += f.replies, wall = f.wall_s;
       }
       const auto [grants, rounds, waited] = master_rounds(s.log);
-      // Per sim second the figures do not depend on how fast the run went.
+      // Per grant (samples taken plus replies sent by all follower processes together) the
+      // figure does not depend on how fast the run went; the master's grant count includes the
+      // grants after the followers stopped, hence a lower bound.
       std::printf("%-22s %16.1f %14.1f %16.1f %13.2f %12.0f %9.2f %14.1f\n", v.name, samples / wall / processes,
-                  replies / wall / processes, samples / wall / processes / s.achieved_rtf, rounds / grants, waited,
-                  s.achieved_rtf, mean_of(s.cpu_pct));
+                  replies / wall / processes, (samples + replies) / grants, rounds / grants, waited, s.achieved_rtf,
+                  mean_of(s.cpu_pct));
       std::fflush(stdout);
     }
   }
