@@ -19,7 +19,7 @@ pliant_add_component(dough_bench
 # dough_metrics: the scorer (reads truth/dough/shape).
 pliant_add_component(dough_metrics
   SOURCES dough_metrics_component.cpp
-  DEPS pliant_contact_planner pliant_shape_observer)
+  DEPS pliant_contact_planner pliant_shape_observer pliant_dough_sim)
 
 # dough_eval: bench speed against real time, the closed loop of the seed's cases and their
 # figures (PNG), in one process without DDS (by hand: build/bin/dough_eval; docs/dough.md).

@@ -19,7 +19,6 @@
 
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
-#include "models/planar_arm/two_link_arm.hpp"
 #include "pliant/idl/dlo_traits.hpp"
 #include "models/planar_arm/rig_parameters.hpp"
 #include "pliant/idl/dough_traits.hpp"
@@ -90,6 +89,9 @@ class DoughBench : public runtime::Component {
     o.link = rig_.link();
     o.reach = *rig_.reach;
     o.max_torque = *max_torque_;
+    o.gripper.closing_force = *grip_force_;
+    o.gripper.rail_stiffness = *rail_k_;
+    o.gripper.rail_damping = *rail_c_;
     std::string why;
     PLIANT_THROW_UNLESS(o.IsValid(&why), runtime::ConfigureError, "{}", why);
     sim_ = std::make_unique<DoughSim>(o);
@@ -102,8 +104,6 @@ class DoughBench : public runtime::Component {
     sim_->scale_link_masses(f);
     last_command_.assign(o.arms, -1e300);
     command_.assign(o.arms, Eigen::Vector2d::Zero());
-    rail_origin_.clear();
-    for (int i = 0; i < o.arms; ++i) rail_origin_.push_back(sim_->contact_position(i));
     PLIANT_THROW_UNLESS(camera_position_->size() == 3 && camera_rpy_->size() == 3, runtime::ConfigureError,
                         "camera_position and camera_rpy_deg need 3 values each");
     CameraOptions cam;
@@ -181,28 +181,10 @@ class DoughBench : public runtime::Component {
       log().warn("a contact left its arm's workspace ({} so far)", c.ik_failures);
   }
 
-  // Joint torques of every arm: its command, plus (grip_force > 0) the gripper's closing force
-  // J^T f at the tip, f = grip_force towards the contacts' centroid (the drive's own loop).
+  // Joint torques of every arm: its newest command (zero under a stop or after the timeout).
+  // The gripper's closing force and rails (grip_force > 0) are the physics' (GripperOptions).
   void apply_torques() {
-    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-    if (*grip_force_ > 0) {
-      for (int i = 0; i < sim_->arms(); ++i) centre += sim_->contact_position(i);
-      centre /= sim_->arms();
-    }
-    for (int i = 0; i < sim_->arms(); ++i) {
-      Eigen::Vector2d tau = stop_engaged() ? Eigen::Vector2d::Zero() : command_[i];
-      if (*grip_force_ > 0) {
-        const Eigen::Vector2d p = sim_->contact_position(i), d = centre - p;
-        const Eigen::Matrix2d J = planar_arm::jacobian(sim_->arm(i), sim_->joint_positions(i));
-        Eigen::Vector2d f = d.norm() > 1e-9 ? Eigen::Vector2d(*grip_force_ * d.normalized()) : Eigen::Vector2d::Zero();
-        // The rail through the initial contact, along its radial direction: holds across.
-        const Eigen::Vector2d t = Eigen::Vector2d(-rail_origin_[i].y(), rail_origin_[i].x()).normalized();
-        const Eigen::Vector2d v = J * sim_->joint_velocities(i);
-        f -= (*rail_k_ * t.dot(p - rail_origin_[i]) + *rail_c_ * t.dot(v)) * t;
-        tau += J.transpose() * f;
-      }
-      sim_->set_torque(i, tau);
-    }
+    for (int i = 0; i < sim_->arms(); ++i) sim_->set_torque(i, stop_engaged() ? Eigen::Vector2d::Zero() : command_[i]);
   }
 
   void publish_image() {
@@ -265,7 +247,7 @@ class DoughBench : public runtime::Component {
   std::unique_ptr<CableCamera> camera_;
   cv::Mat frame_;
   sensing::Image image_msg_;
-  std::vector<Eigen::Vector2d> command_, rail_origin_;
+  std::vector<Eigen::Vector2d> command_;
   runtime::Param<double> rail_k_, rail_c_;
   dough::RigParameters rig_;
   runtime::Param<std::string> plant_;

@@ -26,6 +26,7 @@
 #include <limits>
 #include <memory>
 
+#include "hwsim/dough_bench/dough_sim.hpp"
 #include "planning/contact_planner/target_curve.hpp"
 #include "sensing/shape_observer/shape_observer.hpp"
 #include "pliant/idl/common_traits.hpp"
@@ -97,28 +98,14 @@ class DoughMetrics : public runtime::Component {
     return m ? std::sqrt(d2 / m) : std::numeric_limits<double>::quiet_NaN();
   }
 
-  // RMS distance of the boundary nodes to the initial ones after the best rigid alignment.
+  // Set 2's shape error: distortion from the initial boundary (hwsim::shape_distortion).
   double shape_error(const sensing::DoughShape& s) const {
-    const auto& b0 = initial_.boundary();
-    const auto& b = s.boundary();
-    if (b.size() != b0.size() || b.empty()) return std::numeric_limits<double>::quiet_NaN();
-    Eigen::Vector2d c0 = Eigen::Vector2d::Zero(), c = Eigen::Vector2d::Zero();
-    for (std::size_t k = 0; k < b.size(); ++k) c0 += Eigen::Vector2d(b0[k].x(), b0[k].y()), c += Eigen::Vector2d(b[k].x(), b[k].y());
-    c0 /= b.size();
-    c /= b.size();
-    double sd = 0.0, sc = 0.0;
-    for (std::size_t k = 0; k < b.size(); ++k) {
-      const Eigen::Vector2d p = Eigen::Vector2d(b[k].x(), b[k].y()) - c, q = Eigen::Vector2d(b0[k].x(), b0[k].y()) - c0;
-      sd += p.dot(q);
-      sc += p.x() * q.y() - p.y() * q.x();
-    }
-    const double th = std::atan2(sc, sd), ct = std::cos(th), st = std::sin(th);
-    double e2 = 0.0;
-    for (std::size_t k = 0; k < b.size(); ++k) {
-      const Eigen::Vector2d p = Eigen::Vector2d(b[k].x(), b[k].y()) - c, q = Eigen::Vector2d(b0[k].x(), b0[k].y()) - c0;
-      e2 += (Eigen::Vector2d(ct * p.x() - st * p.y(), st * p.x() + ct * p.y()) - q).squaredNorm();
-    }
-    return std::sqrt(e2 / b.size());
+    auto pts = [](const sensing::DoughShape& d) {
+      std::vector<Eigen::Vector2d> v;
+      for (const auto& b : d.boundary()) v.emplace_back(b.x(), b.y());
+      return v;
+    };
+    return shape_distortion(pts(initial_), pts(s));
   }
 
   void on_truth(const sensing::DoughShape& s) {

@@ -1,6 +1,7 @@
 #include "hwsim/dough_bench/dough_sim.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace pliant::hwsim {
@@ -30,7 +31,30 @@ bool DoughSimOptions::IsValid(std::string* why) const {
   if (elbow != 1 && elbow != -1) return fail(why, "elbow must be +1 or -1");
   if (!(max_torque > 0)) return fail(why, "max_torque must be > 0");
   if (!(velocity_tolerance > 0) || max_newton_iterations < 1) return fail(why, "bad Newton settings");
+  for (double v : {gripper.closing_force, gripper.rail_stiffness, gripper.rail_damping})
+    if (!(v >= 0) || !std::isfinite(v)) return fail(why, "gripper closing_force, rail_stiffness, rail_damping must be finite and >= 0");
   return true;
+}
+
+double shape_distortion(const std::vector<Eigen::Vector2d>& b0, const std::vector<Eigen::Vector2d>& b) {
+  if (b.size() != b0.size() || b.empty()) return std::numeric_limits<double>::quiet_NaN();
+  Eigen::Vector2d c0 = Eigen::Vector2d::Zero(), c = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < b.size(); ++k) c0 += b0[k], c += b[k];
+  c0 /= static_cast<double>(b.size());
+  c /= static_cast<double>(b.size());
+  double sd = 0.0, sc = 0.0;  // the rotation aligning b to b0: atan2(sum p x q, sum p . q)
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    const Eigen::Vector2d p = b[k] - c, q = b0[k] - c0;
+    sd += p.dot(q);
+    sc += p.x() * q.y() - p.y() * q.x();
+  }
+  const double th = std::atan2(sc, sd), ct = std::cos(th), st = std::sin(th);
+  double e2 = 0.0;
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    const Eigen::Vector2d p = b[k] - c, q = b0[k] - c0;
+    e2 += (Eigen::Vector2d(ct * p.x() - st * p.y(), st * p.x() + ct * p.y()) - q).squaredNorm();
+  }
+  return std::sqrt(e2 / static_cast<double>(b.size()));
 }
 
 mass_spring::Network make_dough_network(const DoughSimOptions& o) {
@@ -61,6 +85,7 @@ DoughSim::DoughSim(const DoughSimOptions& options) : options_(options), net_(mak
     const Eigen::Vector2d p = net_.node_position(a.node);
     const double angle = std::atan2(p.y(), p.x());
     a.link = planar_arm::ring_mounted(options_.link, angle, p.norm(), options_.reach, options_.elbow, &a.q);
+    a.rail_origin = p;
   }
 }
 
@@ -100,10 +125,22 @@ mass_spring::StepReport DoughSim::step(double h) {
   std::vector<planar_arm::CartesianDynamics> cart(arms_.size());
   std::vector<Eigen::Vector2d> drive(arms_.size()), v0(arms_.size());
   net_.clear_external_forces();
+  const GripperOptions& g = options_.gripper;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  if (g.closing_force > 0) {
+    for (const auto& a : arms_) centre += net_.node_position(a.node);
+    centre /= static_cast<double>(arms_.size());
+  }
   for (std::size_t i = 0; i < arms_.size(); ++i) {
     Arm& a = arms_[i];
     cart[i] = planar_arm::cartesian(a.link, a.q, a.qd);
     drive[i] = cart[i].jacobian.transpose().inverse() * a.tau - cart[i].bias;
+    if (g.closing_force > 0) {  // the gripper's closing force and rail (set 2)
+      const Eigen::Vector2d p = net_.node_position(a.node), d = centre - p, v = net_.velocities().segment<2>(2 * a.node);
+      if (d.norm() > 1e-9) drive[i] += g.closing_force * d.normalized();
+      const Eigen::Vector2d t = Eigen::Vector2d(-a.rail_origin.y(), a.rail_origin.x()).normalized();
+      drive[i] -= (g.rail_stiffness * t.dot(p - a.rail_origin) + g.rail_damping * t.dot(v)) * t;
+    }
     net_.set_added_mass(a.node, cart[i].mass);
     net_.external_forces().segment<2>(2 * a.node) += drive[i];
     v0[i] = net_.velocities().segment<2>(2 * a.node);

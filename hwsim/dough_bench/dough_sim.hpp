@@ -35,6 +35,16 @@ struct DoughMaterial {
   static DoughMaterial Perturbed() { return {0.006 * 1.25, 460.0 * 1.25, 2452.0 * 1.25, 9000.0, 0.5}; }
 };
 
+/// Pick-and-place gripper (seed set 2, docs/dough.md): every finger (arm) pushes its contact
+/// with `closing_force` towards the contacts' centroid, and runs on the hand's radial rail
+/// through its initial contact, which holds it across the rail (rail_stiffness, rail_damping;
+/// explicit over a step). closing_force 0: no gripper (set 1).
+struct GripperOptions {
+  double closing_force = 0.0;     // N per finger (set 2: M g / (3 mu) = 1.78 N)
+  double rail_stiffness = 1000.0; // N/m across the rail
+  double rail_damping = 20.0;     // N*s/m across the rail
+};
+
 struct DoughSimOptions {
   double radius = 0.04;                     // m, disc radius (diameter 0.08 m)
   std::vector<int> rings{12, 24, 36, 72};   // nodes per ring: 1 + 144 = 145 masses (docs/dough.md)
@@ -47,6 +57,7 @@ struct DoughSimOptions {
   double velocity_tolerance = 1e-9;         // m/s, Newton tolerance of the implicit step
   int max_newton_iterations = 20;
   bool chord_newton = true;                 // factorize once per step (NetworkOptions::chord_newton)
+  GripperOptions gripper;                   // set 2 only
   bool IsValid(std::string* why = nullptr) const;
 };
 
@@ -105,6 +116,7 @@ class DoughSim {
   struct Arm {
     planar_arm::TwoLinkParams link;
     int node = 0;
+    Eigen::Vector2d rail_origin = Eigen::Vector2d::Zero();  // initial contact (the gripper's rail)
     Eigen::Vector2d q, qd = Eigen::Vector2d::Zero(), tau = Eigen::Vector2d::Zero(), force = Eigen::Vector2d::Zero();
   };
   DoughSimOptions options_;
@@ -112,6 +124,11 @@ class DoughSim {
   std::vector<Arm> arms_;
   DoughCounters counters_;
 };
+
+/// Distortion of `boundary` from `initial` (same node order): RMS over the nodes of their
+/// distance to the initial ones after the best rigid alignment (translation and rotation
+/// removed; m). NaN for different or zero sizes. Set 2's shape error.
+double shape_distortion(const std::vector<Eigen::Vector2d>& initial, const std::vector<Eigen::Vector2d>& boundary);
 
 /// The dough network alone (no arms), as the bench builds it.
 mass_spring::Network make_dough_network(const DoughSimOptions& options);

@@ -1,9 +1,11 @@
 // dough_eval: the dough bundle's algorithms in one process, without DDS (the deployment adds
 // the wiring): the bench alone against real time, and the closed loop (bench + planner + n
 // controllers, sample-and-hold at the control rate) for the seed's cases. Prints one line per
-// run; `figures` runs set 1 (12/18/24/36 contacts, both targets) and task 2 and writes PNGs
-// like the seed's Figs. 3.5-3.13. Usage (docs/dough.md):
-//   dough_eval speed | loop N target robust plant seconds [planner] | figures DIR [seconds]
+// run; `figures` runs set 1 (12/18/24/36 contacts, both targets), task 2 and set 2 (the
+// three-fingered pick-and-place, 10 s) and writes PNGs like the seed's Figs. 3.5-3.17. Usage
+// (docs/dough.md):
+//   dough_eval speed | loop N target robust plant seconds [planner] | pickplace on|off [robust]
+//              | figures DIR [seconds]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -173,6 +175,78 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   return r;
 }
 
+// Set 2 (pick-and-place): three fingers with the gripper's closing force 1.78 N and rails
+// (GripperOptions), with or without the shape controllers holding sigma_i on the initial
+// circle; the shape error is hwsim::shape_distortion against the initial boundary.
+struct PickPlace {
+  bool shape_control = false, robust = true;
+  std::vector<double> t, shape_mm;
+  std::vector<Eigen::Vector2d> boundary0, boundary, contacts;
+  double shape_end_mm = 0, shape_max_mm = 0, rms_end_mm = 0, grip_end = 0, wall_s = 0;
+  std::uint64_t newton_failures = 0, ik_failures = 0;
+};
+
+PickPlace run_pick_place(bool shape_control, bool robust, double T = 10.0) {
+  PickPlace r;
+  r.shape_control = shape_control;
+  r.robust = robust;
+  DoughSimOptions o;
+  o.arms = 3;
+  o.gripper.closing_force = 0.87 * 9.81 / (3 * 1.6);  // M g / (3 mu) = 1.78 N
+  DoughSim sim(o);
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<double> f;
+  for (int i = 0; i < 6; ++i) f.push_back(std::exp(0.05 * g(rng)));
+  sim.scale_link_masses(f);
+  const auto circle = cp::TargetCurve::Ellipse(0.04, 0.04);
+  sc::ControllerOptions co;
+  co.robust.enabled = robust;
+  std::vector<sc::ContactController> ctl;
+  std::vector<Eigen::Vector2d> pd;
+  for (int i = 0; i < 3; ++i) {
+    ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / 3, 0.04, 0.14, +1), co);
+    pd.push_back(cp::foot_point(circle, sim.contact_position(i)).point);
+  }
+  r.boundary0 = sim.boundary();
+  const double h = 0.01, t0 = wall();
+  for (int k = 0; k < std::lround(T / h); ++k) {
+    for (int i = 0; i < 3; ++i)
+      sim.set_torque(i, shape_control ? ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]).tau
+                                      : Eigen::Vector2d::Zero());
+    sim.step(h);
+    if ((k + 1) % 10 == 0) {
+      r.t.push_back(sim.time());
+      r.shape_mm.push_back(pliant::hwsim::shape_distortion(r.boundary0, sim.boundary()) * 1e3);
+      r.shape_max_mm = std::max(r.shape_max_mm, r.shape_mm.back());
+    }
+  }
+  r.wall_s = wall() - t0;
+  r.shape_end_mm = r.shape_mm.back();
+  double s2 = 0.0, grip = 1e300;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (int i = 0; i < 3; ++i) c += sim.contact_position(i) / 3.0;
+  for (int i = 0; i < 3; ++i) {
+    s2 += (sim.contact_position(i) - pd[i]).squaredNorm();
+    grip = std::min(grip, (c - sim.contact_position(i)).normalized().dot(sim.contact_force(i)));
+    r.contacts.push_back(sim.contact_position(i));
+  }
+  r.rms_end_mm = std::sqrt(s2 / 3) * 1e3;
+  r.grip_end = grip;
+  r.boundary = sim.boundary();
+  r.newton_failures = sim.counters().newton_failures;
+  r.ik_failures = sim.counters().ik_failures;
+  return r;
+}
+
+void print_pick_place(const PickPlace& r) {
+  std::printf("set 2 pick-and-place, shape control %-3s%s: shape error %.4f mm at 10 s (max %.4f mm), contact RMS %.4f mm, "
+              "smallest grip %.3f N (%.1f s wall, %lu Newton / %lu IK failures)\n",
+              r.shape_control ? "on" : "off", r.shape_control ? (r.robust ? " (PD + Delta v)" : " (PD)") : "", r.shape_end_mm,
+              r.shape_max_mm, r.rms_end_mm, r.grip_end, r.wall_s, r.newton_failures, r.ik_failures);
+  std::fflush(stdout);
+}
+
 void print_case(const Case& r, double T) {
   std::printf("n %2d %-7s %-12s robust %-3s plant %-9s T %5.0f s: rms %.4f mm, below 0.1 mm at %s s, area error %.3g m^2, "
               "dissimilarity %.3f mm, peak force %.2f N (%.1f s wall, %lu IK failures)\n",
@@ -289,6 +363,27 @@ int figures(const std::string& dir, double T) {
     f2.line(label, task2[k].t, task2[k].peak_force_now, pp::palette(k));
   }
   save(t2, "dough_task2.png");
+  // Figs. 3.15-3.17 (set 2): the pick-and-place with and without shape control.
+  std::vector<PickPlace> set2{run_pick_place(false, true), run_pick_place(true, true)};
+  for (const auto& r : set2) print_pick_place(r);
+  pp::Figure s2(1000, 1300, 3, 1);
+  s2.title("Set 2: three-fingered pick-and-place, closing force 1.78 N, 10 s");
+  for (std::size_t k = 0; k < set2.size(); ++k) {
+    auto& ax = s2.axes(int(k), 0)
+                   .title(std::string("shape control ") + (set2[k].shape_control ? "on (PD + Delta v)" : "off"))
+                   .x_label("x", "mm").y_label("y", "mm").equal_aspect().legend(pp::LegendAt::kBottomRight);
+    auto [ix, iy] = xy(set2[k].boundary0, true);
+    ax.line("initial", ix, iy, pp::kGrey, pp::LineStyle::kDashed);
+    auto [bx, by] = xy(set2[k].boundary, true);
+    ax.line("after 10 s", bx, by, pp::palette(0));
+    auto [px, py] = xy(set2[k].contacts, false);
+    ax.scatter("fingers", px, py, pp::palette(3), pp::Marker::kCircle);
+  }
+  auto& se = s2.axes(2, 0).title("Shape error (distortion from the initial boundary)").x_label("t", "s").y_label("RMS", "mm");
+  se.legend(pp::LegendAt::kTopLeft);
+  for (std::size_t k = 0; k < set2.size(); ++k)
+    se.line(set2[k].shape_control ? "shape control on" : "off", set2[k].t, set2[k].shape_mm, pp::palette(k));
+  save(s2, "dough_set2.png");
   for (const auto& w : written) std::printf("wrote %s\n", w.c_str());
   return 0;
 }
@@ -297,11 +392,15 @@ int figures(const std::string& dir, double T) {
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "speed";
   if (mode == "speed") return speed();
+  if (mode == "pickplace" && argc >= 3) {
+    print_pick_place(run_pick_place(std::string(argv[2]) == "on", argc > 3 ? std::string(argv[3]) == "on" : true));
+    return 0;
+  }
   if (mode == "figures" && argc >= 3) return figures(argv[2], argc > 3 ? std::atof(argv[3]) : 200.0);
   if (mode == "loop" && argc >= 7)
     return loop(std::atoi(argv[2]), argv[3], std::string(argv[4]) == "on", argv[5], std::atof(argv[6]),
                 argc > 7 ? argv[7] : "optimisation");
   std::fprintf(stderr, "usage: dough_eval speed | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation] | "
-                       "figures DIR [seconds]\n");
+                       "pickplace on|off [robust on|off] | figures DIR [seconds]\n");
   return 2;
 }

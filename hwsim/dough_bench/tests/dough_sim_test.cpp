@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -191,4 +192,48 @@ TEST(DoughDisc, ArmsStayRigidlyAttachedAndPushAndPull) {
   EXPECT_EQ(sim.torque(1), Eigen::Vector2d(o.max_torque, 0.0));
   EXPECT_EQ(sim.counters().saturated_commands, 1u);
   EXPECT_EQ(sim.counters().non_finite_commands, 1u);
+}
+
+// Set 2's gripper: three unpowered fingers under the closing force squeeze the disc along
+// their rails (inward, radially) and the rails hold them across; the distortion measure
+// ignores rigid motion.
+TEST(DoughGripper, ClosingForceSqueezesAlongTheRailsWhichHoldAcross) {
+  DoughSimOptions o;
+  o.arms = 3;
+  o.gripper.closing_force = 1.78;
+  DoughSim sim(o);
+  std::vector<Eigen::Vector2d> start;
+  for (int i = 0; i < 3; ++i) start.push_back(sim.contact_position(i));
+  const auto b0 = sim.boundary();
+  // Finger 0 is also pushed across its rail with 0.5 N (its drive's command).
+  const Eigen::Vector2d across0(-start[0].normalized().y(), start[0].normalized().x());
+  for (int k = 0; k < 100; ++k) {  // 1 s
+    sim.set_torque(0, pliant::planar_arm::jacobian(sim.arm(0), sim.joint_positions(0)).transpose() * (0.5 * across0));
+    sim.step(0.01);
+  }
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector2d radial = start[i].normalized(), across(-radial.y(), radial.x());
+    const Eigen::Vector2d d = sim.contact_position(i) - start[i];
+    std::printf("[gripper] finger %d: radial %+.3f mm, across %+.4f mm, normal force %.3f N\n", i, radial.dot(d) * 1e3,
+                across.dot(d) * 1e3, -radial.dot(sim.contact_force(i)));
+    EXPECT_LT(radial.dot(d), -1.2e-3) << "finger " << i << " did not close";  // measured -1.69 mm in 1 s
+    // The rail takes the 0.5 N across: 0.5 N / 1000 N/m = 0.5 mm (measured 0.500 mm at 1 s: the
+    // dough's share has crept away); the others stay on their rails (0.0001 mm).
+    EXPECT_LT(std::abs(across.dot(d)), i == 0 ? 0.55e-3 : 0.01e-3) << "finger " << i << " left its rail";
+    if (i == 0) EXPECT_GT(across.dot(d), 0.4e-3);
+    // The closing force reaches the dough (quasi-static; measured 1.780 N).
+    EXPECT_NEAR(-radial.dot(sim.contact_force(i)), 1.78, 0.02);
+  }
+  EXPECT_GT(pliant::hwsim::shape_distortion(b0, sim.boundary()), 5e-4);
+  EXPECT_EQ(sim.counters().newton_failures, 0u);
+  // shape_distortion: 0 for a rigid motion, 1 mm for a 1 mm radial growth of the circle.
+  std::vector<Eigen::Vector2d> moved, grown;
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  for (const auto& p : b0) {
+    moved.emplace_back(c * p.x() - s * p.y() + 0.01, s * p.x() + c * p.y() - 0.02);
+    grown.push_back(p * (1.0 + 0.001 / 0.04));
+  }
+  EXPECT_NEAR(pliant::hwsim::shape_distortion(b0, moved), 0.0, 1e-12);
+  EXPECT_NEAR(pliant::hwsim::shape_distortion(b0, grown), 1e-3, 1e-9);
+  EXPECT_TRUE(std::isnan(pliant::hwsim::shape_distortion(b0, {})));
 }
