@@ -22,8 +22,8 @@
   <arg name="cable_length_estimate" default="0.8" doc="planner: the user's estimate of the whole cable, m"/>
   <arg name="left_start" default="-0.25 0.0 0.0" doc="bench: F's pose 'x y theta' (m m rad)"/>
   <arg name="right_start" default="0.175 0.0 0.0" doc="bench: M's start pose 'x y theta'"/>
-  <arg name="bending_stiffness" default="2e-3" doc="bench: the cable's EI, N m^2 (its bending length sqrt(EI/T) must be below the pins' radii for the cable to wrap them at the pull's tension)"/>
-  <arg name="jaw_friction" default="0.2" doc="bench: friction force of F's open jaw, N: the tension a release+pull leaves in the cable"/>
+  <arg name="bending_stiffness" default="1e-5" doc="bench: the routing cable's EI, N m^2 (a soft braided cable: its bending length sqrt(EI/T) = 3.2 mm at the pull's 1 N is ~1/5 of the pins' 15.8-23.8 mm contact radius, so it conforms to a pin and its contact arc is the turn the planner plans; the shape-servo cable's 2e-3 has 0.1 m at 0.2 N and wrapped a 15 mm pin with a point contact)"/>
+  <arg name="jaw_friction" default="1.0" doc="bench: friction force of F's open jaw, N: the tension a release+pull leaves in the cable"/>
   <arg name="pin_friction" default="0.0" doc="bench: Coulomb coefficient at the pins (0: frictionless)"/>
   <arg name="physics_rate" default="25" doc="bench: physics steps per second (quasi-static elastica with pins, one warm-started solve per step; 25 Hz: M moves at most 2 mm per step, and the contact solve keeps up with rtf ~1 on the loaded 2-core machine where 100 Hz ran at rtf 0.04 with solver failures)"/>
   <arg name="frame_rate" default="10" doc="bench: camera frame rate, Hz (the executor verifies on frames; 10 Hz keeps rtf 2 on 2 cores)"/>

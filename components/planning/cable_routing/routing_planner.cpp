@@ -395,6 +395,105 @@ std::vector<Pose2> pull_path(const Pose2& from, double d, double step) {
   return out;
 }
 
+/// Which of M's positions the move can reach from its start (seed Fig. 6.8's pre-contact
+/// position planning, its topology only): a flood fill over a grid of the workspace (cells of
+/// `cell` m, 8-connected) whose cells are free when some theta of M (the cable's tangent there,
+/// +-0.4, +-0.8 rad) passes `checker`. It answers "is the pre-contact pose in the start's
+/// connected component of free space?" before OMPL is asked: with F holding, the free cable is
+/// a straight segment anchored at F (or the last contact); a pin between the start and the
+/// pre-contact pose, as seen from the anchor, splits that space (M would have to swing the
+/// cable across the pin, or pass between the pin and the anchor where the footprints do not
+/// fit), and no time budget helps. An over-approximation of what OMPL can connect (theta is
+/// not kept continuous between cells), so it only refuses what OMPL could not do either, up to
+/// passages narrower than a cell. Cells are checked lazily, as the fill reaches them.
+class Reachability {
+ public:
+  Reachability(const StateChecker& checker, const PlannerOptions& o, double cell = 0.008)
+      : checker_(&checker), cell_(cell), wx_(o.workspace_x), wy_(o.workspace_y) {
+    nx_ = static_cast<int>(std::floor(2.0 * wx_ / cell_)) + 1;
+    ny_ = static_cast<int>(std::floor(2.0 * wy_ / cell_)) + 1;
+  }
+  /// True if a valid cell within `near` m of `goal` is reached from the valid cells within
+  /// kStartExemption of `start`.
+  bool reaches(const Pose2& start, const Pose2& goal, double near = 0.008) {
+    if (straight(start, goal)) return true;
+    if (!filled_) fill(start);
+    bool hit = false;
+    for_cells_near(goal.p(), near, [&](int i) { hit = hit || state_[static_cast<std::size_t>(i)] == kReached; });
+    return hit;
+  }
+  int checked() const { return checked_; }
+
+  /// The straight segment start -> goal (theta interpolated, every 4 mm) is valid (a start
+  /// within kStartExemption of start is exempt, as in plan_move): reachable without a fill.
+  bool straight(const Pose2& start, const Pose2& goal) const {
+    const double d = std::hypot(goal.x - start.x, goal.y - start.y), dth = wrap_pi(goal.theta - start.theta);
+    const int n = std::max(1, static_cast<int>(std::ceil(std::max(d / cell_, std::abs(dth) / 0.1))));
+    for (int i = 0; i <= n; ++i) {
+      const double t = static_cast<double>(i) / n;
+      const Pose2 q{start.x + t * (goal.x - start.x), start.y + t * (goal.y - start.y), wrap_pi(start.theta + t * dth)};
+      if (t * d > kStartExemption && !checker_->valid(q)) return false;
+    }
+    return true;
+  }
+
+ private:
+  enum : char { kUnknown = 0, kBlocked = 1, kFree = 2, kReached = 3 };
+  Vec2 centre(int ix, int iy) const { return {-wx_ + ix * cell_, -wy_ + iy * cell_}; }
+  template <class F>
+  void for_cells_near(const Vec2& p, double r, F&& f) {
+    const int x0 = std::max(0, static_cast<int>(std::floor((p.x() - r + wx_) / cell_)));
+    const int x1 = std::min(nx_ - 1, static_cast<int>(std::ceil((p.x() + r + wx_) / cell_)));
+    const int y0 = std::max(0, static_cast<int>(std::floor((p.y() - r + wy_) / cell_)));
+    const int y1 = std::min(ny_ - 1, static_cast<int>(std::ceil((p.y() + r + wy_) / cell_)));
+    for (int iy = y0; iy <= y1; ++iy)
+      for (int ix = x0; ix <= x1; ++ix)
+        if ((centre(ix, iy) - p).norm() <= r) f(iy * nx_ + ix);
+  }
+  bool free_cell(int i) {
+    char& st = state_[static_cast<std::size_t>(i)];
+    if (st == kUnknown) {
+      ++checked_;
+      const Vec2 c = centre(i % nx_, i / nx_);
+      const TautCable tc = checker_->cable({c.x(), c.y(), 0.0});
+      bool ok = false;
+      if (tc.ok)
+        for (double d : {0.0, 0.4, -0.4, 0.8, -0.8})
+          if ((ok = checker_->valid({c.x(), c.y(), wrap_pi(tc.free_phi + d)}))) break;
+      st = ok ? kFree : kBlocked;
+    }
+    return st != kBlocked;
+  }
+  void fill(const Pose2& start) {
+    filled_ = true;
+    state_.assign(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_), kUnknown);
+    std::vector<int> queue;
+    for_cells_near(start.p(), kStartExemption, [&](int i) {
+      if (free_cell(i) && state_[static_cast<std::size_t>(i)] != kReached) {
+        state_[static_cast<std::size_t>(i)] = kReached;
+        queue.push_back(i);
+      }
+    });
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const int ix = queue[q] % nx_, iy = queue[q] / nx_;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int jx = ix + dx, jy = iy + dy;
+          if ((dx == 0 && dy == 0) || jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
+          const int j = jy * nx_ + jx;
+          if (state_[static_cast<std::size_t>(j)] == kReached || !free_cell(j)) continue;
+          state_[static_cast<std::size_t>(j)] = kReached;
+          queue.push_back(j);
+        }
+    }
+  }
+  const StateChecker* checker_;
+  double cell_, wx_, wy_;
+  int nx_ = 0, ny_ = 0, checked_ = 0;
+  bool filled_ = false;
+  std::vector<char> state_;
+};
+
 }  // namespace
 
 namespace {
@@ -524,6 +623,12 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
     MoveResult mv;
     std::string move_why;
     MoveStatus move_status = MoveStatus::kTimeout;
+    // The move's free space, F closed (the active length) or F open (the cable let out).
+    const StateChecker closed_ck(scene, o, made, la, true), open_ck(scene, o, made, lmax, false);
+    Reachability reach_closed(closed_ck, o), reach_open(open_ck, o);
+    std::string unreachable_why;
+    int unreachable = 0;
+    constexpr int kMaxUnreachable = 4;
     for (double frac : {1.0, 0.6, 0.3}) {
       for (double lw : lws) {
         std::string why;
@@ -577,6 +682,20 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
         if (std::any_of(failed.begin(), failed.end(), [lw](double f) { return std::abs(f - lw) < 0.04; })) continue;
         feed = lw + o.slack > la + 1e-9;
         StateChecker move_checker(scene, o, made, feed ? lmax : la, !feed);
+        if (!(feed ? reach_open : reach_closed).reaches(cur, rot.reach.front())) {
+          const Pose2 g = rot.reach.front();
+          const std::string why = fmt::format(
+              "the pre-contact pose ({:.3f}, {:.3f}) is not reachable from M at ({:.3f}, {:.3f}) with F {}: every "
+              "motion between them swings the cable held {} across a pin or puts M on one",
+              g.x, g.y, cur.x, cur.y, feed ? "open" : "closed", made.empty() ? "by F" : "on " + pin_name(made.back()));
+          if (unreachable_why.empty()) unreachable_why = why;
+          reject(why);
+          // Working lengths differ little in where the pre-contact pose is: after a few
+          // unreachable ones the contact is given up (the search's cost is in the rotations'
+          // checks, ~120 combinations).
+          if (++unreachable >= kMaxUnreachable) break;
+          continue;
+        }
         if (with_ompl) {
           PlannerOptions oo = o;
           oo.time_budget = std::min(budget_left, std::max(0.1, 0.35 * budget_left));
@@ -608,7 +727,7 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
         found = true;
         break;
       }
-      if (found || (with_ompl && budget_left < 0.02)) break;
+      if (found || (with_ompl && budget_left < 0.02) || unreachable >= kMaxUnreachable) break;
     }
     r.planning_ms_contact.push_back(ompl_ms);
     r.planning_ms += ompl_ms;
@@ -616,6 +735,9 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
       if (!failed.empty()) {
         r.status = move_status == MoveStatus::kTimeout ? PlanStatus::kTimeout : PlanStatus::kInfeasible;
         r.reason = fmt::format("{}: position planning ({} working lengths tried): {}", name, failed.size(), move_why);
+      } else if (!unreachable_why.empty()) {
+        r.reason = fmt::format("{}: no pre-contact pose for a wrap to {:.0f} deg is reachable ({})", name, c.wrap / kDeg,
+                               unreachable_why);
       } else {
         r.reason = fmt::format("{}: no reach and wrap to {:.0f} deg inside the workspace and off the other pins ({})", name,
                                c.wrap / kDeg, last_why);

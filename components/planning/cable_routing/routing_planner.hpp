@@ -35,7 +35,9 @@
 // options, a pin named that the scene does not have, overlapping pins, a nominal
 // configuration longer than the cable (e.g. pins farther apart than the cable allows), a wrap
 // above max_wrap, a first contact on the other side of the start cable than the cable is, a contact whose reach or wrap cannot be done inside the workspace / off the
-// other pins, an invalid start state. kTimeout: OMPL found no path within the time budget.
+// other pins, a pre-contact pose that M cannot reach from its start with F holding (another pin
+// between them as seen from the cable's anchor; a grid fill of M's free space, before OMPL), an
+// invalid start state. kTimeout: OMPL found no path within the time budget.
 #include <cstdint>
 #include <string>
 #include <vector>

@@ -1,6 +1,7 @@
 // pliant_cable_routing: task text and random draw, the taut-cable model against hand-computed
 // geometry, ACMI's four cases, the homotopy check on hand-drawn polylines, the validity
 // checker on crafted states, OMPL in a solvable and a blocked layout, refusals, whole plans.
+#include <cstdio>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -118,6 +119,43 @@ TEST(Task, RandomTasksAreFeasibleInTheirRandomLayouts) {
   EXPECT_GE(drawn, 8);
   EXPECT_GE(planned_ok, 1);
   EXPECT_TRUE(draw_random_pins(1, 0, s, o).empty());
+}
+
+// The early reachability check: layouts whose pre-contact pose lies across another pin from M's
+// start (as seen from F, which holds the cable) are refused by check_nominal, before OMPL, and
+// OMPL cannot plan them either (the check only refuses what has no path).
+TEST(Task, UnreachablePreContactPosesAreRefusedBeforeOmpl) {
+  PlannerOptions o;
+  Scene s;
+  s.f = {-0.25, 0.0, 0.0};
+  s.m = {0.175, 0.0, 0.0};
+  s.active_length = 0.43;
+  o.cable_length_estimate = 0.8;
+  std::uint64_t state = 12345;
+  auto uniform = [&state](double lo, double hi) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return lo + (hi - lo) * static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  int refused = 0, checked_with_ompl = 0;
+  int draws = 0;
+  for (int draw = 0; draw < 400 && refused < 3; ++draw, ++draws) {
+    Scene t = s;
+    t.pins = {{Vec2(uniform(-0.15, -0.05), uniform(-0.12, 0.12)), 0.015}, {Vec2(uniform(0.0, 0.12), uniform(-0.15, 0.15)), 0.015}};
+    const RoutingTask task = draw_random_task(static_cast<std::uint64_t>(draw) + 1, 2);
+    const std::string why = check_nominal(t, task, 0, o);
+    if (why.find("is not reachable from M") == std::string::npos) continue;
+    ++refused;
+    EXPECT_NE(why.find("contact "), std::string::npos) << why;
+    if (checked_with_ompl < 2) {
+      ++checked_with_ompl;
+      const auto r = plan_routing(t, task, 0, o);
+      EXPECT_NE(r.status, PlanStatus::kOk) << "draw " << draw << ": refused (" << why << ") but OMPL planned it";
+      EXPECT_TRUE(r.primitives.empty());
+    }
+  }
+  // Measured: 3 of the first 45 draws refused as unreachable (2 of them checked with OMPL).
+  std::printf("[ figures ] %d of %d random 2-pin layouts refused as unreachable\n", refused, draws);
+  EXPECT_GE(refused, 1);
 }
 
 // ---- taut cable ------------------------------------------------------------------------------
