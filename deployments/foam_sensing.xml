@@ -28,6 +28,10 @@
   <arg name="density" default="26" doc="estimator density with material_file:='' only, kg/m^3 (Table 2: soft 26, hard 45)"/>
   <arg name="seed" default="1" doc="bench randomness"/>
   <arg name="rtf" default="10" doc="real-time factor target"/>
+  <arg name="grasp" default="rigid" doc="fem_deformation: rigid (the hand's pad translates, docs/blind_fem.md) | force (the seed's free grasp nodes)"/>
+  <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
+  <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50)"/>
+  <arg name="still_hold" default="1.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off"/>
   <arg name="offset" default="0 0.03 0.03" doc="grasp displacement, base frame, m"/>
   <arg name="move_time" default="8" doc="step ramp (half) + hold, s"/>
   <arg name="duration" default="24" doc="result at this sim time, s"/>

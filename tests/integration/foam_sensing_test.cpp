@@ -14,8 +14,10 @@ namespace {
 using Outcome = pliant::testing::DeploymentOutcome;
 }  // namespace
 
-// Measured (tare at the grasp, Table 2 E): error x 1.7, y 3.1, z 13.6 mm for a 28.3 mm true
-// displacement (57 s wall on a loaded host). Z is the open part of the goal (docs/blind_fem.md).
+// Measured (the deployment's rigid-grasp chain: grasp rigid, gravity, MA 500, still_hold 1.5 s;
+// Table 2 E): error x 3.5, y 0.2, z 2.2 mm, node_rms 1.8 mm for a 28.3 mm true displacement (49 s
+// wall). The seed's chain (grasp:=force ft_window:=50 still_hold:=0): 1.7 / 3.1 / 13.6 mm. The
+// z bound is the 5 mm goal.
 TEST(FoamSensing, EstimatedGraspPoseTracksTheTruthOnTheSoftBar) {
   const Outcome o = pliant::testing::run_deployment(
       "foam_sensing.xml",
@@ -27,6 +29,7 @@ TEST(FoamSensing, EstimatedGraspPoseTracksTheTruthOnTheSoftBar) {
   EXPECT_GT(o.at("displacement_mm"), 20.0) << o.tail();  // the grasp really moved (28 mm commanded)
   EXPECT_GT(o.at("samples"), 500.0);
   EXPECT_LT(o.at("error_x_mm"), 6.0) << o.tail();
-  EXPECT_LT(o.at("error_y_mm"), 6.0) << o.tail();
-  EXPECT_LT(o.at("error_z_mm"), 18.0) << o.tail();
+  EXPECT_LT(o.at("error_y_mm"), 3.0) << o.tail();
+  EXPECT_LT(o.at("error_z_mm"), 5.0) << o.tail();
+  EXPECT_LT(o.at("node_rms_mm"), 4.0) << o.tail();
 }
