@@ -1,7 +1,6 @@
 #include "models/cable/planar_cable.hpp"
 
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
+#include "models/cable/planar_cable_nullspace.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -139,18 +138,19 @@ SolveReport PlanarCable::newton(const GripperPose& left, const GripperPose& righ
   Eigen::Vector2d lambda = *lambda_io;
 
   Eigen::VectorXd g(n), wdiag(n), d(n), trial(n);
-  Eigen::MatrixXd At(n, 2), Q, Z, WZ, Wr;
+  Eigen::MatrixXd At(n, 2);
   Eigen::Vector2d c, ctrial;
   const double kd = 1.0 / h_;          // off-diagonal magnitude of the stiffness matrix
   const double kend = 2.0 / h_;        // end coupling to the clamp angle
   auto stiff_diag = [&](int j) { return (j == 0 || j == n - 1) ? kend + kd : 2.0 * kd; };
-  // W x for a vector x (W = K + diag(wdiag) - tridiagonal).
-  auto apply_w = [&](const Eigen::Ref<const Eigen::VectorXd>& x, double mu, Eigen::Ref<Eigen::VectorXd> y) {
+  // (W + shift I) X  (W = K + diag(wdiag): tridiagonal).
+  auto apply_w = [&](const Eigen::Ref<const Eigen::MatrixXd>& X, double shift, Eigen::MatrixXd* Yp) {
+    Eigen::MatrixXd& Y = *Yp;
+    Y.resize(X.rows(), X.cols());
     for (int j = 0; j < n; ++j) {
-      double v = (stiff_diag(j) + wdiag[j] + mu) * x[j];
-      if (j > 0) v -= kd * x[j - 1];
-      if (j + 1 < n) v -= kd * x[j + 1];
-      y[j] = v;
+      Y.row(j) = (stiff_diag(j) + wdiag[j] + shift) * X.row(j);
+      if (j > 0) Y.row(j) -= kd * X.row(j - 1);
+      if (j + 1 < n) Y.row(j) -= kd * X.row(j + 1);
     }
   };
 
@@ -170,47 +170,20 @@ SolveReport PlanarCable::newton(const GripperPose& left, const GripperPose& righ
       wdiag[j] = h_ * (lambda[0] * co + lambda[1] * s);
     }
     constraint(phi, dx, dy, &c);
-
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(At);
-    const Eigen::Matrix2d R = qr.matrixQR().topRows<2>().triangularView<Eigen::Upper>();
-    if (std::abs(R(0, 0)) < 1e-14 * h_ || std::abs(R(1, 1)) < 1e-12 * h_) {
+    const detail::NullSpaceStep st = detail::null_space_step(At, c, g, apply_w, h_, 1e-3 * kd);
+    if (st.status == detail::StepStatus::kSingular) {
       rep.status = SolveStatus::kNotConverged;
       rep.message = "singular constraint Jacobian (cable straight and taut)";
       return rep;
     }
-    Q = qr.householderQ();
-    const auto Y = Q.leftCols<2>();
-    Z = Q.rightCols(n - 2);
-    // Range-space step: A Y py = -c with A Y = R^T.
-    const Eigen::Vector2d py = R.transpose().triangularView<Eigen::Lower>().solve(-c);
-    const Eigen::VectorXd yp = Y * py;
-    // Reduced Hessian, shifted until positive definite.
-    double mu = 0.0;
-    bool first_pd = true;
-    Eigen::LLT<Eigen::MatrixXd> llt;
-    WZ.resize(n, n - 2);
-    for (int attempt = 0; attempt < 30; ++attempt) {
-      for (int k = 0; k < n - 2; ++k) apply_w(Z.col(k), mu, WZ.col(k));
-      Wr.noalias() = Z.transpose() * WZ;
-      llt.compute(Wr);
-      if (llt.info() == Eigen::Success) break;
-      first_pd = false;
-      mu = (mu == 0.0) ? 1e-3 * kd : mu * 10.0;
-    }
-    if (llt.info() != Eigen::Success) {
+    if (st.status != detail::StepStatus::kOk) {
       rep.status = SolveStatus::kNotConverged;
       rep.message = "reduced Hessian could not be made positive definite";
       return rep;
     }
-    Eigen::VectorXd wyp(n);
-    apply_w(yp, mu, wyp);
-    const Eigen::VectorXd pz = llt.solve(-(Z.transpose() * (g + wyp)));
-    d = yp + Z * pz;
-    // Multipliers: least squares of g + W d = A^T lambda.
-    Eigen::VectorXd wd(n);
-    apply_w(d, mu, wd);
-    const Eigen::Vector2d lambda_new =
-        R.triangularView<Eigen::Upper>().solve(Eigen::Vector2d(Y.transpose() * (g + wd)));
+    const bool first_pd = st.unshifted_pd;
+    d = st.d;
+    const Eigen::Vector2d lambda_new = st.nu.head<2>();
 
     const double cinf = c.lpNorm<Eigen::Infinity>();
     const double dinf = d.lpNorm<Eigen::Infinity>();

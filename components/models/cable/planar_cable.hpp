@@ -203,7 +203,11 @@ class PlanarCable {
   SolveReport equilibrium(const GripperPose& left, const GripperPose& right, State* s) const;
   SolveReport cold_start(const GripperPose& left, const GripperPose& right);
   SolveReport contact_equilibrium(const GripperPose& left, const GripperPose& right, State* s) const;
-  SolveReport contact_newton(const GripperPose& left, const GripperPose& right, double length, State* s) const;
+  /// The contact Newton at active length `length` (fixed), or with the length free (free_length:
+  /// start there, the work term pull * L added to the energy, pull = +-jaw friction, so the
+  /// solution has T_F = pull). `from`: the step's start (friction's material points).
+  SolveReport contact_newton(const GripperPose& left, const GripperPose& right, double length, bool free_length,
+                             double pull, const State& from, State* s) const;
   /// -dU*/dL at a solved state (N).
   double sliding_force(const State& s) const;
   std::vector<FrictionItem> friction_items(const State& from, double new_length) const;
@@ -222,7 +226,7 @@ class PlanarCable {
   std::vector<FrictionItem> friction_;
   bool jaw_closed_ = true;
   double jaw_friction_ = 0.0;
-  mutable double slide_slope_ = 0.0;  // N/m, last dT_F/dL seen while sliding (0: none yet); a guess only
+  mutable int last_slide_ = 0;  // direction of the open jaw's last slip (+1 drawn in, -1 pushed out, 0 stuck)
 };
 
 }  // namespace pliant::cable

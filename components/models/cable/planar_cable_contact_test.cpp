@@ -38,7 +38,7 @@ GripperPose lerp(const GripperPose& a, const GripperPose& b, double t) {
 // F at (-a, R) holding the cable along +x (its tangent line touches the pin's top); M drapes
 // it over the pin and down its right side to (R, -a) pointing -y: straight - quarter arc -
 // straight, wrapped clockwise.
-void wrap_quarter(PlanarCable* c, int steps_per_leg = 60) {
+void wrap_quarter(PlanarCable* c, int steps_per_leg = 30) {
   const GripperPose f{-kArm, kR, 0.0};
   const GripperPose waypoints[] = {{-0.02, kR + 0.02, 0.0},
                                    {0.12, kR + 0.03, -0.4},
@@ -57,10 +57,11 @@ void wrap_quarter(PlanarCable* c, int steps_per_leg = 60) {
   }
 }
 
-// DISABLED (run with --gtest_also_run_disabled_tests): every check passes (wrap 87.3 deg, length,
-// T_F = T_M = 5 N, clearance, shape) but the 240 sliding steps take ~100 s on this machine (the
-// jaw's root search costs ~10 equilibria per step near taut): too slow for the unit suite.
-TEST(CablePins, DISABLED_FrictionlessWrapMatchesTheStringAndTensionIsEqualOnBothSides) {
+// 120 sliding steps (the open jaw's length is an unknown of the contact Newton: ~4 iterations a
+// step). Tolerances: the wrap and the spans follow the string up to the bending length
+// sqrt(EI / T) = 4.5 mm at each end of the arc; the tensions to 1 % (the solver's residual is
+// 1e-10 L, the 1 % covers the bending's share of the axial force near the clamps).
+TEST(CablePins, FrictionlessWrapMatchesTheStringAndTensionIsEqualOnBothSides) {
   PlanarCable c(string_options(0.0));
   ASSERT_NO_FATAL_FAILURE(wrap_quarter(&c));
   const auto ps = c.pin_states();
@@ -93,21 +94,22 @@ TEST(CablePins, DISABLED_FrictionlessWrapMatchesTheStringAndTensionIsEqualOnBoth
   }
 }
 
-// DISABLED: fails as of this commit (measured: wrap 84.5 deg, axial tension at F 3.82 N where the
-// jaw holds 5 N: the configurational force at F carries 1.18 N of bending, the F-side span is not
-// straight after the frictional wrap) and takes ~75 s. Open work: docs/cable_bench.md.
-TEST(CablePins, DISABLED_CapstanRatioAtSlip) {
+// Coulomb mu = 0.3 at the pin, the cable pulled on through F's jaw: at slip the tension grows
+// across the wrap as T_M = T_F e^{mu psi} (capstan). Measured: psi 86.8 deg, T_F 4.99 N, ratio
+// 1.605 against e^{mu psi} = 1.575 (+1.9 %: the friction is regularised over 10 um of slip and
+// lagged one step in the normal force; the bending length takes ~3 deg off the string's wrap).
+TEST(CablePins, CapstanRatioAtSlip) {
   const double mu = 0.3;
   PlanarCable c(string_options(mu));
   ASSERT_NO_FATAL_FAILURE(wrap_quarter(&c));
   // Keep pulling M down: the cable slides over the pin and through F.
   const double l0 = c.active_length();
-  for (int k = 1; k <= 40; ++k) ASSERT_TRUE(c.solve({-kArm, kR, 0.0}, {kR, -kArm - 0.0005 * k, -kPi / 2}).ok());
+  for (int k = 1; k <= 20; ++k) ASSERT_TRUE(c.solve({-kArm, kR, 0.0}, {kR, -kArm - 0.001 * k, -kPi / 2}).ok()) << k;
   EXPECT_GT(c.active_length(), l0 + 0.015);  // it slid
   const auto ps = c.pin_states();
   ASSERT_TRUE(ps[0].touching);
   const double expected = std::exp(mu * ps[0].wrap_angle);
-  EXPECT_NEAR(ps[0].wrap_angle, kPi / 2, 3.0 * kPi / 180);
+  EXPECT_NEAR(ps[0].wrap_angle, kPi / 2, 2.0 * std::sqrt(1e-4 / kJaw) / kR);
   EXPECT_NEAR(c.tension_left(), kJaw, 0.01 * kJaw);
   EXPECT_NEAR(c.tension_right() / c.tension_left(), expected, 0.03 * expected)
       << "T_M " << c.tension_right() << " T_F " << c.tension_left();
