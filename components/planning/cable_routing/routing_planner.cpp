@@ -662,10 +662,18 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
           reject("wrap rotation: " + why);
           continue;
         }
-        // Post-contact pull: along the exit tangent, shortened (to 5 mm) if something is in the way.
+        // Post-contact pull: along the exit tangent. It first takes up the slack the rotations
+        // left (the active length less the working length: with F open, cable slides out
+        // through F only once the cable is taut), then pulls pull_distance more; shortened (to
+        // the slack + 5 mm, then to 5 mm) if something is in the way.
         StateChecker open_after(scene, o, with, lmax, false);
+        const double slack_now = std::max(0.0, std::max(la, lw + o.slack) - lw);
         pull.clear();
-        for (pull_d = o.pull_distance; pull_d >= 0.005 - 1e-12; pull_d *= 0.5) {
+        std::vector<double> pulls;
+        for (double d = slack_now + o.pull_distance; d >= slack_now + 0.005 - 1e-12; d -= 0.005) pulls.push_back(d);
+        for (double d = std::min(o.pull_distance, slack_now); d >= 0.005 - 1e-12; d *= 0.5) pulls.push_back(d);
+        for (double d : pulls) {
+          pull_d = d;
           pull = pull_path(rot.wrap.back(), pull_d, o.path_step);
           if (all_valid(open_after, pull, &why)) break;
           pull.clear();
@@ -750,7 +758,9 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
     made.push_back(target);
     const double d = pull_d;
     prims.push_back({PrimitiveKind::kReleasePull, k, false, pull});
-    la = std::min(lmax, lw_found + d);
+    // Taut after the pull if it took up the slack (then cable slid out through F), else the
+    // active length is unchanged (the cable still slack by the rest).
+    la = std::min(lmax, std::max(la, lw_found + d));
     cur = pull.back();
     r.cable_after.push_back(taut_cable(scene.f.p(), pins, made, cur.p()));
     r.active_length_after.push_back(la);

@@ -19,7 +19,8 @@
 //                           kept constant, `slack` below the active length, or shorter where the
 //                           workspace needs it) to the nominal wrap. Verify side and wrap.
 //   4. ROUTING_RELEASE_PULL F open: M moves straight along the cable's exit tangent (theta
-//                           fixed) by pull_distance (shorter if blocked, >= 5 mm), tensioning
+//                           fixed) by the slack the rotations left (active length - working
+//                           length) + pull_distance (shorter if blocked, >= 5 mm), tensioning
 //                           it; the cable slides through F and over the pins.
 // Every path is densified (consecutive poses <= path_step apart and <= path_angle_step in
 // theta) so that a velocity follower can track it pose to pose; the first pose is the start.
