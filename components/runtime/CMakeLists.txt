@@ -18,11 +18,13 @@ add_library(pliant::runtime ALIAS pliant_runtime)
 # pliant_container: several components in one process and one participant
 # (include/pliant/runtime/container.hpp); loads the components' <type>.component.so modules.
 # Its clock hub (src/clock_hub.hpp) follows the sim clock once for all members; their runners
-# find it through the one symbol this executable exports.
+# find it through a symbol this executable exports; the process-wide DDS locks (dds.cpp) are
+# taken from its copy the same way.
 add_executable(pliant_container src/container_main.cpp src/container_clock_hub.cpp)
 target_compile_options(pliant_container PRIVATE ${PLIANT_WARNINGS})
 target_link_libraries(pliant_container PRIVATE pliant_runtime ${CMAKE_DL_LIBS})
-target_link_options(pliant_container PRIVATE "LINKER:--export-dynamic-symbol=pliant_container_clock_hub_v1")
+target_link_options(pliant_container PRIVATE "LINKER:--export-dynamic-symbol=pliant_container_clock_hub_v1"
+                    "LINKER:--export-dynamic-symbol=pliant_process_locks_v1")
 install(TARGETS pliant_container RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # In-process component test harness (include/pliant/runtime/testing.hpp): for unit tests only.

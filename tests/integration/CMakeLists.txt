@@ -97,6 +97,11 @@ pliant_add_deployment_test(repeat_integration_test SOURCE repeat_test.cpp TIMEOU
 pliant_add_deployment_test(container_integration_test SOURCE container_test.cpp TIMEOUT 120 LABEL tools
   DEPS pliant_test_probe
   COMPONENTS pliant_container test_talker test_listener test_relay test_pinger)
+# Members of a container are dlopen()ed modules, each with its own copy of the static runtime:
+# the process-wide DDS locks (components/runtime/src/dds.cpp) and the clock hub are one per
+# process only because pliant_container exports them and every copy looks them up there.
+add_test(NAME pliant_container_exports_its_process_wide_symbols
+         COMMAND sh -c "nm -D --defined-only '$<TARGET_FILE:pliant_container>' > exports.txt && grep -q ' pliant_process_locks_v1$' exports.txt && grep -q ' pliant_container_clock_hub_v1$' exports.txt")
 
 # --- pliant record / play / bag (tools/pliant/bag) -----------------------------------------
 # Writers with known content for the recorder (also used by tests/bench/record_bench).

@@ -8,6 +8,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/rtps/attributes/PropertyPolicy.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <dlfcn.h>
 #include <pthread.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -17,6 +18,7 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -93,17 +95,37 @@ std::string default_profiles_file() {
   return {};
 }
 
+// The locks below must be one per process. In pliant_container every member module carries its
+// own copy of this static library (dlopen RTLD_LOCAL) and with it its own statics, so a member's
+// lock would only exclude members of its own type: the container exports this function
+// (--export-dynamic-symbol) and every copy takes the locks from the executable's. A component
+// executable exports nothing and uses its own (the only copy in its process).
+struct PliantProcessLocks {
+  std::mutex participant_factory;
+  std::mutex endpoint;
+};
+extern "C" __attribute__((visibility("default"))) PliantProcessLocks* pliant_process_locks_v1() {
+  static PliantProcessLocks locks;
+  return &locks;
+}
+
 namespace {
+PliantProcessLocks& process_locks() {
+  static PliantProcessLocks* const locks = [] {
+    using Fn = PliantProcessLocks* (*)();
+    if (auto fn = reinterpret_cast<Fn>(::dlsym(RTLD_DEFAULT, "pliant_process_locks_v1"))) return fn();
+    return pliant_process_locks_v1();
+  }();
+  return *locks;
+}
+
 // Fast DDS 2.9's DomainParticipantFactory is not safe for participants created at the same
 // time: the first create_participant of a process loads the default XML profiles and resets
 // the factory's default participant QoS without a lock, so a second thread creating its
 // participant meanwhile corrupts the heap (seen as "malloc(): unaligned tcache chunk" and
 // segfaults in set_qos_from_attributes / SharedMemTransport::init when a test's peer and a
 // runner thread start together). Every factory call of the runtime goes through this lock.
-std::mutex& participant_factory_mutex() {
-  static std::mutex mutex;
-  return mutex;
-}
+std::mutex& participant_factory_mutex() { return process_locks().participant_factory; }
 
 // Fast DDS 2.9 deadlocks when several threads create or delete endpoints of one participant at
 // the same time: each new endpoint pairs with the local ones under the PDP mutex while holding
@@ -112,10 +134,7 @@ std::mutex& participant_factory_mutex() {
 // RTPSParticipantImpl::create_writer). The runtime's endpoint creation and deletion go through
 // this lock, one at a time per process, as in a single-threaded program. Creation is rare; no
 // Fast DDS callback creates endpoints.
-std::mutex& endpoint_mutex() {
-  static std::mutex mutex;
-  return mutex;
-}
+std::mutex& endpoint_mutex() { return process_locks().endpoint; }
 
 // Profiles are process-global in Fast DDS: load each file once. Caller holds the factory lock.
 void load_profiles_once(const std::string& file) {
