@@ -6,6 +6,7 @@
 // component's own send stamps), never on a sleep: "no output while inactive" is judged over
 // four heartbeats of the component, i.e. over time that passed in the component itself.
 
+#include <algorithm>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -394,14 +395,22 @@ TEST_F(ControlTest, ParamSetChangesADynamicRateAndRefusesAStaticOne) {
   r = tool({"param", "set", "pacer", "rate", "5", "--domain", d});
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(r.out, "5\n");
-  // The behaviour changed: the pacer's own send stamps are 0.2 s apart from now on.
+  // The behaviour changed: the pacer's own send stamps are 0.2 s apart from now on. The median
+  // of the intervals, not the span: a send that the scheduler delays (seen: ~70 ms at load 19)
+  // lengthens one interval and shortens the next, and moved a 3-interval mean to 0.2225 s.
   const std::size_t after_set = probe.sample_count();
-  ASSERT_TRUE(probe.wait_samples(after_set, 6, 20));
+  ASSERT_TRUE(probe.wait_samples(after_set, 7, 20));
   const auto samples = probe.samples();
-  const auto& first = samples[after_set + 2].data();
-  const auto& last = samples.back().data();
-  const double period = (last[1] - first[1]) / (last[0] - first[0]);
-  EXPECT_NEAR(period, 0.2, 0.02) << "period after 'param set rate 5'";
+  std::vector<double> intervals;
+  for (std::size_t i = after_set + 3; i < samples.size(); ++i) {
+    const auto& a = samples[i - 1].data();
+    const auto& b = samples[i].data();
+    if (b[0] > a[0]) intervals.push_back((b[1] - a[1]) / (b[0] - a[0]));
+  }
+  ASSERT_GE(intervals.size(), 3u);
+  std::nth_element(intervals.begin(), intervals.begin() + intervals.size() / 2, intervals.end());
+  const double period = intervals[intervals.size() / 2];
+  EXPECT_NEAR(period, 0.2, 0.02) << "median period after 'param set rate 5'";
   r = tool({"param", "get", "pacer", "rate", "--domain", d});
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(r.out, "5\n");
