@@ -38,10 +38,14 @@ static void BM_ColdStart(benchmark::State& state) {
 BENCHMARK(BM_ColdStart)->Arg(100)->Unit(benchmark::kMillisecond);
 
 // One bench step (1 mm-scale motion) with 3 pins the cable presses against (wrapped under
-// them), jaw closed (arg 0) or open with 0.2 N of friction (arg 1: the cable slides in and out).
+// them), jaw closed (arg 0 = 0) or open (arg 0 = 1: the cable slides in and out); arg 1: the
+// cable — 0 the shape-servo bench's (EI 2e-3 N m^2, jaw friction 0.2 N), 1 the routing cable
+// (EI 1e-5 N m^2, jaw friction 1 N: bending length 3.2 mm, README "Routing cable"). A step that
+// does not converge is counted (`unconverged`), not fatal; the time is CPU per step.
 static void BM_WarmStepThreePins(benchmark::State& state) {
+  const bool routing = state.range(1) == 1;
   CableOptions o;
-  o.bending_stiffness = 2e-3;
+  o.bending_stiffness = routing ? 1e-5 : 2e-3;
   o.cable_radius = 0.00383;
   o.max_length = 0.8;
   GripperPose l{-0.17, 0.0, 0.6}, r{0.17, 0.0, -0.6};
@@ -65,20 +69,25 @@ static void BM_WarmStepThreePins(benchmark::State& state) {
   }
   l.y += 0.04;
   r.y += 0.04;
-  if (state.range(0) == 1) cable.set_left_jaw(false, 0.2);
-  int k = 0, iters = 0, touching = 0;
+  if (state.range(0) == 1) cable.set_left_jaw(false, routing ? 1.0 : 0.2);
+  int k = 0, iters = 0, touching = 0, unconverged = 0, contact_nodes = 0;
   for (auto _ : state) {
     const GripperPose rk{r.x + 0.03 * std::sin(0.05 * k), r.y, r.theta + 0.2 * std::cos(0.05 * k) - 0.2};
     ++k;
     const SolveReport rep = cable.solve(l, rk);
     iters += rep.iterations;
-    if (!rep.ok()) state.SkipWithError(rep.message.c_str());
-    for (const auto& ps : cable.pin_states()) touching += ps.touching;
+    unconverged += !rep.ok();
+    for (const auto& ps : cable.pin_states()) {
+      touching += ps.touching;
+      contact_nodes += ps.nodes;
+    }
   }
   state.counters["newton_iters"] = benchmark::Counter(iters, benchmark::Counter::kAvgIterations);
   state.counters["pins_touching"] = benchmark::Counter(touching, benchmark::Counter::kAvgIterations);
+  state.counters["contact_nodes"] = benchmark::Counter(contact_nodes, benchmark::Counter::kAvgIterations);
+  state.counters["unconverged"] = unconverged;
   state.counters["active_length"] = cable.active_length();
 }
-BENCHMARK(BM_WarmStepThreePins)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WarmStepThreePins)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
