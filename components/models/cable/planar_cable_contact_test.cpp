@@ -95,7 +95,7 @@ TEST(CablePins, FrictionlessWrapMatchesTheStringAndTensionIsEqualOnBothSides) {
 }
 
 // Coulomb mu = 0.3 at the pin, the cable pulled on through F's jaw: at slip the tension grows
-// across the wrap as T_M = T_F e^{mu psi} (capstan). Measured: psi 86.8 deg, T_F 4.99 N, ratio
+// across the wrap as T_M = T_F e^{mu psi} (capstan). Measured (60 steps per leg): psi 86.8 deg, T_F 4.99 N, ratio
 // 1.605 against e^{mu psi} = 1.575 (+1.9 %: the friction is regularised over 10 um of slip and
 // lagged one step in the normal force; the bending length takes ~3 deg off the string's wrap).
 TEST(CablePins, CapstanRatioAtSlip) {
