@@ -574,9 +574,16 @@ SolveReport PlanarCable::contact_equilibrium(const GripperPose& left, const Grip
     *s = std::move(st);
     return r;
   }
+  // No stick equilibrium and no slip inwards: the cable may be pushed out instead.
+  if (slide(-1.0, &out, &rs)) {
+    last_slide_ = -1;
+    *s = std::move(out);
+    rs.iterations = iterations;
+    return rs;
+  }
   rs.iterations = iterations;
   if (rs.ok()) rs.status = SolveStatus::kNotConverged;
-  rs.message = "sliding through the open jaw: " + rs.message;
+  rs.message = "sliding through the open jaw: " + (rs.message.empty() ? std::string("no slip direction is consistent") : rs.message);
   return rs;
 }
 
