@@ -110,6 +110,7 @@ bool PlannerOptions::IsValid(std::string* why) const {
   if (!(min_wrap >= 0.0 && min_wrap < max_wrap && max_wrap < 2.0 * M_PI))
     return fail(fmt::format("wrap band [{}, {}] rad must satisfy 0 <= min < max < 2 pi", min_wrap, max_wrap));
   if (!(max_misalignment > 0.0 && max_misalignment <= M_PI)) return fail(fmt::format("max_misalignment {} rad not in (0, pi]", max_misalignment));
+  if (!(max_abs_theta > 0.0 && max_abs_theta <= M_PI)) return fail(fmt::format("max_abs_theta {} rad not in (0, pi]", max_abs_theta));
   if (!(approach_angle > 0.0 && approach_angle < M_PI / 2)) return fail(fmt::format("approach_angle {} rad not in (0, pi/2)", approach_angle));
   if (!pos(pull_distance)) return fail(fmt::format("pull_distance {} m must be > 0", pull_distance));
   if (!pos(path_step) || !pos(path_angle_step)) return fail("path_step and path_angle_step must be > 0");
@@ -172,6 +173,9 @@ StateValidity StateChecker::check(const Pose2& m, std::string* why) const {
   if (std::abs(m.x) > o_->workspace_x || std::abs(m.y) > o_->workspace_y)
     return fail(StateValidity::kOutsideWorkspace, fmt::format("M ({:.3f}, {:.3f}) outside |x| <= {}, |y| <= {}", m.x, m.y,
                                                               o_->workspace_x, o_->workspace_y));
+  if (std::abs(wrap_pi(m.theta)) > o_->max_abs_theta)
+    return fail(StateValidity::kOutsideWorkspace, fmt::format("M's theta {:.1f} deg beyond the wrist's +-{:.1f} deg",
+                                                              wrap_pi(m.theta) / kDeg, o_->max_abs_theta / kDeg));
   const auto box = footprint_corners(o_->gripper, m);
   for (std::size_t i = 0; i < scene_->pins.size(); ++i) {
     const double d = polygon_disc_distance(box, scene_->pins[i].center, scene_->pins[i].radius);

@@ -62,6 +62,9 @@ struct PlannerOptions {
   double min_wrap = 5.0 * M_PI / 180.0;    ///< rad, a made contact's wrap may not drop below (contact lost)
   double max_wrap = 350.0 * M_PI / 180.0;  ///< rad, nor exceed (ambiguous with a lost contact)
   double max_misalignment = 60.0 * M_PI / 180.0;  ///< rad, |theta_M - cable tangent at M|
+  /// rad, |theta_M| <= this: the wrist's range (the cable bench's |theta| <= pi, less 3 deg), so
+  /// that no motion turns M through theta = +-pi (the bench clips there and the primitive stalls).
+  double max_abs_theta = M_PI - 0.05;
   double approach_angle = 20.0 * M_PI / 180.0;    ///< rad, the reach rotation's sweep (tried smaller if blocked)
   double pull_distance = 0.02;       ///< m, the shortest tensioning pull, > 0
   double path_step = 0.005;          ///< m between consecutive poses of a path, > 0

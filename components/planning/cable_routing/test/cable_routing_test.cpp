@@ -298,11 +298,23 @@ TEST(StateChecker, CraftedStates) {
   EXPECT_EQ(none.check({0.15, -0.15, std::atan2(-0.15, 0.4)}, &why), StateValidity::kValid) << why;
   EXPECT_EQ(none.check({0.36, 0.0, 0.0}), StateValidity::kOutsideWorkspace);
   EXPECT_EQ(none.check({0.0, 0.26, 0.0}), StateValidity::kOutsideWorkspace);
+  // The wrist: |theta| <= pi - 0.05 (a heading at +-pi would make a motion turn through the
+  // bench's limit). A pose otherwise fine (M left of F's x, the cable pointing back at it) is
+  // refused by its heading alone.
+  {
+    PlannerOptions wide = b.o;
+    wide.max_abs_theta = M_PI;
+    const StateChecker any_heading(b.scene, wide, {}, 0.45, true);
+    const Pose2 back{-0.15, -0.20, M_PI - 0.02};
+    const std::string base_why = [&] { std::string w; any_heading.check(back, &w); return w; }();
+    EXPECT_NE(none.check(back, &why), StateValidity::kValid);
+    EXPECT_NE(why.find("wrist"), std::string::npos) << why << " (without the limit: " << base_why << ")";
+  }
   // Footprint: M's box 6 mm from pin 2's rim (clearance 10 mm); 15 mm is fine.
   EXPECT_EQ(none.check({0.10 + 0.015 + 0.015 + 0.006, -0.05, 0.0}, &why), StateValidity::kFootprintOnPin) << why;
   EXPECT_EQ(none.check({0.145, -0.10, std::atan2(-0.10, 0.395)}, &why), StateValidity::kValid) << why;
   // On F's box (F's jaw body lies behind F, x < -0.25 + 0.015).
-  EXPECT_EQ(none.check({-0.19, 0.0, M_PI}, &why), StateValidity::kFootprintOnF) << why;
+  EXPECT_EQ(none.check({-0.19, 0.0, M_PI - 0.1}, &why), StateValidity::kFootprintOnF) << why;
   // Farther than the cable: 0.5 m from F.
   EXPECT_EQ(none.check({0.25, 0.0, 0.0}, &why), StateValidity::kCableTooShort) << why;
   // The straight cable F -> M would run over pin 1.
