@@ -6,10 +6,11 @@
 // bench's TRUE cable and wraps). DDS domain 74 (the runs are sequential). Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher.
 //
-// NOT REGISTERED in tests/integration/CMakeLists.txt yet: no scenario succeeds end to end so far
-// (docs/cable_routing.md, "Measured": the stiff cable's point contact gives a wrap far below the
-// taut model's nominal one). Register it once they do, with the thresholds below set from the
-// measured wrap errors and times:
+// NOT REGISTERED in tests/integration/CMakeLists.txt yet: with the soft routing cable scenarios 1
+// and 2 succeed end to end (docs/cable_routing.md, "Measured": wrap errors -5.9 / -2.8 deg, 10.6 /
+// 11.6 s sim, 12 s wall on a quiet host, 46-70 s under load), 3 and 6 do not yet (their first
+// contact is left slack; the second contact's move). Register it once they do, with the
+// thresholds below set from the measured wrap errors and times:
 //   pliant_add_deployment_test(cable_routing_integration_test SOURCE cable_routing_test.cpp TIMEOUT 240
 //     LABEL routing
 //     COMPONENTS cable_bench fixture_localizer cable_routing routing_executor routing_metrics)
