@@ -116,6 +116,11 @@ TEST(ClockLockstep, TwoRunsAreBitIdentical) {
   EXPECT_TRUE(c0 == c1) << "c's traces differ:\n--- run 1\n" << c0.substr(0, 2000) << "\n--- run 2\n" << c1.substr(0, 2000);
   EXPECT_TRUE(a0 == a1) << "a's traces differ";
   EXPECT_EQ(runs[0].o.at("backwards"), 0.0);
+  // The start gate (runner.cpp): the first grant waited for b's and c's joining replies (a
+  // follower first seen after grant 1 took a's 20 ms sample in the 40 ms grant: 2 of ~12 runs
+  // under load differed before the gate).
+  for (const auto& r : runs)
+    EXPECT_NE(r.o.log.find("every participant joined (b, c)"), std::string::npos) << r.o.tail();
   ::unsetenv("PLIANT_TRANSPORT");
 }
 
@@ -154,6 +159,8 @@ TEST(ClockLockstep, ContainerAnswersOnceForItsMembersWithTheSameResults) {
   // The master's own count (its shutdown line).
   EXPECT_NE(runs[0].o.log.find("lockstep participants: 1"), std::string::npos) << runs[0].o.tail();
   EXPECT_NE(runs[1].o.log.find("lockstep participants: 2"), std::string::npos) << runs[1].o.tail();
+  // The launcher names the container (its hub answers for b and c) to the master's start gate.
+  EXPECT_NE(runs[0].o.log.find("every participant joined (bc)"), std::string::npos) << runs[0].o.tail();
   EXPECT_NE(runs[0].o.log.find("clock hub: received"), std::string::npos) << runs[0].o.tail();
   // The same comparison as TwoRunsAreBitIdentical, the container run against the process run.
   const std::int64_t report_ns = nth_input_ns(runs[1].c, 200);
@@ -314,6 +321,16 @@ void kill_master_mid_run(const std::string& mode, int domain, double max_gap_s) 
   EXPECT_EQ(o.at("backwards"), 0.0) << o.tail();
   EXPECT_LE(o.at("max_gap_s"), max_gap_s) << o.tail();
   EXPECT_NE(o.log.find("sim time resumes at"), std::string::npos) << o.tail();
+  if (mode == "lockstep") {
+    // The respawned master's start gate opens on the followers' latched replies (both
+    // incarnations log it), never on its 5 s bound.
+    std::size_t gates = 0;
+    for (std::size_t at = o.log.find("every participant joined (b, c)"); at != std::string::npos;
+         at = o.log.find("every participant joined (b, c)", at + 1))
+      ++gates;
+    EXPECT_EQ(gates, 2u) << o.tail();
+    EXPECT_EQ(o.log.find("did not join within"), std::string::npos) << o.tail();
+  }
 }
 
 TEST(ClockLockstep, KilledMasterResumesFromTheFollowersTime) {

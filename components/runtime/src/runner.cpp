@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fmt/ranges.h>
 #include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
@@ -55,6 +56,9 @@ constexpr std::int64_t kLockstepTimeoutNs = 5'000'000'000;          // wall
 constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
 // Lockstep: the longest the master runs grants in one executor pass (then commands, signals).
 constexpr std::int64_t kLockstepMaxPassNs = 20'000'000;             // wall
+// Lockstep start gate: the master waits at most this long (wall, from its activation) for the
+// joining reply of every participant named by --lockstep-followers before its first grant.
+constexpr std::int64_t kLockstepStartGateNs = 5'000'000'000;
 // Lockstep: a respawned master waits at most this long for its outputs to be matched.
 constexpr std::int64_t kResumeMatchWaitNs = 1'000'000'000;          // wall
 // Free mode: a respawned master listens this long for followers ahead of it.
@@ -557,6 +561,7 @@ bool ComponentRunner::activate() {
       epoch_ = (static_cast<std::uint64_t>(Clock::wall_ns()) << 16) ^ static_cast<std::uint64_t>(::getpid());
       current_ = GrantKey{epoch_, 0, 0};
       round_open_ = false;
+      start_gate_open_ = false;
       grant_ns_ = clock_.now_ns();
     }
   }
@@ -1119,6 +1124,34 @@ void ComponentRunner::drive_lockstep() {
       return;
     }
     if (!round_open_) {
+      if (current_.grant == 0 && !start_gate_open_) {
+        // The start gate: the launcher activates the master once every other component is
+        // active, but their joining replies (latched, active) may not have reached our reader
+        // yet; a follower first seen after grant 1 would take in grant 2 what the others took
+        // in grant 1 (ClockLockstep.TwoRunsAreBitIdentical saw b and c join late under load).
+        // A respawned master reads the followers' latched replies the same way.
+        std::vector<std::string> missing;
+        for (const auto& name : options_.lockstep_followers)
+          if (members_.find(name) == members_.end()) missing.push_back(name);
+        if (!missing.empty() && now - active_since_steady_ns_ < kLockstepStartGateNs) {
+          next_master_tick_steady_ns_ = now + 5'000'000;
+          return;
+        }
+        start_gate_open_ = true;
+        if (!missing.empty()) {
+          component_->log().warn("lockstep: {} of the {} participants the deployment has did not join within {} s "
+                                 "(no reply from: {}); granting without waiting for them to join",
+                                 missing.size(), options_.lockstep_followers.size(),
+                                 kLockstepStartGateNs / 1'000'000'000, fmt::join(missing, ", "));
+        } else if (!options_.lockstep_followers.empty()) {
+          component_->log().info("lockstep: start gate open {:.3f} s after activation: every participant joined ({})",
+                                 static_cast<double>(now - active_since_steady_ns_) * 1e-9,
+                                 fmt::join(options_.lockstep_followers, ", "));
+        }
+        // Pacing starts at the gate, not at the activation: no burst of grants to catch up.
+        pace_steady_ns_ = now;
+        pace_sim_ns_ = clock_.now_ns();
+      }
       std::int64_t held = 0;
       for (const auto& [name, m] : members_) {
         if (m.active) held = std::max(held, m.ns);
@@ -1340,7 +1373,7 @@ void usage(const std::string& type, const std::string& description) {
                "          [--clock-master] [--clock-mode lockstep|free|ticks] [--real-time-factor R]\n"
                "          [--sim-step S] [--qos-file F]\n"
                "          [--param name=value]... [--remap port=topic]... [--qos port=profile]...\n"
-               "          [--expect-readers port=N]...\n"
+               "          [--expect-readers port=N]... [--lockstep-followers name,...]\n"
                "          [--host H] [--run-id R] [--log-level debug|info|warn|error] [--autostart]\n",
                type.c_str(), description.c_str(), type.c_str(), type.c_str());
 }
@@ -1414,6 +1447,15 @@ RunnerOptions parse_command_line(int argc, char** argv, const std::string& type,
       if (parse_double_flag(arg, kv.second) < 1 || kv.second.find_first_not_of("0123456789") != std::string::npos)
         throw std::invalid_argument(fmt::format("--expect-readers {}={}: expected a whole number >= 1", kv.first, kv.second));
       o.expected_readers.insert(std::move(kv));
+    }
+    else if (arg == "--lockstep-followers") {
+      const std::string list = value();
+      for (std::size_t b = 0; b <= list.size();) {
+        const std::size_t e = std::min(list.find(',', b), list.size());
+        if (e == b) throw std::invalid_argument(fmt::format("--lockstep-followers '{}': an empty name", list));
+        o.lockstep_followers.push_back(list.substr(b, e - b));
+        b = e + 1;
+      }
     }
     else if (arg == "--log-level") o.log_level = value();
     else if (arg == "--autostart") o.autostart = true;

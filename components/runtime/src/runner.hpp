@@ -46,6 +46,11 @@ struct RunnerOptions {
   /// launcher): the status lists an output short of them beside the unmatched inputs, so that
   /// the launcher can hold sim time until the first samples have somewhere to go.
   std::map<std::string, std::string> expected_readers;
+  /// Lockstep master: the participants the deployment has (--lockstep-followers a,b,..., from
+  /// the launcher: each sim-clock component of this host, or its container when the
+  /// container's clock hub answers for its members). The first grant waits until a reply
+  /// (their latched joining reply) from each has been read, at most kLockstepStartGateNs.
+  std::vector<std::string> lockstep_followers;
   std::string log_level;
   /// The launch this process belongs to (--run-id): carried by status and task results;
   /// lifecycle commands and stops addressed to another run are ignored. "" when run by hand.
@@ -238,6 +243,7 @@ class ComponentRunner : public detail::ComponentHost {
   GrantKey current_;
   std::int64_t grant_ns_ = 0;
   bool round_open_ = false;
+  bool start_gate_open_ = false;  // the first grant of this activation may go out (drive_lockstep)
   std::uint64_t own_delivered_ = 0;
   std::int64_t round_started_steady_ns_ = 0, round_sent_steady_ns_ = 0;
   std::int64_t pace_steady_ns_ = 0, pace_sim_ns_ = 0;

@@ -520,6 +520,35 @@ struct Launcher::Impl {
       name_width = std::max(name_width, c.name.size());
       local.push_back(std::move(inst));
     }
+    // Lockstep start gate (runner.cpp): the master's first grant waits for the joining reply
+    // of every participant: each sim-clock component of this host, or its container when the
+    // container's clock hub answers for its members (clock_hub.hpp; PLIANT_CONTAINER_CLOCK=
+    // members: each member). Components on other hosts are started by their own launcher and
+    // are not counted: they join whenever their replies arrive, as before.
+    if (d->clock.kind == dep::ClockKind::sim && clock_mode == "lockstep") {
+      const auto master = std::find_if(local.begin(), local.end(), [](const Instance& i) { return i.clock_master; });
+      if (master != local.end()) {
+        auto hub_on = [&](const std::string& container) {
+          std::string mode;
+          if (const char* e = std::getenv("PLIANT_CONTAINER_CLOCK")) mode = e;
+          for (const auto& c : d->components) {  // the deployment's env wins (one per container: pliant check)
+            if (c.container != container) continue;
+            for (const auto& e : c.env)
+              if (e.name == "PLIANT_CONTAINER_CLOCK") mode = e.value;
+          }
+          return mode != "members";
+        };
+        std::vector<std::string> followers;
+        for (const auto& inst : local) {
+          if (inst.clock_master) continue;
+          const std::string& c = inst.spec->container;
+          const std::string who = !c.empty() && hub_on(c) ? c : inst.spec->name;
+          if (std::find(followers.begin(), followers.end(), who) == followers.end()) followers.push_back(who);
+        }
+        if (!followers.empty())
+          master->request.args.insert(master->request.args.end(), {"--lockstep-followers", dep::join(followers, ",")});
+      }
+    }
     if (!setup_containers(dirs, qos_file)) return false;
 
     if (!opt.allow_concurrent && !lock_this_host()) return false;
