@@ -643,6 +643,16 @@ void ComponentRunner::finalize() {
   // under load 20 had not acknowledged it after 300 ms and the recording lacked the result);
   // the launcher's SIGINT grace is 3 s. Both return at once when every reader has acknowledged.
   if (status_writer_) status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
+  if (result_writer_ && result_seq_ > 0 && options_.expect_result_readers > 0) {
+    // The recorder of `launch --record` discovers the result's topic while the deployment runs;
+    // a result written before its reader matched reaches it on the match (latched), if this
+    // writer still exists then (seen: a run recorded without its result, CI 2026-12-21).
+    const std::int64_t until = Clock::steady_ns() + 2'000'000'000;
+    dds::PublicationMatchedStatus matched;
+    while (result_writer_->get_publication_matched_status(matched) == ReturnCode_t::RETCODE_OK &&
+           matched.current_count < options_.expect_result_readers && Clock::steady_ns() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   if (result_writer_) result_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
 }
 
@@ -1373,7 +1383,7 @@ void usage(const std::string& type, const std::string& description) {
                "          [--clock-master] [--clock-mode lockstep|free|ticks] [--real-time-factor R]\n"
                "          [--sim-step S] [--qos-file F]\n"
                "          [--param name=value]... [--remap port=topic]... [--qos port=profile]...\n"
-               "          [--expect-readers port=N]... [--lockstep-followers name,...]\n"
+               "          [--expect-readers port=N]... [--expect-result-readers N] [--lockstep-followers name,...]\n"
                "          [--host H] [--run-id R] [--log-level debug|info|warn|error] [--autostart]\n",
                type.c_str(), description.c_str(), type.c_str(), type.c_str());
 }
@@ -1447,6 +1457,12 @@ RunnerOptions parse_command_line(int argc, char** argv, const std::string& type,
       if (parse_double_flag(arg, kv.second) < 1 || kv.second.find_first_not_of("0123456789") != std::string::npos)
         throw std::invalid_argument(fmt::format("--expect-readers {}={}: expected a whole number >= 1", kv.first, kv.second));
       o.expected_readers.insert(std::move(kv));
+    }
+    else if (arg == "--expect-result-readers") {
+      const std::string v = value();
+      if (v.empty() || v.find_first_not_of("0123456789") != std::string::npos || v.size() > 6)
+        throw std::invalid_argument(fmt::format("--expect-result-readers {}: expected a whole number", v));
+      o.expect_result_readers = std::stoi(v);
     }
     else if (arg == "--lockstep-followers") {
       const std::string list = value();

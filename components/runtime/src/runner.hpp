@@ -46,6 +46,11 @@ struct RunnerOptions {
   /// launcher): the status lists an output short of them beside the unmatched inputs, so that
   /// the launcher can hold sim time until the first samples have somewhere to go.
   std::map<std::string, std::string> expected_readers;
+  /// How many readers the task result has to reach before the participant goes
+  /// (--expect-result-readers, from the launcher: itself and the recorder of --record). A
+  /// finalising component with a result waits, bounded, until that many matched: a reader
+  /// that matches after the writer is gone never gets the latched result.
+  int expect_result_readers = 0;
   /// Lockstep master: the participants the deployment has (--lockstep-followers a,b,..., from
   /// the launcher: each sim-clock component of this host, or its container when the
   /// container's clock hub answers for its members). The first grant waits until a reply

@@ -508,6 +508,10 @@ struct Launcher::Impl {
         for (const auto& [port, readers] : readers_of[c.name])
           a.insert(a.end(), {"--expect-readers", port + "=" + std::to_string(readers)});
       }
+      // A task result must reach this launcher and the outside readers (the recorder) before
+      // its writer goes.
+      if (opt.extra_readers > 0)
+        a.insert(a.end(), {"--expect-result-readers", std::to_string(1 + opt.extra_readers)});
       for (const auto& m : c.ports) {
         if (!m.qos.empty()) a.insert(a.end(), {"--qos", m.name + "=" + m.qos});
       }
