@@ -133,20 +133,17 @@ TEST(ClockLockstep, ContainerAnswersOnceForItsMembersWithTheSameResults) {
   struct Run {
     std::string a, c;
     Outcome o;
-    std::set<std::string> repliers;  // names on pliant/clock_done
   };
   std::vector<Run> runs;
   for (const bool container : {true, false}) {
     const int domain = container ? 42 : 43;
     Run r;
-    pliant::testing::TopicProbe<pliant::system::ClockDone> dones(domain, "pliant/clock_done", "latched");
     const std::string tag = container ? "container" : "processes";
     const std::string ta = temp_path("hub_a_" + tag), tc = temp_path("hub_c_" + tag);
     r.o = pliant::testing::run_deployment(
         kDeployment, {"domain:=" + std::to_string(domain), "mode:=lockstep", "rtf:=20", "expect:=200",
                       "container:=" + std::string(container ? "true" : "false"), "trace_a:=" + ta, "trace_c:=" + tc},
         "hub_" + tag, 60.0);
-    dones.take_available([&](const pliant::system::ClockDone& d, const SampleInfo&) { r.repliers.insert(d.name()); });
     r.a = read_text_file(ta);
     r.c = read_text_file(tc);
     std::remove(ta.c_str());
@@ -154,8 +151,11 @@ TEST(ClockLockstep, ContainerAnswersOnceForItsMembersWithTheSameResults) {
     ASSERT_TRUE(r.o.have_result && r.o.success) << r.o.tail();
     runs.push_back(std::move(r));
   }
-  EXPECT_EQ(runs[0].repliers, (std::set<std::string>{"bc"})) << runs[0].o.tail();
-  EXPECT_EQ(runs[1].repliers, (std::set<std::string>{"b", "c"})) << runs[1].o.tail();
+  // Who answers the master, from the master itself: its start gate names the participants it
+  // waited for (the launcher's --lockstep-followers, each seen replying before grant 1) and its
+  // shutdown line counts them. (A probe on pliant/clock_done missed c in 3 of 3 runs on an idle
+  // machine: at rtf 20 the run lasts 0.2 s wall and c is gone before a new participant matches.)
+  EXPECT_NE(runs[1].o.log.find("every participant joined (b, c)"), std::string::npos) << runs[1].o.tail();
   // The master's own count (its shutdown line).
   EXPECT_NE(runs[0].o.log.find("lockstep participants: 1"), std::string::npos) << runs[0].o.tail();
   EXPECT_NE(runs[1].o.log.find("lockstep participants: 2"), std::string::npos) << runs[1].o.tail();
@@ -274,26 +274,29 @@ TEST(ClockLockstep, GrantsSkipIdleTime) {
 TEST(ClockFree, PacesAtTheRealTimeFactorWithAFewSamplesPerSecond) {
   // rtf 4, 400 inputs at 50 Hz: 8 s sim, 2 s wall. Followers extrapolate the master's
   // reference: no per-step traffic, and the rate is the requested one.
+  // The clock traffic is counted by the followers themselves (their shutdown line: "clock
+  // follower (free): received N clock samples over W s wall (R/s)"); a probe of the test's own
+  // that matched the master late counted 7 of its 12 samples once (CI, 2026-12-21).
   const int domain = 5;
-  pliant::testing::TopicProbe<pliant::system::Clock> clock(domain, "pliant/clock", "sensor");
-  const auto l = pliant::testing::start_deployment(
-      kDeployment, {"domain:=" + std::to_string(domain), "mode:=free", "rtf:=4", "expect:=400"}, 60.0, "free_pacing");
-  std::vector<std::int64_t> arrivals;
-  clock.wait_for(
-      [&](const pliant::system::Clock& c, const SampleInfo&) {
-        if (c.mode() == pliant::system::ClockMode::CLOCK_FREE) arrivals.push_back(pliant::runtime::Clock::steady_ns());
-        return arrivals.size() >= 11;
-      },
-      30.0);
-  const Outcome o = pliant::testing::wait_deployment(l, 60.0);
+  const Outcome o = pliant::testing::run_deployment(
+      kDeployment, {"domain:=" + std::to_string(domain), "mode:=free", "rtf:=4", "expect:=400"}, "free_pacing", 60.0);
   ASSERT_TRUE(o.have_result && o.success) << o.tail();
-  ASSERT_GE(arrivals.size(), 11u) << o.tail();
-  const double per_s = static_cast<double>(arrivals.size() - 1) / (static_cast<double>(arrivals.back() - arrivals.front()) * 1e-9);
-  std::printf("[free_pacing] achieved rtf %.3f (requested 4), %.1f clock samples per wall second\n", o.at("rtf"), per_s);
+  const std::regex line(R"(\n(b|c) +\| [^\n]*clock follower \(free\): received ([0-9]+) clock samples over ([0-9.]+) s wall)");
+  int followers = 0;
+  for (auto it = std::sregex_iterator(o.log.begin(), o.log.end(), line); it != std::sregex_iterator(); ++it) {
+    const double n = std::stod((*it)[2].str()), wall_s = std::stod((*it)[3].str());
+    ASSERT_GT(wall_s, 1.0) << (*it)[0].str();
+    const double per_s = n / wall_s;
+    std::printf("[free_pacing] %s: %.0f clock samples over %.2f s wall, %.1f per second\n", (*it)[1].str().c_str(), n,
+                wall_s, per_s);
+    EXPECT_GT(per_s, 3.0) << (*it)[0].str();
+    EXPECT_LT(per_s, 7.0) << (*it)[0].str();  // 5 per second, whatever the step or the rtf
+    ++followers;
+  }
+  EXPECT_EQ(followers, 2) << o.tail();
+  std::printf("[free_pacing] achieved rtf %.3f (requested 4)\n", o.at("rtf"));
   // Both ends of the measure are c's callbacks on a loaded 2-core machine: 10 %.
   EXPECT_NEAR(o.at("rtf"), 4.0, 0.4) << o.tail();
-  EXPECT_GT(per_s, 3.0);
-  EXPECT_LT(per_s, 7.0);  // 5 per second, whatever the step or the rtf
   EXPECT_EQ(o.at("backwards"), 0.0);
 }
 
