@@ -7,7 +7,7 @@
   the arg themselves. Wiring contract: docs/dlo_shape_servo.md.
 
     cable_bench (elastica + camera + grippers; clock master; the including files run it on
-    clock_mode lockstep by default: README "The sim clock")
+    clock_mode ticks by default, lockstep selectable: README "The sim clock")
       -> camera_contours -> shape_features -> interaction_matrix -> shape_servo -> grippers;
     the bench's photograph of the target -> a second camera_contours -> dlo/target_contour;
     dlo_metrics scores the true projected centreline against the target.

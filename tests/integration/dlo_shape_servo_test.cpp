@@ -1,7 +1,7 @@
 // Cable shape servoing end to end: `pliant launch deployments/dlo_shape_servo.xml` (and the
 // learned variant) as a process, with the real bench (elastica + renderer), camera_contours,
 // shape_features, interaction_matrix, shape_servo and dlo_metrics processes over DDS on the
-// lockstep sim clock; assertions on the launcher's `result:` line (TaskResult of dlo_metrics, scored on
+// sim clock; assertions on the launcher's `result:` line (TaskResult of dlo_metrics, scored on
 // the TRUE projected centreline). DDS domains 75..89 (one per run) and 219..221 (issue 14's
 // honest-bench tests). Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher (tests/support).
@@ -23,11 +23,10 @@ namespace {
 
 using Outcome = pliant::testing::DeploymentOutcome;
 
-// The deployments run on the lockstep clock (their default): every frame's features, matrix
-// and command are through before the next instant, whatever the load, so rtf is only a
-// ceiling and the runs go as fast as the chain computes (about real time on a loaded 2-core
-// machine; README "The sim clock").
-const std::string kRtf = "rtf:=4";
+// The deployments' default clock (ticks) at real time: the camera pipeline bounds the rate on
+// 2 cores. On lockstep (clock_mode:=lockstep) the same cases pass in the same sim time but took
+// ~1.3x the wall time in CI (2026-12-21: 300 s vs 230 s for the suite; README Known issues).
+const std::string kRtf = "rtf:=1";
 
 Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
             double duration_s, double timeout_s, bool keep_log = false) {
