@@ -44,6 +44,21 @@ struct ClockSample {
   std::uint32_t round = 0;
 };
 
+/// The fields of a pliant/clock sample (system::Clock; a template so that this header needs no
+/// IDL header): the hub's reader and a member's own reader take them the same way.
+template <class ClockIdl>
+ClockSample clock_sample_of(const ClockIdl& c) {
+  ClockSample s;
+  s.mode = static_cast<int>(c.mode());
+  s.ns = c.ns();
+  s.wall_ns = c.wall_ns();
+  s.real_time_factor = c.real_time_factor();
+  s.epoch = c.epoch();
+  s.grant = c.grant();
+  s.round = c.round();
+  return s;
+}
+
 /// A member's reply (system::ClockDone's fields, without name and run id: the hub's).
 struct DoneReport {
   std::uint64_t epoch = 0, grant = 0;

@@ -167,14 +167,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       if (!sample.run_id().empty() && !run_id_.empty() && sample.run_id() != run_id_) continue;
-      ClockSample s;
-      s.mode = static_cast<int>(sample.mode());
-      s.ns = sample.ns();
-      s.wall_ns = sample.wall_ns();
-      s.real_time_factor = sample.real_time_factor();
-      s.epoch = sample.epoch();
-      s.grant = sample.grant();
-      s.round = sample.round();
+      const ClockSample s = clock_sample_of(sample);
       std::lock_guard<std::mutex> lock(mutex_);
       ++received_;
       if (sample.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) {

@@ -118,15 +118,7 @@ class ComponentRunner::ClockListener : public dds::DataReaderListener {
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       if (!sample.run_id().empty() && !r_.options_.run_id.empty() && sample.run_id() != r_.options_.run_id) continue;
-      hub::ClockSample s;
-      s.mode = static_cast<int>(sample.mode());
-      s.ns = sample.ns();
-      s.wall_ns = sample.wall_ns();
-      s.real_time_factor = sample.real_time_factor();
-      s.epoch = sample.epoch();
-      s.grant = sample.grant();
-      s.round = sample.round();
-      r_.take_clock_sample(s);
+      r_.take_clock_sample(hub::clock_sample_of(sample));
       any = true;
     }
     if (any) r_.wake_.notify();
