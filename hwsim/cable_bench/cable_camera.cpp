@@ -34,6 +34,26 @@ cv::Mat smooth_noise(cv::RNG& rng, int w, int h, int cell) {
   out = (out - mean[0]) / std::max(sd[0], 1e-9);
   return out;
 }
+
+// The part of a frame a renderer redraws: `inner`, the drawn box (x0..x1, y0..y1 px) grown by
+// `pad` px, and `outer`, that grown by the blur's reach, both clipped to the image; inner is
+// empty when nothing is drawn.
+struct DirtyPatch {
+  cv::Rect inner, outer;
+};
+DirtyPatch dirty_patch(bool any, double x0, double y0, double x1, double y1, int pad, double blur_sigma_px,
+                       const cv::Rect& image) {
+  DirtyPatch d;
+  if (!any) return d;
+  d.inner = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - pad, static_cast<int>(std::floor(y0)) - pad),
+                     cv::Point(static_cast<int>(std::ceil(x1)) + pad + 1, static_cast<int>(std::ceil(y1)) + pad + 1)) &
+            image;
+  const int blur_margin = static_cast<int>(std::ceil(4.0 * blur_sigma_px)) + 2;
+  d.outer = cv::Rect(d.inner.x - blur_margin, d.inner.y - blur_margin, d.inner.width + 2 * blur_margin,
+                     d.inner.height + 2 * blur_margin) &
+            image;
+  return d;
+}
 }  // namespace
 
 bool CameraOptions::IsValid(std::string* why) const {
@@ -467,19 +487,10 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
     }
   bg_blur_.copyTo(frame_);
   // Bounding box of all cables with the blur margin, clipped to the image.
-  const int blur_margin = static_cast<int>(std::ceil(4.0 * opt_.blur_sigma_px)) + 2;
   const int pad = static_cast<int>(std::ceil(rmax)) + 2;
-  const cv::Rect image(0, 0, cam_.width, cam_.height);
-  const cv::Rect inner = m == 0 ? cv::Rect()
-                                : cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - pad,
-                                                     static_cast<int>(std::floor(y0)) - pad),
-                                           cv::Point(static_cast<int>(std::ceil(x1)) + pad + 1,
-                                                     static_cast<int>(std::ceil(y1)) + pad + 1)) &
-                                      image;
+  const auto [inner, outer] = dirty_patch(m > 0, x0, y0, x1, y1, pad, opt_.blur_sigma_px,
+                                          cv::Rect(0, 0, cam_.width, cam_.height));
   if (inner.area() > 0) {
-    const cv::Rect outer = cv::Rect(inner.x - blur_margin, inner.y - blur_margin, inner.width + 2 * blur_margin,
-                                    inner.height + 2 * blur_margin) &
-                           image;
     cov_.create(outer.size(), CV_32F);
     shade_.create(outer.size(), CV_32F);
     cov_.setTo(0.0f);
@@ -530,16 +541,9 @@ void CableCamera::render_regions(const std::vector<std::vector<Eigen::Vector2d>>
     }
   }
   bg_blur_.copyTo(frame_);
-  const cv::Rect image(0, 0, cam_.width, cam_.height);
-  const int blur_margin = static_cast<int>(std::ceil(4.0 * opt_.blur_sigma_px)) + 2;
-  const cv::Rect inner = regions_m.empty() ? cv::Rect()
-                                           : cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 2, static_cast<int>(std::floor(y0)) - 2),
-                                                      cv::Point(static_cast<int>(std::ceil(x1)) + 3, static_cast<int>(std::ceil(y1)) + 3)) &
-                                                 image;
+  const auto [inner, outer] = dirty_patch(!regions_m.empty(), x0, y0, x1, y1, /*pad=*/2, opt_.blur_sigma_px,
+                                          cv::Rect(0, 0, cam_.width, cam_.height));
   if (inner.area() > 0) {
-    const cv::Rect outer = cv::Rect(inner.x - blur_margin, inner.y - blur_margin, inner.width + 2 * blur_margin,
-                                    inner.height + 2 * blur_margin) &
-                           image;
     // Coverage: 1 inside, 0 outside, and within 3 px of an edge 0.5 + the signed distance of
     // the pixel centre to the polygon (px; exact area coverage for a straight edge).
     cov_.create(outer.size(), CV_32F);
