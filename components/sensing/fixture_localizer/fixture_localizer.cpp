@@ -864,18 +864,7 @@ struct FixtureLocalizer::Impl {
       // pose is); its pixels brighter than (wall level - 25 DN) become table, the cable drawn
       // over it stays.
       if (have_pose && opt.pin_height > 0) {
-        const cv::Point2d base = to_image(p.center_m, 0.0);
-        const double rb = p.radius_m * scale_at(p.center_m, 0.0);
-        std::vector<cv::Point2f> pts;
-        for (int k = 0; k < 48; ++k) {
-          const double th = 2 * kPi * k / 48;
-          const cv::Point2d u(std::cos(th), std::sin(th));
-          const cv::Point2d a = p.center_px + u * (p.radius_px + 2.0), b = base + u * (rb + 2.0);
-          pts.emplace_back(static_cast<float>(a.x), static_cast<float>(a.y));
-          pts.emplace_back(static_cast<float>(b.x), static_cast<float>(b.y));
-        }
-        std::vector<cv::Point2f> hull;
-        cv::convexHull(pts, hull);
+        const std::vector<cv::Point2f> hull = pin_silhouette(p, 2.0);
         const cv::Rect box = cv::boundingRect(hull) & cv::Rect(0, 0, g.cols, g.rows);
         if (box.area() > 0) {
           cv::Mat region(box.size(), CV_8UC1, cv::Scalar(0));
@@ -909,6 +898,24 @@ struct FixtureLocalizer::Impl {
     }
   }
 
+  /// The pin's outline in the image: the convex hull of its top face and its base circle (the
+  /// side wall between them), each grown by `grow_px`. Needs the camera pose.
+  std::vector<cv::Point2f> pin_silhouette(const PinEstimate& p, double grow_px) const {
+    const cv::Point2d base = to_image(p.center_m, 0.0);
+    const double rb = p.radius_m * scale_at(p.center_m, 0.0);
+    std::vector<cv::Point2f> pts;
+    for (int k = 0; k < 48; ++k) {
+      const double th = 2 * kPi * k / 48;
+      const cv::Point2d u(std::cos(th), std::sin(th));
+      const cv::Point2d a = p.center_px + u * (p.radius_px + grow_px), b = base + u * (rb + grow_px);
+      pts.emplace_back(static_cast<float>(a.x), static_cast<float>(a.y));
+      pts.emplace_back(static_cast<float>(b.x), static_cast<float>(b.y));
+    }
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(pts, hull);
+    return hull;
+  }
+
   // What the wall fill leaves of a pin: the dark outline of its base and wall (a thin arc a few
   // px wide just inside or outside the hull, darker than the wall level) that is cable-coloured
   // but not the cable. Every cable-dark piece that lies wholly within the pin's outline grown by
@@ -918,18 +925,7 @@ struct FixtureLocalizer::Impl {
   // (the localizer then cost 3x the pipeline alone).
   void clear_residue(const cv::Mat& g, const PinEstimate& p, double level) {
     constexpr double kResidueGrow = 8.0;  // px beyond the top face and the base circle
-    const cv::Point2d base = to_image(p.center_m, 0.0);
-    const double rb = p.radius_m * scale_at(p.center_m, 0.0);
-    std::vector<cv::Point2f> pts;
-    for (int k = 0; k < 48; ++k) {
-      const double th = 2 * kPi * k / 48;
-      const cv::Point2d u(std::cos(th), std::sin(th));
-      const cv::Point2d a = p.center_px + u * (p.radius_px + kResidueGrow), b = base + u * (rb + kResidueGrow);
-      pts.emplace_back(static_cast<float>(a.x), static_cast<float>(a.y));
-      pts.emplace_back(static_cast<float>(b.x), static_cast<float>(b.y));
-    }
-    std::vector<cv::Point2f> hull;
-    cv::convexHull(pts, hull);
+    const std::vector<cv::Point2f> hull = pin_silhouette(p, kResidueGrow);
     const cv::Rect box = (cv::boundingRect(hull) + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(0, 0, g.cols, g.rows);
     if (box.area() <= 0) return;
     cv::Mat region(box.size(), CV_8UC1, cv::Scalar(0));
