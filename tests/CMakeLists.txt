@@ -26,3 +26,16 @@ add_subdirectory(stress)
 if(PLIANT_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+
+# Every component type can run in a container: its module exports the entry pliant_container
+# looks up (PLIANT_REGISTER_COMPONENT / _FACTORY in pliant/runtime/main.hpp). A type with a
+# main() of its own builds and runs as a process, but its container member fails to load.
+get_property(pliant_component_types GLOBAL PROPERTY PLIANT_COMPONENT_TYPES)
+set(pliant_component_module_files "")
+foreach(type IN LISTS pliant_component_types)
+  list(APPEND pliant_component_module_files "$<TARGET_FILE:${type}_container_module>")
+endforeach()
+add_test(NAME every_component_module_has_a_container_entry
+         COMMAND ${CMAKE_COMMAND} "-DMODULES=${pliant_component_module_files}"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_component_modules.cmake)
+set_tests_properties(every_component_module_has_a_container_entry PROPERTIES LABELS unit)

@@ -47,19 +47,27 @@ int run_contained_component(int argc, char** argv, const std::string& type, cons
 
 }  // namespace pliant::runtime
 
-// main() of the executable, and the entry of the same objects linked as a container module.
-#define PLIANT_REGISTER_COMPONENT(ComponentClass, type_name, description)                          \
+// main() of the executable, and the entry of the same objects linked as a container module
+// (`pliant_component_module`, which pliant_container looks up): every component executable
+// registers through one of these two macros, or it cannot run in a container.
+//
+//   PLIANT_REGISTER_COMPONENT(Class, "type", "description")        a default-constructible class
+//   PLIANT_REGISTER_COMPONENT_FACTORY("type", "description", f)    f() returns the component (a
+//       std::unique_ptr to it), e.g. the make_...() an in-process test constructs it with
+#define PLIANT_REGISTER_COMPONENT_FACTORY(type_name, description, ...)                              \
   int main(int argc, char** argv) {                                                                \
-    return ::pliant::runtime::run_component(argc, argv, type_name, description,                    \
-                                            [] { return std::make_unique<ComponentClass>(); });    \
+    return ::pliant::runtime::run_component(argc, argv, type_name, description, __VA_ARGS__);      \
   }                                                                                                \
   extern "C" const ::pliant::runtime::ComponentModule* pliant_component_module() {                 \
     static const ::pliant::runtime::ComponentModule module{                                        \
         ::pliant::runtime::kComponentModuleAbi, type_name, description,                            \
         [](int argc, char** argv, ::pliant::runtime::ContainedRun* run) {                          \
-          return ::pliant::runtime::run_contained_component(                                       \
-              argc, argv, type_name, description, [] { return std::make_unique<ComponentClass>(); }, \
-              *run);                                                                               \
+          return ::pliant::runtime::run_contained_component(argc, argv, type_name, description,    \
+                                                            __VA_ARGS__, *run);                    \
         }};                                                                                        \
     return &module;                                                                                \
   }
+
+#define PLIANT_REGISTER_COMPONENT(ComponentClass, type_name, description)                          \
+  PLIANT_REGISTER_COMPONENT_FACTORY(type_name, description,                                        \
+                                    [] { return std::make_unique<ComponentClass>(); })

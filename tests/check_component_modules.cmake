@@ -1,0 +1,26 @@
+# ctest -R every_component_module_has_a_container_entry: fails naming each component module
+# (MODULES, a ;-list of *.component.so files) that does not export pliant_component_module.
+find_program(NM nm REQUIRED)
+set(missing "")
+set(checked 0)
+foreach(module IN LISTS MODULES)
+  if(NOT EXISTS "${module}")
+    list(APPEND missing "${module} (not built)")
+    continue()
+  endif()
+  execute_process(COMMAND ${NM} -D --defined-only "${module}"
+                  OUTPUT_VARIABLE symbols RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0 OR NOT symbols MATCHES " pliant_component_module\n")
+    list(APPEND missing "${module}")
+  endif()
+  math(EXPR checked "${checked} + 1")
+endforeach()
+if(checked EQUAL 0)
+  message(FATAL_ERROR "no component module given (MODULES is empty)")
+endif()
+if(missing)
+  list(JOIN missing "\n  " text)
+  message(FATAL_ERROR "component modules without pliant_component_module (a main() of their own "
+                      "instead of PLIANT_REGISTER_COMPONENT[_FACTORY]; pliant_container cannot load them):\n  ${text}")
+endif()
+message(STATUS "${checked} component modules, each with its container entry")
