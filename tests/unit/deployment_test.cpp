@@ -1772,6 +1772,37 @@ TEST(Container, CheckWantsAModuleForEveryMemberTypeAndJsonListsContainers) {
   EXPECT_EQ(j["components"][1]["container"], "");
 }
 
+// A container starts when its members' `after` gates outside it are open; its members wait
+// for each other inside it. A chain that leaves the container and comes back would hold it
+// forever (the launcher waited 20 s and reported "waiting for  to be configured").
+TEST(Container, AStartOrderThatLeavesAContainerAndComesBackIsRefused) {
+  TempDir dir;
+  const std::string looped = R"~(<deployment name="c">
+  <container name="c"/>
+  <component name="bench" type="test_talker" process="c"/>
+  <component name="contours" type="test_listener" after="bench"/>
+  <component name="features" type="test_listener" after="contours"/>
+  <component name="servo" type="test_listener" after="features" process="c"/>
+</deployment>
+)~";
+  const ParseResult r = load_deployment(dir.write("c.xml", looped), {});
+  EXPECT_ERROR(r.errors, "c.xml", line_of(looped, "<container name=\"c\"/>"),
+               "<container name=\"c\">: cannot start: its start waits for itself: servo (in c) after features, "
+               "features after contours, contours after bench (in c)");
+  EXPECT_EQ(r.errors.size(), 1u) << all(r.errors);
+
+  const std::string inside = R"~(<deployment name="c">
+  <container name="c">
+    <component name="bench" type="test_talker"/>
+    <component name="servo" type="test_listener" after="bench"/>
+  </container>
+  <component name="contours" type="test_listener" after="servo"/>
+</deployment>
+)~";
+  const ParseResult ok = load_deployment(dir.write("d.xml", inside), {});
+  EXPECT_TRUE(ok.ok()) << all(ok.errors) << "a member after a fellow member: ordered inside the container";
+}
+
 TEST(Schema, AcceptsContainersAsTheParserDoes) {
   if (std::system("command -v xmllint >/dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint not installed";
   TempDir dir;

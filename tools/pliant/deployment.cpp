@@ -309,6 +309,7 @@ class Parser {
   void respawn_attributes(const Scope& s, const XMLElement* e, RespawnPolicy& policy);
   void resolve_references();
   void resolve_containers();
+  void check_container_start_order();
 
   ParseResult result_;
   std::map<std::string, SourceLocation> instances_;
@@ -1211,6 +1212,68 @@ void Parser::resolve_containers() {
   }
 }
 
+// A container starts once the `after` gates of its members that lead out of it are open (its
+// members wait for each other inside it). An `after` chain that leaves a container and comes
+// back into it would hold the container forever: refuse it with the chain.
+void Parser::check_container_start_order() {
+  const auto& d = result_.deployment;
+  if (d.containers.empty()) return;
+  std::map<std::string, size_t> index;
+  for (size_t i = 0; i < d.components.size(); ++i) index[d.components[i].name] = i;
+  auto process_of = [&](size_t i) {
+    return d.components[i].container.empty() ? "component " + d.components[i].name : d.components[i].container;
+  };
+  // Edges between processes, each labelled by the member and the dependency that make it.
+  struct Edge {
+    std::string to;
+    size_t member, dependency;
+  };
+  std::map<std::string, std::vector<Edge>> edges;
+  for (size_t i = 0; i < d.components.size(); ++i) {
+    for (const auto& a : d.components[i].after) {
+      const auto it = index.find(a);
+      if (it == index.end()) continue;
+      if (process_of(i) != process_of(it->second)) edges[process_of(i)].push_back({process_of(it->second), i, it->second});
+    }
+  }
+  for (const auto& k : d.containers) {
+    // Breadth-first from the container; the first edge back into it closes the shortest cycle.
+    std::map<std::string, std::pair<std::string, const Edge*>> came_from;  // process -> (previous, edge)
+    std::vector<std::string> queue{k.name};
+    const Edge* closing = nullptr;
+    std::string closing_from;
+    for (size_t q = 0; q < queue.size() && !closing; ++q) {
+      const auto out = edges.find(queue[q]);
+      if (out == edges.end()) continue;
+      for (const auto& e : out->second) {
+        if (e.to == k.name) {
+          closing = &e;
+          closing_from = queue[q];
+          break;
+        }
+        if (came_from.count(e.to)) continue;
+        came_from[e.to] = {queue[q], &e};
+        queue.push_back(e.to);
+      }
+    }
+    if (!closing) continue;
+    std::vector<const Edge*> chain{closing};
+    for (std::string p = closing_from; p != k.name; p = came_from.at(p).first) chain.push_back(came_from.at(p).second);
+    std::reverse(chain.begin(), chain.end());
+    std::vector<std::string> steps;
+    for (const Edge* e : chain) {
+      auto where = [&](size_t i) {
+        return d.components[i].container.empty() ? d.components[i].name
+                                                 : d.components[i].name + " (in " + d.components[i].container + ")";
+      };
+      steps.push_back(where(e->member) + " after " + where(e->dependency));
+    }
+    result_.errors.push_back({k.location, "<container name=\"" + k.name +
+                                              "\">: cannot start: its start waits for itself: " + join(steps, ", ") +
+                                              " (move these components into the container or out of it)"});
+  }
+}
+
 void Parser::resolve_references() {
   auto& comps = result_.deployment.components;
   std::vector<std::string> names;
@@ -1302,6 +1365,7 @@ ParseResult Parser::run(const std::string& path, const std::map<std::string, std
   children(s, root, "", true);
   resolve_references();
   resolve_containers();
+  check_container_start_order();
   // Overrides the top level does not declare are fine when a file it includes with
   // pass_all_args="true" declares them; the others are typos.
   std::vector<std::string> settable;

@@ -800,9 +800,17 @@ struct Launcher::Impl {
   }
 
   /// Names the `after` dependencies that are not configured yet; empty when the gate is open.
-  std::vector<std::string> closed_gates(const Instance& inst) {
+  /// Fellow members of a container are `inside` gates: they hold the member's configure
+  /// step, not the container's start (the container starts them all).
+  enum class Gates { kAll, kOutside, kInside };
+  std::vector<std::string> closed_gates(const Instance& inst, Gates which = Gates::kAll) {
     std::vector<std::string> waiting;
     for (const auto& a : inst.spec->after) {
+      if (which != Gates::kAll) {
+        const auto* dep = d->find_component(a);
+        const bool fellow = !inst.spec->container.empty() && dep && dep->container == inst.spec->container;
+        if (fellow != (which == Gates::kInside)) continue;
+      }
       const auto s = state_of(a);
       if (s == LifecycleState::INACTIVE || s == LifecycleState::ACTIVE) continue;
       std::string where;
@@ -818,7 +826,18 @@ struct Launcher::Impl {
   /// Why `inst` is not active, for the ready-timeout report.
   std::string explain(Instance& inst) {
     switch (inst.phase) {
-      case Phase::kWaiting: return "not started: waiting for " + dep::join(closed_gates(inst)) + " to be configured";
+      case Phase::kWaiting:
+        if (inst.container >= 0 && closed_gates(inst, Gates::kOutside).empty()) {
+          const Container& k = containers[static_cast<std::size_t>(inst.container)];
+          std::vector<std::string> held;
+          for (const Instance* m : k.members) {
+            if (const auto g = closed_gates(*m, Gates::kOutside); !g.empty())
+              held.push_back(fmt::format("{} waits for {}", m->name(), dep::join(g)));
+          }
+          return fmt::format("not started: its container '{}' has not started ({})", k.spec->name,
+                             held.empty() ? std::string("members restarting") : dep::join(held));
+        }
+        return "not started: waiting for " + dep::join(closed_gates(inst, Gates::kOutside)) + " to be configured";
       case Phase::kRespawnWait:
         return fmt::format("restarting (respawn {}/{})", inst.respawns, inst.spec->respawn.retries_text());
       case Phase::kDone: return "exited";
@@ -873,7 +892,7 @@ struct Launcher::Impl {
     Instance& leader = *k.members.front();
     for (Instance* m : k.members) {
       if (m->phase != Phase::kWaiting && m->phase != Phase::kRespawnWait) return;
-      if (!closed_gates(*m).empty()) return;
+      if (!closed_gates(*m, Gates::kOutside).empty()) return;
     }
     std::string error;
     const auto p = spawn_process(k.request, &error);
@@ -1259,7 +1278,8 @@ struct Launcher::Impl {
         wake_at(inst.respawn_at);
         continue;
       }
-      if ((inst.phase == Phase::kWaiting || inst.phase == Phase::kRespawnWait) && closed_gates(inst).empty()) {
+      if ((inst.phase == Phase::kWaiting || inst.phase == Phase::kRespawnWait) &&
+          closed_gates(inst, Gates::kOutside).empty()) {
         spawn(inst, now);
       }
     }
@@ -1308,6 +1328,8 @@ struct Launcher::Impl {
       if (inst->was_active) continue;
       const auto& s = *inst->status;
       if (s.state() == LifecycleState::UNCONFIGURED) {
+        // A member configures after the fellow members it names in `after`, as a process starts.
+        if (inst->container >= 0 && !closed_gates(*inst, Gates::kInside).empty()) continue;
         send(*inst, LifecycleTransition::CONFIGURE, now);
       } else if (s.state() == LifecycleState::INACTIVE && activating && waiting_inputs(*inst).empty() &&
                  (!inst->clock_master || (others_active && outputs_matched_or_waited(now))) &&
