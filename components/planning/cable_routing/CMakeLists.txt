@@ -33,3 +33,8 @@ pliant_add_gtest(cable_routing_component_test
   DEPS pliant_cable_routing_component pliant_runtime_testing
   LABELS unit cable_routing
   TIMEOUT 60)
+
+# One plan offline, primitive by primitive (diagnosis; not part of the suite).
+pliant_add_benchmark(cable_routing_plan
+  SOURCES test/cable_routing_plan.cpp
+  DEPS pliant_cable_routing)

@@ -757,8 +757,14 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
       return r;
     }
     prims.push_back({PrimitiveKind::kMove, k, !feed, mv.path});
-    prims.push_back({PrimitiveKind::kHoldRotate, k, true, rot.reach});
-    prims.push_back({PrimitiveKind::kHoldRotate, k, true, rot.wrap});
+    // After a move that let cable out through F, the cable between the grippers is exactly as
+    // long as the taut cable at the pre-contact pose: no slack is left for the model's errors
+    // (pin radii as seen, the elastica's bend at the pins), and a rotation at that taut length
+    // with F clamped would stretch the cable (the bench refuses it: seen in scenario 3, contact
+    // 2's reach). F's jaw then stays open through the reach and the wrap: the cable slides out
+    // only above the jaw's friction, so M keeps the cable tensioned without stretching it.
+    prims.push_back({PrimitiveKind::kHoldRotate, k, !feed, rot.reach});
+    prims.push_back({PrimitiveKind::kHoldRotate, k, !feed, rot.wrap});
     made.push_back(target);
     const double d = pull_d;
     prims.push_back({PrimitiveKind::kReleasePull, k, false, pull});
