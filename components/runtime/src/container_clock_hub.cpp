@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "clock_hub.hpp"
+#include "lockstep_trace.hpp"
 #include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/dds.hpp"
@@ -82,6 +83,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     ++member_reports_;
     const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.member == member; });
     if (it == entries_.end()) return;
+    trace_.add("hdone", report.grant, report.round, it - entries_.begin());
     const bool joined = report.active && !it->active;
     const bool changed = report.active != it->active;
     it->active = report.active;
@@ -159,6 +161,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     last_ = d;
     have_last_ = true;
     ++sent_;
+    trace_.add("hpub", key.grant, key.round, static_cast<std::int64_t>(delivered));
   }
 
   void on_data_available(dds::DataReader* reader) override {
@@ -170,6 +173,8 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       const ClockSample s = clock_sample_of(sample);
       std::lock_guard<std::mutex> lock(mutex_);
       ++received_;
+      if (sample.mode() == pliant::system::ClockMode::CLOCK_LOCKSTEP)
+        trace_.add("hrx", s.grant, s.round, info.source_timestamp.to_ns(), info.reception_timestamp.to_ns());
       if (sample.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) {
         for (const Entry& e : entries_) e.member->on_clock(s);
         continue;
@@ -186,6 +191,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
         }
         continue;
       }
+      std::uint64_t skipped_before = skipped_;
       current_ = key;
       current_sample_ = s;
       have_current_ = true;
@@ -205,6 +211,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
         }
         e.member->on_clock(s);
       }
+      trace_.add("hwoke", s.grant, s.round, static_cast<std::int64_t>(entries_.size() - (skipped_ - skipped_before)));
       settle_locked(false);  // every member skipped: the round is answered now
     }
   }
@@ -224,6 +231,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   bool have_last_ = false;
   std::uint64_t received_ = 0, sent_ = 0, member_reports_ = 0, write_failures_ = 0, skipped_ = 0;
   std::size_t joined_ = 0;
+  trace::LockstepTrace trace_{name_ + ".hub"};
 };
 
 }  // namespace

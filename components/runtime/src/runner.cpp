@@ -118,6 +118,8 @@ class ComponentRunner::ClockListener : public dds::DataReaderListener {
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       if (!sample.run_id().empty() && !r_.options_.run_id.empty() && sample.run_id() != r_.options_.run_id) continue;
+      if (r_.trace_->on() && sample.mode() == pliant::system::ClockMode::CLOCK_LOCKSTEP)
+        r_.trace_->add("rx", sample.grant(), sample.round(), info.source_timestamp.to_ns());
       r_.take_clock_sample(hub::clock_sample_of(sample));
       any = true;
     }
@@ -133,6 +135,7 @@ class ComponentRunner::HubMember final : public hub::ClockMember {
  public:
   explicit HubMember(ComponentRunner& runner) : r_(runner) {}
   void on_clock(const hub::ClockSample& sample) override {
+    r_.trace_->add("mrx", sample.grant, sample.round);
     r_.take_clock_sample(sample);
     r_.wake_.notify();
   }
@@ -199,6 +202,7 @@ ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std:
     : options_(std::move(options)), clock_(options_.clock) {
   clock_mode_ = static_cast<int>(options_.clock_mode);
   if (options_.name.empty()) options_.name = options_.type;
+  trace_ = std::make_unique<trace::LockstepTrace>(options_.name);
   start_wall_ns_ = Clock::wall_ns();
   auto& ctx = detail::construction_context();
   ctx.name = options_.name;
@@ -971,7 +975,14 @@ void ComponentRunner::read_clock_dones() {
   dds::SampleInfo info;
   while (clock_done_reader_->take_next_sample(&d, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || d.run_id() != options_.run_id || d.name() == options_.name) continue;
+    const bool fresh = members_.find(d.name()) == members_.end();
     Member& m = members_[d.name()];
+    if (fresh) m.index = static_cast<int>(members_.size());
+    if (trace_->on() && d.epoch() == epoch_)
+    {
+      trace_->add("rd", d.grant(), d.round(), info.source_timestamp.to_ns(), m.index * 1000000 + static_cast<std::int64_t>(d.delivered()));
+      trace_->add("rdr", d.grant(), d.round(), info.reception_timestamp.to_ns(), m.index);
+    }
     m.active = d.active();
     m.ns = d.ns();
     m.next_due_ns = d.next_due_ns();
@@ -1009,10 +1020,12 @@ void ComponentRunner::publish_grant() {
   c.grant(current_.grant);
   c.round(current_.round);
   c.run_id(options_.run_id);
+  const std::int64_t before = trace_->on() ? Clock::wall_ns() : 0;
   if (!clock_writer_->write(&c) && worth_logging(++clock_write_failures_)) {
     component_->log().warn("clock write failed on {} ({} so far): the round is resent", topics::kClock,
                            clock_write_failures_);
   }
+  trace_->add("pub", current_.grant, current_.round, before);
   ++clock_samples_sent_;
   round_sent_steady_ns_ = Clock::steady_ns();
 }
@@ -1091,8 +1104,10 @@ void ComponentRunner::follow_lockstep() {
   }
   if (!request) return;
   const auto& [key, ns] = *request;
+  trace_->add("run", key.grant, key.round);
   if (key == answered_) {  // a resend: our reply was lost or the master (re)matched late
     write_clock_done(last_done_);
+    trace_->add("resent", key.grant, key.round);
     return;
   }
   if (answered_.epoch == 0 && ns > clock_.now_ns() + kLockstepMaxHorizonNs) {
@@ -1108,11 +1123,14 @@ void ComponentRunner::follow_lockstep() {
   const std::uint64_t delivered = run_grant_round(ns, true);
   if (state_ != LifecycleState::ACTIVE) return;
   answered_ = key;
+  trace_->add("ran", key.grant, key.round, static_cast<std::int64_t>(delivered));
   send_clock_done(key, delivered_since_done_ + delivered, true);
   delivered_since_done_ = 0;
+  trace_->add("done", key.grant, key.round);
 }
 
 void ComponentRunner::drive_lockstep() {
+  trace_->add("wake", current_.grant, current_.round);
   read_clock_dones();
   const std::int64_t pass_start = Clock::steady_ns();
   for (;;) {
@@ -1186,6 +1204,7 @@ void ComponentRunner::drive_lockstep() {
           pace_steady_ns_ + static_cast<std::int64_t>(static_cast<double>(t - pace_sim_ns_) / options_.real_time_factor);
       if (now < release) {
         next_master_tick_steady_ns_ = release;
+        trace_->add("pace", current_.grant, current_.round, release - now);
         return;
       }
       if (now - release > kLockstepMaxLagNs) {
@@ -1225,6 +1244,7 @@ void ComponentRunner::drive_lockstep() {
       }
       if (current_.round > 0 && total == 0) {
         round_open_ = false;  // quiet: every sample up to grant_ns_ has reached its callback
+        trace_->add("quiet", current_.grant, current_.round);
         continue;
       }
       ++current_.round;
@@ -1234,6 +1254,7 @@ void ComponentRunner::drive_lockstep() {
     publish_grant();
     round_started_steady_ns_ = round_sent_steady_ns_;
     own_delivered_ = run_grant_round(grant_ns_, current_.round == 0);
+    trace_->add("own", current_.grant, current_.round, static_cast<std::int64_t>(own_delivered_));
     if (state_ != LifecycleState::ACTIVE) return;
     read_clock_dones();
   }
@@ -1359,6 +1380,7 @@ int ComponentRunner::run() {
   if (!failed_) component_->log().info("shutting down ({})", shutdown_reason_);
   finalize();
   stop_heartbeat();
+  trace_->flush();
   return failed_ ? 1 : 0;
 }
 

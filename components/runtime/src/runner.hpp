@@ -22,6 +22,7 @@
 #include "pliant/runtime/dds.hpp"
 #include "clock_hub.hpp"
 #include "execution.hpp"
+#include "lockstep_trace.hpp"
 #include "system.h"
 
 namespace pliant::runtime {
@@ -242,8 +243,10 @@ class ComponentRunner : public detail::ComponentHost {
     std::int64_t ns = 0;
     std::int64_t next_due_ns = 0;
     std::uint64_t delivered = 0;
+    int index = 0;  // trace id (order of first reply)
   };
   std::map<std::string, Member> members_;
+  std::unique_ptr<trace::LockstepTrace> trace_;  // PLIANT_LOCKSTEP_TRACE (lockstep_trace.hpp)
   std::uint64_t epoch_ = 0;
   GrantKey current_;
   std::int64_t grant_ns_ = 0;
