@@ -19,8 +19,9 @@
   its thickness, up, along its width). `probes` must equal the number of offsets.
   Two fits of the same probes: the material's modulus through the physical model (the estimator's
   element law on a 3x finer mesh, with gravity: the sag pre-stresses the object) is E_fit_Pa, the
-  goal's figure; the estimator's effective E on its own mesh without gravity (what makes
-  fem_deformation reproduce the observed forces) is E_model_Pa and goes into the record.
+  goal's figure; the estimator's effective E on its own mesh with the gravity it runs with
+  (`estimator_gravity`: what makes fem_deformation reproduce the observed forces) is E_model_Pa
+  and goes into the record.
   Result: E_fit_Pa, E_se_Pa, nu_fit, residual_N, probes, E_model_Pa, E_true_small_strain_Pa (the
   scorer's, from truth/foam/material), E_error_pct, E_error_se, E_model_error_pct. Success iff
   |E_error_pct| <= tolerance_pct. The refined model's fit takes ~1 min of wall time.
@@ -44,6 +45,7 @@
   <arg name="window" default="1.0" doc="material_fit: averaging window per probe, s"/>
   <arg name="model_refine" default="3" doc="material_fit: the material model's mesh, the estimator's refined this many times (3: finer than the bench's; 1: the estimator's own, fast)"/>
   <arg name="gravity" default="0 0 -9.81" doc="material_fit: gravity in the object frame (the rig holds it z up), m/s^2; '0 0 0': none"/>
+  <arg name="estimator_gravity" default="0 0 -9.81" doc="material_fit: the gravity the estimator runs with (foam_sensing / foam_pose_control default: '0 0 -9.81', grasp rigid); its effective E is fitted on its mesh with it; '0 0 0' for the seed's gravity-free chain (grasp:=force)"/>
   <arg name="fit_poisson" default="false" doc="material_fit: fit nu too"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="where the record goes ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
   <arg name="material_file" default="$(arg material_dir)/pliant-foam-material-$(arg object)-$(arg material).txt"
@@ -75,6 +77,7 @@
     <param name="window" value="$(arg window)"/>
     <param name="model_refine" value="$(arg model_refine)"/>
     <param name="gravity" value="$(arg gravity)"/>
+    <param name="estimator_gravity" value="$(arg estimator_gravity)"/>
     <param name="fit_poisson" value="$(arg fit_poisson)"/>
     <param name="result_file" value="$(arg material_file)"/>
     <param name="report_result" value="false"/>

@@ -47,6 +47,12 @@ class MaterialFitComponent : public runtime::Component {
                                  "gravity in the object frame for the material fit (rig: object z up, '0 0 -9.81'; 0: "
                                  "none); with the catalogue density")
                    .unit("m/s^2");
+    estimator_gravity_ =
+        declare_parameter("estimator_gravity", std::vector<double>{0.0, 0.0, 0.0},
+                          "gravity the estimator (fem_deformation `gravity`, grasp rigid) runs with, object frame: "
+                          "the effective E on its mesh is fitted with the same load ('0 0 0': the seed's gravity-free "
+                          "model)")
+            .unit("m/s^2");
     probes_ = declare_parameter("probes", 4, "probes (after the rest) before fitting").range(2, 1000);
     fit_poisson_ = declare_parameter("fit_poisson", false, "fit nu as well");
     nu_ = declare_parameter("poisson_ratio", f.poisson_ratio, "nu (fixed, or the start)").range(0.0, 0.45);
@@ -76,6 +82,8 @@ class MaterialFitComponent : public runtime::Component {
     }
     PLIANT_THROW_UNLESS(gravity_->size() == 3, runtime::ConfigureError, "gravity needs 3 values, got {}",
                         gravity_->size());
+    PLIANT_THROW_UNLESS(estimator_gravity_->size() == 3, runtime::ConfigureError,
+                        "estimator_gravity needs 3 values, got {}", estimator_gravity_->size());
     CollectorOptions c;
     c.still_radius = *still_;
     c.settle = *settle_;
@@ -100,13 +108,17 @@ class MaterialFitComponent : public runtime::Component {
     log().info("material model: {} refine {}: {} nodes, {} tets, gravity ({}, {}, {}) m/s^2", *object_, *model_refine_,
                obj.mesh.node_count(), obj.mesh.tet_count(), g.gravity.x(), g.gravity.y(), g.gravity.z());
     model_ = std::make_unique<ProbeModel>(std::move(obj), g);
-    // The estimator's model (its shipped mesh, no gravity: fem_deformation's own assumptions)
-    // gives the E fem_deformation should use; the same model when nothing differs.
-    if (*model_refine_ > 1 || g.enabled()) {
+    // The estimator's model (its shipped mesh, the gravity it runs with: fem_deformation's own
+    // assumptions) gives the E fem_deformation should use; the same model when nothing differs.
+    ProbeGravity ge;
+    ge.gravity = Eigen::Vector3d((*estimator_gravity_)[0], (*estimator_gravity_)[1], (*estimator_gravity_)[2]);
+    ge.density = density_value_;
+    estimator_g_ = ge.enabled() ? ge.gravity : Eigen::Vector3d::Zero();
+    if (*model_refine_ > 1 || ge.gravity != g.gravity) {
       const std::string prefix =
           mesh_prefix_->empty() ? fem::shipped_mesh_dir() + "/" + *object_ : std::string(*mesh_prefix_);
       try {
-        estimator_model_ = std::make_unique<ProbeModel>(fem::load_object(*object_, prefix));
+        estimator_model_ = std::make_unique<ProbeModel>(fem::load_object(*object_, prefix), ge);
       } catch (const std::exception& e) {
         PLIANT_THROW_UNLESS(false, runtime::ConfigureError, "estimator mesh: {}", e.what());
       }
@@ -161,7 +173,8 @@ class MaterialFitComponent : public runtime::Component {
       re = r;
       if (estimator_model_) {
         re = fit_material(*estimator_model_, collector_->probes(), o);
-        log().info("estimator's effective E (its mesh, no gravity): {}", re.report);
+        log().info("estimator's effective E (its mesh, gravity ({}, {}, {}) m/s^2): {}", estimator_g_.x(),
+                   estimator_g_.y(), estimator_g_.z(), re.report);
       }
     } catch (const std::exception& e) {
       log().error("fit failed: {}", e.what());
@@ -179,6 +192,7 @@ class MaterialFitComponent : public runtime::Component {
       rec.probes = re.samples;
       rec.object = *object_;
       rec.material_youngs_modulus = r.youngs_modulus;
+      rec.estimator_gravity = {estimator_g_.x(), estimator_g_.y(), estimator_g_.z()};
       try {
         fem::write_material_record(*result_file_, rec);
         log().info("material record written to {}", *result_file_);
@@ -203,7 +217,8 @@ class MaterialFitComponent : public runtime::Component {
   runtime::InputPort<common::PoseStamped>* grasp_;
   runtime::OutputPort<estimation::FemMaterial>* out_;
   runtime::OutputPort<estimation::FemMaterial>* identified_out_;
-  runtime::Param<std::vector<double>> gravity_;
+  runtime::Param<std::vector<double>> gravity_, estimator_gravity_;
+  Eigen::Vector3d estimator_g_ = Eigen::Vector3d::Zero();
   std::unique_ptr<ProbeModel> estimator_model_;
   runtime::Param<std::string> object_, mesh_prefix_, result_file_, foam_;
   double density_value_ = 26.0, E0_value_ = 1e4;

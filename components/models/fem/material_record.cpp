@@ -17,6 +17,9 @@ void write_material_record(const std::string& path, const MaterialRecord& r) {
     << "\nprobes " << r.probes << "\n";
   if (!r.object.empty()) f << "object " << r.object << "\n";
   if (r.material_youngs_modulus > 0.0) f << "material_youngs_modulus_pa " << r.material_youngs_modulus << "\n";
+  if (r.estimator_gravity != std::array<double, 3>{0.0, 0.0, 0.0})
+    f << "estimator_gravity " << r.estimator_gravity[0] << " " << r.estimator_gravity[1] << " " << r.estimator_gravity[2]
+      << "\n";
   f.flush();
   if (!f) throw std::runtime_error("material record: write to '" + path + "' failed");
 }
@@ -40,6 +43,13 @@ MaterialRecord read_material_record(const std::string& path) {
     if (!(in >> key)) continue;
     if (key == "object") {
       if (!(in >> r.object)) fail("object: missing value");
+      continue;
+    }
+    if (key == "estimator_gravity") {
+      for (double& g : r.estimator_gravity)
+        if (!(in >> g) || !std::isfinite(g)) fail("estimator_gravity: needs 3 finite numbers (m/s^2)");
+      std::string rest;
+      if (in >> rest) fail("estimator_gravity: trailing '" + rest + "'");
       continue;
     }
     double v = 0.0;

@@ -12,7 +12,10 @@
 //   object bar                    (the object it was identified on; a mismatch is refused)
 //   material_youngs_modulus_pa 8932  (the material's modulus through the physical model; the
 //                                 estimator uses youngs_modulus_pa, its effective E)
+//   estimator_gravity 0 0 -9.81   (m/s^2, object frame: the gravity youngs_modulus_pa was
+//                                 fitted with on the estimator's mesh; absent: none)
 // Unknown keys are ignored (forward compatible). Pure std, no DDS.
+#include <array>
 #include <string>
 
 namespace pliant::fem {
@@ -26,6 +29,7 @@ struct MaterialRecord {
   int probes = 0;
   std::string object;              // "bar" | "block" | "" (unknown)
   double material_youngs_modulus = 0.0;  // Pa, 0: not given
+  std::array<double, 3> estimator_gravity{0.0, 0.0, 0.0};  // m/s^2, object frame
 };
 
 /// Writes the record (creating nothing but the file). Throws std::runtime_error naming the

@@ -21,6 +21,7 @@ TEST(MaterialRecord, RoundTrip) {
   r.residual = 0.0123;
   r.probes = 4;
   r.object = "bar";
+  r.estimator_gravity = {0.0, 0.0, -9.81};
   const std::string p = temp_path("pliant_material_record_rt.txt");
   write_material_record(p, r);
   const MaterialRecord q = read_material_record(p);
@@ -30,6 +31,8 @@ TEST(MaterialRecord, RoundTrip) {
   EXPECT_DOUBLE_EQ(q.density, 26);
   EXPECT_EQ(q.probes, 4);
   EXPECT_EQ(q.object, "bar");
+  EXPECT_DOUBLE_EQ(q.estimator_gravity[2], -9.81);
+  EXPECT_DOUBLE_EQ(q.estimator_gravity[0], 0.0);
   std::remove(p.c_str());
 }
 
@@ -50,6 +53,7 @@ TEST(MaterialRecord, BadFilesNameWhatAndWhere) {
   expect_error("youngs_modulus_pa 9000\npoisson_ratio 0.7\n", ":2: poisson_ratio");
   expect_error("youngs_modulus_pa 9000\npoisson_ratio 0.15\n", "needs youngs_modulus_pa, poisson_ratio and density");
   expect_error("youngs_modulus_pa 9000 12\n", "trailing");
+  expect_error("estimator_gravity 0 -9.81\n", ":1: estimator_gravity: needs 3");
   std::remove(p.c_str());
 }
 

@@ -139,6 +139,68 @@ TEST(MaterialFit, GravityModelFitsItsOwnDataAndSoftensTheResponse) {
   EXPECT_THROW(fit_material(grav, probes, o), std::invalid_argument);
 }
 
+// A slender bar (L x h x h, long axis x) clamped at x = 0 and held by the hand's pad over its
+// whole x = L end face (the grasp triangle spans that face): a clamped-clamped beam under its
+// own weight, the case beam theory solves in closed form.
+fem::BoxObject held_beam(double L, double h, int nx) {
+  fem::BoxObject o;
+  o.name = "held_beam";
+  o.size = {L, h, h};
+  o.grid = {nx, 3, 3};
+  o.mesh = fem::make_box_mesh(o.size, o.grid);
+  o.fixed_nodes = o.mesh.nodes_on_plane(0, 0.0);
+  o.grasp_nodes = {o.mesh.nearest_node({L, 0, 0}), o.mesh.nearest_node({L, h, 0}), o.mesh.nearest_node({L, 0, h})};
+  return o;
+}
+
+TEST(MaterialFit, GravityFitRecoversEOfACantileverSaggingUnderItsWeight) {
+  // Analytic case: the sagging beam above pulled along its axis by the pad (delta). Euler-
+  // Bernoulli: the sag is w(x) = q x^2 (L - x)^2 / (24 EI), q = rho g h^2; an axial force N on
+  // the curved beam bends it with M(x) = N (w - mean w) (the held end does not rotate), so the
+  // axial compliance is C(E) = L / EA + int (w - mean w)^2 dx / EI: the sag softens the pull,
+  // by a relative r = (A / I) (q L^4 / 24 EI)^2 / 2100, which falls as 1/E^2. Data F = delta / C(E_true);
+  // the fit through the gravity model must recover E_true, the gravity-free fit gives about
+  // E_true / (1 + r). EA and EI are the model's own (its gravity-free pull and guided-end
+  // stiffness per Pa: linear tets lock in bending, and the theory is a check of the gravity
+  // coupling, not of the element), so what is tested is the model's sag-axial coupling
+  // against the theory's, through the fit.
+  const double L = 0.3, h = 0.03, rho = 26.0, g = 9.81, nu = 0.15, E_true = 4000.0;
+  const fem::BoxObject beam = held_beam(L, h, 16);
+  ProbeModel plain(beam);
+  const double d0 = 1e-4;
+  const double kx1 = plain.force({d0, 0, 0}, 1.0, nu).x() / d0;  // N/m per Pa
+  const double kz1 = plain.force({0, 0, d0}, 1.0, nu).z() / d0;
+  const double EA1 = kx1 * L, EI1 = kz1 * L * L * L / 12.0;  // per Pa
+  const double q = rho * g * h * h;
+  const auto compliance = [&](double E) {
+    const double EI = E * EI1, c = q * std::pow(L, 4) / (24.0 * EI);
+    // int_0^L (w - mean w)^2 dx = c^2 L / 2100 with w = c xi^2 (1 - xi)^2
+    return L / (E * EA1) + c * c * L / 2100.0 / EI;
+  };
+  const double r = compliance(E_true) * E_true * EA1 / L - 1.0;
+  const double w_max = q * std::pow(L, 4) / (384.0 * E_true * EI1);
+  std::printf("held beam: EA %.4g N, EI %.4g N m^2 (model), sag %.2f mm, axial softening r = %.3f\n", E_true * EA1,
+              E_true * EI1, 1e3 * w_max, r);
+  ASSERT_GT(r, 0.05);  // the case must be one where gravity matters
+  const double delta = 3e-4;
+  std::vector<ProbeSample> probes;
+  for (const double dx : {delta, -delta}) probes.push_back({{dx, 0, 0}, {dx / compliance(E_true), 0, 0}});
+  ProbeGravity grav;
+  grav.gravity = {0, 0, -g};
+  grav.density = rho;
+  ProbeModel heavy(beam, grav);
+  FitOptions o;
+  o.poisson_ratio = nu;
+  o.youngs_modulus_initial = 9000.0;
+  const FitResult with = fit_material(heavy, probes, o), without = fit_material(plain, probes, o);
+  const double err_with = with.youngs_modulus / E_true - 1.0, err_without = without.youngs_modulus / E_true - 1.0;
+  std::printf("gravity fit %s (%+.2f %%); gravity-free fit %.1f Pa (%+.2f %%, theory %+.2f %%)\n", with.report.c_str(),
+              100 * err_with, without.youngs_modulus, 100 * err_without, 100 * (1.0 / (1.0 + r) - 1.0));
+  EXPECT_TRUE(with.converged);
+  EXPECT_NEAR(err_without, 1.0 / (1.0 + r) - 1.0, 1e-4);  // the gravity-free model is linear in E
+  EXPECT_LT(std::abs(err_with), 0.25 * std::abs(err_without));
+}
+
 TEST(MaterialFit, OptionsValidate) {
   FitOptions o;
   o.poisson_ratio = 0.6;
