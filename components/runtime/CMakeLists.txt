@@ -7,11 +7,24 @@ target_include_directories(pliant_parameters PUBLIC $<BUILD_INTERFACE:${CMAKE_CU
 set_target_properties(pliant_parameters PROPERTIES EXPORT_NAME parameters)
 add_library(pliant::parameters ALIAS pliant_parameters)
 
+# pliant/runtime/build_id.hpp (build_id.cmake): the id container modules must share with
+# pliant_container. Regenerated at every build, rewritten only when the runtime changed.
+set(PLIANT_RUNTIME_GENERATED_INCLUDE ${CMAKE_CURRENT_BINARY_DIR}/generated/include)
+add_custom_target(pliant_runtime_build_id
+  COMMAND ${CMAKE_COMMAND} -DRUNTIME_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DIDL_DIR=${PROJECT_SOURCE_DIR}/idl
+          -DOUTPUT=${PLIANT_RUNTIME_GENERATED_INCLUDE}/pliant/runtime/build_id.hpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_id.cmake
+  BYPRODUCTS ${PLIANT_RUNTIME_GENERATED_INCLUDE}/pliant/runtime/build_id.hpp
+  COMMENT "runtime build id"
+  VERBATIM)
+
 pliant_add_library(pliant_runtime
   SOURCES src/dds.cpp src/logger.cpp src/component.cpp src/execution.cpp src/runner.cpp src/ports.cpp
   DEPS pliant_parameters pliant_idl fastrtps fastcdr fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 target_include_directories(pliant_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                 $<BUILD_INTERFACE:${PLIANT_RUNTIME_GENERATED_INCLUDE}>
                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+add_dependencies(pliant_runtime pliant_runtime_build_id)
 set_target_properties(pliant_runtime PROPERTIES EXPORT_NAME runtime)
 add_library(pliant::runtime ALIAS pliant_runtime)
 
@@ -37,3 +50,5 @@ add_library(pliant::runtime_testing ALIAS pliant_runtime_testing)
 # The public headers (pliant/runtime/*.hpp, pliant/idl/type_traits.hpp, registry.hpp); the
 # libraries and the package are installed by the top CMakeLists.txt.
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PLIANT_RUNTIME_GENERATED_INCLUDE}/pliant/runtime/build_id.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pliant/runtime)

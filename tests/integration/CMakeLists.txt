@@ -103,6 +103,15 @@ pliant_add_deployment_test(container_integration_test SOURCE container_test.cpp 
 add_test(NAME pliant_container_exports_its_process_wide_symbols
          COMMAND sh -c "nm -D --defined-only '$<TARGET_FILE:pliant_container>' > exports.txt && grep -q ' pliant_process_locks_v1$' exports.txt && grep -q ' pliant_container_clock_hub_v1$' exports.txt")
 
+# A module built against another runtime (build_id.hpp) is refused at load, naming both ids:
+# exit 2 before any participant exists.
+add_library(stale_runtime_module MODULE ${CMAKE_CURRENT_LIST_DIR}/stale_runtime_module.cpp)
+target_link_libraries(stale_runtime_module PRIVATE pliant_runtime)
+set_target_properties(stale_runtime_module PROPERTIES PREFIX "" SUFFIX ".component.so"
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/stale_module)
+add_test(NAME pliant_container_refuses_a_module_of_another_runtime
+         COMMAND sh -c "'$<TARGET_FILE:pliant_container>' --container stale --domain 231 --module-dir '${CMAKE_BINARY_DIR}/tests/stale_module' --component stale_runtime_module 0 > stale.txt 2>&1; rc=$?; cat stale.txt; [ $rc -eq 2 ] && grep -q 'built with pliant runtime 0000000000000000, this container is runtime [0-9a-f]' stale.txt")
+
 # --- pliant record / play / bag (tools/pliant/bag) -----------------------------------------
 # Writers with known content for the recorder (also used by tests/bench/record_bench).
 # Domains 180-186.

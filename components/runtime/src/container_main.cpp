@@ -34,10 +34,12 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
 #include "clock_hub.hpp"
+#include "pliant/runtime/build_id.hpp"
 #include "pliant/runtime/container.hpp"
 #include "pliant/runtime/dds.hpp"
 
@@ -150,6 +152,12 @@ const ComponentModule* load_module(const std::string& type, const std::vector<st
     if (!m || m->abi != pliant::runtime::kComponentModuleAbi) {
       throw std::runtime_error(fmt::format("{}: module ABI {} , this container runs ABI {} (rebuild the component)",
                                            p.string(), m ? m->abi : -1, pliant::runtime::kComponentModuleAbi));
+    }
+    if (!m->runtime_build_id || std::string_view(m->runtime_build_id) != pliant::runtime::kRuntimeBuildId) {
+      throw std::runtime_error(fmt::format("{}: built with pliant runtime {}, this container is runtime {} (rebuild "
+                                           "the component against the same pliant)",
+                                           p.string(), m->runtime_build_id ? m->runtime_build_id : "?",
+                                           pliant::runtime::kRuntimeBuildId));
     }
     if (!m->type || type != m->type) {
       throw std::runtime_error(fmt::format("{} is component type '{}', not '{}'", p.string(), m->type ? m->type : "",

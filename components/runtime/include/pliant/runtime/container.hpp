@@ -28,7 +28,7 @@ namespace pliant::runtime {
 
 class DdsContext;
 
-inline constexpr int kComponentModuleAbi = 1;
+inline constexpr int kComponentModuleAbi = 2;
 
 /// What a container passes to a component it runs; outlives the run.
 struct ContainedRun {
@@ -62,6 +62,9 @@ struct ComponentModule {
   /// Runs one instance with the component executable's command line (argv[0] is the type;
   /// --describe is not for containers); returns its exit code like the executable would.
   int (*run)(int argc, char** argv, ContainedRun* run) = nullptr;
+  /// kRuntimeBuildId (build_id.hpp) of the runtime the module was built with: the container
+  /// shares process-wide runtime objects with its modules, so it refuses another runtime's.
+  const char* runtime_build_id = nullptr;
 };
 
 }  // namespace pliant::runtime

@@ -28,6 +28,7 @@
 #include <memory>
 #include <string>
 
+#include "pliant/runtime/build_id.hpp"
 #include "pliant/runtime/component.hpp"
 #include "pliant/runtime/container.hpp"
 
@@ -64,7 +65,8 @@ int run_contained_component(int argc, char** argv, const std::string& type, cons
         [](int argc, char** argv, ::pliant::runtime::ContainedRun* run) {                          \
           return ::pliant::runtime::run_contained_component(argc, argv, type_name, description,    \
                                                             __VA_ARGS__, *run);                    \
-        }};                                                                                        \
+        },                                                                                         \
+        ::pliant::runtime::kRuntimeBuildId};                                                       \
     return &module;                                                                                \
   }
 
