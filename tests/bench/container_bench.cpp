@@ -2,39 +2,36 @@
 //
 // 1. Hop latency: test_pinger <-> test_relay round trips (the pinger's own p50/p99, steady
 //    clock) with both components
-//      in one pliant_container (one participant, Fast DDS's intra-process path; the relay
-//      answers on the pinger's write, the reply is taken on the same thread),
+//      in one pliant_container (one participant) with the runtime's local delivery
+//      (local_delivery.hpp: the output hands its sample to the input, no DDS sample at all
+//      when no other reader is matched) and with it off (PLIANT_LOCAL_DELIVERY=off: Fast DDS's
+//      intra-process path, serialised at the write, deserialised at the take) -- before and
+//      after in one run, same binaries;
 //      as two processes (shared memory),
 //    against raw Fast DDS (no runtime) with the echo in the same participant and in another
 //    process. Hop = round trip / 2. Target: in-container hop p50 <= 10 us at 16 B.
 //    "raw, +12 w/r other topics": the raw one-participant case with 12 more writers and
 //    readers in the participant, as the components of a container bring system endpoints.
 // 2. A camera frame (pliant::sensing::Image, 1936 x 1456 bgr8, 8.46 MB, the "large" QoS
-//    profile with data sharing, as cable_bench -> camera_contours) written by an output port
-//    and delivered to an input port on one participant, the in-container path: the pixel
-//    buffer's copies are counted at the type support (every serialize and deserialize of the
-//    type copies the pixel sequence once: the bench registers a counting subclass of the
-//    generated ImagePubSubType under the type's name before the ports open), and the
-//    delivery time is set against one memcpy of the buffer.
+//    profile, as cable_bench -> camera_contours) written by an output port and delivered to
+//    an input port of the same participant, the in-container path, four ways: Fast DDS's path
+//    (local delivery off), local delivery with write(T&) (one shared copy for the inputs) and
+//    with write(T&&) (the writer's buffer itself), and the latter with a reader in another
+//    participant (a recorder: DDS carries the frame to it, the local input drops its DDS copy
+//    unread). The pixel buffer's copies are counted at the type support (every serialize and
+//    deserialize copies the pixel sequence once: a counting subclass of the generated
+//    ImagePubSubType is the participant's type support) plus the output port's own copies
+//    (OutputPort::local_copies); "same_buf": the input saw the writer's buffer address.
 //
-// Measured 2026-12-20 on the 2-core machine under other engineers' builds (load 4-9), 2000
-// round trips:
-//   16 B:   hop p50 / p99 (us): raw 1 participant 5.7-9.1 / 22-69, in-container 14.5-15.2 /
-//           38-79, raw 2 processes 53-113 / 195-1527, 2 processes (runtime) 43-76 / 138-891:
-//           in-container is 0.19-0.35x the processes' hop, but 1.4-2.7x raw Fast DDS in one
-//           participant; target 10 us not met. `perf` of the container: 45 % of its CPU in
-//           syscall(gettid) under Fast DDS's WriterProxy::get_thread_id/get_mutex_owner on the
-//           reliable intra-process path, 33 % in libfastrtps, 2 % in the components' code;
-//           the raw one-participant run has the same profile (36 % in gettid), and 12 more
-//           writer/reader pairs in it ("raw, +12 w/r") change it by 1.05-1.72x. A quieter run
-//           gave 9.6 us in-container (PASS) against 9.3 us raw.
-//   4 KiB:  in-container 15.6-18.0 / 61-399, 2 processes 76-100 / 153-196, raw 1 participant
-//           11.7-12.4 / 32-37.
-//   Frame:  2.00 copies of the pixel buffer per frame (1 serialize + 1 deserialize: Fast DDS's
-//           intra-process path serializes and the reader's take deserializes, data sharing or
-//           not); delivery p50 8.0-8.4 ms against 1.1-1.4 ms for one memcpy of it. Target 0 not
-//           met: it needs a runtime shortcut that hands in-process readers the writer's sample
-//           (README, Known issues).
+// Measured 2026-12-21 02:26 on the 2-core machine (load 4.4), 2000 round trips, 20 frames:
+//   16 B hop p50 / p99 (us): in-container local delivery 0.3 / 0.7, in-container Fast DDS path
+//           3.0 / 7.4 (0.11x), raw 1 participant 4.2 / 12.3, raw 2 processes 22.2 / 77.5,
+//           2 processes (runtime) 23.7 / 82.7.
+//   Frame:  copies per frame / delivery p50 (p99): Fast DDS path 2.00 (1 serialize + 1
+//           deserialize) / 2.72 ms (16.5); local write(T&) 1.00 / 1.04 ms (5.7); local
+//           write(T&&) 0.00, same buffer / 0.01 ms (0.01); write(T&&) + recorder 1.00 (the
+//           recorder's serialize; 20 DDS copies dropped unread) / 2.77 ms (10.7). One memcpy
+//           of the frame: 0.8-1.0 ms.
 //
 //   build/bench/container_bench [--count N] [--sizes 16,4096] [--frames N] [--domain D]
 //   (domains D .. D+2; default 38)
@@ -51,6 +48,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -143,14 +141,17 @@ std::vector<std::string> relay_args(int domain) {
   return {"--name", "relay", "--domain", std::to_string(domain), "--autostart"};
 }
 
-Rtt in_container(const std::string& bin, int domain, std::size_t size, int count, int warmup) {
+Rtt in_container(const std::string& bin, int domain, std::size_t size, int count, int warmup, bool local = true) {
+  ::setenv("PLIANT_LOCAL_DELIVERY", local ? "on" : "off", 1);  // the container inherits it
   std::vector<std::string> c = {bin + "/pliant_container", "--container", "bench", "--domain", std::to_string(domain)};
   const auto relay = relay_args(domain), pinger = pinger_args(domain, size, count, warmup);
   c.insert(c.end(), {"--component", "test_relay", std::to_string(relay.size())});
   c.insert(c.end(), relay.begin(), relay.end());
   c.insert(c.end(), {"--component", "test_pinger", std::to_string(pinger.size())});
   c.insert(c.end(), pinger.begin(), pinger.end());
-  return pinger_result(domain, {c});
+  const Rtt r = pinger_result(domain, {c});
+  ::unsetenv("PLIANT_LOCAL_DELIVERY");
+  return r;
 }
 
 Rtt between_processes(const std::string& bin, int domain, std::size_t size, int count, int warmup) {
@@ -307,6 +308,10 @@ Rtt raw(const std::string& self, int domain, std::size_t size, int count, int wa
 
 std::atomic<int> g_serialize{0}, g_deserialize{0};
 
+// Registered as the participant's type support for sensing::Image (DdsContext::topic<T,
+// PubSub> wraps it in the runtime's DiscardingType, as it wraps the generated one): every
+// serialize and deserialize of the type copies the pixel sequence once. A DDS copy that a
+// port drops unread (local delivery) does not reach it.
 class CountingImageType : public pliant::sensing::ImagePubSubType {
  public:
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
@@ -319,23 +324,45 @@ class CountingImageType : public pliant::sensing::ImagePubSubType {
   }
 };
 
+enum class FrameMode {
+  kFastDds,      // PLIANT_LOCAL_DELIVERY=off: Fast DDS's intra-process path (the old way)
+  kLocalCopy,    // local delivery, write(T&): one shared copy for the participant's inputs
+  kLocalMove,    // local delivery, write(T&&): the writer's buffer itself
+  kLocalMoveRec  // the same with a reader in another participant (a recorder): DDS as well
+};
+const char* to_string(FrameMode m) {
+  switch (m) {
+    case FrameMode::kFastDds: return "Fast DDS intra-process (off)";
+    case FrameMode::kLocalCopy: return "local, write(T&)";
+    case FrameMode::kLocalMove: return "local, write(T&&)";
+    case FrameMode::kLocalMoveRec: return "local, write(T&&) + recorder";
+  }
+  return "?";
+}
+
 struct FrameFigures {
   int frames = 0;
   double copies_per_frame = 0;
-  int serialize = 0, deserialize = 0;
+  int serialize = 0, deserialize = 0, local_copies = 0, dds_dropped = 0, remote_frames = 0;
   bool same_buffer = false;  // the reader saw the writer's own pixel buffer
-  double deliver_p50_ms = 0, memcpy_ms = 0;
+  double deliver_p50_ms = 0, deliver_p99_ms = 0, memcpy_ms = 0;
 };
 
-FrameFigures camera_frames(int domain, int frames) {
+FrameFigures camera_frames(int domain, int frames, FrameMode mode) {
   DdsOptions o;
   o.domain = domain;
   o.participant_name = "frame_bench";
+  o.local_delivery = mode == FrameMode::kFastDds ? "off" : "on";
   DdsContext ctx(o);
-  {
-    fdds::TypeSupport type(new CountingImageType());
-    type->auto_fill_type_information(false);
-    if (type.register_type(ctx.participant()) != ReturnCode_t::RETCODE_OK) throw std::runtime_error("register Image");
+  ctx.topic<pliant::sensing::Image, CountingImageType>("bench/image");
+  // The recorder: a reader of the topic in another participant (another process's view).
+  std::unique_ptr<DdsContext> other;
+  fdds::DataReader* remote = nullptr;
+  if (mode == FrameMode::kLocalMoveRec) {
+    DdsOptions r = o;
+    r.participant_name = "frame_bench_recorder";
+    other = std::make_unique<DdsContext>(r);
+    remote = other->create_reader(other->topic<pliant::sensing::Image>("bench/image"), "large");
   }
   pliant::runtime::Clock clock(pliant::runtime::ClockKind::kWall);
   pliant::runtime::WakeSignal wake;
@@ -359,19 +386,22 @@ FrameFigures camera_frames(int domain, int frames) {
   in.set_dispatcher([](pliant::runtime::PortBase& p) { p.drain(true); });  // as the runner: on the DDS thread
   out.open(ctx, clock, wake);
   in.open(ctx, clock, wake);
-  for (int i = 0; i < 5000 && (in.matched() == 0 || out.matched() == 0); ++i)
+  const int readers = remote ? 2 : 1;
+  for (int i = 0; i < 5000 && (in.matched() == 0 || out.matched() < readers); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const std::size_t bytes = static_cast<std::size_t>(1936) * 1456 * 3;
   pliant::sensing::Image frame;
-  frame.width(1936);
-  frame.height(1456);
-  frame.encoding("bgr8");
-  frame.step(1936 * 3);
-  frame.data().assign(static_cast<std::size_t>(1936) * 1456 * 3, 0);
-  std::vector<std::uint8_t> scratch(frame.data().size());
+  std::vector<std::uint8_t> scratch(bytes);
   std::vector<double> memcpy_ms;
   const int s0 = g_serialize, d0 = g_deserialize;
-  int delivered = 0;
+  int delivered = 0, remote_frames = 0;
   for (int i = 0; i < frames; ++i) {
+    // The camera's frame: a moved-from sample gets its pixels again (a fresh buffer).
+    frame.width(1936);
+    frame.height(1456);
+    frame.encoding("bgr8");
+    frame.step(1936 * 3);
+    frame.data().resize(bytes);
     std::fill(frame.data().begin(), frame.data().end(), static_cast<std::uint8_t>(i));
     frame.header().stamp_ns(0);
     {
@@ -379,24 +409,41 @@ FrameFigures camera_frames(int domain, int frames) {
       writer_buffer = frame.data().data();
       sent_ns = Clock::steady_ns();
     }
-    out.write(frame);
+    if (mode == FrameMode::kLocalMove || mode == FrameMode::kLocalMoveRec) out.write(std::move(frame));
+    else out.write(frame);
     std::unique_lock<std::mutex> lock(m);
     if (cv.wait_for(lock, std::chrono::seconds(2), [&] { return received > delivered; })) delivered = received;
     lock.unlock();
+    if (remote) {  // the recorder takes its copy (deserialised in its own participant)
+      pliant::sensing::Image got;
+      fdds::SampleInfo info;
+      for (int k = 0; k < 2000; ++k) {
+        if (remote->take_next_sample(&got, &info) == ReturnCode_t::RETCODE_OK && info.valid_data) {
+          ++remote_frames;
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    }
     const std::int64_t t0 = Clock::steady_ns();
-    std::memcpy(scratch.data(), frame.data().data(), scratch.size());
+    std::memcpy(scratch.data(), in.latest().data().data(), scratch.size());
     memcpy_ms.push_back(static_cast<double>(Clock::steady_ns() - t0) * 1e-6);
     std::this_thread::sleep_for(std::chrono::milliseconds(30));  // a 33 Hz camera
   }
+  FrameFigures f;
+  f.dds_dropped = static_cast<int>(in.dds_dropped());
+  f.local_copies = static_cast<int>(out.local_copies());
   in.close();
   out.close();
-  FrameFigures f;
+  if (remote) other->delete_reader(remote);
   f.frames = delivered;
+  f.remote_frames = remote_frames;
   f.serialize = g_serialize - s0;
   f.deserialize = g_deserialize - d0;
-  f.copies_per_frame = delivered ? static_cast<double>(f.serialize + f.deserialize) / delivered : 0;
+  f.copies_per_frame = delivered ? static_cast<double>(f.serialize + f.deserialize + f.local_copies) / delivered : 0;
   f.same_buffer = same && delivered > 0;
   f.deliver_p50_ms = pct(deliver_ms, 0.5);
+  f.deliver_p99_ms = pct(deliver_ms, 0.99);
   f.memcpy_ms = pct(memcpy_ms, 0.5);
   return f;
 }
@@ -434,7 +481,8 @@ int main(int argc, char** argv) {
     const Rtt raw_local = raw(self, domain + 2, size, count, warmup, true);
     const Rtt raw_local_endpoints = raw(self, domain + 2, size, count, warmup, true, 12);
     const Rtt raw_remote = raw(self, domain + 2, size, count, warmup, false);
-    const Rtt boxed = in_container(bin, domain, size, count, warmup);
+    const Rtt boxed_off = in_container(bin, domain, size, count, warmup, false);
+    const Rtt boxed = in_container(bin, domain, size, count, warmup, true);
     const Rtt procs = between_processes(bin, domain + 1, size, count, warmup);
     auto row = [&](const char* path, const Rtt& r, const Rtt& base) {
       std::printf("%-7zu %-26s %9.1f %9.1f %9.1f %9.1f %8.2f\n", size, path, r.p50, r.p99, r.p50 / 2, r.p99 / 2,
@@ -442,11 +490,13 @@ int main(int argc, char** argv) {
     };
     row("raw Fast DDS, 1 particip.", raw_local, raw_local);
     row("raw, +12 w/r other topics", raw_local_endpoints, raw_local);
-    row("in-container (runtime)", boxed, raw_local);
+    row("in-container, Fast DDS path", boxed_off, raw_local);
+    row("in-container, local deliv.", boxed, raw_local);
     row("raw Fast DDS, 2 processes", raw_remote, raw_remote);
     row("2 processes (runtime)", procs, raw_remote);
-    std::printf("%-7zu in-container / 2 processes: hop p50 %.2fx, p99 %.2fx\n", size, boxed.p50 / procs.p50,
-                boxed.p99 / procs.p99);
+    std::printf("%-7zu in-container / 2 processes: hop p50 %.2fx, p99 %.2fx; local delivery / Fast DDS path in the "
+                "container: p50 %.2fx, p99 %.2fx\n",
+                size, boxed.p50 / procs.p50, boxed.p99 / procs.p99, boxed.p50 / boxed_off.p50, boxed.p99 / boxed_off.p99);
     if (size == 16) {
       const bool ok = boxed.p50 / 2 <= 10.0;
       pass = pass && ok;
@@ -454,12 +504,25 @@ int main(int argc, char** argv) {
     }
     std::fflush(stdout);
   }
-  const FrameFigures f = camera_frames(domain + 2, frames);
-  std::printf("camera frame 1936x1456 bgr8 (8.46 MB), in-container path (one participant, \"large\" profile, data "
-              "sharing): %d frames delivered; pixel-buffer copies per frame %.2f (serialize %d, deserialize %d; the "
-              "reader %s the writer's buffer); delivery p50 %.2f ms, one memcpy of the buffer %.2f ms "
-              "(target: 0 copies): %s\n",
-              f.frames, f.copies_per_frame, f.serialize, f.deserialize, f.same_buffer ? "reads" : "does not read",
-              f.deliver_p50_ms, f.memcpy_ms, f.copies_per_frame == 0 && f.frames > 0 ? "PASS" : "FAIL");
+  std::printf("camera frame 1936x1456 bgr8 (8.46 MB), in-container path (one participant, \"large\" profile), %d "
+              "frames per mode; copies of the pixel buffer per frame = (serialize + deserialize in the participant + "
+              "the port's own copies) / frames delivered\n",
+              frames);
+  std::printf("%-30s %6s %7s %5s %5s %5s %5s %8s %9s %9s %7s\n", "path", "frames", "copies", "ser", "deser", "copy",
+              "drop", "same_buf", "deliv_p50", "deliv_p99", "memcpy");
+  bool frame_pass = false;
+  for (FrameMode mode : {FrameMode::kFastDds, FrameMode::kLocalCopy, FrameMode::kLocalMove, FrameMode::kLocalMoveRec}) {
+    const FrameFigures f = camera_frames(domain + 2, frames, mode);
+    std::printf("%-30s %6d %7.2f %5d %5d %5d %5d %8s %7.2fms %7.2fms %5.2fms", to_string(mode), f.frames,
+                f.copies_per_frame, f.serialize, f.deserialize, f.local_copies, f.dds_dropped,
+                f.same_buffer ? "yes" : "no", f.deliver_p50_ms, f.deliver_p99_ms, f.memcpy_ms);
+    if (mode == FrameMode::kLocalMoveRec) std::printf("  (recorder got %d frames)", f.remote_frames);
+    std::printf("\n");
+    if (mode == FrameMode::kLocalMove) frame_pass = f.frames == frames && f.copies_per_frame == 0 && f.same_buffer;
+    std::fflush(stdout);
+  }
+  std::printf("camera frame in-container without a copy of the pixel buffer (write(T&&), target 0 copies): %s\n",
+              frame_pass ? "PASS" : "FAIL");
+  pass = pass && frame_pass;
   return pass ? 0 : 1;
 }

@@ -63,6 +63,10 @@ bool DdsOptions::IsValid(std::string* why) const {
     if (why) *why = fmt::format("transport '{}': expected shm+udp, shm or udp", transport);
     return false;
   }
+  if (!local_delivery.empty() && local_delivery != "on" && local_delivery != "off") {
+    if (why) *why = fmt::format("local_delivery '{}': expected on or off", local_delivery);
+    return false;
+  }
   if (!same_host_user_data.empty() && same_host_user_data != "shm" && same_host_user_data != "shm+udp") {
     if (why) *why = fmt::format("same_host_user_data '{}': expected shm or shm+udp", same_host_user_data);
     return false;
@@ -339,6 +343,12 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
     if (options_.same_host_user_data != "shm" && options_.same_host_user_data != "shm+udp")
       throw DdsError(fmt::format("PLIANT_SAME_HOST_USER_DATA='{}': expected shm or shm+udp", options_.same_host_user_data));
   }
+  if (options_.local_delivery.empty()) {
+    const char* env = std::getenv("PLIANT_LOCAL_DELIVERY");
+    options_.local_delivery = env && *env ? env : "on";
+    if (options_.local_delivery != "on" && options_.local_delivery != "off")
+      throw DdsError(fmt::format("PLIANT_LOCAL_DELIVERY='{}': expected on or off", options_.local_delivery));
+  }
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos;
   if (!options_.profiles_file.empty()) {
@@ -398,6 +408,20 @@ dds::Topic* DdsContext::topic_for(const std::string& name, const std::string& ty
   return topic;
 }
 
+dds::DataWriterQos DdsContext::writer_qos(const std::string& profile) const {
+  dds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError(fmt::format("unknown writer QoS profile '{}'", profile));
+  return qos;
+}
+
+dds::DataReaderQos DdsContext::reader_qos(const std::string& profile) const {
+  dds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError(fmt::format("unknown reader QoS profile '{}'", profile));
+  return qos;
+}
+
 dds::DataWriter* DdsContext::create_writer(dds::Topic* topic, const std::string& profile,
                                            dds::DataWriterListener* listener, dds::StatusMask mask) {
   dds::DataWriterQos qos;
@@ -437,6 +461,83 @@ void DdsContext::delete_reader(dds::DataReader* reader) {
   if (!reader) return;
   std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
   subscriber_->delete_datareader(reader);
+}
+
+// ---- LocalBus (local_delivery.hpp) ----
+
+void LocalBus::add_sink(const std::string& topic, const std::shared_ptr<LocalSink>& sink) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  topics_[topic].sinks.push_back(sink);
+  version_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+void LocalBus::set_reader(const std::shared_ptr<LocalSink>& sink, const frtps::InstanceHandle_t& reader) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  sink->reader = reader;
+  version_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+void LocalBus::remove_sink(const std::string& topic, const std::shared_ptr<LocalSink>& sink) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = topics_.find(topic); it != topics_.end()) {
+      auto& v = it->second.sinks;
+      v.erase(std::remove(v.begin(), v.end(), sink), v.end());
+    }
+    version_.fetch_add(1, std::memory_order_acq_rel);
+  }
+  // Writers holding an older snapshot see `closed` before they deliver (seq_cst pairs with
+  // deliver()'s in_flight increment and closed load).
+  sink->closed.store(true);
+  while (sink->in_flight.load() != 0) std::this_thread::yield();
+}
+
+void LocalBus::deliver(LocalSink& sink, const std::shared_ptr<const void>& sample) {
+  sink.in_flight.fetch_add(1);
+  if (!sink.closed.load()) sink.deliver(sink.port, sample);
+  sink.in_flight.fetch_sub(1);
+}
+
+void LocalBus::add_source(const std::string& topic, const std::string& type_key, const frtps::InstanceHandle_t& writer) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  topics_[topic].sources.push_back(Source{type_key, writer});
+  version_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+bool LocalBus::is_source(const std::string& topic, const std::string& type_key, const frtps::InstanceHandle_t& writer) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = topics_.find(topic);
+  if (it == topics_.end()) return false;
+  for (const auto& s : it->second.sources)
+    if (s.writer == writer) return s.type_key == type_key;
+  return false;
+}
+
+bool LocalBus::has_sources(const std::string& topic) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = topics_.find(topic);
+  return it != topics_.end() && !it->second.sources.empty();
+}
+
+std::vector<LocalBus::SinkRef> LocalBus::sinks(const std::string& topic, const std::string& type_key) const {
+  std::vector<SinkRef> out;
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = topics_.find(topic);
+  if (it == topics_.end()) return out;
+  for (const auto& s : it->second.sinks)
+    if (s->type_key == type_key && s->reader.isDefined()) out.push_back(SinkRef{s, s->reader, s->wants_dds});
+  return out;
+}
+
+void LocalBus::mark_discarding(const std::string& type_name) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (std::find(discarding_types_.begin(), discarding_types_.end(), type_name) == discarding_types_.end())
+    discarding_types_.push_back(type_name);
+}
+
+bool LocalBus::discarding(const std::string& type_name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return std::find(discarding_types_.begin(), discarding_types_.end(), type_name) != discarding_types_.end();
 }
 
 }  // namespace pliant::runtime

@@ -12,10 +12,12 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 
 #include "pliant/idl/type_traits.hpp"
+#include "pliant/runtime/local_delivery.hpp"
 
 namespace pliant::runtime {
 
@@ -40,6 +42,11 @@ struct DdsOptions {
   /// $PLIANT_SAME_HOST_USER_DATA, else "shm". Applies to the transports of a profile
   /// (userTransports), not to Fast DDS's builtin ones when no profiles file is found.
   std::string same_host_user_data;
+  /// Output ports hand their samples to the input ports of this participant directly
+  /// (local_delivery.hpp): "on", or "off" (Fast DDS's intra-process path: serialised at the
+  /// write, deserialised at each take; for comparison, container_bench). Empty:
+  /// $PLIANT_LOCAL_DELIVERY, else "on".
+  std::string local_delivery;
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
   eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
@@ -74,12 +81,18 @@ class DdsContext {
 
   /// Registers T's type (and its type object, so tools can decode it) and returns the topic,
   /// creating it on first use. Throws DdsError if the name is taken by another type.
-  template <class T>
+  /// The type support registered is PubSub (T's generated one unless a test counts its calls)
+  /// wrapped in a DiscardingType, so that ports can drop DDS copies of samples they got
+  /// through the local bus without deserialising them (local_delivery.hpp).
+  template <class T, class PubSub = typename pliant::idl::TypeTraits<T>::PubSubType>
   eprosima::fastdds::dds::Topic* topic(const std::string& name) {
     using Traits = pliant::idl::TypeTraits<T>;
     Traits::register_type_objects();
-    return topic_for(name, Traits::name, [] {
-      return eprosima::fastdds::dds::TypeSupport(new typename Traits::PubSubType());
+    void* marker = local_bus_->discard_marker();
+    LocalBus* bus = local_bus_.get();
+    return topic_for(name, Traits::name, [marker, bus] {
+      bus->mark_discarding(Traits::name);
+      return eprosima::fastdds::dds::TypeSupport(new DiscardingType<PubSub>(marker));
     });
   }
   /// Same, by run-time type support (used by tools that see types by name).
@@ -97,6 +110,14 @@ class DdsContext {
                                                         eprosima::fastdds::dds::StatusMask::all());
   void delete_writer(eprosima::fastdds::dds::DataWriter* writer);
   void delete_reader(eprosima::fastdds::dds::DataReader* reader);
+  /// The QoS a writer/reader of `profile` gets (throws DdsError for an unknown profile).
+  eprosima::fastdds::dds::DataWriterQos writer_qos(const std::string& profile) const;
+  eprosima::fastdds::dds::DataReaderQos reader_qos(const std::string& profile) const;
+
+  /// Ports of this participant deliver to each other through this bus (local_delivery.hpp),
+  /// unless DdsOptions::local_delivery is "off".
+  LocalBus& local_bus() { return *local_bus_; }
+  bool local_delivery() const { return options_.local_delivery == "on"; }
 
  private:
   DdsOptions options_;
@@ -105,6 +126,7 @@ class DdsContext {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::unique_ptr<LocalBus> local_bus_ = std::make_unique<LocalBus>();
 };
 
 }  // namespace pliant::runtime

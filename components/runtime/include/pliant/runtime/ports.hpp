@@ -16,15 +16,24 @@
 //
 // Outputs are gated by the lifecycle: while the component is not active (and outside its
 // lifecycle hooks) a write is not published, only counted (OutputPort::suppressed()).
+//
+// Local delivery (local_delivery.hpp): an output hands its sample to the matched inputs of the
+// same participant (one container, one process) as one shared immutable object; DDS carries
+// it only to the other readers, and not at all when there are none. write(T&&) gives the
+// sample's buffers to the readers (no copy of a camera frame); write(T&) copies it once for
+// all local readers. The component code does not change: inputs still see a const T&.
 
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -36,6 +45,7 @@
 #include "pliant/idl/type_traits.hpp"
 #include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/dds.hpp"
+#include "pliant/runtime/local_delivery.hpp"
 
 namespace pliant::runtime {
 
@@ -109,6 +119,8 @@ class PortBase {
   /// latched input is never lost to the lifecycle's timing.
   virtual bool deliver_held() { return false; }
   bool has_pending() const { return pending_.load(); }
+  /// Outputs: samples published so far (the lockstep clock counts them per round); 0 for inputs.
+  virtual std::uint64_t samples_published() const { return 0; }
   /// When set, new data is handed to this function on the DDS thread (which serialises it
   /// with the executor); otherwise the executor is woken to take it.
   void set_dispatcher(std::function<void(PortBase&)> dispatcher) { dispatcher_ = std::move(dispatcher); }
@@ -185,6 +197,14 @@ template <class T, class = void>
 struct HasHeader : std::false_type {};
 template <class T>
 struct HasHeader<T, std::void_t<decltype(std::declval<T&>().header().seq())>> : std::true_type {};
+
+/// Keyed types keep a history per instance; the local bus does not, so they go over DDS.
+template <class T>
+bool is_keyed() {
+  typename pliant::idl::TypeTraits<T>::PubSubType type;
+  return type.m_isGetKeyDefined;
+}
+inline bool finite(const eprosima::fastrtps::Duration_t& d) { return !(d == eprosima::fastrtps::c_TimeInfinite); }
 }  // namespace detail
 
 template <class T>
@@ -202,7 +222,56 @@ class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWr
   /// while the component is not active (outside its lifecycle hooks: on_activate,
   /// on_deactivate, on_stop and on_finalize may still command a hold), and a write DDS
   /// refuses (a write failure fault: sample over the type's bounds, resource limits).
-  bool write(T& sample) {
+  /// Inputs of this participant get one shared copy of the sample (local_copies()).
+  bool write(T& sample) { return publish(sample, false); }
+  /// The same, but the sample's buffers go to this participant's inputs without a copy (a
+  /// camera frame: 0 copies in a container). `sample` is left valid but unspecified (moved
+  /// from when an input of this participant took it; else as it was).
+  bool write(T&& sample) { return publish(sample, true); }
+  /// Samples handed to DDS or to this participant's inputs.
+  std::uint64_t published() const { return count_; }
+  std::uint64_t samples_published() const override { return count_; }
+  /// Writes not published because the component was not active.
+  std::uint64_t suppressed() const { return suppressed_.load(std::memory_order_relaxed); }
+  /// Data path counters: samples written to DDS (serialised), samples handed to inputs of
+  /// this participant, copies made for them (write(T&) with such an input), writes that
+  /// skipped DDS because every matched reader had it locally.
+  std::uint64_t dds_writes() const { return dds_writes_.load(std::memory_order_relaxed); }
+  std::uint64_t local_deliveries() const { return local_deliveries_.load(std::memory_order_relaxed); }
+  std::uint64_t local_copies() const { return local_copies_.load(std::memory_order_relaxed); }
+  std::uint64_t dds_skipped() const { return dds_skipped_.load(std::memory_order_relaxed); }
+
+  void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
+    dds_ = &dds;
+    clock_ = &clock;
+    wake_ = &wake;
+    auto* topic = dds.topic<T>(topic_);
+    using eprosima::fastdds::dds::StatusMask;
+    const auto qos = dds.writer_qos(qos_);
+    // Local delivery needs a volatile writer: a TRANSIENT_LOCAL one's late readers get its
+    // history from DDS and could not tell it from what they got locally.
+    local_ = dds.local_delivery() && qos.durability().kind == eprosima::fastdds::dds::VOLATILE_DURABILITY_QOS &&
+             !detail::is_keyed<T>();
+    dds_always_ = detail::finite(qos.deadline().period);  // the offered deadline needs DDS writes
+    bus_ = &dds.local_bus();
+    type_key_ = LocalBus::type_key(pliant::idl::TypeTraits<T>::name, sizeof(T));
+    writer_ = dds.create_writer(topic, qos_, this,
+                                StatusMask::publication_matched() << StatusMask::offered_incompatible_qos()
+                                                                  << StatusMask::offered_deadline_missed());
+    if (local_) bus_->add_source(topic_, type_key_, writer_->get_instance_handle());
+    sinks_version_ = 0;
+    open_ = true;
+  }
+  void close() override {
+    if (!open_) return;
+    dds_->delete_writer(writer_);
+    writer_ = nullptr;
+    targets_.clear();
+    open_ = false;
+  }
+
+ private:
+  bool publish(T& sample, bool movable) {
     if (!open_) throw std::logic_error(fmt::format("output port '{}' written before configure", name_));
     if (gate_ && !gate_->load(std::memory_order_acquire)) {
       suppressed_.fetch_add(1, std::memory_order_relaxed);
@@ -214,39 +283,79 @@ class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWr
       sample.header().seq(count_);
       if (sample.header().stamp_ns() == 0) sample.header().stamp_ns(clock_->now_ns());
     }
-    if (!writer_->write(&sample)) {
-      record_fault(PortFault::kWriteFailure, 1, fmt::format("write failed: DDS refused a sample on '{}'", topic_));
-      return false;
+    if (local_) refresh_targets();
+    if (!local_ || dds_needed_) {
+      if (!writer_->write(&sample)) {
+        record_fault(PortFault::kWriteFailure, 1, fmt::format("write failed: DDS refused a sample on '{}'", topic_));
+        return false;
+      }
+      dds_writes_.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      dds_skipped_.fetch_add(1, std::memory_order_relaxed);
+    }
+    if (local_) {
+      // Again after the DDS write: a local reader that DDS reached (matched before the write)
+      // is a target now, so it never drops a DDS copy it did not get locally.
+      refresh_targets();
+      if (!targets_.empty()) {
+        std::shared_ptr<const void> shared;
+        if (movable) {
+          shared = std::make_shared<const T>(std::move(sample));
+        } else {
+          shared = std::make_shared<const T>(sample);
+          local_copies_.fetch_add(1, std::memory_order_relaxed);
+        }
+        for (const auto& t : targets_) LocalBus::deliver(*t, shared);
+        local_deliveries_.fetch_add(targets_.size(), std::memory_order_relaxed);
+      }
     }
     ++count_;
     return true;
   }
-  /// Samples handed to DDS.
-  std::uint64_t published() const { return count_; }
-  /// Writes not published because the component was not active.
-  std::uint64_t suppressed() const { return suppressed_.load(std::memory_order_relaxed); }
 
-  void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
-    dds_ = &dds;
-    clock_ = &clock;
-    wake_ = &wake;
-    auto* topic = dds.topic<T>(topic_);
-    using eprosima::fastdds::dds::StatusMask;
-    writer_ = dds.create_writer(topic, qos_, this,
-                                StatusMask::publication_matched() << StatusMask::offered_incompatible_qos()
-                                                                  << StatusMask::offered_deadline_missed());
-    open_ = true;
-  }
-  void close() override {
-    if (!open_) return;
-    dds_->delete_writer(writer_);
-    writer_ = nullptr;
-    open_ = false;
+  // The inputs of this participant this writer delivers to: those of the bus whose DDS reader
+  // DDS matched with this writer (so QoS compatibility, partitions and the like are DDS's
+  // decision), and whether DDS is needed as well (a matched reader that is not such an input,
+  // or one that wants the DDS copy too). Recomputed when the bus or the matches changed.
+  void refresh_targets() {
+    const std::uint64_t v = bus_->version();
+    const std::uint64_t m = match_version_.load(std::memory_order_acquire);
+    if (v == sinks_version_ && m == seen_match_version_) return;
+    sinks_version_ = v;
+    seen_match_version_ = m;
+    std::vector<eprosima::fastrtps::rtps::InstanceHandle_t> matched;
+    {
+      std::lock_guard<std::mutex> lock(match_mutex_);
+      matched = matched_readers_;
+    }
+    targets_.clear();
+    bool dds = dds_always_;
+    const auto sinks = bus_->sinks(topic_, type_key_);
+    for (const auto& r : matched) {
+      auto it = std::find_if(sinks.begin(), sinks.end(), [&](const LocalBus::SinkRef& s) { return s.reader == r; });
+      if (it == sinks.end()) {
+        dds = true;  // another process, a tool, a raw DDS reader of this participant
+        continue;
+      }
+      if (it->wants_dds) dds = true;
+      targets_.push_back(it->sink);
+    }
+    dds_needed_ = dds;
   }
 
- private:
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
+    {
+      std::lock_guard<std::mutex> lock(match_mutex_);
+      auto& v = matched_readers_;
+      if (status.current_count_change > 0) {
+        if (std::find(v.begin(), v.end(), status.last_subscription_handle) == v.end())
+          v.push_back(status.last_subscription_handle);
+      } else if (status.current_count_change < 0) {
+        v.erase(std::remove(v.begin(), v.end(), status.last_subscription_handle), v.end());
+      }
+      match_version_.fetch_add(1, std::memory_order_acq_rel);
+    }
     matched_ = status.current_count;
     if (wake_) wake_->notify();
   }
@@ -264,6 +373,19 @@ class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWr
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::uint64_t count_ = 0;
   std::atomic<std::uint64_t> suppressed_{0};
+
+  // Local delivery. The write path (serialised by the component's lock) owns the snapshot.
+  LocalBus* bus_ = nullptr;
+  std::string type_key_;
+  bool local_ = false;       // volatile, unkeyed: delivers to this participant's inputs
+  bool dds_always_ = false;  // finite offered deadline
+  bool dds_needed_ = true;
+  std::vector<std::shared_ptr<LocalSink>> targets_;
+  std::uint64_t sinks_version_ = 0, seen_match_version_ = 0;
+  std::mutex match_mutex_;
+  std::vector<eprosima::fastrtps::rtps::InstanceHandle_t> matched_readers_;
+  std::atomic<std::uint64_t> match_version_{1};
+  std::atomic<std::uint64_t> dds_writes_{0}, local_deliveries_{0}, local_copies_{0}, dds_skipped_{0};
 };
 
 template <class T>
@@ -277,9 +399,10 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
 
   bool has_sample() const { return received_ > 0; }
   /// The newest sample. Throws std::logic_error if none has arrived (check has_sample()).
+  /// The reference is valid until the next sample is taken (the next drain of this port).
   const T& latest() const {
     if (!received_) throw std::logic_error(fmt::format("input port '{}' has no sample yet", name_));
-    return latest_;
+    return *latest_;
   }
   std::uint64_t received() const { return received_; }
   /// Deployment-clock time (ns) at which the newest sample was taken.
@@ -292,6 +415,13 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
   /// Stale: no sample yet, or the newest is older than max_age_s (deployment clock). This is
   /// the runtime's deadline: it holds in sim time too, where DDS deadlines (wall) would not.
   bool stale(double max_age_s) const { return age_s() > max_age_s; }
+  /// Data path counters: samples taken from DDS (deserialised), samples an output of this
+  /// participant handed over (local_delivery.hpp), DDS copies of those dropped unread, local
+  /// samples overwritten in the queue before they were taken (KEEP_LAST depth, as DDS does).
+  std::uint64_t dds_taken() const { return dds_taken_; }
+  std::uint64_t local_taken() const { return local_taken_; }
+  std::uint64_t dds_dropped() const { return dds_dropped_; }
+  std::uint64_t local_overwritten() const { return local_overwritten_.load(std::memory_order_relaxed); }
 
   // Runtime side.
   void set_callback(Callback cb) { callback_ = std::move(cb); }
@@ -303,32 +433,101 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
     wake_ = &wake;
     auto* topic = dds.topic<T>(topic_);
     using eprosima::fastdds::dds::StatusMask;
+    bus_ = &dds.local_bus();
+    type_key_ = LocalBus::type_key(pliant::idl::TypeTraits<T>::name, sizeof(T));
+    discard_target_ = bus_->discarding(type_name_) ? bus_->discard_marker() : static_cast<void*>(&discard_scratch_);
+    bus_version_seen_ = 0;
+    const auto qos = dds.reader_qos(qos_);
+    if (dds.local_delivery() && !detail::is_keyed<T>()) {
+      namespace fdds = eprosima::fastdds::dds;
+      if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS) {
+        local_depth_ = static_cast<std::size_t>(std::max(1, qos.history().depth));
+        local_keep_all_ = false;
+      } else {
+        const int n = qos.resource_limits().max_samples_per_instance > 0 ? qos.resource_limits().max_samples_per_instance
+                                                                         : qos.resource_limits().max_samples;
+        local_depth_ = n > 0 ? static_cast<std::size_t>(n) : std::numeric_limits<std::size_t>::max();
+        local_keep_all_ = true;
+      }
+      sink_ = std::make_shared<LocalSink>();
+      sink_->type_key = type_key_;
+      sink_->wants_dds = detail::finite(qos.deadline().period);  // only DDS samples feed its deadline
+      sink_->port = this;
+      sink_->deliver = &InputPort::deliver_local;
+      bus_->add_sink(topic_, sink_);
+    }
     reader_ = dds.create_reader(topic, qos_, this,
                                 StatusMask::data_available() << StatusMask::subscription_matched()
                                                              << StatusMask::requested_incompatible_qos()
                                                              << StatusMask::sample_lost() << StatusMask::sample_rejected()
                                                              << StatusMask::requested_deadline_missed());
+    if (sink_) bus_->set_reader(sink_, reader_->get_instance_handle());
     open_ = true;
   }
   void close() override {
     if (!open_) return;
+    if (sink_) {
+      bus_->remove_sink(topic_, sink_);
+      sink_.reset();
+    }
     dds_->delete_reader(reader_);
     reader_ = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(local_mutex_);
+      local_queue_.clear();
+    }
     open_ = false;
   }
   std::size_t drain(bool deliver) override {
     if (!open_) return 0;
     pending_ = false;
     std::size_t n = 0;
-    eprosima::fastdds::dds::SampleInfo info;
-    while (reader_->take_next_sample(&scratch_, &info) == ReturnCode_t::RETCODE_OK) {
+    namespace fdds = eprosima::fastdds::dds;
+    fdds::SampleInfo info;
+    if (bus_version_seen_ != bus_->version()) {
+      bus_version_seen_ = bus_->version();
+      local_sources_ = bus_->has_sources(topic_);
+    }
+    for (;;) {
+      if (local_sources_) {
+        // The DDS copy of a sample a writer of this participant already handed over: dropped
+        // without deserialising it (DiscardingType).
+        if (reader_->get_first_untaken_info(&info) != ReturnCode_t::RETCODE_OK) break;
+        if (info.valid_data && bus_->is_source(topic_, type_key_, info.publication_handle)) {
+          const auto from = info.publication_handle;
+          if (reader_->take_next_sample(discard_target_, &info) != ReturnCode_t::RETCODE_OK) break;
+          if (info.publication_handle == from) {
+            ++dds_dropped_;
+          } else {  // the history moved under us (KEEP_LAST overflow): that sample is gone
+            record_fault(PortFault::kSampleLost, 1,
+                         fmt::format("samples lost on '{}': one replaced while its local copy was dropped", topic_));
+          }
+          continue;
+        }
+      }
+      std::shared_ptr<T> buffer = free_buffer();
+      if (reader_->take_next_sample(buffer.get(), &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;
-      std::swap(latest_, scratch_);
-      ++received_;
-      ++n;
-      arrival_ns_ = clock_->now_ns();
-      held_ = !deliver;
-      if (deliver && callback_) callback_(latest_);
+      ++dds_taken_;
+      n += take(std::move(buffer), deliver);
+    }
+    // Samples handed over by writers of this participant; as many as were queued when we got
+    // here (more arriving meanwhile set pending_ again).
+    std::size_t queued;
+    {
+      std::lock_guard<std::mutex> lock(local_mutex_);
+      queued = local_queue_.size();
+    }
+    for (; queued > 0; --queued) {
+      std::shared_ptr<const T> sample;
+      {
+        std::lock_guard<std::mutex> lock(local_mutex_);
+        if (local_queue_.empty()) break;
+        sample = std::move(local_queue_.front());
+        local_queue_.pop_front();
+      }
+      ++local_taken_;
+      n += take(std::move(sample), deliver);
     }
     return n;
   }
@@ -336,11 +535,55 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
     if (!held_) return false;
     held_ = false;
     if (!callback_) return false;
-    callback_(latest_);
+    const std::shared_ptr<const T> keep = latest_;  // alive even if the callback takes more
+    callback_(*keep);
     return true;
   }
 
  private:
+  std::size_t take(std::shared_ptr<const T> sample, bool deliver) {
+    latest_ = std::move(sample);
+    ++received_;
+    arrival_ns_ = clock_->now_ns();
+    held_ = !deliver;
+    if (deliver && callback_) {
+      const std::shared_ptr<const T> keep = latest_;  // a nested drain may replace latest_
+      callback_(*keep);
+    }
+    return 1;
+  }
+  // A sample to take from DDS into: one of two reused buffers (their sequences keep their
+  // capacity, as the single scratch sample did), not the one latest_ holds.
+  std::shared_ptr<T> free_buffer() {
+    for (auto& b : buffers_) {
+      if (!b) b = std::make_shared<T>();
+      if (b.use_count() == 1) return b;
+    }
+    return std::make_shared<T>();  // both in use (a callback nested in a drain): a fresh one
+  }
+  static void deliver_local(void* self, const std::shared_ptr<const void>& sample) {
+    auto* port = static_cast<InputPort*>(self);
+    bool rejected = false;
+    {
+      std::lock_guard<std::mutex> lock(port->local_mutex_);
+      if (port->local_queue_.size() >= port->local_depth_) {
+        if (port->local_keep_all_) {
+          rejected = true;
+        } else {
+          port->local_queue_.pop_front();  // KEEP_LAST: the oldest goes, as in the DDS history
+          port->local_overwritten_.fetch_add(1, std::memory_order_relaxed);
+        }
+      }
+      if (!rejected) port->local_queue_.push_back(std::shared_ptr<const T>(sample, static_cast<const T*>(sample.get())));
+    }
+    if (rejected) {
+      port->record_fault(PortFault::kSampleRejected, 1,
+                         fmt::format("samples rejected on '{}': resource limit max_samples of profile '{}'",
+                                     port->topic_, port->qos_));
+    }
+    port->on_data_available(nullptr);
+  }
+
   void on_data_available(eprosima::fastdds::dds::DataReader*) override {
     pending_ = true;
     if (dispatcher_) dispatcher_(*this);
@@ -377,12 +620,27 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
   }
 
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
-  T latest_{};
-  T scratch_{};
+  std::shared_ptr<const T> latest_;
+  std::shared_ptr<T> buffers_[2];
   std::uint64_t received_ = 0;
   std::int64_t arrival_ns_ = 0;
   bool held_ = false;  // latest_ was taken without running the callback
   Callback callback_;
+
+  // Local delivery (local_delivery.hpp).
+  LocalBus* bus_ = nullptr;
+  std::string type_key_;
+  std::shared_ptr<LocalSink> sink_;  // null: keyed type, DDS only
+  std::mutex local_mutex_;           // the queue: writers' threads push, the drain pops
+  std::deque<std::shared_ptr<const T>> local_queue_;
+  std::size_t local_depth_ = 1;
+  bool local_keep_all_ = false;
+  std::atomic<std::uint64_t> local_overwritten_{0};
+  std::uint64_t bus_version_seen_ = 0;
+  bool local_sources_ = false;
+  void* discard_target_ = nullptr;
+  T discard_scratch_{};  // the drop target when the registered type support is not a DiscardingType
+  std::uint64_t dds_taken_ = 0, local_taken_ = 0, dds_dropped_ = 0;
 };
 
 }  // namespace pliant::runtime
