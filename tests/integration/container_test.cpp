@@ -50,7 +50,9 @@ std::string run_command(const std::string& cmd) {
 // The pinger (its own process) sends to relay_a in the container, which hands each sample
 // to relay_b in the same container, which answers the pinger: one task result proves
 // delivery into, inside and out of the container. A talker and a listener inside and a
-// talker and a listener outside cross the container's edge in both directions too.
+// talker and a listener outside cross the container's edge in both directions too. relay_b
+// starts after relay_a, a fellow member: ordered inside the container, it must not hold the
+// container's start (it waited for itself until the ready timeout).
 constexpr const char* kFlow = R"~(<deployment name="container_flow" domain="$(arg domain)">
   <arg name="domain" default="36"/>
   <container name="box">
@@ -58,7 +60,7 @@ constexpr const char* kFlow = R"~(<deployment name="container_flow" domain="$(ar
       <port name="in" topic="c/ping"/>
       <port name="out" topic="c/mid"/>
     </component>
-    <component name="relay_b" type="test_relay">
+    <component name="relay_b" type="test_relay" after="relay_a">
       <port name="in" topic="c/mid"/>
       <port name="out" topic="c/pong"/>
     </component>
