@@ -4,10 +4,19 @@ pliant_add_library(pliant_foam_truth
   SOURCES foam_truth.cpp
   DEPS pliant_fem_mesh Eigen3::Eigen)
 
+# The compression press (seed 002 §4: cube to 36 mm, release to 4 mm, 44 mm) on the truth's law,
+# and `foam_press`, its instrument export (CSV curve; the cube's truth only to --truth-out).
+pliant_add_library(pliant_foam_press
+  SOURCES foam_press.cpp
+  DEPS pliant_foam_truth)
+
 pliant_add_gtest(test_foam_truth
   SOURCES tests/test_foam_truth.cpp
-  DEPS pliant_foam_truth
+  DEPS pliant_foam_truth pliant_foam_press
   LABELS unit blind_fem TIMEOUT 60)
+add_executable(foam_press foam_press_main.cpp)
+target_compile_options(foam_press PRIVATE ${PLIANT_WARNINGS})
+target_link_libraries(foam_press PRIVATE pliant_foam_press pliant_cli)
 
 # The arm: KUKA LWR 4+ kinematics under an EE twist interface (pure model).
 pliant_add_library(pliant_lwr_arm

@@ -124,19 +124,13 @@ class FoamBench : public runtime::Component {
 
  private:
   void on_configure() override {
-    const bool soft = *material_ == "soft";
     // Seed Table 2 (E long-term small-strain, drawn per run), nu 0.15, densities.
-    const double e_table = soft ? 9000.0 : 18500.0;
-    std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_));
-    std::normal_distribution<double> n01(0.0, 1.0);
-    const double s = *e_scatter_;
-    const double draw = std::exp(s * n01(rng) - 0.5 * s * s);
+    const double e_table = *material_ == "soft" ? 9000.0 : 18500.0;
     FoamTruthOptions fo;
     fo.object = *object_;
     fo.refine = static_cast<int>(*refine_);
-    fo.material.youngs_modulus = e_table * draw;
-    fo.material.poisson_ratio = 0.15;
-    fo.material.density = soft ? 26.0 : 45.0;
+    fo.material = table_foam(*material_, static_cast<std::uint64_t>(*seed_), *e_scatter_);
+    const double draw = fo.material.youngs_modulus / e_table;
     fo.material.prony_g = *prony_g_;
     fo.material.prony_tau = *prony_tau_;
     const double steps_per_fem = *sensor_rate_ / *fem_rate_;

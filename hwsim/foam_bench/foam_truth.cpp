@@ -1,5 +1,7 @@
 #include "hwsim/foam_bench/foam_truth.hpp"
 
+#include <random>
+
 #include <Eigen/LU>
 
 #include <algorithm>
@@ -35,8 +37,24 @@ bool FoamMaterial::IsValid(std::string* why) const {
   return true;
 }
 
+FoamMaterial table_foam(const std::string& material, std::uint64_t seed, double scatter) {
+  if (material != "soft" && material != "hard")
+    throw std::invalid_argument("table_foam: material must be soft or hard, not '" + material + "'");
+  if (!(scatter >= 0.0 && scatter <= 0.5)) throw std::invalid_argument("table_foam: scatter must be in [0, 0.5]");
+  const bool soft = material == "soft";
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  FoamMaterial m;
+  m.youngs_modulus = (soft ? 9000.0 : 18500.0) * std::exp(scatter * n01(rng) - 0.5 * scatter * scatter);
+  m.poisson_ratio = 0.15;
+  m.density = soft ? 26.0 : 45.0;
+  return m;
+}
+
 bool FoamTruthOptions::IsValid(std::string* why) const {
-  if (object != "bar" && object != "block") return fail(why, "object must be bar or block, not '" + object + "'");
+  if (object != "bar" && object != "block" && object != "cube")
+    return fail(why, "object must be bar, block or cube, not '" + object + "'");
+  if (object == "cube" && !(cube_edge > 0.0 && cube_edge < 10.0)) return fail(why, "cube_edge must be in (0, 10) m");
   if (refine < 1 || refine > 6) return fail(why, "refine must be in [1, 6]");
   if (newton_iterations < 1) return fail(why, "newton_iterations must be >= 1");
   if (refactor_interval < 1) return fail(why, "refactor_interval must be >= 1");
@@ -47,7 +65,21 @@ bool FoamTruthOptions::IsValid(std::string* why) const {
 FoamTruth::FoamTruth(const FoamTruthOptions& options) : o_(options) {
   std::string why;
   if (!o_.IsValid(&why)) throw std::invalid_argument("FoamTruth: " + why);
-  object_ = fem::make_object(o_.object, o_.refine);
+  if (o_.object == "cube") {
+    // The press's cube: bottom clamped (bonded to the base), the top face's corners as the
+    // "grasp" triangle, so the patch below is the whole top face (bonded to the plate).
+    const double a = o_.cube_edge;
+    const int m = 4 * o_.refine + 1;
+    object_.name = "cube";
+    object_.size = Eigen::Vector3d(a, a, a);
+    object_.grid = {m, m, m};
+    object_.mesh = fem::make_box_mesh(object_.size, object_.grid);
+    object_.fixed_nodes = object_.mesh.nodes_on_plane(2, 0.0);
+    object_.grasp_nodes = {object_.mesh.nearest_node({0, 0, a}), object_.mesh.nearest_node({a, 0, a}),
+                           object_.mesh.nearest_node({0, a, a})};
+  } else {
+    object_ = fem::make_object(o_.object, o_.refine);
+  }
   const auto& mesh = object_.mesh;
   const int n = mesh.node_count();
   const double E = o_.material.youngs_modulus, nu = o_.material.poisson_ratio;

@@ -43,8 +43,17 @@ struct FoamMaterial {
   bool IsValid(std::string* why = nullptr) const;
 };
 
+/// Seed Table 2 foam ("soft" = Bultex 26: E 9000 Pa, 26 kg/m^3; "hard" = HR 45: E 18500 Pa,
+/// 45 kg/m^3; nu 0.15) with the run-to-run scatter of E: E = E_table exp(s z - s^2/2), z ~ N(0, 1)
+/// from a mt19937_64 seeded with `seed` (mean-preserving lognormal, relative SD ~ s). Throws
+/// std::invalid_argument for another name or s outside [0, 0.5].
+FoamMaterial table_foam(const std::string& material, std::uint64_t seed, double scatter);
+
 struct FoamTruthOptions {
-  std::string object = "bar";      // "bar" | "block" (fem::make_object)
+  std::string object = "bar";      // "bar" | "block" (fem::make_object) | "cube" (the press's
+                                   // sample: cube_edge, bottom face clamped, the whole top face
+                                   // bonded to the press plate, which is the "patch")
+  double cube_edge = 0.1;          // m, object "cube" only; grid (4 refine + 1)^3
   int refine = 2;                  // mesh refinement (elements x refine^3 over the estimator's)
   FoamMaterial material;
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  // m/s^2, in the object frame

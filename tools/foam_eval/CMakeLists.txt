@@ -3,4 +3,5 @@
 # figures, box plots and pose-control traces (pliant_plot PNG).
 add_executable(foam_eval foam_eval.cpp)
 target_compile_options(foam_eval PRIVATE ${PLIANT_WARNINGS})
-target_link_libraries(foam_eval PRIVATE pliant_deployment_process pliant_plot pliant_cli fmt::fmt)
+target_link_libraries(foam_eval PRIVATE pliant_deployment_process pliant_plot pliant_cli pliant_material_fit fmt::fmt)
+add_dependencies(foam_eval foam_press)

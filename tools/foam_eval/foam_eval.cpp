@@ -4,8 +4,11 @@
 //   1. calibration: deployments/foam_calibration.xml (bench seed S) writes the material record
 //      into --out; the sensing and control runs load it (never the bench's E);
 //   2. sensing (§4.1): deployments/foam_sensing.xml at each pose of the seed's protocol (bars:
-//      6 poses in the XZ plane, blocks: 3 along Z), --trials trials per pose on the same foam
-//      sample (bench seed S: the same E draw) with fresh sensor noise (noise_seed = trial);
+//      6 poses in the XZ plane, blocks: 3 along Z), --trials trials per pose; trial t runs on
+//      bench seed S + t - 1: another foam sample (E drawn with the bench's run-to-run scatter,
+//      8 % lognormal) with its own sensor offsets and noise, while the chain keeps the E it
+//      calibrated on sample S (the seed identified E once and ran its trials on it);
+//      --same-sample: every trial on sample S, only the sensor noise differs (noise_seed = t);
 //      per trial the mean absolute error per axis over the last 2 s;
 //   3. with --control: deployments/foam_pose_control.xml for the seed's §5.2-5.3 targets (soft
 //      bar along X, Z and XZ; hard block along Z) with traces.
@@ -15,7 +18,8 @@
 // (true and estimated pose against the target over time, like Figs. 10-13).
 //
 //   foam_eval [--object bar|block|all] [--material soft|hard|all] [--trials N] [--control]
-//             [--no-calibration] [--rtf R] [--seed S] [--domain D] [--out DIR]
+//             [--poses LIST] [--same-sample] [--no-calibration] [--rtf R] [--seed S] [--domain D]
+//             [--netft-port P] [--out DIR]
 //             [--launcher PATH] [--deployments DIR]
 //
 // Exit 0 when every run produced a result (success or not), 1 when one did not, 2 on a usage
@@ -34,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "estimation/material_fit/press_fit.hpp"
 #include "tools/cli/arg_reader.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
@@ -47,7 +52,10 @@ struct Options {
   std::vector<std::string> objects = {"bar", "block"};
   std::vector<std::string> materials = {"soft", "hard"};
   int trials = 7;  // the seed's
-  bool control = false, calibrate = true;
+  bool control = false, calibrate = true, same_sample = false;
+  bool press = false, sensing = true;
+  std::vector<int> poses;  // 1-based pose numbers to run; empty: all
+  int netft_port = 49152;  // RDT UDP; the calibration TCP port is netft_port - 1
   double rtf = 10.0;
   int seed = 1;
   int domain = 93;
@@ -106,6 +114,8 @@ class Runner {
     cmd.push_back(fmt::format("domain:={}", o_.domain));
     cmd.push_back(fmt::format("rtf:={:g}", o_.rtf));
     cmd.push_back("material_dir:=" + o_.out);
+    cmd.push_back(fmt::format("netft_port:={}", o_.netft_port));
+    cmd.push_back(fmt::format("netft_tcp_port:={}", o_.netft_port - 1));
     cmd.insert(cmd.end(), args.begin(), args.end());
     // Lockstep runs go as fast as the bench's truth FEM: the block is ~2x slower than real time.
     const double wall = 3.0 * sim_s + 60.0;
@@ -158,6 +168,7 @@ struct Case {
   std::string object, material;
   Run calibration;
   std::vector<double> ex, ey, ez;  // per trial (all poses), mm
+  std::vector<std::string> rows;   // per pose: accuracy / precision line
   std::vector<Run> control;
 };
 
@@ -253,16 +264,60 @@ std::vector<std::string> choice(pliant::cli::ArgReader& args, const std::vector<
   return {v};
 }
 
+/// The seed's press protocol per foam (bench: `foam_press`, the instrument; here: the material
+/// fit's reading of its curve, press_fit.hpp). The cube's truth file is read for the table only.
+struct PressRow {
+  std::string material;
+  pliant::material_fit::PressModuli m;
+  double E_true = std::nan("");
+  bool ok = false;
+};
+PressRow run_press(const Options& o, const std::string& material) {
+  PressRow row;
+  row.material = material;
+  char exe[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof exe - 1);
+  const std::string bin = n > 0 ? std::filesystem::path(std::string(exe, n)).parent_path().string() : ".";
+  const std::string csv = fmt::format("{}/press_{}.csv", o.out, material), truth = fmt::format("{}/press_{}_truth.txt", o.out, material);
+  const std::string cmd = fmt::format("'{}/foam_press' --material {} --seed {} --out '{}' --truth-out '{}' > '{}/press_{}.log' 2>&1",
+                                      bin, material, o.seed, csv, truth, o.out, material);
+  std::fprintf(stderr, "press %s ...\n", material.c_str());
+  if (std::system(cmd.c_str()) != 0) {
+    std::fprintf(stderr, "  foam_press failed, see %s/press_%s.log\n", o.out.c_str(), material.c_str());
+    return row;
+  }
+  try {
+    row.m = pliant::material_fit::press_moduli(pliant::material_fit::read_press_csv(csv), 0.1);
+    row.ok = true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "  press fit: %s\n", e.what());
+    return row;
+  }
+  FILE* f = std::fopen(truth.c_str(), "r");
+  char line[256];
+  while (f && std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "youngs_modulus_pa %lf", &row.E_true) == 1) break;
+  if (f) std::fclose(f);
+  std::fprintf(stderr, "  %s\n", row.m.report.c_str());
+  return row;
+}
+
 const char* kUsage =
     "usage: foam_eval [--object bar|block|all] [--material soft|hard|all] [--trials N] [--control]\n"
-    "                 [--no-calibration] [--rtf R] [--seed S] [--domain D] [--out DIR]\n"
-    "                 [--launcher PATH] [--deployments DIR]\n"
+    "                 [--poses LIST] [--same-sample] [--no-calibration] [--rtf R] [--seed S]\n"
+    "                 [--domain D] [--netft-port P] [--out DIR] [--launcher PATH] [--deployments DIR]\n"
     "Runs the seed-002 experiments through pliant launch: the calibration (foam_calibration.xml, its record\n"
-    "in DIR), the sensing poses (foam_sensing.xml: bars 6 poses, blocks 3, N trials each, default 7, on the\n"
-    "bench seed S with noise seeds 1..N), and with --control the pose-control targets (foam_pose_control.xml:\n"
+    "in DIR, from bench seed S), the sensing poses (foam_sensing.xml: bars 6 poses, blocks 3, N trials each,\n"
+    "default 7; trial t on bench seed S+t-1: another foam sample, E scattered, the chain's E from sample S),\n"
+    "and with --control the pose-control targets (foam_pose_control.xml:\n"
     "soft bar X, Z, XZ; hard block Z). Prints the tables beside the seed's and writes\n"
     "DIR/foam_eval_sensing.png and DIR/foam_eval_control.png.\n"
     "  --no-calibration  use the records already in DIR (pliant-foam-material-<object>-<material>.txt)\n"
+    "  --press           also the seed's press protocol on a cube of each foam (foam_press + press_fit)\n"
+    "  --no-sensing      skip the sensing poses (e.g. --press --no-calibration --no-sensing)\n"
+    "  --poses LIST      only these poses, 1-based, comma-separated (bar 1..6, block 1..3)\n"
+    "  --same-sample     every trial on bench seed S (only the sensor noise differs: noise_seed = t)\n"
+    "  --netft-port P    Net F/T RDT UDP port of every run (calibration TCP: P - 1; default 49152)\n"
     "  --rtf R           real-time factor target (lockstep: the bench's FEM is the limit; default 10)\n"
     "  --domain D        DDS domain of every run (one run at a time; default 93)\n";
 
@@ -277,6 +332,24 @@ int main(int argc, char** argv) {
     else if (args.is("--trials")) o.trials = static_cast<int>(args.integer(1, 100));
     else if (args.is("--control")) o.control = true;
     else if (args.is("--no-calibration")) o.calibrate = false;
+    else if (args.is("--same-sample")) o.same_sample = true;
+    else if (args.is("--press")) o.press = true;
+    else if (args.is("--no-sensing")) o.sensing = false;
+    else if (args.is("--netft-port")) o.netft_port = static_cast<int>(args.integer(2, 65535));
+    else if (args.is("--poses")) {
+      const std::string v = args.value();
+      std::size_t i = 0;
+      while (i < v.size()) {
+        const std::size_t j = v.find(',', i);
+        const std::string item = v.substr(i, j == std::string::npos ? std::string::npos : j - i);
+        char* end = nullptr;
+        const long n = std::strtol(item.c_str(), &end, 10);
+        if (item.empty() || *end != '\0' || n < 1 || n > 6) args.fail("--poses " + v + ": expected pose numbers 1..6, comma-separated");
+        o.poses.push_back(static_cast<int>(n));
+        if (j == std::string::npos) break;
+        i = j + 1;
+      }
+    }
     else if (args.is("--rtf")) o.rtf = args.number(0.01, 1000);
     else if (args.is("--seed")) o.seed = static_cast<int>(args.integer(0, 1'000'000'000));
     else if (args.is("--domain")) o.domain = static_cast<int>(args.integer(0, 232));
@@ -312,20 +385,34 @@ int main(int argc, char** argv) {
         c.calibration = runner.run("foam_calibration.xml", common, fmt::format("cal_{}_{}", object, material), 40.0,
                                    fmt::format("calibration {} {}", object, material));
       }
-      for (std::size_t p = 0; p < poses(object).size(); ++p) {
+      for (std::size_t p = 0; o.sensing && p < poses(object).size(); ++p) {
+        if (!o.poses.empty() && std::find(o.poses.begin(), o.poses.end(), static_cast<int>(p + 1)) == o.poses.end())
+          continue;
         const auto pose = poses(object)[p];
+        std::vector<double> px, py, pz;
         for (int t = 1; t <= o.trials; ++t) {
-          auto a = common;
           // Base-frame offset: the rig yaws the object 90 deg (object x = base y, z = z).
-          a.push_back(fmt::format("offset:=0 {:g} {:g}", 1e-3 * pose[0], 1e-3 * pose[1]));
-          a.push_back(fmt::format("noise_seed:={}", t));
+          std::vector<std::string> a = {"object:=" + object, "material:=" + material,
+                                        fmt::format("offset:=0 {:g} {:g}", 1e-3 * pose[0], 1e-3 * pose[1])};
+          if (o.same_sample) {
+            a.push_back(fmt::format("seed:={}", o.seed));
+            a.push_back(fmt::format("noise_seed:={}", t));
+          } else {
+            a.push_back(fmt::format("seed:={}", o.seed + t - 1));  // another foam sample: E scattered
+          }
           const Run r = runner.run("foam_sensing.xml", a, fmt::format("sense_{}_{}_{}_{}", object, material, p, t), 24.0,
                                    fmt::format("sensing {} {} pose {} ({:g}, {:g}) mm trial {}", object, material, p + 1,
                                                pose[0], pose[1], t));
-          c.ex.push_back(r.figure("error_x_mm"));
-          c.ey.push_back(r.figure("error_y_mm"));
-          c.ez.push_back(r.figure("error_z_mm"));
+          px.push_back(r.figure("error_x_mm"));
+          py.push_back(r.figure("error_y_mm"));
+          pz.push_back(r.figure("error_z_mm"));
         }
+        c.ex.insert(c.ex.end(), px.begin(), px.end());
+        c.ey.insert(c.ey.end(), py.begin(), py.end());
+        c.ez.insert(c.ez.end(), pz.begin(), pz.end());
+        c.rows.push_back(fmt::format("{:<6} {:<5} pose {} ({:>4g}, {:>4g}) mm | {:>2} runs | acc {:6.1f} {:6.1f} {:6.1f} | SD {:6.1f} {:6.1f} {:6.1f}",
+                                     object, material, p + 1, pose[0], pose[1], finite(pz).size(), mean(px), mean(py),
+                                     mean(pz), sd(px), sd(py), sd(pz)));
       }
       if (o.control)
         for (const auto& tg : control_targets(object, material)) {
@@ -342,6 +429,18 @@ int main(int argc, char** argv) {
       cases.push_back(std::move(c));
     }
 
+  std::vector<PressRow> press_rows;
+  if (o.press)
+    for (const auto& material : o.materials) press_rows.push_back(run_press(o, material));
+  if (!press_rows.empty()) {
+    std::printf("\nPress (seed 002 §4: 100 mm cube, 36 mm, release to 4 mm, 44 mm at 120 mm/min; bench seed %d)\n", o.seed);
+    std::printf("%-5s %9s %9s %9s %9s | %-17s | %10s %10s\n", "foam", "load Pa", "unload Pa", "reload Pa", "secant Pa",
+                "E range Pa", "Table 2 Pa", "cube true");
+    for (const auto& r : press_rows)
+      std::printf("%-5s %9.0f %9.0f %9.0f %9.0f | %7.0f .. %7.0f | %10.0f %10.0f\n", r.material.c_str(), r.m.load,
+                  r.m.unload, r.m.reload, r.m.secant, r.m.min, r.m.max, r.material == "soft" ? 9000.0 : 18500.0,
+                  r.E_true);
+  }
   std::printf("\nCalibration (foam_calibration.xml, bench seed %d)\n", o.seed);
   std::printf("%-6s %-5s %10s %8s %10s %8s %9s\n", "object", "foam", "E fit Pa", "SE Pa", "E true Pa", "error %",
               "resid N");
@@ -365,6 +464,9 @@ int main(int argc, char** argv) {
                 sd(c.ey), sd(c.ez), mx, s.acc_x, s.prec_x, s.acc_z, s.prec_z);
   }
   std::printf("goal (issue 15): soft bar <= 5 mm mean per axis\n");
+  std::printf("\nPer pose (accuracy = mean |error|, precision = SD over the trials, mm, X Y Z)\n");
+  for (const auto& c : cases)
+    for (const auto& row : c.rows) std::printf("%s\n", row.c_str());
   std::vector<const Run*> control_runs;
   for (const auto& c : cases)
     for (const auto& r : c.control) control_runs.push_back(&r);
