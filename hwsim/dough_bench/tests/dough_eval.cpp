@@ -1,21 +1,32 @@
 // dough_eval: the dough bundle's algorithms in one process, without DDS (the deployment adds
-// the wiring): the bench alone against real time, and the closed loop (bench + planner + n
+// the wiring): the bench alone against real time (and, `speed`, the whole deployment
+// launched: its achieved rtf), and the closed loop (bench + planner + n
 // controllers, sample-and-hold at the control rate) for the seed's cases. Prints one line per
 // run; `figures` runs set 1 (12/18/24/36 contacts, both targets), task 2 and set 2 (the
 // three-fingered pick-and-place, 10 s) and writes PNGs like the seed's Figs. 3.5-3.17. Usage
 // (docs/dough.md):
-//   dough_eval speed | loop N target robust plant seconds [planner] | pickplace on|off [robust]
+//   dough_eval speed [bench|deployment] [name:=value ...] | loop N target robust plant seconds [planner]
+//              | pickplace on|off [robust]
 //              | figures DIR [seconds]
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <random>
+#include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
 
 #include "actuation/shape_controller/shape_control.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
+#include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/plotlib/figure.hpp"
 
 namespace sc = pliant::shape_controller;
@@ -28,7 +39,18 @@ using pliant::hwsim::DoughSimOptions;
 namespace {
 double wall() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
-int speed() {
+double load_average() {
+  double l = std::nan("");
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &l) != 1) l = std::nan("");
+    std::fclose(f);
+  }
+  return l;
+}
+
+// The bench's physics alone (36 arms, 10 ms steps, a smooth torque pattern, no DDS) against
+// real time: the issue's ">= 20x with 36 arms".
+double bench_speed() {
   DoughSimOptions o;
   o.arms = 36;
   DoughSim sim(o);
@@ -43,9 +65,132 @@ int speed() {
     sim.step(h);
   }
   const double w = wall() - t0;
-  std::printf("bench alone, 36 arms, step %.3f s: %.1f s sim in %.2f s wall = %.1fx real time (%lu Newton failures)\n", h, T, w,
-              T / w, sim.counters().newton_failures);
-  return 0;
+  std::printf("bench alone, 36 arms, step %.3f s: %.1f s sim in %.2f s wall = %.1fx real time (%lu Newton failures; load %.1f)\n", h,
+              T, w, T / w, sim.counters().newton_failures, load_average());
+  return T / w;
+}
+
+// CPU seconds (user + system) of a live process, from /proc; NaN once it is gone.
+double process_cpu_s(long pid) {
+  std::FILE* f = std::fopen(fmt::format("/proc/{}/stat", pid).c_str(), "r");
+  if (!f) return std::nan("");
+  char buf[4096];
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  buf[n] = 0;
+  const char* p = std::strrchr(buf, ')');  // after "pid (comm)"
+  unsigned long utime = 0, stime = 0;
+  if (!p || std::sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &utime, &stime) != 2) return std::nan("");
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+// The whole deployment: `pliant launch deployments/dough_shape_control.xml contacts:=36
+// duration:=10 rtf:=5` (bench, planner, observer, 36 controllers, scorer; overrides as
+// name:=value), achieved rtf = the scored sim time (duration) over the wall time from "all N
+// components active" (sim time ~0: the bench's start gate opens at its activation) to the
+// scorer's task result, read from the launcher's output as it comes; CPU per process over
+// the same window from /proc.
+double deployment_speed(const std::vector<std::string>& overrides) {
+  std::map<std::string, std::string> args{{"contacts", "36"}, {"duration", "10"}, {"rtf", "5"}};
+  const char* dom = std::getenv("PLIANT_DOMAIN");
+  args["domain"] = dom ? dom : "204";
+  for (const auto& a : overrides) {
+    const auto k = a.find(":=");
+    if (k == std::string::npos) throw std::invalid_argument("dough_eval speed: '" + a + "' is not name:=value");
+    args[a.substr(0, k)] = a.substr(k + 2);
+  }
+  // DOUGH_EVAL_DEPLOYMENT: another deployment file (a variant to compare in the same session).
+  const char* file = std::getenv("DOUGH_EVAL_DEPLOYMENT");
+  const std::string deployment =
+      file ? file : pliant::launch::find_deployments_dir("", "dough_shape_control.xml") + "/dough_shape_control.xml";
+  std::vector<std::string> cmd = pliant::launch::launcher_command("");
+  cmd.push_back(deployment);
+  for (const auto& [k, v] : args) cmd.push_back(k + ":=" + v);
+  const double duration = std::atof(args["duration"].c_str());
+  cmd.insert(cmd.end(), {"--duration", fmt::format("{:g}", 120.0 + 20.0 * duration)});
+  const char* log_env = std::getenv("DOUGH_EVAL_LOG");
+  const std::string log = log_env ? log_env : fmt::format("/tmp/dough_eval_speed_{}.log", ::getpid());
+  const double load = load_average();
+  pliant::launch::DeploymentProcess run(cmd, log);
+  // Follow the log as it grows.
+  std::string text;
+  std::size_t read = 0;
+  auto poll = [&] {
+    std::FILE* f = std::fopen(log.c_str(), "r");
+    if (!f) return;
+    std::fseek(f, static_cast<long>(read), SEEK_SET);
+    char buf[65536];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n), read += n;
+    std::fclose(f);
+  };
+  double active_at = -1, result_at = -1;
+  std::map<long, std::pair<std::string, double>> cpu;  // pid -> (instance, CPU s at "active")
+  while (!run.poll()) {
+    poll();
+    const double now = run.elapsed_s();
+    if (active_at < 0 && text.find(" components active ") != std::string::npos) {
+      active_at = now;
+      for (const auto& p : pliant::launch::parse_started_lines(text))
+        if (!cpu.count(p.pid)) cpu[p.pid] = {p.instance, process_cpu_s(p.pid)};
+    }
+    if (active_at >= 0 && text.find("task result from ") != std::string::npos) {
+      result_at = now;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::vector<std::pair<std::string, double>> used;
+  double total = 0;
+  for (const auto& [pid, v] : cpu) {
+    const double c = process_cpu_s(pid) - v.second;
+    std::string who = v.first;
+    const auto slash = who.find('/');
+    if (slash != std::string::npos) who = "container of " + who.substr(0, slash) + "/...";  // members share the pid
+    if (std::isfinite(c)) used.emplace_back(who, c), total += c;
+  }
+  const int rc = run.wait(60.0);
+  pliant::launch::clean_shared_memory();
+  const auto result = run.result();
+  if (active_at < 0 || result_at < 0 || !result.found) {
+    std::printf("whole deployment: no measurement (launcher exit %d; active %s, result %s), see %s\n", rc, active_at >= 0 ? "yes" : "no",
+                result_at >= 0 ? "yes" : "no", log.c_str());
+    return std::nan("");
+  }
+  const double w = result_at - active_at, rtf = duration / w;
+  std::printf("whole deployment (%s", deployment.c_str());
+  for (const auto& [k, v] : args) std::printf(" %s:=%s", k.c_str(), v.c_str());
+  std::printf("): all active after %.2f s wall, %.1f s sim in %.2f s wall = rtf %.2f (load %.1f at the start, %.1f at the end); "
+              "CPU %.2f s (%.2f s per sim s):",
+              active_at, duration, w, rtf, load, load_average(), total, total / duration);
+  for (const auto& [who, c] : used) std::printf(" %s %.2f s,", who.c_str(), c);
+  std::printf(" result rms_contact_error_mm %.4f; log %s\n", result.figures.count("rms_contact_error_mm") ? result.figures.at("rms_contact_error_mm") : std::nan(""),
+              log.c_str());
+  return rtf;
+}
+
+// `dough_eval speed [bench|deployment] [name:=value ...]`: the issue's two speed figures in
+// one run, as ratios to real time, against its goals.
+int speed(const std::vector<std::string>& args) {
+  std::vector<std::string> overrides;
+  bool bench = true, deployment = true;
+  for (const auto& a : args) {
+    if (a == "bench") deployment = false;
+    else if (a == "deployment") bench = false;
+    else overrides.push_back(a);
+  }
+  bool ok = true;
+  if (bench) {
+    const double b = bench_speed();
+    std::printf("goal bench >= 20x real time: %s (%.1fx)\n", b >= 20 ? "met" : "NOT met", b);
+    ok &= b >= 20;
+  }
+  if (deployment) {
+    const double d = deployment_speed(overrides);
+    std::printf("goal whole deployment rtf >= 5: %s (%.2f)\n", d >= 5 ? "met" : "NOT met", d);
+    ok &= d >= 5;
+  }
+  return ok ? 0 : 1;
 }
 
 // One closed-loop run and what the figures need of it (series every 0.1 s).
@@ -133,12 +278,18 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
                 sim.time(), rms() * 1e3, std::sqrt(s_fixed / n) * 1e3, dsig, rot * 180 / M_PI, (c - c0).norm() * 1e3,
                 sim.counters().ik_failures);
   };
+  // DOUGH_EVAL_DELAY=1: each torque acts one control period after the joint state it was
+  // computed from (a controller that computes from the frame of instant k-1 what the bench
+  // applies from instant k; measured in docs/dough.md "Clock"); 0 (default): at once.
+  const bool delay = std::getenv("DOUGH_EVAL_DELAY") && std::atoi(std::getenv("DOUGH_EVAL_DELAY")) > 0;
+  std::vector<Eigen::Vector2d> queued(n, Eigen::Vector2d::Zero());
   for (int k = 0; k < std::lround(T / h); ++k) {
     if (trace > 0 && k % std::max(1L, std::lround(trace / h)) == 0) print_trace();
     for (int i = 0; i < n && k % every == 0; ++i) {
       const auto out = est ? ctl[i].compute_estimated(sim.joint_positions(i), sim.joint_velocities(i), h * every)
                            : ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]);
-      sim.set_torque(i, out.tau);
+      sim.set_torque(i, delay ? queued[i] : out.tau);
+      queued[i] = out.tau;
     }
     sim.step(h);
     double peak_now = 0.0;
@@ -210,10 +361,15 @@ PickPlace run_pick_place(bool shape_control, bool robust, double T = 10.0) {
   }
   r.boundary0 = sim.boundary();
   const double h = 0.01, t0 = wall();
+  const bool delay = std::getenv("DOUGH_EVAL_DELAY") && std::atoi(std::getenv("DOUGH_EVAL_DELAY")) > 0;  // as in run_case
+  std::vector<Eigen::Vector2d> queued(3, Eigen::Vector2d::Zero());
   for (int k = 0; k < std::lround(T / h); ++k) {
-    for (int i = 0; i < 3; ++i)
-      sim.set_torque(i, shape_control ? ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]).tau
-                                      : Eigen::Vector2d::Zero());
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector2d tau = shape_control ? ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]).tau
+                                                : Eigen::Vector2d::Zero();
+      sim.set_torque(i, delay ? queued[i] : tau);
+      queued[i] = tau;
+    }
     sim.step(h);
     if ((k + 1) % 10 == 0) {
       r.t.push_back(sim.time());
@@ -391,7 +547,7 @@ int figures(const std::string& dir, double T) {
 
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "speed";
-  if (mode == "speed") return speed();
+  if (mode == "speed") return speed(std::vector<std::string>(argv + 2, argv + argc));
   if (mode == "pickplace" && argc >= 3) {
     print_pick_place(run_pick_place(std::string(argv[2]) == "on", argc > 3 ? std::string(argv[3]) == "on" : true));
     return 0;
@@ -400,7 +556,7 @@ int main(int argc, char** argv) {
   if (mode == "loop" && argc >= 7)
     return loop(std::atoi(argv[2]), argv[3], std::string(argv[4]) == "on", argv[5], std::atof(argv[6]),
                 argc > 7 ? argv[7] : "optimisation");
-  std::fprintf(stderr, "usage: dough_eval speed | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation] | "
+  std::fprintf(stderr, "usage: dough_eval speed [bench|deployment] [name:=value ...] | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation] | "
                        "pickplace on|off [robust on|off] | figures DIR [seconds]\n");
   return 2;
 }
