@@ -14,6 +14,7 @@
   <arg name="load" default="seed" doc="fem_deformation: seed (force on the 3 grasp nodes) | wrench (force and torque on the hand's pad)"/>
   <arg name="grasp" default="force" doc="fem_deformation: rigid (the hand's pad translates without rotating, the force decides by how much; rigid_grasp.hpp) | force (the seed's: free grasp nodes loaded by the force, `load`)"/>
   <arg name="gravity" default="0 0 0" doc="fem_deformation: gravity in the object frame, m/s^2 (the rig holds the object z up: 0 0 -9.81); grasp rigid only"/>
+  <arg name="wrench_fit" default="force" doc="fem_deformation (grasp rigid): force (the force alone decides the pad translation) | covariance (force and torque weighted by the observer's covariance, with its drift model: foam_rig.xml force_drift)"/>
   <arg name="tare" default="first" doc="fem_deformation: first (the load the hand takes over from the rig at the grasp is the rest; the seed's e_zero) | none"/>
 
   <component name="fem" type="fem_deformation" after="bench">
@@ -25,6 +26,7 @@
     <param name="tare" value="$(arg tare)"/>
     <param name="grasp" value="$(arg grasp)"/>
     <param name="gravity" value="$(arg gravity)"/>
+    <param name="wrench_fit" value="$(arg wrench_fit)"/>
     <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
     <port name="material" topic="foam/material" qos="latched" external="true"/>
     <port name="mesh" topic="foam/mesh" qos="sensor"/>

@@ -15,6 +15,9 @@
   <arg name="netft_tcp_port"/>
   <arg name="ft_window" default="50" doc="force_observer: moving-average window, samples (seed: 50)"/>
   <arg name="still_hold" default="0" doc="force_observer: hold the wrench (offset drift re-tared) once the arm is still this long, s; 0: off"/>
+  <arg name="acceleration_source" default="imu" doc="force_observer: specific force at the sensor from the wrist IMU (seed) or from the arm kinematics (flange orientation + differentiated velocity)"/>
+  <arg name="force_drift" default="0" doc="force_observer: force offset random walk for the covariance, N/sqrt(s); 0: off"/>
+  <arg name="torque_drift" default="0" doc="force_observer: torque offset random walk for the covariance, N*m/sqrt(s)"/>
   <arg name="fem_rate" default="50" doc="bench: truth FEM step rate, Hz"/>
   <arg name="noise_seed" default="-1" doc="bench: sensor noise seed alone (-1: seed + 1); trials on one foam sample"/>
 
@@ -44,6 +47,9 @@
     <param name="stale_timeout" value="0.25"/>
     <param name="window" value="$(arg ft_window)"/>
     <param name="still_hold" value="$(arg still_hold)"/>
+    <param name="acceleration_source" value="$(arg acceleration_source)"/>
+    <param name="force_drift" value="$(arg force_drift)"/>
+    <param name="torque_drift" value="$(arg torque_drift)"/>
     <port name="arm_state" topic="arm/state" qos="sensor"/>
     <port name="imu" topic="arm/imu" qos="sensor"/>
     <port name="command" topic="force_observer/command" qos="reliable" external="true"/>

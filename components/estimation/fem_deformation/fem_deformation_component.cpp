@@ -12,6 +12,9 @@
 // foam_calibration.xml; a missing or malformed file fails the configure step, naming it), a
 // latched `material` sample (replaces it), or, with material_file empty, the parameters;
 // never from the bench. Wiring contract: docs/blind_fem.md.
+#include <Eigen/Cholesky>
+#include <fmt/ranges.h>
+
 #include <cmath>
 #include <memory>
 #include <string>
@@ -81,6 +84,14 @@ class FemDeformationComponent : public runtime::Component {
     gravity_ = declare_parameter("gravity", std::vector<double>{0.0, 0.0, 0.0},
                                  "body acceleration in the object frame (grasp rigid only: the rest is the object "
                                  "settled under its weight with the pad held, the tare's state), m/s^2");
+    wrench_fit_ = declare_parameter("wrench_fit", "force",
+                                    "grasp rigid: what decides the pad translation. force = the force alone; "
+                                    "covariance = force and torque weighted by the inverse of the wrench's "
+                                    "covariance (rigid_grasp.hpp step(wrench, weight)): with the observer's drift "
+                                    "model in it (force_observer force_drift) the torque about the sensor, which "
+                                    "the force offset's random walk does not reach, carries the bending the "
+                                    "drifting force cannot tell (needs tare first)")
+                      .choices({"force", "covariance"});
     rigid_gain_ = declare_parameter("rigid_gain", 1.0, "grasp rigid: quasi-Newton step fraction per sample").range(1e-3, 1.0);
     max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
     publish_every_ = declare_parameter("publish_every", 10, "publish the mesh every n samples").range(1, 100000);
@@ -123,6 +134,8 @@ class FemDeformationComponent : public runtime::Component {
                         gravity_->size());
     const Eigen::Vector3d g((*gravity_)[0], (*gravity_)[1], (*gravity_)[2]);
     PLIANT_THROW_UNLESS(g.allFinite(), runtime::ConfigureError, "gravity: non-finite value");
+    PLIANT_THROW_UNLESS(*wrench_fit_ == "force" || (*grasp_ == "rigid" && *tare_ == "first"), runtime::ConfigureError,
+                        "wrench_fit covariance needs grasp rigid and tare first");
     if (*grasp_ == "rigid") {
       RigidGraspOptions ro;
       ro.fem = o;
@@ -138,6 +151,9 @@ class FemDeformationComponent : public runtime::Component {
       log().info("rigid grasp ({} pad nodes): rest force ({:.4f}, {:.4f}, {:.4f}) N under gravity ({}, {}, {}) m/s^2, "
                  "pad stiffness diag ({:.2f}, {:.2f}, {:.2f}) N/m",
                  rigid_->pad().size(), r.x(), r.y(), r.z(), g.x(), g.y(), g.z(), K(0, 0), K(1, 1), K(2, 2));
+      const Eigen::Matrix<double, 6, 3>& K6 = rigid_->pad_wrench_stiffness();
+      log().info("pad wrench stiffness d[F; T about the origin]/du (rows Fx Fy Fz Tx Ty Tz; N/m, N*m/m): {}",
+                 fmt::format("{:.4g}", fmt::join(K6.data(), K6.data() + 18, " ")) + " (column-major)");
     } else {
       PLIANT_THROW_UNLESS(g.squaredNorm() == 0.0, runtime::ConfigureError,
                           "gravity needs grasp:=rigid (its rest state is the sagged object held at the pad)");
@@ -197,8 +213,24 @@ class FemDeformationComponent : public runtime::Component {
     if (rigid_) {
       // Tared: F is the change since the rest; untared: the change from the model's rest force.
       const Eigen::Vector3d dF = *tare_ == "first" ? F : Eigen::Vector3d(F - rigid_->rest_force());
+      Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
+      const bool weighted = *wrench_fit_ == "covariance";
+      if (weighted) {
+        if (!T.allFinite()) return refuse("non-finite torque");
+        Eigen::Matrix<double, 6, 6> C;
+        for (int r = 0; r < 6; ++r)
+          for (int c = 0; c < 6; ++c) C(r, c) = w.covariance()[6 * r + c];
+        C = (0.5 * (C + C.transpose())).eval();
+        Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(C);
+        if (!C.allFinite() || ldlt.info() != Eigen::Success || !ldlt.isPositive() ||
+            !(ldlt.vectorD().minCoeff() > 1e-12 * ldlt.vectorD().maxCoeff()))
+          return refuse("wrench covariance not positive definite (wrench_fit covariance)");
+        W = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+      }
+      Eigen::Matrix<double, 6, 1> dW;
+      dW << dF, T;
       try {
-        for (std::int64_t k = 0; k < *substeps_; ++k) rigid_->step(dF);
+        for (std::int64_t k = 0; k < *substeps_; ++k) weighted ? rigid_->step(dW, W) : rigid_->step(dF);
       } catch (const std::exception& e) {
         rigid_->reset();
         log().error("FEM step failed ({}): estimate reset to rest", e.what());
@@ -250,7 +282,7 @@ class FemDeformationComponent : public runtime::Component {
   runtime::InputPort<estimation::FemMaterial>* material_in_;
   runtime::OutputPort<estimation::FemMeshState>* mesh_out_;
   runtime::OutputPort<common::PoseStamped>* pose_out_;
-  runtime::Param<std::string> object_, mesh_prefix_, material_file_, load_, tare_, grasp_;
+  runtime::Param<std::string> object_, mesh_prefix_, material_file_, load_, tare_, grasp_, wrench_fit_;
   runtime::Param<std::vector<double>> gravity_;
   runtime::Param<double> rigid_gain_;
   std::unique_ptr<RigidGraspModel> rigid_;

@@ -41,6 +41,18 @@ Eigen::Vector3d RigidGraspModel::reaction() {
   return r;
 }
 
+Eigen::Matrix<double, 6, 1> RigidGraspModel::reaction_wrench() {
+  const Eigen::VectorXd f = fem_->internal_forces(fem_->positions());
+  const Eigen::VectorXd& g = fem_->gravity_forces();
+  Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int i : pad_) {
+    const Eigen::Vector3d fi = f.segment<3>(3 * i) - g.segment<3>(3 * i);
+    w.head<3>() += fi;
+    w.tail<3>() += fem_->position(i).cross(fi);
+  }
+  return w;
+}
+
 void RigidGraspModel::solve_rest() {
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(fem_->dof_count());
   const auto static_at = [&](const Eigen::Vector3d& u) {
@@ -50,19 +62,20 @@ void RigidGraspModel::solve_rest() {
     if (!s.converged)
       throw std::runtime_error("RigidGraspModel: static solve at pad offset (" + std::to_string(u.x()) + ", " +
                                std::to_string(u.y()) + ", " + std::to_string(u.z()) + ") m did not converge");
-    return reaction();
+    return reaction_wrench();
   };
   const double h = options_.probe;
   for (int a = 0; a < 3; ++a) {
     const Eigen::Vector3d e = Eigen::Vector3d::Unit(a) * h;
-    K0_.col(a) = (static_at(e) - static_at(-e)) / (2.0 * h);
+    K6_.col(a) = (static_at(e) - static_at(-e)) / (2.0 * h);
   }
-  K0_ = 0.5 * (K0_ + K0_.transpose()).eval();
+  K0_ = 0.5 * (K6_.topRows<3>() + K6_.topRows<3>().transpose()).eval();
   Eigen::LDLT<Eigen::Matrix3d> ldlt(K0_);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(K0_.determinant() > 0.0))
     throw std::runtime_error("RigidGraspModel: pad stiffness at rest is not positive definite");
   K0_inv_ = K0_.inverse();
-  rest_force_ = static_at(Eigen::Vector3d::Zero());
+  rest_wrench_ = static_at(Eigen::Vector3d::Zero());
+  rest_force_ = rest_wrench_.head<3>();
   q_rest_ = fem_->positions();
   reset();
 }
@@ -82,6 +95,23 @@ void RigidGraspModel::step(const Eigen::Vector3d& force_change) {
   if (!force_change.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite force");
   model_force_ = reaction() - rest_force_;
   Eigen::Vector3d du = options_.gain * (K0_inv_ * (force_change - model_force_));
+  const double n = du.norm();
+  if (n > options_.max_step) du *= options_.max_step / n;
+  u_ += du;
+  place_pad(u_);
+  fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+}
+
+void RigidGraspModel::step(const Eigen::Matrix<double, 6, 1>& wrench_change, const Eigen::Matrix<double, 6, 6>& weight) {
+  if (!wrench_change.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite wrench");
+  if (!weight.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite weight");
+  const Eigen::Matrix3d H = K6_.transpose() * weight * K6_;
+  Eigen::LDLT<Eigen::Matrix3d> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(H.determinant() > 1e-12 * std::pow(H.trace(), 3)))
+    throw std::invalid_argument("RigidGraspModel::step: the weight leaves the pad translation undetermined");
+  const Eigen::Matrix<double, 6, 1> w = reaction_wrench() - rest_wrench_;
+  model_force_ = w.head<3>();
+  Eigen::Vector3d du = options_.gain * ldlt.solve(K6_.transpose() * weight * (wrench_change - w));
   const double n = du.norm();
   if (n > options_.max_step) du *= options_.max_step / n;
   u_ += du;

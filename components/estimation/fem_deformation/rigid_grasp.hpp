@@ -59,12 +59,23 @@ class RigidGraspModel {
   /// One sample: `force_change` (N, object frame) is the measured force minus the tare.
   /// Throws std::invalid_argument for a non-finite force (state unchanged).
   void step(const Eigen::Vector3d& force_change);
+  /// One sample on the whole wrench: `wrench_change` = [force (N); torque about the object
+  /// frame's origin (N*m)] minus the tare, object frame; `weight` (6x6, symmetric positive
+  /// semi-definite, e.g. the inverse of the wrench's covariance) weighs the residuals: the step
+  /// is the weighted Gauss-Newton step du = (K^T W K)^-1 K^T W (dW - (R6(q) - R6_rest)) with
+  /// K = dR6/du at rest (6x3). A force-drift model in the covariance makes the combinations the
+  /// drift does not reach (the torque about the sensor) decide what the force alone cannot
+  /// (docs/blind_fem.md). W = diag(I, 0) is step(force). Throws std::invalid_argument for a
+  /// non-finite input or a weight that leaves u undetermined (state unchanged).
+  void step(const Eigen::Matrix<double, 6, 1>& wrench_change, const Eigen::Matrix<double, 6, 6>& weight);
   /// Back to the rest state.
   void reset();
 
   const Eigen::Vector3d& pad_displacement() const { return u_; }  // m
   const Eigen::Vector3d& rest_force() const { return rest_force_; }  // N, the hand's force at rest
   const Eigen::Matrix3d& pad_stiffness() const { return K0_; }       // N/m, at rest
+  /// d[force; torque about the origin]/du at rest (N/m; N*m/m), 6x3.
+  const Eigen::Matrix<double, 6, 3>& pad_wrench_stiffness() const { return K6_; }
   /// Force change the model carries now (R(q) - R_rest, N), as of the last step.
   const Eigen::Vector3d& model_force_change() const { return model_force_; }
   const CorotationalFem& fem() const { return *fem_; }
@@ -73,6 +84,7 @@ class RigidGraspModel {
  private:
   void solve_rest();
   Eigen::Vector3d reaction();
+  Eigen::Matrix<double, 6, 1> reaction_wrench();  // [force; torque about the origin] on the pad
   void place_pad(const Eigen::Vector3d& u);
 
   BoxObject object_;
@@ -83,6 +95,8 @@ class RigidGraspModel {
   Eigen::Vector3d u_ = Eigen::Vector3d::Zero(), rest_force_ = Eigen::Vector3d::Zero(),
                   model_force_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d K0_ = Eigen::Matrix3d::Zero(), K0_inv_ = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 6, 3> K6_ = Eigen::Matrix<double, 6, 3>::Zero();
+  Eigen::Matrix<double, 6, 1> rest_wrench_ = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 }  // namespace pliant::fem

@@ -80,6 +80,17 @@ class ForceObserver : public runtime::Component {
     still_rate_ = declare_parameter("still_rate", 2e-3, "still_hold: flange angular rate below which the arm is still")
                       .range(0.0, 10.0)
                       .unit("rad/s");
+    force_drift_ = declare_parameter("force_drift", 0.0,
+                                     "offset drift of the force channels, random walk per axis (device "
+                                     "specification); > 0 adds its variance since the payload identification (or "
+                                     "the last tare) to the published covariance, through Ad_g^T: the object-frame "
+                                     "covariance then says which combinations the drift reaches (not the torque "
+                                     "about the sensor); 0: off")
+                       .range(0.0, 1.0)
+                       .unit("N/sqrt(s)");
+    torque_drift_ = declare_parameter("torque_drift", 0.0, "the same for the torque channels (with force_drift)")
+                        .range(0.0, 1.0)
+                        .unit("N*m/sqrt(s)");
     poll_rate_ = declare_parameter("poll_rate", 1000.0, "socket poll rate").range(10.0, 10000.0).unit("Hz");
     stale_timeout_ = declare_parameter("stale_timeout", 0.1, "no record for this long: the stream is stale")
                          .range(0.005, 10.0)
@@ -188,6 +199,7 @@ class ForceObserver : public runtime::Component {
       }
       tare_ = ma_.mean();  // the raw mean: the output is zero from here (a second tare was added to the first)
       drift_.setZero();
+      drift_since_ = -1.0;  // the drift's variance restarts at the next sample
       ma_.clear();
       window_t_.clear();
       log().info("tare: contact wrench zeroed (offset now F = ({:.3f}, {:.3f}, {:.3f}) N)", tare_(0), tare_(1), tare_(2));
@@ -421,6 +433,17 @@ class ForceObserver : public runtime::Component {
     const auto A = payload_->regressor(m);
     Matrix6d cov = ma_.sample_covariance() / static_cast<double>(std::max<std::size_t>(1, ma_.size())) +
                    X * A * payload_->covariance * A.transpose() * X.transpose();
+    if (*force_drift_ > 0.0 || *torque_drift_ > 0.0) {
+      // The offset's random walk since the bias was last known (identification or tare): its
+      // variance grows linearly, independently per sensor channel; Ad_g^T correlates it in the
+      // object frame (a force offset is a torque offset about any point but the sensor).
+      if (drift_since_ < 0.0) drift_since_ = p.t;
+      const double tau = std::max(p.t - drift_since_, 1.0 / *internal_rate_);
+      Vector6d q;
+      q << Eigen::Vector3d::Constant(*force_drift_ * *force_drift_ * tau),
+          Eigen::Vector3d::Constant(*torque_drift_ * *torque_drift_ * tau);
+      cov += X * q.asDiagonal() * X.transpose();
+    }
     sensing::ContactWrench out;
     auto h = make_header("object");
     h.stamp_ns(static_cast<std::int64_t>(std::llround(t_mean * 1e9)));
@@ -498,7 +521,8 @@ class ForceObserver : public runtime::Component {
   std::optional<Payload> payload_;
   Vector6d tare_ = Vector6d::Zero();
   // still_hold: offset drift taken while the arm is still, the held wrench.
-  runtime::Param<double> still_hold_, still_speed_, still_rate_;
+  runtime::Param<double> still_hold_, still_speed_, still_rate_, force_drift_, torque_drift_;
+  double drift_since_ = -1.0;  // time the drift variance counts from (-1: the next sample)
   Vector6d drift_ = Vector6d::Zero(), held_ = Vector6d::Zero();
   double still_since_ = -1.0;
   bool holding_ = false;

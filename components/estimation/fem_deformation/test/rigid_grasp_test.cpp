@@ -104,5 +104,84 @@ TEST(RigidGrasp, BadInput) {
   EXPECT_THROW(RigidGraspModel(make_bar(1), soft(), o), std::invalid_argument);
 }
 
+// The change of the static wrench [F; T about the origin] the hand applies with the pad held at
+// u against the pad held at rest (the bar under gravity, as on the rig).
+Eigen::Matrix<double, 6, 1> held_wrench_change(const Eigen::Vector3d& u) {
+  const BoxObject bar = make_bar(1);
+  std::vector<int> held = bar.fixed_nodes, pad = grasp_pad(bar);
+  held.insert(held.end(), pad.begin(), pad.end());
+  FemOptions o;
+  o.gravity = Eigen::Vector3d(0.0, 0.0, -9.81);
+  CorotationalFem fem(bar.mesh, soft(), held, o);
+  const auto at = [&](const Eigen::Vector3d& d) {
+    for (int i : pad) fem.set_constrained_position(i, bar.mesh.nodes[i] + d);
+    EXPECT_TRUE(fem.solve_static(Eigen::VectorXd::Zero(fem.dof_count()), 100, 1e-10).converged);
+    const Eigen::VectorXd f = fem.internal_forces(fem.positions()) - fem.gravity_forces();
+    Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int i : pad) {
+      w.head<3>() += f.segment<3>(3 * i);
+      w.tail<3>() += fem.position(i).cross(f.segment<3>(3 * i));
+    }
+    return w;
+  };
+  const Eigen::Matrix<double, 6, 1> w0 = at(Eigen::Vector3d::Zero());
+  return at(u) - w0;
+}
+
+TEST(RigidGrasp, WrenchFitWithForceOnlyWeightIsTheForceStep) {
+  RigidGraspModel a(make_bar(1), soft(), options(true)), b(make_bar(1), soft(), options(true));
+  Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
+  W.topLeftCorner<3, 3>().setIdentity();
+  Eigen::Matrix<double, 6, 1> dW;
+  dW << 0.05, 0.0, 0.03, 0.7, -0.4, 0.1;  // the torque must not matter
+  for (int k = 0; k < 20; ++k) {
+    a.step(Eigen::Vector3d(dW.head<3>()));
+    b.step(dW, W);
+  }
+  EXPECT_LT((a.pad_displacement() - b.pad_displacement()).norm(), 1e-9);
+  // A weight that leaves the translation undetermined (torque z alone) is refused, state kept.
+  const Eigen::Vector3d u = b.pad_displacement();
+  Eigen::Matrix<double, 6, 6> Wz = Eigen::Matrix<double, 6, 6>::Zero();
+  Wz(5, 5) = 1.0;
+  EXPECT_THROW(b.step(dW, Wz), std::invalid_argument);
+  dW(0) = NAN;
+  EXPECT_THROW(b.step(dW, W), std::invalid_argument);
+  EXPECT_EQ(b.pad_displacement(), u);
+}
+
+TEST(RigidGrasp, CovarianceWeightedWrenchFitSeesThroughAForceOffset) {
+  // The sensor (0.35 m above the grasp, as on the rig's hand) reads the held, sagged pad's
+  // wrench plus a force offset of 10 mN per axis (the F/T offset's random walk over ~10 s);
+  // about the sensor the offset makes no torque. Weighted by the inverse of that drift's
+  // covariance (plus a white floor), the fit of [F; T] uses the torque about the sensor, which
+  // the offset does not reach. It helps only ~20 %: that torque is dominated by the axial
+  // force's lever (0.35 m x 44 N/m per m of x against ~0.3 N*m/m of bending moment per m of z),
+  // so the x offset, through x, still reaches z (measured: 7.97 mm force alone, 6.24 mm fitted).
+  const Eigen::Vector3d u_true(0.0, 0.0, 0.02);
+  const Eigen::Matrix<double, 6, 1> w = held_wrench_change(u_true);
+  RigidGraspModel m(make_bar(1), soft(), options(true)), f(make_bar(1), soft(), options(true));
+  const Eigen::Vector3d s = m.fem().position(m.pad()[0]) + Eigen::Vector3d(0.0, 0.0, 0.35);
+  const Eigen::Vector3d offset(0.01, -0.01, 0.01);
+  Eigen::Matrix<double, 6, 1> meas = w;
+  meas.head<3>() += offset;
+  meas.tail<3>() += s.cross(offset);
+  // Covariance: drift sigma_F^2 I at the sensor (through [I; [s]x]) + white floors.
+  Eigen::Matrix<double, 6, 3> J;
+  J.topRows<3>().setIdentity();
+  J.bottomRows<3>() << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
+  Eigen::Matrix<double, 6, 6> C = J * (1e-4 * Eigen::Matrix3d::Identity()) * J.transpose();
+  C.diagonal() += (Eigen::Matrix<double, 6, 1>() << 1e-6, 1e-6, 1e-6, 1e-8, 1e-8, 1e-8).finished();
+  const Eigen::Matrix<double, 6, 6> W = C.inverse();
+  for (int k = 0; k < 200; ++k) {
+    m.step(meas, W);
+    f.step(Eigen::Vector3d(meas.head<3>()));
+  }
+  const double e_fit = (m.pad_displacement() - u_true).norm(), e_force = (f.pad_displacement() - u_true).norm();
+  std::printf("pad error with a 10 mN offset: force alone %.2f mm, covariance-weighted wrench %.2f mm\n",
+              1e3 * e_force, 1e3 * e_fit);
+  EXPECT_GT(e_force, 5e-3);
+  EXPECT_LT(e_fit, 0.85 * e_force);
+}
+
 }  // namespace
 }  // namespace pliant::fem
