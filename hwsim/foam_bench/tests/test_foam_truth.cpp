@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "hwsim/foam_bench/foam_press.hpp"
 #include "hwsim/foam_bench/foam_truth.hpp"
 
 using namespace pliant::hwsim;
@@ -106,4 +107,38 @@ TEST(FoamTruth, StepCostOnTheFineBar) {
               t.object().mesh.tet_count(), ms);
   EXPECT_EQ(t.counters().solver_failures, 0u);
   EXPECT_LT(ms, 60.0);
+}
+
+TEST(FoamPress, SeedProtocolOnACubeGivesALoopAboveTheLongTermModulus) {
+  // The press on a coarse cube (refine 1: 5^3 nodes), 20 mm/s: the seed's 36 / 4 / 44 mm travel.
+  // Small strain: the initial slope of the nominal stress is E times the viscous share the rate
+  // leaves (between 1 and 1 + g) and the bonded platens' stiffening; on release the force lies
+  // below the loading curve at the same travel (the loop of the seed's Fig. 5).
+  pliant::hwsim::PressOptions o;
+  o.material = pliant::hwsim::table_foam("soft", 1, 0.0);
+  o.refine = 1;
+  o.speed = 0.02;
+  o.force_noise = 0.0;
+  const auto c = pliant::hwsim::run_press(o);
+  ASSERT_GT(c.size(), 50u);
+  const double a = o.edge, E = o.material.youngs_modulus;
+  // First compression: the sample nearest 2 mm.
+  const auto at = [&](double d, bool loading) {
+    double best = 1e9, f = 0;
+    bool past_top = false;
+    for (const auto& s : c) {
+      if (s.displacement > 0.0359) past_top = true;
+      if (past_top && s.displacement < 0.0041) break;  // end of the release
+      if (loading == past_top) continue;
+      if (std::abs(s.displacement - d) < best) best = std::abs(s.displacement - d), f = s.force;
+    }
+    return f;
+  };
+  const double slope = at(0.002, true) / (a * a) / (0.002 / a);
+  std::printf("cube press: E %.0f Pa, initial slope %.0f Pa, F(20 mm) load %.2f N / release %.2f N, peak %.2f N\n", E, slope,
+              at(0.02, true), at(0.02, false), at(0.036, true));
+  EXPECT_GT(slope, 1.0 * E);
+  EXPECT_LT(slope, 1.25 * 1.25 * E);
+  EXPECT_LT(at(0.02, false), 0.97 * at(0.02, true));
+  EXPECT_NEAR(c.back().displacement, 0.044, 1e-9);
 }
