@@ -4,6 +4,8 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -174,9 +176,10 @@ class CameraContours : public runtime::Component {
     }
     const cv::Mat view(static_cast<int>(img.height()), static_cast<int>(img.width()), type,
                        const_cast<std::uint8_t*>(img.data().data()), img.step());
-    const auto t0 = std::chrono::steady_clock::now();
+    last_image_area_ = view.cols * view.rows;
+    const Stopwatch sw;
     const ContourResult r = extractor_->extract(view);
-    record_extraction_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    record_extraction(sw, r);
     publish(r, img.header().stamp_ns(), img.header().seq());
   }
 
@@ -190,25 +193,58 @@ class CameraContours : public runtime::Component {
         return;
       }
     }
-    const auto t0 = std::chrono::steady_clock::now();
+    last_image_area_ = frame_.cols * frame_.rows;
+    const Stopwatch sw;
     const ContourResult r = extractor_->extract(frame_);
-    record_extraction_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    record_extraction(sw, r);
     publish(r, now_ns(), video_seq_++);
   }
 
-  // Wall time of extract() per frame (the latency budget, docs/dlo_shape_servo.md): the last
-  // kTimes frames are kept and summarised at finalize.
-  void record_extraction_ms(double ms) {
-    if (times_ms_.size() < kTimes) times_ms_.push_back(ms);
-    else times_ms_[times_next_++ % kTimes] = ms;
+  // Wall and CPU time (this thread's) of extract() per frame and the searched fraction of the
+  // image (the latency budget, docs/dlo_shape_servo.md): the last kTimes frames are kept and
+  // summarised at finalize. Wall well above CPU: the thread waited for a core (preempted);
+  // CPU above the benchmark's on the same frames: the work itself got slower (cache, frame).
+  struct Stopwatch {
+    static double thread_cpu_ms() {
+      timespec ts{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+    }
+    std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
+    double cpu0 = thread_cpu_ms();
+  };
+  void record_extraction(const Stopwatch& sw, const ContourResult& r) {
+    const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sw.wall0).count();
+    const double cpu = Stopwatch::thread_cpu_ms() - sw.cpu0;
+    const double total = static_cast<double>(std::max(1, r.searched.width * r.searched.height));
+    const double full = static_cast<double>(std::max(1, last_image_area_));
+    const Timing t{wall, cpu, std::min(1.0, total / full), r.times};
+    if (times_.size() < kTimes) times_.push_back(t);
+    else times_[times_next_++ % kTimes] = t;
   }
   std::string extraction_summary() const {
-    if (times_ms_.empty()) return "no frames";
-    std::vector<double> v = times_ms_;
-    std::sort(v.begin(), v.end());
-    auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))]; };
-    return fmt::format("extraction wall time over the last {} frames: p50 {:.2f} ms, p90 {:.2f} ms, max {:.2f} ms",
-                       v.size(), at(0.5), at(0.9), v.back());
+    if (times_.empty()) return "no frames";
+    auto pct_of = [&](auto get, double q) {
+      std::vector<double> v;
+      v.reserve(times_.size());
+      for (const Timing& t : times_) v.push_back(get(t));
+      std::sort(v.begin(), v.end());
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
+    };
+    auto pct = [&](double Timing::*m, double q) { return pct_of([m](const Timing& t) { return t.*m; }, q); };
+    auto stage = [&](double ContourStageTimes::*m) {
+      return pct_of([m](const Timing& t) { return t.stages.*m; }, 0.5);
+    };
+    return fmt::format("extraction over the last {} frames: wall p50 {:.2f} ms, p90 {:.2f} ms, max {:.2f} ms; "
+                       "thread CPU p50 {:.2f} ms, p90 {:.2f} ms; searched fraction of the image p50 {:.2f}; stages "
+                       "p50 (ms): segmentation {:.2f}, morphology {:.2f}, labelling {:.2f}, thinning {:.2f}, path "
+                       "{:.2f}, geometry {:.2f}, rest {:.2f}",
+                       times_.size(), pct(&Timing::wall_ms, 0.5), pct(&Timing::wall_ms, 0.9),
+                       pct(&Timing::wall_ms, 1.0), pct(&Timing::cpu_ms, 0.5), pct(&Timing::cpu_ms, 0.9),
+                       pct(&Timing::searched, 0.5), stage(&ContourStageTimes::segmentation),
+                       stage(&ContourStageTimes::morphology), stage(&ContourStageTimes::labelling),
+                       stage(&ContourStageTimes::thinning), stage(&ContourStageTimes::path),
+                       stage(&ContourStageTimes::geometry), stage(&ContourStageTimes::rest));
   }
 
   void publish(const ContourResult& r, std::int64_t stamp_ns, std::uint64_t source_seq) {
@@ -259,8 +295,13 @@ class CameraContours : public runtime::Component {
   std::uint64_t counts_[4] = {0, 0, 0, 0};
   std::uint64_t search_counts_[3] = {0, 0, 0};  // ContourSearch: full, tracked ROI, fallback
   std::map<std::string, std::uint64_t> reason_counts_;
+  struct Timing {
+    double wall_ms, cpu_ms, searched;
+    ContourStageTimes stages;
+  };
   static constexpr std::size_t kTimes = 1000;
-  std::vector<double> times_ms_;
+  std::vector<Timing> times_;
+  int last_image_area_ = 1;
   std::size_t times_next_ = 0;
   ContourStatus last_status_ = ContourStatus::kOk;
 };

@@ -2,6 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -14,6 +16,26 @@
 namespace pliant::sensing {
 
 namespace {
+
+// The calling thread's CPU time, ms.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Adds the thread CPU time since the previous lap (or construction) to a stage's total.
+class Laps {
+ public:
+  void lap(double* stage) {
+    const double now = thread_cpu_ms();
+    *stage += now - last_;
+    last_ = now;
+  }
+
+ private:
+  double last_ = thread_cpu_ms();
+};
 
 // Bilinear sample of a CV_32F image at (x, y) in its own coordinates; NaN outside.
 float sample(const cv::Mat& img, double x, double y) {
@@ -298,8 +320,10 @@ ContourResult ContourExtractor::fail(ContourStatus s, std::string reason) {
 }
 
 ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& area, const cv::Size& region,
-                                                             int raw_count, bool guard, bool* inconclusive) {
+                                                             int raw_count, bool guard, bool* inconclusive,
+                                                             ContourStageTimes* times) {
   const ContourOptions& o = options_;
+  Laps laps;
   auto bad = [](ContourStatus s, std::string reason) {
     Candidate c;
     c.status = s;
@@ -315,6 +339,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
   if (o.close_kernel_px > 0)
     cv::morphologyEx(morph_, morph_, cv::MORPH_CLOSE,
                      cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.close_kernel_px, o.close_kernel_px)));
+  laps.lap(&times->morphology);
 
   // 3. Candidates.
   const int ncomp = cv::connectedComponents(morph_, labels_, 8, CV_32S);
@@ -366,6 +391,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
   const cv::Rect work = cv::Rect(bb.x - margin, bb.y - margin, bb.width + 2 * margin, bb.height + 2 * margin) &
                         cv::Rect(0, 0, region.width, region.height) & area;
   comp_ = (labels_(work - area.tl()) == label);  // 255 inside the candidate
+  laps.lap(&times->labelling);
 
   // 4. Topology: skeleton and its geodesic diameter. Thinning is the costly step (one full
   // pass per pixel of half-width): with the sub-pixel step on, it runs on the mask reduced by
@@ -387,6 +413,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
   } else {
     thin_zhang_suen(comp_, &skel_);
   }
+  laps.lap(&times->thinning);
   Graph g;
   g.index.create(skel_.size(), CV_32S);
   g.index.setTo(-1);
@@ -430,6 +457,8 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
     return bad(ContourStatus::kRejected,
                 fmt::format("centreline of {:.0f} px is shorter than min_length_px {:.0f}", path_len + width,
                             o.min_length_px));
+
+  laps.lap(&times->path);
 
   // 5. Geometry (work-rect coordinates until the end).
   std::vector<cv::Point2d> pts;
@@ -596,6 +625,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
       }
     }
   }
+  laps.lap(&times->geometry);
   if (pts.size() < 2) return bad(ContourStatus::kRejected, "centreline degenerated to a point");
   for (auto& p : pts) p += cv::Point2d(work.x, work.y);
   Candidate c;
@@ -624,7 +654,17 @@ cv::Rect ContourExtractor::tracked_rect(const cv::Point& origin, const cv::Size&
 }
 
 ContourResult ContourExtractor::extract(const cv::Mat& image) {
+  const double t0 = thread_cpu_ms();
+  ContourStageTimes times;
+  ContourResult r = extract(image, &times);
+  r.times = times;
+  r.times.rest = std::max(0.0, thread_cpu_ms() - t0 - times.total());
+  return r;
+}
+
+ContourResult ContourExtractor::extract(const cv::Mat& image, ContourStageTimes* times) {
   const ContourOptions& o = options_;
+  Laps laps;
   if (image.empty()) return fail(ContourStatus::kRejected, "empty image");
   if (image.type() != CV_8UC1 && image.type() != CV_8UC3)
     return fail(ContourStatus::kRejected, fmt::format("unsupported image type {} (need mono8 or bgr8)", image.type()));
@@ -662,6 +702,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
   const double roi_area = static_cast<double>(roi.area());
   const int raw_count = cv::countNonZero(mask_);
   const double raw_fraction = raw_count / roi_area;
+  laps.lap(&times->segmentation);
   if (raw_fraction > o.max_area_fraction)
     return fail(ContourStatus::kNotFound,
                 fmt::format("{:.0f} % of the image is cable-coloured (limit {:.0f} %): dark or saturated frame",
@@ -675,7 +716,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
     const cv::Rect track = tracked_rect(roi.tl(), roi.size());
     if (track.area() > 0 && track != whole) {
       bool inconclusive = false;
-      cand = find_candidate(track, roi.size(), raw_count, true, &inconclusive);
+      cand = find_candidate(track, roi.size(), raw_count, true, &inconclusive, times);
       if (cand.status == ContourStatus::kOk && !inconclusive) {
         search = ContourSearch::kTrackedRoi;
         searched = track;
@@ -685,7 +726,7 @@ ContourResult ContourExtractor::extract(const cv::Mat& image) {
       }
     }
   }
-  if (search != ContourSearch::kTrackedRoi) cand = find_candidate(whole, roi.size(), raw_count, false, nullptr);
+  if (search != ContourSearch::kTrackedRoi) cand = find_candidate(whole, roi.size(), raw_count, false, nullptr, times);
   auto failed = [&](ContourStatus s, std::string why) {
     ContourResult r = fail(s, std::move(why));
     r.search = search;

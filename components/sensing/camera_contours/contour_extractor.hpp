@@ -92,6 +92,22 @@ enum class ContourSearch {
 };
 const char* to_string(ContourSearch s);
 
+/// CPU time (ms) of the calling thread in the pipeline's stages of one extract(), summed over
+/// the attempts of a frame (a fallback runs steps 2-5 twice); OpenCV's worker threads are not
+/// included (the component runs with one). CPU, not wall time, so that a loaded machine's
+/// preemptions do not land in a stage. For the latency budget: the component logs their
+/// percentiles, the benchmark reports them; they cost 9 reads of the thread's CPU clock.
+struct ContourStageTimes {
+  double segmentation = 0.0;  ///< step 1 on the whole image (threshold / HSV) + the pixel count
+  double morphology = 0.0;    ///< step 2
+  double labelling = 0.0;     ///< step 3: components, their stats, the guard's checks, the candidate mask
+  double thinning = 0.0;      ///< step 4: width estimate, reduction, Zhang-Suen
+  double path = 0.0;          ///< step 4: skeleton graph, geodesic diameter, branch check
+  double geometry = 0.0;      ///< step 5: darkness image + blur, levels, re-centring, end extension
+  double rest = 0.0;          ///< steps 6-8 and everything not above
+  double total() const { return segmentation + morphology + labelling + thinning + path + geometry + rest; }
+};
+
 struct ContourResult {
   ContourStatus status = ContourStatus::kNotFound;
   std::string reason;                   ///< empty when kOk
@@ -101,6 +117,7 @@ struct ContourResult {
   ContourSearch search = ContourSearch::kFull;
   cv::Rect searched;                    ///< px, image coordinates: the rectangle of the last attempt
   std::string fallback_reason;          ///< kFallback: why the tracked rectangle was not used
+  ContourStageTimes times;              ///< where this frame's time went
   bool ok() const { return status == ContourStatus::kOk; }
 };
 
@@ -132,9 +149,10 @@ class ContourExtractor {
     double width = 0.0;
   };
   Candidate find_candidate(const cv::Rect& area, const cv::Size& region, int raw_count, bool guard,
-                           bool* inconclusive);
+                           bool* inconclusive, ContourStageTimes* times);
   /// The tracked rectangle in region coordinates (region at `origin` of size `region`).
   cv::Rect tracked_rect(const cv::Point& origin, const cv::Size& region) const;
+  ContourResult extract(const cv::Mat& image, ContourStageTimes* times);
   ContourResult fail(ContourStatus s, std::string reason);
   ContourOptions options_;
   std::vector<cv::Point2d> previous_;

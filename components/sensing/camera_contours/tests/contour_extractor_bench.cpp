@@ -27,6 +27,47 @@ static cv::Mat frame(bool color) {
   return img;
 }
 
+// The cable deployment's first frames: the bench's start shape, its grippers drawn, its noise
+// seed (seed 1 + 1), mono8 (cable_bench's defaults).
+static cv::Mat deployment_frame() {
+  hwsim::RenderOptions r;
+  r.draw_grippers = true;
+  r.seed = 2;
+  hwsim::CableCamera cam(hwsim::CameraOptions{}, r);
+  hwsim::DualGripperBench bench(hwsim::DualGripperOptions{});
+  std::vector<Eigen::Vector2d> nodes;
+  bench.cable().nodes(&nodes);
+  cv::Mat img;
+  cam.render(nodes, &img);
+  return img;
+}
+
+// Per-stage wall time (ms per frame, ContourStageTimes) as counters.
+struct StageCounters {
+  sensing::ContourStageTimes sum;
+  int n = 0;
+  void add(const sensing::ContourStageTimes& t) {
+    sum.segmentation += t.segmentation;
+    sum.morphology += t.morphology;
+    sum.labelling += t.labelling;
+    sum.thinning += t.thinning;
+    sum.path += t.path;
+    sum.geometry += t.geometry;
+    sum.rest += t.rest;
+    ++n;
+  }
+  void report(benchmark::State& state) const {
+    if (n == 0) return;
+    state.counters["seg_ms"] = sum.segmentation / n;
+    state.counters["morph_ms"] = sum.morphology / n;
+    state.counters["label_ms"] = sum.labelling / n;
+    state.counters["thin_ms"] = sum.thinning / n;
+    state.counters["path_ms"] = sum.path / n;
+    state.counters["geom_ms"] = sum.geometry / n;
+    state.counters["rest_ms"] = sum.rest / n;
+  }
+};
+
 // OpenCV threads for one benchmark: range(1) = 0 keeps OpenCV's default, n > 0 sets n.
 struct Threads {
   explicit Threads(int n) : saved(cv::getNumThreads()) {
@@ -55,23 +96,34 @@ static void BM_ExtractFullFrame(benchmark::State& state) {
 BENCHMARK(BM_ExtractFullFrame)->Args({1, 0})->Args({1, 1})->Args({0, 0})->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 
 // While tracking (the deployment's steady state): steps 2-5 in the tracked rectangle only.
+// Args: subpixel (1/0), OpenCV threads (0 = default, 1 = the component's default), frame
+// (0: a drawn target without grippers, 1: the deployment's start frame with grippers).
 static void BM_ExtractTrackedRoi(benchmark::State& state) {
   const Threads threads(static_cast<int>(state.range(1)));
-  const cv::Mat img = frame(false);
+  const cv::Mat img = state.range(2) ? deployment_frame() : frame(false);
   sensing::ContourOptions o;
   o.subpixel = state.range(0) != 0;
   sensing::ContourExtractor ex(o);
   if (!ex.extract(img).ok()) state.SkipWithError("first frame not found");
   double area = 0;
+  StageCounters stages;
   for (auto _ : state) {
     auto r = ex.extract(img);
     if (!r.ok() || r.search != sensing::ContourSearch::kTrackedRoi) state.SkipWithError("not tracked");
     area = static_cast<double>(r.searched.area()) / img.total();
+    stages.add(r.times);
     benchmark::DoNotOptimize(r);
   }
   state.counters["searched_fraction"] = area;
+  stages.report(state);
 }
-BENCHMARK(BM_ExtractTrackedRoi)->Args({1, 0})->Args({1, 1})->Args({0, 0})->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExtractTrackedRoi)
+    ->Args({1, 0, 0})
+    ->Args({1, 1, 0})
+    ->Args({0, 0, 0})
+    ->Args({1, 1, 1})
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kMillisecond);
 
 static void BM_BaselineThresholdFindContours(benchmark::State& state) {
   const cv::Mat img = frame(false);
