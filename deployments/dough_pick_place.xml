@@ -36,6 +36,7 @@
     <port name="torque" topic="dough/torque" qos="reliable" external="true"/>
     <port name="encoders" topic="dough/encoders" qos="sensor"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
+    <port name="drive_status" topic="dough/drive_status" qos="sensor"/>
     <port name="image" topic="dough/image" qos="large"/>
   </component>
 
@@ -60,7 +61,7 @@
     <param name="shape_reference" value="initial"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
     <port name="targets" topic="dough/contact_targets" qos="latched"/>
-    <port name="torque" topic="dough/torque" qos="reliable" external="true"/>
+    <port name="drive_status" topic="dough/drive_status" qos="sensor"/>
     <port name="observed" topic="dough/observed_dissimilarity" qos="sensor" external="true"/>
   </component>
 </deployment>

@@ -7,9 +7,11 @@
       -> dough/encoders (one frame, every arm's joints)
       -> contact_planner (sigma_i: foot points of the initial contacts on the target; latched)
       -> arm<i>/controller x n (each its own arm's joints and sigma_i; no talk between them;
-         one container process by default, container:=false: a process each)
+         one container process by default, container:=false: a process each; planner, observer
+         and metrics share a second container, services)
       -> dough/torque (one sample per arm) -> dough_bench;
-    dough_metrics scores the true shape (truth/dough/shape) against c(sigma_i);
+    dough_metrics scores the true shape (truth/dough/shape) against c(sigma_i) and counts the
+    holds from the bench's drive status (dough/drive_status, 10 Hz; not the n torque streams);
     dough_bench's overhead camera -> dough/image -> shape_observer (contour, area, eq. 4.41
     through the camera's specification) -> dough/observed_dissimilarity -> dough_metrics
     (dissimilarity_mm true and measured). The controllers do not use the camera.
@@ -50,13 +52,21 @@
     <port name="encoders" topic="dough/encoders" qos="sensor"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
+    <port name="drive_status" topic="dough/drive_status" qos="sensor"/>
     <port name="image" topic="dough/image" qos="large"/>
   </component>
+
+  <!-- Observer, planner and scorer share one process (no respawn, as before): every process is
+       a lockstep participant the clock master waits for in every round (3.6 rounds per 10 ms
+       instant), so three processes that mostly have nothing to do cost more than their work;
+       in one container the container's clock hub answers for the members that have nothing
+       to do without waking them (docs/dough.md "Speed"). -->
+  <container name="services"/>
 
   <!-- The overhead camera's frames -> the measured boundary (the camera's specification:
        1024 x 768, f 1400 px, 0.5 m above the table, straight down; the rig's own mounting is
        the bench's business). -->
-  <component name="observer" type="shape_observer" after="bench" if="$(arg camera)">
+  <component name="observer" type="shape_observer" after="bench" if="$(arg camera)" process="services">
     <param name="target" value="$(arg target)"/>
     <param name="target_file" value="$(arg target_file)"/>
     <port name="image" topic="dough/image" qos="large"/>
@@ -64,7 +74,7 @@
     <port name="dissimilarity" topic="dough/observed_dissimilarity" qos="sensor"/>
   </component>
 
-  <component name="planner" type="contact_planner" after="bench">
+  <component name="planner" type="contact_planner" after="bench" process="services">
     <param name="arms" value="$(arg contacts)"/>
     <param name="target" value="$(arg target)"/>
     <param name="target_file" value="$(arg target_file)"/>
@@ -94,14 +104,14 @@
     <arg name="own_process" value="true"/>
   </include>
 
-  <component name="metrics" type="dough_metrics" after="bench">
+  <component name="metrics" type="dough_metrics" after="bench" process="services">
     <param name="target" value="$(arg target)"/>
     <param name="target_file" value="$(arg target_file)"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="success_tolerance_mm" value="$(arg tolerance_mm)"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
     <port name="targets" topic="dough/contact_targets" qos="latched"/>
-    <port name="torque" topic="dough/torque" qos="reliable"/>
+    <port name="drive_status" topic="dough/drive_status" qos="sensor"/>
     <!-- external: camera:=false has no observer -->
     <port name="observed" topic="dough/observed_dissimilarity" qos="sensor" external="true"/>
   </component>

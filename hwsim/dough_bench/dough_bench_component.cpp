@@ -3,7 +3,10 @@
 // arms' interface is the real one: joint encoders out (one bus frame for all arms,
 // quantised), joint-torque commands in (one sample per arm, any writer). A command older than
 // command_timeout leaves its arm unpowered (zero torque, counted). The true dough shape goes
-// to truth/dough/shape for the scorer only. An overhead camera (the project's renderer,
+// to truth/dough/shape for the scorer only. The drives' status (`dough/drive_status`, with the
+// truth's rate: commands received, of them zero-torque holds, command timeouts, dropped
+// commands; counts since activation) is what a real rig's drive controller reports, so a scorer
+// need not read the n torque streams to count holds (docs/dough.md "Speed"). An overhead camera (the project's renderer,
 // hwsim/cable_bench CableCamera::render_regions) photographs the disc from its actual mounting
 // (`camera_position`: 0.3 mm higher than the drawing the chain uses) on `dough/image`.
 // Pick-and-place (seed set 2, `grip_force` > 0): each arm's drive adds the gripper's closing
@@ -21,6 +24,7 @@
 #include "hwsim/dough_bench/dough_sim.hpp"
 #include "pliant/idl/dlo_traits.hpp"
 #include "models/planar_arm/rig_parameters.hpp"
+#include "pliant/idl/common_traits.hpp"
 #include "pliant/idl/dough_traits.hpp"
 #include "pliant/runtime/main.hpp"
 
@@ -39,6 +43,8 @@ class DoughBench : public runtime::Component {
     truth_ = &declare_output<sensing::DoughShape>("truth_shape", "truth/dough/shape",
                                                   "TRUTH: boundary, contacts, contact forces, area", "sensor");
     image_ = &declare_output<sensing::Image>("image", "dough/image", "overhead camera frames (mono8)", "large");
+    drive_status_ = &declare_output<common::VectorStamped>(
+        "drive_status", "dough/drive_status", "the drives' counts: [commands, held commands, timeouts, dropped]", "sensor");
     rig_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
     plant_ = declare_parameter("plant", "nominal", "dough material: nominal (set 1) or perturbed (task 2: m, k1, c1 +25 %, c2 9000)")
                  .choices({"nominal", "perturbed"});
@@ -131,9 +137,9 @@ class DoughBench : public runtime::Component {
   void on_finalize() override {
     if (!sim_) return;
     const auto& c = sim_->counters();
-    log().info("finalized: {} steps, {} commands ({} dropped), {} timeouts, {} saturated, {} non-finite, {} Newton failures, "
+    log().info("finalized: {} steps, {} commands ({} held, {} dropped), {} timeouts, {} saturated, {} non-finite, {} Newton failures, "
                "{} IK failures",
-               c.steps, commands_, dropped_, timeouts_, c.saturated_commands, c.non_finite_commands, c.newton_failures,
+               c.steps, commands_, held_, dropped_, timeouts_, c.saturated_commands, c.non_finite_commands, c.newton_failures,
                c.ik_failures);
   }
 
@@ -153,6 +159,7 @@ class DoughBench : public runtime::Component {
       if (worth_logging(dropped_)) log().warn("torque command for arm {} dropped: the rig has {} arms ({} so far)", c.arm(), sim_->arms(), dropped_);
       return;
     }
+    held_ += c.held();
     if (stop_engaged()) return;
     physics();  // the command acts from now on
     command_[c.arm()] = Eigen::Vector2d(c.shoulder(), c.elbow());
@@ -234,12 +241,17 @@ class DoughBench : public runtime::Component {
     }
     s.area(sim_->area());
     truth_->write(s);
+    common::VectorStamped d;
+    d.header(make_header("object"));
+    d.data(std::vector<double>{double(commands_), double(held_), double(timeouts_), double(dropped_)});
+    drive_status_->write(d);
   }
 
   runtime::InputPort<actuation::ArmTorqueCommand>* torque_;
   runtime::OutputPort<actuation::ArmEncoders>* encoders_;
   runtime::OutputPort<sensing::DoughShape>* truth_;
   runtime::OutputPort<sensing::Image>* image_;
+  runtime::OutputPort<common::VectorStamped>* drive_status_;
   static constexpr double kDoughLevel = 215.0;  // DN, the dough's grey in the frame (wheat dough, lit)
   runtime::Param<double> camera_rate_, camera_focal_, grip_force_;
   runtime::Param<std::int64_t> camera_width_, camera_height_, camera_seed_;
@@ -256,7 +268,7 @@ class DoughBench : public runtime::Component {
   std::unique_ptr<DoughSim> sim_;
   runtime::FixedStepIntegrator physics_{0.01, 100000};
   std::vector<double> last_command_;
-  std::uint64_t commands_ = 0, dropped_ = 0, timeouts_ = 0, skipped_ = 0;
+  std::uint64_t commands_ = 0, held_ = 0, dropped_ = 0, timeouts_ = 0, skipped_ = 0;
 };
 
 }  // namespace pliant::hwsim

@@ -6,7 +6,8 @@
 //                         target curve (eq. 4.41)
 //   peak_force_N          largest contact force over arms and time (Figs. 3.10/3.11)
 //   duration_s            sim time scored
-//   held_commands         torque commands sent as zero-torque holds (stale / invalid inputs)
+//   held_commands         torque commands sent as zero-torque holds (stale / invalid inputs),
+//                         as the bench's drives counted them (dough/drive_status)
 //   dissimilarity_measured_mm   the shape observer's eq. 4.41 from its newest frame
 //                         (dough/observed_dissimilarity; every contour sample, docs/dough.md),
 //   image_dissimilarity_error_mm  measured - true at that frame's instant, the true one by the
@@ -41,7 +42,8 @@ class DoughMetrics : public runtime::Component {
     declare_role(runtime::Role::kScorer);
     truth_ = &declare_input<sensing::DoughShape>("truth_shape", "truth/dough/shape", "TRUTH: the dough's shape", "sensor");
     targets_ = &declare_input<planning::ContactTargets>("targets", "dough/contact_targets", "planner's c(sigma_i)", "latched");
-    torque_ = &declare_input<actuation::ArmTorqueCommand>("torque", "dough/torque", "the controllers' commands (holds counted)");
+    drive_status_ = &declare_input<common::VectorStamped>("drive_status", "dough/drive_status",
+                                                          "the bench's drives: [commands, held commands, timeouts, dropped]", "sensor");
     observed_ = &declare_input<common::VectorStamped>("observed", "dough/observed_dissimilarity",
                                                       "shape observer: [dissimilarity (m), area (m^2), ok]", "sensor");
     shape_reference_ = declare_parameter("shape_reference", "none", "initial: score the distortion from the initial shape (set 2)")
@@ -59,7 +61,6 @@ class DoughMetrics : public runtime::Component {
         last_observed_ = v;
       }
     });
-    add_on_sample("torque", *torque_, [this](const actuation::ArmTorqueCommand& c) { held_ += c.held(); });
     add_periodic("evaluate", 10.0, [this] { evaluate(); });
   }
 
@@ -73,6 +74,12 @@ class DoughMetrics : public runtime::Component {
     }
   }
   void on_activate() override { activated_ = now_s(); }
+
+  // Zero-torque holds so far, from the drives' newest status (NaN before any).
+  double held_commands() const {
+    if (!drive_status_->has_sample() || drive_status_->latest().data().size() < 2) return std::numeric_limits<double>::quiet_NaN();
+    return drive_status_->latest().data()[1];
+  }
 
   double rms_error(const sensing::DoughShape& s) const {
     const auto& t = targets_->latest();
@@ -160,7 +167,7 @@ class DoughMetrics : public runtime::Component {
                                          {"peak_force_N", peak_force_, "N"},
                                          {"duration_s", duration, "s"},
                                          {"time_to_tolerance_s", reached_ >= 0 ? reached_ : nan, "s"},
-                                         {"held_commands", double(held_), "1"},
+                                         {"held_commands", held_commands(), "1"},
                                          {"dissimilarity_measured_mm", dissim_meas_mm, "mm"},
                                          {"image_dissimilarity_error_mm", dissim_err_mm, "mm"},
                                          {"image_area_error_m2", img_area_err, "m^2"},
@@ -185,14 +192,14 @@ class DoughMetrics : public runtime::Component {
     const std::string msg = fmt::format("{} contacts: RMS contact error {:.4f} mm ({} {:.3f} mm) after {:.1f} s, area error {:.3g} m^2, "
                                         "dissimilarity {:.3f} mm (image {:.3f} mm), peak force {:.2f} N, {} held commands{}",
                                         s.contacts().size(), rms_mm, success ? "<=" : ">", *tolerance_, duration, area_err,
-                                        dissim_mm, dissim_meas_mm, peak_force_, held_, shape_msg);
+                                        dissim_mm, dissim_meas_mm, peak_force_, held_commands(), shape_msg);
     log().info("{}", msg);
     publish_result(success, figures, msg);
   }
 
   runtime::InputPort<sensing::DoughShape>* truth_;
   runtime::InputPort<planning::ContactTargets>* targets_;
-  runtime::InputPort<actuation::ArmTorqueCommand>* torque_;
+  runtime::InputPort<common::VectorStamped>* drive_status_;
   runtime::InputPort<common::VectorStamped>* observed_;
   runtime::Param<std::string> target_, file_, shape_reference_;
   std::deque<sensing::DoughShape> history_;
@@ -205,7 +212,6 @@ class DoughMetrics : public runtime::Component {
   std::unique_ptr<contact_planner::TargetCurve> curve_;
   double activated_ = 0.0, peak_force_ = 0.0, reached_ = -1.0;
   bool done_ = false;
-  std::uint64_t held_ = 0;
 };
 
 }  // namespace pliant::hwsim
