@@ -5,7 +5,7 @@
   FEM estimate driven by the force observer's contact wrench.
 
     foam_bench -> force_observer -> fem_deformation (the calibration's material record)
-               -> pose_servo (seed gains 0.25 1/s, limits, stop tolerance) -> arm/ee_cmd_vel
+               -> pose_servo (gain 0.75 1/s, seed 0.25: docs/blind_fem.md; limits, stop tolerance) -> arm/ee_cmd_vel
     foam_motion: no-contact payload swing, grasp, then hands the arm over (mode handover);
                  pose_servo writes nothing until the estimator's first pose (wait_for_pose).
     foam_pose_metrics (scorer): the true grasp pose (truth mesh) against the target.
@@ -36,7 +36,9 @@
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50; 500 = 1 s against the servo's 4 s)"/>
   <arg name="still_hold" default="1.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off"/>
-  <arg name="gain" default="0.25 0.25 0.25 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed)"/>
+  <arg name="gain" default="0.75 0.75 0.75 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 cuts the time the F/T offset random walk has to grow before the stop, docs/blind_fem.md)"/>
+  <arg name="max_linear" default="1.0" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0)"/>
+  <arg name="acceleration_source" default="kinematics" doc="force_observer: payload gravity/inertia from the arm kinematics (the wrist IMU's noise, 0.02 m/s^2 x 4.3 kg per sample, is the largest white term) | imu (seed)"/>
   <arg name="duration" default="40" doc="scorer: result at this sim time, s"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
   <arg name="material_file" default="$(arg material_dir)/pliant-foam-material-$(arg object)-$(arg material).txt"
@@ -63,6 +65,7 @@
     <param name="wait_for_pose" value="true"/>
     <param name="target_offset_mm" value="$(arg target)"/>
     <param name="gain" value="$(arg gain)"/>
+    <param name="max_linear" value="$(arg max_linear)"/>
     <param name="stop_position" value="$(arg stop_position)"/>
     <param name="resume_position" value="$(arg resume_position)"/>
     <param name="base_R_object" value="0.7071067811865476 0 0 0.7071067811865476"/>
