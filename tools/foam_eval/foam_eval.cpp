@@ -56,6 +56,7 @@ struct Options {
   bool press = false, sensing = true;
   std::vector<int> poses;  // 1-based pose numbers to run; empty: all
   int netft_port = 49152;  // RDT UDP; the calibration TCP port is netft_port - 1
+  double wall_factor = 3.0;  // wall-time budget per run: wall_factor x sim time + 60 s
   double rtf = 10.0;
   int seed = 1;
   int domain = 93;
@@ -118,7 +119,7 @@ class Runner {
     cmd.push_back(fmt::format("netft_tcp_port:={}", o_.netft_port - 1));
     cmd.insert(cmd.end(), args.begin(), args.end());
     // Lockstep runs go as fast as the bench's truth FEM: the block is ~2x slower than real time.
-    const double wall = 3.0 * sim_s + 60.0;
+    const double wall = o_.wall_factor * sim_s + 60.0;
     cmd.insert(cmd.end(), {"--duration", fmt::format("{:g}", wall), "--ready-timeout", "60"});
     std::fprintf(stderr, "%s ...\n", what.c_str());
     pliant::launch::DeploymentProcess p(cmd, r.log);
@@ -313,6 +314,8 @@ const char* kUsage =
     "soft bar X, Z, XZ; hard block Z). Prints the tables beside the seed's and writes\n"
     "DIR/foam_eval_sensing.png and DIR/foam_eval_control.png.\n"
     "  --no-calibration  use the records already in DIR (pliant-foam-material-<object>-<material>.txt)\n"
+    "  --wall-factor F   wall budget per run: F x its sim time + 60 s (default 3; a loaded host needs more\n"
+    "                    for the block, whose truth runs below real time)\n"
     "  --press           also the seed's press protocol on a cube of each foam (foam_press + press_fit)\n"
     "  --no-sensing      skip the sensing poses (e.g. --press --no-calibration --no-sensing)\n"
     "  --poses LIST      only these poses, 1-based, comma-separated (bar 1..6, block 1..3)\n"
@@ -334,6 +337,7 @@ int main(int argc, char** argv) {
     else if (args.is("--no-calibration")) o.calibrate = false;
     else if (args.is("--same-sample")) o.same_sample = true;
     else if (args.is("--press")) o.press = true;
+    else if (args.is("--wall-factor")) o.wall_factor = args.number(1.0, 1000.0);
     else if (args.is("--no-sensing")) o.sensing = false;
     else if (args.is("--netft-port")) o.netft_port = static_cast<int>(args.integer(2, 65535));
     else if (args.is("--poses")) {
