@@ -7,7 +7,7 @@
 // (docs/dough.md):
 //   dough_eval speed [bench|deployment] [name:=value ...] | loop N target robust plant seconds [planner]
 //              | pickplace on|off [robust]
-//              | figures DIR [seconds]
+//              | figures DIR [seconds [optimisation|estimation]]
 #include <unistd.h>
 
 #include <chrono>
@@ -438,17 +438,22 @@ std::vector<double> floor_at(std::vector<double> v, double lo) {
 }
 
 // Set 1 (ch. III): PD to the planner's targets, both targets, n = 12..36; task 2: the
-// perturbed plant with and without Delta v (36 contacts, ellipse). PNGs into dir.
-int figures(const std::string& dir, double T) {
+// perturbed plant with and without Delta v (36 contacts, ellipse); set 2. PNGs into dir.
+// planner = estimation: set 1 with the ch. IV sigma^ estimator instead (PNGs *_estimation.png;
+// task 2 and set 2 are ch. III's and are left out).
+int figures(const std::string& dir, double T, const std::string& planner) {
   const std::vector<int> ns{12, 18, 24, 36};
+  const bool est = planner == "estimation";
+  const std::string suffix = est ? "_estimation" : "", law = est ? "ch. IV sigma^ estimator" : "PD";
   std::map<std::string, std::vector<Case>> set1;
   for (const std::string target : {"ellipse", "diamond"})
     for (int n : ns) {
-      set1[target].push_back(run_case(n, target, false, "nominal", T, "optimisation"));
+      set1[target].push_back(run_case(n, target, false, "nominal", T, planner));
       print_case(set1[target].back(), T);
     }
   std::vector<Case> task2;
   for (bool robust : {false, true}) {
+    if (est) break;
     task2.push_back(run_case(36, "ellipse", robust, "perturbed", T, "optimisation"));
     print_case(task2.back(), T);
   }
@@ -463,7 +468,7 @@ int figures(const std::string& dir, double T) {
     for (int k = 0; k < 400; ++k) c.push_back(curve.point(k / 400.0));
     // Figs. 3.5 / 3.6: the shapes reached.
     pp::Figure shapes(1000, 1000, 2, 2);
-    shapes.title(std::string("Dough shapes after " + std::to_string(int(T)) + " s, PD to the " + target + " (set 1)"));
+    shapes.title(std::string("Dough shapes after " + std::to_string(int(T)) + " s, " + law + " to the " + target + " (set 1)"));
     for (std::size_t k = 0; k < cases.size(); ++k) {
       const Case& r = cases[k];
       auto& ax = shapes.axes(int(k) / 2, int(k) % 2);
@@ -478,24 +483,24 @@ int figures(const std::string& dir, double T) {
       auto [px, py] = xy(r.contacts, false);
       ax.scatter("contacts", px, py, pp::palette(3), pp::Marker::kCircle);
     }
-    save(shapes, "dough_shapes_" + target + ".png");
+    save(shapes, "dough_shapes_" + target + suffix + ".png");
     // Figs. 3.7 / 3.8: RMS contact error against time.
     pp::Figure rms(1000, 600);
-    auto& ax = rms.axes().title("RMS contact error, PD to the " + target + " (set 1)").x_label("t", "s").y_label("RMS error", "mm");
+    auto& ax = rms.axes().title("RMS contact error, " + law + " to the " + target + " (set 1)").x_label("t", "s").y_label("RMS error", "mm");
     ax.y_scale(pp::Scale::kLog).legend(pp::LegendAt::kTopRight).hline(0.1, pp::kGrey, pp::LineStyle::kDashed, "0.1 mm");
     for (std::size_t k = 0; k < cases.size(); ++k)
       ax.line(std::to_string(cases[k].n) + " contacts", cases[k].t, floor_at(cases[k].rms_mm, 1e-4), pp::palette(k));
-    save(rms, "dough_rms_" + target + ".png");
+    save(rms, "dough_rms_" + target + suffix + ".png");
     // Figs. 3.10 / 3.11: the largest contact force against time.
     pp::Figure forces(1000, 600);
-    auto& fx = forces.axes().title("Largest contact force, PD to the " + target + " (set 1)").x_label("t", "s").y_label("force", "N");
+    auto& fx = forces.axes().title("Largest contact force, " + law + " to the " + target + " (set 1)").x_label("t", "s").y_label("force", "N");
     for (std::size_t k = 0; k < cases.size(); ++k)
       fx.line(std::to_string(cases[k].n) + " contacts", cases[k].t, cases[k].peak_force_now, pp::palette(k));
-    save(forces, "dough_forces_" + target + ".png");
+    save(forces, "dough_forces_" + target + suffix + ".png");
   }
   // Fig. 3.9: area error against n.
   pp::Figure area(800, 600);
-  auto& aa = area.axes().title("Area error after " + std::to_string(int(T)) + " s against the number of contacts (set 1)")
+  auto& aa = area.axes().title("Area error after " + std::to_string(int(T)) + " s against the number of contacts (set 1, " + law + ")")
                  .x_label("contacts").y_label("area error", "m^2").legend(pp::LegendAt::kTopRight);
   std::size_t colour = 0;
   for (const auto& [target, cases] : set1) {
@@ -506,7 +511,11 @@ int figures(const std::string& dir, double T) {
     }
     aa.add(pp::Series{target, x, y, pp::palette(colour++), 1.5, pp::LineStyle::kSolid, pp::Marker::kCircle});
   }
-  save(area, "dough_area_vs_n.png");
+  save(area, "dough_area_vs_n" + suffix + ".png");
+  if (est) {
+    for (const auto& w : written) std::printf("wrote %s\n", w.c_str());
+    return 0;
+  }
   // Figs. 3.12 / 3.13 (task 2): perturbed plant, PD against PD + Delta v; forces.
   pp::Figure t2(1000, 900, 2, 1);
   t2.title("Task 2: perturbed dough (m, k1, c1 +25 %, c2 = 9000), 36 contacts, ellipse");
@@ -552,11 +561,11 @@ int main(int argc, char** argv) {
     print_pick_place(run_pick_place(std::string(argv[2]) == "on", argc > 3 ? std::string(argv[3]) == "on" : true));
     return 0;
   }
-  if (mode == "figures" && argc >= 3) return figures(argv[2], argc > 3 ? std::atof(argv[3]) : 200.0);
+  if (mode == "figures" && argc >= 3) return figures(argv[2], argc > 3 ? std::atof(argv[3]) : 200.0, argc > 4 ? argv[4] : "optimisation");
   if (mode == "loop" && argc >= 7)
     return loop(std::atoi(argv[2]), argv[3], std::string(argv[4]) == "on", argv[5], std::atof(argv[6]),
                 argc > 7 ? argv[7] : "optimisation");
   std::fprintf(stderr, "usage: dough_eval speed [bench|deployment] [name:=value ...] | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation] | "
-                       "pickplace on|off [robust on|off] | figures DIR [seconds]\n");
+                       "pickplace on|off [robust on|off] | figures DIR [seconds [optimisation|estimation]]\n");
   return 2;
 }
