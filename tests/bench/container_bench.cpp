@@ -32,6 +32,11 @@
 //           write(T&&) 0.00, same buffer / 0.01 ms (0.01); write(T&&) + recorder 1.00 (the
 //           recorder's serialize; 20 DDS copies dropped unread) / 2.77 ms (10.7). One memcpy
 //           of the frame: 0.8-1.0 ms.
+//   Again 03:30 (load 6.8, --sizes 16,4096,65536): hop p50 local / Fast DDS path / raw 1
+//           participant (us): 16 B 0.2 / 3.1 / 2.0, 4 KiB 0.3 / 5.7 / 3.4, 64 KiB 3.1 / 42.3 /
+//           5.2 (the relay copies its input, then write(T&) copies once for the local reader);
+//           between processes 64 KiB runtime / raw 1.08x. Frames: 2.00 / 1.00 / 0.00 / 1.00
+//           copies, delivery p50 5.94 / 0.95 / 0.01 / 6.44 ms.
 //
 //   build/bench/container_bench [--count N] [--sizes 16,4096] [--frames N] [--domain D]
 //   (domains D .. D+2; default 38)
