@@ -42,7 +42,10 @@
 //
 //   build/bench/runtime_rtt_bench [--count N] [--frame-count N] [--repeats R]
 //       [--sizes 16,4096,65536,frame] [--modes comp,raw,raw_default,cyclone,ddsperf] [--probes]
-//       [--baseline DIR] [--domain D] [--cyclone-domain C] [--smoke]
+//       [--baseline DIR] [--domain D] [--cyclone-domain C] [--fifo P] [--smoke]
+//   --fifo P: the bench and every process it starts run SCHED_FIFO P (needs CAP_SYS_NICE): on a
+//   loaded machine the ratios then no longer depend on the others' load (docs/performance.md
+//   "Stability of the ratios"); without it they carry the load of the moment.
 //   domains D (raw), D+1 (components), C (Cyclone); defaults 53, 54, 57. "frame" is a camera
 //   frame, 1936 x 1456 x 3 B. --smoke: exit 1 unless every mode timed every round trip with
 //   0 < p50 <= p99 (tests/bench/CMakeLists.txt runs it for a few hundred round trips).
@@ -54,6 +57,7 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -62,6 +66,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -694,6 +699,7 @@ double load_average() {
 int main(int argc, char** argv) {
   int count = 2000, frame_count = 30, warmup = 100, repeats = 5, domain = 53, cyclone_domain = 57;
   bool smoke = false, probes = false;
+  int fifo = 0;  // --fifo P: SCHED_FIFO P for the bench and everything it starts
   std::string baseline;
   std::vector<std::size_t> sizes{16, 4096, 65536, kFrameBytes};
   std::vector<std::string> modes{"comp", "raw", "raw_default", "cyclone", "ddsperf"};
@@ -722,6 +728,7 @@ int main(int argc, char** argv) {
     else if (a == "--cyclone-domain") cyclone_domain = std::stoi(next());
     else if (a == "--baseline") baseline = next();
     else if (a == "--smoke") smoke = true;
+    else if (a == "--fifo") fifo = std::stoi(next());
     else if (a == "--probes") probes = true;
     else if (a == "--modes") modes = split(next()), modes_given = true;
     else if (a == "--sizes") {
@@ -731,8 +738,20 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--count N] [--frame-count N] [--warmup N] [--repeats R] [--sizes 16,4096,65536,frame]\n"
                    "          [--modes comp,comp_base,raw,raw_default,cyclone,ddsperf,...] [--probes] [--baseline DIR]\n"
-                   "          [--domain D] [--cyclone-domain C] [--smoke]\n",
+                   "          [--domain D] [--cyclone-domain C] [--fifo P] [--smoke]\n",
                    argv[0]);
+      return 2;
+    }
+  }
+  if (fifo > 0) {
+    // Before any thread or child exists: Fast DDS's threads, the echo processes, the pingers
+    // and ddsperf all inherit it (no SCHED_RESET_ON_FORK), so every mode runs ahead of the
+    // machine's other (SCHED_OTHER) work and the ratios stop depending on the load.
+    sched_param sp{};
+    sp.sched_priority = fifo;
+    if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      std::fprintf(stderr, "runtime_rtt_bench: --fifo %d refused (%s; needs CAP_SYS_NICE)\n", fifo,
+                   std::strerror(errno));
       return 2;
     }
   }
@@ -830,8 +849,10 @@ int main(int argc, char** argv) {
     // results[size][mode] = one Result per repeat
     std::map<std::size_t, std::map<std::string, std::vector<Result>>> all;
     const double load_before = load_average();
-    std::printf("# runtime_rtt_bench: %d repeat(s), %d round trips per batch (%d for frames), load %.2f\n", repeats,
-                count, frame_count, load_before);
+    std::printf("# runtime_rtt_bench: %d repeat(s), %d round trips per batch (%d for frames), load %.2f, %s\n",
+                repeats, count, frame_count, load_before,
+                fifo > 0 ? ("SCHED_FIFO " + std::to_string(fifo) + " for every process").c_str()
+                         : "default scheduling");
     std::fflush(stdout);
     for (int r = 0; r < repeats; ++r) {
       for (std::size_t size : sizes) {
