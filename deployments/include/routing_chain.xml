@@ -32,6 +32,7 @@
   <arg name="time_budget" default="1.0" doc="planner: OMPL time budget per contact, s wall"/>
   <arg name="max_duration" default="120" doc="routing_metrics: score as failed after this long (sim s; one contact's four primitives ran in ~10 s)"/>
   <arg name="scene_file" default="" doc="routing_metrics: CSV of pins, true cable before/after and planned paths (routing_eval figures); empty: none"/>
+  <arg name="pin_height" default="0.012" doc="bench and localizer: the pins' height above the table, m (the fixtures' specification, like the plate's): 12 mm, 1.5 cable diameters; 30 mm pins hid the cable wrapped on their far side from the camera (docs/cable_routing.md)"/>
   <arg name="faults" default="" doc="bench: garbage frames (black, blank, no_cable, two_cables, crossing_cable); empty: none"/>
   <arg name="fault_start" default="5" doc="bench: first fault window, s after activation"/>
   <arg name="fault_duration" default="0.5" doc="bench: length of each fault window, s"/>
@@ -44,6 +45,7 @@
     <param name="left_start" value="$(arg left_start)"/>
     <param name="right_start" value="$(arg right_start)"/>
     <param name="pins" value="$(arg pins)"/>
+    <param name="pin_height" value="$(arg pin_height)"/>
     <param name="random_pins" value="$(arg random_pins)"/>
     <param name="bending_stiffness" value="$(arg bending_stiffness)"/>
     <param name="jaw_friction" value="$(arg jaw_friction)"/>
@@ -62,6 +64,7 @@
 
   <component name="localizer" type="fixture_localizer" after="bench">
     <param name="expected_pins" value="$(arg expected_pins)"/>
+    <param name="pin_height" value="$(arg pin_height)"/>
     <port name="image" topic="camera/image" qos="large"/>
     <port name="gripper_state" topic="dlo/gripper_state" qos="reliable"/>
     <port name="view" topic="routing/view" qos="reliable"/>

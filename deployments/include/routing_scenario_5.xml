@@ -1,10 +1,13 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Cable routing scenario 5 (two contacts: both pins above, the cable turning up at the first and back down over the second). Layout and task: docs/cable_routing.md "Scenarios".
-     Pins 'x y r' (m, bench frame; numbered by increasing x from 1). -->
+<!-- Cable routing scenario 5 (two contacts on the same side, above: under pin 1 and on round pin 2, a hook up and back). Layout, task and start: docs/cable_routing.md "Scenarios".
+     Pins 'x y r' (m, bench frame; numbered by increasing x from 1). M grasps the cable at the length contact 1 needs (seed
+     Fig. 6.10: the initial pose follows from the contacts); the rest is let out through F by the pulls. -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
             name="routing_scenario_5">
-  <arg name="pins" default="-0.10 0.05 0.012  0.06 0.08 0.018" doc="bench: the pins 'x y r' (m)"/>
+  <arg name="pins" default="-0.13 0.04 0.012  -0.07 0.16 0.018" doc="bench: the pins 'x y r' (m)"/>
   <arg name="expected_pins" default="2" doc="localizer: the pins the user placed"/>
-  <arg name="contacts" default="1:ccw:45 2:cw:60" doc="the task"/>
+  <arg name="contacts" default="1:ccw:35 2:ccw:60" doc="the task"/>
+  <arg name="cable_length" default="0.225" doc="bench: the active length at the start (M's grasp), m"/>
+  <arg name="right_start" default="-0.030 0.0 0.0" doc="bench: M's start pose"/>
   <include file="routing_chain.xml" pass_all_args="true"/>
 </deployment>

@@ -1,10 +1,13 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Cable routing scenario 6 (three contacts: a zig-zag above, below, above). Layout and task: docs/cable_routing.md "Scenarios".
-     Pins 'x y r' (m, bench frame; numbered by increasing x from 1). -->
+<!-- Cable routing scenario 6 (three contacts: a zig-zag, under pin 1, over pin 2, under pin 3). Layout, task and start: docs/cable_routing.md "Scenarios".
+     Pins 'x y r' (m, bench frame; numbered by increasing x from 1). M grasps the cable at the length contact 1 needs (seed
+     Fig. 6.10: the initial pose follows from the contacts); the rest is let out through F by the pulls. -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="../deployment.xsd"
             name="routing_scenario_6">
-  <arg name="pins" default="-0.12 0.05 0.015  0.00 -0.05 0.015  0.12 0.05 0.015" doc="bench: the pins 'x y r' (m)"/>
+  <arg name="pins" default="-0.14 0.03 0.015  -0.03 0.13 0.015  0.10 0.07 0.015" doc="bench: the pins 'x y r' (m)"/>
   <arg name="expected_pins" default="3" doc="localizer: the pins the user placed"/>
-  <arg name="contacts" default="1:ccw:45 2:cw:60 3:ccw:90" doc="the task"/>
+  <arg name="contacts" default="1:ccw:70 2:cw:115 3:ccw:90" doc="the task"/>
+  <arg name="cable_length" default="0.21" doc="bench: the active length at the start (M's grasp), m"/>
+  <arg name="right_start" default="-0.045 0.0 0.0" doc="bench: M's start pose"/>
   <include file="routing_chain.xml" pass_all_args="true"/>
 </deployment>

@@ -29,7 +29,7 @@ pliant_add_benchmark(cable_camera_bench
 # class is a library so that the in-process test constructs the component the executable runs.
 pliant_add_library(pliant_cable_bench_component
   SOURCES cable_bench_component.cpp
-  DEPS pliant_runtime pliant_cable_camera pliant_dual_gripper_bench)
+  DEPS pliant_runtime pliant_cable_camera pliant_dual_gripper_bench pliant_routing_task)
 pliant_add_component(cable_bench
   SOURCES cable_bench_main.cpp
   DEPS pliant_cable_bench_component)

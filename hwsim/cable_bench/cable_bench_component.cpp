@@ -13,6 +13,7 @@
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
 #include "hwsim/cable_bench/frame_faults.hpp"
+#include "planning/cable_routing/layout.hpp"
 #include "pliant/idl/dlo_traits.hpp"
 #include "pliant/idl/routing_traits.hpp"
 #include "pliant/runtime/main.hpp"
@@ -146,8 +147,9 @@ class CableBench : public runtime::Component {
                                  "marker (m); 'auto': the routing plate (ids 0..3 at (+-0.30, +-0.21), side 0.04) when "
                                  "the bench has pins, none otherwise; 'none' or empty: none");
     random_pins_ = declare_parameter("random_pins", false,
-                                     "draw 1-3 pins from seed (in front of the start cable, clear of it and of each "
-                                     "other) instead of `pins`");
+                                     "the routing bundle's random layout of seed (planning/cable_routing/layout.hpp): "
+                                     "1-3 pins and M's grasp (cable_length and right_start are then the layout's) "
+                                     "instead of `pins`");
     jaw_friction_ = declare_parameter("jaw_friction", 0.2,
                                       "friction force of F's open jaw: the cable slides through it only beyond this")
                         .range(0.0, 100.0)
@@ -211,26 +213,6 @@ class CableBench : public runtime::Component {
     return out;
   }
 
-  // 1-3 pins drawn from `seed`: r 12-20 mm, centres within the grippers' x span (8 cm in from
-  // F, up to 5 cm past M) and 4-13 cm off the line between them on either side, >= 7 cm apart
-  // centre to centre; the caller checks them against the start shape (redraws up to 200 times).
-  static std::vector<Pin> draw_pins(std::mt19937_64& rng, const GripperPose& f, const GripperPose& m) {
-    std::uniform_int_distribution<int> count(1, 3);
-    std::uniform_real_distribution<double> ux(f.x + 0.08, m.x + 0.05), uy(0.04, 0.13), ur(0.012, 0.020), coin(0.0, 1.0);
-    const int k = count(rng);
-    std::vector<Pin> pins;
-    for (int tries = 0; static_cast<int>(pins.size()) < k && tries < 1000; ++tries) {
-      const double x = ux(rng);
-      const double y0 = f.y + (m.y - f.y) * (x - f.x) / std::max(1e-9, m.x - f.x);
-      const Pin p{x, y0 + (coin(rng) < 0.5 ? -1.0 : 1.0) * uy(rng), ur(rng)};
-      bool ok = true;
-      for (const Pin& q : pins) ok = ok && std::hypot(p.x - q.x, p.y - q.y) >= 0.07;
-      if (ok) pins.push_back(p);
-    }
-    std::sort(pins.begin(), pins.end(), [](const Pin& a, const Pin& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
-    return pins;
-  }
-
   std::vector<CalibrationMarker> parse_markers(bool routing) const {
     if (*markers_ == "auto") return routing ? default_calibration_markers() : std::vector<CalibrationMarker>{};
     if (*markers_ == "none" || markers_->find_first_not_of(" \t") == std::string::npos) return {};
@@ -287,23 +269,24 @@ class CableBench : public runtime::Component {
     o.command_timeout = *command_timeout_;
     std::vector<Pin> pins = parse_pins();
     if (*random_pins_) {
+      // The one random layout of the routing bundle (planning/cable_routing/layout.hpp), which
+      // routing_eval and the chain's contacts:=random (its task) use too: the pins, and where
+      // M grasps the cable (the active length contact 1 needs and M's start pose).
       PLIANT_THROW_UNLESS(pins.empty(), runtime::ConfigureError, "random_pins and pins go not together (pins is set)");
-      const GripperPose f = o.left_start, m = o.right_start;
-      DualGripperOptions plain = o;  // no pins yet
-      std::vector<Eigen::Vector2d> start;
-      try {
-        DualGripperBench(plain).cable().nodes(&start);
-      } catch (const std::exception& e) {
-        throw runtime::ConfigureError(fmt::format("random_pins: no start shape: {}", e.what()));
-      }
-      std::mt19937_64 rng(static_cast<std::uint64_t>(*seed_) * 7919 + 13);
-      for (int attempt = 0; attempt < 200 && pins.empty(); ++attempt) {
-        pins = draw_pins(rng, f, m);
-        for (const Pin& p : pins)
-          for (const auto& q : start)
-            if (std::hypot(q.x() - p.x, q.y() - p.y) < p.radius + 0.5 * *diameter_ + 0.01) pins.clear();
-      }
-      PLIANT_THROW_UNLESS(!pins.empty(), runtime::ConfigureError, "random_pins: no pin layout clear of the start cable");
+      planning::routing::RandomLayoutOptions lo;
+      lo.f = {o.left_start.x, o.left_start.y, o.left_start.theta};
+      lo.cable_radius = 0.5 * *diameter_;
+      const planning::routing::RandomLayout l = planning::routing::draw_random_layout(static_cast<std::uint64_t>(*seed_), lo);
+      PLIANT_THROW_UNLESS(l.ok, runtime::ConfigureError, "random_pins: {}", l.why);
+      for (const auto& p : l.pins) pins.push_back({p.center.x(), p.center.y(), p.radius});
+      o.cable.length = l.start_length;
+      o.right_start = {l.m_start.x, l.m_start.y, l.m_start.theta};
+      PLIANT_THROW_UNLESS(*total_length_ == 0.0 || *total_length_ >= l.start_length, runtime::ConfigureError,
+                          "random_pins: the layout's start length {:.3f} m exceeds cable_total_length {} m", l.start_length,
+                          *total_length_);
+      log().info("random layout (seed {}, draw {}): pins {}; task {}; start: active {:.3f} m, M at ({:.3f}, {:.3f})", *seed_,
+                 l.draws, planning::routing::format_pins(l.pins), planning::routing::format_task(l.task), l.start_length,
+                 l.m_start.x, l.m_start.y);
     }
     for (const Pin& p : pins) o.cable.pins.push_back({p.x, p.y, p.radius});
     std::string why;

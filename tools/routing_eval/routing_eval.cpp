@@ -27,6 +27,7 @@
 
 #include <fmt/format.h>
 
+#include "planning/cable_routing/layout.hpp"
 #include "tools/cli/arg_reader.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
@@ -242,7 +243,18 @@ int evaluate(const Options& o) {
   for (int k = 0; k < o.random; ++k) {
     Run r;
     r.tag = fmt::format("r{}", o.random_first + k);
-    r.args = fmt::format("scenario:=random seed:={}", o.random_first + k);
+    // The layout the bench draws from this seed (the one shared draw, layout.hpp): printed,
+    // and its pin count given to the localizer (expected_pins) instead of "any number".
+    const auto l = pliant::planning::routing::draw_random_layout(static_cast<std::uint64_t>(o.random_first + k));
+    if (l.ok) {
+      fmt::print("r{}: pins {}; task {}; start: active {:.3f} m, M at ({:.3f}, {:.3f})\n", o.random_first + k,
+                 pliant::planning::routing::format_pins(l.pins), pliant::planning::routing::format_task(l.task),
+                 l.start_length, l.m_start.x, l.m_start.y);
+      r.args = fmt::format("scenario:=random seed:={} expected_pins:={}", o.random_first + k, l.pins.size());
+    } else {
+      fmt::print("r{}: {}\n", o.random_first + k, l.why);
+      r.args = fmt::format("scenario:=random seed:={}", o.random_first + k);
+    }
     r.is_random = true;
     runs.push_back(r);
   }

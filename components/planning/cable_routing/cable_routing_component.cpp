@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -168,7 +169,11 @@ class CableRoutingComponent : public runtime::Component {
     RoutingTask task;
     if (random_) {
       if (scene.pins.empty()) return publish_refusal(out, ROUTING_PLAN_INFEASIBLE, "contacts = random, but the view shows no pin");
-      task = draw_random_task(static_cast<std::uint64_t>(*task_seed_), static_cast<int>(scene.pins.size()));
+      try {
+        task = draw_random_task(static_cast<std::uint64_t>(*task_seed_), static_cast<int>(scene.pins.size()));
+      } catch (const std::invalid_argument& e) {
+        return publish_refusal(out, ROUTING_PLAN_INFEASIBLE, fmt::format("contacts = random: {}", e.what()));
+      }
     } else {
       const auto p = parse_task(*contacts_, static_cast<int>(scene.pins.size()));
       if (!p.ok()) return publish_refusal(out, ROUTING_PLAN_INFEASIBLE, p.error);

@@ -727,6 +727,22 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
           continue;
         }
         if (feed) {
+          // A move that lets cable out through F ends with the cable as long as the taut cable
+          // at its last pose: none of the slack the rotations keep for the model's errors (pin
+          // radii as seen, the elastica's bends). With the pre-contact pose as the last pose,
+          // the reach at that taut length with F clamped stretched the cable (scenario 3,
+          // contact 2: the bench refused every step, 113 solver failures); keeping F open
+          // through the rotations instead let cable out during the reach and the wrap then
+          // went slack (scenario 6, contact 2: 71 deg of 115). So the move goes `slack` further
+          // out along the cable than the pre-contact pose (F open), and the reach starts by
+          // coming back to it (F closed): the rotations keep `slack`, as after a start.
+          const Pose2 g = mv.path.back();
+          const TautCable tg = move_checker.cable(g);
+          const Pose2 out{g.x + o.slack * std::cos(tg.free_phi), g.y + o.slack * std::sin(tg.free_phi), g.theta};
+          if (tg.ok && move_checker.valid(out)) {
+            mv.path.push_back(out);
+            rot.reach.insert(rot.reach.begin(), out);
+          }
           // Cable let out through F stays out: the longest taut cable along the move.
           double longest = lw + o.slack;
           for (const auto& q : mv.path) {
@@ -757,14 +773,8 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
       return r;
     }
     prims.push_back({PrimitiveKind::kMove, k, !feed, mv.path});
-    // After a move that let cable out through F, the cable between the grippers is exactly as
-    // long as the taut cable at the pre-contact pose: no slack is left for the model's errors
-    // (pin radii as seen, the elastica's bend at the pins), and a rotation at that taut length
-    // with F clamped would stretch the cable (the bench refuses it: seen in scenario 3, contact
-    // 2's reach). F's jaw then stays open through the reach and the wrap: the cable slides out
-    // only above the jaw's friction, so M keeps the cable tensioned without stretching it.
-    prims.push_back({PrimitiveKind::kHoldRotate, k, !feed, rot.reach});
-    prims.push_back({PrimitiveKind::kHoldRotate, k, !feed, rot.wrap});
+    prims.push_back({PrimitiveKind::kHoldRotate, k, true, rot.reach});
+    prims.push_back({PrimitiveKind::kHoldRotate, k, true, rot.wrap});
     made.push_back(target);
     const double d = pull_d;
     prims.push_back({PrimitiveKind::kReleasePull, k, false, pull});
@@ -780,55 +790,5 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
   return r;
 }
 }  // namespace
-
-bool RandomPinsOptions::IsValid(std::string* why) const {
-  auto fail = [&](std::string m) {
-    if (why) *why = std::move(m);
-    return false;
-  };
-  if (!(x_min < x_max && y_min < y_max)) return fail("random pins: empty region");
-  if (!(0.0 < first_min && first_min <= first_max && 0.0 < step_min && step_min <= step_max))
-    return fail("random pins: distances must satisfy 0 < min <= max");
-  if (!(radius > 0.0 && min_separation >= 2 * radius && min_line_distance >= 0.0 && max_draws > 0 && max_angle >= 0.0))
-    return fail("random pins: radius > 0, min_separation >= 2 radius, min_line_distance >= 0, max_draws > 0");
-  return true;
-}
-
-std::vector<Pin> draw_random_pins(std::uint64_t seed, int pin_count, const Scene& scene, const PlannerOptions& options,
-                                  const RandomPinsOptions& w) {
-  if (pin_count < 1 || !w.IsValid() || !options.IsValid()) return {};
-  const RoutingTask task = draw_random_task(seed, pin_count);
-  std::uint64_t state = seed * 0x2545f4914f6cdd1dULL + 0x1234567ULL;
-  auto next = [&state] {  // splitmix64
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  };
-  auto uniform = [&next](double lo, double hi) { return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53; };
-  const Vec2 fm = scene.m.p() - scene.f.p();
-  const double base = std::atan2(fm.y(), fm.x());
-  Scene s = scene;
-  for (int draw = 0; draw < w.max_draws; ++draw) {
-    s.pins.clear();
-    Vec2 prev = scene.f.p();
-    bool ok = true;
-    for (int i = 0; i < pin_count && ok; ++i) {
-      const double d = i == 0 ? uniform(w.first_min, w.first_max) : uniform(w.step_min, w.step_max);
-      const Vec2 c = prev + d * unit(base + uniform(-w.max_angle, w.max_angle));
-      ok = c.x() >= w.x_min && c.x() <= w.x_max && c.y() >= w.y_min && c.y() <= w.y_max &&
-           point_segment_distance(c, scene.f.p(), scene.m.p()) >= w.min_line_distance;
-      for (const auto& p : s.pins) ok = ok && (p.center - c).norm() >= w.min_separation;
-      s.pins.push_back({c, w.radius});
-      prev = c;
-    }
-    if (!ok) continue;
-    std::sort(s.pins.begin(), s.pins.end(), [](const Pin& a, const Pin& b) {
-      return a.center.x() != b.center.x() ? a.center.x() < b.center.x() : a.center.y() < b.center.y();
-    });
-    if (check_nominal(s, task, 0, options).empty()) return s.pins;
-  }
-  return {};
-}
 
 }  // namespace pliant::planning::routing

@@ -178,29 +178,6 @@ RoutingPlanResult plan_routing(const Scene& scene, const RoutingTask& task, int 
 /// the reason. Deterministic; milliseconds.
 std::string check_nominal(const Scene& scene, const RoutingTask& task, int first_contact, const PlannerOptions& options);
 
-/// How random pins are laid out: a chain from F towards M, pin 1 at first_distance from F,
-/// each next pin at step from the previous one, every direction within max_angle of F -> M's,
-/// the centres inside the region, off the start's straight line F-M (the start cable would
-/// lie on a pin) and min_separation apart.
-struct RandomPinsOptions {
-  double first_min = 0.10, first_max = 0.16;  ///< m, F to pin 1
-  double step_min = 0.07, step_max = 0.10;    ///< m, pin to next pin
-  double max_angle = 50.0 * M_PI / 180.0;     ///< rad, from the direction F -> M
-  double x_min = -0.30, x_max = 0.30;         ///< m, region of the centres
-  double y_min = -0.18, y_max = 0.18;         ///< m
-  double radius = 0.015;                      ///< m, every pin
-  double min_separation = 0.06;               ///< m, centre to centre
-  double min_line_distance = 0.035;           ///< m, centre to the segment F-M of the start
-  int max_draws = 300;                       ///< layouts tried before giving up
-  bool IsValid(std::string* why = nullptr) const;
-};
-
-/// A random pin layout (pin order: increasing x) in which draw_random_task(seed, pin_count)
-/// passes check_nominal from `scene` (its f, m, active_length; its pins are ignored):
-/// deterministic in seed (splitmix64). Empty if none of max_draws layouts passes (or bad
-/// options / pin_count < 1). For `scenario:=random` generators; the planning itself (OMPL)
-/// may still fail on a drawn layout and then says why.
-std::vector<Pin> draw_random_pins(std::uint64_t seed, int pin_count, const Scene& scene, const PlannerOptions& options,
-                                  const RandomPinsOptions& where = {});
+// Random layouts (pins, a consistent nominal configuration, the start): layout.hpp.
 
 }  // namespace pliant::planning::routing

@@ -1,6 +1,8 @@
 // Routing task: text form and the shared random draw (task.hpp).
 #include "planning/cable_routing/task.hpp"
 
+#include "planning/cable_routing/layout.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -42,19 +44,6 @@ bool parse_double(const std::string& s, double* v) {
   *v = std::strtod(s.c_str(), &end);
   return end && *end == '\0' && std::isfinite(*v);
 }
-
-// splitmix64: a portable, well-mixed 64-bit stream (the same numbers on every platform).
-struct SplitMix {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  /// Uniform integer in [lo, hi].
-  int uniform(int lo, int hi) { return lo + static_cast<int>(next() % static_cast<std::uint64_t>(hi - lo + 1)); }
-};
 
 }  // namespace
 
@@ -152,17 +141,13 @@ std::string format_task(const RoutingTask& task) {
 
 RoutingTask draw_random_task(std::uint64_t seed, int pin_count) {
   if (pin_count < 1) throw std::invalid_argument(fmt::format("draw_random_task: pin_count {} < 1", pin_count));
-  SplitMix rng{seed ^ 0x5a17c0de0ddba11ULL};
-  RoutingTask t;
-  for (int p = 1; p <= pin_count; ++p) {
-    ContactSpec c;
-    c.pin = p;
-    c.side = (rng.next() >> 63) ? +1 : -1;
-    const bool last = p == pin_count;
-    c.wrap = (last ? rng.uniform(45, 180) : rng.uniform(30, 120)) * kDeg;
-    t.contacts.push_back(c);
-  }
-  return t;
+  const RandomLayout l = draw_random_layout(seed);
+  if (!l.ok) throw std::invalid_argument(l.why);
+  if (static_cast<int>(l.pins.size()) != pin_count)
+    throw std::invalid_argument(fmt::format("draw_random_task: seed {}'s random layout has {} pin(s), the scene {}: not that "
+                                            "layout",
+                                            seed, l.pins.size(), pin_count));
+  return l.task;
 }
 
 }  // namespace pliant::planning::routing

@@ -62,17 +62,11 @@ TaskParseResult parse_task(const std::string& text, int pin_count = -1);
 /// The text form, wraps in whole degrees when they are whole ("1:ccw:90 2:cw:180").
 std::string format_task(const RoutingTask& task);
 
-/// A random nominal configuration over `pin_count` pins (1..3 in the bundle; any >= 1 works),
-/// deterministic in `seed` (the same task on every machine: splitmix64, no std:: distributions).
-/// The pins are visited in pin order (increasing x, the direction from F on the left to M on
-/// the right, so the cable never has to double back past a pin it has not reached), each side
-/// ccw/cw with probability 1/2, each wrap a whole number of degrees, uniform in [30, 120] for a
-/// contact that is not the last (the next contact's approach starts from a moderate wrap) and
-/// in [45, 180] for the last one (the gripper ends beside the pin, not behind F). Valid for any
-/// pin_count (RoutingTask::IsValid); whether a given pin LAYOUT admits it is geometry: the
-/// planner checks it before any motion (check_nominal / plan_routing: ROUTING_PLAN_INFEASIBLE
-/// with the reason), and a generator of random scenes redraws the layout until check_nominal
-/// passes (test/cable_routing_bench.cpp does). Throws std::invalid_argument if pin_count < 1.
+/// The task of the random layout of `seed` (layout.hpp: draw_random_layout, the one draw that
+/// the cable bench, routing_eval and, through this, the planner, the executor and the scorer use):
+/// pins 1..n in order, sides and wraps of a geometrically consistent nominal configuration.
+/// Throws std::invalid_argument if pin_count < 1, if the seed has no layout, or if its layout
+/// has another number of pins than pin_count (the scene is not that seed's layout).
 RoutingTask draw_random_task(std::uint64_t seed, int pin_count);
 
 }  // namespace pliant::planning::routing

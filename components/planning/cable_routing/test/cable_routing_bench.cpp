@@ -1,9 +1,9 @@
 // cable_routing_bench: OMPL planning time per contact (wall, RRT-Connect solve + simplify)
-// over many random layouts and random feasible tasks (draw_random_pins + draw_random_task),
+// over the random layouts of draw_random_layout (pins, task and start per seed; layout.hpp),
 // p50 / p95 / max, and the whole plan's wall time (geometry search included).
 //   build/bench/cable_routing_bench [layouts=60] [budget_s=1.0]
-// Scene: F at (-0.25, 0), M at (0.15, 0), 1-3 pins (seed % 3 + 1) of radius 15 mm
-// (RandomPinsOptions defaults), active length 0.45 m of a 0.5 m cable.
+// Scene: F at (-0.25, 0), M and the active length at the layout's start, 1-3 pins; the user's
+// cable estimate 0.8 m (the routing deployments').
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "planning/cable_routing/layout.hpp"
 #include "planning/cable_routing/routing_planner.hpp"
 
 using namespace pliant::planning::routing;
@@ -27,22 +28,23 @@ double pct(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   const int layouts = argc > 1 ? std::atoi(argv[1]) : 60;
   PlannerOptions o;
+  o.cable_length_estimate = 0.8;
   if (argc > 2) o.time_budget = std::atof(argv[2]);
   std::vector<double> per_contact, per_contact_ok, wall_plan;
   std::map<std::string, int> outcomes;
   int ok = 0, planned = 0;
   for (int seed = 1; seed <= layouts; ++seed) {
-    const int n = 1 + (seed - 1) % 3;
-    const RoutingTask task = draw_random_task(seed, n);
-    Scene s;
-    s.f = {-0.25, 0.0, 0.0};
-    s.m = {0.15, 0.0, 0.0};
-    s.active_length = 0.45;
-    s.pins = draw_random_pins(seed, n, s, o);
-    if (s.pins.empty()) {
-      ++outcomes["no layout passes the nominal check"];
+    const RandomLayout l = draw_random_layout(static_cast<std::uint64_t>(seed));
+    if (!l.ok) {
+      ++outcomes["no layout"];
       continue;
     }
+    const RoutingTask& task = l.task;
+    Scene s;
+    s.f = {-0.25, 0.0, 0.0};
+    s.m = l.m_start;
+    s.active_length = l.start_length;
+    s.pins = l.pins;
     ++planned;
     const auto t0 = std::chrono::steady_clock::now();
     const RoutingPlanResult r = plan_routing(s, task, 0, o);

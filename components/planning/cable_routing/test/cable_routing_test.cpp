@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "planning/cable_routing/cable_geometry.hpp"
+#include "planning/cable_routing/layout.hpp"
 #include "planning/cable_routing/routing_planner.hpp"
 #include "planning/cable_routing/task.hpp"
 
@@ -54,71 +55,59 @@ TEST(Task, RefusesBadEntriesNamingThem) {
   }
 }
 
-TEST(Task, RandomDrawIsDeterministicBySeedAndWellFormed) {
-  int differing = 0;
-  for (std::uint64_t seed = 0; seed < 50; ++seed)
-    for (int n = 1; n <= 3; ++n) {
-      const RoutingTask a = draw_random_task(seed, n), b = draw_random_task(seed, n);
-      EXPECT_EQ(format_task(a), format_task(b));
-      std::string why;
-      EXPECT_TRUE(a.IsValid(n, &why)) << why;
-      ASSERT_EQ(a.contacts.size(), static_cast<std::size_t>(n));
-      for (int i = 0; i < n; ++i) {
-        EXPECT_EQ(a.contacts[i].pin, i + 1);
-        const double deg = a.contacts[i].wrap / kDeg;
-        EXPECT_NEAR(deg, std::round(deg), 1e-9);
-        if (i + 1 < n) {
-          EXPECT_GE(deg, 30.0 - 1e-9);
-          EXPECT_LE(deg, 120.0 + 1e-9);
-        } else {
-          EXPECT_GE(deg, 45.0 - 1e-9);
-          EXPECT_LE(deg, 180.0 + 1e-9);
-        }
-      }
-      if (format_task(draw_random_task(seed + 1, n)) != format_task(a)) ++differing;
-      // The text form parses back to the same task.
-      EXPECT_EQ(format_task(parse_task(format_task(a), n).task), format_task(a));
-    }
-  EXPECT_GE(differing, 140);  // of 150: another seed gives another task (ties are rare)
-  // Pinned: the draw never changes silently (the scorer and the planner must agree).
-  EXPECT_EQ(format_task(draw_random_task(7, 3)), format_task(draw_random_task(7, 3)));
-  EXPECT_THROW(draw_random_task(1, 0), std::invalid_argument);
-}
-
-TEST(Task, RandomTasksAreFeasibleInTheirRandomLayouts) {
+// The random layouts (layout.hpp): one draw of pins, task and start per seed, deterministic,
+// geometrically consistent, and (mostly) planned by the planner from their start.
+TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
   PlannerOptions o;
-  Scene s;
-  s.f = {-0.25, 0.0, 0.0};
-  s.m = {0.15, 0.0, 0.0};
-  s.active_length = 0.45;
-  int planned_ok = 0, planned = 0, drawn = 0;
-  for (std::uint64_t seed = 1; seed <= 15; ++seed) {
-    const int n = 1 + static_cast<int>(seed % 3);
-    const auto pins = draw_random_pins(seed, n, s, o);
-    if (pins.empty()) continue;
-    ++drawn;
-    ASSERT_EQ(pins.size(), static_cast<std::size_t>(n)) << "seed " << seed;
-    const auto again = draw_random_pins(seed, n, s, o);
-    for (int i = 0; i < n; ++i) EXPECT_EQ((pins[i].center - again[i].center).norm(), 0.0);
-    for (int i = 1; i < n; ++i) EXPECT_LE(pins[i - 1].center.x(), pins[i].center.x());  // pin order
-    Scene t = s;
-    t.pins = pins;
-    EXPECT_EQ(check_nominal(t, draw_random_task(seed, n), 0, o), "") << "seed " << seed;
-    if (planned < 3) {  // and planned (OMPL, 0.25 s per contact), 3 of them
+  o.cable_length_estimate = 0.8;
+  int ok = 0, nominal_ok = 0, planned = 0, planned_ok = 0;
+  int counts[4] = {0, 0, 0, 0};
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const RandomLayout l = draw_random_layout(seed);
+    if (!l.ok) {
+      EXPECT_FALSE(l.why.empty());
+      continue;
+    }
+    ++ok;
+    const int n = static_cast<int>(l.pins.size());
+    ASSERT_GE(n, 1);
+    ASSERT_LE(n, 3);
+    ++counts[n];
+    const RandomLayout again = draw_random_layout(seed);
+    ASSERT_EQ(again.pins.size(), l.pins.size());
+    for (int i = 0; i < n; ++i) EXPECT_EQ((l.pins[i].center - again.pins[i].center).norm(), 0.0);
+    EXPECT_EQ(format_task(again.task), format_task(l.task));
+    for (int i = 1; i < n; ++i) EXPECT_LT(l.pins[i - 1].center.x(), l.pins[i].center.x());  // pin order
+    std::string why;
+    EXPECT_TRUE(l.task.IsValid(n, &why)) << why;
+    // The chain's contacts:=random is this task; another pin count is not this layout.
+    EXPECT_EQ(format_task(draw_random_task(seed, n)), format_task(l.task));
+    EXPECT_THROW(draw_random_task(seed, n % 3 + 1), std::invalid_argument);
+    Scene s;
+    s.f = {-0.25, 0.0, 0.0};
+    s.m = l.m_start;
+    s.active_length = l.start_length;
+    s.pins = l.pins;
+    const std::string nominal = check_nominal(s, l.task, 0, o);
+    if (nominal.empty()) ++nominal_ok;
+    if (planned < 4 && nominal.empty()) {  // and planned (OMPL, 0.25 s per contact), 4 of them
       ++planned;
       PlannerOptions quick = o;
       quick.time_budget = 0.25;
-      const auto r = plan_routing(t, draw_random_task(seed, n), 0, quick);
+      const auto r = plan_routing(s, l.task, 0, quick);
       if (r.status == PlanStatus::kOk) ++planned_ok;
-      else EXPECT_FALSE(r.reason.empty());  // a failure is reported, with its reason
+      else EXPECT_FALSE(r.reason.empty()) << "seed " << seed;  // a failure is reported, with its reason
     }
   }
-  // Measured: 10 of 15 seeds find a layout within 300 draws (3 pins and a 0.47 m cable are
-  // tight); 2 of the first 3 plan (the other: OMPL finds no move swinging the cable past pin 2,
-  // cable_routing_bench: ~55 % of random layouts plan).
-  EXPECT_GE(drawn, 8);
-  EXPECT_GE(planned_ok, 1);
-  EXPECT_TRUE(draw_random_pins(1, 0, s, o).empty());
+  std::printf("[ figures ] random layouts: %d of 20 drawn (%d/%d/%d with 1/2/3 pins), %d pass check_nominal, %d of %d planned\n",
+              ok, counts[1], counts[2], counts[3], nominal_ok, planned_ok, planned);
+  EXPECT_GE(ok, 19);
+  EXPECT_GE(nominal_ok, 16);  // measured 17 (deterministic; the others: no free cable after a wrap)
+  EXPECT_GE(planned_ok, 2);  // measured 3 of 4 (OMPL at 0.25 s per contact; the 4th: a narrow passage)
+  EXPECT_THROW(draw_random_task(1, 0), std::invalid_argument);
+  RandomLayoutOptions bad;
+  bad.max_draws = 0;
+  EXPECT_FALSE(draw_random_layout(1, bad).ok);
 }
 
 // The early reachability check: layouts whose pre-contact pose lies across another pin from M's
@@ -141,7 +130,8 @@ TEST(Task, UnreachablePreContactPosesAreRefusedBeforeOmpl) {
   for (int draw = 0; draw < 400 && refused < 3; ++draw, ++draws) {
     Scene t = s;
     t.pins = {{Vec2(uniform(-0.15, -0.05), uniform(-0.12, 0.12)), 0.015}, {Vec2(uniform(0.0, 0.12), uniform(-0.15, 0.15)), 0.015}};
-    const RoutingTask task = draw_random_task(static_cast<std::uint64_t>(draw) + 1, 2);
+    RoutingTask task;  // a random task of this test's own (sides, wraps): not a layout's
+    for (int c = 1; c <= 2; ++c) task.contacts.push_back({c, uniform(0, 1) < 0.5 ? +1 : -1, std::round(uniform(30, 120)) * M_PI / 180});
     const std::string why = check_nominal(t, task, 0, o);
     if (why.find("is not reachable from M") == std::string::npos) continue;
     ++refused;
