@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <regex>
@@ -234,41 +235,61 @@ TEST(ClockLockstep, MasterAtAnUnreachableRtfStopsOnSigint) {
 TEST(ClockLockstep, GrantsSkipIdleTime) {
   // a at 1 Hz, b and c at 2 Hz: the only instants with anything due are multiples of 0.5 s,
   // so every grant is one of them, and in 8 s of sim time there are 16 of them (plus t = 0).
+  // Every grant and round the master sent is read from its own record (PLIANT_LOCKSTEP_TRACE,
+  // runtime/src/lockstep_trace.hpp): a probe of the test's matched the master after its first
+  // 3-4 grants at load 16 (a grant lasts ~25 ms wall at rtf 20).
   const int domain = 4;
-  pliant::testing::TopicProbe<pliant::system::Clock> clock(domain, "pliant/clock", "sensor");
-  const auto l = pliant::testing::start_deployment(
+  const std::string dir = "/tmp/pliant_clock_test_grants_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ::setenv("PLIANT_LOCKSTEP_TRACE", dir.c_str(), 1);
+  const Outcome o = pliant::testing::run_deployment(
       kDeployment,
       {"domain:=" + std::to_string(domain), "mode:=lockstep", "rtf:=20", "a_rate:=1", "b_rate:=2", "c_rate:=2",
        "expect:=12"},
-      60.0, "grants_skip");
-  std::map<std::uint64_t, std::int64_t> grants;        // grant -> ns
-  std::map<std::uint64_t, std::uint32_t> max_round;    // grant -> rounds it took
-  std::uint64_t samples = 0;
-  const auto last = clock.wait_for(
-      [&](const pliant::system::Clock& c, const SampleInfo&) {
-        if (c.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) return false;
-        ++samples;
-        grants[c.grant()] = c.ns();
-        max_round[c.grant()] = std::max(max_round[c.grant()], c.round());
-        return c.ns() >= 8'000'000'000;
-      },
-      40.0);
-  const Outcome o = pliant::testing::wait_deployment(l, 60.0);
-  ASSERT_TRUE(last.has_value()) << o.tail();
+      "grants_skip", 60.0);
+  ::unsetenv("PLIANT_LOCKSTEP_TRACE");
   ASSERT_TRUE(o.have_result && o.success) << o.tail();
+  std::map<std::uint64_t, std::int64_t> grants;        // grant -> ns
+  std::map<std::uint64_t, std::uint32_t> max_round;    // grant -> its last round
+  std::uint64_t samples = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().filename().string().rfind("a.", 0) != 0) continue;  // the master's own file
+    std::istringstream in(read_text_file(entry.path().string()));
+    std::string line;
+    while (std::getline(in, line)) {
+      long long t = 0, before = 0, ns = 0;
+      unsigned long long g = 0;
+      unsigned r = 0;
+      char event[16] = {0};
+      if (std::sscanf(line.c_str(), "%lld %15s %llu %u %lld %lld", &t, event, &g, &r, &before, &ns) != 6) continue;
+      if (std::string(event) != "pub") continue;
+      ++samples;
+      grants[g] = ns;
+      max_round[g] = std::max(max_round[g], static_cast<std::uint32_t>(r));
+    }
+  }
+  std::filesystem::remove_all(dir);
   std::set<std::int64_t> instants;
   for (const auto& [g, ns] : grants) {
     EXPECT_EQ(ns % 500'000'000, 0) << "grant " << g << " at " << ns << " ns: no activity is due then";
     instants.insert(ns);
   }
-  // Every instant up to 8 s once (the probe may join after the first grants).
-  EXPECT_GE(instants.size(), 14u);
-  EXPECT_LE(instants.size(), 17u);
-  EXPECT_EQ(*instants.rbegin(), 8'000'000'000);
-  // The chain a -> b -> c needs a round per hop plus a quiet one.
-  for (const auto& [g, r] : max_round) EXPECT_LE(r, 4u) << "grant " << g;
+  // Every instant once, each of 0, 0.5, ..., 4 s among them (after c's 12th input the launcher
+  // stops b and c first, and the master alone then grants its own 1 Hz instants only).
+  EXPECT_EQ(instants.size(), grants.size()) << "an instant granted twice";
+  for (std::int64_t ns = 0; ns <= 4'000'000'000; ns += 500'000'000)
+    EXPECT_EQ(instants.count(ns), 1u) << "instant " << ns << " ns not granted";
+  // The chain a -> b -> c takes a round per hop and no quiet round after it (clock.hpp: an
+  // instant settles at the first round in which nobody published): rounds 0, 1 and 2 at most.
+  std::uint32_t deepest = 0;
+  for (const auto& [g, r] : max_round) {
+    EXPECT_LE(r, 2u) << "grant " << g;
+    deepest = std::max(deepest, r);
+  }
+  EXPECT_EQ(deepest, 2u) << "no instant went through the whole chain a -> b -> c";
   std::printf("[grants_skip] %zu grants over %.1f s sim in %llu clock samples (ticks: 1600 at sim_step 5 ms)\n",
-              instants.size(), 8.0, static_cast<unsigned long long>(samples));
+              instants.size(), static_cast<double>(*instants.rbegin()) * 1e-9, static_cast<unsigned long long>(samples));
 }
 
 TEST(ClockFree, PacesAtTheRealTimeFactorWithAFewSamplesPerSecond) {

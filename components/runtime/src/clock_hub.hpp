@@ -13,8 +13,8 @@
 // What a member sees is what a follower process sees (clock.hpp): every clock sample, as if
 // its own reader had taken it; it runs each lockstep round on its own executor and reports the
 // round through done(). The hub answers a round to the master once every active member has
-// reported it: next due instant = the members' earliest, delivered = their sum, time = their
-// latest. A sample one member writes to another in a round is queued at the reader before the
+// reported it: next due instant = the members' earliest, outstanding samples = their sum,
+// time = their latest. A sample one member writes to another in a round is queued at the reader before the
 // writer reports (intra-process delivery is synchronous), so the guarantee of clock.hpp holds
 // unchanged, and the same deployment gives the same outputs in a container or in processes
 // (integration/clock_test.cpp, ClockLockstep.ContainerAnswersOnce...).
@@ -65,24 +65,28 @@ struct DoneReport {
   std::uint32_t round = 0;
   std::int64_t ns = 0;
   std::int64_t next_due_ns = 0;
-  std::uint64_t delivered = 0;
+  /// Samples published since the previous report plus inputs holding one (clock.hpp; carried
+  /// in system::ClockDone::delivered).
+  std::uint64_t outstanding = 0;
   bool active = false;
 };
 
-/// Implemented by a member's runner. on_clock is called on the hub's DDS thread with the hub's
-/// lock held: it must only hand the sample over (no DDS call, no component lock).
+/// Implemented by a member's runner. on_clock and skip_round are called on the hub's DDS thread
+/// with the hub's fan-out lock held (not the lock done() takes): they must only hand the sample
+/// over (no DDS call, no component lock).
 class ClockMember {
  public:
   virtual void on_clock(const ClockSample& sample) = 0;
   /// Lockstep round `sample`, which the member would run as a no-op: round 0 with nothing due
   /// up to the grant (`next_due_ns`, from its last report, is later), or a later round of a
-  /// grant its clock already stands at with no input pending. Then it moves its clock to the
-  /// grant and returns true, and the hub answers the round for it without waking it (same hub
-  /// thread and lock as on_clock). Why this is exact: what a round delivers is what is queued
+  /// grant its clock already stands at with no input pending, and no work outside rounds since
+  /// its last report. Then it moves its clock to the grant, sets `*outstanding` (round 0: its
+  /// inputs holding a sample, delivered in round 1) and returns true, and the hub answers the
+  /// round for it without waking it (same hub thread and lock as on_clock). Why this is exact: what a round delivers is what is queued
   /// at the member's readers when the round arrives, and a sample queued there has already
   /// marked its port pending (intra-process delivery is synchronous; from another process the
   /// sample is taken by the receive thread ahead of the round behind it, clock.hpp).
-  virtual bool skip_round(const ClockSample& sample, std::int64_t next_due_ns) = 0;
+  virtual bool skip_round(const ClockSample& sample, std::int64_t next_due_ns, std::uint64_t* outstanding) = 0;
 
  protected:
   ~ClockMember() = default;

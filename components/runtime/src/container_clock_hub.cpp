@@ -60,6 +60,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
 
   bool join(ClockMember* member, const char* name, const char* run_id) override {
     if (run_id_ != (run_id ? run_id : "")) return false;
+    std::lock_guard<std::mutex> fan(fanout_mutex_);
     std::lock_guard<std::mutex> lock(mutex_);
     Entry e;
     e.member = member;
@@ -70,6 +71,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   }
 
   void leave(ClockMember* member) override {
+    std::lock_guard<std::mutex> fan(fanout_mutex_);  // no fan-out calls it after this returns
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.member == member; });
     if (it == entries_.end()) return;
@@ -146,11 +148,11 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       if (!e.active) continue;
       active = true;
       next_due = std::min(next_due, e.last.next_due_ns);
-      if (e.answered == key) delivered += e.last.delivered;
+      if (e.answered == key) delivered += e.last.outstanding;
     }
     d.ns(ns);
     d.next_due_ns(next_due);
-    d.delivered(delivered);
+    d.delivered(delivered);  // ClockDone::delivered carries the outstanding count (clock.hpp)
     d.active(active);
     // Under the hub's lock: replies leave in the order the rounds completed. A write refused by
     // DDS is recovered by the master's resend of the round (answered again from last_).
@@ -171,49 +173,61 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       if (!info.valid_data) continue;
       if (!sample.run_id().empty() && !run_id_.empty() && sample.run_id() != run_id_) continue;
       const ClockSample s = clock_sample_of(sample);
-      std::lock_guard<std::mutex> lock(mutex_);
-      ++received_;
-      if (sample.mode() == pliant::system::ClockMode::CLOCK_LOCKSTEP)
-        trace_.add("hrx", s.grant, s.round, info.source_timestamp.to_ns(), info.reception_timestamp.to_ns());
-      if (sample.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) {
-        for (const Entry& e : entries_) e.member->on_clock(s);
-        continue;
-      }
-      const Key key{s.epoch, s.grant, s.round};
-      if (have_current_ && key == current_) {
-        // A resend: the master did not get our reply (or matched us late): answer it again;
-        // or members are still at it: hand it again to those who have not answered.
-        if (answered_current_ && have_last_) {
-          writer_->write(&last_);
+      // Members are woken with only the fan-out lock held: a woken member that reports at once
+      // (done() takes mutex_) does not queue behind the rest of the fan-out, nor behind this
+      // thread when the wake-up preempted it (a convoy of 36 members on 2 cores otherwise).
+      std::lock_guard<std::mutex> fan(fanout_mutex_);
+      std::vector<ClockMember*> wake;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++received_;
+        if (sample.mode() != pliant::system::ClockMode::CLOCK_LOCKSTEP) {
+          for (const Entry& e : entries_) wake.push_back(e.member);
         } else {
-          for (const Entry& e : entries_)
-            if (e.answered != key) e.member->on_clock(s);
+          trace_.add("hrx", s.grant, s.round, info.source_timestamp.to_ns(), info.reception_timestamp.to_ns());
+          fan_out_locked(s, wake);
         }
+      }
+      for (ClockMember* m : wake) m->on_clock(s);
+    }
+  }
+
+  /// A lockstep round arrived: answers it (again) or marks who runs it, in `wake`. Holds mutex_.
+  void fan_out_locked(const ClockSample& s, std::vector<ClockMember*>& wake) {
+    const Key key{s.epoch, s.grant, s.round};
+    if (have_current_ && key == current_) {
+      // A resend: the master did not get our reply (or matched us late): answer it again;
+      // or members are still at it: hand it again to those who have not answered.
+      if (answered_current_ && have_last_) {
+        writer_->write(&last_);
+      } else {
+        for (const Entry& e : entries_)
+          if (e.answered != key) wake.push_back(e.member);
+      }
+      return;
+    }
+    current_ = key;
+    current_sample_ = s;
+    have_current_ = true;
+    answered_current_ = false;
+    for (Entry& e : entries_) {
+      // A member that ran a round of this master itself (not just joined) and for which
+      // this round is a no-op is answered here, without a wake-up (ClockMember::skip_round).
+      std::uint64_t outstanding = 0;
+      if (e.active && e.ran_epoch == key.epoch && e.member->skip_round(s, e.last.next_due_ns, &outstanding)) {
+        e.answered = key;
+        e.last.epoch = key.epoch;
+        e.last.grant = key.grant;
+        e.last.round = key.round;
+        e.last.outstanding = outstanding;
+        e.last.ns = std::max(e.last.ns, s.ns);
+        ++skipped_;
         continue;
       }
-      std::uint64_t skipped_before = skipped_;
-      current_ = key;
-      current_sample_ = s;
-      have_current_ = true;
-      answered_current_ = false;
-      for (Entry& e : entries_) {
-        // A member that ran a round of this master itself (not just joined) and for which
-        // this round is a no-op is answered here, without a wake-up (ClockMember::skip_round).
-        if (e.active && e.ran_epoch == key.epoch && e.member->skip_round(s, e.last.next_due_ns)) {
-          e.answered = key;
-          e.last.epoch = key.epoch;
-          e.last.grant = key.grant;
-          e.last.round = key.round;
-          e.last.delivered = 0;
-          e.last.ns = std::max(e.last.ns, s.ns);
-          ++skipped_;
-          continue;
-        }
-        e.member->on_clock(s);
-      }
-      trace_.add("hwoke", s.grant, s.round, static_cast<std::int64_t>(entries_.size() - (skipped_ - skipped_before)));
-      settle_locked(false);  // every member skipped: the round is answered now
+      wake.push_back(e.member);
     }
+    trace_.add("hwoke", s.grant, s.round, static_cast<std::int64_t>(wake.size()));
+    settle_locked(false);  // every member skipped: the round is answered now
   }
 
   DdsContext& dds_;
@@ -222,6 +236,9 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   dds::DataReader* reader_ = nullptr;
   std::int64_t started_steady_ns_ = 0;
 
+  // Lock order: fanout_mutex_ (the clock reader's thread, join, leave), then mutex_ (state;
+  // done() takes only this one).
+  std::mutex fanout_mutex_;
   std::mutex mutex_;
   std::vector<Entry> entries_;
   Key current_;

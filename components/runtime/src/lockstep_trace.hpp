@@ -3,7 +3,8 @@
 // PLIANT_LOCKSTEP_TRACE names a directory: then each runner (and the container's clock hub)
 // records, on the system clock (ns since the Unix epoch, the clock of DDS source timestamps, so
 // one host's processes line up), one event per step of each round it sees, and writes them at
-// exit to <dir>/<name>.<pid>.trace, one "wall_ns event grant round a b" line each.
+// exit to <dir>/<name>.<pid>.trace, one "wall_ns event grant round a b" line each (the
+// master's "pub": a = wall ns before the grant's write, b = the granted sim ns).
 // tools: tests/bench/lockstep_trace.py merges the files into a per-round timeline.
 // Internal to the runtime (not installed).
 

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <limits>
+#include <set>
 #include <thread>
 
 #include "construction.hpp"
@@ -56,6 +57,8 @@ constexpr std::int64_t kLockstepTimeoutNs = 5'000'000'000;          // wall
 constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
 // Lockstep: the longest the master runs grants in one executor pass (then commands, signals).
 constexpr std::int64_t kLockstepMaxPassNs = 20'000'000;             // wall
+// Lockstep: rounds of one grant at most (an on-sample loop at one instant never settles).
+constexpr std::uint32_t kLockstepMaxRounds = 256;
 // Lockstep start gate: the master waits at most this long (wall, from its activation) for the
 // joining reply of every participant named by --lockstep-followers before its first grant.
 constexpr std::int64_t kLockstepStartGateNs = 5'000'000'000;
@@ -120,8 +123,8 @@ class ComponentRunner::ClockListener : public dds::DataReaderListener {
       if (!sample.run_id().empty() && !r_.options_.run_id.empty() && sample.run_id() != r_.options_.run_id) continue;
       if (r_.trace_->on() && sample.mode() == pliant::system::ClockMode::CLOCK_LOCKSTEP)
         r_.trace_->add("rx", sample.grant(), sample.round(), info.source_timestamp.to_ns());
-      r_.take_clock_sample(hub::clock_sample_of(sample));
-      any = true;
+      // A lockstep round this process would run as a no-op is answered here (no wake-up).
+      if (r_.take_clock_sample(hub::clock_sample_of(sample))) any = true;
     }
     if (any) r_.wake_.notify();
   }
@@ -139,16 +142,21 @@ class ComponentRunner::HubMember final : public hub::ClockMember {
     r_.take_clock_sample(sample);
     r_.wake_.notify();
   }
-  bool skip_round(const hub::ClockSample& s, std::int64_t next_due_ns) override {
+  bool skip_round(const hub::ClockSample& s, std::int64_t next_due_ns, std::uint64_t* outstanding) override {
+    // Work outside a round since the member's last reply (a command, a lifecycle hook): its
+    // next due instant and its writes are only known once it replied itself.
+    if (r_.off_round_work_.load(std::memory_order_acquire)) return false;
+    std::uint64_t pending = 0;
     if (s.round == 0) {
       if (next_due_ns <= s.ns) return false;  // a timer is due: the member runs the round
+      pending = r_.pending_inputs();          // round 0 delivers nothing: reported, run in round 1
     } else {
       if (r_.clock_.now_ns() < s.ns) return false;  // it has not run this grant's round 0
-      for (const auto& p : r_.component_->ports_)
-        if (p->direction() == PortDirection::kInput && p->has_pending()) return false;
+      if (r_.pending_inputs() > 0) return false;
     }
     r_.clock_samples_received_.fetch_add(1, std::memory_order_relaxed);
     r_.clock_.advance_to(s.ns);
+    *outstanding = pending;
     return true;
   }
 
@@ -156,7 +164,7 @@ class ComponentRunner::HubMember final : public hub::ClockMember {
   ComponentRunner& r_;
 };
 
-void ComponentRunner::take_clock_sample(const hub::ClockSample& s) {
+bool ComponentRunner::take_clock_sample(const hub::ClockSample& s) {
   using pliant::system::ClockMode;
   clock_samples_received_.fetch_add(1, std::memory_order_relaxed);
   const auto kind = static_cast<ClockMode>(s.mode);
@@ -170,11 +178,47 @@ void ComponentRunner::take_clock_sample(const hub::ClockSample& s) {
       if (s.real_time_factor > 0) clock_.set_reference(s.ns, s.wall_ns, s.real_time_factor);
       break;
     case ClockMode::CLOCK_LOCKSTEP: {
+      const GrantKey key{s.epoch, s.grant, s.round};
       std::lock_guard<std::mutex> lock(grant_mutex_);
-      pending_grant_ = std::make_pair(GrantKey{s.epoch, s.grant, s.round}, s.ns);
+      // Through the hub the hub answers idle rounds (skip_round); on our own reader, we do.
+      if (!clock_hub_ && answer_idle_round_locked(key, s.ns)) return false;
+      pending_grant_ = std::make_pair(key, s.ns);
       break;
     }
   }
+  return true;
+}
+
+bool ComponentRunner::answer_idle_round_locked(const GrantKey& key, std::int64_t ns) {
+  // The executor is in a round, has one queued, did work outside rounds since its reply, or
+  // has not run a round of this master yet (joining: follow_lockstep decides where it starts).
+  if (lockstep_compat_ || !following_.load(std::memory_order_acquire) || off_round_work_.load(std::memory_order_acquire) ||
+      shutdown_requested_ || in_round_ || pending_grant_ || answered_.epoch == 0 || answered_.epoch != key.epoch)
+    return false;
+  if (key == answered_) {  // a resend: our reply was lost or the master matched late
+    write_clock_done(last_done_);
+    return true;
+  }
+  std::uint64_t pending = 0;
+  if (key.round == 0) {
+    if (last_done_.next_due_ns() <= ns) return false;  // a timer is due
+    pending = pending_inputs();
+  } else {
+    if (clock_.now_ns() < ns || pending_inputs() > 0) return false;
+  }
+  clock_.advance_to(ns);
+  pliant::system::ClockDone d = last_done_;
+  d.epoch(key.epoch);
+  d.grant(key.grant);
+  d.round(key.round);
+  d.ns(clock_.now_ns());
+  d.delivered(pending);
+  write_clock_done(d);
+  last_done_ = std::move(d);
+  answered_ = key;
+  idle_rounds_answered_.fetch_add(1, std::memory_order_relaxed);
+  trace_->add("idle", key.grant, key.round, static_cast<std::int64_t>(pending));
+  return true;
 }
 
 namespace {
@@ -198,11 +242,69 @@ class ComponentRunner::SystemListener : public dds::DataReaderListener {
   std::atomic<bool>& pending_;
 };
 
+// The lockstep master's pliant/clock_done reader: replies are taken on the DDS thread and the
+// executor is woken once per round, when the last participant it waits for has answered (or
+// for anything else: a join, a leave, a late or foreign reply), not once per reply.
+class ComponentRunner::DoneListener : public dds::DataReaderListener {
+ public:
+  struct Reply {
+    pliant::system::ClockDone done;
+    std::int64_t source_ns = 0;
+  };
+  /// `every_reply`: wake for each reply (PLIANT_LOCKSTEP_COMPAT, for benchmarks).
+  DoneListener(WakeSignal& wake, bool every_reply) : wake_(wake), every_reply_(every_reply) {}
+  void on_data_available(dds::DataReader* reader) override {
+    bool wake = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Reply r;
+      dds::SampleInfo info;
+      while (reader->take_next_sample(&r.done, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        r.source_ns = info.source_timestamp.to_ns();
+        const GrantKey key{r.done.epoch(), r.done.grant(), r.done.round()};
+        const auto it = waiting_.find(r.done.name());
+        if (key == expected_ && it != waiting_.end() && r.done.active()) {
+          waiting_.erase(it);
+          if (waiting_.empty() || every_reply_) wake = true;
+        } else {
+          wake = true;
+        }
+        inbox_.push_back(std::move(r));
+      }
+    }
+    if (wake) wake_.notify();
+  }
+  /// The executor opens round `key` and waits for `names`.
+  void expect(const GrantKey& key, std::set<std::string> names) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    expected_ = key;
+    waiting_ = std::move(names);
+  }
+  /// Every reply taken since the last call, in arrival order.
+  std::vector<Reply> take() {
+    std::vector<Reply> out;
+    std::lock_guard<std::mutex> lock(mutex_);
+    out.swap(inbox_);
+    return out;
+  }
+
+ private:
+  WakeSignal& wake_;
+  const bool every_reply_;
+  std::mutex mutex_;
+  std::vector<Reply> inbox_;
+  GrantKey expected_;
+  std::set<std::string> waiting_;
+};
+
 ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std::unique_ptr<Component>()>& factory)
     : options_(std::move(options)), clock_(options_.clock) {
   clock_mode_ = static_cast<int>(options_.clock_mode);
   if (options_.name.empty()) options_.name = options_.type;
   trace_ = std::make_unique<trace::LockstepTrace>(options_.name);
+  if (const char* compat = std::getenv("PLIANT_LOCKSTEP_COMPAT"); compat && *compat && std::string(compat) != "0")
+    lockstep_compat_ = true;
   start_wall_ns_ = Clock::wall_ns();
   auto& ctx = detail::construction_context();
   ctx.name = options_.name;
@@ -267,7 +369,8 @@ void ComponentRunner::open_system_endpoints() {
     if (options_.clock_master) {
       clock_writer_ = dds_->create_writer(topic, "sensor");
       // Latched: a (respawned) master gets each follower's newest reply, hence its time.
-      clock_done_reader_ = dds_->create_reader(done_topic, "latched", system_listener_.get(),
+      done_listener_ = std::make_unique<DoneListener>(wake_, lockstep_compat_);
+      clock_done_reader_ = dds_->create_reader(done_topic, "latched", done_listener_.get(),
                                                dds::StatusMask::data_available());
       peer_status_reader_ = dds_->create_reader(dds_->topic<pliant::system::ComponentStatus>(topics::kStatus),
                                                 "latched", nullptr, dds::StatusMask::none());
@@ -565,8 +668,8 @@ bool ComponentRunner::activate() {
   set_state(LifecycleState::ACTIVE, "");
   component_->log().info("active");
   if (options_.clock == ClockKind::kSim && !options_.clock_master) {
-    answered_ = GrantKey{};
-    send_clock_done(GrantKey{}, 0, true);  // joins the lockstep set; tells a new master our time
+    send_clock_done(GrantKey{}, true);  // joins the lockstep set; tells a new master our time
+    following_.store(true, std::memory_order_release);
   }
   // Samples that arrived before activation were taken without their callbacks (the executor
   // keeps the newest); hand each port's newest to its callback now, or a latched input
@@ -593,7 +696,15 @@ void ComponentRunner::deactivate() {
     return;
   }
   set_state(LifecycleState::INACTIVE);
-  if (options_.clock == ClockKind::kSim && !options_.clock_master) send_clock_done(answered_, 0, false);
+  if (options_.clock == ClockKind::kSim && !options_.clock_master) {
+    following_.store(false, std::memory_order_release);
+    GrantKey last;
+    {
+      std::lock_guard<std::mutex> lock(grant_mutex_);
+      last = answered_;
+    }
+    send_clock_done(last, false);
+  }
   if (!shutdown_requested_) component_->log().info("inactive: activities, on-sample callbacks and outputs paused");
 }
 
@@ -603,17 +714,23 @@ void ComponentRunner::finalize() {
     const double wall_s = static_cast<double>(Clock::steady_ns() - active_since_steady_ns_) * 1e-9;
     if (options_.clock_master) {
       component_->log().info("clock master ({}): sent {} clock samples over {:.2f} s wall, sim time {:.3f} s "
-                             "(achieved rtf {:.2f}); {} grants in {} rounds, {} participants not waited for; "
+                             "(achieved rtf {:.2f}); {} grants in {} rounds ({:.2f} per grant, {:.0f} us wall per "
+                             "round, {} executor wake-ups in rounds), {} participants not waited for; "
                              "lockstep participants: {}",
                              to_string(options_.clock_mode), clock_samples_sent_, wall_s, clock_.now_s(),
-                             wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_, lockstep_exclusions_,
-                             members_.size());
+                             wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_,
+                             grants_ > 0 ? static_cast<double>(rounds_) / static_cast<double>(grants_) : 0.0,
+                             rounds_ > 0 ? wall_s * 1e6 / static_cast<double>(rounds_) : 0.0, master_wakes_,
+                             lockstep_exclusions_, members_.size());
     } else {
       const std::uint64_t n = clock_samples_received_.load();
+      const std::uint64_t idle = idle_rounds_answered_.load();
       component_->log().info("clock follower ({}): received {} clock samples over {:.2f} s wall ({:.1f}/s), "
                              "sent {} replies{}",
                              to_string(clock_mode()), n, wall_s, wall_s > 0 ? static_cast<double>(n) / wall_s : 0.0,
-                             clock_dones_sent_, clock_hub_ ? " (through the container's clock hub)" : "");
+                             clock_dones_sent_ + idle,
+                             clock_hub_ ? std::string(" (through the container's clock hub)")
+                                        : fmt::format(" ({} idle rounds answered without waking the executor)", idle));
     }
   }
   if (state_ == LifecycleState::ACTIVE) deactivate();
@@ -970,25 +1087,21 @@ void ComponentRunner::resume_at(std::int64_t ns, const char* how) {
 }
 
 void ComponentRunner::read_clock_dones() {
-  if (!clock_done_reader_) return;
-  pliant::system::ClockDone d;
-  dds::SampleInfo info;
-  while (clock_done_reader_->take_next_sample(&d, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data || d.run_id() != options_.run_id || d.name() == options_.name) continue;
+  if (!done_listener_) return;
+  for (const DoneListener::Reply& r : done_listener_->take()) {
+    const pliant::system::ClockDone& d = r.done;
+    if (d.run_id() != options_.run_id || d.name() == options_.name) continue;
     const bool fresh = members_.find(d.name()) == members_.end();
     Member& m = members_[d.name()];
     if (fresh) m.index = static_cast<int>(members_.size());
-    if (trace_->on() && d.epoch() == epoch_)
-    {
-      trace_->add("rd", d.grant(), d.round(), info.source_timestamp.to_ns(), m.index * 1000000 + static_cast<std::int64_t>(d.delivered()));
-      trace_->add("rdr", d.grant(), d.round(), info.reception_timestamp.to_ns(), m.index);
-    }
+    if (d.epoch() == epoch_)
+      trace_->add("rd", d.grant(), d.round(), r.source_ns, m.index * 1000000 + static_cast<std::int64_t>(d.delivered()));
     m.active = d.active();
     m.ns = d.ns();
     m.next_due_ns = d.next_due_ns();
     if (epoch_ != 0 && d.epoch() == epoch_) {
       m.answered = GrantKey{d.epoch(), d.grant(), d.round()};
-      m.delivered = d.delivered();
+      m.outstanding = d.delivered();  // ClockDone::delivered carries the outstanding count (clock.hpp)
       if (m.excluded) component_->log().info("lockstep: '{}' answers again; waiting for it from now on", d.name());
       m.excluded = false;
     }
@@ -1025,7 +1138,7 @@ void ComponentRunner::publish_grant() {
     component_->log().warn("clock write failed on {} ({} so far): the round is resent", topics::kClock,
                            clock_write_failures_);
   }
-  trace_->add("pub", current_.grant, current_.round, before);
+  trace_->add("pub", current_.grant, current_.round, before, grant_ns_);
   ++clock_samples_sent_;
   round_sent_steady_ns_ = Clock::steady_ns();
 }
@@ -1066,7 +1179,7 @@ void ComponentRunner::write_clock_done(const pliant::system::ClockDone& d) {
     r.round = d.round();
     r.ns = d.ns();
     r.next_due_ns = d.next_due_ns();
-    r.delivered = d.delivered();
+    r.outstanding = d.delivered();
     r.active = d.active();
     clock_hub_->done(hub_member_.get(), r);
     return;
@@ -1078,7 +1191,24 @@ void ComponentRunner::write_clock_done(const pliant::system::ClockDone& d) {
   }
 }
 
-void ComponentRunner::send_clock_done(const GrantKey& key, std::uint64_t delivered, bool active) {
+std::uint64_t ComponentRunner::published_total() const {
+  std::uint64_t n = 0;
+  for (const auto& p : component_->ports_) n += p->samples_published();
+  return n;
+}
+
+std::uint64_t ComponentRunner::pending_inputs() const {
+  std::uint64_t n = 0;
+  for (const auto& p : component_->ports_)
+    if (p->direction() == PortDirection::kInput && p->has_pending()) ++n;
+  return n;
+}
+
+std::uint64_t ComponentRunner::outstanding(std::uint64_t since) const {
+  return (published_total() - since) + pending_inputs();
+}
+
+void ComponentRunner::send_clock_done(const GrantKey& key, bool active) {
   if (!clock_done_writer_ && !clock_hub_) return;
   pliant::system::ClockDone d;
   d.name(options_.name);
@@ -1088,11 +1218,18 @@ void ComponentRunner::send_clock_done(const GrantKey& key, std::uint64_t deliver
   d.round(key.round);
   d.ns(clock_.now_ns());
   d.next_due_ns(active ? detail::next_due_ns(component_->activities_) : std::numeric_limits<std::int64_t>::max());
-  d.delivered(delivered);
+  const std::uint64_t published = published_total();
+  d.delivered(outstanding(published_at_reply_));
   d.active(active);
+  std::lock_guard<std::mutex> lock(grant_mutex_);
   write_clock_done(d);
+  published_at_reply_ = published;
   ++clock_dones_sent_;
   last_done_ = d;
+  answered_ = key;
+  in_round_ = false;
+  // What the executor did outside rounds is in this reply: idle rounds may be answered again.
+  off_round_work_.store(false, std::memory_order_release);
 }
 
 void ComponentRunner::follow_lockstep() {
@@ -1101,15 +1238,16 @@ void ComponentRunner::follow_lockstep() {
   {
     std::lock_guard<std::mutex> lock(grant_mutex_);
     request.swap(pending_grant_);
+    if (!request) return;
+    if (request->first == answered_) {  // a resend: our reply was lost or the master (re)matched late
+      write_clock_done(last_done_);
+      trace_->add("resent", request->first.grant, request->first.round);
+      return;
+    }
+    in_round_ = true;  // until our reply: the DDS thread answers nothing for us
   }
-  if (!request) return;
   const auto& [key, ns] = *request;
   trace_->add("run", key.grant, key.round);
-  if (key == answered_) {  // a resend: our reply was lost or the master (re)matched late
-    write_clock_done(last_done_);
-    trace_->add("resent", key.grant, key.round);
-    return;
-  }
   if (answered_.epoch == 0 && ns > clock_.now_ns() + kLockstepMaxHorizonNs) {
     // Joining a run under way (this follower restarted): start at the granted time instead
     // of running every period since our activation. A fresh follower whose first grant is
@@ -1121,16 +1259,19 @@ void ComponentRunner::follow_lockstep() {
     detail::schedule_timers(component_->activities_, ns);
   }
   const std::uint64_t delivered = run_grant_round(ns, true);
-  if (state_ != LifecycleState::ACTIVE) return;
-  answered_ = key;
+  if (state_ != LifecycleState::ACTIVE) {
+    std::lock_guard<std::mutex> lock(grant_mutex_);
+    in_round_ = false;
+    return;
+  }
   trace_->add("ran", key.grant, key.round, static_cast<std::int64_t>(delivered));
-  send_clock_done(key, delivered_since_done_ + delivered, true);
-  delivered_since_done_ = 0;
+  send_clock_done(key, true);
   trace_->add("done", key.grant, key.round);
 }
 
 void ComponentRunner::drive_lockstep() {
   trace_->add("wake", current_.grant, current_.round);
+  if (round_open_) ++master_wakes_;
   read_clock_dones();
   const std::int64_t pass_start = Clock::steady_ns();
   for (;;) {
@@ -1213,16 +1354,17 @@ void ComponentRunner::drive_lockstep() {
       }
       ++current_.grant;
       current_.round = 0;
+      compat_quiet_round_ = false;
       grant_ns_ = t;
       round_open_ = true;
       ++grants_;
     } else {
       bool all = true;
-      std::uint64_t total = own_delivered_;
+      std::uint64_t total = own_outstanding_;
       for (auto& [name, m] : members_) {
         if (!m.active || m.excluded) continue;
         if (m.answered == current_) {
-          total += m.delivered;
+          total += m.outstanding;
           continue;
         }
         all = false;
@@ -1242,19 +1384,44 @@ void ComponentRunner::drive_lockstep() {
                                                round_started_steady_ns_ + kLockstepTimeoutNs + 1);
         return;
       }
-      if (current_.round > 0 && total == 0) {
-        round_open_ = false;  // quiet: every sample up to grant_ns_ has reached its callback
+      if (total == 0 && lockstep_compat_ && !compat_quiet_round_) {
+        compat_quiet_round_ = true;  // PLIANT_LOCKSTEP_COMPAT: the quiet round of before (benchmarks)
+        total = 1;
+      }
+      if (total == 0) {
+        // Settled: nobody published a sample in this round (or, round 0, at this instant) and
+        // no input holds one; every sample up to grant_ns_ has reached its callback.
+        round_open_ = false;
         trace_->add("quiet", current_.grant, current_.round);
+        continue;
+      }
+      if (current_.round + 1 >= kLockstepMaxRounds) {
+        // A loop of on-sample callbacks answering each other at one instant never settles.
+        if (worth_logging(++round_cap_hits_))
+          component_->log().warn("lockstep: grant {} (t = {:.3f} s) still had {} samples outstanding after {} rounds "
+                                 "(an on-sample loop?); the next instant is granted ({} such grants so far)",
+                                 current_.grant, static_cast<double>(grant_ns_) * 1e-9, total, kLockstepMaxRounds,
+                                 round_cap_hits_);
+        round_open_ = false;
         continue;
       }
       ++current_.round;
     }
-    // Open the round: everyone (this process too) runs it.
+    // Open the round: everyone (this process too) runs it; the replies wake us once, when the
+    // last participant waited for has answered.
     ++rounds_;
+    {
+      std::set<std::string> waiting;
+      for (const auto& [name, m] : members_)
+        if (m.active && !m.excluded) waiting.insert(name);
+      done_listener_->expect(current_, std::move(waiting));
+    }
     publish_grant();
     round_started_steady_ns_ = round_sent_steady_ns_;
-    own_delivered_ = run_grant_round(grant_ns_, current_.round == 0);
-    trace_->add("own", current_.grant, current_.round, static_cast<std::int64_t>(own_delivered_));
+    run_grant_round(grant_ns_, current_.round == 0);
+    own_outstanding_ = outstanding(own_published_);
+    own_published_ = published_total();
+    trace_->add("own", current_.grant, current_.round, static_cast<std::int64_t>(own_outstanding_));
     if (state_ != LifecycleState::ACTIVE) return;
     read_clock_dones();
   }
@@ -1337,6 +1504,8 @@ int ComponentRunner::run() {
         handle_lifecycle_commands();
         handle_stop_commands();
         handle_parameter_requests();
+        // Their hooks may have written or rescheduled: idle rounds wait for our next reply.
+        off_round_work_.store(true, std::memory_order_release);
       }
       const bool in_rounds = lockstep() && state_ == LifecycleState::ACTIVE;  // inputs drained by the rounds
       // Again while a drain left an input pending (a reply that came back on this thread from

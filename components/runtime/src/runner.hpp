@@ -95,6 +95,7 @@ class ComponentRunner : public detail::ComponentHost {
   class ClockListener;
   class SystemListener;
   class HubMember;
+  class DoneListener;
 
   void open_system_endpoints();
   void close_system_endpoints();
@@ -152,7 +153,19 @@ class ComponentRunner : public detail::ComponentHost {
   /// Runs this process's share of a grant round: the timers up to `until_ns` (round 0), then
   /// every sample that arrived to its callbacks. Returns the samples delivered.
   std::uint64_t run_grant_round(std::int64_t until_ns, bool run_timers);
-  void send_clock_done(const GrantKey& key, std::uint64_t delivered, bool active);
+  /// What a lockstep reply reports as outstanding (clock.hpp): samples this component published
+  /// since its previous reply (`since` is the count then, see published_total) plus its inputs
+  /// with a sample waiting. 0 from every participant: the instant is settled.
+  std::uint64_t outstanding(std::uint64_t since) const;
+  std::uint64_t published_total() const;
+  std::uint64_t pending_inputs() const;
+  /// A follower's reply to round `key` (its outstanding samples); the join / leave reply when
+  /// `key` is empty. Takes grant_mutex_.
+  void send_clock_done(const GrantKey& key, bool active);
+  /// A follower's DDS thread: answers lockstep round (key, ns) itself, without waking the
+  /// executor, when the round would do nothing here (the hub's skip_round for a process);
+  /// returns whether it did. grant_mutex_ held.
+  bool answer_idle_round_locked(const GrantKey& key, std::int64_t ns);
   void drive_lockstep();
   void publish_grant();
   void publish_free_reference();
@@ -163,7 +176,8 @@ class ComponentRunner : public detail::ComponentHost {
   void resume_at(std::int64_t ns, const char* how);
   void read_clock_dones();
   /// A pliant/clock sample of this run, from our own reader or the container's hub (any thread).
-  void take_clock_sample(const hub::ClockSample& sample);
+  /// Returns whether the executor has to be woken (false: an idle round answered here).
+  bool take_clock_sample(const hub::ClockSample& sample);
   /// A lockstep reply: to the container's hub, else on pliant/clock_done.
   void write_clock_done(const pliant::system::ClockDone& done);
 
@@ -231,10 +245,18 @@ class ComponentRunner : public detail::ComponentHost {
   std::int64_t active_since_steady_ns_ = 0;
   // Lockstep follower: the newest grant round seen (DDS thread -> executor).
   std::mutex grant_mutex_;
+  // grant_mutex_ also guards answered_, last_done_ and the reply writes (in round order).
   std::optional<std::pair<GrantKey, std::int64_t>> pending_grant_;
   GrantKey answered_;
-  std::uint64_t delivered_since_done_ = 0;
   pliant::system::ClockDone last_done_;
+  std::uint64_t published_at_reply_ = 0;  // published_total() at the last reply (executor)
+  /// The executor did work outside a round (system commands, lifecycle) since its last reply:
+  /// nothing answers a round for it until it replied itself (its next due instant, its writes).
+  std::atomic<bool> off_round_work_{true};
+  /// Follower: active and joined the lockstep set (the DDS thread may answer idle rounds).
+  std::atomic<bool> following_{false};
+  std::atomic<std::uint64_t> idle_rounds_answered_{0};
+  bool in_round_ = false;  // the executor took a grant round and has not replied yet (grant_mutex_)
   // Lockstep master.
   struct Member {
     bool active = false;
@@ -242,20 +264,27 @@ class ComponentRunner : public detail::ComponentHost {
     GrantKey answered;
     std::int64_t ns = 0;
     std::int64_t next_due_ns = 0;
-    std::uint64_t delivered = 0;
+    std::uint64_t outstanding = 0;
     int index = 0;  // trace id (order of first reply)
   };
   std::map<std::string, Member> members_;
+  std::unique_ptr<DoneListener> done_listener_;
   std::unique_ptr<trace::LockstepTrace> trace_;  // PLIANT_LOCKSTEP_TRACE (lockstep_trace.hpp)
   std::uint64_t epoch_ = 0;
   GrantKey current_;
   std::int64_t grant_ns_ = 0;
   bool round_open_ = false;
   bool start_gate_open_ = false;  // the first grant of this activation may go out (drive_lockstep)
-  std::uint64_t own_delivered_ = 0;
+  std::uint64_t own_outstanding_ = 0, own_published_ = 0;
   std::int64_t round_started_steady_ns_ = 0, round_sent_steady_ns_ = 0;
   std::int64_t pace_steady_ns_ = 0, pace_sim_ns_ = 0;
-  std::uint64_t grants_ = 0, rounds_ = 0, lockstep_exclusions_ = 0;
+  std::uint64_t grants_ = 0, rounds_ = 0, lockstep_exclusions_ = 0, round_cap_hits_ = 0;
+  std::uint64_t master_wakes_ = 0;
+  /// PLIANT_LOCKSTEP_COMPAT=1 (benchmarks compare in one build): the protocol's cost before
+  /// 2026-12-21: a quiet round after the settling one, the master woken by every reply, every
+  /// round run by the executor (no idle rounds answered on the DDS thread).
+  bool lockstep_compat_ = false;
+  bool compat_quiet_round_ = false;  // executor passes into drive_lockstep while a round was open
   // Free master: the reference it publishes, and its own pace (execution.hpp).
   detail::FreeMasterPace free_pace_;
   bool free_reference_seen_ = false;  // executor: timers rescheduled at the first reference

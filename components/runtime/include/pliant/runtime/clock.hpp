@@ -13,9 +13,14 @@
 //           instant is queued at every reader before round 1 goes out, so round 1 delivers it in
 //           port order, not in whichever writer happened to be quicker). Once every participant
 //           replied, the master sends round 1, 2, ... of the same grant (deliver the samples that
-//           arrived to the on-sample callbacks, clock at t, port by port; reply with how many were
-//           delivered) until a round in which nobody
-//           delivered anything. Only then does it grant the next instant at which any
+//           arrived to the on-sample callbacks, clock at t, port by port) until the instant is
+//           settled: every reply counts the samples its component published since its previous
+//           reply plus its inputs holding one (ClockDone::delivered carries that count), and a
+//           round in which that is 0 everywhere (the master's own share too) leaves nothing to
+//           deliver: what was published before it was delivered in it. An instant whose samples
+//           make one hop (timers write, callbacks only read) takes 2 rounds, one whose timers
+//           write nothing takes 1; at most 256 (an on-sample loop, logged). Only then does the
+//           master grant the next instant at which any
 //           participant has an activity due (idle time is skipped), at most 1 s ahead, and
 //           never faster than real_time_factor (a ceiling here: nobody falls behind, a slow
 //           participant slows the run). On-sample callbacks run only inside rounds, never at
@@ -41,8 +46,13 @@
 //           acknowledgments are not waited for: Fast DDS acknowledges at the writer's next
 //           heartbeat, seconds later. A participant that answers no round for 5 s wall
 //           (killed, hung) is not waited for until it answers again.
-//           Cost per follower: two or more clock samples per instant at which something is
-//           due (one round per hop of an on-sample chain, plus a quiet one), none per step.
+//           Cost per follower: one or more clock samples per instant at which something is
+//           due (one round per hop of an on-sample chain), none per step. A follower whose
+//           round would do nothing (nothing due, no input waiting, no work outside rounds since
+//           its reply) is answered by its DDS thread (or its container's hub) without waking its
+//           executor; the master's executor wakes once per round, at the last reply it waits for.
+//           PLIANT_LOCKSTEP_COMPAT=1 restores the earlier cost (a quiet round after the settling
+//           one, a master wake-up per reply, no idle answers) for benchmarks of one build.
 // free      The master publishes a time reference (sim ns at wall ns, real_time_factor) when
 //           it starts and five times per wall second; every process extrapolates its clock
 //           from it (monotonic) and fires its timers on the wall instants that map to their
