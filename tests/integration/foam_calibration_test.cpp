@@ -17,8 +17,9 @@ namespace {
 using Outcome = pliant::testing::DeploymentOutcome;
 }  // namespace
 
-// Measured (bar soft seed 1, model_refine 2 + gravity, 2 probes): E_fit 8255 Pa for a drawn
-// 8698 Pa (-5.1 %, 2.2 SE), E_model 6825 Pa; the bound is the 10 % goal.
+// Measured (bar soft seed 1, model_refine 2 + gravity, 2 probes): E_fit 8256 Pa for a drawn
+// 8698 Pa (-5.1 %, 2.2 SE), E_model 7195 Pa (with the estimator's gravity); the bound is the
+// issue's 10 % goal.
 TEST(FoamCalibration, FitsTheSoftBarWithinTheGoalAndWritesTheRecord) {
   const std::string dir = ::testing::TempDir();
   const std::string record = dir + "/pliant-foam-material-bar-soft.txt";
@@ -39,12 +40,17 @@ TEST(FoamCalibration, FitsTheSoftBarWithinTheGoalAndWritesTheRecord) {
   EXPECT_LT(o.at("residual_N"), 0.05);
   EXPECT_TRUE(o.success) << o.tail();
   const pliant::fem::MaterialRecord r = pliant::fem::read_material_record(record);
-  // The record carries the estimator's effective E (its own mesh, no gravity: fem_deformation
-  // uses it) and the material's modulus beside it.
+  // The record carries the estimator's effective E (its own mesh with the gravity the rigid
+  // chain runs with, estimator_gravity: fem_deformation uses it) and the material's modulus
+  // beside it.
   EXPECT_NEAR(r.youngs_modulus, o.at("E_model_Pa"), 1e-6 * o.at("E_model_Pa"));
   EXPECT_NEAR(r.material_youngs_modulus, o.at("E_fit_Pa"), 1e-6 * o.at("E_fit_Pa"));
-  // Measured: E_model 6825 Pa (-21.5 % of the drawn 8698 Pa: the coarse mesh's locking).
+  EXPECT_DOUBLE_EQ(r.estimator_gravity[2], -9.81);
+  // Measured: E_model 6825 Pa fitted without gravity, 7195 Pa (+5.4 %) with it (the sag softens
+  // the axial pull, so the gravity-free fit read a softer E): below the material's (the coarse
+  // mesh's locking) and above the gravity-free value by more than 3 % (64-110 s wall).
   EXPECT_LT(o.at("E_model_Pa"), o.at("E_fit_Pa"));
+  EXPECT_GT(o.at("E_model_Pa"), 6825.0 * 1.03);
   EXPECT_EQ(r.object, "bar");
   EXPECT_EQ(r.density, 26.0);  // Table 2's Bultex 26, the catalogue
 }
