@@ -137,6 +137,11 @@ pliant_add_deployment_test(replay_regression_integration_test SOURCE replay_regr
   DEPS pliant_mcap pliant_idl pliant_test_child
   COMPONENTS needle_bench needle_metrics magnetic_tracker needle_ekf needle_steering)
 
+# --- cable routing bundle (deployments/cable_routing.xml), domain 74: scenarios 1 and 5 -------
+pliant_add_deployment_test(cable_routing_integration_test SOURCE cable_routing_test.cpp TIMEOUT 240
+  LABEL routing
+  COMPONENTS cable_bench fixture_localizer cable_routing routing_executor routing_metrics)
+
 # --- dough shape-control bundle (deployments/dough_shape_control.xml), domains 201-209 -------
 pliant_add_deployment_test(dough_integration_test SOURCE dough_test.cpp TIMEOUT 180
   LABEL dough
