@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <chrono>
 
 #include "hwsim/foam_bench/foam_press.hpp"
 #include "hwsim/foam_bench/foam_truth.hpp"
@@ -94,19 +93,26 @@ TEST(FoamTruth, ViscousBranchGivesHysteresisAndRelaxation) {
   EXPECT_LT(f0, 1.4 * f1);  // 1 + g plus the bar's own inertia and air damping during the ramp
 }
 
-TEST(FoamTruth, StepCostOnTheFineBar) {
+// The fine bar's cost per step is a benchmark's business (its wall time swings with the load:
+// a 60 ms bound here failed at load 37); what a test can pin is the work: ten 10 ms steps of a
+// slow lift converge on the factorization of the first (1 for the 10 steps measured; 2 allows
+// one refresh) to a residual far below the sensor's resolution (9e-8 N measured).
+TEST(FoamTruth, TenStepsOnTheFineBarReuseTheirFactorization) {
   FoamTruth t(bar_options(9000, 0.25));
   t.close_hand();
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto before = t.counters();
   for (int s = 0; s < 10; ++s) {
     t.set_grasp_motion(lift(0.0005 * s));
     t.step(0.01);
   }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 10;
-  std::printf("fine bar: %d nodes, %d tets, %.2f ms per step\n", t.object().mesh.node_count(),
-              t.object().mesh.tet_count(), ms);
-  EXPECT_EQ(t.counters().solver_failures, 0u);
-  EXPECT_LT(ms, 60.0);
+  const auto& c = t.counters();
+  std::printf("fine bar: %d nodes, %d tets, %.2f factorizations per step, residual %.3g N\n",
+              t.object().mesh.node_count(), t.object().mesh.tet_count(),
+              static_cast<double>(c.factorizations - before.factorizations) / 10.0, c.last_residual);
+  EXPECT_EQ(c.solver_failures, 0u);
+  EXPECT_EQ(c.steps - before.steps, 10u);
+  EXPECT_LE(c.factorizations - before.factorizations, 2u);
+  EXPECT_LT(c.last_residual, 1e-6);
 }
 
 TEST(FoamPress, SeedProtocolOnACubeGivesALoopAboveTheLongTermModulus) {
