@@ -114,6 +114,13 @@ std::string one_draw(Rng& rng, int n, const RandomLayoutOptions& o, RandomLayout
   out->m_start = {f.x() + chord * std::cos(o.f.theta), f.y() + chord * std::sin(o.f.theta), o.f.theta};
   const Vec2 along = unit(o.f.theta);
   if ((pins[0].center - f).dot(along) + pins[0].radius + 0.04 > chord) return "M's start not beyond pin 1";
+  // The start cable bows sideways (~2 cm for the 5 mm of start_bow over ~0.2 m): pin 1's surface
+  // keeps start_line_clearance off the start line (seed 4 at 11 mm: the bench refused the start).
+  {
+    const Vec2 d = pins[0].center - f;
+    if (std::abs(along.x() * d.y() - along.y() * d.x()) - pins[0].radius < o.start_line_clearance)
+      return "pin 1 too close to the start cable (its bow)";
+  }
   for (int j = 0; j < n; ++j)
     if ((out->m_start.p() - pins[j].center).norm() < pins[j].radius + 0.045) return "M's start on a pin";
   out->pins = pins;
