@@ -205,6 +205,28 @@ bool is_keyed() {
   return type.m_isGetKeyDefined;
 }
 inline bool finite(const eprosima::fastrtps::Duration_t& d) { return !(d == eprosima::fastrtps::c_TimeInfinite); }
+
+/// The serialized size a bounded T's DDS writer preallocates (fastddsgen's m_typeSize); 0 for
+/// an unbounded T, whose writer sizes each sample's payload to fit.
+template <class T>
+std::uint32_t max_serialized_size() {
+  static const std::uint32_t size = [] {
+    typename pliant::idl::TypeTraits<T>::PubSubType type;
+    return type.is_bounded() ? type.m_typeSize : 0u;
+  }();
+  return size;
+}
+/// The sample's serialized size if it exceeds what its bounded type allows (DDS would refuse
+/// the write), else nullopt.
+template <class T>
+std::optional<std::uint32_t> serialized_size_over_bound(const T& sample) {
+  const std::uint32_t bound = max_serialized_size<T>();
+  if (bound == 0) return std::nullopt;
+  static typename pliant::idl::TypeTraits<T>::PubSubType type;
+  const std::uint32_t size = type.getSerializedSizeProvider(const_cast<T*>(&sample))();
+  if (size <= bound) return std::nullopt;
+  return size;
+}
 }  // namespace detail
 
 template <class T>
@@ -291,6 +313,15 @@ class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWr
       }
       dds_writes_.fetch_add(1, std::memory_order_relaxed);
     } else {
+      // DDS refuses a sample over its type's bounds; the local path refuses it too, so the
+      // writer learns it with or without a remote reader and a local reader never gets what a
+      // remote one could not (RunnerFaults.RefusedWriteIsCountedAndReported).
+      if (const auto size = detail::serialized_size_over_bound(sample)) {
+        record_fault(PortFault::kWriteFailure, 1,
+                     fmt::format("write failed: a sample of {} bytes exceeds the {} bytes of type {} on '{}'", *size,
+                                 detail::max_serialized_size<T>(), type_name_, topic_));
+        return false;
+      }
       dds_skipped_.fetch_add(1, std::memory_order_relaxed);
     }
     if (local_) {
