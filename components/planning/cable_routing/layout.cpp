@@ -114,8 +114,8 @@ std::string one_draw(Rng& rng, int n, const RandomLayoutOptions& o, RandomLayout
   out->m_start = {f.x() + chord * std::cos(o.f.theta), f.y() + chord * std::sin(o.f.theta), o.f.theta};
   const Vec2 along = unit(o.f.theta);
   if ((pins[0].center - f).dot(along) + pins[0].radius + 0.04 > chord) return "M's start not beyond pin 1";
-  // The start cable bows sideways (~2 cm for the 5 mm of start_bow over ~0.2 m): pin 1's surface
-  // keeps start_line_clearance off the start line (seed 4 at 11 mm: the bench refused the start).
+  // The start cable bows sideways (~2.6 cm for the 5 mm of start_bow over ~0.2 m): pin 1's surface
+  // keeps start_line_clearance off the start line (seeds 4, 6, 8, 9, 11, 13 at 0-22 mm: the bench refused the start).
   {
     const Vec2 d = pins[0].center - f;
     if (std::abs(along.x() * d.y() - along.y() * d.x()) - pins[0].radius < o.start_line_clearance)

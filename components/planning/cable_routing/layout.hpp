@@ -55,7 +55,7 @@ struct RandomLayoutOptions {
   double segment_clearance = 0.012;              ///< m, a straight cable segment to another pin's surface
   double max_length = 0.62;                      ///< m, the whole nominal cable (F can let out the rest)
   double start_bow = 0.005;                      ///< m, start chord = start_length - this (a shallow bow)
-  double start_line_clearance = 0.022;           ///< m, pin 1's surface to the start line (the start cable bows ~2 cm)
+  double start_line_clearance = 0.03;            ///< m, pin 1's surface to the start line (the start cable bows ~2.6 cm downwards)
   int max_draws = 500;                           ///< layouts tried before giving up
   bool IsValid(std::string* why = nullptr) const;
 };

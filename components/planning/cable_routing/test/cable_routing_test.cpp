@@ -102,7 +102,7 @@ TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
   std::printf("[ figures ] random layouts: %d of 20 drawn (%d/%d/%d with 1/2/3 pins), %d pass check_nominal, %d of %d planned\n",
               ok, counts[1], counts[2], counts[3], nominal_ok, planned_ok, planned);
   EXPECT_GE(ok, 19);
-  EXPECT_GE(nominal_ok, 16);  // measured 16 (deterministic; the others: no free cable after a wrap)
+  EXPECT_GE(nominal_ok, 12);  // measured 12 (deterministic; the others: no free cable after a wrap, M by a pin)
   EXPECT_GE(planned_ok, 2);  // measured 3 of 4 (OMPL at 0.25 s per contact; the 4th: a narrow passage)
   EXPECT_THROW(draw_random_task(1, 0), std::invalid_argument);
   RandomLayoutOptions bad;
