@@ -98,6 +98,7 @@ struct AuroraEmulator::Impl {
   AuroraEmulatorOptions opt;
   PoseProvider poses;
   TimeSource clock;
+  TimeRuns clock_runs;  // empty: the clock always runs
 
   int master = -1;
   int held_slave = -1;  // keeps the slave side alive between client sessions
@@ -427,7 +428,9 @@ void AuroraEmulator::Impl::reply_bytes(std::vector<std::uint8_t> bytes, bool tra
   // emulator's clock (deployment time: a sim clock faster than real time speeds the line up
   // with everything else; its step is the pacing's granularity). The pty gets chunks of up
   // to 16 bytes, each when its last byte would have left the wire.
-  const double byte_s = opt.pace_bytes ? 10.0 / static_cast<double>(baud.load()) : 0.0;
+  // A clock that stands while the host waits for this reply (lockstep) cannot pace it.
+  const bool can_pace = opt.pace_bytes && (!clock_runs || clock_runs());
+  const double byte_s = can_pace ? 10.0 / static_cast<double>(baud.load()) : 0.0;
   const double start_t = byte_s > 0.0 ? clock() : 0.0;
   const auto wall_limit = std::chrono::steady_clock::now() + std::chrono::milliseconds(20) +
                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -777,7 +780,8 @@ void AuroraEmulator::Impl::dispatch(const ndi::Command& c) {
 
 // ---------------------------------------------------------------------------------------
 
-AuroraEmulator::AuroraEmulator(AuroraEmulatorOptions options, PoseProvider poses, TimeSource clock)
+AuroraEmulator::AuroraEmulator(AuroraEmulatorOptions options, PoseProvider poses, TimeSource clock,
+                               TimeRuns clock_runs)
     : impl_(std::make_unique<Impl>()) {
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument("AuroraEmulatorOptions: " + why);
@@ -785,6 +789,7 @@ AuroraEmulator::AuroraEmulator(AuroraEmulatorOptions options, PoseProvider poses
   Impl& m = *impl_;
   m.opt = std::move(options);
   m.poses = std::move(poses);
+  m.clock_runs = std::move(clock_runs);
   if (clock) {
     m.clock = std::move(clock);
   } else {

@@ -76,6 +76,10 @@ using PoseProvider = std::function<CoilTruth(int tool_index, double t_s)>;
 /// Emulator time in seconds (for example the bench's simulation clock). Must not go
 /// backwards.
 using TimeSource = std::function<double()>;
+/// Whether the time source moves while the emulator waits on it (a wall clock, a free or ticks
+/// sim clock), as opposed to one that stands still until the host has answered (a lockstep sim
+/// clock: time stands during the round in which the driver waits for the reply).
+using TimeRuns = std::function<bool()>;
 
 struct AuroraEmulatorOptions {
   /// If set, a symlink at this path is pointed (atomically) at the slave device, so that a
@@ -187,7 +191,11 @@ class AuroraEmulator {
   /// Creates the pty (and symlink) and starts the thread. Throws std::invalid_argument for
   /// invalid options or a null pose provider, std::runtime_error if the pty or symlink cannot
   /// be made. An empty time source means steady-clock seconds since construction.
-  AuroraEmulator(AuroraEmulatorOptions options, PoseProvider poses, TimeSource clock = {});
+  /// `clock_runs` (empty: always) says whether byte pacing can wait on the clock: where it
+  /// does not run by itself, the line's wire time cannot pass on it and replies go out at once
+  /// (they used to wait for a 20 ms wall-time bound per reply, which a 40 Hz tracker on a
+  /// lockstep clock paid at every poll); the reported pose's latency_s is unaffected.
+  AuroraEmulator(AuroraEmulatorOptions options, PoseProvider poses, TimeSource clock = {}, TimeRuns clock_runs = {});
   ~AuroraEmulator();  ///< stops the thread, closes the pty, removes its symlink
   AuroraEmulator(const AuroraEmulator&) = delete;
   AuroraEmulator& operator=(const AuroraEmulator&) = delete;

@@ -217,7 +217,8 @@ class NeedleBench : public runtime::Component {
       PLIANT_THROW_UNLESS(ao.IsValid(&why), runtime::ConfigureError, "tracker options: {}", why);
       try {
         aurora_ = std::make_unique<AuroraEmulator>(
-            ao, [this](int tool, double t) { return coil_truth(tool, t); }, [this] { return now_s(); });
+            ao, [this](int tool, double t) { return coil_truth(tool, t); }, [this] { return now_s(); },
+            [this] { return clock().runs_while_waiting(); });
       } catch (const std::exception& e) {
         throw runtime::ConfigureError(fmt::format("cannot start the Aurora emulator at '{}': {}", *tracker_device_, e.what()));
       }

@@ -172,6 +172,7 @@ bool ComponentRunner::take_clock_sample(const hub::ClockSample& s) {
                                   : kind == ClockMode::CLOCK_FREE ? runtime::ClockMode::kFree
                                                                   : runtime::ClockMode::kLockstep;
   clock_mode_.store(static_cast<int>(mode), std::memory_order_release);
+  clock_.set_mode(mode);
   switch (kind) {
     case ClockMode::CLOCK_TICKS: clock_.advance_to(s.ns); break;
     case ClockMode::CLOCK_FREE:
@@ -299,7 +300,7 @@ class ComponentRunner::DoneListener : public dds::DataReaderListener {
 };
 
 ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std::unique_ptr<Component>()>& factory)
-    : options_(std::move(options)), clock_(options_.clock) {
+    : options_(std::move(options)), clock_(options_.clock, options_.clock_mode) {
   clock_mode_ = static_cast<int>(options_.clock_mode);
   if (options_.name.empty()) options_.name = options_.type;
   trace_ = std::make_unique<trace::LockstepTrace>(options_.name);

@@ -615,6 +615,30 @@ TEST(AuroraEmulator, BytePacingFollowsTheEmulatorClock) {
   EXPECT_LT(wall, 0.75 * wire);
 }
 
+TEST(AuroraEmulator, AClockThatStandsWhileTheHostWaitsDoesNotPaceTheReply) {
+  // A lockstep sim clock stands until the driver, which waits for this reply, has answered the
+  // round: pacing on it can only end at the wall-time bound (20 ms + 4x the wire time per
+  // reply, every 40 Hz poll). Told that the clock does not run, the emulator sends at once.
+  auto reply_time = [](bool clock_runs) {
+    SimClock frozen;
+    frozen.set(1.0);
+    hwsim::AuroraEmulatorOptions o;  // pace_bytes
+    hwsim::AuroraEmulator emu(o, fixed_truth, frozen.source(), [clock_runs] { return clock_runs; });
+    Client c(emu.device_path(), 9600);
+    c.start_tracking();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_TRUE(r);
+    return std::make_pair(dt, r ? (r->text.size() + 5) * 10.0 / 9600.0 : 0.0);
+  };
+  const auto [stood, wire] = reply_time(true);
+  ASSERT_GT(wire, 0.06);
+  EXPECT_GE(stood, 0.95 * (0.02 + 4.0 * wire)) << "a standing clock paced up to the wall bound";
+  const auto [unpaced, wire2] = reply_time(false);
+  EXPECT_LT(unpaced, 0.5 * wire2);
+}
+
 TEST(AuroraEmulator, OptionsAreValidated) {
   hwsim::AuroraEmulatorOptions o;
   std::string why;

@@ -92,8 +92,16 @@ inline const char* to_string(ClockMode mode) {
 
 class Clock {
  public:
-  explicit Clock(ClockKind kind = ClockKind::kWall) : kind_(kind) {}
+  explicit Clock(ClockKind kind = ClockKind::kWall, ClockMode mode = ClockMode::kFree) : kind_(kind), mode_(mode) {}
   ClockKind kind() const { return kind_; }
+  /// How a sim clock advances (meaningless for a wall clock); a follower learns it from the
+  /// master's samples (set_mode).
+  ClockMode mode() const { return mode_.load(std::memory_order_acquire); }
+  void set_mode(ClockMode mode) { mode_.store(mode, std::memory_order_release); }
+  /// Whether time can pass while a component waits inside one of its activities: false only
+  /// on a lockstep sim clock, which stands until every participant has answered the round.
+  /// A device emulator pacing bytes on this clock must not wait for it then.
+  bool runs_while_waiting() const { return kind_ == ClockKind::kWall || mode() != ClockMode::kLockstep; }
   /// ns on the deployment clock. A sim clock with a free-mode reference extrapolates it, and
   /// never returns less than it returned before.
   std::int64_t now_ns() const {
@@ -162,6 +170,7 @@ class Clock {
 
  private:
   ClockKind kind_;
+  std::atomic<ClockMode> mode_;
   std::atomic<std::int64_t> sim_ns_{0};
   mutable std::atomic<std::int64_t> last_ns_{0};
   std::atomic<bool> has_reference_{false};
