@@ -573,29 +573,38 @@ TEST(AuroraEmulator, FramesReportThePoseLatencyEarlier) {
   }
 }
 
+// One TX at 9600 baud on a tracking emulator: the wall time from the command to its whole
+// reply, and the reply's wire time (text + 4 CRC digits + CR, 10 bits per byte).
+struct TimedReply {
+  double wall_s = 0.0;
+  double wire_s = 0.0;
+};
+TimedReply timed_tx(hwsim::AuroraEmulator& emu) {
+  Client c(emu.device_path(), 9600);
+  c.start_tracking();
+  c.framer.clear();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
+  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(r);
+  return {dt, r ? static_cast<double>(r->text.size() + 5) * 10.0 / 9600.0 : 0.0};
+}
+
 TEST(AuroraEmulator, RepliesLeaveAtTheLinesByteRate) {
   auto reply_time = [](bool pace) {
     hwsim::AuroraEmulatorOptions o;
     o.pace_bytes = pace;
     hwsim::AuroraEmulator emu(o, fixed_truth);  // steady clock: the line's own time
-    Client c(emu.device_path(), 9600);
-    c.start_tracking();
-    c.framer.clear();
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_TRUE(r);
-    // Reply length on the wire: text + 4 CRC digits + CR.
-    return std::make_pair(dt, r ? r->text.size() + 5 : 0);
+    return timed_tx(emu);
   };
-  const auto [paced, bytes] = reply_time(true);
-  ASSERT_GT(bytes, 60u);
+  const TimedReply paced = reply_time(true);
+  ASSERT_GT(paced.wire_s, 60 * 10.0 / 9600.0);
   // 10 bits per byte at 9600 baud on the emulator's clock (the command's own bytes are not
   // paced by the host side).
-  EXPECT_GE(paced, 0.95 * bytes * 10.0 / 9600.0);
-  EXPECT_LT(paced, bytes * 10.0 / 9600.0 + 0.15);
-  const auto [fast, bytes2] = reply_time(false);
-  EXPECT_LT(fast, 0.5 * bytes2 * 10.0 / 9600.0);
+  EXPECT_GE(paced.wall_s, 0.95 * paced.wire_s);
+  EXPECT_LT(paced.wall_s, paced.wire_s + 0.15);
+  const TimedReply fast = reply_time(false);
+  EXPECT_LT(fast.wall_s, 0.5 * fast.wire_s);
 }
 
 TEST(AuroraEmulator, BytePacingFollowsTheEmulatorClock) {
@@ -604,15 +613,10 @@ TEST(AuroraEmulator, BytePacingFollowsTheEmulatorClock) {
   const auto t0 = std::chrono::steady_clock::now();
   auto fast_clock = [t0] { return 4.0 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   hwsim::AuroraEmulator emu(o, fixed_truth, fast_clock);
-  Client c(emu.device_path(), 9600);
-  c.start_tracking();
-  const auto t1 = std::chrono::steady_clock::now();
-  const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  ASSERT_TRUE(r);
-  const double wire = (r->text.size() + 5) * 10.0 / 9600.0;
-  EXPECT_GE(wall, 0.9 * wire / 4.0);
-  EXPECT_LT(wall, 0.75 * wire);
+  const TimedReply r = timed_tx(emu);
+  ASSERT_GT(r.wire_s, 0.0);
+  EXPECT_GE(r.wall_s, 0.9 * r.wire_s / 4.0);
+  EXPECT_LT(r.wall_s, 0.75 * r.wire_s);
 }
 
 TEST(AuroraEmulator, AClockThatStandsWhileTheHostWaitsDoesNotPaceTheReply) {
@@ -624,19 +628,13 @@ TEST(AuroraEmulator, AClockThatStandsWhileTheHostWaitsDoesNotPaceTheReply) {
     frozen.set(1.0);
     hwsim::AuroraEmulatorOptions o;  // pace_bytes
     hwsim::AuroraEmulator emu(o, fixed_truth, frozen.source(), [clock_runs] { return clock_runs; });
-    Client c(emu.device_path(), 9600);
-    c.start_tracking();
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto r = c.cmd("TX", "0001", CommandForm::kCrc, 2000ms);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_TRUE(r);
-    return std::make_pair(dt, r ? (r->text.size() + 5) * 10.0 / 9600.0 : 0.0);
+    return timed_tx(emu);
   };
-  const auto [stood, wire] = reply_time(true);
-  ASSERT_GT(wire, 0.06);
-  EXPECT_GE(stood, 0.95 * (0.02 + 4.0 * wire)) << "a standing clock paced up to the wall bound";
-  const auto [unpaced, wire2] = reply_time(false);
-  EXPECT_LT(unpaced, 0.5 * wire2);
+  const TimedReply stood = reply_time(true);
+  ASSERT_GT(stood.wire_s, 0.06);
+  EXPECT_GE(stood.wall_s, 0.95 * (0.02 + 4.0 * stood.wire_s)) << "a standing clock paced up to the wall bound";
+  const TimedReply unpaced = reply_time(false);
+  EXPECT_LT(unpaced.wall_s, 0.5 * unpaced.wire_s);
 }
 
 TEST(AuroraEmulator, OptionsAreValidated) {
