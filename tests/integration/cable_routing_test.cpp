@@ -1,16 +1,17 @@
 // Cable routing end to end: `pliant launch deployments/cable_routing.xml scenario:=N` as a
 // process — the cable bench with pins and calibration markers (camera, grippers, routing truth),
 // fixture_localizer, the cable_routing planner (OMPL), routing_executor and routing_metrics over
-// DDS on the sim clock — for a one-contact and a two-contact scenario (1 and 5).
+// DDS on the sim clock — for the scenarios 1 (one contact), 3 (two) and 6 (three).
 // Assertions on the launcher's `result:` line (routing_metrics' TaskResult, scored on the
 // bench's TRUE cable and wraps). DDS domain 74 (the runs are sequential). Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher.
 //
-// Two cases within the suite's budget (<= 20 s wall each on an idle 2-core host): scenario 1
-// (one contact) and scenario 5 (two contacts: F lets cable out for the second; the move, reach
-// and wrap with the slack kept). Thresholds from the runs of 2026-12-21 (docs/cable_routing.md,
-// "Measured"): wrap errors -6 to -12 deg against the 15 deg of the task's success, 10.4 / 10.7 s
-// of sim time. Scenarios 3 and 6 (the choice) run in routing_eval (longer: 13-16 s sim).
+// Three cases, each <= 20 s wall on an idle 2-core host (13.7 s for scenario 3, 18.9 s for
+// scenario 6, 2026-12-21 04:40, idle): scenario 1 (one contact), 3 (two: F lets cable out for
+// the second; the move, reach and wrap with the slack kept) and 6 (three). Thresholds from the
+// runs of 2026-12-21 (docs/cable_routing.md, "Measured"): wrap errors -3 to -11.4 deg over the
+// eight scenarios (bound 13 deg; the task's success is 15 deg), sim time 10.6 / 13.6 / 23.7 s
+// (bounds 16 / 16 / 26 s).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -62,11 +63,12 @@ void expect_routed(const Outcome& o, int contacts, double max_wrap_error_deg, do
   EXPECT_GT(o.at("manipulation_time_s"), 1.0);
   EXPECT_GT(o.at("planning_ms"), 0.0);
   EXPECT_LE(o.at("planning_ms_max"), 1000.0 * contacts) << "OMPL budget: 1 s per contact";
-  // No wall-time assertion: 10-15 s per case on an idle host, 52 s for scenario 5 at load ~12
+  // No wall-time assertion: 10-19 s per case on an idle host, 52 s for scenario 5 at load ~12
   // (three routing runs and other builds beside it); the ctest TIMEOUT guards a hang.
 }
 
 TEST(CableRouting, Scenario1OneContact) { expect_routed(run_scenario(1), 1, 13.0, 16.0); }
-TEST(CableRouting, Scenario5TwoContacts) { expect_routed(run_scenario(5), 2, 13.0, 16.0); }
+TEST(CableRouting, Scenario3TwoContacts) { expect_routed(run_scenario(3), 2, 13.0, 16.0); }
+TEST(CableRouting, Scenario6ThreeContacts) { expect_routed(run_scenario(6), 3, 13.0, 26.0); }
 
 }  // namespace
