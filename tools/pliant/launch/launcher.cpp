@@ -801,22 +801,20 @@ struct Launcher::Impl {
 
   /// Names the `after` dependencies that are not configured yet; empty when the gate is open.
   /// Fellow members of a container are `inside` gates: they hold the member's configure
-  /// step, not the container's start (the container starts them all).
-  enum class Gates { kAll, kOutside, kInside };
-  std::vector<std::string> closed_gates(const Instance& inst, Gates which = Gates::kAll) {
+  /// step, not the container's start (the container starts them all); the others are
+  /// `outside` gates (for a process of its own, all of them).
+  enum class Gates { kOutside, kInside };
+  std::vector<std::string> closed_gates(const Instance& inst, Gates which) {
     std::vector<std::string> waiting;
     for (const auto& a : inst.spec->after) {
-      if (which != Gates::kAll) {
-        const auto* dep = d->find_component(a);
-        const bool fellow = !inst.spec->container.empty() && dep && dep->container == inst.spec->container;
-        if (fellow != (which == Gates::kInside)) continue;
-      }
+      const auto* dep = d->find_component(a);
+      const bool fellow = !inst.spec->container.empty() && dep && dep->container == inst.spec->container;
+      if (fellow != (which == Gates::kInside)) continue;
       const auto s = state_of(a);
       if (s == LifecycleState::INACTIVE || s == LifecycleState::ACTIVE) continue;
       std::string where;
       if (!find_local(a)) {
-        const auto* c = d->find_component(a);
-        where = c && !c->host.empty() ? fmt::format("on host {}, ", c->host) : std::string("elsewhere, ");
+        where = dep && !dep->host.empty() ? fmt::format("on host {}, ", dep->host) : std::string("elsewhere, ");
       }
       waiting.push_back(fmt::format("'{}' ({}{})", a, where, s ? pliant::runtime::to_string(*s) : "no status yet"));
     }
