@@ -9,6 +9,8 @@ get_filename_component(PLIANT_IDL_DIR ${PLIANT_IDL_DIR} ABSOLUTE)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 set(PLIANT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+set(PLIANT_TEST_OPTIMIZATION "-O1" CACHE STRING
+    "Optimisation flag of the gtest binaries' own sources in optimised builds (empty: the build type's)")
 include(GNUInstallDirs)
 include(GoogleTest)
 
@@ -77,6 +79,7 @@ endfunction()
 #   a DDS domain or another resource; integration tests run one at a time anyway).
 #   A DEPS entry named pliant_* that is no target at the end of the configure step (a renamed
 #   or removed library) fails the configure: a test never disappears silently.
+#   In optimised builds the binary's own sources compile with PLIANT_TEST_OPTIMIZATION (-O1).
 function(pliant_add_gtest name)
   if(NOT PLIANT_BUILD_TESTS)
     return()
@@ -84,6 +87,12 @@ function(pliant_add_gtest name)
   cmake_parse_arguments(A "SERIAL" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
   target_compile_options(${name} PRIVATE ${PLIANT_WARNINGS})
+  # The test's own sources only (the libraries it tests keep their build type's flags): a test
+  # body is assertions and fixtures, and -O1 compiles it in ~0.75x the time of -O2 (the test
+  # TUs were 40 % of the CI build's compile time).
+  if(PLIANT_TEST_OPTIMIZATION)
+    target_compile_options(${name} PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:${PLIANT_TEST_OPTIMIZATION}>)
+  endif()
   target_link_libraries(${name} PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   if(NOT A_TIMEOUT)
