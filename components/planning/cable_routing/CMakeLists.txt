@@ -4,10 +4,11 @@
 # OMPL's config appends Boost libraries by their .so development links, which the runtime
 # packages do not install; libompl.so carries its own dependencies: link it alone.
 list(GET OMPL_LIBRARIES 0 PLIANT_OMPL_LIBRARY)
-# The task, the taut-cable geometry and the random layouts: pure geometry (no OMPL), shared with
+# The task, the taut-cable geometry, the planner's rules (routing_geometry: validity, the search of
+# primitives, check_nominal) and the random layouts: pure geometry (no OMPL), shared with
 # the cable bench (its random layouts) and routing_eval.
 pliant_add_library(pliant_routing_task
-  SOURCES task.cpp cable_geometry.cpp layout.cpp
+  SOURCES task.cpp cable_geometry.cpp routing_geometry.cpp layout.cpp
   DEPS Eigen3::Eigen fmt::fmt)
 pliant_add_library(pliant_cable_routing
   SOURCES routing_planner.cpp

@@ -10,6 +10,7 @@ namespace pliant::planning::routing {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+const std::string kUnroutable = "the planner refuses it: ";
 
 struct Rng {  // splitmix64: the same sequence on every platform (no std:: distributions)
   std::uint64_t s;
@@ -125,6 +126,14 @@ std::string one_draw(Rng& rng, int n, const RandomLayoutOptions& o, RandomLayout
     if ((out->m_start.p() - pins[j].center).norm() < pins[j].radius + 0.045) return "M's start on a pin";
   out->pins = pins;
   out->task = task;
+  if (o.check_routable) {
+    Scene scene;
+    scene.pins = pins;
+    scene.f = o.f;
+    scene.m = out->m_start;
+    scene.active_length = out->start_length;
+    if (std::string why = check_nominal(scene, task, 0, o.planner); !why.empty()) return kUnroutable + why;
+  }
   return "";
 }
 
@@ -148,6 +157,7 @@ bool RandomLayoutOptions::IsValid(std::string* why) const {
         max_theta > 0.0 && min_gap >= 0.0 && segment_clearance >= 0.0 && max_length > 0.0 && start_bow >= 0.0 &&
         cable_radius >= 0.0 && max_draws > 0))
     return fail("random layout: approach, gaps, clearances >= 0; lengths, region, workspace, max_theta, max_draws > 0");
+  if (std::string w; !planner.IsValid(&w)) return fail("random layout: planner options: " + w);
   return true;
 }
 
@@ -157,14 +167,17 @@ RandomLayout draw_random_layout(std::uint64_t seed, const RandomLayoutOptions& o
   Rng rng{seed * 0x2545f4914f6cdd1dULL + 0x7f4a7c15ULL};
   const int n = 1 + static_cast<int>(rng.next() % 3);  // the seed's pin count, kept over the redraws
   std::string last;
+  int unroutable = 0;
   for (int d = 1; d <= o.max_draws; ++d) {
     RandomLayout l;
     last = one_draw(rng, n, o, &l);
     if (last.empty()) {
       l.ok = true;
       l.draws = d;
+      l.unroutable = unroutable;
       return l;
     }
+    if (last.rfind(kUnroutable, 0) == 0) ++unroutable;
   }
   out.why = fmt::format("random layout (seed {}): none of {} draws passes its checks (the last: {})", seed, o.max_draws, last);
   return out;

@@ -23,7 +23,10 @@
 //  - Checks (else the next draw): pins inside the region and apart (gap >= min_gap), every
 //    straight cable segment >= segment_clearance off the other pins, M at every completion
 //    (free_length along the cable) inside the workspace with |theta| <= max_theta, the whole
-//    nominal cable <= max_length.
+//    nominal cable <= max_length; then the planner's own rules (routing_geometry.hpp:
+//    check_nominal with `planner`, the chain's planner options, from the start below): a
+//    layout the planner would refuse before any motion is drawn again. Geometry only: the
+//    moves' reachability is the flood fill, no OMPL search (the success rate is not circular).
 //  - Start: M grasps the cable at the length contact 1 needs (seed Fig. 6.10: the initial pose
 //    follows from the contacts): start_length = F -> pin 1 -> its wrap + free_length, M on the
 //    start line at start_length - start_bow from F, beyond pin 1.
@@ -32,6 +35,7 @@
 #include <vector>
 
 #include "planning/cable_routing/cable_geometry.hpp"
+#include "planning/cable_routing/routing_geometry.hpp"
 #include "planning/cable_routing/task.hpp"
 
 namespace pliant::planning::routing {
@@ -57,6 +61,15 @@ struct RandomLayoutOptions {
   double start_bow = 0.005;                      ///< m, start chord = start_length - this (a shallow bow)
   double start_line_clearance = 0.03;            ///< m, pin 1's surface to the start line (the start cable bows ~2.6 cm downwards)
   int max_draws = 500;                           ///< layouts tried before giving up
+  /// The planner's options the layout must pass check_nominal with: the chain's (routing_chain.xml
+  /// sets cable_length_estimate 0.8 m; the rest are the component's defaults).
+  PlannerOptions planner = chain_planner_options();
+  bool check_routable = true;                    ///< false: the layout's own checks only (tests, diagnosis)
+  static PlannerOptions chain_planner_options() {
+    PlannerOptions p;
+    p.cable_length_estimate = 0.8;
+    return p;
+  }
   bool IsValid(std::string* why = nullptr) const;
 };
 
@@ -69,6 +82,7 @@ struct RandomLayout {
   Pose2 m_start;                 ///< M's start pose
   std::vector<Vec2> m_completion;  ///< M at each contact's completion (nominal)
   int draws = 0;                 ///< layouts drawn until this one
+  int unroutable = 0;            ///< of them, refused by check_nominal (the rest by the layout's own checks)
 };
 
 /// The layout of `seed` (see above). ok false with the reason if no draw passed the checks.

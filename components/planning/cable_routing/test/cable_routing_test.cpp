@@ -60,8 +60,10 @@ TEST(Task, RefusesBadEntriesNamingThem) {
 TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
   PlannerOptions o;
   o.cable_length_estimate = 0.8;
-  int ok = 0, nominal_ok = 0, planned = 0, planned_ok = 0;
+  int ok = 0, nominal_ok = 0, planned = 0, planned_ok = 0, redrawn = 0, unchecked_refused = 0;
   int counts[4] = {0, 0, 0, 0};
+  RandomLayoutOptions unchecked;
+  unchecked.check_routable = false;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const RandomLayout l = draw_random_layout(seed);
     if (!l.ok) {
@@ -89,7 +91,19 @@ TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
     s.active_length = l.start_length;
     s.pins = l.pins;
     const std::string nominal = check_nominal(s, l.task, 0, o);
+    EXPECT_TRUE(nominal.empty()) << "seed " << seed << ": " << nominal;  // the layout passed the same check
     if (nominal.empty()) ++nominal_ok;
+    if (l.unroutable > 0) ++redrawn;
+    // Without the planner's check the seed's first draw is the layout's own (a redrawn seed's
+    // differs: the planner refuses it).
+    const RandomLayout first = draw_random_layout(seed, unchecked);
+    ASSERT_TRUE(first.ok) << first.why;
+    EXPECT_EQ(first.unroutable, 0);
+    Scene s0 = s;
+    s0.m = first.m_start;
+    s0.active_length = first.start_length;
+    s0.pins = first.pins;
+    if (!check_nominal(s0, first.task, 0, o).empty()) ++unchecked_refused;
     if (planned < 4 && nominal.empty()) {  // and planned (OMPL, 0.25 s per contact), 4 of them
       ++planned;
       PlannerOptions quick = o;
@@ -99,10 +113,12 @@ TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
       else EXPECT_FALSE(r.reason.empty()) << "seed " << seed;  // a failure is reported, with its reason
     }
   }
-  std::printf("[ figures ] random layouts: %d of 20 drawn (%d/%d/%d with 1/2/3 pins), %d pass check_nominal, %d of %d planned\n",
-              ok, counts[1], counts[2], counts[3], nominal_ok, planned_ok, planned);
+  std::printf("[ figures ] random layouts: %d of 20 drawn (%d/%d/%d with 1/2/3 pins), %d pass check_nominal (%d redrawn for it; "
+              "without it %d of 20 refused), %d of %d planned\n",
+              ok, counts[1], counts[2], counts[3], nominal_ok, redrawn, unchecked_refused, planned_ok, planned);
   EXPECT_GE(ok, 19);
-  EXPECT_GE(nominal_ok, 12);  // measured 12 (deterministic; the others: no free cable after a wrap, M by a pin)
+  EXPECT_EQ(nominal_ok, ok);           // the one check: every layout is routable by the planner's rules
+  EXPECT_EQ(redrawn, unchecked_refused);  // and exactly the refused first draws were drawn again
   EXPECT_GE(planned_ok, 2);  // measured 3 of 4 (OMPL at 0.25 s per contact; the 4th: a narrow passage)
   EXPECT_THROW(draw_random_task(1, 0), std::invalid_argument);
   RandomLayoutOptions bad;
