@@ -8,6 +8,9 @@
     foam_motion: no-contact calibration swing, grasp, step to `offset` (base frame), hold.
 
   pliant launch deployments/foam_sensing.xml object:=bar material:=soft offset:="0 0.03 0.03"
+  pliant launch deployments/foam_sensing.xml object:=block material:=hard pose:=2
+  pose:=K is the seed's sensing pose K (bars 1..6 in XZ, blocks 1..3 along Z; the table in
+  components/models/fem/seed_protocol.hpp, docs/blind_fem.md); it replaces offset.
   The object frame is yawed 90 deg on the rig: base +y is the object's +x (along the bar),
   base +z its +z, so a base y/z offset is a pose in the seed's XZ plane. The estimator uses
   the calibration's record (run deployments/foam_calibration.xml with the same object and
@@ -32,7 +35,8 @@
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50)"/>
   <arg name="still_hold" default="1.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off"/>
-  <arg name="offset" default="0 0.03 0.03" doc="grasp displacement, base frame, m"/>
+  <arg name="offset" default="0 0.03 0.03" doc="grasp displacement, base frame, m (pose:=0 only)"/>
+  <arg name="pose" default="0" doc="the seed's sensing pose K (bar 1..6, block 1..3: models/fem/seed_protocol.hpp), replaces offset; 0: offset"/>
   <arg name="move_time" default="8" doc="step ramp (half) + hold, s"/>
   <arg name="duration" default="24" doc="result at this sim time, s"/>
   <arg name="netft_port" default="49152" doc="Net F/T RDT UDP port"/>
@@ -44,6 +48,8 @@
   <component name="motion" type="foam_motion" after="observer">
     <param name="mode" value="step"/>
     <param name="offset" value="$(arg offset)"/>
+    <param name="pose" value="$(arg pose)"/>
+    <param name="object" value="$(arg object)"/>
     <param name="calibration_time" value="6"/>
     <param name="excite_time" value="$(arg move_time)"/>
     <param name="start_delay" value="0.5"/>

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "models/fem/seed_protocol.hpp"
 #include "pliant/idl/foam_bench_traits.hpp"
 #include "pliant/runtime/main.hpp"
 #include "sensing/force_observer/frames.hpp"
@@ -45,6 +46,12 @@ class FoamMotion : public runtime::Component {
                 .choices({"excite", "step", "probe", "handover"});
     offset_ = declare_parameter("offset", std::vector<double>{0.0, 0.0, 0.03}, "step mode: grasp displacement, base frame")
                   .unit("m");
+    pose_ = declare_parameter("pose", 0,
+                              "step mode: the seed's sensing pose K (bar 1..6, block 1..3; models/fem/seed_protocol.hpp) "
+                              "replaces offset; 0: offset")
+                .range(0, 6);
+    object_ = declare_parameter("object", "bar", "step mode with pose: the object whose pose table applies")
+                  .choices({"bar", "block"});
     probe_offsets_ = declare_parameter("probe_offsets", std::vector<double>{},
                                        "probe mode: grasp displacements from rest, base frame, 3 values per probe "
                                        "(empty: 8 mm along base y, then 15 mm up)")
@@ -67,6 +74,19 @@ class FoamMotion : public runtime::Component {
     }
     PLIANT_THROW_UNLESS(amplitude_->size() == 3 && frequency_->size() == 3 && offset_->size() == 3,
                         runtime::ConfigureError, "amplitude, frequency and offset need 3 values");
+    step_.assign(offset_->begin(), offset_->end());
+    if (*pose_ > 0) {
+      Eigen::Vector3d o;
+      try {
+        o = fem::seed_sensing_pose(*object_, static_cast<int>(*pose_));
+      } catch (const std::invalid_argument& e) {
+        throw runtime::ConfigureError(fmt::format("pose: {}", e.what()));
+      }
+      const Eigen::Vector3d b = fem::rig_object_to_base(o);
+      step_ = {b.x(), b.y(), b.z()};
+      log().info("pose {} of the {}: ({:g}, {:g}, {:g}) mm in the object frame, step offset ({:g}, {:g}, {:g}) m base",
+                 *pose_, *object_, 1e3 * o.x(), 1e3 * o.y(), 1e3 * o.z(), b.x(), b.y(), b.z());
+    }
     const std::vector<double> probes =
         probe_offsets_->empty() ? std::vector<double>{0.0, 0.008, 0.0, 0.0, 0.0, 0.015} : std::vector<double>(*probe_offsets_);
     PLIANT_THROW_UNLESS(probes.size() % 3 == 0, runtime::ConfigureError, "probe_offsets needs 3 values per probe, got {}",
@@ -176,8 +196,8 @@ class FoamMotion : public runtime::Component {
       const double u = 0.5 * (1.0 - std::cos(M_PI * s / T)), du = t - t_exc < T ? 0.5 * M_PI / T * std::sin(M_PI * s / T) : 0.0;
       Eigen::Isometry3d target = hold_;
       for (int k = 0; k < 3; ++k) {
-        target.translation()(k) += u * (*offset_)[k];
-        tw(k) = du * (*offset_)[k];
+        target.translation()(k) += u * step_[k];
+        tw(k) = du * step_[k];
       }
       tw += hold(target);
     } else if (t < t_end) {
@@ -193,7 +213,7 @@ class FoamMotion : public runtime::Component {
       if (!done_) {
         log().info("grasped motion done at t = {:.2f} s: holding", t);
         if (*mode_ == "step")
-          for (int k = 0; k < 3; ++k) hold_.translation()(k) += (*offset_)[k];
+          for (int k = 0; k < 3; ++k) hold_.translation()(k) += step_[k];
       }
       done_ = true;
       tw = hold(hold_);
@@ -207,6 +227,9 @@ class FoamMotion : public runtime::Component {
   runtime::Param<double> rate_, start_delay_, calibration_time_, swing_, return_time_, settle_, excite_time_;
   runtime::Param<std::vector<double>> amplitude_, frequency_, grasp_in_flange_, offset_, probe_offsets_;
   runtime::Param<double> probe_move_, probe_hold_;
+  runtime::Param<std::int64_t> pose_;
+  runtime::Param<std::string> object_;
+  std::vector<double> step_;  // step mode: the offset in use (base frame, m)
   std::vector<Eigen::Vector3d> waypoints_;
   runtime::Param<std::string> mode_;
   Eigen::Isometry3d T_fg_, start_, hold_;

@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "estimation/material_fit/press_fit.hpp"
+#include "models/fem/seed_protocol.hpp"
 #include "tools/cli/arg_reader.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/pliant/launch/result_line.hpp"
@@ -75,10 +76,12 @@ SeedRow seed_row(const std::string& object, const std::string& material) {
   return material == "hard" ? SeedRow{n, 3.8, n, 0.1} : SeedRow{n, 2.25, n, 0.1};
 }
 
-/// Sensing poses, object frame (x along the bar / across the block, z up), mm.
+/// Sensing poses (x, z), object frame, mm: the table the deployment's pose:=K selects
+/// (models/fem/seed_protocol.hpp; every pose has y = 0).
 std::vector<std::array<double, 2>> poses(const std::string& object) {
-  if (object == "bar") return {{0, 30}, {0, -30}, {15, 30}, {-15, 30}, {15, -30}, {-15, -30}};
-  return {{0, -10}, {0, -20}, {0, 10}};
+  std::vector<std::array<double, 2>> out;
+  for (const auto& p : pliant::fem::seed_sensing_poses(object)) out.push_back({1e3 * p.x(), 1e3 * p.z()});
+  return out;
 }
 
 /// Pose-control targets (object frame, mm) of §5.2-5.3: the soft bar along X, Z, XZ; the hard
@@ -395,9 +398,7 @@ int main(int argc, char** argv) {
         const auto pose = poses(object)[p];
         std::vector<double> px, py, pz;
         for (int t = 1; t <= o.trials; ++t) {
-          // Base-frame offset: the rig yaws the object 90 deg (object x = base y, z = z).
-          std::vector<std::string> a = {"object:=" + object, "material:=" + material,
-                                        fmt::format("offset:=0 {:g} {:g}", 1e-3 * pose[0], 1e-3 * pose[1])};
+          std::vector<std::string> a = {"object:=" + object, "material:=" + material, fmt::format("pose:={}", p + 1)};
           if (o.same_sample) {
             a.push_back(fmt::format("seed:={}", o.seed));
             a.push_back(fmt::format("noise_seed:={}", t));

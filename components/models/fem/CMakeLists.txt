@@ -12,7 +12,7 @@ target_compile_options(fem_mesh_gen PRIVATE ${PLIANT_WARNINGS})
 target_link_libraries(fem_mesh_gen PRIVATE pliant_fem_mesh)
 
 pliant_add_gtest(fem_mesh_test
-  SOURCES tet_mesh_test.cpp material_record_test.cpp
+  SOURCES tet_mesh_test.cpp material_record_test.cpp seed_protocol_test.cpp
   DEPS pliant_fem_mesh
   LABELS unit blind_fem
   TIMEOUT 30)
