@@ -198,23 +198,24 @@ struct HasHeader : std::false_type {};
 template <class T>
 struct HasHeader<T, std::void_t<decltype(std::declval<T&>().header().seq())>> : std::true_type {};
 
+/// T's generated type support, made once per process: the ports ask it for T's key flag and
+/// size bounds.
+template <class T>
+typename pliant::idl::TypeTraits<T>::PubSubType& type_support() {
+  static typename pliant::idl::TypeTraits<T>::PubSubType type;
+  return type;
+}
 /// Keyed types keep a history per instance; the local bus does not, so they go over DDS.
 template <class T>
 bool is_keyed() {
-  typename pliant::idl::TypeTraits<T>::PubSubType type;
-  return type.m_isGetKeyDefined;
+  return type_support<T>().m_isGetKeyDefined;
 }
-inline bool finite(const eprosima::fastrtps::Duration_t& d) { return !(d == eprosima::fastrtps::c_TimeInfinite); }
-
 /// The serialized size a bounded T's DDS writer preallocates (fastddsgen's m_typeSize); 0 for
 /// an unbounded T, whose writer sizes each sample's payload to fit.
 template <class T>
 std::uint32_t max_serialized_size() {
-  static const std::uint32_t size = [] {
-    typename pliant::idl::TypeTraits<T>::PubSubType type;
-    return type.is_bounded() ? type.m_typeSize : 0u;
-  }();
-  return size;
+  const auto& type = type_support<T>();
+  return type.is_bounded() ? type.m_typeSize : 0u;
 }
 /// The sample's serialized size if it exceeds what its bounded type allows (DDS would refuse
 /// the write), else nullopt.
@@ -222,34 +223,20 @@ template <class T>
 std::optional<std::uint32_t> serialized_size_over_bound(const T& sample) {
   const std::uint32_t bound = max_serialized_size<T>();
   if (bound == 0) return std::nullopt;
-  static typename pliant::idl::TypeTraits<T>::PubSubType type;
-  const std::uint32_t size = type.getSerializedSizeProvider(const_cast<T*>(&sample))();
+  // Fast DDS 2.9 takes a void*; the provider only reads the sample.
+  const std::uint32_t size = type_support<T>().getSerializedSizeProvider(const_cast<T*>(&sample))();
   if (size <= bound) return std::nullopt;
   return size;
 }
 }  // namespace detail
 
-template <class T>
-class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWriterListener {
+/// The part of an output port that does not depend on its IDL type (ports.cpp): the DDS
+/// writer and its listener, the lifecycle gate, the local-delivery targets, the counters and
+/// the fault reports. OutputPort<T> adds the typed write; keeping the rest out of the
+/// template is what keeps a component's compile time from growing with its port types.
+class OutputPortBase : public PortBase, private eprosima::fastdds::dds::DataWriterListener {
  public:
-  OutputPort(std::string name, std::string default_topic, std::string default_qos, std::string description)
-      : PortBase(std::move(name), PortDirection::kOutput, pliant::idl::TypeTraits<T>::name, std::move(default_topic),
-                 std::move(default_qos), std::move(description)) {}
-  ~OutputPort() override { close(); }
-
-  /// Publishes `sample`. If T has a Header, its seq is set to this port's count and a zero
-  /// stamp is set to now. Throws std::logic_error when the port is not open (before
-  /// configure): that is a bug in the component, not a run-time condition.
-  /// Returns whether the sample went out. Not published, counted and reported once: a write
-  /// while the component is not active (outside its lifecycle hooks: on_activate,
-  /// on_deactivate, on_stop and on_finalize may still command a hold), and a write DDS
-  /// refuses (a write failure fault: sample over the type's bounds, resource limits).
-  /// Inputs of this participant get one shared copy of the sample (local_copies()).
-  bool write(T& sample) { return publish(sample, false); }
-  /// The same, but the sample's buffers go to this participant's inputs without a copy (a
-  /// camera frame: 0 copies in a container). `sample` is left valid but unspecified (moved
-  /// from when an input of this participant took it; else as it was).
-  bool write(T&& sample) { return publish(sample, true); }
+  ~OutputPortBase() override { close(); }
   /// Samples handed to DDS or to this participant's inputs.
   std::uint64_t published() const { return count_; }
   std::uint64_t samples_published() const override { return count_; }
@@ -262,145 +249,46 @@ class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWr
   std::uint64_t local_deliveries() const { return local_deliveries_.load(std::memory_order_relaxed); }
   std::uint64_t local_copies() const { return local_copies_.load(std::memory_order_relaxed); }
   std::uint64_t dds_skipped() const { return dds_skipped_.load(std::memory_order_relaxed); }
+  void close() override;
 
-  void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
-    dds_ = &dds;
-    clock_ = &clock;
-    wake_ = &wake;
-    auto* topic = dds.topic<T>(topic_);
-    using eprosima::fastdds::dds::StatusMask;
-    const auto qos = dds.writer_qos(qos_);
-    // Local delivery needs a volatile writer: a TRANSIENT_LOCAL one's late readers get its
-    // history from DDS and could not tell it from what they got locally.
-    local_ = dds.local_delivery() && qos.durability().kind == eprosima::fastdds::dds::VOLATILE_DURABILITY_QOS &&
-             !detail::is_keyed<T>();
-    dds_always_ = detail::finite(qos.deadline().period);  // the offered deadline needs DDS writes
-    bus_ = &dds.local_bus();
-    type_key_ = LocalBus::type_key(pliant::idl::TypeTraits<T>::name, sizeof(T));
-    writer_ = dds.create_writer(topic, qos_, this,
-                                StatusMask::publication_matched() << StatusMask::offered_incompatible_qos()
-                                                                  << StatusMask::offered_deadline_missed());
-    if (local_) bus_->add_source(topic_, type_key_, writer_->get_instance_handle());
-    sinks_version_ = 0;
-    open_ = true;
-  }
-  void close() override {
-    if (!open_) return;
-    dds_->delete_writer(writer_);
-    writer_ = nullptr;
-    targets_.clear();
-    open_ = false;
-  }
-
- private:
-  bool publish(T& sample, bool movable) {
-    if (!open_) throw std::logic_error(fmt::format("output port '{}' written before configure", name_));
-    if (gate_ && !gate_->load(std::memory_order_acquire)) {
-      suppressed_.fetch_add(1, std::memory_order_relaxed);
-      record_fault(PortFault::kNotPublished, 1,
-                   fmt::format("write while the component is not active: not published on '{}' (counted)", topic_));
-      return false;
-    }
-    if constexpr (detail::HasHeader<T>::value) {
-      sample.header().seq(count_);
-      if (sample.header().stamp_ns() == 0) sample.header().stamp_ns(clock_->now_ns());
-    }
-    if (local_) refresh_targets();
-    if (!local_ || dds_needed_) {
-      if (!writer_->write(&sample)) {
-        record_fault(PortFault::kWriteFailure, 1, fmt::format("write failed: DDS refused a sample on '{}'", topic_));
-        return false;
-      }
-      dds_writes_.fetch_add(1, std::memory_order_relaxed);
-    } else {
-      // DDS refuses a sample over its type's bounds; the local path refuses it too, so the
-      // writer learns it with or without a remote reader and a local reader never gets what a
-      // remote one could not (RunnerFaults.RefusedWriteIsCountedAndReported).
-      if (const auto size = detail::serialized_size_over_bound(sample)) {
-        record_fault(PortFault::kWriteFailure, 1,
-                     fmt::format("write failed: a sample of {} bytes exceeds the {} bytes of type {} on '{}'", *size,
-                                 detail::max_serialized_size<T>(), type_name_, topic_));
-        return false;
-      }
-      dds_skipped_.fetch_add(1, std::memory_order_relaxed);
-    }
-    if (local_) {
-      // Again after the DDS write: a local reader that DDS reached (matched before the write)
-      // is a target now, so it never drops a DDS copy it did not get locally.
-      refresh_targets();
-      if (!targets_.empty()) {
-        std::shared_ptr<const void> shared;
-        if (movable) {
-          shared = std::make_shared<const T>(std::move(sample));
-        } else {
-          shared = std::make_shared<const T>(sample);
-          local_copies_.fetch_add(1, std::memory_order_relaxed);
-        }
-        for (const auto& t : targets_) LocalBus::deliver(*t, shared);
-        local_deliveries_.fetch_add(targets_.size(), std::memory_order_relaxed);
-      }
-    }
-    ++count_;
-    return true;
-  }
-
+ protected:
+  OutputPortBase(std::string name, const char* type_name, std::string default_topic, std::string default_qos,
+                 std::string description)
+      : PortBase(std::move(name), PortDirection::kOutput, type_name, std::move(default_topic), std::move(default_qos),
+                 std::move(description)) {}
+  /// open() of a port of a type whose topic is `topic`; `keyed`, `type_size`: of that type.
+  void open_writer(DdsContext& dds, const Clock& clock, WakeSignal& wake, eprosima::fastdds::dds::Topic* topic,
+                   bool keyed, std::size_t type_size);
+  /// Before a write: throws std::logic_error when the port is not open; false (counted and
+  /// reported) while the lifecycle gate is closed.
+  bool admit_write();
+  /// Hands the sample to DDS; false (a write failure fault) when DDS refuses it.
+  bool write_dds(void* sample);
+  /// A sample of `size` bytes over the type's `bound` the local path refuses (as DDS would).
+  void refuse_over_bound(std::uint32_t size, std::uint32_t bound);
   // The inputs of this participant this writer delivers to: those of the bus whose DDS reader
   // DDS matched with this writer (so QoS compatibility, partitions and the like are DDS's
   // decision), and whether DDS is needed as well (a matched reader that is not such an input,
   // or one that wants the DDS copy too). Recomputed when the bus or the matches changed.
-  void refresh_targets() {
-    const std::uint64_t v = bus_->version();
-    const std::uint64_t m = match_version_.load(std::memory_order_acquire);
-    if (v == sinks_version_ && m == seen_match_version_) return;
-    sinks_version_ = v;
-    seen_match_version_ = m;
-    std::vector<eprosima::fastrtps::rtps::InstanceHandle_t> matched;
-    {
-      std::lock_guard<std::mutex> lock(match_mutex_);
-      matched = matched_readers_;
-    }
-    targets_.clear();
-    bool dds = dds_always_;
-    const auto sinks = bus_->sinks(topic_, type_key_);
-    for (const auto& r : matched) {
-      auto it = std::find_if(sinks.begin(), sinks.end(), [&](const LocalBus::SinkRef& s) { return s.reader == r; });
-      if (it == sinks.end()) {
-        dds = true;  // another process, a tool, a raw DDS reader of this participant
-        continue;
-      }
-      if (it->wants_dds) dds = true;
-      targets_.push_back(it->sink);
-    }
-    dds_needed_ = dds;
-  }
+  void refresh_targets();
+  /// Gives `sample` to every local target; `copied`: it is a copy made for them.
+  void deliver_to_targets(const std::shared_ptr<const void>& sample, bool copied);
+  bool needs_dds() const { return !local_ || dds_needed_; }
+  bool delivers_locally() const { return local_; }
+  bool has_targets() const { return !targets_.empty(); }
+  void count_dds_skipped() { dds_skipped_.fetch_add(1, std::memory_order_relaxed); }
+  void count_published() { ++count_; }
+  std::uint64_t count() const { return count_; }
+  std::int64_t now_ns() const { return clock_->now_ns(); }
 
+ private:
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
-                              const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
-    {
-      std::lock_guard<std::mutex> lock(match_mutex_);
-      auto& v = matched_readers_;
-      if (status.current_count_change > 0) {
-        if (std::find(v.begin(), v.end(), status.last_subscription_handle) == v.end())
-          v.push_back(status.last_subscription_handle);
-      } else if (status.current_count_change < 0) {
-        v.erase(std::remove(v.begin(), v.end(), status.last_subscription_handle), v.end());
-      }
-      match_version_.fetch_add(1, std::memory_order_acq_rel);
-    }
-    matched_ = status.current_count;
-    if (wake_) wake_->notify();
-  }
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& status) override;
   void on_offered_incompatible_qos(eprosima::fastdds::dds::DataWriter*,
-                                   const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& status) override {
-    record_fault(PortFault::kIncompatibleQos, status.total_count_change,
-                 fmt::format("incompatible QoS: {} (a reader of '{}' requests more than profile '{}' offers)",
-                             qos_policy_name(status.last_policy_id), topic_, qos_));
-  }
+                                   const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& status) override;
   void on_offered_deadline_missed(eprosima::fastdds::dds::DataWriter*,
-                                  const eprosima::fastdds::dds::OfferedDeadlineMissedStatus& status) override {
-    record_fault(PortFault::kDeadlineMissed, status.total_count_change,
-                 fmt::format("deadline missed: no write on '{}' within the offered deadline", topic_));
-  }
+                                  const eprosima::fastdds::dds::OfferedDeadlineMissedStatus& status) override;
+
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::uint64_t count_ = 0;
   std::atomic<std::uint64_t> suppressed_{0};
@@ -420,21 +308,72 @@ class OutputPort final : public PortBase, private eprosima::fastdds::dds::DataWr
 };
 
 template <class T>
-class InputPort final : public PortBase, private eprosima::fastdds::dds::DataReaderListener {
+class OutputPort final : public OutputPortBase {
  public:
-  using Callback = std::function<void(const T&)>;
-  InputPort(std::string name, std::string default_topic, std::string default_qos, std::string description)
-      : PortBase(std::move(name), PortDirection::kInput, pliant::idl::TypeTraits<T>::name, std::move(default_topic),
-                 std::move(default_qos), std::move(description)) {}
-  ~InputPort() override { close(); }
+  OutputPort(std::string name, std::string default_topic, std::string default_qos, std::string description)
+      : OutputPortBase(std::move(name), pliant::idl::TypeTraits<T>::name, std::move(default_topic),
+                       std::move(default_qos), std::move(description)) {}
 
-  bool has_sample() const { return received_ > 0; }
-  /// The newest sample. Throws std::logic_error if none has arrived (check has_sample()).
-  /// The reference is valid until the next sample is taken (the next drain of this port).
-  const T& latest() const {
-    if (!received_) throw std::logic_error(fmt::format("input port '{}' has no sample yet", name_));
-    return *latest_;
+  /// Publishes `sample`. If T has a Header, its seq is set to this port's count and a zero
+  /// stamp is set to now. Throws std::logic_error when the port is not open (before
+  /// configure): that is a bug in the component, not a run-time condition.
+  /// Returns whether the sample went out. Not published, counted and reported once: a write
+  /// while the component is not active (outside its lifecycle hooks: on_activate,
+  /// on_deactivate, on_stop and on_finalize may still command a hold), and a write DDS
+  /// refuses (a write failure fault: sample over the type's bounds, resource limits).
+  /// Inputs of this participant get one shared copy of the sample (local_copies()).
+  bool write(T& sample) { return publish(sample, false); }
+  /// The same, but the sample's buffers go to this participant's inputs without a copy (a
+  /// camera frame: 0 copies in a container). `sample` is left valid but unspecified (moved
+  /// from when an input of this participant took it; else as it was).
+  bool write(T&& sample) { return publish(sample, true); }
+
+  void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
+    open_writer(dds, clock, wake, dds.topic<T>(topic_), detail::is_keyed<T>(), sizeof(T));
   }
+
+ private:
+  bool publish(T& sample, bool movable) {
+    if (!admit_write()) return false;
+    if constexpr (detail::HasHeader<T>::value) {
+      sample.header().seq(count());
+      if (sample.header().stamp_ns() == 0) sample.header().stamp_ns(now_ns());
+    }
+    if (delivers_locally()) refresh_targets();
+    if (needs_dds()) {
+      if (!write_dds(&sample)) return false;
+    } else {
+      // DDS refuses a sample over its type's bounds; the local path refuses it too, so the
+      // writer learns it with or without a remote reader and a local reader never gets what a
+      // remote one could not (RunnerFaults.RefusedWriteIsCountedAndReported).
+      if (const auto size = detail::serialized_size_over_bound(sample)) {
+        refuse_over_bound(*size, detail::max_serialized_size<T>());
+        return false;
+      }
+      count_dds_skipped();
+    }
+    if (delivers_locally()) {
+      // Again after the DDS write: a local reader that DDS reached (matched before the write)
+      // is a target now, so it never drops a DDS copy it did not get locally.
+      refresh_targets();
+      if (has_targets()) {
+        if (movable) deliver_to_targets(std::make_shared<const T>(std::move(sample)), false);
+        else deliver_to_targets(std::make_shared<const T>(sample), true);
+      }
+    }
+    count_published();
+    return true;
+  }
+};
+
+/// The part of an input port that does not depend on its IDL type (ports.cpp): the DDS reader
+/// and its listener, the queue of samples handed over by this participant's writers (type
+/// erased), arrival bookkeeping, counters and fault reports. InputPort<T> adds the typed take
+/// and the callback.
+class InputPortBase : public PortBase, private eprosima::fastdds::dds::DataReaderListener {
+ public:
+  ~InputPortBase() override { close(); }
+  bool has_sample() const { return received_ > 0; }
   std::uint64_t received() const { return received_; }
   /// Deployment-clock time (ns) at which the newest sample was taken.
   std::int64_t latest_arrival_ns() const { return arrival_ns_; }
@@ -453,119 +392,127 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
   std::uint64_t local_taken() const { return local_taken_; }
   std::uint64_t dds_dropped() const { return dds_dropped_; }
   std::uint64_t local_overwritten() const { return local_overwritten_.load(std::memory_order_relaxed); }
+  void close() override;
+
+ protected:
+  InputPortBase(std::string name, const char* type_name, std::string default_topic, std::string default_qos,
+                std::string description)
+      : PortBase(std::move(name), PortDirection::kInput, type_name, std::move(default_topic), std::move(default_qos),
+                 std::move(description)) {}
+  /// open() of a port of a type whose topic is `topic`; `keyed`, `type_size`: of that type;
+  /// `scratch`: a T the DDS copies of local samples are dropped into when the registered type
+  /// support cannot discard them.
+  void open_reader(DdsContext& dds, const Clock& clock, WakeSignal& wake, eprosima::fastdds::dds::Topic* topic,
+                   bool keyed, std::size_t type_size, void* scratch);
+  /// Start of a drain (false: the port is not open).
+  bool begin_drain();
+  enum class LocalCopy { kNone, kDropped, kEnd };
+  /// When the next untaken DDS sample is the DDS copy of one a writer of this participant
+  /// handed over, drops it unread (kDropped); kEnd: no sample is left; kNone: take it.
+  LocalCopy drop_local_copy(eprosima::fastdds::dds::SampleInfo& info);
+  eprosima::fastdds::dds::DataReader* reader() const { return reader_; }
+  void count_dds_taken() { ++dds_taken_; }
+  /// Local samples queued now (a drain takes that many, no more).
+  std::size_t local_queued();
+  /// The oldest local sample, counted as taken; null when the queue is empty.
+  std::shared_ptr<const void> pop_local();
+  /// Bookkeeping of a sample taken now; `deliver`: its callback runs (else it is held).
+  void note_taken(bool deliver) {
+    ++received_;
+    arrival_ns_ = clock_->now_ns();
+    held_ = !deliver;
+  }
+  /// Clears and returns whether the newest sample was held (taken without its callback).
+  bool release_held() {
+    const bool was = held_;
+    held_ = false;
+    return was;
+  }
+  void throw_no_sample() const;
+
+ private:
+  static void deliver_local(void* self, const std::shared_ptr<const void>& sample);
+  void on_data_available(eprosima::fastdds::dds::DataReader*) override;
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override;
+  void on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,
+                                     const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& status) override;
+  void on_sample_lost(eprosima::fastdds::dds::DataReader*, const eprosima::fastdds::dds::SampleLostStatus& status) override;
+  void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
+                          const eprosima::fastdds::dds::SampleRejectedStatus& status) override;
+  void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                    const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override;
+
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  std::uint64_t received_ = 0;
+  std::int64_t arrival_ns_ = 0;
+  bool held_ = false;  // the newest sample was taken without running the callback
+
+  // Local delivery (local_delivery.hpp).
+  LocalBus* bus_ = nullptr;
+  std::string type_key_;
+  std::shared_ptr<LocalSink> sink_;  // null: keyed type, DDS only
+  std::mutex local_mutex_;           // the queue: writers' threads push, the drain pops
+  std::deque<std::shared_ptr<const void>> local_queue_;
+  std::size_t local_depth_ = 1;
+  bool local_keep_all_ = false;
+  std::atomic<std::uint64_t> local_overwritten_{0};
+  std::uint64_t bus_version_seen_ = 0;
+  bool local_sources_ = false;
+  void* discard_target_ = nullptr;
+  std::uint64_t dds_taken_ = 0, local_taken_ = 0, dds_dropped_ = 0;
+};
+
+template <class T>
+class InputPort final : public InputPortBase {
+ public:
+  using Callback = std::function<void(const T&)>;
+  InputPort(std::string name, std::string default_topic, std::string default_qos, std::string description)
+      : InputPortBase(std::move(name), pliant::idl::TypeTraits<T>::name, std::move(default_topic),
+                      std::move(default_qos), std::move(description)) {}
+  // The reader goes before this class's members (its listener may be running a drain).
+  ~InputPort() override { close(); }
+
+  /// The newest sample. Throws std::logic_error if none has arrived (check has_sample()).
+  /// The reference is valid until the next sample is taken (the next drain of this port).
+  const T& latest() const {
+    if (!has_sample()) throw_no_sample();
+    return *latest_;
+  }
 
   // Runtime side.
   void set_callback(Callback cb) { callback_ = std::move(cb); }
   bool has_callback() const { return static_cast<bool>(callback_); }
 
   void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
-    dds_ = &dds;
-    clock_ = &clock;
-    wake_ = &wake;
-    auto* topic = dds.topic<T>(topic_);
-    using eprosima::fastdds::dds::StatusMask;
-    bus_ = &dds.local_bus();
-    type_key_ = LocalBus::type_key(pliant::idl::TypeTraits<T>::name, sizeof(T));
-    discard_target_ = bus_->discarding(type_name_) ? bus_->discard_marker() : static_cast<void*>(&discard_scratch_);
-    bus_version_seen_ = 0;
-    const auto qos = dds.reader_qos(qos_);
-    if (dds.local_delivery() && !detail::is_keyed<T>()) {
-      namespace fdds = eprosima::fastdds::dds;
-      if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS) {
-        local_depth_ = static_cast<std::size_t>(std::max(1, qos.history().depth));
-        local_keep_all_ = false;
-      } else {
-        const int n = qos.resource_limits().max_samples_per_instance > 0 ? qos.resource_limits().max_samples_per_instance
-                                                                         : qos.resource_limits().max_samples;
-        local_depth_ = n > 0 ? static_cast<std::size_t>(n) : std::numeric_limits<std::size_t>::max();
-        local_keep_all_ = true;
-      }
-      sink_ = std::make_shared<LocalSink>();
-      sink_->type_key = type_key_;
-      sink_->wants_dds = detail::finite(qos.deadline().period);  // only DDS samples feed its deadline
-      sink_->port = this;
-      sink_->deliver = &InputPort::deliver_local;
-      bus_->add_sink(topic_, sink_);
-    }
-    reader_ = dds.create_reader(topic, qos_, this,
-                                StatusMask::data_available() << StatusMask::subscription_matched()
-                                                             << StatusMask::requested_incompatible_qos()
-                                                             << StatusMask::sample_lost() << StatusMask::sample_rejected()
-                                                             << StatusMask::requested_deadline_missed());
-    if (sink_) bus_->set_reader(sink_, reader_->get_instance_handle());
-    open_ = true;
-  }
-  void close() override {
-    if (!open_) return;
-    if (sink_) {
-      bus_->remove_sink(topic_, sink_);
-      sink_.reset();
-    }
-    dds_->delete_reader(reader_);
-    reader_ = nullptr;
-    {
-      std::lock_guard<std::mutex> lock(local_mutex_);
-      local_queue_.clear();
-    }
-    open_ = false;
+    open_reader(dds, clock, wake, dds.topic<T>(topic_), detail::is_keyed<T>(), sizeof(T), &discard_scratch_);
   }
   std::size_t drain(bool deliver) override {
-    if (!open_) return 0;
-    pending_ = false;
+    if (!begin_drain()) return 0;
     std::size_t n = 0;
-    namespace fdds = eprosima::fastdds::dds;
-    fdds::SampleInfo info;
-    if (bus_version_seen_ != bus_->version()) {
-      bus_version_seen_ = bus_->version();
-      local_sources_ = bus_->has_sources(topic_);
-    }
+    eprosima::fastdds::dds::SampleInfo info;
     for (;;) {
-      if (local_sources_) {
-        // The DDS copy of a sample a writer of this participant already handed over: dropped
-        // without deserialising it (DiscardingType).
-        if (reader_->get_first_untaken_info(&info) != ReturnCode_t::RETCODE_OK) break;
-        if (info.valid_data && bus_->is_source(topic_, type_key_, info.publication_handle)) {
-          const auto from = info.publication_handle;
-          if (reader_->take_next_sample(discard_target_, &info) != ReturnCode_t::RETCODE_OK) break;
-          if (info.publication_handle == from) {
-            ++dds_dropped_;
-          } else {  // the history moved under us (KEEP_LAST overflow): that sample is gone
-            record_fault(PortFault::kSampleLost, 1,
-                         fmt::format("samples lost on '{}': one replaced while its local copy was dropped", topic_));
-          }
-          continue;
-        }
-      }
+      const LocalCopy copy = drop_local_copy(info);
+      if (copy == LocalCopy::kEnd) break;
+      if (copy == LocalCopy::kDropped) continue;
       std::shared_ptr<T> buffer = free_buffer();
-      if (reader_->take_next_sample(buffer.get(), &info) != ReturnCode_t::RETCODE_OK) break;
+      if (reader()->take_next_sample(buffer.get(), &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;
-      ++dds_taken_;
+      count_dds_taken();
       n += take(std::move(buffer), deliver);
     }
     // Samples handed over by writers of this participant; as many as were queued when we got
     // here (more arriving meanwhile set pending_ again).
-    std::size_t queued;
-    {
-      std::lock_guard<std::mutex> lock(local_mutex_);
-      queued = local_queue_.size();
-    }
-    for (; queued > 0; --queued) {
-      std::shared_ptr<const T> sample;
-      {
-        std::lock_guard<std::mutex> lock(local_mutex_);
-        if (local_queue_.empty()) break;
-        sample = std::move(local_queue_.front());
-        local_queue_.pop_front();
-      }
-      ++local_taken_;
-      n += take(std::move(sample), deliver);
+    for (std::size_t queued = local_queued(); queued > 0; --queued) {
+      std::shared_ptr<const void> sample = pop_local();
+      if (!sample) break;
+      const T* typed = static_cast<const T*>(sample.get());
+      n += take(std::shared_ptr<const T>(std::move(sample), typed), deliver);
     }
     return n;
   }
   bool deliver_held() override {
-    if (!held_) return false;
-    held_ = false;
-    if (!callback_) return false;
+    if (!release_held() || !callback_) return false;
     const std::shared_ptr<const T> keep = latest_;  // alive even if the callback takes more
     callback_(*keep);
     return true;
@@ -574,9 +521,7 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
  private:
   std::size_t take(std::shared_ptr<const T> sample, bool deliver) {
     latest_ = std::move(sample);
-    ++received_;
-    arrival_ns_ = clock_->now_ns();
-    held_ = !deliver;
+    note_taken(deliver);
     if (deliver && callback_) {
       const std::shared_ptr<const T> keep = latest_;  // a nested drain may replace latest_
       callback_(*keep);
@@ -592,86 +537,11 @@ class InputPort final : public PortBase, private eprosima::fastdds::dds::DataRea
     }
     return std::make_shared<T>();  // both in use (a callback nested in a drain): a fresh one
   }
-  static void deliver_local(void* self, const std::shared_ptr<const void>& sample) {
-    auto* port = static_cast<InputPort*>(self);
-    bool rejected = false;
-    {
-      std::lock_guard<std::mutex> lock(port->local_mutex_);
-      if (port->local_queue_.size() >= port->local_depth_) {
-        if (port->local_keep_all_) {
-          rejected = true;
-        } else {
-          port->local_queue_.pop_front();  // KEEP_LAST: the oldest goes, as in the DDS history
-          port->local_overwritten_.fetch_add(1, std::memory_order_relaxed);
-        }
-      }
-      if (!rejected) port->local_queue_.push_back(std::shared_ptr<const T>(sample, static_cast<const T*>(sample.get())));
-    }
-    if (rejected) {
-      port->record_fault(PortFault::kSampleRejected, 1,
-                         fmt::format("samples rejected on '{}': resource limit max_samples of profile '{}'",
-                                     port->topic_, port->qos_));
-    }
-    port->on_data_available(nullptr);
-  }
 
-  void on_data_available(eprosima::fastdds::dds::DataReader*) override {
-    pending_ = true;
-    if (dispatcher_) dispatcher_(*this);
-    else if (wake_) wake_->notify();
-  }
-  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
-    matched_ = status.current_count;
-    if (wake_) wake_->notify();
-  }
-  void on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,
-                                     const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& status) override {
-    record_fault(PortFault::kIncompatibleQos, status.total_count_change,
-                 fmt::format("incompatible QoS: {} (a writer of '{}' offers less than profile '{}' requests)",
-                             qos_policy_name(status.last_policy_id), topic_, qos_));
-  }
-  void on_sample_lost(eprosima::fastdds::dds::DataReader*, const eprosima::fastdds::dds::SampleLostStatus& status) override {
-    record_fault(PortFault::kSampleLost, status.total_count_change,
-                 fmt::format("samples lost on '{}': {} in total", topic_, status.total_count));
-  }
-  void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
-                          const eprosima::fastdds::dds::SampleRejectedStatus& status) override {
-    namespace fdds = eprosima::fastdds::dds;
-    const char* why = status.last_reason == fdds::REJECTED_BY_INSTANCES_LIMIT ? "max_instances"
-                      : status.last_reason == fdds::REJECTED_BY_SAMPLES_LIMIT ? "max_samples"
-                                                                              : "max_samples_per_instance";
-    record_fault(PortFault::kSampleRejected, status.total_count_change,
-                 fmt::format("samples rejected on '{}': resource limit {} of profile '{}'", topic_, why, qos_));
-  }
-  void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
-                                    const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override {
-    record_fault(PortFault::kDeadlineMissed, status.total_count_change,
-                 fmt::format("deadline missed: no sample on '{}' within the requested deadline", topic_));
-  }
-
-  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   std::shared_ptr<const T> latest_;
   std::shared_ptr<T> buffers_[2];
-  std::uint64_t received_ = 0;
-  std::int64_t arrival_ns_ = 0;
-  bool held_ = false;  // latest_ was taken without running the callback
   Callback callback_;
-
-  // Local delivery (local_delivery.hpp).
-  LocalBus* bus_ = nullptr;
-  std::string type_key_;
-  std::shared_ptr<LocalSink> sink_;  // null: keyed type, DDS only
-  std::mutex local_mutex_;           // the queue: writers' threads push, the drain pops
-  std::deque<std::shared_ptr<const T>> local_queue_;
-  std::size_t local_depth_ = 1;
-  bool local_keep_all_ = false;
-  std::atomic<std::uint64_t> local_overwritten_{0};
-  std::uint64_t bus_version_seen_ = 0;
-  bool local_sources_ = false;
-  void* discard_target_ = nullptr;
   T discard_scratch_{};  // the drop target when the registered type support is not a DiscardingType
-  std::uint64_t dds_taken_ = 0, local_taken_ = 0, dds_dropped_ = 0;
 };
 
 }  // namespace pliant::runtime
