@@ -37,15 +37,102 @@ class Laps {
   double last_ = thread_cpu_ms();
 };
 
-// Bilinear sample of a CV_32F image at (x, y) in its own coordinates; NaN outside.
-float sample(const cv::Mat& img, double x, double y) {
-  if (x < 0 || y < 0 || x > img.cols - 1 || y > img.rows - 1) return std::numeric_limits<float>::quiet_NaN();
-  const int x0 = std::min(static_cast<int>(x), img.cols - 2), y0 = std::min(static_cast<int>(y), img.rows - 2);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = img.ptr<float>(y0);
-  const float* r1 = img.ptr<float>(y0 + 1);
-  return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
-}
+// The profile source of step 5, blurred (Gaussian, sigma 1 px, 9 taps, borders reflected
+// at the source's edges as cv::BORDER_REFLECT_101), computed lazily in 32 x 32 tiles: only the
+// tiles a sample touches (a band of ~2 cable widths around the path) are filtered, not the
+// whole work rectangle (a 3.3 MB float image per tracked frame before). Each output pixel is
+// the same fixed sum wherever its tile lies (row pass, then column pass, taps in order), so a
+// tracked and a full-frame frame give bit-identical profiles.
+class LazyBlur {
+ public:
+  static constexpr int kTile = 32, kHalf = 4, kTaps = 2 * kHalf + 1;
+  /// src: CV_8UC1; value = invert ? 255 - src : src.
+  LazyBlur(const cv::Mat& src, bool invert, cv::Mat* storage) : src_(src), invert_(invert) {
+    CV_Assert(src.type() == CV_8UC1);
+    const cv::Mat k = cv::getGaussianKernel(kTaps, 1.0, CV_32F);
+    for (int i = 0; i < kTaps; ++i) kernel_[i] = k.at<float>(i);
+    tiles_x_ = (src.cols + kTile - 1) / kTile;
+    tiles_y_ = (src.rows + kTile - 1) / kTile;
+    done_.assign(static_cast<size_t>(tiles_x_) * tiles_y_, 0);
+    storage->create(src.size(), CV_32F);  // filled tile by tile, never read unfilled
+    img_ = *storage;
+  }
+  int cols() const { return src_.cols; }
+  int rows() const { return src_.rows; }
+  int tiles_done() const { return static_cast<int>(std::count(done_.begin(), done_.end(), 1)); }
+
+  /// Bilinear sample at (x, y) (source coordinates); NaN outside.
+  float sample(double x, double y) {
+    const int cols = src_.cols, rows = src_.rows;
+    if (cols < 2 || rows < 2 || x < 0 || y < 0 || x > cols - 1 || y > rows - 1)
+      return std::numeric_limits<float>::quiet_NaN();
+    const int x0 = std::min(static_cast<int>(x), cols - 2), y0 = std::min(static_cast<int>(y), rows - 2);
+    const int tx0 = x0 / kTile, ty0 = y0 / kTile, tx1 = (x0 + 1) / kTile, ty1 = (y0 + 1) / kTile;
+    ensure(tx0, ty0);
+    if (tx1 != tx0) ensure(tx1, ty0);
+    if (ty1 != ty0) {
+      ensure(tx0, ty1);
+      if (tx1 != tx0) ensure(tx1, ty1);
+    }
+    const double fx = x - x0, fy = y - y0;
+    const float* r0 = img_.ptr<float>(y0);
+    const float* r1 = img_.ptr<float>(y0 + 1);
+    return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+                              fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
+  }
+
+ private:
+  static int reflect(int i, int n) {
+    if (n == 1) return 0;
+    while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
+    return i;
+  }
+  void ensure(int tx, int ty) {
+    std::uint8_t& d = done_[static_cast<size_t>(ty) * tiles_x_ + tx];
+    if (!d) {
+      compute(tx, ty);
+      d = 1;
+    }
+  }
+  void compute(int tx, int ty) {
+    constexpr int W = kTile + 2 * kHalf;
+    float in[W][W], rows[W][kTile], out[kTile][kTile];
+    const int x0 = tx * kTile - kHalf, y0 = ty * kTile - kHalf;
+    std::uint8_t raw[W][W];
+    if (x0 >= 0 && x0 + W <= src_.cols) {  // no column reflected
+      for (int i = 0; i < W; ++i) std::memcpy(raw[i], src_.ptr<std::uint8_t>(reflect(y0 + i, src_.rows)) + x0, W);
+    } else {
+      int xs[W];
+      for (int j = 0; j < W; ++j) xs[j] = reflect(x0 + j, src_.cols);
+      for (int i = 0; i < W; ++i) {
+        const std::uint8_t* s = src_.ptr<std::uint8_t>(reflect(y0 + i, src_.rows));
+        for (int j = 0; j < W; ++j) raw[i][j] = s[xs[j]];
+      }
+    }
+    const float a = invert_ ? -1.0f : 1.0f, b = invert_ ? 255.0f : 0.0f;
+    for (int i = 0; i < W; ++i)
+      for (int j = 0; j < W; ++j) in[i][j] = a * static_cast<float>(raw[i][j]) + b;  // exact: integers
+    for (int i = 0; i < W; ++i) {
+      for (int x = 0; x < kTile; ++x) rows[i][x] = kernel_[0] * in[i][x];
+      for (int k = 1; k < kTaps; ++k)
+        for (int x = 0; x < kTile; ++x) rows[i][x] += kernel_[k] * in[i][x + k];
+    }
+    for (int y = 0; y < kTile; ++y) {
+      for (int x = 0; x < kTile; ++x) out[y][x] = kernel_[0] * rows[y][x];
+      for (int k = 1; k < kTaps; ++k)
+        for (int x = 0; x < kTile; ++x) out[y][x] += kernel_[k] * rows[y + k][x];
+    }
+    const int bx = tx * kTile, by = ty * kTile;
+    const int w = std::min(kTile, src_.cols - bx), h = std::min(kTile, src_.rows - by);
+    for (int y = 0; y < h; ++y) std::memcpy(img_.ptr<float>(by + y) + bx, out[y], sizeof(float) * w);
+  }
+
+  cv::Mat src_, img_;
+  bool invert_;
+  float kernel_[kTaps];
+  int tiles_x_ = 0, tiles_y_ = 0;
+  std::vector<std::uint8_t> done_;
+};
 
 double median(std::vector<float>& v) {
   if (v.empty()) return 0.0;
@@ -118,21 +205,24 @@ std::vector<double> geodesic(const Graph& g, const std::vector<int>& sources, st
   return dist;
 }
 
-// What cv::connectedComponentsWithStats gives in `stats` (CC_STAT_LEFT/TOP/WIDTH/HEIGHT/AREA
-// per label; label 0's row is left zero), from the foreground pixels only. OpenCV's version
-// also accumulates the background label and every centroid per pixel: on these sparse masks
-// that costs 10x the labelling itself (18 ms vs 1.5 ms at 1936x1456, one thread; README).
-void foreground_stats(const cv::Mat& mask, const cv::Mat& labels, int n, cv::Mat* stats) {
-  stats->create(n, 5, CV_32S);
-  for (int i = 0; i < n; ++i) {
-    int* r = stats->ptr<int>(i);
-    r[cv::CC_STAT_LEFT] = r[cv::CC_STAT_TOP] = std::numeric_limits<int>::max();
-    r[cv::CC_STAT_WIDTH] = r[cv::CC_STAT_HEIGHT] = -1;  // right / bottom until the end
-    r[cv::CC_STAT_AREA] = 0;
-  }
+
+}  // namespace
+
+void ConnectedRuns::label(const cv::Mat& mask) {
+  CV_Assert(mask.type() == CV_8UC1);
+  runs.clear();
+  comp.clear();
+  stats.clear();
+  parent_.clear();
+  auto find = [&](int i) {
+    while (parent_[i] != i) i = parent_[i] = parent_[parent_[i]];
+    return i;
+  };
+  int prev_begin = 0, prev_end = 0;
   for (int y = 0; y < mask.rows; ++y) {
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-    const int* l = labels.ptr<int>(y);
+    const int row_begin = static_cast<int>(runs.size());
+    int p = prev_begin;
     int x = 0;
     while (x < mask.cols) {
       if (x + 8 <= mask.cols) {  // skip background 8 px at a time
@@ -143,30 +233,54 @@ void foreground_stats(const cv::Mat& mask, const cv::Mat& labels, int n, cv::Mat
           continue;
         }
       }
-      const int label = m[x] ? l[x] : 0;
-      if (label > 0) {
-        int* r = stats->ptr<int>(label);
-        r[cv::CC_STAT_LEFT] = std::min(r[cv::CC_STAT_LEFT], x);
-        r[cv::CC_STAT_TOP] = std::min(r[cv::CC_STAT_TOP], y);
-        r[cv::CC_STAT_WIDTH] = std::max(r[cv::CC_STAT_WIDTH], x);
-        r[cv::CC_STAT_HEIGHT] = std::max(r[cv::CC_STAT_HEIGHT], y);
-        ++r[cv::CC_STAT_AREA];
+      if (!m[x]) {
+        ++x;
+        continue;
       }
-      ++x;
+      const int x0 = x;
+      while (x < mask.cols && m[x]) ++x;
+      const int idx = static_cast<int>(runs.size());
+      runs.push_back({y, x0, x});
+      parent_.push_back(idx);
+      // Runs of the previous row touching [x0 - 1, x] (8-connectivity).
+      while (p < prev_end && runs[p].x1 < x0) ++p;
+      for (int q = p; q < prev_end && runs[q].x0 <= x; ++q) {
+        const int ra = find(idx), rb = find(q);
+        if (ra != rb) parent_[std::max(ra, rb)] = std::min(ra, rb);
+      }
     }
+    prev_begin = row_begin;
+    prev_end = static_cast<int>(runs.size());
   }
-  for (int i = 0; i < n; ++i) {
-    int* r = stats->ptr<int>(i);
-    if (i == 0 || r[cv::CC_STAT_AREA] == 0) {
-      std::fill(r, r + 5, 0);
-      continue;
+  comp.resize(runs.size());
+  for (size_t i = 0; i < runs.size(); ++i) comp[i] = find(static_cast<int>(i));
+  std::vector<int> index(runs.size(), -1);  // root run -> component, in raster order
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const int r = comp[i];
+    if (index[r] < 0) {
+      index[r] = static_cast<int>(stats.size());
+      stats.push_back({0, runs[i].x0, runs[i].y, runs[i].x1, runs[i].y + 1});
     }
-    r[cv::CC_STAT_WIDTH] = r[cv::CC_STAT_WIDTH] - r[cv::CC_STAT_LEFT] + 1;
-    r[cv::CC_STAT_HEIGHT] = r[cv::CC_STAT_HEIGHT] - r[cv::CC_STAT_TOP] + 1;
+    comp[i] = index[r];
+    Stats& st = stats[index[r]];
+    st.area += runs[i].x1 - runs[i].x0;
+    st.left = std::min(st.left, runs[i].x0);
+    st.right = std::max(st.right, runs[i].x1);
+    st.bottom = runs[i].y + 1;  // rows come in order
   }
 }
 
-}  // namespace
+void ConnectedRuns::paint(int c, const cv::Rect& rect, cv::Mat* out) const {
+  out->create(rect.size(), CV_8UC1);
+  out->setTo(0);
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (comp[i] != c) continue;
+    const Run& r = runs[i];
+    if (r.y < rect.y || r.y >= rect.y + rect.height) continue;
+    const int a = std::max(r.x0, rect.x), b = std::min(r.x1, rect.x + rect.width);
+    if (a < b) std::memset(out->ptr<std::uint8_t>(r.y - rect.y) + (a - rect.x), 255, b - a);
+  }
+}
 
 void thin_zhang_suen(const cv::Mat& binary, cv::Mat* skeleton) {
   CV_Assert(binary.type() == CV_8UC1);
@@ -342,8 +456,9 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
   laps.lap(&times->morphology);
 
   // 3. Candidates.
-  const int ncomp = cv::connectedComponents(morph_, labels_, 8, CV_32S);
-  foreground_stats(morph_, labels_, ncomp, &stats_);
+  ConnectedRuns& cc = runs_;
+  cc.label(morph_);
+  const int ncomp = static_cast<int>(cc.stats.size());
   if (guard) {
     // The tracked result must be the full-frame one: nothing cable-sized may be outside `area`
     // or cross one of its edges that is not the region's (kGuardCushion px: the 40 px work
@@ -357,22 +472,19 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
     }
     const bool inner_l = area.x > 0, inner_t = area.y > 0, inner_r = area.x + area.width < region.width,
                inner_b = area.y + area.height < region.height;
-    for (int i = 1; i < ncomp; ++i) {
-      if (stats_.at<int>(i, cv::CC_STAT_AREA) < guard_area) continue;
-      const int x = stats_.at<int>(i, cv::CC_STAT_LEFT), y = stats_.at<int>(i, cv::CC_STAT_TOP);
-      const int x1 = x + stats_.at<int>(i, cv::CC_STAT_WIDTH), y1 = y + stats_.at<int>(i, cv::CC_STAT_HEIGHT);
-      if ((inner_l && x < kGuardCushion) || (inner_t && y < kGuardCushion) ||
-          (inner_r && x1 > area.width - kGuardCushion) || (inner_b && y1 > area.height - kGuardCushion)) {
+    for (const auto& st : cc.stats) {
+      if (st.area < guard_area) continue;
+      if ((inner_l && st.left < kGuardCushion) || (inner_t && st.top < kGuardCushion) ||
+          (inner_r && st.right > area.width - kGuardCushion) || (inner_b && st.bottom > area.height - kGuardCushion)) {
         *inconclusive = true;
         return bad(ContourStatus::kRejected,
-                   fmt::format("a region of {} px reaches the tracked ROI's edge (cable moved out of it?)",
-                               stats_.at<int>(i, cv::CC_STAT_AREA)));
+                   fmt::format("a region of {} px reaches the tracked ROI's edge (cable moved out of it?)", st.area));
       }
     }
   }
-  std::vector<std::pair<int, int>> cands;  // (area, label)
-  for (int i = 1; i < ncomp; ++i) {
-    const int a = stats_.at<int>(i, cv::CC_STAT_AREA);
+  std::vector<std::pair<int, int>> cands;  // (area, component)
+  for (int i = 0; i < ncomp; ++i) {
+    const int a = cc.stats[i].area;
     if (a >= o.min_area_px) cands.push_back({a, i});
   }
   if (cands.empty())
@@ -383,14 +495,14 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
                 fmt::format("{} cable-sized regions (areas {} and {} px): two cables or a cut cable?", cands.size(),
                             cands[0].first, cands[1].first));
   const int label = cands[0].second, area_px = cands[0].first;
-  const cv::Rect bb(stats_.at<int>(label, cv::CC_STAT_LEFT) + area.x, stats_.at<int>(label, cv::CC_STAT_TOP) + area.y,
-                    stats_.at<int>(label, cv::CC_STAT_WIDTH), stats_.at<int>(label, cv::CC_STAT_HEIGHT));
+  const ConnectedRuns::Stats& cst = cc.stats[label];
+  const cv::Rect bb(cst.left + area.x, cst.top + area.y, cst.right - cst.left, cst.bottom - cst.top);
   // Work rect: the candidate with a margin for profiles (region coordinates; inside `area`:
   // with the guard by the edge check above, else area is the whole region).
   const int margin = kWorkMargin;
   const cv::Rect work = cv::Rect(bb.x - margin, bb.y - margin, bb.width + 2 * margin, bb.height + 2 * margin) &
                         cv::Rect(0, 0, region.width, region.height) & area;
-  comp_ = (labels_(work - area.tl()) == label);  // 255 inside the candidate
+  cc.paint(label, work - area.tl(), &comp_);  // 255 inside the candidate
   laps.lap(&times->labelling);
 
   // 4. Topology: skeleton and its geodesic diameter. Thinning is the costly step (one full
@@ -475,16 +587,11 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
       const int n2 = std::max(2, static_cast<int>(std::round(polyline_length(pts) / 2.0)) + 1);
       pts = resample_by_arc_length(pts, n2);
       // Profile source: darkness (gray) or the blurred colour mask (hsv), with its levels.
-      if (o.mode == "gray") {
-        gray_(work).convertTo(dark_, CV_32F, -1.0, 255.0);
-      } else {
-        mask_(work).convertTo(dark_, CV_32F);
-      }
-      cv::GaussianBlur(dark_, dark_, cv::Size(0, 0), 1.0);
+      LazyBlur dark(o.mode == "gray" ? gray_(work) : mask_(work), o.mode == "gray", &dark_);
       // Levels: darkness on the path, and beside the cable (width/2 + 4 px off the path).
       std::vector<float> inside, outside;
       for (size_t i = 0; i < pts.size(); ++i) {
-        const float v = sample(dark_, pts[i].x, pts[i].y);
+        const float v = dark.sample(pts[i].x, pts[i].y);
         if (std::isfinite(v)) inside.push_back(v);
         if (i % 2 || i + 1 >= pts.size()) continue;
         cv::Point2d t = pts[i + 1] - pts[i];
@@ -494,7 +601,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
           const cv::Point2d q = pts[i] + sgn * (0.5 * width + 4.0) * nrm;
           const int qx = static_cast<int>(std::lround(q.x)), qy = static_cast<int>(std::lround(q.y));
           if (qx < 0 || qy < 0 || qx >= comp_.cols || qy >= comp_.rows || comp_.at<std::uint8_t>(qy, qx)) continue;
-          const float w = sample(dark_, q.x, q.y);
+          const float w = dark.sample(q.x, q.y);
           if (std::isfinite(w)) outside.push_back(w);
         }
       }
@@ -510,7 +617,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
           cv::Point2d t = p[ib] - p[ia];
           t *= 1.0 / std::max(cv::norm(t), 1e-12);
           const cv::Point2d nrm(-t.y, t.x);
-          const float c0 = sample(dark_, p[i].x, p[i].y);
+          const float c0 = dark.sample(p[i].x, p[i].y);
           if (!(c0 > level)) continue;
           double edge[2] = {NAN, NAN};
           for (int side = 0; side < 2; ++side) {
@@ -518,7 +625,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
             float prev = c0;
             for (double s = 0.25; s <= reach; s += 0.25) {
               const cv::Point2d q = p[i] + sgn * s * nrm;
-              const float v = sample(dark_, q.x, q.y);
+              const float v = dark.sample(q.x, q.y);
               if (!std::isfinite(v)) break;
               if (v <= level) {
                 edge[side] = sgn * (s - 0.25 * (level - v) / (prev - v));
@@ -569,12 +676,12 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
         auto curve = [&](double u) { return end + u * t + (c2 * u * u + c1 * u + c0) * nrm; };
         // Drop the points in the skipped stretch; march from the fitted curve at the end.
         p->resize(last + 1);
-        float prev = sample(dark_, end.x, end.y);
+        float prev = dark.sample(end.x, end.y);
         if (!(prev > level)) return;
         double u_end = 0.0;
         for (double u = 0.25; u <= 4.0 * width + 10.0; u += 0.25) {
           const cv::Point2d q = curve(u);
-          const float v = sample(dark_, q.x, q.y);
+          const float v = dark.sample(q.x, q.y);
           if (!std::isfinite(v)) break;
           if (v <= level) {
             u_end = u - 0.25 * (level - v) / (prev - v);

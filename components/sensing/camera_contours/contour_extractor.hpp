@@ -53,6 +53,31 @@
 
 namespace pliant::sensing {
 
+/// 8-connected components of a CV_8UC1 mask (non-zero = foreground) as runs of foreground
+/// pixels per row joined by union-find: the same components, areas and bounding boxes as
+/// cv::connectedComponentsWithStats (pinned by a test; component numbers are in raster order
+/// of each one's first run), at the cost of one byte scan of the mask (background skipped 8 px
+/// at a time) plus the runs — no int32 label image (3.3 MB per tracked rectangle: 1.3 ms of a
+/// tracked frame with OpenCV's labelling). The extractor's scratch; reusable across calls.
+struct ConnectedRuns {
+  struct Run {
+    int y, x0, x1;  ///< pixels [x0, x1) of row y
+  };
+  struct Stats {
+    int area, left, top, right, bottom;  ///< px; right / bottom exclusive
+  };
+  std::vector<Run> runs;
+  std::vector<int> comp;     ///< per run: its component (index into stats)
+  std::vector<Stats> stats;  ///< per component
+  /// Throws cv::Exception on another type.
+  void label(const cv::Mat& mask);
+  /// *out = rect.size() CV_8UC1, 255 where component c's pixels fall into rect (mask coordinates).
+  void paint(int c, const cv::Rect& rect, cv::Mat* out) const;
+
+ private:
+  std::vector<int> parent_;
+};
+
 struct ContourOptions {
   std::string mode = "gray";                   ///< "gray" (dark cable) | "hsv" (coloured cable)
   int gray_threshold = 100;                    ///< DN: cable = gray < this; 0 = Otsu
@@ -161,7 +186,8 @@ class ContourExtractor {
   int consecutive_rejections_ = 0;
   std::optional<cv::Point2d> reference_;
   // Scratch buffers reused across frames.
-  cv::Mat gray_, mask_, morph_, tmp_, tmp_small_, labels_, stats_, comp_, skel_, dark_;
+  cv::Mat gray_, mask_, morph_, tmp_, tmp_small_, comp_, skel_, dark_;
+  ConnectedRuns runs_;
 };
 
 /// Zhang-Suen thinning of a CV_8UC1 mask (>= 128 = foreground) into a 0/255 skeleton: the

@@ -457,6 +457,66 @@ TEST(ContourExtractor, ThinningMatchesOpenCv) {
   expect_same_skeleton(cv::Mat(40, 40, CV_8UC1, cv::Scalar(127)), "127 = background");
 }
 
+TEST(ContourExtractor, RunLabellingMatchesOpenCv) {
+  // ConnectedRuns must give cv::connectedComponentsWithStats' 8-connected components: the same
+  // pixel sets (painted back) with the same areas and bounding boxes.
+  auto expect_same_components = [](const cv::Mat& m, const std::string& what) {
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(m, labels, stats, centroids, 8, CV_32S);
+    ConnectedRuns cr;
+    cr.label(m);
+    ASSERT_EQ(static_cast<int>(cr.stats.size()), n - 1) << what;
+    std::vector<int> seen(n, 0);
+    cv::Mat ours;
+    for (size_t c = 0; c < cr.stats.size(); ++c) {
+      const auto& st = cr.stats[c];
+      const auto it = std::find(cr.comp.begin(), cr.comp.end(), static_cast<int>(c));
+      ASSERT_NE(it, cr.comp.end()) << what;
+      const auto& run = cr.runs[it - cr.comp.begin()];
+      const int L = labels.at<int>(run.y, run.x0);
+      ASSERT_GT(L, 0) << what;
+      ++seen[L];
+      EXPECT_EQ(st.area, stats.at<int>(L, cv::CC_STAT_AREA)) << what << " component " << c;
+      EXPECT_EQ(st.left, stats.at<int>(L, cv::CC_STAT_LEFT)) << what;
+      EXPECT_EQ(st.top, stats.at<int>(L, cv::CC_STAT_TOP)) << what;
+      EXPECT_EQ(st.right - st.left, stats.at<int>(L, cv::CC_STAT_WIDTH)) << what;
+      EXPECT_EQ(st.bottom - st.top, stats.at<int>(L, cv::CC_STAT_HEIGHT)) << what;
+      cr.paint(static_cast<int>(c), cv::Rect(0, 0, m.cols, m.rows), &ours);
+      EXPECT_EQ(cv::countNonZero(ours != (labels == L)), 0) << what << " component " << c;
+    }
+    for (int L = 1; L < n; ++L) EXPECT_EQ(seen[L], 1) << what << " OpenCV label " << L;
+    // A clipped paint holds the component's pixels inside the rectangle only.
+    if (!cr.stats.empty() && m.cols > 20 && m.rows > 20) {
+      const cv::Rect r(7, 5, m.cols - 19, m.rows - 13);
+      cr.paint(0, r, &ours);
+      const int L = labels.at<int>(cr.runs[0].y, cr.runs[0].x0);
+      EXPECT_EQ(cv::countNonZero(ours != (labels(r) == L)), 0) << what << " clipped";
+    }
+  };
+  std::mt19937 rng(9);
+  for (int t = 0; t < 30; ++t) {  // lines, rings, blobs, speckle (isolated and diagonal pixels), borders
+    cv::Mat m(61 + 3 * t, 173 - 2 * t, CV_8UC1, cv::Scalar(0));
+    std::uniform_int_distribution<int> x(-10, m.cols + 10), y(-10, m.rows + 10), r(1, 20), th(1, 6);
+    for (int k = 0; k < 5; ++k) {
+      cv::line(m, {x(rng), y(rng)}, {x(rng), y(rng)}, cv::Scalar(255), th(rng), k % 2 ? cv::LINE_8 : cv::LINE_4);
+      cv::circle(m, {x(rng), y(rng)}, r(rng), cv::Scalar(17 + k), k % 2 ? -1 : th(rng));
+    }
+    for (int k = 0; k < 300; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 255;
+    expect_same_components(m, "random drawing " + std::to_string(t));
+  }
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  cv::Mat img, mask;
+  cam.render(random_shapes(1, 31)[0], &img);
+  cv::threshold(img, mask, 99, 255, cv::THRESH_BINARY_INV);
+  expect_same_components(mask, "cable mask");
+  expect_same_components(cv::Mat(9, 9, CV_8UC1, cv::Scalar(0)), "empty");
+  expect_same_components(cv::Mat(9, 13, CV_8UC1, cv::Scalar(1)), "full");
+  cv::Mat checker(16, 16, CV_8UC1, cv::Scalar(0));  // diagonal neighbours only: one component
+  for (int i = 0; i < 16; ++i)
+    for (int j = 0; j < 16; ++j) checker.at<std::uint8_t>(i, j) = (i + j) % 2 ? 255 : 0;
+  expect_same_components(checker, "checkerboard");
+}
+
 TEST(ContourExtractor, OptionsValidation) {
   ContourOptions o;
   o.mode = "rgb";
