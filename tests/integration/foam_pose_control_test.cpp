@@ -38,19 +38,22 @@ std::vector<std::string> args(const std::string& target, const std::string& dura
 }
 }  // namespace
 
-TEST(FoamPoseControl, ZTargetEndsWithinTenMillimetresWithoutLargeOvershoot) {
+TEST(FoamPoseControl, ZTargetEndsWithinEightAndAHalfMillimetresWithoutLargeOvershoot) {
   const std::string trace = std::string(::testing::TempDir()) + "/pliant_foam_pc_z.csv";
   const Outcome o = pliant::testing::run_deployment("foam_pose_control.xml", args("0 0 30", "16", trace), "foam_pc_z", 150.0);
   (void)std::system("fastdds shm clean > /dev/null 2>&1");
   ASSERT_TRUE(o.have_result) << o.tail();
-  // Measured with these settings (lockstep runs repeat bit for bit; docs/blind_fem.md), final
-  // true error / overshoot over three F/T noise draws: 7.5 / 5.9 mm (this one, the default),
-  // 7.0 / 6.2 mm, 2.5 / 0 mm; with the 6 s swing 2.3 and 0.9 mm. The 5 mm is not met on
-  // every draw (the arm overshoots while the 1 s average lags, then the estimate sinks while
-  // the arm is still), so the bounds pin what the chain does: below 10 mm where the seed's chain
-  // ended at 11-26 mm, overshoot below 8 mm.
-  EXPECT_LT(o.at("final_error_mm"), 10.0) << o.tail();
-  EXPECT_LT(o.at("overshoot_mm"), 8.0) << o.tail();
+  // This draw (lockstep: it repeats bit for bit) ends at 7.55 mm, overshoot 5.91 mm; other F/T
+  // noise draws 6.98 / 6.24 and 2.45 / 0 mm. Why (docs/blind_fem.md, "Z on every draw"): once the
+  // arm is still the estimate reads the true z minus (a) ~3.1 mm of bending bias (the linear-tet
+  // mesh with the axially calibrated E is ~10 % too stiff in bending: the bench without F/T drift
+  // gives 3.1 mm, 1.3 mm with E 10 % lower) and (b) the F/T offset's random walk over the ~5 s
+  // from the tare to the hold (0.003 N/sqrt(s) at 1.65 N/m: SD ~4 mm; +4.6 mm on this draw). The
+  // servo's overshoot (the 1 s average lags the 20 mm/s rise) adds nothing to the final error. The
+  // issue's 5 mm is therefore not met on this draw; the bounds pin what the chain does with ~1 mm
+  // of margin (the seed's chain ended at 11-26 mm).
+  EXPECT_LT(o.at("final_error_mm"), 8.5) << o.tail();
+  EXPECT_LT(o.at("overshoot_mm"), 7.0) << o.tail();
 }
 
 TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAndTheArmHolds) {
