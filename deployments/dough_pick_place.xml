@@ -33,7 +33,7 @@
     <param name="grip_force" value="$(arg grip_force)"/>
     <param name="camera_rate" value="0.2"/>
     <!-- external: shape_control:=off has no controller writing it -->
-    <port name="torque" topic="dough/torque" qos="reliable" external="true"/>
+    <port name="torque" topic="dough/torque" qos="command_stream" external="true"/>
     <port name="encoders" topic="dough/encoders" qos="sensor"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
     <port name="drive_status" topic="dough/drive_status" qos="sensor"/>

@@ -48,7 +48,7 @@
     <param name="plant" value="$(arg plant)"/>
     <param name="encoder_rate" value="$(arg control_rate)"/>
     <param name="seed" value="$(arg seed)"/>
-    <port name="torque" topic="dough/torque" qos="reliable"/>
+    <port name="torque" topic="dough/torque" qos="command_stream"/>
     <port name="encoders" topic="dough/encoders" qos="sensor"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>

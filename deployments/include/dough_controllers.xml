@@ -28,7 +28,7 @@
         <param name="target_file" value="$(arg target_file)"/>
         <port name="encoders" topic="/dough/encoders" qos="sensor"/>
         <port name="targets" topic="/dough/contact_targets" qos="latched"/>
-        <port name="torque" topic="/dough/torque" qos="reliable"/>
+        <port name="torque" topic="/dough/torque" qos="command_stream"/>
       </component>
       <component name="controller" type="shape_controller" after="/bench" if="$(arg own_process)"
                  respawn="true" respawn_delay="0.5" max_retries="3">
@@ -41,7 +41,7 @@
         <param name="target_file" value="$(arg target_file)"/>
         <port name="encoders" topic="/dough/encoders" qos="sensor"/>
         <port name="targets" topic="/dough/contact_targets" qos="latched"/>
-        <port name="torque" topic="/dough/torque" qos="reliable"/>
+        <port name="torque" topic="/dough/torque" qos="command_stream"/>
       </component>
     </group>
   </repeat>

@@ -130,6 +130,43 @@
       </rtps>
     </participant>
 
+    <!-- Command streams of many writers into one reader, each writer at a fixed rate (the dough
+         bench's n arm torque streams, one writer per controller): best effort, as `sensor`,
+         but a reader history deep enough for one sample of every writer at an instant (a
+         keyless topic keeps one history for all its writers: `sensor`'s depth 5 would keep 5
+         of 36). A reliable writer per stream costs its heartbeat and NACK-suppression timers on
+         the participant's event thread at every write (36 writers in one container: a sixth
+         of its CPU, docs/dough.md "Speed"), and repairs a loss only at the next heartbeat
+         (3 s), later than the receiver's own stale-command watchdog. -->
+    <data_writer profile_name="command_stream">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>500</max_samples><max_instances>100</max_instances>
+          <max_samples_per_instance>5</max_samples_per_instance>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="command_stream">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>2560</max_samples><max_instances>10</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
     <!-- Streams where only the newest sample matters (tracker, camera, estimates). -->
     <data_writer profile_name="sensor">
       <topic>

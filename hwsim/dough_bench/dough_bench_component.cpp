@@ -38,7 +38,7 @@ class DoughBench : public runtime::Component {
  public:
   DoughBench() {
     declare_role(runtime::Role::kBench);
-    torque_ = &declare_input<actuation::ArmTorqueCommand>("torque", "dough/torque", "joint torques, one sample per arm");
+    torque_ = &declare_input<actuation::ArmTorqueCommand>("torque", "dough/torque", "joint torques, one sample per arm", "command_stream");
     encoders_ = &declare_output<actuation::ArmEncoders>("encoders", "dough/encoders", "joint encoders of every arm", "sensor");
     truth_ = &declare_output<sensing::DoughShape>("truth_shape", "truth/dough/shape",
                                                   "TRUTH: boundary, contacts, contact forces, area", "sensor");

@@ -68,7 +68,7 @@ TEST(DoughShapeControl, KilledControllerIsRespawnedAndTheRunEndsWithAResult) {
   const int domain = 202;
   constexpr int kArm = 5;
   constexpr double kKillAt = 3.0;  // s of sim time
-  pliant::testing::TopicProbe<ArmTorqueCommand> torque(domain, "dough/torque", "reliable");
+  pliant::testing::TopicProbe<ArmTorqueCommand> torque(domain, "dough/torque", "command_stream");
   const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
       "dough_shape_control.xml",
       {"domain:=" + std::to_string(domain), "contacts:=12", "target:=ellipse", "robust:=on", "container:=false",

@@ -25,7 +25,7 @@ class ShapeControllerComponent : public runtime::Component {
   ShapeControllerComponent() {
     encoders_ = &declare_input<actuation::ArmEncoders>("encoders", "dough/encoders", "joint encoders (own arm's entries used)", "sensor");
     targets_ = &declare_input<planning::ContactTargets>("targets", "dough/contact_targets", "planner's sigma_i (own entry used)", "latched");
-    torque_ = &declare_output<actuation::ArmTorqueCommand>("torque", "dough/torque", "this arm's joint torques");
+    torque_ = &declare_output<actuation::ArmTorqueCommand>("torque", "dough/torque", "this arm's joint torques", "command_stream");
     rig_.declare([this](auto&&... a) { return declare_parameter(std::forward<decltype(a)>(a)...); });
     index_ = declare_parameter("index", 0, "which arm this controller drives (0..arms-1)").min(0).max(71);
     kp_ = declare_parameter("kp", 500.0, "K_p (ch. III set 1)").range(1e-3, 1e7).unit("1/s^2");
