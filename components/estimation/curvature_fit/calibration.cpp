@@ -16,6 +16,38 @@ std::string fmt(const char* format, double value) {
   return buf;
 }
 
+// Lag-1 autocorrelation rho of the noise in the in-plane point-to-circle residuals, points in
+// arrival order, from differences so that a smooth misfit (a path that is not one arc, which
+// the split-half check exists to catch) does not pass for correlated noise. For AR(1) noise
+// of variance s2, D(L) = mean (r[k+L] - r[k])^2 = 2 s2 (1 - rho^L): D(1) = 2 s2 (1 - rho), and
+// at a lag far beyond the correlation length D(kLag) = 2 s2, so 1 - rho = D(1) / D(kLag)
+// (precise to a few % over a few hundred points, where the lag-2 / lag-1 ratio is not). kLag =
+// 20 samples: 5x a tracker's correlation length (4 frames at 40 Hz) and 0.5 mm of arc at
+// 1 mm/s, over which a misfit adds nothing. Residuals beyond 4 sigma (tracker outliers, which
+// the robust loss down-weights) are clipped first. Clamped to [0, 0.95]: a negative estimate
+// is noise around 0, and the cap bounds the inflation at ~6.2.
+double residual_lag1(const std::vector<Eigen::Vector3d>& points, const CircleFitSummary& fit) {
+  constexpr size_t kLag = 20;
+  if (points.size() < 4 * kLag || !fit.center.allFinite() || !fit.normal.allFinite() || !std::isfinite(fit.radius))
+    return std::numeric_limits<double>::quiet_NaN();
+  const double sigma = std::isfinite(fit.sigma_hat) && fit.sigma_hat > 0.0 ? fit.sigma_hat : fit.rms_residual;
+  const double clip = std::isfinite(sigma) && sigma > 0.0 ? 4.0 * sigma : std::numeric_limits<double>::infinity();
+  std::vector<double> r;
+  r.reserve(points.size());
+  for (const auto& p : points) {
+    Eigen::Vector3d d = p - fit.center;
+    d -= d.dot(fit.normal) * fit.normal;
+    r.push_back(std::clamp(d.norm() - fit.radius, -clip, clip));
+  }
+  double d1 = 0.0, dl = 0.0;
+  for (size_t i = 0; i + kLag < r.size(); ++i) {
+    d1 += (r[i + 1] - r[i]) * (r[i + 1] - r[i]);
+    dl += (r[i + kLag] - r[i]) * (r[i + kLag] - r[i]);
+  }
+  if (!(dl > 0.0)) return 0.0;
+  return std::clamp(1.0 - d1 / dl, 0.0, 0.95);
+}
+
 }  // namespace
 
 bool CalibrationOptions::IsValid(std::string* why) const {
@@ -111,6 +143,10 @@ std::optional<InsertionResult> CurvatureCalibration::end_insertion() {
                  fmt("%.4g", options_.min_depth_span) + " m";
   } else {
     ins.fit = fit_circle(points_, options_.fit);
+    ins.residual_lag1 = residual_lag1(points_, ins.fit);
+    if (std::isfinite(ins.residual_lag1))
+      ins.se_inflation = std::sqrt((1.0 + ins.residual_lag1) / (1.0 - ins.residual_lag1));
+    ins.radius_se = ins.fit.radius_se * ins.se_inflation;
     if (!ins.fit.ok()) {
       ins.reason = std::string("fit ") + to_string(ins.fit.status) + ": " + ins.fit.message;
     } else if (ins.fit.rms_residual > options_.max_rms_residual) {
@@ -165,6 +201,8 @@ bool CurvatureCalibration::split_half_consistent(InsertionResult* ins) const {
     ins->half_curvature[static_cast<size_t>(h)] = kappa;
     ins->half_curvature_se[static_cast<size_t>(h)] = f.curvature_se;
   }
+  // The halves' noise is as correlated as the whole insertion's.
+  for (double& se : ins->half_curvature_se) se *= ins->se_inflation;
   double se0 = ins->half_curvature_se[0], se1 = ins->half_curvature_se[1];
   // The halves have equal length and noise, hence nearly equal curvature SEs: a half whose
   // SE is unavailable (near-straight, r not identifiable) borrows the other's.
@@ -200,7 +238,7 @@ CalibrationResult CurvatureCalibration::result() const {
   for (const auto& ins : insertions_) {
     if (!ins.accepted) continue;
     r.push_back(ins.fit.radius);
-    se.push_back(ins.fit.radius_se);
+    se.push_back(ins.radius_se);
   }
   res.num_accepted = static_cast<int>(r.size());
   const double n = static_cast<double>(r.size());
@@ -262,11 +300,11 @@ std::string CalibrationResult::FullReport() const {
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   "  #%d %s kept %d (shallow %d, non-finite %d), span %.4g m, r = %.5g +- %.2g m, "
-                  "rms %.3g m, split-half z %.2f",
+                  "rms %.3g m, noise lag-1 %.2f (SE x %.2f), split-half z %.2f",
                   ins.index, ins.accepted ? "accepted" : "REJECTED", ins.num_points_kept,
                   ins.num_points_shallow, ins.num_points_nonfinite, ins.depth_span,
-                  ins.fit.radius, ins.fit.radius_se, ins.fit.rms_residual,
-                  ins.curvature_mismatch_z);
+                  ins.fit.radius, ins.radius_se, ins.fit.rms_residual, ins.residual_lag1,
+                  ins.se_inflation, ins.curvature_mismatch_z);
     o << buf;
     if (!ins.accepted) o << ": " << ins.reason;
     o << "\n";

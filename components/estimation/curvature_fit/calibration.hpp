@@ -36,7 +36,14 @@ struct CalibrationOptions {
   // mid-insertion: a single circle fits such an S-curve with a plausible RMS residual
   // (~2 mm) but a radius off by ~1.5x. Simulated (seed 000 two-curve run, flip at 60 mm of
   // 170 mm): z ~ 17 at 1 mm noise, ~ 9 at 2 mm, ~ 6 at 3 mm (86 % caught); good insertions
-  // exceeded 4 once in 1600 at 3 mm noise. +inf disables the check.
+  // exceeded 4 once in 1600 at 3 mm noise (white noise, one point per mm). +inf disables the
+  // check. The SEs are those of serially correlated noise (InsertionResult::se_inflation):
+  // with the fit's white-noise SEs, a tracker whose noise is correlated over frames (an
+  // Aurora's; the bench's AR(1), tau = 0.1 s, lag-1 0.78 at 40 Hz) made this bound ~1.8 true
+  // SEs and rejected ~8 % of good insertions. With one point per mm the noise estimate's lag
+  // spans 20 mm of arc, where a flip's misfit counts partly as noise (the 1 mm flip: z 15.7
+  // -> 6.8); at the tracker's 40 Hz (25 um per frame at 1 mm/s) it does not (AR(1) noise,
+  // 0.2 mm steps: z 10.1, SE factor 3.4 against 2.6-3.3 for good insertions).
   double max_curvature_mismatch_z = 5.0;
   // Accepted insertions needed for result().ok (2 is the minimum for an SD).
   int min_insertions = 2;
@@ -53,6 +60,18 @@ struct InsertionResult {
   int num_points_shallow = 0;    // depth < min_depth
   int num_points_nonfinite = 0;  // NaN/inf position or depth: dropped
   double depth_span = 0.0;       // m, max - min depth of the kept points
+  // Serial correlation of the tracker noise. The circle fit's SEs assume independent points;
+  // consecutive tracker samples are not (the noise of an Aurora, and of the bench's emulator,
+  // is correlated over a few frames). residual_lag1 is the lag-1 autocorrelation of the noise
+  // in the whole fit's point-to-circle residuals in arrival order, estimated from their lag-1
+  // and lag-20 differences so that a smooth misfit does not count as noise (clamped to
+  // [0, 0.95]; NaN when no fit ran or under 80 points kept: factor 1), and se_inflation = sqrt((1 + rho) / (1 - rho)) the AR(1) factor by which the
+  // variance of an average (and of the fit's smooth functionals: radius, a half's curvature)
+  // exceeds the independent-sample one. radius_se = fit.radius_se * se_inflation; the
+  // split-half SEs carry the same factor.
+  double residual_lag1 = std::numeric_limits<double>::quiet_NaN();
+  double se_inflation = 1.0;
+  double radius_se = std::numeric_limits<double>::quiet_NaN();  // m
   // Split-half check (NaN when not run): signed curvatures of the shallow and deep halves
   // (positive = bending the same way as the whole insertion), their SEs, and
   // |k0 - k1| / sqrt(se0^2 + se1^2).
@@ -77,7 +96,8 @@ struct CalibrationResult {
   // kappa = 1 / mean_radius; curvature_se = radius_sem / mean_radius^2 (delta method).
   double curvature = std::numeric_limits<double>::quiet_NaN();     // 1/m
   double curvature_se = std::numeric_limits<double>::quiet_NaN();  // 1/m
-  // RMS of the per-insertion fit SEs: the part of radius_sd explained by tracker noise.
+  // RMS of the per-insertion fit SEs (InsertionResult::radius_se, serial correlation
+  // included): the part of radius_sd explained by tracker noise.
   double rms_fit_se = std::numeric_limits<double>::quiet_NaN();  // m
   // sqrt(max(0, radius_sd^2 - rms_fit_se^2)): variation of the needle path itself between
   // insertions (tissue, needle), beyond what the fits' noise accounts for.

@@ -147,11 +147,15 @@ class CurvatureFitComponent : public runtime::Component {
     const auto ins = calibration_->end_insertion();
     if (!ins) return;
     if (ins->accepted) {
-      log().info("insertion {} ({}): {} points, r = {:.2f} +- {:.2f} mm, residual {:.2f} mm", ins->index + 1, why,
-                 ins->num_points_kept, ins->fit.radius * 1e3, ins->fit.radius_se * 1e3, ins->fit.rms_residual * 1e3);
+      log().info("insertion {} ({}): {} points, r = {:.2f} +- {:.2f} mm, residual {:.2f} mm, noise lag-1 {:.2f} "
+                 "(SE x {:.2f}), split-half z {:.2f}",
+                 ins->index + 1, why, ins->num_points_kept, ins->fit.radius * 1e3, ins->radius_se * 1e3,
+                 ins->fit.rms_residual * 1e3, ins->residual_lag1, ins->se_inflation, ins->curvature_mismatch_z);
     } else {
-      log().warn("insertion {} ({}) rejected: {} ({} points kept, {} shallow, {} non-finite)", ins->index + 1, why,
-                 ins->reason, ins->num_points_kept, ins->num_points_shallow, ins->num_points_nonfinite);
+      log().warn("insertion {} ({}) rejected: {} ({} points kept, {} shallow, {} non-finite; noise lag-1 {:.2f}, SE x "
+                 "{:.2f})",
+                 ins->index + 1, why, ins->reason, ins->num_points_kept, ins->num_points_shallow,
+                 ins->num_points_nonfinite, ins->residual_lag1, ins->se_inflation);
     }
     const CalibrationResult r = calibration_->result();
     log().info("{}", r.BriefReport());

@@ -30,6 +30,9 @@ struct InsertionSpec {
   // that used them would be visibly wrong.
   bool entry_transient = true;
   int nan_samples = 2;
+  // Serially correlated tracker noise: AR(1) per sample with this lag-1 coefficient
+  // (stationary SD sigma); 0 = white.
+  double ar1 = 0.0;
 };
 
 // Feeds one insertion; returns the depths/positions that a fit should see (>= min_depth).
@@ -41,9 +44,12 @@ std::vector<Eigen::Vector3d> feed(CurvatureCalibration& cal, const NeedlePath& p
   std::vector<Eigen::Vector3d> kept;
   cal.begin_insertion();
   const int n = static_cast<int>(std::floor(spec.length / spec.step + 1e-9)) + 1;
+  Eigen::Vector3d e = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
     const double s = i * spec.step;
-    Eigen::Vector3d p = path.at(s) + spec.sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    const Eigen::Vector3d w(n01(rng), n01(rng), n01(rng));
+    e = i == 0 ? w : Eigen::Vector3d(spec.ar1 * e + std::sqrt(1.0 - spec.ar1 * spec.ar1) * w);
+    Eigen::Vector3d p = path.at(s) + spec.sigma * e;
     if (spec.entry_transient && s < 0.010) p += 0.008 * (1.0 - s / 0.010) * side;
     if (i > 0 && i <= spec.nan_samples) {
       EXPECT_FALSE(cal.add_point(Eigen::Vector3d(kNaN, 0, 0), 0.05 + 0.01 * i));
@@ -264,6 +270,68 @@ TEST(CurvatureCalibration, ConstantCurvatureCheckDoesNotRejectGoodInsertions) {
   EXPECT_EQ(cal.result().num_accepted, 40);
 }
 
+// The bench's (and an Aurora's) tracker noise is correlated over frames: AR(1), tau 0.1 s,
+// lag-1 0.78 at 40 Hz. With the fit's independent-sample SEs the split-half z of good
+// insertions was ~2.8x too large (the lockstep calibration rejected insertion 2 at z 6.3 and
+// the calibration integration test failed 1 in 4 runs). Here: 10 good insertions, 1 mm noise
+// with lag-1 0.78 at 0.2 mm steps (700 points; the bench's 25 um steps give the same factor):
+// the estimated correlation gives the AR(1) factor sqrt(1.78 / 0.22) = 2.84, and the corrected
+// z has the spread of a standard normal (RMS ~1; uncorrected it would be ~2.8).
+TEST(CurvatureCalibration, CorrelatedTrackerNoiseInflatesTheSplitHalfSEs) {
+  std::mt19937 rng(29);
+  CurvatureCalibration cal;
+  InsertionSpec spec;
+  spec.step = 0.0002;
+  spec.ar1 = 0.78;
+  double ss_z = 0.0, min_inflation = 1e9, max_inflation = 0.0;
+  for (int k = 0; k < 10; ++k) {
+    feed(cal, random_path(rng, kMeanR), spec, rng);
+    const auto ins = cal.end_insertion();
+    ASSERT_TRUE(ins.has_value());
+    EXPECT_TRUE(ins->accepted) << ins->reason;
+    ss_z += ins->curvature_mismatch_z * ins->curvature_mismatch_z;
+    min_inflation = std::min(min_inflation, ins->se_inflation);
+    max_inflation = std::max(max_inflation, ins->se_inflation);
+    EXPECT_DOUBLE_EQ(ins->radius_se, ins->fit.radius_se * ins->se_inflation);
+  }
+  const double rms_z = std::sqrt(ss_z / 10.0);
+  std::printf("[ split-half ] AR(1) 0.78 noise: SE inflation %.2f..%.2f (AR(1) factor 2.84), RMS z %.2f\n",
+              min_inflation, max_inflation, rms_z);
+  EXPECT_GT(min_inflation, 2.3);  // 2.84 +- 20 %: the estimate spreads ~10 % over 700 points
+  EXPECT_LT(max_inflation, 3.4);
+  EXPECT_GT(rms_z, 0.45);  // chi2(10) 99 % range of the RMS: 0.51..1.52
+  EXPECT_LT(rms_z, 1.6);
+  // White noise: no inflation to speak of (the estimate is clamped at rho >= 0).
+  InsertionSpec white;
+  white.step = 0.0002;
+  feed(cal, random_path(rng, kMeanR), white, rng);
+  const auto ins = cal.end_insertion();
+  ASSERT_TRUE(ins.has_value());
+  EXPECT_LT(ins->se_inflation, 1.15);
+}
+
+// The correction does not blind the check: the bevel flip of the seed's two-curve run is
+// still caught under the same correlated noise (its misfit is smooth, so the difference-based
+// estimate does not take it for correlated noise).
+TEST(CurvatureCalibration, AFlippedBevelIsRejectedUnderCorrelatedNoise) {
+  std::mt19937 rng(31);
+  CurvatureCalibration cal;
+  InsertionSpec spec;
+  spec.step = 0.0002;
+  spec.ar1 = 0.78;
+  spec.length = 0.170;
+  NeedlePath flipped = random_path(rng, kMeanR);
+  flipped.flip_depth = 0.060;
+  feed(cal, flipped, spec, rng);
+  const auto ins = cal.end_insertion();
+  ASSERT_TRUE(ins.has_value());
+  std::printf("[ rejection  ] flipped bevel, AR(1) noise: SE x %.2f, z = %.1f\n", ins->se_inflation,
+              ins->curvature_mismatch_z);
+  EXPECT_LT(ins->se_inflation, 3.6);  // the misfit barely counts as noise
+  EXPECT_FALSE(ins->accepted);
+  EXPECT_GT(ins->curvature_mismatch_z, 2.0 * cal.options().max_curvature_mismatch_z);
+}
+
 TEST(CurvatureCalibration, ProtocolMisuseIsCountedNotFatal) {
   CurvatureCalibration cal;
   EXPECT_FALSE(cal.end_insertion().has_value());
@@ -295,7 +363,7 @@ TEST(CurvatureCalibration, ProtocolMisuseIsCountedNotFatal) {
   EXPECT_NE(res.message.find("need 2"), std::string::npos) << res.message;
   EXPECT_DOUBLE_EQ(res.mean_radius, ins->fit.radius);
   EXPECT_TRUE(std::isnan(res.radius_sd));
-  EXPECT_DOUBLE_EQ(res.radius_sem, ins->fit.radius_se);
+  EXPECT_DOUBLE_EQ(res.radius_sem, ins->radius_se);
   EXPECT_NE(res.BriefReport().find("NOT_OK"), std::string::npos);
 
   cal.reset();
