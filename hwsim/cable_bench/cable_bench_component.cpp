@@ -273,9 +273,17 @@ class CableBench : public runtime::Component {
       // routing_eval and the chain's contacts:=random (its task) use too: the pins, and where
       // M grasps the cable (the active length contact 1 needs and M's start pose).
       PLIANT_THROW_UNLESS(pins.empty(), runtime::ConfigureError, "random_pins and pins go not together (pins is set)");
-      planning::routing::RandomLayoutOptions lo;
-      lo.f = {o.left_start.x, o.left_start.y, o.left_start.theta};
-      lo.cable_radius = 0.5 * *diameter_;
+      // The layout is a function of the seed alone: the chain's task (draw_random_task) draws it
+      // with the default options, so the bench must not draw with others (its cable radius
+      // moved the pins by 0.2 mm, which flips a borderline check: another draw, another task;
+      // seed 5 ran the planner on a task of a different layout).
+      const planning::routing::RandomLayoutOptions lo;
+      PLIANT_THROW_UNLESS(std::abs(lo.f.x - o.left_start.x) < 1e-9 && std::abs(lo.f.y - o.left_start.y) < 1e-9 &&
+                              std::abs(lo.f.theta - o.left_start.theta) < 1e-9,
+                          runtime::ConfigureError,
+                          "random_pins: the random layouts are drawn for F at ({}, {}, {}) (planning/cable_routing/layout.hpp); "
+                          "left_start is ({}, {}, {})",
+                          lo.f.x, lo.f.y, lo.f.theta, o.left_start.x, o.left_start.y, o.left_start.theta);
       const planning::routing::RandomLayout l = planning::routing::draw_random_layout(static_cast<std::uint64_t>(*seed_), lo);
       PLIANT_THROW_UNLESS(l.ok, runtime::ConfigureError, "random_pins: {}", l.why);
       for (const auto& p : l.pins) pins.push_back({p.center.x(), p.center.y(), p.radius});

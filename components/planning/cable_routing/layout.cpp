@@ -133,6 +133,23 @@ std::string one_draw(Rng& rng, int n, const RandomLayoutOptions& o, RandomLayout
     scene.m = out->m_start;
     scene.active_length = out->start_length;
     if (std::string why = check_nominal(scene, task, 0, o.planner); !why.empty()) return kUnroutable + why;
+    // The planner decides from the pins as the localizer sees them: routable also with every
+    // radius sensing_margin larger or smaller, and with the pins shifted by it along x or y.
+    const double e = o.sensing_margin;
+    if (e > 0.0) {
+      const struct { double dr, dx, dy; const char* what; } variants[] = {
+          {+e, 0, 0, "radii larger"}, {-e, 0, 0, "radii smaller"}, {0, +e, 0, "pins shifted +x"},
+          {0, -e, 0, "pins shifted -x"}, {0, 0, +e, "pins shifted +y"}, {0, 0, -e, "pins shifted -y"}};
+      for (const auto& v : variants) {
+        Scene seen = scene;
+        for (auto& p : seen.pins) {
+          p.radius += v.dr;
+          p.center += Vec2(v.dx, v.dy);
+        }
+        if (std::string why = check_nominal(seen, task, 0, o.planner); !why.empty())
+          return fmt::format("{}with the {} by {:.1f} mm: {}", kUnroutable, v.what, e * 1e3, why);
+      }
+    }
   }
   return "";
 }
@@ -155,8 +172,8 @@ bool RandomLayoutOptions::IsValid(std::string* why) const {
     return fail("random layout: 0 < last_wrap_min <= last_wrap_max < 350 deg");
   if (!(approach >= 0.0 && free_length > 0.0 && region_x > 0.0 && region_y > 0.0 && workspace_x > 0.0 && workspace_y > 0.0 &&
         max_theta > 0.0 && min_gap >= 0.0 && segment_clearance >= 0.0 && max_length > 0.0 && start_bow >= 0.0 &&
-        cable_radius >= 0.0 && max_draws > 0))
-    return fail("random layout: approach, gaps, clearances >= 0; lengths, region, workspace, max_theta, max_draws > 0");
+        cable_radius >= 0.0 && max_draws > 0 && sensing_margin >= 0.0 && sensing_margin < radius_min))
+    return fail("random layout: approach, gaps, clearances, sensing_margin >= 0 (and < radius_min); lengths, region, workspace, max_theta, max_draws > 0");
   if (std::string w; !planner.IsValid(&w)) return fail("random layout: planner options: " + w);
   return true;
 }

@@ -24,8 +24,9 @@
 //    straight cable segment >= segment_clearance off the other pins, M at every completion
 //    (free_length along the cable) inside the workspace with |theta| <= max_theta, the whole
 //    nominal cable <= max_length; then the planner's own rules (routing_geometry.hpp:
-//    check_nominal with `planner`, the chain's planner options, from the start below): a
-//    layout the planner would refuse before any motion is drawn again. Geometry only: the
+//    check_nominal with `planner`, the chain's planner options, from the start below, also
+//    with the pins perturbed by sensing_margin): a layout the planner would refuse before any
+//    motion, or would refuse for a pin seen 1 mm off, is drawn again. Geometry only: the
 //    moves' reachability is the flood fill, no OMPL search (the success rate is not circular).
 //  - Start: M grasps the cable at the length contact 1 needs (seed Fig. 6.10: the initial pose
 //    follows from the contacts): start_length = F -> pin 1 -> its wrap + free_length, M on the
@@ -65,6 +66,10 @@ struct RandomLayoutOptions {
   /// sets cable_length_estimate 0.8 m; the rest are the component's defaults).
   PlannerOptions planner = chain_planner_options();
   bool check_routable = true;                    ///< false: the layout's own checks only (tests, diagnosis)
+  /// m: check_nominal must pass with the pins' radii this much larger and smaller, and with
+  /// the pins shifted by it in +-x and +-y (the localizer's pins: radius and centre within ~1 mm;
+  /// seed 14 passed as drawn and was refused live for pin 1 seen 0.3 mm larger). 0: as drawn only.
+  double sensing_margin = 0.001;
   static PlannerOptions chain_planner_options() {
     PlannerOptions p;
     p.cable_length_estimate = 0.8;

@@ -591,6 +591,21 @@ RoutingPlanResult plan_impl(const Scene& scene, const RoutingTask& task, int fir
         if (std::any_of(failed.begin(), failed.end(), [lw](double f) { return std::abs(f - lw) < 0.04; })) continue;
         feed = lw + o.slack > la + 1e-9;
         StateChecker move_checker(scene, o, made, feed ? lmax : la, !feed);
+        if (feed) {
+          // A move that lets cable out ends `slack` beyond the pre-contact pose along the cable
+          // (below): without room for that pose the reach would start with the cable exactly
+          // taut and F clamped, and any model error stretches it (random seed 10, contact 2: the
+          // pre-contact pose 1 mm inside the workspace's edge, the bench's solve failed 38 times,
+          // the reach stalled). Another working length.
+          const Pose2 g = rot.reach.front();
+          const TautCable tg = move_checker.cable(g);
+          std::string out_why = "no taut cable there";
+          if (!tg.ok || move_checker.check({g.x + o.slack * std::cos(tg.free_phi), g.y + o.slack * std::sin(tg.free_phi), g.theta},
+                                           &out_why) != StateValidity::kValid) {
+            reject(fmt::format("no room to let out the slack beyond the pre-contact pose ({:.3f}, {:.3f}): {}", g.x, g.y, out_why));
+            continue;
+          }
+        }
         if (!(feed ? reach_open : reach_closed).reaches(cur, rot.reach.front())) {
           const Pose2 g = rot.reach.front();
           const std::string why = fmt::format(

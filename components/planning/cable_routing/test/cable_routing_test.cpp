@@ -56,16 +56,26 @@ TEST(Task, RefusesBadEntriesNamingThem) {
 }
 
 // The random layouts (layout.hpp): one draw of pins, task and start per seed, deterministic,
-// geometrically consistent, and (mostly) planned by the planner from their start.
-TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
-  PlannerOptions o;
-  o.cable_length_estimate = 0.8;
-  int ok = 0, nominal_ok = 0, planned = 0, planned_ok = 0, redrawn = 0, unchecked_refused = 0;
+// geometrically consistent (the layout's own checks: seeds 1-20, cheap), and routable by the
+// planner's own rules (check_nominal, also with the pins 1 mm off): checked on the seeds whose
+// first draws it refuses among 1-20 and that draw fast (5, 8, 12, 14, 18: 10-300 ms each; seed
+// 10's accepted draw costs 2.3 s at load 7: 7 checks of 3 contacts), two planned with OMPL.
+Scene layout_scene(const RandomLayout& l) {
+  Scene s;
+  s.f = {-0.25, 0.0, 0.0};
+  s.m = l.m_start;
+  s.active_length = l.start_length;
+  s.pins = l.pins;
+  return s;
+}
+
+TEST(Task, RandomLayoutsAreDeterministicConsistentAndRoutable) {
+  RandomLayoutOptions own;  // the layout's own geometry only
+  own.check_routable = false;
+  int ok = 0, refused_first = 0;
   int counts[4] = {0, 0, 0, 0};
-  RandomLayoutOptions unchecked;
-  unchecked.check_routable = false;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    const RandomLayout l = draw_random_layout(seed);
+    const RandomLayout l = draw_random_layout(seed, own);
     if (!l.ok) {
       EXPECT_FALSE(l.why.empty());
       continue;
@@ -75,54 +85,59 @@ TEST(Task, RandomLayoutsAreDeterministicConsistentAndPlanned) {
     ASSERT_GE(n, 1);
     ASSERT_LE(n, 3);
     ++counts[n];
-    const RandomLayout again = draw_random_layout(seed);
+    const RandomLayout again = draw_random_layout(seed, own);
     ASSERT_EQ(again.pins.size(), l.pins.size());
     for (int i = 0; i < n; ++i) EXPECT_EQ((l.pins[i].center - again.pins[i].center).norm(), 0.0);
     EXPECT_EQ(format_task(again.task), format_task(l.task));
+    EXPECT_EQ(l.unroutable, 0);
     for (int i = 1; i < n; ++i) EXPECT_LT(l.pins[i - 1].center.x(), l.pins[i].center.x());  // pin order
     std::string why;
     EXPECT_TRUE(l.task.IsValid(n, &why)) << why;
+    if (!check_nominal(layout_scene(l), l.task, 0, own.planner).empty()) ++refused_first;
+  }
+  const PlannerOptions o = RandomLayoutOptions::chain_planner_options();
+  EXPECT_EQ(o.cable_length_estimate, 0.8);  // routing_chain.xml's cable_length_estimate
+  int redrawn = 0, planned_ok = 0;
+  for (std::uint64_t seed : {5, 8, 12, 14, 18}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const RandomLayout first = draw_random_layout(seed, own), l = draw_random_layout(seed);
+    ASSERT_TRUE(l.ok) << l.why;
+    const int n = static_cast<int>(l.pins.size());
+    EXPECT_EQ(n, static_cast<int>(first.pins.size()));  // the seed's pin count, kept over the redraws
+    EXPECT_GT(l.unroutable, 0);
+    EXPECT_GT(l.draws, first.draws);
+    if (l.draws > first.draws) ++redrawn;
     // The chain's contacts:=random is this task; another pin count is not this layout.
     EXPECT_EQ(format_task(draw_random_task(seed, n)), format_task(l.task));
-    EXPECT_THROW(draw_random_task(seed, n % 3 + 1), std::invalid_argument);
-    Scene s;
-    s.f = {-0.25, 0.0, 0.0};
-    s.m = l.m_start;
-    s.active_length = l.start_length;
-    s.pins = l.pins;
-    const std::string nominal = check_nominal(s, l.task, 0, o);
-    EXPECT_TRUE(nominal.empty()) << "seed " << seed << ": " << nominal;  // the layout passed the same check
-    if (nominal.empty()) ++nominal_ok;
-    if (l.unroutable > 0) ++redrawn;
-    // Without the planner's check the seed's first draw is the layout's own (a redrawn seed's
-    // differs: the planner refuses it).
-    const RandomLayout first = draw_random_layout(seed, unchecked);
-    ASSERT_TRUE(first.ok) << first.why;
-    EXPECT_EQ(first.unroutable, 0);
-    Scene s0 = s;
-    s0.m = first.m_start;
-    s0.active_length = first.start_length;
-    s0.pins = first.pins;
-    if (!check_nominal(s0, first.task, 0, o).empty()) ++unchecked_refused;
-    if (planned < 4 && nominal.empty()) {  // and planned (OMPL, 0.25 s per contact), 4 of them
-      ++planned;
+    if (seed == 5) EXPECT_THROW(draw_random_task(seed, n % 3 + 1), std::invalid_argument);
+    // The one check: the layout passes the planner's refusals as drawn and with the pins off by
+    // the sensing margin.
+    const Scene s = layout_scene(l);
+    EXPECT_EQ(check_nominal(s, l.task, 0, o), "");
+    Scene bigger = s;
+    for (auto& p : bigger.pins) p.radius += RandomLayoutOptions{}.sensing_margin;
+    EXPECT_EQ(check_nominal(bigger, l.task, 0, o), "");
+    if (seed == 8 || seed == 18) {  // and planned (OMPL, 0.25 s per contact)
       PlannerOptions quick = o;
       quick.time_budget = 0.25;
       const auto r = plan_routing(s, l.task, 0, quick);
       if (r.status == PlanStatus::kOk) ++planned_ok;
-      else EXPECT_FALSE(r.reason.empty()) << "seed " << seed;  // a failure is reported, with its reason
+      else EXPECT_FALSE(r.reason.empty());  // a failure is reported, with its reason
     }
   }
-  std::printf("[ figures ] random layouts: %d of 20 drawn (%d/%d/%d with 1/2/3 pins), %d pass check_nominal (%d redrawn for it; "
-              "without it %d of 20 refused), %d of %d planned\n",
-              ok, counts[1], counts[2], counts[3], nominal_ok, redrawn, unchecked_refused, planned_ok, planned);
+  std::printf("[ figures ] random layouts: %d of 20 drawn by their own checks (%d/%d/%d with 1/2/3 pins), %d of them refused "
+              "by check_nominal; %d of 5 redrawn routable, %d of 2 planned\n",
+              ok, counts[1], counts[2], counts[3], refused_first, redrawn, planned_ok);
   EXPECT_GE(ok, 19);
-  EXPECT_EQ(nominal_ok, ok);           // the one check: every layout is routable by the planner's rules
-  EXPECT_EQ(redrawn, unchecked_refused);  // and exactly the refused first draws were drawn again
-  EXPECT_GE(planned_ok, 2);  // measured 3 of 4 (OMPL at 0.25 s per contact; the 4th: a narrow passage)
+  EXPECT_GE(refused_first, 6);  // measured 8 of 20 (the layout's own checks do not model the gripper's room)
+  EXPECT_EQ(redrawn, 5);
+  EXPECT_GE(planned_ok, 1);  // measured 2 of 2
   EXPECT_THROW(draw_random_task(1, 0), std::invalid_argument);
   RandomLayoutOptions bad;
   bad.max_draws = 0;
+  EXPECT_FALSE(draw_random_layout(1, bad).ok);
+  bad = RandomLayoutOptions{};
+  bad.sensing_margin = -0.001;
   EXPECT_FALSE(draw_random_layout(1, bad).ok);
 }
 
