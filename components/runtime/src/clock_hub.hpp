@@ -20,7 +20,9 @@
 // (integration/clock_test.cpp, ClockLockstep.ContainerAnswersOnce...).
 //
 // PLIANT_CONTAINER_CLOCK=members turns the hub off: each member follows on its own, as before
-// (benchmarks compare both in one run).
+// (benchmarks compare both in one run). The hub runs the rounds of idle members on its own
+// thread (ClockMember::run_here); PLIANT_LOCKSTEP_COMPAT=1 or 2 (runner.cpp) wakes every member's
+// executor instead, as before 2026-12-21 06:00.
 
 #include <cstdint>
 #include <memory>
@@ -87,6 +89,15 @@ class ClockMember {
   /// marked its port pending (intra-process delivery is synchronous; from another process the
   /// sample is taken by the receive thread ahead of the round behind it, clock.hpp).
   virtual bool skip_round(const ClockSample& sample, std::int64_t next_due_ns, std::uint64_t* outstanding) = 0;
+  /// Lockstep round `sample`, which the member has to run: runs it here, on the hub's thread,
+  /// and reports it (done()) before returning true, when the member's executor is idle (its
+  /// component lock free, no round of its own queued, no command waiting); false: the hub
+  /// wakes it (on_clock) instead. Called with the fan-out lock held and without mutex_ (the
+  /// lock done() takes). Why: 36 members woken for every round cost 36 thread wake-ups and
+  /// switches, and their concurrent writes contend in the participant's send path (Fast
+  /// DDS's send buffer pool, the transport's port locks): one thread running them back to
+  /// back does the same work without either (docs/performance.md, "Lockstep cost").
+  virtual bool run_here(const ClockSample& sample) = 0;
 
  protected:
   ~ClockMember() = default;

@@ -7,10 +7,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "clock_hub.hpp"
@@ -25,6 +28,75 @@ namespace {
 
 namespace dds = eprosima::fastdds::dds;
 
+// A fresh round's members run on the hub's thread and, from kHelperMinMembers of them on, half
+// of them on one helper thread (the rest of the deployment waits for the round meanwhile: on 2
+// cores the other one is free then). One helper whatever the core count: the members' writes
+// share the participant's send path, and two threads already halve the round.
+constexpr std::size_t kHelperMinMembers = 4;
+
+/// The helper thread: runs ClockMember::run_here for a batch of members and hands back those
+/// it could not run (to be woken instead).
+class RoundHelper {
+ public:
+  RoundHelper() : thread_([this] { loop(); }) {}
+  ~RoundHelper() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  void start(const ClockSample& s, std::vector<ClockMember*> batch) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      sample_ = s;
+      batch_ = std::move(batch);
+      left_.clear();
+      ran_ = 0;
+      busy_ = true;
+    }
+    cv_.notify_all();
+  }
+  /// Waits for the batch; returns the members not run (`*ran`: those run).
+  std::vector<ClockMember*> finish(std::uint64_t* ran) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return !busy_; });
+    *ran = ran_;
+    return std::move(left_);
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      cv_.wait(lock, [&] { return stop_ || busy_; });
+      if (stop_) return;
+      const ClockSample s = sample_;
+      std::vector<ClockMember*> batch = std::move(batch_);
+      lock.unlock();
+      std::vector<ClockMember*> left;
+      std::uint64_t ran = 0;
+      for (ClockMember* m : batch) {
+        if (m->run_here(s)) ++ran;
+        else left.push_back(m);
+      }
+      lock.lock();
+      left_ = std::move(left);
+      ran_ = ran;
+      busy_ = false;
+      cv_.notify_all();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  ClockSample sample_;
+  std::vector<ClockMember*> batch_, left_;
+  std::uint64_t ran_ = 0;
+  bool busy_ = false, stop_ = false;
+  std::thread thread_;  // last: starts after the state above exists
+};
+
 struct Key {
   std::uint64_t epoch = 0, grant = 0;
   std::uint32_t round = 0;
@@ -37,6 +109,9 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   ContainerClockHub(DdsContext& dds, std::string name, std::string run_id)
       : dds_(dds), name_(std::move(name)), run_id_(std::move(run_id)) {
     started_steady_ns_ = Clock::steady_ns();
+    // PLIANT_LOCKSTEP_COMPAT (runner.cpp): every member's executor is woken, as before.
+    if (const char* compat = std::getenv("PLIANT_LOCKSTEP_COMPAT"); compat && *compat && std::string(compat) != "0")
+      run_here_ = false;
     // The same QoS as a follower process's own endpoints (runner.cpp, open_system_endpoints).
     writer_ = dds_.create_writer(dds_.topic<pliant::system::ClockDone>(topics::kClockDone), "latched");
     reader_ = dds_.create_reader(dds_.topic<pliant::system::Clock>(topics::kClock), "sensor", this,
@@ -50,10 +125,12 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       // Read by tests/bench (the clock's traffic per process): the container's own line.
       std::fprintf(stderr,
                    "[%s] clock hub: received %llu clock samples over %.2f s wall (%.1f/s), sent %llu replies for "
-                   "%zu members (%llu member replies, %llu member rounds answered without waking the member)\n",
+                   "%zu members (%llu member replies, %llu member rounds answered without waking the member, %llu "
+                   "run on the hub's thread, %llu by a woken member)\n",
                    name_.c_str(), static_cast<unsigned long long>(received_), wall_s,
                    wall_s > 0 ? static_cast<double>(received_) / wall_s : 0.0, static_cast<unsigned long long>(sent_),
-                   joined_, static_cast<unsigned long long>(member_reports_), static_cast<unsigned long long>(skipped_));
+                   joined_, static_cast<unsigned long long>(member_reports_), static_cast<unsigned long long>(skipped_),
+                   static_cast<unsigned long long>(ran_here_), static_cast<unsigned long long>(woken_));
     }
     dds_.delete_writer(writer_);
   }
@@ -65,7 +142,10 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     Entry e;
     e.member = member;
     e.name = name ? name : "";
-    entries_.push_back(e);
+    // By name: the hub runs members' rounds in this order (run_here), whatever order they joined in.
+    const auto at = std::upper_bound(entries_.begin(), entries_.end(), e.name,
+                                     [](const std::string& n, const Entry& x) { return n < x.name; });
+    entries_.insert(at, e);
     ++joined_;
     return true;
   }
@@ -178,6 +258,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       // thread when the wake-up preempted it (a convoy of 36 members on 2 cores otherwise).
       std::lock_guard<std::mutex> fan(fanout_mutex_);
       std::vector<ClockMember*> wake;
+      bool fresh = false;  // a lockstep round seen for the first time (not a resend)
       {
         std::lock_guard<std::mutex> lock(mutex_);
         ++received_;
@@ -185,15 +266,48 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
           for (const Entry& e : entries_) wake.push_back(e.member);
         } else {
           trace_.add("hrx", s.grant, s.round, info.source_timestamp.to_ns(), info.reception_timestamp.to_ns());
-          fan_out_locked(s, wake);
+          fresh = fan_out_locked(s, wake);
         }
       }
-      for (ClockMember* m : wake) m->on_clock(s);
+      // A fresh round's members run here, one after the other (half of them on the helper
+      // thread when there are enough), where their executors are idle (ClockMember::run_here);
+      // the others are woken. mutex_ is not held: each member's report takes it (done()), and
+      // the last one answers the round. The fan-out lock stays held until all have run, so
+      // leave() still waits for every call into a member to end.
+      std::uint64_t here = 0, woken = 0;
+      if (fresh && run_here_) {
+        std::vector<ClockMember*> mine, theirs, left;
+        const bool split = wake.size() >= kHelperMinMembers;
+        if (split && !helper_) helper_ = std::make_unique<RoundHelper>();
+        for (std::size_t i = 0; i < wake.size(); ++i) (split && i % 2 == 1 ? theirs : mine).push_back(wake[i]);
+        if (split) helper_->start(s, std::move(theirs));
+        for (ClockMember* m : mine) {
+          if (m->run_here(s)) ++here;
+          else left.push_back(m);
+        }
+        if (split) {
+          std::uint64_t ran = 0;
+          for (ClockMember* m : helper_->finish(&ran)) left.push_back(m);
+          here += ran;
+        }
+        wake = std::move(left);
+      }
+      for (ClockMember* m : wake) {
+        m->on_clock(s);
+        ++woken;
+      }
+      if (fresh) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ran_here_ += here;
+        woken_ += woken;
+        trace_.add("hhere", s.grant, s.round, static_cast<std::int64_t>(here), static_cast<std::int64_t>(woken));
+      }
     }
   }
 
   /// A lockstep round arrived: answers it (again) or marks who runs it, in `wake`. Holds mutex_.
-  void fan_out_locked(const ClockSample& s, std::vector<ClockMember*>& wake) {
+  /// Returns whether the round is new (not a resend).
+  bool fan_out_locked(const ClockSample& s, std::vector<ClockMember*>& wake) {
     const Key key{s.epoch, s.grant, s.round};
     if (have_current_ && key == current_) {
       // A resend: the master did not get our reply (or matched us late): answer it again;
@@ -204,7 +318,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
         for (const Entry& e : entries_)
           if (e.answered != key) wake.push_back(e.member);
       }
-      return;
+      return false;
     }
     current_ = key;
     current_sample_ = s;
@@ -228,6 +342,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     }
     trace_.add("hwoke", s.grant, s.round, static_cast<std::int64_t>(wake.size()));
     settle_locked(false);  // every member skipped: the round is answered now
+    return true;
   }
 
   DdsContext& dds_;
@@ -247,6 +362,9 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   pliant::system::ClockDone last_;
   bool have_last_ = false;
   std::uint64_t received_ = 0, sent_ = 0, member_reports_ = 0, write_failures_ = 0, skipped_ = 0;
+  std::uint64_t ran_here_ = 0, woken_ = 0;  // member rounds run on this thread / by a woken member
+  bool run_here_ = true;                    // ClockMember::run_here (off: PLIANT_LOCKSTEP_COMPAT)
+  std::unique_ptr<RoundHelper> helper_;     // fan-out thread only (under fanout_mutex_)
   std::size_t joined_ = 0;
   trace::LockstepTrace trace_{name_ + ".hub"};
 };

@@ -159,6 +159,27 @@ class ComponentRunner::HubMember final : public hub::ClockMember {
     *outstanding = pending;
     return true;
   }
+  bool run_here(const hub::ClockSample& s) override {
+    // The executor's pass holds the component lock: busy, or about to run something of its
+    // own (a command, a lifecycle step): it is woken and runs the round itself.
+    std::unique_lock<std::recursive_mutex> lock(r_.component_mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return false;
+    if (r_.state_ != LifecycleState::ACTIVE || r_.shutdown_requested_ ||
+        r_.system_pending_.load(std::memory_order_acquire))
+      return false;
+    {
+      std::lock_guard<std::mutex> g(r_.grant_mutex_);
+      if (r_.pending_grant_ || r_.in_round_) return false;  // the executor has a round of its own to run
+    }
+    ReentryScope inside(r_.reentry_slot(), &r_);
+    r_.trace_->add("mhere", s.grant, s.round);
+    r_.take_clock_sample(s);
+    r_.follow_lockstep();  // runs the round and reports it to the hub (done())
+    r_.rounds_run_here_.fetch_add(1, std::memory_order_relaxed);
+    // A failure or a stop inside the round is the executor's to finish.
+    if (r_.shutdown_requested_ || r_.state_ != LifecycleState::ACTIVE) r_.wake_.notify();
+    return true;
+  }
 
  private:
   ComponentRunner& r_;
@@ -304,8 +325,12 @@ ComponentRunner::ComponentRunner(RunnerOptions options, const std::function<std:
   clock_mode_ = static_cast<int>(options_.clock_mode);
   if (options_.name.empty()) options_.name = options_.type;
   trace_ = std::make_unique<trace::LockstepTrace>(options_.name);
-  if (const char* compat = std::getenv("PLIANT_LOCKSTEP_COMPAT"); compat && *compat && std::string(compat) != "0")
-    lockstep_compat_ = true;
+  if (const char* compat = std::getenv("PLIANT_LOCKSTEP_COMPAT"); compat && *compat && std::string(compat) != "0") {
+    // 1: the protocol before aece1ea; 2: aece1ea's (before the counts of deliveries and the
+    // master's own last delivery); benchmarks compare them in one build.
+    if (std::string(compat) == "2") lockstep_deliveries_ = false;
+    else lockstep_compat_ = true, lockstep_deliveries_ = false;
+  }
   start_wall_ns_ = Clock::wall_ns();
   auto& ctx = detail::construction_context();
   ctx.name = options_.name;
@@ -716,13 +741,13 @@ void ComponentRunner::finalize() {
     if (options_.clock_master) {
       component_->log().info("clock master ({}): sent {} clock samples over {:.2f} s wall, sim time {:.3f} s "
                              "(achieved rtf {:.2f}); {} grants in {} rounds ({:.2f} per grant, {:.0f} us wall per "
-                             "round, {} executor wake-ups in rounds), {} participants not waited for; "
-                             "lockstep participants: {}",
+                             "round, {} executor wake-ups in rounds, {} instants settled by the master's own "
+                             "delivery), {} participants not waited for; lockstep participants: {}",
                              to_string(options_.clock_mode), clock_samples_sent_, wall_s, clock_.now_s(),
                              wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_,
                              grants_ > 0 ? static_cast<double>(rounds_) / static_cast<double>(grants_) : 0.0,
                              rounds_ > 0 ? wall_s * 1e6 / static_cast<double>(rounds_) : 0.0, master_wakes_,
-                             lockstep_exclusions_, members_.size());
+                             local_settles_, lockstep_exclusions_, members_.size());
     } else {
       const std::uint64_t n = clock_samples_received_.load();
       const std::uint64_t idle = idle_rounds_answered_.load();
@@ -730,7 +755,8 @@ void ComponentRunner::finalize() {
                              "sent {} replies{}",
                              to_string(clock_mode()), n, wall_s, wall_s > 0 ? static_cast<double>(n) / wall_s : 0.0,
                              clock_dones_sent_ + idle,
-                             clock_hub_ ? std::string(" (through the container's clock hub)")
+                             clock_hub_ ? fmt::format(" (through the container's clock hub; {} rounds run on its thread)",
+                                                      rounds_run_here_.load())
                                         : fmt::format(" ({} idle rounds answered without waking the executor)", idle));
     }
   }
@@ -1209,6 +1235,21 @@ std::uint64_t ComponentRunner::outstanding(std::uint64_t since) const {
   return (published_total() - since) + pending_inputs();
 }
 
+std::uint64_t ComponentRunner::take_deliveries(std::vector<std::uint64_t>& marks) const {
+  const auto& ports = component_->ports_;
+  if (marks.size() != ports.size()) marks.resize(ports.size(), 0);
+  std::uint64_t n = 0;
+  for (std::size_t i = 0; i < ports.size(); ++i) {
+    if (ports[i]->direction() != PortDirection::kOutput) continue;
+    const std::uint64_t now = ports[i]->samples_published();
+    const std::uint64_t k = now - marks[i];
+    marks[i] = now;
+    // Every matched reader (another process, this participant's own inputs, a tool) gets it.
+    if (k > 0) n += k * static_cast<std::uint64_t>(std::max(0, ports[i]->matched()));
+  }
+  return n;
+}
+
 void ComponentRunner::send_clock_done(const GrantKey& key, bool active) {
   if (!clock_done_writer_ && !clock_hub_) return;
   pliant::system::ClockDone d;
@@ -1220,7 +1261,10 @@ void ComponentRunner::send_clock_done(const GrantKey& key, bool active) {
   d.ns(clock_.now_ns());
   d.next_due_ns(active ? detail::next_due_ns(component_->activities_) : std::numeric_limits<std::int64_t>::max());
   const std::uint64_t published = published_total();
-  d.delivered(outstanding(published_at_reply_));
+  // ClockDone::delivered carries the outstanding count (clock.hpp): deliveries owed (samples
+  // since the last reply times their readers) plus inputs holding a sample.
+  d.delivered(lockstep_deliveries_ ? take_deliveries(published_marks_) + pending_inputs()
+                                   : outstanding(published_at_reply_));
   d.active(active);
   std::lock_guard<std::mutex> lock(grant_mutex_);
   write_clock_done(d);
@@ -1361,11 +1405,11 @@ void ComponentRunner::drive_lockstep() {
       ++grants_;
     } else {
       bool all = true;
-      std::uint64_t total = own_outstanding_;
+      std::uint64_t followers = 0;  // the followers' outstanding counts (deliveries owed + inputs holding one)
       for (auto& [name, m] : members_) {
         if (!m.active || m.excluded) continue;
         if (m.answered == current_) {
-          total += m.outstanding;
+          followers += m.outstanding;
           continue;
         }
         all = false;
@@ -1384,6 +1428,28 @@ void ComponentRunner::drive_lockstep() {
         next_master_tick_steady_ns_ = std::min(round_sent_steady_ns_ + kLockstepResendNs,
                                                round_started_steady_ns_ + kLockstepTimeoutNs + 1);
         return;
+      }
+      std::uint64_t total = own_outstanding_ + followers;
+      if (lockstep_deliveries_) {
+        // The master's share of the next round runs now, before that round goes out: every
+        // sample the followers wrote in this round is queued at its inputs already (each
+        // replied after writing, clock.hpp), and none of the next round's can be yet. When it
+        // takes exactly as many samples as the followers owe deliveries, every one of those
+        // went to the master and no follower holds an input: if the master's callbacks wrote
+        // nothing either, nobody has anything left to deliver and the instant settles without
+        // another round (dough: the controllers' 36 torques). Otherwise the next round goes
+        // out, and what the callbacks wrote here is queued ahead of it, so it delivers that.
+        const std::uint64_t taken = run_grant_round(grant_ns_, false);
+        if (state_ != LifecycleState::ACTIVE) return;
+        const std::uint64_t wrote = take_deliveries(own_marks_) + pending_inputs();
+        trace_->add("own", current_.grant, current_.round, static_cast<std::int64_t>(wrote + own_outstanding_));
+        trace_->add("early", current_.grant, current_.round, static_cast<std::int64_t>(taken),
+                    static_cast<std::int64_t>(followers));
+        // own_outstanding_: what the master's round-0 timers wrote (after the grant went out:
+        // a follower may have answered before it arrived); 0 after a later round.
+        total = (taken == followers ? 0 : 1) + wrote + own_outstanding_;
+        if (total == 0 && followers > 0) ++local_settles_;
+        own_outstanding_ = 0;
       }
       if (total == 0 && lockstep_compat_ && !compat_quiet_round_) {
         compat_quiet_round_ = true;  // PLIANT_LOCKSTEP_COMPAT: the quiet round of before (benchmarks)
@@ -1419,8 +1485,14 @@ void ComponentRunner::drive_lockstep() {
     }
     publish_grant();
     round_started_steady_ns_ = round_sent_steady_ns_;
-    run_grant_round(grant_ns_, current_.round == 0);
-    own_outstanding_ = outstanding(own_published_);
+    if (!lockstep_deliveries_) {
+      run_grant_round(grant_ns_, current_.round == 0);
+      own_outstanding_ = outstanding(own_published_);
+    } else if (current_.round == 0) {
+      // The master's share of a later round ran before it went out (above).
+      run_grant_round(grant_ns_, true);
+      own_outstanding_ = take_deliveries(own_marks_);
+    }
     own_published_ = published_total();
     trace_->add("own", current_.grant, current_.round, static_cast<std::int64_t>(own_outstanding_));
     if (state_ != LifecycleState::ACTIVE) return;

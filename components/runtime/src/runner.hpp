@@ -157,6 +157,10 @@ class ComponentRunner : public detail::ComponentHost {
   /// since its previous reply (`since` is the count then, see published_total) plus its inputs
   /// with a sample waiting. 0 from every participant: the instant is settled.
   std::uint64_t outstanding(std::uint64_t since) const;
+  /// The deliveries this component's writes owe since `marks` (each output port's published
+  /// count then; moved to now): samples times the port's matched readers. With the inputs
+  /// holding a sample, what a reply reports as outstanding (clock.hpp; not in compat modes).
+  std::uint64_t take_deliveries(std::vector<std::uint64_t>& marks) const;
   std::uint64_t published_total() const;
   std::uint64_t pending_inputs() const;
   /// A follower's reply to round `key` (its outstanding samples); the join / leave reply when
@@ -250,6 +254,9 @@ class ComponentRunner : public detail::ComponentHost {
   GrantKey answered_;
   pliant::system::ClockDone last_done_;
   std::uint64_t published_at_reply_ = 0;  // published_total() at the last reply (executor)
+  std::vector<std::uint64_t> published_marks_;  // take_deliveries() at the last reply (executor)
+  /// Member of a container: rounds the hub ran on its thread (ClockMember::run_here).
+  std::atomic<std::uint64_t> rounds_run_here_{0};
   /// The executor did work outside a round (system commands, lifecycle) since its last reply:
   /// nothing answers a round for it until it replied itself (its next due instant, its writes).
   std::atomic<bool> off_round_work_{true};
@@ -284,6 +291,12 @@ class ComponentRunner : public detail::ComponentHost {
   /// 2026-12-21: a quiet round after the settling one, the master woken by every reply, every
   /// round run by the executor (no idle rounds answered on the DDS thread).
   bool lockstep_compat_ = false;
+  /// Outstanding counts are deliveries (take_deliveries), and the master runs its share of a
+  /// round >= 1 before sending it, which settles an instant whose last samples all went to the
+  /// master without another round. Off with PLIANT_LOCKSTEP_COMPAT=1 or 2 (2: aece1ea's rules).
+  bool lockstep_deliveries_ = true;
+  std::vector<std::uint64_t> own_marks_;  // master: take_deliveries() of its own writes
+  std::uint64_t local_settles_ = 0;       // master: instants settled by its own early share
   bool compat_quiet_round_ = false;  // executor passes into drive_lockstep while a round was open
   // Free master: the reference it publishes, and its own pace (execution.hpp).
   detail::FreeMasterPace free_pace_;
