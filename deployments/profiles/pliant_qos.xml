@@ -13,6 +13,13 @@
   `pliant topic echo` decodes from its own registry. "announce" is Fast DDS's default: only for
   Fast DDS-only systems whose tools look types up by TypeInformation (README, "Interoperability").
 
+  pliant.system_type_objects (read by the runtime too): "off" (the default, also when absent)
+  announces no TypeObject for the framework's own types (pliant::system, the pliant/* topics):
+  Fast DDS 2.9 builds a DynamicType from every TypeObject every peer announces, and with six
+  system endpoints per component that was about a third of the CPU a 40-process launch costs
+  its components (tests/bench/launch_bench.cpp). The project's types keep announcing theirs; the pliant tools
+  decode pliant/* from their own registry. "announce": the system types announce theirs too.
+
   Writer/reader profiles are named by intent; a deployment picks one per port with
   qos="...". All profiles set explicit ResourceLimits: Fast DDS 2.9 defaults to
   max_instances = 10, too few for keyed topics such as pliant/status.

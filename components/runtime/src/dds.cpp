@@ -174,6 +174,27 @@ bool announces_type_information(const dds::DomainParticipantQos& qos, const std:
   throw DdsError(fmt::format("{}: property {} is '{}', expected off or announce", where, kTypeInformationProperty, *v));
 }
 
+// Participant profile property "pliant.system_type_objects" (deployments/profiles/pliant_qos.xml):
+// "off" (also when absent): the framework's own types (module pliant::system: status, lifecycle,
+// clock, stop, task result, parameters, launch; the pliant/* topics) announce no TypeObject in
+// discovery; every other type still does. Fast DDS 2.9 builds a DynamicType from each complete
+// TypeObject a remote endpoint announces (PDP::check_and_notify_type_discovery), for every
+// endpoint of every peer: with six system endpoints per component, about a third of the CPU a
+// 40-process launch costs its components (16.1-16.7 -> 10.5-11.0 CPU s, tests/bench/launch_bench.cpp). The pliant tools know these types
+// from their own registry, and Cyclone DDS matches by type name. "announce": they announce it
+// like any other type (Fast DDS type-aware tools that build the plumbing's types from discovery).
+constexpr const char* kSystemTypeObjectsProperty = "pliant.system_type_objects";
+
+bool announces_system_type_objects(const dds::DomainParticipantQos& qos, const std::string& where) {
+  const std::string* v =
+      eprosima::fastrtps::rtps::PropertyPolicyHelper::find_property(qos.properties(), kSystemTypeObjectsProperty);
+  if (!v || *v == "off") return false;
+  if (*v == "announce") return true;
+  throw DdsError(fmt::format("{}: property {} is '{}', expected off or announce", where, kSystemTypeObjectsProperty, *v));
+}
+
+bool is_system_type(const std::string& type_name) { return type_name.rfind("pliant::system::", 0) == 0; }
+
 // Participant profile property "pliant.user_data_transport" (deployments/profiles/pliant_qos.xml):
 // absent: Fast DDS's default user-data locators, one per transport of the profile. "shm": user
 // data (every endpoint pliant creates) is received over the profile's shared-memory transport
@@ -364,6 +385,7 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
   const std::string where = fmt::format("participant profile '{}' in '{}'",
                                         participant_profile_for_transport(options_.transport), options_.profiles_file);
   announces_type_information(qos, where);
+  announces_system_type_objects(qos, where);
   apply_user_data_transport(qos, where);
   apply_same_host_user_data(qos, options_.same_host_user_data);
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
@@ -397,7 +419,10 @@ dds::Topic* DdsContext::topic_for(const std::string& name, const std::string& ty
   std::lock_guard<std::mutex> endpoint_lock(endpoint_mutex());
   if (!participant_->find_type(type_name).get()) {
     dds::TypeSupport type = make();
-    type->auto_fill_type_information(announces_type_information(participant_->get_qos(), "participant"));
+    const auto& qos = participant_->get_qos();
+    type->auto_fill_type_information(announces_type_information(qos, "participant"));
+    if (is_system_type(type_name) && !announces_system_type_objects(qos, "participant"))
+      type->auto_fill_type_object(false);
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw DdsError(fmt::format("cannot register type {}", type_name));
     }
