@@ -4,14 +4,17 @@
 //
 // Each test uses its own DDS domain (and hence its own tracker pty /tmp/pliant-aurora-<d>),
 // in 140..149 and 55..56 (away from the launch/topic tests' domains). The chain's tracker
-// registration is measured: each test process first runs needle_registration.xml once
-// (about 50 s of sim time) and hands its record to the deployments under test. Fast insertions (4-5 mm/s instead
+// registration is measured: the first case of a ctest run runs needle_registration.xml once
+// (about 50 s of sim time) and every case hands that record to its deployments under test
+// (registration_run below). Fast insertions (4-5 mm/s instead
 // of 1 mm/s) at a high real-time factor keep the file within a few minutes on a loaded
 // 2-core machine. Environment (set by ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR.
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,20 +50,65 @@ Outcome run(const std::string& deployment, const std::vector<std::string>& args,
   return run_deployment(deployment, args, tag, duration_s);
 }
 
-// The registration procedure through its deployment, once per test process, on `domain`
-// (the test's own, before its deployments use it). Returns the outcome of that run; the
-// record is at registration_path().
-std::string registration_path() {
-  return "/tmp/pliant_needle_test_registration_" + std::to_string(::getpid()) + ".txt";
+// The registration procedure through its deployment, once per run of this file: ctest runs
+// every case as its own process, so the first case that needs a record measures it (on its
+// own domain, before its deployments use it) and the later cases of the same ctest
+// invocation read that record and the launcher's log (flock-serialised). The key is the
+// parent process (ctest, or the shell that runs the binary) and its start time, so another
+// ctest run never sees it; a record older than the binaries or the deployment that made it
+// is measured again. The record is at registration_path().
+std::string registration_key() {
+  const pid_t parent = ::getppid();
+  std::string start = "0";
+  // /proc/<pid>/stat field 22 is the start time (after the ')' that ends the command name).
+  const std::string stat = read_text_file("/proc/" + std::to_string(parent) + "/stat");
+  const std::size_t close = stat.rfind(')');
+  if (close != std::string::npos) {
+    std::istringstream fields(stat.substr(close + 2));
+    std::string f;
+    for (int i = 3; i <= 22 && fields >> f; ++i)
+      if (i == 22) start = f;
+  }
+  return std::to_string(parent) + "_" + start;
 }
+std::string registration_path() { return "/tmp/pliant_needle_test_registration_" + registration_key() + ".txt"; }
+
+// Modification time of a file (0 if it does not exist).
+double mtime_s(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return 0.0;
+  return static_cast<double>(st.st_mtim.tv_sec) + 1e-9 * static_cast<double>(st.st_mtim.tv_nsec);
+}
+
 const Outcome& registration_run(int domain) {
   static std::optional<Outcome> outcome;
-  if (!outcome) {
-    ::unlink(registration_path().c_str());
+  if (outcome) return *outcome;
+  const std::string record = registration_path(), log = record + ".log", lock = record + ".lock";
+  const int fd = ::open(lock.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (fd >= 0) ::flock(fd, LOCK_EX);
+  const char* build = std::getenv("PLIANT_BUILD_DIR");
+  double newest_input = mtime_s(source_dir() + "/deployments/needle_registration.xml");
+  for (const char* bin : {"needle_bench", "magnetic_tracker", "insertion_sequencer", "needle_registration"})
+    newest_input = std::max(newest_input, mtime_s(std::string(build ? build : ".") + "/bin/" + bin));
+  const double made = std::min(mtime_s(record), mtime_s(log));
+  if (made > newest_input) {
+    Outcome o;
+    o.log = read_text_file(log);
+    pliant::testing::parse_result(o.log, &o);
+    o.exit_code = o.have_result && o.success ? 0 : -1;
+    std::printf("[registration] shared record %s (measured by an earlier case of this run)\n", record.c_str());
+    outcome = o;
+  } else {
+    ::unlink(record.c_str());
     outcome = run("needle_registration.xml",
-                  {"domain:=" + std::to_string(domain), "rtf:=5", "registration_file:=" + registration_path()},
-                  "registration", 150.0);
+                  {"domain:=" + std::to_string(domain), "rtf:=5", "registration_file:=" + record}, "registration", 150.0);
+    if (outcome->have_result && outcome->success) {
+      std::ofstream(log) << outcome->log;
+    } else {
+      ::unlink(log.c_str());  // the next case measures it again
+    }
   }
+  if (fd >= 0) ::close(fd);  // releases the lock
   return *outcome;
 }
 // The argument every chain deployment of these tests gets (fails the test when the
@@ -107,19 +155,22 @@ TEST(NeedleInsertion, Table61TargetsAreReachedWithin2mm) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Calibration: 3 straight insertions at the protocol's 1 mm/s to 150 mm (at 5 mm/s the honest
-// bench's speed-dependent curvature and tracker latency make the halves of an insertion
-// disagree, and the fit rightly rejects it); curvature_fit's mean radius vs the
-// bench's true radii of the same trials. The fit's error of the mean is radius_se_mm; for
-// n runs it must agree with the run-to-run spread radius_sd/sqrt(n) (the SE of a mean).
-// The true radii are those of the same needles, so the trial-to-trial draw cancels and the
-// residual is the fit's own error: |error| <= 3 SE of the mean (z = 3, ~0.3 % false alarms).
+// Calibration: 3 straight insertions to the protocol's 150 mm at 2 mm/s (the protocol's
+// 1 mm/s doubled for wall time: the bench's speed effect makes that needle 2 % straighter,
+// and the truth it is scored against is that of the same insertions); curvature_fit's mean
+// radius vs the bench's true radii of the same trials. The fit's error of the mean is
+// radius_se_mm; for n runs it must agree with the run-to-run spread radius_sd/sqrt(n) (the SE
+// of a mean). The true radii are those of the same needles, so the trial-to-trial draw cancels
+// and the residual is the fit's own error: |error| <= 3 SE of the mean (z = 3, ~0.3 % false
+// alarms). Every insertion must pass the fit's split-half check (insertions == n): it failed
+// 1 run in 4 before the check's SEs included the tracker noise's serial correlation
+// (curvature_fit README, "Correlated tracker noise").
 TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
   const int n = 3;
   const std::string record = "/tmp/pliant_needle_test_calibration_" + std::to_string(::getpid()) + ".txt";
   ::unlink(record.c_str());
   const Outcome o = run("needle_calibration.xml",
-                        {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.001", "rtf:=8",
+                        {"domain:=145", "trials:=" + std::to_string(n), "speed:=0.002", "rtf:=8",
                          "radius_tolerance_pct:=5", "calibration_file:=" + record, registration_arg(145)},
                         "calibration", 240.0);
   ASSERT_TRUE(o.have_result) << o.tail();
