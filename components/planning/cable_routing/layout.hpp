@@ -61,7 +61,7 @@ struct RandomLayoutOptions {
   double max_length = 0.62;                      ///< m, the whole nominal cable (F can let out the rest)
   double start_bow = 0.005;                      ///< m, start chord = start_length - this (a shallow bow)
   double start_line_clearance = 0.03;            ///< m, pin 1's surface to the start line (the start cable bows ~2.6 cm downwards)
-  int max_draws = 500;                           ///< layouts tried before giving up
+  int max_draws = 4000;                          ///< layouts tried before giving up (seed 3: 580, its first 3-pin one the planner passes)
   /// The planner's options the layout must pass check_nominal with: the chain's (routing_chain.xml
   /// sets cable_length_estimate 0.8 m; the rest are the component's defaults).
   PlannerOptions planner = chain_planner_options();
