@@ -36,6 +36,34 @@
 //     SIGKILLed launch on the same domain were tried as a cause and gave no clear effect
 //     under this load.
 //
+// Measured 2026-12-21 (issue 13 §3, where the time goes; the machine shared with other builds
+// and tests at load 7-45, so wall times swing 2-3x between runs: the CPU the components have
+// used by all-active is the figure that does not):
+//   - CPU per component process by all-active, N components: 0.082 s (2), 0.111 s (8),
+//     0.174 s (20), 0.27-0.32 s (40): ~0.075 s fixed + ~6 ms per peer participant. 40 x 0.3 s
+//     = 12 CPU s on 2 cores is 6 s of wall time before anything else: the launch is CPU-bound.
+//   - Fixed part (perf, one process alone: 117 ms CPU): 46 % is Fast DDS's SharedMemTransport::
+//     init zeroing the whole 32 MiB segment of the shipped profile (page faults on /dev/shm),
+//     13 % the registration of every IDL type object, 9 % the payload pools of the writers,
+//     ~10 % dynamic linking. A 2 MiB segment (PLIANT_QOS_FILE with segment_size 2097152, not
+//     shipped: camera frames need the 32 MiB) cut 40 processes from 13.1-13.7 to 10.2-11.3 CPU s.
+//   - Per-peer part (perf -a over a 40-process launch): receive path (processCDRMsg 23 %: SPDP
+//     6 %, SEDP readers 6 %), timers (announcements, heartbeats 7 %), SHM sends 6 %, UDP sends and
+//     the loopback stack ~8 % kernel, and Fast DDS building a DynamicType from every TypeObject
+//     every peer announces (PDP::check_and_notify_type_discovery). The last is gone for the six
+//     system endpoints of each component: they announce no TypeObject (dds.cpp,
+//     pliant.system_type_objects): 40 processes 16.1-16.7 CPU s (HEAD before) -> 10.5-11.0 CPU s,
+//     13.6 with the property set to announce in the same build.
+//   - initialAnnouncements 10 x 50 ms -> 3 x 100 ms, and the writer liveliness protocol off:
+//     no change beyond the run-to-run spread (12.5-14.7 and 11.2 CPU s).
+//   - The launcher's own steps: it waited for each child's exec before forking the next, so
+//     40 spawns took 3.4 s (idle) to 27 s (load 50) while the first children already competed
+//     for the CPU; it now forks them all and learns each exec's outcome later (process.hpp,
+//     wait_for_exec): 40 "started" lines within 2.1-2.7 s at load ~10, the rest of that spread
+//     is the launcher waiting for the CPU. Configure is sent on each component's first status
+//     and every component is activated in the same pass once all are configured: no serial step
+//     and no polling interval left (the supervisor sleeps in poll(), woken by DDS callbacks).
+//
 // Containers mode (issue 13 §2, --mode containers|both): the same counts in --containers K
 // pliant_container processes (tests/bench/launch_containers.xml: K containers from a <repeat>,
 // n/(2K) pairs in each, every component of a container on its one participant), on domain

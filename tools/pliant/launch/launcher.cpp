@@ -234,6 +234,9 @@ struct Instance {
   Phase phase = Phase::kWaiting;
   pid_t pid = -1;
   int out_fd = -1, err_fd = -1;
+  /// Until the exec of the current process is known to have happened (exec_outcome()): the
+  /// launcher forks every process without waiting for each exec in turn.
+  int exec_fd = -1;
   LineSplitter out_lines, err_lines;
   int start_index = -1;  ///< position in the start order (first start; respawns keep it)
   int respawns = 0;
@@ -490,6 +493,7 @@ struct Launcher::Impl {
       }
       auto& a = inst.request.args;
       inst.request.executable = *exe;
+      inst.request.wait_for_exec = false;
       a = {"--name", c.name, "--deployment", d->name, "--run-id", run_id, "--domain", std::to_string(d->domain),
            "--clock", d->clock.kind == dep::ClockKind::sim ? "sim" : "wall"};
       // Every follower runs the mode's protocol (lockstep: it answers grants), not only the master.
@@ -647,6 +651,7 @@ struct Launcher::Impl {
       name_width = std::max(name_width, k.spec->name.size());
       auto& a = k.request.args;
       k.request.executable = *exe;
+      k.request.wait_for_exec = false;
       a = {"--container", k.spec->name, "--domain", std::to_string(d->domain)};
       if (!qos_file.empty()) a.insert(a.end(), {"--qos-file", qos_file});
       for (const auto& m : dep::container_module_dirs(dirs)) a.insert(a.end(), {"--module-dir", m});
@@ -871,6 +876,7 @@ struct Launcher::Impl {
     inst.pid = p->pid;
     inst.out_fd = p->stdout_fd;
     inst.err_fd = p->stderr_fd;
+    inst.exec_fd = p->exec_fd;
     inst.spawned_at = now;
     inst.status.reset();
     inst.participant.reset();
@@ -903,6 +909,7 @@ struct Launcher::Impl {
     const bool respawn = leader.start_index >= 0;
     leader.out_fd = p->stdout_fd;
     leader.err_fd = p->stderr_fd;
+    leader.exec_fd = p->exec_fd;
     std::string names;
     for (Instance* m : k.members) names += (names.empty() ? "" : ", ") + m->name();
     print(respawn ? fmt::format("started container {} (pid {}, respawn {}/{}) {:.2f} s after it exited: {}",
@@ -924,6 +931,22 @@ struct Launcher::Impl {
       m->respawns = leader.respawns;
       print(fmt::format("started {} (pid {}, in container {})", m->name(), p->pid, k.spec->name));
     }
+  }
+
+  /// Reports a failed exec of `inst`'s process (of its container for a leader) as the spawn
+  /// failure it is; `block` after the process has exited.
+  void check_exec(Instance& inst, bool block) {
+    if (inst.exec_fd < 0) return;
+    const bool in_container = inst.container >= 0;
+    const auto& exe = in_container ? containers[static_cast<std::size_t>(inst.container)].request.executable
+                                   : inst.request.executable;
+    const auto failure = exec_outcome(inst.exec_fd, exe, block);
+    if (!failure || failure->empty()) return;
+    if (!in_container) return fail(inst, *failure);
+    const std::string& name = containers[static_cast<std::size_t>(inst.container)].spec->name;
+    begin_stop(kExitError, fmt::format("error: container '{}' failed: {}", name, *failure), true,
+               fmt::format("container '{}' failed", name));
+    outcome = "error";
   }
 
   void close_output(Instance& inst) {
@@ -951,7 +974,11 @@ struct Launcher::Impl {
       if (inst.pid <= 0 || !inst.owns_process()) continue;
       int status = 0;
       const pid_t r = ::waitpid(inst.pid, &status, WNOHANG);
-      if (r != inst.pid) continue;
+      if (r != inst.pid) {
+        check_exec(inst, false);  // closes the pipe once the exec has happened
+        continue;
+      }
+      check_exec(inst, true);  // a failed exec is a spawn failure, not a crash to respawn
       // The last status (e.g. FAILED with its reason) was acknowledged before the process
       // exited, but may still sit in the mailbox: take it first, for the error message.
       handle_mail();
@@ -1563,7 +1590,7 @@ struct Launcher::Impl {
         int st;
         ::waitpid(inst.pid, &st, 0);
       }
-      for (int fd : {inst.out_fd, inst.err_fd})
+      for (int fd : {inst.out_fd, inst.err_fd, inst.exec_fd})
         if (fd >= 0) ::close(fd);
     }
     for (const auto& g : lingering) ::kill(-g.pgid, SIGKILL);

@@ -191,6 +191,16 @@ std::optional<SpawnedProcess> spawn_process(const SpawnRequest& request, std::st
   close_quietly(err_pipe[1]);
   close_quietly(exec_pipe[1]);
   close_quietly(devnull);
+  if (!request.wait_for_exec) {
+    ::fcntl(exec_pipe[0], F_SETFL, ::fcntl(exec_pipe[0], F_GETFL) | O_NONBLOCK);
+    for (int fd : {out_pipe[0], err_pipe[0]}) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+    SpawnedProcess p;
+    p.pid = pid;
+    p.stdout_fd = out_pipe[0];
+    p.stderr_fd = err_pipe[0];
+    p.exec_fd = exec_pipe[0];
+    return p;
+  }
   int exec_errno = 0;
   ssize_t got;
   do {
@@ -210,6 +220,21 @@ std::optional<SpawnedProcess> spawn_process(const SpawnRequest& request, std::st
   p.stdout_fd = out_pipe[0];
   p.stderr_fd = err_pipe[0];
   return p;
+}
+
+std::optional<std::string> exec_outcome(int& exec_fd, const std::string& executable, bool block) {
+  if (exec_fd < 0) return std::string();
+  if (block) ::fcntl(exec_fd, F_SETFL, ::fcntl(exec_fd, F_GETFL) & ~O_NONBLOCK);
+  int exec_errno = 0;
+  ssize_t got;
+  do {
+    got = ::read(exec_fd, &exec_errno, sizeof exec_errno);
+  } while (got < 0 && errno == EINTR);
+  if (got < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return std::nullopt;
+  close_quietly(exec_fd);
+  if (got == static_cast<ssize_t>(sizeof exec_errno))
+    return "cannot execute '" + executable + "': " + std::strerror(exec_errno);
+  return std::string();  // EOF: the exec closed the pipe
 }
 
 std::string describe_wait_status(int wait_status) {

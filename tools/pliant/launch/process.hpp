@@ -25,12 +25,21 @@ struct SpawnRequest {
   /// refuses it (no CAP_SYS_NICE / RLIMIT_RTPRIO), the program still runs, with the
   /// launcher's policy, and the refusal is the first line of its stderr.
   deployment::SchedulingPolicy scheduling;
+  /// true: spawn_process() returns only once the child's exec has happened (or failed). false:
+  /// it returns right after the fork, with SpawnedProcess::exec_fd to learn the exec's outcome
+  /// later (exec_outcome()), so that a launcher starting many processes does not wait, one
+  /// process after the other, for each child to be scheduled and exec (on a loaded 2-core
+  /// machine that wait was 0.1-0.6 s per child: tests/bench/launch_bench.cpp).
+  bool wait_for_exec = true;
 };
 
 struct SpawnedProcess {
   pid_t pid = -1;      ///< also the id of the child's own process group
   int stdout_fd = -1;  ///< read ends of the child's stdout/stderr: non-blocking, close-on-exec
   int stderr_fd = -1;
+  /// With SpawnRequest::wait_for_exec false: the read end (non-blocking, close-on-exec) of a
+  /// pipe the child's exec closes; pass it to exec_outcome(). -1 otherwise.
+  int exec_fd = -1;
 };
 
 /// Forks and execs `request`. The child
@@ -48,6 +57,12 @@ struct SpawnedProcess {
 ///
 /// Because of PR_SET_PDEATHSIG, call this from a thread that lives as long as the child should.
 std::optional<SpawnedProcess> spawn_process(const SpawnRequest& request, std::string* error);
+
+/// The outcome of a child's exec on `exec_fd` (SpawnedProcess::exec_fd): nullopt while it is
+/// not known yet (only when !block), "" when the exec happened, else the error ("cannot execute
+/// '<executable>': <errno text>"). Closes `exec_fd` and sets it to -1 once the outcome is known;
+/// with `block`, waits for it (after the child has exited, it is known at once).
+std::optional<std::string> exec_outcome(int& exec_fd, const std::string& executable, bool block);
 
 /// A waitpid() status as text: "exited with status 1", "exited with signal 9".
 std::string describe_wait_status(int wait_status);
