@@ -52,8 +52,16 @@
 //     the loopback stack ~8 % kernel, and Fast DDS building a DynamicType from every TypeObject
 //     every peer announces (PDP::check_and_notify_type_discovery). The last is gone for the six
 //     system endpoints of each component: they announce no TypeObject (dds.cpp,
-//     pliant.system_type_objects): 40 processes 16.1-16.7 CPU s (HEAD before) -> 10.5-11.0 CPU s,
-//     13.6 with the property set to announce in the same build.
+//     pliant.system_type_objects): 40 processes 16.1-16.9 CPU s (HEAD before) -> 10.4-11.0 CPU s
+//     at load 10-40 (13.6 with the property set to announce in the same build), but only
+//     10.26 -> 9.66 CPU s at load ~5: the saving shrinks on a quiet machine.
+//   Before/after in one series each (old build's launcher + components vs this one, 2 runs per
+//   count, interleaved): load ~5: 8 processes 2.115 -> 1.545 s median (sleeps 0.007 s: 317x ->
+//   214x), 40 processes 8.29 -> 8.97 s (6.69-11.25 s; sleeps 0.034-0.056 s: 245x -> 159x);
+//   load ~30: 8 processes 4.17 -> 5.54 s, 40 processes 26.7 -> 27.0 s. The 3 s for 40 processes
+//   is not met: it needs the fixed part per process halved (a segment sized for what the
+//   process writes) and the per-peer part cut (fewer system endpoints, one participant per
+//   container).
 //   - initialAnnouncements 10 x 50 ms -> 3 x 100 ms, and the writer liveliness protocol off:
 //     no change beyond the run-to-run spread (12.5-14.7 and 11.2 CPU s).
 //   - The launcher's own steps: it waited for each child's exec before forking the next, so
