@@ -1244,8 +1244,10 @@ std::uint64_t ComponentRunner::take_deliveries(std::vector<std::uint64_t>& marks
     const std::uint64_t now = ports[i]->samples_published();
     const std::uint64_t k = now - marks[i];
     marks[i] = now;
-    // Every matched reader (another process, this participant's own inputs, a tool) gets it.
-    if (k > 0) n += k * static_cast<std::uint64_t>(std::max(0, ports[i]->matched()));
+    // Every matched reader (another process, this participant's own inputs, a tool) gets it;
+    // at least one per sample: the port's count follows Fast DDS's match callback, which may
+    // come after the writer already sends to a new reader (a round too many, never one too few).
+    if (k > 0) n += k * static_cast<std::uint64_t>(std::max(1, ports[i]->matched()));
   }
   return n;
 }
