@@ -101,7 +101,9 @@ const Outcome& registration_run(int domain) {
   } else {
     ::unlink(record.c_str());
     outcome = run("needle_registration.xml",
-                  {"domain:=" + std::to_string(domain), "rtf:=5", "registration_file:=" + record}, "registration", 150.0);
+                  {"domain:=" + std::to_string(domain), "rtf:=20", "registration_file:=" + record, "--clock-mode",
+                   "lockstep"},  // lockstep: a loaded machine lost stations on the free clock (16-17 of 18)
+                  "registration", 150.0);
     if (outcome->have_result && outcome->success) {
       std::ofstream(log) << outcome->log;
     } else {
@@ -130,6 +132,18 @@ std::vector<std::string> insertion_args(int domain, const std::string& target) {
   return {"domain:=" + std::to_string(domain), "target:=" + target, "rtf:=5", "speed:=0.004", "curvature_file:=",
           registration_arg(domain)};
 }
+// The same on the lockstep clock (no component falls behind, so a loaded machine slows the
+// run down instead of starving the tracker poll and the steering; same inputs, same result).
+// rtf 20 is a ceiling: since fe6188e the insertion reaches ~6 on an idle machine. Table 6.1
+// and the robustness pair run here; the tracker kill, the registered insertion and the
+// calibration stay on the paced free clock.
+std::vector<std::string> lockstep_insertion_args(int domain, const std::string& target) {
+  auto a = insertion_args(domain, target);
+  for (auto& x : a)
+    if (x == "rtf:=5") x = "rtf:=20";
+  a.insert(a.end(), {"--clock-mode", "lockstep"});
+  return a;
+}
 
 // ---------------------------------------------------------------------------------------
 // Table 6.1: trials 1 (shallow, +y), 5 (straight ahead, deep) and 8 (far -y, Fig. 6.20).
@@ -140,7 +154,8 @@ TEST(NeedleInsertion, Table61TargetsAreReachedWithin2mm) {
   int domain = 140;
   for (const auto& [trial, target] : trials) {
     SCOPED_TRACE("Table 6.1 trial " + std::to_string(trial) + ", target " + target);
-    const Outcome o = run("needle_insertion.xml", insertion_args(domain++, target), "t61_" + std::to_string(trial));
+    const Outcome o =
+        run("needle_insertion.xml", lockstep_insertion_args(domain++, target), "t61_" + std::to_string(trial));
     ASSERT_TRUE(o.have_result) << o.tail();
     EXPECT_EQ(o.exit_code, 0) << o.tail();
     EXPECT_TRUE(o.success) << o.tail();
@@ -208,7 +223,7 @@ TEST(NeedleCalibration, ThreeTrialsIdentifyTheRadiusWithinItsStandardError) {
 TEST(NeedleInsertion, RobustLawReachesATargetTheNominalLawMissesUnderCurvatureError) {
   const std::string kappa_hat = std::to_string(1.0 / 0.121 / 1.15);
   auto args = [&](int domain, const std::string& variant) {
-    auto a = insertion_args(domain, "-45 30 125");
+    auto a = lockstep_insertion_args(domain, "-45 30 125");
     a.insert(a.end(), {"curvature:=" + kappa_hat, "radius_sd:=0", "entry_angles:=0 0 0", "poles:=20 10 0.5",
                        "variant:=" + variant});
     return a;
