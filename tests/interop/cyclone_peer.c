@@ -178,7 +178,8 @@ int main(int argc, char **argv) {
   int consecutive = 0;
   double last_count = -1.0;
   int clock_samples = 0;
-  int64_t last_clock_ns = -1;
+  int64_t last_clock_ns = -1, first_clock_ns = -1;
+  int clock_rebases = 0;
   bool chatter_done = false, clock_done = false, status_done = false, sent = false, result_done = false;
   const dds_time_t deadline = dds_time() + (dds_duration_t)(o.timeout_s * 1e9);
   void *samples[MAX_SAMPLES];
@@ -243,15 +244,25 @@ int main(int argc, char **argv) {
                (long long)wall_now);
         implied_ns = c->ns + (int64_t)((double)(wall_now - c->wall_ns) * c->real_time_factor);
       }
-      if (implied_ns <= last_clock_ns)
-        fail("pliant/clock: sim time %lld ns after %lld (mode %d)", (long long)implied_ns, (long long)last_clock_ns,
-             (int)c->mode);
+      if (implied_ns <= last_clock_ns) {
+        /* A free-mode master that lags its target by more than its bound re-anchors its
+         * reference at the time it reached (execution.cpp, run_free_master_timers): the new
+         * reference implies less than the old one did, and a reader holds its clock until the
+         * reference catches up, as pliant's Clock does (set_reference). Ticks and lockstep
+         * grants never go back. */
+        if (c->mode != pliant_system_CLOCK_FREE)
+          fail("pliant/clock: sim time %lld ns after %lld (mode %d)", (long long)implied_ns,
+               (long long)last_clock_ns, (int)c->mode);
+        ++clock_rebases;
+        implied_ns = last_clock_ns;
+      }
+      if (first_clock_ns < 0) first_clock_ns = implied_ns;
       last_clock_ns = implied_ns;
-      if (++clock_samples >= 5) {
+      if (++clock_samples >= 5 && last_clock_ns > first_clock_ns) {
         clock_done = true;
         ok("pliant/clock (pliant::system::Clock): %d samples, sim time increasing (mode %d), last %lld ns, "
-           "real-time factor %g",
-           clock_samples, (int)c->mode, (long long)implied_ns, c->real_time_factor);
+           "real-time factor %g, %d re-anchored reference(s) held",
+           clock_samples, (int)c->mode, (long long)implied_ns, c->real_time_factor, clock_rebases);
       }
     }
     if (n > 0) dds_return_loan(clock, samples, n);
