@@ -52,10 +52,12 @@ void expect_converged(const Outcome& o) {
   EXPECT_GT(o.at("duration_s"), 0.0);
 }
 
-// Fourier features (N = 4, orthonormal basis): three fixed targets of the bench's draw.
+// Fourier features (N = 4, orthonormal basis): fixed targets of the bench's draw. Seed 1's
+// target converges in three other cases of this file (garbage frames, both length
+// estimates), so these runs take seeds 2 and 3 (CI budget: ~20 s a run).
 TEST(DloShapeServo, FourierConvergesForFixedTargets) {
-  int domain = 75;
-  for (int seed : {1, 2, 3}) {
+  int domain = 76;
+  for (int seed : {2, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const Outcome o = run("dlo_shape_servo.xml",
                           {"domain:=" + std::to_string(domain++), "seed:=" + std::to_string(seed), kRtf},
