@@ -48,16 +48,12 @@ bool finite(const eprosima::fastrtps::Duration_t& d) { return !(d == eprosima::f
 
 void OutputPortBase::open_writer(DdsContext& dds, const Clock& clock, WakeSignal& wake, fdds::Topic* topic, bool keyed,
                                  std::size_t type_size) {
-  dds_ = &dds;
-  clock_ = &clock;
-  wake_ = &wake;
+  attach(dds, clock, wake, type_size);
   const auto qos = dds.writer_qos(qos_);
   // Local delivery needs a volatile writer: a TRANSIENT_LOCAL one's late readers get its
   // history from DDS and could not tell it from what they got locally.
   local_ = dds.local_delivery() && qos.durability().kind == fdds::VOLATILE_DURABILITY_QOS && !keyed;
   dds_always_ = finite(qos.deadline().period);  // the offered deadline needs DDS writes
-  bus_ = &dds.local_bus();
-  type_key_ = LocalBus::type_key(type_name_.c_str(), type_size);
   writer_ = dds.create_writer(topic, qos_, this,
                               fdds::StatusMask::publication_matched() << fdds::StatusMask::offered_incompatible_qos()
                                                                       << fdds::StatusMask::offered_deadline_missed());
@@ -164,11 +160,7 @@ void OutputPortBase::on_offered_deadline_missed(fdds::DataWriter*, const fdds::O
 
 void InputPortBase::open_reader(DdsContext& dds, const Clock& clock, WakeSignal& wake, fdds::Topic* topic, bool keyed,
                                 std::size_t type_size, void* scratch) {
-  dds_ = &dds;
-  clock_ = &clock;
-  wake_ = &wake;
-  bus_ = &dds.local_bus();
-  type_key_ = LocalBus::type_key(type_name_.c_str(), type_size);
+  attach(dds, clock, wake, type_size);
   discard_target_ = bus_->discarding(type_name_) ? bus_->discard_marker() : scratch;
   bus_version_seen_ = 0;
   const auto qos = dds.reader_qos(qos_);

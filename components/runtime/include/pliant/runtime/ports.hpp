@@ -178,9 +178,21 @@ class PortBase {
   std::atomic<int> matched_{0};
   std::atomic<bool> pending_{false};
   std::function<void(PortBase&)> dispatcher_;
+  /// The common start of open(): the participant, clock and wake signal, and the port's local
+  /// bus key ("<IDL name>/<sizeof>", LocalBus::type_key) for a type of `type_size` bytes.
+  void attach(DdsContext& dds, const Clock& clock, WakeSignal& wake, std::size_t type_size) {
+    dds_ = &dds;
+    clock_ = &clock;
+    wake_ = &wake;
+    bus_ = &dds.local_bus();
+    type_key_ = LocalBus::type_key(type_name_.c_str(), type_size);
+  }
+
   DdsContext* dds_ = nullptr;
   const Clock* clock_ = nullptr;
   WakeSignal* wake_ = nullptr;
+  LocalBus* bus_ = nullptr;
+  std::string type_key_;
   const std::atomic<bool>* gate_ = nullptr;
 
  private:
@@ -278,7 +290,6 @@ class OutputPortBase : public PortBase, private eprosima::fastdds::dds::DataWrit
   bool has_targets() const { return !targets_.empty(); }
   void count_dds_skipped() { dds_skipped_.fetch_add(1, std::memory_order_relaxed); }
   void count_published() { ++count_; }
-  std::uint64_t count() const { return count_; }
   std::int64_t now_ns() const { return clock_->now_ns(); }
 
  private:
@@ -294,8 +305,6 @@ class OutputPortBase : public PortBase, private eprosima::fastdds::dds::DataWrit
   std::atomic<std::uint64_t> suppressed_{0};
 
   // Local delivery. The write path (serialised by the component's lock) owns the snapshot.
-  LocalBus* bus_ = nullptr;
-  std::string type_key_;
   bool local_ = false;       // volatile, unkeyed: delivers to this participant's inputs
   bool dds_always_ = false;  // finite offered deadline
   bool dds_needed_ = true;
@@ -336,7 +345,7 @@ class OutputPort final : public OutputPortBase {
   bool publish(T& sample, bool movable) {
     if (!admit_write()) return false;
     if constexpr (detail::HasHeader<T>::value) {
-      sample.header().seq(count());
+      sample.header().seq(published());
       if (sample.header().stamp_ns() == 0) sample.header().stamp_ns(now_ns());
     }
     if (delivers_locally()) refresh_targets();
@@ -449,8 +458,6 @@ class InputPortBase : public PortBase, private eprosima::fastdds::dds::DataReade
   bool held_ = false;  // the newest sample was taken without running the callback
 
   // Local delivery (local_delivery.hpp).
-  LocalBus* bus_ = nullptr;
-  std::string type_key_;
   std::shared_ptr<LocalSink> sink_;  // null: keyed type, DDS only
   std::mutex local_mutex_;           // the queue: writers' threads push, the drain pops
   std::deque<std::shared_ptr<const void>> local_queue_;
