@@ -5,6 +5,10 @@
   Every component participant uses "pliant_participant": shared memory first (segment of
   32 MiB so that full-resolution camera frames, 1936x1456x3 = 8.5 MB, fit without the
   3x slow-down the default 512 KiB segment causes), then UDPv4 for other hosts.
+  The 32 MiB is a ceiling: a component's participant gets a segment sized for what it writes
+  (four of its largest output samples, at least 2 MiB; the camera keeps 32 MiB), the launcher
+  2 MiB, because Fast DDS 2.9 zeroes the whole segment at start (about 50 ms of CPU per process
+  at 32 MiB: runtime::DdsOptions::shm_segment_size, $PLIANT_SHM_SEGMENT_SIZE, README).
 
   pliant.type_information (a property of each participant profile, read by the runtime,
   components/runtime/src/dds.cpp): "off" (the default, also when absent) announces no XTypes

@@ -256,6 +256,66 @@ TEST_F(ShippedProfiles, UnknownSameHostUserDataIsAnErrorNamingIt) {
   ::unsetenv("PLIANT_SAME_HOST_USER_DATA");
 }
 
+// The shared-memory segment per participant (DdsOptions::shm_segment_size): Fast DDS 2.9 zeroes
+// the whole segment at start, so a component gets one sized for what it writes, the camera
+// keeps the profile's 32 MiB and a profile stays the ceiling (docs/performance.md, "Launch").
+TEST(ShmSegment, SizedForFourOfTheLargestOutputSamplesWithinTheFloor) {
+  using pliant::runtime::kMinComponentShmSegment;
+  using pliant::runtime::shm_segment_for_outputs;
+  EXPECT_EQ(kMinComponentShmSegment, 2u << 20);
+  EXPECT_EQ(shm_segment_for_outputs(0), kMinComponentShmSegment);  // inputs only: system samples
+  EXPECT_EQ(shm_segment_for_outputs(512u << 10), kMinComponentShmSegment);
+  EXPECT_EQ(shm_segment_for_outputs((512u << 10) + 1), 4u << 20);
+  // A bounded camera frame (sensing::Image, 9.4 MB of pixels) asks for more than the profile's
+  // 32 MiB, which caps it: the camera keeps the segment it had.
+  pliant::sensing::ImagePubSubType image;
+  EXPECT_GT(image.m_typeSize, 9437184u);
+  EXPECT_GE(shm_segment_for_outputs(image.m_typeSize), 32u << 20);
+}
+
+TEST(ShmSegment, OverrideValuesParseOrNameTheVariable) {
+  using pliant::runtime::parse_shm_segment_size;
+  EXPECT_EQ(parse_shm_segment_size("profile", "X"), 0u);
+  EXPECT_EQ(parse_shm_segment_size("4M", "X"), 4u << 20);
+  EXPECT_EQ(parse_shm_segment_size("512k", "X"), 512u << 10);
+  EXPECT_EQ(parse_shm_segment_size("1048576", "X"), 1u << 20);
+  for (const char* bad : {"", "4G", "-4M", "65535", "M", "2 M", "4MB", "99999999999"}) {
+    try {
+      parse_shm_segment_size(bad, "PLIANT_SHM_SEGMENT_SIZE");
+      ADD_FAILURE() << "'" << bad << "' accepted";
+    } catch (const pliant::runtime::DdsError& e) {
+      EXPECT_NE(std::string(e.what()).find("PLIANT_SHM_SEGMENT_SIZE"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST_F(ShippedProfiles, ParticipantSegmentIsTheSmallerOfTheOptionAndTheProfiles) {
+  auto segment = [](std::uint32_t option) {
+    pliant::runtime::DdsOptions o;
+    o.domain = 51;
+    o.transport = "shm+udp";
+    o.shm_segment_size = option;
+    pliant::runtime::DdsContext c(o);
+    // What the participant was created with, not only what the runtime reports.
+    std::uint32_t in_qos = 0;
+    for (const auto& d : c.participant()->get_qos().transport().user_transports) {
+      if (auto shm = std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(d)) {
+        in_qos = shm->segment_size();
+        EXPECT_LE(shm->max_message_size(), shm->segment_size());
+      }
+    }
+    EXPECT_EQ(in_qos, c.shm_segment_size());
+    return c.shm_segment_size();
+  };
+  EXPECT_EQ(segment(0), 32u << 20);        // the profile's
+  EXPECT_EQ(segment(2u << 20), 2u << 20);  // a component that writes small samples
+  EXPECT_EQ(segment(64u << 20), 32u << 20);  // the profile is the ceiling
+  EXPECT_EQ(segment(0), 32u << 20);        // the profile's descriptor was not changed in place
+  pliant::runtime::DdsOptions o;
+  o.shm_segment_size = 4096;
+  EXPECT_THROW(pliant::runtime::DdsContext c(o), pliant::runtime::DdsError);
+}
+
 // The runtime's thread id for Fast DDS's reliable readers (components/runtime/src/dds.cpp):
 // where the Fast DDS library has WriterProxy::get_thread_id (a build with assertions, as
 // Debian's), the process resolves it to the runtime's definition, not the library's system

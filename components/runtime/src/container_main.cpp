@@ -233,6 +233,10 @@ int main(int argc, char** argv) {
     d.domain = o.domain;
     d.profiles_file = o.qos_file;
     d.participant_name = o.container;
+    // The members are loaded after the participant exists: the profile's segment, unless the
+    // deployment sizes it (<env name="PLIANT_SHM_SEGMENT_SIZE"> on the container).
+    if (const char* env = std::getenv("PLIANT_SHM_SEGMENT_SIZE"); env && *env)
+      d.shm_segment_size = pliant::runtime::parse_shm_segment_size(env, "PLIANT_SHM_SEGMENT_SIZE");
     dds = std::make_unique<pliant::runtime::DdsContext>(d);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s pliant_container: cannot join DDS domain %d: %s\n", tag.c_str(), o.domain, e.what());

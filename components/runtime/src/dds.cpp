@@ -78,6 +78,34 @@ bool DdsOptions::IsValid(std::string* why) const {
   return true;
 }
 
+std::uint32_t shm_segment_for_outputs(std::size_t max_sample_bytes) {
+  constexpr std::uint64_t kMax = std::uint64_t{1} << 31;
+  const std::uint64_t want = std::min<std::uint64_t>(kMax, std::uint64_t{4} * max_sample_bytes);
+  std::uint64_t size = kMinComponentShmSegment;
+  while (size < want) size <<= 1;
+  return static_cast<std::uint32_t>(size);
+}
+
+std::uint32_t parse_shm_segment_size(const std::string& value, const std::string& what) {
+  if (value == "profile") return 0;
+  std::size_t used = 0;
+  unsigned long long n = 0;
+  try {
+    n = std::stoull(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  std::uint64_t scale = 1;
+  if (used > 0 && used + 1 == value.size() && (value[used] == 'K' || value[used] == 'k')) scale = 1024, ++used;
+  else if (used > 0 && used + 1 == value.size() && (value[used] == 'M' || value[used] == 'm')) scale = 1024 * 1024, ++used;
+  const std::uint64_t bytes = static_cast<std::uint64_t>(n) * scale;
+  if (used == 0 || used != value.size() || value[0] == '-' || bytes < 65536 || bytes > 0xFFFFFFFFull) {
+    throw DdsError(fmt::format("{} '{}': expected a segment size in bytes (64K..4095M, suffix K or M) or 'profile'",
+                               what, value));
+  }
+  return static_cast<std::uint32_t>(bytes);
+}
+
 std::string participant_profile_for_transport(const std::string& transport) {
   if (transport == "shm+udp") return "pliant_participant";
   if (transport == "shm") return "pliant_participant_shm";
@@ -327,6 +355,27 @@ struct SameHostShmOnlyDescriptor final : rtps::TransportDescriptorInterface {
   std::shared_ptr<rtps::TransportDescriptorInterface> udp_;
 };
 
+// DdsOptions::shm_segment_size: the profile's SHM transports get the smaller segment (a copy of
+// the descriptor: the profile's own stays as loaded for the next participant). Returns the
+// segment size the participant ends up with (0: no SHM transport).
+std::uint32_t apply_shm_segment_size(dds::DomainParticipantQos& qos, std::uint32_t size) {
+  std::uint32_t result = 0;
+  for (auto& descriptor : qos.transport().user_transports) {
+    auto shm = std::dynamic_pointer_cast<rtps::SharedMemTransportDescriptor>(descriptor);
+    if (!shm) continue;
+    if (size != 0 && size < shm->segment_size()) {
+      auto sized = std::make_shared<rtps::SharedMemTransportDescriptor>(*shm);
+      sized->segment_size(size);
+      // Fast DDS refuses an SHM transport whose maxMessageSize exceeds its segment.
+      if (sized->max_message_size() > size) sized->max_message_size(size);
+      descriptor = sized;
+      shm = sized;
+    }
+    result = std::max(result, shm->segment_size());
+  }
+  return result;
+}
+
 // DdsOptions::same_host_user_data "shm": wraps the profile's UDP transports in
 // SameHostShmOnlyTransport when the profile also has a shared-memory one.
 void apply_same_host_user_data(dds::DomainParticipantQos& qos, const std::string& mode) {
@@ -384,6 +433,9 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
   // Checked here so that a bad value fails at start, naming the profile, not at the first topic.
   const std::string where = fmt::format("participant profile '{}' in '{}'",
                                         participant_profile_for_transport(options_.transport), options_.profiles_file);
+  if (options_.shm_segment_size != 0 && options_.shm_segment_size < 65536)
+    throw DdsError(fmt::format("shm_segment_size {} is below 64 KiB", options_.shm_segment_size));
+  shm_segment_size_ = apply_shm_segment_size(qos, options_.shm_segment_size);
   announces_type_information(qos, where);
   announces_system_type_objects(qos, where);
   apply_user_data_transport(qos, where);

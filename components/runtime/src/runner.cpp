@@ -364,6 +364,16 @@ pliant::system::LifecycleState ComponentRunner::state() const {
   return state_;
 }
 
+std::uint32_t ComponentRunner::shm_segment_size() const {
+  if (const char* env = std::getenv("PLIANT_SHM_SEGMENT_SIZE"); env && *env)
+    return parse_shm_segment_size(env, "PLIANT_SHM_SEGMENT_SIZE");
+  // Only what this process writes occupies its segment; the system endpoints' samples (status,
+  // parameters, clock) are a few hundred bytes.
+  std::size_t largest = 0;
+  for (const auto& port : component_->ports_) largest = std::max(largest, port->max_sample_bytes());
+  return shm_segment_for_outputs(largest);
+}
+
 void ComponentRunner::open_system_endpoints() {
   if (options_.shared_dds) {
     dds_ = options_.shared_dds;
@@ -372,6 +382,7 @@ void ComponentRunner::open_system_endpoints() {
     o.domain = options_.domain;
     o.profiles_file = options_.qos_file;
     o.participant_name = options_.name;
+    o.shm_segment_size = shm_segment_size();
     own_dds_ = std::make_unique<DdsContext>(o);
     dds_ = own_dds_.get();
   }

@@ -98,6 +98,9 @@ class ComponentRunner : public detail::ComponentHost {
   class DoneListener;
 
   void open_system_endpoints();
+  /// The shared-memory segment of this component's own participant: $PLIANT_SHM_SEGMENT_SIZE,
+  /// else sized for its largest output (shm_segment_for_outputs).
+  std::uint32_t shm_segment_size() const;
   void close_system_endpoints();
   void publish_status();
   void publish_status_locked();  // status_mutex_ held

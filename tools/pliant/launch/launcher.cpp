@@ -572,6 +572,8 @@ struct Launcher::Impl {
       o.profiles_file = qos_file;
       o.participant_name = participant_name_for(d->name);
       o.listener = launch_peers.get();
+      // The launcher writes only the framework's small samples (lifecycle, stop, launch).
+      o.shm_segment_size = runtime::kMinComponentShmSegment;
       dds_ctx = std::make_unique<runtime::DdsContext>(o);
       joined = SteadyClock::now();
       lifecycle_writer =

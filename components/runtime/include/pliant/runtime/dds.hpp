@@ -11,6 +11,8 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <cstddef>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -47,6 +49,15 @@ struct DdsOptions {
   /// write, deserialised at each take; for comparison, container_bench). Empty:
   /// $PLIANT_LOCAL_DELIVERY, else "on".
   std::string local_delivery;
+  /// Shared-memory segment of this participant, in bytes: 0 takes the profile's (segment_size
+  /// of its SHM transport: 32 MiB in the shipped profiles); otherwise the smaller of this and the
+  /// profile's, so a deployment's profile stays the ceiling. Fast DDS 2.9 zeroes the whole
+  /// segment when the participant starts (page faults on /dev/shm: about half of a small
+  /// component's start-up CPU at 32 MiB, docs/performance.md "Launch"), while only samples
+  /// this participant WRITES occupy it (a reader reads from the writer's segment). The
+  /// transport's maxMessageSize is cut to the segment when larger. The component runner sizes
+  /// it from the outputs a component declares (shm_segment_for_outputs); at least 64 KiB.
+  std::uint32_t shm_segment_size = 0;
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
   eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
@@ -56,6 +67,21 @@ struct DdsOptions {
 /// The shipped profiles file: $PLIANT_QOS_FILE if set, else deployments/profiles/pliant_qos.xml
 /// found from $PLIANT_SOURCE_DIR or relative to the running executable (build/bin/..).
 std::string default_profiles_file();
+
+/// Shared-memory segment for a participant whose largest output sample may take
+/// `max_sample_bytes` serialised (the type's maximum, TopicDataType::m_typeSize; types with
+/// unbounded sequences count fastddsgen's 100 elements): four such samples in flight, rounded up
+/// to a power of two, at least kMinComponentShmSegment (2 MiB: 32 fragments of 64 KiB). A
+/// bounded camera frame (sensing::Image, 9.4 MB) gets more than the shipped 32 MiB profile
+/// segment, hence the profile's (DdsOptions::shm_segment_size is capped by it).
+/// $PLIANT_SHM_SEGMENT_SIZE overrides it per process (bytes, optionally with a K or M suffix,
+/// or "profile" for the profile's segment): for a component that writes samples of an
+/// unbounded type larger than its bound suggests (a deployment's <env>).
+inline constexpr std::uint32_t kMinComponentShmSegment = 2u << 20;
+std::uint32_t shm_segment_for_outputs(std::size_t max_sample_bytes);
+/// Parses a $PLIANT_SHM_SEGMENT_SIZE value: "profile" -> 0 (the profile's segment), "N",
+/// "NK" or "NM" -> bytes (at least 64 KiB, at most 4 GiB - 1); throws DdsError naming `what`.
+std::uint32_t parse_shm_segment_size(const std::string& value, const std::string& what);
 
 /// The participant profile of a transport choice: "shm+udp" -> "pliant_participant",
 /// "shm" -> "pliant_participant_shm", "udp" -> "pliant_participant_udp"; empty for any other.
@@ -78,6 +104,8 @@ class DdsContext {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return options_.domain; }
+  /// Segment size of the participant's shared-memory transport in bytes (0: it has none).
+  std::uint32_t shm_segment_size() const { return shm_segment_size_; }
 
   /// Registers T's type (and its type object, so tools can decode it) and returns the topic,
   /// creating it on first use. Throws DdsError if the name is taken by another type.
@@ -124,6 +152,7 @@ class DdsContext {
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::uint32_t shm_segment_size_ = 0;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::unique_ptr<LocalBus> local_bus_ = std::make_unique<LocalBus>();

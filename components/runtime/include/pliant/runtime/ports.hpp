@@ -121,6 +121,10 @@ class PortBase {
   bool has_pending() const { return pending_.load(); }
   /// Outputs: samples published so far (the lockstep clock counts them per round); 0 for inputs.
   virtual std::uint64_t samples_published() const { return 0; }
+  /// Outputs: the largest serialised sample of the port's type (TopicDataType::m_typeSize:
+  /// exact for bounded types, fastddsgen's 100 elements per unbounded sequence); 0 for inputs.
+  /// Sizes the participant's shared-memory segment (dds.hpp, shm_segment_for_outputs).
+  virtual std::size_t max_sample_bytes() const { return 0; }
   /// When set, new data is handed to this function on the DDS thread (which serialises it
   /// with the executor); otherwise the executor is woken to take it.
   void set_dispatcher(std::function<void(PortBase&)> dispatcher) { dispatcher_ = std::move(dispatcher); }
@@ -339,6 +343,9 @@ class OutputPort final : public OutputPortBase {
 
   void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
     open_writer(dds, clock, wake, dds.topic<T>(topic_), detail::is_keyed<T>(), sizeof(T));
+  }
+  std::size_t max_sample_bytes() const override {
+    return detail::type_support<T>().m_typeSize;
   }
 
  private:
