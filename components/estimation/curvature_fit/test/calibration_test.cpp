@@ -35,6 +35,14 @@ struct InsertionSpec {
   double ar1 = 0.0;
 };
 
+// The bench's tracker noise (lag-1 0.78 at 40 Hz) at 0.2 mm steps: 700 points per 140 mm.
+InsertionSpec correlated_noise_spec() {
+  InsertionSpec spec;
+  spec.step = 0.0002;
+  spec.ar1 = 0.78;
+  return spec;
+}
+
 // Feeds one insertion; returns the depths/positions that a fit should see (>= min_depth).
 std::vector<Eigen::Vector3d> feed(CurvatureCalibration& cal, const NeedlePath& path,
                                   const InsertionSpec& spec, std::mt19937& rng) {
@@ -280,9 +288,7 @@ TEST(CurvatureCalibration, ConstantCurvatureCheckDoesNotRejectGoodInsertions) {
 TEST(CurvatureCalibration, CorrelatedTrackerNoiseInflatesTheSplitHalfSEs) {
   std::mt19937 rng(29);
   CurvatureCalibration cal;
-  InsertionSpec spec;
-  spec.step = 0.0002;
-  spec.ar1 = 0.78;
+  const InsertionSpec spec = correlated_noise_spec();
   double ss_z = 0.0, min_inflation = 1e9, max_inflation = 0.0;
   for (int k = 0; k < 10; ++k) {
     feed(cal, random_path(rng, kMeanR), spec, rng);
@@ -316,9 +322,7 @@ TEST(CurvatureCalibration, CorrelatedTrackerNoiseInflatesTheSplitHalfSEs) {
 TEST(CurvatureCalibration, AFlippedBevelIsRejectedUnderCorrelatedNoise) {
   std::mt19937 rng(31);
   CurvatureCalibration cal;
-  InsertionSpec spec;
-  spec.step = 0.0002;
-  spec.ar1 = 0.78;
+  InsertionSpec spec = correlated_noise_spec();
   spec.length = 0.170;
   NeedlePath flipped = random_path(rng, kMeanR);
   flipped.flip_depth = 0.060;
