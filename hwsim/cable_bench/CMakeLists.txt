@@ -11,7 +11,8 @@ pliant_add_library(pliant_dual_gripper_bench
   DEPS pliant_cable_model)
 
 pliant_add_gtest(test_cable_bench
-  SOURCES tests/test_cable_camera.cpp tests/test_dual_gripper_bench.cpp tests/test_routing_camera.cpp
+  SOURCES tests/test_cable_camera.cpp tests/test_cable_camera_frames.cpp tests/test_dual_gripper_bench.cpp
+          tests/test_routing_camera.cpp
   DEPS pliant_cable_camera pliant_dual_gripper_bench
   LABELS unit cable TIMEOUT 120)
 

@@ -556,24 +556,40 @@ class CableBench : public runtime::Component {
     s->bending_energy(energy);
   }
 
+  // The message's pixel buffer as a cv::Mat of the frame's size and type: the camera renders
+  // straight into it (no copy of the frame per publish).
+  cv::Mat image_buffer() {
+    const bool color = *encoding_ == "bgr8";
+    const int w = static_cast<int>(*width_), h = static_cast<int>(*height_), ch = color ? 3 : 1;
+    image_msg_.width(static_cast<std::uint32_t>(w));
+    image_msg_.height(static_cast<std::uint32_t>(h));
+    image_msg_.encoding(color ? "bgr8" : "mono8");
+    image_msg_.step(static_cast<std::uint32_t>(w * ch));
+    image_msg_.data().resize(static_cast<std::size_t>(w) * h * ch);
+    return cv::Mat(h, w, color ? CV_8UC3 : CV_8UC1, image_msg_.data().data());
+  }
+
   void publish_frame() {
     const std::int64_t stamp = now_ns();
     sim_->cable().nodes(&nodes_);
     const FrameFault fault = track_fault_window();
     light_at(now_s() - activated_s_);
+    cv::Mat frame = image_buffer();
+    const void* buffer = frame.data;
     switch (fault) {
-      case FrameFault::kNone: camera_->render(nodes_, &frame_); break;
-      case FrameFault::kBlack: camera_->render_uniform(0, &frame_); break;
-      case FrameFault::kBlank: camera_->render_uniform(255, &frame_); break;
-      case FrameFault::kNoCable: camera_->render(std::vector<const std::vector<Eigen::Vector2d>*>{}, &frame_); break;
+      case FrameFault::kNone: camera_->render(nodes_, &frame); break;
+      case FrameFault::kBlack: camera_->render_uniform(0, &frame); break;
+      case FrameFault::kBlank: camera_->render_uniform(255, &frame); break;
+      case FrameFault::kNoCable: camera_->render(std::vector<const std::vector<Eigen::Vector2d>*>{}, &frame); break;
       case FrameFault::kTwoCables:
       case FrameFault::kCrossingCable: {
         intruder_ = intruding_cable(nodes_, fault);
-        camera_->render(std::vector<const std::vector<Eigen::Vector2d>*>{&nodes_, &intruder_}, &frame_);
+        camera_->render(std::vector<const std::vector<Eigen::Vector2d>*>{&nodes_, &intruder_}, &frame);
         break;
       }
     }
-    fill_image(frame_, &image_msg_);
+    if (frame.data != buffer) fill_image(frame, &image_msg_);  // the camera reallocated (not expected)
+    image_msg_.header(make_header("camera"));
     image_msg_.header().stamp_ns(stamp);
     const std::uint64_t seq = image_->published();
     image_->write(image_msg_);

@@ -9,6 +9,11 @@
 
 #include <fmt/format.h>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define PLIANT_CABLE_CAMERA_AVX2 1
+#endif
+
 namespace pliant::hwsim {
 
 namespace {
@@ -21,6 +26,64 @@ std::uint64_t splitmix64(std::uint64_t& x) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
 }
+
+// The sensor pass over one row of `row_len` samples: lighting (per-sample gain, null: none),
+// read + shot noise (sd_lut by signal level, a standard normal draw from `table` per sample,
+// 16 bits of a splitmix64 draw each: one draw per 4 samples, a row starting a fresh draw),
+// rounding and 8-bit saturation. From sample x on (x a multiple of 4).
+inline void noise_row_scalar(const float* s, const float* gain, std::uint8_t* o, int x, int row_len,
+                             std::uint64_t& rng, const float* sd_lut, const float* table) {
+  while (x < row_len) {
+    std::uint64_t r = splitmix64(rng);
+    for (int k = 0; k < 4 && x < row_len; ++k, ++x) {
+      const float v = gain ? s[x] * gain[x] : s[x];
+      const int lvl = std::clamp(static_cast<int>(v), 0, 255);
+      const float nv = v + sd_lut[lvl] * table[r & 0xFFFF] + 0.5f;
+      r >>= 16;
+      o[x] = static_cast<std::uint8_t>(std::clamp(nv, 0.0f, 255.0f));
+    }
+  }
+}
+
+#ifdef PLIANT_CABLE_CAMERA_AVX2
+// The same, 8 samples at a time: the same draws in the same order, the same float operations
+// (multiply, then add, add: no fused multiply-add), truncation and saturation as the scalar
+// pass, hence the same bytes (test_cable_camera_frames.cpp).
+__attribute__((target("avx2"))) void noise_row_avx2(const float* s, const float* gain, std::uint8_t* o, int row_len,
+                                                    std::uint64_t& rng, const float* sd_lut, const float* table) {
+  const __m256 zero = _mm256_setzero_ps(), top = _mm256_set1_ps(255.0f), half = _mm256_set1_ps(0.5f);
+  const __m256i izero = _mm256_setzero_si256(), i255 = _mm256_set1_epi32(255);
+  std::uint64_t state = rng;  // a local: the stores below may alias anything
+  alignas(32) float gv[8];
+  int x = 0;
+  for (; x + 8 <= row_len; x += 8) {
+    const std::uint64_t r0 = splitmix64(state);
+    const std::uint64_t r1 = splitmix64(state);
+    // The draws by plain loads (a vector gather from the 256 KiB table is slower here).
+    for (int k = 0; k < 4; ++k) {
+      gv[k] = table[(r0 >> (16 * k)) & 0xFFFF];
+      gv[4 + k] = table[(r1 >> (16 * k)) & 0xFFFF];
+    }
+    __m256 v = _mm256_loadu_ps(s + x);
+    if (gain) v = _mm256_mul_ps(v, _mm256_loadu_ps(gain + x));
+    const __m256i lvl = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(v), izero), i255);
+    const __m256 sd = _mm256_i32gather_ps(sd_lut, lvl, 4);
+    const __m256 g = _mm256_load_ps(gv);
+    __m256 nv = _mm256_add_ps(_mm256_add_ps(v, _mm256_mul_ps(sd, g)), half);
+    nv = _mm256_max_ps(_mm256_min_ps(nv, top), zero);
+    const __m256i q = _mm256_cvttps_epi32(nv);
+    const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(o + x), _mm_packus_epi16(w, w));
+  }
+  rng = state;
+  noise_row_scalar(s, gain, o, x, row_len, rng, sd_lut, table);
+}
+
+bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
 
 // Smooth zero-mean unit-SD noise field at `cell` px correlation length.
 cv::Mat smooth_noise(cv::RNG& rng, int w, int h, int cell) {
@@ -414,6 +477,15 @@ void CableCamera::paint_polygon(const std::vector<Eigen::Vector2d>& poly, double
     area2 += a.x() * b.y() - b.x() * a.y();
   }
   const double orient = area2 >= 0.0 ? 1.0 : -1.0;  // inside = left of every edge for positive orientation
+  // Edge vectors and lengths once per polygon, not per pixel (the same values, the same per-pixel
+  // expression below).
+  edges_.clear();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d e = poly[(i + 1) % n] - poly[i];
+    const double len = e.norm();
+    if (len < 1e-12) continue;
+    edges_.push_back({poly[i].x(), poly[i].y(), e.x(), e.y(), len});
+  }
   const int bx0 = std::max(outer.x, static_cast<int>(std::floor(x0)) - 1);
   const int bx1 = std::min(outer.x + outer.width - 1, static_cast<int>(std::ceil(x1)) + 1);
   const int by0 = std::max(outer.y, static_cast<int>(std::floor(y0)) - 1);
@@ -422,12 +494,7 @@ void CableCamera::paint_polygon(const std::vector<Eigen::Vector2d>& poly, double
     float* row = target.ptr<float>(y - outer.y);
     for (int x = bx0; x <= bx1; ++x) {
       double d = 1e300;  // signed distance to the nearest edge, > 0 inside
-      for (size_t i = 0; i < n; ++i) {
-        const Eigen::Vector2d e = poly[(i + 1) % n] - poly[i];
-        const double len = e.norm();
-        if (len < 1e-12) continue;
-        d = std::min(d, orient * (e.x() * (y - poly[i].y()) - e.y() * (x - poly[i].x())) / len);
-      }
+      for (const Edge& e : edges_) d = std::min(d, orient * (e.ex * (y - e.py) - e.ey * (x - e.px)) / e.len);
       const double c = std::clamp(0.5 + d, 0.0, 1.0);
       if (c <= 0.0) continue;
       for (int k = 0; k < channels_; ++k) {
@@ -485,7 +552,7 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
         y1 = std::max(y1, p.y());
       }
     }
-  bg_blur_.copyTo(frame_);
+  begin_frame();  // frame_ = the blurred background (only the last drawn patch is restored)
   // Bounding box of all cables with the blur margin, clipped to the image.
   const int pad = static_cast<int>(std::ceil(rmax)) + 2;
   const auto [inner, outer] = dirty_patch(m > 0, x0, y0, x1, y1, pad, opt_.blur_sigma_px,
@@ -517,6 +584,7 @@ void CableCamera::render(const std::vector<const std::vector<Eigen::Vector2d>*>&
     if (opt_.blur_sigma_px > 0.0) cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), opt_.blur_sigma_px);
     const cv::Rect in_roi(inner.x - outer.x, inner.y - outer.y, inner.width, inner.height);
     roi_(in_roi).copyTo(frame_(inner));
+    drawn_ = inner;
   }
   add_noise_and_quantise(frame_, out);
 }
@@ -540,7 +608,7 @@ void CableCamera::render_regions(const std::vector<std::vector<Eigen::Vector2d>>
       y1 = std::max(y1, px[r][i].y());
     }
   }
-  bg_blur_.copyTo(frame_);
+  begin_frame();  // frame_ = the blurred background (only the last drawn patch is restored)
   const auto [inner, outer] = dirty_patch(!regions_m.empty(), x0, y0, x1, y1, /*pad=*/2, opt_.blur_sigma_px,
                                           cv::Rect(0, 0, cam_.width, cam_.height));
   if (inner.area() > 0) {
@@ -590,6 +658,7 @@ void CableCamera::render_regions(const std::vector<std::vector<Eigen::Vector2d>>
     if (opt_.blur_sigma_px > 0.0) cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), opt_.blur_sigma_px);
     const cv::Rect in_roi(inner.x - outer.x, inner.y - outer.y, inner.width, inner.height);
     roi_(in_roi).copyTo(frame_(inner));
+    drawn_ = inner;
   }
   add_noise_and_quantise(frame_, out);
 }
@@ -653,21 +722,33 @@ void CableCamera::add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out) {
       column_gain_[static_cast<std::size_t>(x)] = static_cast<float>(light_.gain * (1.0 + light_.gradient * xn));
     }
   }
+  const float* gain = lit ? column_gain_.data() : nullptr;
+#ifdef PLIANT_CABLE_CAMERA_AVX2
+  const bool simd = opt_.simd && cpu_has_avx2();
+#else
+  const bool simd = false;
+#endif
   for (int y = 0; y < cam_.height; ++y) {
     const float* s = signal.ptr<float>(y);
     std::uint8_t* o = out->ptr<std::uint8_t>(y);
-    int x = 0;
-    while (x < row_len) {
-      std::uint64_t r = splitmix64(rng_);
-      for (int k = 0; k < 4 && x < row_len; ++k, ++x) {
-        const float v = lit ? s[x] * column_gain_[static_cast<std::size_t>(x)] : s[x];
-        const int lvl = std::clamp(static_cast<int>(v), 0, 255);
-        const float nv = v + sd_lut[lvl] * gauss_table_[r & 0xFFFF] + 0.5f;
-        r >>= 16;
-        o[x] = static_cast<std::uint8_t>(std::clamp(nv, 0.0f, 255.0f));
-      }
+#ifdef PLIANT_CABLE_CAMERA_AVX2
+    if (simd) {
+      noise_row_avx2(s, gain, o, row_len, rng_, sd_lut, gauss_table_.data());
+      continue;
     }
+#endif
+    (void)simd;
+    noise_row_scalar(s, gain, o, 0, row_len, rng_, sd_lut, gauss_table_.data());
   }
+}
+
+void CableCamera::begin_frame() {
+  if (frame_.size() != bg_blur_.size() || frame_.type() != bg_blur_.type()) {
+    bg_blur_.copyTo(frame_);
+  } else if (drawn_.area() > 0) {
+    bg_blur_(drawn_).copyTo(frame_(drawn_));
+  }
+  drawn_ = cv::Rect();
 }
 
 cv::Mat render_routing_frame(const CameraOptions& camera, const RenderOptions& render, const TableFixtures& fixtures,

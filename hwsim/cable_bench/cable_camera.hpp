@@ -72,6 +72,9 @@ struct RenderOptions {
   double gripper_height = 0.03;      ///< m, top face above the bench plane
   double gripper_overlap = 0.015;    ///< m of cable inside the jaws (from the clamp point inwards)
   double gripper_level = 205.0;      ///< DN, grey level of the jaws (anodised aluminium)
+  /// The sensor pass (5) with AVX2 when the CPU has it; false: the scalar pass. Both give the
+  /// same frames byte for byte (test_cable_camera_frames.cpp); a switch for that test.
+  bool simd = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -201,6 +204,8 @@ class CableCamera {
 
  private:
   void add_noise_and_quantise(const cv::Mat& signal, cv::Mat* out);
+  // frame_ := bg_blur_, restoring only the patch the previous frame drew (drawn_).
+  void begin_frame();
   // Antialiased coverage and shading of one projected cable into cov_ / shade_ (max).
   void draw_coverage(const std::vector<Eigen::Vector2d>& px, const std::vector<double>& rad_px, const cv::Rect& outer);
   // Paints a convex polygon (px) in `level` DN, antialiased, over `target` (whose origin in
@@ -226,7 +231,8 @@ class CableCamera {
   cv::Mat bg_base_;  // the same without the pins' top faces (= bg_ without fixtures)
   std::vector<cv::Rect> pin_top_box_;  // px, bounding box of each pin's top face
   cv::Mat bg_blur_;  // blurred background
-  cv::Mat frame_;    // CV_32FC(channels) working frame
+  cv::Mat frame_;    // CV_32FC(channels) working frame: bg_blur_ outside drawn_
+  cv::Rect drawn_;   // the patch of frame_ the last render drew (empty: frame_ = bg_blur_)
   cv::Mat roi_;      // working ROI
   cv::Mat cov_;      // CV_32F coverage, CV_32F shading
   cv::Mat shade_;
@@ -238,6 +244,10 @@ class CableCamera {
   std::vector<std::vector<Eigen::Vector2d>> grippers_px_;
   Lighting light_;
   std::vector<float> column_gain_;
+  struct Edge {
+    double px, py, ex, ey, len;  // start point, edge vector, its length (px)
+  };
+  std::vector<Edge> edges_;  // paint_polygon's, kept: no allocation per frame
 };
 
 /// One frame of the routing bench, for tests of the pipeline (e.g. fixture_localizer): the

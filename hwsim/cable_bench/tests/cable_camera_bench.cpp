@@ -1,4 +1,5 @@
-// Rendering cost of one 1936x1456 frame (mono8, bgr8) vs the raw per-pixel noise pass alone.
+// Rendering cost of one 1936x1456 frame (mono8, bgr8; AVX2 or scalar sensor pass) against a
+// baseline: converting a frame-sized float buffer to 8 bits. Arguments: color, simd.
 #include <benchmark/benchmark.h>
 
 #include "hwsim/cable_bench/cable_camera.hpp"
@@ -9,14 +10,20 @@ using namespace pliant::hwsim;
 static void BM_Render(benchmark::State& state) {
   RenderOptions r;
   r.color = state.range(0) != 0;
+  r.simd = state.range(1) != 0;
+  r.draw_grippers = true;  // as the bench draws them
   CableCamera cam(CameraOptions{}, r);
   DualGripperBench bench{DualGripperOptions{}};
   std::vector<Eigen::Vector2d> c;
   bench.cable().nodes(&c);
   cv::Mat img;
-  for (auto _ : state) cam.render(c, &img);
+  double t = 0.0;
+  for (auto _ : state) {
+    cam.set_lighting(lighting_at(t += 0.03, 0.10, 0.05, 60.0, 1));  // the bench's drift
+    cam.render(c, &img);
+  }
 }
-BENCHMARK(BM_Render)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Render)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Unit(benchmark::kMillisecond);
 
 // Baseline: copying a frame-sized float buffer to 8 bits (no cable, no noise).
 static void BM_BaselineConvert(benchmark::State& state) {
