@@ -4,7 +4,10 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
+#include <cfloat>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 
@@ -111,6 +114,52 @@ std::vector<Eigen::Vector2d> resample_closed(const std::vector<Eigen::Vector2d>&
   return out;
 }
 
+GreyClasses otsu_classes(const cv::Mat& grey) {
+  if (grey.empty() || grey.type() != CV_8UC1) throw std::invalid_argument("otsu_classes: needs a non-empty mono8 image");
+  // Four interleaved histograms: consecutive equal pixels do not wait on each other's count.
+  std::array<std::array<std::uint32_t, 256>, 4> part{};
+  for (int y = 0; y < grey.rows; ++y) {
+    const std::uint8_t* r = grey.ptr<std::uint8_t>(y);
+    int x = 0;
+    for (; x + 4 <= grey.cols; x += 4) {
+      ++part[0][r[x]];
+      ++part[1][r[x + 1]];
+      ++part[2][r[x + 2]];
+      ++part[3][r[x + 3]];
+    }
+    for (; x < grey.cols; ++x) ++part[0][r[x]];
+  }
+  std::array<double, 256> h{};
+  for (int i = 0; i < 256; ++i) h[i] = double(part[0][i]) + part[1][i] + part[2][i] + part[3][i];
+  // Otsu: the level maximising the between-class variance q1 q2 (mu1 - mu2)^2 over the
+  // normalised histogram, the dark class being <= the level; the first maximum wins, levels
+  // where either class is (almost) empty are skipped. Pinned against cv::threshold's OTSU.
+  const double scale = 1.0 / (double(grey.rows) * grey.cols);
+  double mu = 0.0;
+  for (int i = 0; i < 256; ++i) mu += i * h[i];
+  mu *= scale;
+  double q1 = 0.0, mu1 = 0.0, best_sigma = 0.0;
+  int best = 0;
+  for (int i = 0; i < 256; ++i) {
+    const double p = h[i] * scale;
+    mu1 *= q1;
+    q1 += p;
+    const double q2 = 1.0 - q1;
+    if (std::min(q1, q2) < FLT_EPSILON || std::max(q1, q2) > 1.0 - FLT_EPSILON) continue;
+    mu1 = (mu1 + i * p) / q1;
+    const double mu2 = (mu - q1 * mu1) / q2;
+    const double sigma = q1 * q2 * (mu1 - mu2) * (mu1 - mu2);
+    if (sigma > best_sigma) best_sigma = sigma, best = i;
+  }
+  GreyClasses c;
+  c.threshold = best;
+  double n0 = 0, s0 = 0, n1 = 0, s1 = 0;
+  for (int i = 0; i < 256; ++i) (i <= best ? n0 : n1) += h[i], (i <= best ? s0 : s1) += i * h[i];
+  c.dark_mean = n0 > 0 ? s0 / n0 : 0.0;
+  c.bright_mean = n1 > 0 ? s1 / n1 : 0.0;
+  return c;
+}
+
 double dissimilarity(const contact_planner::TargetCurve& curve, const std::vector<Eigen::Vector2d>& points,
                      int foot_point_samples) {
   if (points.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -139,9 +188,14 @@ Observation ShapeObserver::observe(const cv::Mat& frame, const contact_planner::
     cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
   else
     grey = frame;
+  // One histogram pass gives Otsu's threshold and both classes' means (cv::threshold's OTSU
+  // pass plus two masked cv::mean passes and a 255 - mask image cost 5-6 ms per frame here);
+  // the mask is then a plain threshold at that level (bright: grey > threshold).
+  const GreyClasses classes = otsu_classes(grey);
+  o.threshold = classes.threshold;
+  const double bright = classes.bright_mean, dark = classes.dark_mean;
   cv::Mat mask;
-  o.threshold = cv::threshold(grey, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  const double bright = cv::mean(grey, mask)[0], dark = cv::mean(grey, 255 - mask)[0];
+  cv::threshold(grey, mask, classes.threshold, 255, cv::THRESH_BINARY);
   if (!(bright - dark >= opt_.min_contrast)) {
     o.reason = "no dough in view: the frame's two grey classes differ by " + std::to_string(static_cast<int>(bright - dark)) +
                " DN (< min_contrast " + std::to_string(static_cast<int>(opt_.min_contrast)) + ")";

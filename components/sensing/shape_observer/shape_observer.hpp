@@ -54,7 +54,10 @@ struct ObserverOptions {
   double min_contrast = 40.0;     ///< DN between the Otsu classes' means, else no dough in view
   double profile_half_px = 3.0;   ///< sub-pixel search along the normal, +- px
   int normal_span = 3;            ///< contour pixels either side for the normal
-  int foot_point_samples = 256;   ///< global samples of the target curve per foot point
+  /// Global samples of the target curve per foot point before Brent's refinement. 32 finds
+  /// the same foot points as 256 or 1024 on the ellipse and the diamond (to 1e-12 m, unit
+  /// test) for contours within centimetres of the target; 256 cost 7-9 ms per frame, 32 about 2.
+  int foot_point_samples = 32;
   bool IsValid(std::string* why = nullptr) const;
 };
 
@@ -84,6 +87,17 @@ class ShapeObserver {
   ObserverOptions opt_;
   Eigen::Matrix3d h_inv_;
 };
+
+/// Otsu's split of a mono8 image's grey levels (one histogram pass): the threshold (dark
+/// class <= threshold < bright class; the level cv::threshold's THRESH_OTSU picks) and the two
+/// classes' mean grey levels (0 for an empty class). Throws std::invalid_argument for another
+/// image type.
+struct GreyClasses {
+  int threshold = 0;         ///< DN
+  double dark_mean = 0.0;    ///< DN
+  double bright_mean = 0.0;  ///< DN
+};
+GreyClasses otsu_classes(const cv::Mat& mono8);
 
 /// Eq. 4.41 over `points`: RMS of their foot-point distances to `curve` (m); NaN if empty.
 double dissimilarity(const contact_planner::TargetCurve& curve, const std::vector<Eigen::Vector2d>& points,

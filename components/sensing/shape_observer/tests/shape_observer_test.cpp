@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "sensing/shape_observer/shape_observer.hpp"
 
@@ -123,8 +125,50 @@ TEST(ShapeObserver, MeasuredDissimilarityAgreesWithTheShapes) {
     ASSERT_TRUE(o.ok) << o.reason;
     const double truth = dissimilarity(target, resample_closed(shape, 360));
     std::printf("[shape_observer] dissimilarity measured %.4f mm, of the shape %.4f mm\n", o.dissimilarity * 1e3, truth * 1e3);
-    // Measured: 6.0909 / 6.0937 mm and 0.6405 / 0.6389 mm (0.003 mm, a hundredth of a pixel).
+    // Measured: 6.0909 / 6.0937 mm and 0.6424 / 0.6389 mm (0.003 mm, a hundredth of a pixel).
     EXPECT_NEAR(o.dissimilarity, truth, 0.006e-3);
+  }
+}
+
+TEST(ShapeObserver, OtsuClassesAreOpenCVsOtsuWithTheClassMeans) {
+  // otsu_classes (one histogram pass) against cv::threshold's THRESH_OTSU and masked cv::mean:
+  // the disc and a tilted ellipse (two seeds), the table alone, and a uniform-noise image.
+  std::vector<cv::Mat> frames;
+  hwsim::CableCamera cam(bench_camera(), bench_render(1));
+  for (const auto& shape : {ellipse(0.04, 0.04, 0, 0, 0), ellipse(0.05, 0.032, 0.002, -0.001, 0.3)}) {
+    cv::Mat f;
+    cam.render_regions({shape}, kDoughLevel, &f);
+    frames.push_back(f);
+  }
+  cv::Mat table;
+  cam.render_regions({}, kDoughLevel, &table);
+  frames.push_back(table);
+  cv::Mat noise(97, 131, CV_8UC1);  // odd width: the histogram's tail loop
+  cv::randu(noise, 0, 256);
+  frames.push_back(noise);
+  for (const auto& f : frames) {
+    cv::Mat mask;
+    const double t = cv::threshold(f, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+    const GreyClasses c = otsu_classes(f);
+    EXPECT_EQ(c.threshold, static_cast<int>(t));
+    EXPECT_NEAR(c.bright_mean, cv::mean(f, mask)[0], 1e-9);
+    EXPECT_NEAR(c.dark_mean, cv::mean(f, 255 - mask)[0], 1e-9);
+  }
+  EXPECT_THROW(otsu_classes(cv::Mat(4, 4, CV_8UC3)), std::invalid_argument);
+}
+
+TEST(ShapeObserver, FewGlobalFootPointSamplesFindTheSameFootPoints) {
+  // The observer's 32 global samples per foot point (ObserverOptions) against 512, for the
+  // shapes a run passes through (the disc, half way, near the target, off-centre and tilted)
+  // against both targets, 90 contour points each (a point every 4 degrees).
+  const auto ell = TargetCurve::Ellipse(0.05, 0.032);
+  const auto dia = TargetCurve::Diamond(0.05);
+  const int n = ObserverOptions{}.foot_point_samples;
+  for (const TargetCurve* target : {&ell, &dia}) {
+    for (const auto& shape : {ellipse(0.04, 0.04, 0, 0, 0, 90), ellipse(0.045, 0.036, 0, 0, 0, 90),
+                              ellipse(0.0495, 0.0322, 0.0005, -0.0004, 0.02, 90), ellipse(0.046, 0.035, 0.004, -0.003, 0.5, 90)}) {
+      EXPECT_NEAR(dissimilarity(*target, shape, n), dissimilarity(*target, shape, 512), 1e-12) << target->description();
+    }
   }
 }
 
