@@ -72,6 +72,13 @@
 //     and every component is activated in the same pass once all are configured: no serial step
 //     and no polling interval left (the supervisor sleeps in poll(), woken by DDS callbacks).
 //
+// Measured 2026-12-21 09:11-09:16 (the per-process shared-memory segment, runtime::DdsOptions::
+// shm_segment_size; A/B in one build with PLIANT_SHM_SEGMENT_SIZE=profile as the before, load
+// 3-29): components' CPU by all-active 8 processes 0.92 / 1.04 -> 0.56 / 0.59 s (0.069 s each),
+// 40 processes 10.97 / 11.73 -> 10.34 / 9.44 s; the fixed part per process is ~45 ms smaller,
+// the per-peer part (~4.3 ms CPU per peer) is what is left at 40 (docs/performance.md, "Launch").
+// leaseAnnouncement 3 s + initialAnnouncements 5 (PLIANT_QOS_FILE): no change.
+//
 // Containers mode (issue 13 §2, --mode containers|both): the same counts in --containers K
 // pliant_container processes (tests/bench/launch_containers.xml: K containers from a <repeat>,
 // n/(2K) pairs in each, every component of a container on its one participant), on domain
