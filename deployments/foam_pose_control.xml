@@ -70,6 +70,7 @@
     <param name="resume_position" value="$(arg resume_position)"/>
     <param name="base_R_object" value="0.7071067811865476 0 0 0.7071067811865476"/>
     <port name="pose" topic="foam/pose" qos="sensor"/>
+    <port name="estimator" topic="foam/mesh" qos="sensor"/>
     <port name="target" topic="foam/target" qos="latched" external="true"/>
     <port name="ee_cmd_vel" topic="arm/ee_cmd_vel" qos="sensor"/>
   </component>

@@ -7,6 +7,7 @@
 // node_rms_mm: the RMS distance between the estimated mesh's nodes and the same material
 // points of the truth mesh (every estimator node of the shipped refine-1 grid is a node of the
 // truth's refine-r grid, fem::make_object; r from the node counts), over the same window.
+#include <algorithm>
 #include <optional>
 #include <vector>
 
@@ -75,6 +76,7 @@ class FoamSensingMetrics : public runtime::Component {
     return false;
   }
   void on_mesh(const estimation::FemMeshState& m) {
+    nonphysical_ = std::max<double>(nonphysical_, m.nonphysical());  // cumulative in the estimator
     if (truth_q_.empty() || done_) return;
     const double t = 1e-9 * static_cast<double>(m.header().stamp_ns());
     if (t < *duration_ - *window_) return;
@@ -98,7 +100,9 @@ class FoamSensingMetrics : public runtime::Component {
     if (done_ || now_s() < *duration_) return;
     done_ = true;
     if (n_ == 0) {
-      publish_result(false, {}, "no estimated pose in the scored window");
+      publish_result(false, {{"nonphysical", nonphysical_, ""}},
+                     fmt::format("no estimated pose in the scored window ({:.0f} estimator steps refused as non-physical)",
+                                 nonphysical_));
       return;
     }
     const Eigen::Vector3d e = 1e3 * abs_err_ / static_cast<double>(n_);
@@ -109,13 +113,16 @@ class FoamSensingMetrics : public runtime::Component {
                     {"error_z_mm", e.z(), "mm"},
                     {"displacement_mm", 1e3 * disp_ / static_cast<double>(n_), "mm"},
                     {"samples", static_cast<double>(n_), ""},
-                    {"node_rms_mm", node_n_ ? 1e3 * std::sqrt(node_sq_ / static_cast<double>(node_n_)) : NAN, "mm"}},
-                   fmt::format("pose error x {:.1f} y {:.1f} z {:.1f} mm", e.x(), e.y(), e.z()));
+                    {"node_rms_mm", node_n_ ? 1e3 * std::sqrt(node_sq_ / static_cast<double>(node_n_)) : NAN, "mm"},
+                    {"nonphysical", nonphysical_, ""}},
+                   fmt::format("pose error x {:.1f} y {:.1f} z {:.1f} mm; {:.0f} estimator steps refused as non-physical",
+                               e.x(), e.y(), e.z(), nonphysical_));
   }
 
   runtime::InputPort<common::PoseStamped>* pose_;
   runtime::InputPort<estimation::FemMeshState>* truth_;
   runtime::Param<double> duration_, window_, tolerance_;
+  double nonphysical_ = 0.0;
   runtime::InputPort<estimation::FemMeshState>* mesh_;
   runtime::Param<std::string> object_;
   std::vector<double> truth_q_;

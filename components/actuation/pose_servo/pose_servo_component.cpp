@@ -6,7 +6,10 @@
 // Safety: a stale (older than input_timeout) or non-finite pose, or an engaged stop, writes a
 // zero twist (hold), logged on each change. With `wait_for_pose` nothing is written until the
 // first pose arrives (the arm is someone else's until then: foam_pose_control.xml's scripted
-// payload swing and grasp); from then on the rules above. Wiring contract: docs/blind_fem.md.
+// payload swing and grasp); from then on the rules above. The estimator's mesh state
+// (`estimator`, optional) stops the servo while it says the estimate is non-physical
+// (FemMeshState.healthy false: fem_deformation refused a step and holds its last good state),
+// logged on the change, until a healthy state arrives. Wiring contract: docs/blind_fem.md.
 #include <cmath>
 #include <optional>
 
@@ -14,6 +17,7 @@
 #include "actuation/pose_servo/pose_servo.hpp"
 
 #include "actuation/pose_servo/pose_servo_component.hpp"
+#include "pliant/idl/blind_fem_traits.hpp"
 #include "pliant/idl/common_traits.hpp"
 #include "pliant/runtime/errors.hpp"
 
@@ -26,6 +30,8 @@ class PoseServoComponent : public runtime::Component {
     pose_ = &declare_input<common::PoseStamped>("pose", "foam/pose", "controlled pose on the estimated mesh, object frame");
     target_ = &declare_input<common::PoseStamped>("target", "foam/target", "desired pose, object frame (optional)",
                                                  "latched");
+    estimator_ = &declare_input<estimation::FemMeshState>(
+        "estimator", "foam/mesh", "the estimator's mesh state (optional): healthy = false stops the servo", "sensor");
     out_ = &declare_output<common::TwistStamped>("ee_cmd_vel", "arm/ee_cmd_vel", "end-effector twist, base frame");
     gain_ = declare_parameter("gain", std::vector<double>(d.gain.data(), d.gain.data() + 6),
                               "diagonal gain on [x y z rx ry rz] (seed: 0.25 on position, 0 on orientation)")
@@ -112,10 +118,13 @@ class PoseServoComponent : public runtime::Component {
       tp = *rest_ + offset_;
       tq = rest_q_;
     }
-    const bool stop = stop_engaged();
+    const bool nonphysical = estimator_->has_sample() && !estimator_->latest().healthy();
+    const bool stop = stop_engaged() || nonphysical;
     const ServoCommand c = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_, was_within_);
     was_within_ = c.within_tolerance;
-    const char* state = stop ? "stop engaged" : c.holding ? "pose stale or invalid" : c.within_tolerance ? "within tolerance" : "servoing";
+    const char* state = nonphysical ? "estimate non-physical (fem_deformation holds its last good state)"
+                        : stop      ? "stop engaged"
+                                    : c.holding ? "pose stale or invalid" : c.within_tolerance ? "within tolerance" : "servoing";
     if (state != state_) {
       (c.holding ? log().warn("{}: zero twist", state) : log().info("{} (error {:.4f} {:.4f} {:.4f} m)", state, c.error(0), c.error(1), c.error(2)));
       state_ = state;
@@ -133,6 +142,7 @@ class PoseServoComponent : public runtime::Component {
 
   runtime::InputPort<common::PoseStamped>* pose_;
   runtime::InputPort<common::PoseStamped>* target_;
+  runtime::InputPort<estimation::FemMeshState>* estimator_;
   runtime::OutputPort<common::TwistStamped>* out_;
   runtime::Param<std::vector<double>> gain_, target_offset_, target_offset_mm_, base_R_object_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();

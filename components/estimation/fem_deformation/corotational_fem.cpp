@@ -241,6 +241,19 @@ void CorotationalFem::update_rotations(const Eigen::VectorXd& x) {
   }
 }
 
+int CorotationalFem::inverted_elements(const Eigen::VectorXd& x, double min_det) const {
+  if (x.size() != dof_count()) throw std::invalid_argument("CorotationalFem::inverted_elements: positions have the wrong size");
+  int n = 0;
+  for (int e = 0; e < mesh_.tet_count(); ++e) {
+    const Tet& t = mesh_.tets[e];
+    const Eigen::Vector3d x0 = x.segment<3>(3 * t[0]);
+    Eigen::Matrix3d Ds;
+    Ds << x.segment<3>(3 * t[1]) - x0, x.segment<3>(3 * t[2]) - x0, x.segment<3>(3 * t[3]) - x0;
+    if (!((Ds * Bm_[e]).determinant() > min_det)) ++n;
+  }
+  return n;
+}
+
 void CorotationalFem::accumulate_internal(const Eigen::VectorXd& x, Eigen::VectorXd& f, const Eigen::VectorXd* v,
                                           double c) const {
   Eigen::Matrix<double, 12, 1> u, fe;

@@ -141,6 +141,10 @@ class CorotationalFem {
   Eigen::SparseMatrix<double> step_matrix() const;
 
   int factorisations() const { return factorisations_; }
+  /// Elements whose deformation gradient at `positions` (3n) has det F <= `min_det` (an
+  /// inverted or collapsed tet: a non-physical state of the linear co-rotational model, whose
+  /// polar rotation is then a reflection's nearest rotation and whose forces do not resist).
+  int inverted_elements(const Eigen::VectorXd& positions, double min_det = 0.0) const;
 
  private:
   void precompute();

@@ -7,7 +7,11 @@
 //
 // Bad input: an invalid (valid = false), non-finite or implausible (|F| > max_force) wrench is
 // counted in `held` and logged (first occurrence, then every 1000th); the state is held (no
-// step). A header sequence jump counts the missing samples (logged once per jump). The
+// step). A step that leaves a non-physical state (inverted elements, a grasp displacement above
+// `max_displacement`, a force residual the rigid-grasp model cannot carry, a failed solve) is
+// refused: the last good state is restored, counted in `nonphysical`, logged (first, then every
+// 1000th, and when it recovers), the mesh state is published at once with healthy = false and
+// the pose is not published (pose_servo stops on either). A header sequence jump counts the missing samples (logged once per jump). The
 // material comes from the calibration: the record `material_file` (written by
 // foam_calibration.xml; a missing or malformed file fails the configure step, naming it), a
 // latched `material` sample (replaces it), or, with material_file empty, the parameters;
@@ -94,6 +98,11 @@ class FemDeformationComponent : public runtime::Component {
                       .choices({"force", "covariance"});
     rigid_gain_ = declare_parameter("rigid_gain", 1.0, "grasp rigid: quasi-Newton step fraction per sample").range(1e-3, 1.0);
     max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
+    max_displacement_ = declare_parameter("max_displacement", 0.1,
+                                          "grasp displacement (pad translation, or the grasp centroid's) beyond which "
+                                          "the estimate is refused as implausible")
+                            .range(1e-4, 10.0)
+                            .unit("m");
     publish_every_ = declare_parameter("publish_every", 10, "publish the mesh every n samples").range(1, 100000);
     add_on_sample("step", *wrench_, [this](const sensing::ContactWrench& w) { on_wrench(w); });
     add_on_sample("material", *material_in_, [this](const estimation::FemMaterial& m) { on_material(m); });
@@ -141,6 +150,7 @@ class FemDeformationComponent : public runtime::Component {
       ro.fem = o;
       ro.fem.gravity = g;
       ro.gain = *rigid_gain_;
+      ro.max_displacement = *max_displacement_;
       try {
         rigid_ = std::make_unique<RigidGraspModel>(object_data_, mat, ro);
       } catch (const std::exception& e) {
@@ -158,6 +168,8 @@ class FemDeformationComponent : public runtime::Component {
       PLIANT_THROW_UNLESS(g.squaredNorm() == 0.0, runtime::ConfigureError,
                           "gravity needs grasp:=rigid (its rest state is the sagged object held at the pad)");
       model_ = std::make_unique<CorotationalFem>(object_data_.mesh, mat, object_data_.fixed_nodes, o);
+      good_q_ = model_->positions();
+      good_v_ = model_->velocities();
     }
     log().info("{}: {} nodes, {} tets, {} clamped, grasp nodes {} {} {} (1-based), E {} Pa nu {}", prefix,
                object_data_.mesh.node_count(), object_data_.mesh.tet_count(), object_data_.fixed_nodes.size(),
@@ -210,6 +222,7 @@ class FemDeformationComponent : public runtime::Component {
       F -= tare_force_;
       T -= tare_torque_;
     }
+    std::string why;  // non-empty: the step was refused as non-physical
     if (rigid_) {
       // Tared: F is the change since the rest; untared: the change from the model's rest force.
       const Eigen::Vector3d dF = *tare_ == "first" ? F : Eigen::Vector3d(F - rigid_->rest_force());
@@ -230,7 +243,10 @@ class FemDeformationComponent : public runtime::Component {
       Eigen::Matrix<double, 6, 1> dW;
       dW << dF, T;
       try {
-        for (std::int64_t k = 0; k < *substeps_; ++k) weighted ? rigid_->step(dW, W) : rigid_->step(dF);
+        for (std::int64_t k = 0; k < *substeps_ && why.empty(); ++k) {
+          const GraspStepHealth h = weighted ? rigid_->step(dW, W) : rigid_->step(dF);
+          if (!h.physical) why = h.reason;
+        }
       } catch (const std::exception& e) {
         rigid_->reset();
         log().error("FEM step failed ({}): estimate reset to rest", e.what());
@@ -241,21 +257,57 @@ class FemDeformationComponent : public runtime::Component {
                     : spread_force(model_->node_count(), object_data_.grasp_nodes, Eigen::Vector3d::Constant(1.0 / 3.0), F);
       try {
         for (std::int64_t k = 0; k < *substeps_; ++k) model_->step(f);
+        why = free_grasp_health();
       } catch (const std::exception& e) {
-        model_->reset();
-        log().error("FEM step failed ({}): estimate reset to rest", e.what());
+        why = std::string("step failed: ") + e.what();
+      }
+      if (why.empty()) {
+        good_q_ = model_->positions();
+        good_v_ = model_->velocities();
+      } else {
+        model_->set_state(good_q_, good_v_);
       }
     }
+    if (!why.empty()) {
+      ++nonphysical_;
+      if (healthy_ || nonphysical_ % 1000 == 0)
+        log().error("non-physical estimate refused ({} so far): {}; last good state held, pose not published",
+                    nonphysical_, why);
+      healthy_ = false;
+      publish_mesh(w.header(), true);
+      return;
+    }
+    if (!healthy_) log().warn("estimate physical again after {} refused steps", nonphysical_);
+    healthy_ = true;
     ++steps_;
     const CorotationalFem& model = rigid_ ? rigid_->fem() : *model_;
     const auto& g = object_data_.grasp_nodes;
     const TrianglePose pose = extract_pose(model.position(g[0]), model.position(g[1]), model.position(g[2]));
-    common::Header header = w.header();  // the sample time of the force that produced this estimate
     common::PoseStamped ps;
-    ps.header(header);
+    ps.header(w.header());  // the sample time of the force that produced this estimate
     fill_pose(pose, ps.pose());
     pose_out_->write(ps);
-    if (steps_ % static_cast<std::uint64_t>(*publish_every_) != 0) return;
+    publish_mesh(w.header(), false);
+  }
+
+  // The seed's free grasp: inverted elements or a grasp centroid beyond max_displacement.
+  std::string free_grasp_health() const {
+    const Eigen::VectorXd& q = model_->positions();
+    if (!q.allFinite()) return "non-finite mesh";
+    const int inv = model_->inverted_elements(q);
+    if (inv > 0) return std::to_string(inv) + " inverted elements";
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (int i : object_data_.grasp_nodes) d += (model_->position(i) - object_data_.mesh.nodes[i]) / 3.0;
+    if (d.norm() > *max_displacement_)
+      return "grasp displacement " + std::to_string(1e3 * d.norm()) + " mm above max_displacement";
+    return {};
+  }
+
+  void publish_mesh(const common::Header& header, bool now) {
+    if (!now && steps_ % static_cast<std::uint64_t>(*publish_every_) != 0) return;
+    const CorotationalFem& model = rigid_ ? rigid_->fem() : *model_;
+    const auto& g = object_data_.grasp_nodes;
+    const TrianglePose pose = extract_pose(model.position(g[0]), model.position(g[1]), model.position(g[2]));
     estimation::FemMeshState ms;
     ms.header(header);
     ms.node_count(static_cast<std::uint32_t>(model.node_count()));
@@ -265,6 +317,8 @@ class FemDeformationComponent : public runtime::Component {
     ms.kinetic_energy(model.kinetic_energy());
     ms.steps(static_cast<std::uint32_t>(steps_));
     ms.held(static_cast<std::uint32_t>(held_));
+    ms.nonphysical(static_cast<std::uint32_t>(nonphysical_));
+    ms.healthy(healthy_);
     mesh_out_->write(ms);
   }
 
@@ -290,7 +344,10 @@ class FemDeformationComponent : public runtime::Component {
   bool tared_ = false;
   std::vector<int> pad_;
   bool pad_load_ = false;
-  runtime::Param<double> E_, nu_, density_, dt_, alpha_, beta_, refactor_angle_, max_force_;
+  runtime::Param<double> E_, nu_, density_, dt_, alpha_, beta_, refactor_angle_, max_force_, max_displacement_;
+  Eigen::VectorXd good_q_, good_v_;  // the free grasp's last physical state
+  std::uint64_t nonphysical_ = 0;
+  bool healthy_ = true;
   runtime::Param<std::int64_t> substeps_, publish_every_;
   BoxObject object_data_;
   std::unique_ptr<CorotationalFem> model_;

@@ -14,6 +14,18 @@ void RigidGraspOptions::validate() const {
   if (!(max_step > 0.0 && std::isfinite(max_step))) throw std::invalid_argument("RigidGraspOptions: max_step must be > 0 m");
   if (!(probe > 0.0 && std::isfinite(probe))) throw std::invalid_argument("RigidGraspOptions: probe must be > 0 m");
   if (relax_iterations < 1) throw std::invalid_argument("RigidGraspOptions: relax_iterations must be >= 1");
+  if (!(tangent_refresh >= 0.0 && std::isfinite(tangent_refresh)))
+    throw std::invalid_argument("RigidGraspOptions: tangent_refresh must be >= 0 m");
+  if (!(tangent_probe > 0.0 && std::isfinite(tangent_probe)))
+    throw std::invalid_argument("RigidGraspOptions: tangent_probe must be > 0 m");
+  if (tangent_relax_iterations < 1) throw std::invalid_argument("RigidGraspOptions: tangent_relax_iterations must be >= 1");
+  if (!(regularisation >= 0.0 && std::isfinite(regularisation)))
+    throw std::invalid_argument("RigidGraspOptions: regularisation must be >= 0");
+  if (!(max_displacement > 0.0)) throw std::invalid_argument("RigidGraspOptions: max_displacement must be > 0 m");
+  if (!(max_residual > 0.0)) throw std::invalid_argument("RigidGraspOptions: max_residual must be > 0 N");
+  if (!(residual_fraction >= 0.0 && std::isfinite(residual_fraction)))
+    throw std::invalid_argument("RigidGraspOptions: residual_fraction must be >= 0");
+  if (residual_samples < 1) throw std::invalid_argument("RigidGraspOptions: residual_samples must be >= 1");
 }
 
 RigidGraspModel::RigidGraspModel(const BoxObject& object, const Material& material, const RigidGraspOptions& options)
@@ -89,20 +101,99 @@ void RigidGraspModel::reset() {
   fem_->set_state(q_rest_, Eigen::VectorXd::Zero(fem_->dof_count()));
   u_.setZero();
   model_force_.setZero();
+  K_ = K0_;
+  u_tangent_.setZero();
+  residual_streak_ = 0;
+  q_good_ = q_rest_;
+  u_good_.setZero();
 }
 
-void RigidGraspModel::step(const Eigen::Vector3d& force_change) {
+void RigidGraspModel::refresh_tangent() {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(fem_->dof_count());
+  fem_->relax_static(zero, options_.tangent_relax_iterations);
+  const Eigen::Vector3d r0 = reaction();
+  const Eigen::VectorXd base = fem_->positions();
+  const double h = options_.tangent_probe;
+  Eigen::Matrix3d K;
+  for (int a = 0; a < 3; ++a) {
+    fem_->set_state(base, zero);
+    place_pad(u_ + h * Eigen::Vector3d::Unit(a));
+    fem_->relax_static(zero, options_.tangent_relax_iterations);
+    K.col(a) = (reaction() - r0) / h;
+  }
+  fem_->set_state(base, zero);
+  place_pad(u_);
+  if (K.allFinite()) K_ = K;
+  u_tangent_ = u_;
+  ++refreshes_;
+}
+
+GraspStepHealth RigidGraspModel::check(double residual, double force_norm) {
+  GraspStepHealth h;
+  h.residual = residual;
+  h.displacement = u_.norm();
+  residual_streak_ = residual > std::max(options_.max_residual, options_.residual_fraction * force_norm) ? residual_streak_ + 1 : 0;
+  if (!fem_->positions().allFinite() || !u_.allFinite()) {
+    h.reason = "non-finite mesh";
+  } else if ((h.inverted = fem_->inverted_elements(fem_->positions())) > 0) {
+    h.reason = std::to_string(h.inverted) + " inverted elements";
+  } else if (h.displacement > options_.max_displacement) {
+    h.reason = "pad displacement " + std::to_string(1e3 * h.displacement) + " mm above max_displacement";
+  } else if (residual_streak_ >= options_.residual_samples) {
+    h.reason = "force residual " + std::to_string(residual) + " N for " + std::to_string(residual_streak_) +
+               " samples: the model cannot carry the measured force";
+  }
+  if (h.reason.empty()) {
+    q_good_ = fem_->positions();
+    u_good_ = u_;
+    return h;
+  }
+  h.physical = false;
+  fem_->set_state(q_good_, Eigen::VectorXd::Zero(fem_->dof_count()));
+  u_ = u_good_;
+  place_pad(u_);
+  if ((u_ - u_tangent_).norm() > 0.0 && options_.tangent_refresh > 0.0) refresh_tangent();
+  return h;
+}
+
+GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change) {
   if (!force_change.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite force");
   model_force_ = reaction() - rest_force_;
-  Eigen::Vector3d du = options_.gain * (K0_inv_ * (force_change - model_force_));
+  const Eigen::Vector3d r = force_change - model_force_;
+  Eigen::Vector3d du;
+  if (options_.tangent_refresh > 0.0) {
+    if ((u_ - u_tangent_).norm() >= options_.tangent_refresh) {
+      refresh_tangent();
+      model_force_ = reaction() - rest_force_;
+    }
+    const Eigen::Vector3d D = K0_.diagonal();
+    const Eigen::Matrix3d H = K_.transpose() * K_ + options_.regularisation * D.cwiseAbs2().asDiagonal().toDenseMatrix();
+    du = options_.gain * H.ldlt().solve(K_.transpose() * (force_change - model_force_));
+  } else {
+    du = options_.gain * (K0_inv_ * r);
+  }
   const double n = du.norm();
   if (n > options_.max_step) du *= options_.max_step / n;
   u_ += du;
   place_pad(u_);
-  fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+  try {
+    fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+  } catch (const std::runtime_error& e) {
+    GraspStepHealth h;
+    h.physical = false;
+    h.residual = r.norm();
+    h.displacement = u_.norm();
+    h.reason = e.what();
+    fem_->set_state(q_good_, Eigen::VectorXd::Zero(fem_->dof_count()));
+    u_ = u_good_;
+    place_pad(u_);
+    return h;
+  }
+  return check(r.norm(), force_change.norm());
 }
 
-void RigidGraspModel::step(const Eigen::Matrix<double, 6, 1>& wrench_change, const Eigen::Matrix<double, 6, 6>& weight) {
+GraspStepHealth RigidGraspModel::step(const Eigen::Matrix<double, 6, 1>& wrench_change,
+                                      const Eigen::Matrix<double, 6, 6>& weight) {
   if (!wrench_change.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite wrench");
   if (!weight.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite weight");
   const Eigen::Matrix3d H = K6_.transpose() * weight * K6_;
@@ -116,7 +207,18 @@ void RigidGraspModel::step(const Eigen::Matrix<double, 6, 1>& wrench_change, con
   if (n > options_.max_step) du *= options_.max_step / n;
   u_ += du;
   place_pad(u_);
-  fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+  try {
+    fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+  } catch (const std::runtime_error&) {
+    fem_->set_state(q_good_, Eigen::VectorXd::Zero(fem_->dof_count()));
+    u_ = u_good_;
+    place_pad(u_);
+    GraspStepHealth h;
+    h.physical = false;
+    h.reason = "relaxation failed";
+    return h;
+  }
+  return check((wrench_change - w).head<3>().norm(), wrench_change.head<3>().norm());
 }
 
 }  // namespace pliant::fem

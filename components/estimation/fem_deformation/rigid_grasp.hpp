@@ -29,6 +29,7 @@
 #include <Eigen/Core>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "estimation/fem_deformation/corotational_fem.hpp"
@@ -42,8 +43,39 @@ struct RigidGraspOptions {
   double max_step = 0.002;      // m, largest pad move per sample (a large force jump is spread)
   double probe = 1e-3;          // m, central-difference step of K0
   int relax_iterations = 3;     // modified-Newton iterations of the mesh per sample
+  // Tangent of the force step (step(force)). The rest tangent K0 turns the update into a
+  // fixed-point iteration that is repelled from any state where the true pad stiffness has
+  // lost an eigenvalue K0 keeps (the block pushed down: its pad's sideways stiffness changes
+  // sign near -12 mm, and the rest-tangent iteration slid 340 mm sideways). The pad tangent
+  // is therefore refreshed at the current state (forward differences of relaxed pad moves)
+  // whenever u has moved `tangent_refresh` from where it was last taken (0: K0 always, the
+  // earlier behaviour), and the step is the Levenberg-Marquardt step
+  //   du = (K^T K + mu D^2)^-1 K^T (dF - (R(q) - R_rest)),  D = diag(K0)
+  // so a direction the force no longer determines (det K -> 0 at a bifurcation) keeps its value.
+  double tangent_refresh = 1e-3;   // m (0: the rest tangent only)
+  double tangent_probe = 5e-4;     // m, forward-difference step of the refreshed tangent
+  int tangent_relax_iterations = 4;
+  double regularisation = 1e-2;    // mu, relative to diag(K0)^2 (0: Newton)
+  // Health of a step (a non-physical result is refused: the last good state is restored and
+  // the step reports why): inverted elements (det F <= 0), |u| above max_displacement, a
+  // non-finite mesh, or a force residual |dF - model| above max(max_residual, residual_fraction
+  // |dF|) for residual_samples consecutive samples (the model cannot carry the measured force).
+  double max_displacement = 0.1;  // m, pad translation beyond which the estimate is implausible
+  double max_residual = 0.5;      // N
+  double residual_fraction = 0.2;
+  int residual_samples = 250;     // 0.5 s at 500 Hz
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
+};
+
+/// What a step did. physical = false: the step's state was refused and the last good state
+/// restored (counted by the caller; docs/blind_fem.md "Compressive divergence").
+struct GraspStepHealth {
+  bool physical = true;
+  int inverted = 0;         // inverted elements of the refused state
+  double residual = 0.0;    // N, |dF - (R(q) - R_rest)| before the step
+  double displacement = 0.0;  // m, |u| of the step's result (refused or not)
+  std::string reason;       // why refused; empty when physical
 };
 
 class RigidGraspModel {
@@ -57,8 +89,9 @@ class RigidGraspModel {
   /// New material: rest and K0 recomputed, state back to rest.
   void set_material(const Material& material);
   /// One sample: `force_change` (N, object frame) is the measured force minus the tare.
-  /// Throws std::invalid_argument for a non-finite force (state unchanged).
-  void step(const Eigen::Vector3d& force_change);
+  /// Throws std::invalid_argument for a non-finite force (state unchanged). A non-physical
+  /// result (GraspStepHealth) is refused: the state stays the last good one.
+  GraspStepHealth step(const Eigen::Vector3d& force_change);
   /// One sample on the whole wrench: `wrench_change` = [force (N); torque about the object
   /// frame's origin (N*m)] minus the tare, object frame; `weight` (6x6, symmetric positive
   /// semi-definite, e.g. the inverse of the wrench's covariance) weighs the residuals: the step
@@ -67,7 +100,8 @@ class RigidGraspModel {
   /// drift does not reach (the torque about the sensor) decide what the force alone cannot
   /// (docs/blind_fem.md). W = diag(I, 0) is step(force). Throws std::invalid_argument for a
   /// non-finite input or a weight that leaves u undetermined (state unchanged).
-  void step(const Eigen::Matrix<double, 6, 1>& wrench_change, const Eigen::Matrix<double, 6, 6>& weight);
+  /// The same health check as step(force) (rest tangent K6 throughout).
+  GraspStepHealth step(const Eigen::Matrix<double, 6, 1>& wrench_change, const Eigen::Matrix<double, 6, 6>& weight);
   /// Back to the rest state.
   void reset();
 
@@ -79,6 +113,9 @@ class RigidGraspModel {
   /// Force change the model carries now (R(q) - R_rest, N), as of the last step.
   const Eigen::Vector3d& model_force_change() const { return model_force_; }
   const CorotationalFem& fem() const { return *fem_; }
+  /// The tangent step(force) currently uses (N/m): K0 until the first refresh.
+  const Eigen::Matrix3d& tangent() const { return K_; }
+  int tangent_refreshes() const { return refreshes_; }
   const std::vector<int>& pad() const { return pad_; }
 
  private:
@@ -86,6 +123,8 @@ class RigidGraspModel {
   Eigen::Vector3d reaction();
   Eigen::Matrix<double, 6, 1> reaction_wrench();  // [force; torque about the origin] on the pad
   void place_pad(const Eigen::Vector3d& u);
+  void refresh_tangent();
+  GraspStepHealth check(double residual, double force_norm);
 
   BoxObject object_;
   RigidGraspOptions options_;
@@ -97,6 +136,11 @@ class RigidGraspModel {
   Eigen::Matrix3d K0_ = Eigen::Matrix3d::Zero(), K0_inv_ = Eigen::Matrix3d::Zero();
   Eigen::Matrix<double, 6, 3> K6_ = Eigen::Matrix<double, 6, 3>::Zero();
   Eigen::Matrix<double, 6, 1> rest_wrench_ = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix3d K_ = Eigen::Matrix3d::Zero();  // step(force)'s tangent
+  Eigen::Vector3d u_tangent_ = Eigen::Vector3d::Zero();  // u where K_ was taken
+  int refreshes_ = 0, residual_streak_ = 0;
+  Eigen::VectorXd q_good_;
+  Eigen::Vector3d u_good_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace pliant::fem

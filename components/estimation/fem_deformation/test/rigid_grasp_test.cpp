@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <string>
 
 #include "models/fem/tet_mesh.hpp"
 
@@ -129,7 +130,9 @@ Eigen::Matrix<double, 6, 1> held_wrench_change(const Eigen::Vector3d& u) {
 }
 
 TEST(RigidGrasp, WrenchFitWithForceOnlyWeightIsTheForceStep) {
-  RigidGraspModel a(make_bar(1), soft(), options(true)), b(make_bar(1), soft(), options(true));
+  RigidGraspOptions rest_tangent = options(true);  // the wrench fit uses the rest tangent
+  rest_tangent.tangent_refresh = 0.0;
+  RigidGraspModel a(make_bar(1), soft(), rest_tangent), b(make_bar(1), soft(), options(true));
   Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
   W.topLeftCorner<3, 3>().setIdentity();
   Eigen::Matrix<double, 6, 1> dW;
@@ -183,5 +186,109 @@ TEST(RigidGrasp, CovarianceWeightedWrenchFitSeesThroughAForceOffset) {
   EXPECT_LT(e_fit, 0.85 * e_force);
 }
 
+// A short column (0.03 x 0.06 x 0.24 m, thin along x) clamped at its bottom, its top face
+// held by the pad: pushed down, the held pad's sideways (x) stiffness of the straight column
+// changes sign (sway buckling under a force-controlled top, pi^2 EI / L^2 ~ 0.6 N at E 7 kPa),
+// the case of the block's -20 mm push (docs/blind_fem.md, "Compressive divergence").
+BoxObject column() {
+  BoxObject c;
+  c.name = "column";
+  c.size = Eigen::Vector3d(0.03, 0.06, 0.24);
+  c.grid = {3, 3, 9};
+  c.mesh = make_box_mesh(c.size, c.grid);
+  const auto id = [&](int i, int j, int k) { return i + c.grid[0] * (j + c.grid[1] * k); };
+  for (int j = 0; j < c.grid[1]; ++j)
+    for (int i = 0; i < c.grid[0]; ++i) c.fixed_nodes.push_back(id(i, j, 0));
+  c.grasp_nodes = {id(0, 0, 8), id(2, 0, 8), id(0, 2, 8)};  // the whole top face is the pad
+  return c;
+}
+
+Eigen::Vector3d held_force_change(const BoxObject& obj, const Material& mat, const Eigen::Vector3d& u) {
+  std::vector<int> held = obj.fixed_nodes, pad = grasp_pad(obj);
+  held.insert(held.end(), pad.begin(), pad.end());
+  CorotationalFem fem(obj.mesh, mat, held);
+  const auto at = [&](const Eigen::Vector3d& d) {
+    for (int i : pad) fem.set_constrained_position(i, obj.mesh.nodes[i] + d);
+    EXPECT_TRUE(fem.solve_static(Eigen::VectorXd::Zero(fem.dof_count()), 100, 1e-10).converged);
+    const Eigen::VectorXd f = fem.internal_forces(fem.positions());
+    Eigen::Vector3d r = Eigen::Vector3d::Zero();
+    for (int i : pad) r += f.segment<3>(3 * i);
+    return r;
+  };
+  return at(u) - at(Eigen::Vector3d::Zero());
+}
+
+TEST(RigidGrasp, CompressionPastTheSwayPointIsTrackedWithTheCurrentTangent) {
+  const BoxObject c = column();
+  const Material mat{7000.0, 0.15, 26.0};
+  const Eigen::Vector3d u_true(0.0, 0.0, -0.024);  // 10 % strain
+  const Eigen::Vector3d F = held_force_change(c, mat, u_true);
+  RigidGraspModel m(c, mat, RigidGraspOptions{});
+  int refused = 0;
+  for (int k = 0; k < 400; ++k) refused += m.step(std::min(1.0, k / 200.0) * F).physical ? 0 : 1;
+  const Eigen::Vector3d u = m.pad_displacement();
+  std::printf("column pushed %.0f mm (F %.3f N): pad (%.3f, %.3f, %.3f) mm, tangent xx %.2f N/m (rest %.2f), %d refreshes\n",
+              1e3 * u_true.z(), F.z(), 1e3 * u.x(), 1e3 * u.y(), 1e3 * u.z(), m.tangent()(0, 0), m.pad_stiffness()(0, 0),
+              m.tangent_refreshes());
+  EXPECT_LT(m.tangent()(0, 0), 0.0);  // past the sway point: the straight column's sideways stiffness is negative
+  EXPECT_LT((u - u_true).norm(), 2e-4);
+  EXPECT_EQ(refused, 0);
+}
+
+TEST(RigidGrasp, NonPhysicalStateIsRefusedAndTheLastGoodStateHeld) {
+  // The rest tangent (the earlier update) is repelled from the straight column past the sway
+  // point and slides sideways without bound; each step that leaves a non-physical state
+  // (inverted elements, |u| > max_displacement) is refused and the last good state kept.
+  const BoxObject c = column();
+  const Material mat{7000.0, 0.15, 26.0};
+  const Eigen::Vector3d F = held_force_change(c, mat, Eigen::Vector3d(0.0, 0.0, -0.024));
+  RigidGraspOptions o;
+  o.tangent_refresh = 0.0;
+  o.max_displacement = 0.06;  // a quarter of the column's height
+  RigidGraspModel m(c, mat, o);
+  int refused = 0, inverted = 0, first_refused = -1;
+  std::string reason;
+  double max_u = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::VectorXd q_before = m.fem().positions();
+    const GraspStepHealth h = m.step(std::min(1.0, k / 200.0) * F);
+    max_u = std::max(max_u, m.pad_displacement().norm());
+    if (!h.physical) {
+      if (first_refused < 0) first_refused = k, reason = h.reason;
+      ++refused;
+      inverted += h.inverted > 0 ? 1 : 0;
+      // Held: the state after a refused step is the one before it.
+      EXPECT_EQ((m.fem().positions() - q_before).cwiseAbs().maxCoeff(), 0.0) << k;
+    }
+    EXPECT_EQ(m.fem().inverted_elements(m.fem().positions()), 0) << k;
+  }
+  std::printf("rest tangent: first refused at sample %d (%s), %d refused (%d with inverted elements), max |u| %.1f mm\n",
+              first_refused, reason.c_str(), refused, inverted, 1e3 * max_u);
+  EXPECT_GT(refused, 0);
+  EXPECT_LE(max_u, o.max_displacement);
+  // A residual the model cannot carry (a force far beyond the column's strength, held) is
+  // refused after residual_samples.
+  RigidGraspOptions r;
+  r.max_step = 1e-4;  // slow: the residual stays large while the pad creeps
+  r.residual_samples = 20;
+  RigidGraspModel slow(c, mat, r);
+  int first = -1;
+  for (int k = 0; k < 40 && first < 0; ++k)
+    if (!slow.step(Eigen::Vector3d(0.0, 0.0, 5.0)).physical) first = k;
+  EXPECT_EQ(first, 19);
+}
+
+TEST(CorotationalFem, InvertedElementsAreCounted) {
+  const BoxObject c = column();
+  CorotationalFem fem(c.mesh, Material{7000.0, 0.15, 26.0}, c.fixed_nodes);
+  Eigen::VectorXd q = fem.rest_positions();
+  EXPECT_EQ(fem.inverted_elements(q), 0);
+  const int top = c.grasp_nodes[0];
+  q(3 * top + 2) -= 0.07;  // a top corner pushed through the layer below it (spacing 0.03 m)
+  EXPECT_GT(fem.inverted_elements(q), 0);
+  EXPECT_THROW(fem.inverted_elements(Eigen::VectorXd::Zero(3)), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace pliant::fem
+
