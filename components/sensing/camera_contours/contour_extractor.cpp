@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -282,6 +283,118 @@ void ConnectedRuns::paint(int c, const cv::Rect& rect, cv::Mat* out) const {
   }
 }
 
+void ConnectedRuns::runs_of(int c, const cv::Point& origin, std::vector<Run>* out) const {
+  out->clear();
+  for (size_t i = 0; i < runs.size(); ++i)
+    if (comp[i] == c) out->push_back({runs[i].y - origin.y, runs[i].x0 - origin.x, runs[i].x1 - origin.x});
+}
+
+namespace {
+
+// One axis of OpenCV's general area resampling: destination index, source index and weight of
+// every overlap of a destination cell with a source pixel, ordered by destination then source
+// (the same bounds in double, epsilons and float weights as OpenCV's table).
+struct AreaTap {
+  int d, s;
+  float alpha;
+};
+void area_taps(int ssize, int dsize, double scale, std::vector<AreaTap>* tab) {
+  tab->clear();
+  for (int d = 0; d < dsize; ++d) {
+    const double f1 = d * scale, f2 = f1 + scale;
+    const double cell = std::min(scale, ssize - f1);
+    int s2 = static_cast<int>(std::floor(f2));
+    s2 = std::min(s2, ssize - 1);
+    const int s1 = std::min(static_cast<int>(std::ceil(f1)), s2);
+    if (s1 - f1 > 1e-3) tab->push_back({d, s1 - 1, static_cast<float>((s1 - f1) / cell)});
+    for (int s = s1; s < s2; ++s) tab->push_back({d, s, static_cast<float>(1.0 / cell)});
+    if (f2 - s2 > 1e-3) tab->push_back({d, s2, static_cast<float>(std::min(std::min(f2 - s2, 1.0), cell) / cell)});
+  }
+}
+
+}  // namespace
+
+void area_reduce_binary(const std::vector<ConnectedRuns::Run>& runs, cv::Size src, cv::Size dst, cv::Mat* out) {
+  CV_Assert(src.width > 0 && src.height > 0 && dst.width > 0 && dst.height > 0 && dst.width <= src.width &&
+            dst.height <= src.height);
+  out->create(dst, CV_8UC1);
+  out->setTo(0);
+  // cv::resize's scale: recomputed from the sizes, 1 / (dst / src).
+  const double scale_x = 1.0 / (static_cast<double>(dst.width) / src.width);
+  const double scale_y = 1.0 / (static_cast<double>(dst.height) / src.height);
+  const int iscale_x = cv::saturate_cast<int>(scale_x), iscale_y = cv::saturate_cast<int>(scale_y);
+  const bool fast = std::abs(scale_x - iscale_x) < DBL_EPSILON && std::abs(scale_y - iscale_y) < DBL_EPSILON;
+  if (fast) {
+    // Integer ratio: destination = round(block sum * (1 / area)); the blocks tile the source.
+    const int area = iscale_x * iscale_y;
+    const float inv_area = 1.f / static_cast<float>(area);
+    std::vector<int> count(static_cast<size_t>(dst.width) * dst.height, 0);
+    for (const auto& r : runs)
+      for (int x = r.x0; x < r.x1; ++x) ++count[static_cast<size_t>(r.y / iscale_y) * dst.width + x / iscale_x];
+    for (int dy = 0; dy < dst.height; ++dy) {
+      std::uint8_t* o = out->ptr<std::uint8_t>(dy);
+      const int* c = &count[static_cast<size_t>(dy) * dst.width];
+      for (int dx = 0; dx < dst.width; ++dx)
+        if (c[dx] && cvRound(static_cast<float>(255 * c[dx]) * inv_area) > 127) o[dx] = 255;
+    }
+    return;
+  }
+  // General ratio: per destination row, sum += beta * buf over its source rows (table order),
+  // buf = sum of S * alpha over the source row's taps (table order); zero pixels add +0.
+  std::vector<AreaTap> xtab, ytab;
+  area_taps(src.width, dst.width, scale_x, &xtab);
+  area_taps(src.height, dst.height, scale_y, &ytab);
+  std::vector<int> xfirst(src.width, -1);  // first tap of each source column (taps are sorted by s)
+  for (int k = static_cast<int>(xtab.size()) - 1; k >= 0; --k) xfirst[xtab[k].s] = k;
+  std::vector<int> row_begin(src.height + 1, 0);  // runs of row y: [row_begin[y], row_begin[y + 1])
+  for (const auto& r : runs) ++row_begin[r.y + 1];
+  for (int y = 0; y < src.height; ++y) row_begin[y + 1] += row_begin[y];
+  std::vector<float> buf(dst.width, 0.f), sum(dst.width, 0.f);
+  std::vector<std::uint8_t> in_row(dst.width, 0), in_dst(dst.width, 0);
+  std::vector<int> row_dx, dst_dx;
+  auto flush = [&](int dy) {
+    std::uint8_t* o = out->ptr<std::uint8_t>(dy);
+    for (const int dx : dst_dx) {
+      if (cvRound(sum[dx]) > 127) o[dx] = 255;
+      sum[dx] = 0.f;
+      in_dst[dx] = 0;
+    }
+    dst_dx.clear();
+  };
+  int dy_prev = ytab.empty() ? 0 : ytab[0].d;
+  for (const AreaTap& yt : ytab) {
+    if (yt.d != dy_prev) {
+      flush(dy_prev);
+      dy_prev = yt.d;
+    }
+    const int b = row_begin[yt.s], e = row_begin[yt.s + 1];
+    if (b == e) continue;
+    for (int i = b; i < e; ++i) {
+      const int x0 = runs[i].x0, x1 = runs[i].x1;
+      for (int k = xfirst[x0]; k < static_cast<int>(xtab.size()) && xtab[k].s < x1; ++k) {
+        const int dx = xtab[k].d;
+        buf[dx] += 255.f * xtab[k].alpha;
+        if (!in_row[dx]) {
+          in_row[dx] = 1;
+          row_dx.push_back(dx);
+        }
+      }
+    }
+    const float beta = yt.alpha;
+    for (const int dx : row_dx) {
+      sum[dx] += beta * buf[dx];
+      buf[dx] = 0.f;
+      in_row[dx] = 0;
+      if (!in_dst[dx]) {
+        in_dst[dx] = 1;
+        dst_dx.push_back(dx);
+      }
+    }
+    row_dx.clear();
+  }
+  flush(dy_prev);
+}
+
 void thin_zhang_suen(const cv::Mat& binary, cv::Mat* skeleton) {
   CV_Assert(binary.type() == CV_8UC1);
   cv::Mat img;
@@ -511,16 +624,21 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
   int scale = 1;
   if (o.subpixel) {
     std::vector<std::vector<cv::Point>> outline;
-    cv::findContours(comp_, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    // Only the candidate's box + 1 px of zeros (the same outline: comp_ is zero around it),
+    // not the whole work rectangle.
+    const cv::Rect box = (cv::Rect(bb.x - work.x - 1, bb.y - work.y - 1, bb.width + 2, bb.height + 2) &
+                          cv::Rect(0, 0, comp_.cols, comp_.rows));
+    cv::findContours(comp_(box), outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
     double perimeter = 0.0;
     for (const auto& c : outline) perimeter += cv::arcLength(c, true);
     const double width_guess = perimeter > 0 ? 2.0 * area_px / perimeter : 1.0;
     scale = std::clamp(static_cast<int>(width_guess / 5.0), 1, 4);
   }
   if (scale > 1) {
-    cv::resize(comp_, tmp_small_, cv::Size((comp_.cols + scale - 1) / scale, (comp_.rows + scale - 1) / scale), 0, 0,
-               cv::INTER_AREA);
-    cv::threshold(tmp_small_, tmp_small_, 127, 255, cv::THRESH_BINARY);
+    // = cv::resize(comp_, INTER_AREA) + threshold 127, from the candidate's runs only.
+    cc.runs_of(label, work.tl() - area.tl(), &cand_runs_);
+    area_reduce_binary(cand_runs_, comp_.size(),
+                       cv::Size((comp_.cols + scale - 1) / scale, (comp_.rows + scale - 1) / scale), &tmp_small_);
     thin_zhang_suen(tmp_small_, &skel_);
   } else {
     thin_zhang_suen(comp_, &skel_);

@@ -73,6 +73,8 @@ struct ConnectedRuns {
   void label(const cv::Mat& mask);
   /// *out = rect.size() CV_8UC1, 255 where component c's pixels fall into rect (mask coordinates).
   void paint(int c, const cv::Rect& rect, cv::Mat* out) const;
+  /// *out = component c's runs, shifted by -origin (in raster order).
+  void runs_of(int c, const cv::Point& origin, std::vector<Run>* out) const;
 
  private:
   std::vector<int> parent_;
@@ -188,7 +190,19 @@ class ContourExtractor {
   // Scratch buffers reused across frames.
   cv::Mat gray_, mask_, morph_, tmp_, tmp_small_, comp_, skel_, dark_;
   ConnectedRuns runs_;
+  std::vector<ConnectedRuns::Run> cand_runs_;
 };
+
+/// cv::resize(mask, r, dst_size, 0, 0, cv::INTER_AREA) then cv::threshold(r, r, 127, 255,
+/// THRESH_BINARY), bit for bit, for a 0/255 CV_8UC1 mask of src_size given by its foreground
+/// runs (mask coordinates, sorted by row then x, disjoint): OpenCV 4's integer-ratio path
+/// (block sums) and its general path (the float tap tables, accumulated in OpenCV's order; a
+/// zero pixel adds an exact 0, so only the runs' pixels are visited) are reproduced (pinned by
+/// a test against cv::resize on random masks, sizes and ratios). For downscaling only
+/// (dst_size <= src_size). The thinning's reduction: cv::resize takes 0.4 ms (integer ratio) to
+/// 1.4 ms (any other) on a tracked frame's work rectangle, this ~0.05 ms.
+void area_reduce_binary(const std::vector<ConnectedRuns::Run>& runs, cv::Size src_size, cv::Size dst_size,
+                        cv::Mat* out);
 
 /// Zhang-Suen thinning of a CV_8UC1 mask (>= 128 = foreground) into a 0/255 skeleton: the
 /// same result as cv::ximgproc::thinning(THINNING_ZHANGSUEN) (pinned by a test), but it visits

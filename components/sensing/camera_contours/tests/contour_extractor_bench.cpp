@@ -8,6 +8,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cstring>
 #include <random>
 
 #include "hwsim/cable_bench/cable_camera.hpp"
@@ -124,6 +125,33 @@ BENCHMARK(BM_ExtractTrackedRoi)
     ->Args({1, 1, 1})
     ->MeasureProcessCPUTime()
     ->Unit(benchmark::kMillisecond);
+
+// The same tracked frame with the caches evicted before each one (a 32 MiB write between frames,
+// not timed): in the deployment the bench's renderer and the frame's delivery run between two
+// extractions, so the stages meet cold caches there (thinning 1.4 ms in the deployment against
+// 0.6 ms on the hot benchmark). Args: frame as BM_ExtractTrackedRoi.
+static void BM_ExtractTrackedRoiCold(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const cv::Mat img = state.range(0) ? deployment_frame() : frame(false);
+  sensing::ContourOptions o;
+  sensing::ContourExtractor ex(o);
+  if (!ex.extract(img).ok()) state.SkipWithError("first frame not found");
+  std::vector<std::uint8_t> evict(32u << 20);
+  StageCounters stages;
+  std::uint8_t v = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::memset(evict.data(), ++v, evict.size());
+    benchmark::DoNotOptimize(evict.data());
+    state.ResumeTiming();
+    auto r = ex.extract(img);
+    if (!r.ok() || r.search != sensing::ContourSearch::kTrackedRoi) state.SkipWithError("not tracked");
+    stages.add(r.times);
+    benchmark::DoNotOptimize(r);
+  }
+  stages.report(state);
+}
+BENCHMARK(BM_ExtractTrackedRoiCold)->Arg(1)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 
 static void BM_BaselineThresholdFindContours(benchmark::State& state) {
   const cv::Mat img = frame(false);

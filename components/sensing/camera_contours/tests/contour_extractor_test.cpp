@@ -517,6 +517,88 @@ TEST(ContourExtractor, RunLabellingMatchesOpenCv) {
   expect_same_components(checker, "checkerboard");
 }
 
+TEST(ContourExtractor, AreaReductionMatchesOpenCv) {
+  // area_reduce_binary must give cv::resize(INTER_AREA) + threshold 127 pixel for pixel: the
+  // thinning's input (its integer-ratio and general paths, every size residue of the ratios
+  // 2..4 the extractor uses, and arbitrary destination sizes), and findContours on the
+  // component's box + 1 px must give the outline of the whole rectangle (the width guess).
+  auto expect_same = [](const cv::Mat& m, cv::Size dst, const std::string& what) {
+    ConnectedRuns cr;
+    cr.label(m);
+    cv::Mat ours, theirs;
+    area_reduce_binary(cr.runs, m.size(), dst, &ours);
+    cv::resize(m, theirs, dst, 0, 0, cv::INTER_AREA);
+    cv::threshold(theirs, theirs, 127, 255, cv::THRESH_BINARY);
+    ASSERT_EQ(ours.size(), theirs.size()) << what;
+    EXPECT_EQ(cv::countNonZero(ours != theirs), 0)
+        << what << " " << m.cols << "x" << m.rows << " -> " << dst.width << "x" << dst.height << ": "
+        << cv::countNonZero(ours) << " vs " << cv::countNonZero(theirs) << " px";
+  };
+  auto by = [](const cv::Mat& m, int s) { return cv::Size((m.cols + s - 1) / s, (m.rows + s - 1) / s); };
+  std::mt19937 rng(13);
+  int cases = 0;
+  for (int t = 0; t < 36; ++t) {  // lines, discs, speckle, borders; widths and heights of every residue
+    cv::Mat m(50 + 7 * t + t % 5, 160 - 3 * t + t % 7, CV_8UC1, cv::Scalar(0));
+    std::uniform_int_distribution<int> x(-10, m.cols + 10), y(-10, m.rows + 10), r(1, 20), th(1, 18);
+    for (int k = 0; k < 5; ++k) {
+      cv::line(m, {x(rng), y(rng)}, {x(rng), y(rng)}, cv::Scalar(255), th(rng));
+      cv::circle(m, {x(rng), y(rng)}, r(rng), cv::Scalar(255), k % 2 ? -1 : th(rng));
+    }
+    for (int k = 0; k < 300; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 255;
+    for (int s = 2; s <= 4; ++s, ++cases) expect_same(m, by(m, s), "random drawing " + std::to_string(t));
+    std::uniform_int_distribution<int> dw(1, m.cols), dh(1, m.rows);
+    for (int k = 0; k < 3; ++k, ++cases) expect_same(m, cv::Size(dw(rng), dh(rng)), "random size " + std::to_string(t));
+  }
+  // Half-covered cells (sums at the threshold) for the integer-ratio path's rounding.
+  for (int s = 2; s <= 4; ++s) {
+    cv::Mat checker(8 * s, 8 * s + s, CV_8UC1, cv::Scalar(0));
+    for (int i = 0; i < checker.rows; ++i)
+      for (int j = 0; j < checker.cols; ++j) checker.at<std::uint8_t>(i, j) = (i + j) % 2 ? 255 : 0;
+    expect_same(checker, by(checker, s), "checkerboard");
+    cv::Mat stripes(6 * s, 6 * s, CV_8UC1, cv::Scalar(0));
+    for (int j = 0; j < stripes.cols; j += 2) stripes.col(j).setTo(255);
+    expect_same(stripes, by(stripes, s), "stripes");
+    cases += 2;
+  }
+  expect_same(cv::Mat(7, 11, CV_8UC1, cv::Scalar(255)), cv::Size(3, 3), "full");
+  expect_same(cv::Mat(7, 11, CV_8UC1, cv::Scalar(0)), cv::Size(4, 3), "empty");
+  expect_same(cv::Mat(1, 9, CV_8UC1, cv::Scalar(255)), cv::Size(3, 1), "one row");
+  // Rendered cable masks cropped to every residue of their size modulo 3 and 4 (the work
+  // rectangles of the extractor), and the outline on the box.
+  RenderOptions ropt;
+  ropt.draw_grippers = true;
+  CableCamera cam(CameraOptions{}, ropt);
+  cv::Mat img, mask;
+  for (const auto& sh : random_shapes(2, 41)) {
+    cam.render(sh, &img);
+    cv::threshold(img, mask, 99, 255, cv::THRESH_BINARY_INV);
+    ConnectedRuns cr;
+    cr.label(mask);
+    int big = 0;
+    for (size_t c = 0; c < cr.stats.size(); ++c)
+      if (cr.stats[c].area > cr.stats[big].area) big = static_cast<int>(c);
+    const auto& st = cr.stats[big];
+    for (int ex = 0; ex < 4; ++ex) {
+      const cv::Rect work = cv::Rect(st.left - 40, st.top - 40, st.right - st.left + 80 + ex, st.bottom - st.top + 80 + ex) &
+                            cv::Rect(0, 0, mask.cols, mask.rows);
+      cv::Mat comp;
+      cr.paint(big, work, &comp);
+      for (int s = 2; s <= 4; ++s, ++cases) expect_same(comp, by(comp, s), "cable work rectangle");
+      std::vector<std::vector<cv::Point>> full, boxed;
+      cv::findContours(comp, full, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+      const cv::Rect box = cv::Rect(st.left - work.x - 1, st.top - work.y - 1, st.right - st.left + 2,
+                                    st.bottom - st.top + 2) & cv::Rect(0, 0, comp.cols, comp.rows);
+      cv::findContours(comp(box), boxed, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+      double pf = 0, pb = 0;
+      for (const auto& c : full) pf += cv::arcLength(c, true);
+      for (const auto& c : boxed) pb += cv::arcLength(c, true);
+      EXPECT_EQ(full.size(), boxed.size());
+      EXPECT_EQ(pf, pb) << "outline on the box";
+    }
+  }
+  EXPECT_GE(cases, 240);  // 36 x 6 drawings, 6 periodic, 3 edge cases, 2 x 4 x 3 cable rectangles
+}
+
 TEST(ContourExtractor, OptionsValidation) {
   ContourOptions o;
   o.mode = "rgb";
