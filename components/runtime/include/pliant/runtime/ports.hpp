@@ -340,6 +340,14 @@ class OutputPort final : public OutputPortBase {
   /// camera frame: 0 copies in a container). `sample` is left valid but unspecified (moved
   /// from when an input of this participant took it; else as it was).
   bool write(T&& sample) { return publish(sample, true); }
+  /// The same for a sample the caller may not modify, for a type without a Header (nothing to
+  /// stamp): a relay or filter republishes the sample its on-sample callback got without copying
+  /// it first (a 64 KiB payload: one memcpy less per hop, docs/performance.md). DDS only reads
+  /// it; inputs of this participant get a copy.
+  template <class U = T, std::enable_if_t<std::is_same_v<U, T> && !detail::HasHeader<U>::value, int> = 0>
+  bool write(const U& sample) {
+    return publish(const_cast<T&>(sample), false);  // not modified: no header, not movable
+  }
 
   void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
     open_writer(dds, clock, wake, dds.topic<T>(topic_), detail::is_keyed<T>(), sizeof(T));
