@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -1094,6 +1095,41 @@ TEST(Check, ExecutableDescribeProvider) {
   script("slow", "exec sleep 5");
   const DescribeResult slow = slow_provider.describe("slow");
   EXPECT_NE(slow.error.find("did not finish"), std::string::npos) << slow.error;
+}
+
+// The launcher and `pliant check` prefetch the describes of a deployment's types at once: three
+// types that take 0.3 s each are described in about 0.3 s, not 0.9 s, with the same results as
+// one at a time (errors and unknown types included), each type run once.
+TEST(Check, ExecutableDescribeProviderPrefetchesInParallel) {
+  TempDir dir;
+  const fs::path bin = dir.path() / "bin";
+  fs::create_directories(bin);
+  auto script = [&](const std::string& name, const std::string& body) {
+    const fs::path p = bin / name;
+    std::ofstream(p) << "#!/bin/sh\n" << body << "\n";
+    ::chmod(p.c_str(), 0755);
+  };
+  const std::string runs = (dir.path() / "runs").string();
+  for (const char* t : {"a", "b", "c"}) {
+    script(t, std::string("echo x >> ") + runs + "\nsleep 0.3\ncat <<'EOF'\n" + kListener + "\nEOF");
+  }
+  script("broken", "sleep 0.3\nexit 2");
+  ExecutableDescribeProvider provider({bin.string()});
+  const auto t0 = std::chrono::steady_clock::now();
+  provider.prefetch({"a", "b", "a", "c", "broken", "missing"});
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(took, 0.75) << "the describes ran one after the other";
+  for (const char* t : {"a", "b", "c"}) {
+    const DescribeResult r = provider.describe(t);
+    ASSERT_TRUE(r.description) << t << ": " << r.error;
+    EXPECT_EQ(r.description->type, "test_listener");
+  }
+  EXPECT_NE(provider.describe("broken").error.find("exited with 2"), std::string::npos);
+  EXPECT_TRUE(provider.describe("missing").unknown_type);
+  std::ifstream in(runs);
+  int lines = 0;
+  for (std::string l; std::getline(in, l);) ++lines;
+  EXPECT_EQ(lines, 3) << "a prefetched type ran again (or a duplicate twice)";
 }
 
 TEST(Check, DescriptionContract) {

@@ -8,12 +8,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "tools/pliant/text_util.hpp"
 
@@ -200,7 +202,28 @@ std::string first_line(const std::string& text) {
 
 }  // namespace
 
+void ExecutableDescribeProvider::prefetch(const std::vector<std::string>& types) {
+  std::vector<std::string> todo;
+  for (const auto& t : types)
+    if (!prefetched_.count(t) && std::find(todo.begin(), todo.end(), t) == todo.end()) todo.push_back(t);
+  std::vector<DescribeResult> results(todo.size());
+  for (std::size_t first = 0; first < todo.size(); first += kParallelDescribes) {
+    std::vector<std::thread> threads;
+    for (std::size_t i = first; i < std::min(todo.size(), first + kParallelDescribes); ++i)
+      threads.emplace_back([this, &todo, &results, i] { results[i] = run(todo[i]); });
+    for (auto& t : threads) t.join();
+  }
+  for (std::size_t i = 0; i < todo.size(); ++i) prefetched_.emplace(todo[i], std::move(results[i]));
+}
+
 DescribeResult ExecutableDescribeProvider::describe(const std::string& type) {
+  if (auto it = prefetched_.find(type); it != prefetched_.end()) return it->second;
+  return run(type);
+}
+
+// Called from several threads at once by prefetch(): touches nothing but its arguments and the
+// provider's constant members; run_describe's child makes only async-signal-safe calls.
+DescribeResult ExecutableDescribeProvider::run(const std::string& type) const {
   DescribeResult result;
   std::string exe;
   for (const auto& dir : dirs_) {

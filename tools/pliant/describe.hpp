@@ -5,6 +5,7 @@
 // The provider is an interface so that the checker can be tested with fixed descriptions
 // and used in production with the real executables.
 
+#include <cstddef>
 #include <map>
 #include <optional>
 #include <string>
@@ -60,17 +61,26 @@ class DescribeProvider {
 class ExecutableDescribeProvider : public DescribeProvider {
  public:
   explicit ExecutableDescribeProvider(std::vector<std::string> search_dirs, double timeout_s = 10.0);
+  /// A prefetched type's result, else runs its --describe now.
   DescribeResult describe(const std::string& type) override;
   std::vector<std::string> known_types() const override;
   const std::vector<std::string>& search_dirs() const { return dirs_; }
+  /// Runs the --describe of every distinct type in `types` at the same time (at most
+  /// kParallelDescribes at once) and keeps the results for describe(): a launch of a deployment
+  /// of k types waits for about one describe, not k in a row (each is a process start with
+  /// the Fast DDS libraries: 40-70 ms here).
+  void prefetch(const std::vector<std::string>& types);
+  static constexpr std::size_t kParallelDescribes = 8;
 
   /// The directory of the running executable (build/bin/ for `pliant`), then the entries of
   /// $PLIANT_COMPONENT_PATH (':'-separated), in that order.
   static std::vector<std::string> default_search_dirs();
 
  private:
+  DescribeResult run(const std::string& type) const;
   std::vector<std::string> dirs_;
   double timeout_s_;
+  std::map<std::string, DescribeResult> prefetched_;
 };
 
 /// Fixed descriptions: type -> --describe JSON text.
