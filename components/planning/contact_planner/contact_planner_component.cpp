@@ -1,8 +1,10 @@
 // contact_planner: the desired contact parameters sigma_i on the target curve (seed 000 ch. III,
-// eqs. 3.7-3.9: foot points of the contacts at the start), computed once from the first
+// eqs. 3.7-3.9: foot points of the contacts at the start, every corner of the target taken by
+// the contact that raises Pi least, unless corners = off), computed once from the first
 // encoder frame (forward kinematics of the arms' specification) and published latched.
 // A target curve that does not close or intersects itself fails the configure step with the
 // reason. Library: target_curve.hpp. docs/dough.md.
+#include <cmath>
 #include <memory>
 
 #include "models/planar_arm/rig_parameters.hpp"
@@ -23,6 +25,11 @@ class ContactPlanner : public runtime::Component {
     diamond_ = declare_parameter("diamond_a", 0.05, "diamond vertex distance (ch. III: area 2 a^2 = 0.005 m^2)").range(1e-3, 1.0).unit("m");
     file_ = declare_path_parameter("target_file", "", "target = file: closed contour, 'x y' (m) per line, last point = first");
     samples_ = declare_parameter("samples", 1024, "global sampling of sigma before the Brent refinement").min(8).max(1000000);
+    corners_ = declare_parameter("corners", "on", "every corner of the target gets a contact (off: the seed's foot points alone)")
+                   .choices({"on", "off"});
+    corner_angle_ = declare_parameter("corner_angle", PlanOptions{}.corner_angle, "a polygon vertex is a corner from this turn on")
+                        .range(1e-3, M_PI)
+                        .unit("rad");
     add_on_sample("encoders", *encoders_, [this](const actuation::ArmEncoders& e) { on_encoders(e); });
   }
 
@@ -35,7 +42,8 @@ class ContactPlanner : public runtime::Component {
       throw runtime::ConfigureError(fmt::format("target curve refused: {}", e.what()));
     }
     for (int i = 0; i < *rig_.arms; ++i) arms_.push_back(rig_.arm(i));
-    log().info("target: {}, area {:.6f} m^2; {} contacts", curve_->description(), curve_->area(), arms_.size());
+    log().info("target: {}, area {:.6f} m^2; {} contacts; corners {} ({} of the target)", curve_->description(), curve_->area(),
+               arms_.size(), *corners_, curve_->corners(*corner_angle_).size());
   }
 
   void on_encoders(const actuation::ArmEncoders& e) {
@@ -54,7 +62,11 @@ class ContactPlanner : public runtime::Component {
       }
       contacts.push_back(planar_arm::forward(arms_[i], q));
     }
-    const auto plan = plan_contacts(*curve_, contacts, static_cast<int>(*samples_));
+    PlanOptions po;
+    po.samples = static_cast<int>(*samples_);
+    po.corners = *corners_ == "on";
+    po.corner_angle = *corner_angle_;
+    const auto plan = plan_contacts(*curve_, contacts, po);
     planning::ContactTargets t;
     t.header(make_header("object"));
     double worst = 0.0;
@@ -76,9 +88,9 @@ class ContactPlanner : public runtime::Component {
   runtime::InputPort<actuation::ArmEncoders>* encoders_;
   runtime::OutputPort<planning::ContactTargets>* targets_;
   dough::RigParameters rig_;
-  runtime::Param<std::string> target_, file_;
+  runtime::Param<std::string> target_, file_, corners_;
   runtime::Param<std::vector<double>> semi_axes_;
-  runtime::Param<double> diamond_;
+  runtime::Param<double> diamond_, corner_angle_;
   runtime::Param<std::int64_t> samples_;
   std::unique_ptr<TargetCurve> curve_;
   std::vector<planar_arm::TwoLinkParams> arms_;

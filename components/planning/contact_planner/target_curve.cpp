@@ -247,10 +247,58 @@ FootPoint foot_point(const TargetCurve& curve, const Eigen::Vector2d& p, int sam
   return fp;
 }
 
-std::vector<FootPoint> plan_contacts(const TargetCurve& curve, const std::vector<Eigen::Vector2d>& contacts, int samples) {
+std::vector<TargetCurve::Corner> TargetCurve::corners(double min_turn) const {
+  if (!(min_turn > 0 && min_turn <= M_PI)) throw std::invalid_argument("TargetCurve::corners: min_turn must lie in (0, pi]");
+  std::vector<Corner> out;
+  const std::size_t v = polygon_.size();
+  for (std::size_t k = 0; k < v; ++k) {
+    const Eigen::Vector2d in = polygon_[k] - polygon_[(k + v - 1) % v], on = polygon_[(k + 1) % v] - polygon_[k];
+    const double turn = std::abs(std::atan2(in.x() * on.y() - in.y() * on.x(), in.dot(on)));
+    // Vertex k is control points 3k..3k+2: the span starting at 3k passes through it at t = 0.
+    if (turn >= min_turn) out.push_back({double(k) / double(v), turn});
+  }
+  return out;
+}
+
+bool PlanOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (samples < 8) return fail("samples must be >= 8");
+  if (!(corner_angle > 0 && corner_angle <= M_PI)) return fail("corner_angle must lie in (0, pi] rad");
+  return true;
+}
+
+std::vector<FootPoint> plan_contacts(const TargetCurve& curve, const std::vector<Eigen::Vector2d>& contacts, const PlanOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("plan_contacts: " + why);
   std::vector<FootPoint> out;
   out.reserve(contacts.size());
-  for (const auto& p : contacts) out.push_back(foot_point(curve, p, samples));
+  for (const auto& p : contacts) out.push_back(foot_point(curve, p, options.samples));
+  if (!options.corners) return out;
+  const auto corners = curve.corners(options.corner_angle);
+  if (corners.empty() || corners.size() > contacts.size()) return out;
+  // Pi's increase when contact i takes corner c instead of its foot point.
+  const std::size_t n = contacts.size();
+  std::vector<bool> contact_used(n, false), corner_done(corners.size(), false);
+  for (std::size_t round = 0; round < corners.size(); ++round) {
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t bi = 0, bc = 0;
+    for (std::size_t c = 0; c < corners.size(); ++c) {
+      if (corner_done[c]) continue;
+      const Eigen::Vector2d q = curve.point(corners[c].sigma);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (contact_used[i]) continue;
+        const double inc = (contacts[i] - q).squaredNorm() - out[i].distance * out[i].distance;
+        if (inc < best - 1e-15) best = inc, bi = i, bc = c;  // ties (within 1e-15 m^2): first corner, lower index
+      }
+    }
+    contact_used[bi] = corner_done[bc] = true;
+    out[bi].sigma = corners[bc].sigma;
+    out[bi].point = curve.point(corners[bc].sigma);
+    out[bi].distance = (contacts[bi] - out[bi].point).norm();
+  }
   return out;
 }
 

@@ -46,6 +46,14 @@ class TargetCurve {
   std::vector<Eigen::Vector2d> sample(int n) const;
   /// Signed area (m^2, > 0 anticlockwise); exact for ellipses and polygons.
   double area() const;
+  /// The curve's corners: the parameters s = k / V of a polygon target's vertices (Polygon,
+  /// Diamond, contour file) whose tangent turns by at least min_turn (rad, in (0, pi]) there,
+  /// with that turn, in vertex order. Smooth curves (Ellipse, BSpline) have none.
+  struct Corner {
+    double sigma = 0.0;
+    double turn = 0.0;  // rad, |exterior angle|
+  };
+  std::vector<Corner> corners(double min_turn) const;
   const std::string& description() const { return description_; }
 
  private:
@@ -70,9 +78,29 @@ struct FootPoint {
 /// (|d sigma| <= 1e-12). Throws std::invalid_argument for samples < 8 or a non-finite p.
 FootPoint foot_point(const TargetCurve& curve, const Eigen::Vector2d& p, int samples = 1024);
 
-/// Desired contact parameters for contacts p_i (eqs. 3.7-3.8 with W_i = I): Pi separates
-/// over i, so each sigma_i is the foot point of p_i. Returns one per contact.
+struct PlanOptions {
+  int samples = 1024;  // global sampling of each foot point (>= 8)
+  // Corner constraint (ours, docs/dough.md "Planner"): every corner of the target whose turn is
+  // at least corner_angle carries a contact. A convex corner is never a foot point of a point
+  // inside the curve (along the curve the distance has a local maximum there), so the seed's
+  // unconstrained Pi leaves every corner to the free dough between two contacts, which cuts it
+  // (the diamond's area error does not fall with n). false = the seed's Pi alone.
+  bool corners = true;
+  double corner_angle = 30.0 * 3.14159265358979323846 / 180.0;  // rad, in (0, pi]
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+/// Desired contact parameters for contacts p_i (eqs. 3.7-3.8 with W_i = I). Unconstrained, Pi
+/// separates over i and each sigma_i is the foot point of p_i. With options.corners, Pi is
+/// minimised subject to every corner being some contact's sigma_i: each corner goes to the
+/// contact that raises Pi least by moving there, |p_i - c(corner)|^2 - |p_i - foot_i|^2
+/// (greedy over all corner-contact pairs, smallest increase first, ties to the lower contact
+/// index; one contact per corner; the exact constrained minimum whenever the corners' cheapest
+/// contacts are distinct, as for the diamond from the circle with n >= 8). Skipped, leaving
+/// the foot points, when the curve has more such corners than there are contacts. Each result
+/// is the contact's target; `distance` is |p_i - c(sigma_i)|. Throws std::invalid_argument for
+/// invalid options or a non-finite contact. Returns one per contact.
 std::vector<FootPoint> plan_contacts(const TargetCurve& curve, const std::vector<Eigen::Vector2d>& contacts,
-                                     int samples = 1024);
+                                     const PlanOptions& options = {});
 
 }  // namespace pliant::contact_planner
