@@ -14,9 +14,10 @@
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="cable_routing" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
-            sim_step="0.005" clock_mode="ticks" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
+            sim_step="0.005" clock_mode="$(arg clock_mode)" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
-  <arg name="rtf" default="2" doc="real-time factor of the sim clock (the camera pipeline bounds it)"/>
+  <arg name="rtf" default="2" doc="real-time factor of the sim clock; on lockstep (the default) a ceiling: the run goes as fast as the chain computes, up to it (the tests pass 4)"/>
+  <arg name="clock_mode" default="lockstep" doc="sim clock (clock.hpp): lockstep (default: every frame reaches the localizer and every command the bench before the next instant; scenario 3 at rtf:=4: 14.9 s wall against 15.7 s on ticks at rtf:=2, docs/cable_bench.md), free or ticks (legacy)"/>
   <arg name="scenario" default="1" doc="1..8 (the seed's eight: 1-2 one contact, 3-5 two, 6-8 three) or random (with seed)"/>
 
   <!-- The scenario (pins, task) includes the chain; every other arg is declared there. -->

@@ -15,8 +15,8 @@
             name="dlo_shape_servo_target_file" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
             sim_step="0.005" clock_mode="$(arg clock_mode)" clock_master="bench" qos_file="$(dirname)/profiles/pliant_qos.xml">
   <arg name="domain" default="$(env PLIANT_DOMAIN 0)" doc="DDS domain: $PLIANT_DOMAIN, else 0"/>
-  <arg name="rtf" default="1" doc="real-time factor of the sim clock (the camera pipeline bounds it: 1 on this 2-core machine); on lockstep a ceiling (the run goes as fast as the chain computes, up to it)"/>
-  <arg name="clock_mode" default="ticks" doc="sim clock (clock.hpp): ticks (default for now: the suite's wall time; lockstep's rounds cost more than the chain's work on 2 cores, README Known issues), lockstep (every frame reaches the servo before the next instant, rtf a ceiling; deterministic but about 1.3x the wall time of ticks in CI) or free"/>
+  <arg name="rtf" default="1" doc="real-time factor of the sim clock; on lockstep (the default) a ceiling: the run goes as fast as the chain computes, up to it (the tests pass 4)"/>
+  <arg name="clock_mode" default="lockstep" doc="sim clock (clock.hpp): lockstep (default: every frame's contour, features, matrix and command are through before the next instant, the same run on any load; rtf a ceiling: with rtf:=4 it goes as fast as the chain computes, ~1.2x real time at load 6 on 2 cores, docs/dlo_shape_servo.md §4), free (rtf a target, nobody waits) or ticks (legacy: a clock sample per sim_step to every process; dlo_latency's default, for comparable figures)"/>
   <arg name="pipeline_scheduling" default="fifo:10" doc="as in the chain (every component; on lockstep a round waits for the slowest, so the contour_file instance too)"/>
   <arg name="target_file" doc="the target contour: one point per line, u v (px), first end first (components/sensing/contour_file)"/>
 

@@ -7,7 +7,7 @@
   the arg themselves. Wiring contract: docs/dlo_shape_servo.md.
 
     cable_bench (elastica + camera + grippers; clock master; the including files run it on
-    clock_mode ticks by default, lockstep selectable: README "The sim clock")
+    clock_mode lockstep by default, free or ticks selectable: README "The sim clock")
       -> camera_contours -> shape_features -> interaction_matrix -> shape_servo -> grippers;
     the bench's photograph of the target -> a second camera_contours -> dlo/target_contour;
     dlo_metrics scores the true projected centreline against the target.
@@ -69,12 +69,17 @@
        photograph keeps the same first end. -->
   <component name="target_contours" type="camera_contours" after="bench" if="$(arg draw_target)"
              scheduling="$(arg pipeline_scheduling)">
+    <!-- No video_source here (the frames come on the image port): its polling timer, 30 Hz by
+         default, would only add instants the lockstep clock stops at (20 a sim second off the
+         10 ms grid); 0.1 Hz puts it on the grid. -->
+    <param name="video_rate" value="0.1"/>
     <port name="image" topic="camera/target_image" qos="latched"/>
     <port name="reference" topic="dlo/target_contour" qos="latched"/>
     <port name="contour" topic="dlo/target_contour" qos="latched"/>
   </component>
 
   <component name="contours" type="camera_contours" after="bench" scheduling="$(arg pipeline_scheduling)">
+    <param name="video_rate" value="0.1"/>  <!-- no video_source: see target_contours -->
     <port name="image" topic="camera/image" qos="large"/>
     <port name="reference" topic="dlo/target_contour" qos="latched"/>
     <port name="contour" topic="dlo/contour" qos="reliable"/>
