@@ -42,6 +42,7 @@
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
   <arg name="camera" default="true" doc="true: the overhead camera and the shape observer (dissimilarity_measured_mm); false: neither (the bench renders no frame without a reader)"/>
   <arg name="camera_rate" default="5" doc="overhead camera frame rate, Hz (sim)"/>
+  <arg name="camera_latency" default="0" doc="overhead camera: exposure to delivery, s (sim); > 0: the frame is rendered meanwhile on a thread of its own, off the exposure instant's lockstep round (docs/dough.md Speed: no gain measured on a loaded machine); 0: rendered and delivered in that round"/>
 
   <component name="bench" type="dough_bench">
     <param name="arms" value="$(arg contacts)"/>
@@ -51,6 +52,7 @@
     <port name="torque" topic="dough/torque" qos="command_stream"/>
     <port name="encoders" topic="dough/encoders" qos="sensor"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
+    <param name="camera_latency" value="$(arg camera_latency)"/>
     <port name="truth_shape" topic="truth/dough/shape" qos="sensor"/>
     <port name="drive_status" topic="dough/drive_status" qos="sensor"/>
     <port name="image" topic="dough/image" qos="large"/>

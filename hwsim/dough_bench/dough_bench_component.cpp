@@ -8,14 +8,20 @@
 // commands; counts since activation) is what a real rig's drive controller reports, so a scorer
 // need not read the n torque streams to count holds (docs/dough.md "Speed"). An overhead camera (the project's renderer,
 // hwsim/cable_bench CableCamera::render_regions) photographs the disc from its actual mounting
-// (`camera_position`: 0.3 mm higher than the drawing the chain uses) on `dough/image`.
+// (`camera_position`: 0.3 mm higher than the drawing the chain uses) on `dough/image`. With
+// `camera_latency` > 0 a frame is delivered that long after its exposure (stamped at the
+// exposure) and rendered on a thread of its own meanwhile, so that its 8-20 ms of rendering
+// are not spent inside the lockstep round of the exposure instant; the default 0 renders and
+// publishes it in that round (docs/dough.md "Speed": no gain measured on a loaded machine).
 // Pick-and-place (seed set 2, `grip_force` > 0): each arm's drive adds the gripper's closing
 // force, grip_force N at its tip towards the contacts' centroid, on top of the joint-torque
 // command, and each finger runs on the hand's radial rail through its initial contact: across
 // the rail it is held by the rail (rail_stiffness, rail_damping), along it only the closing
 // force and the command act. docs/dough.md.
 #include <cmath>
+#include <future>
 #include <memory>
+#include <optional>
 #include <random>
 
 #include <cstring>
@@ -74,6 +80,11 @@ class DoughBench : public runtime::Component {
                       .range(-45.0, 45.0)
                       .unit("deg");
     camera_seed_ = declare_parameter("camera_seed", 7, "table texture and sensor noise").min(0);
+    camera_latency_ = declare_parameter("camera_latency", 0.0,
+                                        "exposure to delivery of a frame (readout and transfer; rendered meanwhile on a "
+                                        "thread of its own); 0: published in the exposure instant's round")
+                          .range(0.0, 10.0)
+                          .unit("s");
     grip_force_ = declare_parameter("grip_force", 0.0,
                                     "pick-and-place: the gripper's closing force per finger (set 2: M g / (3 mu) = 1.78 N); 0: none")
                       .range(0.0, 20.0)
@@ -121,6 +132,9 @@ class DoughBench : public runtime::Component {
     ro.background_level = 70.0;  // dark table, light dough (kDoughLevel)
     ro.background_contrast = 10.0;
     ro.seed = static_cast<std::uint64_t>(*camera_seed_);
+    PLIANT_THROW_UNLESS(*camera_latency_ * *camera_rate_ < 1.0, runtime::ConfigureError,
+                        "camera_latency {} s must be shorter than the frame period 1/camera_rate = {} s", *camera_latency_,
+                        1.0 / *camera_rate_);
     try {
       camera_ = std::make_unique<CableCamera>(cam, ro);
     } catch (const std::exception& e) {
@@ -135,6 +149,7 @@ class DoughBench : public runtime::Component {
   void on_activate() override { physics_.reset(now_s()); }
 
   void on_finalize() override {
+    if (pending_frame_) pending_frame_->rendered.wait();  // the renderer's thread is done with the camera
     if (!sim_) return;
     const auto& c = sim_->counters();
     log().info("finalized: {} steps, {} commands ({} held, {} dropped), {} timeouts, {} saturated, {} non-finite, {} Newton failures, "
@@ -194,22 +209,45 @@ class DoughBench : public runtime::Component {
     for (int i = 0; i < sim_->arms(); ++i) sim_->set_torque(i, stop_engaged() ? Eigen::Vector2d::Zero() : command_[i]);
   }
 
+  // The camera's exposure: the true boundary now, rendered into image_msg_ (stamped now) at
+  // once (camera_latency 0) or on a thread of its own, delivered by deliver_frame().
   void publish_image() {
+    deliver_frame(true);  // the previous frame first (one frame in flight: the camera is not re-entrant)
     if (image_->matched() == 0) return;  // nobody looks: no frame rendered (a deployment without observer)
     physics();
-    camera_->render_regions({sim_->boundary()}, kDoughLevel, &frame_);
+    image_msg_.header(make_header("camera"));
+    if (*camera_latency_ <= 0.0) {
+      render(sim_->boundary());
+      image_->write(image_msg_);
+      return;
+    }
+    const std::int64_t due = now_ns() + std::llround(*camera_latency_ * 1e9);
+    pending_frame_.emplace(PendingFrame{due, std::async(std::launch::async, [this, b = sim_->boundary()] { render(b); })});
+  }
+
+  // Publishes the frame in flight once its delivery time has come (or now, `force`), after
+  // waiting for its renderer: the same frames at the same sim instants whatever the wall time.
+  void deliver_frame(bool force) {
+    if (!pending_frame_ || (!force && now_ns() < pending_frame_->due_ns)) return;
+    std::future<void> rendered = std::move(pending_frame_->rendered);
+    pending_frame_.reset();
+    rendered.get();  // rethrows the renderer's error here, on the executor
+    image_->write(image_msg_);
+  }
+
+  void render(const std::vector<Eigen::Vector2d>& boundary) {
+    camera_->render_regions({boundary}, kDoughLevel, &frame_);
     sensing::Image& m = image_msg_;
-    m.header(make_header("camera"));
     m.width(static_cast<std::uint32_t>(frame_.cols));
     m.height(static_cast<std::uint32_t>(frame_.rows));
     m.encoding("mono8");
     m.step(static_cast<std::uint32_t>(frame_.cols));
     m.data().resize(static_cast<std::size_t>(frame_.cols) * frame_.rows);
     for (int y = 0; y < frame_.rows; ++y) std::memcpy(m.data().data() + static_cast<std::size_t>(y) * frame_.cols, frame_.ptr(y), frame_.cols);
-    image_->write(m);
   }
 
   void publish_encoders() {
+    deliver_frame(false);
     physics();
     actuation::ArmEncoders e;
     e.header(make_header("object"));
@@ -225,6 +263,7 @@ class DoughBench : public runtime::Component {
   }
 
   void publish_truth() {
+    deliver_frame(false);
     physics();
     sensing::DoughShape s;
     s.header(make_header("object"));
@@ -269,6 +308,15 @@ class DoughBench : public runtime::Component {
   runtime::FixedStepIntegrator physics_{0.01, 100000};
   std::vector<double> last_command_;
   std::uint64_t commands_ = 0, held_ = 0, dropped_ = 0, timeouts_ = 0, skipped_ = 0;
+  runtime::Param<double> camera_latency_;
+  // The frame in flight (camera_latency > 0): its renderer writes camera_, frame_ and
+  // image_msg_ until `rendered` is ready; nothing else touches them meanwhile. Declared last:
+  // destroyed (its renderer waited for) before what it uses.
+  struct PendingFrame {
+    std::int64_t due_ns = 0;
+    std::future<void> rendered;
+  };
+  std::optional<PendingFrame> pending_frame_;
 };
 
 }  // namespace pliant::hwsim
