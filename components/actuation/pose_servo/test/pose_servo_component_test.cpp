@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "pliant/idl/blind_fem_traits.hpp"
 #include "pliant/idl/common_traits.hpp"
 #include "pliant/runtime/testing.hpp"
 
@@ -68,6 +69,40 @@ TEST(PoseServoComponent, ServoesHoldsWhenStaleOrNaNAndObeysStop) {
   tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
   EXPECT_EQ(tw.back().twist().linear().y(), 0.0);
   EXPECT_EQ(tw.back().twist().linear().z(), 0.0);
+}
+
+TEST(PoseServoComponent, StopsWhileTheEstimatorSaysItsStateIsNonPhysical) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = {{"target_offset", "0.04 0 0"}};
+  rt::testing::ComponentHarness h(o, make_pose_servo);
+  h.activate();
+  estimation::FemMeshState m;
+  m.healthy(true);
+  h.inject("estimator", m);
+  h.inject("pose", pose(0.41, 0.03, 0.06));
+  h.step(0.01);
+  auto tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  ASSERT_FALSE(tw.empty());
+  EXPECT_NEAR(tw.back().twist().linear().x(), 0.01, 1e-9);
+  // fem_deformation refused a step (healthy false) and holds its last good state: zero twist,
+  // although the pose is fresh.
+  m.healthy(false);
+  m.nonphysical(1);
+  h.inject("estimator", m);
+  h.inject("pose", pose(0.41, 0.03, 0.06));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().x(), 0.0);
+  // Healthy again: servoing resumes.
+  m.healthy(true);
+  h.inject("estimator", m);
+  h.inject("pose", pose(0.41, 0.03, 0.06));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_NEAR(tw.back().twist().linear().x(), 0.01, 1e-9);
 }
 
 TEST(PoseServoComponent, RefusesANonUnitBaseQuaternion) {
