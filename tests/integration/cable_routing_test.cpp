@@ -1,7 +1,7 @@
 // Cable routing end to end: `pliant launch deployments/cable_routing.xml scenario:=N` as a
 // process — the cable bench with pins and calibration markers (camera, grippers, routing truth),
 // fixture_localizer, the cable_routing planner (OMPL), routing_executor and routing_metrics over
-// DDS on the sim clock — for the scenarios 1 (one contact), 3 (two) and 6 (three).
+// DDS on the deployment's default lockstep sim clock (rtf:=4, a ceiling) — for the scenarios 1 (one contact), 3 (two) and 6 (three).
 // Assertions on the launcher's `result:` line (routing_metrics' TaskResult, scored on the
 // bench's TRUE cable and wraps). DDS domain 74 (the runs are sequential). Environment (set by
 // ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR; PLIANT_LAUNCHER overrides the launcher.
@@ -31,7 +31,8 @@ constexpr int kDomain = 74;
 Outcome run_scenario(int scenario) {
   const std::string tag = "routing_" + std::to_string(scenario);
   const auto l = pliant::testing::start_deployment(
-      "cable_routing.xml", {"domain:=" + std::to_string(kDomain), "scenario:=" + std::to_string(scenario)}, 110.0, tag);
+      "cable_routing.xml", {"domain:=" + std::to_string(kDomain), "scenario:=" + std::to_string(scenario), "rtf:=4"}, 110.0,
+      tag);
   const Outcome o = pliant::testing::wait_deployment(l, 115.0);
   std::printf("[%s] %.1f s wall, exit %d%s\n", tag.c_str(), o.wall_s, o.exit_code,
               o.have_result ? "" : " (no result line)");

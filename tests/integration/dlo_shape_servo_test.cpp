@@ -23,10 +23,11 @@ namespace {
 
 using Outcome = pliant::testing::DeploymentOutcome;
 
-// The deployments' default clock (ticks) at real time: the camera pipeline bounds the rate on
-// 2 cores. On lockstep (clock_mode:=lockstep) the same cases pass in the same sim time but took
-// ~1.3x the wall time in CI (2026-12-21: 300 s vs 230 s for the suite; README Known issues).
-const std::string kRtf = "rtf:=1";
+// The deployments' default clock (lockstep) with a ceiling of 4x real time: the run goes as fast
+// as the chain computes (~1.2x real time at load 6 on 2 cores since the bench's renderer got
+// cheaper, 2026-12-21; seeds 2 and 3: 16.4 and 12.8 s wall against 18.9 and 15.0 s on ticks at
+// rtf:=1, the earlier setting; docs/dlo_shape_servo.md §4), and the same run on any load.
+const std::string kRtf = "rtf:=4";
 
 Outcome run(const std::string& deployment, const std::vector<std::string>& args, const std::string& tag,
             double duration_s, double timeout_s, bool keep_log = false) {

@@ -25,6 +25,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <chrono>
@@ -125,7 +126,7 @@ void usage(std::FILE* f) {
                "                   [--deployment FILE (deployments/dlo_shape_servo.xml)] [--launcher PATH]\n"
                "                   [--timeout S (180)] [--csv FILE] [--log FILE] [--max-p50 MS]\n"
                "                   [--image-topic T] [--contour-topic T] [--features-topic T] [--command-topic T]\n"
-               "                   [name:=value ...  (passed to pliant launch)]\n"
+               "                   [name:=value ...  (passed to pliant launch; clock_mode:=ticks unless given)]\n"
                "Measures camera/image -> dlo/contour -> dlo/features -> first dlo/command latency per frame\n"
                "(DDS source timestamps, same host) through the deployment it launches (or, with --attach,\n"
                "one already running on --domain).\n");
@@ -212,6 +213,11 @@ int main(int argc, char** argv) {
     o.deployment = std::string(src ? src : PLIANT_DLO_LATENCY_SOURCE_DIR) + "/deployments/dlo_shape_servo.xml";
   }
   if (o.launcher.empty()) o.launcher = pliant::launch::launcher_beside_executable().front();
+  // The latency of a paced clock, as on hardware (each process runs when its input arrives):
+  // ticks, unless the arguments name a clock_mode (the deployments default to lockstep, where a
+  // frame also waits for the clock's rounds).
+  if (!o.attach && std::none_of(o.args.begin(), o.args.end(), [](const std::string& a) { return a.rfind("clock_mode:=", 0) == 0; }))
+    o.args.push_back("clock_mode:=ticks");
   if (o.log.empty()) o.log = fmt::format("/tmp/dlo_latency_{}_d{}.log", getpid(), o.domain);
   ::signal(SIGINT, on_signal);
   ::signal(SIGTERM, on_signal);
