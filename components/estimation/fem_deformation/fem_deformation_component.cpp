@@ -169,7 +169,6 @@ class FemDeformationComponent : public runtime::Component {
                           "gravity needs grasp:=rigid (its rest state is the sagged object held at the pad)");
       model_ = std::make_unique<CorotationalFem>(object_data_.mesh, mat, object_data_.fixed_nodes, o);
       good_q_ = model_->positions();
-      good_v_ = model_->velocities();
     }
     log().info("{}: {} nodes, {} tets, {} clamped, grasp nodes {} {} {} (1-based), E {} Pa nu {}", prefix,
                object_data_.mesh.node_count(), object_data_.mesh.tet_count(), object_data_.fixed_nodes.size(),
@@ -263,9 +262,9 @@ class FemDeformationComponent : public runtime::Component {
       }
       if (why.empty()) {
         good_q_ = model_->positions();
-        good_v_ = model_->velocities();
       } else {
-        model_->set_state(good_q_, good_v_);
+        // Held at rest: with the velocity it had, the next step would carry it out again.
+        model_->set_state(good_q_, Eigen::VectorXd::Zero(good_q_.size()));
       }
     }
     if (!why.empty()) {
@@ -345,7 +344,7 @@ class FemDeformationComponent : public runtime::Component {
   std::vector<int> pad_;
   bool pad_load_ = false;
   runtime::Param<double> E_, nu_, density_, dt_, alpha_, beta_, refactor_angle_, max_force_, max_displacement_;
-  Eigen::VectorXd good_q_, good_v_;  // the free grasp's last physical state
+  Eigen::VectorXd good_q_;  // the free grasp's last physical state (held with zero velocity)
   std::uint64_t nonphysical_ = 0;
   bool healthy_ = true;
   runtime::Param<std::int64_t> substeps_, publish_every_;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "models/fem/material_record.hpp"
+#include "models/fem/tet_mesh.hpp"
 
 #include "pliant/idl/blind_fem_traits.hpp"
 #include "pliant/idl/common_traits.hpp"
@@ -65,6 +66,40 @@ TEST(FemDeformationComponent, PoseFollowsTheForceAndBadSamplesAreHeld) {
   EXPECT_EQ(meshes.back().held(), 3u);
   EXPECT_EQ(meshes.back().steps(), 35u);
   EXPECT_NEAR(poses.back().pose().position().x(), x0, 0.01);
+}
+
+TEST(FemDeformationComponent, NonPhysicalStepIsRefusedFlaggedAndTheLastGoodStateHeld) {
+  // max_displacement 3 mm: a force that carries the grasp further is a non-physical estimate
+  // here (the check of inverted elements and of a residual the model cannot carry: rigid_grasp_test).
+  rt::testing::ComponentHarness h(
+      options({{"object", "bar"}, {"publish_every", "1000"}, {"youngs_modulus", "9000"}, {"max_displacement", "0.003"}}),
+      make_fem_deformation);
+  h.activate();
+  int k = 0;
+  for (; k < 200 && h.outputs<estimation::FemMeshState>("mesh").empty(); ++k) h.inject("contact_wrench", wrench(0.0, 0.05));
+  auto meshes = h.outputs<estimation::FemMeshState>("mesh");
+  ASSERT_EQ(meshes.size(), 1u) << "no step refused in 200 samples";  // published at once, not every 1000th
+  EXPECT_FALSE(meshes.back().healthy());
+  EXPECT_EQ(meshes.back().nonphysical(), 1u);
+  const std::size_t poses = h.outputs<common::PoseStamped>("pose").size();
+  EXPECT_EQ(poses, static_cast<std::size_t>(k - 1));  // the refused step published no pose
+  // The held state is the last good one: within max_displacement of the rest.
+  const auto& q = meshes.back().positions();
+  const int g = make_bar(1).grasp_nodes[0];
+  EXPECT_LT(q[3 * g + 2] - make_bar(1).mesh.nodes[g].z(), 0.0031);
+  // The force stays: further steps that leave the band are refused and counted (the held state
+  // has zero velocity, so a step may stay inside first); no pose beyond max_displacement is published.
+  for (int i = 0; i < 20; ++i) h.inject("contact_wrench", wrench(0.0, 0.05));
+  meshes = h.outputs<estimation::FemMeshState>("mesh");
+  EXPECT_GE(meshes.back().nonphysical(), 5u);
+  for (const auto& p : h.outputs<common::PoseStamped>("pose")) EXPECT_LT(p.pose().position().z() - 0.06, 0.0031);
+  const std::uint32_t refused = meshes.back().nonphysical();
+  // The force released: the estimate is physical again, poses flow, the flag clears.
+  for (int i = 0; i < 1000; ++i) h.inject("contact_wrench", wrench(0.0, 0.0));
+  meshes = h.outputs<estimation::FemMeshState>("mesh");
+  EXPECT_TRUE(meshes.back().healthy());
+  EXPECT_EQ(meshes.back().nonphysical(), refused);
+  EXPECT_GT(h.outputs<common::PoseStamped>("pose").size(), poses + 900);
 }
 
 TEST(FemDeformationComponent, CalibratedMaterialMakesItStiffer) {
