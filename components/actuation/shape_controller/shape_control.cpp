@@ -28,6 +28,7 @@ bool ControllerOptions::IsValid(std::string* why) const {
   if (!(node_mass >= 0) || !std::isfinite(node_mass)) return fail(why, "node_mass must be finite and >= 0");
   if (!(max_torque > 0) || !std::isfinite(max_torque)) return fail(why, "max_torque must be finite and > 0");
   if (!(anchor >= 0) || !std::isfinite(anchor)) return fail(why, "anchor must be finite and >= 0");
+  if (!(g_observer >= 0) || !std::isfinite(g_observer)) return fail(why, "g_observer must be finite and >= 0");
   return robust.IsValid(why);
 }
 
@@ -84,7 +85,7 @@ ControlOutput ContactController::torques(const Eigen::Vector2d& q, const Eigen::
                                          const Eigen::Vector2d& pdd, ControlOutput out) const {
   const Eigen::Matrix2d j = planar_arm::jacobian(arm_, q);
   Eigen::Vector2d tau = planar_arm::mass_matrix(arm_, q) * qdd + planar_arm::coriolis(arm_, q, qd) +
-                        j.transpose() * (options_.node_mass * pdd);
+                        j.transpose() * (options_.node_mass * pdd) - out.g_hat;
   for (int k = 0; k < 2; ++k) {
     if (!std::isfinite(tau[k])) tau[k] = 0.0;
     if (std::abs(tau[k]) > options_.max_torque) {
@@ -96,16 +97,62 @@ ControlOutput ContactController::torques(const Eigen::Vector2d& q, const Eigen::
   return out;
 }
 
-ControlOutput ContactController::compute(const Eigen::Vector2d& q, const Eigen::Vector2d& qd,
-                                         const Eigen::Vector2d& p_d) const {
+Eigen::Vector2d observer_momentum(const planar_arm::TwoLinkParams& arm, double node_mass, const Eigen::Vector2d& q,
+                                  const Eigen::Vector2d& qd) {
+  const Eigen::Matrix2d j = planar_arm::jacobian(arm, q);
+  return planar_arm::mass_matrix(arm, q) * qd + node_mass * j.transpose() * (j * qd);
+}
+
+Eigen::Vector2d observer_kinetic_gradient(const planar_arm::TwoLinkParams& arm, double node_mass, const Eigen::Vector2d& q,
+                                          const Eigen::Vector2d& qd) {
+  auto t = [&](const Eigen::Vector2d& x) {
+    return planar_arm::kinetic_energy(arm, x, qd) + 0.5 * node_mass * (planar_arm::jacobian(arm, x) * qd).squaredNorm();
+  };
+  const double h = 1e-6;
+  Eigen::Vector2d g;
+  for (int k = 0; k < 2; ++k) {
+    Eigen::Vector2d dq = Eigen::Vector2d::Zero();
+    dq[k] = h;
+    g[k] = (t(q + dq) - t(q - dq)) / (2 * h);
+  }
+  return g;
+}
+
+// r of the generalized-momentum observer at this call: the torque of the previous call acted
+// over dt since then (sample and hold), integrated with that call's dT/dq and r.
+Eigen::Vector2d ContactController::observe(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, double dt) {
+  if (!(options_.g_observer > 0)) return Eigen::Vector2d::Zero();
+  const Eigen::Vector2d pm = observer_momentum(arm_, options_.node_mass, q, qd);
+  if (!observer_started_ || !(dt >= 0) || !std::isfinite(dt)) {
+    observer_started_ = true;
+    p0_ = pm;
+    integral_.setZero();
+    pending_.setZero();
+    return Eigen::Vector2d::Zero();
+  }
+  integral_ += dt * pending_;
+  return options_.g_observer * (pm - p0_ - integral_);
+}
+
+void ContactController::observed(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, const ControlOutput& out) {
+  if (!(options_.g_observer > 0)) return;
+  pending_ = out.tau + observer_kinetic_gradient(arm_, options_.node_mass, q, qd) + out.g_hat;
+  if (!pending_.allFinite()) observer_started_ = false;
+}
+
+ControlOutput ContactController::compute(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, const Eigen::Vector2d& p_d,
+                                         double dt) {
   ControlOutput out;
+  out.g_hat = observe(q, qd, dt);
   const Eigen::Matrix2d j = planar_arm::jacobian(arm_, q);
   out.e = planar_arm::forward(arm_, q) - p_d;
   out.edot = j * qd;
   out.dv = dv(out.e, out.edot);
   const Eigen::Vector2d v = -options_.kd * out.edot - options_.kp * out.e + out.dv;
   const Eigen::Vector2d qdd = j.inverse() * (v - planar_arm::jacobian_dot_qdot(arm_, q, qd));
-  return torques(q, qd, qdd, v, out);
+  out = torques(q, qd, qdd, v, out);
+  observed(q, qd, out);
+  return out;
 }
 
 void ContactController::start_estimation(const contact_planner::TargetCurve* curve, double sigma0) {
@@ -119,6 +166,7 @@ void ContactController::start_estimation(const contact_planner::TargetCurve* cur
 ControlOutput ContactController::compute_estimated(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, double dt) {
   if (!curve_) throw std::logic_error("compute_estimated: start_estimation first");
   ControlOutput out;
+  out.g_hat = observe(q, qd, dt);
   const Eigen::Matrix2d j = planar_arm::jacobian(arm_, q);
   const Eigen::Vector2d c1 = curve_->d1(sigma_);
   out.e = planar_arm::forward(arm_, q) - curve_->point(sigma_);
@@ -143,7 +191,9 @@ ControlOutput ContactController::compute_estimated(const Eigen::Vector2d& q, con
   sigma_ -= std::floor(sigma_);
   const Eigen::Vector2d qdd = rdd.head<2>();
   const Eigen::Vector2d pdd = j * qdd + planar_arm::jacobian_dot_qdot(arm_, q, qd);
-  return torques(q, qd, qdd, pdd, out);
+  out = torques(q, qd, qdd, pdd, out);
+  observed(q, qd, out);
+  return out;
 }
 
 Eigen::Matrix<double, 2, 3> shape_jacobian(const planar_arm::TwoLinkParams& arm, const contact_planner::TargetCurve& curve,

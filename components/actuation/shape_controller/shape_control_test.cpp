@@ -75,7 +75,7 @@ TEST(ShapeController, ComputedTorqueGivesTheDesiredTipAccelerationOnTheModel) {
   sc::ContactController c(arm, o);
   const Eigen::Vector2d q(-0.7, 1.5), qd(0.2, -0.1);
   const Eigen::Vector2d pd = pa::forward(arm, q) + Eigen::Vector2d(0.001, -0.002);
-  const auto out = c.compute(q, qd, pd);
+  const auto out = c.compute(q, qd, pd, 0.01);
   ASSERT_FALSE(out.saturated);
   // On the exact model with no environment force, p'' = -Kd e' - Kp e (eq. 3.12).
   const Eigen::Vector2d qdd = pa::forward_dynamics(arm, q, qd, out.tau);
@@ -95,6 +95,7 @@ TEST(ShapeController, AnchorBoundsTheNullSpaceSlideUnderASteadyTangentialForce) 
     sc::ControllerOptions o;
     o.node_mass = 0.0;
     o.anchor = anchor;
+    o.g_observer = 0.0;  // the force stays unmodelled here (the G^ observer would cancel it)
     sc::ContactController c(arm, o);
     Eigen::Vector2d q;
     const double sigma0 = cp::foot_point(curve, pa::forward(arm, Eigen::Vector2d(-0.6, 1.4))).sigma;
@@ -127,6 +128,57 @@ TEST(ShapeController, AnchorBoundsTheNullSpaceSlideUnderASteadyTangentialForce) 
   EXPECT_LT(free2.second, 1.5e-3);
 }
 
+// The G^ observer on the arm model: a steady force taken by the environment at the tip is
+// recovered as the external joint torque through the first-order lag 1 / K_O, and the held
+// error it leaves without G^ (the PD spring against it) goes to zero; in free motion (no
+// force) r stays near zero through a transient, which pins the momentum model (M_a, dT/dq).
+// Physics at 10 kHz, control at 100 Hz (sample and hold), as on the bench.
+TEST(ShapeController, MomentumObserverRecoversATipForceAndRemovesTheOffset) {
+  const pa::TwoLinkParams arm = pa::ring_mounted(pa::TwoLinkParams{}, 0.5, 0.04, 0.14, +1);
+  const Eigen::Vector2d q0(-0.6, 1.4);
+  const Eigen::Vector2d pd = pa::forward(arm, q0);
+  auto run = [&](double k_o, const Eigen::Vector2d& f, const Eigen::Vector2d& start_offset, double T, double* worst_r) {
+    sc::ControllerOptions o;
+    o.g_observer = k_o;
+    o.node_mass = 0.0;
+    sc::ContactController c(arm, o);
+    Eigen::Vector2d q;
+    EXPECT_TRUE(pa::inverse(arm, pd + start_offset, +1, &q));
+    Eigen::Vector2d qd = Eigen::Vector2d::Zero();
+    sc::ControlOutput out;
+    if (worst_r) *worst_r = 0.0;
+    for (int k = 0; k < std::lround(T / 0.01); ++k) {
+      out = c.compute(q, qd, pd, 0.01);
+      if (worst_r) *worst_r = std::max(*worst_r, out.g_hat.norm());
+      for (int s = 0; s < 100; ++s) {
+        qd += 1e-4 * pa::forward_dynamics(arm, q, qd, out.tau, f);
+        q += 1e-4 * qd;
+      }
+    }
+    return out;
+  };
+  const Eigen::Vector2d f(0.5, -0.3);  // N, taken by the environment
+  const auto without = run(0.0, f, Eigen::Vector2d::Zero(), 10.0, nullptr);
+  const auto with = run(0.5, f, Eigen::Vector2d::Zero(), 10.0, nullptr);
+  const auto early = run(0.5, f, Eigen::Vector2d::Zero(), 2.0, nullptr);
+  const Eigen::Vector2d ext = -pa::jacobian(arm, q0).transpose() * f;  // the external joint torque
+  double worst_free = 0.0;
+  run(0.5, Eigen::Vector2d::Zero(), Eigen::Vector2d(0.004, -0.003), 2.0, &worst_free);
+  std::printf("tip force 0.58 N: error %.4f mm without G^, %.5f mm with (10 s); r %.4f of J^T F at 2 s, %.5f at 10 s; "
+              "free transient |r| <= %.2e N m\n",
+              without.e.norm() * 1e3, with.e.norm() * 1e3, early.g_hat.dot(ext) / ext.squaredNorm(),
+              with.g_hat.dot(ext) / ext.squaredNorm(), worst_free);
+  // Measured: 6.84 mm without, 0.044 mm with; r at 2 s 0.636 (1 - e^-1), at 10 s 0.994 (1 - e^-5).
+  EXPECT_GT(without.e.norm(), 0.5e-3);
+  EXPECT_LT(with.e.norm(), 0.02 * without.e.norm());
+  EXPECT_NEAR(early.g_hat.dot(ext) / ext.squaredNorm(), 1.0 - std::exp(-1.0), 0.03);
+  EXPECT_NEAR(with.g_hat.dot(ext) / ext.squaredNorm(), 1.0, 0.02);
+  EXPECT_LT(worst_free, 0.01 * ext.norm());
+  sc::ControllerOptions bad;
+  bad.g_observer = -1.0;
+  EXPECT_FALSE(bad.IsValid());
+}
+
 namespace {
 struct LoopResult {
   double rms_mm = 0, peak_force = 0;
@@ -149,7 +201,7 @@ LoopResult closed_loop(int n, double T, bool robust, pliant::hwsim::DoughMateria
   }
   LoopResult r;
   for (int k = 0; k < std::lround(T / 0.01); ++k) {
-    for (int i = 0; i < n; ++i) sim.set_torque(i, ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]).tau);
+    for (int i = 0; i < n; ++i) sim.set_torque(i, ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i], 0.01).tau);
     sim.step(0.01);
     for (int i = 0; i < n; ++i) r.peak_force = std::max(r.peak_force, sim.contact_force(i).norm());
   }
@@ -165,9 +217,10 @@ TEST(ShapeController, TwelveContactsConvergeOnTheDoughBench) {
   const auto rr = closed_loop(12, 20.0, true, pliant::hwsim::DoughMaterial::Nominal());
   std::printf("12 contacts, 20 s: rms %.4f mm (robust %.4f mm), peak force %.2f N (robust %.2f N)\n", r.rms_mm, rr.rms_mm,
               r.peak_force, rr.peak_force);
-  // From 9.3 mm at the start; measured 1.95 mm (PD) and 0.44 mm (with Delta v) at 20 s.
-  EXPECT_LT(r.rms_mm, 2.5);
-  EXPECT_GT(r.rms_mm, 1.0);  // the viscous dough makes the PD loop slow (docs/dough.md)
-  EXPECT_LT(rr.rms_mm, 0.6);
+  // From 9.3 mm at the start; measured with the G^ observer (0.5 1/s) 0.746 mm (PD) and 0.031 mm
+  // (with Delta v) at 20 s; without G^ 1.95 / 0.44 mm.
+  EXPECT_LT(r.rms_mm, 1.0);
+  EXPECT_GT(r.rms_mm, 0.4);  // G^ lags the viscous dough by 2 s: still converging at 20 s
+  EXPECT_LT(rr.rms_mm, 0.1);
   EXPECT_LT(rr.peak_force, 6.0);
 }

@@ -4,6 +4,7 @@
 // own sigma_i from the planner's targets, and writes its arm's joint torques; it talks to no
 // other controller. planner = optimisation: computed-torque PD to c(sigma_i) (+ Delta v when
 // robust = on); planner = estimation: the ch. IV sigma^ estimator with J_S^+ from sigma_i.
+// Either way G^ comes from its own arm's momentum observer (its encoders, its own torques).
 // Safety: a stale (older than max_age), malformed or non-finite encoder frame, missing
 // targets, or an engaged stop give zero torque with held = true, counted and logged.
 // Library: shape_control.hpp. docs/dough.md.
@@ -44,6 +45,10 @@ class ShapeControllerComponent : public runtime::Component {
                                 "planner = estimation: null-space spring on sigma^ - sigma_i (0: none; docs/dough.md)")
                   .range(0.0, 1e6)
                   .unit("1/s^2");
+    g_observer_ = declare_parameter("g_observer", ControllerOptions{}.g_observer,
+                                    "bandwidth of the G^ observer (the dough's force from the own arm's encoders and torques; 0: G^ = 0)")
+                      .range(0.0, 50.0)
+                      .unit("1/s");
     target_ = declare_parameter("target", "ellipse", "planner = estimation: the target curve").choices({"ellipse", "diamond", "file"});
     semi_axes_ = declare_parameter("semi_axes", std::vector<double>{0.05, 0.032}, "ellipse semi-axes").range(1e-3, 1.0).unit("m");
     diamond_ = declare_parameter("diamond_a", 0.05, "diamond vertex distance").range(1e-3, 1.0).unit("m");
@@ -62,6 +67,7 @@ class ShapeControllerComponent : public runtime::Component {
     o.node_mass = *node_mass_;
     o.max_torque = *max_torque_;
     o.anchor = *anchor_;
+    o.g_observer = *g_observer_;
     o.robust.enabled = *robust_ == "on";
     o.robust.lambda = *lambda_;
     o.robust.q_s = Eigen::Vector2d((*q_s_)[0], (*q_s_)[1]);
@@ -79,7 +85,7 @@ class ShapeControllerComponent : public runtime::Component {
         throw runtime::ConfigureError(fmt::format("target curve refused: {}", e.what()));
       }
     }
-    log().info("arm {}: Kp {} Kd {}, robust {}, planner {}", *index_, o.kp, o.kd, *robust_, *planner_);
+    log().info("arm {}: Kp {} Kd {}, robust {}, planner {}, G^ observer {} 1/s", *index_, o.kp, o.kd, *robust_, *planner_, o.g_observer);
   }
 
   void on_finalize() override {
@@ -104,6 +110,7 @@ class ShapeControllerComponent : public runtime::Component {
   void hold(std::uint64_t* counter, const char* why) {
     ++*counter;
     ++held_;
+    if (ctl_) ctl_->reset_observer();  // it did not command this interval: G^ restarts
     if (runtime::worth_logging(*counter)) log().warn("arm {}: zero torque: {} ({} times)", *index_, why, *counter);
     write(Eigen::Vector2d::Zero(), true, nullptr);
   }
@@ -130,18 +137,15 @@ class ShapeControllerComponent : public runtime::Component {
     if (t.sigma().size() <= i || t.points().size() <= i) return hold(&invalid_, "the targets have no entry for this arm");
     sigma_ = t.sigma()[i];
     ControlOutput out;
-    if (curve_) {
-      if (!estimating_) {
-        ctl_->start_estimation(curve_.get(), sigma_);
-        estimating_ = true;
-        last_t_ = now_s();
-      }
-      const double dt = std::clamp(now_s() - last_t_, 0.0, 0.1);
+    if (curve_ && !estimating_) {
+      ctl_->start_estimation(curve_.get(), sigma_);
+      estimating_ = true;
       last_t_ = now_s();
-      out = ctl_->compute_estimated(q, qd, dt);
-    } else {
-      out = ctl_->compute(q, qd, Eigen::Vector2d(t.points()[i].x(), t.points()[i].y()));
     }
+    const double dt = std::clamp(now_s() - last_t_, 0.0, 0.1);
+    last_t_ = now_s();
+    if (curve_) out = ctl_->compute_estimated(q, qd, dt);
+    else out = ctl_->compute(q, qd, Eigen::Vector2d(t.points()[i].x(), t.points()[i].y()), dt);
     if (out.saturated && runtime::worth_logging(++saturated_)) log().warn("arm {}: torque saturated ({} times)", *index_, saturated_);
     write(out.tau, false, &out);
   }
@@ -151,7 +155,7 @@ class ShapeControllerComponent : public runtime::Component {
   runtime::OutputPort<actuation::ArmTorqueCommand>* torque_;
   dough::RigParameters rig_;
   runtime::Param<std::int64_t> index_;
-  runtime::Param<double> kp_, kd_, node_mass_, max_torque_, lambda_, delta1_, delta2_, delta3_, diamond_, max_age_, anchor_;
+  runtime::Param<double> kp_, kd_, node_mass_, max_torque_, lambda_, delta1_, delta2_, delta3_, diamond_, max_age_, anchor_, g_observer_;
   runtime::Param<std::vector<double>> q_s_, semi_axes_;
   runtime::Param<std::string> robust_, planner_, target_, file_;
   std::unique_ptr<ContactController> ctl_;

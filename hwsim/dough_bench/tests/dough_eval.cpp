@@ -200,7 +200,7 @@ struct Case {
   bool robust = false;
   std::vector<double> t, rms_mm, area_err, peak_force_now;  // per sample
   std::vector<Eigen::Vector2d> boundary0, boundary, contacts, targets;
-  double rms_end_mm = 0, reached = -1, area_end = 0, dissim_mm = 0, peak = 0, wall_s = 0;
+  double rms_end_mm = 0, reached = -1, area_end = 0, area_signed = 0, dissim_mm = 0, peak = 0, wall_s = 0;
   std::uint64_t ik_failures = 0, newton_failures = 0;
 };
 
@@ -227,12 +227,18 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   co.robust.enabled = robust;
   if (const char* l = std::getenv("DOUGH_EVAL_LAMBDA")) co.robust.lambda = std::atof(l);
   if (const char* a = std::getenv("DOUGH_EVAL_ANCHOR")) co.anchor = std::atof(a);
+  if (const char* g = std::getenv("DOUGH_EVAL_G_OBSERVER")) co.g_observer = std::atof(g);  // 0: G^ = 0
   const bool est = planner == "estimation";
+  // The planner's sigma_i (corner constraint on; DOUGH_EVAL_CORNERS=0: the seed's foot points alone).
+  cp::PlanOptions po;
+  if (const char* c = std::getenv("DOUGH_EVAL_CORNERS")) po.corners = std::atoi(c) != 0;
+  std::vector<Eigen::Vector2d> start;
+  for (int i = 0; i < n; ++i) start.push_back(sim.contact_position(i));
+  const auto plan = cp::plan_contacts(curve, start, po);
   for (int i = 0; i < n; ++i) {
     ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / n, 0.04, 0.14, +1), co);
-    const auto fp = cp::foot_point(curve, sim.contact_position(i));
-    pd.push_back(fp.point);
-    if (est) ctl.back().start_estimation(&curve, fp.sigma);
+    pd.push_back(plan[i].point);
+    if (est) ctl.back().start_estimation(&curve, plan[i].sigma);
   }
   double peak = 0.0, reached = -1.0;
   const double h = 0.01;
@@ -287,7 +293,7 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
     if (trace > 0 && k % std::max(1L, std::lround(trace / h)) == 0) print_trace();
     for (int i = 0; i < n && k % every == 0; ++i) {
       const auto out = est ? ctl[i].compute_estimated(sim.joint_positions(i), sim.joint_velocities(i), h * every)
-                           : ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]);
+                           : ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i], h * every);
       sim.set_torque(i, delay ? queued[i] : out.tau);
       queued[i] = out.tau;
     }
@@ -323,6 +329,24 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   }
   r.ik_failures = sim.counters().ik_failures;
   r.newton_failures = sim.counters().newton_failures;
+  r.area_signed = sim.area() - curve.area();
+  // DOUGH_EVAL_BOUNDARY=FILE: the final boundary nodes "x y" (m), one per line (contacts every 72 / n).
+  if (const char* bf = std::getenv("DOUGH_EVAL_BOUNDARY"))
+    if (std::FILE* f = std::fopen(bf, "w")) {
+      for (const auto& b : r.boundary) std::fprintf(f, "%.9f %.9f\n", b.x(), b.y());
+      std::fclose(f);
+    }
+  // DOUGH_EVAL_CONTACTS=1: each contact's error at the end (radial / tangential to the target,
+  // mm) and its target's parameter: where the residual sits.
+  if (std::getenv("DOUGH_EVAL_CONTACTS") && std::atoi(std::getenv("DOUGH_EVAL_CONTACTS")) > 0)
+    for (int i = 0; i < n; ++i) {
+      const double s = est ? ctl[i].sigma_hat() : plan[i].sigma;
+      const Eigen::Vector2d tg = curve.d1(s).norm() > 1e-9 ? curve.d1(s).normalized() : Eigen::Vector2d(-r.targets[i].y(), r.targets[i].x()).normalized();
+      const Eigen::Vector2d e = r.contacts[i] - r.targets[i];
+      std::printf("  contact %2d: sigma %.4f (planned %.4f) target (%7.3f, %7.3f) mm, error %.4f mm (tangential %+.4f, normal %+.4f)\n", i, s,
+                  plan[i].sigma, r.targets[i].x() * 1e3, r.targets[i].y() * 1e3, e.norm() * 1e3, e.dot(tg) * 1e3,
+                  (e.x() * tg.y() - e.y() * tg.x()) * 1e3);
+    }
   return r;
 }
 
@@ -365,7 +389,7 @@ PickPlace run_pick_place(bool shape_control, bool robust, double T = 10.0) {
   std::vector<Eigen::Vector2d> queued(3, Eigen::Vector2d::Zero());
   for (int k = 0; k < std::lround(T / h); ++k) {
     for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector2d tau = shape_control ? ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i]).tau
+      const Eigen::Vector2d tau = shape_control ? ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i], h).tau
                                                 : Eigen::Vector2d::Zero();
       sim.set_torque(i, delay ? queued[i] : tau);
       queued[i] = tau;
@@ -404,10 +428,10 @@ void print_pick_place(const PickPlace& r) {
 }
 
 void print_case(const Case& r, double T) {
-  std::printf("n %2d %-7s %-12s robust %-3s plant %-9s T %5.0f s: rms %.4f mm, below 0.1 mm at %s s, area error %.3g m^2, "
+  std::printf("n %2d %-7s %-12s robust %-3s plant %-9s T %5.0f s: rms %.4f mm, below 0.1 mm at %s s, area error %.3g m^2 (%+.3g), "
               "dissimilarity %.3f mm, peak force %.2f N (%.1f s wall, %lu IK failures)\n",
               r.n, r.target.c_str(), r.planner.c_str(), r.robust ? "on" : "off", r.plant.c_str(), T, r.rms_end_mm,
-              r.reached < 0 ? "never" : std::to_string(r.reached).c_str(), r.area_end, r.dissim_mm, r.peak, r.wall_s,
+              r.reached < 0 ? "never" : fmt::format("{:.2f}", r.reached).c_str(), r.area_end, r.area_signed, r.dissim_mm, r.peak, r.wall_s,
               r.ik_failures);
   std::fflush(stdout);
 }
