@@ -738,7 +738,10 @@ TEST(RunnerLifecycle, DeactivatePausesActivitiesCallbacksAndOutputsActivateResum
   ASSERT_TRUE(Peer::wait_for<VectorStamped>(out, [&](const VectorStamped& s) { return s.data()[0] > 0 && ++seen >= 3; }, 10));
 
   peer.lifecycle(LifecycleTransition::DEACTIVATE, "run-A");
-  ASSERT_TRUE(peer.state(LifecycleState::INACTIVE));
+  const auto inactive = peer.state(LifecycleState::INACTIVE);
+  ASSERT_TRUE(inactive);
+  // A loaded machine may have made a run late before the pause (a real overrun, counted).
+  const std::uint64_t overruns_before_pause = inactive->timer_overruns();
   // The hold written by on_deactivate went out.
   ASSERT_TRUE(Peer::wait_for<VectorStamped>(out, [](const VectorStamped& s) { return s.data()[0] == -1.0; }, 5))
       << "the write from on_deactivate was not published";
@@ -751,8 +754,8 @@ TEST(RunnerLifecycle, DeactivatePausesActivitiesCallbacksAndOutputsActivateResum
   EXPECT_EQ(probe.component().received.load(), 0) << "an on-sample callback ran while inactive";
   EXPECT_FALSE(probe.component().write_from_outside());
   EXPECT_EQ(probe.component().out().suppressed(), 1u);
-  // Nothing is published while inactive (three periods at 10 Hz).
-  EXPECT_FALSE(Peer::wait_for<VectorStamped>(out, [](const VectorStamped&) { return true; }, 0.3));
+  // Nothing is published while inactive (six periods at 10 Hz).
+  EXPECT_FALSE(Peer::wait_for<VectorStamped>(out, [](const VectorStamped&) { return true; }, 0.6));
   EXPECT_EQ(probe.component().ticks.load(), ticks);
 
   peer.lifecycle(LifecycleTransition::ACTIVATE, "run-A");
@@ -760,10 +763,12 @@ TEST(RunnerLifecycle, DeactivatePausesActivitiesCallbacksAndOutputsActivateResum
   ASSERT_TRUE(Peer::wait_for<VectorStamped>(out, [](const VectorStamped& s) { return s.data()[0] > 0; }, 5));
   // The sample taken while inactive is handed over once on activation.
   EXPECT_TRUE(eventually([&] { return probe.component().received.load() == 1; }, 5));
-  // Timers restart from the activation: the paused periods are not counted as overruns.
+  // Timers restart from the activation: the paused periods (six or more) are not counted as
+  // overruns. A run made late by load after the resume is one or two.
   auto s = peer.status([](const ComponentStatus&) { return true; }, 2);
   ASSERT_TRUE(s);
-  EXPECT_EQ(s->timer_overruns(), 0u);
+  EXPECT_LT(s->timer_overruns() - overruns_before_pause, 3u)
+      << "before the pause " << overruns_before_pause << ", after the resume " << s->timer_overruns();
   peer.dds().delete_reader(out);
   peer.dds().delete_writer(in);
 }
