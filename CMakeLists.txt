@@ -36,6 +36,7 @@ endif()
 if(PLIANT_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+pliant_define_precompiled_headers()
 
 # Data contracts: every idl/*.idl into one library, pliant_idl (pliant::idl). A new .idl file
 # re-runs cmake (the glob); a new struct in a file does not need to (cmake/pliant.cmake).

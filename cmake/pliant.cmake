@@ -14,6 +14,57 @@ set(PLIANT_TEST_OPTIMIZATION "-O1" CACHE STRING
 include(GNUInstallDirs)
 include(GoogleTest)
 
+# Precompiled headers, in pliant's own build only (a project built against an installed pliant
+# compiles its few sources as written). Every component TU parses the runtime's headers (about
+# 3 s of a 10 s compile: Fast DDS's TopicDataType, nlohmann/json, fmt) and every gtest TU parses
+# gtest.h (about 1.5 s): two headers precompiled once and reused by every such target cut that
+# from each TU. A TU whose flags or macros differ from the provider's (GCC's -Winvalid-pch says
+# so) includes the headers as text, so the build stays correct either way.
+if(PROJECT_NAME STREQUAL "pliant")
+  option(PLIANT_PRECOMPILED_HEADERS "Precompile the runtime's and gtest's headers once for the whole build" ON)
+endif()
+
+# pliant_define_precompiled_headers(): the two providers of precompiled headers, OBJECT
+# libraries with one empty source, defined once at the top of pliant's tree (no folder's
+# directory properties reach them) with the flags of the targets that reuse them, since GCC
+# uses a PCH only with the options and macros it was built with: pliant_pch_component (the
+# runtime's component.hpp and ports.hpp, for every pliant_add_component) and pliant_pch_gtest
+# (gtest.h at the tests' optimisation, for every pliant_add_gtest).
+function(pliant_define_precompiled_headers)
+  if(NOT PLIANT_PRECOMPILED_HEADERS)
+    return()
+  endif()
+  set(dir ${CMAKE_BINARY_DIR}/pliant_pch)
+  file(MAKE_DIRECTORY ${dir})
+  foreach(provider pliant_pch_component pliant_pch_gtest)
+    if(NOT EXISTS ${dir}/${provider}.cpp)
+      file(WRITE ${dir}/${provider}.cpp "// Anchor of the precompiled headers of ${provider} (cmake/pliant.cmake).\n")
+    endif()
+  endforeach()
+  add_library(pliant_pch_component OBJECT ${dir}/pliant_pch_component.cpp)
+  target_compile_options(pliant_pch_component PRIVATE ${PLIANT_WARNINGS})
+  target_link_libraries(pliant_pch_component PRIVATE pliant::runtime)
+  set_target_properties(pliant_pch_component PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_precompile_headers(pliant_pch_component PRIVATE <pliant/runtime/component.hpp> <pliant/runtime/ports.hpp>)
+  if(PLIANT_BUILD_TESTS)
+    add_library(pliant_pch_gtest OBJECT ${dir}/pliant_pch_gtest.cpp)
+    target_compile_options(pliant_pch_gtest PRIVATE ${PLIANT_WARNINGS})
+    if(PLIANT_TEST_OPTIMIZATION)
+      target_compile_options(pliant_pch_gtest PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:${PLIANT_TEST_OPTIMIZATION}>)
+    endif()
+    target_link_libraries(pliant_pch_gtest PRIVATE GTest::gtest)
+    target_precompile_headers(pliant_pch_gtest PRIVATE <gtest/gtest.h>)
+  endif()
+endfunction()
+
+# _pliant_reuse_pch(<target> <provider>): <target> reuses <provider>'s precompiled headers
+# when pliant's build defined it (never in a project built against an installed pliant).
+function(_pliant_reuse_pch target provider)
+  if(TARGET ${provider})
+    target_precompile_headers(${target} REUSE_FROM ${provider})
+  endif()
+endfunction()
+
 # pliant_add_library(<name> SOURCES ... [DEPS ...])
 #   An algorithm or runtime library. Headers live beside the sources; the folder's
 #   parent of parents is the include root so code includes "estimation/needle_ekf/ekf.hpp".
@@ -47,6 +98,7 @@ function(pliant_add_component type)
   target_compile_options(${type}_objects PRIVATE ${PLIANT_WARNINGS})
   target_link_libraries(${type}_objects PUBLIC pliant::runtime ${A_DEPS})
   set_target_properties(${type}_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  _pliant_reuse_pch(${type}_objects pliant_pch_component)
   add_executable(${type})
   target_link_libraries(${type} PRIVATE ${type}_objects)
   add_library(${type}_container_module MODULE)
@@ -94,6 +146,7 @@ function(pliant_add_gtest name)
     target_compile_options(${name} PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:${PLIANT_TEST_OPTIMIZATION}>)
   endif()
   target_link_libraries(${name} PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
+  _pliant_reuse_pch(${name} pliant_pch_gtest)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 120)
