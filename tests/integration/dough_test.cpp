@@ -24,22 +24,23 @@ using pliant::actuation::ArmTorqueCommand;
 using SampleInfo = eprosima::fastdds::dds::SampleInfo;
 }  // namespace
 
-// Twelve contacts to the ellipse with the robust term: from 9.3 mm RMS at the start to below
-// 1.5 mm in 8 s (in-process dough_eval, same model: 1.08 mm at 8 s; the deployment 0.77 mm at
-// 12 s; the PD alone 2.97 mm at 8 s, which this bound fails: the robust term must act). The
+// Twelve contacts to the ellipse with the robust term and the controllers' G observer: from
+// 9.3 mm RMS at the start to below 0.7 mm in 8 s (measured 0.439 mm through the deployment, the
+// same in every lockstep run; the PD alone with the observer 1.50 mm at 8 s in-process, which
+// this bound fails: the robust term must act). The
 // controllers hold zero torque only while the targets are not in yet (one frame each, 12
 // measured).
 TEST(DoughShapeControl, TwelveContactsConvergeTowardTheEllipse) {
   const Outcome o = pliant::testing::run_deployment(
       "dough_shape_control.xml",
-      {"domain:=201", "contacts:=12", "target:=ellipse", "robust:=on", "duration:=8", "tolerance_mm:=1.5", "rtf:=10",
+      {"domain:=201", "contacts:=12", "target:=ellipse", "robust:=on", "duration:=8", "tolerance_mm:=0.7", "rtf:=10",
        "--ready-timeout", "60"},
       "dough12", 90.0);
   (void)std::system("fastdds shm clean > /dev/null 2>&1");
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_EQ(o.exit_code, 0) << o.tail();
   EXPECT_TRUE(o.success) << o.tail();
-  EXPECT_LT(o.at("rms_contact_error_mm"), 1.5);
+  EXPECT_LT(o.at("rms_contact_error_mm"), 0.7);
   EXPECT_GT(o.at("rms_contact_error_mm"), 0.05);  // 8 s is too short to converge fully: the figure is live
   EXPECT_NEAR(o.at("duration_s"), 8.0, 0.2);
   EXPECT_GT(o.at("peak_force_N"), 1.0);  // the arms did push and pull (4.4-4.5 N measured)
@@ -116,9 +117,11 @@ TEST(DoughShapeControl, KilledControllerIsRespawnedAndTheRunEndsWithAResult) {
   EXPECT_LT(back_at, 6.0);  // back well before the end of the run
   EXPECT_TRUE(o.success) << o.tail();
   EXPECT_NEAR(o.at("duration_s"), 8.0, 0.2);
-  // The PD + Delta v are stateless, so a controller respawned within the lockstep wait goes
-  // on where the old one stopped: measured 1.09 mm at 8 s, as without the kill.
-  EXPECT_LT(o.at("rms_contact_error_mm"), 1.5);
+  // The PD + Delta v keep no state; the G observer's estimate restarts from zero in the new
+  // process and settles in ~2 s (its 0.5 1/s bandwidth), so a controller respawned within the
+  // lockstep wait goes on about where the old one stopped: measured 0.423 mm at 8 s against
+  // 0.439 mm without the kill.
+  EXPECT_LT(o.at("rms_contact_error_mm"), 0.7);
   EXPECT_LT(o.at("peak_force_N"), 6.0);
   if (o.have_result) std::remove(l.log_path.c_str());
 }
