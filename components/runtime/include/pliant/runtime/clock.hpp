@@ -14,12 +14,16 @@
 //           port order, not in whichever writer happened to be quicker). Once every participant
 //           replied, the master sends round 1, 2, ... of the same grant (deliver the samples that
 //           arrived to the on-sample callbacks, clock at t, port by port) until the instant is
-//           settled: every reply counts the samples its component published since its previous
-//           reply plus its inputs holding one (ClockDone::delivered carries that count), and a
-//           round in which that is 0 everywhere (the master's own share too) leaves nothing to
-//           deliver: what was published before it was delivered in it. An instant whose samples
-//           make one hop (timers write, callbacks only read) takes 2 rounds, one whose timers
-//           write nothing takes 1; at most 256 (an on-sample loop, logged). Only then does the
+//           settled: every reply counts the deliveries its component owes (each sample written
+//           since its previous reply times the readers matched to it, at least one per sample)
+//           plus its inputs holding one (ClockDone::delivered carries that count), and a round
+//           in which that is 0 everywhere (the master's own share too) leaves nothing to
+//           deliver: what was published before it was delivered in it. The master runs its
+//           share of a later round before sending it; when it took exactly the deliveries the
+//           followers owe and wrote nothing, every sample went to it and the instant settles
+//           without another round (docs/performance.md). An instant whose samples make one hop
+//           (timers write, callbacks only read) takes at most 2 rounds, one whose timers write
+//           nothing takes 1; at most 256 (an on-sample loop, logged). Only then does the
 //           master grant the next instant at which any
 //           participant has an activity due (idle time is skipped), at most 1 s ahead, and
 //           never faster than real_time_factor (a ceiling here: nobody falls behind, a slow
@@ -52,7 +56,8 @@
 //           its reply) is answered by its DDS thread (or its container's hub) without waking its
 //           executor; the master's executor wakes once per round, at the last reply it waits for.
 //           PLIANT_LOCKSTEP_COMPAT=1 restores the earlier cost (a quiet round after the settling
-//           one, a master wake-up per reply, no idle answers) for benchmarks of one build.
+//           one, a master wake-up per reply, no idle answers) and =2 the published-count rules
+//           before the deliveries-owed ones, for benchmarks of one build.
 // free      The master publishes a time reference (sim ns at wall ns, real_time_factor) when
 //           it starts and five times per wall second; every process extrapolates its clock
 //           from it (monotonic) and fires its timers on the wall instants that map to their
