@@ -1053,15 +1053,22 @@ TEST(Check, DescribesEachTypeOnce) {
   EXPECT_EQ(provider.calls, (std::map<std::string, int>{{"test_talker", 1}, {"test_listener", 1}}));
 }
 
-TEST(Check, ExecutableDescribeProvider) {
-  TempDir dir;
-  const fs::path bin = dir.path() / "bin";
-  fs::create_directories(bin);
-  auto script = [&](const std::string& name, const std::string& body) {
-    const fs::path p = bin / name;
+// A bin directory of fake component executables (shell scripts) for the describe provider.
+struct FakeBin {
+  explicit FakeBin(const TempDir& dir) : path(dir.path() / "bin") { fs::create_directories(path); }
+  void script(const std::string& name, const std::string& body) const {
+    const fs::path p = path / name;
     std::ofstream(p) << "#!/bin/sh\n" << body << "\n";
     ::chmod(p.c_str(), 0755);
-  };
+  }
+  fs::path path;
+};
+
+TEST(Check, ExecutableDescribeProvider) {
+  TempDir dir;
+  const FakeBin fake(dir);
+  const fs::path& bin = fake.path;
+  const auto script = [&](const std::string& name, const std::string& body) { fake.script(name, body); };
   script("test_listener", std::string("[ \"$1\" = --describe ] || exit 3\ncat <<'EOF'\n") + kListener + "\nEOF");
   script("broken", "echo 'cannot construct: bad default' >&2\nexit 2");
   script("garbage", "echo 'not json'");
@@ -1097,28 +1104,22 @@ TEST(Check, ExecutableDescribeProvider) {
   EXPECT_NE(slow.error.find("did not finish"), std::string::npos) << slow.error;
 }
 
-// The launcher and `pliant check` prefetch the describes of a deployment's types at once: three
-// types that take 0.3 s each are described in about 0.3 s, not 0.9 s, with the same results as
-// one at a time (errors and unknown types included), each type run once.
+// The launcher and `pliant check` prefetch the describes of a deployment's types at once, with
+// the same results as one at a time (errors and unknown types included), each type run once.
+// Each fake type logs its start, sleeps 0.3 s and logs its end: run at the same time, several
+// starts come before the first end (one after the other: start, end, start, end, ...), which
+// holds on a loaded machine too, where a wall-time bound would not.
 TEST(Check, ExecutableDescribeProviderPrefetchesInParallel) {
   TempDir dir;
-  const fs::path bin = dir.path() / "bin";
-  fs::create_directories(bin);
-  auto script = [&](const std::string& name, const std::string& body) {
-    const fs::path p = bin / name;
-    std::ofstream(p) << "#!/bin/sh\n" << body << "\n";
-    ::chmod(p.c_str(), 0755);
-  };
+  const FakeBin fake(dir);
   const std::string runs = (dir.path() / "runs").string();
   for (const char* t : {"a", "b", "c"}) {
-    script(t, std::string("echo x >> ") + runs + "\nsleep 0.3\ncat <<'EOF'\n" + kListener + "\nEOF");
+    fake.script(t, std::string("echo start >> ") + runs + "\nsleep 0.3\necho end >> " + runs + "\ncat <<'EOF'\n" +
+                       kListener + "\nEOF");
   }
-  script("broken", "sleep 0.3\nexit 2");
-  ExecutableDescribeProvider provider({bin.string()});
-  const auto t0 = std::chrono::steady_clock::now();
+  fake.script("broken", "sleep 0.3\nexit 2");
+  ExecutableDescribeProvider provider({fake.path.string()});
   provider.prefetch({"a", "b", "a", "c", "broken", "missing"});
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(took, 0.75) << "the describes ran one after the other";
   for (const char* t : {"a", "b", "c"}) {
     const DescribeResult r = provider.describe(t);
     ASSERT_TRUE(r.description) << t << ": " << r.error;
@@ -1127,9 +1128,18 @@ TEST(Check, ExecutableDescribeProviderPrefetchesInParallel) {
   EXPECT_NE(provider.describe("broken").error.find("exited with 2"), std::string::npos);
   EXPECT_TRUE(provider.describe("missing").unknown_type);
   std::ifstream in(runs);
-  int lines = 0;
-  for (std::string l; std::getline(in, l);) ++lines;
-  EXPECT_EQ(lines, 3) << "a prefetched type ran again (or a duplicate twice)";
+  int starts = 0, starts_before_first_end = 0;
+  bool ended = false;
+  for (std::string l; std::getline(in, l);) {
+    if (l == "start") {
+      ++starts;
+      if (!ended) ++starts_before_first_end;
+    } else if (l == "end") {
+      ended = true;
+    }
+  }
+  EXPECT_EQ(starts, 3) << "a prefetched type ran again (or a duplicate twice)";
+  EXPECT_GE(starts_before_first_end, 2) << "the describes ran one after the other";
 }
 
 TEST(Check, DescriptionContract) {
