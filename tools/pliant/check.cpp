@@ -257,6 +257,9 @@ class Checker {
 }  // namespace
 
 CheckReport check_deployment(const ParseResult& parsed, DescribeProvider& provider, const CheckOptions& options) {
+  std::vector<std::string> types;
+  for (const auto& c : parsed.deployment.components) types.push_back(c.type);
+  provider.prefetch(types);  // every describe at once, not one after the other
   return Checker(parsed, provider, options).run();
 }
 

@@ -105,11 +105,6 @@ int run_check(int argc, char** argv) {
     return 0;
   }
   ExecutableDescribeProvider provider(ExecutableDescribeProvider::default_search_dirs());
-  {
-    std::vector<std::string> types;
-    for (const auto& c : parsed.deployment.components) types.push_back(c.type);
-    provider.prefetch(types);
-  }
   CheckOptions options;
   options.module_dirs = container_module_dirs(provider.search_dirs());
   options.default_qos_file = pliant::runtime::default_profiles_file();

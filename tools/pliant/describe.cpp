@@ -203,17 +203,17 @@ std::string first_line(const std::string& text) {
 }  // namespace
 
 void ExecutableDescribeProvider::prefetch(const std::vector<std::string>& types) {
-  std::vector<std::string> todo;
+  std::vector<std::string> to_run;  // distinct, not described yet
   for (const auto& t : types)
-    if (!prefetched_.count(t) && std::find(todo.begin(), todo.end(), t) == todo.end()) todo.push_back(t);
-  std::vector<DescribeResult> results(todo.size());
-  for (std::size_t first = 0; first < todo.size(); first += kParallelDescribes) {
+    if (!prefetched_.count(t) && std::find(to_run.begin(), to_run.end(), t) == to_run.end()) to_run.push_back(t);
+  std::vector<DescribeResult> results(to_run.size());
+  for (std::size_t first = 0; first < to_run.size(); first += kParallelDescribes) {
     std::vector<std::thread> threads;
-    for (std::size_t i = first; i < std::min(todo.size(), first + kParallelDescribes); ++i)
-      threads.emplace_back([this, &todo, &results, i] { results[i] = run(todo[i]); });
+    for (std::size_t i = first; i < std::min(to_run.size(), first + kParallelDescribes); ++i)
+      threads.emplace_back([this, &to_run, &results, i] { results[i] = run(to_run[i]); });
     for (auto& t : threads) t.join();
   }
-  for (std::size_t i = 0; i < todo.size(); ++i) prefetched_.emplace(todo[i], std::move(results[i]));
+  for (std::size_t i = 0; i < to_run.size(); ++i) prefetched_.emplace(to_run[i], std::move(results[i]));
 }
 
 DescribeResult ExecutableDescribeProvider::describe(const std::string& type) {

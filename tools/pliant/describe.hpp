@@ -54,6 +54,9 @@ class DescribeProvider {
   virtual DescribeResult describe(const std::string& type) = 0;
   /// Types this provider could describe, for "did you mean" suggestions.
   virtual std::vector<std::string> known_types() const = 0;
+  /// Told every type a check is about to describe, so that a provider may describe them ahead,
+  /// all at once (check_deployment calls it first). Default: nothing.
+  virtual void prefetch(const std::vector<std::string>& types) {}
 };
 
 /// Runs `<dir>/<type> --describe` for the first search directory holding an executable
@@ -69,7 +72,7 @@ class ExecutableDescribeProvider : public DescribeProvider {
   /// kParallelDescribes at once) and keeps the results for describe(): a launch of a deployment
   /// of k types waits for about one describe, not k in a row (each is a process start with
   /// the Fast DDS libraries: 40-70 ms here).
-  void prefetch(const std::vector<std::string>& types);
+  void prefetch(const std::vector<std::string>& types) override;
   static constexpr std::size_t kParallelDescribes = 8;
 
   /// The directory of the running executable (build/bin/ for `pliant`), then the entries of

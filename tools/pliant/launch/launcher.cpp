@@ -447,11 +447,6 @@ struct Launcher::Impl {
     const std::vector<std::string> dirs =
         opt.component_dirs.empty() ? dep::ExecutableDescribeProvider::default_search_dirs() : opt.component_dirs;
     dep::ExecutableDescribeProvider provider(dirs);
-    {
-      std::vector<std::string> types;
-      for (const auto& c : parsed.deployment.components) types.push_back(c.type);
-      provider.prefetch(types);  // the describes at once, not one after the other
-    }
     dep::CheckOptions check_options;
     check_options.default_qos_file = runtime::default_profiles_file();
     check_options.module_dirs = dep::container_module_dirs(dirs);
