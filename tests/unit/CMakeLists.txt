@@ -42,6 +42,7 @@ pliant_add_gtest(qos_profile_test
   DEPS pliant_runtime
   LABELS unit runtime
   TIMEOUT 30)
+target_include_directories(qos_profile_test PRIVATE ${CMAKE_SOURCE_DIR}/components/runtime/src)  # dds_env.hpp
 
 # --- one participant's endpoints created from many threads (components/runtime/src/dds.cpp) -
 pliant_add_gtest(dds_context_test

@@ -23,10 +23,12 @@
 #include <cstdlib>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "dds_env.hpp"
 #include "pliant/idl/dlo_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 
@@ -285,6 +287,46 @@ TEST(ShmSegment, OverrideValuesParseOrNameTheVariable) {
       ADD_FAILURE() << "'" << bad << "' accepted";
     } catch (const pliant::runtime::DdsError& e) {
       EXPECT_NE(std::string(e.what()).find("PLIANT_SHM_SEGMENT_SIZE"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The one reader of $PLIANT_SHM_SEGMENT_SIZE (src/dds_env.hpp) that the component runner and
+// pliant_container share: unset or empty -> no override, K/M suffixes, "profile" -> 0, and a
+// bad value is an error naming the variable and the value.
+TEST(ShmSegment, EnvironmentOverrideIsReadInOnePlace) {
+  using pliant::runtime::shm_segment_size_from_env;
+  struct Restore {
+    std::optional<std::string> old;
+    Restore() {
+      if (const char* v = std::getenv("PLIANT_SHM_SEGMENT_SIZE")) old = v;
+    }
+    ~Restore() {
+      if (old) setenv("PLIANT_SHM_SEGMENT_SIZE", old->c_str(), 1);
+      else unsetenv("PLIANT_SHM_SEGMENT_SIZE");
+    }
+  } restore;
+  unsetenv("PLIANT_SHM_SEGMENT_SIZE");
+  EXPECT_EQ(shm_segment_size_from_env(), std::nullopt);
+  setenv("PLIANT_SHM_SEGMENT_SIZE", "", 1);
+  EXPECT_EQ(shm_segment_size_from_env(), std::nullopt);
+  setenv("PLIANT_SHM_SEGMENT_SIZE", "8M", 1);
+  EXPECT_EQ(shm_segment_size_from_env(), std::optional<std::uint32_t>(8u << 20));
+  setenv("PLIANT_SHM_SEGMENT_SIZE", "256K", 1);
+  EXPECT_EQ(shm_segment_size_from_env(), std::optional<std::uint32_t>(256u << 10));
+  setenv("PLIANT_SHM_SEGMENT_SIZE", "3145728", 1);
+  EXPECT_EQ(shm_segment_size_from_env(), std::optional<std::uint32_t>(3u << 20));
+  setenv("PLIANT_SHM_SEGMENT_SIZE", "profile", 1);
+  EXPECT_EQ(shm_segment_size_from_env(), std::optional<std::uint32_t>(0u));
+  for (const char* bad : {"32 MiB", "lots", "4G", "1K"}) {
+    setenv("PLIANT_SHM_SEGMENT_SIZE", bad, 1);
+    try {
+      shm_segment_size_from_env();
+      ADD_FAILURE() << "'" << bad << "' accepted";
+    } catch (const pliant::runtime::DdsError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("PLIANT_SHM_SEGMENT_SIZE"), std::string::npos) << what;
+      EXPECT_NE(what.find(bad), std::string::npos) << what;
     }
   }
 }

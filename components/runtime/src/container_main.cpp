@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "clock_hub.hpp"
+#include "dds_env.hpp"
 #include "pliant/runtime/build_id.hpp"
 #include "pliant/runtime/container.hpp"
 #include "pliant/runtime/dds.hpp"
@@ -235,8 +236,7 @@ int main(int argc, char** argv) {
     d.participant_name = o.container;
     // The members are loaded after the participant exists: the profile's segment, unless the
     // deployment sizes it (<env name="PLIANT_SHM_SEGMENT_SIZE"> on the container).
-    if (const char* env = std::getenv("PLIANT_SHM_SEGMENT_SIZE"); env && *env)
-      d.shm_segment_size = pliant::runtime::parse_shm_segment_size(env, "PLIANT_SHM_SEGMENT_SIZE");
+    d.shm_segment_size = pliant::runtime::shm_segment_size_from_env().value_or(0);
     dds = std::make_unique<pliant::runtime::DdsContext>(d);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s pliant_container: cannot join DDS domain %d: %s\n", tag.c_str(), o.domain, e.what());

@@ -1,4 +1,5 @@
 #include "pliant/runtime/dds.hpp"
+#include "dds_env.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/common/LocatorSelector.hpp>
@@ -19,6 +20,7 @@
 #include <fmt/format.h>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -104,6 +106,13 @@ std::uint32_t parse_shm_segment_size(const std::string& value, const std::string
                                what, value));
   }
   return static_cast<std::uint32_t>(bytes);
+}
+
+std::optional<std::uint32_t> shm_segment_size_from_env() {
+  static constexpr const char* kVariable = "PLIANT_SHM_SEGMENT_SIZE";
+  const char* env = std::getenv(kVariable);
+  if (!env || !*env) return std::nullopt;
+  return parse_shm_segment_size(env, kVariable);
 }
 
 std::string participant_profile_for_transport(const std::string& transport) {

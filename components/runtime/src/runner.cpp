@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "construction.hpp"
+#include "dds_env.hpp"
 #include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/lifecycle.hpp"
 #include "pliant/runtime/main.hpp"
@@ -365,8 +366,7 @@ pliant::system::LifecycleState ComponentRunner::state() const {
 }
 
 std::uint32_t ComponentRunner::shm_segment_size() const {
-  if (const char* env = std::getenv("PLIANT_SHM_SEGMENT_SIZE"); env && *env)
-    return parse_shm_segment_size(env, "PLIANT_SHM_SEGMENT_SIZE");
+  if (const std::optional<std::uint32_t> from_env = shm_segment_size_from_env()) return *from_env;
   // Only what this process writes occupies its segment; the system endpoints' samples (status,
   // parameters, clock) are a few hundred bytes.
   std::size_t largest = 0;
