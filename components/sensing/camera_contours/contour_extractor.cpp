@@ -4,6 +4,10 @@
 
 #include <time.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -209,21 +213,70 @@ std::vector<double> geodesic(const Graph& g, const std::vector<int>& sources, st
 
 }  // namespace
 
-void ConnectedRuns::label(const cv::Mat& mask) {
-  CV_Assert(mask.type() == CV_8UC1);
+void ConnectedRuns::begin() {
   runs.clear();
   comp.clear();
   stats.clear();
   parent_.clear();
+  row_y_ = -1;
+  row_begin_ = prev_begin_ = prev_end_ = p_ = 0;
+}
+
+void ConnectedRuns::add_run(int y, int x0, int x1) {
+  if (y != row_y_) {  // a new row: the previous row's runs are the last row's if adjacent
+    if (y == row_y_ + 1) {
+      prev_begin_ = row_begin_;
+      prev_end_ = static_cast<int>(runs.size());
+    } else {
+      prev_begin_ = prev_end_ = static_cast<int>(runs.size());
+    }
+    row_begin_ = static_cast<int>(runs.size());
+    p_ = prev_begin_;
+    row_y_ = y;
+  }
   auto find = [&](int i) {
     while (parent_[i] != i) i = parent_[i] = parent_[parent_[i]];
     return i;
   };
-  int prev_begin = 0, prev_end = 0;
+  const int idx = static_cast<int>(runs.size());
+  runs.push_back({y, x0, x1});
+  parent_.push_back(idx);
+  // Runs of the previous row touching [x0 - 1, x1] (8-connectivity).
+  while (p_ < prev_end_ && runs[p_].x1 < x0) ++p_;
+  for (int q = p_; q < prev_end_ && runs[q].x0 <= x1; ++q) {
+    const int ra = find(idx), rb = find(q);
+    if (ra != rb) parent_[std::max(ra, rb)] = std::min(ra, rb);
+  }
+}
+
+void ConnectedRuns::finish() {
+  auto find = [&](int i) {
+    while (parent_[i] != i) i = parent_[i] = parent_[parent_[i]];
+    return i;
+  };
+  comp.resize(runs.size());
+  for (size_t i = 0; i < runs.size(); ++i) comp[i] = find(static_cast<int>(i));
+  std::vector<int> index(runs.size(), -1);  // root run -> component, in raster order
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const int r = comp[i];
+    if (index[r] < 0) {
+      index[r] = static_cast<int>(stats.size());
+      stats.push_back({0, runs[i].x0, runs[i].y, runs[i].x1, runs[i].y + 1});
+    }
+    comp[i] = index[r];
+    Stats& st = stats[index[r]];
+    st.area += runs[i].x1 - runs[i].x0;
+    st.left = std::min(st.left, runs[i].x0);
+    st.right = std::max(st.right, runs[i].x1);
+    st.bottom = runs[i].y + 1;  // rows come in order
+  }
+}
+
+void ConnectedRuns::label(const cv::Mat& mask) {
+  CV_Assert(mask.type() == CV_8UC1);
+  begin();
   for (int y = 0; y < mask.rows; ++y) {
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-    const int row_begin = static_cast<int>(runs.size());
-    int p = prev_begin;
     int x = 0;
     while (x < mask.cols) {
       if (x + 8 <= mask.cols) {  // skip background 8 px at a time
@@ -240,34 +293,250 @@ void ConnectedRuns::label(const cv::Mat& mask) {
       }
       const int x0 = x;
       while (x < mask.cols && m[x]) ++x;
-      const int idx = static_cast<int>(runs.size());
-      runs.push_back({y, x0, x});
-      parent_.push_back(idx);
-      // Runs of the previous row touching [x0 - 1, x] (8-connectivity).
-      while (p < prev_end && runs[p].x1 < x0) ++p;
-      for (int q = p; q < prev_end && runs[q].x0 <= x; ++q) {
-        const int ra = find(idx), rb = find(q);
-        if (ra != rb) parent_[std::max(ra, rb)] = std::min(ra, rb);
+      add_run(y, x0, x);
+    }
+  }
+  finish();
+}
+
+void ConnectedRuns::label(const BitImage& bits) {
+  begin();
+  const int W = bits.cols, nw = bits.words;
+  for (int y = 0; y < bits.rows; ++y) {
+    const std::uint64_t* r = bits.row(y);
+    int x = 0;
+    while (x < W) {
+      // Next set bit at or after x.
+      int q = x >> 6;
+      std::uint64_t w = r[q] & (~0ull << (x & 63));
+      while (!w && ++q < nw) w = r[q];
+      if (!w) break;
+      const int x0 = (q << 6) + __builtin_ctzll(w);
+      if (x0 >= W) break;
+      // Next clear bit after x0.
+      q = x0 >> 6;
+      w = ~r[q] & (~0ull << (x0 & 63));
+      while (!w && ++q < nw) w = ~r[q];
+      const int x1 = w ? std::min(W, (q << 6) + __builtin_ctzll(w)) : W;
+      add_run(y, x0, x1);
+      x = x1;
+    }
+  }
+  finish();
+}
+
+void BitImage::reset(int cols_, int rows_, int pad_rows_) {
+  cols = cols_;
+  rows = rows_;
+  pad_rows = pad_rows_;
+  words = (cols + 63) / 64;
+  stride = words + 2;
+  data.resize(static_cast<size_t>(stride) * (rows + 2 * pad_rows));
+}
+
+void BitImage::unpack(cv::Mat* out) const {
+  out->create(rows, cols, CV_8UC1);
+  for (int y = 0; y < rows; ++y) {
+    const std::uint64_t* r = row(y);
+    std::uint8_t* o = out->ptr<std::uint8_t>(y);
+    for (int x = 0; x < cols; ++x) o[x] = (r[x >> 6] >> (x & 63) & 1) ? 255 : 0;
+  }
+}
+
+namespace {
+
+// A structuring element as horizontal spans: out(y, x) = op over its (dy, dx) of
+// in(y + dy, x + dx), OpenCV's convention for erosion and dilation (anchor at the centre).
+struct Spans {
+  std::vector<std::array<int, 2>> h;  // distinct [dx0, dx1] (inclusive)
+  std::vector<std::array<int, 2>> v;  // per kernel row with pixels: dy, index into h
+  int reach_y = 0;
+};
+
+Spans ellipse_spans(int k) {
+  const cv::Mat e = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k));
+  const int ax = e.cols / 2, ay = e.rows / 2;  // cv::normalizeAnchor of (-1, -1)
+  Spans sp;
+  for (int i = 0; i < e.rows; ++i) {
+    const std::uint8_t* r = e.ptr<std::uint8_t>(i);
+    for (int j = 0; j < e.cols; ++j) {
+      if (!r[j]) continue;
+      int j1 = j;
+      while (j1 + 1 < e.cols && r[j1 + 1]) ++j1;
+      const std::array<int, 2> span{j - ax, j1 - ax};
+      const auto it = std::find(sp.h.begin(), sp.h.end(), span);
+      const int hi = static_cast<int>(it - sp.h.begin());
+      if (it == sp.h.end()) sp.h.push_back(span);
+      sp.v.push_back({i - ay, hi});
+      sp.reach_y = std::max(sp.reach_y, std::abs(i - ay));
+      j = j1;
+    }
+  }
+  return sp;
+}
+
+// Pixels x + dx of the 64 pixels of word w (wl, wr: its neighbours), |dx| < 64.
+inline std::uint64_t shifted(std::uint64_t wl, std::uint64_t w, std::uint64_t wr, int dx) {
+  if (dx == 0) return w;
+  if (dx > 0) return (w >> dx) | (wr << (64 - dx));
+  return (w << -dx) | (wl >> (64 + dx));
+}
+
+// Margin rows, margin words and the bits of x >= cols of every data row := v (a border).
+void set_border(BitImage* b, bool v) {
+  const std::uint64_t fill = v ? ~0ull : 0ull;
+  for (int y = -b->pad_rows; y < b->rows + b->pad_rows; ++y) {
+    std::uint64_t* r = b->row(y);
+    if (y < 0 || y >= b->rows) {
+      std::fill(r - 1, r + b->words + 1, fill);
+      continue;
+    }
+    r[-1] = r[b->words] = fill;
+    if (const int t = b->cols & 63) {
+      const std::uint64_t keep = (1ull << t) - 1;
+      r[b->words - 1] = v ? (r[b->words - 1] | ~keep) : (r[b->words - 1] & keep);
+    }
+  }
+}
+
+// One erosion (AND) or dilation (OR) of `in` (its borders set) into the data rows of *out:
+// per input row the OR / AND over each distinct horizontal span, then per output row the
+// combination of the kernel rows' spans. Words whose neighbourhood is uniform are skipped.
+void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std::vector<std::uint64_t>* hbuf) {
+  const int nw = in.words, rows = in.rows, ry = k.reach_y, hr = rows + 2 * ry;
+  const int nh = static_cast<int>(k.h.size());
+  hbuf->resize(static_cast<size_t>(nh) * hr * nw);
+  for (int hi = 0; hi < nh; ++hi) {
+    const int dx0 = k.h[hi][0], dx1 = k.h[hi][1];
+    for (int y = -ry; y < rows + ry; ++y) {
+      const std::uint64_t* r = in.row(y);
+      std::uint64_t* h = &(*hbuf)[(static_cast<size_t>(hi) * hr + (y + ry)) * nw];
+      for (int q = 0; q < nw; ++q) {
+        const std::uint64_t wl = r[q - 1], w = r[q], wr = r[q + 1];
+        if ((wl | w | wr) == 0) {
+          h[q] = 0;
+          continue;
+        }
+        if ((wl & w & wr) == ~0ull) {
+          h[q] = ~0ull;
+          continue;
+        }
+        std::uint64_t acc = shifted(wl, w, wr, dx0);
+        for (int dx = dx0 + 1; dx <= dx1; ++dx) {
+          const std::uint64_t s = shifted(wl, w, wr, dx);
+          acc = erode ? (acc & s) : (acc | s);
+        }
+        h[q] = acc;
       }
     }
-    prev_begin = row_begin;
-    prev_end = static_cast<int>(runs.size());
   }
-  comp.resize(runs.size());
-  for (size_t i = 0; i < runs.size(); ++i) comp[i] = find(static_cast<int>(i));
-  std::vector<int> index(runs.size(), -1);  // root run -> component, in raster order
-  for (size_t i = 0; i < runs.size(); ++i) {
-    const int r = comp[i];
-    if (index[r] < 0) {
-      index[r] = static_cast<int>(stats.size());
-      stats.push_back({0, runs[i].x0, runs[i].y, runs[i].x1, runs[i].y + 1});
+  for (int y = 0; y < rows; ++y) {
+    std::uint64_t* o = out->row(y);
+    const std::uint64_t* h0 = &(*hbuf)[(static_cast<size_t>(k.v[0][1]) * hr + (y + k.v[0][0] + ry)) * nw];
+    std::copy(h0, h0 + nw, o);
+    for (size_t i = 1; i < k.v.size(); ++i) {
+      const std::uint64_t* h = &(*hbuf)[(static_cast<size_t>(k.v[i][1]) * hr + (y + k.v[i][0] + ry)) * nw];
+      if (erode)
+        for (int q = 0; q < nw; ++q) o[q] &= h[q];
+      else
+        for (int q = 0; q < nw; ++q) o[q] |= h[q];
     }
-    comp[i] = index[r];
-    Stats& st = stats[index[r]];
-    st.area += runs[i].x1 - runs[i].x0;
-    st.left = std::min(st.left, runs[i].x0);
-    st.right = std::max(st.right, runs[i].x1);
-    st.bottom = runs[i].y + 1;  // rows come in order
+  }
+}
+
+// 64 bytes -> 64 bits (bit k = byte k != 0).
+inline std::uint64_t pack64(const std::uint8_t* p) {
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  std::uint64_t v = 0;
+  for (int i = 0; i < 4; ++i) {
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * i));
+    const std::uint64_t z = static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, zero)));
+    v |= (~z & 0xFFFFull) << (16 * i);
+  }
+  return v;
+#else
+  std::uint64_t v = 0;
+  for (int g = 0; g < 8; ++g) {
+    std::uint64_t raw;
+    std::memcpy(&raw, p + 8 * g, 8);
+    const std::uint64_t hi = (((raw & 0x7F7F7F7F7F7F7F7Full) + 0x7F7F7F7F7F7F7F7Full) | raw) & 0x8080808080808080ull;
+    v |= (((hi >> 7) * 0x0102040810204080ull) >> 56) << (8 * g);
+  }
+  return v;
+#endif
+}
+
+}  // namespace
+
+void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitImage* out, int* raw_count) {
+  CV_Assert(mask_roi.type() == CV_8UC1 && open_px >= 0 && open_px <= 51 && close_px >= 0 && close_px <= 51);
+  struct Op {
+    Spans k;
+    bool erode;
+  };
+  std::vector<Op> ops;
+  if (open_px > 0) {
+    const Spans k = ellipse_spans(open_px);
+    ops.push_back({k, true});
+    ops.push_back({k, false});
+  }
+  if (close_px > 0) {
+    const Spans k = ellipse_spans(close_px);
+    ops.push_back({k, false});
+    ops.push_back({k, true});
+  }
+  int pad = 1;
+  for (const Op& op : ops) pad = std::max(pad, op.k.reach_y);
+  const int W = mask_roi.cols, H = mask_roi.rows;
+  // The first operation's input: the ROI and (for the opening) the parent's pixels around it;
+  // outside them the first operation's border value.
+  const bool outside = !ops.empty() && ops[0].erode;
+  cv::Size whole(W, H);
+  cv::Point ofs(0, 0);
+  if (open_px > 0) mask_roi.locateROI(whole, ofs);  // without an opening: the closing of a copy
+  static thread_local BitImage a, b;
+  static thread_local std::vector<std::uint64_t> hbuf;
+  BitImage* src = ops.empty() ? out : &a;
+  src->reset(W, H, pad);
+  int count = 0;
+  for (int y = -pad; y < H + pad; ++y) {
+    std::uint64_t* r = src->row(y);
+    const int py = ofs.y + y;
+    if (py < 0 || py >= whole.height) {
+      std::fill(r - 1, r + src->words + 1, outside ? ~0ull : 0ull);
+      continue;
+    }
+    const std::uint8_t* s = mask_roi.ptr<std::uint8_t>(0) + static_cast<std::ptrdiff_t>(y) * mask_roi.step[0];
+    // Words [q_fast0, q_fast1) lie inside the parent's row: 64 bytes at a time.
+    const int q_fast0 = std::max(-1, (-ofs.x + 63) >> 6), q_fast1 = std::min(src->words + 1, (whole.width - ofs.x) >> 6);
+    for (int q = -1; q <= src->words; ++q) {
+      const int x0 = 64 * q;
+      std::uint64_t v = 0;
+      if (q >= q_fast0 && q < q_fast1) {
+        v = pack64(s + x0);
+      } else {
+        for (int k = 0; k < 64; ++k) {
+          const int px = ofs.x + x0 + k;
+          const bool on = (px < 0 || px >= whole.width) ? outside : s[x0 + k] != 0;
+          v |= static_cast<std::uint64_t>(on) << k;
+        }
+      }
+      r[q] = v;
+      if (y >= 0 && y < H && q >= 0 && q < src->words) {
+        const int valid = std::min(64, W - x0);
+        count += __builtin_popcountll(valid == 64 ? v : v & ((1ull << valid) - 1));
+      }
+    }
+  }
+  if (raw_count) *raw_count = count;
+  BitImage* in = src;
+  for (size_t i = 0; i < ops.size(); ++i) {
+    if (i > 0) set_border(in, ops[i].erode);  // the previous result, with the border outside it
+    BitImage* dst = i + 1 == ops.size() ? out : (in == &a ? &b : &a);
+    dst->reset(W, H, pad);
+    morph_op(*in, ops[i].k, ops[i].erode, dst, &hbuf);
+    in = dst;
   }
 }
 
@@ -557,27 +826,22 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
     c.reason = std::move(reason);
     return c;
   };
-  // 2. Morphology (of the raw mask in `area`).
-  if (o.open_kernel_px > 0)
-    cv::morphologyEx(mask_(area), morph_, cv::MORPH_OPEN,
-                     cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.open_kernel_px, o.open_kernel_px)));
-  else
-    mask_(area).copyTo(morph_);
-  if (o.close_kernel_px > 0)
-    cv::morphologyEx(morph_, morph_, cv::MORPH_CLOSE,
-                     cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(o.close_kernel_px, o.close_kernel_px)));
+  // 2. Morphology (of the raw mask in `area`), on packed bits; the count of its raw pixels
+  // comes with the packing.
+  int raw_in_area = 0;
+  open_close_binary(mask_(area), o.open_kernel_px, o.close_kernel_px, &bits_, &raw_in_area);
   laps.lap(&times->morphology);
 
   // 3. Candidates.
   ConnectedRuns& cc = runs_;
-  cc.label(morph_);
+  cc.label(bits_);
   const int ncomp = static_cast<int>(cc.stats.size());
   if (guard) {
     // The tracked result must be the full-frame one: nothing cable-sized may be outside `area`
     // or cross one of its edges that is not the region's (kGuardCushion px: the 40 px work
     // margin + the morphology's reach), see the header.
     const int guard_area = std::max(1, o.min_area_px / 4);
-    const int outside = raw_count - cv::countNonZero(mask_(area));
+    const int outside = raw_count - raw_in_area;
     if (outside >= guard_area) {
       *inconclusive = true;
       return bad(ContourStatus::kRejected,

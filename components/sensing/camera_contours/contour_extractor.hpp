@@ -53,6 +53,34 @@
 
 namespace pliant::sensing {
 
+/// A binary image packed 64 px per word, with margins for the morphology: pixel (x, y) is bit
+/// x % 64 of row(y)[x / 64] for y in [-pad_rows, rows + pad_rows) and x in [-64, 64 * words +
+/// 64) (one margin word left and right of every row). Bits of x >= cols in a row's last data
+/// word are unspecified (consumers clip at cols). The extractor's scratch; reusable.
+struct BitImage {
+  int cols = 0, rows = 0, words = 0, pad_rows = 0, stride = 0;
+  std::vector<std::uint64_t> data;
+  /// Resizes (contents unspecified).
+  void reset(int cols_, int rows_, int pad_rows_);
+  std::uint64_t* row(int y) { return &data[static_cast<size_t>(y + pad_rows) * stride + 1]; }
+  const std::uint64_t* row(int y) const { return &data[static_cast<size_t>(y + pad_rows) * stride + 1]; }
+  /// *out = rows x cols CV_8UC1, 255 where a bit is set.
+  void unpack(cv::Mat* out) const;
+};
+
+/// Step 2 on packed bits, pixel for pixel the same as
+///   cv::morphologyEx(mask_roi, tmp, MORPH_OPEN, ellipse(open_px));    (skipped if open_px == 0)
+///   cv::morphologyEx(tmp, result, MORPH_CLOSE, ellipse(close_px));    (skipped if close_px == 0)
+/// (without an opening: the closing of a copy of mask_roi) with OpenCV's borders: the opening
+/// reads the parent image's pixels around a ROI view (outside the parent: the border value,
+/// never eroding / never dilating), the later operations read the previous result with the
+/// border outside it (pinned by a test against
+/// cv::morphologyEx on ROIs and whole masks, random and rendered). mask_roi: CV_8UC1 of
+/// 0 / 255 (the binary case: another non-zero value counts as 255, where OpenCV would take
+/// grey-level minima / maxima); kernels 0..51 px. *raw_count = the non-zero pixels of mask_roi
+/// (= cv::countNonZero). On a tracked frame's rectangle 0.05-0.15 ms against OpenCV's 0.75-1.1.
+void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitImage* out, int* raw_count = nullptr);
+
 /// 8-connected components of a CV_8UC1 mask (non-zero = foreground) as runs of foreground
 /// pixels per row joined by union-find: the same components, areas and bounding boxes as
 /// cv::connectedComponentsWithStats (pinned by a test; component numbers are in raster order
@@ -71,13 +99,21 @@ struct ConnectedRuns {
   std::vector<Stats> stats;  ///< per component
   /// Throws cv::Exception on another type.
   void label(const cv::Mat& mask);
+  /// The same for a packed image (its runs found 64 px at a time).
+  void label(const BitImage& bits);
   /// *out = rect.size() CV_8UC1, 255 where component c's pixels fall into rect (mask coordinates).
   void paint(int c, const cv::Rect& rect, cv::Mat* out) const;
   /// *out = component c's runs, shifted by -origin (in raster order).
   void runs_of(int c, const cv::Point& origin, std::vector<Run>* out) const;
 
  private:
+  void begin();
+  // Appends run [x0, x1) of row y (rows in order, runs of a row in order) and joins it with
+  // the previous row's runs it touches; row_begin / prev_* / p track the rows.
+  void add_run(int y, int x0, int x1);
+  void finish();
   std::vector<int> parent_;
+  int row_y_ = -1, row_begin_ = 0, prev_begin_ = 0, prev_end_ = 0, p_ = 0;
 };
 
 struct ContourOptions {
@@ -189,6 +225,7 @@ class ContourExtractor {
   std::optional<cv::Point2d> reference_;
   // Scratch buffers reused across frames.
   cv::Mat gray_, mask_, morph_, tmp_, tmp_small_, comp_, skel_, dark_;
+  BitImage bits_;
   ConnectedRuns runs_;
   std::vector<ConnectedRuns::Run> cand_runs_;
 };

@@ -485,6 +485,24 @@ TEST(ContourExtractor, RunLabellingMatchesOpenCv) {
       EXPECT_EQ(cv::countNonZero(ours != (labels == L)), 0) << what << " component " << c;
     }
     for (int L = 1; L < n; ++L) EXPECT_EQ(seen[L], 1) << what << " OpenCV label " << L;
+    // The packed image's labelling gives the same runs, components and stats.
+    BitImage bits;
+    open_close_binary(m, 0, 0, &bits);
+    ConnectedRuns cb;
+    cb.label(bits);
+    ASSERT_EQ(cb.runs.size(), cr.runs.size()) << what << " packed";
+    for (size_t i = 0; i < cr.runs.size(); ++i) {
+      EXPECT_EQ(cb.runs[i].y, cr.runs[i].y) << what << " packed run " << i;
+      EXPECT_EQ(cb.runs[i].x0, cr.runs[i].x0) << what << " packed run " << i;
+      EXPECT_EQ(cb.runs[i].x1, cr.runs[i].x1) << what << " packed run " << i;
+    }
+    EXPECT_EQ(cb.comp, cr.comp) << what << " packed";
+    ASSERT_EQ(cb.stats.size(), cr.stats.size()) << what << " packed";
+    for (size_t c = 0; c < cr.stats.size(); ++c)
+      EXPECT_TRUE(cb.stats[c].area == cr.stats[c].area && cb.stats[c].left == cr.stats[c].left &&
+                  cb.stats[c].top == cr.stats[c].top && cb.stats[c].right == cr.stats[c].right &&
+                  cb.stats[c].bottom == cr.stats[c].bottom)
+          << what << " packed component " << c;
     // A clipped paint holds the component's pixels inside the rectangle only.
     if (!cr.stats.empty() && m.cols > 20 && m.rows > 20) {
       const cv::Rect r(7, 5, m.cols - 19, m.rows - 13);
@@ -597,6 +615,68 @@ TEST(ContourExtractor, AreaReductionMatchesOpenCv) {
     }
   }
   EXPECT_GE(cases, 240);  // 36 x 6 drawings, 6 periodic, 3 edge cases, 2 x 4 x 3 cable rectangles
+}
+
+TEST(ContourExtractor, PackedMorphologyMatchesOpenCv) {
+  // open_close_binary must give step 2's two cv::morphologyEx calls pixel for pixel, on ROI
+  // views (OpenCV's first operation reads the parent's pixels around them) and whole masks,
+  // for the default kernels and others (even sizes, one skipped), widths around the 64 px
+  // words, and count the raw pixels as cv::countNonZero.
+  int cases = 0;
+  auto expect_same = [&](const cv::Mat& roi, int ko, int kc, const std::string& what) {
+    BitImage bits;
+    int count = -1;
+    open_close_binary(roi, ko, kc, &bits, &count);
+    cv::Mat ours, theirs = roi.clone();
+    bits.unpack(&ours);
+    if (ko > 0)
+      cv::morphologyEx(roi, theirs, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(ko, ko)));
+    if (kc > 0)
+      cv::morphologyEx(theirs, theirs, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kc, kc)));
+    ASSERT_EQ(ours.size(), theirs.size()) << what;
+    EXPECT_EQ(cv::countNonZero(ours != theirs), 0) << what << " " << roi.cols << "x" << roi.rows << " kernels " << ko
+                                                   << "/" << kc << ": " << cv::countNonZero(ours) << " vs "
+                                                   << cv::countNonZero(theirs) << " px";
+    EXPECT_EQ(count, cv::countNonZero(roi)) << what;
+    ++cases;
+  };
+  std::mt19937 rng(17);
+  const int kernels[][2] = {{3, 5}, {3, 5}, {3, 5}, {1, 1}, {2, 4}, {5, 3}, {7, 9}, {0, 5}, {3, 0}, {11, 15}, {0, 0}, {4, 6}};
+  const int widths[] = {1, 7, 63, 64, 65, 127, 128, 129, 200, 257};
+  for (int t = 0; t < 36; ++t) {
+    cv::Mat m(20 + 7 * t, widths[t % 10] + (t / 10) * 3, CV_8UC1, cv::Scalar(0));
+    std::uniform_int_distribution<int> x(-10, m.cols + 10), y(-10, m.rows + 10), r(1, 15), th(1, 9);
+    for (int k = 0; k < 6; ++k) {
+      cv::line(m, {x(rng), y(rng)}, {x(rng), y(rng)}, cv::Scalar(255), th(rng));
+      cv::circle(m, {x(rng), y(rng)}, r(rng), cv::Scalar(255), k % 2 ? -1 : th(rng));
+    }
+    const int specks = static_cast<int>(m.total() / 20);
+    for (int k = 0; k < specks; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 255;
+    for (int k = 0; k < specks / 4; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 0;
+    const int ko = kernels[t % 12][0], kc = kernels[t % 12][1];
+    expect_same(m, ko, kc, "whole drawing " + std::to_string(t));
+    std::uniform_int_distribution<int> rx(0, m.cols / 2), ry(0, m.rows / 2);
+    const int x0 = t % 4 == 0 ? 0 : rx(rng), y0 = t % 5 == 0 ? 0 : ry(rng);
+    const cv::Rect roi(x0, y0, std::max(1, m.cols - x0 - (t % 3 ? rx(rng) / 2 : 0)),
+                       std::max(1, m.rows - y0 - (t % 2 ? ry(rng) / 2 : 0)));
+    expect_same(m(roi), ko, kc, "ROI of drawing " + std::to_string(t));
+  }
+  cv::Mat full(20, 70, CV_8UC1, cv::Scalar(255)), empty(20, 70, CV_8UC1, cv::Scalar(0));
+  expect_same(full, 3, 5, "full");
+  expect_same(full(cv::Rect(3, 2, 60, 10)), 3, 5, "full ROI");
+  expect_same(empty, 3, 5, "empty");
+  expect_same(cv::Mat(1, 1, CV_8UC1, cv::Scalar(255)), 3, 5, "1x1");
+  // A rendered cable frame (speckle of the noise included) and tracked-size ROIs of it, one at
+  // each image edge.
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  cv::Mat img, mask;
+  cam.render(random_shapes(1, 43)[0], &img);
+  cv::threshold(img, mask, 99, 255, cv::THRESH_BINARY_INV);
+  expect_same(mask, 3, 5, "cable mask");
+  expect_same(mask(cv::Rect(301, 157, 1001, 777)), 3, 5, "cable mask ROI");
+  expect_same(mask(cv::Rect(0, 0, 837, 519)), 3, 5, "cable mask ROI top left");
+  expect_same(mask(cv::Rect(mask.cols - 838, mask.rows - 520, 838, 520)), 3, 5, "cable mask ROI bottom right");
+  EXPECT_EQ(cases, 80);
 }
 
 TEST(ContourExtractor, OptionsValidation) {
