@@ -47,6 +47,7 @@ Eigen::Vector3d ProbeModel::force(const Eigen::Vector3d& d, double E, double nu)
   for (int g : patch_) model.set_constrained_position(g, object_.mesh.nodes[g] + d);
   const fem::StaticStats s = model.solve_static(Eigen::VectorXd::Zero(model.dof_count()), 40, 1e-9);
   ++solves_;
+  newton_ += s.iterations;
   if (!s.converged)
     throw std::runtime_error("ProbeModel: static solve did not converge for d = (" + std::to_string(d.x()) + ", " +
                              std::to_string(d.y()) + ", " + std::to_string(d.z()) + ") m");
@@ -62,6 +63,13 @@ Eigen::VectorXd ProbeModel::response(const std::vector<Eigen::Vector3d>& d, doub
     for (size_t k = 0; k < d.size(); ++k) out.segment<3>(3 * k) = force(d[k], E, nu);
     return out;
   }
+  if (d != gravity_cache_d_) {
+    gravity_cache_.clear();
+    gravity_cache_d_ = d;
+    warm_probe_.clear();
+  }
+  for (const auto& c : gravity_cache_)
+    if (c.E == E && c.nu == nu) return c.response;
   fem::Material m;
   m.youngs_modulus = E;
   m.poisson_ratio = nu;
@@ -69,9 +77,13 @@ Eigen::VectorXd ProbeModel::response(const std::vector<Eigen::Vector3d>& d, doub
   fem::FemOptions fo;
   fo.gravity = gravity_.gravity;
   fem::CorotationalFem model(object_.mesh, m, constrained_, fo);
+  const Eigen::VectorXd zero_v = Eigen::VectorXd::Zero(model.dof_count());
+  const bool warm = warm_probe_.size() == d.size() && warm_nu_ == nu && warm_E_ > 0.0;
+  if (warm) model.set_state(model.rest_positions() + (warm_E_ / E) * (warm_rest_ - model.rest_positions()), zero_v);
   const auto pad_force = [&](const Eigen::Vector3d& dk) {
     const fem::StaticStats s = model.solve_static(Eigen::VectorXd::Zero(model.dof_count()), 60, 1e-9);
     ++solves_;
+    newton_ += s.iterations;
     if (!s.converged)
       throw std::runtime_error("ProbeModel: static solve with gravity did not converge for d = (" + std::to_string(dk.x()) +
                                ", " + std::to_string(dk.y()) + ", " + std::to_string(dk.z()) + ") m");
@@ -82,11 +94,19 @@ Eigen::VectorXd ProbeModel::response(const std::vector<Eigen::Vector3d>& d, doub
   };
   const Eigen::Vector3d f0 = pad_force(Eigen::Vector3d::Zero());
   const Eigen::VectorXd q_rest = model.positions();
+  std::vector<Eigen::VectorXd> probe_states(d.size());
   for (size_t k = 0; k < d.size(); ++k) {
-    model.set_state(q_rest, Eigen::VectorXd::Zero(model.dof_count()));
+    model.set_state(warm ? Eigen::VectorXd(q_rest + (warm_probe_[k] - warm_rest_)) : q_rest, zero_v);
     for (int g : patch_) model.set_constrained_position(g, object_.mesh.nodes[g] + d[k]);
     out.segment<3>(3 * k) = pad_force(d[k]) - f0;
+    probe_states[k] = model.positions();
   }
+  warm_E_ = E;
+  warm_nu_ = nu;
+  warm_rest_ = q_rest;
+  warm_probe_ = std::move(probe_states);
+  if (gravity_cache_.size() >= 4) gravity_cache_.erase(gravity_cache_.begin());
+  gravity_cache_.push_back({E, nu, out});
   return out;
 }
 
@@ -181,8 +201,19 @@ FitResult fit_material(ProbeModel& model, const std::vector<ProbeSample>& sample
   // For a fixed nu (no gravity) the problem is linear in E: start from its closed form (one
   // evaluation); with gravity from the same projection at the initial E.
   if (model.has_gravity()) {
-    const Eigen::VectorXd r = model.response(d, e * kScale, nu);
-    if (r.squaredNorm() > 0.0) e = std::max(e * r.dot(fobs) / r.squaredNorm(), 1e-6);
+    // The Gauss-Newton iteration with the Jacobian R(E)/E, E <- E (R.F)/(R.R), until the step
+    // is below 1e-5 E (it contracts ~100x per step: E is then within ~1e-7, its SE ~1e-2).
+    // Each response starts from the last one's states (ProbeModel), and Ceres below starts at
+    // the fixed point and only confirms it. Ceres from the projection took ~20 responses on
+    // the block (trial steps 1e-5 apart, each a full set of static solves).
+    for (int it = 0; it < o.max_iterations; ++it) {
+      const Eigen::VectorXd r = model.response(d, e * kScale, nu);
+      if (!(r.squaredNorm() > 0.0)) break;
+      const double next = std::max(e * r.dot(fobs) / r.squaredNorm(), 1e-6);
+      const bool done = std::abs(next - e) <= 1e-5 * e;
+      e = next;
+      if (done) break;
+    }
   } else {
     const Eigen::VectorXd u = kScale * model.unit_response(d, nu);
     if (u.squaredNorm() > 0.0) e = std::max(u.dot(fobs) / u.squaredNorm(), 1e-6);

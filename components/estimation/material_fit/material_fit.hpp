@@ -82,7 +82,9 @@ class ProbeModel {
   Eigen::Vector3d force(const Eigen::Vector3d& d, double youngs_modulus, double poisson_ratio);
   /// Stacked unit responses U(d_k; nu) (3K) for E = 1 Pa; cached for the last few nu.
   const Eigen::VectorXd& unit_response(const std::vector<Eigen::Vector3d>& d, double poisson_ratio);
+  /// Static solves so far, and their Newton iterations (each one factorisation): the work.
   int solves() const { return solves_; }
+  int newton_iterations() const { return newton_; }
 
  private:
   fem::BoxObject object_;
@@ -90,7 +92,21 @@ class ProbeModel {
   std::vector<int> constrained_, patch_;
   std::vector<std::pair<double, Eigen::VectorXd>> cache_;
   std::vector<Eigen::Vector3d> cache_d_;
-  int solves_ = 0;
+  // Gravity responses: the last few (E, nu) answered exactly again (Ceres evaluates its final
+  // point more than once), and the last solved states, from which a new E starts: the rest's
+  // sag scaled by E_last / E (a linear sag scales with 1/E) and each probe's field relative to
+  // the rest as it was (at fixed nu it depends on E only through the small sag). The start
+  // changes the Newton path, not the converged state (same tolerance).
+  struct GravityCacheEntry {
+    double E, nu;
+    Eigen::VectorXd response;
+  };
+  std::vector<GravityCacheEntry> gravity_cache_;
+  std::vector<Eigen::Vector3d> gravity_cache_d_;
+  double warm_E_ = 0.0, warm_nu_ = 0.0;
+  Eigen::VectorXd warm_rest_;
+  std::vector<Eigen::VectorXd> warm_probe_;
+  int solves_ = 0, newton_ = 0;
 };
 
 /// Fits E (and nu) to the probes. Non-finite samples are dropped and counted; fewer than 2

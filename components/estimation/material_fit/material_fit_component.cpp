@@ -9,6 +9,7 @@
 // E_fit_Pa, E_se_Pa, nu_fit, residual_N (in foam_calibration.xml the scorer reports them with
 // the truth beside them instead). Invalid / NaN inputs are counted and skipped.
 // Wiring contract: docs/blind_fem.md.
+#include <chrono>
 #include <memory>
 
 // The Eigen-using library headers first (see curvature_fit_component.cpp).
@@ -168,8 +169,11 @@ class MaterialFitComponent : public runtime::Component {
     o.youngs_modulus_initial = E0_value_;
     FitResult r, re;
     try {
+      const auto t0 = std::chrono::steady_clock::now();
       r = fit_material(*model_, collector_->probes(), o);
-      log().info("material fit: {} ({} samples skipped, {} dropped)", r.report, skipped_, collector_->dropped());
+      log().info("material fit: {} ({} samples skipped, {} dropped; {} static solves, {} Newton iterations, {:.1f} s wall)",
+                 r.report, skipped_, collector_->dropped(), model_->solves(), model_->newton_iterations(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       re = r;
       if (estimator_model_) {
         re = fit_material(*estimator_model_, collector_->probes(), o);

@@ -131,9 +131,23 @@ TEST(MaterialFit, GravityModelFitsItsOwnDataAndSoftensTheResponse) {
   EXPECT_GT((rg - rp).norm(), 1e-4 * rp.norm());  // gravity changes the response
   std::vector<ProbeSample> probes;
   for (size_t k = 0; k < d.size(); ++k) probes.push_back({d[k], rg.segment<3>(3 * k)});
+  const int solves_before = grav.solves(), newton_before = grav.newton_iterations();
   const FitResult r = fit_material(grav, probes);
-  std::printf("%s\n", r.report.c_str());
+  const int responses = (grav.solves() - solves_before) / 3, newton = grav.newton_iterations() - newton_before;
+  std::printf("%s; %d responses, %d Newton iterations\n", r.report.c_str(), responses, newton);
   EXPECT_NEAR(r.youngs_modulus, 9000.0, 20.0);
+  // The fit's work: the fixed-point iteration from 10 kPa plus Ceres' confirming step (Ceres
+  // alone from the projection took 11 responses on the block's own mesh, 21 on its r2 model).
+  EXPECT_LE(responses, 5);
+  // A warm-started response is the converged state of a cold one (same tolerance), and a
+  // repeated (E, nu) is answered from the cache without a solve.
+  ProbeModel cold(short_bar(1), g);
+  const Eigen::VectorXd warm_r = grav.response(d, 8000.0, 0.15), cold_r = cold.response(d, 8000.0, 0.15);
+  EXPECT_LT((warm_r - cold_r).norm(), 1e-6 * cold_r.norm());
+  EXPECT_LT(grav.newton_iterations() - newton - newton_before, cold.newton_iterations());
+  const int solves = grav.solves();
+  EXPECT_EQ(grav.response(d, 8000.0, 0.15), warm_r);
+  EXPECT_EQ(grav.solves(), solves);
   FitOptions o;
   o.fit_poisson = true;
   EXPECT_THROW(fit_material(grav, probes, o), std::invalid_argument);
