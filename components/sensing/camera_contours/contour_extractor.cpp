@@ -5,7 +5,7 @@
 #include <time.h>
 
 #if defined(__SSE2__)
-#include <emmintrin.h>
+#include <emmintrin.h>  // SSE2 implies SSE (xmmintrin.h)
 #endif
 
 #include <algorithm>
@@ -50,21 +50,21 @@ class Laps {
 // tracked and a full-frame frame give bit-identical profiles.
 class LazyBlur {
  public:
-  static constexpr int kTile = 32, kHalf = 4, kTaps = 2 * kHalf + 1;
-  /// src: CV_8UC1; value = invert ? 255 - src : src.
-  LazyBlur(const cv::Mat& src, bool invert, cv::Mat* storage) : src_(src), invert_(invert) {
+  static constexpr int kTile = 32, kHalf = 4, kTaps = 2 * kHalf + 1, kTilePx = kTile * kTile;
+  /// src: CV_8UC1; value = invert ? 255 - src : src. *pool: the tiles' storage (kept across
+  /// frames by the caller, one contiguous 4 KiB block per computed tile: a sample touches one
+  /// page, not four rows of a work-rectangle-wide float image).
+  LazyBlur(const cv::Mat& src, bool invert, std::vector<float>* pool) : src_(src), invert_(invert), pool_(pool) {
     CV_Assert(src.type() == CV_8UC1);
     const cv::Mat k = cv::getGaussianKernel(kTaps, 1.0, CV_32F);
     for (int i = 0; i < kTaps; ++i) kernel_[i] = k.at<float>(i);
     tiles_x_ = (src.cols + kTile - 1) / kTile;
     tiles_y_ = (src.rows + kTile - 1) / kTile;
-    done_.assign(static_cast<size_t>(tiles_x_) * tiles_y_, 0);
-    storage->create(src.size(), CV_32F);  // filled tile by tile, never read unfilled
-    img_ = *storage;
+    index_.assign(static_cast<size_t>(tiles_x_) * tiles_y_, -1);
   }
   int cols() const { return src_.cols; }
   int rows() const { return src_.rows; }
-  int tiles_done() const { return static_cast<int>(std::count(done_.begin(), done_.end(), 1)); }
+  int tiles_done() const { return used_; }
 
   /// Bilinear sample at (x, y) (source coordinates); NaN outside.
   float sample(double x, double y) {
@@ -72,18 +72,22 @@ class LazyBlur {
     if (cols < 2 || rows < 2 || x < 0 || y < 0 || x > cols - 1 || y > rows - 1)
       return std::numeric_limits<float>::quiet_NaN();
     const int x0 = std::min(static_cast<int>(x), cols - 2), y0 = std::min(static_cast<int>(y), rows - 2);
-    const int tx0 = x0 / kTile, ty0 = y0 / kTile, tx1 = (x0 + 1) / kTile, ty1 = (y0 + 1) / kTile;
-    ensure(tx0, ty0);
-    if (tx1 != tx0) ensure(tx1, ty0);
-    if (ty1 != ty0) {
-      ensure(tx0, ty1);
-      if (tx1 != tx0) ensure(tx1, ty1);
+    const int ix = x0 & (kTile - 1), iy = y0 & (kTile - 1);
+    float v00, v01, v10, v11;
+    if (ix < kTile - 1 && iy < kTile - 1) {  // the four pixels in one tile
+      const float* t = tile(x0 / kTile, y0 / kTile) + iy * kTile + ix;
+      v00 = t[0];
+      v01 = t[1];
+      v10 = t[kTile];
+      v11 = t[kTile + 1];
+    } else {
+      v00 = at(x0, y0);
+      v01 = at(x0 + 1, y0);
+      v10 = at(x0, y0 + 1);
+      v11 = at(x0 + 1, y0 + 1);
     }
     const double fx = x - x0, fy = y - y0;
-    const float* r0 = img_.ptr<float>(y0);
-    const float* r1 = img_.ptr<float>(y0 + 1);
-    return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-                              fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
+    return static_cast<float>((1 - fy) * ((1 - fx) * v00 + fx * v01) + fy * ((1 - fx) * v10 + fx * v11));
   }
 
  private:
@@ -92,16 +96,21 @@ class LazyBlur {
     while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
     return i;
   }
-  void ensure(int tx, int ty) {
-    std::uint8_t& d = done_[static_cast<size_t>(ty) * tiles_x_ + tx];
-    if (!d) {
-      compute(tx, ty);
-      d = 1;
+  float at(int x, int y) { return tile(x / kTile, y / kTile)[(y % kTile) * kTile + x % kTile]; }
+  const float* tile(int tx, int ty) {
+    int& k = index_[static_cast<size_t>(ty) * tiles_x_ + tx];
+    if (k < 0) {
+      k = used_++;
+      if (pool_->size() < static_cast<size_t>(used_) * kTilePx) pool_->resize(static_cast<size_t>(used_ + 16) * kTilePx);
+      compute(tx, ty, pool_->data() + static_cast<size_t>(k) * kTilePx);
     }
+    return pool_->data() + static_cast<size_t>(k) * kTilePx;
   }
-  void compute(int tx, int ty) {
+  // The tile's pixels: row pass then column pass, taps in order (the accumulators of 8
+  // outputs stay in registers; per pixel the same operations in the same order as ever).
+  void compute(int tx, int ty, float* out) {
     constexpr int W = kTile + 2 * kHalf;
-    float in[W][W], rows[W][kTile], out[kTile][kTile];
+    alignas(16) float in[W][W], rows[W][kTile];
     const int x0 = tx * kTile - kHalf, y0 = ty * kTile - kHalf;
     std::uint8_t raw[W][W];
     if (x0 >= 0 && x0 + W <= src_.cols) {  // no column reflected
@@ -117,26 +126,56 @@ class LazyBlur {
     const float a = invert_ ? -1.0f : 1.0f, b = invert_ ? 255.0f : 0.0f;
     for (int i = 0; i < W; ++i)
       for (int j = 0; j < W; ++j) in[i][j] = a * static_cast<float>(raw[i][j]) + b;  // exact: integers
-    for (int i = 0; i < W; ++i) {
-      for (int x = 0; x < kTile; ++x) rows[i][x] = kernel_[0] * in[i][x];
-      for (int k = 1; k < kTaps; ++k)
-        for (int x = 0; x < kTile; ++x) rows[i][x] += kernel_[k] * in[i][x + k];
-    }
-    for (int y = 0; y < kTile; ++y) {
-      for (int x = 0; x < kTile; ++x) out[y][x] = kernel_[0] * rows[y][x];
-      for (int k = 1; k < kTaps; ++k)
-        for (int x = 0; x < kTile; ++x) out[y][x] += kernel_[k] * rows[y + k][x];
-    }
-    const int bx = tx * kTile, by = ty * kTile;
-    const int w = std::min(kTile, src_.cols - bx), h = std::min(kTile, src_.rows - by);
-    for (int y = 0; y < h; ++y) std::memcpy(img_.ptr<float>(by + y) + bx, out[y], sizeof(float) * w);
+#if defined(__SSE2__)
+    // out = k0 * v0; out = out + k * v for the other taps: _mm_mul_ps / _mm_add_ps are the
+    // scalar float operations, four lanes at a time.
+    constexpr int B = 8;
+    for (int i = 0; i < W; ++i)
+      for (int x = 0; x < kTile; x += B) {
+        __m128 lo = _mm_mul_ps(_mm_set1_ps(kernel_[0]), _mm_loadu_ps(&in[i][x]));
+        __m128 hi = _mm_mul_ps(_mm_set1_ps(kernel_[0]), _mm_loadu_ps(&in[i][x + 4]));
+        for (int k = 1; k < kTaps; ++k) {
+          const __m128 kk = _mm_set1_ps(kernel_[k]);
+          lo = _mm_add_ps(lo, _mm_mul_ps(kk, _mm_loadu_ps(&in[i][x + k])));
+          hi = _mm_add_ps(hi, _mm_mul_ps(kk, _mm_loadu_ps(&in[i][x + k + 4])));
+        }
+        _mm_store_ps(&rows[i][x], lo);
+        _mm_store_ps(&rows[i][x + 4], hi);
+      }
+    for (int y = 0; y < kTile; ++y)
+      for (int x = 0; x < kTile; x += B) {
+        __m128 lo = _mm_mul_ps(_mm_set1_ps(kernel_[0]), _mm_load_ps(&rows[y][x]));
+        __m128 hi = _mm_mul_ps(_mm_set1_ps(kernel_[0]), _mm_load_ps(&rows[y][x + 4]));
+        for (int k = 1; k < kTaps; ++k) {
+          const __m128 kk = _mm_set1_ps(kernel_[k]);
+          lo = _mm_add_ps(lo, _mm_mul_ps(kk, _mm_load_ps(&rows[y + k][x])));
+          hi = _mm_add_ps(hi, _mm_mul_ps(kk, _mm_load_ps(&rows[y + k][x + 4])));
+        }
+        _mm_storeu_ps(out + y * kTile + x, lo);
+        _mm_storeu_ps(out + y * kTile + x + 4, hi);
+      }
+#else
+    for (int i = 0; i < W; ++i)
+      for (int x = 0; x < kTile; ++x) {
+        float acc = kernel_[0] * in[i][x];
+        for (int k = 1; k < kTaps; ++k) acc += kernel_[k] * in[i][x + k];
+        rows[i][x] = acc;
+      }
+    for (int y = 0; y < kTile; ++y)
+      for (int x = 0; x < kTile; ++x) {
+        float acc = kernel_[0] * rows[y][x];
+        for (int k = 1; k < kTaps; ++k) acc += kernel_[k] * rows[y + k][x];
+        out[y * kTile + x] = acc;
+      }
+#endif
   }
 
-  cv::Mat src_, img_;
+  cv::Mat src_;
   bool invert_;
+  std::vector<float>* pool_;
   float kernel_[kTaps];
-  int tiles_x_ = 0, tiles_y_ = 0;
-  std::vector<std::uint8_t> done_;
+  int tiles_x_ = 0, tiles_y_ = 0, used_ = 0;
+  std::vector<int> index_;
 };
 
 double median(std::vector<float>& v) {
@@ -469,8 +508,16 @@ inline std::uint64_t pack64(const std::uint8_t* p) {
 
 }  // namespace
 
-void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitImage* out, int* raw_count) {
-  CV_Assert(mask_roi.type() == CV_8UC1 && open_px >= 0 && open_px <= 51 && close_px >= 0 && close_px <= 51);
+namespace {
+
+// open_close_binary's work for a W x H region at `ofs` of a parent of size `whole` (the
+// parent's pixels around the region are the first operation's input there; outside the parent
+// its border value): fast(py, px) = the 64 parent pixels px.. of row py (all inside the
+// parent), pixel(py, px) = one parent pixel.
+template <class Fast, class Pixel>
+void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, int close_px, const Fast& fast,
+                     const Pixel& pixel, BitImage* out, int* raw_count) {
+  CV_Assert(open_px >= 0 && open_px <= 51 && close_px >= 0 && close_px <= 51);
   struct Op {
     Spans k;
     bool erode;
@@ -488,13 +535,7 @@ void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitIm
   }
   int pad = 1;
   for (const Op& op : ops) pad = std::max(pad, op.k.reach_y);
-  const int W = mask_roi.cols, H = mask_roi.rows;
-  // The first operation's input: the ROI and (for the opening) the parent's pixels around it;
-  // outside them the first operation's border value.
   const bool outside = !ops.empty() && ops[0].erode;
-  cv::Size whole(W, H);
-  cv::Point ofs(0, 0);
-  if (open_px > 0) mask_roi.locateROI(whole, ofs);  // without an opening: the closing of a copy
   static thread_local BitImage a, b;
   static thread_local std::vector<std::uint64_t> hbuf;
   BitImage* src = ops.empty() ? out : &a;
@@ -507,18 +548,17 @@ void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitIm
       std::fill(r - 1, r + src->words + 1, outside ? ~0ull : 0ull);
       continue;
     }
-    const std::uint8_t* s = mask_roi.ptr<std::uint8_t>(0) + static_cast<std::ptrdiff_t>(y) * mask_roi.step[0];
-    // Words [q_fast0, q_fast1) lie inside the parent's row: 64 bytes at a time.
+    // Words [q_fast0, q_fast1) lie inside the parent's row.
     const int q_fast0 = std::max(-1, (-ofs.x + 63) >> 6), q_fast1 = std::min(src->words + 1, (whole.width - ofs.x) >> 6);
     for (int q = -1; q <= src->words; ++q) {
       const int x0 = 64 * q;
       std::uint64_t v = 0;
       if (q >= q_fast0 && q < q_fast1) {
-        v = pack64(s + x0);
+        v = fast(py, ofs.x + x0);
       } else {
         for (int k = 0; k < 64; ++k) {
           const int px = ofs.x + x0 + k;
-          const bool on = (px < 0 || px >= whole.width) ? outside : s[x0 + k] != 0;
+          const bool on = (px < 0 || px >= whole.width) ? outside : pixel(py, px);
           v |= static_cast<std::uint64_t>(on) << k;
         }
       }
@@ -538,6 +578,80 @@ void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitIm
     morph_op(*in, ops[i].k, ops[i].erode, dst, &hbuf);
     in = dst;
   }
+}
+
+}  // namespace
+
+void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitImage* out, int* raw_count) {
+  CV_Assert(mask_roi.type() == CV_8UC1);
+  const int W = mask_roi.cols, H = mask_roi.rows;
+  cv::Size whole(W, H);
+  cv::Point ofs(0, 0);
+  if (open_px > 0) mask_roi.locateROI(whole, ofs);  // without an opening: the closing of a copy
+  // Row py of the parent (pointer arithmetic from the ROI's first pixel: the parent's rows
+  // share its step).
+  const auto parent_row = [&](int py) {
+    return mask_roi.data + static_cast<std::ptrdiff_t>(py - ofs.y) * static_cast<std::ptrdiff_t>(mask_roi.step[0]) -
+           ofs.x;
+  };
+  open_close_impl(
+      W, H, whole, ofs, open_px, close_px, [&](int py, int px) { return pack64(parent_row(py) + px); },
+      [&](int py, int px) { return parent_row(py)[px] != 0; }, out, raw_count);
+}
+
+void open_close_binary(const BitImage& mask, const cv::Rect& area, int open_px, int close_px, BitImage* out,
+                       int* raw_count) {
+  CV_Assert(area.x >= 0 && area.y >= 0 && area.x + area.width <= mask.cols && area.y + area.height <= mask.rows);
+  const cv::Size whole = open_px > 0 ? cv::Size(mask.cols, mask.rows) : area.size();
+  const cv::Point ofs = open_px > 0 ? area.tl() : cv::Point(0, 0);
+  const cv::Point base = area.tl() - ofs;  // parent coordinates -> mask coordinates
+  open_close_impl(
+      area.width, area.height, whole, ofs, open_px, close_px,
+      [&](int py, int px) {
+        const std::uint64_t* r = mask.row(py + base.y);
+        const int pos = px + base.x, i = pos >> 6, sh = pos & 63;
+        return sh ? (r[i] >> sh) | (r[i + 1] << (64 - sh)) : r[i];
+      },
+      [&](int py, int px) {
+        const int pos = px + base.x;
+        return (mask.row(py + base.y)[pos >> 6] >> (pos & 63) & 1) != 0;
+      },
+      out, raw_count);
+}
+
+int pack_below(const cv::Mat& gray, int threshold, BitImage* out) {
+  CV_Assert(gray.type() == CV_8UC1 && threshold >= 1 && threshold <= 256);
+  out->reset(gray.cols, gray.rows, 0);
+  int count = 0;
+  const int full = gray.cols / 64;
+#if defined(__SSE2__)
+  const __m128i t = _mm_set1_epi8(static_cast<char>(threshold - 1));
+#endif
+  for (int y = 0; y < gray.rows; ++y) {
+    const std::uint8_t* g = gray.ptr<std::uint8_t>(y);
+    std::uint64_t* r = out->row(y);
+    for (int q = 0; q < full; ++q) {
+      std::uint64_t v = 0;
+#if defined(__SSE2__)
+      for (int i = 0; i < 4; ++i) {  // g <= threshold - 1  <=>  min(g, threshold - 1) == g
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(g + 64 * q + 16 * i));
+        v |= static_cast<std::uint64_t>(static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_min_epu8(b, t), b))))
+             << (16 * i);
+      }
+#else
+      for (int k = 0; k < 64; ++k) v |= static_cast<std::uint64_t>(g[64 * q + k] < threshold) << k;
+#endif
+      r[q] = v;
+      count += __builtin_popcountll(v);
+    }
+    if (full < out->words) {  // the tail: bits of x >= cols stay 0
+      std::uint64_t v = 0;
+      for (int x = 64 * full; x < gray.cols; ++x) v |= static_cast<std::uint64_t>(g[x] < threshold) << (x - 64 * full);
+      r[full] = v;
+      count += __builtin_popcountll(v);
+    }
+  }
+  return count;
 }
 
 void ConnectedRuns::paint(int c, const cv::Rect& rect, cv::Mat* out) const {
@@ -829,7 +943,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
   // 2. Morphology (of the raw mask in `area`), on packed bits; the count of its raw pixels
   // comes with the packing.
   int raw_in_area = 0;
-  open_close_binary(mask_(area), o.open_kernel_px, o.close_kernel_px, &bits_, &raw_in_area);
+  open_close_binary(frame_bits_, area, o.open_kernel_px, o.close_kernel_px, &bits_, &raw_in_area);
   laps.lap(&times->morphology);
 
   // 3. Candidates.
@@ -969,7 +1083,7 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
       const int n2 = std::max(2, static_cast<int>(std::round(polyline_length(pts) / 2.0)) + 1);
       pts = resample_by_arc_length(pts, n2);
       // Profile source: darkness (gray) or the blurred colour mask (hsv), with its levels.
-      LazyBlur dark(o.mode == "gray" ? gray_(work) : mask_(work), o.mode == "gray", &dark_);
+      LazyBlur dark(o.mode == "gray" ? gray_(work) : mask_(work), o.mode == "gray", &tiles_);
       // Levels: darkness on the path, and beside the cable (width/2 + 4 px off the path).
       std::vector<float> inside, outside;
       for (size_t i = 0; i < pts.size(); ++i) {
@@ -1165,18 +1279,23 @@ ContourResult ContourExtractor::extract(const cv::Mat& image, ContourStageTimes*
                             image.cols, image.rows));
   const cv::Mat view = image(roi);
 
-  // 1. Segmentation of the whole region (mask_: cable = 255, kept raw: it is the hsv profile
-  // source) and the "darkness" source for the sub-pixel step.
+  // 1. Segmentation of the whole region into frame_bits_ (packed, cable = 1) with its count;
+  // in hsv mode also mask_ (0 / 255: the hsv profile source). Gray mode with a fixed threshold
+  // packs the gray image directly (no byte mask).
   cv::Mat source;  // CV_8U: high = cable-like
+  int raw_count = 0;
   if (o.mode == "gray") {
     if (view.channels() == 3)
       cv::cvtColor(view, gray_, cv::COLOR_BGR2GRAY);
     else
       gray_ = view;
-    if (o.gray_threshold == 0)
-      cv::threshold(gray_, mask_, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
-    else
-      cv::threshold(gray_, mask_, o.gray_threshold - 1, 255, cv::THRESH_BINARY_INV);
+    if (o.gray_threshold == 0) {
+      const double t = cv::threshold(gray_, mask_, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+      // mask = gray <= t (t integer for 8 bits): the same bits as packing mask_.
+      raw_count = pack_below(gray_, static_cast<int>(t) + 1, &frame_bits_);
+    } else {
+      raw_count = pack_below(gray_, o.gray_threshold, &frame_bits_);
+    }
   } else {
     cv::cvtColor(view, tmp_, cv::COLOR_BGR2HSV);
     cv::inRange(tmp_, cv::Scalar(o.hsv_low[0], o.hsv_low[1], o.hsv_low[2]),
@@ -1187,9 +1306,9 @@ ContourResult ContourExtractor::extract(const cv::Mat& image, ContourStageTimes*
                   cv::Scalar(179, o.hsv_high[1], o.hsv_high[2]), wrap);
       mask_ |= wrap;
     }
+    open_close_binary(mask_, 0, 0, &frame_bits_, &raw_count);  // packed; mask_ stays the profile source
   }
   const double roi_area = static_cast<double>(roi.area());
-  const int raw_count = cv::countNonZero(mask_);
   const double raw_fraction = raw_count / roi_area;
   laps.lap(&times->segmentation);
   if (raw_fraction > o.max_area_fraction)

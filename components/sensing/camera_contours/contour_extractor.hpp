@@ -80,6 +80,16 @@ struct BitImage {
 /// grey-level minima / maxima); kernels 0..51 px. *raw_count = the non-zero pixels of mask_roi
 /// (= cv::countNonZero). On a tracked frame's rectangle 0.05-0.15 ms against OpenCV's 0.75-1.1.
 void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitImage* out, int* raw_count = nullptr);
+/// The same for the ROI `area` of a packed parent mask: = open_close_binary(m(area), ...) with
+/// m = the unpacked mask (pinned by the same test).
+void open_close_binary(const BitImage& mask, const cv::Rect& area, int open_px, int close_px, BitImage* out,
+                       int* raw_count = nullptr);
+
+/// *out = (gray < threshold) of a CV_8UC1 image, packed (tail bits 0) = cv::threshold(gray, m,
+/// threshold - 1, 255, THRESH_BINARY_INV) (pinned by a test); returns the count of set bits.
+/// threshold in [1, 256]. Step 1 in gray mode: one read of the frame, 1/8 of it written, no
+/// separate count pass.
+int pack_below(const cv::Mat& gray, int threshold, BitImage* out);
 
 /// 8-connected components of a CV_8UC1 mask (non-zero = foreground) as runs of foreground
 /// pixels per row joined by union-find: the same components, areas and bounding boxes as
@@ -224,8 +234,9 @@ class ContourExtractor {
   int consecutive_rejections_ = 0;
   std::optional<cv::Point2d> reference_;
   // Scratch buffers reused across frames.
-  cv::Mat gray_, mask_, morph_, tmp_, tmp_small_, comp_, skel_, dark_;
-  BitImage bits_;
+  cv::Mat gray_, mask_, tmp_, tmp_small_, comp_, skel_;
+  std::vector<float> tiles_;  // step 5's blurred tiles
+  BitImage frame_bits_, bits_;  // step 1's mask of the region, step 2's result
   ConnectedRuns runs_;
   std::vector<ConnectedRuns::Run> cand_runs_;
 };

@@ -623,12 +623,18 @@ TEST(ContourExtractor, PackedMorphologyMatchesOpenCv) {
   // for the default kernels and others (even sizes, one skipped), widths around the 64 px
   // words, and count the raw pixels as cv::countNonZero.
   int cases = 0;
-  auto expect_same = [&](const cv::Mat& roi, int ko, int kc, const std::string& what) {
-    BitImage bits;
-    int count = -1;
+  auto expect_same = [&](const cv::Mat& parent, const cv::Rect& area, int ko, int kc, const std::string& what) {
+    const cv::Mat roi = parent(area);
+    BitImage bits, packed, from_packed;
+    int count = -1, count_packed = -1;
     open_close_binary(roi, ko, kc, &bits, &count);
-    cv::Mat ours, theirs = roi.clone();
+    open_close_binary(parent, 0, 0, &packed);  // the packed parent: the same result from its bits
+    open_close_binary(packed, area, ko, kc, &from_packed, &count_packed);
+    cv::Mat ours, ours_packed, theirs = roi.clone();
     bits.unpack(&ours);
+    from_packed.unpack(&ours_packed);
+    EXPECT_EQ(cv::countNonZero(ours != ours_packed), 0) << what << " from the packed parent";
+    EXPECT_EQ(count_packed, count) << what;
     if (ko > 0)
       cv::morphologyEx(roi, theirs, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(ko, ko)));
     if (kc > 0)
@@ -654,29 +660,62 @@ TEST(ContourExtractor, PackedMorphologyMatchesOpenCv) {
     for (int k = 0; k < specks; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 255;
     for (int k = 0; k < specks / 4; ++k) m.at<std::uint8_t>(std::abs(y(rng)) % m.rows, std::abs(x(rng)) % m.cols) = 0;
     const int ko = kernels[t % 12][0], kc = kernels[t % 12][1];
-    expect_same(m, ko, kc, "whole drawing " + std::to_string(t));
+    expect_same(m, cv::Rect(0, 0, m.cols, m.rows), ko, kc, "whole drawing " + std::to_string(t));
     std::uniform_int_distribution<int> rx(0, m.cols / 2), ry(0, m.rows / 2);
     const int x0 = t % 4 == 0 ? 0 : rx(rng), y0 = t % 5 == 0 ? 0 : ry(rng);
     const cv::Rect roi(x0, y0, std::max(1, m.cols - x0 - (t % 3 ? rx(rng) / 2 : 0)),
                        std::max(1, m.rows - y0 - (t % 2 ? ry(rng) / 2 : 0)));
-    expect_same(m(roi), ko, kc, "ROI of drawing " + std::to_string(t));
+    expect_same(m, roi, ko, kc, "ROI of drawing " + std::to_string(t));
   }
   cv::Mat full(20, 70, CV_8UC1, cv::Scalar(255)), empty(20, 70, CV_8UC1, cv::Scalar(0));
-  expect_same(full, 3, 5, "full");
-  expect_same(full(cv::Rect(3, 2, 60, 10)), 3, 5, "full ROI");
-  expect_same(empty, 3, 5, "empty");
-  expect_same(cv::Mat(1, 1, CV_8UC1, cv::Scalar(255)), 3, 5, "1x1");
+  expect_same(full, cv::Rect(0, 0, 70, 20), 3, 5, "full");
+  expect_same(full, cv::Rect(3, 2, 60, 10), 3, 5, "full ROI");
+  expect_same(empty, cv::Rect(0, 0, 70, 20), 3, 5, "empty");
+  expect_same(cv::Mat(1, 1, CV_8UC1, cv::Scalar(255)), cv::Rect(0, 0, 1, 1), 3, 5, "1x1");
   // A rendered cable frame (speckle of the noise included) and tracked-size ROIs of it, one at
   // each image edge.
   CableCamera cam(CameraOptions{}, RenderOptions{});
   cv::Mat img, mask;
   cam.render(random_shapes(1, 43)[0], &img);
   cv::threshold(img, mask, 99, 255, cv::THRESH_BINARY_INV);
-  expect_same(mask, 3, 5, "cable mask");
-  expect_same(mask(cv::Rect(301, 157, 1001, 777)), 3, 5, "cable mask ROI");
-  expect_same(mask(cv::Rect(0, 0, 837, 519)), 3, 5, "cable mask ROI top left");
-  expect_same(mask(cv::Rect(mask.cols - 838, mask.rows - 520, 838, 520)), 3, 5, "cable mask ROI bottom right");
+  expect_same(mask, cv::Rect(0, 0, mask.cols, mask.rows), 3, 5, "cable mask");
+  expect_same(mask, cv::Rect(301, 157, 1001, 777), 3, 5, "cable mask ROI");
+  expect_same(mask, cv::Rect(0, 0, 837, 519), 3, 5, "cable mask ROI top left");
+  expect_same(mask, cv::Rect(mask.cols - 838, mask.rows - 520, 838, 520), 3, 5, "cable mask ROI bottom right");
   EXPECT_EQ(cases, 80);
+}
+
+TEST(ContourExtractor, PackedSegmentationMatchesOpenCv) {
+  // pack_below must give cv::threshold(gray, threshold - 1, THRESH_BINARY_INV) bit for bit and
+  // its count (cv::countNonZero), for thresholds at the ends and widths around the 64 px words.
+  std::mt19937 rng(23);
+  std::uniform_int_distribution<int> v(0, 255);
+  int cases = 0;
+  for (const int w : {1, 13, 63, 64, 65, 128, 191, 300}) {
+    cv::Mat g(17, w, CV_8UC1);
+    for (int y = 0; y < g.rows; ++y)
+      for (int x = 0; x < g.cols; ++x) g.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(v(rng));
+    for (const int t : {1, 2, 100, 128, 129, 255, 256}) {
+      BitImage bits;
+      const int count = pack_below(g, t, &bits);
+      cv::Mat ours, theirs;
+      bits.unpack(&ours);
+      cv::threshold(g, theirs, t - 1, 255, cv::THRESH_BINARY_INV);
+      EXPECT_EQ(cv::countNonZero(ours != theirs), 0) << w << " px wide, threshold " << t;
+      EXPECT_EQ(count, cv::countNonZero(theirs)) << w << " px wide, threshold " << t;
+      ++cases;
+    }
+  }
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  cv::Mat img, theirs, ours;
+  cam.render(random_shapes(1, 47)[0], &img);
+  BitImage bits;
+  const int count = pack_below(img, 100, &bits);
+  bits.unpack(&ours);
+  cv::threshold(img, theirs, 99, 255, cv::THRESH_BINARY_INV);
+  EXPECT_EQ(cv::countNonZero(ours != theirs), 0) << "cable frame";
+  EXPECT_EQ(count, cv::countNonZero(theirs)) << "cable frame";
+  EXPECT_EQ(cases, 56);
 }
 
 TEST(ContourExtractor, OptionsValidation) {
