@@ -24,7 +24,8 @@
   and goes into the record.
   Result: E_fit_Pa, E_se_Pa, nu_fit, residual_N, probes, E_model_Pa, E_true_small_strain_Pa (the
   scorer's, from truth/foam/material), E_error_pct, E_error_se, E_model_error_pct. Success iff
-  |E_error_pct| <= tolerance_pct. The refined model's fit takes ~1 min of wall time.
+  |E_error_pct| <= tolerance_pct. The refined model's fit: 5 responses of (probes + 1) static solves
+  (docs/blind_fem.md: 1.5 min for the block's r2 model at load 14).
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="foam_calibration" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
@@ -44,6 +45,7 @@
   <arg name="settle" default="2.0" doc="material_fit: still this long before averaging, s (foam creeps: relaxation times of ~0.5 s are typical)"/>
   <arg name="window" default="1.0" doc="material_fit: averaging window per probe, s"/>
   <arg name="model_refine" default="3" doc="material_fit: the material model's mesh, the estimator's refined this many times (3: finer than the bench's; 1: the estimator's own, fast)"/>
+  <arg name="model_max_nodes" default="4000" doc="material_fit: the finest refinement up to model_refine with at most this many nodes (the fit's work: bar r3 3283 nodes, block r2 2185, block r3 6664 would be 3x the unknowns); 0: no cap"/>
   <arg name="gravity" default="0 0 -9.81" doc="material_fit: gravity in the object frame (the rig holds it z up), m/s^2; '0 0 0': none"/>
   <arg name="estimator_gravity" default="0 0 -9.81" doc="material_fit: the gravity the estimator runs with (foam_sensing / foam_pose_control default: '0 0 -9.81', grasp rigid); its effective E is fitted on its mesh with it; '0 0 0' for the seed's gravity-free chain (grasp:=force)"/>
   <arg name="fit_poisson" default="false" doc="material_fit: fit nu too"/>
@@ -76,6 +78,7 @@
     <param name="settle" value="$(arg settle)"/>
     <param name="window" value="$(arg window)"/>
     <param name="model_refine" value="$(arg model_refine)"/>
+    <param name="model_max_nodes" value="$(arg model_max_nodes)"/>
     <param name="gravity" value="$(arg gravity)"/>
     <param name="estimator_gravity" value="$(arg estimator_gravity)"/>
     <param name="fit_poisson" value="$(arg fit_poisson)"/>

@@ -389,8 +389,15 @@ int main(int argc, char** argv) {
       const std::vector<std::string> common = {"object:=" + object, "material:=" + material,
                                                fmt::format("seed:={}", o.seed)};
       if (o.calibrate) {
-        c.calibration = runner.run("foam_calibration.xml", common, fmt::format("cal_{}_{}", object, material), 40.0,
-                                   fmt::format("calibration {} {}", object, material));
+        // The run's length is its scorer's deadline (no fitted material by then: failure), and
+        // the wall budget follows from it as for every run: the fit runs in wall time while
+        // the lockstep goes on without it, so a budget from the probing schedule alone (40 s)
+        // cut the block's calibration off before its fit answered.
+        constexpr double kCalibrationDeadline = 120.0;  // s sim, foam_calibration.xml's default
+        std::vector<std::string> args = common;
+        args.push_back(fmt::format("duration:={:g}", kCalibrationDeadline));
+        c.calibration = runner.run("foam_calibration.xml", args, fmt::format("cal_{}_{}", object, material),
+                                   kCalibrationDeadline, fmt::format("calibration {} {}", object, material));
       }
       for (std::size_t p = 0; o.sensing && p < poses(object).size(); ++p) {
         if (!o.poses.empty() && std::find(o.poses.begin(), o.poses.end(), static_cast<int>(p + 1)) == o.poses.end())

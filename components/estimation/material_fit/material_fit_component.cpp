@@ -44,6 +44,11 @@ class MaterialFitComponent : public runtime::Component {
                                       "fit on the estimator's mesh refined this many times (1: the estimator's own "
                                       "model, its effective E; 2+: closer to the continuum modulus)")
                         .range(1, 4);
+    model_max_nodes_ = declare_parameter("model_max_nodes", 0,
+                                         "work cap of the material model: the finest refinement up to model_refine "
+                                         "whose mesh has at most this many nodes (a static solve's factorisation "
+                                         "grows faster than the node count); 0: no cap")
+                           .range(0, 1000000);
     gravity_ = declare_parameter("gravity", std::vector<double>{0.0, 0.0, 0.0},
                                  "gravity in the object frame for the material fit (rig: object z up, '0 0 -9.81'; 0: "
                                  "none); with the catalogue density")
@@ -93,8 +98,15 @@ class MaterialFitComponent : public runtime::Component {
     collector_ = std::make_unique<ProbeCollector>(c);
     fem::BoxObject obj;
     try {
-      if (*model_refine_ > 1) {
-        obj = fem::make_object(*object_, static_cast<int>(*model_refine_));
+      int refine = static_cast<int>(*model_refine_);
+      while (refine > 1 && *model_max_nodes_ > 0 && fem::make_object(*object_, refine).mesh.node_count() > *model_max_nodes_)
+        --refine;
+      if (refine != *model_refine_)
+        log().info("model_refine {} -> {}: the {} mesh at {} has more than model_max_nodes {} nodes", *model_refine_,
+                   refine, *object_, *model_refine_, *model_max_nodes_);
+      refine_used_ = refine;
+      if (refine > 1) {
+        obj = fem::make_object(*object_, refine);
       } else {
         const std::string prefix =
             mesh_prefix_->empty() ? fem::shipped_mesh_dir() + "/" + *object_ : std::string(*mesh_prefix_);
@@ -106,7 +118,7 @@ class MaterialFitComponent : public runtime::Component {
     ProbeGravity g;
     g.gravity = Eigen::Vector3d((*gravity_)[0], (*gravity_)[1], (*gravity_)[2]);
     g.density = density_value_;
-    log().info("material model: {} refine {}: {} nodes, {} tets, gravity ({}, {}, {}) m/s^2", *object_, *model_refine_,
+    log().info("material model: {} refine {}: {} nodes, {} tets, gravity ({}, {}, {}) m/s^2", *object_, refine_used_,
                obj.mesh.node_count(), obj.mesh.tet_count(), g.gravity.x(), g.gravity.y(), g.gravity.z());
     model_ = std::make_unique<ProbeModel>(std::move(obj), g);
     // The estimator's model (its shipped mesh, the gravity it runs with: fem_deformation's own
@@ -115,7 +127,7 @@ class MaterialFitComponent : public runtime::Component {
     ge.gravity = Eigen::Vector3d((*estimator_gravity_)[0], (*estimator_gravity_)[1], (*estimator_gravity_)[2]);
     ge.density = density_value_;
     estimator_g_ = ge.enabled() ? ge.gravity : Eigen::Vector3d::Zero();
-    if (*model_refine_ > 1 || ge.gravity != g.gravity) {
+    if (refine_used_ > 1 || ge.gravity != g.gravity) {
       const std::string prefix =
           mesh_prefix_->empty() ? fem::shipped_mesh_dir() + "/" + *object_ : std::string(*mesh_prefix_);
       try {
@@ -226,7 +238,8 @@ class MaterialFitComponent : public runtime::Component {
   std::unique_ptr<ProbeModel> estimator_model_;
   runtime::Param<std::string> object_, mesh_prefix_, result_file_, foam_;
   double density_value_ = 26.0, E0_value_ = 1e4;
-  runtime::Param<std::int64_t> model_refine_, probes_;
+  runtime::Param<std::int64_t> model_refine_, model_max_nodes_, probes_;
+  int refine_used_ = 1;
   runtime::Param<bool> fit_poisson_, report_result_;
   runtime::Param<double> nu_, density_, E0_, still_, settle_, window_, min_move_;
   std::unique_ptr<ProbeCollector> collector_;
