@@ -42,7 +42,8 @@
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
   <arg name="camera" default="true" doc="true: the overhead camera and the shape observer (dissimilarity_measured_mm); false: neither (the bench renders no frame without a reader)"/>
   <arg name="camera_rate" default="5" doc="overhead camera frame rate, Hz (sim)"/>
-  <arg name="camera_latency" default="0" doc="overhead camera: exposure to delivery, s (sim); > 0: the frame is rendered meanwhile on a thread of its own, off the exposure instant's lockstep round (docs/dough.md Speed: no gain measured on a loaded machine); 0: rendered and delivered in that round"/>
+  <arg name="camera_latency" default="0.1" doc="overhead camera: exposure to delivery, s (sim), shorter than 1/camera_rate (lower it for camera_rate &gt;= 10); &gt; 0: the frame is rendered meanwhile on a thread of its own, off the lockstep rounds (docs/dough.md Speed); 0: rendered and delivered in the exposure instant's round. The same figures as 0 while camera_latency + 1/20 s &lt; 1/camera_rate"/>
+  <arg name="observer_threaded" default="true" doc="shape observer: true: each frame processed on a thread of its own, its outputs written at the next 20 Hz instant after the frame arrived (off the lockstep rounds); false: in the round that delivers the frame"/>
 
   <component name="bench" type="dough_bench">
     <param name="arms" value="$(arg contacts)"/>
@@ -71,6 +72,8 @@
   <component name="observer" type="shape_observer" after="bench" if="$(arg camera)" process="services">
     <param name="target" value="$(arg target)"/>
     <param name="target_file" value="$(arg target_file)"/>
+    <param name="threaded" value="$(arg observer_threaded)"/>
+    <param name="publish_rate" value="20"/>
     <port name="image" topic="dough/image" qos="large"/>
     <port name="shape" topic="dough/observed_shape" qos="sensor"/>
     <port name="dissimilarity" topic="dough/observed_dissimilarity" qos="sensor"/>
