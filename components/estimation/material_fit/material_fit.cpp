@@ -110,6 +110,13 @@ Eigen::VectorXd ProbeModel::response(const std::vector<Eigen::Vector3d>& d, doub
   return out;
 }
 
+int refinement_within(const std::string& object, int refine, long max_nodes) {
+  if (refine < 1) throw std::invalid_argument("refinement_within: refine must be >= 1");
+  if (max_nodes < 0) throw std::invalid_argument("refinement_within: max_nodes must be >= 0");
+  while (refine > 1 && max_nodes > 0 && fem::make_object(object, refine).mesh.node_count() > max_nodes) --refine;
+  return refine;
+}
+
 const Eigen::VectorXd& ProbeModel::unit_response(const std::vector<Eigen::Vector3d>& d, double nu) {
   bool same_d = d.size() == cache_d_.size();
   for (size_t k = 0; same_d && k < d.size(); ++k) same_d = d[k] == cache_d_[k];

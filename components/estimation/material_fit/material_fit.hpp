@@ -109,6 +109,11 @@ class ProbeModel {
   int solves_ = 0, newton_ = 0;
 };
 
+/// The finest refinement of the generator's `object` (fem::make_object) up to `refine` whose mesh
+/// has at most `max_nodes` nodes (the material model's work cap; 0: no cap, `refine` itself);
+/// never below 1. Throws std::invalid_argument for refine < 1 or max_nodes < 0.
+int refinement_within(const std::string& object, int refine, long max_nodes);
+
 /// Fits E (and nu) to the probes. Non-finite samples are dropped and counted; fewer than 2
 /// finite samples (or all displacements zero) throws std::invalid_argument. With a gravity
 /// model the Jacobian is R(E)/E (exact for the elastic part, the sag's own E-dependence left

@@ -98,9 +98,7 @@ class MaterialFitComponent : public runtime::Component {
     collector_ = std::make_unique<ProbeCollector>(c);
     fem::BoxObject obj;
     try {
-      int refine = static_cast<int>(*model_refine_);
-      while (refine > 1 && *model_max_nodes_ > 0 && fem::make_object(*object_, refine).mesh.node_count() > *model_max_nodes_)
-        --refine;
+      const int refine = refinement_within(*object_, static_cast<int>(*model_refine_), *model_max_nodes_);
       if (refine != *model_refine_)
         log().info("model_refine {} -> {}: the {} mesh at {} has more than model_max_nodes {} nodes", *model_refine_,
                    refine, *object_, *model_refine_, *model_max_nodes_);

@@ -215,6 +215,17 @@ TEST(MaterialFit, GravityFitRecoversEOfACantileverSaggingUnderItsWeight) {
   EXPECT_LT(std::abs(err_with), 0.25 * std::abs(err_without));
 }
 
+TEST(MaterialFit, RefinementWithinTheNodeCap) {
+  // The calibration's defaults (model_refine 3, model_max_nodes 4000): the bar keeps r3 (3283
+  // nodes), the block steps down to r2 (2185; its r3 has 6664).
+  EXPECT_EQ(refinement_within("bar", 3, 4000), 3);
+  EXPECT_EQ(refinement_within("block", 3, 4000), 2);
+  EXPECT_EQ(refinement_within("block", 3, 0), 3);    // no cap
+  EXPECT_EQ(refinement_within("block", 3, 100), 1);  // never below the estimator's own mesh
+  EXPECT_THROW(refinement_within("block", 0, 4000), std::invalid_argument);
+  EXPECT_THROW(refinement_within("block", 2, -1), std::invalid_argument);
+}
+
 TEST(MaterialFit, OptionsValidate) {
   FitOptions o;
   o.poisson_ratio = 0.6;
