@@ -268,6 +268,10 @@ class ComponentRunner::SystemListener : public dds::DataReaderListener {
 // The lockstep master's pliant/clock_done reader: replies are taken on the DDS thread and the
 // executor is woken once per round, when the last participant it waits for has answered (or
 // for anything else: a join, a leave, a late or foreign reply), not once per reply.
+// PLIANT_LOCKSTEP_TRACE: "exp" (round opened, a = participants waited for), "drx" (a reply
+// to it taken here, on the DDS thread: a = its source timestamp, b = still waited for; 0 is
+// the wake-up) and "dro" (any other reply, which wakes at once) tell a reply delivered late
+// from an executor woken late (tests/bench/lockstep_slow_grants.py).
 class ComponentRunner::DoneListener : public dds::DataReaderListener {
  public:
   struct Reply {
@@ -275,7 +279,8 @@ class ComponentRunner::DoneListener : public dds::DataReaderListener {
     std::int64_t source_ns = 0;
   };
   /// `every_reply`: wake for each reply (PLIANT_LOCKSTEP_COMPAT, for benchmarks).
-  DoneListener(WakeSignal& wake, bool every_reply) : wake_(wake), every_reply_(every_reply) {}
+  DoneListener(WakeSignal& wake, bool every_reply, trace::LockstepTrace& trace)
+      : wake_(wake), every_reply_(every_reply), trace_(trace) {}
   void on_data_available(dds::DataReader* reader) override {
     bool wake = false;
     {
@@ -290,8 +295,10 @@ class ComponentRunner::DoneListener : public dds::DataReaderListener {
         if (key == expected_ && it != waiting_.end() && r.done.active()) {
           waiting_.erase(it);
           if (waiting_.empty() || every_reply_) wake = true;
+          trace_.add("drx", key.grant, key.round, r.source_ns, static_cast<std::int64_t>(waiting_.size()));
         } else {
           wake = true;
+          trace_.add("dro", key.grant, key.round, r.source_ns, static_cast<std::int64_t>(waiting_.size()));
         }
         inbox_.push_back(std::move(r));
       }
@@ -303,6 +310,7 @@ class ComponentRunner::DoneListener : public dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     expected_ = key;
     waiting_ = std::move(names);
+    trace_.add("exp", key.grant, key.round, static_cast<std::int64_t>(waiting_.size()));
   }
   /// Every reply taken since the last call, in arrival order.
   std::vector<Reply> take() {
@@ -315,6 +323,7 @@ class ComponentRunner::DoneListener : public dds::DataReaderListener {
  private:
   WakeSignal& wake_;
   const bool every_reply_;
+  trace::LockstepTrace& trace_;
   std::mutex mutex_;
   std::vector<Reply> inbox_;
   GrantKey expected_;
@@ -406,7 +415,7 @@ void ComponentRunner::open_system_endpoints() {
     if (options_.clock_master) {
       clock_writer_ = dds_->create_writer(topic, "sensor");
       // Latched: a (respawned) master gets each follower's newest reply, hence its time.
-      done_listener_ = std::make_unique<DoneListener>(wake_, lockstep_compat_);
+      done_listener_ = std::make_unique<DoneListener>(wake_, lockstep_compat_, *trace_);
       clock_done_reader_ = dds_->create_reader(done_topic, "latched", done_listener_.get(),
                                                dds::StatusMask::data_available());
       peer_status_reader_ = dds_->create_reader(dds_->topic<pliant::system::ComponentStatus>(topics::kStatus),
