@@ -66,8 +66,9 @@ class LazyBlur {
   int rows() const { return src_.rows; }
   int tiles_done() const { return used_; }
 
-  /// Bilinear sample at (x, y) (source coordinates); NaN outside.
-  float sample(double x, double y) {
+  /// Bilinear sample at (x, y) (source coordinates); NaN outside. Inlined into the profile
+  /// loops (tens of thousands of calls per frame).
+  __attribute__((always_inline)) inline float sample(double x, double y) {
     const int cols = src_.cols, rows = src_.rows;
     if (cols < 2 || rows < 2 || x < 0 || y < 0 || x > cols - 1 || y > rows - 1)
       return std::numeric_limits<float>::quiet_NaN();
@@ -440,47 +441,87 @@ void set_border(BitImage* b, bool v) {
 
 // One erosion (AND) or dilation (OR) of `in` (its borders set) into the data rows of *out:
 // per input row the OR / AND over each distinct horizontal span, then per output row the
-// combination of the kernel rows' spans. Words whose neighbourhood is uniform are skipped.
-void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std::vector<std::uint64_t>* hbuf) {
+// combination of the kernel rows' spans. Words whose neighbourhood is uniform are skipped, and
+// an output row is combined only over the words where its kernel rows can give a 1.
+void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std::vector<std::uint64_t>* hbuf,
+              std::vector<std::array<int, 2>>* ranges) {
   const int nw = in.words, rows = in.rows, ry = k.reach_y, hr = rows + 2 * ry;
   const int nh = static_cast<int>(k.h.size());
   hbuf->resize(static_cast<size_t>(nh) * hr * nw);
-  for (int hi = 0; hi < nh; ++hi) {
-    const int dx0 = k.h[hi][0], dx1 = k.h[hi][1];
-    for (int y = -ry; y < rows + ry; ++y) {
-      const std::uint64_t* r = in.row(y);
-      std::uint64_t* h = &(*hbuf)[(static_cast<size_t>(hi) * hr + (y + ry)) * nw];
-      for (int q = 0; q < nw; ++q) {
-        const std::uint64_t wl = r[q - 1], w = r[q], wr = r[q + 1];
-        if ((wl | w | wr) == 0) {
-          h[q] = 0;
-          continue;
+  ranges->resize(static_cast<size_t>(nh) * hr);  // per span row: its non-zero words [lo, hi)
+  constexpr int kMaxSpans = 32;  // distinct spans of an ellipse <= 51 px: <= 26
+  CV_Assert(nh <= kMaxSpans);
+  for (int y = -ry; y < rows + ry; ++y) {  // all spans of a row in one sweep of its words
+    const std::uint64_t* r = in.row(y);
+    std::uint64_t* h[kMaxSpans];
+    int lo[kMaxSpans], up[kMaxSpans];
+    for (int hi = 0; hi < nh; ++hi) {
+      h[hi] = &(*hbuf)[(static_cast<size_t>(hi) * hr + (y + ry)) * nw];
+      lo[hi] = nw;
+      up[hi] = 0;
+    }
+    for (int q = 0; q < nw; ++q) {
+      const std::uint64_t wl = r[q - 1], w = r[q], wr = r[q + 1];
+      if ((wl | w | wr) == 0) {
+        for (int hi = 0; hi < nh; ++hi) h[hi][q] = 0;
+        continue;
+      }
+      const bool ones = (wl & w & wr) == ~0ull;
+      for (int hi = 0; hi < nh; ++hi) {
+        std::uint64_t acc = ~0ull;
+        if (!ones) {
+          const int dx0 = k.h[hi][0], dx1 = k.h[hi][1];
+          acc = shifted(wl, w, wr, dx0);
+          for (int dx = dx0 + 1; dx <= dx1; ++dx) {
+            const std::uint64_t s = shifted(wl, w, wr, dx);
+            acc = erode ? (acc & s) : (acc | s);
+          }
         }
-        if ((wl & w & wr) == ~0ull) {
-          h[q] = ~0ull;
-          continue;
+        h[hi][q] = acc;
+        if (acc) {
+          lo[hi] = std::min(lo[hi], q);
+          up[hi] = q + 1;
         }
-        std::uint64_t acc = shifted(wl, w, wr, dx0);
-        for (int dx = dx0 + 1; dx <= dx1; ++dx) {
-          const std::uint64_t s = shifted(wl, w, wr, dx);
-          acc = erode ? (acc & s) : (acc | s);
-        }
-        h[q] = acc;
       }
     }
+    for (int hi = 0; hi < nh; ++hi)
+      (*ranges)[static_cast<size_t>(hi) * hr + (y + ry)] = {lo[hi], std::max(lo[hi], up[hi])};
   }
+  // Per output row: outside the union (dilation) / intersection (erosion) of its kernel rows'
+  // non-zero words the result is 0.
   for (int y = 0; y < rows; ++y) {
     std::uint64_t* o = out->row(y);
+    int lo = erode ? 0 : nw, up = erode ? nw : 0;
+    for (const auto& v : k.v) {
+      const auto& rg = (*ranges)[static_cast<size_t>(v[1]) * hr + (y + v[0] + ry)];
+      if (rg[0] >= rg[1]) {
+        if (erode) lo = up = 0;
+        continue;
+      }
+      lo = erode ? std::max(lo, rg[0]) : std::min(lo, rg[0]);
+      up = erode ? std::min(up, rg[1]) : std::max(up, rg[1]);
+    }
+    std::fill(o, o + nw, 0ull);
+    if (lo >= up) continue;
     const std::uint64_t* h0 = &(*hbuf)[(static_cast<size_t>(k.v[0][1]) * hr + (y + k.v[0][0] + ry)) * nw];
-    std::copy(h0, h0 + nw, o);
+    std::copy(h0 + lo, h0 + up, o + lo);
     for (size_t i = 1; i < k.v.size(); ++i) {
       const std::uint64_t* h = &(*hbuf)[(static_cast<size_t>(k.v[i][1]) * hr + (y + k.v[i][0] + ry)) * nw];
       if (erode)
-        for (int q = 0; q < nw; ++q) o[q] &= h[q];
+        for (int q = lo; q < up; ++q) o[q] &= h[q];
       else
-        for (int q = 0; q < nw; ++q) o[q] |= h[q];
+        for (int q = lo; q < up; ++q) o[q] |= h[q];
     }
   }
+}
+
+// Set bits of a word (SWAR: the build targets plain x86-64, where the builtin is a library
+// call); background words are skipped by the callers.
+inline int popcount64(std::uint64_t v) {
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0F0F0F0F0F0F0F0Full;
+  return static_cast<int>((v * 0x0101010101010101ull) >> 56);
 }
 
 // 64 bytes -> 64 bits (bit k = byte k != 0).
@@ -538,6 +579,7 @@ void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, i
   const bool outside = !ops.empty() && ops[0].erode;
   static thread_local BitImage a, b;
   static thread_local std::vector<std::uint64_t> hbuf;
+  static thread_local std::vector<std::array<int, 2>> ranges;
   BitImage* src = ops.empty() ? out : &a;
   src->reset(W, H, pad);
   int count = 0;
@@ -565,7 +607,7 @@ void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, i
       r[q] = v;
       if (y >= 0 && y < H && q >= 0 && q < src->words) {
         const int valid = std::min(64, W - x0);
-        count += __builtin_popcountll(valid == 64 ? v : v & ((1ull << valid) - 1));
+        if (v) count += popcount64(valid == 64 ? v : v & ((1ull << valid) - 1));
       }
     }
   }
@@ -575,7 +617,7 @@ void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, i
     if (i > 0) set_border(in, ops[i].erode);  // the previous result, with the border outside it
     BitImage* dst = i + 1 == ops.size() ? out : (in == &a ? &b : &a);
     dst->reset(W, H, pad);
-    morph_op(*in, ops[i].k, ops[i].erode, dst, &hbuf);
+    morph_op(*in, ops[i].k, ops[i].erode, dst, &hbuf, &ranges);
     in = dst;
   }
 }
@@ -642,13 +684,13 @@ int pack_below(const cv::Mat& gray, int threshold, BitImage* out) {
       for (int k = 0; k < 64; ++k) v |= static_cast<std::uint64_t>(g[64 * q + k] < threshold) << k;
 #endif
       r[q] = v;
-      count += __builtin_popcountll(v);
+      if (v) count += popcount64(v);
     }
     if (full < out->words) {  // the tail: bits of x >= cols stay 0
       std::uint64_t v = 0;
       for (int x = 64 * full; x < gray.cols; ++x) v |= static_cast<std::uint64_t>(g[x] < threshold) << (x - 64 * full);
       r[full] = v;
-      count += __builtin_popcountll(v);
+      count += popcount64(v);
     }
   }
   return count;
