@@ -211,8 +211,8 @@ FitResult fit_material(ProbeModel& model, const std::vector<ProbeSample>& sample
     // The Gauss-Newton iteration with the Jacobian R(E)/E, E <- E (R.F)/(R.R), until the step
     // is below 1e-5 E (it contracts ~100x per step: E is then within ~1e-7, its SE ~1e-2).
     // Each response starts from the last one's states (ProbeModel), and Ceres below starts at
-    // the fixed point and only confirms it. Ceres from the projection took ~20 responses on
-    // the block (trial steps 1e-5 apart, each a full set of static solves).
+    // the fixed point and only confirms it. Ceres from the projection took 12 cold responses
+    // on the block's r2 model (its last steps ~1e-5 apart, each a full set of static solves).
     for (int it = 0; it < o.max_iterations; ++it) {
       const Eigen::VectorXd r = model.response(d, e * kScale, nu);
       if (!(r.squaredNorm() > 0.0)) break;

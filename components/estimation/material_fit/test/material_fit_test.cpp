@@ -137,7 +137,7 @@ TEST(MaterialFit, GravityModelFitsItsOwnDataAndSoftensTheResponse) {
   std::printf("%s; %d responses, %d Newton iterations\n", r.report.c_str(), responses, newton);
   EXPECT_NEAR(r.youngs_modulus, 9000.0, 20.0);
   // The fit's work: the fixed-point iteration from 10 kPa plus Ceres' confirming step (Ceres
-  // alone from the projection took 11 responses on the block's own mesh, 21 on its r2 model).
+  // alone from the projection took 11 responses on the block's own mesh, 12 on its r2 model).
   EXPECT_LE(responses, 5);
   // A warm-started response is the converged state of a cold one (same tolerance), and a
   // repeated (E, nu) is answered from the cache without a solve.
