@@ -194,8 +194,17 @@ Observation ShapeObserver::observe(const cv::Mat& frame, const contact_planner::
   const GreyClasses classes = otsu_classes(grey);
   o.threshold = classes.threshold;
   const double bright = classes.bright_mean, dark = classes.dark_mean;
-  cv::Mat mask;
-  cv::threshold(grey, mask, classes.threshold, 255, cv::THRESH_BINARY);
+  // The mask by hand (cv::threshold's THRESH_BINARY: 255 where grey > threshold): OpenCV
+  // splits a frame this size over its thread pool, and on a loaded 2-core machine waiting for
+  // the pool's threads cost more than the pass (observer 9.1 -> 5.5 ms per frame with
+  // OPENCV_FOR_THREADS_NUM=1 at load 7.5, docs/dough.md "Speed").
+  cv::Mat mask(grey.size(), CV_8UC1);
+  const int level = classes.threshold;
+  for (int y = 0; y < grey.rows; ++y) {
+    const std::uint8_t* g = grey.ptr<std::uint8_t>(y);
+    std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    for (int x = 0; x < grey.cols; ++x) m[x] = g[x] > level ? 255 : 0;
+  }
   if (!(bright - dark >= opt_.min_contrast)) {
     o.reason = "no dough in view: the frame's two grey classes differ by " + std::to_string(static_cast<int>(bright - dark)) +
                " DN (< min_contrast " + std::to_string(static_cast<int>(opt_.min_contrast)) + ")";
