@@ -85,13 +85,17 @@ double process_cpu_s(long pid) {
 }
 
 // The whole deployment: `pliant launch deployments/dough_shape_control.xml contacts:=36
-// duration:=10 rtf:=5` (bench, planner, observer, 36 controllers, scorer; overrides as
-// name:=value), achieved rtf = the scored sim time (duration) over the wall time from "all N
+// duration:=10 rtf:=1000` (bench, planner, observer, 36 controllers, scorer; overrides as
+// name:=value). rtf:=1000 is a ceiling no run reaches: the lockstep master grants each instant
+// as soon as the previous one settled (it restarts its schedule when 100 ms behind), so the
+// figure is what the deployment can sustain; >= 5 means its default rtf:=5 is held. At
+// rtf:=5 the figure cannot exceed 5 (10 s in 2.01 s at best: 4.97). Achieved rtf = the scored
+// sim time (duration) over the wall time from "all N
 // components active" (sim time ~0: the bench's start gate opens at its activation) to the
 // scorer's task result, read from the launcher's output as it comes; CPU per process over
 // the same window from /proc.
 double deployment_speed(const std::vector<std::string>& overrides) {
-  std::map<std::string, std::string> args{{"contacts", "36"}, {"duration", "10"}, {"rtf", "5"}};
+  std::map<std::string, std::string> args{{"contacts", "36"}, {"duration", "10"}, {"rtf", "1000"}};
   const char* dom = std::getenv("PLIANT_DOMAIN");
   args["domain"] = dom ? dom : "204";
   for (const auto& a : overrides) {
