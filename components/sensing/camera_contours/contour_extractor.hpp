@@ -78,7 +78,7 @@ struct BitImage {
 /// cv::morphologyEx on ROIs and whole masks, random and rendered). mask_roi: CV_8UC1 of
 /// 0 / 255 (the binary case: another non-zero value counts as 255, where OpenCV would take
 /// grey-level minima / maxima); kernels 0..51 px. *raw_count = the non-zero pixels of mask_roi
-/// (= cv::countNonZero). On a tracked frame's rectangle 0.05-0.15 ms against OpenCV's 0.75-1.1.
+/// (= cv::countNonZero). Tracked deployment frame: 0.75 ms CPU p50 against OpenCV's 1.1.
 void open_close_binary(const cv::Mat& mask_roi, int open_px, int close_px, BitImage* out, int* raw_count = nullptr);
 /// The same for the ROI `area` of a packed parent mask: = open_close_binary(m(area), ...) with
 /// m = the unpacked mask (pinned by the same test).
