@@ -25,4 +25,4 @@ pliant_add_component(dough_metrics
 # figures (PNG), in one process without DDS (by hand: build/bin/dough_eval; docs/dough.md).
 add_executable(dough_eval tests/dough_eval.cpp)
 target_compile_options(dough_eval PRIVATE ${PLIANT_WARNINGS})
-target_link_libraries(dough_eval PRIVATE pliant_dough_sim pliant_shape_controller pliant_plot pliant_deployment_process fmt::fmt)
+target_link_libraries(dough_eval PRIVATE pliant_dough_sim pliant_shape_controller pliant_plot pliant_deployment_process pliant_cli fmt::fmt)

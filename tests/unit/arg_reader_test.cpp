@@ -61,4 +61,34 @@ TEST(ArgReaderDeathTest, BadCommandLinesExitTwoNamingTheFlagAndText) {
   EXPECT_EXIT(read_all({"tool", "--n", "4"}), ::testing::ExitedWithCode(0), "");
 }
 
+TEST(ArgReader, ReadsPositionalWordsNumbersAndChoices) {
+  Argv a({"tool", "loop", "12", "ellipse", "2.5"});
+  pliant::cli::ArgReader args(a.argc(), a.argv(), "tool", "usage: tool loop N ellipse|diamond seconds");
+  EXPECT_EQ(args.word("mode"), "loop");
+  EXPECT_EQ(args.word_integer("N", 1, 72), 12);
+  EXPECT_EQ(args.word_choice("target", {"ellipse", "diamond"}), "ellipse");
+  EXPECT_EQ(args.remaining(), 1);
+  EXPECT_DOUBLE_EQ(args.word_number("seconds", 0.1, 1000), 2.5);
+  EXPECT_EQ(args.remaining(), 0);
+  EXPECT_FALSE(args.next());
+}
+
+void read_loop(std::vector<std::string> words) {
+  Argv a(std::move(words));
+  pliant::cli::ArgReader args(a.argc(), a.argv(), "tool", "usage: tool N ellipse|diamond seconds");
+  args.word_integer("N", 1, 72);
+  args.word_choice("target", {"ellipse", "diamond"});
+  args.word_number("seconds", 0.1, 1000);
+  std::exit(0);
+}
+
+TEST(ArgReaderDeathTest, BadPositionalWordsExitTwoNamingWhatIsWrong) {
+  EXPECT_EXIT(read_loop({"tool"}), ::testing::ExitedWithCode(2), "tool: N missing\nusage: tool");
+  EXPECT_EXIT(read_loop({"tool", "abc"}), ::testing::ExitedWithCode(2), "tool: N abc: expected a whole number in \\[1, 72\\]");
+  EXPECT_EXIT(read_loop({"tool", "12", "square"}), ::testing::ExitedWithCode(2), "tool: target square: expected ellipse\\|diamond");
+  EXPECT_EXIT(read_loop({"tool", "12", "diamond"}), ::testing::ExitedWithCode(2), "tool: seconds missing");
+  EXPECT_EXIT(read_loop({"tool", "12", "diamond", "xyz"}), ::testing::ExitedWithCode(2), "tool: seconds xyz: expected a number");
+  EXPECT_EXIT(read_loop({"tool", "12", "diamond", "20"}), ::testing::ExitedWithCode(0), "");
+}
+
 }  // namespace

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
 #include <string>
 
 namespace pliant::cli {
@@ -42,26 +43,43 @@ class ArgReader {
   }
   /// The value as a finite number in [lo, hi]; exits 2 naming the flag and the text otherwise.
   double number(double lo = -HUGE_VAL, double hi = HUGE_VAL) {
-    const std::string text = value();
-    errno = 0;
-    char* end = nullptr;
-    const double x = std::strtod(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(x) || x < lo || x > hi) {
-      fail(flag_ + " " + text + ": expected a number" + range_text(lo, hi, false));
-    }
-    return x;
+    const std::string name = flag_;
+    return parse_number(name, value(), lo, hi);
   }
   /// The value as a whole number in [lo, hi].
   long integer(long lo = 0, long hi = 1'000'000'000) {
-    const std::string text = value();
-    errno = 0;
-    char* end = nullptr;
-    const long x = std::strtol(text.c_str(), &end, 10);
-    if (text.empty() || *end != '\0' || errno == ERANGE || x < lo || x > hi) {
-      fail(flag_ + " " + text + ": expected a whole number" + range_text(static_cast<double>(lo), static_cast<double>(hi), true));
-    }
-    return x;
+    const std::string name = flag_;
+    return parse_integer(name, value(), lo, hi);
   }
+
+  // Positional words (`dough_eval loop 12 ellipse on nominal 200`): each reads the next
+  // argument, `what` names it in the message when it is missing or wrong.
+  /// The next argument; exits 2 with "<what> missing" when there is none.
+  std::string word(const std::string& what) {
+    if (!next()) fail(what + " missing");
+    return flag_;
+  }
+  /// The next argument as a finite number in [lo, hi].
+  double word_number(const std::string& what, double lo = -HUGE_VAL, double hi = HUGE_VAL) {
+    return parse_number(what, word(what), lo, hi);
+  }
+  /// The next argument as a whole number in [lo, hi].
+  long word_integer(const std::string& what, long lo = 0, long hi = 1'000'000'000) {
+    return parse_integer(what, word(what), lo, hi);
+  }
+  /// The next argument, one of `choices`.
+  std::string word_choice(const std::string& what, std::initializer_list<const char*> choices) {
+    const std::string w = word(what);
+    std::string listed;
+    for (const char* c : choices) {
+      if (w == c) return w;
+      listed += listed.empty() ? c : std::string("|") + c;
+    }
+    fail(what + " " + w + ": expected " + listed);
+  }
+  /// Arguments not read yet.
+  int remaining() const { return argc_ - 1 - i_; }
+
   /// The current argument is not one the program knows: the usage, exit 2.
   [[noreturn]] void unknown() const { fail("unknown argument " + flag_); }
   /// A usage error the program found itself (e.g. a value outside a set of words).
@@ -71,6 +89,24 @@ class ArgReader {
   }
 
  private:
+  double parse_number(const std::string& name, const std::string& text, double lo, double hi) const {
+    errno = 0;
+    char* end = nullptr;
+    const double x = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(x) || x < lo || x > hi) {
+      fail(name + " " + text + ": expected a number" + range_text(lo, hi, false));
+    }
+    return x;
+  }
+  long parse_integer(const std::string& name, const std::string& text, long lo, long hi) const {
+    errno = 0;
+    char* end = nullptr;
+    const long x = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || *end != '\0' || errno == ERANGE || x < lo || x > hi) {
+      fail(name + " " + text + ": expected a whole number" + range_text(static_cast<double>(lo), static_cast<double>(hi), true));
+    }
+    return x;
+  }
   static std::string range_text(double lo, double hi, bool whole) {
     if (lo == -HUGE_VAL && hi == HUGE_VAL) return "";
     char buf[96];

@@ -27,6 +27,7 @@
 #include "actuation/shape_controller/shape_control.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
+#include "tools/cli/arg_reader.hpp"
 #include "tools/plotlib/figure.hpp"
 
 namespace sc = pliant::shape_controller;
@@ -582,18 +583,57 @@ int figures(const std::string& dir, double T, const std::string& planner) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
-  const std::string mode = argc > 1 ? argv[1] : "speed";
-  if (mode == "speed") return speed(std::vector<std::string>(argv + 2, argv + argc));
-  if (mode == "pickplace" && argc >= 3) {
-    print_pick_place(run_pick_place(std::string(argv[2]) == "on", argc > 3 ? std::string(argv[3]) == "on" : true));
+namespace {
+
+constexpr const char* kUsage =
+    "usage: dough_eval speed [bench|deployment] [name:=value ...] | loop N ellipse|diamond on|off nominal|perturbed "
+    "seconds [optimisation|estimation] | pickplace on|off [robust on|off] | figures DIR [seconds "
+    "[optimisation|estimation]]";
+
+int run(int argc, char** argv) {
+  pliant::cli::ArgReader args(argc, argv, "dough_eval", kUsage);
+  const std::string mode = args.next() ? args.flag() : "speed";
+  if (mode == "speed") {
+    std::vector<std::string> rest;
+    while (args.next()) rest.push_back(args.flag());
+    return speed(rest);
+  }
+  if (mode == "pickplace") {
+    const bool shape_control = args.word_choice("shape control", {"on", "off"}) == "on";
+    const bool robust = args.remaining() > 0 ? args.word_choice("robust", {"on", "off"}) == "on" : true;
+    if (args.next()) args.unknown();
+    print_pick_place(run_pick_place(shape_control, robust));
     return 0;
   }
-  if (mode == "figures" && argc >= 3) return figures(argv[2], argc > 3 ? std::atof(argv[3]) : 200.0, argc > 4 ? argv[4] : "optimisation");
-  if (mode == "loop" && argc >= 7)
-    return loop(std::atoi(argv[2]), argv[3], std::string(argv[4]) == "on", argv[5], std::atof(argv[6]),
-                argc > 7 ? argv[7] : "optimisation");
-  std::fprintf(stderr, "usage: dough_eval speed [bench|deployment] [name:=value ...] | loop N ellipse|diamond on|off nominal|perturbed seconds [optimisation|estimation] | "
-                       "pickplace on|off [robust on|off] | figures DIR [seconds [optimisation|estimation]]\n");
-  return 2;
+  if (mode == "figures") {
+    const std::string dir = args.word("DIR");
+    const double seconds = args.remaining() > 0 ? args.word_number("seconds", 0.1, 10000) : 200.0;
+    const std::string planner = args.remaining() > 0 ? args.word_choice("planner", {"optimisation", "estimation"}) : "optimisation";
+    if (args.next()) args.unknown();
+    return figures(dir, seconds, planner);
+  }
+  if (mode == "loop") {
+    // The contact count must divide the bench's 72 boundary nodes; DoughSimOptions says so.
+    const int n = static_cast<int>(args.word_integer("N", 1, 72));
+    const std::string target = args.word_choice("target", {"ellipse", "diamond"});
+    const bool robust = args.word_choice("robust", {"on", "off"}) == "on";
+    const std::string plant = args.word_choice("plant", {"nominal", "perturbed"});
+    const double seconds = args.word_number("seconds", 0.1, 10000);
+    const std::string planner = args.remaining() > 0 ? args.word_choice("planner", {"optimisation", "estimation"}) : "optimisation";
+    if (args.next()) args.unknown();
+    return loop(n, target, robust, plant, seconds, planner);
+  }
+  args.unknown();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    // A case the options refuse (e.g. N not dividing the boundary) or a run that failed.
+    std::fprintf(stderr, "dough_eval: %s\n", e.what());
+    return 1;
+  }
 }
