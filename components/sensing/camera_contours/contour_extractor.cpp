@@ -443,7 +443,13 @@ void set_border(BitImage* b, bool v) {
 // per input row the OR / AND over each distinct horizontal span, then per output row the
 // combination of the kernel rows' spans. Words whose neighbourhood is uniform are skipped, and
 // an output row is combined only over the words where its kernel rows can give a 1.
-void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std::vector<std::uint64_t>* hbuf,
+//
+// in_rows[y] = [lo, up): the data words of input row y that may be non-zero (outside them its
+// data bits are 0); *out_rows gets the same for the output. A word whose data bits and whose
+// neighbours' are 0 gives 0 in both operations (every span of an ellipse holds its centre
+// column), so a data row is swept only over [lo - 1, up + 1); margin rows are swept whole.
+void morph_op(const BitImage& in, const std::vector<std::array<int, 2>>& in_rows, const Spans& k, bool erode,
+              BitImage* out, std::vector<std::array<int, 2>>* out_rows, std::vector<std::uint64_t>* hbuf,
               std::vector<std::array<int, 2>>* ranges) {
   const int nw = in.words, rows = in.rows, ry = k.reach_y, hr = rows + 2 * ry;
   const int nh = static_cast<int>(k.h.size());
@@ -460,7 +466,17 @@ void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std
       lo[hi] = nw;
       up[hi] = 0;
     }
-    for (int q = 0; q < nw; ++q) {
+    int q0 = 0, q1 = nw;
+    if (y >= 0 && y < rows) {
+      const auto& rg = in_rows[y];
+      q0 = rg[0] < rg[1] ? std::max(0, rg[0] - 1) : 0;
+      q1 = rg[0] < rg[1] ? std::min(nw, rg[1] + 1) : 0;
+      for (int hi = 0; hi < nh; ++hi) {
+        std::fill(h[hi], h[hi] + q0, 0ull);
+        std::fill(h[hi] + q1, h[hi] + nw, 0ull);
+      }
+    }
+    for (int q = q0; q < q1; ++q) {
       const std::uint64_t wl = r[q - 1], w = r[q], wr = r[q + 1];
       if ((wl | w | wr) == 0) {
         for (int hi = 0; hi < nh; ++hi) h[hi][q] = 0;
@@ -489,6 +505,7 @@ void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std
   }
   // Per output row: outside the union (dilation) / intersection (erosion) of its kernel rows'
   // non-zero words the result is 0.
+  out_rows->resize(rows);
   for (int y = 0; y < rows; ++y) {
     std::uint64_t* o = out->row(y);
     int lo = erode ? 0 : nw, up = erode ? nw : 0;
@@ -502,6 +519,7 @@ void morph_op(const BitImage& in, const Spans& k, bool erode, BitImage* out, std
       up = erode ? std::min(up, rg[1]) : std::max(up, rg[1]);
     }
     std::fill(o, o + nw, 0ull);
+    (*out_rows)[y] = {lo, std::max(lo, up)};
     if (lo >= up) continue;
     const std::uint64_t* h0 = &(*hbuf)[(static_cast<size_t>(k.v[0][1]) * hr + (y + k.v[0][0] + ry)) * nw];
     std::copy(h0 + lo, h0 + up, o + lo);
@@ -579,9 +597,10 @@ void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, i
   const bool outside = !ops.empty() && ops[0].erode;
   static thread_local BitImage a, b;
   static thread_local std::vector<std::uint64_t> hbuf;
-  static thread_local std::vector<std::array<int, 2>> ranges;
+  static thread_local std::vector<std::array<int, 2>> ranges, rows_a, rows_b;
   BitImage* src = ops.empty() ? out : &a;
   src->reset(W, H, pad);
+  rows_a.assign(H, {0, 0});  // the input's possibly non-zero data words per row
   int count = 0;
   for (int y = -pad; y < H + pad; ++y) {
     std::uint64_t* r = src->row(y);
@@ -607,7 +626,12 @@ void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, i
       r[q] = v;
       if (y >= 0 && y < H && q >= 0 && q < src->words) {
         const int valid = std::min(64, W - x0);
-        if (v) count += popcount64(valid == 64 ? v : v & ((1ull << valid) - 1));
+        if (v) {
+          count += popcount64(valid == 64 ? v : v & ((1ull << valid) - 1));
+          auto& rg = rows_a[y];
+          if (rg[0] >= rg[1]) rg[0] = q;
+          rg[1] = q + 1;
+        }
       }
     }
   }
@@ -617,7 +641,8 @@ void open_close_impl(int W, int H, cv::Size whole, cv::Point ofs, int open_px, i
     if (i > 0) set_border(in, ops[i].erode);  // the previous result, with the border outside it
     BitImage* dst = i + 1 == ops.size() ? out : (in == &a ? &b : &a);
     dst->reset(W, H, pad);
-    morph_op(*in, ops[i].k, ops[i].erode, dst, &hbuf, &ranges);
+    std::vector<std::array<int, 2>>& in_rows = i % 2 ? rows_b : rows_a;
+    morph_op(*in, in_rows, ops[i].k, ops[i].erode, dst, i % 2 ? &rows_a : &rows_b, &hbuf, &ranges);
     in = dst;
   }
 }
