@@ -87,11 +87,85 @@ class LazyBlur {
       v10 = at(x0, y0 + 1);
       v11 = at(x0 + 1, y0 + 1);
     }
-    const double fx = x - x0, fy = y - y0;
-    return static_cast<float>((1 - fy) * ((1 - fx) * v00 + fx * v01) + fy * ((1 - fx) * v10 + fx * v11));
+    return bilerp(x - x0, y - y0, v00, v01, v10, v11);
+  }
+
+  /// Step 5's profile march from p along sgn * nrm: steps k = 1, 2, ... while 0.25 k <= reach,
+  /// q_k = p + (sgn * 0.25 k) * nrm (as cv::Point2d computes it); at the first sample v <= level
+  /// the edge offset sgn * (0.25 k - 0.25 (level - v) / (prev - v)) (prev: the step before, c0
+  /// at p); NaN when a sample is NaN (outside) or none drops. march_scalar is the reference loop.
+  double march_scalar(const cv::Point2d& p, const cv::Point2d& nrm, double sgn, double reach, float c0, float level) {
+    float prev = c0;
+    for (double s = 0.25; s <= reach; s += 0.25) {
+      const cv::Point2d q = p + sgn * s * nrm;
+      const float v = sample(q.x, q.y);
+      if (!std::isfinite(v)) break;
+      if (v <= level) return sgn * (s - 0.25 * (level - v) / (prev - v));
+      prev = v;
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  /// The same march, kBlock steps at a time when their bilinear cells all lie inside the tile of
+  /// the block's first step (no tile lookup, bounds check or exit branch per sample: the values
+  /// are computed first, with the same operations as sample(), then scanned in order); other
+  /// steps go one by one through sample(). Same results (pinned by a test), same tiles computed.
+  /// The coordinates along the line are monotonic in k (sgn * 0.25 k is exact, a product with
+  /// and a sum with a fixed number round monotonically, and so do the truncation and the min),
+  /// so the block's first and last steps bound all of its cells.
+  double march(const cv::Point2d& p, const cv::Point2d& nrm, double sgn, double reach, float c0, float level) {
+    #ifndef MARCH_BLOCK
+#define MARCH_BLOCK 4
+#endif
+    constexpr int kBlock = MARCH_BLOCK;
+    const int cols = src_.cols, rows = src_.rows;
+    float prev = c0;
+    int k = 1;
+    while (0.25 * k <= reach) {
+      if (cols >= 2 && rows >= 2 && 0.25 * (k + kBlock - 1) <= reach) {
+        const double da = sgn * (0.25 * k), db = sgn * (0.25 * (k + kBlock - 1));
+        const double xa = p.x + da * nrm.x, ya = p.y + da * nrm.y, xb = p.x + db * nrm.x, yb = p.y + db * nrm.y;
+        if (xa >= 0 && ya >= 0 && xa <= cols - 1 && ya <= rows - 1 && xb >= 0 && yb >= 0 && xb <= cols - 1 &&
+            yb <= rows - 1) {
+          const int xa0 = std::min(static_cast<int>(xa), cols - 2), ya0 = std::min(static_cast<int>(ya), rows - 2);
+          const int xb0 = std::min(static_cast<int>(xb), cols - 2), yb0 = std::min(static_cast<int>(yb), rows - 2);
+          const int tx = xa0 / kTile, ty = ya0 / kTile;
+          const int lox = std::min(xa0, xb0) - tx * kTile, hix = std::max(xa0, xb0) - tx * kTile;
+          const int loy = std::min(ya0, yb0) - ty * kTile, hiy = std::max(ya0, yb0) - ty * kTile;
+          if (lox >= 0 && hix < kTile - 1 && loy >= 0 && hiy < kTile - 1) {
+            const float* t = tile(tx, ty);
+            float v[kBlock];
+            for (int j = 0; j < kBlock; ++j) {
+              const double d = sgn * (0.25 * (k + j));
+              const double x = p.x + d * nrm.x, y = p.y + d * nrm.y;
+              const int x0 = std::min(static_cast<int>(x), cols - 2), y0 = std::min(static_cast<int>(y), rows - 2);
+              const float* c = t + (y0 - ty * kTile) * kTile + (x0 - tx * kTile);
+              v[j] = bilerp(x - x0, y - y0, c[0], c[1], c[kTile], c[kTile + 1]);
+            }
+            for (int j = 0; j < kBlock; ++j) {
+              if (!std::isfinite(v[j])) return std::numeric_limits<double>::quiet_NaN();
+              if (v[j] <= level) return sgn * (0.25 * (k + j) - 0.25 * (level - v[j]) / (prev - v[j]));
+              prev = v[j];
+            }
+            k += kBlock;
+            continue;
+          }
+        }
+      }
+      const double s = 0.25 * k;
+      const cv::Point2d q = p + sgn * s * nrm;
+      const float v = sample(q.x, q.y);
+      if (!std::isfinite(v)) break;
+      if (v <= level) return sgn * (s - 0.25 * (level - v) / (prev - v));
+      prev = v;
+      ++k;
+    }
+    return std::numeric_limits<double>::quiet_NaN();
   }
 
  private:
+  static float bilerp(double fx, double fy, float v00, float v01, float v10, float v11) {
+    return static_cast<float>((1 - fy) * ((1 - fx) * v00 + fx * v01) + fy * ((1 - fx) * v10 + fx * v11));
+  }
   static int reflect(int i, int n) {
     if (n == 1) return 0;
     while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
@@ -252,6 +326,20 @@ std::vector<double> geodesic(const Graph& g, const std::vector<int>& sources, st
 
 
 }  // namespace
+
+std::vector<double> profile_edges(const cv::Mat& src, bool invert, const std::vector<ProfileLine>& lines, double reach,
+                                  float level, bool fast) {
+  std::vector<float> pool;
+  LazyBlur blur(src, invert, &pool);
+  std::vector<double> out;
+  out.reserve(lines.size());
+  for (const auto& l : lines) {
+    const float c0 = blur.sample(l.p.x, l.p.y);
+    out.push_back(fast ? blur.march(l.p, l.nrm, l.sgn, reach, c0, level)
+                       : blur.march_scalar(l.p, l.nrm, l.sgn, reach, c0, level));
+  }
+  return out;
+}
 
 void ConnectedRuns::begin() {
   runs.clear();
@@ -1182,21 +1270,8 @@ ContourExtractor::Candidate ContourExtractor::find_candidate(const cv::Rect& are
           const cv::Point2d nrm(-t.y, t.x);
           const float c0 = dark.sample(p[i].x, p[i].y);
           if (!(c0 > level)) continue;
-          double edge[2] = {NAN, NAN};
-          for (int side = 0; side < 2; ++side) {
-            const double sgn = side ? 1.0 : -1.0;
-            float prev = c0;
-            for (double s = 0.25; s <= reach; s += 0.25) {
-              const cv::Point2d q = p[i] + sgn * s * nrm;
-              const float v = dark.sample(q.x, q.y);
-              if (!std::isfinite(v)) break;
-              if (v <= level) {
-                edge[side] = sgn * (s - 0.25 * (level - v) / (prev - v));
-                break;
-              }
-              prev = v;
-            }
-          }
+          const double edge[2] = {dark.march(p[i], nrm, -1.0, reach, c0, level),
+                                  dark.march(p[i], nrm, 1.0, reach, c0, level)};
           if (std::isfinite(edge[0]) && std::isfinite(edge[1])) {
             const double off = 0.5 * (edge[0] + edge[1]);
             if (std::abs(off) < 0.5 * width + 1.0) refined[i] = p[i] + off * nrm;

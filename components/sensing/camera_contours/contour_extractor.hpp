@@ -91,6 +91,17 @@ void open_close_binary(const BitImage& mask, const cv::Rect& area, int open_px, 
 /// separate count pass.
 int pack_below(const cv::Mat& gray, int threshold, BitImage* out);
 
+/// Step 5's profile march (exposed for its test): for each line, from p along sgn * nrm over
+/// the blurred darkness of src (CV_8UC1; 255 - src if invert) in 0.25 px steps up to reach, the
+/// edge offset where the darkness first drops to <= level (NaN if never, or outside the image):
+/// the extractor's block march (fast) or the scalar reference loop. Equal, bit for bit.
+struct ProfileLine {
+  cv::Point2d p, nrm;
+  double sgn;
+};
+std::vector<double> profile_edges(const cv::Mat& src, bool invert, const std::vector<ProfileLine>& lines, double reach,
+                                  float level, bool fast);
+
 /// 8-connected components of a CV_8UC1 mask (non-zero = foreground) as runs of foreground
 /// pixels per row joined by union-find: the same components, areas and bounding boxes as
 /// cv::connectedComponentsWithStats (pinned by a test; component numbers are in raster order

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "hwsim/cable_bench/cable_camera.hpp"
@@ -716,6 +717,54 @@ TEST(ContourExtractor, PackedSegmentationMatchesOpenCv) {
   EXPECT_EQ(cv::countNonZero(ours != theirs), 0) << "cable frame";
   EXPECT_EQ(count, cv::countNonZero(theirs)) << "cable frame";
   EXPECT_EQ(cases, 56);
+}
+
+TEST(ContourExtractor, BlockProfileMarchMatchesScalar) {
+  // Step 5's block march must give the scalar loop's edge offsets bit for bit (NaN where it
+  // finds none) on random lines: across tile borders, image borders, outside, with both signs.
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<std::pair<cv::Mat, bool>> images;
+  CableCamera cam(CameraOptions{}, RenderOptions{});
+  cv::Mat frame;
+  cam.render(random_shapes(1, 53)[0], &frame);
+  images.emplace_back(frame(cv::Rect(300, 200, 700, 500)).clone(), true);
+  for (const cv::Size sz : {cv::Size(97, 70), cv::Size(2, 40), cv::Size(64, 64)}) {
+    cv::Mat r(sz, CV_8UC1);
+    cv::randu(r, 0, 256);
+    cv::GaussianBlur(r, r, cv::Size(0, 0), 2.0);  // smoother profiles: longer marches
+    images.emplace_back(r, false);
+  }
+  int lines_total = 0, found = 0, nan = 0;
+  for (const auto& [img, invert] : images) {
+    for (const float level : {40.0f, 110.0f, 127.5f, 140.0f, 200.0f}) {
+      std::vector<ProfileLine> lines;
+      for (int i = 0; i < 1500; ++i) {
+        const double a = 2.0 * M_PI * u(rng);
+        ProfileLine l{{u(rng) * (img.cols + 8) - 4, u(rng) * (img.rows + 8) - 4},
+                      {std::cos(a), std::sin(a)},
+                      u(rng) < 0.5 ? -1.0 : 1.0};
+        if (i % 5 == 0) l.nrm = {0.0, 1.0};  // axis-aligned lines stay in one tile column
+        lines.push_back(l);
+      }
+      const double reach = 4.0 + 30.0 * u(rng);
+      const auto fast = profile_edges(img, invert, lines, reach, level, true);
+      const auto ref = profile_edges(img, invert, lines, reach, level, false);
+      ASSERT_EQ(fast.size(), lines.size());
+      for (size_t i = 0; i < lines.size(); ++i) {
+        const bool both_nan = std::isnan(fast[i]) && std::isnan(ref[i]);
+        EXPECT_TRUE(both_nan || std::memcmp(&fast[i], &ref[i], sizeof(double)) == 0)
+            << "line " << i << " level " << level << ": " << fast[i] << " vs " << ref[i];
+        found += std::isfinite(ref[i]);
+        nan += std::isnan(ref[i]);
+      }
+      lines_total += static_cast<int>(lines.size());
+    }
+  }
+  EXPECT_EQ(lines_total, 30000);
+  EXPECT_GT(found, 6000);  // enough edges found (and enough misses) for the comparison to mean something
+  EXPECT_GT(nan, 3000);
+  std::printf("profile march: %d lines, %d edges, %d none\n", lines_total, found, nan);
 }
 
 TEST(ContourExtractor, OptionsValidation) {
