@@ -113,10 +113,7 @@ class LazyBlur {
   /// and a sum with a fixed number round monotonically, and so do the truncation and the min),
   /// so the block's first and last steps bound all of its cells.
   double march(const cv::Point2d& p, const cv::Point2d& nrm, double sgn, double reach, float c0, float level) {
-    #ifndef MARCH_BLOCK
-#define MARCH_BLOCK 4
-#endif
-    constexpr int kBlock = MARCH_BLOCK;
+    constexpr int kBlock = 4;  // even (two steps per SSE2 vector)
     const int cols = src_.cols, rows = src_.rows;
     float prev = c0;
     int k = 1;
@@ -133,7 +130,41 @@ class LazyBlur {
           const int loy = std::min(ya0, yb0) - ty * kTile, hiy = std::max(ya0, yb0) - ty * kTile;
           if (lox >= 0 && hix < kTile - 1 && loy >= 0 && hiy < kTile - 1) {
             const float* t = tile(tx, ty);
-            float v[kBlock];
+            alignas(16) float v[kBlock];
+#if defined(__SSE2__)
+            // Two steps per vector, each lane the scalar operations of sample(): d = sgn * (0.25 k),
+            // x = p.x + d * nrm.x, x0 = min(trunc(x), cols - 2), fx = x - x0, the bilinear sum in
+            // the same order; the float pairs (v00, v01) and (v10, v11) loaded 8 bytes at a time.
+            const __m128d sg = _mm_set1_pd(sgn), px = _mm_set1_pd(p.x), py = _mm_set1_pd(p.y);
+            const __m128d nx = _mm_set1_pd(nrm.x), ny = _mm_set1_pd(nrm.y), one = _mm_set1_pd(1.0);
+            const __m128i limx = _mm_set1_epi32(cols - 2), limy = _mm_set1_epi32(rows - 2);
+            static_assert(kTile == 32, "the offsets below shift by 5");
+            const __m128i base = _mm_set1_epi32(ty * kTile * kTile + tx * kTile);
+            for (int j = 0; j < kBlock; j += 2) {
+              const __m128d d = _mm_mul_pd(sg, _mm_mul_pd(_mm_set1_pd(0.25), _mm_set_pd(k + j + 1, k + j)));
+              const __m128d x = _mm_add_pd(px, _mm_mul_pd(d, nx)), y = _mm_add_pd(py, _mm_mul_pd(d, ny));
+              __m128i x0 = _mm_cvttpd_epi32(x), y0 = _mm_cvttpd_epi32(y);
+              const __m128i gx = _mm_cmpgt_epi32(x0, limx), gy = _mm_cmpgt_epi32(y0, limy);
+              x0 = _mm_or_si128(_mm_and_si128(gx, limx), _mm_andnot_si128(gx, x0));
+              y0 = _mm_or_si128(_mm_and_si128(gy, limy), _mm_andnot_si128(gy, y0));
+              const __m128d fx = _mm_sub_pd(x, _mm_cvtepi32_pd(x0)), fy = _mm_sub_pd(y, _mm_cvtepi32_pd(y0));
+              const __m128i off = _mm_sub_epi32(_mm_add_epi32(_mm_slli_epi32(y0, 5), x0), base);
+              const float* ca = t + _mm_cvtsi128_si32(off);
+              const float* cb = t + _mm_cvtsi128_si32(_mm_shuffle_epi32(off, 1));
+              const __m128 top = _mm_unpacklo_ps(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(ca)),
+                                                 _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(cb)));
+              const __m128 bot =
+                  _mm_unpacklo_ps(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(ca + kTile)),
+                                  _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(cb + kTile)));
+              const __m128d v00 = _mm_cvtps_pd(top), v01 = _mm_cvtps_pd(_mm_movehl_ps(top, top));
+              const __m128d v10 = _mm_cvtps_pd(bot), v11 = _mm_cvtps_pd(_mm_movehl_ps(bot, bot));
+              const __m128d ox = _mm_sub_pd(one, fx), oy = _mm_sub_pd(one, fy);
+              const __m128d r0 = _mm_add_pd(_mm_mul_pd(ox, v00), _mm_mul_pd(fx, v01));
+              const __m128d r1 = _mm_add_pd(_mm_mul_pd(ox, v10), _mm_mul_pd(fx, v11));
+              const __m128 r = _mm_cvtpd_ps(_mm_add_pd(_mm_mul_pd(oy, r0), _mm_mul_pd(fy, r1)));
+              _mm_storel_pi(reinterpret_cast<__m64*>(v + j), r);
+            }
+#else
             for (int j = 0; j < kBlock; ++j) {
               const double d = sgn * (0.25 * (k + j));
               const double x = p.x + d * nrm.x, y = p.y + d * nrm.y;
@@ -141,6 +172,7 @@ class LazyBlur {
               const float* c = t + (y0 - ty * kTile) * kTile + (x0 - tx * kTile);
               v[j] = bilerp(x - x0, y - y0, c[0], c[1], c[kTile], c[kTile + 1]);
             }
+#endif
             for (int j = 0; j < kBlock; ++j) {
               if (!std::isfinite(v[j])) return std::numeric_limits<double>::quiet_NaN();
               if (v[j] <= level) return sgn * (0.25 * (k + j) - 0.25 * (level - v[j]) / (prev - v[j]));

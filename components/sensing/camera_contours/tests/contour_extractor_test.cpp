@@ -745,6 +745,10 @@ TEST(ContourExtractor, BlockProfileMarchMatchesScalar) {
                       {std::cos(a), std::sin(a)},
                       u(rng) < 0.5 ? -1.0 : 1.0};
         if (i % 5 == 0) l.nrm = {0.0, 1.0};  // axis-aligned lines stay in one tile column
+        if (i % 5 == 1 || i % 5 == 2) {  // on the quarter-pixel grid: steps land on pixels, tile and image borders
+          l.p = {std::round(4.0 * l.p.x) / 4.0, std::round(4.0 * l.p.y) / 4.0};
+          l.nrm = i % 5 == 1 ? cv::Point2d(1.0, 0.0) : cv::Point2d(0.0, 1.0);
+        }
         lines.push_back(l);
       }
       const double reach = 4.0 + 30.0 * u(rng);
