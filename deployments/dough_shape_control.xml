@@ -42,8 +42,8 @@
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
   <arg name="camera" default="true" doc="true: the overhead camera and the shape observer (dissimilarity_measured_mm); false: neither (the bench renders no frame without a reader)"/>
   <arg name="camera_rate" default="5" doc="overhead camera frame rate, Hz (sim)"/>
-  <arg name="camera_latency" default="0.1" doc="overhead camera: exposure to delivery, s (sim), shorter than 1/camera_rate; &gt; 0: the frame is rendered meanwhile on a thread of its own, off the lockstep rounds; 0: rendered and delivered in the exposure instant's round. The same figures either way while camera_latency + 1/20 s &lt; 1/camera_rate (observer_threaded); faster on the idle machine, a coin toss on a loaded one (docs/dough.md Speed)"/>
-  <arg name="observer_threaded" default="true" doc="shape observer: true: each frame processed on a thread of its own, its outputs written at the next 20 Hz instant after the frame arrived (off the lockstep rounds; same figures); false: in the round that delivers the frame. Faster on the idle machine, a coin toss on a loaded one (docs/dough.md Speed)"/>
+  <arg name="camera_latency" default="0" doc="overhead camera: exposure to delivery, s (sim), shorter than 1/camera_rate; &gt; 0: the frame is rendered meanwhile on a thread of its own, off the lockstep rounds; 0: rendered and delivered in the exposure instant's round. The same figures either way while camera_latency + 1/20 s &lt; 1/camera_rate (observer_threaded); no gain measured on the loaded machine (docs/dough.md Speed)"/>
+  <arg name="observer_threaded" default="false" doc="shape observer: true: each frame processed on a thread of its own, its outputs written at the next 20 Hz instant after the frame arrived (off the lockstep rounds; same figures); false: in the round that delivers the frame. No gain measured on the loaded machine (docs/dough.md Speed)"/>
 
   <component name="bench" type="dough_bench">
     <param name="arms" value="$(arg contacts)"/>
