@@ -5,15 +5,16 @@
 
 #include "pliant/idl/pliant_test_idl_traits.hpp"
 #include "pliant/runtime/main.hpp"
+#include "test_payload.hpp"
 
 namespace pliant::test {
 
 class TestPinger : public runtime::Component {
  public:
   TestPinger() {
-    out_ = &declare_output<test::Payload>("out", "ping", "payloads to echo");
+    out_ = &declare_output<test::Payload>("out", "ping", "payloads to echo").set_max_sample_bytes(kMaxPayloadSampleBytes);
     in_ = &declare_input<test::Payload>("in", "pong", "echoed payloads");
-    size_ = declare_parameter("size", 16, "payload bytes").range(0, 64 << 20).unit("B");
+    size_ = declare_parameter("size", 16, "payload bytes").range(0, static_cast<std::int64_t>(kMaxPayloadBytes)).unit("B");
     count_ = declare_parameter("count", 2000, "round trips to time").min(10);
     warmup_ = declare_parameter("warmup", 100, "round trips discarded first").min(0);
     add_on_sample("pong", *in_, [this](const test::Payload& p) { on_pong(p); });

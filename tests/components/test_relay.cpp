@@ -4,6 +4,7 @@
 
 #include "pliant/runtime/main.hpp"
 #include "pliant/idl/pliant_test_idl_traits.hpp"
+#include "test_payload.hpp"
 
 namespace pliant::test {
 
@@ -11,7 +12,7 @@ class TestRelay : public runtime::Component {
  public:
   TestRelay() {
     in_ = &declare_input<test::Payload>("in", "ping", "samples to echo");
-    out_ = &declare_output<test::Payload>("out", "pong", "the same samples");
+    out_ = &declare_output<test::Payload>("out", "pong", "the same samples").set_max_sample_bytes(kMaxPayloadSampleBytes);
     // PLIANT_TEST_RELAY_COPY=1: copies the sample before writing it, as the relay did before
     // OutputPort::write(const T&) (runtime_rtt_bench's before/after probe at 64 KiB).
     const char* copy = std::getenv("PLIANT_TEST_RELAY_COPY");

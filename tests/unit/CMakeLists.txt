@@ -59,6 +59,13 @@ pliant_add_gtest(input_port_test
   TIMEOUT 30
   SERIAL)  # every case on domain 232
 
+# --- output ports against a real participant: the shared-memory segment's fit (ports.hpp) --
+pliant_add_gtest(output_port_test
+  SOURCES output_port_test.cpp
+  DEPS pliant_runtime
+  LABELS unit runtime
+  TIMEOUT 30)
+
 # --- the in-process component harness (components/runtime/include/pliant/runtime/testing.hpp)
 pliant_add_gtest(component_harness_test
   SOURCES component_harness_test.cpp

@@ -10,6 +10,7 @@ const char* to_string(PortFault fault) {
     case PortFault::kDeadlineMissed: return "deadlines_missed";
     case PortFault::kWriteFailure: return "write_failures";
     case PortFault::kNotPublished: return "not_published";
+    case PortFault::kOversizeForSegment: return "oversize_for_segment";
   }
   return "?";
 }
@@ -94,6 +95,21 @@ void OutputPortBase::refuse_over_bound(std::uint32_t size, std::uint32_t bound) 
   record_fault(PortFault::kWriteFailure, 1,
                fmt::format("write failed: a sample of {} bytes exceeds the {} bytes of type {} on '{}'", size, bound,
                            type_name_, topic_));
+}
+
+void OutputPortBase::arm_segment_fit_check(bool unbounded) {
+  // The segment is sized for four of the largest samples in flight (shm_segment_for_outputs).
+  segment_fit_limit_ = unbounded ? dds_->shm_segment_size() / 4 : 0;
+}
+
+void OutputPortBase::report_oversize_for_segment(std::uint32_t size) {
+  segment_fit_limit_ = 0;
+  record_fault(PortFault::kOversizeForSegment, 1,
+               fmt::format("a sample of {} bytes (type {}, topic '{}') exceeds a quarter of this process's {} KiB "
+                           "shared-memory segment, sized from its outputs' largest samples: same-host readers may "
+                           "lose its fragments and wait for repairs. Declare the port's largest sample "
+                           "(OutputPort::set_max_sample_bytes) or set PLIANT_SHM_SEGMENT_SIZE for this process",
+                           size, type_name_, topic_, dds_->shm_segment_size() / 1024));
 }
 
 void OutputPortBase::refresh_targets() {

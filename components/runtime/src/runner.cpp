@@ -598,6 +598,10 @@ void ComponentRunner::on_port_fault(const PortBase& port, PortFault kind, const 
     component_->log().info("output '{}': {}; further ones are counted only", port.name(), detail);
     return;
   }
+  if (kind == PortFault::kOversizeForSegment) {
+    component_->log().warn("output '{}': {} (reported once)", port.name(), detail);
+    return;
+  }
   component_->log().warn("{} '{}': {}; further {} are counted in the status (pliant ps)",
                          port.direction() == PortDirection::kInput ? "input" : "output", port.name(), detail,
                          to_string(kind));

@@ -74,9 +74,11 @@ std::string default_profiles_file();
 /// to a power of two, at least kMinComponentShmSegment (2 MiB: 32 fragments of 64 KiB). A
 /// bounded camera frame (sensing::Image, 9.4 MB) gets more than the shipped 32 MiB profile
 /// segment, hence the profile's (DdsOptions::shm_segment_size is capped by it).
-/// $PLIANT_SHM_SEGMENT_SIZE overrides it per process (bytes, optionally with a K or M suffix,
-/// or "profile" for the profile's segment): for a component that writes samples of an
-/// unbounded type larger than its bound suggests (a deployment's <env>).
+/// A component that writes samples of an unbounded type larger than fastddsgen's estimate
+/// declares its largest (OutputPort::set_max_sample_bytes); an undeclared sample over a quarter
+/// of the segment is reported once per port. $PLIANT_SHM_SEGMENT_SIZE overrides the size per
+/// process (bytes, optionally with a K or M suffix, or "profile" for the profile's segment):
+/// for a component whose largest sample is only known at run time (a deployment's <env>).
 inline constexpr std::uint32_t kMinComponentShmSegment = 2u << 20;
 std::uint32_t shm_segment_for_outputs(std::size_t max_sample_bytes);
 /// Parses a $PLIANT_SHM_SEGMENT_SIZE value: "profile" -> 0 (the profile's segment), "N",

@@ -53,7 +53,17 @@ enum class PortDirection { kInput, kOutput };
 
 /// What went wrong on a port. kNotPublished is not a fault of the wiring (a write while the
 /// component is not active) and is not part of PortFaultCounts; it is reported once, too.
-enum class PortFault { kIncompatibleQos, kSampleLost, kSampleRejected, kDeadlineMissed, kWriteFailure, kNotPublished };
+/// kNotPublished and kOversizeForSegment are reported once per port and not counted in the
+/// status: the first is the lifecycle gate at work, the second a sizing hint (the sample went out).
+enum class PortFault {
+  kIncompatibleQos,
+  kSampleLost,
+  kSampleRejected,
+  kDeadlineMissed,
+  kWriteFailure,
+  kNotPublished,
+  kOversizeForSegment
+};
 
 /// "incompatible_qos", "samples_lost", ... (the ComponentStatus.PortFaults member names).
 const char* to_string(PortFault fault);
@@ -156,15 +166,17 @@ class PortBase {
         case PortFault::kSampleRejected: counter = &faults_.samples_rejected; break;
         case PortFault::kDeadlineMissed: counter = &faults_.deadlines_missed; break;
         case PortFault::kWriteFailure: counter = &faults_.write_failures; break;
-        case PortFault::kNotPublished: break;
+        case PortFault::kNotPublished:
+        case PortFault::kOversizeForSegment: break;
       }
       if (counter) {
         first = *counter == 0;
         *counter += count;
         faults_.last_fault = detail;
       } else {
-        first = !not_published_reported_;
-        not_published_reported_ = true;
+        bool& reported = kind == PortFault::kNotPublished ? not_published_reported_ : oversize_reported_;
+        first = !reported;
+        reported = true;
       }
     }
     if (fault_handler_) fault_handler_(*this, kind, detail, first);
@@ -203,7 +215,7 @@ class PortBase {
   FaultHandler fault_handler_;
   mutable std::mutex fault_mutex_;
   PortFaultCounts faults_;
-  bool not_published_reported_ = false;
+  bool not_published_reported_ = false, oversize_reported_ = false;
 };
 
 namespace detail {
@@ -282,6 +294,14 @@ class OutputPortBase : public PortBase, private eprosima::fastdds::dds::DataWrit
   bool write_dds(void* sample);
   /// A sample of `size` bytes over the type's `bound` the local path refuses (as DDS would).
   void refuse_over_bound(std::uint32_t size, std::uint32_t bound);
+  /// For a type with unbounded sequences: arms the check that a sample fits this participant's
+  /// shared-memory segment (segment_fit_limit()); call after open_writer().
+  void arm_segment_fit_check(bool unbounded);
+  /// Serialised bytes above which a sample of an unbounded type is reported once
+  /// (kOversizeForSegment); 0: nothing to check (bounded type, no SHM, or reported already).
+  std::uint32_t segment_fit_limit() const { return segment_fit_limit_; }
+  /// A sample of `size` bytes over segment_fit_limit(): reports it once, then stops checking.
+  void report_oversize_for_segment(std::uint32_t size);
   // The inputs of this participant this writer delivers to: those of the bus whose DDS reader
   // DDS matched with this writer (so QoS compatibility, partitions and the like are DDS's
   // decision), and whether DDS is needed as well (a matched reader that is not such an input,
@@ -306,6 +326,7 @@ class OutputPortBase : public PortBase, private eprosima::fastdds::dds::DataWrit
 
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::uint64_t count_ = 0;
+  std::uint32_t segment_fit_limit_ = 0;
   std::atomic<std::uint64_t> suppressed_{0};
 
   // Local delivery. The write path (serialised by the component's lock) owns the snapshot.
@@ -349,11 +370,25 @@ class OutputPort final : public OutputPortBase {
     return publish(const_cast<T&>(sample), false);  // not modified: no header, not movable
   }
 
+  /// For a type with unbounded sequences: the largest serialised sample this port may write,
+  /// in bytes. The process's shared-memory segment is sized from it as from a bounded type's
+  /// maximum (max_sample_bytes(), dds.hpp shm_segment_for_outputs); without it the segment
+  /// counts fastddsgen's 100 elements per sequence, and a sample larger than a quarter of the
+  /// segment is reported once (a warning naming the port and the sizes) and goes out in
+  /// fragments that same-host readers may lose and wait to have repaired (p99 latency;
+  /// docs/performance.md). Call in the component's constructor; ignored below the type's own
+  /// estimate.
+  OutputPort& set_max_sample_bytes(std::size_t bytes) {
+    declared_max_sample_bytes_ = bytes;
+    return *this;
+  }
+
   void open(DdsContext& dds, const Clock& clock, WakeSignal& wake) override {
     open_writer(dds, clock, wake, dds.topic<T>(topic_), detail::is_keyed<T>(), sizeof(T));
+    arm_segment_fit_check(detail::max_serialized_size<T>() == 0);
   }
   std::size_t max_sample_bytes() const override {
-    return detail::type_support<T>().m_typeSize;
+    return std::max<std::size_t>(detail::type_support<T>().m_typeSize, declared_max_sample_bytes_);
   }
 
  private:
@@ -365,6 +400,10 @@ class OutputPort final : public OutputPortBase {
     }
     if (delivers_locally()) refresh_targets();
     if (needs_dds()) {
+      if (segment_fit_limit() != 0) {
+        const std::uint32_t size = detail::type_support<T>().getSerializedSizeProvider(&sample)();
+        if (size > segment_fit_limit()) report_oversize_for_segment(size);
+      }
       if (!write_dds(&sample)) return false;
     } else {
       // DDS refuses a sample over its type's bounds; the local path refuses it too, so the
@@ -388,6 +427,8 @@ class OutputPort final : public OutputPortBase {
     count_published();
     return true;
   }
+
+  std::size_t declared_max_sample_bytes_ = 0;
 };
 
 /// The part of an input port that does not depend on its IDL type (ports.cpp): the DDS reader
