@@ -27,6 +27,15 @@
   Writer/reader profiles are named by intent; a deployment picks one per port with
   qos="...". All profiles set explicit ResourceLimits: Fast DDS 2.9 defaults to
   max_instances = 10, too few for keyed topics such as pliant/status.
+
+  allocated_samples (what a history preallocates; it grows on demand up to max_samples): Fast
+  DDS 2.9's default is 100 (capped at depth x max_instances), each a payload of the type's
+  maximum serialised size, allocated and zeroed when the endpoint is created. For the
+  framework's own unbounded types that is 100 x 183 KB (ParameterReply, "reliable"), 100 x 108 KB
+  (ComponentStatus, "latched") and 100 x 54 KB (TaskResult): ~34 MB written per component
+  process before it does anything, about 40 ms of CPU each (docs/performance.md, "Launch").
+  So: latched 1 (depth 1), reliable 4; "large" keeps its own 2. The other profiles carry no
+  large framework type (sensor: the 316 B clock) and keep Fast DDS's default.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -228,6 +237,7 @@
         <resourceLimitsQos>
           <max_samples>10000</max_samples><max_instances>100</max_instances>
           <max_samples_per_instance>100</max_samples_per_instance>
+          <allocated_samples>4</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -246,6 +256,7 @@
         <resourceLimitsQos>
           <max_samples>10000</max_samples><max_instances>100</max_instances>
           <max_samples_per_instance>100</max_samples_per_instance>
+          <allocated_samples>4</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -262,6 +273,7 @@
         <resourceLimitsQos>
           <max_samples>1000</max_samples><max_instances>1000</max_instances>
           <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>1</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -277,6 +289,7 @@
         <resourceLimitsQos>
           <max_samples>1000</max_samples><max_instances>1000</max_instances>
           <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>1</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>

@@ -30,6 +30,7 @@
 
 #include "dds_env.hpp"
 #include "pliant/idl/dlo_traits.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/dds.hpp"
 
 namespace {
@@ -97,6 +98,35 @@ TEST_F(ShippedProfiles, WritersPublishSynchronouslyAndReliableOnesSuppressNacksF
   eprosima::fastrtps::PublisherAttributes defaults;
   eprosima::fastrtps::xmlparser::XMLProfileManager::getDefaultPublisherAttributes(defaults);
   EXPECT_EQ(defaults.times.nackSupressionDuration, eprosima::fastrtps::Duration_t(0, 5'000'000));
+}
+
+// Launch cost (issue 13 §3, docs/performance.md "Launch"): a history preallocates
+// allocated_samples payloads of its type's maximum serialised size and zeroes them when the
+// endpoint is created. Fast DDS 2.9's default of 100 made every component process write ~34 MB
+// (the system endpoints' unbounded types) before it did anything. Each profile that carries a
+// framework type keeps its preallocation for the largest such type within 1 MiB, and can still
+// grow to the history it promises.
+TEST_F(ShippedProfiles, SystemEndpointsPreallocateLittleAndStillGrowToTheirHistory) {
+  const std::uint32_t status = pliant::system::ComponentStatusPubSubType().m_typeSize;
+  const std::uint32_t reply = pliant::system::ParameterReplyPubSubType().m_typeSize;
+  const std::uint32_t result = pliant::system::TaskResultPubSubType().m_typeSize;
+  ASSERT_GT(reply, 100'000u);  // unbounded sequences: fastddsgen's estimate (what the pool uses)
+  struct Case {
+    const char* profile;
+    std::uint32_t largest;  // bytes of the largest system type written or read with it
+  };
+  for (const Case& c : {Case{"latched", std::max(status, result)}, Case{"reliable", reply}}) {
+    for (const auto& limits : {writer(c.profile).topic.resourceLimitsQos, reader(c.profile).topic.resourceLimitsQos}) {
+      EXPECT_GE(limits.allocated_samples, 1) << c.profile;
+      EXPECT_LE(static_cast<std::uint64_t>(limits.allocated_samples) * c.largest, 1u << 20) << c.profile;
+      EXPECT_GE(limits.max_samples, limits.allocated_samples) << c.profile;
+    }
+  }
+  // Growth on demand needs a pool that reallocates, which is the default policy of every
+  // endpoint the runtime creates.
+  EXPECT_EQ(writer("reliable").historyMemoryPolicy, PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_EQ(writer("latched").topic.historyQos.depth, 1);
+  EXPECT_GE(writer("reliable").topic.historyQos.depth, 100);
 }
 
 TEST_F(ShippedProfiles, OtherProfilesKeepDataSharingOff) {
