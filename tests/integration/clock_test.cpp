@@ -9,7 +9,8 @@
 //    followers' time, in lockstep and in free mode: the run completes and no stamp goes back;
 //  - lockstep with b and c in one container (domains 42-43): the master sees one participant
 //    (the container's clock hub), and the traces equal those of b and c as processes;
-//  - a lockstep master alone at an rtf it cannot reach stops on SIGINT at once (domain 44).
+//  - a lockstep master alone at an rtf it cannot reach stops on SIGINT at once (domain 44);
+//  - a container member activated while the container's round is open runs it (domain 84).
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -22,7 +23,9 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <regex>
 #include <set>
@@ -31,9 +34,13 @@
 #include <thread>
 #include <vector>
 
+#include <fastdds/dds/publisher/DataWriter.hpp>
+
 #include "tests/support/deployment_run.hpp"
 #include "tests/support/topic_probe.hpp"
+#include "pliant/idl/system_traits.hpp"
 #include "pliant/runtime/clock.hpp"
+#include "pliant/runtime/system_topics.hpp"
 
 namespace {
 
@@ -176,6 +183,88 @@ TEST(ClockLockstep, ContainerAnswersOnceForItsMembersWithTheSameResults) {
   EXPECT_TRUE(a0 == a1) << "a's traces differ";
   EXPECT_EQ(runs[0].o.at("backwards"), 0.0);
   ::unsetenv("PLIANT_TRANSPORT");
+}
+
+// Sends lifecycle commands as `pliant lifecycle` does, from a participant matched beforehand.
+class LifecycleSender {
+ public:
+  explicit LifecycleSender(int domain) {
+    pliant::runtime::DdsOptions o;
+    o.domain = domain;
+    o.participant_name = "clock_test lifecycle";
+    dds_ = std::make_unique<pliant::runtime::DdsContext>(o);
+    writer_ = dds_->create_writer(
+        dds_->topic<pliant::system::LifecycleCommand>(pliant::runtime::topics::kLifecycle), "reliable");
+  }
+  /// Readers matched (each component has one).
+  int matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus st;
+    writer_->get_publication_matched_status(st);
+    return st.current_count;
+  }
+  bool send(const std::string& target, pliant::system::LifecycleTransition t) {
+    pliant::system::LifecycleCommand c;
+    c.deployment("clock_test");
+    c.target(target);
+    c.transition(t);
+    c.seq(++seq_);
+    c.source("clock_test");
+    return writer_->write(&c);
+  }
+
+ private:
+  std::unique_ptr<pliant::runtime::DdsContext> dds_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  std::uint64_t seq_ = 0;
+};
+
+bool wait_until(const std::function<bool()>& condition, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return condition();
+}
+
+TEST(ClockLockstep, ContainerMemberActivatedDuringAnOpenRoundRunsIt) {
+  // b and c in one container; b's timer at t = 2 s waits 4 s wall (below the master's 5 s), so
+  // the container's round of t = 2 s stays open; meanwhile c is deactivated and activated
+  // again (pliant lifecycle), so it joins the lockstep set inside that open round. The hub
+  // hands a joining member the open round from inside its report (clock_hub.hpp done()); the
+  // member held its own grant lock across that call, deadlocked against itself and kept the
+  // hub's lock for good: the container never answered again, the master went on without it
+  // after 5 s, and c never reported (the dough runs' "received 1 clock samples" and "'services'
+  // did not answer grant 1", docs/dough.md). Now c runs the open round and the run completes
+  // with the container waited for throughout. Domain 84.
+  using pliant::system::LifecycleTransition;
+  const std::string marker = temp_path("join_busy_marker");
+  std::remove(marker.c_str());
+  LifecycleSender lifecycle(84);
+  // Members' rounds on their own executors (the hub wakes them, as before 2026-12-21 06:00): run
+  // on the hub's DDS thread, b's 4 s would hold the container's receive thread and c would not
+  // even get its commands. The join is the same code in every mode.
+  ::setenv("PLIANT_LOCKSTEP_COMPAT", "1", 1);
+  const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
+      kDeployment, {"domain:=84", "mode:=lockstep", "rtf:=20", "expect:=150", "container:=true", "b_busy_at:=2",
+                    "b_busy_wall_s:=4", "b_busy_marker:=" + marker},
+      30.0, "join_open_round");
+  ::unsetenv("PLIANT_LOCKSTEP_COMPAT");
+  const bool busy = wait_until([&] { return std::filesystem::exists(marker); }, 40.0);
+  if (busy) {
+    // At rtf 20 b is busy 0.1 s wall after activation, sooner than discovery may have matched
+    // this writer with the container's readers (a, b and c each have one).
+    EXPECT_TRUE(wait_until([&] { return lifecycle.matched() >= 3; }, 2.5)) << "matched " << lifecycle.matched();
+    EXPECT_TRUE(lifecycle.send("c", LifecycleTransition::DEACTIVATE));
+    EXPECT_TRUE(lifecycle.send("c", LifecycleTransition::ACTIVATE));
+  }
+  const Outcome o = pliant::testing::wait_deployment(l, 45.0);
+  std::remove(marker.c_str());
+  ASSERT_TRUE(busy) << "b never began its wall-time wait:\n" << o.tail();
+  EXPECT_NE(o.log.find("lifecycle activate requested by clock_test"), std::string::npos) << o.tail();
+  ASSERT_TRUE(o.have_result && o.success) << "c never reported: the container stopped answering\n" << o.tail();
+  EXPECT_NE(o.log.find("0 participants not waited for"), std::string::npos) << o.tail();
+  EXPECT_EQ(o.at("backwards"), 0.0);
 }
 
 TEST(ClockLockstep, MasterAtAnUnreachableRtfStopsOnSigint) {

@@ -19,6 +19,10 @@
   <arg name="trace_a" default="" doc="a's trace file"/>
   <arg name="trace_c" default="" doc="c's trace file"/>
   <arg name="container" default="false" doc="true: b and c in one container process (bc)"/>
+  <arg name="b_busy_at" default="0" doc="b's first timer run at or after this sim time waits b_busy_wall_s wall first (0: never)"/>
+  <arg name="b_busy_wall_s" default="0" doc="that wait, wall s"/>
+  <arg name="b_busy_marker" default="" doc="file b creates when the wait begins"/>
+  <arg name="b_busy_declared_s" default="0" doc="&gt; 0: b's timer activity is declared long-running for this long, s"/>
   <component name="a" type="clock_test_node" respawn="true" respawn_delay="0.2" max_retries="3">
     <param name="rate" value="$(arg a_rate)"/>
     <param name="gain" value="0.5"/>
@@ -33,6 +37,10 @@
       <arg name="c_rate" value="$(arg c_rate)"/>
       <arg name="expect" value="$(arg expect)"/>
       <arg name="trace_c" value="$(arg trace_c)"/>
+      <arg name="b_busy_at" value="$(arg b_busy_at)"/>
+      <arg name="b_busy_wall_s" value="$(arg b_busy_wall_s)"/>
+      <arg name="b_busy_marker" value="$(arg b_busy_marker)"/>
+      <arg name="b_busy_declared_s" value="$(arg b_busy_declared_s)"/>
     </include>
   </container>
   <include file="$(dirname)/clock_test_bc.xml" unless="$(arg container)">
@@ -40,5 +48,9 @@
     <arg name="c_rate" value="$(arg c_rate)"/>
     <arg name="expect" value="$(arg expect)"/>
     <arg name="trace_c" value="$(arg trace_c)"/>
+    <arg name="b_busy_at" value="$(arg b_busy_at)"/>
+    <arg name="b_busy_wall_s" value="$(arg b_busy_wall_s)"/>
+    <arg name="b_busy_marker" value="$(arg b_busy_marker)"/>
+    <arg name="b_busy_declared_s" value="$(arg b_busy_declared_s)"/>
   </include>
 </deployment>

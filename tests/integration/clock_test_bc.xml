@@ -9,11 +9,19 @@
   <arg name="c_rate" default="20" doc="c's timer, Hz"/>
   <arg name="expect" default="200" doc="inputs c takes before it reports"/>
   <arg name="trace_c" default="" doc="c's trace file"/>
+  <arg name="b_busy_at" default="0" doc="b's first timer run at or after this sim time waits b_busy_wall_s wall first (0: never)"/>
+  <arg name="b_busy_wall_s" default="0" doc="that wait, wall s"/>
+  <arg name="b_busy_marker" default="" doc="file b creates when the wait begins"/>
+  <arg name="b_busy_declared_s" default="0" doc="&gt; 0: b's timer activity is declared long-running for this long, s"/>
   <component name="b" type="clock_test_node">
     <param name="rate" value="$(arg b_rate)"/>
     <param name="timer" value="false"/>
     <param name="relay" value="true"/>
     <param name="gain" value="1.5"/>
+    <param name="busy_at" value="$(arg b_busy_at)"/>
+    <param name="busy_wall_s" value="$(arg b_busy_wall_s)"/>
+    <param name="busy_marker" value="$(arg b_busy_marker)"/>
+    <param name="busy_declared_s" value="$(arg b_busy_declared_s)"/>
     <port name="in" topic="clock_test/a_to_b"/>
     <port name="out" topic="clock_test/b_to_c"/>
   </component>

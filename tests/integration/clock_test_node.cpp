@@ -8,10 +8,12 @@
 // one: a clock that restarted), max_gap_s (largest gap between input stamps), digest (FNV-1a
 // of the trace, 48 bits), sim_s and wall_s since activation, and rtf (sim s per wall s from the
 // first input to the last).
+#include <chrono>
 #include <cinttypes>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "pliant/runtime/main.hpp"
 
@@ -28,6 +30,12 @@ class ClockTestNode : public runtime::Component {
     gain_ = declare_parameter("gain", 0.5, "feedback / relay gain");
     expect_ = declare_parameter("expect", 0, "inputs after which the task result is published (0: never)").min(0);
     trace_file_ = declare_parameter("trace_file", "", "trace of inputs and outputs (empty: none)");
+    busy_at_ = declare_parameter("busy_at", 0.0, "the first timer run at or after this sim time spends busy_wall_s "
+                                                 "of wall time first (0: never)").min(0.0).unit("s");
+    busy_wall_s_ = declare_parameter("busy_wall_s", 0.0, "wall time of that run").range(0.0, 60.0).unit("s");
+    busy_marker_ = declare_parameter("busy_marker", "", "file created when that wall-time wait begins (empty: none)");
+    busy_declared_s_ = declare_parameter("busy_declared_s", 0.0, "> 0: the timer activity is declared long-running "
+                                                                 "for this long (0: not declared)").min(0.0).unit("s");
     add_on_sample("trace", *in_, [this](const common::VectorStamped& s) { on_input(s); });
     add_periodic("tick", rate_, [this] { tick(); });
   }
@@ -58,6 +66,12 @@ class ClockTestNode : public runtime::Component {
     record(line);
   }
   void tick() {
+    if (*busy_at_ > 0 && !busy_done_ && now_s() >= *busy_at_) {
+      // A computation that takes wall time inside a lockstep round (the clock stands meanwhile).
+      busy_done_ = true;
+      if (!busy_marker_->empty()) std::ofstream(*busy_marker_) << now_ns() << '\n';
+      std::this_thread::sleep_for(std::chrono::duration<double>(*busy_wall_s_));
+    }
     if (!*timer_) return;
     ++seq_;
     write(static_cast<double>(seq_), static_cast<double>(seq_) + *gain_ * last_in_, "T");
@@ -96,7 +110,9 @@ class ClockTestNode : public runtime::Component {
 
   runtime::InputPort<common::VectorStamped>* in_;
   runtime::OutputPort<common::VectorStamped>* out_;
-  runtime::Param<double> rate_, gain_;
+  runtime::Param<double> rate_, gain_, busy_at_, busy_wall_s_, busy_declared_s_;
+  runtime::Param<std::string> busy_marker_;
+  bool busy_done_ = false;
   runtime::Param<bool> timer_, relay_;
   runtime::Param<std::int64_t> expect_;
   runtime::Param<std::string> trace_file_;

@@ -111,7 +111,9 @@ class ClockHub {
   virtual bool join(ClockMember* member, const char* name, const char* run_id) = 0;
   /// After leave() returns the hub never calls `member` again.
   virtual void leave(ClockMember* member) = 0;
-  /// The member's reply to a round (or its joining / leaving the lockstep set: active).
+  /// The member's reply to a round (or its joining / leaving the lockstep set: active). A member
+  /// that joins while a round is under way is handed that round from inside this call (its
+  /// on_clock, on the caller's thread): the caller must hold no lock that on_clock takes.
   virtual void done(ClockMember* member, const DoneReport& report) = 0;
   /// Owned by the container, which destroys it after every member left.
   virtual ~ClockHub() = default;

@@ -1292,30 +1292,49 @@ void ComponentRunner::send_clock_done(const GrantKey& key, bool active) {
   d.delivered(lockstep_deliveries_ ? take_deliveries(published_marks_) + pending_inputs()
                                    : outstanding(published_at_reply_));
   d.active(active);
-  std::lock_guard<std::mutex> lock(grant_mutex_);
-  write_clock_done(d);
-  published_at_reply_ = published;
-  ++clock_dones_sent_;
-  last_done_ = d;
-  answered_ = key;
-  in_round_ = false;
-  // What the executor did outside rounds is in this reply: idle rounds may be answered again.
-  off_round_work_.store(false, std::memory_order_release);
+  {
+    std::lock_guard<std::mutex> lock(grant_mutex_);
+    // On our own writer under the lock: in round order with the DDS thread's idle answers.
+    if (!clock_hub_) write_clock_done(d);
+    published_at_reply_ = published;
+    ++clock_dones_sent_;
+    last_done_ = d;
+    answered_ = key;
+    in_round_ = false;
+    // What the executor did outside rounds is in this reply: idle rounds may be answered again.
+    off_round_work_.store(false, std::memory_order_release);
+  }
+  // To the hub without grant_mutex_: a member that joins while the container's round is under
+  // way is handed that round inside done() (on_clock, which takes grant_mutex_). Under the lock
+  // that was a self-deadlock that also held the hub's lock for good, so the container never
+  // answered again (the dough runs' "received 1 clock samples", clock_test.cpp
+  // ContainerMemberActivatedDuringAnOpenRoundRunsIt). The hub path needs no lock for order:
+  // the executor and the hub's run_here both report under the component lock.
+  if (clock_hub_) write_clock_done(d);
 }
 
 void ComponentRunner::follow_lockstep() {
   if (state_ != LifecycleState::ACTIVE) return;
   std::optional<std::pair<GrantKey, std::int64_t>> request;
+  std::optional<pliant::system::ClockDone> again;  // to the hub, outside grant_mutex_ (send_clock_done)
   {
     std::lock_guard<std::mutex> lock(grant_mutex_);
     request.swap(pending_grant_);
     if (!request) return;
     if (request->first == answered_) {  // a resend: our reply was lost or the master (re)matched late
-      write_clock_done(last_done_);
+      if (clock_hub_) again = last_done_;
+      else write_clock_done(last_done_);
       trace_->add("resent", request->first.grant, request->first.round);
-      return;
+      if (!again) return;
+    } else {
+      in_round_ = true;  // until our reply: the DDS thread answers nothing for us
+      running_round_ = request->first;
+      round_started_here_steady_ns_ = Clock::steady_ns();
     }
-    in_round_ = true;  // until our reply: the DDS thread answers nothing for us
+  }
+  if (again) {
+    write_clock_done(*again);
+    return;
   }
   const auto& [key, ns] = *request;
   trace_->add("run", key.grant, key.round);

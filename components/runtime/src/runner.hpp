@@ -267,6 +267,8 @@ class ComponentRunner : public detail::ComponentHost {
   std::atomic<bool> following_{false};
   std::atomic<std::uint64_t> idle_rounds_answered_{0};
   bool in_round_ = false;  // the executor took a grant round and has not replied yet (grant_mutex_)
+  GrantKey running_round_;                     // that round, while in_round_ (grant_mutex_)
+  std::int64_t round_started_here_steady_ns_ = 0;  // when the executor took it (grant_mutex_)
   // Lockstep master.
   struct Member {
     bool active = false;
