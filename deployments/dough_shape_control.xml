@@ -40,6 +40,7 @@
   <arg name="control_rate" default="100" doc="encoder frame rate, Hz: the controllers run on each frame (Delta v is tuned for 100)"/>
   <arg name="container" default="true" doc="true: the n controllers share one process (a container); false: one process each"/>
   <arg name="max_age" default="0.2" doc="controllers: encoder frames older than this (sim s) are stale, zero torque"/>
+  <arg name="g_observer" default="0.5" doc="controllers: G^ momentum observer bandwidth, 1/s; 0: G^ = 0, a controller with no model of the dough's force (task 2 as the seed states it: docs/dough.md)"/>
   <arg name="camera" default="true" doc="true: the overhead camera and the shape observer (dissimilarity_measured_mm); false: neither (the bench renders no frame without a reader)"/>
   <arg name="camera_rate" default="5" doc="overhead camera frame rate, Hz (sim)"/>
   <arg name="camera_latency" default="0" doc="overhead camera: exposure to delivery, s (sim), shorter than 1/camera_rate; &gt; 0: the frame is rendered meanwhile on a thread of its own, off the lockstep rounds; 0: rendered and delivered in the exposure instant's round. The same figures either way while camera_latency + 1/20 s &lt; 1/camera_rate (observer_threaded); no gain measured on the loaded machine (docs/dough.md Speed)"/>
@@ -97,6 +98,7 @@
     <arg name="target" value="$(arg target)"/>
     <arg name="target_file" value="$(arg target_file)"/>
     <arg name="max_age" value="$(arg max_age)"/>
+    <arg name="g_observer" value="$(arg g_observer)"/>
     </include>
   </container>
   <include file="$(dirname)/include/dough_controllers.xml" unless="$(arg container)">
@@ -106,6 +108,7 @@
     <arg name="target" value="$(arg target)"/>
     <arg name="target_file" value="$(arg target_file)"/>
     <arg name="max_age" value="$(arg max_age)"/>
+    <arg name="g_observer" value="$(arg g_observer)"/>
     <arg name="own_process" value="true"/>
   </include>
 

@@ -12,6 +12,7 @@
   <arg name="target" default="ellipse" doc="target curve (planner = estimation)"/>
   <arg name="target_file" default="" doc="target = file: the contour"/>
   <arg name="max_age" default="0.2" doc="encoder frames older than this (sim s) are stale"/>
+  <arg name="g_observer" default="0.5" doc="bandwidth of each controller's G^ momentum observer, 1/s; 0: G^ = 0 (the pick-and-place: it would cancel the gripper's closing force, docs/dough.md)"/>
   <arg name="own_process" default="false" doc="true: each controller is its own process, respawned when it dies (0.5 s, 3 retries); false: they run in the includer's container, whose policy applies"/>
   <!-- Two declarations of the same controller: a container member may not carry a respawn
        policy (the container's applies), a process of its own should. Keep them identical
@@ -24,6 +25,7 @@
         <param name="robust" value="$(arg robust)"/>
         <param name="planner" value="$(arg planner)"/>
         <param name="max_age" value="$(arg max_age)"/>
+        <param name="g_observer" value="$(arg g_observer)"/>
         <param name="target" value="$(arg target)"/>
         <param name="target_file" value="$(arg target_file)"/>
         <port name="encoders" topic="/dough/encoders" qos="sensor"/>
@@ -37,6 +39,7 @@
         <param name="robust" value="$(arg robust)"/>
         <param name="planner" value="$(arg planner)"/>
         <param name="max_age" value="$(arg max_age)"/>
+        <param name="g_observer" value="$(arg g_observer)"/>
         <param name="target" value="$(arg target)"/>
         <param name="target_file" value="$(arg target_file)"/>
         <port name="encoders" topic="/dough/encoders" qos="sensor"/>

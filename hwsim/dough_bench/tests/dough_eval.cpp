@@ -25,6 +25,7 @@
 #include <fmt/format.h>
 
 #include "actuation/shape_controller/shape_control.hpp"
+#include "hwsim/dough_bench/dough_pick_place.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
 #include "tools/cli/arg_reader.hpp"
@@ -219,8 +220,20 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   DoughSimOptions o;
   o.arms = n;
   o.material = plant == "perturbed" ? DoughMaterial::Perturbed() : DoughMaterial::Nominal();
+  // DOUGH_EVAL_RINGS="a,b,...": another ring mesh (nodes per ring, the last one the boundary),
+  // to tell the mesh's share of a figure from the law's (docs/dough.md, area error against n).
+  if (const char* rings = std::getenv("DOUGH_EVAL_RINGS")) {
+    o.rings.clear();
+    for (const char* c = rings; *c;) {
+      char* end = nullptr;
+      o.rings.push_back(static_cast<int>(std::strtol(c, &end, 10)));
+      if (end == c) throw std::invalid_argument(std::string("DOUGH_EVAL_RINGS: not a list of integers: '") + rings + "'");
+      c = *end == ',' ? end + 1 : end;
+    }
+  }
   DoughSim sim(o);
-  std::mt19937_64 rng(1);
+  // DOUGH_EVAL_SEED: the arms' mass scatter (default 1, as the bench's seed:=1).
+  std::mt19937_64 rng(std::getenv("DOUGH_EVAL_SEED") ? std::strtoull(std::getenv("DOUGH_EVAL_SEED"), nullptr, 10) : 1);
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<double> f;
   for (int i = 0; i < 2 * n; ++i) f.push_back(std::exp(0.05 * g(rng)));
@@ -285,9 +298,9 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
       rot += std::remainder(std::atan2(rel.y(), rel.x()) - angle0[i], 2 * M_PI) / n;
     }
     std::printf("  t %6.1f s: rms %.4f mm (to c(sigma_i) %.4f mm), mean sigma^ - sigma_i %+.5f, contacts rotated %+.3f deg, "
-                "centroid moved %.3f mm, %lu IK failures\n",
+                "centroid moved %.3f mm, area error %+.4g m^2, %lu IK failures\n",
                 sim.time(), rms() * 1e3, std::sqrt(s_fixed / n) * 1e3, dsig, rot * 180 / M_PI, (c - c0).norm() * 1e3,
-                sim.counters().ik_failures);
+                sim.area() - curve.area(), sim.counters().ik_failures);
   };
   // DOUGH_EVAL_DELAY=1: each torque acts one control period after the joint state it was
   // computed from (a controller that computes from the frame of instant k-1 what the bench
@@ -317,7 +330,7 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   double d2 = 0;
   int m = 0;
   for (std::size_t b = 0; b < sim.boundary().size(); ++b) {
-    if (b % (72 / n) == 0) continue;
+    if (b % (sim.boundary().size() / n) == 0) continue;
     d2 += std::pow(cp::foot_point(curve, sim.boundary()[b], 512).distance, 2);
     ++m;
   }
@@ -341,6 +354,18 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
       for (const auto& b : r.boundary) std::fprintf(f, "%.9f %.9f\n", b.x(), b.y());
       std::fclose(f);
     }
+  // DOUGH_EVAL_AREA=1: the area error split into the contacts' polygon against the target (the
+  // chords' deficit) and the free dough between contacts against those chords (its bulge).
+  if (std::getenv("DOUGH_EVAL_AREA") && std::atoi(std::getenv("DOUGH_EVAL_AREA")) > 0) {
+    double poly = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d& p = r.contacts[i];
+      const Eigen::Vector2d& q = r.contacts[(i + 1) % n];
+      poly += 0.5 * (p.x() * q.y() - q.x() * p.y());
+    }
+    std::printf("  area: contacts' polygon %+.4g m^2 against the target, free dough %+.4g m^2 against the chords, total %+.4g m^2\n",
+                poly - curve.area(), sim.area() - poly, r.area_signed);
+  }
   // DOUGH_EVAL_CONTACTS=1: each contact's error at the end (radial / tangential to the target,
   // mm) and its target's parameter: where the residual sits.
   if (std::getenv("DOUGH_EVAL_CONTACTS") && std::atoi(std::getenv("DOUGH_EVAL_CONTACTS")) > 0)
@@ -355,80 +380,33 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   return r;
 }
 
-// Set 2 (pick-and-place): three fingers with the gripper's closing force 1.78 N and rails
-// (GripperOptions), with or without the shape controllers holding sigma_i on the initial
-// circle; the shape error is hwsim::shape_distortion against the initial boundary.
-struct PickPlace {
+// Set 2 (pick-and-place): hwsim::run_pick_place (dough_pick_place.hpp), with what the
+// figures and the print need of it.
+struct PickPlace : pliant::hwsim::PickPlaceRun {
   bool shape_control = false, robust = true;
-  std::vector<double> t, shape_mm;
-  std::vector<Eigen::Vector2d> boundary0, boundary, contacts;
-  double shape_end_mm = 0, shape_max_mm = 0, rms_end_mm = 0, grip_end = 0, wall_s = 0;
-  std::uint64_t newton_failures = 0, ik_failures = 0;
+  double wall_s = 0;
 };
 
-PickPlace run_pick_place(bool shape_control, bool robust, double T = 10.0) {
+PickPlace run_pick_place(bool shape_control, bool robust) {
+  pliant::hwsim::PickPlaceOptions po;
+  po.shape_control = shape_control;
+  po.robust = robust;
+  if (const char* g = std::getenv("DOUGH_EVAL_G_OBSERVER")) po.g_observer = std::atof(g);  // as in run_case
+  po.one_sample_delay = std::getenv("DOUGH_EVAL_DELAY") && std::atoi(std::getenv("DOUGH_EVAL_DELAY")) > 0;
+  const double t0 = wall();
   PickPlace r;
+  static_cast<pliant::hwsim::PickPlaceRun&>(r) = pliant::hwsim::run_pick_place(po);
   r.shape_control = shape_control;
   r.robust = robust;
-  DoughSimOptions o;
-  o.arms = 3;
-  o.gripper.closing_force = 0.87 * 9.81 / (3 * 1.6);  // M g / (3 mu) = 1.78 N
-  DoughSim sim(o);
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::vector<double> f;
-  for (int i = 0; i < 6; ++i) f.push_back(std::exp(0.05 * g(rng)));
-  sim.scale_link_masses(f);
-  const auto circle = cp::TargetCurve::Ellipse(0.04, 0.04);
-  sc::ControllerOptions co;
-  co.robust.enabled = robust;
-  std::vector<sc::ContactController> ctl;
-  std::vector<Eigen::Vector2d> pd;
-  for (int i = 0; i < 3; ++i) {
-    ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / 3, 0.04, 0.14, +1), co);
-    pd.push_back(cp::foot_point(circle, sim.contact_position(i)).point);
-  }
-  r.boundary0 = sim.boundary();
-  const double h = 0.01, t0 = wall();
-  const bool delay = std::getenv("DOUGH_EVAL_DELAY") && std::atoi(std::getenv("DOUGH_EVAL_DELAY")) > 0;  // as in run_case
-  std::vector<Eigen::Vector2d> queued(3, Eigen::Vector2d::Zero());
-  for (int k = 0; k < std::lround(T / h); ++k) {
-    for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector2d tau = shape_control ? ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i], h).tau
-                                                : Eigen::Vector2d::Zero();
-      sim.set_torque(i, delay ? queued[i] : tau);
-      queued[i] = tau;
-    }
-    sim.step(h);
-    if ((k + 1) % 10 == 0) {
-      r.t.push_back(sim.time());
-      r.shape_mm.push_back(pliant::hwsim::shape_distortion(r.boundary0, sim.boundary()) * 1e3);
-      r.shape_max_mm = std::max(r.shape_max_mm, r.shape_mm.back());
-    }
-  }
   r.wall_s = wall() - t0;
-  r.shape_end_mm = r.shape_mm.back();
-  double s2 = 0.0, grip = 1e300;
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (int i = 0; i < 3; ++i) c += sim.contact_position(i) / 3.0;
-  for (int i = 0; i < 3; ++i) {
-    s2 += (sim.contact_position(i) - pd[i]).squaredNorm();
-    grip = std::min(grip, (c - sim.contact_position(i)).normalized().dot(sim.contact_force(i)));
-    r.contacts.push_back(sim.contact_position(i));
-  }
-  r.rms_end_mm = std::sqrt(s2 / 3) * 1e3;
-  r.grip_end = grip;
-  r.boundary = sim.boundary();
-  r.newton_failures = sim.counters().newton_failures;
-  r.ik_failures = sim.counters().ik_failures;
   return r;
 }
 
 void print_pick_place(const PickPlace& r) {
   std::printf("set 2 pick-and-place, shape control %-3s%s: shape error %.4f mm at 10 s (max %.4f mm), contact RMS %.4f mm, "
-              "smallest grip %.3f N (%.1f s wall, %lu Newton / %lu IK failures)\n",
+              "smallest grip %.3f N at the end (%.3f N over the run) (%.1f s wall, %lu Newton / %lu IK failures)\n",
               r.shape_control ? "on" : "off", r.shape_control ? (r.robust ? " (PD + Delta v)" : " (PD)") : "", r.shape_end_mm,
-              r.shape_max_mm, r.rms_end_mm, r.grip_end, r.wall_s, r.newton_failures, r.ik_failures);
+              r.shape_max_mm, r.rms_end_mm, r.grip_end, r.grip_min, r.wall_s, r.newton_failures, r.ik_failures);
   std::fflush(stdout);
 }
 
