@@ -48,6 +48,7 @@
   <arg name="model_max_nodes" default="4000" doc="material_fit: the finest refinement up to model_refine with at most this many nodes (the fit's work: bar r3 3283 nodes, block r2 2185, block r3 6664 would be 3x the unknowns); 0: no cap"/>
   <arg name="gravity" default="0 0 -9.81" doc="material_fit: gravity in the object frame (the rig holds it z up), m/s^2; '0 0 0': none"/>
   <arg name="estimator_gravity" default="0 0 -9.81" doc="material_fit: the gravity the estimator runs with (foam_sensing / foam_pose_control default: '0 0 -9.81', grasp rigid); its effective E is fitted on its mesh with it; '0 0 0' for the seed's gravity-free chain (grasp:=force)"/>
+  <arg name="correction_step" default="0.01" doc="material_fit: the pad force correction's secant half-range, m (the record's pad_force_correction: the physical model's compliance per direction on the estimator's mesh); 0: none"/>
   <arg name="fit_poisson" default="false" doc="material_fit: fit nu too"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="where the record goes ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
   <arg name="material_file" default="$(arg material_dir)/pliant-foam-material-$(arg object)-$(arg material).txt"
@@ -78,6 +79,7 @@
     <param name="settle" value="$(arg settle)"/>
     <param name="window" value="$(arg window)"/>
     <param name="model_refine" value="$(arg model_refine)"/>
+    <param name="correction_step" value="$(arg correction_step)"/>
     <param name="model_max_nodes" value="$(arg model_max_nodes)"/>
     <param name="gravity" value="$(arg gravity)"/>
     <param name="estimator_gravity" value="$(arg estimator_gravity)"/>

@@ -96,6 +96,12 @@ class FemDeformationComponent : public runtime::Component {
                                     "the force offset's random walk does not reach, carries the bending the "
                                     "drifting force cannot tell (needs tare first)")
                       .choices({"force", "covariance"});
+    force_correction_ = declare_parameter(
+        "force_correction", std::vector<double>{},
+        "grasp rigid: 3x3 row-major C, the force the estimator solves for is C F (the calibration's "
+        "pad_force_correction: the physical model's compliance per direction on the estimator's mesh, whose one "
+        "effective E matches the bar's axis but locks more in bending); empty: the material_file's if it has one, "
+        "else none");
     rigid_gain_ = declare_parameter("rigid_gain", 1.0, "grasp rigid: quasi-Newton step fraction per sample").range(1e-3, 1.0);
     max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
     max_displacement_ = declare_parameter("max_displacement", 0.1,
@@ -129,8 +135,32 @@ class FemDeformationComponent : public runtime::Component {
                           "material_file '{}' was identified on the {}; this estimator models the {}",
                           std::string(*material_file_), r.object, std::string(*object_));
       mat = Material{r.youngs_modulus, r.poisson_ratio, r.density};
+      if (r.has_pad_force_correction && force_correction_->empty()) {
+        if (*grasp_ == "rigid" && *wrench_fit_ == "force") {
+          for (int i = 0; i < 9; ++i) correction_(i / 3, i % 3) = r.pad_force_correction[i];
+          corrected_ = true;
+        } else {
+          log().info("material_file's pad_force_correction not used: it maps the held pad's force alone (grasp "
+                     "rigid, wrench_fit force)");
+        }
+      }
       log().info("material from {}: E {:.1f} +- {:.1f} Pa, nu {:.3f}, density {:.1f} kg/m^3", std::string(*material_file_),
                  r.youngs_modulus, r.youngs_modulus_se, r.poisson_ratio, r.density);
+    }
+    if (!force_correction_->empty()) {
+      PLIANT_THROW_UNLESS(force_correction_->size() == 9, runtime::ConfigureError,
+                          "force_correction: expected 9 values (3x3 row-major), got {}", force_correction_->size());
+      PLIANT_THROW_UNLESS(*grasp_ == "rigid" && *wrench_fit_ == "force", runtime::ConfigureError,
+                          "force_correction maps the held pad's force alone: it needs grasp:=rigid and wrench_fit "
+                          "force");
+      for (int i = 0; i < 9; ++i) correction_(i / 3, i % 3) = (*force_correction_)[i];
+      corrected_ = true;
+    }
+    if (corrected_) {
+      PLIANT_THROW_UNLESS(correction_.allFinite() && correction_.determinant() > 0.0, runtime::ConfigureError,
+                          "force_correction: needs finite values and a positive determinant");
+      const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c = correction_;
+      log().info("force correction C (row-major): {}", fmt::format("{:.4f}", fmt::join(c.data(), c.data() + 9, " ")));
     }
     pad_load_ = *load_ == "wrench";
     pad_ = grasp_pad(object_data_);
@@ -224,7 +254,10 @@ class FemDeformationComponent : public runtime::Component {
     std::string why;  // non-empty: the step was refused as non-physical
     if (rigid_) {
       // Tared: F is the change since the rest; untared: the change from the model's rest force.
-      const Eigen::Vector3d dF = *tare_ == "first" ? F : Eigen::Vector3d(F - rigid_->rest_force());
+      // The correction maps a force change from the rest (the pad stiffness it derives from is
+      // a secant about the rest), never the rest load itself.
+      const Eigen::Vector3d dF =
+          correction_ * (*tare_ == "first" ? F : Eigen::Vector3d(F - rigid_->rest_force()));
       Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
       const bool weighted = *wrench_fit_ == "covariance";
       if (weighted) {
@@ -336,7 +369,9 @@ class FemDeformationComponent : public runtime::Component {
   runtime::OutputPort<estimation::FemMeshState>* mesh_out_;
   runtime::OutputPort<common::PoseStamped>* pose_out_;
   runtime::Param<std::string> object_, mesh_prefix_, material_file_, load_, tare_, grasp_, wrench_fit_;
-  runtime::Param<std::vector<double>> gravity_;
+  runtime::Param<std::vector<double>> gravity_, force_correction_;
+  Eigen::Matrix3d correction_ = Eigen::Matrix3d::Identity();
+  bool corrected_ = false;
   runtime::Param<double> rigid_gain_;
   std::unique_ptr<RigidGraspModel> rigid_;
   Eigen::Vector3d tare_force_ = Eigen::Vector3d::Zero(), tare_torque_ = Eigen::Vector3d::Zero();

@@ -1,5 +1,7 @@
 #include "estimation/material_fit/material_fit.hpp"
 
+#include <Eigen/LU>
+
 #include <ceres/ceres.h>
 
 #include <cmath>
@@ -108,6 +110,27 @@ Eigen::VectorXd ProbeModel::response(const std::vector<Eigen::Vector3d>& d, doub
   if (gravity_cache_.size() >= 4) gravity_cache_.erase(gravity_cache_.begin());
   gravity_cache_.push_back({E, nu, out});
   return out;
+}
+
+Eigen::Matrix3d pad_stiffness(ProbeModel& model, double E, double nu, double step) {
+  if (!(step > 0.0)) throw std::invalid_argument("pad_stiffness: step must be > 0");
+  std::vector<Eigen::Vector3d> d;
+  for (int j = 0; j < 3; ++j) {
+    const Eigen::Vector3d e = step * Eigen::Vector3d::Unit(j);
+    d.push_back(e);
+    d.push_back(-e);
+  }
+  const Eigen::VectorXd f = model.response(d, E, nu);
+  Eigen::Matrix3d K;
+  for (int j = 0; j < 3; ++j) K.col(j) = (f.segment<3>(6 * j) - f.segment<3>(6 * j + 3)) / (2.0 * step);
+  return K;
+}
+
+Eigen::Matrix3d pad_force_correction(const Eigen::Matrix3d& k_estimator, const Eigen::Matrix3d& k_physical) {
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(k_physical);
+  if (!k_physical.allFinite() || lu.rank() < 3)
+    throw std::runtime_error("pad_force_correction: the physical model's pad stiffness is singular");
+  return k_estimator * lu.inverse();
 }
 
 int refinement_within(const std::string& object, int refine, long max_nodes) {

@@ -109,6 +109,21 @@ class ProbeModel {
   int solves_ = 0, newton_ = 0;
 };
 
+/// Secant stiffness of the held pad (N/m, column j = dF/dd_j): central differences of the pad
+/// force over grasp displacements +-step along each object axis, at E, nu (with the model's
+/// gravity, from its settled rest). A secant of the servo's range, not the rest tangent: the
+/// gravity-loaded bar stiffens along its axis as it is lifted. Throws std::invalid_argument for
+/// step <= 0, std::runtime_error if a solve fails.
+Eigen::Matrix3d pad_stiffness(ProbeModel& model, double youngs_modulus, double poisson_ratio, double step);
+
+/// The estimator's pad force correction C = K_est K_phys^-1 (row-major use: F_est = C F_meas):
+/// a force the physical model answers with displacement d is mapped to the force the
+/// estimator's mesh needs for the same d, so the estimator reads the physical model's
+/// compliance in every direction instead of its own coarse mesh's (linear tets lock in bending
+/// more than in tension: the single effective E matches one direction only). Throws
+/// std::runtime_error if K_phys is singular.
+Eigen::Matrix3d pad_force_correction(const Eigen::Matrix3d& k_estimator, const Eigen::Matrix3d& k_physical);
+
 /// The finest refinement of the generator's `object` (fem::make_object) up to `refine` whose mesh
 /// has at most `max_nodes` nodes (the material model's work cap; 0: no cap, `refine` itself);
 /// never below 1. Throws std::invalid_argument for refine < 1 or max_nodes < 0.

@@ -59,6 +59,17 @@ class MaterialFitComponent : public runtime::Component {
                           "the effective E on its mesh is fitted with the same load ('0 0 0': the seed's gravity-free "
                           "model)")
             .unit("m/s^2");
+    correction_step_ =
+        declare_parameter("correction_step", 0.01,
+                          "pad force correction (record key pad_force_correction, fem_deformation "
+                          "force_correction): the secant pad stiffness of the physical model (model_refine, "
+                          "gravity, its E) and of the estimator's (its mesh, its E) over +-this along each axis, "
+                          "C = K_est K_phys^-1; only when the two models differ; 0: none")
+            .range(0.0, 0.1)
+            .unit("m");
+    correction_coupling_ = declare_parameter("correction_coupling", false,
+                                             "pad force correction: keep C's off-diagonal terms (false: its "
+                                             "diagonal, per-direction compliance only)");
     probes_ = declare_parameter("probes", 4, "probes (after the rest) before fitting").range(2, 1000);
     fit_poisson_ = declare_parameter("fit_poisson", false, "fit nu as well");
     nu_ = declare_parameter("poisson_ratio", f.poisson_ratio, "nu (fixed, or the start)").range(0.0, 0.45);
@@ -190,6 +201,34 @@ class MaterialFitComponent : public runtime::Component {
         log().info("estimator's effective E (its mesh, gravity ({}, {}, {}) m/s^2): {}", estimator_g_.x(),
                    estimator_g_.y(), estimator_g_.z(), re.report);
       }
+      if (estimator_model_ && *correction_step_ > 0.0) {
+        // One E matches the estimator's mesh to the data in the direction the probes load most
+        // (the bar's axis); its locking is larger in bending, so the other directions stay too
+        // stiff. The physical model's compliance per direction is what the estimator lacks.
+        const auto t1 = std::chrono::steady_clock::now();
+        const Eigen::Matrix3d Kp = pad_stiffness(*model_, r.youngs_modulus, r.poisson_ratio, *correction_step_);
+        const Eigen::Matrix3d Ke = pad_stiffness(*estimator_model_, re.youngs_modulus, re.poisson_ratio, *correction_step_);
+        // The fitted E already makes the estimator reproduce the data in the direction that
+        // dominates the force residuals, the stiffest (bar: its axis; block: its height); there
+        // the physical model's own mismatch to the data (its E's error, the symmetric secant
+        // against one-sided probes) is no correction. C is scaled to leave that direction as fitted.
+        Eigen::Index s = 0;
+        Kp.diagonal().maxCoeff(&s);
+        correction_ = pad_force_correction(Ke, Kp);
+        correction_ /= correction_(s, s);
+        // Off the diagonal C carries the models' difference in the sag's axial-vertical coupling,
+        // which a symmetric secant averages over pull and push: applied to the bar's 1.3 N axial
+        // pull it moved the X target's z by 2 mm (docs/blind_fem.md).
+        if (!*correction_coupling_) correction_ = Eigen::Matrix3d(correction_.diagonal().asDiagonal());
+        have_correction_ = true;
+        log().info("pad stiffness (+-{:.0f} mm secant, N/m) diag: physical ({:.3f}, {:.3f}, {:.3f}), estimator ({:.3f}, "
+                   "{:.3f}, {:.3f}); force correction C = K_est K_phys^-1 = [{:.4f} {:.4f} {:.4f}; {:.4f} {:.4f} {:.4f}; "
+                   "{:.4f} {:.4f} {:.4f}], scaled to 1 along axis {} ({:.1f} s wall)",
+                   1e3 * *correction_step_, Kp(0, 0), Kp(1, 1), Kp(2, 2), Ke(0, 0), Ke(1, 1), Ke(2, 2), correction_(0, 0),
+                   correction_(0, 1), correction_(0, 2), correction_(1, 0), correction_(1, 1), correction_(1, 2),
+                   correction_(2, 0), correction_(2, 1), correction_(2, 2), s,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+      }
     } catch (const std::exception& e) {
       log().error("fit failed: {}", e.what());
       publish_result(false, {}, std::string("fit failed: ") + e.what());
@@ -207,6 +246,10 @@ class MaterialFitComponent : public runtime::Component {
       rec.object = *object_;
       rec.material_youngs_modulus = r.youngs_modulus;
       rec.estimator_gravity = {estimator_g_.x(), estimator_g_.y(), estimator_g_.z()};
+      if (have_correction_) {
+        rec.has_pad_force_correction = true;
+        for (int i = 0; i < 9; ++i) rec.pad_force_correction[i] = correction_(i / 3, i % 3);
+      }
       try {
         fem::write_material_record(*result_file_, rec);
         log().info("material record written to {}", *result_file_);
@@ -237,6 +280,10 @@ class MaterialFitComponent : public runtime::Component {
   runtime::Param<std::string> object_, mesh_prefix_, result_file_, foam_;
   double density_value_ = 26.0, E0_value_ = 1e4;
   runtime::Param<std::int64_t> model_refine_, model_max_nodes_, probes_;
+  runtime::Param<double> correction_step_;
+  runtime::Param<bool> correction_coupling_;
+  Eigen::Matrix3d correction_ = Eigen::Matrix3d::Identity();
+  bool have_correction_ = false;
   int refine_used_ = 1;
   runtime::Param<bool> fit_poisson_, report_result_;
   runtime::Param<double> nu_, density_, E0_, still_, settle_, window_, min_move_;

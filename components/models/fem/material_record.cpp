@@ -20,6 +20,11 @@ void write_material_record(const std::string& path, const MaterialRecord& r) {
   if (r.estimator_gravity != std::array<double, 3>{0.0, 0.0, 0.0})
     f << "estimator_gravity " << r.estimator_gravity[0] << " " << r.estimator_gravity[1] << " " << r.estimator_gravity[2]
       << "\n";
+  if (r.has_pad_force_correction) {
+    f << "pad_force_correction";
+    for (double c : r.pad_force_correction) f << " " << c;
+    f << "\n";
+  }
   f.flush();
   if (!f) throw std::runtime_error("material record: write to '" + path + "' failed");
 }
@@ -50,6 +55,16 @@ MaterialRecord read_material_record(const std::string& path) {
         if (!(in >> g) || !std::isfinite(g)) fail("estimator_gravity: needs 3 finite numbers (m/s^2)");
       std::string rest;
       if (in >> rest) fail("estimator_gravity: trailing '" + rest + "'");
+      continue;
+    }
+    if (key == "pad_force_correction") {
+      for (double& c : r.pad_force_correction)
+        if (!(in >> c) || !std::isfinite(c)) fail("pad_force_correction: needs 9 finite numbers (row-major 3x3)");
+      std::string rest;
+      if (in >> rest) fail("pad_force_correction: trailing '" + rest + "'");
+      for (int i = 0; i < 3; ++i)
+        if (!(r.pad_force_correction[4 * i] > 0.0)) fail("pad_force_correction: diagonal entries must be > 0");
+      r.has_pad_force_correction = true;
       continue;
     }
     double v = 0.0;

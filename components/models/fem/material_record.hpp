@@ -14,6 +14,9 @@
 //                                 estimator uses youngs_modulus_pa, its effective E)
 //   estimator_gravity 0 0 -9.81   (m/s^2, object frame: the gravity youngs_modulus_pa was
 //                                 fitted with on the estimator's mesh; absent: none)
+//   pad_force_correction c00 c01 ... c22  (9 numbers, row-major: the estimator maps the
+//                                 measured force F to C F, the force its mesh needs for the
+//                                 displacement the physical model gives F; absent: none)
 // Unknown keys are ignored (forward compatible). Pure std, no DDS.
 #include <array>
 #include <string>
@@ -30,6 +33,8 @@ struct MaterialRecord {
   std::string object;              // "bar" | "block" | "" (unknown)
   double material_youngs_modulus = 0.0;  // Pa, 0: not given
   std::array<double, 3> estimator_gravity{0.0, 0.0, 0.0};  // m/s^2, object frame
+  bool has_pad_force_correction = false;
+  std::array<double, 9> pad_force_correction{1, 0, 0, 0, 1, 0, 0, 0, 1};  // row-major
 };
 
 /// Writes the record (creating nothing but the file). Throws std::runtime_error naming the

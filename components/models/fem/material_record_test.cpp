@@ -33,6 +33,13 @@ TEST(MaterialRecord, RoundTrip) {
   EXPECT_EQ(q.object, "bar");
   EXPECT_DOUBLE_EQ(q.estimator_gravity[2], -9.81);
   EXPECT_DOUBLE_EQ(q.estimator_gravity[0], 0.0);
+  EXPECT_FALSE(q.has_pad_force_correction);  // absent: none
+  r.has_pad_force_correction = true;
+  r.pad_force_correction = {1.061, -0.066, -0.2495, -0.0137, 1.326, 0.0887, -0.0199, 0.0833, 1.213};
+  write_material_record(p, r);
+  const MaterialRecord c = read_material_record(p);
+  EXPECT_TRUE(c.has_pad_force_correction);
+  for (int i = 0; i < 9; ++i) EXPECT_DOUBLE_EQ(c.pad_force_correction[i], r.pad_force_correction[i]) << i;
   std::remove(p.c_str());
 }
 
@@ -54,6 +61,8 @@ TEST(MaterialRecord, BadFilesNameWhatAndWhere) {
   expect_error("youngs_modulus_pa 9000\npoisson_ratio 0.15\n", "needs youngs_modulus_pa, poisson_ratio and density");
   expect_error("youngs_modulus_pa 9000 12\n", "trailing");
   expect_error("estimator_gravity 0 -9.81\n", ":1: estimator_gravity: needs 3");
+  expect_error("density 26\npad_force_correction 1 0 0 0 1 0 0 0\n", ":2: pad_force_correction: needs 9");
+  expect_error("pad_force_correction 1 0 0 0 -1 0 0 0 1\n", ":1: pad_force_correction: diagonal");
   std::remove(p.c_str());
 }
 

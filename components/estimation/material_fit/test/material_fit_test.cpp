@@ -62,6 +62,33 @@ TEST(MaterialFit, FitsTheEffectiveEOfTheCoarseModelFromAFinerMesh) {
   EXPECT_LT((predicted - truth).norm(), 0.15 * truth.norm()) << predicted.transpose() << " vs " << truth.transpose();
 }
 
+TEST(MaterialFit, PadForceCorrectionGivesTheCoarseModelTheFinerCompliancePerDirection) {
+  // The coarse model's E, fitted to the finer truth's probes, matches the axis; in bending its
+  // linear tets stay too stiff. C = K_coarse K_fine^-1 maps a force to the one the coarse
+  // model needs for the finer model's displacement: a held-out bending displacement read back
+  // through the coarse model's secant stiffness, uncorrected and corrected.
+  const double E_true = 9000.0, step = 0.003;
+  const std::vector<Eigen::Vector3d> d = {{0.003, 0, 0}, {-0.003, 0, 0}, {0.0, 0.0, -0.003}, {0.0, 0.002, 0.0}};
+  ProbeModel model(short_bar(1)), fine(short_bar(2));
+  const FitResult fit = fit_material(model, truth_probes(E_true, 0.15, d, 0.0, 1));
+  const Eigen::Matrix3d Kc = pad_stiffness(model, fit.youngs_modulus, 0.15, step);
+  const Eigen::Matrix3d Kf = pad_stiffness(fine, E_true, 0.15, step);
+  const Eigen::Matrix3d C = pad_force_correction(Kc, Kf);
+  EXPECT_LT((C * Kf - Kc).norm(), 1e-9 * Kc.norm());
+  const Eigen::Vector3d held_out(0.001, 0.0, -0.0025);
+  const Eigen::Vector3d F = fine.force(held_out, E_true, 0.15);
+  const Eigen::Vector3d raw = Kc.lu().solve(F), corrected = Kc.lu().solve(C * F);
+  std::printf("C diag (%.3f %.3f %.3f); held-out z %.3f mm: raw %.3f, corrected %.3f mm\n", C(0, 0), C(1, 1), C(2, 2),
+              1e3 * held_out.z(), 1e3 * raw.z(), 1e3 * corrected.z());
+  EXPECT_GT(C(2, 2), C(0, 0) + 0.05);  // bending locks more than stretching
+  EXPECT_GT(std::abs(raw.z() - held_out.z()), 0.05 * std::abs(held_out.z()));
+  // Measured: raw z -2.036 mm (18 % short), corrected -2.509 (1.2 % off in norm: the
+  // co-rotational model is not exactly linear over the secant's range).
+  EXPECT_LT((corrected - held_out).norm(), 0.02 * held_out.norm());
+  EXPECT_THROW(pad_stiffness(model, 9000.0, 0.15, 0.0), std::invalid_argument);
+  EXPECT_THROW(pad_force_correction(Kc, Eigen::Matrix3d::Zero()), std::runtime_error);
+}
+
 TEST(MaterialFit, NoiseOnlyScatterMatchesTheStandardError) {
   // Same mesh for data and model (noise is then the only error): over 12 seeds the fit errors
   // scatter like the reported SE (ratio of RMS error to mean SE within [0.5, 2]).
