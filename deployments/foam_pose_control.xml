@@ -35,7 +35,7 @@
   <arg name="grasp" default="rigid" doc="fem_deformation: rigid (the hand's pad translates, docs/blind_fem.md) | force (the seed's free grasp nodes)"/>
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50; 500 = 1 s against the servo's 4 s)"/>
-  <arg name="still_hold" default="1.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off"/>
+  <arg name="still_hold" default="0.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off (0.5: the offset walks for 1 s less before the hold than at 1.5, the servo ends slowly enough that the creep left is small: docs/blind_fem.md)"/>
   <arg name="gain" default="0.75 0.75 0.75 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 cuts the time the F/T offset random walk has to grow before the stop, docs/blind_fem.md)"/>
   <arg name="max_linear" default="1.0" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0)"/>
   <arg name="acceleration_source" default="kinematics" doc="force_observer: payload gravity/inertia from the arm kinematics (the wrist IMU's noise, 0.02 m/s^2 x 4.3 kg per sample, is the largest white term) | imu (seed)"/>

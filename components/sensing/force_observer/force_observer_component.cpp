@@ -80,6 +80,12 @@ class ForceObserver : public runtime::Component {
     still_rate_ = declare_parameter("still_rate", 2e-3, "still_hold: flange angular rate below which the arm is still")
                       .range(0.0, 10.0)
                       .unit("rad/s");
+    still_guard_ = declare_parameter("still_guard", 0.05,
+                                     "still_hold: when the arm moves again, the offset taken over this last span is "
+                                     "given back (the arm state reports a start a few samples after the sensor feels "
+                                     "it: the first motion's inertia and contact change are not drift)")
+                       .range(0.0, 10.0)
+                       .unit("s");
     force_drift_ = declare_parameter("force_drift", 0.0,
                                      "offset drift of the force channels, random walk per axis (device "
                                      "specification); > 0 adds its variance since the payload identification (or "
@@ -199,6 +205,9 @@ class ForceObserver : public runtime::Component {
       }
       tare_ = ma_.mean();  // the raw mean: the output is zero from here (a second tare was added to the first)
       drift_.setZero();
+      drift_history_.clear();
+      holding_ = false;  // a hold from before the tare would hold a pre-tare wrench
+      still_since_ = -1.0;
       drift_since_ = -1.0;  // the drift's variance restarts at the next sample
       ma_.clear();
       window_t_.clear();
@@ -407,8 +416,14 @@ class ForceObserver : public runtime::Component {
                          a.segment<3>(10).norm() < *still_rate_;
       if (!still) {
         still_since_ = -1.0;
-        if (holding_) log().info("arm moving: hold released (offset drift taken so far F = ({:.4f}, {:.4f}, {:.4f}) N)",
-                                 drift_(0), drift_(1), drift_(2));
+        if (holding_) {
+          const Vector6d back = drift_ - drift_history_.front().second;
+          drift_ = drift_history_.front().second;
+          log().info("arm moving: hold released (offset drift taken so far F = ({:.4f}, {:.4f}, {:.4f}) N; the last "
+                     "{:.3f} s, F ({:.4f}, {:.4f}, {:.4f}) N, given back)",
+                     drift_(0), drift_(1), drift_(2), *still_guard_, back(0), back(1), back(2));
+        }
+        drift_history_.clear();
         holding_ = false;
       } else if (still_since_ < 0.0) {
         still_since_ = p.t;
@@ -418,11 +433,14 @@ class ForceObserver : public runtime::Component {
         if (!holding_) {
           held_ = mean;
           holding_ = true;
+          drift_history_.emplace_back(p.t, drift_);
           ++holds_;
           if (worth_logging(holds_)) log().info("arm still for {:.1f} s: wrench held ({} holds)", *still_hold_, holds_);
         }
         drift_ += mean - held_;  // what changes while nothing moves is the sensor's offset
         mean = held_;
+        drift_history_.emplace_back(p.t, drift_);
+        while (drift_history_.size() > 1 && drift_history_[1].first <= p.t - *still_guard_) drift_history_.pop_front();
       }
     }
     // The average describes the mean time of its samples (the window centre: for a linear
@@ -521,9 +539,12 @@ class ForceObserver : public runtime::Component {
   std::optional<Payload> payload_;
   Vector6d tare_ = Vector6d::Zero();
   // still_hold: offset drift taken while the arm is still, the held wrench.
-  runtime::Param<double> still_hold_, still_speed_, still_rate_, force_drift_, torque_drift_;
+  runtime::Param<double> still_hold_, still_speed_, still_rate_, still_guard_, force_drift_, torque_drift_;
   double drift_since_ = -1.0;  // time the drift variance counts from (-1: the next sample)
   Vector6d drift_ = Vector6d::Zero(), held_ = Vector6d::Zero();
+  // still_hold: (sample time, offset) while holding, the front the newest at or before
+  // still_guard ago (or the offset before the hold).
+  std::deque<std::pair<double, Vector6d>> drift_history_;
   double still_since_ = -1.0;
   bool holding_ = false;
   std::uint64_t holds_ = 0;
