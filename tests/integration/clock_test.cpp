@@ -10,7 +10,9 @@
 //  - lockstep with b and c in one container (domains 42-43): the master sees one participant
 //    (the container's clock hub), and the traces equal those of b and c as processes;
 //  - a lockstep master alone at an rtf it cannot reach stops on SIGINT at once (domain 44);
-//  - a container member activated while the container's round is open runs it (domain 84).
+//  - a container member activated while the container's round is open runs it (domain 84);
+//  - a declared long-running activity holds the lockstep clock, bit for bit; a stopped
+//    process is still excluded (domain 85).
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -265,6 +267,66 @@ TEST(ClockLockstep, ContainerMemberActivatedDuringAnOpenRoundRunsIt) {
   ASSERT_TRUE(o.have_result && o.success) << "c never reported: the container stopped answering\n" << o.tail();
   EXPECT_NE(o.log.find("0 participants not waited for"), std::string::npos) << o.tail();
   EXPECT_EQ(o.at("backwards"), 0.0);
+}
+
+TEST(ClockLockstep, DeclaredLongActivityHoldsTheClockAStoppedProcessIsExcluded) {
+  // b's timer at t = 1 s computes for 6 s wall, past the master's 5 s per round. Declared
+  // long-running (busy_declared_s, Component::declare_long_running), b's heartbeat thread sends
+  // busy notes and the master waits: the run is the undisturbed run's bit for bit. Then the
+  // same with b stopped (SIGSTOP) inside its computation: the notes stop and the master goes on
+  // without b 5 s after the last one.
+  // Processes, one transport (as TwoRunsAreBitIdentical). Domain 85.
+  ::setenv("PLIANT_TRANSPORT", "shm", 1);
+  const std::vector<std::string> common = {"domain:=85", "mode:=lockstep", "rtf:=20", "expect:=200"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  };
+  const std::string tc0 = temp_path("busy_c_plain"), tc1 = temp_path("busy_c_held");
+  const Outcome plain = pliant::testing::run_deployment(kDeployment, with({"trace_c:=" + tc0}), "busy_plain", 60.0);
+  const Outcome held = pliant::testing::run_deployment(
+      kDeployment, with({"trace_c:=" + tc1, "b_busy_at:=1", "b_busy_wall_s:=6", "b_busy_declared_s:=30"}), "busy_held",
+      60.0);
+  const std::string c0 = read_text_file(tc0), c1 = read_text_file(tc1);
+  std::remove(tc0.c_str());
+  std::remove(tc1.c_str());
+  ASSERT_TRUE(plain.have_result && plain.success) << plain.tail();
+  ASSERT_TRUE(held.have_result && held.success) << held.tail();
+  EXPECT_GE(held.wall_s, 6.0) << "b's computation did not run";
+  EXPECT_NE(held.log.find("activity 'tick' runs long"), std::string::npos) << held.tail();
+  EXPECT_NE(held.log.find("waiting for 'b' past 5 s"), std::string::npos) << held.tail();
+  EXPECT_NE(held.log.find("'b' answered grant"), std::string::npos) << held.tail();
+  EXPECT_NE(held.log.find("0 participants not waited for"), std::string::npos) << held.tail();
+  EXPECT_EQ(held.at("digest"), plain.at("digest"));
+  const std::int64_t report_ns = nth_input_ns(c0, 200);
+  ASSERT_GT(report_ns, 0) << "c's trace has fewer than 200 inputs";
+  EXPECT_TRUE(lines_up_to(c0, report_ns) == lines_up_to(c1, report_ns)) << "c's traces differ";
+
+  // b stopped inside its declared computation: a process whose heartbeat stops is excluded
+  // (the launcher, which sees no status from it either, kills it then: no result here).
+  const std::string marker = temp_path("busy_stop_marker");
+  std::remove(marker.c_str());
+  const pliant::testing::LaunchedDeployment l = pliant::testing::start_deployment(
+      kDeployment, with({"b_busy_at:=1", "b_busy_wall_s:=8", "b_busy_declared_s:=30", "b_busy_marker:=" + marker}), 40.0,
+      "busy_stopped");
+  std::optional<pid_t> b;
+  const bool busy = wait_until([&] { return std::filesystem::exists(marker); }, 40.0);
+  bool excluded = false;
+  if (busy) {
+    b = started_pid(read_text_file(l.log_path), "b", 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // a note or two first
+    if (b) ::kill(*b, SIGSTOP);
+    excluded = wait_until([&] { return read_text_file(l.log_path).find("of its last busy note") != std::string::npos; },
+                          15.0);
+    if (b) ::kill(*b, SIGCONT);
+  }
+  const Outcome o = pliant::testing::wait_deployment(l, 50.0);
+  std::remove(marker.c_str());
+  ::unsetenv("PLIANT_TRANSPORT");
+  ASSERT_TRUE(busy && b) << o.tail();
+  EXPECT_TRUE(excluded) << "the master kept waiting for a stopped process:\n" << o.tail();
+  EXPECT_NE(o.log.find("'b' did not answer grant"), std::string::npos) << o.tail();
 }
 
 TEST(ClockLockstep, MasterAtAnUnreachableRtfStopsOnSigint) {

@@ -42,6 +42,7 @@ class ClockTestNode : public runtime::Component {
 
  private:
   void on_configure() override {
+    if (*busy_declared_s_ > 0) declare_long_running("tick", *busy_declared_s_);  // a bound from a parameter
     if (trace_file_->empty()) return;
     trace_.open(*trace_file_, std::ios::trunc);
     PLIANT_THROW_UNLESS(trace_.good(), runtime::ConfigureError, "trace_file '{}': cannot write", *trace_file_);

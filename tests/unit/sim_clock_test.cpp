@@ -1,12 +1,16 @@
 // The sim clock's building blocks, without DDS: the free-mode reference (clock.hpp), the
 // FixedStepIntegrator (clock.hpp) and the lockstep executor pass that runs every activity at
-// its own due instant (src/execution.hpp). The protocols end to end: integration/clock_test.cpp.
+// its own due instant (src/execution.hpp), the activity watch and the long-running declaration. The protocols end to end: integration/clock_test.cpp.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "execution.hpp"
+#include "pliant/runtime/component.hpp"
 #include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/logger.hpp"
 
@@ -99,6 +103,64 @@ TEST(LockstepPass, RunsEachActivityAtItsOwnInstantInOrder) {
   EXPECT_EQ(runs, expected);
   EXPECT_EQ(clock.now_ns(), 50'000'000);
   EXPECT_EQ(pliant::runtime::detail::next_due_ns(activities), 60'000'000);
+}
+
+// The executor tells its watch which activity runs (the lockstep runner's heartbeat thread reads
+// it for busy notes, runner.cpp report_long_activity): set for each run, cleared after it, a
+// throwing run included.
+TEST(LockstepPass, TheWatchNamesTheActivityWhileItRuns) {
+  Clock clock(ClockKind::kSim);
+  pliant::runtime::Logger log("test", &clock);
+  pliant::runtime::detail::ActivityWatch watch;
+  std::deque<pliant::runtime::Activity> activities(2);
+  std::vector<const pliant::runtime::Activity*> seen;
+  activities[0].name = "fit";
+  activities[0].rate_hz = 10;
+  activities[0].fn = [&] { seen.push_back(watch.running.load()); };
+  activities[1].name = "fails";
+  activities[1].rate_hz = 10;
+  activities[1].fn = [&] {
+    seen.push_back(watch.running.load());
+    throw std::runtime_error("boom");
+  };
+  pliant::runtime::detail::schedule_timers(activities, 0);
+  const std::int64_t before = Clock::steady_ns();
+  const auto pass =
+      pliant::runtime::detail::run_timers_through(activities, clock, 100'000'000, log, [] { return true; }, &watch);
+  EXPECT_EQ(pass.failure, "activity 'fails' failed: boom");
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0], &activities[0]);
+  EXPECT_EQ(seen[1], &activities[1]);
+  EXPECT_EQ(watch.running.load(), nullptr);
+  EXPECT_GE(watch.since_steady_ns.load(), before);
+}
+
+// Component::declare_long_running: the bound goes to the named activity (--describe prints it
+// as max_wall_s); an unknown activity or a bound that is not > 0 is a declaration error.
+class LongFit : public pliant::runtime::Component {
+ public:
+  LongFit() {
+    add_periodic("fit", 1.0, [] {});
+    add_periodic("quick", 1.0, [] {});
+    declare_long_running("fit", 120.0);
+  }
+  void declare(const std::string& activity, double s) { declare_long_running(activity, s); }
+};
+
+TEST(LongRunning, TheDeclarationNamesAnActivityAndABound) {
+  LongFit c;
+  ASSERT_EQ(c.activities().size(), 2u);
+  EXPECT_EQ(c.activities()[0].max_wall_s, 120.0);
+  EXPECT_EQ(c.activities()[1].max_wall_s, 0.0);
+  try {
+    c.declare("nope", 1.0);
+    ADD_FAILURE() << "an unknown activity was accepted";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("declare_long_running('nope'): no such activity"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(c.declare("quick", 0.0), std::logic_error);
+  EXPECT_THROW(c.declare("quick", std::nan("")), std::logic_error);
+  EXPECT_EQ(c.activities()[1].max_wall_s, 0.0);
 }
 
 // A free-mode master whose activity takes longer than its period: the deployment's time slows,

@@ -36,6 +36,14 @@ namespace pliant::runtime::hub {
 
 inline constexpr const char* kClockHubSymbol = "pliant_container_clock_hub_v1";
 
+/// A pliant/clock_done sample whose round has this bit set is not a reply but a busy note: the
+/// follower is still inside round (round without the bit) of that grant, in an activity its
+/// component declared long-running (Component::declare_long_running), and its heartbeat
+/// thread is alive. The master keeps waiting for it while the notes come (clock.hpp). A real
+/// round number never has the bit (at most 256 rounds per grant), so a master that does not
+/// know notes (pliant play's) takes one for a reply to no round of its own.
+inline constexpr std::uint32_t kBusyRoundFlag = 0x8000'0000u;
+
 /// A pliant/clock sample as the hub took it (system::Clock's fields; mode: system::ClockMode).
 struct ClockSample {
   int mode = 0;
@@ -115,6 +123,10 @@ class ClockHub {
   /// that joins while a round is under way is handed that round from inside this call (its
   /// on_clock, on the caller's thread): the caller must hold no lock that on_clock takes.
   virtual void done(ClockMember* member, const DoneReport& report) = 0;
+  /// The member is still inside round (epoch, grant, round) of `report` (the other fields
+  /// unused), in a declared long-running activity: while the container has not answered that
+  /// round, the hub sends the master a busy note (kBusyRoundFlag) in the container's name.
+  virtual void busy(ClockMember* member, const DoneReport& report) = 0;
   /// Owned by the container, which destroys it after every member left.
   virtual ~ClockHub() = default;
 };

@@ -126,11 +126,12 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       std::fprintf(stderr,
                    "[%s] clock hub: received %llu clock samples over %.2f s wall (%.1f/s), sent %llu replies for "
                    "%zu members (%llu member replies, %llu member rounds answered without waking the member, %llu "
-                   "run on the hub's thread, %llu by a woken member)\n",
+                   "run on the hub's thread, %llu by a woken member; %llu busy notes)\n",
                    name_.c_str(), static_cast<unsigned long long>(received_), wall_s,
                    wall_s > 0 ? static_cast<double>(received_) / wall_s : 0.0, static_cast<unsigned long long>(sent_),
                    joined_, static_cast<unsigned long long>(member_reports_), static_cast<unsigned long long>(skipped_),
-                   static_cast<unsigned long long>(ran_here_), static_cast<unsigned long long>(woken_));
+                   static_cast<unsigned long long>(ran_here_), static_cast<unsigned long long>(woken_),
+                   static_cast<unsigned long long>(busy_notes_));
     }
     dds_.delete_writer(writer_);
   }
@@ -178,6 +179,36 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
       it->member->on_clock(current_sample_);
     }
     settle_locked(changed);
+  }
+
+  void busy(ClockMember* member, const DoneReport& report) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const Key key{report.epoch, report.grant, report.round};
+    if (!have_current_ || answered_current_ || key != current_) return;  // answered, or a stale note
+    const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.member == member; });
+    if (it == entries_.end() || !it->active || it->answered == current_) return;
+    pliant::system::ClockDone d;
+    d.name(name_);
+    d.run_id(run_id_);
+    d.epoch(key.epoch);
+    d.grant(key.grant);
+    d.round(key.round | kBusyRoundFlag);
+    std::int64_t ns = 0, next_due = std::numeric_limits<std::int64_t>::max();
+    for (const Entry& e : entries_) {
+      ns = std::max(ns, e.last.ns);
+      if (e.active) next_due = std::min(next_due, e.last.next_due_ns);
+    }
+    d.ns(ns);
+    d.next_due_ns(next_due);
+    d.delivered(0);
+    d.active(true);
+    // Not last_: a resend of the round is answered with the container's reply, never a note.
+    if (!writer_->write(&d) && (++write_failures_ == 1 || write_failures_ % 1000 == 0)) {
+      std::fprintf(stderr, "[%s] clock hub: busy note write failed on %s (%llu so far)\n", name_.c_str(),
+                   topics::kClockDone, static_cast<unsigned long long>(write_failures_));
+    }
+    ++busy_notes_;
+    trace_.add("hbusy", key.grant, key.round, it - entries_.begin());
   }
 
  private:
@@ -363,6 +394,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   bool have_last_ = false;
   std::uint64_t received_ = 0, sent_ = 0, member_reports_ = 0, write_failures_ = 0, skipped_ = 0;
   std::uint64_t ran_here_ = 0, woken_ = 0;  // member rounds run on this thread / by a woken member
+  std::uint64_t busy_notes_ = 0;            // busy notes sent for members (ClockHub::busy)
   bool run_here_ = true;                    // ClockMember::run_here (off: PLIANT_LOCKSTEP_COMPAT)
   std::unique_ptr<RoundHelper> helper_;     // fan-out thread only (under fanout_mutex_)
   std::size_t joined_ = 0;

@@ -55,7 +55,7 @@ void schedule_timers(std::deque<Activity>& activities, std::int64_t now_ns) {
 }
 
 TimerPass run_due_timers(std::deque<Activity>& activities, const Clock& clock, const Logger& log,
-                         const std::function<bool()>& keep_running) {
+                         const std::function<bool()>& keep_running, ActivityWatch* watch) {
   TimerPass pass;
   const int max_periods = clock.kind() == ClockKind::kSim ? kMaxPeriodsPerSimStep : 1;
   for (auto& a : activities) {
@@ -63,6 +63,7 @@ TimerPass run_due_timers(std::deque<Activity>& activities, const Clock& clock, c
     int fired = 0;
     while (clock.now_ns() >= a.next_due_ns && keep_running()) {
       try {
+        ActivityScope running(watch, &a);
         a.fn();
       } catch (const std::exception& e) {
         pass.failure = fmt::format("activity '{}' failed: {}", a.name, e.what());
@@ -100,13 +101,14 @@ std::int64_t next_due_ns(const std::deque<Activity>& activities) {
 }
 
 TimerPass run_timers_through(std::deque<Activity>& activities, Clock& clock, std::int64_t until_ns,
-                             const Logger& log, const std::function<bool()>& keep_running) {
+                             const Logger& log, const std::function<bool()>& keep_running,
+                             ActivityWatch* watch) {
   TimerPass total;
   for (;;) {
     const std::int64_t due = next_due_ns(activities);
     if (due > until_ns || !keep_running()) break;
     clock.advance_to(due);
-    TimerPass pass = run_due_timers(activities, clock, log, keep_running);
+    TimerPass pass = run_due_timers(activities, clock, log, keep_running, watch);
     total.overruns += pass.overruns;
     if (!pass.failure.empty()) {
       total.failure = std::move(pass.failure);

@@ -10,6 +10,7 @@
 // run_due_timers returns the message of a throwing activity. None takes a lock: the caller
 // holds the component's lock (runner) or is its only thread (harness).
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -43,6 +44,36 @@ void apply_parameters(std::deque<ParameterSlot>& slots, std::deque<Activity>& ac
 /// a pause does not run the periods it missed).
 void schedule_timers(std::deque<Activity>& activities, std::int64_t now_ns);
 
+/// The activity the executor runs now and since when (steady ns), for another thread to report
+/// on (the runner's heartbeat thread: a lockstep follower's busy notes, clock.hpp). Written by
+/// the executor only.
+struct ActivityWatch {
+  std::atomic<const Activity*> running{nullptr};
+  std::atomic<std::int64_t> since_steady_ns{0};
+};
+
+/// Marks `activity` running on `watch` (may be null) for the scope's lifetime.
+class ActivityScope {
+ public:
+  ActivityScope(ActivityWatch* watch, const Activity* activity) : watch_(watch) {
+    if (!watch_ || !activity) {
+      watch_ = nullptr;
+      return;
+    }
+    // since first: a reader that sees this activity sees at least its start.
+    watch_->since_steady_ns.store(Clock::steady_ns(), std::memory_order_relaxed);
+    watch_->running.store(activity, std::memory_order_release);
+  }
+  ~ActivityScope() {
+    if (watch_) watch_->running.store(nullptr, std::memory_order_release);
+  }
+  ActivityScope(const ActivityScope&) = delete;
+  ActivityScope& operator=(const ActivityScope&) = delete;
+
+ private:
+  ActivityWatch* watch_;
+};
+
 /// Most periods of one activity run in one pass on a sim clock: sim time jumps by whole steps,
 /// so every period inside a step runs (rates stay exact), but a process that cannot keep up
 /// does not spiral.
@@ -57,15 +88,17 @@ struct TimerPass {
 /// `keep_running()` holds: up to kMaxPeriodsPerSimStep periods per activity on a sim clock, one
 /// on a wall clock. An activity still due after that counts one overrun and is rescheduled one
 /// period after now; overruns are logged on `log` at most once per 10 s per activity.
+/// `watch` (may be null) is told which activity runs.
 TimerPass run_due_timers(std::deque<Activity>& activities, const Clock& clock, const Logger& log,
-                         const std::function<bool()>& keep_running);
+                         const std::function<bool()>& keep_running, ActivityWatch* watch = nullptr);
 
 /// Lockstep grants: runs every periodic activity due up to `until_ns`, in due order, with the
 /// sim clock set to each one's own due instant before it runs (stamps and staleness are those
 /// of a clock that passed through every instant), then sets the clock to `until_ns`. Same
 /// overrun and failure handling as run_due_timers (which runs at each instant).
 TimerPass run_timers_through(std::deque<Activity>& activities, Clock& clock, std::int64_t until_ns,
-                             const Logger& log, const std::function<bool()>& keep_running);
+                             const Logger& log, const std::function<bool()>& keep_running,
+                             ActivityWatch* watch = nullptr);
 
 /// Free mode on the clock master (clock.hpp): the deployment's time is the published reference
 /// (sim_ns at wall_ns, advancing at rate sim s per wall s), but it never runs ahead of the

@@ -53,6 +53,13 @@ constexpr std::int64_t kLockstepResendNs = 100'000'000;             // wall
 // (a killed or hung process must not freeze the deployment).
 // The launcher's default heartbeat timeout: a process that slow is judged hung anyway.
 constexpr std::int64_t kLockstepTimeoutNs = 5'000'000'000;          // wall
+// Lockstep follower: a declared long-running activity sends busy notes once it has run this
+// long (wall); an undeclared one is named in a warning once it has run kLockstepBusyWarnNs.
+constexpr std::int64_t kLockstepBusyNoteAfterNs = 400'000'000;
+constexpr std::int64_t kLockstepBusyWarnNs = 3'000'000'000;
+// Master: a busy note this old no longer stands for a live follower (the heartbeat sends one
+// every 0.5 s): the round is resent again and the timeout counts from that note.
+constexpr std::int64_t kLockstepBusyFreshNs = 1'200'000'000;
 // Pacing: a lockstep run later than this behind its rtf schedule starts a new schedule
 // instead of bursting through the backlog.
 constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall
@@ -161,6 +168,11 @@ class ComponentRunner::HubMember final : public hub::ClockMember {
     return true;
   }
   bool run_here(const hub::ClockSample& s) override {
+    // A component with a declared long-running activity runs its rounds on its own executor:
+    // on the hub's thread (the container's DDS receive thread) its computation would stop
+    // every sample and command to the container until it ended (clock_test.cpp).
+    for (const auto& a : r_.component_->activities_)
+      if (a.max_wall_s > 0) return false;
     // The executor's pass holds the component lock: busy, or about to run something of its
     // own (a command, a lifecycle step): it is woken and runs the round itself.
     std::unique_lock<std::recursive_mutex> lock(r_.component_mutex_, std::try_to_lock);
@@ -290,6 +302,14 @@ class ComponentRunner::DoneListener : public dds::DataReaderListener {
       while (reader->take_next_sample(&r.done, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         r.source_ns = info.source_timestamp.to_ns();
+        if (r.done.round() & hub::kBusyRoundFlag) {
+          // A busy note (clock_hub.hpp): not a reply. No wake-up: while a round waits, the
+          // executor looks at least once per resend period.
+          trace_.add("dbusy", r.done.grant(), r.done.round() & ~hub::kBusyRoundFlag, r.source_ns,
+                     static_cast<std::int64_t>(waiting_.size()));
+          inbox_.push_back(std::move(r));
+          continue;
+        }
         const GrantKey key{r.done.epoch(), r.done.grant(), r.done.round()};
         const auto it = waiting_.find(r.done.name());
         if (key == expected_ && it != waiting_.end() && r.done.active()) {
@@ -531,11 +551,88 @@ void ComponentRunner::heartbeat_loop() {
       requested = status_requested_;
       status_requested_ = false;
     }
+    report_long_activity();
     std::lock_guard<std::mutex> lock(status_mutex_);
     // Any status sample (a state change on the executor too) restarts the period.
     if (requested || Clock::steady_ns() >= next_heartbeat_steady_ns_) publish_status_locked();
     due = next_heartbeat_steady_ns_;
   }
+}
+
+void ComponentRunner::report_long_activity() {
+  if (options_.clock != ClockKind::kSim || options_.clock_master || !lockstep() ||
+      !following_.load(std::memory_order_acquire))
+    return;
+  const Activity* a = watch_.running.load(std::memory_order_acquire);
+  if (!a) return;
+  const std::int64_t since = watch_.since_steady_ns.load(std::memory_order_relaxed);
+  const std::int64_t ran = Clock::steady_ns() - since;
+  GrantKey key;
+  {
+    std::lock_guard<std::mutex> lock(grant_mutex_);
+    if (!in_round_) return;  // not inside a round: nobody waits for this run
+    key = running_round_;
+  }
+  if (long_run_.activity != a || long_run_.since != since) long_run_ = LongRun{a, since};
+  const double ran_s = static_cast<double>(ran) * 1e-9;
+  if (a->max_wall_s <= 0) {
+    if (ran >= kLockstepBusyWarnNs && !long_run_.warned) {
+      long_run_.warned = true;
+      component_->log().warn("activity '{}' has run {:.1f} s wall inside lockstep grant {} round {}: the clock master "
+                             "goes on without this component after {} s; a computation that may take this long "
+                             "should be declared long-running (Component::declare_long_running)",
+                             a->name, ran_s, key.grant, key.round, kLockstepTimeoutNs / 1'000'000'000);
+    }
+    return;
+  }
+  if (ran > static_cast<std::int64_t>(a->max_wall_s * 1e9)) {
+    if (!long_run_.past) {
+      long_run_.past = true;
+      component_->log().warn("activity '{}' has run {:.1f} s wall, past the {:g} s it was declared for: no more busy "
+                             "notes, the clock master goes on without this component {} s after the last one",
+                             a->name, ran_s, a->max_wall_s, kLockstepTimeoutNs / 1'000'000'000);
+    }
+    return;
+  }
+  if (ran < kLockstepBusyNoteAfterNs) return;
+  pliant::system::ClockDone note;
+  note.name(options_.name);
+  note.run_id(options_.run_id);
+  note.epoch(key.epoch);
+  note.grant(key.grant);
+  note.round(key.round | hub::kBusyRoundFlag);
+  note.delivered(0);
+  note.active(true);
+  if (clock_hub_) {
+    hub::DoneReport r;
+    r.epoch = key.epoch;
+    r.grant = key.grant;
+    r.round = key.round;
+    r.active = true;
+    clock_hub_->busy(hub_member_.get(), r);
+  } else {
+    std::lock_guard<std::mutex> lock(grant_mutex_);
+    // Still in that round (its reply not written): a note never follows the reply it precedes.
+    if (!in_round_ || !(running_round_ == key)) return;
+    note.ns(clock_.now_ns());
+    note.next_due_ns(last_done_.next_due_ns());
+    if (clock_done_writer_ && !clock_done_writer_->write(&note) && worth_logging(++clock_write_failures_))
+      component_->log().warn("busy note write failed on {} ({} so far)", topics::kClockDone, clock_write_failures_);
+  }
+  busy_notes_sent_.fetch_add(1, std::memory_order_relaxed);
+  trace_->add("busy", key.grant, key.round, ran);
+  if (!long_run_.held) {
+    long_run_.held = true;
+    component_->log().info("activity '{}' runs long ({:.1f} s so far, declared for up to {:g} s): the lockstep clock "
+                           "waits for it (busy notes to the master)",
+                           a->name, ran_s, a->max_wall_s);
+  }
+}
+
+const Activity* ComponentRunner::on_sample_activity(const PortBase& port) const {
+  for (const auto& a : component_->activities_)
+    if (a.kind == Activity::Kind::kOnSample && a.port == port.name()) return &a;
+  return nullptr;
 }
 
 void ComponentRunner::stop_heartbeat() {
@@ -766,22 +863,24 @@ void ComponentRunner::finalize() {
       component_->log().info("clock master ({}): sent {} clock samples over {:.2f} s wall, sim time {:.3f} s "
                              "(achieved rtf {:.2f}); {} grants in {} rounds ({:.2f} per grant, {:.0f} us wall per "
                              "round, {} executor wake-ups in rounds, {} instants settled by the master's own "
-                             "delivery), {} participants not waited for; lockstep participants: {}",
+                             "delivery, {} rounds held past 5 s by busy notes), {} participants not waited for; "
+                             "lockstep participants: {}",
                              to_string(options_.clock_mode), clock_samples_sent_, wall_s, clock_.now_s(),
                              wall_s > 0 ? clock_.now_s() / wall_s : 0.0, grants_, rounds_,
                              grants_ > 0 ? static_cast<double>(rounds_) / static_cast<double>(grants_) : 0.0,
                              rounds_ > 0 ? wall_s * 1e6 / static_cast<double>(rounds_) : 0.0, master_wakes_,
-                             local_settles_, lockstep_exclusions_, members_.size());
+                             local_settles_, busy_holds_, lockstep_exclusions_, members_.size());
     } else {
       const std::uint64_t n = clock_samples_received_.load();
       const std::uint64_t idle = idle_rounds_answered_.load();
       component_->log().info("clock follower ({}): received {} clock samples over {:.2f} s wall ({:.1f}/s), "
-                             "sent {} replies{}",
+                             "sent {} replies{}; {} busy notes",
                              to_string(clock_mode()), n, wall_s, wall_s > 0 ? static_cast<double>(n) / wall_s : 0.0,
                              clock_dones_sent_ + idle,
                              clock_hub_ ? fmt::format(" (through the container's clock hub; {} rounds run on its thread)",
                                                       rounds_run_here_.load())
-                                        : fmt::format(" ({} idle rounds answered without waking the executor)", idle));
+                                        : fmt::format(" ({} idle rounds answered without waking the executor)", idle),
+                             busy_notes_sent_.load());
     }
   }
   if (state_ == LifecycleState::ACTIVE) deactivate();
@@ -1145,6 +1244,15 @@ void ComponentRunner::read_clock_dones() {
     const bool fresh = members_.find(d.name()) == members_.end();
     Member& m = members_[d.name()];
     if (fresh) m.index = static_cast<int>(members_.size());
+    if (d.round() & hub::kBusyRoundFlag) {
+      // A busy note (clock_hub.hpp): alive inside that round, in a declared long-running
+      // activity; not a reply (nothing else of the member changes).
+      const GrantKey key{d.epoch(), d.grant(), d.round() & ~hub::kBusyRoundFlag};
+      m.active = d.active();
+      m.ns = std::max(m.ns, d.ns());
+      if (epoch_ != 0 && round_open_ && key == current_) m.busy_steady_ns = Clock::steady_ns();
+      continue;
+    }
     if (d.epoch() == epoch_)
       trace_->add("rd", d.grant(), d.round(), r.source_ns, m.index * 1000000 + static_cast<std::int64_t>(d.delivered()));
     m.active = d.active();
@@ -1152,7 +1260,12 @@ void ComponentRunner::read_clock_dones() {
     m.next_due_ns = d.next_due_ns();
     if (epoch_ != 0 && d.epoch() == epoch_) {
       m.answered = GrantKey{d.epoch(), d.grant(), d.round()};
-      m.outstanding = d.delivered();  // ClockDone::delivered carries the outstanding count (clock.hpp)
+      m.outstanding = d.delivered();
+      if (m.busy_logged == current_ && m.answered == current_)
+        component_->log().info("lockstep: '{}' answered grant {} round {} after {:.1f} s wall (busy in a declared "
+                               "long-running activity)",
+                               d.name(), current_.grant, current_.round,
+                               static_cast<double>(Clock::steady_ns() - round_started_steady_ns_) * 1e-9);  // ClockDone::delivered carries the outstanding count (clock.hpp)
       if (m.excluded) component_->log().info("lockstep: '{}' answers again; waiting for it from now on", d.name());
       m.excluded = false;
     }
@@ -1198,7 +1311,7 @@ std::uint64_t ComponentRunner::run_grant_round(std::int64_t until_ns, bool run_t
   if (run_timers && until_ns > clock_.now_ns()) {
     const detail::TimerPass pass =
         detail::run_timers_through(component_->activities_, clock_, until_ns, component_->log(),
-                                   [&] { return state_ == LifecycleState::ACTIVE && !shutdown_requested_; });
+                                   [&] { return state_ == LifecycleState::ACTIVE && !shutdown_requested_; }, &watch_);
     timer_overruns_ += pass.overruns;
     if (!pass.failure.empty()) {
       fail(pass.failure);
@@ -1214,6 +1327,7 @@ std::uint64_t ComponentRunner::run_grant_round(std::int64_t until_ns, bool run_t
   for (auto& port : component_->ports_) {
     if (shutdown_requested_ || state_ != LifecycleState::ACTIVE) break;
     if (port->direction() != PortDirection::kInput) continue;
+    detail::ActivityScope running(&watch_, port->has_pending() ? on_sample_activity(*port) : nullptr);
     run_port_activity(*port, [&] { delivered += port->drain(true); });
   }
   // No wait for acknowledgments here (Fast DDS acknowledges at the writer's next heartbeat,
@@ -1449,8 +1563,9 @@ void ComponentRunner::drive_lockstep() {
       round_open_ = true;
       ++grants_;
     } else {
-      bool all = true;
+      bool all = true, resend = false;
       std::uint64_t followers = 0;  // the followers' outstanding counts (deliveries owed + inputs holding one)
+      std::int64_t deadline = std::numeric_limits<std::int64_t>::max();
       for (auto& [name, m] : members_) {
         if (!m.active || m.excluded) continue;
         if (m.answered == current_) {
@@ -1458,20 +1573,37 @@ void ComponentRunner::drive_lockstep() {
           continue;
         }
         all = false;
-        if (now - round_started_steady_ns_ > kLockstepTimeoutNs) {
+        // A busy note for this round (a declared long-running activity, its heartbeat alive)
+        // restarts the timeout: a killed or stopped process sends none and is excluded 5 s
+        // after its last one; a hung activity stops sending at its declared bound.
+        const bool noted = m.busy_steady_ns > round_started_steady_ns_;
+        const std::int64_t heard = noted ? m.busy_steady_ns : round_started_steady_ns_;
+        if (now - heard > kLockstepTimeoutNs) {
           m.excluded = true;
           ++lockstep_exclusions_;
-          component_->log().warn("lockstep: '{}' did not answer grant {} (t = {:.3f} s) round {} within {} s: the "
+          component_->log().warn("lockstep: '{}' did not answer grant {} (t = {:.3f} s) round {} within {} s{}: the "
                                  "deployment goes on without waiting for it until it answers",
                                  name, current_.grant, static_cast<double>(grant_ns_) * 1e-9, current_.round,
-                                 kLockstepTimeoutNs / 1'000'000'000);
+                                 kLockstepTimeoutNs / 1'000'000'000, noted ? " of its last busy note" : "");
           continue;
         }
+        if (noted && now - round_started_steady_ns_ > kLockstepTimeoutNs && !(m.busy_logged == current_)) {
+          m.busy_logged = current_;
+          ++busy_holds_;
+          component_->log().info("lockstep: waiting for '{}' past {} s on grant {} (t = {:.3f} s) round {}: it is "
+                                 "busy in a declared long-running activity (busy notes)",
+                                 name, kLockstepTimeoutNs / 1'000'000'000, current_.grant,
+                                 static_cast<double>(grant_ns_) * 1e-9, current_.round);
+        }
+        // Only a member that may not have the round (no fresh note) needs it resent.
+        if (!noted || now - m.busy_steady_ns > kLockstepBusyFreshNs) resend = true;
+        deadline = std::min(deadline, heard + kLockstepTimeoutNs + 1);
       }
       if (!all) {
-        if (now - round_sent_steady_ns_ >= kLockstepResendNs) publish_grant();
-        next_master_tick_steady_ns_ = std::min(round_sent_steady_ns_ + kLockstepResendNs,
-                                               round_started_steady_ns_ + kLockstepTimeoutNs + 1);
+        if (resend && now - round_sent_steady_ns_ >= kLockstepResendNs) publish_grant();
+        // Notes do not wake the executor: look again at least once per resend period.
+        next_master_tick_steady_ns_ =
+            std::min(deadline, resend ? round_sent_steady_ns_ + kLockstepResendNs : now + kLockstepResendNs);
         return;
       }
       std::uint64_t total = own_outstanding_ + followers;
@@ -1820,6 +1952,7 @@ nlohmann::json describe(const Component& c, const std::string& type, const std::
       x["kind"] = "on_sample";
       x["port"] = a.port;
     }
+    if (a.max_wall_s > 0) x["max_wall_s"] = a.max_wall_s;
     j["activities"].push_back(x);
   }
   return j;

@@ -107,6 +107,12 @@ class ComponentRunner : public detail::ComponentHost {
   /// Asks the heartbeat thread to publish a status now (any thread; does not block).
   void request_status();
   void heartbeat_loop();
+  /// Heartbeat thread, lockstep follower: while the executor is inside a round in an activity
+  /// declared long-running, sends the master a busy note (clock_hub.hpp kBusyRoundFlag) so
+  /// the clock waits; logs an activity that runs long undeclared or past its bound.
+  void report_long_activity();
+  /// The on-sample activity of input `port` (null: none).
+  const Activity* on_sample_activity(const PortBase& port) const;
   void stop_heartbeat();
   /// Inputs without a writer plus outputs short of their expected readers (status entries).
   std::size_t unmatched_inputs() const;
@@ -269,6 +275,14 @@ class ComponentRunner : public detail::ComponentHost {
   bool in_round_ = false;  // the executor took a grant round and has not replied yet (grant_mutex_)
   GrantKey running_round_;                     // that round, while in_round_ (grant_mutex_)
   std::int64_t round_started_here_steady_ns_ = 0;  // when the executor took it (grant_mutex_)
+  /// The activity the executor runs (written by the executor, read by the heartbeat thread).
+  detail::ActivityWatch watch_;
+  struct LongRun {  // heartbeat thread: what report_long_activity said about the current run
+    const Activity* activity = nullptr;
+    std::int64_t since = 0;
+    bool held = false, past = false, warned = false;
+  } long_run_;
+  std::atomic<std::uint64_t> busy_notes_sent_{0};
   // Lockstep master.
   struct Member {
     bool active = false;
@@ -278,6 +292,8 @@ class ComponentRunner : public detail::ComponentHost {
     std::int64_t next_due_ns = 0;
     std::uint64_t outstanding = 0;
     int index = 0;  // trace id (order of first reply)
+    std::int64_t busy_steady_ns = 0;  // its last busy note for the open round (clock_hub.hpp)
+    GrantKey busy_logged;             // the round for which the wait past the timeout was logged
   };
   std::map<std::string, Member> members_;
   std::unique_ptr<DoneListener> done_listener_;
@@ -292,6 +308,7 @@ class ComponentRunner : public detail::ComponentHost {
   std::int64_t pace_steady_ns_ = 0, pace_sim_ns_ = 0;
   std::uint64_t grants_ = 0, rounds_ = 0, lockstep_exclusions_ = 0, round_cap_hits_ = 0;
   std::uint64_t master_wakes_ = 0;
+  std::uint64_t busy_holds_ = 0;  // rounds in which busy notes held the clock past kLockstepTimeoutNs
   /// PLIANT_LOCKSTEP_COMPAT=1 (benchmarks compare in one build): the protocol's cost before
   /// 2026-12-21: a quiet round after the settling one, the master woken by every reply, every
   /// round run by the executor (no idle rounds answered on the DDS thread).

@@ -50,6 +50,16 @@
 //           acknowledgments are not waited for: Fast DDS acknowledges at the writer's next
 //           heartbeat, seconds later. A participant that answers no round for 5 s wall
 //           (killed, hung) is not waited for until it answers again.
+//           Long computations: an activity a component declares long-running
+//           (Component::declare_long_running(activity, max_wall_s): a fit, a solver) may take
+//           longer. While it runs inside a round, the follower's heartbeat thread sends the
+//           master a busy note twice a second (a clock_done whose round has the top bit set, in
+//           the container's name for a container member), and the master keeps waiting: sim
+//           time stands through the computation and the guarantee above holds unchanged. The 5 s
+//           then count from the last note, so a process that dies or stops (no heartbeat)
+//           is still excluded, and an activity that runs past its declared bound stops the notes
+//           and is treated as hung. An undeclared activity still running after 3 s is named in a
+//           warning (declare it, or move the work off the rounds).
 //           Cost per follower: one or more clock samples per instant at which something is
 //           due (one round per hop of an on-sample chain), none per step. A follower whose
 //           round would do nothing (nothing due, no input waiting, no work outside rounds since

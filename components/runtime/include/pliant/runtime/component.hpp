@@ -4,7 +4,8 @@
 // A component declares, in its constructor and without side effects:
 //   - typed input and output ports by logical name, with a default topic and QoS profile;
 //   - typed parameters with defaults, ranges, units and descriptions;
-//   - activities: periodic at a rate (fixed or from a parameter) or on each new sample.
+//   - activities: periodic at a rate (fixed or from a parameter) or on each new sample, and
+//     which of them may run for long (declare_long_running: the lockstep clock waits).
 // The deployment wires ports to topics and sets parameters; the launcher (or `pliant
 // lifecycle`) drives the lifecycle unconfigured -> inactive -> active -> finalized. Parameter
 // values are valid from on_configure() on. Activities run only while active, all on one
@@ -36,10 +37,12 @@
 //   };
 //   PLIANT_REGISTER_COMPONENT(Talker, "test_talker", "Publishes a counter")
 
+#include <cmath>
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -158,6 +161,9 @@ struct Activity {
   std::string rate_parameter;
   std::string port;                            // on-sample activities
   std::function<void()> fn;                    // periodic activities
+  /// > 0: declared long-running (Component::declare_long_running): one run may take this long,
+  /// wall s, and a lockstep clock waits for it; 0: the clock's 5 s bound.
+  double max_wall_s = 0.0;
   // Executor state.
   std::int64_t period_ns = 0;
   std::int64_t next_due_ns = 0;
@@ -243,6 +249,27 @@ class Component {
     check_new_activity(name);
     activities_.push_back(std::move(a));
     port.set_callback(std::move(fn));
+  }
+
+  /// Declares that one run of activity `activity` (declared before) may take up to
+  /// `max_wall_s` of wall time: a solver, a fit, a planner that does not return in a few
+  /// seconds. Call in the constructor, or in on_configure for a bound read from a parameter.
+  /// On a lockstep sim clock the master waits for a participant at most 5 s wall per round,
+  /// then goes on without it (sim time advances under a computation that may still answer);
+  /// while a declared activity runs, the runner's heartbeat thread tells the master twice a
+  /// second that this component is busy in the round, so the clock holds (clock.hpp). Past
+  /// `max_wall_s` the notes stop and it is treated as hung again, as is a process whose
+  /// heartbeat stops (killed, stopped). Throws std::logic_error for an unknown activity or a
+  /// bound that is not a finite number > 0.
+  void declare_long_running(const std::string& activity, double max_wall_s) {
+    if (!(max_wall_s > 0) || !std::isfinite(max_wall_s))
+      throw std::logic_error("declare_long_running('" + activity + "'): the bound must be > 0 s");
+    for (auto& a : activities_) {
+      if (a.name != activity) continue;
+      a.max_wall_s = max_wall_s;
+      return;
+    }
+    throw std::logic_error("declare_long_running('" + activity + "'): no such activity (declare it first)");
   }
 
   // Lifecycle hooks. Throwing from any of them (ideally ConfigureError / ComponentError with
