@@ -79,6 +79,20 @@
 // the per-peer part (~4.3 ms CPU per peer) is what is left at 40 (docs/performance.md, "Launch").
 // leaseAnnouncement 3 s + initialAnnouncements 5 (PLIANT_QOS_FILE): no change.
 //
+// Measured 2026-12-21 15:15-16:25 (load 3-66 from other sessions; A/B with PLIANT_QOS_FILE on the
+// same binaries, alternated, one run of each per round): the histories of the system endpoints
+// preallocated Fast DDS's default 100 payloads of their unbounded types' maximum size, ~34 MB
+// zeroed per process; the shipped profile's allocated_samples (latched 1, reliable 4) cut the
+// components' CPU by all-active 12.86 -> 11.42 s (mean of 3) and 14.06 -> 12.55 s at 40
+// processes, 1.23 -> 0.92 s at 8. Per-thread CPU (/proc/<pid>/task) puts the per-peer part in
+// the receive threads and the event thread; callgrind of one listener: SEDP (half of it building
+// a DynamicType from every peer's TypeObject), SPDP (each DATA(p) arrives twice over UDP, once
+// over SHM, and every participant resends its own to all peers whenever it discovers one),
+// Fast DDS's timer sort, and gmtime_r in the SHM port listener's timed waits. Not settable in
+// Fast DDS 2.9's XML; measured as runtime prototypes: SPDP listened for on SHM only -4..-6 %, no
+// TypeObjects -7 % (docs/performance.md, "Launch"). Writer liveliness off, initialAnnouncements 2:
+// no change.
+//
 // Containers mode (issue 13 §2, --mode containers|both): the same counts in --containers K
 // pliant_container processes (tests/bench/launch_containers.xml: K containers from a <repeat>,
 // n/(2K) pairs in each, every component of a container on its one participant), on domain
