@@ -49,6 +49,7 @@
   <arg name="gravity" default="0 0 -9.81" doc="material_fit: gravity in the object frame (the rig holds it z up), m/s^2; '0 0 0': none"/>
   <arg name="estimator_gravity" default="0 0 -9.81" doc="material_fit: the gravity the estimator runs with (foam_sensing / foam_pose_control default: '0 0 -9.81', grasp rigid); its effective E is fitted on its mesh with it; '0 0 0' for the seed's gravity-free chain (grasp:=force)"/>
   <arg name="correction_step" default="0.01" doc="material_fit: the pad force correction's secant half-range, m (the record's pad_force_correction: the physical model's compliance per direction on the estimator's mesh); 0: none"/>
+  <arg name="correction_coupling" default="true" doc="material_fit: keep the correction's off-diagonal terms (true: X 30 4.20 / 4.06 mm, XZ 2.21 / 2.61, Z 4 of 5 draws within 5 mm; diagonal only: X 3.09 / 3.38, XZ 5.19 on draw 2: docs/blind_fem.md)"/>
   <arg name="fit_poisson" default="false" doc="material_fit: fit nu too"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="where the record goes ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
   <arg name="material_file" default="$(arg material_dir)/pliant-foam-material-$(arg object)-$(arg material).txt"
@@ -80,6 +81,7 @@
     <param name="window" value="$(arg window)"/>
     <param name="model_refine" value="$(arg model_refine)"/>
     <param name="correction_step" value="$(arg correction_step)"/>
+    <param name="correction_coupling" value="$(arg correction_coupling)"/>
     <param name="model_max_nodes" value="$(arg model_max_nodes)"/>
     <param name="gravity" value="$(arg gravity)"/>
     <param name="estimator_gravity" value="$(arg estimator_gravity)"/>

@@ -1,9 +1,10 @@
 // Blind pose control (seed 002 §5.2, issue 15): `pliant launch deployments/foam_pose_control.xml`
 // as a process on the soft bar, seed 1, with the deployment's chain (rigid grasp + gravity, MA
-// 500, payload compensation from the arm kinematics, still_hold 1.5 s, servo gain 0.75 1/s,
-// resume band 6 mm: docs/blind_fem.md). The estimator's E is 6889 Pa, the effective modulus the
-// calibration (foam_calibration.xml, E_model) measured on this bar, given as a parameter
-// (material_file:=''): the test does not depend on a calibration run. DDS domain 97, Net F/T
+// 500, payload compensation from the arm kinematics, still_hold 0.5 s, servo gain 0.75 1/s,
+// resume band 6 mm: docs/blind_fem.md). The estimator's E (7250 Pa) and its pad force
+// correction C are what the calibration (foam_calibration.xml: E_model and the record's
+// pad_force_correction, 2026-12-21) gives on this bar, passed as parameters (material_file:=''):
+// the test does not depend on a calibration run. DDS domain 97, Net F/T
 // 49552 / 49551. Sim time is short (payload swing 4 s, result at 16 / 20 s) so that each case
 // stays near 30 s of wall time at normal load.
 //
@@ -33,28 +34,26 @@ using Outcome = pliant::testing::DeploymentOutcome;
 
 std::vector<std::string> args(const std::string& target, const std::string& duration, const std::string& trace) {
   return {"domain:=97", "rtf:=10", "netft_port:=49552", "netft_tcp_port:=49551", "material_file:=",
-          "youngs_modulus:=6889", "density:=26", "calibration_time:=4", "target:=" + target, "duration:=" + duration,
+          "youngs_modulus:=7250", "density:=26",
+          "force_correction:=1.0000 -0.0624 -0.2351 -0.0129 1.2499 0.0835 -0.0188 0.0785 1.1435", "calibration_time:=4", "target:=" + target, "duration:=" + duration,
           "trace_file:=" + trace, "--ready-timeout", "60"};
 }
 }  // namespace
 
-TEST(FoamPoseControl, ZTargetEndsWithinEightAndAHalfMillimetresWithoutLargeOvershoot) {
+TEST(FoamPoseControl, ZTargetEndsWithinTheGoalWithSmallOvershoot) {
   const std::string trace = std::string(::testing::TempDir()) + "/pliant_foam_pc_z.csv";
   const Outcome o = pliant::testing::run_deployment("foam_pose_control.xml", args("0 0 30", "16", trace), "foam_pc_z", 150.0);
   (void)std::system("fastdds shm clean > /dev/null 2>&1");
   ASSERT_TRUE(o.have_result) << o.tail();
-  // This draw (lockstep: it repeats bit for bit) ends at 7.55 mm (the 3-D norm: z +5.9, y +4.5,
-  // x -1.2 mm), overshoot 5.91 mm; other F/T noise draws 6.98, 2.45, 3.85, 4.37 mm. Why
-  // (docs/blind_fem.md, "Z on every draw"): once the arm is still, the estimate reads the true z
-  // minus (a) ~3 mm of bias (the coarse mesh with the axially calibrated E is ~7-10 % too stiff
-  // in z: the bench without F/T drift gives 3.0 mm, 1.2 mm with E 10 % lower) and (b) the F/T
-  // offset's random walk over the ~5 s from the tare to the hold (0.003 N/sqrt(s) at 1.65 N/m:
-  // SD ~4 mm; +4.7 mm on this draw; in y it gives the 4.5 mm). The servo's overshoot (the 1 s
-  // average lags the 20 mm/s rise) adds nothing to the final error. The issue's 5 mm is not met
-  // on this draw; the bounds pin what the chain does with ~1 mm of margin (the seed's chain ended
-  // at 11-26 mm).
-  EXPECT_LT(o.at("final_error_mm"), 8.5) << o.tail();
-  EXPECT_LT(o.at("overshoot_mm"), 7.0) << o.tail();
+  // This draw (lockstep: it repeats bit for bit; the same figure at 16 and 25 s) ends at 3.73 mm
+  // (true - target z +3.0, y +2.1, x -0.5 mm), overshoot 3.04 mm; the other draws of the issue's
+  // table 5.68 (y -4.9: the F/T offset's walk, no y target), 4.36, 0.26, 1.95 mm; before the
+  // pad force correction and the 0.5 s hold this draw ended at 7.55 mm (docs/blind_fem.md, "Z on
+  // every draw: pad force correction"). What is left is the offset's random walk from the tare to
+  // the hold (~4 s at ~1.2 N/m: SD ~4.5 mm per axis), which a force-only estimate cannot see. The
+  // bounds pin this draw with ~0.8 mm of margin.
+  EXPECT_LT(o.at("final_error_mm"), 4.5) << o.tail();
+  EXPECT_LT(o.at("overshoot_mm"), 4.0) << o.tail();
 }
 
 TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAndTheArmHolds) {
@@ -87,7 +86,8 @@ TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAnd
     if (t[k] >= t.back() - 5.0) moved = std::max(moved, std::hypot(x[k] - x_end, z[k] - z_end));
   EXPECT_LT(moved, 1e-3) << "moved " << moved << " m after the kill";
   EXPECT_GT(std::abs(x_end - x.front()), 15e-3);  // it had moved before the kill
-  // Where the servo left the true pose; the bounds are the issue's goal (measured: docs/blind_fem.md).
+  // Where the servo left the true pose; the bounds are the issue's goal (measured 3.78 mm, 2.3 s with the run's
+  // arguments and no kill, 2026-12-21; docs/blind_fem.md).
   EXPECT_LT(o.at("final_error_mm"), 5.0) << o.tail();
   EXPECT_LT(o.at("settling_s"), 20.0) << o.tail();
 }
