@@ -17,7 +17,8 @@ add_test(NAME runtime_rtt_bench_smoke
           --modes comp,raw,raw_default,cyclone,cyclone_kl1)
 set_tests_properties(runtime_rtt_bench_smoke PROPERTIES LABELS "unit;bench" TIMEOUT 30)
 pliant_add_benchmark(launch_bench SOURCES launch_bench.cpp)
-add_dependencies(launch_bench test_talker test_listener pliant pliant_container)
+add_dependencies(launch_bench test_talker test_listener test_talker_container_module test_listener_container_module
+                 pliant pliant_container)  # the containers mode loads the modules
 # Sim clock: traffic per follower and the needle insertion at rtf 20, lockstep/free vs legacy ticks.
 pliant_add_benchmark(clock_bench SOURCES clock_bench.cpp DEPS pliant_deployment_process pliant_cli)
 target_include_directories(clock_bench PRIVATE ${CMAKE_SOURCE_DIR})
