@@ -86,11 +86,18 @@ class MaterialFitComponent : public runtime::Component {
     result_file_ = declare_path_parameter("result_file", "", "write the fitted material here (key value lines); empty: none");
     report_result_ = declare_parameter("report_result", true,
                                        "publish the task result (false: a scorer reports the fit, foam_calibration.xml)");
+    fit_max_wall_ = declare_parameter("fit_max_wall", 900.0,
+                                      "wall time the fit may take: on a lockstep clock sim time stands while it "
+                                      "runs (declare_long_running), up to this bound")
+                        .range(1.0, 86400.0)
+                        .unit("s");
     add_on_sample("collect", *wrench_, [this](const sensing::ContactWrench& w) { on_wrench(w); });
   }
 
  private:
   void on_configure() override {
+    // The fit runs inside the wrench callback, for a minute or more of wall time.
+    declare_long_running("collect", *fit_max_wall_);
     density_value_ = *density_;
     E0_value_ = *E0_;
     if (*foam_ != "custom") {  // the catalogue, never the bench's draw
@@ -280,7 +287,7 @@ class MaterialFitComponent : public runtime::Component {
   runtime::Param<std::string> object_, mesh_prefix_, result_file_, foam_;
   double density_value_ = 26.0, E0_value_ = 1e4;
   runtime::Param<std::int64_t> model_refine_, model_max_nodes_, probes_;
-  runtime::Param<double> correction_step_;
+  runtime::Param<double> correction_step_, fit_max_wall_;
   runtime::Param<bool> correction_coupling_;
   Eigen::Matrix3d correction_ = Eigen::Matrix3d::Identity();
   bool have_correction_ = false;
