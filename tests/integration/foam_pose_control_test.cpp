@@ -60,15 +60,17 @@ TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAnd
   const std::string trace = std::string(::testing::TempDir()) + "/pliant_foam_pc_kill.csv";
   const pliant::testing::LaunchedDeployment l =
       pliant::testing::start_deployment("foam_pose_control.xml", args("20 0 0", "20", trace), 150.0, "foam_pc_kill");
-  // Kill once the servo has stopped and the observer holds (its log line).
+  // Kill once the servo is within its tolerance (its log line). Not at the observer's first
+  // "wrench held": with still_hold 0.5 s that is the hold at rest, before the servo starts, and
+  // later holds are not logged.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(150);
   std::string log;
   while (std::chrono::steady_clock::now() < deadline) {
     log = pliant::testing::read_text_file(l.log_path);
-    if (log.find("wrench held") != std::string::npos) break;
+    if (log.find("within tolerance") != std::string::npos) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  ASSERT_NE(log.find("wrench held"), std::string::npos) << log;
+  ASSERT_NE(log.find("within tolerance"), std::string::npos) << log;
   const auto pid = pliant::testing::started_pid(log, "observer", 0);
   ASSERT_TRUE(pid.has_value()) << log;
   ASSERT_EQ(::kill(*pid, SIGKILL), 0);
