@@ -136,15 +136,18 @@ class CountingReader {
   fdds::DataReader* reader_ = nullptr;
 };
 
-/// Takes what has arrived; returns the number of valid samples, ids checked to be 0, 1, ...
+/// Takes what has arrived; returns the number of valid samples, ids checked to rise strictly
+/// (no duplicate, no reordering). A best-effort reader may skip ids (a sample lost under load,
+/// which the best-effort cases tolerate by count); a reliable one cannot, and its cases
+/// require every sample.
 int take_all(fdds::DataReader* reader, int& next_id) {
   Payload p;
   fdds::SampleInfo info;
   int n = 0;
   while (reader->take_next_sample(&p, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data) continue;
-    EXPECT_EQ(p.id(), static_cast<std::uint64_t>(next_id)) << "out of order or duplicated";
-    ++next_id;
+    EXPECT_GE(p.id(), static_cast<std::uint64_t>(next_id)) << "out of order or duplicated";
+    next_id = static_cast<int>(p.id()) + 1;
     ++n;
   }
   return n;
