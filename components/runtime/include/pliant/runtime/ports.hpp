@@ -245,14 +245,19 @@ std::uint32_t max_serialized_size() {
   const auto& type = type_support<T>();
   return type.is_bounded() ? type.m_typeSize : 0u;
 }
+/// The sample's serialized size (what DDS writes, encapsulation included).
+template <class T>
+std::uint32_t serialized_size(const T& sample) {
+  // Fast DDS 2.9 takes a void*; the provider only reads the sample.
+  return type_support<T>().getSerializedSizeProvider(const_cast<T*>(&sample))();
+}
 /// The sample's serialized size if it exceeds what its bounded type allows (DDS would refuse
 /// the write), else nullopt.
 template <class T>
 std::optional<std::uint32_t> serialized_size_over_bound(const T& sample) {
   const std::uint32_t bound = max_serialized_size<T>();
   if (bound == 0) return std::nullopt;
-  // Fast DDS 2.9 takes a void*; the provider only reads the sample.
-  const std::uint32_t size = type_support<T>().getSerializedSizeProvider(const_cast<T*>(&sample))();
+  const std::uint32_t size = serialized_size(sample);
   if (size <= bound) return std::nullopt;
   return size;
 }
@@ -401,7 +406,7 @@ class OutputPort final : public OutputPortBase {
     if (delivers_locally()) refresh_targets();
     if (needs_dds()) {
       if (segment_fit_limit() != 0) {
-        const std::uint32_t size = detail::type_support<T>().getSerializedSizeProvider(&sample)();
+        const std::uint32_t size = detail::serialized_size(sample);
         if (size > segment_fit_limit()) report_oversize_for_segment(size);
       }
       if (!write_dds(&sample)) return false;
