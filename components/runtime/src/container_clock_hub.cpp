@@ -187,21 +187,9 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     if (!have_current_ || answered_current_ || key != current_) return;  // answered, or a stale note
     const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.member == member; });
     if (it == entries_.end() || !it->active || it->answered == current_) return;
-    pliant::system::ClockDone d;
-    d.name(name_);
-    d.run_id(run_id_);
-    d.epoch(key.epoch);
-    d.grant(key.grant);
+    pliant::system::ClockDone d = reply_locked(key);
     d.round(key.round | kBusyRoundFlag);
-    std::int64_t ns = 0, next_due = std::numeric_limits<std::int64_t>::max();
-    for (const Entry& e : entries_) {
-      ns = std::max(ns, e.last.ns);
-      if (e.active) next_due = std::min(next_due, e.last.next_due_ns);
-    }
-    d.ns(ns);
-    d.next_due_ns(next_due);
-    d.delivered(0);
-    d.active(true);
+    d.delivered(0);  // not a reply: nothing is owed yet
     // Not last_: a resend of the round is answered with the container's reply, never a note.
     if (!writer_->write(&d) && (++write_failures_ == 1 || write_failures_ % 1000 == 0)) {
       std::fprintf(stderr, "[%s] clock hub: busy note write failed on %s (%llu so far)\n", name_.c_str(),
@@ -245,6 +233,22 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
   }
 
   void publish_locked(const Key& key) {
+    pliant::system::ClockDone d = reply_locked(key);
+    // Under the hub's lock: replies leave in the order the rounds completed. A write refused by
+    // DDS is recovered by the master's resend of the round (answered again from last_).
+    if (!writer_->write(&d) && (++write_failures_ == 1 || write_failures_ % 1000 == 0)) {
+      std::fprintf(stderr, "[%s] clock hub: reply write failed on %s (%llu so far): the master resends the round\n",
+                   name_.c_str(), topics::kClockDone, static_cast<unsigned long long>(write_failures_));
+    }
+    last_ = d;
+    have_last_ = true;
+    ++sent_;
+    trace_.add("hpub", key.grant, key.round, static_cast<std::int64_t>(d.delivered()));
+  }
+
+  /// The container's reply to round `key`: its members' largest clock, their earliest due time,
+  /// what those that answered `key` still owe, and whether any is active. Holds mutex_.
+  pliant::system::ClockDone reply_locked(const Key& key) const {
     pliant::system::ClockDone d;
     d.name(name_);
     d.run_id(run_id_);
@@ -265,16 +269,7 @@ class ContainerClockHub final : public ClockHub, private dds::DataReaderListener
     d.next_due_ns(next_due);
     d.delivered(delivered);  // ClockDone::delivered carries the outstanding count (clock.hpp)
     d.active(active);
-    // Under the hub's lock: replies leave in the order the rounds completed. A write refused by
-    // DDS is recovered by the master's resend of the round (answered again from last_).
-    if (!writer_->write(&d) && (++write_failures_ == 1 || write_failures_ % 1000 == 0)) {
-      std::fprintf(stderr, "[%s] clock hub: reply write failed on %s (%llu so far): the master resends the round\n",
-                   name_.c_str(), topics::kClockDone, static_cast<unsigned long long>(write_failures_));
-    }
-    last_ = d;
-    have_last_ = true;
-    ++sent_;
-    trace_.add("hpub", key.grant, key.round, static_cast<std::int64_t>(delivered));
+    return d;
   }
 
   void on_data_available(dds::DataReader* reader) override {

@@ -595,14 +595,6 @@ void ComponentRunner::report_long_activity() {
     return;
   }
   if (ran < kLockstepBusyNoteAfterNs) return;
-  pliant::system::ClockDone note;
-  note.name(options_.name);
-  note.run_id(options_.run_id);
-  note.epoch(key.epoch);
-  note.grant(key.grant);
-  note.round(key.round | hub::kBusyRoundFlag);
-  note.delivered(0);
-  note.active(true);
   if (clock_hub_) {
     hub::DoneReport r;
     r.epoch = key.epoch;
@@ -614,6 +606,14 @@ void ComponentRunner::report_long_activity() {
     std::lock_guard<std::mutex> lock(grant_mutex_);
     // Still in that round (its reply not written): a note never follows the reply it precedes.
     if (!in_round_ || !(running_round_ == key)) return;
+    pliant::system::ClockDone note;
+    note.name(options_.name);
+    note.run_id(options_.run_id);
+    note.epoch(key.epoch);
+    note.grant(key.grant);
+    note.round(key.round | hub::kBusyRoundFlag);
+    note.delivered(0);
+    note.active(true);
     note.ns(clock_.now_ns());
     note.next_due_ns(last_done_.next_due_ns());
     if (clock_done_writer_ && !clock_done_writer_->write(&note) && worth_logging(++clock_write_failures_))
@@ -1260,12 +1260,12 @@ void ComponentRunner::read_clock_dones() {
     m.next_due_ns = d.next_due_ns();
     if (epoch_ != 0 && d.epoch() == epoch_) {
       m.answered = GrantKey{d.epoch(), d.grant(), d.round()};
-      m.outstanding = d.delivered();
+      m.outstanding = d.delivered();  // ClockDone::delivered carries the outstanding count (clock.hpp)
       if (m.busy_logged == current_ && m.answered == current_)
         component_->log().info("lockstep: '{}' answered grant {} round {} after {:.1f} s wall (busy in a declared "
                                "long-running activity)",
                                d.name(), current_.grant, current_.round,
-                               static_cast<double>(Clock::steady_ns() - round_started_steady_ns_) * 1e-9);  // ClockDone::delivered carries the outstanding count (clock.hpp)
+                               static_cast<double>(Clock::steady_ns() - round_started_steady_ns_) * 1e-9);
       if (m.excluded) component_->log().info("lockstep: '{}' answers again; waiting for it from now on", d.name());
       m.excluded = false;
     }
@@ -1443,7 +1443,6 @@ void ComponentRunner::follow_lockstep() {
     } else {
       in_round_ = true;  // until our reply: the DDS thread answers nothing for us
       running_round_ = request->first;
-      round_started_here_steady_ns_ = Clock::steady_ns();
     }
   }
   if (again) {

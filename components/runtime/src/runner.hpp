@@ -274,7 +274,6 @@ class ComponentRunner : public detail::ComponentHost {
   std::atomic<std::uint64_t> idle_rounds_answered_{0};
   bool in_round_ = false;  // the executor took a grant round and has not replied yet (grant_mutex_)
   GrantKey running_round_;                     // that round, while in_round_ (grant_mutex_)
-  std::int64_t round_started_here_steady_ns_ = 0;  // when the executor took it (grant_mutex_)
   /// The activity the executor runs (written by the executor, read by the heartbeat thread).
   detail::ActivityWatch watch_;
   struct LongRun {  // heartbeat thread: what report_long_activity said about the current run
