@@ -58,3 +58,13 @@ pliant_add_library(pliant_bag
     lockstep_master.cpp
     bag_command.cpp
   DEPS pliant_mcap pliant_idl_schemas pliant_topic)
+
+if(PLIANT_BUILD_TESTS)
+  # `pliant play --clock lockstep`'s master against a scripted follower (busy notes, exclusion):
+  # ~12 s of wall waits (the protocol's 5 s timeout, twice), DDS domain 12.
+  pliant_add_gtest(play_lockstep_master_test
+    SOURCES test/lockstep_master_test.cpp
+    DEPS pliant_bag
+    LABELS integration tools clock
+    TIMEOUT 60)
+endif()

@@ -21,9 +21,13 @@ using Steady = std::chrono::steady_clock;
 
 namespace {
 // The runtime master's figures (runner.cpp): resend a round to the silent after 100 ms; a
-// follower silent for 5 s is not waited for until it answers again.
+// follower silent for 5 s is not waited for until it answers again; a busy note older than
+// 1.2 s (its heartbeat sends one every 0.5 s) no longer stands for a live follower.
 constexpr auto kResend = std::chrono::milliseconds(100);
 constexpr auto kTimeout = std::chrono::seconds(5);
+constexpr auto kBusyFresh = std::chrono::milliseconds(1200);
+// clock.hpp: a clock_done whose round has the top bit set is a busy note, not a reply.
+constexpr std::uint32_t kBusyNoteBit = 0x8000'0000u;
 }  // namespace
 
 std::int64_t next_grant_ns(std::int64_t granted_ns, std::int64_t followers_due_ns, std::int64_t pending_ns,
@@ -47,6 +51,15 @@ class LockstepMaster::Listener : public dds::DataReaderListener {
       std::lock_guard<std::mutex> lock(m_.mutex_);
       Follower& f = m_.followers_[d.name()];
       f.active = d.active();
+      if (d.round() & kBusyNoteBit) {
+        // Still inside a round of a declared long-running activity: the master keeps waiting.
+        // A note wakes nobody; the grant loop looks at least once per resend period.
+        if (d.epoch() == m_.epoch_ && d.grant() == m_.grant_ && (d.round() & ~kBusyNoteBit) == m_.round_) {
+          f.busy_at = Steady::now();
+          ++m_.totals_.busy_notes;
+        }
+        continue;
+      }
       f.next_due_ns = d.next_due_ns();
       if (d.epoch() == m_.epoch_) {
         f.epoch = d.epoch();
@@ -122,37 +135,66 @@ void LockstepMaster::publish(std::int64_t t_ns, std::uint32_t round) {
 
 std::uint64_t LockstepMaster::grant(std::int64_t t_ns, bool (*stop)(), bool* stopped) {
   *stopped = false;
-  ++grant_;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++grant_;
+  }
   ++totals_.grants;
   granted_ns_ = t_ns;
   std::uint64_t delivered = 0;
   for (std::uint32_t round = 0;; ++round) {
     ++totals_.rounds;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      round_ = round;
+      for (auto& [name, f] : followers_) {
+        f.busy_at = Steady::time_point::min();
+        f.busy_logged = false;
+      }
+    }
     publish(t_ns, round);
     const auto started = Steady::now();
     auto sent = started;
     std::uint64_t in_round = 0;
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
-      bool all = true;
+      bool all = true, resend = false;
       in_round = 0;
       const auto now = Steady::now();
+      auto deadline = Steady::time_point::max();  // the earliest instant a follower may be excluded
       for (auto& [name, f] : followers_) {
         if (!f.active || f.excluded) continue;
         if (f.epoch == epoch_ && f.grant == grant_ && f.round == round) {
           in_round += f.delivered;
           continue;
         }
-        if (now - started > kTimeout) {
+        // A busy note for this round restarts the timeout: a killed or stopped follower sends
+        // none and is excluded 5 s after its last one.
+        const bool noted = f.busy_at > started;
+        const auto heard = noted ? f.busy_at : started;
+        if (now - heard > kTimeout) {
           f.excluded = true;
           ++totals_.exclusions;
           if (options_.log_exclusions)
             std::fprintf(stderr,
-                         "pliant play: lockstep: '%s' did not answer grant %llu (t = %.3f s) round %u within 5 s: "
+                         "pliant play: lockstep: '%s' did not answer grant %llu (t = %.3f s) round %u within 5 s%s: "
                          "going on without it until it answers\n",
-                         name.c_str(), static_cast<unsigned long long>(grant_), static_cast<double>(t_ns) * 1e-9, round);
+                         name.c_str(), static_cast<unsigned long long>(grant_), static_cast<double>(t_ns) * 1e-9, round,
+                         noted ? " of its last busy note" : "");
           continue;
         }
+        if (noted && now - started > kTimeout && !f.busy_logged) {
+          f.busy_logged = true;
+          ++totals_.busy_holds;
+          if (options_.log_exclusions)
+            std::fprintf(stderr,
+                         "pliant play: lockstep: waiting for '%s' past 5 s on grant %llu (t = %.3f s) round %u: it is "
+                         "busy in a declared long-running activity (busy notes)\n",
+                         name.c_str(), static_cast<unsigned long long>(grant_), static_cast<double>(t_ns) * 1e-9, round);
+        }
+        // Only a follower that may not have the round (no fresh note) needs it resent.
+        if (!noted || now - f.busy_at > kBusyFresh) resend = true;
+        deadline = std::min(deadline, heard + kTimeout);
         all = false;
       }
       if (all) break;
@@ -160,14 +202,15 @@ std::uint64_t LockstepMaster::grant(std::int64_t t_ns, bool (*stop)(), bool* sto
         *stopped = true;
         return delivered;
       }
-      if (now - sent >= kResend) {
+      if (resend && now - sent >= kResend) {
         lock.unlock();
         publish(t_ns, round);
         lock.lock();
         sent = now;
         ++totals_.resends;
       }
-      changed_.wait_until(lock, std::min(sent + kResend, started + kTimeout + std::chrono::milliseconds(1)));
+      // Notes do not wake this loop: look again at least once per resend period.
+      changed_.wait_until(lock, std::min(now + kResend, deadline + std::chrono::milliseconds(1)));  // all false: finite
     }
     delivered += in_round;
     if (round > 0 && in_round == 0) return delivered;  // quiet: everything up to t reached its callback

@@ -12,8 +12,11 @@
 //
 // Followers are the participants whose latched ClockDone says active (any run id, or the one
 // given). Like the runtime's master, a round is resent after 100 ms to followers that have not
-// answered, and a follower that answers no round for 5 s is not waited for until it answers again.
+// answered, and a follower that answers no round for 5 s is not waited for until it answers again;
+// a follower busy in a declared long-running activity (its busy notes, clock.hpp) is waited for,
+// and the 5 s count from its last note.
 
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <limits>
@@ -47,6 +50,8 @@ class LockstepMaster {
   };
   struct Totals {
     std::uint64_t grants = 0, rounds = 0, resends = 0, exclusions = 0;
+    std::uint64_t busy_notes = 0;  ///< busy notes heard for an open round
+    std::uint64_t busy_holds = 0;  ///< rounds that busy notes held past the 5 s timeout
   };
   static constexpr std::int64_t kNone = std::numeric_limits<std::int64_t>::max();
   /// One grant never jumps further than this (the runtime's horizon).
@@ -76,6 +81,9 @@ class LockstepMaster {
     std::uint32_t round = 0;
     std::uint64_t delivered = 0;
     std::int64_t next_due_ns = kNone;
+    // Its last busy note for the open round (grant_, round_); none: time_point::min().
+    std::chrono::steady_clock::time_point busy_at = std::chrono::steady_clock::time_point::min();
+    bool busy_logged = false;  // the hold past the timeout was logged for the open round
   };
   class Listener;
   void publish(std::int64_t t_ns, std::uint32_t round);
@@ -84,6 +92,7 @@ class LockstepMaster {
   Options options_;
   std::uint64_t epoch_;
   std::uint64_t grant_ = 0;
+  std::uint32_t round_ = 0;  // the open round of grant_ (the listener matches busy notes to it)
   std::int64_t granted_ns_ = std::numeric_limits<std::int64_t>::min();
   Totals totals_;
   eprosima::fastdds::dds::DataWriter* clock_writer_ = nullptr;

@@ -296,7 +296,7 @@ struct LockstepPlay {
     const auto& tot = master.totals();
     std::printf("published %llu messages on %zu topics from %s%s; lockstep: %llu grants in %llu rounds to sim %.3f s "
                 "(%.3f to %.3f s recorded), %d follower%s, %llu messages late, %llu placed by their stamp, %llu resends, "
-                "%llu exclusions, %.2f s wall\n",
+                "%llu exclusions, %llu rounds held by busy notes, %.2f s wall\n",
                 static_cast<unsigned long long>(published), writers.size(), path.c_str(),
                 failed ? fmt::format(" ({} writes failed)", failed).c_str() : "",
                 static_cast<unsigned long long>(tot.grants), static_cast<unsigned long long>(tot.rounds),
@@ -304,7 +304,7 @@ struct LockstepPlay {
                 static_cast<double>(end_ns) * 1e-9, followers, followers == 1 ? "" : "s",
                 static_cast<unsigned long long>(late), static_cast<unsigned long long>(from_stamp),
                 static_cast<unsigned long long>(tot.resends), static_cast<unsigned long long>(tot.exclusions),
-                std::chrono::duration<double>(Steady::now() - wall0).count());
+                static_cast<unsigned long long>(tot.busy_holds), std::chrono::duration<double>(Steady::now() - wall0).count());
     if (late) {
       std::fprintf(stderr, "pliant play: WARN: %llu messages were due before the time already granted: each went "
                            "into the next grant\n", static_cast<unsigned long long>(late));
