@@ -1,4 +1,5 @@
 #include "hwsim/cable_bench/cable_camera.hpp"
+#include "hwsim/cable_bench/edge_band_distance.hpp"
 
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
@@ -54,21 +55,20 @@ __attribute__((target("avx2"))) void noise_row_avx2(const float* s, const float*
   const __m256 zero = _mm256_setzero_ps(), top = _mm256_set1_ps(255.0f), half = _mm256_set1_ps(0.5f);
   const __m256i izero = _mm256_setzero_si256(), i255 = _mm256_set1_epi32(255);
   std::uint64_t state = rng;  // a local: the stores below may alias anything
-  alignas(32) float gv[8];
   int x = 0;
   for (; x + 8 <= row_len; x += 8) {
     const std::uint64_t r0 = splitmix64(state);
     const std::uint64_t r1 = splitmix64(state);
-    // The draws by plain loads (a vector gather from the 256 KiB table is slower here).
-    for (int k = 0; k < 4; ++k) {
-      gv[k] = table[(r0 >> (16 * k)) & 0xFFFF];
-      gv[4 + k] = table[(r1 >> (16 * k)) & 0xFFFF];
-    }
+    // The draws by plain loads put together in registers: a vector gather from the 256 KiB
+    // table is slower, and so were the loads through a stack array (8 stores read back by
+    // one vector load: a store-forwarding stall, 2.2x the pass's time on this machine).
+    const __m256 g = _mm256_setr_ps(table[r0 & 0xFFFF], table[(r0 >> 16) & 0xFFFF], table[(r0 >> 32) & 0xFFFF],
+                                    table[r0 >> 48], table[r1 & 0xFFFF], table[(r1 >> 16) & 0xFFFF],
+                                    table[(r1 >> 32) & 0xFFFF], table[r1 >> 48]);
     __m256 v = _mm256_loadu_ps(s + x);
     if (gain) v = _mm256_mul_ps(v, _mm256_loadu_ps(gain + x));
     const __m256i lvl = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(v), izero), i255);
     const __m256 sd = _mm256_i32gather_ps(sd_lut, lvl, 4);
-    const __m256 g = _mm256_load_ps(gv);
     __m256 nv = _mm256_add_ps(_mm256_add_ps(v, _mm256_mul_ps(sd, g)), half);
     nv = _mm256_max_ps(_mm256_min_ps(nv, top), zero);
     const __m256i q = _mm256_cvttps_epi32(nv);
@@ -628,6 +628,7 @@ void CableCamera::render_regions(const std::vector<std::vector<Eigen::Vector2d>>
       cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{ipoly}, cv::Scalar(1), cv::LINE_8, kShift);
       cv::dilate(mask, band_out, cv::Mat(), cv::Point(-1, -1), 3);
       cv::erode(mask, band_in, cv::Mat(), cv::Point(-1, -1), 3);
+      const detail::EdgeBandDistance distance(fpoly, outer.height);
       for (int y = 0; y < outer.height; ++y) {
         const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
         const std::uint8_t* bo = band_out.ptr<std::uint8_t>(y);
@@ -636,7 +637,7 @@ void CableCamera::render_regions(const std::vector<std::vector<Eigen::Vector2d>>
         for (int x = 0; x < outer.width; ++x) {
           float v = static_cast<float>(m[x]);
           if (bo[x] != bi[x])
-            v = static_cast<float>(std::clamp(0.5 + cv::pointPolygonTest(fpoly, cv::Point2f(float(x), float(y)), true), 0.0, 1.0));
+            v = static_cast<float>(std::clamp(0.5 + distance(x, y), 0.0, 1.0));
           c[x] = std::max(c[x], v);
         }
       }

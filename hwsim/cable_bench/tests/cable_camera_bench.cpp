@@ -25,6 +25,34 @@ static void BM_Render(benchmark::State& state) {
 }
 BENCHMARK(BM_Render)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Unit(benchmark::kMillisecond);
 
+// The dough camera's frame (hwsim/dough_bench): 1024x768 mono8, f = 1400 px, 0.5003 m over the
+// table, straight down, one filled 72-node region (the disc, 0.08 m, slightly squeezed) in 215
+// DN; arg simd. The disc moves a little between frames, as in the bench.
+static void BM_RenderRegions(benchmark::State& state) {
+  CameraOptions c;
+  c.width = 1024;
+  c.height = 768;
+  c.focal_px = 1400.0;
+  c.position = {0.0, 0.0, 0.5003};
+  c.rpy_deg = {0.0, 0.0, 0.0};
+  RenderOptions r;
+  r.simd = state.range(0) != 0;
+  r.seed = 7;
+  CableCamera cam(c, r);
+  cv::Mat img;
+  int k = 0;
+  for (auto _ : state) {
+    std::vector<Eigen::Vector2d> disc;
+    const double s = 1.0 + 0.01 * (k++ % 10);
+    for (int i = 0; i < 72; ++i) {
+      const double a = 2.0 * M_PI * i / 72;
+      disc.emplace_back(0.04 * s * std::cos(a), 0.04 / s * std::sin(a));
+    }
+    cam.render_regions({disc}, 215.0, &img);
+  }
+}
+BENCHMARK(BM_RenderRegions)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
 // Baseline: copying a frame-sized float buffer to 8 bits (no cable, no noise).
 static void BM_BaselineConvert(benchmark::State& state) {
   cv::Mat f(1456, 1936, CV_32F, cv::Scalar(185.0)), o;
