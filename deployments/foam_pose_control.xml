@@ -30,14 +30,17 @@
   <arg name="netft_tcp_port" default="49151" doc="Net F/T calibration TCP port"/>
   <arg name="calibration_time" default="6" doc="no-contact payload swing, s"/>
   <arg name="target" default="30 0 30" doc="controlled pose's displacement from rest, object frame, mm"/>
-  <arg name="stop_position" default="0.002" doc="pose_servo: stop when every axis is within, m (seed 0.005)"/>
-  <arg name="resume_position" default="0.006" doc="pose_servo: once stopped, servo again beyond this per axis, m (0: stop_position; the estimate's noise otherwise restarts the arm at the band's edge)"/>
+  <arg name="stop_position" default="0.002" doc="pose_servo: stop when every axis is within, m (seed 0.005; 0.001 with lag_window: docs/blind_fem.md)"/>
+  <arg name="resume_position" default="0.006" doc="pose_servo: once stopped (and settled, settle_time), servo again beyond this per axis, m (0: stop_position; the estimate's noise otherwise restarts the arm at the band's edge)"/>
   <arg name="grasp" default="rigid" doc="fem_deformation: rigid (the hand's pad translates, docs/blind_fem.md) | force (the seed's free grasp nodes)"/>
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50; 500 = 1 s against the servo's 4 s)"/>
-  <arg name="still_hold" default="0.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off (0.5: the offset walks for 1 s less before the hold than at 1.5, the servo ends slowly enough that the creep left is small: docs/blind_fem.md)"/>
-  <arg name="gain" default="0.75 0.75 0.75 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 cuts the time the F/T offset random walk has to grow before the stop, docs/blind_fem.md)"/>
-  <arg name="max_linear" default="1.0" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0)"/>
+  <arg name="still_hold" default="0.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off (0.5: the offset walks for 1 s less before the hold than at 1.5, the servo ends slowly enough that the creep left is small; with lag_window: 1.0, the held average must not contain motion: docs/blind_fem.md)"/>
+  <arg name="gain" default="0.75 0.75 0.75 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 cuts the time the F/T offset random walk has to grow before the stop; 3 with lag_window, docs/blind_fem.md)"/>
+  <arg name="max_linear" default="1.0" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0; 0.03 with lag_window: a constant-speed approach, the foam's creep after a faster one moves the settled estimate)"/>
+  <arg name="lag_window" default="0" doc="pose_servo: the force observer's averaging window, s (= ft_window / 500 Hz: change both): the servo adds the motion it commanded that the average cannot show yet (Smith predictor, docs/blind_fem.md); 0: off"/>
+  <arg name="settle_time" default="0" doc="pose_servo: once within tolerance, stay stopped this long before the resume band applies, s; 0: off"/>
+  <arg name="max_acceleration" default="0" doc="pose_servo: linear acceleration limit per axis, m/s^2; 0: none"/>
   <arg name="acceleration_source" default="kinematics" doc="force_observer: payload gravity/inertia from the arm kinematics (the wrist IMU's noise, 0.02 m/s^2 x 4.3 kg per sample, is the largest white term) | imu (seed)"/>
   <arg name="duration" default="40" doc="scorer: result at this sim time, s"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>
@@ -66,6 +69,9 @@
     <param name="target_offset_mm" value="$(arg target)"/>
     <param name="gain" value="$(arg gain)"/>
     <param name="max_linear" value="$(arg max_linear)"/>
+    <param name="lag_window" value="$(arg lag_window)"/>
+    <param name="max_acceleration" value="$(arg max_acceleration)"/>
+    <param name="settle_time" value="$(arg settle_time)"/>
     <param name="stop_position" value="$(arg stop_position)"/>
     <param name="resume_position" value="$(arg resume_position)"/>
     <param name="base_R_object" value="0.7071067811865476 0 0 0.7071067811865476"/>

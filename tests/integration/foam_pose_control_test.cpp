@@ -32,8 +32,18 @@
 namespace {
 using Outcome = pliant::testing::DeploymentOutcome;
 
+// PLIANT_FOAM_TEST_DOMAIN / PLIANT_FOAM_TEST_NETFT_PORT (UDP; TCP one above) move a by-hand run
+// off the suite's domain 97 and ports 49552 / 49551, e.g. beside a running suite.
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::string(v) : fallback;
+}
+
 std::vector<std::string> args(const std::string& target, const std::string& duration, const std::string& trace) {
-  return {"domain:=97", "rtf:=10", "netft_port:=49552", "netft_tcp_port:=49551", "material_file:=",
+  const std::string udp = env_or("PLIANT_FOAM_TEST_NETFT_PORT", "49552");
+  const std::string tcp = udp == "49552" ? "49551" : std::to_string(std::stoi(udp) + 1);
+  return {"domain:=" + env_or("PLIANT_FOAM_TEST_DOMAIN", "97"), "rtf:=10", "netft_port:=" + udp,
+          "netft_tcp_port:=" + tcp, "material_file:=",
           "youngs_modulus:=7250", "density:=26",
           "force_correction:=1.0000 -0.0624 -0.2351 -0.0129 1.2499 0.0835 -0.0188 0.0785 1.1435", "calibration_time:=4", "target:=" + target, "duration:=" + duration,
           "trace_file:=" + trace, "--ready-timeout", "60"};
@@ -50,8 +60,11 @@ TEST(FoamPoseControl, ZTargetEndsWithinTheGoalWithSmallOvershoot) {
   // table 5.68 (y -4.9: the F/T offset's walk, no y target), 4.36, 0.26, 1.95 mm; before the
   // pad force correction and the 0.5 s hold this draw ended at 7.55 mm (docs/blind_fem.md, "Z on
   // every draw: pad force correction"). What is left is the offset's random walk from the tare to
-  // the hold (~4 s at ~1.2 N/m: SD ~4.5 mm per axis), which a force-only estimate cannot see. The
-  // bounds pin this draw with ~0.8 mm of margin.
+  // the hold (~4 s at ~1.2 N/m: SD ~4.5 mm per axis), which a force-only estimate cannot see; draws
+  // 6, 7, 8: 0.97, 3.68, 2.30 mm. The lag-compensated fast approach (pose_servo lag_window,
+  // settle_time: ~2 s of exposure) moves the failing draw from 2 to 3 and was not adopted
+  // (docs/blind_fem.md, "a lag-compensated fast approach"). The bounds pin this draw with ~0.8 mm
+  // of margin (3.72906 mm again on 2026-12-21 18:47, domain 227 by the env overrides below).
   EXPECT_LT(o.at("final_error_mm"), 4.5) << o.tail();
   EXPECT_LT(o.at("overshoot_mm"), 4.0) << o.tail();
 }

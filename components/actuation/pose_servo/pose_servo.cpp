@@ -1,7 +1,10 @@
 #include "actuation/pose_servo/pose_servo.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
+#include <vector>
 
 namespace pliant::pose_servo {
 
@@ -13,6 +16,8 @@ void ServoOptions::validate() const {
     throw std::invalid_argument("ServoOptions: max_angular must be > 0 per axis");
   if (!(stop_position >= 0.0) || !std::isfinite(stop_position)) throw std::invalid_argument("ServoOptions: stop_position must be >= 0");
   if (!(stop_angle >= 0.0) || !std::isfinite(stop_angle)) throw std::invalid_argument("ServoOptions: stop_angle must be >= 0");
+  if (!(max_linear_acceleration >= 0.0) || !std::isfinite(max_linear_acceleration))
+    throw std::invalid_argument("ServoOptions: max_linear_acceleration must be >= 0");
   if (!std::isfinite(resume_position) || (resume_position != 0.0 && resume_position < stop_position))
     throw std::invalid_argument("ServoOptions: resume_position must be 0 or >= stop_position");
 }
@@ -48,6 +53,67 @@ ServoCommand servo_update(const Eigen::Vector3d& cp, const Eigen::Quaterniond& c
   c.twist_base.head<3>() = R * c.twist_object.head<3>();
   c.twist_base.tail<3>() = R * c.twist_object.tail<3>();
   return c;
+}
+
+ServoCommand limit_acceleration(const ServoCommand& desired, const Vector6& previous, double dt,
+                                const Eigen::Quaterniond& base_R_object, const ServoOptions& o) {
+  if (desired.holding || o.max_linear_acceleration <= 0.0 || !(dt > 0.0) || !previous.allFinite()) return desired;
+  ServoCommand c = desired;
+  const double step = o.max_linear_acceleration * dt;
+  for (int i = 0; i < 3; ++i)
+    c.twist_object(i) = previous(i) + std::clamp(desired.twist_object(i) - previous(i), -step, step);
+  const Eigen::Matrix3d R = base_R_object.normalized().toRotationMatrix();
+  c.twist_base.head<3>() = R * c.twist_object.head<3>();
+  c.twist_base.tail<3>() = R * c.twist_object.tail<3>();
+  return c;
+}
+
+CommandHistory::CommandHistory(double window, double keep) : window_(window), keep_(keep) {
+  if (!(window > 0.0) || !std::isfinite(window)) throw std::invalid_argument("CommandHistory: window must be > 0");
+  if (!(keep >= window) || !std::isfinite(keep)) throw std::invalid_argument("CommandHistory: keep must be >= window");
+}
+
+void CommandHistory::add(double t, const Eigen::Vector3d& v) {
+  if (!std::isfinite(t) || !v.allFinite()) return;
+  if (seg_.empty()) {
+    seg_.push_back({t, Eigen::Vector3d::Zero(), v});
+    return;
+  }
+  const Segment& last = seg_.back();
+  if (t < last.t) return;
+  seg_.push_back({t, last.p + last.v * (t - last.t), v});
+  // Keep one segment that starts at or before the cut, so position() stays exact after it.
+  while (seg_.size() > 1 && seg_[1].t <= t - keep_) seg_.pop_front();
+}
+
+Eigen::Vector3d CommandHistory::position(double t) const {
+  if (seg_.empty() || t <= seg_.front().t) return seg_.empty() ? Eigen::Vector3d::Zero() : seg_.front().p;
+  auto it = std::upper_bound(seg_.begin(), seg_.end(), t, [](double x, const Segment& s) { return x < s.t; });
+  const Segment& s = *std::prev(it);
+  return s.p + s.v * (t - s.t);
+}
+
+Eigen::Vector3d CommandHistory::mean(double a, double b, double now) const {
+  // p is piecewise linear in t: integrate it exactly between the segment boundaries.
+  std::vector<double> cuts{a};
+  for (const Segment& s : seg_)
+    if (s.t > a && s.t < std::min(b, now)) cuts.push_back(s.t);
+  if (now > a && now < b) cuts.push_back(now);
+  cuts.push_back(b);
+  // Relative to p(now): a window over which nothing was commanded sums exact zeros.
+  const Eigen::Vector3d p_now = position(now);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const double t0 = cuts[k], t1 = cuts[k + 1];
+    if (t1 <= t0) continue;
+    sum += 0.5 * ((position(std::min(t0, now)) - p_now) + (position(std::min(t1, now)) - p_now)) * (t1 - t0);
+  }
+  return sum / (b - a);
+}
+
+Eigen::Vector3d CommandHistory::correction(double now, double stamp) const {
+  if (seg_.empty() || !std::isfinite(now) || !std::isfinite(stamp)) return Eigen::Vector3d::Zero();
+  return -mean(stamp - 0.5 * window_, stamp + 0.5 * window_, now);
 }
 
 }  // namespace pliant::pose_servo

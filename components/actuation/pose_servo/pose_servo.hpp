@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <deque>
 #include <string>
 
 namespace pliant::pose_servo {
@@ -28,6 +29,10 @@ struct ServoOptions {
   /// >= stop_position; 0: stop_position, no hysteresis). A noisy estimate at the band's edge
   /// otherwise starts and stops the arm at the noise's rate.
   double resume_position = 0.0;
+  /// Acceleration limit per linear axis (m/s^2; 0: none): the commanded velocity changes by at
+  /// most this per second. The 4.3 kg hand's inertia is in the wrist sensor's reading; a step in
+  /// velocity is a force spike the payload compensation has to remove sample for sample.
+  double max_linear_acceleration = 0.0;
   /// Throws std::invalid_argument naming the bad field (negative gain or limit, ...).
   void validate() const;
 };
@@ -48,5 +53,43 @@ ServoCommand servo_update(const Eigen::Vector3d& current_position, const Eigen::
                           const Eigen::Vector3d& target_position, const Eigen::Quaterniond& target_orientation,
                           const Eigen::Quaterniond& base_R_object, bool valid, const ServoOptions& options,
                           bool was_within_tolerance = false);
+
+/// Rate limit of `desired` against the previous command `previous` over `dt` s (object-frame
+/// twist, options.max_linear_acceleration on the linear part; 0: `desired` unchanged). A holding
+/// command (invalid input) is never shaped: zero at once is the safe answer. The base-frame twist
+/// is rotated again from the shaped object-frame twist.
+ServoCommand limit_acceleration(const ServoCommand& desired, const Vector6& previous_object, double dt,
+                                const Eigen::Quaterniond& base_R_object, const ServoOptions& options);
+
+/// Lag compensation (a Smith predictor) for an estimate of a time-averaged input. The blind-FEM
+/// pose at stamp s answers the contact force averaged over [s - W/2, s + W/2] (the force
+/// observer's moving average is stamped at its window centre), so while the arm moves it trails
+/// the grasp by what the arm did since. The servo knows what it commanded: p(t), the integral of
+/// its own object-frame velocity, and correction(now, s) = p(now) - mean of p over that window is
+/// the motion the estimate cannot yet show. The controlled pose is estimate + correction: the
+/// correction is bounded by the last W s of commands and is exactly zero once the servo has
+/// commanded nothing over the window, so every stop the servo keeps is decided on the
+/// force-based estimate alone. Times in s on one clock; positions in m.
+class CommandHistory {
+ public:
+  /// `window`: W (> 0); history older than `keep` s before the newest command is dropped.
+  explicit CommandHistory(double window, double keep = 5.0);
+  /// The velocity commanded from t on (t non-decreasing; an earlier t is ignored).
+  void add(double t, const Eigen::Vector3d& velocity);
+  /// The displacement commanded since the first add() up to t (0 before it).
+  Eigen::Vector3d position(double t) const;
+  /// p(now) - mean of p over [stamp - W/2, stamp + W/2] (the part after `now` counts as p(now)).
+  Eigen::Vector3d correction(double now, double stamp) const;
+  double window() const { return window_; }
+
+ private:
+  struct Segment {
+    double t;
+    Eigen::Vector3d p, v;  // position at t, velocity from t
+  };
+  Eigen::Vector3d mean(double a, double b, double now) const;  // of p - p(now) over [a, b]
+  double window_, keep_;
+  std::deque<Segment> seg_;
+};
 
 }  // namespace pliant::pose_servo

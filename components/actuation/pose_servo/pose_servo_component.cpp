@@ -9,7 +9,11 @@
 // payload swing and grasp); from then on the rules above. The estimator's mesh state
 // (`estimator`, optional) stops the servo while it says the estimate is non-physical
 // (FemMeshState.healthy false: fem_deformation refused a step and holds its last good state),
-// logged on the change, until a healthy state arrives. Wiring contract: docs/blind_fem.md.
+// logged on the change, until a healthy state arrives. Optional (off by default): `lag_window`
+// adds the motion the servo commanded that the force average behind the estimate cannot show yet
+// (CommandHistory, a Smith predictor on the pose's stamp), `max_acceleration` rate-limits the
+// twist, `settle_time` keeps a stop before the resume band applies. Wiring contract:
+// docs/blind_fem.md.
 #include <cmath>
 #include <optional>
 
@@ -59,6 +63,24 @@ class PoseServoComponent : public runtime::Component {
                                        "write nothing before the first pose (another component commands the arm "
                                        "until the estimator runs)");
     rate_ = declare_parameter("rate", 100.0, "control rate (seed 100)").range(1.0, 1000.0).unit("Hz");
+    lag_window_ = declare_parameter("lag_window", 0.0,
+                                    "lag compensation: the estimate answers a force averaged over this window around "
+                                    "its stamp (the force observer's moving average, window / 500 Hz); the servo "
+                                    "adds the motion it commanded that the average cannot show yet (a Smith "
+                                    "predictor, zero once it commanded nothing for a window: docs/blind_fem.md); "
+                                    "0: off (the seed's servo)")
+                      .range(0.0, 10.0)
+                      .unit("s");
+    settle_time_ = declare_parameter("settle_time", 0.0,
+                                     "once within tolerance, stay stopped this long before the resume band is "
+                                     "checked (the estimate catches up with a stop over the force average's window; "
+                                     "a resume decided on it before then chatters); 0: off")
+                       .range(0.0, 60.0)
+                       .unit("s");
+    max_acceleration_ = declare_parameter("max_acceleration", 0.0,
+                                          "linear acceleration limit per axis of the commanded twist (0: none)")
+                            .range(0.0, 100.0)
+                            .unit("m/s^2");
     add_periodic("control", rate_, [this] { tick(); });
   }
 
@@ -70,6 +92,8 @@ class PoseServoComponent : public runtime::Component {
     options_.stop_position = *stop_position_;
     options_.stop_angle = *stop_angle_ * M_PI / 180.0;
     options_.resume_position = *resume_position_;
+    options_.max_linear_acceleration = *max_acceleration_;
+    if (*lag_window_ > 0.0) history_.emplace(*lag_window_, std::max(5.0, 2.0 * *lag_window_));
     try {
       options_.validate();
     } catch (const std::exception& e) {
@@ -100,6 +124,8 @@ class PoseServoComponent : public runtime::Component {
     const bool fresh = pose_->has_sample() && !pose_->stale(*input_timeout_);
     Eigen::Vector3d cp = Eigen::Vector3d::Constant(NAN), tp = cp;
     Eigen::Quaterniond cq = Eigen::Quaterniond::Identity(), tq = cq;
+    const double now = now_s();
+    Eigen::Vector3d lead = Eigen::Vector3d::Zero();
     if (fresh) {
       cp = position(pose_->latest().pose());
       cq = orientation(pose_->latest().pose());
@@ -108,6 +134,10 @@ class PoseServoComponent : public runtime::Component {
         rest_q_ = cq;
         log().info("rest pose ({:.4f}, {:.4f}, {:.4f}) m; target offset ({}, {}, {}) m", cp.x(), cp.y(), cp.z(),
                    offset_.x(), offset_.y(), offset_.z());
+      }
+      if (history_) {
+        lead = history_->correction(now, 1e-9 * static_cast<double>(pose_->latest().header().stamp_ns()));
+        cp += lead;
       }
     }
     if (*wait_for_pose_ && !rest_) return;
@@ -120,13 +150,25 @@ class PoseServoComponent : public runtime::Component {
     }
     const bool nonphysical = estimator_->has_sample() && !estimator_->latest().healthy();
     const bool stop = stop_engaged() || nonphysical;
-    const ServoCommand c = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_, was_within_);
+    ServoCommand want = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_, was_within_);
+    if (was_within_ && !want.holding && !want.within_tolerance && now - within_since_ < *settle_time_) {
+      want.twist_object.setZero();
+      want.twist_base.setZero();
+      want.saturated = false;
+      want.within_tolerance = true;
+    }
+    const ServoCommand c = limit_acceleration(want, last_twist_, 1.0 / *rate_, base_, options_);
+    if (c.within_tolerance && !was_within_) within_since_ = now;
     was_within_ = c.within_tolerance;
+    last_twist_ = c.twist_object;
+    if (history_) history_->add(now, c.twist_object.head<3>());
     const char* state = nonphysical ? "estimate non-physical (fem_deformation holds its last good state)"
                         : stop      ? "stop engaged"
                                     : c.holding ? "pose stale or invalid" : c.within_tolerance ? "within tolerance" : "servoing";
     if (state != state_) {
-      (c.holding ? log().warn("{}: zero twist", state) : log().info("{} (error {:.4f} {:.4f} {:.4f} m)", state, c.error(0), c.error(1), c.error(2)));
+      (c.holding ? log().warn("{}: zero twist", state)
+                 : log().info("{} (error {:.4f} {:.4f} {:.4f} m, lag correction {:.4f} {:.4f} {:.4f} m)", state,
+                              c.error(0), c.error(1), c.error(2), lead(0), lead(1), lead(2)));
       state_ = state;
     }
     common::TwistStamped t;
@@ -147,7 +189,11 @@ class PoseServoComponent : public runtime::Component {
   runtime::Param<std::vector<double>> gain_, target_offset_, target_offset_mm_, base_R_object_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();
   runtime::Param<bool> wait_for_pose_;
-  runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_, resume_position_;
+  runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_, resume_position_,
+      lag_window_, max_acceleration_, settle_time_;
+  double within_since_ = 0.0;
+  std::optional<CommandHistory> history_;
+  Vector6 last_twist_ = Vector6::Zero();
   bool was_within_ = false;
   ServoOptions options_;
   Eigen::Quaterniond base_ = Eigen::Quaterniond::Identity(), rest_q_ = Eigen::Quaterniond::Identity();

@@ -105,6 +105,37 @@ TEST(PoseServoComponent, StopsWhileTheEstimatorSaysItsStateIsNonPhysical) {
   EXPECT_NEAR(tw.back().twist().linear().x(), 0.01, 1e-9);
 }
 
+TEST(PoseServoComponent, SettleTimeKeepsAStopBeforeTheResumeBandIsChecked) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = {{"target_offset", "0 0 0.02"}, {"settle_time", "1.0"}};
+  rt::testing::ComponentHarness h(o, make_pose_servo);
+  h.activate();
+  h.inject("pose", pose(0.41, 0.03, 0.06));  // the rest pose: target z 0.08
+  h.step(0.01);
+  auto tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  ASSERT_FALSE(tw.empty());
+  EXPECT_NEAR(tw.back().twist().linear().z(), 0.25 * 0.02, 1e-9);
+  h.inject("pose", pose(0.41, 0.03, 0.077));  // within 5 mm: stop
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().z(), 0.0);
+  // 0.5 s later the estimate (still catching up with the stop) says 8 mm: the stop holds.
+  h.advance(0.5);
+  h.inject("pose", pose(0.41, 0.03, 0.072));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_EQ(tw.back().twist().linear().z(), 0.0);
+  // After the settle time the same error servos again.
+  h.advance(0.6);
+  h.inject("pose", pose(0.41, 0.03, 0.072));
+  h.step(0.01);
+  tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  EXPECT_NEAR(tw.back().twist().linear().z(), 0.25 * 0.008, 1e-9);
+}
+
 TEST(PoseServoComponent, RefusesANonUnitBaseQuaternion) {
   rt::testing::HarnessOptions o;
   o.name = "servo";

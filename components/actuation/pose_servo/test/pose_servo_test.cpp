@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace pliant::pose_servo {
@@ -93,6 +94,68 @@ TEST(PoseServo, ResumeBandHoldsTheStopUntilTheErrorLeavesIt) {
   EXPECT_EQ(c.twist_base, Vector6::Zero());
   EXPECT_FALSE(servo_update({0, 0, 0}, Id, {0, 0, 0.0045}, Id, Id, true, o, true).within_tolerance);
   o.resume_position = 0.001;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+}  // namespace
+}  // namespace pliant::pose_servo
+
+namespace pliant::pose_servo {
+namespace {
+TEST(PoseServo, CommandHistoryCorrectsAMovingAverageOfTheMotionExactly) {
+  // 20 mm/s along z for 1 s from t = 1, then still. An estimate of the position averaged over
+  // W = 1 s around its stamp s is mean(p, s - 0.5, s + 0.5); estimate + correction = p(now).
+  CommandHistory h(1.0);
+  const double dt = 0.01;
+  for (int k = 0; k <= 400; ++k) {
+    const double t = k * dt;
+    h.add(t, Eigen::Vector3d(0, 0, t >= 1.0 - 1e-9 && t < 2.0 - 1e-9 ? 0.02 : 0.0));
+  }
+  EXPECT_NEAR(h.position(1.5).z(), 0.010, 1e-12);
+  EXPECT_NEAR(h.position(3.0).z(), 0.020, 1e-12);
+  auto true_p = [](double t) { return 0.02 * std::clamp(t - 1.0, 0.0, 1.0); };
+  auto averaged = [&](double s) {  // the estimate: the true position averaged over the window
+    double sum = 0.0;
+    const int n = 1000;
+    for (int i = 0; i < n; ++i) sum += true_p(s - 0.5 + (i + 0.5) / n);
+    return sum / n;
+  };
+  for (double now : {1.3, 1.7, 2.0, 2.4, 2.9}) {
+    const double stamp = now - 0.5;  // the window ends at the newest sample
+    EXPECT_NEAR(averaged(stamp) + h.correction(now, stamp).z(), true_p(now), 1e-5) << "now " << now;
+  }
+  // Still for a whole window: the correction is exactly zero, the estimate alone decides.
+  EXPECT_EQ(h.correction(3.5, 3.0), Eigen::Vector3d::Zero());
+  // Nothing commanded yet, out-of-order and non-finite input: no correction, no throw.
+  CommandHistory e(0.5);
+  EXPECT_EQ(e.correction(1.0, 0.5), Eigen::Vector3d::Zero());
+  e.add(1.0, {0.01, 0, 0});
+  e.add(0.5, {1.0, 0, 0});
+  e.add(NAN, {1.0, 0, 0});
+  EXPECT_NEAR(e.position(2.0).x(), 0.01, 1e-12);
+  EXPECT_THROW(CommandHistory(0.0), std::invalid_argument);
+  EXPECT_THROW(CommandHistory(1.0, 0.5), std::invalid_argument);
+}
+
+TEST(PoseServo, AccelerationLimitRampsTheTwistButNeverDelaysAHold) {
+  ServoOptions o;
+  o.gain << 3, 3, 3, 0, 0, 0;
+  o.max_linear_acceleration = 0.2;
+  const Eigen::Quaterniond Id = Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  const ServoCommand want = servo_update({0, 0, 0}, Id, {0.03, 0, 0.03}, Id, yaw, true, o);
+  ASSERT_NEAR(want.twist_object(2), 0.09, 1e-12);
+  const ServoCommand c = limit_acceleration(want, Vector6::Zero(), 0.01, yaw, o);
+  EXPECT_NEAR(c.twist_object(0), 0.002, 1e-12);  // 0.2 m/s^2 x 10 ms
+  EXPECT_NEAR(c.twist_object(2), 0.002, 1e-12);
+  EXPECT_NEAR(c.twist_base(1), 0.002, 1e-12);    // rotated again: object x is base y
+  ServoCommand hold;
+  hold.holding = true;
+  Vector6 moving = Vector6::Zero();
+  moving(2) = 0.05;
+  EXPECT_EQ(limit_acceleration(hold, moving, 0.01, Id, o).twist_object, Vector6::Zero());
+  o.max_linear_acceleration = 0.0;
+  EXPECT_EQ(limit_acceleration(want, Vector6::Zero(), 0.01, yaw, o).twist_object, want.twist_object);
+  o.max_linear_acceleration = -1.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 }  // namespace
