@@ -74,6 +74,12 @@
               <count>10</count>
               <period><sec>0</sec><nanosec>50000000</nanosec></period>
             </initialAnnouncements>
+            <!-- Discovery server mode only (pliant launch --discovery-server; simple discovery
+                 ignores it): a client resends its announcement to the server this often until
+                 the server answered, and Fast DDS 2.9 runs a server's routine at the same
+                 period. Its default, 450 ms, made a 40-process launch wait for discovery
+                 rather than CPU (docs/performance.md, "Launch"). -->
+            <clientAnnouncementPeriod><sec>0</sec><nanosec>50000000</nanosec></clientAnnouncementPeriod>
           </discovery_config>
         </builtin>
         <propertiesPolicy>
@@ -115,6 +121,12 @@
               <count>10</count>
               <period><sec>0</sec><nanosec>50000000</nanosec></period>
             </initialAnnouncements>
+            <!-- Discovery server mode only (pliant launch --discovery-server; simple discovery
+                 ignores it): a client resends its announcement to the server this often until
+                 the server answered, and Fast DDS 2.9 runs a server's routine at the same
+                 period. Its default, 450 ms, made a 40-process launch wait for discovery
+                 rather than CPU (docs/performance.md, "Launch"). -->
+            <clientAnnouncementPeriod><sec>0</sec><nanosec>50000000</nanosec></clientAnnouncementPeriod>
           </discovery_config>
         </builtin>
         <propertiesPolicy>
@@ -140,6 +152,12 @@
               <count>10</count>
               <period><sec>0</sec><nanosec>50000000</nanosec></period>
             </initialAnnouncements>
+            <!-- Discovery server mode only (pliant launch --discovery-server; simple discovery
+                 ignores it): a client resends its announcement to the server this often until
+                 the server answered, and Fast DDS 2.9 runs a server's routine at the same
+                 period. Its default, 450 ms, made a 40-process launch wait for discovery
+                 rather than CPU (docs/performance.md, "Launch"). -->
+            <clientAnnouncementPeriod><sec>0</sec><nanosec>50000000</nanosec></clientAnnouncementPeriod>
           </discovery_config>
         </builtin>
         <propertiesPolicy>

@@ -104,6 +104,8 @@
 //
 //   build/bench/launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport shm+udp|shm|udp]
 //                            [--mode processes|containers|both] [--containers K]
+//                            [--discovery simple|server|both]  (server: `pliant launch
+//                                --discovery-server=127.0.0.1:<11900 + domain>`; both: alternated per run)
 //                            [--log DIR]   (keeps each launcher's output, lines stamped with s since spawn)
 //                            [--pliant PATH] (another launcher binary, e.g. an older build, for before/after)
 #include <fcntl.h>
@@ -207,7 +209,8 @@ struct LaunchRun {
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 
 LaunchRun launch_once(const std::string& pliant, const std::string& file, int components, int domain,
-                      const std::string& transport, const std::string& log_path, int containers) {
+                      const std::string& transport, const std::string& log_path, int containers,
+                      const std::string& discovery_server) {
   LaunchRun r;
   int out[2];
   if (::pipe(out) != 0) std::abort();
@@ -222,13 +225,13 @@ LaunchRun launch_once(const std::string& pliant, const std::string& file, int co
     ::close(out[0]);
     ::close(out[1]);
     if (!transport.empty()) ::setenv("PLIANT_TRANSPORT", transport.c_str(), 1);
-    if (containers > 0) {
-      ::execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), pairs.c_str(), boxes.c_str(), dom.c_str(),
-              "--duration", "120", "--ready-timeout", "60", static_cast<char*>(nullptr));
-    } else {
-      ::execl(pliant.c_str(), pliant.c_str(), "launch", file.c_str(), pairs.c_str(), dom.c_str(), "--duration", "120",
-              "--ready-timeout", "60", static_cast<char*>(nullptr));
-    }
+    std::vector<std::string> args{pliant, "launch", file, pairs, dom, "--duration", "120", "--ready-timeout", "60"};
+    if (containers > 0) args.push_back(boxes);
+    if (!discovery_server.empty()) args.push_back("--discovery-server=" + discovery_server);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(pliant.c_str(), argv.data());
     ::_exit(127);
   }
   ::close(out[1]);
@@ -285,7 +288,7 @@ int main(int argc, char** argv) {
   int runs = 7, domain = 20, containers = 4;
   std::string mode = "both";
   std::vector<int> counts = {8, 40};
-  std::string transport, log_dir, pliant_override;
+  std::string transport, log_dir, pliant_override, discovery = "simple";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -301,6 +304,8 @@ int main(int argc, char** argv) {
       pliant_override = argv[++i];
     } else if (a == "--mode" && has_value) {
       mode = argv[++i];
+    } else if (a == "--discovery" && has_value) {
+      discovery = argv[++i];
     } else if (a == "--containers" && has_value) {
       containers = std::atoi(argv[++i]);
     } else if (a == "--counts" && has_value) {
@@ -310,7 +315,8 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport T] [--log DIR] "
-                   "[--pliant PATH] [--mode processes|containers|both] [--containers K]\n");
+                   "[--pliant PATH] [--mode processes|containers|both] [--containers K] "
+                   "[--discovery simple|server|both]\n");
       return 64;
     }
   }
@@ -321,6 +327,15 @@ int main(int argc, char** argv) {
     }
   }
   if (runs < 1 || containers < 1 || (mode != "processes" && mode != "containers" && mode != "both")) return 64;
+  if (discovery != "simple" && discovery != "server" && discovery != "both") {
+    std::fprintf(stderr, "launch_bench: --discovery '%s': expected simple, server or both\n", discovery.c_str());
+    return 64;
+  }
+  // "both": each run launches with simple discovery and then with the launcher's server, so
+  // the two are alternated in the same minutes (the machine's load moves the wall time).
+  std::vector<std::string> discoveries;
+  if (discovery != "server") discoveries.push_back("simple");
+  if (discovery != "simple") discoveries.push_back("server");
   const bool with_containers = mode != "processes";
   for (int c : counts) {
     if (with_containers && c % (2 * containers)) {
@@ -348,50 +363,68 @@ int main(int argc, char** argv) {
     const std::string file = boxes ? containers_file : pairs_file;
     const int dom = boxes ? domain + 21 : domain;
     const std::string what = boxes ? " in " + std::to_string(boxes) + " containers" : std::string(" as processes");
-    std::vector<double> sleeps, totals, setups, spawns, configs, stops, cpus;
-    std::printf("--- %d components%s (%d pairs), %d runs, domain %d%s\n", n, what.c_str(), n / 2, runs, dom,
-                transport.empty() ? "" : (", PLIANT_TRANSPORT=" + transport).c_str());
+    struct Series {
+      std::vector<double> totals, setups, spawns, configs, stops, cpus;
+    };
+    std::vector<Series> results(discoveries.size());
+    std::vector<double> sleeps;
+    // The server's UDP port follows the domain (11900 + domain: the tests' convention), so
+    // benches on different domains do not collide.
+    const std::string server = "127.0.0.1:" + std::to_string(11900 + dom);
+    std::printf("--- %d components%s (%d pairs), %d runs, domain %d%s, discovery %s\n", n, what.c_str(), n / 2, runs,
+                dom, transport.empty() ? "" : (", PLIANT_TRANSPORT=" + transport).c_str(),
+                discovery == "both" ? "simple and server (alternated)" : discovery.c_str());
     for (int run = 0; run < runs; ++run) {
       sleeps.push_back(spawn_sleeps(n));
-      const std::string log =
-          log_dir.empty() ? std::string()
-                          : (fs::path(log_dir) / ("launch" + std::to_string(n) + (boxes ? "c" : "") + "_" +
-                                                  std::to_string(run + 1) + ".log"))
-                                .string();
-      const LaunchRun r = launch_once(pliant, file, n, dom, transport, log, boxes);
-      if (!r.all_active) {
-        std::printf("run %d: FAILED: %s\n", run + 1, r.failure.c_str());
-        all_ok = false;
-        continue;
+      for (std::size_t k = 0; k < discoveries.size(); ++k) {
+        const bool with_server = discoveries[k] == "server";
+        const std::string log =
+            log_dir.empty() ? std::string()
+                            : (fs::path(log_dir) / ("launch" + std::to_string(n) + (boxes ? "c" : "") +
+                                                    (with_server ? "s" : "") + "_" + std::to_string(run + 1) + ".log"))
+                                  .string();
+        const LaunchRun r = launch_once(pliant, file, n, dom, transport, log, boxes, with_server ? server : "");
+        if (!r.all_active) {
+          std::printf("run %d (%s): FAILED: %s\n", run + 1, discoveries[k].c_str(), r.failure.c_str());
+          all_ok = false;
+          continue;
+        }
+        std::printf("run %2d (%s): all active %s s (setup %s, spawned %s, configured %s; stop %s s; CPU s: "
+                    "components %s, launcher %s); %d sleeps %s s\n",
+                    run + 1, discoveries[k].c_str(), fmt_s(*r.all_active).c_str(), fmt_s(r.setup).c_str(),
+                    fmt_s(r.spawned).c_str(), fmt_s(r.configured).c_str(), fmt_s(r.stop).c_str(),
+                    fmt_s(r.components_cpu).c_str(), fmt_s(r.launcher_cpu).c_str(), n, fmt_s(sleeps.back()).c_str());
+        std::fflush(stdout);
+        Series& x = results[k];
+        x.totals.push_back(*r.all_active);
+        x.setups.push_back(r.setup);
+        x.spawns.push_back(r.spawned);
+        x.configs.push_back(r.configured);
+        x.stops.push_back(r.stop);
+        x.cpus.push_back(r.components_cpu);
       }
-      std::printf("run %2d: all active %s s (setup %s, spawned %s, configured %s; stop %s s; CPU s: components %s, "
-                  "launcher %s); %d sleeps %s s\n",
-                  run + 1, fmt_s(*r.all_active).c_str(), fmt_s(r.setup).c_str(), fmt_s(r.spawned).c_str(),
-                  fmt_s(r.configured).c_str(), fmt_s(r.stop).c_str(), fmt_s(r.components_cpu).c_str(),
-                  fmt_s(r.launcher_cpu).c_str(), n, fmt_s(sleeps.back()).c_str());
-      std::fflush(stdout);
-      totals.push_back(*r.all_active);
-      setups.push_back(r.setup);
-      spawns.push_back(r.spawned);
-      configs.push_back(r.configured);
-      stops.push_back(r.stop);
-      cpus.push_back(r.components_cpu);
     }
-    if (totals.empty()) continue;
-    const Stats t = stats(totals), b = stats(sleeps);
-    const bool pass = t.median <= target;
-    all_ok &= pass;
-    std::printf("%d components%s: launch to all active: median %s s, p90 %s s, first %s s, min %s s, max %s s "
-                "(target <= %.1f s): %s\n",
-                n, what.c_str(), fmt_s(t.median).c_str(), fmt_s(t.p90).c_str(), fmt_s(t.first).c_str(), fmt_s(t.min).c_str(),
-                fmt_s(t.max).c_str(), target, pass ? "PASS" : "FAIL");
-    std::printf("%d sleeps (baseline, fork+exec): median %s s, p90 %s s, first %s s; launch / baseline = %.0fx\n", n,
-                fmt_s(b.median).c_str(), fmt_s(b.p90).c_str(), fmt_s(b.first).c_str(), t.median / b.median);
-    std::printf("%d components: phases (median, s from launcher spawn): setup %s, last spawned %s, last configured "
-                "%s, all active %s; stop %s s after SIGINT; CPU of the components by all active %s s (%s s each)\n",
-                n, fmt_s(stats(setups).median).c_str(), fmt_s(stats(spawns).median).c_str(),
-                fmt_s(stats(configs).median).c_str(), fmt_s(t.median).c_str(), fmt_s(stats(stops).median).c_str(),
-                fmt_s(stats(cpus).median).c_str(), fmt_s(stats(cpus).median / n).c_str());
+    const Stats b = stats(sleeps);
+    std::printf("%d sleeps (baseline, fork+exec): median %s s, p90 %s s, first %s s\n", n, fmt_s(b.median).c_str(),
+                fmt_s(b.p90).c_str(), fmt_s(b.first).c_str());
+    for (std::size_t k = 0; k < discoveries.size(); ++k) {
+      const Series& x = results[k];
+      if (x.totals.empty()) continue;
+      const Stats t = stats(x.totals);
+      const bool pass = t.median <= target;
+      all_ok &= pass;
+      const std::string label = what + ", " + discoveries[k] + " discovery";
+      std::printf("%d components%s: launch to all active: median %s s, p90 %s s, first %s s, min %s s, max %s s "
+                  "(target <= %.1f s): %s; launch / baseline = %.0fx\n",
+                  n, label.c_str(), fmt_s(t.median).c_str(), fmt_s(t.p90).c_str(), fmt_s(t.first).c_str(),
+                  fmt_s(t.min).c_str(), fmt_s(t.max).c_str(), target, pass ? "PASS" : "FAIL", t.median / b.median);
+      std::printf("%d components%s: phases (median, s from launcher spawn): setup %s, last spawned %s, last "
+                  "configured %s, all active %s; stop %s s after SIGINT; CPU of the components by all active %s s "
+                  "(%s s each)\n",
+                  n, label.c_str(), fmt_s(stats(x.setups).median).c_str(), fmt_s(stats(x.spawns).median).c_str(),
+                  fmt_s(stats(x.configs).median).c_str(), fmt_s(t.median).c_str(), fmt_s(stats(x.stops).median).c_str(),
+                  fmt_s(stats(x.cpus).median).c_str(), fmt_s(stats(x.cpus).median / n).c_str());
+    }
     std::fflush(stdout);
   }
   return all_ok ? 0 : 1;

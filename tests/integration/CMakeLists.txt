@@ -88,6 +88,14 @@ pliant_add_deployment_test(clock_integration_test SOURCE clock_test.cpp TIMEOUT 
   DEPS pliant_test_probe
   COMPONENTS clock_test_node)
 
+# --- pliant launch --discovery-server (the launcher hosts the server, its processes are clients;
+# tools as super clients): domain 88, server port 11988 -------------------------------------
+pliant_add_deployment_test(discovery_server_integration_test SOURCE discovery_server_test.cpp TIMEOUT 150
+  LABEL launch
+  DEPS pliant_test_child
+  COMPONENTS clock_test_node pliant_container)
+target_compile_definitions(discovery_server_integration_test PRIVATE "PLIANT_TOOL_PATH=\"$<TARGET_FILE:pliant>\"")
+
 # --- <repeat> in a launched deployment (tools/pliant/deployment.cpp): domain 22 --------------
 pliant_add_deployment_test(repeat_integration_test SOURCE repeat_test.cpp TIMEOUT 120 LABEL tools
   DEPS pliant_test_probe

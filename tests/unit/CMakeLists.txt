@@ -104,3 +104,11 @@ pliant_add_gtest(deployment_process_test
   DEPS pliant_deployment_process
   LABELS unit tools
   TIMEOUT 30)
+
+# --- discovery server mode (runtime DdsOptions::discovery, pliant launch --discovery-server) -
+# Domain 41, server port 11941 (tests/README.md).
+pliant_add_gtest(discovery_server_test
+  SOURCES discovery_server_test.cpp
+  DEPS pliant_runtime pliant_launch
+  LABELS unit runtime launch
+  TIMEOUT 60)

@@ -237,6 +237,7 @@ int main(int argc, char** argv) {
     // The members are loaded after the participant exists: the profile's segment, unless the
     // deployment sizes it (<env name="PLIANT_SHM_SEGMENT_SIZE"> on the container).
     d.shm_segment_size = pliant::runtime::shm_segment_size_from_env().value_or(0);
+    d.env_discovery_role = "client";  // as a component process (runner.cpp)
     dds = std::make_unique<pliant::runtime::DdsContext>(d);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s pliant_container: cannot join DDS domain %d: %s\n", tag.c_str(), o.domain, e.what());

@@ -7,8 +7,11 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv6TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastrtps/rtps/attributes/PropertyPolicy.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <arpa/inet.h>
 #include <dlfcn.h>
 #include <pthread.h>
 #include <sys/syscall.h>
@@ -73,6 +76,25 @@ bool DdsOptions::IsValid(std::string* why) const {
     if (why) *why = fmt::format("same_host_user_data '{}': expected shm or shm+udp", same_host_user_data);
     return false;
   }
+  if (!discovery.empty() && discovery != "simple" && discovery != "client" && discovery != "super_client" &&
+      discovery != "server") {
+    if (why) *why = fmt::format("discovery '{}': expected simple, client, super_client or server", discovery);
+    return false;
+  }
+  if (env_discovery_role != "client" && env_discovery_role != "super_client") {
+    if (why) *why = fmt::format("env_discovery_role '{}': expected client or super_client", env_discovery_role);
+    return false;
+  }
+  if (discovery == "server" || !discovery_servers.empty()) {
+    try {
+      const auto servers = parse_discovery_servers(discovery_servers, "discovery_servers");
+      if (discovery == "server" && (servers.size() != 1 || servers[0].id != 0))
+        throw DdsError(fmt::format("discovery_servers '{}': a server listens on one ip:port", discovery_servers));
+    } catch (const DdsError& e) {
+      if (why) *why = e.what();
+      return false;
+    }
+  }
   if (!profiles_file.empty() && !fs::exists(profiles_file)) {
     if (why) *why = fmt::format("QoS profiles file '{}' does not exist", profiles_file);
     return false;
@@ -113,6 +135,44 @@ std::optional<std::uint32_t> shm_segment_size_from_env() {
   const char* env = std::getenv(kVariable);
   if (!env || !*env) return std::nullopt;
   return parse_shm_segment_size(env, kVariable);
+}
+
+std::string DiscoveryServerAddress::str() const { return fmt::format("{}:{}", ip, port); }
+
+std::vector<DiscoveryServerAddress> parse_discovery_servers(const std::string& list, const std::string& what) {
+  std::vector<DiscoveryServerAddress> out;
+  auto bad = [&](const std::string& entry, const std::string& because) {
+    return DdsError(fmt::format("{} '{}': server '{}' {}; expected IPv4[:port] entries separated by ';' "
+                                "(e.g. 127.0.0.1:11811)",
+                                what, list, entry, because));
+  };
+  int id = 0;
+  std::size_t begin = 0;
+  while (begin <= list.size()) {
+    const std::size_t end = std::min(list.find(';', begin), list.size());
+    const std::string entry = list.substr(begin, end - begin);
+    begin = end + 1;
+    if (!entry.empty()) {
+      DiscoveryServerAddress a;
+      a.id = id;
+      const std::size_t colon = entry.find(':');
+      a.ip = entry.substr(0, colon);
+      in_addr parsed{};
+      if (::inet_pton(AF_INET, a.ip.c_str(), &parsed) != 1) throw bad(entry, "is not an IPv4 address");
+      if (colon != std::string::npos) {
+        const std::string port = entry.substr(colon + 1);
+        const bool digits = !port.empty() && port.size() <= 5 &&
+                            std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
+        const long n = digits ? std::stol(port) : 0;
+        if (n < 1 || n > 65535) throw bad(entry, "has no port in 1..65535");
+        a.port = static_cast<std::uint16_t>(n);
+      }
+      out.push_back(a);
+    }
+    if (++id > 255) throw bad(entry, "is beyond server id 255");
+  }
+  if (out.empty()) throw bad(list, "names no server");
+  return out;
 }
 
 std::string participant_profile_for_transport(const std::string& transport) {
@@ -385,6 +445,64 @@ std::uint32_t apply_shm_segment_size(dds::DomainParticipantQos& qos, std::uint32
   return result;
 }
 
+frtps::Locator_t udp_locator(const DiscoveryServerAddress& a) {
+  frtps::Locator_t locator;
+  locator.kind = LOCATOR_KIND_UDPv4;
+  frtps::IPLocator::setIPv4(locator, a.ip);
+  locator.port = a.port;
+  return locator;
+}
+
+// DdsOptions::discovery. Done here rather than left to Fast DDS's own reading of
+// ROS_DISCOVERY_SERVER (which turns a SIMPLE participant into a CLIENT) because a bad value must
+// fail naming itself, where Fast DDS 2.9 logs and carries on with simple discovery (then nobody
+// in a server-mode deployment would see that process), because tools must be super clients,
+// and because the launcher's server must not be made a client of itself. An explicit protocol
+// also keeps Fast DDS from applying the variable a second time. Returns the description for
+// DdsContext::discovery().
+std::string apply_discovery(dds::DomainParticipantQos& qos, const DdsOptions& options) {
+  std::string mode = options.discovery;
+  std::string servers = options.discovery_servers;
+  const char* env = std::getenv(kDiscoveryServerEnv);
+  const std::string env_value = env ? env : "";
+  if (mode.empty()) mode = env_value.empty() ? "simple" : options.env_discovery_role;
+  auto& config = qos.wire_protocol().builtin.discovery_config;
+  if (mode == "simple") {
+    config.discoveryProtocol = frtps::DiscoveryProtocol_t::SIMPLE;
+    return mode;
+  }
+  std::string what = "discovery_servers";
+  if (servers.empty() && mode != "server") servers = env_value, what = kDiscoveryServerEnv;
+  if (servers.empty())
+    throw DdsError(fmt::format("discovery {} needs a server (DdsOptions::discovery_servers or ${})", mode,
+                               kDiscoveryServerEnv));
+  const auto list = parse_discovery_servers(servers, what);
+  if (mode == "server") {
+    if (list.size() != 1 || list[0].id != 0)
+      throw DdsError(fmt::format("discovery server '{}': a server listens on one ip:port", servers));
+    config.discoveryProtocol = frtps::DiscoveryProtocol_t::SERVER;
+    rtps::get_server_client_default_guidPrefix(0, qos.wire_protocol().prefix);
+    // Its clients send to this locator. Only a unicast locator is given, so Fast DDS adds no
+    // default metatraffic locators (and no SPDP multicast: simple peers do not see the server).
+    qos.wire_protocol().builtin.metatrafficUnicastLocatorList.clear();
+    qos.wire_protocol().builtin.metatrafficMulticastLocatorList.clear();
+    qos.wire_protocol().builtin.metatrafficUnicastLocatorList.push_back(udp_locator(list[0]));
+  } else {
+    config.discoveryProtocol =
+        mode == "client" ? frtps::DiscoveryProtocol_t::CLIENT : frtps::DiscoveryProtocol_t::SUPER_CLIENT;
+    config.m_DiscoveryServers.clear();
+    for (const auto& a : list) {
+      rtps::RemoteServerAttributes server;
+      rtps::get_server_client_default_guidPrefix(a.id, server.guidPrefix);
+      server.metatrafficUnicastLocatorList.push_back(udp_locator(a));
+      config.m_DiscoveryServers.push_back(server);
+    }
+  }
+  std::string names;
+  for (const auto& a : list) names += (names.empty() ? "" : ";") + a.str();
+  return mode + " " + names;
+}
+
 // DdsOptions::same_host_user_data "shm": wraps the profile's UDP transports in
 // SameHostShmOnlyTransport when the profile also has a shared-memory one.
 void apply_same_host_user_data(dds::DomainParticipantQos& qos, const std::string& mode) {
@@ -449,9 +567,16 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
   announces_system_type_objects(qos, where);
   apply_user_data_transport(qos, where);
   apply_same_host_user_data(qos, options_.same_host_user_data);
+  discovery_ = apply_discovery(qos, options_);
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
   participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);
-  if (!participant_) throw DdsError(fmt::format("cannot create a DDS participant on domain {}", options_.domain));
+  if (!participant_) {
+    if (discovery_.rfind("server ", 0) == 0)
+      throw DdsError(fmt::format("cannot create the discovery server on {} (domain {}): is the port taken, or the "
+                                 "address not of this host?",
+                                 discovery_.substr(7), options_.domain));
+    throw DdsError(fmt::format("cannot create a DDS participant on domain {}", options_.domain));
+  }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw DdsError("cannot create a DDS publisher/subscriber");

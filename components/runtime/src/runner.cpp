@@ -412,6 +412,9 @@ void ComponentRunner::open_system_endpoints() {
     o.profiles_file = options_.qos_file;
     o.participant_name = options_.name;
     o.shm_segment_size = shm_segment_size();
+    // Under a discovery server ($ROS_DISCOVERY_SERVER, set by `pliant launch --discovery-server`)
+    // a component learns only the endpoints matching its own.
+    o.env_discovery_role = "client";
     own_dds_ = std::make_unique<DdsContext>(o);
     dds_ = own_dds_.get();
   }

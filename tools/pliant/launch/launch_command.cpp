@@ -1,17 +1,22 @@
 // `pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H] [--ready-timeout S]
-//                [--allow-concurrent] [--run-id R] [--json-result]`
+//                [--allow-concurrent] [--run-id R] [--json-result] [--discovery-server[=IP:PORT]]`
 
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "pliant/runtime/dds.hpp"
 #include "tools/pliant/commands.hpp"
 #include "tools/pliant/deployment.hpp"
 #include "tools/pliant/launch/launcher.hpp"
@@ -27,6 +32,7 @@ constexpr const char* kUsage =
     "usage: pliant launch <deployment.xml> [name:=value ...] [--duration S] [--host H]\n"
     "                     [--ready-timeout S] [--allow-concurrent] [--run-id R] [--json-result]\n"
     "                     [--clock-mode lockstep|free|ticks] [--record FILE.mcap]\n"
+    "                     [--discovery-server[=IP:PORT]]\n"
     "\n"
     "Checks the deployment (as 'pliant check' does), starts one process per component,\n"
     "configures and activates them (respecting after= gates; the sim clock master last),\n"
@@ -48,6 +54,14 @@ constexpr const char* kUsage =
     "                     from before the first component to after the task result; nothing\n"
     "                     is activated, nor sim time started, before every output matched\n"
     "                     the recorder, at most 2 s after all are configured)\n"
+    "  --discovery-server[=IP:PORT]\n"
+    "                     host a Fast DDS discovery server in this launcher (default\n"
+    "                     127.0.0.1:11811) and make every component and container its client\n"
+    "                     (ROS_DISCOVERY_SERVER=IP:PORT in their environment): start-up CPU\n"
+    "                     per process no longer grows with the number of processes, but only\n"
+    "                     the server's clients see the deployment: point tools at it with\n"
+    "                     ROS_DISCOVERY_SERVER=IP:PORT pliant topic list (Cyclone DDS and\n"
+    "                     simple-discovery tools see nothing); default: simple discovery\n"
     "  --json-result      after the last line, print the outcome as one JSON object:\n"
     "                     {\"outcome\", \"success\", \"exit_code\", \"figures\": {\"name\":\n"
     "                     {\"value\", \"unit\"}}, \"message\", \"source\", \"run_id\", \"line\"}\n"
@@ -125,6 +139,18 @@ int run_launch(int argc, char** argv) {
       const auto text = value();
       if (!text || text->empty()) return kExitUsage;
       record_file = *text;
+    } else if (arg == "--discovery-server") {
+      // The address is optional: taken from "=IP:PORT", or from the next word when it starts
+      // with a digit (a deployment file would not).
+      if (inline_value) options.discovery_server = *inline_value;
+      else if (i + 1 < rest.size() && !rest[i + 1].empty() && std::isdigit(static_cast<unsigned char>(rest[i + 1][0])))
+        options.discovery_server = rest[++i];
+      else
+        options.discovery_server = fmt::format("127.0.0.1:{}", pliant::runtime::kDefaultDiscoveryServerPort);
+      if (options.discovery_server.empty()) {
+        std::fprintf(stderr, "pliant launch: --discovery-server= needs IP:PORT\n");
+        return kExitUsage;
+      }
     } else if (arg == "--allow-concurrent" && !inline_value) {
       options.allow_concurrent = true;
     } else if (arg == "--json-result" && !inline_value) {
@@ -149,6 +175,13 @@ int run_launch(int argc, char** argv) {
     std::fprintf(stderr, "pliant launch: %s\n", why.c_str());
     return kExitUsage;
   }
+  if (!options.discovery_server.empty() && std::getenv(pliant::runtime::kDiscoveryServerEnv)) {
+    // The launcher's server is nobody's client (Fast DDS would add the variable's servers to
+    // a SERVER's list); its children get this server in the variable. No thread exists yet.
+    std::fprintf(stderr, "pliant launch: --discovery-server: ignoring %s=%s in this environment\n",
+                 pliant::runtime::kDiscoveryServerEnv, std::getenv(pliant::runtime::kDiscoveryServerEnv));
+    ::unsetenv(pliant::runtime::kDiscoveryServerEnv);
+  }
   if (record_file.empty()) return pliant::launch::Launcher(options).run();
   // --record: `pliant record --all` on the deployment's domain, started before the launcher
   // so it discovers every writer as it appears, stopped (SIGINT: a complete file) after the
@@ -167,8 +200,18 @@ int run_launch(int argc, char** argv) {
   sigemptyset(&none);
   posix_spawnattr_setsigmask(&attr, &none);  // this process blocks the stop signals
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+  // Under the launcher's discovery server the recorder is one of its (super) clients.
+  std::vector<std::string> rec_env;
+  for (char** e = environ; e && *e; ++e) rec_env.emplace_back(*e);
+  if (!options.discovery_server.empty()) {
+    const auto servers = pliant::runtime::parse_discovery_servers(options.discovery_server, "--discovery-server");
+    rec_env.push_back(std::string(pliant::runtime::kDiscoveryServerEnv) + "=" + servers.front().str());
+  }
+  std::vector<char*> rec_envp;
+  for (auto& e : rec_env) rec_envp.push_back(e.data());
+  rec_envp.push_back(nullptr);
   pid_t recorder = -1;
-  if (posix_spawn(&recorder, rec_argv[0], nullptr, &attr, rec_argv.data(), environ) != 0) {
+  if (posix_spawn(&recorder, rec_argv[0], nullptr, &attr, rec_argv.data(), rec_envp.data()) != 0) {
     std::fprintf(stderr, "pliant launch: --record: cannot start the recorder\n");
     return kExitUsage;
   }

@@ -67,6 +67,16 @@ bool LaunchOptions::IsValid(std::string* why) const {
   if (!(resend_period_s > 0)) return bad(fmt::format("resend period {}: must be > 0 s", resend_period_s));
   if (!(sigint_grace_s >= 0) || !(sigterm_grace_s >= 0)) return bad("stop ladder grace periods must be >= 0 s");
   if (extra_readers < 0) return bad(fmt::format("extra readers {}: must be >= 0", extra_readers));
+  if (!discovery_server.empty()) {
+    try {
+      const auto servers = runtime::parse_discovery_servers(discovery_server, "--discovery-server");
+      if (servers.size() != 1 || servers[0].id != 0)
+        return bad(fmt::format("--discovery-server '{}': the launcher hosts one server, give one ip:port",
+                               discovery_server));
+    } catch (const std::exception& e) {
+      return bad(e.what());
+    }
+  }
   return true;
 }
 
@@ -344,6 +354,11 @@ struct LingeringGroup {
 struct Launcher::Impl {
   Impl(LaunchOptions o, std::FILE* out_, std::FILE* err_) : opt(std::move(o)), out(out_), err(err_) {}
 
+  /// LaunchOptions::discovery_server with its port ("127.0.0.1" -> "127.0.0.1:11811"), as
+  /// the children get it in ROS_DISCOVERY_SERVER.
+  std::string server_address() const {
+    return runtime::parse_discovery_servers(opt.discovery_server, "--discovery-server").front().str();
+  }
   LaunchOptions opt;
   std::FILE* out;
   std::FILE* err;
@@ -519,6 +534,10 @@ struct Launcher::Impl {
       for (const auto& m : c.ports) {
         if (!m.qos.empty()) a.insert(a.end(), {"--qos", m.name + "=" + m.qos});
       }
+      // The clients of this launcher's server (the runtime reads it; a deployment's <env> may
+      // still point a component elsewhere, as it comes later and wins).
+      if (!opt.discovery_server.empty())
+        inst.request.env.emplace_back(runtime::kDiscoveryServerEnv, server_address());
       for (const auto& e : c.env) inst.request.env.emplace_back(e.name, e.value);
       inst.request.scheduling = c.scheduling;
       inst.label = c.name;
@@ -574,6 +593,10 @@ struct Launcher::Impl {
       o.listener = launch_peers.get();
       // The launcher writes only the framework's small samples (lifecycle, stop, launch).
       o.shm_segment_size = runtime::kMinComponentShmSegment;
+      if (!opt.discovery_server.empty()) {
+        o.discovery = "server";
+        o.discovery_servers = server_address();
+      }
       dds_ctx = std::make_unique<runtime::DdsContext>(o);
       joined = SteadyClock::now();
       lifecycle_writer =
@@ -620,6 +643,9 @@ struct Launcher::Impl {
                       local.size(),
                       local.size() == 1 ? "" : "s", elsewhere.empty() ? "" : "; started elsewhere: " + elsewhere,
                       run_id));
+    if (!opt.discovery_server.empty())
+      print(fmt::format("discovery server {} (this launcher; tools: {}={} pliant topic list)", server_address(),
+                        runtime::kDiscoveryServerEnv, server_address()));
     return true;
   }
 

@@ -89,6 +89,16 @@ struct LaunchOptions {
   /// --record (the recorder reads every topic), so that the recording starts at each writer's
   /// first sample.
   int extra_readers = 0;
+  /// Discovery server hosted by this launcher (--discovery-server), "ip:port"; empty: none,
+  /// the components discover each other as the environment says (simple discovery, or the
+  /// clients of an outside server when $ROS_DISCOVERY_SERVER is set). With a server the
+  /// launcher's participant is the SERVER (the GUID prefix of `fastdds discovery -i 0`) and
+  /// every process it starts, components and containers, gets ROS_DISCOVERY_SERVER=<ip:port>
+  /// and joins as a CLIENT (runtime::DdsOptions::discovery): discovery costs each process per
+  /// server instead of per peer (docs/performance.md, "Launch"). The price: only clients of the
+  /// server see the deployment (tools: ROS_DISCOVERY_SERVER=<ip:port> pliant topic list, which
+  /// makes them super clients); Cyclone DDS and simple-discovery tools see nothing.
+  std::string discovery_server;
   double sigint_grace_s = 3;       ///< stop ladder: SIGINT, then SIGTERM after this
   double sigterm_grace_s = 2;      ///< then SIGKILL after this
   /// Where component executables are looked up, in order. Empty: the directory of the running

@@ -17,6 +17,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "pliant/idl/type_traits.hpp"
 #include "pliant/runtime/local_delivery.hpp"
@@ -58,6 +59,30 @@ struct DdsOptions {
   /// transport's maxMessageSize is cut to the segment when larger. The component runner sizes
   /// it from the outputs a component declares (shm_segment_for_outputs); at least 64 KiB.
   std::uint32_t shm_segment_size = 0;
+  /// How the participant discovers its peers (README "Discovery server"):
+  ///  - "" (default): $ROS_DISCOVERY_SERVER decides, the variable Fast DDS and ROS 2 read:
+  ///    unset or empty -> simple discovery; a server list (parse_discovery_servers) -> a client
+  ///    of those servers in the role env_discovery_role;
+  ///  - "simple": simple discovery (SPDP multicast; every DDS participant of the domain, Cyclone
+  ///    DDS and UDP tools included, sees every endpoint), whatever the environment says;
+  ///  - "client" / "super_client": a client of discovery_servers (empty: $ROS_DISCOVERY_SERVER;
+  ///    neither set is an error). A client learns only the endpoints that match its own (a
+  ///    component); a super client every participant and endpoint the server knows (a tool);
+  ///  - "server": the discovery server, listening on discovery_servers ("ip:port", UDPv4), with
+  ///    the GUID prefix of server id 0 (as `fastdds discovery -i 0`), so ROS_DISCOVERY_SERVER
+  ///    clients of any Fast DDS application reach it. Only participants that are its clients
+  ///    see the server's own endpoints and its clients' ones: simple-discovery peers do not.
+  /// The client announcement (sync) period is the profile's <clientAnnouncementPeriod>
+  /// (deployments/profiles/pliant_qos.xml; Fast DDS 2.9 uses the same period for a server's
+  /// routine). Why discovery matters: simple discovery costs each process CPU per peer
+  /// participant (0.26 s at 40 processes), the server ends that N^2 (docs/performance.md).
+  std::string discovery;
+  /// Servers of a client ("ip[:port];..."), or a server's own "ip:port"; see `discovery`.
+  std::string discovery_servers;
+  /// Role a participant takes when `discovery` is empty and $ROS_DISCOVERY_SERVER is set:
+  /// "super_client" (tools see the whole graph) or "client" (components and containers: the
+  /// cheapest, only what they read and write).
+  std::string env_discovery_role = "super_client";
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
   eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
@@ -85,6 +110,25 @@ std::uint32_t shm_segment_for_outputs(std::size_t max_sample_bytes);
 /// "NK" or "NM" -> bytes (at least 64 KiB, at most 4 GiB - 1); throws DdsError naming `what`.
 std::uint32_t parse_shm_segment_size(const std::string& value, const std::string& what);
 
+/// Fast DDS's (and ROS 2's) variable listing the discovery servers of a client.
+inline constexpr const char* kDiscoveryServerEnv = "ROS_DISCOVERY_SERVER";
+/// Fast DDS's default discovery server port (`fastdds discovery` without -p).
+inline constexpr std::uint16_t kDefaultDiscoveryServerPort = 11811;
+
+/// One discovery server of a client: UDPv4 address, port and server id (its position in the
+/// list; the id selects the server's GUID prefix 44.53.<id>.5f.45.50.52.4f.53.49.4d.41).
+struct DiscoveryServerAddress {
+  std::string ip;
+  std::uint16_t port = kDefaultDiscoveryServerPort;
+  int id = 0;
+  std::string str() const;  ///< "ip:port"
+};
+/// Parses a server list as ROS_DISCOVERY_SERVER gives it: entries separated by ';', each an
+/// IPv4 address with an optional ":port" (default 11811), or empty to skip a server id
+/// (";127.0.0.1:11812" names server 1). Throws DdsError naming `what`, the value and the bad
+/// entry (a host name, a port outside 1..65535, no server at all).
+std::vector<DiscoveryServerAddress> parse_discovery_servers(const std::string& list, const std::string& what);
+
 /// The participant profile of a transport choice: "shm+udp" -> "pliant_participant",
 /// "shm" -> "pliant_participant_shm", "udp" -> "pliant_participant_udp"; empty for any other.
 std::string participant_profile_for_transport(const std::string& transport);
@@ -106,6 +150,9 @@ class DdsContext {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return options_.domain; }
+  /// The discovery this participant got: "simple", "client", "super_client" or "server",
+  /// followed for the last three by " <servers>" (e.g. "client 127.0.0.1:11811").
+  const std::string& discovery() const { return discovery_; }
   /// Segment size of the participant's shared-memory transport in bytes (0: it has none).
   std::uint32_t shm_segment_size() const { return shm_segment_size_; }
 
@@ -155,6 +202,7 @@ class DdsContext {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::uint32_t shm_segment_size_ = 0;
+  std::string discovery_;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::unique_ptr<LocalBus> local_bus_ = std::make_unique<LocalBus>();
