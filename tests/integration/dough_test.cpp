@@ -2,7 +2,8 @@
 // as a process (bench with its overhead camera, shape observer, planner, 12 replicated
 // controllers, scorer over DDS, lockstep sim clock); assertions on the launcher's `result:`
 // line (seed 000 ch. III, set 1, case I).
-// DDS domains 201-202 (this bundle's range 201-209, tests/README.md). 8 s of sim time; 14-25 s
+// DDS domains 201-202 (this bundle's range 201-209, tests/README.md; PLIANT_DOUGH_TEST_DOMAIN_BASE
+// moves them to base and base + 1, for loops beside a running suite). 8 s of sim time; 14-25 s
 // wall on a loaded 2-core machine. Environment (set by ctest): PLIANT_SOURCE_DIR, PLIANT_BUILD_DIR.
 #include <gtest/gtest.h>
 
@@ -22,6 +23,11 @@ namespace {
 using Outcome = pliant::testing::DeploymentOutcome;
 using pliant::actuation::ArmTorqueCommand;
 using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+
+int domain_base() {
+  if (const char* env = std::getenv("PLIANT_DOUGH_TEST_DOMAIN_BASE")) return std::atoi(env);
+  return 201;
+}
 }  // namespace
 
 // Twelve contacts to the ellipse with the robust term and the controllers' G observer: from
@@ -33,7 +39,7 @@ using SampleInfo = eprosima::fastdds::dds::SampleInfo;
 TEST(DoughShapeControl, TwelveContactsConvergeTowardTheEllipse) {
   const Outcome o = pliant::testing::run_deployment(
       "dough_shape_control.xml",
-      {"domain:=201", "contacts:=12", "target:=ellipse", "robust:=on", "duration:=8", "tolerance_mm:=0.7", "rtf:=10",
+      {"domain:=" + std::to_string(domain_base()), "contacts:=12", "target:=ellipse", "robust:=on", "duration:=8", "tolerance_mm:=0.7", "rtf:=10",
        "--ready-timeout", "60"},
       "dough12", 90.0);
   (void)std::system("fastdds shm clean > /dev/null 2>&1");
@@ -66,7 +72,7 @@ TEST(DoughShapeControl, TwelveContactsConvergeTowardTheEllipse) {
 // its sigma_i from the latched targets and drives its arm again; the run ends with a result.
 // "Mid-run" and "respawned" are read off dough/torque (stamps, a new writer), not timings.
 TEST(DoughShapeControl, KilledControllerIsRespawnedAndTheRunEndsWithAResult) {
-  const int domain = 202;
+  const int domain = domain_base() + 1;
   constexpr int kArm = 5;
   constexpr double kKillAt = 3.0;  // s of sim time
   pliant::testing::TopicProbe<ArmTorqueCommand> torque(domain, "dough/torque", "command_stream");
