@@ -102,6 +102,13 @@
 // as 40 processes (17.2-35.0 s, 20 CPU s) in the same run; 8 components in 4 containers 2.24 s
 // against 1.97 s as processes (4 participants either way, plus the container's module loads).
 //
+// Discovery (--discovery simple|server|both): "server" launches with `pliant launch
+// --discovery-server=127.0.0.1:<11900 + domain>` (README, "Discovery server"): the components
+// are clients of the launcher's server and their CPU no longer grows with their count
+// (2026-12-21 18:45, load 7-35, alternated: 40 processes 3.9-4.0 CPU s against 10.4 with simple
+// discovery; docs/performance.md, "Discovery server mode"). "both" runs the two in turn in
+// every run, so that they see the same load.
+//
 //   build/bench/launch_bench [--runs N] [--counts 8,40] [--domain D] [--transport shm+udp|shm|udp]
 //                            [--mode processes|containers|both] [--containers K]
 //                            [--discovery simple|server|both]  (server: `pliant launch

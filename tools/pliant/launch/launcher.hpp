@@ -9,6 +9,7 @@
 //    "<name padded> | <line>";
 //  - the launcher's own progress lines are unprefixed, among them
 //      "launch <file>: deployment '<d>', domain <n>, ... run <run id>",
+//      "discovery server <ip:port> (this launcher; ...)" (LaunchOptions::discovery_server),
 //      "started <name> (pid <pid>)", "started <name> (pid <pid>, respawn <n>/<max>) <s> s after it exited",
 //      "configured <name>", "active <name>",
 //      "all <n> components active <t> s after launch",
