@@ -5,7 +5,7 @@
   FEM estimate driven by the force observer's contact wrench.
 
     foam_bench -> force_observer -> fem_deformation (the calibration's material record)
-               -> pose_servo (gain 0.75 1/s, seed 0.25: docs/blind_fem.md; limits, stop tolerance) -> arm/ee_cmd_vel
+               -> pose_servo (gain 1.5 1/s with lag compensation, seed 0.25: docs/blind_fem.md; limits, stop tolerance) -> arm/ee_cmd_vel
     foam_motion: no-contact payload swing, grasp, then hands the arm over (mode handover);
                  pose_servo writes nothing until the estimator's first pose (wait_for_pose).
     foam_pose_metrics (scorer): the true grasp pose (truth mesh) against the target.
@@ -15,8 +15,8 @@
 
   `target` is in mm in the object frame (x along the bar / across the block, z up); the rig yaws
   the object 90 deg about the base z axis (base_R_object). The seed's stop is 5 mm per axis;
-  the default here is 2 mm so that the issue's 5 mm goal on the true error is not spent on the
-  stop band alone. Result: final_error_mm, settling_s, overshoot_mm, est_error_mm, target_mm.
+  the default here is 1 mm (resume band 3 mm after a 1.2 s settle) so that the issue's 5 mm goal on
+  the true error is not spent on the stop band alone. Result: final_error_mm, settling_s, overshoot_mm, est_error_mm, target_mm.
 -->
 <deployment xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="deployment.xsd"
             name="foam_pose_control" domain="$(arg domain)" clock="sim" real_time_factor="$(arg rtf)"
@@ -30,17 +30,17 @@
   <arg name="netft_tcp_port" default="49151" doc="Net F/T calibration TCP port"/>
   <arg name="calibration_time" default="6" doc="no-contact payload swing, s"/>
   <arg name="target" default="30 0 30" doc="controlled pose's displacement from rest, object frame, mm"/>
-  <arg name="stop_position" default="0.002" doc="pose_servo: stop when every axis is within, m (seed 0.005; 0.001 with lag_window: docs/blind_fem.md)"/>
-  <arg name="resume_position" default="0.006" doc="pose_servo: once stopped (and settled, settle_time), servo again beyond this per axis, m (0: stop_position; the estimate's noise otherwise restarts the arm at the band's edge)"/>
+  <arg name="stop_position" default="0.001" doc="pose_servo: stop when every axis is within, m (seed 0.005; 0.002 before the lag compensation: the compensated approach stops at the band's edge and the settled estimate reads ~1 mm lower, docs/blind_fem.md)"/>
+  <arg name="resume_position" default="0.003" doc="pose_servo: once stopped (and settled, settle_time), servo again beyond this per axis, m (0: stop_position; the estimate's noise otherwise restarts the arm at the band's edge)"/>
   <arg name="grasp" default="rigid" doc="fem_deformation: rigid (the hand's pad translates, docs/blind_fem.md) | force (the seed's free grasp nodes)"/>
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50; 500 = 1 s against the servo's 4 s)"/>
-  <arg name="still_hold" default="0.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off (0.5: the offset walks for 1 s less before the hold than at 1.5, the servo ends slowly enough that the creep left is small; with lag_window: 1.0, the held average must not contain motion: docs/blind_fem.md)"/>
-  <arg name="gain" default="0.75 0.75 0.75 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 cuts the time the F/T offset random walk has to grow before the stop; 3 with lag_window, docs/blind_fem.md)"/>
-  <arg name="max_linear" default="1.0" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0; 0.03 with lag_window: a constant-speed approach, the foam's creep after a faster one moves the settled estimate)"/>
-  <arg name="lag_window" default="0" doc="pose_servo: the force observer's averaging window, s (= ft_window / 500 Hz: change both): the servo adds the motion it commanded that the average cannot show yet (Smith predictor, docs/blind_fem.md); 0: off"/>
-  <arg name="settle_time" default="0" doc="pose_servo: once within tolerance, stay stopped this long before the resume band applies, s; 0: off"/>
-  <arg name="max_acceleration" default="0" doc="pose_servo: linear acceleration limit per axis, m/s^2; 0: none"/>
+  <arg name="still_hold" default="1.0" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off (1.0 = the ft_window: after the compensated approach the held average must not contain motion; 0.5 with the slow servo before: docs/blind_fem.md)"/>
+  <arg name="gain" default="1.5 1.5 1.5 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 without lag_window; 1.5 with it: the F/T offset random walk has ~2.5 s from the tare to the stop instead of ~4, and the stop is slow enough that the foam's creep after it is small (3: more creep, docs/blind_fem.md)"/>
+  <arg name="max_linear" default="0.03" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0; 0.03: a constant-speed start, then proportional)"/>
+  <arg name="lag_window" default="1.0" doc="pose_servo: the force observer's averaging window, s (= ft_window / 500 Hz: change both): the servo adds the motion it commanded that the average cannot show yet (Smith predictor, docs/blind_fem.md); 0: off"/>
+  <arg name="settle_time" default="1.2" doc="pose_servo: once within tolerance, stay stopped this long before the resume band applies, s; 0: off"/>
+  <arg name="max_acceleration" default="0.2" doc="pose_servo: linear acceleration limit per axis, m/s^2; 0: none"/>
   <arg name="acceleration_source" default="kinematics" doc="force_observer: payload gravity/inertia from the arm kinematics (the wrist IMU's noise, 0.02 m/s^2 x 4.3 kg per sample, is the largest white term) | imu (seed)"/>
   <arg name="duration" default="40" doc="scorer: result at this sim time, s"/>
   <arg name="material_dir" default="$(env PLIANT_FOAM_MATERIAL_DIR /tmp)" doc="calibration records ($PLIANT_FOAM_MATERIAL_DIR, else /tmp)"/>

@@ -1,7 +1,7 @@
 // Blind pose control (seed 002 §5.2, issue 15): `pliant launch deployments/foam_pose_control.xml`
 // as a process on the soft bar, seed 1, with the deployment's chain (rigid grasp + gravity, MA
-// 500, payload compensation from the arm kinematics, still_hold 0.5 s, servo gain 0.75 1/s,
-// resume band 6 mm: docs/blind_fem.md). The estimator's E (7250 Pa) and its pad force
+// 500, payload compensation from the arm kinematics, still_hold 1.0 s, servo gain 1.5 1/s with
+// the lag compensation, 30 mm/s, settle 1.2 s, band 1 / 3 mm: docs/blind_fem.md). The estimator's E (7250 Pa) and its pad force
 // correction C are what the calibration (foam_calibration.xml: E_model and the record's
 // pad_force_correction, 2026-12-21) gives on this bar, passed as parameters (material_file:=''):
 // the test does not depend on a calibration run. DDS domain 97, Net F/T
@@ -55,18 +55,15 @@ TEST(FoamPoseControl, ZTargetEndsWithinTheGoalWithSmallOvershoot) {
   const Outcome o = pliant::testing::run_deployment("foam_pose_control.xml", args("0 0 30", "16", trace), "foam_pc_z", 150.0);
   (void)std::system("fastdds shm clean > /dev/null 2>&1");
   ASSERT_TRUE(o.have_result) << o.tail();
-  // This draw (lockstep: it repeats bit for bit; the same figure at 16 and 25 s) ends at 3.73 mm
-  // (true - target z +3.0, y +2.1, x -0.5 mm), overshoot 3.04 mm; the other draws of the issue's
-  // table 5.68 (y -4.9: the F/T offset's walk, no y target), 4.36, 0.26, 1.95 mm; before the
-  // pad force correction and the 0.5 s hold this draw ended at 7.55 mm (docs/blind_fem.md, "Z on
-  // every draw: pad force correction"). What is left is the offset's random walk from the tare to
-  // the hold (~4 s at ~1.2 N/m: SD ~4.5 mm per axis), which a force-only estimate cannot see; draws
-  // 6, 7, 8: 0.97, 3.68, 2.30 mm. The lag-compensated fast approach (pose_servo lag_window,
-  // settle_time: ~2 s of exposure) moves the failing draw from 2 to 3 and was not adopted
-  // (docs/blind_fem.md, "a lag-compensated fast approach"). The bounds pin this draw with ~0.8 mm
-  // of margin (3.72906 mm again on 2026-12-21 18:47, domain 227 by the env overrides below).
-  EXPECT_LT(o.at("final_error_mm"), 4.5) << o.tail();
-  EXPECT_LT(o.at("overshoot_mm"), 4.0) << o.tail();
+  // This draw (lockstep: it repeats bit for bit) ends at 3.59 mm, overshoot 2.76 mm, with the
+  // lag-compensated servo at gain 1.5 (docs/blind_fem.md, "a lag-compensated approach"): eight
+  // draws -1, 2..8 3.59, 4.94, 4.77, 0.59, 1.89, 1.29, 2.85, 4.83 mm, all within the goal but three
+  // at 4.8-4.9; the chain before it (gain 0.75, still_hold 0.5) 3.73 on this draw, draw 2 5.68 mm
+  // (y: the F/T offset's walk from the tare to the hold, which a force-only estimate cannot see).
+  // The bounds pin this draw with ~0.7 mm of margin (the test's E and C are the record's to 4
+  // digits).
+  EXPECT_LT(o.at("final_error_mm"), 4.3) << o.tail();
+  EXPECT_LT(o.at("overshoot_mm"), 3.5) << o.tail();
 }
 
 TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAndTheArmHolds) {
@@ -74,8 +71,8 @@ TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAnd
   const pliant::testing::LaunchedDeployment l =
       pliant::testing::start_deployment("foam_pose_control.xml", args("20 0 0", "20", trace), 150.0, "foam_pc_kill");
   // Kill once the servo is within its tolerance (its log line). Not at the observer's first
-  // "wrench held": with still_hold 0.5 s that is the hold at rest, before the servo starts, and
-  // later holds are not logged.
+  // "wrench held": that is the hold at rest, before the servo starts, and later holds are not
+  // logged.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(150);
   std::string log;
   while (std::chrono::steady_clock::now() < deadline) {
@@ -101,8 +98,9 @@ TEST(FoamPoseControl, ServoSettlesWithinTheGoalThenAKilledObserverIsRespawnedAnd
     if (t[k] >= t.back() - 5.0) moved = std::max(moved, std::hypot(x[k] - x_end, z[k] - z_end));
   EXPECT_LT(moved, 1e-3) << "moved " << moved << " m after the kill";
   EXPECT_GT(std::abs(x_end - x.front()), 15e-3);  // it had moved before the kill
-  // Where the servo left the true pose; the bounds are the issue's goal (measured 3.78 mm, 2.3 s with the run's
-  // arguments and no kill, 2026-12-21; docs/blind_fem.md).
+  // Where the servo left the true pose; the bounds are the issue's goal (measured 4.19 mm, 2.1 s with the
+  // lag-compensated servo, killed at its first stop, 2026-12-21 19:08; 3.78 mm, 2.3 s with the chain
+  // before it and no kill; docs/blind_fem.md).
   EXPECT_LT(o.at("final_error_mm"), 5.0) << o.tail();
   EXPECT_LT(o.at("settling_s"), 20.0) << o.tail();
 }
