@@ -62,3 +62,42 @@ TEST(DdsContext, EndpointsCreatedAndDeletedFromManyThreadsAtOnceAllComplete) {
 }
 
 }  // namespace
+
+namespace participant_id_test {
+
+// Fast DDS 2.9 writes the RTPS participant id into the last four bytes of the GUID prefix
+// (little endian): what the launcher's PLIANT_PARTICIPANT_ID selects.
+std::uint32_t participant_id_of(const rt::DdsContext& dds) {
+  const auto& p = dds.participant()->guid().guidPrefix.value;
+  return static_cast<std::uint32_t>(p[8]) | static_cast<std::uint32_t>(p[9]) << 8 |
+         static_cast<std::uint32_t>(p[10]) << 16 | static_cast<std::uint32_t>(p[11]) << 24;
+}
+
+TEST(DdsContext, ParticipantIdFromTheEnvironmentForTheProcesssFirstParticipantThatAsks) {
+  ::setenv(rt::kParticipantIdEnv, "37", 1);
+  rt::DdsOptions o;
+  o.domain = kDomain;
+  o.participant_name = "dds_context_test_id";
+  {
+    rt::DdsContext first(o);
+    EXPECT_EQ(participant_id_of(first), 37u);
+    // The variable again in the same process: Fast DDS's probe (an id twice in a process fails).
+    rt::DdsContext second(o);
+    EXPECT_NE(participant_id_of(second), 37u);
+    // The option wins over the environment.
+    o.participant_id = 41;
+    rt::DdsContext third(o);
+    EXPECT_EQ(participant_id_of(third), 41u);
+  }
+  ::setenv(rt::kParticipantIdEnv, "12x", 1);
+  o.participant_id = -1;
+  try {
+    rt::DdsContext bad(o);
+    ADD_FAILURE() << "a malformed " << rt::kParticipantIdEnv << " was accepted";
+  } catch (const rt::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("PLIANT_PARTICIPANT_ID '12x'"), std::string::npos) << e.what();
+  }
+  ::unsetenv(rt::kParticipantIdEnv);
+}
+
+}  // namespace participant_id_test

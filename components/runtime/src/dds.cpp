@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
@@ -569,6 +570,20 @@ DdsContext::DdsContext(const DdsOptions& options) : options_(options) {
   apply_same_host_user_data(qos, options_.same_host_user_data);
   discovery_ = apply_discovery(qos, options_);
   qos.name(options_.participant_name.empty() ? fmt::format("pliant-{}", ::getpid()) : options_.participant_name);
+  // Another process's participant on those ports: Fast DDS moves on to the next free ones (its
+  // port adapt rule). One id twice in a process fails instead, so the launcher's id goes to the
+  // process's first participant that asks; later ones probe.
+  qos.wire_protocol().participant_id = options_.participant_id;
+  if (options_.participant_id < 0) {
+    if (const char* env = std::getenv(kParticipantIdEnv); env && *env) {
+      char* end = nullptr;
+      const long id = std::strtol(env, &end, 10);
+      if (*end != '\0' || id < 0 || id > 10000)
+        throw DdsError(fmt::format("{} '{}': expected a participant id 0..10000", kParticipantIdEnv, env));
+      static std::atomic<bool> env_id_taken{false};
+      if (!env_id_taken.exchange(true)) qos.wire_protocol().participant_id = static_cast<int>(id);
+    }
+  }
   participant_ = factory->create_participant(options_.domain, qos, options_.listener, options_.listener_mask);
   if (!participant_) {
     if (discovery_.rfind("server ", 0) == 0)

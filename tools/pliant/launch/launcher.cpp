@@ -538,6 +538,10 @@ struct Launcher::Impl {
       // still point a component elsewhere, as it comes later and wins).
       if (!opt.discovery_server.empty())
         inst.request.env.emplace_back(runtime::kDiscoveryServerEnv, server_address());
+      // Its own RTPS participant id (DdsOptions::participant_id): no port probe from id 0 while
+      // the other processes of the launch come up. 1 + its place in the deployment: the
+      // launcher, up first, usually has 0; a taken id falls back to the probe.
+      inst.request.env.emplace_back(runtime::kParticipantIdEnv, std::to_string(1 + local.size()));
       for (const auto& e : c.env) inst.request.env.emplace_back(e.name, e.value);
       inst.request.scheduling = c.scheduling;
       inst.label = c.name;
@@ -737,6 +741,12 @@ struct Launcher::Impl {
   /// Of two launches that see each other the older one (start time, then run id) runs on:
   /// both announce before they wait, so two launches started together cannot both start.
   bool alone() {
+    // Hosting the discovery server (--discovery-server), this launcher can discover only that
+    // server's clients, and none exists before it starts them: another launch of this deployment
+    // is invisible to it however long it waits (on this host the lock above settles it exactly).
+    // Waiting kDiscoveryWindow would only delay the start (a quarter of a 40-process launch's
+    // 3 s budget).
+    if (!opt.discovery_server.empty()) return true;
     const TimePoint deadline = joined + from_seconds(kAnnouncementWait);
     const TimePoint window_end = joined + from_seconds(kDiscoveryWindow);
     std::set<eprosima::fastrtps::rtps::GuidPrefix_t> announced;

@@ -83,6 +83,14 @@ struct DdsOptions {
   /// "super_client" (tools see the whole graph) or "client" (components and containers: the
   /// cheapest, only what they read and write).
   std::string env_discovery_role = "super_client";
+  /// RTPS participant id (selects its unicast ports); -1: $PLIANT_PARTICIPANT_ID when set (the
+  /// launcher gives each process it starts its own, kParticipantIdEnv), else Fast DDS takes the
+  /// first id whose ports are free. Why: probing from id 0 costs every process of a 40-process
+  /// start a port open, lock and bind per participant already up, all of them at once
+  /// (docs/performance.md, "Launch"). Ports taken by another process: Fast DDS moves on to the
+  /// next free id. The variable serves the process's first participant only (an id twice in one
+  /// process fails creation).
+  int participant_id = -1;
   /// Participant listener (discovery callbacks) with its mask; may be null.
   eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr;
   eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none();
@@ -114,6 +122,8 @@ std::uint32_t parse_shm_segment_size(const std::string& value, const std::string
 inline constexpr const char* kDiscoveryServerEnv = "ROS_DISCOVERY_SERVER";
 /// Fast DDS's default discovery server port (`fastdds discovery` without -p).
 inline constexpr std::uint16_t kDefaultDiscoveryServerPort = 11811;
+/// The participant id a launcher gives a process it starts (DdsOptions::participant_id).
+inline constexpr const char* kParticipantIdEnv = "PLIANT_PARTICIPANT_ID";
 
 /// One discovery server of a client: UDPv4 address, port and server id (its position in the
 /// list; the id selects the server's GUID prefix 44.53.<id>.5f.45.50.52.4f.53.49.4d.41).
