@@ -4,6 +4,7 @@
 
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/cable_bench/dual_gripper_bench.hpp"
+#include "hwsim/cable_bench/tests/dough_camera_options.hpp"
 
 using namespace pliant::hwsim;
 
@@ -29,12 +30,7 @@ BENCHMARK(BM_Render)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Un
 // table, straight down, one filled 72-node region (the disc, 0.08 m, slightly squeezed) in 215
 // DN; arg simd. The disc moves a little between frames, as in the bench.
 static void BM_RenderRegions(benchmark::State& state) {
-  CameraOptions c;
-  c.width = 1024;
-  c.height = 768;
-  c.focal_px = 1400.0;
-  c.position = {0.0, 0.0, 0.5003};
-  c.rpy_deg = {0.0, 0.0, 0.0};
+  const CameraOptions c = testing::dough_camera_options();
   RenderOptions r;
   r.simd = state.range(0) != 0;
   r.seed = 7;

@@ -16,6 +16,7 @@
 
 #include "hwsim/cable_bench/cable_camera.hpp"
 #include "hwsim/cable_bench/edge_band_distance.hpp"
+#include "hwsim/cable_bench/tests/dough_camera_options.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -112,12 +113,7 @@ std::vector<std::uint64_t> other_frames(bool simd) {
 // region with a vertex on a pixel centre and an edge along a pixel row (the exact-distance
 // band's degenerate cases).
 std::vector<std::uint64_t> region_frames(bool simd) {
-  CameraOptions c;
-  c.width = 1024;
-  c.height = 768;
-  c.focal_px = 1400.0;
-  c.position = {0.0, 0.0, 0.5003};
-  c.rpy_deg = {0.0, 0.0, 0.0};
+  const CameraOptions c = testing::dough_camera_options();
   RenderOptions r;
   r.seed = 7;
   r.simd = simd;
