@@ -28,6 +28,8 @@
 #include <memory>
 #include <string>
 
+#include "pliant/runtime/clock.hpp"
+
 namespace pliant::runtime {
 class DdsContext;
 }
@@ -42,7 +44,7 @@ inline constexpr const char* kClockHubSymbol = "pliant_container_clock_hub_v1";
 /// thread is alive. The master keeps waiting for it while the notes come (clock.hpp). A real
 /// round number never has the bit (at most 256 rounds per grant), so a master that does not
 /// know notes (pliant play's) takes one for a reply to no round of its own.
-inline constexpr std::uint32_t kBusyRoundFlag = 0x8000'0000u;
+inline constexpr std::uint32_t kBusyRoundFlag = lockstep::kBusyRoundFlag;
 
 /// A pliant/clock sample as the hub took it (system::Clock's fields; mode: system::ClockMode).
 struct ClockSample {

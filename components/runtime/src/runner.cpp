@@ -48,18 +48,18 @@ constexpr std::int64_t kFreeReferencePeriodNs = 200'000'000;        // wall
 // Lockstep: the grant when no participant has anything due (data-driven deployments).
 constexpr std::int64_t kLockstepMaxHorizonNs = 1'000'000'000;       // sim
 // A round is resent to those who have not answered (a lost best-effort sample, a late match).
-constexpr std::int64_t kLockstepResendNs = 100'000'000;             // wall
+constexpr std::int64_t kLockstepResendNs = lockstep::kResendNs;                // wall
 // A participant that answers no round for this long is not waited for until it answers again
 // (a killed or hung process must not freeze the deployment).
 // The launcher's default heartbeat timeout: a process that slow is judged hung anyway.
-constexpr std::int64_t kLockstepTimeoutNs = 5'000'000'000;          // wall
+constexpr std::int64_t kLockstepTimeoutNs = lockstep::kTimeoutNs;              // wall
 // Lockstep follower: a declared long-running activity sends busy notes once it has run this
 // long (wall); an undeclared one is named in a warning once it has run kLockstepBusyWarnNs.
 constexpr std::int64_t kLockstepBusyNoteAfterNs = 400'000'000;
 constexpr std::int64_t kLockstepBusyWarnNs = 3'000'000'000;
 // Master: a busy note this old no longer stands for a live follower (the heartbeat sends one
 // every 0.5 s): the round is resent again and the timeout counts from that note.
-constexpr std::int64_t kLockstepBusyFreshNs = 1'200'000'000;
+constexpr std::int64_t kLockstepBusyFreshNs = lockstep::kBusyFreshNs;
 // Pacing: a lockstep run later than this behind its rtf schedule starts a new schedule
 // instead of bursting through the backlog.
 constexpr std::int64_t kLockstepMaxLagNs = 100'000'000;             // wall

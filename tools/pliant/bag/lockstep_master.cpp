@@ -20,14 +20,11 @@ namespace dds = eprosima::fastdds::dds;
 using Steady = std::chrono::steady_clock;
 
 namespace {
-// The runtime master's figures (runner.cpp): resend a round to the silent after 100 ms; a
-// follower silent for 5 s is not waited for until it answers again; a busy note older than
-// 1.2 s (its heartbeat sends one every 0.5 s) no longer stands for a live follower.
-constexpr auto kResend = std::chrono::milliseconds(100);
-constexpr auto kTimeout = std::chrono::seconds(5);
-constexpr auto kBusyFresh = std::chrono::milliseconds(1200);
-// clock.hpp: a clock_done whose round has the top bit set is a busy note, not a reply.
-constexpr std::uint32_t kBusyNoteBit = 0x8000'0000u;
+// The protocol's figures and busy-note marker (clock.hpp, runtime::lockstep).
+constexpr auto kResend = std::chrono::nanoseconds(runtime::lockstep::kResendNs);
+constexpr auto kTimeout = std::chrono::nanoseconds(runtime::lockstep::kTimeoutNs);
+constexpr auto kBusyFresh = std::chrono::nanoseconds(runtime::lockstep::kBusyFreshNs);
+constexpr std::uint32_t kBusyNoteBit = runtime::lockstep::kBusyRoundFlag;
 }  // namespace
 
 std::int64_t next_grant_ns(std::int64_t granted_ns, std::int64_t followers_due_ns, std::int64_t pending_ns,

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "pliant/idl/system_traits.hpp"
+#include "pliant/runtime/clock.hpp"
 #include "pliant/runtime/dds.hpp"
 #include "pliant/runtime/system_topics.hpp"
 #include "tools/pliant/bag/lockstep_master.hpp"
@@ -27,7 +28,7 @@ using Steady = std::chrono::steady_clock;
 using eprosima::fastrtps::types::ReturnCode_t;
 
 constexpr int kDomain = 12;
-constexpr std::uint32_t kBusyNoteBit = 0x8000'0000u;  // clock.hpp
+constexpr std::uint32_t kBusyNoteBit = rt::lockstep::kBusyRoundFlag;
 
 rt::DdsOptions options(const char* name) {
   rt::DdsOptions o;

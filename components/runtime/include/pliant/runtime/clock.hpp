@@ -92,6 +92,20 @@
 
 namespace pliant::runtime {
 
+/// What every lockstep master honours (the runtime's, `pliant play --clock lockstep`'s), in
+/// wall time: a round is resent after kResendNs to those who have not answered; a participant
+/// that answers no round for kTimeoutNs is not waited for until it answers again, counted from
+/// its last busy note when it sends them; a note older than kBusyFreshNs no longer stands for a
+/// live follower (its heartbeat sends one every 0.5 s). A clock_done whose round has
+/// kBusyRoundFlag set is a busy note, not a reply (at most 256 rounds per grant: a real round
+/// never has the bit).
+namespace lockstep {
+inline constexpr std::int64_t kResendNs = 100'000'000;
+inline constexpr std::int64_t kTimeoutNs = 5'000'000'000;
+inline constexpr std::int64_t kBusyFreshNs = 1'200'000'000;
+inline constexpr std::uint32_t kBusyRoundFlag = 0x8000'0000u;
+}  // namespace lockstep
+
 enum class ClockKind { kWall, kSim };
 /// How a sim clock is driven (see the header comment). Wall clocks ignore it.
 enum class ClockMode { kLockstep, kFree, kTicks };
