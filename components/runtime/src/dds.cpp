@@ -88,9 +88,8 @@ bool DdsOptions::IsValid(std::string* why) const {
   }
   if (discovery == "server" || !discovery_servers.empty()) {
     try {
-      const auto servers = parse_discovery_servers(discovery_servers, "discovery_servers");
-      if (discovery == "server" && (servers.size() != 1 || servers[0].id != 0))
-        throw DdsError(fmt::format("discovery_servers '{}': a server listens on one ip:port", discovery_servers));
+      if (discovery == "server") parse_discovery_server_listen_address(discovery_servers, "discovery_servers");
+      else parse_discovery_servers(discovery_servers, "discovery_servers");
     } catch (const DdsError& e) {
       if (why) *why = e.what();
       return false;
@@ -174,6 +173,13 @@ std::vector<DiscoveryServerAddress> parse_discovery_servers(const std::string& l
   }
   if (out.empty()) throw bad(list, "names no server");
   return out;
+}
+
+DiscoveryServerAddress parse_discovery_server_listen_address(const std::string& value, const std::string& what) {
+  const auto servers = parse_discovery_servers(value, what);
+  if (servers.size() != 1 || servers[0].id != 0)
+    throw DdsError(fmt::format("{} '{}': a server listens on one ip:port", what, value));
+  return servers[0];
 }
 
 std::string participant_profile_for_transport(const std::string& transport) {
@@ -477,10 +483,9 @@ std::string apply_discovery(dds::DomainParticipantQos& qos, const DdsOptions& op
   if (servers.empty())
     throw DdsError(fmt::format("discovery {} needs a server (DdsOptions::discovery_servers or ${})", mode,
                                kDiscoveryServerEnv));
-  const auto list = parse_discovery_servers(servers, what);
+  const auto list = mode == "server" ? std::vector{parse_discovery_server_listen_address(servers, what)}
+                                      : parse_discovery_servers(servers, what);
   if (mode == "server") {
-    if (list.size() != 1 || list[0].id != 0)
-      throw DdsError(fmt::format("discovery server '{}': a server listens on one ip:port", servers));
     config.discoveryProtocol = frtps::DiscoveryProtocol_t::SERVER;
     rtps::get_server_client_default_guidPrefix(0, qos.wire_protocol().prefix);
     // Its clients send to this locator. Only a unicast locator is given, so Fast DDS adds no

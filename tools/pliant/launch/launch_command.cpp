@@ -204,8 +204,9 @@ int run_launch(int argc, char** argv) {
   std::vector<std::string> rec_env;
   for (char** e = environ; e && *e; ++e) rec_env.emplace_back(*e);
   if (!options.discovery_server.empty()) {
-    const auto servers = pliant::runtime::parse_discovery_servers(options.discovery_server, "--discovery-server");
-    rec_env.push_back(std::string(pliant::runtime::kDiscoveryServerEnv) + "=" + servers.front().str());
+    const auto server =
+        pliant::runtime::parse_discovery_server_listen_address(options.discovery_server, "--discovery-server");
+    rec_env.push_back(std::string(pliant::runtime::kDiscoveryServerEnv) + "=" + server.str());
   }
   std::vector<char*> rec_envp;
   for (auto& e : rec_env) rec_envp.push_back(e.data());

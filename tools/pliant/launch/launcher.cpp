@@ -69,10 +69,7 @@ bool LaunchOptions::IsValid(std::string* why) const {
   if (extra_readers < 0) return bad(fmt::format("extra readers {}: must be >= 0", extra_readers));
   if (!discovery_server.empty()) {
     try {
-      const auto servers = runtime::parse_discovery_servers(discovery_server, "--discovery-server");
-      if (servers.size() != 1 || servers[0].id != 0)
-        return bad(fmt::format("--discovery-server '{}': the launcher hosts one server, give one ip:port",
-                               discovery_server));
+      runtime::parse_discovery_server_listen_address(discovery_server, "--discovery-server");
     } catch (const std::exception& e) {
       return bad(e.what());
     }
@@ -357,7 +354,7 @@ struct Launcher::Impl {
   /// LaunchOptions::discovery_server with its port ("127.0.0.1" -> "127.0.0.1:11811"), as
   /// the children get it in ROS_DISCOVERY_SERVER.
   std::string server_address() const {
-    return runtime::parse_discovery_servers(opt.discovery_server, "--discovery-server").front().str();
+    return runtime::parse_discovery_server_listen_address(opt.discovery_server, "--discovery-server").str();
   }
   LaunchOptions opt;
   std::FILE* out;

@@ -138,6 +138,9 @@ struct DiscoveryServerAddress {
 /// (";127.0.0.1:11812" names server 1). Throws DdsError naming `what`, the value and the bad
 /// entry (a host name, a port outside 1..65535, no server at all).
 std::vector<DiscoveryServerAddress> parse_discovery_servers(const std::string& list, const std::string& what);
+/// The one address a discovery server listens on ("ip[:port]", server id 0), as
+/// parse_discovery_servers reads it; throws DdsError naming `what` for anything else.
+DiscoveryServerAddress parse_discovery_server_listen_address(const std::string& value, const std::string& what);
 
 /// The participant profile of a transport choice: "shm+udp" -> "pliant_participant",
 /// "shm" -> "pliant_participant_shm", "udp" -> "pliant_participant_udp"; empty for any other.
