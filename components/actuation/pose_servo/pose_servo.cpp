@@ -4,7 +4,6 @@
 #include <cmath>
 #include <iterator>
 #include <stdexcept>
-#include <vector>
 
 namespace pliant::pose_servo {
 
@@ -94,20 +93,24 @@ Eigen::Vector3d CommandHistory::position(double t) const {
 }
 
 Eigen::Vector3d CommandHistory::mean(double a, double b, double now) const {
-  // p is piecewise linear in t: integrate it exactly between the segment boundaries.
-  std::vector<double> cuts{a};
-  for (const Segment& s : seg_)
-    if (s.t > a && s.t < std::min(b, now)) cuts.push_back(s.t);
-  if (now > a && now < b) cuts.push_back(now);
-  cuts.push_back(b);
+  // p is piecewise linear in t, with its breaks at the segments' starts: the trapezoid rule
+  // over those pieces is exact. After `now` the integrand, p(now) - p(now), is zero.
+  const double hi = std::min(b, now);
+  if (!(hi > a)) return Eigen::Vector3d::Zero();
   // Relative to p(now): a window over which nothing was commanded sums exact zeros.
   const Eigen::Vector3d p_now = position(now);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-    const double t0 = cuts[k], t1 = cuts[k + 1];
-    if (t1 <= t0) continue;
-    sum += 0.5 * ((position(std::min(t0, now)) - p_now) + (position(std::min(t1, now)) - p_now)) * (t1 - t0);
+  double t0 = a;
+  Eigen::Vector3d f0 = position(a) - p_now;
+  for (const Segment& s : seg_) {
+    if (s.t <= t0) continue;
+    if (s.t >= hi) break;
+    const Eigen::Vector3d f1 = s.p - p_now;  // position(s.t) is s.p
+    sum += 0.5 * (f0 + f1) * (s.t - t0);
+    t0 = s.t;
+    f0 = f1;
   }
+  sum += 0.5 * (f0 + (position(hi) - p_now)) * (hi - t0);
   return sum / (b - a);
 }
 
