@@ -19,11 +19,12 @@ void ServoOptions::validate() const {
     throw std::invalid_argument("ServoOptions: max_linear_acceleration must be >= 0");
   if (!std::isfinite(resume_position) || (resume_position != 0.0 && resume_position < stop_position))
     throw std::invalid_argument("ServoOptions: resume_position must be 0 or >= stop_position");
+  if (!(settle_time >= 0.0) || !std::isfinite(settle_time)) throw std::invalid_argument("ServoOptions: settle_time must be >= 0");
 }
 
 ServoCommand servo_update(const Eigen::Vector3d& cp, const Eigen::Quaterniond& cq, const Eigen::Vector3d& tp,
                           const Eigen::Quaterniond& tq, const Eigen::Quaterniond& base_R_object, bool valid,
-                          const ServoOptions& o, bool was_within) {
+                          const ServoOptions& o, bool was_within, double stopped_for) {
   ServoCommand c;
   const bool finite = cp.allFinite() && tp.allFinite() && cq.coeffs().allFinite() && tq.coeffs().allFinite() &&
                       base_R_object.coeffs().allFinite() && cq.norm() > 0.5 && tq.norm() > 0.5;
@@ -37,8 +38,9 @@ ServoCommand servo_update(const Eigen::Vector3d& cp, const Eigen::Quaterniond& c
   const Eigen::AngleAxisd aa(d);
   c.error.tail<3>() = aa.angle() * aa.axis();
   const double band = was_within && o.resume_position > 0.0 ? o.resume_position : o.stop_position;
-  c.within_tolerance = (c.error.head<3>().array().abs() <= band).all() &&
-                       (c.error.tail<3>().array().abs() <= o.stop_angle).all();
+  c.within_tolerance = (was_within && stopped_for < o.settle_time) ||
+                       ((c.error.head<3>().array().abs() <= band).all() &&
+                        (c.error.tail<3>().array().abs() <= o.stop_angle).all());
   if (c.within_tolerance) return c;
   c.twist_object = o.gain.cwiseProduct(c.error);
   for (int i = 0; i < 6; ++i) {

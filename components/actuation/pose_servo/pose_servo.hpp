@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include <deque>
+#include <limits>
 #include <string>
 
 namespace pliant::pose_servo {
@@ -29,6 +30,10 @@ struct ServoOptions {
   /// >= stop_position; 0: stop_position, no hysteresis). A noisy estimate at the band's edge
   /// otherwise starts and stops the arm at the noise's rate.
   double resume_position = 0.0;
+  /// Once stopped, the stop is kept this long whatever the error (s; 0: off), and only then is
+  /// the resume band checked. The blind-FEM estimate catches up with a stop over the force
+  /// average's window: a resume decided on it before then chatters.
+  double settle_time = 0.0;
   /// Acceleration limit per linear axis (m/s^2; 0: none): the commanded velocity changes by at
   /// most this per second. The 4.3 kg hand's inertia is in the wrist sensor's reading; a step in
   /// velocity is a force spike the payload compensation has to remove sample for sample.
@@ -48,11 +53,14 @@ struct ServoCommand {
 
 /// One control update. `current` / `target`: poses in the object frame; `base_R_object`: the
 /// object frame's orientation in the arm's base frame. `valid` false or any non-finite input
-/// gives a zero twist with holding = true.
+/// gives a zero twist with holding = true. `was_within_tolerance`: the previous update stopped,
+/// `stopped_for` s ago (the stop is kept while stopped_for < options.settle_time; then the
+/// resume band decides).
 ServoCommand servo_update(const Eigen::Vector3d& current_position, const Eigen::Quaterniond& current_orientation,
                           const Eigen::Vector3d& target_position, const Eigen::Quaterniond& target_orientation,
                           const Eigen::Quaterniond& base_R_object, bool valid, const ServoOptions& options,
-                          bool was_within_tolerance = false);
+                          bool was_within_tolerance = false,
+                          double stopped_for = std::numeric_limits<double>::infinity());
 
 /// Rate limit of `desired` against the previous command `previous` over `dt` s (object-frame
 /// twist, options.max_linear_acceleration on the linear part; 0: `desired` unchanged). A holding

@@ -12,7 +12,8 @@
 // logged on the change, until a healthy state arrives. Optional (off by default): `lag_window`
 // adds the motion the servo commanded that the force average behind the estimate cannot show yet
 // (CommandHistory, a Smith predictor on the pose's stamp), `max_acceleration` rate-limits the
-// twist, `settle_time` keeps a stop before the resume band applies. Wiring contract:
+// twist, `settle_time` keeps a stop before the resume band applies (all three in ServoOptions /
+// CommandHistory, pose_servo.hpp). Wiring contract:
 // docs/blind_fem.md.
 #include <cmath>
 #include <optional>
@@ -93,6 +94,7 @@ class PoseServoComponent : public runtime::Component {
     options_.stop_angle = *stop_angle_ * M_PI / 180.0;
     options_.resume_position = *resume_position_;
     options_.max_linear_acceleration = *max_acceleration_;
+    options_.settle_time = *settle_time_;
     if (*lag_window_ > 0.0) history_.emplace(*lag_window_, std::max(5.0, 2.0 * *lag_window_));
     try {
       options_.validate();
@@ -150,13 +152,8 @@ class PoseServoComponent : public runtime::Component {
     }
     const bool nonphysical = estimator_->has_sample() && !estimator_->latest().healthy();
     const bool stop = stop_engaged() || nonphysical;
-    ServoCommand want = servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_, was_within_);
-    if (was_within_ && !want.holding && !want.within_tolerance && now - within_since_ < *settle_time_) {
-      want.twist_object.setZero();
-      want.twist_base.setZero();
-      want.saturated = false;
-      want.within_tolerance = true;
-    }
+    const ServoCommand want =
+        servo_update(cp, cq, tp, tq, base_, fresh && !stop, options_, was_within_, now - within_since_);
     const ServoCommand c = limit_acceleration(want, last_twist_, 1.0 / *rate_, base_, options_);
     if (c.within_tolerance && !was_within_) within_since_ = now;
     was_within_ = c.within_tolerance;

@@ -96,6 +96,28 @@ TEST(PoseServo, ResumeBandHoldsTheStopUntilTheErrorLeavesIt) {
   o.resume_position = 0.001;
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
+
+TEST(PoseServo, SettleTimeKeepsAStopBeforeTheResumeBandDecides) {
+  ServoOptions o;
+  o.stop_position = 0.001;
+  o.resume_position = 0.003;
+  o.settle_time = 1.2;
+  // 4 mm is outside the resume band: moving, it servos; stopped 0.5 s ago, the stop is kept
+  // (zero twist, the error still reported); stopped 1.2 s ago, the band decides and it servos.
+  EXPECT_FALSE(servo_update({0, 0, 0}, I, {0, 0, 0.004}, I, I, true, o, false, 0.5).within_tolerance);
+  const ServoCommand kept = servo_update({0, 0, 0}, I, {0, 0, 0.004}, I, I, true, o, true, 0.5);
+  EXPECT_TRUE(kept.within_tolerance);
+  EXPECT_EQ(kept.twist_object, Vector6::Zero());
+  EXPECT_EQ(kept.twist_base, Vector6::Zero());
+  EXPECT_DOUBLE_EQ(kept.error(2), 0.004);
+  const ServoCommand resumed = servo_update({0, 0, 0}, I, {0, 0, 0.004}, I, I, true, o, true, 1.2);
+  EXPECT_FALSE(resumed.within_tolerance);
+  EXPECT_DOUBLE_EQ(resumed.twist_object(2), 0.25 * 0.004);
+  // Invalid input still holds at once, settling or not.
+  EXPECT_TRUE(servo_update({0, 0, 0}, I, {0, 0, 0.004}, I, I, false, o, true, 0.5).holding);
+  o.settle_time = -1.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
 }  // namespace
 }  // namespace pliant::pose_servo
 
