@@ -11,11 +11,13 @@
 // (FemMeshState.healthy false: fem_deformation refused a step and holds its last good state),
 // logged on the change, until a healthy state arrives. Optional (off by default): `lag_window`
 // adds the motion the servo commanded that the force average behind the estimate cannot show yet
-// (CommandHistory, a Smith predictor on the pose's stamp), `max_acceleration` rate-limits the
+// (CommandHistory, a Smith predictor on the pose's stamp; `lag_window_samples` gives the window in the
+// observer's own samples), `max_acceleration` rate-limits the
 // twist, `settle_time` keeps a stop before the resume band applies (all three in ServoOptions /
 // CommandHistory, pose_servo.hpp). Wiring contract:
 // docs/blind_fem.md.
 #include <cmath>
+#include <cstdint>
 #include <optional>
 
 // The Eigen-using library header first (see curvature_fit_component.cpp).
@@ -72,6 +74,15 @@ class PoseServoComponent : public runtime::Component {
                                     "0: off (the seed's servo)")
                       .range(0.0, 10.0)
                       .unit("s");
+    lag_window_samples_ = declare_parameter("lag_window_samples", 0,
+                                            "the same window in the force observer's samples (wire it to the arg "
+                                            "that sets force_observer's window, so the two cannot disagree): "
+                                            "lag_window = lag_window_samples / force_rate; 0: lag_window decides")
+                              .range(0, 1000000);
+    force_rate_ = declare_parameter("force_rate", 500.0, "rate of the force samples lag_window_samples counts (the "
+                                                         "Net F/T stream)")
+                      .range(1.0, 100000.0)
+                      .unit("Hz");
     settle_time_ = declare_parameter("settle_time", 0.0,
                                      "once within tolerance, stay stopped this long before the resume band is "
                                      "checked (the estimate catches up with a stop over the force average's window; "
@@ -95,7 +106,11 @@ class PoseServoComponent : public runtime::Component {
     options_.resume_position = *resume_position_;
     options_.max_linear_acceleration = *max_acceleration_;
     options_.settle_time = *settle_time_;
-    if (*lag_window_ > 0.0) history_.emplace(*lag_window_, std::max(5.0, 2.0 * *lag_window_));
+    PLIANT_THROW_UNLESS(*lag_window_ == 0.0 || *lag_window_samples_ == 0, runtime::ConfigureError,
+                        "lag_window ({} s) and lag_window_samples ({}) both given: set one", *lag_window_,
+                        *lag_window_samples_);
+    const double lag_window = *lag_window_samples_ > 0 ? *lag_window_samples_ / *force_rate_ : *lag_window_;
+    if (lag_window > 0.0) history_.emplace(lag_window, std::max(5.0, 2.0 * lag_window));
     try {
       options_.validate();
     } catch (const std::exception& e) {
@@ -186,8 +201,9 @@ class PoseServoComponent : public runtime::Component {
   runtime::Param<std::vector<double>> gain_, target_offset_, target_offset_mm_, base_R_object_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();
   runtime::Param<bool> wait_for_pose_;
+  runtime::Param<std::int64_t> lag_window_samples_;
   runtime::Param<double> max_linear_, max_angular_, stop_position_, stop_angle_, input_timeout_, rate_, resume_position_,
-      lag_window_, max_acceleration_, settle_time_;
+      lag_window_, force_rate_, max_acceleration_, settle_time_;
   double within_since_ = 0.0;
   std::optional<CommandHistory> history_;
   Vector6 last_twist_ = Vector6::Zero();

@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "pliant/idl/blind_fem_traits.hpp"
 #include "pliant/idl/common_traits.hpp"
@@ -134,6 +137,46 @@ TEST(PoseServoComponent, SettleTimeKeepsAStopBeforeTheResumeBandIsChecked) {
   h.step(0.01);
   tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
   EXPECT_NEAR(tw.back().twist().linear().z(), 0.25 * 0.008, 1e-9);
+}
+
+// The z twist after 0.3 s of servoing on a rest pose stamped at 0 (the estimate lags the
+// commanded motion), with the given lag parameters.
+double twist_z_after_servoing(const std::vector<std::pair<std::string, std::string>>& lag) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = {{"target_offset", "0 0 0.02"}};
+  o.params.insert(o.params.end(), lag.begin(), lag.end());
+  rt::testing::ComponentHarness h(o, make_pose_servo);
+  h.activate();
+  for (int i = 0; i < 30; ++i) {
+    h.inject("pose", pose(0.41, 0.03, 0.06));
+    h.step(0.01);
+  }
+  const auto tw = h.outputs<common::TwistStamped>("ee_cmd_vel");
+  return tw.empty() ? std::nan("") : tw.back().twist().linear().z();
+}
+
+TEST(PoseServoComponent, LagWindowInTheObserversSamplesIsTheSameWindow) {
+  const double none = twist_z_after_servoing({});
+  const double seconds = twist_z_after_servoing({{"lag_window", "0.5"}});
+  const double samples = twist_z_after_servoing({{"lag_window_samples", "250"}, {"force_rate", "500"}});
+  EXPECT_NEAR(none, 0.25 * 0.02, 1e-12);  // no lag compensation: the full error
+  // Compensated: the servo counts the motion it commanded that the estimate cannot show yet.
+  EXPECT_LT(seconds, none - 1e-5);
+  EXPECT_EQ(samples, seconds);
+  EXPECT_NE(twist_z_after_servoing({{"lag_window_samples", "500"}, {"force_rate", "500"}}), seconds);
+}
+
+TEST(PoseServoComponent, RefusesBothLagWindows) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = {{"lag_window", "1.0"}, {"lag_window_samples", "500"}};
+  rt::testing::ComponentHarness h(o, make_pose_servo);
+  EXPECT_THROW(h.configure(), rt::ConfigureError);
 }
 
 TEST(PoseServoComponent, RefusesANonUnitBaseQuaternion) {
