@@ -5,7 +5,8 @@
 // other controller. planner = optimisation: computed-torque PD to c(sigma_i) (+ Delta v when
 // robust = on); planner = estimation: the ch. IV sigma^ estimator with J_S^+ from sigma_i.
 // Either way G^ comes from its own arm's momentum observer (its encoders, its own torques).
-// Safety: a stale (older than max_age), malformed or non-finite encoder frame, missing
+// Safety: a stale (older than max_age) or early (stamped more than max_age ahead of this
+// controller's clock), malformed or non-finite encoder frame, missing
 // targets, or an engaged stop give zero torque with held = true, counted and logged.
 // Library: shape_control.hpp. docs/dough.md.
 #include <cmath>
@@ -89,8 +90,9 @@ class ShapeControllerComponent : public runtime::Component {
   }
 
   void on_finalize() override {
-    log().info("finalized: {} commands, {} held (stale {}, invalid {}, no targets {}, stop {}), {} saturated", commands_,
-               held_, stale_, invalid_, waiting_, stopped_, saturated_);
+    log().info("finalized: {} commands, {} held (stale {}, ahead of the clock {}, invalid {}, no targets {}, stop {}), {} "
+               "saturated",
+               commands_, held_, stale_, ahead_, invalid_, waiting_, stopped_, saturated_);
   }
 
   void write(const Eigen::Vector2d& tau, bool held, const ControlOutput* out) {
@@ -131,7 +133,12 @@ class ShapeControllerComponent : public runtime::Component {
     const Eigen::Vector2d q(e.positions()[2 * i], e.positions()[2 * i + 1]);
     const Eigen::Vector2d qd(e.velocities()[2 * i], e.velocities()[2 * i + 1]);
     if (!q.allFinite() || !qd.allFinite()) return hold(&invalid_, "non-finite encoder values");
-    if (now_s() - 1e-9 * static_cast<double>(e.header().stamp_ns()) > *max_age_) return hold(&stale_, "encoder frame too old");
+    const double age = now_s() - 1e-9 * static_cast<double>(e.header().stamp_ns());
+    if (age > *max_age_) return hold(&stale_, "encoder frame too old");
+    // A frame from this controller's future: its clock has not joined the run's yet (a process
+    // respawned into a lockstep run holds sim time 0 until its first grant), so the time since
+    // the last command, the observer's step and the command's stamp would all be wrong.
+    if (age < -*max_age_) return hold(&ahead_, "encoder frame stamped ahead of this controller's clock");
     if (!targets_->has_sample()) return hold(&waiting_, "no contact targets yet");
     const auto& t = targets_->latest();
     if (t.sigma().size() <= i || t.points().size() <= i) return hold(&invalid_, "the targets have no entry for this arm");
@@ -162,7 +169,7 @@ class ShapeControllerComponent : public runtime::Component {
   std::unique_ptr<contact_planner::TargetCurve> curve_;
   bool estimating_ = false, holding_stale_ = false;
   double sigma_ = 0.0, last_t_ = 0.0;
-  std::uint64_t commands_ = 0, held_ = 0, stale_ = 0, invalid_ = 0, waiting_ = 0, stopped_ = 0, saturated_ = 0;
+  std::uint64_t commands_ = 0, held_ = 0, stale_ = 0, ahead_ = 0, invalid_ = 0, waiting_ = 0, stopped_ = 0, saturated_ = 0;
 };
 
 /// The component as the executable and the container construct it.

@@ -84,6 +84,26 @@ TEST(ShapeControllerComponent, DrivesItsOwnArmAndHoldsOnBadInput) {
   EXPECT_EQ(held, static_cast<int>(out.size()) - 2);
 }
 
+// A controller respawned into a lockstep run holds sim time 0 until its first grant, while the
+// bench's frames carry the run's time: such a frame is held, not driven with the wrong dt and a
+// command stamped in the past.
+TEST(ShapeControllerComponent, HoldsOnAFrameStampedAheadOfItsClock) {
+  rt::testing::HarnessOptions o;
+  o.params = {{"arms", std::to_string(kArms)}, {"index", std::to_string(kIndex)}, {"max_age", "0.05"}};
+  rt::testing::ComponentHarness h(o, [] { return pliant::shape_controller::make_shape_controller(); });
+  h.activate();
+  h.inject("targets", targets());
+  h.inject("encoders", frame(h.now_ns() + 3'000'000'000));  // the run's 3 s against our 0 s
+  h.inject("encoders", frame(h.now_ns() + 40'000'000));     // 40 ms ahead: within max_age, driven
+  const auto out = h.outputs<ArmTorqueCommand>("torque");
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_TRUE(out[0].held());
+  EXPECT_EQ(out[0].shoulder(), 0.0);
+  EXPECT_EQ(out[0].elbow(), 0.0);
+  EXPECT_FALSE(out[1].held());
+  EXPECT_GT(std::hypot(out[1].shoulder(), out[1].elbow()), 1e-3);
+}
+
 TEST(ShapeControllerComponent, RefusesAnIndexOutsideTheRig) {
   rt::testing::HarnessOptions o;
   o.params = {{"arms", "12"}, {"index", "12"}};
