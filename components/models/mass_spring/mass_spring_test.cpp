@@ -3,6 +3,8 @@
 // static condensation against a long dynamic run.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <random>
 
@@ -67,6 +69,91 @@ TEST(Mesh, EllipseAndPolygonBoundaries) {
   EXPECT_THROW(ms::Boundary::Polygon({{0.05, 0}, {-0.05, 0.01}, {0, 0.05}}), std::invalid_argument);
   EXPECT_THROW(ms::make_ring_mesh(sq, {}), std::invalid_argument);
   EXPECT_THROW(ms::make_ring_mesh(sq, {8, 4}), std::invalid_argument);
+}
+
+TEST(Mesh, MirrorTriangulationIsAchiralWithTheZippersCounts) {
+  // The dough bench's rings (145 masses, 72 boundary nodes). The zipper leans one way: no
+  // radial line through a boundary node is a mirror axis. The mid-angle rule maps its element
+  // set onto itself in every radial line at a multiple of 15 deg (the lines that map each
+  // ring onto itself: ring 12's nodes every 30 deg, its edge midpoints at 15 + 30 k) and in
+  // none other, with the same nodes, counts and boundary.
+  const std::vector<int> rings{12, 24, 36, 72};
+  const auto circle = ms::Boundary::Circle(0.04);
+  const ms::Mesh z = ms::make_ring_mesh(circle, rings);
+  const ms::Mesh s = ms::make_ring_mesh(circle, rings, ms::RingTriangulation::kMirror);
+  EXPECT_EQ(s.node_count(), 145);
+  EXPECT_EQ(s.element_count(), z.element_count());
+  EXPECT_EQ(s.triangles.size(), z.triangles.size());
+  EXPECT_EQ(s.node_count() - s.element_count() + static_cast<int>(s.triangles.size()), 1);
+  ASSERT_EQ(s.boundary_nodes.size(), 72u);
+  for (std::size_t k = 0; k < s.nodes.size(); ++k) EXPECT_EQ(s.nodes[k], z.nodes[k]);
+  EXPECT_EQ(s.boundary_nodes, z.boundary_nodes);
+  for (const auto& t : s.triangles) EXPECT_GT(cross(s.nodes[t[1]] - s.nodes[t[0]], s.nodes[t[2]] - s.nodes[t[0]]), 0.0);
+  EXPECT_NEAR(mesh_area(s), mesh_area(z), 1e-15);
+  int zipper_mirror_axes = 0;
+  for (int j = 0; j < 72; ++j) {  // the radial lines through the boundary nodes, 5 deg apart
+    const double axis = 2 * M_PI * j / 72;
+    const int us = ms::mirror_unmatched_elements(s, axis), uz = ms::mirror_unmatched_elements(z, axis);
+    if (j % 3 == 0) EXPECT_EQ(us, 0) << "axis " << 5 * j << " deg";
+    else EXPECT_GT(us, 0) << "axis " << 5 * j << " deg";
+    EXPECT_GT(uz, 0) << "axis " << 5 * j << " deg";
+    zipper_mirror_axes += uz == 0;
+  }
+  EXPECT_EQ(zipper_mirror_axes, 0);
+  // Every contact count that divides 72 still lands on nodes, and the whole ring set is
+  // symmetric about the x axis for each of them (the contacts at 2 pi i / n map onto contacts).
+  for (int n : {12, 18, 24, 36, 72}) EXPECT_EQ(72 % n, 0);
+  // A band with ties (rings 36, 36: every quad is one) cut alternately: symmetric about every
+  // node's radial line (even count), the zipper about none.
+  const ms::Mesh st = ms::make_ring_mesh(circle, {36, 36, 72}, ms::RingTriangulation::kMirror);
+  const ms::Mesh zt = ms::make_ring_mesh(circle, {36, 36, 72});
+  EXPECT_EQ(st.element_count(), zt.element_count());
+  for (int j = 0; j < 36; ++j) {
+    EXPECT_EQ(ms::mirror_unmatched_elements(st, 2 * M_PI * j / 36), 0) << "axis " << 10 * j << " deg";
+    EXPECT_GT(ms::mirror_unmatched_elements(zt, 2 * M_PI * j / 36), 0) << "axis " << 10 * j << " deg";
+  }
+  // uniform_rings(3, 24) = 24, 48, 72 (1:2 and 2:3 bands, no ties): symmetric about 0 and 7.5 deg.
+  const ms::Mesh su = ms::make_ring_mesh(circle, ms::uniform_rings(3, 24), ms::RingTriangulation::kMirror);
+  EXPECT_EQ(ms::mirror_unmatched_elements(su, 0.0), 0);
+  EXPECT_EQ(ms::mirror_unmatched_elements(su, M_PI / 24), 0);
+  // The check itself: a mesh is no mirror of itself about a line that maps no ring onto itself.
+  EXPECT_GT(ms::mirror_unmatched_elements(s, 0.01), s.element_count() / 2);
+}
+
+TEST(Mesh, ZipperShearsUnderARadialLoadAndTheMirrorMeshDoesNot) {
+  // The handedness as a response: a radial force on one boundary node of a linear elastic
+  // disc (k 460 N/m, a 1 N/m table tie), the rest in static equilibrium. The tangential
+  // displacement per radial one, C_tr / C_rr in the node's polar frame: the zipper shears
+  // every node the same way by ~9 % (clockwise); the mirror mesh not at all on its mirror axes
+  // and by < 0.5 % off them, with both signs, summing to zero over the ring.
+  auto shear = [](ms::RingTriangulation t, std::vector<double>* out) {
+    ms::ElementParams p;
+    p.k = 460.0;
+    p.c = 0.0;
+    ms::NetworkOptions o;
+    o.ground_stiffness = 1.0;
+    const ms::Network net(ms::make_ring_mesh(ms::Boundary::Circle(0.04), {12, 24, 36, 72}, t), {0.006}, {p}, o);
+    for (int j = 0; j < 72; ++j) {
+      ms::MaterialPoint mp;
+      mp.nodes = {net.mesh().boundary_nodes[j], 0, 0};
+      const double a = 2 * M_PI * j / 72;
+      Eigen::Matrix2d r;
+      r << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+      const Eigen::Matrix2d c = (r.transpose() * net.point_stiffness(mp) * r).inverse();
+      out->push_back(c(1, 0) / c(0, 0));
+    }
+  };
+  std::vector<double> z, m;
+  shear(ms::RingTriangulation::kZipper, &z);
+  shear(ms::RingTriangulation::kMirror, &m);
+  double sum_m = 0;
+  for (int j = 0; j < 72; ++j) {
+    EXPECT_LT(z[j], -0.085) << "node " << j;
+    EXPECT_GT(z[j], -0.100) << "node " << j;
+    EXPECT_LT(std::abs(m[j]), j % 3 == 0 ? 1e-9 : 0.005) << "node " << j;
+    sum_m += m[j];
+  }
+  EXPECT_LT(std::abs(sum_m), 1e-9);
 }
 
 TEST(Mesh, LocateAndBoundaryPoints) {

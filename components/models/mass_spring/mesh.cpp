@@ -30,7 +30,7 @@ std::vector<int> uniform_rings(int rings, int sectors) {
   return r;
 }
 
-Mesh make_ring_mesh(const Boundary& boundary, const std::vector<int>& ring_nodes) {
+Mesh make_ring_mesh(const Boundary& boundary, const std::vector<int>& ring_nodes, RingTriangulation triangulation) {
   if (ring_nodes.empty()) throw std::invalid_argument("make_ring_mesh: ring_nodes is empty");
   for (std::size_t k = 0; k < ring_nodes.size(); ++k) {
     if (ring_nodes[k] < 3)
@@ -57,10 +57,19 @@ Mesh make_ring_mesh(const Boundary& boundary, const std::vector<int>& ring_nodes
   for (int k = 0; k + 1 < R; ++k) {
     const int n = ring_nodes[k], no = ring_nodes[k + 1];
     int i = 0, o = 0;  // advanced counts on the inner / outer ring
+    int ties = 0;      // kMirror: equal mid angles met so far in this band
     while (i < n || o < no) {
-      const double ti = static_cast<double>(i + 1) / n, to = static_cast<double>(o + 1) / no;
       const int a = first[k] + i % n, b = first[k + 1] + o % no;
-      if (o < no && (i >= n || to <= ti)) {
+      bool outer_first;
+      if (triangulation == RingTriangulation::kZipper) {
+        const double ti = static_cast<double>(i + 1) / n, to = static_cast<double>(o + 1) / no;
+        outer_first = to <= ti;
+      } else {
+        // Mid angles (2o + 1) / (2 no) against (2i + 1) / (2 n), compared exactly in integers.
+        const long lo = (2L * o + 1) * n, li = (2L * i + 1) * no;
+        outer_first = lo < li || (lo == li && ties++ % 2 == 0);
+      }
+      if (o < no && (i >= n || outer_first)) {
         m.triangles.push_back({a, b, first[k + 1] + (o + 1) % no});
         ++o;
       } else {
@@ -81,6 +90,29 @@ Mesh make_ring_mesh(const Boundary& boundary, const std::vector<int>& ring_nodes
   for (const auto& [p, q] : edges) m.elements.push_back({p, q});
   for (int j = 0; j < ring_nodes[R - 1]; ++j) m.boundary_nodes.push_back(first[R - 1] + j);
   return m;
+}
+
+int mirror_unmatched_elements(const Mesh& mesh, double axis, double tolerance) {
+  const Eigen::Vector2d u(std::cos(axis), std::sin(axis));
+  // The mirror node of each node (-1: none), by a search over the nodes (meshes of a few
+  // hundred nodes; this is a check, not a hot path).
+  std::vector<int> image(mesh.nodes.size(), -1);
+  for (std::size_t p = 0; p < mesh.nodes.size(); ++p) {
+    const Eigen::Vector2d r = 2.0 * mesh.nodes[p].dot(u) * u - mesh.nodes[p];
+    for (std::size_t q = 0; q < mesh.nodes.size(); ++q)
+      if ((mesh.nodes[q] - r).norm() <= tolerance) {
+        image[p] = static_cast<int>(q);
+        break;
+      }
+  }
+  std::set<std::pair<int, int>> edges;
+  for (const auto& e : mesh.elements) edges.insert({e[0], e[1]});
+  int unmatched = 0;
+  for (const auto& e : mesh.elements) {
+    const int p = image[e[0]], q = image[e[1]];
+    if (p < 0 || q < 0 || !edges.count({std::min(p, q), std::max(p, q)})) ++unmatched;
+  }
+  return unmatched;
 }
 
 MaterialPoint Mesh::locate(const Eigen::Vector2d& p) const {

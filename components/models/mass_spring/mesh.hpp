@@ -44,9 +44,33 @@ struct Mesh {
   MaterialPoint boundary_point(double theta) const;
 };
 
+/// How the band between two neighbouring rings is cut into triangles. Both walk the two rings
+/// anticlockwise from angle 0 and give each ring edge, in turn, one triangle whose apex is the
+/// other ring's current node; they differ in the order of the edges (README.md, "Mesh topology").
+enum class RingTriangulation {
+  /// Edges taken by their end angle, the outer one first on a tie. Chiral: the diagonals lean
+  /// one way (an inner node of a 1:2 band is joined to three outer nodes, all anticlockwise of
+  /// it), so no radial line is a mirror axis. The default (the internal-point benches' meshes).
+  kZipper,
+  /// Edges taken by their mid angle: the angular order of the midpoints reverses under
+  /// theta -> -theta, so the mesh is mirror symmetric about theta = 0 (and, by the rings'
+  /// rotational symmetry, about every radial line that maps each ring onto itself and carries
+  /// no tie). A tie (an inner and an outer edge with the same mid angle: a quad symmetric about
+  /// its own mid line, no triangle pair is) is cut alternately, the outer edge first on the
+  /// band's even ties: neighbouring tie quads are then mirror images about the radial line
+  /// between them (exact for an even number of ties per band).
+  kMirror,
+};
+
 /// Ring mesh of `boundary` with ring_nodes[k] nodes on ring k+1. Throws std::invalid_argument
 /// when ring_nodes is empty or a ring has fewer than 3 nodes or fewer than the ring inside it.
-Mesh make_ring_mesh(const Boundary& boundary, const std::vector<int>& ring_nodes);
+Mesh make_ring_mesh(const Boundary& boundary, const std::vector<int>& ring_nodes,
+                    RingTriangulation triangulation = RingTriangulation::kZipper);
+
+/// The mesh's handedness about the radial line at polar angle `axis` (rad): the number of
+/// elements whose mirror image in that line is not an element (an end without a node at its
+/// mirror position, within `tolerance` m, counts as unmatched). 0: the line is a mirror axis.
+int mirror_unmatched_elements(const Mesh& mesh, double axis, double tolerance = 1e-9);
 
 /// Ring counts k * sectors for k = 1..rings (rings >= 1, sectors >= 3).
 std::vector<int> uniform_rings(int rings, int sectors);
