@@ -27,6 +27,7 @@ PickPlaceRun run_pick_place(const PickPlaceOptions& po) {
   PickPlaceRun r;
   DoughSimOptions o;
   o.arms = 3;
+  o.triangulation = po.triangulation;
   o.gripper.closing_force = 0.87 * 9.81 / (3 * 1.6);  // M g / (3 mu) = 1.78 N
   DoughSim sim(o);
   // The arms as built (the bench's seed:=1 scatter).

@@ -24,6 +24,7 @@ struct PickPlaceOptions {
   double g_observer = 0.0;
   double duration = 10.0;   // s
   bool one_sample_delay = false;  // each torque acts one control period late (docs/dough.md "Clock")
+  mass_spring::RingTriangulation triangulation = DoughSimOptions{}.triangulation;  // the bench's mesh
 };
 
 struct PickPlaceRun {

@@ -71,7 +71,7 @@ mass_spring::Network make_dough_network(const DoughSimOptions& o) {
   no.velocity_tolerance = o.velocity_tolerance;
   no.max_newton_iterations = o.max_newton_iterations;
   no.chord_newton = o.chord_newton;
-  return mass_spring::Network(mass_spring::make_ring_mesh(mass_spring::Boundary::Circle(o.radius), o.rings),
+  return mass_spring::Network(mass_spring::make_ring_mesh(mass_spring::Boundary::Circle(o.radius), o.rings, o.triangulation),
                               {o.material.node_mass}, {e}, no);
 }
 

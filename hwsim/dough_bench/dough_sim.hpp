@@ -48,6 +48,9 @@ struct GripperOptions {
 struct DoughSimOptions {
   double radius = 0.04;                     // m, disc radius (diameter 0.08 m)
   std::vector<int> rings{12, 24, 36, 72};   // nodes per ring: 1 + 144 = 145 masses (docs/dough.md)
+  /// How the rings are joined (docs/dough.md, "Mesh handedness"): kZipper leans one way,
+  /// kMirror (on these rings) is symmetric about every radial line at a multiple of 15 deg.
+  mass_spring::RingTriangulation triangulation = mass_spring::RingTriangulation::kZipper;
   DoughMaterial material;
   int arms = 12;                            // n, must divide the boundary node count
   planar_arm::TwoLinkParams link;           // arm links (base pose is set per arm)

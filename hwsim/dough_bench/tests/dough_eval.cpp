@@ -50,11 +50,22 @@ double load_average() {
   return l;
 }
 
+// DOUGH_EVAL_MESH=zipper|mirror: the rings' triangulation (docs/dough.md, "Mesh handedness");
+// unset: the bench's.
+pliant::mass_spring::RingTriangulation eval_triangulation(pliant::mass_spring::RingTriangulation fallback) {
+  const char* m = std::getenv("DOUGH_EVAL_MESH");
+  if (!m) return fallback;
+  if (std::string(m) == "zipper") return pliant::mass_spring::RingTriangulation::kZipper;
+  if (std::string(m) == "mirror") return pliant::mass_spring::RingTriangulation::kMirror;
+  throw std::invalid_argument(std::string("DOUGH_EVAL_MESH: '") + m + "' is neither zipper nor mirror");
+}
+
 // The bench's physics alone (36 arms, 10 ms steps, a smooth torque pattern, no DDS) against
 // real time: the ">= 20x with 36 arms".
 double bench_speed() {
   DoughSimOptions o;
   o.arms = 36;
+  o.triangulation = eval_triangulation(o.triangulation);
   DoughSim sim(o);
   const double h = 0.01, T = 30.0;
   const double t0 = wall();
@@ -231,12 +242,19 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
       c = *end == ',' ? end + 1 : end;
     }
   }
+  o.triangulation = eval_triangulation(o.triangulation);
+  // DOUGH_EVAL_ELBOW=-1: every arm on the other elbow branch, the mirror image of the rig's arms
+  // (their elbow side is the rig's own handedness, beside the mesh's).
+  if (const char* e = std::getenv("DOUGH_EVAL_ELBOW")) o.elbow = std::atoi(e);
   DoughSim sim(o);
   // DOUGH_EVAL_SEED: the arms' mass scatter (default 1, as the bench's seed:=1).
   std::mt19937_64 rng(std::getenv("DOUGH_EVAL_SEED") ? std::strtoull(std::getenv("DOUGH_EVAL_SEED"), nullptr, 10) : 1);
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<double> f;
-  for (int i = 0; i < 2 * n; ++i) f.push_back(std::exp(0.05 * g(rng)));
+  // DOUGH_EVAL_MASS_SCATTER: the scatter's relative SD (default 0.05, the bench's; 0: identical
+  // arms, so that only the mesh and the arms' own elbow side can break the mirror symmetry).
+  const double scatter = std::getenv("DOUGH_EVAL_MASS_SCATTER") ? std::atof(std::getenv("DOUGH_EVAL_MASS_SCATTER")) : 0.05;
+  for (int i = 0; i < 2 * n; ++i) f.push_back(std::exp(scatter * g(rng)));
   sim.scale_link_masses(f);  // the arms as built, like the bench component
   const auto curve = cp::TargetCurve::Named(target, 0.05, 0.032, 0.05, "");
   std::vector<sc::ContactController> ctl;
@@ -254,7 +272,7 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   for (int i = 0; i < n; ++i) start.push_back(sim.contact_position(i));
   const auto plan = cp::plan_contacts(curve, start, po);
   for (int i = 0; i < n; ++i) {
-    ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / n, 0.04, 0.14, +1), co);
+    ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / n, 0.04, 0.14, o.elbow), co);
     pd.push_back(plan[i].point);
     if (est) ctl.back().start_estimation(&curve, plan[i].sigma);
   }
@@ -365,6 +383,37 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
     }
     std::printf("  area: contacts' polygon %+.4g m^2 against the target, free dough %+.4g m^2 against the chords, total %+.4g m^2\n",
                 poly - curve.area(), sim.area() - poly, r.area_signed);
+    // Mirror error about the x axis, a symmetry line of the targets and of the contacts'
+    // angles 2 pi i / n: boundary node j against the reflection of node -j (RMS, mm), over the
+    // contacts and over the free nodes, and the free nodes' error with the contacts' own
+    // asymmetry taken out (each free node against the reflection of its mirror node, both
+    // measured from the chord of their arc: what the free dough does between the contacts).
+    const auto& b = r.boundary;
+    const int nb = static_cast<int>(b.size()), stride = nb / n;
+    auto mirror = [](const Eigen::Vector2d& p) { return Eigen::Vector2d(p.x(), -p.y()); };
+    double ec = 0, ef = 0, ea = 0;
+    int mc = 0, mf = 0;
+    for (int j = 0; j < nb; ++j) {
+      const int jm = (nb - j) % nb;
+      const double e2 = (b[j] - mirror(b[jm])).squaredNorm();
+      if (j % stride == 0) { ec += e2; ++mc; continue; }
+      ef += e2;
+      ++mf;
+      // Node j sits on the arc from contact c0 to c1; its mirror on the arc from mirror(c1) to mirror(c0).
+      const int c0 = j / stride * stride, c1 = (c0 + stride) % nb;
+      const int m0 = (nb - c1) % nb, m1 = (nb - c0) % nb;  // the mirror arc, from m0 to m1 anticlockwise
+      auto local = [&](const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& q) {
+        const Eigen::Vector2d t = (q - a).normalized(), nrm(-t.y(), t.x());
+        return Eigen::Vector2d((p - a).dot(t), (p - a).dot(nrm));
+      };
+      // In each arc's chord frame, the mirror arc taken from the image of c0 (m1) to that of c1
+      // (m0): a symmetric pair has the same along-chord coordinate and opposite normal ones.
+      const Eigen::Vector2d lj = local(b[j], b[c0], b[c1]);
+      const Eigen::Vector2d lm = local(b[jm], b[m1], b[m0]);
+      ea += (lj - Eigen::Vector2d(lm.x(), -lm.y())).squaredNorm();
+    }
+    std::printf("  mirror (x axis): contacts %.4f mm, free nodes %.4f mm, free nodes in their chords' frames %.4f mm\n",
+                std::sqrt(ec / mc) * 1e3, std::sqrt(ef / std::max(1, mf)) * 1e3, std::sqrt(ea / std::max(1, mf)) * 1e3);
   }
   // DOUGH_EVAL_CONTACTS=1: each contact's error at the end (radial / tangential to the target,
   // mm) and its target's parameter: where the residual sits.
@@ -389,6 +438,7 @@ struct PickPlace : pliant::hwsim::PickPlaceRun {
 
 PickPlace run_pick_place(bool shape_control, bool robust) {
   pliant::hwsim::PickPlaceOptions po;
+  po.triangulation = eval_triangulation(po.triangulation);
   po.shape_control = shape_control;
   po.robust = robust;
   if (const char* g = std::getenv("DOUGH_EVAL_G_OBSERVER")) po.g_observer = std::atof(g);  // as in run_case

@@ -104,6 +104,27 @@ TEST(DoughDisc, Has145MassesAnd72BoundaryNodes) {
   EXPECT_NEAR(sim.area(), M_PI * 0.04 * 0.04, 0.01 * M_PI * 0.04 * 0.04);  // 72-gon
 }
 
+TEST(DoughDisc, MeshTriangulationIsAnOptionTheBenchKeepsTheZipper) {
+  // docs/dough.md "Mesh handedness": the bench's mesh leans one way (no mirror axis), the
+  // kMirror option has the same masses, elements and boundary and maps onto itself about x.
+  namespace ms = pliant::mass_spring;
+  DoughSimOptions o;
+  EXPECT_EQ(o.triangulation, ms::RingTriangulation::kZipper);
+  const auto zipper = pliant::hwsim::make_dough_network(o);
+  o.triangulation = ms::RingTriangulation::kMirror;
+  const auto mirror = pliant::hwsim::make_dough_network(o);
+  EXPECT_EQ(mirror.mesh().node_count(), 145);
+  EXPECT_EQ(mirror.mesh().element_count(), zipper.mesh().element_count());
+  EXPECT_EQ(mirror.mesh().boundary_nodes, zipper.mesh().boundary_nodes);
+  EXPECT_EQ(ms::mirror_unmatched_elements(mirror.mesh(), 0.0), 0);
+  EXPECT_EQ(ms::mirror_unmatched_elements(zipper.mesh(), 0.0), 120);  // every band diagonal
+  for (int n : {12, 18, 24, 36}) {
+    o.arms = n;
+    DoughSim sim(o);
+    for (int i = 0; i < n; ++i) EXPECT_EQ(sim.contact_node(i), mirror.mesh().boundary_nodes[72 / n * i]);
+  }
+}
+
 TEST(DoughDisc, PerturbedPlantIsTask2) {
   const auto p = DoughMaterial::Perturbed();
   EXPECT_DOUBLE_EQ(p.node_mass, 0.0075);
