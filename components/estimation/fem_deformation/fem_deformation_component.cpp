@@ -102,6 +102,14 @@ class FemDeformationComponent : public runtime::Component {
         "pad_force_correction: the physical model's compliance per direction on the estimator's mesh, whose one "
         "effective E matches the bar's axis but locks more in bending); empty: the material_file's if it has one, "
         "else none");
+    torque_weight_ = declare_parameter(
+        "torque_weight", 0.0,
+        "grasp rigid, wrench_fit force, tare first: weight of the measured moment about the model's pad centroid "
+        "beside the force rows (rigid_grasp.hpp torque_weight): tells the straight from the swayed state of an axial "
+        "push past the pad's sway point; with a force correction C the measured torque gets the correction force's "
+        "moment at the span's mid-point (docs/blind_fem.md); 0: the force alone")
+                         .range(0.0, 1e4)
+                         .unit("1/m^2");
     rigid_gain_ = declare_parameter("rigid_gain", 1.0, "grasp rigid: quasi-Newton step fraction per sample").range(1e-3, 1.0);
     max_force_ = declare_parameter("max_force", 50.0, "wrenches with a larger force are refused (held)").range(0.01, 1e4).unit("N");
     max_displacement_ = declare_parameter("max_displacement", 0.1,
@@ -175,8 +183,11 @@ class FemDeformationComponent : public runtime::Component {
     PLIANT_THROW_UNLESS(g.allFinite(), runtime::ConfigureError, "gravity: non-finite value");
     PLIANT_THROW_UNLESS(*wrench_fit_ == "force" || (*grasp_ == "rigid" && *tare_ == "first"), runtime::ConfigureError,
                         "wrench_fit covariance needs grasp rigid and tare first");
+    PLIANT_THROW_UNLESS(*torque_weight_ == 0.0 || (*grasp_ == "rigid" && *wrench_fit_ == "force" && *tare_ == "first"),
+                        runtime::ConfigureError, "torque_weight needs grasp rigid, wrench_fit force and tare first");
     if (*grasp_ == "rigid") {
       RigidGraspOptions ro;
+      ro.torque_weight = *torque_weight_;
       ro.fem = o;
       ro.fem.gravity = g;
       ro.gain = *rigid_gain_;
@@ -272,11 +283,20 @@ class FemDeformationComponent : public runtime::Component {
           return refuse("wrench covariance not positive definite (wrench_fit covariance)");
         W = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
       }
+      const bool torque = *torque_weight_ > 0.0;
+      if (torque && !T.allFinite()) return refuse("non-finite torque (torque_weight)");
+      // The correction C maps the measured force to the one the model carries at the same pad
+      // translation; the model's pad moment at that translation then differs by the correction
+      // force's moment about the pad, with the span's lever (a guided beam's pad force acts at
+      // mid-span): that moment moves the measured torque to the model's scale, and the force it
+      // was measured with becomes C F.
+      const Eigen::Vector3d Tc = torque && corrected_ ? Eigen::Vector3d(T + rigid_->span_midpoint().cross(dF - F)) : T;
+      const Eigen::Vector3d Fc = torque && corrected_ ? dF : F;
       Eigen::Matrix<double, 6, 1> dW;
       dW << dF, T;
       try {
         for (std::int64_t k = 0; k < *substeps_ && why.empty(); ++k) {
-          const GraspStepHealth h = weighted ? rigid_->step(dW, W) : rigid_->step(dF);
+          const GraspStepHealth h = weighted ? rigid_->step(dW, W) : torque ? rigid_->step(dF, Tc, Fc) : rigid_->step(dF);
           if (!h.physical) why = h.reason;
         }
       } catch (const std::exception& e) {
@@ -372,7 +392,7 @@ class FemDeformationComponent : public runtime::Component {
   runtime::Param<std::vector<double>> gravity_, force_correction_;
   Eigen::Matrix3d correction_ = Eigen::Matrix3d::Identity();
   bool corrected_ = false;
-  runtime::Param<double> rigid_gain_;
+  runtime::Param<double> rigid_gain_, torque_weight_;
   std::unique_ptr<RigidGraspModel> rigid_;
   Eigen::Vector3d tare_force_ = Eigen::Vector3d::Zero(), tare_torque_ = Eigen::Vector3d::Zero();
   bool tared_ = false;

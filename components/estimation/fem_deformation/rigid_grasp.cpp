@@ -21,6 +21,8 @@ void RigidGraspOptions::validate() const {
   if (tangent_relax_iterations < 1) throw std::invalid_argument("RigidGraspOptions: tangent_relax_iterations must be >= 1");
   if (!(regularisation >= 0.0 && std::isfinite(regularisation)))
     throw std::invalid_argument("RigidGraspOptions: regularisation must be >= 0");
+  if (!(torque_weight >= 0.0 && std::isfinite(torque_weight)))
+    throw std::invalid_argument("RigidGraspOptions: torque_weight must be >= 0 1/m^2");
   if (!(max_displacement > 0.0)) throw std::invalid_argument("RigidGraspOptions: max_displacement must be > 0 m");
   if (!(max_residual > 0.0)) throw std::invalid_argument("RigidGraspOptions: max_residual must be > 0 N");
   if (!(residual_fraction >= 0.0 && std::isfinite(residual_fraction)))
@@ -86,6 +88,15 @@ void RigidGraspModel::solve_rest() {
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(K0_.determinant() > 0.0))
     throw std::runtime_error("RigidGraspModel: pad stiffness at rest is not positive definite");
   K0_inv_ = K0_.inverse();
+  {
+    Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
+    for (int i : pad_) c0 += object_.mesh.nodes[i] / static_cast<double>(pad_.size());
+    Eigen::Vector3d clamp = Eigen::Vector3d::Zero();
+    for (int i : object_.fixed_nodes) clamp += object_.mesh.nodes[i] / static_cast<double>(object_.fixed_nodes.size());
+    span_midpoint_ = 0.5 * (clamp + c0);
+    for (int a = 0; a < 3; ++a)
+      J0_.col(a) = K6_.col(a).tail<3>() - c0.cross(Eigen::Vector3d(K6_.col(a).head<3>()));
+  }
   rest_wrench_ = static_at(Eigen::Vector3d::Zero());
   rest_force_ = rest_wrench_.head<3>();
   q_rest_ = fem_->positions();
@@ -102,28 +113,43 @@ void RigidGraspModel::reset() {
   u_.setZero();
   model_force_.setZero();
   K_ = K0_;
+  J_ = J0_;
+  torque_residual_.setZero();
   u_tangent_.setZero();
   residual_streak_ = 0;
   q_good_ = q_rest_;
   u_good_.setZero();
 }
 
+Eigen::Vector3d RigidGraspModel::pad_centroid() const {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i : pad_) c += fem_->position(i);
+  return c / static_cast<double>(pad_.size());
+}
+
 void RigidGraspModel::refresh_tangent() {
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(fem_->dof_count());
   fem_->relax_static(zero, options_.tangent_relax_iterations);
-  const Eigen::Vector3d r0 = reaction();
+  const Eigen::Matrix<double, 6, 1> r0 = reaction_wrench();
+  const Eigen::Vector3d c = pad_centroid();
   const Eigen::VectorXd base = fem_->positions();
   const double h = options_.tangent_probe;
-  Eigen::Matrix3d K;
+  Eigen::Matrix3d K, J;
   for (int a = 0; a < 3; ++a) {
     fem_->set_state(base, zero);
     place_pad(u_ + h * Eigen::Vector3d::Unit(a));
     fem_->relax_static(zero, options_.tangent_relax_iterations);
-    K.col(a) = (reaction() - r0) / h;
+    const Eigen::Matrix<double, 6, 1> d = (reaction_wrench() - r0) / h;
+    K.col(a) = d.head<3>();
+    // The same pad moves give the moment about the (fixed) current pad centroid.
+    J.col(a) = d.tail<3>() - c.cross(Eigen::Vector3d(d.head<3>()));
   }
   fem_->set_state(base, zero);
   place_pad(u_);
-  if (K.allFinite()) K_ = K;
+  if (K.allFinite() && J.allFinite()) {
+    K_ = K;
+    J_ = J;
+  }
   u_tangent_ = u_;
   ++refreshes_;
 }
@@ -156,6 +182,27 @@ GraspStepHealth RigidGraspModel::check(double residual, double force_norm) {
   return h;
 }
 
+GraspStepHealth RigidGraspModel::advance(Eigen::Vector3d du, double residual, double force_norm) {
+  const double n = du.norm();
+  if (n > options_.max_step) du *= options_.max_step / n;
+  u_ += du;
+  place_pad(u_);
+  try {
+    fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
+  } catch (const std::runtime_error& e) {
+    GraspStepHealth h;
+    h.physical = false;
+    h.residual = residual;
+    h.displacement = u_.norm();
+    h.reason = e.what();
+    fem_->set_state(q_good_, Eigen::VectorXd::Zero(fem_->dof_count()));
+    u_ = u_good_;
+    place_pad(u_);
+    return h;
+  }
+  return check(residual, force_norm);
+}
+
 GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change) {
   if (!force_change.allFinite()) throw std::invalid_argument("RigidGraspModel::step: non-finite force");
   model_force_ = reaction() - rest_force_;
@@ -172,24 +219,30 @@ GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change) {
   } else {
     du = options_.gain * (K0_inv_ * r);
   }
-  const double n = du.norm();
-  if (n > options_.max_step) du *= options_.max_step / n;
-  u_ += du;
-  place_pad(u_);
-  try {
-    fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
-  } catch (const std::runtime_error& e) {
-    GraspStepHealth h;
-    h.physical = false;
-    h.residual = r.norm();
-    h.displacement = u_.norm();
-    h.reason = e.what();
-    fem_->set_state(q_good_, Eigen::VectorXd::Zero(fem_->dof_count()));
-    u_ = u_good_;
-    place_pad(u_);
-    return h;
-  }
-  return check(r.norm(), force_change.norm());
+  return advance(du, r.norm(), force_change.norm());
+}
+
+GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change, const Eigen::Vector3d& torque_change,
+                                      const Eigen::Vector3d& measured_force_change) {
+  if (!force_change.allFinite() || !torque_change.allFinite() || !measured_force_change.allFinite())
+    throw std::invalid_argument("RigidGraspModel::step: non-finite force or torque");
+  if (options_.torque_weight == 0.0) return step(force_change);
+  if (options_.tangent_refresh > 0.0 && (u_ - u_tangent_).norm() >= options_.tangent_refresh) refresh_tangent();
+  const Eigen::Matrix<double, 6, 1> w = reaction_wrench() - rest_wrench_;
+  model_force_ = w.head<3>();
+  const Eigen::Vector3d r = force_change - model_force_;
+  // About the current pad centroid: the tare's terms cancel between measurement and model, and
+  // a force residual (noise, the correction C) does not reach the moment through the lever.
+  const Eigen::Vector3d c = pad_centroid();
+  torque_residual_ = (torque_change - w.tail<3>()) - c.cross(Eigen::Vector3d(measured_force_change - model_force_));
+  const Eigen::Matrix3d& K = options_.tangent_refresh > 0.0 ? K_ : K0_;
+  const Eigen::Matrix3d& J = options_.tangent_refresh > 0.0 ? J_ : J0_;
+  const Eigen::Vector3d D = K0_.diagonal();
+  const double tw = options_.torque_weight;
+  const Eigen::Matrix3d H = K.transpose() * K + tw * J.transpose() * J +
+                            options_.regularisation * D.cwiseAbs2().asDiagonal().toDenseMatrix();
+  const Eigen::Vector3d du = options_.gain * H.ldlt().solve(K.transpose() * r + tw * J.transpose() * torque_residual_);
+  return advance(du, r.norm(), force_change.norm());
 }
 
 GraspStepHealth RigidGraspModel::step(const Eigen::Matrix<double, 6, 1>& wrench_change,

@@ -56,6 +56,18 @@ struct RigidGraspOptions {
   double tangent_probe = 5e-4;     // m, forward-difference step of the refreshed tangent
   int tangent_relax_iterations = 4;
   double regularisation = 1e-2;    // mu, relative to diag(K0)^2 (0: Newton)
+  // Torque rows of step(force, torque, measured_force) (0: that step is step(force)). Past the
+  // held pad's sway point a compressed bar has a straight and a swayed state of nearly the same
+  // force; the swayed one carries a pad moment the straight one does not. The measured moment
+  // about the model's current pad centroid c (the torque about c, so a force residual does not
+  // reach it through the 0.5 m lever to the origin) enters the LM step as rows weighted by
+  // torque_weight (N^2 / (N*m)^2 = 1/m^2) with their own tangent J = dM_c/du, taken with K:
+  //   du = (K^T K + w J^T J + mu D^2)^-1 (K^T r_F + w J^T r_M).
+  // Where K has lost an eigenvalue (the sway) the moment decides; along the bar's axis (44 N/m)
+  // it moves nothing; in bending (~0.5 N*m/m of moment against 1.7 N/m of force on the soft
+  // bar) w ~ 10 makes it a second measurement of about the force's weight, as the sensor's noise
+  // says it is (docs/blind_fem.md "The measured moment tells the straight from the swayed state").
+  double torque_weight = 0.0;      // 1/m^2
   // Health of a step (a non-physical result is refused: the last good state is restored and
   // the step reports why): inverted elements (det F <= 0), |u| above max_displacement, a
   // non-finite mesh, or a force residual |dF - model| above max(max_residual, residual_fraction
@@ -92,6 +104,16 @@ class RigidGraspModel {
   /// Throws std::invalid_argument for a non-finite force (state unchanged). A non-physical
   /// result (GraspStepHealth) is refused: the state stays the last good one.
   GraspStepHealth step(const Eigen::Vector3d& force_change);
+  /// One sample with the torque as a tie-breaker (options.torque_weight): `force_change` as for
+  /// step(force) (the force the model is to carry, e.g. after the pad force correction);
+  /// `torque_change` (N*m, object frame) the measured torque about the object frame's origin
+  /// minus the tare, and `measured_force_change` (N) the measured force minus the tare that
+  /// torque was measured with (before any correction): the moment about the model's pad
+  /// centroid c is torque_change - c x measured_force_change (tare terms cancel in the residual).
+  /// The step and its health as step(force); torque_weight 0 makes it step(force). Throws
+  /// std::invalid_argument for a non-finite input (state unchanged).
+  GraspStepHealth step(const Eigen::Vector3d& force_change, const Eigen::Vector3d& torque_change,
+                       const Eigen::Vector3d& measured_force_change);
   /// One sample on the whole wrench: `wrench_change` = [force (N); torque about the object
   /// frame's origin (N*m)] minus the tare, object frame; `weight` (6x6, symmetric positive
   /// semi-definite, e.g. the inverse of the wrench's covariance) weighs the residuals: the step
@@ -116,7 +138,15 @@ class RigidGraspModel {
   /// The tangent step(force) currently uses (N/m): K0 until the first refresh.
   const Eigen::Matrix3d& tangent() const { return K_; }
   int tangent_refreshes() const { return refreshes_; }
+  /// The torque rows' tangent (N*m/m): d(moment about the pad centroid)/du, taken with tangent().
+  const Eigen::Matrix3d& torque_tangent() const { return J_; }
+  /// Moment residual of the last torque-aware step (N*m, about the pad centroid).
+  const Eigen::Vector3d& torque_residual() const { return torque_residual_; }
   const std::vector<int>& pad() const { return pad_; }
+  /// Midpoint between the clamped nodes' centroid and the pad's centroid at rest (m): where a
+  /// held span's lateral pad force acts on its pad moment (a guided beam: M_pad = (m - c) x F),
+  /// the lever of a force correction's moment (the component's torque with a force correction C).
+  const Eigen::Vector3d& span_midpoint() const { return span_midpoint_; }
 
  private:
   void solve_rest();
@@ -125,6 +155,8 @@ class RigidGraspModel {
   void place_pad(const Eigen::Vector3d& u);
   void refresh_tangent();
   GraspStepHealth check(double residual, double force_norm);
+  GraspStepHealth advance(Eigen::Vector3d du, double residual, double force_norm);
+  Eigen::Vector3d pad_centroid() const;
 
   BoxObject object_;
   RigidGraspOptions options_;
@@ -137,6 +169,8 @@ class RigidGraspModel {
   Eigen::Matrix<double, 6, 3> K6_ = Eigen::Matrix<double, 6, 3>::Zero();
   Eigen::Matrix<double, 6, 1> rest_wrench_ = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix3d K_ = Eigen::Matrix3d::Zero();  // step(force)'s tangent
+  Eigen::Matrix3d J0_ = Eigen::Matrix3d::Zero(), J_ = Eigen::Matrix3d::Zero();  // d M_c / du (rest, current)
+  Eigen::Vector3d torque_residual_ = Eigen::Vector3d::Zero(), span_midpoint_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d u_tangent_ = Eigen::Vector3d::Zero();  // u where K_ was taken
   int refreshes_ = 0, residual_streak_ = 0;
   Eigen::VectorXd q_good_;

@@ -170,6 +170,28 @@ TEST(FemDeformationComponent, WrenchLoadCarriesTheTorque) {
   EXPECT_LT(std::abs(qp.w()), 1.0 - 1e-6);
 }
 
+TEST(FemDeformationComponent, TorqueWeightNeedsTheRigidTaredForceStepAndRefusesANonFiniteTorque) {
+  rt::testing::ComponentHarness seed(options({{"torque_weight", "10"}}), make_fem_deformation);
+  EXPECT_THROW(seed.configure(), rt::ConfigureError);  // the seed's free grasp has no pad moment
+  rt::testing::ComponentHarness untared(options({{"grasp", "rigid"}, {"torque_weight", "10"}}), make_fem_deformation);
+  EXPECT_THROW(untared.configure(), rt::ConfigureError);
+  rt::testing::ComponentHarness h(options({{"grasp", "rigid"}, {"tare", "first"}, {"torque_weight", "10"},
+                                           {"youngs_modulus", "9000"}, {"publish_every", "1"}}),
+                                  make_fem_deformation);
+  h.activate();
+  h.inject("contact_wrench", wrench(0.0, 0.0));  // the tare
+  for (int k = 0; k < 30; ++k) h.inject("contact_wrench", wrench(0.0, 0.01));
+  auto poses = h.outputs<common::PoseStamped>("pose");
+  ASSERT_EQ(poses.size(), 31u);
+  EXPECT_GT(poses.back().pose().position().z() - poses.front().pose().position().z(), 1e-3);
+  sensing::ContactWrench bad = wrench(0.0, 0.01);
+  bad.wrench().torque().y(std::nan(""));
+  h.inject("contact_wrench", bad);
+  EXPECT_EQ(h.outputs<common::PoseStamped>("pose").size(), 31u);  // refused, no step
+  h.inject("contact_wrench", wrench(0.0, 0.01));
+  EXPECT_EQ(h.outputs<estimation::FemMeshState>("mesh").back().held(), 1u);  // counted
+}
+
 TEST(FemDeformationComponent, MissingMeshFailsConfigure) {
   rt::testing::ComponentHarness h(options({{"mesh_prefix", "/nonexistent/bar"}}), make_fem_deformation);
   EXPECT_THROW(h.configure(), rt::ConfigureError);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -107,8 +108,8 @@ TEST(RigidGrasp, BadInput) {
 
 // The change of the static wrench [F; T about the origin] the hand applies with the pad held at
 // u against the pad held at rest (the bar under gravity, as on the rig).
-Eigen::Matrix<double, 6, 1> held_wrench_change(const Eigen::Vector3d& u) {
-  const BoxObject bar = make_bar(1);
+Eigen::Matrix<double, 6, 1> held_wrench_change(const Eigen::Vector3d& u, int refine = 1) {
+  const BoxObject bar = make_bar(refine);
   std::vector<int> held = bar.fixed_nodes, pad = grasp_pad(bar);
   held.insert(held.end(), pad.begin(), pad.end());
   FemOptions o;
@@ -287,6 +288,95 @@ TEST(CorotationalFem, InvertedElementsAreCounted) {
   q(3 * top + 2) -= 0.07;  // a top corner pushed through the layer below it (spacing 0.03 m)
   EXPECT_GT(fem.inverted_elements(q), 0);
   EXPECT_THROW(fem.inverted_elements(Eigen::VectorXd::Zero(3)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pliant::fem
+
+
+namespace pliant::fem {
+namespace {
+
+// Pose 6 of the seed's bar (pushed 15 mm into the clamp, lowered 30 mm): past the held pad's
+// sway point (~0.45 N; the push is ~0.5 N here). The "truth" is the finer mesh (make_bar(2),
+// softer in bending: linear tets lock less), its force mapped to the estimator's mesh by the
+// rest secant correction C = K_est K_fine^-1 (the calibration's pad_force_correction), plus
+// 2 mN of sensor noise per axis; the torque is the fine mesh's own, uncorrected. The force alone
+// ends in the swayed state (y 16 mm, the chain's poses 4 and 6: 15-40 mm); with the moment
+// about the pad as a tie-breaker the estimate stays straight.
+struct FineBar {
+  Eigen::Matrix3d C;
+  Eigen::Matrix<double, 6, 1> wrench;  // [F; T about the origin] of the fine mesh held at u
+};
+
+FineBar fine_bar_at(const Eigen::Vector3d& u) {
+  RigidGraspModel a(make_bar(1), soft(), options(true)), b(make_bar(2), soft(), options(true));
+  return {a.pad_stiffness() * b.pad_stiffness().inverse(), held_wrench_change(u, 2)};
+}
+
+Eigen::Vector3d track(const FineBar& truth, double torque_weight, bool use_torque = true) {
+  RigidGraspOptions o = options(true);
+  o.torque_weight = torque_weight;
+  RigidGraspModel m(make_bar(1), soft(), o);
+  std::srand(7);
+  int refused = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double s = std::min(1.0, k / 250.0);  // ramp as the arm's step, then hold
+    const Eigen::Vector3d F = s * truth.wrench.head<3>() + 2e-3 * Eigen::Vector3d::Random();
+    const Eigen::Vector3d T = s * truth.wrench.tail<3>();
+    refused += (use_torque ? m.step(truth.C * F, T, F) : m.step(Eigen::Vector3d(truth.C * F))).physical ? 0 : 1;
+  }
+  EXPECT_EQ(refused, 0);
+  return m.pad_displacement();
+}
+
+constexpr double kTorqueWeight = 10.0;  // 1/m^2, foam_sensing.xml's (docs/blind_fem.md)
+
+TEST(RigidGrasp, MomentTellsTheStraightAxialPushFromTheSwayedState) {
+  const Eigen::Vector3d u_true(-0.015, 0.0, -0.03);
+  const FineBar truth = fine_bar_at(u_true);
+  const Eigen::Vector3d f = track(truth, 0.0, false), t = track(truth, kTorqueWeight);
+  std::printf("pose 6 on the fine mesh: force alone (%.2f, %.2f, %.2f) mm, with the moment (%.2f, %.2f, %.2f) mm\n",
+              1e3 * f.x(), 1e3 * f.y(), 1e3 * f.z(), 1e3 * t.x(), 1e3 * t.y(), 1e3 * t.z());
+  // torque_weight 0 is the force step, bit for bit.
+  RigidGraspModel a(make_bar(1), soft(), options(true)), b(make_bar(1), soft(), options(true));
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector3d F = k / 50.0 * truth.wrench.head<3>();
+    a.step(F);
+    b.step(F, Eigen::Vector3d(truth.wrench.tail<3>()), F);
+  }
+  EXPECT_EQ(a.pad_displacement(), b.pad_displacement());
+  EXPECT_GT(std::abs(f.y()), 0.008);  // swayed: measured 16.3 mm
+  EXPECT_LT(std::abs(t.y()), 0.0025);  // straight: measured 1.7 mm
+  EXPECT_LT((t - u_true).norm(), 0.5 * (f - u_true).norm());  // measured 2.1 against 16.5 mm
+}
+
+TEST(RigidGrasp, MomentDoesNotMoveADirectionTheForceDecides) {
+  // The estimator's own mesh held at a pull and at a bend (no sway), its measured pad moment off
+  // by 20 % (the model's moment is not exact) and by a 2 mN*m offset (the torque channels' drift
+  // over ~400 s). The axial pull (44 N/m) is the force's: the moment may not move it. In bending
+  // (1.7 N/m against ~0.5 N*m/m of moment) the weight makes the moment a second measurement
+  // beside the force, as its noise says it is (docs/blind_fem.md): a wrong moment moves the
+  // bend by a bounded part of what it claims (measured 2.7 mm of 30).
+  const Eigen::Vector3d pull(0.015, 0.0, 0.0), bend(0.0, 0.0, 0.03);
+  for (const Eigen::Vector3d& u_true : {pull, bend}) {
+    const Eigen::Matrix<double, 6, 1> w = held_wrench_change(u_true);
+    RigidGraspOptions o = options(true);
+    o.torque_weight = kTorqueWeight;
+    RigidGraspModel m(make_bar(1), soft(), o);
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int i : m.pad()) c += m.fem().position(i) / static_cast<double>(m.pad().size());
+    c += u_true;
+    const Eigen::Vector3d F = w.head<3>();
+    const Eigen::Vector3d M = Eigen::Vector3d(w.tail<3>()) - c.cross(F);
+    const Eigen::Vector3d T = c.cross(F) + M / 1.2 + Eigen::Vector3d(0.002, -0.002, 0.002);
+    for (int k = 0; k < 400; ++k) m.step(F, T, F);
+    const Eigen::Vector3d e = m.pad_displacement() - u_true;
+    std::printf("held at (%.0f, %.0f, %.0f) mm, moment off: pad error (%.3f, %.3f, %.3f) mm, moment residual %.2f mN*m\n",
+                1e3 * u_true.x(), 1e3 * u_true.y(), 1e3 * u_true.z(), 1e3 * e.x(), 1e3 * e.y(), 1e3 * e.z(),
+                1e3 * m.torque_residual().norm());
+    EXPECT_LT(e.norm(), u_true == pull ? 3e-4 : 3.5e-3);  // measured 0.14 / 2.72 mm
+  }
 }
 
 }  // namespace
