@@ -36,9 +36,9 @@
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50; 500 = 1 s against the servo's 4 s)"/>
   <arg name="still_hold" default="1.0" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off (1.0 = the ft_window: after the compensated approach the held average must not contain motion; 0.5 with the slow servo before: docs/blind_fem.md)"/>
-  <arg name="gain" default="1.5 1.5 1.5 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 without lag_window; 1.5 with it: the F/T offset random walk has ~2.5 s from the tare to the stop instead of ~4, and the stop is slow enough that the foam's creep after it is small (3: more creep, docs/blind_fem.md)"/>
+  <arg name="gain" default="1.5 1.5 1.5 0 0 0" doc="pose_servo: diagonal gain, 1/s (seed: 0.25; 0.75 without lag_compensation; 1.5 with it: the F/T offset random walk has ~2.5 s from the tare to the stop instead of ~4, and the stop is slow enough that the foam's creep after it is small (3: more creep, docs/blind_fem.md)"/>
   <arg name="max_linear" default="0.03" doc="pose_servo: linear speed limit per axis, m/s (seed 1.0; 0.03: a constant-speed start, then proportional)"/>
-  <arg name="lag_window" default="1.0" doc="pose_servo: the force observer's averaging window, s (= ft_window / 500 Hz: change both): the servo adds the motion it commanded that the average cannot show yet (Smith predictor, docs/blind_fem.md); 0: off"/>
+  <arg name="lag_compensation" default="true" doc="pose_servo: add the motion the servo commanded that the force observer's average (ft_window samples at 500 Hz, wired from the same arg) cannot show yet (Smith predictor, docs/blind_fem.md); false: off"/>
   <arg name="settle_time" default="1.2" doc="pose_servo: once within tolerance, stay stopped this long before the resume band applies, s; 0: off"/>
   <arg name="max_acceleration" default="0.2" doc="pose_servo: linear acceleration limit per axis, m/s^2; 0: none"/>
   <arg name="acceleration_source" default="kinematics" doc="force_observer: payload gravity/inertia from the arm kinematics (the wrist IMU's noise, 0.02 m/s^2 x 4.3 kg per sample, is the largest white term) | imu (seed)"/>
@@ -69,7 +69,8 @@
     <param name="target_offset_mm" value="$(arg target)"/>
     <param name="gain" value="$(arg gain)"/>
     <param name="max_linear" value="$(arg max_linear)"/>
-    <param name="lag_window" value="$(arg lag_window)"/>
+    <param name="lag_window_samples" value="$(arg ft_window)" if="$(arg lag_compensation)"/>
+    <param name="force_rate" value="500"/>
     <param name="max_acceleration" value="$(arg max_acceleration)"/>
     <param name="settle_time" value="$(arg settle_time)"/>
     <param name="stop_position" value="$(arg stop_position)"/>

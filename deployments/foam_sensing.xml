@@ -33,6 +33,7 @@
   <arg name="rtf" default="10" doc="real-time factor target"/>
   <arg name="grasp" default="rigid" doc="fem_deformation: rigid (the hand's pad translates, docs/blind_fem.md) | force (the seed's free grasp nodes)"/>
   <arg name="gravity" default="0 0 -9.81" doc="fem_deformation: gravity in the object frame, m/s^2 (grasp rigid only)"/>
+  <arg name="torque_weight" default="10" doc="fem_deformation: weight of the measured moment about the pad beside the force, 1/m^2 (10: the soft bar's axial pushes, poses 4 and 6, are resolved; docs/blind_fem.md); 0: the force alone, needed with grasp:=force"/>
   <arg name="ft_window" default="500" doc="force_observer: moving-average window, samples (seed: 50)"/>
   <arg name="still_hold" default="1.5" doc="force_observer: hold the wrench once the arm is still this long (drift re-tared), s; 0: off"/>
   <arg name="offset" default="0 0.03 0.03" doc="grasp displacement, base frame, m (pose:=0 only)"/>

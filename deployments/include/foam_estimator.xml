@@ -16,6 +16,7 @@
   <arg name="gravity" default="0 0 0" doc="fem_deformation: gravity in the object frame, m/s^2 (the rig holds the object z up: 0 0 -9.81); grasp rigid only"/>
   <arg name="wrench_fit" default="force" doc="fem_deformation (grasp rigid): force (the force alone decides the pad translation) | covariance (force and torque weighted by the observer's covariance, with its drift model: foam_rig.xml force_drift)"/>
   <arg name="force_correction" default="" doc="fem_deformation (grasp rigid, wrench_fit force): 3x3 row-major C, the estimator solves for C F (the calibration's pad_force_correction, docs/blind_fem.md); empty: the material_file's, if any"/>
+  <arg name="torque_weight" default="0" doc="fem_deformation (grasp rigid, wrench_fit force, tare first): weight of the measured moment about the pad beside the force, 1/m^2 (it tells the bar's straight from its swayed state under an axial push, docs/blind_fem.md); 0: the force alone"/>
   <arg name="tare" default="first" doc="fem_deformation: first (the load the hand takes over from the rig at the grasp is the rest; the seed's e_zero) | none"/>
 
   <component name="fem" type="fem_deformation" after="bench">
@@ -29,6 +30,7 @@
     <param name="gravity" value="$(arg gravity)"/>
     <param name="wrench_fit" value="$(arg wrench_fit)"/>
     <param name="force_correction" value="$(arg force_correction)"/>
+    <param name="torque_weight" value="$(arg torque_weight)"/>
     <port name="contact_wrench" topic="foam/contact_wrench" qos="sensor"/>
     <port name="material" topic="foam/material" qos="latched" external="true"/>
     <port name="mesh" topic="foam/mesh" qos="sensor"/>
