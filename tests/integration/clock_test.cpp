@@ -12,7 +12,9 @@
 //  - a lockstep master alone at an rtf it cannot reach stops on SIGINT at once (domain 44);
 //  - a container member activated while the container's round is open runs it (domain 84);
 //  - a declared long-running activity holds the lockstep clock, bit for bit; a stopped
-//    process is still excluded (domain 85).
+//    process is still excluded (domain 85);
+//  - a follower killed mid-run and respawned handles nothing before its first grant: no stamp
+//    goes back (domain 9).
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -519,6 +521,36 @@ TEST(ClockFree, KilledMasterResumesFromTheFollowersTime) {
   // plus start-up, ~1-3 s wall at rtf 10): the gap in a's stamps is that downtime in sim
   // time, bounded here by 6 s wall of downtime.
   kill_master_mid_run("free", 7, 60.0);
+}
+
+// A follower (b, the relay) is killed (SIGKILL) once c has seen 4 s of sim time and respawned
+// after 6 s: the master waits for its answer up to runtime::lockstep::kTimeoutNs (5 s), then goes
+// on without it, so the new b joins a run under way. Its clock stands at 0 until its first grant,
+// while a's samples (stamped with the run's time) already reach it: it takes 1 s wall to
+// configure (clock_test_bc.xml), so its input has matched a's writer before it is active. Each input it handles, it relays
+// stamped with its own clock, so an input handled before its first grant would reach c stamped
+// 0 s: a stamp that goes back. The run completes (c's 2000 inputs) with no stamp back.
+TEST(ClockLockstep, KilledFollowerRejoinsAtTheRunsTime) {
+  const int domain = 9;
+  pliant::testing::TopicProbe<pliant::common::VectorStamped> c_in(domain, "clock_test/b_to_c", "reliable");
+  const auto l = pliant::testing::start_deployment(
+      kDeployment, {"domain:=" + std::to_string(domain), "rtf:=10", "expect:=2000", "b_respawn:=true",
+                  "b_respawn_delay:=6"},
+      90.0,
+      "follower_kill");
+  const auto mid = c_in.wait_for(
+      [](const pliant::common::VectorStamped& s, const SampleInfo&) { return s.header().stamp_ns() >= 4'000'000'000; },
+      40.0);
+  ASSERT_TRUE(mid.has_value()) << read_text_file(l.log_path);
+  const std::optional<pid_t> pid = started_pid(read_text_file(l.log_path), "b", 0);
+  ASSERT_TRUE(pid.has_value()) << read_text_file(l.log_path);
+  ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "b's pid " << *pid;
+  const Outcome o = pliant::testing::wait_deployment(l, 90.0);
+  std::printf("[follower_kill] exit %d, %.1f s wall; %g stamps back, max gap %.3f s sim\n", o.exit_code, o.wall_s,
+              o.at("backwards"), o.at("max_gap_s"));
+  ASSERT_TRUE(o.have_result && o.success) << o.tail();
+  EXPECT_TRUE(started_pid(o.log, "b", 1).has_value()) << "b was not respawned:\n" << o.tail();
+  EXPECT_EQ(o.at("backwards"), 0.0) << o.tail();
 }
 
 TEST(ClockTicks, LegacyProtocolStillRuns) {

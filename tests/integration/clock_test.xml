@@ -23,6 +23,8 @@
   <arg name="b_busy_wall_s" default="0" doc="that wait, wall s"/>
   <arg name="b_busy_marker" default="" doc="file b creates when the wait begins"/>
   <arg name="b_busy_declared_s" default="0" doc="&gt; 0: b's timer activity is declared long-running for this long, s"/>
+  <arg name="b_respawn" default="false" doc="the launcher respawns b when it dies (container:=false only)"/>
+  <arg name="b_respawn_delay" default="0.2" doc="b_respawn: the launcher's wait before it starts b again, s"/>
   <component name="a" type="clock_test_node" respawn="true" respawn_delay="0.2" max_retries="3">
     <param name="rate" value="$(arg a_rate)"/>
     <param name="gain" value="0.5"/>
@@ -44,6 +46,8 @@
     </include>
   </container>
   <include file="$(dirname)/clock_test_bc.xml" unless="$(arg container)">
+    <arg name="b_respawn" value="$(arg b_respawn)"/>
+    <arg name="b_respawn_delay" value="$(arg b_respawn_delay)"/>
     <arg name="b_rate" value="$(arg b_rate)"/>
     <arg name="c_rate" value="$(arg c_rate)"/>
     <arg name="expect" value="$(arg expect)"/>

@@ -13,7 +13,9 @@
   <arg name="b_busy_wall_s" default="0" doc="that wait, wall s"/>
   <arg name="b_busy_marker" default="" doc="file b creates when the wait begins"/>
   <arg name="b_busy_declared_s" default="0" doc="&gt; 0: b's timer activity is declared long-running for this long, s"/>
-  <component name="b" type="clock_test_node">
+  <arg name="b_respawn" default="false" doc="the launcher respawns b when it dies (a process of its own only)"/>
+  <arg name="b_respawn_delay" default="0.2" doc="b_respawn: the launcher's wait before it starts b again, s"/>
+  <component name="b" type="clock_test_node" unless="$(arg b_respawn)">
     <param name="rate" value="$(arg b_rate)"/>
     <param name="timer" value="false"/>
     <param name="relay" value="true"/>
@@ -22,6 +24,19 @@
     <param name="busy_wall_s" value="$(arg b_busy_wall_s)"/>
     <param name="busy_marker" value="$(arg b_busy_marker)"/>
     <param name="busy_declared_s" value="$(arg b_busy_declared_s)"/>
+    <port name="in" topic="clock_test/a_to_b"/>
+    <port name="out" topic="clock_test/b_to_c"/>
+  </component>
+  <!-- b respawned when it dies (clock_test.cpp ClockLockstep.KilledFollowerRejoinsAtTheRunsTime): a
+       container's components take the container's policy, so the attribute cannot be on the
+       declaration above. -->
+  <component name="b" type="clock_test_node" if="$(arg b_respawn)" respawn="true" respawn_delay="$(arg b_respawn_delay)" max_retries="3">
+    <param name="rate" value="$(arg b_rate)"/>
+    <!-- Its input matches and receives a's samples before it is active. -->
+    <param name="configure_wall_s" value="1.0"/>
+    <param name="timer" value="false"/>
+    <param name="relay" value="true"/>
+    <param name="gain" value="1.5"/>
     <port name="in" topic="clock_test/a_to_b"/>
     <port name="out" topic="clock_test/b_to_c"/>
   </component>

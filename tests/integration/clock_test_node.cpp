@@ -36,12 +36,17 @@ class ClockTestNode : public runtime::Component {
     busy_marker_ = declare_parameter("busy_marker", "", "file created when that wall-time wait begins (empty: none)");
     busy_declared_s_ = declare_parameter("busy_declared_s", 0.0, "> 0: the timer activity is declared long-running "
                                                                  "for this long (0: not declared)").min(0.0).unit("s");
+    configure_wall_s_ = declare_parameter("configure_wall_s", 0.0, "wall time on_configure takes (a slow start-up: its "
+                                                                   "inputs match and receive before it is active)")
+                            .range(0.0, 60.0)
+                            .unit("s");
     add_on_sample("trace", *in_, [this](const common::VectorStamped& s) { on_input(s); });
     add_periodic("tick", rate_, [this] { tick(); });
   }
 
  private:
   void on_configure() override {
+    std::this_thread::sleep_for(std::chrono::duration<double>(*configure_wall_s_));
     if (*busy_declared_s_ > 0) declare_long_running("tick", *busy_declared_s_);  // a bound from a parameter
     if (trace_file_->empty()) return;
     trace_.open(*trace_file_, std::ios::trunc);
@@ -111,7 +116,7 @@ class ClockTestNode : public runtime::Component {
 
   runtime::InputPort<common::VectorStamped>* in_;
   runtime::OutputPort<common::VectorStamped>* out_;
-  runtime::Param<double> rate_, gain_, busy_at_, busy_wall_s_, busy_declared_s_;
+  runtime::Param<double> rate_, gain_, busy_at_, busy_wall_s_, busy_declared_s_, configure_wall_s_;
   runtime::Param<std::string> busy_marker_;
   bool busy_done_ = false;
   runtime::Param<bool> timer_, relay_;

@@ -822,8 +822,21 @@ bool ComponentRunner::activate() {
     following_.store(true, std::memory_order_release);
   }
   // Samples that arrived before activation were taken without their callbacks (the executor
-  // keeps the newest); hand each port's newest to its callback now, or a latched input
-  // published before this activation (a target shape, a contact plan) would never arrive.
+  // keeps the newest); each port's newest goes to its callback, or a latched input published
+  // before this activation (a target shape, a contact plan) would never arrive. A lockstep
+  // follower hands them over in its first grant round instead: only then does its clock have
+  // the run's time. One respawned into a run under way stands at 0 until that grant, and a
+  // callback run now would take a sample stamped seconds ahead and write its answer stamped 0
+  // (clock_test.cpp ClockLockstep.KilledFollowerRejoinsAtTheRunsTime).
+  if (lockstep() && !options_.clock_master) {
+    held_inputs_due_ = true;
+    return true;
+  }
+  return deliver_held_inputs();
+}
+
+bool ComponentRunner::deliver_held_inputs() {
+  held_inputs_due_ = false;
   for (auto& port : component_->ports_) {
     if (port->direction() != PortDirection::kInput) continue;
     const bool ok = run_port_activity(*port, [&] {
@@ -1464,6 +1477,9 @@ void ComponentRunner::follow_lockstep() {
     clock_.advance_to(ns);
     detail::schedule_timers(component_->activities_, ns);
   }
+  // The samples held while inactive (activate()), at the run's time and inside a round, so the
+  // master waits for what their callbacks write; a failing callback leaves the state not active.
+  if (held_inputs_due_) deliver_held_inputs();
   const std::uint64_t delivered = run_grant_round(ns, true);
   if (state_ != LifecycleState::ACTIVE) {
     std::lock_guard<std::mutex> lock(grant_mutex_);

@@ -126,6 +126,8 @@ class ComponentRunner : public detail::ComponentHost {
   void update_output_gate();
   bool configure();
   bool activate();
+  /// Each input's sample held while inactive, to its callback; false when one failed (fail()).
+  bool deliver_held_inputs();
   void deactivate();
   void finalize();
   void fail(const std::string& what);
@@ -322,6 +324,7 @@ class ComponentRunner : public detail::ComponentHost {
   // Free master: the reference it publishes, and its own pace (execution.hpp).
   detail::FreeMasterPace free_pace_;
   bool free_reference_seen_ = false;  // executor: timers rescheduled at the first reference
+  bool held_inputs_due_ = false;      // a lockstep follower's held samples wait for its first grant
   std::atomic<bool> shutdown_requested_{false};
   std::atomic<int> signal_received_{0};
   std::string shutdown_reason_;

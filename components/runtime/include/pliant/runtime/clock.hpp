@@ -79,7 +79,10 @@
 // A respawned master resumes from the deployment's current time: the followers hold it (their
 // latched clock_done and their status carry their clock) and the new master starts from the
 // largest; in free mode the followers' clocks run on the last reference meanwhile, in lockstep
-// they stand at the last grant.
+// they stand at the last grant. A respawned lockstep follower joins at the run's time: its
+// clock moves to its first grant, and the samples it took before it was active (each input's
+// newest; a latched target, a sensor stream's last frame) reach their callbacks in that grant's
+// round, never at activation, when its clock still stands at 0 (integration/clock_test.cpp).
 
 #include <algorithm>
 #include <atomic>
