@@ -14,10 +14,13 @@ namespace {
 using Outcome = pliant::testing::DeploymentOutcome;
 }  // namespace
 
-// Measured (the deployment's rigid-grasp chain: grasp rigid, gravity, MA 500, still_hold 1.5 s;
-// Table 2 E): error x 3.5, y 0.2, z 2.2 mm, node_rms 1.8 mm for a 28.3 mm true displacement (49 s
-// wall). The seed's chain (grasp:=force ft_window:=50 still_hold:=0): 1.7 / 3.1 / 13.6 mm. The
-// z bound is the 5 mm goal.
+// Measured (the deployment's rigid-grasp chain: grasp rigid, gravity, MA 500, still_hold 1.5 s,
+// the measured moment about the pad at torque_weight 10; Table 2 E), 2026-12-21 22:40: error x
+// 3.39, y 0.21, z 2.86 mm, node_rms 2.23 mm for a 28.3 mm true displacement; the force alone
+// (torque_weight:=0) 3.46 / 0.16 / 2.13 mm, node_rms 1.98 mm. The seed's chain (grasp:=force
+// ft_window:=50 still_hold:=0 torque_weight:=0): 1.7 / 3.1 / 13.6 mm. The run is lockstep and
+// repeats to 1e-4 mm here; the bounds leave ~10 % for another machine's floating point (a
+// different vector width changes the sums) and stay below the 5 mm goal.
 TEST(FoamSensing, EstimatedGraspPoseTracksTheTruthOnTheSoftBar) {
   const Outcome o = pliant::testing::run_deployment(
       "foam_sensing.xml",
@@ -28,8 +31,8 @@ TEST(FoamSensing, EstimatedGraspPoseTracksTheTruthOnTheSoftBar) {
   ASSERT_TRUE(o.have_result) << o.tail();
   EXPECT_GT(o.at("displacement_mm"), 20.0) << o.tail();  // the grasp really moved (28 mm commanded)
   EXPECT_GT(o.at("samples"), 500.0);
-  EXPECT_LT(o.at("error_x_mm"), 6.0) << o.tail();
-  EXPECT_LT(o.at("error_y_mm"), 3.0) << o.tail();
-  EXPECT_LT(o.at("error_z_mm"), 5.0) << o.tail();
-  EXPECT_LT(o.at("node_rms_mm"), 4.0) << o.tail();
+  EXPECT_LT(o.at("error_x_mm"), 3.75) << o.tail();
+  EXPECT_LT(o.at("error_y_mm"), 0.4) << o.tail();
+  EXPECT_LT(o.at("error_z_mm"), 3.15) << o.tail();
+  EXPECT_LT(o.at("node_rms_mm"), 2.45) << o.tail();
 }
