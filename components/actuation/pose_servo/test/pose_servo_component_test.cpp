@@ -19,6 +19,16 @@ namespace {
 namespace rt = pliant::runtime;
 constexpr int kDomain = 92;  // issue 15: 91-93
 
+// The harness of one pose_servo instance on this test's domain with `params`.
+rt::testing::HarnessOptions servo_harness(std::vector<std::pair<std::string, std::string>> params) {
+  rt::testing::HarnessOptions o;
+  o.name = "servo";
+  o.type = "pose_servo";
+  o.domain = kDomain;
+  o.params = std::move(params);
+  return o;
+}
+
 common::PoseStamped pose(double x, double y, double z) {
   common::PoseStamped p;
   p.header().frame_id("object");
@@ -30,11 +40,8 @@ common::PoseStamped pose(double x, double y, double z) {
 }
 
 TEST(PoseServoComponent, ServoesHoldsWhenStaleOrNaNAndObeysStop) {
-  rt::testing::HarnessOptions o;
-  o.name = "servo";
-  o.type = "pose_servo";
-  o.domain = kDomain;
-  o.params = {{"target_offset", "0.04 0 -0.02"}, {"base_R_object", "0.70710678118654752 0 0 0.70710678118654752"}};
+  rt::testing::HarnessOptions o =
+      servo_harness({{"target_offset", "0.04 0 -0.02"}, {"base_R_object", "0.70710678118654752 0 0 0.70710678118654752"}});
   rt::testing::ComponentHarness h(o, make_pose_servo);
   h.activate();
   h.inject("pose", pose(0.41, 0.03, 0.06));  // the rest pose
@@ -75,11 +82,7 @@ TEST(PoseServoComponent, ServoesHoldsWhenStaleOrNaNAndObeysStop) {
 }
 
 TEST(PoseServoComponent, StopsWhileTheEstimatorSaysItsStateIsNonPhysical) {
-  rt::testing::HarnessOptions o;
-  o.name = "servo";
-  o.type = "pose_servo";
-  o.domain = kDomain;
-  o.params = {{"target_offset", "0.04 0 0"}};
+  rt::testing::HarnessOptions o = servo_harness({{"target_offset", "0.04 0 0"}});
   rt::testing::ComponentHarness h(o, make_pose_servo);
   h.activate();
   estimation::FemMeshState m;
@@ -109,11 +112,7 @@ TEST(PoseServoComponent, StopsWhileTheEstimatorSaysItsStateIsNonPhysical) {
 }
 
 TEST(PoseServoComponent, SettleTimeKeepsAStopBeforeTheResumeBandIsChecked) {
-  rt::testing::HarnessOptions o;
-  o.name = "servo";
-  o.type = "pose_servo";
-  o.domain = kDomain;
-  o.params = {{"target_offset", "0 0 0.02"}, {"settle_time", "1.0"}};
+  rt::testing::HarnessOptions o = servo_harness({{"target_offset", "0 0 0.02"}, {"settle_time", "1.0"}});
   rt::testing::ComponentHarness h(o, make_pose_servo);
   h.activate();
   h.inject("pose", pose(0.41, 0.03, 0.06));  // the rest pose: target z 0.08
@@ -142,11 +141,7 @@ TEST(PoseServoComponent, SettleTimeKeepsAStopBeforeTheResumeBandIsChecked) {
 // The z twist after 0.3 s of servoing on a rest pose stamped at 0 (the estimate lags the
 // commanded motion), with the given lag parameters.
 double twist_z_after_servoing(const std::vector<std::pair<std::string, std::string>>& lag) {
-  rt::testing::HarnessOptions o;
-  o.name = "servo";
-  o.type = "pose_servo";
-  o.domain = kDomain;
-  o.params = {{"target_offset", "0 0 0.02"}};
+  rt::testing::HarnessOptions o = servo_harness({{"target_offset", "0 0 0.02"}});
   o.params.insert(o.params.end(), lag.begin(), lag.end());
   rt::testing::ComponentHarness h(o, make_pose_servo);
   h.activate();
@@ -170,21 +165,13 @@ TEST(PoseServoComponent, LagWindowInTheObserversSamplesIsTheSameWindow) {
 }
 
 TEST(PoseServoComponent, RefusesBothLagWindows) {
-  rt::testing::HarnessOptions o;
-  o.name = "servo";
-  o.type = "pose_servo";
-  o.domain = kDomain;
-  o.params = {{"lag_window", "1.0"}, {"lag_window_samples", "500"}};
+  rt::testing::HarnessOptions o = servo_harness({{"lag_window", "1.0"}, {"lag_window_samples", "500"}});
   rt::testing::ComponentHarness h(o, make_pose_servo);
   EXPECT_THROW(h.configure(), rt::ConfigureError);
 }
 
 TEST(PoseServoComponent, RefusesANonUnitBaseQuaternion) {
-  rt::testing::HarnessOptions o;
-  o.name = "servo";
-  o.type = "pose_servo";
-  o.domain = kDomain;
-  o.params = {{"base_R_object", "1 1 0 0"}};
+  rt::testing::HarnessOptions o = servo_harness({{"base_R_object", "1 1 0 0"}});
   rt::testing::ComponentHarness h(o, make_pose_servo);
   EXPECT_THROW(h.configure(), rt::ConfigureError);
 }
