@@ -474,23 +474,31 @@ TEST(ClockFree, PacesAtTheRealTimeFactorWithAFewSamplesPerSecond) {
   EXPECT_EQ(o.at("backwards"), 0.0);
 }
 
+// Launches clock_test.xml on `domain` with `args`, kills `instance` (SIGKILL) once c has seen
+// 4 s of sim time, and waits for the end of the run (*out).
+void kill_when_c_reaches_4_s(const std::string& instance, int domain, std::vector<std::string> args,
+                             const std::string& tag, Outcome* out) {
+  pliant::testing::TopicProbe<pliant::common::VectorStamped> c_in(domain, "clock_test/b_to_c", "reliable");
+  args.insert(args.begin(), "domain:=" + std::to_string(domain));
+  const auto l = pliant::testing::start_deployment(kDeployment, args, 90.0, tag);
+  const auto mid = c_in.wait_for(
+      [](const pliant::common::VectorStamped& s, const SampleInfo&) { return s.header().stamp_ns() >= 4'000'000'000; },
+      40.0);
+  ASSERT_TRUE(mid.has_value()) << read_text_file(l.log_path);
+  const std::optional<pid_t> pid = started_pid(read_text_file(l.log_path), instance, 0);
+  ASSERT_TRUE(pid.has_value()) << read_text_file(l.log_path);
+  ASSERT_EQ(::kill(*pid, SIGKILL), 0) << instance << "'s pid " << *pid;
+  *out = pliant::testing::wait_deployment(l, 90.0);
+}
+
 // The master is killed (SIGKILL) once c has seen 4 s of sim time; the launcher respawns it.
 // The followers hold the deployment's time; the new master resumes there (a master that
 // restarted at t = 0 would make every stamp after it go back, and in lockstep freeze b and c
 // at their time). The run completes: c's 2000 inputs (40 s sim) arrive.
 void kill_master_mid_run(const std::string& mode, int domain, double max_gap_s) {
-  pliant::testing::TopicProbe<pliant::common::VectorStamped> c_in(domain, "clock_test/b_to_c", "reliable");
-  const auto l = pliant::testing::start_deployment(
-      kDeployment, {"domain:=" + std::to_string(domain), "mode:=" + mode, "rtf:=10", "expect:=2000"}, 90.0,
-      "master_kill_" + mode);
-  const auto mid = c_in.wait_for(
-      [](const pliant::common::VectorStamped& s, const SampleInfo&) { return s.header().stamp_ns() >= 4'000'000'000; },
-      40.0);
-  ASSERT_TRUE(mid.has_value()) << read_text_file(l.log_path);
-  const std::optional<pid_t> pid = started_pid(read_text_file(l.log_path), "a", 0);
-  ASSERT_TRUE(pid.has_value()) << read_text_file(l.log_path);
-  ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "a's pid " << *pid;
-  const Outcome o = pliant::testing::wait_deployment(l, 90.0);
+  Outcome o;
+  kill_when_c_reaches_4_s("a", domain, {"mode:=" + mode, "rtf:=10", "expect:=2000"}, "master_kill_" + mode, &o);
+  if (::testing::Test::HasFatalFailure()) return;
   std::printf("[master_kill %s] exit %d, %.1f s wall; max gap %.3f s sim, %g stamps back\n", mode.c_str(), o.exit_code,
               o.wall_s, o.at("max_gap_s"), o.at("backwards"));
   ASSERT_TRUE(o.have_result && o.success) << o.tail();
@@ -527,25 +535,14 @@ TEST(ClockFree, KilledMasterResumesFromTheFollowersTime) {
 // after 6 s: the master waits for its answer up to runtime::lockstep::kTimeoutNs (5 s), then goes
 // on without it, so the new b joins a run under way. Its clock stands at 0 until its first grant,
 // while a's samples (stamped with the run's time) already reach it: it takes 1 s wall to
-// configure (clock_test_bc.xml), so its input has matched a's writer before it is active. Each input it handles, it relays
-// stamped with its own clock, so an input handled before its first grant would reach c stamped
-// 0 s: a stamp that goes back. The run completes (c's 2000 inputs) with no stamp back.
+// configure (clock_test_bc.xml), so its input has matched a's writer before it is active. Each
+// input it handles, it relays stamped with its own clock, so an input handled before its first
+// grant would reach c stamped 0 s: a stamp that goes back. The run completes (c's 2000 inputs) with no stamp back.
 TEST(ClockLockstep, KilledFollowerRejoinsAtTheRunsTime) {
-  const int domain = 9;
-  pliant::testing::TopicProbe<pliant::common::VectorStamped> c_in(domain, "clock_test/b_to_c", "reliable");
-  const auto l = pliant::testing::start_deployment(
-      kDeployment, {"domain:=" + std::to_string(domain), "rtf:=10", "expect:=2000", "b_respawn:=true",
-                  "b_respawn_delay:=6"},
-      90.0,
-      "follower_kill");
-  const auto mid = c_in.wait_for(
-      [](const pliant::common::VectorStamped& s, const SampleInfo&) { return s.header().stamp_ns() >= 4'000'000'000; },
-      40.0);
-  ASSERT_TRUE(mid.has_value()) << read_text_file(l.log_path);
-  const std::optional<pid_t> pid = started_pid(read_text_file(l.log_path), "b", 0);
-  ASSERT_TRUE(pid.has_value()) << read_text_file(l.log_path);
-  ASSERT_EQ(::kill(*pid, SIGKILL), 0) << "b's pid " << *pid;
-  const Outcome o = pliant::testing::wait_deployment(l, 90.0);
+  Outcome o;
+  kill_when_c_reaches_4_s("b", 9, {"rtf:=10", "expect:=2000", "b_respawn:=true", "b_respawn_delay:=6"}, "follower_kill",
+                          &o);
+  if (HasFatalFailure()) return;
   std::printf("[follower_kill] exit %d, %.1f s wall; %g stamps back, max gap %.3f s sim\n", o.exit_code, o.wall_s,
               o.at("backwards"), o.at("max_gap_s"));
   ASSERT_TRUE(o.have_result && o.success) << o.tail();
