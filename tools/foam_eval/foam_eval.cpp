@@ -461,24 +461,27 @@ int main(int argc, char** argv) {
                 c.calibration.figure("E_fit_Pa"), c.calibration.figure("E_se_Pa"),
                 c.calibration.figure("E_true_small_strain_Pa"), c.calibration.figure("E_error_pct"),
                 c.calibration.figure("residual_N"));
-  std::printf("\nSensing (seed 002 §4.1, %d trial(s) per pose; per trial the mean |error| over the last 2 s)\n",
-              o.trials);
-  std::printf("%-6s %-5s %5s | %-23s | %-23s | %-8s | %-23s\n", "object", "foam", "runs", "accuracy mm (X Y Z)",
-              "precision SD mm (X Y Z)", "max mm", "seed: accuracy / prec. cm");
-  for (const auto& c : cases) {
-    const SeedRow s = seed_row(c.object, c.material);
-    double mx = 0;
-    for (const auto* v : {&c.ex, &c.ey, &c.ez})
-      for (double x : *v)
-        if (std::isfinite(x)) mx = std::max(mx, x);
-    std::printf("%-6s %-5s %5zu | %7.1f %7.1f %7.1f | %7.1f %7.1f %7.1f | %8.1f | X %4.2g / %4.2g  Z %4.3g / %4.2g\n",
-                c.object.c_str(), c.material.c_str(), finite(c.ez).size(), mean(c.ex), mean(c.ey), mean(c.ez), sd(c.ex),
-                sd(c.ey), sd(c.ez), mx, s.acc_x, s.prec_x, s.acc_z, s.prec_z);
+  // --no-sensing: no sensing table (it would print nan for every row).
+  if (o.sensing) {
+    std::printf("\nSensing (seed 002 §4.1, %d trial(s) per pose; per trial the mean |error| over the last 2 s)\n",
+                o.trials);
+    std::printf("%-6s %-5s %5s | %-23s | %-23s | %-8s | %-23s\n", "object", "foam", "runs", "accuracy mm (X Y Z)",
+                "precision SD mm (X Y Z)", "max mm", "seed: accuracy / prec. cm");
+    for (const auto& c : cases) {
+      const SeedRow s = seed_row(c.object, c.material);
+      double mx = 0;
+      for (const auto* v : {&c.ex, &c.ey, &c.ez})
+        for (double x : *v)
+          if (std::isfinite(x)) mx = std::max(mx, x);
+      std::printf("%-6s %-5s %5zu | %7.1f %7.1f %7.1f | %7.1f %7.1f %7.1f | %8.1f | X %4.2g / %4.2g  Z %4.3g / %4.2g\n",
+                  c.object.c_str(), c.material.c_str(), finite(c.ez).size(), mean(c.ex), mean(c.ey), mean(c.ez), sd(c.ex),
+                  sd(c.ey), sd(c.ez), mx, s.acc_x, s.prec_x, s.acc_z, s.prec_z);
+    }
+    std::printf("goal (issue 15): soft bar <= 5 mm mean per axis\n");
+    std::printf("\nPer pose (accuracy = mean |error|, precision = SD over the trials, mm, X Y Z)\n");
+    for (const auto& c : cases)
+      for (const auto& row : c.rows) std::printf("%s\n", row.c_str());
   }
-  std::printf("goal (issue 15): soft bar <= 5 mm mean per axis\n");
-  std::printf("\nPer pose (accuracy = mean |error|, precision = SD over the trials, mm, X Y Z)\n");
-  for (const auto& c : cases)
-    for (const auto& row : c.rows) std::printf("%s\n", row.c_str());
   std::vector<const Run*> control_runs;
   for (const auto& c : cases)
     for (const auto& r : c.control) control_runs.push_back(&r);
@@ -491,7 +494,7 @@ int main(int argc, char** argv) {
                   !r->result.found ? "-" : r->result.success ? "yes" : "no");
   }
   const std::string png = o.out + "/foam_eval_sensing.png";
-  if (write_sensing_figure(cases, png)) std::printf("figure: %s\n", png.c_str());
+  if (o.sensing && write_sensing_figure(cases, png)) std::printf("figure: %s\n", png.c_str());
   if (!control_runs.empty()) {
     const std::string cpng = o.out + "/foam_eval_control.png";
     if (write_control_figure(control_runs, cpng)) std::printf("figure: %s\n", cpng.c_str());
