@@ -7,6 +7,14 @@
 #include <string>
 
 namespace pliant::fem {
+namespace {
+
+// The moment about c of a wrench w = [F; T about the origin]: T - c x F.
+Eigen::Vector3d moment_about(const Eigen::Vector3d& c, const Eigen::Matrix<double, 6, 1>& w) {
+  return w.tail<3>() - c.cross(Eigen::Vector3d(w.head<3>()));
+}
+
+}  // namespace
 
 void RigidGraspOptions::validate() const {
   fem.validate();
@@ -95,7 +103,7 @@ void RigidGraspModel::solve_rest() {
     for (int i : object_.fixed_nodes) clamp += object_.mesh.nodes[i] / static_cast<double>(object_.fixed_nodes.size());
     span_midpoint_ = 0.5 * (clamp + c0);
     for (int a = 0; a < 3; ++a)
-      J0_.col(a) = K6_.col(a).tail<3>() - c0.cross(Eigen::Vector3d(K6_.col(a).head<3>()));
+      J0_.col(a) = moment_about(c0, K6_.col(a));
   }
   rest_wrench_ = static_at(Eigen::Vector3d::Zero());
   rest_force_ = rest_wrench_.head<3>();
@@ -142,7 +150,7 @@ void RigidGraspModel::refresh_tangent() {
     const Eigen::Matrix<double, 6, 1> d = (reaction_wrench() - r0) / h;
     K.col(a) = d.head<3>();
     // The same pad moves give the moment about the (fixed) current pad centroid.
-    J.col(a) = d.tail<3>() - c.cross(Eigen::Vector3d(d.head<3>()));
+    J.col(a) = moment_about(c, d);
   }
   fem_->set_state(base, zero);
   place_pad(u_);
@@ -233,8 +241,9 @@ GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change, const
   const Eigen::Vector3d r = force_change - model_force_;
   // About the current pad centroid: the tare's terms cancel between measurement and model, and
   // a force residual (noise, the correction C) does not reach the moment through the lever.
-  const Eigen::Vector3d c = pad_centroid();
-  torque_residual_ = (torque_change - w.tail<3>()) - c.cross(Eigen::Vector3d(measured_force_change - model_force_));
+  Eigen::Matrix<double, 6, 1> residual;
+  residual << measured_force_change - model_force_, torque_change - w.tail<3>();
+  torque_residual_ = moment_about(pad_centroid(), residual);
   const Eigen::Matrix3d& K = options_.tangent_refresh > 0.0 ? K_ : K0_;
   const Eigen::Matrix3d& J = options_.tangent_refresh > 0.0 ? J_ : J0_;
   const Eigen::Vector3d D = K0_.diagonal();

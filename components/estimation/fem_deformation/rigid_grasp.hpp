@@ -147,6 +147,9 @@ class RigidGraspModel {
   /// held span's lateral pad force acts on its pad moment (a guided beam: M_pad = (m - c) x F),
   /// the lever of a force correction's moment (the component's torque with a force correction C).
   const Eigen::Vector3d& span_midpoint() const { return span_midpoint_; }
+  /// Centroid of the pad nodes in the current state (m): the point the torque rows' moments
+  /// are taken about.
+  Eigen::Vector3d pad_centroid() const;
 
  private:
   void solve_rest();
@@ -156,7 +159,6 @@ class RigidGraspModel {
   void refresh_tangent();
   GraspStepHealth check(double residual, double force_norm);
   GraspStepHealth advance(Eigen::Vector3d du, double residual, double force_norm);
-  Eigen::Vector3d pad_centroid() const;
 
   BoxObject object_;
   RigidGraspOptions options_;

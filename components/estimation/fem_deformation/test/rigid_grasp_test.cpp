@@ -364,9 +364,7 @@ TEST(RigidGrasp, MomentDoesNotMoveADirectionTheForceDecides) {
     RigidGraspOptions o = options(true);
     o.torque_weight = kTorqueWeight;
     RigidGraspModel m(make_bar(1), soft(), o);
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (int i : m.pad()) c += m.fem().position(i) / static_cast<double>(m.pad().size());
-    c += u_true;
+    const Eigen::Vector3d c = m.pad_centroid() + u_true;
     const Eigen::Vector3d F = w.head<3>();
     const Eigen::Vector3d M = Eigen::Vector3d(w.tail<3>()) - c.cross(F);
     const Eigen::Vector3d T = c.cross(F) + M / 1.2 + Eigen::Vector3d(0.002, -0.002, 0.002);
