@@ -47,9 +47,12 @@ struct GripperOptions {
 
 struct DoughSimOptions {
   double radius = 0.04;                     // m, disc radius (diameter 0.08 m)
-  std::vector<int> rings{12, 24, 36, 72};   // nodes per ring: 1 + 144 = 145 masses (docs/dough.md)
+  /// Nodes per ring, 24 / 48 / 72 at 13.3 / 26.7 / 40 mm: the one ring mesh with 145 masses
+  /// whose rings are all spaced alike (3.49 mm between neighbours on every ring) and whose 72
+  /// boundary nodes carry 12, 18, 24 and 36 equidistant contacts (docs/dough.md, "The mesh").
+  std::vector<int> rings = mass_spring::uniform_rings(3, 24);
   /// How the rings are joined (docs/dough.md, "Mesh handedness"): kZipper leans one way,
-  /// kMirror (on these rings) is symmetric about every radial line at a multiple of 15 deg.
+  /// kMirror is symmetric about every radial line that maps each ring onto itself.
   mass_spring::RingTriangulation triangulation = mass_spring::RingTriangulation::kZipper;
   DoughMaterial material;
   int arms = 12;                            // n, must divide the boundary node count

@@ -217,10 +217,10 @@ TEST(ShapeController, TwelveContactsConvergeOnTheDoughBench) {
   const auto rr = closed_loop(12, 20.0, true, pliant::hwsim::DoughMaterial::Nominal());
   std::printf("12 contacts, 20 s: rms %.4f mm (robust %.4f mm), peak force %.2f N (robust %.2f N)\n", r.rms_mm, rr.rms_mm,
               r.peak_force, rr.peak_force);
-  // From 9.3 mm at the start; measured with the G^ observer (0.5 1/s) 0.746 mm (PD) and 0.031 mm
-  // (with Delta v) at 20 s; without G^ 1.95 / 0.44 mm.
-  EXPECT_LT(r.rms_mm, 1.0);
-  EXPECT_GT(r.rms_mm, 0.4);  // G^ lags the viscous dough by 2 s: still converging at 20 s
+  // Measured with the G^ observer (0.5 1/s) 1.128 mm (PD) and 0.027 mm (with Delta v) at 20 s
+  // on the bench's mesh (docs/dough.md, "The mesh").
+  EXPECT_LT(r.rms_mm, 1.3);
+  EXPECT_GT(r.rms_mm, 0.9);  // G^ lags the viscous dough by 2 s: still converging at 20 s
   EXPECT_LT(rr.rms_mm, 0.1);
   EXPECT_LT(rr.peak_force, 6.0);
 }

@@ -26,18 +26,18 @@ TEST(DoughPickPlace, ShapeControlKeepsTheShapeAndTheGrip) {
   const PickPlaceRun off = run(false), on = run(true);
   EXPECT_EQ(on.newton_failures, 0u);
   EXPECT_EQ(on.ik_failures + off.ik_failures, 0u);
-  // Off: the closing force alone crushes the disc along the rails (measured 14.46 mm).
+  // Off: the closing force alone crushes the disc along the rails (measured 14.06 mm).
   EXPECT_GT(off.shape_end_mm, 13.0);
   EXPECT_NEAR(off.grip_end, 1.78, 0.02);
-  // On (PD + Delta v, G^ off): 0.973 mm, 14.9x lower (goal >= 5x); every finger keeps
-  // pushing (0.212 N at least, at the end: the dough relaxes under the kept shape).
-  EXPECT_LT(on.shape_end_mm, 1.05);
-  EXPECT_GT(off.shape_end_mm / on.shape_end_mm, 12.0);
-  EXPECT_GT(on.grip_min, 0.15);
+  // On (PD + Delta v, G^ off): 0.803 mm, 17.5x lower (goal >= 5x); every finger keeps
+  // pushing (0.263 N at least, at the end: the dough relaxes under the kept shape).
+  EXPECT_LT(on.shape_end_mm, 0.9);
+  EXPECT_GT(off.shape_end_mm / on.shape_end_mm, 15.0);
+  EXPECT_GT(on.grip_min, 0.22);
 }
 
 // Why G^ is off here: the momentum observer cancels the closing force it cannot tell from the
-// dough's, and a finger pulls (measured: -0.278 N at worst, -0.030 N at the end).
+// dough's, and a finger pulls (measured: -0.299 N at worst, -0.040 N at the end).
 TEST(DoughPickPlace, GObserverCancelsTheClosingForce) {
   const PickPlaceRun r = run(true, 0.5);
   EXPECT_LT(r.shape_end_mm, 0.05);
