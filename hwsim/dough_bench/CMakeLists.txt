@@ -21,6 +21,11 @@ pliant_add_gtest(dough_pick_place_test
   LABELS unit dough
   TIMEOUT 60)
 
+# Set 1 (the shape-control loop) in one process: dough_eval's loop and figures, the tests' goals.
+pliant_add_library(pliant_dough_closed_loop
+  SOURCES dough_closed_loop.cpp
+  DEPS pliant_dough_sim pliant_shape_controller)
+
 # dough_bench: the physics at a fixed step on the deployment clock (clock master), encoders
 # out, joint torques in, truth for the scorer.
 pliant_add_component(dough_bench
@@ -36,4 +41,4 @@ pliant_add_component(dough_metrics
 # figures (PNG), in one process without DDS (by hand: build/bin/dough_eval; docs/dough.md).
 add_executable(dough_eval tests/dough_eval.cpp)
 target_compile_options(dough_eval PRIVATE ${PLIANT_WARNINGS})
-target_link_libraries(dough_eval PRIVATE pliant_dough_pick_place pliant_dough_sim pliant_shape_controller pliant_plot pliant_deployment_process pliant_cli fmt::fmt)
+target_link_libraries(dough_eval PRIVATE pliant_dough_closed_loop pliant_dough_pick_place pliant_dough_sim pliant_shape_controller pliant_plot pliant_deployment_process pliant_cli fmt::fmt)

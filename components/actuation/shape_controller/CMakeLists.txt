@@ -7,7 +7,7 @@ pliant_add_library(pliant_shape_controller
 # The closed loop on the dough bench's physics is a test-only dependency.
 pliant_add_gtest(shape_controller_test
   SOURCES shape_control_test.cpp
-  DEPS pliant_shape_controller pliant_dough_sim
+  DEPS pliant_shape_controller pliant_dough_closed_loop
   LABELS unit dough
   TIMEOUT 60)
 

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "actuation/shape_controller/shape_control.hpp"
-#include "hwsim/dough_bench/dough_sim.hpp"
+#include "hwsim/dough_bench/dough_closed_loop.hpp"
 
 namespace sc = pliant::shape_controller;
 namespace pa = pliant::planar_arm;
@@ -180,47 +180,29 @@ TEST(ShapeController, MomentumObserverRecoversATipForceAndRemovesTheOffset) {
 }
 
 namespace {
-struct LoopResult {
-  double rms_mm = 0, peak_force = 0;
-};
-// n controllers on the dough bench at 100 Hz for T s (sample-and-hold torques).
-LoopResult closed_loop(int n, double T, bool robust, pliant::hwsim::DoughMaterial material) {
-  pliant::hwsim::DoughSimOptions o;
-  o.arms = n;
+// n controllers on the dough bench at 100 Hz for T s (hwsim::run_closed_loop: sample-and-hold
+// torques, the planner's foot points on the ellipse), identical arms (no mass scatter).
+pliant::hwsim::ClosedLoopRun closed_loop(int n, double T, bool robust, pliant::hwsim::DoughMaterial material) {
+  pliant::hwsim::ClosedLoopOptions o;
+  o.contacts = n;
+  o.duration = T;
+  o.target = "ellipse";
   o.material = material;
-  pliant::hwsim::DoughSim sim(o);
-  const auto ellipse = cp::TargetCurve::Ellipse(0.05, 0.032);
-  std::vector<sc::ContactController> ctl;
-  std::vector<Eigen::Vector2d> pd;
-  sc::ControllerOptions co;
-  co.robust.enabled = robust;
-  for (int i = 0; i < n; ++i) {
-    pa::TwoLinkParams spec;
-    ctl.emplace_back(pa::ring_mounted(spec, 2 * M_PI * i / n, 0.04, 0.14, +1), co);
-    pd.push_back(cp::foot_point(ellipse, sim.contact_position(i)).point);
-  }
-  LoopResult r;
-  for (int k = 0; k < std::lround(T / 0.01); ++k) {
-    for (int i = 0; i < n; ++i) sim.set_torque(i, ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i], 0.01).tau);
-    sim.step(0.01);
-    for (int i = 0; i < n; ++i) r.peak_force = std::max(r.peak_force, sim.contact_force(i).norm());
-  }
-  double s = 0;
-  for (int i = 0; i < n; ++i) s += (sim.contact_position(i) - pd[i]).squaredNorm();
-  r.rms_mm = std::sqrt(s / n) * 1e3;
-  return r;
+  o.mass_scatter = 0.0;
+  o.controller.robust.enabled = robust;
+  return pliant::hwsim::run_closed_loop(o);
 }
 }  // namespace
 
 TEST(ShapeController, TwelveContactsConvergeOnTheDoughBench) {
   const auto r = closed_loop(12, 20.0, false, pliant::hwsim::DoughMaterial::Nominal());
   const auto rr = closed_loop(12, 20.0, true, pliant::hwsim::DoughMaterial::Nominal());
-  std::printf("12 contacts, 20 s: rms %.4f mm (robust %.4f mm), peak force %.2f N (robust %.2f N)\n", r.rms_mm, rr.rms_mm,
-              r.peak_force, rr.peak_force);
+  std::printf("12 contacts, 20 s: rms %.4f mm (robust %.4f mm), peak force %.2f N (robust %.2f N)\n", r.rms_end_mm, rr.rms_end_mm,
+              r.peak_force_N_max, rr.peak_force_N_max);
   // Measured with the G^ observer (0.5 1/s) 1.128 mm (PD) and 0.027 mm (with Delta v) at 20 s
   // on the bench's mesh (docs/dough.md, "The mesh").
-  EXPECT_LT(r.rms_mm, 1.3);
-  EXPECT_GT(r.rms_mm, 0.9);  // G^ lags the viscous dough by 2 s: still converging at 20 s
-  EXPECT_LT(rr.rms_mm, 0.1);
-  EXPECT_LT(rr.peak_force, 6.0);
+  EXPECT_LT(r.rms_end_mm, 1.3);
+  EXPECT_GT(r.rms_end_mm, 0.9);  // G^ lags the viscous dough by 2 s: still converging at 20 s
+  EXPECT_LT(rr.rms_end_mm, 0.1);
+  EXPECT_LT(rr.peak_force_N_max, 6.0);
 }

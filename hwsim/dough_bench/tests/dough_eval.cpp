@@ -15,8 +15,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
-#include <random>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -25,6 +26,7 @@
 #include <fmt/format.h>
 
 #include "actuation/shape_controller/shape_control.hpp"
+#include "hwsim/dough_bench/dough_closed_loop.hpp"
 #include "hwsim/dough_bench/dough_pick_place.hpp"
 #include "hwsim/dough_bench/dough_sim.hpp"
 #include "tools/pliant/launch/deployment_process.hpp"
@@ -210,27 +212,24 @@ int speed(const std::vector<std::string>& args) {
   return ok ? 0 : 1;
 }
 
-// One closed-loop run and what the figures need of it (series every 0.1 s).
-struct Case {
+// One closed-loop run (hwsim::run_closed_loop, dough_closed_loop.hpp) and the case it was.
+struct Case : pliant::hwsim::ClosedLoopRun {
   int n = 0;
   std::string target, planner, plant;
   bool robust = false;
-  std::vector<double> t, rms_mm, area_err, peak_force_now;  // per sample
-  std::vector<Eigen::Vector2d> boundary0, boundary, contacts, targets;
-  double rms_end_mm = 0, reached = -1, area_end = 0, area_signed = 0, dissim_mm = 0, peak = 0, wall_s = 0;
-  std::uint64_t ik_failures = 0, newton_failures = 0;
+  double g_observer = 0, wall_s = 0;
 };
 
-Case run_case(int n, const std::string& target, bool robust, const std::string& plant, double T, const std::string& planner) {
-  Case r;
-  r.n = n;
-  r.target = target;
-  r.robust = robust;
-  r.plant = plant;
-  r.planner = planner;
-  DoughSimOptions o;
-  o.arms = n;
+// The case's options with dough_eval's knobs (DOUGH_EVAL_*, docs/dough.md) applied.
+pliant::hwsim::ClosedLoopOptions eval_options(int n, const std::string& target, bool robust, const std::string& plant, double T,
+                                              const std::string& planner) {
+  pliant::hwsim::ClosedLoopOptions o;
+  o.contacts = n;
+  o.target = target;
+  o.controller.robust.enabled = robust;
   o.material = plant == "perturbed" ? DoughMaterial::Perturbed() : DoughMaterial::Nominal();
+  o.duration = T;
+  o.planner = planner;
   // DOUGH_EVAL_RINGS="a,b,...": another ring mesh (nodes per ring, the last one the boundary),
   // to tell the mesh's share of a figure from the law's (docs/dough.md, area error against n).
   if (const char* rings = std::getenv("DOUGH_EVAL_RINGS")) {
@@ -246,126 +245,89 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   // DOUGH_EVAL_ELBOW=-1: every arm on the other elbow branch, the mirror image of the rig's arms
   // (their elbow side is the rig's own handedness, beside the mesh's).
   if (const char* e = std::getenv("DOUGH_EVAL_ELBOW")) o.elbow = std::atoi(e);
-  DoughSim sim(o);
   // DOUGH_EVAL_SEED: the arms' mass scatter (default 1, as the bench's seed:=1).
-  std::mt19937_64 rng(std::getenv("DOUGH_EVAL_SEED") ? std::strtoull(std::getenv("DOUGH_EVAL_SEED"), nullptr, 10) : 1);
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::vector<double> f;
+  if (const char* s = std::getenv("DOUGH_EVAL_SEED")) o.seed = std::strtoull(s, nullptr, 10);
   // DOUGH_EVAL_MASS_SCATTER: the scatter's relative SD (default 0.05, the bench's; 0: identical
   // arms, so that only the mesh and the arms' own elbow side can break the mirror symmetry).
-  const double scatter = std::getenv("DOUGH_EVAL_MASS_SCATTER") ? std::atof(std::getenv("DOUGH_EVAL_MASS_SCATTER")) : 0.05;
-  for (int i = 0; i < 2 * n; ++i) f.push_back(std::exp(scatter * g(rng)));
-  sim.scale_link_masses(f);  // the arms as built, like the bench component
-  const auto curve = cp::TargetCurve::Named(target, 0.05, 0.032, 0.05, "");
-  std::vector<sc::ContactController> ctl;
-  std::vector<Eigen::Vector2d> pd;
-  sc::ControllerOptions co;
-  co.robust.enabled = robust;
-  if (const char* l = std::getenv("DOUGH_EVAL_LAMBDA")) co.robust.lambda = std::atof(l);
-  if (const char* a = std::getenv("DOUGH_EVAL_ANCHOR")) co.anchor = std::atof(a);
-  if (const char* g = std::getenv("DOUGH_EVAL_G_OBSERVER")) co.g_observer = std::atof(g);  // 0: G^ = 0
-  const bool est = planner == "estimation";
+  if (const char* s = std::getenv("DOUGH_EVAL_MASS_SCATTER")) o.mass_scatter = std::atof(s);
+  if (const char* l = std::getenv("DOUGH_EVAL_LAMBDA")) o.controller.robust.lambda = std::atof(l);
+  if (const char* a = std::getenv("DOUGH_EVAL_ANCHOR")) o.controller.anchor = std::atof(a);
+  if (const char* g = std::getenv("DOUGH_EVAL_G_OBSERVER")) o.controller.g_observer = std::atof(g);  // 0: G^ = 0
   // The planner's sigma_i (corner constraint on; DOUGH_EVAL_CORNERS=0: the seed's foot points alone).
-  cp::PlanOptions po;
-  if (const char* c = std::getenv("DOUGH_EVAL_CORNERS")) po.corners = std::atoi(c) != 0;
-  std::vector<Eigen::Vector2d> start;
-  for (int i = 0; i < n; ++i) start.push_back(sim.contact_position(i));
-  const auto plan = cp::plan_contacts(curve, start, po);
-  for (int i = 0; i < n; ++i) {
-    ctl.emplace_back(pa::ring_mounted(pa::TwoLinkParams{}, 2 * M_PI * i / n, 0.04, 0.14, o.elbow), co);
-    pd.push_back(plan[i].point);
-    if (est) ctl.back().start_estimation(&curve, plan[i].sigma);
-  }
-  double peak = 0.0, reached = -1.0;
-  const double h = 0.01;
-  auto rms = [&] {
-    double s = 0;
-    for (int i = 0; i < n; ++i) s += (sim.contact_position(i) - (est ? curve.point(ctl[i].sigma_hat()) : pd[i])).squaredNorm();
-    return std::sqrt(s / n);
-  };
-  const double t0 = wall();
+  if (const char* c = std::getenv("DOUGH_EVAL_CORNERS")) o.plan.corners = std::atoi(c) != 0;
   // Control every `every` physics steps (DOUGH_EVAL_CONTROL_EVERY, default 1: 100 Hz).
-  const int every = std::getenv("DOUGH_EVAL_CONTROL_EVERY") ? std::atoi(std::getenv("DOUGH_EVAL_CONTROL_EVERY")) : 1;
-  // DOUGH_EVAL_TRACE=P: every P s of sim time one line of where the contacts and sigma^ went
-  // (the ch. IV diagnosis, docs/dough.md): RMS to c(sigma^) and to the planner's c(sigma_i),
-  // the mean drift of sigma^ from sigma_i, the mean rotation of the contacts about the
-  // centroid of the contacts, and the centroid's displacement.
-  const double trace = std::getenv("DOUGH_EVAL_TRACE") ? std::atof(std::getenv("DOUGH_EVAL_TRACE")) : 0.0;
-  std::vector<double> sigma0(n), angle0(n);
-  auto centroid = [&] {
-    Eigen::Vector2d c = Eigen::Vector2d::Zero();
-    for (int i = 0; i < n; ++i) c += sim.contact_position(i) / n;
-    return c;
-  };
-  const Eigen::Vector2d c0 = centroid();
-  r.boundary0 = sim.boundary();
-  for (int i = 0; i < n; ++i) {
-    sigma0[i] = est ? ctl[i].sigma_hat() : 0.0;
-    const Eigen::Vector2d rel = sim.contact_position(i) - c0;
-    angle0[i] = std::atan2(rel.y(), rel.x());
-  }
-  auto print_trace = [&] {
-    double s_fixed = 0, dsig = 0, rot = 0;
-    const Eigen::Vector2d c = centroid();
-    for (int i = 0; i < n; ++i) {
-      s_fixed += (sim.contact_position(i) - pd[i]).squaredNorm();
-      double d = est ? ctl[i].sigma_hat() - sigma0[i] : 0.0;
-      d -= std::round(d);
-      dsig += d / n;
-      const Eigen::Vector2d rel = sim.contact_position(i) - c;
-      rot += std::remainder(std::atan2(rel.y(), rel.x()) - angle0[i], 2 * M_PI) / n;
-    }
-    std::printf("  t %6.1f s: rms %.4f mm (to c(sigma_i) %.4f mm), mean sigma^ - sigma_i %+.5f, contacts rotated %+.3f deg, "
-                "centroid moved %.3f mm, area error %+.4g m^2, %lu IK failures\n",
-                sim.time(), rms() * 1e3, std::sqrt(s_fixed / n) * 1e3, dsig, rot * 180 / M_PI, (c - c0).norm() * 1e3,
-                sim.area() - curve.area(), sim.counters().ik_failures);
-  };
+  if (const char* e = std::getenv("DOUGH_EVAL_CONTROL_EVERY")) o.control_every = std::atoi(e);
   // DOUGH_EVAL_DELAY=1: each torque acts one control period after the joint state it was
   // computed from (a controller that computes from the frame of instant k-1 what the bench
   // applies from instant k; measured in docs/dough.md "Clock"); 0 (default): at once.
-  const bool delay = std::getenv("DOUGH_EVAL_DELAY") && std::atoi(std::getenv("DOUGH_EVAL_DELAY")) > 0;
-  std::vector<Eigen::Vector2d> queued(n, Eigen::Vector2d::Zero());
-  for (int k = 0; k < std::lround(T / h); ++k) {
-    if (trace > 0 && k % std::max(1L, std::lround(trace / h)) == 0) print_trace();
-    for (int i = 0; i < n && k % every == 0; ++i) {
-      const auto out = est ? ctl[i].compute_estimated(sim.joint_positions(i), sim.joint_velocities(i), h * every)
-                           : ctl[i].compute(sim.joint_positions(i), sim.joint_velocities(i), pd[i], h * every);
-      sim.set_torque(i, delay ? queued[i] : out.tau);
-      queued[i] = out.tau;
+  o.one_sample_delay = std::getenv("DOUGH_EVAL_DELAY") && std::atoi(std::getenv("DOUGH_EVAL_DELAY")) > 0;
+  return o;
+}
+
+// DOUGH_EVAL_TRACE=P: every P s of sim time one line of where the contacts and sigma^ went
+// (the ch. IV diagnosis, docs/dough.md): RMS to c(sigma^) and to the planner's c(sigma_i),
+// the mean drift of sigma^ from sigma_i, the mean rotation of the contacts about the
+// centroid of the contacts, and the centroid's displacement.
+std::function<void(const pliant::hwsim::ClosedLoopState&)> trace_printer(double period) {
+  if (!(period > 0)) return {};
+  struct Start {
+    std::vector<double> sigma0, angle0;
+    Eigen::Vector2d c0 = Eigen::Vector2d::Zero();
+  };
+  auto start = std::make_shared<Start>();
+  const long every = std::max(1L, std::lround(period / pliant::hwsim::kClosedLoopStep));
+  return [start, every](const pliant::hwsim::ClosedLoopState& s) {
+    const auto& sim = s.sim;
+    const int n = sim.arms();
+    auto centroid = [&] {
+      Eigen::Vector2d c = Eigen::Vector2d::Zero();
+      for (int i = 0; i < n; ++i) c += sim.contact_position(i) / n;
+      return c;
+    };
+    if (s.step == 0) {  // the state before the first control: the start
+      start->c0 = centroid();
+      start->sigma0.assign(n, 0.0);
+      start->angle0.assign(n, 0.0);
+      for (int i = 0; i < n; ++i) {
+        start->sigma0[i] = s.estimation ? s.controllers[i].sigma_hat() : 0.0;
+        const Eigen::Vector2d rel = sim.contact_position(i) - start->c0;
+        start->angle0[i] = std::atan2(rel.y(), rel.x());
+      }
     }
-    sim.step(h);
-    double peak_now = 0.0;
-    for (int i = 0; i < n; ++i) peak_now = std::max(peak_now, sim.contact_force(i).norm());
-    peak = std::max(peak, peak_now);
-    if (reached < 0 && rms() <= 1e-4) reached = sim.time();
-    if ((k + 1) % 10 == 0) {
-      r.t.push_back(sim.time());
-      r.rms_mm.push_back(rms() * 1e3);
-      r.area_err.push_back(std::abs(sim.area() - curve.area()));
-      r.peak_force_now.push_back(peak_now);
+    if (s.step % every != 0) return;
+    double s_now = 0, s_fixed = 0, dsig = 0, rot = 0;
+    const Eigen::Vector2d c = centroid();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d& pd = s.plan[i].point;
+      s_now += (sim.contact_position(i) - (s.estimation ? s.curve.point(s.controllers[i].sigma_hat()) : pd)).squaredNorm();
+      s_fixed += (sim.contact_position(i) - pd).squaredNorm();
+      double d = s.estimation ? s.controllers[i].sigma_hat() - start->sigma0[i] : 0.0;
+      d -= std::round(d);
+      dsig += d / n;
+      const Eigen::Vector2d rel = sim.contact_position(i) - c;
+      rot += std::remainder(std::atan2(rel.y(), rel.x()) - start->angle0[i], 2 * M_PI) / n;
     }
-  }
-  double d2 = 0;
-  int m = 0;
-  for (std::size_t b = 0; b < sim.boundary().size(); ++b) {
-    if (b % (sim.boundary().size() / n) == 0) continue;
-    d2 += std::pow(cp::foot_point(curve, sim.boundary()[b], 512).distance, 2);
-    ++m;
-  }
-  r.rms_end_mm = rms() * 1e3;
-  r.reached = reached;
-  r.area_end = std::abs(sim.area() - curve.area());
-  r.dissim_mm = std::sqrt(d2 / m) * 1e3;
-  r.peak = peak;
+    std::printf("  t %6.1f s: rms %.4f mm (to c(sigma_i) %.4f mm), mean sigma^ - sigma_i %+.5f, contacts rotated %+.3f deg, "
+                "centroid moved %.3f mm, area error %+.4g m^2, %lu IK failures\n",
+                sim.time(), std::sqrt(s_now / n) * 1e3, std::sqrt(s_fixed / n) * 1e3, dsig, rot * 180 / M_PI, (c - start->c0).norm() * 1e3,
+                sim.area() - s.curve.area(), sim.counters().ik_failures);
+  };
+}
+
+Case run_case(const pliant::hwsim::ClosedLoopOptions& o, const std::string& plant) {
+  Case r;
+  r.n = o.contacts;
+  r.target = o.target;
+  r.robust = o.controller.robust.enabled;
+  r.g_observer = o.controller.g_observer;
+  r.plant = plant;
+  r.planner = o.planner;
+  const int n = o.contacts;
+  const double trace = std::getenv("DOUGH_EVAL_TRACE") ? std::atof(std::getenv("DOUGH_EVAL_TRACE")) : 0.0;
+  const double t0 = wall();
+  static_cast<pliant::hwsim::ClosedLoopRun&>(r) = pliant::hwsim::run_closed_loop(o, trace_printer(trace));
   r.wall_s = wall() - t0;
-  r.boundary = sim.boundary();
-  for (int i = 0; i < n; ++i) {
-    r.contacts.push_back(sim.contact_position(i));
-    r.targets.push_back(est ? curve.point(ctl[i].sigma_hat()) : pd[i]);
-  }
-  r.ik_failures = sim.counters().ik_failures;
-  r.newton_failures = sim.counters().newton_failures;
-  r.area_signed = sim.area() - curve.area();
+  const auto curve = pliant::hwsim::closed_loop_curve(o);
   // DOUGH_EVAL_BOUNDARY=FILE: the final boundary nodes "x y" (m), one per line (contacts every 72 / n).
   if (const char* bf = std::getenv("DOUGH_EVAL_BOUNDARY"))
     if (std::FILE* f = std::fopen(bf, "w")) {
@@ -382,7 +344,7 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
       poly += 0.5 * (p.x() * q.y() - q.x() * p.y());
     }
     std::printf("  area: contacts' polygon %+.4g m^2 against the target, free dough %+.4g m^2 against the chords, total %+.4g m^2\n",
-                poly - curve.area(), sim.area() - poly, r.area_signed);
+                poly - r.target_area_m2, r.area_m2 - poly, r.area_signed_m2);
     // Mirror error about the x axis, a symmetry line of the targets and of the contacts'
     // angles 2 pi i / n: boundary node j against the reflection of node -j (RMS, mm), over the
     // contacts and over the free nodes, and the free nodes' error with the contacts' own
@@ -419,14 +381,18 @@ Case run_case(int n, const std::string& target, bool robust, const std::string& 
   // mm) and its target's parameter: where the residual sits.
   if (std::getenv("DOUGH_EVAL_CONTACTS") && std::atoi(std::getenv("DOUGH_EVAL_CONTACTS")) > 0)
     for (int i = 0; i < n; ++i) {
-      const double s = est ? ctl[i].sigma_hat() : plan[i].sigma;
+      const double s = r.sigma_end[i];
       const Eigen::Vector2d tg = curve.d1(s).norm() > 1e-9 ? curve.d1(s).normalized() : Eigen::Vector2d(-r.targets[i].y(), r.targets[i].x()).normalized();
       const Eigen::Vector2d e = r.contacts[i] - r.targets[i];
       std::printf("  contact %2d: sigma %.4f (planned %.4f) target (%7.3f, %7.3f) mm, error %.4f mm (tangential %+.4f, normal %+.4f)\n", i, s,
-                  plan[i].sigma, r.targets[i].x() * 1e3, r.targets[i].y() * 1e3, e.norm() * 1e3, e.dot(tg) * 1e3,
+                  r.sigma_planned[i], r.targets[i].x() * 1e3, r.targets[i].y() * 1e3, e.norm() * 1e3, e.dot(tg) * 1e3,
                   (e.x() * tg.y() - e.y() * tg.x()) * 1e3);
     }
   return r;
+}
+
+Case run_case(int n, const std::string& target, bool robust, const std::string& plant, double T, const std::string& planner) {
+  return run_case(eval_options(n, target, robust, plant, T, planner), plant);
 }
 
 // Set 2 (pick-and-place): hwsim::run_pick_place (dough_pick_place.hpp), with what the
@@ -464,7 +430,8 @@ void print_case(const Case& r, double T) {
   std::printf("n %2d %-7s %-12s robust %-3s plant %-9s T %5.0f s: rms %.4f mm, below 0.1 mm at %s s, area error %.3g m^2 (%+.3g), "
               "dissimilarity %.3f mm, peak force %.2f N (%.1f s wall, %lu IK failures)\n",
               r.n, r.target.c_str(), r.planner.c_str(), r.robust ? "on" : "off", r.plant.c_str(), T, r.rms_end_mm,
-              r.reached < 0 ? "never" : fmt::format("{:.2f}", r.reached).c_str(), r.area_end, r.area_signed, r.dissim_mm, r.peak, r.wall_s,
+              r.reached_s < 0 ? "never" : fmt::format("{:.2f}", r.reached_s).c_str(), std::abs(r.area_signed_m2), r.area_signed_m2,
+              r.dissimilarity_mm, r.peak_force_N_max, r.wall_s,
               r.ik_failures);
   std::fflush(stdout);
 }
@@ -552,7 +519,7 @@ int figures(const std::string& dir, double T, const std::string& planner) {
     pp::Figure forces(1000, 600);
     auto& fx = forces.axes().title("Largest contact force, " + law + " to the " + target + " (set 1)").x_label("t", "s").y_label("force", "N");
     for (std::size_t k = 0; k < cases.size(); ++k)
-      fx.line(std::to_string(cases[k].n) + " contacts", cases[k].t, cases[k].peak_force_now, pp::palette(k));
+      fx.line(std::to_string(cases[k].n) + " contacts", cases[k].t, cases[k].peak_force_N, pp::palette(k));
     save(forces, "dough_forces_" + target + suffix + ".png");
   }
   // Fig. 3.9: area error against n.
@@ -564,7 +531,7 @@ int figures(const std::string& dir, double T, const std::string& planner) {
     std::vector<double> x, y;
     for (const auto& r : cases) {
       x.push_back(r.n);
-      y.push_back(r.area_end);
+      y.push_back(std::abs(r.area_signed_m2));
     }
     aa.add(pp::Series{target, x, y, pp::palette(colour++), 1.5, pp::LineStyle::kSolid, pp::Marker::kCircle});
   }
@@ -582,7 +549,7 @@ int figures(const std::string& dir, double T, const std::string& planner) {
   for (std::size_t k = 0; k < task2.size(); ++k) {
     const std::string label = task2[k].robust ? "PD + Delta v" : "PD";
     e2.line(label, task2[k].t, floor_at(task2[k].rms_mm, 1e-4), pp::palette(k));
-    f2.line(label, task2[k].t, task2[k].peak_force_now, pp::palette(k));
+    f2.line(label, task2[k].t, task2[k].peak_force_N, pp::palette(k));
   }
   save(t2, "dough_task2.png");
   // Figs. 3.15-3.17 (set 2): the pick-and-place with and without shape control.
