@@ -26,6 +26,14 @@ pliant_add_library(pliant_dough_closed_loop
   SOURCES dough_closed_loop.cpp
   DEPS pliant_dough_sim pliant_shape_controller)
 
+# The bundle's goals in process: area error against n, task 2 with and without Delta v (~12
+# runs of 200 s sim, ~25 s wall): integration, not unit.
+pliant_add_gtest(dough_closed_loop_test
+  SOURCES tests/dough_closed_loop_test.cpp
+  DEPS pliant_dough_closed_loop
+  LABELS integration dough
+  TIMEOUT 180)
+
 # dough_bench: the physics at a fixed step on the deployment clock (clock master), encoders
 # out, joint torques in, truth for the scorer.
 pliant_add_component(dough_bench
