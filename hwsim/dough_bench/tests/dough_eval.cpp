@@ -462,7 +462,8 @@ std::vector<double> floor_at(std::vector<double> v, double lo) {
 }
 
 // Set 1 (ch. III): PD to the planner's targets, both targets, n = 12..36; task 2: the
-// perturbed plant with and without Delta v (36 contacts, ellipse); set 2. PNGs into dir.
+// perturbed plant with and without Delta v (36 contacts, both targets, G^ = 0 and the G^
+// observer); set 2. PNGs into dir.
 // planner = estimation: set 1 with the ch. IV sigma^ estimator instead (PNGs *_estimation.png;
 // task 2 and set 2 are ch. III's and are left out).
 int figures(const std::string& dir, double T, const std::string& planner) {
@@ -475,12 +476,20 @@ int figures(const std::string& dir, double T, const std::string& planner) {
       set1[target].push_back(run_case(n, target, false, "nominal", T, planner));
       print_case(set1[target].back(), T);
     }
-  std::vector<Case> task2;
-  for (bool robust : {false, true}) {
-    if (est) break;
-    task2.push_back(run_case(36, "ellipse", robust, "perturbed", T, "optimisation"));
-    print_case(task2.back(), T);
-  }
+  // Task 2 (Figs. 3.12a ellipse, 3.13a the seed's square, our diamond): the perturbed plant,
+  // 36 contacts, PD and PD + Delta v with the seed's law (G^ = 0: the model error is left to
+  // Delta v), and the same two with the G^ observer (the bundle's default) for reference.
+  std::map<std::string, std::vector<Case>> task2;
+  for (const std::string target : {"ellipse", "diamond"})
+    for (bool observer : {false, true})
+      for (bool robust : {false, true}) {
+        if (est) continue;
+        auto o = eval_options(36, target, robust, "perturbed", T, "optimisation");
+        if (!observer) o.controller.g_observer = 0.0;
+        task2[target].push_back(run_case(o, "perturbed"));
+        std::printf("task 2, G^ %-4g ", task2[target].back().g_observer);
+        print_case(task2[target].back(), T);
+      }
   std::vector<std::string> written;
   auto save = [&](const pp::Figure& f, const std::string& name) {
     f.save(dir + "/" + name);
@@ -540,16 +549,26 @@ int figures(const std::string& dir, double T, const std::string& planner) {
     for (const auto& w : written) std::printf("wrote %s\n", w.c_str());
     return 0;
   }
-  // Figs. 3.12 / 3.13 (task 2): perturbed plant, PD against PD + Delta v; forces.
-  pp::Figure t2(1000, 900, 2, 1);
-  t2.title("Task 2: perturbed dough (m, k1, c1 +25 %, c2 = 9000), 36 contacts, ellipse");
-  auto& e2 = t2.axes(0, 0).title("RMS contact error").x_label("t", "s").y_label("RMS error", "mm").y_scale(pp::Scale::kLog);
-  e2.hline(0.1, pp::kGrey, pp::LineStyle::kDashed, "0.1 mm");
-  auto& f2 = t2.axes(1, 0).title("Largest contact force").x_label("t", "s").y_label("force", "N");
-  for (std::size_t k = 0; k < task2.size(); ++k) {
-    const std::string label = task2[k].robust ? "PD + Delta v" : "PD";
-    e2.line(label, task2[k].t, floor_at(task2[k].rms_mm, 1e-4), pp::palette(k));
-    f2.line(label, task2[k].t, task2[k].peak_force_N, pp::palette(k));
+  // Figs. 3.12 / 3.13 (task 2): per target the RMS error and the largest force, PD against
+  // PD + Delta v; G^ = 0 solid, the G^ observer dashed.
+  pp::Figure t2(1400, 1100, 2, 2);
+  t2.title("Task 2: perturbed dough (m, k1, c1 +25 %, c2 = 9000), 36 contacts; G^ = 0 solid, G^ observer dashed");
+  int row = 0;
+  for (const std::string target : {"ellipse", "diamond"}) {
+    const auto& cases = task2[target];
+    const std::string name = target == "diamond" ? "diamond (the seed's square, Fig. 3.13)" : "ellipse (Fig. 3.12)";
+    // The legend on the force panel, whose upper right is empty (the RMS curves fill theirs).
+    auto& e2 = t2.axes(row, 0).title("RMS contact error (dotted: 0.1 mm), " + name).x_label("t", "s").y_label("RMS error", "mm");
+    e2.y_scale(pp::Scale::kLog).legend(pp::LegendAt::kNone).hline(0.1, pp::kGrey, pp::LineStyle::kDotted, "0.1 mm");
+    auto& f2 = t2.axes(row, 1).title("Largest contact force, " + name).x_label("t", "s").y_label("force", "N");
+    f2.legend(pp::LegendAt::kTopRight);
+    for (const auto& c : cases) {
+      const std::string label = std::string(c.robust ? "PD + Delta v" : "PD") + fmt::format(", G^ {:g}", c.g_observer);
+      const auto style = c.g_observer > 0 ? pp::LineStyle::kDashed : pp::LineStyle::kSolid;
+      e2.line(label, c.t, floor_at(c.rms_mm, 1e-4), pp::palette(c.robust ? 1 : 0), style);
+      f2.line(label, c.t, c.peak_force_N, pp::palette(c.robust ? 1 : 0), style);
+    }
+    ++row;
   }
   save(t2, "dough_task2.png");
   // Figs. 3.15-3.17 (set 2): the pick-and-place with and without shape control.
