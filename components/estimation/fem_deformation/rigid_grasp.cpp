@@ -14,6 +14,13 @@ Eigen::Vector3d moment_about(const Eigen::Vector3d& c, const Eigen::Matrix<doubl
   return w.tail<3>() - c.cross(Eigen::Vector3d(w.head<3>()));
 }
 
+// The mean of the listed nodes in stacked positions q (3 per node).
+Eigen::Vector3d node_centroid(const Eigen::VectorXd& q, const std::vector<int>& nodes) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i : nodes) c += q.segment<3>(3 * i);
+  return c / static_cast<double>(nodes.size());
+}
+
 }  // namespace
 
 void RigidGraspOptions::validate() const {
@@ -96,15 +103,9 @@ void RigidGraspModel::solve_rest() {
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(K0_.determinant() > 0.0))
     throw std::runtime_error("RigidGraspModel: pad stiffness at rest is not positive definite");
   K0_inv_ = K0_.inverse();
-  {
-    Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
-    for (int i : pad_) c0 += object_.mesh.nodes[i] / static_cast<double>(pad_.size());
-    Eigen::Vector3d clamp = Eigen::Vector3d::Zero();
-    for (int i : object_.fixed_nodes) clamp += object_.mesh.nodes[i] / static_cast<double>(object_.fixed_nodes.size());
-    span_midpoint_ = 0.5 * (clamp + c0);
-    for (int a = 0; a < 3; ++a)
-      J0_.col(a) = moment_about(c0, K6_.col(a));
-  }
+  const Eigen::Vector3d c0 = node_centroid(fem_->rest_positions(), pad_);
+  span_midpoint_ = 0.5 * (node_centroid(fem_->rest_positions(), object_.fixed_nodes) + c0);
+  for (int a = 0; a < 3; ++a) J0_.col(a) = moment_about(c0, K6_.col(a));
   rest_wrench_ = static_at(Eigen::Vector3d::Zero());
   rest_force_ = rest_wrench_.head<3>();
   q_rest_ = fem_->positions();
@@ -129,10 +130,10 @@ void RigidGraspModel::reset() {
   u_good_.setZero();
 }
 
-Eigen::Vector3d RigidGraspModel::pad_centroid() const {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (int i : pad_) c += fem_->position(i);
-  return c / static_cast<double>(pad_.size());
+Eigen::Vector3d RigidGraspModel::pad_centroid() const { return node_centroid(fem_->positions(), pad_); }
+
+Eigen::Matrix3d RigidGraspModel::lm_damping() const {
+  return options_.regularisation * K0_.diagonal().cwiseAbs2().asDiagonal().toDenseMatrix();
 }
 
 void RigidGraspModel::refresh_tangent() {
@@ -221,8 +222,7 @@ GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change) {
       refresh_tangent();
       model_force_ = reaction() - rest_force_;
     }
-    const Eigen::Vector3d D = K0_.diagonal();
-    const Eigen::Matrix3d H = K_.transpose() * K_ + options_.regularisation * D.cwiseAbs2().asDiagonal().toDenseMatrix();
+    const Eigen::Matrix3d H = K_.transpose() * K_ + lm_damping();
     du = options_.gain * H.ldlt().solve(K_.transpose() * (force_change - model_force_));
   } else {
     du = options_.gain * (K0_inv_ * r);
@@ -246,10 +246,8 @@ GraspStepHealth RigidGraspModel::step(const Eigen::Vector3d& force_change, const
   torque_residual_ = moment_about(pad_centroid(), residual);
   const Eigen::Matrix3d& K = options_.tangent_refresh > 0.0 ? K_ : K0_;
   const Eigen::Matrix3d& J = options_.tangent_refresh > 0.0 ? J_ : J0_;
-  const Eigen::Vector3d D = K0_.diagonal();
   const double tw = options_.torque_weight;
-  const Eigen::Matrix3d H = K.transpose() * K + tw * J.transpose() * J +
-                            options_.regularisation * D.cwiseAbs2().asDiagonal().toDenseMatrix();
+  const Eigen::Matrix3d H = K.transpose() * K + tw * J.transpose() * J + lm_damping();
   const Eigen::Vector3d du = options_.gain * H.ldlt().solve(K.transpose() * r + tw * J.transpose() * torque_residual_);
   return advance(du, r.norm(), force_change.norm());
 }
@@ -264,23 +262,8 @@ GraspStepHealth RigidGraspModel::step(const Eigen::Matrix<double, 6, 1>& wrench_
     throw std::invalid_argument("RigidGraspModel::step: the weight leaves the pad translation undetermined");
   const Eigen::Matrix<double, 6, 1> w = reaction_wrench() - rest_wrench_;
   model_force_ = w.head<3>();
-  Eigen::Vector3d du = options_.gain * ldlt.solve(K6_.transpose() * weight * (wrench_change - w));
-  const double n = du.norm();
-  if (n > options_.max_step) du *= options_.max_step / n;
-  u_ += du;
-  place_pad(u_);
-  try {
-    fem_->relax_static(Eigen::VectorXd::Zero(fem_->dof_count()), options_.relax_iterations);
-  } catch (const std::runtime_error&) {
-    fem_->set_state(q_good_, Eigen::VectorXd::Zero(fem_->dof_count()));
-    u_ = u_good_;
-    place_pad(u_);
-    GraspStepHealth h;
-    h.physical = false;
-    h.reason = "relaxation failed";
-    return h;
-  }
-  return check((wrench_change - w).head<3>().norm(), wrench_change.head<3>().norm());
+  const Eigen::Vector3d du = options_.gain * ldlt.solve(K6_.transpose() * weight * (wrench_change - w));
+  return advance(du, (wrench_change - w).head<3>().norm(), wrench_change.head<3>().norm());
 }
 
 }  // namespace pliant::fem

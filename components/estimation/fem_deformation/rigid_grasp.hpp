@@ -158,7 +158,11 @@ class RigidGraspModel {
   void place_pad(const Eigen::Vector3d& u);
   void refresh_tangent();
   GraspStepHealth check(double residual, double force_norm);
+  // Clamps du to max_step, moves the pad and relaxes; a failed relaxation restores the last
+  // good state, else check() judges the result. Every step() ends here.
   GraspStepHealth advance(Eigen::Vector3d du, double residual, double force_norm);
+  // mu diag(K0)^2, the Levenberg-Marquardt damping of the force-row steps.
+  Eigen::Matrix3d lm_damping() const;
 
   BoxObject object_;
   RigidGraspOptions options_;
