@@ -214,10 +214,12 @@ int speed(const std::vector<std::string>& args) {
 
 // One closed-loop run (hwsim::run_closed_loop, dough_closed_loop.hpp) and the case it was.
 struct Case : pliant::hwsim::ClosedLoopRun {
-  int n = 0;
-  std::string target, planner, plant;
-  bool robust = false;
-  double g_observer = 0, wall_s = 0;
+  pliant::hwsim::ClosedLoopOptions options;
+  std::string plant;  // nominal | perturbed, options.material's name
+  double wall_s = 0;
+  int n() const { return options.contacts; }
+  bool robust() const { return options.controller.robust.enabled; }
+  double g_observer() const { return options.controller.g_observer; }
 };
 
 // The case's options with dough_eval's knobs (DOUGH_EVAL_*, docs/dough.md) applied.
@@ -316,12 +318,8 @@ std::function<void(const pliant::hwsim::ClosedLoopState&)> trace_printer(double 
 
 Case run_case(const pliant::hwsim::ClosedLoopOptions& o, const std::string& plant) {
   Case r;
-  r.n = o.contacts;
-  r.target = o.target;
-  r.robust = o.controller.robust.enabled;
-  r.g_observer = o.controller.g_observer;
+  r.options = o;
   r.plant = plant;
-  r.planner = o.planner;
   const int n = o.contacts;
   const double trace = std::getenv("DOUGH_EVAL_TRACE") ? std::atof(std::getenv("DOUGH_EVAL_TRACE")) : 0.0;
   const double t0 = wall();
@@ -429,7 +427,7 @@ void print_pick_place(const PickPlace& r) {
 void print_case(const Case& r, double T) {
   std::printf("n %2d %-7s %-12s robust %-3s plant %-9s T %5.0f s: rms %.4f mm, below 0.1 mm at %s s, area error %.3g m^2 (%+.3g), "
               "dissimilarity %.3f mm, peak force %.2f N (%.1f s wall, %lu IK failures)\n",
-              r.n, r.target.c_str(), r.planner.c_str(), r.robust ? "on" : "off", r.plant.c_str(), T, r.rms_end_mm,
+              r.n(), r.options.target.c_str(), r.options.planner.c_str(), r.robust() ? "on" : "off", r.plant.c_str(), T, r.rms_end_mm,
               r.reached_s < 0 ? "never" : fmt::format("{:.2f}", r.reached_s).c_str(), std::abs(r.area_signed_m2), r.area_signed_m2,
               r.dissimilarity_mm, r.peak_force_N_max, r.wall_s,
               r.ik_failures);
@@ -487,7 +485,7 @@ int figures(const std::string& dir, double T, const std::string& planner) {
         auto o = eval_options(36, target, robust, "perturbed", T, "optimisation");
         if (!observer) o.controller.g_observer = 0.0;
         task2[target].push_back(run_case(o, "perturbed"));
-        std::printf("task 2, G^ %-4g ", task2[target].back().g_observer);
+        std::printf("task 2, G^ %-4g ", task2[target].back().g_observer());
         print_case(task2[target].back(), T);
       }
   std::vector<std::string> written;
@@ -505,7 +503,7 @@ int figures(const std::string& dir, double T, const std::string& planner) {
     for (std::size_t k = 0; k < cases.size(); ++k) {
       const Case& r = cases[k];
       auto& ax = shapes.axes(int(k) / 2, int(k) % 2);
-      ax.title("case " + std::string(k == 0 ? "I" : k == 1 ? "II" : k == 2 ? "III" : "IV") + ": " + std::to_string(r.n) +
+      ax.title("case " + std::string(k == 0 ? "I" : k == 1 ? "II" : k == 2 ? "III" : "IV") + ": " + std::to_string(r.n()) +
                " contacts").x_label("x", "mm").y_label("y", "mm").equal_aspect().legend(pp::LegendAt::kBottomRight);
       auto [tx, ty] = xy(c, true);
       ax.line("target", tx, ty, pp::kGrey, pp::LineStyle::kDashed);
@@ -522,13 +520,13 @@ int figures(const std::string& dir, double T, const std::string& planner) {
     auto& ax = rms.axes().title("RMS contact error, " + law + " to the " + target + " (set 1)").x_label("t", "s").y_label("RMS error", "mm");
     ax.y_scale(pp::Scale::kLog).legend(pp::LegendAt::kTopRight).hline(0.1, pp::kGrey, pp::LineStyle::kDashed, "0.1 mm");
     for (std::size_t k = 0; k < cases.size(); ++k)
-      ax.line(std::to_string(cases[k].n) + " contacts", cases[k].t, floor_at(cases[k].rms_mm, 1e-4), pp::palette(k));
+      ax.line(std::to_string(cases[k].n()) + " contacts", cases[k].t, floor_at(cases[k].rms_mm, 1e-4), pp::palette(k));
     save(rms, "dough_rms_" + target + suffix + ".png");
     // Figs. 3.10 / 3.11: the largest contact force against time.
     pp::Figure forces(1000, 600);
     auto& fx = forces.axes().title("Largest contact force, " + law + " to the " + target + " (set 1)").x_label("t", "s").y_label("force", "N");
     for (std::size_t k = 0; k < cases.size(); ++k)
-      fx.line(std::to_string(cases[k].n) + " contacts", cases[k].t, cases[k].peak_force_N, pp::palette(k));
+      fx.line(std::to_string(cases[k].n()) + " contacts", cases[k].t, cases[k].peak_force_N, pp::palette(k));
     save(forces, "dough_forces_" + target + suffix + ".png");
   }
   // Fig. 3.9: area error against n.
@@ -539,7 +537,7 @@ int figures(const std::string& dir, double T, const std::string& planner) {
   for (const auto& [target, cases] : set1) {
     std::vector<double> x, y;
     for (const auto& r : cases) {
-      x.push_back(r.n);
+      x.push_back(r.n());
       y.push_back(std::abs(r.area_signed_m2));
     }
     aa.add(pp::Series{target, x, y, pp::palette(colour++), 1.5, pp::LineStyle::kSolid, pp::Marker::kCircle});
@@ -563,10 +561,10 @@ int figures(const std::string& dir, double T, const std::string& planner) {
     auto& f2 = t2.axes(row, 1).title("Largest contact force, " + name).x_label("t", "s").y_label("force", "N");
     f2.legend(pp::LegendAt::kTopRight);
     for (const auto& c : cases) {
-      const std::string label = std::string(c.robust ? "PD + Delta v" : "PD") + fmt::format(", G^ {:g}", c.g_observer);
-      const auto style = c.g_observer > 0 ? pp::LineStyle::kDashed : pp::LineStyle::kSolid;
-      e2.line(label, c.t, floor_at(c.rms_mm, 1e-4), pp::palette(c.robust ? 1 : 0), style);
-      f2.line(label, c.t, c.peak_force_N, pp::palette(c.robust ? 1 : 0), style);
+      const std::string label = std::string(c.robust() ? "PD + Delta v" : "PD") + fmt::format(", G^ {:g}", c.g_observer());
+      const auto style = c.g_observer() > 0 ? pp::LineStyle::kDashed : pp::LineStyle::kSolid;
+      e2.line(label, c.t, floor_at(c.rms_mm, 1e-4), pp::palette(c.robust() ? 1 : 0), style);
+      f2.line(label, c.t, c.peak_force_N, pp::palette(c.robust() ? 1 : 0), style);
     }
     ++row;
   }
